@@ -1,0 +1,41 @@
+# Shared CMake helpers: warnings, sanitizers, libraries and unit tests.
+
+set(RIGLOOP_WARNINGS -Wall -Wextra -Wpedantic)
+
+# rigloop_target_options(TARGET): the project's warnings and optional sanitizers.
+function(rigloop_target_options target)
+  target_compile_options(${target} PRIVATE ${RIGLOOP_WARNINGS})
+  if(RIGLOOP_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# rigloop_add_library(NAME SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...)
+# A library per top-level folder; its headers are included as "folder/file.hpp".
+function(rigloop_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  rigloop_target_options(${name})
+  if(RIGLOOP_SANITIZE)
+    target_link_options(${name} INTERFACE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# rigloop_add_unit_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
+# One GoogleTest executable, registered with ctest per test case.
+function(rigloop_add_unit_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support GTest::gtest_main)
+  rigloop_target_options(${name})
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()

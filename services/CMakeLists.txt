@@ -1,0 +1,27 @@
+# services: DDS nodes, campaign orchestration, config loading, logging, file formats and the
+# rigloop CLI. The only folder that sees Fast DDS, spdlog, yaml-cpp and CLI11.
+configure_file(version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+
+# The topic QoS file is compiled in as the last fallback (see config/dds/qos.xml).
+file(READ ${PROJECT_SOURCE_DIR}/config/dds/qos.xml RIGLOOP_QOS_XML)
+configure_file(dds/embedded_qos.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/dds/qos.xml)
+
+rigloop_add_library(rigloop_services
+  SOURCES
+    ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp
+    logging.cpp
+    dds/participant.cpp
+    messages/drive_codec.cpp
+    cli/app.cpp
+    cli/dds_commands.cpp
+  PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
+              Threads::Threads
+  PRIVATE_DEPS yaml-cpp CLI11::CLI11)
+target_compile_definitions(rigloop_services PRIVATE
+  RIGLOOP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
+add_executable(rigloop rigloop_main.cpp)
+target_link_libraries(rigloop PRIVATE rigloop_services)
+rigloop_target_options(rigloop)

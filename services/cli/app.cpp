@@ -1,0 +1,61 @@
+#include "services/cli/app.hpp"
+
+#include <exception>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "services/cli/commands.hpp"
+#include "services/logging.hpp"
+#include "services/version.hpp"
+
+namespace rigloop::services::cli {
+namespace {
+
+constexpr int kExitFailure = 1;
+constexpr int kExitBadInput = 2;
+
+int OneLineError(const std::string& message, int code) {
+  std::string line = message;
+  for (char& c : line) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  std::cerr << "rigloop: error: " << line << "\n";
+  return code;
+}
+
+}  // namespace
+
+int RunRigloop(int argc, char** argv) {
+  CLI::App app{"rigloop: off-line drive-file correction for servo-hydraulic test rigs"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("rigloop ") + Version());
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->capture_default_str();
+  app.parse_complete_callback([&log_level] { SetLogLevel(log_level); });
+
+  CommandContext context;
+  RegisterDdsCommands(app, context);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return OneLineError(std::string(e.what()) + " (see --help)", kExitBadInput);
+  } catch (const std::invalid_argument& e) {
+    return OneLineError(e.what(), kExitBadInput);
+  } catch (const std::exception& e) {
+    return OneLineError(e.what(), kExitFailure);
+  }
+  return context.exit_code;
+}
+
+}  // namespace rigloop::services::cli

@@ -1,0 +1,18 @@
+// The rigloop subcommands. Each Register* function adds one subcommand (or a group) to the root
+// app; its callback runs the command after parsing and stores the exit code in the context.
+// Caller mistakes throw std::invalid_argument (exit 2); other failures std::runtime_error (exit 1).
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace rigloop::services::cli {
+
+struct CommandContext {
+  int exit_code = 0;
+};
+
+void RegisterDdsCommands(CLI::App& root, CommandContext& context);
+
+}  // namespace rigloop::services::cli

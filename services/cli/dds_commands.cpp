@@ -1,0 +1,2 @@
+#include "services/cli/commands.hpp"
+namespace rigloop::services::cli { void RegisterDdsCommands(CLI::App&, CommandContext&) {} }

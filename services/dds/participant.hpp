@@ -1,0 +1,2 @@
+#pragma once
+namespace rigloop::services::dds { const char* EmbeddedQosXml(); }

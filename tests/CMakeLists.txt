@@ -1,0 +1,19 @@
+# tests: GoogleTest unit tests (one tests/<unit>_test.cpp per unit), integration tests of the
+# process graph and convergence tests. Each area lists its tests in its own tests/<area>.cmake
+# (core_polynomial.cmake, rig_sim.cmake, ...), with rigloop_add_unit_test().
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(rigloop_test_support STATIC support/eigen_compare.cpp support/test_paths.cpp)
+target_include_directories(rigloop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rigloop_test_support PUBLIC Eigen3::Eigen GTest::gtest)
+target_compile_definitions(rigloop_test_support PRIVATE
+  RIGLOOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RIGLOOP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+rigloop_target_options(rigloop_test_support)
+
+file(GLOB area_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT area_lists)
+foreach(area_list IN LISTS area_lists)
+  include(${area_list})
+endforeach()

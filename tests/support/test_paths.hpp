@@ -1,0 +1,15 @@
+// Where tests find the project's files, the shared data sets and the built executable.
+#pragma once
+
+#include <string>
+
+namespace rigloop::testing {
+
+std::string SourcePath(const std::string& relative);  // <repo>/relative
+// The measured data sets, vendored from the team's shared folder with their sidecars and
+// citations (tests/data/README.md).
+std::string DataPath(const std::string& name);        // <repo>/tests/data/name
+std::string RigloopExecutable();                      // <build>/services/rigloop
+std::string TempDir(const std::string& tag);          // a fresh, empty directory for one test
+
+}  // namespace rigloop::testing
