@@ -12,6 +12,7 @@ rigloop_add_library(rigloop_services
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp
     logging.cpp
+    stop_signal.cpp
     dds/participant.cpp
     messages/drive_codec.cpp
     cli/app.cpp

@@ -9,6 +9,7 @@
 
 #include "services/cli/commands.hpp"
 #include "services/logging.hpp"
+#include "services/stop_signal.hpp"
 #include "services/version.hpp"
 
 namespace rigloop::services::cli {
@@ -37,6 +38,7 @@ int RunRigloop(int argc, char** argv) {
       ->capture_default_str();
   app.parse_complete_callback([&log_level] { SetLogLevel(log_level); });
 
+  InstallStopHandlers();
   CommandContext context;
   RegisterDdsCommands(app, context);
 

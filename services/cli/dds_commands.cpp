@@ -1,2 +1,199 @@
+// `rigloop dds ping` / `rigloop dds echo`: a round trip of one drive file between two processes,
+// to check a DDS profile (loopback, shared memory, lab network) before running a campaign.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <random>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
 #include "services/cli/commands.hpp"
-namespace rigloop::services::cli { void RegisterDdsCommands(CLI::App&, CommandContext&) {} }
+#include "services/cli/dds_options.hpp"
+#include "services/dds/endpoint.hpp"
+#include "services/dds/topics.hpp"
+#include "services/logging.hpp"
+#include "services/messages/drive_codec.hpp"
+#include "services/stop_signal.hpp"
+
+namespace rigloop::services::cli {
+
+dds::ParticipantOptions DdsCliOptions::ToParticipantOptions(const std::string& name) const {
+  dds::ParticipantOptions options;
+  options.profile_file = profile_file;
+  options.domain_id = domain_id;
+  options.name = name;
+  return options;
+}
+
+void AddDdsOptions(CLI::App& command, DdsCliOptions& options) {
+  command.add_option("--dds-profile", options.profile_file,
+                     "Fast DDS XML transport profile (default: config/dds/loopback.xml)")
+      ->check(CLI::ExistingFile);
+  command.add_option("--dds-domain", options.domain_id, "DDS domain id")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 232));
+}
+
+namespace {
+
+using DriveWriter = dds::Writer<msg::DriveFile, msg::DriveFilePubSub>;
+using DriveReader = dds::Reader<msg::DriveFile, msg::DriveFilePubSub>;
+using ResponseWriter = dds::Writer<msg::Response, msg::ResponsePubSub>;
+using ResponseReader = dds::Reader<msg::Response, msg::ResponsePubSub>;
+
+struct PingOptions {
+  DdsCliOptions dds;
+  std::string rig_id = "echo";
+  long samples = 1000000;
+  double rate_hz = 1024.0;
+  double timeout_s = 30.0;
+  unsigned seed = 1;
+};
+
+struct EchoOptions {
+  DdsCliOptions dds;
+  std::string rig_id = "echo";
+  int count = 1;
+  double timeout_s = 60.0;
+};
+
+dds::Milliseconds ToMs(double seconds) {
+  return dds::Milliseconds(static_cast<long>(std::llround(seconds * 1000.0)));
+}
+
+int RunPing(const PingOptions& options) {
+  auto log = Logger("dds-ping");
+  if (options.samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-ping"));
+  DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
+  ResponseReader responses(participant, dds::kResponseTopic.topic,
+                           dds::kResponseTopic.reader_profile);
+  log->info("waiting for an echo node on {} (domain {})", participant.profile_file(),
+            participant.domain_id());
+  if (!drives.WaitForMatch(ToMs(options.timeout_s)) ||
+      !responses.WaitForMatch(ToMs(options.timeout_s))) {
+    throw std::runtime_error("no echo node matched within " + std::to_string(options.timeout_s) +
+                             " s (is `rigloop dds echo` running with the same profile and domain?)");
+  }
+
+  DriveRecord drive;
+  drive.rig_id = options.rig_id;
+  drive.campaign_id = "ping-" + std::to_string(options.seed);
+  drive.kind = DriveKind::kVerification;
+  drive.sample_rate_hz = options.rate_hz;
+  drive.drive_m.resize(options.samples);
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  for (long i = 0; i < options.samples; ++i) drive.drive_m[i] = noise(rng);
+  const std::uint64_t checksum = DriveChecksum(drive.drive_m);
+
+  const auto start = std::chrono::steady_clock::now();
+  drives.Write(ToMessage(drive));
+  const auto deadline = start + ToMs(options.timeout_s);
+  while (!StopRequested()) {
+    const auto left =
+        std::chrono::duration_cast<dds::Milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) break;
+    auto message = responses.Take(left);
+    if (!message) break;
+    ResponseRecord response;
+    try {
+      response = FromMessage(*message);
+    } catch (const MessageRejected& e) {
+      log->warn("ignored response: {}", e.what());
+      continue;
+    }
+    if (response.campaign_id != drive.campaign_id || response.drive_checksum != checksum) {
+      log->warn("ignored a response to another drive (campaign {})", response.campaign_id);
+      continue;
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (response.displacement_m.size() != drive.drive_m.size() ||
+        DriveChecksum(response.displacement_m) != checksum) {
+      throw std::runtime_error("echoed samples differ from the drive that was sent");
+    }
+    const double megabytes = 8.0 * static_cast<double>(options.samples) / 1e6;
+    std::printf("round trip ok: %ld samples (%.1f MB each way) verified in %.3f s\n",
+                options.samples, megabytes, seconds);
+    return 0;
+  }
+  throw std::runtime_error("no verified response within " + std::to_string(options.timeout_s) +
+                           " s");
+}
+
+int RunEcho(const EchoOptions& options) {
+  auto log = Logger("dds-echo");
+  dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-echo"));
+  DriveReader drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.reader_profile);
+  ResponseWriter responses(participant, dds::kResponseTopic.topic,
+                           dds::kResponseTopic.writer_profile);
+  log->info("echoing drives for rig '{}' on {} (domain {})", options.rig_id,
+            participant.profile_file(), participant.domain_id());
+  int answered = 0;
+  const auto deadline = std::chrono::steady_clock::now() + ToMs(options.timeout_s);
+  while (!StopRequested() && (options.count <= 0 || answered < options.count)) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      throw std::runtime_error("echo timed out after " + std::to_string(options.timeout_s) +
+                               " s with " + std::to_string(answered) + " drive(s) answered");
+    }
+    auto message = drives.Take(dds::Milliseconds(200));
+    if (!message) continue;
+    if (message->rig_id() != options.rig_id) continue;  // another rig's drive
+    ResponseRecord response;
+    response.rig_id = message->rig_id();
+    response.campaign_id = message->campaign_id();
+    response.iteration = message->iteration();
+    try {
+      DriveRecord drive = FromMessage(*message);
+      response.kind = drive.kind;
+      response.sample_rate_hz = drive.sample_rate_hz;
+      response.drive_checksum = message->checksum();
+      response.displacement_m = std::move(drive.drive_m);
+      log->info("echo {} samples of campaign {}", response.displacement_m.size(),
+                response.campaign_id);
+    } catch (const MessageRejected& e) {
+      log->warn("rejected drive: {}", e.what());
+      response.rejected = true;
+      response.error = e.what();
+    }
+    responses.Write(ToMessage(response));
+    ++answered;
+  }
+  // Let the reader receive the last (large) response before the participant goes away.
+  responses.WaitForAcknowledgments(dds::Milliseconds(5000));
+  return 0;
+}
+
+}  // namespace
+
+void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
+  CLI::App* group = root.add_subcommand("dds", "Check a DDS profile with a drive-file round trip");
+  group->require_subcommand(1);
+
+  auto ping = std::make_shared<PingOptions>();
+  CLI::App* ping_cmd =
+      group->add_subcommand("ping", "Send one drive file to `rigloop dds echo` and verify it");
+  AddDdsOptions(*ping_cmd, ping->dds);
+  ping_cmd->add_option("--samples", ping->samples, "Samples in the drive")->capture_default_str();
+  ping_cmd->add_option("--rig-id", ping->rig_id, "Rig id (DDS key)")->capture_default_str();
+  ping_cmd->add_option("--timeout", ping->timeout_s, "Seconds to wait for the echo")
+      ->capture_default_str();
+  ping_cmd->add_option("--seed", ping->seed, "Seed of the random drive")->capture_default_str();
+  ping_cmd->callback([ping, &context] { context.exit_code = RunPing(*ping); });
+
+  auto echo = std::make_shared<EchoOptions>();
+  CLI::App* echo_cmd = group->add_subcommand("echo", "Answer drive files with their own samples");
+  AddDdsOptions(*echo_cmd, echo->dds);
+  echo_cmd->add_option("--count", echo->count, "Drives to answer before exiting (0: until Ctrl-C)")
+      ->capture_default_str();
+  echo_cmd->add_option("--rig-id", echo->rig_id, "Rig id (DDS key) to answer for")
+      ->capture_default_str();
+  echo_cmd->add_option("--timeout", echo->timeout_s, "Seconds before giving up")
+      ->capture_default_str();
+  echo_cmd->callback([echo, &context] { context.exit_code = RunEcho(*echo); });
+}
+
+}  // namespace rigloop::services::cli

@@ -1,0 +1,146 @@
+#include "services/dds/participant.hpp"
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+namespace rigloop::services::dds {
+namespace fdds = eprosima::fastdds::dds;
+namespace fs = std::filesystem;
+namespace {
+
+// XML profiles live in a process-wide registry: load each file (and the QoS) once per process,
+// so several nodes composed in one process share them.
+std::mutex& LoadMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+void LoadQosOnce(const fs::path& profile_file) {
+  static bool loaded = false;
+  if (loaded) return;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  std::string source;
+  eprosima::fastrtps::types::ReturnCode_t rc;
+  const char* env = std::getenv("RIGLOOP_DDS_QOS");
+  const fs::path beside = profile_file.parent_path() / "qos.xml";
+  if (env != nullptr && *env != '\0') {
+    source = env;
+    if (!fs::exists(source)) {
+      throw std::invalid_argument("RIGLOOP_DDS_QOS names a missing file: " + source);
+    }
+    rc = factory->load_XML_profiles_file(source);
+  } else if (fs::exists(beside)) {
+    source = beside.string();
+    rc = factory->load_XML_profiles_file(source);
+  } else {
+    source = "the compiled-in config/dds/qos.xml";
+    const char* xml = EmbeddedQosXml();
+    rc = factory->load_XML_profiles_string(xml, std::strlen(xml));
+  }
+  if (rc != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load DDS QoS profiles from " + source);
+  }
+  loaded = true;
+}
+
+void LoadProfileOnce(const fs::path& file) {
+  static std::set<std::string> loaded;
+  const std::string key = fs::weakly_canonical(file).string();
+  if (loaded.count(key) != 0) return;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(key) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load DDS profile file " + key +
+                             " (malformed XML or a profile name defined twice)");
+  }
+  loaded.insert(key);
+}
+
+}  // namespace
+
+bool ParticipantOptions::Validate(std::string* error) const {
+  if (domain_id < 0 || domain_id > 232) {
+    if (error) *error = "DDS domain id " + std::to_string(domain_id) + " is outside 0..232";
+    return false;
+  }
+  if (participant_profile.empty()) {
+    if (error) *error = "DDS participant profile name is empty";
+    return false;
+  }
+  return true;
+}
+
+std::string ConfigDir() {
+  if (const char* env = std::getenv("RIGLOOP_CONFIG_DIR"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  return RIGLOOP_CONFIG_DIR;
+}
+
+std::string DefaultProfileFile() {
+  if (const char* env = std::getenv("RIGLOOP_DDS_PROFILE"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  return ConfigDir() + "/dds/loopback.xml";
+}
+
+Participant::Participant(const ParticipantOptions& options) : domain_id_(options.domain_id) {
+  std::string error;
+  if (!options.Validate(&error)) throw std::invalid_argument(error);
+  profile_file_ = options.profile_file.empty() ? DefaultProfileFile() : options.profile_file;
+  if (!fs::exists(profile_file_)) {
+    throw std::invalid_argument("DDS profile file not found: " + profile_file_);
+  }
+  {
+    std::lock_guard<std::mutex> lock(LoadMutex());
+    LoadQosOnce(profile_file_);
+    LoadProfileOnce(profile_file_);
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  participant_ = factory->create_participant_with_profile(
+      static_cast<fdds::DomainId_t>(options.domain_id), options.participant_profile);
+  if (participant_ == nullptr) {
+    throw std::runtime_error("cannot create DDS participant from profile '" +
+                             options.participant_profile + "' in " + profile_file_);
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    throw std::runtime_error("cannot create DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::GetTopic(const std::string& name, const fdds::TypeSupport& type) {
+  if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+  if (participant_->find_type(type.get_type_name()).empty()) {
+    fdds::TypeSupport copy = type;
+    if (copy.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register DDS type " + type.get_type_name());
+    }
+  }
+  fdds::Topic* topic =
+      participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
+  topics_.emplace(name, topic);
+  return topic;
+}
+
+}  // namespace rigloop::services::dds

@@ -1,2 +1,69 @@
+// The DDS participant every rigloop node uses: created from a named participant profile in a
+// transport XML file (config/dds/loopback.xml by default), with the topic QoS profiles of
+// config/dds/qos.xml. A program whose profile fails to load refuses to start: the constructor
+// throws, so no entity ever falls back to Fast DDS's default (multicast) discovery.
 #pragma once
-namespace rigloop::services::dds { const char* EmbeddedQosXml(); }
+
+#include <map>
+#include <memory>
+#include <string>
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+class Publisher;
+class Subscriber;
+class Topic;
+class TypeSupport;
+}  // namespace eprosima::fastdds::dds
+
+namespace rigloop::services::dds {
+
+struct ParticipantOptions {
+  std::string profile_file;  // transport profile XML; empty: DefaultProfileFile()
+  int domain_id = 0;         // 0..232
+  std::string participant_profile = "rigloop_participant";
+  std::string name = "rigloop";  // shown in discovery, e.g. "rigloop rig-sim"
+
+  // False (with a message naming the field) for an out-of-range domain or an empty profile name.
+  bool Validate(std::string* error) const;
+};
+
+// The directory of rigloop's config files: $RIGLOOP_CONFIG_DIR, else the source tree's config/.
+std::string ConfigDir();
+// $RIGLOOP_DDS_PROFILE, else ConfigDir()/dds/loopback.xml.
+std::string DefaultProfileFile();
+// config/dds/qos.xml as compiled into the program (the last fallback of the QoS search).
+const char* EmbeddedQosXml();
+
+class Participant {
+ public:
+  // Loads the QoS profiles (first of: $RIGLOOP_DDS_QOS, qos.xml beside the profile file, the
+  // compiled-in copy), then the transport profile file, then creates the participant.
+  // @throws std::invalid_argument if options are invalid or the profile file does not exist;
+  //         std::runtime_error if a profile fails to load or the participant cannot be created.
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  const std::string& profile_file() const { return profile_file_; }
+  int domain_id() const { return domain_id_; }
+
+  // The topic `name` of the given type, registering the type and creating the topic on first
+  // use. @throws std::runtime_error if either fails.
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& name,
+                                          const eprosima::fastdds::dds::TypeSupport& type);
+
+ private:
+  std::string profile_file_;
+  int domain_id_ = 0;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+}  // namespace rigloop::services::dds

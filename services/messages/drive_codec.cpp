@@ -1,0 +1,165 @@
+#include "services/messages/drive_codec.hpp"
+
+#include <span>
+
+#include "core/checksum.hpp"
+
+namespace rigloop::services {
+namespace {
+
+msg::DriveKind ToMessage(DriveKind kind) {
+  switch (kind) {
+    case DriveKind::kIdentification:
+      return msg::DRIVE_IDENTIFICATION;
+    case DriveKind::kCorrection:
+      return msg::DRIVE_CORRECTION;
+    case DriveKind::kVerification:
+      return msg::DRIVE_VERIFICATION;
+  }
+  return msg::DRIVE_CORRECTION;
+}
+
+DriveKind FromMessage(msg::DriveKind kind) {
+  switch (kind) {
+    case msg::DRIVE_IDENTIFICATION:
+      return DriveKind::kIdentification;
+    case msg::DRIVE_CORRECTION:
+      return DriveKind::kCorrection;
+    case msg::DRIVE_VERIFICATION:
+      return DriveKind::kVerification;
+  }
+  throw MessageRejected("unknown drive kind " + std::to_string(static_cast<int>(kind)));
+}
+
+std::uint64_t Checksum(const std::vector<double>& samples) {
+  return core::SampleChecksum(std::span<const double>(samples.data(), samples.size()));
+}
+
+// Verifies the layout (channels x samples_per_channel == samples) and the checksum.
+void Verify(const char* what, const std::string& campaign_id, std::uint32_t iteration,
+            std::size_t channels, std::uint64_t samples_per_channel,
+            const std::vector<double>& samples, std::uint64_t checksum) {
+  const std::string id =
+      std::string(what) + " (campaign " + campaign_id + ", iteration " + std::to_string(iteration) + ")";
+  if (channels == 0) throw MessageRejected(id + " has no channels");
+  if (samples_per_channel * channels != samples.size()) {
+    throw MessageRejected(id + " length mismatch: " + std::to_string(samples.size()) +
+                          " samples for " + std::to_string(channels) + " channel(s) of " +
+                          std::to_string(samples_per_channel));
+  }
+  if (Checksum(samples) != checksum) throw MessageRejected(id + " checksum mismatch");
+}
+
+}  // namespace
+
+const char* ToString(DriveKind kind) {
+  switch (kind) {
+    case DriveKind::kIdentification:
+      return "identification";
+    case DriveKind::kCorrection:
+      return "correction";
+    case DriveKind::kVerification:
+      return "verification";
+  }
+  return "correction";
+}
+
+DriveKind DriveKindFromString(const std::string& text) {
+  if (text == "identification") return DriveKind::kIdentification;
+  if (text == "correction") return DriveKind::kCorrection;
+  if (text == "verification") return DriveKind::kVerification;
+  throw std::invalid_argument("unknown drive kind '" + text +
+                              "' (expected identification, correction or verification)");
+}
+
+std::uint64_t DriveChecksum(const Eigen::VectorXd& drive_m) {
+  return core::SampleChecksum(
+      std::span<const double>(drive_m.data(), static_cast<std::size_t>(drive_m.size())));
+}
+
+msg::DriveFile ToMessage(const DriveRecord& record) {
+  msg::DriveFile message;
+  message.rig_id(record.rig_id);
+  message.campaign_id(record.campaign_id);
+  message.iteration(record.iteration);
+  message.kind(ToMessage(record.kind));
+  message.noise_stream(record.noise_stream);
+  message.sample_rate_hz(record.sample_rate_hz);
+  message.channel_names({"drive"});
+  message.samples_per_channel(static_cast<std::uint64_t>(record.drive_m.size()));
+  message.samples().assign(record.drive_m.data(), record.drive_m.data() + record.drive_m.size());
+  message.checksum(Checksum(message.samples()));
+  return message;
+}
+
+DriveRecord FromMessage(const msg::DriveFile& message) {
+  Verify("drive", message.campaign_id(), message.iteration(), message.channel_names().size(),
+         message.samples_per_channel(), message.samples(), message.checksum());
+  if (message.channel_names().size() != 1) {
+    throw MessageRejected("drive has " + std::to_string(message.channel_names().size()) +
+                          " channels; rigloop rigs take one");
+  }
+  DriveRecord record;
+  record.rig_id = message.rig_id();
+  record.campaign_id = message.campaign_id();
+  record.iteration = message.iteration();
+  record.kind = FromMessage(message.kind());
+  record.noise_stream = message.noise_stream();
+  record.sample_rate_hz = message.sample_rate_hz();
+  record.drive_m = Eigen::Map<const Eigen::VectorXd>(
+      message.samples().data(), static_cast<Eigen::Index>(message.samples().size()));
+  return record;
+}
+
+msg::Response ToMessage(const ResponseRecord& record) {
+  msg::Response message;
+  message.rig_id(record.rig_id);
+  message.campaign_id(record.campaign_id);
+  message.iteration(record.iteration);
+  message.kind(ToMessage(record.kind));
+  message.sample_rate_hz(record.sample_rate_hz);
+  message.drive_checksum(record.drive_checksum);
+  const auto n = static_cast<std::size_t>(record.displacement_m.size());
+  const bool has_force = record.force_n.size() > 0;
+  if (has_force && static_cast<std::size_t>(record.force_n.size()) != n) {
+    throw std::invalid_argument("response force and displacement lengths differ");
+  }
+  message.channel_names(has_force ? std::vector<std::string>{"displacement", "force"}
+                                  : std::vector<std::string>{"displacement"});
+  message.samples_per_channel(n);
+  auto& samples = message.samples();
+  samples.reserve(has_force ? 2 * n : n);
+  samples.assign(record.displacement_m.data(), record.displacement_m.data() + n);
+  if (has_force) samples.insert(samples.end(), record.force_n.data(), record.force_n.data() + n);
+  message.checksum(Checksum(samples));
+  message.status().rejected(record.rejected);
+  message.status().stroke_limit_hit(record.stroke_limit_hit);
+  message.status().valve_saturated(record.valve_saturated);
+  message.status().error(record.error);
+  return message;
+}
+
+ResponseRecord FromMessage(const msg::Response& message) {
+  ResponseRecord record;
+  record.rig_id = message.rig_id();
+  record.campaign_id = message.campaign_id();
+  record.iteration = message.iteration();
+  record.kind = FromMessage(message.kind());
+  record.sample_rate_hz = message.sample_rate_hz();
+  record.drive_checksum = message.drive_checksum();
+  record.rejected = message.status().rejected();
+  record.stroke_limit_hit = message.status().stroke_limit_hit();
+  record.valve_saturated = message.status().valve_saturated();
+  record.error = message.status().error();
+  const std::size_t channels = message.channel_names().size();
+  Verify("response", message.campaign_id(), message.iteration(), channels,
+         message.samples_per_channel(), message.samples(), message.checksum());
+  if (channels > 2) throw MessageRejected("response has more than 2 channels");
+  const auto n = static_cast<Eigen::Index>(message.samples_per_channel());
+  const double* data = message.samples().data();
+  record.displacement_m = Eigen::Map<const Eigen::VectorXd>(data, n);
+  if (channels == 2) record.force_n = Eigen::Map<const Eigen::VectorXd>(data + n, n);
+  return record;
+}
+
+}  // namespace rigloop::services

@@ -1,0 +1,161 @@
+// Typed DDS writer and reader over one topic of the process graph. QoS comes from the named
+// profile in config/dds/qos.xml; this layer adds wait-for-match, take-with-timeout and the
+// liveliness count that nodes use to detect a peer that died.
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "services/dds/participant.hpp"
+
+namespace rigloop::services::dds {
+
+using Milliseconds = std::chrono::milliseconds;
+
+namespace detail {
+
+// Polls `ready` every few milliseconds until it holds or `timeout` passes.
+template <class Predicate>
+bool PollUntil(Predicate ready, Milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!ready()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(Milliseconds(5));
+  }
+  return true;
+}
+
+inline eprosima::fastrtps::Duration_t ToDuration(Milliseconds ms) {
+  const auto count = ms.count() < 0 ? 0 : ms.count();
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(count / 1000),
+                                        static_cast<uint32_t>((count % 1000) * 1000000));
+}
+
+}  // namespace detail
+
+// Msg: the fastddsgen type; PubSub: its generated PubSubType.
+template <class Msg, class PubSub>
+class Writer {
+ public:
+  // @throws std::runtime_error if the topic or the writer cannot be created (e.g. an unknown
+  //         QoS profile name).
+  Writer(Participant& participant, const std::string& topic_name, const std::string& qos_profile)
+      : participant_(participant) {
+    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    auto* topic = participant.GetTopic(topic_name, type);
+    writer_ = participant.publisher()->create_datawriter_with_profile(topic, qos_profile);
+    if (writer_ == nullptr) {
+      throw std::runtime_error("cannot create DDS writer on " + topic_name + " with QoS profile " +
+                               qos_profile);
+    }
+  }
+  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // Number of readers currently matched.
+  int matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+
+  // True once at least `count` readers are matched, false after `timeout`.
+  bool WaitForMatch(Milliseconds timeout, int count = 1) const {
+    return detail::PollUntil([&] { return matched() >= count; }, timeout);
+  }
+
+  // Publishes one sample (synchronously, as the QoS profile says).
+  // @throws std::runtime_error if the write fails, e.g. the history stayed full for the
+  //         profile's max_blocking_time.
+  void Write(const Msg& message) {
+    if (!writer_->write(const_cast<Msg*>(&message))) {
+      throw std::runtime_error("DDS write failed on " + writer_->get_topic()->get_name());
+    }
+  }
+
+  // Blocks until every matched reader acknowledged what was written, or `timeout`.
+  bool WaitForAcknowledgments(Milliseconds timeout) {
+    return writer_->wait_for_acknowledgments(detail::ToDuration(timeout)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+template <class Msg, class PubSub>
+class Reader {
+ public:
+  // @throws std::runtime_error if the topic or the reader cannot be created.
+  Reader(Participant& participant, const std::string& topic_name, const std::string& qos_profile)
+      : participant_(participant) {
+    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    auto* topic = participant.GetTopic(topic_name, type);
+    reader_ = participant.subscriber()->create_datareader_with_profile(topic, qos_profile);
+    if (reader_ == nullptr) {
+      throw std::runtime_error("cannot create DDS reader on " + topic_name + " with QoS profile " +
+                               qos_profile);
+    }
+  }
+  ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  // Number of writers currently matched.
+  int matched() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+
+  // Matched writers whose liveliness is asserted: drops when a peer process dies.
+  int alive_writers() const {
+    eprosima::fastdds::dds::LivelinessChangedStatus status;
+    reader_->get_liveliness_changed_status(status);
+    return status.alive_count;
+  }
+
+  bool WaitForMatch(Milliseconds timeout, int count = 1) const {
+    return detail::PollUntil([&] { return matched() >= count; }, timeout);
+  }
+
+  // Takes the next valid sample, waiting up to `timeout` for one; nullopt on timeout.
+  std::optional<Msg> Take(Milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      Msg message;
+      eprosima::fastdds::dds::SampleInfo info;
+      while (reader_->take_next_sample(&message, &info) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (info.valid_data) return message;
+      }
+      const auto left = std::chrono::duration_cast<Milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      // Wake at least every 100 ms so callers polling a stop flag stay responsive.
+      reader_->wait_for_unread_message(detail::ToDuration(std::min(left, Milliseconds(100))));
+    }
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace rigloop::services::dds

@@ -1,0 +1,30 @@
+// Conversion between the drive/response records and their DDS messages, with verification:
+// a received sample whose length or checksum does not match is rejected, never used.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "idl/generated_drive.hpp"
+#include "services/messages/records.hpp"
+
+namespace rigloop::services {
+
+// Thrown when a received message fails verification (length, checksum, channel layout).
+class MessageRejected : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Checksum of a drive as carried in DriveFile and echoed in Response::drive_checksum.
+std::uint64_t DriveChecksum(const Eigen::VectorXd& drive_m);
+
+msg::DriveFile ToMessage(const DriveRecord& record);
+// @throws MessageRejected naming the mismatch (sample count, channel layout or checksum).
+DriveRecord FromMessage(const msg::DriveFile& message);
+
+msg::Response ToMessage(const ResponseRecord& record);
+// @throws MessageRejected naming the mismatch.
+ResponseRecord FromMessage(const msg::Response& message);
+
+}  // namespace rigloop::services

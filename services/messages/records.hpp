@@ -1,0 +1,45 @@
+// The domain side of the drive and response messages: what nodes work with once a sample has
+// been verified. No IDL types here; conversion lives in services/messages/drive_codec.hpp.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace rigloop::services {
+
+enum class DriveKind { kIdentification, kCorrection, kVerification };
+const char* ToString(DriveKind kind);
+// @throws std::invalid_argument naming the text if it is not identification, correction or
+//         verification.
+DriveKind DriveKindFromString(const std::string& text);
+
+// One drive file for one rig: the displacement command (m) at sample_rate_hz.
+struct DriveRecord {
+  std::string rig_id;
+  std::string campaign_id;
+  std::uint32_t iteration = 0;
+  DriveKind kind = DriveKind::kCorrection;
+  std::uint64_t noise_stream = 0;
+  double sample_rate_hz = 0.0;
+  Eigen::VectorXd drive_m;
+};
+
+// The rig's answer to one drive file.
+struct ResponseRecord {
+  std::string rig_id;
+  std::string campaign_id;
+  std::uint32_t iteration = 0;
+  DriveKind kind = DriveKind::kCorrection;
+  double sample_rate_hz = 0.0;
+  std::uint64_t drive_checksum = 0;  // ties the response to exactly one drive
+  Eigen::VectorXd displacement_m;
+  Eigen::VectorXd force_n;  // empty when the rig has no force channel
+  bool rejected = false;    // the drive was not played; error says why
+  bool stroke_limit_hit = false;
+  bool valve_saturated = false;
+  std::string error;
+};
+
+}  // namespace rigloop::services
