@@ -4,7 +4,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(rigloop_test_support STATIC support/eigen_compare.cpp support/test_paths.cpp)
+add_library(rigloop_test_support STATIC support/eigen_compare.cpp support/process.cpp support/test_paths.cpp)
 target_include_directories(rigloop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigloop_test_support PUBLIC Eigen3::Eigen GTest::gtest)
 target_compile_definitions(rigloop_test_support PRIVATE
