@@ -34,6 +34,11 @@ function(rigloop_add_unit_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support GTest::gtest_main)
   rigloop_target_options(${name})
+  # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
+  # test bodies (GCC bug 105562); the library code keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"

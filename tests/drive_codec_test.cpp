@@ -1,0 +1,96 @@
+// The drive/response codecs: what goes out comes back whole, and a sample whose length or
+// checksum does not match is rejected, never used.
+#include "services/messages/drive_codec.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/eigen_compare.hpp"
+
+namespace rigloop::services {
+namespace {
+
+DriveRecord MakeDrive(Eigen::Index n) {
+  DriveRecord drive;
+  drive.rig_id = "rig-a";
+  drive.campaign_id = "c1";
+  drive.iteration = 3;
+  drive.kind = DriveKind::kIdentification;
+  drive.noise_stream = 42;
+  drive.sample_rate_hz = 1024.0;
+  drive.drive_m = Eigen::VectorXd::LinSpaced(n, -0.01, 0.02);
+  return drive;
+}
+
+TEST(DriveCodec, DriveRoundTripKeepsEverything) {
+  const DriveRecord sent = MakeDrive(1000);
+  const DriveRecord got = FromMessage(ToMessage(sent));
+  EXPECT_EQ(got.rig_id, "rig-a");
+  EXPECT_EQ(got.campaign_id, "c1");
+  EXPECT_EQ(got.iteration, 3u);
+  EXPECT_EQ(got.kind, DriveKind::kIdentification);
+  EXPECT_EQ(got.noise_stream, 42u);
+  EXPECT_DOUBLE_EQ(got.sample_rate_hz, 1024.0);
+  EXPECT_TRUE(testing::AllNearAbs(got.drive_m, sent.drive_m, 0.0));
+}
+
+TEST(DriveCodec, TruncatedDriveIsRejected) {
+  msg::DriveFile message = ToMessage(MakeDrive(1000));
+  message.samples().pop_back();
+  EXPECT_THROW(FromMessage(message), MessageRejected);
+}
+
+TEST(DriveCodec, WrongSampleCountIsRejected) {
+  msg::DriveFile message = ToMessage(MakeDrive(1000));
+  message.samples_per_channel(999);
+  EXPECT_THROW(FromMessage(message), MessageRejected);
+}
+
+TEST(DriveCodec, CorruptedSampleIsRejected) {
+  msg::DriveFile message = ToMessage(MakeDrive(1000));
+  message.samples()[500] += 1e-12;
+  try {
+    FromMessage(message);
+    FAIL() << "a corrupted drive was accepted";
+  } catch (const MessageRejected& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DriveCodec, ResponseRoundTripWithForce) {
+  ResponseRecord sent;
+  sent.rig_id = "rig-a";
+  sent.campaign_id = "c1";
+  sent.iteration = 2;
+  sent.sample_rate_hz = 1024.0;
+  sent.drive_checksum = 7;
+  sent.displacement_m = Eigen::VectorXd::LinSpaced(64, 0.0, 1.0);
+  sent.force_n = Eigen::VectorXd::LinSpaced(64, -5.0, 5.0);
+  sent.stroke_limit_hit = true;
+  const ResponseRecord got = FromMessage(ToMessage(sent));
+  EXPECT_TRUE(testing::AllNearAbs(got.displacement_m, sent.displacement_m, 0.0));
+  EXPECT_TRUE(testing::AllNearAbs(got.force_n, sent.force_n, 0.0));
+  EXPECT_TRUE(got.stroke_limit_hit);
+  EXPECT_FALSE(got.valve_saturated);
+  EXPECT_EQ(got.drive_checksum, 7u);
+}
+
+TEST(DriveCodec, ResponseWithSwappedChannelsFailsChecksum) {
+  ResponseRecord sent;
+  sent.campaign_id = "c1";
+  sent.displacement_m = Eigen::VectorXd::Constant(8, 1.0);
+  sent.force_n = Eigen::VectorXd::Constant(8, 2.0);
+  msg::Response message = ToMessage(sent);
+  std::swap(message.samples()[0], message.samples()[8]);
+  EXPECT_THROW(FromMessage(message), MessageRejected);
+}
+
+TEST(DriveCodec, DriveKindNames) {
+  for (DriveKind kind :
+       {DriveKind::kIdentification, DriveKind::kCorrection, DriveKind::kVerification}) {
+    EXPECT_EQ(DriveKindFromString(ToString(kind)), kind);
+  }
+  EXPECT_THROW(DriveKindFromString("replay"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rigloop::services

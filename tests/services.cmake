@@ -1,0 +1,15 @@
+# services: DDS layer, message codecs, CLI. DDS tests use the loopback profile on domain ids
+# 40-59 (one per test) so parallel tests never see each other.
+rigloop_add_unit_test(drive_codec_test
+  SOURCES drive_codec_test.cpp
+  DEPS rigloop_services)
+rigloop_add_unit_test(dds_participant_test
+  SOURCES dds_participant_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
+rigloop_add_unit_test(cli_test
+  SOURCES cli_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
+add_dependencies(cli_test rigloop)
+add_dependencies(dds_participant_test rigloop)
