@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -66,6 +68,21 @@ void LoadProfileOnce(const fs::path& file) {
   loaded.insert(key);
 }
 
+// A template profile (lab-network.xml as shipped) carries EDIT-ME placeholders: refuse it
+// rather than start a participant on an interface nobody chose.
+void RefuseTemplate(const std::string& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string content = text.str();
+  const auto at = content.find("EDIT-ME-");
+  if (at != std::string::npos) {
+    const auto end = content.find_first_of("<\" \n", at);
+    throw std::invalid_argument("DDS profile " + file + " is a template: replace " +
+                                content.substr(at, end - at) + " with your own value first");
+  }
+}
+
 }  // namespace
 
 bool ParticipantOptions::Validate(std::string* error) const {
@@ -101,6 +118,7 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
   if (!fs::exists(profile_file_)) {
     throw std::invalid_argument("DDS profile file not found: " + profile_file_);
   }
+  RefuseTemplate(profile_file_);
   {
     std::lock_guard<std::mutex> lock(LoadMutex());
     LoadQosOnce(profile_file_);
