@@ -1,5 +1,14 @@
-# correction: stable inversion, the iteration law, stop rules, drive safety. Uses core only.
+# correction: stable inversion, the iteration law, stop rules, drive safety, the FRF baseline,
+# excitation and reference synthesis. Uses core only (no rig_sim, no DDS, no logging).
+# The FFT (Eigen's unsupported kissfft) is instantiated in spectral.cpp only.
 rigloop_add_library(rigloop_correction
   SOURCES
-    correction_anchor.cpp
+    spectral.cpp
+    inverse.cpp
+    drive_safety.cpp
+    error_metrics.cpp
+    correction_session.cpp
+    frf.cpp
+    excitation.cpp
+    reference_synthesis.cpp
   PUBLIC_DEPS rigloop_core)

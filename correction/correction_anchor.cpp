@@ -1,1 +1,0 @@
-// Anchors the library until the correction units land; removed by the first of them.

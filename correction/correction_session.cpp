@@ -1,0 +1,464 @@
+#include "correction/correction_session.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace rigloop::correction {
+namespace {
+
+constexpr const char* kStateSchema = "rigloop.correction_session/1";
+
+void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
+  std::string error;
+  if (!options.Validate(&error)) throw std::invalid_argument("correction options: " + error);
+  if (!limits.Validate(&error)) throw std::invalid_argument("rig limits: " + error);
+}
+
+std::string Percent(double v) {
+  std::ostringstream out;
+  out << std::setprecision(4) << v << " %";
+  return out.str();
+}
+
+}  // namespace
+
+std::string ToString(InitialDrive kind) {
+  return kind == InitialDrive::kReference ? "reference" : "inverse";
+}
+
+InitialDrive InitialDriveFromString(const std::string& name) {
+  if (name == "reference") return InitialDrive::kReference;
+  if (name == "inverse") return InitialDrive::kInverse;
+  throw std::invalid_argument("unknown initial drive '" + name + "' (expected reference or inverse)");
+}
+
+std::string ToString(SessionStatus status) {
+  switch (status) {
+    case SessionStatus::kRunning: return "running";
+    case SessionStatus::kConverged: return "converged";
+    case SessionStatus::kStalled: return "stalled";
+    case SessionStatus::kMaxIterations: return "max_iterations";
+    case SessionStatus::kDiverged: return "diverged";
+    case SessionStatus::kRefused: return "refused";
+  }
+  return "unknown";
+}
+
+SessionStatus SessionStatusFromString(const std::string& name) {
+  for (SessionStatus s : {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
+                          SessionStatus::kMaxIterations, SessionStatus::kDiverged,
+                          SessionStatus::kRefused}) {
+    if (ToString(s) == name) return s;
+  }
+  throw std::invalid_argument("unknown session status '" + name + "'");
+}
+
+bool CorrectionOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(gain > 0 && gain < 2)) return fail("gain must lie in (0, 2)");
+  if (!(tolerance_percent >= 0) || !std::isfinite(tolerance_percent)) {
+    return fail("tolerance_percent must be finite and >= 0");
+  }
+  if (!(stall_threshold >= 0 && stall_threshold < 1)) return fail("stall_threshold must lie in [0, 1)");
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
+  if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
+  if (!std::isfinite(evaluation_begin_s) || !std::isfinite(evaluation_end_s)) {
+    return fail("evaluation window bounds must be finite");
+  }
+  if (evaluation_begin_s >= 0 && evaluation_end_s >= 0 && evaluation_end_s <= evaluation_begin_s) {
+    return fail("evaluation_end_s must exceed evaluation_begin_s");
+  }
+  std::string safety_error;
+  if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
+  return true;
+}
+
+CorrectionSession::CorrectionSession(Eigen::VectorXd reference_m, double sample_rate_hz,
+                                     const core::RigLimits& limits,
+                                     const CorrectionOptions& options,
+                                     std::shared_ptr<const FrequencyDomainInverse> inverse)
+    : CorrectionSession(
+          [&] {
+            SessionState s;
+            s.reference_m = std::move(reference_m);
+            s.sample_rate_hz = sample_rate_hz;
+            s.limits = limits;
+            s.options = options;
+            s.gain = options.gain;
+            return s;
+          }(),
+          std::move(inverse), false) {}
+
+CorrectionSession CorrectionSession::Resume(SessionState state,
+                                            std::shared_ptr<const FrequencyDomainInverse> inverse) {
+  return CorrectionSession(std::move(state), std::move(inverse), true);
+}
+
+CorrectionSession::CorrectionSession(SessionState state,
+                                     std::shared_ptr<const FrequencyDomainInverse> inverse,
+                                     bool resumed)
+    : state_(std::move(state)), inverse_(std::move(inverse)) {
+  RequireValid(state_.options, state_.limits);
+  if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
+  if (!(state_.sample_rate_hz > 0) || !std::isfinite(state_.sample_rate_hz)) {
+    throw std::invalid_argument("correction session: sample rate must be finite and > 0");
+  }
+  RequireReferenceWithinLimits(state_.reference_m, state_.sample_rate_hz, state_.limits);
+  const Eigen::Index n = state_.reference_m.size();
+  if (n != inverse_->grid().record_length) {
+    throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
+                                " samples, the inverse was built for " +
+                                std::to_string(inverse_->grid().record_length));
+  }
+  if (std::abs(inverse_->sample_rate_hz() - state_.sample_rate_hz) >
+      1e-9 * state_.sample_rate_hz) {
+    throw std::invalid_argument("correction session: the reference rate differs from the inverse's");
+  }
+  taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
+  if (2 * taper_samples_ >= n) {
+    throw std::invalid_argument("correction session: the taper is longer than half the reference");
+  }
+  window_ = WindowWithoutTaper(n, taper_samples_);
+  const double fs = state_.sample_rate_hz;
+  if (state_.options.evaluation_begin_s >= 0) {
+    window_.begin = static_cast<Eigen::Index>(std::lround(state_.options.evaluation_begin_s * fs));
+  }
+  if (state_.options.evaluation_end_s >= 0) {
+    window_.end = static_cast<Eigen::Index>(std::lround(state_.options.evaluation_end_s * fs));
+  }
+  if (window_.begin < 0 || window_.end > n || window_.size() <= 0) {
+    throw std::invalid_argument("correction session: the evaluation window lies outside the record");
+  }
+  if (!(state_.reference_m.segment(window_.begin, window_.size()).norm() > 0)) {
+    throw std::invalid_argument("reference refused: it is zero over the evaluation window");
+  }
+
+  if (resumed) {
+    if (state_.status == SessionStatus::kRunning &&
+        state_.pending.drive_m.size() != n) {
+      throw std::invalid_argument("correction session: the saved pending drive has the wrong length");
+    }
+    if (state_.best_index >= 0 &&
+        (state_.best_drive_m.size() != n || state_.best_error_m.size() != n)) {
+      throw std::invalid_argument("correction session: the saved best drive has the wrong length");
+    }
+    return;
+  }
+  if (state_.options.initial_drive == InitialDrive::kReference) {
+    Offer(state_.reference_m, 0, 0.0);
+  } else {
+    const Eigen::VectorXd predicted =
+        FilterOnGrid(state_.reference_m, inverse_->model_response(), inverse_->grid().fft_length);
+    Eigen::VectorXd predicted_error = state_.reference_m - predicted;
+    ApplyCosineTaper(predicted_error, taper_samples_);
+    Offer(inverse_->Update(state_.reference_m, predicted_error, 1.0), 0, 0.0);
+  }
+}
+
+const PendingDrive& CorrectionSession::pending() const {
+  if (done()) throw std::logic_error("correction session is done: no drive pending");
+  return state_.pending;
+}
+
+void CorrectionSession::Stop(SessionStatus status, const std::string& message) {
+  state_.status = status;
+  state_.message = message;
+  state_.pending = PendingDrive{};
+}
+
+void CorrectionSession::Offer(const Eigen::VectorXd& raw_drive, int index, double gain) {
+  SafeDrive safe =
+      MakeSafeDrive(raw_drive, state_.sample_rate_hz, state_.limits, state_.options.safety);
+  if (safe.refused) {
+    Stop(SessionStatus::kRefused, "iteration " + std::to_string(index) + ": " + safe.message);
+    return;
+  }
+  state_.pending.index = index;
+  state_.pending.drive_m = std::move(safe.drive_m);
+  state_.pending.gain = gain;
+  state_.pending.clipped = safe.clipped;
+  state_.pending.scale = safe.scale;
+  state_.pending.note = safe.message;
+}
+
+IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::VectorXd>& response_m) {
+  if (done()) throw std::logic_error("correction session is done: no response expected");
+  const Eigen::Index n = state_.reference_m.size();
+  if (response_m.size() != n) {
+    throw std::invalid_argument("response has " + std::to_string(response_m.size()) +
+                                " samples, the drive had " + std::to_string(n));
+  }
+  if (!response_m.allFinite()) throw std::invalid_argument("response holds NaN or inf");
+
+  const PendingDrive played = state_.pending;
+  IterationRecord record;
+  record.index = played.index;
+  record.metrics = ComputeMetrics(state_.reference_m, response_m, played.drive_m, window_);
+  record.gain = played.gain;
+  record.clipped = played.clipped;
+  record.drive_scale = played.scale;
+  record.note = played.note;
+  const double e = record.metrics.rel_rms_error_percent;
+  const CorrectionOptions& opt = state_.options;
+  const int k = played.index;
+
+  if (state_.best_index < 0 || e < state_.best_error_percent) {
+    const bool first = state_.best_index < 0;
+    const double improvement =
+        first ? 1.0 : (state_.best_error_percent - e) / state_.best_error_percent;
+    state_.best_index = k;
+    state_.best_error_percent = e;
+    state_.best_drive_m = played.drive_m;
+    state_.best_error_m = state_.reference_m - response_m;
+    state_.consecutive_rollbacks = 0;
+    state_.history.push_back(record);
+    if (e <= opt.tolerance_percent) {
+      Stop(SessionStatus::kConverged, "converged: e_rel " + Percent(e) + " <= tolerance " +
+                                          Percent(opt.tolerance_percent) + " at iteration " +
+                                          std::to_string(k));
+    } else if (!first && improvement < opt.stall_threshold) {
+      Stop(SessionStatus::kStalled, "stalled: e_rel " + Percent(e) + " improved by only " +
+                                        Percent(100.0 * improvement) + " (relative) at iteration " +
+                                        std::to_string(k));
+    } else if (k >= opt.max_iterations) {
+      Stop(SessionStatus::kMaxIterations,
+           "maximum iterations reached: best e_rel " + Percent(e) + " at iteration " +
+               std::to_string(k));
+    }
+  } else {
+    record.rolled_back = true;
+    state_.history.push_back(record);
+    ++state_.consecutive_rollbacks;
+    state_.gain *= opt.gain_reduction;
+    if (state_.consecutive_rollbacks >= opt.max_consecutive_rollbacks) {
+      Stop(SessionStatus::kDiverged,
+           "diverged: e_rel rose in " + std::to_string(state_.consecutive_rollbacks) +
+               " consecutive iterations; best drive kept (iteration " +
+               std::to_string(state_.best_index) + ", e_rel " + Percent(state_.best_error_percent) +
+               ")");
+    } else if (k >= opt.max_iterations) {
+      Stop(SessionStatus::kMaxIterations,
+           "maximum iterations reached: best e_rel " + Percent(state_.best_error_percent) +
+               " at iteration " + std::to_string(state_.best_index));
+    }
+  }
+  if (!done()) {
+    Eigen::VectorXd error = state_.best_error_m;
+    ApplyCosineTaper(error, taper_samples_);
+    Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
+  }
+  return record;
+}
+
+void RunSession(CorrectionSession& session, const ReplayFn& play,
+                const std::function<void(const IterationRecord&)>& on_iteration) {
+  while (!session.done()) {
+    const Eigen::VectorXd response = play(session.pending());
+    const IterationRecord record = session.SubmitResponse(response);
+    if (on_iteration) on_iteration(record);
+  }
+}
+
+// ---- persistence -------------------------------------------------------------------------------
+
+namespace {
+
+class Writer {
+ public:
+  Writer() { out_ << std::setprecision(17); }
+  void Line(const std::string& key, const std::string& value) { out_ << key << ' ' << value << '\n'; }
+  template <typename T>
+  void Value(const std::string& key, T value) {
+    out_ << key << ' ' << value << '\n';
+  }
+  void Text(const std::string& key, const std::string& value) {
+    std::string one_line = value;
+    for (char& c : one_line) {
+      if (c == '\n' || c == '\r') c = ' ';
+    }
+    out_ << key << " |" << one_line << '\n';
+  }
+  void Vector(const std::string& key, const Eigen::VectorXd& v) {
+    out_ << key << ' ' << v.size() << '\n';
+    for (Eigen::Index i = 0; i < v.size(); ++i) out_ << v[i] << '\n';
+  }
+  std::string str() const { return out_.str(); }
+
+ private:
+  std::ostringstream out_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& text) : in_(text) {}
+  std::string Rest(const std::string& key) {
+    std::string line;
+    if (!std::getline(in_, line)) Fail(key, "missing");
+    const auto space = line.find(' ');
+    if (line.substr(0, space) != key) Fail(key, "expected, found '" + line.substr(0, space) + "'");
+    return space == std::string::npos ? std::string() : line.substr(space + 1);
+  }
+  double Double(const std::string& key) {
+    const std::string v = Rest(key);
+    std::istringstream s(v);
+    double d = 0;
+    if (v == "inf") return std::numeric_limits<double>::infinity();
+    if (!(s >> d)) Fail(key, "not a number: '" + v + "'");
+    return d;
+  }
+  long long Int(const std::string& key) {
+    const std::string v = Rest(key);
+    std::istringstream s(v);
+    long long i = 0;
+    if (!(s >> i)) Fail(key, "not an integer: '" + v + "'");
+    return i;
+  }
+  bool Bool(const std::string& key) { return Int(key) != 0; }
+  std::string Text(const std::string& key) {
+    const std::string v = Rest(key);
+    if (v.empty() || v[0] != '|') Fail(key, "text must start with '|'");
+    return v.substr(1);
+  }
+  Eigen::VectorXd Vector(const std::string& key) {
+    const long long n = Int(key);
+    if (n < 0) Fail(key, "negative length");
+    Eigen::VectorXd v(n);
+    std::string line;
+    for (long long i = 0; i < n; ++i) {
+      if (!std::getline(in_, line)) Fail(key, "truncated");
+      try {
+        v[i] = std::stod(line);
+      } catch (const std::exception&) {
+        Fail(key, "malformed value '" + line + "'");
+      }
+    }
+    return v;
+  }
+  [[noreturn]] static void Fail(const std::string& key, const std::string& why) {
+    throw std::invalid_argument("session state: field '" + key + "': " + why);
+  }
+
+ private:
+  std::istringstream in_;
+};
+
+}  // namespace
+
+std::string SerializeSessionState(const SessionState& s) {
+  Writer w;
+  w.Line("schema", kStateSchema);
+  w.Value("sample_rate_hz", s.sample_rate_hz);
+  w.Value("limits.stroke_m", s.limits.stroke_m);
+  w.Value("limits.velocity_m_s", s.limits.velocity_m_s);
+  w.Value("limits.acceleration_m_s2", s.limits.acceleration_m_s2);
+  w.Value("limits.force_n", s.limits.force_n);
+  const CorrectionOptions& o = s.options;
+  w.Value("options.gain", o.gain);
+  w.Value("options.tolerance_percent", o.tolerance_percent);
+  w.Value("options.stall_threshold", o.stall_threshold);
+  w.Value("options.max_iterations", o.max_iterations);
+  w.Value("options.max_consecutive_rollbacks", o.max_consecutive_rollbacks);
+  w.Value("options.gain_reduction", o.gain_reduction);
+  w.Line("options.initial_drive", ToString(o.initial_drive));
+  w.Value("options.evaluation_begin_s", o.evaluation_begin_s);
+  w.Value("options.evaluation_end_s", o.evaluation_end_s);
+  w.Value("options.safety.taper_s", o.safety.taper_s);
+  w.Value("options.safety.margin", o.safety.margin);
+  w.Line("options.safety.policy", ToString(o.safety.policy));
+  w.Line("status", ToString(s.status));
+  w.Text("message", s.message);
+  w.Value("gain", s.gain);
+  w.Value("consecutive_rollbacks", s.consecutive_rollbacks);
+  w.Value("pending.index", s.pending.index);
+  w.Value("pending.gain", s.pending.gain);
+  w.Value("pending.clipped", s.pending.clipped ? 1 : 0);
+  w.Value("pending.scale", s.pending.scale);
+  w.Text("pending.note", s.pending.note);
+  w.Vector("pending.drive_m", s.pending.drive_m);
+  w.Value("best_index", s.best_index);
+  if (std::isinf(s.best_error_percent)) {
+    w.Line("best_error_percent", "inf");
+  } else {
+    w.Value("best_error_percent", s.best_error_percent);
+  }
+  w.Vector("best_drive_m", s.best_drive_m);
+  w.Vector("best_error_m", s.best_error_m);
+  w.Value("history", s.history.size());
+  for (const IterationRecord& r : s.history) {
+    w.Value("record.index", r.index);
+    w.Value("record.rel_rms_error_percent", r.metrics.rel_rms_error_percent);
+    w.Value("record.peak_error_m", r.metrics.peak_error_m);
+    w.Value("record.drive_peak_m", r.metrics.drive_peak_m);
+    w.Value("record.gain", r.gain);
+    w.Value("record.clipped", r.clipped ? 1 : 0);
+    w.Value("record.drive_scale", r.drive_scale);
+    w.Value("record.rolled_back", r.rolled_back ? 1 : 0);
+    w.Text("record.note", r.note);
+  }
+  w.Vector("reference_m", s.reference_m);
+  return w.str();
+}
+
+SessionState DeserializeSessionState(const std::string& text) {
+  Reader r(text);
+  if (r.Rest("schema") != kStateSchema) Reader::Fail("schema", std::string("expected ") + kStateSchema);
+  SessionState s;
+  s.sample_rate_hz = r.Double("sample_rate_hz");
+  s.limits.stroke_m = r.Double("limits.stroke_m");
+  s.limits.velocity_m_s = r.Double("limits.velocity_m_s");
+  s.limits.acceleration_m_s2 = r.Double("limits.acceleration_m_s2");
+  s.limits.force_n = r.Double("limits.force_n");
+  CorrectionOptions& o = s.options;
+  o.gain = r.Double("options.gain");
+  o.tolerance_percent = r.Double("options.tolerance_percent");
+  o.stall_threshold = r.Double("options.stall_threshold");
+  o.max_iterations = static_cast<int>(r.Int("options.max_iterations"));
+  o.max_consecutive_rollbacks = static_cast<int>(r.Int("options.max_consecutive_rollbacks"));
+  o.gain_reduction = r.Double("options.gain_reduction");
+  o.initial_drive = InitialDriveFromString(r.Rest("options.initial_drive"));
+  o.evaluation_begin_s = r.Double("options.evaluation_begin_s");
+  o.evaluation_end_s = r.Double("options.evaluation_end_s");
+  o.safety.taper_s = r.Double("options.safety.taper_s");
+  o.safety.margin = r.Double("options.safety.margin");
+  o.safety.policy = SafetyPolicyFromString(r.Rest("options.safety.policy"));
+  s.status = SessionStatusFromString(r.Rest("status"));
+  s.message = r.Text("message");
+  s.gain = r.Double("gain");
+  s.consecutive_rollbacks = static_cast<int>(r.Int("consecutive_rollbacks"));
+  s.pending.index = static_cast<int>(r.Int("pending.index"));
+  s.pending.gain = r.Double("pending.gain");
+  s.pending.clipped = r.Bool("pending.clipped");
+  s.pending.scale = r.Double("pending.scale");
+  s.pending.note = r.Text("pending.note");
+  s.pending.drive_m = r.Vector("pending.drive_m");
+  s.best_index = static_cast<int>(r.Int("best_index"));
+  s.best_error_percent = r.Double("best_error_percent");
+  s.best_drive_m = r.Vector("best_drive_m");
+  s.best_error_m = r.Vector("best_error_m");
+  const long long records = r.Int("history");
+  if (records < 0) Reader::Fail("history", "negative count");
+  for (long long i = 0; i < records; ++i) {
+    IterationRecord rec;
+    rec.index = static_cast<int>(r.Int("record.index"));
+    rec.metrics.rel_rms_error_percent = r.Double("record.rel_rms_error_percent");
+    rec.metrics.peak_error_m = r.Double("record.peak_error_m");
+    rec.metrics.drive_peak_m = r.Double("record.drive_peak_m");
+    rec.gain = r.Double("record.gain");
+    rec.clipped = r.Bool("record.clipped");
+    rec.drive_scale = r.Double("record.drive_scale");
+    rec.rolled_back = r.Bool("record.rolled_back");
+    rec.note = r.Text("record.note");
+    s.history.push_back(std::move(rec));
+  }
+  s.reference_m = r.Vector("reference_m");
+  return s;
+}
+
+}  // namespace rigloop::correction

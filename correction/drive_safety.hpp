@@ -1,0 +1,61 @@
+// Drive safety: every drive the correction library offers passes through MakeSafeDrive, which
+// gives it a cosine ramp-in/out and brings it within the rig's limits (stroke, velocity, optional
+// acceleration; checked by core::DriveLimitViolation), or refuses it. A drive beyond the limits is
+// never returned. SI units: m, m/s, m/s^2, s.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/rig_limits.hpp"
+
+namespace rigloop::correction {
+
+// What to do with a drive beyond the (margin-reduced) limits.
+enum class SafetyPolicy {
+  kScale,   // scale the whole drive down until it fits (keeps its shape)
+  kClip,    // clip the stroke, slew-limit the velocity, then scale if acceleration still exceeds
+  kRefuse,  // refuse it
+};
+std::string ToString(SafetyPolicy policy);
+// @throws std::invalid_argument for an unknown name ("scale", "clip", "refuse").
+SafetyPolicy SafetyPolicyFromString(const std::string& name);
+
+struct DriveSafetyOptions {
+  double taper_s = 1.0;     // duration of each cosine ramp (start and end), s; >= 0
+  double margin = 0.02;     // drives are brought within (1 - margin) x limits; [0, 0.5)
+  SafetyPolicy policy = SafetyPolicy::kScale;
+  bool Validate(std::string* error) const;
+};
+
+struct SafeDrive {
+  Eigen::VectorXd drive_m;  // empty when refused
+  bool refused = false;
+  bool clipped = false;     // changed beyond the taper (scaled or clipped)
+  double scale = 1.0;       // scale factor applied (1 = none)
+  std::string message;      // why it was clipped or refused; empty otherwise
+};
+
+// Multiplies the first and last `taper_samples` samples of x by a raised-cosine ramp
+// w_n = (1 - cos(pi (n + 1) / (taper_samples + 1))) / 2 (and mirrored), so x starts and ends
+// at rest. @throws std::invalid_argument if 2 taper_samples > x.size().
+void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples);
+
+// Taper samples for a taper of taper_s at sample_rate_hz.
+Eigen::Index TaperSamples(double taper_s, double sample_rate_hz);
+
+// Tapers `drive`, then checks it against (1 - margin) limits and applies the policy. The result is
+// within `limits` (core::DriveLimitViolation returns empty) or refused.
+// @throws std::invalid_argument if the drive is empty or not finite, the rate is not > 0, the
+//         limits or options are invalid, or the taper is longer than half the drive.
+SafeDrive MakeSafeDrive(const Eigen::Ref<const Eigen::VectorXd>& drive, double sample_rate_hz,
+                        const core::RigLimits& limits, const DriveSafetyOptions& options);
+
+// Refuses a reference that itself exceeds the limits: throws std::invalid_argument
+// "reference refused: <stroke|velocity|acceleration> limit exceeded: ..." (or names NaN/inf).
+void RequireReferenceWithinLimits(const Eigen::Ref<const Eigen::VectorXd>& reference,
+                                  double sample_rate_hz, const core::RigLimits& limits);
+
+}  // namespace rigloop::correction

@@ -1,0 +1,150 @@
+#include "correction/inverse.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace rigloop::correction {
+
+bool InverseOptions::Validate(double sample_rate_hz, std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    return fail("sample rate must be finite and > 0");
+  }
+  const double nyquist = 0.5 * sample_rate_hz;
+  if (!std::isfinite(band_low_hz)) return fail("band_low_hz must be finite");
+  if (!(band_high_hz > std::max(band_low_hz, 0.0)) || !(band_high_hz <= nyquist)) {
+    return fail("band_high_hz must lie in (max(band_low_hz, 0), fs/2]");
+  }
+  if (!(transition_hz >= 0) || !std::isfinite(transition_hz)) {
+    return fail("transition_hz must be finite and >= 0");
+  }
+  if (!(regularisation > 0) || !std::isfinite(regularisation)) {
+    return fail("regularisation must be finite and > 0");
+  }
+  if (!(q_high_hz >= 0) || !std::isfinite(q_high_hz)) return fail("q_high_hz must be >= 0");
+  if (q_high_hz > 0 && q_high_hz < band_high_hz) {
+    return fail("q_high_hz must be 0 (automatic) or >= band_high_hz");
+  }
+  if (!(q_transition_hz >= 0) || !std::isfinite(q_transition_hz)) {
+    return fail("q_transition_hz must be finite and >= 0");
+  }
+  if (pad_samples < -1) return fail("pad_samples must be -1 (automatic) or >= 0");
+  return true;
+}
+
+FrequencyDomainInverse FrequencyDomainInverse::Build(const FrequencyResponseFn& g,
+                                                     Eigen::Index record_length,
+                                                     double sample_rate_hz,
+                                                     const InverseOptions& options,
+                                                     const WeightFn& weight) {
+  std::string error;
+  if (!options.Validate(sample_rate_hz, &error)) {
+    throw std::invalid_argument("inverse options: " + error);
+  }
+  if (!g) throw std::invalid_argument("inverse: no frequency response given");
+  const Eigen::Index pad = options.pad_samples >= 0
+                               ? options.pad_samples
+                               : std::max<Eigen::Index>(record_length / 4, 4096);
+  FrequencyDomainInverse inv;
+  inv.grid_ = FrequencyGrid::ForRecord(record_length, pad);
+  inv.sample_rate_hz_ = sample_rate_hz;
+  inv.options_ = options;
+  const Eigen::Index bins = inv.grid_.bins();
+  inv.g_ = g(inv.grid_.omega);
+  if (inv.g_.size() != bins) {
+    throw std::invalid_argument("inverse: the frequency response returned " +
+                                std::to_string(inv.g_.size()) + " values for " +
+                                std::to_string(bins) + " frequencies");
+  }
+  if (!inv.g_.allFinite()) throw std::invalid_argument("inverse: the frequency response is not finite");
+
+  const Eigen::VectorXd f = inv.grid_.FrequenciesHz(sample_rate_hz);
+  inv.band_ = CosineBandMask(f, options.band_low_hz, options.band_high_hz, options.transition_hz);
+  if (weight) {
+    const Eigen::VectorXd w = weight(inv.grid_.omega);
+    if (w.size() != bins || !w.allFinite()) {
+      throw std::invalid_argument("inverse: the validity weight has the wrong size or is not finite");
+    }
+    inv.band_ = inv.band_.cwiseProduct(w.cwiseMax(0.0).cwiseMin(1.0));
+  }
+  const Eigen::VectorXd g2 = inv.g_.cwiseAbs2();
+  double g2_max = 0.0;
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    if (inv.band_[k] > 0) g2_max = std::max(g2_max, g2[k]);
+  }
+  if (!(g2_max > 0)) {
+    throw std::invalid_argument("inverse: the model response vanishes over the whole band");
+  }
+  inv.lambda_ = options.regularisation * g2_max;
+  inv.l_.resize(bins);
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    inv.l_[k] = inv.band_[k] * std::conj(inv.g_[k]) / (g2[k] + inv.lambda_);
+  }
+  const double q_high =
+      options.q_high_hz > 0 ? options.q_high_hz : options.band_high_hz + options.transition_hz;
+  inv.q_ = CosineBandMask(f, 0.0, q_high, options.q_transition_hz);
+  return inv;
+}
+
+Eigen::VectorXd FrequencyDomainInverse::ApplyInverse(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  if (x.size() != grid_.record_length) {
+    throw std::invalid_argument("inverse: signal has " + std::to_string(x.size()) +
+                                " samples, the inverse was built for " +
+                                std::to_string(grid_.record_length));
+  }
+  return FilterOnGrid(x, l_, grid_.fft_length);
+}
+
+Eigen::VectorXd FrequencyDomainInverse::Update(const Eigen::Ref<const Eigen::VectorXd>& u,
+                                               const Eigen::Ref<const Eigen::VectorXd>& e,
+                                               double gamma) const {
+  if (u.size() != grid_.record_length || e.size() != grid_.record_length) {
+    throw std::invalid_argument("update: drive and error must have " +
+                                std::to_string(grid_.record_length) + " samples");
+  }
+  const Eigen::VectorXcd uf = RealFft(u, grid_.fft_length);
+  const Eigen::VectorXcd ef = RealFft(e, grid_.fft_length);
+  const Eigen::VectorXcd next =
+      q_.cast<std::complex<double>>().cwiseProduct(uf + gamma * l_.cwiseProduct(ef));
+  return InverseRealFft(next, grid_.fft_length, grid_.record_length);
+}
+
+ConvergenceReport FrequencyDomainInverse::CheckConvergence(const Eigen::VectorXcd& g_check,
+                                                           double gamma,
+                                                           const Eigen::VectorXd& trusted) const {
+  if (g_check.size() != grid_.bins()) {
+    throw std::invalid_argument("convergence check: G must have one value per grid bin");
+  }
+  if (trusted.size() != 0 && trusted.size() != grid_.bins()) {
+    throw std::invalid_argument("convergence check: trusted mask must have one value per bin");
+  }
+  ConvergenceReport report;
+  const Eigen::VectorXd f = grid_.FrequenciesHz(sample_rate_hz_);
+  for (Eigen::Index k = 0; k < grid_.bins(); ++k) {
+    if (band_[k] < 0.5) continue;
+    if (trusted.size() != 0 && trusted[k] < 0.5) continue;
+    const double factor = q_[k] * std::abs(1.0 - gamma * l_[k] * g_check[k]);
+    ++report.checked_bins;
+    if (factor > report.max_factor) {
+      report.max_factor = factor;
+      report.worst_frequency_hz = f[k];
+    }
+  }
+  report.ok = report.checked_bins > 0 && report.max_factor < 1.0;
+  std::ostringstream out;
+  if (report.checked_bins == 0) {
+    out << "convergence check: no trusted bins in the band";
+  } else {
+    out << "convergence check: max |Q(1 - gamma L G)| = " << report.max_factor << " at "
+        << report.worst_frequency_hz << " Hz over " << report.checked_bins << " bins"
+        << (report.ok ? " (< 1: contraction)" : " (>= 1: the iteration may not converge there)");
+  }
+  report.message = out.str();
+  return report;
+}
+
+}  // namespace rigloop::correction

@@ -1,0 +1,38 @@
+// Road-like reference displacement profiles for a shock-absorber rig. A road's vertical profile
+// has a displacement PSD falling as n^-w in spatial frequency (ISO 8608, waviness w = 2); driven at
+// constant speed this is a temporal PSD S(f) ~ (f^2 + f_c^2)^(-w/2), band-limited here to
+// [band_low_hz, band_high_hz] with raised-cosine edges. Discrete events (bumps and potholes:
+// half-cosine pulses of 40 - 250 ms at seeded random times and signs) are added before the band
+// limit. The profile starts and ends at rest (cosine ramp) with zero mean, and is scaled so that
+// max|x| <= peak_displacement_m and max|dx/dt| <= peak_velocity_m_s, one of them with equality.
+// Units: m, m/s, Hz, s.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace rigloop::correction {
+
+struct RoadReferenceOptions {
+  double duration_s = 60.0;
+  double sample_rate_hz = 1024.0;
+  std::uint64_t seed = 1;
+  double band_low_hz = 0.3;
+  double band_high_hz = 30.0;
+  double transition_hz = 5.0;
+  double corner_hz = 1.0;           // f_c: flattens the PSD below it
+  double waviness = 2.0;            // w
+  double events_per_minute = 6.0;   // bumps and potholes
+  double event_level = 0.6;         // event amplitude relative to the random part's peak
+  double peak_displacement_m = 0.05;
+  double peak_velocity_m_s = 0.8;
+  double taper_s = 1.0;
+  bool Validate(std::string* error) const;
+};
+
+// @throws std::invalid_argument if the options are invalid (naming the field).
+Eigen::VectorXd SynthesizeRoadReference(const RoadReferenceOptions& options);
+
+}  // namespace rigloop::correction
