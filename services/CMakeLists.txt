@@ -13,8 +13,11 @@ rigloop_add_library(rigloop_services
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp
     logging.cpp
     stop_signal.cpp
+    supervisor.cpp
     dds/participant.cpp
     messages/drive_codec.cpp
+    io/atomic_file.cpp
+    io/json_writer.cpp
     cli/app.cpp
     cli/dds_commands.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog

@@ -11,5 +11,8 @@ rigloop_add_unit_test(cli_test
   SOURCES cli_test.cpp
   DEPS rigloop_services
   TIMEOUT 120)
+rigloop_add_unit_test(io_test
+  SOURCES io_test.cpp
+  DEPS rigloop_services)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)

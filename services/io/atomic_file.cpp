@@ -1,0 +1,59 @@
+#include "services/io/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace rigloop::services::io {
+namespace {
+
+std::string TempName(const std::string& path) {
+  static unsigned counter = 0;
+  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+void SyncFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+void WriteFileAtomically(const std::string& path,
+                         const std::function<void(std::ostream&)>& write) {
+  const std::string temp = TempName(path);
+  try {
+    {
+      std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+      if (!out) throw std::runtime_error("cannot create " + temp + ": " + std::strerror(errno));
+      write(out);
+      out.flush();
+      if (!out) throw std::runtime_error("cannot write " + temp);
+    }
+    SyncFile(temp);
+    if (std::rename(temp.c_str(), path.c_str()) != 0) {
+      throw std::runtime_error("cannot rename " + temp + " to " + path + ": " +
+                               std::strerror(errno));
+    }
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    throw;
+  }
+  const auto dir = std::filesystem::path(path).parent_path();
+  SyncFile(dir.empty() ? std::string(".") : dir.string());
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& content) {
+  WriteFileAtomically(path, [&content](std::ostream& out) { out << content; });
+}
+
+}  // namespace rigloop::services::io

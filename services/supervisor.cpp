@@ -1,0 +1,84 @@
+#include "services/supervisor.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <thread>
+
+namespace rigloop::services {
+
+Supervisor::~Supervisor() { StopAll(); }
+
+std::string Supervisor::SelfExecutable() {
+  return std::filesystem::read_symlink("/proc/self/exe").string();
+}
+
+void Supervisor::Start(const ChildSpec& spec) {
+  if (spec.argv.empty()) throw std::invalid_argument("child " + spec.name + " has no argv");
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    throw std::runtime_error("cannot start " + spec.name + ": fork failed: " +
+                             std::strerror(errno));
+  }
+  if (pid == 0) {
+    // Child: own process group, so the terminal's Ctrl-C reaches only the supervisor, which
+    // then stops the children in order.
+    ::setpgid(0, 0);
+    const int log = ::open(spec.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    const int in = ::open("/dev/null", O_RDONLY);
+    if (log < 0 || in < 0) ::_exit(126);
+    ::dup2(in, 0);
+    ::dup2(log, 1);
+    ::dup2(log, 2);
+    std::vector<char*> args;
+    for (const auto& a : spec.argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execv(args[0], args.data());
+    ::_exit(127);
+  }
+  children_.push_back(Child{spec, pid, false, 0});
+}
+
+bool Supervisor::Reap(Child& child) {
+  if (child.exited) return true;
+  if (::waitpid(child.pid, &child.status, WNOHANG) == child.pid) child.exited = true;
+  return child.exited;
+}
+
+std::string Supervisor::FirstExited() {
+  for (auto& child : children_) {
+    if (!Reap(child)) continue;
+    if (WIFEXITED(child.status)) {
+      return child.spec.name + " exited with code " + std::to_string(WEXITSTATUS(child.status)) +
+             " (log: " + child.spec.log_file + ")";
+    }
+    return child.spec.name + " died of signal " + std::to_string(WTERMSIG(child.status)) +
+           " (log: " + child.spec.log_file + ")";
+  }
+  return {};
+}
+
+void Supervisor::StopAll(std::chrono::milliseconds grace) {
+  for (auto& child : children_) {
+    if (!Reap(child)) ::kill(child.pid, SIGTERM);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + grace;
+  for (auto& child : children_) {
+    while (!Reap(child) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!Reap(child)) {
+      ::kill(child.pid, SIGKILL);
+      ::waitpid(child.pid, &child.status, 0);
+      child.exited = true;
+    }
+  }
+}
+
+}  // namespace rigloop::services

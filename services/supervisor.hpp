@@ -1,0 +1,47 @@
+// Child processes of `rigloop campaign --mode processes`: the nodes of the process graph, each
+// started from this executable with its own log file, watched, and stopped cleanly (SIGTERM,
+// then SIGKILL after a grace period) when the campaign ends or the user presses Ctrl-C.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace rigloop::services {
+
+struct ChildSpec {
+  std::string name;               // "rig-sim", "identifier", "corrector"
+  std::vector<std::string> argv;  // argv[0] is the program path
+  std::string log_file;           // stdout and stderr go here (appended)
+};
+
+class Supervisor {
+ public:
+  Supervisor() = default;
+  ~Supervisor();  // StopAll()
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  // Starts one child. @throws std::runtime_error naming the child if fork/exec fails.
+  void Start(const ChildSpec& spec);
+  // The first child that has exited (name, with its exit code or signal), or "" if all run.
+  std::string FirstExited();
+  // Sends SIGTERM to every running child, waits up to `grace` for them, then SIGKILLs the rest.
+  void StopAll(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));
+  // The path of this executable (/proc/self/exe), to start nodes from.
+  static std::string SelfExecutable();
+
+ private:
+  struct Child {
+    ChildSpec spec;
+    pid_t pid = -1;
+    bool exited = false;
+    int status = 0;
+  };
+  bool Reap(Child& child);
+  std::vector<Child> children_;
+};
+
+}  // namespace rigloop::services
