@@ -7,4 +7,5 @@
 namespace rigloop::msg {
 using DriveFilePubSub = DriveFilePubSubType;
 using ResponsePubSub = ResponsePubSubType;
+using RigInfoPubSub = RigInfoPubSubType;
 }  // namespace rigloop::msg

@@ -16,6 +16,7 @@ rigloop_add_library(rigloop_services
     supervisor.cpp
     dds/participant.cpp
     messages/drive_codec.cpp
+    campaign/rig_port.cpp
     io/atomic_file.cpp
     io/json_writer.cpp
     cli/app.cpp

@@ -5,8 +5,8 @@
      rigloop from this file.
      - drives, responses and requests: RELIABLE, KEEP_ALL, bounded to 4 samples per rig (a
        drive file can be 8 MB), synchronous publish (automatic fragmentation), VOLATILE;
-     - models and campaign status: RELIABLE, TRANSIENT_LOCAL, so a late joiner gets the current
-       model and the latest status of each rig.
+     - rig info, models and campaign status: RELIABLE, TRANSIENT_LOCAL, so a late joiner gets
+       each rig's limits, the current model and the latest status.
      Keep PREALLOCATED_WITH_REALLOC: generated code sizes unbounded sequences at 100 elements. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -149,6 +149,31 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="campaign_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos>
+        <resourceLimitsQos><max_samples>512</max_samples><max_instances>16</max_instances><max_samples_per_instance>32</max_samples_per_instance></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>3</sec><nanosec>0</nanosec></lease_duration><announcement_period><sec>1</sec><nanosec>0</nanosec></announcement_period></liveliness>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <data_writer profile_name="rig_info_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos>
+        <resourceLimitsQos><max_samples>512</max_samples><max_instances>16</max_instances><max_samples_per_instance>32</max_samples_per_instance></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>3</sec><nanosec>0</nanosec></lease_duration><announcement_period><sec>1</sec><nanosec>0</nanosec></announcement_period></liveliness>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="rig_info_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos>
         <resourceLimitsQos><max_samples>512</max_samples><max_instances>16</max_instances><max_samples_per_instance>32</max_samples_per_instance></resourceLimitsQos>

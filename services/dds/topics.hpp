@@ -12,6 +12,7 @@ struct TopicSpec {
 inline constexpr TopicSpec kDriveTopic{"rigloop/drive", "drive_writer", "drive_reader"};
 inline constexpr TopicSpec kResponseTopic{"rigloop/response", "response_writer",
                                           "response_reader"};
+inline constexpr TopicSpec kRigInfoTopic{"rigloop/rig_info", "rig_info_writer", "rig_info_reader"};
 inline constexpr TopicSpec kIdentificationRequestTopic{
     "rigloop/identification_request", "identification_request_writer",
     "identification_request_reader"};

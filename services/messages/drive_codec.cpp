@@ -162,4 +162,33 @@ ResponseRecord FromMessage(const msg::Response& message) {
   return record;
 }
 
+msg::RigInfo ToMessage(const RigInfoRecord& record) {
+  msg::RigInfo message;
+  message.rig_id(record.rig_id);
+  message.kind(record.kind);
+  message.sample_rate_hz(record.sample_rate_hz);
+  message.stroke_m(record.limits.stroke_m);
+  message.velocity_m_s(record.limits.velocity_m_s);
+  message.acceleration_m_s2(record.limits.acceleration_m_s2);
+  message.force_n(record.limits.force_n);
+  return message;
+}
+
+RigInfoRecord FromMessage(const msg::RigInfo& message) {
+  RigInfoRecord record;
+  record.rig_id = message.rig_id();
+  record.kind = message.kind();
+  record.sample_rate_hz = message.sample_rate_hz();
+  record.limits.stroke_m = message.stroke_m();
+  record.limits.velocity_m_s = message.velocity_m_s();
+  record.limits.acceleration_m_s2 = message.acceleration_m_s2();
+  record.limits.force_n = message.force_n();
+  std::string error;
+  if (!(record.sample_rate_hz > 0) || !record.limits.Validate(&error)) {
+    throw MessageRejected("rig info of " + record.rig_id + " is invalid: " +
+                          (error.empty() ? "sample rate must be > 0" : error));
+  }
+  return record;
+}
+
 }  // namespace rigloop::services

@@ -27,4 +27,8 @@ msg::Response ToMessage(const ResponseRecord& record);
 // @throws MessageRejected naming the mismatch.
 ResponseRecord FromMessage(const msg::Response& message);
 
+msg::RigInfo ToMessage(const RigInfoRecord& record);
+// @throws MessageRejected if the rate or the limits are not valid.
+RigInfoRecord FromMessage(const msg::RigInfo& message);
+
 }  // namespace rigloop::services

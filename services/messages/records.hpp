@@ -43,3 +43,17 @@ struct ResponseRecord {
 };
 
 }  // namespace rigloop::services
+
+#include "core/rig_limits.hpp"
+
+namespace rigloop::services {
+
+// What a rig node announces: its id, kind, sample rate and limits.
+struct RigInfoRecord {
+  std::string rig_id;
+  std::string kind;
+  double sample_rate_hz = 0.0;
+  core::RigLimits limits;
+};
+
+}  // namespace rigloop::services
