@@ -17,6 +17,7 @@ rigloop_add_library(rigloop_services
     dds/participant.cpp
     messages/drive_codec.cpp
     campaign/rig_port.cpp
+    campaign/dds_rig_port.cpp
     io/atomic_file.cpp
     io/json_writer.cpp
     cli/app.cpp
