@@ -18,6 +18,7 @@ rigloop_add_library(rigloop_services
     messages/drive_codec.cpp
     campaign/rig_port.cpp
     campaign/dds_rig_port.cpp
+    campaign/identifier_port.cpp
     io/atomic_file.cpp
     io/json_writer.cpp
     cli/app.cpp
