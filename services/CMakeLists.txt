@@ -16,6 +16,7 @@ rigloop_add_library(rigloop_services
     supervisor.cpp
     dds/participant.cpp
     messages/drive_codec.cpp
+    messages/identification_codec.cpp
     campaign/rig_port.cpp
     campaign/dds_rig_port.cpp
     campaign/identifier_port.cpp
