@@ -16,3 +16,10 @@ rigloop_add_unit_test(io_test
   DEPS rigloop_services)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)
+
+# Multi-host on one machine (network namespaces; skipped where that is impossible).
+add_test(NAME multihost.dds_lab_network
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost/dds_lab_test.sh $<TARGET_FILE:rigloop>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(multihost.dds_lab_network PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
+                     LABELS multihost)

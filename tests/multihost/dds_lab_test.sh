@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Multi-host DDS on one machine: three network namespaces joined through veth pairs and a
+# bridge (tests/multihost/netns_lab.sh). A 614,400-sample drive (10 minutes at 1024 Hz) makes
+# a verified round trip between hosts b and c, first with the lab-network profile (multicast
+# discovery on the namespace interface), then through a discovery server on host a.
+# Skips (exit 77) where network namespaces cannot be made (not root, no iproute2).
+set -euo pipefail
+rigloop=$1
+source_dir=$2
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/netns_lab.sh"
+
+if ! lab_available; then
+  echo "SKIP: needs root and iproute2 to create network namespaces"
+  exit 77
+fi
+tag="rld$$"
+net=$(( ($$ % 200) + 20 ))
+work=$(mktemp -d)
+cleanup() {
+  jobs -p | xargs -r kill 2>/dev/null || true
+  lab_down "$tag"
+  rm -rf "$work"
+}
+trap cleanup EXIT
+lab_up "$tag" "$net"
+lab_profiles "$source_dir/config/dds" "$work" "$net"
+
+echo "== lab-network profile: echo on host c, ping from host b"
+ip netns exec "${tag}_c" "$rigloop" dds echo --dds-profile "$work/lab-3.xml" --count 1 \
+  --timeout 60 2>"$work/echo1.log" &
+echo_pid=$!
+ip netns exec "${tag}_b" "$rigloop" dds ping --dds-profile "$work/lab-2.xml" --samples 614400 \
+  --timeout 60 | tee "$work/ping1.out"
+wait "$echo_pid"
+grep -q "round trip ok: 614400 samples" "$work/ping1.out"
+
+echo "== discovery server on host a, echo on host c, ping from host b"
+ip netns exec "${tag}_a" fastdds discovery -x "rigloop_discovery_server@$work/ds-server.xml" \
+  >"$work/ds.log" 2>&1 &
+ds_pid=$!
+ip netns exec "${tag}_c" "$rigloop" dds echo --dds-profile "$work/ds-client-3.xml" --count 1 \
+  --timeout 60 2>"$work/echo2.log" &
+echo_pid=$!
+ip netns exec "${tag}_b" "$rigloop" dds ping --dds-profile "$work/ds-client-2.xml" \
+  --samples 614400 --timeout 60 | tee "$work/ping2.out"
+wait "$echo_pid"
+kill "$ds_pid" 2>/dev/null || true
+grep -q "round trip ok: 614400 samples" "$work/ping2.out"
+echo "multi-host DDS: ok"
