@@ -15,9 +15,11 @@ rigloop_add_library(rigloop_services
     stop_signal.cpp
     supervisor.cpp
     dds/participant.cpp
+    messages/campaign_codec.cpp
     messages/drive_codec.cpp
     messages/identification_codec.cpp
     campaign/rig_port.cpp
+    campaign/dds_identifier_port.cpp
     campaign/dds_rig_port.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp
