@@ -23,6 +23,7 @@ rigloop_add_library(rigloop_services
     campaign/dds_rig_port.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp
+    nodes/identifier_node.cpp
     io/json_writer.cpp
     cli/app.cpp
     cli/dds_commands.cpp
