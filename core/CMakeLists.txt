@@ -5,4 +5,7 @@ rigloop_add_library(rigloop_core
     rig_limits.cpp
     io_data.cpp
     fit_metrics.cpp
+    state_space_model.cpp
+    state_space_riccati.cpp
+    state_space_subspace.cpp
   PUBLIC_DEPS Eigen3::Eigen)

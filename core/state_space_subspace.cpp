@@ -1,0 +1,389 @@
+#include "core/state_space_subspace.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/state_space_riccati.hpp"
+
+namespace rigloop::core {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+constexpr Index kChunk = 2048;  // Hankel columns formed at a time
+
+// Columns t0 .. t0+cols-1 of the stacked Hankel matrix [Uf; Up; Yp; Yf] with s block rows;
+// ut is nu x N, yt is ny x N (one sample per column).
+void FillHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index t0, Index cols,
+                MatrixXd* h) {
+  const Index m = ut.rows();
+  const Index l = yt.rows();
+  h->resize(2 * (m + l) * s, cols);
+  for (Index i = 0; i < s; ++i) {
+    h->block(i * m, 0, m, cols) = ut.middleCols(t0 + s + i, cols);
+    h->block(m * s + i * m, 0, m, cols) = ut.middleCols(t0 + i, cols);
+    h->block(2 * m * s + i * l, 0, l, cols) = yt.middleCols(t0 + i, cols);
+    h->block(2 * m * s + l * s + i * l, 0, l, cols) = yt.middleCols(t0 + s + i, cols);
+  }
+}
+
+// Lower-triangular L with H = L Q' (Q'Q = I): Cholesky of H H', or QR of H' when the
+// Gram matrix is numerically singular.
+MatrixXd CompressHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j,
+                        bool* used_qr) {
+  const Index nr = 2 * (ut.rows() + yt.rows()) * s;
+  MatrixXd gram = MatrixXd::Zero(nr, nr);
+  MatrixXd h;
+  for (Index t0 = 0; t0 < j; t0 += kChunk) {
+    const Index cols = std::min(kChunk, j - t0);
+    FillHankel(ut, yt, s, t0, cols, &h);
+    gram.selfadjointView<Eigen::Lower>().rankUpdate(h);
+  }
+  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
+  Eigen::LLT<MatrixXd> llt(gram);
+  *used_qr = false;
+  if (llt.info() == Eigen::Success) {
+    const VectorXd diag = MatrixXd(llt.matrixL()).diagonal();
+    if (diag.minCoeff() > 1e-7 * diag.maxCoeff()) return llt.matrixL();
+  }
+  *used_qr = true;
+  FillHankel(ut, yt, s, 0, j, &h);
+  Eigen::HouseholderQR<MatrixXd> qr(h.transpose());
+  MatrixXd r = qr.matrixQR().topRows(nr).triangularView<Eigen::Upper>();
+  return r.transpose();
+}
+
+// Least-squares solution of x * M = rhs for M square lower triangular (possibly
+// ill-conditioned): via complete orthogonal decomposition for robustness.
+MatrixXd RightSolve(const MatrixXd& m, const MatrixXd& rhs) {
+  Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(m.transpose());
+  return cod.solve(rhs.transpose()).transpose();
+}
+
+MatrixXd PseudoInverse(const MatrixXd& m) {
+  Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(m);
+  return cod.pseudoInverse();
+}
+
+Index OrderFromGap(const VectorXd& sv, Index max_order) {
+  Index best = 1;
+  double best_gap = -1.0;
+  for (Index i = 0; i + 1 < sv.size() && i + 1 <= max_order; ++i) {
+    if (!(sv(i + 1) > 0.0)) {
+      if (sv(i) > 0.0) return i + 1;
+      break;
+    }
+    const double gap = std::log(sv(i) / sv(i + 1));
+    if (gap > best_gap) {
+      best_gap = gap;
+      best = i + 1;
+    }
+  }
+  return best;
+}
+
+// B, D (columns of theta) and x0 by least squares on the simulation error with A, C fixed.
+// Regressor rows are t * ny + r. @pre A stable.
+void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
+                      const MatrixXd& yt, bool with_d, bool with_x0, MatrixXd* b, MatrixXd* d,
+                      VectorXd* x0) {
+  const Index n = a.rows();
+  const Index m = ut.rows();
+  const Index l = yt.rows();
+  const Index n_samples = ut.cols();
+  const Index p = (with_x0 ? n : 0) + n * m + (with_d ? l * m : 0);
+  MatrixXd phi(n_samples * l, p);
+  MatrixXd obs = c;  // C A^t
+  std::vector<MatrixXd> xs(static_cast<std::size_t>(m), MatrixXd::Zero(n, n));
+  MatrixXd tmp(n, n);
+  for (Index t = 0; t < n_samples; ++t) {
+    Index col = 0;
+    if (with_x0) {
+      phi.block(t * l, 0, l, n) = obs;
+      obs = obs * a;
+      col = n;
+    }
+    for (Index jj = 0; jj < m; ++jj) {
+      MatrixXd& x = xs[static_cast<std::size_t>(jj)];
+      phi.block(t * l, col + jj * n, l, n).noalias() = c * x;
+      tmp.noalias() = a * x;
+      x = tmp;
+      x.diagonal().array() += ut(jj, t);
+    }
+    col += n * m;
+    if (with_d) {
+      phi.block(t * l, col, l, l * m).setZero();
+      for (Index jj = 0; jj < m; ++jj) {
+        for (Index r = 0; r < l; ++r) phi(t * l + r, col + jj * l + r) = ut(jj, t);
+      }
+    }
+  }
+  const VectorXd target = Eigen::Map<const VectorXd>(yt.data(), n_samples * l);
+  const VectorXd theta = phi.colPivHouseholderQr().solve(target);
+  Index col = 0;
+  *x0 = VectorXd::Zero(n);
+  if (with_x0) {
+    *x0 = theta.head(n);
+    col = n;
+  }
+  b->resize(n, m);
+  for (Index jj = 0; jj < m; ++jj) b->col(jj) = theta.segment(col + jj * n, n);
+  col += n * m;
+  *d = MatrixXd::Zero(l, m);
+  if (with_d) {
+    for (Index jj = 0; jj < m; ++jj) d->col(jj) = theta.segment(col + jj * l, l);
+  }
+}
+
+}  // namespace
+
+std::string ToString(SubspaceWeighting weighting) {
+  switch (weighting) {
+    case SubspaceWeighting::kN4sid: return "n4sid";
+    case SubspaceWeighting::kMoesp: return "moesp";
+    case SubspaceWeighting::kCva: return "cva";
+  }
+  return "?";
+}
+
+SubspaceWeighting SubspaceWeightingFromString(std::string_view text) {
+  if (text == "n4sid") return SubspaceWeighting::kN4sid;
+  if (text == "moesp") return SubspaceWeighting::kMoesp;
+  if (text == "cva") return SubspaceWeighting::kCva;
+  throw std::invalid_argument("unknown subspace weighting '" + std::string(text) +
+                              "' (use n4sid, moesp or cva)");
+}
+
+std::string ToString(SubspaceStatus status) {
+  switch (status) {
+    case SubspaceStatus::kSuccess: return "success";
+    case SubspaceStatus::kIllConditioned: return "ill_conditioned";
+    case SubspaceStatus::kNoKalmanGain: return "no_kalman_gain";
+  }
+  return "?";
+}
+
+bool SubspaceOptions::Validate(std::string* error) const {
+  const auto fail = [&](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (order < 0) return fail("subspace: order " + std::to_string(order) + " is negative");
+  if (horizon < 0) return fail("subspace: horizon " + std::to_string(horizon) + " is negative");
+  if (max_order < 0) {
+    return fail("subspace: max_order " + std::to_string(max_order) + " is negative");
+  }
+  return true;
+}
+
+std::string SubspaceResult::BriefReport() const {
+  std::ostringstream os;
+  os << "subspace order " << order << ", horizon " << horizon << ": " << ToString(status)
+     << ", loss " << loss;
+  if (!message.empty()) os << " (" << message << ")";
+  return os.str();
+}
+
+Index DefaultSubspaceHorizon(Index order, Index ny) {
+  if (order <= 0) return 10;
+  const Index needed = (order + ny - 1) / std::max<Index>(ny, 1) + 1;
+  return std::max<Index>(needed, 10);
+}
+
+Index MinimumSubspaceSamples(Index horizon, Index nu, Index ny) {
+  return 2 * (nu + ny + 1) * horizon - 1;
+}
+
+double PredictionLoss(const StateSpaceModel& model, const MatrixXd& u, const MatrixXd& y,
+                      MatrixXd* covariance) {
+  const MatrixXd e = model.Residuals(u, y);
+  const MatrixXd lambda = (e.transpose() * e) / static_cast<double>(e.rows());
+  if (covariance != nullptr) *covariance = lambda;
+  return lambda.rows() == 1 ? lambda(0, 0) : lambda.determinant();
+}
+
+SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
+                                const SubspaceOptions& options, double ts) {
+  std::string error;
+  if (!options.Validate(&error)) throw std::invalid_argument(error);
+  if (u.rows() != y.rows()) {
+    throw std::invalid_argument("subspace: input has " + std::to_string(u.rows()) +
+                                " samples but output has " + std::to_string(y.rows()));
+  }
+  if (u.cols() < 1) throw std::invalid_argument("subspace: no input columns");
+  if (y.cols() < 1) throw std::invalid_argument("subspace: no output columns");
+  if (!u.allFinite() || !y.allFinite()) {
+    throw std::invalid_argument("subspace: data contain NaN or inf");
+  }
+  const Index m = u.cols();
+  const Index l = y.cols();
+  const Index n_samples = u.rows();
+  const Index s = options.horizon > 0 ? options.horizon
+                                      : DefaultSubspaceHorizon(options.order, l);
+  const Index max_n = l * (s - 1);
+  if (options.order > max_n) {
+    throw std::invalid_argument("subspace: order " + std::to_string(options.order) +
+                                " is too large for horizon " + std::to_string(s) + " with " +
+                                std::to_string(l) + " output(s) (at most " +
+                                std::to_string(max_n) + ")");
+  }
+  if (s < 2) throw std::invalid_argument("subspace: horizon " + std::to_string(s) + " < 2");
+  const Index min_samples = MinimumSubspaceSamples(s, m, l);
+  if (n_samples < min_samples) {
+    throw std::invalid_argument(
+        "subspace: " + std::to_string(n_samples) + " samples are too few for order " +
+        std::to_string(options.order) + " (horizon " + std::to_string(s) + ", " +
+        std::to_string(m) + " input(s), " + std::to_string(l) + " output(s) need at least " +
+        std::to_string(min_samples) + ")");
+  }
+  SubspaceResult result;
+  result.horizon = s;
+  const MatrixXd ut = u.transpose();
+  const MatrixXd yt = y.transpose();
+  const Index j = n_samples - 2 * s + 1;
+  const Index ms = m * s;
+  const Index ls = l * s;
+  const Index ps = ms + ls;  // rows of Wp
+
+  bool used_qr = false;
+  const MatrixXd lfac = CompressHankel(ut, yt, s, j, &used_qr);
+  // Blocks of L: rows/cols [Uf | Up | Yp | Yf].
+  const MatrixXd l_pp = lfac.block(ms, ms, ps, ps);            // Wp on Q2, Q3
+  const MatrixXd l_fp = lfac.block(2 * ms + ls, ms, ls, ps);   // Yf on Q2, Q3
+  const MatrixXd l_p13 = lfac.block(ms, 0, ps, 2 * ms + ls);   // Wp on Q1..Q3
+  const double cond_diag = l_pp.diagonal().cwiseAbs().minCoeff() /
+                           std::max(l_pp.diagonal().cwiseAbs().maxCoeff(), 1e-300);
+  // Oblique projection O = Lw Wp with Lw = L_fp L_pp^-1.
+  const MatrixXd lw = RightSolve(l_pp, l_fp);
+
+  MatrixXd weighted;
+  MatrixXd w1_inv = MatrixXd::Identity(ls, ls);
+  switch (options.weighting) {
+    case SubspaceWeighting::kN4sid:
+      weighted = lw * l_p13;
+      break;
+    case SubspaceWeighting::kMoesp:
+      weighted = l_fp;
+      break;
+    case SubspaceWeighting::kCva: {
+      const MatrixXd yf_perp = lfac.block(2 * ms + ls, ms, ls, ps + ls);
+      Eigen::LLT<MatrixXd> llt(yf_perp * yf_perp.transpose());
+      if (llt.info() != Eigen::Success) {
+        throw std::invalid_argument("subspace: CVA weighting is singular (an output is "
+                                    "predicted exactly by the inputs)");
+      }
+      w1_inv = llt.matrixL();
+      weighted = llt.matrixL().solve(l_fp);
+      break;
+    }
+  }
+  Eigen::JacobiSVD<MatrixXd> svd(weighted, Eigen::ComputeThinU);
+  result.singular_values = svd.singularValues();
+
+  Index n = options.order;
+  if (n == 0) {
+    Index cap = max_n;
+    if (options.max_order > 0) cap = std::min(cap, options.max_order);
+    n = OrderFromGap(result.singular_values, cap);
+  }
+  result.order = n;
+  const VectorXd sqrt_sv = result.singular_values.head(n).cwiseSqrt();
+  const MatrixXd gamma = w1_inv * svd.matrixU().leftCols(n) * sqrt_sv.asDiagonal();
+  MatrixXd c = gamma.topRows(l);
+  MatrixXd a = PseudoInverse(gamma.topRows(ls - l)) * gamma.bottomRows(ls - l);
+
+  // State sequence Xh(t) = Gamma^+ O(:, t), at times s .. s + j - 1.
+  const MatrixXd t_state = PseudoInverse(gamma) * lw;  // n x ps
+  MatrixXd xh(n, j);
+  {
+    MatrixXd h;
+    for (Index t0 = 0; t0 < j; t0 += kChunk) {
+      const Index cols = std::min(kChunk, j - t0);
+      FillHankel(ut, yt, s, t0, cols, &h);
+      xh.middleCols(t0, cols).noalias() = t_state * h.middleRows(ms, ps);
+    }
+  }
+  const MatrixXd u_s = ut.middleCols(s, j);
+  const MatrixXd y_s = yt.middleCols(s, j);
+
+  MatrixXd b, d;
+  VectorXd x0 = VectorXd::Zero(n);
+  const bool stable = SpectralRadius(a) < 1.0 - 1e-9;
+  if (stable) {
+    LeastSquaresBdx0(a, c, ut, yt, options.feedthrough, options.estimate_x0, &b, &d, &x0);
+  } else {
+    // State-sequence regression: [Xh(t+1) - A Xh(t); y - C Xh] = [B; D] u.
+    MatrixXd lhs(n + l, j - 1);
+    lhs.topRows(n) = xh.rightCols(j - 1) - a * xh.leftCols(j - 1);
+    lhs.bottomRows(l) = y_s.leftCols(j - 1) - c * xh.leftCols(j - 1);
+    const MatrixXd us = u_s.leftCols(j - 1);
+    const MatrixXd bd = us.transpose().colPivHouseholderQr().solve(lhs.transpose()).transpose();
+    b = bd.topRows(n);
+    d = options.feedthrough ? MatrixXd(bd.bottomRows(l)) : MatrixXd::Zero(l, m);
+    if (options.estimate_x0) {
+      // Back-propagate the first estimated state is unsafe for unstable A; use Xh(s) as the
+      // state at time s and fit x0 on the first s samples only.
+      const Index w = std::min<Index>(n_samples, 4 * s);
+      MatrixXd phi(w * l, n);
+      VectorXd target(w * l);
+      MatrixXd obs = c;
+      VectorXd xf = VectorXd::Zero(n);
+      for (Index t = 0; t < w; ++t) {
+        phi.middleRows(t * l, l) = obs;
+        target.segment(t * l, l) = yt.col(t) - c * xf - d * ut.col(t);
+        xf = a * xf + b * ut.col(t);
+        obs = obs * a;
+      }
+      x0 = phi.colPivHouseholderQr().solve(target);
+    }
+  }
+
+  // Noise model from the state-sequence residuals.
+  MatrixXd wv(n + l, j - 1);
+  wv.topRows(n) = xh.rightCols(j - 1) - a * xh.leftCols(j - 1) - b * u_s.leftCols(j - 1);
+  wv.bottomRows(l) = y_s.leftCols(j - 1) - c * xh.leftCols(j - 1) - d * u_s.leftCols(j - 1);
+  MatrixXd cov = (wv * wv.transpose()) / static_cast<double>(j - 1);
+  MatrixXd r = cov.bottomRightCorner(l, l);
+  r.diagonal().array() += 1e-12 * std::max(r.trace(), 1e-300);
+  MatrixXd k = MatrixXd::Zero(n, l);
+  std::string k_message;
+  try {
+    const KalmanGainResult kg =
+        SteadyStateKalmanGain(a, c, cov.topLeftCorner(n, n), r, cov.topRightCorner(n, l));
+    k = kg.k;
+    if (!kg.converged) {
+      result.status = SubspaceStatus::kNoKalmanGain;
+      k_message = kg.message;
+    }
+  } catch (const std::invalid_argument& e) {
+    result.status = SubspaceStatus::kNoKalmanGain;
+    k_message = e.what();
+  }
+
+  result.model = StateSpaceModel(a, b, c, d, k, x0, ts);
+  result.loss = PredictionLoss(result.model, u, y, &result.residual_covariance);
+  result.model.set_noise_covariance(result.residual_covariance);
+
+  std::ostringstream msg;
+  msg << ToString(options.weighting) << ", " << (used_qr ? "QR" : "Cholesky")
+      << " compression, j = " << j;
+  if (!stable) msg << ", A not stable (B, D from the state regression)";
+  if (cond_diag < 1e-10) {
+    if (result.status == SubspaceStatus::kSuccess) result.status = SubspaceStatus::kIllConditioned;
+    msg << ", past data nearly rank deficient (input not persistently exciting?)";
+  }
+  if (!k_message.empty()) msg << ", " << k_message;
+  result.message = msg.str();
+  return result;
+}
+
+}  // namespace rigloop::core

@@ -1,0 +1,5 @@
+# State-space (subspace, PEM) and Hammerstein-Wiener identification tests.
+rigloop_add_unit_test(state_space_subspace_test
+  SOURCES state_space_subspace_test.cpp state_space_test_data.cpp
+  DEPS rigloop_core
+  TIMEOUT 120)
