@@ -1,11 +1,13 @@
 // `rigloop dds ping` / `rigloop dds echo`: a round trip of one drive file between two processes,
 // to check a DDS profile (loopback, shared memory, lab network) before running a campaign.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -50,6 +52,7 @@ struct PingOptions {
   double rate_hz = 1024.0;
   double timeout_s = 30.0;
   unsigned seed = 1;
+  int repeat = 1;
 };
 
 struct EchoOptions {
@@ -63,32 +66,10 @@ dds::Milliseconds ToMs(double seconds) {
   return dds::Milliseconds(static_cast<long>(std::llround(seconds * 1000.0)));
 }
 
-int RunPing(const PingOptions& options) {
+// Sends `drive` and waits for its verified echo; returns the round-trip time in seconds.
+double RoundTrip(const DriveRecord& drive, std::uint64_t checksum, const PingOptions& options,
+                 DriveWriter& drives, ResponseReader& responses) {
   auto log = Logger("dds-ping");
-  if (options.samples < 1) throw std::invalid_argument("--samples must be >= 1");
-  dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-ping"));
-  DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
-  ResponseReader responses(participant, dds::kResponseTopic.topic,
-                           dds::kResponseTopic.reader_profile);
-  log->info("waiting for an echo node on {} (domain {})", participant.profile_file(),
-            participant.domain_id());
-  if (!drives.WaitForMatch(ToMs(options.timeout_s)) ||
-      !responses.WaitForMatch(ToMs(options.timeout_s))) {
-    throw std::runtime_error("no echo node matched within " + std::to_string(options.timeout_s) +
-                             " s (is `rigloop dds echo` running with the same profile and domain?)");
-  }
-
-  DriveRecord drive;
-  drive.rig_id = options.rig_id;
-  drive.campaign_id = "ping-" + std::to_string(options.seed);
-  drive.kind = DriveKind::kVerification;
-  drive.sample_rate_hz = options.rate_hz;
-  drive.drive_m.resize(options.samples);
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> noise(0.0, 1e-3);
-  for (long i = 0; i < options.samples; ++i) drive.drive_m[i] = noise(rng);
-  const std::uint64_t checksum = DriveChecksum(drive.drive_m);
-
   const auto start = std::chrono::steady_clock::now();
   drives.Write(ToMessage(drive));
   const auto deadline = start + ToMs(options.timeout_s);
@@ -109,19 +90,67 @@ int RunPing(const PingOptions& options) {
       log->warn("ignored a response to another drive (campaign {})", response.campaign_id);
       continue;
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (response.rejected) throw std::runtime_error("the echo node rejected the drive: " + response.error);
     if (response.displacement_m.size() != drive.drive_m.size() ||
         DriveChecksum(response.displacement_m) != checksum) {
       throw std::runtime_error("echoed samples differ from the drive that was sent");
     }
-    const double megabytes = 8.0 * static_cast<double>(options.samples) / 1e6;
-    std::printf("round trip ok: %ld samples (%.1f MB each way) verified in %.3f s\n",
-                options.samples, megabytes, seconds);
-    return 0;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   throw std::runtime_error("no verified response within " + std::to_string(options.timeout_s) +
                            " s");
+}
+
+int RunPing(const PingOptions& options) {
+  auto log = Logger("dds-ping");
+  if (options.samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-ping"));
+  DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
+  ResponseReader responses(participant, dds::kResponseTopic.topic,
+                           dds::kResponseTopic.reader_profile);
+  log->info("waiting for an echo node on {} (domain {})", participant.profile_file(),
+            participant.domain_id());
+  if (!drives.WaitForMatch(ToMs(options.timeout_s)) ||
+      !responses.WaitForMatch(ToMs(options.timeout_s))) {
+    throw std::runtime_error("no echo node matched within " + std::to_string(options.timeout_s) +
+                             " s (is `rigloop dds echo` running with the same profile and domain?)");
+  }
+
+  DriveRecord drive;
+  drive.rig_id = options.rig_id;
+  drive.kind = DriveKind::kVerification;
+  drive.sample_rate_hz = options.rate_hz;
+  drive.drive_m.resize(options.samples);
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  for (long i = 0; i < options.samples; ++i) drive.drive_m[i] = noise(rng);
+  const std::uint64_t checksum = DriveChecksum(drive.drive_m);
+  const double megabytes = 8.0 * static_cast<double>(options.samples) / 1e6;
+
+  std::vector<double> times;
+  for (int run = 0; run < options.repeat && !StopRequested(); ++run) {
+    drive.campaign_id = "ping-" + std::to_string(options.seed) + "-" + std::to_string(run);
+    const double seconds = RoundTrip(drive, checksum, options, drives, responses);
+    times.push_back(seconds);
+    if (options.repeat > 1) {
+      log->info("run {}: {:.3f} s", run + 1, seconds);
+    }
+  }
+  if (times.size() != static_cast<std::size_t>(options.repeat)) {
+    throw std::runtime_error("stopped before the last round trip");
+  }
+  std::sort(times.begin(), times.end());
+  if (options.repeat == 1) {
+    std::printf("round trip ok: %ld samples (%.1f MB each way) verified in %.3f s\n",
+                options.samples, megabytes, times[0]);
+  } else {
+    std::printf(
+        "round trip ok: %ld samples (%.1f MB each way) verified %d times: median %.3f s, "
+        "min %.3f s, max %.3f s\n",
+        options.samples, megabytes, options.repeat, times[times.size() / 2], times.front(),
+        times.back());
+  }
+  return 0;
 }
 
 int RunEcho(const EchoOptions& options) {
@@ -182,6 +211,9 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
   ping_cmd->add_option("--timeout", ping->timeout_s, "Seconds to wait for the echo")
       ->capture_default_str();
   ping_cmd->add_option("--seed", ping->seed, "Seed of the random drive")->capture_default_str();
+  ping_cmd->add_option("--repeat", ping->repeat, "Round trips to time (median, min, max)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   ping_cmd->callback([ping, &context] { context.exit_code = RunPing(*ping); });
 
   auto echo = std::make_shared<EchoOptions>();
