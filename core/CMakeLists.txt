@@ -5,6 +5,13 @@ rigloop_add_library(rigloop_core
     rig_limits.cpp
     io_data.cpp
     fit_metrics.cpp
+    polynomial_filter.cpp
+    polynomial_model.cpp
+    polynomial_orders.cpp
+    estimation_result.cpp
+    block_least_squares.cpp
+    arx.cpp
+    pem.cpp
     state_space_model.cpp
     state_space_riccati.cpp
     state_space_subspace.cpp

@@ -1,0 +1,35 @@
+// The outcome of an estimator: a model (or none), how the optimisation ended and a one-paragraph
+// report. A numerical outcome, not an exception: a fit that stops at the iteration limit still
+// returns its best model with status kMaxIterations.
+#pragma once
+
+#include <string>
+
+namespace rigloop::core {
+
+enum class EstimationStatus {
+  kConverged,        // a tolerance was met
+  kMaxIterations,    // stopped at the iteration limit; the model is the best one found
+  kNoProgress,       // no step reduces the loss any more (numerically at a minimum or stuck)
+  kIllConditioned,   // the normal matrix is singular: the parameters are not identifiable
+};
+
+std::string ToString(EstimationStatus status);
+
+// Common fields of every estimator's result; the model-specific result holds one of these.
+struct EstimationSummary {
+  EstimationStatus status = EstimationStatus::kConverged;
+  std::string method;          // "ARX (QR least squares)", "PEM (Levenberg-Marquardt)", ...
+  std::string message;         // why it stopped, in words
+  int iterations = 0;          // optimiser iterations (0 for a direct method)
+  int starts = 1;              // initial points tried
+  double initial_loss = 0.0;   // V at the start, (1/N) sum e^2
+  double loss = 0.0;           // V at the end
+  double wall_s = 0.0;         // wall-clock time of the estimation
+
+  // "PEM (Levenberg-Marquardt): converged after 12 iterations (1 start), loss 0.0123 (from
+  // 0.0456): relative loss decrease below 1e-10".
+  std::string BriefReport() const;
+};
+
+}  // namespace rigloop::core

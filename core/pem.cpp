@@ -1,0 +1,471 @@
+// Prediction-error minimisation for polynomial models by Levenberg-Marquardt on the exact
+// filtered-signal Jacobian (see polynomial_estimation.hpp for the equations), with starts from
+// IV4 / Steiglitz-McBride and Hannan-Rissanen.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include "core/block_least_squares.hpp"
+#include "core/polynomial_estimation.hpp"
+#include "core/polynomial_filter.hpp"
+
+namespace rigloop::core {
+namespace {
+
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+Eigen::VectorXd One() { return Eigen::VectorXd::Ones(1); }
+
+Eigen::VectorXd MonicFrom(const Eigen::VectorXd& tail) {
+  Eigen::VectorXd p = Eigen::VectorXd::Ones(tail.size() + 1);
+  p.tail(tail.size()) = tail;
+  return p;
+}
+
+// Data and scratch signals of one PEM problem. Signals are length-N arrays.
+struct Problem {
+  Eigen::Index n = 0;
+  Eigen::Index t_skip = 0;  // samples [0, t_skip) are left out of V
+  const double* y = nullptr;
+  std::vector<const double*> u;
+  // Scratch, sized once.
+  std::vector<Eigen::VectorXd> w;  // (B_i/F_i) u_i(t - nk_i)
+  Eigen::VectorXd v;               // A y - sum w_i
+  Eigen::VectorXd e;               // (D/C) v
+  Eigen::VectorXd tmp;
+  // Jacobian base signals.
+  Eigen::VectorXd sig_a, sig_c, sig_d;
+  std::vector<Eigen::VectorXd> sig_b, sig_f;
+
+  Problem(const IoData& data, Eigen::Index skip) {
+    n = data.samples();
+    t_skip = std::min(skip, n);
+    y = data.outputs().col(0).data();
+    for (Eigen::Index i = 0; i < data.nu(); ++i) u.push_back(data.inputs().col(i).data());
+    w.assign(u.size(), Eigen::VectorXd(n));
+    sig_b.assign(u.size(), Eigen::VectorXd(n));
+    sig_f.assign(u.size(), Eigen::VectorXd(n));
+    v.resize(n);
+    e.resize(n);
+    tmp.resize(n);
+  }
+};
+
+void RunFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den, int delay, const double* x,
+               double* out, Eigen::Index n) {
+  FilterRaw(num.data(), static_cast<int>(num.size()), den.data(), static_cast<int>(den.size()),
+            delay, x, out, n);
+}
+
+// Fills w, v and e for model m; returns sum_{t >= t_skip} e(t)^2.
+double ComputeResiduals(const PolynomialModel& m, Problem& p) {
+  const Eigen::Index n = p.n;
+  RunFilter(m.a(), One(), 0, p.y, p.v.data(), n);
+  for (int i = 0; i < m.nu(); ++i) {
+    RunFilter(m.b(i), m.f(i), m.nk(i), p.u[i], p.w[i].data(), n);
+    p.v -= p.w[i];
+  }
+  RunFilter(m.d(), m.c(), 0, p.v.data(), p.e.data(), n);
+  return p.e.tail(n - p.t_skip).squaredNorm();
+}
+
+// J^T J (lower triangle filled, then symmetrised) and J^T e at m, from the signals that
+// ComputeResiduals left in p. Columns follow PolynomialModel::Parameters().
+void NormalEquations(const PolynomialModel& m, Problem& p, Eigen::MatrixXd& jtj,
+                     Eigen::VectorXd& jte) {
+  const Eigen::Index n = p.n;
+  std::vector<LaggedColumn> cols;
+  if (m.na() > 0) {
+    RunFilter(m.d(), m.c(), 0, p.y, p.sig_a.data(), n);
+    for (int k = 1; k <= m.na(); ++k) cols.push_back({p.sig_a.data(), k, 1.0});
+  }
+  for (int i = 0; i < m.nu(); ++i) {
+    if (m.nb(i) == 0) continue;
+    const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
+    RunFilter(-m.d(), cf, 0, p.u[i], p.sig_b[i].data(), n);
+    for (int k = 0; k < m.nb(i); ++k) cols.push_back({p.sig_b[i].data(), m.nk(i) + k, 1.0});
+  }
+  if (m.nc() > 0) {
+    RunFilter(-One(), m.c(), 0, p.e.data(), p.sig_c.data(), n);
+    for (int k = 1; k <= m.nc(); ++k) cols.push_back({p.sig_c.data(), k, 1.0});
+  }
+  if (m.nd() > 0) {
+    RunFilter(One(), m.c(), 0, p.v.data(), p.sig_d.data(), n);
+    for (int k = 1; k <= m.nd(); ++k) cols.push_back({p.sig_d.data(), k, 1.0});
+  }
+  for (int i = 0; i < m.nu(); ++i) {
+    if (m.nf(i) == 0) continue;
+    const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
+    RunFilter(m.d(), cf, 0, p.w[i].data(), p.sig_f[i].data(), n);
+    for (int k = 1; k <= m.nf(i); ++k) cols.push_back({p.sig_f[i].data(), k, 1.0});
+  }
+  LaggedGram(cols, p.e.data(), p.t_skip, n, jtj, jte);
+}
+
+// C, D and every F_i with roots reflected to modulus <= 1 - margin.
+PolynomialModel Stabilized(const PolynomialModel& m, double margin, bool* changed) {
+  *changed = false;
+  auto fix = [&](const Eigen::VectorXd& poly) {
+    if (poly.size() <= 1 || MaxRootModulus(poly) <= 1.0 - margin) return poly;
+    *changed = true;
+    Eigen::VectorXd r = ReflectIntoUnitCircle(poly, margin);
+    r(0) = 1.0;
+    return r;
+  };
+  std::vector<Eigen::VectorXd> f;
+  std::vector<Eigen::VectorXd> b;
+  std::vector<int> nk;
+  for (int i = 0; i < m.nu(); ++i) {
+    f.push_back(fix(m.f(i)));
+    b.push_back(m.b(i));
+    nk.push_back(m.nk(i));
+  }
+  Eigen::VectorXd c = fix(m.c());
+  Eigen::VectorXd d = fix(m.d());
+  if (!*changed) return m;
+  return PolynomialModel(m.a(), b, c, d, f, nk, m.ts());
+}
+
+// Hannan-Rissanen: D v = C e. A long AR model gives e-hat, then v is regressed on its own past
+// and the past of e-hat. Returns {D, C}, both stabilised.
+std::pair<Eigen::VectorXd, Eigen::VectorXd> FitArma(const Eigen::VectorXd& v, int nd, int nc,
+                                                    Eigen::Index t_begin) {
+  const Eigen::Index n = v.size();
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(1);
+  Eigen::VectorXd c = Eigen::VectorXd::Ones(1);
+  if (nc == 0 && nd == 0) return {d, c};
+  Eigen::VectorXd ehat;
+  int m = 0;
+  if (nc > 0) {
+    m = static_cast<int>(std::min<Eigen::Index>(std::max(3 * (nc + nd), 10), (n - t_begin) / 10));
+    m = std::max(m, nc + nd);
+    std::vector<LaggedColumn> cols;
+    for (int k = 1; k <= m; ++k) cols.push_back({v.data(), k, -1.0});
+    const auto ar = LaggedLeastSquares(cols, v.data(), t_begin + m, n);
+    ehat = Filter(MonicFrom(ar.theta), One(), v);
+    ehat.head(std::min<Eigen::Index>(t_begin + m, n)).setZero();
+  }
+  std::vector<LaggedColumn> cols;
+  for (int k = 1; k <= nd; ++k) cols.push_back({v.data(), k, -1.0});
+  for (int k = 1; k <= nc; ++k) cols.push_back({ehat.data(), k, 1.0});
+  const Eigen::Index start = t_begin + m + std::max(nc, nd);
+  const auto ls = LaggedLeastSquares(cols, v.data(), std::min(start, n), n);
+  d = MonicFrom(ls.theta.head(nd));
+  c = MonicFrom(ls.theta.tail(nc));
+  d = ReflectIntoUnitCircle(d, 1e-3);
+  c = ReflectIntoUnitCircle(c, 1e-3);
+  d(0) = 1.0;
+  c(0) = 1.0;
+  return {d, c};
+}
+
+IoData SingleInput(const IoData& data, int i) {
+  return IoData(data.inputs().col(i), data.outputs().col(0), data.ts(), {data.input_names()[i]},
+                {data.output_names()[0]});
+}
+
+// Adds the noise model to a deterministic start (A, B_i, F_i): C, D from the ARMA fit of
+// v = A y - sum (B_i/F_i) u_i.
+PolynomialModel WithNoiseModel(const IoData& data, const PolynomialOrders& orders,
+                               const Eigen::VectorXd& a, const std::vector<Eigen::VectorXd>& b,
+                               const std::vector<Eigen::VectorXd>& f) {
+  PolynomialModel det(a, b, One(), One(), f, orders.nk, data.ts());
+  Eigen::VectorXd c = One();
+  Eigen::VectorXd d = One();
+  if (orders.nc > 0 || orders.nd > 0) {
+    const Eigen::VectorXd v = det.Residuals(data.outputs().col(0), data.inputs());
+    std::tie(d, c) = FitArma(v, orders.nd, orders.nc, orders.MaxLag());
+  }
+  return PolynomialModel(a, b, c, d, f, orders.nk, data.ts());
+}
+
+// Start 1: IV4 for the deterministic part, Hannan-Rissanen for the noise part.
+// Start 2: Steiglitz-McBride for F (structures without A), plain ARX for A.
+PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders, int which) {
+  const int nu = orders.nu();
+  Eigen::VectorXd a = Eigen::VectorXd::Ones(orders.na + 1);
+  std::vector<Eigen::VectorXd> b(nu);
+  std::vector<Eigen::VectorXd> f(nu);
+  const bool any_f = std::any_of(orders.nf.begin(), orders.nf.end(), [](int v) { return v > 0; });
+  if (orders.na > 0 || !any_f) {
+    // A (or FIR) structure for the input path; F starts at 1.
+    PolynomialOrders arx = orders;
+    arx.nc = arx.nd = 0;
+    std::fill(arx.nf.begin(), arx.nf.end(), 0);
+    const PolynomialEstimate est = (which == 0 && orders.na > 0) ? EstimateIv4(data, arx)
+                                                                 : EstimateArx(data, arx);
+    a = est.model.a();
+    for (int i = 0; i < nu; ++i) {
+      b[i] = est.model.b(i);
+      f[i] = Eigen::VectorXd::Zero(orders.nf[i] + 1);
+      f[i](0) = 1.0;
+    }
+  } else {
+    // No A: each input path B_i/F_i from a single-input fit (other inputs act as noise).
+    for (int i = 0; i < nu; ++i) {
+      const IoData di = nu == 1 ? data : SingleInput(data, i);
+      const PolynomialOrders arx = PolynomialOrders::Arx(orders.nf[i], orders.nb[i], orders.nk[i]);
+      if (orders.nb[i] == 0) {
+        b[i].resize(0);
+        f[i] = One();
+        continue;
+      }
+      PolynomialEstimate est = EstimateIv4(di, arx);
+      Eigen::VectorXd fi = ReflectIntoUnitCircle(est.model.a(), 1e-3);
+      Eigen::VectorXd bi = est.model.b();
+      if (which == 1 && orders.nf[i] > 0) {
+        // Steiglitz-McBride: refit B/F on data prefiltered by 1/F, a few rounds.
+        const Eigen::VectorXd ui = di.inputs().col(0);
+        const Eigen::VectorXd yi = di.outputs().col(0);
+        for (int round = 0; round < 8; ++round) {
+          const IoData filtered = IoData::Siso(Filter(One(), fi, ui), Filter(One(), fi, yi));
+          const PolynomialEstimate sm = EstimateArx(filtered, arx);
+          fi = ReflectIntoUnitCircle(sm.model.a(), 1e-3);
+          bi = sm.model.b();
+        }
+      }
+      fi(0) = 1.0;
+      f[i] = fi;
+      b[i] = bi;
+    }
+  }
+  return WithNoiseModel(data, orders, a, b, f);
+}
+
+struct LmOutcome {
+  PolynomialModel model;
+  EstimationStatus status = EstimationStatus::kConverged;
+  std::string message;
+  int iterations = 0;
+  double initial_sse = 0.0;
+  double sse = 0.0;
+  Eigen::MatrixXd jtj;
+};
+
+LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
+                             const PemOptions& options, Eigen::Index skip) {
+  Problem p(data, skip);
+  const Eigen::Index np = start.NumParameters();
+  if (start.na() > 0) p.sig_a.resize(p.n);
+  if (start.nc() > 0) p.sig_c.resize(p.n);
+  if (start.nd() > 0) p.sig_d.resize(p.n);
+  bool changed = false;
+  LmOutcome out{Stabilized(start, options.stability_margin, &changed), EstimationStatus::kConverged,
+                "", 0, 0.0, 0.0, Eigen::MatrixXd()};
+  double sse = ComputeResiduals(out.model, p);
+  out.initial_sse = sse;
+  if (!std::isfinite(sse)) {
+    throw std::invalid_argument("PEM start gives a non-finite loss (data scaling?)");
+  }
+  Eigen::VectorXd theta = out.model.Parameters();
+  Eigen::MatrixXd jtj;
+  Eigen::VectorXd g;
+  NormalEquations(out.model, p, jtj, g);
+  double mu = 1e-4;
+  double nu_factor = 2.0;
+  out.status = EstimationStatus::kMaxIterations;
+  out.message = "iteration limit reached";
+  for (int iter = 0; iter < options.max_iterations; ++iter) {
+    // Convergence: the full Gauss-Newton step would reduce the sum of squares by g^T H^-1 g.
+    const Eigen::VectorXd scale = jtj.diagonal().cwiseMax(1e-300);
+    Eigen::LDLT<Eigen::MatrixXd> gn(jtj + 1e-14 * scale.maxCoeff() *
+                                              Eigen::MatrixXd::Identity(np, np));
+    const double decrement = g.dot(gn.solve(g));
+    if (gn.info() == Eigen::Success && decrement >= 0.0 &&
+        decrement <= options.function_tolerance * sse) {
+      out.status = EstimationStatus::kConverged;
+      out.message = "Gauss-Newton decrement below tolerance";
+      break;
+    }
+    Eigen::MatrixXd damped = jtj;
+    damped.diagonal() += mu * scale;
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(damped);
+    ++out.iterations;
+    const Eigen::VectorXd delta = ldlt.solve(-g);
+    bool accepted = false;
+    if (ldlt.info() == Eigen::Success && delta.allFinite()) {
+      PolynomialModel trial =
+          Stabilized(out.model.WithParameters(theta + delta), options.stability_margin, &changed);
+      const double trial_sse = ComputeResiduals(trial, p);
+      if (std::isfinite(trial_sse) && trial_sse < sse) {
+        const double predicted = -(2.0 * delta.dot(g) + delta.dot(jtj * delta));
+        const double rho = predicted > 0.0 ? (sse - trial_sse) / predicted : 0.0;
+        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+        nu_factor = 2.0;
+        const Eigen::VectorXd new_theta = trial.Parameters();
+        const double step = (new_theta - theta).norm();
+        theta = new_theta;
+        sse = trial_sse;
+        out.model = std::move(trial);
+        NormalEquations(out.model, p, jtj, g);
+        accepted = true;
+        if (step <= options.step_tolerance * (theta.norm() + options.step_tolerance)) {
+          out.status = EstimationStatus::kConverged;
+          out.message = "step below tolerance";
+          break;
+        }
+      }
+    }
+    if (!accepted) {
+      // Residuals were overwritten by the rejected trial; restore them for the next step.
+      ComputeResiduals(out.model, p);
+      mu *= nu_factor;
+      nu_factor *= 2.0;
+      if (mu > 1e16) {
+        out.status = EstimationStatus::kNoProgress;
+        out.message = "no step reduces the loss";
+        break;
+      }
+    }
+  }
+  out.sse = sse;
+  out.jtj = std::move(jtj);
+  return out;
+}
+
+void FinishEstimate(PolynomialEstimate& est, const LmOutcome& lm, Eigen::Index used_samples) {
+  const Eigen::Index d = est.model.NumParameters();
+  const double lambda = lm.sse / static_cast<double>(std::max<Eigen::Index>(used_samples - d, 1));
+  est.model.set_noise_variance(lambda);
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(lm.jtj);
+  if (cod.rank() < d) {
+    est.summary.status = EstimationStatus::kIllConditioned;
+    est.summary.message = "Jacobian is rank deficient: parameters are not identifiable";
+  }
+  est.model.set_parameter_covariance(lambda * cod.pseudoInverse());
+}
+
+void RequirePemInput(const IoData& data, const PolynomialOrders& orders,
+                     const PemOptions& options) {
+  options.Validate();
+  if (data.ny() != 1) {
+    throw std::invalid_argument("polynomial models need one output channel, data has " +
+                                std::to_string(data.ny()));
+  }
+  orders.Validate(static_cast<int>(data.nu()), data.samples());
+  data.RequireExcitation();
+}
+
+Eigen::Index SkipFor(const PemOptions& options, int max_lag) {
+  return options.initial_condition == InitialCondition::kSkip ? max_lag : 0;
+}
+
+int MaxLagOf(const PolynomialModel& m) {
+  int lag = std::max({m.na(), m.nc(), m.nd()});
+  for (int i = 0; i < m.nu(); ++i) lag = std::max({lag, m.nk(i) + m.nb(i) - 1, m.nf(i)});
+  return lag;
+}
+
+}  // namespace
+
+std::string ToString(InitialCondition ic) {
+  return ic == InitialCondition::kZero ? "zero" : "skip";
+}
+
+InitialCondition InitialConditionFromString(std::string_view text) {
+  if (text == "zero") return InitialCondition::kZero;
+  if (text == "skip") return InitialCondition::kSkip;
+  throw std::invalid_argument("unknown initial condition '" + std::string(text) +
+                              "' (expected zero or skip)");
+}
+
+bool PemOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!(function_tolerance >= 0.0)) return fail("function_tolerance must be >= 0");
+  if (!(step_tolerance >= 0.0)) return fail("step_tolerance must be >= 0");
+  if (max_start_samples < 100) return fail("max_start_samples must be >= 100");
+  if (!(stability_margin > 0.0 && stability_margin < 0.5)) {
+    return fail("stability_margin must lie in (0, 0.5)");
+  }
+  return true;
+}
+
+void PemOptions::Validate() const {
+  std::string error;
+  if (!IsValid(&error)) throw std::invalid_argument("PEM options: " + error);
+}
+
+double PredictionErrorLoss(const PolynomialModel& model, const IoData& data,
+                           InitialCondition initial_condition) {
+  const Eigen::VectorXd e = model.Residuals(data.outputs().col(0), data.inputs());
+  const Eigen::Index skip =
+      initial_condition == InitialCondition::kSkip ? std::min<Eigen::Index>(MaxLagOf(model), e.size() - 1) : 0;
+  return e.tail(e.size() - skip).squaredNorm() / static_cast<double>(e.size() - skip);
+}
+
+PolynomialEstimate RefinePem(const IoData& data, const PolynomialModel& start,
+                             const PemOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  options.Validate();
+  if (data.ny() != 1 || data.nu() != start.nu()) {
+    throw std::invalid_argument("data does not match the model's inputs/outputs");
+  }
+  const Eigen::Index skip = SkipFor(options, MaxLagOf(start));
+  const LmOutcome lm = LevenbergMarquardt(data, start, options, skip);
+  const Eigen::Index used = data.samples() - skip;
+  PolynomialEstimate est{lm.model, {}};
+  est.summary.method = "PEM (Levenberg-Marquardt)";
+  est.summary.status = lm.status;
+  est.summary.message = lm.message;
+  est.summary.iterations = lm.iterations;
+  est.summary.initial_loss = lm.initial_sse / static_cast<double>(used);
+  est.summary.loss = lm.sse / static_cast<double>(used);
+  FinishEstimate(est, lm, used);
+  est.summary.wall_s = Seconds(t_start);
+  return est;
+}
+
+PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& orders,
+                               const PemOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  RequirePemInput(data, orders, options);
+  const bool is_arx = orders.nc == 0 && orders.nd == 0 &&
+                      std::all_of(orders.nf.begin(), orders.nf.end(), [](int v) { return v == 0; });
+  if (is_arx) return EstimateArx(data, orders);
+
+  const Eigen::Index n = data.samples();
+  const bool coarse = n > 2 * options.max_start_samples;
+  const IoData start_data = coarse ? data.Range(0, options.max_start_samples) : data;
+  const Eigen::Index skip = SkipFor(options, orders.MaxLag());
+
+  auto run_start = [&](int which) {
+    PolynomialModel start = InitialModel(start_data, orders, which);
+    if (coarse) start = LevenbergMarquardt(start_data, start, options, skip).model;
+    return LevenbergMarquardt(data, start, options, skip);
+  };
+  LmOutcome best = run_start(0);
+  int starts = 1;
+  const bool poor = best.status != EstimationStatus::kConverged;
+  if (options.second_start && (poor || options.always_second_start)) {
+    LmOutcome second = run_start(1);
+    ++starts;
+    if (second.sse < best.sse) best = std::move(second);
+  }
+  const Eigen::Index used = n - skip;
+  PolynomialEstimate est{best.model, {}};
+  est.summary.method = "PEM (Levenberg-Marquardt)";
+  est.summary.status = best.status;
+  est.summary.message = best.message;
+  est.summary.iterations = best.iterations;
+  est.summary.starts = starts;
+  est.summary.initial_loss = best.initial_sse / static_cast<double>(used);
+  est.summary.loss = best.sse / static_cast<double>(used);
+  FinishEstimate(est, best, used);
+  est.summary.wall_s = Seconds(t_start);
+  return est;
+}
+
+}  // namespace rigloop::core
