@@ -2,5 +2,10 @@
 rigloop_add_library(rigloop_rig_sim
   SOURCES
     plant.cpp
+    cvode_solver.cpp
+    noise.cpp
+    msp25_config.cpp
+    msp25_dynamics.cpp
+    msp25_rig.cpp
   PUBLIC_DEPS rigloop_core
   PRIVATE_DEPS SUNDIALS::cvode)

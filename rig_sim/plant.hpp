@@ -47,4 +47,10 @@ class Plant {
                              const PlayOptions& options) = 0;
 };
 
+// The checks every Play makes before anything is played, for plants and their callers.
+// @throws std::invalid_argument if the drive is empty, holds NaN/inf, sample_rate_hz differs from
+//         expected_rate_hz, or core::DriveLimitViolation reports a limit exceeded (its message).
+void CheckDrive(const Eigen::VectorXd& drive_m, double sample_rate_hz, double expected_rate_hz,
+                const core::RigLimits& limits);
+
 }  // namespace rigloop::rig_sim

@@ -1,0 +1,223 @@
+#include "rig_sim/cvode_solver.hpp"
+
+#include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <algorithm>
+#include <cstring>
+#include <exception>
+#include <stdexcept>
+#include <string>
+
+namespace rigloop::rig_sim {
+namespace {
+
+// The one place a SUNDIALS return flag is checked. `detail` carries CVODE's own message when the
+// error handler captured one.
+void Check(int flag, const char* function, const std::string& detail = {}) {
+  if (flag >= 0) return;
+  std::string message = std::string(function) + " failed: " + CVodeGetReturnFlagName(flag);
+  if (!detail.empty()) message += " (" + detail + ")";
+  throw std::runtime_error(message);
+}
+
+template <typename T>
+T* CheckHandle(T* handle, const char* function) {
+  if (handle == nullptr) throw std::runtime_error(std::string(function) + " returned null");
+  return handle;
+}
+
+struct ContextDeleter {
+  void operator()(_SUNContext* context) const {
+    SUNContext ctx = context;
+    SUNContext_Free(&ctx);
+  }
+};
+struct VectorDeleter {
+  void operator()(_generic_N_Vector* v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(_generic_SUNMatrix* m) const { SUNMatDestroy(m); }
+};
+struct LinearSolverDeleter {
+  void operator()(_generic_SUNLinearSolver* s) const { SUNLinSolFree(s); }
+};
+struct CvodeMemDeleter {
+  void operator()(void* mem) const { CVodeFree(&mem); }
+};
+
+}  // namespace
+
+struct CvodeSolver::Impl {
+  OdeSystem* system = nullptr;
+  int n = 0;
+  // Declaration order is destruction order reversed: cvode_mem goes first, the context last.
+  std::unique_ptr<_SUNContext, ContextDeleter> context;
+  std::unique_ptr<_generic_N_Vector, VectorDeleter> y;
+  std::unique_ptr<_generic_N_Vector, VectorDeleter> abstol;
+  std::unique_ptr<_generic_SUNMatrix, MatrixDeleter> matrix;
+  std::unique_ptr<_generic_SUNLinearSolver, LinearSolverDeleter> linear_solver;
+  std::unique_ptr<void, CvodeMemDeleter> mem;
+  double initial_step = 0.0;
+  double t = 0.0;
+  std::string last_error;
+  std::exception_ptr callback_exception;
+  CvodeStats done;  // counters of the runs before the last restart
+
+  static int RhsTrampoline(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    try {
+      return self->system->Rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot)) ? 0 : 1;
+    } catch (...) {
+      self->callback_exception = std::current_exception();
+      return -1;
+    }
+  }
+
+  static int JacTrampoline(realtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jac,
+                           void* user_data, N_Vector, N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(user_data);
+    try {
+      double* data = SUNDenseMatrix_Data(jac);
+      std::fill(data, data + static_cast<std::ptrdiff_t>(self->n) * self->n, 0.0);
+      return self->system->Jacobian(t, N_VGetArrayPointer(y), data) ? 0 : 1;
+    } catch (...) {
+      self->callback_exception = std::current_exception();
+      return -1;
+    }
+  }
+
+  static void ErrorHandler(int /*error_code*/, const char* /*module*/, const char* function,
+                           char* msg, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    self->last_error = std::string(function) + ": " + msg;
+  }
+
+  void Accumulate() {
+    long steps = 0, rhs = 0, setups = 0, fails = 0, jacs = 0, iters = 0;
+    Check(CVodeGetNumSteps(mem.get(), &steps), "CVodeGetNumSteps");
+    Check(CVodeGetNumRhsEvals(mem.get(), &rhs), "CVodeGetNumRhsEvals");
+    Check(CVodeGetNumErrTestFails(mem.get(), &fails), "CVodeGetNumErrTestFails");
+    Check(CVodeGetNumLinSolvSetups(mem.get(), &setups), "CVodeGetNumLinSolvSetups");
+    Check(CVodeGetNumJacEvals(mem.get(), &jacs), "CVodeGetNumJacEvals");
+    Check(CVodeGetNumNonlinSolvIters(mem.get(), &iters), "CVodeGetNumNonlinSolvIters");
+    done.linear_solver_setups += setups;
+    done.steps += steps;
+    done.rhs_evaluations += rhs;
+    done.error_test_failures += fails;
+    done.jacobian_evaluations += jacs;
+    done.nonlinear_iterations += iters;
+  }
+};
+
+CvodeSolver::CvodeSolver(OdeSystem& system, const CvodeOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  const int n = system.size();
+  if (n <= 0) throw std::invalid_argument("CvodeSolver: the system has no states");
+  if (options.absolute_tolerance.size() != n) {
+    throw std::invalid_argument("CvodeSolver: absolute_tolerance has " +
+                                std::to_string(options.absolute_tolerance.size()) +
+                                " entries, the system " + std::to_string(n) + " states");
+  }
+  if (!(options.relative_tolerance > 0) || !(options.absolute_tolerance.array() > 0).all()) {
+    throw std::invalid_argument("CvodeSolver: tolerances must be > 0");
+  }
+  if (options.max_order < 1 || options.max_order > 5) {
+    throw std::invalid_argument("CvodeSolver: max_order must be 1..5");
+  }
+  Impl& s = *impl_;
+  s.system = &system;
+  s.n = n;
+  s.initial_step = options.initial_step;
+
+  SUNContext ctx = nullptr;
+  Check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+  s.context.reset(ctx);
+  s.y.reset(CheckHandle(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  N_VConst(0.0, s.y.get());
+  s.abstol.reset(CheckHandle(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  std::memcpy(N_VGetArrayPointer(s.abstol.get()), options.absolute_tolerance.data(),
+              sizeof(double) * static_cast<std::size_t>(n));
+  s.matrix.reset(CheckHandle(SUNDenseMatrix(n, n, ctx), "SUNDenseMatrix"));
+  s.linear_solver.reset(
+      CheckHandle(SUNLinSol_Dense(s.y.get(), s.matrix.get(), ctx), "SUNLinSol_Dense"));
+  s.mem.reset(CheckHandle(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
+  void* mem = s.mem.get();
+  Check(CVodeSetErrHandlerFn(mem, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
+  Check(CVodeInit(mem, &Impl::RhsTrampoline, 0.0, s.y.get()), "CVodeInit");
+  Check(CVodeSetUserData(mem, &s), "CVodeSetUserData");
+  Check(CVodeSVtolerances(mem, options.relative_tolerance, s.abstol.get()), "CVodeSVtolerances");
+  Check(CVodeSetLinearSolver(mem, s.linear_solver.get(), s.matrix.get()), "CVodeSetLinearSolver");
+  Check(CVodeSetJacFn(mem, &Impl::JacTrampoline), "CVodeSetJacFn");
+  Check(CVodeSetMaxNumSteps(mem, options.max_steps), "CVodeSetMaxNumSteps");
+  Check(CVodeSetMaxOrd(mem, options.max_order), "CVodeSetMaxOrd");
+  if (options.max_step > 0) Check(CVodeSetMaxStep(mem, options.max_step), "CVodeSetMaxStep");
+  if (options.max_gamma_change > 0) {
+    Check(CVodeSetDeltaGammaMaxLSetup(mem, options.max_gamma_change),
+          "CVodeSetDeltaGammaMaxLSetup");
+  }
+  if (options.initial_step > 0) {
+    Check(CVodeSetInitStep(mem, options.initial_step), "CVodeSetInitStep");
+  }
+}
+
+CvodeSolver::~CvodeSolver() = default;
+
+void CvodeSolver::Restart(double t0, const Eigen::Ref<const Eigen::VectorXd>& y0) {
+  Impl& s = *impl_;
+  if (y0.size() != s.n) throw std::invalid_argument("CvodeSolver::Restart: wrong state size");
+  s.Accumulate();
+  ++s.done.restarts;
+  double* y = N_VGetArrayPointer(s.y.get());
+  if (y0.data() != y) std::memcpy(y, y0.data(), sizeof(double) * static_cast<std::size_t>(s.n));
+  Check(CVodeReInit(s.mem.get(), t0, s.y.get()), "CVodeReInit", s.last_error);
+  s.t = t0;
+}
+
+Eigen::Map<const Eigen::VectorXd> CvodeSolver::AdvanceTo(double t_stop) {
+  Impl& s = *impl_;
+  void* mem = s.mem.get();
+  Check(CVodeSetStopTime(mem, t_stop), "CVodeSetStopTime", s.last_error);
+  double t_reached = s.t;
+  s.callback_exception = nullptr;
+  const int flag = CVode(mem, t_stop, s.y.get(), &t_reached, CV_NORMAL);
+  if (s.callback_exception) std::rethrow_exception(s.callback_exception);
+  Check(flag, "CVode", s.last_error);
+  s.t = t_reached;
+  return state();
+}
+
+Eigen::Map<const Eigen::VectorXd> CvodeSolver::state() const {
+  return Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(impl_->y.get()), impl_->n);
+}
+
+Eigen::VectorXd CvodeSolver::WeightedLocalErrors() const {
+  Impl& s = *impl_;
+  std::unique_ptr<_generic_N_Vector, VectorDeleter> errors(
+      CheckHandle(N_VNew_Serial(s.n, s.context.get()), "N_VNew_Serial"));
+  std::unique_ptr<_generic_N_Vector, VectorDeleter> weights(
+      CheckHandle(N_VNew_Serial(s.n, s.context.get()), "N_VNew_Serial"));
+  Check(CVodeGetEstLocalErrors(s.mem.get(), errors.get()), "CVodeGetEstLocalErrors");
+  Check(CVodeGetErrWeights(s.mem.get(), weights.get()), "CVodeGetErrWeights");
+  N_VProd(errors.get(), weights.get(), errors.get());
+  N_VAbs(errors.get(), errors.get());
+  return Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(errors.get()), s.n);
+}
+
+double CvodeSolver::time() const { return impl_->t; }
+
+CvodeStats CvodeSolver::stats() const {
+  // Counters of the current run are added to those of the runs before it.
+  Impl& s = *impl_;
+  const CvodeStats before = s.done;
+  s.Accumulate();
+  CvodeStats total = s.done;
+  s.done = before;
+  return total;
+}
+
+}  // namespace rigloop::rig_sim

@@ -1,0 +1,180 @@
+#include "rig_sim/msp25_config.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace rigloop::rig_sim {
+namespace {
+
+// Collects the first failure as "<key> = <value>: <reason>".
+class Checker {
+ public:
+  explicit Checker(std::string* error) : error_(error) {}
+  bool ok() const { return ok_; }
+
+  // lo < value <= hi (open below) when open_low, else lo <= value <= hi.
+  void Range(const char* key, double value, double lo, double hi, bool open_low = true) {
+    if (!ok_) return;
+    const bool in = std::isfinite(value) && (open_low ? value > lo : value >= lo) && value <= hi;
+    if (!in) {
+      std::ostringstream reason;
+      reason << "must be in " << (open_low ? "(" : "[") << lo << ", " << hi << "]";
+      Fail(key, value, reason.str());
+    }
+  }
+  void Require(bool condition, const char* key, double value, const char* reason) {
+    if (ok_ && !condition) Fail(key, value, reason);
+  }
+
+ private:
+  void Fail(const char* key, double value, const std::string& reason) {
+    ok_ = false;
+    if (error_ != nullptr) {
+      std::ostringstream out;
+      out << key << " = " << value << ": " << reason;
+      *error_ = out.str();
+    }
+  }
+  std::string* error_;
+  bool ok_ = true;
+};
+
+}  // namespace
+
+const char* ToString(SolverFormulation formulation) {
+  return formulation == SolverFormulation::kMonolithic ? "monolithic" : "cascade";
+}
+
+SolverFormulation SolverFormulationFromString(const std::string& text) {
+  if (text == "cascade") return SolverFormulation::kCascade;
+  if (text == "monolithic") return SolverFormulation::kMonolithic;
+  throw std::invalid_argument("unknown solver formulation '" + text +
+                              "' (expected cascade or monolithic)");
+}
+
+bool Msp25Config::Validate(std::string* error) const {
+  if (rig_id.empty()) {
+    if (error != nullptr) *error = "rig_id must not be empty";
+    return false;
+  }
+  std::string limits_error;
+  if (!limits.Validate(&limits_error)) {
+    if (error != nullptr) *error = "limits." + limits_error;
+    return false;
+  }
+  Checker c(error);
+  c.Range("rates.output_hz", rates.output_hz, 0.0, 1e6);
+  c.Range("rates.controller_hz", rates.controller_hz, 0.0, 1e7);
+  if (c.ok()) {
+    const double ratio = rates.controller_hz / rates.output_hz;
+    c.Require(ratio >= 1.0 && std::abs(ratio - std::round(ratio)) < 1e-9, "rates.controller_hz",
+              rates.controller_hz, "must be an integer multiple of rates.output_hz");
+  }
+  c.Range("supply.return_pressure_pa", supply.return_pressure_pa, 0.0, 1e8, false);
+  c.Range("supply.supply_pressure_pa", supply.supply_pressure_pa, supply.return_pressure_pa, 1e8);
+  c.Range("valve.rated_flow_m3_s", valve.rated_flow_m3_s, 0.0, 1.0);
+  c.Range("valve.rated_pressure_drop_pa", valve.rated_pressure_drop_pa, 0.0, 1e8);
+  c.Range("valve.natural_frequency_hz", valve.natural_frequency_hz, 0.0, 1e4);
+  c.Range("valve.damping_ratio", valve.damping_ratio, 0.0, 10.0);
+  c.Range("valve.rate_limit_per_s", valve.rate_limit_per_s, 0.0, 1e6);
+  c.Range("valve.underlap", valve.underlap, 0.0, 0.5, false);
+  c.Range("valve.transition_pressure_pa", valve.transition_pressure_pa, 0.0, 1e7);
+  c.Range("actuator.bore_m", actuator.bore_m, 0.0, 1.0);
+  c.Range("actuator.rod_m", actuator.rod_m, 0.0, actuator.bore_m, false);
+  c.Require(actuator.rod_m < actuator.bore_m, "actuator.rod_m", actuator.rod_m,
+            "must be smaller than actuator.bore_m");
+  c.Range("actuator.stroke_m", actuator.stroke_m, 0.0, 10.0);
+  c.Range("actuator.dead_volume_m3", actuator.dead_volume_m3, 0.0, 1.0);
+  c.Range("actuator.moving_mass_kg", actuator.moving_mass_kg, 0.0, 1e5);
+  c.Range("oil.bulk_modulus_pa", oil.bulk_modulus_pa, 0.0, 1e11);
+  c.Range("oil.density_kg_m3", oil.density_kg_m3, 0.0, 1e5);
+  c.Range("oil.air_fraction", oil.air_fraction, 0.0, 0.5, false);
+  c.Range("oil.atmospheric_pressure_pa", oil.atmospheric_pressure_pa, 0.0, 1e6);
+  c.Range("leakage.cross_piston_m3_s_pa", leakage.cross_piston_m3_s_pa, 0.0, 1e-8, false);
+  c.Range("bypass.orifice_diameter_m", bypass.orifice_diameter_m, 0.0, 0.1);
+  c.Range("bypass.discharge_coefficient", bypass.discharge_coefficient, 0.0, 1.0);
+  c.Range("friction.coulomb_n", friction.coulomb_n, 0.0, 1e5, false);
+  c.Range("friction.static_n", friction.static_n, 0.0, 1e5, false);
+  c.Range("friction.stribeck_velocity_m_s", friction.stribeck_velocity_m_s, 0.0, 10.0);
+  c.Range("friction.viscous_n_s_m", friction.viscous_n_s_m, 0.0, 1e6, false);
+  c.Range("friction.smoothing_velocity_m_s", friction.smoothing_velocity_m_s, 0.0, 1.0);
+  c.Range("damper.rebound_low_n_s_m", damper.rebound_low_n_s_m, 0.0, 1e6, false);
+  c.Range("damper.rebound_high_n_s_m", damper.rebound_high_n_s_m, 0.0, 1e6, false);
+  c.Range("damper.rebound_knee_m_s", damper.rebound_knee_m_s, 0.0, 10.0);
+  c.Range("damper.compression_low_n_s_m", damper.compression_low_n_s_m, 0.0, 1e6, false);
+  c.Range("damper.compression_high_n_s_m", damper.compression_high_n_s_m, 0.0, 1e6, false);
+  c.Range("damper.compression_knee_m_s", damper.compression_knee_m_s, 0.0, 10.0);
+  c.Range("damper.blend_velocity_m_s", damper.blend_velocity_m_s, 0.0, 1.0);
+  c.Range("damper.hysteresis_lag_s", damper.hysteresis_lag_s, 0.0, 1.0);
+  c.Range("damper.gas_pressure_pa", damper.gas_pressure_pa, 0.0, 1e8, false);
+  c.Range("damper.gas_rod_m", damper.gas_rod_m, 0.0, 1.0);
+  c.Range("damper.gas_volume_m3", damper.gas_volume_m3, 0.0, 1.0);
+  c.Range("damper.gas_polytropic_index", damper.gas_polytropic_index, 1.0, 1.67, false);
+  if (c.ok() && damper.present) {
+    // The gas volume must stay positive over the whole stroke.
+    const double swept = GasRodArea(*this) * 0.5 * actuator.stroke_m;
+    c.Require(swept < 0.9 * damper.gas_volume_m3, "damper.gas_volume_m3", damper.gas_volume_m3,
+              "must exceed the volume the damper rod sweeps over half the stroke by 10 %");
+  }
+  c.Range("end_stops.stiffness_n_m", end_stops.stiffness_n_m, 0.0, 1e10);
+  c.Range("end_stops.damping_n_s_m", end_stops.damping_n_s_m, 0.0, 1e8, false);
+  c.Range("gravity_m_s2", gravity_m_s2, 0.0, 100.0, false);
+  c.Range("controller.proportional_per_m", controller.proportional_per_m, 0.0, 1e5, false);
+  c.Range("controller.integral_per_m_s", controller.integral_per_m_s, 0.0, 1e7, false);
+  c.Range("controller.derivative_s_per_m", controller.derivative_s_per_m, 0.0, 1e3, false);
+  c.Range("controller.derivative_filter_hz", controller.derivative_filter_hz, 0.0,
+          rates.controller_hz / 2);
+  c.Range("controller.feedforward_gain_per_m", controller.feedforward_gain_per_m, 0.0, 1e5, false);
+  c.Range("controller.feedforward_highpass_hz", controller.feedforward_highpass_hz, 0.0,
+          rates.controller_hz / 2);
+  c.Range("transducers.displacement.range", transducers.displacement.range, 0.0, 10.0);
+  c.Range("transducers.displacement.bits", transducers.displacement.bits, 1.0, 32.0, false);
+  c.Range("transducers.displacement.noise_std", transducers.displacement.noise_std, 0.0, 1.0,
+          false);
+  c.Range("transducers.force.range", transducers.force.range, 0.0, 1e7);
+  c.Range("transducers.force.bits", transducers.force.bits, 1.0, 32.0, false);
+  c.Range("transducers.force.noise_std", transducers.force.noise_std, 0.0, 1e5, false);
+  c.Range("transducers.anti_alias_cutoff_ratio", transducers.anti_alias_cutoff_ratio, 0.0, 0.5);
+  c.Range("solver.relative_tolerance", solver.relative_tolerance, 1e-12, 1e-2);
+  c.Range("solver.max_step_s", solver.max_step_s, 0.0, 1.0, false);
+  return c.ok();
+}
+
+double ValveFlowCoefficient(const Msp25Config& c) {
+  return c.valve.rated_flow_m3_s / std::sqrt(0.5 * c.valve.rated_pressure_drop_pa);
+}
+
+double PistonArea(const Msp25Config& c) {
+  const double d = c.actuator.bore_m, r = c.actuator.rod_m;
+  return std::numbers::pi / 4.0 * (d * d - r * r);
+}
+
+double GasRodArea(const Msp25Config& c) {
+  return std::numbers::pi / 4.0 * c.damper.gas_rod_m * c.damper.gas_rod_m;
+}
+
+double BypassCoefficient(const Msp25Config& c) {
+  const double d = c.bypass.orifice_diameter_m;
+  return c.bypass.discharge_coefficient * std::numbers::pi / 4.0 * d * d *
+         std::sqrt(2.0 / c.oil.density_kg_m3);
+}
+
+double ChamberVolume(const Msp25Config& c, double x, bool side_a) {
+  const double half = 0.5 * c.actuator.stroke_m;
+  return c.actuator.dead_volume_m3 + PistonArea(c) * (side_a ? half + x : half - x);
+}
+
+double HydraulicStiffness(const Msp25Config& c, double x) {
+  const double a = PistonArea(c);
+  return c.oil.bulk_modulus_pa * a * a *
+         (1.0 / ChamberVolume(c, x, true) + 1.0 / ChamberVolume(c, x, false));
+}
+
+double OilColumnFrequencyHz(const Msp25Config& c, double x) {
+  return std::sqrt(HydraulicStiffness(c, x) / c.actuator.moving_mass_kg) /
+         (2.0 * std::numbers::pi);
+}
+
+}  // namespace rigloop::rig_sim

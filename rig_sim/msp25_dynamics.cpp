@@ -1,0 +1,439 @@
+#include "rig_sim/msp25_dynamics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace rigloop::rig_sim {
+namespace {
+
+constexpr int kN = kMsp25StateCount;
+// Butterworth 4th order as two sections: 2ζ = 2 cos(π/8) and 2 cos(3π/8).
+const double kTwoZetaAa1 = 2.0 * std::cos(std::numbers::pi / 8.0);
+const double kTwoZetaAa2 = 2.0 * std::cos(3.0 * std::numbers::pi / 8.0);
+
+// Regularised signed square root sq(dp) = dp / (dp² + p_tr²)^(1/4) and its slope.
+inline void SignedRoot(double dp, double ptr2, double* value, double* slope) {
+  const double s = dp * dp + ptr2;
+  const double inv_quarter = 1.0 / std::sqrt(std::sqrt(s));
+  *value = dp * inv_quarter;
+  *slope = inv_quarter * (1.0 - 0.5 * dp * dp / s);
+}
+
+inline double Positive(double z) { return z > 0.0 ? z : 0.0; }
+
+struct Beta {
+  double value;
+  double slope;  // dβ/dp
+};
+
+// β(p) = β_oil (1 + ε p_a / p) / (1 + ε p_a β_oil / p²); the pressure is floored at 1 kPa so that
+// the law stays finite through transient cavitation.
+inline Beta BulkModulus(const Msp25Config::Oil& oil, double p) {
+  if (oil.air_fraction <= 0.0) return {oil.bulk_modulus_pa, 0.0};
+  constexpr double kFloor = 1e3;
+  const bool floored = p < kFloor;
+  const double pp = floored ? kFloor : p;
+  const double e = oil.air_fraction * oil.atmospheric_pressure_pa;
+  const double num = 1.0 + e / pp;
+  const double den = 1.0 + e * oil.bulk_modulus_pa / (pp * pp);
+  const double dnum = -e / (pp * pp);
+  const double dden = -2.0 * e * oil.bulk_modulus_pa / (pp * pp * pp);
+  const double value = oil.bulk_modulus_pa * num / den;
+  const double slope = floored ? 0.0 : oil.bulk_modulus_pa * (dnum * den - num * dden) / (den * den);
+  return {value, slope};
+}
+
+inline double Sech2(double z) {
+  const double t = std::tanh(z);
+  return 1.0 - t * t;
+}
+
+}  // namespace
+
+Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
+  kv_ = ValveFlowCoefficient(c_);
+  area_ = PistonArea(c_);
+  rod_area_ = GasRodArea(c_);
+  k_bypass_ = c_.bypass.open ? BypassCoefficient(c_) : 0.0;
+  omega_v_ = 2.0 * std::numbers::pi * c_.valve.natural_frequency_hz;
+  two_zeta_omega_v_ = 2.0 * c_.valve.damping_ratio * omega_v_;
+  tanh_scale_ = omega_v_ / (2.0 * c_.valve.damping_ratio * c_.valve.rate_limit_per_s);
+  omega_aa_ = 2.0 * std::numbers::pi * c_.transducers.anti_alias_cutoff_ratio * c_.rates.output_hz;
+}
+
+double Msp25Dynamics::GasForce(double x) const {
+  if (!c_.damper.present) return 0.0;
+  const double v0 = c_.damper.gas_volume_m3;
+  return c_.damper.gas_pressure_pa * rod_area_ *
+         std::pow(v0 / (v0 - rod_area_ * x), c_.damper.gas_polytropic_index);
+}
+
+double Msp25Dynamics::LoadCellForce(const double* y) const {
+  return y[kDamperForce] + GasForce(y[kPosition]);
+}
+
+double Msp25Dynamics::ValveFlowA(double spool, double p_a) const {
+  const double xe = std::clamp(spool, -1.0, 1.0), xu = c_.valve.underlap;
+  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
+  double s1, d1, s2, d2;
+  SignedRoot(c_.supply.supply_pressure_pa - p_a, ptr2, &s1, &d1);
+  SignedRoot(p_a - c_.supply.return_pressure_pa, ptr2, &s2, &d2);
+  return kv_ * (Positive(xu + xe) * s1 - Positive(xu - xe) * s2);
+}
+
+double Msp25Dynamics::ValveFlowB(double spool, double p_b) const {
+  const double xe = std::clamp(spool, -1.0, 1.0), xu = c_.valve.underlap;
+  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
+  double s1, d1, s2, d2;
+  SignedRoot(c_.supply.supply_pressure_pa - p_b, ptr2, &s1, &d1);
+  SignedRoot(p_b - c_.supply.return_pressure_pa, ptr2, &s2, &d2);
+  return kv_ * (Positive(xu - xe) * s1 - Positive(xu + xe) * s2);
+}
+
+double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
+  const double uc = std::clamp(u, -1.0, 1.0);
+  return two_zeta_omega_v_ *
+         (c_.valve.rate_limit_per_s * std::tanh(tanh_scale_ * (uc - spool)) - spool_velocity);
+}
+
+bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
+  const double xv = y[kSpool], wv = y[kSpoolVelocity];
+  const double pa = y[kPressureA], pb = y[kPressureB];
+  const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+
+  // Spool.
+  const double uc = std::clamp(command_, -1.0, 1.0);
+  ydot[kSpool] = wv;
+  ydot[kSpoolVelocity] =
+      two_zeta_omega_v_ * (c_.valve.rate_limit_per_s * std::tanh(tanh_scale_ * (uc - xv)) - wv);
+
+  // Valve lands.
+  const double xe = std::clamp(xv, -1.0, 1.0), xu = c_.valve.underlap;
+  const double ps = c_.supply.supply_pressure_pa, pt = c_.supply.return_pressure_pa;
+  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
+  const double open_pa = Positive(xu + xe), open_at = Positive(xu - xe);
+  double s, d;
+  SignedRoot(ps - pa, ptr2, &s, &d);
+  double qa = open_pa * s;
+  SignedRoot(pa - pt, ptr2, &s, &d);
+  qa -= open_at * s;
+  SignedRoot(ps - pb, ptr2, &s, &d);
+  double qb = open_at * s;
+  SignedRoot(pb - pt, ptr2, &s, &d);
+  qb -= open_pa * s;
+  qa *= kv_;
+  qb *= kv_;
+  SignedRoot(pa - pb, ptr2, &s, &d);
+  const double q_cross = k_bypass_ * s + c_.leakage.cross_piston_m3_s_pa * (pa - pb);
+
+  // Chambers.
+  const double va = ChamberVolume(c_, x, true), vb = ChamberVolume(c_, x, false);
+  if (!(va > 0.0) || !(vb > 0.0)) return false;  // far beyond an end stop: retry smaller
+  ydot[kPressureA] = BulkModulus(c_.oil, pa).value / va * (qa - area_ * v - q_cross);
+  ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
+
+  // Mechanics.
+  const auto& fr = c_.friction;
+  const double stribeck = std::exp(-(v / fr.stribeck_velocity_m_s) * (v / fr.stribeck_velocity_m_s));
+  const double f_fr = (fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck) *
+                          std::tanh(v / fr.smoothing_velocity_m_s) +
+                      fr.viscous_n_s_m * v;
+  const double half = 0.5 * c_.actuator.stroke_m;
+  double f_es = 0.0;
+  if (x > half) f_es = c_.end_stops.stiffness_n_m * (x - half) + c_.end_stops.damping_n_s_m * v;
+  if (x < -half) f_es = c_.end_stops.stiffness_n_m * (x + half) + c_.end_stops.damping_n_s_m * v;
+  const double f_gas = GasForce(x);
+  const double m = c_.actuator.moving_mass_kg;
+  ydot[kPosition] = v;
+  ydot[kVelocity] = (area_ * (pa - pb) - f_fr - fh - f_gas - f_es) / m - c_.gravity_m_s2;
+
+  // Damper.
+  if (c_.damper.present) {
+    const auto& dm = c_.damper;
+    const double fc = dm.compression_high_n_s_m * v + (dm.compression_low_n_s_m -
+                                                        dm.compression_high_n_s_m) *
+                                                           dm.compression_knee_m_s *
+                                                           std::tanh(v / dm.compression_knee_m_s);
+    const double frb = dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) *
+                                                       dm.rebound_knee_m_s *
+                                                       std::tanh(v / dm.rebound_knee_m_s);
+    const double sigma = 0.5 * (1.0 + std::tanh(v / dm.blend_velocity_m_s));
+    const double fss = sigma * fc + (1.0 - sigma) * frb;
+    ydot[kDamperForce] = (fss - fh) / dm.hysteresis_lag_s;
+  } else {
+    ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
+  }
+
+  // Anti-alias filters.
+  const double w = omega_aa_;
+  const double* ax = y + kAntiAliasX;
+  double* dax = ydot + kAntiAliasX;
+  dax[0] = w * ax[1];
+  dax[1] = w * (x - ax[0]) - kTwoZetaAa1 * w * ax[1];
+  dax[2] = w * ax[3];
+  dax[3] = w * (ax[0] - ax[2]) - kTwoZetaAa2 * w * ax[3];
+  const double* af = y + kAntiAliasF;
+  double* daf = ydot + kAntiAliasF;
+  daf[0] = w * af[1];
+  daf[1] = w * (fh + f_gas - af[0]) - kTwoZetaAa1 * w * af[1];
+  daf[2] = w * af[3];
+  daf[3] = w * (af[0] - af[2]) - kTwoZetaAa2 * w * af[3];
+  return true;
+}
+
+bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
+  auto J = [jac](int row, int col) -> double& { return jac[row + col * kN]; };
+  const double xv = y[kSpool];
+  const double pa = y[kPressureA], pb = y[kPressureB];
+  const double x = y[kPosition], v = y[kVelocity];
+
+  // Spool.
+  const double uc = std::clamp(command_, -1.0, 1.0);
+  J(kSpool, kSpoolVelocity) = 1.0;
+  J(kSpoolVelocity, kSpool) = -omega_v_ * omega_v_ * Sech2(tanh_scale_ * (uc - xv));
+  J(kSpoolVelocity, kSpoolVelocity) = -two_zeta_omega_v_;
+
+  // Valve lands: Q_A(x_v, p_A), Q_B(x_v, p_B).
+  const bool inside = xv > -1.0 && xv < 1.0;
+  const double xe = std::clamp(xv, -1.0, 1.0), xu = c_.valve.underlap;
+  const double ps = c_.supply.supply_pressure_pa, pt = c_.supply.return_pressure_pa;
+  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
+  const double open_pa = Positive(xu + xe), open_at = Positive(xu - xe);
+  const double dopen_pa = (inside && xu + xe > 0.0) ? 1.0 : 0.0;
+  const double dopen_at = (inside && xu - xe > 0.0) ? -1.0 : 0.0;
+  double s_spa, d_spa, s_pat, d_pat, s_spb, d_spb, s_pbt, d_pbt, s_ab, d_ab;
+  SignedRoot(ps - pa, ptr2, &s_spa, &d_spa);
+  SignedRoot(pa - pt, ptr2, &s_pat, &d_pat);
+  SignedRoot(ps - pb, ptr2, &s_spb, &d_spb);
+  SignedRoot(pb - pt, ptr2, &s_pbt, &d_pbt);
+  SignedRoot(pa - pb, ptr2, &s_ab, &d_ab);
+  const double qa = kv_ * (open_pa * s_spa - open_at * s_pat);
+  const double qb = kv_ * (open_at * s_spb - open_pa * s_pbt);
+  const double dqa_dxv = kv_ * (dopen_pa * s_spa - dopen_at * s_pat);
+  const double dqa_dpa = kv_ * (-open_pa * d_spa - open_at * d_pat);
+  const double dqb_dxv = kv_ * (dopen_at * s_spb - dopen_pa * s_pbt);
+  const double dqb_dpb = kv_ * (-open_at * d_spb - open_pa * d_pbt);
+  const double cli = c_.leakage.cross_piston_m3_s_pa;
+  const double q_cross = k_bypass_ * s_ab + cli * (pa - pb);
+  const double dq_cross = k_bypass_ * d_ab + cli;  // d/dp_A; d/dp_B is its negative
+
+  // Chambers.
+  const double va = ChamberVolume(c_, x, true), vb = ChamberVolume(c_, x, false);
+  if (!(va > 0.0) || !(vb > 0.0)) return false;
+  const Beta ba = BulkModulus(c_.oil, pa), bb = BulkModulus(c_.oil, pb);
+  const double ra = qa - area_ * v - q_cross;
+  const double rb = qb + area_ * v + q_cross;
+  J(kPressureA, kSpool) = ba.value / va * dqa_dxv;
+  J(kPressureA, kPressureA) = ba.value / va * (dqa_dpa - dq_cross) + ba.slope / va * ra;
+  J(kPressureA, kPressureB) = ba.value / va * dq_cross;
+  J(kPressureA, kPosition) = -ba.value * ra * area_ / (va * va);
+  J(kPressureA, kVelocity) = -ba.value / va * area_;
+  J(kPressureB, kSpool) = bb.value / vb * dqb_dxv;
+  J(kPressureB, kPressureA) = bb.value / vb * dq_cross;
+  J(kPressureB, kPressureB) = bb.value / vb * (dqb_dpb - dq_cross) + bb.slope / vb * rb;
+  J(kPressureB, kPosition) = bb.value * rb * area_ / (vb * vb);
+  J(kPressureB, kVelocity) = bb.value / vb * area_;
+
+  // Mechanics.
+  const double m = c_.actuator.moving_mass_kg;
+  const auto& fr = c_.friction;
+  const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
+  const double stribeck = std::exp(-(v / vs) * (v / vs));
+  const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
+  const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
+  const double dfr_dv = dlevel * std::tanh(v / ve) + level * Sech2(v / ve) / ve + fr.viscous_n_s_m;
+  const double half = 0.5 * c_.actuator.stroke_m;
+  const bool in_stop = x > half || x < -half;
+  const double des_dx = in_stop ? c_.end_stops.stiffness_n_m : 0.0;
+  const double des_dv = in_stop ? c_.end_stops.damping_n_s_m : 0.0;
+  double dgas_dx = 0.0;
+  if (c_.damper.present) {
+    dgas_dx = GasForce(x) * c_.damper.gas_polytropic_index * rod_area_ /
+              (c_.damper.gas_volume_m3 - rod_area_ * x);
+  }
+  J(kPosition, kVelocity) = 1.0;
+  J(kVelocity, kPressureA) = area_ / m;
+  J(kVelocity, kPressureB) = -area_ / m;
+  J(kVelocity, kPosition) = -(dgas_dx + des_dx) / m;
+  J(kVelocity, kVelocity) = -(dfr_dv + des_dv) / m;
+  J(kVelocity, kDamperForce) = -1.0 / m;
+
+  // Damper.
+  const double tau = c_.damper.hysteresis_lag_s;
+  if (c_.damper.present) {
+    const auto& dm = c_.damper;
+    const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
+    const double fc = dm.compression_high_n_s_m * v +
+                      (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * std::tanh(v / kc);
+    const double frb = dm.rebound_high_n_s_m * v +
+                       (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * std::tanh(v / kr);
+    const double dfc = dm.compression_high_n_s_m +
+                       (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * Sech2(v / kc);
+    const double dfrb =
+        dm.rebound_high_n_s_m + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * Sech2(v / kr);
+    const double vb_blend = dm.blend_velocity_m_s;
+    const double sigma = 0.5 * (1.0 + std::tanh(v / vb_blend));
+    const double dsigma = 0.5 * Sech2(v / vb_blend) / vb_blend;
+    J(kDamperForce, kVelocity) = (dsigma * (fc - frb) + sigma * dfc + (1.0 - sigma) * dfrb) / tau;
+  }
+  J(kDamperForce, kDamperForce) = -1.0 / tau;
+
+  // Anti-alias filters.
+  const double w = omega_aa_;
+  const int ax = kAntiAliasX, af = kAntiAliasF;
+  J(ax + 0, ax + 1) = w;
+  J(ax + 1, kPosition) = w;
+  J(ax + 1, ax + 0) = -w;
+  J(ax + 1, ax + 1) = -kTwoZetaAa1 * w;
+  J(ax + 2, ax + 3) = w;
+  J(ax + 3, ax + 0) = w;
+  J(ax + 3, ax + 2) = -w;
+  J(ax + 3, ax + 3) = -kTwoZetaAa2 * w;
+  J(af + 0, af + 1) = w;
+  J(af + 1, kDamperForce) = w;
+  J(af + 1, kPosition) = w * dgas_dx;
+  J(af + 1, af + 0) = -w;
+  J(af + 1, af + 1) = -kTwoZetaAa1 * w;
+  J(af + 2, af + 3) = w;
+  J(af + 3, af + 0) = w;
+  J(af + 3, af + 2) = -w;
+  J(af + 3, af + 3) = -kTwoZetaAa2 * w;
+  return true;
+}
+
+Eigen::VectorXd Msp25Dynamics::RestState() const {
+  // Solve R_A = 0, R_B = 0 (no flow into either chamber at v = 0) and A (p_A - p_B) = m g +
+  // F_gas(0) for (x_v, p_A, p_B) by Newton's method with a finite-difference Jacobian.
+  const double load = c_.actuator.moving_mass_kg * c_.gravity_m_s2 + GasForce(0.0);
+  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
+  const double cli = c_.leakage.cross_piston_m3_s_pa;
+  auto residual = [&](const double z[3], double r[3]) {
+    double s, d;
+    SignedRoot(z[1] - z[2], ptr2, &s, &d);
+    const double q_cross = k_bypass_ * s + cli * (z[1] - z[2]);
+    r[0] = (ValveFlowA(z[0], z[1]) - q_cross) / kv_;
+    r[1] = (ValveFlowB(z[0], z[2]) + q_cross) / kv_;
+    r[2] = (area_ * (z[1] - z[2]) - load) / area_ / c_.supply.supply_pressure_pa;
+  };
+  const double mid = 0.5 * (c_.supply.supply_pressure_pa + c_.supply.return_pressure_pa);
+  double z[3] = {0.0, mid + 0.5 * load / area_, mid - 0.5 * load / area_};
+  const double step[3] = {1e-9, 10.0, 10.0};  // finite-difference steps: spool, Pa, Pa
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    double r[3];
+    residual(z, r);
+    if (std::abs(r[0]) + std::abs(r[1]) + std::abs(r[2]) < 1e-12) break;
+    double jm[3][3];
+    for (int k = 0; k < 3; ++k) {
+      double zp[3] = {z[0], z[1], z[2]};
+      const double h = step[k];
+      zp[k] += h;
+      double rp[3];
+      residual(zp, rp);
+      for (int i = 0; i < 3; ++i) jm[i][k] = (rp[i] - r[i]) / h;
+    }
+    // Cramer's rule on the 3x3 system jm dz = -r.
+    auto det3 = [](const double a[3][3]) {
+      return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+             a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+             a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    };
+    const double det = det3(jm);
+    if (!(std::abs(det) > 0.0)) break;
+    double dz[3];
+    for (int k = 0; k < 3; ++k) {
+      double mk[3][3];
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) mk[i][j] = (j == k) ? -r[i] : jm[i][j];
+      }
+      dz[k] = det3(mk) / det;
+    }
+    for (int k = 0; k < 3; ++k) z[k] += dz[k];
+  }
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(kN);
+  y[kSpool] = z[0];
+  y[kPressureA] = z[1];
+  y[kPressureB] = z[2];
+  const double f0 = GasForce(0.0);
+  y[kAntiAliasF + 0] = f0;
+  y[kAntiAliasF + 2] = f0;
+  return y;
+}
+
+Eigen::VectorXd Msp25Dynamics::AbsoluteTolerances() const {
+  // atol_i = rtol * scale_i: the size below which a state's error no longer matters.
+  Eigen::VectorXd scale(kN);
+  scale << 1e-3,  // spool
+      1.0,        // spool velocity, 1/s
+      1e3, 1e3,   // pressures, Pa
+      1e-3,       // position, m (1 mm -> 10 nm at rtol 1e-5, 1/400 of the 3.8 µm LSB)
+      1e-2,       // velocity, m/s
+      1e2,        // damper force, N (-> 1 mN at rtol 1e-5, the force LSB is 0.76 N)
+      1e-3, 1e-3, 1e-3, 1e-3,  // anti-alias x, m
+      1e3, 1e3, 1e3, 1e3;      // anti-alias force, N (-> 0.1 N at rtol 1e-4)
+  return c_.solver.relative_tolerance * scale;
+}
+
+void SpoolTrack::Advance(double t0, double period, double u, double spool,
+                         double spool_velocity) {
+  t0_ = t0;
+  h_ = period / kSubsteps;
+  x_[0] = spool;
+  w_[0] = spool_velocity;
+  const Msp25Dynamics& d = *dynamics_;
+  for (int k = 0; k < kSubsteps; ++k) {
+    const double x = x_[k], w = w_[k], h = h_;
+    const double k1x = w, k1w = d.SpoolAcceleration(u, x, w);
+    const double k2x = w + 0.5 * h * k1w, k2w = d.SpoolAcceleration(u, x + 0.5 * h * k1x, k2x);
+    const double k3x = w + 0.5 * h * k2w, k3w = d.SpoolAcceleration(u, x + 0.5 * h * k2x, k3x);
+    const double k4x = w + h * k3w, k4w = d.SpoolAcceleration(u, x + h * k3x, k4x);
+    x_[k + 1] = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+    w_[k + 1] = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+  }
+}
+
+double SpoolTrack::Position(double t) const {
+  double s = (t - t0_) / h_;
+  if (s < 0.0) s = 0.0;
+  if (s > kSubsteps) s = kSubsteps;
+  int k = static_cast<int>(s);
+  if (k == kSubsteps) k = kSubsteps - 1;
+  const double a = s - k;
+  // Cubic Hermite on [k, k+1] with end values x and slopes h w.
+  const double a2 = a * a, a3 = a2 * a;
+  const double h00 = 2.0 * a3 - 3.0 * a2 + 1.0, h10 = a3 - 2.0 * a2 + a;
+  const double h01 = -2.0 * a3 + 3.0 * a2, h11 = a3 - a2;
+  return h00 * x_[k] + h10 * h_ * w_[k] + h01 * x_[k + 1] + h11 * h_ * w_[k + 1];
+}
+
+double SpoolTrack::max_abs_position() const {
+  double m = 0.0;
+  for (double x : x_) m = std::max(m, std::abs(x));
+  return m;
+}
+
+bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
+  full_[kSpool] = track_->Position(t);
+  full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
+  std::copy(y, y + size(), full_ + kOffset);
+  if (!dynamics_->Rhs(t, full_, full_dot_)) return false;
+  std::copy(full_dot_ + kOffset, full_dot_ + kMsp25StateCount, ydot);
+  return true;
+}
+
+bool HydraulicSubsystem::Jacobian(double t, const double* y, double* jac) {
+  full_[kSpool] = track_->Position(t);
+  full_[kSpoolVelocity] = 0.0;
+  std::copy(y, y + size(), full_ + kOffset);
+  std::fill(std::begin(full_jac_), std::end(full_jac_), 0.0);
+  if (!dynamics_->Jacobian(t, full_, full_jac_)) return false;
+  const int n = size();
+  for (int col = 0; col < n; ++col) {
+    const double* src = full_jac_ + (col + kOffset) * kN + kOffset;
+    std::copy(src, src + n, jac + col * n);
+  }
+  return true;
+}
+
+}  // namespace rigloop::rig_sim

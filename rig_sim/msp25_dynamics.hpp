@@ -1,0 +1,130 @@
+// The continuous-time part of the MSP25 rig model (../shared/RIG_MODEL.md): servo-valve spool,
+// chambers with bypass and leakage, piston mechanics with friction and end stops, the damper
+// specimen with its gas spring, and the anti-alias filters of the two transducers. The discrete
+// controller and the sampling live in Msp25Rig; this class is the OdeSystem it integrates,
+// driven by the held valve command u. SI units; the spool and u are normalised (±1 = ±100 %).
+//
+// States y (15):
+//   0 x_v, 1 w_v = dx_v/dt      spool
+//   2 p_A, 3 p_B                 chamber pressures (Pa)
+//   4 x, 5 v                     piston position (m, up = +, compresses the damper), velocity
+//   6 F_h                        damper force lagged by the hysteresis time constant (N)
+//   7..10 a_x1..a_x4             anti-alias filter of x (two 2nd-order Butterworth sections)
+//   11..14 a_f1..a_f4            anti-alias filter of the load-cell force F_h + F_gas
+// Equations (u_c = clip(u, -1, 1), x_e = clip(x_v, -1, 1), (z)+ = max(z, 0),
+//            sq(Δp) = Δp / (Δp² + p_tr²)^(1/4)):
+//   dx_v/dt = w_v
+//   dw_v/dt = 2 ζ_v ω_v [ r_max tanh(ω_v (u_c - x_v) / (2 ζ_v r_max)) - w_v ]
+//   Q_A = K_v [ (x_u + x_e)+ sq(P_s - p_A) - (x_u - x_e)+ sq(p_A - p_T) ]
+//   Q_B = K_v [ (x_u - x_e)+ sq(P_s - p_B) - (x_u + x_e)+ sq(p_B - p_T) ]
+//   Q_by = s_by C_d A_o sqrt(2/ρ) sq(p_A - p_B),  Q_li = C_li (p_A - p_B)
+//   dp_A/dt = β(p_A) / V_A(x) (Q_A - A v - Q_by - Q_li)
+//   dp_B/dt = β(p_B) / V_B(x) (Q_B + A v + Q_by + Q_li)
+//   dx/dt = v
+//   m dv/dt = A (p_A - p_B) - F_fr(v) - F_h - F_gas(x) - F_es(x, v) - m g
+//   dF_h/dt = (F_ss(v) - F_h) / τ_h
+//   AA section k (ζ_k = cos(π/8), cos(3π/8); ω_a = 2π ratio f_out), states (s1, s2 = ds1/dt/ω_a):
+//     ds1/dt = ω_a s2,  ds2/dt = ω_a (in - s1) - 2 ζ_k ω_a s2
+// with F_fr, F_es, F_ss, F_gas and β(p) as in RIG_MODEL.md. Without a specimen F_h ≡ 0 and
+// F_gas ≡ 0.
+#pragma once
+
+#include "rig_sim/cvode_solver.hpp"
+#include "rig_sim/msp25_config.hpp"
+
+namespace rigloop::rig_sim {
+
+enum Msp25State : int {
+  kSpool = 0,
+  kSpoolVelocity,
+  kPressureA,
+  kPressureB,
+  kPosition,
+  kVelocity,
+  kDamperForce,
+  kAntiAliasX,      // first of 4; the filtered position is state kAntiAliasX + 2
+  kAntiAliasF = kAntiAliasX + 4,  // first of 4; the filtered force is kAntiAliasF + 2
+  kMsp25StateCount = kAntiAliasF + 4,
+};
+
+class Msp25Dynamics final : public OdeSystem {
+ public:
+  // @pre config.Validate() is true.
+  explicit Msp25Dynamics(const Msp25Config& config);
+
+  int size() const override { return kMsp25StateCount; }
+  bool Rhs(double t, const double* y, double* ydot) override;
+  bool Jacobian(double t, const double* y, double* jac) override;
+
+  // The spool acceleration dw_v/dt for a held command u (the spool is a one-way cascade: nothing
+  // downstream acts on it, so it can be integrated on its own; see SpoolTrack).
+  double SpoolAcceleration(double u, double spool, double spool_velocity) const;
+
+  // The valve command held over the current controller period (normalised).
+  void set_command(double u) { command_ = u; }
+  double command() const { return command_; }
+
+  // The rest state with the piston held at x = 0: spool at the null that balances the leakage,
+  // pressures carrying m g + F_gas(0), filters settled. Also returns the spool position there.
+  Eigen::VectorXd RestState() const;
+
+  // Load-cell force F_h + F_gas(x) (N) and the damper gas force alone.
+  double LoadCellForce(const double* y) const;
+  double GasForce(double x) const;
+  // The flows of the last evaluated state are not kept; these are pure helpers for tests.
+  double ValveFlowA(double spool, double p_a) const;
+  double ValveFlowB(double spool, double p_b) const;
+
+  // Suggested CVODE absolute tolerances for each state (scaled to the state's natural size).
+  Eigen::VectorXd AbsoluteTolerances() const;
+
+ private:
+  Msp25Config c_;
+  double kv_, area_, rod_area_, k_bypass_;
+  double omega_v_, two_zeta_omega_v_, tanh_scale_;
+  double omega_aa_;
+  double command_ = 0.0;
+};
+
+// The spool's trajectory over one controller period for a held command, integrated by classic
+// RK4 on kSubsteps equal substeps (local error ~ (ω_v h)^5 / 120 ≈ 5e-9 at the nominal 4096 Hz)
+// and interpolated by cubic Hermite polynomials, so that the hydraulics integrated by CVODE see
+// x_v(t) as a C1 function of time inside the period.
+class SpoolTrack {
+ public:
+  static constexpr int kSubsteps = 4;
+  explicit SpoolTrack(const Msp25Dynamics& dynamics) : dynamics_(&dynamics) {}
+  // Integrates from (x_v, w_v) at t0 over [t0, t0 + period] with the command u held.
+  void Advance(double t0, double period, double u, double spool, double spool_velocity);
+  double Position(double t) const;  // x_v(t), t clamped into the period
+  double end_position() const { return x_[kSubsteps]; }
+  double end_velocity() const { return w_[kSubsteps]; }
+  double max_abs_position() const;
+
+ private:
+  const Msp25Dynamics* dynamics_;
+  double t0_ = 0.0, h_ = 1.0;
+  double x_[kSubsteps + 1] = {}, w_[kSubsteps + 1] = {};
+};
+
+// The hydraulic, mechanical and transducer states (Msp25Dynamics without the two spool states)
+// as an OdeSystem driven by a SpoolTrack. Its f is continuous across controller ticks (x_v(t) is
+// C1), so CVODE keeps its history there and needs no restart.
+class HydraulicSubsystem final : public OdeSystem {
+ public:
+  static constexpr int kOffset = kPressureA;  // full index = reduced index + kOffset
+  HydraulicSubsystem(Msp25Dynamics& dynamics, const SpoolTrack& track)
+      : dynamics_(&dynamics), track_(&track) {}
+  int size() const override { return kMsp25StateCount - kOffset; }
+  bool Rhs(double t, const double* y, double* ydot) override;
+  bool Jacobian(double t, const double* y, double* jac) override;
+
+ private:
+  Msp25Dynamics* dynamics_;
+  const SpoolTrack* track_;
+  double full_[kMsp25StateCount] = {};
+  double full_dot_[kMsp25StateCount] = {};
+  double full_jac_[kMsp25StateCount * kMsp25StateCount] = {};
+};
+
+}  // namespace rigloop::rig_sim

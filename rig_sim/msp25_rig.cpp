@@ -1,0 +1,159 @@
+#include "rig_sim/msp25_rig.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <stdexcept>
+#include <utility>
+
+#include "rig_sim/msp25_dynamics.hpp"
+#include "rig_sim/noise.hpp"
+
+namespace rigloop::rig_sim {
+namespace {
+
+// Independent noise streams per channel, derived from the config seed and the replay's stream.
+constexpr std::uint64_t kDisplacementChannel = 1;
+constexpr std::uint64_t kForceChannel = 2;
+
+Msp25Config Validated(Msp25Config config) {
+  std::string error;
+  if (!config.Validate(&error)) throw std::invalid_argument("rig config: " + error);
+  return config;
+}
+
+}  // namespace
+
+Msp25Rig::Msp25Rig(Msp25Config config) : config_(Validated(std::move(config))) {
+  rest_state_ = Msp25Dynamics(config_).RestState();
+}
+
+PlantResponse Msp25Rig::Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
+                             const PlayOptions& options) {
+  return PlayTrace(drive_m, sample_rate_hz, options).response;
+}
+
+Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rate_hz,
+                               const PlayOptions& options) {
+  CheckDrive(drive_m, sample_rate_hz, config_.rates.output_hz, config_.limits);
+
+  const Msp25Config& c = config_;
+  const int ratio = static_cast<int>(std::lround(c.rates.controller_hz / c.rates.output_hz));
+  const double tc = 1.0 / c.rates.controller_hz;
+  const Eigen::Index n_out = drive_m.size();
+  const long n_ticks = static_cast<long>(n_out - 1) * ratio + 1;
+
+  Msp25Dynamics dynamics(c);
+  SpoolTrack track(dynamics);
+  HydraulicSubsystem hydraulics(dynamics, track);
+  const bool cascade = c.solver.formulation == SolverFormulation::kCascade;
+  const int offset = cascade ? HydraulicSubsystem::kOffset : 0;
+  CvodeOptions solver_options;
+  solver_options.relative_tolerance = c.solver.relative_tolerance;
+  solver_options.absolute_tolerance = dynamics.AbsoluteTolerances().tail(kMsp25StateCount - offset);
+  solver_options.max_step = c.solver.max_step_s;
+  // A first step of a fraction of the tick spares CVODE's initial-step estimate (several f
+  // evaluations) after every restart; its error test still shrinks it when needed.
+  solver_options.initial_step = tc / 8.0;
+  CvodeSolver solver(cascade ? static_cast<OdeSystem&>(hydraulics) : dynamics, solver_options);
+
+  GaussianNoise noise_x(MixSeed(MixSeed(c.seed, options.noise_stream), kDisplacementChannel),
+                        c.transducers.displacement.noise_std);
+  GaussianNoise noise_f(MixSeed(MixSeed(c.seed, options.noise_stream), kForceChannel),
+                        c.transducers.force.noise_std);
+  const Quantiser quant_x(c.transducers.displacement.range, c.transducers.displacement.bits);
+  const Quantiser quant_f(c.transducers.force.range, c.transducers.force.bits);
+
+  Msp25Trace trace;
+  PlantResponse& out = trace.response;
+  out.displacement_m.resize(n_out);
+  out.force_n.resize(n_out);
+  trace.spool.resize(n_out);
+  trace.pressure_a_pa.resize(n_out);
+  trace.pressure_b_pa.resize(n_out);
+  trace.velocity_m_s.resize(n_out);
+  trace.position_m.resize(n_out);
+  trace.command.resize(n_out);
+
+  // Controller state, at rest: the integrator holds the spool at its null.
+  const auto& k = c.controller;
+  const double two_over_t = 2.0 / tc;
+  const double w_hp = 2.0 * std::numbers::pi * k.feedforward_highpass_hz;
+  const double w_d = 2.0 * std::numbers::pi * k.derivative_filter_hz;
+  double integral = k.integral_per_m_s > 0 ? rest_state_[kSpool] / k.integral_per_m_s : 0.0;
+  double r_prev = 0.0, e_prev = 0.0, hp = 0.0, deriv = 0.0;
+  double u_prev = std::nan("");
+
+  // `y` is the full 15-state vector at the current tick in both formulations.
+  Eigen::VectorXd y = rest_state_;
+  solver.Restart(0.0, y.tail(kMsp25StateCount - offset));
+  const double half_stroke = 0.5 * c.actuator.stroke_m;
+  bool stroke_hit = false, valve_saturated = false;
+
+  for (long tick = 0; tick < n_ticks; ++tick) {
+    const double t = static_cast<double>(tick) * tc;
+    const double x_m = quant_x(y[kAntiAliasX + 2] + noise_x.Next());
+    const long i = tick / ratio;
+    const long phase = tick % ratio;
+    if (phase == 0) {
+      out.displacement_m[i] = x_m;
+      out.force_n[i] = quant_f(y[kAntiAliasF + 2] + noise_f.Next());
+      trace.spool[i] = y[kSpool];
+      trace.pressure_a_pa[i] = y[kPressureA];
+      trace.pressure_b_pa[i] = y[kPressureB];
+      trace.velocity_m_s[i] = y[kVelocity];
+      trace.position_m[i] = y[kPosition];
+    }
+    if (tick == n_ticks - 1) {
+      trace.command[i] = std::isnan(u_prev) ? rest_state_[kSpool] : u_prev;
+      break;
+    }
+
+    // The reference at the tick, linear between drive samples.
+    const double frac = static_cast<double>(phase) / ratio;
+    const double r = drive_m[i] + frac * (drive_m[i + 1] - drive_m[i]);
+    const double e = r - x_m;
+    hp = ((two_over_t - w_hp) * hp + two_over_t * (r - r_prev)) / (two_over_t + w_hp);
+    deriv = ((two_over_t - w_d) * deriv + two_over_t * w_d * (e - e_prev)) / (two_over_t + w_d);
+    r_prev = r;
+    e_prev = e;
+    const double fixed =
+        k.proportional_per_m * e + k.derivative_s_per_m * deriv + k.feedforward_gain_per_m * hp;
+    const double integral_next = integral + tc * e;
+    double u = fixed + k.integral_per_m_s * integral_next;
+    if (std::abs(u) > 1.0 && e * u > 0.0) {
+      u = fixed + k.integral_per_m_s * integral;  // saturated and winding up: hold I
+    } else {
+      integral = integral_next;
+    }
+    if (std::abs(u) >= 1.0) valve_saturated = true;
+    u = std::clamp(u, -1.0, 1.0);
+    if (phase == 0) trace.command[i] = u;
+
+    const double t_next = static_cast<double>(tick + 1) * tc;
+    if (cascade) {
+      track.Advance(t, tc, u, y[kSpool], y[kSpoolVelocity]);
+      y.tail(kMsp25StateCount - offset) = solver.AdvanceTo(t_next);
+      y[kSpool] = track.end_position();
+      y[kSpoolVelocity] = track.end_velocity();
+      if (track.max_abs_position() >= 1.0) valve_saturated = true;
+    } else {
+      // A jump of the held command is a discontinuity of f: restart the BDF history there.
+      if (u != u_prev) {
+        dynamics.set_command(u);
+        if (tick > 0) solver.Restart(t, y);
+      }
+      y = solver.AdvanceTo(t_next);
+      if (std::abs(y[kSpool]) >= 1.0) valve_saturated = true;
+    }
+    u_prev = u;
+    if (std::abs(y[kPosition]) > half_stroke) stroke_hit = true;
+  }
+  out.stroke_limit_hit = stroke_hit;
+  out.valve_saturated = valve_saturated;
+  trace.solver = solver.stats();
+  return trace;
+}
+
+}  // namespace rigloop::rig_sim

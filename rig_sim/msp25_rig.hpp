@@ -1,0 +1,64 @@
+// The simulated MSP25-class rig as a Plant: the continuous model of Msp25Dynamics integrated by
+// CVODE from controller tick to controller tick, closed by the rig's discrete PID + high-pass
+// feed-forward controller with a zero-order hold into the valve, sampled through the seeded,
+// quantised transducers. See ../shared/RIG_MODEL.md and docs/rig_sim.md.
+//
+// Controller (period T_c = 1 / rates.controller_hz; r is the drive, linearly interpolated from
+// the output rate to the controller rate; x_m the measured displacement at the tick):
+//   e_k = r_k - x_m,k
+//   HP_k = [(2/T_c - ω_hp) HP_{k-1} + (2/T_c) (r_k - r_{k-1})] / (2/T_c + ω_hp)      (Tustin)
+//   D_k  = [(2/T_c - ω_d) D_{k-1} + (2/T_c) ω_d (e_k - e_{k-1})] / (2/T_c + ω_d)
+//   u_k  = clip(K_p e_k + K_i I_k + K_d D_k + G_ff HP_k, -1, 1),
+//   I_k  = I_{k-1} + T_c e_k unless that would push an already saturated u further (anti-windup).
+// u_k is held over [t_k, t_k+1); CVODE restarts (CVodeReInit) at every tick where u changes.
+// Transducers: x_m = q round((AA(x) + n) / q), n ~ N(0, σ²) drawn per controller tick (the
+// controller and the recorded response see the same measurement); the force likewise per output
+// sample. Every Play starts from the rest state (x = 0, in static equilibrium).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "rig_sim/cvode_solver.hpp"
+#include "rig_sim/msp25_config.hpp"
+#include "rig_sim/plant.hpp"
+
+namespace rigloop::rig_sim {
+
+// A replay with the internal states sampled at the output rate (for `rigloop simulate
+// --all-states` and the tests).
+struct Msp25Trace {
+  PlantResponse response;
+  Eigen::VectorXd spool;          // x_v, normalised
+  Eigen::VectorXd pressure_a_pa;  // p_A
+  Eigen::VectorXd pressure_b_pa;  // p_B
+  Eigen::VectorXd velocity_m_s;   // v
+  Eigen::VectorXd position_m;     // x, true (unfiltered, noise-free)
+  Eigen::VectorXd command;        // u held after the sample instant, normalised
+  CvodeStats solver;              // integrator counters of this replay
+};
+
+class Msp25Rig final : public Plant {
+ public:
+  // @throws std::invalid_argument naming the field if !config.Validate().
+  explicit Msp25Rig(Msp25Config config);
+
+  const std::string& rig_id() const override { return config_.rig_id; }
+  double sample_rate_hz() const override { return config_.rates.output_hz; }
+  core::RigLimits limits() const override { return config_.limits; }
+
+  PlantResponse Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
+                     const PlayOptions& options) override;
+  // As Play, with the internal states. Same preconditions and throws.
+  Msp25Trace PlayTrace(const Eigen::VectorXd& drive_m, double sample_rate_hz,
+                       const PlayOptions& options);
+
+  const Msp25Config& config() const { return config_; }
+  // The rest state Play starts from (Msp25Dynamics::RestState()).
+  const Eigen::VectorXd& rest_state() const { return rest_state_; }
+
+ private:
+  Msp25Config config_;
+  Eigen::VectorXd rest_state_;
+};
+
+}  // namespace rigloop::rig_sim

@@ -1,0 +1,40 @@
+// Seeded measurement noise and quantisation for the simulated transducers. The Gaussian generator
+// is written out (Marsaglia's polar method on std::mt19937_64, whose sequence the standard fixes)
+// so that a (seed, stream) pair gives the same realisation with every standard library.
+#pragma once
+
+#include <cstdint>
+#include <random>
+
+namespace rigloop::rig_sim {
+
+// SplitMix64 finaliser: a bijective 64-bit mix, used to combine seeds and streams.
+std::uint64_t MixSeed(std::uint64_t a, std::uint64_t b);
+
+class GaussianNoise {
+ public:
+  // Standard deviation `std_dev` (>= 0; 0 gives exact zeros without drawing).
+  GaussianNoise(std::uint64_t seed, double std_dev);
+  double Next();
+
+ private:
+  std::mt19937_64 engine_;
+  double std_dev_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+// A bipolar ADC channel: q = 2 range / 2^bits; value -> q round(value / q), clipped to the
+// codes -2^(bits-1) .. 2^(bits-1) - 1.
+class Quantiser {
+ public:
+  Quantiser(double range, int bits);
+  double operator()(double value) const;
+  double step() const { return q_; }
+
+ private:
+  double q_;
+  double lowest_code_, highest_code_;
+};
+
+}  // namespace rigloop::rig_sim
