@@ -15,4 +15,5 @@ rigloop_add_library(rigloop_core
     state_space_model.cpp
     state_space_riccati.cpp
     state_space_subspace.cpp
+    state_space_pem.cpp
   PUBLIC_DEPS Eigen3::Eigen)

@@ -154,7 +154,7 @@ Eigen::MatrixXd StateSpaceModel::Simulate(const Eigen::MatrixXd& u,
   for (Eigen::Index t = 0; t < n_samples; ++t) {
     yt.col(t).noalias() = c_ * x + d_ * ut.col(t);
     x_next.noalias() = a_ * x + b_ * ut.col(t);
-    x.swap(x_next);
+    x = x_next;
   }
   return yt.transpose();
 }

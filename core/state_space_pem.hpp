@@ -1,0 +1,64 @@
+// State-space prediction-error identification (the paper's PEM(n), MATLAB's pem(data, n) /
+// ssest): refines an innovations-form model, usually the subspace estimate, by minimising
+// the one-step prediction errors with Levenberg-Marquardt.
+//
+// Predictor: xh(t+1) = (A - K C) xh + (B - K D) u + K y,  yh = C xh + D u,  xh(0) = x0;
+//   e(t) = y(t) - yh(t).
+// Criterion: V(theta) = log det((1/N) sum e e') (for one output the same minimiser as the mean
+// square); the reported loss is det((1/N) sum e e') (mean e^2 for SISO), as MATLAB's.
+// Parameters: all entries of A, B, C, and optionally D, K, x0 ("free" parameterisation). A
+// similarity transform x -> T x leaves the predictor unchanged, so each step is restricted to
+// the orthogonal complement of the similarity directions at the current point (data-driven
+// local coordinates, McKelvey 1995). The Jacobian is exact: the predictor's sensitivity
+// equations are run for every local direction. Steps that make A - K C unstable are rejected.
+//
+// Shapes: u is N x nu, y is N x ny as for StateSpaceModel.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/state_space_model.hpp"
+#include "core/state_space_subspace.hpp"
+
+namespace rigloop::core {
+
+struct StateSpacePemOptions {
+  int max_iterations = 50;
+  double tolerance = 1e-7;  // stop when the criterion improves by less than this (relative)
+  bool estimate_d = false;  // else D stays as in the initial model
+  bool estimate_k = true;   // false: output-error model, K stays as given (usually 0)
+  bool estimate_x0 = true;  // else x0 stays as in the initial model
+  bool Validate(std::string* error) const;
+};
+
+enum class StateSpacePemStatus { kConverged, kMaxIterations, kNoProgress };
+std::string ToString(StateSpacePemStatus status);
+
+struct StateSpacePemResult {
+  StateSpacePemStatus status = StateSpacePemStatus::kConverged;
+  std::string message;
+  int iterations = 0;
+  double initial_loss = 0.0;  // det((1/N) sum e e') of the initial model
+  double loss = 0.0;          // same for the result; never larger than initial_loss
+  Eigen::Index free_parameters = 0;  // local dimension (parameters minus similarity)
+  StateSpaceModel model;
+  std::string BriefReport() const;
+};
+
+// @pre initial's predictor A - K C is stable (else K is reset to 0 first, and A must be).
+// @throws std::invalid_argument if u, y do not fit the model's inputs and outputs, are shorter
+//         than the number of parameters, hold NaN/inf, or the options are invalid.
+StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Eigen::MatrixXd& u,
+                                        const Eigen::MatrixXd& y,
+                                        const StateSpacePemOptions& options = {});
+
+// ssest: subspace estimate of order subspace.order (with subspace.feedthrough deciding D),
+// then RefineStateSpacePem. The subspace result is returned through *start when not null.
+StateSpacePemResult EstimateStateSpacePem(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                                          const SubspaceOptions& subspace,
+                                          StateSpacePemOptions options = {}, double ts = 1.0,
+                                          SubspaceResult* start = nullptr);
+
+}  // namespace rigloop::core
