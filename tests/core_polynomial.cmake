@@ -1,3 +1,9 @@
 # Polynomial identification (issue 3): data sets, metrics, polynomial models and estimators.
 rigloop_add_unit_test(io_data_test SOURCES io_data_test.cpp DEPS rigloop_core TIMEOUT 30)
 rigloop_add_unit_test(fit_metrics_test SOURCES fit_metrics_test.cpp DEPS rigloop_core TIMEOUT 30)
+rigloop_add_unit_test(polynomial_filter_test SOURCES polynomial_filter_test.cpp DEPS rigloop_core
+                      TIMEOUT 30)
+rigloop_add_unit_test(polynomial_model_test SOURCES polynomial_model_test.cpp DEPS rigloop_core
+                      TIMEOUT 30)
+rigloop_add_unit_test(polynomial_estimation_test SOURCES polynomial_estimation_test.cpp
+                      DEPS rigloop_core TIMEOUT 60)

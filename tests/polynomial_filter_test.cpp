@@ -1,0 +1,148 @@
+#include "core/polynomial_filter.hpp"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <Eigen/QR>
+
+#include "core/block_least_squares.hpp"
+#include "tests/support/eigen_compare.hpp"
+
+namespace rigloop::core {
+namespace {
+
+using rigloop::testing::AllNearAbs;
+using rigloop::testing::AllNearRel;
+
+Eigen::VectorXd Random(Eigen::Index n, std::mt19937& rng, double scale = 1.0) {
+  std::normal_distribution<double> dist(0.0, scale);
+  Eigen::VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) x(i) = dist(rng);
+  return x;
+}
+
+// The difference equation written out, as the reference.
+Eigen::VectorXd NaiveFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den,
+                            const Eigen::VectorXd& x, int delay) {
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(x.size());
+  for (Eigen::Index t = 0; t < x.size(); ++t) {
+    double acc = 0.0;
+    for (Eigen::Index k = 0; k < num.size(); ++k) {
+      if (t - delay - k >= 0) acc += num(k) * x(t - delay - k);
+    }
+    for (Eigen::Index k = 1; k < den.size(); ++k) {
+      if (t - k >= 0) acc -= den(k) * y(t - k);
+    }
+    y(t) = acc / den(0);
+  }
+  return y;
+}
+
+TEST(PolynomialFilterTest, MatchesDifferenceEquationForAllOrders) {
+  std::mt19937 rng(5);
+  const Eigen::VectorXd x = Random(1500, rng);  // spans several internal blocks
+  for (int na = 0; na <= 12; ++na) {
+    for (int delay = 0; delay <= 3; ++delay) {
+      // A stable denominator: product of first-order factors with poles inside 0.9.
+      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
+      std::uniform_real_distribution<double> pole(-0.9, 0.9);
+      for (int k = 0; k < na; ++k) {
+        Eigen::VectorXd factor(2);
+        factor << 1.0, -pole(rng);
+        den = PolyMultiply(den, factor);
+      }
+      den *= 2.0;  // a non-monic denominator exercises the normalisation
+      const Eigen::VectorXd num = Random(1 + (na + delay) % 5, rng);
+      const Eigen::VectorXd y = Filter(num, den, x, delay);
+      EXPECT_TRUE(AllNearAbs(y, NaiveFilter(num, den, x, delay), 1e-9))
+          << "na=" << na << " delay=" << delay;
+    }
+  }
+  EXPECT_THROW(Filter(Eigen::VectorXd::Ones(1), Eigen::VectorXd::Zero(1), x), std::invalid_argument);
+}
+
+TEST(PolynomialFilterTest, RootsRoundTripAndReflection) {
+  Eigen::VectorXcd roots(3);
+  roots << std::complex<double>(0.5, 0.3), std::complex<double>(0.5, -0.3), 2.0;
+  const Eigen::VectorXd p = PolyFromRoots(roots);
+  // (1 - 2 z^-1)(1 - z^-1 + 0.34 z^-2) = 1 - 3 z^-1 + 2.34 z^-2 - 0.68 z^-3
+  Eigen::VectorXd expected(4);
+  expected << 1.0, -3.0, 2.34, -0.68;
+  EXPECT_TRUE(AllNearAbs(p, expected, 1e-12));
+  EXPECT_NEAR(MaxRootModulus(p), 2.0, 1e-10);
+  const Eigen::VectorXd stable = ReflectIntoUnitCircle(p);
+  EXPECT_NEAR(MaxRootModulus(stable), std::abs(std::complex<double>(0.5, 0.3)), 1e-10);
+  EXPECT_NEAR(stable(0), 1.0, 1e-15);
+  // Reflection keeps the magnitude response up to one constant factor (here 1/|2| ... = 2).
+  const Eigen::VectorXd omega = Eigen::VectorXd::LinSpaced(20, 0.0, 3.1);
+  const Eigen::VectorXd ratio =
+      PolyOnUnitCircle(p, omega).cwiseAbs().cwiseQuotient(PolyOnUnitCircle(stable, omega).cwiseAbs());
+  EXPECT_TRUE(AllNearRel(ratio, Eigen::VectorXd::Constant(20, 2.0), 1e-9));
+  // Already-stable polynomials are untouched.
+  Eigen::VectorXd s(3);
+  s << 1.0, -0.5, 0.06;
+  EXPECT_TRUE(AllNearAbs(ReflectIntoUnitCircle(s), s, 0.0));
+  // Leading zeros are not roots; trailing zeros are roots at 0.
+  Eigen::VectorXd q(4);
+  q << 0.0, 1.0, -0.5, 0.0;
+  const Eigen::VectorXcd r = PolyRoots(q);
+  ASSERT_EQ(r.size(), 2);
+  EXPECT_NEAR(std::abs(r(0) - 0.5), 0.0, 1e-12);
+  EXPECT_NEAR(std::abs(r(1)), 0.0, 1e-15);
+}
+
+TEST(PolynomialFilterTest, LaggedGramMatchesDenseProducts) {
+  std::mt19937 rng(9);
+  const Eigen::Index n = 5000;
+  const Eigen::VectorXd s1 = Random(n, rng);
+  const Eigen::VectorXd s2 = Random(n, rng);
+  const Eigen::VectorXd target = Random(n, rng);
+  std::vector<LaggedColumn> cols = {{s1.data(), 1, -1.0}, {s1.data(), 2, -1.0},
+                                    {s1.data(), 4, -1.0}, {s2.data(), 0, 1.0},
+                                    {s2.data(), 3, 2.0},  {s1.data(), 0, 1.0}};
+  for (Eigen::Index t_begin : {Eigen::Index{0}, Eigen::Index{3}, Eigen::Index{4990}}) {
+    const Eigen::Index rows = n - t_begin;
+    Eigen::MatrixXd j(rows, static_cast<Eigen::Index>(cols.size()));
+    FillLaggedBlock(cols, t_begin, rows, j);
+    Eigen::MatrixXd gram;
+    Eigen::VectorXd cross;
+    LaggedGram(cols, target.data(), t_begin, n, gram, cross);
+    const Eigen::MatrixXd expected_gram = j.transpose() * j;
+    const Eigen::VectorXd expected_cross = j.transpose() * target.tail(rows);
+    EXPECT_TRUE(AllNearAbs(gram, expected_gram, 1e-9)) << "t_begin=" << t_begin;
+    EXPECT_TRUE(AllNearAbs(cross, expected_cross, 1e-9)) << "t_begin=" << t_begin;
+  }
+}
+
+TEST(PolynomialFilterTest, BlockQrLeastSquaresMatchesDenseQr) {
+  std::mt19937 rng(13);
+  const Eigen::Index n = 3000;  // three blocks of 1024 and a partial one
+  const Eigen::MatrixXd phi = Eigen::MatrixXd::NullaryExpr(
+      n, 5, [&rng]() { return std::normal_distribution<double>(0.0, 1.0)(rng); });
+  Eigen::VectorXd theta(5);
+  theta << 1.0, -2.0, 0.5, 3.0, -0.25;
+  const Eigen::VectorXd y = phi * theta + Random(n, rng, 0.1);
+  QrLeastSquares ls(5, 1024);
+  ls.Add(phi.topRows(1000), y.head(1000));
+  ls.Add(phi.bottomRows(n - 1000), y.tail(n - 1000));
+  const QrLeastSquares::Solution s = ls.Solve();
+  const Eigen::VectorXd expected = phi.householderQr().solve(y);
+  EXPECT_TRUE(AllNearAbs(s.theta, expected, 1e-10));
+  EXPECT_NEAR(s.residual_sum_squares, (y - phi * expected).squaredNorm(), 1e-8);
+  EXPECT_TRUE(AllNearRel(s.unscaled_covariance, (phi.transpose() * phi).inverse(), 1e-8, 1e-6));
+  EXPECT_FALSE(s.rank_deficient);
+  // A duplicated column is flagged.
+  Eigen::MatrixXd bad(n, 2);
+  bad.col(0) = phi.col(0);
+  bad.col(1) = phi.col(0);
+  QrLeastSquares ls2(2);
+  ls2.Add(bad, y);
+  EXPECT_TRUE(ls2.Solve().rank_deficient);
+}
+
+}  // namespace
+}  // namespace rigloop::core
