@@ -41,6 +41,8 @@ int RunRigloop(int argc, char** argv) {
   InstallStopHandlers();
   CommandContext context;
   RegisterDdsCommands(app, context);
+  RegisterSimulateCommand(app, context);
+  RegisterReferenceCommand(app, context);
 
   try {
     app.parse(argc, argv);
