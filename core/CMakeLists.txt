@@ -16,4 +16,6 @@ rigloop_add_library(rigloop_core
     state_space_riccati.cpp
     state_space_subspace.cpp
     state_space_pem.cpp
+    static_nonlinearity.cpp
+    hammerstein_wiener.cpp
   PUBLIC_DEPS Eigen3::Eigen)

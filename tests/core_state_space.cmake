@@ -7,3 +7,7 @@ rigloop_add_unit_test(state_space_pem_test
   SOURCES state_space_pem_test.cpp state_space_test_data.cpp
   DEPS rigloop_core
   TIMEOUT 120)
+rigloop_add_unit_test(hammerstein_wiener_test
+  SOURCES hammerstein_wiener_test.cpp state_space_test_data.cpp
+  DEPS rigloop_core
+  TIMEOUT 120)
