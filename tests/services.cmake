@@ -14,6 +14,11 @@ rigloop_add_unit_test(cli_test
 rigloop_add_unit_test(io_test
   SOURCES io_test.cpp
   DEPS rigloop_services)
+rigloop_add_unit_test(dds_rig_port_test
+  SOURCES dds_rig_port_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 180)
+add_dependencies(dds_rig_port_test rigloop)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)
 

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <random>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -60,6 +61,8 @@ struct EchoOptions {
   std::string rig_id = "echo";
   int count = 1;
   double timeout_s = 60.0;
+  double rate_hz = 1024.0;     // announced in RigInfo
+  double delay_s = 0.0;        // "play time" before answering, to test faults mid-play
 };
 
 dds::Milliseconds ToMs(double seconds) {
@@ -159,6 +162,14 @@ int RunEcho(const EchoOptions& options) {
   DriveReader drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.reader_profile);
   ResponseWriter responses(participant, dds::kResponseTopic.topic,
                            dds::kResponseTopic.writer_profile);
+  // Announce itself as a (perfect) rig, so campaign ports can use it as a stand-in.
+  dds::Writer<msg::RigInfo, msg::RigInfoPubSub> rig_info(participant, dds::kRigInfoTopic.topic,
+                                                          dds::kRigInfoTopic.writer_profile);
+  RigInfoRecord info;
+  info.rig_id = options.rig_id;
+  info.kind = "echo";
+  info.sample_rate_hz = options.rate_hz;
+  rig_info.Write(ToMessage(info));
   log->info("echoing drives for rig '{}' on {} (domain {})", options.rig_id,
             participant.profile_file(), participant.domain_id());
   int answered = 0;
@@ -171,6 +182,13 @@ int RunEcho(const EchoOptions& options) {
     auto message = drives.Take(dds::Milliseconds(200));
     if (!message) continue;
     if (message->rig_id() != options.rig_id) continue;  // another rig's drive
+    log->info("received drive {} of campaign {}", message->iteration(), message->campaign_id());
+    if (options.delay_s > 0) {
+      const auto until = std::chrono::steady_clock::now() + ToMs(options.delay_s);
+      while (!StopRequested() && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
     ResponseRecord response;
     response.rig_id = message->rig_id();
     response.campaign_id = message->campaign_id();
@@ -224,6 +242,10 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
   echo_cmd->add_option("--rig-id", echo->rig_id, "Rig id (DDS key) to answer for")
       ->capture_default_str();
   echo_cmd->add_option("--timeout", echo->timeout_s, "Seconds before giving up")
+      ->capture_default_str();
+  echo_cmd->add_option("--rate", echo->rate_hz, "Sample rate announced in the rig info, Hz")
+      ->capture_default_str();
+  echo_cmd->add_option("--delay", echo->delay_s, "Seconds to wait before each answer")
       ->capture_default_str();
   echo_cmd->callback([echo, &context] { context.exit_code = RunEcho(*echo); });
 }
