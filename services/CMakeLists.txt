@@ -27,6 +27,8 @@ rigloop_add_library(rigloop_services
     io/json_writer.cpp
     cli/app.cpp
     cli/dds_commands.cpp
+    cli/simulate_command.cpp
+    config/rig_config.cpp
     cli/reference_command.cpp
     campaign/reference_csv.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog

@@ -1,0 +1,231 @@
+#include "services/config/rig_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace rigloop::services {
+namespace {
+
+using rig_sim::Msp25Config;
+using Setter = std::function<void(Msp25Config&, const YAML::Node&, const std::string& key)>;
+
+struct Field {
+  std::string key;
+  Setter set;
+};
+
+[[noreturn]] void BadValue(const YAML::Node& node, const std::string& key, const char* expected) {
+  std::ostringstream out;
+  out << key << ": expected " << expected;
+  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
+  out << " (line " << node.Mark().line + 1 << ")";
+  throw std::invalid_argument(out.str());
+}
+
+template <typename T>
+T Scalar(const YAML::Node& node, const std::string& key, const char* expected) {
+  if (!node.IsScalar()) BadValue(node, key, expected);
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    BadValue(node, key, expected);
+  }
+}
+
+Field Double(const char* key, double Msp25Config::*m) {
+  return {key, [m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            c.*m = Scalar<double>(n, k, "a number");
+          }};
+}
+
+template <typename S>
+Field Double(const char* key, S Msp25Config::*section, double S::*m) {
+  return {key, [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            (c.*section).*m = Scalar<double>(n, k, "a number");
+          }};
+}
+
+template <typename S>
+Field Bool(const char* key, S Msp25Config::*section, bool S::*m) {
+  return {key, [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            (c.*section).*m = Scalar<bool>(n, k, "true or false");
+          }};
+}
+
+Field ChannelField(const char* key, Msp25Config::Channel Msp25Config::Transducers::*channel,
+                   int which) {
+  return {key, [channel, which](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            Msp25Config::Channel& ch = c.transducers.*channel;
+            if (which == 0) ch.range = Scalar<double>(n, k, "a number");
+            if (which == 1) ch.bits = Scalar<int>(n, k, "an integer");
+            if (which == 2) ch.noise_std = Scalar<double>(n, k, "a number");
+          }};
+}
+
+const std::vector<Field>& Fields() {
+  using C = Msp25Config;
+  static const std::vector<Field> fields = {
+      {"model",
+       [](C&, const YAML::Node& n, const std::string& k) {
+         const auto model = Scalar<std::string>(n, k, "a string");
+         if (model != "msp25") {
+           throw std::invalid_argument("model: unknown model '" + model + "' (expected msp25)");
+         }
+       }},
+      {"rig_id",
+       [](C& c, const YAML::Node& n, const std::string& k) {
+         c.rig_id = Scalar<std::string>(n, k, "a string");
+       }},
+      Double("limits.stroke_m", &C::limits, &core::RigLimits::stroke_m),
+      Double("limits.velocity_m_s", &C::limits, &core::RigLimits::velocity_m_s),
+      Double("limits.acceleration_m_s2", &C::limits, &core::RigLimits::acceleration_m_s2),
+      Double("limits.force_n", &C::limits, &core::RigLimits::force_n),
+      Double("rates.controller_hz", &C::rates, &C::Rates::controller_hz),
+      Double("rates.output_hz", &C::rates, &C::Rates::output_hz),
+      Double("supply.supply_pressure_pa", &C::supply, &C::Supply::supply_pressure_pa),
+      Double("supply.return_pressure_pa", &C::supply, &C::Supply::return_pressure_pa),
+      Double("valve.rated_flow_m3_s", &C::valve, &C::Valve::rated_flow_m3_s),
+      Double("valve.rated_pressure_drop_pa", &C::valve, &C::Valve::rated_pressure_drop_pa),
+      Double("valve.natural_frequency_hz", &C::valve, &C::Valve::natural_frequency_hz),
+      Double("valve.damping_ratio", &C::valve, &C::Valve::damping_ratio),
+      Double("valve.rate_limit_per_s", &C::valve, &C::Valve::rate_limit_per_s),
+      Double("valve.underlap", &C::valve, &C::Valve::underlap),
+      Double("valve.transition_pressure_pa", &C::valve, &C::Valve::transition_pressure_pa),
+      Double("actuator.bore_m", &C::actuator, &C::Actuator::bore_m),
+      Double("actuator.rod_m", &C::actuator, &C::Actuator::rod_m),
+      Double("actuator.stroke_m", &C::actuator, &C::Actuator::stroke_m),
+      Double("actuator.dead_volume_m3", &C::actuator, &C::Actuator::dead_volume_m3),
+      Double("actuator.moving_mass_kg", &C::actuator, &C::Actuator::moving_mass_kg),
+      Double("oil.bulk_modulus_pa", &C::oil, &C::Oil::bulk_modulus_pa),
+      Double("oil.density_kg_m3", &C::oil, &C::Oil::density_kg_m3),
+      Double("oil.air_fraction", &C::oil, &C::Oil::air_fraction),
+      Double("oil.atmospheric_pressure_pa", &C::oil, &C::Oil::atmospheric_pressure_pa),
+      Double("leakage.cross_piston_m3_s_pa", &C::leakage, &C::Leakage::cross_piston_m3_s_pa),
+      Bool("bypass.open", &C::bypass, &C::Bypass::open),
+      Double("bypass.orifice_diameter_m", &C::bypass, &C::Bypass::orifice_diameter_m),
+      Double("bypass.discharge_coefficient", &C::bypass, &C::Bypass::discharge_coefficient),
+      Double("friction.coulomb_n", &C::friction, &C::Friction::coulomb_n),
+      Double("friction.static_n", &C::friction, &C::Friction::static_n),
+      Double("friction.stribeck_velocity_m_s", &C::friction, &C::Friction::stribeck_velocity_m_s),
+      Double("friction.viscous_n_s_m", &C::friction, &C::Friction::viscous_n_s_m),
+      Double("friction.smoothing_velocity_m_s", &C::friction,
+             &C::Friction::smoothing_velocity_m_s),
+      Bool("damper.present", &C::damper, &C::Damper::present),
+      Double("damper.rebound_low_n_s_m", &C::damper, &C::Damper::rebound_low_n_s_m),
+      Double("damper.rebound_high_n_s_m", &C::damper, &C::Damper::rebound_high_n_s_m),
+      Double("damper.rebound_knee_m_s", &C::damper, &C::Damper::rebound_knee_m_s),
+      Double("damper.compression_low_n_s_m", &C::damper, &C::Damper::compression_low_n_s_m),
+      Double("damper.compression_high_n_s_m", &C::damper, &C::Damper::compression_high_n_s_m),
+      Double("damper.compression_knee_m_s", &C::damper, &C::Damper::compression_knee_m_s),
+      Double("damper.blend_velocity_m_s", &C::damper, &C::Damper::blend_velocity_m_s),
+      Double("damper.hysteresis_lag_s", &C::damper, &C::Damper::hysteresis_lag_s),
+      Double("damper.gas_pressure_pa", &C::damper, &C::Damper::gas_pressure_pa),
+      Double("damper.gas_rod_m", &C::damper, &C::Damper::gas_rod_m),
+      Double("damper.gas_volume_m3", &C::damper, &C::Damper::gas_volume_m3),
+      Double("damper.gas_polytropic_index", &C::damper, &C::Damper::gas_polytropic_index),
+      Double("end_stops.stiffness_n_m", &C::end_stops, &C::EndStops::stiffness_n_m),
+      Double("end_stops.damping_n_s_m", &C::end_stops, &C::EndStops::damping_n_s_m),
+      Double("gravity_m_s2", &C::gravity_m_s2),
+      Double("controller.proportional_per_m", &C::controller, &C::Controller::proportional_per_m),
+      Double("controller.integral_per_m_s", &C::controller, &C::Controller::integral_per_m_s),
+      Double("controller.derivative_s_per_m", &C::controller, &C::Controller::derivative_s_per_m),
+      Double("controller.derivative_filter_hz", &C::controller,
+             &C::Controller::derivative_filter_hz),
+      Double("controller.feedforward_gain_per_m", &C::controller,
+             &C::Controller::feedforward_gain_per_m),
+      Double("controller.feedforward_highpass_hz", &C::controller,
+             &C::Controller::feedforward_highpass_hz),
+      ChannelField("transducers.displacement.range", &C::Transducers::displacement, 0),
+      ChannelField("transducers.displacement.bits", &C::Transducers::displacement, 1),
+      ChannelField("transducers.displacement.noise_std", &C::Transducers::displacement, 2),
+      ChannelField("transducers.force.range", &C::Transducers::force, 0),
+      ChannelField("transducers.force.bits", &C::Transducers::force, 1),
+      ChannelField("transducers.force.noise_std", &C::Transducers::force, 2),
+      Double("transducers.anti_alias_cutoff_ratio", &C::transducers,
+             &C::Transducers::anti_alias_cutoff_ratio),
+      {"seed",
+       [](C& c, const YAML::Node& n, const std::string& k) {
+         c.seed = Scalar<std::uint64_t>(n, k, "a non-negative integer");
+       }},
+      Double("solver.relative_tolerance", &C::solver, &C::Solver::relative_tolerance),
+      Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
+      {"solver.formulation",
+       [](C& c, const YAML::Node& n, const std::string& k) {
+         const auto text = Scalar<std::string>(n, k, "cascade or monolithic");
+         try {
+           c.solver.formulation = rig_sim::SolverFormulationFromString(text);
+         } catch (const std::invalid_argument&) {
+           BadValue(n, k, "cascade or monolithic");
+         }
+       }},
+  };
+  return fields;
+}
+
+const Field* FindField(const std::string& key) {
+  for (const Field& f : Fields()) {
+    if (f.key == key) return &f;
+  }
+  return nullptr;
+}
+
+void Walk(Msp25Config& config, const YAML::Node& map, const std::string& prefix) {
+  for (const auto& entry : map) {
+    const std::string name = entry.first.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
+    const YAML::Node& value = entry.second;
+    if (value.IsMap()) {
+      Walk(config, value, key);
+      continue;
+    }
+    const Field* field = FindField(key);
+    if (field == nullptr) {
+      throw std::invalid_argument("unknown key '" + key + "' (line " +
+                                  std::to_string(entry.first.Mark().line + 1) + ")");
+    }
+    field->set(config, value, key);
+  }
+}
+
+}  // namespace
+
+rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source) {
+  Msp25Config config;
+  try {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument("malformed YAML (line " + std::to_string(e.mark.line + 1) +
+                                  "): " + e.msg);
+    }
+    if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
+    Walk(config, root, "");
+    std::string error;
+    if (!config.Validate(&error)) throw std::invalid_argument(error);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return config;
+}
+
+rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot read the rig config");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseRigConfig(text.str(), path);
+}
+
+std::vector<std::string> RigConfigKeys() {
+  std::vector<std::string> keys;
+  for (const Field& f : Fields()) keys.push_back(f.key);
+  return keys;
+}
+
+}  // namespace rigloop::services

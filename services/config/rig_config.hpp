@@ -1,0 +1,27 @@
+// Loading a rig description (config/rigs/*.yaml) into the plain rig_sim::Msp25Config. The YAML
+// mirrors the struct: `model: msp25`, `rig_id`, then one map per section (limits, rates, supply,
+// valve, actuator, oil, leakage, bypass, friction, damper, end_stops, controller, transducers,
+// solver) and the scalars gravity_m_s2 and seed. A key left out keeps the nominal default of
+// RIG_MODEL.md; the bundled configs spell out every key with its unit.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rig_sim/msp25_config.hpp"
+
+namespace rigloop::services {
+
+// Parses YAML text. `source` names it in messages (a file path, "<string>").
+// @throws std::invalid_argument with a one-line message "<source>: ..." naming the key for an
+//         unknown key, a value of the wrong type, an out-of-range value (Msp25Config::Validate),
+//         a model other than msp25, or malformed YAML (with its line).
+rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source);
+
+// Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
+rig_sim::Msp25Config LoadRigConfig(const std::string& path);
+
+// Every key the loader accepts, as dotted paths ("valve.damping_ratio"), in file order.
+std::vector<std::string> RigConfigKeys();
+
+}  // namespace rigloop::services
