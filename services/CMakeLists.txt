@@ -25,6 +25,10 @@ rigloop_add_library(rigloop_services
     io/atomic_file.cpp
     nodes/identifier_node.cpp
     io/json_writer.cpp
+    io/csv.cpp
+    cli/model_spec.cpp
+    cli/polynomial_specs.cpp
+    cli/identify_command.cpp
     cli/app.cpp
     cli/dds_commands.cpp
     cli/simulate_command.cpp

@@ -41,6 +41,7 @@ int RunRigloop(int argc, char** argv) {
   InstallStopHandlers();
   CommandContext context;
   RegisterDdsCommands(app, context);
+  RegisterIdentifyCommand(app, context);
   RegisterSimulateCommand(app, context);
   RegisterReferenceCommand(app, context);
 

@@ -14,6 +14,7 @@ struct CommandContext {
 };
 
 void RegisterDdsCommands(CLI::App& root, CommandContext& context);
+void RegisterIdentifyCommand(CLI::App& root, CommandContext& context);
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);
 
