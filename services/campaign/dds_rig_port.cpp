@@ -24,6 +24,18 @@ struct DdsRigPort::Endpoints {
 
   // A rig node is there to answer: it reads our drives and its response writer is alive.
   bool RigPresent() const { return drives.matched() > 0 && responses.alive_writers() > 0; }
+
+  // Since the previous call, a rig node died (liveliness lost) or a new one joined (it missed
+  // the drive: drives are VOLATILE). A restart may do both within one lease period, so the
+  // alive count alone cannot tell.
+  bool RigChanged() {
+    const int joined = drives.total_matched();
+    const bool changed = responses.WritersLostSinceLastCheck() > 0 || joined > known_readers;
+    known_readers = joined;
+    return changed;
+  }
+
+  int known_readers = 0;
 };
 
 DdsRigPort::DdsRigPort(dds::Participant& participant, const DdsRigPortOptions& options,
@@ -78,6 +90,7 @@ ResponseRecord DdsRigPort::Play(const DriveRecord& drive) {
       continue;
     }
     if (StopRequested()) break;
+    endpoints_->RigChanged();  // what happened before this send does not matter
     endpoints_->drives.Write(message);
 
     const auto deadline = Clock::now() + timeout;
@@ -85,8 +98,9 @@ ResponseRecord DdsRigPort::Play(const DriveRecord& drive) {
     while (Clock::now() < deadline && !StopRequested()) {
       auto sample = endpoints_->responses.Take(milliseconds(200));
       if (!sample) {
-        if (!endpoints_->RigPresent()) {
-          log_->warn("lost rig '{}' while it played drive {}", options_.rig_id, drive.iteration);
+        if (endpoints_->RigChanged() || !endpoints_->RigPresent()) {
+          log_->warn("rig node of '{}' lost or restarted while it played drive {}",
+                     options_.rig_id, drive.iteration);
           rig_lost = true;
           break;
         }

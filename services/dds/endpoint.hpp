@@ -74,6 +74,13 @@ class Writer {
     return status.current_count;
   }
 
+  // Readers matched since the writer was created (grows when a peer restarts).
+  int total_matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.total_count;
+  }
+
   // True once at least `count` readers are matched, false after `timeout`.
   bool WaitForMatch(Milliseconds timeout, int count = 1) const {
     return detail::PollUntil([&] { return matched() >= count; }, timeout);
@@ -135,6 +142,16 @@ class Reader {
     return detail::PollUntil([&] { return matched() >= count; }, timeout);
   }
 
+  // Writers that lost their liveliness since the previous call (a peer process died).
+  int WritersLostSinceLastCheck() {
+    eprosima::fastdds::dds::LivelinessChangedStatus status;
+    reader_->get_liveliness_changed_status(status);
+    lost_since_check_ += status.not_alive_count_change > 0 ? status.not_alive_count_change : 0;
+    const int lost = lost_since_check_;
+    lost_since_check_ = 0;
+    return lost;
+  }
+
   // Takes the next valid sample, waiting up to `timeout` for one; nullopt on timeout.
   std::optional<Msg> Take(Milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -156,6 +173,7 @@ class Reader {
  private:
   Participant& participant_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  int lost_since_check_ = 0;
 };
 
 }  // namespace rigloop::services::dds
