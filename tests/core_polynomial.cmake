@@ -7,3 +7,7 @@ rigloop_add_unit_test(polynomial_model_test SOURCES polynomial_model_test.cpp DE
                       TIMEOUT 30)
 rigloop_add_unit_test(polynomial_estimation_test SOURCES polynomial_estimation_test.cpp
                       DEPS rigloop_core TIMEOUT 60)
+rigloop_add_unit_test(csv_test SOURCES csv_test.cpp DEPS rigloop_services TIMEOUT 30)
+rigloop_add_unit_test(identify_command_test SOURCES identify_command_test.cpp DEPS rigloop_core
+                      TIMEOUT 120)
+add_dependencies(identify_command_test rigloop)
