@@ -9,6 +9,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "core/state_space_riccati.hpp"
 
@@ -194,9 +195,9 @@ std::string SubspaceResult::BriefReport() const {
 }
 
 Index DefaultSubspaceHorizon(Index order, Index ny) {
-  if (order <= 0) return 10;
+  if (order <= 0) return 15;
   const Index needed = (order + ny - 1) / std::max<Index>(ny, 1) + 1;
-  return std::max<Index>(needed, 10);
+  return std::max<Index>(needed, 15);
 }
 
 Index MinimumSubspaceSamples(Index horizon, Index nu, Index ny) {
@@ -227,8 +228,12 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   const Index m = u.cols();
   const Index l = y.cols();
   const Index n_samples = u.rows();
-  const Index s = options.horizon > 0 ? options.horizon
-                                      : DefaultSubspaceHorizon(options.order, l);
+  Index s = options.horizon > 0 ? options.horizon : DefaultSubspaceHorizon(options.order, l);
+  if (options.horizon == 0) {
+    // Shorten the default horizon for short records, down to what the order needs.
+    const Index needed = std::max<Index>((options.order + l - 1) / l + 1, 2);
+    while (s > needed && n_samples < MinimumSubspaceSamples(s, m, l)) --s;
+  }
   const Index max_n = l * (s - 1);
   if (options.order > max_n) {
     throw std::invalid_argument("subspace: order " + std::to_string(options.order) +
@@ -312,6 +317,38 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
       xh.middleCols(t0, cols).noalias() = t_state * h.middleRows(ms, ps);
     }
   }
+  // Next state sequence Xh+(t) = Gamma_{s-1}^+ (Yf- /_{Uf-} Wp+), with one more past block:
+  // Wp+ = [Up; u(t+s); Yp; y(t+s)], Uf- and Yf- the future without their first block. The
+  // projection comes from the Gram matrix H H' = L L' of the same rows.
+  MatrixXd xh_next(n, j);
+  {
+    const MatrixXd gram = lfac * lfac.transpose();
+    std::vector<Index> idx_z;
+    for (Index r = m; r < ms; ++r) idx_z.push_back(r);                     // Uf-
+    const Index n_ufm = ms - m;
+    for (Index r = ms; r < 2 * ms; ++r) idx_z.push_back(r);                // Up
+    for (Index r = 0; r < m; ++r) idx_z.push_back(r);                      // u(t+s)
+    for (Index r = 2 * ms; r < 2 * ms + ls; ++r) idx_z.push_back(r);       // Yp
+    for (Index r = 2 * ms + ls; r < 2 * ms + ls + l; ++r) idx_z.push_back(r);  // y(t+s)
+    std::vector<Index> idx_y;
+    for (Index r = 2 * ms + ls + l; r < 2 * ms + 2 * ls; ++r) idx_y.push_back(r);  // Yf-
+    const MatrixXd g_zz = gram(idx_z, idx_z);
+    const MatrixXd g_yz = gram(idx_y, idx_z);
+    const MatrixXd theta =
+        Eigen::CompleteOrthogonalDecomposition<MatrixXd>(g_zz).solve(g_yz.transpose()).transpose();
+    const MatrixXd t_next =
+        PseudoInverse(gamma.topRows(ls - l)) * theta.rightCols(theta.cols() - n_ufm);
+    MatrixXd h;
+    for (Index t0 = 0; t0 < j; t0 += kChunk) {
+      const Index cols = std::min(kChunk, j - t0);
+      FillHankel(ut, yt, s, t0, cols, &h);
+      auto out = xh_next.middleCols(t0, cols);
+      out.noalias() = t_next.leftCols(ms) * h.middleRows(ms, ms);
+      out.noalias() += t_next.middleCols(ms, m) * h.topRows(m);
+      out.noalias() += t_next.middleCols(ms + m, ls) * h.middleRows(2 * ms, ls);
+      out.noalias() += t_next.middleCols(ms + m + ls, l) * h.middleRows(2 * ms + ls, l);
+    }
+  }
   const MatrixXd u_s = ut.middleCols(s, j);
   const MatrixXd y_s = yt.middleCols(s, j);
 
@@ -321,11 +358,11 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   if (stable) {
     LeastSquaresBdx0(a, c, ut, yt, options.feedthrough, options.estimate_x0, &b, &d, &x0);
   } else {
-    // State-sequence regression: [Xh(t+1) - A Xh(t); y - C Xh] = [B; D] u.
-    MatrixXd lhs(n + l, j - 1);
-    lhs.topRows(n) = xh.rightCols(j - 1) - a * xh.leftCols(j - 1);
-    lhs.bottomRows(l) = y_s.leftCols(j - 1) - c * xh.leftCols(j - 1);
-    const MatrixXd us = u_s.leftCols(j - 1);
+    // State-sequence regression: [Xh+ - A Xh; y - C Xh] = [B; D] u.
+    MatrixXd lhs(n + l, j);
+    lhs.topRows(n) = xh_next - a * xh;
+    lhs.bottomRows(l) = y_s - c * xh;
+    const MatrixXd& us = u_s;
     const MatrixXd bd = us.transpose().colPivHouseholderQr().solve(lhs.transpose()).transpose();
     b = bd.topRows(n);
     d = options.feedthrough ? MatrixXd(bd.bottomRows(l)) : MatrixXd::Zero(l, m);
@@ -348,10 +385,10 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   }
 
   // Noise model from the state-sequence residuals.
-  MatrixXd wv(n + l, j - 1);
-  wv.topRows(n) = xh.rightCols(j - 1) - a * xh.leftCols(j - 1) - b * u_s.leftCols(j - 1);
-  wv.bottomRows(l) = y_s.leftCols(j - 1) - c * xh.leftCols(j - 1) - d * u_s.leftCols(j - 1);
-  MatrixXd cov = (wv * wv.transpose()) / static_cast<double>(j - 1);
+  MatrixXd wv(n + l, j);
+  wv.topRows(n) = xh_next - a * xh - b * u_s;
+  wv.bottomRows(l) = y_s - c * xh - d * u_s;
+  MatrixXd cov = (wv * wv.transpose()) / static_cast<double>(j);
   MatrixXd r = cov.bottomRightCorner(l, l);
   r.diagonal().array() += 1e-12 * std::max(r.trace(), 1e-300);
   MatrixXd k = MatrixXd::Zero(n, l);

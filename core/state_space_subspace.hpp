@@ -18,8 +18,9 @@
 //  4. B, D and x0 by linear least squares on the simulation error with A, C fixed
 //     (y(t) = C A^t x0 + sum_k C A^(t-k-1) B u(k) + D u(t)); when A is not stable, B and D
 //     come from the state-sequence regression instead.
-//  5. K: the states Xh = Gamma^+ O give residuals w = Xh(t+1) - A Xh - B u, v = y - C Xh - D u
-//     whose covariances Q, S, R define the filter Riccati equation (state_space_riccati.hpp).
+//  5. K: the state sequences Xh = Gamma^+ O_s and Xh+ = Gamma_{s-1}^+ O_{s+1} (one more past
+//     block row) give residuals w = Xh+ - A Xh - B u, v = y - C Xh - D u whose covariances
+//     Q, S, R define the filter Riccati equation (state_space_riccati.hpp).
 //
 // Shapes: u is N x nu (nu >= 1), y is N x ny (ny >= 1), same N.
 #pragma once
@@ -40,7 +41,10 @@ SubspaceWeighting SubspaceWeightingFromString(std::string_view text);
 
 struct SubspaceOptions {
   Eigen::Index order = 0;    // n; 0 = choose from the singular values
-  Eigen::Index horizon = 0;  // s, block rows; 0 = DefaultSubspaceHorizon(order, ny)
+  // s, block rows; 0 = DefaultSubspaceHorizon(order, ny), shortened for short records. The
+  // Kalman states behind K come from s past samples, so a slow predictor (|eig(A - K C)| near
+  // 1) needs a long horizon for an accurate K (ssest then removes the remaining bias).
+  Eigen::Index horizon = 0;
   SubspaceWeighting weighting = SubspaceWeighting::kN4sid;
   bool feedthrough = false;  // estimate D (else D = 0)
   bool estimate_x0 = true;   // else x0 = 0
@@ -66,7 +70,7 @@ struct SubspaceResult {
   std::string BriefReport() const;
 };
 
-// s = max(ceil(n / ny) + 1, 10) (10 when n = 0).
+// s = max(ceil(n / ny) + 1, 15) (15 when n = 0).
 Eigen::Index DefaultSubspaceHorizon(Eigen::Index order, Eigen::Index ny);
 // Fewest samples for horizon s: 2 (nu + ny + 1) s - 1 (SLICOT IB01AD's bound).
 Eigen::Index MinimumSubspaceSamples(Eigen::Index horizon, Eigen::Index nu, Eigen::Index ny);
