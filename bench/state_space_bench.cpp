@@ -65,7 +65,6 @@ void BM_Subspace(benchmark::State& state, rigloop::core::SubspaceWeighting weigh
   for (auto _ : state) {
     const auto result = rigloop::core::EstimateSubspace(d.u, d.y, options);
     loss = result.loss;
-    benchmark::DoNotOptimize(loss);
   }
   state.SetLabel("loss " + std::to_string(loss));
 }

@@ -1,0 +1,5 @@
+# examples: programs that reproduce published results with the library.
+add_executable(paper_table1 paper_table1/main.cpp)
+target_link_libraries(paper_table1 PRIVATE rigloop_core)
+target_include_directories(paper_table1 PRIVATE ${PROJECT_SOURCE_DIR})
+rigloop_target_options(paper_table1)
