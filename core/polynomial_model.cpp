@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include <Eigen/QR>
+
 #include "core/polynomial_filter.hpp"
 
 namespace rigloop::core {
@@ -18,6 +20,40 @@ void RequireMonic(const Eigen::VectorXd& p, const std::string& name) {
 }
 
 Eigen::VectorXd One() { return Eigen::VectorXd::Ones(1); }
+
+// r minus its least-squares fit by the free responses q^-j / den (j = 0..count-1) of each
+// denominator in `dens`. The columns are shifted copies of one impulse response, truncated where
+// it has decayed, so the work is O(N count) however long the record.
+Eigen::VectorXd RemoveTransient(const Eigen::VectorXd& r,
+                                const std::vector<std::pair<Eigen::VectorXd, int>>& dens) {
+  const Eigen::Index n = r.size();
+  int m = 0;
+  for (const auto& d : dens) m += d.second;
+  if (m == 0 || n == 0) return r;
+  std::vector<Eigen::VectorXd> responses;
+  Eigen::Index rows = 0;
+  for (const auto& [den, count] : dens) {
+    Eigen::VectorXd h = ImpulseResponse(One(), den, n);
+    const double peak = h.cwiseAbs().maxCoeff();
+    Eigen::Index last = n - 1;
+    while (last > 0 && std::abs(h(last)) <= 1e-13 * peak) --last;
+    rows = std::max(rows, std::min<Eigen::Index>(n, last + 1 + count));
+    responses.push_back(std::move(h));
+  }
+  Eigen::MatrixXd psi = Eigen::MatrixXd::Zero(rows, m);
+  Eigen::Index col = 0;
+  for (std::size_t k = 0; k < dens.size(); ++k) {
+    for (int j = 0; j < dens[k].second; ++j, ++col) {
+      if (j < rows) psi.col(col).tail(rows - j) = responses[k].head(rows - j);
+    }
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(psi);
+  qr.setThreshold(1e-10);
+  const Eigen::VectorXd x = qr.solve(r.head(rows));
+  Eigen::VectorXd out = r;
+  out.head(rows) -= psi * x;
+  return out;
+}
 
 }  // namespace
 
@@ -221,12 +257,39 @@ Eigen::VectorXd PolynomialModel::Residuals(const Eigen::Ref<const Eigen::VectorX
 
 Eigen::VectorXd PolynomialModel::Predict(const Eigen::Ref<const Eigen::VectorXd>& y,
                                          const Eigen::Ref<const Eigen::MatrixXd>& u,
-                                         int horizon) const {
+                                         int horizon, InitialState initial_state) const {
   if (horizon < 1) throw std::invalid_argument("prediction horizon must be >= 1");
   if (u.rows() != y.size()) throw std::invalid_argument("input and output lengths differ");
   const Eigen::Index n = y.size();
-  if (horizon >= n) return Simulate(u);
-  const Eigen::VectorXd e = Residuals(y, u);
+  const bool estimate = initial_state == InitialState::kEstimate;
+  if (horizon >= n) {
+    if (!estimate) return Simulate(u);
+    // Free responses of every path B_i / (A F_i), up to the order of its difference equation.
+    std::vector<std::pair<Eigen::VectorXd, int>> dens;
+    for (int i = 0; i < nu(); ++i) {
+      const Eigen::VectorXd den = PolyMultiply(a_, f_[i]);
+      dens.emplace_back(den, std::max<int>(static_cast<int>(den.size()) - 1, nk_[i] + nb(i) - 1));
+    }
+    if (nu() == 0) dens.emplace_back(a_, na());
+    const Eigen::VectorXd ys = y;
+    return ys - RemoveTransient(ys - Simulate(u), dens);
+  }
+  Eigen::VectorXd e = Residuals(y, u);
+  if (estimate) {
+    // e = [D A prod F y - D sum B_i prod_{j!=i} F_j u_i] / (C prod F): the unknown past enters
+    // as free responses of 1 / (C prod F), up to the order of that difference equation.
+    Eigen::VectorXd fprod = One();
+    int numerator_order = nd() + na();
+    for (int i = 0; i < nu(); ++i) fprod = PolyMultiply(fprod, f_[i]);
+    numerator_order += static_cast<int>(fprod.size()) - 1;
+    for (int i = 0; i < nu(); ++i) {
+      numerator_order = std::max(numerator_order, nd() + nk_[i] + nb(i) - 1 +
+                                                      static_cast<int>(fprod.size()) - 1 - nf(i));
+    }
+    const Eigen::VectorXd den = PolyMultiply(c_, fprod);
+    e = RemoveTransient(e, {{den, std::max<int>(static_cast<int>(den.size()) - 1, numerator_order)}});
+  }
+  if (horizon == 1) return y - e;
   const Eigen::VectorXd h = ImpulseResponse(c_, PolyMultiply(a_, d_), horizon);
   Eigen::VectorXd he(n);
   FilterRaw(h.data(), static_cast<int>(h.size()), One().data(), 1, 0, e.data(), he.data(), n);

@@ -28,6 +28,12 @@ struct PolynomialStd {
   std::vector<Eigen::VectorXd> b, f;
 };
 
+// How the time-domain methods start. kZero: from rest. kEstimate: the unknown past (the
+// initial state of every filter) is chosen to fit the measured output best in least squares,
+// as MATLAB's `compare` does by default; that removes the start-up transient when a record
+// starts mid-signal (a validation segment).
+enum class InitialState { kZero, kEstimate };
+
 class PolynomialModel {
  public:
   // Horizon value meaning "simulation" (prediction infinitely far ahead).
@@ -94,8 +100,14 @@ class PolynomialModel {
   // h_j the impulse response of H = C/(A D) (h_0 = 1) and e the innovations above. k = 1 gives
   // y - e; k = kInfiniteHorizon (or any k >= N) gives Simulate(u).
   // @throws std::invalid_argument if horizon < 1 or the lengths disagree.
+  //
+  // With InitialState::kEstimate: for simulation, yhat = G u + sum_j x_j psi_j where psi_j are
+  // the free responses q^-j / (A F_i) (j below the filter order) and x minimises ||y - yhat||;
+  // for finite horizons the innovations e get the same treatment with the free responses of
+  // the predictor filter q^-j / (C prod F_i), x minimising ||e||.
   Eigen::VectorXd Predict(const Eigen::Ref<const Eigen::VectorXd>& y,
-                          const Eigen::Ref<const Eigen::MatrixXd>& u, int horizon) const;
+                          const Eigen::Ref<const Eigen::MatrixXd>& u, int horizon,
+                          InitialState initial_state = InitialState::kZero) const;
 
   // G_i(e^{iw}) = e^{-iw nk} B_i(e^{iw}) / (A(e^{iw}) F_i(e^{iw})) for each w in omega
   // (rad/sample). Used by the drive correction to build a model inverse.

@@ -142,6 +142,38 @@ TEST(PolynomialModelTest, ParametersRoundTripAndStd) {
                std::invalid_argument);
 }
 
+TEST(PolynomialModelTest, EstimatedInitialStateRemovesTheStartUpTransient) {
+  // A record that starts mid-signal: the second half of a long simulation.
+  const PolynomialModel m = GeneralModel();
+  const Eigen::Index n = 1200;
+  const Eigen::VectorXd u = Gaussian(n, 21);
+  const Eigen::VectorXd e = Gaussian(n, 22, 0.1);
+  const Eigen::VectorXd g_u = m.Simulate(u);
+  const Eigen::VectorXd y = g_u + Filter(m.c(), PolyMultiply(m.a(), m.d()), e);
+  const Eigen::Index start = 600;
+  const Eigen::VectorXd ys = y.tail(n - start);
+  const Eigen::MatrixXd us = u.tail(n - start);
+  const Eigen::VectorXd noise_free = g_u.tail(n - start);
+  // Simulation: with the estimated state the simulated output differs from the noise-free one
+  // only by what the few free-response coefficients pick up of the noise.
+  const Eigen::VectorXd sim_zero = m.Predict(ys, us, PolynomialModel::kInfiniteHorizon);
+  const Eigen::VectorXd sim_est =
+      m.Predict(ys, us, PolynomialModel::kInfiniteHorizon, InitialState::kEstimate);
+  const double err_zero = (sim_zero - noise_free).head(50).norm();
+  const double err_est = (sim_est - noise_free).head(50).norm();
+  EXPECT_GT(err_zero, 1.0);
+  EXPECT_LT(err_est, 0.2 * err_zero);
+  // Noise-free data: the estimated state reproduces the output exactly.
+  const Eigen::VectorXd exact = m.Predict(noise_free, us, PolynomialModel::kInfiniteHorizon,
+                                          InitialState::kEstimate);
+  EXPECT_TRUE(AllNearAbs(exact, noise_free, 1e-8));
+  // One-step prediction: the innovations are recovered except for a short start.
+  const Eigen::VectorXd p_est = m.Predict(ys, us, 1, InitialState::kEstimate);
+  const Eigen::VectorXd p_zero = m.Predict(ys, us, 1);
+  const Eigen::VectorXd e_true = e.tail(n - start);
+  EXPECT_LT((ys - p_est - e_true).norm(), 0.2 * (ys - p_zero - e_true).norm());
+}
+
 TEST(PolynomialModelTest, MisoSimulationAddsThePaths) {
   const PolynomialModel m(V({1.0, -0.3}), {V({1.0}), V({0.0, 2.0})}, V({1.0}), V({1.0}),
                           {V({1.0, -0.5}), V({1.0})}, {1, 0});

@@ -7,6 +7,8 @@
 // `t` is not counted: it gives Ts, which must then be uniform); --input takes a comma-separated
 // list for several inputs. Ranges are 0-based half-open sample indices; without --validation
 // the estimation data is also the validation data. Each segment is detrended on its own.
+// Fit % and R^2 are scored from the initial state that fits each segment best (MATLAB compare's
+// default; --initial-state zero scores from rest). Estimation itself starts from rest.
 // Output: a table ranked by validation simulation fit on stdout (stderr with --json -) and the
 // JSON document "rigloop.identify/1", written only after every model was fitted.
 #include <algorithm>
@@ -44,6 +46,7 @@ struct IdentifyOptions {
   std::string estimation;
   std::string validation;
   std::string detrend = "none";
+  std::string initial_state = "estimate";
   std::string json;
 };
 
@@ -118,10 +121,10 @@ core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
   return core::IoData(u, y, SampleTime(table, o.ts), inputs, {output});
 }
 
-Scores Score(const FittedModel& model, const core::IoData& data) {
+Scores Score(const FittedModel& model, const core::IoData& data, bool estimate_state) {
   const Eigen::VectorXd y = data.outputs().col(0);
-  const Eigen::VectorXd sim = model.Simulate(data);
-  const Eigen::VectorXd pred = model.PredictOneStep(data);
+  const Eigen::VectorXd sim = model.Simulate(data, estimate_state);
+  const Eigen::VectorXd pred = model.PredictOneStep(data, estimate_state);
   Scores s;
   s.simulation = core::FitPercent(y, sim);
   s.prediction1 = core::FitPercent(y, pred);
@@ -212,6 +215,11 @@ int RunIdentify(const IdentifyOptions& o) {
   io::CsvTable table;
   const core::IoData all = LoadData(o, table);
   const core::Detrend detrend = core::DetrendFromString(o.detrend);
+  if (o.initial_state != "estimate" && o.initial_state != "zero") {
+    throw std::invalid_argument("unknown --initial-state '" + o.initial_state +
+                                "' (expected estimate or zero)");
+  }
+  const bool estimate_state = o.initial_state == "estimate";
   const core::SampleRange est_range =
       o.estimation.empty() ? core::SampleRange{0, all.samples()}
                            : core::ParseSampleRange(o.estimation, all.samples());
@@ -240,8 +248,8 @@ int RunIdentify(const IdentifyOptions& o) {
     r.fit.summary.wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     log->debug("{}: {}", r.spec.text, r.fit.summary.BriefReport());
-    r.estimation = Score(*r.fit.model, estimation);
-    r.validation = Score(*r.fit.model, validation);
+    r.estimation = Score(*r.fit.model, estimation, estimate_state);
+    r.validation = Score(*r.fit.model, validation, estimate_state);
     r.criteria = core::ComputeInformationCriteria(r.fit.summary.loss, estimation.samples(),
                                                   r.fit.model->NumParameters());
   }
@@ -280,6 +288,9 @@ void RegisterIdentifyCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--validation", options->validation,
                   "validation samples A:B (default: the estimation samples)");
   cmd->add_option("--detrend", options->detrend, "none, mean or linear (per segment)")
+      ->capture_default_str();
+  cmd->add_option("--initial-state", options->initial_state,
+                  "initial state of the fit scores: estimate (as MATLAB compare) or zero")
       ->capture_default_str();
   cmd->add_option("--json", options->json, "write the JSON result to FILE (atomically) or - for stdout");
   cmd->callback([options, &context] { context.exit_code = RunIdentify(*options); });

@@ -38,9 +38,12 @@ class FittedModel {
   virtual std::string Structure() const = 0;  // "ARX", "BJ", ...
   virtual Eigen::Index NumParameters() const = 0;
   virtual double NoiseVariance() const = 0;
-  // Free-run simulation and one-step-ahead prediction of the (single) output on `data`.
-  virtual Eigen::VectorXd Simulate(const core::IoData& data) const = 0;
-  virtual Eigen::VectorXd PredictOneStep(const core::IoData& data) const = 0;
+  // Free-run simulation and one-step-ahead prediction of the (single) output on `data`, from
+  // rest or (estimate_initial_state) from the initial state that fits data's output best.
+  virtual Eigen::VectorXd Simulate(const core::IoData& data,
+                                   bool estimate_initial_state) const = 0;
+  virtual Eigen::VectorXd PredictOneStep(const core::IoData& data,
+                                         bool estimate_initial_state) const = 0;
   // The family's own fields inside the model's JSON object (polynomial models: "nk", "A", "B",
   // "C", "D", "F", "parameter_std").
   virtual void WriteJson(io::JsonWriter& json) const = 0;

@@ -16,11 +16,12 @@ class FittedPolynomial final : public FittedModel {
   std::string Structure() const override { return model_.StructureName(); }
   Eigen::Index NumParameters() const override { return model_.NumParameters(); }
   double NoiseVariance() const override { return model_.noise_variance(); }
-  Eigen::VectorXd Simulate(const core::IoData& data) const override {
-    return model_.Simulate(data.inputs());
+  Eigen::VectorXd Simulate(const core::IoData& data, bool estimate) const override {
+    return model_.Predict(data.outputs().col(0), data.inputs(),
+                          core::PolynomialModel::kInfiniteHorizon, State(estimate));
   }
-  Eigen::VectorXd PredictOneStep(const core::IoData& data) const override {
-    return model_.Predict(data.outputs().col(0), data.inputs(), 1);
+  Eigen::VectorXd PredictOneStep(const core::IoData& data, bool estimate) const override {
+    return model_.Predict(data.outputs().col(0), data.inputs(), 1, State(estimate));
   }
 
   void WriteJson(io::JsonWriter& json) const override {
@@ -64,6 +65,9 @@ class FittedPolynomial final : public FittedModel {
   }
 
  private:
+  static core::InitialState State(bool estimate) {
+    return estimate ? core::InitialState::kEstimate : core::InitialState::kZero;
+  }
   core::PolynomialModel model_;
 };
 
