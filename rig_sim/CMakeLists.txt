@@ -7,5 +7,7 @@ rigloop_add_library(rigloop_rig_sim
     msp25_config.cpp
     msp25_dynamics.cpp
     msp25_rig.cpp
+    paper_plant.cpp
+    transfer_function_plant.cpp
   PUBLIC_DEPS rigloop_core
   PRIVATE_DEPS SUNDIALS::cvode)

@@ -74,6 +74,26 @@ double Msp25Dynamics::LoadCellForce(const double* y) const {
   return y[kDamperForce] + GasForce(y[kPosition]);
 }
 
+double Msp25Dynamics::LoadCellForceRate(const double* y) const {
+  const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+  double rate = -fh / c_.damper.hysteresis_lag_s;
+  if (c_.damper.present) {
+    const auto& dm = c_.damper;
+    const double fc = dm.compression_high_n_s_m * v + (dm.compression_low_n_s_m -
+                                                        dm.compression_high_n_s_m) *
+                                                           dm.compression_knee_m_s *
+                                                           std::tanh(v / dm.compression_knee_m_s);
+    const double frb = dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) *
+                                                       dm.rebound_knee_m_s *
+                                                       std::tanh(v / dm.rebound_knee_m_s);
+    const double sigma = 0.5 * (1.0 + std::tanh(v / dm.blend_velocity_m_s));
+    rate += (sigma * fc + (1.0 - sigma) * frb) / dm.hysteresis_lag_s;
+    rate += GasForce(x) * dm.gas_polytropic_index * rod_area_ / (dm.gas_volume_m3 - rod_area_ * x) *
+            v;
+  }
+  return rate;
+}
+
 double Msp25Dynamics::ValveFlowA(double spool, double p_a) const {
   const double xe = std::clamp(spool, -1.0, 1.0), xu = c_.valve.underlap;
   const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
@@ -418,7 +438,7 @@ bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
   full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
   std::copy(y, y + size(), full_ + kOffset);
   if (!dynamics_->Rhs(t, full_, full_dot_)) return false;
-  std::copy(full_dot_ + kOffset, full_dot_ + kMsp25StateCount, ydot);
+  std::copy(full_dot_ + kOffset, full_dot_ + kOffset + kCount, ydot);
   return true;
 }
 
@@ -434,6 +454,71 @@ bool HydraulicSubsystem::Jacobian(double t, const double* y, double* jac) {
     std::copy(src, src + n, jac + col * n);
   }
   return true;
+}
+
+AntiAliasFilter::AntiAliasFilter(double omega, double period) : h_(period) {
+  const double z1 = kTwoZetaAa1, z2 = kTwoZetaAa2, w = omega;
+  auto deriv = [&](const double* s, double in, double* ds) {
+    ds[0] = w * s[1];
+    ds[1] = w * (in - s[0]) - z1 * w * s[1];
+    ds[2] = w * s[3];
+    ds[3] = w * (s[0] - s[2]) - z2 * w * s[3];
+  };
+  // Hermite basis on a = τ / h: h00, h10, h01, h11 (the slopes scaled by h).
+  auto basis = [](int k, double a) {
+    const double a2 = a * a, a3 = a2 * a;
+    switch (k) {
+      case 0: return 2 * a3 - 3 * a2 + 1;
+      case 1: return a3 - 2 * a2 + a;
+      case 2: return -2 * a3 + 3 * a2;
+      default: return a3 - a2;
+    }
+  };
+  constexpr int kSub = 1024;
+  const double dt = period / kSub;
+  // Columns 0..3: unit initial states, no input; 4..7: zero state, basis input k.
+  for (int col = 0; col < 8; ++col) {
+    double s[4] = {0, 0, 0, 0};
+    if (col < 4) s[col] = 1.0;
+    auto input = [&](double a) { return col < 4 ? 0.0 : basis(col - 4, a); };
+    for (int k = 0; k < kSub; ++k) {
+      const double a0 = static_cast<double>(k) / kSub, a1 = static_cast<double>(k + 1) / kSub;
+      double k1[4], k2[4], k3[4], k4[4], tmp[4];
+      deriv(s, input(a0), k1);
+      for (int i = 0; i < 4; ++i) tmp[i] = s[i] + 0.5 * dt * k1[i];
+      deriv(tmp, input(0.5 * (a0 + a1)), k2);
+      for (int i = 0; i < 4; ++i) tmp[i] = s[i] + 0.5 * dt * k2[i];
+      deriv(tmp, input(0.5 * (a0 + a1)), k3);
+      for (int i = 0; i < 4; ++i) tmp[i] = s[i] + dt * k3[i];
+      deriv(tmp, input(a1), k4);
+      for (int i = 0; i < 4; ++i) s[i] += dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+    for (int i = 0; i < 4; ++i) {
+      if (col < 4) {
+        phi_[i][col] = s[i];
+      } else {
+        g_[col - 4][i] = s[i];
+      }
+    }
+  }
+}
+
+void AntiAliasFilter::Reset(double value) {
+  s_[0] = value;
+  s_[1] = 0.0;
+  s_[2] = value;
+  s_[3] = 0.0;
+}
+
+void AntiAliasFilter::Step(double in0, double slope0, double in1, double slope1) {
+  const double u[4] = {in0, h_ * slope0, in1, h_ * slope1};
+  double next[4];
+  for (int i = 0; i < 4; ++i) {
+    double acc = 0.0;
+    for (int j = 0; j < 4; ++j) acc += phi_[i][j] * s_[j] + g_[j][i] * u[j];
+    next[i] = acc;
+  }
+  for (int i = 0; i < 4; ++i) s_[i] = next[i];
 }
 
 }  // namespace rigloop::rig_sim

@@ -68,8 +68,9 @@ class Msp25Dynamics final : public OdeSystem {
   // pressures carrying m g + F_gas(0), filters settled. Also returns the spool position there.
   Eigen::VectorXd RestState() const;
 
-  // Load-cell force F_h + F_gas(x) (N) and the damper gas force alone.
+  // Load-cell force F_h + F_gas(x) (N), its time derivative, and the damper gas force alone.
   double LoadCellForce(const double* y) const;
+  double LoadCellForceRate(const double* y) const;
   double GasForce(double x) const;
   // The flows of the last evaluated state are not kept; these are pure helpers for tests.
   double ValveFlowA(double spool, double p_a) const;
@@ -107,15 +108,17 @@ class SpoolTrack {
   double x_[kSubsteps + 1] = {}, w_[kSubsteps + 1] = {};
 };
 
-// The hydraulic, mechanical and transducer states (Msp25Dynamics without the two spool states)
-// as an OdeSystem driven by a SpoolTrack. Its f is continuous across controller ticks (x_v(t) is
-// C1), so CVODE keeps its history there and needs no restart.
+// The hydraulic and mechanical states p_A, p_B, x, v, F_h (Msp25Dynamics without the spool and
+// the anti-alias filters, which nothing in the model feeds back from) as an OdeSystem driven by a
+// SpoolTrack. Its f is continuous across controller ticks (x_v(t) is C1), so CVODE keeps its
+// history there and needs no restart.
 class HydraulicSubsystem final : public OdeSystem {
  public:
   static constexpr int kOffset = kPressureA;  // full index = reduced index + kOffset
+  static constexpr int kCount = kAntiAliasX - kPressureA;
   HydraulicSubsystem(Msp25Dynamics& dynamics, const SpoolTrack& track)
       : dynamics_(&dynamics), track_(&track) {}
-  int size() const override { return kMsp25StateCount - kOffset; }
+  int size() const override { return kCount; }
   bool Rhs(double t, const double* y, double* ydot) override;
   bool Jacobian(double t, const double* y, double* jac) override;
 
@@ -125,6 +128,29 @@ class HydraulicSubsystem final : public OdeSystem {
   double full_[kMsp25StateCount] = {};
   double full_dot_[kMsp25StateCount] = {};
   double full_jac_[kMsp25StateCount * kMsp25StateCount] = {};
+};
+
+// The 4th-order Butterworth anti-alias filter of one transducer (the state equations of
+// Msp25Dynamics, kAntiAliasX..), advanced exactly over one controller period for an input that
+// is the cubic Hermite interpolant of its values and slopes at the period's ends. The input
+// (x(t) or the load-cell force) is smooth within a period, so the interpolation error is below
+// h⁴/384 |in''''| (~1e-10 m for road drives): far under the transducer's resolution.
+class AntiAliasFilter {
+ public:
+  // Cut-off omega (rad/s), period h (s). Precomputes the transition matrix and the responses to
+  // the four Hermite basis inputs by RK4 on 1024 substeps.
+  AntiAliasFilter(double omega, double period);
+  // The settled state for a constant input.
+  void Reset(double value);
+  void Step(double in0, double slope0, double in1, double slope1);
+  const double* state() const { return s_; }
+  double output() const { return s_[2]; }
+
+ private:
+  double phi_[4][4] = {};
+  double g_[4][4] = {};  // g_[basis][state]: response to h00, h·h10, h01, h·h11 inputs
+  double h_;
+  double s_[4] = {};
 };
 
 }  // namespace rigloop::rig_sim

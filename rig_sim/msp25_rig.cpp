@@ -49,9 +49,10 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   HydraulicSubsystem hydraulics(dynamics, track);
   const bool cascade = c.solver.formulation == SolverFormulation::kCascade;
   const int offset = cascade ? HydraulicSubsystem::kOffset : 0;
+  const int count = cascade ? HydraulicSubsystem::kCount : kMsp25StateCount;
   CvodeOptions solver_options;
   solver_options.relative_tolerance = c.solver.relative_tolerance;
-  solver_options.absolute_tolerance = dynamics.AbsoluteTolerances().tail(kMsp25StateCount - offset);
+  solver_options.absolute_tolerance = dynamics.AbsoluteTolerances().segment(offset, count);
   solver_options.max_step = c.solver.max_step_s;
   // A first step of a fraction of the tick spares CVODE's initial-step estimate (several f
   // evaluations) after every restart; its error test still shrinks it when needed.
@@ -87,7 +88,16 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
 
   // `y` is the full 15-state vector at the current tick in both formulations.
   Eigen::VectorXd y = rest_state_;
-  solver.Restart(0.0, y.tail(kMsp25StateCount - offset));
+  solver.Restart(0.0, y.segment(offset, count));
+  // Cascade: the anti-alias filters are advanced exactly per period from x, v and the load-cell
+  // force and its rate at the period's ends.
+  const double omega_aa =
+      2.0 * std::numbers::pi * c.transducers.anti_alias_cutoff_ratio * c.rates.output_hz;
+  AntiAliasFilter aa_x(omega_aa, tc), aa_f(omega_aa, tc);
+  aa_x.Reset(y[kPosition]);
+  aa_f.Reset(dynamics.LoadCellForce(y.data()));
+  double x_prev = y[kPosition], v_prev = y[kVelocity];
+  double f_prev = dynamics.LoadCellForce(y.data()), df_prev = dynamics.LoadCellForceRate(y.data());
   const double half_stroke = 0.5 * c.actuator.stroke_m;
   bool stroke_hit = false, valve_saturated = false;
 
@@ -134,9 +144,18 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
     const double t_next = static_cast<double>(tick + 1) * tc;
     if (cascade) {
       track.Advance(t, tc, u, y[kSpool], y[kSpoolVelocity]);
-      y.tail(kMsp25StateCount - offset) = solver.AdvanceTo(t_next);
+      y.segment(offset, count) = solver.AdvanceTo(t_next);
       y[kSpool] = track.end_position();
       y[kSpoolVelocity] = track.end_velocity();
+      const double f = dynamics.LoadCellForce(y.data()), df = dynamics.LoadCellForceRate(y.data());
+      aa_x.Step(x_prev, v_prev, y[kPosition], y[kVelocity]);
+      aa_f.Step(f_prev, df_prev, f, df);
+      x_prev = y[kPosition];
+      v_prev = y[kVelocity];
+      f_prev = f;
+      df_prev = df;
+      std::copy(aa_x.state(), aa_x.state() + 4, y.data() + kAntiAliasX);
+      std::copy(aa_f.state(), aa_f.state() + 4, y.data() + kAntiAliasF);
       if (track.max_abs_position() >= 1.0) valve_saturated = true;
     } else {
       // A jump of the held command is a discontinuity of f: restart the BDF history there.

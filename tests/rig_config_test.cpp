@@ -1,0 +1,107 @@
+// The YAML rig-config loader: the bundled configs load and hold every key; unknown keys, wrong
+// types and out-of-range values are one-line errors naming the key.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "services/config/rig_config.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    ParseRigConfig(yaml, "test.yaml");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RigConfig, BundledConfigsLoadWithTheirVariants) {
+  const auto closed = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  const auto open = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_open.yaml"));
+  const auto empty = LoadRigConfig(testing::SourcePath("config/rigs/msp25_no_specimen.yaml"));
+  EXPECT_FALSE(closed.bypass.open);
+  EXPECT_TRUE(closed.damper.present);
+  EXPECT_TRUE(open.bypass.open);
+  EXPECT_TRUE(open.damper.present);
+  EXPECT_FALSE(empty.bypass.open);
+  EXPECT_FALSE(empty.damper.present);
+  EXPECT_EQ(closed.rig_id, "msp25-sim-bypass-closed");
+  EXPECT_EQ(open.rig_id, "msp25-sim-bypass-open");
+  EXPECT_EQ(empty.rig_id, "msp25-sim-no-specimen");
+  // The bundled values are RIG_MODEL.md's nominal table, i.e. the struct defaults.
+  const rig_sim::Msp25Config nominal;
+  EXPECT_NEAR(closed.valve.rated_flow_m3_s, nominal.valve.rated_flow_m3_s, 1e-12);
+  EXPECT_NEAR(closed.limits.stroke_m, 0.125, 1e-12);
+  EXPECT_NEAR(closed.limits.velocity_m_s, 2.0, 1e-12);
+  EXPECT_NEAR(closed.rates.controller_hz, 4096.0, 1e-9);
+  EXPECT_NEAR(closed.rates.output_hz, 1024.0, 1e-9);
+  EXPECT_NEAR(rig_sim::OilColumnFrequencyHz(closed, 0.0), 153.0, 1.5);
+}
+
+TEST(RigConfig, EveryKeyIsSpelledOutInEachBundledConfig) {
+  for (const char* name : {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen"}) {
+    const std::string text =
+        ReadText(testing::SourcePath(std::string("config/rigs/") + name + ".yaml"));
+    for (const std::string& key : RigConfigKeys()) {
+      const std::string leaf = key.substr(key.rfind('.') + 1);
+      EXPECT_NE(text.find(leaf + ":"), std::string::npos) << name << " lacks " << key;
+    }
+  }
+}
+
+TEST(RigConfig, UnknownKeyIsNamed) {
+  const std::string e = ErrorOf("model: msp25\nvalve:\n  damping_ratio: 0.7\n  dampnig: 1\n");
+  EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'valve.dampnig'"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 4"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf("colour: red\n").find("unknown key 'colour'"), std::string::npos);
+}
+
+TEST(RigConfig, OutOfRangeValueIsNamed) {
+  const std::string e = ErrorOf("valve:\n  damping_ratio: -0.7\n");
+  EXPECT_NE(e.find("valve.damping_ratio = -0.7"), std::string::npos) << e;
+  const std::string rates = ErrorOf("rates:\n  controller_hz: 3000\n  output_hz: 1024\n");
+  EXPECT_NE(rates.find("rates.controller_hz"), std::string::npos) << rates;
+  EXPECT_NE(rates.find("integer multiple"), std::string::npos) << rates;
+  const std::string limits = ErrorOf("limits:\n  stroke_m: 0\n");
+  EXPECT_NE(limits.find("limits.stroke_m"), std::string::npos) << limits;
+}
+
+TEST(RigConfig, WrongTypeAndModelAndSyntaxAreOneLineErrors) {
+  const std::string type = ErrorOf("oil:\n  bulk_modulus_pa: stiff\n");
+  EXPECT_NE(type.find("oil.bulk_modulus_pa: expected a number, got 'stiff'"), std::string::npos)
+      << type;
+  EXPECT_NE(ErrorOf("bypass:\n  open: maybe\n").find("bypass.open"), std::string::npos);
+  EXPECT_NE(ErrorOf("model: shaker\n").find("unknown model 'shaker'"), std::string::npos);
+  EXPECT_NE(ErrorOf("solver:\n  formulation: euler\n").find("solver.formulation"),
+            std::string::npos);
+  const std::string syntax = ErrorOf("valve: [1, 2\n");
+  EXPECT_NE(syntax.find("malformed YAML"), std::string::npos) << syntax;
+  for (const std::string& message : {type, syntax}) {
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+  EXPECT_THROW(LoadRigConfig("/nonexistent/rig.yaml"), std::invalid_argument);
+}
+
+TEST(RigConfig, OmittedKeysKeepTheNominalDefaults) {
+  const auto c = ParseRigConfig("rig_id: bench-2\nbypass:\n  open: true\n", "<string>");
+  EXPECT_EQ(c.rig_id, "bench-2");
+  EXPECT_TRUE(c.bypass.open);
+  EXPECT_NEAR(c.actuator.moving_mass_kg, 12.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace rigloop::services

@@ -1,0 +1,17 @@
+# rig_sim: the plants against analytic figures (RIG_MODEL.md), the rig-config loader and
+# `rigloop simulate`.
+rigloop_add_unit_test(rig_sim_msp25_test
+  SOURCES rig_sim_msp25_test.cpp
+  DEPS rigloop_rig_sim
+  TIMEOUT 120)
+rigloop_add_unit_test(rig_sim_plants_test
+  SOURCES rig_sim_plants_test.cpp
+  DEPS rigloop_rig_sim)
+rigloop_add_unit_test(rig_config_test
+  SOURCES rig_config_test.cpp
+  DEPS rigloop_services)
+rigloop_add_unit_test(simulate_cli_test
+  SOURCES simulate_cli_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
+add_dependencies(simulate_cli_test rigloop)

@@ -1,0 +1,105 @@
+// `rigloop simulate` end to end: a good drive gives the response columns; malformed drive files
+// give a one-line error with the line number and exit code 2, and no output file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "tests/support/process.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::testing {
+namespace {
+
+std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+ProcessResult Simulate(const std::string& drive, const std::string& out,
+                       std::vector<std::string> extra = {}) {
+  std::vector<std::string> argv = {RigloopExecutable(), "simulate", "--rig",
+                                   SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--drive",
+                                   drive, "--out", out};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return RunProcess(argv, std::chrono::seconds(60));
+}
+
+std::string SineCsv(bool with_t, int n) {
+  std::ostringstream s;
+  s << (with_t ? "t,drive\n" : "drive\n");
+  s.precision(10);
+  for (int k = 0; k < n; ++k) {
+    const double t = k / 1024.0;
+    if (with_t) s << t << ",";
+    s << 0.005 * std::sin(2 * M_PI * 5 * t) << "\n";
+  }
+  return s.str();
+}
+
+TEST(SimulateCli, WritesResponseColumnsAndAllStates) {
+  const std::string dir = TempDir("simulate_ok");
+  const std::string drive = Write(dir, "drive.csv", SineCsv(true, 512));
+  const std::string out = dir + "/out.csv";
+  const ProcessResult r = Simulate(drive, out, {"--all-states", "--seed", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(out);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "t,drive,displacement,force,spool,pressure_a,pressure_b,velocity");
+  int rows = 0;
+  for (std::string line; std::getline(in, line);) ++rows;
+  EXPECT_EQ(rows, 512);
+
+  // Without t the rate comes from --rate; the same seed gives the same file.
+  const std::string drive_no_t = Write(dir, "drive_no_t.csv", SineCsv(false, 512));
+  const std::string out2 = dir + "/out2.csv";
+  ASSERT_EQ(Simulate(drive_no_t, out2, {"--rate", "1024", "--all-states", "--seed", "3"}).exit_code,
+            0);
+  std::ifstream a(out), b(out2);
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_EQ(sa.str(), sb.str());
+}
+
+struct BadCase {
+  const char* name;
+  const char* csv;
+  const char* expect;  // a piece of the message, with the line number
+};
+
+TEST(SimulateCli, MalformedDriveFilesGiveOneLineErrorsWithTheLineNumber) {
+  const std::string dir = TempDir("simulate_bad");
+  const BadCase cases[] = {
+      {"text", "t,drive\n0,0\n0.0009765625,abc\n", ":3: column 'drive': 'abc' is not a number"},
+      {"nan", "t,drive\n0,0\n0.0009765625,nan\n", ":3: column 'drive': NaN or inf"},
+      {"norows", "t,drive\n", "no data rows"},
+      {"order", "t,drive\n0,0\n0.0009765625,0\n0.0009765625,0\n", ":4: t is not increasing"},
+      {"columns", "t,drive\n0,0\n0.0009765625\n", ":3: expected 2 fields"},
+      {"header", "time,drive\n0,0\n", ":1: unexpected column 'time'"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string drive = Write(dir, std::string(c.name) + ".csv", c.csv);
+    const std::string out = dir + "/" + c.name + "_out.csv";
+    const ProcessResult r = Simulate(drive, out);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.name;
+  }
+  // No t and no --rate; a drive beyond the stroke limit.
+  const std::string no_t = Write(dir, "no_t.csv", "drive\n0\n0\n");
+  EXPECT_NE(Simulate(no_t, dir + "/x.csv").err.find("--rate"), std::string::npos);
+  const std::string far = Write(dir, "far.csv", "drive\n0\n0.2\n");
+  const ProcessResult r = Simulate(far, dir + "/far_out.csv", {"--rate", "1024"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("stroke"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace rigloop::testing
