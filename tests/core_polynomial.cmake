@@ -11,3 +11,5 @@ rigloop_add_unit_test(csv_test SOURCES csv_test.cpp DEPS rigloop_services TIMEOU
 rigloop_add_unit_test(identify_command_test SOURCES identify_command_test.cpp DEPS rigloop_core
                       TIMEOUT 120)
 add_dependencies(identify_command_test rigloop)
+rigloop_add_unit_test(polynomial_real_data_test SOURCES polynomial_real_data_test.cpp
+                      DEPS rigloop_services TIMEOUT 60)
