@@ -20,6 +20,10 @@ std::string Supervisor::SelfExecutable() {
 }
 
 void Supervisor::Start(const ChildSpec& spec) {
+  children_.push_back(Child{spec, Spawn(spec), false, 0, 0});
+}
+
+pid_t Supervisor::Spawn(const ChildSpec& spec) {
   if (spec.argv.empty()) throw std::invalid_argument("child " + spec.name + " has no argv");
   const pid_t pid = ::fork();
   if (pid < 0) {
@@ -42,7 +46,7 @@ void Supervisor::Start(const ChildSpec& spec) {
     ::execv(args[0], args.data());
     ::_exit(127);
   }
-  children_.push_back(Child{spec, pid, false, 0});
+  return pid;
 }
 
 bool Supervisor::Reap(Child& child) {
@@ -51,17 +55,35 @@ bool Supervisor::Reap(Child& child) {
   return child.exited;
 }
 
-std::string Supervisor::FirstExited() {
-  for (auto& child : children_) {
-    if (!Reap(child)) continue;
-    if (WIFEXITED(child.status)) {
-      return child.spec.name + " exited with code " + std::to_string(WEXITSTATUS(child.status)) +
-             " (log: " + child.spec.log_file + ")";
-    }
-    return child.spec.name + " died of signal " + std::to_string(WTERMSIG(child.status)) +
+std::string Supervisor::Describe(const Child& child) {
+  if (WIFEXITED(child.status)) {
+    return child.spec.name + " exited with code " + std::to_string(WEXITSTATUS(child.status)) +
            " (log: " + child.spec.log_file + ")";
   }
+  return child.spec.name + " died of signal " + std::to_string(WTERMSIG(child.status)) +
+         " (log: " + child.spec.log_file + ")";
+}
+
+std::string Supervisor::FirstExited() {
+  for (auto& child : children_) {
+    if (Reap(child)) return Describe(child);
+  }
   return {};
+}
+
+std::vector<std::string> Supervisor::RestartExited(int max_restarts) {
+  std::vector<std::string> lines;
+  for (auto& child : children_) {
+    if (!Reap(child) || child.restarts >= max_restarts) continue;
+    const std::string what = Describe(child);
+    child.pid = Spawn(child.spec);
+    child.exited = false;
+    child.status = 0;
+    ++child.restarts;
+    lines.push_back(what + "; restarted, " + std::to_string(child.restarts) + " of " +
+                    std::to_string(max_restarts));
+  }
+  return lines;
 }
 
 void Supervisor::StopAll(std::chrono::milliseconds grace) {

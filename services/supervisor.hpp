@@ -28,6 +28,10 @@ class Supervisor {
   void Start(const ChildSpec& spec);
   // The first child that has exited (name, with its exit code or signal), or "" if all run.
   std::string FirstExited();
+  // Starts again every child that exited, at most `max_restarts` times per child; returns one
+  // line per restart ("rig-sim died of signal 9 (...); restarted, 1 of 3"). A child past its
+  // limit stays down and FirstExited() reports it.
+  std::vector<std::string> RestartExited(int max_restarts);
   // Sends SIGTERM to every running child, waits up to `grace` for them, then SIGKILLs the rest.
   void StopAll(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));
   // The path of this executable (/proc/self/exe), to start nodes from.
@@ -39,8 +43,11 @@ class Supervisor {
     pid_t pid = -1;
     bool exited = false;
     int status = 0;
+    int restarts = 0;
   };
   bool Reap(Child& child);
+  static pid_t Spawn(const ChildSpec& spec);
+  static std::string Describe(const Child& child);
   std::vector<Child> children_;
 };
 

@@ -1,0 +1,149 @@
+#include "services/campaign/graph_campaign.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include "services/dds/endpoint.hpp"
+#include "services/dds/topics.hpp"
+#include "services/io/atomic_file.hpp"
+#include "services/stop_signal.hpp"
+#include "services/supervisor.hpp"
+
+namespace rigloop::services {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+namespace {
+
+std::vector<std::string> DdsArgs(const GraphCampaignOptions& options) {
+  std::vector<std::string> args;
+  if (!options.dds_profile.empty()) args.insert(args.end(), {"--dds-profile", options.dds_profile});
+  args.insert(args.end(), {"--dds-domain", std::to_string(options.dds_domain)});
+  return args;
+}
+
+void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
+  const std::string self =
+      options.executable.empty() ? Supervisor::SelfExecutable() : options.executable;
+  const std::string logs = options.out_dir + "/logs";
+  fs::create_directories(logs);
+  const auto dds = DdsArgs(options);
+  auto spec = [&](const std::string& name, std::vector<std::string> args) {
+    ChildSpec child;
+    child.name = name;
+    child.argv = {self, "node", name};
+    child.argv.insert(child.argv.end(), args.begin(), args.end());
+    child.argv.insert(child.argv.end(), dds.begin(), dds.end());
+    child.log_file = logs + "/" + name + ".log";
+    return child;
+  };
+  supervisor.Start(spec("rig-sim", {"--rig", options.rig_file, "--rig-id", options.rig_id}));
+  supervisor.Start(spec("identifier", {}));
+  supervisor.Start(spec("corrector", {"--rig-id", options.rig_id}));
+}
+
+void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "iteration %3u  e_rel %8.4f %%  peak error %.3e m  drive peak %.4f m%s\n",
+                status.iteration, status.rel_rms_error_percent, status.peak_error,
+                status.drive_peak, status.clipped ? "  (clipped)" : "");
+  progress << line << std::flush;
+}
+
+}  // namespace
+
+CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
+                                      std::shared_ptr<spdlog::logger> log) {
+  fs::create_directories(options.out_dir);
+  Supervisor supervisor;
+  if (!options.attach) StartNodes(options, supervisor);
+
+  dds::ParticipantOptions participant_options;
+  participant_options.profile_file = options.dds_profile;
+  participant_options.domain_id = options.dds_domain;
+  participant_options.name = "rigloop campaign";
+  dds::Participant participant(participant_options);
+  dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub> requests(
+      participant, dds::kCampaignRequestTopic.topic, dds::kCampaignRequestTopic.writer_profile);
+  dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub> statuses(
+      participant, dds::kCampaignStatusTopic.topic, dds::kCampaignStatusTopic.reader_profile);
+
+  auto failed = [&](const std::string& why) {
+    CampaignStatusRecord status;
+    status.rig_id = options.rig_id;
+    status.campaign_id = options.campaign_id;
+    status.state = CampaignState::kFailed;
+    status.finished = true;
+    status.message = why;
+    return status;
+  };
+
+  log->info("waiting for the corrector of rig {}", options.rig_id);
+  if (!requests.WaitForMatch(options.corrector_timeout)) {
+    const std::string exited = supervisor.FirstExited();
+    throw std::runtime_error("no corrector node matched within " +
+                             std::to_string(options.corrector_timeout.count() / 1000) + " s" +
+                             (exited.empty() ? "" : ": " + exited));
+  }
+  CampaignRequestRecord request;
+  request.rig_id = options.rig_id;
+  request.campaign_id = options.campaign_id;
+  request.sample_rate_hz = options.sample_rate_hz;
+  request.reference_m = options.reference_m;
+  request.config_yaml = options.settings_yaml;
+  request.output_dir = options.out_dir;
+  request.resume = options.resume;
+  requests.Write(ToMessage(request));
+  log->info("campaign {} sent to the corrector", options.campaign_id);
+
+  std::uint32_t printed_replays = 0;
+  auto last_heard = Clock::now();
+  while (!StopRequested()) {
+    for (const std::string& line : supervisor.RestartExited(options.max_restarts)) {
+      log->warn("{}", line);
+    }
+    if (const std::string exited = supervisor.FirstExited(); !exited.empty()) {
+      return failed("node down for good: " + exited);
+    }
+    auto message = statuses.Take(milliseconds(200));
+    if (!message) {
+      if (Clock::now() - last_heard > options.status_timeout) {
+        return failed("no campaign status for " +
+                      std::to_string(options.status_timeout.count() / 1000) + " s");
+      }
+      continue;
+    }
+    if (message->rig_id() != options.rig_id || message->campaign_id() != options.campaign_id) {
+      continue;  // another campaign on the domain (or an old status replayed)
+    }
+    last_heard = Clock::now();
+    CampaignStatusRecord status;
+    try {
+      status = FromMessage(*message);
+    } catch (const std::exception& e) {
+      log->warn("ignored a campaign status: {}", e.what());
+      continue;
+    }
+    if (status.state == CampaignState::kIterating && status.replays > printed_replays &&
+        status.replays >= 2) {
+      PrintProgress(status, progress);
+      printed_replays = status.replays;
+    } else if (!status.finished && !status.message.empty()) {
+      log->info("{}: {}", ToString(status.state), status.message);
+    }
+    if (status.finished) {
+      // With --attach the corrector may write on another host: keep a local summary too.
+      const std::string summary = options.out_dir + "/summary.json";
+      if (!status.summary_json.empty() && !fs::exists(summary)) {
+        io::WriteFileAtomically(summary, status.summary_json);
+      }
+      return status;
+    }
+  }
+  return failed("interrupted");
+}
+
+}  // namespace rigloop::services

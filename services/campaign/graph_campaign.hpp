@@ -1,0 +1,44 @@
+// `rigloop campaign --mode processes`: a campaign run as the DDS process graph. Unless
+// attaching to nodes that already run (other hosts, a controller bridge instead of rig-sim),
+// it starts rig-sim, identifier and corrector as child processes of this executable on the
+// chosen profile (logs in DIR/logs/), restarts a node that dies (bounded), sends the
+// CampaignRequest, prints the corrector's CampaignStatus as progress and stops the children on
+// exit or Ctrl-C. The corrector writes the campaign directory; the outcome is its final status.
+#pragma once
+
+#include <chrono>
+#include <ostream>
+#include <string>
+
+#include <Eigen/Core>
+#include <spdlog/logger.h>
+
+#include "services/messages/campaign_codec.hpp"
+
+namespace rigloop::services {
+
+struct GraphCampaignOptions {
+  std::string campaign_id;
+  std::string rig_id = "msp25-sim";
+  std::string rig_file;       // the rig-sim child's --rig (not used with attach)
+  std::string settings_yaml;  // the effective campaign settings
+  Eigen::VectorXd reference_m;
+  double sample_rate_hz = 0.0;
+  std::string out_dir;        // the corrector's campaign directory (absolute)
+  bool attach = false;
+  bool resume = false;
+  std::string dds_profile;    // empty: the default loopback profile
+  int dds_domain = 0;
+  std::string executable;     // rigloop, to start the nodes from; empty: this executable
+  int max_restarts = 3;                               // per child
+  std::chrono::milliseconds corrector_timeout{60000};  // to find a corrector for the rig
+  std::chrono::milliseconds status_timeout{900000};    // silence that ends the wait
+};
+
+// Runs the campaign and returns the corrector's final status (finished == true), or a status
+// with state kFailed and the reason when the graph could not finish it.
+// @throws std::runtime_error if a node cannot be started or no corrector appears.
+CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
+                                      std::shared_ptr<spdlog::logger> log);
+
+}  // namespace rigloop::services
