@@ -25,6 +25,7 @@ rigloop_add_library(rigloop_services
     campaign/identifier_port.cpp
     io/atomic_file.cpp
     nodes/identifier_node.cpp
+    nodes/rig_sim_node.cpp
     io/json_writer.cpp
     io/csv.cpp
     cli/model_spec.cpp
