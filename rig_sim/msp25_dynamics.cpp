@@ -75,7 +75,15 @@ double Msp25Dynamics::LoadCellForce(const double* y) const {
 }
 
 double Msp25Dynamics::LoadCellForceRate(const double* y) const {
+  double force = 0.0, rate = 0.0;
+  LoadCellForceAndRate(y, &force, &rate);
+  return rate;
+}
+
+void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double* rate_out) const {
   const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+  const double gas = GasForce(x);
+  *force = fh + gas;
   double rate = -fh / c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     const auto& dm = c_.damper;
@@ -88,10 +96,9 @@ double Msp25Dynamics::LoadCellForceRate(const double* y) const {
                                                        std::tanh(v / dm.rebound_knee_m_s);
     const double sigma = 0.5 * (1.0 + std::tanh(v / dm.blend_velocity_m_s));
     rate += (sigma * fc + (1.0 - sigma) * frb) / dm.hysteresis_lag_s;
-    rate += GasForce(x) * dm.gas_polytropic_index * rod_area_ / (dm.gas_volume_m3 - rod_area_ * x) *
-            v;
+    rate += gas * dm.gas_polytropic_index * rod_area_ / (dm.gas_volume_m3 - rod_area_ * x) * v;
   }
-  return rate;
+  *rate_out = rate;
 }
 
 double Msp25Dynamics::ValveFlowA(double spool, double p_a) const {

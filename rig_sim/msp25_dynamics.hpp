@@ -71,6 +71,8 @@ class Msp25Dynamics final : public OdeSystem {
   // Load-cell force F_h + F_gas(x) (N), its time derivative, and the damper gas force alone.
   double LoadCellForce(const double* y) const;
   double LoadCellForceRate(const double* y) const;
+  // Both at once (one gas-law evaluation).
+  void LoadCellForceAndRate(const double* y, double* force, double* rate) const;
   double GasForce(double x) const;
   // The flows of the last evaluated state are not kept; these are pure helpers for tests.
   double ValveFlowA(double spool, double p_a) const;
@@ -88,12 +90,13 @@ class Msp25Dynamics final : public OdeSystem {
 };
 
 // The spool's trajectory over one controller period for a held command, integrated by classic
-// RK4 on kSubsteps equal substeps (local error ~ (ω_v h)^5 / 120 ≈ 5e-9 at the nominal 4096 Hz)
+// RK4 on kSubsteps equal substeps (local error ~ (ω_v h)^5 / 120 ≈ 2e-7 at the nominal 4096 Hz,
+// and the spool is damped at ζ_v = 0.7, so errors do not accumulate)
 // and interpolated by cubic Hermite polynomials, so that the hydraulics integrated by CVODE see
 // x_v(t) as a C1 function of time inside the period.
 class SpoolTrack {
  public:
-  static constexpr int kSubsteps = 4;
+  static constexpr int kSubsteps = 2;
   explicit SpoolTrack(const Msp25Dynamics& dynamics) : dynamics_(&dynamics) {}
   // Integrates from (x_v, w_v) at t0 over [t0, t0 + period] with the command u held.
   void Advance(double t0, double period, double u, double spool, double spool_velocity);

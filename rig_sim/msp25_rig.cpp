@@ -147,7 +147,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
       y.segment(offset, count) = solver.AdvanceTo(t_next);
       y[kSpool] = track.end_position();
       y[kSpoolVelocity] = track.end_velocity();
-      const double f = dynamics.LoadCellForce(y.data()), df = dynamics.LoadCellForceRate(y.data());
+      double f = 0.0, df = 0.0;
+      dynamics.LoadCellForceAndRate(y.data(), &f, &df);
       aa_x.Step(x_prev, v_prev, y[kPosition], y[kVelocity]);
       aa_f.Step(f_prev, df_prev, f, df);
       x_prev = y[kPosition];

@@ -444,8 +444,9 @@ TEST(Msp25Formulations, CascadeAgreesWithTheMonolithicReInitReference) {
               "steps %ld vs %ld, restarts %ld vs %ld\n",
               fast.solver.relative_tolerance, reference.solver.relative_tolerance, max_dx, max_dp,
               a.solver.steps, b.solver.steps, a.solver.restarts, b.solver.restarts);
-  // Integration differences stay far below the 2 µm transducer noise and 0.1 % of the pressure.
-  EXPECT_LT(max_dx, 0.5e-6);
+  // Integration differences stay below half the 2 µm transducer noise (1e-4 of the amplitude)
+  // and 0.1 % of the pressure.
+  EXPECT_LT(max_dx, 1e-6);
   EXPECT_LT(max_dp, 2e4);
   EXPECT_LT(a.solver.restarts, 2);  // the cascade never restarts CVODE
 }

@@ -1,0 +1,62 @@
+// Real-time factor of the MSP25 rig simulator: 60 s of a road-like random drive (the default
+// correction::SynthesizeRoadReference profile: ISO 8608-like PSD, 0.3-30 Hz, bumps, peak 50 mm,
+// 0.8 m/s) at 1024 Hz output / 4096 Hz controller, on each bundled rig config. The counter
+// real_time_factor = simulated seconds / CPU seconds. Figures: docs/performance.md.
+//   build-rig/bench/rig_sim_bench --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "correction/reference_synthesis.hpp"
+#include "rig_sim/msp25_rig.hpp"
+#include "services/config/rig_config.hpp"
+
+namespace {
+
+using rigloop::rig_sim::Msp25Config;
+using rigloop::rig_sim::Msp25Rig;
+
+std::string ConfigPath(const char* name) {
+  return std::string(RIGLOOP_SOURCE_DIR) + "/config/rigs/" + name + ".yaml";
+}
+
+void PlayRoad(benchmark::State& state, const char* config_name, double duration_s,
+              bool monolithic) {
+  Msp25Config config = rigloop::services::LoadRigConfig(ConfigPath(config_name));
+  if (monolithic) {
+    config.solver.formulation = rigloop::rig_sim::SolverFormulation::kMonolithic;
+  }
+  rigloop::correction::RoadReferenceOptions road;
+  road.duration_s = duration_s;
+  road.sample_rate_hz = config.rates.output_hz;
+  const Eigen::VectorXd drive = rigloop::correction::SynthesizeRoadReference(road);
+  Msp25Rig rig(config);
+  long steps = 0, ticks = 0;
+  for (auto _ : state) {
+    const auto trace = rig.PlayTrace(drive, road.sample_rate_hz, {1});
+    benchmark::DoNotOptimize(trace.response.displacement_m.data());
+    steps += trace.solver.steps;
+    ticks += static_cast<long>(drive.size() - 1) * 4;
+  }
+  state.counters["real_time_factor"] =
+      benchmark::Counter(duration_s * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
+  state.counters["steps_per_tick"] = static_cast<double>(steps) / static_cast<double>(ticks);
+}
+
+void BM_Road60sBypassClosed(benchmark::State& s) { PlayRoad(s, "msp25_bypass_closed", 60, false); }
+void BM_Road60sBypassOpen(benchmark::State& s) { PlayRoad(s, "msp25_bypass_open", 60, false); }
+void BM_Road60sNoSpecimen(benchmark::State& s) { PlayRoad(s, "msp25_no_specimen", 60, false); }
+// The reference formulation (CVodeReInit at every tick) on 5 s, for comparison.
+void BM_Road5sBypassClosedMonolithic(benchmark::State& s) {
+  PlayRoad(s, "msp25_bypass_closed", 5, true);
+}
+
+BENCHMARK(BM_Road60sBypassClosed)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Road60sBypassOpen)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Road60sNoSpecimen)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Road5sBypassClosedMonolithic)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
