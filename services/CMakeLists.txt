@@ -25,7 +25,10 @@ rigloop_add_library(rigloop_services
     campaign/identifier_port.cpp
     io/atomic_file.cpp
     nodes/identifier_node.cpp
+    nodes/corrector_node.cpp
     nodes/rig_sim_node.cpp
+    cli/node_commands.cpp
+    cli/campaign_command.cpp
     io/json_writer.cpp
     io/csv.cpp
     cli/model_spec.cpp
@@ -35,8 +38,12 @@ rigloop_add_library(rigloop_services
     cli/dds_commands.cpp
     cli/simulate_command.cpp
     config/rig_config.cpp
+    config/campaign_config.cpp
     cli/reference_command.cpp
     campaign/reference_csv.cpp
+    campaign/local_identifier.cpp
+    campaign/campaign.cpp
+    campaign/campaign_directory.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
               Threads::Threads
   PRIVATE_DEPS yaml-cpp CLI11::CLI11)

@@ -19,6 +19,12 @@ rigloop_add_unit_test(dds_rig_port_test
   DEPS rigloop_services
   TIMEOUT 180)
 add_dependencies(dds_rig_port_test rigloop)
+rigloop_add_unit_test(graph_campaign_test
+  SOURCES graph_campaign_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 600
+  LABELS campaign)
+add_dependencies(graph_campaign_test rigloop)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)
 

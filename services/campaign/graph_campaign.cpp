@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "services/campaign/campaign_directory.hpp"
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/io/atomic_file.hpp"
@@ -45,12 +46,11 @@ void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
 }
 
 void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
-  char line[256];
-  std::snprintf(line, sizeof line,
-                "iteration %3u  e_rel %8.4f %%  peak error %.3e m  drive peak %.4f m%s\n",
-                status.iteration, status.rel_rms_error_percent, status.peak_error,
-                status.drive_peak, status.clipped ? "  (clipped)" : "");
-  progress << line << std::flush;
+  progress << IterationProgressLine(static_cast<int>(status.iteration),
+                                    status.rel_rms_error_percent, status.peak_error,
+                                    status.drive_peak, status.clipped,
+                                    status.message.rfind("rolled back", 0) == 0)
+           << std::flush;
 }
 
 }  // namespace

@@ -41,6 +41,8 @@ int RunRigloop(int argc, char** argv) {
   InstallStopHandlers();
   CommandContext context;
   RegisterDdsCommands(app, context);
+  RegisterNodeCommands(app, context);
+  RegisterCampaignCommand(app, context);
   RegisterIdentifyCommand(app, context);
   RegisterSimulateCommand(app, context);
   RegisterReferenceCommand(app, context);

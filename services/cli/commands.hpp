@@ -14,6 +14,8 @@ struct CommandContext {
 };
 
 void RegisterDdsCommands(CLI::App& root, CommandContext& context);
+void RegisterNodeCommands(CLI::App& root, CommandContext& context);
+void RegisterCampaignCommand(CLI::App& root, CommandContext& context);
 void RegisterIdentifyCommand(CLI::App& root, CommandContext& context);
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);

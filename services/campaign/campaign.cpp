@@ -1,0 +1,257 @@
+#include "services/campaign/campaign.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/checksum.hpp"
+#include "correction/drive_safety.hpp"
+
+namespace rigloop::services {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string FrfJson(const correction::FrfEstimate& frf, double threshold, double coherent_hz_low,
+                    double coherent_hz_high) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "{\"spec\":\"frf\",\"structure\":\"frf-h1\",\"segments\":" << frf.segments
+      << ",\"segment_length\":" << (frf.frequency_hz.size() - 1) * 2
+      << ",\"coherence_threshold\":" << threshold << ",\"coherent_band_hz\":[" << coherent_hz_low
+      << "," << coherent_hz_high << "]}";
+  return out.str();
+}
+
+}  // namespace
+
+std::string ToString(CorrectionMethod method) {
+  return method == CorrectionMethod::kParametric ? "parametric" : "frf";
+}
+
+CorrectionMethod CorrectionMethodFromString(const std::string& name) {
+  if (name == "parametric") return CorrectionMethod::kParametric;
+  if (name == "frf") return CorrectionMethod::kFrf;
+  throw std::invalid_argument("unknown correction method '" + name + "' (expected parametric or frf)");
+}
+
+bool CampaignSettings::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (campaign_id.empty()) return fail("campaign_id must not be empty");
+  if (method == CorrectionMethod::kParametric && candidates.empty()) {
+    return fail("the parametric method needs at least one candidate structure");
+  }
+  if (!(estimation_fraction > 0.1 && estimation_fraction < 1.0)) {
+    return fail("estimation_fraction must lie in (0.1, 1)");
+  }
+  if (!(coherence_threshold > 0 && coherence_threshold < 1)) {
+    return fail("coherence_threshold must lie in (0, 1)");
+  }
+  if (!(measurement_noise_rms_m >= 0)) return fail("measurement_noise_rms_m must be >= 0");
+  std::string inner;
+  if (!correction.Validate(&inner)) return fail("correction: " + inner);
+  if (!welch.Validate(&inner)) return fail("welch: " + inner);
+  return true;
+}
+
+CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings)
+    : rig_(rig), identifier_(identifier), settings_(std::move(settings)) {
+  std::string error;
+  if (!settings_.Validate(&error)) throw std::invalid_argument("campaign settings: " + error);
+  settings_.excitation.sample_rate_hz = rig_.info().sample_rate_hz;
+  if (!settings_.excitation.Validate(&error)) throw std::invalid_argument("excitation: " + error);
+  if (!settings_.inverse.Validate(rig_.info().sample_rate_hz, &error)) {
+    throw std::invalid_argument("inverse: " + error);
+  }
+}
+
+Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration,
+                                     DriveKind kind) {
+  // Last line of defence; the session never offers such a drive.
+  const std::string violation =
+      core::DriveLimitViolation(drive_m, rig_.info().sample_rate_hz, rig_.info().limits);
+  if (!violation.empty()) throw std::logic_error("refusing to play a drive beyond limits: " + violation);
+  DriveRecord drive;
+  drive.rig_id = rig_.info().rig_id;
+  drive.campaign_id = settings_.campaign_id;
+  drive.iteration = iteration;
+  drive.kind = kind;
+  drive.noise_stream = settings_.noise_seed * 1000 + static_cast<std::uint64_t>(replays_);
+  drive.sample_rate_hz = rig_.info().sample_rate_hz;
+  drive.drive_m = drive_m;
+  ++replays_;
+  const ResponseRecord response = rig_.Play(drive);
+  if (response.rejected) throw std::runtime_error("the rig rejected the drive: " + response.error);
+  if (response.displacement_m.size() != drive_m.size()) {
+    throw std::runtime_error("the rig answered " + std::to_string(response.displacement_m.size()) +
+                             " samples for a drive of " + std::to_string(drive_m.size()));
+  }
+  return response.displacement_m;
+}
+
+std::pair<Eigen::VectorXd, Eigen::VectorXd> CampaignRunner::RunIdentificationReplay() {
+  const Eigen::VectorXd raw = correction::GenerateExcitation(settings_.excitation);
+  correction::DriveSafetyOptions safety = settings_.correction.safety;
+  safety.taper_s = settings_.excitation.taper_s;
+  const correction::SafeDrive safe =
+      correction::MakeSafeDrive(raw, rig_.info().sample_rate_hz, rig_.info().limits, safety);
+  if (safe.refused) throw std::invalid_argument("identification drive: " + safe.message);
+  Eigen::VectorXd y = Play(safe.drive_m, 0, DriveKind::kIdentification);
+  id_u_ = safe.drive_m;
+  id_y_ = y;
+  return {safe.drive_m, std::move(y)};
+}
+
+correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorXd& u,
+                                                            const Eigen::VectorXd& y,
+                                                            CampaignResult* result,
+                                                            correction::WeightFn* weight) {
+  const double fs = rig_.info().sample_rate_hz;
+  if (settings_.method == CorrectionMethod::kFrf) {
+    const correction::FrfEstimate frf = correction::EstimateFrfH1(u, y, fs, settings_.welch);
+    double lo = -1, hi = -1;
+    for (Eigen::Index k = 0; k < frf.coherence.size(); ++k) {
+      if (frf.coherence[k] >= settings_.coherence_threshold) {
+        if (lo < 0) lo = frf.frequency_hz[k];
+        hi = frf.frequency_hz[k];
+      }
+    }
+    result->model_spec = "frf";
+    result->model_json = FrfJson(frf, settings_.coherence_threshold, lo, hi);
+    *weight = correction::CoherenceWeight(frf, settings_.coherence_threshold);
+    return correction::TabulatedResponse(frf);
+  }
+  IdentificationJob job;
+  job.rig_id = rig_.info().rig_id;
+  job.campaign_id = settings_.campaign_id;
+  job.request_id = 1;
+  job.sample_period_s = 1.0 / fs;
+  job.input = u;
+  job.output = y;
+  job.candidates = settings_.candidates;
+  const auto split = static_cast<Eigen::Index>(settings_.estimation_fraction * u.size());
+  job.estimation_begin = 0;
+  job.estimation_end = split;
+  job.validation_begin = split;
+  job.validation_end = 0;
+  job.detrend = settings_.detrend;
+  result->identification = identifier_.Identify(job);
+  const IdentificationOutcome& outcome = result->identification;
+  if (outcome.chosen < 0 || outcome.chosen >= static_cast<int>(outcome.models.size())) {
+    throw std::runtime_error("identification failed: " +
+                             (outcome.error.empty() ? std::string("no model chosen") : outcome.error));
+  }
+  const CandidateResult& chosen = outcome.models[static_cast<std::size_t>(outcome.chosen)];
+  result->model_spec = chosen.spec;
+  result->model_fit = chosen.fit_simulation_validation;
+  result->model_json = chosen.json;
+  *weight = {};
+  return ModelFrequencyResponse(chosen.coefficients);
+}
+
+correction::FrequencyResponseFn CampaignRunner::UpdatedModel(const std::string& spec,
+                                                             const Eigen::VectorXd& u,
+                                                             const Eigen::VectorXd& y) {
+  IdentificationJob job;
+  job.rig_id = rig_.info().rig_id;
+  job.campaign_id = settings_.campaign_id;
+  job.request_id = static_cast<std::uint32_t>(replays_ + 1);
+  job.sample_period_s = 1.0 / rig_.info().sample_rate_hz;
+  job.input.resize(id_u_.size() + u.size());
+  job.input << id_u_, u;
+  job.output.resize(id_y_.size() + y.size());
+  job.output << id_y_, y;
+  job.candidates = {spec};
+  job.detrend = settings_.detrend;
+  const IdentificationOutcome outcome = identifier_.Identify(job);
+  if (outcome.chosen < 0) return {};
+  return ModelFrequencyResponse(outcome.models[static_cast<std::size_t>(outcome.chosen)].coefficients);
+}
+
+CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer) {
+  const auto start = Clock::now();
+  const double fs = rig_.info().sample_rate_hz;
+  correction::RequireReferenceWithinLimits(reference_m, fs, rig_.info().limits);
+  CampaignResult result;
+  result.method = settings_.method;
+  replays_ = 0;
+  try {
+    // 1-2. Excite and identify.
+    auto t = Clock::now();
+    const auto [u_id, y_id] = RunIdentificationReplay();
+    if (observer != nullptr) observer->OnIdentificationRun(u_id, y_id);
+    correction::WeightFn weight;
+    const correction::FrequencyResponseFn g = ChooseModel(u_id, y_id, &result, &weight);
+    result.identification_s = SecondsSince(t);
+
+    // 3. Invert, and check |Q (1 - gamma L G)| < 1 against the measured FRF where it is coherent.
+    t = Clock::now();
+    auto inverse = std::make_shared<const correction::FrequencyDomainInverse>(
+        correction::FrequencyDomainInverse::Build(g, reference_m.size(), fs, settings_.inverse,
+                                                  weight));
+    result.inversion_s = SecondsSince(t);
+    {
+      const correction::FrfEstimate measured = correction::EstimateFrfH1(u_id, y_id, fs, settings_.welch);
+      const auto measured_g = correction::TabulatedResponse(measured);
+      const auto trusted = correction::CoherenceWeight(measured, settings_.coherence_threshold);
+      result.convergence_check = inverse->CheckConvergence(
+          measured_g(inverse->grid().omega), settings_.correction.gain, trusted(inverse->grid().omega));
+    }
+    if (observer != nullptr) observer->OnModel(result);
+
+    // 4. Iterate.
+    correction::CorrectionSession session(reference_m, fs, rig_.info().limits, settings_.correction,
+                                          inverse);
+    if (settings_.measurement_noise_rms_m > 0) {
+      const auto w = session.window();
+      const double r_rms = reference_m.segment(w.begin, w.size()).norm() / std::sqrt(w.size());
+      result.noise_floor_percent = 100.0 * settings_.measurement_noise_rms_m / r_rms;
+    }
+    double iteration_total_s = 0.0;
+    while (!session.done()) {
+      const auto ti = Clock::now();
+      const correction::PendingDrive drive = session.pending();
+      const Eigen::VectorXd y =
+          Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection);
+      const correction::IterationRecord record = session.SubmitResponse(y);
+      iteration_total_s += SecondsSince(ti);
+      if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
+      if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&
+          !session.done() && !record.rolled_back) {
+        const correction::FrequencyResponseFn updated = UpdatedModel(result.model_spec, drive.drive_m, y);
+        if (updated) {
+          session.ReplaceInverse(std::make_shared<const correction::FrequencyDomainInverse>(
+              correction::FrequencyDomainInverse::Build(updated, reference_m.size(), fs,
+                                                        settings_.inverse, weight)));
+        }
+      }
+    }
+    result.iterations = session.history();
+    result.status = correction::ToString(session.status());
+    result.converged = session.status() == correction::SessionStatus::kConverged;
+    result.message = session.message();
+    result.final_drive_m = session.best_drive();
+    result.final_rel_rms_error_percent = session.best_error_percent();
+    result.iteration_mean_s =
+        result.iterations.empty() ? 0.0 : iteration_total_s / static_cast<double>(result.iterations.size());
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::exception& e) {
+    result.status = "failed";
+    result.message = e.what();
+  }
+  result.replays = replays_;
+  result.wall_s = SecondsSince(start);
+  return result;
+}
+
+}  // namespace rigloop::services

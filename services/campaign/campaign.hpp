@@ -1,0 +1,154 @@
+// One drive-correction campaign (DESIGN.md, "The workflow"): excite, identify, invert, iterate.
+// CampaignRunner owns the logic and talks to the rig only through RigPort and to the model
+// fitting only through IdentifierPort, so the same class runs in process (PlantRigPort +
+// LocalIdentifier) and in the corrector node over DDS (DdsRigPort + DdsIdentifierPort).
+// The iteration itself is correction::CorrectionSession; a CampaignObserver sees (and persists)
+// every step: the identification run, the model, each iteration's drive and response.
+//
+// Replays: one identification run plus one per iteration (summary "replays").
+// Methods: parametric = the inverse of the chosen identified model's G; frf = the inverse of the
+// H1 estimate of the identification run (Welch), masked to the bins with coherence >= threshold.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "correction/correction_session.hpp"
+#include "correction/excitation.hpp"
+#include "correction/frf.hpp"
+#include "correction/inverse.hpp"
+#include "services/campaign/identifier_port.hpp"
+#include "services/campaign/rig_port.hpp"
+
+namespace rigloop::services {
+
+enum class CorrectionMethod { kParametric, kFrf };
+std::string ToString(CorrectionMethod method);  // "parametric", "frf"
+CorrectionMethod CorrectionMethodFromString(const std::string& name);
+
+struct CampaignSettings {
+  std::string campaign_id = "campaign";
+  CorrectionMethod method = CorrectionMethod::kParametric;
+  // The seed paper's experimental set (plus ssest:4).
+  std::vector<std::string> candidates = {"arx:4,3,1", "arx:10,6,1", "oe:3,4,1", "bj:3,3,4,4,1",
+                                         "armax:4,4,4,1", "ssest:4"};
+  // Identification run; its sample rate is taken from the rig.
+  correction::ExcitationOptions excitation = [] {
+    correction::ExcitationOptions e;
+    // Small enough that the velocity stays well inside the limits (no scaling by the safety
+    // check, which would leave a saturating, nonlinear run), wide enough to cover the inverse's
+    // band. See docs/correction.md for the choice.
+    e.duration_s = 30.0;
+    e.band_high_hz = 200.0;
+    e.transition_hz = 20.0;
+    e.level_m = 0.001;
+    e.taper_s = 0.5;
+    return e;
+  }();
+  double estimation_fraction = 0.7;  // first part estimates, the rest validates
+  std::string detrend = "mean";
+  correction::InverseOptions inverse = [] {
+    correction::InverseOptions o;
+    o.band_high_hz = 160.0;  // above the road's content and its harmonics, below the excitation's edge
+    o.transition_hz = 30.0;
+    o.q_transition_hz = 30.0;
+    return o;
+  }();
+  correction::CorrectionOptions correction;
+  correction::WelchOptions welch;        // the FRF of the identification run
+  double coherence_threshold = 0.8;      // frf method: the band the inverse knows
+  std::uint64_t noise_seed = 1;          // noise streams are noise_seed * 1000 + replay index
+  // rms of the transducer noise and quantisation, sqrt(sigma^2 + q^2 / 12), if known (else 0):
+  // gives the noise floor 100 noise_rms / rms(r) reported with the result.
+  double measurement_noise_rms_m = 0.0;
+  // Model update between iterations (parametric only): after each accepted iteration, re-fit
+  // the chosen structure on the identification run followed by that iteration's (u_k, y_k),
+  // which excite the rig where the reference drives it, and rebuild the inverse.
+  bool update_model = false;
+  bool Validate(std::string* error) const;
+};
+
+struct CampaignResult {
+  std::string status;   // correction::SessionStatus as text, or "failed"
+  bool converged = false;
+  std::string message;
+  CorrectionMethod method = CorrectionMethod::kParametric;
+  std::string model_spec;   // the chosen model ("frf" for the baseline)
+  double model_fit = 0.0;   // its validation simulation fit, %
+  std::string model_json;   // the chosen model's JSON object (the FRF summary for frf)
+  IdentificationOutcome identification;
+  correction::ConvergenceReport convergence_check;  // before the first replay
+  std::vector<correction::IterationRecord> iterations;
+  Eigen::VectorXd final_drive_m;
+  int replays = 0;
+  double final_rel_rms_error_percent = 0.0;  // of the best iteration
+  double noise_floor_percent = 0.0;  // rms(noise) / rms(r): see docs/correction.md
+  double wall_s = 0.0;
+  double identification_s = 0.0;    // excitation replay + fitting
+  double inversion_s = 0.0;
+  double iteration_mean_s = 0.0;    // one replay + update
+};
+
+// Sees every step; the in-process campaign writes the campaign directory from it, the corrector
+// node publishes status. Default: do nothing.
+class CampaignObserver {
+ public:
+  virtual ~CampaignObserver() = default;
+  virtual void OnIdentificationRun(const Eigen::VectorXd& drive_m, const Eigen::VectorXd& response_m) {
+    (void)drive_m;
+    (void)response_m;
+  }
+  virtual void OnModel(const CampaignResult& partial) { (void)partial; }
+  // After the session decided on the iteration; `state` is what to persist to resume.
+  virtual void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
+                           const correction::IterationRecord& record,
+                           const correction::SessionState& state) {
+    (void)drive;
+    (void)response_m;
+    (void)record;
+    (void)state;
+  }
+};
+
+class CampaignRunner {
+ public:
+  // Ports are not owned and must outlive the runner.
+  // @throws std::invalid_argument if the settings are invalid.
+  CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings);
+
+  // Runs the whole campaign on `reference_m` (sampled at the rig's rate).
+  // @throws std::invalid_argument before anything is played if the reference is empty, not
+  //         finite or beyond the rig's limits (naming the limit). Rig or identifier failures
+  //         after that come back as status "failed" with the message.
+  CampaignResult Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer = nullptr);
+
+  // The parts, for the corrector node and the benchmarks:
+  // plays the identification drive; returns (u, y).
+  std::pair<Eigen::VectorXd, Eigen::VectorXd> RunIdentificationReplay();
+  // G for the inverse (and the model's name, fit and JSON into *result).
+  correction::FrequencyResponseFn ChooseModel(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
+                                              CampaignResult* result,
+                                              correction::WeightFn* weight);
+  // Plays one drive on the rig. @throws std::runtime_error if the rig rejects it.
+  Eigen::VectorXd Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration, DriveKind kind);
+
+  // The chosen structure re-fitted on the identification run followed by (u, y); empty when the
+  // fit fails (the old model then stays).
+  correction::FrequencyResponseFn UpdatedModel(const std::string& spec, const Eigen::VectorXd& u,
+                                               const Eigen::VectorXd& y);
+
+  const CampaignSettings& settings() const { return settings_; }
+  int replays() const { return replays_; }
+
+ private:
+  RigPort& rig_;
+  IdentifierPort& identifier_;
+  CampaignSettings settings_;
+  int replays_ = 0;
+  Eigen::VectorXd id_u_, id_y_;
+};
+
+}  // namespace rigloop::services

@@ -1,0 +1,125 @@
+#include "services/campaign/campaign_directory.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "services/campaign/reference_csv.hpp"
+#include "services/io/atomic_file.hpp"
+#include "services/io/json_writer.hpp"
+
+namespace rigloop::services {
+namespace {
+
+std::string Nnn(int index) {
+  char buffer[16];
+  std::snprintf(buffer, sizeof buffer, "%03d", index);
+  return buffer;
+}
+
+}  // namespace
+
+CampaignDirectory::CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress)
+    : dir_(std::move(dir)), fs_(sample_rate_hz), progress_(progress) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(dir_) / "iterations", ec);
+  if (ec) throw std::runtime_error("cannot create campaign directory " + dir_ + ": " + ec.message());
+}
+
+void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
+                                            const Eigen::VectorXd& response_m) {
+  WriteSignalCsv(dir_ + "/identification.csv", fs_, {"drive", "response"}, {&drive_m, &response_m});
+  if (progress_ != nullptr) {
+    *progress_ << "campaign: identification run played (" << drive_m.size() << " samples)\n";
+  }
+}
+
+void CampaignDirectory::OnModel(const CampaignResult& partial) {
+  io::WriteFileAtomically(dir_ + "/model.json", partial.model_json + "\n");
+  if (progress_ != nullptr) {
+    *progress_ << "campaign: model " << partial.model_spec;
+    if (partial.model_spec != "frf") *progress_ << " (validation fit " << partial.model_fit << " %)";
+    *progress_ << "; " << partial.convergence_check.message << "\n";
+  }
+}
+
+void CampaignDirectory::OnIteration(const correction::PendingDrive& drive,
+                                    const Eigen::VectorXd& response_m,
+                                    const correction::IterationRecord& record,
+                                    const correction::SessionState& state) {
+  const std::string stem = dir_ + "/iterations/" + Nnn(record.index);
+  WriteSignalCsv(stem + "_drive.csv", fs_, {"drive"}, {&drive.drive_m});
+  WriteSignalCsv(stem + "_response.csv", fs_, {"response"}, {&response_m});
+  io::WriteFileAtomically(dir_ + "/session_state.txt", correction::SerializeSessionState(state));
+  if (progress_ != nullptr) {
+    *progress_ << IterationProgressLine(record.index, record.metrics.rel_rms_error_percent,
+                                        record.metrics.peak_error_m, record.metrics.drive_peak_m,
+                                        record.clipped, record.rolled_back)
+               << std::flush;
+  }
+}
+
+std::string IterationProgressLine(int index, double rel_rms_error_percent, double peak_error_m,
+                                  double drive_peak_m, bool clipped, bool rolled_back) {
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "iteration %d: e_rel %.4f %%, peak error %.3f mm, drive peak %.3f mm%s%s\n", index,
+                rel_rms_error_percent, peak_error_m * 1e3, drive_peak_m * 1e3,
+                clipped ? ", clipped" : "", rolled_back ? ", rolled back" : "");
+  return line;
+}
+
+std::string CampaignSummaryJson(const CampaignResult& r) {
+  std::ostringstream out;
+  io::JsonWriter json(out, 2);
+  json.BeginObject();
+  json.Field("schema", "rigloop.campaign/1");
+  json.Field("status", r.status);
+  json.Field("converged", r.converged);
+  json.Field("message", r.message);
+  json.Field("method", ToString(r.method));
+  json.Key("model").BeginObject().Field("spec", r.model_spec).Field("fit", r.model_fit).EndObject();
+  json.Key("convergence_check")
+      .BeginObject()
+      .Field("ok", r.convergence_check.ok)
+      .Field("max_factor", r.convergence_check.max_factor)
+      .Field("worst_frequency_hz", r.convergence_check.worst_frequency_hz)
+      .EndObject();
+  json.Key("iterations").BeginArray();
+  for (const auto& it : r.iterations) {
+    json.BeginObject()
+        .Field("index", it.index)
+        .Field("rel_rms_error_percent", it.metrics.rel_rms_error_percent)
+        .Field("peak_error", it.metrics.peak_error_m)
+        .Field("drive_peak", it.metrics.drive_peak_m)
+        .Field("clipped", it.clipped)
+        .Field("rolled_back", it.rolled_back)
+        .Field("gain", it.gain)
+        .EndObject();
+  }
+  json.EndArray();
+  json.Field("replays", r.replays);
+  json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
+  json.Field("noise_floor_percent", r.noise_floor_percent);
+  json.Field("wall_s", r.wall_s);
+  json.Key("timing_s")
+      .BeginObject()
+      .Field("identification", r.identification_s)
+      .Field("inversion", r.inversion_s)
+      .Field("iteration_mean", r.iteration_mean_s)
+      .EndObject();
+  json.EndObject();
+  out << "\n";
+  return out.str();
+}
+
+void CampaignDirectory::WriteResult(const CampaignResult& result) {
+  if (result.final_drive_m.size() > 0) {
+    WriteSignalCsv(dir_ + "/drive_final.csv", fs_, {"drive"}, {&result.final_drive_m});
+  }
+  io::WriteFileAtomically(dir_ + "/summary.json", CampaignSummaryJson(result));
+}
+
+}  // namespace rigloop::services

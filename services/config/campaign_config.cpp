@@ -1,0 +1,184 @@
+#include "services/config/campaign_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace rigloop::services {
+namespace {
+
+using Setter = std::function<void(CampaignSettings&, const YAML::Node&, const std::string& key)>;
+
+[[noreturn]] void Bad(const YAML::Node& node, const std::string& key, const std::string& what) {
+  std::ostringstream out;
+  out << key << ": " << what;
+  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
+  out << " (line " << node.Mark().line + 1 << ")";
+  throw std::invalid_argument(out.str());
+}
+
+template <typename T>
+T Get(const YAML::Node& node, const std::string& key, const char* expected) {
+  if (!node.IsScalar()) Bad(node, key, std::string("expected ") + expected);
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    Bad(node, key, std::string("expected ") + expected);
+  }
+}
+
+template <typename Fn>
+Setter Number(Fn field) {
+  return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
+    field(s) = Get<double>(n, k, "a number");
+  };
+}
+
+template <typename Fn>
+Setter Integer(Fn field) {
+  return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
+    field(s) = Get<long long>(n, k, "an integer");
+  };
+}
+
+// An enum from its name, through the type's FromString (which throws on unknown names).
+template <typename Fn, typename Parse>
+Setter Named(Fn field, Parse parse) {
+  return [field, parse](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
+    const std::string text = Get<std::string>(n, k, "a name");
+    try {
+      field(s) = parse(text);
+    } catch (const std::invalid_argument& e) {
+      Bad(n, k, e.what());
+    }
+  };
+}
+
+const std::map<std::string, Setter>& Setters() {
+  using S = CampaignSettings;
+  static const std::map<std::string, Setter> setters = {
+      {"method", Named([](S& s) -> auto& { return s.method; }, CorrectionMethodFromString)},
+      {"candidates",
+       [](S& s, const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence() || n.size() == 0) Bad(n, k, "expected a non-empty list of specs");
+         s.candidates.clear();
+         for (const auto& item : n) s.candidates.push_back(Get<std::string>(item, k, "a spec"));
+       }},
+      {"noise_seed", Integer([](S& s) -> auto& { return s.noise_seed; })},
+      {"measurement_noise_rms_m",
+       Number([](S& s) -> auto& { return s.measurement_noise_rms_m; })},
+      // identification run
+      {"identification.excitation",
+       Named([](S& s) -> auto& { return s.excitation.kind; }, correction::ExcitationKindFromString)},
+      {"identification.duration_s", Number([](S& s) -> auto& { return s.excitation.duration_s; })},
+      {"identification.level_m", Number([](S& s) -> auto& { return s.excitation.level_m; })},
+      {"identification.level_kind",
+       Named([](S& s) -> auto& { return s.excitation.level_kind; }, correction::LevelKindFromString)},
+      {"identification.band_low_hz",
+       Number([](S& s) -> auto& { return s.excitation.band_low_hz; })},
+      {"identification.band_high_hz",
+       Number([](S& s) -> auto& { return s.excitation.band_high_hz; })},
+      {"identification.transition_hz",
+       Number([](S& s) -> auto& { return s.excitation.transition_hz; })},
+      {"identification.taper_s", Number([](S& s) -> auto& { return s.excitation.taper_s; })},
+      {"identification.seed", Integer([](S& s) -> auto& { return s.excitation.seed; })},
+      {"identification.estimation_fraction",
+       Number([](S& s) -> auto& { return s.estimation_fraction; })},
+      {"identification.detrend",
+       [](S& s, const YAML::Node& n, const std::string& k) {
+         s.detrend = Get<std::string>(n, k, "none, mean or linear");
+         if (s.detrend != "none" && s.detrend != "mean" && s.detrend != "linear") {
+           Bad(n, k, "expected none, mean or linear");
+         }
+       }},
+      // inverse
+      {"inverse.band_low_hz", Number([](S& s) -> auto& { return s.inverse.band_low_hz; })},
+      {"inverse.band_high_hz", Number([](S& s) -> auto& { return s.inverse.band_high_hz; })},
+      {"inverse.transition_hz", Number([](S& s) -> auto& { return s.inverse.transition_hz; })},
+      {"inverse.regularisation", Number([](S& s) -> auto& { return s.inverse.regularisation; })},
+      {"inverse.q_high_hz", Number([](S& s) -> auto& { return s.inverse.q_high_hz; })},
+      {"inverse.q_transition_hz", Number([](S& s) -> auto& { return s.inverse.q_transition_hz; })},
+      // iteration
+      {"correction.gain", Number([](S& s) -> auto& { return s.correction.gain; })},
+      {"correction.tolerance_percent",
+       Number([](S& s) -> auto& { return s.correction.tolerance_percent; })},
+      {"correction.stall_threshold",
+       Number([](S& s) -> auto& { return s.correction.stall_threshold; })},
+      {"correction.max_iterations",
+       Integer([](S& s) -> auto& { return s.correction.max_iterations; })},
+      {"correction.max_consecutive_rollbacks",
+       Integer([](S& s) -> auto& { return s.correction.max_consecutive_rollbacks; })},
+      {"correction.gain_reduction",
+       Number([](S& s) -> auto& { return s.correction.gain_reduction; })},
+      {"correction.initial_drive",
+       Named([](S& s) -> auto& { return s.correction.initial_drive; },
+             correction::InitialDriveFromString)},
+      {"correction.evaluation_begin_s",
+       Number([](S& s) -> auto& { return s.correction.evaluation_begin_s; })},
+      {"correction.evaluation_end_s",
+       Number([](S& s) -> auto& { return s.correction.evaluation_end_s; })},
+      {"correction.safety.taper_s",
+       Number([](S& s) -> auto& { return s.correction.safety.taper_s; })},
+      {"correction.safety.margin",
+       Number([](S& s) -> auto& { return s.correction.safety.margin; })},
+      {"correction.safety.policy",
+       Named([](S& s) -> auto& { return s.correction.safety.policy; },
+             correction::SafetyPolicyFromString)},
+      // the FRF of the identification run (frf method, convergence check)
+      {"frf.segment_length", Integer([](S& s) -> auto& { return s.welch.segment_length; })},
+      {"frf.overlap", Number([](S& s) -> auto& { return s.welch.overlap; })},
+      {"frf.coherence_threshold", Number([](S& s) -> auto& { return s.coherence_threshold; })},
+  };
+  return setters;
+}
+
+void Walk(const YAML::Node& node, const std::string& prefix, CampaignSettings& settings) {
+  for (const auto& entry : node) {
+    const std::string key = prefix + entry.first.as<std::string>();
+    const YAML::Node& value = entry.second;
+    if (auto it = Setters().find(key); it != Setters().end()) {
+      it->second(settings, value, key);
+    } else if (value.IsMap()) {
+      Walk(value, key + ".", settings);
+    } else {
+      throw std::invalid_argument("unknown campaign setting '" + key + "' (line " +
+                                  std::to_string(entry.first.Mark().line + 1) + ")");
+    }
+  }
+}
+
+}  // namespace
+
+CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(source + ": malformed YAML: " + e.what());
+  }
+  CampaignSettings settings;
+  if (root.IsNull()) return settings;
+  if (!root.IsMap()) throw std::invalid_argument(source + ": expected a mapping of settings");
+  try {
+    Walk(root, "", settings);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  std::string error;
+  if (!settings.Validate(&error)) throw std::invalid_argument(source + ": " + error);
+  return settings;
+}
+
+CampaignSettings LoadCampaignSettings(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot read campaign config " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseCampaignSettings(text.str(), path);
+}
+
+}  // namespace rigloop::services

@@ -1,0 +1,178 @@
+#include "services/nodes/corrector_node.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+
+#include "services/campaign/campaign.hpp"
+#include "services/campaign/campaign_directory.hpp"
+#include "services/config/campaign_config.hpp"
+#include "services/dds/endpoint.hpp"
+#include "services/dds/topics.hpp"
+#include "services/messages/campaign_codec.hpp"
+#include "services/stop_signal.hpp"
+
+namespace rigloop::services {
+
+struct CorrectorNode::Endpoints {
+  explicit Endpoints(dds::Participant& participant)
+      : requests(participant, dds::kCampaignRequestTopic.topic,
+                 dds::kCampaignRequestTopic.reader_profile),
+        status(participant, dds::kCampaignStatusTopic.topic,
+               dds::kCampaignStatusTopic.writer_profile) {}
+
+  dds::Reader<msg::CampaignRequest, msg::CampaignRequestPubSub> requests;
+  dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub> status;
+};
+
+namespace {
+
+CampaignState FinalState(const CampaignResult& result) {
+  if (result.status == "converged") return CampaignState::kConverged;
+  if (result.status == "stalled") return CampaignState::kStalled;
+  if (result.status == "max_iterations") return CampaignState::kMaxIterations;
+  if (result.status == "diverged") return CampaignState::kDiverged;
+  return CampaignState::kFailed;
+}
+
+// Publishes a CampaignStatus for every step of the campaign and forwards the steps to the
+// campaign directory, if there is one.
+class StatusPublisher final : public CampaignObserver {
+ public:
+  StatusPublisher(dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub>& writer,
+                  CampaignStatusRecord base, CampaignDirectory* directory,
+                  std::shared_ptr<spdlog::logger> log)
+      : writer_(writer), status_(std::move(base)), directory_(directory), log_(std::move(log)) {}
+
+  void Publish(CampaignState state, const std::string& message) {
+    status_.state = state;
+    status_.message = message;
+    writer_.Write(ToMessage(status_));
+  }
+
+  void OnIdentificationRun(const Eigen::VectorXd& drive_m,
+                           const Eigen::VectorXd& response_m) override {
+    if (directory_ != nullptr) directory_->OnIdentificationRun(drive_m, response_m);
+    status_.replays = 1;
+    Publish(CampaignState::kIdentifying, "identification run played; fitting the candidates");
+  }
+
+  void OnModel(const CampaignResult& partial) override {
+    if (directory_ != nullptr) directory_->OnModel(partial);
+    status_.model_spec = partial.model_spec;
+    log_->info("model {} (validation fit {:.2f} %); {}", partial.model_spec, partial.model_fit,
+               partial.convergence_check.message);
+    Publish(CampaignState::kIterating, "model " + partial.model_spec + ": " +
+                                           partial.convergence_check.message);
+  }
+
+  void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState& state) override {
+    if (directory_ != nullptr) directory_->OnIteration(drive, response_m, record, state);
+    status_.iteration = static_cast<std::uint32_t>(record.index);
+    status_.rel_rms_error_percent = record.metrics.rel_rms_error_percent;
+    status_.peak_error = record.metrics.peak_error_m;
+    status_.drive_peak = record.metrics.drive_peak_m;
+    status_.clipped = record.clipped;
+    ++status_.replays;
+    log_->info("iteration {}: e_rel {:.4f} %, peak error {:.3e} m, drive peak {:.4f} m{}",
+               record.index, record.metrics.rel_rms_error_percent, record.metrics.peak_error_m,
+               record.metrics.drive_peak_m, record.rolled_back ? " (rolled back)" : "");
+    Publish(CampaignState::kIterating, record.rolled_back ? "rolled back: " + record.note : "");
+  }
+
+  CampaignStatusRecord& status() { return status_; }
+
+ private:
+  dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub>& writer_;
+  CampaignStatusRecord status_;
+  CampaignDirectory* directory_;
+  std::shared_ptr<spdlog::logger> log_;
+};
+
+}  // namespace
+
+CorrectorNode::CorrectorNode(dds::Participant& participant, CorrectorNodeOptions options,
+                             std::shared_ptr<spdlog::logger> log)
+    : endpoints_(std::make_unique<Endpoints>(participant)),
+      participant_(participant),
+      options_(std::move(options)),
+      log_(std::move(log)) {}
+
+CorrectorNode::~CorrectorNode() = default;
+
+void CorrectorNode::Stop() { stop_ = true; }
+
+void CorrectorNode::Run() {
+  log_->info("corrector ready{}", options_.rig_id.empty() ? "" : " for rig " + options_.rig_id);
+  while (!stop_ && !StopRequested()) ServeOne(std::chrono::milliseconds(200));
+  log_->info("corrector stopped");
+}
+
+bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
+  auto message = endpoints_->requests.Take(timeout);
+  if (!message) return false;
+  if (!options_.rig_id.empty() && message->rig_id() != options_.rig_id) return false;
+
+  CampaignStatusRecord base;
+  base.rig_id = message->rig_id();
+  base.campaign_id = message->campaign_id();
+  auto fail = [&](const std::string& why) {
+    log_->error("campaign {} failed: {}", base.campaign_id, why);
+    CampaignStatusRecord status = base;
+    status.state = CampaignState::kFailed;
+    status.finished = true;
+    status.message = why;
+    endpoints_->status.Write(ToMessage(status));
+    return true;
+  };
+
+  CampaignRequestRecord request;
+  CampaignSettings settings;
+  try {
+    request = FromMessage(*message);
+    settings = ParseCampaignSettings(request.config_yaml, "campaign " + request.campaign_id);
+    settings.campaign_id = request.campaign_id;
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  log_->info("campaign {} for rig {}: {} samples at {} Hz{}", request.campaign_id,
+             request.rig_id, request.reference_m.size(), request.sample_rate_hz,
+             request.output_dir.empty() ? "" : ", persisted in " + request.output_dir);
+
+  try {
+    DdsRigPortOptions rig_options = options_.rig;
+    rig_options.rig_id = request.rig_id;
+    DdsRigPort rig(participant_, rig_options, log_);
+    DdsIdentifierPort identifier(participant_, options_.identifier, log_);
+    if (std::abs(rig.info().sample_rate_hz - request.sample_rate_hz) > 1e-9) {
+      return fail("the reference is sampled at " + std::to_string(request.sample_rate_hz) +
+                  " Hz but rig " + request.rig_id + " runs at " +
+                  std::to_string(rig.info().sample_rate_hz) + " Hz");
+    }
+    std::optional<CampaignDirectory> directory;
+    if (!request.output_dir.empty()) {
+      directory.emplace(request.output_dir, request.sample_rate_hz, nullptr);
+    }
+    StatusPublisher publisher(endpoints_->status, base, directory ? &*directory : nullptr, log_);
+    publisher.Publish(CampaignState::kExciting, "playing the identification run");
+    CampaignRunner runner(rig, identifier, settings);
+    const CampaignResult result = runner.Run(request.reference_m, &publisher);
+    if (directory) directory->WriteResult(result);
+    CampaignStatusRecord& status = publisher.status();
+    status.finished = true;
+    status.replays = static_cast<std::uint32_t>(result.replays);
+    status.rel_rms_error_percent = result.final_rel_rms_error_percent;
+    status.summary_json = CampaignSummaryJson(result);
+    publisher.Publish(FinalState(result), result.message);
+    log_->info("campaign {} {}: e_rel {:.4f} % after {} replays", request.campaign_id,
+               result.status, result.final_rel_rms_error_percent, result.replays);
+    endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(5000));
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  return true;
+}
+
+}  // namespace rigloop::services

@@ -1,0 +1,49 @@
+// The corrector node: runs campaigns from CampaignRequests. For each request it reaches the rig
+// through DdsRigPort and the identifier node through DdsIdentifierPort, runs the same
+// CampaignRunner as `rigloop campaign --mode in-process`, persists the campaign directory
+// (CampaignDirectory) when the request names one, and publishes a CampaignStatus after every
+// step and a final one carrying summary.json.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include <spdlog/logger.h>
+
+#include "services/campaign/dds_identifier_port.hpp"
+#include "services/campaign/dds_rig_port.hpp"
+
+namespace rigloop::services {
+namespace dds {
+class Participant;
+}
+
+struct CorrectorNodeOptions {
+  std::string rig_id;  // serve only this rig's requests; empty: any rig
+  DdsRigPortOptions rig;            // rig.rig_id is taken from each request
+  DdsIdentifierPortOptions identifier;
+};
+
+class CorrectorNode {
+ public:
+  CorrectorNode(dds::Participant& participant, CorrectorNodeOptions options,
+                std::shared_ptr<spdlog::logger> log);
+  ~CorrectorNode();
+
+  // Serves campaign requests until Stop() or SIGINT/SIGTERM.
+  void Run();
+  void Stop();
+  // Serves at most one request, waiting up to `timeout`; true if one was run.
+  bool ServeOne(std::chrono::milliseconds timeout);
+
+ private:
+  struct Endpoints;
+  std::unique_ptr<Endpoints> endpoints_;
+  dds::Participant& participant_;
+  CorrectorNodeOptions options_;
+  std::shared_ptr<spdlog::logger> log_;
+  bool stop_ = false;
+};
+
+}  // namespace rigloop::services
