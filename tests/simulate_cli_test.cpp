@@ -77,10 +77,10 @@ TEST(SimulateCli, MalformedDriveFilesGiveOneLineErrorsWithTheLineNumber) {
   const std::string dir = TempDir("simulate_bad");
   const BadCase cases[] = {
       {"text", "t,drive\n0,0\n0.0009765625,abc\n", ":3: column 'drive': 'abc' is not a number"},
-      {"nan", "t,drive\n0,0\n0.0009765625,nan\n", ":3: column 'drive': NaN or inf"},
+      {"nan", "t,drive\n0,0\n0.0009765625,nan\n", ":3: column 'drive': NaN"},
       {"norows", "t,drive\n", "no data rows"},
-      {"order", "t,drive\n0,0\n0.0009765625,0\n0.0009765625,0\n", ":4: t is not increasing"},
-      {"columns", "t,drive\n0,0\n0.0009765625\n", ":3: expected 2 fields"},
+      {"order", "t,drive\n0,0\n\n0.0009765625,0\n0.0009765625,0\n", ":5: t is not increasing"},
+      {"columns", "t,drive\n0,0\n0.0009765625\n", ":3: ragged row: expected 2 fields"},
       {"header", "time,drive\n0,0\n", ":1: unexpected column 'time'"},
   };
   for (const BadCase& c : cases) {

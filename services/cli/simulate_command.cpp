@@ -7,7 +7,6 @@
 // pressure_b, velocity (1, Pa, Pa, m/s). A drive at a rate other than the config's output rate
 // runs the rig at that output rate, with the controller at the nearest integer multiple not
 // below the configured controller rate.
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -24,6 +23,7 @@
 #include "services/cli/commands.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/csv.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -42,105 +42,68 @@ struct DriveFile {
   double sample_rate_hz = 0.0;
 };
 
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream in(line);
-  std::string cell;
-  while (std::getline(in, cell, ',')) cells.push_back(Trim(cell));
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
-// Reads `t,drive` or `drive` (with rate_hz). Every error is one line naming the file and line.
-DriveFile ReadDriveCsv(const std::string& path, std::optional<double> rate_hz) {
+// The file line of data row `row` (0-based): the header is the first non-blank line and blank
+// lines are skipped, as services/io/csv does.
+long LineOfDataRow(const std::string& path, Eigen::Index row) {
   std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read the drive file");
-  auto fail = [&path](long line, const std::string& what) {
-    throw std::invalid_argument(path + ":" + std::to_string(line) + ": " + what);
-  };
   std::string text;
-  long line_no = 0;
-  std::vector<std::string> header;
+  long line = 0;
+  Eigen::Index seen = -1;  // -1: the header
   while (std::getline(in, text)) {
-    ++line_no;
-    if (!Trim(text).empty()) {
-      header = SplitCsv(text);
-      break;
-    }
+    ++line;
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (seen++ == row) return line;
   }
-  if (header.empty()) throw std::invalid_argument(path + ": empty file (expected a header row)");
-  int t_col = -1, drive_col = -1;
-  for (int i = 0; i < static_cast<int>(header.size()); ++i) {
-    if (header[i] == "t") {
-      t_col = i;
-    } else if (header[i] == "drive") {
-      drive_col = i;
-    } else {
-      fail(line_no, "unexpected column '" + header[i] + "' (expected t,drive or drive)");
-    }
-  }
-  if (drive_col < 0) fail(line_no, "no 'drive' column in the header");
-  if (t_col < 0 && !rate_hz) fail(line_no, "no 't' column: give the sample rate with --rate");
+  return line;
+}
 
-  std::vector<double> t, drive;
-  while (std::getline(in, text)) {
-    ++line_no;
-    if (Trim(text).empty()) continue;
-    const std::vector<std::string> cells = SplitCsv(text);
-    if (cells.size() != header.size()) {
-      fail(line_no, "expected " + std::to_string(header.size()) + " fields, found " +
-                        std::to_string(cells.size()));
+// Reads `t,drive` or `drive` (with rate_hz) through services/io/csv, which reports malformed
+// cells, ragged rows and empty files with their line; the t checks here name the line too.
+DriveFile ReadDriveCsv(const std::string& path, std::optional<double> rate_hz) {
+  const io::CsvTable table = io::ReadCsv(path);
+  for (const std::string& name : table.columns) {
+    if (name != "t" && name != "drive") {
+      throw std::invalid_argument(path + ":" + std::to_string(LineOfDataRow(path, -1)) +
+                                  ": unexpected column '" + name +
+                                  "' (expected t,drive or drive)");
     }
-    double values[2] = {0.0, 0.0};
-    for (int i = 0; i < static_cast<int>(cells.size()); ++i) {
-      const std::string& cell = cells[i];
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE) {
-        fail(line_no, "column '" + header[i] + "': '" + cell + "' is not a number");
-      }
-      if (!std::isfinite(v)) fail(line_no, "column '" + header[i] + "': NaN or inf");
-      values[i == t_col ? 0 : 1] = v;
-    }
-    if (t_col >= 0) {
-      if (!t.empty() && !(values[0] > t.back())) {
-        fail(line_no, "t is not increasing (" + cells[t_col] + " after " +
-                          std::to_string(t.back()) + ")");
-      }
-      t.push_back(values[0]);
-    }
-    drive.push_back(values[1]);
   }
-  if (drive.empty()) throw std::invalid_argument(path + ": no data rows");
-
   DriveFile out;
-  out.drive = Eigen::Map<const Eigen::VectorXd>(drive.data(), static_cast<Eigen::Index>(drive.size()));
-  if (t_col >= 0 && t.size() >= 2) {
-    const double step = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
-    for (std::size_t k = 1; k < t.size(); ++k) {
-      if (std::abs(t[k] - t[k - 1] - step) > 1e-3 * step + 1e-9) {
-        throw std::invalid_argument(path + ": t is not uniformly sampled near t = " +
-                                    std::to_string(t[k]) + " s");
+  out.drive = table.Column("drive");
+  const bool has_t = table.HasColumn("t");
+  if (!has_t && !rate_hz) {
+    throw std::invalid_argument(path + ": no 't' column: give the sample rate with --rate");
+  }
+  if (has_t) {
+    const Eigen::VectorXd t = table.Column("t");
+    for (Eigen::Index k = 1; k < t.size(); ++k) {
+      if (!(t[k] > t[k - 1])) {
+        std::ostringstream msg;
+        msg << path << ":" << LineOfDataRow(path, k) << ": t is not increasing (" << t[k]
+            << " after " << t[k - 1] << ")";
+        throw std::invalid_argument(msg.str());
       }
     }
-    out.sample_rate_hz = 1.0 / step;
-    if (rate_hz && std::abs(*rate_hz - out.sample_rate_hz) > 1e-6 * *rate_hz) {
-      throw std::invalid_argument(path + ": t gives " + std::to_string(out.sample_rate_hz) +
-                                  " Hz but --rate is " + std::to_string(*rate_hz) + " Hz");
+    if (t.size() >= 2) {
+      const double step = (t[t.size() - 1] - t[0]) / static_cast<double>(t.size() - 1);
+      for (Eigen::Index k = 1; k < t.size(); ++k) {
+        if (std::abs(t[k] - t[k - 1] - step) > 1e-3 * step + 1e-9) {
+          throw std::invalid_argument(path + ":" + std::to_string(LineOfDataRow(path, k)) +
+                                      ": t is not uniformly sampled");
+        }
+      }
+      out.sample_rate_hz = 1.0 / step;
+      if (rate_hz && std::abs(*rate_hz - out.sample_rate_hz) > 1e-6 * *rate_hz) {
+        throw std::invalid_argument(path + ": t gives " + std::to_string(out.sample_rate_hz) +
+                                    " Hz but --rate is " + std::to_string(*rate_hz) + " Hz");
+      }
+      return out;
     }
-  } else if (rate_hz) {
-    out.sample_rate_hz = *rate_hz;
-  } else {
+  }
+  if (!rate_hz) {
     throw std::invalid_argument(path + ": one sample and no --rate: the sample rate is unknown");
   }
+  out.sample_rate_hz = *rate_hz;
   return out;
 }
 
