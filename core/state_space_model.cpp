@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/QR>
 
 #include <cmath>
 #include <stdexcept>
@@ -199,6 +200,31 @@ Eigen::MatrixXd StateSpaceModel::Predict(const Eigen::MatrixXd& u, const Eigen::
     out.col(t) = c_ * z + d_ * ut.col(t);
   }
   return out.transpose();
+}
+
+Eigen::VectorXd StateSpaceModel::EstimateInitialState(const Eigen::MatrixXd& u,
+                                                     const Eigen::MatrixXd& y,
+                                                     Eigen::Index horizon) const {
+  CheckSignals(u, &y);
+  const Eigen::Index n = order();
+  if (n == 0) return Eigen::VectorXd();
+  const bool predictor = horizon == 1;
+  const Eigen::MatrixXd a = predictor ? Eigen::MatrixXd(a_ - k_ * c_) : a_;
+  StateSpaceModel from_rest = *this;
+  from_rest.x0_.setZero();
+  const Eigen::MatrixXd r = y - (predictor ? from_rest.Predict(u, y, 1) : from_rest.Simulate(u));
+  Eigen::Index rows = u.rows();
+  if (core::SpectralRadius(a) >= 1.0) rows = std::min<Eigen::Index>(rows, 10 * n);
+  const Eigen::Index l = ny();
+  Eigen::MatrixXd phi(rows * l, n);
+  Eigen::VectorXd target(rows * l);
+  Eigen::MatrixXd obs = c_;
+  for (Eigen::Index t = 0; t < rows; ++t) {
+    phi.middleRows(t * l, l) = obs;
+    target.segment(t * l, l) = r.row(t).transpose();
+    obs = obs * a;
+  }
+  return phi.colPivHouseholderQr().solve(target);
 }
 
 Eigen::MatrixXd StateSpaceModel::Residuals(const Eigen::MatrixXd& u,

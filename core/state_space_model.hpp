@@ -62,6 +62,12 @@ class StateSpaceModel {
   // @throws std::invalid_argument if k < 1 or the shapes of u and y do not fit the model.
   Eigen::MatrixXd Predict(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
                           Eigen::Index k) const;
+  // The x0 that makes the k = 1 predictor (horizon 1) or the simulation (kSimulation, any
+  // horizon > 1) fit y best in least squares, as MATLAB's compare/findstates. For a model with
+  // |eig| >= 1 only the first min(N, 10 n) samples are used.
+  // @throws std::invalid_argument if the shapes of u and y do not fit the model.
+  Eigen::VectorXd EstimateInitialState(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                                       Eigen::Index horizon) const;
   // One-step prediction errors e(t) = y(t) - yh(t|t-1).
   Eigen::MatrixXd Residuals(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) const;
 

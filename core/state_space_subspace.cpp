@@ -204,6 +204,34 @@ Index MinimumSubspaceSamples(Index horizon, Index nu, Index ny) {
   return 2 * (nu + ny + 1) * horizon - 1;
 }
 
+Index ResolveSubspaceHorizon(const SubspaceOptions& options, Index n_samples, Index m, Index l) {
+  std::string error;
+  if (!options.Validate(&error)) throw std::invalid_argument(error);
+  Index s = options.horizon > 0 ? options.horizon : DefaultSubspaceHorizon(options.order, l);
+  if (options.horizon == 0) {
+    // Shorten the default horizon for short records, down to what the order needs.
+    const Index needed = std::max<Index>((options.order + l - 1) / l + 1, 2);
+    while (s > needed && n_samples < MinimumSubspaceSamples(s, m, l)) --s;
+  }
+  const Index max_n = l * (s - 1);
+  if (options.order > max_n) {
+    throw std::invalid_argument("subspace: order " + std::to_string(options.order) +
+                                " is too large for horizon " + std::to_string(s) + " with " +
+                                std::to_string(l) + " output(s) (at most " +
+                                std::to_string(max_n) + ")");
+  }
+  if (s < 2) throw std::invalid_argument("subspace: horizon " + std::to_string(s) + " < 2");
+  const Index min_samples = MinimumSubspaceSamples(s, m, l);
+  if (n_samples < min_samples) {
+    throw std::invalid_argument(
+        "subspace: " + std::to_string(n_samples) + " samples are too few for order " +
+        std::to_string(options.order) + " (horizon " + std::to_string(s) + ", " +
+        std::to_string(m) + " input(s), " + std::to_string(l) + " output(s) need at least " +
+        std::to_string(min_samples) + ")");
+  }
+  return s;
+}
+
 double PredictionLoss(const StateSpaceModel& model, const MatrixXd& u, const MatrixXd& y,
                       MatrixXd* covariance) {
   const MatrixXd e = model.Residuals(u, y);
@@ -228,28 +256,7 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   const Index m = u.cols();
   const Index l = y.cols();
   const Index n_samples = u.rows();
-  Index s = options.horizon > 0 ? options.horizon : DefaultSubspaceHorizon(options.order, l);
-  if (options.horizon == 0) {
-    // Shorten the default horizon for short records, down to what the order needs.
-    const Index needed = std::max<Index>((options.order + l - 1) / l + 1, 2);
-    while (s > needed && n_samples < MinimumSubspaceSamples(s, m, l)) --s;
-  }
-  const Index max_n = l * (s - 1);
-  if (options.order > max_n) {
-    throw std::invalid_argument("subspace: order " + std::to_string(options.order) +
-                                " is too large for horizon " + std::to_string(s) + " with " +
-                                std::to_string(l) + " output(s) (at most " +
-                                std::to_string(max_n) + ")");
-  }
-  if (s < 2) throw std::invalid_argument("subspace: horizon " + std::to_string(s) + " < 2");
-  const Index min_samples = MinimumSubspaceSamples(s, m, l);
-  if (n_samples < min_samples) {
-    throw std::invalid_argument(
-        "subspace: " + std::to_string(n_samples) + " samples are too few for order " +
-        std::to_string(options.order) + " (horizon " + std::to_string(s) + ", " +
-        std::to_string(m) + " input(s), " + std::to_string(l) + " output(s) need at least " +
-        std::to_string(min_samples) + ")");
-  }
+  const Index s = ResolveSubspaceHorizon(options, n_samples, m, l);
   SubspaceResult result;
   result.horizon = s;
   const MatrixXd ut = u.transpose();
@@ -296,7 +303,7 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
 
   Index n = options.order;
   if (n == 0) {
-    Index cap = max_n;
+    Index cap = l * (s - 1);
     if (options.max_order > 0) cap = std::min(cap, options.max_order);
     n = OrderFromGap(result.singular_values, cap);
   }

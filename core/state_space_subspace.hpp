@@ -75,6 +75,12 @@ Eigen::Index DefaultSubspaceHorizon(Eigen::Index order, Eigen::Index ny);
 // Fewest samples for horizon s: 2 (nu + ny + 1) s - 1 (SLICOT IB01AD's bound).
 Eigen::Index MinimumSubspaceSamples(Eigen::Index horizon, Eigen::Index nu, Eigen::Index ny);
 
+// The horizon EstimateSubspace will use for N samples of nu inputs and ny outputs.
+// @throws std::invalid_argument (the messages of EstimateSubspace) if the order is too large
+//         for the horizon or the record too short for it.
+Eigen::Index ResolveSubspaceHorizon(const SubspaceOptions& options, Eigen::Index samples,
+                                    Eigen::Index nu, Eigen::Index ny);
+
 // @throws std::invalid_argument if u and y differ in length, have no columns or non-finite
 //         samples; if the options are invalid; if the order exceeds ny (s - 1) for the horizon
 //         s; or if N < MinimumSubspaceSamples(s, nu, ny) (each message names the value).

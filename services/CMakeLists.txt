@@ -34,6 +34,7 @@ rigloop_add_library(rigloop_services
     cli/model_spec.cpp
     cli/polynomial_specs.cpp
     cli/identify_command.cpp
+    cli/identify_state_space.cpp
     cli/app.cpp
     cli/dds_commands.cpp
     cli/simulate_command.cpp

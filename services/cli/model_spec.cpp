@@ -1,5 +1,7 @@
 #include "services/cli/model_spec.hpp"
 
+#include "services/cli/identify_state_space.hpp"
+
 #include <charconv>
 #include <stdexcept>
 
@@ -30,6 +32,13 @@ ModelSpec ParseModelSpec(const std::string& text) {
   while (true) {
     const auto comma = rest.find(',');
     const std::string_view field = rest.substr(0, comma);
+    if (field.find('=') != std::string_view::npos) {
+      // key=value options (ss:8,horizon=15; hw:..,in=sat): the family parses spec.text itself.
+      spec.has_options = true;
+      if (comma == std::string_view::npos) break;
+      rest.remove_prefix(comma + 1);
+      continue;
+    }
     int value = 0;
     const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
     if (field.empty() || ec != std::errc() || ptr != field.data() + field.size() || value < 0) {
@@ -46,6 +55,7 @@ const std::vector<ModelFamily>& ModelFamilies() {
   // Add other families here (e.g. state-space ss:/ssest:, Hammerstein-Wiener hw:).
   static const std::vector<ModelFamily> families = [] {
     std::vector<ModelFamily> all = PolynomialModelFamilies();
+    for (ModelFamily& f : StateSpaceModelFamilies()) all.push_back(std::move(f));
     return all;
   }();
   return families;
@@ -54,6 +64,10 @@ const std::vector<ModelFamily>& ModelFamilies() {
 const ModelFamily& FindModelFamily(const ModelSpec& spec) {
   for (const ModelFamily& f : ModelFamilies()) {
     if (f.name != spec.family) continue;
+    if (f.order_count != 0 && spec.has_options) {
+      throw std::invalid_argument("model spec '" + spec.text + "' takes no key=value options (" +
+                                  f.usage + ")");
+    }
     if (f.order_count != 0 && spec.orders.size() != f.order_count) {
       throw std::invalid_argument("model spec '" + spec.text + "' needs " +
                                   std::to_string(f.order_count) + " orders (" + f.usage + ")");

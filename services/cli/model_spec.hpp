@@ -25,6 +25,7 @@ struct ModelSpec {
   std::string text;         // as given on the command line, e.g. "bj:3,3,4,4,1"
   std::string family;       // "bj"
   std::vector<int> orders;  // {3, 3, 4, 4, 1}
+  bool has_options = false; // key=value fields were given (ss:8,horizon=15); not in orders
 };
 
 // Splits "family:n1,n2,..." (non-negative integers). Does not check the family.
