@@ -257,6 +257,19 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   return record;
 }
 
+void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse) {
+  if (done()) throw std::logic_error("correction session is done: nothing to re-plan");
+  if (!inverse || inverse->grid().record_length != state_.reference_m.size() ||
+      std::abs(inverse->sample_rate_hz() - state_.sample_rate_hz) > 1e-9 * state_.sample_rate_hz) {
+    throw std::invalid_argument("replacement inverse does not fit the session's record");
+  }
+  inverse_ = std::move(inverse);
+  if (state_.best_index < 0) return;  // u_0 stays as offered
+  Eigen::VectorXd error = state_.best_error_m;
+  ApplyCosineTaper(error, taper_samples_);
+  Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index, state_.gain);
+}
+
 void RunSession(CorrectionSession& session, const ReplayFn& play,
                 const std::function<void(const IterationRecord&)>& on_iteration) {
   while (!session.done()) {

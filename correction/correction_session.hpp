@@ -133,6 +133,10 @@ class CorrectionSession {
   double best_error_percent() const { return state_.best_error_percent; }
   EvaluationWindow window() const { return window_; }
   const FrequencyDomainInverse& inverse() const { return *inverse_; }
+  // Model update between iterations (off-line adaptive): later drives use `inverse`, the pending
+  // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
+  // for the same record length and rate. @throws std::invalid_argument otherwise.
+  void ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse);
 
  private:
   CorrectionSession(SessionState state, std::shared_ptr<const FrequencyDomainInverse> inverse,

@@ -7,3 +7,10 @@ rigloop_add_unit_test(correction_test
     correction/signals_test.cpp
   DEPS rigloop_correction
   TIMEOUT 120)
+
+# Campaign acceptance on the simulated MSP25 rig (slow: CVODE replays of a 60 s reference).
+rigloop_add_unit_test(campaign_convergence_test
+  SOURCES campaign/campaign_convergence_test.cpp
+  DEPS rigloop_services
+  LABELS slow
+  TIMEOUT 1500)
