@@ -15,3 +15,8 @@ rigloop_add_unit_test(simulate_cli_test
   DEPS rigloop_services
   TIMEOUT 120)
 add_dependencies(simulate_cli_test rigloop)
+rigloop_add_unit_test(rig_sim_node_test
+  SOURCES rig_sim_node_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
+add_dependencies(rig_sim_node_test rigloop)
