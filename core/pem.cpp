@@ -303,12 +303,15 @@ LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
         nu_factor = 2.0;
         const Eigen::VectorXd new_theta = trial.Parameters();
         const double step = (new_theta - theta).norm();
+        // A tiny step alone may only mean heavy damping; count it as convergence only when the
+        // loss has stopped moving too.
+        const bool loss_flat = (sse - trial_sse) <= 1e-8 * sse;
         theta = new_theta;
         sse = trial_sse;
         out.model = std::move(trial);
         NormalEquations(out.model, p, jtj, g);
         accepted = true;
-        if (step <= options.step_tolerance * (theta.norm() + options.step_tolerance)) {
+        if (loss_flat && step <= options.step_tolerance * (theta.norm() + options.step_tolerance)) {
           out.status = EstimationStatus::kConverged;
           out.message = "step below tolerance";
           break;

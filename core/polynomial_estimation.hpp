@@ -45,11 +45,12 @@ std::string ToString(InitialCondition ic);
 InitialCondition InitialConditionFromString(std::string_view text);
 
 struct PemOptions {
-  int max_iterations = 100;
+  int max_iterations = 300;
   // Converged when the Gauss-Newton decrement g^T (J^T J)^-1 g, relative to sum eps^2, falls
   // below this: the quadratic model predicts no further relative decrease of V beyond it.
   double function_tolerance = 1e-10;
-  // Converged when an accepted step is below this relative to |theta| + tolerance.
+  // Converged when an accepted step is below this relative to |theta| + tolerance and it
+  // lowered sum eps^2 by less than 1e-8 of itself.
   double step_tolerance = 1e-10;
   InitialCondition initial_condition = InitialCondition::kZero;
   // Try a second, different start (Steiglitz-McBride for F, plain ARX for A) when the first

@@ -1,6 +1,7 @@
 // Every polynomial structure on the measured data sets of tests/data with their suggested
 // splits (the table of docs/identification.md comes from the same runs via `rigloop identify`).
 #include <cmath>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ std::vector<PolynomialOrders> Structures(int n, int nk) {
           PolynomialOrders::Ararx(n, n, 1, nk),    PolynomialOrders::Oe(n, n, nk),
           PolynomialOrders::Bj(n, n, n, n, nk),    PolynomialOrders::Pem(n, n, n, 1, 1, nk)};
 }
+
+void PrintTo(const RealData& set, std::ostream* out) { *out << set.file; }
 
 class RealDataTest : public ::testing::TestWithParam<RealData> {};
 
