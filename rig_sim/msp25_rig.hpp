@@ -10,7 +10,10 @@
 //   D_k  = [(2/T_c - ω_d) D_{k-1} + (2/T_c) ω_d (e_k - e_{k-1})] / (2/T_c + ω_d)
 //   u_k  = clip(K_p e_k + K_i I_k + K_d D_k + G_ff HP_k, -1, 1),
 //   I_k  = I_{k-1} + T_c e_k unless that would push an already saturated u further (anti-windup).
-// u_k is held over [t_k, t_k+1); CVODE restarts (CVodeReInit) at every tick where u changes.
+// u_k is held over [t_k, t_k+1). Integration (Msp25Config::solver.formulation): cascade (default)
+// integrates the spool per period outside CVODE and lets CVODE carry the hydraulics across ticks
+// without restarts; monolithic integrates all 15 states in CVODE with a CVodeReInit at every tick
+// where u changes. Both stop exactly at every tick (CVodeSetStopTime).
 // Transducers: x_m = q round((AA(x) + n) / q), n ~ N(0, σ²) drawn per controller tick (the
 // controller and the recorded response see the same measurement); the force likewise per output
 // sample. Every Play starts from the rest state (x = 0, in static equilibrium).
