@@ -1,6 +1,7 @@
 #include "core/state_space_subspace.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -312,6 +313,20 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   const MatrixXd gamma = w1_inv * svd.matrixU().leftCols(n) * sqrt_sv.asDiagonal();
   MatrixXd c = gamma.topRows(l);
   MatrixXd a = PseudoInverse(gamma.topRows(ls - l)) * gamma.bottomRows(ls - l);
+  bool stabilised = false;
+  if (options.enforce_stability && SpectralRadius(a) >= 1.0 - 1e-9) {
+    // Reflect the eigenvalues on or outside the unit circle into it (lambda -> 1 / conj(lambda),
+    // pulled 1e-6 inside if |lambda| = 1); the eigenvectors, and so C's view of each mode, stay.
+    Eigen::EigenSolver<MatrixXd> es(a);
+    Eigen::VectorXcd lambda = es.eigenvalues();
+    for (Index i = 0; i < lambda.size(); ++i) {
+      const double r = std::abs(lambda(i));
+      if (r >= 1.0 - 1e-9) lambda(i) = std::polar(std::min(1.0 / r, 1.0 - 1e-6), std::arg(lambda(i)));
+    }
+    const Eigen::MatrixXcd v = es.eigenvectors();
+    a = (v * lambda.asDiagonal() * v.inverse()).real();
+    stabilised = true;
+  }
 
   // State sequence Xh(t) = Gamma^+ O(:, t), at times s .. s + j - 1.
   const MatrixXd t_state = PseudoInverse(gamma) * lw;  // n x ps
@@ -420,6 +435,7 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   std::ostringstream msg;
   msg << ToString(options.weighting) << ", " << (used_qr ? "QR" : "Cholesky")
       << " compression, j = " << j;
+  if (stabilised) msg << ", unstable eigenvalues of A reflected into the unit circle";
   if (!stable) msg << ", A not stable (B, D from the state regression)";
   if (cond_diag < 1e-10) {
     if (result.status == SubspaceStatus::kSuccess) result.status = SubspaceStatus::kIllConditioned;

@@ -14,7 +14,8 @@
 //     W2 as MOESP (the singular values are canonical correlations, <= 1).
 //  3. Order n: given, or the largest logarithmic gap between successive singular values.
 //     Extended observability Gamma = W1^-1 U1 S1^1/2; C = its first block row, A from the
-//     shift invariance Gamma_up A = Gamma_down (least squares).
+//     shift invariance Gamma_up A = Gamma_down (least squares); if that A is unstable and
+//     enforce_stability is set, its unstable eigenvalues are reflected, lambda -> 1/conj(lambda).
 //  4. B, D and x0 by linear least squares on the simulation error with A, C fixed
 //     (y(t) = C A^t x0 + sum_k C A^(t-k-1) B u(k) + D u(t)); when A is not stable, B and D
 //     come from the state-sequence regression instead.
@@ -49,6 +50,10 @@ struct SubspaceOptions {
   bool feedthrough = false;  // estimate D (else D = 0)
   bool estimate_x0 = true;   // else x0 = 0
   Eigen::Index max_order = 0;  // cap for the automatic choice; 0 = no cap beyond the horizon
+  // When the shift-invariance A has an eigenvalue on or outside the unit circle, reflect it
+  // into the disc (lambda -> 1/conj(lambda)); Maciejowski's Gamma^+ [Gamma_down; 0] was tried
+  // and found far more biased on wh2009.
+  bool enforce_stability = true;
 
   // False with a message naming the field when an option is negative.
   bool Validate(std::string* error) const;
