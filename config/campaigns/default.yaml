@@ -10,13 +10,24 @@ noise_seed: 1                 # noise realisation of every replay: noise_seed * 
 identification:
   excitation: uniform_noise   # uniform_noise (as the paper) | prbs | multisine
   duration_s: 30
-  level_m: 0.004              # peak, m
+  # 1 mm peak keeps the run's velocity well inside the limits: a larger level gets scaled by the
+  # safety check to the velocity limit anyway and then saturates the valve (a nonlinear, poorer
+  # model: validation fit 86 % at 4 mm vs 89 % at 1 mm on msp25_bypass_closed).
+  level_m: 0.001              # peak, m
   band_low_hz: 0
-  band_high_hz: 150
+  band_high_hz: 150           # 200 spreads the same peak level thinner: 88 % fit, 0.2 % at iteration 4
   transition_hz: 20
   taper_s: 0.5
   estimation_fraction: 0.7    # first 70 % estimates, the rest validates
   detrend: mean               # none | mean | linear
+
+inverse:                      # L = B conj(G) / (|G|^2 + lambda), Q a zero-phase low-pass
+  band_low_hz: 0              # keep DC
+  band_high_hz: 160           # the road's content (< 35 Hz) and its harmonics; 60 Hz leaves a
+                              # 0.1 % floor of uncorrected harmonics above 90 Hz on the MSP25
+  transition_hz: 30
+  regularisation: 1.0e-4      # lambda relative to max |G|^2 over the band
+  q_transition_hz: 30         # Q passes up to band_high_hz + transition_hz
 
 correction:
   gain: 1.0                   # gamma
@@ -27,3 +38,11 @@ correction:
     taper_s: 1.0              # cosine ramp-in/out of every drive
     margin: 0.02              # drives stay within 98 % of the rig limits
     policy: scale             # scale | clip | refuse
+  stall_threshold: 0.02       # stalled when e_rel improves by less than 2 % (relative)
+  max_consecutive_rollbacks: 2  # worse twice in a row: diverged (the best drive is kept)
+  gain_reduction: 0.5         # gamma halves on every roll-back
+
+frf:                          # H1 (Welch) of the identification run: the frf method's model and
+  segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods
+  overlap: 0.5
+  coherence_threshold: 0.8    # the frf inverse only knows bins with coherence >= this

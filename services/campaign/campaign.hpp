@@ -42,7 +42,7 @@ struct CampaignSettings {
     // check, which would leave a saturating, nonlinear run), wide enough to cover the inverse's
     // band. See docs/correction.md for the choice.
     e.duration_s = 30.0;
-    e.band_high_hz = 200.0;
+    e.band_high_hz = 150.0;
     e.transition_hz = 20.0;
     e.level_m = 0.001;
     e.taper_s = 0.5;
