@@ -42,6 +42,10 @@ struct Problem {
   Eigen::VectorXd v;               // A y - sum w_i
   Eigen::VectorXd e;               // (D/C) v
   Eigen::VectorXd tmp;
+  // Estimated initial state (InitialCondition::kEstimate): tau = X(q)/(C prod F) impulse,
+  // X = ic (n_ic coefficients).
+  int n_ic = 0;
+  Eigen::VectorXd ic, tau, impulse, sig_ic;
   // Jacobian base signals.
   Eigen::VectorXd sig_a, sig_c, sig_d;
   std::vector<Eigen::VectorXd> sig_b, sig_f;
@@ -66,7 +70,14 @@ void RunFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den, int delay
             delay, x, out, n);
 }
 
-// Fills w, v and e for model m; returns sum_{t >= t_skip} e(t)^2.
+Eigen::VectorXd PredictorDenominator(const PolynomialModel& m) {
+  Eigen::VectorXd den = m.c();
+  for (int i = 0; i < m.nu(); ++i) den = PolyMultiply(den, m.f(i));
+  return den;
+}
+
+// Fills w, v and e for model m (and the transient tau of p.ic); returns
+// sum_{t >= t_skip} e(t)^2.
 double ComputeResiduals(const PolynomialModel& m, Problem& p) {
   const Eigen::Index n = p.n;
   RunFilter(m.a(), One(), 0, p.y, p.v.data(), n);
@@ -75,6 +86,10 @@ double ComputeResiduals(const PolynomialModel& m, Problem& p) {
     p.v -= p.w[i];
   }
   RunFilter(m.d(), m.c(), 0, p.v.data(), p.e.data(), n);
+  if (p.n_ic > 0) {
+    RunFilter(p.ic, PredictorDenominator(m), 0, p.impulse.data(), p.tau.data(), n);
+    p.e -= p.tau;
+  }
   return p.e.tail(n - p.t_skip).squaredNorm();
 }
 
@@ -106,7 +121,17 @@ void NormalEquations(const PolynomialModel& m, Problem& p, Eigen::MatrixXd& jtj,
     if (m.nf(i) == 0) continue;
     const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
     RunFilter(m.d(), cf, 0, p.w[i].data(), p.sig_f[i].data(), n);
+    if (p.n_ic > 0) {
+      // The transient X/(C prod F) moves with F_i too: d tau / d f_ik = -(1/F_i) tau(t-k).
+      RunFilter(One(), m.f(i), 0, p.tau.data(), p.tmp.data(), n);
+      p.sig_f[i] += p.tmp;
+    }
     for (int k = 1; k <= m.nf(i); ++k) cols.push_back({p.sig_f[i].data(), k, 1.0});
+  }
+  if (p.n_ic > 0) {
+    // d eps / d x_j = -q^-j / (C prod F) impulse. (The C columns already use the corrected eps.)
+    RunFilter(-One(), PredictorDenominator(m), 0, p.impulse.data(), p.sig_ic.data(), n);
+    for (int j = 0; j < p.n_ic; ++j) cols.push_back({p.sig_ic.data(), j, 1.0});
   }
   LaggedGram(cols, p.e.data(), p.t_skip, n, jtj, jte);
 }
@@ -248,25 +273,36 @@ struct LmOutcome {
   int iterations = 0;
   double initial_sse = 0.0;
   double sse = 0.0;
-  Eigen::MatrixXd jtj;
+  Eigen::MatrixXd jtj;  // over the model parameters and then the n_ic initial-state ones
+  int n_ic = 0;
 };
 
 LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
                              const PemOptions& options, Eigen::Index skip) {
   Problem p(data, skip);
-  const Eigen::Index np = start.NumParameters();
+  const Eigen::Index n_model = start.NumParameters();
+  if (options.initial_condition == InitialCondition::kEstimate) {
+    p.n_ic = std::max(1, start.PredictorTransientOrder());
+    p.ic = Eigen::VectorXd::Zero(p.n_ic);
+    p.tau = Eigen::VectorXd::Zero(p.n);
+    p.sig_ic.resize(p.n);
+    p.impulse = Eigen::VectorXd::Zero(p.n);
+    p.impulse(0) = 1.0;
+  }
+  const Eigen::Index np = n_model + p.n_ic;
   if (start.na() > 0) p.sig_a.resize(p.n);
   if (start.nc() > 0) p.sig_c.resize(p.n);
   if (start.nd() > 0) p.sig_d.resize(p.n);
   bool changed = false;
   LmOutcome out{Stabilized(start, options.stability_margin, &changed), EstimationStatus::kConverged,
-                "", 0, 0.0, 0.0, Eigen::MatrixXd()};
+                "", 0, 0.0, 0.0, Eigen::MatrixXd(), 0};
   double sse = ComputeResiduals(out.model, p);
   out.initial_sse = sse;
   if (!std::isfinite(sse)) {
     throw std::invalid_argument("PEM start gives a non-finite loss (data scaling?)");
   }
-  Eigen::VectorXd theta = out.model.Parameters();
+  Eigen::VectorXd theta(np);
+  theta << out.model.Parameters(), p.ic;
   Eigen::MatrixXd jtj;
   Eigen::VectorXd g;
   NormalEquations(out.model, p, jtj, g);
@@ -293,15 +329,19 @@ LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
     const Eigen::VectorXd delta = ldlt.solve(-g);
     bool accepted = false;
     if (ldlt.info() == Eigen::Success && delta.allFinite()) {
-      PolynomialModel trial =
-          Stabilized(out.model.WithParameters(theta + delta), options.stability_margin, &changed);
+      const Eigen::VectorXd candidate = theta + delta;
+      PolynomialModel trial = Stabilized(out.model.WithParameters(candidate.head(n_model)),
+                                         options.stability_margin, &changed);
+      const Eigen::VectorXd ic_before = p.ic;
+      p.ic = candidate.tail(p.n_ic);
       const double trial_sse = ComputeResiduals(trial, p);
       if (std::isfinite(trial_sse) && trial_sse < sse) {
         const double predicted = -(2.0 * delta.dot(g) + delta.dot(jtj * delta));
         const double rho = predicted > 0.0 ? (sse - trial_sse) / predicted : 0.0;
         mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
         nu_factor = 2.0;
-        const Eigen::VectorXd new_theta = trial.Parameters();
+        Eigen::VectorXd new_theta(np);
+        new_theta << trial.Parameters(), p.ic;
         const double step = (new_theta - theta).norm();
         // A tiny step alone may only mean heavy damping; count it as convergence only when the
         // loss has stopped moving too.
@@ -316,6 +356,8 @@ LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
           out.message = "step below tolerance";
           break;
         }
+      } else {
+        p.ic = ic_before;
       }
     }
     if (!accepted) {
@@ -332,19 +374,23 @@ LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
   }
   out.sse = sse;
   out.jtj = std::move(jtj);
+  out.n_ic = p.n_ic;
   return out;
 }
 
 void FinishEstimate(PolynomialEstimate& est, const LmOutcome& lm, Eigen::Index used_samples) {
   const Eigen::Index d = est.model.NumParameters();
-  const double lambda = lm.sse / static_cast<double>(std::max<Eigen::Index>(used_samples - d, 1));
+  const Eigen::Index all = d + lm.n_ic;
+  const double lambda =
+      lm.sse / static_cast<double>(std::max<Eigen::Index>(used_samples - all, 1));
   est.model.set_noise_variance(lambda);
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(lm.jtj);
-  if (cod.rank() < d) {
+  if (cod.rank() < all) {
     est.summary.status = EstimationStatus::kIllConditioned;
     est.summary.message = "Jacobian is rank deficient: parameters are not identifiable";
   }
-  est.model.set_parameter_covariance(lambda * cod.pseudoInverse());
+  // The model block of the joint covariance (the initial state is a nuisance parameter).
+  est.model.set_parameter_covariance(lambda * cod.pseudoInverse().topLeftCorner(d, d));
 }
 
 void RequirePemInput(const IoData& data, const PolynomialOrders& orders,
@@ -371,14 +417,23 @@ int MaxLagOf(const PolynomialModel& m) {
 }  // namespace
 
 std::string ToString(InitialCondition ic) {
-  return ic == InitialCondition::kZero ? "zero" : "skip";
+  switch (ic) {
+    case InitialCondition::kZero:
+      return "zero";
+    case InitialCondition::kSkip:
+      return "skip";
+    case InitialCondition::kEstimate:
+      return "estimate";
+  }
+  return "zero";
 }
 
 InitialCondition InitialConditionFromString(std::string_view text) {
   if (text == "zero") return InitialCondition::kZero;
   if (text == "skip") return InitialCondition::kSkip;
+  if (text == "estimate") return InitialCondition::kEstimate;
   throw std::invalid_argument("unknown initial condition '" + std::string(text) +
-                              "' (expected zero or skip)");
+                              "' (expected zero, skip or estimate)");
 }
 
 bool PemOptions::IsValid(std::string* error) const {
@@ -403,6 +458,11 @@ void PemOptions::Validate() const {
 
 double PredictionErrorLoss(const PolynomialModel& model, const IoData& data,
                            InitialCondition initial_condition) {
+  if (initial_condition == InitialCondition::kEstimate) {
+    const Eigen::VectorXd y = data.outputs().col(0);
+    const Eigen::VectorXd e = y - model.Predict(y, data.inputs(), 1, InitialState::kEstimate);
+    return e.squaredNorm() / static_cast<double>(e.size());
+  }
   const Eigen::VectorXd e = model.Residuals(data.outputs().col(0), data.inputs());
   const Eigen::Index skip =
       initial_condition == InitialCondition::kSkip ? std::min<Eigen::Index>(MaxLagOf(model), e.size() - 1) : 0;

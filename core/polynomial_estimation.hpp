@@ -37,11 +37,14 @@ struct PolynomialEstimate {
 };
 
 // How the filters in the predictor start. kZero: from rest, every sample counts in V. kSkip:
-// from rest, but the first MaxLag() samples (where the unknown past matters most) are left out
-// of V; a cheap stand-in for estimating the initial conditions.
-enum class InitialCondition { kZero, kSkip };
+// from rest, but the first MaxLag() samples are left out of V. kEstimate: the start-up
+// transient X(q)/(C prod F_i) (applied to an impulse; deg X < PredictorTransientOrder()) is
+// estimated jointly with the model: its coefficients are extra Levenberg-Marquardt parameters
+// with exact Jacobian columns (-q^-j/(C prod F) impulse; the C and F_i columns gain the
+// transient's own derivative), so the estimate is the optimum over model and initial state.
+enum class InitialCondition { kZero, kSkip, kEstimate };
 std::string ToString(InitialCondition ic);
-// @throws std::invalid_argument unless text is "zero" or "skip".
+// @throws std::invalid_argument unless text is "zero", "skip" or "estimate".
 InitialCondition InitialConditionFromString(std::string_view text);
 
 struct PemOptions {
@@ -87,7 +90,8 @@ PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& order
 PolynomialEstimate RefinePem(const IoData& data, const PolynomialModel& start,
                              const PemOptions& options = {});
 
-// The loss V = (1/N) sum eps^2 of `model` on `data` under the given initial condition rule.
+// The loss V = (1/N) sum eps^2 of `model` on `data` under the given initial condition rule
+// (kEstimate: the best initial state for this model).
 double PredictionErrorLoss(const PolynomialModel& model, const IoData& data,
                            InitialCondition initial_condition = InitialCondition::kZero);
 

@@ -279,21 +279,24 @@ Eigen::VectorXd PolynomialModel::Predict(const Eigen::Ref<const Eigen::VectorXd>
     // e = [D A prod F y - D sum B_i prod_{j!=i} F_j u_i] / (C prod F): the unknown past enters
     // as free responses of 1 / (C prod F), up to the order of that difference equation.
     Eigen::VectorXd fprod = One();
-    int numerator_order = nd() + na();
     for (int i = 0; i < nu(); ++i) fprod = PolyMultiply(fprod, f_[i]);
-    numerator_order += static_cast<int>(fprod.size()) - 1;
-    for (int i = 0; i < nu(); ++i) {
-      numerator_order = std::max(numerator_order, nd() + nk_[i] + nb(i) - 1 +
-                                                      static_cast<int>(fprod.size()) - 1 - nf(i));
-    }
-    const Eigen::VectorXd den = PolyMultiply(c_, fprod);
-    e = RemoveTransient(e, {{den, std::max<int>(static_cast<int>(den.size()) - 1, numerator_order)}});
+    e = RemoveTransient(e, {{PolyMultiply(c_, fprod), PredictorTransientOrder()}});
   }
   if (horizon == 1) return y - e;
   const Eigen::VectorXd h = ImpulseResponse(c_, PolyMultiply(a_, d_), horizon);
   Eigen::VectorXd he(n);
   FilterRaw(h.data(), static_cast<int>(h.size()), One().data(), 1, 0, e.data(), he.data(), n);
   return y - he;
+}
+
+int PolynomialModel::PredictorTransientOrder() const {
+  int fsum = 0;
+  for (int i = 0; i < nu(); ++i) fsum += nf(i);
+  int order = std::max(nc() + fsum, nd() + na() + fsum);
+  for (int i = 0; i < nu(); ++i) {
+    order = std::max(order, nd() + nk_[i] + nb(i) - 1 + fsum - nf(i));
+  }
+  return order;
 }
 
 Eigen::VectorXcd PolynomialModel::FrequencyResponseG(const Eigen::VectorXd& omega,

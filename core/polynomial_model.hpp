@@ -109,6 +109,11 @@ class PolynomialModel {
                           const Eigen::Ref<const Eigen::MatrixXd>& u, int horizon,
                           InitialState initial_state = InitialState::kZero) const;
 
+  // Number of free-response coefficients that describe the unknown initial state of the
+  // predictor eps = (D/C)(A y - sum B_i/F_i u_i): the start-up transient is X(q)/(C prod F_i)
+  // applied to an impulse, deg X below this.
+  int PredictorTransientOrder() const;
+
   // G_i(e^{iw}) = e^{-iw nk} B_i(e^{iw}) / (A(e^{iw}) F_i(e^{iw})) for each w in omega
   // (rad/sample). Used by the drive correction to build a model inverse.
   // @throws std::invalid_argument if input is not in [0, nu).

@@ -138,6 +138,34 @@ TEST(PolynomialEstimationTest, LossesReachTheTrueOptimum) {
   }
 }
 
+TEST(PolynomialEstimationTest, EstimatedInitialStateOnARecordThatStartsMidSignal) {
+  // The last 800 samples of a 1600-sample BJ run: the filters are far from rest at the start.
+  for (const KnownSystem& s : Systems()) {
+    if (s.name == "ARX") continue;  // least squares: no initial-state estimation
+    const IoData full = Simulate(s.truth, 1600, s.noise_std, 505);
+    const IoData data = full.Range(800, 1600);
+    PemOptions est_ic;
+    est_ic.initial_condition = InitialCondition::kEstimate;
+    const PolynomialEstimate zero = EstimatePem(data, s.orders);
+    const PolynomialEstimate est = EstimatePem(data, s.orders, est_ic);
+    EXPECT_EQ(est.summary.status, EstimationStatus::kConverged) << s.name;
+    // Estimating the start-up transient lowers the loss...
+    EXPECT_LT(est.summary.loss, zero.summary.loss) << s.name;
+    // ...to the loss of the model with its least-squares initial state, and no restart from
+    // the truth does better.
+    EXPECT_NEAR(PredictionErrorLoss(est.model, data, InitialCondition::kEstimate) /
+                    est.summary.loss, 1.0, 1e-6) << s.name;
+    const PolynomialEstimate from_truth = RefinePem(data, s.truth, est_ic);
+    EXPECT_GE(from_truth.summary.loss, est.summary.loss * (1.0 - 1e-9)) << s.name;
+    const Eigen::VectorXd theta = est.model.Parameters();
+    const Eigen::VectorXd truth = s.truth.Parameters();
+    const Eigen::VectorXd sd = est.model.parameter_covariance().diagonal().cwiseSqrt();
+    for (Eigen::Index i = 0; i < theta.size(); ++i) {
+      EXPECT_LE(std::abs(theta(i) - truth(i)), 3.0 * sd(i)) << s.name << " parameter " << i;
+    }
+  }
+}
+
 TEST(PolynomialEstimationTest, Iv4IsConsistentUnderColouredNoiseWhereArxIsBiased) {
   // OE data (white output noise) fitted with the ARX structure [2 2 1]: least squares is biased,
   // IV4 is not.
