@@ -14,3 +14,10 @@ rigloop_add_unit_test(campaign_convergence_test
   DEPS rigloop_services
   LABELS slow
   TIMEOUT 1500)
+
+# Reference CSV files and the CLI's bad-input contract (runs the rigloop executable).
+rigloop_add_unit_test(reference_csv_test
+  SOURCES campaign/reference_csv_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
+add_dependencies(reference_csv_test rigloop)

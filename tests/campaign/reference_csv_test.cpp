@@ -1,0 +1,125 @@
+// Tests of the reference CSV reader/writer (services/campaign/reference_csv) and of the CLI's
+// bad-input contract for references and `rigloop reference`: one line on stderr naming what is
+// wrong, exit code 2, and nothing played (no iteration files).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "services/campaign/reference_csv.hpp"
+#include "tests/support/eigen_compare.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+std::string WriteText(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string ErrorOf(const std::string& path, double rate = 0.0) {
+  try {
+    ReadReferenceCsv(path, rate);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ReferenceCsv, RoundTripsThroughTheWriter) {
+  const std::string dir = rigloop::testing::TempDir("reference_csv_roundtrip");
+  Eigen::VectorXd x(5);
+  x << 0.0, 1e-3, -2.5e-3, 0.0125, 0.0;
+  WriteSignalCsv(dir + "/r.csv", 1024.0, {"reference"}, {&x});
+  const SignalCsv csv = ReadReferenceCsv(dir + "/r.csv", 1024.0);
+  EXPECT_NEAR(csv.sample_rate_hz, 1024.0, 1e-6);
+  EXPECT_EQ(csv.column, "reference");
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(csv.values, x, 1e-14));
+}
+
+TEST(ReferenceCsv, BadFilesGiveOneLineErrorsNamingTheProblem) {
+  const std::string dir = rigloop::testing::TempDir("reference_csv_bad");
+  const std::string nan = WriteText(dir, "nan.csv", "t,reference\n0,0\n0.0009765625,nan\n0.001953125,0\n");
+  EXPECT_NE(ErrorOf(nan).find("line 3: reference is not a finite number"), std::string::npos)
+      << ErrorOf(nan);
+  const std::string empty = WriteText(dir, "empty.csv", "t,reference\n");
+  EXPECT_NE(ErrorOf(empty).find("no data rows"), std::string::npos) << ErrorOf(empty);
+  const std::string rate = WriteText(dir, "rate.csv", "t,reference\n0,0\n0.002,0.001\n0.004,0\n");
+  EXPECT_NE(ErrorOf(rate, 1024.0).find("sample rate 500 Hz differs from the rig's 1024 Hz"),
+            std::string::npos)
+      << ErrorOf(rate, 1024.0);
+  const std::string header = WriteText(dir, "header.csv", "time,reference\n0,0\n1,0\n");
+  EXPECT_NE(ErrorOf(header).find("first column must be 't'"), std::string::npos);
+  const std::string uneven = WriteText(dir, "uneven.csv", "t,reference\n0,0\n1,0\n3,0\n4,0\n");
+  EXPECT_NE(ErrorOf(uneven).find("not uniformly sampled"), std::string::npos);
+  const std::string columns = WriteText(dir, "columns.csv", "t,a,b\n0,0,0\n1,0,0\n");
+  EXPECT_NE(ErrorOf(columns).find("expected 2 columns"), std::string::npos);
+  EXPECT_NE(ErrorOf(dir + "/missing.csv").find("cannot open"), std::string::npos);
+  for (const std::string& path : {nan, empty, header, uneven, columns}) {
+    const std::string message = ErrorOf(path);
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    EXPECT_NE(message.find(path), std::string::npos) << "must name the file: " << message;
+  }
+}
+
+// The CLI: a bad reference is refused before anything is played.
+TEST(CampaignCli, ABadReferenceIsOneLineExitTwoAndNothingPlayed) {
+  const std::string dir = rigloop::testing::TempDir("campaign_cli_bad_reference");
+  const std::string bad[] = {
+      WriteText(dir, "nan.csv", "t,reference\n0,0\n0.0009765625,nan\n0.001953125,0\n"),
+      WriteText(dir, "rate.csv", "t,reference\n0,0\n0.002,0.001\n0.004,0\n"),
+      WriteText(dir, "empty.csv", "t,reference\n"),
+  };
+  int n = 0;
+  for (const std::string& reference : bad) {
+    const std::string out = dir + "/out" + std::to_string(n++);
+    const auto result = rigloop::testing::RunProcess(
+        {rigloop::testing::RigloopExecutable(), "campaign", "--mode", "in-process", "--reference",
+         reference, "--out", out});
+    EXPECT_EQ(result.exit_code, 2) << result.err;
+    EXPECT_NE(result.err.find(reference), std::string::npos) << result.err;
+    EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(out + "/iterations")) << "something was played";
+    EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv"));
+  }
+}
+
+TEST(ReferenceCli, WritesAProfileWithinTheLimitsAndRefusesBadOptions) {
+  const std::string dir = rigloop::testing::TempDir("reference_cli");
+  const std::string out = dir + "/road.csv";
+  auto ok = rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "reference",
+                                          "--kind", "road", "--duration", "10", "--rate", "1024",
+                                          "--seed", "3", "--out", out});
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const SignalCsv csv = ReadReferenceCsv(out, 1024.0);
+  EXPECT_EQ(csv.values.size(), 10240);
+  EXPECT_LE(csv.values.cwiseAbs().maxCoeff(), 0.05 + 1e-9);
+  auto bad_kind = rigloop::testing::RunProcess(
+      {rigloop::testing::RigloopExecutable(), "reference", "--kind", "bump", "--out", out});
+  EXPECT_EQ(bad_kind.exit_code, 2);
+  EXPECT_NE(bad_kind.err.find("unknown reference kind 'bump'"), std::string::npos) << bad_kind.err;
+  auto too_fast = rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "reference",
+                                                "--peak-velocity", "3", "--out", out});
+  EXPECT_EQ(too_fast.exit_code, 2);
+  EXPECT_NE(too_fast.err.find("velocity"), std::string::npos) << too_fast.err;
+}
+
+// The bundled reference is the command's output for its documented arguments.
+TEST(ReferenceCli, TheBundledProfileIsReproducedByItsCommand) {
+  const std::string out = rigloop::testing::TempDir("reference_cli_bundled") + "/road.csv";
+  auto run = rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "reference",
+                                           "--kind", "road", "--duration", "60", "--rate", "1024",
+                                           "--seed", "1", "--out", out});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const SignalCsv made = ReadReferenceCsv(out, 1024.0);
+  const SignalCsv bundled = ReadReferenceCsv(
+      rigloop::testing::SourcePath("config/references/road_profile_60s.csv"), 1024.0);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(made.values, bundled.values, 1e-15));
+}
+
+}  // namespace
+}  // namespace rigloop::services
