@@ -72,6 +72,36 @@ TEST_F(IdentifyStateSpace, WritesStateSpaceAndNonlinearityFields) {
   EXPECT_TRUE(std::regex_search(json, std::regex("\"A\": \\[\\s*\\[[^\\]]*\\],\\s*\\[")));
 }
 
+// Several inputs and outputs (CD-player arm, 2x2): fit values are arrays with one entry per
+// output, ssest does not lose to N4SID, and a single-output family is refused.
+TEST_F(IdentifyStateSpace, MimoFitsHaveOneEntryPerOutput) {
+  const std::string json_path = dir_ + "/mimo.json";
+  const std::vector<std::string> base = {
+      rigloop::testing::RigloopExecutable(), "identify", "--data",
+      DataPath("daisy_cd_player_arm.csv"), "--input", "u1,u2", "--output", "y1,y2",
+      "--estimation", "0:1400", "--validation", "1400:2048"};
+  std::vector<std::string> argv = base;
+  for (const char* m : {"ss:8,horizon=15,feedthrough=1", "ssest:8,horizon=15,feedthrough=1"}) {
+    argv.push_back("--model");
+    argv.push_back(m);
+  }
+  argv.push_back("--json");
+  argv.push_back(json_path);
+  const ProcessResult r = RunProcess(argv, std::chrono::seconds(60));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = ReadFile(json_path);
+  EXPECT_TRUE(std::regex_search(json, std::regex("\"simulation\": \\[\\s*[-0-9.eE]+,\\s*[-0-9.eE]+\\s*\\]")))
+      << json.substr(0, 400);
+  EXPECT_LE(LossOf(json, "ssest:8,horizon=15,feedthrough=1"),
+            LossOf(json, "ss:8,horizon=15,feedthrough=1"));
+  std::vector<std::string> bad = base;
+  bad.insert(bad.end(), {"--model", "arx:2,2,1", "--json", dir_ + "/bad_mimo.json"});
+  const ProcessResult rb = RunProcess(bad, std::chrono::seconds(60));
+  EXPECT_EQ(rb.exit_code, 2);
+  EXPECT_NE(rb.err.find("is single-output"), std::string::npos) << rb.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/bad_mimo.json"));
+}
+
 TEST_F(IdentifyStateSpace, BadSpecsGiveOneLineErrors) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"hw:2,2,1,in=tanh", "unknown nonlinearity 'tanh'"},

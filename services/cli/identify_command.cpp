@@ -54,6 +54,8 @@ struct Scores {
   double simulation = 0.0;
   double prediction1 = 0.0;
   double r2_percent = 0.0;
+  // Several outputs (ss:, ssest:): one entry per output; the scalars above are their means.
+  Eigen::VectorXd simulation_per_output, prediction1_per_output, r2_per_output;
 };
 
 struct ModelRow {
@@ -101,7 +103,9 @@ core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
     if (c != "t") signals.push_back(c);
   }
   std::vector<std::string> inputs = o.input.empty() ? std::vector<std::string>{} : SplitList(o.input);
-  std::string output = o.output;
+  std::vector<std::string> outputs =
+      o.output.empty() ? std::vector<std::string>{} : SplitList(o.output);
+  std::string output = outputs.empty() ? std::string() : outputs[0];
   if (inputs.empty()) {
     if (signals.empty()) throw std::invalid_argument(o.data + ": no signal columns");
     inputs.push_back(signals[0]);
@@ -112,30 +116,48 @@ core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
                                   std::to_string(signals.size()) + " signal columns)");
     }
     output = signals[1];
+    outputs = {output};
   }
   Eigen::MatrixXd u(table.rows(), static_cast<Eigen::Index>(inputs.size()));
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     u.col(static_cast<Eigen::Index>(i)) = table.Column(inputs[i]);
   }
-  const Eigen::VectorXd y = table.Column(output);
-  return core::IoData(u, y, SampleTime(table, o.ts), inputs, {output});
+  Eigen::MatrixXd y(table.rows(), static_cast<Eigen::Index>(outputs.size()));
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    y.col(static_cast<Eigen::Index>(i)) = table.Column(outputs[i]);
+  }
+  return core::IoData(u, y, SampleTime(table, o.ts), inputs, outputs);
 }
 
 Scores Score(const FittedModel& model, const core::IoData& data, bool estimate_state) {
-  const Eigen::VectorXd y = data.outputs().col(0);
-  const Eigen::VectorXd sim = model.Simulate(data, estimate_state);
-  const Eigen::VectorXd pred = model.PredictOneStep(data, estimate_state);
+  const Eigen::MatrixXd sim = model.SimulateOutputs(data, estimate_state);
+  const Eigen::MatrixXd pred = model.PredictOutputs(data, estimate_state);
+  const Eigen::Index ny = data.ny();
   Scores s;
-  s.simulation = core::FitPercent(y, sim);
-  s.prediction1 = core::FitPercent(y, pred);
-  s.r2_percent = 100.0 * core::PaperRSquared(y, sim);
+  s.simulation_per_output.resize(ny);
+  s.prediction1_per_output.resize(ny);
+  s.r2_per_output.resize(ny);
+  for (Eigen::Index j = 0; j < ny; ++j) {
+    const Eigen::VectorXd y = data.outputs().col(j);
+    s.simulation_per_output(j) = core::FitPercent(y, sim.col(j));
+    s.prediction1_per_output(j) = core::FitPercent(y, pred.col(j));
+    s.r2_per_output(j) = 100.0 * core::PaperRSquared(y, sim.col(j));
+  }
+  s.simulation = s.simulation_per_output.mean();
+  s.prediction1 = s.prediction1_per_output.mean();
+  s.r2_percent = s.r2_per_output.mean();
   return s;
 }
 
 void WriteScores(io::JsonWriter& json, const char* key, const Scores& s) {
   json.Key(key).BeginObject();
-  json.Field("simulation", s.simulation);
-  json.Field("prediction1", s.prediction1);
+  if (s.simulation_per_output.size() > 1) {  // several outputs: one entry each
+    json.Field("simulation", s.simulation_per_output);
+    json.Field("prediction1", s.prediction1_per_output);
+  } else {
+    json.Field("simulation", s.simulation);
+    json.Field("prediction1", s.prediction1);
+  }
   json.EndObject();
 }
 
@@ -176,8 +198,13 @@ void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::CsvTable& 
     WriteScores(json, "validation", r.validation);
     json.EndObject();
     json.Key("r2_percent").BeginObject();
-    json.Field("estimation", r.estimation.r2_percent);
-    json.Field("validation", r.validation.r2_percent);
+    if (r.estimation.r2_per_output.size() > 1) {
+      json.Field("estimation", r.estimation.r2_per_output);
+      json.Field("validation", r.validation.r2_per_output);
+    } else {
+      json.Field("estimation", r.estimation.r2_percent);
+      json.Field("validation", r.validation.r2_percent);
+    }
     json.EndObject();
     json.Field("aic", r.criteria.aic);
     json.Field("aicc", r.criteria.aicc);
@@ -236,6 +263,11 @@ int RunIdentify(const IdentifyOptions& o) {
   for (const std::string& text : o.models) {
     ModelSpec spec = ParseModelSpec(text);
     const ModelFamily& family = FindModelFamily(spec);
+    if (estimation.ny() > 1 && !family.multi_output) {
+      throw std::invalid_argument("model '" + spec.text + "' is single-output but --output names " +
+                                  std::to_string(estimation.ny()) +
+                                  " columns (several outputs: ss:, ssest:)");
+    }
     family.check(spec, estimation);
     families.push_back(&family);
     rows.push_back(ModelRow{std::move(spec), {}, {}, {}, {}});

@@ -144,17 +144,23 @@ class FittedStateSpace final : public FittedModel {
   }
   double NoiseVariance() const override { return model_.noise_covariance()(0, 0); }
   Eigen::VectorXd Simulate(const core::IoData& data, bool estimate) const override {
+    return SimulateOutputs(data, estimate).col(0);
+  }
+  Eigen::VectorXd PredictOneStep(const core::IoData& data, bool estimate) const override {
+    return PredictOutputs(data, estimate).col(0);
+  }
+  Eigen::MatrixXd SimulateOutputs(const core::IoData& data, bool estimate) const override {
     core::StateSpaceModel m = model_;
     m.set_x0(estimate ? m.EstimateInitialState(data.inputs(), data.outputs(),
                                                core::StateSpaceModel::kSimulation)
                       : Eigen::VectorXd::Zero(m.order()));
-    return m.Simulate(data.inputs()).col(0);
+    return m.Simulate(data.inputs());
   }
-  Eigen::VectorXd PredictOneStep(const core::IoData& data, bool estimate) const override {
+  Eigen::MatrixXd PredictOutputs(const core::IoData& data, bool estimate) const override {
     core::StateSpaceModel m = model_;
     m.set_x0(estimate ? m.EstimateInitialState(data.inputs(), data.outputs(), 1)
                       : Eigen::VectorXd::Zero(m.order()));
-    return m.Predict(data.inputs(), data.outputs(), 1).col(0);
+    return m.Predict(data.inputs(), data.outputs(), 1);
   }
   void WriteJson(io::JsonWriter& json) const override {
     json.Key("order").Value(static_cast<std::int64_t>(model_.order()));
@@ -238,6 +244,7 @@ ModelFamily SubspaceFamily(bool pem) {
   const char* usage = pem ? kSsestUsage : kSsUsage;
   f.usage = usage;
   f.order_count = 0;
+  f.multi_output = true;
   f.check = [usage](const ModelSpec& spec, const core::IoData& est) {
     const core::SubspaceOptions o = SubspaceFromSpec(spec, usage);
     try {

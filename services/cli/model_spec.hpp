@@ -45,6 +45,16 @@ class FittedModel {
                                    bool estimate_initial_state) const = 0;
   virtual Eigen::VectorXd PredictOneStep(const core::IoData& data,
                                          bool estimate_initial_state) const = 0;
+  // Every output (N x ny) for models with several outputs; by default the single-output
+  // methods above as one column.
+  virtual Eigen::MatrixXd SimulateOutputs(const core::IoData& data,
+                                          bool estimate_initial_state) const {
+    return Simulate(data, estimate_initial_state);
+  }
+  virtual Eigen::MatrixXd PredictOutputs(const core::IoData& data,
+                                         bool estimate_initial_state) const {
+    return PredictOneStep(data, estimate_initial_state);
+  }
   // The family's own fields inside the model's JSON object (polynomial models: "nk", "A", "B",
   // "C", "D", "F", "parameter_std").
   virtual void WriteJson(io::JsonWriter& json) const = 0;
@@ -59,6 +69,7 @@ struct ModelFamily {
   std::string name;          // "arx"
   std::string usage;         // "arx:na,nb,nk"
   std::size_t order_count;   // number of integers after ':' (0: the family checks itself)
+  bool multi_output = false; // fits data with several output columns (ss:, ssest:)
   // Throws std::invalid_argument if the spec cannot be fitted on data like `estimation`.
   std::function<void(const ModelSpec&, const core::IoData& estimation)> check;
   std::function<FitResult(const ModelSpec&, const core::IoData& estimation)> fit;
