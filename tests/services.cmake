@@ -25,6 +25,12 @@ rigloop_add_unit_test(graph_campaign_test
   TIMEOUT 600
   LABELS campaign)
 add_dependencies(graph_campaign_test rigloop)
+rigloop_add_unit_test(graph_faults_test
+  SOURCES graph_faults_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 900
+  LABELS campaign)
+add_dependencies(graph_faults_test rigloop)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)
 

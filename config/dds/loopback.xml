@@ -11,6 +11,9 @@
         <type>UDPv4</type>
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
+        <!-- Unicast discovery reaches participant ids 0..31 on 127.0.0.1 (default 4): a campaign
+             with two rigs runs seven participants on one host. -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>

@@ -2,6 +2,7 @@
 // one process. Both modes run the same CampaignRunner and write the same campaign directory:
 // a copy of the settings, identification.csv, model.json, iterations/NNN_{drive,response}.csv,
 // session_state.txt, drive_final.csv and summary.json (rigloop.campaign/1).
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
@@ -115,7 +116,9 @@ int RunCampaign(CampaignCliOptions options) {
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
   fs::create_directories(dir);
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
-  settings.campaign_id = fs::path(dir).filename().string();
+  // Unique on the domain, readable in logs: the directory's name plus when and by whom.
+  settings.campaign_id = fs::path(dir).filename().string() + "-" +
+                         std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
   log->info("campaign {} on rig {} ({} mode): {} s of reference, results in {}",
             settings.campaign_id, rig_config.rig_id, options.mode,
             static_cast<double>(reference.values.size()) / reference.sample_rate_hz, dir);

@@ -114,6 +114,7 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   auto message = endpoints_->requests.Take(timeout);
   if (!message) return false;
   if (!options_.rig_id.empty() && message->rig_id() != options_.rig_id) return false;
+  if (!served_.emplace(message->rig_id(), message->campaign_id()).second) return false;
 
   CampaignStatusRecord base;
   base.rig_id = message->rig_id();

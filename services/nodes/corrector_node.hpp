@@ -7,6 +7,8 @@
 
 #include <chrono>
 #include <memory>
+#include <set>
+#include <utility>
 #include <string>
 
 #include <spdlog/logger.h>
@@ -44,6 +46,8 @@ class CorrectorNode {
   CorrectorNodeOptions options_;
   std::shared_ptr<spdlog::logger> log_;
   bool stop_ = false;
+  // Campaign requests are TRANSIENT_LOCAL (a late corrector still gets one): each is run once.
+  std::set<std::pair<std::string, std::string>> served_;
 };
 
 }  // namespace rigloop::services

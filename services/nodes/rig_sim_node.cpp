@@ -66,6 +66,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
       response.rejected = true;
       response.error = "drive refused: " + violation;
     } else {
+      log_->info("playing drive {} of campaign {}", drive.iteration, drive.campaign_id);
       const auto start = std::chrono::steady_clock::now();
       response = PlayOnPlant(plant_, drive);
       const double seconds =
