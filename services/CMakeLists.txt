@@ -24,8 +24,8 @@ rigloop_add_library(rigloop_services
     campaign/graph_campaign.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp
-    nodes/identifier_node.cpp
     nodes/corrector_node.cpp
+    nodes/identifier_node.cpp
     nodes/rig_sim_node.cpp
     cli/node_commands.cpp
     cli/campaign_command.cpp
@@ -38,8 +38,8 @@ rigloop_add_library(rigloop_services
     cli/app.cpp
     cli/dds_commands.cpp
     cli/simulate_command.cpp
-    config/rig_config.cpp
     config/campaign_config.cpp
+    config/rig_config.cpp
     cli/reference_command.cpp
     campaign/reference_csv.cpp
     campaign/local_identifier.cpp
