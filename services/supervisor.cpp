@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -34,6 +35,8 @@ pid_t Supervisor::Spawn(const ChildSpec& spec) {
     // Child: own process group, so the terminal's Ctrl-C reaches only the supervisor, which
     // then stops the children in order.
     ::setpgid(0, 0);
+    // If the supervisor dies without stopping us (SIGKILL), stop too: no orphan nodes.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     const int log = ::open(spec.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     const int in = ::open("/dev/null", O_RDONLY);
     if (log < 0 || in < 0) ::_exit(126);

@@ -132,6 +132,54 @@ TEST_F(GraphFaults, RigSimKilledMidIterationIsRestartedAndTheCampaignEndsAsUnint
             std::string::npos);
 }
 
+TEST_F(GraphFaults, CampaignKilledAndResumedEndsAsUninterrupted) {
+  const CampaignResult uninterrupted = InProcess("msp25_bypass_closed", "resume");
+  ASSERT_GE(uninterrupted.iterations.size(), 3u) << uninterrupted.message;
+  const std::string exe = rigloop::testing::RigloopExecutable();
+  const std::string dir = rigloop::testing::TempDir("faults_resume") + "/faults-resume";
+  const std::vector<std::string> args = {
+      exe, "campaign", "--rig", SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--rig-id",
+      "rig-resume", "--dds-profile", SourcePath("config/dds/loopback.xml"), "--dds-domain", "53"};
+  std::vector<std::string> first = args;
+  first.insert(first.end(), {"--out", dir});
+  auto campaign = std::make_unique<rigloop::testing::ChildProcess>(first, "resume_first");
+  // Kill the whole graph (front end with SIGKILL; its nodes follow) once iteration 1 is on disk.
+  const auto deadline = std::chrono::steady_clock::now() + seconds(240);
+  while (!std::filesystem::exists(dir + "/iterations/001_response.csv") &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  ASSERT_TRUE(std::filesystem::exists(dir + "/iterations/001_response.csv")) << campaign->Stderr();
+  campaign->Signal(SIGKILL);
+  campaign->Wait(milliseconds(5000));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/summary.json"));
+  // No node outlives its supervisor.
+  const auto gone = std::chrono::steady_clock::now() + seconds(20);
+  while (FindProcess({"node", "rig-resume"}) > 0 && std::chrono::steady_clock::now() < gone) {
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  EXPECT_LT(FindProcess({"node", "rig-resume"}), 0);
+  // Every file in the directory is whole: no temporaries left, every CSV ends its last line.
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+    if (entry.path().extension() == ".csv") {
+      const std::string text = Slurp(entry.path().string());
+      EXPECT_TRUE(!text.empty() && text.back() == '\n') << entry.path();
+    }
+  }
+
+  std::vector<std::string> again = args;
+  again.insert(again.end(), {"--resume", dir});
+  const auto resumed = rigloop::testing::RunProcess(again, seconds(400));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const auto at = resumed.out.find("final e_rel ");
+  ASSERT_NE(at, std::string::npos) << resumed.out;
+  EXPECT_NEAR(std::stod(resumed.out.substr(at + 12)), uninterrupted.final_rel_rms_error_percent,
+              0.01)
+      << resumed.out;
+  EXPECT_NE(resumed.err.find("resuming"), std::string::npos) << resumed.err;
+}
+
 TEST_F(GraphFaults, TwoRigsOnOneDomainRunTwoCampaignsWithoutCrosstalk) {
   constexpr int kDomain = 52;
   const std::string profile = SourcePath("config/dds/loopback.xml");

@@ -1,5 +1,7 @@
 #include "services/campaign/campaign.hpp"
 
+#include <tuple>
+
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -178,6 +180,24 @@ correction::FrequencyResponseFn CampaignRunner::UpdatedModel(const std::string& 
 }
 
 CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer) {
+  return Execute(reference_m, nullptr, observer);
+}
+
+CampaignResult CampaignRunner::Resume(const Eigen::VectorXd& reference_m,
+                                      const ResumePoint& resume, CampaignObserver* observer) {
+  if (resume.state.reference_m.size() != reference_m.size() ||
+      (resume.state.reference_m - reference_m).cwiseAbs().maxCoeff() > 1e-9) {
+    throw std::invalid_argument("cannot resume: the reference differs from the interrupted campaign's");
+  }
+  if (resume.identification_drive_m.size() == 0 ||
+      resume.identification_drive_m.size() != resume.identification_response_m.size()) {
+    throw std::invalid_argument("cannot resume: the identification run is missing or malformed");
+  }
+  return Execute(reference_m, &resume, observer);
+}
+
+CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const ResumePoint* resume,
+                                       CampaignObserver* observer) {
   const auto start = Clock::now();
   const double fs = rig_.info().sample_rate_hz;
   correction::RequireReferenceWithinLimits(reference_m, fs, rig_.info().limits);
@@ -187,8 +207,15 @@ CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignO
   try {
     // 1-2. Excite and identify.
     auto t = Clock::now();
-    const auto [u_id, y_id] = RunIdentificationReplay();
-    if (observer != nullptr) observer->OnIdentificationRun(u_id, y_id);
+    Eigen::VectorXd u_id, y_id;
+    if (resume != nullptr) {
+      u_id = resume->identification_drive_m;
+      y_id = resume->identification_response_m;
+      replays_ = 1 + static_cast<int>(resume->state.history.size());
+    } else {
+      std::tie(u_id, y_id) = RunIdentificationReplay();
+      if (observer != nullptr) observer->OnIdentificationRun(u_id, y_id);
+    }
     correction::WeightFn weight;
     const correction::FrequencyResponseFn g = ChooseModel(u_id, y_id, &result, &weight);
     result.identification_s = SecondsSince(t);
@@ -209,8 +236,11 @@ CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignO
     if (observer != nullptr) observer->OnModel(result);
 
     // 4. Iterate.
-    correction::CorrectionSession session(reference_m, fs, rig_.info().limits, settings_.correction,
-                                          inverse);
+    correction::CorrectionSession session =
+        resume != nullptr
+            ? correction::CorrectionSession::Resume(resume->state, inverse)
+            : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
+                                            settings_.correction, inverse);
     if (settings_.measurement_noise_rms_m > 0) {
       const auto w = session.window();
       const double r_rms = reference_m.segment(w.begin, w.size()).norm() / std::sqrt(w.size());

@@ -113,6 +113,15 @@ class CampaignObserver {
   }
 };
 
+// Where an interrupted campaign stands: the identification run (the model is fitted again from
+// it, deterministically, without a replay) and the session state after the last recorded
+// iteration (its pending drive is the next to play).
+struct ResumePoint {
+  Eigen::VectorXd identification_drive_m;
+  Eigen::VectorXd identification_response_m;
+  correction::SessionState state;
+};
+
 class CampaignRunner {
  public:
   // Ports are not owned and must outlive the runner.
@@ -124,6 +133,13 @@ class CampaignRunner {
   //         finite or beyond the rig's limits (naming the limit). Rig or identifier failures
   //         after that come back as status "failed" with the message.
   CampaignResult Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer = nullptr);
+  // Continues an interrupted campaign from `resume` instead of starting it: no identification
+  // replay, the replay count and noise streams go on where they were, so the result matches an
+  // uninterrupted run. (A model updated between iterations, settings.update_model, is not
+  // restored: the resumed session inverts the identified model again.)
+  // @throws std::invalid_argument if `resume` does not fit the reference or the settings.
+  CampaignResult Resume(const Eigen::VectorXd& reference_m, const ResumePoint& resume,
+                        CampaignObserver* observer = nullptr);
 
   // The parts, for the corrector node and the benchmarks:
   // plays the identification drive; returns (u, y).
@@ -144,6 +160,9 @@ class CampaignRunner {
   int replays() const { return replays_; }
 
  private:
+  CampaignResult Execute(const Eigen::VectorXd& reference_m, const ResumePoint* resume,
+                         CampaignObserver* observer);
+
   RigPort& rig_;
   IdentifierPort& identifier_;
   CampaignSettings settings_;

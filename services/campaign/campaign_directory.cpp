@@ -1,6 +1,7 @@
 #include "services/campaign/campaign_directory.hpp"
 
 #include <cstdio>
+#include <fstream>
 #include <filesystem>
 #include <ostream>
 #include <sstream>
@@ -8,6 +9,7 @@
 
 #include "services/campaign/reference_csv.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/csv.hpp"
 #include "services/io/json_writer.hpp"
 
 namespace rigloop::services {
@@ -59,6 +61,27 @@ void CampaignDirectory::OnIteration(const correction::PendingDrive& drive,
                                         record.clipped, record.rolled_back)
                << std::flush;
   }
+}
+
+std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
+  const std::string state_file = dir + "/session_state.txt";
+  const std::string id_file = dir + "/identification.csv";
+  if (!std::filesystem::exists(state_file) || !std::filesystem::exists(id_file)) {
+    return std::nullopt;
+  }
+  ResumePoint point;
+  const io::CsvTable table = io::ReadCsv(id_file);
+  point.identification_drive_m = table.values.col(table.ColumnIndex("drive"));
+  point.identification_response_m = table.values.col(table.ColumnIndex("response"));
+  std::ifstream in(state_file);
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    point.state = correction::DeserializeSessionState(text.str());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(state_file + ": " + e.what());
+  }
+  return point;
 }
 
 std::string IterationProgressLine(int index, double rel_rms_error_percent, double peak_error_m,

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "services/campaign/campaign.hpp"
@@ -37,6 +38,11 @@ class CampaignDirectory final : public CampaignObserver {
   double fs_;
   std::ostream* progress_;
 };
+
+// The resume point persisted in `dir` (identification.csv and session_state.txt), or nullopt
+// when the campaign there never got past its identification (then it must start again).
+// @throws std::invalid_argument naming the file if one is there but malformed.
+std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
 
 // The progress line of one iteration, the same in process and in processes mode:
 // "iteration 3: e_rel 0.1800 %, peak error 0.210 mm, drive peak 22.218 mm[, clipped][, rolled back]"

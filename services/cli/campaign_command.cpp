@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -45,6 +46,7 @@ struct CampaignCliOptions {
   std::string out_dir;
   std::string rig_id;
   bool attach = false;
+  std::string resume_dir;
   DdsCliOptions dds;
 };
 
@@ -112,8 +114,21 @@ int RunCampaign(CampaignCliOptions options) {
   // corrector; locally only the file's own uniformity is checked.
   const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
+  if (!options.resume_dir.empty()) {
+    if (!options.out_dir.empty() && options.out_dir != options.resume_dir) {
+      throw std::invalid_argument("--resume DIR continues in DIR; leave out --out");
+    }
+    if (!fs::is_directory(options.resume_dir)) {
+      throw std::invalid_argument("--resume: no campaign directory " + options.resume_dir);
+    }
+    options.out_dir = options.resume_dir;
+  }
   if (options.out_dir.empty()) options.out_dir = DefaultOutDir();
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
+  if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {
+    throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
+                                options.out_dir + ", or choose another --out");
+  }
   fs::create_directories(dir);
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
   // Unique on the domain, readable in logs: the directory's name plus when and by whom.
@@ -129,7 +144,13 @@ int RunCampaign(CampaignCliOptions options) {
     LocalIdentifier identifier;
     CampaignRunner runner(rig_port, identifier, settings);
     CampaignDirectory directory(dir, reference.sample_rate_hz, &std::cerr);
-    const CampaignResult result = runner.Run(reference.values, &directory);
+    std::optional<ResumePoint> resume;
+    if (!options.resume_dir.empty()) resume = LoadResumePoint(dir);
+    if (!options.resume_dir.empty() && !resume) {
+      log->warn("nothing to resume in {}: starting from the identification run", dir);
+    }
+    const CampaignResult result = resume ? runner.Resume(reference.values, *resume, &directory)
+                                         : runner.Run(reference.values, &directory);
     directory.WriteResult(result);
     return Report(result.status, result.final_rel_rms_error_percent, result.replays, dir,
                   result.message);
@@ -144,6 +165,7 @@ int RunCampaign(CampaignCliOptions options) {
   graph.sample_rate_hz = reference.sample_rate_hz;
   graph.out_dir = dir;
   graph.attach = options.attach;
+  graph.resume = !options.resume_dir.empty();
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
@@ -189,6 +211,9 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_flag("--attach", options->attach,
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
                 "starting them");
+  cmd->add_option("--resume", options->resume_dir,
+                  "Continue the interrupted campaign in DIR from its last recorded iteration "
+                  "(give the same --config, --reference and --rig as the first run)");
   AddDdsOptions(*cmd, options->dds);
   cmd->callback([options, &context] { context.exit_code = RunCampaign(*options); });
 }

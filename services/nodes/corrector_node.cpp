@@ -156,10 +156,29 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     if (!request.output_dir.empty()) {
       directory.emplace(request.output_dir, request.sample_rate_hz, nullptr);
     }
+    std::optional<ResumePoint> resume;
+    // A campaign directory with a recorded iteration is always continued, never overwritten:
+    // a corrector restarted after a crash picks the campaign up where it was.
+    if (!request.output_dir.empty()) resume = LoadResumePoint(request.output_dir);
+    if (resume) {
+      base.replays = static_cast<std::uint32_t>(1 + resume->state.history.size());
+      log_->info("resuming after iteration {} ({} replays so far)",
+                 resume->state.history.empty() ? -1 : resume->state.history.back().index,
+                 base.replays);
+    } else if (request.resume) {
+      log_->warn("nothing to resume in {}: starting the campaign from the identification run",
+                 request.output_dir);
+    }
     StatusPublisher publisher(endpoints_->status, base, directory ? &*directory : nullptr, log_);
-    publisher.Publish(CampaignState::kExciting, "playing the identification run");
     CampaignRunner runner(rig, identifier, settings);
-    const CampaignResult result = runner.Run(request.reference_m, &publisher);
+    CampaignResult result;
+    if (resume) {
+      publisher.Publish(CampaignState::kIdentifying, "resuming: fitting the model again");
+      result = runner.Resume(request.reference_m, *resume, &publisher);
+    } else {
+      publisher.Publish(CampaignState::kExciting, "playing the identification run");
+      result = runner.Run(request.reference_m, &publisher);
+    }
     if (directory) directory->WriteResult(result);
     CampaignStatusRecord& status = publisher.status();
     status.finished = true;
