@@ -2,7 +2,8 @@
 # Multi-host DDS on one machine: three network namespaces joined through veth pairs and a
 # bridge (tests/multihost/netns_lab.sh). A 614,400-sample drive (10 minutes at 1024 Hz) makes
 # a verified round trip between hosts b and c, first with the lab-network profile (multicast
-# discovery on the namespace interface), then through a discovery server on host a.
+# discovery on the namespace interface), then through a discovery server on host a. Then a
+# campaign runs with one node per host through the discovery server and must get below 1 %.
 # Skips (exit 77) where network namespaces cannot be made (not root, no iproute2).
 set -euo pipefail
 rigloop=$1
@@ -45,6 +46,24 @@ echo_pid=$!
 ip netns exec "${tag}_b" "$rigloop" dds ping --dds-profile "$work/ds-client-2.xml" \
   --samples 614400 --timeout 60 | tee "$work/ping2.out"
 wait "$echo_pid"
-kill "$ds_pid" 2>/dev/null || true
 grep -q "round trip ok: 614400 samples" "$work/ping2.out"
+
+echo "== a campaign across the three hosts (discovery server on a): corrector and campaign on a,"
+echo "   identifier on b, rig-sim on c"
+node() {  # node HOST N KIND ARGS...
+  local host=$1 n=$2; shift 2
+  ip netns exec "${tag}_${host}" "$rigloop" node "$@" --dds-profile "$work/ds-client-$n.xml" \
+    >"$work/$1-$host.log" 2>&1 &
+}
+node c 3 rig-sim --rig "$source_dir/config/rigs/msp25_bypass_closed.yaml" --rig-id lab-rig
+node b 2 identifier
+node a 1 corrector --rig-id lab-rig
+ip netns exec "${tag}_a" "$rigloop" campaign --attach --rig-id lab-rig --max-iterations 2 \
+  --rig "$source_dir/config/rigs/msp25_bypass_closed.yaml" --out "$work/campaign" \
+  --dds-profile "$work/ds-client-1.xml" | tee "$work/campaign.out"
+kill "$ds_pid" 2>/dev/null || true
+final=$(sed -n 's/.*final e_rel \([0-9.]*\) %.*/\1/p' "$work/campaign.out")
+echo "final e_rel across hosts: $final %"
+awk -v e="$final" 'BEGIN { exit !(e != "" && e < 1.0) }'
+grep -q "played drive" "$work/rig-sim-c.log"
 echo "multi-host DDS: ok"
