@@ -6,70 +6,23 @@
 #include <signal.h>
 
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include <gtest/gtest.h>
 
-#include "rig_sim/msp25_rig.hpp"
-#include "services/campaign/campaign.hpp"
-#include "services/campaign/graph_campaign.hpp"
-#include "services/campaign/local_identifier.hpp"
-#include "services/campaign/reference_csv.hpp"
-#include "services/config/campaign_config.hpp"
-#include "services/config/rig_config.hpp"
 #include "services/logging.hpp"
-#include "tests/support/test_paths.hpp"
+#include "tests/support/graph_fixture.hpp"
 
 namespace rigloop::services {
 namespace {
 
-using rigloop::testing::SourcePath;
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-class GraphCampaign : public ::testing::Test {
+class GraphCampaign : public rigloop::testing::GraphFixture {
  protected:
-  void SetUp() override {
-    reference_ = ReadReferenceCsv(SourcePath("config/references/road_profile_60s.csv"));
-    settings_yaml_ = Slurp(SourcePath("config/campaigns/default.yaml"));
-  }
-
-  GraphCampaignOptions Options(const std::string& rig, int domain, const std::string& tag) {
-    GraphCampaignOptions options;
-    options.campaign_id = "graph-" + tag;
-    options.rig_id = "rig-" + tag;
-    options.rig_file = SourcePath("config/rigs/" + rig + ".yaml");
-    options.settings_yaml = settings_yaml_;
-    options.reference_m = reference_.values;
-    options.sample_rate_hz = reference_.sample_rate_hz;
-    options.out_dir = rigloop::testing::TempDir("graph_" + tag);
-    options.dds_profile = SourcePath("config/dds/loopback.xml");
-    options.dds_domain = domain;
-    options.executable = rigloop::testing::RigloopExecutable();
-    return options;
-  }
-
-  SignalCsv reference_;
-  std::string settings_yaml_;
+  GraphCampaign() : GraphFixture("graph-") {}
 };
 
 TEST_F(GraphCampaign, ProcessesModeAgreesWithInProcess) {
-  // In process.
-  rig_sim::Msp25Config config = LoadRigConfig(SourcePath("config/rigs/msp25_bypass_closed.yaml"));
-  config.rig_id = "rig-agree";
-  rig_sim::Msp25Rig rig(config);
-  PlantRigPort rig_port(rig, "msp25-sim");
-  LocalIdentifier identifier;
-  CampaignSettings settings = ParseCampaignSettings(settings_yaml_, "default.yaml");
-  settings.campaign_id = "graph-agree";
-  CampaignRunner runner(rig_port, identifier, settings);
-  const CampaignResult local = runner.Run(reference_.values);
+  const CampaignResult local = InProcess("msp25_bypass_closed", "agree");
   ASSERT_FALSE(local.iterations.empty()) << local.message;
 
   // As the process graph.

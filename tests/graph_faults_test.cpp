@@ -15,16 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "rig_sim/msp25_rig.hpp"
-#include "services/campaign/campaign.hpp"
-#include "services/campaign/graph_campaign.hpp"
-#include "services/campaign/local_identifier.hpp"
-#include "services/campaign/reference_csv.hpp"
-#include "services/config/campaign_config.hpp"
-#include "services/config/rig_config.hpp"
 #include "services/logging.hpp"
+#include "tests/support/graph_fixture.hpp"
 #include "tests/support/process.hpp"
-#include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -33,12 +26,7 @@ using rigloop::testing::SourcePath;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using rigloop::testing::Slurp;
 
 // The pid of the running process whose command line holds every one of `needles`, or -1.
 pid_t FindProcess(const std::vector<std::string>& needles) {
@@ -64,42 +52,9 @@ bool WaitForText(const std::string& file, const std::string& text, seconds timeo
   return false;
 }
 
-class GraphFaults : public ::testing::Test {
+class GraphFaults : public rigloop::testing::GraphFixture {
  protected:
-  void SetUp() override {
-    reference_ = ReadReferenceCsv(SourcePath("config/references/road_profile_60s.csv"));
-    settings_yaml_ = Slurp(SourcePath("config/campaigns/default.yaml"));
-  }
-
-  GraphCampaignOptions Options(const std::string& rig, int domain, const std::string& tag) {
-    GraphCampaignOptions options;
-    options.campaign_id = "faults-" + tag;
-    options.rig_id = "rig-" + tag;
-    options.rig_file = SourcePath("config/rigs/" + rig + ".yaml");
-    options.settings_yaml = settings_yaml_;
-    options.reference_m = reference_.values;
-    options.sample_rate_hz = reference_.sample_rate_hz;
-    options.out_dir = rigloop::testing::TempDir("faults_" + tag);
-    options.dds_profile = SourcePath("config/dds/loopback.xml");
-    options.dds_domain = domain;
-    options.executable = rigloop::testing::RigloopExecutable();
-    return options;
-  }
-
-  CampaignResult InProcess(const std::string& rig, const std::string& tag) {
-    rig_sim::Msp25Config config = LoadRigConfig(SourcePath("config/rigs/" + rig + ".yaml"));
-    config.rig_id = "rig-" + tag;
-    rig_sim::Msp25Rig plant(config);
-    PlantRigPort port(plant, "msp25-sim");
-    LocalIdentifier identifier;
-    CampaignSettings settings = ParseCampaignSettings(settings_yaml_, "default.yaml");
-    settings.campaign_id = "faults-" + tag;
-    CampaignRunner runner(port, identifier, settings);
-    return runner.Run(reference_.values);
-  }
-
-  SignalCsv reference_;
-  std::string settings_yaml_;
+  GraphFaults() : GraphFixture("faults-") {}
 };
 
 TEST_F(GraphFaults, RigSimKilledMidIterationIsRestartedAndTheCampaignEndsAsUninterrupted) {
