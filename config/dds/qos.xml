@@ -6,6 +6,10 @@
      - drives, responses and identification requests: RELIABLE, KEEP_ALL, bounded to 4 samples
        per rig (a drive file can be 8 MB), synchronous publish (automatic fragmentation),
        VOLATILE;
+       Their readers keep the last 4 samples per rig (KEEP_LAST): a reader acknowledges every
+       sample, so another rig's drives or responses, which a node does not take while it is
+       busy, can never fill its history and stall that rig's writer (one sample per rig is
+       ever outstanding: one drive in play, one response awaited);
      - campaign requests: RELIABLE, TRANSIENT_LOCAL, the latest one per rig, so a corrector that
        starts (or restarts) later still gets it; correctors run each campaign id once;
      - rig info, models and campaign status: RELIABLE, TRANSIENT_LOCAL, so a late joiner gets
@@ -28,7 +32,7 @@
     </data_writer>
     <data_reader profile_name="drive_reader">
       <topic>
-        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
         <resourceLimitsQos><max_samples>64</max_samples><max_instances>16</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos>
       </topic>
       <qos>
@@ -53,7 +57,7 @@
     </data_writer>
     <data_reader profile_name="response_reader">
       <topic>
-        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
         <resourceLimitsQos><max_samples>64</max_samples><max_instances>16</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos>
       </topic>
       <qos>
