@@ -45,13 +45,9 @@ IdentificationOutcome DdsIdentifierPort::Identify(const IdentificationJob& job) 
     const auto deadline = Clock::now() + options_.response_timeout;
     while (Clock::now() < deadline && !StopRequested()) {
       auto update = endpoints_->models.Take(milliseconds(200));
-      if (!update) {
-        if (!endpoints_->IdentifierPresent()) {
-          log_->warn("lost the identifier node during request {}", job.request_id);
-          break;
-        }
-        continue;
-      }
+      // No early give-up on a liveliness blip: a busy identifier on a loaded host may miss a
+      // lease; the model topic is TRANSIENT_LOCAL and a re-sent request is answered from cache.
+      if (!update) continue;
       if (update->rig_id() != job.rig_id || update->campaign_id() != job.campaign_id ||
           update->request_id() != job.request_id) {
         continue;  // another campaign's model, or an older one replayed by TRANSIENT_LOCAL
