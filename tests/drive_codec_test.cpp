@@ -84,6 +84,24 @@ TEST(DriveCodec, ResponseWithSwappedChannelsFailsChecksum) {
   EXPECT_THROW(FromMessage(message), MessageRejected);
 }
 
+// A sample count whose product with the channel count wraps around to the real length (found
+// by review while writing fuzz/drive_codec_fuzz.cpp): rejected, not a vector of 2^63 samples.
+TEST(DriveCodec, ResponseWithWrappingSampleCountIsRejected) {
+  ResponseRecord sent;
+  sent.campaign_id = "c1";
+  sent.displacement_m = Eigen::VectorXd::Constant(1, 1.0);
+  sent.force_n = Eigen::VectorXd::Constant(1, 2.0);
+  msg::Response message = ToMessage(sent);
+  ASSERT_EQ(message.samples().size(), 2u);
+  message.samples_per_channel((std::uint64_t{1} << 63) + 1);  // 2 * (2^63 + 1) == 2 mod 2^64
+  try {
+    FromMessage(message);
+    FAIL() << "accepted";
+  } catch (const MessageRejected& e) {
+    EXPECT_NE(std::string(e.what()).find("length mismatch"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DriveCodec, DriveKindNames) {
   for (DriveKind kind :
        {DriveKind::kIdentification, DriveKind::kCorrection, DriveKind::kVerification}) {

@@ -42,7 +42,9 @@ void Verify(const char* what, const std::string& campaign_id, std::uint32_t iter
   const std::string id =
       std::string(what) + " (campaign " + campaign_id + ", iteration " + std::to_string(iteration) + ")";
   if (channels == 0) throw MessageRejected(id + " has no channels");
-  if (samples_per_channel * channels != samples.size()) {
+  // Divides rather than multiplies: a product can wrap around (2 channels of 2^63 + 1 samples
+  // "match" 2 samples) and let a huge count through.
+  if (samples.size() % channels != 0 || samples.size() / channels != samples_per_channel) {
     throw MessageRejected(id + " length mismatch: " + std::to_string(samples.size()) +
                           " samples for " + std::to_string(channels) + " channel(s) of " +
                           std::to_string(samples_per_channel));
