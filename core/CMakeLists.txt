@@ -3,6 +3,8 @@ rigloop_add_library(rigloop_core
   SOURCES
     checksum.cpp
     rig_limits.cpp
+    drive_check.cpp
+    resample.cpp
     io_data.cpp
     fit_metrics.cpp
     polynomial_filter.cpp

@@ -1,5 +1,6 @@
-// The limits a rig can take, shared by the plants (which enforce them physically), the drive
-// safety checks in correction/ and the services that report them. SI units: m, m/s, m/s^2.
+// The limits a rig can take, shared by the plants, the one drive check (core/drive_check.hpp)
+// and the services that report them. A plant validates them against its own geometry and rating
+// (rig_sim::Msp25Config::Validate). SI units: m, m/s, m/s^2, N.
 #pragma once
 
 #include <string>
@@ -7,10 +8,10 @@
 namespace rigloop::core {
 
 struct RigLimits {
-  double stroke_m = 0.125;          // |x| <= stroke_m about mid-stroke (half the total stroke)
+  double stroke_m = 0.120;          // |x| <= stroke_m about mid-stroke (inside the end stops)
   double velocity_m_s = 2.0;        // |dx/dt| <= velocity_m_s
   double acceleration_m_s2 = 0.0;   // |d2x/dt2| <= acceleration_m_s2; 0 disables the check
-  double force_n = 25e3;            // actuator force rating, informative
+  double force_n = 24e3;            // actuator force rating (<= A (P_s - p_T)), informative
 
   // Returns true when every limit is finite and positive (acceleration may be 0 = unchecked).
   // On failure writes a message naming the offending field to *error when error != nullptr.
@@ -19,16 +20,3 @@ struct RigLimits {
 
 }  // namespace rigloop::core
 
-#include <Eigen/Core>
-
-namespace rigloop::core {
-
-// Checks a displacement signal x (m, uniformly sampled at sample_rate_hz) against `limits`:
-// |x| <= stroke, |dx/dt| <= velocity and, when enabled, |d2x/dt2| <= acceleration, with the
-// derivatives taken as central differences. Returns an empty string when x is within all
-// limits, else a one-line message naming the first limit exceeded, the peak value and where.
-// @throws std::invalid_argument if sample_rate_hz <= 0 or x holds NaN/inf.
-std::string DriveLimitViolation(const Eigen::Ref<const Eigen::VectorXd>& x, double sample_rate_hz,
-                                const RigLimits& limits);
-
-}  // namespace rigloop::core

@@ -9,36 +9,17 @@
 namespace rigloop::correction {
 namespace {
 
-struct Peaks {
-  double stroke = 0.0;
-  double velocity = 0.0;
-  double acceleration = 0.0;
-};
-
-// Peaks with the same central differences core::DriveLimitViolation uses.
-Peaks PeaksOf(const Eigen::VectorXd& x, double fs) {
-  Peaks p;
-  const Eigen::Index n = x.size();
-  p.stroke = x.cwiseAbs().maxCoeff();
-  if (n >= 3) {
-    p.velocity = ((x.segment(2, n - 2) - x.segment(0, n - 2)) * (0.5 * fs)).cwiseAbs().maxCoeff();
-    p.acceleration =
-        ((x.segment(2, n - 2) - 2.0 * x.segment(1, n - 2) + x.segment(0, n - 2)) * (fs * fs))
-            .cwiseAbs()
-            .maxCoeff();
-  }
-  return p;
-}
-
 // The largest factor s <= 1 with s * peaks within the limits (acceleration only when checked).
-double FitFactor(const Peaks& p, const core::RigLimits& lim) {
+// The peaks are the drive check's own (core::DrivePeaksOf, from rest), so a scaled drive passes
+// it; the factor keeps one part in 1e12 in hand against rounding.
+double FitFactor(const core::DrivePeaks& p, const core::RigLimits& lim) {
   double s = 1.0;
-  if (p.stroke > lim.stroke_m) s = std::min(s, lim.stroke_m / p.stroke);
-  if (p.velocity > lim.velocity_m_s) s = std::min(s, lim.velocity_m_s / p.velocity);
-  if (lim.acceleration_m_s2 > 0 && p.acceleration > lim.acceleration_m_s2) {
-    s = std::min(s, lim.acceleration_m_s2 / p.acceleration);
+  if (p.stroke_m > lim.stroke_m) s = std::min(s, lim.stroke_m / p.stroke_m);
+  if (p.velocity_m_s > lim.velocity_m_s) s = std::min(s, lim.velocity_m_s / p.velocity_m_s);
+  if (lim.acceleration_m_s2 > 0 && p.acceleration_m_s2 > lim.acceleration_m_s2) {
+    s = std::min(s, lim.acceleration_m_s2 / p.acceleration_m_s2);
   }
-  return s;
+  return s < 1.0 ? s * (1.0 - 1e-12) : 1.0;
 }
 
 core::RigLimits Reduced(const core::RigLimits& limits, double margin) {
@@ -110,34 +91,38 @@ SafeDrive MakeSafeDrive(const Eigen::Ref<const Eigen::VectorXd>& drive, double s
   out.drive_m = drive;
   ApplyCosineTaper(out.drive_m, TaperSamples(options.taper_s, sample_rate_hz));
 
+  // The drive as the rig sees it: from rest at 0, back to rest after the last sample.
+  core::DriveCheckOptions from_rest;
   const core::RigLimits target = Reduced(limits, options.margin);
-  std::string violation = core::DriveLimitViolation(out.drive_m, sample_rate_hz, target);
-  if (!violation.empty()) {
+  core::DriveVerdict verdict =
+      core::CheckDrive(out.drive_m, sample_rate_hz, sample_rate_hz, target, from_rest);
+  if (!verdict.accepted) {
     std::ostringstream note;
     switch (options.policy) {
       case SafetyPolicy::kRefuse:
         out.refused = true;
         out.drive_m.resize(0);
-        out.message = "drive refused: " + violation;
+        out.message = "drive refused: " + verdict.message;
         return out;
       case SafetyPolicy::kClip: {
         const double s_lim = target.stroke_m;
         out.drive_m = out.drive_m.cwiseMax(-s_lim).cwiseMin(s_lim);
-        // Forward-difference slew limit; a central difference is the mean of two forward ones,
-        // so it then stays within the limit too. Values stay within the stroke (convex hull).
+        // Slew limit from rest, with the check's one-sided differences. Values stay within the
+        // stroke (convex hull of the clipped drive and the rest position).
         const double step = target.velocity_m_s / sample_rate_hz;
-        for (Eigen::Index i = 1; i < out.drive_m.size(); ++i) {
-          const double d = out.drive_m[i] - out.drive_m[i - 1];
-          out.drive_m[i] = out.drive_m[i - 1] + std::clamp(d, -step, step);
+        double previous = from_rest.rest_position_m;
+        for (Eigen::Index i = 0; i < out.drive_m.size(); ++i) {
+          out.drive_m[i] = previous + std::clamp(out.drive_m[i] - previous, -step, step);
+          previous = out.drive_m[i];
         }
-        note << "drive clipped (" << violation << ")";
+        note << "drive clipped (" << verdict.message << ")";
         break;
       }
       case SafetyPolicy::kScale:
-        note << "drive scaled (" << violation << ")";
+        note << "drive scaled (" << verdict.message << ")";
         break;
     }
-    const double s = FitFactor(PeaksOf(out.drive_m, sample_rate_hz), target);
+    const double s = FitFactor(core::DrivePeaksOf(out.drive_m, sample_rate_hz, from_rest), target);
     if (s < 1.0) {
       out.drive_m *= s;
       out.scale = s;
@@ -146,12 +131,12 @@ SafeDrive MakeSafeDrive(const Eigen::Ref<const Eigen::VectorXd>& drive, double s
     out.clipped = true;
     out.message = note.str();
   }
-  // The guarantee: what leaves here is within the rig's own limits.
-  violation = core::DriveLimitViolation(out.drive_m, sample_rate_hz, limits);
-  if (!violation.empty()) {
+  // The guarantee: what leaves here passes the drive check within the margin-reduced limits.
+  verdict = core::CheckDrive(out.drive_m, sample_rate_hz, sample_rate_hz, target, from_rest);
+  if (!verdict.accepted) {
     out.refused = true;
     out.drive_m.resize(0);
-    out.message = "drive refused: could not be brought within limits: " + violation;
+    out.message = "drive refused: could not be brought within limits: " + verdict.message;
   }
   return out;
 }
@@ -160,8 +145,13 @@ void RequireReferenceWithinLimits(const Eigen::Ref<const Eigen::VectorXd>& refer
                                   double sample_rate_hz, const core::RigLimits& limits) {
   if (reference.size() == 0) throw std::invalid_argument("reference refused: it has no samples");
   if (!reference.allFinite()) throw std::invalid_argument("reference refused: it holds NaN or inf");
-  const std::string violation = core::DriveLimitViolation(reference, sample_rate_hz, limits);
-  if (!violation.empty()) throw std::invalid_argument("reference refused: " + violation);
+  // A reference is not played as it is (the drive tapers in and out), so its own start and end
+  // need not be at rest; within the record it must be what the rig can do.
+  core::DriveCheckOptions within;
+  within.from_rest = false;
+  const core::DriveVerdict verdict =
+      core::CheckDrive(reference, sample_rate_hz, sample_rate_hz, limits, within);
+  if (!verdict.accepted) throw std::invalid_argument("reference refused: " + verdict.message);
 }
 
 }  // namespace rigloop::correction

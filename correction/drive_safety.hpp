@@ -1,7 +1,7 @@
 // Drive safety: every drive the correction library offers passes through MakeSafeDrive, which
-// gives it a cosine ramp-in/out and brings it within the rig's limits (stroke, velocity, optional
-// acceleration; checked by core::DriveLimitViolation), or refuses it. A drive beyond the limits is
-// never returned. SI units: m, m/s, m/s^2, s.
+// gives it a cosine ramp-in/out and brings it within the rig's limits reduced by the margin
+// (stroke, velocity, optional acceleration, from rest: the one check, core::CheckDrive), or
+// refuses it. A drive that fails the check is never returned. SI units: m, m/s, m/s^2, s.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "core/drive_check.hpp"
 #include "core/rig_limits.hpp"
 
 namespace rigloop::correction {
@@ -46,15 +47,16 @@ void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples)
 // Taper samples for a taper of taper_s at sample_rate_hz.
 Eigen::Index TaperSamples(double taper_s, double sample_rate_hz);
 
-// Tapers `drive`, then checks it against (1 - margin) limits and applies the policy. The result is
-// within `limits` (core::DriveLimitViolation returns empty) or refused.
+// Tapers `drive`, then checks it against (1 - margin) limits and applies the policy. The result
+// passes core::CheckDrive (from rest) against the (1 - margin) limits, or is refused.
 // @throws std::invalid_argument if the drive is empty or not finite, the rate is not > 0, the
 //         limits or options are invalid, or the taper is longer than half the drive.
 SafeDrive MakeSafeDrive(const Eigen::Ref<const Eigen::VectorXd>& drive, double sample_rate_hz,
                         const core::RigLimits& limits, const DriveSafetyOptions& options);
 
-// Refuses a reference that itself exceeds the limits: throws std::invalid_argument
-// "reference refused: <stroke|velocity|acceleration> limit exceeded: ..." (or names NaN/inf).
+// Refuses a reference that itself exceeds the limits (core::CheckDrive without the rest jumps):
+// throws std::invalid_argument "reference refused: <stroke|velocity|acceleration> ... exceeds
+// the limit ..." (or names NaN/inf).
 void RequireReferenceWithinLimits(const Eigen::Ref<const Eigen::VectorXd>& reference,
                                   double sample_rate_hz, const core::RigLimits& limits);
 

@@ -27,6 +27,14 @@ class Checker {
   void Require(bool condition, const char* key, double value, const char* reason) {
     if (ok_ && !condition) Fail(key, value, reason);
   }
+  // value <= bound, where the bound is `what` (named with its value in the message).
+  void AtMost(const char* key, double value, double bound, const char* what) {
+    if (ok_ && !(value <= bound)) {
+      std::ostringstream reason;
+      reason << "must not exceed " << what << " = " << bound;
+      Fail(key, value, reason.str());
+    }
+  }
 
  private:
   void Fail(const char* key, double value, const std::string& reason) {
@@ -120,6 +128,7 @@ bool Msp25Config::Validate(std::string* error) const {
   }
   c.Range("end_stops.stiffness_n_m", end_stops.stiffness_n_m, 0.0, 1e10);
   c.Range("end_stops.damping_n_s_m", end_stops.damping_n_s_m, 0.0, 1e8, false);
+  c.Range("end_stops.margin_m", end_stops.margin_m, 0.0, 0.25 * actuator.stroke_m, false);
   c.Range("gravity_m_s2", gravity_m_s2, 0.0, 100.0, false);
   c.Range("controller.proportional_per_m", controller.proportional_per_m, 0.0, 1e5, false);
   c.Range("controller.integral_per_m_s", controller.integral_per_m_s, 0.0, 1e7, false);
@@ -139,6 +148,24 @@ bool Msp25Config::Validate(std::string* error) const {
   c.Range("transducers.anti_alias_cutoff_ratio", transducers.anti_alias_cutoff_ratio, 0.0, 0.5);
   c.Range("solver.relative_tolerance", solver.relative_tolerance, 1e-12, 1e-2);
   c.Range("solver.max_step_s", solver.max_step_s, 0.0, 1.0, false);
+  if (c.ok()) {
+    // Limits that cannot lie: each within what this actuator, valve and supply can do.
+    const double area = PistonArea(*this);
+    const double force = area * (supply.supply_pressure_pa - supply.return_pressure_pa);
+    c.AtMost("limits.stroke_m", limits.stroke_m, 0.5 * actuator.stroke_m - end_stops.margin_m,
+             "half of actuator.stroke_m minus end_stops.margin_m");
+    c.AtMost("limits.force_n", limits.force_n, force,
+             "the piston area times (supply - return pressure), A (P_s - p_T)");
+    c.AtMost("limits.velocity_m_s", limits.velocity_m_s, NoLoadVelocity(*this),
+             "the no-load velocity of the fully open valve, K_v sqrt((P_s - p_T) / 2) / A");
+    if (limits.acceleration_m_s2 > 0) {
+      c.AtMost("limits.acceleration_m_s2", limits.acceleration_m_s2,
+               limits.force_n / actuator.moving_mass_kg,
+               "limits.force_n over actuator.moving_mass_kg");
+    }
+    c.AtMost("limits.stroke_m", limits.stroke_m, transducers.displacement.range,
+             "transducers.displacement.range (the LVDT must see the whole admissible stroke)");
+  }
   return c.ok();
 }
 
@@ -149,6 +176,11 @@ double ValveFlowCoefficient(const Msp25Config& c) {
 double PistonArea(const Msp25Config& c) {
   const double d = c.actuator.bore_m, r = c.actuator.rod_m;
   return std::numbers::pi / 4.0 * (d * d - r * r);
+}
+
+double NoLoadVelocity(const Msp25Config& c) {
+  const double dp = c.supply.supply_pressure_pa - c.supply.return_pressure_pa;
+  return ValveFlowCoefficient(c) * std::sqrt(0.5 * dp) / PistonArea(c);
 }
 
 double GasRodArea(const Msp25Config& c) {

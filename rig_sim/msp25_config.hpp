@@ -24,7 +24,7 @@ SolverFormulation SolverFormulationFromString(const std::string& text);
 
 struct Msp25Config {
   std::string rig_id = "msp25-sim";
-  core::RigLimits limits;  // stroke 0.125 m, 2 m/s, 25 kN
+  core::RigLimits limits;  // stroke 0.120 m, 2 m/s, 24 kN; validated against the geometry
 
   struct Rates {
     double controller_hz = 4096.0;  // f_c; an integer multiple of output_hz
@@ -98,6 +98,9 @@ struct Msp25Config {
   struct EndStops {
     double stiffness_n_m = 2e7;       // k_es
     double damping_n_s_m = 2e4;       // c_es
+    // Kept free between the stroke limit and each end stop: limits.stroke_m may not exceed
+    // S/2 - margin_m. 5 mm covers the overshoot of a drive at the limits (docs/rig_sim.md).
+    double margin_m = 0.005;
   } end_stops;
 
   double gravity_m_s2 = 9.81;
@@ -138,6 +141,9 @@ struct Msp25Config {
 // Figures derived from the parameters (RIG_MODEL.md, "Consistency checks").
 double ValveFlowCoefficient(const Msp25Config& c);   // K_v = Q_N / sqrt(Δp_N / 2), m³/(s·Pa^½)
 double PistonArea(const Msp25Config& c);             // A = π/4 (bore² - rod²), m²
+// The velocity of the unloaded piston with the valve fully open, both lands sharing
+// P_s - p_T: K_v sqrt((P_s - p_T) / 2) / A, m/s.
+double NoLoadVelocity(const Msp25Config& c);
 double GasRodArea(const Msp25Config& c);             // A_rod, m²
 double BypassCoefficient(const Msp25Config& c);      // C_d A_o sqrt(2/ρ), m³/(s·Pa^½)
 double ChamberVolume(const Msp25Config& c, double x, bool side_a);  // V_A or V_B at x, m³

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -36,7 +37,7 @@ PlantResponse Msp25Rig::Play(const Eigen::VectorXd& drive_m, double sample_rate_
 
 Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rate_hz,
                                const PlayOptions& options) {
-  CheckDrive(drive_m, sample_rate_hz, config_.rates.output_hz, config_.limits);
+  RequireSafeDrive(drive_m, sample_rate_hz, config_.rates.output_hz, config_.limits);
 
   const Msp25Config& c = config_;
   const int ratio = static_cast<int>(std::lround(c.rates.controller_hz / c.rates.output_hz));
@@ -100,6 +101,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   double f_prev = dynamics.LoadCellForce(y.data()), df_prev = dynamics.LoadCellForceRate(y.data());
   const double half_stroke = 0.5 * c.actuator.stroke_m;
   bool stroke_hit = false, valve_saturated = false;
+  double peak_x = 0.0, peak_v = 0.0;
+  long peak_x_tick = 0, peak_v_tick = 0;
 
   for (long tick = 0; tick < n_ticks; ++tick) {
     const double t = static_cast<double>(tick) * tc;
@@ -169,10 +172,36 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
     }
     u_prev = u;
     if (std::abs(y[kPosition]) > half_stroke) stroke_hit = true;
+    if (std::abs(y[kPosition]) > peak_x) {
+      peak_x = std::abs(y[kPosition]);
+      peak_x_tick = tick + 1;
+    }
+    if (std::abs(y[kVelocity]) > peak_v) {
+      peak_v = std::abs(y[kVelocity]);
+      peak_v_tick = tick + 1;
+    }
   }
   out.stroke_limit_hit = stroke_hit;
   out.valve_saturated = valve_saturated;
   trace.solver = solver.stats();
+  trace.peak_position_m = peak_x;
+  trace.peak_velocity_m_s = peak_v;
+  // The motion guard: the replay is computed before it is released, so this simulated rig
+  // refuses a drive whose motion would leave the limits as if nothing had been played.
+  const auto refuse = [&](const char* what, double peak, double limit, const char* unit,
+                          long at_tick) {
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "drive refused: the rig's " << what << " would reach " << peak << " " << unit
+        << " against the limit " << limit << " " << unit << " at t = "
+        << static_cast<double>(at_tick) * tc
+        << " s (the simulated rig's motion guard; the drive itself is within its limits)";
+    throw std::invalid_argument(msg.str());
+  };
+  if (peak_x > c.limits.stroke_m) refuse("stroke", peak_x, c.limits.stroke_m, "m", peak_x_tick);
+  if (peak_v > c.limits.velocity_m_s) {
+    refuse("velocity", peak_v, c.limits.velocity_m_s, "m/s", peak_v_tick);
+  }
   return trace;
 }
 

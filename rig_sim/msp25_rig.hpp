@@ -17,6 +17,11 @@
 // Transducers: x_m = q round((AA(x) + n) / q), n ~ N(0, σ²) drawn per controller tick (the
 // controller and the recorded response see the same measurement); the force likewise per output
 // sample. Every Play starts from the rest state (x = 0, in static equilibrium).
+// Safety: a drive is first checked by core::CheckDrive (rig_sim::RequireSafeDrive); then the
+// replay is computed and released only if the piston stayed within limits.stroke_m and
+// limits.velocity_m_s at every controller tick (the motion guard): a drive within its own limits
+// can still make the closed loop overshoot them (a velocity step asks for infinite
+// acceleration). A refused replay throws and returns nothing, as if never played.
 #pragma once
 
 #include <Eigen/Core>
@@ -37,6 +42,8 @@ struct Msp25Trace {
   Eigen::VectorXd velocity_m_s;   // v
   Eigen::VectorXd position_m;     // x, true (unfiltered, noise-free)
   Eigen::VectorXd command;        // u held after the sample instant, normalised
+  double peak_position_m = 0.0;   // max |x| over every controller tick
+  double peak_velocity_m_s = 0.0; // max |v| over every controller tick
   CvodeStats solver;              // integrator counters of this replay
 };
 

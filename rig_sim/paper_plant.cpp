@@ -126,7 +126,7 @@ std::complex<double> PaperPlant::LinearResponse(double frequency_hz) {
 
 PlantResponse PaperPlant::Play(const Eigen::VectorXd& drive, double sample_rate_hz,
                                const PlayOptions& options) {
-  CheckDrive(drive, sample_rate_hz, config_.sample_rate_hz, config_.limits);
+  RequireSafeDrive(drive, sample_rate_hz, config_.sample_rate_hz, config_.limits);
   Input input(drive, sample_rate_hz, config_.input);
   PaperOde ode(input);
   CvodeOptions solver_options;

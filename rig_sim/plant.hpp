@@ -40,17 +40,17 @@ class Plant {
 
   // Plays the whole drive (displacement command in m at sample_rate_hz()) from the rig's rest
   // state and returns the measured response.
-  // @throws std::invalid_argument if the drive is empty, holds NaN/inf, its rate differs from
-  //         sample_rate_hz(), or it exceeds limits() (a drive beyond the limits is never played,
-  //         not even in part).
+  // @throws std::invalid_argument "drive refused: ..." if the drive fails core::CheckDrive
+  //         against limits() and sample_rate_hz() (empty, NaN/inf, another rate, beyond a limit
+  //         from rest), or if the plant's own motion guard predicts that the rig would leave
+  //         its limits (Msp25Rig). A refused drive is never played, not even in part.
   virtual PlantResponse Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
                              const PlayOptions& options) = 0;
 };
 
-// The checks every Play makes before anything is played, for plants and their callers.
-// @throws std::invalid_argument if the drive is empty, holds NaN/inf, sample_rate_hz differs from
-//         expected_rate_hz, or core::DriveLimitViolation reports a limit exceeded (its message).
-void CheckDrive(const Eigen::VectorXd& drive_m, double sample_rate_hz, double expected_rate_hz,
-                const core::RigLimits& limits);
+// The check every Play makes before anything is played: core::CheckDrive from rest.
+// @throws std::invalid_argument "drive refused: <the verdict's message>" if it refuses.
+void RequireSafeDrive(const Eigen::VectorXd& drive_m, double sample_rate_hz,
+                      double expected_rate_hz, const core::RigLimits& limits);
 
 }  // namespace rigloop::rig_sim

@@ -59,7 +59,7 @@ TransferFunctionPlant::TransferFunctionPlant(TransferFunctionPlantConfig config)
 
 PlantResponse TransferFunctionPlant::Play(const Eigen::VectorXd& drive, double sample_rate_hz,
                                           const PlayOptions& options) {
-  CheckDrive(drive, sample_rate_hz, config_.sample_rate_hz, config_.limits);
+  RequireSafeDrive(drive, sample_rate_hz, config_.sample_rate_hz, config_.limits);
   const Eigen::Index n = drive.size();
   Eigen::VectorXd delayed = Eigen::VectorXd::Zero(n);
   if (config_.delay < n) delayed.tail(n - config_.delay) = drive.head(n - config_.delay);

@@ -40,6 +40,7 @@ rigloop_add_library(rigloop_services
     cli/simulate_command.cpp
     config/campaign_config.cpp
     config/rig_config.cpp
+    config/yaml_keys.cpp
     cli/reference_command.cpp
     campaign/reference_csv.cpp
     campaign/local_identifier.cpp

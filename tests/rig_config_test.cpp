@@ -44,7 +44,7 @@ TEST(RigConfig, BundledConfigsLoadWithTheirVariants) {
   // The bundled values are RIG_MODEL.md's nominal table, i.e. the struct defaults.
   const rig_sim::Msp25Config nominal;
   EXPECT_NEAR(closed.valve.rated_flow_m3_s, nominal.valve.rated_flow_m3_s, 1e-12);
-  EXPECT_NEAR(closed.limits.stroke_m, 0.125, 1e-12);
+  EXPECT_NEAR(closed.limits.stroke_m, 0.120, 1e-12);
   EXPECT_NEAR(closed.limits.velocity_m_s, 2.0, 1e-12);
   EXPECT_NEAR(closed.rates.controller_hz, 4096.0, 1e-9);
   EXPECT_NEAR(closed.rates.output_hz, 1024.0, 1e-9);

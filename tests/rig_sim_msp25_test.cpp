@@ -40,7 +40,9 @@ Eigen::VectorXd FadedSine(double a, double f_hz, double fs, double fade_s, doubl
   Eigen::VectorXd d(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) / fs;
-    const double w = t < fade_s ? 0.5 * (1.0 - std::cos(kPi * t / fade_s)) : 1.0;
+    // Faded in and out: a drive starts and ends at rest (core::CheckDrive).
+    const double edge = std::min(t, static_cast<double>(n - 1 - k) / fs);
+    const double w = edge < fade_s ? 0.5 * (1.0 - std::cos(kPi * edge / fade_s)) : 1.0;
     d[k] = a * w * std::sin(2.0 * kPi * f_hz * t);
   }
   return d;
@@ -194,18 +196,20 @@ TEST(Msp25Statics, VelocitySaturationAtFullValveOpening) {
 TEST(Msp25Statics, ClosedLoopHoldBalancesGravityAndGasSpring) {
   Msp25Rig rig{Msp25Config{}};
   const double fs = rig.sample_rate_hz();
-  const int n = static_cast<int>(2.0 * fs);
+  const int n = static_cast<int>(3.0 * fs);
+  const int hold_end = static_cast<int>(2.0 * fs);
   Eigen::VectorXd drive(n);
-  for (int k = 0; k < n; ++k) {  // raised-cosine move to 50 mm in 1 s, then hold
+  for (int k = 0; k < n; ++k) {  // raised-cosine move to 50 mm in 1 s, hold 1 s, back in 1 s
     const double t = k / fs;
-    drive[k] = t < 1.0 ? 0.025 * (1.0 - std::cos(kPi * t)) : 0.05;
+    drive[k] = t < 1.0 ? 0.025 * (1.0 - std::cos(kPi * t))
+                       : (k < hold_end ? 0.05 : 0.025 * (1.0 + std::cos(kPi * (t - 2.0))));
   }
   const Msp25Trace tr = rig.PlayTrace(drive, fs, {});
   const Msp25Dynamics d(rig.config());
   const Msp25Config& c = rig.config();
   double dp = 0.0, force = 0.0, x = 0.0;
-  const int m = 512;  // average the last 0.5 s: the noise in the loop dithers the friction
-  for (int k = n - m; k < n; ++k) {
+  const int m = 512;  // average the hold's last 0.5 s: the noise in the loop dithers the friction
+  for (int k = hold_end - m; k < hold_end; ++k) {
     dp += (tr.pressure_a_pa[k] - tr.pressure_b_pa[k]) / m;
     force += tr.response.force_n[k] / m;
     x += tr.position_m[k] / m;
@@ -347,7 +351,7 @@ Eigen::VectorXd Multisine(double fs, double duration_s) {
   Eigen::VectorXd d(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) / fs;
-    const double fade = std::min(1.0, t / 0.1);
+    const double fade = std::min({1.0, t / 0.1, static_cast<double>(n - 1 - k) / fs / 0.1});
     d[k] = fade * (0.004 * std::sin(2 * kPi * 3.0 * t) + 0.002 * std::sin(2 * kPi * 17.0 * t + 1.0) +
                    0.0005 * std::sin(2 * kPi * 41.0 * t + 2.0));
   }
@@ -404,25 +408,81 @@ TEST(Msp25Limits, DrivesBeyondLimitsOrMalformedAreRejectedBeforePlaying) {
   EXPECT_NO_THROW(rig.Play(ok, fs, {}));
 }
 
-TEST(Msp25Limits, EndStopAndValveSaturationAreReported) {
-  // End stops at ±100 mm (a 200 mm actuator) while the drive limit stays at ±125 mm.
+TEST(Msp25Limits, EndStopPushesThePistonBack) {
+  // 1 mm into the stop the stop adds k_es * 1 mm = 20 kN against the motion; the gas spring
+  // over the 2 mm between the two positions changes by well under 1 % of that.
+  const Msp25Config c;
+  Msp25Dynamics d(c);
+  Eigen::VectorXd y = d.RestState(), ydot(y.size());
+  const double half = 0.5 * c.actuator.stroke_m;
+  y[kPosition] = half - 1e-3;
+  ASSERT_TRUE(d.Rhs(0.0, y.data(), ydot.data()));
+  const double a_free = ydot[kVelocity];
+  y[kPosition] = half + 1e-3;
+  ASSERT_TRUE(d.Rhs(0.0, y.data(), ydot.data()));
+  const double expected = -c.end_stops.stiffness_n_m * 1e-3 / c.actuator.moving_mass_kg;
+  EXPECT_NEAR(ydot[kVelocity] - a_free, expected, 0.01 * std::abs(expected));
+}
+
+TEST(Msp25Limits, LimitsBeyondTheGeometryAreInvalid) {
   Msp25Config short_stroke;
-  short_stroke.actuator.stroke_m = 0.2;
-  Msp25Rig rig(short_stroke);
+  short_stroke.actuator.stroke_m = 0.2;  // end stops at +/-100 mm, the limit still 120 mm
+  std::string error;
+  EXPECT_FALSE(short_stroke.Validate(&error));
+  EXPECT_NE(error.find("limits.stroke_m = 0.12: must not exceed half of actuator.stroke_m minus "
+                       "end_stops.margin_m = 0.095"),
+            std::string::npos)
+      << error;
+  Msp25Config weak;
+  weak.limits.force_n = 25e3;  // A (P_s - p_T) = 24.4 kN
+  EXPECT_FALSE(weak.Validate(&error));
+  EXPECT_EQ(error.rfind("limits.force_n = 25000", 0), 0u) << error;
+  Msp25Config fast;
+  fast.limits.velocity_m_s = 3.5;  // the open valve moves the free piston at 3.35 m/s
+  EXPECT_FALSE(fast.Validate(&error));
+  EXPECT_EQ(error.rfind("limits.velocity_m_s = 3.5", 0), 0u) << error;
+}
+
+TEST(Msp25Limits, MotionGuardRefusesADriveThatWouldOvershootTheLimits) {
+  // A ramp at 1.95 m/s from rest, held at 30 mm and back: the drive is within every limit, but
+  // its velocity steps ask for infinite acceleration and the closed loop overshoots 2 m/s.
+  Msp25Rig rig{Msp25Config{}};
   const double fs = rig.sample_rate_hz();
   Eigen::VectorXd drive(1024);
-  for (int k = 0; k < 1024; ++k) drive[k] = 0.11 * std::min(1.0, k / 512.0);
-  const PlantResponse hit = rig.Play(drive, fs, {});
-  EXPECT_TRUE(hit.stroke_limit_hit);
-  EXPECT_LT(hit.displacement_m.maxCoeff(), 0.102);  // held by the stop, 2 mm penetration at most
+  double x = 0.0;
+  for (Eigen::Index k = 0; k < drive.size(); ++k) {
+    const double target = k < 700 ? 0.03 : 0.0;
+    x += std::clamp(target - x, -1.95 / fs, 1.95 / fs);
+    drive[k] = x;
+  }
+  try {
+    rig.PlayTrace(drive, fs, {});
+    FAIL() << "the overshooting drive was released";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the rig's velocity would reach"), std::string::npos)
+        << e.what();
+  }
+  // The same excursion with smooth velocity stays within the limits and is played.
+  for (Eigen::Index k = 0; k < drive.size(); ++k) {
+    drive[k] = 0.015 * (1.0 - std::cos(2.0 * kPi * static_cast<double>(k) / 1023.0));
+  }
+  const Msp25Trace played = rig.PlayTrace(drive, fs, {});
+  EXPECT_LE(played.peak_velocity_m_s, 2.0);
+  EXPECT_FALSE(played.response.stroke_limit_hit);
+}
 
-  // A valve of a third of the rating cannot deliver the 1.26 m/s of a 10 Hz ±20 mm sine; its
-  // feed-forward is retuned for it (G_ff = ω_hp / K_qv, K_qv a third), so the command saturates.
+TEST(Msp25Limits, ValveSaturationIsReported) {
+  const double fs = Msp25Config{}.rates.output_hz;
+  // A valve of a third of the rating moves the free piston at 1.12 m/s at most, and less against
+  // the damper: it cannot deliver the 1.07 m/s of a 10 Hz ±17 mm sine. Its feed-forward is
+  // retuned for it (G_ff = ω_hp / K_qv, K_qv a third), so the command saturates. The velocity
+  // limit must come down with the valve (Msp25Config::Validate).
   Msp25Config small_valve;
   small_valve.valve.rated_flow_m3_s = 0.5e-3;
   small_valve.controller.feedforward_gain_per_m *= 3.0;
+  small_valve.limits.velocity_m_s = 1.1;
   Msp25Rig rig2(small_valve);
-  const Eigen::VectorXd sine = FadedSine(0.02, 10.0, fs, 0.2, 0.6);
+  const Eigen::VectorXd sine = FadedSine(0.017, 10.0, fs, 0.2, 0.6);
   EXPECT_TRUE(rig2.Play(sine, fs, {}).valve_saturated);
   const PlantResponse nominal = Msp25Rig{Msp25Config{}}.Play(sine, fs, {});
   EXPECT_FALSE(nominal.valve_saturated);

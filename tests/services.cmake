@@ -2,7 +2,8 @@
 # 40-59 (one per test) so parallel tests never see each other.
 rigloop_add_unit_test(drive_codec_test
   SOURCES drive_codec_test.cpp
-  DEPS rigloop_services)
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services
@@ -13,7 +14,8 @@ rigloop_add_unit_test(cli_test
   TIMEOUT 120)
 rigloop_add_unit_test(io_test
   SOURCES io_test.cpp
-  DEPS rigloop_services)
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(dds_rig_port_test
   SOURCES dds_rig_port_test.cpp
   DEPS rigloop_services
@@ -40,3 +42,8 @@ add_test(NAME multihost.dds_lab_network
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(multihost.dds_lab_network PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
                      LABELS multihost)
+# The drive-safety property on the campaign, simulate and rig-node paths (domain 72).
+rigloop_add_unit_test(drive_safety_property_test
+  SOURCES drive_safety_property_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 600)

@@ -6,10 +6,10 @@ model: msp25
 rig_id: msp25-sim-bypass-open
 
 limits:                          # what no drive may exceed (checked before anything is played)
-  stroke_m: 0.125                # m, |x| about mid-stroke (total stroke 250 mm)
-  velocity_m_s: 2.0              # m/s
+  stroke_m: 0.120                # m, |x| about mid-stroke; <= S/2 - end_stops.margin_m
+  velocity_m_s: 2.0              # m/s; <= the no-load velocity of the open valve (3.35 m/s)
   acceleration_m_s2: 0           # m/s^2, 0 = not checked
-  force_n: 25000                 # N, actuator rating (A P_s = 24.9 kN)
+  force_n: 24000                 # N, rating; <= A (P_s - p_T) = 24.4 kN
 
 rates:
   controller_hz: 4096            # Hz, f_c; an integer multiple of output_hz
@@ -74,6 +74,7 @@ damper:                          # twin-tube specimen: digressive, asymmetric, l
 end_stops:
   stiffness_n_m: 2.0e7           # N/m, k_es
   damping_n_s_m: 2.0e4           # N s/m, c_es
+  margin_m: 0.005                # m, kept free between limits.stroke_m and each end stop
 
 gravity_m_s2: 9.81               # m/s^2
 

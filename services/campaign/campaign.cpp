@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "core/checksum.hpp"
+#include "core/drive_check.hpp"
 #include "correction/drive_safety.hpp"
 
 namespace rigloop::services {
@@ -78,10 +79,13 @@ CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, Campaig
 
 Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration,
                                      DriveKind kind) {
-  // Last line of defence; the session never offers such a drive.
-  const std::string violation =
-      core::DriveLimitViolation(drive_m, rig_.info().sample_rate_hz, rig_.info().limits);
-  if (!violation.empty()) throw std::logic_error("refusing to play a drive beyond limits: " + violation);
+  // The one drive check, with the campaign's margin, before the drive leaves for the rig (which
+  // checks it again against its own limits). The session never offers a drive that fails it.
+  core::DriveCheckOptions check;
+  check.margin = settings_.correction.safety.margin;
+  const core::DriveVerdict verdict = core::CheckDrive(
+      drive_m, rig_.info().sample_rate_hz, rig_.info().sample_rate_hz, rig_.info().limits, check);
+  if (!verdict.accepted) throw std::logic_error("refusing to play drive: " + verdict.message);
   DriveRecord drive;
   drive.rig_id = rig_.info().rig_id;
   drive.campaign_id = settings_.campaign_id;

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/drive_check.hpp"
 #include "services/io/atomic_file.hpp"
 
 namespace rigloop::services {
@@ -80,8 +81,7 @@ SignalCsv ReadReferenceCsv(const std::string& path, double expected_rate_hz) {
   }
   out.sample_rate_hz = 1.0 / dt;
   out.start_s = t.front();
-  if (expected_rate_hz > 0 &&
-      std::abs(out.sample_rate_hz - expected_rate_hz) > 1e-6 * expected_rate_hz) {
+  if (expected_rate_hz > 0 && !core::SameSampleRate(out.sample_rate_hz, expected_rate_hz)) {
     std::ostringstream msg;
     msg << "sample rate " << out.sample_rate_hz << " Hz differs from the rig's " << expected_rate_hz
         << " Hz";

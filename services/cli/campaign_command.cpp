@@ -6,10 +6,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -41,13 +43,16 @@ struct CampaignCliOptions {
   std::string reference_file;
   std::string rig_file;
   std::string method;
-  double tolerance_percent = -1.0;
-  int max_iterations = -1;
+  std::optional<double> tolerance_percent;
+  std::optional<int> max_iterations;
   std::string out_dir;
   std::string rig_id;
   bool attach = false;
   std::string resume_dir;
   DdsCliOptions dds;
+  // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
+  bool config_given = false;
+  bool rig_given = false;
 };
 
 std::string Slurp(const std::string& path, const char* what) {
@@ -58,24 +63,70 @@ std::string Slurp(const std::string& path, const char* what) {
   return text.str();
 }
 
-// The settings file with the command line's overrides applied, as YAML text: what the corrector
-// receives and what the campaign directory keeps.
-std::string EffectiveSettingsYaml(const CampaignCliOptions& options) {
-  YAML::Node root;
+YAML::Node LoadYaml(const std::string& text, const std::string& source) {
   try {
-    root = YAML::Load(Slurp(options.config_file, "campaign config"));
+    YAML::Node root = YAML::Load(text);
+    return root.IsNull() ? YAML::Node(YAML::NodeType::Map) : root;
   } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(options.config_file + ": malformed YAML: " + e.what());
+    throw std::invalid_argument(source + ": malformed YAML: " + e.what());
   }
-  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+}
+
+// `root` with the command line's overrides applied, as YAML text: what the corrector receives
+// and what the campaign directory keeps.
+std::string WithOverrides(YAML::Node root, const CampaignCliOptions& options) {
   if (!options.method.empty()) root["method"] = options.method;
-  if (options.tolerance_percent >= 0) {
-    root["correction"]["tolerance_percent"] = options.tolerance_percent;
+  if (options.tolerance_percent) {
+    root["correction"]["tolerance_percent"] = *options.tolerance_percent;
   }
-  if (options.max_iterations >= 0) root["correction"]["max_iterations"] = options.max_iterations;
+  if (options.max_iterations) root["correction"]["max_iterations"] = *options.max_iterations;
   YAML::Emitter out;
   out << root;
   return std::string(out.c_str()) + "\n";
+}
+
+// Every scalar of a settings tree as dotted key -> text, numbers in one canonical form, so that
+// two files that say the same compare equal.
+void Flatten(const YAML::Node& node, const std::string& key,
+             std::map<std::string, std::string>* out) {
+  if (node.IsMap()) {
+    for (const auto& entry : node) {
+      const std::string name = entry.first.Scalar();
+      Flatten(entry.second, key.empty() ? name : key + "." + name, out);
+    }
+  } else if (node.IsSequence()) {
+    std::string joined = "[";
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      joined += (i ? ", " : "") + node[i].as<std::string>("?");
+    }
+    (*out)[key] = joined + "]";
+  } else if (node.IsScalar()) {
+    double number = 0;
+    std::string text = node.Scalar();
+    if (YAML::convert<double>::decode(node, number)) {
+      std::ostringstream canonical;
+      canonical.precision(17);
+      canonical << number;
+      text = canonical.str();
+    }
+    (*out)[key] = text;
+  }
+}
+
+// The first setting that differs between two settings texts, named with both values.
+std::string SettingsDifference(const std::string& stored, const std::string& given) {
+  std::map<std::string, std::string> a, b;
+  Flatten(LoadYaml(stored, "campaign.yaml"), "", &a);
+  Flatten(LoadYaml(given, "the command line"), "", &b);
+  for (const auto& [key, value] : b) {
+    const auto it = a.find(key);
+    if (it == a.end()) return key + " is " + value + " here but not set in the campaign";
+    if (it->second != value) return key + " is " + value + " here but " + it->second + " in the campaign";
+  }
+  for (const auto& [key, value] : a) {
+    if (!b.count(key)) return key + " is " + value + " in the campaign but not set here";
+  }
+  return {};
 }
 
 std::string DefaultOutDir() {
@@ -106,14 +157,17 @@ int RunCampaign(CampaignCliOptions options) {
   if (options.attach && options.mode != "processes") {
     throw std::invalid_argument("--attach needs --mode processes");
   }
-  const std::string settings_yaml = EffectiveSettingsYaml(options);
-  CampaignSettings settings = ParseCampaignSettings(settings_yaml, options.config_file);
-  rig_sim::Msp25Config rig_config = LoadRigConfig(options.rig_file);
-  if (!options.rig_id.empty()) rig_config.rig_id = options.rig_id;
-  // With --attach the rig is elsewhere: its rate comes from its RigInfo, checked by the
-  // corrector; locally only the file's own uniformity is checked.
-  const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
-  const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
+  if (options.tolerance_percent &&
+      !(std::isfinite(*options.tolerance_percent) && *options.tolerance_percent >= 0)) {
+    throw std::invalid_argument("--tolerance must be a finite percentage >= 0, not " +
+                                std::to_string(*options.tolerance_percent));
+  }
+  if (options.max_iterations && *options.max_iterations < 0) {
+    throw std::invalid_argument("--max-iterations must be >= 0, not " +
+                                std::to_string(*options.max_iterations));
+  }
+  std::string settings_yaml;
+  rig_sim::Msp25Config rig_config;
   if (!options.resume_dir.empty()) {
     if (!options.out_dir.empty() && options.out_dir != options.resume_dir) {
       throw std::invalid_argument("--resume DIR continues in DIR; leave out --out");
@@ -122,7 +176,47 @@ int RunCampaign(CampaignCliOptions options) {
       throw std::invalid_argument("--resume: no campaign directory " + options.resume_dir);
     }
     options.out_dir = options.resume_dir;
+    // A resumed campaign runs with its own settings and on its own rig, as DIR states them;
+    // anything given here that differs is refused, so campaign.yaml and rig.yaml stay true.
+    const std::string stored_settings = Slurp(options.resume_dir + "/campaign.yaml", "campaign settings");
+    const std::string given = WithOverrides(
+        options.config_given ? LoadYaml(Slurp(options.config_file, "campaign config"), options.config_file)
+                             : LoadYaml(stored_settings, "campaign.yaml"),
+        options);
+    const std::string settings_change = SettingsDifference(stored_settings, given);
+    if (!settings_change.empty()) {
+      throw std::invalid_argument("--resume " + options.resume_dir + ": " + settings_change +
+                                  " (a resumed campaign keeps its settings)");
+    }
+    settings_yaml = stored_settings;
+    const std::string stored_rig = options.resume_dir + "/rig.yaml";
+    if (!fs::exists(stored_rig)) {
+      throw std::invalid_argument("--resume " + options.resume_dir +
+                                  ": no rig.yaml (the rig the campaign ran on is not recorded)");
+    }
+    rig_config = LoadRigConfig(stored_rig);
+    if (options.rig_given || !options.rig_id.empty()) {
+      rig_sim::Msp25Config given_rig = options.rig_given ? LoadRigConfig(options.rig_file) : rig_config;
+      if (!options.rig_id.empty()) given_rig.rig_id = options.rig_id;
+      const std::string rig_change = RigConfigDifference(rig_config, given_rig);
+      if (!rig_change.empty()) {
+        throw std::invalid_argument("--resume " + options.resume_dir + ": the rig differs from " +
+                                    stored_rig + " (" + rig_change +
+                                    "); a campaign resumes on the rig it ran on");
+      }
+    }
+  } else {
+    settings_yaml = WithOverrides(LoadYaml(Slurp(options.config_file, "campaign config"),
+                                           options.config_file),
+                                  options);
+    rig_config = LoadRigConfig(options.rig_file);
+    if (!options.rig_id.empty()) rig_config.rig_id = options.rig_id;
   }
+  CampaignSettings settings = ParseCampaignSettings(settings_yaml, options.config_file);
+  // With --attach the rig is elsewhere: its rate comes from its RigInfo, checked by the
+  // corrector; locally only the file's own uniformity is checked.
+  const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
+  const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
   if (options.out_dir.empty()) options.out_dir = DefaultOutDir();
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
   if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {
@@ -131,6 +225,8 @@ int RunCampaign(CampaignCliOptions options) {
   }
   fs::create_directories(dir);
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
+  const std::string rig_yaml = dir + "/rig.yaml";
+  io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
   // Unique on the domain, readable in logs: the directory's name plus when and by whom.
   settings.campaign_id = fs::path(dir).filename().string() + "-" +
                          std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
@@ -159,7 +255,7 @@ int RunCampaign(CampaignCliOptions options) {
   GraphCampaignOptions graph;
   graph.campaign_id = settings.campaign_id;
   graph.rig_id = rig_config.rig_id;
-  graph.rig_file = fs::absolute(options.rig_file).string();
+  graph.rig_file = rig_yaml;  // the rig as the directory states it
   graph.settings_yaml = settings_yaml;
   graph.reference_m = reference.values;
   graph.sample_rate_hz = reference.sample_rate_hz;
@@ -212,10 +308,16 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
                 "starting them");
   cmd->add_option("--resume", options->resume_dir,
-                  "Continue the interrupted campaign in DIR from its last recorded iteration "
-                  "(give the same --config, --reference and --rig as the first run)");
+                  "Continue the interrupted campaign in DIR from its last recorded iteration, "
+                  "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
+                  "--rig, --rig-id or override that differs is refused; give the same "
+                  "--reference");
   AddDdsOptions(*cmd, options->dds);
-  cmd->callback([options, &context] { context.exit_code = RunCampaign(*options); });
+  cmd->callback([options, cmd, &context] {
+    options->config_given = cmd->count("--config") > 0;
+    options->rig_given = cmd->count("--rig") > 0;
+    context.exit_code = RunCampaign(*options);
+  });
 }
 
 }  // namespace rigloop::services::cli

@@ -1,12 +1,14 @@
 // `rigloop simulate`: plays a drive file on the simulated rig of a rig config and writes the
 // response.
-//   rigloop simulate --rig FILE.yaml --drive FILE.csv [--rate HZ] [--seed N] [--all-states]
-//                    --out FILE.csv
+//   rigloop simulate --rig FILE.yaml --drive FILE.csv [--rate HZ] [--resample] [--seed N]
+//                    [--all-states] --out FILE.csv
 // Input: a CSV with a header row and the columns `t,drive` (s, m) or `drive` alone with --rate.
 // Output (atomic): t,drive,displacement,force; with --all-states also spool, pressure_a,
-// pressure_b, velocity (1, Pa, Pa, m/s). A drive at a rate other than the config's output rate
-// runs the rig at that output rate, with the controller at the nearest integer multiple not
-// below the configured controller rate.
+// pressure_b, velocity (1, Pa, Pa, m/s). The drive passes the one drive check (core::CheckDrive:
+// from rest, at the rig's rate, within its limits) before anything is played; a refusal is one
+// line and exit 2, and no output is written. A drive at another rate than the rig's is refused
+// unless --resample is given; then it is resampled linearly to the rig's rate, and that
+// resampled drive is what is checked, played and written.
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -19,8 +21,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/drive_check.hpp"
+#include "core/resample.hpp"
 #include "rig_sim/msp25_rig.hpp"
 #include "services/cli/commands.hpp"
+#include "services/cli/simulate.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
@@ -34,6 +39,7 @@ struct SimulateOptions {
   std::string out;
   std::optional<double> rate_hz;
   std::optional<std::uint64_t> seed;
+  bool resample = false;
   bool all_states = false;
 };
 
@@ -107,22 +113,53 @@ DriveFile ReadDriveCsv(const std::string& path, std::optional<double> rate_hz) {
   return out;
 }
 
+}  // namespace
+
+SimulatedDrive SimulateDrive(const rig_sim::Msp25Config& config, Eigen::VectorXd drive_m,
+                             double sample_rate_hz, bool resample) {
+  SimulatedDrive out;
+  out.sample_rate_hz = config.rates.output_hz;
+  if (resample && !core::SameSampleRate(sample_rate_hz, out.sample_rate_hz) &&
+      drive_m.allFinite() && sample_rate_hz > 0 && std::isfinite(sample_rate_hz)) {
+    drive_m = core::ResampleLinear(drive_m, sample_rate_hz, out.sample_rate_hz);
+    sample_rate_hz = out.sample_rate_hz;
+    out.resampled = true;
+  }
+  const core::DriveVerdict verdict =
+      core::CheckDrive(drive_m, sample_rate_hz, out.sample_rate_hz, config.limits);
+  if (!verdict.accepted) {
+    throw std::invalid_argument(
+        "drive refused: " + verdict.message +
+        (verdict.quantity == core::DriveQuantity::kSampleRate ? " (or give --resample)" : ""));
+  }
+  rig_sim::Msp25Rig rig(config);
+  out.trace = rig.PlayTrace(drive_m, sample_rate_hz, {});
+  out.drive_m = std::move(drive_m);
+  return out;
+}
+
+namespace {
+
 int RunSimulate(const SimulateOptions& o) {
   if (o.rate_hz && !(*o.rate_hz > 0 && std::isfinite(*o.rate_hz))) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
-  const DriveFile drive = ReadDriveCsv(o.drive, o.rate_hz);
+  DriveFile drive = ReadDriveCsv(o.drive, o.rate_hz);
   if (o.seed) config.seed = *o.seed;
-  if (std::abs(drive.sample_rate_hz - config.rates.output_hz) > 1e-9 * config.rates.output_hz) {
-    const double multiple = std::ceil(config.rates.controller_hz / drive.sample_rate_hz - 1e-9);
-    config.rates.output_hz = drive.sample_rate_hz;
-    config.rates.controller_hz = std::max(1.0, multiple) * drive.sample_rate_hz;
-    std::cerr << "simulate: drive at " << drive.sample_rate_hz << " Hz; controller at "
-              << config.rates.controller_hz << " Hz\n";
+  SimulatedDrive played;
+  try {
+    played = SimulateDrive(config, std::move(drive.drive), drive.sample_rate_hz, o.resample);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(o.drive + ": " + e.what());
   }
-  rig_sim::Msp25Rig rig(config);
-  const rig_sim::Msp25Trace trace = rig.PlayTrace(drive.drive, drive.sample_rate_hz, {});
+  if (played.resampled) {
+    std::cerr << "simulate: drive resampled from " << drive.sample_rate_hz << " Hz to "
+              << played.sample_rate_hz << " Hz (" << played.drive_m.size() << " samples)\n";
+  }
+  const rig_sim::Msp25Trace& trace = played.trace;
+  drive.drive = played.drive_m;
+  drive.sample_rate_hz = played.sample_rate_hz;
   std::vector<std::string> names = {"drive", "displacement", "force"};
   std::vector<const Eigen::VectorXd*> columns = {&drive.drive, &trace.response.displacement_m,
                                                  &trace.response.force_n};
@@ -142,7 +179,7 @@ int RunSimulate(const SimulateOptions& o) {
       out << "\n";
     }
   });
-  std::cerr << "simulate: " << rig.rig_id() << ", " << drive.drive.size() << " samples"
+  std::cerr << "simulate: " << config.rig_id << ", " << drive.drive.size() << " samples"
             << (trace.response.stroke_limit_hit ? ", END STOP HIT" : "")
             << (trace.response.valve_saturated ? ", VALVE SATURATED" : "") << " -> " << o.out
             << "\n";
@@ -159,6 +196,9 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
       ->required();
   cmd->add_option("--rate", options->rate_hz, "Drive sample rate in Hz (needed without t)");
   cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)");
+  cmd->add_flag("--resample", options->resample,
+                "Resample a drive at another rate linearly to the rig's rate (the resampled "
+                "drive is checked, played and written); without it such a drive is refused");
   cmd->add_flag("--all-states", options->all_states,
                 "Also write spool, pressure_a, pressure_b and velocity");
   cmd->add_option("--out", options->out, "Response CSV, written atomically")->required();

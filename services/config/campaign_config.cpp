@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "services/config/yaml_keys.hpp"
+
 namespace rigloop::services {
 namespace {
 
@@ -164,6 +166,7 @@ CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::
   if (root.IsNull()) return settings;
   if (!root.IsMap()) throw std::invalid_argument(source + ": expected a mapping of settings");
   try {
+    RequireUniqueKeys(root);
     Walk(root, "", settings);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(source + ": " + e.what());

@@ -8,16 +8,27 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "services/config/yaml_keys.hpp"
+
 namespace rigloop::services {
 namespace {
 
 using rig_sim::Msp25Config;
 using Setter = std::function<void(Msp25Config&, const YAML::Node&, const std::string& key)>;
+using Getter = std::function<std::string(const Msp25Config&)>;
 
 struct Field {
   std::string key;
   Setter set;
+  Getter get;  // the value as YAML scalar text that parses back to the same value
 };
+
+std::string Text(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
 
 [[noreturn]] void BadValue(const YAML::Node& node, const std::string& key, const char* expected) {
   std::ostringstream out;
@@ -38,32 +49,46 @@ T Scalar(const YAML::Node& node, const std::string& key, const char* expected) {
 }
 
 Field Double(const char* key, double Msp25Config::*m) {
-  return {key, [m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+  return {key,
+          [m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             c.*m = Scalar<double>(n, k, "a number");
-          }};
+          },
+          [m](const Msp25Config& c) { return Text(c.*m); }};
 }
 
 template <typename S>
 Field Double(const char* key, S Msp25Config::*section, double S::*m) {
-  return {key, [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+  return {key,
+          [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             (c.*section).*m = Scalar<double>(n, k, "a number");
-          }};
+          },
+          [section, m](const Msp25Config& c) { return Text((c.*section).*m); }};
 }
 
 template <typename S>
 Field Bool(const char* key, S Msp25Config::*section, bool S::*m) {
-  return {key, [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+  return {key,
+          [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             (c.*section).*m = Scalar<bool>(n, k, "true or false");
+          },
+          [section, m](const Msp25Config& c) {
+            return std::string((c.*section).*m ? "true" : "false");
           }};
 }
 
 Field ChannelField(const char* key, Msp25Config::Channel Msp25Config::Transducers::*channel,
                    int which) {
-  return {key, [channel, which](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+  return {key,
+          [channel, which](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             Msp25Config::Channel& ch = c.transducers.*channel;
             if (which == 0) ch.range = Scalar<double>(n, k, "a number");
             if (which == 1) ch.bits = Scalar<int>(n, k, "an integer");
             if (which == 2) ch.noise_std = Scalar<double>(n, k, "a number");
+          },
+          [channel, which](const Msp25Config& c) {
+            const Msp25Config::Channel& ch = c.transducers.*channel;
+            if (which == 1) return std::to_string(ch.bits);
+            return Text(which == 0 ? ch.range : ch.noise_std);
           }};
 }
 
@@ -76,11 +101,13 @@ const std::vector<Field>& Fields() {
          if (model != "msp25") {
            throw std::invalid_argument("model: unknown model '" + model + "' (expected msp25)");
          }
-       }},
+       },
+       [](const C&) { return std::string("msp25"); }},
       {"rig_id",
        [](C& c, const YAML::Node& n, const std::string& k) {
          c.rig_id = Scalar<std::string>(n, k, "a string");
-       }},
+       },
+       [](const C& c) { return c.rig_id; }},
       Double("limits.stroke_m", &C::limits, &core::RigLimits::stroke_m),
       Double("limits.velocity_m_s", &C::limits, &core::RigLimits::velocity_m_s),
       Double("limits.acceleration_m_s2", &C::limits, &core::RigLimits::acceleration_m_s2),
@@ -130,6 +157,7 @@ const std::vector<Field>& Fields() {
       Double("damper.gas_polytropic_index", &C::damper, &C::Damper::gas_polytropic_index),
       Double("end_stops.stiffness_n_m", &C::end_stops, &C::EndStops::stiffness_n_m),
       Double("end_stops.damping_n_s_m", &C::end_stops, &C::EndStops::damping_n_s_m),
+      Double("end_stops.margin_m", &C::end_stops, &C::EndStops::margin_m),
       Double("gravity_m_s2", &C::gravity_m_s2),
       Double("controller.proportional_per_m", &C::controller, &C::Controller::proportional_per_m),
       Double("controller.integral_per_m_s", &C::controller, &C::Controller::integral_per_m_s),
@@ -151,7 +179,8 @@ const std::vector<Field>& Fields() {
       {"seed",
        [](C& c, const YAML::Node& n, const std::string& k) {
          c.seed = Scalar<std::uint64_t>(n, k, "a non-negative integer");
-       }},
+       },
+       [](const C& c) { return std::to_string(c.seed); }},
       Double("solver.relative_tolerance", &C::solver, &C::Solver::relative_tolerance),
       Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
       {"solver.formulation",
@@ -162,7 +191,8 @@ const std::vector<Field>& Fields() {
          } catch (const std::invalid_argument&) {
            BadValue(n, k, "cascade or monolithic");
          }
-       }},
+       },
+       [](const C& c) { return std::string(rig_sim::ToString(c.solver.formulation)); }},
   };
   return fields;
 }
@@ -205,6 +235,7 @@ rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::str
                                   "): " + e.msg);
     }
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
+    RequireUniqueKeys(root);
     Walk(config, root, "");
     std::string error;
     if (!config.Validate(&error)) throw std::invalid_argument(error);
@@ -220,6 +251,49 @@ rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   return ParseRigConfig(text.str(), path);
+}
+
+std::vector<std::pair<std::string, std::string>> RigConfigValues(
+    const rig_sim::Msp25Config& config) {
+  std::vector<std::pair<std::string, std::string>> values;
+  for (const Field& f : Fields()) values.emplace_back(f.key, f.get(config));
+  return values;
+}
+
+std::string RigConfigYaml(const rig_sim::Msp25Config& config) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  std::vector<std::string> open;  // the sections the emitter is inside
+  for (const auto& [key, value] : RigConfigValues(config)) {
+    std::vector<std::string> path;
+    std::string::size_type from = 0, dot;
+    while ((dot = key.find('.', from)) != std::string::npos) {
+      path.push_back(key.substr(from, dot - from));
+      from = dot + 1;
+    }
+    std::size_t common = 0;
+    while (common < open.size() && common < path.size() && open[common] == path[common]) ++common;
+    for (std::size_t i = open.size(); i > common; --i) out << YAML::EndMap;
+    open.resize(common);
+    for (std::size_t i = common; i < path.size(); ++i) {
+      out << YAML::Key << path[i] << YAML::Value << YAML::BeginMap;
+      open.push_back(path[i]);
+    }
+    out << YAML::Key << key.substr(from) << YAML::Value << value;
+  }
+  for (std::size_t i = 0; i < open.size(); ++i) out << YAML::EndMap;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string RigConfigDifference(const rig_sim::Msp25Config& a, const rig_sim::Msp25Config& b) {
+  const auto va = RigConfigValues(a), vb = RigConfigValues(b);
+  for (std::size_t i = 0; i < va.size(); ++i) {
+    if (va[i].second != vb[i].second) {
+      return va[i].first + " is " + va[i].second + " in one and " + vb[i].second + " in the other";
+    }
+  }
+  return {};
 }
 
 std::vector<std::string> RigConfigKeys() {

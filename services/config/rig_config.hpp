@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rig_sim/msp25_config.hpp"
@@ -23,5 +24,17 @@ rig_sim::Msp25Config LoadRigConfig(const std::string& path);
 
 // Every key the loader accepts, as dotted paths ("valve.damping_ratio"), in file order.
 std::vector<std::string> RigConfigKeys();
+
+// Every key with its value in `config`, as YAML scalar text that parses back to the same value.
+std::vector<std::pair<std::string, std::string>> RigConfigValues(const rig_sim::Msp25Config& config);
+
+// The whole config as YAML (every key, nested as in config/rigs/*.yaml): what a campaign
+// directory keeps as rig.yaml, so that it states the rig that ran. ParseRigConfig reads it back
+// to an identical config.
+std::string RigConfigYaml(const rig_sim::Msp25Config& config);
+
+// The first key whose values differ, as "limits.stroke_m is 0.12 in one and 0.1 in the other";
+// empty when the configs are the same.
+std::string RigConfigDifference(const rig_sim::Msp25Config& a, const rig_sim::Msp25Config& b);
 
 }  // namespace rigloop::services

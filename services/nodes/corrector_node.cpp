@@ -4,6 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/drive_check.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"
 #include "services/config/campaign_config.hpp"
@@ -147,7 +148,7 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     rig_options.rig_id = request.rig_id;
     DdsRigPort rig(participant_, rig_options, log_);
     DdsIdentifierPort identifier(participant_, options_.identifier, log_);
-    if (std::abs(rig.info().sample_rate_hz - request.sample_rate_hz) > 1e-9) {
+    if (!core::SameSampleRate(rig.info().sample_rate_hz, request.sample_rate_hz)) {
       return fail("the reference is sampled at " + std::to_string(request.sample_rate_hz) +
                   " Hz but rig " + request.rig_id + " runs at " +
                   std::to_string(rig.info().sample_rate_hz) + " Hz");

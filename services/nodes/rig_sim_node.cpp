@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "core/rig_limits.hpp"
+#include "core/drive_check.hpp"
 #include "rig_sim/plant.hpp"
 #include "services/campaign/rig_port.hpp"
 #include "services/dds/endpoint.hpp"
@@ -51,11 +51,11 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
   ResponseRecord response;
   try {
     const DriveRecord drive = FromMessage(*message);
-    const std::string violation =
-        drive.drive_m.allFinite()
-            ? core::DriveLimitViolation(drive.drive_m, drive.sample_rate_hz, plant_.limits())
-            : std::string("the drive holds NaN or inf");
-    if (!violation.empty()) {
+    // The one drive check (core::CheckDrive, from rest, at the plant's rate), before a single
+    // sample is played: a drive that fails it is never started.
+    const core::DriveVerdict verdict = core::CheckDrive(drive.drive_m, drive.sample_rate_hz,
+                                                        plant_.sample_rate_hz(), plant_.limits());
+    if (!verdict.accepted) {
       // Checked before a single sample is played: a drive beyond the limits is never started.
       response.rig_id = drive.rig_id;
       response.campaign_id = drive.campaign_id;
@@ -64,7 +64,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
       response.sample_rate_hz = drive.sample_rate_hz;
       response.drive_checksum = message->checksum();
       response.rejected = true;
-      response.error = "drive refused: " + violation;
+      response.error = "drive refused: " + verdict.message;
     } else {
       log_->info("playing drive {} of campaign {}", drive.iteration, drive.campaign_id);
       const auto start = std::chrono::steady_clock::now();

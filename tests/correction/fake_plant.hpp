@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "core/drive_check.hpp"
 #include "core/rig_limits.hpp"
 
 namespace rigloop::correction::testing {
@@ -26,8 +27,8 @@ class FakeTfPlant {
   // y = B/A u(t - nk) (+ noise from `stream`), from rest.
   Eigen::VectorXd Play(const Eigen::VectorXd& u, std::uint64_t stream) {
     ++plays_;
-    const std::string violation = core::DriveLimitViolation(u, fs_, limits_);
-    if (!violation.empty()) violations_.push_back(violation);
+    const core::DriveVerdict verdict = core::CheckDrive(u, fs_, fs_, limits_);
+    if (!verdict.accepted) violations_.push_back(verdict.message);
     Eigen::VectorXd y = Simulate(u);
     if (sigma_ > 0) {
       std::mt19937_64 rng(0x5eedULL ^ (stream * 0x9E3779B97F4A7C15ULL));

@@ -64,7 +64,7 @@ TEST(MakeSafeDrive, EachPolicyKeepsTheResultWithinLimits) {
     EXPECT_FALSE(safe.refused) << ToString(policy);
     EXPECT_TRUE(safe.clipped);
     EXPECT_FALSE(safe.message.empty());
-    EXPECT_EQ(core::DriveLimitViolation(safe.drive_m, fs, limits), "") << ToString(policy);
+    EXPECT_EQ(core::CheckDrive(safe.drive_m, fs, fs, limits).message, "") << ToString(policy);
   }
   DriveSafetyOptions o;
   const SafeDrive scaled = MakeSafeDrive(x, fs, limits, o);
@@ -80,7 +80,7 @@ TEST(MakeSafeDrive, ChecksAccelerationWhenEnabled) {
   const SafeDrive safe = MakeSafeDrive(x, fs, limits, {});
   EXPECT_TRUE(safe.clipped);
   EXPECT_NE(safe.message.find("acceleration"), std::string::npos) << safe.message;
-  EXPECT_EQ(core::DriveLimitViolation(safe.drive_m, fs, limits), "");
+  EXPECT_EQ(core::CheckDrive(safe.drive_m, fs, fs, limits).message, "");
 }
 
 TEST(MakeSafeDrive, RejectsBadInput) {
@@ -163,7 +163,7 @@ TEST(DriveSafetyProperty, NoDriveBeyondTheLimitsIsEverPlayed) {
     int session_plays = 0;
     while (!session.done()) {
       const PendingDrive& d = session.pending();
-      ASSERT_EQ(core::DriveLimitViolation(d.drive_m, fs, limits), "") << "trial " << trial;
+      ASSERT_EQ(core::CheckDrive(d.drive_m, fs, fs, limits).message, "") << "trial " << trial;
       clipped += d.clipped ? 1 : 0;
       ++plays;
       ++session_plays;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/drive_check.hpp"
 #include "correction/excitation.hpp"
 #include "correction/frf.hpp"
 #include "correction/reference_synthesis.hpp"
@@ -142,7 +143,9 @@ TEST(SynthesizeRoadReference, IsWithinTheTargetsBandLimitedAndSeeded) {
               std::abs(peak_v - o.peak_velocity_m_s) < 1e-12);
   EXPECT_LT(std::abs(r[0]), 1e-3 * peak_x);
   EXPECT_LT(std::abs(r[n - 1]), 1e-3 * peak_x);
-  EXPECT_EQ(core::DriveLimitViolation(r, o.sample_rate_hz, core::RigLimits{}), "");
+  core::DriveCheckOptions within;
+  within.from_rest = false;
+  EXPECT_EQ(core::CheckDrive(r, o.sample_rate_hz, o.sample_rate_hz, core::RigLimits{}, within).message, "");
   EXPECT_LT(EnergyAbove(r, o.sample_rate_hz, o.band_high_hz + o.transition_hz + 5.0), 1e-6);
   EXPECT_TRUE(rigloop::testing::AllNearAbs(SynthesizeRoadReference(o), r, 0.0));
   o.seed = 4;

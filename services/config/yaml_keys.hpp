@@ -1,0 +1,16 @@
+// One rule for the YAML files rigloop reads (rig and campaign configs): a key may appear once
+// per map. yaml-cpp keeps a repeated key (the later one would silently win when the map is
+// walked), so a second `limits:` block or a repeated `stroke_m:` is an error naming both lines.
+#pragma once
+
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+namespace rigloop::services {
+
+// @throws std::invalid_argument "duplicate key 'limits.stroke_m' (line 14; first on line 9)" for
+//         the first key that repeats in any map under `node` (dotted from `prefix`).
+void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix = "");
+
+}  // namespace rigloop::services
