@@ -96,6 +96,41 @@ TEST(RigConfig, WrongTypeAndModelAndSyntaxAreOneLineErrors) {
   EXPECT_THROW(LoadRigConfig("/nonexistent/rig.yaml"), std::invalid_argument);
 }
 
+// Issue "Safety first", finding 3: limits.stroke_m: 5.0 on a 250 mm actuator was accepted, and
+// a second limits block or a repeated key silently won.
+TEST(RigConfig, LimitsBeyondTheActuatorAndDuplicateKeysAreErrorsNamingTheLine) {
+  const std::string stroke = ErrorOf("limits:\n  stroke_m: 5.0\n");
+  EXPECT_NE(stroke.find("limits.stroke_m = 5: must not exceed half of actuator.stroke_m minus "
+                        "end_stops.margin_m = 0.12"),
+            std::string::npos)
+      << stroke;
+  EXPECT_NE(ErrorOf("limits:\n  force_n: 30000\n").find("limits.force_n = 30000"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("limits:\n  acceleration_m_s2: 5000\n").find("limits.acceleration_m_s2"),
+            std::string::npos);
+  const std::string block =
+      ErrorOf("limits:\n  stroke_m: 0.1\nrig_id: a\nlimits:\n  stroke_m: 0.2\n");
+  EXPECT_NE(block.find("duplicate key 'limits' (line 4; first on line 1)"), std::string::npos)
+      << block;
+  const std::string key = ErrorOf("limits:\n  stroke_m: 0.1\n  velocity_m_s: 1\n  stroke_m: 0.2\n");
+  EXPECT_NE(key.find("duplicate key 'limits.stroke_m' (line 4; first on line 2)"),
+            std::string::npos)
+      << key;
+  EXPECT_EQ(key.find('\n'), std::string::npos) << key;
+}
+
+TEST(RigConfig, TheWrittenConfigReadsBackToTheSameRig) {
+  const auto closed =
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  const auto again = ParseRigConfig(RigConfigYaml(closed), "rig.yaml");
+  EXPECT_EQ(RigConfigDifference(closed, again), "");
+  const auto open =
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/msp25_bypass_open.yaml"));
+  EXPECT_NE(RigConfigDifference(closed, open).find("bypass.open is false in one and true"),
+            std::string::npos)
+      << RigConfigDifference(closed, open);
+}
+
 TEST(RigConfig, OmittedKeysKeepTheNominalDefaults) {
   const auto c = ParseRigConfig("rig_id: bench-2\nbypass:\n  open: true\n", "<string>");
   EXPECT_EQ(c.rig_id, "bench-2");

@@ -2,11 +2,13 @@
 // give a one-line error with the line number and exit code 2, and no output file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/support/process.hpp"
 #include "tests/support/test_paths.hpp"
@@ -99,6 +101,87 @@ TEST(SimulateCli, MalformedDriveFilesGiveOneLineErrorsWithTheLineNumber) {
   const ProcessResult r = Simulate(far, dir + "/far_out.csv", {"--rate", "1024"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("stroke"), std::string::npos) << r.err;
+}
+
+std::string ColumnCsv(const std::vector<double>& x, double rate_hz) {
+  std::ostringstream s;
+  s << "t,drive\n";
+  s.precision(12);
+  for (std::size_t k = 0; k < x.size(); ++k) s << k / rate_hz << "," << x[k] << "\n";
+  return s.str();
+}
+
+// Issue "Safety first", finding 1: a drive that jumps passed the old check (central differences,
+// no rest) and drove the rig into its end stop at 3.38 m/s. Now refused before anything is
+// played, in one line naming the quantity, the sample and the limit; no output file.
+TEST(SimulateCli, DrivesThatJumpAreRefusedBeforeAnythingIsPlayed) {
+  const std::string dir = TempDir("simulate_jumps");
+  struct Case {
+    const char* name;
+    std::vector<double> x;
+    const char* expect;
+  };
+  std::vector<double> alternating(2048);
+  for (std::size_t k = 0; k < alternating.size(); ++k) alternating[k] = k % 2 ? -1e-3 : 1e-3;
+  const Case cases[] = {
+      {"constant_100mm", std::vector<double>(1024, 0.100),
+       "velocity 102.4 m/s exceeds the limit 2 m/s at sample 0 (t = 0 s, the jump from rest"},
+      {"constant_124_9mm", std::vector<double>(1024, 0.1249),
+       "stroke 0.1249 m exceeds the limit 0.12 m at sample 0"},
+      // +/-1 mm every sample: 2.048 m/s between samples, 0 by central differences.
+      {"alternating", alternating, "velocity 2.048 m/s exceeds the limit 2 m/s at sample 1 "},
+  };
+  for (const Case& c : cases) {
+    const std::string drive = Write(dir, std::string(c.name) + ".csv", ColumnCsv(c.x, 1024.0));
+    const std::string out = dir + "/" + c.name + "_out.csv";
+    const ProcessResult r = Simulate(drive, out);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find("drive refused: "), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.name;
+  }
+}
+
+// Finding 2: a 5 mm, 0.5 Hz sine sampled at 64 Hz and below was played through steps (67.5 mm
+// at 64 Hz, the end stop at <= 32 Hz). Now refused; with --resample it is resampled to the rig's
+// 1024 Hz, and that drive is checked, played and written, and the rig follows the 5 mm sine.
+TEST(SimulateCli, ADriveAtAnotherRateIsRefusedUnlessResampled) {
+  const std::string dir = TempDir("simulate_rates");
+  for (const double rate : {64.0, 32.0, 16.0, 8.0}) {
+    std::vector<double> x(static_cast<std::size_t>(2 * rate) + 1);  // 2 s, ends at rest
+    for (std::size_t k = 0; k < x.size(); ++k) x[k] = 0.005 * std::sin(2 * M_PI * 0.5 * k / rate);
+    const std::string name = "sine_" + std::to_string(static_cast<int>(rate));
+    const std::string drive = Write(dir, name + ".csv", ColumnCsv(x, rate));
+    const std::string out = dir + "/" + name + "_out.csv";
+    const ProcessResult refused = Simulate(drive, out);
+    EXPECT_EQ(refused.exit_code, 2) << refused.err;
+    EXPECT_NE(refused.err.find("is sampled at " + std::to_string(static_cast<int>(rate)) +
+                               " Hz but the rig plays at 1024 Hz"),
+              std::string::npos)
+        << refused.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+
+    const ProcessResult played = Simulate(drive, out, {"--resample"});
+    ASSERT_EQ(played.exit_code, 0) << played.err;
+    std::ifstream in(out);
+    std::string line;
+    std::getline(in, line);
+    int rows = 0;
+    double peak = 0.0;
+    while (std::getline(in, line)) {
+      ++rows;
+      std::stringstream cells(line);
+      std::string t, d, y;
+      std::getline(cells, t, ',');
+      std::getline(cells, d, ',');
+      std::getline(cells, y, ',');
+      peak = std::max(peak, std::abs(std::stod(y)));
+    }
+    EXPECT_EQ(rows, 2049) << rate;  // 2 s at 1024 Hz and the end sample
+    EXPECT_NEAR(peak, 0.005, 0.5e-3) << rate << " Hz: the rig followed the resampled sine";
+    EXPECT_EQ(played.err.find("END STOP"), std::string::npos) << played.err;
+  }
 }
 
 }  // namespace

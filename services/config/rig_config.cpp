@@ -288,12 +288,14 @@ std::string RigConfigYaml(const rig_sim::Msp25Config& config) {
 
 std::string RigConfigDifference(const rig_sim::Msp25Config& a, const rig_sim::Msp25Config& b) {
   const auto va = RigConfigValues(a), vb = RigConfigValues(b);
+  std::string differences;
   for (std::size_t i = 0; i < va.size(); ++i) {
     if (va[i].second != vb[i].second) {
-      return va[i].first + " is " + va[i].second + " in one and " + vb[i].second + " in the other";
+      differences += (differences.empty() ? "" : "; ") + va[i].first + " is " + va[i].second +
+                     " in one and " + vb[i].second + " in the other";
     }
   }
-  return {};
+  return differences;
 }
 
 std::vector<std::string> RigConfigKeys() {

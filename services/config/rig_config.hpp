@@ -33,8 +33,8 @@ std::vector<std::pair<std::string, std::string>> RigConfigValues(const rig_sim::
 // to an identical config.
 std::string RigConfigYaml(const rig_sim::Msp25Config& config);
 
-// The first key whose values differ, as "limits.stroke_m is 0.12 in one and 0.1 in the other";
-// empty when the configs are the same.
+// Every key whose values differ, as "limits.stroke_m is 0.12 in one and 0.1 in the other",
+// joined by "; "; empty when the configs are the same.
 std::string RigConfigDifference(const rig_sim::Msp25Config& a, const rig_sim::Msp25Config& b);
 
 }  // namespace rigloop::services

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -85,6 +87,70 @@ TEST(CampaignCli, ABadReferenceIsOneLineExitTwoAndNothingPlayed) {
     EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
     EXPECT_FALSE(std::filesystem::exists(out + "/iterations")) << "something was played";
     EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv"));
+  }
+}
+
+// Issue "Safety first", finding 6: --resume DIR --rig OTHER.yaml played the campaign's drives on
+// another rig, and --resume DIR --tolerance 5 ran with the old settings but rewrote campaign.yaml.
+// A resumed campaign takes both from DIR and refuses a difference, naming it, before anything.
+TEST(CampaignCli, ResumeRefusesAnotherRigOrChangedSettingsAndKeepsCampaignYaml) {
+  const std::string dir = rigloop::testing::TempDir("campaign_cli_resume_refusals");
+  const std::string campaign = dir + "/c";
+  std::filesystem::create_directories(campaign);
+  std::ifstream defaults(rigloop::testing::SourcePath("config/campaigns/default.yaml"));
+  std::stringstream settings;
+  settings << defaults.rdbuf();
+  WriteText(campaign, "campaign.yaml", settings.str());
+  std::ifstream closed(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  std::stringstream rig;
+  rig << closed.rdbuf();
+  WriteText(campaign, "rig.yaml", rig.str());
+  const auto resume = [&](std::vector<std::string> extra) {
+    std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(), "campaign", "--mode",
+                                     "in-process", "--resume", campaign};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return rigloop::testing::RunProcess(argv);
+  };
+  const auto other_rig =
+      resume({"--rig", rigloop::testing::SourcePath("config/rigs/msp25_bypass_open.yaml")});
+  EXPECT_EQ(other_rig.exit_code, 2) << other_rig.err;
+  EXPECT_NE(other_rig.err.find("the rig differs"), std::string::npos) << other_rig.err;
+  EXPECT_NE(other_rig.err.find("bypass.open is false in one and true in the other"),
+            std::string::npos)
+      << other_rig.err;
+  const auto other_id = resume({"--rig-id", "bench-9"});
+  EXPECT_EQ(other_id.exit_code, 2) << other_id.err;
+  EXPECT_NE(other_id.err.find("rig_id"), std::string::npos) << other_id.err;
+  const auto tolerance = resume({"--tolerance", "5", "--max-iterations", "1"});
+  EXPECT_EQ(tolerance.exit_code, 2) << tolerance.err;
+  EXPECT_NE(tolerance.err.find("correction."), std::string::npos) << tolerance.err;
+  EXPECT_NE(tolerance.err.find("here but"), std::string::npos) << tolerance.err;
+  for (const auto* r : {&other_rig, &other_id, &tolerance}) {
+    EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
+  }
+  std::ifstream kept(campaign + "/campaign.yaml");
+  std::stringstream now;
+  now << kept.rdbuf();
+  EXPECT_EQ(now.str(), settings.str()) << "campaign.yaml was rewritten";
+  EXPECT_FALSE(std::filesystem::exists(campaign + "/identification.csv")) << "something ran";
+}
+
+// Issue "Reliability", finding 6: --tolerance -1 / nan and --max-iterations -5 ran with the
+// defaults and exited 0. Refused up front, exit 2, before anything is played.
+TEST(CampaignCli, NegativeOrNanToleranceAndNegativeIterationsAreRefused) {
+  const std::string dir = rigloop::testing::TempDir("campaign_cli_bad_numbers");
+  int n = 0;
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--tolerance", "-1"}, {"--tolerance", "nan"},
+        {"--max-iterations", "-5"}}) {
+    const std::string out = dir + "/out" + std::to_string(n++);
+    std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(), "campaign", "--mode",
+                                     "in-process", "--out", out};
+    argv.insert(argv.end(), bad.begin(), bad.end());
+    const auto result = rigloop::testing::RunProcess(argv);
+    EXPECT_EQ(result.exit_code, 2) << bad[0] << " " << bad[1] << ": " << result.err;
+    EXPECT_NE(result.err.find(bad[0]), std::string::npos) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv")) << "something was played";
   }
 }
 
