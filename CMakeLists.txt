@@ -12,6 +12,7 @@ endif()
 
 option(RIGLOOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RIGLOOP_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+option(RIGLOOP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; ASan + UBSan)" OFF)
 include(CTest)  # defines BUILD_TESTING
 
 find_program(RIGLOOP_CCACHE ccache)
@@ -21,6 +22,9 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RigloopHelpers)
+if(RIGLOOP_BUILD_FUZZERS)
+  include(RigloopFuzzing)  # instruments every target below, generated code included
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode)
@@ -40,6 +44,9 @@ add_subdirectory(services)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+if(RIGLOOP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 if(RIGLOOP_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)

@@ -25,11 +25,19 @@ function(rigloop_add_library name)
 endfunction()
 
 # rigloop_add_unit_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
-# One GoogleTest executable, registered with ctest per test case.
+# One GoogleTest executable, registered with ctest per test case. LABELS unit marks the fast tests
+# of core, correction, rig_sim and the services parsers that CI also runs sanitized; the target
+# `unit_tests` builds just those (scripts/test).
 function(rigloop_add_unit_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
+  endif()
+  if(RIGLOOP_SANITIZE)
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * 4")  # ASan + UBSan run 2-4 times slower
+  endif()
+  if("unit" IN_LIST ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY RIGLOOP_UNIT_TEST_TARGETS ${name})
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support GTest::gtest_main)

@@ -17,3 +17,8 @@ list(SORT area_lists)
 foreach(area_list IN LISTS area_lists)
   include(${area_list})
 endforeach()
+
+# The tests labelled `unit` (see rigloop_add_unit_test), as one build target.
+get_property(unit_test_targets GLOBAL PROPERTY RIGLOOP_UNIT_TEST_TARGETS)
+add_custom_target(unit_tests)
+add_dependencies(unit_tests ${unit_test_targets})

@@ -6,6 +6,7 @@ rigloop_add_unit_test(correction_test
     correction/safety_test.cpp
     correction/signals_test.cpp
   DEPS rigloop_correction
+  LABELS unit
   TIMEOUT 120)
 
 # Campaign acceptance on the simulated MSP25 rig (slow: CVODE replays of a 60 s reference).
@@ -19,5 +20,6 @@ rigloop_add_unit_test(campaign_convergence_test
 rigloop_add_unit_test(reference_csv_test
   SOURCES campaign/reference_csv_test.cpp
   DEPS rigloop_services
+  LABELS unit
   TIMEOUT 120)
 add_dependencies(reference_csv_test rigloop)

@@ -3,16 +3,20 @@
 rigloop_add_unit_test(rig_sim_msp25_test
   SOURCES rig_sim_msp25_test.cpp
   DEPS rigloop_rig_sim
+  LABELS unit
   TIMEOUT 120)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
-  DEPS rigloop_rig_sim)
+  DEPS rigloop_rig_sim
+  LABELS unit)
 rigloop_add_unit_test(rig_config_test
   SOURCES rig_config_test.cpp
-  DEPS rigloop_services)
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(simulate_cli_test
   SOURCES simulate_cli_test.cpp
   DEPS rigloop_services
+  LABELS unit
   TIMEOUT 120)
 add_dependencies(simulate_cli_test rigloop)
 rigloop_add_unit_test(rig_sim_node_test

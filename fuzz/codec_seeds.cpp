@@ -1,0 +1,138 @@
+// Writes the seed corpora of the codec fuzz targets: valid messages, serialised as they travel
+// (flags byte, then the CDR payload; fuzz/cdr_input.hpp). Run by hand after a message type
+// changes: build-sanitize/fuzz/codec_seeds fuzz/corpus
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "fuzz/cdr_input.hpp"
+#include "services/messages/campaign_codec.hpp"
+#include "services/messages/identification_codec.hpp"
+
+namespace {
+
+using namespace rigloop;
+
+void Write(const std::filesystem::path& dir, const std::string& name,
+           const std::vector<std::uint8_t>& bytes) {
+  std::filesystem::create_directories(dir);
+  std::ofstream out(dir / name, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+Eigen::VectorXd Ramp(Eigen::Index n) { return Eigen::VectorXd::LinSpaced(n, -1e-3, 1e-3); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: codec_seeds CORPUS_DIR\n";
+    return 2;
+  }
+  const std::filesystem::path root = argv[1];
+
+  services::DriveRecord drive;
+  drive.rig_id = "rig-a";
+  drive.campaign_id = "c1";
+  drive.iteration = 2;
+  drive.sample_rate_hz = 1024;
+  drive.drive_m = Ramp(8);
+  Write(root / "drive_codec_fuzz", "drive", fuzz::Serialize<msg::DriveFilePubSub>(0x00, services::ToMessage(drive)));
+
+  services::ResponseRecord response;
+  response.rig_id = "rig-a";
+  response.campaign_id = "c1";
+  response.iteration = 2;
+  response.sample_rate_hz = 1024;
+  response.displacement_m = Ramp(6);
+  response.force_n = Ramp(6) * 1e6;
+  response.error = "";
+  Write(root / "drive_codec_fuzz", "response_force",
+        fuzz::Serialize<msg::ResponsePubSub>(0x01, services::ToMessage(response)));
+  response.force_n.resize(0);
+  response.rejected = true;
+  response.error = "stroke";
+  Write(root / "drive_codec_fuzz", "response_rejected",
+        fuzz::Serialize<msg::ResponsePubSub>(0x01, services::ToMessage(response)));
+
+  services::RigInfoRecord info;
+  info.rig_id = "rig-a";
+  info.kind = "msp25-sim";
+  info.sample_rate_hz = 1024;
+  info.limits.stroke_m = 0.125;
+  info.limits.velocity_m_s = 2;
+  info.limits.force_n = 25000;
+  Write(root / "drive_codec_fuzz", "rig_info", fuzz::Serialize<msg::RigInfoPubSub>(0x02, services::ToMessage(info)));
+
+  services::CampaignRequestRecord request;
+  request.rig_id = "rig-a";
+  request.campaign_id = "c1";
+  request.sample_rate_hz = 1024;
+  request.reference_m = Ramp(5);
+  request.config_yaml = "correction:\n  max_iterations: 3\ncandidates: [\"arx:4,3,1\"]\n";
+  request.output_dir = "campaigns/x";
+  Write(root / "campaign_codec_fuzz", "request",
+        fuzz::Serialize<msg::CampaignRequestPubSub>(0x00, services::ToMessage(request)));
+
+  services::CampaignStatusRecord status;
+  status.rig_id = "rig-a";
+  status.campaign_id = "c1";
+  status.state = services::CampaignState::kIterating;
+  status.iteration = 1;
+  status.rel_rms_error_percent = 1.5;
+  status.model_spec = "arx:4,3,1";
+  status.message = "iteration 1";
+  Write(root / "campaign_codec_fuzz", "status",
+        fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
+
+  services::IdentificationJob job;
+  job.rig_id = "rig-a";
+  job.campaign_id = "c1";
+  job.request_id = 1;
+  job.sample_period_s = 1.0 / 1024;
+  job.input = Ramp(6);
+  job.output = Ramp(6) * 0.5;
+  job.candidates = {"arx:2,2,1", "ssest:2"};
+  job.estimation_end = 4;
+  job.validation_begin = 4;
+  job.detrend = "mean";
+  Write(root / "identification_codec_fuzz", "request",
+        fuzz::Serialize<msg::IdentificationRequestPubSub>(0x00, services::ToMessage(job)));
+
+  services::IdentificationOutcome outcome;
+  services::CandidateResult poly;
+  poly.spec = "arx:2,2,1";
+  poly.structure = "arx";
+  poly.status = "converged";
+  poly.orders = {2, 2, 1};
+  poly.coefficients.kind = services::ModelCoefficients::Kind::kPolynomial;
+  poly.coefficients.a = Eigen::Vector3d(1.0, -0.5, 0.1);
+  poly.coefficients.b = Eigen::Vector3d(0.0, 0.3, 0.2);
+  poly.coefficients.c = Eigen::VectorXd::Ones(1);
+  poly.coefficients.d = Eigen::VectorXd::Ones(1);
+  poly.coefficients.f = Eigen::VectorXd::Ones(1);
+  poly.coefficients.nk = 1;
+  services::CandidateResult ss;
+  ss.spec = "ssest:2";
+  ss.structure = "ssest";
+  ss.status = "converged";
+  ss.orders = {2};
+  ss.coefficients.kind = services::ModelCoefficients::Kind::kStateSpace;
+  ss.coefficients.ss_a = Eigen::Matrix2d{{0.5, 0.1}, {0.0, 0.3}};
+  ss.coefficients.ss_b = Eigen::Vector2d(1.0, 0.5);
+  ss.coefficients.ss_c = Eigen::RowVector2d(1.0, 0.0);
+  ss.coefficients.ss_d = Eigen::MatrixXd::Zero(1, 1);
+  ss.coefficients.ss_k = Eigen::Vector2d(0.1, 0.0);
+  ss.coefficients.x0 = Eigen::Vector2d::Zero();
+  outcome.models = {poly, ss};
+  outcome.ranking = {"ssest:2", "arx:2,2,1"};
+  outcome.chosen = 1;
+  Write(root / "identification_codec_fuzz", "model_update",
+        fuzz::Serialize<msg::ModelUpdatePubSub>(0x01, services::ToMessage(outcome, "rig-a", "c1", 1)));
+  return 0;
+}
