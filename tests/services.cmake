@@ -4,6 +4,15 @@ rigloop_add_unit_test(drive_codec_test
   SOURCES drive_codec_test.cpp
   DEPS rigloop_services
   LABELS unit)
+# Found by the fuzz targets (docs/fuzzing.md): they read the inputs in fuzz/corpus/*/finding-*.
+rigloop_add_unit_test(checked_type_test
+  SOURCES checked_type_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
+rigloop_add_unit_test(model_spec_test
+  SOURCES model_spec_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services

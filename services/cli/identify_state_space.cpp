@@ -287,8 +287,12 @@ ModelFamily HwFamily() {
                                   std::to_string(est.nu()) + " inputs and " +
                                   std::to_string(est.ny()) + " outputs");
     }
-    const Eigen::Index needed = 2 * (o.nb + o.nf + o.nk + 3 * std::max(o.input.units, 1) +
-                                     3 * std::max(o.output.units, 1) + 4);
+    // In Eigen::Index: orders up to INT_MAX each would overflow an int sum (found by
+    // fuzz/model_spec_fuzz.cpp: "hw:1,1,01111111115").
+    const auto wide = [](int v) { return static_cast<Eigen::Index>(v); };
+    const Eigen::Index needed =
+        2 * (wide(o.nb) + wide(o.nf) + wide(o.nk) + 3 * wide(std::max(o.input.units, 1)) +
+             3 * wide(std::max(o.output.units, 1)) + 4);
     if (est.samples() <= needed) {
       throw std::invalid_argument("model '" + spec.text + "': " + std::to_string(est.samples()) +
                                   " samples are too few (need more than " +

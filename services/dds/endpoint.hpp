@@ -20,6 +20,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "services/dds/checked_type.hpp"
 #include "services/dds/participant.hpp"
 
 namespace rigloop::services::dds {
@@ -47,7 +48,7 @@ inline eprosima::fastrtps::Duration_t ToDuration(Milliseconds ms) {
 
 }  // namespace detail
 
-// Msg: the fastddsgen type; PubSub: its generated PubSubType.
+// Msg: the fastddsgen type; PubSub: its generated PubSubType (registered as CheckedType<PubSub>).
 template <class Msg, class PubSub>
 class Writer {
  public:
@@ -55,7 +56,7 @@ class Writer {
   //         QoS profile name).
   Writer(Participant& participant, const std::string& topic_name, const std::string& qos_profile)
       : participant_(participant) {
-    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    eprosima::fastdds::dds::TypeSupport type(new CheckedType<PubSub>());
     auto* topic = participant.GetTopic(topic_name, type);
     writer_ = participant.publisher()->create_datawriter_with_profile(topic, qos_profile);
     if (writer_ == nullptr) {
@@ -112,7 +113,7 @@ class Reader {
   // @throws std::runtime_error if the topic or the reader cannot be created.
   Reader(Participant& participant, const std::string& topic_name, const std::string& qos_profile)
       : participant_(participant) {
-    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    eprosima::fastdds::dds::TypeSupport type(new CheckedType<PubSub>());
     auto* topic = participant.GetTopic(topic_name, type);
     reader_ = participant.subscriber()->create_datareader_with_profile(topic, qos_profile);
     if (reader_ == nullptr) {
