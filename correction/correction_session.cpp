@@ -25,6 +25,39 @@ std::string Percent(double v) {
 
 }  // namespace
 
+EvaluationWindow RequireUsableReference(const Eigen::Ref<const Eigen::VectorXd>& reference_m,
+                                        double sample_rate_hz, const core::RigLimits& limits,
+                                        const CorrectionOptions& options) {
+  RequireValid(options, limits);
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    throw std::invalid_argument("correction session: sample rate must be finite and > 0");
+  }
+  RequireReferenceWithinLimits(reference_m, sample_rate_hz, limits);
+  const Eigen::Index n = reference_m.size();
+  const Eigen::Index taper = TaperSamples(options.safety.taper_s, sample_rate_hz);
+  if (2 * taper >= n) {
+    std::ostringstream out;
+    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / sample_rate_hz
+        << " s) do not hold the two " << options.safety.taper_s
+        << " s tapers of every drive (correction.safety.taper_s)";
+    throw std::invalid_argument(out.str());
+  }
+  EvaluationWindow window = WindowWithoutTaper(n, taper);
+  if (options.evaluation_begin_s >= 0) {
+    window.begin = static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
+  }
+  if (options.evaluation_end_s >= 0) {
+    window.end = static_cast<Eigen::Index>(std::lround(options.evaluation_end_s * sample_rate_hz));
+  }
+  if (window.begin < 0 || window.end > n || window.size() <= 0) {
+    throw std::invalid_argument("reference refused: the evaluation window lies outside the record");
+  }
+  if (!(reference_m.segment(window.begin, window.size()).norm() > 0)) {
+    throw std::invalid_argument("reference refused: it is zero over the evaluation window");
+  }
+  return window;
+}
+
 std::string ToString(InitialDrive kind) {
   return kind == InitialDrive::kReference ? "reference" : "inverse";
 }
@@ -110,34 +143,17 @@ CorrectionSession::CorrectionSession(SessionState state,
   if (!(state_.sample_rate_hz > 0) || !std::isfinite(state_.sample_rate_hz)) {
     throw std::invalid_argument("correction session: sample rate must be finite and > 0");
   }
-  RequireReferenceWithinLimits(state_.reference_m, state_.sample_rate_hz, state_.limits);
+  window_ = RequireUsableReference(state_.reference_m, state_.sample_rate_hz, state_.limits,
+                                   state_.options);
+  taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
   const Eigen::Index n = state_.reference_m.size();
   if (n != inverse_->grid().record_length) {
     throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
                                 " samples, the inverse was built for " +
                                 std::to_string(inverse_->grid().record_length));
   }
-  if (std::abs(inverse_->sample_rate_hz() - state_.sample_rate_hz) >
-      1e-9 * state_.sample_rate_hz) {
+  if (!core::SameSampleRate(inverse_->sample_rate_hz(), state_.sample_rate_hz)) {
     throw std::invalid_argument("correction session: the reference rate differs from the inverse's");
-  }
-  taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
-  if (2 * taper_samples_ >= n) {
-    throw std::invalid_argument("correction session: the taper is longer than half the reference");
-  }
-  window_ = WindowWithoutTaper(n, taper_samples_);
-  const double fs = state_.sample_rate_hz;
-  if (state_.options.evaluation_begin_s >= 0) {
-    window_.begin = static_cast<Eigen::Index>(std::lround(state_.options.evaluation_begin_s * fs));
-  }
-  if (state_.options.evaluation_end_s >= 0) {
-    window_.end = static_cast<Eigen::Index>(std::lround(state_.options.evaluation_end_s * fs));
-  }
-  if (window_.begin < 0 || window_.end > n || window_.size() <= 0) {
-    throw std::invalid_argument("correction session: the evaluation window lies outside the record");
-  }
-  if (!(state_.reference_m.segment(window_.begin, window_.size()).norm() > 0)) {
-    throw std::invalid_argument("reference refused: it is zero over the evaluation window");
   }
 
   if (resumed) {

@@ -103,6 +103,15 @@ std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
 
+// The checks a reference must pass before anything is played for it (a campaign calls this
+// before its identification replay): options and limits valid, finite, within the limits
+// (RequireReferenceWithinLimits), long enough for the two tapers, an evaluation window inside
+// the record, not zero over it. Returns that window.
+// @throws std::invalid_argument "reference refused: ..." naming the problem.
+EvaluationWindow RequireUsableReference(const Eigen::Ref<const Eigen::VectorXd>& reference_m,
+                                        double sample_rate_hz, const core::RigLimits& limits,
+                                        const CorrectionOptions& options);
+
 class CorrectionSession {
  public:
   // Starts a session and computes u_0.

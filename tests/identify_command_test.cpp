@@ -164,8 +164,22 @@ TEST_F(IdentifyCommandTest, BadInputIsOneLineExitTwoAndNoJson) {
   ExpectBadInput(with_json({"--data", dir_ + "/none.csv", "--model", "arx:2,2,1"}), "cannot read");
   ExpectBadInput(with_json({"--data", data_, "--model", "arx:2,2,1", "--detrend", "cubic"}),
                  "unknown detrend");
+  // Issue "Reliability", finding 6: a UTF-8 BOM made `t` unrecognised and the time column was
+  // fitted as the input (0.45 % instead of 87.94 %); --input y --output y "converged".
+  WriteFile(dir_ + "/bom.csv", "\xEF\xBB\xBF" + SimulatedCsv(200));
+  ExpectBadInput(with_json({"--data", dir_ + "/bom.csv", "--model", "arx:2,2,1"}),
+                 "bom.csv:1: the file starts with a UTF-8 byte-order mark");
+  ExpectBadInput(with_json({"--data", data_, "--input", "y", "--output", "y", "--model",
+                            "arx:2,2,1"}),
+                 "column 'y' is both an input and an output");
+  ExpectBadInput(with_json({"--data", data_, "--input", "t", "--model", "arx:2,2,1"}),
+                 "the time column 't' cannot be an input");
   // Nothing already written was lost or half-written.
   EXPECT_EQ(ReadFile(out), "previous result\n");
+  // An unwritable --json is found before the fit, not after it with a temp-file name.
+  ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2,1", "--json",
+                           dir_ + "/no/such/dir/out.json"}),
+                 "--json " + dir_ + "/no/such/dir/out.json: cannot write into");
   // The same failures with --json - leave stdout empty (checked in ExpectBadInput).
   ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2", "--json", "-"}), "needs 3");
 }

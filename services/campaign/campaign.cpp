@@ -11,6 +11,7 @@
 #include "core/checksum.hpp"
 #include "core/drive_check.hpp"
 #include "correction/drive_safety.hpp"
+#include "services/campaign/local_identifier.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -52,6 +53,11 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (campaign_id.empty()) return fail("campaign_id must not be empty");
   if (method == CorrectionMethod::kParametric && candidates.empty()) {
     return fail("the parametric method needs at least one candidate structure");
+  }
+  try {
+    RequireValidCandidateSpecs(candidates);
+  } catch (const std::invalid_argument& e) {
+    return fail(std::string("candidates: ") + e.what());
   }
   if (!(estimation_fraction > 0.1 && estimation_fraction < 1.0)) {
     return fail("estimation_fraction must lie in (0.1, 1)");
@@ -204,7 +210,8 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                                        CampaignObserver* observer) {
   const auto start = Clock::now();
   const double fs = rig_.info().sample_rate_hz;
-  correction::RequireReferenceWithinLimits(reference_m, fs, rig_.info().limits);
+  // Everything about the reference is checked before the identification replay.
+  correction::RequireUsableReference(reference_m, fs, rig_.info().limits, settings_.correction);
   CampaignResult result;
   result.method = settings_.method;
   replays_ = 0;

@@ -70,6 +70,13 @@ void WriteVector(io::JsonWriter& json, const char* key, const Eigen::VectorXd& v
 
 }  // namespace
 
+void RequireValidCandidateSpecs(const std::vector<std::string>& specs) {
+  for (const std::string& text : specs) {
+    const Spec spec = ParseSpec(text);
+    if (spec.family != "ssest") (void)OrdersOf(spec);  // the orders' own constraints
+  }
+}
+
 IdentificationOutcome LocalIdentifier::Identify(const IdentificationJob& job) {
   if (!(job.sample_period_s > 0)) throw std::invalid_argument("identification: sample period must be > 0");
   if (job.input.size() != job.output.size() || job.input.size() < 16) {

@@ -6,9 +6,16 @@
 //   pem:na,nb,nc,nd,nf,nk  ssest:n (subspace start, then state-space PEM).
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "services/campaign/identifier_port.hpp"
 
 namespace rigloop::services {
+
+// Parses each spec as Identify would, so a campaign refuses a bad candidate before anything is
+// played. @throws std::invalid_argument naming the spec and what is wrong with it.
+void RequireValidCandidateSpecs(const std::vector<std::string>& specs);
 
 class LocalIdentifier final : public IdentifierPort {
  public:

@@ -8,6 +8,7 @@
 
 #include "core/drive_check.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/csv.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -42,6 +43,10 @@ SignalCsv ReadReferenceCsv(const std::string& path, double expected_rate_hz) {
   if (!in) fail("cannot open the file");
   std::string line;
   if (!std::getline(in, line)) fail("the file is empty (no header row)");
+  if (line.rfind(io::kUtf8ByteOrderMark, 0) == 0) {
+    fail("line 1: the file starts with a UTF-8 byte-order mark (EF BB BF); save it as UTF-8 "
+         "without BOM");
+  }
   const std::vector<std::string> header = SplitCells(line);
   if (header.empty() || header[0] != "t") fail("the first column must be 't' (seconds)");
   if (header.size() != 2) {

@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "correction/correction_session.hpp"
 #include "rig_sim/msp25_rig.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"
@@ -217,6 +218,15 @@ int RunCampaign(CampaignCliOptions options) {
   // corrector; locally only the file's own uniformity is checked.
   const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
+  if (!options.attach) {
+    // All of the reference's checks before a node starts or anything is played, in both modes.
+    try {
+      correction::RequireUsableReference(reference.values, reference.sample_rate_hz,
+                                         rig_config.limits, settings.correction);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(options.reference_file + ": " + e.what());
+    }
+  }
   if (options.out_dir.empty()) options.out_dir = DefaultOutDir();
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
   if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
+#include <optional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -60,13 +63,24 @@ struct EchoOptions {
   DdsCliOptions dds;
   std::string rig_id = "echo";
   int count = 1;
-  double timeout_s = 60.0;
+  std::optional<double> timeout_s;  // unset: 60 s, or no limit with --count 0
   double rate_hz = 1024.0;     // announced in RigInfo
   double delay_s = 0.0;        // "play time" before answering, to test faults mid-play
 };
 
+// Whole milliseconds of a timeout in s; inf (no limit) saturates at a year.
 dds::Milliseconds ToMs(double seconds) {
-  return dds::Milliseconds(static_cast<long>(std::llround(seconds * 1000.0)));
+  constexpr double kYear_s = 365.0 * 24 * 3600;
+  return dds::Milliseconds(static_cast<long>(std::llround(std::min(seconds, kYear_s) * 1000.0)));
+}
+
+// @throws std::invalid_argument unless seconds is > 0 (inf: no limit).
+void RequireTimeout(double seconds) {
+  if (!(seconds > 0)) {  // also NaN
+    std::ostringstream out;
+    out << "--timeout must be a number of seconds > 0 (inf: no limit), not " << seconds;
+    throw std::invalid_argument(out.str());
+  }
 }
 
 // Sends `drive` and waits for its verified echo; returns the round-trip time in seconds.
@@ -107,6 +121,7 @@ double RoundTrip(const DriveRecord& drive, std::uint64_t checksum, const PingOpt
 int RunPing(const PingOptions& options) {
   auto log = Logger("dds-ping");
   if (options.samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  RequireTimeout(options.timeout_s);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-ping"));
   DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
   ResponseReader responses(participant, dds::kResponseTopic.topic,
@@ -158,6 +173,13 @@ int RunPing(const PingOptions& options) {
 
 int RunEcho(const EchoOptions& options) {
   auto log = Logger("dds-echo");
+  if (options.count < 0) {
+    throw std::invalid_argument("--count must be >= 0 (0: until Ctrl-C), not " +
+                                std::to_string(options.count));
+  }
+  const double timeout_s = options.timeout_s.value_or(
+      options.count == 0 ? std::numeric_limits<double>::infinity() : 60.0);
+  RequireTimeout(timeout_s);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-echo"));
   DriveReader drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.reader_profile);
   ResponseWriter responses(participant, dds::kResponseTopic.topic,
@@ -173,10 +195,10 @@ int RunEcho(const EchoOptions& options) {
   log->info("echoing drives for rig '{}' on {} (domain {})", options.rig_id,
             participant.profile_file(), participant.domain_id());
   int answered = 0;
-  const auto deadline = std::chrono::steady_clock::now() + ToMs(options.timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() + ToMs(timeout_s);
   while (!StopRequested() && (options.count <= 0 || answered < options.count)) {
     if (std::chrono::steady_clock::now() >= deadline) {
-      throw std::runtime_error("echo timed out after " + std::to_string(options.timeout_s) +
+      throw std::runtime_error("echo timed out after " + std::to_string(timeout_s) +
                                " s with " + std::to_string(answered) + " drive(s) answered");
     }
     auto message = drives.Take(dds::Milliseconds(200));
@@ -241,8 +263,9 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
       ->capture_default_str();
   echo_cmd->add_option("--rig-id", echo->rig_id, "Rig id (DDS key) to answer for")
       ->capture_default_str();
-  echo_cmd->add_option("--timeout", echo->timeout_s, "Seconds before giving up")
-      ->capture_default_str();
+  echo_cmd->add_option("--timeout", echo->timeout_s,
+                       "Seconds before giving up (default 60, no limit with --count 0; inf: no "
+                       "limit)");
   echo_cmd->add_option("--rate", echo->rate_hz, "Sample rate announced in the rig info, Hz")
       ->capture_default_str();
   echo_cmd->add_option("--delay", echo->delay_s, "Seconds to wait before each answer")

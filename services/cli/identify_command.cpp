@@ -11,10 +11,13 @@
 // default; --initial-state zero scores from rest). Estimation itself starts from rest.
 // Output: a table ranked by validation simulation fit on stdout (stderr with --json -) and the
 // JSON document "rigloop.identify/1", written only after every model was fitted.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <numeric>
 #include <optional>
@@ -117,6 +120,19 @@ core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
     }
     output = signals[1];
     outputs = {output};
+  }
+  for (const std::string& in : inputs) {
+    for (const std::string& out : outputs) {
+      if (in == out) {
+        // Fitting a column to itself "converges" to a perfect, meaningless model.
+        throw std::invalid_argument(o.data + ": column '" + in +
+                                    "' is both an input and an output");
+      }
+    }
+    if (in == "t") throw std::invalid_argument(o.data + ": the time column 't' cannot be an input");
+  }
+  for (const std::string& out : outputs) {
+    if (out == "t") throw std::invalid_argument(o.data + ": the time column 't' cannot be an output");
   }
   Eigen::MatrixXd u(table.rows(), static_cast<Eigen::Index>(inputs.size()));
   for (std::size_t i = 0; i < inputs.size(); ++i) {
@@ -239,6 +255,14 @@ void WriteTable(std::ostream& out, const std::vector<ModelRow>& rows,
 
 int RunIdentify(const IdentifyOptions& o) {
   auto log = Logger("identify");
+  if (!o.json.empty() && o.json != "-") {
+    // Found out before the fit, not after it (the file itself is written atomically at the end).
+    const std::filesystem::path dir =
+        std::filesystem::absolute(o.json).parent_path();
+    if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0) {
+      throw std::invalid_argument("--json " + o.json + ": cannot write into " + dir.string());
+    }
+  }
   io::CsvTable table;
   const core::IoData all = LoadData(o, table);
   const core::Detrend detrend = core::DetrendFromString(o.detrend);

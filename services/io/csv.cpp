@@ -59,6 +59,11 @@ CsvTable ParseCsv(std::string_view text, const std::string& source) {
   bool have_header = false;
   Eigen::Index rows = 0;
   auto where = [&](std::size_t line) { return source + ":" + std::to_string(line) + ": "; };
+  if (text.substr(0, 3) == kUtf8ByteOrderMark) {
+    // Silently kept, it made the first column's name "\xEF\xBB\xBFt" and `t` unrecognised.
+    throw std::invalid_argument(where(1) + "the file starts with a UTF-8 byte-order mark " +
+                                "(EF BB BF); save it as UTF-8 without BOM");
+  }
   while (pos < text.size()) {
     std::size_t end = text.find('\n', pos);
     if (end == std::string_view::npos) end = text.size();

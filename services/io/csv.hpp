@@ -11,6 +11,9 @@
 
 namespace rigloop::services::io {
 
+// A file that starts with it is refused (one line naming it), not read with a mangled header.
+inline constexpr std::string_view kUtf8ByteOrderMark = "\xEF\xBB\xBF";
+
 struct CsvTable {
   std::string source;                // file name (for messages)
   std::vector<std::string> columns;  // header names, in file order

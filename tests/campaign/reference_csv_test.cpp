@@ -90,6 +90,49 @@ TEST(CampaignCli, ABadReferenceIsOneLineExitTwoAndNothingPlayed) {
   }
 }
 
+// Issue "Reliability", finding 6: a reference of 5 samples, an all-zero reference and a bad
+// candidate spec were refused only after the 30 s identification replay (and a bad spec ended
+// "failed", exit 1, in processes mode). Now exit 2 in both modes before a node starts.
+TEST(CampaignCli, ReferencesAndSpecsThatCannotWorkAreRefusedBeforeTheReplay) {
+  const std::string dir = rigloop::testing::TempDir("campaign_cli_refused_up_front");
+  std::ostringstream five_text, zero_text;
+  five_text << "t,reference\n";
+  zero_text << "t,reference\n";
+  five_text.precision(12);
+  zero_text.precision(12);
+  for (int k = 0; k < 5; ++k) five_text << k / 1024.0 << ",0.001\n";
+  for (int k = 0; k < 4096; ++k) zero_text << k / 1024.0 << ",0\n";
+  const std::string five = five_text.str(), zero = zero_text.str();
+  const std::string bom = "\xEF\xBB\xBF" + zero;
+  const std::string settings = WriteText(dir, "bad_spec.yaml", "candidates: [\"arx:4,3\"]\n");
+  struct Case {
+    std::string name;
+    std::vector<std::string> args;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {"five", {"--reference", WriteText(dir, "five.csv", five)}, "do not hold the two 1 s tapers"},
+      {"zero", {"--reference", WriteText(dir, "zero.csv", zero)}, "it is zero over the evaluation"},
+      {"bom", {"--reference", WriteText(dir, "bom.csv", bom)}, "byte-order mark"},
+      {"spec", {"--config", settings}, "candidates: model spec 'arx:4,3' needs 3 orders"},
+  };
+  for (const std::string mode : {"in-process", "processes"}) {
+    for (const Case& c : cases) {
+      const std::string out = dir + "/" + mode + "_" + c.name;
+      std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(), "campaign",
+                                       "--mode", mode, "--out", out, "--dds-domain", "73"};
+      argv.insert(argv.end(), c.args.begin(), c.args.end());
+      const auto result = rigloop::testing::RunProcess(argv);
+      EXPECT_EQ(result.exit_code, 2) << mode << " " << c.name << ": " << result.err;
+      EXPECT_NE(result.err.find(c.expect), std::string::npos) << mode << " " << c.name << ": "
+                                                              << result.err;
+      EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+      EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv")) << "something was played";
+      EXPECT_FALSE(std::filesystem::exists(out + "/logs")) << "a node was started";
+    }
+  }
+}
+
 // Issue "Safety first", finding 6: --resume DIR --rig OTHER.yaml played the campaign's drives on
 // another rig, and --resume DIR --tolerance 5 ran with the old settings but rewrote campaign.yaml.
 // A resumed campaign takes both from DIR and refuses a difference, naming it, before anything.
