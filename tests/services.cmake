@@ -13,6 +13,10 @@ rigloop_add_unit_test(model_spec_test
   SOURCES model_spec_test.cpp
   DEPS rigloop_services
   LABELS unit)
+rigloop_add_unit_test(yaml_keys_test
+  SOURCES yaml_keys_test.cpp
+  DEPS rigloop_services yaml-cpp
+  LABELS unit)
 rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services

@@ -4,25 +4,52 @@
 #include <stdexcept>
 
 namespace rigloop::services {
+namespace {
 
-void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
+// rigloop's YAML files have a few hundred nodes. Aliases let a short text expand exponentially
+// (a: &a [x, x, ...], b: &b [*a, *a, ...], ...: 511 bytes made 10^9 nodes and hung the loaders;
+// found by fuzz/rig_config_fuzz.cpp), so the walk stops at a bound instead.
+constexpr int kMaxNodes = 100000;
+
+void Check(const YAML::Node& node, const std::string& prefix, int& visited) {
+  if (++visited > kMaxNodes) {
+    throw std::invalid_argument("more than " + std::to_string(kMaxNodes) +
+                                " YAML nodes (aliases that expand?)");
+  }
   if (node.IsSequence()) {
-    for (const auto& item : node) RequireUniqueKeys(item, prefix);
+    for (const auto& item : node) Check(item, prefix, visited);
     return;
   }
   if (!node.IsMap()) return;
   std::map<std::string, int> first_line;
   for (const auto& entry : node) {
-    const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
-    const std::string key = prefix.empty() ? name : prefix + "." + name;
     const int line = entry.first.Mark().line + 1;
+    // A key that is a map, a list or empty ({[a]: 1}, "? [a, b]") made the loaders' as<string>()
+    // throw yaml-cpp's BadConversion instead of a one-line error (found by the fuzz targets).
+    if (!entry.first.IsScalar()) {
+      throw std::invalid_argument((prefix.empty() ? std::string() : "in '" + prefix + "': ") +
+                                  "a key must be a plain name, not a " +
+                                  (entry.first.IsMap()        ? "map"
+                                   : entry.first.IsSequence() ? "list"
+                                                              : "null") +
+                                  " (line " + std::to_string(line) + ")");
+    }
+    const std::string& name = entry.first.Scalar();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
     const auto [it, inserted] = first_line.emplace(name, line);
     if (!inserted) {
       throw std::invalid_argument("duplicate key '" + key + "' (line " + std::to_string(line) +
                                   "; first on line " + std::to_string(it->second) + ")");
     }
-    RequireUniqueKeys(entry.second, key);
+    Check(entry.second, key, visited);
   }
+}
+
+}  // namespace
+
+void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
+  int visited = 0;
+  Check(node, prefix, visited);
 }
 
 }  // namespace rigloop::services
