@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -12,11 +13,17 @@
 #include "core/drive_check.hpp"
 #include "correction/drive_safety.hpp"
 #include "services/campaign/local_identifier.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A stop request (SIGINT/SIGTERM) seen where no replay is under way.
+struct Stopped : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -72,10 +79,31 @@ bool CampaignSettings::Validate(std::string* error) const {
   return true;
 }
 
+double IdentificationMemoryBytes(const CampaignSettings& settings, double sample_rate_hz) {
+  return settings.excitation.duration_s * sample_rate_hz * kIdentificationBytesPerSample;
+}
+
+void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz) {
+  const double duration = settings.excitation.duration_s;
+  if (duration > kMaxIdentificationDuration_s) {
+    std::ostringstream out;
+    out.precision(10);
+    const double samples = duration * sample_rate_hz;
+    out << "identification.duration_s = " << duration << " s is beyond the "
+        << kMaxIdentificationDuration_s << " s bound: " << std::fixed << std::setprecision(0)
+        << samples << " samples at " << sample_rate_hz << " Hz would take about "
+        << std::setprecision(1) << IdentificationMemoryBytes(settings, sample_rate_hz) / 1e9
+        << " GB of memory and " << samples * 1e-4 / 60.0
+        << " min of fitting (30 s, the default, fits the MSP25 to 89 %)";
+    throw std::invalid_argument(out.str());
+  }
+}
+
 CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings)
     : rig_(rig), identifier_(identifier), settings_(std::move(settings)) {
   std::string error;
   if (!settings_.Validate(&error)) throw std::invalid_argument("campaign settings: " + error);
+  RequireWithinBounds(settings_, rig_.info().sample_rate_hz);
   settings_.excitation.sample_rate_hz = rig_.info().sample_rate_hz;
   if (!settings_.excitation.Validate(&error)) throw std::invalid_argument("excitation: " + error);
   if (!settings_.inverse.Validate(rig_.info().sample_rate_hz, &error)) {
@@ -224,6 +252,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       y_id = resume->identification_response_m;
       replays_ = 1 + static_cast<int>(resume->state.history.size());
     } else {
+      if (StopRequested()) throw Stopped("before the identification run");
       std::tie(u_id, y_id) = RunIdentificationReplay();
       if (observer != nullptr) observer->OnIdentificationRun(u_id, y_id);
     }
@@ -258,7 +287,14 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       result.noise_floor_percent = 100.0 * settings_.measurement_noise_rms_m / r_rms;
     }
     double iteration_total_s = 0.0;
+    bool stopped = false;
     while (!session.done()) {
+      // SIGINT/SIGTERM: stop between replays (one replay of a 60 s drive takes about 1 s); every
+      // finished iteration is already on disk, so the directory can be resumed.
+      if (StopRequested()) {
+        stopped = true;
+        break;
+      }
       const auto ti = Clock::now();
       const correction::PendingDrive drive = session.pending();
       const Eigen::VectorXd y =
@@ -277,15 +313,20 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       }
     }
     result.iterations = session.history();
-    result.status = correction::ToString(session.status());
-    result.converged = session.status() == correction::SessionStatus::kConverged;
-    result.message = session.message();
+    result.status = stopped ? "stopped" : correction::ToString(session.status());
+    result.converged = !stopped && session.status() == correction::SessionStatus::kConverged;
+    result.message = stopped ? "stopped by SIGINT/SIGTERM after " + std::to_string(replays_) +
+                                   " replays; continue it with --resume"
+                             : session.message();
     result.final_drive_m = session.best_drive();
     result.final_rel_rms_error_percent = session.best_error_percent();
     result.iteration_mean_s =
         result.iterations.empty() ? 0.0 : iteration_total_s / static_cast<double>(result.iterations.size());
   } catch (const std::invalid_argument&) {
     throw;
+  } catch (const Stopped& e) {
+    result.status = "stopped";
+    result.message = std::string("stopped by SIGINT/SIGTERM ") + e.what();
   } catch (const std::exception& e) {
     result.status = "failed";
     result.message = e.what();

@@ -72,7 +72,7 @@ struct CampaignSettings {
 };
 
 struct CampaignResult {
-  std::string status;   // correction::SessionStatus as text, or "failed"
+  std::string status;   // correction::SessionStatus as text, "stopped" (SIGINT/SIGTERM) or "failed"
   bool converged = false;
   std::string message;
   CorrectionMethod method = CorrectionMethod::kParametric;
@@ -122,10 +122,21 @@ struct ResumePoint {
   correction::SessionState state;
 };
 
+// Bounds that keep a campaign within this machine's memory and a sensible time, from the
+// identification run measured on the MSP25 with the default candidates (docs/correction.md):
+// about 760 bytes of memory and 0.1 ms of fitting per identification sample.
+inline constexpr double kMaxIdentificationDuration_s = 600.0;
+inline constexpr double kIdentificationBytesPerSample = 760.0;
+// The memory the identification run takes at `sample_rate_hz`, in bytes.
+double IdentificationMemoryBytes(const CampaignSettings& settings, double sample_rate_hz);
+// @throws std::invalid_argument "identification.duration_s = 1e+05 s is beyond the 600 s bound:
+//         102400000 samples at 1024 Hz would take about 78 GB ..." when the settings exceed it.
+void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz);
+
 class CampaignRunner {
  public:
   // Ports are not owned and must outlive the runner.
-  // @throws std::invalid_argument if the settings are invalid.
+  // @throws std::invalid_argument if the settings are invalid or beyond RequireWithinBounds.
   CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings);
 
   // Runs the whole campaign on `reference_m` (sampled at the rig's rate).

@@ -31,12 +31,14 @@
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/logging.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
 
 constexpr int kExitDiverged = 3;
+constexpr int kExitStopped = 130;  // 128 + SIGINT, as shells report it
 
 struct CampaignCliOptions {
   std::string mode = "processes";
@@ -144,6 +146,8 @@ int Report(const std::string& status, double error_percent, int replays, const s
             << "drive file: " << dir << "/drive_final.csv\n"
             << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
+  // Stopped by a signal: the directory holds every finished iteration and can be resumed.
+  if (status == "stopped" || StopRequested()) return kExitStopped;
   if (status == "failed") return 1;
   if (status == "diverged") return kExitDiverged;
   return 0;
@@ -219,6 +223,10 @@ int RunCampaign(CampaignCliOptions options) {
   const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
   if (!options.attach) {
+    RequireWithinBounds(settings, rig_config.rates.output_hz);
+    log->info("identification run: {} s at {} Hz, about {:.0f} MB while it is fitted",
+              settings.excitation.duration_s, rig_config.rates.output_hz,
+              IdentificationMemoryBytes(settings, rig_config.rates.output_hz) / 1e6);
     // All of the reference's checks before a node starts or anything is played, in both modes.
     try {
       correction::RequireUsableReference(reference.values, reference.sample_rate_hz,
@@ -292,7 +300,7 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       "Find the drive that makes the rig follow a reference: excite, identify, iterate.\n"
       "Exit code 0 when the campaign finished (converged, stalled or at the iteration limit; "
       "the status says which), 3 when it diverged (the best drive is kept), 1 when it failed, "
-      "2 for bad input.");
+      "2 for bad input, 130 when stopped by SIGINT/SIGTERM (DIR can be resumed).");
   cmd->add_option("--mode", options->mode,
                   "processes: rig-sim, identifier and corrector as DDS processes; "
                   "in-process: everything in this process")

@@ -10,6 +10,8 @@ std::string SourcePath(const std::string& relative);  // <repo>/relative
 // citations (tests/data/README.md).
 std::string DataPath(const std::string& name);        // <repo>/tests/data/name
 std::string RigloopExecutable();                      // <build>/services/rigloop
-std::string TempDir(const std::string& tag);          // a fresh, empty directory for one test
+// A fresh, empty directory for one test, removed when the test program exits
+// (RIGLOOP_KEEP_TEST_DIRS=1 keeps it).
+std::string TempDir(const std::string& tag);
 
 }  // namespace rigloop::testing
