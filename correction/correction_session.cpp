@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace rigloop::correction {
 namespace {
@@ -358,17 +359,19 @@ class Reader {
   Eigen::VectorXd Vector(const std::string& key) {
     const long long n = Int(key);
     if (n < 0) Fail(key, "negative length");
-    Eigen::VectorXd v(n);
+    // Grown line by line, not sized from the count: a stated length of 10^12 in a damaged file
+    // is "truncated", not a terabyte allocation (found while writing fuzz/session_state_fuzz.cpp).
+    std::vector<double> values;
     std::string line;
     for (long long i = 0; i < n; ++i) {
       if (!std::getline(in_, line)) Fail(key, "truncated");
       try {
-        v[i] = std::stod(line);
+        values.push_back(std::stod(line));
       } catch (const std::exception&) {
         Fail(key, "malformed value '" + line + "'");
       }
     }
-    return v;
+    return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
   }
   [[noreturn]] static void Fail(const std::string& key, const std::string& why) {
     throw std::invalid_argument("session state: field '" + key + "': " + why);

@@ -9,7 +9,8 @@ set(RIGLOOP_FUZZ_TARGETS
   model_spec_fuzz
   drive_codec_fuzz
   campaign_codec_fuzz
-  identification_codec_fuzz)
+  identification_codec_fuzz
+  session_state_fuzz)
 
 foreach(target IN LISTS RIGLOOP_FUZZ_TARGETS)
   add_executable(${target} ${target}.cpp)

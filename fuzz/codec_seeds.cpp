@@ -1,6 +1,7 @@
-// Writes the seed corpora of the codec fuzz targets: valid messages, serialised as they travel
-// (flags byte, then the CDR payload; fuzz/cdr_input.hpp). Run by hand after a message type
-// changes: build-sanitize/fuzz/codec_seeds fuzz/corpus
+// Writes the seed corpora of the binary-format fuzz targets: valid DDS messages, serialised as
+// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), and a session state file.
+// Run by hand after a message type or the state format changes:
+//   build-sanitize/fuzz/codec_seeds fuzz/corpus
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "correction/correction_session.hpp"
 #include "fuzz/cdr_input.hpp"
 #include "services/messages/campaign_codec.hpp"
 #include "services/messages/identification_codec.hpp"
@@ -134,5 +136,21 @@ int main(int argc, char** argv) {
   outcome.chosen = 1;
   Write(root / "identification_codec_fuzz", "model_update",
         fuzz::Serialize<msg::ModelUpdatePubSub>(0x01, services::ToMessage(outcome, "rig-a", "c1", 1)));
+
+  correction::SessionState state;
+  state.sample_rate_hz = 1024;
+  state.reference_m = Ramp(4);
+  state.limits = info.limits;
+  state.pending.index = 1;
+  state.pending.drive_m = Ramp(4) * 0.9;
+  state.best_index = 0;
+  state.best_error_percent = 2.5;
+  state.best_drive_m = Ramp(4);
+  state.best_error_m = Ramp(4) * 0.01;
+  state.history.emplace_back();
+  state.history.back().note = "first";
+  const std::string text = correction::SerializeSessionState(state);
+  Write(root / "session_state_fuzz", "state",
+        std::vector<std::uint8_t>(text.begin(), text.end()));
   return 0;
 }

@@ -204,6 +204,24 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
   EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.best_drive(), straight.best_drive(), 1e-15));
 }
 
+// A damaged session_state.txt stating a huge vector length: the reader sized the vector from
+// the count first (10^12 doubles, an 8 TB allocation) before finding the values missing.
+TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
+  SessionState state;
+  state.sample_rate_hz = 1024.0;
+  state.reference_m = Eigen::VectorXd::Zero(3);
+  std::string text = SerializeSessionState(state);
+  const auto at = text.rfind("reference_m ");
+  ASSERT_NE(at, std::string::npos);
+  text = text.substr(0, at) + "reference_m 1000000000000\n0\n";
+  try {
+    DeserializeSessionState(text);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "session state: field 'reference_m': truncated");
+  }
+}
+
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
