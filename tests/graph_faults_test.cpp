@@ -28,29 +28,8 @@ using std::chrono::seconds;
 
 using rigloop::testing::Slurp;
 
-// The pid of the running process whose command line holds every one of `needles`, or -1.
-pid_t FindProcess(const std::vector<std::string>& needles) {
-  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
-    const std::string name = entry.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = Slurp(entry.path().string() + "/cmdline");
-    for (char& c : cmdline) c = c == '\0' ? ' ' : c;
-    bool all = !cmdline.empty();
-    for (const auto& needle : needles) all = all && cmdline.find(needle) != std::string::npos;
-    if (all) return static_cast<pid_t>(std::stol(name));
-  }
-  return -1;
-}
-
-// Polls until `file` contains `text` (or the timeout passes).
-bool WaitForText(const std::string& file, const std::string& text, seconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (Slurp(file).find(text) != std::string::npos) return true;
-    std::this_thread::sleep_for(milliseconds(20));
-  }
-  return false;
-}
+using rigloop::testing::FindProcess;
+using rigloop::testing::WaitForText;
 
 class GraphFaults : public rigloop::testing::GraphFixture {
  protected:

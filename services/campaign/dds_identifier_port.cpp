@@ -41,13 +41,25 @@ IdentificationOutcome DdsIdentifierPort::Identify(const IdentificationJob& job) 
       continue;
     }
     if (send > 0) log_->warn("re-sending identification request {}", job.request_id);
+    const int readers_before = endpoints_->requests.total_matched();
     endpoints_->requests.Write(request);
     const auto deadline = Clock::now() + options_.response_timeout;
+    bool rejoined = false;
     while (Clock::now() < deadline && !StopRequested()) {
       auto update = endpoints_->models.Take(milliseconds(200));
-      // No early give-up on a liveliness blip: a busy identifier on a loaded host may miss a
-      // lease; the model topic is TRANSIENT_LOCAL and a re-sent request is answered from cache.
-      if (!update) continue;
+      // An identifier node that joined after the write (a restart after a crash mid-fit) never
+      // saw the VOLATILE request: send it again at once. A liveliness blip is no reason: a busy
+      // identifier on a loaded host may miss a lease and still answer; the model topic is
+      // TRANSIENT_LOCAL and a re-sent request is answered from its cache.
+      if (!update) {
+        if (endpoints_->requests.total_matched() > readers_before) {
+          log_->warn("an identifier node joined while request {} was being fitted (a restart?)",
+                     job.request_id);
+          rejoined = true;
+          break;
+        }
+        continue;
+      }
       if (update->rig_id() != job.rig_id || update->campaign_id() != job.campaign_id ||
           update->request_id() != job.request_id) {
         continue;  // another campaign's model, or an older one replayed by TRANSIENT_LOCAL
@@ -58,6 +70,7 @@ IdentificationOutcome DdsIdentifierPort::Identify(const IdentificationJob& job) 
         log_->warn("ignored a model update that failed verification: {}", e.what());
       }
     }
+    if (rejoined) continue;
   }
   if (StopRequested()) throw std::runtime_error("stopped while waiting for the identifier");
   throw std::runtime_error("no identifier node answered identification request " +

@@ -224,9 +224,6 @@ int RunCampaign(CampaignCliOptions options) {
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
-    log->info("identification run: {} s at {} Hz, about {:.0f} MB while it is fitted",
-              settings.excitation.duration_s, rig_config.rates.output_hz,
-              IdentificationMemoryBytes(settings, rig_config.rates.output_hz) / 1e6);
     // All of the reference's checks before a node starts or anything is played, in both modes.
     try {
       correction::RequireUsableReference(reference.values, reference.sample_rate_hz,
@@ -251,6 +248,9 @@ int RunCampaign(CampaignCliOptions options) {
   log->info("campaign {} on rig {} ({} mode): {} s of reference, results in {}",
             settings.campaign_id, rig_config.rig_id, options.mode,
             static_cast<double>(reference.values.size()) / reference.sample_rate_hz, dir);
+  log->info("identification run: {} s at {} Hz, about {:.0f} MB while it is fitted",
+            settings.excitation.duration_s, rig_config.rates.output_hz,
+            IdentificationMemoryBytes(settings, rig_config.rates.output_hz) / 1e6);
 
   if (options.mode == "in-process") {
     rig_sim::Msp25Rig rig(rig_config);

@@ -11,8 +11,8 @@ source_dir=$2
 here=$(cd "$(dirname "$0")" && pwd)
 source "$here/netns_lab.sh"
 
-if ! lab_available; then
-  echo "SKIP: needs root and iproute2 to create network namespaces"
+if ! why=$(lab_available); then
+  echo "SKIP: network namespaces cannot be made or entered here ($why)"
   exit 77
 fi
 tag="rld$$"
@@ -37,9 +37,10 @@ wait "$echo_pid"
 grep -q "round trip ok: 614400 samples" "$work/ping1.out"
 
 echo "== discovery server on host a, echo on host c, ping from host b"
-ip netns exec "${tag}_a" fastdds discovery -x "rigloop_discovery_server@$work/ds-server.xml" \
+# The server binary itself: the `fastdds discovery` wrapper starts it as a child and, killed,
+# left it running after every test run.
+ip netns exec "${tag}_a" fast-discovery-server -x "rigloop_discovery_server@$work/ds-server.xml" \
   >"$work/ds.log" 2>&1 &
-ds_pid=$!
 ip netns exec "${tag}_c" "$rigloop" dds echo --dds-profile "$work/ds-client-3.xml" --count 1 \
   --timeout 60 2>"$work/echo2.log" &
 echo_pid=$!
@@ -61,9 +62,13 @@ node a 1 corrector --rig-id lab-rig
 ip netns exec "${tag}_a" "$rigloop" campaign --attach --rig-id lab-rig --max-iterations 2 \
   --rig "$source_dir/config/rigs/msp25_bypass_closed.yaml" --out "$work/campaign" \
   --dds-profile "$work/ds-client-1.xml" | tee "$work/campaign.out"
-kill "$ds_pid" 2>/dev/null || true
 final=$(sed -n 's/.*final e_rel \([0-9.]*\) %.*/\1/p' "$work/campaign.out")
 echo "final e_rel across hosts: $final %"
 awk -v e="$final" 'BEGIN { exit !(e != "" && e < 1.0) }'
 grep -q "played drive" "$work/rig-sim-c.log"
+lab_down "$tag"  # every node and the server, before the check below
+if pgrep -f "rigloop_discovery_server@$work/" >/dev/null; then
+  echo "a discovery server of this test is still running" >&2
+  exit 1
+fi
 echo "multi-host DDS: ok"

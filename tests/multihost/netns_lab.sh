@@ -5,10 +5,20 @@
 #   source tests/multihost/netns_lab.sh; lab_up TAG NET; ...; lab_down TAG
 # Requires root and iproute2; lab_available says whether both are there.
 
+# lab_available: true when namespaces can be made AND entered. In a chroot (a fresh Debian root
+# made by debootstrap) `ip netns add` works but `ip netns exec` fails ("mount --make-rslave /
+# failed: Invalid argument"), so the probe enters its namespace too. The reason it is not
+# available goes to stdout.
 lab_available() {
-  [ "$(id -u)" -eq 0 ] && command -v ip >/dev/null 2>&1 || return 1
-  local probe="rlprobe_$$"
-  ip netns add "$probe" 2>/dev/null || return 1
+  if [ "$(id -u)" -ne 0 ]; then echo "not root"; return 1; fi
+  if ! command -v ip >/dev/null 2>&1; then echo "no ip (iproute2)"; return 1; fi
+  local probe="rlprobe_$$" why
+  if ! why=$(ip netns add "$probe" 2>&1); then echo "ip netns add failed: $why"; return 1; fi
+  if ! why=$(ip netns exec "$probe" true 2>&1); then
+    ip netns del "$probe" 2>/dev/null || true
+    echo "ip netns exec failed: $why"
+    return 1
+  fi
   ip netns del "$probe"
 }
 
@@ -29,9 +39,25 @@ lab_up() {
   done
 }
 
+# lab_down TAG: ends every process still running in the lab's namespaces (TERM, then KILL after
+# 5 s) and deletes them, so a test leaves nothing behind.
 lab_down() {
-  local tag=$1 host
-  for host in a b c hub; do ip netns del "${tag}_${host}" 2>/dev/null || true; done
+  local tag=$1 host pids i
+  for host in a b c hub; do
+    pids=$(ip netns pids "${tag}_${host}" 2>/dev/null || true)
+    [ -n "$pids" ] && kill $pids 2>/dev/null || true
+  done
+  for i in $(seq 50); do
+    pids=""
+    for host in a b c hub; do pids="$pids$(ip netns pids "${tag}_${host}" 2>/dev/null || true)"; done
+    [ -z "$pids" ] && break
+    sleep 0.1
+  done
+  for host in a b c hub; do
+    pids=$(ip netns pids "${tag}_${host}" 2>/dev/null || true)
+    [ -n "$pids" ] && kill -KILL $pids 2>/dev/null || true
+    ip netns del "${tag}_${host}" 2>/dev/null || true
+  done
 }
 
 # lab_profiles SRC_CONFIG_DDS OUT_DIR NET: the lab profiles each host of the test uses:

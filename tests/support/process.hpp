@@ -45,4 +45,10 @@ class ChildProcess {
   std::string out_path_, err_path_;
 };
 
+// The pid of a running process whose command line holds every one of `needles`, or -1.
+pid_t FindProcess(const std::vector<std::string>& needles);
+
+// Polls (every 20 ms) until `file` contains `text`; false if `timeout` passes first.
+bool WaitForText(const std::string& file, const std::string& text, std::chrono::seconds timeout);
+
 }  // namespace rigloop::testing
