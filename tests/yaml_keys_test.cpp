@@ -67,6 +67,22 @@ TEST(YamlKeys, AliasExpansionIsRefusedQuickly) {
   }
 }
 
+// An alias inside its own anchor's node (a1: &a1 [*a0, *a1]): yaml-cpp builds a cyclic node and
+// the key check recursed until the stack overflowed (ASan, found by both YAML fuzz targets).
+TEST(YamlKeys, AliasThatContainsItselfIsRefused) {
+  for (const char* name : {"rig_config_fuzz/finding-recursive-alias",
+                           "campaign_config_fuzz/finding-recursive-alias"}) {
+    const std::string text = CorpusFile(name);
+    ASSERT_FALSE(text.empty()) << name;
+    EXPECT_NE(RigError(text).find("YAML nested more than 64 levels deep"), std::string::npos)
+        << name << ": " << RigError(text);
+    EXPECT_NE(CampaignError(text).find("YAML nested more than 64 levels deep"), std::string::npos)
+        << name << ": " << CampaignError(text);
+  }
+  EXPECT_EQ(RigError("a: &a [*a]\n").rfind("rig.yaml: YAML nested more than 64 levels deep", 0), 0u)
+      << RigError("a: &a [*a]\n");
+}
+
 TEST(YamlKeys, DuplicateKeysStillNameBothLines) {
   EXPECT_EQ(ErrorOf([] { RequireUniqueKeys(YAML::Load("a: 1\nb:\n  c: 1\n  c: 2\n")); }),
             "duplicate key 'b.c' (line 4; first on line 3)");

@@ -6,18 +6,25 @@
 namespace rigloop::services {
 namespace {
 
-// rigloop's YAML files have a few hundred nodes. Aliases let a short text expand exponentially
-// (a: &a [x, x, ...], b: &b [*a, *a, ...], ...: 511 bytes made 10^9 nodes and hung the loaders;
-// found by fuzz/rig_config_fuzz.cpp), so the walk stops at a bound instead.
+// rigloop's YAML files have a few hundred nodes, nested 3 deep. Aliases let a short text expand
+// exponentially (a: &a [x, x, ...], b: &b [*a, *a, ...], ...: 511 bytes made 10^9 nodes and hung
+// the loaders) or refer to themselves (a: &a [*a]: yaml-cpp builds a cyclic node and the walk
+// overflowed the stack); both found by fuzz/rig_config_fuzz.cpp. The walk stops at bounds.
 constexpr int kMaxNodes = 100000;
+constexpr int kMaxDepth = 64;
 
-void Check(const YAML::Node& node, const std::string& prefix, int& visited) {
+void Check(const YAML::Node& node, const std::string& prefix, int depth, int& visited) {
   if (++visited > kMaxNodes) {
     throw std::invalid_argument("more than " + std::to_string(kMaxNodes) +
                                 " YAML nodes (aliases that expand?)");
   }
+  if (depth > kMaxDepth) {
+    throw std::invalid_argument("YAML nested more than " + std::to_string(kMaxDepth) +
+                                " levels deep (an alias that contains itself?) at line " +
+                                std::to_string(node.Mark().line + 1));
+  }
   if (node.IsSequence()) {
-    for (const auto& item : node) Check(item, prefix, visited);
+    for (const auto& item : node) Check(item, prefix, depth + 1, visited);
     return;
   }
   if (!node.IsMap()) return;
@@ -41,7 +48,7 @@ void Check(const YAML::Node& node, const std::string& prefix, int& visited) {
       throw std::invalid_argument("duplicate key '" + key + "' (line " + std::to_string(line) +
                                   "; first on line " + std::to_string(it->second) + ")");
     }
-    Check(entry.second, key, visited);
+    Check(entry.second, key, depth + 1, visited);
   }
 }
 
@@ -49,7 +56,7 @@ void Check(const YAML::Node& node, const std::string& prefix, int& visited) {
 
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
   int visited = 0;
-  Check(node, prefix, visited);
+  Check(node, prefix, 0, visited);
 }
 
 }  // namespace rigloop::services

@@ -12,7 +12,8 @@ namespace rigloop::services {
 // @throws std::invalid_argument "duplicate key 'limits.stroke_m' (line 14; first on line 9)" for
 //         the first key that repeats in any map under `node` (dotted from `prefix`); "a key
 //         must be a plain name, not a list (line 3)" for a key that is a map, list or null; and
-//         for a document of more than 100000 nodes (aliases expanding exponentially).
+//         for a document of more than 100000 nodes or 64 levels (aliases that expand or
+//         contain themselves).
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix = "");
 
 }  // namespace rigloop::services
