@@ -18,7 +18,9 @@ struct DdsIdentifierPort::Endpoints {
                  dds::kIdentificationRequestTopic.writer_profile),
         models(participant, dds::kModelTopic.topic, dds::kModelTopic.reader_profile) {}
 
-  bool IdentifierPresent() const { return requests.matched() > 0 && models.alive_writers() > 0; }
+  bool IdentifierPresent() const {
+    return requests.matched() > 0 && models.present_writers() > 0;
+  }
 
   dds::Writer<msg::IdentificationRequest, msg::IdentificationRequestPubSub> requests;
   dds::Reader<msg::ModelUpdate, msg::ModelUpdatePubSub> models;

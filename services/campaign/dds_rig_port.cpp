@@ -23,19 +23,23 @@ struct DdsRigPort::Endpoints {
   dds::Reader<msg::RigInfo, msg::RigInfoPubSub> rig_info;
 
   // A rig node is there to answer: it reads our drives and its response writer is alive.
-  bool RigPresent() const { return drives.matched() > 0 && responses.alive_writers() > 0; }
+  bool RigPresent() const { return drives.matched() > 0 && responses.present_writers() > 0; }
 
   // Since the previous call, a rig node died (liveliness lost) or a new one joined (it missed
   // the drive: drives are VOLATILE). A restart may do both within one lease period, so the
   // alive count alone cannot tell.
   bool RigChanged() {
     const int joined = drives.total_matched();
-    const bool changed = responses.WritersLostSinceLastCheck() > 0 || joined > known_readers;
+    const int writers = responses.matched();
+    const bool changed = responses.WritersLostSinceLastCheck() > 0 || joined > known_readers ||
+                         writers < known_writers;
     known_readers = joined;
+    known_writers = writers;
     return changed;
   }
 
   int known_readers = 0;
+  int known_writers = 0;
 };
 
 DdsRigPort::DdsRigPort(dds::Participant& participant, const DdsRigPortOptions& options,

@@ -132,12 +132,16 @@ class Reader {
     return status.current_count;
   }
 
-  // Matched writers whose liveliness is asserted: drops when a peer process dies.
-  int alive_writers() const {
-    eprosima::fastdds::dds::LivelinessChangedStatus status;
-    reader_->get_liveliness_changed_status(status);
-    return status.alive_count;
-  }
+  // Matched writers whose liveliness is asserted: drops when a peer process dies. Careful:
+  // Fast DDS 2.9 never reports a writer alive to a reader created after that writer was already
+  // alive for the same participant (a corrector's second campaign; dds_liveliness_test): for
+  // presence use present_writers().
+  int alive_writers() const { return LivelinessStatus().alive_count; }
+
+  // Matched writers not known to have lost their liveliness: the peers that are there. A writer
+  // whose process died drops out when its lease ends (not alive) or, for a reader that never
+  // saw it alive, when its participant's lease ends (unmatched).
+  int present_writers() const { return matched() - LivelinessStatus().not_alive_count; }
 
   bool WaitForMatch(Milliseconds timeout, int count = 1) const {
     return detail::PollUntil([&] { return matched() >= count; }, timeout);
@@ -145,9 +149,7 @@ class Reader {
 
   // Writers that lost their liveliness since the previous call (a peer process died).
   int WritersLostSinceLastCheck() {
-    eprosima::fastdds::dds::LivelinessChangedStatus status;
-    reader_->get_liveliness_changed_status(status);
-    lost_since_check_ += status.not_alive_count_change > 0 ? status.not_alive_count_change : 0;
+    LivelinessStatus();
     const int lost = lost_since_check_;
     lost_since_check_ = 0;
     return lost;
@@ -172,9 +174,18 @@ class Reader {
   }
 
  private:
+  // The status, with its lost-liveliness change kept for WritersLostSinceLastCheck: reading the
+  // status clears the change counters, whoever reads it.
+  eprosima::fastdds::dds::LivelinessChangedStatus LivelinessStatus() const {
+    eprosima::fastdds::dds::LivelinessChangedStatus status;
+    reader_->get_liveliness_changed_status(status);
+    if (status.not_alive_count_change > 0) lost_since_check_ += status.not_alive_count_change;
+    return status;
+  }
+
   Participant& participant_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
-  int lost_since_check_ = 0;
+  mutable int lost_since_check_ = 0;
 };
 
 }  // namespace rigloop::services::dds
