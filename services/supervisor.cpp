@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
@@ -58,10 +59,25 @@ bool Supervisor::Reap(Child& child) {
   return child.exited;
 }
 
+namespace {
+
+// The last non-empty line of a child's log: usually why it stopped.
+std::string LastLine(const std::string& file) {
+  std::ifstream in(file);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+}  // namespace
+
 std::string Supervisor::Describe(const Child& child) {
   if (WIFEXITED(child.status)) {
+    const std::string last = LastLine(child.spec.log_file);
     return child.spec.name + " exited with code " + std::to_string(WEXITSTATUS(child.status)) +
-           " (log: " + child.spec.log_file + ")";
+           (last.empty() ? "" : ": " + last) + " (log: " + child.spec.log_file + ")";
   }
   return child.spec.name + " died of signal " + std::to_string(WTERMSIG(child.status)) +
          " (log: " + child.spec.log_file + ")";
@@ -78,6 +94,7 @@ std::vector<std::string> Supervisor::RestartExited(int max_restarts) {
   std::vector<std::string> lines;
   for (auto& child : children_) {
     if (!Reap(child) || child.restarts >= max_restarts) continue;
+    if (WIFEXITED(child.status) && WEXITSTATUS(child.status) == kExitRefused) continue;
     const std::string what = Describe(child);
     child.pid = Spawn(child.spec);
     child.exited = false;

@@ -1,6 +1,8 @@
 // Child processes of `rigloop campaign --mode processes`: the nodes of the process graph, each
 // started from this executable with its own log file, watched, and stopped cleanly (SIGTERM,
 // then SIGKILL after a grace period) when the campaign ends or the user presses Ctrl-C.
+// A child that exits with code 2 refused its input (a bad option, a rig id already served):
+// starting it again cannot help, so it is not restarted.
 #pragma once
 
 #include <sys/types.h>
@@ -19,6 +21,7 @@ struct ChildSpec {
 
 class Supervisor {
  public:
+  static constexpr int kExitRefused = 2;  // rigloop's exit code for bad input
   Supervisor() = default;
   ~Supervisor();  // StopAll()
   Supervisor(const Supervisor&) = delete;
@@ -26,11 +29,12 @@ class Supervisor {
 
   // Starts one child. @throws std::runtime_error naming the child if fork/exec fails.
   void Start(const ChildSpec& spec);
-  // The first child that has exited (name, with its exit code or signal), or "" if all run.
+  // The first child that has exited (name, with its exit code or signal and the last line of
+  // its log), or "" if all run.
   std::string FirstExited();
   // Starts again every child that exited, at most `max_restarts` times per child; returns one
   // line per restart ("rig-sim died of signal 9 (...); restarted, 1 of 3"). A child past its
-  // limit stays down and FirstExited() reports it.
+  // limit, or one that exited with kExitRefused, stays down and FirstExited() reports it.
   std::vector<std::string> RestartExited(int max_restarts);
   // Sends SIGTERM to every running child, waits up to `grace` for them, then SIGKILLs the rest.
   void StopAll(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));

@@ -1,10 +1,13 @@
 // DdsRigPort against a real rig node process (`rigloop dds echo`, a perfect stand-in rig) on
 // the loopback profile: the normal play, stale and tampered responses ignored, and a rig node
-// killed with SIGKILL mid-play and restarted, after which the port re-sends the same drive.
-// Domain ids 44-46 belong to this file.
+// killed with SIGKILL mid-play and restarted, after which the port re-sends the same drive; and
+// a second node that announces the rig id while the port is bound (another rig under the same
+// id, as in issue 10 finding 4) never answers the campaign's drives. Domain ids 44-46 and 61
+// belong to this file.
 #include <signal.h>
 
 #include <future>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -13,6 +16,9 @@
 #include "services/dds/topics.hpp"
 #include "services/logging.hpp"
 #include "services/messages/drive_codec.hpp"
+#include "services/nodes/rig_sim_node.hpp"
+#include "rig_sim/msp25_rig.hpp"
+#include "services/config/rig_config.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/test_paths.hpp"
@@ -121,6 +127,64 @@ TEST(DdsRigPort, RigNodeKilledMidPlayIsWaitedForAndTheDriveResent) {
   const ResponseRecord response = played.get();
   EXPECT_TRUE(rigloop::testing::AllNearAbs(response.displacement_m, drive.drive_m, 0.0));
   EXPECT_GE(port.resends(), 1);
+}
+
+TEST(DdsRigPort, ASecondNodeUnderTheRigIdNeverAnswersTheCampaign) {
+  const auto config = LoadRigConfig(rigloop::testing::SourcePath("config/rigs/msp25_no_specimen.yaml"));
+  rig_sim::Msp25Config rig_config = config;
+  rig_config.rig_id = "rig-d";
+  rig_sim::Msp25Rig rig(rig_config);
+  dds::Participant node_participant(Loopback(61));
+  RigSimNode node(node_participant, rig, "msp25-sim", Logger("test-rig"));
+  std::string yielded;
+  std::thread serving([&] {
+    try {
+      node.Run();
+    } catch (const std::exception& e) {
+      yielded = e.what();
+    }
+  });
+  dds::Participant participant(Loopback(61));
+  DdsRigPortOptions options = PortOptions("rig-d");
+  options.campaign_id = "port-test";
+  options.reconnect_timeout = milliseconds(5000);
+  DdsRigPort port(participant, options, Logger("test-port"));
+  EXPECT_EQ(port.info().node_id, node.info().node_id);
+
+  // A rival that does not keep the one-node rule (an old bridge): it answers every drive of the
+  // rig id with the drive itself, at another rate.
+  auto rival = std::make_unique<ChildProcess>(
+      std::vector<std::string>{rigloop::testing::RigloopExecutable(), "dds", "echo",
+                               "--dds-profile", Profile(), "--dds-domain", "61", "--rig-id",
+                               "rig-d", "--rate", "512", "--count", "0", "--timeout", "120"},
+      "rig_port_rival");
+  dds::Reader<msg::RigInfo, msg::RigInfoPubSub> infos(participant, dds::kRigInfoTopic.topic,
+                                                      dds::kRigInfoTopic.reader_profile);
+  bool announced = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!announced && std::chrono::steady_clock::now() < deadline) {
+    auto info = infos.Take(milliseconds(200));
+    announced = info && info->rig_id() == "rig-d" && info->sample_rate_hz() == 512.0;
+  }
+  ASSERT_TRUE(announced) << rival->Stderr();
+
+  DriveRecord drive = MakeDrive("rig-d", 1);
+  drive.drive_m *= 0.1;  // 1 mm ramp: within the rig's limits
+  try {
+    const ResponseRecord response = port.Play(drive);
+    // Played before the port saw the rival: then only by the bound node.
+    EXPECT_EQ(response.node_id, node.info().node_id);
+    EXPECT_FALSE(rigloop::testing::AllNearAbs(response.displacement_m, drive.drive_m, 0.0))
+        << "the echo's answer was taken";
+  } catch (const std::runtime_error& e) {
+    // Refused: the rival would replace the bound node but is another rig (rate 512 Hz).
+    EXPECT_NE(std::string(e.what()).find("another rig under the same id"), std::string::npos)
+        << e.what();
+  }
+  node.Stop();
+  serving.join();
+  // The rule-keeping node (it announced a time, the rival none) kept the rig.
+  EXPECT_EQ(yielded, "");
 }
 
 }  // namespace

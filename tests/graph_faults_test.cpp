@@ -3,10 +3,14 @@
 //   it, the corrector re-sends the pending drive, and the campaign ends exactly as an
 //   uninterrupted one (same seeds: same noise streams, so the same final error);
 // - two rigs on one domain, each with its own rig-sim and corrector, run two campaigns at the
-//   same time without crosstalk.
-// Domain ids 51-52 belong to this file.
+//   same time without crosstalk;
+// - the campaign process is SIGKILLed: its nodes stop, its directory keeps no result and resumes;
+// - a second campaign for a rig id that is busy is refused at once, naming the running one,
+//   and nothing of it reaches the first campaign's rig or directory.
+// Domain ids 51-53 and 60 belong to this file.
 #include <signal.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -15,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "services/campaign/campaign_directory.hpp"
 #include "services/logging.hpp"
 #include "tests/support/graph_fixture.hpp"
 #include "tests/support/process.hpp"
@@ -86,13 +91,23 @@ TEST_F(GraphFaults, CampaignKilledAndResumedEndsAsUninterrupted) {
   ASSERT_TRUE(std::filesystem::exists(dir + "/iterations/001_response.csv")) << campaign->Stderr();
   campaign->Signal(SIGKILL);
   campaign->Wait(milliseconds(5000));
-  EXPECT_FALSE(std::filesystem::exists(dir + "/summary.json"));
   // No node outlives its supervisor.
-  const auto gone = std::chrono::steady_clock::now() + seconds(20);
+  const auto killed = std::chrono::steady_clock::now();
+  const auto gone = killed + seconds(20);
   while (FindProcess({"node", "rig-resume"}) > 0 && std::chrono::steady_clock::now() < gone) {
     std::this_thread::sleep_for(milliseconds(50));
   }
   EXPECT_LT(FindProcess({"node", "rig-resume"}), 0);
+  std::printf("nodes gone %.1f s after the campaign process was killed\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
+  // Issue 11, finding 7: the corrector, stopped with its supervisor, wrote a "failed" summary
+  // without iterations over the directory. Interrupted is not failed: no summary, or (stopped
+  // between two replays) the "stopped" one with the iterations so far.
+  const std::string summary = Slurp(dir + "/summary.json");
+  EXPECT_TRUE(summary.empty() || (summary.find("\"stopped\"") != std::string::npos &&
+                                  summary.find("\"index\"") != std::string::npos))
+      << summary << Slurp(dir + "/logs/corrector.log");
+  EXPECT_EQ(CampaignDirectoryLock::Holder(dir), "");
   // Every file in the directory is whole: no temporaries left, every CSV ends its last line.
   for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
@@ -112,6 +127,64 @@ TEST_F(GraphFaults, CampaignKilledAndResumedEndsAsUninterrupted) {
               0.01)
       << resumed.out;
   EXPECT_NE(resumed.err.find("resuming"), std::string::npos) << resumed.err;
+  std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
+}
+
+TEST_F(GraphFaults, ASecondCampaignForABusyRigIsRefusedAtOnceAndNeverTouchesTheFirst) {
+  const std::string exe = rigloop::testing::RigloopExecutable();
+  const std::string root = rigloop::testing::TempDir("faults_single");
+  auto campaign = [&](const std::string& rig, const std::string& name) {
+    return std::make_unique<rigloop::testing::ChildProcess>(
+        std::vector<std::string>{exe, "campaign", "--rig",
+                                 SourcePath("config/rigs/" + rig + ".yaml"), "--rig-id",
+                                 "rig-single", "--out", root + "/" + name, "--dds-profile",
+                                 SourcePath("config/dds/loopback.xml"), "--dds-domain", "60"},
+        "single_" + name);
+  };
+  auto first = campaign("msp25_bypass_closed", "first");
+  // The first campaign holds the rig once its rig node plays a drive for it.
+  const std::string first_rig_log = root + "/first/logs/rig-sim.log";
+  ASSERT_TRUE(WaitForText(first_rig_log, "playing drive 0 of campaign ", seconds(240)))
+      << first->Stderr() << Slurp(first_rig_log);
+  const std::string playing = Slurp(first_rig_log);
+  const auto at = playing.find("playing drive 0 of campaign ") + 28;
+  const std::string first_id = playing.substr(at, playing.find('\n', at) - at);
+
+  // Same rig id, another rig config, another directory: refused promptly, the first named.
+  const auto started = std::chrono::steady_clock::now();
+  auto second = campaign("msp25_bypass_open", "second");
+  const int code = second->Wait(milliseconds(180000));
+  const double refused_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::printf("second campaign exited with %d after %.1f s\n", code, refused_s);
+  EXPECT_EQ(code, 1) << second->Stderr();
+  EXPECT_NE(second->Stderr().find("serving campaign " + first_id), std::string::npos)
+      << second->Stderr();
+  EXPECT_LT(refused_s, 60.0);
+  // None of it was played or written: no drive of the second campaign on the first rig, no
+  // identification run in the second directory, the first directory only the first's.
+  const std::string second_dir = root + "/second";
+  EXPECT_FALSE(std::filesystem::exists(second_dir + "/identification.csv"));
+
+  ASSERT_EQ(first->Wait(milliseconds(400000)), 0) << first->Stderr();
+  const auto final_at = first->Stdout().find("final e_rel ");
+  ASSERT_NE(final_at, std::string::npos) << first->Stdout();
+  EXPECT_LT(std::stod(first->Stdout().substr(final_at + 12)), 1.0) << first->Stdout();
+  // The first rig may have refused a drive of the second campaign; it never played one.
+  std::istringstream rig_log(Slurp(first_rig_log));
+  for (std::string line; std::getline(rig_log, line);) {
+    EXPECT_FALSE(line.find("playing drive") != std::string::npos &&
+                 line.find("campaign second-") != std::string::npos)
+        << line;
+  }
+  const std::string corrector_log = Slurp(root + "/first/logs/corrector.log");
+  EXPECT_EQ(corrector_log.find("campaign second-"), std::string::npos) << corrector_log;
+  const auto gone = std::chrono::steady_clock::now() + seconds(20);
+  while (FindProcess({"node", "rig-single"}) > 0 && std::chrono::steady_clock::now() < gone) {
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  EXPECT_LT(FindProcess({"node", "rig-single"}), 0);
+  std::filesystem::remove_all(root);
 }
 
 TEST_F(GraphFaults, TwoRigsOnOneDomainRunTwoCampaignsWithoutCrosstalk) {

@@ -2,10 +2,13 @@
 // the plant's response (bit-identical to an in-process replay with the same noise stream), a
 // drive beyond the limits is rejected without being played, another rig's drive is ignored; and
 // `rigloop node rig-sim` as a process answers under the --rig-id it was given and stops on
-// SIGTERM. Domain ids 70-71 belong to this file.
+// SIGTERM; one campaign per rig: a second campaign's drives are refused while the first holds
+// the rig, and a second node for a rig id that is already served refuses to start. Domain ids
+// 70, 71, 77 and 78 belong to this file.
 #include <signal.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <thread>
 
@@ -17,6 +20,7 @@
 #include "services/dds/participant.hpp"
 #include "services/dds/topics.hpp"
 #include "services/logging.hpp"
+#include "services/messages/campaign_codec.hpp"
 #include "services/messages/drive_codec.hpp"
 #include "services/nodes/rig_sim_node.hpp"
 #include "tests/support/eigen_compare.hpp"
@@ -64,10 +68,28 @@ struct Client {
     drives.Write(ToMessage(drive));
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
-      auto message = responses.Take(milliseconds(200));
-      if (!message) continue;
-      ResponseRecord r = FromMessage(*message);
+      auto taken = responses.TakeWithWriter(milliseconds(200));
+      if (!taken) continue;
+      ResponseRecord r = FromMessage(taken->first);
+      r.node_id = dds::NodeId(taken->second.guidPrefix);
       if (r.rig_id == drive.rig_id && r.iteration == drive.iteration) return r;
+    }
+    return std::nullopt;
+  }
+
+  // Sends `drive` and returns the response to exactly it (campaign and iteration), or nullopt.
+  std::optional<ResponseRecord> PlayFor(const DriveRecord& drive, milliseconds timeout) {
+    drives.Write(ToMessage(drive));
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto taken = responses.TakeWithWriter(milliseconds(200));
+      if (!taken || taken->first.campaign_id() != drive.campaign_id ||
+          taken->first.iteration() != drive.iteration) {
+        continue;
+      }
+      ResponseRecord r = FromMessage(taken->first);
+      r.node_id = dds::NodeId(taken->second.guidPrefix);
+      return r;
     }
     return std::nullopt;
   }
@@ -76,6 +98,13 @@ struct Client {
   dds::Writer<msg::DriveFile, msg::DriveFilePubSub> drives;
   dds::Reader<msg::Response, msg::ResponsePubSub> responses;
 };
+
+DriveRecord CampaignDrive(const std::string& rig_id, const std::string& campaign,
+                          std::uint32_t iteration) {
+  DriveRecord drive = SineDrive(rig_id, iteration, 0.002);
+  drive.campaign_id = campaign;
+  return drive;
+}
 
 TEST(RigSimNode, AnswersItsDrivesRejectsBeyondLimitsIgnoresOtherRigs) {
   const auto config =
@@ -138,6 +167,106 @@ TEST(RigSimNode, NodeProcessAnswersUnderItsRigIdAndStopsOnSigterm) {
   EXPECT_TRUE(rigloop::testing::AllNearAbs(response->displacement_m, sent.drive_m, 2e-3));
   node.Signal(SIGTERM);
   EXPECT_EQ(node.Wait(milliseconds(10000)), 0) << node.Stderr();
+}
+
+TEST(RigSimNode, ServesOneCampaignUntilItEndsAndRefusesAnotherMeanwhile) {
+  const auto config =
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  rig_sim::Msp25Rig rig(config);
+  dds::Participant node_participant(Loopback(77, "rig-sim-node-test node"));
+  RigSimNode node(node_participant, rig, "msp25-sim", Logger("rig-sim-test"));
+  std::thread serving([&node] { node.Run(); });
+
+  // Two correctors: each its own participant, so its own drive writer.
+  Client first(77), second(77);
+  for (Client* client : {&first, &second}) {
+    ASSERT_TRUE(client->drives.WaitForMatch(milliseconds(20000)));
+    ASSERT_TRUE(client->responses.WaitForMatch(milliseconds(20000)));
+  }
+  const auto played = first.PlayFor(CampaignDrive(config.rig_id, "campaign-one", 0), milliseconds(30000));
+  ASSERT_TRUE(played.has_value());
+  EXPECT_FALSE(played->rejected) << played->error;
+  EXPECT_EQ(played->node_id, node.info().node_id);
+  EXPECT_EQ(node.info().serving_campaign_id, "campaign-one");
+
+  // Another campaign while the first holds the rig: refused at once, naming the first.
+  const auto refused =
+      second.PlayFor(CampaignDrive(config.rig_id, "campaign-two", 0), milliseconds(30000));
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_TRUE(refused->rejected);
+  EXPECT_EQ(refused->node_id, node.info().node_id);
+  EXPECT_NE(refused->error.find("campaign-one"), std::string::npos) << refused->error;
+  EXPECT_EQ(refused->displacement_m.size(), 0);
+  // The first campaign goes on.
+  const auto next = first.PlayFor(CampaignDrive(config.rig_id, "campaign-one", 1), milliseconds(30000));
+  ASSERT_TRUE(next.has_value());
+  EXPECT_FALSE(next->rejected) << next->error;
+
+  // The first campaign ends (its corrector's final status): the rig takes the second one.
+  dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub> status(
+      first.participant, dds::kCampaignStatusTopic.topic, dds::kCampaignStatusTopic.writer_profile);
+  CampaignStatusRecord ended;
+  ended.rig_id = config.rig_id;
+  ended.campaign_id = "campaign-one";
+  ended.state = CampaignState::kConverged;
+  ended.finished = true;
+  status.Write(ToMessage(ended));
+  std::optional<ResponseRecord> taken;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (std::uint32_t attempt = 1; std::chrono::steady_clock::now() < deadline; ++attempt) {
+    taken = second.PlayFor(CampaignDrive(config.rig_id, "campaign-two", attempt), milliseconds(30000));
+    if (taken && !taken->rejected) break;
+  }
+  ASSERT_TRUE(taken.has_value());
+  EXPECT_FALSE(taken->rejected) << taken->error;
+  EXPECT_EQ(node.info().serving_campaign_id, "campaign-two");
+  node.Stop();
+  serving.join();
+}
+
+TEST(RigSimNode, ASecondNodeForARigIdThatIsServedRefusesToStart) {
+  const std::string profile = rigloop::testing::SourcePath("config/dds/loopback.xml");
+  auto start = [&](const std::string& rig, const std::string& log) {
+    return std::make_unique<rigloop::testing::ChildProcess>(
+        std::vector<std::string>{rigloop::testing::RigloopExecutable(), "node", "rig-sim", "--rig",
+                                 rigloop::testing::SourcePath("config/rigs/" + rig + ".yaml"),
+                                 "--rig-id", "twin-7", "--dds-profile", profile, "--dds-domain",
+                                 "78"},
+        log);
+  };
+  auto first = start("msp25_no_specimen", "rig_sim_twin_first");
+  const auto ready_by = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (first->Stderr().find("ready") == std::string::npos &&
+         std::chrono::steady_clock::now() < ready_by) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  const std::string log = first->Stderr();
+  const auto at = log.find("ready as node ");
+  ASSERT_NE(at, std::string::npos) << log;
+  const std::string first_id = log.substr(at + 14, 24);
+
+  // Another rig config under the same id: it must not start (and so never answer a drive).
+  const auto started = std::chrono::steady_clock::now();
+  auto second = start("msp25_bypass_open", "rig_sim_twin_second");
+  const int code = second->Wait(milliseconds(60000));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(code, 2) << second->Stderr();
+  EXPECT_NE(second->Stderr().find("rig 'twin-7' is already served"), std::string::npos)
+      << second->Stderr();
+  EXPECT_NE(second->Stderr().find(first_id), std::string::npos) << second->Stderr();
+  std::printf("second node refused after %.1f s\n", seconds);
+
+  // The first node still answers, as itself.
+  Client client(78);
+  ASSERT_TRUE(client.drives.WaitForMatch(milliseconds(20000)));
+  ASSERT_TRUE(client.responses.WaitForMatch(milliseconds(20000)));
+  const auto response = client.Play(SineDrive("twin-7", 1, 0.002), milliseconds(30000));
+  ASSERT_TRUE(response.has_value());
+  EXPECT_FALSE(response->rejected) << response->error;
+  EXPECT_EQ(response->node_id, first_id);
+  first->Signal(SIGTERM);
+  EXPECT_EQ(first->Wait(milliseconds(10000)), 0) << first->Stderr();
 }
 
 }  // namespace

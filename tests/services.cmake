@@ -29,6 +29,10 @@ rigloop_add_unit_test(io_test
   SOURCES io_test.cpp
   DEPS rigloop_services
   LABELS unit)
+rigloop_add_unit_test(campaign_directory_test
+  SOURCES campaign/campaign_directory_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(dds_rig_port_test
   SOURCES dds_rig_port_test.cpp
   DEPS rigloop_services
@@ -43,7 +47,7 @@ add_dependencies(graph_campaign_test rigloop)
 rigloop_add_unit_test(graph_faults_test
   SOURCES graph_faults_test.cpp
   DEPS rigloop_services
-  TIMEOUT 900
+  TIMEOUT 1500
   LABELS campaign)
 add_dependencies(graph_faults_test rigloop)
 add_dependencies(cli_test rigloop)

@@ -1,6 +1,12 @@
 #include "services/campaign/campaign_directory.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <filesystem>
 #include <ostream>
@@ -21,13 +27,83 @@ std::string Nnn(int index) {
   return buffer;
 }
 
+std::string ReadAll(int fd) {
+  std::string text;
+  char buffer[256];
+  ssize_t n;
+  ::lseek(fd, 0, SEEK_SET);
+  while ((n = ::read(fd, buffer, sizeof buffer)) > 0) text.append(buffer, static_cast<size_t>(n));
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\0')) text.pop_back();
+  return text;
+}
+
+std::string CreateDirectories(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(dir) / "iterations", ec);
+  if (ec) throw std::runtime_error("cannot create campaign directory " + dir + ": " + ec.message());
+  return dir;
+}
+
 }  // namespace
 
-CampaignDirectory::CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress)
-    : dir_(std::move(dir)), fs_(sample_rate_hz), progress_(progress) {
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(dir_) / "iterations", ec);
-  if (ec) throw std::runtime_error("cannot create campaign directory " + dir_ + ": " + ec.message());
+std::string LockHolder(const std::string& campaign_id) {
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  return (campaign_id.empty() ? std::string() : "campaign " + campaign_id + ", ") + "pid " +
+         std::to_string(::getpid()) + " on host " + host;
+}
+
+CampaignDirectoryLock::CampaignDirectoryLock(const std::string& dir, const std::string& holder) {
+  const std::string path = dir + "/.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    const std::string current = ReadAll(fd_);
+    ::close(fd_);
+    fd_ = -1;
+    if (error != EWOULDBLOCK) {
+      throw std::runtime_error("cannot lock " + path + ": " + std::strerror(error));
+    }
+    throw DirectoryInUse("campaign directory " + dir + " is being written by " +
+                         (current.empty() ? std::string("another process") : current));
+  }
+  const std::string text = holder + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, text.data(), text.size(), 0) < 0) {
+    // The lock holds without the note; only the message of a refused writer is poorer.
+  }
+}
+
+CampaignDirectoryLock::~CampaignDirectoryLock() {
+  if (fd_ < 0) return;
+  // Empty the note before unlocking: a file without a holder is a free directory.
+  if (::ftruncate(fd_, 0) != 0) {
+  }
+  ::flock(fd_, LOCK_UN);
+  ::close(fd_);
+}
+
+std::string CampaignDirectoryLock::Holder(const std::string& dir) {
+  const std::string path = dir + "/.lock";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return {};
+  std::string holder;
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+    ::flock(fd, LOCK_UN);
+  } else {
+    holder = ReadAll(fd);
+    if (holder.empty()) holder = "another process";
+  }
+  ::close(fd);
+  return holder;
+}
+
+CampaignDirectory::CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress,
+                                     const std::string& holder)
+    : dir_(CreateDirectories(dir)), lock_(dir_, holder), fs_(sample_rate_hz), progress_(progress) {}
+
+bool ResultMayOverwrite(const std::string& dir, const std::string& status) {
+  return status != "failed" || !std::filesystem::exists(dir + "/session_state.txt");
 }
 
 void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
@@ -138,11 +214,13 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   return out.str();
 }
 
-void CampaignDirectory::WriteResult(const CampaignResult& result) {
+bool CampaignDirectory::WriteResult(const CampaignResult& result) {
+  if (!ResultMayOverwrite(dir_, result.status)) return false;
   if (result.final_drive_m.size() > 0) {
     WriteSignalCsv(dir_ + "/drive_final.csv", fs_, {"drive"}, {&result.final_drive_m});
   }
   io::WriteFileAtomically(dir_ + "/summary.json", CampaignSummaryJson(result));
+  return true;
 }
 
 }  // namespace rigloop::services

@@ -7,34 +7,72 @@
 //   DIR/session_state.txt           correction::SerializeSessionState after each iteration
 //   DIR/drive_final.csv             t, drive: the best drive
 //   DIR/summary.json                schema rigloop.campaign/1
+//   DIR/.lock                       held (flock) by the one process writing DIR; names it
+// A failed campaign never writes summary.json over a directory that can be resumed: the
+// directory stays as the last recorded iteration left it.
 #pragma once
 
 #include <iosfwd>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "services/campaign/campaign.hpp"
 
 namespace rigloop::services {
 
+// Thrown when another process (or another lock in this one) writes the campaign directory.
+class DirectoryInUse : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// An exclusive lock on a campaign directory: flock(2) on DIR/.lock, held from construction to
+// destruction, released by the kernel if the process dies. The file names the holder. (flock
+// is per open file, so two locks in one process exclude each other too; over NFS it is only as
+// good as the server's lock support.)
+class CampaignDirectoryLock {
+ public:
+  // `holder` says who writes DIR ("campaign X, pid P on host H").
+  // @throws DirectoryInUse naming the holder; std::runtime_error if DIR/.lock cannot be opened.
+  CampaignDirectoryLock(const std::string& dir, const std::string& holder);
+  ~CampaignDirectoryLock();
+  CampaignDirectoryLock(const CampaignDirectoryLock&) = delete;
+  CampaignDirectoryLock& operator=(const CampaignDirectoryLock&) = delete;
+
+  // Who holds the lock of `dir` now, or "" if no one does.
+  static std::string Holder(const std::string& dir);
+
+ private:
+  int fd_ = -1;
+};
+
+// "campaign C, pid P on host H": the holder text of this process for campaign C.
+std::string LockHolder(const std::string& campaign_id);
+
 class CampaignDirectory final : public CampaignObserver {
  public:
-  // Creates DIR and DIR/iterations. `progress` (may be null) gets one line per iteration.
-  // @throws std::runtime_error if the directories cannot be created.
-  CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress);
+  // Creates DIR and DIR/iterations and locks DIR for `holder` (see CampaignDirectoryLock).
+  // `progress` (may be null) gets one line per iteration.
+  // @throws DirectoryInUse if another writer holds DIR; std::runtime_error if the directories
+  //         cannot be created.
+  CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress,
+                    const std::string& holder = LockHolder(""));
 
   void OnIdentificationRun(const Eigen::VectorXd& drive_m, const Eigen::VectorXd& response_m) override;
   void OnModel(const CampaignResult& partial) override;
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override;
-  // drive_final.csv (when there is one) and summary.json.
-  void WriteResult(const CampaignResult& result);
+  // drive_final.csv (when there is one) and summary.json; false (nothing written) for a failed
+  // result over a directory that can be resumed (ResultMayOverwrite).
+  bool WriteResult(const CampaignResult& result);
 
   const std::string& dir() const { return dir_; }
 
  private:
   std::string dir_;
+  CampaignDirectoryLock lock_;
   double fs_;
   std::ostream* progress_;
 };
@@ -43,6 +81,11 @@ class CampaignDirectory final : public CampaignObserver {
 // when the campaign there never got past its identification (then it must start again).
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
+
+// Whether a result of `status` may be written over `dir`: anything but "failed", and "failed"
+// only while the directory holds no recorded iteration (session_state.txt). A failure or an
+// interruption never replaces a resumable record with an empty one.
+bool ResultMayOverwrite(const std::string& dir, const std::string& status);
 
 // The progress line of one iteration, the same in process and in processes mode:
 // "iteration 3: e_rel 0.1800 %, peak error 0.210 mm, drive peak 22.218 mm[, clipped][, rolled back]"

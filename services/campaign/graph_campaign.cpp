@@ -2,7 +2,9 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <stdexcept>
+#include <thread>
 
 #include "services/campaign/campaign_directory.hpp"
 #include "services/dds/endpoint.hpp"
@@ -42,7 +44,9 @@ void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
   };
   supervisor.Start(spec("rig-sim", {"--rig", options.rig_file, "--rig-id", options.rig_id}));
   supervisor.Start(spec("identifier", {}));
-  supervisor.Start(spec("corrector", {"--rig-id", options.rig_id}));
+  // Its own corrector runs only this campaign, never another one sent to the same rig id.
+  supervisor.Start(spec("corrector", {"--rig-id", options.rig_id, "--campaign-id",
+                                      options.campaign_id}));
 }
 
 void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
@@ -57,9 +61,20 @@ void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
 
 CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
                                       std::shared_ptr<spdlog::logger> log) {
+  auto failed = [&](const std::string& why) {
+    CampaignStatusRecord status;
+    status.rig_id = options.rig_id;
+    status.campaign_id = options.campaign_id;
+    status.state = CampaignState::kFailed;
+    status.finished = true;
+    status.message = why;
+    return status;
+  };
   fs::create_directories(options.out_dir);
-  Supervisor supervisor;
-  if (!options.attach) StartNodes(options, supervisor);
+  // Refused before any node starts: another corrector writes this directory.
+  if (const std::string holder = CampaignDirectoryLock::Holder(options.out_dir); !holder.empty()) {
+    return failed("campaign directory " + options.out_dir + " is being written by " + holder);
+  }
 
   dds::ParticipantOptions participant_options;
   participant_options.profile_file = options.dds_profile;
@@ -70,24 +85,52 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
       participant, dds::kCampaignRequestTopic.topic, dds::kCampaignRequestTopic.writer_profile);
   dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub> statuses(
       participant, dds::kCampaignStatusTopic.topic, dds::kCampaignStatusTopic.reader_profile);
-
-  auto failed = [&](const std::string& why) {
-    CampaignStatusRecord status;
-    status.rig_id = options.rig_id;
-    status.campaign_id = options.campaign_id;
-    status.state = CampaignState::kFailed;
-    status.finished = true;
-    status.message = why;
-    return status;
+  // The rig's claim (RigInfo::serving_campaign_id), TRANSIENT_LOCAL: the latest announcement of
+  // every node of the rig id arrives with discovery.
+  dds::Reader<msg::RigInfo, msg::RigInfoPubSub> rig_info(participant, dds::kRigInfoTopic.topic,
+                                                         dds::kRigInfoTopic.reader_profile);
+  std::map<std::string, std::string> claims;  // node id -> campaign it serves
+  auto busy = [&]() -> std::string {
+    while (auto message = rig_info.Take(milliseconds(0))) {
+      if (message->rig_id() == options.rig_id) {
+        claims[message->node_id()] = message->serving_campaign_id();
+      }
+    }
+    for (const auto& [node, campaign] : claims) {
+      if (!campaign.empty() && campaign != options.campaign_id) {
+        return "rig '" + options.rig_id + "' is serving campaign " + campaign + " (node " + node +
+               "): one campaign per rig at a time; wait for it to end, or choose another --rig-id";
+      }
+    }
+    return {};
   };
 
+  Supervisor supervisor;
+  if (!options.attach) StartNodes(options, supervisor);
+
   log->info("waiting for the corrector of rig {}", options.rig_id);
-  if (!requests.WaitForMatch(options.corrector_timeout)) {
+  const auto match_deadline = Clock::now() + options.corrector_timeout;
+  while (requests.matched() == 0 && Clock::now() < match_deadline && !StopRequested()) {
+    if (const std::string why = busy(); !why.empty()) return failed(why);
+    for (const std::string& line : supervisor.RestartExited(options.max_restarts)) {
+      log->warn("{}", line);
+    }
+    // A node that refused to start (a rig id already served) is not restarted: give up now.
+    if (const std::string exited = supervisor.FirstExited(); !exited.empty()) {
+      return failed("node down for good: " + exited);
+    }
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  if (StopRequested()) return failed("interrupted");
+  if (requests.matched() == 0) {
     const std::string exited = supervisor.FirstExited();
     throw std::runtime_error("no corrector node matched within " +
                              std::to_string(options.corrector_timeout.count() / 1000) + " s" +
                              (exited.empty() ? "" : ": " + exited));
   }
+  // Discovery of a running rig node takes about as long as that of the corrector: look once
+  // more before the request goes out.
+  if (const std::string why = busy(); !why.empty()) return failed(why);
   CampaignRequestRecord request;
   request.rig_id = options.rig_id;
   request.campaign_id = options.campaign_id;
@@ -108,6 +151,7 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
     if (const std::string exited = supervisor.FirstExited(); !exited.empty()) {
       return failed("node down for good: " + exited);
     }
+    if (const std::string why = busy(); !why.empty()) return failed(why);
     auto message = statuses.Take(milliseconds(200));
     if (!message) {
       if (Clock::now() - last_heard > options.status_timeout) {
@@ -137,7 +181,8 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
     if (status.finished) {
       // With --attach the corrector may write on another host: keep a local summary too.
       const std::string summary = options.out_dir + "/summary.json";
-      if (!status.summary_json.empty() && !fs::exists(summary)) {
+      if (!status.summary_json.empty() && !fs::exists(summary) &&
+          ResultMayOverwrite(options.out_dir, ToString(status.state))) {
         io::WriteFileAtomically(summary, status.summary_json);
       }
       return status;

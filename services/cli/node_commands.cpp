@@ -33,6 +33,7 @@ struct IdentifierOptions {
 struct CorrectorOptions {
   DdsCliOptions dds;
   std::string rig_id;
+  std::string campaign_id;
   double rig_timeout_s = 30.0;
 };
 
@@ -58,6 +59,7 @@ int RunCorrector(const CorrectorOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop corrector"));
   CorrectorNodeOptions node_options;
   node_options.rig_id = options.rig_id;
+  node_options.campaign_id = options.campaign_id;
   node_options.rig.discovery_timeout =
       std::chrono::milliseconds(static_cast<long>(options.rig_timeout_s * 1000));
   CorrectorNode node(participant, node_options, Logger("corrector"));
@@ -92,6 +94,8 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   CLI::App* corr_cmd = group->add_subcommand(
       "corrector", "Runs campaigns: excitation, identification, drive iterations");
   corr_cmd->add_option("--rig-id", corrector->rig_id, "Serve only this rig's campaigns");
+  corr_cmd->add_option("--campaign-id", corrector->campaign_id,
+                       "Serve only this campaign (as started by `rigloop campaign`)");
   corr_cmd->add_option("--rig-timeout", corrector->rig_timeout_s,
                        "Seconds to wait for the rig node of a campaign")
       ->capture_default_str();

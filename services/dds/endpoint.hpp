@@ -3,11 +3,16 @@
 // liveliness count that nodes use to detect a peer that died.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
 #include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
@@ -15,6 +20,7 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -39,6 +45,60 @@ bool PollUntil(Predicate ready, Milliseconds timeout) {
   }
   return true;
 }
+
+}  // namespace detail
+
+// A node's name on the domain: its participant's GUID prefix in hex (new on every start). Every
+// entity of the node shares it, so a sample's writer names the node that wrote it.
+inline std::string NodeId(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string text;
+  for (const auto octet : prefix.value) {
+    text += kHex[octet >> 4];
+    text += kHex[octet & 0x0f];
+  }
+  return text;
+}
+
+// What happened to one matched writer (see Reader::WatchWriters).
+struct WriterEvent {
+  enum Kind { kAlive, kNotAlive, kUnmatched };
+  eprosima::fastrtps::rtps::GUID_t writer;
+  Kind kind;
+};
+
+namespace detail {
+
+// Records liveliness and matching changes one writer at a time: the polled statuses only keep
+// the last writer that changed.
+class WriterWatch final : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+    if (status.alive_count_change > 0) Add(status.last_publication_handle, WriterEvent::kAlive);
+    if (status.not_alive_count_change > 0) {
+      Add(status.last_publication_handle, WriterEvent::kNotAlive);
+    }
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change < 0) {
+      Add(status.last_publication_handle, WriterEvent::kUnmatched);
+    }
+  }
+  std::vector<WriterEvent> Take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::exchange(events_, {});
+  }
+
+ private:
+  void Add(const eprosima::fastrtps::rtps::InstanceHandle_t& handle, WriterEvent::Kind kind) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    events_.push_back(WriterEvent{eprosima::fastrtps::rtps::iHandle2GUID(handle), kind});
+  }
+  std::mutex mutex_;
+  std::vector<WriterEvent> events_;
+};
 
 inline eprosima::fastrtps::Duration_t ToDuration(Milliseconds ms) {
   const auto count = ms.count() < 0 ? 0 : ms.count();
@@ -121,7 +181,10 @@ class Reader {
                                qos_profile);
     }
   }
-  ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
+  ~Reader() {
+    if (watch_) reader_->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(reader_);
+  }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
@@ -155,15 +218,41 @@ class Reader {
     return lost;
   }
 
+  // From now on, records what happens to each matched writer (WriterEvents). The listener
+  // consumes the liveliness status changes: do not use WritersLostSinceLastCheck as well.
+  void WatchWriters() {
+    if (watch_) return;
+    watch_ = std::make_unique<detail::WriterWatch>();
+    eprosima::fastdds::dds::StatusMask mask = eprosima::fastdds::dds::StatusMask::liveliness_changed();
+    mask << eprosima::fastdds::dds::StatusMask::subscription_matched();
+    reader_->set_listener(watch_.get(), mask);
+  }
+
+  // Writer events since the previous call, in order (after WatchWriters; empty before).
+  std::vector<WriterEvent> WriterEvents() {
+    return watch_ ? watch_->Take() : std::vector<WriterEvent>{};
+  }
+
   // Takes the next valid sample, waiting up to `timeout` for one; nullopt on timeout.
   std::optional<Msg> Take(Milliseconds timeout) {
+    auto taken = TakeWithWriter(timeout);
+    if (!taken) return std::nullopt;
+    return std::move(taken->first);
+  }
+
+  // As Take, with the GUID of the writer that wrote the sample.
+  std::optional<std::pair<Msg, eprosima::fastrtps::rtps::GUID_t>> TakeWithWriter(
+      Milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
       Msg message;
       eprosima::fastdds::dds::SampleInfo info;
       while (reader_->take_next_sample(&message, &info) ==
              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-        if (info.valid_data) return message;
+        if (info.valid_data) {
+          return std::make_pair(std::move(message),
+                                eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle));
+        }
       }
       const auto left = std::chrono::duration_cast<Milliseconds>(
           deadline - std::chrono::steady_clock::now());
@@ -186,6 +275,7 @@ class Reader {
   Participant& participant_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   mutable int lost_since_check_ = 0;
+  std::unique_ptr<detail::WriterWatch> watch_;
 };
 
 }  // namespace rigloop::services::dds

@@ -91,6 +91,7 @@ msg::DriveFile ToMessage(const DriveRecord& record) {
   message.samples_per_channel(static_cast<std::uint64_t>(record.drive_m.size()));
   message.samples().assign(record.drive_m.data(), record.drive_m.data() + record.drive_m.size());
   message.checksum(Checksum(message.samples()));
+  message.node_id(record.node_id);
   return message;
 }
 
@@ -110,6 +111,7 @@ DriveRecord FromMessage(const msg::DriveFile& message) {
   record.sample_rate_hz = message.sample_rate_hz();
   record.drive_m = Eigen::Map<const Eigen::VectorXd>(
       message.samples().data(), static_cast<Eigen::Index>(message.samples().size()));
+  record.node_id = message.node_id();
   return record;
 }
 
@@ -173,6 +175,9 @@ msg::RigInfo ToMessage(const RigInfoRecord& record) {
   message.velocity_m_s(record.limits.velocity_m_s);
   message.acceleration_m_s2(record.limits.acceleration_m_s2);
   message.force_n(record.limits.force_n);
+  message.node_id(record.node_id);
+  message.announced_ns(record.announced_ns);
+  message.serving_campaign_id(record.serving_campaign_id);
   return message;
 }
 
@@ -185,6 +190,9 @@ RigInfoRecord FromMessage(const msg::RigInfo& message) {
   record.limits.velocity_m_s = message.velocity_m_s();
   record.limits.acceleration_m_s2 = message.acceleration_m_s2();
   record.limits.force_n = message.force_n();
+  record.node_id = message.node_id();
+  record.announced_ns = message.announced_ns();
+  record.serving_campaign_id = message.serving_campaign_id();
   std::string error;
   if (!(record.sample_rate_hz > 0) || !record.limits.Validate(&error)) {
     throw MessageRejected("rig info of " + record.rig_id + " is invalid: " +

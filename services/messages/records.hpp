@@ -24,6 +24,7 @@ struct DriveRecord {
   std::uint64_t noise_stream = 0;
   double sample_rate_hz = 0.0;
   Eigen::VectorXd drive_m;
+  std::string node_id;  // the rig node it is for; empty: any node of rig_id
 };
 
 // The rig's answer to one drive file.
@@ -40,6 +41,8 @@ struct ResponseRecord {
   bool stroke_limit_hit = false;
   bool valve_saturated = false;
   std::string error;
+  // Receiver side, not in the message: the answering rig node (its writer's GUID prefix).
+  std::string node_id;
 };
 
 }  // namespace rigloop::services
@@ -48,12 +51,15 @@ struct ResponseRecord {
 
 namespace rigloop::services {
 
-// What a rig node announces: its id, kind, sample rate and limits.
+// What a rig node announces: its id, kind, sample rate and limits, and its claim.
 struct RigInfoRecord {
   std::string rig_id;
   std::string kind;
   double sample_rate_hz = 0.0;
   core::RigLimits limits;
+  std::string node_id;              // unique per node process (participant GUID prefix)
+  std::uint64_t announced_ns = 0;   // first announcement, ns since the Unix epoch
+  std::string serving_campaign_id;  // the campaign holding the rig; empty: free
 };
 
 }  // namespace rigloop::services

@@ -20,7 +20,9 @@ struct CorrectorNode::Endpoints {
       : requests(participant, dds::kCampaignRequestTopic.topic,
                  dds::kCampaignRequestTopic.reader_profile),
         status(participant, dds::kCampaignStatusTopic.topic,
-               dds::kCampaignStatusTopic.writer_profile) {}
+               dds::kCampaignStatusTopic.writer_profile) {
+    requests.WatchWriters();
+  }
 
   dds::Reader<msg::CampaignRequest, msg::CampaignRequestPubSub> requests;
   dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub> status;
@@ -112,9 +114,22 @@ void CorrectorNode::Run() {
 }
 
 bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
-  auto message = endpoints_->requests.Take(timeout);
-  if (!message) return false;
+  auto taken = endpoints_->requests.TakeWithWriter(timeout);
+  for (const auto& event : endpoints_->requests.WriterEvents()) {
+    if (event.kind == dds::WriterEvent::kUnmatched) gone_.insert(event.writer);
+  }
+  if (!taken) return false;
+  if (gone_.count(taken->second) > 0) {
+    // A request kept for us while we were busy, by a front end that has gone since: nobody
+    // waits for that campaign any more.
+    log_->info("skipped campaign {}: its front end is gone", taken->first.campaign_id());
+    return false;
+  }
+  const msg::CampaignRequest* message = &taken->first;
   if (!options_.rig_id.empty() && message->rig_id() != options_.rig_id) return false;
+  if (!options_.campaign_id.empty() && message->campaign_id() != options_.campaign_id) {
+    return false;  // another campaign's request: its own corrector runs it
+  }
   if (!served_.emplace(message->rig_id(), message->campaign_id()).second) return false;
 
   CampaignStatusRecord base;
@@ -144,18 +159,21 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
              request.output_dir.empty() ? "" : ", persisted in " + request.output_dir);
 
   try {
+    std::optional<CampaignDirectory> directory;
+    if (!request.output_dir.empty()) {
+      // Locked before anything is played: a second corrector for this directory stops here.
+      directory.emplace(request.output_dir, request.sample_rate_hz, nullptr,
+                        LockHolder(request.campaign_id));
+    }
     DdsRigPortOptions rig_options = options_.rig;
     rig_options.rig_id = request.rig_id;
+    rig_options.campaign_id = request.campaign_id;
     DdsRigPort rig(participant_, rig_options, log_);
     DdsIdentifierPort identifier(participant_, options_.identifier, log_);
     if (!core::SameSampleRate(rig.info().sample_rate_hz, request.sample_rate_hz)) {
       return fail("the reference is sampled at " + std::to_string(request.sample_rate_hz) +
                   " Hz but rig " + request.rig_id + " runs at " +
                   std::to_string(rig.info().sample_rate_hz) + " Hz");
-    }
-    std::optional<CampaignDirectory> directory;
-    if (!request.output_dir.empty()) {
-      directory.emplace(request.output_dir, request.sample_rate_hz, nullptr);
     }
     std::optional<ResumePoint> resume;
     // A campaign directory with a recorded iteration is always continued, never overwritten:
@@ -180,12 +198,30 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
       publisher.Publish(CampaignState::kExciting, "playing the identification run");
       result = runner.Run(request.reference_m, &publisher);
     }
-    if (directory) directory->WriteResult(result);
+    if (StopRequested() || stop_) {
+      // Interrupted (Ctrl-C, or the campaign process died and took us with it), not failed:
+      // no "failed" result over the directory and no wait for a front end that may be gone.
+      // Stopped between two replays, the runner reports "stopped" with every iteration so far,
+      // the summary the in-process mode writes too; stopped mid-play it has nothing to say.
+      if (directory && result.status == "stopped") directory->WriteResult(result);
+      log_->warn("campaign {} interrupted: {}; {} stays resumable", request.campaign_id,
+                 result.message, request.output_dir.empty() ? "nothing" : request.output_dir);
+      CampaignStatusRecord& status = publisher.status();
+      status.finished = true;
+      publisher.Publish(CampaignState::kFailed, "interrupted: " + result.message);
+      return true;
+    }
+    if (directory && !directory->WriteResult(result)) {
+      log_->warn("campaign {} failed; summary.json not written: {} stays resumable",
+                 request.campaign_id, request.output_dir);
+    }
     CampaignStatusRecord& status = publisher.status();
     status.finished = true;
     status.replays = static_cast<std::uint32_t>(result.replays);
     status.rel_rms_error_percent = result.final_rel_rms_error_percent;
-    status.summary_json = CampaignSummaryJson(result);
+    if (request.output_dir.empty() || ResultMayOverwrite(request.output_dir, result.status)) {
+      status.summary_json = CampaignSummaryJson(result);
+    }
     publisher.Publish(FinalState(result), result.message);
     log_->info("campaign {} {}: e_rel {:.4f} % after {} replays", request.campaign_id,
                result.status, result.final_rel_rms_error_percent, result.replays);

@@ -1,8 +1,10 @@
 // The corrector node: runs campaigns from CampaignRequests. For each request it reaches the rig
 // through DdsRigPort and the identifier node through DdsIdentifierPort, runs the same
 // CampaignRunner as `rigloop campaign --mode in-process`, persists the campaign directory
-// (CampaignDirectory) when the request names one, and publishes a CampaignStatus after every
-// step and a final one carrying summary.json.
+// (CampaignDirectory, locked for the campaign: no two correctors write one directory) when the
+// request names one, and publishes a CampaignStatus after every step and a final one carrying
+// summary.json. A campaign stopped by a signal ends without a result: its directory stays
+// resumable, as the last recorded iteration left it.
 #pragma once
 
 #include <chrono>
@@ -11,6 +13,7 @@
 #include <utility>
 #include <string>
 
+#include <fastdds/rtps/common/Guid.h>
 #include <spdlog/logger.h>
 
 #include "services/campaign/dds_identifier_port.hpp"
@@ -23,6 +26,9 @@ class Participant;
 
 struct CorrectorNodeOptions {
   std::string rig_id;  // serve only this rig's requests; empty: any rig
+  // Serve only this campaign (a processes-mode campaign starts its own corrector for it);
+  // empty: any campaign of the rig.
+  std::string campaign_id;
   DdsRigPortOptions rig;            // rig.rig_id is taken from each request
   DdsIdentifierPortOptions identifier;
 };
@@ -48,6 +54,7 @@ class CorrectorNode {
   bool stop_ = false;
   // Campaign requests are TRANSIENT_LOCAL (a late corrector still gets one): each is run once.
   std::set<std::pair<std::string, std::string>> served_;
+  std::set<eprosima::fastrtps::rtps::GUID_t> gone_;  // request writers lost (front ends gone)
 };
 
 }  // namespace rigloop::services

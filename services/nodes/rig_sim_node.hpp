@@ -2,10 +2,21 @@
 // rig id with a Response, and never plays a drive that fails verification or exceeds the
 // limits (it answers rejected, with the reason). It plays on any rig_sim::Plant: the MSP25
 // simulator in `rigloop node rig-sim`; a controller bridge implements Plant and reuses it.
+//
+// One campaign per rig (docs/process_graph.md, "One campaign per rig"): the node is the
+// authority over its rig. The first drive of a campaign claims the rig for that campaign; drives
+// of any other campaign are answered "rejected", naming the claim's campaign, until the
+// claim ends: the campaign's final CampaignStatus, the claiming corrector's drive writer lost,
+// or that same corrector moving on to its next campaign. Every change of the claim is announced
+// in RigInfo. A node refuses to start while another node already announces its rig id, and a
+// node that finds a rival later (both started at once) settles it by one rule both apply.
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
+#include <set>
+#include <stdexcept>
 #include <string>
 
 #include <spdlog/logger.h>
@@ -21,25 +32,49 @@ namespace dds {
 class Participant;
 }
 
+struct RigSimNodeOptions {
+  // How long a starting node listens for another node of its rig id before it announces itself.
+  // Rig info is TRANSIENT_LOCAL, so a running node's announcement arrives as soon as discovery
+  // has matched the two; on loopback that takes well under a second, even on a loaded host.
+  std::chrono::milliseconds exclusive_check{2000};
+};
+
+// Thrown by the RigSimNode constructor when another node already serves the rig id.
+class RigIdInUse : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
 class RigSimNode {
  public:
   // `plant` is not owned and must outlive the node.
+  // @throws RigIdInUse naming the node (and the campaign it serves) that already announces
+  //         plant.rig_id() on the domain.
   RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std::string kind,
-             std::shared_ptr<spdlog::logger> log);
+             std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options = {});
   ~RigSimNode();
 
   // Serves drives until Stop() or SIGINT/SIGTERM.
+  // @throws std::runtime_error if this node had to yield its rig id to a rival node.
   void Run();
   void Stop();
   // Serves at most one drive for this rig, waiting up to `timeout`; true if one was answered.
   bool ServeOne(std::chrono::milliseconds timeout);
   int answered() const { return answered_; }
+  const RigInfoRecord& info() const { return info_; }
 
  private:
   struct Endpoints;
+  void Announce();
+  void ReleaseEndedClaim();
+  void WatchRivals();
   std::unique_ptr<Endpoints> endpoints_;
   rig_sim::Plant& plant_;
   std::shared_ptr<spdlog::logger> log_;
+  RigInfoRecord info_;  // as announced; serving_campaign_id is the claim
+  std::string claimant_;  // the drive writer (GUID) of the corrector holding the claim
+  std::set<std::string> lost_writers_;  // drive writers without liveliness, or unmatched
+  std::string yielded_;   // why this node gave up its rig id, if it did
   bool stop_ = false;
   int answered_ = 0;
 };

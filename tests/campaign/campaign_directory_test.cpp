@@ -1,0 +1,68 @@
+// The campaign directory's guarantees that do not need a rig: one writer at a time (flock on
+// DIR/.lock, naming the holder), and a failed result never written over a directory that can be
+// resumed (issue 11, finding 7: a killed campaign's corrector wrote an empty "failed" summary).
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "services/campaign/campaign_directory.hpp"
+#include "services/io/atomic_file.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CampaignDirectoryLock, ASecondWriterIsRefusedWithTheHolderNamed) {
+  const std::string dir = rigloop::testing::TempDir("campaign_directory_lock");
+  EXPECT_EQ(CampaignDirectoryLock::Holder(dir), "");
+  {
+    CampaignDirectory first(dir, 1024.0, nullptr, LockHolder("first-campaign"));
+    EXPECT_NE(CampaignDirectoryLock::Holder(dir).find("campaign first-campaign, pid "),
+              std::string::npos)
+        << CampaignDirectoryLock::Holder(dir);
+    try {
+      CampaignDirectory second(dir, 1024.0, nullptr, LockHolder("second-campaign"));
+      ADD_FAILURE() << "a second writer of " << dir << " was not refused";
+    } catch (const DirectoryInUse& e) {
+      EXPECT_NE(std::string(e.what()).find("first-campaign"), std::string::npos) << e.what();
+    }
+    // The refused writer did not take the note over.
+    EXPECT_NE(CampaignDirectoryLock::Holder(dir).find("first-campaign"), std::string::npos);
+  }
+  // Released with the writer: the next one gets the directory.
+  EXPECT_EQ(CampaignDirectoryLock::Holder(dir), "");
+  {
+    CampaignDirectory third(dir, 1024.0, nullptr, LockHolder("third-campaign"));
+    EXPECT_NE(CampaignDirectoryLock::Holder(dir).find("third-campaign"), std::string::npos);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(CampaignDirectory, AFailedResultNeverOverwritesAResumableDirectory) {
+  const std::string dir = rigloop::testing::TempDir("campaign_directory_failed");
+  CampaignDirectory directory(dir, 1024.0, nullptr, LockHolder("failing"));
+  CampaignResult failed;
+  failed.status = "failed";
+  failed.message = "stopped while waiting for the rig";
+  // Nothing recorded yet: the failure is the only record, so it is written.
+  EXPECT_TRUE(directory.WriteResult(failed));
+  EXPECT_TRUE(fs::exists(dir + "/summary.json"));
+  fs::remove(dir + "/summary.json");
+  // An iteration on record (session_state.txt): the failure leaves the directory alone.
+  io::WriteFileAtomically(dir + "/session_state.txt", "recorded\n");
+  EXPECT_FALSE(ResultMayOverwrite(dir, "failed"));
+  EXPECT_FALSE(directory.WriteResult(failed));
+  EXPECT_FALSE(fs::exists(dir + "/summary.json"));
+  // A finished campaign writes its result.
+  CampaignResult converged;
+  converged.status = "converged";
+  EXPECT_TRUE(ResultMayOverwrite(dir, "converged"));
+  EXPECT_TRUE(directory.WriteResult(converged));
+  EXPECT_TRUE(fs::exists(dir + "/summary.json"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rigloop::services
