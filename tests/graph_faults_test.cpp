@@ -94,10 +94,12 @@ TEST_F(GraphFaults, CampaignKilledAndResumedEndsAsUninterrupted) {
   // No node outlives its supervisor.
   const auto killed = std::chrono::steady_clock::now();
   const auto gone = killed + seconds(20);
-  while (FindProcess({"node", "rig-resume"}) > 0 && std::chrono::steady_clock::now() < gone) {
+  // This build's nodes only: another suite on the host may run the same test at the same time.
+  const std::vector<std::string> nodes = {exe + " node", "rig-resume"};
+  while (FindProcess(nodes) > 0 && std::chrono::steady_clock::now() < gone) {
     std::this_thread::sleep_for(milliseconds(50));
   }
-  EXPECT_LT(FindProcess({"node", "rig-resume"}), 0);
+  EXPECT_LT(FindProcess(nodes), 0) << Slurp("/proc/" + std::to_string(FindProcess(nodes)) + "/cmdline");
   std::printf("nodes gone %.1f s after the campaign process was killed\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
   // Issue 11, finding 7: the corrector, stopped with its supervisor, wrote a "failed" summary
@@ -180,10 +182,11 @@ TEST_F(GraphFaults, ASecondCampaignForABusyRigIsRefusedAtOnceAndNeverTouchesTheF
   const std::string corrector_log = Slurp(root + "/first/logs/corrector.log");
   EXPECT_EQ(corrector_log.find("campaign second-"), std::string::npos) << corrector_log;
   const auto gone = std::chrono::steady_clock::now() + seconds(20);
-  while (FindProcess({"node", "rig-single"}) > 0 && std::chrono::steady_clock::now() < gone) {
+  const std::vector<std::string> nodes = {exe + " node", "rig-single"};
+  while (FindProcess(nodes) > 0 && std::chrono::steady_clock::now() < gone) {
     std::this_thread::sleep_for(milliseconds(50));
   }
-  EXPECT_LT(FindProcess({"node", "rig-single"}), 0);
+  EXPECT_LT(FindProcess(nodes), 0);
   std::filesystem::remove_all(root);
 }
 
