@@ -1,11 +1,19 @@
 #include "tests/support/test_paths.hpp"
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <system_error>
+#include <thread>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 namespace rigloop::testing {
 
@@ -52,5 +60,55 @@ std::string TempDir(const std::string& tag) {
   Registry().Add(dir);
   return dir.string();
 }
+
+namespace {
+
+// The live (not zombie) children of this process, as "pid: command line".
+std::vector<std::pair<pid_t, std::string>> LiveChildren() {
+  std::vector<std::pair<pid_t, std::string>> children;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    const auto paren = text.rfind(')');  // the command name may hold spaces and parentheses
+    if (paren == std::string::npos) continue;
+    std::istringstream fields(text.substr(paren + 1));
+    char state = 0;
+    long ppid = 0;
+    fields >> state >> ppid;
+    if (ppid != ::getpid() || state == 'Z') continue;
+    std::ifstream cmdline(entry.path() / "cmdline");
+    std::string command((std::istreambuf_iterator<char>(cmdline)), std::istreambuf_iterator<char>());
+    for (char& c : command) c = c == '\0' ? ' ' : c;
+    children.emplace_back(static_cast<pid_t>(std::stol(name)), command);
+  }
+  return children;
+}
+
+// Every test program that uses these helpers checks at its end that it leaves no process
+// behind: a child still running 10 s after the last test is a failure naming it, and is killed.
+class NoProcessLeftBehind final : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!LiveChildren().empty() && std::chrono::steady_clock::now() < deadline) {
+      while (::waitpid(-1, nullptr, WNOHANG) > 0) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    for (const auto& [pid, command] : LiveChildren()) {
+      ADD_FAILURE() << "the test program left process " << pid << " running: " << command;
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
+[[maybe_unused]] ::testing::Environment* const kNoProcessLeftBehind =
+    ::testing::AddGlobalTestEnvironment(new NoProcessLeftBehind);
+
+}  // namespace
 
 }  // namespace rigloop::testing
