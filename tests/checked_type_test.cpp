@@ -1,7 +1,7 @@
 // services::dds::CheckedType: a sample that the generated deserialize cannot decode is refused
 // (false), never an exception out of the reader. The inputs are the ones fuzz/drive_codec_fuzz
-// and fuzz/identification_codec_fuzz found (fuzz/corpus/<target>/finding-*): byte 0 is the fuzz
-// target's flags, the rest the payload as received.
+// and fuzz/identification_codec_fuzz found (fuzz/corpus/<target>/finding-*; there byte 0 is the
+// fuzz target's flags, the rest the payload as received).
 #include "services/dds/checked_type.hpp"
 
 #include <cstdint>
@@ -33,8 +33,31 @@ eprosima::fastrtps::rtps::SerializedPayload_t Payload(const std::string& corpus_
   return payload;
 }
 
+// A serialised response (as a rig node sends it) whose status.rejected byte is 2, as in
+// fuzz/corpus/drive_codec_fuzz/finding-bool-byte-2. Built from the current type, so a field added
+// to the message does not move the byte: it sits just before the error string's length.
+eprosima::fastrtps::rtps::SerializedPayload_t ResponseWithBooleanByte(std::uint8_t value) {
+  ResponseRecord record;
+  record.campaign_id = "c1";
+  record.displacement_m = Eigen::VectorXd::LinSpaced(6, 0.0, 1.0);
+  record.rejected = true;
+  record.error = "stroke";
+  msg::Response message = ToMessage(record);
+  msg::ResponsePubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&message)());
+  EXPECT_TRUE(type.serialize(&message, &payload));
+  const std::string bytes(reinterpret_cast<const char*>(payload.data), payload.length);
+  const std::string error_field("\x07\0\0\0stroke\0", 11);  // length 7, little-endian
+  const auto at = bytes.rfind(error_field);
+  EXPECT_NE(at, std::string::npos);
+  // rejected, stroke_limit_hit, valve_saturated, one byte of padding, then the string.
+  EXPECT_EQ(payload.data[at - 4], 1);
+  payload.data[at - 4] = value;
+  return payload;
+}
+
 TEST(CheckedType, ResponseWithBooleanByte2IsRefusedNotThrown) {
-  auto payload = Payload("drive_codec_fuzz/finding-bool-byte-2");
+  auto payload = ResponseWithBooleanByte(2);
   msg::Response message;
   // What a reader got before: Fast CDR's exception escapes the generated deserialize.
   msg::ResponsePubSub generated;
@@ -53,7 +76,7 @@ TEST(CheckedType, ModelUpdateWithUnknownEncapsulationIsRefusedNotThrown) {
 }
 
 TEST(CheckedType, ValidSampleStillDecodes) {
-  auto payload = Payload("drive_codec_fuzz/response_rejected");
+  auto payload = ResponseWithBooleanByte(1);
   msg::Response message;
   CheckedType<msg::ResponsePubSub> checked;
   ASSERT_TRUE(checked.deserialize(&payload, &message));
