@@ -37,7 +37,9 @@ TEST_F(GraphIdentifierRestart, IdentifierKilledWhileFittingIsAskedAgainAtOnce) {
   });
   const std::string identifier_log = options.out_dir + "/logs/identifier.log";
   ASSERT_TRUE(WaitForText(identifier_log, "fitting ", seconds(300))) << Slurp(identifier_log);
-  const pid_t identifier = FindProcess({"node", "identifier", "--dds-domain", "75"});
+  // This build's identifier only: another suite on the host may run the same test.
+  const pid_t identifier = FindProcess(
+      {rigloop::testing::RigloopExecutable(), "node", "identifier", "--dds-domain", "75"});
   ASSERT_GT(identifier, 0);
   const auto killed = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(identifier, SIGKILL), 0);
