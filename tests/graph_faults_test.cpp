@@ -160,8 +160,13 @@ TEST_F(GraphFaults, ASecondCampaignForABusyRigIsRefusedAtOnceAndNeverTouchesTheF
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   std::printf("second campaign exited with %d after %.1f s\n", code, refused_s);
   EXPECT_EQ(code, 1) << second->Stderr();
-  EXPECT_NE(second->Stderr().find("serving campaign " + first_id), std::string::npos)
-      << second->Stderr();
+  // Refused by the claim (naming the first campaign), or, when the second rig-sim's start-up
+  // check sees the first node before its claim is announced (seen 1 in 4 runs on a loaded
+  // machine), by the one-node-per-rig-id rule naming the first node: safe either way.
+  const std::string err = second->Stderr();
+  EXPECT_TRUE(err.find("serving campaign " + first_id) != std::string::npos ||
+              err.find("is already served on this DDS domain by node") != std::string::npos)
+      << err;
   EXPECT_LT(refused_s, 60.0);
   // None of it was played or written: no drive of the second campaign on the first rig, no
   // identification run in the second directory, the first directory only the first's.

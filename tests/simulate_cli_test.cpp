@@ -1,13 +1,18 @@
 // `rigloop simulate` end to end: a good drive gives the response columns; malformed drive files
 // give a one-line error with the line number and exit code 2, and no output file.
+#include <signal.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/support/process.hpp"
@@ -181,6 +186,54 @@ TEST(SimulateCli, ADriveAtAnotherRateIsRefusedUnlessResampled) {
     EXPECT_EQ(rows, 2049) << rate;  // 2 s at 1024 Hz and the end sample
     EXPECT_NEAR(peak, 0.005, 0.5e-3) << rate << " Hz: the rig followed the resampled sine";
     EXPECT_EQ(played.err.find("END STOP"), std::string::npos) << played.err;
+  }
+}
+
+// Issue "Reliability", deliver 2: a long command stops on SIGINT within a second or two. simulate
+// has nothing to poll between its start and its end, so the signal ends it at once (exit 130),
+// and the output is not written, not even in part.
+TEST(SimulateCli, ALongReplayStopsAtOnceOnSigint) {
+  const std::string dir = TempDir("simulate_sigint");
+  std::vector<double> x(600 * 1024);  // 10 minutes: about 9 s of CPU
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double t = static_cast<double>(k) / 1024.0;
+    x[k] = 0.005 * std::sin(2 * M_PI * 0.5 * t) * std::min(1.0, std::min(t, 600.0 - t));
+  }
+  const std::string drive = Write(dir, "long.csv", ColumnCsv(x, 1024.0));
+  const std::string out = dir + "/long_out.csv";
+  ChildProcess simulate({RigloopExecutable(), "simulate", "--rig",
+                         SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--drive", drive,
+                         "--out", out},
+                        "simulate_sigint");
+  // Signal it once it has spent 1.5 s of CPU (reading the file, then replaying): polled, so a
+  // loaded machine only makes the test slower.
+  const auto cpu_s = [&simulate] {
+    std::ifstream stat("/proc/" + std::to_string(simulate.pid()) + "/stat");
+    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    const auto paren = text.rfind(')');
+    if (paren == std::string::npos) return 0.0;
+    std::istringstream fields(text.substr(paren + 2));
+    std::string field;
+    double ticks = 0;
+    for (int i = 3; i <= 15 && fields >> field; ++i) {
+      if (i >= 14) ticks += std::stod(field);  // utime, stime
+    }
+    return ticks / static_cast<double>(::sysconf(_SC_CLK_TCK));
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (simulate.Running() && cpu_s() < 1.5 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(simulate.Running()) << "finished before the signal: the test says nothing";
+  const auto signalled = std::chrono::steady_clock::now();
+  simulate.Signal(SIGINT);
+  EXPECT_EQ(simulate.Wait(std::chrono::milliseconds(30000)), 130) << simulate.Stderr();
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  EXPECT_LT(took, 2.0);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
   }
 }
 

@@ -38,7 +38,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kExitDiverged = 3;
-constexpr int kExitStopped = 130;  // 128 + SIGINT, as shells report it
+constexpr int kExitStopped = kExitStoppedBySignal;
 
 struct CampaignCliOptions {
   std::string mode = "processes";

@@ -36,6 +36,7 @@
 #include "services/io/csv.hpp"
 #include "services/io/json_writer.hpp"
 #include "services/logging.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -254,6 +255,7 @@ void WriteTable(std::ostream& out, const std::vector<ModelRow>& rows,
 }
 
 int RunIdentify(const IdentifyOptions& o) {
+  ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   auto log = Logger("identify");
   if (!o.json.empty() && o.json != "-") {
     // Found out before the fit, not after it (the file itself is written atomically at the end).

@@ -29,6 +29,7 @@
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -141,6 +142,7 @@ SimulatedDrive SimulateDrive(const rig_sim::Msp25Config& config, Eigen::VectorXd
 namespace {
 
 int RunSimulate(const SimulateOptions& o) {
+  ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   if (o.rate_hz && !(*o.rate_hz > 0 && std::isfinite(*o.rate_hz))) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }

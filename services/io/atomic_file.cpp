@@ -10,6 +10,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "services/stop_signal.hpp"
+
 namespace rigloop::services::io {
 namespace {
 
@@ -30,6 +32,7 @@ void SyncFile(const std::string& path) {
 void WriteFileAtomically(const std::string& path,
                          const std::function<void(std::ostream&)>& write) {
   const std::string temp = TempName(path);
+  SetPendingTempFile(temp);  // removed if a stop signal ends the process meanwhile
   try {
     {
       std::ofstream out(temp, std::ios::binary | std::ios::trunc);
@@ -44,10 +47,12 @@ void WriteFileAtomically(const std::string& path,
                                std::strerror(errno));
     }
   } catch (...) {
+    ClearPendingTempFile();
     std::error_code ignored;
     std::filesystem::remove(temp, ignored);
     throw;
   }
+  ClearPendingTempFile();
   const auto dir = std::filesystem::path(path).parent_path();
   SyncFile(dir.empty() ? std::string(".") : dir.string());
 }
