@@ -1,4 +1,4 @@
-// The parameters of the MSP25-class servo-hydraulic shock-absorber rig (../shared/RIG_MODEL.md):
+// The parameters of the MSP25-class servo-hydraulic shock-absorber rig (docs/rig_sim.md):
 // a plain aggregate with the nominal defaults, Validate(), and the analytic figures derived from
 // it (valve coefficient, piston area, oil-column frequency) that the tests check the simulation
 // against. All units SI. The field paths are the keys of config/rigs/*.yaml (services/config
@@ -16,7 +16,7 @@ namespace rigloop::rig_sim {
 // downstream acts on, is integrated per controller period on its own (RK4 + Hermite
 // interpolation) and CVODE integrates the other 13 states across ticks without restarts, since
 // their f stays continuous at a command jump. kMonolithic (reference): all 15 states in CVODE,
-// CVodeReInit at every jump of the held command, as RIG_MODEL.md describes; about 20x slower.
+// CVodeReInit at every jump of the held command, as docs/rig_sim.md describes; about 20x slower.
 enum class SolverFormulation { kCascade, kMonolithic };
 const char* ToString(SolverFormulation formulation);
 // @throws std::invalid_argument for anything but "cascade" or "monolithic".
@@ -138,7 +138,7 @@ struct Msp25Config {
   bool Validate(std::string* error) const;
 };
 
-// Figures derived from the parameters (RIG_MODEL.md, "Consistency checks").
+// Figures derived from the parameters (checked in docs/rig_sim.md, "Checked against analytic figures").
 double ValveFlowCoefficient(const Msp25Config& c);   // K_v = Q_N / sqrt(Δp_N / 2), m³/(s·Pa^½)
 double PistonArea(const Msp25Config& c);             // A = π/4 (bore² - rod²), m²
 // The velocity of the unloaded piston with the valve fully open, both lands sharing

@@ -1,4 +1,4 @@
-// The continuous-time part of the MSP25 rig model (../shared/RIG_MODEL.md): servo-valve spool,
+// The continuous-time part of the MSP25 rig model (docs/rig_sim.md): servo-valve spool,
 // chambers with bypass and leakage, piston mechanics with friction and end stops, the damper
 // specimen with its gas spring, and the anti-alias filters of the two transducers. The discrete
 // controller and the sampling live in Msp25Rig; this class is the OdeSystem it integrates,
@@ -25,7 +25,8 @@
 //   dF_h/dt = (F_ss(v) - F_h) / τ_h
 //   AA section k (ζ_k = cos(π/8), cos(3π/8); ω_a = 2π ratio f_out), states (s1, s2 = ds1/dt/ω_a):
 //     ds1/dt = ω_a s2,  ds2/dt = ω_a (in - s1) - 2 ζ_k ω_a s2
-// with F_fr, F_es, F_ss, F_gas and β(p) as in RIG_MODEL.md. Without a specimen F_h ≡ 0 and
+// with F_fr, F_es, F_ss, F_gas and β(p) as msp25_dynamics.cpp computes them (the friction and
+// damper laws are also stated in config/rigs/*.yaml). Without a specimen F_h ≡ 0 and
 // F_gas ≡ 0.
 #pragma once
 

@@ -1,7 +1,7 @@
 // The simulated MSP25-class rig as a Plant: the continuous model of Msp25Dynamics integrated by
 // CVODE from controller tick to controller tick, closed by the rig's discrete PID + high-pass
 // feed-forward controller with a zero-order hold into the valve, sampled through the seeded,
-// quantised transducers. See ../shared/RIG_MODEL.md and docs/rig_sim.md.
+// quantised transducers. See docs/rig_sim.md.
 //
 // Controller (period T_c = 1 / rates.controller_hz; r is the drive, linearly interpolated from
 // the output rate to the controller rate; x_m the measured displacement at the tick):

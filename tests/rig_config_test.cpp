@@ -41,7 +41,7 @@ TEST(RigConfig, BundledConfigsLoadWithTheirVariants) {
   EXPECT_EQ(closed.rig_id, "msp25-sim-bypass-closed");
   EXPECT_EQ(open.rig_id, "msp25-sim-bypass-open");
   EXPECT_EQ(empty.rig_id, "msp25-sim-no-specimen");
-  // The bundled values are RIG_MODEL.md's nominal table, i.e. the struct defaults.
+  // The bundled values are the rig model's nominal values, i.e. the struct defaults.
   const rig_sim::Msp25Config nominal;
   EXPECT_NEAR(closed.valve.rated_flow_m3_s, nominal.valve.rated_flow_m3_s, 1e-12);
   EXPECT_NEAR(closed.limits.stroke_m, 0.120, 1e-12);

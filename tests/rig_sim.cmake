@@ -1,4 +1,4 @@
-# rig_sim: the plants against analytic figures (RIG_MODEL.md), the rig-config loader and
+# rig_sim: the plants against analytic figures (docs/rig_sim.md), the rig-config loader and
 # `rigloop simulate`.
 rigloop_add_unit_test(rig_sim_msp25_test
   SOURCES rig_sim_msp25_test.cpp

@@ -1,4 +1,4 @@
-// The MSP25 rig simulator against the analytic figures of ../shared/RIG_MODEL.md: Jacobian,
+// The MSP25 rig simulator against the analytic figures of docs/rig_sim.md: Jacobian,
 // rest state, valve statics and velocity saturation, oil-column frequency, bypass damping,
 // harmonic distortion, determinism of the noise, limit handling, and the agreement of the fast
 // (cascade) and the reference (monolithic, CVodeReInit every tick) formulations.
@@ -107,7 +107,7 @@ TEST(Msp25Dynamics, RestStateIsAStaticEquilibrium) {
     d.set_command(y[kSpool]);
     Eigen::VectorXd f(d.size());
     ASSERT_TRUE(d.Rhs(0.0, y.data(), f.data()));
-    // Static force balance A (p_A - p_B) = m g + F_gas(0) (RIG_MODEL.md, Mechanics).
+    // Static force balance A (p_A - p_B) = m g + F_gas(0) (the mechanics of msp25_dynamics.hpp).
     const double load = c.actuator.moving_mass_kg * c.gravity_m_s2 + d.GasForce(0.0);
     EXPECT_NEAR(PistonArea(c) * (y[kPressureA] - y[kPressureB]), load, 1e-6 * load);
     // Nothing moves: pressure rates below 1 Pa/s, acceleration below 1e-6 m/s^2.
@@ -118,7 +118,8 @@ TEST(Msp25Dynamics, RestStateIsAStaticEquilibrium) {
   }
 }
 
-// RIG_MODEL.md, consistency checks "force" and "velocity" (valve statics).
+// Valve statics: the force and velocity checks of docs/rig_sim.md ("Checked against analytic
+// figures").
 TEST(Msp25Statics, ForceAndValveFlowFiguresMatchRigModel) {
   const Msp25Config c;
   const double area = PistonArea(c);
@@ -188,7 +189,7 @@ TEST(Msp25Statics, VelocitySaturationAtFullValveOpening) {
     (excess_flow(mid) > 0 ? lo : hi) = mid;
   }
   EXPECT_NEAR(mean, lo, 0.01 * lo) << "analytic " << lo << " m/s";
-  // Below the no-load 3.35 m/s of RIG_MODEL.md by the friction and gravity load, above 3 m/s.
+  // Below the no-load 3.35 m/s of docs/rig_sim.md by the friction and gravity load, above 3 m/s.
   EXPECT_LT(mean, 3.35 * (1.0 + c.valve.underlap));
   EXPECT_GT(mean, 3.0);
 }
@@ -271,7 +272,7 @@ Ringing RingOilColumn(const Msp25Config& c, double x0) {
 struct OilColumnCase {
   double mass_kg;
   double x0_m;
-  double rig_model_hz;  // the figure quoted in RIG_MODEL.md
+  double rig_model_hz;  // the figure quoted in docs/rig_sim.md
 };
 
 class OilColumn : public ::testing::TestWithParam<OilColumnCase> {};
@@ -303,7 +304,7 @@ TEST(OilColumnDamping, OpeningTheBypassDampsTheRinging) {
   const Ringing ro = RingOilColumn(open, 0.0);
   std::printf("peak ratio: bypass closed %.3f, open %.3f\n", rc.second_to_first_peak,
               ro.second_to_first_peak);
-  // Closed: ζ ≈ 0.05 at this velocity (RIG_MODEL.md) leaves exp(-2π 0.05) ≈ 0.73 from peak to
+  // Closed: ζ ≈ 0.05 at this velocity (the bypass orifice linearised) leaves exp(-2π 0.05) ≈ 0.73 from peak to
   // peak; open, the throttle adds ζ of 0.1-0.2 and leaves well under half of that.
   EXPECT_GT(rc.second_to_first_peak, 0.5);
   EXPECT_LT(ro.second_to_first_peak, 0.5 * rc.second_to_first_peak);

@@ -1,4 +1,4 @@
-// The seed paper's numerical plant against RIG_MODEL.md's figures, and the generic
+// The seed paper's numerical plant against docs/rig_sim.md's figures, and the generic
 // transfer-function test plant against direct recursions.
 #include <gtest/gtest.h>
 
@@ -60,7 +60,7 @@ TEST(PaperPlant, SteadyStateLinesAndStartTransient) {
 }
 
 TEST(PaperPlant, ZeroOrderHoldShowsTheDiscretisationLoss) {
-  // ZOH of the input lowers the 60 Hz gain to 0.952 |H| (RIG_MODEL.md): the cubed line drops to
+  // ZOH of the input lowers the 60 Hz gain to 0.952 |H| (docs/rig_sim.md): the cubed line drops to
   // about 0.952³ = 0.863 of 9.91e-11. A test that the hold is really a hold.
   PaperPlantConfig c;
   c.input = InputReconstruction::kZeroOrderHold;
