@@ -1,6 +1,8 @@
 #include "core/polynomial_orders.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -24,19 +26,21 @@ PolynomialOrders PolynomialOrders::Pem(int na, int nb, int nc, int nd, int nf, i
 }
 
 Eigen::Index PolynomialOrders::NumParameters() const {
-  Eigen::Index n = na + nc + nd;
+  Eigen::Index n = Eigen::Index{na} + nc + nd;  // in 64 bits, as MaxLag
   for (int v : nb) n += v;
   for (int v : nf) n += v;
   return n;
 }
 
 int PolynomialOrders::MaxLag() const {
-  int lag = std::max({na, nc, nd});
+  // nk + nb - 1 in 64 bits: two orders near INT_MAX overflowed int (found by model_spec_fuzz,
+  // "oe:1111151111,0,1111151116"); saturated, such orders then fail Validate's length check.
+  std::int64_t lag = std::max({na, nc, nd});
   for (std::size_t i = 0; i < nb.size(); ++i) {
-    lag = std::max(lag, nk.at(i) + nb[i] - 1);
-    lag = std::max(lag, nf.at(i));
+    lag = std::max<std::int64_t>(lag, std::int64_t{nk.at(i)} + nb[i] - 1);
+    lag = std::max<std::int64_t>(lag, nf.at(i));
   }
-  return lag;
+  return static_cast<int>(std::min<std::int64_t>(lag, std::numeric_limits<int>::max()));
 }
 
 std::string PolynomialOrders::ToString() const {

@@ -54,6 +54,15 @@ TEST(ModelSpec, HammersteinWienerWithHugeDelayIsRefusedBeforeFitting) {
             "model 'hw:1,1,01111111115': 400 samples are too few (need more than 2222222254)");
 }
 
+// oe:1111151111,0,1111151116: nk + nb - 1 in PolynomialOrders::MaxLag overflowed int (UBSan, found
+// by the CI fuzz run). Refused as too large for the data, before anything is fitted.
+TEST(ModelSpec, OeWithHugeOrdersIsRefusedBeforeFitting) {
+  const std::string text = CorpusFile("finding-oe-order-overflow");
+  ASSERT_EQ(text, "oe:1111151111,0,1111151116");
+  EXPECT_NE(CheckError(text, Data(400)).find("too large for the data"), std::string::npos)
+      << CheckError(text, Data(400));
+}
+
 TEST(ModelSpec, MalformedSpecsNameTheProblem) {
   EXPECT_NE(CheckError("arx", Data(400)).find("no 'family:' prefix"), std::string::npos);
   EXPECT_NE(CheckError("arx:1,x,1", Data(400)).find("'x' is not a non-negative integer"),
