@@ -20,4 +20,9 @@ rigloop_add_library(rigloop_core
     state_space_pem.cpp
     static_nonlinearity.cpp
     hammerstein_wiener.cpp
+    model_spec.cpp
+    model_family.cpp
+    polynomial_families.cpp
+    state_space_families.cpp
+    model_selection.cpp
   PUBLIC_DEPS Eigen3::Eigen)

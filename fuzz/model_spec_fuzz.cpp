@@ -1,7 +1,7 @@
-// libFuzzer target: the --model SPEC grammar of `rigloop identify` and of a campaign's
-// candidates: ParseModelSpec, FindModelFamily, and the family's check against estimation data
-// (one SISO and one 2x2 data set), which is what runs before anything is fitted. Any input must
-// pass or throw std::invalid_argument.
+// libFuzzer target: the model spec grammar of `rigloop identify` and of a campaign's candidates
+// (core/model_family.hpp): ParseModelSpec, FindModelFamily, and the family's check without data
+// and against estimation data of two shapes (one SISO, one 2x2), which is what runs before
+// anything is fitted. Any input must pass or throw std::invalid_argument.
 #include <cstddef>
 #include <cstdint>
 #include <random>
@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 
 #include "core/io_data.hpp"
-#include "services/cli/model_spec.hpp"
+#include "core/model_family.hpp"
 
 namespace {
 
@@ -37,13 +37,14 @@ const rigloop::core::IoData& Mimo() {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  using namespace rigloop::services::cli;
+  using namespace rigloop::core;
   try {
     const ModelSpec spec = ParseModelSpec(text);
     const ModelFamily& family = FindModelFamily(spec);
-    for (const rigloop::core::IoData* est : {&Siso(), &Mimo()}) {
+    // The spec alone (a campaign's settings), then against data of either shape.
+    for (const DataShape& shape : {DataShape{}, DataShape::Of(Siso()), DataShape::Of(Mimo())}) {
       try {
-        family.check(spec, *est);
+        family.check(spec, shape);
       } catch (const std::invalid_argument&) {
       }
     }

@@ -30,11 +30,9 @@ rigloop_add_library(rigloop_services
     cli/node_commands.cpp
     cli/campaign_command.cpp
     io/json_writer.cpp
+    io/model_json.cpp
     io/csv.cpp
-    cli/model_spec.cpp
-    cli/polynomial_specs.cpp
     cli/identify_command.cpp
-    cli/identify_state_space.cpp
     cli/app.cpp
     cli/dds_commands.cpp
     cli/simulate_command.cpp

@@ -1,7 +1,7 @@
-// The --model SPEC grammar (services/cli/model_spec): parsing, family lookup and the checks that
+// The model spec grammar (core/model_spec) and the registry's checks (core/model_family) that
 // run before anything is fitted, on the inputs fuzz/model_spec_fuzz found
 // (fuzz/corpus/model_spec_fuzz/finding-*).
-#include "services/cli/model_spec.hpp"
+#include "core/model_spec.hpp"
 
 #include <fstream>
 #include <iterator>
@@ -12,9 +12,10 @@
 #include <gtest/gtest.h>
 
 #include "core/io_data.hpp"
+#include "core/model_family.hpp"
 #include "tests/support/test_paths.hpp"
 
-namespace rigloop::services::cli {
+namespace rigloop::core {
 namespace {
 
 std::string CorpusFile(const std::string& name) {
@@ -29,8 +30,7 @@ core::IoData Data(Eigen::Index n) {
 
 std::string CheckError(const std::string& text, const core::IoData& data) {
   try {
-    const ModelSpec spec = ParseModelSpec(text);
-    FindModelFamily(spec).check(spec, data);
+    (void)CheckModelSpec(text, DataShape::Of(data));
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -41,8 +41,44 @@ TEST(ModelSpec, ParsesFamilyAndOrders) {
   const ModelSpec spec = ParseModelSpec("bj:3,3,4,4,1");
   EXPECT_EQ(spec.family, "bj");
   EXPECT_EQ(spec.orders, (std::vector<int>{3, 3, 4, 4, 1}));
-  EXPECT_FALSE(spec.has_options);
-  EXPECT_TRUE(ParseModelSpec("ss:8,horizon=15").has_options);
+  EXPECT_TRUE(spec.options.empty());
+  const ModelSpec ss = ParseModelSpec("ss:8,horizon=15,weighting=cva");
+  EXPECT_EQ(ss.orders, (std::vector<int>{8}));
+  ASSERT_EQ(ss.options.size(), 2u);
+  EXPECT_EQ(ss.options[0], (std::pair<std::string, std::string>{"horizon", "15"}));
+  EXPECT_EQ(ss.options[1], (std::pair<std::string, std::string>{"weighting", "cva"}));
+}
+
+// The campaign's old parser read "arx:4294967300,1,1" as arx:4,1,1 (strtol into an int); the one
+// grammar refuses it.
+TEST(ModelSpec, OrdersBeyondIntAreRefusedNotWrapped) {
+  EXPECT_NE(CheckError("arx:4294967300,1,1", Data(400)).find("is not a non-negative integer"),
+            std::string::npos);
+}
+
+TEST(ModelSpec, OrdersComeBeforeOptions) {
+  EXPECT_NE(CheckError("ss:horizon=15,4", Data(400)).find("after an option"), std::string::npos);
+  EXPECT_NE(CheckError("ss:4,=15", Data(400)).find("has no key"), std::string::npos);
+}
+
+// Every family is known to the one registry, with the usage the help text lists.
+TEST(ModelSpec, RegistryListsEveryFamily) {
+  std::vector<std::string> names;
+  for (const ModelFamily& f : ModelFamilies()) names.push_back(f.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"arx", "iv4", "armax", "ararx", "oe", "bj", "pem",
+                                             "ss", "ssest", "hw"}));
+  EXPECT_NE(ModelFamilyUsages(" | ").find("hw:nb,nf,nk"), std::string::npos);
+}
+
+// A spec is checked without data (a campaign's settings) and again against the data's shape.
+TEST(ModelSpec, ChecksTheSpecAloneAndAgainstTheData) {
+  EXPECT_NO_THROW(CheckModelSpec("arx:40,40,1", DataShape{}));
+  EXPECT_THROW(CheckModelSpec("arx:40,40,1", DataShape{100, 1, 1}), std::invalid_argument);
+  EXPECT_THROW(CheckModelSpec("ss:0", DataShape{}), std::invalid_argument);
+  EXPECT_THROW(CheckModelSpec("hw:2,2,1,in=wobble", DataShape{}), std::invalid_argument);
+  EXPECT_THROW(CheckModelSpec("oe:0,1,1", DataShape{}), std::invalid_argument);
+  EXPECT_THROW(CheckModelSpec("arx:2,2,1", DataShape{400, 1, 2}), std::invalid_argument);
+  EXPECT_NO_THROW(CheckModelSpec("ss:2", DataShape{400, 1, 2}));
 }
 
 // hw:1,1,01111111115: the samples-needed sum 2 (nb + nf + nk + ...) overflowed int (UBSan), and
@@ -73,4 +109,4 @@ TEST(ModelSpec, MalformedSpecsNameTheProblem) {
 }
 
 }  // namespace
-}  // namespace rigloop::services::cli
+}  // namespace rigloop::core

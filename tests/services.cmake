@@ -9,10 +9,6 @@ rigloop_add_unit_test(checked_type_test
   SOURCES checked_type_test.cpp
   DEPS rigloop_services
   LABELS unit)
-rigloop_add_unit_test(model_spec_test
-  SOURCES model_spec_test.cpp
-  DEPS rigloop_services
-  LABELS unit)
 rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp

@@ -12,7 +12,7 @@
 #include "core/checksum.hpp"
 #include "core/drive_check.hpp"
 #include "correction/drive_safety.hpp"
-#include "services/campaign/local_identifier.hpp"
+#include "core/model_selection.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services {
@@ -62,7 +62,7 @@ bool CampaignSettings::Validate(std::string* error) const {
     return fail("the parametric method needs at least one candidate structure");
   }
   try {
-    RequireValidCandidateSpecs(candidates);
+    (void)core::CheckModelSpecs(candidates, core::DataShape{});  // the specs alone
   } catch (const std::invalid_argument& e) {
     return fail(std::string("candidates: ") + e.what());
   }
@@ -99,6 +99,19 @@ void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz
   }
 }
 
+void RequireFittableCandidates(const CampaignSettings& settings, double sample_rate_hz) {
+  if (settings.method != CorrectionMethod::kParametric) return;
+  // The split of the identification run that Identify below makes.
+  const auto samples =
+      static_cast<Eigen::Index>(std::lround(settings.excitation.duration_s * sample_rate_hz));
+  const auto estimation = static_cast<Eigen::Index>(settings.estimation_fraction * samples);
+  try {
+    (void)core::CheckModelSpecs(settings.candidates, core::DataShape{estimation, 1, 1});
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("candidates: " + std::string(e.what()));
+  }
+}
+
 CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings)
     : rig_(rig), identifier_(identifier), settings_(std::move(settings)) {
   std::string error;
@@ -106,6 +119,7 @@ CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, Campaig
   RequireWithinBounds(settings_, rig_.info().sample_rate_hz);
   settings_.excitation.sample_rate_hz = rig_.info().sample_rate_hz;
   if (!settings_.excitation.Validate(&error)) throw std::invalid_argument("excitation: " + error);
+  RequireFittableCandidates(settings_, rig_.info().sample_rate_hz);
   if (!settings_.inverse.Validate(rig_.info().sample_rate_hz, &error)) {
     throw std::invalid_argument("inverse: " + error);
   }

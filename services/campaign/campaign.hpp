@@ -132,11 +132,16 @@ double IdentificationMemoryBytes(const CampaignSettings& settings, double sample
 // @throws std::invalid_argument "identification.duration_s = 1e+05 s is beyond the 600 s bound:
 //         102400000 samples at 1024 Hz would take about 78 GB ..." when the settings exceed it.
 void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz);
+// Every candidate spec checked against the estimation range of the identification run it will be
+// fitted on (duration_s x rate x estimation_fraction samples), before anything is played.
+// @throws std::invalid_argument "candidates: model 'arx:400,400,1': ... too large for the data".
+void RequireFittableCandidates(const CampaignSettings& settings, double sample_rate_hz);
 
 class CampaignRunner {
  public:
   // Ports are not owned and must outlive the runner.
-  // @throws std::invalid_argument if the settings are invalid or beyond RequireWithinBounds.
+  // @throws std::invalid_argument if the settings are invalid, beyond RequireWithinBounds or
+  //         name a candidate RequireFittableCandidates refuses.
   CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings);
 
   // Runs the whole campaign on `reference_m` (sampled at the rig's rate).

@@ -224,6 +224,7 @@ int RunCampaign(CampaignCliOptions options) {
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
+    RequireFittableCandidates(settings, rig_config.rates.output_hz);
     // All of the reference's checks before a node starts or anything is played, in both modes.
     try {
       correction::RequireUsableReference(reference.values, reference.sample_rate_hz,

@@ -1,5 +1,5 @@
-// `rigloop identify`: fits polynomial (and, through the model-family registry, other) models to
-// a measured data set and ranks them by validation fit.
+// `rigloop identify`: fits models of every family of the registry (core/model_family.hpp) to a
+// measured data set and ranks them by validation fit (core/model_selection.hpp).
 //   rigloop identify --data FILE.csv [--input COL] [--output COL] [--ts SECONDS]
 //                    --model SPEC [--model SPEC ...] [--estimation A:B] [--validation A:B]
 //                    [--detrend none|mean|linear] [--json FILE|-]
@@ -28,13 +28,14 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/fit_metrics.hpp"
 #include "core/io_data.hpp"
 #include "services/cli/commands.hpp"
-#include "services/cli/model_spec.hpp"
+#include "core/model_family.hpp"
+#include "core/model_selection.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/json_writer.hpp"
+#include "services/io/model_json.hpp"
 #include "services/logging.hpp"
 #include "services/stop_signal.hpp"
 
@@ -52,22 +53,6 @@ struct IdentifyOptions {
   std::string detrend = "none";
   std::string initial_state = "estimate";
   std::string json;
-};
-
-struct Scores {
-  double simulation = 0.0;
-  double prediction1 = 0.0;
-  double r2_percent = 0.0;
-  // Several outputs (ss:, ssest:): one entry per output; the scalars above are their means.
-  Eigen::VectorXd simulation_per_output, prediction1_per_output, r2_per_output;
-};
-
-struct ModelRow {
-  ModelSpec spec;
-  FitResult fit;
-  Scores estimation;
-  Scores validation;
-  core::InformationCriteria criteria;
 };
 
 std::vector<std::string> SplitList(const std::string& text) {
@@ -146,52 +131,8 @@ core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
   return core::IoData(u, y, SampleTime(table, o.ts), inputs, outputs);
 }
 
-Scores Score(const FittedModel& model, const core::IoData& data, bool estimate_state) {
-  const Eigen::MatrixXd sim = model.SimulateOutputs(data, estimate_state);
-  const Eigen::MatrixXd pred = model.PredictOutputs(data, estimate_state);
-  const Eigen::Index ny = data.ny();
-  Scores s;
-  s.simulation_per_output.resize(ny);
-  s.prediction1_per_output.resize(ny);
-  s.r2_per_output.resize(ny);
-  for (Eigen::Index j = 0; j < ny; ++j) {
-    const Eigen::VectorXd y = data.outputs().col(j);
-    s.simulation_per_output(j) = core::FitPercent(y, sim.col(j));
-    s.prediction1_per_output(j) = core::FitPercent(y, pred.col(j));
-    s.r2_per_output(j) = 100.0 * core::PaperRSquared(y, sim.col(j));
-  }
-  s.simulation = s.simulation_per_output.mean();
-  s.prediction1 = s.prediction1_per_output.mean();
-  s.r2_percent = s.r2_per_output.mean();
-  return s;
-}
-
-void WriteScores(io::JsonWriter& json, const char* key, const Scores& s) {
-  json.Key(key).BeginObject();
-  if (s.simulation_per_output.size() > 1) {  // several outputs: one entry each
-    json.Field("simulation", s.simulation_per_output);
-    json.Field("prediction1", s.prediction1_per_output);
-  } else {
-    json.Field("simulation", s.simulation);
-    json.Field("prediction1", s.prediction1);
-  }
-  json.EndObject();
-}
-
-std::vector<std::size_t> Ranking(const std::vector<ModelRow>& rows) {
-  std::vector<std::size_t> order(rows.size());
-  std::iota(order.begin(), order.end(), 0);
-  auto key = [&rows](std::size_t i) {
-    const double f = rows[i].validation.simulation;
-    return std::isfinite(f) ? f : -std::numeric_limits<double>::infinity();
-  };
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return key(a) > key(b); });
-  return order;
-}
-
 void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::CsvTable& table,
-               double ts, const std::vector<ModelRow>& rows, const std::vector<std::size_t>& rank) {
+               double ts, const core::ModelSelection& selection) {
   io::JsonWriter json(out);
   json.BeginObject();
   json.Field("schema", "rigloop.identify/1");
@@ -201,56 +142,28 @@ void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::CsvTable& 
   json.Field("ts", ts);
   json.EndObject();
   json.Key("models").BeginArray();
-  for (const ModelRow& r : rows) {
-    json.BeginObject();
-    json.Field("spec", r.spec.text);
-    json.Field("structure", r.fit.model->Structure());
-    r.fit.model->WriteJson(json);
-    json.Field("noise_variance", r.fit.model->NoiseVariance());
-    json.Field("loss", r.fit.summary.loss);
-    json.Field("iterations", r.fit.summary.iterations);
-    json.Field("status", core::ToString(r.fit.summary.status));
-    json.Key("fit").BeginObject();
-    WriteScores(json, "estimation", r.estimation);
-    WriteScores(json, "validation", r.validation);
-    json.EndObject();
-    json.Key("r2_percent").BeginObject();
-    if (r.estimation.r2_per_output.size() > 1) {
-      json.Field("estimation", r.estimation.r2_per_output);
-      json.Field("validation", r.validation.r2_per_output);
-    } else {
-      json.Field("estimation", r.estimation.r2_percent);
-      json.Field("validation", r.validation.r2_percent);
-    }
-    json.EndObject();
-    json.Field("aic", r.criteria.aic);
-    json.Field("aicc", r.criteria.aicc);
-    json.Field("bic", r.criteria.bic);
-    json.Field("fpe", r.criteria.fpe);
-    json.Field("wall_s", r.fit.summary.wall_s);
-    json.EndObject();
-  }
+  for (const core::CandidateFit& c : selection.candidates) io::WriteCandidateJson(json, c);
   json.EndArray();
   json.Key("ranking").BeginArray();
-  for (std::size_t i : rank) json.Value(rows[i].spec.text);
+  for (std::size_t i : selection.ranking) json.Value(selection.candidates[i].spec.text);
   json.EndArray();
   json.EndObject();
   out << "\n";
 }
 
-void WriteTable(std::ostream& out, const std::vector<ModelRow>& rows,
-                const std::vector<std::size_t>& rank) {
+void WriteTable(std::ostream& out, const core::ModelSelection& selection) {
   char line[256];
   std::snprintf(line, sizeof line, "%-4s %-24s %10s %10s %9s %14s %14s %6s  %s\n", "rank", "spec",
                 "fit_sim%", "fit_1step%", "R2%", "AIC", "BIC", "iter", "status");
   out << line;
-  for (std::size_t k = 0; k < rank.size(); ++k) {
-    const ModelRow& r = rows[rank[k]];
+  for (std::size_t k = 0; k < selection.ranking.size(); ++k) {
+    const core::CandidateFit& c = selection.candidates[selection.ranking[k]];
     std::snprintf(line, sizeof line, "%-4zu %-24s %10.2f %10.2f %9.2f %14.6g %14.6g %6d  %s\n",
-                  k + 1, r.spec.text.c_str(), r.validation.simulation, r.validation.prediction1,
-                  r.validation.r2_percent, r.criteria.aic, r.criteria.bic,
-                  r.fit.summary.iterations, core::ToString(r.fit.summary.status).c_str());
+                  k + 1, c.spec.text.c_str(), c.validation.simulation, c.validation.prediction1,
+                  c.validation.r2_percent, c.criteria.aic, c.criteria.bic, c.summary.iterations,
+                  c.StatusText().c_str());
     out << line;
+    if (c.failed) out << "     " << c.spec.text << ": " << c.failure << "\n";
   }
 }
 
@@ -283,44 +196,26 @@ int RunIdentify(const IdentifyOptions& o) {
   estimation.RequireExcitation();
   validation.RequireExcitation();
 
-  // Every spec is parsed and checked before anything is fitted.
-  std::vector<ModelRow> rows;
-  std::vector<const ModelFamily*> families;
-  for (const std::string& text : o.models) {
-    ModelSpec spec = ParseModelSpec(text);
-    const ModelFamily& family = FindModelFamily(spec);
-    if (estimation.ny() > 1 && !family.multi_output) {
-      throw std::invalid_argument("model '" + spec.text + "' is single-output but --output names " +
-                                  std::to_string(estimation.ny()) +
-                                  " columns (several outputs: ss:, ssest:)");
-    }
-    family.check(spec, estimation);
-    families.push_back(&family);
-    rows.push_back(ModelRow{std::move(spec), {}, {}, {}, {}});
-  }
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    ModelRow& r = rows[i];
-    log->debug("fitting {} on {} samples", r.spec.text, estimation.samples());
-    const auto start = std::chrono::steady_clock::now();
-    r.fit = families[i]->fit(r.spec, estimation);
-    r.fit.summary.wall_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    log->debug("{}: {}", r.spec.text, r.fit.summary.BriefReport());
-    r.estimation = Score(*r.fit.model, estimation, estimate_state);
-    r.validation = Score(*r.fit.model, validation, estimate_state);
-    r.criteria = core::ComputeInformationCriteria(r.fit.summary.loss, estimation.samples(),
-                                                  r.fit.model->NumParameters());
-  }
-  const std::vector<std::size_t> rank = Ranking(rows);
+  core::ModelSelectionOptions selection_options;
+  selection_options.scoring = estimate_state ? core::InitialState::kEstimate : core::InitialState::kZero;
+  selection_options.on_fitted = [&log](const core::CandidateFit& c) {
+    log->debug("{}: {}", c.spec.text, c.failed ? c.failure : c.summary.BriefReport());
+  };
+  // Every spec is parsed and checked before anything is fitted (std::invalid_argument: exit 2).
+  const core::ModelSelection selection =
+      core::SelectModel(o.models, estimation, validation, selection_options);
 
   std::ostringstream json;
-  if (!o.json.empty()) WriteJson(json, o, table, all.ts(), rows, rank);
+  if (!o.json.empty()) WriteJson(json, o, table, all.ts(), selection);
   const bool json_to_stdout = o.json == "-";
-  WriteTable(json_to_stdout ? std::cerr : std::cout, rows, rank);
+  WriteTable(json_to_stdout ? std::cerr : std::cout, selection);
   if (json_to_stdout) {
     std::cout << json.str() << std::flush;
   } else if (!o.json.empty()) {
     io::WriteFileAtomically(o.json, json.str());
+  }
+  if (selection.chosen < 0) {
+    throw std::runtime_error("no model could be fitted (every candidate failed; see the table)");
   }
   return 0;
 }
@@ -330,16 +225,15 @@ int RunIdentify(const IdentifyOptions& o) {
 void RegisterIdentifyCommand(CLI::App& root, CommandContext& context) {
   auto options = std::make_shared<IdentifyOptions>();
   CLI::App* cmd = root.add_subcommand(
-      "identify", "Fit polynomial models (arx, armax, ararx, oe, bj, pem, iv4) to measured data "
-                  "and rank them by validation fit");
+      "identify", "Fit models of any family (polynomial, state-space, Hammerstein-Wiener) to "
+                  "measured data and rank them by validation fit");
   cmd->add_option("--data", options->data, "CSV file with a header row")->required();
   cmd->add_option("--input", options->input,
                   "input column(s), comma-separated (default: the first non-t column)");
   cmd->add_option("--output", options->output, "output column (default: the second non-t column)");
   cmd->add_option("--ts", options->ts, "sample period in seconds (default: from column t, else 1)");
   cmd->add_option("--model", options->models,
-                  "model spec, repeatable: arx:na,nb,nk | armax:na,nb,nc,nk | ararx:na,nb,nd,nk | "
-                  "oe:nb,nf,nk | bj:nb,nc,nd,nf,nk | pem:na,nb,nc,nd,nf,nk | iv4:na,nb,nk")
+                  "model spec, repeatable: " + core::ModelFamilyUsages(" | "))
       ->required();
   cmd->add_option("--estimation", options->estimation,
                   "estimation samples A:B (0-based, half-open; default: all)");

@@ -244,5 +244,44 @@ TEST(CampaignOnTransferFunctionPlant, RefusesAReferenceBeyondTheLimitsBeforePlay
   EXPECT_EQ(port.plays, 0);
 }
 
+// Issue "One way in": a campaign selects through the same registry as `rigloop identify`, so the
+// families the campaign's own parser did not know (iv4, ss with options, hw) are candidates too,
+// each chosen when alone and each bringing the error to 0.2 % on the linear plant. (ss:2 with
+// the default N4SID weighting fits this nearly noise-free, low-pass excited plant to 0.4 % only,
+// and CVA to 92.7 %: a subspace weakness noted in docs/identification.md, not a campaign one.)
+TEST(CampaignOnTransferFunctionPlant, EveryFamilyOfIdentifyIsACandidate) {
+  for (const std::string spec : {"iv4:2,2,1", "ss:2,weighting=cva", "ssest:2", "hw:2,2,1"}) {
+    rig_sim::TransferFunctionPlant plant(LoopPlant(0.0));
+    PlantRigPort port(plant, "tf");
+    LocalIdentifier identifier;
+    CampaignSettings settings = TfSettings();
+    settings.candidates = {spec};
+    settings.correction.initial_drive = correction::InitialDrive::kReference;
+    CampaignRunner runner(port, identifier, settings);
+    const CampaignResult r = runner.Run(ShortReference(8));
+    Print("tf-" + spec, r);
+    EXPECT_EQ(r.model_spec, spec);
+    EXPECT_GE(IterationsTo(r, 0.2), 1) << spec << ": " << r.message;
+  }
+}
+
+// Orders the identification run cannot support are refused when the runner is made, naming the
+// spec, before the excitation is played.
+TEST(CampaignOnTransferFunctionPlant, ACandidateTooLargeForTheRunIsRefusedBeforePlaying) {
+  rig_sim::TransferFunctionPlant plant(LoopPlant(0.0));
+  CountingPort port(plant);
+  LocalIdentifier identifier;
+  CampaignSettings settings = TfSettings();
+  settings.candidates = {"oe:2,2,1", "oe:9000,9000,1"};
+  try {
+    CampaignRunner runner(port, identifier, settings);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("oe:9000,9000,1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("too large for the data"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(port.plays, 0);
+}
+
 }  // namespace
 }  // namespace rigloop::services

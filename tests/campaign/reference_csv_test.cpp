@@ -115,6 +115,15 @@ TEST(CampaignCli, ReferencesAndSpecsThatCannotWorkAreRefusedBeforeTheReplay) {
       {"zero", {"--reference", WriteText(dir, "zero.csv", zero)}, "it is zero over the evaluation"},
       {"bom", {"--reference", WriteText(dir, "bom.csv", bom)}, "byte-order mark"},
       {"spec", {"--config", settings}, "candidates: model spec 'arx:4,3' needs 3 orders"},
+      // The registry's own checks, as `rigloop identify` makes them (issue "One way in"): an
+      // option of a family the campaign's old parser did not know, and orders the
+      // identification run (30 s at 1024 Hz, half for estimation) cannot support.
+      {"option",
+       {"--config", WriteText(dir, "option.yaml", "candidates: [\"ss:4,horizon=x\"]\n")},
+       "model spec 'ss:4,horizon=x': horizon=x is not a non-negative integer"},
+      {"too_large",
+       {"--config", WriteText(dir, "too_large.yaml", "candidates: [\"oe:8000,8000,1\"]\n")},
+       "candidates: model 'oe:8000,8000,1': model orders"},
   };
   for (const std::string mode : {"in-process", "processes"}) {
     for (const Case& c : cases) {
