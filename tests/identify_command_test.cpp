@@ -184,4 +184,16 @@ TEST_F(IdentifyCommandTest, BadInputIsOneLineExitTwoAndNoJson) {
   ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2", "--json", "-"}), "needs 3");
 }
 
+// --help lists every family of the registry (it listed the polynomial ones only), so a user sees
+// ss:, ssest: and hw: with their options.
+TEST_F(IdentifyCommandTest, HelpListsEveryModelFamily) {
+  const ProcessResult r = Identify({"--help"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* usage : {"arx:na,nb,nk", "iv4:na,nb,nk", "armax:na,nb,nc,nk", "ararx:na,nb,nd,nk",
+                            "oe:nb,nf,nk", "bj:nb,nc,nd,nf,nk", "pem:na,nb,nc,nd,nf,nk",
+                            "ss:n[,horizon=i]", "ssest:n", "hw:nb,nf,nk[,in=NL][,out=NL]"}) {
+    EXPECT_NE(r.out.find(usage), std::string::npos) << usage << " missing in " << r.out;
+  }
+}
+
 }  // namespace
