@@ -31,6 +31,7 @@ rigloop_add_library(rigloop_services
     cli/campaign_command.cpp
     io/json_writer.cpp
     io/model_json.cpp
+    io/rpc3.cpp
     io/csv.cpp
     cli/identify_command.cpp
     cli/app.cpp

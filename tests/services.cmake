@@ -9,6 +9,10 @@ rigloop_add_unit_test(checked_type_test
   SOURCES checked_type_test.cpp
   DEPS rigloop_services
   LABELS unit)
+rigloop_add_unit_test(rpc3_test
+  SOURCES rpc3_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp
