@@ -10,7 +10,8 @@ set(RIGLOOP_FUZZ_TARGETS
   drive_codec_fuzz
   campaign_codec_fuzz
   identification_codec_fuzz
-  session_state_fuzz)
+  session_state_fuzz
+  rpc3_fuzz)
 
 foreach(target IN LISTS RIGLOOP_FUZZ_TARGETS)
   add_executable(${target} ${target}.cpp)

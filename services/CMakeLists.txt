@@ -32,8 +32,10 @@ rigloop_add_library(rigloop_services
     io/json_writer.cpp
     io/model_json.cpp
     io/rpc3.cpp
+    io/time_history.cpp
     io/csv.cpp
     cli/identify_command.cpp
+    cli/convert_command.cpp
     cli/app.cpp
     cli/dds_commands.cpp
     cli/simulate_command.cpp

@@ -23,3 +23,12 @@ rigloop_add_unit_test(reference_csv_test
   LABELS unit
   TIMEOUT 120)
 add_dependencies(reference_csv_test rigloop)
+
+# RPC III references, drive files and `rigloop convert` (runs the rigloop executable; one
+# in-process campaign pair on the bundled reference).
+rigloop_add_unit_test(rpc3_reference_test
+  SOURCES campaign/rpc3_reference_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 900)
+add_dependencies(rpc3_reference_test rigloop)

@@ -15,6 +15,7 @@
 
 #include "services/campaign/reference_csv.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/time_history.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/json_writer.hpp"
 
@@ -218,6 +219,17 @@ bool CampaignDirectory::WriteResult(const CampaignResult& result) {
   if (!ResultMayOverwrite(dir_, result.status)) return false;
   if (result.final_drive_m.size() > 0) {
     WriteSignalCsv(dir_ + "/drive_final.csv", fs_, {"drive"}, {&result.final_drive_m});
+    // The same drive as an RPC III drive file for the rig controller, in mm (SHORT_INTEGER: the
+    // peak at 32752 counts, a 25 mm peak in steps of 0.8 um).
+    io::TimeHistory drive;
+    drive.sample_rate_hz = fs_;
+    drive.names = {"drive"};
+    drive.units = {"mm"};
+    drive.values = result.final_drive_m * 1e3;
+    io::TimeHistoryWriteOptions rpc3;
+    rpc3.format = io::TimeHistoryFormat::kRpc3;
+    rpc3.rpc3.time_type = "DRIVE";
+    io::WriteTimeHistory(dir_ + "/drive_final.drv", drive, rpc3);
   }
   io::WriteFileAtomically(dir_ + "/summary.json", CampaignSummaryJson(result));
   return true;

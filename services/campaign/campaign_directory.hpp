@@ -6,6 +6,7 @@
 //   DIR/iterations/NNN_response.csv t, response
 //   DIR/session_state.txt           correction::SerializeSessionState after each iteration
 //   DIR/drive_final.csv             t, drive: the best drive
+//   DIR/drive_final.drv             the same drive as RPC III (TIME_TYPE DRIVE, mm)
 //   DIR/summary.json                schema rigloop.campaign/1
 //   DIR/.lock                       held (flock) by the one process writing DIR; names it
 // A failed campaign never writes summary.json over a directory that can be resumed: the
@@ -64,7 +65,7 @@ class CampaignDirectory final : public CampaignObserver {
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override;
-  // drive_final.csv (when there is one) and summary.json; false (nothing written) for a failed
+  // drive_final.csv and .drv (when there is one) and summary.json; false (nothing written) for a failed
   // result over a directory that can be resumed (ResultMayOverwrite).
   bool WriteResult(const CampaignResult& result);
 

@@ -96,6 +96,66 @@ SignalCsv ReadReferenceCsv(const std::string& path, double expected_rate_hz) {
   return out;
 }
 
+SignalCsv ReadReferenceFile(const std::string& path, double expected_rate_hz,
+                            const ReferenceFileOptions& options) {
+  const auto fail = [&path](const std::string& why) {
+    throw std::invalid_argument("reference " + path + ": " + why);
+  };
+  if (io::ResolveFormat(options.format, path) == io::TimeHistoryFormat::kCsv) {
+    SignalCsv csv = ReadReferenceCsv(path, expected_rate_hz);
+    if (!options.units.empty()) {
+      try {
+        csv.values *= io::MetresPerLengthUnit(options.units);
+      } catch (const std::invalid_argument& e) {
+        fail(std::string("--units: ") + e.what());
+      }
+    }
+    return csv;
+  }
+  io::TimeHistory h;
+  try {
+    h = io::ReadTimeHistory(path, io::TimeHistoryFormat::kRpc3);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("reference ") + e.what());
+  }
+  Eigen::Index channel = 0;
+  if (options.channel.empty()) {
+    if (h.channels() != 1) {
+      fail("the file has " + std::to_string(h.channels()) + " channels (" + h.ChannelList() +
+           "); name the one to reproduce with --reference-channel NAME|N");
+    }
+  } else {
+    try {
+      channel = h.Channel(options.channel);
+    } catch (const std::invalid_argument&) {
+      fail("no channel '" + options.channel + "' (channels: " + h.ChannelList() + ")");
+    }
+  }
+  const std::string& name = h.names[static_cast<std::size_t>(channel)];
+  const std::string unit = options.units.empty() ? h.units[static_cast<std::size_t>(channel)]
+                                                 : options.units;
+  double metres_per_unit = 1.0;
+  try {
+    metres_per_unit = io::MetresPerLengthUnit(unit);
+  } catch (const std::invalid_argument&) {
+    fail("channel '" + name + "' is in '" + unit +
+         "', not a length unit the reference can be in (m, mm, cm, um, in, ft); give --units "
+         "with the unit its values are in");
+  }
+  SignalCsv out;
+  out.sample_rate_hz = h.sample_rate_hz;
+  out.column = name;
+  out.values = h.values.col(channel) * metres_per_unit;
+  if (out.values.size() < 2) fail("only one sample; a reference needs at least 2");
+  if (expected_rate_hz > 0 && !core::SameSampleRate(out.sample_rate_hz, expected_rate_hz)) {
+    std::ostringstream msg;
+    msg << "sample rate " << out.sample_rate_hz << " Hz (DELTA_T " << 1.0 / out.sample_rate_hz
+        << " s) differs from the rig's " << expected_rate_hz << " Hz";
+    fail(msg.str());
+  }
+  return out;
+}
+
 void WriteSignalCsv(const std::string& path, double sample_rate_hz,
                     const std::vector<std::string>& names,
                     const std::vector<const Eigen::VectorXd*>& columns, double start_s) {

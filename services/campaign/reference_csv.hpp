@@ -1,12 +1,15 @@
-// Reading and writing the single-signal CSV files of campaigns: references, drives, responses.
-// Format: one header row, a first column `t` in seconds (uniform sampling from any start), then
+// Reading and writing the single-signal files of campaigns: references, drives, responses.
+// CSV: one header row, a first column `t` in seconds (uniform sampling from any start), then
 // value columns in SI units (a reference has exactly one, e.g. `reference`, in metres).
+// RPC III (.rsp .drv .tim .rpc): one channel of the file, in the length unit it names.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "services/io/time_history.hpp"
 
 namespace rigloop::services {
 
@@ -23,6 +26,24 @@ struct SignalCsv {
 //         a non-numeric, NaN or inf cell (with its line), fewer than 2 rows, non-uniform or
 //         non-increasing t, or the wrong rate.
 SignalCsv ReadReferenceCsv(const std::string& path, double expected_rate_hz = 0.0);
+
+struct ReferenceFileOptions {
+  io::TimeHistoryFormat format = io::TimeHistoryFormat::kAuto;  // by extension
+  // RPC III: the channel to reproduce, by DESC or 1-based number; empty: the file's only channel.
+  std::string channel;
+  // The length unit of the channel's values when the file's own is missing or wrong ("m", "mm",
+  // ...; io::MetresPerLengthUnit). Empty: the file's UNITS; a CSV is in metres.
+  std::string units;
+};
+
+// A reference in CSV (ReadReferenceCsv) or RPC III: the channel converted to metres from its
+// length unit (mm -> x 1e-3), at the file's rate (1 / DELTA_T), checked against
+// `expected_rate_hz` like a CSV's.
+// @throws std::invalid_argument "reference FILE: ..." for ReadReferenceCsv's problems, the RPC III
+//         reader's, several channels and none named, a channel not there (listing them), a unit
+//         that is not a length (unless options.units says which), or the wrong rate.
+SignalCsv ReadReferenceFile(const std::string& path, double expected_rate_hz = 0.0,
+                            const ReferenceFileOptions& options = {});
 
 // Writes `t,<names...>` rows atomically (t = start_s + i / rate); columns must have equal length.
 // Values are written with 12 significant digits, t with 10 decimals.

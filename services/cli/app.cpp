@@ -46,6 +46,7 @@ int RunRigloop(int argc, char** argv) {
   RegisterIdentifyCommand(app, context);
   RegisterSimulateCommand(app, context);
   RegisterReferenceCommand(app, context);
+  RegisterConvertCommand(app, context);
 
   try {
     app.parse(argc, argv);

@@ -1,7 +1,7 @@
 // `rigloop campaign`: one drive-correction campaign, as the DDS process graph (default) or in
 // one process. Both modes run the same CampaignRunner and write the same campaign directory:
 // a copy of the settings, identification.csv, model.json, iterations/NNN_{drive,response}.csv,
-// session_state.txt, drive_final.csv and summary.json (rigloop.campaign/1).
+// session_state.txt, drive_final.csv, drive_final.drv (RPC III) and summary.json (rigloop.campaign/1).
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -44,6 +44,8 @@ struct CampaignCliOptions {
   std::string mode = "processes";
   std::string config_file;
   std::string reference_file;
+  std::string reference_channel;
+  std::string reference_units;
   std::string rig_file;
   std::string method;
   std::optional<double> tolerance_percent;
@@ -143,7 +145,7 @@ int Report(const std::string& status, double error_percent, int replays, const s
            const std::string& message) {
   std::cout << "campaign " << status << ": final e_rel " << error_percent << " % after "
             << replays << " replays\n"
-            << "drive file: " << dir << "/drive_final.csv\n"
+            << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
             << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
   // Stopped by a signal: the directory holds every finished iteration and can be resumed.
@@ -221,7 +223,10 @@ int RunCampaign(CampaignCliOptions options) {
   // With --attach the rig is elsewhere: its rate comes from its RigInfo, checked by the
   // corrector; locally only the file's own uniformity is checked.
   const double rate = options.attach ? 0.0 : rig_config.rates.output_hz;
-  const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
+  ReferenceFileOptions reference_options;
+  reference_options.channel = options.reference_channel;
+  reference_options.units = options.reference_units;
+  const SignalCsv reference = ReadReferenceFile(options.reference_file, rate, reference_options);
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
     RequireFittableCandidates(settings, rig_config.rates.output_hz);
@@ -310,8 +315,15 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       ->capture_default_str()
       ->check(CLI::ExistingFile);
   cmd->add_option("--reference", options->reference_file,
-                  "Reference CSV: header, t in s, one value column in m")
+                  "Reference: CSV (header, t in s, one value column in m) or RPC III (.rsp .drv "
+                  ".tim .rpc; the channel in the length unit it names)")
       ->capture_default_str();
+  cmd->add_option("--reference-channel", options->reference_channel,
+                  "RPC III reference: the channel to reproduce, by name (DESC) or 1-based number "
+                  "(needed when the file has several)");
+  cmd->add_option("--units", options->reference_units,
+                  "Length unit of the reference's values when its file names none or another "
+                  "(m, mm, cm, um, in, ft)");
   cmd->add_option("--rig", options->rig_file, "Rig config (config/rigs/*.yaml)")
       ->capture_default_str()
       ->check(CLI::ExistingFile);

@@ -19,5 +19,6 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context);
 void RegisterIdentifyCommand(CLI::App& root, CommandContext& context);
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);
+void RegisterConvertCommand(CLI::App& root, CommandContext& context);
 
 }  // namespace rigloop::services::cli

@@ -1,0 +1,159 @@
+#include "services/io/time_history.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include "services/io/atomic_file.hpp"
+#include "services/io/csv.hpp"
+
+namespace rigloop::services::io {
+
+TimeHistoryFormat TimeHistoryFormatFromString(std::string_view text) {
+  if (text == "auto") return TimeHistoryFormat::kAuto;
+  if (text == "csv") return TimeHistoryFormat::kCsv;
+  if (text == "rpc3") return TimeHistoryFormat::kRpc3;
+  throw std::invalid_argument("unknown format '" + std::string(text) + "' (auto, csv or rpc3)");
+}
+
+TimeHistoryFormat ResolveFormat(TimeHistoryFormat format, std::string_view path) {
+  if (format != TimeHistoryFormat::kAuto) return format;
+  return HasRpc3Extension(path) ? TimeHistoryFormat::kRpc3 : TimeHistoryFormat::kCsv;
+}
+
+Eigen::Index TimeHistory::Channel(std::string_view name_or_number) const {
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    if (names[c] == name_or_number) return static_cast<Eigen::Index>(c);
+  }
+  const std::string text(name_or_number);
+  char* end = nullptr;
+  const long number = std::strtol(text.c_str(), &end, 10);
+  if (!text.empty() && *end == '\0' && number >= 1 && number <= channels()) return number - 1;
+  throw std::invalid_argument(source + ": no channel '" + text + "' (channels: " + ChannelList() +
+                              ")");
+}
+
+std::string TimeHistory::ChannelList() const {
+  std::string list;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    if (!list.empty()) list += ", ";
+    list += std::to_string(c + 1) + " " + names[c];
+    if (c < units.size() && !units[c].empty()) list += " [" + units[c] + "]";
+  }
+  return list;
+}
+
+namespace {
+
+TimeHistory FromCsv(const std::string& path) {
+  const CsvTable table = ReadCsv(path);
+  TimeHistory h;
+  h.source = path;
+  std::vector<Eigen::Index> columns;
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    if (table.columns[c] == "t") continue;
+    h.names.push_back(table.columns[c]);
+    h.units.emplace_back();
+    columns.push_back(static_cast<Eigen::Index>(c));
+  }
+  if (columns.empty()) throw std::invalid_argument(path + ": no channel columns besides 't'");
+  h.values.resize(table.rows(), static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    h.values.col(static_cast<Eigen::Index>(k)) = table.values.col(columns[k]);
+  }
+  if (table.HasColumn("t") && table.rows() >= 2) {
+    const Eigen::VectorXd t = table.Column("t");
+    const double dt = (t(t.size() - 1) - t(0)) / static_cast<double>(t.size() - 1);
+    if (!(dt > 0)) throw std::invalid_argument(path + ": column 't' is not increasing");
+    for (Eigen::Index i = 1; i < t.size(); ++i) {
+      if (std::abs((t(i) - t(i - 1)) - dt) > 1e-6 * dt + 1e-12) {
+        throw std::invalid_argument(path + ": column 't' is not uniformly sampled (data row " +
+                                    std::to_string(i + 1) + ")");
+      }
+    }
+    h.sample_rate_hz = 1.0 / dt;
+    h.start_s = t(0);
+  }
+  return h;
+}
+
+TimeHistory FromRpc3(const std::string& path) {
+  Rpc3TimeHistory r = ReadRpc3(path);
+  TimeHistory h;
+  h.source = path;
+  h.sample_rate_hz = 1.0 / r.delta_t_s;
+  h.values.resize(r.samples(), static_cast<Eigen::Index>(r.channels.size()));
+  for (std::size_t c = 0; c < r.channels.size(); ++c) {
+    const Rpc3Channel& ch = r.channels[c];
+    h.names.push_back(ch.description.empty() ? "CHAN_" + std::to_string(c + 1) : ch.description);
+    h.units.push_back(ch.units);
+    h.values.col(static_cast<Eigen::Index>(c)) = ch.values;
+  }
+  h.rpc3_records = std::move(r.records);
+  return h;
+}
+
+}  // namespace
+
+TimeHistory ReadTimeHistory(const std::string& path, TimeHistoryFormat format) {
+  return ResolveFormat(format, path) == TimeHistoryFormat::kRpc3 ? FromRpc3(path) : FromCsv(path);
+}
+
+Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& history,
+                                 const TimeHistoryWriteOptions& options) {
+  if (history.names.size() != static_cast<std::size_t>(history.channels()) ||
+      (!history.units.empty() && history.units.size() != history.names.size())) {
+    throw std::invalid_argument(path + ": one name (and unit) per channel required");
+  }
+  if (!(history.sample_rate_hz > 0)) {
+    throw std::invalid_argument(path + ": the sample rate is not known (give --rate)");
+  }
+  if (ResolveFormat(options.format, path) == TimeHistoryFormat::kCsv) {
+    WriteFileAtomically(path, [&](std::ostream& out) {
+      out << "t";
+      for (const std::string& name : history.names) out << ',' << name;
+      out << '\n';
+      char buffer[64];
+      for (Eigen::Index i = 0; i < history.samples(); ++i) {
+        std::snprintf(buffer, sizeof buffer, "%.10f",
+                      history.start_s + static_cast<double>(i) / history.sample_rate_hz);
+        out << buffer;
+        for (Eigen::Index c = 0; c < history.channels(); ++c) {
+          std::snprintf(buffer, sizeof buffer, ",%.12g", history.values(i, c));
+          out << buffer;
+        }
+        out << '\n';
+      }
+    });
+    return {};
+  }
+  Rpc3TimeHistory r;
+  r.delta_t_s = 1.0 / history.sample_rate_hz;
+  r.records = history.rpc3_records;
+  for (Eigen::Index c = 0; c < history.channels(); ++c) {
+    Rpc3Channel ch;
+    ch.description = history.names[static_cast<std::size_t>(c)];
+    if (!history.units.empty()) ch.units = history.units[static_cast<std::size_t>(c)];
+    ch.values = history.values.col(c);
+    r.channels.push_back(std::move(ch));
+  }
+  try {
+    return WriteRpc3(path, r, options.rpc3);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+double MetresPerLengthUnit(std::string_view unit) {
+  if (unit == "m") return 1.0;
+  if (unit == "mm") return 1e-3;
+  if (unit == "cm") return 1e-2;
+  if (unit == "um" || unit == "\xC2\xB5m" || unit == "micron") return 1e-6;
+  if (unit == "in" || unit == "inch") return 0.0254;
+  if (unit == "ft") return 0.3048;
+  throw std::invalid_argument("unknown length unit '" + std::string(unit) +
+                              "' (m, mm, cm, um, in, ft)");
+}
+
+}  // namespace rigloop::services::io
