@@ -40,8 +40,8 @@ void Status(const fuzz::CdrInput& in) {
   if (!fuzz::Deserialize<msg::CampaignStatusPubSub>(in, &message)) return;
   try {
     const services::CampaignStatusRecord record = services::FromMessage(message);
-    (void)services::ToString(record.state);
-    (void)services::IsFinal(record.state);
+    (void)services::ToString(record.phase);
+    (void)services::ToString(record.outcome);
   } catch (const services::MessageRejected&) {
   }
 }

@@ -84,12 +84,19 @@ int main(int argc, char** argv) {
   services::CampaignStatusRecord status;
   status.rig_id = "rig-a";
   status.campaign_id = "c1";
-  status.state = services::CampaignState::kIterating;
+  status.phase = services::CampaignPhase::kIterating;
   status.iteration = 1;
   status.rel_rms_error_percent = 1.5;
   status.model_spec = "arx:4,3,1";
   status.message = "iteration 1";
   Write(root / "campaign_codec_fuzz", "status",
+        fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
+  status.finished = true;
+  status.outcome = services::CampaignOutcome::kRefused;
+  status.rolled_back = true;
+  status.rollbacks = 1;
+  status.summary_json = "{\"schema\": \"rigloop.campaign/1\", \"status\": \"refused\"}\n";
+  Write(root / "campaign_codec_fuzz", "status_final",
         fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
 
   services::IdentificationJob job;

@@ -44,6 +44,7 @@ rigloop_add_library(rigloop_services
     cli/reference_command.cpp
     campaign/reference_csv.cpp
     campaign/local_identifier.cpp
+    campaign/campaign_outcome.cpp
     campaign/campaign.cpp
     campaign/campaign_directory.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog

@@ -30,8 +30,8 @@ TEST_F(GraphCampaign, ProcessesModeAgreesWithInProcess) {
   const GraphCampaignOptions options = Options("msp25_bypass_closed", 50, "agree");
   const CampaignStatusRecord graph = RunGraphCampaign(options, progress, Logger("test"));
   ASSERT_TRUE(graph.finished);
-  ASSERT_NE(graph.state, CampaignState::kFailed) << graph.message;
-  EXPECT_EQ(ToString(graph.state), local.status);
+  ASSERT_NE(graph.outcome, CampaignOutcome::kFailed) << graph.message;
+  EXPECT_EQ(graph.outcome, local.outcome);
   EXPECT_EQ(graph.model_spec, local.model_spec);
   EXPECT_EQ(graph.replays, static_cast<std::uint32_t>(local.replays));
   EXPECT_EQ(graph.iteration, static_cast<std::uint32_t>(local.iterations.back().index));

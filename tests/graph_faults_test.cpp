@@ -60,8 +60,8 @@ TEST_F(GraphFaults, RigSimKilledMidIterationIsRestartedAndTheCampaignEndsAsUnint
 
   ASSERT_EQ(campaign.wait_for(seconds(300)), std::future_status::ready);
   const CampaignStatusRecord status = campaign.get();
-  ASSERT_NE(status.state, CampaignState::kFailed) << status.message;
-  EXPECT_EQ(ToString(status.state), uninterrupted.status);
+  ASSERT_NE(status.outcome, CampaignOutcome::kFailed) << status.message;
+  EXPECT_EQ(status.outcome, uninterrupted.outcome);
   EXPECT_EQ(status.iteration, static_cast<std::uint32_t>(uninterrupted.iterations.back().index));
   EXPECT_NEAR(status.rel_rms_error_percent, uninterrupted.final_rel_rms_error_percent, 1e-9);
   // The restarted rig-sim (a second "ready" line) really answered the rest.

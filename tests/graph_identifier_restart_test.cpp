@@ -51,8 +51,8 @@ TEST_F(GraphIdentifierRestart, IdentifierKilledWhileFittingIsAskedAgainAtOnce) {
   const CampaignStatusRecord status = campaign.get();
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::printf("campaign finished %.1f s after the identifier was killed\n", took);
-  ASSERT_NE(status.state, CampaignState::kFailed) << status.message;
-  EXPECT_EQ(ToString(status.state), uninterrupted.status);
+  ASSERT_NE(status.outcome, CampaignOutcome::kFailed) << status.message;
+  EXPECT_EQ(status.outcome, uninterrupted.outcome);
   EXPECT_NEAR(status.rel_rms_error_percent, uninterrupted.final_rel_rms_error_percent, 1e-9);
   const std::string corrector = Slurp(options.out_dir + "/logs/corrector.log");
   EXPECT_NE(corrector.find("an identifier node joined while request 1 was being fitted"),

@@ -208,8 +208,8 @@ TEST(RigSimNode, ServesOneCampaignUntilItEndsAndRefusesAnotherMeanwhile) {
   CampaignStatusRecord ended;
   ended.rig_id = config.rig_id;
   ended.campaign_id = "campaign-one";
-  ended.state = CampaignState::kConverged;
   ended.finished = true;
+  ended.outcome = CampaignOutcome::kConverged;
   status.Write(ToMessage(ended));
   std::optional<ResponseRecord> taken;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);

@@ -64,3 +64,19 @@ rigloop_add_unit_test(drive_safety_property_test
   SOURCES drive_safety_property_test.cpp
   DEPS rigloop_services
   TIMEOUT 600)
+# The campaign outcome (names, exit codes) and the status codec that carries it.
+rigloop_add_unit_test(campaign_outcome_test
+  SOURCES campaign/campaign_outcome_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
+rigloop_add_unit_test(campaign_codec_test
+  SOURCES campaign_codec_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
+# Every outcome in both modes through real `rigloop campaign` processes (domains 80-85).
+rigloop_add_unit_test(campaign_modes_test
+  SOURCES campaign/campaign_modes_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 600)
+add_dependencies(campaign_modes_test rigloop)

@@ -99,6 +99,12 @@ void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz
   }
 }
 
+int CampaignResult::rollbacks() const {
+  int count = 0;
+  for (const correction::IterationRecord& record : iterations) count += record.rolled_back ? 1 : 0;
+  return count;
+}
+
 CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, CampaignSettings settings)
     : rig_(rig), identifier_(identifier), settings_(std::move(settings)) {
   std::string error;
@@ -313,8 +319,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       }
     }
     result.iterations = session.history();
-    result.status = stopped ? "stopped" : correction::ToString(session.status());
-    result.converged = !stopped && session.status() == correction::SessionStatus::kConverged;
+    result.outcome = stopped ? CampaignOutcome::kStopped : OutcomeOf(session.status());
     result.message = stopped ? "stopped by SIGINT/SIGTERM after " + std::to_string(replays_) +
                                    " replays; continue it with --resume"
                              : session.message();
@@ -325,10 +330,10 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
   } catch (const std::invalid_argument&) {
     throw;
   } catch (const Stopped& e) {
-    result.status = "stopped";
+    result.outcome = CampaignOutcome::kStopped;
     result.message = std::string("stopped by SIGINT/SIGTERM ") + e.what();
   } catch (const std::exception& e) {
-    result.status = "failed";
+    result.outcome = CampaignOutcome::kFailed;
     result.message = e.what();
   }
   result.replays = replays_;

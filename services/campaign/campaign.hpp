@@ -20,6 +20,7 @@
 #include "correction/excitation.hpp"
 #include "correction/frf.hpp"
 #include "correction/inverse.hpp"
+#include "services/campaign/campaign_outcome.hpp"
 #include "services/campaign/identifier_port.hpp"
 #include "services/campaign/rig_port.hpp"
 
@@ -72,8 +73,7 @@ struct CampaignSettings {
 };
 
 struct CampaignResult {
-  std::string status;   // correction::SessionStatus as text, "stopped" (SIGINT/SIGTERM) or "failed"
-  bool converged = false;
+  CampaignOutcome outcome = CampaignOutcome::kFailed;
   std::string message;
   CorrectionMethod method = CorrectionMethod::kParametric;
   std::string model_spec;   // the chosen model ("frf" for the baseline)
@@ -81,7 +81,7 @@ struct CampaignResult {
   std::string model_json;   // the chosen model's JSON object (the FRF summary for frf)
   IdentificationOutcome identification;
   correction::ConvergenceReport convergence_check;  // before the first replay
-  std::vector<correction::IterationRecord> iterations;
+  std::vector<correction::IterationRecord> iterations;  // each says whether it was rolled back
   Eigen::VectorXd final_drive_m;
   int replays = 0;
   double final_rel_rms_error_percent = 0.0;  // of the best iteration
@@ -90,6 +90,9 @@ struct CampaignResult {
   double identification_s = 0.0;    // excitation replay + fitting
   double inversion_s = 0.0;
   double iteration_mean_s = 0.0;    // one replay + update
+
+  // The iterations rolled back (worse than the best so far, discarded).
+  int rollbacks() const;
 };
 
 // Sees every step; the in-process campaign writes the campaign directory from it, the corrector
@@ -142,7 +145,8 @@ class CampaignRunner {
   // Runs the whole campaign on `reference_m` (sampled at the rig's rate).
   // @throws std::invalid_argument before anything is played if the reference is empty, not
   //         finite or beyond the rig's limits (naming the limit). Rig or identifier failures
-  //         after that come back as status "failed" with the message.
+  //         after that come back as outcome kFailed with the message; a stop request between
+  //         two steps as kStopped.
   CampaignResult Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer = nullptr);
   // Continues an interrupted campaign from `resume` instead of starting it: no identification
   // replay, the replay count and noise streams go on where they were, so the result matches an

@@ -102,8 +102,9 @@ CampaignDirectory::CampaignDirectory(std::string dir, double sample_rate_hz, std
                                      const std::string& holder)
     : dir_(CreateDirectories(dir)), lock_(dir_, holder), fs_(sample_rate_hz), progress_(progress) {}
 
-bool ResultMayOverwrite(const std::string& dir, const std::string& status) {
-  return status != "failed" || !std::filesystem::exists(dir + "/session_state.txt");
+bool ResultMayOverwrite(const std::string& dir, CampaignOutcome outcome) {
+  return outcome != CampaignOutcome::kFailed ||
+         !std::filesystem::exists(dir + "/session_state.txt");
 }
 
 void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
@@ -175,8 +176,8 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   io::JsonWriter json(out, 2);
   json.BeginObject();
   json.Field("schema", "rigloop.campaign/1");
-  json.Field("status", r.status);
-  json.Field("converged", r.converged);
+  json.Field("status", ToString(r.outcome));
+  json.Field("converged", r.outcome == CampaignOutcome::kConverged);
   json.Field("message", r.message);
   json.Field("method", ToString(r.method));
   json.Key("model").BeginObject().Field("spec", r.model_spec).Field("fit", r.model_fit).EndObject();
@@ -199,6 +200,7 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
         .EndObject();
   }
   json.EndArray();
+  json.Field("rollbacks", r.rollbacks());
   json.Field("replays", r.replays);
   json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
   json.Field("noise_floor_percent", r.noise_floor_percent);
@@ -215,7 +217,7 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
 }
 
 bool CampaignDirectory::WriteResult(const CampaignResult& result) {
-  if (!ResultMayOverwrite(dir_, result.status)) return false;
+  if (!ResultMayOverwrite(dir_, result.outcome)) return false;
   if (result.final_drive_m.size() > 0) {
     WriteSignalCsv(dir_ + "/drive_final.csv", fs_, {"drive"}, {&result.final_drive_m});
   }

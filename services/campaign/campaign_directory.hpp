@@ -4,7 +4,8 @@
 //   DIR/model.json                  the chosen model (rigloop.identify/1 model object, or FRF)
 //   DIR/iterations/NNN_drive.csv    t, drive     (NNN = iteration index, 000 = u_0)
 //   DIR/iterations/NNN_response.csv t, response
-//   DIR/session_state.txt           correction::SerializeSessionState after each iteration
+//   DIR/session_state.txt           correction::SerializeSessionState after each iteration (every
+//                                   iteration with its rolled_back flag: what a resume reads)
 //   DIR/drive_final.csv             t, drive: the best drive
 //   DIR/summary.json                schema rigloop.campaign/1
 //   DIR/.lock                       held (flock) by the one process writing DIR; names it
@@ -82,17 +83,19 @@ class CampaignDirectory final : public CampaignObserver {
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
 
-// Whether a result of `status` may be written over `dir`: anything but "failed", and "failed"
+// Whether a result with `outcome` may be written over `dir`: anything but kFailed, and kFailed
 // only while the directory holds no recorded iteration (session_state.txt). A failure or an
 // interruption never replaces a resumable record with an empty one.
-bool ResultMayOverwrite(const std::string& dir, const std::string& status);
+bool ResultMayOverwrite(const std::string& dir, CampaignOutcome outcome);
 
 // The progress line of one iteration, the same in process and in processes mode:
 // "iteration 3: e_rel 0.1800 %, peak error 0.210 mm, drive peak 22.218 mm[, clipped][, rolled back]"
 std::string IterationProgressLine(int index, double rel_rms_error_percent, double peak_error_m,
                                   double drive_peak_m, bool clipped, bool rolled_back);
 
-// summary.json's content (schema "rigloop.campaign/1").
+// summary.json's content (schema "rigloop.campaign/1"): "status" is ToString(outcome), "converged"
+// whether that is kConverged, every iteration with its "rolled_back" flag and "rollbacks" their
+// count.
 std::string CampaignSummaryJson(const CampaignResult& result);
 
 }  // namespace rigloop::services

@@ -52,8 +52,7 @@ void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
 void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
   progress << IterationProgressLine(static_cast<int>(status.iteration),
                                     status.rel_rms_error_percent, status.peak_error,
-                                    status.drive_peak, status.clipped,
-                                    status.message.rfind("rolled back", 0) == 0)
+                                    status.drive_peak, status.clipped, status.rolled_back)
            << std::flush;
 }
 
@@ -61,15 +60,16 @@ void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
 
 CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
                                       std::shared_ptr<spdlog::logger> log) {
-  auto failed = [&](const std::string& why) {
+  auto ended = [&](CampaignOutcome outcome, const std::string& why) {
     CampaignStatusRecord status;
     status.rig_id = options.rig_id;
     status.campaign_id = options.campaign_id;
-    status.state = CampaignState::kFailed;
     status.finished = true;
+    status.outcome = outcome;
     status.message = why;
     return status;
   };
+  auto failed = [&](const std::string& why) { return ended(CampaignOutcome::kFailed, why); };
   fs::create_directories(options.out_dir);
   // Refused before any node starts: another corrector writes this directory.
   if (const std::string holder = CampaignDirectoryLock::Holder(options.out_dir); !holder.empty()) {
@@ -121,7 +121,7 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
     }
     std::this_thread::sleep_for(milliseconds(50));
   }
-  if (StopRequested()) return failed("interrupted");
+  if (StopRequested()) return ended(CampaignOutcome::kStopped, "interrupted");
   if (requests.matched() == 0) {
     const std::string exited = supervisor.FirstExited();
     throw std::runtime_error("no corrector node matched within " +
@@ -171,24 +171,24 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
       log->warn("ignored a campaign status: {}", e.what());
       continue;
     }
-    if (status.state == CampaignState::kIterating && status.replays > printed_replays &&
-        status.replays >= 2) {
+    if (!status.finished && status.phase == CampaignPhase::kIterating &&
+        status.replays > printed_replays && status.replays >= 2) {
       PrintProgress(status, progress);
       printed_replays = status.replays;
     } else if (!status.finished && !status.message.empty()) {
-      log->info("{}: {}", ToString(status.state), status.message);
+      log->info("{}: {}", ToString(status.phase), status.message);
     }
     if (status.finished) {
       // With --attach the corrector may write on another host: keep a local summary too.
       const std::string summary = options.out_dir + "/summary.json";
       if (!status.summary_json.empty() && !fs::exists(summary) &&
-          ResultMayOverwrite(options.out_dir, ToString(status.state))) {
+          ResultMayOverwrite(options.out_dir, status.outcome)) {
         io::WriteFileAtomically(summary, status.summary_json);
       }
       return status;
     }
   }
-  return failed("interrupted");
+  return ended(CampaignOutcome::kStopped, "interrupted");
 }
 
 }  // namespace rigloop::services

@@ -35,8 +35,9 @@ struct GraphCampaignOptions {
   std::chrono::milliseconds status_timeout{900000};    // silence that ends the wait
 };
 
-// Runs the campaign and returns the corrector's final status (finished == true), or a status
-// with state kFailed and the reason when the graph could not finish it.
+// Runs the campaign and returns the corrector's final status (finished == true, its outcome the
+// campaign's), or a status with outcome kFailed and the reason when the graph could not finish
+// it (kStopped when a stop request ended the wait).
 // @throws std::runtime_error if a node cannot be started or no corrector appears.
 CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
                                       std::shared_ptr<spdlog::logger> log);

@@ -37,9 +37,6 @@ namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr int kExitDiverged = 3;
-constexpr int kExitStopped = kExitStoppedBySignal;
-
 struct CampaignCliOptions {
   std::string mode = "processes";
   std::string config_file;
@@ -139,18 +136,17 @@ std::string DefaultOutDir() {
   return std::string("campaigns/") + stamp;
 }
 
-int Report(const std::string& status, double error_percent, int replays, const std::string& dir,
+// The result lines and the exit code, the same in both modes (ExitCode of the outcome).
+int Report(CampaignOutcome outcome, double error_percent, int replays, const std::string& dir,
            const std::string& message) {
-  std::cout << "campaign " << status << ": final e_rel " << error_percent << " % after "
+  std::cout << "campaign " << ToString(outcome) << ": final e_rel " << error_percent << " % after "
             << replays << " replays\n"
             << "drive file: " << dir << "/drive_final.csv\n"
             << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
   // Stopped by a signal: the directory holds every finished iteration and can be resumed.
-  if (status == "stopped" || StopRequested()) return kExitStopped;
-  if (status == "failed") return 1;
-  if (status == "diverged") return kExitDiverged;
-  return 0;
+  if (StopRequested()) return ExitCode(CampaignOutcome::kStopped);
+  return ExitCode(outcome);
 }
 
 int RunCampaign(CampaignCliOptions options) {
@@ -266,7 +262,7 @@ int RunCampaign(CampaignCliOptions options) {
     const CampaignResult result = resume ? runner.Resume(reference.values, *resume, &directory)
                                          : runner.Run(reference.values, &directory);
     directory.WriteResult(result);
-    return Report(result.status, result.final_rel_rms_error_percent, result.replays, dir,
+    return Report(result.outcome, result.final_rel_rms_error_percent, result.replays, dir,
                   result.message);
   }
 
@@ -283,7 +279,7 @@ int RunCampaign(CampaignCliOptions options) {
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
-  return Report(ToString(status.state), status.rel_rms_error_percent,
+  return Report(status.outcome, status.rel_rms_error_percent,
                 static_cast<int>(status.replays), dir, status.message);
 }
 
@@ -299,8 +295,10 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       "campaign",
       "Find the drive that makes the rig follow a reference: excite, identify, iterate.\n"
       "Exit code 0 when the campaign finished (converged, stalled or at the iteration limit; "
-      "the status says which), 3 when it diverged (the best drive is kept), 1 when it failed, "
-      "2 for bad input, 130 when stopped by SIGINT/SIGTERM (DIR can be resumed).");
+      "the status says which), 3 when it diverged (the best drive is kept), 4 when a drive "
+      "was refused (safety.policy: refuse; the best drive so far is kept), 1 when it failed, "
+      "2 for bad input, 130 when stopped by SIGINT/SIGTERM (DIR can be resumed); the same in "
+      "both modes.");
   cmd->add_option("--mode", options->mode,
                   "processes: rig-sim, identifier and corrector as DDS processes; "
                   "in-process: everything in this process")

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "idl/generated_campaign.hpp"
+#include "services/campaign/campaign_outcome.hpp"
 #include "services/messages/drive_codec.hpp"
 
 namespace rigloop::services {
@@ -23,32 +24,26 @@ struct CampaignRequestRecord {
   bool resume = false;
 };
 
-enum class CampaignState {
-  kPending,
-  kExciting,
-  kIdentifying,
-  kIterating,
-  kConverged,
-  kStalled,
-  kMaxIterations,
-  kDiverged,
-  kFailed
-};
-// "pending", "exciting", "identifying", "iterating", "converged", "stalled", "max_iterations",
-// "diverged", "failed".
-const char* ToString(CampaignState state);
-bool IsFinal(CampaignState state);
+// Where a campaign is; a final status keeps the phase it ended in.
+enum class CampaignPhase { kPending, kExciting, kIdentifying, kIterating };
+// "pending", "exciting", "identifying", "iterating".
+std::string ToString(CampaignPhase phase);
+// @throws std::invalid_argument naming the text if it is none of ToString's names.
+CampaignPhase CampaignPhaseFromString(const std::string& text);
 
 struct CampaignStatusRecord {
   std::string rig_id;
   std::string campaign_id;
-  CampaignState state = CampaignState::kPending;
+  CampaignPhase phase = CampaignPhase::kPending;
   bool finished = false;
+  CampaignOutcome outcome = CampaignOutcome::kFailed;  // how it ended; meaningful when finished
   std::uint32_t iteration = 0;
   double rel_rms_error_percent = 0.0;
   double peak_error = 0.0;
   double drive_peak = 0.0;
   bool clipped = false;
+  bool rolled_back = false;     // the iteration was worse than the best so far: discarded
+  std::uint32_t rollbacks = 0;  // iterations rolled back so far
   std::uint32_t replays = 0;
   std::string model_spec;
   std::string message;
@@ -60,6 +55,7 @@ msg::CampaignRequest ToMessage(const CampaignRequestRecord& record);
 CampaignRequestRecord FromMessage(const msg::CampaignRequest& message);
 
 msg::CampaignStatus ToMessage(const CampaignStatusRecord& record);
+// @throws MessageRejected if the phase or the outcome is not one this build knows.
 CampaignStatusRecord FromMessage(const msg::CampaignStatus& message);
 
 }  // namespace rigloop::services

@@ -30,14 +30,6 @@ struct CorrectorNode::Endpoints {
 
 namespace {
 
-CampaignState FinalState(const CampaignResult& result) {
-  if (result.status == "converged") return CampaignState::kConverged;
-  if (result.status == "stalled") return CampaignState::kStalled;
-  if (result.status == "max_iterations") return CampaignState::kMaxIterations;
-  if (result.status == "diverged") return CampaignState::kDiverged;
-  return CampaignState::kFailed;
-}
-
 // Publishes a CampaignStatus for every step of the campaign and forwards the steps to the
 // campaign directory, if there is one.
 class StatusPublisher final : public CampaignObserver {
@@ -47,8 +39,16 @@ class StatusPublisher final : public CampaignObserver {
                   std::shared_ptr<spdlog::logger> log)
       : writer_(writer), status_(std::move(base)), directory_(directory), log_(std::move(log)) {}
 
-  void Publish(CampaignState state, const std::string& message) {
-    status_.state = state;
+  void Publish(CampaignPhase phase, const std::string& message) {
+    status_.phase = phase;
+    status_.message = message;
+    writer_.Write(ToMessage(status_));
+  }
+
+  // The final status: the phase it ended in, and how.
+  void Finish(CampaignOutcome outcome, const std::string& message) {
+    status_.finished = true;
+    status_.outcome = outcome;
     status_.message = message;
     writer_.Write(ToMessage(status_));
   }
@@ -57,7 +57,7 @@ class StatusPublisher final : public CampaignObserver {
                            const Eigen::VectorXd& response_m) override {
     if (directory_ != nullptr) directory_->OnIdentificationRun(drive_m, response_m);
     status_.replays = 1;
-    Publish(CampaignState::kIdentifying, "identification run played; fitting the candidates");
+    Publish(CampaignPhase::kIdentifying, "identification run played; fitting the candidates");
   }
 
   void OnModel(const CampaignResult& partial) override {
@@ -65,7 +65,7 @@ class StatusPublisher final : public CampaignObserver {
     status_.model_spec = partial.model_spec;
     log_->info("model {} (validation fit {:.2f} %); {}", partial.model_spec, partial.model_fit,
                partial.convergence_check.message);
-    Publish(CampaignState::kIterating, "model " + partial.model_spec + ": " +
+    Publish(CampaignPhase::kIterating, "model " + partial.model_spec + ": " +
                                            partial.convergence_check.message);
   }
 
@@ -78,11 +78,13 @@ class StatusPublisher final : public CampaignObserver {
     status_.peak_error = record.metrics.peak_error_m;
     status_.drive_peak = record.metrics.drive_peak_m;
     status_.clipped = record.clipped;
+    status_.rolled_back = record.rolled_back;
+    if (record.rolled_back) ++status_.rollbacks;
     ++status_.replays;
     log_->info("iteration {}: e_rel {:.4f} %, peak error {:.3e} m, drive peak {:.4f} m{}",
                record.index, record.metrics.rel_rms_error_percent, record.metrics.peak_error_m,
                record.metrics.drive_peak_m, record.rolled_back ? " (rolled back)" : "");
-    Publish(CampaignState::kIterating, record.rolled_back ? "rolled back: " + record.note : "");
+    Publish(CampaignPhase::kIterating, record.note);
   }
 
   CampaignStatusRecord& status() { return status_; }
@@ -138,8 +140,8 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   auto fail = [&](const std::string& why) {
     log_->error("campaign {} failed: {}", base.campaign_id, why);
     CampaignStatusRecord status = base;
-    status.state = CampaignState::kFailed;
     status.finished = true;
+    status.outcome = CampaignOutcome::kFailed;
     status.message = why;
     endpoints_->status.Write(ToMessage(status));
     return true;
@@ -181,6 +183,9 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     if (!request.output_dir.empty()) resume = LoadResumePoint(request.output_dir);
     if (resume) {
       base.replays = static_cast<std::uint32_t>(1 + resume->state.history.size());
+      for (const correction::IterationRecord& record : resume->state.history) {
+        base.rollbacks += record.rolled_back ? 1 : 0;
+      }
       log_->info("resuming after iteration {} ({} replays so far)",
                  resume->state.history.empty() ? -1 : resume->state.history.back().index,
                  base.replays);
@@ -192,39 +197,40 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     CampaignRunner runner(rig, identifier, settings);
     CampaignResult result;
     if (resume) {
-      publisher.Publish(CampaignState::kIdentifying, "resuming: fitting the model again");
+      publisher.Publish(CampaignPhase::kIdentifying, "resuming: fitting the model again");
       result = runner.Resume(request.reference_m, *resume, &publisher);
     } else {
-      publisher.Publish(CampaignState::kExciting, "playing the identification run");
+      publisher.Publish(CampaignPhase::kExciting, "playing the identification run");
       result = runner.Run(request.reference_m, &publisher);
     }
+    CampaignStatusRecord& status = publisher.status();
     if (StopRequested() || stop_) {
       // Interrupted (Ctrl-C, or the campaign process died and took us with it), not failed:
       // no "failed" result over the directory and no wait for a front end that may be gone.
-      // Stopped between two replays, the runner reports "stopped" with every iteration so far,
+      // Stopped between two replays, the runner reports kStopped with every iteration so far,
       // the summary the in-process mode writes too; stopped mid-play it has nothing to say.
-      if (directory && result.status == "stopped") directory->WriteResult(result);
+      if (result.outcome == CampaignOutcome::kStopped) {
+        if (directory) directory->WriteResult(result);
+        status.summary_json = CampaignSummaryJson(result);
+      }
       log_->warn("campaign {} interrupted: {}; {} stays resumable", request.campaign_id,
                  result.message, request.output_dir.empty() ? "nothing" : request.output_dir);
-      CampaignStatusRecord& status = publisher.status();
-      status.finished = true;
-      publisher.Publish(CampaignState::kFailed, "interrupted: " + result.message);
+      publisher.Finish(CampaignOutcome::kStopped, "interrupted: " + result.message);
       return true;
     }
     if (directory && !directory->WriteResult(result)) {
       log_->warn("campaign {} failed; summary.json not written: {} stays resumable",
                  request.campaign_id, request.output_dir);
     }
-    CampaignStatusRecord& status = publisher.status();
-    status.finished = true;
     status.replays = static_cast<std::uint32_t>(result.replays);
+    status.rollbacks = static_cast<std::uint32_t>(result.rollbacks());
     status.rel_rms_error_percent = result.final_rel_rms_error_percent;
-    if (request.output_dir.empty() || ResultMayOverwrite(request.output_dir, result.status)) {
+    if (request.output_dir.empty() || ResultMayOverwrite(request.output_dir, result.outcome)) {
       status.summary_json = CampaignSummaryJson(result);
     }
-    publisher.Publish(FinalState(result), result.message);
+    publisher.Finish(result.outcome, result.message);
     log_->info("campaign {} {}: e_rel {:.4f} % after {} replays", request.campaign_id,
-               result.status, result.final_rel_rms_error_percent, result.replays);
+               ToString(result.outcome), result.final_rel_rms_error_percent, result.replays);
     endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(5000));
   } catch (const std::exception& e) {
     return fail(e.what());

@@ -46,7 +46,7 @@ void Print(const std::string& name, const CampaignResult& r) {
   std::printf("[%s] method %s, model %s (validation fit %.2f %%), status %s, replays %d, "
               "best e_rel %.4f %%, noise floor %.4f %%, iterations to 5/1/0.2 %%: %d/%d/%d\n",
               name.c_str(), ToString(r.method).c_str(), r.model_spec.c_str(), r.model_fit,
-              r.status.c_str(), r.replays, r.final_rel_rms_error_percent, r.noise_floor_percent,
+              ToString(r.outcome).c_str(), r.replays, r.final_rel_rms_error_percent, r.noise_floor_percent,
               IterationsTo(r, 5.0), IterationsTo(r, 1.0), IterationsTo(r, 0.2));
   std::printf("[%s] wall %.1f s: identification %.2f s, inversion %.3f s, one iteration %.2f s; %s\n",
               name.c_str(), r.wall_s, r.identification_s, r.inversion_s, r.iteration_mean_s,
@@ -89,7 +89,7 @@ class CampaignOnMsp25 : public ::testing::TestWithParam<bool> {};
 // Parametric convergence: e_rel <= 0.2 % within 3 correction iterations, falling every time.
 TEST_P(CampaignOnMsp25, ParametricReachesTwoTenthsPercentWithinThreeIterations) {
   const CampaignResult r = RunOnMsp25(GetParam(), CorrectionMethod::kParametric, 0.2);
-  EXPECT_EQ(r.status, "converged") << r.message;
+  EXPECT_EQ(r.outcome, CampaignOutcome::kConverged) << r.message;
   EXPECT_TRUE(r.convergence_check.ok) << r.convergence_check.message;
   const int to_tolerance = IterationsTo(r, 0.2);
   EXPECT_GE(to_tolerance, 1);
@@ -110,8 +110,8 @@ TEST_P(CampaignOnMsp25, ParametricReachesTwoTenthsPercentWithinThreeIterations) 
 TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline) {
   const CampaignResult parametric = RunOnMsp25(GetParam(), CorrectionMethod::kParametric, 0.0);
   const CampaignResult frf = RunOnMsp25(GetParam(), CorrectionMethod::kFrf, 0.0);
-  ASSERT_NE(parametric.status, "failed") << parametric.message;
-  ASSERT_NE(frf.status, "failed") << frf.message;
+  ASSERT_NE(parametric.outcome, CampaignOutcome::kFailed) << parametric.message;
+  ASSERT_NE(frf.outcome, CampaignOutcome::kFailed) << frf.message;
   ASSERT_GT(parametric.noise_floor_percent, 0.0);
   EXPECT_LE(parametric.final_rel_rms_error_percent, 3.0 * parametric.noise_floor_percent);
   EXPECT_LT(parametric.final_rel_rms_error_percent, frf.final_rel_rms_error_percent);
@@ -170,7 +170,7 @@ TEST(CampaignOnTransferFunctionPlant, ConvergesWithANonMinimumPhaseModel) {
   const double zero = -b[1] / b[0];
   EXPECT_GT(std::abs(zero), 1.0) << "identified zero " << zero;
   EXPECT_NEAR(zero, 1.6, 0.05);
-  EXPECT_EQ(r.status, "converged") << r.message;
+  EXPECT_EQ(r.outcome, CampaignOutcome::kConverged) << r.message;
   EXPECT_GE(IterationsTo(r, 0.2), 1);
   for (std::size_t k = 1; k < r.iterations.size(); ++k) EXPECT_FALSE(r.iterations[k].rolled_back);
 }
@@ -206,7 +206,8 @@ TEST(CampaignOnTransferFunctionPlant, AModelAThirdOfTheGainRollsBackAndNeverRuns
   Print("tf-third-gain", r);
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_TRUE(r.iterations[1].rolled_back);
-  EXPECT_TRUE(r.status == "converged" || r.status == "diverged") << r.status << ": " << r.message;
+  EXPECT_TRUE(r.outcome == CampaignOutcome::kConverged || r.outcome == CampaignOutcome::kDiverged)
+      << ToString(r.outcome) << ": " << r.message;
   EXPECT_LE(r.replays, settings.correction.max_iterations + 2);
   EXPECT_LE(r.final_rel_rms_error_percent, r.iterations[0].metrics.rel_rms_error_percent);
   EXPECT_FALSE(r.convergence_check.ok) << "the check against the measured FRF must flag it: "

@@ -44,7 +44,7 @@ TEST(CampaignDirectory, AFailedResultNeverOverwritesAResumableDirectory) {
   const std::string dir = rigloop::testing::TempDir("campaign_directory_failed");
   CampaignDirectory directory(dir, 1024.0, nullptr, LockHolder("failing"));
   CampaignResult failed;
-  failed.status = "failed";
+  failed.outcome = CampaignOutcome::kFailed;
   failed.message = "stopped while waiting for the rig";
   // Nothing recorded yet: the failure is the only record, so it is written.
   EXPECT_TRUE(directory.WriteResult(failed));
@@ -52,16 +52,41 @@ TEST(CampaignDirectory, AFailedResultNeverOverwritesAResumableDirectory) {
   fs::remove(dir + "/summary.json");
   // An iteration on record (session_state.txt): the failure leaves the directory alone.
   io::WriteFileAtomically(dir + "/session_state.txt", "recorded\n");
-  EXPECT_FALSE(ResultMayOverwrite(dir, "failed"));
+  EXPECT_FALSE(ResultMayOverwrite(dir, CampaignOutcome::kFailed));
   EXPECT_FALSE(directory.WriteResult(failed));
   EXPECT_FALSE(fs::exists(dir + "/summary.json"));
   // A finished campaign writes its result.
   CampaignResult converged;
-  converged.status = "converged";
-  EXPECT_TRUE(ResultMayOverwrite(dir, "converged"));
+  converged.outcome = CampaignOutcome::kConverged;
+  EXPECT_TRUE(ResultMayOverwrite(dir, CampaignOutcome::kConverged));
   EXPECT_TRUE(directory.WriteResult(converged));
   EXPECT_TRUE(fs::exists(dir + "/summary.json"));
   fs::remove_all(dir);
+}
+
+// Issue 12, finding 2: summary.json states the outcome by its name and the rolled-back
+// iterations as fields (a flag per iteration and their count), not as words in a message.
+TEST(CampaignDirectory, TheSummaryStatesTheOutcomeAndTheRolledBackIterations) {
+  CampaignResult result;
+  result.outcome = CampaignOutcome::kRefused;
+  result.message = "iteration 3: drive refused: velocity 0.62 m/s exceeds the limit 0.585 m/s";
+  for (int k = 0; k < 3; ++k) {
+    correction::IterationRecord record;
+    record.index = k;
+    record.rolled_back = k >= 1;
+    result.iterations.push_back(record);
+  }
+  EXPECT_EQ(result.rollbacks(), 2);
+  const std::string json = CampaignSummaryJson(result);
+  EXPECT_NE(json.find("\"status\": \"refused\","), std::string::npos) << json;
+  EXPECT_NE(json.find("\"converged\": false,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"rollbacks\": 2,"), std::string::npos) << json;
+  std::size_t flags = 0;
+  for (auto at = json.find("\"rolled_back\": true"); at != std::string::npos;
+       at = json.find("\"rolled_back\": true", at + 1)) {
+    ++flags;
+  }
+  EXPECT_EQ(flags, 2u) << json;
 }
 
 }  // namespace
