@@ -144,17 +144,23 @@ Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32
   return response.displacement_m;
 }
 
-std::pair<Eigen::VectorXd, Eigen::VectorXd> CampaignRunner::RunIdentificationReplay() {
-  const Eigen::VectorXd raw = correction::GenerateExcitation(settings_.excitation);
-  correction::DriveSafetyOptions safety = settings_.correction.safety;
-  safety.taper_s = settings_.excitation.taper_s;
-  const correction::SafeDrive safe =
-      correction::MakeSafeDrive(raw, rig_.info().sample_rate_hz, rig_.info().limits, safety);
+Eigen::VectorXd IdentificationDrive(CampaignSettings settings, double sample_rate_hz,
+                                    const core::RigLimits& limits) {
+  settings.excitation.sample_rate_hz = sample_rate_hz;
+  const Eigen::VectorXd raw = correction::GenerateExcitation(settings.excitation);
+  correction::DriveSafetyOptions safety = settings.correction.safety;
+  safety.taper_s = settings.excitation.taper_s;
+  correction::SafeDrive safe = correction::MakeSafeDrive(raw, sample_rate_hz, limits, safety);
   if (safe.refused) throw std::invalid_argument("identification drive: " + safe.message);
-  Eigen::VectorXd y = Play(safe.drive_m, 0, DriveKind::kIdentification);
-  id_u_ = safe.drive_m;
+  return std::move(safe.drive_m);
+}
+
+std::pair<Eigen::VectorXd, Eigen::VectorXd> CampaignRunner::RunIdentificationReplay() {
+  Eigen::VectorXd u = IdentificationDrive(settings_, rig_.info().sample_rate_hz, rig_.info().limits);
+  Eigen::VectorXd y = Play(u, 0, DriveKind::kIdentification);
+  id_u_ = u;
   id_y_ = y;
-  return {safe.drive_m, std::move(y)};
+  return {std::move(u), std::move(y)};
 }
 
 correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorXd& u,

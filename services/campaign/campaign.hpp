@@ -136,6 +136,14 @@ double IdentificationMemoryBytes(const CampaignSettings& settings, double sample
 //         102400000 samples at 1024 Hz would take about 78 GB ..." when the settings exceed it.
 void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz);
 
+// The identification run's drive on a rig of `sample_rate_hz` and `limits`: the settings'
+// excitation, tapered and brought within the limits by correction::MakeSafeDrive under the
+// settings' safety policy. Deterministic, so `rigloop campaign` checks it before a node starts.
+// @throws std::invalid_argument "identification drive: drive refused: ..." when the policy
+//         refuses it (safety.policy: refuse and an excitation beyond the limits).
+Eigen::VectorXd IdentificationDrive(CampaignSettings settings, double sample_rate_hz,
+                                    const core::RigLimits& limits);
+
 class CampaignRunner {
  public:
   // Ports are not owned and must outlive the runner.

@@ -220,6 +220,10 @@ int RunCampaign(CampaignCliOptions options) {
   const SignalCsv reference = ReadReferenceCsv(options.reference_file, rate);
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
+    // Under safety.policy: refuse an excitation beyond the limits would be refused only once
+    // the nodes run (exit 1 as the graph, 2 in process): it depends on nothing but the settings
+    // and the rig, so it is checked here, in both modes.
+    (void)IdentificationDrive(settings, rig_config.rates.output_hz, rig_config.limits);
     // All of the reference's checks before a node starts or anything is played, in both modes.
     try {
       correction::RequireUsableReference(reference.values, reference.sample_rate_hz,

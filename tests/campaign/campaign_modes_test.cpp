@@ -176,6 +176,28 @@ TEST_P(CampaignModes, GiveTheSameSummaryAndExitCode) {
   }
 }
 
+// Not an outcome but bad input: under safety.policy: refuse an identification run beyond the
+// limits was refused only when played, exit 2 in process and 1 as the graph (after the nodes
+// had started). It depends on the settings and the rig alone, so both modes refuse it up front.
+TEST(CampaignModesBadInput, AnIdentificationRunThePolicyRefusesIsRefusedBeforeANodeStarts) {
+  const std::string dir = rigloop::testing::TempDir("campaign_modes_identification_refused");
+  const std::string settings =
+      WriteText(dir + "/loud.yaml",
+                "candidates: [\"arx:4,3,1\"]\nidentification:\n  duration_s: 8\n  level_m: 0.004\n"
+                "correction:\n  safety:\n    policy: refuse\n");
+  for (const std::string mode : {"in-process", "processes"}) {
+    const std::string out = dir + "/" + mode;
+    const auto result = RunProcess(
+        {RigloopExecutable(), "campaign", "--mode", mode, "--config", settings, "--out", out,
+         "--rig-id", "outcome-loud-" + std::to_string(::getpid()), "--dds-domain", "80"});
+    EXPECT_EQ(result.exit_code, 2) << mode << ": " << result.err;
+    EXPECT_NE(result.err.find("identification drive: drive refused: velocity"), std::string::npos)
+        << mode << ": " << result.err;
+    EXPECT_FALSE(std::filesystem::exists(out + "/logs")) << mode << ": a node was started";
+    EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv")) << mode;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryOutcome, CampaignModes, ::testing::Range<std::size_t>(0, 6),
                          [](const ::testing::TestParamInfo<std::size_t>& info) {
                            return Cases()[info.param].name;
