@@ -148,7 +148,7 @@ TEST_F(IdentifyCommandTest, BadInputIsOneLineExitTwoAndNoJson) {
   ExpectBadInput(with_json({"--data", dir_ + "/nan.csv", "--model", "arx:2,2,1"}), "nan.csv:5:");
   // A missing column.
   ExpectBadInput(with_json({"--data", data_, "--output", "force", "--model", "arx:2,2,1"}),
-                 "no column 'force'");
+                 "no channel 'force' (channels: 1 u, 2 y)");
   // A ragged CSV.
   WriteFile(dir_ + "/ragged.csv", "u,y\n1,2\n3,4\n5\n6,7\n");
   ExpectBadInput(with_json({"--data", dir_ + "/ragged.csv", "--model", "arx:1,1,1"}),
@@ -194,6 +194,30 @@ TEST_F(IdentifyCommandTest, HelpListsEveryModelFamily) {
                             "ss:n[,horizon=i]", "ssest:n", "hw:nb,nf,nk[,in=NL][,out=NL]"}) {
     EXPECT_NE(r.out.find(usage), std::string::npos) << usage << " missing in " << r.out;
   }
+}
+
+// RPC III data: the same fit as from the CSV the file was converted from, channels by name or
+// number, Ts from DELTA_T.
+TEST_F(IdentifyCommandTest, FitsAnRpc3FileAsItsCsv) {
+  const std::string rsp = dir_ + "/data.rsp";
+  const ProcessResult convert = RunProcess({RigloopExecutable(), "convert", data_, rsp,
+                                            "--data-type", "float"});
+  ASSERT_EQ(convert.exit_code, 0) << convert.err;
+  const ProcessResult from_csv = Identify({"--data", data_, "--model", "oe:2,2,1", "--json", "-"});
+  const ProcessResult from_rpc = Identify({"--data", rsp, "--input", "1", "--output", "y",
+                                           "--model", "oe:2,2,1", "--json", "-"});
+  ASSERT_EQ(from_csv.exit_code, 0) << from_csv.err;
+  ASSERT_EQ(from_rpc.exit_code, 0) << from_rpc.err;
+  EXPECT_NE(from_rpc.out.find("\"ts\": 0.01"), std::string::npos) << from_rpc.out;
+  const auto fit = [](const std::string& json) {
+    const auto at = json.find("\"validation\": {");
+    const auto sim = json.find("\"simulation\": ", at);
+    return std::stod(json.substr(sim + 14));
+  };
+  // float32 samples: the fits agree to 1e-4 percentage points.
+  EXPECT_NEAR(fit(from_rpc.out), fit(from_csv.out), 1e-4);
+  ExpectBadInput(Identify({"--data", rsp, "--output", "z", "--model", "arx:2,2,1"}),
+                 "no channel 'z' (channels: 1 u, 2 y)");
 }
 
 }  // namespace

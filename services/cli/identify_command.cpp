@@ -1,11 +1,12 @@
 // `rigloop identify`: fits models of every family of the registry (core/model_family.hpp) to a
 // measured data set and ranks them by validation fit (core/model_selection.hpp).
-//   rigloop identify --data FILE.csv [--input COL] [--output COL] [--ts SECONDS]
+//   rigloop identify --data FILE.csv|FILE.rsp [--format auto|csv|rpc3] [--input COL] [--output COL]
+//                    [--ts SECONDS]
 //                    --model SPEC [--model SPEC ...] [--estimation A:B] [--validation A:B]
 //                    [--detrend none|mean|linear] [--json FILE|-]
-// Columns: by default the first column is the input and the second the output (a column named
-// `t` is not counted: it gives Ts, which must then be uniform); --input takes a comma-separated
-// list for several inputs. Ranges are 0-based half-open sample indices; without --validation
+// Columns (CSV) or channels (RPC III, named by DESC or number): by default the first is the input
+// and the second the output (a CSV column named `t` is not counted: it gives Ts, which must then
+// be uniform; RPC III gives DELTA_T); --input takes a comma-separated list for several inputs. Ranges are 0-based half-open sample indices; without --validation
 // the estimation data is also the validation data. Each segment is detrended on its own.
 // Fit % and R^2 are scored from the initial state that fits each segment best (MATLAB compare's
 // default; --initial-state zero scores from rest). Estimation itself starts from rest.
@@ -33,7 +34,7 @@
 #include "core/model_family.hpp"
 #include "core/model_selection.hpp"
 #include "services/io/atomic_file.hpp"
-#include "services/io/csv.hpp"
+#include "services/io/time_history.hpp"
 #include "services/io/json_writer.hpp"
 #include "services/io/model_json.hpp"
 #include "services/logging.hpp"
@@ -53,6 +54,7 @@ struct IdentifyOptions {
   std::string detrend = "none";
   std::string initial_state = "estimate";
   std::string json;
+  std::string format = "auto";
 };
 
 std::vector<std::string> SplitList(const std::string& text) {
@@ -63,82 +65,64 @@ std::vector<std::string> SplitList(const std::string& text) {
   return out;
 }
 
-double SampleTime(const io::CsvTable& table, const std::optional<double>& ts_option) {
-  if (ts_option) {
-    if (!(*ts_option > 0.0) || !std::isfinite(*ts_option)) {
-      throw std::invalid_argument("--ts must be a positive number of seconds");
-    }
-    return *ts_option;
+core::IoData LoadData(const IdentifyOptions& o, io::TimeHistory& history) {
+  if (o.ts && (!(*o.ts > 0.0) || !std::isfinite(*o.ts))) {
+    throw std::invalid_argument("--ts must be a positive number of seconds");
   }
-  if (!table.HasColumn("t")) return 1.0;
-  const Eigen::VectorXd t = table.Column("t");
-  if (t.size() < 2) return 1.0;
-  const double ts = (t(t.size() - 1) - t(0)) / static_cast<double>(t.size() - 1);
-  if (!(ts > 0.0)) throw std::invalid_argument(table.source + ": column 't' is not increasing");
-  for (Eigen::Index i = 1; i < t.size(); ++i) {
-    if (std::abs((t(i) - t(i - 1)) - ts) > 1e-6 * ts + 1e-12) {
-      throw std::invalid_argument(table.source + ": column 't' is not uniformly sampled (row " +
-                                  std::to_string(i + 1) + "); give --ts");
-    }
-  }
-  return ts;
-}
-
-core::IoData LoadData(const IdentifyOptions& o, io::CsvTable& table_out) {
-  table_out = io::ReadCsv(o.data);
-  const io::CsvTable& table = table_out;
-  std::vector<std::string> signals;
-  for (const auto& c : table.columns) {
-    if (c != "t") signals.push_back(c);
-  }
+  history = io::ReadTimeHistory(o.data, io::TimeHistoryFormatFromString(o.format), o.ts.has_value());
+  const io::TimeHistory& h = history;
   std::vector<std::string> inputs = o.input.empty() ? std::vector<std::string>{} : SplitList(o.input);
   std::vector<std::string> outputs =
       o.output.empty() ? std::vector<std::string>{} : SplitList(o.output);
-  std::string output = outputs.empty() ? std::string() : outputs[0];
-  if (inputs.empty()) {
-    if (signals.empty()) throw std::invalid_argument(o.data + ": no signal columns");
-    inputs.push_back(signals[0]);
-  }
-  if (output.empty()) {
-    if (signals.size() < 2) {
+  if (inputs.empty()) inputs.push_back(h.names[0]);
+  if (outputs.empty()) {
+    if (h.channels() < 2) {
       throw std::invalid_argument(o.data + ": needs an input and an output column (found " +
-                                  std::to_string(signals.size()) + " signal columns)");
+                                  std::to_string(h.channels()) + " signal columns)");
     }
-    output = signals[1];
-    outputs = {output};
+    outputs = {h.names[1]};
   }
-  for (const std::string& in : inputs) {
-    for (const std::string& out : outputs) {
-      if (in == out) {
+  const auto resolve = [&](const std::string& name, const char* role) {
+    if (name == "t" && !std::count(h.names.begin(), h.names.end(), "t")) {
+      throw std::invalid_argument(o.data + ": the time column 't' cannot be an " + role);
+    }
+    return h.Channel(name);
+  };
+  std::vector<Eigen::Index> in_cols, out_cols;
+  for (const std::string& name : inputs) in_cols.push_back(resolve(name, "input"));
+  for (const std::string& name : outputs) out_cols.push_back(resolve(name, "output"));
+  for (Eigen::Index i : in_cols) {
+    for (Eigen::Index j : out_cols) {
+      if (i == j) {
         // Fitting a column to itself "converges" to a perfect, meaningless model.
-        throw std::invalid_argument(o.data + ": column '" + in +
+        throw std::invalid_argument(o.data + ": column '" + h.names[static_cast<std::size_t>(i)] +
                                     "' is both an input and an output");
       }
     }
-    if (in == "t") throw std::invalid_argument(o.data + ": the time column 't' cannot be an input");
   }
-  for (const std::string& out : outputs) {
-    if (out == "t") throw std::invalid_argument(o.data + ": the time column 't' cannot be an output");
+  Eigen::MatrixXd u(h.samples(), static_cast<Eigen::Index>(in_cols.size()));
+  std::vector<std::string> in_names, out_names;
+  for (std::size_t k = 0; k < in_cols.size(); ++k) {
+    u.col(static_cast<Eigen::Index>(k)) = h.values.col(in_cols[k]);
+    in_names.push_back(h.names[static_cast<std::size_t>(in_cols[k])]);
   }
-  Eigen::MatrixXd u(table.rows(), static_cast<Eigen::Index>(inputs.size()));
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    u.col(static_cast<Eigen::Index>(i)) = table.Column(inputs[i]);
+  Eigen::MatrixXd y(h.samples(), static_cast<Eigen::Index>(out_cols.size()));
+  for (std::size_t k = 0; k < out_cols.size(); ++k) {
+    y.col(static_cast<Eigen::Index>(k)) = h.values.col(out_cols[k]);
+    out_names.push_back(h.names[static_cast<std::size_t>(out_cols[k])]);
   }
-  Eigen::MatrixXd y(table.rows(), static_cast<Eigen::Index>(outputs.size()));
-  for (std::size_t i = 0; i < outputs.size(); ++i) {
-    y.col(static_cast<Eigen::Index>(i)) = table.Column(outputs[i]);
-  }
-  return core::IoData(u, y, SampleTime(table, o.ts), inputs, outputs);
+  const double ts = o.ts ? *o.ts : (h.sample_rate_hz > 0 ? 1.0 / h.sample_rate_hz : 1.0);
+  return core::IoData(u, y, ts, in_names, out_names);
 }
 
-void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::CsvTable& table,
+void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::TimeHistory& table,
                double ts, const core::ModelSelection& selection) {
   io::JsonWriter json(out);
   json.BeginObject();
   json.Field("schema", "rigloop.identify/1");
   json.Key("data").BeginObject();
   json.Field("file", o.data);
-  json.Field("samples", static_cast<std::int64_t>(table.rows()));
+  json.Field("samples", static_cast<std::int64_t>(table.samples()));
   json.Field("ts", ts);
   json.EndObject();
   json.Key("models").BeginArray();
@@ -178,7 +162,7 @@ int RunIdentify(const IdentifyOptions& o) {
       throw std::invalid_argument("--json " + o.json + ": cannot write into " + dir.string());
     }
   }
-  io::CsvTable table;
+  io::TimeHistory table;
   const core::IoData all = LoadData(o, table);
   const core::Detrend detrend = core::DetrendFromString(o.detrend);
   if (o.initial_state != "estimate" && o.initial_state != "zero") {
@@ -227,11 +211,18 @@ void RegisterIdentifyCommand(CLI::App& root, CommandContext& context) {
   CLI::App* cmd = root.add_subcommand(
       "identify", "Fit models of any family (polynomial, state-space, Hammerstein-Wiener) to "
                   "measured data and rank them by validation fit");
-  cmd->add_option("--data", options->data, "CSV file with a header row")->required();
+  cmd->add_option("--data", options->data,
+                  "data file: CSV with a header row, or RPC III (.rsp .drv .tim .rpc)")
+      ->required();
+  cmd->add_option("--format", options->format, "format of --data: auto (by extension), csv, rpc3")
+      ->capture_default_str();
   cmd->add_option("--input", options->input,
-                  "input column(s), comma-separated (default: the first non-t column)");
-  cmd->add_option("--output", options->output, "output column (default: the second non-t column)");
-  cmd->add_option("--ts", options->ts, "sample period in seconds (default: from column t, else 1)");
+                  "input channel(s) by name or 1-based number, comma-separated (default: the "
+                  "first non-t column)");
+  cmd->add_option("--output", options->output,
+                  "output channel(s) (default: the second non-t column)");
+  cmd->add_option("--ts", options->ts,
+                  "sample period in seconds (default: column t or RPC III DELTA_T, else 1)");
   cmd->add_option("--model", options->models,
                   "model spec, repeatable: " + core::ModelFamilyUsages(" | "))
       ->required();

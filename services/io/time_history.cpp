@@ -46,7 +46,7 @@ std::string TimeHistory::ChannelList() const {
 
 namespace {
 
-TimeHistory FromCsv(const std::string& path) {
+TimeHistory FromCsv(const std::string& path, bool rate_given) {
   const CsvTable table = ReadCsv(path);
   TimeHistory h;
   h.source = path;
@@ -62,14 +62,14 @@ TimeHistory FromCsv(const std::string& path) {
   for (std::size_t k = 0; k < columns.size(); ++k) {
     h.values.col(static_cast<Eigen::Index>(k)) = table.values.col(columns[k]);
   }
-  if (table.HasColumn("t") && table.rows() >= 2) {
+  if (!rate_given && table.HasColumn("t") && table.rows() >= 2) {
     const Eigen::VectorXd t = table.Column("t");
     const double dt = (t(t.size() - 1) - t(0)) / static_cast<double>(t.size() - 1);
     if (!(dt > 0)) throw std::invalid_argument(path + ": column 't' is not increasing");
     for (Eigen::Index i = 1; i < t.size(); ++i) {
       if (std::abs((t(i) - t(i - 1)) - dt) > 1e-6 * dt + 1e-12) {
         throw std::invalid_argument(path + ": column 't' is not uniformly sampled (data row " +
-                                    std::to_string(i + 1) + ")");
+                                    std::to_string(i + 1) + "); give the rate");
       }
     }
     h.sample_rate_hz = 1.0 / dt;
@@ -96,8 +96,9 @@ TimeHistory FromRpc3(const std::string& path) {
 
 }  // namespace
 
-TimeHistory ReadTimeHistory(const std::string& path, TimeHistoryFormat format) {
-  return ResolveFormat(format, path) == TimeHistoryFormat::kRpc3 ? FromRpc3(path) : FromCsv(path);
+TimeHistory ReadTimeHistory(const std::string& path, TimeHistoryFormat format, bool rate_given) {
+  return ResolveFormat(format, path) == TimeHistoryFormat::kRpc3 ? FromRpc3(path)
+                                                                 : FromCsv(path, rate_given);
 }
 
 Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& history,

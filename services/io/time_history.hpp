@@ -41,10 +41,12 @@ struct TimeHistory {
 };
 
 // Reads a CSV (io::ReadCsv; a `t` column gives the rate and must be uniform to 1e-6 relative,
-// and is not a channel) or an RPC III file (io::ReadRpc3; the rate is 1 / DELTA_T).
+// and is not a channel) or an RPC III file (io::ReadRpc3; the rate is 1 / DELTA_T). With
+// `rate_given` (the caller has the rate from elsewhere, e.g. --ts) a CSV's `t` is not checked.
 // @throws std::invalid_argument with the parser's one-line message naming the file.
 TimeHistory ReadTimeHistory(const std::string& path,
-                            TimeHistoryFormat format = TimeHistoryFormat::kAuto);
+                            TimeHistoryFormat format = TimeHistoryFormat::kAuto,
+                            bool rate_given = false);
 
 struct TimeHistoryWriteOptions {
   TimeHistoryFormat format = TimeHistoryFormat::kAuto;
