@@ -237,5 +237,64 @@ TEST(SimulateCli, ALongReplayStopsAtOnceOnSigint) {
   }
 }
 
+// RPC III in and out: a drive file in mm plays as the same drive in m from CSV (same seed), and an
+// .rsp response holds the CSV's channels in mm within half a count; a drive channel in volts is
+// refused unless --units says what it is.
+TEST(SimulateCli, PlaysRpc3DriveFilesAndWritesRpc3Responses) {
+  const std::string dir = TempDir("simulate_rpc3");
+  const std::string csv = Write(dir, "drive.csv", SineCsv(true, 512));
+  const ProcessResult convert = RunProcess({RigloopExecutable(), "convert", csv, dir + "/d.drv",
+                                            "--units", "m", "--data-type", "float",
+                                            "--time-type", "DRIVE"});
+  ASSERT_EQ(convert.exit_code, 0) << convert.err;
+  const ProcessResult a = Simulate(csv, dir + "/a.csv", {"--seed", "3"});
+  const ProcessResult b = Simulate(dir + "/d.drv", dir + "/b.rsp", {"--seed", "3"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const ProcessResult back = RunProcess({RigloopExecutable(), "convert", dir + "/b.rsp",
+                                         dir + "/b.csv"});
+  ASSERT_EQ(back.exit_code, 0) << back.err;
+  EXPECT_NE(back.out.find("2 displacement [mm]"), std::string::npos) << back.out;
+  const auto column = [](const std::string& path, int index) {
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);
+    std::vector<double> values;
+    while (std::getline(in, line)) {
+      std::stringstream cells(line);
+      std::string cell;
+      for (int c = 0; c <= index; ++c) std::getline(cells, cell, ',');
+      values.push_back(std::stod(cell));
+    }
+    return values;
+  };
+  const std::vector<double> x_m = column(dir + "/a.csv", 2);
+  const std::vector<double> x_mm = column(dir + "/b.csv", 2);
+  ASSERT_EQ(x_m.size(), x_mm.size());
+  double peak = 0.0, worst = 0.0;
+  for (std::size_t i = 0; i < x_m.size(); ++i) {
+    peak = std::max(peak, std::abs(x_m[i] * 1e3));
+    worst = std::max(worst, std::abs(x_mm[i] - x_m[i] * 1e3));
+  }
+  // Half a count of the .rsp (peak / 32752 / 2) plus one count of the simulated LVDT (16 bits on
+  // +-125 mm: 3.81 um), which the float32 drive's 1e-10 m difference may tip across.
+  EXPECT_LT(worst, peak / 32752 / 2 + 2 * 0.125 / 65536 * 1e3 * 1.001) << "peak " << peak;
+  double samples_off = 0;
+  for (std::size_t i = 0; i < x_m.size(); ++i) {
+    samples_off += std::abs(x_mm[i] - x_m[i] * 1e3) > peak / 32752 / 2 + 1e-6 ? 1 : 0;
+  }
+  EXPECT_LT(samples_off, 0.05 * static_cast<double>(x_m.size()));
+
+  const ProcessResult volts_convert =
+      RunProcess({RigloopExecutable(), "convert", csv, dir + "/v.drv", "--units", "V"});
+  ASSERT_EQ(volts_convert.exit_code, 0) << volts_convert.err;
+  const ProcessResult volts = Simulate(dir + "/v.drv", dir + "/v.csv");
+  EXPECT_EQ(volts.exit_code, 2);
+  EXPECT_NE(volts.err.find("channel 'drive' is in 'V', not a length unit"), std::string::npos)
+      << volts.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/v.csv"));
+  EXPECT_EQ(Simulate(dir + "/v.drv", dir + "/v.csv", {"--units", "m"}).exit_code, 0);
+}
+
 }  // namespace
 }  // namespace rigloop::testing

@@ -1,10 +1,12 @@
 // `rigloop simulate`: plays a drive file on the simulated rig of a rig config and writes the
 // response.
-//   rigloop simulate --rig FILE.yaml --drive FILE.csv [--rate HZ] [--resample] [--seed N]
-//                    [--all-states] --out FILE.csv
-// Input: a CSV with a header row and the columns `t,drive` (s, m) or `drive` alone with --rate.
+//   rigloop simulate --rig FILE.yaml --drive FILE.csv|FILE.drv [--drive-channel C] [--units U]
+//                    [--rate HZ] [--resample] [--seed N] [--all-states] --out FILE.csv|FILE.rsp
+// Input: a CSV with a header row and the columns `t,drive` (s, m) or `drive` alone with --rate;
+// or an RPC III drive file (one channel, or --drive-channel; its length unit converted to m).
 // Output (atomic): t,drive,displacement,force; with --all-states also spool, pressure_a,
-// pressure_b, velocity (1, Pa, Pa, m/s). The drive passes the one drive check (core::CheckDrive:
+// pressure_b, velocity (1, Pa, Pa, m/s). As RPC III (by OUT's extension) the same channels with
+// lengths in mm, TIME_TYPE RESPONSE. The drive passes the one drive check (core::CheckDrive:
 // from rest, at the rig's rate, within its limits) before anything is played; a refusal is one
 // line and exit 2, and no output is written. A drive at another rate than the rig's is refused
 // unless --resample is given; then it is resampled linearly to the rig's rate, and that
@@ -29,6 +31,7 @@
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/io/time_history.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
@@ -42,6 +45,8 @@ struct SimulateOptions {
   std::optional<std::uint64_t> seed;
   bool resample = false;
   bool all_states = false;
+  std::string drive_channel;
+  std::string units;
 };
 
 struct DriveFile {
@@ -114,6 +119,34 @@ DriveFile ReadDriveCsv(const std::string& path, std::optional<double> rate_hz) {
   return out;
 }
 
+// An RPC III drive file: the channel asked for (or the only one), converted to metres from the
+// length unit it names (or --units), at 1 / DELTA_T.
+DriveFile ReadDriveRpc3(const SimulateOptions& o) {
+  const io::TimeHistory h = io::ReadTimeHistory(o.drive, io::TimeHistoryFormat::kRpc3);
+  Eigen::Index channel = 0;
+  if (!o.drive_channel.empty()) {
+    channel = h.Channel(o.drive_channel);
+  } else if (h.channels() != 1) {
+    throw std::invalid_argument(o.drive + ": the file has " + std::to_string(h.channels()) +
+                                " channels (" + h.ChannelList() +
+                                "); name the drive with --drive-channel NAME|N");
+  }
+  const std::string unit = o.units.empty() ? h.units[static_cast<std::size_t>(channel)] : o.units;
+  double metres_per_unit = 1.0;
+  try {
+    metres_per_unit = io::MetresPerLengthUnit(unit);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument(o.drive + ": channel '" + h.names[static_cast<std::size_t>(channel)] +
+                                "' is in '" + unit +
+                                "', not a length unit (m, mm, cm, um, in, ft); give --units");
+  }
+  if (o.rate_hz && !core::SameSampleRate(*o.rate_hz, h.sample_rate_hz)) {
+    throw std::invalid_argument(o.drive + ": DELTA_T gives " + std::to_string(h.sample_rate_hz) +
+                                " Hz but --rate is " + std::to_string(*o.rate_hz) + " Hz");
+  }
+  return {h.values.col(channel) * metres_per_unit, h.sample_rate_hz};
+}
+
 }  // namespace
 
 SimulatedDrive SimulateDrive(const rig_sim::Msp25Config& config, Eigen::VectorXd drive_m,
@@ -147,7 +180,13 @@ int RunSimulate(const SimulateOptions& o) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
-  DriveFile drive = ReadDriveCsv(o.drive, o.rate_hz);
+  if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
+  const bool rpc3_in = io::ResolveFormat(io::TimeHistoryFormat::kAuto, o.drive) ==
+                       io::TimeHistoryFormat::kRpc3;
+  if (!rpc3_in && (!o.drive_channel.empty() || !o.units.empty())) {
+    throw std::invalid_argument("--drive-channel and --units are for RPC III drive files");
+  }
+  DriveFile drive = rpc3_in ? ReadDriveRpc3(o) : ReadDriveCsv(o.drive, o.rate_hz);
   if (o.seed) config.seed = *o.seed;
   SimulatedDrive played;
   try {
@@ -170,17 +209,32 @@ int RunSimulate(const SimulateOptions& o) {
     columns.insert(columns.end(), {&trace.spool, &trace.pressure_a_pa, &trace.pressure_b_pa,
                                    &trace.velocity_m_s});
   }
-  io::WriteFileAtomically(o.out, [&](std::ostream& out) {
-    out << "t";
-    for (const std::string& name : names) out << "," << name;
-    out << "\n";
-    out.precision(12);
-    for (Eigen::Index i = 0; i < drive.drive.size(); ++i) {
-      out << static_cast<double>(i) / drive.sample_rate_hz;
-      for (const Eigen::VectorXd* column : columns) out << "," << (*column)[i];
-      out << "\n";
+  if (io::ResolveFormat(io::TimeHistoryFormat::kAuto, o.out) == io::TimeHistoryFormat::kRpc3) {
+    // A response file as a rig controller records one: lengths in mm, TIME_TYPE RESPONSE.
+    const std::vector<std::pair<std::string, double>> units = {
+        {"mm", 1e3}, {"mm", 1e3}, {"N", 1.0}, {"1", 1.0}, {"Pa", 1.0}, {"Pa", 1.0}, {"m/s", 1.0}};
+    io::TimeHistory response;
+    response.sample_rate_hz = drive.sample_rate_hz;
+    response.names = names;
+    response.values.resize(drive.drive.size(), static_cast<Eigen::Index>(columns.size()));
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      response.units.push_back(units[c].first);
+      response.values.col(static_cast<Eigen::Index>(c)) = *columns[c] * units[c].second;
     }
-  });
+    io::WriteTimeHistory(o.out, response);
+  } else {
+    io::WriteFileAtomically(o.out, [&](std::ostream& out) {
+      out << "t";
+      for (const std::string& name : names) out << "," << name;
+      out << "\n";
+      out.precision(12);
+      for (Eigen::Index i = 0; i < drive.drive.size(); ++i) {
+        out << static_cast<double>(i) / drive.sample_rate_hz;
+        for (const Eigen::VectorXd* column : columns) out << "," << (*column)[i];
+        out << "\n";
+      }
+    });
+  }
   std::cerr << "simulate: " << config.rig_id << ", " << drive.drive.size() << " samples"
             << (trace.response.stroke_limit_hit ? ", END STOP HIT" : "")
             << (trace.response.valve_saturated ? ", VALVE SATURATED" : "") << " -> " << o.out
@@ -194,8 +248,15 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
   auto options = std::make_shared<SimulateOptions>();
   CLI::App* cmd = root.add_subcommand("simulate", "Play a drive file on a simulated rig");
   cmd->add_option("--rig", options->rig, "Rig config (config/rigs/*.yaml)")->required();
-  cmd->add_option("--drive", options->drive, "Drive CSV: columns t,drive (s, m) or drive")
+  cmd->add_option("--drive", options->drive,
+                  "Drive: CSV with columns t,drive (s, m) or drive; or RPC III (.drv .rsp .tim "
+                  ".rpc, the channel in the length unit it names)")
       ->required();
+  cmd->add_option("--drive-channel", options->drive_channel,
+                  "RPC III drive: the channel by name or 1-based number (needed when several)");
+  cmd->add_option("--units", options->units,
+                  "RPC III drive: the length unit of its values when the file names none or "
+                  "another (m, mm, cm, um, in, ft)");
   cmd->add_option("--rate", options->rate_hz, "Drive sample rate in Hz (needed without t)");
   cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)");
   cmd->add_flag("--resample", options->resample,
@@ -203,7 +264,7 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
                 "drive is checked, played and written); without it such a drive is refused");
   cmd->add_flag("--all-states", options->all_states,
                 "Also write spool, pressure_a, pressure_b and velocity");
-  cmd->add_option("--out", options->out, "Response CSV, written atomically")->required();
+  cmd->add_option("--out", options->out, "Response: CSV, or RPC III by extension (.rsp: lengths in mm), written atomically")->required();
   cmd->callback([options, &context] { context.exit_code = RunSimulate(*options); });
 }
 
