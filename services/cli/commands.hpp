@@ -3,6 +3,9 @@
 // Caller mistakes throw std::invalid_argument (exit 2); other failures std::runtime_error (exit 1).
 #pragma once
 
+#include <string>
+#include <vector>
+
 namespace CLI {
 class App;
 }
@@ -20,5 +23,8 @@ void RegisterIdentifyCommand(CLI::App& root, CommandContext& context);
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);
 void RegisterConvertCommand(CLI::App& root, CommandContext& context);
+
+// "a,b,,c" -> {"a", "b", "", "c"}: the comma-separated lists of options (--input, --channels).
+std::vector<std::string> SplitCommaList(const std::string& text);
 
 }  // namespace rigloop::services::cli

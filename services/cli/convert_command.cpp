@@ -36,14 +36,6 @@ struct ConvertOptions {
   std::string time_type = "RESPONSE";
 };
 
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(item);
-  return out;
-}
-
 int RunConvert(const ConvertOptions& o) {
   const io::TimeHistoryFormat from = io::TimeHistoryFormatFromString(o.from);
   io::TimeHistoryWriteOptions write;
@@ -85,9 +77,9 @@ int RunConvert(const ConvertOptions& o) {
   if (o.channels.empty()) {
     for (Eigen::Index c = 0; c < in.channels(); ++c) picked.push_back(c);
   } else {
-    for (const std::string& name : SplitList(o.channels)) picked.push_back(in.Channel(name));
+    for (const std::string& name : SplitCommaList(o.channels)) picked.push_back(in.Channel(name));
   }
-  const std::vector<std::string> units = SplitList(o.units);
+  const std::vector<std::string> units = SplitCommaList(o.units);
   if (!units.empty() && units.size() != 1 && units.size() != picked.size()) {
     throw std::invalid_argument("--units: give one unit for all channels or one per channel (" +
                                 std::to_string(picked.size()) + ")");

@@ -57,23 +57,14 @@ struct IdentifyOptions {
   std::string format = "auto";
 };
 
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(item);
-  return out;
-}
-
 core::IoData LoadData(const IdentifyOptions& o, io::TimeHistory& history) {
   if (o.ts && (!(*o.ts > 0.0) || !std::isfinite(*o.ts))) {
     throw std::invalid_argument("--ts must be a positive number of seconds");
   }
   history = io::ReadTimeHistory(o.data, io::TimeHistoryFormatFromString(o.format), o.ts.has_value());
   const io::TimeHistory& h = history;
-  std::vector<std::string> inputs = o.input.empty() ? std::vector<std::string>{} : SplitList(o.input);
-  std::vector<std::string> outputs =
-      o.output.empty() ? std::vector<std::string>{} : SplitList(o.output);
+  std::vector<std::string> inputs = SplitCommaList(o.input);
+  std::vector<std::string> outputs = SplitCommaList(o.output);
   if (inputs.empty()) inputs.push_back(h.names[0]);
   if (outputs.empty()) {
     if (h.channels() < 2) {
