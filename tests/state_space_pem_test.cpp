@@ -15,6 +15,7 @@ namespace rigloop::core {
 namespace {
 
 using Eigen::MatrixXd;
+using rigloop::testing::SimulateInnovations;
 using Eigen::VectorXd;
 
 StateSpaceModel KnownFourthOrder() {
@@ -30,20 +31,6 @@ StateSpaceModel KnownFourthOrder() {
   MatrixXd k(4, 1);
   k << 0.8, 0.2, -0.4, 0.3;
   return StateSpaceModel(a, b, c, MatrixXd::Zero(1, 1), k);
-}
-
-void SimulateInnovations(const StateSpaceModel& model, Eigen::Index n, double sigma_e,
-                         unsigned seed, MatrixXd* u, MatrixXd* y) {
-  std::mt19937 rng(seed);
-  *u = rigloop::testing::GaussianNoise(&rng, n, model.nu(), 1.0);
-  const MatrixXd e = rigloop::testing::GaussianNoise(&rng, n, model.ny(), sigma_e);
-  MatrixXd b_aug(model.order(), model.nu() + model.ny());
-  b_aug << model.b(), model.k();
-  MatrixXd d_aug(model.ny(), model.nu() + model.ny());
-  d_aug << model.d(), MatrixXd::Identity(model.ny(), model.ny());
-  MatrixXd ue(n, model.nu() + model.ny());
-  ue << *u, e;
-  *y = StateSpaceModel(model.a(), b_aug, model.c(), d_aug).Simulate(ue);
 }
 
 // Coloured noise (a strong K) makes N4SID's finite-horizon estimate suboptimal: ssest must

@@ -20,6 +20,7 @@ namespace rigloop::core {
 namespace {
 
 using Eigen::MatrixXd;
+using rigloop::testing::SimulateInnovations;
 using Eigen::VectorXd;
 using rigloop::testing::DataPath;
 
@@ -43,23 +44,6 @@ StateSpaceModel KnownFourthOrder() {
   MatrixXd k(4, 1);
   k << 0.3, 0.1, -0.2, 0.15;
   return StateSpaceModel(a, b, c, MatrixXd::Zero(1, 1), k);
-}
-
-// y = G u + H e for the innovations model, with white u (std 1) and e (std sigma_e).
-void SimulateInnovations(const StateSpaceModel& model, Eigen::Index n, double sigma_e,
-                         unsigned seed, MatrixXd* u, MatrixXd* y) {
-  std::mt19937 rng(seed);
-  *u = rigloop::testing::GaussianNoise(&rng, n, model.nu(), 1.0);
-  const MatrixXd e = rigloop::testing::GaussianNoise(&rng, n, model.ny(), sigma_e);
-  // Augmented input [u e] through (A, [B K], C, [D I]).
-  MatrixXd b_aug(model.order(), model.nu() + model.ny());
-  b_aug << model.b(), model.k();
-  MatrixXd d_aug(model.ny(), model.nu() + model.ny());
-  d_aug << model.d(), MatrixXd::Identity(model.ny(), model.ny());
-  const StateSpaceModel aug(model.a(), b_aug, model.c(), d_aug);
-  MatrixXd ue(n, model.nu() + model.ny());
-  ue << *u, e;
-  *y = aug.Simulate(ue);
 }
 
 class CdPlayerArm : public ::testing::Test {

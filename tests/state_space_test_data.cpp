@@ -143,4 +143,20 @@ Eigen::MatrixXd GaussianNoise(std::mt19937* rng, Eigen::Index n, Eigen::Index co
   return m;
 }
 
+void SimulateInnovations(const core::StateSpaceModel& model, Eigen::Index n, double sigma_e,
+                         unsigned seed, Eigen::MatrixXd* u, Eigen::MatrixXd* y) {
+  using Eigen::MatrixXd;
+  std::mt19937 rng(seed);
+  *u = GaussianNoise(&rng, n, model.nu(), 1.0);
+  const MatrixXd e = GaussianNoise(&rng, n, model.ny(), sigma_e);
+  // Augmented input [u e] through (A, [B K], C, [D I]).
+  MatrixXd b_aug(model.order(), model.nu() + model.ny());
+  b_aug << model.b(), model.k();
+  MatrixXd d_aug(model.ny(), model.nu() + model.ny());
+  d_aug << model.d(), MatrixXd::Identity(model.ny(), model.ny());
+  MatrixXd ue(n, model.nu() + model.ny());
+  ue << *u, e;
+  *y = core::StateSpaceModel(model.a(), b_aug, model.c(), d_aug).Simulate(ue);
+}
+
 }  // namespace rigloop::testing

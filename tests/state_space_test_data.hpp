@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "core/state_space_model.hpp"
+
 namespace rigloop::testing {
 
 // All numeric columns of a CSV with one header row (N x columns).
@@ -26,5 +28,11 @@ double WorstRelativePoleError(const Eigen::VectorXcd& expected, const Eigen::Vec
 // Gaussian white noise, N x cols, standard deviation sigma.
 Eigen::MatrixXd GaussianNoise(std::mt19937* rng, Eigen::Index n, Eigen::Index cols,
                               double sigma);
+
+// n samples of y = G u + H e from the innovations model (A, B, C, D, K): x_{t+1} = A x_t + B u_t
+// + K e_t, y_t = C x_t + D u_t + e_t from x_0 = 0, with white u (std 1) and e (std sigma_e),
+// both drawn from one std::mt19937 seeded with `seed` (u first, then e). u is n x nu, y n x ny.
+void SimulateInnovations(const core::StateSpaceModel& model, Eigen::Index n, double sigma_e,
+                         unsigned seed, Eigen::MatrixXd* u, Eigen::MatrixXd* y);
 
 }  // namespace rigloop::testing
