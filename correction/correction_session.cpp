@@ -4,8 +4,12 @@
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
+
+#include "correction/option_fields.hpp"
 
 namespace rigloop::correction {
 namespace {
@@ -391,19 +395,14 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Value("limits.velocity_m_s", s.limits.velocity_m_s);
   w.Value("limits.acceleration_m_s2", s.limits.acceleration_m_s2);
   w.Value("limits.force_n", s.limits.force_n);
-  const CorrectionOptions& o = s.options;
-  w.Value("options.gain", o.gain);
-  w.Value("options.tolerance_percent", o.tolerance_percent);
-  w.Value("options.stall_threshold", o.stall_threshold);
-  w.Value("options.max_iterations", o.max_iterations);
-  w.Value("options.max_consecutive_rollbacks", o.max_consecutive_rollbacks);
-  w.Value("options.gain_reduction", o.gain_reduction);
-  w.Line("options.initial_drive", ToString(o.initial_drive));
-  w.Value("options.evaluation_begin_s", o.evaluation_begin_s);
-  w.Value("options.evaluation_end_s", o.evaluation_end_s);
-  w.Value("options.safety.taper_s", o.safety.taper_s);
-  w.Value("options.safety.margin", o.safety.margin);
-  w.Line("options.safety.policy", ToString(o.safety.policy));
+  VisitFields(s.options, [&w](const char* name, const auto& field) {
+    const std::string key = std::string("options.") + name;
+    if constexpr (std::is_enum_v<std::decay_t<decltype(field)>>) {
+      w.Line(key, ToString(field));
+    } else {
+      w.Value(key, field);
+    }
+  });
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -447,19 +446,18 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.limits.velocity_m_s = r.Double("limits.velocity_m_s");
   s.limits.acceleration_m_s2 = r.Double("limits.acceleration_m_s2");
   s.limits.force_n = r.Double("limits.force_n");
-  CorrectionOptions& o = s.options;
-  o.gain = r.Double("options.gain");
-  o.tolerance_percent = r.Double("options.tolerance_percent");
-  o.stall_threshold = r.Double("options.stall_threshold");
-  o.max_iterations = static_cast<int>(r.Int("options.max_iterations"));
-  o.max_consecutive_rollbacks = static_cast<int>(r.Int("options.max_consecutive_rollbacks"));
-  o.gain_reduction = r.Double("options.gain_reduction");
-  o.initial_drive = InitialDriveFromString(r.Rest("options.initial_drive"));
-  o.evaluation_begin_s = r.Double("options.evaluation_begin_s");
-  o.evaluation_end_s = r.Double("options.evaluation_end_s");
-  o.safety.taper_s = r.Double("options.safety.taper_s");
-  o.safety.margin = r.Double("options.safety.margin");
-  o.safety.policy = SafetyPolicyFromString(r.Rest("options.safety.policy"));
+  VisitFields(s.options, [&r](const char* name, auto& field) {
+    const std::string key = std::string("options.") + name;
+    using Field = std::remove_reference_t<decltype(field)>;
+    if constexpr (std::is_same_v<Field, double>) {
+      field = r.Double(key);
+    } else if constexpr (std::is_same_v<Field, int>) {
+      field = static_cast<int>(r.Int(key));
+    } else {
+      static_assert(std::is_enum_v<Field>, "a field kind VisitFields does not list");
+      FromString(r.Rest(key), &field);
+    }
+  });
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");
   s.gain = r.Double("gain");

@@ -17,6 +17,10 @@ rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp
   LABELS unit)
+rigloop_add_unit_test(campaign_config_test
+  SOURCES campaign_config_test.cpp
+  DEPS rigloop_services yaml-cpp
+  LABELS unit)
 rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services

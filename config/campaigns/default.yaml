@@ -1,5 +1,6 @@
 # rigloop campaign settings: the defaults, stated. Every key is optional; see
-# services/config/campaign_config.cpp for the full list. Units: s, Hz, m, percent.
+# services/config/campaign_config.cpp for the full list (correction.*: correction/option_fields.hpp).
+# Units: s, Hz, m, percent.
 method: parametric            # parametric (inverse of the identified model) | frf (H1 baseline)
 # Candidate structures (rigloop identify specs): the seed paper's experimental set, plus ssest:4.
 # The campaign inverts the one with the best validation simulation fit. Quote each spec: YAML

@@ -4,10 +4,14 @@
 
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <type_traits>
 
+#include "correction/option_fields.hpp"
 #include "services/config/yaml_keys.hpp"
 
 namespace rigloop::services {
@@ -104,32 +108,6 @@ const std::map<std::string, Setter>& Setters() {
       {"inverse.regularisation", Number([](S& s) -> auto& { return s.inverse.regularisation; })},
       {"inverse.q_high_hz", Number([](S& s) -> auto& { return s.inverse.q_high_hz; })},
       {"inverse.q_transition_hz", Number([](S& s) -> auto& { return s.inverse.q_transition_hz; })},
-      // iteration
-      {"correction.gain", Number([](S& s) -> auto& { return s.correction.gain; })},
-      {"correction.tolerance_percent",
-       Number([](S& s) -> auto& { return s.correction.tolerance_percent; })},
-      {"correction.stall_threshold",
-       Number([](S& s) -> auto& { return s.correction.stall_threshold; })},
-      {"correction.max_iterations",
-       Integer([](S& s) -> auto& { return s.correction.max_iterations; })},
-      {"correction.max_consecutive_rollbacks",
-       Integer([](S& s) -> auto& { return s.correction.max_consecutive_rollbacks; })},
-      {"correction.gain_reduction",
-       Number([](S& s) -> auto& { return s.correction.gain_reduction; })},
-      {"correction.initial_drive",
-       Named([](S& s) -> auto& { return s.correction.initial_drive; },
-             correction::InitialDriveFromString)},
-      {"correction.evaluation_begin_s",
-       Number([](S& s) -> auto& { return s.correction.evaluation_begin_s; })},
-      {"correction.evaluation_end_s",
-       Number([](S& s) -> auto& { return s.correction.evaluation_end_s; })},
-      {"correction.safety.taper_s",
-       Number([](S& s) -> auto& { return s.correction.safety.taper_s; })},
-      {"correction.safety.margin",
-       Number([](S& s) -> auto& { return s.correction.safety.margin; })},
-      {"correction.safety.policy",
-       Named([](S& s) -> auto& { return s.correction.safety.policy; },
-             correction::SafetyPolicyFromString)},
       // the FRF of the identification run (frf method, convergence check)
       {"frf.segment_length", Integer([](S& s) -> auto& { return s.welch.segment_length; })},
       {"frf.overlap", Number([](S& s) -> auto& { return s.welch.overlap; })},
@@ -138,12 +116,50 @@ const std::map<std::string, Setter>& Setters() {
   return setters;
 }
 
+// A correction option from YAML, by its kind (the fields: correction::VisitFields).
+void ReadOption(const YAML::Node& n, const std::string& k, double& field) {
+  field = Get<double>(n, k, "a number");
+}
+void ReadOption(const YAML::Node& n, const std::string& k, int& field) {
+  const long long value = Get<long long>(n, k, "an integer");
+  if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max()) {
+    Bad(n, k, "out of range");
+  }
+  field = static_cast<int>(value);
+}
+template <typename Enum>
+  requires std::is_enum_v<Enum>
+void ReadOption(const YAML::Node& n, const std::string& k, Enum& field) {
+  const std::string text = Get<std::string>(n, k, "a name");
+  try {
+    correction::FromString(text, &field);
+  } catch (const std::invalid_argument& e) {
+    Bad(n, k, e.what());
+  }
+}
+
+// `correction.<name>` for every field of correction::VisitFields; false if `key` is none.
+bool SetCorrectionOption(CampaignSettings& settings, const YAML::Node& node, const std::string& key) {
+  constexpr std::string_view kPrefix = "correction.";
+  if (key.compare(0, kPrefix.size(), kPrefix) != 0) return false;
+  const std::string_view name = std::string_view(key).substr(kPrefix.size());
+  bool found = false;
+  correction::VisitFields(settings.correction, [&](const char* field_name, auto& field) {
+    if (found || name != field_name) return;
+    found = true;
+    ReadOption(node, key, field);
+  });
+  return found;
+}
+
 void Walk(const YAML::Node& node, const std::string& prefix, CampaignSettings& settings) {
   for (const auto& entry : node) {
     const std::string key = prefix + entry.first.as<std::string>();
     const YAML::Node& value = entry.second;
     if (auto it = Setters().find(key); it != Setters().end()) {
       it->second(settings, value, key);
+    } else if (SetCorrectionOption(settings, value, key)) {
+      // a correction option, by correction::VisitFields' list
     } else if (value.IsMap()) {
       Walk(value, key + ".", settings);
     } else {

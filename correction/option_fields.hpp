@@ -1,0 +1,71 @@
+// The fields of CorrectionOptions, listed once. Everything that reads or writes the options by
+// name visits them here: the campaign settings reader (YAML `correction.<name>`,
+// services/config/campaign_config.cpp) and the session state text (`options.<name>`,
+// SerializeSessionState / DeserializeSessionState). A new option is one line in VisitFields (its
+// default, unit and check stay in CorrectionOptions); the static_asserts below stop the build if
+// a member is added to CorrectionOptions or DriveSafetyOptions and not listed.
+#pragma once
+
+#include <concepts>
+#include <string>
+#include <type_traits>
+
+#include "correction/correction_session.hpp"
+#include "correction/drive_safety.hpp"
+
+namespace rigloop::correction {
+
+// Calls visit(name, field) once per field of `options`, in this fixed order (the order of the
+// session state text). `name` is a const char* ("gain", nested options dotted: "safety.policy");
+// `field` is a reference (const if `options` is) to a double, an int, an InitialDrive or a
+// SafetyPolicy. Units and ranges: CorrectionOptions and DriveSafetyOptions.
+template <typename Options, typename Visitor>
+  requires std::same_as<std::remove_const_t<Options>, CorrectionOptions>
+void VisitFields(Options& options, Visitor&& visit) {
+  visit("gain", options.gain);
+  visit("tolerance_percent", options.tolerance_percent);
+  visit("stall_threshold", options.stall_threshold);
+  visit("max_iterations", options.max_iterations);
+  visit("max_consecutive_rollbacks", options.max_consecutive_rollbacks);
+  visit("gain_reduction", options.gain_reduction);
+  visit("initial_drive", options.initial_drive);
+  visit("evaluation_begin_s", options.evaluation_begin_s);
+  visit("evaluation_end_s", options.evaluation_end_s);
+  visit("safety.taper_s", options.safety.taper_s);
+  visit("safety.margin", options.safety.margin);
+  visit("safety.policy", options.safety.policy);
+}
+
+// The enum fields by name, one spelling for every reader: *value = the enum named `name`.
+// @throws std::invalid_argument for an unknown name (the message lists the known ones).
+inline void FromString(const std::string& name, InitialDrive* value) {
+  *value = InitialDriveFromString(name);
+}
+inline void FromString(const std::string& name, SafetyPolicy* value) {
+  *value = SafetyPolicyFromString(name);
+}
+
+namespace internal {
+// The number of members of an aggregate: the most initialisers T{...} accepts (an AnyField
+// converts to any member type, a nested aggregate included, so nothing is brace-elided).
+struct AnyField {
+  template <typename T>
+  operator T() const;  // declared only: used in unevaluated contexts
+};
+template <typename T, typename... Fields>
+consteval int AggregateFieldCount() {
+  if constexpr (requires { T{Fields{}..., AnyField{}}; }) {
+    return AggregateFieldCount<T, Fields..., AnyField>();
+  } else {
+    return static_cast<int>(sizeof...(Fields));
+  }
+}
+}  // namespace internal
+
+// 9 fields of CorrectionOptions + `safety`, whose 3 fields are listed as safety.*.
+static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 10,
+              "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
+static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
+              "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
+
+}  // namespace rigloop::correction

@@ -1,0 +1,50 @@
+// Test helpers for correction/option_fields: a CorrectionOptions with every field valid and
+// different from its default, and the options as (name, text) pairs in VisitFields' order, so
+// that two options compare field by field with the field's name in the failure message.
+#pragma once
+
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "correction/option_fields.hpp"
+
+namespace rigloop::testing {
+
+inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
+  correction::CorrectionOptions o;
+  o.gain = 0.7;
+  o.tolerance_percent = 0.35;
+  o.stall_threshold = 0.05;
+  o.max_iterations = 7;
+  o.max_consecutive_rollbacks = 3;
+  o.gain_reduction = 0.25;
+  o.initial_drive = correction::InitialDrive::kReference;
+  o.evaluation_begin_s = 1.5;
+  o.evaluation_end_s = 12.25;
+  o.safety.taper_s = 0.75;
+  o.safety.margin = 0.05;
+  o.safety.policy = correction::SafetyPolicy::kClip;
+  return o;
+}
+
+// Doubles to 17 significant digits (exact for a round trip), enums by ToString.
+inline std::vector<std::pair<std::string, std::string>> FieldTexts(
+    const correction::CorrectionOptions& options) {
+  std::vector<std::pair<std::string, std::string>> out;
+  correction::VisitFields(options, [&out](const char* name, const auto& field) {
+    std::ostringstream text;
+    text.precision(17);
+    if constexpr (std::is_enum_v<std::decay_t<decltype(field)>>) {
+      text << correction::ToString(field);
+    } else {
+      text << field;
+    }
+    out.emplace_back(name, text.str());
+  });
+  return out;
+}
+
+}  // namespace rigloop::testing
