@@ -50,6 +50,104 @@ inline double Sech2(double z) {
   return 1.0 - t * t;
 }
 
+// Each law of the model once; Rhs, Jacobian, RestState and the public helpers all call these.
+// Where a slope is optional (an out-pointer), it costs transcendental functions that Rhs does
+// not need.
+
+// The land openings for spool x_v (x_e = clip(x_v, -1, 1)): (x_u + x_e)+ opens P->A and B->T,
+// (x_u - x_e)+ opens P->B and A->T; their slopes d/dx_v are 0 where x_v saturates.
+struct LandOpenings {
+  double pa_bt, pb_at;    // (x_u + x_e)+, (x_u - x_e)+
+  double dpa_bt, dpb_at;  // d/dx_v
+};
+inline LandOpenings Openings(const Msp25Config::Valve& valve, double xv) {
+  const bool inside = xv > -1.0 && xv < 1.0;
+  const double xe = std::clamp(xv, -1.0, 1.0), xu = valve.underlap;
+  return {Positive(xu + xe), Positive(xu - xe), (inside && xu + xe > 0.0) ? 1.0 : 0.0,
+          (inside && xu - xe > 0.0) ? -1.0 : 0.0};
+}
+
+// The valve flow into a chamber at pressure p through the land pair that connects it to supply
+// (opening o_s) and to return (o_r): Q = K_v [o_s sq(P_s - p) - o_r sq(p - p_T)] (Q_A with
+// o_s = (x_u + x_e)+, o_r = (x_u - x_e)+; Q_B the other way round), dQ/dx_v from the openings'
+// slopes, and dQ/dp.
+struct PortFlow {
+  double q, dq_dxv, dq_dp;
+};
+inline PortFlow ValveFlow(const Msp25Config& c, double kv, double open_supply, double open_return,
+                          double dopen_supply, double dopen_return, double p) {
+  const double ptr2 = c.valve.transition_pressure_pa * c.valve.transition_pressure_pa;
+  double s_sup, d_sup, s_ret, d_ret;
+  SignedRoot(c.supply.supply_pressure_pa - p, ptr2, &s_sup, &d_sup);
+  SignedRoot(p - c.supply.return_pressure_pa, ptr2, &s_ret, &d_ret);
+  return {kv * (open_supply * s_sup - open_return * s_ret),
+          kv * (dopen_supply * s_sup - dopen_return * s_ret),
+          kv * (-open_supply * d_sup - open_return * d_ret)};
+}
+
+// The flow from chamber A to B past the piston, Q_by + Q_li = k_by sq(Δp) + C_li Δp with
+// Δp = p_A - p_B (k_by = s_by C_d A_o sqrt(2/ρ), 0 with the bypass closed), and dQ/dΔp.
+inline double CrossFlow(const Msp25Config& c, double k_bypass, double dp, double* slope) {
+  const double ptr2 = c.valve.transition_pressure_pa * c.valve.transition_pressure_pa;
+  const double cli = c.leakage.cross_piston_m3_s_pa;
+  double s, d;
+  SignedRoot(dp, ptr2, &s, &d);
+  if (slope != nullptr) *slope = k_bypass * d + cli;
+  return k_bypass * s + cli * dp;
+}
+
+// Friction F_fr(v) = (F_C + (F_S - F_C) exp(-(v/v_S)²)) tanh(v/v_ε) + b v, and dF_fr/dv.
+inline double FrictionForce(const Msp25Config::Friction& fr, double v, double* slope) {
+  const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
+  const double stribeck = std::exp(-(v / vs) * (v / vs));
+  const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
+  if (slope != nullptr) {
+    const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
+    *slope = dlevel * std::tanh(v / ve) + level * Sech2(v / ve) / ve + fr.viscous_n_s_m;
+  }
+  return level * std::tanh(v / ve) + fr.viscous_n_s_m * v;
+}
+
+// End stops beyond ±S/2: F_es = k_es (x ∓ S/2) + c_es v there, 0 inside; dF_es/dx, dF_es/dv.
+inline double EndStopForce(const Msp25Config& c, double x, double v, double* dx, double* dv) {
+  const double half = 0.5 * c.actuator.stroke_m;
+  const bool in_stop = x > half || x < -half;
+  if (dx != nullptr) *dx = in_stop ? c.end_stops.stiffness_n_m : 0.0;
+  if (dv != nullptr) *dv = in_stop ? c.end_stops.damping_n_s_m : 0.0;
+  double f_es = 0.0;
+  if (x > half) f_es = c.end_stops.stiffness_n_m * (x - half) + c.end_stops.damping_n_s_m * v;
+  if (x < -half) f_es = c.end_stops.stiffness_n_m * (x + half) + c.end_stops.damping_n_s_m * v;
+  return f_es;
+}
+
+// The damper's steady force F_ss(v) (compression for v > 0) and dF_ss/dv:
+//   F_c(v) = c_c2 v + (c_c1 - c_c2) v_kc tanh(v / v_kc),
+//   F_r(v) = c_r2 v + (c_r1 - c_r2) v_kr tanh(v / v_kr),
+//   σ(v) = (1 + tanh(v / v_b)) / 2,  F_ss = σ F_c + (1 - σ) F_r.
+inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double* slope) {
+  const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
+  const double fc = dm.compression_high_n_s_m * v +
+                    (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * std::tanh(v / kc);
+  const double frb = dm.rebound_high_n_s_m * v +
+                     (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * std::tanh(v / kr);
+  const double vb = dm.blend_velocity_m_s;
+  const double sigma = 0.5 * (1.0 + std::tanh(v / vb));
+  if (slope != nullptr) {
+    const double dfc = dm.compression_high_n_s_m +
+                       (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * Sech2(v / kc);
+    const double dfrb =
+        dm.rebound_high_n_s_m + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * Sech2(v / kr);
+    const double dsigma = 0.5 * Sech2(v / vb) / vb;
+    *slope = dsigma * (fc - frb) + sigma * dfc + (1.0 - sigma) * dfrb;
+  }
+  return sigma * fc + (1.0 - sigma) * frb;
+}
+
+// The gas spring's stiffness dF_gas/dx = F_gas n A_r / (V_g0 - A_r x), given F_gas(x).
+inline double GasStiffness(const Msp25Config::Damper& dm, double rod_area, double x, double gas) {
+  return gas * dm.gas_polytropic_index * rod_area / (dm.gas_volume_m3 - rod_area * x);
+}
+
 }  // namespace
 
 Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
@@ -87,36 +185,20 @@ void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double*
   double rate = -fh / c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     const auto& dm = c_.damper;
-    const double fc = dm.compression_high_n_s_m * v + (dm.compression_low_n_s_m -
-                                                        dm.compression_high_n_s_m) *
-                                                           dm.compression_knee_m_s *
-                                                           std::tanh(v / dm.compression_knee_m_s);
-    const double frb = dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) *
-                                                       dm.rebound_knee_m_s *
-                                                       std::tanh(v / dm.rebound_knee_m_s);
-    const double sigma = 0.5 * (1.0 + std::tanh(v / dm.blend_velocity_m_s));
-    rate += (sigma * fc + (1.0 - sigma) * frb) / dm.hysteresis_lag_s;
-    rate += gas * dm.gas_polytropic_index * rod_area_ / (dm.gas_volume_m3 - rod_area_ * x) * v;
+    rate += SteadyDamperForce(dm, v, nullptr) / dm.hysteresis_lag_s;
+    rate += GasStiffness(dm, rod_area_, x, gas) * v;
   }
   *rate_out = rate;
 }
 
 double Msp25Dynamics::ValveFlowA(double spool, double p_a) const {
-  const double xe = std::clamp(spool, -1.0, 1.0), xu = c_.valve.underlap;
-  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
-  double s1, d1, s2, d2;
-  SignedRoot(c_.supply.supply_pressure_pa - p_a, ptr2, &s1, &d1);
-  SignedRoot(p_a - c_.supply.return_pressure_pa, ptr2, &s2, &d2);
-  return kv_ * (Positive(xu + xe) * s1 - Positive(xu - xe) * s2);
+  const LandOpenings o = Openings(c_.valve, spool);
+  return ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, p_a).q;
 }
 
 double Msp25Dynamics::ValveFlowB(double spool, double p_b) const {
-  const double xe = std::clamp(spool, -1.0, 1.0), xu = c_.valve.underlap;
-  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
-  double s1, d1, s2, d2;
-  SignedRoot(c_.supply.supply_pressure_pa - p_b, ptr2, &s1, &d1);
-  SignedRoot(p_b - c_.supply.return_pressure_pa, ptr2, &s2, &d2);
-  return kv_ * (Positive(xu - xe) * s1 - Positive(xu + xe) * s2);
+  const LandOpenings o = Openings(c_.valve, spool);
+  return ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, p_b).q;
 }
 
 double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
@@ -131,29 +213,14 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
   const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
 
   // Spool.
-  const double uc = std::clamp(command_, -1.0, 1.0);
   ydot[kSpool] = wv;
-  ydot[kSpoolVelocity] =
-      two_zeta_omega_v_ * (c_.valve.rate_limit_per_s * std::tanh(tanh_scale_ * (uc - xv)) - wv);
+  ydot[kSpoolVelocity] = SpoolAcceleration(command_, xv, wv);
 
   // Valve lands.
-  const double xe = std::clamp(xv, -1.0, 1.0), xu = c_.valve.underlap;
-  const double ps = c_.supply.supply_pressure_pa, pt = c_.supply.return_pressure_pa;
-  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
-  const double open_pa = Positive(xu + xe), open_at = Positive(xu - xe);
-  double s, d;
-  SignedRoot(ps - pa, ptr2, &s, &d);
-  double qa = open_pa * s;
-  SignedRoot(pa - pt, ptr2, &s, &d);
-  qa -= open_at * s;
-  SignedRoot(ps - pb, ptr2, &s, &d);
-  double qb = open_at * s;
-  SignedRoot(pb - pt, ptr2, &s, &d);
-  qb -= open_pa * s;
-  qa *= kv_;
-  qb *= kv_;
-  SignedRoot(pa - pb, ptr2, &s, &d);
-  const double q_cross = k_bypass_ * s + c_.leakage.cross_piston_m3_s_pa * (pa - pb);
+  const LandOpenings o = Openings(c_.valve, xv);
+  const double qa = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa).q;
+  const double qb = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb).q;
+  const double q_cross = CrossFlow(c_, k_bypass_, pa - pb, nullptr);
 
   // Chambers.
   const double va = ChamberVolume(c_, x, true), vb = ChamberVolume(c_, x, false);
@@ -162,15 +229,8 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
   ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
 
   // Mechanics.
-  const auto& fr = c_.friction;
-  const double stribeck = std::exp(-(v / fr.stribeck_velocity_m_s) * (v / fr.stribeck_velocity_m_s));
-  const double f_fr = (fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck) *
-                          std::tanh(v / fr.smoothing_velocity_m_s) +
-                      fr.viscous_n_s_m * v;
-  const double half = 0.5 * c_.actuator.stroke_m;
-  double f_es = 0.0;
-  if (x > half) f_es = c_.end_stops.stiffness_n_m * (x - half) + c_.end_stops.damping_n_s_m * v;
-  if (x < -half) f_es = c_.end_stops.stiffness_n_m * (x + half) + c_.end_stops.damping_n_s_m * v;
+  const double f_fr = FrictionForce(c_.friction, v, nullptr);
+  const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
   const double f_gas = GasForce(x);
   const double m = c_.actuator.moving_mass_kg;
   ydot[kPosition] = v;
@@ -178,17 +238,8 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
 
   // Damper.
   if (c_.damper.present) {
-    const auto& dm = c_.damper;
-    const double fc = dm.compression_high_n_s_m * v + (dm.compression_low_n_s_m -
-                                                        dm.compression_high_n_s_m) *
-                                                           dm.compression_knee_m_s *
-                                                           std::tanh(v / dm.compression_knee_m_s);
-    const double frb = dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) *
-                                                       dm.rebound_knee_m_s *
-                                                       std::tanh(v / dm.rebound_knee_m_s);
-    const double sigma = 0.5 * (1.0 + std::tanh(v / dm.blend_velocity_m_s));
-    const double fss = sigma * fc + (1.0 - sigma) * frb;
-    ydot[kDamperForce] = (fss - fh) / dm.hysteresis_lag_s;
+    const double fss = SteadyDamperForce(c_.damper, v, nullptr);
+    ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
   }
@@ -223,28 +274,13 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
   J(kSpoolVelocity, kSpoolVelocity) = -two_zeta_omega_v_;
 
   // Valve lands: Q_A(x_v, p_A), Q_B(x_v, p_B).
-  const bool inside = xv > -1.0 && xv < 1.0;
-  const double xe = std::clamp(xv, -1.0, 1.0), xu = c_.valve.underlap;
-  const double ps = c_.supply.supply_pressure_pa, pt = c_.supply.return_pressure_pa;
-  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
-  const double open_pa = Positive(xu + xe), open_at = Positive(xu - xe);
-  const double dopen_pa = (inside && xu + xe > 0.0) ? 1.0 : 0.0;
-  const double dopen_at = (inside && xu - xe > 0.0) ? -1.0 : 0.0;
-  double s_spa, d_spa, s_pat, d_pat, s_spb, d_spb, s_pbt, d_pbt, s_ab, d_ab;
-  SignedRoot(ps - pa, ptr2, &s_spa, &d_spa);
-  SignedRoot(pa - pt, ptr2, &s_pat, &d_pat);
-  SignedRoot(ps - pb, ptr2, &s_spb, &d_spb);
-  SignedRoot(pb - pt, ptr2, &s_pbt, &d_pbt);
-  SignedRoot(pa - pb, ptr2, &s_ab, &d_ab);
-  const double qa = kv_ * (open_pa * s_spa - open_at * s_pat);
-  const double qb = kv_ * (open_at * s_spb - open_pa * s_pbt);
-  const double dqa_dxv = kv_ * (dopen_pa * s_spa - dopen_at * s_pat);
-  const double dqa_dpa = kv_ * (-open_pa * d_spa - open_at * d_pat);
-  const double dqb_dxv = kv_ * (dopen_at * s_spb - dopen_pa * s_pbt);
-  const double dqb_dpb = kv_ * (-open_at * d_spb - open_pa * d_pbt);
-  const double cli = c_.leakage.cross_piston_m3_s_pa;
-  const double q_cross = k_bypass_ * s_ab + cli * (pa - pb);
-  const double dq_cross = k_bypass_ * d_ab + cli;  // d/dp_A; d/dp_B is its negative
+  const LandOpenings o = Openings(c_.valve, xv);
+  const PortFlow flow_a = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa);
+  const PortFlow flow_b = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb);
+  const double qa = flow_a.q, dqa_dxv = flow_a.dq_dxv, dqa_dpa = flow_a.dq_dp;
+  const double qb = flow_b.q, dqb_dxv = flow_b.dq_dxv, dqb_dpb = flow_b.dq_dp;
+  double dq_cross = 0.0;  // d/dp_A; d/dp_B is its negative
+  const double q_cross = CrossFlow(c_, k_bypass_, pa - pb, &dq_cross);
 
   // Chambers.
   const double va = ChamberVolume(c_, x, true), vb = ChamberVolume(c_, x, false);
@@ -265,21 +301,11 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
 
   // Mechanics.
   const double m = c_.actuator.moving_mass_kg;
-  const auto& fr = c_.friction;
-  const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
-  const double stribeck = std::exp(-(v / vs) * (v / vs));
-  const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
-  const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
-  const double dfr_dv = dlevel * std::tanh(v / ve) + level * Sech2(v / ve) / ve + fr.viscous_n_s_m;
-  const double half = 0.5 * c_.actuator.stroke_m;
-  const bool in_stop = x > half || x < -half;
-  const double des_dx = in_stop ? c_.end_stops.stiffness_n_m : 0.0;
-  const double des_dv = in_stop ? c_.end_stops.damping_n_s_m : 0.0;
+  double dfr_dv = 0.0, des_dx = 0.0, des_dv = 0.0;
+  FrictionForce(c_.friction, v, &dfr_dv);
+  EndStopForce(c_, x, v, &des_dx, &des_dv);
   double dgas_dx = 0.0;
-  if (c_.damper.present) {
-    dgas_dx = GasForce(x) * c_.damper.gas_polytropic_index * rod_area_ /
-              (c_.damper.gas_volume_m3 - rod_area_ * x);
-  }
+  if (c_.damper.present) dgas_dx = GasStiffness(c_.damper, rod_area_, x, GasForce(x));
   J(kPosition, kVelocity) = 1.0;
   J(kVelocity, kPressureA) = area_ / m;
   J(kVelocity, kPressureB) = -area_ / m;
@@ -290,20 +316,9 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
   // Damper.
   const double tau = c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
-    const auto& dm = c_.damper;
-    const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
-    const double fc = dm.compression_high_n_s_m * v +
-                      (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * std::tanh(v / kc);
-    const double frb = dm.rebound_high_n_s_m * v +
-                       (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * std::tanh(v / kr);
-    const double dfc = dm.compression_high_n_s_m +
-                       (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * Sech2(v / kc);
-    const double dfrb =
-        dm.rebound_high_n_s_m + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * Sech2(v / kr);
-    const double vb_blend = dm.blend_velocity_m_s;
-    const double sigma = 0.5 * (1.0 + std::tanh(v / vb_blend));
-    const double dsigma = 0.5 * Sech2(v / vb_blend) / vb_blend;
-    J(kDamperForce, kVelocity) = (dsigma * (fc - frb) + sigma * dfc + (1.0 - sigma) * dfrb) / tau;
+    double dfss_dv = 0.0;
+    SteadyDamperForce(c_.damper, v, &dfss_dv);
+    J(kDamperForce, kVelocity) = dfss_dv / tau;
   }
   J(kDamperForce, kDamperForce) = -1.0 / tau;
 
@@ -334,12 +349,8 @@ Eigen::VectorXd Msp25Dynamics::RestState() const {
   // Solve R_A = 0, R_B = 0 (no flow into either chamber at v = 0) and A (p_A - p_B) = m g +
   // F_gas(0) for (x_v, p_A, p_B) by Newton's method with a finite-difference Jacobian.
   const double load = c_.actuator.moving_mass_kg * c_.gravity_m_s2 + GasForce(0.0);
-  const double ptr2 = c_.valve.transition_pressure_pa * c_.valve.transition_pressure_pa;
-  const double cli = c_.leakage.cross_piston_m3_s_pa;
   auto residual = [&](const double z[3], double r[3]) {
-    double s, d;
-    SignedRoot(z[1] - z[2], ptr2, &s, &d);
-    const double q_cross = k_bypass_ * s + cli * (z[1] - z[2]);
+    const double q_cross = CrossFlow(c_, k_bypass_, z[1] - z[2], nullptr);
     r[0] = (ValveFlowA(z[0], z[1]) - q_cross) / kv_;
     r[1] = (ValveFlowB(z[0], z[2]) + q_cross) / kv_;
     r[2] = (area_ * (z[1] - z[2]) - load) / area_ / c_.supply.supply_pressure_pa;
