@@ -4,7 +4,7 @@
 // and submits the response when it arrives) and across a crash (SessionState is plain data,
 // SerializeSessionState / DeserializeSessionState persist it after every step).
 //
-// The law (DESIGN.md, "The workflow"): e_k = r - y_k,
+// The law (docs/correction.md; step 3 of docs/architecture.md, "A campaign"): e_k = r - y_k,
 //   u_0     = Q[r + L (r - G r)]       (InitialDrive::kInverse: the model inverse of r in band,
 //                                       r itself outside it), or u_0 = r (kReference);
 //   u_{k+1} = Q[u_b + gamma_k L T(e_b)],

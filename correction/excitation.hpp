@@ -1,4 +1,4 @@
-// Identification drives (DESIGN.md, "The workflow", step 1), seeded and band-limited:
+// Identification drives (step 1 of docs/architecture.md, "A campaign"), seeded and band-limited:
 //  - uniform noise: i.i.d. U(-1, 1) samples (as in the seed paper), band-limited by a zero-phase
 //    raised-cosine mask over the record, then scaled to the level;
 //  - PRBS: a maximum-length sequence (Fibonacci LFSR of order n, period 2^n - 1) held for a clock

@@ -1,4 +1,4 @@
-// The parameters of the MSP25-class servo-hydraulic shock-absorber rig (docs/rig_sim.md):
+// The parameters of the MSP25-class servo-hydraulic shock-absorber rig (docs/rig_model.md):
 // a plain aggregate with the nominal defaults, Validate(), and the analytic figures derived from
 // it (valve coefficient, piston area, oil-column frequency) that the tests check the simulation
 // against. All units SI. The field paths are the keys of config/rigs/*.yaml (services/config

@@ -1,8 +1,9 @@
-// The continuous-time part of the MSP25 rig model (docs/rig_sim.md): servo-valve spool,
-// chambers with bypass and leakage, piston mechanics with friction and end stops, the damper
-// specimen with its gas spring, and the anti-alias filters of the two transducers. The discrete
-// controller and the sampling live in Msp25Rig; this class is the OdeSystem it integrates,
-// driven by the held valve command u. SI units; the spool and u are normalised (±1 = ±100 %).
+// The continuous-time part of the MSP25 rig model (docs/rig_model.md; its integration:
+// docs/rig_sim.md): servo-valve spool, chambers with bypass and leakage, piston mechanics with
+// friction and end stops, the damper specimen with its gas spring, and the anti-alias filters of
+// the two transducers. The discrete controller and the sampling live in Msp25Rig; this class is
+// the OdeSystem it integrates, driven by the held valve command u. SI units; the spool and u are
+// normalised (±1 = ±100 %).
 //
 // States y (15):
 //   0 x_v, 1 w_v = dx_v/dt      spool
@@ -25,9 +26,9 @@
 //   dF_h/dt = (F_ss(v) - F_h) / τ_h
 //   AA section k (ζ_k = cos(π/8), cos(3π/8); ω_a = 2π ratio f_out), states (s1, s2 = ds1/dt/ω_a):
 //     ds1/dt = ω_a s2,  ds2/dt = ω_a (in - s1) - 2 ζ_k ω_a s2
-// with F_fr, F_es, F_ss, F_gas and β(p) as msp25_dynamics.cpp computes them (the friction and
-// damper laws are also stated in config/rigs/*.yaml). Without a specimen F_h ≡ 0 and
-// F_gas ≡ 0.
+// with the friction F_fr(v), end stops F_es(x, v), damper F_ss(v), gas spring F_gas(x) and bulk
+// modulus β(p) of docs/rig_model.md (each one function in msp25_dynamics.cpp, which Rhs, Jacobian
+// and RestState share). Without a specimen F_h ≡ 0 and F_gas ≡ 0.
 #pragma once
 
 #include "rig_sim/cvode_solver.hpp"

@@ -1,4 +1,4 @@
-# MSP25-class servo-hydraulic shock-absorber rig, nominal parameters (docs/rig_sim.md):
+# MSP25-class servo-hydraulic shock-absorber rig, nominal parameters (docs/rig_model.md):
 # bypass throttle OPEN, twin-tube damper fitted. Units SI throughout (the key names carry them).
 # Loaded by services/config/rig_config.cpp; every key is listed here, an unknown key or an
 # out-of-range value is an error naming the key. A key left out keeps the nominal default.

@@ -1,4 +1,4 @@
-# MSP25-class servo-hydraulic shock-absorber rig, nominal parameters (docs/rig_sim.md):
+# MSP25-class servo-hydraulic shock-absorber rig, nominal parameters (docs/rig_model.md):
 # bypass throttle CLOSED, NO specimen (empty rig: no damper force, no gas spring).
 # Units SI throughout (the key names carry them).
 # Loaded by services/config/rig_config.cpp; every key is listed here, an unknown key or an

@@ -1,4 +1,4 @@
-// One drive-correction campaign (DESIGN.md, "The workflow"): excite, identify, invert, iterate.
+// One drive-correction campaign: excite, identify, invert, iterate (docs/architecture.md).
 // CampaignRunner owns the logic and talks to the rig only through RigPort and to the model
 // fitting only through IdentifierPort, so the same class runs in process (PlantRigPort +
 // LocalIdentifier) and in the corrector node over DDS (DdsRigPort + DdsIdentifierPort).

@@ -1,5 +1,5 @@
 // The polynomial model families of `rigloop identify`: arx, iv4, armax, ararx, oe, bj, pem, with
-// orders in MATLAB's order (DESIGN.md).
+// orders in MATLAB's order (docs/identification.md, "Model and conventions").
 #include <stdexcept>
 
 #include "core/polynomial_estimation.hpp"

@@ -139,7 +139,8 @@ void ReadOption(const YAML::Node& n, const std::string& k, Enum& field) {
 }
 
 // `correction.<name>` for every field of correction::VisitFields; false if `key` is none.
-bool SetCorrectionOption(CampaignSettings& settings, const YAML::Node& node, const std::string& key) {
+bool SetCorrectionOption(CampaignSettings& settings, const YAML::Node& node,
+                         const std::string& key) {
   constexpr std::string_view kPrefix = "correction.";
   if (key.compare(0, kPrefix.size(), kPrefix) != 0) return false;
   const std::string_view name = std::string_view(key).substr(kPrefix.size());

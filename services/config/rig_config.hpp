@@ -1,8 +1,9 @@
 // Loading a rig description (config/rigs/*.yaml) into the plain rig_sim::Msp25Config. The YAML
 // mirrors the struct: `model: msp25`, `rig_id`, then one map per section (limits, rates, supply,
 // valve, actuator, oil, leakage, bypass, friction, damper, end_stops, controller, transducers,
-// solver) and the scalars gravity_m_s2 and seed. A key left out keeps the nominal default of
-// rig model (rig_sim::Msp25Config); the bundled configs spell out every key with its unit.
+// solver) and the scalars gravity_m_s2 and seed. A key left out keeps the nominal default of the
+// rig model (rig_sim::Msp25Config, docs/rig_model.md); the bundled configs spell out every key
+// with its unit.
 #pragma once
 
 #include <string>
