@@ -3,8 +3,8 @@
 function(rigloop_add_benchmark name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  # The headers come with the libraries in DEPS (their include roots), nothing else.
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   rigloop_target_options(${name})
 endfunction()
 

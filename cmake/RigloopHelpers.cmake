@@ -11,12 +11,31 @@ function(rigloop_target_options target)
   endif()
 endfunction()
 
+# rigloop_include_root(FOLDER OUT_VAR): a directory of the build tree that holds one symbolic link,
+# FOLDER -> the source folder, and nothing else. A target whose include path has this root can
+# include "FOLDER/x.hpp" and no other folder's headers: the source root itself is on no include
+# path, so each library sees only its own folder and those of the libraries it links
+# (docs/architecture.md, "Layering, enforced"; checked by the Layering.* tests).
+function(rigloop_include_root folder out_var)
+  set(root ${PROJECT_BINARY_DIR}/include_roots/${folder})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC RESULT result)
+  if(NOT result EQUAL 0)
+    message(FATAL_ERROR "cannot link ${root}/${folder} -> ${PROJECT_SOURCE_DIR}/${folder}: ${result}")
+  endif()
+  set(${out_var} ${root} PARENT_SCOPE)
+endfunction()
+
 # rigloop_add_library(NAME SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...)
-# A library per top-level folder; its headers are included as "folder/file.hpp".
+# A library per top-level folder (the folder of the calling CMakeLists.txt); its headers are
+# included as "folder/file.hpp", through the folder's include root, which is PUBLIC: dependents
+# see this folder, the library sees its own and its dependencies' folders only.
 function(rigloop_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  rigloop_include_root(${folder} root)
+  target_include_directories(${name} PUBLIC ${root})
   target_link_libraries(${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   rigloop_target_options(${name})
   if(RIGLOOP_SANITIZE)

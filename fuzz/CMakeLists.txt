@@ -12,14 +12,18 @@ set(RIGLOOP_FUZZ_TARGETS
   identification_codec_fuzz
   session_state_fuzz)
 
+# "fuzz/cdr_input.hpp" through fuzz/'s own include root; the rest comes with rigloop_services.
+rigloop_include_root(fuzz fuzz_root)
 foreach(target IN LISTS RIGLOOP_FUZZ_TARGETS)
   add_executable(${target} ${target}.cpp)
+  target_include_directories(${target} PRIVATE ${fuzz_root})
   target_link_libraries(${target} PRIVATE rigloop_services)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   rigloop_target_options(${target})
 endforeach()
 # Writes the codec seed corpora (serialised valid messages): fuzz/codec_seeds DIR.
 add_executable(codec_seeds codec_seeds.cpp)
+target_include_directories(codec_seeds PRIVATE ${fuzz_root})
 target_link_libraries(codec_seeds PRIVATE rigloop_services)
 rigloop_target_options(codec_seeds)
 

@@ -21,4 +21,6 @@ endforeach()
 add_library(rigloop_msgs STATIC ${gen_sources})
 target_include_directories(rigloop_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(rigloop_msgs PUBLIC fastcdr fastrtps)
-target_include_directories(rigloop_msgs PUBLIC ${PROJECT_SOURCE_DIR})
+# idl/generated_*.hpp, the one way in to the generated types; only services links rigloop_msgs.
+rigloop_include_root(idl idl_root)
+target_include_directories(rigloop_msgs PUBLIC ${idl_root})

@@ -5,7 +5,9 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_library(rigloop_test_support STATIC support/eigen_compare.cpp support/process.cpp support/test_paths.cpp)
-target_include_directories(rigloop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+# "tests/..." only: a test sees the libraries' headers through the libraries it links (DEPS).
+rigloop_include_root(tests tests_root)
+target_include_directories(rigloop_test_support PUBLIC ${tests_root})
 target_link_libraries(rigloop_test_support PUBLIC Eigen3::Eigen GTest::gtest)
 target_compile_definitions(rigloop_test_support PRIVATE
   RIGLOOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -5,7 +5,8 @@
 #     beside the project, and no path into a sibling folder of the checkout. What the code cites
 #     lives in docs/ (docs/architecture.md, docs/rig_model.md, ...).
 #  2. Every #include of a project header is spelled from the source root ("core/x.hpp"), never a
-#     relative path that climbs out of its folder.
+#     relative path that climbs out of its folder, which would also get around the per-library
+#     include roots (docs/architecture.md, "Layering, enforced").
 # Usage: check_tree.sh SOURCE_DIR. Exit 0 clean, 1 with each offending line listed, 77 (skipped)
 # outside a git work tree (a source tarball has no file list to check).
 set -euo pipefail
