@@ -27,6 +27,10 @@ rigloop_add_library(rigloop_services
     nodes/corrector_node.cpp
     nodes/identifier_node.cpp
     nodes/rig_sim_node.cpp
+    nodes/bridge_node.cpp
+    bridge/file_exchange.cpp
+    bridge/file_exchange_rig.cpp
+    bridge/standin_controller.cpp
     cli/node_commands.cpp
     cli/campaign_command.cpp
     io/json_writer.cpp

@@ -1,4 +1,5 @@
-// `rigloop node rig-sim|identifier|corrector`: one node of the process graph per process.
+// `rigloop node rig-sim|identifier|corrector|bridge`: one node of the process graph per process;
+// `rigloop node standin-controller`: the simulator behind a bridge's file exchange (no DDS).
 // Each main stays thin: parse, load config, construct the node, Run(); SIGINT/SIGTERM stop it.
 #include <memory>
 #include <string>
@@ -6,12 +7,14 @@
 #include <CLI/CLI.hpp>
 
 #include "rig_sim/msp25_rig.hpp"
+#include "services/bridge/standin_controller.hpp"
 #include "services/campaign/local_identifier.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/dds/participant.hpp"
 #include "services/logging.hpp"
+#include "services/nodes/bridge_node.hpp"
 #include "services/nodes/corrector_node.hpp"
 #include "services/nodes/identifier_node.hpp"
 #include "services/nodes/rig_sim_node.hpp"
@@ -24,6 +27,23 @@ struct RigSimOptions {
   std::string rig_file;
   std::string rig_id;
   long long seed = -1;
+};
+
+struct BridgeCliOptions {
+  DdsCliOptions dds;
+  std::string rig_file;
+  std::string rig_id;
+  std::string exchange_dir;
+  std::string format = "rpc3";
+  double response_timeout_s = 0.0;
+  std::string response_channel = "displacement";
+};
+
+struct StandinCliOptions {
+  std::string rig_file;
+  std::string exchange_dir;
+  long long seed = -1;
+  double delay_s = 0.0;
 };
 
 struct IdentifierOptions {
@@ -45,6 +65,43 @@ int RunRigSim(const RigSimOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop rig-sim " + config.rig_id));
   RigSimNode node(participant, rig, "msp25-sim", Logger("rig-sim"));
   node.Run();
+  return 0;
+}
+
+int RunBridge(const BridgeCliOptions& options) {
+  // Only the rig's identity, rate and limits are used: what RigInfo announces and every drive
+  // is checked against. The YAML is validated as the simulator's (limits within the actuator).
+  rig_sim::Msp25Config config = LoadRigConfig(options.rig_file);
+  if (!options.rig_id.empty()) config.rig_id = options.rig_id;
+  RigInfoRecord rig;
+  rig.rig_id = config.rig_id;
+  rig.sample_rate_hz = config.rates.output_hz;
+  rig.limits = config.limits;
+  bridge::FileExchangeRigOptions exchange;
+  exchange.exchange_dir = options.exchange_dir;
+  exchange.format = bridge::ExchangeFormatFromString(options.format);
+  exchange.response_timeout_s = options.response_timeout_s;
+  exchange.displacement_channel = options.response_channel;
+  std::string error;
+  if (!exchange.Validate(&error)) throw std::invalid_argument(error);
+  dds::Participant participant(options.dds.ToParticipantOptions("rigloop bridge " + rig.rig_id));
+  BridgeNode node(participant, rig, exchange, Logger("bridge"));
+  node.Run();
+  return 0;
+}
+
+int RunStandin(const StandinCliOptions& options) {
+  rig_sim::Msp25Config config = LoadRigConfig(options.rig_file);
+  if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
+  rig_sim::Msp25Rig rig(config);
+  bridge::StandinControllerOptions controller_options;
+  controller_options.exchange_dir = options.exchange_dir;
+  if (!(options.delay_s >= 0) || options.delay_s > 3600) {
+    throw std::invalid_argument("--delay must be between 0 and 3600 s");
+  }
+  controller_options.delay = std::chrono::milliseconds(static_cast<long>(options.delay_s * 1000));
+  bridge::StandinController controller(rig, controller_options, Logger("standin-controller"));
+  controller.Run();
   return 0;
 }
 
@@ -83,6 +140,45 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   rig_cmd->add_option("--seed", rig->seed, "Noise seed (default: the config's)");
   AddDdsOptions(*rig_cmd, rig->dds);
   rig_cmd->callback([rig, &context] { context.exit_code = RunRigSim(*rig); });
+
+  auto bridge = std::make_shared<BridgeCliOptions>();
+  CLI::App* bridge_cmd = group->add_subcommand(
+      "bridge",
+      "The rig node for a real controller: files each drive in DIR/outbox, answers with the "
+      "response file from DIR/inbox (docs/bridge.md)");
+  bridge_cmd->add_option("--rig", bridge->rig_file, "Rig config: id, rate and limits (YAML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  bridge_cmd->add_option("--exchange", bridge->exchange_dir,
+                         "Exchange directory shared with the controller")
+      ->required();
+  bridge_cmd->add_option("--rig-id", bridge->rig_id, "Rig id on the DDS domain (default: the config's)");
+  bridge_cmd->add_option("--format", bridge->format, "Drive and response files: rpc3 or csv")
+      ->check(CLI::IsMember({"rpc3", "csv"}))
+      ->capture_default_str();
+  bridge_cmd->add_option("--response-timeout", bridge->response_timeout_s,
+                         "Seconds to wait for a response file (0: 20 + 2 x the drive's duration)")
+      ->capture_default_str();
+  bridge_cmd->add_option("--response-channel", bridge->response_channel,
+                         "Displacement channel of the response files (name or number)")
+      ->capture_default_str();
+  AddDdsOptions(*bridge_cmd, bridge->dds);
+  bridge_cmd->callback([bridge, &context] { context.exit_code = RunBridge(*bridge); });
+
+  auto standin = std::make_shared<StandinCliOptions>();
+  CLI::App* standin_cmd = group->add_subcommand(
+      "standin-controller",
+      "A stand-in rig controller: plays each drive of DIR/outbox on the simulator and writes "
+      "the response to DIR/inbox");
+  standin_cmd->add_option("--rig", standin->rig_file, "Rig config (config/rigs/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  standin_cmd->add_option("--exchange", standin->exchange_dir, "Exchange directory")->required();
+  standin_cmd->add_option("--seed", standin->seed, "Noise seed (default: the config's)");
+  standin_cmd->add_option("--delay", standin->delay_s,
+                          "Seconds to wait before playing each drive")
+      ->capture_default_str();
+  standin_cmd->callback([standin, &context] { context.exit_code = RunStandin(*standin); });
 
   auto identifier = std::make_shared<IdentifierOptions>();
   CLI::App* id_cmd = group->add_subcommand(

@@ -79,11 +79,23 @@ struct RigSimNode::Endpoints {
 
 RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std::string kind,
                        std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options)
-    : endpoints_(std::make_unique<Endpoints>(participant)), plant_(plant), log_(std::move(log)) {
-  info_.rig_id = plant.rig_id();
-  info_.kind = std::move(kind);
-  info_.sample_rate_hz = plant.sample_rate_hz();
-  info_.limits = plant.limits();
+    : RigSimNode(participant, std::make_unique<PlantRigPort>(plant, std::move(kind)), nullptr,
+                 std::move(log), options) {}
+
+RigSimNode::RigSimNode(dds::Participant& participant, RigPort& rig,
+                       std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options)
+    : RigSimNode(participant, nullptr, &rig, std::move(log), options) {}
+
+RigSimNode::RigSimNode(dds::Participant& participant, std::unique_ptr<PlantRigPort> owned,
+                       RigPort* rig, std::shared_ptr<spdlog::logger> log,
+                       RigSimNodeOptions options)
+    : endpoints_(std::make_unique<Endpoints>(participant)),
+      plant_port_(std::move(owned)),
+      rig_(plant_port_ ? *plant_port_ : *rig),
+      log_(std::move(log)) {
+  info_ = rig_.info();
+  info_.serving_campaign_id.clear();
+  info_.announced_ns = 0;
   info_.node_id = dds::NodeId(participant.get()->guid().guidPrefix);
   // Before announcing: is the rig id already served on this domain?
   const auto deadline = std::chrono::steady_clock::now() + options.exclusive_check;
@@ -123,7 +135,7 @@ void RigSimNode::Announce() { endpoints_->rig_info.Write(ToMessage(info_)); }
 
 void RigSimNode::Run() {
   while (!stop_ && !StopRequested() && yielded_.empty()) ServeOne(std::chrono::milliseconds(200));
-  log_->info("rig '{}' stopped after {} drive(s)", plant_.rig_id(), answered_);
+  log_->info("rig '{}' stopped after {} drive(s)", info_.rig_id, answered_);
   if (!yielded_.empty()) throw std::runtime_error(yielded_);
 }
 
@@ -180,7 +192,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
   auto taken = endpoints_->drives.TakeWithWriter(timeout);
   ReleaseEndedClaim();
   if (!yielded_.empty()) return false;
-  if (!taken || taken->first.rig_id() != plant_.rig_id()) return false;  // not for this rig
+  if (!taken || taken->first.rig_id() != info_.rig_id) return false;  // not for this rig
   // Addressed to another node of this rig id (one this node rivals): not ours to play.
   if (!taken->first.node_id().empty() && taken->first.node_id() != info_.node_id) return false;
   const msg::DriveFile* message = &taken->first;
@@ -215,7 +227,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
     // The one drive check (core::CheckDrive, from rest, at the plant's rate), before a single
     // sample is played: a drive that fails it is never started.
     const core::DriveVerdict verdict = core::CheckDrive(drive.drive_m, drive.sample_rate_hz,
-                                                        plant_.sample_rate_hz(), plant_.limits());
+                                                        info_.sample_rate_hz, info_.limits);
     if (!verdict.accepted) {
       // Checked before a single sample is played: a drive beyond the limits is never started.
       response.rig_id = drive.rig_id;
@@ -229,7 +241,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
     } else {
       log_->info("playing drive {} of campaign {}", drive.iteration, drive.campaign_id);
       const auto start = std::chrono::steady_clock::now();
-      response = PlayOnPlant(plant_, drive);
+      response = rig_.Play(drive);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       log_->info("played drive {} of campaign {}: {} samples in {:.2f} s{}{}", drive.iteration,
@@ -244,6 +256,11 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
     response.drive_checksum = message->checksum();
     response.rejected = true;
     response.error = e.what();
+  }
+  if (response.rejected && (stop_ || StopRequested())) {
+    log_->info("stopped before drive {} of campaign {} was answered: {}", response.iteration,
+               response.campaign_id, response.error);
+    return false;
   }
   if (response.rejected) log_->warn("rejected drive {}: {}", response.iteration, response.error);
   endpoints_->responses.Write(ToMessage(response));

@@ -1,7 +1,9 @@
 // The rig node: announces its rig (RigInfo: id, rate, limits), answers each DriveFile for its
 // rig id with a Response, and never plays a drive that fails verification or exceeds the
-// limits (it answers rejected, with the reason). It plays on any rig_sim::Plant: the MSP25
-// simulator in `rigloop node rig-sim`; a controller bridge implements Plant and reuses it.
+// limits (it answers rejected, with the reason). It plays on any rig_sim::Plant (the MSP25
+// simulator in `rigloop node rig-sim`) or on any RigPort: `rigloop node bridge` serves a
+// FileExchangeRig (services/bridge/file_exchange_rig.hpp), which files each drive for a real
+// controller, and inherits the claims, the drive check and the answers unchanged.
 //
 // One campaign per rig (docs/process_graph.md, "One campaign per rig"): the node is the
 // authority over its rig. The first drive of a campaign claims the rig for that campaign; drives
@@ -21,6 +23,7 @@
 
 #include <spdlog/logger.h>
 
+#include "services/campaign/rig_port.hpp"
 #include "services/messages/records.hpp"
 
 namespace rigloop::rig_sim {
@@ -52,6 +55,13 @@ class RigSimNode {
   //         plant.rig_id() on the domain.
   RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std::string kind,
              std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options = {});
+  // Serves `rig` (not owned; must outlive the node): its info() is announced (kind included),
+  // and every drive that passed the node's check is played by rig.Play. A rejected answer that
+  // rig.Play returns once a stop was requested is not sent: a stopped node does not answer, and
+  // the campaign re-sends the drive to its successor.
+  // @throws RigIdInUse as above.
+  RigSimNode(dds::Participant& participant, RigPort& rig, std::shared_ptr<spdlog::logger> log,
+             RigSimNodeOptions options = {});
   ~RigSimNode();
 
   // Serves drives until Stop() or SIGINT/SIGTERM.
@@ -64,12 +74,15 @@ class RigSimNode {
   const RigInfoRecord& info() const { return info_; }
 
  private:
+  RigSimNode(dds::Participant& participant, std::unique_ptr<PlantRigPort> owned, RigPort* rig,
+             std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options);
   struct Endpoints;
   void Announce();
   void ReleaseEndedClaim();
   void WatchRivals();
   std::unique_ptr<Endpoints> endpoints_;
-  rig_sim::Plant& plant_;
+  std::unique_ptr<PlantRigPort> plant_port_;  // when constructed over a Plant
+  RigPort& rig_;
   std::shared_ptr<spdlog::logger> log_;
   RigInfoRecord info_;  // as announced; serving_campaign_id is the claim
   std::string claimant_;  // the drive writer (GUID) of the corrector holding the claim
