@@ -1,0 +1,11 @@
+# The controller bridge (issue 13): the file-exchange protocol, the bridge's rig against the
+# stand-in controller in process, and campaigns through `rigloop node bridge` as processes
+# (domains 86-89).
+rigloop_add_unit_test(file_exchange_test
+  SOURCES file_exchange_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
+rigloop_add_unit_test(file_exchange_rig_test
+  SOURCES file_exchange_rig_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 120)
