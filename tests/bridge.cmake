@@ -9,3 +9,9 @@ rigloop_add_unit_test(file_exchange_rig_test
   SOURCES file_exchange_rig_test.cpp
   DEPS rigloop_services
   TIMEOUT 120)
+rigloop_add_unit_test(bridge_graph_test
+  SOURCES bridge_graph_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 600
+  LABELS campaign)
+add_dependencies(bridge_graph_test rigloop)
