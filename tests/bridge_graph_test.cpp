@@ -7,7 +7,8 @@
 //   written or played twice;
 // - a response file at the wrong rate is refused: the campaign fails naming the file, and uses
 //   nothing of it.
-// Domain ids 86-88 belong to this file.
+// - bad options of `node bridge` and `node standin-controller` are one line and exit 2.
+// Domain ids 86-89 belong to this file.
 #include <signal.h>
 
 #include <filesystem>
@@ -309,6 +310,34 @@ TEST_F(BridgeGraph, AResponseFileAtTheWrongRateIsRefusedAndTheCampaignToldWhy) {
   EXPECT_TRUE(fs::exists(layout.refused + "/" + stem + ".rsp"));
   EXPECT_TRUE(fs::is_empty(layout.outbox));
   StopNodes();
+}
+
+TEST_F(BridgeGraph, BadOptionsAreOneLineAndExitTwo) {
+  const std::string file = root_ + "/not_a_directory";
+  std::ofstream(file) << "x";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"bridge", "--format", "xml"}, "--format"},
+      {{"bridge", "--response-timeout", "-1"}, "--response-timeout must be"},
+      {{"bridge", "--exchange", file + "/sub"}, "cannot create " + file + "/sub"},
+      {{"bridge", "--rig", reference_}, reference_},
+      {{"standin-controller", "--delay", "-2"}, "--delay must be"},
+  };
+  for (const auto& [args, what] : cases) {
+    std::vector<std::string> argv = {RigloopExecutable(), "node", args.front()};
+    argv.insert(argv.end(), args.begin() + 1, args.end());
+    if (args.size() < 2 || args[1] != "--rig") argv.insert(argv.end(), {"--rig", rig_file_});
+    if (args.size() < 2 || args[1] != "--exchange") {
+      argv.insert(argv.end(), {"--exchange", root_ + "/exchange"});
+    }
+    if (args.front() == "bridge") {
+      argv.insert(argv.end(), {"--dds-profile", SourcePath("config/dds/loopback.xml"),
+                               "--dds-domain", "89"});
+    }
+    const auto run = rigloop::testing::RunProcess(argv, seconds(60));
+    EXPECT_EQ(run.exit_code, 2) << run.err;
+    EXPECT_NE(run.err.find(what), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("rigloop: error: "), std::string::npos) << run.err;
+  }
 }
 
 }  // namespace
