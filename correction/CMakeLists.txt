@@ -11,4 +11,6 @@ rigloop_add_library(rigloop_correction
     frf.cpp
     excitation.cpp
     reference_synthesis.cpp
+    fatigue.cpp
+    psd.cpp
   PUBLIC_DEPS rigloop_core)

@@ -5,6 +5,8 @@ rigloop_add_unit_test(correction_test
     correction/session_test.cpp
     correction/safety_test.cpp
     correction/signals_test.cpp
+    correction/fatigue_test.cpp
+    correction/psd_test.cpp
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 120)
