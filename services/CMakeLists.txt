@@ -48,6 +48,10 @@ rigloop_add_library(rigloop_services
     campaign/campaign_outcome.cpp
     campaign/campaign.cpp
     campaign/campaign_directory.cpp
+    io/json_reader.cpp
+    report/svg_plot.cpp
+    report/campaign_report.cpp
+    cli/report_command.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
               Threads::Threads
   PRIVATE_DEPS yaml-cpp CLI11::CLI11)

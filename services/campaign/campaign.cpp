@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -193,6 +194,8 @@ correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorX
     }
     result->model_spec = "frf";
     result->model_json = FrfJson(frf, settings_.coherence_threshold, lo, hi);
+    result->model_frequency_hz = frf.frequency_hz;
+    result->model_response = frf.response;
     *weight = correction::CoherenceWeight(frf, settings_.coherence_threshold);
     return correction::TabulatedResponse(frf);
   }
@@ -221,7 +224,11 @@ correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorX
   result->model_fit = chosen.fit_simulation_validation;
   result->model_json = chosen.json;
   *weight = {};
-  return ModelFrequencyResponse(chosen.coefficients);
+  correction::FrequencyResponseFn g = ModelFrequencyResponse(chosen.coefficients);
+  const Eigen::Index bins = settings_.welch.segment_length / 2 + 1;
+  result->model_frequency_hz = Eigen::VectorXd::LinSpaced(bins, 0.0, 0.5 * fs);
+  result->model_response = g(result->model_frequency_hz * (2.0 * std::numbers::pi / fs));
+  return g;
 }
 
 correction::FrequencyResponseFn CampaignRunner::UpdatedModel(const std::string& spec,
@@ -314,6 +321,11 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     }
     double iteration_total_s = 0.0;
     bool stopped = false;
+    // The best accepted iteration's response, for the fatigue comparison (the session keeps
+    // only its drive).
+    Eigen::VectorXd best_response;
+    int best_index = -1;
+    double best_error = 0.0;
     while (!session.done()) {
       // SIGINT/SIGTERM: stop between replays (one replay of a 60 s drive takes about 1 s); every
       // finished iteration is already on disk, so the directory can be resumed.
@@ -327,6 +339,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
           Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection);
       const correction::IterationRecord record = session.SubmitResponse(y);
       iteration_total_s += SecondsSince(ti);
+      if (!record.rolled_back &&
+          (best_index < 0 || record.metrics.rel_rms_error_percent <= best_error)) {
+        best_response = y;
+        best_index = record.index;
+        best_error = record.metrics.rel_rms_error_percent;
+      }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&
           !session.done() && !record.rolled_back) {
@@ -345,6 +363,18 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                              : session.message();
     result.final_drive_m = session.best_drive();
     result.final_rel_rms_error_percent = session.best_error_percent();
+    for (const correction::IterationRecord& record : result.iterations) {
+      if (!record.rolled_back &&
+          record.metrics.rel_rms_error_percent == result.final_rel_rms_error_percent) {
+        result.final_peak_error_m = record.metrics.peak_error_m;
+        if (record.index == best_index && best_response.size() == reference_m.size()) {
+          const auto w = session.window();
+          result.fatigue = correction::CompareFatigue(best_response.segment(w.begin, w.size()),
+                                                      reference_m.segment(w.begin, w.size()));
+        }
+        break;
+      }
+    }
     result.iteration_mean_s =
         result.iterations.empty() ? 0.0 : iteration_total_s / static_cast<double>(result.iterations.size());
   } catch (const std::invalid_argument&) {

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 
 #include "correction/correction_session.hpp"
 #include "correction/excitation.hpp"
+#include "correction/fatigue.hpp"
 #include "correction/frf.hpp"
 #include "correction/inverse.hpp"
 #include "services/campaign/campaign_outcome.hpp"
@@ -83,6 +85,15 @@ struct CampaignResult {
   correction::ConvergenceReport convergence_check;  // before the first replay
   std::vector<correction::IterationRecord> iterations;  // each says whether it was rolled back
   Eigen::VectorXd final_drive_m;
+  // The chosen model's G(e^{j 2 pi f / fs}) on the bins of the identification run's H1 (settings'
+  // Welch segments): what the report draws against H1 (for frf, H1 itself).
+  Eigen::VectorXd model_frequency_hz;
+  Eigen::VectorXcd model_response;
+  double final_peak_error_m = 0.0;  // of the best iteration
+  // The best iteration's response against the reference over the evaluation window; empty when
+  // that response is not in memory (no iteration, or a resumed campaign whose best iteration was
+  // played before the resume).
+  std::optional<correction::FatigueComparison> fatigue;
   int replays = 0;
   double final_rel_rms_error_percent = 0.0;  // of the best iteration
   double noise_floor_percent = 0.0;  // rms(noise) / rms(r): see docs/correction.md

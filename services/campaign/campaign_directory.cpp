@@ -118,6 +118,16 @@ void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
 
 void CampaignDirectory::OnModel(const CampaignResult& partial) {
   io::WriteFileAtomically(dir_ + "/model.json", partial.model_json + "\n");
+  if (partial.model_response.size() > 0) {
+    std::string text = "f_hz,re,im\n";
+    char line[96];
+    for (Eigen::Index k = 0; k < partial.model_response.size(); ++k) {
+      std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", partial.model_frequency_hz[k],
+                    partial.model_response[k].real(), partial.model_response[k].imag());
+      text += line;
+    }
+    io::WriteFileAtomically(dir_ + "/model_response.csv", text);
+  }
   if (progress_ != nullptr) {
     *progress_ << "campaign: model " << partial.model_spec;
     if (partial.model_spec != "frf") *progress_ << " (validation fit " << partial.model_fit << " %)";
@@ -176,7 +186,7 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   std::ostringstream out;
   io::JsonWriter json(out, 2);
   json.BeginObject();
-  json.Field("schema", "rigloop.campaign/1");
+  json.Field("schema", "rigloop.campaign/2");
   json.Field("status", ToString(r.outcome));
   json.Field("converged", r.outcome == CampaignOutcome::kConverged);
   json.Field("message", r.message);
@@ -205,6 +215,34 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   json.Field("replays", r.replays);
   json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
   json.Field("noise_floor_percent", r.noise_floor_percent);
+  // Added in rigloop.campaign/2 (every field of /1 kept as it was):
+  json.Field("final_peak_error", r.final_peak_error_m);
+  json.Key("candidates").BeginArray();
+  for (std::size_t i = 0; i < r.identification.models.size(); ++i) {
+    const CandidateResult& m = r.identification.models[i];
+    json.BeginObject()
+        .Field("spec", m.spec)
+        .Field("status", m.status)
+        .Field("fit_validation", m.fit_simulation_validation)
+        .Field("fit_estimation", m.fit_simulation_estimation)
+        .Field("chosen", static_cast<int>(i) == r.identification.chosen)
+        .EndObject();
+  }
+  json.EndArray();
+  json.Key("fatigue");
+  if (r.fatigue) {
+    const correction::FatigueComparison& f = *r.fatigue;
+    json.BeginObject()
+        .Field("basquin_slopes", Eigen::Vector3d(f.kSlopes[0], f.kSlopes[1], f.kSlopes[2]))
+        .Field("damage_ratio", Eigen::Vector3d(f.damage_ratio[0], f.damage_ratio[1], f.damage_ratio[2]))
+        .Field("reference_cycles", f.reference_cycles)
+        .Field("response_cycles", f.response_cycles)
+        .Field("reference_max_range", f.reference_max_range)
+        .Field("response_max_range", f.response_max_range)
+        .EndObject();
+  } else {
+    json.Null();
+  }
   json.Field("wall_s", r.wall_s);
   json.Key("timing_s")
       .BeginObject()

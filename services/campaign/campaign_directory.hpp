@@ -2,13 +2,17 @@
 // atomically (temporary file + rename), each iteration persisted before the next drive is played.
 //   DIR/identification.csv          t, drive, response of the identification run
 //   DIR/model.json                  the chosen model (rigloop.identify/1 model object, or FRF)
+//   DIR/model_response.csv          f_hz, re, im: its G on the bins of the identification H1
+//   DIR/reference.csv               t, reference: what the campaign reproduces (m)
 //   DIR/iterations/NNN_drive.csv    t, drive     (NNN = iteration index, 000 = u_0)
 //   DIR/iterations/NNN_response.csv t, response
 //   DIR/session_state.txt           correction::SerializeSessionState after each iteration (every
 //                                   iteration with its rolled_back flag: what a resume reads)
 //   DIR/drive_final.csv             t, drive: the best drive
 //   DIR/drive_final.drv             the same drive as RPC III (TIME_TYPE DRIVE, mm)
-//   DIR/summary.json                schema rigloop.campaign/1
+//   DIR/summary.json                schema rigloop.campaign/2 (/1 plus final_peak_error,
+//                                   candidates, fatigue)
+//   DIR/report.html                 the campaign report (services/report), whatever the outcome
 //   DIR/.lock                       held (flock) by the one process writing DIR; names it
 // A failed campaign never writes summary.json over a directory that can be resumed: the
 // directory stays as the last recorded iteration left it.
@@ -94,9 +98,12 @@ bool ResultMayOverwrite(const std::string& dir, CampaignOutcome outcome);
 std::string IterationProgressLine(int index, double rel_rms_error_percent, double peak_error_m,
                                   double drive_peak_m, bool clipped, bool rolled_back);
 
-// summary.json's content (schema "rigloop.campaign/1"): "status" is ToString(outcome), "converged"
+// summary.json's content (schema "rigloop.campaign/2"): "status" is ToString(outcome), "converged"
 // whether that is kConverged, every iteration with its "rolled_back" flag and "rollbacks" their
-// count.
+// count; since /2 also "final_peak_error" (m, of the best iteration), "candidates" (spec,
+// status, validation and estimation simulation fit %, chosen) and "fatigue" (the rainflow
+// pseudo-damage ratios response/reference for "basquin_slopes" 3, 5, 10, cycle counts and the
+// largest ranges in m; null when the best response is not in memory).
 std::string CampaignSummaryJson(const CampaignResult& result);
 
 }  // namespace rigloop::services

@@ -47,6 +47,7 @@ int RunRigloop(int argc, char** argv) {
   RegisterSimulateCommand(app, context);
   RegisterReferenceCommand(app, context);
   RegisterConvertCommand(app, context);
+  RegisterReportCommand(app, context);
 
   try {
     app.parse(argc, argv);

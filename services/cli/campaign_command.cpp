@@ -1,7 +1,7 @@
 // `rigloop campaign`: one drive-correction campaign, as the DDS process graph (default) or in
 // one process. Both modes run the same CampaignRunner and write the same campaign directory:
 // a copy of the settings, identification.csv, model.json, iterations/NNN_{drive,response}.csv,
-// session_state.txt, drive_final.csv, drive_final.drv (RPC III) and summary.json (rigloop.campaign/1).
+// session_state.txt, drive_final.csv, drive_final.drv (RPC III) and summary.json (rigloop.campaign/2).
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -31,6 +31,7 @@
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/logging.hpp"
+#include "services/report/campaign_report.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
@@ -151,6 +152,24 @@ int Report(CampaignOutcome outcome, double error_percent, int replays, const std
   return ExitCode(outcome);
 }
 
+// DIR/report.html, whatever the outcome; a report that cannot be written is a warning, never
+// the campaign's failure.
+template <class Log>
+void WriteReport(const std::string& dir, CampaignOutcome outcome, const std::string& message,
+                 Log& log) {
+  try {
+    report::ReportContext context;
+    context.outcome = StopRequested() ? CampaignOutcome::kStopped : outcome;
+    context.message = message;
+    const auto t = std::chrono::steady_clock::now();
+    const std::string file = report::WriteCampaignReport(dir, context);
+    log.info("report: {} ({:.2f} s)", file,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+  } catch (const std::exception& e) {
+    log.warn("no report written: {}", e.what());
+  }
+}
+
 int RunCampaign(CampaignCliOptions options) {
   auto log = Logger("campaign");
   if (options.mode != "processes" && options.mode != "in-process") {
@@ -248,6 +267,8 @@ int RunCampaign(CampaignCliOptions options) {
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
   const std::string rig_yaml = dir + "/rig.yaml";
   io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
+  // The reference as the campaign reproduces it (m, at its rate), for the report.
+  WriteSignalCsv(dir + "/reference.csv", reference.sample_rate_hz, {"reference"}, {&reference.values});
   // Unique on the domain, readable in logs: the directory's name plus when and by whom.
   settings.campaign_id = fs::path(dir).filename().string() + "-" +
                          std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
@@ -272,6 +293,7 @@ int RunCampaign(CampaignCliOptions options) {
     const CampaignResult result = resume ? runner.Resume(reference.values, *resume, &directory)
                                          : runner.Run(reference.values, &directory);
     directory.WriteResult(result);
+    WriteReport(dir, result.outcome, result.message, *log);
     return Report(result.outcome, result.final_rel_rms_error_percent, result.replays, dir,
                   result.message);
   }
@@ -289,6 +311,7 @@ int RunCampaign(CampaignCliOptions options) {
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
+  WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,
                 static_cast<int>(status.replays), dir, status.message);
 }

@@ -20,5 +20,6 @@ void RegisterIdentifyCommand(CLI::App& root, CommandContext& context);
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);
 void RegisterConvertCommand(CLI::App& root, CommandContext& context);
+void RegisterReportCommand(CLI::App& root, CommandContext& context);
 
 }  // namespace rigloop::services::cli

@@ -47,7 +47,7 @@ struct CampaignStatusRecord {
   std::uint32_t replays = 0;
   std::string model_spec;
   std::string message;
-  std::string summary_json;  // rigloop.campaign/1 once finished
+  std::string summary_json;  // rigloop.campaign/2 once finished
 };
 
 msg::CampaignRequest ToMessage(const CampaignRequestRecord& record);

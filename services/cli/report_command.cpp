@@ -1,0 +1,31 @@
+// `rigloop report DIR [--out FILE.html]`: the campaign report of a campaign directory
+// (services/report/campaign_report.hpp), written atomically; prints the file's path.
+#include <iostream>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+#include "services/cli/commands.hpp"
+#include "services/report/campaign_report.hpp"
+
+namespace rigloop::services::cli {
+
+void RegisterReportCommand(CLI::App& root, CommandContext& context) {
+  struct Options {
+    std::string dir, out;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* cmd = root.add_subcommand(
+      "report",
+      "Write the campaign report of DIR: one self-contained XHTML file with inline SVG plots "
+      "(summary, convergence, tracking, error, PSD, model vs H1, drive vs limits, fatigue "
+      "equivalence). Every campaign writes DIR/report.html when it ends.");
+  cmd->add_option("DIR", options->dir, "Campaign directory")->required();
+  cmd->add_option("--out", options->out, "Output file (default DIR/report.html)");
+  cmd->callback([options, &context] {
+    std::cout << report::WriteCampaignReport(options->dir, {}, options->out) << "\n";
+    context.exit_code = 0;
+  });
+}
+
+}  // namespace rigloop::services::cli
