@@ -80,3 +80,10 @@ rigloop_add_unit_test(campaign_modes_test
   LABELS campaign
   TIMEOUT 600)
 add_dependencies(campaign_modes_test rigloop)
+# The campaign report (issue 14): a default in-process campaign, a failed and a refused one.
+rigloop_add_unit_test(campaign_report_test
+  SOURCES report/campaign_report_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 900)
+add_dependencies(campaign_report_test rigloop)
