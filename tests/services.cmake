@@ -87,3 +87,7 @@ rigloop_add_unit_test(campaign_report_test
   LABELS campaign
   TIMEOUT 900)
 add_dependencies(campaign_report_test rigloop)
+rigloop_add_unit_test(svg_plot_test
+  SOURCES report/svg_plot_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
