@@ -6,6 +6,8 @@ rigloop_add_unit_test(correction_test
     correction/safety_test.cpp
     correction/signals_test.cpp
     correction/option_fields_test.cpp
+    correction/fatigue_test.cpp
+    correction/psd_test.cpp
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 120)
