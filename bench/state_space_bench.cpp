@@ -77,8 +77,8 @@ void BM_Ssest(benchmark::State& state) {
     rigloop::core::SubspaceResult start;
     const auto result = rigloop::core::EstimateStateSpacePem(d.u, d.y, options, {}, 1.0, &start);
     state.SetLabel("n4sid loss " + std::to_string(start.loss) + ", ssest loss " +
-                   std::to_string(result.loss) + ", " + std::to_string(result.iterations) +
-                   " iterations");
+                   std::to_string(result.summary.loss) + ", " +
+                   std::to_string(result.summary.iterations) + " iterations");
   }
 }
 

@@ -11,6 +11,7 @@ rigloop_add_library(rigloop_core
     polynomial_model.cpp
     polynomial_orders.cpp
     estimation_result.cpp
+    levenberg_marquardt.cpp
     block_least_squares.cpp
     arx.cpp
     pem.cpp

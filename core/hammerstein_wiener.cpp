@@ -4,11 +4,13 @@
 #include <Eigen/QR>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <complex>
-#include <sstream>
+#include <limits>
 #include <stdexcept>
 
+#include "core/levenberg_marquardt.hpp"
 #include "core/state_space_model.hpp"
 
 namespace rigloop::core {
@@ -61,97 +63,120 @@ double Quantile(VectorXd x, double p) {
 
 struct Fit {
   HammersteinWienerModel model;
+  LevenbergMarquardtSummary lm;
   double loss = 0.0;
-  int iterations = 0;
-  bool converged = false;
 };
 
 double Loss(const HammersteinWienerModel& m, const VectorXd& u, const VectorXd& y) {
   return (y - m.Simulate(u)).squaredNorm() / static_cast<double>(y.size());
 }
 
-// Levenberg-Marquardt over the free blocks (input theta, b, f, output theta).
-Fit Refine(const HammersteinWienerModel& start, const VectorXd& u, const VectorXd& y,
-           bool free_in, bool free_out, int max_iterations, double tolerance) {
-  Fit fit{start, Loss(start, u, y), 0, false};
-  const Index n = u.size();
-  double mu = 1e-3;
-  int small = 0;
-  for (int iter = 1; iter <= max_iterations; ++iter) {
-    const HammersteinWienerModel& m = fit.model;
-    const Index p_in = free_in ? m.input().parameters() : 0;
-    const Index nb = m.b().size(), nf = m.f().size();
-    const Index p_out = free_out ? m.output().parameters() : 0;
-    const Index p = p_in + nb + nf + p_out;
-    const VectorXd v = m.input().Evaluate(u);
-    const VectorXd w = FilterBF(m.b(), m.f(), m.nk(), v);
-    const VectorXd gp = m.output().Slope(w);
-    const VectorXd e = y - m.output().Evaluate(w);
-    MatrixXd jac(n, p);
-    const VectorXd one = VectorXd::Ones(1);
-    const VectorXd vf = FilterBF(one, m.f(), 0, v);
-    const VectorXd wf = FilterBF(one, m.f(), 0, w);
-    if (p_in > 0) {
-      const MatrixXd dv = m.input().ParameterJacobian(u);
-      for (Index i = 0; i < p_in; ++i) {
-        jac.col(i) = -gp.cwiseProduct(FilterBF(m.b(), m.f(), m.nk(), dv.col(i)));
-      }
-    }
-    for (Index k = 0; k < nb; ++k) jac.col(p_in + k) = -gp.cwiseProduct(Shift(vf, m.nk() + k));
-    for (Index k = 0; k < nf; ++k) jac.col(p_in + nb + k) = gp.cwiseProduct(Shift(wf, k + 1));
-    if (p_out > 0) jac.rightCols(p_out) = -m.output().ParameterJacobian(w);
-    MatrixXd jtj = MatrixXd::Zero(p, p);
-    jtj.selfadjointView<Eigen::Lower>().rankUpdate(jac.transpose());
-    jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
-    const VectorXd jte = jac.transpose() * e;
-    const VectorXd diag =
-        jtj.diagonal().cwiseMax(1e-12 * std::max(jtj.diagonal().maxCoeff(), 1e-300));
-    bool accepted = false;
-    Fit trial = fit;
-    for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
-      MatrixXd lhs = jtj;
-      lhs.diagonal() += mu * diag;
-      const VectorXd step = -lhs.ldlt().solve(jte);
-      if (!step.allFinite()) {
-        mu *= 10.0;
-        continue;
-      }
-      StaticNonlinearity in = m.input(), out = m.output();
-      if (p_in > 0) in.set_theta(in.theta() + step.head(p_in));
-      if (p_out > 0) out.set_theta(out.theta() + step.tail(p_out));
-      const VectorXd b = m.b() + step.segment(p_in, nb);
-      const VectorXd f = m.f() + step.segment(p_in + nb, nf);
-      if (Stable(f)) {
-        HammersteinWienerModel cand(in, b, f, m.nk(), out, m.ts());
-        const double loss = Loss(cand, u, y);
-        if (std::isfinite(loss) && loss < fit.loss) {
-          trial.model = cand;
-          trial.loss = loss;
-          accepted = true;
-          break;
-        }
-      }
-      mu *= 10.0;
-    }
-    fit.iterations = iter;
-    if (!accepted) {
-      fit.converged = true;
-      break;
-    }
-    const double improvement = (fit.loss - trial.loss) / std::max(fit.loss, 1e-300);
-    fit.model = trial.model;
-    fit.loss = trial.loss;
-    mu = std::max(mu / 10.0, 1e-10);
-    if (improvement < tolerance) {
-      if (++small >= 2) {
-        fit.converged = true;
-        break;
-      }
-    } else {
-      small = 0;
+// V over the free blocks x = [input theta (free_in), b, f, output theta (free_out)], s = 1/N.
+// A candidate whose F is unstable lies outside the domain.
+class HwProblem final : public LevenbergMarquardtProblem {
+ public:
+  HwProblem(const HammersteinWienerModel& start, const VectorXd& u, const VectorXd& y,
+            bool free_in, bool free_out)
+      : u_(u), y_(y), cur_(start), trial_(start),
+        p_in_(free_in ? start.input().parameters() : 0),
+        p_out_(free_out ? start.output().parameters() : 0) {}
+
+  const HammersteinWienerModel& current() const { return cur_; }
+
+  VectorXd Start() const {
+    const Index nb = cur_.b().size(), nf = cur_.f().size();
+    VectorXd x(p_in_ + nb + nf + p_out_);
+    x << cur_.input().theta().head(p_in_), cur_.b(), cur_.f(), cur_.output().theta().head(p_out_);
+    return x;
+  }
+
+  bool Evaluate(const VectorXd& x, double* cost) override {
+    const Index nb = cur_.b().size(), nf = cur_.f().size();
+    const VectorXd f = x.segment(p_in_ + nb, nf);
+    if (!Stable(f)) return false;
+    StaticNonlinearity in = cur_.input(), out = cur_.output();
+    if (p_in_ > 0) in.set_theta(x.head(p_in_));
+    if (p_out_ > 0) out.set_theta(x.tail(p_out_));
+    trial_ = HammersteinWienerModel(in, x.segment(p_in_, nb), f, cur_.nk(), out, cur_.ts());
+    // Loss(trial_, u_, y_), keeping the signals for the Jacobian.
+    trial_v_ = trial_.input().Evaluate(u_);
+    trial_w_ = FilterBF(trial_.b(), trial_.f(), trial_.nk(), trial_v_);
+    trial_e_ = y_ - trial_.output().Evaluate(trial_w_);
+    *cost = trial_e_.squaredNorm() / static_cast<double>(y_.size());
+    return true;
+  }
+  void Accept(const VectorXd&) override {
+    cur_ = trial_;
+    v_.swap(trial_v_);
+    w_.swap(trial_w_);
+    e_.swap(trial_e_);
+  }
+  void Linearize(const VectorXd&, GaussNewtonModel* model) override;
+
+ private:
+  const VectorXd& u_;
+  const VectorXd& y_;
+  HammersteinWienerModel cur_, trial_;
+  Index p_in_, p_out_;
+  VectorXd v_, w_, e_;  // f(u), B/F v and y - g(w) at cur_
+  VectorXd trial_v_, trial_w_, trial_e_;
+};
+
+void HwProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
+  const HammersteinWienerModel& m = cur_;
+  const Index n = u_.size();
+  const Index nb = m.b().size(), nf = m.f().size();
+  const Index p = p_in_ + nb + nf + p_out_;
+  const VectorXd& v = v_;
+  const VectorXd& w = w_;
+  const VectorXd& e = e_;
+  const VectorXd gp = m.output().Slope(w);
+  MatrixXd jac(n, p);
+  const VectorXd one = VectorXd::Ones(1);
+  const VectorXd vf = FilterBF(one, m.f(), 0, v);
+  const VectorXd wf = FilterBF(one, m.f(), 0, w);
+  if (p_in_ > 0) {
+    const MatrixXd dv = m.input().ParameterJacobian(u_);
+    for (Index i = 0; i < p_in_; ++i) {
+      jac.col(i) = -gp.cwiseProduct(FilterBF(m.b(), m.f(), m.nk(), dv.col(i)));
     }
   }
-  return fit;
+  for (Index k = 0; k < nb; ++k) jac.col(p_in_ + k) = -gp.cwiseProduct(Shift(vf, m.nk() + k));
+  for (Index k = 0; k < nf; ++k) jac.col(p_in_ + nb + k) = gp.cwiseProduct(Shift(wf, k + 1));
+  if (p_out_ > 0) jac.rightCols(p_out_) = -m.output().ParameterJacobian(w);
+  model->jtj = MatrixXd::Zero(p, p);
+  model->jtj.selfadjointView<Eigen::Lower>().rankUpdate(jac.transpose());
+  model->jtj.triangularView<Eigen::StrictlyUpper>() = model->jtj.transpose();
+  model->jtr = jac.transpose() * e;
+  model->scale = 1.0 / static_cast<double>(n);
+}
+
+// Levenberg-Marquardt as levmar runs it (from mu = 1e-3, x10 on a rejected step and at most 12
+// in a row, /10 down to 1e-10 on an accepted one; an iteration is one Gauss-Newton model),
+// converged when two accepted steps in a row lower V by less than `tolerance` (relative).
+Fit Refine(const HammersteinWienerModel& start, const VectorXd& u, const VectorXd& y,
+           bool free_in, bool free_out, int max_iterations, double tolerance) {
+  LevenbergMarquardtOptions lm;
+  lm.max_iterations = max_iterations;
+  lm.iteration_unit = IterationUnit::kLinearization;
+  lm.damping_rule = DampingRule::kFixedFactor;
+  lm.initial_damping = 1e-3;
+  lm.damping_factor = 10.0;
+  lm.min_damping = 1e-10;
+  lm.max_damping = std::numeric_limits<double>::infinity();
+  lm.max_consecutive_rejections = 12;
+  lm.min_relative_diagonal = 1e-12;
+  lm.gradient_tolerance = 0.0;
+  lm.function_tolerance = tolerance;
+  lm.function_tolerance_repeats = 2;
+  lm.step_tolerance = 0.0;
+  HwProblem problem(start, u, y, free_in, free_out);
+  VectorXd x = problem.Start();
+  const LevenbergMarquardtSummary summary = MinimizeLevenbergMarquardt(lm, problem, &x);
+  if (summary.termination_type == LevenbergMarquardtTermination::kInvalidStart) {
+    return Fit{start, summary, Loss(start, u, y)};  // not reached: every start has a stable F
+  }
+  return Fit{problem.current(), summary, summary.final_cost};
 }
 
 // ARX(nf, nb, nk) least squares on (v, y) as the start of the OE block; F = 1 if unstable.
@@ -230,20 +255,6 @@ bool HammersteinWienerOptions::Validate(std::string* error) const {
   return true;
 }
 
-std::string ToString(HammersteinWienerStatus status) {
-  return status == HammersteinWienerStatus::kConverged ? "converged" : "max_iterations";
-}
-
-std::string HammersteinWienerResult::BriefReport() const {
-  std::ostringstream os;
-  os << "hw(" << model.b().size() << "," << model.f().size() << "," << model.nk()
-     << ", in=" << ToString(model.input().spec()) << ", out=" << ToString(model.output().spec())
-     << "): " << ToString(status) << " after " << iterations << " iterations, loss "
-     << linear_loss << " (linear) -> " << loss;
-  if (!message.empty()) os << "; " << message;
-  return os.str();
-}
-
 HammersteinWienerResult EstimateHammersteinWiener(const Eigen::VectorXd& u,
                                                   const Eigen::VectorXd& y,
                                                   const HammersteinWienerOptions& o, double ts) {
@@ -254,6 +265,7 @@ HammersteinWienerResult EstimateHammersteinWiener(const Eigen::VectorXd& u,
                                 " samples but output has " + std::to_string(y.size()));
   }
   if (!u.allFinite() || !y.allFinite()) throw std::invalid_argument("hw: data contain NaN or inf");
+  const auto t_start = std::chrono::steady_clock::now();
   const StaticNonlinearity identity;
   StaticNonlinearity in0 = StaticNonlinearity::Initial(o.input, u);
   const Index total = in0.parameters() + o.nb + o.nf + o.nk +
@@ -263,8 +275,9 @@ HammersteinWienerResult EstimateHammersteinWiener(const Eigen::VectorXd& u,
                                 std::to_string(total) + " parameters and delays");
   }
   HammersteinWienerResult result;
+  result.summary.method = "Hammerstein-Wiener (Levenberg-Marquardt)";
   const Fit linear = LinearFit(identity, identity, u, y, o, ts, 100);
-  result.linear_loss = linear.loss;
+  result.summary.initial_loss = linear.loss;
 
   // Input nonlinearity start: levels scanned over quantiles for sat/deadzone, else the
   // identity-like start of StaticNonlinearity::Initial.
@@ -315,13 +328,15 @@ HammersteinWienerResult EstimateHammersteinWiener(const Eigen::VectorXd& u,
                            o.output.kind != NonlinearityKind::kNone, o.max_iterations,
                            o.tolerance);
   result.model = joint.model;
-  result.loss = joint.loss;
-  result.iterations = joint.iterations;
-  result.status = joint.converged ? HammersteinWienerStatus::kConverged
-                                  : HammersteinWienerStatus::kMaxIterations;
-  if (result.loss > result.linear_loss) {
-    result.message = "the nonlinear fit is worse than the linear start (local minimum)";
+  result.summary.loss = joint.loss;
+  result.summary.iterations = joint.lm.iterations;
+  result.summary.status = ToEstimationStatus(joint.lm.termination_type);
+  result.summary.message = joint.lm.message;
+  if (result.summary.loss > result.summary.initial_loss) {
+    result.summary.message += "; the nonlinear fit is worse than the linear start (local minimum)";
   }
+  result.summary.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return result;
 }
 

@@ -9,13 +9,17 @@
 // conditions of the filter. Jacobian columns are filtered signals:
 //   de/db_k = -g'(w) (1/F) v(t-nk-k),   de/df_k = g'(w) (1/F) w(t-k),
 //   de/d(input theta) = -g'(w) (B/F) [df/dtheta](t-nk),  de/d(output theta) = -dg/dtheta(w).
-// Steps that make F unstable are rejected.
+// Steps that make F unstable are rejected. Minimiser (levenberg_marquardt.hpp): damping from
+// mu = 1e-3, times 10 on a rejected step (at most 12 in a row, then status no_progress), divided
+// by 10 (>= 1e-10) on an accepted one; converged when two accepted steps in a row lower V by less
+// than `tolerance` relative to V. An iteration is one Gauss-Newton model with its damped retries.
 #pragma once
 
 #include <string>
 
 #include <Eigen/Core>
 
+#include "core/estimation_result.hpp"
 #include "core/static_nonlinearity.hpp"
 
 namespace rigloop::core {
@@ -55,22 +59,16 @@ struct HammersteinWienerOptions {
   int nb = 2, nf = 2, nk = 1;
   NonlinearitySpec input;
   NonlinearitySpec output;
-  int max_iterations = 100;
-  double tolerance = 1e-8;  // relative decrease of V that counts as converged
+  int max_iterations = 100;  // Gauss-Newton models (linearisations) of the joint fit
+  double tolerance = 1e-8;   // relative decrease of V that counts as converged (twice in a row)
   bool Validate(std::string* error) const;
 };
 
-enum class HammersteinWienerStatus { kConverged, kMaxIterations };
-std::string ToString(HammersteinWienerStatus status);
-
+// summary.initial_loss: V of the linear OE(nb, nf, nk) fit the estimation starts from;
+// summary.loss: V of the result (<= initial_loss when the linear fit is in the family).
 struct HammersteinWienerResult {
-  HammersteinWienerStatus status = HammersteinWienerStatus::kConverged;
-  std::string message;
-  int iterations = 0;
-  double linear_loss = 0.0;  // V of the linear OE(nb, nf, nk) start
-  double loss = 0.0;         // V of the result (<= linear_loss when the linear fit is in the family)
+  EstimationSummary summary;
   HammersteinWienerModel model;
-  std::string BriefReport() const;
 };
 
 // @throws std::invalid_argument if u and y differ in length, hold NaN/inf, the options are

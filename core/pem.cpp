@@ -12,6 +12,7 @@
 #include <Eigen/QR>
 
 #include "core/block_least_squares.hpp"
+#include "core/levenberg_marquardt.hpp"
 #include "core/polynomial_estimation.hpp"
 #include "core/polynomial_filter.hpp"
 
@@ -268,128 +269,120 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
 
 struct LmOutcome {
   PolynomialModel model;
-  EstimationStatus status = EstimationStatus::kConverged;
-  std::string message;
-  int iterations = 0;
-  double initial_sse = 0.0;
-  double sse = 0.0;
-  Eigen::MatrixXd jtj;  // over the model parameters and then the n_ic initial-state ones
+  LevenbergMarquardtSummary lm;
+  // J^T J at the solution, over the model parameters and then the n_ic initial-state ones.
+  Eigen::MatrixXd jtj;
   int n_ic = 0;
 };
 
-LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
-                             const PemOptions& options, Eigen::Index skip) {
-  Problem p(data, skip);
-  const Eigen::Index n_model = start.NumParameters();
-  if (options.initial_condition == InitialCondition::kEstimate) {
-    p.n_ic = std::max(1, start.PredictorTransientOrder());
-    p.ic = Eigen::VectorXd::Zero(p.n_ic);
-    p.tau = Eigen::VectorXd::Zero(p.n);
-    p.sig_ic.resize(p.n);
-    p.impulse = Eigen::VectorXd::Zero(p.n);
-    p.impulse(0) = 1.0;
+// V(theta) as the minimiser sees it: F = sum eps^2 over t >= t_skip (s = 1), theta the model
+// parameters followed by the n_ic initial-state coefficients. Plus reflects the roots of C, D
+// and F_i into the unit disc.
+class PemProblem final : public LevenbergMarquardtProblem {
+ public:
+  PemProblem(const IoData& data, const PolynomialModel& start, const PemOptions& options,
+             Eigen::Index skip)
+      : p_(data, skip), model_(start), trial_(start), margin_(options.stability_margin) {
+    if (options.initial_condition == InitialCondition::kEstimate) {
+      p_.n_ic = std::max(1, start.PredictorTransientOrder());
+      p_.ic = Eigen::VectorXd::Zero(p_.n_ic);
+      p_.tau = Eigen::VectorXd::Zero(p_.n);
+      p_.sig_ic.resize(p_.n);
+      p_.impulse = Eigen::VectorXd::Zero(p_.n);
+      p_.impulse(0) = 1.0;
+    }
+    if (start.na() > 0) p_.sig_a.resize(p_.n);
+    if (start.nc() > 0) p_.sig_c.resize(p_.n);
+    if (start.nd() > 0) p_.sig_d.resize(p_.n);
   }
-  const Eigen::Index np = n_model + p.n_ic;
-  if (start.na() > 0) p.sig_a.resize(p.n);
-  if (start.nc() > 0) p.sig_c.resize(p.n);
-  if (start.nd() > 0) p.sig_d.resize(p.n);
+
+  Eigen::VectorXd Start() const {
+    Eigen::VectorXd theta(model_.NumParameters() + p_.n_ic);
+    theta << model_.Parameters(), p_.ic;
+    return theta;
+  }
+  int n_ic() const { return p_.n_ic; }
+  const PolynomialModel& model() const { return model_; }  // at the current point
+  const Eigen::MatrixXd& jtj() const { return jtj_; }      // of the last Linearize
+
+  bool Evaluate(const Eigen::VectorXd& theta, double* cost) override {
+    trial_ = model_.WithParameters(theta.head(model_.NumParameters()));
+    p_.ic = theta.tail(p_.n_ic);
+    *cost = ComputeResiduals(trial_, p_);
+    return true;
+  }
+  void Accept(const Eigen::VectorXd&) override { model_ = trial_; }
+  // The signals of the Evaluate at this point are still in p_.
+  void Linearize(const Eigen::VectorXd&, GaussNewtonModel* gn) override {
+    NormalEquations(model_, p_, gn->jtj, gn->jtr);
+    gn->scale = 1.0;
+    jtj_ = gn->jtj;
+  }
+  Eigen::VectorXd Plus(const Eigen::VectorXd& theta, const Eigen::VectorXd& delta) override {
+    const Eigen::Index n_model = model_.NumParameters();
+    const Eigen::VectorXd candidate = theta + delta;
+    bool changed = false;
+    const PolynomialModel stable =
+        Stabilized(model_.WithParameters(candidate.head(n_model)), margin_, &changed);
+    Eigen::VectorXd out(candidate.size());
+    out << stable.Parameters(), candidate.tail(p_.n_ic);
+    return out;
+  }
+
+ private:
+  Problem p_;
+  PolynomialModel model_;  // at the current point
+  PolynomialModel trial_;  // at the last evaluated point
+  Eigen::MatrixXd jtj_;
+  double margin_;
+};
+
+// Levenberg-Marquardt with the gain-ratio damping from mu = 1e-4 and three stop tests: the
+// Gauss-Newton decrement (PemOptions::function_tolerance), the step (step_tolerance) and the
+// damping limit 1e16 (no progress); every damped solve counts as an iteration.
+LevenbergMarquardtOptions LmOptions(const PemOptions& options, bool check_rank) {
+  LevenbergMarquardtOptions lm;
+  lm.max_iterations = options.max_iterations;
+  lm.iteration_unit = IterationUnit::kTrialStep;
+  lm.damping_rule = DampingRule::kGainRatio;
+  lm.initial_damping = 1e-4;
+  lm.max_damping = 1e16;
+  lm.gradient_tolerance = options.function_tolerance;
+  lm.function_tolerance = 0.0;
+  lm.step_tolerance = options.step_tolerance;
+  lm.step_max_decrease = 1e-8;
+  lm.check_rank_at_solution = check_rank;
+  return lm;
+}
+
+// check_rank: the covariance will be taken from this run (its J'J at the solution, rank tested).
+LmOutcome LevenbergMarquardt(const IoData& data, const PolynomialModel& start,
+                             const PemOptions& options, Eigen::Index skip, bool check_rank = true) {
   bool changed = false;
-  LmOutcome out{Stabilized(start, options.stability_margin, &changed), EstimationStatus::kConverged,
-                "", 0, 0.0, 0.0, Eigen::MatrixXd(), 0};
-  double sse = ComputeResiduals(out.model, p);
-  out.initial_sse = sse;
-  if (!std::isfinite(sse)) {
+  PemProblem problem(data, Stabilized(start, options.stability_margin, &changed), options, skip);
+  Eigen::VectorXd theta = problem.Start();
+  const LevenbergMarquardtSummary summary =
+      MinimizeLevenbergMarquardt(LmOptions(options, check_rank), problem, &theta);
+  if (summary.termination_type == LevenbergMarquardtTermination::kInvalidStart) {
     throw std::invalid_argument("PEM start gives a non-finite loss (data scaling?)");
   }
-  Eigen::VectorXd theta(np);
-  theta << out.model.Parameters(), p.ic;
-  Eigen::MatrixXd jtj;
-  Eigen::VectorXd g;
-  NormalEquations(out.model, p, jtj, g);
-  double mu = 1e-4;
-  double nu_factor = 2.0;
-  out.status = EstimationStatus::kMaxIterations;
-  out.message = "iteration limit reached";
-  for (int iter = 0; iter < options.max_iterations; ++iter) {
-    // Convergence: the full Gauss-Newton step would reduce the sum of squares by g^T H^-1 g.
-    const Eigen::VectorXd scale = jtj.diagonal().cwiseMax(1e-300);
-    Eigen::LDLT<Eigen::MatrixXd> gn(jtj + 1e-14 * scale.maxCoeff() *
-                                              Eigen::MatrixXd::Identity(np, np));
-    const double decrement = g.dot(gn.solve(g));
-    if (gn.info() == Eigen::Success && decrement >= 0.0 &&
-        decrement <= options.function_tolerance * sse) {
-      out.status = EstimationStatus::kConverged;
-      out.message = "Gauss-Newton decrement below tolerance";
-      break;
-    }
-    Eigen::MatrixXd damped = jtj;
-    damped.diagonal() += mu * scale;
-    Eigen::LDLT<Eigen::MatrixXd> ldlt(damped);
-    ++out.iterations;
-    const Eigen::VectorXd delta = ldlt.solve(-g);
-    bool accepted = false;
-    if (ldlt.info() == Eigen::Success && delta.allFinite()) {
-      const Eigen::VectorXd candidate = theta + delta;
-      PolynomialModel trial = Stabilized(out.model.WithParameters(candidate.head(n_model)),
-                                         options.stability_margin, &changed);
-      const Eigen::VectorXd ic_before = p.ic;
-      p.ic = candidate.tail(p.n_ic);
-      const double trial_sse = ComputeResiduals(trial, p);
-      if (std::isfinite(trial_sse) && trial_sse < sse) {
-        const double predicted = -(2.0 * delta.dot(g) + delta.dot(jtj * delta));
-        const double rho = predicted > 0.0 ? (sse - trial_sse) / predicted : 0.0;
-        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-        nu_factor = 2.0;
-        Eigen::VectorXd new_theta(np);
-        new_theta << trial.Parameters(), p.ic;
-        const double step = (new_theta - theta).norm();
-        // A tiny step alone may only mean heavy damping; count it as convergence only when the
-        // loss has stopped moving too.
-        const bool loss_flat = (sse - trial_sse) <= 1e-8 * sse;
-        theta = new_theta;
-        sse = trial_sse;
-        out.model = std::move(trial);
-        NormalEquations(out.model, p, jtj, g);
-        accepted = true;
-        if (loss_flat && step <= options.step_tolerance * (theta.norm() + options.step_tolerance)) {
-          out.status = EstimationStatus::kConverged;
-          out.message = "step below tolerance";
-          break;
-        }
-      } else {
-        p.ic = ic_before;
-      }
-    }
-    if (!accepted) {
-      // Residuals were overwritten by the rejected trial; restore them for the next step.
-      ComputeResiduals(out.model, p);
-      mu *= nu_factor;
-      nu_factor *= 2.0;
-      if (mu > 1e16) {
-        out.status = EstimationStatus::kNoProgress;
-        out.message = "no step reduces the loss";
-        break;
-      }
-    }
-  }
-  out.sse = sse;
-  out.jtj = std::move(jtj);
-  out.n_ic = p.n_ic;
-  return out;
+  return LmOutcome{problem.model(), summary, problem.jtj(), problem.n_ic()};
 }
 
 void FinishEstimate(PolynomialEstimate& est, const LmOutcome& lm, Eigen::Index used_samples) {
   const Eigen::Index d = est.model.NumParameters();
   const Eigen::Index all = d + lm.n_ic;
   const double lambda =
-      lm.sse / static_cast<double>(std::max<Eigen::Index>(used_samples - all, 1));
+      lm.lm.final_cost / static_cast<double>(std::max<Eigen::Index>(used_samples - all, 1));
   est.model.set_noise_variance(lambda);
-  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(lm.jtj);
-  if (cod.rank() < all) {
-    est.summary.status = EstimationStatus::kIllConditioned;
-    est.summary.message = "Jacobian is rank deficient: parameters are not identifiable";
-  }
+  est.summary.method = "PEM (Levenberg-Marquardt)";
+  est.summary.status = ToEstimationStatus(lm.lm.termination_type);
+  est.summary.message = lm.lm.message;
+  est.summary.iterations = lm.lm.iterations;
+  est.summary.initial_loss = lm.lm.initial_cost / static_cast<double>(used_samples);
+  est.summary.loss = lm.lm.final_cost / static_cast<double>(used_samples);
   // The model block of the joint covariance (the initial state is a nuisance parameter).
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(lm.jtj);
   est.model.set_parameter_covariance(lambda * cod.pseudoInverse().topLeftCorner(d, d));
 }
 
@@ -478,15 +471,8 @@ PolynomialEstimate RefinePem(const IoData& data, const PolynomialModel& start,
   }
   const Eigen::Index skip = SkipFor(options, MaxLagOf(start));
   const LmOutcome lm = LevenbergMarquardt(data, start, options, skip);
-  const Eigen::Index used = data.samples() - skip;
   PolynomialEstimate est{lm.model, {}};
-  est.summary.method = "PEM (Levenberg-Marquardt)";
-  est.summary.status = lm.status;
-  est.summary.message = lm.message;
-  est.summary.iterations = lm.iterations;
-  est.summary.initial_loss = lm.initial_sse / static_cast<double>(used);
-  est.summary.loss = lm.sse / static_cast<double>(used);
-  FinishEstimate(est, lm, used);
+  FinishEstimate(est, lm, data.samples() - skip);
   est.summary.wall_s = Seconds(t_start);
   return est;
 }
@@ -506,27 +492,20 @@ PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& order
 
   auto run_start = [&](int which) {
     PolynomialModel start = InitialModel(start_data, orders, which);
-    if (coarse) start = LevenbergMarquardt(start_data, start, options, skip).model;
+    if (coarse) start = LevenbergMarquardt(start_data, start, options, skip, false).model;
     return LevenbergMarquardt(data, start, options, skip);
   };
   LmOutcome best = run_start(0);
   int starts = 1;
-  const bool poor = best.status != EstimationStatus::kConverged;
+  const bool poor = !best.lm.converged;
   if (options.second_start && (poor || options.always_second_start)) {
     LmOutcome second = run_start(1);
     ++starts;
-    if (second.sse < best.sse) best = std::move(second);
+    if (second.lm.final_cost < best.lm.final_cost) best = std::move(second);
   }
-  const Eigen::Index used = n - skip;
   PolynomialEstimate est{best.model, {}};
-  est.summary.method = "PEM (Levenberg-Marquardt)";
-  est.summary.status = best.status;
-  est.summary.message = best.message;
-  est.summary.iterations = best.iterations;
+  FinishEstimate(est, best, n - skip);
   est.summary.starts = starts;
-  est.summary.initial_loss = best.initial_sse / static_cast<double>(used);
-  est.summary.loss = best.sse / static_cast<double>(used);
-  FinishEstimate(est, best, used);
   est.summary.wall_s = Seconds(t_start);
   return est;
 }

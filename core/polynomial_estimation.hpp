@@ -9,6 +9,10 @@
 //       d eps/d f_ik = (D/(C F_i)) w_i(t-k)     d eps/d c_k = -(1/C) eps(t-k)
 //       d eps/d d_k = (1/C) v(t-k).
 //     C, D and every F_i are kept stable by reflecting roots outside the unit circle into it.
+//     Minimiser (levenberg_marquardt.hpp) on F = sum eps^2: gain-ratio damping from mu = 1e-4,
+//     every damped solve an iteration, stopped by the Gauss-Newton decrement
+//     (PemOptions::function_tolerance), the step (step_tolerance), damping above 1e16
+//     (no_progress) or the limit; J^T J rank deficient at the end gives ill_conditioned.
 //   - ARX order selection over a grid (MATLAB arxstruc / selstruc).
 //
 // All estimators take one output channel (data.ny() == 1) and data.nu() inputs; orders follow

@@ -4,10 +4,13 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
-#include <sstream>
+#include <memory>
 #include <stdexcept>
+
+#include "core/levenberg_marquardt.hpp"
 
 namespace rigloop::core {
 namespace {
@@ -17,6 +20,10 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 constexpr Index kChunk = 1024;
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 // Which blocks are free, and where they sit in the parameter vector.
 struct Layout {
@@ -122,6 +129,142 @@ double Criterion(const MatrixXd& et, MatrixXd* lambda) {
   return 2.0 * MatrixXd(llt.matrixL()).diagonal().array().log().sum();
 }
 
+// The criterion F = log det((1/N) sum e e') over the free blocks packed by Pack. Steps are
+// taken in the local coordinates of LocalBasis (x [+] delta = x + basis delta); the
+// Gauss-Newton model is that of the whitened sum of squares sum e' Lambda^-1 e at the current
+// Lambda, s = 1/N: d log det Lambda = (2/N) sum e' Lambda^-1 de.
+class StateSpaceProblem final : public LevenbergMarquardtProblem {
+ public:
+  StateSpaceProblem(const Layout& lay, const MatrixXd& ut, const MatrixXd& yt, Blocks fixed)
+      : lay_(lay), ut_(ut), yt_(yt), fixed_(std::move(fixed)) {}
+
+  // The model at the current point and its residual covariance.
+  const Blocks& current() const { return cur_; }
+  const MatrixXd& lambda() const { return lambda_; }
+  Index free_parameters() const { return basis_.cols(); }
+
+  bool Evaluate(const VectorXd& x, double* cost) override {
+    if (have_trial_ && x == trial_x_) {  // the start, already run by the caller
+      *cost = trial_v_;
+      return true;
+    }
+    have_trial_ = false;
+    trial_ = Unpack(lay_, x, &fixed_);
+    if (!Residuals(trial_, ut_, yt_, &et_trial_, &xh_trial_)) return false;
+    trial_v_ = Criterion(et_trial_, &lambda_trial_);
+    trial_x_ = x;
+    have_trial_ = true;
+    *cost = trial_v_;
+    return true;
+  }
+  void Accept(const VectorXd&) override {
+    cur_ = trial_;
+    et_.swap(et_trial_);
+    xh_.swap(xh_trial_);
+    lambda_ = lambda_trial_;
+    have_trial_ = false;
+  }
+  void Linearize(const VectorXd&, GaussNewtonModel* model) override;
+  VectorXd Plus(const VectorXd& x, const VectorXd& delta) override { return x + basis_ * delta; }
+
+ private:
+  const Layout lay_;
+  const MatrixXd& ut_;
+  const MatrixXd& yt_;
+  const Blocks fixed_;  // the blocks that are not free
+  Blocks cur_, trial_;
+  MatrixXd et_, xh_, lambda_;
+  MatrixXd et_trial_, xh_trial_, lambda_trial_;
+  VectorXd trial_x_;
+  double trial_v_ = 0.0;
+  bool have_trial_ = false;
+  MatrixXd basis_;  // local coordinates at cur_
+};
+
+void StateSpaceProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
+  const Index n = lay_.n, m = lay_.m, l = lay_.l;
+  const Index nz = n + m + l;
+  const Index n_samples = ut_.cols();
+  const Blocks& cur = cur_;
+  const MatrixXd& xh = xh_;
+  const MatrixXd& et = et_;
+  basis_ = LocalBasis(lay_, cur);
+  const MatrixXd& basis = basis_;
+  const Index d = basis.cols();
+  // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], H_i = [dC dD] on
+  // [xh; u], stacked so that one product gives every direction's forcing.
+  MatrixXd gbig(n * d, nz), hbig(l * d, n + m);
+  MatrixXd dx0(n, d);
+  for (Index i = 0; i < d; ++i) {
+    const Blocks dm = Unpack(lay_, basis.col(i), nullptr);
+    gbig.middleRows(i * n, n) << dm.a - dm.k * cur.c - cur.k * dm.c,
+        dm.b - dm.k * cur.d - cur.k * dm.d, dm.k;
+    hbig.middleRows(i * l, l) << dm.c, dm.d;
+    dx0.col(i) = dm.x0;
+  }
+  // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1.
+  const Eigen::LLT<MatrixXd> lam_llt(lambda_);
+  const MatrixXd lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
+  const MatrixXd a_bar = cur.a - cur.k * cur.c;
+  MatrixXd sx = dx0;  // d xh / d zeta, n x d
+  MatrixXd sx_next(n, d);
+  MatrixXd& jtj = model->jtj;
+  VectorXd& jte = model->jtr;
+  jtj = MatrixXd::Zero(d, d);
+  jte = VectorXd::Zero(d);
+  MatrixXd jc(kChunk * l, d);
+  VectorXd ec(kChunk * l);
+  VectorXd z(nz), zo(n + m), f(n * d), g(l * d);
+  MatrixXd de(l, d);
+  for (Index t0 = 0; t0 < n_samples; t0 += kChunk) {
+    const Index rows = std::min(kChunk, n_samples - t0);
+    for (Index r = 0; r < rows; ++r) {
+      const Index t = t0 + r;
+      z << xh.col(t), ut_.col(t), yt_.col(t);
+      zo << xh.col(t), ut_.col(t);
+      g.noalias() = hbig * zo;
+      // d e / d zeta = -(C Sx + H z)
+      de.noalias() = cur.c * sx;
+      de += Eigen::Map<const MatrixXd>(g.data(), l, d);
+      jc.middleRows(r * l, l).noalias() = -lc_inv * de;
+      ec.segment(r * l, l).noalias() = lc_inv * et.col(t);
+      f.noalias() = gbig * z;
+      sx_next.noalias() = a_bar * sx;
+      sx_next += Eigen::Map<const MatrixXd>(f.data(), n, d);
+      sx.swap(sx_next);
+    }
+    const auto jb = jc.topRows(rows * l);
+    jtj.selfadjointView<Eigen::Lower>().rankUpdate(jb.transpose());
+    jte.noalias() += jb.transpose() * ec.head(rows * l);
+  }
+  jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
+  model->scale = 1.0 / static_cast<double>(n_samples);
+}
+
+// Levenberg-Marquardt as levmar runs it: from mu = 1e-3, a rejected step raises mu tenfold and
+// is retried from the same linearisation, at most 12 times (then no step lowers F: at a
+// minimum); an accepted one lowers it tenfold, to 1e-9 at least. Converged when two accepted
+// steps in a row improve F = log det by less than options.tolerance (relative to max(1, |F|),
+// since F crosses zero).
+LevenbergMarquardtOptions LmOptions(const StateSpacePemOptions& options) {
+  LevenbergMarquardtOptions lm;
+  lm.max_iterations = options.max_iterations;
+  lm.iteration_unit = IterationUnit::kLinearization;
+  lm.damping_rule = DampingRule::kFixedFactor;
+  lm.initial_damping = 1e-3;
+  lm.damping_factor = 10.0;
+  lm.min_damping = 1e-9;
+  lm.max_damping = std::numeric_limits<double>::infinity();
+  lm.max_consecutive_rejections = 12;
+  lm.min_relative_diagonal = 1e-12;
+  lm.gradient_tolerance = 0.0;
+  lm.function_tolerance = options.tolerance;
+  lm.function_tolerance_repeats = 2;
+  lm.min_cost_scale = 1.0;
+  lm.step_tolerance = 0.0;
+  return lm;
+}
+
 }  // namespace
 
 bool StateSpacePemOptions::Validate(std::string* error) const {
@@ -136,25 +279,9 @@ bool StateSpacePemOptions::Validate(std::string* error) const {
   return true;
 }
 
-std::string ToString(StateSpacePemStatus status) {
-  switch (status) {
-    case StateSpacePemStatus::kConverged: return "converged";
-    case StateSpacePemStatus::kMaxIterations: return "max_iterations";
-    case StateSpacePemStatus::kNoProgress: return "no_progress";
-  }
-  return "?";
-}
-
-std::string StateSpacePemResult::BriefReport() const {
-  std::ostringstream os;
-  os << "ssest: " << ToString(status) << " after " << iterations << " iterations, loss "
-     << initial_loss << " -> " << loss << " (" << free_parameters << " free parameters)";
-  if (!message.empty()) os << "; " << message;
-  return os.str();
-}
-
 StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const MatrixXd& u,
                                         const MatrixXd& y, const StateSpacePemOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
   std::string error;
   if (!options.Validate(&error)) throw std::invalid_argument(error);
   if (u.cols() != initial.nu() || y.cols() != initial.ny() || u.rows() != y.rows()) {
@@ -183,115 +310,32 @@ StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Ma
   Blocks cur{initial.a(), initial.b(), initial.c(), initial.d(), initial.k(), initial.x0()};
 
   StateSpacePemResult result;
-  MatrixXd et, xh, lambda;
-  if (!Residuals(cur, ut, yt, &et, &xh)) {
+  result.summary.method = "state-space PEM (Levenberg-Marquardt)";
+  std::string note;
+  std::unique_ptr<StateSpaceProblem> problem =
+      std::make_unique<StateSpaceProblem>(lay, ut, yt, cur);
+  VectorXd x = Pack(lay, cur);
+  double v0 = 0.0;
+  if (!problem->Evaluate(x, &v0)) {
     cur.k.setZero();  // fall back to the output-error predictor
-    if (!Residuals(cur, ut, yt, &et, &xh)) {
+    problem = std::make_unique<StateSpaceProblem>(lay, ut, yt, cur);
+    x = Pack(lay, cur);
+    if (!problem->Evaluate(x, &v0)) {
       throw std::invalid_argument("ssest: the initial model is unstable (|eig(A)| >= 1)");
     }
-    result.message = "initial predictor unstable, started from K = 0";
+    note = "initial predictor unstable, started from K = 0";
   }
-  double v = Criterion(et, &lambda);
-  result.initial_loss = std::exp(v);
-  const Index n = lay.n, m = lay.m, l = lay.l;
-  const Index nz = n + m + l;
-  double mu = 1e-3;
-  int small_steps = 0;
-  result.status = StateSpacePemStatus::kMaxIterations;
-  for (int iter = 1; iter <= options.max_iterations; ++iter) {
-    const MatrixXd basis = LocalBasis(lay, cur);
-    const Index d = basis.cols();
-    result.free_parameters = d;
-    // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], H_i = [dC dD] on
-    // [xh; u], stacked so that one product gives every direction's forcing.
-    MatrixXd gbig(n * d, nz), hbig(l * d, n + m);
-    MatrixXd dx0(n, d);
-    for (Index i = 0; i < d; ++i) {
-      const Blocks dm = Unpack(lay, basis.col(i), nullptr);
-      gbig.middleRows(i * n, n) << dm.a - dm.k * cur.c - cur.k * dm.c,
-          dm.b - dm.k * cur.d - cur.k * dm.d, dm.k;
-      hbig.middleRows(i * l, l) << dm.c, dm.d;
-      dx0.col(i) = dm.x0;
-    }
-    // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1.
-    const Eigen::LLT<MatrixXd> lam_llt(lambda);
-    const MatrixXd lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
-    const MatrixXd a_bar = cur.a - cur.k * cur.c;
-    MatrixXd sx = dx0;  // d xh / d zeta, n x d
-    MatrixXd sx_next(n, d);
-    MatrixXd jtj = MatrixXd::Zero(d, d);
-    VectorXd jte = VectorXd::Zero(d);
-    MatrixXd jc(kChunk * l, d);
-    VectorXd ec(kChunk * l);
-    VectorXd z(nz), zo(n + m), f(n * d), g(l * d);
-    MatrixXd de(l, d);
-    for (Index t0 = 0; t0 < n_samples; t0 += kChunk) {
-      const Index rows = std::min(kChunk, n_samples - t0);
-      for (Index r = 0; r < rows; ++r) {
-        const Index t = t0 + r;
-        z << xh.col(t), ut.col(t), yt.col(t);
-        zo << xh.col(t), ut.col(t);
-        g.noalias() = hbig * zo;
-        // d e / d zeta = -(C Sx + H z)
-        de.noalias() = cur.c * sx;
-        de += Eigen::Map<const MatrixXd>(g.data(), l, d);
-        jc.middleRows(r * l, l).noalias() = -lc_inv * de;
-        ec.segment(r * l, l).noalias() = lc_inv * et.col(t);
-        f.noalias() = gbig * z;
-        sx_next.noalias() = a_bar * sx;
-        sx_next += Eigen::Map<const MatrixXd>(f.data(), n, d);
-        sx.swap(sx_next);
-      }
-      const auto jb = jc.topRows(rows * l);
-      jtj.selfadjointView<Eigen::Lower>().rankUpdate(jb.transpose());
-      jte.noalias() += jb.transpose() * ec.head(rows * l);
-    }
-    jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
-    const VectorXd diag = jtj.diagonal().cwiseMax(1e-12 * std::max(jtj.diagonal().maxCoeff(), 1e-300));
-    const VectorXd theta = Pack(lay, cur);
-    bool accepted = false;
-    double v_new = v;
-    Blocks trial;
-    MatrixXd et_new, xh_new, lambda_new;
-    for (int attempt = 0; attempt < 12; ++attempt) {
-      MatrixXd lhs = jtj;
-      lhs.diagonal() += mu * diag;
-      const VectorXd step = -lhs.ldlt().solve(jte);
-      trial = Unpack(lay, theta + basis * step, &cur);
-      if (Residuals(trial, ut, yt, &et_new, &xh_new)) {
-        v_new = Criterion(et_new, &lambda_new);
-        if (v_new < v) {
-          accepted = true;
-          break;
-        }
-      }
-      mu *= 10.0;
-    }
-    result.iterations = iter;
-    if (!accepted) {
-      result.status = StateSpacePemStatus::kConverged;
-      result.message += (result.message.empty() ? "" : "; ") +
-                        std::string("no descent step found (at a minimum)");
-      break;
-    }
-    const double improvement = (v - v_new) / std::max(1.0, std::abs(v));
-    cur = trial;
-    et.swap(et_new);
-    xh.swap(xh_new);
-    lambda = lambda_new;
-    v = v_new;
-    mu = std::max(mu / 10.0, 1e-9);
-    if (improvement < options.tolerance) {
-      if (++small_steps >= 2) {
-        result.status = StateSpacePemStatus::kConverged;
-        break;
-      }
-    } else {
-      small_steps = 0;
-    }
-  }
-  result.loss = std::exp(v);
-  result.model = StateSpaceModel(cur.a, cur.b, cur.c, cur.d, cur.k, cur.x0, initial.ts(), lambda);
+  const LevenbergMarquardtSummary lm = MinimizeLevenbergMarquardt(LmOptions(options), *problem, &x);
+  const Blocks& fit = problem->current();
+  result.free_parameters = problem->free_parameters();
+  result.summary.status = ToEstimationStatus(lm.termination_type);
+  result.summary.message = note.empty() ? lm.message : note + "; " + lm.message;
+  result.summary.iterations = lm.iterations;
+  result.summary.initial_loss = std::exp(lm.initial_cost);
+  result.summary.loss = std::exp(lm.final_cost);
+  result.model =
+      StateSpaceModel(fit.a, fit.b, fit.c, fit.d, fit.k, fit.x0, initial.ts(), problem->lambda());
+  result.summary.wall_s = Seconds(t_start);
   return result;
 }
 
@@ -299,9 +343,11 @@ StateSpacePemResult EstimateStateSpacePem(const MatrixXd& u, const MatrixXd& y,
                                           const SubspaceOptions& subspace,
                                           StateSpacePemOptions options, double ts,
                                           SubspaceResult* start) {
+  const auto t_start = std::chrono::steady_clock::now();
   SubspaceResult initial = EstimateSubspace(u, y, subspace, ts);
   options.estimate_d = options.estimate_d || subspace.feedthrough;
   StateSpacePemResult result = RefineStateSpacePem(initial.model, u, y, options);
+  result.summary.wall_s = Seconds(t_start);  // the subspace start included
   if (start != nullptr) *start = std::move(initial);
   return result;
 }

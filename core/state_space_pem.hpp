@@ -1,6 +1,6 @@
 // State-space prediction-error identification (the paper's PEM(n), MATLAB's pem(data, n) /
 // ssest): refines an innovations-form model, usually the subspace estimate, by minimising
-// the one-step prediction errors with Levenberg-Marquardt.
+// the one-step prediction errors with Levenberg-Marquardt (core/levenberg_marquardt.hpp).
 //
 // Predictor: xh(t+1) = (A - K C) xh + (B - K D) u + K y,  yh = C xh + D u,  xh(0) = x0;
 //   e(t) = y(t) - yh(t).
@@ -11,6 +11,11 @@
 // the orthogonal complement of the similarity directions at the current point (data-driven
 // local coordinates, McKelvey 1995). The Jacobian is exact: the predictor's sensitivity
 // equations are run for every local direction. Steps that make A - K C unstable are rejected.
+// Minimiser (levenberg_marquardt.hpp): the Gauss-Newton model of the whitened sum of squares
+// sum e' Lambda^-1 e at the current Lambda; damping from mu = 1e-3, times 10 on a rejected step
+// (at most 12 in a row, then status no_progress), divided by 10 (>= 1e-9) on an accepted one;
+// converged when two accepted steps in a row lower V by less than `tolerance` relative to
+// max(1, |V|). An iteration is one Gauss-Newton model with its damped retries.
 //
 // Shapes: u is N x nu, y is N x ny as for StateSpaceModel.
 #pragma once
@@ -19,13 +24,14 @@
 
 #include <Eigen/Core>
 
+#include "core/estimation_result.hpp"
 #include "core/state_space_model.hpp"
 #include "core/state_space_subspace.hpp"
 
 namespace rigloop::core {
 
 struct StateSpacePemOptions {
-  int max_iterations = 50;
+  int max_iterations = 50;  // Gauss-Newton models (linearisations), each with its damped retries
   double tolerance = 1e-7;  // stop when the criterion improves by less than this (relative)
   bool estimate_d = false;  // else D stays as in the initial model
   bool estimate_k = true;   // false: output-error model, K stays as given (usually 0)
@@ -33,18 +39,12 @@ struct StateSpacePemOptions {
   bool Validate(std::string* error) const;
 };
 
-enum class StateSpacePemStatus { kConverged, kMaxIterations, kNoProgress };
-std::string ToString(StateSpacePemStatus status);
-
+// summary.initial_loss / loss: det((1/N) sum e e') of the initial model / of the result (the
+// latter never larger).
 struct StateSpacePemResult {
-  StateSpacePemStatus status = StateSpacePemStatus::kConverged;
-  std::string message;
-  int iterations = 0;
-  double initial_loss = 0.0;  // det((1/N) sum e e') of the initial model
-  double loss = 0.0;          // same for the result; never larger than initial_loss
+  EstimationSummary summary;
   Eigen::Index free_parameters = 0;  // local dimension (parameters minus similarity)
   StateSpaceModel model;
-  std::string BriefReport() const;
 };
 
 // @pre initial's predictor A - K C is stable (else K is reset to 0 first, and A must be).

@@ -42,9 +42,9 @@ TEST(HammersteinWiener, RecoversInputSaturationAndBeatsLinearModels) {
   options.input = ParseNonlinearity("sat");
   const HammersteinWienerResult hw = EstimateHammersteinWiener(u, y, options);
   ASSERT_EQ(hw.model.input().theta().size(), 2);
-  EXPECT_NEAR(hw.model.input().theta()(0), -0.5, 0.05 * 0.5) << hw.BriefReport();
-  EXPECT_NEAR(hw.model.input().theta()(1), 0.7, 0.05 * 0.7) << hw.BriefReport();
-  EXPECT_LT(hw.loss, hw.linear_loss);
+  EXPECT_NEAR(hw.model.input().theta()(0), -0.5, 0.05 * 0.5) << hw.summary.BriefReport();
+  EXPECT_NEAR(hw.model.input().theta()(1), 0.7, 0.05 * 0.7) << hw.summary.BriefReport();
+  EXPECT_LT(hw.summary.loss, hw.summary.initial_loss);
   const double hw_fit = FitPercent(yv, hw.model.Simulate(uv));
 
   double best_linear = -1e300;
@@ -77,8 +77,8 @@ TEST(HammersteinWiener, SigmoidOutputFitsAWienerSystem) {
   options.nf = 1;
   options.output = ParseNonlinearity("sigmoid:3");
   const HammersteinWienerResult hw = EstimateHammersteinWiener(u, y, options);
-  EXPECT_LT(hw.loss, 0.2 * hw.linear_loss) << hw.BriefReport();
-  EXPECT_LT(hw.loss, 2.0 * 0.02 * 0.02) << hw.BriefReport();
+  EXPECT_LT(hw.summary.loss, 0.2 * hw.summary.initial_loss) << hw.summary.BriefReport();
+  EXPECT_LT(hw.summary.loss, 2.0 * 0.02 * 0.02) << hw.summary.BriefReport();
 }
 
 class Nonlinearities : public ::testing::TestWithParam<const char*> {};

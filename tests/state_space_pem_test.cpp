@@ -58,15 +58,16 @@ TEST(StateSpacePem, ImprovesOnSubspaceAndReachesTheTruth) {
   sub.horizon = 8;
   SubspaceResult start;
   const StateSpacePemResult result = EstimateStateSpacePem(u, y, sub, {}, 1.0, &start);
-  EXPECT_LE(result.loss, start.loss) << result.BriefReport();
-  EXPECT_NEAR(result.initial_loss, start.loss, 1e-12 * start.loss);
+  EXPECT_LE(result.summary.loss, start.loss) << result.summary.BriefReport();
+  EXPECT_NEAR(result.summary.initial_loss, start.loss, 1e-12 * start.loss);
   const double truth_loss = PredictionLoss(truth, u, y);
-  EXPECT_LE(result.loss, truth_loss * (1.0 + 1e-6)) << result.BriefReport();
+  EXPECT_LE(result.summary.loss, truth_loss * (1.0 + 1e-6)) << result.summary.BriefReport();
   EXPECT_EQ(result.free_parameters, 4 * (1 + 2) + 4);  // n(m + 2l) + x0, D fixed
-  EXPECT_NE(result.status, StateSpacePemStatus::kMaxIterations) << result.BriefReport();
+  EXPECT_NE(result.summary.status, EstimationStatus::kMaxIterations)
+      << result.summary.BriefReport();
   EXPECT_LT(rigloop::testing::WorstRelativePoleError(truth.Poles(), result.model.Poles()), 0.01);
   // The model's reported loss is its own prediction loss on the data.
-  EXPECT_NEAR(PredictionLoss(result.model, u, y), result.loss, 1e-9 * result.loss);
+  EXPECT_NEAR(PredictionLoss(result.model, u, y), result.summary.loss, 1e-9 * result.summary.loss);
 }
 
 TEST(StateSpacePem, CdPlayerArmMimoLossNotAboveN4sid) {
@@ -81,8 +82,9 @@ TEST(StateSpacePem, CdPlayerArmMimoLossNotAboveN4sid) {
   StateSpacePemOptions pem;
   pem.max_iterations = 20;
   const StateSpacePemResult result = EstimateStateSpacePem(u, y, sub, pem, 1.0, &start);
-  EXPECT_LE(result.loss, start.loss) << result.BriefReport();
-  EXPECT_LT(result.loss, 0.9 * start.loss) << "PEM should improve clearly: " << result.BriefReport();
+  EXPECT_LE(result.summary.loss, start.loss) << result.summary.BriefReport();
+  EXPECT_LT(result.summary.loss, 0.9 * start.loss)
+      << "PEM should improve clearly: " << result.summary.BriefReport();
   EXPECT_LT(result.model.PredictorSpectralRadius(), 1.0);
 }
 

@@ -117,7 +117,8 @@ std::vector<Row> Table(const VectorXd& u_est, const VectorXd& y_est, const Vecto
     o.output = rigloop::core::ParseNonlinearity("sigmoid:10");
     const auto r = rigloop::core::EstimateHammersteinWiener(u_est, ye, o, 1.0 / kFs);
     const VectorXd sim = r.model.Simulate(u_val);
-    score({"HW (4,3,1)-sized, sigmoid:10 out", 75, 0, 0, 0, ToString(r.status)}, sim, sim);
+    score({"HW (4,3,1)-sized, sigmoid:10 out", 75, 0, 0, 0, ToString(r.summary.status)}, sim,
+          sim);
   }
   return rows;
 }

@@ -115,9 +115,9 @@ IdentificationOutcome LocalIdentifier::Identify(const IdentificationJob& job) {
         core::StateSpacePemOptions pem;
         const core::StateSpacePemResult fit =
             core::EstimateStateSpacePem(est.inputs(), est.outputs(), sub, pem, job.sample_period_s);
-        r.status = core::ToString(fit.status);
-        r.iterations = fit.iterations;
-        r.loss = fit.loss;
+        r.status = core::ToString(fit.summary.status);
+        r.iterations = fit.summary.iterations;
+        r.loss = fit.summary.loss;
         parameters = fit.free_parameters;
         const core::StateSpaceModel& m = fit.model;
         core::StateSpaceModel from_rest = m;  // the validation range starts elsewhere

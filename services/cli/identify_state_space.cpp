@@ -229,15 +229,6 @@ core::EstimationStatus FromSubspace(core::SubspaceStatus s) {
                                                     : core::EstimationStatus::kConverged;
 }
 
-core::EstimationStatus FromPem(core::StateSpacePemStatus s) {
-  switch (s) {
-    case core::StateSpacePemStatus::kConverged: return core::EstimationStatus::kConverged;
-    case core::StateSpacePemStatus::kMaxIterations: return core::EstimationStatus::kMaxIterations;
-    case core::StateSpacePemStatus::kNoProgress: return core::EstimationStatus::kNoProgress;
-  }
-  return core::EstimationStatus::kConverged;
-}
-
 ModelFamily SubspaceFamily(bool pem) {
   ModelFamily f;
   f.name = pem ? "ssest" : "ss";
@@ -269,8 +260,7 @@ ModelFamily SubspaceFamily(bool pem) {
         core::EstimateStateSpacePem(est.inputs(), est.outputs(), o, {}, est.ts(), &start);
     return FitResult{std::make_unique<FittedStateSpace>(r.model, "PEM(" + std::to_string(o.order) + ")",
                                                         o.feedthrough, start.singular_values),
-                     Summary("state-space PEM (Levenberg-Marquardt)", FromPem(r.status),
-                             r.message, r.iterations, r.initial_loss, r.loss)};
+                     r.summary};
   };
   return f;
 }
@@ -303,12 +293,8 @@ ModelFamily HwFamily() {
     const core::HammersteinWienerOptions o = HwFromSpec(spec);
     core::HammersteinWienerResult r =
         core::EstimateHammersteinWiener(est.inputs().col(0), est.outputs().col(0), o, est.ts());
-    return FitResult{std::make_unique<FittedHammersteinWiener>(r.model, r.loss),
-                     Summary("Hammerstein-Wiener (Levenberg-Marquardt)",
-                             r.status == core::HammersteinWienerStatus::kConverged
-                                 ? core::EstimationStatus::kConverged
-                                 : core::EstimationStatus::kMaxIterations,
-                             r.message, r.iterations, r.linear_loss, r.loss)};
+    return FitResult{std::make_unique<FittedHammersteinWiener>(r.model, r.summary.loss),
+                     r.summary};
   };
   return f;
 }
