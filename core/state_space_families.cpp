@@ -207,15 +207,6 @@ EstimationStatus FromSubspace(SubspaceStatus s) {
                                               : EstimationStatus::kConverged;
 }
 
-EstimationStatus FromPem(StateSpacePemStatus s) {
-  switch (s) {
-    case StateSpacePemStatus::kConverged: return EstimationStatus::kConverged;
-    case StateSpacePemStatus::kMaxIterations: return EstimationStatus::kMaxIterations;
-    case StateSpacePemStatus::kNoProgress: return EstimationStatus::kNoProgress;
-  }
-  return EstimationStatus::kConverged;
-}
-
 ModelFamily SubspaceFamily(bool pem) {
   ModelFamily f;
   f.name = pem ? "ssest" : "ss";
@@ -248,8 +239,7 @@ ModelFamily SubspaceFamily(bool pem) {
     return FitResult{std::make_unique<FittedStateSpace>(r.model,
                                                         "PEM(" + std::to_string(o.order) + ")",
                                                         o.feedthrough, start.singular_values),
-                     Summary("state-space PEM (Levenberg-Marquardt)", FromPem(r.status),
-                             r.message, r.iterations, r.initial_loss, r.loss)};
+                     r.summary};
   };
   return f;
 }
@@ -284,12 +274,8 @@ ModelFamily HwFamily() {
     const HammersteinWienerOptions o = HwFromSpec(spec);
     HammersteinWienerResult r =
         EstimateHammersteinWiener(est.inputs().col(0), est.outputs().col(0), o, est.ts());
-    return FitResult{std::make_unique<FittedHammersteinWiener>(r.model, r.loss),
-                     Summary("Hammerstein-Wiener (Levenberg-Marquardt)",
-                             r.status == HammersteinWienerStatus::kConverged
-                                 ? EstimationStatus::kConverged
-                                 : EstimationStatus::kMaxIterations,
-                             r.message, r.iterations, r.linear_loss, r.loss)};
+    return FitResult{std::make_unique<FittedHammersteinWiener>(r.model, r.summary.loss),
+                     r.summary};
   };
   return f;
 }
