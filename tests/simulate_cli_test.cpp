@@ -294,6 +294,15 @@ TEST(SimulateCli, PlaysRpc3DriveFilesAndWritesRpc3Responses) {
       << volts.err;
   EXPECT_FALSE(std::filesystem::exists(dir + "/v.csv"));
   EXPECT_EQ(Simulate(dir + "/v.drv", dir + "/v.csv", {"--units", "m"}).exit_code, 0);
+  // Another extension: the format named, for the drive and for the response.
+  std::filesystem::copy_file(dir + "/d.drv", dir + "/d.dat");
+  EXPECT_EQ(Simulate(dir + "/d.dat", dir + "/c.csv").exit_code, 2);  // read as CSV: refused
+  const ProcessResult named = Simulate(dir + "/d.dat", dir + "/c.out",
+                                       {"--format", "rpc3", "--out-format", "rpc3", "--seed", "3"});
+  ASSERT_EQ(named.exit_code, 0) << named.err;
+  const ProcessResult named_back = RunProcess({RigloopExecutable(), "convert", dir + "/c.out",
+                                               dir + "/c.csv", "--from", "rpc3"});
+  EXPECT_EQ(named_back.exit_code, 0) << named_back.err;
 }
 
 }  // namespace

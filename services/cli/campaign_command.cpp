@@ -44,6 +44,7 @@ struct CampaignCliOptions {
   std::string reference_file;
   std::string reference_channel;
   std::string reference_units;
+  std::string reference_format = "auto";
   std::string rig_file;
   std::string method;
   std::optional<double> tolerance_percent;
@@ -241,6 +242,7 @@ int RunCampaign(CampaignCliOptions options) {
   ReferenceFileOptions reference_options;
   reference_options.channel = options.reference_channel;
   reference_options.units = options.reference_units;
+  reference_options.format = io::TimeHistoryFormatFromString(options.reference_format);
   const SignalCsv reference = ReadReferenceFile(options.reference_file, rate, reference_options);
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
@@ -342,6 +344,9 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--reference", options->reference_file,
                   "Reference: CSV (header, t in s, one value column in m) or RPC III (.rsp .drv "
                   ".tim .rpc; the channel in the length unit it names)")
+      ->capture_default_str();
+  cmd->add_option("--reference-format", options->reference_format,
+                  "format of --reference: auto (by extension), csv, rpc3")
       ->capture_default_str();
   cmd->add_option("--reference-channel", options->reference_channel,
                   "RPC III reference: the channel to reproduce, by name (DESC) or 1-based number "

@@ -47,6 +47,8 @@ struct SimulateOptions {
   bool all_states = false;
   std::string drive_channel;
   std::string units;
+  std::string format = "auto";      // of --drive
+  std::string out_format = "auto";  // of --out
 };
 
 struct DriveFile {
@@ -181,7 +183,7 @@ int RunSimulate(const SimulateOptions& o) {
   }
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
   if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
-  const bool rpc3_in = io::ResolveFormat(io::TimeHistoryFormat::kAuto, o.drive) ==
+  const bool rpc3_in = io::ResolveFormat(io::TimeHistoryFormatFromString(o.format), o.drive) ==
                        io::TimeHistoryFormat::kRpc3;
   if (!rpc3_in && (!o.drive_channel.empty() || !o.units.empty())) {
     throw std::invalid_argument("--drive-channel and --units are for RPC III drive files");
@@ -209,7 +211,8 @@ int RunSimulate(const SimulateOptions& o) {
     columns.insert(columns.end(), {&trace.spool, &trace.pressure_a_pa, &trace.pressure_b_pa,
                                    &trace.velocity_m_s});
   }
-  if (io::ResolveFormat(io::TimeHistoryFormat::kAuto, o.out) == io::TimeHistoryFormat::kRpc3) {
+  if (io::ResolveFormat(io::TimeHistoryFormatFromString(o.out_format), o.out) ==
+      io::TimeHistoryFormat::kRpc3) {
     // A response file as a rig controller records one: lengths in mm, TIME_TYPE RESPONSE.
     const std::vector<std::pair<std::string, double>> units = {
         {"mm", 1e3}, {"mm", 1e3}, {"N", 1.0}, {"1", 1.0}, {"Pa", 1.0}, {"Pa", 1.0}, {"m/s", 1.0}};
@@ -221,7 +224,9 @@ int RunSimulate(const SimulateOptions& o) {
       response.units.push_back(units[c].first);
       response.values.col(static_cast<Eigen::Index>(c)) = *columns[c] * units[c].second;
     }
-    io::WriteTimeHistory(o.out, response);
+    io::TimeHistoryWriteOptions as_rpc3;
+    as_rpc3.format = io::TimeHistoryFormat::kRpc3;
+    io::WriteTimeHistory(o.out, response, as_rpc3);
   } else {
     io::WriteFileAtomically(o.out, [&](std::ostream& out) {
       out << "t";
@@ -252,6 +257,11 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
                   "Drive: CSV with columns t,drive (s, m) or drive; or RPC III (.drv .rsp .tim "
                   ".rpc, the channel in the length unit it names)")
       ->required();
+  cmd->add_option("--format", options->format, "format of --drive: auto (by extension), csv, rpc3")
+      ->capture_default_str();
+  cmd->add_option("--out-format", options->out_format,
+                  "format of --out: auto (by extension), csv, rpc3")
+      ->capture_default_str();
   cmd->add_option("--drive-channel", options->drive_channel,
                   "RPC III drive: the channel by name or 1-based number (needed when several)");
   cmd->add_option("--units", options->units,
