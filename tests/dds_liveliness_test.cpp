@@ -19,19 +19,21 @@ namespace {
 using std::chrono::milliseconds;
 using ResponseReader = dds::Reader<msg::Response, msg::ResponsePubSub>;
 
-dds::ParticipantOptions Loopback(const std::string& name) {
+// Each test on its own domain (76, 79): ctest runs them in parallel, and a writer of one would be
+// present to the other's reader.
+dds::ParticipantOptions Loopback(const std::string& name, int domain) {
   dds::ParticipantOptions options;
   options.profile_file = rigloop::testing::SourcePath("config/dds/loopback.xml");
-  options.domain_id = 76;
+  options.domain_id = domain;
   options.name = name;
   return options;
 }
 
 TEST(DdsPresence, ASecondReaderInTheSameParticipantSeesTheWriter) {
-  dds::Participant rig(Loopback("presence rig"));
+  dds::Participant rig(Loopback("presence rig", 76));
   dds::Writer<msg::Response, msg::ResponsePubSub> responses(rig, dds::kResponseTopic.topic,
                                                             dds::kResponseTopic.writer_profile);
-  dds::Participant corrector(Loopback("presence corrector"));
+  dds::Participant corrector(Loopback("presence corrector", 76));
   for (int campaign = 0; campaign < 3; ++campaign) {
     auto reader = std::make_unique<ResponseReader>(corrector, dds::kResponseTopic.topic,
                                                    dds::kResponseTopic.reader_profile);
@@ -48,8 +50,8 @@ TEST(DdsPresence, ASecondReaderInTheSameParticipantSeesTheWriter) {
 
 // A writer whose process goes away stops being present for a second-campaign reader too.
 TEST(DdsPresence, AWriterThatGoesAwayIsNoLongerPresent) {
-  dds::Participant corrector(Loopback("presence corrector 2"));
-  auto rig = std::make_unique<dds::Participant>(Loopback("presence rig 2"));
+  dds::Participant corrector(Loopback("presence corrector 2", 79));
+  auto rig = std::make_unique<dds::Participant>(Loopback("presence rig 2", 79));
   auto responses = std::make_unique<dds::Writer<msg::Response, msg::ResponsePubSub>>(
       *rig, dds::kResponseTopic.topic, dds::kResponseTopic.writer_profile);
   auto first = std::make_unique<ResponseReader>(corrector, dds::kResponseTopic.topic,

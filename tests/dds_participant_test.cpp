@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "services/dds/endpoint.hpp"
@@ -67,17 +69,24 @@ TEST(DdsParticipant, TakeTimesOutWhenNothingArrives) {
 
 class DdsEcho : public ::testing::Test {
  protected:
-  static constexpr int kDomain = 42;
+  // One domain per test: ctest runs the cases of this fixture in parallel, and a client on a
+  // shared domain answered by the other case's echo ended before its own echo had started (its
+  // SIGTERM then arrived before the handler: exit by signal; seen once in a CI run).
+  const int domain_ =
+      std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())
+                  .find("Tampered") != std::string::npos
+          ? 47
+          : 42;
 
   void SetUp() override {
     echo_ = std::make_unique<rigloop::testing::ChildProcess>(
         std::vector<std::string>{rigloop::testing::RigloopExecutable(), "dds", "echo",
                                  "--dds-profile",
                                  rigloop::testing::SourcePath("config/dds/loopback.xml"),
-                                 "--dds-domain", std::to_string(kDomain), "--rig-id", "echo-test",
+                                 "--dds-domain", std::to_string(domain_), "--rig-id", "echo-test",
                                  "--count", "0", "--timeout", "90"},
         "dds_echo");
-    participant_ = std::make_unique<dds::Participant>(Loopback(kDomain));
+    participant_ = std::make_unique<dds::Participant>(Loopback(domain_));
     drives_ = std::make_unique<DriveWriter>(*participant_, dds::kDriveTopic.topic,
                                             dds::kDriveTopic.writer_profile);
     responses_ = std::make_unique<ResponseReader>(*participant_, dds::kResponseTopic.topic,
