@@ -227,6 +227,12 @@ std::string Row(const std::string& label, const std::string& text, const std::st
 }
 
 // A summary.json number as a row: shown as `format` of value * scale, exact in data-value.
+// "converged: e_rel ..." under the outcome converged reads "e_rel ...": the word once.
+std::string Unprefixed(const std::string& message, const std::string& outcome) {
+  const std::string prefix = outcome + ": ";
+  return message.rfind(prefix, 0) == 0 ? message.substr(prefix.size()) : message;
+}
+
 std::string NumberRow(const Data& d, const std::string& label, const std::string& key,
                       const char* format, double scale = 1.0, const std::string& unit = "") {
   const io::JsonValue* v = d.summary ? d.summary->Find(key) : nullptr;
@@ -268,7 +274,14 @@ std::string SummaryFigure(const Data& d) {
   t += NumberRow(d, "replays", "replays", "%.0f");
   t += NumberRow(d, "final rel. rms error", "final_rel_rms_error_percent", "%.4f", 1.0, " %");
   t += NumberRow(d, "final peak error", "final_peak_error", "%.4f", 1e3, " mm");
-  t += NumberRow(d, "noise floor", "noise_floor_percent", "%.4f", 1.0, " %");
+  const io::JsonValue* floor = d.summary ? d.summary->Find("noise_floor_percent") : nullptr;
+  if (floor != nullptr && floor->type() == io::JsonValue::Type::kNumber && floor->Number() == 0) {
+    // 0 means "not given": the campaign setting measurement_noise_rms_m was left at 0.
+    t += Row("noise floor", "not known (measurement_noise_rms_m is not set)", "noise_floor_percent",
+             0.0);
+  } else {
+    t += NumberRow(d, "noise floor", "noise_floor_percent", "%.4f", 1.0, " %");
+  }
   if (d.summary && d.summary->NumberAt("noise_floor_percent") > 0) {
     const double ratio = d.summary->NumberAt("final_rel_rms_error_percent") / d.summary->NumberAt("noise_floor_percent");
     t += Row("error / noise floor", Fmt("%.2f", ratio), "noise_ratio", ratio);
@@ -613,7 +626,7 @@ std::string CampaignReportXhtml(const std::string& dir, const ReportContext& con
           ".missing{color:#a00}.zooms svg{margin-right:4px}</style></head><body>\n";
   html += "<h1>Campaign report: " + XmlEscape(fs::path(dir).filename().string()) + "</h1>\n";
   html += "<p class=\"outcome " + std::string(good ? "good" : "bad") + "\" id=\"outcome\">Outcome: <b>" +
-          XmlEscape(d.outcome) + "</b>" + (d.message.empty() ? "" : ": " + XmlEscape(d.message)) + "</p>\n";
+          XmlEscape(d.outcome) + "</b>" + (d.message.empty() ? "" : ": " + XmlEscape(Unprefixed(d.message, d.outcome))) + "</p>\n";
   if (!d.notes.empty()) {
     html += "<ul class=\"notes\">";
     for (const std::string& n : d.notes) html += "<li>" + XmlEscape(n) + "</li>";
