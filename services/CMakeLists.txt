@@ -49,6 +49,7 @@ rigloop_add_library(rigloop_services
     cli/reference_command.cpp
     campaign/reference_csv.cpp
     campaign/local_identifier.cpp
+    campaign/step_progress.cpp
     campaign/campaign_outcome.cpp
     campaign/campaign.cpp
     campaign/campaign_directory.cpp

@@ -35,3 +35,10 @@ rigloop_add_unit_test(rpc3_reference_test
   LABELS campaign
   TIMEOUT 900)
 add_dependencies(rpc3_reference_test rigloop)
+
+# The campaign's step progress (a line per step, or a live line on a terminal).
+rigloop_add_unit_test(step_progress_test
+  SOURCES campaign/step_progress_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 30)

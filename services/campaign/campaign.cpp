@@ -1,8 +1,10 @@
 #include "services/campaign/campaign.hpp"
 
+#include <algorithm>
 #include <tuple>
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <iomanip>
 #include <memory>
@@ -150,7 +152,26 @@ Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32
   drive.sample_rate_hz = rig_.info().sample_rate_hz;
   drive.drive_m = drive_m;
   ++replays_;
-  const ResponseRecord response = rig_.Play(drive);
+  const double seconds = static_cast<double>(drive_m.size()) / rig_.info().sample_rate_hz;
+  char what[96];
+  std::snprintf(what, sizeof what, "%s (%.1f s drive)",
+                kind == DriveKind::kIdentification
+                    ? "identification run"
+                    : ("replay of iteration " + std::to_string(iteration)).c_str(),
+                seconds);
+  if (observer_ != nullptr) {
+    observer_->OnStepBegin(what, replay_s_per_sample_ * static_cast<double>(drive_m.size()));
+  }
+  const auto started = Clock::now();
+  ResponseRecord response;
+  try {
+    response = rig_.Play(drive);
+  } catch (...) {
+    if (observer_ != nullptr) observer_->OnStepEnd();
+    throw;
+  }
+  if (observer_ != nullptr) observer_->OnStepEnd();
+  replay_s_per_sample_ = SecondsSince(started) / static_cast<double>(std::max<Eigen::Index>(drive_m.size(), 1));
   if (response.rejected) throw std::runtime_error("the rig rejected the drive: " + response.error);
   if (response.displacement_m.size() != drive_m.size()) {
     throw std::runtime_error("the rig answered " + std::to_string(response.displacement_m.size()) +
@@ -213,7 +234,21 @@ correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorX
   job.validation_begin = split;
   job.validation_end = 0;
   job.detrend = settings_.detrend;
-  result->identification = identifier_.Identify(job);
+  if (observer_ != nullptr) {
+    // About 0.1 ms of fitting per identification sample with the default candidates
+    // (kIdentificationBytesPerSample's measurement), in proportion to their number.
+    observer_->OnStepBegin("fitting " + std::to_string(job.candidates.size()) + " candidates on " +
+                               std::to_string(u.size()) + " samples",
+                           1e-4 * static_cast<double>(u.size()) *
+                               static_cast<double>(job.candidates.size()) / 6.0);
+  }
+  try {
+    result->identification = identifier_.Identify(job);
+  } catch (...) {
+    if (observer_ != nullptr) observer_->OnStepEnd();
+    throw;
+  }
+  if (observer_ != nullptr) observer_->OnStepEnd();
   const IdentificationOutcome& outcome = result->identification;
   if (outcome.chosen < 0 || outcome.chosen >= static_cast<int>(outcome.models.size())) {
     throw std::runtime_error("identification failed: " +
@@ -276,6 +311,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
   CampaignResult result;
   result.method = settings_.method;
   replays_ = 0;
+  observer_ = observer;
   try {
     // 1-2. Excite and identify.
     auto t = Clock::now();

@@ -116,6 +116,14 @@ class CampaignObserver {
     (void)response_m;
   }
   virtual void OnModel(const CampaignResult& partial) { (void)partial; }
+  // A long step starts: the identification run, the fit, a replay ("replay of iteration 2 (60.0
+  // s drive)"); `expected_s` is its expected duration, <= 0 when not known yet. OnStepEnd()
+  // follows when it is over, before the step's own callback.
+  virtual void OnStepBegin(const std::string& what, double expected_s) {
+    (void)what;
+    (void)expected_s;
+  }
+  virtual void OnStepEnd() {}
   // After the session decided on the iteration; `state` is what to persist to resume.
   virtual void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                            const correction::IterationRecord& record,
@@ -206,6 +214,8 @@ class CampaignRunner {
   IdentifierPort& identifier_;
   CampaignSettings settings_;
   int replays_ = 0;
+  CampaignObserver* observer_ = nullptr;  // of the run under way, for its steps
+  double replay_s_per_sample_ = 0.0;      // of the last replay: the next one's expected time
   Eigen::VectorXd id_u_, id_y_;
 };
 

@@ -108,6 +108,18 @@ bool ResultMayOverwrite(const std::string& dir, CampaignOutcome outcome) {
          !std::filesystem::exists(dir + "/session_state.txt");
 }
 
+void CampaignDirectory::ShowSteps(bool live) {
+  if (progress_ != nullptr) steps_ = std::make_unique<StepProgress>(*progress_, live);
+}
+
+void CampaignDirectory::OnStepBegin(const std::string& what, double expected_s) {
+  if (steps_) steps_->Begin(what, expected_s);
+}
+
+void CampaignDirectory::OnStepEnd() {
+  if (steps_) steps_->End();
+}
+
 void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
                                             const Eigen::VectorXd& response_m) {
   WriteSignalCsv(dir_ + "/identification.csv", fs_, {"drive", "response"}, {&drive_m, &response_m});

@@ -21,9 +21,11 @@
 #include <iosfwd>
 #include <optional>
 #include <stdexcept>
+#include <memory>
 #include <string>
 
 #include "services/campaign/campaign.hpp"
+#include "services/campaign/step_progress.hpp"
 
 namespace rigloop::services {
 
@@ -65,6 +67,12 @@ class CampaignDirectory final : public CampaignObserver {
   CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress,
                     const std::string& holder = LockHolder(""));
 
+  // Also show each long step on `progress` (StepProgress): live, rewriting one line, when it is a
+  // terminal; else one line per step. Without this call steps are not shown.
+  void ShowSteps(bool live);
+
+  void OnStepBegin(const std::string& what, double expected_s) override;
+  void OnStepEnd() override;
   void OnIdentificationRun(const Eigen::VectorXd& drive_m, const Eigen::VectorXd& response_m) override;
   void OnModel(const CampaignResult& partial) override;
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
@@ -81,6 +89,7 @@ class CampaignDirectory final : public CampaignObserver {
   CampaignDirectoryLock lock_;
   double fs_;
   std::ostream* progress_;
+  std::unique_ptr<StepProgress> steps_;
 };
 
 // The resume point persisted in `dir` (identification.csv and session_state.txt), or nullopt

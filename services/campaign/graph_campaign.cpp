@@ -1,12 +1,15 @@
 #include "services/campaign/graph_campaign.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 
 #include "services/campaign/campaign_directory.hpp"
+#include "services/campaign/step_progress.hpp"
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/io/atomic_file.hpp"
@@ -144,6 +147,20 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
 
   std::uint32_t printed_replays = 0;
   auto last_heard = Clock::now();
+  // The steps as the statuses tell them; a replay is expected to take as long as the last one.
+  std::unique_ptr<StepProgress> steps;
+  if (options.show_steps) steps = std::make_unique<StepProgress>(progress, options.live_steps);
+  std::string step;
+  auto step_started = Clock::now();
+  double replay_s = 0.0;
+  const double drive_s = static_cast<double>(options.reference_m.size()) /
+                         std::max(options.sample_rate_hz, 1.0);
+  const auto begin_step = [&](const std::string& what, double expected_s) {
+    if (!steps || what == step) return;
+    step = what;
+    step_started = Clock::now();
+    steps->Begin(what, expected_s);
+  };
   while (!StopRequested()) {
     for (const std::string& line : supervisor.RestartExited(options.max_restarts)) {
       log->warn("{}", line);
@@ -173,11 +190,32 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
     }
     if (!status.finished && status.phase == CampaignPhase::kIterating &&
         status.replays > printed_replays && status.replays >= 2) {
+      if (steps) {
+        steps->End();
+        if (step.rfind("replay", 0) == 0) {
+          replay_s = std::chrono::duration<double>(Clock::now() - step_started).count();
+        }
+      }
       PrintProgress(status, progress);
       printed_replays = status.replays;
+      step.clear();
+      char what[96];
+      std::snprintf(what, sizeof what, "replay of iteration %u (%.1f s drive)",
+                    status.iteration + 1, drive_s);
+      begin_step(what, replay_s);
     } else if (!status.finished && !status.message.empty()) {
       log->info("{}: {}", ToString(status.phase), status.message);
     }
+    if (!status.finished && status.phase == CampaignPhase::kExciting) {
+      begin_step("identification run", 0.0);
+    } else if (!status.finished && status.phase == CampaignPhase::kIdentifying) {
+      begin_step("fitting the candidates", 0.0);
+    } else if (!status.finished && status.phase == CampaignPhase::kIterating && printed_replays == 0) {
+      char what[96];
+      std::snprintf(what, sizeof what, "replay of iteration 0 (%.1f s drive)", drive_s);
+      begin_step(what, 0.0);
+    }
+    if (status.finished && steps) steps->End();
     if (status.finished) {
       // With --attach the corrector may write on another host: keep a local summary too.
       const std::string summary = options.out_dir + "/summary.json";

@@ -33,6 +33,10 @@ struct GraphCampaignOptions {
   int max_restarts = 3;                               // per child
   std::chrono::milliseconds corrector_timeout{60000};  // to find a corrector for the rig
   std::chrono::milliseconds status_timeout{900000};    // silence that ends the wait
+  // Each phase and replay as the corrector reports it, on `progress` (StepProgress): live when
+  // it is a terminal, else one line per step.
+  bool show_steps = false;
+  bool live_steps = false;
 };
 
 // Runs the campaign and returns the corrector's final status (finished == true, its outcome the

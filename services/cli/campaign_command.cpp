@@ -25,6 +25,7 @@
 #include "services/campaign/graph_campaign.hpp"
 #include "services/campaign/local_identifier.hpp"
 #include "services/campaign/reference_csv.hpp"
+#include "services/campaign/step_progress.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/campaign_config.hpp"
@@ -287,6 +288,7 @@ int RunCampaign(CampaignCliOptions options) {
     LocalIdentifier identifier;
     CampaignRunner runner(rig_port, identifier, settings);
     CampaignDirectory directory(dir, reference.sample_rate_hz, &std::cerr);
+    directory.ShowSteps(IsTerminal(STDERR_FILENO));
     std::optional<ResumePoint> resume;
     if (!options.resume_dir.empty()) resume = LoadResumePoint(dir);
     if (!options.resume_dir.empty() && !resume) {
@@ -308,6 +310,8 @@ int RunCampaign(CampaignCliOptions options) {
   graph.reference_m = reference.values;
   graph.sample_rate_hz = reference.sample_rate_hz;
   graph.out_dir = dir;
+  graph.show_steps = true;
+  graph.live_steps = IsTerminal(STDERR_FILENO);
   graph.attach = options.attach;
   graph.resume = !options.resume_dir.empty();
   graph.dds_profile = options.dds.profile_file;

@@ -266,6 +266,51 @@ TEST(CampaignOnTransferFunctionPlant, EveryFamilyOfIdentifyIsACandidate) {
   }
 }
 
+// Records the steps a campaign announces, with what each callback saw.
+class StepRecorder final : public CampaignObserver {
+ public:
+  void OnStepBegin(const std::string& what, double expected_s) override {
+    events.push_back("begin " + what);
+    expected.push_back(expected_s);
+  }
+  void OnStepEnd() override { events.push_back("end"); }
+  void OnIteration(const correction::PendingDrive&, const Eigen::VectorXd&,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState&) override {
+    events.push_back("iteration " + std::to_string(record.index));
+  }
+  std::vector<std::string> events;
+  std::vector<double> expected;
+};
+
+// Issue "The campaign report", item 4: every long step is announced and ended before its result,
+// and from the second replay on it comes with an expected duration.
+TEST(CampaignOnTransferFunctionPlant, AnnouncesEachLongStepBeforeItsResult) {
+  rig_sim::TransferFunctionPlant plant(LoopPlant(0.0));
+  PlantRigPort port(plant, "tf");
+  LocalIdentifier identifier;
+  CampaignSettings settings = TfSettings();
+  settings.correction.initial_drive = correction::InitialDrive::kReference;
+  settings.correction.max_iterations = 2;
+  settings.correction.tolerance_percent = 0.0;
+  settings.correction.stall_threshold = 0.0;
+  CampaignRunner runner(port, identifier, settings);
+  StepRecorder steps;
+  const CampaignResult r = runner.Run(ShortReference(9), &steps);
+  ASSERT_GE(r.iterations.size(), 2u);
+  ASSERT_GE(steps.events.size(), 8u);
+  EXPECT_EQ(steps.events[0].rfind("begin identification run (", 0), 0u) << steps.events[0];
+  EXPECT_EQ(steps.events[1], "end");
+  EXPECT_EQ(steps.events[2].rfind("begin fitting 2 candidates on ", 0), 0u) << steps.events[2];
+  EXPECT_EQ(steps.events[3], "end");
+  EXPECT_EQ(steps.events[4].rfind("begin replay of iteration 0 (", 0), 0u) << steps.events[4];
+  EXPECT_EQ(steps.events[5], "end");
+  EXPECT_EQ(steps.events[6], "iteration 0");
+  EXPECT_EQ(steps.events[7].rfind("begin replay of iteration 1 (", 0), 0u) << steps.events[7];
+  EXPECT_GT(steps.expected[1], 0.0) << "the fit's expected time";
+  EXPECT_GT(steps.expected[2], 0.0) << "the replays after the first come with an estimate";
+}
+
 // Orders the identification run cannot support are refused when the runner is made, naming the
 // spec, before the excitation is played.
 TEST(CampaignOnTransferFunctionPlant, ACandidateTooLargeForTheRunIsRefusedBeforePlaying) {
