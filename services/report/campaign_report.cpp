@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -479,8 +480,19 @@ std::string BodeFigure(const Data& d, const correction::WelchOptions& welch) {
     return m;
   };
   const Eigen::VectorXcd h = h1.response.segment(1, bins - 1);
-  std::vector<PlotSeries> mag = {{"H1 (identification run)", f, db(h), kBlue}};
-  std::vector<PlotSeries> phase = {{"H1", f, UnwrappedPhaseDeg(h), kBlue}};
+  // H1 only where it is coherent: beyond the excitation's band it is noise over noise (tens of dB
+  // and thousands of degrees) and would set the axes; the coherence plot shows where it ends.
+  const double threshold = d.settings ? d.settings->coherence_threshold : 0.8;
+  Eigen::VectorXd h_db = db(h), h_phase = UnwrappedPhaseDeg(h);
+  const Eigen::VectorXd coherence = h1.coherence.segment(1, bins - 1);
+  for (Eigen::Index k = 0; k < h.size(); ++k) {
+    if (!(coherence[k] >= threshold)) {
+      h_db[k] = std::numeric_limits<double>::quiet_NaN();
+      h_phase[k] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  std::vector<PlotSeries> mag = {{"H1 (coherent bins)", f, h_db, kBlue}};
+  std::vector<PlotSeries> phase = {{"H1 (coherent bins)", f, h_phase, kBlue}};
   const std::string name = "model " + (d.model_spec.empty() ? std::string("G") : d.model_spec);
   if (d.model_g.size() > 1) {
     const Eigen::VectorXd mf = d.model_f.segment(1, d.model_f.size() - 1);

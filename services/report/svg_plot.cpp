@@ -34,7 +34,10 @@ struct Axis {
 std::vector<double> Ticks(double lo, double hi, bool log) {
   std::vector<double> ticks;
   if (log) {
-    for (double e = std::floor(std::log10(lo)); e <= std::ceil(std::log10(hi)); ++e) {
+    // Every decade up to 8 of them, else every k-th so that about six stay readable.
+    const double first = std::floor(std::log10(lo)), last = std::ceil(std::log10(hi));
+    const double step = last - first > 8 ? std::ceil((last - first) / 6) : 1;
+    for (double e = first; e <= last; e += step) {
       const double v = std::pow(10.0, e);
       if (v >= lo * (1 - 1e-9) && v <= hi * (1 + 1e-9)) ticks.push_back(v);
     }
