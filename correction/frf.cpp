@@ -1,5 +1,6 @@
 #include "correction/frf.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -35,6 +36,20 @@ bool WelchOptions::Validate(std::string* error) const {
   return true;
 }
 
+Eigen::Index WelchOptions::Hop() const {
+  return std::max<Eigen::Index>(
+      1, static_cast<Eigen::Index>(std::lround(segment_length * (1.0 - overlap))));
+}
+
+Eigen::VectorXd WelchOptions::Window() const {
+  Eigen::VectorXd window(segment_length);
+  for (Eigen::Index i = 0; i < segment_length; ++i) {
+    window[i] = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
+                                      static_cast<double>(segment_length)));
+  }
+  return window;
+}
+
 FrfEstimate EstimateFrfH1(const Eigen::Ref<const Eigen::VectorXd>& u,
                           const Eigen::Ref<const Eigen::VectorXd>& y, double sample_rate_hz,
                           const WelchOptions& options) {
@@ -51,13 +66,8 @@ FrfEstimate EstimateFrfH1(const Eigen::Ref<const Eigen::VectorXd>& u,
     throw std::invalid_argument("FRF: " + std::to_string(u.size()) +
                                 " samples are fewer than one segment of " + std::to_string(m));
   }
-  const Eigen::Index hop =
-      std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::lround(m * (1.0 - options.overlap))));
-  Eigen::VectorXd window(m);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    window[i] = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
-                                      static_cast<double>(m)));
-  }
+  const Eigen::Index hop = options.Hop();
+  const Eigen::VectorXd window = options.Window();
   const Eigen::Index bins = m / 2 + 1;
   Eigen::VectorXd suu = Eigen::VectorXd::Zero(bins);
   Eigen::VectorXd syy = Eigen::VectorXd::Zero(bins);

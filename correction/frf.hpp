@@ -20,6 +20,11 @@ struct WelchOptions {
   Eigen::Index segment_length = 2048;  // M: a multiple of 4, >= 8
   double overlap = 0.5;                // fraction of a segment shared with the next, [0, 1)
   bool Validate(std::string* error) const;
+  // Samples from one segment's start to the next: max(1, round(M (1 - overlap))).
+  Eigen::Index Hop() const;
+  // The periodic Hann window of the segments, w_i = (1 - cos(2 pi i / M)) / 2, i = 0 .. M-1
+  // (H1 here and the PSD of correction/psd.hpp use the same).
+  Eigen::VectorXd Window() const;
 };
 
 struct FrfEstimate {

@@ -1,7 +1,6 @@
 #include "correction/psd.hpp"
 
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -20,13 +19,8 @@ PsdEstimate EstimatePsdWelch(const Eigen::Ref<const Eigen::VectorXd>& x, double 
     throw std::invalid_argument("PSD: " + std::to_string(x.size()) +
                                 " samples are fewer than one segment of " + std::to_string(m));
   }
-  const Eigen::Index hop =
-      std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::lround(m * (1.0 - options.overlap))));
-  Eigen::VectorXd window(m);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    window[i] = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
-                                      static_cast<double>(m)));
-  }
+  const Eigen::Index hop = options.Hop();
+  const Eigen::VectorXd window = options.Window();
   const Eigen::Index bins = m / 2 + 1;
   PsdEstimate psd;
   psd.density = Eigen::VectorXd::Zero(bins);
