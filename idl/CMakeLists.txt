@@ -9,8 +9,10 @@ foreach(idl IN LISTS RIGLOOP_IDLS)
               ${gen_dir}/${idl}PubSubTypes.h ${gen_dir}/${idl}PubSubTypes.cxx)
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-    COMMAND ${FASTDDSGEN} -replace -d ${gen_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir} ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen_tmp
+    # -t: its preprocessed copy (NAME.idl.cc) goes to the build tree, not /tmp, where it stayed.
+    COMMAND ${FASTDDSGEN} -replace -t ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen_tmp -d ${gen_dir}
+            ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${idl}.idl
     COMMENT "fastddsgen ${idl}.idl"
     VERBATIM)
