@@ -80,13 +80,7 @@ FileExchangeRig::FileExchangeRig(RigInfoRecord info, FileExchangeRigOptions opti
 }
 
 ResponseRecord FileExchangeRig::Play(const DriveRecord& drive) {
-  ResponseRecord response;
-  response.rig_id = drive.rig_id;
-  response.campaign_id = drive.campaign_id;
-  response.iteration = drive.iteration;
-  response.kind = drive.kind;
-  response.sample_rate_hz = drive.sample_rate_hz;
-  response.drive_checksum = DriveChecksum(drive.drive_m);
+  ResponseRecord response = ResponseTo(drive);
   const auto reject = [&](const std::string& why) {
     response.rejected = true;
     response.error = why;
@@ -162,13 +156,7 @@ ResponseRecord FileExchangeRig::Play(const DriveRecord& drive) {
 
 ResponseRecord FileExchangeRig::Answer(const DriveRecord& drive, const DriveTicket& ticket,
                                        const std::string& response_path) {
-  ResponseRecord response;
-  response.rig_id = drive.rig_id;
-  response.campaign_id = drive.campaign_id;
-  response.iteration = drive.iteration;
-  response.kind = drive.kind;
-  response.sample_rate_hz = drive.sample_rate_hz;
-  response.drive_checksum = ticket.drive_checksum;
+  ResponseRecord response = ResponseTo(drive, ticket.drive_checksum);
   ResponseExpectation expectation;
   expectation.sample_rate_hz = info_.sample_rate_hz;
   expectation.samples = drive.drive_m.size();

@@ -8,13 +8,7 @@
 namespace rigloop::services {
 
 ResponseRecord PlayOnPlant(rig_sim::Plant& plant, const DriveRecord& drive) {
-  ResponseRecord response;
-  response.rig_id = drive.rig_id;
-  response.campaign_id = drive.campaign_id;
-  response.iteration = drive.iteration;
-  response.kind = drive.kind;
-  response.sample_rate_hz = drive.sample_rate_hz;
-  response.drive_checksum = DriveChecksum(drive.drive_m);
+  ResponseRecord response = ResponseTo(drive);
   try {
     rig_sim::PlayOptions options;
     options.noise_stream = drive.noise_stream;

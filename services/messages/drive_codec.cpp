@@ -79,6 +79,21 @@ std::uint64_t DriveChecksum(const Eigen::VectorXd& drive_m) {
       std::span<const double>(drive_m.data(), static_cast<std::size_t>(drive_m.size())));
 }
 
+ResponseRecord ResponseTo(const DriveRecord& drive, std::uint64_t drive_checksum) {
+  ResponseRecord response;
+  response.rig_id = drive.rig_id;
+  response.campaign_id = drive.campaign_id;
+  response.iteration = drive.iteration;
+  response.kind = drive.kind;
+  response.sample_rate_hz = drive.sample_rate_hz;
+  response.drive_checksum = drive_checksum;
+  return response;
+}
+
+ResponseRecord ResponseTo(const DriveRecord& drive) {
+  return ResponseTo(drive, DriveChecksum(drive.drive_m));
+}
+
 msg::DriveFile ToMessage(const DriveRecord& record) {
   msg::DriveFile message;
   message.rig_id(record.rig_id);

@@ -19,6 +19,11 @@ class MessageRejected : public std::runtime_error {
 // Checksum of a drive as carried in DriveFile and echoed in Response::drive_checksum.
 std::uint64_t DriveChecksum(const Eigen::VectorXd& drive_m);
 
+// The response to `drive` before anything was measured: its rig, campaign, iteration, kind, rate
+// and `drive_checksum` (DriveChecksum of the drive unless given), no samples, not rejected.
+ResponseRecord ResponseTo(const DriveRecord& drive);
+ResponseRecord ResponseTo(const DriveRecord& drive, std::uint64_t drive_checksum);
+
 msg::DriveFile ToMessage(const DriveRecord& record);
 // @throws MessageRejected naming the mismatch (sample count, channel layout or checksum).
 DriveRecord FromMessage(const msg::DriveFile& message);

@@ -25,19 +25,9 @@ namespace rigloop::services {
 namespace {
 
 using rigloop::testing::RigloopExecutable;
+using rigloop::testing::ReadText;
 using rigloop::testing::RunProcess;
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::string WriteText(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-  return path;
-}
+using rigloop::testing::WriteText;
 
 // summary.json without what differs from run to run: "wall_s" and the "timing_s" object.
 std::string WithoutTimes(const std::string& summary) {
@@ -130,7 +120,7 @@ TEST_P(CampaignModes, GiveTheSameSummaryAndExitCode) {
   const std::string settings = WriteText(dir + "/" + c.name + ".yaml", c.settings);
   std::vector<std::string> rig;
   if (c.slow_rig) {
-    std::string text = Slurp(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+    std::string text = ReadText(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
     const std::string key = "velocity_m_s: 2.0 ";
     ASSERT_NE(text.find(key), std::string::npos);
     text.replace(text.find(key), key.size(), "velocity_m_s: 0.9 ");
@@ -154,7 +144,7 @@ TEST_P(CampaignModes, GiveTheSameSummaryAndExitCode) {
     Run run;
     run.exit_code = result.exit_code;
     run.result_line = result.out.substr(0, result.out.find('\n'));
-    run.summary = Slurp(dir + "/" + mode + "/summary.json");
+    run.summary = ReadText(dir + "/" + mode + "/summary.json");
     ASSERT_FALSE(run.summary.empty()) << mode << ": no summary.json\n" << result.err;
     const std::string status = Field(run.summary, "status");
     EXPECT_EQ(status, ToString(c.outcome)) << mode << ": " << result.err;

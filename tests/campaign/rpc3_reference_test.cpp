@@ -22,14 +22,8 @@ namespace rigloop::services {
 namespace {
 
 using rigloop::testing::RigloopExecutable;
+using rigloop::testing::ReadText;
 using rigloop::testing::RunProcess;
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::vector<double> IterationErrors(const std::string& summary_json) {
   std::vector<double> out;
@@ -116,8 +110,8 @@ TEST(Rpc3Reference, ACampaignOnAnRpc3ReferenceInMmRunsTheSameIterations) {
   ASSERT_NE(csv_run.exit_code, 2) << csv_run.err;
   const auto rpc_run = campaign(dir + "/rpc", {"--reference", rsp, "--reference-channel", "z_ref"});
   ASSERT_EQ(rpc_run.exit_code, csv_run.exit_code) << rpc_run.err;
-  const std::vector<double> a = IterationErrors(Slurp(dir + "/csv/summary.json"));
-  const std::vector<double> b = IterationErrors(Slurp(dir + "/rpc/summary.json"));
+  const std::vector<double> a = IterationErrors(ReadText(dir + "/csv/summary.json"));
+  const std::vector<double> b = IterationErrors(ReadText(dir + "/rpc/summary.json"));
   ASSERT_GE(a.size(), 2u);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(b[k], a[k], 1e-3 * a[k]) << k;

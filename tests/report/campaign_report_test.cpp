@@ -23,19 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using rigloop::testing::RigloopExecutable;
+using rigloop::testing::ReadText;
 using rigloop::testing::RunProcess;
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::string WriteText(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-  return path;
-}
+using rigloop::testing::WriteText;
 
 // "" when `xml` is well-formed, else what is wrong and where.
 std::string WellFormedError(const std::string& xml) {
@@ -179,7 +169,7 @@ int ConvergedReport::exit_code_ = -1;
 
 TEST_F(ConvergedReport, IsWellFormedWithEveryFigureOnceAndUnder2MB) {
   ASSERT_EQ(exit_code_, 0) << *err_;
-  const std::string html = Slurp(*dir_ + "/report.html");
+  const std::string html = ReadText(*dir_ + "/report.html");
   ASSERT_FALSE(html.empty()) << *err_;
   EXPECT_EQ(WellFormedError(html), "");
   for (const char* id : kFigures) {
@@ -198,8 +188,8 @@ TEST_F(ConvergedReport, IsWellFormedWithEveryFigureOnceAndUnder2MB) {
 
 TEST_F(ConvergedReport, SummaryTableHoldsSummaryJsonsNumbers) {
   ASSERT_EQ(exit_code_, 0) << *err_;
-  const std::string html = Slurp(*dir_ + "/report.html");
-  const auto summary = rigloop::services::io::ParseJson(Slurp(*dir_ + "/summary.json"));
+  const std::string html = ReadText(*dir_ + "/report.html");
+  const auto summary = rigloop::services::io::ParseJson(ReadText(*dir_ + "/summary.json"));
   EXPECT_EQ(summary.TextAt("schema"), "rigloop.campaign/2");
   std::map<std::string, double> table;
   const std::regex cell("data-key=\"([^\"]+)\" data-value=\"([^\"]+)\"");
@@ -234,7 +224,7 @@ TEST_F(ConvergedReport, ReportCommandRebuildsItAndSaysWhenSummaryIsMissing) {
   const std::string out = *dir_ + "/../again.html";
   const auto run = RunProcess({RigloopExecutable(), "report", *dir_, "--out", out});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(WellFormedError(Slurp(out)), "");
+  EXPECT_EQ(WellFormedError(ReadText(out)), "");
   // Without summary.json (a campaign that failed over a resumable directory): the iterations
   // come from session_state.txt and the report says the outcome is unknown and why.
   const std::string copy = *dir_ + "/../copy";
@@ -243,7 +233,7 @@ TEST_F(ConvergedReport, ReportCommandRebuildsItAndSaysWhenSummaryIsMissing) {
   fs::remove(copy + "/summary.json");
   fs::remove(copy + "/report.html");
   ASSERT_EQ(RunProcess({RigloopExecutable(), "report", copy}).exit_code, 0);
-  const std::string html = Slurp(copy + "/report.html");
+  const std::string html = ReadText(copy + "/report.html");
   EXPECT_EQ(WellFormedError(html), "");
   EXPECT_NE(html.find("Outcome: <b>unknown</b>"), std::string::npos);
   EXPECT_NE(html.find("no summary.json"), std::string::npos);
@@ -271,7 +261,7 @@ TEST_P(EndedReport, SaysWhy) {
                                    WriteText(dir + "/settings.yaml", c.settings), "--reference",
                                    reference, "--out", dir + "/run"};
   if (c.slow_rig) {
-    std::string text = Slurp(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+    std::string text = ReadText(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
     const std::string key = "velocity_m_s: 2.0 ";
     ASSERT_NE(text.find(key), std::string::npos);
     text.replace(text.find(key), key.size(), "velocity_m_s: 0.9 ");
@@ -281,7 +271,7 @@ TEST_P(EndedReport, SaysWhy) {
   fs::remove_all(dir + "/run");
   const auto run = RunProcess(argv, std::chrono::seconds(300));
   ASSERT_EQ(run.exit_code, c.exit_code) << run.err;
-  const std::string html = Slurp(dir + "/run/report.html");
+  const std::string html = ReadText(dir + "/run/report.html");
   ASSERT_FALSE(html.empty()) << run.err;
   EXPECT_EQ(WellFormedError(html), "");
   EXPECT_NE(html.find("Outcome: <b>" + c.name + "</b>"), std::string::npos);

@@ -13,5 +13,9 @@ std::string RigloopExecutable();                      // <build>/services/rigloo
 // A fresh, empty directory for one test, removed when the test program exits
 // (RIGLOOP_KEEP_TEST_DIRS=1 keeps it).
 std::string TempDir(const std::string& tag);
+// The whole text of `path` ("" if it cannot be read).
+std::string ReadText(const std::string& path);
+// Writes `text` to `path` and returns `path`.
+std::string WriteText(const std::string& path, const std::string& text);
 
 }  // namespace rigloop::testing
