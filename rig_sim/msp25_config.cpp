@@ -146,6 +146,38 @@ bool Msp25Config::Validate(std::string* error) const {
   c.Range("transducers.force.bits", transducers.force.bits, 1.0, 32.0, false);
   c.Range("transducers.force.noise_std", transducers.force.noise_std, 0.0, 1e5, false);
   c.Range("transducers.anti_alias_cutoff_ratio", transducers.anti_alias_cutoff_ratio, 0.0, 0.5);
+  const auto& ripple = disturbances.supply_ripple;
+  c.Range("disturbances.supply_ripple.pistons", ripple.pistons, 1.0, 64.0, false);
+  c.Range("disturbances.supply_ripple.shaft_speed_rpm", ripple.shaft_speed_rpm, 0.0, 1e5);
+  c.Range("disturbances.supply_ripple.fundamental_pa", ripple.fundamental_pa, 0.0, 1e7, false);
+  c.Range("disturbances.supply_ripple.second_harmonic_pa", ripple.second_harmonic_pa, 0.0, 1e7,
+          false);
+  c.Range("disturbances.supply_ripple.third_harmonic_pa", ripple.third_harmonic_pa, 0.0, 1e7,
+          false);
+  const auto& drift = disturbances.supply_drift;
+  c.Range("disturbances.supply_drift.amplitude_pa", drift.amplitude_pa, 0.0, 1e7, false);
+  c.Range("disturbances.supply_drift.period_s", drift.period_s, 0.0, 1e7);
+  if (c.ok()) {
+    // The supply must stay above the return line with every disturbance at its worst.
+    double swing = 0.0;
+    if (ripple.enabled) {
+      swing += ripple.fundamental_pa + ripple.second_harmonic_pa + ripple.third_harmonic_pa;
+    }
+    if (drift.enabled) swing += drift.amplitude_pa;
+    c.Require(supply.supply_pressure_pa - swing > supply.return_pressure_pa + 1e6,
+              "disturbances.supply_ripple.fundamental_pa", ripple.fundamental_pa,
+              "ripple and drift together must keep the supply 1 MPa above the return pressure");
+  }
+  const auto& pickup = disturbances.mains_pickup;
+  c.Range("disturbances.mains_pickup.frequency_hz", pickup.frequency_hz, 0.0, 1e4);
+  c.Range("disturbances.mains_pickup.displacement_m", pickup.displacement_m, 0.0,
+          0.01 * transducers.displacement.range, false);
+  c.Range("disturbances.mains_pickup.force_n", pickup.force_n, 0.0, 0.01 * transducers.force.range,
+          false);
+  const auto& frame = disturbances.frame;
+  c.Range("disturbances.frame.mass_kg", frame.mass_kg, 0.0, 1e5);
+  c.Range("disturbances.frame.stiffness_n_m", frame.stiffness_n_m, 0.0, 1e11);
+  c.Range("disturbances.frame.damping_ratio", frame.damping_ratio, 0.0, 1.0, false);
   c.Range("solver.relative_tolerance", solver.relative_tolerance, 1e-12, 1e-2);
   c.Range("solver.max_step_s", solver.max_step_s, 0.0, 1.0, false);
   if (c.ok()) {
@@ -207,6 +239,19 @@ double HydraulicStiffness(const Msp25Config& c, double x) {
 double OilColumnFrequencyHz(const Msp25Config& c, double x) {
   return std::sqrt(HydraulicStiffness(c, x) / c.actuator.moving_mass_kg) /
          (2.0 * std::numbers::pi);
+}
+
+double PumpingFrequencyHz(const Msp25Config& c) {
+  return c.disturbances.supply_ripple.pistons * c.disturbances.supply_ripple.shaft_speed_rpm / 60.0;
+}
+
+double FrameFrequencyHz(const Msp25Config& c) {
+  const auto& f = c.disturbances.frame;
+  return std::sqrt(f.stiffness_n_m / f.mass_kg) / (2.0 * std::numbers::pi);
+}
+
+bool FrameStatesActive(const Msp25Config& c) {
+  return c.disturbances.frame.enabled && c.damper.present;
 }
 
 }  // namespace rigloop::rig_sim

@@ -127,6 +127,51 @@ struct Msp25Config {
 
   std::uint64_t seed = 1;  // mixed with PlayOptions::noise_stream
 
+  // The disturbances of a real rig (docs/rig_sim.md, "Disturbances"), each off by its switch
+  // (all off in the nominal config). None is synchronous with the drive: every phase is drawn
+  // from the replay's own stream (seed and PlayOptions::noise_stream, as the transducer noise),
+  // so two replays of the same drive see different disturbance phases.
+  struct SupplyRipple {
+    // P_s(t) += sum_k a_k sin(k (2π f_p t + φ)), f_p = pistons · shaft_speed_rpm / 60 (the
+    // pumping frequency; k = 1, 2, 3), φ the shaft angle at the start of the replay. Enters
+    // through the supply pressure into the valve's flow law.
+    bool enabled = false;
+    int pistons = 9;
+    double shaft_speed_rpm = 1450.0;
+    double fundamental_pa = 1.5e5;       // a_1
+    double second_harmonic_pa = 0.6e5;   // a_2
+    double third_harmonic_pa = 0.3e5;    // a_3
+  };
+  struct SupplyDrift {
+    // P_s(t) += a_d sin(2π t / T_d + φ_d): over one replay a random level and slope.
+    bool enabled = false;
+    double amplitude_pa = 1e5;  // a_d
+    double period_s = 600.0;    // T_d
+  };
+  struct MainsPickup {
+    // Added to each measured channel before quantisation: a sin(2π f_m t + φ_m), one mains
+    // phase φ_m for both channels. The controller sees it too (it closes the loop on x_m).
+    bool enabled = false;
+    double frequency_hz = 50.0;        // f_m
+    double displacement_m = 2.5e-6;    // peak on the displacement channel
+    double force_n = 0.5;              // peak on the force channel
+  };
+  struct FrameResonance {
+    // The crosshead that carries the load cell and the specimen's upper end, a mass m_f on the
+    // frame's stiffness k_f with damping ratio ζ_f (two more states z, ż): the specimen sees the
+    // stroke x - z, the load cell measures the specimen force. Needs the specimen (damper).
+    bool enabled = false;
+    double mass_kg = 40.0;           // m_f
+    double stiffness_n_m = 1.0e8;    // k_f
+    double damping_ratio = 0.02;     // ζ_f
+  };
+  struct Disturbances {
+    SupplyRipple supply_ripple;
+    SupplyDrift supply_drift;
+    MainsPickup mains_pickup;
+    FrameResonance frame;
+  } disturbances;
+
   struct Solver {
     double relative_tolerance = 1e-4;
     double max_step_s = 0.0;  // 0: the controller period bounds every step anyway
@@ -152,5 +197,11 @@ double ChamberVolume(const Msp25Config& c, double x, bool side_a);  // V_A or V_
 double HydraulicStiffness(const Msp25Config& c, double x);
 // Oil-column frequency f_h = sqrt(k_h / m) / 2π (Hz).
 double OilColumnFrequencyHz(const Msp25Config& c, double x);
+// The pump's pumping frequency f_p = pistons · shaft_speed_rpm / 60 (Hz).
+double PumpingFrequencyHz(const Msp25Config& c);
+// The frame's undamped natural frequency sqrt(k_f / m_f) / 2π (Hz).
+double FrameFrequencyHz(const Msp25Config& c);
+// True when the frame resonance adds its two states (enabled and a specimen fitted).
+bool FrameStatesActive(const Msp25Config& c);
 
 }  // namespace rigloop::rig_sim

@@ -8,7 +8,6 @@
 namespace rigloop::rig_sim {
 namespace {
 
-constexpr int kN = kMsp25StateCount;
 // Butterworth 4th order as two sections: 2ζ = 2 cos(π/8) and 2 cos(3π/8).
 const double kTwoZetaAa1 = 2.0 * std::cos(std::numbers::pi / 8.0);
 const double kTwoZetaAa2 = 2.0 * std::cos(3.0 * std::numbers::pi / 8.0);
@@ -68,17 +67,18 @@ inline LandOpenings Openings(const Msp25Config::Valve& valve, double xv) {
 }
 
 // The valve flow into a chamber at pressure p through the land pair that connects it to supply
-// (opening o_s) and to return (o_r): Q = K_v [o_s sq(P_s - p) - o_r sq(p - p_T)] (Q_A with
+// (opening o_s, supply pressure ps = P_s(t)) and to return (o_r):
+// Q = K_v [o_s sq(P_s - p) - o_r sq(p - p_T)] (Q_A with
 // o_s = (x_u + x_e)+, o_r = (x_u - x_e)+; Q_B the other way round), dQ/dx_v from the openings'
 // slopes, and dQ/dp.
 struct PortFlow {
   double q, dq_dxv, dq_dp;
 };
 inline PortFlow ValveFlow(const Msp25Config& c, double kv, double open_supply, double open_return,
-                          double dopen_supply, double dopen_return, double p) {
+                          double dopen_supply, double dopen_return, double p, double ps) {
   const double ptr2 = c.valve.transition_pressure_pa * c.valve.transition_pressure_pa;
   double s_sup, d_sup, s_ret, d_ret;
-  SignedRoot(c.supply.supply_pressure_pa - p, ptr2, &s_sup, &d_sup);
+  SignedRoot(ps - p, ptr2, &s_sup, &d_sup);
   SignedRoot(p - c.supply.return_pressure_pa, ptr2, &s_ret, &d_ret);
   return {kv * (open_supply * s_sup - open_return * s_ret),
           kv * (dopen_supply * s_sup - dopen_return * s_ret),
@@ -159,6 +159,24 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
   two_zeta_omega_v_ = 2.0 * c_.valve.damping_ratio * omega_v_;
   tanh_scale_ = omega_v_ / (2.0 * c_.valve.damping_ratio * c_.valve.rate_limit_per_s);
   omega_aa_ = 2.0 * std::numbers::pi * c_.transducers.anti_alias_cutoff_ratio * c_.rates.output_hz;
+  frame_ = FrameStatesActive(c_);
+  n_ = frame_ ? kMsp25MaxStateCount : kMsp25StateCount;
+  const auto& f = c_.disturbances.frame;
+  frame_damping_ = 2.0 * f.damping_ratio * std::sqrt(f.stiffness_n_m * f.mass_kg);
+}
+
+void Msp25Dynamics::set_supply_disturbance(const SupplyDisturbance& d) {
+  supply_ = d;
+  supply_disturbed_ = d.ripple_pa[0] != 0.0 || d.ripple_pa[1] != 0.0 || d.ripple_pa[2] != 0.0 ||
+                      d.drift_pa != 0.0;
+}
+
+double Msp25Dynamics::SupplyPressure(double t) const {
+  if (!supply_disturbed_) return c_.supply.supply_pressure_pa;
+  const double angle = supply_.pumping_omega * t + supply_.shaft_angle;
+  double ps = c_.supply.supply_pressure_pa;
+  for (int k = 0; k < 3; ++k) ps += supply_.ripple_pa[k] * std::sin((k + 1) * angle);
+  return ps + supply_.drift_pa * std::sin(supply_.drift_omega * t + supply_.drift_phase);
 }
 
 double Msp25Dynamics::GasForce(double x) const {
@@ -169,7 +187,8 @@ double Msp25Dynamics::GasForce(double x) const {
 }
 
 double Msp25Dynamics::LoadCellForce(const double* y) const {
-  return y[kDamperForce] + GasForce(y[kPosition]);
+  const double stroke = frame_ ? y[kPosition] - y[kFramePosition] : y[kPosition];
+  return y[kDamperForce] + GasForce(stroke);
 }
 
 double Msp25Dynamics::LoadCellForceRate(const double* y) const {
@@ -179,7 +198,10 @@ double Msp25Dynamics::LoadCellForceRate(const double* y) const {
 }
 
 void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double* rate_out) const {
-  const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+  // The specimen's stroke and rate: relative to the crosshead when the frame moves.
+  const double x = frame_ ? y[kPosition] - y[kFramePosition] : y[kPosition];
+  const double v = frame_ ? y[kVelocity] - y[kFrameVelocity] : y[kVelocity];
+  const double fh = y[kDamperForce];
   const double gas = GasForce(x);
   *force = fh + gas;
   double rate = -fh / c_.damper.hysteresis_lag_s;
@@ -193,12 +215,12 @@ void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double*
 
 double Msp25Dynamics::ValveFlowA(double spool, double p_a) const {
   const LandOpenings o = Openings(c_.valve, spool);
-  return ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, p_a).q;
+  return ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, p_a, SupplyPressure(0.0)).q;
 }
 
 double Msp25Dynamics::ValveFlowB(double spool, double p_b) const {
   const LandOpenings o = Openings(c_.valve, spool);
-  return ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, p_b).q;
+  return ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, p_b, SupplyPressure(0.0)).q;
 }
 
 double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
@@ -207,10 +229,14 @@ double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_vel
          (c_.valve.rate_limit_per_s * std::tanh(tanh_scale_ * (uc - spool)) - spool_velocity);
 }
 
-bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
+bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
   const double xv = y[kSpool], wv = y[kSpoolVelocity];
   const double pa = y[kPressureA], pb = y[kPressureB];
   const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+  // The specimen's stroke and rate (relative to the crosshead with the frame resonance).
+  const double xs = frame_ ? x - y[kFramePosition] : x;
+  const double vs = frame_ ? v - y[kFrameVelocity] : v;
+  const double ps = SupplyPressure(t);
 
   // Spool.
   ydot[kSpool] = wv;
@@ -218,8 +244,8 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
 
   // Valve lands.
   const LandOpenings o = Openings(c_.valve, xv);
-  const double qa = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa).q;
-  const double qb = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb).q;
+  const double qa = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa, ps).q;
+  const double qb = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb, ps).q;
   const double q_cross = CrossFlow(c_, k_bypass_, pa - pb, nullptr);
 
   // Chambers.
@@ -231,14 +257,14 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
   // Mechanics.
   const double f_fr = FrictionForce(c_.friction, v, nullptr);
   const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
-  const double f_gas = GasForce(x);
+  const double f_gas = GasForce(xs);
   const double m = c_.actuator.moving_mass_kg;
   ydot[kPosition] = v;
   ydot[kVelocity] = (area_ * (pa - pb) - f_fr - fh - f_gas - f_es) / m - c_.gravity_m_s2;
 
   // Damper.
   if (c_.damper.present) {
-    const double fss = SteadyDamperForce(c_.damper, v, nullptr);
+    const double fss = SteadyDamperForce(c_.damper, vs, nullptr);
     ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
@@ -258,14 +284,27 @@ bool Msp25Dynamics::Rhs(double /*t*/, const double* y, double* ydot) {
   daf[1] = w * (fh + f_gas - af[0]) - kTwoZetaAa1 * w * af[1];
   daf[2] = w * af[3];
   daf[3] = w * (af[0] - af[2]) - kTwoZetaAa2 * w * af[3];
+
+  // Crosshead.
+  if (frame_) {
+    const auto& f = c_.disturbances.frame;
+    ydot[kFramePosition] = y[kFrameVelocity];
+    ydot[kFrameVelocity] = (fh + f_gas - f.stiffness_n_m * y[kFramePosition] -
+                            frame_damping_ * y[kFrameVelocity]) /
+                           f.mass_kg;
+  }
   return true;
 }
 
-bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
-  auto J = [jac](int row, int col) -> double& { return jac[row + col * kN]; };
+bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
+  const int n = n_;
+  auto J = [jac, n](int row, int col) -> double& { return jac[row + col * n]; };
   const double xv = y[kSpool];
   const double pa = y[kPressureA], pb = y[kPressureB];
   const double x = y[kPosition], v = y[kVelocity];
+  const double xs = frame_ ? x - y[kFramePosition] : x;
+  const double vs = frame_ ? v - y[kFrameVelocity] : v;
+  const double ps = SupplyPressure(t);
 
   // Spool.
   const double uc = std::clamp(command_, -1.0, 1.0);
@@ -275,8 +314,8 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
 
   // Valve lands: Q_A(x_v, p_A), Q_B(x_v, p_B).
   const LandOpenings o = Openings(c_.valve, xv);
-  const PortFlow flow_a = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa);
-  const PortFlow flow_b = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb);
+  const PortFlow flow_a = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa, ps);
+  const PortFlow flow_b = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb, ps);
   const double qa = flow_a.q, dqa_dxv = flow_a.dq_dxv, dqa_dpa = flow_a.dq_dp;
   const double qb = flow_b.q, dqb_dxv = flow_b.dq_dxv, dqb_dpb = flow_b.dq_dp;
   double dq_cross = 0.0;  // d/dp_A; d/dp_B is its negative
@@ -305,7 +344,11 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
   FrictionForce(c_.friction, v, &dfr_dv);
   EndStopForce(c_, x, v, &des_dx, &des_dv);
   double dgas_dx = 0.0;
-  if (c_.damper.present) dgas_dx = GasStiffness(c_.damper, rod_area_, x, GasForce(x));
+  double gas = 0.0;
+  if (c_.damper.present) {
+    gas = GasForce(xs);
+    dgas_dx = GasStiffness(c_.damper, rod_area_, xs, gas);
+  }
   J(kPosition, kVelocity) = 1.0;
   J(kVelocity, kPressureA) = area_ / m;
   J(kVelocity, kPressureB) = -area_ / m;
@@ -317,8 +360,9 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
   const double tau = c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     double dfss_dv = 0.0;
-    SteadyDamperForce(c_.damper, v, &dfss_dv);
+    SteadyDamperForce(c_.damper, vs, &dfss_dv);
     J(kDamperForce, kVelocity) = dfss_dv / tau;
+    if (frame_) J(kDamperForce, kFrameVelocity) = -dfss_dv / tau;
   }
   J(kDamperForce, kDamperForce) = -1.0 / tau;
 
@@ -342,20 +386,39 @@ bool Msp25Dynamics::Jacobian(double /*t*/, const double* y, double* jac) {
   J(af + 3, af + 0) = w;
   J(af + 3, af + 2) = -w;
   J(af + 3, af + 3) = -kTwoZetaAa2 * w;
+
+  // Crosshead: the gas force depends on x - z.
+  if (frame_) {
+    const auto& f = c_.disturbances.frame;
+    J(kVelocity, kFramePosition) = dgas_dx / m;
+    J(af + 1, kFramePosition) = -w * dgas_dx;
+    J(kFramePosition, kFrameVelocity) = 1.0;
+    J(kFrameVelocity, kPosition) = dgas_dx / f.mass_kg;
+    J(kFrameVelocity, kFramePosition) = (-dgas_dx - f.stiffness_n_m) / f.mass_kg;
+    J(kFrameVelocity, kFrameVelocity) = -frame_damping_ / f.mass_kg;
+    J(kFrameVelocity, kDamperForce) = 1.0 / f.mass_kg;
+  }
   return true;
 }
 
 Eigen::VectorXd Msp25Dynamics::RestState() const {
   // Solve R_A = 0, R_B = 0 (no flow into either chamber at v = 0) and A (p_A - p_B) = m g +
   // F_gas(0) for (x_v, p_A, p_B) by Newton's method with a finite-difference Jacobian.
-  const double load = c_.actuator.moving_mass_kg * c_.gravity_m_s2 + GasForce(0.0);
+  // With the frame resonance the crosshead rests deflected by the gas force, z0 = F_gas(-z0)/k_f
+  // (a fixed point: k_f is four orders above the gas stiffness).
+  double z_rest = 0.0;
+  if (frame_) {
+    for (int k = 0; k < 20; ++k) z_rest = GasForce(-z_rest) / c_.disturbances.frame.stiffness_n_m;
+  }
+  const double gas_rest = GasForce(-z_rest);
+  const double load = c_.actuator.moving_mass_kg * c_.gravity_m_s2 + gas_rest;
   auto residual = [&](const double z[3], double r[3]) {
     const double q_cross = CrossFlow(c_, k_bypass_, z[1] - z[2], nullptr);
     r[0] = (ValveFlowA(z[0], z[1]) - q_cross) / kv_;
     r[1] = (ValveFlowB(z[0], z[2]) + q_cross) / kv_;
-    r[2] = (area_ * (z[1] - z[2]) - load) / area_ / c_.supply.supply_pressure_pa;
+    r[2] = (area_ * (z[1] - z[2]) - load) / area_ / SupplyPressure(0.0);
   };
-  const double mid = 0.5 * (c_.supply.supply_pressure_pa + c_.supply.return_pressure_pa);
+  const double mid = 0.5 * (SupplyPressure(0.0) + c_.supply.return_pressure_pa);
   double z[3] = {0.0, mid + 0.5 * load / area_, mid - 0.5 * load / area_};
   const double step[3] = {1e-9, 10.0, 10.0};  // finite-difference steps: spool, Pa, Pa
   for (int iteration = 0; iteration < 50; ++iteration) {
@@ -389,20 +452,20 @@ Eigen::VectorXd Msp25Dynamics::RestState() const {
     }
     for (int k = 0; k < 3; ++k) z[k] += dz[k];
   }
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(kN);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(n_);
   y[kSpool] = z[0];
   y[kPressureA] = z[1];
   y[kPressureB] = z[2];
-  const double f0 = GasForce(0.0);
-  y[kAntiAliasF + 0] = f0;
-  y[kAntiAliasF + 2] = f0;
+  y[kAntiAliasF + 0] = gas_rest;
+  y[kAntiAliasF + 2] = gas_rest;
+  if (frame_) y[kFramePosition] = z_rest;
   return y;
 }
 
 Eigen::VectorXd Msp25Dynamics::AbsoluteTolerances() const {
   // atol_i = rtol * scale_i: the size below which a state's error no longer matters.
-  Eigen::VectorXd scale(kN);
-  scale << 1e-3,  // spool
+  Eigen::VectorXd scale(n_);
+  scale.head(kMsp25StateCount) << 1e-3,  // spool
       1.0,        // spool velocity, 1/s
       1e3, 1e3,   // pressures, Pa
       1e-3,       // position, m (1 mm -> 10 nm at rtol 1e-5, 1/400 of the 3.8 µm LSB)
@@ -410,6 +473,8 @@ Eigen::VectorXd Msp25Dynamics::AbsoluteTolerances() const {
       1e2,        // damper force, N (-> 1 mN at rtol 1e-5, the force LSB is 0.76 N)
       1e-3, 1e-3, 1e-3, 1e-3,  // anti-alias x, m
       1e3, 1e3, 1e3, 1e3;      // anti-alias force, N (-> 0.1 N at rtol 1e-4)
+  // The crosshead moves microns: 1e-5 m -> 1 nm at rtol 1e-4; its velocity 1e-3 m/s.
+  if (frame_) scale.tail(2) << 1e-5, 1e-3;
   return c_.solver.relative_tolerance * scale;
 }
 
@@ -451,25 +516,36 @@ double SpoolTrack::max_abs_position() const {
   return m;
 }
 
+Eigen::VectorXd HydraulicSubsystem::Gather(const Eigen::VectorXd& full) const {
+  Eigen::VectorXd reduced(count_);
+  for (int i = 0; i < count_; ++i) reduced[i] = full[FullIndex(i)];
+  return reduced;
+}
+
+void HydraulicSubsystem::Scatter(const Eigen::Ref<const Eigen::VectorXd>& reduced,
+                                 Eigen::VectorXd* full) const {
+  for (int i = 0; i < count_; ++i) (*full)[FullIndex(i)] = reduced[i];
+}
+
 bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
   full_[kSpool] = track_->Position(t);
   full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
-  std::copy(y, y + size(), full_ + kOffset);
+  for (int i = 0; i < count_; ++i) full_[FullIndex(i)] = y[i];
   if (!dynamics_->Rhs(t, full_, full_dot_)) return false;
-  std::copy(full_dot_ + kOffset, full_dot_ + kOffset + kCount, ydot);
+  for (int i = 0; i < count_; ++i) ydot[i] = full_dot_[FullIndex(i)];
   return true;
 }
 
 bool HydraulicSubsystem::Jacobian(double t, const double* y, double* jac) {
   full_[kSpool] = track_->Position(t);
   full_[kSpoolVelocity] = 0.0;
-  std::copy(y, y + size(), full_ + kOffset);
+  for (int i = 0; i < count_; ++i) full_[FullIndex(i)] = y[i];
   std::fill(std::begin(full_jac_), std::end(full_jac_), 0.0);
   if (!dynamics_->Jacobian(t, full_, full_jac_)) return false;
-  const int n = size();
-  for (int col = 0; col < n; ++col) {
-    const double* src = full_jac_ + (col + kOffset) * kN + kOffset;
-    std::copy(src, src + n, jac + col * n);
+  const int n_full = dynamics_->size();
+  for (int col = 0; col < count_; ++col) {
+    const double* src = full_jac_ + FullIndex(col) * n_full;
+    for (int row = 0; row < count_; ++row) jac[row + col * count_] = src[FullIndex(row)];
   }
   return true;
 }

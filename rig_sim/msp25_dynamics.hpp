@@ -12,12 +12,15 @@
 //   6 F_h                        damper force lagged by the hysteresis time constant (N)
 //   7..10 a_x1..a_x4             anti-alias filter of x (two 2nd-order Butterworth sections)
 //   11..14 a_f1..a_f4            anti-alias filter of the load-cell force F_h + F_gas
+//   15 z, 16 ż                   crosshead (frame resonance; only with disturbances.frame on and
+//                                a specimen fitted, else the state vector ends at 14)
 // Equations (u_c = clip(u, -1, 1), x_e = clip(x_v, -1, 1), (z)+ = max(z, 0),
 //            sq(Δp) = Δp / (Δp² + p_tr²)^(1/4)):
 //   dx_v/dt = w_v
 //   dw_v/dt = 2 ζ_v ω_v [ r_max tanh(ω_v (u_c - x_v) / (2 ζ_v r_max)) - w_v ]
-//   Q_A = K_v [ (x_u + x_e)+ sq(P_s - p_A) - (x_u - x_e)+ sq(p_A - p_T) ]
-//   Q_B = K_v [ (x_u - x_e)+ sq(P_s - p_B) - (x_u + x_e)+ sq(p_B - p_T) ]
+//   Q_A = K_v [ (x_u + x_e)+ sq(P_s(t) - p_A) - (x_u - x_e)+ sq(p_A - p_T) ]
+//   Q_B = K_v [ (x_u - x_e)+ sq(P_s(t) - p_B) - (x_u + x_e)+ sq(p_B - p_T) ]
+//   P_s(t) = P_s + ripple(t) + drift(t)  (SupplyDisturbance; P_s alone when both are off)
 //   Q_by = s_by C_d A_o sqrt(2/ρ) sq(p_A - p_B),  Q_li = C_li (p_A - p_B)
 //   dp_A/dt = β(p_A) / V_A(x) (Q_A - A v - Q_by - Q_li)
 //   dp_B/dt = β(p_B) / V_B(x) (Q_B + A v + Q_by + Q_li)
@@ -29,6 +32,10 @@
 // with the friction F_fr(v), end stops F_es(x, v), damper F_ss(v), gas spring F_gas(x) and bulk
 // modulus β(p) of docs/rig_model.md (each one function in msp25_dynamics.cpp, which Rhs, Jacobian
 // and RestState share). Without a specimen F_h ≡ 0 and F_gas ≡ 0.
+// With the frame resonance the specimen sits between the piston and the crosshead: it sees the
+// stroke x - z and the rate v - ż (F_gas(x - z), F_ss(v - ż)), and
+//   dz/dt = ż,  m_f dż/dt = F_h + F_gas(x - z) - k_f z - c_f ż,  c_f = 2 ζ_f sqrt(k_f m_f);
+// the load cell (between specimen and crosshead) still measures F_h + F_gas.
 #pragma once
 
 #include "rig_sim/cvode_solver.hpp"
@@ -46,7 +53,22 @@ enum Msp25State : int {
   kDamperForce,
   kAntiAliasX,      // first of 4; the filtered position is state kAntiAliasX + 2
   kAntiAliasF = kAntiAliasX + 4,  // first of 4; the filtered force is kAntiAliasF + 2
-  kMsp25StateCount = kAntiAliasF + 4,
+  kMsp25StateCount = kAntiAliasF + 4,  // without the frame
+  kFramePosition = kMsp25StateCount,    // z, crosshead (only with the frame resonance)
+  kFrameVelocity,
+  kMsp25MaxStateCount,
+};
+
+// The supply pressure's disturbances over one replay (Msp25Config::disturbances), with the
+// phases that replay drew: P_s(t) = P_s + sum_k ripple_pa[k] sin((k + 1)(ω_p t + φ)) +
+// drift_pa sin(ω_d t + φ_d). All zero: P_s(t) = P_s exactly.
+struct SupplyDisturbance {
+  double ripple_pa[3] = {0.0, 0.0, 0.0};
+  double pumping_omega = 0.0;  // ω_p, rad/s
+  double shaft_angle = 0.0;    // φ, rad
+  double drift_pa = 0.0;
+  double drift_omega = 0.0;    // ω_d, rad/s
+  double drift_phase = 0.0;    // φ_d, rad
 };
 
 class Msp25Dynamics final : public OdeSystem {
@@ -54,7 +76,9 @@ class Msp25Dynamics final : public OdeSystem {
   // @pre config.Validate() is true.
   explicit Msp25Dynamics(const Msp25Config& config);
 
-  int size() const override { return kMsp25StateCount; }
+  // kMsp25StateCount, or kMsp25MaxStateCount with the frame resonance (FrameStatesActive).
+  int size() const override { return n_; }
+  bool frame() const { return frame_; }
   bool Rhs(double t, const double* y, double* ydot) override;
   bool Jacobian(double t, const double* y, double* jac) override;
 
@@ -66,8 +90,14 @@ class Msp25Dynamics final : public OdeSystem {
   void set_command(double u) { command_ = u; }
   double command() const { return command_; }
 
+  // The disturbance of the supply pressure for the next replay (default: none).
+  void set_supply_disturbance(const SupplyDisturbance& d);
+  // P_s(t) (Pa).
+  double SupplyPressure(double t) const;
+
   // The rest state with the piston held at x = 0: spool at the null that balances the leakage,
-  // pressures carrying m g + F_gas(0), filters settled. Also returns the spool position there.
+  // pressures carrying m g + F_gas(0) at the supply pressure P_s(0), filters settled (and the
+  // crosshead deflected by the gas force). Also returns the spool position there.
   Eigen::VectorXd RestState() const;
 
   // Load-cell force F_h + F_gas(x) (N), its time derivative, and the damper gas force alone.
@@ -89,6 +119,11 @@ class Msp25Dynamics final : public OdeSystem {
   double omega_v_, two_zeta_omega_v_, tanh_scale_;
   double omega_aa_;
   double command_ = 0.0;
+  bool frame_ = false;
+  int n_ = kMsp25StateCount;
+  double frame_damping_ = 0.0;  // c_f
+  bool supply_disturbed_ = false;
+  SupplyDisturbance supply_;
 };
 
 // The spool's trajectory over one controller period for a held command, integrated by classic
@@ -113,26 +148,33 @@ class SpoolTrack {
   double x_[kSubsteps + 1] = {}, w_[kSubsteps + 1] = {};
 };
 
-// The hydraulic and mechanical states p_A, p_B, x, v, F_h (Msp25Dynamics without the spool and
-// the anti-alias filters, which nothing in the model feeds back from) as an OdeSystem driven by a
-// SpoolTrack. Its f is continuous across controller ticks (x_v(t) is C1), so CVODE keeps its
-// history there and needs no restart.
+// The hydraulic and mechanical states p_A, p_B, x, v, F_h (and the crosshead z, ż with the frame
+// resonance) (Msp25Dynamics without the spool and the anti-alias filters, which nothing in the
+// model feeds back from) as an OdeSystem driven by a SpoolTrack. Its f is continuous across
+// controller ticks (x_v(t) is C1, P_s(t) is smooth), so CVODE keeps its history there and needs
+// no restart.
 class HydraulicSubsystem final : public OdeSystem {
  public:
-  static constexpr int kOffset = kPressureA;  // full index = reduced index + kOffset
-  static constexpr int kCount = kAntiAliasX - kPressureA;
+  static constexpr int kOffset = kPressureA;  // full index = reduced index + kOffset (first 5)
+  static constexpr int kCount = kAntiAliasX - kPressureA;  // without the frame
   HydraulicSubsystem(Msp25Dynamics& dynamics, const SpoolTrack& track)
-      : dynamics_(&dynamics), track_(&track) {}
-  int size() const override { return kCount; }
+      : dynamics_(&dynamics), track_(&track), count_(kCount + (dynamics.frame() ? 2 : 0)) {}
+  int size() const override { return count_; }
   bool Rhs(double t, const double* y, double* ydot) override;
   bool Jacobian(double t, const double* y, double* jac) override;
+  // The full state index of reduced index i.
+  int FullIndex(int i) const { return i < kCount ? i + kOffset : i - kCount + kFramePosition; }
+  // The reduced states out of a full vector, and back into one.
+  Eigen::VectorXd Gather(const Eigen::VectorXd& full) const;
+  void Scatter(const Eigen::Ref<const Eigen::VectorXd>& reduced, Eigen::VectorXd* full) const;
 
  private:
   Msp25Dynamics* dynamics_;
   const SpoolTrack* track_;
-  double full_[kMsp25StateCount] = {};
-  double full_dot_[kMsp25StateCount] = {};
-  double full_jac_[kMsp25StateCount * kMsp25StateCount] = {};
+  int count_;
+  double full_[kMsp25MaxStateCount] = {};
+  double full_dot_[kMsp25MaxStateCount] = {};
+  double full_jac_[kMsp25MaxStateCount * kMsp25MaxStateCount] = {};
 };
 
 // The 4th-order Butterworth anti-alias filter of one transducer (the state equations of

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -17,6 +18,39 @@ namespace {
 // Independent noise streams per channel, derived from the config seed and the replay's stream.
 constexpr std::uint64_t kDisplacementChannel = 1;
 constexpr std::uint64_t kForceChannel = 2;
+constexpr std::uint64_t kDisturbanceChannel = 3;
+
+// Every phase is drawn, in a fixed order, whether its disturbance is on or not: switching one
+// off leaves the others' realisation unchanged. The stream is the replay's, so a replay of the
+// same drive with another noise_stream sees other phases (asynchronous to the drive).
+ReplayDisturbances DrawDisturbances(const Msp25Config& c, std::uint64_t noise_stream) {
+  std::mt19937_64 engine(MixSeed(MixSeed(c.seed, noise_stream), kDisturbanceChannel));
+  const auto phase = [&engine] {
+    return static_cast<double>(engine() >> 11) * (2.0 * std::numbers::pi / 9007199254740992.0);
+  };
+  const double shaft_angle = phase(), drift_phase = phase(), mains_phase = phase();
+  const auto& d = c.disturbances;
+  ReplayDisturbances r;
+  if (d.supply_ripple.enabled) {
+    r.supply.ripple_pa[0] = d.supply_ripple.fundamental_pa;
+    r.supply.ripple_pa[1] = d.supply_ripple.second_harmonic_pa;
+    r.supply.ripple_pa[2] = d.supply_ripple.third_harmonic_pa;
+    r.supply.pumping_omega = 2.0 * std::numbers::pi * PumpingFrequencyHz(c);
+    r.supply.shaft_angle = shaft_angle;
+  }
+  if (d.supply_drift.enabled) {
+    r.supply.drift_pa = d.supply_drift.amplitude_pa;
+    r.supply.drift_omega = 2.0 * std::numbers::pi / d.supply_drift.period_s;
+    r.supply.drift_phase = drift_phase;
+  }
+  if (d.mains_pickup.enabled) {
+    r.mains_omega = 2.0 * std::numbers::pi * d.mains_pickup.frequency_hz;
+    r.mains_phase = mains_phase;
+    r.pickup_x = d.mains_pickup.displacement_m;
+    r.pickup_f = d.mains_pickup.force_n;
+  }
+  return r;
+}
 
 Msp25Config Validated(Msp25Config config) {
   std::string error;
@@ -28,6 +62,10 @@ Msp25Config Validated(Msp25Config config) {
 
 Msp25Rig::Msp25Rig(Msp25Config config) : config_(Validated(std::move(config))) {
   rest_state_ = Msp25Dynamics(config_).RestState();
+}
+
+ReplayDisturbances Msp25Rig::Disturbances(std::uint64_t noise_stream) const {
+  return DrawDisturbances(config_, noise_stream);
 }
 
 PlantResponse Msp25Rig::Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
@@ -46,14 +84,20 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   const long n_ticks = static_cast<long>(n_out - 1) * ratio + 1;
 
   Msp25Dynamics dynamics(c);
+  const ReplayDisturbances disturbance = Disturbances(options.noise_stream);
+  dynamics.set_supply_disturbance(disturbance.supply);
+  const bool supply_disturbed = c.disturbances.supply_ripple.enabled ||
+                                c.disturbances.supply_drift.enabled;
+  const bool pickup = c.disturbances.mains_pickup.enabled;
+  // The rig rests at the supply pressure of the replay's start (the drift moves it).
+  const Eigen::VectorXd rest = supply_disturbed ? dynamics.RestState() : rest_state_;
   SpoolTrack track(dynamics);
   HydraulicSubsystem hydraulics(dynamics, track);
   const bool cascade = c.solver.formulation == SolverFormulation::kCascade;
-  const int offset = cascade ? HydraulicSubsystem::kOffset : 0;
-  const int count = cascade ? HydraulicSubsystem::kCount : kMsp25StateCount;
   CvodeOptions solver_options;
   solver_options.relative_tolerance = c.solver.relative_tolerance;
-  solver_options.absolute_tolerance = dynamics.AbsoluteTolerances().segment(offset, count);
+  solver_options.absolute_tolerance = cascade ? hydraulics.Gather(dynamics.AbsoluteTolerances())
+                                              : dynamics.AbsoluteTolerances();
   solver_options.max_step = c.solver.max_step_s;
   // A first step of a fraction of the tick spares CVODE's initial-step estimate (several f
   // evaluations) after every restart; its error test still shrinks it when needed.
@@ -83,13 +127,17 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   const double two_over_t = 2.0 / tc;
   const double w_hp = 2.0 * std::numbers::pi * k.feedforward_highpass_hz;
   const double w_d = 2.0 * std::numbers::pi * k.derivative_filter_hz;
-  double integral = k.integral_per_m_s > 0 ? rest_state_[kSpool] / k.integral_per_m_s : 0.0;
+  double integral = k.integral_per_m_s > 0 ? rest[kSpool] / k.integral_per_m_s : 0.0;
   double r_prev = 0.0, e_prev = 0.0, hp = 0.0, deriv = 0.0;
   double u_prev = std::nan("");
 
   // `y` is the full 15-state vector at the current tick in both formulations.
-  Eigen::VectorXd y = rest_state_;
-  solver.Restart(0.0, y.segment(offset, count));
+  Eigen::VectorXd y = rest;
+  if (cascade) {
+    solver.Restart(0.0, hydraulics.Gather(y));
+  } else {
+    solver.Restart(0.0, y);
+  }
   // Cascade: the anti-alias filters are advanced exactly per period from x, v and the load-cell
   // force and its rate at the period's ends.
   const double omega_aa =
@@ -106,12 +154,17 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
 
   for (long tick = 0; tick < n_ticks; ++tick) {
     const double t = static_cast<double>(tick) * tc;
-    const double x_m = quant_x(y[kAntiAliasX + 2] + noise_x.Next());
+    // Mains pickup adds to both measured channels (and so enters the loop through x_m).
+    const double hum = pickup ? std::sin(disturbance.mains_omega * t + disturbance.mains_phase) : 0.0;
+    const double x_m = pickup
+                           ? quant_x(y[kAntiAliasX + 2] + noise_x.Next() + disturbance.pickup_x * hum)
+                           : quant_x(y[kAntiAliasX + 2] + noise_x.Next());
     const long i = tick / ratio;
     const long phase = tick % ratio;
     if (phase == 0) {
       out.displacement_m[i] = x_m;
-      out.force_n[i] = quant_f(y[kAntiAliasF + 2] + noise_f.Next());
+      out.force_n[i] = pickup ? quant_f(y[kAntiAliasF + 2] + noise_f.Next() + disturbance.pickup_f * hum)
+                              : quant_f(y[kAntiAliasF + 2] + noise_f.Next());
       trace.spool[i] = y[kSpool];
       trace.pressure_a_pa[i] = y[kPressureA];
       trace.pressure_b_pa[i] = y[kPressureB];
@@ -119,7 +172,7 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
       trace.position_m[i] = y[kPosition];
     }
     if (tick == n_ticks - 1) {
-      trace.command[i] = std::isnan(u_prev) ? rest_state_[kSpool] : u_prev;
+      trace.command[i] = std::isnan(u_prev) ? rest[kSpool] : u_prev;
       break;
     }
 
@@ -147,7 +200,7 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
     const double t_next = static_cast<double>(tick + 1) * tc;
     if (cascade) {
       track.Advance(t, tc, u, y[kSpool], y[kSpoolVelocity]);
-      y.segment(offset, count) = solver.AdvanceTo(t_next);
+      hydraulics.Scatter(solver.AdvanceTo(t_next), &y);
       y[kSpool] = track.end_position();
       y[kSpoolVelocity] = track.end_velocity();
       double f = 0.0, df = 0.0;

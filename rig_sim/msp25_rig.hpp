@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 
 #include "rig_sim/cvode_solver.hpp"
+#include "rig_sim/msp25_dynamics.hpp"
 #include "rig_sim/msp25_config.hpp"
 #include "rig_sim/plant.hpp"
 
@@ -47,6 +48,15 @@ struct Msp25Trace {
   CvodeStats solver;              // integrator counters of this replay
 };
 
+// The disturbances one replay sees (Msp25Config::disturbances) with the phases it drew from its
+// noise stream: the supply pressure's ripple and drift, and the mains pickup added to both
+// measured channels, x_m += pickup_x sin(mains_omega t + mains_phase) (force likewise).
+struct ReplayDisturbances {
+  SupplyDisturbance supply;
+  double mains_omega = 0.0, mains_phase = 0.0;  // rad/s, rad
+  double pickup_x = 0.0, pickup_f = 0.0;        // peak, m and N; 0 when off
+};
+
 class Msp25Rig final : public Plant {
  public:
   // @throws std::invalid_argument naming the field if !config.Validate().
@@ -63,6 +73,9 @@ class Msp25Rig final : public Plant {
                        const PlayOptions& options);
 
   const Msp25Config& config() const { return config_; }
+  // The disturbances a Play with this noise stream sees (asynchronous to the drive: every phase
+  // comes from the stream, mixed with the config's seed).
+  ReplayDisturbances Disturbances(std::uint64_t noise_stream) const;
   // The rest state Play starts from (Msp25Dynamics::RestState()).
   const Eigen::VectorXd& rest_state() const { return rest_state_; }
 

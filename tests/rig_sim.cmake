@@ -5,6 +5,11 @@ rigloop_add_unit_test(rig_sim_msp25_test
   DEPS rigloop_rig_sim
   LABELS unit
   TIMEOUT 120)
+rigloop_add_unit_test(rig_sim_disturbances_test
+  SOURCES rig_sim_disturbances_test.cpp
+  DEPS rigloop_rig_sim
+  LABELS unit
+  TIMEOUT 120)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim

@@ -99,6 +99,30 @@ transducers:
 
 seed: 1                          # noise seed, mixed with each replay's noise stream
 
+disturbances:                    # a real rig's disturbances (docs/rig_sim.md, "Disturbances"), each
+                                 # off here; config/rigs/msp25_lab*.yaml has them on
+  supply_ripple:                 # pump pressure ripple into the valve's supply port
+    enabled: false
+    pistons: 9                   # axial piston pump, 9 pistons
+    shaft_speed_rpm: 1450        # rpm, 4-pole induction motor on 50 Hz -> f_p = 217.5 Hz
+    fundamental_pa: 1.5e5        # Pa (1.5 bar) at f_p, after the manifold accumulator
+    second_harmonic_pa: 0.6e5    # Pa (0.6 bar) at 2 f_p
+    third_harmonic_pa: 0.3e5     # Pa (0.3 bar) at 3 f_p
+  supply_drift:                  # slow drift of the compensator's set pressure
+    enabled: false
+    amplitude_pa: 1.0e5          # Pa (1 bar) peak
+    period_s: 600                # s, a cooler / thermostat cycle of the power unit
+  mains_pickup:                  # hum on both transducer signals, asynchronous to the drive
+    enabled: false
+    frequency_hz: 50             # Hz, mains
+    displacement_m: 2.5e-6       # m peak (0.2 mV on the +/-10 V LVDT signal, under one LSB)
+    force_n: 0.5                 # N peak (the same 2e-5 of full scale on the load cell)
+  frame:                         # crosshead resonance between specimen and frame
+    enabled: false
+    mass_kg: 40                  # kg, m_f: crosshead, load cell and upper fixture
+    stiffness_n_m: 1.0e8         # N/m, k_f: columns and crosshead (100 kN/mm) -> 252 Hz
+    damping_ratio: 0.02          # 1, zeta_f: a bolted steel frame
+
 solver:                          # CVODE BDF / Newton with the analytic Jacobian
   relative_tolerance: 1.0e-4     # 1 (absolute tolerances scale with it, docs/rig_sim.md)
   max_step_s: 0                  # s, 0 = bounded by the controller period only

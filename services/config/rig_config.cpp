@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "services/config/yaml_keys.hpp"
 
@@ -73,6 +74,32 @@ Field Bool(const char* key, S Msp25Config::*section, bool S::*m) {
           },
           [section, m](const Msp25Config& c) {
             return std::string((c.*section).*m ? "true" : "false");
+          }};
+}
+
+// A field of one disturbance block (disturbances.<block>.<name>): bool, int or double.
+template <typename S, typename T>
+Field Disturbance(const char* key, S Msp25Config::Disturbances::*block, T S::*m) {
+  return {key,
+          [block, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            T& value = (c.disturbances.*block).*m;
+            if constexpr (std::is_same_v<T, bool>) {
+              value = Scalar<bool>(n, k, "true or false");
+            } else if constexpr (std::is_same_v<T, int>) {
+              value = Scalar<int>(n, k, "an integer");
+            } else {
+              value = Scalar<double>(n, k, "a number");
+            }
+          },
+          [block, m](const Msp25Config& c) {
+            const T& value = (c.disturbances.*block).*m;
+            if constexpr (std::is_same_v<T, bool>) {
+              return std::string(value ? "true" : "false");
+            } else if constexpr (std::is_same_v<T, int>) {
+              return std::to_string(value);
+            } else {
+              return Text(value);
+            }
           }};
 }
 
@@ -181,6 +208,40 @@ const std::vector<Field>& Fields() {
          c.seed = Scalar<std::uint64_t>(n, k, "a non-negative integer");
        },
        [](const C& c) { return std::to_string(c.seed); }},
+      Disturbance("disturbances.supply_ripple.enabled", &C::Disturbances::supply_ripple,
+                  &C::SupplyRipple::enabled),
+      Disturbance("disturbances.supply_ripple.pistons", &C::Disturbances::supply_ripple,
+                  &C::SupplyRipple::pistons),
+      Disturbance("disturbances.supply_ripple.shaft_speed_rpm", &C::Disturbances::supply_ripple,
+                  &C::SupplyRipple::shaft_speed_rpm),
+      Disturbance("disturbances.supply_ripple.fundamental_pa", &C::Disturbances::supply_ripple,
+                  &C::SupplyRipple::fundamental_pa),
+      Disturbance("disturbances.supply_ripple.second_harmonic_pa",
+                  &C::Disturbances::supply_ripple, &C::SupplyRipple::second_harmonic_pa),
+      Disturbance("disturbances.supply_ripple.third_harmonic_pa", &C::Disturbances::supply_ripple,
+                  &C::SupplyRipple::third_harmonic_pa),
+      Disturbance("disturbances.supply_drift.enabled", &C::Disturbances::supply_drift,
+                  &C::SupplyDrift::enabled),
+      Disturbance("disturbances.supply_drift.amplitude_pa", &C::Disturbances::supply_drift,
+                  &C::SupplyDrift::amplitude_pa),
+      Disturbance("disturbances.supply_drift.period_s", &C::Disturbances::supply_drift,
+                  &C::SupplyDrift::period_s),
+      Disturbance("disturbances.mains_pickup.enabled", &C::Disturbances::mains_pickup,
+                  &C::MainsPickup::enabled),
+      Disturbance("disturbances.mains_pickup.frequency_hz", &C::Disturbances::mains_pickup,
+                  &C::MainsPickup::frequency_hz),
+      Disturbance("disturbances.mains_pickup.displacement_m", &C::Disturbances::mains_pickup,
+                  &C::MainsPickup::displacement_m),
+      Disturbance("disturbances.mains_pickup.force_n", &C::Disturbances::mains_pickup,
+                  &C::MainsPickup::force_n),
+      Disturbance("disturbances.frame.enabled", &C::Disturbances::frame,
+                  &C::FrameResonance::enabled),
+      Disturbance("disturbances.frame.mass_kg", &C::Disturbances::frame,
+                  &C::FrameResonance::mass_kg),
+      Disturbance("disturbances.frame.stiffness_n_m", &C::Disturbances::frame,
+                  &C::FrameResonance::stiffness_n_m),
+      Disturbance("disturbances.frame.damping_ratio", &C::Disturbances::frame,
+                  &C::FrameResonance::damping_ratio),
       Double("solver.relative_tolerance", &C::solver, &C::Solver::relative_tolerance),
       Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
       {"solver.formulation",
