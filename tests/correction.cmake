@@ -42,3 +42,11 @@ rigloop_add_unit_test(step_progress_test
   DEPS rigloop_services
   LABELS unit
   TIMEOUT 30)
+
+# The seed paper's Tables 2 and 3 on the plain and the lab rigs (docs/paper_reproduction.md):
+# prints the table; checks every fit and the BJ noise model's peak at the pump frequency.
+rigloop_add_unit_test(paper_tables_test
+  SOURCES paper_tables_test.cpp
+  DEPS rigloop_services
+  LABELS paper
+  TIMEOUT 600)

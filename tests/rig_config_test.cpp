@@ -52,7 +52,8 @@ TEST(RigConfig, BundledConfigsLoadWithTheirVariants) {
 }
 
 TEST(RigConfig, EveryKeyIsSpelledOutInEachBundledConfig) {
-  for (const char* name : {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen"}) {
+  for (const char* name : {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen",
+                           "msp25_lab", "msp25_lab_bypass_open"}) {
     const std::string text =
         ReadText(testing::SourcePath(std::string("config/rigs/") + name + ".yaml"));
     for (const std::string& key : RigConfigKeys()) {
@@ -60,6 +61,43 @@ TEST(RigConfig, EveryKeyIsSpelledOutInEachBundledConfig) {
       EXPECT_NE(text.find(leaf + ":"), std::string::npos) << name << " lacks " << key;
     }
   }
+}
+
+// The plain rigs have every disturbance off; the lab rigs are the plain closed and open rigs with
+// all four on and the defaults of the struct (docs/rig_sim.md, "Disturbances").
+TEST(RigConfig, LabRigsAreThePlainRigsWithTheDisturbancesOn) {
+  const auto closed = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  const auto open = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_open.yaml"));
+  const auto lab = LoadRigConfig(testing::SourcePath("config/rigs/msp25_lab.yaml"));
+  const auto lab_open = LoadRigConfig(testing::SourcePath("config/rigs/msp25_lab_bypass_open.yaml"));
+  for (const auto* plain : {&closed, &open}) {
+    EXPECT_FALSE(plain->disturbances.supply_ripple.enabled);
+    EXPECT_FALSE(plain->disturbances.supply_drift.enabled);
+    EXPECT_FALSE(plain->disturbances.mains_pickup.enabled);
+    EXPECT_FALSE(plain->disturbances.frame.enabled);
+  }
+  const std::string switches =
+      "disturbances.supply_ripple.enabled is false in one and true in the other; "
+      "disturbances.supply_drift.enabled is false in one and true in the other; "
+      "disturbances.mains_pickup.enabled is false in one and true in the other; "
+      "disturbances.frame.enabled is false in one and true in the other";
+  EXPECT_EQ(RigConfigDifference(closed, lab),
+            "rig_id is msp25-sim-bypass-closed in one and msp25-lab-bypass-closed in the other; " +
+                switches);
+  EXPECT_EQ(RigConfigDifference(open, lab_open),
+            "rig_id is msp25-sim-bypass-open in one and msp25-lab-bypass-open in the other; " +
+                switches);
+  rig_sim::Msp25Config nominal;
+  nominal.rig_id = lab.rig_id;
+  nominal.disturbances.supply_ripple.enabled = nominal.disturbances.supply_drift.enabled = true;
+  nominal.disturbances.mains_pickup.enabled = nominal.disturbances.frame.enabled = true;
+  EXPECT_EQ(RigConfigDifference(nominal, lab), "");
+  EXPECT_EQ(ErrorOf("disturbances:\n  supply_ripple:\n    pistons: 0\n")
+                .find("disturbances.supply_ripple.pistons = 0"),
+            std::string("test.yaml: ").size());
+  EXPECT_NE(ErrorOf("disturbances:\n  frame:\n    enabled: sometimes\n")
+                .find("disturbances.frame.enabled: expected true or false"),
+            std::string::npos);
 }
 
 TEST(RigConfig, UnknownKeyIsNamed) {
