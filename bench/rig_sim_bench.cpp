@@ -1,6 +1,6 @@
 // Real-time factor of the MSP25 rig simulator: 60 s of a road-like random drive (the default
 // correction::SynthesizeRoadReference profile: ISO 8608-like PSD, 0.3-30 Hz, bumps, peak 50 mm,
-// 0.8 m/s) at 1024 Hz output / 4096 Hz controller, on each bundled rig config. The counter
+// 0.8 m/s) at 1024 Hz output / 4096 Hz controller, on each bundled rig config (and the lab rig with its disturbances). The counter
 // real_time_factor = simulated seconds / CPU seconds. Figures: docs/performance.md.
 //   build-rig/bench/rig_sim_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
@@ -47,6 +47,8 @@ void PlayRoad(benchmark::State& state, const char* config_name, double duration_
 void BM_Road60sBypassClosed(benchmark::State& s) { PlayRoad(s, "msp25_bypass_closed", 60, false); }
 void BM_Road60sBypassOpen(benchmark::State& s) { PlayRoad(s, "msp25_bypass_open", 60, false); }
 void BM_Road60sNoSpecimen(benchmark::State& s) { PlayRoad(s, "msp25_no_specimen", 60, false); }
+// The lab rig: bypass closed with the disturbances on (217.5 Hz supply ripple, 252 Hz frame).
+void BM_Road60sLab(benchmark::State& s) { PlayRoad(s, "msp25_lab", 60, false); }
 // The reference formulation (CVodeReInit at every tick) on 5 s, for comparison.
 void BM_Road5sBypassClosedMonolithic(benchmark::State& s) {
   PlayRoad(s, "msp25_bypass_closed", 5, true);
@@ -55,6 +57,7 @@ void BM_Road5sBypassClosedMonolithic(benchmark::State& s) {
 BENCHMARK(BM_Road60sBypassClosed)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_Road60sBypassOpen)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_Road60sNoSpecimen)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Road60sLab)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_Road5sBypassClosedMonolithic)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
