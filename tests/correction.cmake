@@ -50,3 +50,11 @@ rigloop_add_unit_test(paper_tables_test
   DEPS rigloop_services
   LABELS paper
   TIMEOUT 600)
+
+# The campaign on the lab rigs (disturbances on): converges, and ends within 1.5x the floor the
+# non-repeating disturbance implies (docs/correction.md, "Noise floor").
+rigloop_add_unit_test(disturbed_rig_test
+  SOURCES campaign/disturbed_rig_test.cpp
+  DEPS rigloop_services
+  LABELS slow
+  TIMEOUT 1500)
