@@ -149,6 +149,11 @@ TEST(Msp25Disturbances, SupplyRippleReachesTheChambersThroughTheValveFlowLaw) {
   // response to the spool's own small motion, the controller reacting to the transducer noise.
   const Msp25Trace quiet = Msp25Rig(Msp25Config{}).PlayTrace(rest_drive, fs, {3});
   EXPECT_LT(std::abs(Line(quiet.pressure_a_pa, 2048, 2048, fp, fs)), 0.05 * expected);
+  // The common-mode ripple of a double-rod actuator at mid-stroke makes no force: at rest the
+  // piston moves by well under a nanometre at f_p (0.23 nm), the ripple does not reach the
+  // displacement (docs/rig_sim.md). Same stream, so the transducer noise's motion cancels.
+  const Eigen::VectorXd moved = t.position_m - quiet.position_m;
+  EXPECT_LT(std::abs(Line(moved, 2048, 2048, fp, fs)), 1e-9);
 }
 
 TEST(Msp25Disturbances, RipplePhaseFollowsTheReplayStreamNotTheDrive) {
