@@ -138,9 +138,9 @@ struct Msp25Config {
     bool enabled = false;
     int pistons = 9;
     double shaft_speed_rpm = 1450.0;
-    double fundamental_pa = 1.5e5;       // a_1
-    double second_harmonic_pa = 0.6e5;   // a_2
-    double third_harmonic_pa = 0.3e5;    // a_3
+    double fundamental_pa = 1.5e5;      // a_1
+    double second_harmonic_pa = 0.6e5;  // a_2
+    double third_harmonic_pa = 0.3e5;   // a_3
   };
   struct SupplyDrift {
     // P_s(t) += a_d sin(2π t / T_d + φ_d): over one replay a random level and slope.
@@ -152,18 +152,18 @@ struct Msp25Config {
     // Added to each measured channel before quantisation: a sin(2π f_m t + φ_m), one mains
     // phase φ_m for both channels. The controller sees it too (it closes the loop on x_m).
     bool enabled = false;
-    double frequency_hz = 50.0;        // f_m
-    double displacement_m = 2.5e-6;    // peak on the displacement channel
-    double force_n = 0.5;              // peak on the force channel
+    double frequency_hz = 50.0;      // f_m
+    double displacement_m = 2.5e-6;  // peak on the displacement channel
+    double force_n = 0.5;            // peak on the force channel
   };
   struct FrameResonance {
     // The crosshead that carries the load cell and the specimen's upper end, a mass m_f on the
     // frame's stiffness k_f with damping ratio ζ_f (two more states z, ż): the specimen sees the
     // stroke x - z, the load cell measures the specimen force. Needs the specimen (damper).
     bool enabled = false;
-    double mass_kg = 40.0;           // m_f
-    double stiffness_n_m = 1.0e8;    // k_f
-    double damping_ratio = 0.02;     // ζ_f
+    double mass_kg = 40.0;         // m_f
+    double stiffness_n_m = 1.0e8;  // k_f
+    double damping_ratio = 0.02;   // ζ_f
   };
   struct Disturbances {
     SupplyRipple supply_ripple;

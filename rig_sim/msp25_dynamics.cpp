@@ -167,8 +167,8 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
 
 void Msp25Dynamics::set_supply_disturbance(const SupplyDisturbance& d) {
   supply_ = d;
-  supply_disturbed_ = d.ripple_pa[0] != 0.0 || d.ripple_pa[1] != 0.0 || d.ripple_pa[2] != 0.0 ||
-                      d.drift_pa != 0.0;
+  supply_disturbed_ =
+      d.ripple_pa[0] != 0.0 || d.ripple_pa[1] != 0.0 || d.ripple_pa[2] != 0.0 || d.drift_pa != 0.0;
 }
 
 double Msp25Dynamics::SupplyPressure(double t) const {
@@ -289,9 +289,9 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
   if (frame_) {
     const auto& f = c_.disturbances.frame;
     ydot[kFramePosition] = y[kFrameVelocity];
-    ydot[kFrameVelocity] = (fh + f_gas - f.stiffness_n_m * y[kFramePosition] -
-                            frame_damping_ * y[kFrameVelocity]) /
-                           f.mass_kg;
+    ydot[kFrameVelocity] =
+        (fh + f_gas - f.stiffness_n_m * y[kFramePosition] - frame_damping_ * y[kFrameVelocity]) /
+        f.mass_kg;
   }
   return true;
 }
@@ -466,11 +466,11 @@ Eigen::VectorXd Msp25Dynamics::AbsoluteTolerances() const {
   // atol_i = rtol * scale_i: the size below which a state's error no longer matters.
   Eigen::VectorXd scale(n_);
   scale.head(kMsp25StateCount) << 1e-3,  // spool
-      1.0,        // spool velocity, 1/s
-      1e3, 1e3,   // pressures, Pa
-      1e-3,       // position, m (1 mm -> 10 nm at rtol 1e-5, 1/400 of the 3.8 µm LSB)
-      1e-2,       // velocity, m/s
-      1e2,        // damper force, N (-> 1 mN at rtol 1e-5, the force LSB is 0.76 N)
+      1.0,                               // spool velocity, 1/s
+      1e3, 1e3,                          // pressures, Pa
+      1e-3,                    // position, m (1 mm -> 10 nm at rtol 1e-5, 1/400 of the 3.8 µm LSB)
+      1e-2,                    // velocity, m/s
+      1e2,                     // damper force, N (-> 1 mN at rtol 1e-5, the force LSB is 0.76 N)
       1e-3, 1e-3, 1e-3, 1e-3,  // anti-alias x, m
       1e3, 1e3, 1e3, 1e3;      // anti-alias force, N (-> 0.1 N at rtol 1e-4)
   // The crosshead moves microns: 1e-5 m -> 1 nm at rtol 1e-4; its velocity 1e-3 m/s.

@@ -51,10 +51,10 @@ enum Msp25State : int {
   kPosition,
   kVelocity,
   kDamperForce,
-  kAntiAliasX,      // first of 4; the filtered position is state kAntiAliasX + 2
-  kAntiAliasF = kAntiAliasX + 4,  // first of 4; the filtered force is kAntiAliasF + 2
+  kAntiAliasX,                         // first of 4; the filtered position is state kAntiAliasX + 2
+  kAntiAliasF = kAntiAliasX + 4,       // first of 4; the filtered force is kAntiAliasF + 2
   kMsp25StateCount = kAntiAliasF + 4,  // without the frame
-  kFramePosition = kMsp25StateCount,    // z, crosshead (only with the frame resonance)
+  kFramePosition = kMsp25StateCount,   // z, crosshead (only with the frame resonance)
   kFrameVelocity,
   kMsp25MaxStateCount,
 };
@@ -67,8 +67,8 @@ struct SupplyDisturbance {
   double pumping_omega = 0.0;  // ω_p, rad/s
   double shaft_angle = 0.0;    // φ, rad
   double drift_pa = 0.0;
-  double drift_omega = 0.0;    // ω_d, rad/s
-  double drift_phase = 0.0;    // φ_d, rad
+  double drift_omega = 0.0;  // ω_d, rad/s
+  double drift_phase = 0.0;  // φ_d, rad
 };
 
 class Msp25Dynamics final : public OdeSystem {

@@ -86,8 +86,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   Msp25Dynamics dynamics(c);
   const ReplayDisturbances disturbance = Disturbances(options.noise_stream);
   dynamics.set_supply_disturbance(disturbance.supply);
-  const bool supply_disturbed = c.disturbances.supply_ripple.enabled ||
-                                c.disturbances.supply_drift.enabled;
+  const bool supply_disturbed =
+      c.disturbances.supply_ripple.enabled || c.disturbances.supply_drift.enabled;
   const bool pickup = c.disturbances.mains_pickup.enabled;
   // The rig rests at the supply pressure of the replay's start (the drift moves it).
   const Eigen::VectorXd rest = supply_disturbed ? dynamics.RestState() : rest_state_;
@@ -96,8 +96,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   const bool cascade = c.solver.formulation == SolverFormulation::kCascade;
   CvodeOptions solver_options;
   solver_options.relative_tolerance = c.solver.relative_tolerance;
-  solver_options.absolute_tolerance = cascade ? hydraulics.Gather(dynamics.AbsoluteTolerances())
-                                              : dynamics.AbsoluteTolerances();
+  solver_options.absolute_tolerance =
+      cascade ? hydraulics.Gather(dynamics.AbsoluteTolerances()) : dynamics.AbsoluteTolerances();
   solver_options.max_step = c.solver.max_step_s;
   // A first step of a fraction of the tick spares CVODE's initial-step estimate (several f
   // evaluations) after every restart; its error test still shrinks it when needed.
@@ -131,7 +131,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   double r_prev = 0.0, e_prev = 0.0, hp = 0.0, deriv = 0.0;
   double u_prev = std::nan("");
 
-  // `y` is the full 15-state vector at the current tick in both formulations.
+  // `y` is the full state vector (15 states, 17 with the frame) at the current tick in both
+  // formulations.
   Eigen::VectorXd y = rest;
   if (cascade) {
     solver.Restart(0.0, hydraulics.Gather(y));
@@ -155,16 +156,18 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   for (long tick = 0; tick < n_ticks; ++tick) {
     const double t = static_cast<double>(tick) * tc;
     // Mains pickup adds to both measured channels (and so enters the loop through x_m).
-    const double hum = pickup ? std::sin(disturbance.mains_omega * t + disturbance.mains_phase) : 0.0;
-    const double x_m = pickup
-                           ? quant_x(y[kAntiAliasX + 2] + noise_x.Next() + disturbance.pickup_x * hum)
-                           : quant_x(y[kAntiAliasX + 2] + noise_x.Next());
+    const double hum =
+        pickup ? std::sin(disturbance.mains_omega * t + disturbance.mains_phase) : 0.0;
+    const double x_m =
+        pickup ? quant_x(y[kAntiAliasX + 2] + noise_x.Next() + disturbance.pickup_x * hum)
+               : quant_x(y[kAntiAliasX + 2] + noise_x.Next());
     const long i = tick / ratio;
     const long phase = tick % ratio;
     if (phase == 0) {
       out.displacement_m[i] = x_m;
-      out.force_n[i] = pickup ? quant_f(y[kAntiAliasF + 2] + noise_f.Next() + disturbance.pickup_f * hum)
-                              : quant_f(y[kAntiAliasF + 2] + noise_f.Next());
+      out.force_n[i] =
+          pickup ? quant_f(y[kAntiAliasF + 2] + noise_f.Next() + disturbance.pickup_f * hum)
+                 : quant_f(y[kAntiAliasF + 2] + noise_f.Next());
       trace.spool[i] = y[kSpool];
       trace.pressure_a_pa[i] = y[kPressureA];
       trace.pressure_b_pa[i] = y[kPressureB];

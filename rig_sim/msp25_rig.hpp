@@ -16,7 +16,12 @@
 // where u changes. Both stop exactly at every tick (CVodeSetStopTime).
 // Transducers: x_m = q round((AA(x) + n) / q), n ~ N(0, σ²) drawn per controller tick (the
 // controller and the recorded response see the same measurement); the force likewise per output
-// sample. Every Play starts from the rest state (x = 0, in static equilibrium).
+// sample. Every Play starts from the rest state (x = 0, in static equilibrium, at the supply
+// pressure of the replay's start).
+// Disturbances (Msp25Config::disturbances, each off by its switch; docs/rig_sim.md): the supply
+// ripple and drift enter the valve's flow law through P_s(t), the frame adds the crosshead's two
+// states, the mains pickup adds to both measured channels before quantisation; every phase is
+// drawn from the replay's noise stream (Disturbances()), so it is asynchronous to the drive.
 // Safety: a drive is first checked by core::CheckDrive (rig_sim::RequireSafeDrive); then the
 // replay is computed and released only if the piston stayed within limits.stroke_m and
 // limits.velocity_m_s at every controller tick (the motion guard): a drive within its own limits
@@ -27,8 +32,8 @@
 #include <Eigen/Core>
 
 #include "rig_sim/cvode_solver.hpp"
-#include "rig_sim/msp25_dynamics.hpp"
 #include "rig_sim/msp25_config.hpp"
+#include "rig_sim/msp25_dynamics.hpp"
 #include "rig_sim/plant.hpp"
 
 namespace rigloop::rig_sim {

@@ -32,7 +32,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 struct RigCase {
-  const char* file;   // config/rigs/<file>.yaml
+  const char* file;  // config/rigs/<file>.yaml
   bool bypass_open;
   bool lab;
 };
@@ -58,7 +58,8 @@ std::vector<Peak> NoiseModelPeaks(const core::PolynomialModel& model, double fs)
   std::vector<double> f;
   for (double hz = 1.0; hz < 0.5 * fs - 1.0; hz += 0.05) f.push_back(hz);
   Eigen::VectorXd omega(static_cast<Eigen::Index>(f.size()));
-  for (std::size_t i = 0; i < f.size(); ++i) omega[static_cast<Eigen::Index>(i)] = 2.0 * kPi * f[i] / fs;
+  for (std::size_t i = 0; i < f.size(); ++i)
+    omega[static_cast<Eigen::Index>(i)] = 2.0 * kPi * f[i] / fs;
   const Eigen::VectorXd mag = model.FrequencyResponseH(omega).cwiseAbs();
   std::vector<Peak> peaks;
   for (Eigen::Index i = 1; i + 1 < mag.size(); ++i) {
@@ -66,7 +67,8 @@ std::vector<Peak> NoiseModelPeaks(const core::PolynomialModel& model, double fs)
     double left = mag[i], right = mag[i];
     for (Eigen::Index j = i - 1; j >= 0 && mag[j] <= left; --j) left = mag[j];
     for (Eigen::Index j = i + 1; j < mag.size() && mag[j] <= right; ++j) right = mag[j];
-    peaks.push_back({f[static_cast<std::size_t>(i)], 20.0 * std::log10(mag[i] / std::max(left, right))});
+    peaks.push_back(
+        {f[static_cast<std::size_t>(i)], 20.0 * std::log10(mag[i] / std::max(left, right))});
   }
   return peaks;
 }
@@ -78,7 +80,8 @@ double BandRms(const Eigen::VectorXd& x, double fs, double f_lo, double f_hi) {
   const auto k_lo = static_cast<Eigen::Index>(std::ceil(f_lo * static_cast<double>(n) / fs));
   const auto k_hi = static_cast<Eigen::Index>(std::floor(f_hi * static_cast<double>(n) / fs));
   for (Eigen::Index k = std::max<Eigen::Index>(k_lo, 1); k <= k_hi && 2 * k < n; ++k) {
-    const std::complex<double> step = std::polar(1.0, -2.0 * kPi * static_cast<double>(k) / static_cast<double>(n));
+    const std::complex<double> step =
+        std::polar(1.0, -2.0 * kPi * static_cast<double>(k) / static_cast<double>(n));
     std::complex<double> w = 1.0, acc = 0.0;
     for (Eigen::Index i = 0; i < n; ++i, w *= step) acc += x[i] * w;
     power += 2.0 * std::norm(acc) / (static_cast<double>(n) * static_cast<double>(n));
@@ -87,7 +90,7 @@ double BandRms(const Eigen::VectorXd& x, double fs, double f_lo, double f_hi) {
 }
 
 struct RigResult {
-  Eigen::VectorXd u, y;  // the identification run
+  Eigen::VectorXd u, y;     // the identification run
   double output_rms = 0.0;  // of the validation half, mean removed
   std::vector<double> simulation, prediction1, r2_prediction1;
   std::vector<std::string> status;
@@ -116,8 +119,8 @@ RigResult Reproduce(const rig_sim::Msp25Config& config,
   RigResult result;
   result.u = u;
   result.y = y;
-  result.output_rms = std::sqrt(validation.output(0).squaredNorm() /
-                                static_cast<double>(validation.samples()));
+  result.output_rms =
+      std::sqrt(validation.output(0).squaredNorm() / static_cast<double>(validation.samples()));
   result.pumping_hz = rig_sim::PumpingFrequencyHz(config);
   const core::ModelSelection selection = core::SelectModel(specs, estimation, validation);
   for (const core::CandidateFit& fit : selection.candidates) {
@@ -125,7 +128,8 @@ RigResult Reproduce(const rig_sim::Msp25Config& config,
     result.prediction1.push_back(fit.validation.prediction1);
     double r2 = std::nan("");
     if (fit.model != nullptr) {
-      const Eigen::MatrixXd p1 = fit.model->PredictOutputs(validation, core::InitialState::kEstimate);
+      const Eigen::MatrixXd p1 =
+          fit.model->PredictOutputs(validation, core::InitialState::kEstimate);
       r2 = 100.0 * core::PaperRSquared(validation.output(0), p1.col(0));
     }
     result.r2_prediction1.push_back(r2);
@@ -140,7 +144,8 @@ RigResult Reproduce(const rig_sim::Msp25Config& config,
 
 TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClosed) {
   std::vector<RigResult> results;
-  std::printf("\n| structure | rig | paper %% | fit sim %% | fit 1-step %% | R² 1-step %% | status |\n");
+  std::printf(
+      "\n| structure | rig | paper %% | fit sim %% | fit 1-step %% | R² 1-step %% | status |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const RigCase& rig_case : kRigs) {
     results.push_back(Reproduce(LoadRig(rig_case.file)));
@@ -156,22 +161,25 @@ TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClose
     // The noise model's peaks: which lies nearest the pumping frequency, and how far.
     const Peak* nearest = nullptr;
     for (const Peak& p : r.bj_peaks) {
-      if (nearest == nullptr ||
-          std::abs(p.frequency_hz - r.pumping_hz) < std::abs(nearest->frequency_hz - r.pumping_hz)) {
+      if (nearest == nullptr || std::abs(p.frequency_hz - r.pumping_hz) <
+                                    std::abs(nearest->frequency_hz - r.pumping_hz)) {
         nearest = &p;
       }
     }
     std::printf("| BJ(3,3,4,4,1) noise model peaks | %s |", rig_case.file);
-    for (const Peak& p : r.bj_peaks) std::printf(" %.2f Hz (%.1f dB)", p.frequency_hz, p.prominence_db);
+    for (const Peak& p : r.bj_peaks) {
+      std::printf(" %.2f Hz (%.1f dB)", p.frequency_hz, p.prominence_db);
+    }
     std::printf(" |\n");
-    const bool found =
-        nearest != nullptr && std::abs(nearest->frequency_hz - r.pumping_hz) <= 2.0;
+    const bool found = nearest != nullptr && std::abs(nearest->frequency_hz - r.pumping_hz) <= 2.0;
     std::printf("| BJ noise model peak within 2 Hz of %.1f Hz | %s | %s |\n", r.pumping_hz,
                 rig_case.file, found ? "yes" : "no");
     // docs/paper_reproduction.md: with the lab's physically justified disturbances the pump line
     // stays far below the linear models' output error, and BJ's noise model does not show it.
     // If this fails, that finding changed: update the document (and issue 19's acceptance).
-    if (rig_case.lab) EXPECT_FALSE(found) << rig_case.file;
+    if (rig_case.lab) {
+      EXPECT_FALSE(found) << rig_case.file;
+    }
   }
   // What the disturbances put into the identification run: the lab rig's response minus the
   // plain rig's to the same drive and noise stream (the transducer noise is the same realisation).
@@ -180,10 +188,12 @@ TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClose
     const Eigen::VectorXd d = results[plain + 1].y - results[plain].y;
     const double total = std::sqrt(d.squaredNorm() / static_cast<double>(d.size()));
     const double pump = BandRms(d, fs, 200.0, 235.0), mains = BandRms(d, fs, 49.5, 50.5);
-    const double residual = (1.0 - results[plain + 1].simulation[3] / 100.0) * results[plain + 1].output_rms;
-    std::printf("| disturbance in the identification run | %s | rms %.3g m, 200-235 Hz %.3g m, "
-                "49.5-50.5 Hz %.3g m; output rms %.3g m, BJ's simulation error rms %.3g m |\n",
-                kRigs[plain + 1].file, total, pump, mains, results[plain + 1].output_rms, residual);
+    const double residual =
+        (1.0 - results[plain + 1].simulation[3] / 100.0) * results[plain + 1].output_rms;
+    std::printf(
+        "| disturbance in the identification run | %s | rms %.3g m, 200-235 Hz %.3g m, "
+        "49.5-50.5 Hz %.3g m; output rms %.3g m, BJ's simulation error rms %.3g m |\n",
+        kRigs[plain + 1].file, total, pump, mains, results[plain + 1].output_rms, residual);
     // The disturbances are there (the pickup's line is its 2.5 µm peak, 1.8 µm rms, times the
     // loop's sensitivity near 1), and far below the linear models' output error.
     EXPECT_GT(mains, 1e-6);
@@ -194,7 +204,8 @@ TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClose
 // How large the pump ripple must be before BJ(3,3,4,4,1)'s noise model shows it (the default's
 // multiples, the lab rig with the throttle closed): printed, for docs/paper_reproduction.md.
 TEST(PaperTables, RippleAmplitudeAtWhichTheBoxJenkinsNoiseModelSeesThePump) {
-  std::printf("\n| ripple x default | a_1 bar | OE sim | BJ sim | BJ 1-step | BJ noise peaks (Hz, dB) |\n");
+  std::printf(
+      "\n| ripple x default | a_1 bar | OE sim | BJ sim | BJ 1-step | BJ noise peaks (Hz, dB) |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (double scale : {1.0, 3.0, 10.0, 30.0}) {
     rig_sim::Msp25Config c = LoadRig("msp25_lab");

@@ -69,7 +69,8 @@ TEST(RigConfig, LabRigsAreThePlainRigsWithTheDisturbancesOn) {
   const auto closed = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
   const auto open = LoadRigConfig(testing::SourcePath("config/rigs/msp25_bypass_open.yaml"));
   const auto lab = LoadRigConfig(testing::SourcePath("config/rigs/msp25_lab.yaml"));
-  const auto lab_open = LoadRigConfig(testing::SourcePath("config/rigs/msp25_lab_bypass_open.yaml"));
+  const auto lab_open =
+      LoadRigConfig(testing::SourcePath("config/rigs/msp25_lab_bypass_open.yaml"));
   for (const auto* plain : {&closed, &open}) {
     EXPECT_FALSE(plain->disturbances.supply_ripple.enabled);
     EXPECT_FALSE(plain->disturbances.supply_drift.enabled);
@@ -84,9 +85,9 @@ TEST(RigConfig, LabRigsAreThePlainRigsWithTheDisturbancesOn) {
   EXPECT_EQ(RigConfigDifference(closed, lab),
             "rig_id is msp25-sim-bypass-closed in one and msp25-lab-bypass-closed in the other; " +
                 switches);
-  EXPECT_EQ(RigConfigDifference(open, lab_open),
-            "rig_id is msp25-sim-bypass-open in one and msp25-lab-bypass-open in the other; " +
-                switches);
+  EXPECT_EQ(
+      RigConfigDifference(open, lab_open),
+      "rig_id is msp25-sim-bypass-open in one and msp25-lab-bypass-open in the other; " + switches);
   rig_sim::Msp25Config nominal;
   nominal.rig_id = lab.rig_id;
   nominal.disturbances.supply_ripple.enabled = nominal.disturbances.supply_drift.enabled = true;

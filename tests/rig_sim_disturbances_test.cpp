@@ -6,14 +6,13 @@
 // stream, not the drive.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstring>
-#include <algorithm>
 #include <numbers>
 #include <vector>
-
-#include <Eigen/Eigenvalues>
 
 #include "rig_sim/msp25_dynamics.hpp"
 #include "rig_sim/msp25_rig.hpp"
@@ -25,8 +24,8 @@ constexpr double kPi = std::numbers::pi;
 
 // The complex amplitude of the component at f_hz in y[from, from + n) sampled at fs, phase
 // referred to t = 0 of the record (single-bin DFT; the window spans whole periods).
-std::complex<double> Line(const Eigen::VectorXd& y, Eigen::Index from, Eigen::Index n,
-                          double f_hz, double fs) {
+std::complex<double> Line(const Eigen::VectorXd& y, Eigen::Index from, Eigen::Index n, double f_hz,
+                          double fs) {
   std::complex<double> acc = 0.0;
   const double mean = y.segment(from, n).mean();
   for (Eigen::Index k = from; k < from + n; ++k) {
@@ -69,8 +68,7 @@ Eigen::VectorXd MovingDrive(double fs, double duration_s = 3.0) {
 
 bool BitIdentical(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) ==
-             0;
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 
 TEST(Msp25Disturbances, SwitchedOffTheyLeaveEveryReplayBitForBit) {
@@ -82,8 +80,8 @@ TEST(Msp25Disturbances, SwitchedOffTheyLeaveEveryReplayBitForBit) {
   off.disturbances.frame.enabled = false;
   off.disturbances.supply_ripple.fundamental_pa = 4e5;  // parameters of a switched-off block
   off.disturbances.mains_pickup.displacement_m = 1e-5;  // do not matter
-  for (SolverFormulation formulation : {SolverFormulation::kCascade,
-                                        SolverFormulation::kMonolithic}) {
+  for (SolverFormulation formulation :
+       {SolverFormulation::kCascade, SolverFormulation::kMonolithic}) {
     Msp25Config a = nominal, b = off;
     a.solver.formulation = b.solver.formulation = formulation;
     Msp25Rig rig_a(a), rig_b(b);
@@ -110,7 +108,8 @@ TEST(Msp25Disturbances, SwitchedOffTheyLeaveEveryReplayBitForBit) {
     const Msp25Trace t = Msp25Rig(c).PlayTrace(drive, fs, {11});
     const double dp = (t.pressure_a_pa - base.pressure_a_pa).cwiseAbs().maxCoeff();
     const double df = (t.response.force_n - base.response.force_n).cwiseAbs().maxCoeff();
-    const double dx = (t.response.displacement_m - base.response.displacement_m).cwiseAbs().maxCoeff();
+    const double dx =
+        (t.response.displacement_m - base.response.displacement_m).cwiseAbs().maxCoeff();
     EXPECT_TRUE(dp > 1.0 || df > 0.5 || dx > 1e-6) << "disturbance " << which << " changed nothing";
   }
 }
@@ -124,7 +123,7 @@ TEST(Msp25Disturbances, SupplyRippleReachesTheChambersThroughTheValveFlowLaw) {
   Msp25Rig rig(c);
   const double fs = rig.sample_rate_hz();
   const double fp = PumpingFrequencyHz(c);
-  EXPECT_NEAR(fp, 217.5, 1e-12);  // 9 pistons at 1450 rpm
+  EXPECT_NEAR(fp, 217.5, 1e-12);                                   // 9 pistons at 1450 rpm
   const Eigen::VectorXd rest_drive = Eigen::VectorXd::Zero(4096);  // 4 s at rest
   const Msp25Trace t = rig.PlayTrace(rest_drive, fs, {3});
   // The chamber's time constant C / (G_s + G_r) is about 0.13 s: score the last 2 s
@@ -137,9 +136,8 @@ TEST(Msp25Disturbances, SupplyRippleReachesTheChambersThroughTheValveFlowLaw) {
   const double gs = kv * (xu + xv) / (2.0 * std::sqrt(c.supply.supply_pressure_pa - pa));
   const double gr = kv * (xu - xv) / (2.0 * std::sqrt(pa - c.supply.return_pressure_pa));
   const double cap = ChamberVolume(c, 0.0, true) / c.oil.bulk_modulus_pa;
-  const double expected =
-      c.disturbances.supply_ripple.fundamental_pa *
-      std::abs(gs / std::complex<double>(gs + gr, 2.0 * kPi * fp * cap));
+  const double expected = c.disturbances.supply_ripple.fundamental_pa *
+                          std::abs(gs / std::complex<double>(gs + gr, 2.0 * kPi * fp * cap));
   // The linearisation neglects the piston's motion and the cross-piston leakage: 10 %.
   EXPECT_NEAR(std::abs(line), expected, 0.10 * expected) << "expected " << expected << " Pa";
   // The second harmonic (0.6 bar at 435 Hz) is there too, smaller by the capacitance.
@@ -170,7 +168,8 @@ TEST(Msp25Disturbances, RipplePhaseFollowsTheReplayStreamNotTheDrive) {
   // The line's phase moves by the shaft angle the stream drew. Not exactly: the spool's
   // noise-driven motion in its underlap modulates the land conductance, which moved the line's
   // phase by up to ±0.1 rad (and its amplitude by ±4 %) over streams 1-5: 0.25 rad.
-  const double drawn = rig.Disturbances(1).supply.shaft_angle - rig.Disturbances(2).supply.shaft_angle;
+  const double drawn =
+      rig.Disturbances(1).supply.shaft_angle - rig.Disturbances(2).supply.shaft_angle;
   EXPECT_GT(std::abs(PhaseDifference(phase_a, phase_b)), 0.5);
   EXPECT_NEAR(PhaseDifference(PhaseDifference(phase_a, phase_b), drawn), 0.0, 0.25);
 }

@@ -8,13 +8,13 @@
 // window. The campaign's own floor is measured the same way, as the rms e_rel of those replays
 // (a single replay's e_rel scatters with the disturbance's phases; the best one a campaign keeps
 // is a lucky draw). The numbers it prints are the ones quoted in docs/correction.md.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "correction/error_metrics.hpp"
 #include "rig_sim/msp25_rig.hpp"
@@ -35,8 +35,8 @@ constexpr int kFreshReplays = 16;
 constexpr std::uint64_t kFirstFreshStream = 900001;
 
 struct FloorMeasurement {
-  double floor_nr_percent = 0.0;     // the non-repeating disturbance's floor
-  double mean_e_rel_percent = 0.0;   // the final drive's e_rel, rms over the fresh replays
+  double floor_nr_percent = 0.0;    // the non-repeating disturbance's floor
+  double mean_e_rel_percent = 0.0;  // the final drive's e_rel, rms over the fresh replays
   double min_e_rel_percent = 0.0, max_e_rel_percent = 0.0;
 };
 
@@ -49,7 +49,8 @@ FloorMeasurement MeasureFloor(rig_sim::Msp25Rig& rig, const Eigen::VectorXd& ref
   for (int k = 0; k < kFreshReplays; ++k) {
     const std::uint64_t stream = kFirstFreshStream + static_cast<std::uint64_t>(k);
     ys.push_back(rig.Play(drive, rig.sample_rate_hz(), {stream}).displacement_m);
-    const double e = correction::ComputeMetrics(reference, ys.back(), drive, w).rel_rms_error_percent;
+    const double e =
+        correction::ComputeMetrics(reference, ys.back(), drive, w).rel_rms_error_percent;
     e2 += e * e / kFreshReplays;
     m.min_e_rel_percent = std::min(m.min_e_rel_percent, e);
     m.max_e_rel_percent = std::max(m.max_e_rel_percent, e);
@@ -85,7 +86,8 @@ class CampaignOnLabRig : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFloor) {
   const std::string file = GetParam();
-  rig_sim::Msp25Rig rig(LoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + file + ".yaml")));
+  rig_sim::Msp25Rig rig(
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + file + ".yaml")));
   const Eigen::VectorXd reference =
       ReadReferenceCsv(rigloop::testing::SourcePath("config/references/road_profile_60s.csv"),
                        rig.sample_rate_hz())
@@ -111,13 +113,14 @@ TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFl
   ASSERT_EQ(floor_run.final_drive_m.size(), reference.size());
 
   const auto window = correction::WindowWithoutTaper(
-      reference.size(),
-      static_cast<Eigen::Index>(std::lround(settings.correction.safety.taper_s * rig.sample_rate_hz())));
+      reference.size(), static_cast<Eigen::Index>(std::lround(settings.correction.safety.taper_s *
+                                                              rig.sample_rate_hz())));
   const FloorMeasurement m = MeasureFloor(rig, reference, floor_run.final_drive_m, window);
-  std::printf("[%s] final drive in %d fresh replays: e_rel rms %.4f %% (%.4f-%.4f); "
-              "non-repeating floor %.4f %%; ratio %.2f\n",
-              file.c_str(), kFreshReplays, m.mean_e_rel_percent, m.min_e_rel_percent,
-              m.max_e_rel_percent, m.floor_nr_percent, m.mean_e_rel_percent / m.floor_nr_percent);
+  std::printf(
+      "[%s] final drive in %d fresh replays: e_rel rms %.4f %% (%.4f-%.4f); "
+      "non-repeating floor %.4f %%; ratio %.2f\n",
+      file.c_str(), kFreshReplays, m.mean_e_rel_percent, m.min_e_rel_percent, m.max_e_rel_percent,
+      m.floor_nr_percent, m.mean_e_rel_percent / m.floor_nr_percent);
   EXPECT_LE(m.mean_e_rel_percent, 1.5 * m.floor_nr_percent);
 }
 
