@@ -8,6 +8,7 @@ rigloop_add_library(rigloop_correction
     drive_safety.cpp
     error_metrics.cpp
     correction_session.cpp
+    trajectory_learning.cpp
     frf.cpp
     excitation.cpp
     reference_synthesis.cpp

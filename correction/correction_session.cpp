@@ -14,7 +14,8 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.correction_session/1";
+// /2: the learning options and the learned sums (a /1 file predates learning and is refused).
+constexpr const char* kStateSchema = "rigloop.correction_session/2";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -115,6 +116,7 @@ bool CorrectionOptions::Validate(std::string* error) const {
   }
   std::string safety_error;
   if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
+  if (!learning.Validate(error)) return false;
   return true;
 }
 
@@ -142,7 +144,7 @@ CorrectionSession CorrectionSession::Resume(SessionState state,
 CorrectionSession::CorrectionSession(SessionState state,
                                      std::shared_ptr<const FrequencyDomainInverse> inverse,
                                      bool resumed)
-    : state_(std::move(state)), inverse_(std::move(inverse)) {
+    : state_(std::move(state)), inverse_(std::move(inverse)), effective_(inverse_) {
   RequireValid(state_.options, state_.limits);
   if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
   if (!(state_.sample_rate_hz > 0) || !std::isfinite(state_.sample_rate_hz)) {
@@ -160,6 +162,13 @@ CorrectionSession::CorrectionSession(SessionState state,
   if (!core::SameSampleRate(inverse_->sample_rate_hz(), state_.sample_rate_hz)) {
     throw std::invalid_argument("correction session: the reference rate differs from the inverse's");
   }
+  if (state_.options.learning.mode == LearningMode::kSecant &&
+      !(inverse_->StopFrequencyHz() < 0.5 * state_.sample_rate_hz)) {
+    throw std::invalid_argument(
+        "correction session: learning.mode secant measures the noise above the inverse's stop "
+        "frequency (" + std::to_string(inverse_->StopFrequencyHz()) +
+        " Hz), which must lie below fs/2; lower inverse.band_high_hz or use learning.mode none");
+  }
 
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
@@ -170,6 +179,11 @@ CorrectionSession::CorrectionSession(SessionState state,
         (state_.best_drive_m.size() != n || state_.best_error_m.size() != n)) {
       throw std::invalid_argument("correction session: the saved best drive has the wrong length");
     }
+    if (!state_.learned.empty() && (state_.learned.cross.size() != inverse_->grid().bins() ||
+                                    state_.learned.power.size() != inverse_->grid().bins())) {
+      throw std::invalid_argument("correction session: the saved learned response has the wrong length");
+    }
+    Learn();
     return;
   }
   if (state_.options.initial_drive == InitialDrive::kReference) {
@@ -186,6 +200,13 @@ CorrectionSession::CorrectionSession(SessionState state,
 const PendingDrive& CorrectionSession::pending() const {
   if (done()) throw std::logic_error("correction session is done: no drive pending");
   return state_.pending;
+}
+
+void CorrectionSession::Learn() {
+  effective_ = inverse_;
+  if (state_.options.learning.mode == LearningMode::kNone || state_.learned.empty()) return;
+  effective_ = std::make_shared<const FrequencyDomainInverse>(inverse_->WithModelResponse(
+      LearnedResponse(*inverse_, state_.options.learning, state_.learned)));
 }
 
 void CorrectionSession::Stop(SessionStatus status, const std::string& message) {
@@ -229,6 +250,12 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   const double e = record.metrics.rel_rms_error_percent;
   const CorrectionOptions& opt = state_.options;
   const int k = played.index;
+  if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
+    // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
+    // with y_b = r - e_b and y_k = response. A rolled-back step teaches as much as a kept one.
+    AddSecantPair(*inverse_, opt.learning, played.drive_m - state_.best_drive_m,
+                  state_.best_error_m - (state_.reference_m - response_m), &state_.learned);
+  }
 
   if (state_.best_index < 0 || e < state_.best_error_percent) {
     const bool first = state_.best_index < 0;
@@ -271,9 +298,10 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     }
   }
   if (!done()) {
+    Learn();
     Eigen::VectorXd error = state_.best_error_m;
     ApplyCosineTaper(error, taper_samples_);
-    Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
+    Offer(effective_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
   }
   return record;
 }
@@ -285,10 +313,11 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
     throw std::invalid_argument("replacement inverse does not fit the session's record");
   }
   inverse_ = std::move(inverse);
+  Learn();  // the learned sums stay: they are measurements, the new model is their prior
   if (state_.best_index < 0) return;  // u_0 stays as offered
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);
-  Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index, state_.gain);
+  Offer(effective_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index, state_.gain);
 }
 
 void RunSession(CorrectionSession& session, const ReplayFn& play,
@@ -434,6 +463,11 @@ std::string SerializeSessionState(const SessionState& s) {
     w.Text("record.note", r.note);
   }
   w.Vector("reference_m", s.reference_m);
+  w.Value("learned.pairs", s.learned.pairs);
+  w.Value("learned.noise", s.learned.noise);
+  w.Vector("learned.cross_re", s.learned.cross.real());
+  w.Vector("learned.cross_im", s.learned.cross.imag());
+  w.Vector("learned.power", s.learned.power);
   return w.str();
 }
 
@@ -488,6 +522,21 @@ SessionState DeserializeSessionState(const std::string& text) {
     s.history.push_back(std::move(rec));
   }
   s.reference_m = r.Vector("reference_m");
+  s.learned.pairs = static_cast<int>(r.Int("learned.pairs"));
+  if (s.learned.pairs < 0) Reader::Fail("learned.pairs", "negative count");
+  s.learned.noise = r.Double("learned.noise");
+  const Eigen::VectorXd re = r.Vector("learned.cross_re");
+  const Eigen::VectorXd im = r.Vector("learned.cross_im");
+  s.learned.power = r.Vector("learned.power");
+  if (re.size() != im.size() || re.size() != s.learned.power.size()) {
+    Reader::Fail("learned.power", "the learned vectors differ in length");
+  }
+  if ((s.learned.pairs == 0) != (re.size() == 0)) {
+    Reader::Fail("learned.pairs", "does not match the learned vectors");
+  }
+  s.learned.cross.resize(re.size());
+  s.learned.cross.real() = re;
+  s.learned.cross.imag() = im;
   return s;
 }
 

@@ -7,9 +7,11 @@
 // The law (docs/correction.md; step 3 of docs/architecture.md, "A campaign"): e_k = r - y_k,
 //   u_0     = Q[r + L (r - G r)]       (InitialDrive::kInverse: the model inverse of r in band,
 //                                       r itself outside it), or u_0 = r (kReference);
-//   u_{k+1} = Q[u_b + gamma_k L T(e_b)],
+//   u_{k+1} = Q[u_b + gamma_k L_k T(e_b)],
 // with b the best iteration so far (lowest e_rel), T the cosine taper and L, Q from
-// FrequencyDomainInverse. Every drive passes MakeSafeDrive (taper, limits) before it is offered.
+// FrequencyDomainInverse. L_k is the model's inverse, or (options.learning.mode secant, the
+// default) from the second correction on the inverse of the response learned from the replays
+// so far (trajectory_learning.hpp). Every drive passes MakeSafeDrive (taper, limits) before it is offered.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
@@ -32,6 +34,7 @@
 #include "correction/drive_safety.hpp"
 #include "correction/error_metrics.hpp"
 #include "correction/inverse.hpp"
+#include "correction/trajectory_learning.hpp"
 
 namespace rigloop::correction {
 
@@ -56,6 +59,8 @@ struct CorrectionOptions {
   double evaluation_begin_s = -1.0;
   double evaluation_end_s = -1.0;
   DriveSafetyOptions safety;
+  // Learning the rig's response along the trajectory from the replays (trajectory_learning.hpp).
+  LearningOptions learning;
   bool Validate(std::string* error) const;
 };
 
@@ -96,6 +101,9 @@ struct SessionState {
   Eigen::VectorXd best_drive_m;    // the deliverable
   Eigen::VectorXd best_error_m;    // r - y of the best iteration
   std::vector<IterationRecord> history;
+  // What the replays taught (options.learning): every played iteration after the first as the
+  // pair (u_k - u_b, y_k - y_b) against the best iteration b it was computed from.
+  SecantSums learned;
 };
 
 // A versioned text form ("rigloop.correction_session/1"), doubles to 17 significant digits.
@@ -141,7 +149,10 @@ class CorrectionSession {
   const Eigen::VectorXd& best_drive() const { return state_.best_drive_m; }
   double best_error_percent() const { return state_.best_error_percent; }
   EvaluationWindow window() const { return window_; }
+  // The model's inverse (from the identified model, or the one ReplaceInverse gave).
   const FrequencyDomainInverse& inverse() const { return *inverse_; }
+  // The inverse the next correction uses: the learned response's, or inverse().
+  const FrequencyDomainInverse& effective_inverse() const { return *effective_; }
   // Model update between iterations (off-line adaptive): later drives use `inverse`, the pending
   // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
   // for the same record length and rate. @throws std::invalid_argument otherwise.
@@ -152,9 +163,11 @@ class CorrectionSession {
                     bool resumed);
   void Offer(const Eigen::VectorXd& raw_drive, int index, double gain);
   void Stop(SessionStatus status, const std::string& message);
+  void Learn();  // effective_ from inverse_ and state_.learned
 
   SessionState state_;
   std::shared_ptr<const FrequencyDomainInverse> inverse_;
+  std::shared_ptr<const FrequencyDomainInverse> effective_;
   EvaluationWindow window_;
   Eigen::Index taper_samples_ = 0;
 };

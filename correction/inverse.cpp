@@ -5,6 +5,14 @@
 #include <stdexcept>
 
 namespace rigloop::correction {
+namespace {
+
+// Q passes up to here (InverseOptions::q_high_hz; 0: band_high_hz + transition_hz).
+double QHighHz(const InverseOptions& options) {
+  return options.q_high_hz > 0 ? options.q_high_hz : options.band_high_hz + options.transition_hz;
+}
+
+}  // namespace
 
 bool InverseOptions::Validate(double sample_rate_hz, std::string* error) const {
   auto fail = [error](const std::string& what) {
@@ -84,10 +92,25 @@ FrequencyDomainInverse FrequencyDomainInverse::Build(const FrequencyResponseFn& 
   for (Eigen::Index k = 0; k < bins; ++k) {
     inv.l_[k] = inv.band_[k] * std::conj(inv.g_[k]) / (g2[k] + inv.lambda_);
   }
-  const double q_high =
-      options.q_high_hz > 0 ? options.q_high_hz : options.band_high_hz + options.transition_hz;
-  inv.q_ = CosineBandMask(f, 0.0, q_high, options.q_transition_hz);
+  inv.q_ = CosineBandMask(f, 0.0, QHighHz(options), options.q_transition_hz);
   return inv;
+}
+
+FrequencyDomainInverse FrequencyDomainInverse::WithModelResponse(const Eigen::VectorXcd& g_on_grid) const {
+  if (g_on_grid.size() != grid_.bins() || !g_on_grid.allFinite()) {
+    throw std::invalid_argument("inverse: a replacement response needs " +
+                                std::to_string(grid_.bins()) + " finite values");
+  }
+  FrequencyDomainInverse inv = *this;
+  inv.g_ = g_on_grid;
+  for (Eigen::Index k = 0; k < grid_.bins(); ++k) {
+    inv.l_[k] = band_[k] * std::conj(g_on_grid[k]) / (std::norm(g_on_grid[k]) + lambda_);
+  }
+  return inv;
+}
+
+double FrequencyDomainInverse::StopFrequencyHz() const {
+  return QHighHz(options_) + options_.q_transition_hz;
 }
 
 Eigen::VectorXd FrequencyDomainInverse::ApplyInverse(const Eigen::Ref<const Eigen::VectorXd>& x) const {

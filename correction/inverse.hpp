@@ -70,6 +70,13 @@ class FrequencyDomainInverse {
   // Q[u + gamma L e]. @pre u and e have grid().record_length samples.
   Eigen::VectorXd Update(const Eigen::Ref<const Eigen::VectorXd>& u,
                          const Eigen::Ref<const Eigen::VectorXd>& e, double gamma) const;
+  // The same inverse (grid, band, weight, Q and lambda) for another estimate of G on the grid:
+  // how a session's learned response replaces the model's (trajectory_learning.hpp). Keeping
+  // lambda from the model keeps the regularisation the same from iteration to iteration.
+  // @throws std::invalid_argument if g_on_grid has not bins() values or is not finite.
+  FrequencyDomainInverse WithModelResponse(const Eigen::VectorXcd& g_on_grid) const;
+  // Q is 0 at and beyond this frequency: no drive this inverse makes has content there.
+  double StopFrequencyHz() const;
   // |Q (1 - gamma L G_check)| over the active band; G_check on the grid (bins() values), optional
   // per-bin mask of the bins where G_check is trusted (>= 0.5 checked; empty: all).
   ConvergenceReport CheckConvergence(const Eigen::VectorXcd& g_check, double gamma,

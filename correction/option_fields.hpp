@@ -17,8 +17,8 @@ namespace rigloop::correction {
 
 // Calls visit(name, field) once per field of `options`, in this fixed order (the order of the
 // session state text). `name` is a const char* ("gain", nested options dotted: "safety.policy");
-// `field` is a reference (const if `options` is) to a double, an int, an InitialDrive or a
-// SafetyPolicy. Units and ranges: CorrectionOptions and DriveSafetyOptions.
+// `field` is a reference (const if `options` is) to a double, an int, an InitialDrive, a
+// SafetyPolicy or a LearningMode. Units and ranges: CorrectionOptions and DriveSafetyOptions.
 template <typename Options, typename Visitor>
   requires std::same_as<std::remove_const_t<Options>, CorrectionOptions>
 void VisitFields(Options& options, Visitor&& visit) {
@@ -34,6 +34,10 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("safety.taper_s", options.safety.taper_s);
   visit("safety.margin", options.safety.margin);
   visit("safety.policy", options.safety.policy);
+  visit("learning.mode", options.learning.mode);
+  visit("learning.forgetting", options.learning.forgetting);
+  visit("learning.smoothing_bins", options.learning.smoothing_bins);
+  visit("learning.prior_std", options.learning.prior_std);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -43,6 +47,9 @@ inline void FromString(const std::string& name, InitialDrive* value) {
 }
 inline void FromString(const std::string& name, SafetyPolicy* value) {
   *value = SafetyPolicyFromString(name);
+}
+inline void FromString(const std::string& name, LearningMode* value) {
+  *value = LearningModeFromString(name);
 }
 
 namespace internal {
@@ -62,10 +69,13 @@ consteval int AggregateFieldCount() {
 }
 }  // namespace internal
 
-// 9 fields of CorrectionOptions + `safety`, whose 3 fields are listed as safety.*.
-static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 10,
+// 9 fields of CorrectionOptions + `safety` and `learning`, whose fields are listed as safety.*
+// and learning.*.
+static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 11,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
+static_assert(internal::AggregateFieldCount<LearningOptions>() == 4,
+              "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

@@ -1,5 +1,6 @@
 #include "correction/reference_synthesis.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -88,6 +89,45 @@ Eigen::VectorXd SynthesizeRoadReference(const RoadReferenceOptions& o) {
   const double peak_v = v.cwiseAbs().maxCoeff();
   if (!(peak_x > 0) || !(peak_v > 0)) throw std::invalid_argument("road reference: the profile is zero");
   return x * std::min(o.peak_displacement_m / peak_x, o.peak_velocity_m_s / peak_v);
+}
+
+bool SweepReferenceOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    return fail("sample_rate_hz must be finite and > 0");
+  }
+  if (!(duration_s > 0) || !std::isfinite(duration_s)) return fail("duration_s must be finite and > 0");
+  if (!(start_hz > 0) || !std::isfinite(start_hz)) return fail("start_hz must be finite and > 0");
+  if (!(end_hz > start_hz) || !(end_hz < 0.5 * sample_rate_hz)) {
+    return fail("end_hz must lie in (start_hz, fs/2)");
+  }
+  if (!(amplitude_m > 0) || !std::isfinite(amplitude_m)) return fail("amplitude_m must be finite and > 0");
+  if (!(taper_s >= 0) || !(2.0 * taper_s < duration_s)) {
+    return fail("taper_s must be >= 0 and shorter than half the duration");
+  }
+  return true;
+}
+
+Eigen::VectorXd SynthesizeSweepReference(const SweepReferenceOptions& o) {
+  std::string error;
+  if (!o.Validate(&error)) throw std::invalid_argument("sweep reference: " + error);
+  const auto n = static_cast<Eigen::Index>(std::llround(o.duration_s * o.sample_rate_hz));
+  const double c = std::log(o.end_hz / o.start_hz) / o.duration_s;
+  Eigen::VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / o.sample_rate_hz;
+    x[i] = o.amplitude_m * std::sin(2.0 * std::numbers::pi * o.start_hz * std::expm1(c * t) / c);
+  }
+  const auto taper = static_cast<Eigen::Index>(std::llround(o.taper_s * o.sample_rate_hz));
+  for (Eigen::Index i = 0; i < std::min(taper, n); ++i) {
+    const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * static_cast<double>(i) / static_cast<double>(taper)));
+    x[i] *= w;
+    x[n - 1 - i] *= w;
+  }
+  return x;
 }
 
 }  // namespace rigloop::correction

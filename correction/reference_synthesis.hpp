@@ -35,4 +35,21 @@ struct RoadReferenceOptions {
 // @throws std::invalid_argument if the options are invalid (naming the field).
 Eigen::VectorXd SynthesizeRoadReference(const RoadReferenceOptions& options);
 
+// A logarithmic sine sweep x(t) = A sin(2 pi f0 (e^(c t) - 1) / c), c = ln(f1 / f0) / T, from
+// start_hz to end_hz over the duration T, with a cosine ramp-in/out of taper_s: the frequency-
+// by-frequency test of how far a correction reaches (each frequency is visited once, at full
+// amplitude). Peak velocity 2 pi f1 A.
+struct SweepReferenceOptions {
+  double duration_s = 40.0;
+  double sample_rate_hz = 1024.0;
+  double start_hz = 1.0;
+  double end_hz = 100.0;
+  double amplitude_m = 0.002;
+  double taper_s = 1.0;
+  bool Validate(std::string* error) const;
+};
+
+// @throws std::invalid_argument if the options are invalid (naming the field).
+Eigen::VectorXd SynthesizeSweepReference(const SweepReferenceOptions& options);
+
 }  // namespace rigloop::correction

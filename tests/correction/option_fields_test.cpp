@@ -23,8 +23,9 @@ TEST(OptionFields, EveryFieldHasOneDistinctName) {
   for (const auto& [name, text] : fields) {
     EXPECT_TRUE(names.insert(name).second) << "listed twice: " << name;
   }
-  // The 9 scalar fields and the 3 of safety (the static_asserts count the struct members).
-  EXPECT_EQ(fields.size(), 12u);
+  // The 9 scalar fields, the 3 of safety and the 4 of learning (the static_asserts count the
+  // struct members).
+  EXPECT_EQ(fields.size(), 16u);
 }
 
 // The sample below is what the other tests rely on: a field left at its default would pass a

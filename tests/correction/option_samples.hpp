@@ -27,6 +27,10 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.safety.taper_s = 0.75;
   o.safety.margin = 0.05;
   o.safety.policy = correction::SafetyPolicy::kClip;
+  o.learning.mode = correction::LearningMode::kNone;
+  o.learning.forgetting = 0.6;
+  o.learning.smoothing_bins = 4;
+  o.learning.prior_std = 0.25;
   return o;
 }
 

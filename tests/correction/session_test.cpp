@@ -118,13 +118,14 @@ TEST(CorrectionSession, ModelAThirdOfTheGainRollsBackAndReducesTheGain) {
   EXPECT_TRUE(plant.violations().empty());
 }
 
-// A model of the wrong sign makes every correction worse: two roll-backs in a row end the
-// session "diverged" and the best drive (u_0) is kept.
+// Without learning, a model of the wrong sign makes every correction worse: two roll-backs in a
+// row end the session "diverged" and the best drive (u_0) is kept.
 TEST(CorrectionSession, WrongSignModelEndsDivergedKeepingTheBestDrive) {
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
   const Eigen::VectorXd r = Reference(8.0, 14);
   CorrectionOptions options;
   options.initial_drive = InitialDrive::kReference;
+  options.learning.mode = LearningMode::kNone;
   CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(plant, -1.0, r.size()));
   const Eigen::VectorXd u0 = session.pending().drive_m;
   RunSession(session, PlayOn(plant));
@@ -133,6 +134,24 @@ TEST(CorrectionSession, WrongSignModelEndsDivergedKeepingTheBestDrive) {
   EXPECT_EQ(session.state().best_index, 0);
   EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), u0, 0.0));
   EXPECT_NEAR(session.state().gain, 0.25, 1e-12);
+}
+
+// With learning (the default) the rolled-back replay is itself a measurement of the rig: the
+// learned response has the right sign where the drive change had energy, and the session
+// recovers from the wrong-sign model instead of ending "diverged".
+TEST(CorrectionSession, WrongSignModelRecoversWithLearning) {
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  const Eigen::VectorXd r = Reference(8.0, 14);
+  CorrectionOptions options;
+  options.initial_drive = InitialDrive::kReference;
+  ASSERT_EQ(options.learning.mode, LearningMode::kSecant);
+  CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(plant, -1.0, r.size()));
+  RunSession(session, PlayOn(plant));
+  EXPECT_EQ(session.status(), SessionStatus::kConverged) << session.message();
+  EXPECT_TRUE(session.history()[1].rolled_back);  // the first correction, with the wrong sign
+  EXPECT_GT(session.state().best_index, 0);
+  EXPECT_LE(session.best_error_percent(), options.tolerance_percent);
+  EXPECT_TRUE(plant.violations().empty());
 }
 
 TEST(CorrectionSession, StopsAtMaxIterations) {
@@ -225,7 +244,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/1\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/2\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();

@@ -1,0 +1,113 @@
+#include "correction/trajectory_learning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <stdexcept>
+
+#include "correction/spectral.hpp"
+
+namespace rigloop::correction {
+
+std::string ToString(LearningMode mode) {
+  switch (mode) {
+    case LearningMode::kNone:
+      return "none";
+    case LearningMode::kSecant:
+      return "secant";
+  }
+  return "unknown";
+}
+
+LearningMode LearningModeFromString(const std::string& name) {
+  if (name == "none") return LearningMode::kNone;
+  if (name == "secant") return LearningMode::kSecant;
+  throw std::invalid_argument("unknown learning mode '" + name + "' (none | secant)");
+}
+
+bool LearningOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(forgetting >= 0 && forgetting <= 1)) return fail("learning.forgetting must lie in [0, 1]");
+  if (smoothing_bins < 0) return fail("learning.smoothing_bins must be >= 0");
+  if (!(prior_std > 0) || !std::isfinite(prior_std)) {
+    return fail("learning.prior_std must be finite and > 0");
+  }
+  return true;
+}
+
+void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                   const Eigen::Ref<const Eigen::VectorXd>& du,
+                   const Eigen::Ref<const Eigen::VectorXd>& dy, SecantSums* sums) {
+  const FrequencyGrid& grid = inverse.grid();
+  if (du.size() != grid.record_length || dy.size() != grid.record_length) {
+    throw std::invalid_argument("learning: a drive/response change must have " +
+                                std::to_string(grid.record_length) + " samples");
+  }
+  if (!du.allFinite() || !dy.allFinite()) throw std::invalid_argument("learning: change not finite");
+  const Eigen::Index bins = grid.bins();
+  const Eigen::VectorXd f = grid.FrequenciesHz(inverse.sample_rate_hz());
+  const double stop_hz = inverse.StopFrequencyHz();
+  const Eigen::VectorXcd u = RealFft(du, grid.fft_length);
+  const Eigen::VectorXcd y = RealFft(dy, grid.fft_length);
+  double noise = 0.0;
+  Eigen::Index noise_bins = 0;
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    if (f[k] >= stop_hz) {
+      noise += std::norm(y[k]);
+      ++noise_bins;
+    }
+  }
+  if (noise_bins == 0) {
+    throw std::invalid_argument("learning: no frequency above the inverse's stop frequency (" +
+                                std::to_string(stop_hz) +
+                                " Hz) to measure the noise on; use learning.mode none");
+  }
+  if (sums->empty()) {
+    sums->cross = Eigen::VectorXcd::Zero(bins);
+    sums->power = Eigen::VectorXd::Zero(bins);
+    sums->noise = 0.0;
+  } else if (sums->cross.size() != bins || sums->power.size() != bins) {
+    throw std::invalid_argument("learning: the sums were made on another grid");
+  }
+  const double age = options.forgetting;
+  sums->cross = age * sums->cross + u.conjugate().cwiseProduct(y);
+  sums->power = age * sums->power + u.cwiseAbs2();
+  sums->noise = age * sums->noise + noise / static_cast<double>(noise_bins);
+  ++sums->pairs;
+}
+
+Eigen::VectorXcd LearnedResponse(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                                 const SecantSums& sums) {
+  const Eigen::VectorXcd& model = inverse.model_response();
+  const Eigen::Index bins = model.size();
+  if (sums.empty() || sums.cross.size() != bins || sums.power.size() != bins) {
+    throw std::invalid_argument("learning: no pair on this grid to learn from");
+  }
+  const Eigen::Index h = options.smoothing_bins;
+  const double prior_var = options.prior_std * options.prior_std;
+  const double window_noise = static_cast<double>(2 * h + 1) * sums.noise;
+  Eigen::VectorXcd g(bins);
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    // The window [k - h, k + h], clipped at the ends of the grid (summed directly: a running
+    // sum would carry the rounding of the large low-frequency terms into the small ones).
+    std::complex<double> cross = 0.0;
+    double power = 0.0;
+    for (Eigen::Index j = std::max<Eigen::Index>(0, k - h); j <= std::min(bins - 1, k + h); ++j) {
+      cross += sums.cross[j];
+      power += sums.power[j];
+    }
+    const double m2 = std::norm(model[k]);
+    if (!(m2 > 0)) {
+      g[k] = model[k];  // no prior to scale: the model's zero stays
+      continue;
+    }
+    const double p = window_noise / (prior_var * m2);
+    g[k] = (cross + p * model[k]) / (power + p);
+  }
+  return g;
+}
+
+}  // namespace rigloop::correction

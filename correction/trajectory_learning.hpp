@@ -1,0 +1,73 @@
+// Learning the rig's incremental frequency response along the reference's trajectory from the
+// replays themselves (docs/correction.md, "Learning from every replay").
+//
+// The identified model G_m is the rig's small-signal response around rest; a correction is a
+// small change of drive along the reference's large-signal trajectory, where friction, the
+// orifice law and the damper act differently (on the simulated MSP25 a correction of a few
+// micrometres sees up to 1.2-1.8 times the model's gain above 10 Hz). Every replay k after the
+// first is such a change against the best iteration b it was computed from:
+//   du = u_k - u_b,   dy = y_k - y_b   (per bin: DU, DY on the inverse's grid),
+// a secant of the rig's drive-to-response map. The estimate per bin is the posterior mean of G
+// under a prior G ~ G_m with standard deviation prior_std |G_m| and the measured pairs:
+//   G(w) = (S_uy(w) + p(w) G_m(w)) / (S_uu(w) + p(w)),
+//   S_uy = sum over the pairs of f^age conj(DU) DY, S_uu = sum of f^age |DU|^2 (f: forgetting),
+//   both summed over the 2 h + 1 neighbouring bins (h: smoothing_bins),
+//   p(w) = (2 h + 1) S_nn / (prior_std^2 |G_m(w)|^2),
+// with S_nn the same forgetting sum of the noise power per bin of DY, measured on the bins above
+// the inverse's stop frequency, where no drive has content and DY is measurement noise alone.
+// Where the drive changes carry no energy, p dominates and G stays G_m; where they do, G follows
+// the rig. The bins of one smoothing window are correlated by the zero padding, so the window
+// counts as one measurement ((2 h + 1) in p): a conservative prior. The forgetting factor lets the
+// estimate follow the correction as its steps shrink (smaller steps see a larger gain on the
+// MSP25: the response is not linear in the step).
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "correction/inverse.hpp"
+
+namespace rigloop::correction {
+
+enum class LearningMode {
+  kNone,    // the identified model's inverse throughout
+  kSecant,  // the inverse of the learned response from the second correction on
+};
+std::string ToString(LearningMode mode);  // "none", "secant"
+// @throws std::invalid_argument naming the known modes.
+LearningMode LearningModeFromString(const std::string& name);
+
+struct LearningOptions {
+  LearningMode mode = LearningMode::kSecant;
+  double forgetting = 0.3;   // weight of a pair one replay older than the newest; [0, 1]
+  int smoothing_bins = 8;    // h: 2 h + 1 bins per estimate; >= 0
+  double prior_std = 0.5;    // the model's relative uncertainty; > 0
+  // True when the options are consistent; else names the field in *error ("learning.forgetting").
+  bool Validate(std::string* error) const;
+};
+
+// The sums the estimate is made of, as plain data (persisted with the session state).
+struct SecantSums {
+  Eigen::VectorXcd cross;  // S_uy per bin (empty until the first pair)
+  Eigen::VectorXd power;   // S_uu per bin
+  double noise = 0.0;      // S_nn
+  int pairs = 0;
+  bool empty() const { return pairs == 0; }
+};
+
+// Adds the pair (du, dy) (time records of grid.record_length samples) to `sums`, after ageing
+// the earlier pairs by `options.forgetting`. The noise power is the mean |DY|^2 over the bins at
+// or above inverse.StopFrequencyHz().
+// @throws std::invalid_argument if the records have the wrong length or are not finite, or if the
+//         grid has no bin at or above the stop frequency (no noise reference: learning refused).
+void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                   const Eigen::Ref<const Eigen::VectorXd>& du,
+                   const Eigen::Ref<const Eigen::VectorXd>& dy, SecantSums* sums);
+
+// G on the inverse's grid from `sums` and the model's response inverse.model_response().
+// @pre !sums.empty() and the sums were made on this grid (throws std::invalid_argument otherwise).
+Eigen::VectorXcd LearnedResponse(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                                 const SecantSums& sums);
+
+}  // namespace rigloop::correction
