@@ -20,6 +20,13 @@ rigloop_add_unit_test(campaign_convergence_test
   LABELS slow
   TIMEOUT 1500)
 
+# Learning from every replay on the three bundled rigs, unseen references (slow: 17 campaigns of 40 s).
+rigloop_add_unit_test(campaign_learning_test
+  SOURCES campaign/campaign_learning_test.cpp
+  DEPS rigloop_services
+  LABELS slow
+  TIMEOUT 1500)
+
 # Reference CSV files and the CLI's bad-input contract (runs the rigloop executable).
 rigloop_add_unit_test(reference_csv_test
   SOURCES campaign/reference_csv_test.cpp
