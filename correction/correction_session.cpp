@@ -1,5 +1,6 @@
 #include "correction/correction_session.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -266,6 +267,13 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     state_.best_drive_m = played.drive_m;
     state_.best_error_m = state_.reference_m - response_m;
     state_.consecutive_rollbacks = 0;
+    if (opt.learning.mode == LearningMode::kSecant && !first) {
+      // A roll-back halved gamma because the inverse was wrong; the step that was just kept was
+      // learned from, so gamma grows back towards the configured gain, one halving per kept
+      // step (without it a model a third of the rig's gain converges by 0.5 per replay once
+      // the learned response is right).
+      state_.gain = std::min(opt.gain, state_.gain / opt.gain_reduction);
+    }
     state_.history.push_back(record);
     if (e <= opt.tolerance_percent) {
       Stop(SessionStatus::kConverged, "converged: e_rel " + Percent(e) + " <= tolerance " +

@@ -18,6 +18,8 @@
 //                            else the next drive is computed from it.
 //   not better            -> rolled back (the best is kept), gamma *= gain_reduction; after
 //                            max_consecutive_rollbacks in a row: diverged (best drive kept).
+// With learning (options.learning.mode secant) a kept step also undoes one reduction:
+// gamma <- min(gain, gamma / gain_reduction).
 // Iteration 0 is the replay of u_0; iteration k the replay after the k-th correction; at most
 // max_iterations + 1 replays.
 #pragma once
