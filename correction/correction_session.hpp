@@ -108,7 +108,7 @@ struct SessionState {
   SecantSums learned;
 };
 
-// A versioned text form ("rigloop.correction_session/1"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/2"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
