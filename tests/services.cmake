@@ -37,6 +37,12 @@ rigloop_add_unit_test(campaign_directory_test
   SOURCES campaign/campaign_directory_test.cpp
   DEPS rigloop_services
   LABELS unit)
+# --resume gives the uninterrupted run's summary bit for bit, in process (issue 15, part 5).
+rigloop_add_unit_test(campaign_resume_test
+  SOURCES campaign/campaign_resume_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 600
+  LABELS campaign)
 rigloop_add_unit_test(dds_rig_port_test
   SOURCES dds_rig_port_test.cpp
   DEPS rigloop_services

@@ -362,6 +362,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     Eigen::VectorXd best_response;
     int best_index = -1;
     double best_error = 0.0;
+    if (resume != nullptr && resume->state.best_index >= 0 &&
+        resume->best_response_m.size() == reference_m.size()) {
+      best_response = resume->best_response_m;
+      best_index = resume->state.best_index;
+      best_error = resume->state.best_error_percent;
+    }
     while (!session.done()) {
       // SIGINT/SIGTERM: stop between replays (one replay of a 60 s drive takes about 1 s); every
       // finished iteration is already on disk, so the directory can be resumed.

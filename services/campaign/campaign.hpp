@@ -142,6 +142,9 @@ struct ResumePoint {
   Eigen::VectorXd identification_drive_m;
   Eigen::VectorXd identification_response_m;
   correction::SessionState state;
+  // The response to the best iteration so far (state.best_index), for the fatigue comparison of
+  // the summary; empty when it is not recorded (then summary.json's "fatigue" is null).
+  Eigen::VectorXd best_response_m;
 };
 
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the
@@ -181,9 +184,11 @@ class CampaignRunner {
   //         two steps as kStopped.
   CampaignResult Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer = nullptr);
   // Continues an interrupted campaign from `resume` instead of starting it: no identification
-  // replay, the replay count and noise streams go on where they were, so the result matches an
-  // uninterrupted run. (A model updated between iterations, settings.update_model, is not
-  // restored: the resumed session inverts the identified model again.)
+  // replay, the replay count and noise streams go on where they were, the model is fitted again
+  // from the same identification run (bit for bit, identification.csv holds 17 digits) and the
+  // best response so far is taken from `resume`, so the summary equals an uninterrupted run's but
+  // for wall times (CampaignResume.*). (A model updated between iterations,
+  // settings.update_model, is not restored: the resumed session inverts the identified model.)
   // @throws std::invalid_argument if `resume` does not fit the reference or the settings.
   CampaignResult Resume(const Eigen::VectorXd& reference_m, const ResumePoint& resume,
                         CampaignObserver* observer = nullptr);

@@ -181,6 +181,13 @@ std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(state_file + ": " + e.what());
   }
+  // The best iteration's response, for the summary's fatigue comparison (17 digits: exact).
+  const std::string best =
+      dir + "/iterations/" + Nnn(point.state.best_index) + "_response.csv";
+  if (point.state.best_index >= 0 && std::filesystem::exists(best)) {
+    const io::CsvTable response = io::ReadCsv(best);
+    point.best_response_m = response.values.col(response.ColumnIndex("response"));
+  }
   return point;
 }
 

@@ -92,7 +92,8 @@ class CampaignDirectory final : public CampaignObserver {
   std::unique_ptr<StepProgress> steps_;
 };
 
-// The resume point persisted in `dir` (identification.csv and session_state.txt), or nullopt
+// The resume point persisted in `dir` (identification.csv, session_state.txt and the best
+// iteration's iterations/NNN_response.csv), or nullopt
 // when the campaign there never got past its identification (then it must start again).
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);

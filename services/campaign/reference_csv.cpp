@@ -176,7 +176,7 @@ void WriteSignalCsv(const std::string& path, double sample_rate_hz,
       std::snprintf(buffer, sizeof buffer, "%.10f", start_s + static_cast<double>(i) / sample_rate_hz);
       out << buffer;
       for (const Eigen::VectorXd* c : columns) {
-        std::snprintf(buffer, sizeof buffer, ",%.12g", (*c)[i]);
+        std::snprintf(buffer, sizeof buffer, ",%.17g", (*c)[i]);
         out << buffer;
       }
       out << '\n';

@@ -46,7 +46,9 @@ SignalCsv ReadReferenceFile(const std::string& path, double expected_rate_hz = 0
                             const ReferenceFileOptions& options = {});
 
 // Writes `t,<names...>` rows atomically (t = start_s + i / rate); columns must have equal length.
-// Values are written with 12 significant digits, t with 10 decimals.
+// Values are written with 17 significant digits (they read back as the same doubles: a resumed
+// campaign fits its model again from identification.csv and must get the same one), t with 10
+// decimals.
 // @throws std::invalid_argument for mismatched columns; std::runtime_error if it cannot write.
 void WriteSignalCsv(const std::string& path, double sample_rate_hz,
                     const std::vector<std::string>& names,

@@ -1,0 +1,129 @@
+// `--resume` gives the result of an uninterrupted run exactly (issue 15, part 5: a run resumed
+// after iteration 0 ended at 0.0738 % instead of 0.0746 %). The cause was the rounding of the
+// saved identification run: identification.csv held 12 significant digits, so the model fitted
+// again on resume was not the model of the run, and every later drive differed a little; and
+// the summary's fatigue comparison was null after a resume (the best response was not read
+// back). Here an in-process campaign on the simulated MSP25 is stopped between two replays
+// (RequestStop, as SIGINT does) after iteration 0 and after iteration 2, resumed from its
+// directory as `rigloop campaign --resume` does, and its summary.json is compared with an
+// uninterrupted campaign's: every field bit for bit but the wall times.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "rig_sim/msp25_rig.hpp"
+#include "services/campaign/campaign.hpp"
+#include "services/campaign/campaign_directory.hpp"
+#include "services/campaign/local_identifier.hpp"
+#include "services/campaign/reference_csv.hpp"
+#include "services/config/campaign_config.hpp"
+#include "services/config/rig_config.hpp"
+#include "services/stop_signal.hpp"
+#include "tests/support/summary_compare.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+using rigloop::testing::ReadText;
+using rigloop::testing::SourcePath;
+
+// Writes the directory and asks the campaign to stop once iteration `stop_after` is recorded.
+class StopAfter final : public CampaignObserver {
+ public:
+  StopAfter(CampaignDirectory& directory, int stop_after)
+      : directory_(directory), stop_after_(stop_after) {}
+  void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
+    directory_.OnIdentificationRun(u, y);
+  }
+  void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
+  void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState& state) override {
+    directory_.OnIteration(drive, response_m, record, state);
+    if (record.index == stop_after_) RequestStop();
+  }
+
+ private:
+  CampaignDirectory& directory_;
+  int stop_after_;
+};
+
+class CampaignResume : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ResetStop();
+    // 20 s of the bundled road (its first 20 s) keep each replay short; tolerance 0 and four
+    // corrections make five replays after the identification run, whatever the errors.
+    const SignalCsv road = ReadReferenceCsv(SourcePath("config/references/road_profile_60s.csv"));
+    reference_ = road.values.head(20 * 1024);
+    fs_ = road.sample_rate_hz;
+    settings_ = ParseCampaignSettings(ReadText(SourcePath("config/campaigns/default.yaml")),
+                                      "default.yaml");
+    settings_.correction.tolerance_percent = 0.0;
+    settings_.correction.max_iterations = 4;
+    settings_.campaign_id = "resume-test";
+    rig_ = LoadRigConfig(SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  }
+  void TearDown() override { ResetStop(); }
+
+  // A whole campaign in `dir` (stopped after `stop_after` >= 0, then resumed with a fresh rig,
+  // identifier and runner, as a new process would); returns summary.json.
+  std::string Campaign(const std::string& dir, int stop_after) {
+    {
+      rig_sim::Msp25Rig rig(rig_);
+      PlantRigPort port(rig, "msp25-sim");
+      LocalIdentifier identifier;
+      CampaignRunner runner(port, identifier, settings_);
+      CampaignDirectory directory(dir, fs_, nullptr);
+      StopAfter observer(directory, stop_after);
+      const CampaignResult result = runner.Run(reference_, &observer);
+      directory.WriteResult(result);
+      if (stop_after < 0) {
+        EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+        return ReadText(dir + "/summary.json");
+      }
+      EXPECT_EQ(result.outcome, CampaignOutcome::kStopped) << result.message;
+      EXPECT_EQ(result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
+    }
+    ResetStop();
+    const std::optional<ResumePoint> point = LoadResumePoint(dir);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return {};
+    rig_sim::Msp25Rig rig(rig_);
+    PlantRigPort port(rig, "msp25-sim");
+    LocalIdentifier identifier;
+    CampaignRunner runner(port, identifier, settings_);
+    CampaignDirectory directory(dir, fs_, nullptr);
+    const CampaignResult result = runner.Resume(reference_, *point, &directory);
+    EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+    directory.WriteResult(result);
+    return ReadText(dir + "/summary.json");
+  }
+
+  Eigen::VectorXd reference_;
+  double fs_ = 0.0;
+  CampaignSettings settings_;
+  rig_sim::Msp25Config rig_;
+};
+
+TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume");
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  // The summary has something to compare: the fatigue ratios are there, not null.
+  ASSERT_NE(uninterrupted.find("\"damage_ratio\""), std::string::npos) << uninterrupted;
+  for (const int stop_after : {0, 2}) {
+    const std::string dir = root + "/after_" + std::to_string(stop_after);
+    const std::string resumed = Campaign(dir, stop_after);
+    EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
+        << "resumed after iteration " << stop_after << ":\n"
+        << resumed;
+  }
+  std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace rigloop::services
