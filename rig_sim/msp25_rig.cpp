@@ -30,6 +30,12 @@ Msp25Rig::Msp25Rig(Msp25Config config) : config_(Validated(std::move(config))) {
   rest_state_ = Msp25Dynamics(config_).RestState();
 }
 
+double Msp25Rig::measurement_noise_rms_m() const {
+  const Msp25Config::Channel& x = config_.transducers.displacement;
+  const double q = 2.0 * x.range / std::ldexp(1.0, x.bits);
+  return std::sqrt(x.noise_std * x.noise_std + q * q / 12.0);
+}
+
 PlantResponse Msp25Rig::Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
                              const PlayOptions& options) {
   return PlayTrace(drive_m, sample_rate_hz, options).response;

@@ -55,6 +55,9 @@ class Msp25Rig final : public Plant {
   const std::string& rig_id() const override { return config_.rig_id; }
   double sample_rate_hz() const override { return config_.rates.output_hz; }
   core::RigLimits limits() const override { return config_.limits; }
+  // sqrt(sigma^2 + q^2 / 12) of the displacement channel, q = 2 range / 2^bits: the white noise
+  // added after the anti-alias filter, then the quantiser (2.28 um for the bundled rigs).
+  double measurement_noise_rms_m() const override;
 
   PlantResponse Play(const Eigen::VectorXd& drive_m, double sample_rate_hz,
                      const PlayOptions& options) override;

@@ -37,6 +37,10 @@ class Plant {
   virtual double sample_rate_hz() const = 0;
   // The limits no drive may exceed.
   virtual core::RigLimits limits() const = 0;
+  // The rms of what the displacement measurement adds to the true position, transducer noise
+  // and quantisation together, m; 0 when the plant does not know it. A campaign's noise floor
+  // is this over rms(r) (docs/correction.md, "Noise floor").
+  virtual double measurement_noise_rms_m() const { return 0.0; }
 
   // Plays the whole drive (displacement command in m at sample_rate_hz()) from the rig's rest
   // state and returns the measured response.

@@ -191,6 +191,12 @@ TEST_F(BridgeGraph, ConvergesAsTheSameCampaignThroughRigSim) {
     return std::stoi(summary.substr(summary.find("\"replays\": ") + 11));
   };
   EXPECT_EQ(replays(bridge_summary), replays(sim_summary));
+  // The noise floor: rig-sim announces its transducer's noise (from the rig YAML); the bridge
+  // cannot know the real one, and the default settings give none (issue 15, part 3).
+  EXPECT_NE(sim_summary.find("\"noise_floor_source\": \"rig\""), std::string::npos) << sim_summary;
+  EXPECT_NE(bridge_summary.find("\"noise_floor_source\": \"not known\""), std::string::npos)
+      << bridge_summary;
+  EXPECT_NE(bridge_summary.find("\"noise_floor_ratio\": null"), std::string::npos) << bridge_summary;
   // Every replay went through the files: drive, ticket and response of each in done/, nothing
   // left pending, refused or withdrawn.
   const bridge::ExchangeLayout layout(exchange);

@@ -388,6 +388,24 @@ TEST(Msp25Determinism, SameStreamIsBitIdenticalAndAnotherStreamGivesFreshNoise) 
   EXPECT_GT((a.displacement_m - c.displacement_m).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+// The noise floor's numerator (docs/correction.md, "Noise floor"): what the rig announces,
+// sqrt(sigma^2 + q^2 / 12) = 2.28 um for the nominal LVDT, is what its measurement adds: two
+// realisations of one replay differ by sqrt(2) times it (seeded; 10 % covers the estimate's
+// spread and the quantiser's correlation with the signal).
+TEST(Msp25Noise, TheAnnouncedMeasurementNoiseIsTheMeasuredOne) {
+  Msp25Rig rig{Msp25Config{}};
+  const double q = 2.0 * 0.125 / 65536.0;
+  EXPECT_NEAR(rig.measurement_noise_rms_m(), std::sqrt(2e-6 * 2e-6 + q * q / 12.0), 1e-15);
+  EXPECT_NEAR(rig.measurement_noise_rms_m(), 2.28e-6, 0.01e-6);
+  const double fs = rig.sample_rate_hz();
+  const Eigen::VectorXd drive = Multisine(fs, 0.5);
+  const PlantResponse a = rig.Play(drive, fs, {11});
+  const PlantResponse b = rig.Play(drive, fs, {12});
+  const double rms = std::sqrt((a.displacement_m - b.displacement_m).squaredNorm() /
+                               (2.0 * static_cast<double>(drive.size())));
+  EXPECT_NEAR(rms, rig.measurement_noise_rms_m(), 0.1 * rig.measurement_noise_rms_m());
+}
+
 TEST(Msp25Limits, DrivesBeyondLimitsOrMalformedAreRejectedBeforePlaying) {
   Msp25Rig rig{Msp25Config{}};
   const double fs = rig.sample_rate_hz();

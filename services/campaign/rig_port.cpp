@@ -29,6 +29,7 @@ PlantRigPort::PlantRigPort(rig_sim::Plant& plant, std::string kind) : plant_(pla
   info_.kind = std::move(kind);
   info_.sample_rate_hz = plant.sample_rate_hz();
   info_.limits = plant.limits();
+  info_.measurement_noise_rms_m = plant.measurement_noise_rms_m();
 }
 
 ResponseRecord PlantRigPort::Play(const DriveRecord& drive) { return PlayOnPlant(plant_, drive); }

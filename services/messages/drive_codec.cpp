@@ -1,5 +1,6 @@
 #include "services/messages/drive_codec.hpp"
 
+#include <cmath>
 #include <span>
 
 #include "core/checksum.hpp"
@@ -190,6 +191,7 @@ msg::RigInfo ToMessage(const RigInfoRecord& record) {
   message.velocity_m_s(record.limits.velocity_m_s);
   message.acceleration_m_s2(record.limits.acceleration_m_s2);
   message.force_n(record.limits.force_n);
+  message.measurement_noise_rms_m(record.measurement_noise_rms_m);
   message.node_id(record.node_id);
   message.announced_ns(record.announced_ns);
   message.serving_campaign_id(record.serving_campaign_id);
@@ -205,10 +207,15 @@ RigInfoRecord FromMessage(const msg::RigInfo& message) {
   record.limits.velocity_m_s = message.velocity_m_s();
   record.limits.acceleration_m_s2 = message.acceleration_m_s2();
   record.limits.force_n = message.force_n();
+  record.measurement_noise_rms_m = message.measurement_noise_rms_m();
   record.node_id = message.node_id();
   record.announced_ns = message.announced_ns();
   record.serving_campaign_id = message.serving_campaign_id();
   std::string error;
+  if (!(record.measurement_noise_rms_m >= 0) || !std::isfinite(record.measurement_noise_rms_m)) {
+    throw MessageRejected("rig info of " + record.rig_id +
+                          " is invalid: measurement_noise_rms_m must be finite and >= 0");
+  }
   if (!(record.sample_rate_hz > 0) || !record.limits.Validate(&error)) {
     throw MessageRejected("rig info of " + record.rig_id + " is invalid: " +
                           (error.empty() ? "sample rate must be > 0" : error));

@@ -57,6 +57,10 @@ struct RigInfoRecord {
   std::string kind;
   double sample_rate_hz = 0.0;
   core::RigLimits limits;
+  // rms of the displacement measurement's noise and quantisation, m (rig_sim::Plant::
+  // measurement_noise_rms_m); 0: not known (a controller bridge: the real transducer's is not
+  // in the rig YAML).
+  double measurement_noise_rms_m = 0.0;
   std::string node_id;              // unique per node process (participant GUID prefix)
   std::uint64_t announced_ns = 0;   // first announcement, ns since the Unix epoch
   std::string serving_campaign_id;  // the campaign holding the rig; empty: free

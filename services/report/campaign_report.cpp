@@ -277,15 +277,28 @@ std::string SummaryFigure(const Data& d) {
   t += NumberRow(d, "final peak error", "final_peak_error", "%.4f", 1e3, " mm");
   const io::JsonValue* floor = d.summary ? d.summary->Find("noise_floor_percent") : nullptr;
   if (floor != nullptr && floor->type() == io::JsonValue::Type::kNumber && floor->Number() == 0) {
-    // 0 means "not given": the campaign setting measurement_noise_rms_m was left at 0.
-    t += Row("noise floor", "not known (measurement_noise_rms_m is not set)", "noise_floor_percent",
-             0.0);
+    // 0 means "not known": the rig does not know its transducer noise (a controller bridge) and
+    // the campaign setting measurement_noise_rms_m was left at 0.
+    t += Row("noise floor",
+             "not known (the rig does not know its transducer noise; measurement_noise_rms_m is "
+             "not set)",
+             "noise_floor_percent", 0.0);
+  } else if (floor != nullptr && floor->type() == io::JsonValue::Type::kNumber) {
+    const std::string source = d.summary->TextAt("noise_floor_source");
+    t += Row("noise floor",
+             Fmt("%.4f", floor->Number()) + " %" + (source.empty() ? "" : " (" + source + ")"),
+             "noise_floor_percent", floor->Number());
   } else {
-    t += NumberRow(d, "noise floor", "noise_floor_percent", "%.4f", 1.0, " %");
+    t += Row("noise floor", "-", "noise_floor_percent");
   }
   if (d.summary && d.summary->NumberAt("noise_floor_percent") > 0) {
-    const double ratio = d.summary->NumberAt("final_rel_rms_error_percent") / d.summary->NumberAt("noise_floor_percent");
-    t += Row("error / noise floor", Fmt("%.2f", ratio), "noise_ratio", ratio);
+    // summary.json's own ratio; a summary from before it was written: computed here.
+    const io::JsonValue* stored = d.summary->Find("noise_floor_ratio");
+    const double ratio = stored != nullptr && stored->type() == io::JsonValue::Type::kNumber
+                             ? stored->Number()
+                             : d.summary->NumberAt("final_rel_rms_error_percent") /
+                                   d.summary->NumberAt("noise_floor_percent");
+    t += Row("error / noise floor", Fmt("%.2f", ratio), "noise_floor_ratio", ratio);
   }
   t += NumberRow(d, "wall time", "wall_s", "%.2f", 1.0, " s");
   t += "</table>";

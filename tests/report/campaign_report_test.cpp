@@ -198,15 +198,18 @@ TEST_F(ConvergedReport, SummaryTableHoldsSummaryJsonsNumbers) {
   }
   auto near = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b)); };
   for (const char* key : {"replays", "rollbacks", "final_rel_rms_error_percent", "final_peak_error",
-                          "noise_floor_percent", "wall_s"}) {
+                          "noise_floor_percent", "noise_floor_ratio", "wall_s"}) {
     ASSERT_TRUE(table.count(key)) << key;
     EXPECT_PRED2(near, table[key], summary.NumberAt(key)) << key;
   }
   EXPECT_PRED2(near, table["model.fit"], summary.Find("model")->NumberAt("fit"));
+  // The simulated rig knows its transducer: the floor is there, with its source (issue 15).
+  EXPECT_GT(summary.NumberAt("noise_floor_percent"), 0.0);
+  EXPECT_NE(html.find("% (rig)"), std::string::npos);
   EXPECT_PRED2(near, table["iterations"], static_cast<double>(summary.Find("iterations")->items().size()));
   EXPECT_NE(html.find("data-key=\"status\">converged<"), std::string::npos);
   EXPECT_NE(html.find("data-key=\"model.spec\">" + summary.Find("model")->TextAt("spec") + "<"), std::string::npos);
-  // The fatigue figure recomputes the ratios from the CSV files (12 digits): summary.json's
+  // The fatigue figure recomputes the ratios from the CSV files (17 digits): summary.json's
   // from the campaign's memory, within 1e-6.
   const auto& ratios = summary.Find("fatigue")->Find("damage_ratio")->items();
   ASSERT_EQ(ratios.size(), 3u);
