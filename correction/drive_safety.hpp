@@ -18,6 +18,7 @@ namespace rigloop::correction {
 enum class SafetyPolicy {
   kScale,   // scale the whole drive down until it fits (keeps its shape)
   kClip,    // clip the stroke, slew-limit the velocity, then scale if acceleration still exceeds
+            // (the default: it changes only the samples where a limit binds)
   kRefuse,  // refuse it
 };
 std::string ToString(SafetyPolicy policy);
@@ -27,7 +28,9 @@ SafetyPolicy SafetyPolicyFromString(const std::string& name);
 struct DriveSafetyOptions {
   double taper_s = 1.0;     // duration of each cosine ramp (start and end), s; >= 0
   double margin = 0.02;     // drives are brought within (1 - margin) x limits; [0, 0.5)
-  SafetyPolicy policy = SafetyPolicy::kScale;
+  // Clip: near the stroke limit scale stalls (it spreads the excess over every sample: 0.146 %
+  // where clip reaches 0.021 %, docs/safety.md "Near the limit").
+  SafetyPolicy policy = SafetyPolicy::kClip;
   bool Validate(std::string* error) const;
 };
 

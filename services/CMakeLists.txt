@@ -53,6 +53,7 @@ rigloop_add_library(rigloop_services
     campaign/campaign_outcome.cpp
     campaign/campaign.cpp
     campaign/campaign_directory.cpp
+    campaign/model_file.cpp
     io/json_reader.cpp
     report/svg_plot.cpp
     report/campaign_report.cpp

@@ -3,13 +3,17 @@
 // the key for a value of the wrong kind or range.
 #include "services/config/campaign_config.hpp"
 
+#include <algorithm>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
 #include "tests/correction/option_samples.hpp"
+#include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -67,6 +71,63 @@ TEST(CampaignConfig, CorrectionOptionErrorsNameTheKey) {
   // Ranges are CorrectionOptions::Validate's.
   EXPECT_NE(CampaignError("correction:\n  gain: 2.5\n").find("gain must lie in (0, 2)"),
             std::string::npos);
+}
+
+// Every key the reader takes is stated in the defaults file (with its default), in the README's
+// settings list and in docs/correction.md's table (with its reason), so no setting the code has
+// is hidden (issue 15, part 2: update_model was a field but not a key).
+void Flatten(const YAML::Node& node, const std::string& prefix, std::set<std::string>* keys) {
+  for (const auto& entry : node) {
+    const std::string key = prefix + entry.first.as<std::string>();
+    if (entry.second.IsMap()) {
+      Flatten(entry.second, key + ".", keys);
+    } else {
+      keys->insert(key);
+    }
+  }
+}
+
+TEST(CampaignConfig, EveryKeyIsInTheDefaultsTheReadmeAndThisPage) {
+  const std::string defaults_text = rigloop::testing::ReadText(
+      rigloop::testing::SourcePath("config/campaigns/default.yaml"));
+  std::set<std::string> defaults;
+  Flatten(YAML::Load(defaults_text), "", &defaults);
+  const std::string readme = rigloop::testing::ReadText(rigloop::testing::SourcePath("README.md"));
+  const std::string page =
+      rigloop::testing::ReadText(rigloop::testing::SourcePath("docs/correction.md"));
+  const std::vector<std::string> keys = CampaignSettingKeys();
+  ASSERT_GE(keys.size(), 40u);  // 40 when this was written
+  for (const std::string& key : keys) {
+    EXPECT_TRUE(defaults.count(key)) << key << " is not in config/campaigns/default.yaml";
+    // The README lists them grouped under their section: `identification.` `level_m`, ...
+    const std::size_t dot = key.find('.');
+    const std::string leaf = dot == std::string::npos ? key : key.substr(dot + 1);
+    EXPECT_NE(readme.find("`" + leaf + "`"), std::string::npos) << key << " is not in the README";
+    EXPECT_NE(page.find("`" + key + "`"), std::string::npos) << key << " is not in docs/correction.md";
+  }
+  // And the defaults file says nothing the reader does not take, and equals the built-in defaults.
+  for (const std::string& key : defaults) {
+    EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
+  }
+  const CampaignSettings from_file = ParseCampaignSettings(defaults_text, "default.yaml");
+  const CampaignSettings built_in;
+  EXPECT_EQ(FieldTexts(from_file.correction), FieldTexts(built_in.correction));
+  EXPECT_EQ(from_file.update_model, built_in.update_model);
+  EXPECT_EQ(from_file.inverse.pad_samples, built_in.inverse.pad_samples);
+  EXPECT_EQ(from_file.excitation.prbs_order, built_in.excitation.prbs_order);
+}
+
+TEST(CampaignConfig, ReadsTheModelUpdateAndThePrbsAndPaddingKeys) {
+  const CampaignSettings s = ParseCampaignSettings(
+      "update_model: true\nidentification:\n  excitation: prbs\n  prbs_order: 12\n"
+      "  prbs_clock_divider: 3\ninverse:\n  pad_samples: 8192\n",
+      "c.yaml");
+  EXPECT_TRUE(s.update_model);
+  EXPECT_EQ(s.excitation.prbs_order, 12);
+  EXPECT_EQ(s.excitation.prbs_clock_divider, 3);
+  EXPECT_EQ(s.inverse.pad_samples, 8192);
+  EXPECT_EQ(CampaignError("update_model: sometimes\n"),
+            "c.yaml: update_model: expected true or false, got 'sometimes' (line 1)");
 }
 
 }  // namespace

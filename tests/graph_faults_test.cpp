@@ -23,6 +23,7 @@
 #include "services/logging.hpp"
 #include "tests/support/graph_fixture.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/summary_compare.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -129,6 +130,11 @@ TEST_F(GraphFaults, CampaignKilledAndResumedEndsAsUninterrupted) {
               0.01)
       << resumed.out;
   EXPECT_NE(resumed.err.find("resuming"), std::string::npos) << resumed.err;
+  // Not only near: the resumed graph campaign's summary.json is the uninterrupted in-process
+  // one's bit for bit but for wall times (issue 15, part 5).
+  EXPECT_EQ(rigloop::testing::SummaryDifference(CampaignSummaryJson(uninterrupted),
+                                                Slurp(dir + "/summary.json")),
+            "");
   std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
 }
 

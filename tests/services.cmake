@@ -43,6 +43,13 @@ rigloop_add_unit_test(campaign_resume_test
   DEPS rigloop_services
   TIMEOUT 600
   LABELS campaign)
+# rigloop campaign --model and the noise floor, through real processes (domains 110-111).
+rigloop_add_unit_test(campaign_model_test
+  SOURCES campaign/campaign_model_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 900
+  LABELS campaign)
+add_dependencies(campaign_model_test rigloop)
 rigloop_add_unit_test(dds_rig_port_test
   SOURCES dds_rig_port_test.cpp
   DEPS rigloop_services

@@ -1,5 +1,6 @@
-# rigloop campaign settings: the defaults, stated. Every key is optional; see
-# services/config/campaign_config.cpp for the full list (correction.*: correction/option_fields.hpp).
+# rigloop campaign settings: the defaults, stated. Every key is optional and every key the reader
+# takes is here (services/config/campaign_config.cpp; correction.*: correction/option_fields.hpp),
+# each with its reason in docs/correction.md, "Settings".
 # Units: s, Hz, m, percent.
 method: parametric            # parametric (inverse of the identified model) | frf (H1 baseline)
 # Candidate structures (rigloop identify specs): the seed paper's experimental set, plus ssest:4.
@@ -7,6 +8,12 @@ method: parametric            # parametric (inverse of the identified model) | f
 # would split an unquoted arx:4,3,1 at its commas.
 candidates: ["arx:4,3,1", "arx:10,6,1", "oe:3,4,1", "bj:3,3,4,4,1", "armax:4,4,4,1", "ssest:4"]
 noise_seed: 1                 # noise realisation of every replay: noise_seed * 1000 + replay
+# rms of the displacement measurement's noise + quantisation, m, for the noise floor: 0 takes the
+# rig's own (the simulator knows it from the rig YAML); set it for a controller bridge.
+measurement_noise_rms_m: 0
+# Fit the chosen structure again after every accepted iteration (identification run + (u_k, y_k))
+# and rebuild the inverse: better at iteration 1 (0.29 % vs 0.45 %), not at 3, so off.
+update_model: false
 
 identification:
   excitation: uniform_noise   # uniform_noise (as the paper) | prbs | multisine
@@ -15,10 +22,14 @@ identification:
   # safety check to the velocity limit anyway and then saturates the valve (a nonlinear, poorer
   # model: validation fit 86 % at 4 mm vs 89 % at 1 mm on msp25_bypass_closed).
   level_m: 0.001              # peak, m
+  level_kind: peak            # peak | rms
   band_low_hz: 0
   band_high_hz: 150           # 200 spreads the same peak level thinner: 88 % fit, 0.2 % at iteration 4
   transition_hz: 20
   taper_s: 0.5
+  seed: 1                     # the excitation's realisation
+  prbs_order: 0               # prbs only: 0 = the smallest order whose period covers the run
+  prbs_clock_divider: 0       # prbs only: 0 = max(1, floor(0.4 fs / band_high_hz))
   estimation_fraction: 0.7    # first 70 % estimates, the rest validates
   detrend: mean               # none | mean | linear
 
@@ -28,17 +39,23 @@ inverse:                      # L = B conj(G) / (|G|^2 + lambda), Q a zero-phase
                               # 0.1 % floor of uncorrected harmonics above 90 Hz on the MSP25
   transition_hz: 30
   regularisation: 1.0e-4      # lambda relative to max |G|^2 over the band
-  q_transition_hz: 30         # Q passes up to band_high_hz + transition_hz
+  q_high_hz: 0                # Q passes up to here; 0 = band_high_hz + transition_hz
+  q_transition_hz: 30         # Q's roll-off
+  pad_samples: -1             # zero padding of the FFT filtering; -1 = max(N / 4, 4096)
 
 correction:
   gain: 1.0                   # gamma
   tolerance_percent: 0.2      # converged when e_rel <= this
   max_iterations: 10
   initial_drive: inverse      # inverse (u0 = L r in band) | reference (u0 = r)
+  evaluation_begin_s: -1      # e_rel over [begin, end] s; -1 = all but the taper at each end
+  evaluation_end_s: -1
   safety:
     taper_s: 1.0              # cosine ramp-in/out of every drive
     margin: 0.02              # drives stay within 98 % of the rig limits
-    policy: scale             # scale | clip | refuse
+    # clip (changes only the samples beyond a limit) | scale (the whole drive) | refuse. Near the
+    # stroke limit scale stalls: 0.146 % where clip reaches 0.021 % (docs/correction.md).
+    policy: clip
   stall_threshold: 0.02       # stalled when e_rel improves by less than 2 % (relative)
   max_consecutive_rollbacks: 2  # worse twice in a row: diverged (the best drive is kept)
   gain_reduction: 0.5         # gamma halves on every roll-back

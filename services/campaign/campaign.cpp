@@ -43,6 +43,20 @@ std::string FrfJson(const correction::FrfEstimate& frf, double threshold, double
   return out.str();
 }
 
+// G of a given model, and its name, fit, JSON and G on the H1 bins into *result.
+correction::FrequencyResponseFn GivenModel(const SavedModel& model, double fs,
+                                           const correction::WelchOptions& welch,
+                                           CampaignResult* result) {
+  result->model_spec = model.spec;
+  result->model_fit = model.fit;
+  result->model_json = model.json;
+  correction::FrequencyResponseFn g = ModelFrequencyResponse(model.coefficients);
+  const Eigen::Index bins = welch.segment_length / 2 + 1;
+  result->model_frequency_hz = Eigen::VectorXd::LinSpaced(bins, 0.0, 0.5 * fs);
+  result->model_response = g(result->model_frequency_hz * (2.0 * std::numbers::pi / fs));
+  return g;
+}
+
 }  // namespace
 
 std::string ToString(CorrectionMethod method) {
@@ -115,6 +129,10 @@ void RequireFittableCandidates(const CampaignSettings& settings, double sample_r
   }
 }
 
+double CampaignResult::noise_floor_ratio() const {
+  return noise_floor_percent > 0 ? final_rel_rms_error_percent / noise_floor_percent : 0.0;
+}
+
 int CampaignResult::rollbacks() const {
   int count = 0;
   for (const correction::IterationRecord& record : iterations) count += record.rolled_back ? 1 : 0;
@@ -132,6 +150,14 @@ CampaignRunner::CampaignRunner(RigPort& rig, IdentifierPort& identifier, Campaig
   if (!settings_.inverse.Validate(rig_.info().sample_rate_hz, &error)) {
     throw std::invalid_argument("inverse: " + error);
   }
+}
+
+void CampaignRunner::UseModel(SavedModel model) {
+  if (settings_.method != CorrectionMethod::kParametric) {
+    throw std::invalid_argument("a given model needs the parametric method, not " +
+                                ToString(settings_.method));
+  }
+  given_model_ = std::move(model);
 }
 
 Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration,
@@ -186,6 +212,9 @@ Eigen::VectorXd IdentificationDrive(CampaignSettings settings, double sample_rat
   const Eigen::VectorXd raw = correction::GenerateExcitation(settings.excitation);
   correction::DriveSafetyOptions safety = settings.correction.safety;
   safety.taper_s = settings.excitation.taper_s;
+  // The excitation keeps its shape (its spectrum is its purpose): scaled, never clipped, unless
+  // the policy refuses (docs/safety.md).
+  if (safety.policy != correction::SafetyPolicy::kRefuse) safety.policy = correction::SafetyPolicy::kScale;
   correction::SafeDrive safe = correction::MakeSafeDrive(raw, sample_rate_hz, limits, safety);
   if (safe.refused) throw std::invalid_argument("identification drive: " + safe.message);
   return std::move(safe.drive_m);
@@ -214,7 +243,7 @@ correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorX
       }
     }
     result->model_spec = "frf";
-    result->model_json = FrfJson(frf, settings_.coherence_threshold, lo, hi);
+    result->model_json = WithSampleRate(FrfJson(frf, settings_.coherence_threshold, lo, hi), fs);
     result->model_frequency_hz = frf.frequency_hz;
     result->model_response = frf.response;
     *weight = correction::CoherenceWeight(frf, settings_.coherence_threshold);
@@ -257,7 +286,7 @@ correction::FrequencyResponseFn CampaignRunner::ChooseModel(const Eigen::VectorX
   const CandidateResult& chosen = outcome.models[static_cast<std::size_t>(outcome.chosen)];
   result->model_spec = chosen.spec;
   result->model_fit = chosen.fit_simulation_validation;
-  result->model_json = chosen.json;
+  result->model_json = WithSampleRate(chosen.json, fs);
   *weight = {};
   correction::FrequencyResponseFn g = ModelFrequencyResponse(chosen.coefficients);
   const Eigen::Index bins = settings_.welch.segment_length / 2 + 1;
@@ -295,8 +324,8 @@ CampaignResult CampaignRunner::Resume(const Eigen::VectorXd& reference_m,
       (resume.state.reference_m - reference_m).cwiseAbs().maxCoeff() > 1e-9) {
     throw std::invalid_argument("cannot resume: the reference differs from the interrupted campaign's");
   }
-  if (resume.identification_drive_m.size() == 0 ||
-      resume.identification_drive_m.size() != resume.identification_response_m.size()) {
+  if (!resume.model && (resume.identification_drive_m.size() == 0 ||
+                        resume.identification_drive_m.size() != resume.identification_response_m.size())) {
     throw std::invalid_argument("cannot resume: the identification run is missing or malformed");
   }
   return Execute(reference_m, &resume, observer);
@@ -313,20 +342,22 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
   replays_ = 0;
   observer_ = observer;
   try {
-    // 1-2. Excite and identify.
+    // 1-2. Excite and identify (or take the given model: no identification run).
     auto t = Clock::now();
     Eigen::VectorXd u_id, y_id;
+    const std::optional<SavedModel>& given = resume != nullptr ? resume->model : given_model_;
     if (resume != nullptr) {
       u_id = resume->identification_drive_m;
       y_id = resume->identification_response_m;
-      replays_ = 1 + static_cast<int>(resume->state.history.size());
-    } else {
+      replays_ = (given ? 0 : 1) + static_cast<int>(resume->state.history.size());
+    } else if (!given) {
       if (StopRequested()) throw Stopped("before the identification run");
       std::tie(u_id, y_id) = RunIdentificationReplay();
       if (observer != nullptr) observer->OnIdentificationRun(u_id, y_id);
     }
     correction::WeightFn weight;
-    const correction::FrequencyResponseFn g = ChooseModel(u_id, y_id, &result, &weight);
+    const correction::FrequencyResponseFn g =
+        given ? GivenModel(*given, fs, settings_.welch, &result) : ChooseModel(u_id, y_id, &result, &weight);
     result.identification_s = SecondsSince(t);
 
     // 3. Invert, and check |Q (1 - gamma L G)| < 1 against the measured FRF where it is coherent.
@@ -335,7 +366,11 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         correction::FrequencyDomainInverse::Build(g, reference_m.size(), fs, settings_.inverse,
                                                   weight));
     result.inversion_s = SecondsSince(t);
-    {
+    if (given) {
+      result.convergence_check.message =
+          "convergence check: not made (the model " + given->spec +
+          " was given: there is no identification run to measure H1 on)";
+    } else {
       const correction::FrfEstimate measured = correction::EstimateFrfH1(u_id, y_id, fs, settings_.welch);
       const auto measured_g = correction::TabulatedResponse(measured);
       const auto trusted = correction::CoherenceWeight(measured, settings_.coherence_threshold);
@@ -350,10 +385,15 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
             ? correction::CorrectionSession::Resume(resume->state, inverse)
             : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
                                             settings_.correction, inverse);
-    if (settings_.measurement_noise_rms_m > 0) {
+    // The noise floor: the setting when given, else the rig's own transducer noise.
+    const double noise_rms = settings_.measurement_noise_rms_m > 0
+                                 ? settings_.measurement_noise_rms_m
+                                 : rig_.info().measurement_noise_rms_m;
+    if (noise_rms > 0) {
       const auto w = session.window();
       const double r_rms = reference_m.segment(w.begin, w.size()).norm() / std::sqrt(w.size());
-      result.noise_floor_percent = 100.0 * settings_.measurement_noise_rms_m / r_rms;
+      result.noise_floor_percent = 100.0 * noise_rms / r_rms;
+      result.noise_floor_source = settings_.measurement_noise_rms_m > 0 ? "setting" : "rig";
     }
     double iteration_total_s = 0.0;
     bool stopped = false;
@@ -389,7 +429,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&
-          !session.done() && !record.rolled_back) {
+          !given && !session.done() && !record.rolled_back) {
         const correction::FrequencyResponseFn updated = UpdatedModel(result.model_spec, drive.drive_m, y);
         if (updated) {
           session.ReplaceInverse(std::make_shared<const correction::FrequencyDomainInverse>(

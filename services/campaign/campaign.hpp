@@ -24,6 +24,7 @@
 #include "correction/inverse.hpp"
 #include "services/campaign/campaign_outcome.hpp"
 #include "services/campaign/identifier_port.hpp"
+#include "services/campaign/model_file.hpp"
 #include "services/campaign/rig_port.hpp"
 
 namespace rigloop::services {
@@ -64,8 +65,9 @@ struct CampaignSettings {
   correction::WelchOptions welch;        // the FRF of the identification run
   double coherence_threshold = 0.8;      // frf method: the band the inverse knows
   std::uint64_t noise_seed = 1;          // noise streams are noise_seed * 1000 + replay index
-  // rms of the transducer noise and quantisation, sqrt(sigma^2 + q^2 / 12), if known (else 0):
-  // gives the noise floor 100 noise_rms / rms(r) reported with the result.
+  // rms of the transducer noise and quantisation, sqrt(sigma^2 + q^2 / 12), m, for a rig that
+  // does not know its own (a controller bridge); 0: the rig's (RigInfoRecord). Gives the noise
+  // floor 100 noise_rms / rms(r) reported with the result; a value given here wins.
   double measurement_noise_rms_m = 0.0;
   // Model update between iterations (parametric only): after each accepted iteration, re-fit
   // the chosen structure on the identification run followed by that iteration's (u_k, y_k),
@@ -96,7 +98,10 @@ struct CampaignResult {
   std::optional<correction::FatigueComparison> fatigue;
   int replays = 0;
   double final_rel_rms_error_percent = 0.0;  // of the best iteration
-  double noise_floor_percent = 0.0;  // rms(noise) / rms(r): see docs/correction.md
+  double noise_floor_percent = 0.0;  // rms(noise) / rms(r): see docs/correction.md; 0: not known
+  // Where the noise rms came from: "rig" (its transducer, RigInfoRecord), "setting"
+  // (measurement_noise_rms_m) or "not known".
+  std::string noise_floor_source = "not known";
   double wall_s = 0.0;
   double identification_s = 0.0;    // excitation replay + fitting
   double inversion_s = 0.0;
@@ -104,6 +109,8 @@ struct CampaignResult {
 
   // The iterations rolled back (worse than the best so far, discarded).
   int rollbacks() const;
+  // final_rel_rms_error_percent / noise_floor_percent; 0 when the floor is not known.
+  double noise_floor_ratio() const;
 };
 
 // Sees every step; the in-process campaign writes the campaign directory from it, the corrector
@@ -142,6 +149,9 @@ struct ResumePoint {
   Eigen::VectorXd identification_drive_m;
   Eigen::VectorXd identification_response_m;
   correction::SessionState state;
+  // A campaign started with a given model (--model) has no identification run: its model.json
+  // is the model (identification_* are empty then).
+  std::optional<SavedModel> model;
   // The response to the best iteration so far (state.best_index), for the fatigue comparison of
   // the summary; empty when it is not recorded (then summary.json's "fatigue" is null).
   Eigen::VectorXd best_response_m;
@@ -163,8 +173,8 @@ void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz
 void RequireFittableCandidates(const CampaignSettings& settings, double sample_rate_hz);
 
 // The identification run's drive on a rig of `sample_rate_hz` and `limits`: the settings'
-// excitation, tapered and brought within the limits by correction::MakeSafeDrive under the
-// settings' safety policy. Deterministic, so `rigloop campaign` checks it before a node starts.
+// excitation, tapered and brought within the limits by correction::MakeSafeDrive, scaled (its
+// shape kept) unless the settings' safety policy is refuse. Deterministic, so `rigloop campaign` checks it before a node starts.
 // @throws std::invalid_argument "identification drive: drive refused: ..." when the policy
 //         refuses it (safety.policy: refuse and an excitation beyond the limits).
 Eigen::VectorXd IdentificationDrive(CampaignSettings settings, double sample_rate_hz,
@@ -192,6 +202,12 @@ class CampaignRunner {
   // @throws std::invalid_argument if `resume` does not fit the reference or the settings.
   CampaignResult Resume(const Eigen::VectorXd& reference_m, const ResumePoint& resume,
                         CampaignObserver* observer = nullptr);
+
+  // Inverts `model` (an earlier campaign's model.json, rigloop campaign --model) instead of
+  // identifying one: Run plays no identification run, so iteration 0 is the first replay, and
+  // no convergence check is made (there is no measured H1). @pre settings().method is
+  // parametric. @throws std::invalid_argument otherwise.
+  void UseModel(SavedModel model);
 
   // The parts, for the corrector node and the benchmarks:
   // plays the identification drive; returns (u, y).
@@ -222,6 +238,7 @@ class CampaignRunner {
   CampaignObserver* observer_ = nullptr;  // of the run under way, for its steps
   double replay_s_per_sample_ = 0.0;      // of the last replay: the next one's expected time
   Eigen::VectorXd id_u_, id_y_;
+  std::optional<SavedModel> given_model_;
 };
 
 }  // namespace rigloop::services

@@ -166,13 +166,20 @@ void CampaignDirectory::OnIteration(const correction::PendingDrive& drive,
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
   const std::string state_file = dir + "/session_state.txt";
   const std::string id_file = dir + "/identification.csv";
-  if (!std::filesystem::exists(state_file) || !std::filesystem::exists(id_file)) {
+  const std::string model_file = dir + "/model.json";
+  // A campaign started with --model has no identification run: its model.json is the model.
+  const bool given_model = !std::filesystem::exists(id_file) && std::filesystem::exists(model_file);
+  if (!std::filesystem::exists(state_file) || (!std::filesystem::exists(id_file) && !given_model)) {
     return std::nullopt;
   }
   ResumePoint point;
-  const io::CsvTable table = io::ReadCsv(id_file);
-  point.identification_drive_m = table.values.col(table.ColumnIndex("drive"));
-  point.identification_response_m = table.values.col(table.ColumnIndex("response"));
+  if (given_model) {
+    point.model = LoadSavedModel(model_file, 0.0);
+  } else {
+    const io::CsvTable table = io::ReadCsv(id_file);
+    point.identification_drive_m = table.values.col(table.ColumnIndex("drive"));
+    point.identification_response_m = table.values.col(table.ColumnIndex("response"));
+  }
   std::ifstream in(state_file);
   std::stringstream text;
   text << in.rdbuf();
@@ -234,6 +241,15 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   json.Field("replays", r.replays);
   json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
   json.Field("noise_floor_percent", r.noise_floor_percent);
+  // Beside it (added within /2, nothing renamed): where the floor comes from and the error's
+  // ratio to it, null when it is not known.
+  json.Field("noise_floor_source", r.noise_floor_source);
+  json.Key("noise_floor_ratio");
+  if (r.noise_floor_percent > 0) {
+    json.Value(r.noise_floor_ratio());
+  } else {
+    json.Null();
+  }
   // Added in rigloop.campaign/2 (every field of /1 kept as it was):
   json.Field("final_peak_error", r.final_peak_error_m);
   json.Key("candidates").BeginArray();

@@ -93,8 +93,9 @@ class CampaignDirectory final : public CampaignObserver {
 };
 
 // The resume point persisted in `dir` (identification.csv, session_state.txt and the best
-// iteration's iterations/NNN_response.csv), or nullopt
-// when the campaign there never got past its identification (then it must start again).
+// iteration's iterations/NNN_response.csv; for a campaign started with --model, which has no
+// identification.csv, model.json instead), or nullopt when the campaign there never got past its
+// identification (then it must start again).
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
 
@@ -113,7 +114,9 @@ std::string IterationProgressLine(int index, double rel_rms_error_percent, doubl
 // count; since /2 also "final_peak_error" (m, of the best iteration), "candidates" (spec,
 // status, validation and estimation simulation fit %, chosen) and "fatigue" (the rainflow
 // pseudo-damage ratios response/reference for "basquin_slopes" 3, 5, 10, cycle counts and the
-// largest ranges in m; null when the best response is not in memory).
+// largest ranges in m; null when the best response is not in memory), "noise_floor_source"
+// ("rig", "setting", "not known") and "noise_floor_ratio" (final e_rel / floor, null when the
+// floor is not known).
 std::string CampaignSummaryJson(const CampaignResult& result);
 
 }  // namespace rigloop::services

@@ -142,6 +142,7 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   request.config_yaml = options.settings_yaml;
   request.output_dir = options.out_dir;
   request.resume = options.resume;
+  request.model_json = options.model_json;
   requests.Write(ToMessage(request));
   log->info("campaign {} sent to the corrector", options.campaign_id);
 

@@ -27,6 +27,7 @@ struct GraphCampaignOptions {
   std::string out_dir;        // the corrector's campaign directory (absolute)
   bool attach = false;
   bool resume = false;
+  std::string model_json;     // --model: the model object to invert; empty: identify
   std::string dds_profile;    // empty: the default loopback profile
   int dds_domain = 0;
   std::string executable;     // rigloop, to start the nodes from; empty: this executable

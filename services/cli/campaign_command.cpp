@@ -10,6 +10,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -24,6 +25,7 @@
 #include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/graph_campaign.hpp"
 #include "services/campaign/local_identifier.hpp"
+#include "services/campaign/model_file.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "services/campaign/step_progress.hpp"
 #include "services/cli/commands.hpp"
@@ -31,6 +33,7 @@
 #include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/json_reader.hpp"
 #include "services/logging.hpp"
 #include "services/report/campaign_report.hpp"
 #include "services/stop_signal.hpp"
@@ -54,6 +57,7 @@ struct CampaignCliOptions {
   std::string rig_id;
   bool attach = false;
   std::string resume_dir;
+  std::string model_file;  // --model: an earlier campaign's model.json, instead of identifying
   DdsCliOptions dds;
   // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
   bool config_given = false;
@@ -141,12 +145,38 @@ std::string DefaultOutDir() {
   return std::string("campaigns/") + stamp;
 }
 
+// "noise floor: 0.0345 % (rig); final e_rel 5.51x the floor" from summary.json's text, or
+// "noise floor: not known (...)"; "" without a summary (a failed campaign's).
+std::string NoiseFloorLine(const std::string& summary_json) {
+  if (summary_json.empty()) return {};
+  io::JsonValue summary;
+  try {
+    summary = io::ParseJson(summary_json);
+  } catch (const std::invalid_argument&) {
+    return {};
+  }
+  const double floor = summary.NumberAt("noise_floor_percent");
+  std::ostringstream line;
+  if (!(floor > 0)) {
+    line << "noise floor: not known (the rig does not know its transducer noise and the setting "
+            "measurement_noise_rms_m is not given)";
+  } else {
+    line << "noise floor: " << floor << " % (" << summary.TextAt("noise_floor_source")
+         << "); final e_rel " << std::setprecision(3) << summary.NumberAt("noise_floor_ratio")
+         << "x the floor";
+  }
+  return line.str();
+}
+
 // The result lines and the exit code, the same in both modes (ExitCode of the outcome).
 int Report(CampaignOutcome outcome, double error_percent, int replays, const std::string& dir,
-           const std::string& message) {
+           const std::string& message, const std::string& summary_json) {
   std::cout << "campaign " << ToString(outcome) << ": final e_rel " << error_percent << " % after "
-            << replays << " replays\n"
-            << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
+            << replays << " replays\n";
+  if (const std::string floor = NoiseFloorLine(summary_json); !floor.empty()) {
+    std::cout << floor << "\n";
+  }
+  std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
             << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
   // Stopped by a signal: the directory holds every finished iteration and can be resumed.
@@ -189,6 +219,11 @@ int RunCampaign(CampaignCliOptions options) {
   if (options.max_iterations && *options.max_iterations < 0) {
     throw std::invalid_argument("--max-iterations must be >= 0, not " +
                                 std::to_string(*options.max_iterations));
+  }
+  if (!options.model_file.empty() && !options.resume_dir.empty()) {
+    throw std::invalid_argument(
+        "--model starts a campaign with an earlier campaign's model; --resume DIR continues "
+        "with the model DIR records: leave out --model");
   }
   std::string settings_yaml;
   rig_sim::Msp25Config rig_config;
@@ -245,6 +280,16 @@ int RunCampaign(CampaignCliOptions options) {
   reference_options.units = options.reference_units;
   reference_options.format = io::TimeHistoryFormatFromString(options.reference_format);
   const SignalCsv reference = ReadReferenceFile(options.reference_file, rate, reference_options);
+  // --model: read and checked (a model of this rig's rate that can be inverted) before anything
+  // is played; with --attach the corrector checks the rate against the rig it reaches.
+  std::optional<SavedModel> given_model;
+  if (!options.model_file.empty()) {
+    if (settings.method != CorrectionMethod::kParametric) {
+      throw std::invalid_argument("--model needs the parametric method (the settings say " +
+                                  ToString(settings.method) + ")");
+    }
+    given_model = LoadSavedModel(options.model_file, rate);
+  }
   if (!options.attach) {
     RequireWithinBounds(settings, rig_config.rates.output_hz);
     RequireFittableCandidates(settings, rig_config.rates.output_hz);
@@ -287,6 +332,7 @@ int RunCampaign(CampaignCliOptions options) {
     PlantRigPort rig_port(rig, "msp25-sim");
     LocalIdentifier identifier;
     CampaignRunner runner(rig_port, identifier, settings);
+    if (given_model) runner.UseModel(*given_model);
     CampaignDirectory directory(dir, reference.sample_rate_hz, &std::cerr);
     directory.ShowSteps(IsTerminal(STDERR_FILENO));
     std::optional<ResumePoint> resume;
@@ -299,7 +345,7 @@ int RunCampaign(CampaignCliOptions options) {
     directory.WriteResult(result);
     WriteReport(dir, result.outcome, result.message, *log);
     return Report(result.outcome, result.final_rel_rms_error_percent, result.replays, dir,
-                  result.message);
+                  result.message, CampaignSummaryJson(result));
   }
 
   GraphCampaignOptions graph;
@@ -314,12 +360,13 @@ int RunCampaign(CampaignCliOptions options) {
   graph.live_steps = IsTerminal(STDERR_FILENO);
   graph.attach = options.attach;
   graph.resume = !options.resume_dir.empty();
+  if (given_model) graph.model_json = given_model->json;
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
   WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,
-                static_cast<int>(status.replays), dir, status.message);
+                static_cast<int>(status.replays), dir, status.message, status.summary_json);
 }
 
 }  // namespace
@@ -377,6 +424,11 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
                   "--rig, --rig-id or override that differs is refused; give the same "
                   "--reference");
+  cmd->add_option("--model", options->model_file,
+                  "Invert the model of an earlier campaign (its DIR/model.json) instead of "
+                  "identifying one: no identification replay (the rig and specimen must not have "
+                  "changed); refused when missing, malformed, an frf campaign's or fitted at "
+                  "another sample rate");
   AddDdsOptions(*cmd, options->dds);
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;

@@ -51,6 +51,13 @@ Setter Integer(Fn field) {
   };
 }
 
+template <typename Fn>
+Setter Flag(Fn field) {
+  return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
+    field(s) = Get<bool>(n, k, "true or false");
+  };
+}
+
 // An enum from its name, through the type's FromString (which throws on unknown names).
 template <typename Fn, typename Parse>
 Setter Named(Fn field, Parse parse) {
@@ -77,6 +84,7 @@ const std::map<std::string, Setter>& Setters() {
       {"noise_seed", Integer([](S& s) -> auto& { return s.noise_seed; })},
       {"measurement_noise_rms_m",
        Number([](S& s) -> auto& { return s.measurement_noise_rms_m; })},
+      {"update_model", Flag([](S& s) -> auto& { return s.update_model; })},
       // identification run
       {"identification.excitation",
        Named([](S& s) -> auto& { return s.excitation.kind; }, correction::ExcitationKindFromString)},
@@ -92,6 +100,9 @@ const std::map<std::string, Setter>& Setters() {
        Number([](S& s) -> auto& { return s.excitation.transition_hz; })},
       {"identification.taper_s", Number([](S& s) -> auto& { return s.excitation.taper_s; })},
       {"identification.seed", Integer([](S& s) -> auto& { return s.excitation.seed; })},
+      {"identification.prbs_order", Integer([](S& s) -> auto& { return s.excitation.prbs_order; })},
+      {"identification.prbs_clock_divider",
+       Integer([](S& s) -> auto& { return s.excitation.prbs_clock_divider; })},
       {"identification.estimation_fraction",
        Number([](S& s) -> auto& { return s.estimation_fraction; })},
       {"identification.detrend",
@@ -108,6 +119,7 @@ const std::map<std::string, Setter>& Setters() {
       {"inverse.regularisation", Number([](S& s) -> auto& { return s.inverse.regularisation; })},
       {"inverse.q_high_hz", Number([](S& s) -> auto& { return s.inverse.q_high_hz; })},
       {"inverse.q_transition_hz", Number([](S& s) -> auto& { return s.inverse.q_transition_hz; })},
+      {"inverse.pad_samples", Integer([](S& s) -> auto& { return s.inverse.pad_samples; })},
       // the FRF of the identification run (frf method, convergence check)
       {"frf.segment_length", Integer([](S& s) -> auto& { return s.welch.segment_length; })},
       {"frf.overlap", Number([](S& s) -> auto& { return s.welch.overlap; })},
@@ -171,6 +183,16 @@ void Walk(const YAML::Node& node, const std::string& prefix, CampaignSettings& s
 }
 
 }  // namespace
+
+std::vector<std::string> CampaignSettingKeys() {
+  std::vector<std::string> keys;
+  for (const auto& [key, setter] : Setters()) keys.push_back(key);
+  correction::CorrectionOptions options;
+  correction::VisitFields(options, [&keys](const char* name, auto&) {
+    keys.push_back(std::string("correction.") + name);
+  });
+  return keys;
+}
 
 CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;

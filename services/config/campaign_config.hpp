@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "services/campaign/campaign.hpp"
 
@@ -13,5 +14,8 @@ namespace rigloop::services {
 CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::string& source);
 // @throws std::invalid_argument naming the path if the file cannot be read.
 CampaignSettings LoadCampaignSettings(const std::string& path);
+// Every key the reader takes, dotted ("identification.level_m", "correction.safety.policy"):
+// what the defaults file, the README and docs/correction.md must each list.
+std::vector<std::string> CampaignSettingKeys();
 
 }  // namespace rigloop::services

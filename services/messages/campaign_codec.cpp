@@ -118,6 +118,7 @@ msg::CampaignRequest ToMessage(const CampaignRequestRecord& record) {
   message.config_yaml(record.config_yaml);
   message.output_dir(record.output_dir);
   message.resume(record.resume);
+  message.model_json(record.model_json);
   return message;
 }
 
@@ -139,6 +140,7 @@ CampaignRequestRecord FromMessage(const msg::CampaignRequest& message) {
   record.config_yaml = message.config_yaml();
   record.output_dir = message.output_dir();
   record.resume = message.resume();
+  record.model_json = message.model_json();
   return record;
 }
 

@@ -22,6 +22,9 @@ struct CampaignRequestRecord {
   std::string config_yaml;
   std::string output_dir;
   bool resume = false;
+  // An earlier campaign's model.json to invert instead of identifying (rigloop campaign
+  // --model); empty: identify.
+  std::string model_json;
 };
 
 // Where a campaign is; a final status keeps the phase it ended in.

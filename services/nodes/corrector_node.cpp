@@ -7,6 +7,7 @@
 #include "core/drive_check.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"
+#include "services/campaign/model_file.hpp"
 #include "services/config/campaign_config.hpp"
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
@@ -195,6 +196,12 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     }
     StatusPublisher publisher(endpoints_->status, base, directory ? &*directory : nullptr, log_);
     CampaignRunner runner(rig, identifier, settings);
+    // rigloop campaign --model: checked there, and here against the rig's own rate (--attach).
+    if (!resume && !request.model_json.empty()) {
+      runner.UseModel(ParseSavedModel(request.model_json, "campaign " + request.campaign_id +
+                                                             ": the given model",
+                                      rig.info().sample_rate_hz));
+    }
     CampaignResult result;
     if (resume) {
       publisher.Publish(CampaignPhase::kIdentifying, "resuming: fitting the model again");

@@ -17,6 +17,7 @@
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/local_identifier.hpp"
+#include "services/campaign/model_file.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
@@ -71,12 +72,13 @@ class CampaignResume : public ::testing::Test {
 
   // A whole campaign in `dir` (stopped after `stop_after` >= 0, then resumed with a fresh rig,
   // identifier and runner, as a new process would); returns summary.json.
-  std::string Campaign(const std::string& dir, int stop_after) {
+  std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr) {
     {
       rig_sim::Msp25Rig rig(rig_);
       PlantRigPort port(rig, "msp25-sim");
       LocalIdentifier identifier;
       CampaignRunner runner(port, identifier, settings_);
+      if (model != nullptr) runner.UseModel(*model);
       CampaignDirectory directory(dir, fs_, nullptr);
       StopAfter observer(directory, stop_after);
       const CampaignResult result = runner.Run(reference_, &observer);
@@ -92,6 +94,7 @@ class CampaignResume : public ::testing::Test {
     const std::optional<ResumePoint> point = LoadResumePoint(dir);
     EXPECT_TRUE(point.has_value());
     if (!point) return {};
+    EXPECT_EQ(point->model.has_value(), model != nullptr);
     rig_sim::Msp25Rig rig(rig_);
     PlantRigPort port(rig, "msp25-sim");
     LocalIdentifier identifier;
@@ -122,6 +125,22 @@ TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBi
         << "resumed after iteration " << stop_after << ":\n"
         << resumed;
   }
+  std::filesystem::remove_all(root);
+}
+
+// A campaign started with a given model (--model) has no identification.csv: it resumes with
+// its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
+TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_model");
+  settings_.correction.max_iterations = 0;
+  ASSERT_FALSE(Campaign(root + "/first", -1).empty());
+  const SavedModel model = LoadSavedModel(root + "/first/model.json", fs_);
+  settings_.correction.max_iterations = 3;
+  const std::string uninterrupted = Campaign(root + "/whole", -1, &model);
+  ASSERT_FALSE(uninterrupted.empty());
+  EXPECT_FALSE(std::filesystem::exists(root + "/whole/identification.csv"));
+  const std::string resumed = Campaign(root + "/after_1", 1, &model);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "") << resumed;
   std::filesystem::remove_all(root);
 }
 

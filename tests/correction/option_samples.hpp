@@ -26,7 +26,7 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.evaluation_end_s = 12.25;
   o.safety.taper_s = 0.75;
   o.safety.margin = 0.05;
-  o.safety.policy = correction::SafetyPolicy::kClip;
+  o.safety.policy = correction::SafetyPolicy::kScale;  // not the default (clip)
   return o;
 }
 

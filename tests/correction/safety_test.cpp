@@ -67,6 +67,7 @@ TEST(MakeSafeDrive, EachPolicyKeepsTheResultWithinLimits) {
     EXPECT_EQ(core::CheckDrive(safe.drive_m, fs, fs, limits).message, "") << ToString(policy);
   }
   DriveSafetyOptions o;
+  o.policy = SafetyPolicy::kScale;
   const SafeDrive scaled = MakeSafeDrive(x, fs, limits, o);
   // Velocity is binding: 2 m/s * 0.98 / (0.2 * 2 pi 5) (central differences shave a little).
   EXPECT_NEAR(scaled.scale, 0.98 * 2.0 / (0.2 * 2.0 * 3.14159265358979323846 * 5.0), 2e-3);
