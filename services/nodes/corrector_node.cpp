@@ -207,7 +207,9 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
       publisher.Publish(CampaignPhase::kIdentifying, "resuming: fitting the model again");
       result = runner.Resume(request.reference_m, *resume, &publisher);
     } else {
-      publisher.Publish(CampaignPhase::kExciting, "playing the identification run");
+      publisher.Publish(request.model_json.empty() ? CampaignPhase::kExciting : CampaignPhase::kIterating,
+                        request.model_json.empty() ? "playing the identification run"
+                                                   : "inverting the given model (no identification run)");
       result = runner.Run(request.reference_m, &publisher);
     }
     CampaignStatusRecord& status = publisher.status();

@@ -236,7 +236,9 @@ TEST(ReferenceCli, TheBundledProfileIsReproducedByItsCommand) {
   const SignalCsv made = ReadReferenceCsv(out, 1024.0);
   const SignalCsv bundled = ReadReferenceCsv(
       rigloop::testing::SourcePath("config/references/road_profile_60s.csv"), 1024.0);
-  EXPECT_TRUE(rigloop::testing::AllNearAbs(made.values, bundled.values, 1e-15));
+  // The bundled file was written with 12 significant digits (every campaign result in the docs
+  // is on it, so it stays as it is); the command now writes 17: equal to half a unit of the 12th.
+  EXPECT_TRUE(rigloop::testing::AllNearRel(made.values, bundled.values, 5e-12, 1e-15));
 }
 
 }  // namespace
