@@ -59,6 +59,11 @@ correction:
   stall_threshold: 0.02       # stalled when e_rel improves by less than 2 % (relative)
   max_consecutive_rollbacks: 2  # worse twice in a row: diverged (the best drive is kept)
   gain_reduction: 0.5         # gamma halves on every roll-back
+  learning:                   # the rig's response along the trajectory, learnt from the replays
+    mode: secant              # secant | none (the identified model's inverse throughout)
+    forgetting: 0.3           # weight of a pair one replay older than the newest
+    smoothing_bins: 8         # 2 h + 1 bins per estimate
+    prior_std: 0.5            # the model's relative uncertainty
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods
