@@ -28,8 +28,8 @@ SafetyPolicy SafetyPolicyFromString(const std::string& name);
 struct DriveSafetyOptions {
   double taper_s = 1.0;     // duration of each cosine ramp (start and end), s; >= 0
   double margin = 0.02;     // drives are brought within (1 - margin) x limits; [0, 0.5)
-  // Clip: near the stroke limit scale stalls (it spreads the excess over every sample: 0.146 %
-  // where clip reaches 0.021 %, docs/safety.md "Near the limit").
+  // Clip: near the stroke limit scale stalls (it spreads the excess over every sample: 0.145 %
+  // where clip reaches 0.012 %, docs/safety.md "Near the limit").
   SafetyPolicy policy = SafetyPolicy::kClip;
   bool Validate(std::string* error) const;
 };

@@ -54,7 +54,7 @@ correction:
     taper_s: 1.0              # cosine ramp-in/out of every drive
     margin: 0.02              # drives stay within 98 % of the rig limits
     # clip (changes only the samples beyond a limit) | scale (the whole drive) | refuse. Near the
-    # stroke limit scale stalls: 0.146 % where clip reaches 0.021 % (docs/correction.md).
+    # stroke limit scale stalls: 0.145 % where clip reaches 0.012 % (docs/correction.md).
     policy: clip
   stall_threshold: 0.02       # stalled when e_rel improves by less than 2 % (relative)
   max_consecutive_rollbacks: 2  # worse twice in a row: diverged (the best drive is kept)
