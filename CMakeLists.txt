@@ -34,6 +34,7 @@ find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL 3 REQUIRED)  # libssl-dev: the lab credentials (services/security)
 
 # Dependencies run one way: core <- rig_sim, correction <- services <- rigloop.
 add_subdirectory(core)

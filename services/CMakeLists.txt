@@ -57,9 +57,14 @@ rigloop_add_library(rigloop_services
     report/svg_plot.cpp
     report/campaign_report.cpp
     cli/report_command.cpp
+    cli/security_command.cpp
+    security/openssl.cpp
+    security/pki.cpp
+    security/access_documents.cpp
+    security/lab_credentials.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
               Threads::Threads
-  PRIVATE_DEPS yaml-cpp CLI11::CLI11)
+  PRIVATE_DEPS yaml-cpp CLI11::CLI11 OpenSSL::Crypto)
 target_compile_definitions(rigloop_services PRIVATE
   RIGLOOP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 

@@ -27,6 +27,7 @@ std::vector<std::string> DdsArgs(const GraphCampaignOptions& options) {
   std::vector<std::string> args;
   if (!options.dds_profile.empty()) args.insert(args.end(), {"--dds-profile", options.dds_profile});
   args.insert(args.end(), {"--dds-domain", std::to_string(options.dds_domain)});
+  if (!options.security_dir.empty()) args.insert(args.end(), {"--security", options.security_dir});
   return args;
 }
 
@@ -42,6 +43,7 @@ void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
     child.argv = {self, "node", name};
     child.argv.insert(child.argv.end(), args.begin(), args.end());
     child.argv.insert(child.argv.end(), dds.begin(), dds.end());
+    if (!options.security_dir.empty()) child.argv.insert(child.argv.end(), {"--identity", name});
     child.log_file = logs + "/" + name + ".log";
     return child;
   };
@@ -83,7 +85,10 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   participant_options.profile_file = options.dds_profile;
   participant_options.domain_id = options.dds_domain;
   participant_options.name = "rigloop campaign";
+  participant_options.security_dir = options.security_dir;
+  if (!options.security_dir.empty()) participant_options.identity = options.identity;
   dds::Participant participant(participant_options);
+  if (!participant.identity().empty()) log->info("{}", participant.security_summary());
   dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub> requests(
       participant, dds::kCampaignRequestTopic.topic, dds::kCampaignRequestTopic.writer_profile);
   dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub> statuses(

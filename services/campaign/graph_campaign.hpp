@@ -29,6 +29,11 @@ struct GraphCampaignOptions {
   bool resume = false;
   std::string dds_profile;    // empty: the default loopback profile
   int dds_domain = 0;
+  // A secured lab (docs/security.md): the credentials directory and this front end's identity;
+  // the nodes it starts take the identities rig-sim, identifier and corrector of the same
+  // directory. Empty: unsecured.
+  std::string security_dir;
+  std::string identity = "campaign";
   std::string executable;     // rigloop, to start the nodes from; empty: this executable
   int max_restarts = 3;                               // per child
   std::chrono::milliseconds corrector_timeout{60000};  // to find a corrector for the rig

@@ -58,6 +58,7 @@ int RunRigloop(int argc, char** argv) {
   RegisterReferenceCommand(app, context);
   RegisterConvertCommand(app, context);
   RegisterReportCommand(app, context);
+  RegisterSecurityCommands(app, context);
 
   try {
     app.parse(argc, argv);

@@ -33,6 +33,7 @@
 #include "services/io/atomic_file.hpp"
 #include "services/logging.hpp"
 #include "services/report/campaign_report.hpp"
+#include "services/security/lab_credentials.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
@@ -260,6 +261,17 @@ int RunCampaign(CampaignCliOptions options) {
       throw std::invalid_argument(options.reference_file + ": " + e.what());
     }
   }
+  // A secured lab: every identity this campaign's processes take verifies before anything is
+  // written or started (a node would refuse later, with the same line, in its log).
+  const std::string security_dir = options.dds.EffectiveSecurityDir();
+  if (options.mode == "processes" && !security_dir.empty()) {
+    (void)security::VerifyIdentity(security_dir, options.dds.EffectiveIdentity());
+    if (!options.attach) {
+      for (const char* node : {"rig-sim", "identifier", "corrector"}) {
+        (void)security::VerifyIdentity(security_dir, node);
+      }
+    }
+  }
   if (options.out_dir.empty()) options.out_dir = DefaultOutDir();
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
   if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {
@@ -316,6 +328,10 @@ int RunCampaign(CampaignCliOptions options) {
   graph.resume = !options.resume_dir.empty();
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
+  if (!security_dir.empty()) {
+    graph.security_dir = fs::absolute(security_dir).lexically_normal().string();
+    graph.identity = options.dds.EffectiveIdentity();
+  }
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
   WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,
@@ -377,7 +393,7 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
                   "--rig, --rig-id or override that differs is refused; give the same "
                   "--reference");
-  AddDdsOptions(*cmd, options->dds);
+  AddDdsOptions(*cmd, options->dds, "campaign");
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;
     options->rig_given = cmd->count("--rig") > 0;

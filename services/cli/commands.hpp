@@ -24,6 +24,7 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context);
 void RegisterReferenceCommand(CLI::App& root, CommandContext& context);
 void RegisterConvertCommand(CLI::App& root, CommandContext& context);
 void RegisterReportCommand(CLI::App& root, CommandContext& context);
+void RegisterSecurityCommands(CLI::App& root, CommandContext& context);
 
 // "a,b,,c" -> {"a", "b", "", "c"}: the comma-separated lists of options (--input, --channels).
 std::vector<std::string> SplitCommaList(const std::string& text);

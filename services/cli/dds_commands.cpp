@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <limits>
@@ -25,21 +26,47 @@
 
 namespace rigloop::services::cli {
 
+namespace {
+std::string Environment(const char* name) {
+  const char* value = std::getenv(name);
+  return value != nullptr ? value : "";
+}
+}  // namespace
+
+std::string DdsCliOptions::EffectiveSecurityDir() const {
+  return !security_dir.empty() ? security_dir : Environment("RIGLOOP_SECURITY_DIR");
+}
+
+std::string DdsCliOptions::EffectiveIdentity() const {
+  if (!identity.empty()) return identity;
+  const std::string from_environment = Environment("RIGLOOP_IDENTITY");
+  return !from_environment.empty() ? from_environment : default_identity;
+}
+
 dds::ParticipantOptions DdsCliOptions::ToParticipantOptions(const std::string& name) const {
   dds::ParticipantOptions options;
   options.profile_file = profile_file;
   options.domain_id = domain_id;
   options.name = name;
+  options.security_dir = EffectiveSecurityDir();
+  if (!options.security_dir.empty()) options.identity = EffectiveIdentity();
   return options;
 }
 
-void AddDdsOptions(CLI::App& command, DdsCliOptions& options) {
+void AddDdsOptions(CLI::App& command, DdsCliOptions& options, const std::string& default_identity) {
+  options.default_identity = default_identity;
   command.add_option("--dds-profile", options.profile_file,
                      "Fast DDS XML transport profile (default: config/dds/loopback.xml)")
       ->check(CLI::ExistingFile);
   command.add_option("--dds-domain", options.domain_id, "DDS domain id")
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
+  command.add_option("--security", options.security_dir,
+                     "Secured lab: the credentials directory of `rigloop security init` "
+                     "(default: $RIGLOOP_SECURITY_DIR; none: unsecured)");
+  command.add_option("--identity", options.identity,
+                     "Secured lab: this program's identity in that directory (default: "
+                     "$RIGLOOP_IDENTITY, else " + default_identity + ")");
 }
 
 namespace {
@@ -123,6 +150,7 @@ int RunPing(const PingOptions& options) {
   if (options.samples < 1) throw std::invalid_argument("--samples must be >= 1");
   RequireTimeout(options.timeout_s);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-ping"));
+  if (!participant.identity().empty()) log->info("{}", participant.security_summary());
   DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
   ResponseReader responses(participant, dds::kResponseTopic.topic,
                            dds::kResponseTopic.reader_profile);
@@ -181,6 +209,7 @@ int RunEcho(const EchoOptions& options) {
       options.count == 0 ? std::numeric_limits<double>::infinity() : 60.0);
   RequireTimeout(timeout_s);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop dds-echo"));
+  if (!participant.identity().empty()) log->info("{}", participant.security_summary());
   DriveReader drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.reader_profile);
   ResponseWriter responses(participant, dds::kResponseTopic.topic,
                            dds::kResponseTopic.writer_profile);
@@ -245,7 +274,7 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
   auto ping = std::make_shared<PingOptions>();
   CLI::App* ping_cmd =
       group->add_subcommand("ping", "Send one drive file to `rigloop dds echo` and verify it");
-  AddDdsOptions(*ping_cmd, ping->dds);
+  AddDdsOptions(*ping_cmd, ping->dds, "ping");
   ping_cmd->add_option("--samples", ping->samples, "Samples in the drive")->capture_default_str();
   ping_cmd->add_option("--rig-id", ping->rig_id, "Rig id (DDS key)")->capture_default_str();
   ping_cmd->add_option("--timeout", ping->timeout_s, "Seconds to wait for the echo")
@@ -258,7 +287,7 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
 
   auto echo = std::make_shared<EchoOptions>();
   CLI::App* echo_cmd = group->add_subcommand("echo", "Answer drive files with their own samples");
-  AddDdsOptions(*echo_cmd, echo->dds);
+  AddDdsOptions(*echo_cmd, echo->dds, "echo");
   echo_cmd->add_option("--count", echo->count, "Drives to answer before exiting (0: until Ctrl-C)")
       ->capture_default_str();
   echo_cmd->add_option("--rig-id", echo->rig_id, "Rig id (DDS key) to answer for")

@@ -1,4 +1,5 @@
-// The DDS options every networked subcommand shares: --dds-profile and --dds-domain.
+// The DDS options every networked subcommand shares: --dds-profile and --dds-domain, and the
+// credentials of a secured lab, --security DIR and --identity NAME (docs/security.md).
 #pragma once
 
 #include <string>
@@ -14,11 +15,19 @@ namespace rigloop::services::cli {
 struct DdsCliOptions {
   std::string profile_file;  // empty: the default loopback profile
   int domain_id = 0;
+  std::string security_dir;  // empty: $RIGLOOP_SECURITY_DIR, else unsecured
+  std::string identity;      // empty: $RIGLOOP_IDENTITY, else default_identity
+  std::string default_identity;
 
+  // The security directory and identity in force: the options, else the environment
+  // variables, else (the identity) the command's default.
+  std::string EffectiveSecurityDir() const;
+  std::string EffectiveIdentity() const;
   dds::ParticipantOptions ToParticipantOptions(const std::string& name) const;
 };
 
-// Adds --dds-profile FILE and --dds-domain N to `command`.
-void AddDdsOptions(CLI::App& command, DdsCliOptions& options);
+// Adds --dds-profile FILE, --dds-domain N, --security DIR and --identity NAME to `command`;
+// `default_identity` is the identity a secured run of it takes unless told otherwise.
+void AddDdsOptions(CLI::App& command, DdsCliOptions& options, const std::string& default_identity);
 
 }  // namespace rigloop::services::cli

@@ -22,6 +22,11 @@
 namespace rigloop::services::cli {
 namespace {
 
+// A secured node says so in its log, with its identity and when its certificate expires.
+void LogSecurity(const dds::Participant& participant, const std::string& node) {
+  if (!participant.identity().empty()) Logger(node)->info("{}", participant.security_summary());
+}
+
 struct RigSimOptions {
   DdsCliOptions dds;
   std::string rig_file;
@@ -63,6 +68,7 @@ int RunRigSim(const RigSimOptions& options) {
   if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
   rig_sim::Msp25Rig rig(config);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop rig-sim " + config.rig_id));
+  LogSecurity(participant, "rig-sim");
   RigSimNode node(participant, rig, "msp25-sim", Logger("rig-sim"));
   node.Run();
   return 0;
@@ -85,6 +91,7 @@ int RunBridge(const BridgeCliOptions& options) {
   std::string error;
   if (!exchange.Validate(&error)) throw std::invalid_argument(error);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop bridge " + rig.rig_id));
+  LogSecurity(participant, "bridge");
   BridgeNode node(participant, rig, exchange, Logger("bridge"));
   node.Run();
   return 0;
@@ -107,6 +114,7 @@ int RunStandin(const StandinCliOptions& options) {
 
 int RunIdentifier(const IdentifierOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop identifier"));
+  LogSecurity(participant, "identifier");
   IdentifierNode node(participant, std::make_unique<LocalIdentifier>(), Logger("identifier"));
   node.Run();
   return 0;
@@ -114,6 +122,7 @@ int RunIdentifier(const IdentifierOptions& options) {
 
 int RunCorrector(const CorrectorOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop corrector"));
+  LogSecurity(participant, "corrector");
   CorrectorNodeOptions node_options;
   node_options.rig_id = options.rig_id;
   node_options.campaign_id = options.campaign_id;
@@ -138,7 +147,7 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
       ->check(CLI::ExistingFile);
   rig_cmd->add_option("--rig-id", rig->rig_id, "Rig id on the DDS domain (default: the config's)");
   rig_cmd->add_option("--seed", rig->seed, "Noise seed (default: the config's)");
-  AddDdsOptions(*rig_cmd, rig->dds);
+  AddDdsOptions(*rig_cmd, rig->dds, "rig-sim");
   rig_cmd->callback([rig, &context] { context.exit_code = RunRigSim(*rig); });
 
   auto bridge = std::make_shared<BridgeCliOptions>();
@@ -162,7 +171,7 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   bridge_cmd->add_option("--response-channel", bridge->response_channel,
                          "Displacement channel of the response files (name or number)")
       ->capture_default_str();
-  AddDdsOptions(*bridge_cmd, bridge->dds);
+  AddDdsOptions(*bridge_cmd, bridge->dds, "bridge");
   bridge_cmd->callback([bridge, &context] { context.exit_code = RunBridge(*bridge); });
 
   auto standin = std::make_shared<StandinCliOptions>();
@@ -183,7 +192,7 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   auto identifier = std::make_shared<IdentifierOptions>();
   CLI::App* id_cmd = group->add_subcommand(
       "identifier", "Fits the requested model structures and publishes the ranked models");
-  AddDdsOptions(*id_cmd, identifier->dds);
+  AddDdsOptions(*id_cmd, identifier->dds, "identifier");
   id_cmd->callback([identifier, &context] { context.exit_code = RunIdentifier(*identifier); });
 
   auto corrector = std::make_shared<CorrectorOptions>();
@@ -195,7 +204,7 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   corr_cmd->add_option("--rig-timeout", corrector->rig_timeout_s,
                        "Seconds to wait for the rig node of a campaign")
       ->capture_default_str();
-  AddDdsOptions(*corr_cmd, corrector->dds);
+  AddDdsOptions(*corr_cmd, corrector->dds, "corrector");
   corr_cmd->callback([corrector, &context] { context.exit_code = RunCorrector(*corrector); });
 }
 

@@ -1,5 +1,6 @@
 #include "services/dds/participant.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -15,6 +16,8 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "services/security/lab_credentials.hpp"
 
 namespace rigloop::services::dds {
 namespace fdds = eprosima::fastdds::dds;
@@ -125,8 +128,40 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
     LoadProfileOnce(profile_file_);
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant_with_profile(
-      static_cast<fdds::DomainId_t>(options.domain_id), options.participant_profile);
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options.participant_profile, qos) !=
+      eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no participant profile '" + options.participant_profile + "' in " +
+                             profile_file_);
+  }
+  auto& properties = qos.properties().properties();
+  const bool profile_secured =
+      std::any_of(properties.begin(), properties.end(),
+                  [](const auto& property) { return property.name().rfind("dds.sec.", 0) == 0; });
+  if (options.security_dir.empty() && profile_secured) {
+    throw std::invalid_argument("DDS profile " + profile_file_ +
+                                " enables DDS Security: give --security DIR --identity NAME (or "
+                                "RIGLOOP_SECURITY_DIR and RIGLOOP_IDENTITY)");
+  }
+  if (!options.security_dir.empty()) {
+    // Checked here, with one clear line, before the plugins would log their own reasons.
+    const security::VerifiedIdentity identity =
+        security::VerifyIdentity(options.security_dir, options.identity);
+    for (const auto& [name, value] : security::SecurityProperties(identity.files)) {
+      const auto same = std::find_if(properties.begin(), properties.end(),
+                                     [&](const auto& property) { return property.name() == name; });
+      if (same != properties.end()) {
+        same->value(value);
+      } else {
+        properties.emplace_back(name, value);
+      }
+    }
+    identity_ = options.identity;
+    security_summary_ = "DDS Security on: identity " + options.identity + " (" + identity.subject +
+                        ", role " + identity.role + ", certificate valid until " +
+                        security::FormatUtc(identity.not_after) + ")";
+  }
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
   if (participant_ == nullptr) {
     throw std::runtime_error("cannot create DDS participant from profile '" +
                              options.participant_profile + "' in " + profile_file_);

@@ -23,6 +23,11 @@ struct ParticipantOptions {
   int domain_id = 0;         // 0..232
   std::string participant_profile = "rigloop_participant";
   std::string name = "rigloop";  // shown in discovery, e.g. "rigloop rig-sim"
+  // DDS Security (docs/security.md): the credentials directory of `rigloop security init` and
+  // the identity in it. Empty: an unsecured participant, which a profile that enables the
+  // security plugins refuses.
+  std::string security_dir;
+  std::string identity;
 
   // False (with a message naming the field) for an out-of-range domain or an empty profile name.
   bool Validate(std::string* error) const;
@@ -38,9 +43,13 @@ const char* EmbeddedQosXml();
 class Participant {
  public:
   // Loads the QoS profiles (first of: $RIGLOOP_DDS_QOS, qos.xml beside the profile file, the
-  // compiled-in copy), then the transport profile file, then creates the participant.
-  // @throws std::invalid_argument if options are invalid or the profile file does not exist;
-  //         std::runtime_error if a profile fails to load or the participant cannot be created.
+  // compiled-in copy), then the transport profile file, then creates the participant. With a
+  // security directory the identity's credentials are verified first (VerifyIdentity) and the
+  // builtin plugins' properties added to the profile's.
+  // @throws std::invalid_argument if options are invalid, the profile file does not exist, the
+  //         credentials do not verify ("FILE: why"), or the profile enables security and no
+  //         credentials are given; std::runtime_error if a profile fails to load or the
+  //         participant cannot be created.
   explicit Participant(const ParticipantOptions& options);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -51,6 +60,10 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   const std::string& profile_file() const { return profile_file_; }
   int domain_id() const { return domain_id_; }
+  // The verified identity of a secured participant ("" when unsecured), its certificate's
+  // subject and end of validity (UTC).
+  const std::string& identity() const { return identity_; }
+  const std::string& security_summary() const { return security_summary_; }
 
   // The topic `name` of the given type, registering the type and creating the topic on first
   // use. @throws std::runtime_error if either fails.
@@ -60,6 +73,8 @@ class Participant {
  private:
   std::string profile_file_;
   int domain_id_ = 0;
+  std::string identity_;
+  std::string security_summary_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

@@ -2,6 +2,8 @@
 // in the same directory, flush it to disk, then rename it over the target.
 #pragma once
 
+#include <sys/types.h>
+
 #include <functional>
 #include <ostream>
 #include <string>
@@ -15,5 +17,10 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
 
 // Convenience: the whole content as one string.
 void WriteFileAtomically(const std::string& path, const std::string& content);
+
+// The same with the file's permission bits: the temporary file is created with `mode` (say
+// 0600 for a private key), so the content is never readable by others, not even before the
+// rename; the umask does not widen it.
+void WriteFileAtomically(const std::string& path, const std::string& content, mode_t mode);
 
 }  // namespace rigloop::services::io
