@@ -95,3 +95,17 @@ rigloop_add_unit_test(svg_plot_test
   SOURCES report/svg_plot_test.cpp
   DEPS rigloop_services
   LABELS unit)
+# A secured lab (issue 18): the credentials of `rigloop security init` (real OpenSSL) and the
+# refusals of check and of a node (no DDS traffic: it refuses before its participant exists).
+rigloop_add_unit_test(security_test
+  SOURCES security_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 300)
+add_dependencies(security_test rigloop)
+# The secured process graph on real Fast DDS security plugins, loopback, domains 100-104.
+rigloop_add_unit_test(security_graph_test
+  SOURCES security_graph_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 1200
+  LABELS campaign)
+add_dependencies(security_graph_test rigloop)

@@ -1,5 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- rigloop node profile for discovery through a server (discovery-server.xml): no multicast.
+     UNAUTHENTICATED AND UNENCRYPTED, for closed networks only (docs/security.md; Fast DDS 2.9.1
+     cannot secure a discovery server: the secured lab uses lab-peers-secure.xml).
      As shipped the server is 127.0.0.1:11811 and this node speaks on 127.0.0.1 only. For a lab
      network, replace the server address by the server host's lab address and the interface
      address by this host's lab address. Topic QoS: qos.xml beside this file. -->

@@ -1,5 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- rigloop discovery server for networks without multicast. Run it on one host with
+<!-- rigloop discovery server for networks without multicast.
+     UNAUTHENTICATED AND UNENCRYPTED, for closed networks only (docs/security.md; Fast DDS 2.9.1
+     cannot secure a discovery server: the secured lab uses lab-peers-secure.xml). Run it on one host with
        fastdds discovery -x rigloop_discovery_server@config/dds/discovery-server.xml
      As shipped it listens on 127.0.0.1:11811 (all nodes on this host). For a lab network,
      replace 127.0.0.1 below by the server host's lab address, and the address in

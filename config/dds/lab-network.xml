@@ -1,6 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- rigloop DDS profile for a lab network with multicast: UDPv4 on ONE interface that you
-     choose. Copy this file, replace EDIT-ME-INTERFACE-ADDRESS with this host's address on the
+<!-- rigloop DDS profile for a CLOSED lab network with multicast: UDPv4 on ONE interface that
+     you choose. UNAUTHENTICATED AND UNENCRYPTED: any participant on the domain can read every
+     drive and response and publish a drive that a rig plays. On a lab network use
+     lab-network-secure.xml instead (docs/security.md); this one is for networks where every
+     host is trusted. Copy this file, replace EDIT-ME-INTERFACE-ADDRESS with this host's address on the
      lab network (e.g. 192.168.10.21), and pass the copy with dash-dash dds-profile on every
      host. rigloop refuses to start while the placeholder is still in the file, so an unedited
      template never sends anything. Discovery multicasts on 239.255.0.1 over that interface
