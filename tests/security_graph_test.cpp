@@ -285,7 +285,7 @@ TEST(SecuredLab, TheInitialPeersProfileCarriesASecuredRoundTrip) {
       text.replace(at, placeholder.size(), "127.0.0.1");
     }
   }
-  const std::string dir = rigloop::testing::TempDir("security_graph_peers");
+  const std::string dir = rigloop::testing::TempDir("security_graph_peers_profile");
   const std::string profile = WriteText(dir + "/lab-peers-secure.xml", text);
   std::filesystem::copy_file(SourcePath("config/dds/qos.xml"), dir + "/qos.xml");
   const std::string domain = "105";
