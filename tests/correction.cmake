@@ -3,6 +3,7 @@ rigloop_add_unit_test(correction_test
   SOURCES
     correction/spectral_inverse_test.cpp
     correction/session_test.cpp
+    correction/trajectory_learning_test.cpp
     correction/safety_test.cpp
     correction/signals_test.cpp
     correction/option_fields_test.cpp
@@ -15,6 +16,13 @@ rigloop_add_unit_test(correction_test
 # Campaign acceptance on the simulated MSP25 rig (slow: CVODE replays of a 60 s reference).
 rigloop_add_unit_test(campaign_convergence_test
   SOURCES campaign/campaign_convergence_test.cpp
+  DEPS rigloop_services
+  LABELS slow
+  TIMEOUT 1500)
+
+# Learning from every replay on the three bundled rigs, unseen references (slow: 17 campaigns of 40 s).
+rigloop_add_unit_test(campaign_learning_test
+  SOURCES campaign/campaign_learning_test.cpp
   DEPS rigloop_services
   LABELS slow
   TIMEOUT 1500)
