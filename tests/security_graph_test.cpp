@@ -58,7 +58,8 @@ std::string MakeLab(const std::string& tag, const std::vector<std::string>& node
 }
 
 // `rigloop dds echo` secured as `identity` of `lab`, answering until stopped.
-std::unique_ptr<ChildProcess> StartEcho(const std::string& lab, int domain, const std::string& tag) {
+std::unique_ptr<ChildProcess> StartEcho(const std::string& lab, int domain,
+                                        const std::string& tag) {
   return std::make_unique<ChildProcess>(
       std::vector<std::string>{RigloopExecutable(), "dds", "echo", "--count", "0", "--dds-profile",
                                SecureProfile(), "--dds-domain", std::to_string(domain),
@@ -108,12 +109,12 @@ TEST(SecuredLab, AProcessesCampaignWithEveryNodeSecuredConvergesExactlyAsTheUnse
   const std::string rig_id = "secured-" + std::to_string(::getpid());
   std::vector<std::string> summaries;
   for (const bool secured : {false, true}) {
-    std::vector<std::string> argv = {RigloopExecutable(), "campaign", "--mode", "processes",
-                                     "--rig-id", rig_id, "--out",
-                                     dir + (secured ? "/secured" : "/plain")};
+    std::vector<std::string> argv = {
+        RigloopExecutable(), "campaign", "--mode", "processes",
+        "--rig-id",          rig_id,     "--out",  dir + (secured ? "/secured" : "/plain")};
     if (secured) {
-      argv.insert(argv.end(), {"--dds-profile", SecureProfile(), "--dds-domain", "101",
-                               "--security", lab});
+      argv.insert(argv.end(),
+                  {"--dds-profile", SecureProfile(), "--dds-domain", "101", "--security", lab});
     } else {
       argv.insert(argv.end(), {"--dds-profile", PlainProfile(), "--dds-domain", "100"});
     }
@@ -121,7 +122,8 @@ TEST(SecuredLab, AProcessesCampaignWithEveryNodeSecuredConvergesExactlyAsTheUnse
     ASSERT_FALSE(result.timed_out) << result.err;
     ASSERT_EQ(result.exit_code, 0) << (secured ? "secured: " : "plain: ") << result.err;
     EXPECT_NE(result.out.find("campaign converged"), std::string::npos) << result.out;
-    summaries.push_back(WithoutTimes(ReadText(dir + (secured ? "/secured" : "/plain") + "/summary.json")));
+    summaries.push_back(
+        WithoutTimes(ReadText(dir + (secured ? "/secured" : "/plain") + "/summary.json")));
     ASSERT_FALSE(summaries.back().empty());
   }
   EXPECT_EQ(summaries[0], summaries[1]);
@@ -144,7 +146,8 @@ TEST(SecuredLab, AParticipantWithoutCredentialsSeesNoEndpointAndNoSample) {
   auto echo = StartEcho(lab, domain, "unauthenticated");
   {
     DriveReader drives(outsider, dds::kDriveTopic.topic, dds::kDriveTopic.reader_profile);
-    ResponseReader responses(outsider, dds::kResponseTopic.topic, dds::kResponseTopic.reader_profile);
+    ResponseReader responses(outsider, dds::kResponseTopic.topic,
+                             dds::kResponseTopic.reader_profile);
     RigInfoReader rig_info(outsider, dds::kRigInfoTopic.topic, dds::kRigInfoTopic.reader_profile);
     // The secured pair exchanges a drive on this domain meanwhile; the outsider's readers are
     // watched (every 100 ms) for the whole exchange and 10 s after it.
@@ -154,7 +157,8 @@ TEST(SecuredLab, AParticipantWithoutCredentialsSeesNoEndpointAndNoSample) {
                       "security_graph_ping");
     int max_matched = 0, samples = 0;
     auto watch = [&] {
-      max_matched = std::max({max_matched, drives.matched(), responses.matched(), rig_info.matched()});
+      max_matched =
+          std::max({max_matched, drives.matched(), responses.matched(), rig_info.matched()});
       samples += drives.Take(dds::Milliseconds(50)).has_value();
       samples += responses.Take(dds::Milliseconds(50)).has_value();
       samples += rig_info.Take(dds::Milliseconds(0)).has_value();
@@ -214,12 +218,16 @@ TEST(SecuredLab, AnIdentityWithoutThePermissionToWriteDrivesCannotDriveTheRig) {
       "<propertiesPolicy><properties>"
       "<property><name>dds.sec.auth.plugin</name><value>builtin.PKI-DH</value></property>"
       "<property><name>dds.sec.auth.builtin.PKI-DH.identity_ca</name><value>file://" +
-          files.identity_ca + "</value></property>"
+          files.identity_ca +
+          "</value></property>"
           "<property><name>dds.sec.auth.builtin.PKI-DH.identity_certificate</name><value>file://" +
-          files.certificate + "</value></property>"
+          files.certificate +
+          "</value></property>"
           "<property><name>dds.sec.auth.builtin.PKI-DH.private_key</name><value>file://" +
-          files.private_key + "</value></property>"
-          "<property><name>dds.sec.crypto.plugin</name><value>builtin.AES-GCM-GMAC</value></property>"
+          files.private_key +
+          "</value></property>"
+          "<property><name>dds.sec.crypto.plugin</name><value>builtin.AES-GCM-GMAC</value></"
+          "property>"
           "</properties></propertiesPolicy>"
           "<builtin><metatrafficUnicastLocatorList><locator><udpv4><address>127.0.0.1</address>"
           "</udpv4></locator></metatrafficUnicastLocatorList><initialPeersList><locator><udpv4>"
@@ -228,13 +236,14 @@ TEST(SecuredLab, AnIdentityWithoutThePermissionToWriteDrivesCannotDriveTheRig) {
           "</locator></defaultUnicastLocatorList>"
           "</rtps></participant>\n</profiles></dds>\n");
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  ASSERT_EQ(factory->load_XML_profiles_file(profile), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  ASSERT_EQ(factory->load_XML_profiles_file(profile),
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
   fdds::DomainParticipant* intruder = factory->create_participant_with_profile(domain, "intruder");
   ASSERT_NE(intruder, nullptr);
   fdds::TypeSupport type(new msg::DriveFilePubSub());
   ASSERT_EQ(type.register_type(intruder), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
-  fdds::Topic* topic = intruder->create_topic(dds::kDriveTopic.topic, type.get_type_name(),
-                                              fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* topic =
+      intruder->create_topic(dds::kDriveTopic.topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   ASSERT_NE(topic, nullptr);
   fdds::Publisher* publisher = intruder->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   fdds::DataWriter* writer =
@@ -292,13 +301,14 @@ TEST(SecuredLab, TheInitialPeersProfileCarriesASecuredRoundTrip) {
   ChildProcess echo({RigloopExecutable(), "dds", "echo", "--count", "1", "--timeout", "150",
                      "--dds-profile", profile, "--dds-domain", domain, "--security", lab},
                     "security_graph_peers_echo");
-  const auto ping = RunProcess({RigloopExecutable(), "dds", "ping", "--samples", "4096",
-                                "--timeout", "90", "--dds-profile", profile, "--dds-domain",
-                                domain, "--security", lab},
-                               std::chrono::seconds(150));
+  const auto ping =
+      RunProcess({RigloopExecutable(), "dds", "ping", "--samples", "4096", "--timeout", "90",
+                  "--dds-profile", profile, "--dds-domain", domain, "--security", lab},
+                 std::chrono::seconds(150));
   EXPECT_EQ(ping.exit_code, 0) << ping.err << "\necho: " << echo.Stderr();
   EXPECT_EQ(echo.Wait(std::chrono::milliseconds(30000)), 0) << echo.Stderr();
-  EXPECT_NE(echo.Stderr().find("DDS Security on: identity echo"), std::string::npos) << echo.Stderr();
+  EXPECT_NE(echo.Stderr().find("DDS Security on: identity echo"), std::string::npos)
+      << echo.Stderr();
 }
 
 }  // namespace

@@ -35,7 +35,7 @@ int CountLines(const std::string& text) {
 }
 
 mode_t ModeOf(const std::string& path) {
-  struct stat info{};
+  struct stat info {};
   EXPECT_EQ(::stat(path.c_str(), &info), 0) << path;
   return info.st_mode & 07777;
 }
@@ -93,8 +93,8 @@ TEST_F(LabCredentials, InitWritesEveryFileAndKeysOnlyTheOwnerCanRead) {
   EXPECT_EQ(ModeOf(Lab() + "/ca"), 0700u);
   EXPECT_EQ(ModeOf(Lab() + "/ca/identity_ca_key.pem"), 0600u);
   EXPECT_EQ(ModeOf(Lab() + "/ca/permissions_ca_key.pem"), 0600u);
-  EXPECT_EQ(IdentitiesIn(Lab()), (std::vector<std::string>{"campaign", "corrector", "identifier",
-                                                           "rig-sim"}));
+  EXPECT_EQ(IdentitiesIn(Lab()),
+            (std::vector<std::string>{"campaign", "corrector", "identifier", "rig-sim"}));
   // No temporary file of the atomic writes is left.
   for (const auto& entry : fs::recursive_directory_iterator(Lab())) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
@@ -106,12 +106,15 @@ TEST_F(LabCredentials, InitWritesEveryFileAndKeysOnlyTheOwnerCanRead) {
 // permissions CA.
 TEST_F(LabCredentials, TheOpensslCommandLineVerifiesWhatInitWrote) {
   const IdentityFiles files = FilesOf(Lab(), "corrector");
-  const auto chain = RunProcess({"/usr/bin/openssl", "verify", "-CAfile", files.identity_ca, files.certificate});
+  const auto chain =
+      RunProcess({"/usr/bin/openssl", "verify", "-CAfile", files.identity_ca, files.certificate});
   EXPECT_EQ(chain.exit_code, 0) << chain.out << chain.err;
-  const auto key = RunProcess({"/usr/bin/openssl", "pkey", "-in", files.private_key, "-noout", "-text"});
+  const auto key =
+      RunProcess({"/usr/bin/openssl", "pkey", "-in", files.private_key, "-noout", "-text"});
   EXPECT_EQ(key.exit_code, 0) << key.err;
   EXPECT_NE(key.out.find("prime256v1"), std::string::npos) << key.out;
-  const auto cert = RunProcess({"/usr/bin/openssl", "x509", "-in", files.certificate, "-noout", "-text"});
+  const auto cert =
+      RunProcess({"/usr/bin/openssl", "x509", "-in", files.certificate, "-noout", "-text"});
   EXPECT_NE(cert.out.find("ecdsa-with-SHA256"), std::string::npos) << cert.out;
   for (const auto& document : {files.governance, files.permissions}) {
     const auto smime = RunProcess({"/usr/bin/openssl", "smime", "-verify", "-text", "-in", document,
@@ -120,8 +123,8 @@ TEST_F(LabCredentials, TheOpensslCommandLineVerifiesWhatInitWrote) {
     EXPECT_NE(smime.out.find("<dds>"), std::string::npos) << smime.out;
   }
   // And the permissions are not signed by the identity CA.
-  const auto wrong = RunProcess({"/usr/bin/openssl", "smime", "-verify", "-text", "-in", files.permissions,
-                                 "-CAfile", files.identity_ca});
+  const auto wrong = RunProcess({"/usr/bin/openssl", "smime", "-verify", "-text", "-in",
+                                 files.permissions, "-CAfile", files.identity_ca});
   EXPECT_NE(wrong.exit_code, 0);
 }
 
@@ -150,7 +153,8 @@ TEST_F(LabCredentials, PermissionsAllowExactlyTheTopicsOfTheRole) {
     // Nothing beyond the role's table.
     const RoleTopics topics = TopicsOf(ParseIdentitySpec(name).role);
     int listed = 0;
-    for (auto at = text.find("<topic>"); at != std::string::npos; at = text.find("<topic>", at + 1)) {
+    for (auto at = text.find("<topic>"); at != std::string::npos;
+         at = text.find("<topic>", at + 1)) {
       ++listed;
     }
     EXPECT_EQ(listed, static_cast<int>(topics.publish.size() + topics.subscribe.size())) << name;
@@ -227,9 +231,9 @@ TEST_F(LabCredentials, MissingWrongOrExposedFilesAreNamed) {
   const std::string lab2 = CopyOfLab("wrong_key");
   fs::copy_file(FilesOf(lab2, "campaign").private_key, FilesOf(lab2, "corrector").private_key,
                 fs::copy_options::overwrite_existing);
-  EXPECT_EQ(Refusal(lab2, "corrector"),
-            FilesOf(lab2, "corrector").private_key + ": not the private key of " +
-                FilesOf(lab2, "corrector").certificate);
+  EXPECT_EQ(Refusal(lab2, "corrector"), FilesOf(lab2, "corrector").private_key +
+                                            ": not the private key of " +
+                                            FilesOf(lab2, "corrector").certificate);
   // A grant for another subject: campaign's permissions beside corrector's certificate.
   fs::copy_file(FilesOf(lab2, "campaign").permissions, FilesOf(lab2, "rig-sim").permissions,
                 fs::copy_options::overwrite_existing);
@@ -296,8 +300,8 @@ TEST_F(LabCredentials, InitCommandWritesALabAndRefusesAnEntryWithoutRole) {
   EXPECT_EQ(made.exit_code, 0) << made.err;
   EXPECT_NE(made.out.find("bridge-2 (rig)"), std::string::npos) << made.out;
   EXPECT_EQ(IdentitiesIn(dir).size(), 6u);
-  const auto bad = RunProcess({RigloopExecutable(), "security", "init", *root_ + "/cli_lab2",
-                               "--nodes", "rig-sim,laptop"});
+  const auto bad = RunProcess(
+      {RigloopExecutable(), "security", "init", *root_ + "/cli_lab2", "--nodes", "rig-sim,laptop"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_EQ(CountLines(bad.err), 1) << bad.err;
   EXPECT_NE(bad.err.find("'laptop' has no role"), std::string::npos) << bad.err;
@@ -321,10 +325,11 @@ TEST_F(LabCredentials, ANodeRefusesToStartOnTamperedExpiredOrMissingCredentials)
   };
   const std::vector<Case> cases = {
       {{"node", "identifier", "--security", lab}, permissions + ": signature does not verify"},
-      {{"node", "corrector", "--security", lab}, FilesOf(lab, "corrector").certificate +
-                                                     ": certificate expired on "},
-      {{"node", "rig-sim", "--rig", rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"),
-        "--security", lab, "--identity", "bridge"},
+      {{"node", "corrector", "--security", lab},
+       FilesOf(lab, "corrector").certificate + ": certificate expired on "},
+      {{"node", "rig-sim", "--rig",
+        rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--security", lab,
+        "--identity", "bridge"},
        "no identity 'bridge'"},
       // The secured profile without credentials.
       {{"node", "identifier"}, "enables DDS Security: give --security DIR --identity NAME"},
@@ -340,16 +345,17 @@ TEST_F(LabCredentials, ANodeRefusesToStartOnTamperedExpiredOrMissingCredentials)
   }
   // The environment variables say the same as the options.
   const std::string env_lab = "RIGLOOP_SECURITY_DIR=" + lab;
-  const auto by_env = RunProcess({"/usr/bin/env", env_lab, "RIGLOOP_IDENTITY=corrector", RigloopExecutable(),
-                                  "node", "corrector", "--dds-profile", profile, "--dds-domain",
-                                  "109"},
-                                 std::chrono::seconds(60));
+  const auto by_env =
+      RunProcess({"/usr/bin/env", env_lab, "RIGLOOP_IDENTITY=corrector", RigloopExecutable(),
+                  "node", "corrector", "--dds-profile", profile, "--dds-domain", "109"},
+                 std::chrono::seconds(60));
   EXPECT_EQ(by_env.exit_code, 2) << by_env.err;
   EXPECT_NE(by_env.err.find("certificate expired on"), std::string::npos) << by_env.err;
   // A processes-mode campaign checks its nodes' identities before it starts any.
-  const auto campaign = RunProcess({RigloopExecutable(), "campaign", "--security", lab, "--out",
-                                    lab + "/never", "--dds-profile", profile, "--dds-domain", "109"},
-                                   std::chrono::seconds(60));
+  const auto campaign =
+      RunProcess({RigloopExecutable(), "campaign", "--security", lab, "--out", lab + "/never",
+                  "--dds-profile", profile, "--dds-domain", "109"},
+                 std::chrono::seconds(60));
   EXPECT_EQ(campaign.exit_code, 2) << campaign.err;
   EXPECT_NE(campaign.err.find(permissions), std::string::npos) << campaign.err;
   EXPECT_FALSE(fs::exists(lab + "/never"));
@@ -373,9 +379,9 @@ TEST(SecureProfiles, RefuseToStartAsTemplatesOrWithoutCredentials) {
       }
     }
     const std::string filled = WriteText(dir + "/" + name, text);
-    const auto bare = RunProcess({RigloopExecutable(), "node", "identifier", "--dds-profile",
-                                  filled, "--dds-domain", "109"},
-                                 std::chrono::seconds(60));
+    const auto bare = RunProcess(
+        {RigloopExecutable(), "node", "identifier", "--dds-profile", filled, "--dds-domain", "109"},
+        std::chrono::seconds(60));
     EXPECT_EQ(bare.exit_code, 2) << name << ": " << bare.err;
     EXPECT_EQ(CountLines(bare.err), 1) << bare.err;
     EXPECT_NE(bare.err.find("enables DDS Security"), std::string::npos) << bare.err;

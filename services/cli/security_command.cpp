@@ -2,8 +2,8 @@
 // one certificate, key and permissions document per identity); `rigloop security check DIR`
 // verifies them as a node would and says when each certificate expires (docs/security.md).
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <iostream>
 #include <memory>
@@ -49,7 +49,8 @@ security::DomainRange ParseDomains(const std::string& text) {
       if (used != text.size() - dash - 1) throw std::invalid_argument(text);
     }
   } catch (const std::exception&) {
-    throw std::invalid_argument("--domains must be N or MIN-MAX (domain ids 0-232), not '" + text + "'");
+    throw std::invalid_argument("--domains must be N or MIN-MAX (domain ids 0-232), not '" + text +
+                                "'");
   }
   return range;
 }
@@ -62,14 +63,17 @@ int RunInit(const InitCliOptions& cli) {
   options.ca_days = cli.ca_days;
   options.domains = ParseDomains(cli.domains);
   for (const std::string& entry : SplitCommaList(cli.nodes)) {
-    if (entry.empty()) throw std::invalid_argument("--nodes has an empty entry: '" + cli.nodes + "'");
+    if (entry.empty()) {
+      throw std::invalid_argument("--nodes has an empty entry: '" + cli.nodes + "'");
+    }
     options.identities.push_back(security::ParseIdentitySpec(entry));
   }
   security::InitLab(options);
   std::cout << "secured lab in " << cli.dir << ": identity CA, permissions CA, governance.p7s\n";
   for (const auto& identity : options.identities) {
-    std::cout << "  " << identity.name << " (" << security::ToString(identity.role) << "): "
-              << cli.dir << "/" << identity.name << "/{cert.pem,key.pem,permissions.p7s}\n";
+    std::cout << "  " << identity.name << " (" << security::ToString(identity.role)
+              << "): " << cli.dir << "/" << identity.name
+              << "/{cert.pem,key.pem,permissions.p7s}\n";
   }
   std::cout << "CA keys in " << cli.dir << "/ca/: keep them off the nodes' hosts\n";
   return 0;
@@ -81,7 +85,9 @@ int RunCheck(const CheckCliOptions& cli) {
     identities.push_back(cli.identity);
   } else {
     identities = security::IdentitiesIn(cli.dir);
-    if (identities.empty()) throw std::invalid_argument(cli.dir + ": no identities (DIR/NAME/cert.pem)");
+    if (identities.empty()) {
+      throw std::invalid_argument(cli.dir + ": no identities (DIR/NAME/cert.pem)");
+    }
   }
   const std::time_t now = std::time(nullptr);
   std::vector<std::string> expiring;
@@ -90,9 +96,9 @@ int RunCheck(const CheckCliOptions& cli) {
     const double days = std::difftime(identity.not_after, now) / 86400.0;
     char left[32];
     std::snprintf(left, sizeof left, "%.0f days", std::floor(days));
-    std::cout << name << " (" << (identity.role.empty() ? "?" : identity.role) << "): "
-              << identity.subject << ", valid until " << security::FormatUtc(identity.not_after)
-              << " (" << left << ")\n";
+    std::cout << name << " (" << (identity.role.empty() ? "?" : identity.role)
+              << "): " << identity.subject << ", valid until "
+              << security::FormatUtc(identity.not_after) << " (" << left << ")\n";
     if (days < cli.warn_days) expiring.push_back(name + " in " + left);
   }
   std::cout << "chain and signatures verify: identity CA, permissions CA, governance and "
@@ -118,20 +124,23 @@ void RegisterSecurityCommands(CLI::App& root, CommandContext& context) {
       "allowing exactly its role's topics");
   init_cmd->add_option("DIR", init->dir, "The new credentials directory (absent or empty)")
       ->required();
-  init_cmd->add_option("--nodes", init->nodes,
-                       "Comma-separated identities: NAME or NAME=ROLE (roles rig, identifier, "
-                       "corrector, campaign; a NAME starting with rig-sim, bridge or echo is a "
-                       "rig, ping a corrector), e.g. rig-sim,identifier,corrector,campaign")
+  init_cmd
+      ->add_option("--nodes", init->nodes,
+                   "Comma-separated identities: NAME or NAME=ROLE (roles rig, identifier, "
+                   "corrector, campaign; a NAME starting with rig-sim, bridge or echo is a "
+                   "rig, ping a corrector), e.g. rig-sim,identifier,corrector,campaign")
       ->required();
   init_cmd->add_option("--organisation", init->organisation, "O= of every certificate")
       ->capture_default_str();
-  init_cmd->add_option("--days", init->days,
-                       "Validity of each identity's certificate and permissions, days")
+  init_cmd
+      ->add_option("--days", init->days,
+                   "Validity of each identity's certificate and permissions, days")
       ->capture_default_str();
   init_cmd->add_option("--ca-days", init->ca_days, "Validity of the two CA certificates, days")
       ->capture_default_str();
-  init_cmd->add_option("--domains", init->domains,
-                       "DDS domain ids the governance and permissions cover: N or MIN-MAX")
+  init_cmd
+      ->add_option("--domains", init->domains,
+                   "DDS domain ids the governance and permissions cover: N or MIN-MAX")
       ->capture_default_str();
   init_cmd->callback([init, &context] { context.exit_code = RunInit(*init); });
 
@@ -144,8 +153,9 @@ void RegisterSecurityCommands(CLI::App& root, CommandContext& context) {
       "one line naming it, exit 2");
   check_cmd->add_option("DIR", check->dir, "The credentials directory")->required();
   check_cmd->add_option("--identity", check->identity, "Check only this identity (default: all)");
-  check_cmd->add_option("--warn-days", check->warn_days,
-                        "Warn about certificates that expire within this many days")
+  check_cmd
+      ->add_option("--warn-days", check->warn_days,
+                   "Warn about certificates that expire within this many days")
       ->capture_default_str();
   check_cmd->callback([check, &context] { context.exit_code = RunCheck(*check); });
 }

@@ -22,11 +22,20 @@ std::string XmlEscaped(const std::string& text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -42,22 +51,25 @@ void Domains(std::ostream& out, const DomainRange& domains, const char* indent) 
 void TopicList(std::ostream& out, const char* tag, const std::vector<std::string>& topics) {
   if (topics.empty()) return;
   out << "        <" << tag << ">\n          <topics>\n";
-  for (const auto& topic : topics) out << "            <topic>" << XmlEscaped(topic) << "</topic>\n";
+  for (const auto& topic : topics)
+    out << "            <topic>" << XmlEscaped(topic) << "</topic>\n";
   out << "          </topics>\n        </" << tag << ">\n";
 }
 
-bool StartsWith(const std::string& text, const char* prefix) {
-  return text.rfind(prefix, 0) == 0;
-}
+bool StartsWith(const std::string& text, const char* prefix) { return text.rfind(prefix, 0) == 0; }
 
 }  // namespace
 
 std::string ToString(Role role) {
   switch (role) {
-    case Role::kRig: return "rig";
-    case Role::kIdentifier: return "identifier";
-    case Role::kCorrector: return "corrector";
-    case Role::kCampaign: return "campaign";
+    case Role::kRig:
+      return "rig";
+    case Role::kIdentifier:
+      return "identifier";
+    case Role::kCorrector:
+      return "corrector";
+    case Role::kCampaign:
+      return "campaign";
   }
   return "?";
 }
@@ -94,7 +106,8 @@ IdentitySpec ParseIdentitySpec(const std::string& text) {
   const auto equals = text.find('=');
   spec.name = text.substr(0, equals);
   if (spec.name.empty() || spec.name.front() == '.' || spec.name.size() > 64) {
-    throw std::invalid_argument("identity '" + text + "': a name of 1 to 64 characters, not starting with '.'");
+    throw std::invalid_argument("identity '" + text +
+                                "': a name of 1 to 64 characters, not starting with '.'");
   }
   for (const char c : spec.name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
@@ -167,7 +180,8 @@ std::string PermissionsXml(const std::string& grant_name, const std::string& sub
   Domains(out, domains, "        ");
   TopicList(out, "publish", topics.publish);
   TopicList(out, "subscribe", topics.subscribe);
-  out << "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n  </permissions>\n</dds>\n";
+  out << "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n  "
+         "</permissions>\n</dds>\n";
   return out.str();
 }
 

@@ -107,6 +107,12 @@ std::time_t ParseIsoUtc(const std::string& text) {
   return timegm(&tm);
 }
 
+std::string OctalMode(mode_t mode) {
+  char text[8];
+  std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode & 07777));
+  return text;
+}
+
 void MakePrivateDir(const std::string& path) {
   fs::create_directories(path);
   fs::permissions(path, fs::perms::owner_all, fs::perm_options::replace);
@@ -124,15 +130,19 @@ bool LabInitOptions::Validate(std::string* error) const {
   std::set<std::string> names;
   for (const auto& identity : identities) {
     if (identity.name == kCaDir) return fail("identity 'ca' is reserved (the CA keys' folder)");
-    if (!names.insert(identity.name).second) return fail("identity '" + identity.name + "' given twice");
+    if (!names.insert(identity.name).second) {
+      return fail("identity '" + identity.name + "' given twice");
+    }
   }
-  if (ca_days < 1 || ca_days > 36500) return fail("--ca-days must be 1..36500, not " + std::to_string(ca_days));
+  if (ca_days < 1 || ca_days > 36500) {
+    return fail("--ca-days must be 1..36500, not " + std::to_string(ca_days));
+  }
   if (node_days < 1 || node_days > 36500) {
     return fail("--days must be 1..36500, not " + std::to_string(node_days));
   }
   if (domains.min < 0 || domains.max > 232 || domains.min > domains.max) {
-    return fail("--domains must be MIN-MAX within 0-232, not " + std::to_string(domains.min) +
-                "-" + std::to_string(domains.max));
+    return fail("--domains must be MIN-MAX within 0-232, not " + std::to_string(domains.min) + "-" +
+                std::to_string(domains.max));
   }
   return true;
 }
@@ -171,9 +181,8 @@ void IssueIdentity(const std::string& dir, const IdentitySpec& spec, std::time_t
   const std::string governance = LoadSigned(files.governance, permissions_ca.get());
   domains.min = std::stoi(Element(governance, "min").empty() ? "0" : Element(governance, "min"));
   domains.max = std::stoi(Element(governance, "max").empty() ? "232" : Element(governance, "max"));
-  const std::string permissions =
-      PermissionsXml(spec.name, SubjectRfc2253(certificate.get()), not_before, not_after,
-                     spec.role, domains);
+  const std::string permissions = PermissionsXml(spec.name, SubjectRfc2253(certificate.get()),
+                                                 not_before, not_after, spec.role, domains);
 
   fs::create_directories(fs::path(files.certificate).parent_path());
   io::WriteFileAtomically(files.private_key, PrivateKeyPem(key.get()), kPrivateMode);
@@ -216,10 +225,10 @@ void InitLab(const LabInitOptions& options) {
   {
     ossl::Certificate permissions_ca = LoadCertificate(Join(options.dir, kPermissionsCaCert));
     ossl::Key permissions_ca_key = LoadKey(Join(options.dir, kPermissionsCaKey));
-    io::WriteFileAtomically(Join(options.dir, kGovernance),
-                            SignSmime(GovernanceXml(options.domains), permissions_ca.get(),
-                                      permissions_ca_key.get()),
-                            kPublicMode);
+    io::WriteFileAtomically(
+        Join(options.dir, kGovernance),
+        SignSmime(GovernanceXml(options.domains), permissions_ca.get(), permissions_ca_key.get()),
+        kPublicMode);
   }
   const std::time_t end = now + static_cast<std::time_t>(options.node_days) * 86400;
   for (const auto& identity : options.identities) {
@@ -246,23 +255,18 @@ VerifiedIdentity VerifyIdentity(const std::string& dir, const std::string& ident
   RequireCurrent(certificate.get(), f.certificate, now);
   std::string reason;
   if (!VerifyIssuedBy(certificate.get(), identity_ca.get(), &reason)) {
-    throw std::invalid_argument(f.certificate + ": not issued by " + f.identity_ca + " (" +
-                                reason + ")");
+    throw std::invalid_argument(f.certificate + ": not issued by " + f.identity_ca + " (" + reason +
+                                ")");
   }
   ossl::Key key = LoadKey(f.private_key);
   if (X509_check_private_key(certificate.get(), key.get()) != 1) {
     ossl::DrainErrors();
     throw std::invalid_argument(f.private_key + ": not the private key of " + f.certificate);
   }
-  struct stat info{};
+  struct stat info {};
   if (::stat(f.private_key.c_str(), &info) == 0 && (info.st_mode & 077) != 0) {
     throw std::invalid_argument(f.private_key + ": readable by others (mode " +
-                                [&] {
-                                  char mode[8];
-                                  std::snprintf(mode, sizeof mode, "%04o", info.st_mode & 07777);
-                                  return std::string(mode);
-                                }() +
-                                "); chmod 600 it");
+                                OctalMode(info.st_mode) + "); chmod 600 it");
   }
 
   const std::string governance = LoadSigned(f.governance, permissions_ca.get());

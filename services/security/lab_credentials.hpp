@@ -25,8 +25,8 @@ struct LabInitOptions {
   std::string dir;
   std::vector<IdentitySpec> identities;
   std::string organisation = "rigloop lab";
-  int ca_days = 3650;    // validity of the two CA certificates
-  int node_days = 365;   // validity of each identity's certificate and permissions grant
+  int ca_days = 3650;   // validity of the two CA certificates
+  int node_days = 365;  // validity of each identity's certificate and permissions grant
   DomainRange domains;
   // False, with the reason, for no identities, a name given twice, validities outside
   // 1..36500 days, or a domain range outside 0..232.
@@ -58,9 +58,9 @@ IdentityFiles FilesOf(const std::string& dir, const std::string& identity);
 // What a verified identity is.
 struct VerifiedIdentity {
   IdentityFiles files;
-  std::string subject;       // RFC 2253
-  std::time_t not_after = 0; // the certificate's end
-  std::string role;          // from the permissions' comment, for messages ("rig", ...)
+  std::string subject;        // RFC 2253
+  std::time_t not_after = 0;  // the certificate's end
+  std::string role;           // from the permissions' comment, for messages ("rig", ...)
 };
 
 // Checks everything the builtin plugins will check, so that a node refuses to start with a

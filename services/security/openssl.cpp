@@ -25,8 +25,8 @@ void Check(bool ok, const char* function) {
 }
 
 Bio ReadOnlyBio(const std::string& data) {
-  return Bio(Checked(BIO_new_mem_buf(data.data(), static_cast<int>(data.size())),
-                     "BIO_new_mem_buf"));
+  return Bio(
+      Checked(BIO_new_mem_buf(data.data(), static_cast<int>(data.size())), "BIO_new_mem_buf"));
 }
 
 std::string BioText(BIO* bio) {

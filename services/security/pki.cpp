@@ -14,8 +14,8 @@ namespace {
 
 void AddNameEntry(X509_NAME* name, const char* field, const std::string& value) {
   ossl::Check(X509_NAME_add_entry_by_txt(name, field, MBSTRING_UTF8,
-                                         reinterpret_cast<const unsigned char*>(value.c_str()),
-                                         -1, -1, 0) == 1,
+                                         reinterpret_cast<const unsigned char*>(value.c_str()), -1,
+                                         -1, 0) == 1,
               "X509_NAME_add_entry_by_txt");
 }
 
@@ -35,9 +35,7 @@ std::time_t ToTime(const ASN1_TIME* time) {
 
 }  // namespace
 
-ossl::Key GenerateP256Key() {
-  return ossl::Key(ossl::Checked(EVP_EC_gen("P-256"), "EVP_EC_gen"));
-}
+ossl::Key GenerateP256Key() { return ossl::Key(ossl::Checked(EVP_EC_gen("P-256"), "EVP_EC_gen")); }
 
 ossl::Certificate IssueCertificate(const CertificateFields& fields, EVP_PKEY* subject_key,
                                    X509* issuer, EVP_PKEY* issuer_key) {
@@ -106,7 +104,8 @@ ossl::Key ReadPrivateKeyPem(const std::string& pem, std::string* reason) {
   ossl::Key key(PEM_read_bio_PrivateKey(in.get(), nullptr, nullptr, empty));
   if (!key && reason) {
     const std::string why = ossl::DrainErrors();
-    *reason = "not an unencrypted PEM private key" + (why.empty() ? std::string() : " (" + why + ")");
+    *reason =
+        "not an unencrypted PEM private key" + (why.empty() ? std::string() : " (" + why + ")");
   }
   ERR_clear_error();
   return key;
@@ -117,7 +116,8 @@ std::string SignSmime(const std::string& text, X509* signer, EVP_PKEY* key) {
   // text/plain header to what is signed, which PKCS7_verify(..., PKCS7_TEXT) strips again.
   const int flags = PKCS7_DETACHED | PKCS7_TEXT | PKCS7_STREAM;
   ossl::Bio content = ossl::ReadOnlyBio(text);
-  ossl::Pkcs7 p7(ossl::Checked(PKCS7_sign(signer, key, nullptr, content.get(), flags), "PKCS7_sign"));
+  ossl::Pkcs7 p7(
+      ossl::Checked(PKCS7_sign(signer, key, nullptr, content.get(), flags), "PKCS7_sign"));
   ossl::Bio out(ossl::Checked(BIO_new(BIO_s_mem()), "BIO_new"));
   ossl::Check(SMIME_write_PKCS7(out.get(), p7.get(), content.get(), flags) == 1,
               "SMIME_write_PKCS7");
@@ -139,7 +139,8 @@ bool VerifySmime(const std::string& smime, X509* ca, std::string* content, std::
   ossl::Store store(ossl::Checked(X509_STORE_new(), "X509_STORE_new"));
   ossl::Check(X509_STORE_add_cert(store.get(), ca) == 1, "X509_STORE_add_cert");
   ossl::Bio out(ossl::Checked(BIO_new(BIO_s_mem()), "BIO_new"));
-  if (PKCS7_verify(p7.get(), nullptr, store.get(), signed_content.get(), out.get(), PKCS7_TEXT) != 1) {
+  if (PKCS7_verify(p7.get(), nullptr, store.get(), signed_content.get(), out.get(), PKCS7_TEXT) !=
+      1) {
     return fail("signature does not verify against the permissions CA");
   }
   if (content) *content = ossl::BioText(out.get());
@@ -153,7 +154,8 @@ bool VerifyIssuedBy(X509* certificate, X509* ca, std::string* reason) {
   ossl::Check(X509_STORE_CTX_init(context.get(), store.get(), certificate, nullptr) == 1,
               "X509_STORE_CTX_init");
   // The flags PKI-DH verifies a peer's certificate with.
-  X509_STORE_CTX_set_flags(context.get(), X509_V_FLAG_CHECK_SS_SIGNATURE | X509_V_FLAG_POLICY_CHECK);
+  X509_STORE_CTX_set_flags(context.get(),
+                           X509_V_FLAG_CHECK_SS_SIGNATURE | X509_V_FLAG_POLICY_CHECK);
   if (X509_verify_cert(context.get()) == 1) return true;
   if (reason) *reason = X509_verify_cert_error_string(X509_STORE_CTX_get_error(context.get()));
   ERR_clear_error();
