@@ -18,6 +18,8 @@
 //                            else the next drive is computed from it.
 //   not better            -> rolled back (the best is kept), gamma *= gain_reduction; after
 //                            max_consecutive_rollbacks in a row: diverged (best drive kept).
+// With learning (options.learning.mode secant) a kept step also undoes one reduction:
+// gamma <- min(gain, gamma / gain_reduction).
 // Iteration 0 is the replay of u_0; iteration k the replay after the k-th correction; at most
 // max_iterations + 1 replays.
 #pragma once
@@ -106,7 +108,7 @@ struct SessionState {
   SecantSums learned;
 };
 
-// A versioned text form ("rigloop.correction_session/1"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/2"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);

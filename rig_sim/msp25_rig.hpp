@@ -16,7 +16,12 @@
 // where u changes. Both stop exactly at every tick (CVodeSetStopTime).
 // Transducers: x_m = q round((AA(x) + n) / q), n ~ N(0, σ²) drawn per controller tick (the
 // controller and the recorded response see the same measurement); the force likewise per output
-// sample. Every Play starts from the rest state (x = 0, in static equilibrium).
+// sample. Every Play starts from the rest state (x = 0, in static equilibrium, at the supply
+// pressure of the replay's start).
+// Disturbances (Msp25Config::disturbances, each off by its switch; docs/rig_sim.md): the supply
+// ripple and drift enter the valve's flow law through P_s(t), the frame adds the crosshead's two
+// states, the mains pickup adds to both measured channels before quantisation; every phase is
+// drawn from the replay's noise stream (Disturbances()), so it is asynchronous to the drive.
 // Safety: a drive is first checked by core::CheckDrive (rig_sim::RequireSafeDrive); then the
 // replay is computed and released only if the piston stayed within limits.stroke_m and
 // limits.velocity_m_s at every controller tick (the motion guard): a drive within its own limits
@@ -28,6 +33,7 @@
 
 #include "rig_sim/cvode_solver.hpp"
 #include "rig_sim/msp25_config.hpp"
+#include "rig_sim/msp25_dynamics.hpp"
 #include "rig_sim/plant.hpp"
 
 namespace rigloop::rig_sim {
@@ -47,6 +53,15 @@ struct Msp25Trace {
   CvodeStats solver;              // integrator counters of this replay
 };
 
+// The disturbances one replay sees (Msp25Config::disturbances) with the phases it drew from its
+// noise stream: the supply pressure's ripple and drift, and the mains pickup added to both
+// measured channels, x_m += pickup_x sin(mains_omega t + mains_phase) (force likewise).
+struct ReplayDisturbances {
+  SupplyDisturbance supply;
+  double mains_omega = 0.0, mains_phase = 0.0;  // rad/s, rad
+  double pickup_x = 0.0, pickup_f = 0.0;        // peak, m and N; 0 when off
+};
+
 class Msp25Rig final : public Plant {
  public:
   // @throws std::invalid_argument naming the field if !config.Validate().
@@ -63,6 +78,9 @@ class Msp25Rig final : public Plant {
                        const PlayOptions& options);
 
   const Msp25Config& config() const { return config_; }
+  // The disturbances a Play with this noise stream sees (asynchronous to the drive: every phase
+  // comes from the stream, mixed with the config's seed).
+  ReplayDisturbances Disturbances(std::uint64_t noise_stream) const;
   // The rest state Play starts from (Msp25Dynamics::RestState()).
   const Eigen::VectorXd& rest_state() const { return rest_state_; }
 
