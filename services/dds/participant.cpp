@@ -147,7 +147,10 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
     // Checked here, with one clear line, before the plugins would log their own reasons.
     const security::VerifiedIdentity identity =
         security::VerifyIdentity(options.security_dir, options.identity);
-    for (const auto& [name, value] : security::SecurityProperties(identity.files)) {
+    for (const auto& entry : security::SecurityProperties(identity.files)) {
+      // Not a structured binding: clang 14 (the sanitizer build) cannot capture one in a lambda.
+      const auto& name = entry.first;
+      const auto& value = entry.second;
       const auto same = std::find_if(properties.begin(), properties.end(),
                                      [&](const auto& property) { return property.name() == name; });
       if (same != properties.end()) {
