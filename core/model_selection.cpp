@@ -77,7 +77,8 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
       c.summary = fit.summary;
       c.summary.wall_s = SecondsSince(start);
       c.estimation = ScoreModel(*c.model, estimation, options.scoring);
-      c.validation = ScoreModel(*c.model, validation, options.scoring);
+      c.validation = &validation == &estimation ? c.estimation
+                                                : ScoreModel(*c.model, validation, options.scoring);
       c.criteria = ComputeInformationCriteria(c.summary.loss, estimation.samples(),
                                               c.model->NumParameters());
       if (!std::isfinite(c.validation.simulation)) {

@@ -72,7 +72,8 @@ struct ModelSelection {
 std::vector<ModelSpec> CheckModelSpecs(const std::vector<std::string>& specs,
                                        const DataShape& shape);
 
-// @pre estimation and validation have the same inputs and outputs.
+// @pre estimation and validation have the same inputs and outputs. Passing the same object as
+// both (no separate validation data) scores each model once and copies the scores.
 // @throws std::invalid_argument if `specs` is empty or a spec does not pass CheckModelSpecs on
 //         `estimation` (before anything is fitted). Estimator failures are results (failed).
 ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& estimation,

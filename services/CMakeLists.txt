@@ -12,6 +12,7 @@ rigloop_add_library(rigloop_services
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp
     logging.cpp
+    memory_policy.cpp
     stop_signal.cpp
     supervisor.cpp
     dds/participant.cpp
@@ -38,6 +39,7 @@ rigloop_add_library(rigloop_services
     io/rpc3.cpp
     io/time_history.cpp
     io/csv.cpp
+    io/file_bytes.cpp
     cli/identify_command.cpp
     cli/convert_command.cpp
     cli/app.cpp

@@ -1,5 +1,10 @@
-// services/io: atomic file writes and the JSON writer.
+// services/io: atomic file writes, whole-file reads and the JSON writer.
+#include <unistd.h>
+
+#include <algorithm>
 #include <filesystem>
+#include <random>
+#include <thread>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -7,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/io/json_writer.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -49,6 +55,45 @@ TEST(AtomicFile, FailureLeavesTheOldFileAndNoTemporary) {
 
 TEST(AtomicFile, MissingDirectoryIsAnError) {
   EXPECT_THROW(WriteFileAtomically("/nonexistent/dir/out.txt", "x"), std::runtime_error);
+}
+
+// Every byte, for an empty file, a small one and one of 9 MiB (buffer advised for huge pages),
+// with NUL bytes and no final newline; a pipe read to its end; errors as one line.
+TEST(FileBytes, ReadsTheWholeFileExactly) {
+  const std::string dir = rigloop::testing::TempDir("file_bytes");
+  std::mt19937 rng(7);
+  std::string big(9u << 20, '\0');
+  for (char& c : big) c = static_cast<char>(rng());
+  for (const std::string& content : {std::string(), std::string("t,u\n0,1"), big}) {
+    const std::string path = rigloop::testing::WriteText(dir + "/f.bin", content);
+    const FileBytes bytes = ReadFileBytes(path);
+    ASSERT_EQ(bytes.size(), content.size());
+    EXPECT_TRUE(bytes.view() == content);
+  }
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  // More than the reader's first buffer (64 KiB) and the pipe's: written by a thread meanwhile.
+  const std::string piped(300000, 'x');
+  std::thread writer([&] {
+    for (std::size_t done = 0; done < piped.size();) {
+      const ssize_t n = ::write(fds[1], piped.data() + done, std::min<std::size_t>(7000, piped.size() - done));
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    ::close(fds[1]);
+  });
+  const FileBytes from_pipe = ReadFileBytes("/proc/self/fd/" + std::to_string(fds[0]));
+  writer.join();
+  ::close(fds[0]);
+  EXPECT_TRUE(from_pipe.view() == piped);
+  for (const std::string& bad : {dir + "/missing.csv", dir}) {
+    try {
+      ReadFileBytes(bad);
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "cannot read '" + bad + "'");
+    }
+  }
 }
 
 TEST(JsonWriter, CompactDocument) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -241,6 +242,45 @@ TEST(Rpc3, BadFilesGiveOneLineNamingTheFileAndTheProblem) {
     EXPECT_EQ(e.find('\n'), std::string::npos) << c.name << ": " << e;
   }
   EXPECT_EQ(ParseError(good), "") << "the unmodified file parses";
+}
+
+// FLOATING_POINT samples that are NaN or infinite are refused, named by the earliest sample and,
+// among the channels of that sample, the lowest: whatever the grouping puts first in the file.
+TEST(Rpc3, ANonFiniteFloatIsNamedByItsEarliestSampleAndChannel) {
+  Rpc3TimeHistory h = Generated(3000, 3, 5);
+  // Markers: values that occur once, replaced in the bytes by NaN or inf.
+  h.channels[2].values(1200) = 1111.5;  // group 0 (points 0..2047), last channel
+  h.channels[0].values(1500) = 2222.5;  // same group, first channel, later sample
+  h.channels[1].values(2100) = 3333.5;  // group 1
+  Rpc3WriteOptions options;
+  options.data_type = Rpc3DataType::kFloatingPoint;
+  options.pts_per_frame = 1000;
+  options.pts_per_group = 2048;
+  for (Rpc3ByteOrder order : {Rpc3ByteOrder::kLittleEndian, Rpc3ByteOrder::kBigEndian}) {
+    options.byte_order = order;
+    const std::string bytes = SerializeRpc3(h, options);
+    const auto replaced = [&](std::string b, float marker, float by) {
+      unsigned char m[4], r[4];
+      std::memcpy(m, &marker, 4);
+      std::memcpy(r, &by, 4);
+      if (order == Rpc3ByteOrder::kBigEndian) {
+        std::swap(m[0], m[3]), std::swap(m[1], m[2]), std::swap(r[0], r[3]), std::swap(r[1], r[2]);
+      }
+      const std::size_t at = b.find(std::string(reinterpret_cast<char*>(m), 4), 18 * 128);
+      EXPECT_NE(at, std::string::npos);
+      if (at != std::string::npos) std::memcpy(&b[at], r, 4);
+      return b;
+    };
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float inf = std::numeric_limits<float>::infinity();
+    EXPECT_EQ(ParseError(replaced(replaced(replaced(bytes, 1111.5f, nan), 2222.5f, inf), 3333.5f,
+                                  nan)),
+              "bad.rsp: channel 3 sample 1201 is not finite");
+    EXPECT_EQ(ParseError(replaced(replaced(bytes, 2222.5f, -inf), 3333.5f, nan)),
+              "bad.rsp: channel 1 sample 1501 is not finite");
+    EXPECT_EQ(ParseError(replaced(bytes, 3333.5f, nan)), "bad.rsp: channel 2 sample 2101 is not finite");
+    EXPECT_EQ(ParseError(bytes), "");
+  }
 }
 
 TEST(Rpc3, ExtensionsNameTheFormat) {

@@ -103,7 +103,7 @@ core::IoData LoadData(const IdentifyOptions& o, io::TimeHistory& history) {
     out_names.push_back(h.names[static_cast<std::size_t>(out_cols[k])]);
   }
   const double ts = o.ts ? *o.ts : (h.sample_rate_hz > 0 ? 1.0 / h.sample_rate_hz : 1.0);
-  return core::IoData(u, y, ts, in_names, out_names);
+  return core::IoData(std::move(u), std::move(y), ts, std::move(in_names), std::move(out_names));
 }
 
 void WriteJson(std::ostream& out, const IdentifyOptions& o, const io::TimeHistory& table,
@@ -167,7 +167,12 @@ int RunIdentify(const IdentifyOptions& o) {
   const core::SampleRange val_range =
       o.validation.empty() ? est_range : core::ParseSampleRange(o.validation, all.samples());
   const core::IoData estimation = all.Range(est_range).Detrended(detrend);
-  const core::IoData validation = all.Range(val_range).Detrended(detrend);
+  // Without separate validation samples the validation data is the estimation data itself (one
+  // copy fewer, and SelectModel scores each model once).
+  const bool same_range = val_range.begin == est_range.begin && val_range.end == est_range.end;
+  const std::optional<core::IoData> separate_validation =
+      same_range ? std::nullopt : std::optional(all.Range(val_range).Detrended(detrend));
+  const core::IoData& validation = same_range ? estimation : *separate_validation;
   estimation.RequireExcitation();
   validation.RequireExcitation();
 

@@ -32,7 +32,14 @@ struct CsvTable {
 // @throws std::invalid_argument with "SOURCE:LINE: ..." for: an empty header or header name, a
 //         duplicate column name, a row with the wrong number of fields (ragged), a field that is
 //         not a number, a NaN or infinite value; and "SOURCE: no data rows" for a header only.
+// One pass over the text into column-major storage of the final size; about 0.4 GB/s on
+// rigloop's own files (docs/performance.md).
 CsvTable ParseCsv(std::string_view text, const std::string& source);
+
+// The same reading done line by line, as the definition: split, trim, convert, row after row.
+// ParseCsv gives the same table or throws the same message for every text; the unit tests and
+// the csv fuzz target check that against this one. Not for use by commands (slower).
+CsvTable ParseCsvByLines(std::string_view text, const std::string& source);
 
 // Reads and parses a file. @throws std::invalid_argument "cannot read 'PATH'" if it cannot be
 // opened, or any error of ParseCsv.

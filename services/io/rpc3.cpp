@@ -8,13 +8,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 
 namespace rigloop::services::io {
 namespace {
@@ -97,15 +96,30 @@ class HeaderReader {
   std::string source_;
 };
 
-template <class T>
-T Load(const unsigned char* p, Rpc3ByteOrder order) {
-  std::array<unsigned char, sizeof(T)> b;
-  std::memcpy(b.data(), p, sizeof(T));
-  const bool native_little = std::endian::native == std::endian::little;
-  if ((order == Rpc3ByteOrder::kLittleEndian) != native_little) std::reverse(b.begin(), b.end());
-  T v;
-  std::memcpy(&v, b.data(), sizeof(T));
-  return v;
+// x[k] = scale * (the k-th int16 at p), k < count, bytes swapped when `swap`.
+void DecodeShorts(const unsigned char* p, std::int64_t count, bool swap, double scale, double* x) {
+  for (std::int64_t k = 0; k < count; ++k) {
+    std::uint16_t bits;
+    std::memcpy(&bits, p + 2 * k, 2);
+    if (swap) bits = static_cast<std::uint16_t>((bits >> 8) | (bits << 8));
+    x[k] = static_cast<std::int16_t>(bits) * scale;
+  }
+}
+
+// x[k] = the k-th IEEE float at p, k < count; returns the index of the first non-finite value
+// (x is filled up to it), or count.
+std::int64_t DecodeFloats(const unsigned char* p, std::int64_t count, bool swap, double* x) {
+  for (std::int64_t k = 0; k < count; ++k) {
+    std::uint32_t bits;
+    std::memcpy(&bits, p + 4 * k, 4);
+    if (swap) bits = __builtin_bswap32(bits);
+    // Exponent all ones: inf or NaN.
+    if ((bits & 0x7f800000u) == 0x7f800000u) return k;
+    float v;
+    std::memcpy(&v, &bits, 4);
+    x[k] = v;
+  }
+  return count;
 }
 
 template <class T>
@@ -230,25 +244,34 @@ Rpc3TimeHistory ParseRpc3(std::string_view bytes, const std::string& source) {
     }
     ch.values.resize(points);
   }
-  for (std::int64_t t = 0; t < points; ++t) {
-    const std::int64_t g = t / out.pts_per_group, k = t % out.pts_per_group;
+  // Group by group, each channel's run of the group decoded in one loop (the layout is
+  // [group][channel][point]). A non-finite float is reported at the earliest sample, and at
+  // the lowest channel among those of that sample, as a sample-by-sample reading would.
+  const bool swap = (out.byte_order == Rpc3ByteOrder::kLittleEndian) !=
+                    (std::endian::native == std::endian::little);
+  for (std::int64_t g = 0; g < groups; ++g) {
+    const std::int64_t t0 = g * out.pts_per_group;
+    const std::int64_t count = std::min(out.pts_per_group, points - t0);
+    std::int64_t bad_t = points, bad_c = 0;
     for (std::size_t c = 0; c < out.channels.size(); ++c) {
-      const std::uint64_t index =
-          (static_cast<std::uint64_t>(g) * static_cast<std::uint64_t>(channels) + c) *
-              static_cast<std::uint64_t>(out.pts_per_group) +
-          static_cast<std::uint64_t>(k);
-      const unsigned char* p = data + index * value_bytes;
+      const unsigned char* p =
+          data + (static_cast<std::uint64_t>(g) * static_cast<std::uint64_t>(channels) + c) *
+                     static_cast<std::uint64_t>(out.pts_per_group) * value_bytes;
       Rpc3Channel& ch = out.channels[c];
+      double* x = ch.values.data() + t0;
       if (out.data_type == Rpc3DataType::kShortInteger) {
-        ch.values(t) = Load<std::int16_t>(p, out.byte_order) * ch.scale;
+        DecodeShorts(p, count, swap, ch.scale, x);
       } else {
-        const float v = Load<float>(p, out.byte_order);
-        if (!std::isfinite(v)) {
-          throw error("channel " + std::to_string(c + 1) + " sample " + std::to_string(t + 1) +
-                      " is not finite");
+        const std::int64_t k = DecodeFloats(p, count, swap, x);
+        if (k < count && t0 + k < bad_t) {
+          bad_t = t0 + k;
+          bad_c = static_cast<std::int64_t>(c);
         }
-        ch.values(t) = v;
       }
+    }
+    if (bad_t < points) {
+      throw error("channel " + std::to_string(bad_c + 1) + " sample " + std::to_string(bad_t + 1) +
+                  " is not finite");
     }
   }
   out.records = std::move(h.records());
@@ -256,10 +279,7 @@ Rpc3TimeHistory ParseRpc3(std::string_view bytes, const std::string& source) {
 }
 
 Rpc3TimeHistory ReadRpc3(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument("cannot read '" + path + "'");
-  const std::string bytes{std::istreambuf_iterator<char>(in), {}};
-  return ParseRpc3(bytes, path);
+  return ParseRpc3(ReadFileBytes(path).view(), path);
 }
 
 namespace {

@@ -47,23 +47,21 @@ std::string TimeHistory::ChannelList() const {
 namespace {
 
 TimeHistory FromCsv(const std::string& path, bool rate_given) {
-  const CsvTable table = ReadCsv(path);
+  CsvTable table = ReadCsv(path);
   TimeHistory h;
   h.source = path;
-  std::vector<Eigen::Index> columns;
+  Eigen::Index t_column = -1;
   for (std::size_t c = 0; c < table.columns.size(); ++c) {
-    if (table.columns[c] == "t") continue;
+    if (table.columns[c] == "t") {
+      t_column = static_cast<Eigen::Index>(c);
+      continue;
+    }
     h.names.push_back(table.columns[c]);
     h.units.emplace_back();
-    columns.push_back(static_cast<Eigen::Index>(c));
   }
-  if (columns.empty()) throw std::invalid_argument(path + ": no channel columns besides 't'");
-  h.values.resize(table.rows(), static_cast<Eigen::Index>(columns.size()));
-  for (std::size_t k = 0; k < columns.size(); ++k) {
-    h.values.col(static_cast<Eigen::Index>(k)) = table.values.col(columns[k]);
-  }
-  if (!rate_given && table.HasColumn("t") && table.rows() >= 2) {
-    const Eigen::VectorXd t = table.Column("t");
+  if (h.names.empty()) throw std::invalid_argument(path + ": no channel columns besides 't'");
+  if (!rate_given && t_column >= 0 && table.rows() >= 2) {
+    const auto t = table.values.col(t_column);
     const double dt = (t(t.size() - 1) - t(0)) / static_cast<double>(t.size() - 1);
     if (!(dt > 0)) throw std::invalid_argument(path + ": column 't' is not increasing");
     for (Eigen::Index i = 1; i < t.size(); ++i) {
@@ -74,6 +72,15 @@ TimeHistory FromCsv(const std::string& path, bool rate_given) {
     }
     h.sample_rate_hz = 1.0 / dt;
     h.start_s = t(0);
+  }
+  // The table's storage becomes the channels' (column-major): the columns after `t` move one
+  // to the left and the last is cut off, no copy of the whole record.
+  h.values = std::move(table.values);
+  if (t_column >= 0) {
+    for (Eigen::Index c = t_column + 1; c < h.values.cols(); ++c) {
+      h.values.col(c - 1) = h.values.col(c);
+    }
+    h.values.conservativeResize(Eigen::NoChange, h.values.cols() - 1);
   }
   return h;
 }
