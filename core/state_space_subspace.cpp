@@ -30,11 +30,18 @@ void FillHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index t0, Index
   const Index m = ut.rows();
   const Index l = yt.rows();
   h->resize(2 * (m + l) * s, cols);
-  for (Index i = 0; i < s; ++i) {
-    h->block(i * m, 0, m, cols) = ut.middleCols(t0 + s + i, cols);
-    h->block(m * s + i * m, 0, m, cols) = ut.middleCols(t0 + i, cols);
-    h->block(2 * m * s + i * l, 0, l, cols) = yt.middleCols(t0 + i, cols);
-    h->block(2 * m * s + l * s + i * l, 0, l, cols) = yt.middleCols(t0 + s + i, cols);
+  // Column c, top to bottom: future inputs u(t0+c+s+i), past inputs u(t0+c+i), past outputs
+  // y(t0+c+i), future outputs y(t0+c+s+i), i < s. Samples are the columns of ut and yt, so each
+  // of the four runs is contiguous in both: four copies per column, written in order (row
+  // blocks written across the columns were strided, 0.1 us per element).
+  for (Index c = 0; c < cols; ++c) {
+    double* out = h->col(c).data();
+    const double* u = ut.data() + (t0 + c) * m;
+    const double* y = yt.data() + (t0 + c) * l;
+    out = std::copy(u + s * m, u + 2 * s * m, out);
+    out = std::copy(u, u + s * m, out);
+    out = std::copy(y, y + s * l, out);
+    std::copy(y + s * l, y + 2 * s * l, out);
   }
 }
 
