@@ -1,5 +1,6 @@
 #include "services/io/time_history.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -122,16 +123,22 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
       out << "t";
       for (const std::string& name : history.names) out << ',' << name;
       out << '\n';
-      char buffer[64];
+      // std::to_chars with a precision writes what printf's %.10f and %.12g write (the standard
+      // defines it so), without the format parsing and the locale: one row per buffer.
+      std::string row;
+      char number[400];  // any double at %.10f fits (309 digits, the point, 10 decimals)
       for (Eigen::Index i = 0; i < history.samples(); ++i) {
-        std::snprintf(buffer, sizeof buffer, "%.10f",
-                      history.start_s + static_cast<double>(i) / history.sample_rate_hz);
-        out << buffer;
+        row.clear();
+        const double t = history.start_s + static_cast<double>(i) / history.sample_rate_hz;
+        row.append(number, std::to_chars(number, number + sizeof number, t,
+                                         std::chars_format::fixed, 10).ptr);
         for (Eigen::Index c = 0; c < history.channels(); ++c) {
-          std::snprintf(buffer, sizeof buffer, ",%.12g", history.values(i, c));
-          out << buffer;
+          row += ',';
+          row.append(number, std::to_chars(number, number + sizeof number, history.values(i, c),
+                                           std::chars_format::general, 12).ptr);
         }
-        out << '\n';
+        row += '\n';
+        out.write(row.data(), static_cast<std::streamsize>(row.size()));
       }
     });
     return {};
