@@ -50,3 +50,19 @@ rigloop_add_unit_test(step_progress_test
   DEPS rigloop_services
   LABELS unit
   TIMEOUT 30)
+
+# The seed paper's Tables 2 and 3 on the plain and the lab rigs (docs/paper_reproduction.md):
+# prints the table; checks every fit and the BJ noise model's peak at the pump frequency.
+rigloop_add_unit_test(paper_tables_test
+  SOURCES paper_tables_test.cpp
+  DEPS rigloop_services
+  LABELS paper
+  TIMEOUT 600)
+
+# The campaign on the lab rigs (disturbances on): converges, and ends within 1.5x the floor the
+# non-repeating disturbance implies (docs/correction.md, "Noise floor").
+rigloop_add_unit_test(disturbed_rig_test
+  SOURCES campaign/disturbed_rig_test.cpp
+  DEPS rigloop_services
+  LABELS slow
+  TIMEOUT 1500)
