@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -25,6 +24,7 @@
 #include "services/security/access_documents.hpp"
 #include "services/security/lab_credentials.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/summary_compare.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
@@ -84,25 +84,6 @@ msg::DriveFile IntruderDrive() {
   return ToMessage(drive);
 }
 
-// summary.json without what differs from run to run: "wall_s" and the "timing_s" object.
-std::string WithoutTimes(const std::string& summary) {
-  std::istringstream in(summary);
-  std::string line, out;
-  bool in_timing = false;
-  while (std::getline(in, line)) {
-    if (in_timing) {
-      in_timing = line.find('}') == std::string::npos;
-      continue;
-    }
-    if (line.find("\"timing_s\"") != std::string::npos) {
-      in_timing = line.find('}') == std::string::npos;
-      continue;
-    }
-    if (line.find("\"wall_s\"") == std::string::npos) out += line + "\n";
-  }
-  return out;
-}
-
 TEST(SecuredLab, AProcessesCampaignWithEveryNodeSecuredConvergesExactlyAsTheUnsecuredOne) {
   const std::string lab = MakeLab("campaign", {"rig-sim", "identifier", "corrector", "campaign"});
   const std::string dir = rigloop::testing::TempDir("security_graph_campaigns");
@@ -122,11 +103,11 @@ TEST(SecuredLab, AProcessesCampaignWithEveryNodeSecuredConvergesExactlyAsTheUnse
     ASSERT_FALSE(result.timed_out) << result.err;
     ASSERT_EQ(result.exit_code, 0) << (secured ? "secured: " : "plain: ") << result.err;
     EXPECT_NE(result.out.find("campaign converged"), std::string::npos) << result.out;
-    summaries.push_back(
-        WithoutTimes(ReadText(dir + (secured ? "/secured" : "/plain") + "/summary.json")));
+    summaries.push_back(ReadText(dir + (secured ? "/secured" : "/plain") + "/summary.json"));
     ASSERT_FALSE(summaries.back().empty());
   }
-  EXPECT_EQ(summaries[0], summaries[1]);
+  // Every field bit for bit but the wall times.
+  EXPECT_EQ(rigloop::testing::SummaryDifference(summaries[0], summaries[1]), "");
   // Every secured node logged its participant as secured (no node fell back to plain).
   for (const char* node : {"rig-sim", "identifier", "corrector"}) {
     const std::string log = ReadText(dir + "/secured/logs/" + node + ".log");

@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,6 +18,7 @@
 
 #include "services/campaign/campaign_outcome.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/summary_compare.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
@@ -28,26 +28,6 @@ using rigloop::testing::RigloopExecutable;
 using rigloop::testing::ReadText;
 using rigloop::testing::RunProcess;
 using rigloop::testing::WriteText;
-
-// summary.json without what differs from run to run: "wall_s" and the "timing_s" object.
-std::string WithoutTimes(const std::string& summary) {
-  std::istringstream in(summary);
-  std::string line, out;
-  bool in_timing = false;
-  while (std::getline(in, line)) {
-    if (in_timing) {
-      if (line.find('}') != std::string::npos) in_timing = false;
-      continue;
-    }
-    if (line.find("\"timing_s\"") != std::string::npos) {
-      in_timing = line.find('}') == std::string::npos;
-      continue;
-    }
-    if (line.find("\"wall_s\"") != std::string::npos) continue;
-    out += line + "\n";
-  }
-  return out;
-}
 
 // The text of a top-level string or number field of summary.json ("" if absent).
 std::string Field(const std::string& summary, const std::string& key) {
@@ -160,7 +140,8 @@ TEST_P(CampaignModes, GiveTheSameSummaryAndExitCode) {
   }
   EXPECT_EQ(runs[0].exit_code, runs[1].exit_code);
   EXPECT_EQ(runs[0].result_line, runs[1].result_line);
-  EXPECT_EQ(WithoutTimes(runs[0].summary), WithoutTimes(runs[1].summary));
+  // Every field bit for bit but the wall times.
+  EXPECT_EQ(rigloop::testing::SummaryDifference(runs[0].summary, runs[1].summary), "");
   if (c.outcome == CampaignOutcome::kDiverged) {
     EXPECT_GE(Count(runs[0].summary, "\"rolled_back\": true"), 1) << runs[0].summary;
   }
