@@ -153,8 +153,6 @@ class CorrectionSession {
   EvaluationWindow window() const { return window_; }
   // The model's inverse (from the identified model, or the one ReplaceInverse gave).
   const FrequencyDomainInverse& inverse() const { return *inverse_; }
-  // The inverse the next correction uses: the learned response's, or inverse().
-  const FrequencyDomainInverse& effective_inverse() const { return *effective_; }
   // Model update between iterations (off-line adaptive): later drives use `inverse`, the pending
   // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
   // for the same record length and rate. @throws std::invalid_argument otherwise.

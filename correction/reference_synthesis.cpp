@@ -121,12 +121,7 @@ Eigen::VectorXd SynthesizeSweepReference(const SweepReferenceOptions& o) {
     const double t = static_cast<double>(i) / o.sample_rate_hz;
     x[i] = o.amplitude_m * std::sin(2.0 * std::numbers::pi * o.start_hz * std::expm1(c * t) / c);
   }
-  const auto taper = static_cast<Eigen::Index>(std::llround(o.taper_s * o.sample_rate_hz));
-  for (Eigen::Index i = 0; i < std::min(taper, n); ++i) {
-    const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * static_cast<double>(i) / static_cast<double>(taper)));
-    x[i] *= w;
-    x[n - 1 - i] *= w;
-  }
+  ApplyCosineTaper(x, TaperSamples(o.taper_s, o.sample_rate_hz));
   return x;
 }
 

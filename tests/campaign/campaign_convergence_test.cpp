@@ -27,13 +27,6 @@ rig_sim::Msp25Config RigConfig(bool bypass_open) {
   return config;
 }
 
-// sqrt(sigma^2 + q^2 / 12): the transducer noise and quantisation of the displacement channel.
-double NoiseRms(const rig_sim::Msp25Config& config) {
-  const auto& ch = config.transducers.displacement;
-  const double q = 2.0 * ch.range / std::pow(2.0, ch.bits);
-  return std::sqrt(ch.noise_std * ch.noise_std + q * q / 12.0);
-}
-
 // First iteration index with e_rel <= threshold, or -1.
 int IterationsTo(const CampaignResult& r, double threshold) {
   for (const auto& it : r.iterations) {
@@ -77,7 +70,6 @@ CampaignResult RunOnMsp25(bool bypass_open, CorrectionMethod method, double tole
   settings.correction.tolerance_percent = tolerance;
   settings.correction.max_iterations = 10;
   if (tolerance == 0) settings.correction.stall_threshold = 0.0;  // run to the floor
-  settings.measurement_noise_rms_m = NoiseRms(rig.config());
   CampaignRunner runner(port, identifier, settings);
   const CampaignResult result = runner.Run(BundledReference(rig.sample_rate_hz()));
   Print(settings.campaign_id + (tolerance == 0 ? "-floor" : ""), result);

@@ -30,13 +30,6 @@ struct Case {
 // gtest prints the parameter in test names and failures.
 void PrintTo(const Case& c, std::ostream* os) { *os << c.rig << ", reference " << c.reference; }
 
-// sqrt(sigma^2 + q^2 / 12) of the displacement channel.
-double NoiseRms(const rig_sim::Msp25Config& config) {
-  const auto& ch = config.transducers.displacement;
-  const double q = 2.0 * ch.range / std::pow(2.0, ch.bits);
-  return std::sqrt(ch.noise_std * ch.noise_std + q * q / 12.0);
-}
-
 Eigen::VectorXd Reference(const std::string& kind, double rate_hz) {
   if (kind == "sweep") {
     correction::SweepReferenceOptions o;
@@ -62,7 +55,6 @@ CampaignResult RunCampaign(const Case& c, correction::LearningMode mode) {
   settings.correction.tolerance_percent = 0.0;
   settings.correction.stall_threshold = 0.0;
   settings.correction.max_iterations = 6;
-  settings.measurement_noise_rms_m = NoiseRms(rig.config());
   CampaignRunner runner(port, identifier, settings);
   const CampaignResult r = runner.Run(Reference(c.reference, rig.sample_rate_hz()));
   std::printf("[%s] %s, model %s:", settings.campaign_id.c_str(), ToString(r.outcome).c_str(),

@@ -6,6 +6,7 @@
 
 #include <complex>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 
 #include "core/drive_check.hpp"
 #include "core/rig_limits.hpp"
+#include "correction/inverse.hpp"
 
 namespace rigloop::correction::testing {
 
@@ -110,6 +112,17 @@ inline FakeTfPlant MakeLoopPlant(double fs, double f_n, double zeta, double nois
     b = {0.5 * a1, 0.5 * a1};
   }
   return FakeTfPlant(b, a, 1, fs, noise_sigma_m);
+}
+
+// The inverse the session tests correct with: `gain` times model_of's response, band 0-40 Hz
+// with a 20 Hz roll-off, records of n samples at sample_rate_hz.
+inline std::shared_ptr<const FrequencyDomainInverse> InverseOf(const FakeTfPlant& model_of, double gain,
+                                                               Eigen::Index n, double sample_rate_hz) {
+  InverseOptions o;
+  o.band_high_hz = 40.0;
+  o.transition_hz = 20.0;
+  return std::make_shared<const FrequencyDomainInverse>(FrequencyDomainInverse::Build(
+      [&](const Eigen::VectorXd& w) { return model_of.Response(w, gain); }, n, sample_rate_hz, o));
 }
 
 }  // namespace rigloop::correction::testing

@@ -32,11 +32,7 @@ Eigen::VectorXd Reference(double duration_s, std::uint64_t seed, double peak_m =
 
 std::shared_ptr<const FrequencyDomainInverse> InverseOf(const FakeTfPlant& model_of, double gain,
                                                         Eigen::Index n) {
-  InverseOptions o;
-  o.band_high_hz = 40.0;
-  o.transition_hz = 20.0;
-  return std::make_shared<const FrequencyDomainInverse>(FrequencyDomainInverse::Build(
-      [&](const Eigen::VectorXd& w) { return model_of.Response(w, gain); }, n, kFs, o));
+  return testing::InverseOf(model_of, gain, n, kFs);
 }
 
 ReplayFn PlayOn(FakeTfPlant& plant) {

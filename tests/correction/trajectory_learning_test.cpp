@@ -24,11 +24,7 @@ using testing::MakeLoopPlant;
 constexpr double kFs = 512.0;
 
 FrequencyDomainInverse InverseOfGain(const FakeTfPlant& plant, double gain, Eigen::Index n) {
-  InverseOptions o;
-  o.band_high_hz = 40.0;
-  o.transition_hz = 20.0;
-  return FrequencyDomainInverse::Build([&](const Eigen::VectorXd& w) { return plant.Response(w, gain); },
-                                       n, kFs, o);
+  return *testing::InverseOf(plant, gain, n, kFs);
 }
 
 // Band-limited (0-30 Hz) seeded noise: the energy of a drive change is where a correction puts it.
@@ -119,8 +115,7 @@ std::vector<IterationRecord> RunWith(LearningMode mode, double model_gain, std::
   options.stall_threshold = 0.0;
   options.max_iterations = 4;
   CorrectionSession session(r, kFs, plant.limits(), options,
-                            std::make_shared<const FrequencyDomainInverse>(
-                                InverseOfGain(plant, model_gain, r.size())));
+                            testing::InverseOf(plant, model_gain, r.size(), kFs));
   RunSession(session, [&plant](const PendingDrive& d) {
     return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
   });
