@@ -2,6 +2,7 @@
 rigloop_add_library(rigloop_rig_sim
   SOURCES
     plant.cpp
+    multi_channel_plant.cpp
     cvode_solver.cpp
     noise.cpp
     msp25_config.cpp

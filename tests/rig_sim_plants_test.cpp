@@ -5,8 +5,10 @@
 #include <cmath>
 #include <complex>
 #include <cstring>
+#include <memory>
 #include <numbers>
 
+#include "rig_sim/multi_channel_plant.hpp"
 #include "rig_sim/paper_plant.hpp"
 #include "rig_sim/transfer_function_plant.hpp"
 #include "tests/support/eigen_compare.hpp"
@@ -132,6 +134,41 @@ TEST(TransferFunctionPlant, InvalidConfigNamesTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("a must be monic"), std::string::npos) << e.what();
   }
+}
+
+TEST(SingleChannelAdapter, PlaysTheColumnAndRefusesBadDrivesByChannel) {
+  TransferFunctionPlantConfig c;
+  c.b = Eigen::Vector2d(0.5, 0.25);
+  c.a = Eigen::Vector2d(1.0, -0.5);
+  c.sample_rate_hz = 1.0;  // unit-free samples: keeps the velocity limit out of the way
+  auto plant = std::make_shared<TransferFunctionPlant>(c);
+  SingleChannelAdapter adapter(plant);
+  ASSERT_EQ(adapter.drive_channels().size(), 1u);
+  ASSERT_EQ(adapter.response_channels().size(), 1u);
+  EXPECT_EQ(adapter.response_channels()[0].quantity, ChannelQuantity::kDisplacement);
+  EXPECT_EQ(UnitOf(adapter.response_channels()[0].quantity), "m");
+
+  Eigen::MatrixXd drives(100, 1);
+  for (int t = 0; t < 100; ++t) drives(t, 0) = 0.01 * std::sin(0.1 * t);
+  const MultiChannelResponse out = adapter.Play(drives, c.sample_rate_hz, {});
+  const Eigen::VectorXd direct = plant->Play(drives.col(0), c.sample_rate_hz, {}).displacement_m;
+  ASSERT_EQ(out.samples.rows(), 100);
+  ASSERT_EQ(out.samples.cols(), 1);
+  EXPECT_TRUE(testing::AllNearAbs(out.samples.col(0), direct, 0.0));
+
+  const auto refusal = [&](const Eigen::MatrixXd& d) {
+    try {
+      adapter.Play(d, c.sample_rate_hz, {});
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refusal(Eigen::MatrixXd::Zero(100, 2)).find("2 drive channels given, the rig has 1"),
+            std::string::npos);
+  Eigen::MatrixXd beyond = drives;
+  beyond(50, 0) = 10.0 * c.limits.stroke_m;
+  EXPECT_EQ(refusal(beyond).rfind("drive refused: drive: ", 0), 0u) << refusal(beyond);
 }
 
 }  // namespace
