@@ -38,6 +38,11 @@ TEST(CsvTest, ErrorsNameFileLineAndColumn) {
   EXPECT_EQ(ErrorOf("u,y\n1,inf\n"), "f.csv:2: column 'y': infinite value is not allowed");
   EXPECT_EQ(ErrorOf("u,y\n1,2\n1,2,3\n"), "f.csv:3: ragged row: expected 2 fields, found 3");
   EXPECT_EQ(ErrorOf("u,y\n1,\n"), "f.csv:2: column 'y': '' is not a number");
+  // One sign only: '+' is skipped before from_chars, which must not then take a '-'.
+  EXPECT_EQ(ErrorOf("u,y\n1,+-1\n"), "f.csv:2: column 'y': '+-1' is not a number");
+  EXPECT_EQ(ErrorOf("u,y\n++1,2\n"), "f.csv:2: column 'u': '++1' is not a number");
+  EXPECT_EQ(ErrorOf("u,y\n-+1,2\n"), "f.csv:2: column 'u': '-+1' is not a number");
+  EXPECT_EQ(ErrorOf("u,y\n+,2\n"), "f.csv:2: column 'u': '+' is not a number");
   EXPECT_EQ(ErrorOf("u,y\n"), "f.csv: no data rows after the header");
   EXPECT_EQ(ErrorOf(""), "f.csv: empty file (no header row)");
   EXPECT_EQ(ErrorOf("u,u\n1,2\n"), "f.csv:1: duplicate column 'u'");

@@ -61,7 +61,7 @@ void ParseHeader(std::string_view line, std::size_t line_no, CsvTable& table) {
   }
 }
 
-// The definition of a data row: split at commas, each field trimmed, one leading '+' allowed,
+// The definition of a data row: split at commas, each field trimmed, one leading sign ('+' or '-'),
 // the whole field one number (std::from_chars, general format), finite. Writes the values to
 // out[j * stride]. @throws std::invalid_argument "SOURCE:LINE: ..." naming the first problem.
 void ParseRow(std::string_view line, std::size_t line_no, const CsvTable& table, double* out,
@@ -74,10 +74,13 @@ void ParseRow(std::string_view line, std::size_t line_no, const CsvTable& table,
   }
   for (std::size_t j = 0; j < fields.size(); ++j) {
     std::string_view f = fields[j];
-    if (!f.empty() && f.front() == '+') f.remove_prefix(1);
+    // One sign: from_chars takes a '-' but not a '+', so "+-1" must not become -1 here.
+    const bool plus = !f.empty() && f.front() == '+';
+    if (plus) f.remove_prefix(1);
     double value = 0.0;
     const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), value);
-    if (f.empty() || ec != std::errc() || ptr != f.data() + f.size()) {
+    if (f.empty() || (plus && f.front() == '-') || ec != std::errc() ||
+        ptr != f.data() + f.size()) {
       // from_chars reports out-of-range for denormal-small values; accept those as 0-ish.
       if (ec == std::errc::result_out_of_range && ptr == f.data() + f.size()) {
         value = std::strtod(std::string(f).c_str(), nullptr);
@@ -175,7 +178,10 @@ const char* ParseRowFast(const char* p, const char* end, Eigen::Index cols, doub
                          Eigen::Index stride) {
   for (Eigen::Index j = 0; j < cols; ++j) {
     while (p < end && (*p == ' ' || *p == '\t')) ++p;
-    if (p < end && *p == '+') ++p;
+    if (p < end && *p == '+') {
+      ++p;
+      if (p < end && *p == '-') return nullptr;  // "+-1": ParseRow names it
+    }
     double value;
     if (const char* q = ParseDecimal(p, end, &value)) {
       p = q;
