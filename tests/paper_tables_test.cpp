@@ -6,11 +6,15 @@
 // mean-removed), and the six structures are fitted through core::SelectModel, the path of
 // `rigloop identify`. The test prints the table (stdout) and checks what the reproduction
 // claims: every structure fits; on the lab rigs the Box-Jenkins noise model H = C/D of
-// BJ(3,3,4,4,1) is examined for a spectral peak within 2 Hz of the pump's pumping frequency.
+// BJ(3,3,4,4,1) has no spectral peak within 2 Hz of the pump's pumping frequency. The two tests
+// after it follow the ripple from the supply port to that noise model and say why
+// (docs/paper_reproduction.md, "BJ's noise model and the pump").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 #include <string>
@@ -20,6 +24,8 @@
 #include "core/io_data.hpp"
 #include "core/model_selection.hpp"
 #include "core/polynomial_estimation.hpp"
+#include "core/polynomial_filter.hpp"
+#include "correction/psd.hpp"
 #include "rig_sim/msp25_rig.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/config/campaign_config.hpp"
@@ -71,6 +77,18 @@ std::vector<Peak> NoiseModelPeaks(const core::PolynomialModel& model, double fs)
         {f[static_cast<std::size_t>(i)], 20.0 * std::log10(mag[i] / std::max(left, right))});
   }
   return peaks;
+}
+
+// The complex amplitude of the component at f_hz in x[from, from + n) sampled at fs (single-bin
+// DFT, mean removed; phase referred to sample 0).
+std::complex<double> Line(const Eigen::VectorXd& x, Eigen::Index from, Eigen::Index n, double f_hz,
+                          double fs) {
+  std::complex<double> acc = 0.0;
+  const double mean = x.segment(from, n).mean();
+  for (Eigen::Index k = from; k < from + n; ++k) {
+    acc += (x[k] - mean) * std::polar(1.0, -2.0 * kPi * f_hz * static_cast<double>(k) / fs);
+  }
+  return 2.0 * acc / static_cast<double>(n);
 }
 
 // The rms of x's content between f_lo and f_hi (Hz), from its DFT bins (Parseval).
@@ -174,9 +192,10 @@ TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClose
     const bool found = nearest != nullptr && std::abs(nearest->frequency_hz - r.pumping_hz) <= 2.0;
     std::printf("| BJ noise model peak within 2 Hz of %.1f Hz | %s | %s |\n", r.pumping_hz,
                 rig_case.file, found ? "yes" : "no");
-    // docs/paper_reproduction.md: with the lab's physically justified disturbances the pump line
-    // stays far below the linear models' output error, and BJ's noise model does not show it.
-    // If this fails, that finding changed: update the document (and issue 19's acceptance).
+    // docs/paper_reproduction.md: with the lab's physically justified disturbances the pump puts
+    // a line of nanometres into the displacement, far below the linear models' coloured output
+    // error, and BJ's noise model does not show it (the next two tests say why). If this fails,
+    // that finding changed: update the document.
     if (rig_case.lab) {
       EXPECT_FALSE(found) << rig_case.file;
     }
@@ -201,23 +220,220 @@ TEST(PaperTables, SixStructuresOnThePlainAndTheLabRigWithTheThrottleOpenAndClose
   }
 }
 
-// How large the pump ripple must be before BJ(3,3,4,4,1)'s noise model shows it (the default's
-// multiples, the lab rig with the throttle closed): printed, for docs/paper_reproduction.md.
-TEST(PaperTables, RippleAmplitudeAtWhichTheBoxJenkinsNoiseModelSeesThePump) {
-  std::printf(
-      "\n| ripple x default | a_1 bar | OE sim | BJ sim | BJ 1-step | BJ noise peaks (Hz, dB) |\n");
-  std::printf("|---|---|---|---|---|---|\n");
-  for (double scale : {1.0, 3.0, 10.0, 30.0}) {
-    rig_sim::Msp25Config c = LoadRig("msp25_lab");
-    auto& ripple = c.disturbances.supply_ripple;
-    ripple.fundamental_pa *= scale;
-    ripple.second_harmonic_pa *= scale;
-    ripple.third_harmonic_pa *= scale;
-    const RigResult r = Reproduce(c, {"oe:3,4,1", "bj:3,3,4,4,1"});
-    std::printf("| %.0f | %.1f | %.2f | %.2f | %.2f |", scale, ripple.fundamental_pa / 1e5,
-                r.simulation[0], r.simulation[1], r.prediction1[1]);
-    for (const Peak& p : r.bj_peaks) std::printf(" %.2f (%.1f)", p.frequency_hz, p.prominence_db);
-    std::printf(" |\n");
+// The pump ripple's way from the supply port into the identification run (docs/rig_sim.md,
+// "Disturbances", and docs/paper_reproduction.md, "BJ's noise model and the pump"): the lab rig
+// (throttle closed) plays the campaign's identification run with the supply ripple on and off,
+// everything else (drive, noise stream, the other disturbances) the same, so the difference of
+// the true piston positions is what the ripple alone did to the motion.
+//
+// While the valve moves, the flow through the open supply land K_v x_v sqrt(P_s - p) changes by
+// the fraction ε = a_1 / (2 (P_s - p_T)) (0.27 %) at f_p: the load flow, and so the velocity, is
+// modulated, v(t) (1 + ε sin ω_p t). The product of a broadband v (the excitation reaches 150 Hz)
+// and the line is sidebands f_p ± 0..150 Hz, about ε v_rms / (√2 ω_p) of displacement, and no
+// line. A line at f_p needs a flow at f_p that does not depend on the motion: the common-mode
+// flow through the underlap, which a double-rod actuator at mid-stroke turns into force only by
+// the asymmetry of the two chambers' lands at the rest offset (a few per cent).
+TEST(PaperTables, ThePumpRippleReachesTheDisplacementAsSidebandsNotAsALine) {
+  const rig_sim::Msp25Config lab = LoadRig("msp25_lab");
+  const double fs = lab.rates.output_hz, fp = rig_sim::PumpingFrequencyHz(lab);
+  const double fc = lab.transducers.anti_alias_cutoff_ratio * fs;
+  // 4th-order Butterworth: |AA(f)| = 1 / sqrt(1 + (f / f_c)^8).
+  const auto aa = [fc](double f) { return 1.0 / std::sqrt(1.0 + std::pow(f / fc, 8.0)); };
+  std::printf("anti-alias gain: %.1f Hz %.3f, %.1f Hz %.3f, %.1f Hz %.4f (aliased to %.1f Hz)\n",
+              fp, aa(fp), 2.0 * fp, aa(2.0 * fp), 3.0 * fp, aa(3.0 * fp), fs - 3.0 * fp);
+  const services::CampaignSettings settings =
+      services::LoadCampaignSettings(testing::SourcePath("config/campaigns/default.yaml"));
+  double sidebands_by_tolerance[2] = {0.0, 0.0};
+  int run = 0;
+  // solver.relative_tolerance 1e-4 (the rig's) and 1e-6: the ripple's effect on the motion is a
+  // few kPa in the chambers, near the 1e-4 tolerance of 14 MPa; the test shows it is resolved.
+  for (double rtol : {1e-4, 1e-6}) {
+    rig_sim::Msp25Config on = lab;
+    on.solver.relative_tolerance = rtol;
+    rig_sim::Msp25Config off = on;
+    off.disturbances.supply_ripple.enabled = false;
+    rig_sim::Msp25Rig rig_on(on), rig_off(off);
+    const Eigen::VectorXd u = services::IdentificationDrive(settings, fs, rig_on.limits());
+    const std::uint64_t stream = settings.noise_seed * 1000;
+    const rig_sim::Msp25Trace a = rig_on.PlayTrace(u, fs, {stream});
+    const rig_sim::Msp25Trace b = rig_off.PlayTrace(u, fs, {stream});
+    const Eigen::VectorXd dx = a.position_m - b.position_m;
+    // Whole periods of f_p: 0.5 s in, 29 s long (6307.5 periods; the single-bin leakage of the
+    // half period is 1e-4 of the line).
+    const Eigen::Index from = 512, n = dx.size() - 1024;
+    const double line = std::abs(Line(dx, from, n, fp, fs));
+    const double sidebands = BandRms(dx, fs, 60.0, 375.0);
+    const double v_rms =
+        std::sqrt(a.velocity_m_s.squaredNorm() / static_cast<double>(a.velocity_m_s.size()));
+    const double epsilon = lab.disturbances.supply_ripple.fundamental_pa /
+                           (2.0 * (lab.supply.supply_pressure_pa - lab.supply.return_pressure_pa));
+    const double estimate = epsilon * v_rms / (std::sqrt(2.0) * 2.0 * kPi * fp);
+    const Eigen::VectorXd dp = a.pressure_a_pa - a.pressure_b_pa;
+    std::printf(
+        "rtol %.0e: ripple in the true position: line at %.1f Hz %.3g m, 60-375 Hz %.3g m rms "
+        "(modulation estimate %.3g m, v rms %.3g m/s); in p_A a line of %.3g Pa, in p_A - p_B "
+        "%.3g Pa\n",
+        rtol, fp, line, sidebands, estimate, v_rms,
+        std::abs(Line(a.pressure_a_pa, from, n, fp, fs)), std::abs(Line(dp, from, n, fp, fs)));
+    // Measured 8.7 nm (1e-4) and 7.3 nm (1e-6). A fully differential common-mode flow (the
+    // chambers' lands as asymmetric as they can be) would give G_s a_1 / (A ω_p) = 67 nm.
+    EXPECT_LT(line, 3e-8);
+    // Measured 1.7x the estimate: the lower sidebands lie near the oil column (153 Hz), whose
+    // resonance the estimate leaves out, and the difference also holds the loop's reaction.
+    EXPECT_GT(sidebands, 0.5 * estimate);
+    EXPECT_LT(sidebands, 4.0 * estimate);
+    sidebands_by_tolerance[run++] = sidebands;
+  }
+  // Measured 0.675 µm and 0.620 µm.
+  EXPECT_NEAR(sidebands_by_tolerance[0], sidebands_by_tolerance[1],
+              0.15 * sidebands_by_tolerance[1]);
+}
+
+// BJ(3,3,4,4,1)'s noise model on the lab rig (throttle closed) and the pump line: the residual
+// spectrum has no line at f_p; the fitted H is the optimum (a start with a pole pair at f_p ends
+// at the same loss, without a peak there); and the analysis can see a line where one is: added
+// to the measured displacement, 3 µm at f_p stands out of the residual spectrum and BJ with two
+// more noise poles and zeros, BJ(3,5,6,4,1), puts a peak on it, while BJ(3,3,4,4,1) spends its
+// four noise poles on the colour of the model error even with a 10 µm line.
+TEST(PaperTables, TheBoxJenkinsNoiseModelSpendsItsPolesOnTheModelErrorNotOnThePump) {
+  const rig_sim::Msp25Config lab = LoadRig("msp25_lab");
+  rig_sim::Msp25Rig rig(lab);
+  const double fs = lab.rates.output_hz, fp = rig_sim::PumpingFrequencyHz(lab);
+  const services::CampaignSettings settings =
+      services::LoadCampaignSettings(testing::SourcePath("config/campaigns/default.yaml"));
+  const Eigen::VectorXd u = services::IdentificationDrive(settings, fs, rig.limits());
+  const Eigen::VectorXd measured = rig.Play(u, fs, {settings.noise_seed * 1000}).displacement_m;
+  const auto near_fp = [fp](const std::vector<Peak>& peaks) {
+    return std::any_of(peaks.begin(), peaks.end(),
+                       [fp](const Peak& p) { return std::abs(p.frequency_hz - fp) <= 2.0; });
+  };
+  const auto print_peaks = [](const std::vector<Peak>& peaks) {
+    for (const Peak& p : peaks) std::printf(" %.2f Hz (%.1f dB)", p.frequency_hz, p.prominence_db);
+  };
+  for (double added_m : {0.0, 3e-6, 10e-6}) {
+    // The synthetic line (a positive control, not a rig property): at f_p, phase 0.3 rad.
+    Eigen::VectorXd y = measured;
+    for (Eigen::Index k = 0; k < y.size(); ++k) {
+      y[k] += added_m * std::sin(2.0 * kPi * fp * static_cast<double>(k) / fs + 0.3);
+    }
+    const core::IoData data = core::IoData::Siso(u, y, 1.0 / fs);
+    const Eigen::Index half = data.samples() / 2;
+    const core::IoData est = data.Range(0, half).Detrended(core::Detrend::kMean);
+    const core::IoData val = data.Range(half, data.samples()).Detrended(core::Detrend::kMean);
+    const core::PolynomialEstimate oe = core::EstimatePem(est, core::PolynomialOrders::Oe(3, 4, 1));
+    const core::PolynomialEstimate bj =
+        core::EstimatePem(est, core::PolynomialOrders::Bj(3, 3, 4, 4, 1));
+    // The residual spectra on validation (the first 0.5 s, the filters' start, left out): the
+    // largest Welch bin within 0.5 Hz of f_p over the mean density 3-20 Hz either side.
+    // 4096-sample segments (0.25 Hz), 6 of them: one bin scatters by about ±2 dB.
+    const Eigen::Index skip = 512;
+    const Eigen::VectorXd oe_residual =
+        (val.output(0) - oe.model.Simulate(val.inputs())).tail(half - skip);
+    const Eigen::VectorXd bj_innovations =
+        bj.model.Residuals(val.output(0), val.inputs()).tail(half - skip);
+    double prominence_db[2];
+    for (int which = 0; which < 2; ++which) {
+      const Eigen::VectorXd& r = which == 0 ? oe_residual : bj_innovations;
+      correction::WelchOptions welch;
+      welch.segment_length = 4096;
+      const correction::PsdEstimate psd = correction::EstimatePsdWelch(r, fs, welch);
+      double at = 0.0, around = 0.0;
+      int count = 0;
+      for (Eigen::Index k = 0; k < psd.density.size(); ++k) {
+        const double off = std::abs(psd.frequency_hz[k] - fp);
+        if (off <= 0.5) at = std::max(at, psd.density[k]);
+        if (off >= 3.0 && off <= 20.0) {
+          around += psd.density[k];
+          ++count;
+        }
+      }
+      prominence_db[which] = 10.0 * std::log10(at * count / around);
+      if (added_m == 0.0) {
+        // Where the residual's power lies (what the noise poles follow), 10 Hz bands.
+        std::printf("added 0 um: %s PSD (m^2/Hz), 10 Hz bands centred at",
+                    which == 0 ? "OE" : "BJ");
+        for (double f : {5.0, 50.0, 100.0, 130.0, 160.0, 190.0, 217.5, 250.0, 300.0, 400.0}) {
+          double sum = 0.0;
+          int bins = 0;
+          for (Eigen::Index k = 0; k < psd.density.size(); ++k) {
+            if (std::abs(psd.frequency_hz[k] - f) <= 5.0) {
+              sum += psd.density[k];
+              ++bins;
+            }
+          }
+          std::printf(" %.0f: %.2g", f, sum / bins);
+        }
+        std::printf("\n");
+      }
+      std::printf("added %.0f um: %s rms %.3g m, its line at f_p %.3g m, PSD at f_p %+.1f dB\n",
+                  added_m * 1e6, which == 0 ? "OE(3,4,1) simulation residual" : "BJ innovations",
+                  std::sqrt(r.squaredNorm() / static_cast<double>(r.size())),
+                  std::abs(Line(r, 0, r.size(), fp, fs)), prominence_db[which]);
+    }
+    const std::vector<Peak> bj_peaks = NoiseModelPeaks(bj.model, fs);
+    std::printf("added %.0f um: BJ(3,3,4,4,1) loss %.6g, noise poles", added_m * 1e6,
+                bj.summary.loss);
+    for (const auto& z : bj.model.NoisePoles()) {
+      std::printf(" %.1f Hz r %.3f,", std::abs(std::arg(z)) * fs / (2.0 * kPi), std::abs(z));
+    }
+    std::printf(" peaks");
+    print_peaks(bj_peaks);
+    std::printf("\n");
+    // Four noise poles are too few for the line and the model error's colour together.
+    EXPECT_FALSE(near_fp(bj_peaks)) << "added " << added_m;
+
+    if (added_m == 0.0) {
+      // The lab rig itself: no line in either residual (measured +1.2 dB, +2.5 dB).
+      EXPECT_LT(prominence_db[0], 6.0);
+      EXPECT_LT(prominence_db[1], 6.0);
+      // Starts with a pole pair at f_p (radius 0.99 and 0.998, zeros 0.02 inside): D = that pair
+      // times the estimate's complex pair or its two real poles, C = the zero pair times the
+      // estimate's real zero. Levenberg-Marquardt from there ends at the estimate's loss
+      // (within 1e-6) without a peak at f_p: there is no lower optimum with the pump in H.
+      const double theta = 2.0 * kPi * fp / fs;
+      std::vector<std::complex<double>> pair, reals;
+      for (const auto& z : bj.model.NoisePoles()) {
+        (std::abs(z.imag()) > 1e-9 ? pair : reals).push_back(z);
+      }
+      std::complex<double> real_zero = 0.0;
+      for (const auto& z : bj.model.NoiseZeros()) {
+        if (std::abs(z.imag()) <= 1e-9) real_zero = z;
+      }
+      ASSERT_EQ(pair.size(), 2u);
+      ASSERT_EQ(reals.size(), 2u);
+      for (double radius : {0.99, 0.998}) {
+        for (const bool with_pair : {true, false}) {
+          const std::vector<std::complex<double>>& other = with_pair ? pair : reals;
+          Eigen::VectorXcd d_roots(4), c_roots(3);
+          d_roots << std::polar(radius, theta), std::polar(radius, -theta), other[0], other[1];
+          c_roots << std::polar(radius - 0.02, theta), std::polar(radius - 0.02, -theta), real_zero;
+          const core::PolynomialModel start = core::PolynomialModel::Siso(
+              bj.model.a(), bj.model.b(), core::PolyFromRoots(c_roots),
+              core::PolyFromRoots(d_roots), bj.model.f(), bj.model.nk(), 1.0 / fs);
+          const core::PolynomialEstimate refined = core::RefinePem(est, start);
+          const std::vector<Peak> peaks = NoiseModelPeaks(refined.model, fs);
+          std::printf("start with poles at f_p, r %.3f, with the %s: loss %.4g -> %.6g, peaks",
+                      radius, with_pair ? "complex pair" : "real poles",
+                      core::PredictionErrorLoss(start, est), refined.summary.loss);
+          print_peaks(peaks);
+          std::printf("\n");
+          EXPECT_GE(refined.summary.loss, bj.summary.loss * (1.0 - 1e-6));
+          EXPECT_FALSE(near_fp(peaks));
+        }
+      }
+    } else if (added_m == 3e-6) {
+      // A line the analysis must see: out of both residual spectra (measured +16.5, +17.7 dB),
+      // and in BJ's H given two more poles and zeros (a peak at f_p, measured 38 dB).
+      EXPECT_GT(prominence_db[0], 10.0);
+      EXPECT_GT(prominence_db[1], 10.0);
+      const core::PolynomialEstimate bj6 =
+          core::EstimatePem(est, core::PolynomialOrders::Bj(3, 5, 6, 4, 1));
+      const std::vector<Peak> peaks6 = NoiseModelPeaks(bj6.model, fs);
+      std::printf("added 3 um: BJ(3,5,6,4,1) loss %.6g, peaks", bj6.summary.loss);
+      print_peaks(peaks6);
+      std::printf("\n");
+      EXPECT_TRUE(near_fp(peaks6));
+    }
   }
 }
 

@@ -38,6 +38,8 @@ struct FloorMeasurement {
   double floor_nr_percent = 0.0;    // the non-repeating disturbance's floor
   double mean_e_rel_percent = 0.0;  // the final drive's e_rel, rms over the fresh replays
   double min_e_rel_percent = 0.0, max_e_rel_percent = 0.0;
+  double std_e_rel_percent = 0.0;     // the scatter of single replays of the one drive
+  std::vector<double> e_rel_percent;  // each fresh replay's
 };
 
 FloorMeasurement MeasureFloor(rig_sim::Msp25Rig& rig, const Eigen::VectorXd& reference,
@@ -52,10 +54,15 @@ FloorMeasurement MeasureFloor(rig_sim::Msp25Rig& rig, const Eigen::VectorXd& ref
     const double e =
         correction::ComputeMetrics(reference, ys.back(), drive, w).rel_rms_error_percent;
     e2 += e * e / kFreshReplays;
+    m.e_rel_percent.push_back(e);
     m.min_e_rel_percent = std::min(m.min_e_rel_percent, e);
     m.max_e_rel_percent = std::max(m.max_e_rel_percent, e);
   }
   m.mean_e_rel_percent = std::sqrt(e2);
+  double mean = 0.0, var = 0.0;
+  for (double e : m.e_rel_percent) mean += e / kFreshReplays;
+  for (double e : m.e_rel_percent) var += (e - mean) * (e - mean) / (kFreshReplays - 1);
+  m.std_e_rel_percent = std::sqrt(var);
   // Mean squares, so that e_rel² = (repeating residual)² + floor_nr² holds for the estimates.
   const double r_norm = reference.segment(w.begin, w.size()).norm();
   double f2 = 0.0;
@@ -121,6 +128,16 @@ TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFl
       "non-repeating floor %.4f %%; ratio %.2f\n",
       file.c_str(), kFreshReplays, m.mean_e_rel_percent, m.min_e_rel_percent, m.max_e_rel_percent,
       m.floor_nr_percent, m.mean_e_rel_percent / m.floor_nr_percent);
+  // What the session's stop rules meet near the floor (docs/correction.md, "Noise floor"): how
+  // often a replay of the very drive the campaign kept is worse than the best e_rel it kept.
+  const long worse = std::count_if(m.e_rel_percent.begin(), m.e_rel_percent.end(), [&](double e) {
+    return e > floor_run.final_rel_rms_error_percent;
+  });
+  std::printf(
+      "[%s] single replays of the final drive: e_rel std %.4f %%; %ld of %d worse than the "
+      "campaign's best %.4f %%\n",
+      file.c_str(), m.std_e_rel_percent, worse, kFreshReplays,
+      floor_run.final_rel_rms_error_percent);
   EXPECT_LE(m.mean_e_rel_percent, 1.5 * m.floor_nr_percent);
 }
 
