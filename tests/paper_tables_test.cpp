@@ -269,12 +269,14 @@ TEST(PaperTables, ThePumpRippleReachesTheDisplacementAsSidebandsNotAsALine) {
                            (2.0 * (lab.supply.supply_pressure_pa - lab.supply.return_pressure_pa));
     const double estimate = epsilon * v_rms / (std::sqrt(2.0) * 2.0 * kPi * fp);
     const Eigen::VectorXd dp = a.pressure_a_pa - a.pressure_b_pa;
+    const Eigen::VectorXd df = a.response.force_n - b.response.force_n;
     std::printf(
         "rtol %.0e: ripple in the true position: line at %.1f Hz %.3g m, 60-375 Hz %.3g m rms "
         "(modulation estimate %.3g m, v rms %.3g m/s); in p_A a line of %.3g Pa, in p_A - p_B "
-        "%.3g Pa\n",
+        "%.3g Pa; in the load cell's force a line of %.3g N\n",
         rtol, fp, line, sidebands, estimate, v_rms,
-        std::abs(Line(a.pressure_a_pa, from, n, fp, fs)), std::abs(Line(dp, from, n, fp, fs)));
+        std::abs(Line(a.pressure_a_pa, from, n, fp, fs)), std::abs(Line(dp, from, n, fp, fs)),
+        std::abs(Line(df, from, n, fp, fs)));
     // Measured 8.7 nm (1e-4) and 7.3 nm (1e-6). A fully differential common-mode flow (the
     // chambers' lands as asymmetric as they can be) would give G_s a_1 / (A ω_p) = 67 nm.
     EXPECT_LT(line, 3e-8);
@@ -386,6 +388,14 @@ TEST(PaperTables, TheBoxJenkinsNoiseModelSpendsItsPolesOnTheModelErrorNotOnThePu
       // The lab rig itself: no line in either residual (measured +1.2 dB, +2.5 dB).
       EXPECT_LT(prominence_db[0], 6.0);
       EXPECT_LT(prominence_db[1], 6.0);
+      // With two noise poles and zeros to spare there is still nothing at f_p to spend them on.
+      const core::PolynomialEstimate bj6 =
+          core::EstimatePem(est, core::PolynomialOrders::Bj(3, 5, 6, 4, 1));
+      const std::vector<Peak> peaks6 = NoiseModelPeaks(bj6.model, fs);
+      std::printf("added 0 um: BJ(3,5,6,4,1) loss %.6g, peaks", bj6.summary.loss);
+      print_peaks(peaks6);
+      std::printf("\n");
+      EXPECT_FALSE(near_fp(peaks6));
       // Starts with a pole pair at f_p (radius 0.99 and 0.998, zeros 0.02 inside): D = that pair
       // times the estimate's complex pair or its two real poles, C = the zero pair times the
       // estimate's real zero. Levenberg-Marquardt from there ends at the estimate's loss
