@@ -18,5 +18,5 @@ rigloop_add_unit_test(identify_state_space_cli_test
   SOURCES identify_state_space_cli_test.cpp
   DEPS rigloop_core
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 900)
 add_dependencies(identify_state_space_cli_test rigloop)

@@ -14,6 +14,10 @@
 
 namespace {
 
+// Generous: the sanitized build on a loaded machine ran the 2x2 ssest:8 fit past 60 s (a fresh
+// machine with four other builds, load average 8-10); the release run takes 1.5 s on this machine under load.
+constexpr std::chrono::seconds kChildDeadline{300};
+
 using rigloop::testing::DataPath;
 using rigloop::testing::ProcessResult;
 using rigloop::testing::RunProcess;
@@ -47,7 +51,7 @@ class IdentifyStateSpace : public ::testing::Test {
     }
     argv.push_back("--json");
     argv.push_back(json);
-    return RunProcess(argv, std::chrono::seconds(60));
+    return RunProcess(argv, kChildDeadline);
   }
   std::string dir_ = rigloop::testing::TempDir("identify_ss");
 };
@@ -87,7 +91,7 @@ TEST_F(IdentifyStateSpace, MimoFitsHaveOneEntryPerOutput) {
   }
   argv.push_back("--json");
   argv.push_back(json_path);
-  const ProcessResult r = RunProcess(argv, std::chrono::seconds(60));
+  const ProcessResult r = RunProcess(argv, kChildDeadline);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string json = ReadFile(json_path);
   EXPECT_TRUE(std::regex_search(json, std::regex("\"simulation\": \\[\\s*[-0-9.eE]+,\\s*[-0-9.eE]+\\s*\\]")))
@@ -96,7 +100,7 @@ TEST_F(IdentifyStateSpace, MimoFitsHaveOneEntryPerOutput) {
             LossOf(json, "ss:8,horizon=15,feedthrough=1"));
   std::vector<std::string> bad = base;
   bad.insert(bad.end(), {"--model", "arx:2,2,1", "--json", dir_ + "/bad_mimo.json"});
-  const ProcessResult rb = RunProcess(bad, std::chrono::seconds(60));
+  const ProcessResult rb = RunProcess(bad, kChildDeadline);
   EXPECT_EQ(rb.exit_code, 2);
   EXPECT_NE(rb.err.find("is single-output"), std::string::npos) << rb.err;
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/bad_mimo.json"));

@@ -1,5 +1,6 @@
 #include "tests/support/test_paths.hpp"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -63,6 +64,23 @@ std::string TempDir(const std::string& tag) {
 
 namespace {
 
+// The contents of a /proc file, "" if it cannot be read. Not an ifstream: a process that exits
+// between the directory listing and the read makes read(2) fail with ESRCH, and libstdc++'s
+// filebuf throws on a read error (seen in a sanitized run on a loaded machine).
+std::string ReadProcFile(const std::filesystem::path& path) {
+  std::string text;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return text;
+  char buffer[4096];
+  for (;;) {
+    const ssize_t got = ::read(fd, buffer, sizeof buffer);
+    if (got <= 0) break;  // end, or the process is gone: what was read is all there is
+    text.append(buffer, static_cast<std::size_t>(got));
+  }
+  ::close(fd);
+  return text;
+}
+
 // The live (not zombie) children of this process, as "pid: command line".
 std::vector<std::pair<pid_t, std::string>> LiveChildren() {
   std::vector<std::pair<pid_t, std::string>> children;
@@ -70,8 +88,7 @@ std::vector<std::pair<pid_t, std::string>> LiveChildren() {
   for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(entry.path() / "stat");
-    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    const std::string text = ReadProcFile(entry.path() / "stat");
     const auto paren = text.rfind(')');  // the command name may hold spaces and parentheses
     if (paren == std::string::npos) continue;
     std::istringstream fields(text.substr(paren + 1));
@@ -79,8 +96,7 @@ std::vector<std::pair<pid_t, std::string>> LiveChildren() {
     long ppid = 0;
     fields >> state >> ppid;
     if (ppid != ::getpid() || state == 'Z') continue;
-    std::ifstream cmdline(entry.path() / "cmdline");
-    std::string command((std::istreambuf_iterator<char>(cmdline)), std::istreambuf_iterator<char>());
+    std::string command = ReadProcFile(entry.path() / "cmdline");
     for (char& c : command) c = c == '\0' ? ' ' : c;
     children.emplace_back(static_cast<pid_t>(std::stol(name)), command);
   }
