@@ -30,8 +30,8 @@
 //   AA section k (ζ_k = cos(π/8), cos(3π/8); ω_a = 2π ratio f_out), states (s1, s2 = ds1/dt/ω_a):
 //     ds1/dt = ω_a s2,  ds2/dt = ω_a (in - s1) - 2 ζ_k ω_a s2
 // with the friction F_fr(v), end stops F_es(x, v), damper F_ss(v), gas spring F_gas(x) and bulk
-// modulus β(p) of docs/rig_model.md (each one function in msp25_dynamics.cpp, which Rhs, Jacobian
-// and RestState share). Without a specimen F_h ≡ 0 and F_gas ≡ 0.
+// modulus β(p) of docs/rig_model.md (each one function in servo_hydraulics.hpp, which Rhs,
+// Jacobian and RestState share). Without a specimen F_h ≡ 0 and F_gas ≡ 0.
 // With the frame resonance the specimen sits between the piston and the crosshead: it sees the
 // stroke x - z and the rate v - ż (F_gas(x - z), F_ss(v - ż)), and
 //   dz/dt = ż,  m_f dż/dt = F_h + F_gas(x - z) - k_f z - c_f ż,  c_f = 2 ζ_f sqrt(k_f m_f);
