@@ -8,6 +8,9 @@ rigloop_add_library(rigloop_rig_sim
     msp25_config.cpp
     msp25_dynamics.cpp
     msp25_rig.cpp
+    road_simulator_config.cpp
+    road_simulator_dynamics.cpp
+    road_simulator_rig.cpp
     paper_plant.cpp
     transfer_function_plant.cpp
   PUBLIC_DEPS rigloop_core

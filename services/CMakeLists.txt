@@ -47,6 +47,7 @@ rigloop_add_library(rigloop_services
     cli/simulate_command.cpp
     config/campaign_config.cpp
     config/rig_config.cpp
+    config/road_rig_config.cpp
     config/yaml_keys.cpp
     cli/reference_command.cpp
     campaign/reference_csv.cpp

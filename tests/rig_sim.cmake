@@ -29,3 +29,8 @@ rigloop_add_unit_test(rig_sim_node_test
   DEPS rigloop_services
   TIMEOUT 120)
 add_dependencies(rig_sim_node_test rigloop)
+rigloop_add_unit_test(rig_sim_multi_axis_test
+  SOURCES rig_sim_multi_axis_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 300)

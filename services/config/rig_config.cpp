@@ -305,6 +305,14 @@ rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::str
   return config;
 }
 
+bool SetRigConfigKey(rig_sim::Msp25Config& config, const std::string& key,
+                     const YAML::Node& value) {
+  const Field* field = FindField(key);
+  if (field == nullptr) return false;
+  field->set(config, value, key);
+  return true;
+}
+
 rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(path + ": cannot read the rig config");

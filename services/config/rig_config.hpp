@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "rig_sim/msp25_config.hpp"
 
 namespace rigloop::services {
@@ -22,6 +24,12 @@ rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::str
 
 // Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
 rig_sim::Msp25Config LoadRigConfig(const std::string& path);
+
+// Sets the one key `key` (a dotted path of RigConfigKeys()) of `config` from a YAML scalar, as the
+// loader does (the road-simulator loader reuses it for its actuators' sections). Returns false
+// when the key is not one of RigConfigKeys(). @throws std::invalid_argument for a bad value.
+bool SetRigConfigKey(rig_sim::Msp25Config& config, const std::string& key,
+                     const YAML::Node& value);
 
 // Every key the loader accepts, as dotted paths ("valve.damping_ratio"), in file order.
 std::vector<std::string> RigConfigKeys();

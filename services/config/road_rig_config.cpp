@@ -1,0 +1,236 @@
+#include "services/config/road_rig_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+#include "services/config/rig_config.hpp"
+#include "services/config/yaml_keys.hpp"
+
+namespace rigloop::services {
+namespace {
+
+using rig_sim::RoadSimulatorConfig;
+using rig_sim::VehicleLayout;
+using Setter = std::function<void(RoadSimulatorConfig&, const YAML::Node&, const std::string&)>;
+
+struct Field {
+  std::string key;
+  Setter set;
+  bool full_car_only = false;
+};
+
+[[noreturn]] void BadValue(const YAML::Node& node, const std::string& key, const char* expected) {
+  std::ostringstream out;
+  out << key << ": expected " << expected;
+  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
+  out << " (line " << node.Mark().line + 1 << ")";
+  throw std::invalid_argument(out.str());
+}
+
+template <typename T>
+T Scalar(const YAML::Node& node, const std::string& key, const char* expected) {
+  if (!node.IsScalar()) BadValue(node, key, expected);
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    BadValue(node, key, expected);
+  }
+}
+
+template <typename Get>
+Field Number(std::string key, Get get, bool full_car_only = false) {
+  return {std::move(key),
+          [get](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
+            get(c) = Scalar<double>(n, k, "a number");
+          },
+          full_car_only};
+}
+
+void AddAxle(std::vector<Field>& fields, const std::string& name,
+             RoadSimulatorConfig::Axle RoadSimulatorConfig::*axle) {
+  using A = RoadSimulatorConfig::Axle;
+  const auto member = [axle](double A::*m) {
+    return [axle, m](RoadSimulatorConfig& c) -> double& { return (c.*axle).*m; };
+  };
+  const auto damper = [axle](double rig_sim::Msp25Config::Damper::*m) {
+    return [axle, m](RoadSimulatorConfig& c) -> double& { return (c.*axle).damper.*m; };
+  };
+  fields.push_back(Number(name + ".unsprung_mass_kg", member(&A::unsprung_mass_kg)));
+  fields.push_back(Number(name + ".spring_n_m", member(&A::spring_n_m)));
+  fields.push_back(Number(name + ".tyre_stiffness_n_m", member(&A::tyre_stiffness_n_m)));
+  fields.push_back(Number(name + ".tyre_damping_n_s_m", member(&A::tyre_damping_n_s_m)));
+  fields.push_back(Number(name + ".anti_roll_bar_n_m", member(&A::anti_roll_bar_n_m), true));
+  fields.push_back(Number(name + ".track_m", member(&A::track_m), true));
+  using D = rig_sim::Msp25Config::Damper;
+  fields.push_back(Number(name + ".damper.rebound_low_n_s_m", damper(&D::rebound_low_n_s_m)));
+  fields.push_back(Number(name + ".damper.rebound_high_n_s_m", damper(&D::rebound_high_n_s_m)));
+  fields.push_back(Number(name + ".damper.rebound_knee_m_s", damper(&D::rebound_knee_m_s)));
+  fields.push_back(
+      Number(name + ".damper.compression_low_n_s_m", damper(&D::compression_low_n_s_m)));
+  fields.push_back(
+      Number(name + ".damper.compression_high_n_s_m", damper(&D::compression_high_n_s_m)));
+  fields.push_back(Number(name + ".damper.compression_knee_m_s", damper(&D::compression_knee_m_s)));
+  fields.push_back(Number(name + ".damper.blend_velocity_m_s", damper(&D::blend_velocity_m_s)));
+}
+
+void AddAccelerometer(std::vector<Field>& fields, const std::string& name,
+                      RoadSimulatorConfig::Accelerometer RoadSimulatorConfig::Accelerometers::*a) {
+  fields.push_back(Number(name + ".range", [a](RoadSimulatorConfig& c) -> double& {
+    return (c.accelerometers.*a).range;
+  }));
+  fields.push_back(
+      {name + ".bits", [a](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
+         (c.accelerometers.*a).bits = Scalar<int>(n, k, "an integer");
+       }});
+  fields.push_back(Number(name + ".noise_std", [a](RoadSimulatorConfig& c) -> double& {
+    return (c.accelerometers.*a).noise_std;
+  }));
+}
+
+// The vehicle's keys; the actuators' are the MSP25 loader's (ActuatorKey).
+const std::vector<Field>& VehicleFields() {
+  static const std::vector<Field> fields = [] {
+    using C = RoadSimulatorConfig;
+    std::vector<Field> f;
+    f.push_back({"rig_id", [](C& c, const YAML::Node& n, const std::string& k) {
+                   c.rig_id = Scalar<std::string>(n, k, "a string");
+                   c.actuator.rig_id = c.rig_id;
+                 }});
+    f.push_back(
+        Number("body.sprung_mass_kg", [](C& c) -> double& { return c.body.sprung_mass_kg; }));
+    f.push_back(Number("body.pitch_inertia_kg_m2",
+                       [](C& c) -> double& { return c.body.pitch_inertia_kg_m2; }));
+    f.push_back(Number(
+        "body.roll_inertia_kg_m2", [](C& c) -> double& { return c.body.roll_inertia_kg_m2; },
+        true));
+    f.push_back(Number("body.cg_to_front_axle_m",
+                       [](C& c) -> double& { return c.body.cg_to_front_axle_m; }));
+    f.push_back(
+        Number("body.cg_to_rear_axle_m", [](C& c) -> double& { return c.body.cg_to_rear_axle_m; }));
+    AddAxle(f, "front", &C::front);
+    AddAxle(f, "rear", &C::rear);
+    AddAccelerometer(f, "accelerometers.body", &C::Accelerometers::body);
+    AddAccelerometer(f, "accelerometers.wheel", &C::Accelerometers::wheel);
+    return f;
+  }();
+  return fields;
+}
+
+// The MSP25 keys that describe a road simulator's actuators: everything but the specimen, the
+// disturbances, the formulation (the road simulators integrate as the cascade only) and the
+// identity, which are the rig's.
+bool ActuatorKey(const std::string& key) {
+  for (const char* excluded :
+       {"model", "rig_id", "damper.", "disturbances.", "solver.formulation"}) {
+    const std::string prefix(excluded);
+    if (key.compare(0, prefix.size(), prefix) == 0) return false;
+  }
+  for (const std::string& k : RigConfigKeys()) {
+    if (k == key) return true;
+  }
+  return false;
+}
+
+void Walk(RoadSimulatorConfig& config, const YAML::Node& map, const std::string& prefix) {
+  const bool full = config.layout == VehicleLayout::kFullCar;
+  for (const auto& entry : map) {
+    const std::string name = entry.first.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
+    const YAML::Node& value = entry.second;
+    if (value.IsMap()) {
+      Walk(config, value, key);
+      continue;
+    }
+    if (key == "model") continue;  // read first
+    const std::string line = " (line " + std::to_string(entry.first.Mark().line + 1) + ")";
+    bool known = false;
+    for (const Field& f : VehicleFields()) {
+      if (f.key != key) continue;
+      if (f.full_car_only && !full) {
+        throw std::invalid_argument("key '" + key + "' is for the four_poster, not a " +
+                                    ToString(config.layout) + line);
+      }
+      f.set(config, value, key);
+      known = true;
+      break;
+    }
+    if (!known && ActuatorKey(key)) known = SetRigConfigKey(config.actuator, key, value);
+    if (!known) throw std::invalid_argument("unknown key '" + key + "'" + line);
+  }
+}
+
+}  // namespace
+
+rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
+                                                const std::string& source) {
+  RoadSimulatorConfig config;
+  try {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument("malformed YAML (line " + std::to_string(e.mark.line + 1) +
+                                  "): " + e.msg);
+    }
+    if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
+    RequireUniqueKeys(root);
+    const YAML::Node model = root["model"];
+    if (!model) {
+      throw std::invalid_argument("model: missing (two_post_halfcar or four_poster)");
+    }
+    const std::string text = Scalar<std::string>(model, "model", "a string");
+    try {
+      config = rig_sim::VehicleLayoutFromString(text) == VehicleLayout::kFullCar
+                   ? rig_sim::FourPosterConfig()
+                   : rig_sim::TwoPostHalfCarConfig();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("model: ") + e.what());
+    }
+    Walk(config, root, "");
+    std::string error;
+    if (!config.Validate(&error)) throw std::invalid_argument(error);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return config;
+}
+
+rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot read the rig config");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseRoadRigConfig(text.str(), path);
+}
+
+std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout) {
+  std::vector<std::string> keys = {"model"};
+  for (const Field& f : VehicleFields()) {
+    if (!f.full_car_only || layout == VehicleLayout::kFullCar) keys.push_back(f.key);
+  }
+  for (const std::string& k : RigConfigKeys()) {
+    if (ActuatorKey(k)) keys.push_back(k);
+  }
+  return keys;
+}
+
+bool IsRoadRigConfig(const std::string& path) {
+  try {
+    std::ifstream in(path);
+    if (!in) return false;
+    std::ostringstream text;
+    text << in.rdbuf();
+    const YAML::Node root = YAML::Load(text.str());
+    if (!root.IsMap() || !root["model"] || !root["model"].IsScalar()) return false;
+    const std::string model = root["model"].Scalar();
+    return model == "two_post_halfcar" || model == "four_poster";
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+}  // namespace rigloop::services

@@ -1,0 +1,38 @@
+// Loading a multi-axis road simulator (config/rigs/two_post_halfcar.yaml, four_poster.yaml) into
+// the plain rig_sim::RoadSimulatorConfig. `model:` (two_post_halfcar or four_poster, required)
+// selects the layout and its nominal defaults; `rig_id`; the actuators' sections under the keys of
+// an MSP25 rig YAML (limits, rates, supply, valve, actuator, oil, leakage, bypass, friction,
+// end_stops, controller, transducers, gravity_m_s2, seed, solver.relative_tolerance,
+// solver.max_step_s: services/config/rig_config.hpp); and the vehicle's: body.*, front.* and
+// rear.* (with their damper.*), accelerometers.body.* and accelerometers.wheel.*. A key left out
+// keeps the layout's default; docs/rig_sim.md, "Multi-axis rigs", lists every key.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rig_sim/road_simulator_config.hpp"
+
+namespace rigloop::services {
+
+// Parses YAML text. `source` names it in messages.
+// @throws std::invalid_argument with one line "<source>: ..." naming the key for an unknown key
+//         (also an MSP25 key a road simulator has no use for: damper.*, disturbances.*,
+//         solver.formulation; and roll-only keys on the half car), a value of the wrong type, an
+//         out-of-range value (RoadSimulatorConfig::Validate), a missing or unknown model, a key
+//         given twice, or malformed YAML (with its line).
+rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
+                                                const std::string& source);
+
+// Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
+rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path);
+
+// Every key the loader accepts for the layout, as dotted paths.
+std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout);
+
+// True when the YAML file's `model:` names a road simulator (two_post_halfcar, four_poster):
+// how `rigloop simulate` chooses between the MSP25 and the multi-axis rigs. False for msp25, no
+// model key, or a file that does not parse (LoadRigConfig then reports what is wrong).
+bool IsRoadRigConfig(const std::string& path);
+
+}  // namespace rigloop::services

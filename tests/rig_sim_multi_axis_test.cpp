@@ -1,0 +1,534 @@
+// The multi-axis road simulators (rig_sim/road_simulator_rig.hpp, docs/rig_sim.md "Multi-axis
+// rigs"): static equilibrium, the linear body and wheel-hop modes against the analytic figures
+// computed from the YAML parameters, symmetry, coupling, determinism by noise stream, the
+// refusals naming the channel, and the loader's errors naming the key.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <iostream>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rig_sim/road_simulator_config.hpp"
+#include "rig_sim/road_simulator_dynamics.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::rig_sim {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+RoadSimulatorConfig TwoPost() {
+  return services::LoadRoadRigConfig(
+      rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
+}
+RoadSimulatorConfig FourPoster() {
+  return services::LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/four_poster.yaml"));
+}
+
+Eigen::Index ChannelIndex(const MultiChannelPlant& rig, const std::string& name) {
+  const auto& channels = rig.response_channels();
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].name == name) return static_cast<Eigen::Index>(i);
+  }
+  ADD_FAILURE() << "no response channel " << name;
+  return 0;
+}
+
+double Rms(const VectorXd& x) { return std::sqrt(x.squaredNorm() / static_cast<double>(x.size())); }
+
+// A raised-cosine fade over `fade` samples at both ends, so that a drive starts and ends at rest.
+VectorXd Faded(VectorXd x, Eigen::Index fade) {
+  for (Eigen::Index i = 0; i < fade && i < x.size(); ++i) {
+    const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * static_cast<double>(i) / fade);
+    x[i] *= w;
+    x[x.size() - 1 - i] *= w;
+  }
+  return x;
+}
+
+TEST(RoadSimulatorDynamics, AnalyticJacobianMatchesCentralDifferences) {
+  for (const RoadSimulatorConfig& config : {TwoPost(), FourPoster()}) {
+    RoadSimulatorDynamics dynamics(config);
+    std::vector<double> rest_spool;
+    const VectorXd rest = dynamics.RestState(&rest_spool);
+    const int n = dynamics.size();
+    std::vector<SpoolTrack> tracks(static_cast<std::size_t>(dynamics.actuators()),
+                                   SpoolTrack(dynamics.valve()));
+    std::vector<const SpoolTrack*> pointers;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    for (SpoolTrack& track : tracks) {
+      track.Advance(0.0, 1e-3, 0.05 * unit(rng), 0.02 * unit(rng), 0.0);
+      pointers.push_back(&track);
+    }
+    dynamics.set_spool_tracks(pointers);
+    for (int trial = 0; trial < 50; ++trial) {
+      // States about rest: pressures ±1 MPa, pads and wheels ±10 mm (tyres stay in contact),
+      // velocities ±0.3 m/s, body ±20 mm, ±0.01 rad.
+      VectorXd y = rest;
+      for (int i = 0; i < dynamics.actuators(); ++i) {
+        y[dynamics.pressure_a(i)] += 1e6 * unit(rng);
+        y[dynamics.pressure_a(i) + 1] += 1e6 * unit(rng);
+        y[dynamics.position(i)] = 0.01 * unit(rng);
+        y[dynamics.velocity(i)] = 0.3 * unit(rng);
+        y[dynamics.wheel(i)] = 0.01 * unit(rng);
+        y[dynamics.wheel(i) + 1] = 0.3 * unit(rng);
+      }
+      for (int b = 0; b < dynamics.body_coordinates(); ++b) {
+        y[dynamics.body(b)] = (b == 0 ? 0.02 : 0.01) * unit(rng);
+        y[dynamics.body(b) + 1] = 0.2 * unit(rng);
+      }
+      MatrixXd analytic = MatrixXd::Zero(n, n);
+      ASSERT_TRUE(dynamics.Jacobian(5e-4, y.data(), analytic.data()));
+      for (int col = 0; col < n; ++col) {
+        const double h =
+            1e-6 *
+            std::max(std::abs(y[col]), col % 4 < 2 && col < 4 * dynamics.actuators() ? 1e5 : 1e-2);
+        VectorXd yp = y, ym = y, fp(n), fm(n);
+        yp[col] += h;
+        ym[col] -= h;
+        ASSERT_TRUE(dynamics.Rhs(5e-4, yp.data(), fp.data()));
+        ASSERT_TRUE(dynamics.Rhs(5e-4, ym.data(), fm.data()));
+        const VectorXd numeric = (fp - fm) / (2.0 * h);
+        for (int row = 0; row < n; ++row) {
+          // Central differences are good to ~1e-6 relative here; the scale guards entries that
+          // are zero analytically against rounding.
+          const double scale =
+              std::abs(numeric[row]) + 1e-6 * analytic.col(col).cwiseAbs().maxCoeff() + 1e-9;
+          EXPECT_LT(std::abs(analytic(row, col) - numeric[row]) / scale, 1e-4)
+              << ToString(config.layout) << " row " << row << " col " << col << " trial " << trial;
+        }
+      }
+    }
+  }
+}
+
+TEST(RoadSimulatorRest, ZeroDrivesGiveAResponseAtRestWithinNoise) {
+  for (const RoadSimulatorConfig& config : {TwoPost(), FourPoster()}) {
+    RoadSimulatorRig rig(config);
+    const Eigen::Index n = 2048;  // 2 s
+    const RoadSimulatorTrace trace =
+        rig.PlayTrace(MatrixXd::Zero(n, static_cast<Eigen::Index>(rig.drive_channels().size())),
+                      rig.sample_rate_hz(), {});
+    const std::vector<Corner> corners = CornersOf(config);
+    const auto& channels = rig.response_channels();
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      const VectorXd measured = trace.response.samples.col(static_cast<Eigen::Index>(c));
+      double expected = 0.0;
+      if (channels[c].quantity == ChannelQuantity::kForce) {
+        expected = StaticTyreLoad(config, corners[c - corners.size()]);
+      }
+      // At rest the measurement is its noise about the rest value: the mean within 5 standard
+      // errors of the noise (plus one quantisation step), the rms within 1.5x the announced.
+      const VectorXd deviation = measured.array() - expected;
+      const double rms = Rms(deviation);
+      EXPECT_LT(rms, 1.5 * channels[c].noise_rms) << channels[c].name;
+      EXPECT_LT(std::abs(deviation.mean()),
+                5.0 * channels[c].noise_rms / std::sqrt(static_cast<double>(n)) +
+                    0.5 * channels[c].noise_rms)
+          << channels[c].name;
+      // The true channel stays at rest but for what the loops make of their own sensor noise
+      // (each controller closes on the noisy displacement: the pads move by about a micron,
+      // measured 0.2-0.4x each channel's noise rms); half the noise rms bounds it.
+      const VectorXd truth =
+          trace.true_channels.col(static_cast<Eigen::Index>(c)).array() - expected;
+      EXPECT_LT(truth.cwiseAbs().maxCoeff(), 0.5 * channels[c].noise_rms) << channels[c].name;
+    }
+    EXPECT_FALSE(trace.tyre_lifted_off);
+    EXPECT_FALSE(trace.response.stroke_limit_hit);
+  }
+}
+
+// A periodic multisine with lines k / period_s on [f_lo, f_hi] (seeded random phases, equal
+// amplitudes, rms `rms`), played for lead_s + period_s + 2 s with 2 s raised-cosine fades, so that
+// the window [lead_s, lead_s + period_s) holds exactly one period after the transients.
+struct Multisine {
+  double period_s = 32.0, lead_s = 25.0;
+  VectorXd signal;
+};
+Multisine MakeMultisine(double fs, double f_lo, double f_hi, double rms, unsigned seed) {
+  Multisine m;
+  const Eigen::Index n = static_cast<Eigen::Index>(std::lround((m.lead_s + m.period_s + 2.0) * fs));
+  m.signal = VectorXd::Zero(n);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * std::numbers::pi);
+  const int k_lo = static_cast<int>(std::ceil(f_lo * m.period_s));
+  const int k_hi = static_cast<int>(std::floor(f_hi * m.period_s));
+  const double amplitude = rms * std::sqrt(2.0 / (k_hi - k_lo + 1));
+  for (int k = k_lo; k <= k_hi; ++k) {
+    const double w = 2.0 * std::numbers::pi * k / m.period_s, p = phase(rng);
+    for (Eigen::Index i = 0; i < n; ++i) m.signal[i] += amplitude * std::sin(w * i / fs + p);
+  }
+  m.signal = Faded(m.signal, static_cast<Eigen::Index>(2.0 * fs));
+  return m;
+}
+
+// The DFT of x over the analysis window at line k (frequency k / period_s).
+std::complex<double> Line(const Multisine& m, const VectorXd& x, double fs, int k) {
+  const Eigen::Index i0 = static_cast<Eigen::Index>(std::lround(m.lead_s * fs));
+  const Eigen::Index n = static_cast<Eigen::Index>(std::lround(m.period_s * fs));
+  std::complex<double> sum = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    sum += x[i0 + i] * std::polar(1.0, -2.0 * std::numbers::pi * k * static_cast<double>(i) / n);
+  }
+  return sum;
+}
+
+// The frequency of the largest |out/in| on the multisine's lines in [f_lo, f_hi], refined by a
+// parabola through the peak line and its neighbours (in log magnitude).
+double PeakFrequencyHz(const Multisine& m, const VectorXd& in, const VectorXd& out, double fs,
+                       double f_lo, double f_hi) {
+  const int k_lo = static_cast<int>(std::ceil(f_lo * m.period_s));
+  const int k_hi = static_cast<int>(std::floor(f_hi * m.period_s));
+  std::vector<double> mag;
+  for (int k = k_lo - 1; k <= k_hi + 1; ++k) {
+    mag.push_back(std::log(std::abs(Line(m, out, fs, k) / Line(m, in, fs, k))));
+  }
+  std::size_t best = 1;
+  for (std::size_t j = 1; j + 1 < mag.size(); ++j) {
+    if (mag[j] > mag[best]) best = j;
+  }
+  const double a = mag[best - 1], b = mag[best], c = mag[best + 1];
+  const double offset = 0.5 * (a - c) / (a - 2.0 * b + c);
+  return (k_lo - 1 + static_cast<double>(best) + offset) / m.period_s;
+}
+
+double ModeHz(const RoadSimulatorConfig& c, const std::string& name) {
+  for (const VehicleMode& mode : LinearVehicleModes(c)) {
+    if (mode.name == name) return mode.frequency_hz;
+  }
+  ADD_FAILURE() << "no mode " << name;
+  return 0.0;
+}
+
+// The dampers at a tenth of their coefficients, so that the resonances are sharp peaks (body ζ
+// about 0.035): the undamped modes of LinearVehicleModes do not depend on the damping, but the
+// peaks of the measured transmissibilities move up with it (the damper transmits a force that
+// grows with frequency): at a quarter of the coefficients (ζ about 0.09) they sat 2.5-4.3 % above
+// the undamped modes, at a tenth within 0.5 %.
+RoadSimulatorConfig LightlyDamped(RoadSimulatorConfig c) {
+  for (RoadSimulatorConfig::Axle* axle : {&c.front, &c.rear}) {
+    axle->damper.rebound_low_n_s_m *= 0.1;
+    axle->damper.rebound_high_n_s_m *= 0.1;
+    axle->damper.compression_low_n_s_m *= 0.1;
+    axle->damper.compression_high_n_s_m *= 0.1;
+  }
+  return c;
+}
+
+// The modes measured on the rig: the multisine (0.4-25 Hz, 1 mm rms) on the pads in a pattern
+// (+1 / -1 per corner), the FRF from the measured pad displacement to the body's coordinate
+// acceleration (from the body channels) or a wheel's acceleration, its peak against the
+// analytic mode. Tolerance 2 %: the peak is found to about 1 % (line spacing 1/32 Hz, parabolic
+// refinement), the residual damping moves it by under 0.5 % (measured). The 25 s lead lets the
+// start's transient decay (body time constant 1/(ζ ω) about 4 s) before the analysed period.
+class RoadSimulatorModes : public ::testing::Test {
+ protected:
+  static constexpr double kTolerance = 0.02;
+  struct Replay {
+    Multisine m;
+    MatrixXd samples;
+  };
+  Replay Play(RoadSimulatorRig& rig, const std::vector<double>& pattern) {
+    Replay r;
+    r.m = MakeMultisine(rig.sample_rate_hz(), 0.4, 25.0, 1e-3, 11);
+    MatrixXd drives(r.m.signal.size(), static_cast<Eigen::Index>(pattern.size()));
+    for (std::size_t c = 0; c < pattern.size(); ++c) {
+      drives.col(static_cast<Eigen::Index>(c)) = pattern[c] * r.m.signal;
+    }
+    r.samples = rig.Play(drives, rig.sample_rate_hz(), {}).samples;
+    return r;
+  }
+};
+
+TEST_F(RoadSimulatorModes, TwoPostHeavePitchAndWheelHopAreTheAnalyticModes) {
+  const RoadSimulatorConfig config = LightlyDamped(TwoPost());
+  RoadSimulatorRig rig(config);
+  const double fs = rig.sample_rate_hz(), a = config.body.cg_to_front_axle_m,
+               b = config.body.cg_to_rear_axle_m;
+  const Eigen::Index front = ChannelIndex(rig, "front.displacement");
+  const Eigen::Index body_front = ChannelIndex(rig, "body.front.acceleration");
+  const Eigen::Index body_rear = ChannelIndex(rig, "body.rear.acceleration");
+
+  const Replay heave = Play(rig, {1.0, 1.0});
+  // The CG's vertical acceleration from the two body points.
+  const VectorXd z_cg =
+      (b * heave.samples.col(body_front) + a * heave.samples.col(body_rear)) / (a + b);
+  const double f_heave = PeakFrequencyHz(heave.m, heave.samples.col(front), z_cg, fs, 0.6, 3.0);
+  EXPECT_NEAR(f_heave, ModeHz(config, "heave"), kTolerance * ModeHz(config, "heave"));
+  const double f_hop = PeakFrequencyHz(
+      heave.m, heave.samples.col(front),
+      heave.samples.col(ChannelIndex(rig, "wheel.front.acceleration")), fs, 6.0, 25.0);
+  EXPECT_NEAR(f_hop, ModeHz(config, "wheel_hop.front"),
+              kTolerance * ModeHz(config, "wheel_hop.front"));
+
+  const Replay pitch = Play(rig, {1.0, -1.0});
+  const VectorXd theta = (pitch.samples.col(body_front) - pitch.samples.col(body_rear)) / (a + b);
+  const double f_pitch = PeakFrequencyHz(pitch.m, pitch.samples.col(front), theta, fs, 0.6, 3.0);
+  EXPECT_NEAR(f_pitch, ModeHz(config, "pitch"), kTolerance * ModeHz(config, "pitch"));
+  std::cout << "two-post: heave " << f_heave << " Hz (analytic " << ModeHz(config, "heave")
+            << "), pitch " << f_pitch << " (" << ModeHz(config, "pitch") << "), front hop " << f_hop
+            << " (" << ModeHz(config, "wheel_hop.front") << ")\n";
+}
+
+TEST_F(RoadSimulatorModes, FourPosterHeavePitchAndRollAreTheAnalyticModes) {
+  const RoadSimulatorConfig config = LightlyDamped(FourPoster());
+  RoadSimulatorRig rig(config);
+  const double fs = rig.sample_rate_hz(), a = config.body.cg_to_front_axle_m,
+               b = config.body.cg_to_rear_axle_m;
+  const Eigen::Index fl = ChannelIndex(rig, "front_left.displacement");
+  const auto body = [&](const MatrixXd& s, const char* corner) -> VectorXd {
+    return s.col(ChannelIndex(rig, std::string("body.") + corner + ".acceleration"));
+  };
+  const auto front_mean = [&](const MatrixXd& s) -> VectorXd {
+    return 0.5 * (body(s, "front_left") + body(s, "front_right"));
+  };
+  const auto rear_mean = [&](const MatrixXd& s) -> VectorXd {
+    return 0.5 * (body(s, "rear_left") + body(s, "rear_right"));
+  };
+  // Corners in drive order: front_left, front_right, rear_left, rear_right.
+  const Replay heave = Play(rig, {1.0, 1.0, 1.0, 1.0});
+  const VectorXd z_cg = (b * front_mean(heave.samples) + a * rear_mean(heave.samples)) / (a + b);
+  const double f_heave = PeakFrequencyHz(heave.m, heave.samples.col(fl), z_cg, fs, 0.6, 3.0);
+  EXPECT_NEAR(f_heave, ModeHz(config, "heave"), kTolerance * ModeHz(config, "heave"));
+
+  const Replay pitch = Play(rig, {1.0, 1.0, -1.0, -1.0});
+  const VectorXd theta = (front_mean(pitch.samples) - rear_mean(pitch.samples)) / (a + b);
+  const double f_pitch = PeakFrequencyHz(pitch.m, pitch.samples.col(fl), theta, fs, 0.6, 3.0);
+  EXPECT_NEAR(f_pitch, ModeHz(config, "pitch"), kTolerance * ModeHz(config, "pitch"));
+
+  const Replay roll = Play(rig, {1.0, -1.0, 1.0, -1.0});
+  const VectorXd phi =
+      (body(roll.samples, "front_left") - body(roll.samples, "front_right")) / config.front.track_m;
+  const double f_roll = PeakFrequencyHz(roll.m, roll.samples.col(fl), phi, fs, 0.6, 4.0);
+  EXPECT_NEAR(f_roll, ModeHz(config, "roll"), kTolerance * ModeHz(config, "roll"));
+  std::cout << "four-poster: heave " << f_heave << " Hz (analytic " << ModeHz(config, "heave")
+            << "), pitch " << f_pitch << " (" << ModeHz(config, "pitch") << "), roll " << f_roll
+            << " (" << ModeHz(config, "roll") << ")\n";
+}
+
+TEST(RoadSimulatorModesAnalytic, LinearModesAgreeWithTheQuarterCarFigures) {
+  // The coupled modes sit near the quarter-car figures of docs/rig_sim.md: the body modes
+  // between the front and rear axles' ride frequencies (within 10 %, heave and pitch mix the
+  // two), the wheel hops within 2 % of sqrt((k_s + k_t) / m_u) (the body is nearly still then).
+  for (const RoadSimulatorConfig& c : {TwoPost(), FourPoster()}) {
+    const double f_front = QuarterCarBodyFrequencyHz(c, true),
+                 f_rear = QuarterCarBodyFrequencyHz(c, false);
+    for (const char* name : {"heave", "pitch"}) {
+      EXPECT_GT(ModeHz(c, name), 0.9 * std::min(f_front, f_rear)) << name;
+      EXPECT_LT(ModeHz(c, name), 1.1 * std::max(f_front, f_rear)) << name;
+    }
+    const std::string front_wheel = c.layout == VehicleLayout::kFullCar ? "front_left" : "front";
+    bool found = false;
+    for (const VehicleMode& mode : LinearVehicleModes(c)) {
+      if (mode.name.rfind("wheel_hop.front", 0) == 0) {
+        found = true;
+        EXPECT_NEAR(
+            mode.frequency_hz, QuarterCarWheelHopFrequencyHz(c, true),
+            0.02 * QuarterCarWheelHopFrequencyHz(c, true) +
+                (c.front.anti_roll_bar_n_m > 0 ? 0.6
+                                               : 0.0));  // the bar stiffens the anti-phase hop
+      }
+    }
+    EXPECT_TRUE(found) << front_wheel;
+  }
+}
+
+// A smooth road-like pad motion: seeded white noise through a 4-pole 0.5-8 Hz band (two
+// first-order high-passes and lows each way), scaled to `rms`, faded in and out over 1 s.
+VectorXd RoadLike(Eigen::Index n, double fs, double rms, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> white(0.0, 1.0);
+  VectorXd x(n);
+  const double a_lo = std::exp(-2.0 * std::numbers::pi * 8.0 / fs);
+  const double a_hi = std::exp(-2.0 * std::numbers::pi * 0.5 / fs);
+  double l1 = 0, l2 = 0, h1 = 0, h2 = 0, p1 = 0, p2 = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    l1 = a_lo * l1 + (1 - a_lo) * white(rng);
+    l2 = a_lo * l2 + (1 - a_lo) * l1;
+    h1 = a_hi * (h1 + l2 - p1);  // first-order high-pass
+    p1 = l2;
+    h2 = a_hi * (h2 + h1 - p2);
+    p2 = h1;
+    x[i] = h2;
+  }
+  x *= rms / Rms(x);
+  return Faded(x, static_cast<Eigen::Index>(fs));
+}
+
+TEST(RoadSimulatorSymmetry, EqualDrivesLeftAndRightGiveNoRoll) {
+  RoadSimulatorRig rig(FourPoster());
+  const double fs = rig.sample_rate_hz();
+  const Eigen::Index n = static_cast<Eigen::Index>(8 * fs);
+  const VectorXd front = RoadLike(n, fs, 5e-3, 3), rear = RoadLike(n, fs, 5e-3, 4);
+  MatrixXd drives(n, 4);
+  drives << front, front, rear, rear;
+  const RoadSimulatorTrace trace = rig.PlayTrace(drives, fs, {});
+  for (const char* axle : {"front", "rear"}) {
+    const std::string left = std::string("body.") + axle + "_left.acceleration";
+    const std::string right = std::string("body.") + axle + "_right.acceleration";
+    const Eigen::Index l = ChannelIndex(rig, left), r = ChannelIndex(rig, right);
+    const double noise = rig.response_channels()[static_cast<std::size_t>(l)].noise_rms;
+    const double difference = Rms(trace.response.samples.col(l) - trace.response.samples.col(r));
+    const double motion = Rms(trace.response.samples.col(l));
+    // Left minus right is the two channels' independent noise (sqrt 2 x the noise rms) and what
+    // the four loops make of their own sensor noise: within 2x sqrt 2 of the noise; the motion
+    // itself is far above it.
+    EXPECT_LT(difference, 2.0 * std::sqrt(2.0) * noise) << axle;
+    EXPECT_GT(motion, 100.0 * noise) << axle;
+  }
+}
+
+TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
+  RoadSimulatorRig rig(TwoPost());
+  const double fs = rig.sample_rate_hz();
+  const Eigen::Index n = static_cast<Eigen::Index>(8 * fs);
+  MatrixXd drives = MatrixXd::Zero(n, 2);
+  drives.col(0) = RoadLike(n, fs, 5e-3, 5);
+  const MultiChannelResponse response = rig.Play(drives, fs, {});
+  // Through the body's pitch and heave the rear body moves far above its noise; the rear wheel
+  // on its held pad follows the body by about k_s / (k_s + k_t) = 0.1 of it, and the rear load
+  // cell sees that through the tyre: above the noise, not far (measured 0.25 m/s^2 = 120x,
+  // 0.079 m/s^2 = 3.9x, 12.7 N = 6.3x the noise rms).
+  for (const auto& [name, ratio] :
+       {std::pair{"body.rear.acceleration", 20.0}, std::pair{"wheel.rear.acceleration", 3.0},
+        std::pair{"rear.force", 3.0}}) {
+    const Eigen::Index c = ChannelIndex(rig, name);
+    const ResponseChannel& channel = rig.response_channels()[static_cast<std::size_t>(c)];
+    VectorXd x = response.samples.col(c);
+    x.array() -= x.mean();
+    EXPECT_GT(Rms(x), ratio * channel.noise_rms) << name << " rms " << Rms(x);
+  }
+  // The rear actuator holds its pad: its displacement stays within its loop's error (< 0.1 mm)
+  // while the front moves 5 mm rms.
+  const VectorXd rear = response.samples.col(ChannelIndex(rig, "rear.displacement"));
+  EXPECT_LT(rear.cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST(RoadSimulatorDeterminism, SameStreamIsBitIdenticalAnotherGivesFreshNoise) {
+  RoadSimulatorRig rig(TwoPost());
+  const double fs = rig.sample_rate_hz();
+  const Eigen::Index n = static_cast<Eigen::Index>(2 * fs);
+  MatrixXd drives(n, 2);
+  drives << RoadLike(n, fs, 3e-3, 6), RoadLike(n, fs, 3e-3, 7);
+  const MatrixXd first = rig.Play(drives, fs, {5}).samples;
+  const MatrixXd again = rig.Play(drives, fs, {5}).samples;
+  const MatrixXd other = rig.Play(drives, fs, {6}).samples;
+  for (Eigen::Index c = 0; c < first.cols(); ++c) {
+    EXPECT_TRUE((first.col(c).array() == again.col(c).array()).all()) << c;
+    EXPECT_GT((first.col(c) - other.col(c)).cwiseAbs().maxCoeff(), 0.0) << c;
+  }
+}
+
+TEST(RoadSimulatorSafety, RefusalsNameTheChannelBeforeAnythingIsPlayed) {
+  RoadSimulatorRig rig(FourPoster());
+  const double fs = rig.sample_rate_hz();
+  const Eigen::Index n = 1024;
+  const auto refusal = [&](const MatrixXd& drives) -> std::string {
+    try {
+      rig.Play(drives, fs, {});
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "played";
+  };
+  // One actuator asked beyond its stroke (0.120 m) by a smooth excursion to 0.15 m.
+  MatrixXd drives = MatrixXd::Zero(n, 4);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    drives(i, 2) =
+        0.075 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(i) / (n - 1)));
+  }
+  std::string message = refusal(drives);
+  EXPECT_EQ(message.rfind("drive refused: rear_left.drive: stroke", 0), 0u) << message;
+  // The wrong number of columns.
+  message = refusal(MatrixXd::Zero(n, 2));
+  EXPECT_EQ(message, "drive refused: 2 drive channels given, the rig has 4") << message;
+  // NaN in one channel.
+  drives = MatrixXd::Zero(n, 4);
+  drives(10, 1) = std::nan("");
+  message = refusal(drives);
+  EXPECT_EQ(message.rfind("drive refused: front_right.drive:", 0), 0u) << message;
+  // Within every limit but with velocity steps (a 1.95 m/s ramp from rest): the closed loop
+  // overshoots 2 m/s, and the motion guard refuses the replay naming the actuator.
+  drives = MatrixXd::Zero(n, 4);
+  double x = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double target = i < 700 ? 0.03 : 0.0;
+    x += std::clamp(target - x, -1.95 / fs, 1.95 / fs);
+    drives(i, 3) = x;
+  }
+  message = refusal(drives);
+  EXPECT_EQ(
+      message.rfind("drive refused: rear_right.drive: the actuator's velocity would reach", 0), 0u)
+      << message;
+}
+
+TEST(RoadRigConfig, BundledFilesSpellOutEveryKey) {
+  for (const auto& [file, layout] :
+       {std::pair{"config/rigs/two_post_halfcar.yaml", VehicleLayout::kHalfCar},
+        std::pair{"config/rigs/four_poster.yaml", VehicleLayout::kFullCar}}) {
+    const std::string text = rigloop::testing::ReadText(rigloop::testing::SourcePath(file));
+    for (const std::string& key : services::RoadRigConfigKeys(layout)) {
+      const std::string leaf = key.substr(key.rfind('.') + 1);
+      EXPECT_NE(text.find(leaf + ":"), std::string::npos) << file << " lacks " << key;
+    }
+    EXPECT_TRUE(services::IsRoadRigConfig(rigloop::testing::SourcePath(file)));
+    const RoadSimulatorConfig loaded =
+        services::LoadRoadRigConfig(rigloop::testing::SourcePath(file));
+    EXPECT_EQ(loaded.layout, layout);
+  }
+  EXPECT_FALSE(services::IsRoadRigConfig(
+      rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml")));
+  // The bundled files are the nominal configs of road_simulator_config.hpp.
+  const RoadSimulatorConfig two = TwoPost(), nominal = TwoPostHalfCarConfig();
+  EXPECT_EQ(two.front.spring_n_m, nominal.front.spring_n_m);
+  EXPECT_EQ(two.rear.damper.rebound_low_n_s_m, nominal.rear.damper.rebound_low_n_s_m);
+  EXPECT_EQ(FourPoster().front.anti_roll_bar_n_m, FourPosterConfig().front.anti_roll_bar_n_m);
+}
+
+TEST(RoadRigConfig, ErrorsNameTheKey) {
+  const auto error = [](const std::string& yaml) -> std::string {
+    try {
+      services::ParseRoadRigConfig(yaml, "rig.yaml");
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  EXPECT_EQ(error("model: two_post_halfcar\nfront:\n  sprng_n_m: 1\n"),
+            "rig.yaml: unknown key 'front.sprng_n_m' (line 3)");
+  EXPECT_EQ(error("model: two_post_halfcar\nfront:\n  spring_n_m: -5\n"),
+            "rig.yaml: front.spring_n_m = -5: must be in (0, 1e+08]");
+  EXPECT_EQ(error("model: two_post_halfcar\nfront:\n  spring_n_m: soft\n"),
+            "rig.yaml: front.spring_n_m: expected a number, got 'soft' (line 3)");
+  EXPECT_EQ(error("model: four_poster\nvalve:\n  damping_ratio: -0.7\n"),
+            "rig.yaml: valve.damping_ratio = -0.7: must be in (0, 10]");
+  // MSP25 keys a road simulator has no use for are unknown here.
+  EXPECT_EQ(error("model: four_poster\ndamper:\n  present: true\n"),
+            "rig.yaml: unknown key 'damper.present' (line 3)");
+  EXPECT_EQ(error("model: two_post_halfcar\nbody:\n  roll_inertia_kg_m2: 500\n"),
+            "rig.yaml: key 'body.roll_inertia_kg_m2' is for the four_poster, not a "
+            "two_post_halfcar (line 3)");
+  EXPECT_EQ(error("rig_id: x\n"), "rig.yaml: model: missing (two_post_halfcar or four_poster)");
+  EXPECT_EQ(error("model: six_poster\n"),
+            "rig.yaml: model: unknown vehicle layout 'six_poster' (expected two_post_halfcar or "
+            "four_poster)");
+  EXPECT_EQ(error("model: four_poster\nfront:\n  track_m: 1.5\nfront:\n  track_m: 1.6\n"),
+            "rig.yaml: duplicate key 'front' (line 4; first on line 2)");
+  // A corner heavier than half the actuator's rating.
+  EXPECT_EQ(error("model: four_poster\nbody:\n  sprung_mass_kg: 9000\n")
+                .rfind("rig.yaml: limits.force_n = 24000: the static load of corner front_left", 0),
+            0u);
+}
+
+}  // namespace
+}  // namespace rigloop::rig_sim
