@@ -327,6 +327,13 @@ TEST(RoadSimulatorModesAnalytic, LinearModesAgreeWithTheQuarterCarFigures) {
       EXPECT_GT(ModeHz(c, name), 0.9 * std::min(f_front, f_rear)) << name;
       EXPECT_LT(ModeHz(c, name), 1.1 * std::max(f_front, f_rear)) << name;
     }
+    std::cout << ToString(c.layout) << ": quarter car body " << f_front << " / " << f_rear
+              << " Hz, hop " << QuarterCarWheelHopFrequencyHz(c, true) << " / "
+              << QuarterCarWheelHopFrequencyHz(c, false) << " Hz; modes:";
+    for (const VehicleMode& mode : LinearVehicleModes(c)) {
+      std::cout << " " << mode.name << " " << mode.frequency_hz;
+    }
+    std::cout << "\n";
     const std::string front_wheel = c.layout == VehicleLayout::kFullCar ? "front_left" : "front";
     bool found = false;
     for (const VehicleMode& mode : LinearVehicleModes(c)) {
@@ -397,7 +404,7 @@ TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
   const MultiChannelResponse response = rig.Play(drives, fs, {});
   // Through the body's pitch and heave the rear body moves far above its noise; the rear wheel
   // on its held pad follows the body by about k_s / (k_s + k_t) = 0.1 of it, and the rear load
-  // cell sees that through the tyre: above the noise, not far (measured 0.25 m/s^2 = 120x,
+  // cell sees that through the tyre: above the noise, not far (measured 0.118 m/s^2 = 58x,
   // 0.079 m/s^2 = 3.9x, 12.7 N = 6.3x the noise rms).
   for (const auto& [name, ratio] :
        {std::pair{"body.rear.acceleration", 20.0}, std::pair{"wheel.rear.acceleration", 3.0},
@@ -407,6 +414,8 @@ TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
     VectorXd x = response.samples.col(c);
     x.array() -= x.mean();
     EXPECT_GT(Rms(x), ratio * channel.noise_rms) << name << " rms " << Rms(x);
+    std::cout << name << ": rms " << Rms(x) << " = " << Rms(x) / channel.noise_rms
+              << "x the noise\n";
   }
   // The rear actuator holds its pad: its displacement stays within its loop's error (< 0.1 mm)
   // while the front moves 5 mm rms.
