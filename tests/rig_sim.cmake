@@ -34,3 +34,4 @@ rigloop_add_unit_test(rig_sim_multi_axis_test
   DEPS rigloop_services
   LABELS unit
   TIMEOUT 300)
+add_dependencies(rig_sim_multi_axis_test rigloop)

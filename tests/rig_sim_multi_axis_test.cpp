@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <numbers>
 #include <random>
@@ -18,6 +20,8 @@
 #include "rig_sim/road_simulator_dynamics.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "services/io/csv.hpp"
+#include "tests/support/process.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::rig_sim {
@@ -537,6 +541,68 @@ TEST(RoadRigConfig, ErrorsNameTheKey) {
   EXPECT_EQ(error("model: four_poster\nbody:\n  sprung_mass_kg: 9000\n")
                 .rfind("rig.yaml: limits.force_n = 24000: the static load of corner front_left", 0),
             0u);
+}
+
+// `rigloop simulate` on a road simulator: named drive columns in, named response columns out, the
+// same replay as RoadSimulatorRig::Play; refusals are one line naming the channel, exit 2, no
+// output.
+TEST(RoadSimulatorCli, SimulatePlaysNamedDriveColumnsAndRefusesNamingTheChannel) {
+  const std::string dir = rigloop::testing::TempDir("road_simulate");
+  const std::string rig_file = rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml");
+  RoadSimulatorRig rig(TwoPost());
+  const double fs = rig.sample_rate_hz();
+  const Eigen::Index n = 1024;
+  MatrixXd drives(n, 2);
+  drives << RoadLike(n, fs, 3e-3, 8), RoadLike(n, fs, 3e-3, 9);
+  const auto write_drive = [&](const std::string& name, const std::string& header,
+                               double rear_scale) {
+    std::ofstream out(dir + "/" + name);
+    out << header << "\n";
+    out.precision(17);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      out << static_cast<double>(i) / fs << "," << drives(i, 0) << "," << rear_scale * drives(i, 1)
+          << "\n";
+    }
+    return dir + "/" + name;
+  };
+  const auto simulate = [&](const std::string& drive, const std::string& out) {
+    return rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "simulate", "--rig",
+                                         rig_file, "--drive", drive, "--out", out},
+                                        std::chrono::seconds(120));
+  };
+
+  const std::string good = write_drive("drive.csv", "t,front.drive,rear.drive", 1.0);
+  const rigloop::testing::ProcessResult ok = simulate(good, dir + "/response.csv");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const services::io::CsvTable table = services::io::ReadCsv(dir + "/response.csv");
+  std::vector<std::string> expected = {"t", "front.drive", "rear.drive"};
+  for (const ResponseChannel& c : rig.response_channels()) expected.push_back(c.name);
+  EXPECT_EQ(table.columns, expected);
+  const MatrixXd played = rig.Play(drives, fs, {}).samples;
+  for (std::size_t c = 0; c < rig.response_channels().size(); ++c) {
+    const VectorXd column = table.Column(rig.response_channels()[c].name);
+    const VectorXd reference = played.col(static_cast<Eigen::Index>(c));
+    // The CSV holds 12 significant digits: the same replay to that.
+    EXPECT_LT((column - reference).cwiseAbs().maxCoeff(),
+              1e-10 * (1.0 + reference.cwiseAbs().maxCoeff()))
+        << rig.response_channels()[c].name;
+  }
+
+  // The rear channel 60x larger (beyond its stroke and velocity): refused naming it, nothing
+  // written.
+  const std::string far = write_drive("far.csv", "t,front.drive,rear.drive", 60.0);
+  const rigloop::testing::ProcessResult refused = simulate(far, dir + "/far_out.csv");
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("drive refused: rear.drive: "), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/far_out.csv"));
+
+  // A column that is no drive channel of the rig.
+  const std::string wrong = write_drive("wrong.csv", "t,front.drive,rear_left.drive", 1.0);
+  const rigloop::testing::ProcessResult unknown = simulate(wrong, dir + "/wrong_out.csv");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("unexpected column 'rear_left.drive'"), std::string::npos)
+      << unknown.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/wrong_out.csv"));
 }
 
 }  // namespace

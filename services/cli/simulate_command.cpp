@@ -11,6 +11,12 @@
 // line and exit 2, and no output is written. A drive at another rate than the rig's is refused
 // unless --resample is given; then it is resampled linearly to the rig's rate, and that
 // resampled drive is what is checked, played and written.
+// A road simulator (a rig YAML with model: two_post_halfcar or four_poster, docs/rig_sim.md
+// "Multi-axis rigs") takes one column per drive channel, named as the channel ("front.drive",
+// "rear.drive"; RPC III: those channel names, lengths converted to m), every one required, and
+// writes t, the drives and every response channel by its name (RPC III: m as mm). --resample,
+// --rate, --units, --seed as for the MSP25.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -26,9 +32,11 @@
 #include "core/drive_check.hpp"
 #include "core/resample.hpp"
 #include "rig_sim/msp25_rig.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/simulate.hpp"
 #include "services/config/rig_config.hpp"
+#include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/time_history.hpp"
@@ -176,11 +184,125 @@ SimulatedDrive SimulateDrive(const rig_sim::Msp25Config& config, Eigen::VectorXd
 
 namespace {
 
+// `rigloop simulate` on a road simulator: every drive channel by name, every response channel out.
+int RunSimulateRoad(const SimulateOptions& o) {
+  rig_sim::RoadSimulatorConfig config = LoadRoadRigConfig(o.rig);
+  if (o.all_states || !o.drive_channel.empty()) {
+    throw std::invalid_argument(
+        "--all-states and --drive-channel are for the MSP25 rig; a road simulator reads every "
+        "drive channel by name and writes every response channel");
+  }
+  if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
+  if (o.seed) config.actuator.seed = *o.seed;
+  rig_sim::RoadSimulatorRig rig(config);
+  const io::TimeHistoryFormat in_format =
+      io::ResolveFormat(io::TimeHistoryFormatFromString(o.format), o.drive);
+  const io::TimeHistory file = io::ReadTimeHistory(o.drive, in_format, o.rate_hz.has_value());
+  double rate = file.sample_rate_hz;
+  if (o.rate_hz) {
+    if (rate > 0 && !core::SameSampleRate(*o.rate_hz, rate)) {
+      std::ostringstream msg;
+      msg << o.drive << ": the file gives " << rate << " Hz but --rate is " << *o.rate_hz << " Hz";
+      throw std::invalid_argument(msg.str());
+    }
+    rate = *o.rate_hz;
+  }
+  if (!(rate > 0)) {
+    throw std::invalid_argument(o.drive + ": no 't' column: give the sample rate with --rate");
+  }
+  const auto& channels = rig.drive_channels();
+  for (const std::string& name : file.names) {
+    const bool known = std::any_of(channels.begin(), channels.end(),
+                                   [&](const rig_sim::DriveChannel& c) { return c.name == name; });
+    if (!known) {
+      std::string expected;
+      for (const auto& c : channels) expected += (expected.empty() ? "" : ",") + c.name;
+      throw std::invalid_argument(o.drive + ": unexpected column '" + name + "' (" + config.rig_id +
+                                  " takes " + expected + ")");
+    }
+  }
+  Eigen::MatrixXd drives(file.samples(), static_cast<Eigen::Index>(channels.size()));
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const auto it = std::find(file.names.begin(), file.names.end(), channels[c].name);
+    if (it == file.names.end()) {
+      throw std::invalid_argument(o.drive + ": no column '" + channels[c].name +
+                                  "' (every drive channel of " + config.rig_id + " is needed)");
+    }
+    const std::size_t k = static_cast<std::size_t>(it - file.names.begin());
+    double metres_per_unit = 1.0;
+    const std::string unit = !o.units.empty() ? o.units : file.units[k];
+    if (!unit.empty()) {
+      try {
+        metres_per_unit = io::MetresPerLengthUnit(unit);
+      } catch (const std::invalid_argument&) {
+        throw std::invalid_argument(o.drive + ": channel '" + channels[c].name + "' is in '" +
+                                    unit +
+                                    "', not a length unit (m, mm, cm, um, in, ft); give --units");
+      }
+    }
+    drives.col(static_cast<Eigen::Index>(c)) =
+        file.values.col(static_cast<Eigen::Index>(k)) * metres_per_unit;
+  }
+  bool resampled = false;
+  if (o.resample && !core::SameSampleRate(rate, rig.sample_rate_hz())) {
+    Eigen::MatrixXd at_rig;
+    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
+      const Eigen::VectorXd column =
+          core::ResampleLinear(drives.col(c), rate, rig.sample_rate_hz());
+      if (c == 0) at_rig.resize(column.size(), drives.cols());
+      at_rig.col(c) = column;
+    }
+    drives = std::move(at_rig);
+    rate = rig.sample_rate_hz();
+    resampled = true;
+  }
+  rig_sim::MultiChannelResponse response;
+  try {
+    response = rig.Play(drives, rate, {});
+  } catch (const std::invalid_argument& e) {
+    const bool rate_refused = !core::SameSampleRate(rate, rig.sample_rate_hz());
+    throw std::invalid_argument(o.drive + ": " + e.what() +
+                                (rate_refused ? " (or give --resample)" : ""));
+  }
+  if (resampled) {
+    std::cerr << "simulate: drives resampled from " << file.sample_rate_hz << " Hz to " << rate
+              << " Hz (" << drives.rows() << " samples)\n";
+  }
+  io::TimeHistory out;
+  out.sample_rate_hz = rate;
+  const bool rpc3_out = io::ResolveFormat(io::TimeHistoryFormatFromString(o.out_format), o.out) ==
+                        io::TimeHistoryFormat::kRpc3;
+  out.values.resize(drives.rows(), drives.cols() + response.samples.cols());
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    out.names.push_back(channels[c].name);
+    out.units.push_back(rpc3_out ? "mm" : "");
+    out.values.col(static_cast<Eigen::Index>(c)) =
+        drives.col(static_cast<Eigen::Index>(c)) * (rpc3_out ? 1e3 : 1.0);
+  }
+  const auto& responses = rig.response_channels();
+  for (std::size_t c = 0; c < responses.size(); ++c) {
+    const bool length = responses[c].quantity == rig_sim::ChannelQuantity::kDisplacement;
+    out.names.push_back(responses[c].name);
+    out.units.push_back(rpc3_out ? (length ? "mm" : rig_sim::UnitOf(responses[c].quantity)) : "");
+    out.values.col(drives.cols() + static_cast<Eigen::Index>(c)) =
+        response.samples.col(static_cast<Eigen::Index>(c)) * (rpc3_out && length ? 1e3 : 1.0);
+  }
+  io::TimeHistoryWriteOptions write;
+  write.format = rpc3_out ? io::TimeHistoryFormat::kRpc3 : io::TimeHistoryFormat::kCsv;
+  io::WriteTimeHistory(o.out, out, write);
+  std::cerr << "simulate: " << config.rig_id << ", " << drives.rows() << " samples x "
+            << drives.cols() << " drive channels"
+            << (response.stroke_limit_hit ? ", END STOP HIT" : "")
+            << (response.valve_saturated ? ", VALVE SATURATED" : "") << " -> " << o.out << "\n";
+  return 0;
+}
+
 int RunSimulate(const SimulateOptions& o) {
   ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   if (o.rate_hz && !(*o.rate_hz > 0 && std::isfinite(*o.rate_hz))) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
+  if (IsRoadRigConfig(o.rig)) return RunSimulateRoad(o);
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
   if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
   const bool rpc3_in = io::ResolveFormat(io::TimeHistoryFormatFromString(o.format), o.drive) ==
@@ -252,7 +374,11 @@ int RunSimulate(const SimulateOptions& o) {
 void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
   auto options = std::make_shared<SimulateOptions>();
   CLI::App* cmd = root.add_subcommand("simulate", "Play a drive file on a simulated rig");
-  cmd->add_option("--rig", options->rig, "Rig config (config/rigs/*.yaml)")->required();
+  cmd->add_option("--rig", options->rig,
+                  "Rig config (config/rigs/*.yaml): an MSP25, or a road simulator "
+                  "(two_post_halfcar.yaml, four_poster.yaml: one drive column per actuator, "
+                  "named as its channel, e.g. front.drive)")
+      ->required();
   cmd->add_option("--drive", options->drive,
                   "Drive: CSV with columns t,drive (s, m) or drive; or RPC III (.drv .rsp .tim "
                   ".rpc, the channel in the length unit it names)")
