@@ -5,6 +5,7 @@ set(RIGLOOP_FUZZ_TARGETS
   csv_fuzz
   reference_csv_fuzz
   rig_config_fuzz
+  road_rig_config_fuzz
   campaign_config_fuzz
   model_spec_fuzz
   drive_codec_fuzz

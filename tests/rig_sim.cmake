@@ -35,3 +35,8 @@ rigloop_add_unit_test(rig_sim_multi_axis_test
   LABELS unit
   TIMEOUT 300)
 add_dependencies(rig_sim_multi_axis_test rigloop)
+# The measured modes: five 59 s replays, about 15 s of CPU, so not in the sanitized unit stage.
+rigloop_add_unit_test(rig_sim_multi_axis_modes_test
+  SOURCES rig_sim_multi_axis_modes_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 300)
