@@ -15,8 +15,9 @@
 namespace rigloop::correction {
 namespace {
 
-// /2: the learning options and the learned sums (a /1 file predates learning and is refused).
-constexpr const char* kStateSchema = "rigloop.correction_session/2";
+// /2: the learning options and the learned sums (a /1 file predates learning and is refused);
+// /3: options.learning.step_gain.
+constexpr const char* kStateSchema = "rigloop.correction_session/3";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -210,6 +211,12 @@ void CorrectionSession::Learn() {
       LearnedResponse(*inverse_, state_.options.learning, state_.learned)));
 }
 
+double CorrectionSession::StepGain() const {
+  const bool learned =
+      state_.options.learning.mode != LearningMode::kNone && !state_.learned.empty();
+  return learned ? state_.gain * state_.options.learning.step_gain : state_.gain;
+}
+
 void CorrectionSession::Stop(SessionStatus status, const std::string& message) {
   state_.status = status;
   state_.message = message;
@@ -309,7 +316,8 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     Learn();
     Eigen::VectorXd error = state_.best_error_m;
     ApplyCosineTaper(error, taper_samples_);
-    Offer(effective_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
+    const double gamma = StepGain();
+    Offer(effective_->Update(state_.best_drive_m, error, gamma), k + 1, gamma);
   }
   return record;
 }
@@ -325,7 +333,8 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
   if (state_.best_index < 0) return;  // u_0 stays as offered
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);
-  Offer(effective_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index, state_.gain);
+  const double gamma = StepGain();
+  Offer(effective_->Update(state_.best_drive_m, error, gamma), state_.pending.index, gamma);
 }
 
 void RunSession(CorrectionSession& session, const ReplayFn& play,

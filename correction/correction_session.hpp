@@ -108,7 +108,7 @@ struct SessionState {
   SecantSums learned;
 };
 
-// A versioned text form ("rigloop.correction_session/2"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/3"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -164,6 +164,9 @@ class CorrectionSession {
   void Offer(const Eigen::VectorXd& raw_drive, int index, double gain);
   void Stop(SessionStatus status, const std::string& message);
   void Learn();  // effective_ from inverse_ and state_.learned
+  // gamma of the next correction: state_.gain, times learning.step_gain when it is computed
+  // from a learned response.
+  double StepGain() const;
 
   SessionState state_;
   std::shared_ptr<const FrequencyDomainInverse> inverse_;

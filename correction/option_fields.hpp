@@ -38,6 +38,7 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("learning.forgetting", options.learning.forgetting);
   visit("learning.smoothing_bins", options.learning.smoothing_bins);
   visit("learning.prior_std", options.learning.prior_std);
+  visit("learning.step_gain", options.learning.step_gain);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -75,7 +76,7 @@ static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 11,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
-static_assert(internal::AggregateFieldCount<LearningOptions>() == 4,
+static_assert(internal::AggregateFieldCount<LearningOptions>() == 5,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

@@ -35,6 +35,7 @@ bool LearningOptions::Validate(std::string* error) const {
   if (!(prior_std > 0) || !std::isfinite(prior_std)) {
     return fail("learning.prior_std must be finite and > 0");
   }
+  if (!(step_gain > 0 && step_gain <= 1)) return fail("learning.step_gain must lie in (0, 1]");
   return true;
 }
 

@@ -43,6 +43,9 @@ struct LearningOptions {
   double forgetting = 0.3;   // weight of a pair one replay older than the newest; [0, 1]
   int smoothing_bins = 8;    // h: 2 h + 1 bins per estimate; >= 0
   double prior_std = 0.5;    // the model's relative uncertainty; > 0
+  // gamma of a correction computed from a learned response is gain x step_gain: a learned step
+  // is smaller than the one it learned from and sees a larger gain on the MSP25; (0, 1].
+  double step_gain = 0.7;
   // True when the options are consistent; else names the field in *error ("learning.forgetting").
   bool Validate(std::string* error) const;
 };

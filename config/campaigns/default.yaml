@@ -30,6 +30,14 @@ identification:
   seed: 1                     # the excitation's realisation
   prbs_order: 0               # prbs only: 0 = the smallest order whose period covers the run
   prbs_clock_divider: 0       # prbs only: 0 = max(1, floor(0.4 fs / band_high_hz))
+  # Where the model the corrections invert is identified: rest (the run above alone) |
+  # superposed (after iteration 0, one replay of u_0 + e, e this excitation at trajectory_level_m
+  # on the reference's length; the structure chosen above is fitted to (e, y(u_0 + e) - y(u_0)),
+  # the rig's incremental dynamics along this very trajectory). superposed: iteration 1 at
+  # 0.28-0.35 % instead of 0.42-0.86 %, so that the learned iteration 2 reaches 0.10-0.11 % on
+  # every rig (docs/correction.md, "Two corrections"); it costs one replay.
+  trajectory: superposed
+  trajectory_level_m: 0.0005  # peak of e, m
   estimation_fraction: 0.7    # first 70 % estimates, the rest validates
   detrend: mean               # none | mean | linear
 
@@ -64,6 +72,11 @@ correction:
     forgetting: 0.3           # weight of a pair one replay older than the newest
     smoothing_bins: 8         # 2 h + 1 bins per estimate
     prior_std: 0.5            # the model's relative uncertainty
+    # gamma x this for every correction computed from a learned response: the rig's response to
+    # a learned (smaller) step is 1.3-1.8x what the step it learned from saw, so a full step
+    # overshoots. 0.7 (with identification.trajectory superposed): 0.10-0.11 % at iteration 2
+    # where 1 gave 0.19-0.22 % (docs/correction.md, "Two corrections").
+    step_gain: 0.7
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

@@ -69,6 +69,17 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name) {
   throw std::invalid_argument("unknown correction method '" + name + "' (expected parametric or frf)");
 }
 
+std::string ToString(TrajectoryIdentification mode) {
+  return mode == TrajectoryIdentification::kSuperposed ? "superposed" : "rest";
+}
+
+TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name) {
+  if (name == "rest") return TrajectoryIdentification::kRest;
+  if (name == "superposed") return TrajectoryIdentification::kSuperposed;
+  throw std::invalid_argument("unknown trajectory identification '" + name +
+                              "' (expected rest or superposed)");
+}
+
 bool CampaignSettings::Validate(std::string* error) const {
   auto fail = [error](const std::string& what) {
     if (error != nullptr) *error = what;
@@ -90,6 +101,9 @@ bool CampaignSettings::Validate(std::string* error) const {
     return fail("coherence_threshold must lie in (0, 1)");
   }
   if (!(measurement_noise_rms_m >= 0)) return fail("measurement_noise_rms_m must be >= 0");
+  if (!(trajectory_level_m > 0) || !std::isfinite(trajectory_level_m)) {
+    return fail("identification.trajectory_level_m must be finite and > 0");
+  }
   std::string inner;
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
   if (!welch.Validate(&inner)) return fail("welch: " + inner);
@@ -161,7 +175,7 @@ void CampaignRunner::UseModel(SavedModel model) {
 }
 
 Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration,
-                                     DriveKind kind) {
+                                     DriveKind kind, const std::string& label) {
   // The one drive check, with the campaign's margin, before the drive leaves for the rig (which
   // checks it again against its own limits). The session never offers a drive that fails it.
   core::DriveCheckOptions check;
@@ -181,7 +195,8 @@ Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32
   const double seconds = static_cast<double>(drive_m.size()) / rig_.info().sample_rate_hz;
   char what[96];
   std::snprintf(what, sizeof what, "%s (%.1f s drive)",
-                kind == DriveKind::kIdentification
+                !label.empty() ? label.c_str()
+                : kind == DriveKind::kIdentification
                     ? "identification run"
                     : ("replay of iteration " + std::to_string(iteration)).c_str(),
                 seconds);
@@ -314,6 +329,55 @@ correction::FrequencyResponseFn CampaignRunner::UpdatedModel(const std::string& 
   return ModelFrequencyResponse(outcome.models[static_cast<std::size_t>(outcome.chosen)].coefficients);
 }
 
+correction::FrequencyResponseFn CampaignRunner::TrajectoryModel(const std::string& spec,
+                                                                const Eigen::VectorXd& e,
+                                                                const Eigen::VectorXd& dy) {
+  IdentificationJob job;
+  job.rig_id = rig_.info().rig_id;
+  job.campaign_id = settings_.campaign_id;
+  job.request_id = static_cast<std::uint32_t>(replays_ + 1);
+  job.sample_period_s = 1.0 / rig_.info().sample_rate_hz;
+  job.input = e;
+  job.output = dy;
+  job.candidates = {spec};
+  job.detrend = settings_.detrend;
+  if (observer_ != nullptr) {
+    // About 0.1 ms of fitting per sample for six candidates (ChooseModel), one here.
+    observer_->OnStepBegin("fitting " + spec + " around the trajectory on " +
+                               std::to_string(e.size()) + " samples",
+                           1e-4 * static_cast<double>(e.size()) / 6.0);
+  }
+  IdentificationOutcome outcome;
+  try {
+    outcome = identifier_.Identify(job);
+  } catch (...) {
+    if (observer_ != nullptr) observer_->OnStepEnd();
+    throw;
+  }
+  if (observer_ != nullptr) observer_->OnStepEnd();
+  if (outcome.chosen < 0) return {};
+  return ModelFrequencyResponse(outcome.models[static_cast<std::size_t>(outcome.chosen)].coefficients);
+}
+
+namespace {
+
+// The excitation of the replay around the trajectory: the identification excitation's kind and
+// band at `level_m` over the reference's `samples`, its own seed.
+Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::Index samples,
+                                     double fs) {
+  correction::ExcitationOptions e = settings.excitation;
+  e.sample_rate_hz = fs;
+  e.duration_s = static_cast<double>(samples) / fs;
+  e.level_m = settings.trajectory_level_m;
+  e.taper_s = settings.correction.safety.taper_s;
+  e.seed = settings.excitation.seed + 1;
+  Eigen::VectorXd x = correction::GenerateExcitation(e);
+  if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
+  return x;
+}
+
+}  // namespace
+
 CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer) {
   return Execute(reference_m, nullptr, observer);
 }
@@ -349,7 +413,8 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     if (resume != nullptr) {
       u_id = resume->identification_drive_m;
       y_id = resume->identification_response_m;
-      replays_ = (given ? 0 : 1) + static_cast<int>(resume->state.history.size());
+      replays_ = (given ? 0 : 1) + static_cast<int>(resume->state.history.size()) +
+                 (resume->trajectory_excitation_m.size() > 0 ? 1 : 0);
     } else if (!given) {
       if (StopRequested()) throw Stopped("before the identification run");
       std::tie(u_id, y_id) = RunIdentificationReplay();
@@ -379,10 +444,32 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     }
     if (observer != nullptr) observer->OnModel(result);
 
+    // The model around the trajectory: fitted after iteration 0 (below), or again from the
+    // recorded replay on resume (the same doubles, so the same model).
+    const bool around_trajectory = settings_.trajectory == TrajectoryIdentification::kSuperposed &&
+                                   settings_.method == CorrectionMethod::kParametric;
+    bool trajectory_done = false;
+    auto trajectory_inverse = [&](const Eigen::VectorXd& e, const Eigen::VectorXd& dy)
+        -> std::shared_ptr<const correction::FrequencyDomainInverse> {
+      const correction::FrequencyResponseFn g_traj = TrajectoryModel(result.model_spec, e, dy);
+      if (!g_traj) return nullptr;
+      return std::make_shared<const correction::FrequencyDomainInverse>(
+          correction::FrequencyDomainInverse::Build(g_traj, reference_m.size(), fs,
+                                                    settings_.inverse, weight));
+    };
+    std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
+    if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
+      trajectory_done = true;
+      if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
+                                         resume->trajectory_response_change_m)) {
+        session_inverse = traj;
+      }
+    }
+
     // 4. Iterate.
     correction::CorrectionSession session =
         resume != nullptr
-            ? correction::CorrectionSession::Resume(resume->state, inverse)
+            ? correction::CorrectionSession::Resume(resume->state, session_inverse)
             : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
                                             settings_.correction, inverse);
     // The noise floor: the setting when given, else the rig's own transducer noise.
@@ -426,6 +513,23 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         best_response = y;
         best_index = record.index;
         best_error = record.metrics.rel_rms_error_percent;
+      }
+      if (around_trajectory && !trajectory_done && record.index == 0 && !session.done()) {
+        // One replay of u_0 + e: y(u_0 + e) - y(u_0) is the rig's response to e along the
+        // trajectory. Its state (the next drive from the new inverse) is persisted with
+        // iteration 0 below, the replay itself before it.
+        trajectory_done = true;
+        correction::SafeDrive safe = correction::MakeSafeDrive(
+            drive.drive_m + TrajectoryExcitation(settings_, reference_m.size(), fs), fs,
+            rig_.info().limits, settings_.correction.safety);
+        if (!safe.refused) {
+          const Eigen::VectorXd e = safe.drive_m - drive.drive_m;
+          const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification,
+                                            "replay around the trajectory");
+          const Eigen::VectorXd dy = y_e - y;
+          if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
+          if (auto traj = trajectory_inverse(e, dy)) session.ReplaceInverse(traj);
+        }
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&

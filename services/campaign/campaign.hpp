@@ -5,7 +5,8 @@
 // The iteration itself is correction::CorrectionSession; a CampaignObserver sees (and persists)
 // every step: the identification run, the model, each iteration's drive and response.
 //
-// Replays: one identification run plus one per iteration (summary "replays").
+// Replays: one identification run, one replay around the trajectory after iteration 0
+// (settings.trajectory superposed, the default) and one per iteration (summary "replays").
 // Methods: parametric = the inverse of the chosen identified model's G; frf = the inverse of the
 // H1 estimate of the identification run (Welch), masked to the bins with coherence >= threshold.
 #pragma once
@@ -32,6 +33,18 @@ namespace rigloop::services {
 enum class CorrectionMethod { kParametric, kFrf };
 std::string ToString(CorrectionMethod method);  // "parametric", "frf"
 CorrectionMethod CorrectionMethodFromString(const std::string& name);
+
+// Where the model the corrections invert is identified (docs/correction.md, "Identification
+// around the trajectory"):
+//  kRest:       the identification run alone (band-limited noise around rest);
+//  kSuperposed: after iteration 0 (u_0, from the model of the identification run), one more
+//               replay u_0 + e, e the identification excitation at trajectory_level_m on the
+//               reference's length (seed identification.seed + 1); the chosen structure is fitted
+//               to (e, y(u_0 + e) - y(u_0)): the rig's incremental dynamics along this very
+//               trajectory. The corrections (and the learning's prior) invert that model.
+enum class TrajectoryIdentification { kRest, kSuperposed };
+std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed"
+TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name);
 
 struct CampaignSettings {
   std::string campaign_id = "campaign";
@@ -73,6 +86,9 @@ struct CampaignSettings {
   // the chosen structure on the identification run followed by that iteration's (u_k, y_k),
   // which excite the rig where the reference drives it, and rebuild the inverse.
   bool update_model = false;
+  // Identification around the operating trajectory (parametric only; one replay more).
+  TrajectoryIdentification trajectory = TrajectoryIdentification::kSuperposed;
+  double trajectory_level_m = 0.0005;  // peak of e; > 0
   bool Validate(std::string* error) const;
 };
 
@@ -123,6 +139,13 @@ class CampaignObserver {
     (void)response_m;
   }
   virtual void OnModel(const CampaignResult& partial) { (void)partial; }
+  // The replay around the trajectory (settings.trajectory superposed): the excitation e as
+  // played (u_0 + e after the safety check, minus u_0) and the response change y(u_0 + e) - y(u_0).
+  virtual void OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
+                               const Eigen::VectorXd& response_change_m) {
+    (void)excitation_m;
+    (void)response_change_m;
+  }
   // A long step starts: the identification run, the fit, a replay ("replay of iteration 2 (60.0
   // s drive)"); `expected_s` is its expected duration, <= 0 when not known yet. OnStepEnd()
   // follows when it is over, before the step's own callback.
@@ -155,6 +178,10 @@ struct ResumePoint {
   // The response to the best iteration so far (state.best_index), for the fatigue comparison of
   // the summary; empty when it is not recorded (then summary.json's "fatigue" is null).
   Eigen::VectorXd best_response_m;
+  // The replay around the trajectory, when the campaign made it (empty otherwise): the model the
+  // corrections invert is fitted again from it.
+  Eigen::VectorXd trajectory_excitation_m;
+  Eigen::VectorXd trajectory_response_change_m;
 };
 
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the
@@ -217,12 +244,20 @@ class CampaignRunner {
                                               CampaignResult* result,
                                               correction::WeightFn* weight);
   // Plays one drive on the rig. @throws std::runtime_error if the rig rejects it.
-  Eigen::VectorXd Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration, DriveKind kind);
+  // `label` names the step for the observer (default: "identification run" or "replay of
+  // iteration N" by kind).
+  Eigen::VectorXd Play(const Eigen::VectorXd& drive_m, std::uint32_t iteration, DriveKind kind,
+                       const std::string& label = {});
 
   // The chosen structure re-fitted on the identification run followed by (u, y); empty when the
   // fit fails (the old model then stays).
   correction::FrequencyResponseFn UpdatedModel(const std::string& spec, const Eigen::VectorXd& u,
                                                const Eigen::VectorXd& y);
+
+  // The structure `spec` fitted to (e, dy) of the replay around the trajectory; empty when the
+  // fit fails (the model of the identification run then stays).
+  correction::FrequencyResponseFn TrajectoryModel(const std::string& spec, const Eigen::VectorXd& e,
+                                                  const Eigen::VectorXd& dy);
 
   const CampaignSettings& settings() const { return settings_; }
   int replays() const { return replays_; }

@@ -128,6 +128,15 @@ void CampaignDirectory::OnIdentificationRun(const Eigen::VectorXd& drive_m,
   }
 }
 
+void CampaignDirectory::OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
+                                        const Eigen::VectorXd& response_change_m) {
+  WriteSignalCsv(dir_ + "/trajectory.csv", fs_, {"excitation", "response_change"},
+                 {&excitation_m, &response_change_m});
+  if (progress_ != nullptr) {
+    *progress_ << "campaign: replay around the trajectory played (u_0 + e)\n";
+  }
+}
+
 void CampaignDirectory::OnModel(const CampaignResult& partial) {
   io::WriteFileAtomically(dir_ + "/model.json", partial.model_json + "\n");
   if (partial.model_response.size() > 0) {
@@ -187,6 +196,12 @@ std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
     point.state = correction::DeserializeSessionState(text.str());
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(state_file + ": " + e.what());
+  }
+  const std::string trajectory_file = dir + "/trajectory.csv";
+  if (std::filesystem::exists(trajectory_file)) {
+    const io::CsvTable table = io::ReadCsv(trajectory_file);
+    point.trajectory_excitation_m = table.values.col(table.ColumnIndex("excitation"));
+    point.trajectory_response_change_m = table.values.col(table.ColumnIndex("response_change"));
   }
   // The best iteration's response, for the summary's fatigue comparison (17 digits: exact).
   const std::string best =

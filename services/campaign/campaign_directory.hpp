@@ -1,6 +1,8 @@
 // The campaign directory of `rigloop campaign` (and of the corrector node): every file written
 // atomically (temporary file + rename), each iteration persisted before the next drive is played.
 //   DIR/identification.csv          t, drive, response of the identification run
+//   DIR/trajectory.csv              t, excitation, response_change of the replay around the
+//                                   trajectory (identification.trajectory superposed)
 //   DIR/model.json                  the chosen model (rigloop.identify/1 model object, or FRF)
 //   DIR/model_response.csv          f_hz, re, im: its G on the bins of the identification H1
 //   DIR/reference.csv               t, reference: what the campaign reproduces (m)
@@ -74,6 +76,8 @@ class CampaignDirectory final : public CampaignObserver {
   void OnStepBegin(const std::string& what, double expected_s) override;
   void OnStepEnd() override;
   void OnIdentificationRun(const Eigen::VectorXd& drive_m, const Eigen::VectorXd& response_m) override;
+  void OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
+                       const Eigen::VectorXd& response_change_m) override;
   void OnModel(const CampaignResult& partial) override;
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
@@ -92,7 +96,7 @@ class CampaignDirectory final : public CampaignObserver {
   std::unique_ptr<StepProgress> steps_;
 };
 
-// The resume point persisted in `dir` (identification.csv, session_state.txt and the best
+// The resume point persisted in `dir` (identification.csv, trajectory.csv if there, session_state.txt and the best
 // iteration's iterations/NNN_response.csv; for a campaign started with --model, which has no
 // identification.csv, model.json instead), or nullopt when the campaign there never got past its
 // identification (then it must start again).

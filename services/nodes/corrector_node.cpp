@@ -61,6 +61,12 @@ class StatusPublisher final : public CampaignObserver {
     Publish(CampaignPhase::kIdentifying, "identification run played; fitting the candidates");
   }
 
+  void OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
+                       const Eigen::VectorXd& response_change_m) override {
+    if (directory_ != nullptr) directory_->OnTrajectoryRun(excitation_m, response_change_m);
+    ++status_.replays;
+  }
+
   void OnModel(const CampaignResult& partial) override {
     if (directory_ != nullptr) directory_->OnModel(partial);
     status_.model_spec = partial.model_spec;

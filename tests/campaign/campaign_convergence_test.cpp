@@ -93,7 +93,8 @@ TEST_P(CampaignOnMsp25, ParametricReachesTwoTenthsPercentWithinThreeIterations) 
         << "iteration " << k;
     EXPECT_FALSE(r.iterations[k].clipped);
   }
-  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);  // + the identification run
+  // + the identification run and the replay around the trajectory (after iteration 0)
+  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 2);
   EXPECT_EQ(r.final_drive_m.size(), 61440);
 }
 
@@ -200,7 +201,7 @@ TEST(CampaignOnTransferFunctionPlant, AModelAThirdOfTheGainRollsBackAndNeverRuns
   EXPECT_TRUE(r.iterations[1].rolled_back);
   EXPECT_TRUE(r.outcome == CampaignOutcome::kConverged || r.outcome == CampaignOutcome::kDiverged)
       << ToString(r.outcome) << ": " << r.message;
-  EXPECT_LE(r.replays, settings.correction.max_iterations + 2);
+  EXPECT_LE(r.replays, settings.correction.max_iterations + 3);  // + identification, trajectory
   EXPECT_LE(r.final_rel_rms_error_percent, r.iterations[0].metrics.rel_rms_error_percent);
   EXPECT_FALSE(r.convergence_check.ok) << "the check against the measured FRF must flag it: "
                                        << r.convergence_check.message;
@@ -297,8 +298,14 @@ TEST(CampaignOnTransferFunctionPlant, AnnouncesEachLongStepBeforeItsResult) {
   EXPECT_EQ(steps.events[3], "end");
   EXPECT_EQ(steps.events[4].rfind("begin replay of iteration 0 (", 0), 0u) << steps.events[4];
   EXPECT_EQ(steps.events[5], "end");
-  EXPECT_EQ(steps.events[6], "iteration 0");
-  EXPECT_EQ(steps.events[7].rfind("begin replay of iteration 1 (", 0), 0u) << steps.events[7];
+  EXPECT_EQ(steps.events[6].rfind("begin replay around the trajectory (", 0), 0u) << steps.events[6];
+  EXPECT_EQ(steps.events[7], "end");
+  ASSERT_GE(steps.events.size(), 12u);
+  EXPECT_EQ(steps.events[8].rfind("begin fitting ", 0), 0u) << steps.events[8];
+  EXPECT_NE(steps.events[8].find(" around the trajectory on "), std::string::npos) << steps.events[8];
+  EXPECT_EQ(steps.events[9], "end");
+  EXPECT_EQ(steps.events[10], "iteration 0");
+  EXPECT_EQ(steps.events[11].rfind("begin replay of iteration 1 (", 0), 0u) << steps.events[11];
   EXPECT_GT(steps.expected[1], 0.0) << "the fit's expected time";
   EXPECT_GT(steps.expected[2], 0.0) << "the replays after the first come with an estimate";
 }

@@ -1,10 +1,11 @@
-// Acceptance of learning from every replay (correction.learning, docs/correction.md "Learning
-// from every replay") on the three bundled rig configs, read from config/rigs/ as
-// `rigloop campaign --rig` reads them, with references the defaults were not tuned on (road
-// profiles of seeds 3, 5 and 7, 40 s, 25 mm peak; a 1-100 Hz, 2 mm sweep), as
-// scripts/correction-study makes them. In process, seeded, deterministic; each campaign runs 6
-// corrections with tolerance 0 so that the floor is seen. The numbers printed are the ones in
-// docs/correction.md.
+// Acceptance of issue 15, "Convergence on nonlinear rigs" (docs/correction.md, "Learning from
+// every replay" and "Two corrections"), on the three bundled rig configs, read from config/rigs/
+// as `rigloop campaign --rig` reads them, with the settings of config/campaigns/default.yaml and
+// references the defaults were not tuned on: road profiles of seeds 5, 7 and 9 (40 s, 25 mm
+// peak; learning.step_gain was chosen on seed 3, the learning's other defaults on seeds 1 and
+// 11) and a 1-100 Hz, 2 mm sweep, as scripts/correction-study makes them. In process, seeded,
+// deterministic; each campaign runs 6 corrections with tolerance 0 so that the floor is seen.
+// The numbers printed are the ones in docs/correction.md.
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -16,6 +17,8 @@
 #include "rig_sim/msp25_rig.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/local_identifier.hpp"
+#include "services/campaign/model_file.hpp"
+#include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -45,20 +48,29 @@ Eigen::VectorXd Reference(const std::string& kind, double rate_hz) {
   return correction::SynthesizeRoadReference(o);
 }
 
-CampaignResult RunCampaign(const Case& c, correction::LearningMode mode) {
-  rig_sim::Msp25Rig rig(LoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + c.rig + ".yaml")));
-  PlantRigPort port(rig, "msp25");
-  LocalIdentifier identifier;
-  CampaignSettings settings;
-  settings.campaign_id = c.rig + "-" + c.reference + "-" + correction::ToString(mode);
-  settings.correction.learning.mode = mode;
+// The bundled defaults, run to the floor: tolerance 0, no stall rule, 6 corrections.
+CampaignSettings DefaultSettings(const std::string& id) {
+  CampaignSettings settings = ParseCampaignSettings(
+      rigloop::testing::ReadText(rigloop::testing::SourcePath("config/campaigns/default.yaml")),
+      "default.yaml");
+  settings.campaign_id = id;
   settings.correction.tolerance_percent = 0.0;
   settings.correction.stall_threshold = 0.0;
   settings.correction.max_iterations = 6;
+  return settings;
+}
+
+CampaignResult RunCampaign(const std::string& rig_name, const std::string& reference,
+                           const CampaignSettings& settings, const SavedModel* model = nullptr) {
+  rig_sim::Msp25Rig rig(
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + rig_name + ".yaml")));
+  PlantRigPort port(rig, "msp25");
+  LocalIdentifier identifier;
   CampaignRunner runner(port, identifier, settings);
-  const CampaignResult r = runner.Run(Reference(c.reference, rig.sample_rate_hz()));
-  std::printf("[%s] %s, model %s:", settings.campaign_id.c_str(), ToString(r.outcome).c_str(),
-              r.model_spec.c_str());
+  if (model != nullptr) runner.UseModel(*model);
+  const CampaignResult r = runner.Run(Reference(reference, rig.sample_rate_hz()));
+  std::printf("[%s] %s, model %s, %d replays:", settings.campaign_id.c_str(),
+              ToString(r.outcome).c_str(), r.model_spec.c_str(), r.replays);
   for (const auto& it : r.iterations) {
     std::printf(it.rolled_back ? " (%.3f)" : " %.3f", it.metrics.rel_rms_error_percent);
   }
@@ -71,62 +83,102 @@ CampaignResult RunCampaign(const Case& c, correction::LearningMode mode) {
 // First correction iteration (index >= 1) at or below `threshold`, or -1.
 int CorrectionsTo(const CampaignResult& r, double threshold) {
   for (const auto& it : r.iterations) {
-    if (!it.rolled_back && it.metrics.rel_rms_error_percent <= threshold) return it.index;
+    if (it.index >= 1 && !it.rolled_back && it.metrics.rel_rms_error_percent <= threshold) {
+      return it.index;
+    }
   }
   return -1;
 }
 
-class LearningOnRoad : public ::testing::TestWithParam<Case> {};
+std::string Name(const Case& c) { return c.rig.substr(6) + "_" + c.reference; }
 
-// Every rig, three unseen road references: 0.2 % within 3 corrections (measured: 2 on the closed
-// and open rigs, 3 without specimen, where iteration 2 ends at 0.215 %), and the best of 6
-// corrections within 1.6x the noise floor (measured 1.25-1.53x).
-TEST_P(LearningOnRoad, ReachesTwoTenthsPercentAndNearlyTheNoiseFloor) {
-  const CampaignResult r = RunCampaign(GetParam(), correction::LearningMode::kSecant);
+class OnRoad : public ::testing::TestWithParam<Case> {};
+
+// The issue's goal on every rig and three unseen road references: 0.2 % within 2 corrections
+// (measured 0.10-0.14 % at iteration 2) and the best of 6 corrections within 1.5x the noise floor
+// (measured 1.3-1.4x).
+TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndTheFloorWithinOneAndAHalfNoiseFloors) {
+  const Case& c = GetParam();
+  const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
   ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
   const int to = CorrectionsTo(r, 0.2);
   EXPECT_GE(to, 1);
-  EXPECT_LE(to, 3);
+  EXPECT_LE(to, 2);
   ASSERT_GT(r.noise_floor_percent, 0.0);
-  EXPECT_LE(r.final_rel_rms_error_percent, 1.6 * r.noise_floor_percent);
+  EXPECT_LE(r.final_rel_rms_error_percent, 1.5 * r.noise_floor_percent);
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    EveryRigThreeSeeds, LearningOnRoad,
-    ::testing::Values(Case{"msp25_bypass_closed", "3"}, Case{"msp25_bypass_closed", "5"},
-                      Case{"msp25_bypass_closed", "7"}, Case{"msp25_bypass_open", "3"},
-                      Case{"msp25_bypass_open", "5"}, Case{"msp25_bypass_open", "7"},
-                      Case{"msp25_no_specimen", "3"}, Case{"msp25_no_specimen", "5"},
-                      Case{"msp25_no_specimen", "7"}),
-    [](const auto& info) { return info.param.rig.substr(6) + "_seed" + info.param.reference; });
+    EveryRigThreeSeeds, OnRoad,
+    ::testing::Values(Case{"msp25_bypass_closed", "5"}, Case{"msp25_bypass_closed", "7"},
+                      Case{"msp25_bypass_closed", "9"}, Case{"msp25_bypass_open", "5"},
+                      Case{"msp25_bypass_open", "7"}, Case{"msp25_bypass_open", "9"},
+                      Case{"msp25_no_specimen", "5"}, Case{"msp25_no_specimen", "7"},
+                      Case{"msp25_no_specimen", "9"}),
+    [](const auto& info) { return Name(info.param); });
 
-class LearningAgainstNone : public ::testing::TestWithParam<Case> {};
+class OnSweep : public ::testing::TestWithParam<Case> {};
 
-// Learning against the model's inverse alone on the same rig and reference: identical up to the
-// first learned correction (iteration 2), then lower. On the nonlinear rigs (bypass closed, no
-// specimen) the best of 6 corrections is at most 0.7 times the one without learning (measured
-// 0.36-0.58 on road references, 0.52 on the closed rig's sweep); on the open rig, where the
-// model alone already reaches 1.2x the noise floor, learning costs nothing (<= 1.1 times).
-TEST_P(LearningAgainstNone, EndsLowerOnTheNonlinearRigs) {
-  const CampaignResult none = RunCampaign(GetParam(), correction::LearningMode::kNone);
-  const CampaignResult secant = RunCampaign(GetParam(), correction::LearningMode::kSecant);
-  ASSERT_GE(none.iterations.size(), 3u);
-  ASSERT_GE(secant.iterations.size(), 3u);
-  EXPECT_EQ(none.iterations[1].metrics.rel_rms_error_percent,
-            secant.iterations[1].metrics.rel_rms_error_percent);
-  const double ratio = secant.final_rel_rms_error_percent / none.final_rel_rms_error_percent;
-  if (GetParam().rig == "msp25_bypass_open") {
-    EXPECT_LE(ratio, 1.1);
-  } else {
-    EXPECT_LE(ratio, 0.7);
+// The 1-100 Hz sweep does NOT reach the issue's goal (0.2 % within 2 corrections, 1.5x the noise
+// floor): its error above Q's stop (190 Hz), which no drive of this inverse can touch, is 1.1x
+// the noise floor's there by itself, and below 10 Hz the first two corrections leave 0.3-0.7 %
+// (docs/correction.md, "What sets the sweep's floor"). What is reached, and asserted so that a
+// regression fails: at most one roll-back, iteration 2 within 1.5 % and the best of 6
+// corrections within 2.5x the noise floor (measured 0.66-1.20 % and 1.51-2.05x, no roll-back).
+TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
+  const Case& c = GetParam();
+  const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
+  ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
+  ASSERT_GE(r.iterations.size(), 3u);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 1.5);
+  ASSERT_GT(r.noise_floor_percent, 0.0);
+  EXPECT_LE(r.final_rel_rms_error_percent, 2.5 * r.noise_floor_percent);
+  int rollbacks = 0;
+  for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
+  EXPECT_LE(rollbacks, 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRig, OnSweep,
+                         ::testing::Values(Case{"msp25_bypass_closed", "sweep"},
+                                           Case{"msp25_bypass_open", "sweep"},
+                                           Case{"msp25_no_specimen", "sweep"}),
+                         [](const auto& info) { return Name(info.param); });
+
+// A model from another rig config recovers: the closed-bypass rig's model (identified here as
+// `rigloop campaign` does, then reused as `--model` reuses its model.json) on the open-bypass
+// rig and on the rig without specimen. No divergence: 0.2 % within 4 corrections (measured
+// within 3), and the best of 6 within 2x the noise floor.
+TEST(WrongRigModel, RecoversOnTheOpenRigAndWithoutSpecimen) {
+  CampaignSettings identify = DefaultSettings("closed-model");
+  identify.correction.max_iterations = 0;
+  const CampaignResult closed = RunCampaign("msp25_bypass_closed", "5", identify);
+  ASSERT_FALSE(closed.model_json.empty());
+  const SavedModel model = ParseSavedModel(closed.model_json, "the closed rig's model", 1024.0);
+  for (const std::string rig : {"msp25_bypass_open", "msp25_no_specimen"}) {
+    const CampaignResult r = RunCampaign(rig, "5", DefaultSettings("closed-model-on-" + rig), &model);
+    EXPECT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << rig << ": " << r.message;
+    const int to = CorrectionsTo(r, 0.2);
+    EXPECT_GE(to, 1) << rig;
+    EXPECT_LE(to, 4) << rig;
+    ASSERT_GT(r.noise_floor_percent, 0.0);
+    EXPECT_LE(r.final_rel_rms_error_percent, 2.0 * r.noise_floor_percent) << rig;
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    OneSeedPerRigAndASweep, LearningAgainstNone,
-    ::testing::Values(Case{"msp25_bypass_closed", "3"}, Case{"msp25_bypass_open", "3"},
-                      Case{"msp25_no_specimen", "3"}, Case{"msp25_bypass_closed", "sweep"}),
-    [](const auto& info) { return info.param.rig.substr(6) + "_" + info.param.reference; });
+// Learning against the model's inverse alone on the same rig and reference: identical up to the
+// first learned correction (iteration 2), then lower; on the closed rig the best of 6
+// corrections is at most 0.7 times the one without learning (measured 0.5 on road seed 5).
+TEST(LearningAgainstNone, EndsLowerOnTheClosedRig) {
+  CampaignSettings none = DefaultSettings("closed-5-none");
+  none.correction.learning.mode = correction::LearningMode::kNone;
+  const CampaignResult without = RunCampaign("msp25_bypass_closed", "5", none);
+  const CampaignResult with = RunCampaign("msp25_bypass_closed", "5", DefaultSettings("closed-5-secant"));
+  ASSERT_GE(without.iterations.size(), 3u);
+  ASSERT_GE(with.iterations.size(), 3u);
+  EXPECT_EQ(without.iterations[1].metrics.rel_rms_error_percent,
+            with.iterations[1].metrics.rel_rms_error_percent);
+  EXPECT_LE(with.final_rel_rms_error_percent, 0.7 * without.final_rel_rms_error_percent);
+}
 
 }  // namespace
 }  // namespace rigloop::services

@@ -80,8 +80,9 @@ TEST_F(CampaignModel, ReusesAnEarlierModelWithoutAnIdentificationReplayInBothMod
 
   const std::string summary = ReadText(in_process + "/summary.json");
   const JsonValue s = ParseJson(summary);
-  // No identification replay: every replay is an iteration, and no identification run is kept.
-  EXPECT_EQ(s.NumberAt("replays"), static_cast<double>(s.Find("iterations")->items().size()));
+  // No identification replay: every replay is an iteration but the one around the trajectory
+  // (after iteration 0), and no identification run is kept.
+  EXPECT_EQ(s.NumberAt("replays"), static_cast<double>(s.Find("iterations")->items().size()) + 1);
   EXPECT_FALSE(fs::exists(in_process + "/identification.csv"));
   EXPECT_EQ(s.Find("model")->TextAt("spec"), model.TextAt("spec"));
   EXPECT_TRUE(s.Find("candidates")->items().empty());

@@ -39,6 +39,9 @@ class StopAfter final : public CampaignObserver {
   void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
     directory_.OnIdentificationRun(u, y);
   }
+  void OnTrajectoryRun(const Eigen::VectorXd& e, const Eigen::VectorXd& dy) override {
+    directory_.OnTrajectoryRun(e, dy);
+  }
   void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,

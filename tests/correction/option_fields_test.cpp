@@ -25,7 +25,7 @@ TEST(OptionFields, EveryFieldHasOneDistinctName) {
   }
   // The 9 scalar fields, the 3 of safety and the 4 of learning (the static_asserts count the
   // struct members).
-  EXPECT_EQ(fields.size(), 16u);
+  EXPECT_EQ(fields.size(), 17u);
 }
 
 // The sample below is what the other tests rely on: a field left at its default would pass a

@@ -31,6 +31,7 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.learning.forgetting = 0.6;
   o.learning.smoothing_bins = 4;
   o.learning.prior_std = 0.25;
+  o.learning.step_gain = 0.9;
   return o;
 }
 

@@ -104,7 +104,8 @@ TEST(CorrectionSession, ModelAThirdOfTheGainRollsBackAndReducesTheGain) {
   for (const auto& rec : h) rollbacks += rec.rolled_back ? 1 : 0;
   EXPECT_GE(rollbacks, 1);
   EXPECT_TRUE(h[1].rolled_back);
-  EXPECT_NEAR(h[2].gain, 0.5, 1e-12);
+  // halved, and (learned from the rolled-back replay) times learning.step_gain
+  EXPECT_NEAR(h[2].gain, 0.5 * options.learning.step_gain, 1e-12);
   EXPECT_TRUE(session.status() == SessionStatus::kConverged ||
               session.status() == SessionStatus::kDiverged)
       << session.message();
@@ -240,7 +241,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/2\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/3\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();

@@ -111,6 +111,10 @@ std::vector<IterationRecord> RunWith(LearningMode mode, double model_gain, std::
   const Eigen::VectorXd r = Reference(seed);
   CorrectionOptions options;
   options.learning.mode = mode;
+  // Full learned steps: on this linear plant the learned gain is the plant's, and what is under
+  // test is that it is learned (step_gain shortens learned steps for the MSP25's nonlinearity;
+  // LearnedStepsTakeTheStepGain below).
+  options.learning.step_gain = 1.0;
   options.tolerance_percent = 0.0;
   options.stall_threshold = 0.0;
   options.max_iterations = 4;
@@ -140,6 +144,36 @@ TEST(TrajectoryLearning, SessionLearnsAGainTheModelMissed) {
                 static_cast<unsigned long long>(seed), e_none, e_secant);
     EXPECT_LT(10.0 * e_secant, e_none);
   }
+}
+
+// A correction computed from a learned response is offered with gamma x step_gain; the first
+// correction (from the model alone) with gamma. (The model misses the gain by 1/1.6, so that
+// every step improves and none is rolled back.)
+TEST(TrajectoryLearning, LearnedStepsTakeTheStepGain) {
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  const Eigen::VectorXd r = Reference(23);
+  CorrectionOptions options;
+  options.learning.step_gain = 0.7;
+  options.tolerance_percent = 0.0;
+  options.stall_threshold = 0.0;
+  options.max_iterations = 3;
+  CorrectionSession session(r, kFs, plant.limits(), options,
+                            testing::InverseOf(plant, 1.0 / 1.6, r.size(), kFs));
+  RunSession(session, [&plant](const PendingDrive& d) {
+    return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
+  });
+  const auto& h = session.history();
+  ASSERT_EQ(h.size(), 4u) << session.message();
+  EXPECT_EQ(h[1].gain, 1.0);  // from the model: nothing learned yet
+  for (std::size_t k = 2; k < h.size(); ++k) {
+    ASSERT_FALSE(h[k - 1].rolled_back);
+    EXPECT_NEAR(h[k].gain, 0.7, 1e-15) << "iteration " << k;
+  }
+  CorrectionOptions bad = options;
+  bad.learning.step_gain = 0.0;
+  std::string error;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.step_gain must lie in (0, 1]");
 }
 
 }  // namespace
