@@ -20,7 +20,8 @@ rigloop_add_unit_test(campaign_convergence_test
   LABELS slow
   TIMEOUT 1500)
 
-# Learning from every replay on the three bundled rigs, unseen references (slow: 17 campaigns of 40 s).
+# Issue 15's acceptance on the three bundled rigs, unseen references, a sweep, a model from another
+# rig (slow: 18 campaigns of 40 s; 8.5 min on the 2 shared cores under load).
 rigloop_add_unit_test(campaign_learning_test
   SOURCES campaign/campaign_learning_test.cpp
   DEPS rigloop_services
