@@ -108,7 +108,8 @@ TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline
   ASSERT_GT(parametric.noise_floor_percent, 0.0);
   EXPECT_LE(parametric.final_rel_rms_error_percent, 3.0 * parametric.noise_floor_percent);
   EXPECT_LT(parametric.final_rel_rms_error_percent, frf.final_rel_rms_error_percent);
-  EXPECT_LE(parametric.replays, 12);
+  // identification run + the replay around the trajectory + 11 iterations
+  EXPECT_LE(parametric.replays, 13);
   EXPECT_LE(frf.replays, 12);
 }
 
