@@ -14,4 +14,9 @@ rigloop_add_library(rigloop_correction
     reference_synthesis.cpp
     fatigue.cpp
     psd.cpp
+    multi_channel_signals.cpp
+    multi_channel_excitation.cpp
+    frf_matrix.cpp
+    multi_channel_inverse.cpp
+    multi_channel_session.cpp
   PUBLIC_DEPS rigloop_core)

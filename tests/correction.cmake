@@ -66,3 +66,12 @@ rigloop_add_unit_test(disturbed_rig_test
   DEPS rigloop_services
   LABELS slow
   TIMEOUT 1500)
+
+# Multi-channel identification, inverse and correction on coupled linear fake plants
+# (tests/support/fake_multi_channel_plant.hpp; docs/correction.md, "Several channels").
+rigloop_add_unit_test(multi_channel_correction_test
+  SOURCES
+    correction/multi_channel_frf_test.cpp
+  DEPS rigloop_correction
+  LABELS unit
+  TIMEOUT 300)

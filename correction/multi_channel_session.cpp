@@ -1,0 +1,462 @@
+#include "correction/multi_channel_session.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "core/drive_check.hpp"
+#include "correction/state_text.hpp"
+
+namespace rigloop::correction {
+namespace {
+
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/1";
+
+std::string Percent(double v) {
+  std::ostringstream out;
+  out << std::setprecision(4) << v << " %";
+  return out.str();
+}
+
+// "a 0.12 %, b 0.3 %".
+std::string PerChannel(const std::vector<std::string>& names, const std::vector<double>& percent) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < percent.size(); ++i) {
+    if (i > 0) out += ", ";
+    out += names[i] + " " + Percent(percent[i]);
+  }
+  return out;
+}
+
+std::vector<std::string> DriveNames(const std::vector<DriveChannelLimits>& drives) {
+  std::vector<std::string> names;
+  for (const DriveChannelLimits& d : drives) names.push_back(d.name);
+  return names;
+}
+
+void RequireValid(const MultiChannelSessionState& s) {
+  std::string error;
+  if (!s.options.Validate(&error)) throw std::invalid_argument("correction options: " + error);
+  if (s.drives.empty()) throw std::invalid_argument("correction session: no drive channels");
+  if (s.controlled.empty()) throw std::invalid_argument("correction session: no controlled channels");
+  for (const DriveChannelLimits& d : s.drives) {
+    if (d.name.empty()) throw std::invalid_argument("correction session: a drive channel has no name");
+    if (!d.limits.Validate(&error)) {
+      throw std::invalid_argument("correction session: drive channel '" + d.name + "': limits: " + error);
+    }
+  }
+  for (const std::string& name : s.controlled) {
+    if (name.empty()) throw std::invalid_argument("correction session: a controlled channel has no name");
+  }
+  if (!(s.sample_rate_hz > 0) || !std::isfinite(s.sample_rate_hz)) {
+    throw std::invalid_argument("correction session: sample rate must be finite and > 0");
+  }
+}
+
+// The evaluation window of a usable reference (as RequireUsableReference for one channel; no
+// limits check: a controlled channel need not be a displacement, the drives are checked).
+EvaluationWindow RequireUsableReferences(const MultiChannelSessionState& s) {
+  RequireChannelColumns(s.reference, s.controlled, "reference refused: the reference");
+  RequireFiniteChannels(s.reference, s.controlled, "reference refused");
+  const Eigen::Index n = s.reference.rows();
+  const Eigen::Index taper = TaperSamples(s.options.safety.taper_s, s.sample_rate_hz);
+  if (2 * taper >= n) {
+    std::ostringstream out;
+    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / s.sample_rate_hz
+        << " s) do not hold the two " << s.options.safety.taper_s << " s tapers of every drive";
+    throw std::invalid_argument(out.str());
+  }
+  EvaluationWindow window = WindowWithoutTaper(n, taper);
+  if (s.options.evaluation_begin_s >= 0) {
+    window.begin = static_cast<Eigen::Index>(std::lround(s.options.evaluation_begin_s * s.sample_rate_hz));
+  }
+  if (s.options.evaluation_end_s >= 0) {
+    window.end = static_cast<Eigen::Index>(std::lround(s.options.evaluation_end_s * s.sample_rate_hz));
+  }
+  if (window.begin < 0 || window.end > n || window.size() <= 0) {
+    throw std::invalid_argument("reference refused: the evaluation window lies outside the record");
+  }
+  for (Eigen::Index c = 0; c < s.reference.cols(); ++c) {
+    if (!(s.reference.col(c).segment(window.begin, window.size()).norm() > 0)) {
+      throw std::invalid_argument("reference refused: channel '" +
+                                  s.controlled[static_cast<std::size_t>(c)] +
+                                  "' is zero over the evaluation window");
+    }
+  }
+  return window;
+}
+
+}  // namespace
+
+bool MultiChannelOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(gain > 0 && gain < 2)) return fail("gain must lie in (0, 2)");
+  if (!(tolerance_percent >= 0) || !std::isfinite(tolerance_percent)) {
+    return fail("tolerance_percent must be finite and >= 0");
+  }
+  if (!(stall_threshold >= 0 && stall_threshold < 1)) return fail("stall_threshold must lie in [0, 1)");
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
+  if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
+  if (!std::isfinite(evaluation_begin_s) || !std::isfinite(evaluation_end_s)) {
+    return fail("evaluation window bounds must be finite");
+  }
+  if (evaluation_begin_s >= 0 && evaluation_end_s >= 0 && evaluation_end_s <= evaluation_begin_s) {
+    return fail("evaluation_end_s must exceed evaluation_begin_s");
+  }
+  std::string safety_error;
+  if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
+  return true;
+}
+
+MultiChannelSession::MultiChannelSession(Eigen::MatrixXd reference, double sample_rate_hz,
+                                         std::vector<DriveChannelLimits> drives,
+                                         std::vector<std::string> controlled,
+                                         const MultiChannelOptions& options,
+                                         std::shared_ptr<const MultiChannelInverse> inverse)
+    : MultiChannelSession(
+          [&] {
+            MultiChannelSessionState s;
+            s.reference = std::move(reference);
+            s.sample_rate_hz = sample_rate_hz;
+            s.drives = std::move(drives);
+            s.controlled = std::move(controlled);
+            s.options = options;
+            s.gain = options.gain;
+            return s;
+          }(),
+          std::move(inverse), false) {}
+
+MultiChannelSession MultiChannelSession::Resume(MultiChannelSessionState state,
+                                                std::shared_ptr<const MultiChannelInverse> inverse) {
+  return MultiChannelSession(std::move(state), std::move(inverse), true);
+}
+
+MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
+                                         std::shared_ptr<const MultiChannelInverse> inverse,
+                                         bool resumed)
+    : state_(std::move(state)), inverse_(std::move(inverse)) {
+  RequireValid(state_);
+  if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
+  window_ = RequireUsableReferences(state_);
+  taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
+  const Eigen::Index n = state_.reference.rows();
+  const auto nd = static_cast<Eigen::Index>(state_.drives.size());
+  const auto nr = static_cast<Eigen::Index>(state_.controlled.size());
+  if (inverse_->drives() != nd || inverse_->responses() != nr) {
+    throw std::invalid_argument(
+        "correction session: the inverse is for " + std::to_string(inverse_->drives()) +
+        " drive and " + std::to_string(inverse_->responses()) + " controlled channels, the session has " +
+        std::to_string(nd) + " (" + JoinNames(DriveNames(state_.drives)) + ") and " +
+        std::to_string(nr) + " (" + JoinNames(state_.controlled) + ")");
+  }
+  if (n != inverse_->grid().record_length) {
+    throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
+                                " samples, the inverse was built for " +
+                                std::to_string(inverse_->grid().record_length));
+  }
+  if (!core::SameSampleRate(inverse_->sample_rate_hz(), state_.sample_rate_hz)) {
+    std::ostringstream out;
+    out << "correction session: the reference is at " << state_.sample_rate_hz
+        << " Hz, the inverse was built for " << inverse_->sample_rate_hz() << " Hz";
+    throw std::invalid_argument(out.str());
+  }
+  if (state_.options.initial_drive == InitialDrive::kReference && nd != nr) {
+    throw std::invalid_argument(
+        "correction session: initial_drive reference plays the reference as the drive and needs "
+        "as many drive as controlled channels (" + std::to_string(nd) + " and " +
+        std::to_string(nr) + ")");
+  }
+  if (resumed) {
+    if (state_.status == SessionStatus::kRunning &&
+        (state_.pending.drive_m.rows() != n || state_.pending.drive_m.cols() != nd)) {
+      throw std::invalid_argument("correction session: the saved pending drive has the wrong shape");
+    }
+    if (state_.best_index >= 0 &&
+        (state_.best_drive_m.rows() != n || state_.best_drive_m.cols() != nd ||
+         state_.best_error.rows() != n || state_.best_error.cols() != nr)) {
+      throw std::invalid_argument("correction session: the saved best drive or error has the wrong shape");
+    }
+    return;
+  }
+  if (state_.options.initial_drive == InitialDrive::kReference) {
+    Offer(state_.reference, 0, 0.0);
+  } else {
+    Eigen::MatrixXd r = state_.reference;
+    for (Eigen::Index c = 0; c < nr; ++c) ApplyCosineTaper(r.col(c), taper_samples_);
+    Offer(inverse_->Update(Eigen::MatrixXd::Zero(n, nd), r, 1.0), 0, 0.0);
+  }
+}
+
+const MultiChannelPendingDrive& MultiChannelSession::pending() const {
+  if (done()) throw std::logic_error("correction session is done: no drive pending");
+  return state_.pending;
+}
+
+void MultiChannelSession::Stop(SessionStatus status, const std::string& message) {
+  state_.status = status;
+  state_.message = message;
+  state_.pending = MultiChannelPendingDrive{};
+}
+
+void MultiChannelSession::Offer(const Eigen::MatrixXd& raw_drive, int index, double gain) {
+  MultiChannelPendingDrive next;
+  next.index = index;
+  next.gain = gain;
+  next.drive_m.resize(raw_drive.rows(), raw_drive.cols());
+  for (std::size_t c = 0; c < state_.drives.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    SafeDrive safe = MakeSafeDrive(raw_drive.col(col), state_.sample_rate_hz,
+                                   state_.drives[c].limits, state_.options.safety);
+    if (safe.refused) {
+      Stop(SessionStatus::kRefused, "iteration " + std::to_string(index) + ": drive channel '" +
+                                        state_.drives[c].name + "': " + safe.message);
+      return;
+    }
+    next.drive_m.col(col) = safe.drive_m;
+    next.scale.push_back(safe.scale);
+    if (safe.clipped) {
+      next.clipped = true;
+      if (!next.note.empty()) next.note += "; ";
+      next.note += "drive channel '" + state_.drives[c].name + "': " + safe.message;
+    }
+  }
+  state_.pending = std::move(next);
+}
+
+MultiChannelRecord MultiChannelSession::SubmitResponse(const Eigen::Ref<const Eigen::MatrixXd>& response) {
+  if (done()) throw std::logic_error("correction session is done: no response expected");
+  RequireChannelColumns(response, state_.controlled, "the response");
+  const Eigen::Index n = state_.reference.rows();
+  if (response.rows() != n) {
+    throw std::invalid_argument("the response has " + std::to_string(response.rows()) +
+                                " samples, the drive had " + std::to_string(n));
+  }
+  RequireFiniteChannels(response, state_.controlled, "the response");
+
+  const MultiChannelPendingDrive played = state_.pending;
+  MultiChannelRecord record;
+  record.index = played.index;
+  record.metrics =
+      ComputeChannelMetrics(state_.reference, response, played.drive_m, window_, state_.controlled);
+  record.worst_percent = record.metrics.WorstPercent();
+  record.gain = played.gain;
+  record.clipped = played.clipped;
+  record.note = played.note;
+  const double e = record.worst_percent;
+  const MultiChannelOptions& opt = state_.options;
+  const int k = played.index;
+
+  if (state_.best_index < 0 || e < state_.best_error_percent) {
+    const bool first = state_.best_index < 0;
+    const double improvement =
+        first ? 1.0 : (state_.best_error_percent - e) / state_.best_error_percent;
+    state_.best_index = k;
+    state_.best_error_percent = e;
+    state_.best_channel_percent = record.metrics.rel_rms_error_percent;
+    state_.best_drive_m = played.drive_m;
+    state_.best_error = state_.reference - response;
+    state_.consecutive_rollbacks = 0;
+    state_.history.push_back(record);
+    const std::string channels = " (" + PerChannel(state_.controlled, state_.best_channel_percent) + ")";
+    if (e <= opt.tolerance_percent) {
+      Stop(SessionStatus::kConverged, "converged: every channel's e_rel <= tolerance " +
+                                          Percent(opt.tolerance_percent) + " at iteration " +
+                                          std::to_string(k) + channels);
+    } else if (!first && improvement < opt.stall_threshold) {
+      Stop(SessionStatus::kStalled, "stalled: the worst e_rel " + Percent(e) + " improved by only " +
+                                        Percent(100.0 * improvement) + " (relative) at iteration " +
+                                        std::to_string(k) + channels);
+    } else if (k >= opt.max_iterations) {
+      Stop(SessionStatus::kMaxIterations, "maximum iterations reached: worst e_rel " + Percent(e) +
+                                              " at iteration " + std::to_string(k) + channels);
+    }
+  } else {
+    record.rolled_back = true;
+    state_.history.push_back(record);
+    ++state_.consecutive_rollbacks;
+    state_.gain *= opt.gain_reduction;
+    const std::string best = "best drive kept (iteration " + std::to_string(state_.best_index) +
+                             ", worst e_rel " + Percent(state_.best_error_percent) + ")";
+    if (state_.consecutive_rollbacks >= opt.max_consecutive_rollbacks) {
+      Stop(SessionStatus::kDiverged, "diverged: the worst e_rel rose in " +
+                                         std::to_string(state_.consecutive_rollbacks) +
+                                         " consecutive iterations; " + best);
+    } else if (k >= opt.max_iterations) {
+      Stop(SessionStatus::kMaxIterations, "maximum iterations reached: " + best);
+    }
+  }
+  if (!done()) {
+    Eigen::MatrixXd error = state_.best_error;
+    for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
+    Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
+  }
+  return record;
+}
+
+void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
+                            const std::function<void(const MultiChannelRecord&)>& on_iteration) {
+  while (!session.done()) {
+    const Eigen::MatrixXd response = play(session.pending());
+    const MultiChannelRecord record = session.SubmitResponse(response);
+    if (on_iteration) on_iteration(record);
+  }
+}
+
+// ---- persistence -------------------------------------------------------------------------------
+
+namespace {
+
+void WriteDoubles(state_text::Writer& w, const std::string& key, const std::vector<double>& v) {
+  w.Vector(key, Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+}
+
+std::vector<double> ReadDoubles(state_text::Reader& r, const std::string& key) {
+  const Eigen::VectorXd v = r.Vector(key);
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+void WriteLimits(state_text::Writer& w, const std::string& prefix, const core::RigLimits& l) {
+  w.Value(prefix + ".stroke_m", l.stroke_m);
+  w.Value(prefix + ".velocity_m_s", l.velocity_m_s);
+  w.Value(prefix + ".acceleration_m_s2", l.acceleration_m_s2);
+  w.Value(prefix + ".force_n", l.force_n);
+}
+
+core::RigLimits ReadLimits(state_text::Reader& r, const std::string& prefix) {
+  core::RigLimits l;
+  l.stroke_m = r.Double(prefix + ".stroke_m");
+  l.velocity_m_s = r.Double(prefix + ".velocity_m_s");
+  l.acceleration_m_s2 = r.Double(prefix + ".acceleration_m_s2");
+  l.force_n = r.Double(prefix + ".force_n");
+  return l;
+}
+
+// Channel counts and record lengths beyond these are damage, not a rig.
+constexpr long long kMaxChannels = 4096;
+constexpr long long kMaxRecords = 1000000;
+
+}  // namespace
+
+std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
+  state_text::Writer w;
+  w.Line("schema", kStateSchema);
+  w.Value("sample_rate_hz", s.sample_rate_hz);
+  w.Value("drives", s.drives.size());
+  for (const DriveChannelLimits& d : s.drives) {
+    w.Text("drive.name", d.name);
+    WriteLimits(w, "drive.limits", d.limits);
+  }
+  w.Value("controlled", s.controlled.size());
+  for (const std::string& name : s.controlled) w.Text("controlled.name", name);
+  const MultiChannelOptions& o = s.options;
+  w.Value("options.gain", o.gain);
+  w.Value("options.tolerance_percent", o.tolerance_percent);
+  w.Value("options.stall_threshold", o.stall_threshold);
+  w.Value("options.max_iterations", o.max_iterations);
+  w.Value("options.max_consecutive_rollbacks", o.max_consecutive_rollbacks);
+  w.Value("options.gain_reduction", o.gain_reduction);
+  w.Line("options.initial_drive", ToString(o.initial_drive));
+  w.Value("options.evaluation_begin_s", o.evaluation_begin_s);
+  w.Value("options.evaluation_end_s", o.evaluation_end_s);
+  w.Value("options.safety.taper_s", o.safety.taper_s);
+  w.Value("options.safety.margin", o.safety.margin);
+  w.Line("options.safety.policy", ToString(o.safety.policy));
+  w.Line("status", ToString(s.status));
+  w.Text("message", s.message);
+  w.Value("gain", s.gain);
+  w.Value("consecutive_rollbacks", s.consecutive_rollbacks);
+  w.Value("pending.index", s.pending.index);
+  w.Value("pending.gain", s.pending.gain);
+  w.Value("pending.clipped", s.pending.clipped ? 1 : 0);
+  WriteDoubles(w, "pending.scale", s.pending.scale);
+  w.Text("pending.note", s.pending.note);
+  w.Matrix("pending.drive_m", s.pending.drive_m);
+  w.Value("best_index", s.best_index);
+  w.Double("best_error_percent", s.best_error_percent);
+  WriteDoubles(w, "best_channel_percent", s.best_channel_percent);
+  w.Matrix("best_drive_m", s.best_drive_m);
+  w.Matrix("best_error", s.best_error);
+  w.Value("history", s.history.size());
+  for (const MultiChannelRecord& r : s.history) {
+    w.Value("record.index", r.index);
+    WriteDoubles(w, "record.rel_rms_error_percent", r.metrics.rel_rms_error_percent);
+    WriteDoubles(w, "record.peak_error", r.metrics.peak_error);
+    WriteDoubles(w, "record.drive_peak_m", r.metrics.drive_peak_m);
+    w.Value("record.worst_percent", r.worst_percent);
+    w.Value("record.gain", r.gain);
+    w.Value("record.clipped", r.clipped ? 1 : 0);
+    w.Value("record.rolled_back", r.rolled_back ? 1 : 0);
+    w.Text("record.note", r.note);
+  }
+  w.Matrix("reference", s.reference);
+  return w.str();
+}
+
+MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
+  state_text::Reader r(text, "multi-channel session state");
+  if (r.Rest("schema") != kStateSchema) r.Fail("schema", std::string("expected ") + kStateSchema);
+  MultiChannelSessionState s;
+  s.sample_rate_hz = r.Double("sample_rate_hz");
+  const long long drives = r.Count("drives", kMaxChannels);
+  for (long long i = 0; i < drives; ++i) {
+    DriveChannelLimits d;
+    d.name = r.Text("drive.name");
+    d.limits = ReadLimits(r, "drive.limits");
+    s.drives.push_back(std::move(d));
+  }
+  const long long controlled = r.Count("controlled", kMaxChannels);
+  for (long long i = 0; i < controlled; ++i) s.controlled.push_back(r.Text("controlled.name"));
+  MultiChannelOptions& o = s.options;
+  o.gain = r.Double("options.gain");
+  o.tolerance_percent = r.Double("options.tolerance_percent");
+  o.stall_threshold = r.Double("options.stall_threshold");
+  o.max_iterations = static_cast<int>(r.Int("options.max_iterations"));
+  o.max_consecutive_rollbacks = static_cast<int>(r.Int("options.max_consecutive_rollbacks"));
+  o.gain_reduction = r.Double("options.gain_reduction");
+  o.initial_drive = InitialDriveFromString(r.Rest("options.initial_drive"));
+  o.evaluation_begin_s = r.Double("options.evaluation_begin_s");
+  o.evaluation_end_s = r.Double("options.evaluation_end_s");
+  o.safety.taper_s = r.Double("options.safety.taper_s");
+  o.safety.margin = r.Double("options.safety.margin");
+  o.safety.policy = SafetyPolicyFromString(r.Rest("options.safety.policy"));
+  s.status = SessionStatusFromString(r.Rest("status"));
+  s.message = r.Text("message");
+  s.gain = r.Double("gain");
+  s.consecutive_rollbacks = static_cast<int>(r.Int("consecutive_rollbacks"));
+  s.pending.index = static_cast<int>(r.Int("pending.index"));
+  s.pending.gain = r.Double("pending.gain");
+  s.pending.clipped = r.Bool("pending.clipped");
+  s.pending.scale = ReadDoubles(r, "pending.scale");
+  s.pending.note = r.Text("pending.note");
+  s.pending.drive_m = r.Matrix("pending.drive_m");
+  s.best_index = static_cast<int>(r.Int("best_index"));
+  s.best_error_percent = r.Double("best_error_percent");
+  s.best_channel_percent = ReadDoubles(r, "best_channel_percent");
+  s.best_drive_m = r.Matrix("best_drive_m");
+  s.best_error = r.Matrix("best_error");
+  const long long records = r.Count("history", kMaxRecords);
+  for (long long i = 0; i < records; ++i) {
+    MultiChannelRecord rec;
+    rec.index = static_cast<int>(r.Int("record.index"));
+    rec.metrics.rel_rms_error_percent = ReadDoubles(r, "record.rel_rms_error_percent");
+    rec.metrics.peak_error = ReadDoubles(r, "record.peak_error");
+    rec.metrics.drive_peak_m = ReadDoubles(r, "record.drive_peak_m");
+    rec.worst_percent = r.Double("record.worst_percent");
+    rec.gain = r.Double("record.gain");
+    rec.clipped = r.Bool("record.clipped");
+    rec.rolled_back = r.Bool("record.rolled_back");
+    rec.note = r.Text("record.note");
+    s.history.push_back(std::move(rec));
+  }
+  s.reference = r.Matrix("reference");
+  return s;
+}
+
+}  // namespace rigloop::correction

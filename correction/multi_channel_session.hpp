@@ -1,0 +1,153 @@
+// The drive-correction iteration for several drive channels and several controlled response
+// channels, as a step-wise state machine (docs/correction.md, "Several channels"): the same
+// machine as CorrectionSession (correction_session.hpp) on matrices. It offers the next drive
+// (N x n_d), accepts the measured controlled responses (N x n_r) and decides; it never calls a
+// plant.
+//
+// The law, with L, Q from MultiChannelInverse (full or diagonal), e_k = r - y_k (N x n_r):
+//   u_0     = Q[L r]                  (InitialDrive::kInverse; the reference is not a drive when
+//                                      the controlled channels are remote accelerations), or
+//   u_0     = r                       (kReference; only when n_d = n_r, e.g. actuator
+//                                      displacements controlled);
+//   u_{k+1} = Q[u_b + gamma_k L T(e_b)],  b the best iteration so far, T the cosine taper.
+// Error per controlled channel i over the evaluation window: e_rel,i = 100 ||r_i - y_i|| / ||r_i||;
+// the decisions use the worst channel, E = max_i e_rel,i (converged means every channel within
+// tolerance, and a step that makes any channel the new worst is not an improvement):
+//   E better than the best -> accepted; converged if E <= tolerance; stalled if the relative
+//                             improvement is below stall_threshold; max_iterations at the limit;
+//   not better             -> rolled back (best kept), gamma *= gain_reduction; after
+//                             max_consecutive_rollbacks in a row: diverged (best drive kept).
+// Every drive passes MakeSafeDrive column by column against its own channel's limits before it is
+// offered; a channel that had to be scaled or clipped is named in the note, one that cannot be
+// brought within its limits ends the session "refused" naming it. The single-channel learning
+// from the replays (trajectory_learning.hpp) is not part of this session.
+// Units: drives m, responses in their channels' SI units, s.
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "correction/correction_session.hpp"
+#include "correction/drive_safety.hpp"
+#include "correction/error_metrics.hpp"
+#include "correction/multi_channel_inverse.hpp"
+#include "correction/multi_channel_signals.hpp"
+
+namespace rigloop::correction {
+
+struct MultiChannelOptions {
+  double gain = 1.0;                   // gamma, (0, 2)
+  double tolerance_percent = 0.2;      // converged when every channel's e_rel <= this; >= 0
+  double stall_threshold = 0.02;       // stalled when (best - E) / best < this; [0, 1)
+  int max_iterations = 10;             // corrections after iteration 0; >= 0
+  int max_consecutive_rollbacks = 2;   // roll-backs in a row that end the session; >= 1
+  double gain_reduction = 0.5;         // gamma <- gamma * gain_reduction on a roll-back; (0, 1)
+  InitialDrive initial_drive = InitialDrive::kInverse;
+  // Evaluation window in s from the start; < 0: everything but the taper at each end.
+  double evaluation_begin_s = -1.0;
+  double evaluation_end_s = -1.0;
+  DriveSafetyOptions safety;           // applied to every drive channel against its own limits
+  bool Validate(std::string* error) const;
+};
+
+struct MultiChannelPendingDrive {
+  int index = 0;
+  Eigen::MatrixXd drive_m;       // N x n_d, every column tapered and within its channel's limits
+  double gain = 0.0;             // gamma used to compute it (0 for u_0)
+  bool clipped = false;          // some channel had to be scaled or clipped
+  std::vector<double> scale;     // per drive channel (1 = none)
+  std::string note;              // the channels MakeSafeDrive changed, by name, and why
+};
+
+struct MultiChannelRecord {
+  int index = 0;
+  ChannelMetrics metrics;        // per controlled channel and per drive channel
+  double worst_percent = 0.0;    // E = max_i e_rel,i: what the decision used
+  double gain = 0.0;
+  bool clipped = false;
+  bool rolled_back = false;
+  std::string note;
+};
+
+// Everything a session is, as plain data (the inverse is rebuilt from the model on resume).
+struct MultiChannelSessionState {
+  Eigen::MatrixXd reference;                 // N x n_r, in the controlled channels' units
+  double sample_rate_hz = 0.0;
+  std::vector<DriveChannelLimits> drives;    // n_d
+  std::vector<std::string> controlled;       // n_r names
+  MultiChannelOptions options;
+  SessionStatus status = SessionStatus::kRunning;
+  std::string message;
+  double gain = 1.0;
+  int consecutive_rollbacks = 0;
+  MultiChannelPendingDrive pending;          // valid while status == kRunning
+  int best_index = -1;
+  double best_error_percent = std::numeric_limits<double>::infinity();  // E of the best
+  std::vector<double> best_channel_percent;  // e_rel,i of the best
+  Eigen::MatrixXd best_drive_m;              // the deliverable
+  Eigen::MatrixXd best_error;                // r - y of the best iteration
+  std::vector<MultiChannelRecord> history;
+};
+
+// A versioned text form ("rigloop.multi_channel_session/1"), doubles to 17 significant digits.
+std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
+// @throws std::invalid_argument naming the first malformed field.
+MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
+
+class MultiChannelSession {
+ public:
+  // Starts a session and computes u_0.
+  // @throws std::invalid_argument (one line naming the channel where there is one) if the
+  //         options or a channel's limits are invalid, the reference has not one column per
+  //         controlled name, holds NaN or inf, is zero over the evaluation window in a channel or
+  //         is too short for the tapers, the inverse has other channel counts, record length or
+  //         rate, or kReference is asked with n_d != n_r.
+  MultiChannelSession(Eigen::MatrixXd reference, double sample_rate_hz,
+                      std::vector<DriveChannelLimits> drives, std::vector<std::string> controlled,
+                      const MultiChannelOptions& options,
+                      std::shared_ptr<const MultiChannelInverse> inverse);
+  // Continues a saved session with the inverse rebuilt from the same model.
+  // @throws std::invalid_argument if state and inverse do not fit together.
+  static MultiChannelSession Resume(MultiChannelSessionState state,
+                                    std::shared_ptr<const MultiChannelInverse> inverse);
+
+  bool done() const { return state_.status != SessionStatus::kRunning; }
+  SessionStatus status() const { return state_.status; }
+  const std::string& message() const { return state_.message; }
+  // @pre !done() (throws std::logic_error otherwise).
+  const MultiChannelPendingDrive& pending() const;
+  // Takes the measured controlled responses (N x n_r) to pending() and decides.
+  // @throws std::logic_error if done(); std::invalid_argument naming the channel if the response
+  //         has the wrong shape or holds NaN/inf (nothing changes then).
+  MultiChannelRecord SubmitResponse(const Eigen::Ref<const Eigen::MatrixXd>& response);
+
+  const MultiChannelSessionState& state() const { return state_; }
+  const std::vector<MultiChannelRecord>& history() const { return state_.history; }
+  const Eigen::MatrixXd& best_drive() const { return state_.best_drive_m; }
+  double best_error_percent() const { return state_.best_error_percent; }
+  EvaluationWindow window() const { return window_; }
+  const MultiChannelInverse& inverse() const { return *inverse_; }
+
+ private:
+  MultiChannelSession(MultiChannelSessionState state,
+                      std::shared_ptr<const MultiChannelInverse> inverse, bool resumed);
+  void Offer(const Eigen::MatrixXd& raw_drive, int index, double gain);
+  void Stop(SessionStatus status, const std::string& message);
+
+  MultiChannelSessionState state_;
+  std::shared_ptr<const MultiChannelInverse> inverse_;
+  EvaluationWindow window_;
+  Eigen::Index taper_samples_ = 0;
+};
+
+// Plays pending drives until the session is done: `play` returns the controlled responses.
+using MultiChannelReplayFn = std::function<Eigen::MatrixXd(const MultiChannelPendingDrive& drive)>;
+void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
+                            const std::function<void(const MultiChannelRecord&)>& on_iteration = {});
+
+}  // namespace rigloop::correction
