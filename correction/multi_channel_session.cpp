@@ -37,59 +37,64 @@ std::vector<std::string> DriveNames(const std::vector<DriveChannelLimits>& drive
   return names;
 }
 
-void RequireValid(const MultiChannelSessionState& s) {
+void RequireValid(const std::vector<DriveChannelLimits>& drives,
+                  const std::vector<std::string>& controlled, const MultiChannelOptions& options,
+                  double sample_rate_hz) {
   std::string error;
-  if (!s.options.Validate(&error)) throw std::invalid_argument("correction options: " + error);
-  if (s.drives.empty()) throw std::invalid_argument("correction session: no drive channels");
-  if (s.controlled.empty()) throw std::invalid_argument("correction session: no controlled channels");
-  for (const DriveChannelLimits& d : s.drives) {
+  if (!options.Validate(&error)) throw std::invalid_argument("correction options: " + error);
+  if (drives.empty()) throw std::invalid_argument("correction session: no drive channels");
+  if (controlled.empty()) throw std::invalid_argument("correction session: no controlled channels");
+  for (const DriveChannelLimits& d : drives) {
     if (d.name.empty()) throw std::invalid_argument("correction session: a drive channel has no name");
     if (!d.limits.Validate(&error)) {
       throw std::invalid_argument("correction session: drive channel '" + d.name + "': limits: " + error);
     }
   }
-  for (const std::string& name : s.controlled) {
+  for (const std::string& name : controlled) {
     if (name.empty()) throw std::invalid_argument("correction session: a controlled channel has no name");
   }
-  if (!(s.sample_rate_hz > 0) || !std::isfinite(s.sample_rate_hz)) {
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
     throw std::invalid_argument("correction session: sample rate must be finite and > 0");
   }
 }
 
-// The evaluation window of a usable reference (as RequireUsableReference for one channel; no
-// limits check: a controlled channel need not be a displacement, the drives are checked).
-EvaluationWindow RequireUsableReferences(const MultiChannelSessionState& s) {
-  RequireChannelColumns(s.reference, s.controlled, "reference refused: the reference");
-  RequireFiniteChannels(s.reference, s.controlled, "reference refused");
-  const Eigen::Index n = s.reference.rows();
-  const Eigen::Index taper = TaperSamples(s.options.safety.taper_s, s.sample_rate_hz);
+}  // namespace
+
+EvaluationWindow RequireUsableMultiChannelReference(const Eigen::Ref<const Eigen::MatrixXd>& reference,
+                                                    double sample_rate_hz,
+                                                    const std::vector<DriveChannelLimits>& drives,
+                                                    const std::vector<std::string>& controlled,
+                                                    const MultiChannelOptions& options) {
+  RequireValid(drives, controlled, options, sample_rate_hz);
+  RequireChannelColumns(reference, controlled, "reference refused: the reference");
+  RequireFiniteChannels(reference, controlled, "reference refused");
+  const Eigen::Index n = reference.rows();
+  const Eigen::Index taper = TaperSamples(options.safety.taper_s, sample_rate_hz);
   if (2 * taper >= n) {
     std::ostringstream out;
-    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / s.sample_rate_hz
-        << " s) do not hold the two " << s.options.safety.taper_s << " s tapers of every drive";
+    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / sample_rate_hz
+        << " s) do not hold the two " << options.safety.taper_s << " s tapers of every drive";
     throw std::invalid_argument(out.str());
   }
   EvaluationWindow window = WindowWithoutTaper(n, taper);
-  if (s.options.evaluation_begin_s >= 0) {
-    window.begin = static_cast<Eigen::Index>(std::lround(s.options.evaluation_begin_s * s.sample_rate_hz));
+  if (options.evaluation_begin_s >= 0) {
+    window.begin = static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
   }
-  if (s.options.evaluation_end_s >= 0) {
-    window.end = static_cast<Eigen::Index>(std::lround(s.options.evaluation_end_s * s.sample_rate_hz));
+  if (options.evaluation_end_s >= 0) {
+    window.end = static_cast<Eigen::Index>(std::lround(options.evaluation_end_s * sample_rate_hz));
   }
   if (window.begin < 0 || window.end > n || window.size() <= 0) {
     throw std::invalid_argument("reference refused: the evaluation window lies outside the record");
   }
-  for (Eigen::Index c = 0; c < s.reference.cols(); ++c) {
-    if (!(s.reference.col(c).segment(window.begin, window.size()).norm() > 0)) {
+  for (Eigen::Index c = 0; c < reference.cols(); ++c) {
+    if (!(reference.col(c).segment(window.begin, window.size()).norm() > 0)) {
       throw std::invalid_argument("reference refused: channel '" +
-                                  s.controlled[static_cast<std::size_t>(c)] +
+                                  controlled[static_cast<std::size_t>(c)] +
                                   "' is zero over the evaluation window");
     }
   }
   return window;
 }
-
-}  // namespace
 
 bool MultiChannelOptions::Validate(std::string* error) const {
   auto fail = [error](const std::string& what) {
@@ -142,9 +147,9 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
                                          std::shared_ptr<const MultiChannelInverse> inverse,
                                          bool resumed)
     : state_(std::move(state)), inverse_(std::move(inverse)) {
-  RequireValid(state_);
   if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
-  window_ = RequireUsableReferences(state_);
+  window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz, state_.drives,
+                                               state_.controlled, state_.options);
   taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
   const Eigen::Index n = state_.reference.rows();
   const auto nd = static_cast<Eigen::Index>(state_.drives.size());

@@ -99,6 +99,19 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
 
+// The checks a multi-channel reference must pass before anything is played for it (a campaign
+// calls this before its identification replay): options and every drive channel's limits valid,
+// one column per controlled name, finite, long enough for the two tapers, an evaluation window
+// inside the record, no channel zero over it. No limits check on the reference: a controlled
+// channel need not be a displacement (every drive is checked instead). Returns the window.
+// @throws std::invalid_argument "reference refused: ..." (or the options' or limits' line)
+//         naming the channel.
+EvaluationWindow RequireUsableMultiChannelReference(const Eigen::Ref<const Eigen::MatrixXd>& reference,
+                                                    double sample_rate_hz,
+                                                    const std::vector<DriveChannelLimits>& drives,
+                                                    const std::vector<std::string>& controlled,
+                                                    const MultiChannelOptions& options);
+
 class MultiChannelSession {
  public:
   // Starts a session and computes u_0.

@@ -56,6 +56,7 @@ rigloop_add_library(rigloop_services
     campaign/campaign.cpp
     campaign/campaign_directory.cpp
     campaign/model_file.cpp
+    campaign/multi_channel_campaign.cpp
     io/json_reader.cpp
     report/svg_plot.cpp
     report/campaign_report.cpp

@@ -77,3 +77,11 @@ rigloop_add_unit_test(multi_channel_correction_test
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 300)
+
+# The in-process multi-channel campaign on coupled linear fake rigs (tests/support/
+# fake_multi_channel_rig.hpp): a few seconds.
+rigloop_add_unit_test(multi_channel_campaign_test
+  SOURCES campaign/multi_channel_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 300)

@@ -1,0 +1,173 @@
+#include "services/campaign/multi_channel_campaign.hpp"
+
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "core/drive_check.hpp"
+#include "core/state_space_pem.hpp"
+#include "correction/frf_matrix.hpp"
+#include "correction/multi_channel_excitation.hpp"
+
+namespace rigloop::services {
+namespace {
+
+// The columns of `samples` named by `names`, in that order, out of the plant's channels.
+std::vector<Eigen::Index> ColumnsOf(const std::vector<std::string>& names,
+                                    const std::vector<rig_sim::ResponseChannel>& channels) {
+  std::vector<Eigen::Index> columns;
+  for (const std::string& name : names) {
+    Eigen::Index found = -1;
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      if (channels[i].name == name) found = static_cast<Eigen::Index>(i);
+    }
+    if (found < 0) {
+      std::string known;
+      for (const auto& c : channels) known += (known.empty() ? "" : ", ") + c.name;
+      throw std::invalid_argument("multi-channel campaign: the rig has no response channel '" + name +
+                                  "' (it has " + known + ")");
+    }
+    columns.push_back(found);
+  }
+  return columns;
+}
+
+Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::Index>& columns) {
+  Eigen::MatrixXd out(samples.rows(), static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t i = 0; i < columns.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
+  return out;
+}
+
+// Plays on the plant and checks the answer's shape.
+Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& drive,
+                     std::uint64_t stream, const std::vector<Eigen::Index>& columns) {
+  rig_sim::PlayOptions options;
+  options.noise_stream = stream;
+  const rig_sim::MultiChannelResponse response = plant.Play(drive, plant.sample_rate_hz(), options);
+  if (response.samples.rows() != drive.rows() ||
+      response.samples.cols() != static_cast<Eigen::Index>(plant.response_channels().size())) {
+    throw std::runtime_error("multi-channel campaign: the rig answered " +
+                             std::to_string(response.samples.rows()) + " x " +
+                             std::to_string(response.samples.cols()) + " samples for a drive of " +
+                             std::to_string(drive.rows()) + " samples");
+  }
+  return Select(response.samples, columns);
+}
+
+}  // namespace
+
+std::string ToString(MultiChannelMethod method) {
+  switch (method) {
+    case MultiChannelMethod::kFrf: return "frf";
+    case MultiChannelMethod::kSubspace: return "ss";
+    case MultiChannelMethod::kPem: return "ssest";
+  }
+  return "unknown";
+}
+
+MultiChannelMethod MultiChannelMethodFromString(const std::string& name) {
+  for (MultiChannelMethod m : {MultiChannelMethod::kFrf, MultiChannelMethod::kSubspace, MultiChannelMethod::kPem}) {
+    if (ToString(m) == name) return m;
+  }
+  throw std::invalid_argument("unknown multi-channel method '" + name + "' (expected frf, ss or ssest)");
+}
+
+bool MultiChannelCampaignSettings::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (controlled.empty()) return fail("controlled: no controlled channels named");
+  if (order < 0) return fail("order must be >= 0");
+  if (!(coherence_threshold > 0 && coherence_threshold < 1)) {
+    return fail("coherence_threshold must lie in (0, 1)");
+  }
+  std::string why;
+  if (!welch.Validate(&why)) return fail("welch: " + why);
+  if (!correction.Validate(&why)) return fail("correction: " + why);
+  return true;
+}
+
+MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
+                                                   const Eigen::MatrixXd& reference,
+                                                   double reference_rate_hz,
+                                                   const MultiChannelCampaignSettings& settings) {
+  std::string error;
+  if (!settings.Validate(&error)) throw std::invalid_argument("multi-channel campaign: " + error);
+  const double fs = plant.sample_rate_hz();
+  if (!core::SameSampleRate(reference_rate_hz, fs)) {
+    std::ostringstream out;
+    out << "reference refused: it is at " << reference_rate_hz << " Hz, the rig runs at " << fs << " Hz";
+    throw std::invalid_argument(out.str());
+  }
+  const std::vector<Eigen::Index> columns = ColumnsOf(settings.controlled, plant.response_channels());
+  std::vector<correction::DriveChannelLimits> drives;
+  std::vector<std::string> drive_names;
+  for (const rig_sim::DriveChannel& d : plant.drive_channels()) {
+    drives.push_back({d.name, d.limits});
+    drive_names.push_back(d.name);
+  }
+  correction::RequireUsableMultiChannelReference(reference, fs, drives, settings.controlled,
+                                                 settings.correction);
+  correction::ExcitationOptions excitation = settings.excitation;
+  excitation.sample_rate_hz = fs;
+  const correction::MultiChannelExcitation id_drive =
+      correction::GenerateMultiChannelExcitation(excitation, drives, settings.correction.safety);
+
+  MultiChannelCampaignResult result;
+  result.controlled = settings.controlled;
+  const Eigen::MatrixXd id_response = Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
+  ++result.replays;
+
+  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
+      id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
+  correction::MatrixResponseFn g;
+  correction::WeightFn weight;
+  if (settings.method == MultiChannelMethod::kFrf) {
+    g = correction::TabulatedMatrixResponse(h1);
+    weight = correction::MultipleCoherenceWeight(h1, settings.coherence_threshold);
+    result.model = "H1";
+  } else {
+    core::SubspaceOptions subspace;
+    subspace.order = settings.order;
+    subspace.weighting = settings.weighting;
+    std::ostringstream model;
+    if (settings.method == MultiChannelMethod::kSubspace) {
+      const core::SubspaceResult fit =
+          core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
+      g = correction::StateSpaceMatrixResponse(fit.model);
+      model << "ss(" << fit.order << ", " << core::ToString(settings.weighting) << ")";
+    } else {
+      const core::StateSpacePemResult fit =
+          core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs);
+      g = correction::StateSpaceMatrixResponse(fit.model);
+      model << "ssest(" << fit.model.order() << ", " << core::ToString(settings.weighting) << " start)";
+    }
+    result.model = model.str();
+  }
+  const auto inverse = std::make_shared<const correction::MultiChannelInverse>(
+      correction::MultiChannelInverse::Build(g, reference.rows(), fs, settings.inverse,
+                                             settings.coupling, weight));
+  const Eigen::VectorXd& omega = inverse->grid().omega;
+  result.convergence_check = inverse->CheckConvergence(
+      correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
+      correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
+
+  correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
+                                          settings.correction, inverse);
+  correction::RunMultiChannelSession(session, [&](const correction::MultiChannelPendingDrive& d) {
+    ++result.replays;
+    return Play(plant, d.drive_m, settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1,
+                columns);
+  });
+  result.status = session.status();
+  result.message = session.message();
+  result.iterations = session.history();
+  result.final_percent = session.state().best_channel_percent;
+  result.final_worst_percent = session.best_error_percent();
+  result.final_drive_m = session.best_drive();
+  return result;
+}
+
+}  // namespace rigloop::services

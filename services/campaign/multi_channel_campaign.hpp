@@ -1,0 +1,94 @@
+// The in-process multi-channel campaign (issue 16, "Multi-axis rigs"; docs/correction.md,
+// "Several channels"): on a rig_sim::MultiChannelPlant, an identification replay with
+// uncorrelated band-limited noise on every drive channel, the H1 matrix of the controlled
+// channels, a MIMO model (the H1 table itself, or a state-space model by subspace identification
+// or state-space PEM), the matrix inverse, its convergence check against the H1 on the coherent
+// bins, then the multi-channel session until it ends. Every drive passes the per-channel safety
+// pass (correction/) before the plant's own RequireSafeDrives. Not yet behind DDS, settings
+// files or the command line: the lead wires it to the multi-axis rigs.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/state_space_subspace.hpp"
+#include "correction/excitation.hpp"
+#include "correction/frf.hpp"
+#include "correction/inverse.hpp"
+#include "correction/multi_channel_inverse.hpp"
+#include "correction/multi_channel_session.hpp"
+#include "rig_sim/multi_channel_plant.hpp"
+
+namespace rigloop::services {
+
+enum class MultiChannelMethod {
+  kFrf,     // invert the H1 matrix, masked where the multiple coherence is low
+  kSubspace,  // ss: a MIMO state-space model by subspace identification
+  kPem,     // ssest: the subspace model refined by state-space PEM
+};
+std::string ToString(MultiChannelMethod method);  // "frf", "ss", "ssest"
+// @throws std::invalid_argument naming the known methods.
+MultiChannelMethod MultiChannelMethodFromString(const std::string& name);
+
+struct MultiChannelCampaignSettings {
+  // The controlled response channels, by the plant's names, one per reference column.
+  std::vector<std::string> controlled;
+  // Identification drive on every drive channel (kind uniform_noise; sample rate: the plant's);
+  // the single-channel campaign's defaults (CampaignSettings): 30 s, 0-150 Hz, 1 mm peak.
+  correction::ExcitationOptions excitation = [] {
+    correction::ExcitationOptions e;
+    e.duration_s = 30.0;
+    e.band_high_hz = 150.0;
+    e.transition_hz = 20.0;
+    e.level_m = 0.001;
+    e.taper_s = 0.5;
+    return e;
+  }();
+  MultiChannelMethod method = MultiChannelMethod::kSubspace;
+  Eigen::Index order = 0;  // state-space order; 0: chosen from the singular values
+  // MOESP, not the subspace default N4SID: on the coupled test plants N4SID's G was 37-120 %
+  // off where MOESP's was within 0.02 % (docs/correction.md, "Several channels").
+  core::SubspaceWeighting weighting = core::SubspaceWeighting::kMoesp;
+  correction::WelchOptions welch;
+  double coherence_threshold = 0.8;  // H1 bins trusted by the check (and kFrf's mask)
+  // The single-channel campaign's band: 0-160 Hz, 30 Hz roll-offs.
+  correction::InverseOptions inverse = [] {
+    correction::InverseOptions o;
+    o.band_high_hz = 160.0;
+    o.transition_hz = 30.0;
+    o.q_transition_hz = 30.0;
+    return o;
+  }();
+  correction::CouplingMode coupling = correction::CouplingMode::kFull;
+  correction::MultiChannelOptions correction;
+  // Replay i uses the plant's noise stream noise_seed * 1000 + i (0: the identification run).
+  std::uint64_t noise_seed = 1;
+  bool Validate(std::string* error) const;
+};
+
+struct MultiChannelCampaignResult {
+  correction::SessionStatus status = correction::SessionStatus::kRunning;
+  std::string message;
+  std::vector<std::string> controlled;
+  std::string model;  // "H1", "ss(8, moesp)", "ssest(8)"
+  correction::MatrixConvergenceReport convergence_check;
+  std::vector<correction::MultiChannelRecord> iterations;
+  std::vector<double> final_percent;  // e_rel per controlled channel of the best iteration
+  double final_worst_percent = 0.0;
+  Eigen::MatrixXd final_drive_m;      // N x n_d
+  int replays = 0;                    // including the identification run
+};
+
+// @throws std::invalid_argument, before anything is played, naming the problem: invalid
+//         settings, a controlled name the plant does not have, a reference whose columns,
+//         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
+//         drive refused; std::runtime_error if the plant fails or answers the wrong shape.
+MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
+                                                   const Eigen::MatrixXd& reference,
+                                                   double reference_rate_hz,
+                                                   const MultiChannelCampaignSettings& settings);
+
+}  // namespace rigloop::services

@@ -1,0 +1,148 @@
+// The in-process multi-channel campaign (services/campaign/multi_channel_campaign) on a coupled
+// linear fake MultiChannelPlant (tests/support/fake_multi_channel_rig.hpp): identification,
+// model (ss, ssest, H1), matrix inverse and session to convergence per channel; the diagonal
+// inverse on the same rig; bad input refused before anything is played.
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "correction/reference_synthesis.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "tests/support/fake_multi_channel_rig.hpp"
+
+namespace rigloop::services {
+namespace {
+
+using rigloop::testing::FakeMultiChannelRig;
+using rigloop::testing::MakeFourPosterPlant;
+using rigloop::testing::MakeTwoPostPlant;
+
+constexpr double kFs = 512.0;
+
+// The rig's noise-free coupled responses to road drives at rest for the first and last 1.5 s
+// (longer than the 1 s taper every drive gets): an exact drive exists.
+Eigen::MatrixXd Reference(const testing::FakeMultiChannelPlant& plant, std::uint64_t seed) {
+  const auto n = static_cast<Eigen::Index>(20.0 * kFs);
+  const auto rest = static_cast<Eigen::Index>(1.5 * kFs);
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, plant.channels());
+  for (Eigen::Index c = 0; c < plant.channels(); ++c) {
+    correction::RoadReferenceOptions o;
+    o.duration_s = 17.0;
+    o.sample_rate_hz = kFs;
+    o.seed = seed + static_cast<std::uint64_t>(c);
+    o.peak_displacement_m = 0.01;
+    o.peak_velocity_m_s = 0.3;
+    u.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
+  }
+  return plant.Simulate(u);
+}
+
+MultiChannelCampaignSettings Settings(Eigen::Index channels, MultiChannelMethod method) {
+  MultiChannelCampaignSettings s;
+  for (Eigen::Index c = 0; c < channels; ++c) s.controlled.push_back("response" + std::to_string(c));
+  s.method = method;
+  s.correction.tolerance_percent = 0.1;
+  s.correction.max_iterations = 6;
+  return s;
+}
+
+void Print(const std::string& name, const MultiChannelCampaignResult& r) {
+  std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message << "\n";
+  for (const auto& it : r.iterations) {
+    std::cout << "[" << name << "]   iteration " << it.index << (it.rolled_back ? " (rolled back)" : "") << ":";
+    for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
+    std::cout << "\n";
+  }
+  std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+}
+
+TEST(MultiChannelCampaign, ConvergesOnACoupledTwoPostAndFourPosterRig) {
+  struct Case {
+    int n;
+    MultiChannelMethod method;
+    Eigen::Index order;  // the plants' exact orders: 2 per mode
+  };
+  for (const Case& c : {Case{2, MultiChannelMethod::kSubspace, 8}, Case{2, MultiChannelMethod::kFrf, 0},
+                        Case{4, MultiChannelMethod::kSubspace, 16}}) {
+    FakeMultiChannelRig rig(c.n == 2 ? MakeTwoPostPlant(kFs, 0.6, 1e-6) : MakeFourPosterPlant(kFs, 1e-6));
+    MultiChannelCampaignSettings settings = Settings(c.n, c.method);
+    settings.order = c.order;
+    const MultiChannelCampaignResult r =
+        RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings);
+    const std::string name = std::to_string(c.n) + "x" + std::to_string(c.n) + " " + ToString(c.method);
+    Print(name, r);
+    EXPECT_EQ(r.status, correction::SessionStatus::kConverged) << name << ": " << r.message;
+    ASSERT_EQ(r.final_percent.size(), static_cast<std::size_t>(c.n));
+    for (double e : r.final_percent) EXPECT_LE(e, 0.1) << name;
+    // The identified model is within a few percent of the rig (ss: exact order; H1: Welch's
+    // leakage bias of about 2 %): 3 corrections at most.
+    EXPECT_LE(r.iterations.back().index, 3) << name;
+    EXPECT_TRUE(r.convergence_check.ok) << r.convergence_check.message;
+    EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
+    EXPECT_EQ(r.replays, rig.plays());
+    EXPECT_TRUE(rig.plant().violations().empty());
+    EXPECT_EQ(r.final_drive_m.cols(), c.n);
+  }
+}
+
+TEST(MultiChannelCampaign, TheDiagonalInverseEndsAtLeastTwiceWorseOnAStronglyCoupledRig) {
+  FakeMultiChannelRig full_rig(MakeTwoPostPlant(kFs, 0.7, 1e-6));
+  FakeMultiChannelRig diagonal_rig(MakeTwoPostPlant(kFs, 0.7, 1e-6));
+  const Eigen::MatrixXd reference = Reference(full_rig.plant(), 31);
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.order = 8;
+  settings.correction.max_iterations = 5;
+  const MultiChannelCampaignResult full = RunMultiChannelCampaign(full_rig, reference, kFs, settings);
+  settings.coupling = correction::CouplingMode::kDiagonal;
+  const MultiChannelCampaignResult diagonal = RunMultiChannelCampaign(diagonal_rig, reference, kFs, settings);
+  Print("full", full);
+  Print("diagonal", diagonal);
+  EXPECT_EQ(full.status, correction::SessionStatus::kConverged) << full.message;
+  EXPECT_TRUE(diagonal.status == correction::SessionStatus::kDiverged ||
+              diagonal.final_worst_percent >= 2.0 * full.final_worst_percent)
+      << diagonal.message;
+  // The check before the first replay foresees it: the diagonal inverse contracts by barely
+  // anything near the heave mode (measured 0.997 at 7.8 Hz, the full one 0.73 at the band edge).
+  EXPECT_GT(diagonal.convergence_check.max_factor, 0.9) << diagonal.convergence_check.message;
+  EXPECT_LT(full.convergence_check.max_factor, 0.8) << full.convergence_check.message;
+}
+
+std::string Refusal(FakeMultiChannelRig& rig, const Eigen::MatrixXd& reference, double rate,
+                    const MultiChannelCampaignSettings& settings) {
+  try {
+    RunMultiChannelCampaign(rig, reference, rate, settings);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
+  FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.3, 1e-6));
+  const Eigen::MatrixXd reference = Reference(rig.plant(), 3);
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.order = 8;
+  EXPECT_NE(Refusal(rig, reference, 500.0, settings).find("it is at 500 Hz, the rig runs at 512 Hz"),
+            std::string::npos);
+  MultiChannelCampaignSettings unknown = settings;
+  unknown.controlled[1] = "body.acceleration";
+  EXPECT_NE(Refusal(rig, reference, kFs, unknown).find("no response channel 'body.acceleration'"),
+            std::string::npos)
+      << Refusal(rig, reference, kFs, unknown);
+  EXPECT_NE(Refusal(rig, reference.leftCols(1), kFs, settings).find("has 1 columns, expected 2 (response0, response1)"),
+            std::string::npos);
+  Eigen::MatrixXd nan = reference;
+  nan(1234, 1) = std::nan("");
+  EXPECT_NE(Refusal(rig, nan, kFs, settings).find("channel 'response1' holds NaN or inf at sample 1234"),
+            std::string::npos);
+  MultiChannelCampaignSettings noise = settings;
+  noise.excitation.kind = correction::ExcitationKind::kMultisine;
+  EXPECT_NE(Refusal(rig, reference, kFs, noise).find("use uniform_noise"), std::string::npos);
+  EXPECT_EQ(rig.plays(), 0);
+}
+
+}  // namespace
+}  // namespace rigloop::services
