@@ -172,11 +172,13 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
         << " Hz, the inverse was built for " << inverse_->sample_rate_hz() << " Hz";
     throw std::invalid_argument(out.str());
   }
-  if (state_.options.initial_drive == InitialDrive::kReference && nd != nr) {
+  if ((state_.options.initial_drive == InitialDrive::kReference ||
+       state_.options.initial_around_reference) &&
+      nd != nr) {
     throw std::invalid_argument(
-        "correction session: initial_drive reference plays the reference as the drive and needs "
-        "as many drive as controlled channels (" + std::to_string(nd) + " and " +
-        std::to_string(nr) + ")");
+        "correction session: initial_drive reference and initial_around_reference take the "
+        "reference as a drive and need as many drive as controlled channels (" +
+        std::to_string(nd) + " and " + std::to_string(nr) + ")");
   }
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
@@ -192,6 +194,11 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
   }
   if (state_.options.initial_drive == InitialDrive::kReference) {
     Offer(state_.reference, 0, 0.0);
+  } else if (state_.options.initial_around_reference) {
+    // As CorrectionSession: the model's predicted error of playing r, tapered, corrected once.
+    Eigen::MatrixXd predicted_error = state_.reference - inverse_->ApplyModel(state_.reference);
+    for (Eigen::Index c = 0; c < nr; ++c) ApplyCosineTaper(predicted_error.col(c), taper_samples_);
+    Offer(inverse_->Update(state_.reference, predicted_error, 1.0), 0, 0.0);
   } else {
     Eigen::MatrixXd r = state_.reference;
     for (Eigen::Index c = 0; c < nr; ++c) ApplyCosineTaper(r.col(c), taper_samples_);
@@ -368,6 +375,7 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Value("options.max_consecutive_rollbacks", o.max_consecutive_rollbacks);
   w.Value("options.gain_reduction", o.gain_reduction);
   w.Line("options.initial_drive", ToString(o.initial_drive));
+  w.Value("options.initial_around_reference", o.initial_around_reference ? 1 : 0);
   w.Value("options.evaluation_begin_s", o.evaluation_begin_s);
   w.Value("options.evaluation_end_s", o.evaluation_end_s);
   w.Value("options.safety.taper_s", o.safety.taper_s);
@@ -426,6 +434,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   o.max_consecutive_rollbacks = static_cast<int>(r.Int("options.max_consecutive_rollbacks"));
   o.gain_reduction = r.Double("options.gain_reduction");
   o.initial_drive = InitialDriveFromString(r.Rest("options.initial_drive"));
+  o.initial_around_reference = r.Bool("options.initial_around_reference");
   o.evaluation_begin_s = r.Double("options.evaluation_begin_s");
   o.evaluation_end_s = r.Double("options.evaluation_end_s");
   o.safety.taper_s = r.Double("options.safety.taper_s");

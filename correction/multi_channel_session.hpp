@@ -7,6 +7,10 @@
 // The law, with L, Q from MultiChannelInverse (full or diagonal), e_k = r - y_k (N x n_r):
 //   u_0     = Q[L r]                  (InitialDrive::kInverse; the reference is not a drive when
 //                                      the controlled channels are remote accelerations), or
+//   u_0     = Q[r + L (r - G r)]      (kInverse with initial_around_reference: the single-channel
+//                                      session's u_0, the model inverse of r in band and r itself
+//                                      where L is masked; only when n_d = n_r and the controlled
+//                                      channels are the drives' own displacements);
 //   u_0     = r                       (kReference; only when n_d = n_r, e.g. actuator
 //                                      displacements controlled);
 //   u_{k+1} = Q[u_b + gamma_k L T(e_b)],  b the best iteration so far, T the cosine taper.
@@ -48,6 +52,9 @@ struct MultiChannelOptions {
   int max_consecutive_rollbacks = 2;   // roll-backs in a row that end the session; >= 1
   double gain_reduction = 0.5;         // gamma <- gamma * gain_reduction on a roll-back; (0, 1)
   InitialDrive initial_drive = InitialDrive::kInverse;
+  // kInverse only: u_0 = Q[r + L (r - G r)] instead of Q[L r] (needs n_d = n_r; for controlled
+  // channels that are the drives' own displacements, where r is the best drive L knows nothing of).
+  bool initial_around_reference = false;
   // Evaluation window in s from the start; < 0: everything but the taper at each end.
   double evaluation_begin_s = -1.0;
   double evaluation_end_s = -1.0;

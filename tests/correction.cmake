@@ -85,3 +85,11 @@ rigloop_add_unit_test(multi_channel_campaign_test
   DEPS rigloop_services
   LABELS unit
   TIMEOUT 300)
+
+# The multi-channel campaign as its 1 x 1 case on the simulated MSP25 against the single-channel
+# campaign (slow: CVODE replays of the 60 s reference, three campaigns).
+rigloop_add_unit_test(multi_channel_msp25_test
+  SOURCES campaign/multi_channel_msp25_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 900)

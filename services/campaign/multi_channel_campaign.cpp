@@ -79,7 +79,10 @@ bool MultiChannelCampaignSettings::Validate(std::string* error) const {
     return false;
   };
   if (controlled.empty()) return fail("controlled: no controlled channels named");
-  if (order < 0) return fail("order must be >= 0");
+  if (method != MultiChannelMethod::kFrf && orders.empty()) return fail("orders: no state-space order given");
+  for (Eigen::Index order : orders) {
+    if (order < 0) return fail("orders must be >= 0");
+  }
   if (!(coherence_threshold > 0 && coherence_threshold < 1)) {
     return fail("coherence_threshold must lie in (0, 1)");
   }
@@ -122,37 +125,50 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
 
   const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
       id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
-  correction::MatrixResponseFn g;
-  correction::WeightFn weight;
+  const Eigen::Index n = reference.rows();
+  const auto build = [&](const correction::MatrixResponseFn& g, const correction::WeightFn& weight) {
+    return std::make_shared<const correction::MultiChannelInverse>(correction::MultiChannelInverse::Build(
+        g, n, fs, settings.inverse, settings.coupling, weight));
+  };
+  // The check of an inverse against the measured H1 on its coherent bins.
+  const auto check = [&](const correction::MultiChannelInverse& inv) {
+    const Eigen::VectorXd& omega = inv.grid().omega;
+    return inv.CheckConvergence(correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
+                                correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
+  };
+  std::shared_ptr<const correction::MultiChannelInverse> inverse;
   if (settings.method == MultiChannelMethod::kFrf) {
-    g = correction::TabulatedMatrixResponse(h1);
-    weight = correction::MultipleCoherenceWeight(h1, settings.coherence_threshold);
+    inverse = build(correction::TabulatedMatrixResponse(h1),
+                    correction::MultipleCoherenceWeight(h1, settings.coherence_threshold));
     result.model = "H1";
+    result.convergence_check = check(*inverse);
   } else {
-    core::SubspaceOptions subspace;
-    subspace.order = settings.order;
-    subspace.weighting = settings.weighting;
-    std::ostringstream model;
-    if (settings.method == MultiChannelMethod::kSubspace) {
-      const core::SubspaceResult fit =
-          core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
-      g = correction::StateSpaceMatrixResponse(fit.model);
-      model << "ss(" << fit.order << ", " << core::ToString(settings.weighting) << ")";
-    } else {
-      const core::StateSpacePemResult fit =
-          core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs);
-      g = correction::StateSpaceMatrixResponse(fit.model);
-      model << "ssest(" << fit.model.order() << ", " << core::ToString(settings.weighting) << " start)";
+    for (Eigen::Index order : settings.orders) {
+      core::SubspaceOptions subspace;
+      subspace.order = order;
+      subspace.weighting = settings.weighting;
+      std::ostringstream name;
+      core::StateSpaceModel model;
+      if (settings.method == MultiChannelMethod::kSubspace) {
+        const core::SubspaceResult fit = core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
+        model = fit.model;
+        name << "ss(" << fit.order << ", " << core::ToString(settings.weighting) << ")";
+      } else {
+        model = core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs).model;
+        name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting) << " start)";
+      }
+      auto candidate = build(correction::StateSpaceMatrixResponse(model), {});
+      const correction::MatrixConvergenceReport report = check(*candidate);
+      std::ostringstream line;
+      line << name.str() << ": " << report.max_factor << " at " << report.worst_frequency_hz << " Hz";
+      result.candidates.push_back(line.str());
+      if (!inverse || report.max_factor < result.convergence_check.max_factor) {
+        inverse = std::move(candidate);
+        result.model = name.str();
+        result.convergence_check = report;
+      }
     }
-    result.model = model.str();
   }
-  const auto inverse = std::make_shared<const correction::MultiChannelInverse>(
-      correction::MultiChannelInverse::Build(g, reference.rows(), fs, settings.inverse,
-                                             settings.coupling, weight));
-  const Eigen::VectorXd& omega = inverse->grid().omega;
-  result.convergence_check = inverse->CheckConvergence(
-      correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
-      correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
 
   correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
                                           settings.correction, inverse);

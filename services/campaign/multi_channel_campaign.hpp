@@ -48,7 +48,11 @@ struct MultiChannelCampaignSettings {
     return e;
   }();
   MultiChannelMethod method = MultiChannelMethod::kSubspace;
-  Eigen::Index order = 0;  // state-space order; 0: chosen from the singular values
+  // State-space orders to fit (ss, ssest); 0 in the list: chosen from the singular values. With
+  // several, the model inverted is the one whose inverse contracts best against the measured H1
+  // (the smallest convergence check over the coherent bins): what decides the correction, as
+  // the single-channel campaign ranks its candidates by validation fit.
+  std::vector<Eigen::Index> orders = {4, 6, 8};
   // MOESP, not the subspace default N4SID: on the coupled test plants N4SID's G was 37-120 %
   // off where MOESP's was within 0.02 % (docs/correction.md, "Several channels").
   core::SubspaceWeighting weighting = core::SubspaceWeighting::kMoesp;
@@ -73,8 +77,10 @@ struct MultiChannelCampaignResult {
   correction::SessionStatus status = correction::SessionStatus::kRunning;
   std::string message;
   std::vector<std::string> controlled;
-  std::string model;  // "H1", "ss(8, moesp)", "ssest(8)"
+  std::string model;  // "H1", "ss(8, moesp)", "ssest(8, moesp start)"
   correction::MatrixConvergenceReport convergence_check;
+  // Every state-space order fitted and its convergence check ("ss(6, moesp): 0.14 at 164 Hz").
+  std::vector<std::string> candidates;
   std::vector<correction::MultiChannelRecord> iterations;
   std::vector<double> final_percent;  // e_rel per controlled channel of the best iteration
   double final_worst_percent = 0.0;

@@ -69,7 +69,7 @@ TEST(MultiChannelCampaign, ConvergesOnACoupledTwoPostAndFourPosterRig) {
                         Case{4, MultiChannelMethod::kSubspace, 16}}) {
     FakeMultiChannelRig rig(c.n == 2 ? MakeTwoPostPlant(kFs, 0.6, 1e-6) : MakeFourPosterPlant(kFs, 1e-6));
     MultiChannelCampaignSettings settings = Settings(c.n, c.method);
-    settings.order = c.order;
+    settings.orders = {c.order};
     const MultiChannelCampaignResult r =
         RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings);
     const std::string name = std::to_string(c.n) + "x" + std::to_string(c.n) + " " + ToString(c.method);
@@ -93,7 +93,7 @@ TEST(MultiChannelCampaign, TheDiagonalInverseEndsAtLeastTwiceWorseOnAStronglyCou
   FakeMultiChannelRig diagonal_rig(MakeTwoPostPlant(kFs, 0.7, 1e-6));
   const Eigen::MatrixXd reference = Reference(full_rig.plant(), 31);
   MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
-  settings.order = 8;
+  settings.orders = {8};
   settings.correction.max_iterations = 5;
   const MultiChannelCampaignResult full = RunMultiChannelCampaign(full_rig, reference, kFs, settings);
   settings.coupling = correction::CouplingMode::kDiagonal;
@@ -124,7 +124,7 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.3, 1e-6));
   const Eigen::MatrixXd reference = Reference(rig.plant(), 3);
   MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
-  settings.order = 8;
+  settings.orders = {8};
   EXPECT_NE(Refusal(rig, reference, 500.0, settings).find("it is at 500 Hz, the rig runs at 512 Hz"),
             std::string::npos);
   MultiChannelCampaignSettings unknown = settings;
