@@ -187,7 +187,8 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
     }
     if (state_.best_index >= 0 &&
         (state_.best_drive_m.rows() != n || state_.best_drive_m.cols() != nd ||
-         state_.best_error.rows() != n || state_.best_error.cols() != nr)) {
+         state_.best_error.rows() != n || state_.best_error.cols() != nr ||
+         static_cast<Eigen::Index>(state_.best_channel_percent.size()) != nr)) {
       throw std::invalid_argument("correction session: the saved best drive or error has the wrong shape");
     }
     return;
