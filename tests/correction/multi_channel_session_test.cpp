@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -88,13 +89,14 @@ void PlayToTheEnd(MultiChannelSession& session, FakeMultiChannelPlant& plant) {
 }
 
 std::string History(const MultiChannelSession& s) {
-  std::string out;
+  std::ostringstream out;
   for (const MultiChannelRecord& r : s.history()) {
-    out += "  it " + std::to_string(r.index) + (r.rolled_back ? " (rolled back)" : "") + ":";
-    for (double e : r.metrics.rel_rms_error_percent) out += " " + std::to_string(e);
-    out += "\n";
+    out << "  it " << r.index << (r.rolled_back ? " (rolled back)" : "") << ":";
+    for (double e : r.metrics.rel_rms_error_percent) out << " " << e;
+    out << "\n";
   }
-  return out + "  " + s.message();
+  out << "  " << s.message();
+  return out.str();
 }
 
 // 20 % wrong in every entry, in a fixed pattern of too large and too small.
