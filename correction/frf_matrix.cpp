@@ -104,7 +104,8 @@ FrfMatrixEstimate EstimateFrfMatrixH1(const Eigen::Ref<const Eigen::MatrixXd>& u
   for (Eigen::Index k = 0; k < bins; ++k) {
     if (!(lowest[k] >= kExcitationFloor * highest)) continue;
     const auto i = static_cast<std::size_t>(k);
-    const Eigen::MatrixXcd g = suu[i].transpose().partialPivLu().solve(syu[i].transpose()).transpose();
+    const Eigen::MatrixXcd g =
+        suu[i].transpose().partialPivLu().solve(syu[i].transpose()).transpose();
     frf.response[i] = g;  // S_yu S_uu^-1 (S_uu is Hermitian: solve S_uu^T G^T = S_yu^T)
     frf.excited[k] = 1.0;
     const Eigen::MatrixXcd explained = g * syu[i].adjoint();  // S_yu S_uu^-1 S_uy
@@ -118,7 +119,8 @@ FrfMatrixEstimate EstimateFrfMatrixH1(const Eigen::Ref<const Eigen::MatrixXd>& u
 }
 
 MatrixResponseFn TabulatedMatrixResponse(const FrfMatrixEstimate& frf) {
-  if (frf.response.size() < 2) throw std::invalid_argument("FRF matrix table has fewer than 2 bins");
+  if (frf.response.size() < 2)
+    throw std::invalid_argument("FRF matrix table has fewer than 2 bins");
   const double df = frf.frequency_hz[1] - frf.frequency_hz[0];
   const double fs = frf.sample_rate_hz;
   std::vector<Eigen::MatrixXcd> table = frf.response;
@@ -144,7 +146,8 @@ WeightFn MultipleCoherenceWeight(const FrfMatrixEstimate& frf, double threshold)
   if (bins < 2) throw std::invalid_argument("FRF matrix table has fewer than 2 bins");
   Eigen::VectorXd good(bins);
   for (Eigen::Index k = 0; k < bins; ++k) {
-    good[k] = frf.excited[k] > 0.5 && frf.multiple_coherence.row(k).minCoeff() >= threshold ? 1.0 : 0.0;
+    good[k] =
+        frf.excited[k] > 0.5 && frf.multiple_coherence.row(k).minCoeff() >= threshold ? 1.0 : 0.0;
   }
   const double df = frf.frequency_hz[1] - frf.frequency_hz[0];
   const double fs = frf.sample_rate_hz;

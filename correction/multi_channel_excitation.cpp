@@ -8,20 +8,20 @@ std::uint64_t ChannelSeed(std::uint64_t seed, Eigen::Index channel) {
   return seed + static_cast<std::uint64_t>(channel) * 0x9E3779B97F4A7C15ULL;
 }
 
-MultiChannelExcitation GenerateMultiChannelExcitation(const ExcitationOptions& options,
-                                                      const std::vector<DriveChannelLimits>& channels,
-                                                      const DriveSafetyOptions& safety) {
+MultiChannelExcitation GenerateMultiChannelExcitation(
+    const ExcitationOptions& options, const std::vector<DriveChannelLimits>& channels,
+    const DriveSafetyOptions& safety) {
   if (channels.empty()) throw std::invalid_argument("identification drive: no drive channels");
   if (channels.size() > 1 && options.kind != ExcitationKind::kUniformNoise) {
-    throw std::invalid_argument(
-        "identification drive: excitation '" + ToString(options.kind) + "' cannot excite " +
-        std::to_string(channels.size()) +
-        " drive channels without correlating them; use uniform_noise");
+    throw std::invalid_argument("identification drive: excitation '" + ToString(options.kind) +
+                                "' cannot excite " + std::to_string(channels.size()) +
+                                " drive channels without correlating them; use uniform_noise");
   }
   std::string error;
   for (const DriveChannelLimits& c : channels) {
     if (!c.limits.Validate(&error)) {
-      throw std::invalid_argument("identification drive: channel '" + c.name + "': limits: " + error);
+      throw std::invalid_argument("identification drive: channel '" + c.name +
+                                  "': limits: " + error);
     }
   }
   DriveSafetyOptions pass = safety;

@@ -28,9 +28,9 @@
 namespace rigloop::correction {
 
 struct MultiChannelExcitation {
-  Eigen::MatrixXd drive_m;  // N x n_d, every column within its channel's (1 - margin) limits
+  Eigen::MatrixXd drive_m;    // N x n_d, every column within its channel's (1 - margin) limits
   std::vector<double> scale;  // per channel: the factor MakeSafeDrive scaled it by (1: none)
-  std::string note;         // the channels that had to be scaled, by name; empty otherwise
+  std::string note;           // the channels that had to be scaled, by name; empty otherwise
 };
 
 // The seed of drive channel `channel` (channel 0: seed itself).
@@ -40,8 +40,8 @@ std::uint64_t ChannelSeed(std::uint64_t seed, Eigen::Index channel);
 //         are invalid (naming it), the kind is not uniform noise for more than one channel, or
 //         the policy is refuse and a channel's excitation exceeds its limits ("identification
 //         drive refused: channel '<name>': ...").
-MultiChannelExcitation GenerateMultiChannelExcitation(const ExcitationOptions& options,
-                                                      const std::vector<DriveChannelLimits>& channels,
-                                                      const DriveSafetyOptions& safety);
+MultiChannelExcitation GenerateMultiChannelExcitation(
+    const ExcitationOptions& options, const std::vector<DriveChannelLimits>& channels,
+    const DriveSafetyOptions& safety);
 
 }  // namespace rigloop::correction

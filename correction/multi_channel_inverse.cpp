@@ -26,7 +26,9 @@ double LargestSingularValue(const Eigen::MatrixXcd& m) {
 
 }  // namespace
 
-std::string ToString(CouplingMode mode) { return mode == CouplingMode::kFull ? "full" : "diagonal"; }
+std::string ToString(CouplingMode mode) {
+  return mode == CouplingMode::kFull ? "full" : "diagonal";
+}
 
 CouplingMode CouplingModeFromString(const std::string& name) {
   if (name == "full") return CouplingMode::kFull;
@@ -34,9 +36,10 @@ CouplingMode CouplingModeFromString(const std::string& name) {
   throw std::invalid_argument("unknown coupling mode '" + name + "' (expected full or diagonal)");
 }
 
-MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g, Eigen::Index record_length,
-                                               double sample_rate_hz, const InverseOptions& options,
-                                               CouplingMode mode, const WeightFn& weight) {
+MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g,
+                                               Eigen::Index record_length, double sample_rate_hz,
+                                               const InverseOptions& options, CouplingMode mode,
+                                               const WeightFn& weight) {
   std::string error;
   if (!options.Validate(sample_rate_hz, &error)) {
     throw std::invalid_argument("inverse options: " + error);
@@ -59,11 +62,13 @@ MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g, Eigen:
   }
   const Eigen::Index nr = gm.front().rows();
   const Eigen::Index nd = gm.front().cols();
-  if (nr == 0 || nd == 0) throw std::invalid_argument("multi-channel inverse: G is an empty matrix");
+  if (nr == 0 || nd == 0)
+    throw std::invalid_argument("multi-channel inverse: G is an empty matrix");
   if (mode == CouplingMode::kDiagonal && nr != nd) {
-    throw std::invalid_argument("multi-channel inverse: the diagonal inverse pairs drive i with "
-                                "controlled channel i and needs a square G, not " +
-                                std::to_string(nr) + " x " + std::to_string(nd));
+    throw std::invalid_argument(
+        "multi-channel inverse: the diagonal inverse pairs drive i with "
+        "controlled channel i and needs a square G, not " +
+        std::to_string(nr) + " x " + std::to_string(nd));
   }
   inv.nr_ = nr;
   inv.nd_ = nd;
@@ -76,8 +81,9 @@ MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g, Eigen:
                                   ", expected " + std::to_string(nr) + " x " + std::to_string(nd));
     }
     if (!gk.allFinite()) {
-      throw std::invalid_argument("multi-channel inverse: the frequency response is not finite at bin " +
-                                  std::to_string(k));
+      throw std::invalid_argument(
+          "multi-channel inverse: the frequency response is not finite at bin " +
+          std::to_string(k));
     }
     inv.g_.row(k) = gk.reshaped().transpose();
   }
@@ -109,7 +115,8 @@ MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g, Eigen:
       }
       inv.lambda_[i] = options.regularisation * g2_max;
       for (Eigen::Index k = 0; k < bins; ++k) {
-        inv.l_(k, i + nd * i) = inv.band_[k] * std::conj(gii[k]) / (std::norm(gii[k]) + inv.lambda_[i]);
+        inv.l_(k, i + nd * i) =
+            inv.band_[k] * std::conj(gii[k]) / (std::norm(gii[k]) + inv.lambda_[i]);
       }
     }
     return inv;
@@ -123,7 +130,8 @@ MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g, Eigen:
     }
   }
   if (!(s2_max > 0)) {
-    throw std::invalid_argument("multi-channel inverse: the model response vanishes over the whole band");
+    throw std::invalid_argument(
+        "multi-channel inverse: the model response vanishes over the whole band");
   }
   const double lambda = options.regularisation * s2_max;
   inv.lambda_ = Eigen::VectorXd::Constant(nd, lambda);
@@ -190,13 +198,15 @@ void RequireShape(const Eigen::Ref<const Eigen::MatrixXd>& x, Eigen::Index rows,
   if (x.rows() != rows || x.cols() != cols) {
     throw std::invalid_argument(std::string("multi-channel inverse: ") + what + " is " +
                                 std::to_string(x.rows()) + " x " + std::to_string(x.cols()) +
-                                ", expected " + std::to_string(rows) + " x " + std::to_string(cols));
+                                ", expected " + std::to_string(rows) + " x " +
+                                std::to_string(cols));
   }
 }
 
 }  // namespace
 
-Eigen::MatrixXd MultiChannelInverse::ApplyInverse(const Eigen::Ref<const Eigen::MatrixXd>& e) const {
+Eigen::MatrixXd MultiChannelInverse::ApplyInverse(
+    const Eigen::Ref<const Eigen::MatrixXd>& e) const {
   RequireShape(e, grid_.record_length, nr_, "the error");
   return Signals(ApplyOnGrid(l_, nd_, Spectra(e, grid_.fft_length)), grid_.fft_length,
                  grid_.record_length);
@@ -223,7 +233,8 @@ Eigen::MatrixXd MultiChannelInverse::Update(const Eigen::Ref<const Eigen::Matrix
 }
 
 MatrixConvergenceReport MultiChannelInverse::CheckConvergence(
-    const std::vector<Eigen::MatrixXcd>& g_check, double gamma, const Eigen::VectorXd& trusted) const {
+    const std::vector<Eigen::MatrixXcd>& g_check, double gamma,
+    const Eigen::VectorXd& trusted) const {
   if (static_cast<Eigen::Index>(g_check.size()) != grid_.bins()) {
     throw std::invalid_argument("convergence check: G must have one matrix per grid bin");
   }
@@ -242,12 +253,12 @@ MatrixConvergenceReport MultiChannelInverse::CheckConvergence(
     if (gk.rows() != nr_ || gk.cols() != nd_) {
       throw std::invalid_argument("convergence check: G at bin " + std::to_string(k) + " is " +
                                   std::to_string(gk.rows()) + " x " + std::to_string(gk.cols()) +
-                                  ", expected " + std::to_string(nr_) + " x " + std::to_string(nd_));
+                                  ", expected " + std::to_string(nr_) + " x " +
+                                  std::to_string(nd_));
     }
     const Eigen::MatrixXcd lk = InverseAt(k);
-    const Eigen::MatrixXcd m =
-        report.drive_space ? Eigen::MatrixXcd(identity - gamma * lk * gk)
-                           : Eigen::MatrixXcd(identity - gamma * gk * lk);
+    const Eigen::MatrixXcd m = report.drive_space ? Eigen::MatrixXcd(identity - gamma * lk * gk)
+                                                  : Eigen::MatrixXcd(identity - gamma * gk * lk);
     const double factor = q_[k] * LargestSingularValue(m);
     ++report.checked_bins;
     if (factor > report.max_factor) {
@@ -257,7 +268,8 @@ MatrixConvergenceReport MultiChannelInverse::CheckConvergence(
   }
   report.ok = report.checked_bins > 0 && report.max_factor < 1.0;
   std::ostringstream out;
-  const char* form = report.drive_space ? "sigma_max(Q(I - gamma L G))" : "sigma_max(Q(I - gamma G L))";
+  const char* form =
+      report.drive_space ? "sigma_max(Q(I - gamma L G))" : "sigma_max(Q(I - gamma G L))";
   if (report.checked_bins == 0) {
     out << "convergence check: no trusted bins in the band";
   } else {

@@ -38,12 +38,12 @@ CouplingMode CouplingModeFromString(const std::string& name);
 
 // The worst singular value of Q (I - gamma L G) (or Q (I - gamma G L), see above) over the band.
 struct MatrixConvergenceReport {
-  bool ok = false;                 // max_factor < 1
-  double max_factor = 0.0;         // largest singular value over the checked bins
+  bool ok = false;          // max_factor < 1
+  double max_factor = 0.0;  // largest singular value over the checked bins
   double worst_frequency_hz = 0.0;
   Eigen::Index checked_bins = 0;
-  bool drive_space = true;         // true: I - gamma L G (n_d x n_d); false: I - gamma G L
-  std::string message;             // one line
+  bool drive_space = true;  // true: I - gamma L G (n_d x n_d); false: I - gamma G L
+  std::string message;      // one line
 };
 
 class MultiChannelInverse {
@@ -68,9 +68,9 @@ class MultiChannelInverse {
   const Eigen::VectorXd& lambda() const { return lambda_; }
   const Eigen::VectorXd& robustness_filter() const { return q_; }  // Q on the grid (real)
   const Eigen::VectorXd& active_band() const { return band_; }     // B W on the grid
-  Eigen::MatrixXcd ModelAt(Eigen::Index bin) const;    // G, n_r x n_d
-  Eigen::MatrixXcd InverseAt(Eigen::Index bin) const;  // L, n_d x n_r
-  std::vector<Eigen::MatrixXcd> ModelResponse() const;  // G on every bin
+  Eigen::MatrixXcd ModelAt(Eigen::Index bin) const;                // G, n_r x n_d
+  Eigen::MatrixXcd InverseAt(Eigen::Index bin) const;              // L, n_d x n_r
+  std::vector<Eigen::MatrixXcd> ModelResponse() const;             // G on every bin
 
   // L e (non-causal, zero-padded): N x n_r -> N x n_d.
   // @throws std::invalid_argument if e has not grid().record_length rows or n_r columns.
@@ -85,8 +85,8 @@ class MultiChannelInverse {
   // The largest singular value of Q (I - gamma L G_check) over the active band (B W >= 0.5),
   // G_check one n_r x n_d matrix per bin; optional per-bin mask of the trusted bins (>= 0.5).
   // @throws std::invalid_argument if g_check or trusted have the wrong size or shape.
-  MatrixConvergenceReport CheckConvergence(const std::vector<Eigen::MatrixXcd>& g_check, double gamma,
-                                           const Eigen::VectorXd& trusted = {}) const;
+  MatrixConvergenceReport CheckConvergence(const std::vector<Eigen::MatrixXcd>& g_check,
+                                           double gamma, const Eigen::VectorXd& trusted = {}) const;
 
  private:
   FrequencyGrid grid_;
@@ -95,7 +95,8 @@ class MultiChannelInverse {
   CouplingMode mode_ = CouplingMode::kFull;
   Eigen::Index nd_ = 0;
   Eigen::Index nr_ = 0;
-  // One column per matrix entry, one row per bin: g_.col(r + n_r d) = G_rd, l_.col(d + n_d r) = L_dr.
+  // One column per matrix entry, one row per bin: g_.col(r + n_r d) = G_rd, l_.col(d + n_d r) =
+  // L_dr.
   Eigen::MatrixXcd g_;
   Eigen::MatrixXcd l_;
   Eigen::VectorXd q_;

@@ -45,13 +45,16 @@ void RequireValid(const std::vector<DriveChannelLimits>& drives,
   if (drives.empty()) throw std::invalid_argument("correction session: no drive channels");
   if (controlled.empty()) throw std::invalid_argument("correction session: no controlled channels");
   for (const DriveChannelLimits& d : drives) {
-    if (d.name.empty()) throw std::invalid_argument("correction session: a drive channel has no name");
+    if (d.name.empty())
+      throw std::invalid_argument("correction session: a drive channel has no name");
     if (!d.limits.Validate(&error)) {
-      throw std::invalid_argument("correction session: drive channel '" + d.name + "': limits: " + error);
+      throw std::invalid_argument("correction session: drive channel '" + d.name +
+                                  "': limits: " + error);
     }
   }
   for (const std::string& name : controlled) {
-    if (name.empty()) throw std::invalid_argument("correction session: a controlled channel has no name");
+    if (name.empty())
+      throw std::invalid_argument("correction session: a controlled channel has no name");
   }
   if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
     throw std::invalid_argument("correction session: sample rate must be finite and > 0");
@@ -60,11 +63,10 @@ void RequireValid(const std::vector<DriveChannelLimits>& drives,
 
 }  // namespace
 
-EvaluationWindow RequireUsableMultiChannelReference(const Eigen::Ref<const Eigen::MatrixXd>& reference,
-                                                    double sample_rate_hz,
-                                                    const std::vector<DriveChannelLimits>& drives,
-                                                    const std::vector<std::string>& controlled,
-                                                    const MultiChannelOptions& options) {
+EvaluationWindow RequireUsableMultiChannelReference(
+    const Eigen::Ref<const Eigen::MatrixXd>& reference, double sample_rate_hz,
+    const std::vector<DriveChannelLimits>& drives, const std::vector<std::string>& controlled,
+    const MultiChannelOptions& options) {
   RequireValid(drives, controlled, options, sample_rate_hz);
   RequireChannelColumns(reference, controlled, "reference refused: the reference");
   RequireFiniteChannels(reference, controlled, "reference refused");
@@ -78,7 +80,8 @@ EvaluationWindow RequireUsableMultiChannelReference(const Eigen::Ref<const Eigen
   }
   EvaluationWindow window = WindowWithoutTaper(n, taper);
   if (options.evaluation_begin_s >= 0) {
-    window.begin = static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
+    window.begin =
+        static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
   }
   if (options.evaluation_end_s >= 0) {
     window.end = static_cast<Eigen::Index>(std::lround(options.evaluation_end_s * sample_rate_hz));
@@ -105,7 +108,8 @@ bool MultiChannelOptions::Validate(std::string* error) const {
   if (!(tolerance_percent >= 0) || !std::isfinite(tolerance_percent)) {
     return fail("tolerance_percent must be finite and >= 0");
   }
-  if (!(stall_threshold >= 0 && stall_threshold < 1)) return fail("stall_threshold must lie in [0, 1)");
+  if (!(stall_threshold >= 0 && stall_threshold < 1))
+    return fail("stall_threshold must lie in [0, 1)");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
   if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
@@ -138,8 +142,8 @@ MultiChannelSession::MultiChannelSession(Eigen::MatrixXd reference, double sampl
           }(),
           std::move(inverse), false) {}
 
-MultiChannelSession MultiChannelSession::Resume(MultiChannelSessionState state,
-                                                std::shared_ptr<const MultiChannelInverse> inverse) {
+MultiChannelSession MultiChannelSession::Resume(
+    MultiChannelSessionState state, std::shared_ptr<const MultiChannelInverse> inverse) {
   return MultiChannelSession(std::move(state), std::move(inverse), true);
 }
 
@@ -148,18 +152,19 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
                                          bool resumed)
     : state_(std::move(state)), inverse_(std::move(inverse)) {
   if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
-  window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz, state_.drives,
-                                               state_.controlled, state_.options);
+  window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz,
+                                               state_.drives, state_.controlled, state_.options);
   taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
   const Eigen::Index n = state_.reference.rows();
   const auto nd = static_cast<Eigen::Index>(state_.drives.size());
   const auto nr = static_cast<Eigen::Index>(state_.controlled.size());
   if (inverse_->drives() != nd || inverse_->responses() != nr) {
-    throw std::invalid_argument(
-        "correction session: the inverse is for " + std::to_string(inverse_->drives()) +
-        " drive and " + std::to_string(inverse_->responses()) + " controlled channels, the session has " +
-        std::to_string(nd) + " (" + JoinNames(DriveNames(state_.drives)) + ") and " +
-        std::to_string(nr) + " (" + JoinNames(state_.controlled) + ")");
+    throw std::invalid_argument("correction session: the inverse is for " +
+                                std::to_string(inverse_->drives()) + " drive and " +
+                                std::to_string(inverse_->responses()) +
+                                " controlled channels, the session has " + std::to_string(nd) +
+                                " (" + JoinNames(DriveNames(state_.drives)) + ") and " +
+                                std::to_string(nr) + " (" + JoinNames(state_.controlled) + ")");
   }
   if (n != inverse_->grid().record_length) {
     throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
@@ -183,13 +188,15 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
         (state_.pending.drive_m.rows() != n || state_.pending.drive_m.cols() != nd)) {
-      throw std::invalid_argument("correction session: the saved pending drive has the wrong shape");
+      throw std::invalid_argument(
+          "correction session: the saved pending drive has the wrong shape");
     }
     if (state_.best_index >= 0 &&
         (state_.best_drive_m.rows() != n || state_.best_drive_m.cols() != nd ||
          state_.best_error.rows() != n || state_.best_error.cols() != nr ||
          static_cast<Eigen::Index>(state_.best_channel_percent.size()) != nr)) {
-      throw std::invalid_argument("correction session: the saved best drive or error has the wrong shape");
+      throw std::invalid_argument(
+          "correction session: the saved best drive or error has the wrong shape");
     }
     return;
   }
@@ -243,7 +250,8 @@ void MultiChannelSession::Offer(const Eigen::MatrixXd& raw_drive, int index, dou
   state_.pending = std::move(next);
 }
 
-MultiChannelRecord MultiChannelSession::SubmitResponse(const Eigen::Ref<const Eigen::MatrixXd>& response) {
+MultiChannelRecord MultiChannelSession::SubmitResponse(
+    const Eigen::Ref<const Eigen::MatrixXd>& response) {
   if (done()) throw std::logic_error("correction session is done: no response expected");
   RequireChannelColumns(response, state_.controlled, "the response");
   const Eigen::Index n = state_.reference.rows();
@@ -277,15 +285,16 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(const Eigen::Ref<const Ei
     state_.best_error = state_.reference - response;
     state_.consecutive_rollbacks = 0;
     state_.history.push_back(record);
-    const std::string channels = " (" + PerChannel(state_.controlled, state_.best_channel_percent) + ")";
+    const std::string channels =
+        " (" + PerChannel(state_.controlled, state_.best_channel_percent) + ")";
     if (e <= opt.tolerance_percent) {
       Stop(SessionStatus::kConverged, "converged: every channel's e_rel <= tolerance " +
                                           Percent(opt.tolerance_percent) + " at iteration " +
                                           std::to_string(k) + channels);
     } else if (!first && improvement < opt.stall_threshold) {
-      Stop(SessionStatus::kStalled, "stalled: the worst e_rel " + Percent(e) + " improved by only " +
-                                        Percent(100.0 * improvement) + " (relative) at iteration " +
-                                        std::to_string(k) + channels);
+      Stop(SessionStatus::kStalled, "stalled: the worst e_rel " + Percent(e) +
+                                        " improved by only " + Percent(100.0 * improvement) +
+                                        " (relative) at iteration " + std::to_string(k) + channels);
     } else if (k >= opt.max_iterations) {
       Stop(SessionStatus::kMaxIterations, "maximum iterations reached: worst e_rel " + Percent(e) +
                                               " at iteration " + std::to_string(k) + channels);

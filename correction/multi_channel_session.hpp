@@ -45,12 +45,12 @@
 namespace rigloop::correction {
 
 struct MultiChannelOptions {
-  double gain = 1.0;                   // gamma, (0, 2)
-  double tolerance_percent = 0.2;      // converged when every channel's e_rel <= this; >= 0
-  double stall_threshold = 0.02;       // stalled when (best - E) / best < this; [0, 1)
-  int max_iterations = 10;             // corrections after iteration 0; >= 0
-  int max_consecutive_rollbacks = 2;   // roll-backs in a row that end the session; >= 1
-  double gain_reduction = 0.5;         // gamma <- gamma * gain_reduction on a roll-back; (0, 1)
+  double gain = 1.0;                  // gamma, (0, 2)
+  double tolerance_percent = 0.2;     // converged when every channel's e_rel <= this; >= 0
+  double stall_threshold = 0.02;      // stalled when (best - E) / best < this; [0, 1)
+  int max_iterations = 10;            // corrections after iteration 0; >= 0
+  int max_consecutive_rollbacks = 2;  // roll-backs in a row that end the session; >= 1
+  double gain_reduction = 0.5;        // gamma <- gamma * gain_reduction on a roll-back; (0, 1)
   InitialDrive initial_drive = InitialDrive::kInverse;
   // kInverse only: u_0 = Q[r + L (r - G r)] instead of Q[L r] (needs n_d = n_r; for controlled
   // channels that are the drives' own displacements, where r is the best drive L knows nothing of).
@@ -58,23 +58,23 @@ struct MultiChannelOptions {
   // Evaluation window in s from the start; < 0: everything but the taper at each end.
   double evaluation_begin_s = -1.0;
   double evaluation_end_s = -1.0;
-  DriveSafetyOptions safety;           // applied to every drive channel against its own limits
+  DriveSafetyOptions safety;  // applied to every drive channel against its own limits
   bool Validate(std::string* error) const;
 };
 
 struct MultiChannelPendingDrive {
   int index = 0;
-  Eigen::MatrixXd drive_m;       // N x n_d, every column tapered and within its channel's limits
-  double gain = 0.0;             // gamma used to compute it (0 for u_0)
-  bool clipped = false;          // some channel had to be scaled or clipped
-  std::vector<double> scale;     // per drive channel (1 = none)
-  std::string note;              // the channels MakeSafeDrive changed, by name, and why
+  Eigen::MatrixXd drive_m;    // N x n_d, every column tapered and within its channel's limits
+  double gain = 0.0;          // gamma used to compute it (0 for u_0)
+  bool clipped = false;       // some channel had to be scaled or clipped
+  std::vector<double> scale;  // per drive channel (1 = none)
+  std::string note;           // the channels MakeSafeDrive changed, by name, and why
 };
 
 struct MultiChannelRecord {
   int index = 0;
-  ChannelMetrics metrics;        // per controlled channel and per drive channel
-  double worst_percent = 0.0;    // E = max_i e_rel,i: what the decision used
+  ChannelMetrics metrics;      // per controlled channel and per drive channel
+  double worst_percent = 0.0;  // E = max_i e_rel,i: what the decision used
   double gain = 0.0;
   bool clipped = false;
   bool rolled_back = false;
@@ -83,21 +83,21 @@ struct MultiChannelRecord {
 
 // Everything a session is, as plain data (the inverse is rebuilt from the model on resume).
 struct MultiChannelSessionState {
-  Eigen::MatrixXd reference;                 // N x n_r, in the controlled channels' units
+  Eigen::MatrixXd reference;  // N x n_r, in the controlled channels' units
   double sample_rate_hz = 0.0;
-  std::vector<DriveChannelLimits> drives;    // n_d
-  std::vector<std::string> controlled;       // n_r names
+  std::vector<DriveChannelLimits> drives;  // n_d
+  std::vector<std::string> controlled;     // n_r names
   MultiChannelOptions options;
   SessionStatus status = SessionStatus::kRunning;
   std::string message;
   double gain = 1.0;
   int consecutive_rollbacks = 0;
-  MultiChannelPendingDrive pending;          // valid while status == kRunning
+  MultiChannelPendingDrive pending;  // valid while status == kRunning
   int best_index = -1;
   double best_error_percent = std::numeric_limits<double>::infinity();  // E of the best
-  std::vector<double> best_channel_percent;  // e_rel,i of the best
-  Eigen::MatrixXd best_drive_m;              // the deliverable
-  Eigen::MatrixXd best_error;                // r - y of the best iteration
+  std::vector<double> best_channel_percent;                             // e_rel,i of the best
+  Eigen::MatrixXd best_drive_m;                                         // the deliverable
+  Eigen::MatrixXd best_error;  // r - y of the best iteration
   std::vector<MultiChannelRecord> history;
 };
 
@@ -113,11 +113,10 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
 // channel need not be a displacement (every drive is checked instead). Returns the window.
 // @throws std::invalid_argument "reference refused: ..." (or the options' or limits' line)
 //         naming the channel.
-EvaluationWindow RequireUsableMultiChannelReference(const Eigen::Ref<const Eigen::MatrixXd>& reference,
-                                                    double sample_rate_hz,
-                                                    const std::vector<DriveChannelLimits>& drives,
-                                                    const std::vector<std::string>& controlled,
-                                                    const MultiChannelOptions& options);
+EvaluationWindow RequireUsableMultiChannelReference(
+    const Eigen::Ref<const Eigen::MatrixXd>& reference, double sample_rate_hz,
+    const std::vector<DriveChannelLimits>& drives, const std::vector<std::string>& controlled,
+    const MultiChannelOptions& options);
 
 class MultiChannelSession {
  public:
@@ -167,7 +166,8 @@ class MultiChannelSession {
 
 // Plays pending drives until the session is done: `play` returns the controlled responses.
 using MultiChannelReplayFn = std::function<Eigen::MatrixXd(const MultiChannelPendingDrive& drive)>;
-void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
-                            const std::function<void(const MultiChannelRecord&)>& on_iteration = {});
+void RunMultiChannelSession(
+    MultiChannelSession& session, const MultiChannelReplayFn& play,
+    const std::function<void(const MultiChannelRecord&)>& on_iteration = {});
 
 }  // namespace rigloop::correction

@@ -20,7 +20,9 @@ namespace rigloop::correction::state_text {
 class Writer {
  public:
   Writer() { out_ << std::setprecision(17); }
-  void Line(const std::string& key, const std::string& value) { out_ << key << ' ' << value << '\n'; }
+  void Line(const std::string& key, const std::string& value) {
+    out_ << key << ' ' << value << '\n';
+  }
   template <typename T>
   void Value(const std::string& key, T value) {
     out_ << key << ' ' << value << '\n';
@@ -127,7 +129,8 @@ class Reader {
         Fail(key, "malformed value '" + line + "'");
       }
     }
-    return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+    return Eigen::Map<const Eigen::VectorXd>(values.data(),
+                                             static_cast<Eigen::Index>(values.size()));
   }
 
   std::istringstream in_;

@@ -25,8 +25,8 @@ std::vector<Eigen::Index> ColumnsOf(const std::vector<std::string>& names,
     if (found < 0) {
       std::string known;
       for (const auto& c : channels) known += (known.empty() ? "" : ", ") + c.name;
-      throw std::invalid_argument("multi-channel campaign: the rig has no response channel '" + name +
-                                  "' (it has " + known + ")");
+      throw std::invalid_argument("multi-channel campaign: the rig has no response channel '" +
+                                  name + "' (it has " + known + ")");
     }
     columns.push_back(found);
   }
@@ -35,7 +35,8 @@ std::vector<Eigen::Index> ColumnsOf(const std::vector<std::string>& names,
 
 Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::Index>& columns) {
   Eigen::MatrixXd out(samples.rows(), static_cast<Eigen::Index>(columns.size()));
-  for (std::size_t i = 0; i < columns.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
   return out;
 }
 
@@ -59,18 +60,23 @@ Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& d
 
 std::string ToString(MultiChannelMethod method) {
   switch (method) {
-    case MultiChannelMethod::kFrf: return "frf";
-    case MultiChannelMethod::kSubspace: return "ss";
-    case MultiChannelMethod::kPem: return "ssest";
+    case MultiChannelMethod::kFrf:
+      return "frf";
+    case MultiChannelMethod::kSubspace:
+      return "ss";
+    case MultiChannelMethod::kPem:
+      return "ssest";
   }
   return "unknown";
 }
 
 MultiChannelMethod MultiChannelMethodFromString(const std::string& name) {
-  for (MultiChannelMethod m : {MultiChannelMethod::kFrf, MultiChannelMethod::kSubspace, MultiChannelMethod::kPem}) {
+  for (MultiChannelMethod m :
+       {MultiChannelMethod::kFrf, MultiChannelMethod::kSubspace, MultiChannelMethod::kPem}) {
     if (ToString(m) == name) return m;
   }
-  throw std::invalid_argument("unknown multi-channel method '" + name + "' (expected frf, ss or ssest)");
+  throw std::invalid_argument("unknown multi-channel method '" + name +
+                              "' (expected frf, ss or ssest)");
 }
 
 bool MultiChannelCampaignSettings::Validate(std::string* error) const {
@@ -79,7 +85,8 @@ bool MultiChannelCampaignSettings::Validate(std::string* error) const {
     return false;
   };
   if (controlled.empty()) return fail("controlled: no controlled channels named");
-  if (method != MultiChannelMethod::kFrf && orders.empty()) return fail("orders: no state-space order given");
+  if (method != MultiChannelMethod::kFrf && orders.empty())
+    return fail("orders: no state-space order given");
   for (Eigen::Index order : orders) {
     if (order < 0) return fail("orders must be >= 0");
   }
@@ -101,10 +108,12 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
   const double fs = plant.sample_rate_hz();
   if (!core::SameSampleRate(reference_rate_hz, fs)) {
     std::ostringstream out;
-    out << "reference refused: it is at " << reference_rate_hz << " Hz, the rig runs at " << fs << " Hz";
+    out << "reference refused: it is at " << reference_rate_hz << " Hz, the rig runs at " << fs
+        << " Hz";
     throw std::invalid_argument(out.str());
   }
-  const std::vector<Eigen::Index> columns = ColumnsOf(settings.controlled, plant.response_channels());
+  const std::vector<Eigen::Index> columns =
+      ColumnsOf(settings.controlled, plant.response_channels());
   std::vector<correction::DriveChannelLimits> drives;
   std::vector<std::string> drive_names;
   for (const rig_sim::DriveChannel& d : plant.drive_channels()) {
@@ -120,21 +129,25 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
 
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
-  const Eigen::MatrixXd id_response = Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
+  const Eigen::MatrixXd id_response =
+      Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
   ++result.replays;
 
   const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
       id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
   const Eigen::Index n = reference.rows();
-  const auto build = [&](const correction::MatrixResponseFn& g, const correction::WeightFn& weight) {
-    return std::make_shared<const correction::MultiChannelInverse>(correction::MultiChannelInverse::Build(
-        g, n, fs, settings.inverse, settings.coupling, weight));
+  const auto build = [&](const correction::MatrixResponseFn& g,
+                         const correction::WeightFn& weight) {
+    return std::make_shared<const correction::MultiChannelInverse>(
+        correction::MultiChannelInverse::Build(g, n, fs, settings.inverse, settings.coupling,
+                                               weight));
   };
   // The check of an inverse against the measured H1 on its coherent bins.
   const auto check = [&](const correction::MultiChannelInverse& inv) {
     const Eigen::VectorXd& omega = inv.grid().omega;
-    return inv.CheckConvergence(correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
-                                correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
+    return inv.CheckConvergence(
+        correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
+        correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
   };
   std::shared_ptr<const correction::MultiChannelInverse> inverse;
   if (settings.method == MultiChannelMethod::kFrf) {
@@ -150,17 +163,21 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
       std::ostringstream name;
       core::StateSpaceModel model;
       if (settings.method == MultiChannelMethod::kSubspace) {
-        const core::SubspaceResult fit = core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
+        const core::SubspaceResult fit =
+            core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
         model = fit.model;
         name << "ss(" << fit.order << ", " << core::ToString(settings.weighting) << ")";
       } else {
-        model = core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs).model;
-        name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting) << " start)";
+        model = core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs)
+                    .model;
+        name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting)
+             << " start)";
       }
       auto candidate = build(correction::StateSpaceMatrixResponse(model), {});
       const correction::MatrixConvergenceReport report = check(*candidate);
       std::ostringstream line;
-      line << name.str() << ": " << report.max_factor << " at " << report.worst_frequency_hz << " Hz";
+      line << name.str() << ": " << report.max_factor << " at " << report.worst_frequency_hz
+           << " Hz";
       result.candidates.push_back(line.str());
       if (!inverse || report.max_factor < result.convergence_check.max_factor) {
         inverse = std::move(candidate);
@@ -174,8 +191,8 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
                                           settings.correction, inverse);
   correction::RunMultiChannelSession(session, [&](const correction::MultiChannelPendingDrive& d) {
     ++result.replays;
-    return Play(plant, d.drive_m, settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1,
-                columns);
+    return Play(plant, d.drive_m,
+                settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
   });
   result.status = session.status();
   result.message = session.message();

@@ -25,9 +25,9 @@
 namespace rigloop::services {
 
 enum class MultiChannelMethod {
-  kFrf,     // invert the H1 matrix, masked where the multiple coherence is low
+  kFrf,       // invert the H1 matrix, masked where the multiple coherence is low
   kSubspace,  // ss: a MIMO state-space model by subspace identification
-  kPem,     // ssest: the subspace model refined by state-space PEM
+  kPem,       // ssest: the subspace model refined by state-space PEM
 };
 std::string ToString(MultiChannelMethod method);  // "frf", "ss", "ssest"
 // @throws std::invalid_argument naming the known methods.
@@ -84,8 +84,8 @@ struct MultiChannelCampaignResult {
   std::vector<correction::MultiChannelRecord> iterations;
   std::vector<double> final_percent;  // e_rel per controlled channel of the best iteration
   double final_worst_percent = 0.0;
-  Eigen::MatrixXd final_drive_m;      // N x n_d
-  int replays = 0;                    // including the identification run
+  Eigen::MatrixXd final_drive_m;  // N x n_d
+  int replays = 0;                // including the identification run
 };
 
 // @throws std::invalid_argument, before anything is played, naming the problem: invalid

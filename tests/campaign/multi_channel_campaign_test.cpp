@@ -42,7 +42,8 @@ Eigen::MatrixXd Reference(const testing::FakeMultiChannelPlant& plant, std::uint
 
 MultiChannelCampaignSettings Settings(Eigen::Index channels, MultiChannelMethod method) {
   MultiChannelCampaignSettings s;
-  for (Eigen::Index c = 0; c < channels; ++c) s.controlled.push_back("response" + std::to_string(c));
+  for (Eigen::Index c = 0; c < channels; ++c)
+    s.controlled.push_back("response" + std::to_string(c));
   s.method = method;
   s.correction.tolerance_percent = 0.1;
   s.correction.max_iterations = 6;
@@ -52,7 +53,8 @@ MultiChannelCampaignSettings Settings(Eigen::Index channels, MultiChannelMethod 
 void Print(const std::string& name, const MultiChannelCampaignResult& r) {
   std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message << "\n";
   for (const auto& it : r.iterations) {
-    std::cout << "[" << name << "]   iteration " << it.index << (it.rolled_back ? " (rolled back)" : "") << ":";
+    std::cout << "[" << name << "]   iteration " << it.index
+              << (it.rolled_back ? " (rolled back)" : "") << ":";
     for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
     std::cout << "\n";
   }
@@ -65,14 +67,17 @@ TEST(MultiChannelCampaign, ConvergesOnACoupledTwoPostAndFourPosterRig) {
     MultiChannelMethod method;
     Eigen::Index order;  // the plants' exact orders: 2 per mode
   };
-  for (const Case& c : {Case{2, MultiChannelMethod::kSubspace, 8}, Case{2, MultiChannelMethod::kFrf, 0},
-                        Case{4, MultiChannelMethod::kSubspace, 16}}) {
-    FakeMultiChannelRig rig(c.n == 2 ? MakeTwoPostPlant(kFs, 0.6, 1e-6) : MakeFourPosterPlant(kFs, 1e-6));
+  for (const Case& c :
+       {Case{2, MultiChannelMethod::kSubspace, 8}, Case{2, MultiChannelMethod::kFrf, 0},
+        Case{4, MultiChannelMethod::kSubspace, 16}}) {
+    FakeMultiChannelRig rig(c.n == 2 ? MakeTwoPostPlant(kFs, 0.6, 1e-6)
+                                     : MakeFourPosterPlant(kFs, 1e-6));
     MultiChannelCampaignSettings settings = Settings(c.n, c.method);
     settings.orders = {c.order};
     const MultiChannelCampaignResult r =
         RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings);
-    const std::string name = std::to_string(c.n) + "x" + std::to_string(c.n) + " " + ToString(c.method);
+    const std::string name =
+        std::to_string(c.n) + "x" + std::to_string(c.n) + " " + ToString(c.method);
     Print(name, r);
     EXPECT_EQ(r.status, correction::SessionStatus::kConverged) << name << ": " << r.message;
     ASSERT_EQ(r.final_percent.size(), static_cast<std::size_t>(c.n));
@@ -95,9 +100,11 @@ TEST(MultiChannelCampaign, TheDiagonalInverseEndsAtLeastTwiceWorseOnAStronglyCou
   MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
   settings.orders = {8};
   settings.correction.max_iterations = 5;
-  const MultiChannelCampaignResult full = RunMultiChannelCampaign(full_rig, reference, kFs, settings);
+  const MultiChannelCampaignResult full =
+      RunMultiChannelCampaign(full_rig, reference, kFs, settings);
   settings.coupling = correction::CouplingMode::kDiagonal;
-  const MultiChannelCampaignResult diagonal = RunMultiChannelCampaign(diagonal_rig, reference, kFs, settings);
+  const MultiChannelCampaignResult diagonal =
+      RunMultiChannelCampaign(diagonal_rig, reference, kFs, settings);
   Print("full", full);
   Print("diagonal", diagonal);
   EXPECT_EQ(full.status, correction::SessionStatus::kConverged) << full.message;
@@ -125,19 +132,22 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   const Eigen::MatrixXd reference = Reference(rig.plant(), 3);
   MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
   settings.orders = {8};
-  EXPECT_NE(Refusal(rig, reference, 500.0, settings).find("it is at 500 Hz, the rig runs at 512 Hz"),
-            std::string::npos);
+  EXPECT_NE(
+      Refusal(rig, reference, 500.0, settings).find("it is at 500 Hz, the rig runs at 512 Hz"),
+      std::string::npos);
   MultiChannelCampaignSettings unknown = settings;
   unknown.controlled[1] = "body.acceleration";
   EXPECT_NE(Refusal(rig, reference, kFs, unknown).find("no response channel 'body.acceleration'"),
             std::string::npos)
       << Refusal(rig, reference, kFs, unknown);
-  EXPECT_NE(Refusal(rig, reference.leftCols(1), kFs, settings).find("has 1 columns, expected 2 (response0, response1)"),
+  EXPECT_NE(Refusal(rig, reference.leftCols(1), kFs, settings)
+                .find("has 1 columns, expected 2 (response0, response1)"),
             std::string::npos);
   Eigen::MatrixXd nan = reference;
   nan(1234, 1) = std::nan("");
-  EXPECT_NE(Refusal(rig, nan, kFs, settings).find("channel 'response1' holds NaN or inf at sample 1234"),
-            std::string::npos);
+  EXPECT_NE(
+      Refusal(rig, nan, kFs, settings).find("channel 'response1' holds NaN or inf at sample 1234"),
+      std::string::npos);
   MultiChannelCampaignSettings noise = settings;
   noise.excitation.kind = correction::ExcitationKind::kMultisine;
   EXPECT_NE(Refusal(rig, reference, kFs, noise).find("use uniform_noise"), std::string::npos);

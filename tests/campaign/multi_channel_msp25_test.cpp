@@ -76,7 +76,9 @@ MultiChannelCampaignResult RunMulti(const Eigen::VectorXd& r, MultiChannelMethod
 // digits printed; 0.5 % relative allowed for those bins.
 TEST(MultiChannelCampaignOnMsp25, TheOneByOneH1CampaignIsTheSingleChannelFrfCampaign) {
   const Eigen::VectorXd r =
-      ReadReferenceCsv(rigloop::testing::SourcePath("config/references/road_profile_60s.csv"), 1024.0).values;
+      ReadReferenceCsv(rigloop::testing::SourcePath("config/references/road_profile_60s.csv"),
+                       1024.0)
+          .values;
   const CampaignResult single = RunSingle(r, CorrectionMethod::kFrf);
   const MultiChannelCampaignResult multi = RunMulti(r, MultiChannelMethod::kFrf);
   PrintSingle("single frf", single);
@@ -95,7 +97,9 @@ TEST(MultiChannelCampaignOnMsp25, TheOneByOneH1CampaignIsTheSingleChannelFrfCamp
 // by validation fit (arx:10,6,1 on this rig).
 TEST(MultiChannelCampaignOnMsp25, TheOneByOneStateSpaceCampaignConvergesAsTheSingleChannelOne) {
   const Eigen::VectorXd r =
-      ReadReferenceCsv(rigloop::testing::SourcePath("config/references/road_profile_60s.csv"), 1024.0).values;
+      ReadReferenceCsv(rigloop::testing::SourcePath("config/references/road_profile_60s.csv"),
+                       1024.0)
+          .values;
   const CampaignResult single = RunSingle(r, CorrectionMethod::kParametric);
   PrintSingle("single parametric", single);
   for (MultiChannelMethod method : {MultiChannelMethod::kSubspace, MultiChannelMethod::kPem}) {

@@ -49,7 +49,8 @@ TEST(MultiChannelExcitation, ChannelsAreUncorrelatedSeededAndWithinTheirLimits) 
   tight.velocity_m_s = 2.0;
   const std::vector<DriveChannelLimits> channels = {{"left", {}}, {"right", tight}, {"third", {}}};
   DriveSafetyOptions safety;
-  const MultiChannelExcitation x = GenerateMultiChannelExcitation(Noise(30.0, 0.005), channels, safety);
+  const MultiChannelExcitation x =
+      GenerateMultiChannelExcitation(Noise(30.0, 0.005), channels, safety);
   ASSERT_EQ(x.drive_m.cols(), 3);
   ASSERT_EQ(x.drive_m.rows(), 30 * 512);
   // Within each channel's (1 - margin) limits, from rest: the check every plant makes.
@@ -80,7 +81,8 @@ TEST(MultiChannelExcitation, ChannelsAreUncorrelatedSeededAndWithinTheirLimits) 
   pass.policy = SafetyPolicy::kScale;
   const SafeDrive single = MakeSafeDrive(GenerateExcitation(Noise(30.0, 0.005)), kFs, {}, pass);
   EXPECT_LE((x.drive_m.col(0) - single.drive_m).cwiseAbs().maxCoeff(), 1e-15);
-  const MultiChannelExcitation again = GenerateMultiChannelExcitation(Noise(30.0, 0.005), channels, safety);
+  const MultiChannelExcitation again =
+      GenerateMultiChannelExcitation(Noise(30.0, 0.005), channels, safety);
   EXPECT_LE((again.drive_m - x.drive_m).cwiseAbs().maxCoeff(), 0.0);
 }
 
@@ -96,7 +98,8 @@ TEST(MultiChannelExcitation, RefusesBadInputNamingTheChannel) {
   }
   ExcitationOptions prbs = Noise(10.0, 0.005);
   prbs.kind = ExcitationKind::kPrbs;
-  EXPECT_THROW(GenerateMultiChannelExcitation(prbs, {{"a", {}}, {"b", {}}}, safety), std::invalid_argument);
+  EXPECT_THROW(GenerateMultiChannelExcitation(prbs, {{"a", {}}, {"b", {}}}, safety),
+               std::invalid_argument);
   EXPECT_NO_THROW(GenerateMultiChannelExcitation(prbs, {{"a", {}}}, safety));
   DriveSafetyOptions refuse;
   refuse.policy = SafetyPolicy::kRefuse;
@@ -108,7 +111,8 @@ TEST(MultiChannelExcitation, RefusesBadInputNamingTheChannel) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("channel 'b'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(GenerateMultiChannelExcitation(Noise(10.0, 0.005), {}, safety), std::invalid_argument);
+  EXPECT_THROW(GenerateMultiChannelExcitation(Noise(10.0, 0.005), {}, safety),
+               std::invalid_argument);
 }
 
 struct IdentificationRun {
@@ -142,7 +146,8 @@ TEST(FrfMatrixH1, MatchesTheAnalyticMatrixOfCoupledPlants) {
       const double f = frf.frequency_hz[k];
       if (f < 1.0 || f > 70.0) continue;  // in the excitation's band, clear of its edges
       ASSERT_GT(frf.excited[k], 0.5) << f;
-      worst = std::max(worst, RelativeError(frf.response[static_cast<std::size_t>(k)], g[static_cast<std::size_t>(k)]));
+      worst = std::max(worst, RelativeError(frf.response[static_cast<std::size_t>(k)],
+                                            g[static_cast<std::size_t>(k)]));
       worst_coherence = std::min(worst_coherence, frf.multiple_coherence.row(k).minCoeff());
     }
     // The noise is 1e-7 m on responses of ~1 mm: what is left is Welch's leakage bias, about the
@@ -168,9 +173,12 @@ TEST(FrfMatrixH1, OneByOneIsTheSingleChannelH1) {
   const FrfEstimate single = EstimateFrfH1(run.u.col(0), run.y.col(1), kFs);
   ASSERT_EQ(static_cast<Eigen::Index>(matrix.response.size()), single.response.size());
   for (Eigen::Index k = 0; k < single.response.size(); ++k) {
-    if (matrix.excited[k] < 0.5) continue;  // the single-channel H1 keeps rounding-level values there
+    if (matrix.excited[k] < 0.5)
+      continue;  // the single-channel H1 keeps rounding-level values there
     const double scale = std::abs(single.response[k]) + 1e-300;
-    EXPECT_LE(std::abs(matrix.response[static_cast<std::size_t>(k)](0, 0) - single.response[k]), 1e-12 * scale) << k;
+    EXPECT_LE(std::abs(matrix.response[static_cast<std::size_t>(k)](0, 0) - single.response[k]),
+              1e-12 * scale)
+        << k;
     EXPECT_NEAR(matrix.multiple_coherence(k, 0), single.coherence[k], 1e-12) << k;
   }
   EXPECT_EQ(matrix.segments, single.segments);
@@ -207,7 +215,8 @@ TEST(FrfMatrixH1, MultipleCoherenceFollowsTheSignalToNoiseRatio) {
     if (f < 1.0 || f > 70.0) continue;
     for (Eigen::Index r = 0; r < 2; ++r) {
       double p = 0.0;
-      for (Eigen::Index d = 0; d < 2; ++d) p += std::norm(g[static_cast<std::size_t>(k)](r, d)) * suu(k, d);
+      for (Eigen::Index d = 0; d < 2; ++d)
+        p += std::norm(g[static_cast<std::size_t>(k)](r, d)) * suu(k, d);
       const double expected = p / (p + noise_power);
       min_expected = std::min(min_expected, expected);
       sum_error += std::abs(frf.multiple_coherence(k, r) - expected);
@@ -226,7 +235,8 @@ TEST(FrfMatrixH1, MultipleCoherenceFollowsTheSignalToNoiseRatio) {
 TEST(FrfMatrixH1, WeightMasksLowCoherenceAndUnexcitedBins) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.4, 2e-4);
   const IdentificationRun run = Identify(plant, 32.0);
-  const FrfMatrixEstimate frf = EstimateFrfMatrixH1(run.u, run.y, kFs, plant.responses(), plant.responses());
+  const FrfMatrixEstimate frf =
+      EstimateFrfMatrixH1(run.u, run.y, kFs, plant.responses(), plant.responses());
   const WeightFn weight = MultipleCoherenceWeight(frf, 0.8);
   const Eigen::VectorXd omega = frf.frequency_hz * (2.0 * std::numbers::pi / kFs);
   const Eigen::VectorXd w = weight(omega);
@@ -266,13 +276,16 @@ TEST(FrfMatrixH1, RefusesBadInputNamingTheChannel) {
   };
   Eigen::MatrixXd nan_y = y;
   nan_y(100, 1) = std::nan("");
-  EXPECT_NE(message(u, nan_y, kFs).find("channel 'wheel' holds NaN or inf at sample 100"), std::string::npos)
+  EXPECT_NE(message(u, nan_y, kFs).find("channel 'wheel' holds NaN or inf at sample 100"),
+            std::string::npos)
       << message(u, nan_y, kFs);
-  EXPECT_NE(message(u.leftCols(1), y, kFs).find("1 columns, expected 2 (left, right)"), std::string::npos)
+  EXPECT_NE(message(u.leftCols(1), y, kFs).find("1 columns, expected 2 (left, right)"),
+            std::string::npos)
       << message(u.leftCols(1), y, kFs);
   EXPECT_NE(message(u, y.topRows(4000), kFs).find("differ in length"), std::string::npos);
   EXPECT_NE(message(u, y, 0.0).find("sample rate"), std::string::npos);
-  EXPECT_NE(message(u.topRows(1000), y.topRows(1000), kFs).find("fewer than one segment"), std::string::npos);
+  EXPECT_NE(message(u.topRows(1000), y.topRows(1000), kFs).find("fewer than one segment"),
+            std::string::npos);
 }
 
 TEST(StateSpaceMatrixResponse, AMimoSubspaceModelGivesTheAnalyticMatrix) {
@@ -296,7 +309,8 @@ TEST(StateSpaceMatrixResponse, AMimoSubspaceModelGivesTheAnalyticMatrix) {
   double worst = 0.0;
   for (Eigen::Index k = 0; k < grid.bins(); ++k) {
     if (f[k] > 70.0) break;
-    worst = std::max(worst, RelativeError(model[static_cast<std::size_t>(k)], truth[static_cast<std::size_t>(k)]));
+    worst = std::max(worst, RelativeError(model[static_cast<std::size_t>(k)],
+                                          truth[static_cast<std::size_t>(k)]));
   }
   // The plant is exactly of order 8 and the noise 1e-6 m on ~1 mm: the fit is the plant to well
   // under a percent over the excited band, DC included (no leakage: a model, not a table;

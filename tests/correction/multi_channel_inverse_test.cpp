@@ -57,7 +57,8 @@ TEST(MultiChannelInverse, OneByOneIsTheSingleChannelInverse) {
       [&](const Eigen::VectorXd& w) {
         const Eigen::VectorXcd v = g(w);
         std::vector<Eigen::MatrixXcd> out;
-        for (Eigen::Index k = 0; k < v.size(); ++k) out.push_back(Eigen::MatrixXcd::Constant(1, 1, v[k]));
+        for (Eigen::Index k = 0; k < v.size(); ++k)
+          out.push_back(Eigen::MatrixXcd::Constant(1, 1, v[k]));
         return out;
       },
       kN, kFs, Band(), CouplingMode::kFull, weight);
@@ -67,7 +68,8 @@ TEST(MultiChannelInverse, OneByOneIsTheSingleChannelInverse) {
   const double l_max = single.inverse_response().cwiseAbs().maxCoeff();
   for (Eigen::Index k = 0; k < single.grid().bins(); ++k) {
     // Rounding: the 1 x 1 Cholesky solve divides by sqrt(|G|^2 + lambda) twice.
-    EXPECT_LE(std::abs(multi.InverseAt(k)(0, 0) - single.inverse_response()[k]), 1e-13 * l_max) << k;
+    EXPECT_LE(std::abs(multi.InverseAt(k)(0, 0) - single.inverse_response()[k]), 1e-13 * l_max)
+        << k;
     EXPECT_NEAR(multi.robustness_filter()[k], single.robustness_filter()[k], 1e-15) << k;
     EXPECT_NEAR(multi.active_band()[k], single.active_band()[k], 1e-15) << k;
   }
@@ -80,11 +82,13 @@ TEST(MultiChannelInverse, OneByOneIsTheSingleChannelInverse) {
   }
   const Eigen::VectorXd next_single = single.Update(u, e, 0.7);
   const Eigen::MatrixXd next_multi = multi.Update(u, e, 0.7);
-  EXPECT_LE((next_multi.col(0) - next_single).cwiseAbs().maxCoeff(), 1e-12 * next_single.cwiseAbs().maxCoeff());
+  EXPECT_LE((next_multi.col(0) - next_single).cwiseAbs().maxCoeff(),
+            1e-12 * next_single.cwiseAbs().maxCoeff());
   // The convergence check: |Q(1 - gamma L G)| is the 1 x 1 largest singular value.
   const Eigen::VectorXcd wrong = single.model_response() * (2.0 / 3.0);
   std::vector<Eigen::MatrixXcd> wrong_matrix;
-  for (Eigen::Index k = 0; k < wrong.size(); ++k) wrong_matrix.push_back(Eigen::MatrixXcd::Constant(1, 1, wrong[k]));
+  for (Eigen::Index k = 0; k < wrong.size(); ++k)
+    wrong_matrix.push_back(Eigen::MatrixXcd::Constant(1, 1, wrong[k]));
   const ConvergenceReport a = single.CheckConvergence(wrong, 1.0);
   const MatrixConvergenceReport b = multi.CheckConvergence(wrong_matrix, 1.0);
   EXPECT_NEAR(b.max_factor, a.max_factor, 1e-12);
@@ -94,7 +98,8 @@ TEST(MultiChannelInverse, OneByOneIsTheSingleChannelInverse) {
 
 TEST(MultiChannelInverse, TheExactModelInvertsCoupledPlantsInTheBand) {
   for (int n : {2, 4}) {
-    const FakeMultiChannelPlant plant = n == 2 ? MakeTwoPostPlant(kFs, 0.6, 0.0) : MakeFourPosterPlant(kFs, 0.0);
+    const FakeMultiChannelPlant plant =
+        n == 2 ? MakeTwoPostPlant(kFs, 0.6, 0.0) : MakeFourPosterPlant(kFs, 0.0);
     const MultiChannelInverse inv = MultiChannelInverse::Build(ResponseOf(plant), kN, kFs, Band());
     ASSERT_EQ(inv.drives(), n);
     ASSERT_EQ(inv.responses(), n);
@@ -152,7 +157,8 @@ TEST(MultiChannelInverse, CheckSeesAWrongModelAndTheCouplingTheDiagonalInverseIg
   // 20 % wrong in every entry, alternately too large and too small.
   Eigen::MatrixXd factor(2, 2);
   factor << 1.2, 0.8, 0.8, 1.2;
-  const MultiChannelInverse wrong = MultiChannelInverse::Build(ResponseOf(plant, factor), kN, kFs, Band());
+  const MultiChannelInverse wrong =
+      MultiChannelInverse::Build(ResponseOf(plant, factor), kN, kFs, Band());
   const MatrixConvergenceReport w = wrong.CheckConvergence(truth, 1.0, Interior(wrong));
   EXPECT_TRUE(w.ok) << w.message;
   EXPECT_GT(w.max_factor, 0.1) << w.message;
@@ -168,7 +174,8 @@ TEST(MultiChannelInverse, CheckSeesAWrongModelAndTheCouplingTheDiagonalInverseIg
   const MatrixConvergenceReport d = diagonal.CheckConvergence(truth, 1.0, Interior(diagonal));
   const MultiChannelInverse exact = MultiChannelInverse::Build(ResponseOf(plant), kN, kFs, Band());
   const MatrixConvergenceReport full = exact.CheckConvergence(truth, 1.0, Interior(exact));
-  std::cout << "20 % wrong: " << w.message << "\ndiagonal: " << d.message << "\nfull: " << full.message << "\n";
+  std::cout << "20 % wrong: " << w.message << "\ndiagonal: " << d.message
+            << "\nfull: " << full.message << "\n";
   EXPECT_GT(d.max_factor, 0.5) << d.message;
   EXPECT_GT(d.max_factor, 5.0 * full.max_factor) << d.message << " / " << full.message;
   EXPECT_NE(d.message.find("sigma_max(Q(I - gamma L G))"), std::string::npos) << d.message;
@@ -236,7 +243,8 @@ TEST(MultiChannelInverse, RefusesBadInput) {
             }).find("matrices for"),
             std::string::npos);
   EXPECT_NE(BuildError([](const Eigen::VectorXd& w) {
-              return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()), Eigen::MatrixXcd::Zero(2, 2));
+              return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()),
+                                                   Eigen::MatrixXcd::Zero(2, 2));
             }).find("vanishes"),
             std::string::npos);
   EXPECT_NE(BuildError(good, 60.0).find("band_high_hz"), std::string::npos);
@@ -245,7 +253,9 @@ TEST(MultiChannelInverse, RefusesBadInput) {
     inv.Update(Eigen::MatrixXd::Zero(kN, 2), Eigen::MatrixXd::Zero(kN, 3), 1.0);
     FAIL() << "a 3-column error accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("the error is 8192 x 3, expected 8192 x 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("the error is 8192 x 3, expected 8192 x 2"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(inv.ApplyInverse(Eigen::MatrixXd::Zero(kN - 1, 2)), std::invalid_argument);
   EXPECT_THROW(inv.CheckConvergence(std::vector<Eigen::MatrixXcd>(3), 1.0), std::invalid_argument);

@@ -55,7 +55,8 @@ Eigen::MatrixXd RoadDrives(Eigen::Index channels, std::uint64_t seed, double pea
 }
 
 // The reference: the plant's noise-free response to road drives, so an exact drive exists.
-Eigen::MatrixXd ReferenceOf(const FakeMultiChannelPlant& plant, std::uint64_t seed, double peak_m = 0.01) {
+Eigen::MatrixXd ReferenceOf(const FakeMultiChannelPlant& plant, std::uint64_t seed,
+                            double peak_m = 0.01) {
   return plant.Simulate(RoadDrives(plant.channels(), seed, peak_m));
 }
 
@@ -110,7 +111,8 @@ Eigen::MatrixXd TwentyPercentWrong(Eigen::Index n) {
 
 TEST(MultiChannelSession, ConvergesPerChannelWithTheExactModel) {
   for (int n : {2, 4}) {
-    FakeMultiChannelPlant plant = n == 2 ? MakeTwoPostPlant(kFs, 0.6, kNoise) : MakeFourPosterPlant(kFs, kNoise);
+    FakeMultiChannelPlant plant =
+        n == 2 ? MakeTwoPostPlant(kFs, 0.6, kNoise) : MakeFourPosterPlant(kFs, kNoise);
     MultiChannelSession session(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
                                 Options(0.1, 6), InverseOf(plant));
     PlayToTheEnd(session, plant);
@@ -136,9 +138,11 @@ TEST(MultiChannelSession, ConvergesPerChannelWithATwentyPercentWrongModel) {
     const char* what;
     double uniform;  // 0: the entry-by-entry pattern
   };
-  for (const Case& c : {Case{2, "uniform 1.2", 1.2}, Case{2, "uniform 0.8", 0.8},
-                        Case{4, "uniform 1.2", 1.2}, Case{2, "pattern", 0.0}, Case{4, "pattern", 0.0}}) {
-    FakeMultiChannelPlant plant = c.n == 2 ? MakeTwoPostPlant(kFs, 0.3, kNoise) : MakeFourPosterPlant(kFs, kNoise);
+  for (const Case& c :
+       {Case{2, "uniform 1.2", 1.2}, Case{2, "uniform 0.8", 0.8}, Case{4, "uniform 1.2", 1.2},
+        Case{2, "pattern", 0.0}, Case{4, "pattern", 0.0}}) {
+    FakeMultiChannelPlant plant =
+        c.n == 2 ? MakeTwoPostPlant(kFs, 0.3, kNoise) : MakeFourPosterPlant(kFs, kNoise);
     const Eigen::MatrixXd factor =
         c.uniform > 0 ? Eigen::MatrixXd::Constant(c.n, c.n, c.uniform) : TwentyPercentWrong(c.n);
     const auto inverse = InverseOf(plant, factor);
@@ -149,7 +153,8 @@ TEST(MultiChannelSession, ConvergesPerChannelWithATwentyPercentWrongModel) {
                                 Options(0.1, 10), inverse);
     PlayToTheEnd(session, plant);
     std::cout << c.n << " x " << c.n << ", 20 % wrong model, " << c.what << " (" << check.message
-              << "):\n" << History(session) << "\n";
+              << "):\n"
+              << History(session) << "\n";
     EXPECT_EQ(session.status(), SessionStatus::kConverged) << c.what << "\n" << History(session);
     for (double e : session.history().back().metrics.rel_rms_error_percent) EXPECT_LE(e, 0.1);
     // What the convergence check promises: each correction multiplies the error's spectrum by at
@@ -158,7 +163,8 @@ TEST(MultiChannelSession, ConvergesPerChannelWithATwentyPercentWrongModel) {
     // does not see (the noise, 0.02-0.03 % here, and the evaluation window's edges).
     // Measured: 3, 4, 3, 8 and 6 corrections against bounds of 4, 5, 4, 10 and 10.
     const double e0 = session.history().front().worst_percent;
-    const int bound = static_cast<int>(std::ceil(std::log(0.1 / e0) / std::log(check.max_factor))) + 1;
+    const int bound =
+        static_cast<int>(std::ceil(std::log(0.1 / e0) / std::log(check.max_factor))) + 1;
     EXPECT_LE(session.history().back().index, bound) << c.what << "\n" << History(session);
   }
 }
@@ -169,7 +175,8 @@ TEST(MultiChannelSession, TheDiagonalInverseIsAtLeastTwiceWorseOnAStronglyCouple
   // (each drive from its own channel) ends at least 2x worse in its worst channel, or diverges.
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.7, kNoise);
   const Eigen::MatrixXd reference = ReferenceOf(plant, 7);
-  MultiChannelSession full(reference, kFs, plant.drives(), plant.responses(), Options(0.1, 5), InverseOf(plant));
+  MultiChannelSession full(reference, kFs, plant.drives(), plant.responses(), Options(0.1, 5),
+                           InverseOf(plant));
   PlayToTheEnd(full, plant);
   FakeMultiChannelPlant same = MakeTwoPostPlant(kFs, 0.7, kNoise);
   MultiChannelSession diagonal(reference, kFs, same.drives(), same.responses(), Options(0.1, 5),
@@ -198,15 +205,16 @@ TEST(MultiChannelSession, NoOfferedDriveChannelEverExceedsItsLimits) {
     // The exact drive peaks at 10 mm and 0.3 m/s: limits from 8 to 16 mm and 0.25 to 0.5 m/s.
     limits.stroke_m = 0.008 + 0.008 * unit(rng);
     limits.velocity_m_s = 0.25 + 0.25 * unit(rng);
-    FakeMultiChannelPlant plant =
-        n == 2 ? MakeTwoPostPlant(kFs, coupling, kNoise, limits) : MakeFourPosterPlant(kFs, kNoise, limits);
+    FakeMultiChannelPlant plant = n == 2 ? MakeTwoPostPlant(kFs, coupling, kNoise, limits)
+                                         : MakeFourPosterPlant(kFs, kNoise, limits);
     Eigen::MatrixXd factor(n, n);
     for (Eigen::Index i = 0; i < factor.size(); ++i) factor.data()[i] = 0.3 + 2.2 * unit(rng);
     if (trial % 5 == 4) factor(0, 0) = -factor(0, 0);
     MultiChannelOptions options = Options(0.0, 4);
     options.safety.policy = trial % 2 == 0 ? SafetyPolicy::kClip : SafetyPolicy::kScale;
     MultiChannelSession session(ReferenceOf(plant, 100 + static_cast<std::uint64_t>(trial)), kFs,
-                                plant.drives(), plant.responses(), options, InverseOf(plant, factor));
+                                plant.drives(), plant.responses(), options,
+                                InverseOf(plant, factor));
     RunMultiChannelSession(session, [&](const MultiChannelPendingDrive& d) {
       ++offered;
       clipped += d.clipped ? 1 : 0;
@@ -215,12 +223,13 @@ TEST(MultiChannelSession, NoOfferedDriveChannelEverExceedsItsLimits) {
       reduced.velocity_m_s *= 1.0 - options.safety.margin;
       for (Eigen::Index c = 0; c < d.drive_m.cols(); ++c) {
         const core::DriveVerdict v = core::CheckDrive(d.drive_m.col(c), kFs, kFs, reduced);
-        EXPECT_TRUE(v.accepted) << "trial " << trial << ", iteration " << d.index << ", channel " << c
-                                << ": " << v.message;
+        EXPECT_TRUE(v.accepted) << "trial " << trial << ", iteration " << d.index << ", channel "
+                                << c << ": " << v.message;
       }
       return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
     });
-    EXPECT_TRUE(plant.violations().empty()) << "trial " << trial << ": " << plant.violations().front();
+    EXPECT_TRUE(plant.violations().empty())
+        << "trial " << trial << ": " << plant.violations().front();
   }
   // The property was exercised: limits bound in a good part of the drives.
   EXPECT_GT(offered, 30);
@@ -232,8 +241,8 @@ TEST(MultiChannelSession, AClippedChannelIsNamedInTheNote) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
   std::vector<DriveChannelLimits> drives = plant.drives();
   drives[1].limits.stroke_m = 0.006;  // below the 10 mm the exact drive needs
-  MultiChannelSession session(ReferenceOf(plant, 3), kFs, drives, plant.responses(), Options(0.1, 2),
-                              InverseOf(plant));
+  MultiChannelSession session(ReferenceOf(plant, 3), kFs, drives, plant.responses(),
+                              Options(0.1, 2), InverseOf(plant));
   const MultiChannelPendingDrive& d = session.pending();
   EXPECT_TRUE(d.clipped);
   EXPECT_NE(d.note.find("drive channel 'drive1': drive clipped"), std::string::npos) << d.note;
@@ -254,26 +263,32 @@ TEST(MultiChannelSession, AWrongSignModelRollsBackAndEndsDivergedKeepingTheBest)
   EXPECT_DOUBLE_EQ(session.history()[2].gain, 0.5);  // halved after the first roll-back
   EXPECT_EQ(session.state().best_index, 0);
   EXPECT_NEAR(session.best_error_percent(), session.history()[0].worst_percent, 1e-12);
-  EXPECT_NE(session.message().find("best drive kept (iteration 0"), std::string::npos) << session.message();
+  EXPECT_NE(session.message().find("best drive kept (iteration 0"), std::string::npos)
+      << session.message();
 }
 
 TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   FakeMultiChannelPlant plant = MakeFourPosterPlant(kFs, kNoise);
   const Eigen::MatrixXd reference = ReferenceOf(plant, 9);
   const auto inverse = InverseOf(plant, TwentyPercentWrong(4));
-  MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8), inverse);
+  MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8),
+                            inverse);
   PlayToTheEnd(whole, plant);
 
-  MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8), inverse);
+  MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8),
+                            inverse);
   for (int i = 0; i < 2; ++i) {
-    first.SubmitResponse(plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
+    first.SubmitResponse(
+        plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
   }
   const std::string text = SerializeMultiChannelState(first.state());
   EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/1\n", 0), 0u);
-  MultiChannelSession resumed = MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
+  MultiChannelSession resumed =
+      MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
   EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
   PlayToTheEnd(resumed, plant);
-  ASSERT_EQ(resumed.history().size(), whole.history().size()) << History(resumed) << "\n" << History(whole);
+  ASSERT_EQ(resumed.history().size(), whole.history().size()) << History(resumed) << "\n"
+                                                              << History(whole);
   for (std::size_t i = 0; i < whole.history().size(); ++i) {
     for (std::size_t c = 0; c < 4; ++c) {
       // 17 significant digits read back as the same doubles: the same drives, the same errors.
@@ -292,7 +307,8 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("field 'options.gain'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(DeserializeMultiChannelState("schema rigloop.correction_session/2\n"), std::invalid_argument);
+  EXPECT_THROW(DeserializeMultiChannelState("schema rigloop.correction_session/2\n"),
+               std::invalid_argument);
   FakeMultiChannelPlant two = MakeTwoPostPlant(kFs, 0.3, kNoise);
   EXPECT_THROW(MultiChannelSession::Resume(DeserializeMultiChannelState(text), InverseOf(two)),
                std::invalid_argument);
@@ -312,9 +328,11 @@ TEST(MultiChannelSession, RefusesBadInputWithALineNamingTheChannel) {
   const Eigen::MatrixXd reference = ReferenceOf(plant, 3);
   const auto inverse = InverseOf(plant);
   const std::vector<std::string> names = {"front.acceleration", "rear.acceleration"};
-  const auto start = [&](const Eigen::MatrixXd& r, double fs, std::vector<DriveChannelLimits> drives,
+  const auto start = [&](const Eigen::MatrixXd& r, double fs,
+                         std::vector<DriveChannelLimits> drives,
                          std::vector<std::string> controlled) {
-    return Refusal([&] { MultiChannelSession(r, fs, drives, controlled, Options(0.1, 3), inverse); });
+    return Refusal(
+        [&] { MultiChannelSession(r, fs, drives, controlled, Options(0.1, 3), inverse); });
   };
   // Wrong column count.
   Eigen::MatrixXd three(reference.rows(), 3);
@@ -326,25 +344,30 @@ TEST(MultiChannelSession, RefusesBadInputWithALineNamingTheChannel) {
   // NaN in a channel.
   Eigen::MatrixXd nan = reference;
   nan(4000, 1) = std::nan("");
-  EXPECT_NE(start(nan, kFs, plant.drives(), names).find("channel 'rear.acceleration' holds NaN or inf at sample 4000"),
+  EXPECT_NE(start(nan, kFs, plant.drives(), names)
+                .find("channel 'rear.acceleration' holds NaN or inf at sample 4000"),
             std::string::npos)
       << start(nan, kFs, plant.drives(), names);
   // A channel that is zero over the evaluation window.
   Eigen::MatrixXd zero = reference;
   zero.col(0).setZero();
-  EXPECT_NE(start(zero, kFs, plant.drives(), names).find("channel 'front.acceleration' is zero"), std::string::npos);
+  EXPECT_NE(start(zero, kFs, plant.drives(), names).find("channel 'front.acceleration' is zero"),
+            std::string::npos);
   // Mismatched rates.
-  EXPECT_NE(start(reference, 500.0, plant.drives(), names).find("reference is at 500 Hz, the inverse was built for 512 Hz"),
+  EXPECT_NE(start(reference, 500.0, plant.drives(), names)
+                .find("reference is at 500 Hz, the inverse was built for 512 Hz"),
             std::string::npos)
       << start(reference, 500.0, plant.drives(), names);
   // A drive channel's limits.
   std::vector<DriveChannelLimits> bad = plant.drives();
   bad[1].limits.velocity_m_s = 0.0;
-  EXPECT_NE(start(reference, kFs, bad, names).find("drive channel 'drive1': limits"), std::string::npos)
+  EXPECT_NE(start(reference, kFs, bad, names).find("drive channel 'drive1': limits"),
+            std::string::npos)
       << start(reference, kFs, bad, names);
   // An inverse for other channel counts.
   std::vector<DriveChannelLimits> one = {plant.drives()[0]};
-  EXPECT_NE(start(reference, kFs, one, names).find("the inverse is for 2 drive and 2 controlled channels"),
+  EXPECT_NE(start(reference, kFs, one, names)
+                .find("the inverse is for 2 drive and 2 controlled channels"),
             std::string::npos)
       << start(reference, kFs, one, names);
 
@@ -352,13 +375,18 @@ TEST(MultiChannelSession, RefusesBadInputWithALineNamingTheChannel) {
   MultiChannelSession session(reference, kFs, plant.drives(), names, Options(0.1, 3), inverse);
   const Eigen::MatrixXd pending = session.pending().drive_m;
   const Eigen::MatrixXd y = plant.Play(pending, 1);
-  EXPECT_NE(Refusal([&] { session.SubmitResponse(y.leftCols(1)); })
-                .find("the response has 1 columns, expected 2 (front.acceleration, rear.acceleration)"),
+  EXPECT_NE(
+      Refusal([&] {
+        session.SubmitResponse(y.leftCols(1));
+      }).find("the response has 1 columns, expected 2 (front.acceleration, rear.acceleration)"),
+      std::string::npos);
+  EXPECT_NE(Refusal([&] { session.SubmitResponse(y.topRows(100)); }).find("100 samples"),
             std::string::npos);
-  EXPECT_NE(Refusal([&] { session.SubmitResponse(y.topRows(100)); }).find("100 samples"), std::string::npos);
   Eigen::MatrixXd y_nan = y;
   y_nan(10, 0) = std::numeric_limits<double>::infinity();
-  EXPECT_NE(Refusal([&] { session.SubmitResponse(y_nan); }).find("channel 'front.acceleration' holds NaN or inf at sample 10"),
+  EXPECT_NE(Refusal([&] {
+              session.SubmitResponse(y_nan);
+            }).find("channel 'front.acceleration' holds NaN or inf at sample 10"),
             std::string::npos);
   EXPECT_TRUE(session.history().empty());
   EXPECT_LE((session.pending().drive_m - pending).cwiseAbs().maxCoeff(), 0.0);
@@ -366,11 +394,13 @@ TEST(MultiChannelSession, RefusesBadInputWithALineNamingTheChannel) {
   // initial_drive reference needs as many drives as controlled channels: fine here (2 and 2).
   MultiChannelOptions by_reference = Options(0.1, 3);
   by_reference.initial_drive = InitialDrive::kReference;
-  EXPECT_NO_THROW(MultiChannelSession(reference, kFs, plant.drives(), names, by_reference, inverse));
+  EXPECT_NO_THROW(
+      MultiChannelSession(reference, kFs, plant.drives(), names, by_reference, inverse));
   MultiChannelOptions bad_gain = Options(0.1, 3);
   bad_gain.gain = 2.5;
-  EXPECT_NE(Refusal([&] { MultiChannelSession(reference, kFs, plant.drives(), names, bad_gain, inverse); })
-                .find("gain must lie in (0, 2)"),
+  EXPECT_NE(Refusal([&] {
+              MultiChannelSession(reference, kFs, plant.drives(), names, bad_gain, inverse);
+            }).find("gain must lie in (0, 2)"),
             std::string::npos);
 }
 

@@ -35,8 +35,8 @@ struct FakeMode {
 
 class FakeMultiChannelPlant {
  public:
-  FakeMultiChannelPlant(const std::vector<FakeMode>& modes, double sample_rate_hz, double noise_sigma,
-                        core::RigLimits limits)
+  FakeMultiChannelPlant(const std::vector<FakeMode>& modes, double sample_rate_hz,
+                        double noise_sigma, core::RigLimits limits)
       : fs_(sample_rate_hz), sigma_(noise_sigma) {
     const Eigen::Index n = modes.front().shape.size();
     const auto m = static_cast<Eigen::Index>(modes.size());
@@ -71,12 +71,14 @@ class FakeMultiChannelPlant {
     for (Eigen::Index c = 0; c < u.cols(); ++c) {
       const core::DriveVerdict verdict =
           core::CheckDrive(u.col(c), fs_, fs_, drives_[static_cast<std::size_t>(c)].limits);
-      if (!verdict.accepted) violations_.push_back(drives_[static_cast<std::size_t>(c)].name + ": " + verdict.message);
+      if (!verdict.accepted)
+        violations_.push_back(drives_[static_cast<std::size_t>(c)].name + ": " + verdict.message);
     }
     Eigen::MatrixXd y = Simulate(u);
     if (sigma_ > 0) {
       for (Eigen::Index c = 0; c < y.cols(); ++c) {
-        std::mt19937_64 rng(0x5eedULL ^ (stream * 0x9E3779B97F4A7C15ULL) ^ (static_cast<std::uint64_t>(c) << 32));
+        std::mt19937_64 rng(0x5eedULL ^ (stream * 0x9E3779B97F4A7C15ULL) ^
+                            (static_cast<std::uint64_t>(c) << 32));
         std::normal_distribution<double> normal(0.0, sigma_);
         for (Eigen::Index i = 0; i < y.rows(); ++i) y(i, c) += normal(rng);
       }

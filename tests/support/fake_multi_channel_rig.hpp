@@ -17,9 +17,11 @@ namespace rigloop::testing {
 class FakeMultiChannelRig final : public rig_sim::MultiChannelPlant {
  public:
   explicit FakeMultiChannelRig(FakeMultiChannelPlant plant) : plant_(std::move(plant)) {
-    for (const correction::DriveChannelLimits& d : plant_.drives()) drives_.push_back({d.name, d.limits});
+    for (const correction::DriveChannelLimits& d : plant_.drives())
+      drives_.push_back({d.name, d.limits});
     for (const auto& d : plant_.drives()) {
-      responses_.push_back({d.name + ".displacement", rig_sim::ChannelQuantity::kDisplacement, 0.0});
+      responses_.push_back(
+          {d.name + ".displacement", rig_sim::ChannelQuantity::kDisplacement, 0.0});
     }
     for (const std::string& r : plant_.responses()) {
       responses_.push_back({r, rig_sim::ChannelQuantity::kDisplacement, 0.0});
@@ -29,7 +31,9 @@ class FakeMultiChannelRig final : public rig_sim::MultiChannelPlant {
   const std::string& rig_id() const override { return id_; }
   double sample_rate_hz() const override { return plant_.sample_rate_hz(); }
   const std::vector<rig_sim::DriveChannel>& drive_channels() const override { return drives_; }
-  const std::vector<rig_sim::ResponseChannel>& response_channels() const override { return responses_; }
+  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
+    return responses_;
+  }
   rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
                                      const rig_sim::PlayOptions& options) override {
     rig_sim::RequireSafeDrives(drives, sample_rate_hz, plant_.sample_rate_hz(), drives_);
