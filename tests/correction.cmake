@@ -67,3 +67,30 @@ rigloop_add_unit_test(disturbed_rig_test
   DEPS rigloop_services
   LABELS slow
   TIMEOUT 1500)
+
+# Multi-channel identification, inverse and correction on coupled linear fake plants
+# (tests/support/fake_multi_channel_plant.hpp; docs/correction.md, "Several channels").
+rigloop_add_unit_test(multi_channel_correction_test
+  SOURCES
+    correction/multi_channel_frf_test.cpp
+    correction/multi_channel_inverse_test.cpp
+    correction/multi_channel_session_test.cpp
+  DEPS rigloop_correction
+  LABELS unit
+  TIMEOUT 300)
+
+# The in-process multi-channel campaign on coupled linear fake rigs (tests/support/
+# fake_multi_channel_rig.hpp): a few seconds.
+rigloop_add_unit_test(multi_channel_campaign_test
+  SOURCES campaign/multi_channel_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 300)
+
+# The multi-channel campaign as its 1 x 1 case on the simulated MSP25 against the single-channel
+# campaign (slow: CVODE replays of the 60 s reference, three campaigns).
+rigloop_add_unit_test(multi_channel_msp25_test
+  SOURCES campaign/multi_channel_msp25_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 900)
