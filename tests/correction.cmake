@@ -94,3 +94,12 @@ rigloop_add_unit_test(multi_channel_msp25_test
   DEPS rigloop_services
   LABELS campaign
   TIMEOUT 900)
+
+# Issue 16 on the CVODE two-post road simulator: remote body
+# accelerations and actuator displacements controlled, the diagonal inverse against the full one
+# (slow: every replay integrates the whole rig).
+rigloop_add_unit_test(multi_axis_campaign_test
+  SOURCES campaign/multi_axis_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1200)

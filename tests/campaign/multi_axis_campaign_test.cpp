@@ -1,0 +1,173 @@
+// The in-process multi-channel campaign (services/campaign/multi_channel_campaign) on the
+// simulated two-post road simulator (rig_sim::RoadSimulatorRig, CVODE, config/rigs/
+// two_post_halfcar.yaml): remote body accelerations and actuator displacements controlled, the
+// full inverse against the diagonal one. The references are recorded on the same rig model driven
+// by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
+// noise). Issue 16's acceptance figures are NOT reached yet; each test says what is measured and
+// holds what is reached (docs/correction.md, "Several channels on the road simulators"). Slow:
+// every replay is a CVODE integration of the whole rig.
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "correction/reference_synthesis.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+constexpr double kDurationS = 20.0;
+constexpr double kRestS = 1.5;  // at rest at each end: longer than every drive's 1 s taper
+
+rig_sim::RoadSimulatorRig LoadRig(const std::string& file) {
+  return rig_sim::RoadSimulatorRig(LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + file)));
+}
+
+Eigen::Index ChannelIndex(const rig_sim::MultiChannelPlant& plant, const std::string& name) {
+  const auto& channels = plant.response_channels();
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].name == name) return static_cast<Eigen::Index>(i);
+  }
+  ADD_FAILURE() << "no channel " << name;
+  return 0;
+}
+
+// Road-like displacement drives (one seed per actuator, 25 mm peak, 0.3 m/s), at rest for kRestS
+// at each end, played once on the rig with noise stream 999 (a stream no campaign replay uses);
+// the recorded `controlled` channels are the reference.
+Eigen::MatrixXd RecordReference(rig_sim::RoadSimulatorRig& rig,
+                                const std::vector<std::string>& controlled, std::uint64_t seed) {
+  const double fs = rig.sample_rate_hz();
+  const auto n = static_cast<Eigen::Index>(kDurationS * fs);
+  const auto rest = static_cast<Eigen::Index>(kRestS * fs);
+  const auto actuators = static_cast<Eigen::Index>(rig.drive_channels().size());
+  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, actuators);
+  for (Eigen::Index c = 0; c < actuators; ++c) {
+    correction::RoadReferenceOptions o;
+    o.duration_s = kDurationS - 2.0 * kRestS;
+    o.sample_rate_hz = fs;
+    o.seed = seed + 17 * static_cast<std::uint64_t>(c);
+    o.peak_displacement_m = 0.025;
+    o.peak_velocity_m_s = 0.3;
+    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
+  }
+  const rig_sim::RoadSimulatorTrace trace = rig.PlayTrace(drives, fs, {999});
+  const rig_sim::MultiChannelResponse& recorded = trace.response;
+  std::cout << "[reference] tyre lifted off: " << trace.tyre_lifted_off << ", peak velocity "
+            << trace.peak_velocity_m_s[0] << " m/s, rms per channel:";
+  for (Eigen::Index c = 0; c < recorded.samples.cols(); ++c) std::cout << " " << rig.response_channels()[c].name << "=" << std::sqrt(recorded.samples.col(c).squaredNorm() / recorded.samples.rows());
+  std::cout << "\n";
+  Eigen::MatrixXd reference(n, static_cast<Eigen::Index>(controlled.size()));
+  for (std::size_t i = 0; i < controlled.size(); ++i) {
+    reference.col(static_cast<Eigen::Index>(i)) =
+        recorded.samples.col(ChannelIndex(rig, controlled[i]));
+  }
+  return reference;
+}
+
+// rms of the channel's transducer noise over rms of the reference, %: the floor a replay's own
+// noise sets (the reference's recorded noise adds about as much again).
+std::vector<double> NoiseFloorPercent(const rig_sim::MultiChannelPlant& plant,
+                                      const std::vector<std::string>& controlled,
+                                      const Eigen::MatrixXd& reference) {
+  std::vector<double> floor;
+  for (std::size_t i = 0; i < controlled.size(); ++i) {
+    const double noise = plant.response_channels()[ChannelIndex(plant, controlled[i])].noise_rms;
+    const auto col = reference.col(static_cast<Eigen::Index>(i));
+    floor.push_back(100.0 * noise / std::sqrt(col.squaredNorm() / static_cast<double>(col.size())));
+  }
+  return floor;
+}
+
+void Print(const std::string& name, const MultiChannelCampaignResult& r,
+           const std::vector<double>& floor) {
+  std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message << "\n";
+  std::cout << "[" << name << "]   noise floor per channel (%):";
+  for (double f : floor) std::cout << " " << f;
+  std::cout << "\n";
+  for (const auto& it : r.iterations) {
+    std::cout << "[" << name << "]   iteration " << it.index
+              << (it.rolled_back ? " (rolled back)" : "") << ":";
+    for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
+    std::cout << "\n";
+  }
+  std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+}
+
+MultiChannelCampaignSettings Settings(const std::vector<std::string>& controlled,
+                                      double tolerance_percent, int max_iterations) {
+  MultiChannelCampaignSettings s;
+  s.controlled = controlled;
+  s.correction.tolerance_percent = tolerance_percent;
+  s.correction.max_iterations = max_iterations;
+  return s;
+}
+
+const std::vector<std::string> kTwoPostBody = {"body.front.acceleration",
+                                               "body.rear.acceleration"};
+
+// What every campaign on the real rig model must show, reached or not: it ran to its end without
+// a refusal (the rig's motion guard refuses a drive by throwing, so none was refused), the kept
+// iterations never got worse, and it ended well below its first replay (ratio stated per test).
+void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max_final_ratio) {
+  ASSERT_FALSE(r.iterations.empty());
+  double best = r.iterations.front().worst_percent;
+  for (const auto& it : r.iterations) {
+    if (it.rolled_back) continue;
+    EXPECT_LE(it.worst_percent, best) << "iteration " << it.index;
+    best = std::min(best, it.worst_percent);
+  }
+  EXPECT_LE(r.final_worst_percent, max_final_ratio * r.iterations.front().worst_percent)
+      << r.message;
+}
+
+// Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
+// least 2x worse. NOT reached with the campaign's defaults (docs/correction.md, "Several channels
+// on the road simulators"): measured 78.2/65.8 % -> 17.5/31.8 % after 5 (full) against
+// 12.2/40.5 % (diagonal, 1.27x worse in the worst channel). The identification noise is flat in
+// displacement, so the body's 1-2 Hz ride band, where the reference's accelerations are, has
+// little coherence and a poorly identified model. This test holds what is reached.
+TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
+  rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
+  const Eigen::MatrixXd reference = RecordReference(rig, kTwoPostBody, 43);
+  // The same budget for both, no early stop at a tolerance: what each reaches in 5 corrections.
+  MultiChannelCampaignSettings settings = Settings(kTwoPostBody, 0.0, 5);
+  const MultiChannelCampaignResult full =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
+  settings.coupling = correction::CouplingMode::kDiagonal;
+  const MultiChannelCampaignResult diagonal =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
+  const std::vector<double> floor = NoiseFloorPercent(rig, kTwoPostBody, reference);
+  Print("two-post body, full", full, floor);
+  Print("two-post body, diagonal", diagonal, floor);
+  ExpectKeptIterationsImprove(full, 0.5);
+  ExpectKeptIterationsImprove(diagonal, 0.7);
+  EXPECT_GT(diagonal.final_worst_percent, full.final_worst_percent)
+      << "diagonal " << diagonal.final_worst_percent << " % against full "
+      << full.final_worst_percent << " %";
+}
+
+// Issue 16 asks <= 0.2 % per channel within 3 corrections. NOT reached with the defaults:
+// measured 61.6/63.0 % -> 33.6/31.9 %, stalled at iteration 3 (ss orders 4, 6, 8 chose order 6,
+// whose check is 1.30 at 164 Hz). Measured by hand on the same reference, not defaults yet:
+// orders 8, 12, 16 reach 1.20 % in 3; the H1 table (8192-sample segments, 60 s, 1 mm to 40 Hz)
+// 0.28 %.
+TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
+  const std::vector<std::string> controlled = {"front.displacement", "rear.displacement"};
+  rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
+  const Eigen::MatrixXd reference = RecordReference(rig, controlled, 47);
+  const MultiChannelCampaignResult r = RunMultiChannelCampaign(
+      rig, reference, rig.sample_rate_hz(), Settings(controlled, 0.2, 3));
+  Print("two-post displacement", r, NoiseFloorPercent(rig, controlled, reference));
+  ExpectKeptIterationsImprove(r, 0.6);
+}
+
+}  // namespace
+}  // namespace rigloop::services
