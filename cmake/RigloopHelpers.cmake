@@ -59,7 +59,8 @@ function(rigloop_add_unit_test name)
     set_property(GLOBAL APPEND PROPERTY RIGLOOP_UNIT_TEST_TARGETS ${name})
   endif()
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support rigloop_test_partition
+                        GTest::gtest_main)
   rigloop_target_options(${name})
   # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
   # test bodies (GCC bug 105562); the library code keeps the warning.

@@ -14,6 +14,11 @@ target_compile_definitions(rigloop_test_support PRIVATE
   RIGLOOP_BINARY_DIR="${PROJECT_BINARY_DIR}")
 rigloop_target_options(rigloop_test_support)
 
+# The run's own DDS partition (support/test_partition.cpp), in every test program: an object
+# library's objects are always linked, whether or not the program references them.
+add_library(rigloop_test_partition OBJECT support/test_partition.cpp)
+rigloop_target_options(rigloop_test_partition)
+
 file(GLOB area_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 list(SORT area_lists)
 foreach(area_list IN LISTS area_lists)

@@ -1,8 +1,10 @@
 // The rigloop command line: --version, --help, one-line errors with exit code 2, and the
-// `dds ping` / `dds echo` round trip between two processes (domain 43).
+// `dds ping` / `dds echo` round trip between two processes (domain 43), kept apart from another
+// partition's echo on the same domain and rig id.
 #include <signal.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <thread>
 #include <vector>
 
@@ -99,6 +101,118 @@ TEST(Cli, PingEchoRoundTripBetweenTwoProcesses) {
   EXPECT_EQ(ping.exit_code, 0) << ping.err;
   EXPECT_NE(ping.out.find("round trip ok: 200000 samples"), std::string::npos) << ping.out;
   EXPECT_EQ(echo.Wait(std::chrono::milliseconds(20000)), 0) << echo.Stderr();
+}
+
+// This run's partition (tests/support/test_partition.cpp) with a suffix: partitions of this run
+// only, so another run of the suite cannot take part.
+std::string RunPartition(const std::string& suffix) {
+  const char* run = std::getenv("RIGLOOP_DDS_PARTITION");
+  return std::string(run != nullptr ? run : "rigloop-test") + "-" + suffix;
+}
+
+TEST(Cli, BadPartitionNamesAreOneLineErrorsWithExitCode2) {
+  for (const std::vector<std::string>& command :
+       {std::vector<std::string>{"dds", "echo"}, {"dds", "ping"}, {"node", "rig-sim"},
+        {"node", "bridge"}, {"node", "identifier"}, {"node", "corrector"}, {"campaign"}}) {
+    std::vector<std::string> argv = {RigloopExecutable()};
+    argv.insert(argv.end(), command.begin(), command.end());
+    argv.push_back("--help");
+    const auto help = RunProcess(argv);
+    EXPECT_NE(help.out.find("--dds-partition"), std::string::npos) << command.back();
+  }
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"run*", "wildcard '*'"},  {"run?", "wildcard '?'"},      {"[ab]", "wildcard '['"},
+      {"a,b", "not a list"},     {"a\tb", "control character"}, {std::string(129, 'x'), "at most 128"}};
+  for (const auto& [name, why] : bad) {
+    const auto r = RunProcess({RigloopExecutable(), "dds", "echo", "--dds-partition", name});
+    EXPECT_EQ(r.exit_code, 2) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(why), std::string::npos) << r.err;
+    EXPECT_EQ(CountLines(r.err), 1) << r.err;
+  }
+  // The same from the environment, named as such.
+  const auto env = RunProcess({"/usr/bin/env", "RIGLOOP_DDS_PARTITION=run*", RigloopExecutable(),
+                               "dds", "ping", "--timeout", "1"});
+  EXPECT_EQ(env.exit_code, 2) << env.err;
+  EXPECT_NE(env.err.find("RIGLOOP_DDS_PARTITION: DDS partition name 'run*' holds the wildcard"),
+            std::string::npos)
+      << env.err;
+  EXPECT_EQ(CountLines(env.err), 1) << env.err;
+  // Empty or white space only is the default partition (it overrides the environment), named
+  // in the start line; a rig id nobody pings, so it answers no other run.
+  for (const char* blank : {"", "  "}) {
+    const auto r = RunProcess({RigloopExecutable(), "dds", "echo", "--dds-partition", blank,
+                               "--dds-domain", "43", "--rig-id", "nobody-pings-this",
+                               "--timeout", "0.2"});
+    EXPECT_EQ(r.exit_code, 1) << r.err;  // timed out, as asked
+    EXPECT_NE(r.err.find("(domain 43, the default partition)"), std::string::npos) << r.err;
+  }
+}
+
+// Two echoes on one domain with one rig id, in two partitions: pings in one partition are
+// answered by its echo alone, and the other echo never sees their drives. Three round trips, so
+// that a leak would be seen even if the other echo matched the ping's writer late.
+TEST(Cli, APingIsAnsweredOnlyByTheEchoInItsOwnPartition) {
+  const std::string profile = rigloop::testing::SourcePath("config/dds/loopback.xml");
+  const std::string mine = RunPartition("mine"), other = RunPartition("other");
+  rigloop::testing::ChildProcess other_echo(
+      {RigloopExecutable(), "dds", "echo", "--dds-profile", profile, "--dds-domain", "43",
+       "--dds-partition", other, "--count", "0"},
+      "cli_echo_other");
+  rigloop::testing::ChildProcess echo({RigloopExecutable(), "dds", "echo", "--dds-profile",
+                                       profile, "--dds-domain", "43", "--dds-partition", mine,
+                                       "--count", "3", "--timeout", "60"},
+                                      "cli_echo_mine");
+  const auto ping = RunProcess({RigloopExecutable(), "dds", "ping", "--dds-profile", profile,
+                                "--dds-domain", "43", "--dds-partition", mine, "--samples",
+                                "20000", "--repeat", "3", "--timeout", "60"},
+                               std::chrono::seconds(90));
+  EXPECT_EQ(ping.exit_code, 0) << ping.err;
+  EXPECT_NE(ping.out.find("verified 3 times"), std::string::npos) << ping.out;
+  EXPECT_EQ(echo.Wait(std::chrono::milliseconds(20000)), 0) << echo.Stderr();
+  EXPECT_NE(echo.Stderr().find("received drive"), std::string::npos) << echo.Stderr();
+  EXPECT_NE(echo.Stderr().find("partition '" + mine + "'"), std::string::npos) << echo.Stderr();
+  // The other echo is alive and reachable in its own partition (a positive control: its
+  // silence above is not that of a node that never started) ...
+  const auto other_ping = RunProcess(
+      {RigloopExecutable(), "dds", "ping", "--dds-profile", profile, "--dds-domain", "43",
+       "--dds-partition", other, "--samples", "1000", "--seed", "7", "--timeout", "60"},
+      std::chrono::seconds(90));
+  EXPECT_EQ(other_ping.exit_code, 0) << other_ping.err;
+  ASSERT_TRUE(other_echo.Running()) << other_echo.Stderr();
+  other_echo.Signal(SIGTERM);
+  EXPECT_EQ(other_echo.Wait(std::chrono::milliseconds(20000)), 0) << other_echo.Stderr();
+  // ... and it received that drive and no drive of the first partition's pings (campaigns
+  // ping-1-0..2).
+  const std::string log = other_echo.Stderr();
+  EXPECT_NE(log.find("received drive 0 of campaign ping-7-0"), std::string::npos) << log;
+  EXPECT_EQ(log.find("campaign ping-1-"), std::string::npos) << log;
+  EXPECT_NE(log.find("partition '" + other + "'"), std::string::npos) << log;
+}
+
+// A processes-mode campaign starts its nodes in its own partition: given on their command lines
+// (the option wins over an inherited $RIGLOOP_DDS_PARTITION) and named in their start lines.
+TEST(Cli, AProcessesCampaignStartsItsNodesInItsPartition) {
+  const std::string partition = RunPartition("campaign");
+  const std::string dir = rigloop::testing::TempDir("cli_campaign_partition") + "/campaign";
+  rigloop::testing::ChildProcess campaign(
+      {"/usr/bin/env", "RIGLOOP_DDS_PARTITION=" + RunPartition("not-this-one"),
+       RigloopExecutable(), "campaign", "--mode", "processes", "--dds-domain", "43",
+       "--dds-partition", partition, "--rig-id", partition, "--out", dir},
+      "cli_campaign_partition");
+  for (const char* node : {"rig-sim", "identifier", "corrector"}) {
+    EXPECT_TRUE(rigloop::testing::WaitForText(dir + "/logs/" + node + ".log",
+                                              "(domain 43, partition '" + partition + "')",
+                                              std::chrono::seconds(60)))
+        << node << ": " << rigloop::testing::ReadText(dir + "/logs/" + node + ".log")
+        << "\ncampaign: " << campaign.Stderr();
+    EXPECT_NE(rigloop::testing::FindProcess({"node", node, "--dds-partition", partition}), -1)
+        << node;
+  }
+  EXPECT_NE(campaign.Stderr().find("(domain 43, partition '" + partition + "')"),
+            std::string::npos)
+      << campaign.Stderr();
+  campaign.Signal(SIGTERM);
+  EXPECT_EQ(campaign.Wait(std::chrono::milliseconds(60000)), 130) << campaign.Stderr();
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
 // A secured lab on real Fast DDS (its builtin PKI-DH, Access-Permissions and AES-GCM-GMAC
-// plugins) over loopback, domains 100-104: a secured processes-mode campaign gives the
-// unsecured one's summary.json; a participant without credentials sees no endpoint and no
-// sample; an identity without the permission cannot drive the rig; a node of another lab's CA
-// is not let in. Secure handshakes are slow on a loaded host: every wait is a generous
+// plugins) over loopback, domains 100-106, every test in this run's DDS partition: a secured
+// processes-mode campaign gives the unsecured one's summary.json; a participant without
+// credentials sees no endpoint and no sample; an identity without the permission cannot drive
+// the rig; a node of another lab's CA is not let in; a secured node of the lab in another
+// partition matches nothing of a secured graph and none of its drives reach the rig. Secure handshakes are slow on a loaded host: every wait is a generous
 // deadline polled, never a sleep the result depends on.
 #include <algorithm>
 #include <chrono>
@@ -123,6 +124,7 @@ TEST(SecuredLab, AParticipantWithoutCredentialsSeesNoEndpointAndNoSample) {
   plain.profile_file = PlainProfile();
   plain.domain_id = domain;
   plain.name = "unauthenticated";
+  // In this run's partition, as the secured pair: only security keeps it out.
   dds::Participant outsider(plain);
   auto echo = StartEcho(lab, domain, "unauthenticated");
   {
@@ -226,7 +228,11 @@ TEST(SecuredLab, AnIdentityWithoutThePermissionToWriteDrivesCannotDriveTheRig) {
   fdds::Topic* topic =
       intruder->create_topic(dds::kDriveTopic.topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   ASSERT_NE(topic, nullptr);
-  fdds::Publisher* publisher = intruder->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  // In the echo's partition (this run's), so that only access control can keep it out.
+  fdds::PublisherQos publisher_qos = intruder->get_default_publisher_qos();
+  const std::string partition = dds::DefaultPartition();
+  if (!partition.empty()) publisher_qos.partition().push_back(partition.c_str());
+  fdds::Publisher* publisher = intruder->create_publisher(publisher_qos);
   fdds::DataWriter* writer =
       publisher->create_datawriter_with_profile(topic, dds::kDriveTopic.writer_profile);
   ASSERT_NE(writer, nullptr);
@@ -263,6 +269,75 @@ TEST(SecuredLab, ANodeWithACertificateOfAnotherCaIsNotLetIn) {
   const auto home = Ping(lab, domain, 90);
   EXPECT_EQ(home.exit_code, 0) << home.err << "\necho: " << echo->Stderr();
   EXPECT_TRUE(echo->Running());
+}
+
+// The permissions grant every partition: a secured echo and ping in a partition of their own
+// make a round trip, a secured participant of the same lab and identity in that partition sees
+// the echo (a positive control), and one in another partition matches none of its endpoints,
+// receives nothing and its drives never reach it.
+TEST(SecuredLab, ASecuredNodeOfTheLabInAnotherPartitionMatchesNothingOfTheGraph) {
+  const std::string lab = MakeLab("partitions", {"echo", "ping"});
+  const int domain = 106;
+  const std::string mine = dds::DefaultPartition() + "-secured";
+  const std::string other = dds::DefaultPartition() + "-other";
+  ChildProcess echo({RigloopExecutable(), "dds", "echo", "--count", "0", "--dds-profile",
+                     SecureProfile(), "--dds-domain", std::to_string(domain), "--dds-partition",
+                     mine, "--security", lab, "--identity", "echo"},
+                    "security_graph_echo_partitions");
+  auto secured_in = [&](const std::string& partition) {
+    dds::ParticipantOptions options;
+    options.profile_file = SecureProfile();
+    options.domain_id = domain;
+    options.partition = partition;
+    options.security_dir = lab;
+    options.identity = "ping";
+    options.name = "partition " + partition;
+    return std::make_unique<dds::Participant>(options);
+  };
+  auto inside = secured_in(mine);
+  auto outside = secured_in(other);
+  RigInfoReader inside_info(*inside, dds::kRigInfoTopic.topic, dds::kRigInfoTopic.reader_profile);
+  RigInfoReader outside_info(*outside, dds::kRigInfoTopic.topic,
+                             dds::kRigInfoTopic.reader_profile);
+  ResponseReader outside_responses(*outside, dds::kResponseTopic.topic,
+                                   dds::kResponseTopic.reader_profile);
+  DriveWriter outside_drives(*outside, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
+
+  ChildProcess ping({RigloopExecutable(), "dds", "ping", "--samples", "2048", "--timeout", "90",
+                     "--dds-profile", SecureProfile(), "--dds-domain", std::to_string(domain),
+                     "--dds-partition", mine, "--security", lab, "--identity", "ping"},
+                    "security_graph_ping_partitions");
+  int outside_matched = 0, outside_samples = 0, inside_samples = 0;
+  auto next_write = Clock::now();
+  auto watch = [&] {
+    outside_matched = std::max({outside_matched, outside_info.matched(),
+                                outside_responses.matched(), outside_drives.total_matched()});
+    outside_samples += outside_info.Take(dds::Milliseconds(50)).has_value();
+    outside_samples += outside_responses.Take(dds::Milliseconds(50)).has_value();
+    inside_samples += inside_info.Take(dds::Milliseconds(0)).has_value();
+    if (outside_drives.total_matched() == 0 && Clock::now() >= next_write) {
+      outside_drives.Write(IntruderDrive());
+      next_write = Clock::now() + std::chrono::milliseconds(500);  // the pace of the attempts
+    }
+  };
+  const auto deadline = Clock::now() + std::chrono::seconds(150);
+  while (ping.Running() && Clock::now() < deadline) watch();
+  ASSERT_EQ(ping.Wait(std::chrono::milliseconds(1000)), 0)
+      << ping.Stderr() << "\necho: " << echo.Stderr();
+  // Until the lab's own participant in the echo's partition has had the echo's rig info, and
+  // 10 s more.
+  const auto inside_deadline = Clock::now() + kHandshake;
+  while (inside_samples == 0 && Clock::now() < inside_deadline) watch();
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < until) watch();
+  EXPECT_GT(inside_samples, 0) << "the positive control: same lab, same identity, same partition";
+  EXPECT_EQ(outside_matched, 0);
+  EXPECT_EQ(outside_samples, 0);
+  EXPECT_NE(echo.Stderr().find("partition '" + mine + "'"), std::string::npos) << echo.Stderr();
+  EXPECT_NE(echo.Stderr().find("received drive 0 of campaign ping-"), std::string::npos)
+      << echo.Stderr();
+  EXPECT_EQ(echo.Stderr().find("campaign intruder"), std::string::npos) << echo.Stderr();
+  EXPECT_TRUE(echo.Running());
 }
 
 // The secured profile for networks without multicast (unicast initial peers), filled in for

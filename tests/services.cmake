@@ -1,5 +1,6 @@
 # services: DDS layer, message codecs, CLI. DDS tests use the loopback profile on domain ids
-# 40-59 (one per test) so parallel tests never see each other.
+# 40-59 (one per test) so the parallel tests of one run never see each other; two runs on one
+# machine are kept apart by each test program's own DDS partition (support/test_partition.cpp).
 rigloop_add_unit_test(drive_codec_test
   SOURCES drive_codec_test.cpp
   DEPS rigloop_services

@@ -23,20 +23,23 @@ using std::chrono::milliseconds;
 
 namespace {
 
-std::vector<std::string> DdsArgs(const GraphCampaignOptions& options) {
+std::vector<std::string> DdsArgs(const GraphCampaignOptions& options,
+                                 const std::string& partition) {
   std::vector<std::string> args;
   if (!options.dds_profile.empty()) args.insert(args.end(), {"--dds-profile", options.dds_profile});
   args.insert(args.end(), {"--dds-domain", std::to_string(options.dds_domain)});
+  args.insert(args.end(), {"--dds-partition", partition});
   if (!options.security_dir.empty()) args.insert(args.end(), {"--security", options.security_dir});
   return args;
 }
 
-void StartNodes(const GraphCampaignOptions& options, Supervisor& supervisor) {
+void StartNodes(const GraphCampaignOptions& options, const std::string& partition,
+                Supervisor& supervisor) {
   const std::string self =
       options.executable.empty() ? Supervisor::SelfExecutable() : options.executable;
   const std::string logs = options.out_dir + "/logs";
   fs::create_directories(logs);
-  const auto dds = DdsArgs(options);
+  const auto dds = DdsArgs(options, partition);
   auto spec = [&](const std::string& name, std::vector<std::string> args) {
     ChildSpec child;
     child.name = name;
@@ -84,10 +87,12 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   dds::ParticipantOptions participant_options;
   participant_options.profile_file = options.dds_profile;
   participant_options.domain_id = options.dds_domain;
+  participant_options.partition = options.dds_partition;
   participant_options.name = "rigloop campaign";
   participant_options.security_dir = options.security_dir;
   if (!options.security_dir.empty()) participant_options.identity = options.identity;
   dds::Participant participant(participant_options);
+  log->info("DDS: {} ({})", participant.profile_file(), participant.Where());
   if (!participant.identity().empty()) log->info("{}", participant.security_summary());
   dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub> requests(
       participant, dds::kCampaignRequestTopic.topic, dds::kCampaignRequestTopic.writer_profile);
@@ -114,7 +119,7 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   };
 
   Supervisor supervisor;
-  if (!options.attach) StartNodes(options, supervisor);
+  if (!options.attach) StartNodes(options, participant.partition(), supervisor);
 
   log->info("waiting for the corrector of rig {}", options.rig_id);
   const auto match_deadline = Clock::now() + options.corrector_timeout;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <chrono>
+#include <optional>
 #include <ostream>
 #include <string>
 
@@ -30,6 +31,10 @@ struct GraphCampaignOptions {
   std::string model_json;     // --model: the model object to invert; empty: identify
   std::string dds_profile;    // empty: the default loopback profile
   int dds_domain = 0;
+  // The DDS partition of the front end and of every node it starts ("" the default partition;
+  // unset: $RIGLOOP_DDS_PARTITION, else the default one). The nodes get the front end's
+  // partition as --dds-partition, so they never fall back to an environment of their own.
+  std::optional<std::string> dds_partition;
   // A secured lab (docs/security.md): the credentials directory and this front end's identity;
   // the nodes it starts take the identities rig-sim, identifier and corrector of the same
   // directory. Empty: unsecured.

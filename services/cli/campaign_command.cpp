@@ -375,6 +375,7 @@ int RunCampaign(CampaignCliOptions options) {
   if (given_model) graph.model_json = given_model->json;
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
+  graph.dds_partition = options.dds.EffectivePartition();
   if (!security_dir.empty()) {
     graph.security_dir = fs::absolute(security_dir).lexically_normal().string();
     graph.identity = options.dds.EffectiveIdentity();

@@ -43,10 +43,20 @@ std::string DdsCliOptions::EffectiveIdentity() const {
   return !from_environment.empty() ? from_environment : default_identity;
 }
 
+std::string DdsCliOptions::EffectivePartition() const {
+  if (partition) return dds::TrimPartition(*partition);
+  const std::string from_environment = dds::DefaultPartition();
+  if (std::string error; !dds::ValidatePartition(from_environment, &error)) {
+    throw std::invalid_argument("RIGLOOP_DDS_PARTITION: " + error);
+  }
+  return from_environment;
+}
+
 dds::ParticipantOptions DdsCliOptions::ToParticipantOptions(const std::string& name) const {
   dds::ParticipantOptions options;
   options.profile_file = profile_file;
   options.domain_id = domain_id;
+  options.partition = EffectivePartition();
   options.name = name;
   options.security_dir = EffectiveSecurityDir();
   if (!options.security_dir.empty()) options.identity = EffectiveIdentity();
@@ -61,6 +71,17 @@ void AddDdsOptions(CLI::App& command, DdsCliOptions& options, const std::string&
   command.add_option("--dds-domain", options.domain_id, "DDS domain id")
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
+  command
+      .add_option("--dds-partition", options.partition,
+                  "DDS partition: only nodes in the same partition (and domain) see each other, to "
+                  "separate concurrent runs on one domain (default: $RIGLOOP_DDS_PARTITION, else "
+                  "the default partition; '' is the default partition)")
+      ->check(
+          [](const std::string& value) {
+            std::string error;
+            return dds::ValidatePartition(value, &error) ? std::string() : error;
+          },
+          "NAME");
   command.add_option("--security", options.security_dir,
                      "Secured lab: the credentials directory of `rigloop security init` "
                      "(default: $RIGLOOP_SECURITY_DIR; none: unsecured)");
@@ -154,12 +175,12 @@ int RunPing(const PingOptions& options) {
   DriveWriter drives(participant, dds::kDriveTopic.topic, dds::kDriveTopic.writer_profile);
   ResponseReader responses(participant, dds::kResponseTopic.topic,
                            dds::kResponseTopic.reader_profile);
-  log->info("waiting for an echo node on {} (domain {})", participant.profile_file(),
-            participant.domain_id());
+  log->info("waiting for an echo node on {} ({})", participant.profile_file(), participant.Where());
   if (!drives.WaitForMatch(ToMs(options.timeout_s)) ||
       !responses.WaitForMatch(ToMs(options.timeout_s))) {
     throw std::runtime_error("no echo node matched within " + std::to_string(options.timeout_s) +
-                             " s (is `rigloop dds echo` running with the same profile and domain?)");
+                             " s (is `rigloop dds echo` running with the same profile, domain and "
+                             "partition?)");
   }
 
   DriveRecord drive;
@@ -221,8 +242,8 @@ int RunEcho(const EchoOptions& options) {
   info.kind = "echo";
   info.sample_rate_hz = options.rate_hz;
   rig_info.Write(ToMessage(info));
-  log->info("echoing drives for rig '{}' on {} (domain {})", options.rig_id,
-            participant.profile_file(), participant.domain_id());
+  log->info("echoing drives for rig '{}' on {} ({})", options.rig_id, participant.profile_file(),
+            participant.Where());
   int answered = 0;
   const auto deadline = std::chrono::steady_clock::now() + ToMs(timeout_s);
   while (!StopRequested() && (options.count <= 0 || answered < options.count)) {

@@ -23,7 +23,9 @@ namespace rigloop::services::cli {
 namespace {
 
 // A secured node says so in its log, with its identity and when its certificate expires.
-void LogSecurity(const dds::Participant& participant, const std::string& node) {
+// The start line every node logs: where it is on DDS (and, secured, who it is).
+void LogStart(const dds::Participant& participant, const std::string& node) {
+  Logger(node)->info("DDS: {} ({})", participant.profile_file(), participant.Where());
   if (!participant.identity().empty()) Logger(node)->info("{}", participant.security_summary());
 }
 
@@ -68,7 +70,7 @@ int RunRigSim(const RigSimOptions& options) {
   if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
   rig_sim::Msp25Rig rig(config);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop rig-sim " + config.rig_id));
-  LogSecurity(participant, "rig-sim");
+  LogStart(participant, "rig-sim");
   RigSimNode node(participant, rig, "msp25-sim", Logger("rig-sim"));
   node.Run();
   return 0;
@@ -91,7 +93,7 @@ int RunBridge(const BridgeCliOptions& options) {
   std::string error;
   if (!exchange.Validate(&error)) throw std::invalid_argument(error);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop bridge " + rig.rig_id));
-  LogSecurity(participant, "bridge");
+  LogStart(participant, "bridge");
   BridgeNode node(participant, rig, exchange, Logger("bridge"));
   node.Run();
   return 0;
@@ -114,7 +116,7 @@ int RunStandin(const StandinCliOptions& options) {
 
 int RunIdentifier(const IdentifierOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop identifier"));
-  LogSecurity(participant, "identifier");
+  LogStart(participant, "identifier");
   IdentifierNode node(participant, std::make_unique<LocalIdentifier>(), Logger("identifier"));
   node.Run();
   return 0;
@@ -122,7 +124,7 @@ int RunIdentifier(const IdentifierOptions& options) {
 
 int RunCorrector(const CorrectorOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop corrector"));
-  LogSecurity(participant, "corrector");
+  LogStart(participant, "corrector");
   CorrectorNodeOptions node_options;
   node_options.rig_id = options.rig_id;
   node_options.campaign_id = options.campaign_id;

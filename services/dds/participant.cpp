@@ -97,7 +97,54 @@ bool ParticipantOptions::Validate(std::string* error) const {
     if (error) *error = "DDS participant profile name is empty";
     return false;
   }
+  if (partition && !ValidatePartition(*partition, error)) return false;
   return true;
+}
+
+std::string TrimPartition(const std::string& name) {
+  const auto first = name.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  const auto last = name.find_last_not_of(" \t");
+  return name.substr(first, last - first + 1);
+}
+
+bool ValidatePartition(const std::string& name, std::string* error) {
+  constexpr std::size_t kMaxLength = 128;
+  const std::string trimmed = TrimPartition(name);
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (trimmed.size() > kMaxLength) {
+    return fail("DDS partition name is " + std::to_string(trimmed.size()) +
+                " characters long; at most " + std::to_string(kMaxLength));
+  }
+  for (std::size_t i = 0; i < trimmed.size(); ++i) {
+    const char c = trimmed[i];
+    const auto code = static_cast<unsigned char>(c);
+    if (code < 0x20 || code == 0x7f) {
+      return fail("DDS partition name holds a control character (code " + std::to_string(code) +
+                  " at position " + std::to_string(i + 1) + ")");
+    }
+    if (c == '*' || c == '?' || c == '[') {
+      return fail("DDS partition name '" + trimmed + "' holds the wildcard '" + std::string(1, c) +
+                  "': a pattern would match other runs' partitions; give one plain name");
+    }
+    if (c == ',') {
+      return fail("DDS partition name '" + trimmed +
+                  "' holds ',': rigloop takes one partition name, not a list");
+    }
+  }
+  return true;
+}
+
+std::string DescribePartition(const std::string& partition) {
+  return partition.empty() ? "the default partition" : "partition '" + partition + "'";
+}
+
+std::string DefaultPartition() {
+  const char* env = std::getenv("RIGLOOP_DDS_PARTITION");
+  return env != nullptr ? TrimPartition(env) : "";
 }
 
 std::string ConfigDir() {
@@ -117,6 +164,14 @@ std::string DefaultProfileFile() {
 Participant::Participant(const ParticipantOptions& options) : domain_id_(options.domain_id) {
   std::string error;
   if (!options.Validate(&error)) throw std::invalid_argument(error);
+  if (options.partition) {
+    partition_ = TrimPartition(*options.partition);
+  } else {
+    partition_ = DefaultPartition();
+    if (!ValidatePartition(partition_, &error)) {
+      throw std::invalid_argument("RIGLOOP_DDS_PARTITION: " + error);
+    }
+  }
   profile_file_ = options.profile_file.empty() ? DefaultProfileFile() : options.profile_file;
   if (!fs::exists(profile_file_)) {
     throw std::invalid_argument("DDS profile file not found: " + profile_file_);
@@ -169,8 +224,16 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
     throw std::runtime_error("cannot create DDS participant from profile '" +
                              options.participant_profile + "' in " + profile_file_);
   }
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  // Every rigloop endpoint lives in this publisher or subscriber, so the partition is the
+  // participant's: no endpoint of another partition matches any of them.
+  fdds::PublisherQos publisher_qos = participant_->get_default_publisher_qos();
+  fdds::SubscriberQos subscriber_qos = participant_->get_default_subscriber_qos();
+  if (!partition_.empty()) {
+    publisher_qos.partition().push_back(partition_.c_str());
+    subscriber_qos.partition().push_back(partition_.c_str());
+  }
+  publisher_ = participant_->create_publisher(publisher_qos);
+  subscriber_ = participant_->create_subscriber(subscriber_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
@@ -182,6 +245,10 @@ Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+std::string Participant::Where() const {
+  return "domain " + std::to_string(domain_id_) + ", " + DescribePartition(partition_);
 }
 
 fdds::Topic* Participant::GetTopic(const std::string& name, const fdds::TypeSupport& type) {

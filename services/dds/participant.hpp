@@ -6,6 +6,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace eprosima::fastdds::dds {
@@ -28,10 +29,27 @@ struct ParticipantOptions {
   // security plugins refuses.
   std::string security_dir;
   std::string identity;
+  // The DDS partition of the participant's publisher and subscriber (docs/process_graph.md,
+  // "Partitions"): endpoints match only within one partition, so concurrent runs on one domain
+  // never see each other. Unset: DefaultPartition(). "" (or white space): the default partition.
+  std::optional<std::string> partition;
 
-  // False (with a message naming the field) for an out-of-range domain or an empty profile name.
+  // False (with a message naming the field) for an out-of-range domain, an empty profile name or
+  // a partition name ValidatePartition refuses.
   bool Validate(std::string* error) const;
 };
+
+// The partition a participant takes when none is given: $RIGLOOP_DDS_PARTITION, else "" (the
+// default partition). White space around the name is trimmed.
+std::string DefaultPartition();
+// `name` trimmed of surrounding white space ("" is the default partition).
+std::string TrimPartition(const std::string& name);
+// False, with one line naming the problem, unless the trimmed `name` is a partition rigloop
+// uses: at most 128 characters, no control characters, none of the wildcards * ? [ (a pattern
+// would match other runs' partitions) and no ',' (one name, not a list).
+bool ValidatePartition(const std::string& name, std::string* error);
+// "partition 'NAME'", or "the default partition" for "".
+std::string DescribePartition(const std::string& partition);
 
 // The directory of rigloop's config files: $RIGLOOP_CONFIG_DIR, else the source tree's config/.
 std::string ConfigDir();
@@ -60,6 +78,9 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   const std::string& profile_file() const { return profile_file_; }
   int domain_id() const { return domain_id_; }
+  // The partition in force ("" the default partition), and "domain N, partition 'P'" for logs.
+  const std::string& partition() const { return partition_; }
+  std::string Where() const;
   // The verified identity of a secured participant ("" when unsecured), its certificate's
   // subject and end of validity (UTC).
   const std::string& identity() const { return identity_; }
@@ -73,6 +94,7 @@ class Participant {
  private:
   std::string profile_file_;
   int domain_id_ = 0;
+  std::string partition_;
   std::string identity_;
   std::string security_summary_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;

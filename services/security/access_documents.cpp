@@ -48,12 +48,20 @@ void Domains(std::ostream& out, const DomainRange& domains, const char* indent) 
       << indent << "</domains>\n";
 }
 
+// A publish/subscribe criterion without <partitions> admits only the default partition (DDS
+// Security 1.1), so a run in a partition of its own (--dds-partition, every test run) would be
+// refused. Partitions separate runs, not trust: the grant admits every partition ('*' matches
+// the default one too); identity and topics stay the security boundary (docs/security.md).
+constexpr const char* kGrantedPartitions = "*";
+
 void TopicList(std::ostream& out, const char* tag, const std::vector<std::string>& topics) {
   if (topics.empty()) return;
   out << "        <" << tag << ">\n          <topics>\n";
   for (const auto& topic : topics)
     out << "            <topic>" << XmlEscaped(topic) << "</topic>\n";
-  out << "          </topics>\n        </" << tag << ">\n";
+  out << "          </topics>\n          <partitions>\n            <partition>"
+      << kGrantedPartitions << "</partition>\n          </partitions>\n        </" << tag
+      << ">\n";
 }
 
 bool StartsWith(const std::string& text, const char* prefix) { return text.rfind(prefix, 0) == 0; }

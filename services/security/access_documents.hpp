@@ -56,7 +56,7 @@ struct DomainRange {
 std::string GovernanceXml(const DomainRange& domains);
 
 // The grant of one identity: its certificate's subject (RFC 2253), the validity of the grant,
-// and the role's topics; everything else is denied.
+// and the role's topics in every partition ('*'); everything else is denied.
 std::string PermissionsXml(const std::string& grant_name, const std::string& subject_rfc2253,
                            std::time_t not_before, std::time_t not_after, Role role,
                            const DomainRange& domains);

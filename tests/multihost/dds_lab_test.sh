@@ -16,6 +16,8 @@ if ! why=$(lab_available); then
   exit 77
 fi
 tag="rld$$"
+# The run's own DDS partition, as every test program takes one (tests/support/test_partition.cpp).
+export RIGLOOP_DDS_PARTITION=${RIGLOOP_DDS_PARTITION:-rigloop-test-$$-$RANDOM}
 net=$(( ($$ % 200) + 20 ))
 work=$(mktemp -d)
 cleanup() {
