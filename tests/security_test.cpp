@@ -14,6 +14,7 @@
 
 #include "services/security/access_documents.hpp"
 #include "services/security/lab_credentials.hpp"
+#include "services/security/pki.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -359,6 +360,41 @@ TEST_F(LabCredentials, ANodeRefusesToStartOnTamperedExpiredOrMissingCredentials)
   EXPECT_EQ(campaign.exit_code, 2) << campaign.err;
   EXPECT_NE(campaign.err.find(permissions), std::string::npos) << campaign.err;
   EXPECT_FALSE(fs::exists(lab + "/never"));
+}
+
+// The grants admit every partition; a grant without <partitions> (what `init` wrote before
+// partitions) admits the default one only, and a node asked for another refuses to start with
+// one line naming the file, before Fast DDS would refuse each of its writers and readers.
+TEST_F(LabCredentials, AGrantWithoutPartitionsIsRefusedInANamedPartitionInOneLine) {
+  const std::string lab = CopyOfLab("no_partitions");
+  // '*' in each criterion: the identifier's publish and subscribe.
+  EXPECT_EQ(VerifyIdentity(lab, "identifier").partitions, (std::vector<std::string>{"*", "*"}));
+  std::string reason;
+  const auto ca = ReadCertificatePem(ReadText(lab + "/permissions_ca.pem"), &reason);
+  const auto key = ReadPrivateKeyPem(ReadText(lab + "/ca/permissions_ca_key.pem"), &reason);
+  ASSERT_TRUE(ca && key) << reason;
+  const std::string permissions = FilesOf(lab, "identifier").permissions;
+  std::string text;
+  ASSERT_TRUE(VerifySmime(ReadText(permissions), ca.get(), &text, &reason)) << reason;
+  for (auto at = text.find("<partitions>"); at != std::string::npos; at = text.find("<partitions>")) {
+    const std::string end = "</partitions>";
+    text.erase(at, text.find(end, at) + end.size() - at);
+  }
+  ASSERT_EQ(text.find("partition"), std::string::npos) << text;
+  WriteText(permissions, SignSmime(text, ca.get(), key.get()));
+  EXPECT_TRUE(VerifyIdentity(lab, "identifier").partitions.empty());
+  const std::string profile = rigloop::testing::SourcePath("config/dds/loopback-secure.xml");
+  const auto refused = RunProcess({RigloopExecutable(), "node", "identifier", "--security", lab,
+                                   "--dds-profile", profile, "--dds-domain", "109",
+                                   "--dds-partition", "campaign-7"},
+                                  std::chrono::seconds(60));
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_EQ(CountLines(refused.err), 1) << refused.err;
+  EXPECT_NE(refused.err.find(permissions +
+                             ": the grant admits the default partition only, not partition "
+                             "'campaign-7'"),
+            std::string::npos)
+      << refused.err;
 }
 
 // The shipped secured lab profiles name the plugins: as templates they are refused, filled in

@@ -1,5 +1,7 @@
 #include "services/dds/participant.hpp"
 
+#include <fnmatch.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
@@ -9,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -84,6 +87,15 @@ void RefuseTemplate(const std::string& file) {
     throw std::invalid_argument("DDS profile " + file + " is a template: replace " +
                                 content.substr(at, end - at) + " with your own value first");
   }
+}
+
+// As the Access-Permissions plugin reads a grant: its partition patterns (fnmatch, no escapes)
+// against the partition's name; no pattern at all admits the default partition only.
+bool PartitionGranted(const std::vector<std::string>& patterns, const std::string& partition) {
+  if (patterns.empty()) return partition.empty();
+  return std::any_of(patterns.begin(), patterns.end(), [&](const std::string& pattern) {
+    return ::fnmatch(pattern.c_str(), partition.c_str(), FNM_NOESCAPE) == 0;
+  });
 }
 
 }  // namespace
@@ -213,6 +225,14 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
       } else {
         properties.emplace_back(name, value);
       }
+    }
+    // Fast DDS would refuse every writer and reader with its own log lines; one line instead.
+    if (!PartitionGranted(identity.partitions, partition_)) {
+      throw std::invalid_argument(
+          identity.files.permissions + ": the grant admits the default partition only, not " +
+          DescribePartition(partition_) +
+          " (credentials of an earlier `rigloop security init`: issue them again, or use "
+          "--dds-partition '')");
     }
     identity_ = options.identity;
     security_summary_ = "DDS Security on: identity " + options.identity + " (" + identity.subject +

@@ -293,7 +293,14 @@ VerifiedIdentity VerifyIdentity(const std::string& dir, const std::string& ident
     throw std::invalid_argument(f.permissions + ": the grant is not valid before " +
                                 FormatUtc(grant_begin));
   }
-  if (const auto at = permissions.find("(role "); at != std::string::npos) {
+  for (auto at = permissions.find("<partition>"); at != std::string::npos;
+       at = permissions.find("<partition>", at + 1)) {
+    const auto begin = at + std::string("<partition>").size();
+    const auto end = permissions.find("</partition>", begin);
+    if (end == std::string::npos) break;
+    verified.partitions.push_back(permissions.substr(begin, end - begin));
+  }
+    if (const auto at = permissions.find("(role "); at != std::string::npos) {
     verified.role = permissions.substr(at + 6, permissions.find(')', at) - at - 6);
   }
   return verified;

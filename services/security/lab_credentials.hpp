@@ -61,6 +61,9 @@ struct VerifiedIdentity {
   std::string subject;        // RFC 2253
   std::time_t not_after = 0;  // the certificate's end
   std::string role;           // from the permissions' comment, for messages ("rig", ...)
+  // The grant's partition patterns (<partition> elements); none: the default partition only,
+  // as in the documents of an `init` before partitions (DDS Security 1.1's reading).
+  std::vector<std::string> partitions;
 };
 
 // Checks everything the builtin plugins will check, so that a node refuses to start with a
