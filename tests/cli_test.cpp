@@ -121,8 +121,9 @@ TEST(Cli, BadPartitionNamesAreOneLineErrorsWithExitCode2) {
     EXPECT_NE(help.out.find("--dds-partition"), std::string::npos) << command.back();
   }
   const std::vector<std::pair<std::string, std::string>> bad = {
-      {"run*", "wildcard '*'"},  {"run?", "wildcard '?'"},      {"[ab]", "wildcard '['"},
-      {"a,b", "not a list"},     {"a\tb", "control character"}, {std::string(129, 'x'), "at most 128"}};
+      {"run*", "wildcard '*'"},      {"run?", "wildcard '?'"},
+      {"[ab]", "wildcard '['"},      {"a,b", "not a list"},
+      {"a\tb", "control character"}, {std::string(129, 'x'), "at most 128"}};
   for (const auto& [name, why] : bad) {
     const auto r = RunProcess({RigloopExecutable(), "dds", "echo", "--dds-partition", name});
     EXPECT_EQ(r.exit_code, 2) << name << ": " << r.err;

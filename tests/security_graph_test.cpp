@@ -3,8 +3,9 @@
 // processes-mode campaign gives the unsecured one's summary.json; a participant without
 // credentials sees no endpoint and no sample; an identity without the permission cannot drive
 // the rig; a node of another lab's CA is not let in; a secured node of the lab in another
-// partition matches nothing of a secured graph and none of its drives reach the rig. Secure handshakes are slow on a loaded host: every wait is a generous
-// deadline polled, never a sleep the result depends on.
+// partition matches nothing of a secured graph and none of its drives reach the rig. Secure
+// handshakes are slow on a loaded host: every wait is a generous deadline polled, never a sleep
+// the result depends on.
 #include <algorithm>
 #include <chrono>
 #include <filesystem>

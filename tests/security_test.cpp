@@ -376,7 +376,8 @@ TEST_F(LabCredentials, AGrantWithoutPartitionsIsRefusedInANamedPartitionInOneLin
   const std::string permissions = FilesOf(lab, "identifier").permissions;
   std::string text;
   ASSERT_TRUE(VerifySmime(ReadText(permissions), ca.get(), &text, &reason)) << reason;
-  for (auto at = text.find("<partitions>"); at != std::string::npos; at = text.find("<partitions>")) {
+  for (auto at = text.find("<partitions>"); at != std::string::npos;
+       at = text.find("<partitions>")) {
     const std::string end = "</partitions>";
     text.erase(at, text.find(end, at) + end.size() - at);
   }

@@ -116,7 +116,7 @@ rigloop_add_unit_test(security_test
   DEPS rigloop_services
   TIMEOUT 300)
 add_dependencies(security_test rigloop)
-# The secured process graph on real Fast DDS security plugins, loopback, domains 100-104.
+# The secured process graph on real Fast DDS security plugins, loopback, domains 100-106.
 rigloop_add_unit_test(security_graph_test
   SOURCES security_graph_test.cpp
   DEPS rigloop_services
