@@ -1,5 +1,6 @@
 # services: DDS layer, message codecs, CLI. DDS tests use the loopback profile on domain ids
-# 40-59 (one per test) so parallel tests never see each other.
+# 40-59 (one per test) so the parallel tests of one run never see each other; two runs on one
+# machine are kept apart by each test program's own DDS partition (support/test_partition.cpp).
 rigloop_add_unit_test(drive_codec_test
   SOURCES drive_codec_test.cpp
   DEPS rigloop_services
@@ -115,7 +116,7 @@ rigloop_add_unit_test(security_test
   DEPS rigloop_services
   TIMEOUT 300)
 add_dependencies(security_test rigloop)
-# The secured process graph on real Fast DDS security plugins, loopback, domains 100-104.
+# The secured process graph on real Fast DDS security plugins, loopback, domains 100-106.
 rigloop_add_unit_test(security_graph_test
   SOURCES security_graph_test.cpp
   DEPS rigloop_services
