@@ -322,6 +322,18 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
   return record;
 }
 
+void MultiChannelSession::RefusePending(const std::string& why) {
+  if (done()) throw std::logic_error("correction session is done: no drive pending to refuse");
+  std::string message = "iteration " + std::to_string(state_.pending.index) + ": " + why;
+  if (state_.best_index >= 0) {
+    message += "; best drive kept (iteration " + std::to_string(state_.best_index) +
+               ", worst e_rel " + Percent(state_.best_error_percent) + ")";
+  } else {
+    message += "; no drive was measured";
+  }
+  Stop(SessionStatus::kRefused, message);
+}
+
 void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
                             const std::function<void(const MultiChannelRecord&)>& on_iteration) {
   while (!session.done()) {

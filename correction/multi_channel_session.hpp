@@ -23,8 +23,9 @@
 //                             max_consecutive_rollbacks in a row: diverged (best drive kept).
 // Every drive passes MakeSafeDrive column by column against its own channel's limits before it is
 // offered; a channel that had to be scaled or clipped is named in the note, one that cannot be
-// brought within its limits ends the session "refused" naming it. The single-channel learning
-// from the replays (trajectory_learning.hpp) is not part of this session.
+// brought within its limits ends the session "refused" naming it, as does a drive the plant itself
+// refuses (RefusePending). The single-channel learning from the replays (trajectory_learning.hpp)
+// is not part of this session.
 // Units: drives m, responses in their channels' SI units, s.
 #pragma once
 
@@ -144,6 +145,12 @@ class MultiChannelSession {
   // @throws std::logic_error if done(); std::invalid_argument naming the channel if the response
   //         has the wrong shape or holds NaN/inf (nothing changes then).
   MultiChannelRecord SubmitResponse(const Eigen::Ref<const Eigen::MatrixXd>& response);
+  // The plant refused pending() and played nothing of it (e.g. a rig's motion guard, which
+  // predicts the closed loop where the drive check sees only the drive): the session ends
+  // refused, "iteration k: <why>; best drive kept (iteration b, worst e_rel E %)", with the best
+  // drive and the history as they are; no record is added (nothing was measured).
+  // @throws std::logic_error if done().
+  void RefusePending(const std::string& why);
 
   const MultiChannelSessionState& state() const { return state_; }
   const std::vector<MultiChannelRecord>& history() const { return state_.history; }

@@ -189,11 +189,24 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
 
   correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
                                           settings.correction, inverse);
-  correction::RunMultiChannelSession(session, [&](const correction::MultiChannelPendingDrive& d) {
+  while (!session.done()) {
+    const correction::MultiChannelPendingDrive& d = session.pending();
+    Eigen::MatrixXd response;
+    try {
+      response = Play(plant, d.drive_m,
+                      settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1,
+                      columns);
+    } catch (const std::invalid_argument& e) {
+      // The plant refused a drive the session's per-channel safety pass let through (a rig's
+      // motion guard predicts the closed loop, the drive check sees only the drive): nothing was
+      // played, so the campaign ends there as the session does when its own pass refuses, with
+      // the best drive and the history kept.
+      session.RefusePending(e.what());
+      break;
+    }
     ++result.replays;
-    return Play(plant, d.drive_m,
-                settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
-  });
+    session.SubmitResponse(response);
+  }
   result.status = session.status();
   result.message = session.message();
   result.iterations = session.history();

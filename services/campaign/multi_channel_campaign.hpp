@@ -88,10 +88,15 @@ struct MultiChannelCampaignResult {
   int replays = 0;                // including the identification run
 };
 
+// A correction drive the plant refuses (std::invalid_argument from Play, e.g. the road
+// simulator's motion guard) is not played and ends the campaign: status kRefused, the message
+// "iteration k: drive refused: <channel>: ...; best drive kept (...)", the best drive so far and
+// the history as the result; replays counts only what was played.
 // @throws std::invalid_argument, before anything is played, naming the problem: invalid
 //         settings, a controlled name the plant does not have, a reference whose columns,
 //         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
-//         drive refused; std::runtime_error if the plant fails or answers the wrong shape.
+//         drive refused (by the excitation's safety pass or by the plant); std::runtime_error if
+//         the plant fails or answers the wrong shape.
 MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
                                                    const Eigen::MatrixXd& reference,
                                                    double reference_rate_hz,

@@ -1,7 +1,8 @@
 // The in-process multi-channel campaign (services/campaign/multi_channel_campaign) on the
 // simulated two-post road simulator (rig_sim::RoadSimulatorRig, CVODE, config/rigs/
 // two_post_halfcar.yaml): remote body accelerations and actuator displacements controlled, the
-// full inverse against the diagonal one. The references are recorded on the same rig model driven
+// full inverse against the diagonal one; and the four-poster (four_poster.yaml), four remote
+// body accelerations. The references are recorded on the same rig model driven
 // by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
 // noise). Issue 16's acceptance figures are NOT reached yet; each test says what is measured and
 // holds what is reached (docs/correction.md, "Several channels on the road simulators"). Slow:
@@ -113,9 +114,9 @@ MultiChannelCampaignSettings Settings(const std::vector<std::string>& controlled
 const std::vector<std::string> kTwoPostBody = {"body.front.acceleration",
                                                "body.rear.acceleration"};
 
-// What every campaign on the real rig model must show, reached or not: it ran to its end without
-// a refusal (the rig's motion guard refuses a drive by throwing, so none was refused), the kept
-// iterations never got worse, and it ended well below its first replay (ratio stated per test).
+// What every campaign on the real rig model must show, reached or not: it ran to its end (a
+// refusal by the rig's motion guard included), the kept iterations never got worse, and it ended
+// well below its first replay (ratio stated per test).
 void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max_final_ratio) {
   ASSERT_FALSE(r.iterations.empty());
   double best = r.iterations.front().worst_percent;
@@ -167,6 +168,40 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
       rig, reference, rig.sample_rate_hz(), Settings(controlled, 0.2, 3));
   Print("two-post displacement", r, NoiseFloorPercent(rig, controlled, reference));
   ExpectKeptIterationsImprove(r, 0.6);
+}
+
+const std::vector<std::string> kFourPosterBody = {
+    "body.front_left.acceleration", "body.front_right.acceleration",
+    "body.rear_left.acceleration", "body.rear_right.acceleration"};
+
+// Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
+// the defaults: measured ss(8, moesp) chosen with a check of 15.1 at 91.5 Hz (no contraction),
+// iteration 0 at 226/222/309/407 %, then the motion guard refuses iteration 1 (front_left.drive
+// would reach 3.43 m/s against 2 m/s at t = 3.75 s): the campaign ends refused with iteration 0's
+// drive kept, 2 replays, ~17 s. It used to throw out of RunMultiChannelCampaign there. This test
+// holds that it ends refused naming the channel (or converged, should the model get better).
+TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
+  rig_sim::RoadSimulatorRig rig = LoadRig("four_poster.yaml");
+  const Eigen::MatrixXd reference = RecordReference(rig, kFourPosterBody, 53);
+  const MultiChannelCampaignResult r = RunMultiChannelCampaign(
+      rig, reference, rig.sample_rate_hz(), Settings(kFourPosterBody, 1.0, 8));
+  Print("four-poster body", r, NoiseFloorPercent(rig, kFourPosterBody, reference));
+  ASSERT_NE(r.status, correction::SessionStatus::kRunning);
+  ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
+  ASSERT_EQ(r.final_drive_m.cols(), 4);
+  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);  // only what was played
+  EXPECT_TRUE(r.status == correction::SessionStatus::kRefused ||
+              r.status == correction::SessionStatus::kConverged)
+      << r.message;
+  if (r.status == correction::SessionStatus::kConverged) {
+    for (double e : r.final_percent) EXPECT_LE(e, 1.0) << r.message;
+  }
+  if (r.status == correction::SessionStatus::kRefused) {
+    EXPECT_NE(r.message.find("drive refused: "), std::string::npos) << r.message;
+    EXPECT_NE(r.message.find(".drive: "), std::string::npos) << r.message;  // names the channel
+    EXPECT_NE(r.message.find("best drive kept"), std::string::npos) << r.message;
+  }
+  ExpectKeptIterationsImprove(r, 1.0);
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // The in-process multi-channel campaign (services/campaign/multi_channel_campaign) on a coupled
 // linear fake MultiChannelPlant (tests/support/fake_multi_channel_rig.hpp): identification,
 // model (ss, ssest, H1), matrix inverse and session to convergence per channel; the diagonal
-// inverse on the same rig; bad input refused before anything is played.
+// inverse on the same rig; bad input refused before anything is played; a drive the rig refuses
+// ends the campaign refused with the best drive kept.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -11,6 +13,7 @@
 
 #include "correction/reference_synthesis.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
+#include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_rig.hpp"
 
 namespace rigloop::services {
@@ -151,6 +154,83 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   MultiChannelCampaignSettings noise = settings;
   noise.excitation.kind = correction::ExcitationKind::kMultisine;
   EXPECT_NE(Refusal(rig, reference, kFs, noise).find("use uniform_noise"), std::string::npos);
+  EXPECT_EQ(rig.plays(), 0);
+}
+
+// The rig (as a motion guard would) refuses a correction drive the per-channel safety pass let
+// through: the campaign ends refused naming the channel, nothing is played after it, and the
+// result is the best of what was played, the same as a campaign that was given only the
+// corrections before the refused one (same plant, same noise streams: the same replays).
+TEST(MultiChannelCampaign, ARefusedCorrectionDriveEndsTheCampaignWithTheBestDriveKept) {
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.orders = {8};
+  settings.correction.tolerance_percent = 0.0;  // never converged: every correction is played
+  settings.correction.stall_threshold = 0.0;
+  settings.correction.max_iterations = 6;
+  FakeMultiChannelRig probe(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  const Eigen::MatrixXd reference = Reference(probe.plant(), 21);
+  // Attempt 1 is the identification, attempt 2 iteration 0, so attempt k + 2 is iteration k.
+  for (int refused_iteration : {0, 1, 3}) {
+    SCOPED_TRACE("refused iteration " + std::to_string(refused_iteration));
+    FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+    rig.RefuseAttempt(refused_iteration + 2, "drive1");
+    const MultiChannelCampaignResult r = RunMultiChannelCampaign(rig, reference, kFs, settings);
+    Print("refused at " + std::to_string(refused_iteration), r);
+    EXPECT_EQ(r.status, correction::SessionStatus::kRefused) << r.message;
+    EXPECT_EQ(r.message.rfind("iteration " + std::to_string(refused_iteration) +
+                                  ": drive refused: drive1: the fake motion guard refuses",
+                              0),
+              0u)
+        << r.message;
+    EXPECT_EQ(r.iterations.size(), static_cast<std::size_t>(refused_iteration));
+    EXPECT_EQ(r.replays, refused_iteration + 1);
+    EXPECT_EQ(rig.plays(), refused_iteration + 1);
+    EXPECT_EQ(rig.attempts(), refused_iteration + 2);  // nothing tried after the refusal
+    EXPECT_TRUE(rig.plant().violations().empty());
+    if (refused_iteration == 0) {
+      EXPECT_NE(r.message.find("no drive was measured"), std::string::npos) << r.message;
+      EXPECT_EQ(r.final_drive_m.size(), 0);
+      continue;
+    }
+    // The campaign that stops by itself after the corrections before the refused one.
+    MultiChannelCampaignSettings shorter = settings;
+    shorter.correction.max_iterations = refused_iteration - 1;
+    FakeMultiChannelRig free_rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+    const MultiChannelCampaignResult expected =
+        RunMultiChannelCampaign(free_rig, reference, kFs, shorter);
+    ASSERT_EQ(expected.status, correction::SessionStatus::kMaxIterations) << expected.message;
+    ASSERT_EQ(expected.iterations.size(), r.iterations.size());
+    int best = -1;  // the accepted iterations improve, so the last one accepted is the best
+    for (const auto& it : expected.iterations) {
+      if (!it.rolled_back) best = it.index;
+    }
+    EXPECT_NE(r.message.find("best drive kept (iteration " + std::to_string(best)),
+              std::string::npos)
+        << r.message;
+    ASSERT_EQ(r.final_drive_m.rows(), reference.rows());
+    ASSERT_EQ(r.final_drive_m.cols(), 2);
+    EXPECT_TRUE(testing::AllNearAbs(r.final_drive_m, expected.final_drive_m, 1e-12));
+    EXPECT_NEAR(r.final_worst_percent, expected.final_worst_percent, 1e-9);
+    ASSERT_EQ(r.final_percent.size(), 2u);
+    for (std::size_t i = 0; i < 2; ++i)
+      EXPECT_NEAR(r.final_percent[i], expected.final_percent[i], 1e-9);
+    // The kept drive is the best one played.
+    double least = r.iterations.front().worst_percent;
+    for (const auto& it : r.iterations) least = std::min(least, it.worst_percent);
+    EXPECT_NEAR(r.final_worst_percent, least, 1e-12);
+  }
+}
+
+// Nothing is played when the rig refuses the identification drive: the campaign throws that
+// refusal, as for every other input it cannot use.
+TEST(MultiChannelCampaign, ARefusedIdentificationDriveThrows) {
+  FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  const Eigen::MatrixXd reference = Reference(rig.plant(), 21);
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.orders = {8};
+  rig.RefuseAttempt(1, "drive0");
+  EXPECT_EQ(Refusal(rig, reference, kFs, settings).rfind("drive refused: drive0: ", 0), 0u)
+      << Refusal(rig, reference, kFs, settings);
   EXPECT_EQ(rig.plays(), 0);
 }
 

@@ -2,9 +2,11 @@
 // MultiChannelPlant interface, for the multi-channel campaign tests: drive channels "drive<i>",
 // response channels "drive<i>.displacement" (the actuators' own displacement, = the drive) and
 // then "response<i>" (the plant's coupled outputs, with its noise). Play refuses through
-// rig_sim::RequireSafeDrives like every MultiChannelPlant.
+// rig_sim::RequireSafeDrives like every MultiChannelPlant; RefuseAttempt(k, channel) makes it also
+// refuse the k-th call of Play as a rig's motion guard would (a drive within its limits refused).
 #pragma once
 
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,7 +38,13 @@ class FakeMultiChannelRig final : public rig_sim::MultiChannelPlant {
   }
   rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
                                      const rig_sim::PlayOptions& options) override {
+    ++attempts_;
     rig_sim::RequireSafeDrives(drives, sample_rate_hz, plant_.sample_rate_hz(), drives_);
+    if (attempts_ == refuse_attempt_) {
+      throw std::invalid_argument("drive refused: " + refuse_channel_ +
+                                  ": the fake motion guard refuses attempt " +
+                                  std::to_string(attempts_));
+    }
     rig_sim::MultiChannelResponse out;
     out.samples.resize(drives.rows(), drives.cols() + plant_.channels());
     out.samples.leftCols(drives.cols()) = drives;
@@ -45,8 +53,15 @@ class FakeMultiChannelRig final : public rig_sim::MultiChannelPlant {
     return out;
   }
 
+  // Play's k-th call (1: the first) throws "drive refused: <channel>: ..." and plays nothing.
+  void RefuseAttempt(int k, std::string channel) {
+    refuse_attempt_ = k;
+    refuse_channel_ = std::move(channel);
+  }
+
   FakeMultiChannelPlant& plant() { return plant_; }
-  int plays() const { return plays_; }
+  int plays() const { return plays_; }        // drives played
+  int attempts() const { return attempts_; }  // calls of Play, refused ones included
 
  private:
   FakeMultiChannelPlant plant_;
@@ -54,6 +69,9 @@ class FakeMultiChannelRig final : public rig_sim::MultiChannelPlant {
   std::vector<rig_sim::DriveChannel> drives_;
   std::vector<rig_sim::ResponseChannel> responses_;
   int plays_ = 0;
+  int attempts_ = 0;
+  int refuse_attempt_ = 0;  // 0: never
+  std::string refuse_channel_;
 };
 
 }  // namespace rigloop::testing
