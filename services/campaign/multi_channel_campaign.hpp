@@ -51,8 +51,9 @@ struct MultiChannelCampaignSettings {
   // State-space orders to fit (ss, ssest); 0 in the list: chosen from the singular values. With
   // several, the model inverted is the one whose inverse contracts best against the measured H1
   // (the smallest convergence check over the coherent bins): what decides the correction, as
-  // the single-channel campaign ranks its candidates by validation fit.
-  std::vector<Eigen::Index> orders = {4, 6, 8};
+  // the single-channel campaign ranks its candidates by validation fit. 12 and 16 for two or
+  // four actuators under a vehicle, where 4-8 left the check above 1 (docs/correction.md).
+  std::vector<Eigen::Index> orders = {4, 6, 8, 12, 16};
   // MOESP, not the subspace default N4SID: on the coupled test plants N4SID's G was 37-120 %
   // off where MOESP's was within 0.02 % (docs/correction.md, "Several channels").
   core::SubspaceWeighting weighting = core::SubspaceWeighting::kMoesp;

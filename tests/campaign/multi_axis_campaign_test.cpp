@@ -130,11 +130,13 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 }
 
 // Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
-// least 2x worse. NOT reached with the campaign's defaults (docs/correction.md, "Several channels
-// on the road simulators"): measured 78.2/65.8 % -> 17.5/31.8 % after 5 (full) against
-// 12.2/40.5 % (diagonal, 1.27x worse in the worst channel). The identification noise is flat in
-// displacement, so the body's 1-2 Hz ride band, where the reference's accelerations are, has
-// little coherence and a poorly identified model. This test holds what is reached.
+// least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md,
+// "Several channels on the road simulators"): measured (orders 4-16, ss(12) chosen, check 0.31)
+// 66.8/47.9 % -> 9.36/6.83 % after 5 (full); the diagonal one (ss(16), check 0.32) diverges, its
+// best iteration 0 at 88.9 %: the second holds. (With orders 4, 6, 8: 17.5/31.8 % against a
+// diagonal 1.27x worse.) The identification noise is flat in displacement, so the body's 1-2 Hz
+// ride band, where the reference's accelerations are, has little coherence. This test holds what
+// is reached, with margin.
 TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kTwoPostBody, 43);
@@ -148,18 +150,19 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   const std::vector<double> floor = NoiseFloorPercent(rig, kTwoPostBody, reference);
   Print("two-post body, full", full, floor);
   Print("two-post body, diagonal", diagonal, floor);
-  ExpectKeptIterationsImprove(full, 0.5);
-  ExpectKeptIterationsImprove(diagonal, 0.7);
-  EXPECT_GT(diagonal.final_worst_percent, full.final_worst_percent)
-      << "diagonal " << diagonal.final_worst_percent << " % against full "
-      << full.final_worst_percent << " %";
+  ExpectKeptIterationsImprove(full, 0.25);  // measured 0.14
+  EXPECT_LE(full.final_worst_percent, 15.0) << full.message;  // measured 9.36
+  ExpectKeptIterationsImprove(diagonal, 1.0);
+  EXPECT_TRUE(diagonal.status == correction::SessionStatus::kDiverged ||
+              diagonal.final_worst_percent >= 2.0 * full.final_worst_percent)
+      << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
 }
 
 // Issue 16 asks <= 0.2 % per channel within 3 corrections. NOT reached with the defaults:
-// measured 61.6/63.0 % -> 33.6/31.9 %, stalled at iteration 3 (ss orders 4, 6, 8 chose order 6,
-// whose check is 1.30 at 164 Hz). Measured by hand on the same reference, not defaults yet:
-// orders 8, 12, 16 reach 1.20 % in 3; the H1 table (8192-sample segments, 60 s, 1 mm to 40 Hz)
-// 0.28 %.
+// measured (orders 4-16, ss(16) chosen, check 0.87 at 165 Hz) 12.4/4.95 % -> 1.20/1.09 % in 3
+// (another reference, seed 61: 1.25 %; another identification noise, noise_seed 2: 1.31 %).
+// With orders 4, 6, 8 (ss(6), check 1.30) it stalled at 33.6 %. Measured by hand, not a default:
+// the H1 table (8192-sample segments, 60 s, 1 mm to 40 Hz) 0.28 %.
 TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
   const std::vector<std::string> controlled = {"front.displacement", "rear.displacement"};
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
@@ -167,7 +170,8 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
   const MultiChannelCampaignResult r = RunMultiChannelCampaign(
       rig, reference, rig.sample_rate_hz(), Settings(controlled, 0.2, 3));
   Print("two-post displacement", r, NoiseFloorPercent(rig, controlled, reference));
-  ExpectKeptIterationsImprove(r, 0.6);
+  ExpectKeptIterationsImprove(r, 0.2);                  // measured 0.097
+  EXPECT_LE(r.final_worst_percent, 2.0) << r.message;  // measured 1.20
 }
 
 const std::vector<std::string> kFourPosterBody = {
@@ -175,33 +179,41 @@ const std::vector<std::string> kFourPosterBody = {
     "body.rear_left.acceleration", "body.rear_right.acceleration"};
 
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
-// the defaults: measured ss(8, moesp) chosen with a check of 15.1 at 91.5 Hz (no contraction),
-// iteration 0 at 226/222/309/407 %, then the motion guard refuses iteration 1 (front_left.drive
-// would reach 3.43 m/s against 2 m/s at t = 3.75 s): the campaign ends refused with iteration 0's
-// drive kept, 2 replays, ~17 s. It used to throw out of RunMultiChannelCampaign there. This test
-// holds that it ends refused naming the channel (or converged, should the model get better).
+// the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz) 45.6/66.3/50.8/45.9 %
+// -> 8.27/14.0/6.65/6.34 % after 8 corrections (maximum iterations; ~64 s). With orders 4, 6, 8
+// (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion guard refuses
+// iteration 1 (front_left.drive would reach 3.43 m/s against 2 m/s at t = 3.75 s): the campaign
+// ends refused with iteration 0's drive kept, 2 replays (it used to throw out of
+// RunMultiChannelCampaign there). Both are held here; the refusal is the real rig's, not a fake's.
 TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   rig_sim::RoadSimulatorRig rig = LoadRig("four_poster.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kFourPosterBody, 53);
+  const std::vector<double> floor = NoiseFloorPercent(rig, kFourPosterBody, reference);
   const MultiChannelCampaignResult r = RunMultiChannelCampaign(
       rig, reference, rig.sample_rate_hz(), Settings(kFourPosterBody, 1.0, 8));
-  Print("four-poster body", r, NoiseFloorPercent(rig, kFourPosterBody, reference));
+  Print("four-poster body", r, floor);
   ASSERT_NE(r.status, correction::SessionStatus::kRunning);
+  EXPECT_NE(r.status, correction::SessionStatus::kRefused) << r.message;
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
-  ASSERT_EQ(r.final_drive_m.cols(), 4);
-  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);  // only what was played
-  EXPECT_TRUE(r.status == correction::SessionStatus::kRefused ||
-              r.status == correction::SessionStatus::kConverged)
-      << r.message;
-  if (r.status == correction::SessionStatus::kConverged) {
-    for (double e : r.final_percent) EXPECT_LE(e, 1.0) << r.message;
-  }
-  if (r.status == correction::SessionStatus::kRefused) {
-    EXPECT_NE(r.message.find("drive refused: "), std::string::npos) << r.message;
-    EXPECT_NE(r.message.find(".drive: "), std::string::npos) << r.message;  // names the channel
-    EXPECT_NE(r.message.find("best drive kept"), std::string::npos) << r.message;
-  }
-  ExpectKeptIterationsImprove(r, 1.0);
+  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
+  ExpectKeptIterationsImprove(r, 0.4);                  // measured 0.21
+  EXPECT_LE(r.final_worst_percent, 25.0) << r.message;  // measured 14.0
+
+  MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
+  low.orders = {4, 6, 8};
+  const MultiChannelCampaignResult refused =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), low);
+  Print("four-poster body, orders 4-8", refused, floor);
+  EXPECT_EQ(refused.status, correction::SessionStatus::kRefused) << refused.message;
+  EXPECT_NE(refused.message.find("drive refused: front_left.drive: "), std::string::npos)
+      << refused.message;
+  EXPECT_NE(refused.message.find("motion guard"), std::string::npos) << refused.message;
+  EXPECT_NE(refused.message.find("best drive kept (iteration 0"), std::string::npos)
+      << refused.message;
+  ASSERT_EQ(refused.iterations.size(), 1u);
+  EXPECT_EQ(refused.replays, 2);  // nothing after the refused drive
+  ASSERT_EQ(refused.final_drive_m.cols(), 4);
+  EXPECT_NEAR(refused.final_worst_percent, refused.iterations.front().worst_percent, 1e-12);
 }
 
 }  // namespace

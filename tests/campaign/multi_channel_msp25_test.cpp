@@ -61,7 +61,8 @@ MultiChannelCampaignResult RunMulti(const Eigen::VectorXd& r, MultiChannelMethod
   MultiChannelCampaignSettings settings;
   settings.controlled = {"displacement"};
   settings.method = method;
-  // Orders 4, 6 and 8 (the default), the one whose inverse contracts best against the H1 chosen.
+  // Orders 4, 6, 8, 12, 16 (the default), the one whose inverse contracts best against the H1
+  // chosen.
   settings.correction.max_iterations = 6;
   // The controlled channel is the drive's own displacement: u_0 as the single-channel session's.
   settings.correction.initial_around_reference = true;
@@ -92,7 +93,7 @@ TEST(MultiChannelCampaignOnMsp25, TheOneByOneH1CampaignIsTheSingleChannelFrfCamp
   }
 }
 
-// The parametric paths: MIMO state-space models (ss, ssest) of orders 4, 6, 8, the one chosen by
+// The parametric paths: MIMO state-space models (ss, ssest) of orders 4-16, the one chosen by
 // the convergence check, against the single-channel campaign's choice among its six candidates
 // by validation fit (arx:10,6,1 on this rig).
 TEST(MultiChannelCampaignOnMsp25, TheOneByOneStateSpaceCampaignConvergesAsTheSingleChannelOne) {

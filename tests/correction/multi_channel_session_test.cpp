@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "correction/multi_channel_inverse.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "correction/reference_synthesis.hpp"
+#include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_plant.hpp"
 
 namespace rigloop::correction {
@@ -265,6 +267,34 @@ TEST(MultiChannelSession, AWrongSignModelRollsBackAndEndsDivergedKeepingTheBest)
   EXPECT_NEAR(session.best_error_percent(), session.history()[0].worst_percent, 1e-12);
   EXPECT_NE(session.message().find("best drive kept (iteration 0"), std::string::npos)
       << session.message();
+}
+
+// A drive the plant refused (played nothing): the session ends refused at that iteration with
+// the best drive as it was, no record added, and the state saved says so.
+TEST(MultiChannelSession, APendingDriveThePlantRefusedEndsItRefusedKeepingTheBest) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
+  MultiChannelSession session(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
+                              Options(0.0, 10), InverseOf(plant, TwentyPercentWrong(2)));
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::MatrixXd u = session.pending().drive_m;
+    session.SubmitResponse(plant.Play(u, static_cast<std::uint64_t>(k) + 1));
+  }
+  ASSERT_FALSE(session.done()) << History(session);
+  const Eigen::MatrixXd best = session.best_drive();
+  const int best_index = session.state().best_index;
+  session.RefusePending("drive refused: drive1: velocity");
+  EXPECT_EQ(session.status(), SessionStatus::kRefused);
+  EXPECT_EQ(session.message().rfind("iteration 2: drive refused: drive1: velocity; best drive "
+                                    "kept (iteration " + std::to_string(best_index),
+                                    0),
+            0u)
+      << session.message();
+  EXPECT_EQ(session.history().size(), 2u);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), best, 1e-15));
+  EXPECT_EQ(DeserializeMultiChannelState(SerializeMultiChannelState(session.state())).status,
+            SessionStatus::kRefused);
+  EXPECT_THROW(session.RefusePending("again"), std::logic_error);
+  EXPECT_THROW(session.pending(), std::logic_error);
 }
 
 TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
