@@ -193,9 +193,9 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
     const correction::MultiChannelPendingDrive& d = session.pending();
     Eigen::MatrixXd response;
     try {
-      response = Play(plant, d.drive_m,
-                      settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1,
-                      columns);
+      response =
+          Play(plant, d.drive_m,
+               settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
     } catch (const std::invalid_argument& e) {
       // The plant refused a drive the session's per-channel safety pass let through (a rig's
       // motion guard predicts the closed loop, the drive check sees only the drive): nothing was

@@ -284,11 +284,10 @@ TEST(MultiChannelSession, APendingDriveThePlantRefusedEndsItRefusedKeepingTheBes
   const int best_index = session.state().best_index;
   session.RefusePending("drive refused: drive1: velocity");
   EXPECT_EQ(session.status(), SessionStatus::kRefused);
-  EXPECT_EQ(session.message().rfind("iteration 2: drive refused: drive1: velocity; best drive "
-                                    "kept (iteration " + std::to_string(best_index),
-                                    0),
-            0u)
-      << session.message();
+  const std::string expected =
+      "iteration 2: drive refused: drive1: velocity; best drive kept (iteration " +
+      std::to_string(best_index);
+  EXPECT_EQ(session.message().rfind(expected, 0), 0u) << session.message();
   EXPECT_EQ(session.history().size(), 2u);
   EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), best, 1e-15));
   EXPECT_EQ(DeserializeMultiChannelState(SerializeMultiChannelState(session.state())).status,
