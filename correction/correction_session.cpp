@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "correction/option_fields.hpp"
+#include "correction/state_text.hpp"
 
 namespace rigloop::correction {
 namespace {
@@ -350,86 +351,9 @@ void RunSession(CorrectionSession& session, const ReplayFn& play,
 
 namespace {
 
-class Writer {
- public:
-  Writer() { out_ << std::setprecision(17); }
-  void Line(const std::string& key, const std::string& value) { out_ << key << ' ' << value << '\n'; }
-  template <typename T>
-  void Value(const std::string& key, T value) {
-    out_ << key << ' ' << value << '\n';
-  }
-  void Text(const std::string& key, const std::string& value) {
-    std::string one_line = value;
-    for (char& c : one_line) {
-      if (c == '\n' || c == '\r') c = ' ';
-    }
-    out_ << key << " |" << one_line << '\n';
-  }
-  void Vector(const std::string& key, const Eigen::VectorXd& v) {
-    out_ << key << ' ' << v.size() << '\n';
-    for (Eigen::Index i = 0; i < v.size(); ++i) out_ << v[i] << '\n';
-  }
-  std::string str() const { return out_.str(); }
-
- private:
-  std::ostringstream out_;
-};
-
-class Reader {
- public:
-  explicit Reader(const std::string& text) : in_(text) {}
-  std::string Rest(const std::string& key) {
-    std::string line;
-    if (!std::getline(in_, line)) Fail(key, "missing");
-    const auto space = line.find(' ');
-    if (line.substr(0, space) != key) Fail(key, "expected, found '" + line.substr(0, space) + "'");
-    return space == std::string::npos ? std::string() : line.substr(space + 1);
-  }
-  double Double(const std::string& key) {
-    const std::string v = Rest(key);
-    std::istringstream s(v);
-    double d = 0;
-    if (v == "inf") return std::numeric_limits<double>::infinity();
-    if (!(s >> d)) Fail(key, "not a number: '" + v + "'");
-    return d;
-  }
-  long long Int(const std::string& key) {
-    const std::string v = Rest(key);
-    std::istringstream s(v);
-    long long i = 0;
-    if (!(s >> i)) Fail(key, "not an integer: '" + v + "'");
-    return i;
-  }
-  bool Bool(const std::string& key) { return Int(key) != 0; }
-  std::string Text(const std::string& key) {
-    const std::string v = Rest(key);
-    if (v.empty() || v[0] != '|') Fail(key, "text must start with '|'");
-    return v.substr(1);
-  }
-  Eigen::VectorXd Vector(const std::string& key) {
-    const long long n = Int(key);
-    if (n < 0) Fail(key, "negative length");
-    // Grown line by line, not sized from the count: a stated length of 10^12 in a damaged file
-    // is "truncated", not a terabyte allocation (found while writing fuzz/session_state_fuzz.cpp).
-    std::vector<double> values;
-    std::string line;
-    for (long long i = 0; i < n; ++i) {
-      if (!std::getline(in_, line)) Fail(key, "truncated");
-      try {
-        values.push_back(std::stod(line));
-      } catch (const std::exception&) {
-        Fail(key, "malformed value '" + line + "'");
-      }
-    }
-    return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-  }
-  [[noreturn]] static void Fail(const std::string& key, const std::string& why) {
-    throw std::invalid_argument("session state: field '" + key + "': " + why);
-  }
-
- private:
-  std::istringstream in_;
-};
+// The text form shared with the multi-channel session (state_text.hpp).
+using state_text::Reader;
+using state_text::Writer;
 
 }  // namespace
 
@@ -489,8 +413,8 @@ std::string SerializeSessionState(const SessionState& s) {
 }
 
 SessionState DeserializeSessionState(const std::string& text) {
-  Reader r(text);
-  if (r.Rest("schema") != kStateSchema) Reader::Fail("schema", std::string("expected ") + kStateSchema);
+  Reader r(text, "session state");
+  if (r.Rest("schema") != kStateSchema) r.Fail("schema", std::string("expected ") + kStateSchema);
   SessionState s;
   s.sample_rate_hz = r.Double("sample_rate_hz");
   s.limits.stroke_m = r.Double("limits.stroke_m");
@@ -524,7 +448,7 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.best_drive_m = r.Vector("best_drive_m");
   s.best_error_m = r.Vector("best_error_m");
   const long long records = r.Int("history");
-  if (records < 0) Reader::Fail("history", "negative count");
+  if (records < 0) r.Fail("history", "negative count");
   for (long long i = 0; i < records; ++i) {
     IterationRecord rec;
     rec.index = static_cast<int>(r.Int("record.index"));
@@ -540,16 +464,16 @@ SessionState DeserializeSessionState(const std::string& text) {
   }
   s.reference_m = r.Vector("reference_m");
   s.learned.pairs = static_cast<int>(r.Int("learned.pairs"));
-  if (s.learned.pairs < 0) Reader::Fail("learned.pairs", "negative count");
+  if (s.learned.pairs < 0) r.Fail("learned.pairs", "negative count");
   s.learned.noise = r.Double("learned.noise");
   const Eigen::VectorXd re = r.Vector("learned.cross_re");
   const Eigen::VectorXd im = r.Vector("learned.cross_im");
   s.learned.power = r.Vector("learned.power");
   if (re.size() != im.size() || re.size() != s.learned.power.size()) {
-    Reader::Fail("learned.power", "the learned vectors differ in length");
+    r.Fail("learned.power", "the learned vectors differ in length");
   }
   if ((s.learned.pairs == 0) != (re.size() == 0)) {
-    Reader::Fail("learned.pairs", "does not match the learned vectors");
+    r.Fail("learned.pairs", "does not match the learned vectors");
   }
   s.learned.cross.resize(re.size());
   s.learned.cross.real() = re;

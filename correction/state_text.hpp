@@ -1,7 +1,7 @@
 // The line-oriented text form of a session's saved state ("key value" per line, doubles to 17
 // significant digits, vectors and matrices as a count line and then one value per line): what
-// the multi-channel session persists with (correction_session.cpp keeps its own copy of the same
-// format from before this file). A malformed field throws std::invalid_argument naming it.
+// both sessions persist with (correction_session.cpp, multi_channel_session.cpp). A malformed
+// field throws std::invalid_argument naming it.
 #pragma once
 
 #include <cmath>
