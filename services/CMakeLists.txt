@@ -58,6 +58,11 @@ rigloop_add_library(rigloop_services
     campaign/campaign_directory.cpp
     campaign/model_file.cpp
     campaign/multi_channel_campaign.cpp
+    campaign/drive_subset_plant.cpp
+    campaign/multi_channel_directory.cpp
+    campaign/multi_channel_reference.cpp
+    cli/multi_channel_campaign_command.cpp
+    config/multi_channel_campaign_config.cpp
     io/json_reader.cpp
     report/svg_plot.cpp
     report/campaign_report.cpp

@@ -102,7 +102,8 @@ bool MultiChannelCampaignSettings::Validate(std::string* error) const {
 MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
                                                    const Eigen::MatrixXd& reference,
                                                    double reference_rate_hz,
-                                                   const MultiChannelCampaignSettings& settings) {
+                                                   const MultiChannelCampaignSettings& settings,
+                                                   MultiChannelCampaignObserver* observer) {
   std::string error;
   if (!settings.Validate(&error)) throw std::invalid_argument("multi-channel campaign: " + error);
   const double fs = plant.sample_rate_hz();
@@ -132,6 +133,7 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
   const Eigen::MatrixXd id_response =
       Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
   ++result.replays;
+  if (observer != nullptr) observer->OnIdentification(id_drive.drive_m, id_response);
 
   const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
       id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
@@ -187,9 +189,12 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
     }
   }
 
+  if (observer != nullptr) observer->OnModel(result);
+
   correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
                                           settings.correction, inverse);
   while (!session.done()) {
+    if (observer != nullptr && observer->StopRequested()) break;
     const correction::MultiChannelPendingDrive& d = session.pending();
     Eigen::MatrixXd response;
     try {
@@ -205,7 +210,9 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
       break;
     }
     ++result.replays;
+    const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
+    if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
   }
   result.status = session.status();
   result.message = session.message();

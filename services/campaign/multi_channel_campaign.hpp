@@ -5,7 +5,8 @@
 // or state-space PEM), the matrix inverse, its convergence check against the H1 on the coherent
 // bins, then the multi-channel session until it ends. Every drive passes the per-channel safety
 // pass (correction/) before the plant's own RequireSafeDrives. Not yet behind DDS, settings
-// files or the command line: the lead wires it to the multi-axis rigs.
+// files or the command line: `rigloop campaign` runs it on a road simulator in process
+// (services/cli/multi_channel_campaign_command.cpp); not yet behind DDS.
 #pragma once
 
 #include <cstdint>
@@ -89,6 +90,26 @@ struct MultiChannelCampaignResult {
   int replays = 0;                // including the identification run
 };
 
+// What a front end (`rigloop campaign`, services/cli/multi_channel_campaign_command.cpp) sees
+// while the campaign runs: each replay once it is recorded and before the next drive is played,
+// so it can be on disk first; and a stop request, asked before every correction replay. Every
+// member has a do-nothing default. An exception thrown here ends the campaign with it.
+class MultiChannelCampaignObserver {
+ public:
+  virtual ~MultiChannelCampaignObserver() = default;
+  // The identification run: the drive (N_id x n_d, m) and the controlled channels' response.
+  virtual void OnIdentification(const Eigen::MatrixXd& /*drive_m*/,
+                                const Eigen::MatrixXd& /*response*/) {}
+  // The model chosen (result.model, .candidates, .convergence_check set), before iteration 0.
+  virtual void OnModel(const MultiChannelCampaignResult& /*so_far*/) {}
+  // Iteration record.index: the drive played (N x n_d, m) and the controlled channels' response.
+  virtual void OnIteration(const correction::MultiChannelRecord& /*record*/,
+                           const Eigen::MatrixXd& /*drive_m*/, const Eigen::MatrixXd& /*response*/) {}
+  // True ends the campaign before the next correction replay; the result's status is then
+  // still kRunning (the front end's "stopped"), with the history and best drive so far.
+  virtual bool StopRequested() { return false; }
+};
+
 // A correction drive the plant refuses (std::invalid_argument from Play, e.g. the road
 // simulator's motion guard) is not played and ends the campaign: status kRefused, the message
 // "iteration k: drive refused: <channel>: ...; best drive kept (...)", the best drive so far and
@@ -101,6 +122,7 @@ struct MultiChannelCampaignResult {
 MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
                                                    const Eigen::MatrixXd& reference,
                                                    double reference_rate_hz,
-                                                   const MultiChannelCampaignSettings& settings);
+                                                   const MultiChannelCampaignSettings& settings,
+                                                   MultiChannelCampaignObserver* observer = nullptr);
 
 }  // namespace rigloop::services

@@ -28,10 +28,12 @@
 #include "services/campaign/model_file.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "services/campaign/step_progress.hpp"
+#include "services/cli/campaign_options.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
+#include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/logging.hpp"
@@ -42,28 +44,6 @@
 namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
-
-struct CampaignCliOptions {
-  std::string mode = "processes";
-  std::string config_file;
-  std::string reference_file;
-  std::string reference_channel;
-  std::string reference_units;
-  std::string reference_format = "auto";
-  std::string rig_file;
-  std::string method;
-  std::optional<double> tolerance_percent;
-  std::optional<int> max_iterations;
-  std::string out_dir;
-  std::string rig_id;
-  bool attach = false;
-  std::string resume_dir;
-  std::string model_file;  // --model: an earlier campaign's model.json, instead of identifying
-  DdsCliOptions dds;
-  // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
-  bool config_given = false;
-  bool rig_given = false;
-};
 
 std::string Slurp(const std::string& path, const char* what) {
   std::ifstream in(path);
@@ -225,6 +205,21 @@ int RunCampaign(CampaignCliOptions options) {
     throw std::invalid_argument(
         "--model starts a campaign with an earlier campaign's model; --resume DIR continues "
         "with the model DIR records: leave out --model");
+  }
+  // A road simulator: the multi-channel campaign (in process, its own settings keys and
+  // defaults file). Not resumable yet: its directory has no session state.
+  if (!options.resume_dir.empty() && IsRoadRigConfig(options.resume_dir + "/rig.yaml")) {
+    throw std::invalid_argument("--resume " + options.resume_dir +
+                                ": a multi-channel campaign (road simulator) cannot be resumed "
+                                "yet; start a new one with --out");
+  }
+  if (options.resume_dir.empty() && IsRoadRigConfig(options.rig_file)) {
+    const std::string config_file =
+        options.config_given ? options.config_file
+                             : dds::ConfigDir() + "/campaigns/multi_axis_default.yaml";
+    return RunMultiChannelCampaignCommand(
+        options, config_file,
+        WithOverrides(LoadYaml(Slurp(config_file, "campaign config"), config_file), options));
   }
   std::string settings_yaml;
   rig_sim::Msp25Config rig_config;
@@ -449,6 +444,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   AddDdsOptions(*cmd, options->dds, "campaign");
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;
+    options->mode_given = cmd->count("--mode") > 0;
+    options->reference_given = cmd->count("--reference") > 0;
     options->rig_given = cmd->count("--rig") > 0;
     context.exit_code = RunCampaign(*options);
   });

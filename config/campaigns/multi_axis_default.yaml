@@ -1,0 +1,63 @@
+# rigloop campaign settings for a road simulator (a rig YAML with model: two_post_halfcar or
+# four_poster): the multi-channel campaign's defaults, stated. Every key is optional and every
+# key the reader takes is here (services/config/multi_channel_campaign_config.cpp), each with its
+# reason in docs/correction.md, "Several channels from the command line". `rigloop campaign
+# --rig <road simulator>` reads this file when no --config is given.
+# Units: s, Hz, m, percent.
+method: ss                    # ss (MIMO subspace model) | ssest (ss refined by PEM) | frf (H1 matrix)
+# The drive channels to correct, by the rig's names (front.drive, rear_left.drive, ...); the
+# others are held at 0. []: every drive channel of the rig.
+drives: []
+# The controlled response channels, one per reference column, by the rig's names
+# (front.displacement, body.front.acceleration, wheel.rear.acceleration, front.force, ...).
+# []: each driven actuator's displacement (front.drive -> front.displacement).
+controlled: []
+# State-space orders fitted (ss, ssest); the one whose inverse contracts best against the
+# measured H1 is inverted. 12 and 16 are what two or four actuators under a vehicle need.
+orders: [4, 6, 8, 12, 16]
+weighting: moesp              # moesp | cva | n4sid (N4SID's G was 37-120 % off on coupled plants)
+coupling: full                # full (pseudo-inverse of G) | diagonal (each drive from its own channel)
+noise_seed: 1                 # noise realisation of every replay: noise_seed * 1000 + replay
+
+identification:               # uncorrelated band-limited noise on every drive channel
+  excitation: uniform_noise   # uniform_noise only for several channels (prbs, multisine refused)
+  duration_s: 30
+  level_m: 0.001              # peak, m, per channel
+  level_kind: peak            # peak | rms
+  band_low_hz: 0
+  band_high_hz: 150
+  transition_hz: 20
+  taper_s: 0.5
+  seed: 1                     # channel c uses seed + c * 0x9E3779B97F4A7C15
+
+inverse:
+  band_low_hz: 0
+  band_high_hz: 160
+  transition_hz: 30
+  regularisation: 1.0e-4      # lambda relative to max over the band of sigma_max(G)^2
+  q_high_hz: 0                # 0: band_high_hz + transition_hz
+  q_transition_hz: 30
+  pad_samples: -1             # -1: max(N / 4, 4096)
+
+frf:                          # the H1 matrix of the identification run
+  segment_length: 2048
+  overlap: 0.5
+  coherence_threshold: 0.8    # bins trusted by the convergence check (and frf's mask)
+
+correction:
+  gain: 1.0
+  tolerance_percent: 0.2      # converged when every controlled channel's e_rel <= this
+  stall_threshold: 0.02
+  max_iterations: 10
+  max_consecutive_rollbacks: 2
+  gain_reduction: 0.5
+  initial_drive: inverse      # inverse (u_0 = Q[L r]) | reference (u_0 = r; needs n_d = n_r)
+  # true: u_0 = Q[r + L (r - G r)], for controlled channels that are the drives' own
+  # displacements (n_d = n_r).
+  initial_around_reference: false
+  evaluation_begin_s: -1      # < 0: everything but the taper at each end
+  evaluation_end_s: -1
+  safety:                     # applied to every drive channel against its own actuator's limits
+    taper_s: 1.0
+    margin: 0.02
+    policy: clip              # clip | scale | refuse

@@ -1,0 +1,214 @@
+#include "services/campaign/multi_channel_directory.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+#include "services/io/atomic_file.hpp"
+#include "services/io/json_writer.hpp"
+#include "services/io/time_history.hpp"
+#include "services/stop_signal.hpp"
+
+namespace rigloop::services {
+namespace {
+
+// {"name": value, ...} for per-channel numbers.
+void NamedNumbers(io::JsonWriter& json, const std::string& key,
+                  const std::vector<std::string>& names, const std::vector<double>& values) {
+  json.Key(key).BeginObject();
+  for (std::size_t i = 0; i < names.size() && i < values.size(); ++i) {
+    json.Field(names[i], values[i]);
+  }
+  json.EndObject();
+}
+
+std::string ErrorList(const std::vector<std::string>& names, const std::vector<double>& values) {
+  std::ostringstream out;
+  out << std::setprecision(4);
+  for (std::size_t i = 0; i < names.size() && i < values.size(); ++i) {
+    out << (i ? ", " : "") << names[i] << " " << values[i] << " %";
+  }
+  return out.str();
+}
+
+}  // namespace
+
+CampaignOutcome OutcomeOf(const MultiChannelCampaignResult& result) {
+  if (result.status == correction::SessionStatus::kRunning) return CampaignOutcome::kStopped;
+  return OutcomeOf(result.status);
+}
+
+std::string MultiChannelSummaryJson(const MultiChannelCampaignResult& r, CampaignOutcome outcome,
+                                    const MultiChannelSummaryContext& c) {
+  std::ostringstream out;
+  io::JsonWriter json(out, 2);
+  json.BeginObject();
+  json.Field("schema", "rigloop.multi_channel_campaign/1");
+  json.Field("status", ToString(outcome));
+  json.Field("converged", outcome == CampaignOutcome::kConverged);
+  json.Field("message", r.message);
+  json.Field("rig_id", c.rig_id);
+  json.Field("sample_rate_hz", c.sample_rate_hz);
+  json.Field("drives", c.drives);
+  json.Field("controlled", r.controlled);
+  json.Field("method", ToString(c.method));
+  json.Field("coupling", correction::ToString(c.coupling));
+  json.Field("tolerance_percent", c.tolerance_percent);
+  json.Field("model", r.model);
+  json.Field("candidates", r.candidates);
+  json.Key("convergence_check").BeginObject();
+  json.Field("ok", r.convergence_check.ok)
+      .Field("max_factor", r.convergence_check.max_factor)
+      .Field("worst_frequency_hz", r.convergence_check.worst_frequency_hz)
+      .Field("checked_bins", static_cast<std::int64_t>(r.convergence_check.checked_bins))
+      .Field("form", r.convergence_check.drive_space ? "drive space" : "error space")
+      .Field("message", r.convergence_check.message);
+  json.EndObject();
+  json.Field("replays", r.replays);
+  int best = -1;
+  double best_worst = std::numeric_limits<double>::infinity();
+  for (const auto& it : r.iterations) {
+    if (!it.rolled_back && it.worst_percent < best_worst) {
+      best_worst = it.worst_percent;
+      best = it.index;
+    }
+  }
+  json.Field("best_iteration", best);
+  if (r.iterations.empty()) {
+    json.Key("final_worst_percent").Null();
+  } else {
+    json.Field("final_worst_percent", r.final_worst_percent);
+  }
+  NamedNumbers(json, "final_percent", r.controlled, r.final_percent);
+  NamedNumbers(json, "noise_floor_percent", r.controlled, c.noise_floor_percent);
+  int rollbacks = 0;
+  json.Key("iterations").BeginArray();
+  for (const auto& it : r.iterations) {
+    rollbacks += it.rolled_back ? 1 : 0;
+    json.BeginObject();
+    json.Field("index", it.index).Field("worst_percent", it.worst_percent);
+    NamedNumbers(json, "rel_rms_error_percent", r.controlled, it.metrics.rel_rms_error_percent);
+    NamedNumbers(json, "peak_error", r.controlled, it.metrics.peak_error);
+    NamedNumbers(json, "drive_peak_m", c.drives, it.metrics.drive_peak_m);
+    json.Field("gain", it.gain)
+        .Field("clipped", it.clipped)
+        .Field("rolled_back", it.rolled_back)
+        .Field("note", it.note);
+    json.EndObject();
+  }
+  json.EndArray();
+  json.Field("rollbacks", rollbacks);
+  json.Key("wall_time_s").BeginObject().Field("total", c.wall_time_s).EndObject();
+  json.EndObject();
+  out << "\n";
+  return out.str();
+}
+
+MultiChannelCampaignDirectory::MultiChannelCampaignDirectory(std::string dir,
+                                                             MultiChannelSummaryContext context,
+                                                             std::vector<std::string> controlled,
+                                                             std::ostream* progress)
+    : dir_(std::move(dir)),
+      context_(std::move(context)),
+      controlled_(std::move(controlled)),
+      progress_(progress) {
+  std::filesystem::create_directories(dir_ + "/iterations");
+}
+
+void MultiChannelCampaignDirectory::WriteColumns(const std::string& path,
+                                                 const std::vector<std::string>& names,
+                                                 const Eigen::MatrixXd& values) const {
+  io::TimeHistory h;
+  h.sample_rate_hz = context_.sample_rate_hz;
+  h.names = names;
+  h.units.assign(names.size(), "");
+  h.values = values;
+  io::TimeHistoryWriteOptions csv;
+  csv.format = io::TimeHistoryFormat::kCsv;
+  io::WriteTimeHistory(path, h, csv);
+}
+
+void MultiChannelCampaignDirectory::WriteReference(const Eigen::MatrixXd& reference) const {
+  WriteColumns(dir_ + "/reference.csv", controlled_, reference);
+}
+
+void MultiChannelCampaignDirectory::OnIdentification(const Eigen::MatrixXd& drive_m,
+                                                     const Eigen::MatrixXd& response) {
+  std::vector<std::string> names = context_.drives;
+  names.insert(names.end(), controlled_.begin(), controlled_.end());
+  Eigen::MatrixXd both(drive_m.rows(), drive_m.cols() + response.cols());
+  both << drive_m, response;
+  WriteColumns(dir_ + "/identification.csv", names, both);
+  if (progress_ != nullptr) {
+    *progress_ << "campaign: identification run played (" << drive_m.rows() << " samples x "
+               << drive_m.cols() << " drive channels)\n";
+  }
+}
+
+void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so_far) {
+  if (progress_ == nullptr) return;
+  for (const std::string& candidate : so_far.candidates) {
+    *progress_ << "campaign: candidate " << candidate << "\n";
+  }
+  *progress_ << "campaign: model " << so_far.model << ", " << so_far.convergence_check.message
+             << "\n";
+}
+
+void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRecord& record,
+                                                const Eigen::MatrixXd& drive_m,
+                                                const Eigen::MatrixXd& response) {
+  std::ostringstream stem;
+  stem << dir_ << "/iterations/" << std::setw(3) << std::setfill('0') << record.index;
+  WriteColumns(stem.str() + "_drive.csv", context_.drives, drive_m);
+  WriteColumns(stem.str() + "_response.csv", controlled_, response);
+  history_.push_back(record);
+  io::WriteFileAtomically(dir_ + "/history.csv", [&](std::ostream& out) {
+    out << "iteration,worst_percent,gain,rolled_back,clipped";
+    for (const std::string& name : controlled_) out << "," << name;
+    out << "\n";
+    out.precision(12);
+    for (const auto& it : history_) {
+      out << it.index << "," << it.worst_percent << "," << it.gain << "," << it.rolled_back << ","
+          << it.clipped;
+      for (double e : it.metrics.rel_rms_error_percent) out << "," << e;
+      out << "\n";
+    }
+  });
+  if (progress_ != nullptr) {
+    *progress_ << "campaign: iteration " << record.index << ": e_rel "
+               << ErrorList(controlled_, record.metrics.rel_rms_error_percent) << " (worst "
+               << std::setprecision(4) << record.worst_percent << " %)"
+               << (record.rolled_back ? ", rolled back" : "")
+               << (record.clipped ? ", drive scaled or clipped" : "") << "\n";
+  }
+}
+
+bool MultiChannelCampaignDirectory::StopRequested() { return services::StopRequested(); }
+
+CampaignOutcome MultiChannelCampaignDirectory::WriteResult(const MultiChannelCampaignResult& r) {
+  const CampaignOutcome outcome = OutcomeOf(r);
+  if (r.final_drive_m.size() > 0) {
+    WriteColumns(dir_ + "/drive_final.csv", context_.drives, r.final_drive_m);
+    // The same drive as an RPC III drive file for the rig controller, in mm, one channel per
+    // actuator, named as the drive channels.
+    io::TimeHistory drive;
+    drive.sample_rate_hz = context_.sample_rate_hz;
+    drive.names = context_.drives;
+    drive.units.assign(context_.drives.size(), "mm");
+    drive.values = r.final_drive_m * 1e3;
+    io::TimeHistoryWriteOptions rpc3;
+    rpc3.format = io::TimeHistoryFormat::kRpc3;
+    rpc3.rpc3.time_type = "DRIVE";
+    io::WriteTimeHistory(dir_ + "/drive_final.drv", drive, rpc3);
+  }
+  MultiChannelSummaryContext context = context_;
+  context.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  io::WriteFileAtomically(dir_ + "/summary.json", MultiChannelSummaryJson(r, outcome, context));
+  return outcome;
+}
+
+}  // namespace rigloop::services

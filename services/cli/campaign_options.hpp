@@ -1,0 +1,46 @@
+// The options of `rigloop campaign`, shared by its single-channel path (campaign_command.cpp)
+// and its multi-channel path on a road simulator (multi_channel_campaign_command.cpp).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "services/cli/dds_options.hpp"
+
+namespace rigloop::services::cli {
+
+struct CampaignCliOptions {
+  std::string mode = "processes";
+  std::string config_file;
+  std::string reference_file;
+  std::string reference_channel;
+  std::string reference_units;
+  std::string reference_format = "auto";
+  std::string rig_file;
+  std::string method;
+  std::optional<double> tolerance_percent;
+  std::optional<int> max_iterations;
+  std::string out_dir;
+  std::string rig_id;
+  bool attach = false;
+  std::string resume_dir;
+  std::string model_file;  // --model: an earlier campaign's model.json, instead of identifying
+  DdsCliOptions dds;
+  // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
+  bool config_given = false;
+  bool rig_given = false;
+  // A road simulator's campaign runs in process: an explicit --mode processes is refused there.
+  bool mode_given = false;
+  bool reference_given = false;
+};
+
+// `rigloop campaign` on a road simulator (a rig YAML with model: two_post_halfcar or
+// four_poster): the multi-channel campaign in process. `settings_yaml` is the settings file's
+// text with the command line's overrides applied, `settings_source` names it in messages.
+// Returns the exit code (as the single-channel campaign's for each outcome).
+// @throws std::invalid_argument for bad input, before anything is played.
+int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
+                                   const std::string& settings_source,
+                                   const std::string& settings_yaml);
+
+}  // namespace rigloop::services::cli
