@@ -18,6 +18,19 @@ rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp
   LABELS unit)
+# The multi-channel campaign's YAML settings and the drive subset plant (issue 16).
+rigloop_add_unit_test(multi_channel_campaign_config_test
+  SOURCES multi_channel_campaign_config_test.cpp
+  DEPS rigloop_services yaml-cpp
+  LABELS unit)
+# `rigloop campaign` on the two-post road simulator through the real executable (in process, no
+# DDS): one short end-to-end campaign per test, a few seconds each, and the bad-input cases.
+rigloop_add_unit_test(multi_channel_campaign_cli_test
+  SOURCES campaign/multi_channel_campaign_cli_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 600)
+add_dependencies(multi_channel_campaign_cli_test rigloop)
 rigloop_add_unit_test(campaign_config_test
   SOURCES campaign_config_test.cpp
   DEPS rigloop_services yaml-cpp

@@ -104,7 +104,8 @@ class MultiChannelCampaignObserver {
   virtual void OnModel(const MultiChannelCampaignResult& /*so_far*/) {}
   // Iteration record.index: the drive played (N x n_d, m) and the controlled channels' response.
   virtual void OnIteration(const correction::MultiChannelRecord& /*record*/,
-                           const Eigen::MatrixXd& /*drive_m*/, const Eigen::MatrixXd& /*response*/) {}
+                           const Eigen::MatrixXd& /*drive_m*/,
+                           const Eigen::MatrixXd& /*response*/) {}
   // True ends the campaign before the next correction replay; the result's status is then
   // still kRunning (the front end's "stopped"), with the history and best drive so far.
   virtual bool StopRequested() { return false; }
@@ -119,10 +120,8 @@ class MultiChannelCampaignObserver {
 //         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
 //         drive refused (by the excitation's safety pass or by the plant); std::runtime_error if
 //         the plant fails or answers the wrong shape.
-MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
-                                                   const Eigen::MatrixXd& reference,
-                                                   double reference_rate_hz,
-                                                   const MultiChannelCampaignSettings& settings,
-                                                   MultiChannelCampaignObserver* observer = nullptr);
+MultiChannelCampaignResult RunMultiChannelCampaign(
+    rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
+    const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
 
 }  // namespace rigloop::services

@@ -399,14 +399,19 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       "both modes.");
   cmd->add_option("--mode", options->mode,
                   "processes: rig-sim, identifier and corrector as DDS processes; "
-                  "in-process: everything in this process")
+                  "in-process: everything in this process (a road simulator's campaign runs in "
+                  "process only)")
       ->capture_default_str();
-  cmd->add_option("--config", options->config_file, "Campaign settings (YAML)")
+  cmd->add_option("--config", options->config_file,
+                  "Campaign settings (YAML); on a road simulator the multi-channel keys, "
+                  "default config/campaigns/multi_axis_default.yaml")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
   cmd->add_option("--reference", options->reference_file,
                   "Reference: CSV (header, t in s, one value column in m) or RPC III (.rsp .drv "
-                  ".tim .rpc; the channel in the length unit it names)")
+                  ".tim .rpc; the channel in the length unit it names). On a road simulator "
+                  "(required): one named column per controlled channel, any order (CSV in SI "
+                  "units; RPC III channels by DESC in the units they name)")
       ->capture_default_str();
   cmd->add_option("--reference-format", options->reference_format,
                   "format of --reference: auto (by extension), csv, rpc3")
@@ -417,10 +422,14 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--units", options->reference_units,
                   "Length unit of the reference's values when its file names none or another "
                   "(m, mm, cm, um, in, ft)");
-  cmd->add_option("--rig", options->rig_file, "Rig config (config/rigs/*.yaml)")
+  cmd->add_option("--rig", options->rig_file,
+                  "Rig config (config/rigs/*.yaml); a road simulator (two_post_halfcar.yaml, "
+                  "four_poster.yaml) runs the multi-channel campaign")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--method", options->method, "parametric or frf (overrides the config)");
+  cmd->add_option("--method", options->method,
+                  "parametric or frf; on a road simulator ss, ssest or frf (overrides the "
+                  "config)");
   cmd->add_option("--tolerance", options->tolerance_percent,
                   "Converged when e_rel <= this, percent (overrides the config)");
   cmd->add_option("--max-iterations", options->max_iterations,
