@@ -59,9 +59,10 @@ TEST(MultiChannelCampaignConfig, EveryKeyIsInTheDefaultsTheReadmeAndTheCorrectio
   ASSERT_GE(keys.size(), 38u);  // 38 when this was written
   for (const std::string& key : keys) {
     EXPECT_TRUE(in_file.count(key)) << key << " is not in multi_axis_default.yaml";
-    // docs/correction.md's table names each key in full, in backquotes; the README the leaf.
+    // docs/correction.md's table names each key in full, in backquotes; the README groups them
+    // under their section, as for one channel: `identification.` `level_m`, `safety.margin`.
     EXPECT_NE(page.find("`" + key + "`"), std::string::npos) << key << " not in docs/correction.md";
-    const std::size_t dot = key.rfind('.');
+    const std::size_t dot = key.find('.');
     const std::string leaf = dot == std::string::npos ? key : key.substr(dot + 1);
     EXPECT_NE(readme.find("`" + leaf + "`"), std::string::npos) << key << " not in the README";
   }

@@ -188,8 +188,15 @@ void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRe
 
 bool MultiChannelCampaignDirectory::StopRequested() { return services::StopRequested(); }
 
-CampaignOutcome MultiChannelCampaignDirectory::WriteResult(const MultiChannelCampaignResult& r) {
-  const CampaignOutcome outcome = OutcomeOf(r);
+CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
+    const MultiChannelCampaignResult& result) {
+  const CampaignOutcome outcome = OutcomeOf(result);
+  MultiChannelCampaignResult r = result;
+  if (outcome == CampaignOutcome::kStopped && r.message.empty()) {
+    r.message = "stopped by a signal after " + std::to_string(r.iterations.size()) +
+                " iteration(s); the best drive so far is kept (a multi-channel campaign cannot "
+                "be resumed yet)";
+  }
   if (r.final_drive_m.size() > 0) {
     WriteColumns(dir_ + "/drive_final.csv", context_.drives, r.final_drive_m);
     // The same drive as an RPC III drive file for the rig controller, in mm, one channel per
