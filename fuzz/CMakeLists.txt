@@ -7,6 +7,7 @@ set(RIGLOOP_FUZZ_TARGETS
   rig_config_fuzz
   road_rig_config_fuzz
   campaign_config_fuzz
+  multi_channel_campaign_config_fuzz
   model_spec_fuzz
   drive_codec_fuzz
   campaign_codec_fuzz

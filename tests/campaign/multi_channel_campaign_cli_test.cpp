@@ -4,11 +4,15 @@
 // (seeded), written as a CSV or RPC III file with named columns; the campaign runs with a short
 // identification run (10 s) so a test takes seconds. Bad input: one line, exit 2, no directory.
 #include <gtest/gtest.h>
+#include <signal.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "correction/reference_synthesis.hpp"
@@ -279,6 +283,10 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
   const std::string earlier = tmp + "/earlier";
   fs::create_directories(earlier);
   WriteText(earlier + "/summary.json", "{}\n");
+  // A multi-channel campaign's directory (its rig.yaml a road simulator's): not resumable yet.
+  const std::string resumable = tmp + "/resumable";
+  fs::create_directories(resumable);
+  WriteText(resumable + "/rig.yaml", ReadText(SourcePath(kRig)));
 
   const std::vector<BadCase> cases = {
       {"missing column",
@@ -331,6 +339,9 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
        "multi-channel drives do not travel through the DDS process graph yet"},
       {"no reference", {}, "--reference FILE is needed"},
       {"earlier campaign", {"--reference", good, "--out", earlier}, "holds an earlier campaign"},
+      {"resume",
+       {"--reference", good, "--resume", resumable, "--out", resumable},
+       "a multi-channel campaign (road simulator) cannot be resumed yet"},
   };
   for (const BadCase& c : cases) {
     const std::string dir = tmp + "/out_" + std::to_string(&c - cases.data());
@@ -370,6 +381,45 @@ TEST(MultiChannelCampaignCli, ASubsetOfTheDrivesIsCorrectedAndTheOthersHeldAtRes
   ASSERT_FALSE(iterations.empty());
   EXPECT_LT(summary.NumberAt("final_worst_percent"),
             iterations.front().NumberAt("worst_percent") / 5.0);
+}
+
+// SIGINT between two replays: exit 130, summary.json "stopped" with the iterations so far. The
+// signal is sent once iteration 0's progress line is on stderr (polled, generous deadline); the
+// campaign has 20 corrections and no stall rule to run, so it cannot end on its own first.
+TEST(MultiChannelCampaignCli, SigintStopsBetweenReplaysWithTheDirectoryWritten) {
+  const std::string tmp = rigloop::testing::TempDir("mc_cli_stop");
+  const std::string reference =
+      WriteReference(tmp + "/reference.csv", {"front.displacement", "rear.displacement"});
+  const std::string settings =
+      WriteText(tmp + "/settings.yaml",
+                "identification:\n  duration_s: 10\ncorrection:\n  max_iterations: 20\n"
+                "  tolerance_percent: 0\n  stall_threshold: 0\n");
+  const std::string dir = tmp + "/campaign";
+  rigloop::testing::ChildProcess child(
+      {RigloopExecutable(), "campaign", "--rig", SourcePath(kRig), "--reference", reference,
+       "--config", settings, "--out", dir},
+      "mc_cli_stop");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+  while (child.Stderr().find("campaign: iteration 0:") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline && child.Running()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(child.Stderr().find("campaign: iteration 0:"), std::string::npos) << child.Stderr();
+  child.Signal(SIGINT);
+  ASSERT_EQ(child.Wait(std::chrono::seconds(240)), 130) << child.Stderr();
+  const services::io::JsonValue summary = Summary(dir);
+  EXPECT_EQ(summary.TextAt("status"), "stopped");
+  EXPECT_NE(summary.TextAt("message").find("stopped by a signal"), std::string::npos);
+  const std::size_t done = Member(summary, "iterations").items().size();
+  EXPECT_GE(done, 1u);
+  EXPECT_LT(done, 21u);
+  // Every iteration summary.json lists is on disk, and the best drive so far is kept.
+  for (std::size_t i = 0; i < done; ++i) {
+    char stem[32];
+    std::snprintf(stem, sizeof stem, "%03zu", i);
+    EXPECT_TRUE(fs::exists(dir + "/iterations/" + stem + "_drive.csv")) << i;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/drive_final.drv"));
 }
 
 TEST(MultiChannelCampaignCli, HelpNamesTheRoadSimulatorsSettingsAndMethods) {
