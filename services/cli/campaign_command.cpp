@@ -439,17 +439,17 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--rig-id", options->rig_id, "Rig id on the DDS domain (default: the config's)");
   cmd->add_flag("--attach", options->attach,
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
-                "starting them");
+                "starting them (not on a road simulator)");
   cmd->add_option("--resume", options->resume_dir,
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
                   "--rig, --rig-id or override that differs is refused; give the same "
-                  "--reference");
+                  "--reference (not a road simulator's campaign yet)");
   cmd->add_option("--model", options->model_file,
                   "Invert the model of an earlier campaign (its DIR/model.json) instead of "
                   "identifying one: no identification replay (the rig and specimen must not have "
                   "changed); refused when missing, malformed, an frf campaign's or fitted at "
-                  "another sample rate");
+                  "another sample rate, and on a road simulator");
   AddDdsOptions(*cmd, options->dds, "campaign");
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;
