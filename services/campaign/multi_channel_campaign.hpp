@@ -4,9 +4,9 @@
 // channels, a MIMO model (the H1 table itself, or a state-space model by subspace identification
 // or state-space PEM), the matrix inverse, its convergence check against the H1 on the coherent
 // bins, then the multi-channel session until it ends. Every drive passes the per-channel safety
-// pass (correction/) before the plant's own RequireSafeDrives. Not yet behind DDS, settings
-// files or the command line: `rigloop campaign` runs it on a road simulator in process
-// (services/cli/multi_channel_campaign_command.cpp); not yet behind DDS.
+// pass (correction/) before the plant's own RequireSafeDrives. `rigloop campaign` runs it on a
+// road simulator in process (services/cli/multi_channel_campaign_command.cpp); not yet behind
+// DDS.
 #pragma once
 
 #include <cstdint>
