@@ -28,10 +28,12 @@
 #include "services/campaign/model_file.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "services/campaign/step_progress.hpp"
+#include "services/cli/campaign_options.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
+#include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/logging.hpp"
@@ -42,28 +44,6 @@
 namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
-
-struct CampaignCliOptions {
-  std::string mode = "processes";
-  std::string config_file;
-  std::string reference_file;
-  std::string reference_channel;
-  std::string reference_units;
-  std::string reference_format = "auto";
-  std::string rig_file;
-  std::string method;
-  std::optional<double> tolerance_percent;
-  std::optional<int> max_iterations;
-  std::string out_dir;
-  std::string rig_id;
-  bool attach = false;
-  std::string resume_dir;
-  std::string model_file;  // --model: an earlier campaign's model.json, instead of identifying
-  DdsCliOptions dds;
-  // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
-  bool config_given = false;
-  bool rig_given = false;
-};
 
 std::string Slurp(const std::string& path, const char* what) {
   std::ifstream in(path);
@@ -225,6 +205,21 @@ int RunCampaign(CampaignCliOptions options) {
     throw std::invalid_argument(
         "--model starts a campaign with an earlier campaign's model; --resume DIR continues "
         "with the model DIR records: leave out --model");
+  }
+  // A road simulator: the multi-channel campaign (in process, its own settings keys and
+  // defaults file). Not resumable yet: its directory has no session state.
+  if (!options.resume_dir.empty() && IsRoadRigConfig(options.resume_dir + "/rig.yaml")) {
+    throw std::invalid_argument("--resume " + options.resume_dir +
+                                ": a multi-channel campaign (road simulator) cannot be resumed "
+                                "yet; start a new one with --out");
+  }
+  if (options.resume_dir.empty() && IsRoadRigConfig(options.rig_file)) {
+    const std::string config_file =
+        options.config_given ? options.config_file
+                             : dds::ConfigDir() + "/campaigns/multi_axis_default.yaml";
+    return RunMultiChannelCampaignCommand(
+        options, config_file,
+        WithOverrides(LoadYaml(Slurp(config_file, "campaign config"), config_file), options));
   }
   std::string settings_yaml;
   rig_sim::Msp25Config rig_config;
@@ -404,14 +399,19 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       "both modes.");
   cmd->add_option("--mode", options->mode,
                   "processes: rig-sim, identifier and corrector as DDS processes; "
-                  "in-process: everything in this process")
+                  "in-process: everything in this process (a road simulator's campaign runs in "
+                  "process only)")
       ->capture_default_str();
-  cmd->add_option("--config", options->config_file, "Campaign settings (YAML)")
+  cmd->add_option("--config", options->config_file,
+                  "Campaign settings (YAML); on a road simulator the multi-channel keys, "
+                  "default config/campaigns/multi_axis_default.yaml")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
   cmd->add_option("--reference", options->reference_file,
                   "Reference: CSV (header, t in s, one value column in m) or RPC III (.rsp .drv "
-                  ".tim .rpc; the channel in the length unit it names)")
+                  ".tim .rpc; the channel in the length unit it names). On a road simulator "
+                  "(required): one named column per controlled channel, any order (CSV in SI "
+                  "units; RPC III channels by DESC in the units they name)")
       ->capture_default_str();
   cmd->add_option("--reference-format", options->reference_format,
                   "format of --reference: auto (by extension), csv, rpc3")
@@ -422,10 +422,14 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--units", options->reference_units,
                   "Length unit of the reference's values when its file names none or another "
                   "(m, mm, cm, um, in, ft)");
-  cmd->add_option("--rig", options->rig_file, "Rig config (config/rigs/*.yaml)")
+  cmd->add_option("--rig", options->rig_file,
+                  "Rig config (config/rigs/*.yaml); a road simulator (two_post_halfcar.yaml, "
+                  "four_poster.yaml) runs the multi-channel campaign")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--method", options->method, "parametric or frf (overrides the config)");
+  cmd->add_option("--method", options->method,
+                  "parametric or frf; on a road simulator ss, ssest or frf (overrides the "
+                  "config)");
   cmd->add_option("--tolerance", options->tolerance_percent,
                   "Converged when e_rel <= this, percent (overrides the config)");
   cmd->add_option("--max-iterations", options->max_iterations,
@@ -435,20 +439,22 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--rig-id", options->rig_id, "Rig id on the DDS domain (default: the config's)");
   cmd->add_flag("--attach", options->attach,
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
-                "starting them");
+                "starting them (not on a road simulator)");
   cmd->add_option("--resume", options->resume_dir,
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
                   "--rig, --rig-id or override that differs is refused; give the same "
-                  "--reference");
+                  "--reference (not a road simulator's campaign yet)");
   cmd->add_option("--model", options->model_file,
                   "Invert the model of an earlier campaign (its DIR/model.json) instead of "
                   "identifying one: no identification replay (the rig and specimen must not have "
                   "changed); refused when missing, malformed, an frf campaign's or fitted at "
-                  "another sample rate");
+                  "another sample rate, and on a road simulator");
   AddDdsOptions(*cmd, options->dds, "campaign");
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;
+    options->mode_given = cmd->count("--mode") > 0;
+    options->reference_given = cmd->count("--reference") > 0;
     options->rig_given = cmd->count("--rig") > 0;
     context.exit_code = RunCampaign(*options);
   });
