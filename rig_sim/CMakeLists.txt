@@ -4,6 +4,7 @@ rigloop_add_library(rigloop_rig_sim
     plant.cpp
     multi_channel_plant.cpp
     cvode_solver.cpp
+    sundials_kernels.cpp
     noise.cpp
     msp25_config.cpp
     msp25_dynamics.cpp

@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "rig_sim/sundials_kernels.hpp"
+
 namespace rigloop::rig_sim {
 namespace {
 
@@ -78,8 +80,8 @@ struct CvodeSolver::Impl {
     }
   }
 
-  static int JacTrampoline(realtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jac,
-                           void* user_data, N_Vector, N_Vector, N_Vector) {
+  static int JacTrampoline(realtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jac, void* user_data,
+                           N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user_data);
     try {
       double* data = SUNDenseMatrix_Data(jac);
@@ -137,14 +139,21 @@ CvodeSolver::CvodeSolver(OdeSystem& system, const CvodeOptions& options)
   SUNContext ctx = nullptr;
   Check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
   s.context.reset(ctx);
+  // The library's serial vector, dense matrix and dense solver with their arithmetic compiled
+  // here (sundials_kernels.hpp: the same operations in the same order, bit for bit); CVODE's
+  // work vectors are clones of y and inherit it.
   s.y.reset(CheckHandle(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  sundials_kernels::InstallVectorOps(s.y.get());
   N_VConst(0.0, s.y.get());
   s.abstol.reset(CheckHandle(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  sundials_kernels::InstallVectorOps(s.abstol.get());
   std::memcpy(N_VGetArrayPointer(s.abstol.get()), options.absolute_tolerance.data(),
               sizeof(double) * static_cast<std::size_t>(n));
   s.matrix.reset(CheckHandle(SUNDenseMatrix(n, n, ctx), "SUNDenseMatrix"));
+  sundials_kernels::InstallDenseMatrixOps(s.matrix.get());
   s.linear_solver.reset(
       CheckHandle(SUNLinSol_Dense(s.y.get(), s.matrix.get(), ctx), "SUNLinSol_Dense"));
+  sundials_kernels::InstallDenseSolverOps(s.linear_solver.get());
   s.mem.reset(CheckHandle(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
   void* mem = s.mem.get();
   Check(CVodeSetErrHandlerFn(mem, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");

@@ -1,0 +1,367 @@
+#include "rig_sim/sundials_kernels.hpp"
+
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cfloat>
+#include <cmath>
+
+namespace rigloop::rig_sim::sundials_kernels {
+namespace {
+
+// ---- serial N_Vector ----------------------------------------------------------------------
+
+inline sunindextype Length(N_Vector v) { return NV_LENGTH_S(v); }
+inline realtype* Data(N_Vector v) { return NV_DATA_S(v); }
+
+// z = a x + b y with the serial implementation's cases: a and b of ±1 give the same values as
+// the plain formula, but a == b is computed as a (x + y) and a == -b as a (x - y).
+void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const sunindextype n = Length(x);
+  const realtype* xd = Data(x);
+  const realtype* yd = Data(y);
+  realtype* zd = Data(z);
+  const bool a_one = a == 1.0, b_one = b == 1.0, a_minus = a == -1.0, b_minus = b == -1.0;
+  if (a_one && b_one) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + yd[i];
+  } else if (a_one && b_minus) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] - yd[i];
+  } else if (a_minus && b_one) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = yd[i] - xd[i];
+  } else if (a_one) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = b * yd[i] + xd[i];
+  } else if (b_one) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + yd[i];
+  } else if (a_minus) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = b * yd[i] - xd[i];
+  } else if (b_minus) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] - yd[i];
+  } else if (a == b) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
+  } else if (a == -b) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
+  } else {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+  }
+}
+
+void Const(realtype c, N_Vector z) {
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(z); i < n; ++i) zd[i] = c;
+}
+
+void Prod(N_Vector x, N_Vector y, N_Vector z) {
+  const realtype *xd = Data(x), *yd = Data(y);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = xd[i] * yd[i];
+}
+
+void Div(N_Vector x, N_Vector y, N_Vector z) {
+  const realtype *xd = Data(x), *yd = Data(y);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = xd[i] / yd[i];
+}
+
+void Scale(realtype c, N_Vector x, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = c * xd[i];
+}
+
+void Abs(N_Vector x, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = std::abs(xd[i]);
+}
+
+void Inv(N_Vector x, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = 1.0 / xd[i];
+}
+
+void AddConst(N_Vector x, realtype b, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = xd[i] + b;
+}
+
+realtype DotProd(N_Vector x, N_Vector y) {
+  const realtype *xd = Data(x), *yd = Data(y);
+  realtype sum = 0.0;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) sum += xd[i] * yd[i];
+  return sum;
+}
+
+realtype MaxNorm(N_Vector x) {
+  const realtype* xd = Data(x);
+  realtype max = 0.0;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
+    if (std::abs(xd[i]) > max) max = std::abs(xd[i]);
+  }
+  return max;
+}
+
+realtype WSqrSum(N_Vector x, N_Vector w) {
+  const realtype *xd = Data(x), *wd = Data(w);
+  realtype sum = 0.0;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
+    const realtype p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  return sum;
+}
+
+realtype WSqrSumMask(N_Vector x, N_Vector w, N_Vector id) {
+  const realtype *xd = Data(x), *wd = Data(w), *idd = Data(id);
+  realtype sum = 0.0;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
+    if (idd[i] > 0.0) {
+      const realtype p = xd[i] * wd[i];
+      sum += p * p;
+    }
+  }
+  return sum;
+}
+
+realtype WrmsNorm(N_Vector x, N_Vector w) {
+  return std::sqrt(WSqrSum(x, w) / static_cast<realtype>(Length(x)));
+}
+
+realtype WrmsNormMask(N_Vector x, N_Vector w, N_Vector id) {
+  return std::sqrt(WSqrSumMask(x, w, id) / static_cast<realtype>(Length(x)));
+}
+
+realtype Min(N_Vector x) {
+  const realtype* xd = Data(x);
+  realtype min = xd[0];
+  for (sunindextype i = 1, n = Length(x); i < n; ++i) {
+    if (xd[i] < min) min = xd[i];
+  }
+  return min;
+}
+
+realtype WL2Norm(N_Vector x, N_Vector w) { return std::sqrt(WSqrSum(x, w)); }
+
+realtype L1Norm(N_Vector x) {
+  const realtype* xd = Data(x);
+  realtype sum = 0.0;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) sum += std::abs(xd[i]);
+  return sum;
+}
+
+void Compare(realtype c, N_Vector x, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = std::abs(xd[i]) >= c ? 1.0 : 0.0;
+}
+
+booleantype InvTest(N_Vector x, N_Vector z) {
+  const realtype* xd = Data(x);
+  realtype* zd = Data(z);
+  booleantype no_zero = SUNTRUE;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
+    if (xd[i] == 0.0) {
+      no_zero = SUNFALSE;
+    } else {
+      zd[i] = 1.0 / xd[i];
+    }
+  }
+  return no_zero;
+}
+
+booleantype ConstrMask(N_Vector c, N_Vector x, N_Vector m) {
+  const realtype *cd = Data(c), *xd = Data(x);
+  realtype* md = Data(m);
+  bool violated = false;
+  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
+    md[i] = 0.0;
+    if (cd[i] == 0.0) continue;
+    if ((std::abs(cd[i]) > 1.5 && xd[i] * cd[i] <= 0.0) ||
+        (std::abs(cd[i]) > 0.5 && xd[i] * cd[i] < 0.0)) {
+      md[i] = 1.0;
+      violated = true;
+    }
+  }
+  return violated ? SUNFALSE : SUNTRUE;
+}
+
+realtype MinQuotient(N_Vector num, N_Vector denom) {
+  const realtype *nd = Data(num), *dd = Data(denom);
+  bool first = true;
+  realtype min = DBL_MAX;
+  for (sunindextype i = 0, n = Length(num); i < n; ++i) {
+    if (dd[i] == 0.0) continue;
+    const realtype q = nd[i] / dd[i];
+    if (first) {
+      min = q;
+      first = false;
+    } else if (q < min) {
+      min = q;
+    }
+  }
+  return min;
+}
+
+// ---- dense SUNMatrix -------------------------------------------------------------------------
+
+int MatrixCopy(SUNMatrix a, SUNMatrix b) {
+  if (SUNMatGetID(b) != SUNMATRIX_DENSE || SM_ROWS_D(a) != SM_ROWS_D(b) ||
+      SM_COLUMNS_D(a) != SM_COLUMNS_D(b)) {
+    return SUNMAT_ILL_INPUT;
+  }
+  const realtype* src = SM_DATA_D(a);
+  realtype* dst = SM_DATA_D(b);
+  for (sunindextype k = 0, n = SM_LDATA_D(a); k < n; ++k) dst[k] = src[k];
+  return SUNMAT_SUCCESS;
+}
+
+// A = c A + I.
+int MatrixScaleAddI(realtype c, SUNMatrix a) {
+  const sunindextype rows = SM_ROWS_D(a), cols = SM_COLUMNS_D(a);
+  realtype* d = SM_DATA_D(a);
+  for (sunindextype j = 0; j < cols; ++j) {
+    realtype* col = d + j * rows;
+    for (sunindextype i = 0; i < rows; ++i) col[i] *= c;
+    if (j < rows) col[j] += 1.0;
+  }
+  return SUNMAT_SUCCESS;
+}
+
+SUNMatrix MatrixClone(SUNMatrix a) {
+  SUNMatrix b = SUNDenseMatrix(SM_ROWS_D(a), SM_COLUMNS_D(a), a->sunctx);
+  if (b != nullptr) InstallDenseMatrixOps(b);
+  return b;
+}
+
+// ---- dense SUNLinearSolver ------------------------------------------------------------------
+
+// LU with partial pivoting in place, column by column: the multipliers below the diagonal are
+// scaled by the pivot's reciprocal, as SUNDIALS' dense GETRF. Returns 0, or k + 1 if the k-th
+// pivot is zero.
+sunindextype Factor(realtype* a, sunindextype n, sunindextype* p) {
+  for (sunindextype k = 0; k < n; ++k) {
+    realtype* col_k = a + k * n;
+    sunindextype l = k;
+    for (sunindextype i = k + 1; i < n; ++i) {
+      if (std::abs(col_k[i]) > std::abs(col_k[l])) l = i;
+    }
+    p[k] = l;
+    if (col_k[l] == 0.0) return k + 1;
+    if (l != k) {
+      for (sunindextype j = 0; j < n; ++j) {
+        realtype* col = a + j * n;
+        const realtype t = col[l];
+        col[l] = col[k];
+        col[k] = t;
+      }
+    }
+    const realtype mult = 1.0 / col_k[k];
+    for (sunindextype i = k + 1; i < n; ++i) col_k[i] *= mult;
+    for (sunindextype j = k + 1; j < n; ++j) {
+      realtype* col_j = a + j * n;
+      const realtype a_kj = col_j[k];
+      if (a_kj != 0.0) {
+        for (sunindextype i = k + 1; i < n; ++i) col_j[i] -= a_kj * col_k[i];
+      }
+    }
+  }
+  return 0;
+}
+
+void SolveFactored(const realtype* a, sunindextype n, const sunindextype* p, realtype* b) {
+  for (sunindextype k = 0; k < n; ++k) {
+    const sunindextype pk = p[k];
+    if (pk != k) {
+      const realtype t = b[k];
+      b[k] = b[pk];
+      b[pk] = t;
+    }
+  }
+  for (sunindextype k = 0; k < n - 1; ++k) {
+    const realtype* col_k = a + k * n;
+    for (sunindextype i = k + 1; i < n; ++i) b[i] -= col_k[i] * b[k];
+  }
+  for (sunindextype k = n - 1; k > 0; --k) {
+    const realtype* col_k = a + k * n;
+    b[k] /= col_k[k];
+    for (sunindextype i = 0; i < k; ++i) b[i] -= col_k[i] * b[k];
+  }
+  b[0] /= a[0];
+}
+
+SUNLinearSolverContent_Dense Content(SUNLinearSolver s) {
+  return static_cast<SUNLinearSolverContent_Dense>(s->content);
+}
+
+int SolverSetup(SUNLinearSolver s, SUNMatrix a) {
+  if (a == nullptr || SUNMatGetID(a) != SUNMATRIX_DENSE || SM_ROWS_D(a) != SM_COLUMNS_D(a)) {
+    Content(s)->last_flag = SUNLS_ILL_INPUT;
+    return SUNLS_ILL_INPUT;
+  }
+  Content(s)->last_flag = Factor(SM_DATA_D(a), SM_ROWS_D(a), Content(s)->pivots);
+  return Content(s)->last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
+}
+
+int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype /*tol*/) {
+  if (a == nullptr || x == nullptr || b == nullptr) {
+    Content(s)->last_flag = SUNLS_MEM_NULL;
+    return SUNLS_MEM_NULL;
+  }
+  const sunindextype n = SM_ROWS_D(a);
+  realtype* xd = N_VGetArrayPointer(x);
+  const realtype* bd = N_VGetArrayPointer(b);
+  if (xd != bd) {
+    for (sunindextype i = 0; i < n; ++i) xd[i] = bd[i];
+  }
+  SolveFactored(SM_DATA_D(a), n, Content(s)->pivots, xd);
+  Content(s)->last_flag = SUNLS_SUCCESS;
+  return SUNLS_SUCCESS;
+}
+
+}  // namespace
+
+void InstallVectorOps(N_Vector v) {
+  N_Vector_Ops ops = v->ops;
+  ops->nvlinearsum = LinearSum;
+  ops->nvconst = Const;
+  ops->nvprod = Prod;
+  ops->nvdiv = Div;
+  ops->nvscale = Scale;
+  ops->nvabs = Abs;
+  ops->nvinv = Inv;
+  ops->nvaddconst = AddConst;
+  ops->nvdotprod = DotProd;
+  ops->nvmaxnorm = MaxNorm;
+  ops->nvwrmsnorm = WrmsNorm;
+  ops->nvwrmsnormmask = WrmsNormMask;
+  ops->nvmin = Min;
+  ops->nvwl2norm = WL2Norm;
+  ops->nvl1norm = L1Norm;
+  ops->nvcompare = Compare;
+  ops->nvinvtest = InvTest;
+  ops->nvconstrmask = ConstrMask;
+  ops->nvminquotient = MinQuotient;
+  ops->nvdotprodlocal = DotProd;
+  ops->nvmaxnormlocal = MaxNorm;
+  ops->nvminlocal = Min;
+  ops->nvl1normlocal = L1Norm;
+  ops->nvinvtestlocal = InvTest;
+  ops->nvconstrmasklocal = ConstrMask;
+  ops->nvminquotientlocal = MinQuotient;
+  ops->nvwsqrsumlocal = WSqrSum;
+  ops->nvwsqrsummasklocal = WSqrSumMask;
+}
+
+void InstallDenseMatrixOps(SUNMatrix a) {
+  a->ops->copy = MatrixCopy;
+  a->ops->scaleaddi = MatrixScaleAddI;
+  a->ops->clone = MatrixClone;
+}
+
+void InstallDenseSolverOps(SUNLinearSolver s) {
+  s->ops->setup = SolverSetup;
+  s->ops->solve = SolverSolve;
+}
+
+}  // namespace rigloop::rig_sim::sundials_kernels
