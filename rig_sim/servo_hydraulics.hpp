@@ -40,12 +40,23 @@ inline Beta BulkModulus(const Msp25Config::Oil& oil, double p) {
   const double dnum = -e / (pp * pp);
   const double dden = -2.0 * e * oil.bulk_modulus_pa / (pp * pp * pp);
   const double value = oil.bulk_modulus_pa * num / den;
-  const double slope = floored ? 0.0 : oil.bulk_modulus_pa * (dnum * den - num * dden) / (den * den);
+  const double slope =
+      floored ? 0.0 : oil.bulk_modulus_pa * (dnum * den - num * dden) / (den * den);
   return {value, slope};
 }
 
+// tanh(z) bit for bit, without the library call where it is ±1: for |z| >= 20,
+// 1 - tanh|z| < 2 e^-40 = 8.5e-18, under half an ulp of 1 (1.1e-16), so std::tanh returns exactly
+// ±1 there (glibc computes it through expm1 up to |z| = 22). The friction's and the damper
+// blend's tanh(v / 1 mm/s) are there whenever |v| >= 20 mm/s, most of a road drive.
+inline double Tanh(double z) {
+  if (z >= 20.0) return 1.0;
+  if (z <= -20.0) return -1.0;
+  return std::tanh(z);
+}
+
 inline double Sech2(double z) {
-  const double t = std::tanh(z);
+  const double t = Tanh(z);
   return 1.0 - t * t;
 }
 
@@ -97,15 +108,19 @@ inline double CrossFlow(const Msp25Config& c, double k_bypass, double dp, double
 }
 
 // Friction F_fr(v) = (F_C + (F_S - F_C) exp(-(v/v_S)²)) tanh(v/v_ε) + b v, and dF_fr/dv.
+// exp(-(v/v_S)²) is exactly 0 beyond (v/v_S)² = 745.13 (the smallest subnormal is e^-744.4), so
+// the call is skipped there.
 inline double FrictionForce(const Msp25Config::Friction& fr, double v, double* slope) {
   const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
-  const double stribeck = std::exp(-(v / vs) * (v / vs));
+  const double r2 = (v / vs) * (v / vs);
+  const double stribeck = r2 > 746.0 ? 0.0 : std::exp(-r2);
   const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
+  const double t = Tanh(v / ve);
   if (slope != nullptr) {
     const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
-    *slope = dlevel * std::tanh(v / ve) + level * Sech2(v / ve) / ve + fr.viscous_n_s_m;
+    *slope = dlevel * t + level * (1.0 - t * t) / ve + fr.viscous_n_s_m;
   }
-  return level * std::tanh(v / ve) + fr.viscous_n_s_m * v;
+  return level * t + fr.viscous_n_s_m * v;
 }
 
 // End stops beyond ±S/2: F_es = k_es (x ∓ S/2) + c_es v there, 0 inside; dF_es/dx, dF_es/dv.
@@ -124,20 +139,24 @@ inline double EndStopForce(const Msp25Config& c, double x, double v, double* dx,
 //   F_c(v) = c_c2 v + (c_c1 - c_c2) v_kc tanh(v / v_kc),
 //   F_r(v) = c_r2 v + (c_r1 - c_r2) v_kr tanh(v / v_kr),
 //   σ(v) = (1 + tanh(v / v_b)) / 2,  F_ss = σ F_c + (1 - σ) F_r.
+// Equal knees (the bundled specimens) share one tanh, the same value.
 inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double* slope) {
   const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
+  const double tc = std::tanh(v / kc);
+  const double tr = kr == kc ? tc : std::tanh(v / kr);
   const double fc = dm.compression_high_n_s_m * v +
-                    (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * std::tanh(v / kc);
-  const double frb = dm.rebound_high_n_s_m * v +
-                     (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * std::tanh(v / kr);
+                    (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * tc;
+  const double frb =
+      dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * tr;
   const double vb = dm.blend_velocity_m_s;
-  const double sigma = 0.5 * (1.0 + std::tanh(v / vb));
+  const double tb = Tanh(v / vb);
+  const double sigma = 0.5 * (1.0 + tb);
   if (slope != nullptr) {
     const double dfc = dm.compression_high_n_s_m +
-                       (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * Sech2(v / kc);
+                       (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * (1.0 - tc * tc);
     const double dfrb =
-        dm.rebound_high_n_s_m + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * Sech2(v / kr);
-    const double dsigma = 0.5 * Sech2(v / vb) / vb;
+        dm.rebound_high_n_s_m + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * (1.0 - tr * tr);
+    const double dsigma = 0.5 * (1.0 - tb * tb) / vb;
     *slope = dsigma * (fc - frb) + sigma * dfc + (1.0 - sigma) * dfrb;
   }
   return sigma * fc + (1.0 - sigma) * frb;

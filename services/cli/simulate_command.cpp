@@ -17,6 +17,7 @@
 // writes t, the drives and every response channel by its name (RPC III: m as mm). --resample,
 // --rate, --units, --seed as for the MSP25.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -354,11 +355,24 @@ int RunSimulate(const SimulateOptions& o) {
       out << "t";
       for (const std::string& name : names) out << "," << name;
       out << "\n";
-      out.precision(12);
+      // Every number as the stream's precision 12 wrote it (%.12g), by std::to_chars (the
+      // standard defines it so) without the stream's formatting per number: one write per row.
+      std::string row;
+      char number[32];  // %.12g of any double: sign, 12 digits, point, e-308
+      const auto append = [&row, &number](double value) {
+        row.append(number,
+                   std::to_chars(number, number + sizeof number, value, std::chars_format::general,
+                                 12).ptr);
+      };
       for (Eigen::Index i = 0; i < drive.drive.size(); ++i) {
-        out << static_cast<double>(i) / drive.sample_rate_hz;
-        for (const Eigen::VectorXd* column : columns) out << "," << (*column)[i];
-        out << "\n";
+        row.clear();
+        append(static_cast<double>(i) / drive.sample_rate_hz);
+        for (const Eigen::VectorXd* column : columns) {
+          row += ',';
+          append((*column)[i]);
+        }
+        row += '\n';
+        out.write(row.data(), static_cast<std::streamsize>(row.size()));
       }
     });
   }
