@@ -16,3 +16,6 @@ rigloop_add_library(rigloop_rig_sim
     transfer_function_plant.cpp
   PUBLIC_DEPS rigloop_core
   PRIVATE_DEPS SUNDIALS::cvode)
+# The SUNDIALS kernels run on vectors of 5-30 entries: the vectoriser's alignment prologue and
+# remainder loops cost more there than they save (the arithmetic is the same either way).
+set_source_files_properties(sundials_kernels.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize)

@@ -14,29 +14,16 @@ namespace {
 inline sunindextype Length(N_Vector v) { return NV_LENGTH_S(v); }
 inline realtype* Data(N_Vector v) { return NV_DATA_S(v); }
 
-// z = a x + b y with the serial implementation's cases: a and b of ±1 give the same values as
-// the plain formula, but a == b is computed as a (x + y) and a == -b as a (x - y).
+// z = a x + b y as the serial implementation computes it. Its special cases for a or b of ±1
+// (x + y, x - y, a x + y, b y - x, ...) give the values of the plain formula bit for bit (a
+// product by ±1 and a negation are exact, a sum commutes); only a == b, computed as a (x + y),
+// and a == -b, as a (x - y), round differently, so those two are kept.
 void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
   const sunindextype n = Length(x);
   const realtype* xd = Data(x);
   const realtype* yd = Data(y);
   realtype* zd = Data(z);
-  const bool a_one = a == 1.0, b_one = b == 1.0, a_minus = a == -1.0, b_minus = b == -1.0;
-  if (a_one && b_one) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + yd[i];
-  } else if (a_one && b_minus) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] - yd[i];
-  } else if (a_minus && b_one) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = yd[i] - xd[i];
-  } else if (a_one) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = b * yd[i] + xd[i];
-  } else if (b_one) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + yd[i];
-  } else if (a_minus) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = b * yd[i] - xd[i];
-  } else if (b_minus) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] - yd[i];
-  } else if (a == b) {
+  if (a == b) {
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
   } else if (a == -b) {
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
@@ -239,7 +226,10 @@ SUNMatrix MatrixClone(SUNMatrix a) {
 // LU with partial pivoting in place, column by column: the multipliers below the diagonal are
 // scaled by the pivot's reciprocal, as SUNDIALS' dense GETRF. Returns 0, or k + 1 if the k-th
 // pivot is zero.
-sunindextype Factor(realtype* a, sunindextype n, sunindextype* p) {
+// N > 0 fixes the size at compile time (the loops unroll), N = 0 takes it from n.
+template <sunindextype N>
+sunindextype Factor(realtype* a, sunindextype n_runtime, sunindextype* p) {
+  const sunindextype n = N > 0 ? N : n_runtime;
   for (sunindextype k = 0; k < n; ++k) {
     realtype* col_k = a + k * n;
     sunindextype l = k;
@@ -269,7 +259,9 @@ sunindextype Factor(realtype* a, sunindextype n, sunindextype* p) {
   return 0;
 }
 
-void SolveFactored(const realtype* a, sunindextype n, const sunindextype* p, realtype* b) {
+template <sunindextype N>
+void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype* p, realtype* b) {
+  const sunindextype n = N > 0 ? N : n_runtime;
   for (sunindextype k = 0; k < n; ++k) {
     const sunindextype pk = p[k];
     if (pk != k) {
@@ -299,7 +291,13 @@ int SolverSetup(SUNLinearSolver s, SUNMatrix a) {
     Content(s)->last_flag = SUNLS_ILL_INPUT;
     return SUNLS_ILL_INPUT;
   }
-  Content(s)->last_flag = Factor(SM_DATA_D(a), SM_ROWS_D(a), Content(s)->pivots);
+  const sunindextype n = SM_ROWS_D(a);
+  realtype* d = SM_DATA_D(a);
+  sunindextype* p = Content(s)->pivots;
+  // The MSP25's hydraulics have 5 states (7 with the frame); the road simulators 16 and 30.
+  Content(s)->last_flag = n == 5   ? Factor<5>(d, n, p)
+                          : n == 7 ? Factor<7>(d, n, p)
+                                   : Factor<0>(d, n, p);
   return Content(s)->last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
 }
 
@@ -314,7 +312,15 @@ int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype
   if (xd != bd) {
     for (sunindextype i = 0; i < n; ++i) xd[i] = bd[i];
   }
-  SolveFactored(SM_DATA_D(a), n, Content(s)->pivots, xd);
+  const realtype* d = SM_DATA_D(a);
+  const sunindextype* p = Content(s)->pivots;
+  if (n == 5) {
+    SolveFactored<5>(d, n, p, xd);
+  } else if (n == 7) {
+    SolveFactored<7>(d, n, p, xd);
+  } else {
+    SolveFactored<0>(d, n, p, xd);
+  }
   Content(s)->last_flag = SUNLS_SUCCESS;
   return SUNLS_SUCCESS;
 }
