@@ -10,6 +10,11 @@ rigloop_add_unit_test(rig_sim_disturbances_test
   DEPS rigloop_rig_sim
   LABELS unit
   TIMEOUT 120)
+# The compiled SUNDIALS kernels against the library's own serial vector and dense solver.
+rigloop_add_unit_test(rig_sim_sundials_kernels_test
+  SOURCES rig_sim_sundials_kernels_test.cpp
+  DEPS rigloop_rig_sim SUNDIALS::cvode
+  LABELS unit)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim
