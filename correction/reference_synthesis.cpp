@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -123,6 +124,59 @@ Eigen::VectorXd SynthesizeSweepReference(const SweepReferenceOptions& o) {
   }
   ApplyCosineTaper(x, TaperSamples(o.taper_s, o.sample_rate_hz));
   return x;
+}
+
+bool ContentDriftOptions::Validate(std::string* error) const {
+  auto fail = [error](const char* what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (segments < 2) return fail("segments must be >= 2");
+  if (!(skip_s >= 0) || !std::isfinite(skip_s)) return fail("skip_s must be finite and >= 0");
+  return true;
+}
+
+double ContentDrift(const Eigen::VectorXd& r, double sample_rate_hz, const ContentDriftOptions& o) {
+  std::string error;
+  if (!o.Validate(&error)) throw std::invalid_argument("content drift: " + error);
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    throw std::invalid_argument("content drift: the sample rate must be > 0");
+  }
+  if (!r.allFinite()) throw std::invalid_argument("content drift: the reference holds NaN or inf");
+  const auto skip = static_cast<Eigen::Index>(std::llround(o.skip_s * sample_rate_hz));
+  const Eigen::Index usable = r.size() - 2 * skip;
+  const Eigen::Index part = usable > 0 ? usable / o.segments : 0;
+  if (part < 64) {
+    throw std::invalid_argument(
+        "content drift: " + std::to_string(r.size()) + " samples give parts of " +
+        std::to_string(std::max<Eigen::Index>(part, 0)) + " samples (at least 64 needed)");
+  }
+  const Eigen::Index m = FastFftLength(part);
+  Eigen::VectorXd window(part);
+  for (Eigen::Index i = 0; i < part; ++i) {
+    window[i] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
+                                     static_cast<double>(part - 1));
+  }
+  double lowest = 0.0, highest = 0.0;
+  int with_power = 0;
+  for (int s = 0; s < o.segments; ++s) {
+    const Eigen::VectorXd x = r.segment(skip + s * part, part);
+    const Eigen::VectorXd windowed = ((x.array() - x.mean()) * window.array()).matrix();
+    const Eigen::VectorXcd spectrum = RealFft(windowed, m);
+    double power = 0.0, weighted_log = 0.0;
+    for (Eigen::Index k = 1; k < spectrum.size(); ++k) {
+      const double p = std::norm(spectrum[k]);
+      power += p;
+      weighted_log +=
+          p * std::log(static_cast<double>(k) * sample_rate_hz / static_cast<double>(m));
+    }
+    if (!(power > 0)) continue;
+    const double centre = std::exp(weighted_log / power);
+    lowest = with_power == 0 ? centre : std::min(lowest, centre);
+    highest = with_power == 0 ? centre : std::max(highest, centre);
+    ++with_power;
+  }
+  return with_power < 2 ? 1.0 : highest / lowest;
 }
 
 }  // namespace rigloop::correction

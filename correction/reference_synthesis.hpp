@@ -52,4 +52,22 @@ struct SweepReferenceOptions {
 // @throws std::invalid_argument if the options are invalid (naming the field).
 Eigen::VectorXd SynthesizeSweepReference(const SweepReferenceOptions& options);
 
+// How far a reference's content moves along the record (docs/correction.md, "The sweep: which
+// model to invert"). The record without skip_s at each end is cut into `segments` equal parts; of
+// each part (its mean removed, Hann window) the power-weighted geometric mean frequency
+//   c_i = exp( sum_k P_k ln f_k / sum_k P_k ),  k over the bins above DC,
+// and the drift is max_i c_i / min_i c_i over the parts that have power (1: the same content
+// throughout; fewer than two such parts: 1). Road profiles of seeds 1-11 give 1.1-2.3, the 1-100
+// Hz logarithmic sweep 27 (its parts are a factor 100^(1/4) apart).
+struct ContentDriftOptions {
+  int segments = 4;
+  double skip_s = 1.0;  // the taper
+  bool Validate(std::string* error) const;
+};
+
+// @throws std::invalid_argument if the options are invalid, fs <= 0, r holds NaN/inf, or a part
+//         has fewer than 64 samples (naming the value).
+double ContentDrift(const Eigen::VectorXd& r, double sample_rate_hz,
+                    const ContentDriftOptions& options = {});
+
 }  // namespace rigloop::correction

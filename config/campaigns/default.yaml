@@ -35,9 +35,14 @@ identification:
   # on the reference's length; the structure chosen above is fitted to (e, y(u_0 + e) - y(u_0)),
   # the rig's incremental dynamics along this very trajectory). superposed: iteration 1 at
   # 0.28-0.35 % instead of 0.42-0.86 %, so that the learned iteration 2 reaches 0.10-0.11 % on
-  # every rig (docs/correction.md, "Two corrections"); it costs one replay.
-  trajectory: superposed
+  # every rig (docs/correction.md, "Two corrections"); it costs one replay. auto (the default):
+  # superposed when the reference's content stays put along the record (its content drift, the
+  # ratio of the highest to the lowest mean frequency of its four quarters, <= trajectory_drift_limit:
+  # roads 1.1-2.3), else rest (a 1-100 Hz sweep, drift 27: iteration 2 at 0.66-0.79 % instead of
+  # 0.66-1.20 %, one replay fewer; docs/correction.md, "The sweep: which model to invert").
+  trajectory: auto
   trajectory_level_m: 0.0005  # peak of e, m
+  trajectory_drift_limit: 4   # auto: superposed up to this content drift
   estimation_fraction: 0.7    # first 70 % estimates, the rest validates
   detrend: mean               # none | mean | linear
 

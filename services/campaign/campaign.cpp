@@ -15,6 +15,7 @@
 #include "core/checksum.hpp"
 #include "core/drive_check.hpp"
 #include "correction/drive_safety.hpp"
+#include "correction/reference_synthesis.hpp"
 #include "core/model_selection.hpp"
 #include "services/stop_signal.hpp"
 
@@ -70,14 +71,23 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name) {
 }
 
 std::string ToString(TrajectoryIdentification mode) {
-  return mode == TrajectoryIdentification::kSuperposed ? "superposed" : "rest";
+  switch (mode) {
+    case TrajectoryIdentification::kRest:
+      return "rest";
+    case TrajectoryIdentification::kSuperposed:
+      return "superposed";
+    case TrajectoryIdentification::kAuto:
+      return "auto";
+  }
+  return "unknown";
 }
 
 TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name) {
   if (name == "rest") return TrajectoryIdentification::kRest;
   if (name == "superposed") return TrajectoryIdentification::kSuperposed;
+  if (name == "auto") return TrajectoryIdentification::kAuto;
   throw std::invalid_argument("unknown trajectory identification '" + name +
-                              "' (expected rest or superposed)");
+                              "' (expected rest, superposed or auto)");
 }
 
 bool CampaignSettings::Validate(std::string* error) const {
@@ -103,6 +113,9 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (!(measurement_noise_rms_m >= 0)) return fail("measurement_noise_rms_m must be >= 0");
   if (!(trajectory_level_m > 0) || !std::isfinite(trajectory_level_m)) {
     return fail("identification.trajectory_level_m must be finite and > 0");
+  }
+  if (!(trajectory_drift_limit >= 1) || !std::isfinite(trajectory_drift_limit)) {
+    return fail("identification.trajectory_drift_limit must be finite and >= 1");
   }
   std::string inner;
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
@@ -376,6 +389,33 @@ Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::In
   return x;
 }
 
+// Whether the corrections invert the model around the trajectory (settings.trajectory, kAuto
+// resolved from the reference), and the one line that says so.
+bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& reference_m,
+                      double fs, std::string* why) {
+  if (settings.trajectory != TrajectoryIdentification::kAuto) {
+    *why = "model around the trajectory: " + ToString(settings.trajectory) + " (the setting)";
+    return settings.trajectory == TrajectoryIdentification::kSuperposed;
+  }
+  const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
+  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
+  if (reference_m.size() - 2 * skip < 64 * parts.segments) {
+    *why =
+        "model around the trajectory: superposed (auto: the reference is too short to measure "
+        "its content drift)";
+    return true;
+  }
+  const double drift = correction::ContentDrift(reference_m, fs, parts);
+  const bool superposed = drift <= settings.trajectory_drift_limit;
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g)",
+                superposed ? "superposed" : "rest", drift, superposed ? "<=" : ">",
+                settings.trajectory_drift_limit);
+  *why = line;
+  return superposed;
+}
+
 }  // namespace
 
 CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer) {
@@ -442,12 +482,13 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       result.convergence_check = inverse->CheckConvergence(
           measured_g(inverse->grid().omega), settings_.correction.gain, trusted(inverse->grid().omega));
     }
-    if (observer != nullptr) observer->OnModel(result);
-
     // The model around the trajectory: fitted after iteration 0 (below), or again from the
     // recorded replay on resume (the same doubles, so the same model).
-    const bool around_trajectory = settings_.trajectory == TrajectoryIdentification::kSuperposed &&
-                                   settings_.method == CorrectionMethod::kParametric;
+    const bool around_trajectory =
+        settings_.method == CorrectionMethod::kParametric &&
+        AroundTrajectory(settings_, reference_m, fs, &result.trajectory_choice);
+    if (observer != nullptr) observer->OnModel(result);
+
     bool trajectory_done = false;
     auto trajectory_inverse = [&](const Eigen::VectorXd& e, const Eigen::VectorXd& dy)
         -> std::shared_ptr<const correction::FrequencyDomainInverse> {

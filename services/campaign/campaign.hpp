@@ -42,8 +42,12 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name);
 //               reference's length (seed identification.seed + 1); the chosen structure is fitted
 //               to (e, y(u_0 + e) - y(u_0)): the rig's incremental dynamics along this very
 //               trajectory. The corrections (and the learning's prior) invert that model.
-enum class TrajectoryIdentification { kRest, kSuperposed };
-std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed"
+//  kAuto:       kSuperposed when the reference's content stays put along the record
+//               (correction::ContentDrift <= trajectory_drift_limit: a road profile), else kRest
+//               (a sweep: the model around the trajectory averages the rig over the whole record
+//               at every frequency, where a sweep is at each frequency at one time only).
+enum class TrajectoryIdentification { kRest, kSuperposed, kAuto };
+std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed", "auto"
 TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name);
 
 struct CampaignSettings {
@@ -87,8 +91,10 @@ struct CampaignSettings {
   // which excite the rig where the reference drives it, and rebuild the inverse.
   bool update_model = false;
   // Identification around the operating trajectory (parametric only; one replay more).
-  TrajectoryIdentification trajectory = TrajectoryIdentification::kSuperposed;
+  TrajectoryIdentification trajectory = TrajectoryIdentification::kAuto;
   double trajectory_level_m = 0.0005;  // peak of e; > 0
+  // kAuto: the largest content drift (correction::ContentDrift, 4 parts) still superposed; >= 1.
+  double trajectory_drift_limit = 4.0;
   bool Validate(std::string* error) const;
 };
 
@@ -118,6 +124,9 @@ struct CampaignResult {
   // Where the noise rms came from: "rig" (its transducer, RigInfoRecord), "setting"
   // (measurement_noise_rms_m) or "not known".
   std::string noise_floor_source = "not known";
+  // Which model the corrections invert and why, one line ("model around the trajectory: rest
+  // (auto: the reference's content drift 26.6 > 4)"); parametric only, else empty.
+  std::string trajectory_choice;
   double wall_s = 0.0;
   double identification_s = 0.0;    // excitation replay + fitting
   double inversion_s = 0.0;

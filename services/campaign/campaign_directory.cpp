@@ -153,6 +153,9 @@ void CampaignDirectory::OnModel(const CampaignResult& partial) {
     *progress_ << "campaign: model " << partial.model_spec;
     if (partial.model_spec != "frf") *progress_ << " (validation fit " << partial.model_fit << " %)";
     *progress_ << "; " << partial.convergence_check.message << "\n";
+    if (!partial.trajectory_choice.empty()) {
+      *progress_ << "campaign: " << partial.trajectory_choice << "\n";
+    }
   }
 }
 

@@ -107,6 +107,8 @@ const std::map<std::string, Setter>& Setters() {
        Named([](S& s) -> auto& { return s.trajectory; }, TrajectoryIdentificationFromString)},
       {"identification.trajectory_level_m",
        Number([](S& s) -> auto& { return s.trajectory_level_m; })},
+      {"identification.trajectory_drift_limit",
+       Number([](S& s) -> auto& { return s.trajectory_drift_limit; })},
       {"identification.estimation_fraction",
        Number([](S& s) -> auto& { return s.estimation_fraction; })},
       {"identification.detrend",

@@ -106,6 +106,9 @@ TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndTheFloorWithinOneAndAHalfN
   EXPECT_LE(to, 2);
   ASSERT_GT(r.noise_floor_percent, 0.0);
   EXPECT_LE(r.final_rel_rms_error_percent, 1.5 * r.noise_floor_percent);
+  // identification.trajectory auto: a road's content stays put (drift 1.2-1.7), so superposed.
+  EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: superposed (auto", 0), 0u)
+      << r.trajectory_choice;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -120,19 +123,25 @@ INSTANTIATE_TEST_SUITE_P(
 class OnSweep : public ::testing::TestWithParam<Case> {};
 
 // The 1-100 Hz sweep does NOT reach the issue's goal (0.2 % within 2 corrections, 1.5x the noise
-// floor): its error above Q's stop (190 Hz), which no drive of this inverse can touch, is 1.1x
-// the noise floor's there by itself, and below 10 Hz the first two corrections leave 0.3-0.7 %
-// (docs/correction.md, "What sets the sweep's floor"). What is reached, and asserted so that a
-// regression fails: at most one roll-back, iteration 2 within 1.5 % and the best of 6
-// corrections within 2.5x the noise floor (measured 0.66-1.20 % and 1.51-2.05x, no roll-back).
+// floor; docs/correction.md, "What sets the sweep's floor" and "The sweep: which model to
+// invert"). identification.trajectory auto inverts the identification run's model on it (content
+// drift 27 > 4: the model around the trajectory averages the rig over the record at every
+// frequency, where the sweep is at each frequency once), so no replay around the trajectory: 8
+// replays for 6 corrections. What is reached, and asserted so that a regression fails: at most one
+// roll-back, iteration 2 within 1 % and the best of 6 corrections within 2.2x the noise floor
+// (measured 0.66-0.79 % and 1.51-2.04x, no roll-back; with the model around the trajectory
+// iteration 2 was 0.66-1.20 %).
 TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
   ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
+  EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: rest (auto", 0), 0u)
+      << r.trajectory_choice;
+  EXPECT_EQ(r.replays, 8);  // the identification run and 7 iterations
   ASSERT_GE(r.iterations.size(), 3u);
-  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 1.5);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 1.0);
   ASSERT_GT(r.noise_floor_percent, 0.0);
-  EXPECT_LE(r.final_rel_rms_error_percent, 2.5 * r.noise_floor_percent);
+  EXPECT_LE(r.final_rel_rms_error_percent, 2.2 * r.noise_floor_percent);
   int rollbacks = 0;
   for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
   EXPECT_LE(rollbacks, 1);

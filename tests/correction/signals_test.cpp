@@ -2,6 +2,7 @@
 // correction/reference_synthesis.
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -152,6 +153,54 @@ TEST(SynthesizeRoadReference, IsWithinTheTargetsBandLimitedAndSeeded) {
   EXPECT_GT((SynthesizeRoadReference(o) - r).norm(), 0.1 * r.norm());
   o.band_high_hz = 600.0;
   EXPECT_THROW(SynthesizeRoadReference(o), std::invalid_argument);
+}
+
+// The content drift that makes `identification.trajectory: auto` choose: the same content along
+// the record gives 1, a 1-100 Hz logarithmic sweep cut in 4 parts of 9.5 s gives the ratio of the
+// parts' middle frequencies 100^(3 x 9.5 / 40) = 26.6, road profiles stay below the default limit.
+TEST(ContentDrift, IsOneForSteadyContentAndTheFrequencyRatioOfASweepsParts) {
+  const double fs = 1024.0;
+  Eigen::VectorXd sine(40 * 1024);
+  for (Eigen::Index i = 0; i < sine.size(); ++i) {
+    sine[i] = 0.002 * std::sin(2.0 * std::numbers::pi * 20.0 * static_cast<double>(i) / fs);
+  }
+  // 200 cycles in each 10 s part: the same spectrum in every part up to rounding.
+  EXPECT_NEAR(ContentDrift(sine, fs), 1.0, 1e-6);
+
+  SweepReferenceOptions sweep;
+  sweep.sample_rate_hz = fs;
+  // Within 2 %: the Hann window centres each part's weight on its middle, where the geometric mean
+  // of a logarithmic sweep's frequencies lies; leakage moves it by less than that.
+  EXPECT_NEAR(ContentDrift(SynthesizeSweepReference(sweep), fs) / std::pow(100.0, 3 * 9.5 / 40.0),
+              1.0, 0.02);
+
+  for (const std::uint64_t seed : {5u, 7u, 9u}) {
+    RoadReferenceOptions road;
+    road.duration_s = 40.0;
+    road.sample_rate_hz = fs;
+    road.seed = seed;
+    road.peak_displacement_m = 0.025;
+    const double drift = ContentDrift(SynthesizeRoadReference(road), fs);
+    EXPECT_GE(drift, 1.0) << "seed " << seed;
+    EXPECT_LT(drift, 2.5) << "seed " << seed;  // measured 1.22, 1.74, 1.37; the default limit is 4
+  }
+
+  // Parts without power are left out: a record silent in its first half is one sine's.
+  Eigen::VectorXd half = sine;
+  half.head(half.size() / 2).setZero();
+  EXPECT_NEAR(ContentDrift(half, fs), 1.0, 1e-6);
+}
+
+TEST(ContentDrift, RefusesBadInput) {
+  const Eigen::VectorXd r = Eigen::VectorXd::Ones(4096);
+  ContentDriftOptions o;
+  o.segments = 1;
+  EXPECT_THROW(ContentDrift(r, 1024.0, o), std::invalid_argument);
+  EXPECT_THROW(ContentDrift(Eigen::VectorXd::Ones(2048 + 200), 1024.0), std::invalid_argument);
+  Eigen::VectorXd nan = r;
+  nan[100] = std::nan("");
+  EXPECT_THROW(ContentDrift(nan, 1024.0), std::invalid_argument);
+  EXPECT_THROW(ContentDrift(r, 0.0), std::invalid_argument);
 }
 
 }  // namespace
