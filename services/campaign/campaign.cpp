@@ -390,12 +390,18 @@ Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::In
 }
 
 // Whether the corrections invert the model around the trajectory (settings.trajectory, kAuto
-// resolved from the reference), and the one line that says so.
+// resolved from the reference, or superposed for a given model), and the one line that says so.
 bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& reference_m,
-                      double fs, std::string* why) {
+                      double fs, bool model_given, std::string* why) {
   if (settings.trajectory != TrajectoryIdentification::kAuto) {
     *why = "model around the trajectory: " + ToString(settings.trajectory) + " (the setting)";
     return settings.trajectory == TrajectoryIdentification::kSuperposed;
+  }
+  if (model_given) {
+    // The replay around the trajectory is then the only identification on this rig: it is what
+    // makes a model from another rig recover.
+    *why = "model around the trajectory: superposed (auto: the model was given)";
+    return true;
   }
   const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
@@ -486,7 +492,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     // recorded replay on resume (the same doubles, so the same model).
     const bool around_trajectory =
         settings_.method == CorrectionMethod::kParametric &&
-        AroundTrajectory(settings_, reference_m, fs, &result.trajectory_choice);
+        AroundTrajectory(settings_, reference_m, fs, given.has_value(), &result.trajectory_choice);
     if (observer != nullptr) observer->OnModel(result);
 
     bool trajectory_done = false;

@@ -45,7 +45,9 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name);
 //  kAuto:       kSuperposed when the reference's content stays put along the record
 //               (correction::ContentDrift <= trajectory_drift_limit: a road profile), else kRest
 //               (a sweep: the model around the trajectory averages the rig over the whole record
-//               at every frequency, where a sweep is at each frequency at one time only).
+//               at every frequency, where a sweep is at each frequency at one time only);
+//               always kSuperposed for a given model (UseModel): it is then the only
+//               identification on this rig, what makes a model from another rig recover.
 enum class TrajectoryIdentification { kRest, kSuperposed, kAuto };
 std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed", "auto"
 TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name);
