@@ -156,16 +156,18 @@ TEST(SynthesizeRoadReference, IsWithinTheTargetsBandLimitedAndSeeded) {
 }
 
 // The content drift that makes `identification.trajectory: auto` choose: the same content along
-// the record gives 1, a 1-100 Hz logarithmic sweep cut in 4 parts of 9.5 s gives the ratio of the
-// parts' middle frequencies 100^(3 x 9.5 / 40) = 26.6, road profiles stay below the default limit.
+// the record gives 1, a 1-100 Hz logarithmic sweep cut in 4 parts of 9.5 s (40 s less the 1 s taper
+// at each end) gives the ratio of the parts' middle frequencies 100^(3 x 9.5 / 40) = 26.6, road
+// profiles stay below the default limit.
 TEST(ContentDrift, IsOneForSteadyContentAndTheFrequencyRatioOfASweepsParts) {
   const double fs = 1024.0;
   Eigen::VectorXd sine(40 * 1024);
   for (Eigen::Index i = 0; i < sine.size(); ++i) {
     sine[i] = 0.002 * std::sin(2.0 * std::numbers::pi * 20.0 * static_cast<double>(i) / fs);
   }
-  // 200 cycles in each 10 s part: the same spectrum in every part up to rounding.
-  EXPECT_NEAR(ContentDrift(sine, fs), 1.0, 1e-6);
+  // 190 cycles in each 9.5 s part: the same spectrum in every part but for the phase, whose
+  // effect (the leakage between the +-20 Hz images through the Hann window) is far below 1e-4.
+  EXPECT_NEAR(ContentDrift(sine, fs), 1.0, 1e-4);
 
   SweepReferenceOptions sweep;
   sweep.sample_rate_hz = fs;
@@ -188,7 +190,7 @@ TEST(ContentDrift, IsOneForSteadyContentAndTheFrequencyRatioOfASweepsParts) {
   // Parts without power are left out: a record silent in its first half is one sine's.
   Eigen::VectorXd half = sine;
   half.head(half.size() / 2).setZero();
-  EXPECT_NEAR(ContentDrift(half, fs), 1.0, 1e-6);
+  EXPECT_NEAR(ContentDrift(half, fs), 1.0, 1e-4);
 }
 
 TEST(ContentDrift, RefusesBadInput) {
