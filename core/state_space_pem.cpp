@@ -3,7 +3,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/SVD>
-
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -19,7 +18,53 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-constexpr Index kChunk = 1024;
+// Samples per block of the sensitivity pass: the forcing of 60 directions of order 8 for a
+// block (n d x kBlock doubles, 240 KB) stays in the second-level cache.
+constexpr Index kBlock = 64;
+
+// out += a b for column-major a (rows x inner), b (inner x cols), out (rows x cols). The
+// per-sample products of the sensitivity pass are too small for Eigen's blocked product (its
+// packing costs more than the arithmetic) and its coefficient-wise lazy product does not
+// vectorise them. One column of out at a time, kept in registers when the row count is a
+// compile-time constant (orders and channel counts up to 16), one axpy per column of a.
+template <int kRows>
+void AddProductFixed(const double* a, Index inner, const double* b, Index cols, double* out) {
+  for (Index j = 0; j < cols; ++j) {
+    double acc[kRows];
+    double* o = out + j * kRows;
+    for (int i = 0; i < kRows; ++i) acc[i] = o[i];
+    const double* bj = b + j * inner;
+    for (Index k = 0; k < inner; ++k) {
+      const double c = bj[k];
+      const double* ak = a + k * kRows;
+      for (int i = 0; i < kRows; ++i) acc[i] += ak[i] * c;
+    }
+    for (int i = 0; i < kRows; ++i) o[i] = acc[i];
+  }
+}
+
+template <int kMax>
+void AddProductUpTo(const double* a, Index rows, Index inner, const double* b, Index cols,
+                    double* out) {
+  if constexpr (kMax > 0) {
+    if (rows == kMax) return AddProductFixed<kMax>(a, inner, b, cols, out);
+    return AddProductUpTo<kMax - 1>(a, rows, inner, b, cols, out);
+  }
+}
+
+void AddProduct(const double* a, Index rows, Index inner, const double* b, Index cols,
+                double* out) {
+  if (rows <= 16) return AddProductUpTo<16>(a, rows, inner, b, cols, out);
+  for (Index j = 0; j < cols; ++j) {
+    double* o = out + j * rows;
+    const double* bj = b + j * inner;
+    for (Index k = 0; k < inner; ++k) {
+      const double c = bj[k];
+      const double* ak = a + k * rows;
+      for (Index i = 0; i < rows; ++i) o[i] += ak[i] * c;
+    }
+  }
+}
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -186,56 +231,61 @@ void StateSpaceProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
   const Index nz = n + m + l;
   const Index n_samples = ut_.cols();
   const Blocks& cur = cur_;
-  const MatrixXd& xh = xh_;
-  const MatrixXd& et = et_;
   basis_ = LocalBasis(lay_, cur);
   const MatrixXd& basis = basis_;
   const Index d = basis.cols();
-  // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], H_i = [dC dD] on
-  // [xh; u], stacked so that one product gives every direction's forcing.
+  // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1, folded into the output
+  // equation once: the whitened error derivative is -(Lc^-1 C Sx + Lc^-1 H_i z).
+  const Eigen::LLT<MatrixXd> lam_llt(lambda_);
+  const MatrixXd lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
+  const MatrixXd c_white = lc_inv * cur.c;
+  // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], Lc^-1 H_i = Lc^-1 [dC dD]
+  // on [xh; u], stacked so that one product over a block of samples gives every direction's
+  // forcing (a matrix product instead of one matrix-vector product per sample).
   MatrixXd gbig(n * d, nz), hbig(l * d, n + m);
   MatrixXd dx0(n, d);
   for (Index i = 0; i < d; ++i) {
     const Blocks dm = Unpack(lay_, basis.col(i), nullptr);
     gbig.middleRows(i * n, n) << dm.a - dm.k * cur.c - cur.k * dm.c,
         dm.b - dm.k * cur.d - cur.k * dm.d, dm.k;
-    hbig.middleRows(i * l, l) << dm.c, dm.d;
+    MatrixXd h(l, n + m);
+    h << dm.c, dm.d;
+    hbig.middleRows(i * l, l).noalias() = lc_inv * h;
     dx0.col(i) = dm.x0;
   }
-  // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1.
-  const Eigen::LLT<MatrixXd> lam_llt(lambda_);
-  const MatrixXd lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
   const MatrixXd a_bar = cur.a - cur.k * cur.c;
-  MatrixXd sx = dx0;  // d xh / d zeta, n x d
-  MatrixXd sx_next(n, d);
   MatrixXd& jtj = model->jtj;
   VectorXd& jte = model->jtr;
   jtj = MatrixXd::Zero(d, d);
   jte = VectorXd::Zero(d);
-  MatrixXd jc(kChunk * l, d);
-  VectorXd ec(kChunk * l);
-  VectorXd z(nz), zo(n + m), f(n * d), g(l * d);
-  MatrixXd de(l, d);
-  for (Index t0 = 0; t0 < n_samples; t0 += kChunk) {
-    const Index rows = std::min(kChunk, n_samples - t0);
+  // Sensitivities S(t) = d xh(t) / d zeta (n x d): S(t+1) = Abar S(t) + G_i z(t) per direction.
+  // S(t+1) is formed in place in the forcing block's column t, so the recursion copies nothing.
+  MatrixXd zc(nz, kBlock);
+  MatrixXd forcing(n * d, kBlock), output(l * d, kBlock);
+  MatrixXd jc(kBlock * l, d);
+  MatrixXd sx = dx0;  // S(t) at the start of the block
+  for (Index t0 = 0; t0 < n_samples; t0 += kBlock) {
+    const Index rows = std::min(kBlock, n_samples - t0);
+    zc.topLeftCorner(n, rows) = xh_.middleCols(t0, rows);
+    zc.block(n, 0, m, rows) = ut_.middleCols(t0, rows);
+    zc.block(n + m, 0, l, rows) = yt_.middleCols(t0, rows);
+    forcing.leftCols(rows).noalias() = gbig * zc.leftCols(rows);
+    output.leftCols(rows).noalias() = hbig * zc.topLeftCorner(n + m, rows);
+    const double* s_now = sx.data();
     for (Index r = 0; r < rows; ++r) {
-      const Index t = t0 + r;
-      z << xh.col(t), ut_.col(t), yt_.col(t);
-      zo << xh.col(t), ut_.col(t);
-      g.noalias() = hbig * zo;
-      // d e / d zeta = -(C Sx + H z)
-      de.noalias() = cur.c * sx;
-      de += Eigen::Map<const MatrixXd>(g.data(), l, d);
-      jc.middleRows(r * l, l).noalias() = -lc_inv * de;
-      ec.segment(r * l, l).noalias() = lc_inv * et.col(t);
-      f.noalias() = gbig * z;
-      sx_next.noalias() = a_bar * sx;
-      sx_next += Eigen::Map<const MatrixXd>(f.data(), n, d);
-      sx.swap(sx_next);
+      // d e_w / d zeta = -(Lc^-1 C S + Lc^-1 H z), l x d, into rows r l .. r l + l - 1.
+      double* de = output.col(r).data();
+      AddProduct(c_white.data(), l, n, s_now, d, de);
+      jc.middleRows(r * l, l) = -Eigen::Map<const MatrixXd>(de, l, d);
+      double* s_next = forcing.col(r).data();
+      AddProduct(a_bar.data(), n, n, s_now, d, s_next);
+      s_now = s_next;
     }
+    sx = Eigen::Map<const MatrixXd>(s_now, n, d);
     const auto jb = jc.topRows(rows * l);
+    const MatrixXd ew = lc_inv * et_.middleCols(t0, rows);
     jtj.selfadjointView<Eigen::Lower>().rankUpdate(jb.transpose());
-    jte.noalias() += jb.transpose() * ec.head(rows * l);
+    jte.noalias() += jb.transpose() * Eigen::Map<const VectorXd>(ew.data(), rows * l);
   }
   jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
   model->scale = 1.0 / static_cast<double>(n_samples);
@@ -291,7 +341,8 @@ StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Ma
                                 " outputs, the model has " + std::to_string(initial.nu()) +
                                 " inputs and " + std::to_string(initial.ny()) + " outputs");
   }
-  if (!u.allFinite() || !y.allFinite()) throw std::invalid_argument("ssest: data contain NaN or inf");
+  if (!u.allFinite() || !y.allFinite())
+    throw std::invalid_argument("ssest: data contain NaN or inf");
   Layout lay;
   lay.n = initial.order();
   lay.m = initial.nu();
