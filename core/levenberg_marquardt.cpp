@@ -1,13 +1,12 @@
 #include "core/levenberg_marquardt.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
 
 namespace rigloop::core {
 namespace {
@@ -182,6 +181,35 @@ LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOpt
   double nu = 2.0;
   int rejections_in_a_row = 0;
   int small_decreases_in_a_row = 0;
+  // secant_second_order: S, and the gradient and point of the previous linearisation.
+  Eigen::MatrixXd second_order;
+  Eigen::VectorXd previous_gradient, previous_x;
+  bool have_previous = false;
+  // S is used only once an accepted step has lowered F by less than this, relative: near the
+  // minimum, where Gauss-Newton's linear rate is what is left; far from it the path stays the
+  // Gauss-Newton one, so the minimum it reaches does not change.
+  constexpr double kSecantPhase = 1e-4;
+  double last_relative_decrease = std::numeric_limits<double>::infinity();
+  const auto update_second_order = [&]() {
+    const Eigen::Index d = model.jtj.rows();
+    if (second_order.rows() != d) second_order = Eigen::MatrixXd::Zero(d, d);
+    if (have_previous) {
+      const Eigen::VectorXd s = *x - previous_x;
+      const Eigen::VectorXd y = model.jtr - previous_gradient;
+      const Eigen::VectorXd y_sharp = y - model.jtj * s;
+      const double ys = y.dot(s);
+      if (ys > 0.0) {
+        const double s_s_s = s.dot(second_order * s);
+        if (s_s_s != 0.0) second_order *= std::min(1.0, std::abs(s.dot(y_sharp)) / std::abs(s_s_s));
+        const Eigen::VectorXd w = y_sharp - second_order * s;
+        second_order += (w * y.transpose() + y * w.transpose()) / ys -
+                        (w.dot(s) / (ys * ys)) * (y * y.transpose());
+      }
+    }
+    previous_gradient = model.jtr;
+    previous_x = *x;
+    have_previous = true;
+  };
   const auto scale_of = [&](double f) { return std::max(std::abs(f), options.min_cost_scale); };
   const auto stop = [&](Termination type, std::string message) {
     summary.termination_type = type;
@@ -214,6 +242,7 @@ LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOpt
         stop(Termination::kIllConditioned, "the Gauss-Newton model is not finite");
         break;
       }
+      if (options.secant_second_order) update_second_order();
       if (options.gradient_tolerance > 0.0) {
         const Eigen::Index d = model.jtj.rows();
         const Eigen::LDLT<Eigen::MatrixXd> gn(model.jtj + 1e-14 * max_diagonal *
@@ -231,9 +260,19 @@ LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOpt
     }
     if (per_step) ++summary.iterations;
 
-    Eigen::MatrixXd damped = model.jtj;
+    const bool with_second_order = options.secant_second_order && second_order.rows() > 0 &&
+                                   last_relative_decrease < kSecantPhase;
+    Eigen::MatrixXd hessian =
+        with_second_order ? Eigen::MatrixXd(model.jtj + second_order) : model.jtj;
+    Eigen::MatrixXd damped = hessian;
     damped.diagonal() += mu * diagonal;
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(damped);
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(damped);
+    if (with_second_order && !(ldlt.info() == Eigen::Success && ldlt.isPositive())) {
+      hessian = model.jtj;
+      damped = hessian;
+      damped.diagonal() += mu * diagonal;
+      ldlt.compute(damped);
+    }
     const Eigen::VectorXd delta = ldlt.solve(-model.jtr);
     bool accepted = false;
     if (ldlt.info() == Eigen::Success && delta.allFinite()) {
@@ -243,9 +282,10 @@ LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOpt
         accepted = true;
         const double decrease = cost - trial_cost;
         const double relative = decrease / scale_of(cost);
+        last_relative_decrease = relative;
         if (options.damping_rule == DampingRule::kGainRatio) {
           const double predicted =
-              -(model.scale * (2.0 * delta.dot(model.jtr) + delta.dot(model.jtj * delta)));
+              -(model.scale * (2.0 * delta.dot(model.jtr) + delta.dot(hessian * delta)));
           const double rho = predicted > 0.0 ? decrease / predicted : 0.0;
           mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)),
                         options.min_damping);

@@ -46,10 +46,9 @@
 // kInvalidStart.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "core/estimation_result.hpp"
 
@@ -117,6 +116,18 @@ struct LevenbergMarquardtOptions {
   double min_cost_scale = 1e-300;  // F below this in magnitude counts as this in the tests
 
   bool check_rank_at_solution = false;
+
+  // Adds a secant estimate S of the second-order term of the Hessian (for a sum of squares,
+  // sum_i r_i d2 r_i / dx2, which J'J leaves out) to the model of every step: H = J'J + S.
+  // Gauss-Newton alone converges only linearly when the residuals at the minimum are not
+  // small; with S the steps become quasi-Newton ones. S starts at 0 and after each accepted
+  // step s (x -> x + s) is sized and updated as in NL2SOL (Dennis, Gay and Welsch 1981):
+  // y = g(x + s) - g(x), y# = y - J'J(x + s) s, S <- tau S with tau = min(1, |s'y#| / |s'S s|),
+  // then the symmetric rank-two update that makes (J'J + S) s = y (skipped when y's <= 0).
+  // A step whose damped H + mu D is not positive definite is taken from J'J alone. Only for
+  // problems whose Plus is x + delta in fixed coordinates. The stopping tests, the gain ratio's
+  // prediction aside (it uses H), and the J'J of the problem are those of Gauss-Newton.
+  bool secant_second_order = false;
 
   // False with the first problem found in *error (when not null).
   bool IsValid(std::string* error) const;

@@ -1,15 +1,14 @@
 // Prediction-error minimisation for polynomial models by Levenberg-Marquardt on the exact
 // filtered-signal Jacobian (see polynomial_estimation.hpp for the equations), with starts from
 // IV4 / Steiglitz-McBride and Hannan-Rissanen.
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
 
 #include "core/block_least_squares.hpp"
 #include "core/levenberg_marquardt.hpp"
@@ -18,7 +17,6 @@
 
 namespace rigloop::core {
 namespace {
-
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -227,8 +225,8 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
     PolynomialOrders arx = orders;
     arx.nc = arx.nd = 0;
     std::fill(arx.nf.begin(), arx.nf.end(), 0);
-    const PolynomialEstimate est = (which == 0 && orders.na > 0) ? EstimateIv4(data, arx)
-                                                                 : EstimateArx(data, arx);
+    const PolynomialEstimate est =
+        (which == 0 && orders.na > 0) ? EstimateIv4(data, arx) : EstimateArx(data, arx);
     a = est.model.a();
     for (int i = 0; i < nu; ++i) {
       b[i] = est.model.b(i);
@@ -352,6 +350,10 @@ LevenbergMarquardtOptions LmOptions(const PemOptions& options, bool check_rank) 
   lm.step_tolerance = options.step_tolerance;
   lm.step_max_decrease = 1e-8;
   lm.check_rank_at_solution = check_rank;
+  // Gauss-Newton converges linearly (rate 0.35 per step on the BJ(2,2,2,2,1) benchmark of
+  // docs/performance.md) when the residuals at the optimum are coloured, as for any structure
+  // below the true one; the secant second-order term halves the steps there.
+  lm.secant_second_order = true;
   return lm;
 }
 
@@ -457,8 +459,9 @@ double PredictionErrorLoss(const PolynomialModel& model, const IoData& data,
     return e.squaredNorm() / static_cast<double>(e.size());
   }
   const Eigen::VectorXd e = model.Residuals(data.outputs().col(0), data.inputs());
-  const Eigen::Index skip =
-      initial_condition == InitialCondition::kSkip ? std::min<Eigen::Index>(MaxLagOf(model), e.size() - 1) : 0;
+  const Eigen::Index skip = initial_condition == InitialCondition::kSkip
+                                ? std::min<Eigen::Index>(MaxLagOf(model), e.size() - 1)
+                                : 0;
   return e.tail(e.size() - skip).squaredNorm() / static_cast<double>(e.size() - skip);
 }
 

@@ -210,6 +210,67 @@ INSTANTIATE_TEST_SUITE_P(Rules, DampingRules,
 
 // Nearest point to p = (3, 4) on the unit circle, x = (0.6, 0.8): two ambient coordinates, one
 // step coordinate (the tangent), Plus retracts onto the circle.
+TEST(LevenbergMarquardt, SecantSecondOrderKeepsTheCertifiedValues) {
+  for (const NistProblem& nist : {Misra1a(), Thurber()}) {
+    for (const VectorXd& start : {nist.start1, nist.start2}) {
+      LeastSquares problem = nist.Problem();
+      VectorXd b = start;
+      LevenbergMarquardtOptions o = Tight(DampingRule::kGainRatio);
+      o.secant_second_order = true;
+      const LevenbergMarquardtSummary s = MinimizeLevenbergMarquardt(o, problem, &b);
+      const std::string where =
+          nist.name + " from " + std::to_string(start(0)) + ": " + s.BriefReport();
+      EXPECT_TRUE(s.converged || s.termination_type == LevenbergMarquardtTermination::kNoProgress)
+          << where;
+      for (Eigen::Index i = 0; i < b.size(); ++i) {
+        EXPECT_GE(Lre(b(i), nist.certified(i)), nist.min_lre)
+            << where << ", b" << i + 1 << " = " << b(i);
+      }
+      EXPECT_GE(Lre(s.final_cost, nist.certified_rss), 9.0) << where;
+    }
+  }
+}
+
+// A residual that stays large at the minimum: r_i = exp(x t_i) - y_i, t = 1, 2, 3, y = 2, 4, 4
+// (Dennis and Schnabel's example of slow Gauss-Newton, with their third observation lowered).
+// Gauss-Newton converges only linearly there; the secant second-order term must reach the same
+// minimum with fewer linearisations.
+TEST(LevenbergMarquardt, SecantSecondOrderNeedsFewerStepsOnALargeResidual) {
+  const auto make = [] {
+    return LeastSquares(
+        [](const VectorXd& x) {
+          VectorXd r(3);
+          for (int i = 0; i < 3; ++i)
+            r(i) = std::exp(x(0) * (i + 1)) - (i < 2 ? 2.0 * (i + 1) : 4.0);
+          return r;
+        },
+        [](const VectorXd& x) {
+          MatrixXd j(3, 1);
+          for (int i = 0; i < 3; ++i) j(i, 0) = (i + 1) * std::exp(x(0) * (i + 1));
+          return j;
+        });
+  };
+  LevenbergMarquardtOptions o = Tight(DampingRule::kGainRatio);
+  o.step_tolerance = 0.0;
+  o.gradient_tolerance = 1e-18;
+  LeastSquares gauss_newton = make();
+  VectorXd x_gn = VectorXd::Constant(1, 1.0);
+  const LevenbergMarquardtSummary gn = MinimizeLevenbergMarquardt(o, gauss_newton, &x_gn);
+  o.secant_second_order = true;
+  LeastSquares secant = make();
+  VectorXd x_sec = VectorXd::Constant(1, 1.0);
+  const LevenbergMarquardtSummary sec = MinimizeLevenbergMarquardt(o, secant, &x_sec);
+  EXPECT_TRUE(gn.converged) << gn.BriefReport();
+  // Its quasi-Newton steps get to where no damped step lowers the cost in double precision
+  // before the decrement test fires: the no-progress end at the minimum of the tests above.
+  EXPECT_TRUE(sec.converged || sec.termination_type == LevenbergMarquardtTermination::kNoProgress)
+      << sec.BriefReport();
+  // Both stop at a Gauss-Newton decrement of 1e-18 of the cost: x agrees to about 1e-9.
+  EXPECT_NEAR(x_sec(0), x_gn(0), 1e-8);
+  EXPECT_LT(secant.linearizations, gauss_newton.linearizations)
+      << gn.BriefReport() << " / " << sec.BriefReport();
+}
+
 class UnitCircle : public LevenbergMarquardtProblem {
  public:
   bool Evaluate(const VectorXd& x, double* cost) override {
