@@ -1,6 +1,7 @@
 // Polynomial identification speed: ARX(4,4,1) by block QR, OE(3,4,1) and BJ(3,3,4,4,1) by
 // Levenberg-Marquardt (full estimate: IV4/Hannan-Rissanen start, coarse-to-fine, refinement),
-// at N = 1e4, 1e5 and 1e6 samples of a 4th-order BJ system driven by white noise (seeded).
+// at N = 1e4, 1e5 and 1e6 samples of a 4th-order BJ system driven by white noise (seeded), and
+// BJ(2,2,2,2,1) at N = 2e4 (the structure bench/peers/run times against scipy).
 // Run: build/bench/identification_bench --benchmark_counters_tabular=true
 #include <map>
 #include <random>
@@ -59,6 +60,9 @@ void Run(benchmark::State& state, const PolynomialOrders& orders) {
 void BM_Arx_4_4_1(benchmark::State& s) { Run(s, PolynomialOrders::Arx(4, 4, 1)); }
 void BM_Oe_3_4_1(benchmark::State& s) { Run(s, PolynomialOrders::Oe(3, 4, 1)); }
 void BM_Bj_3_3_4_4_1(benchmark::State& s) { Run(s, PolynomialOrders::Bj(3, 3, 4, 4, 1)); }
+// The peer comparison's case (bench/peers/run, against scipy): a BJ below the true structure,
+// so the residuals at the optimum are coloured and Gauss-Newton alone converges linearly.
+void BM_Bj_2_2_2_2_1(benchmark::State& s) { Run(s, PolynomialOrders::Bj(2, 2, 2, 2, 1)); }
 
 BENCHMARK(BM_Arx_4_4_1)->RangeMultiplier(10)->Range(10000, 1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Oe_3_4_1)->RangeMultiplier(10)->Range(10000, 1000000)->Unit(benchmark::kMillisecond);
@@ -66,6 +70,7 @@ BENCHMARK(BM_Bj_3_3_4_4_1)
     ->RangeMultiplier(10)
     ->Range(10000, 1000000)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Bj_2_2_2_2_1)->Arg(20000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -159,6 +159,24 @@ PolynomialModel Stabilized(const PolynomialModel& m, double margin, bool* change
   return PolynomialModel(m.a(), b, c, d, f, nk, m.ts());
 }
 
+// Least squares of y on lagged columns for a start, by the normal equations from lagged
+// correlations (LaggedGram: O(N x lags) instead of the O(N d^2) of a QR on the regressor, the
+// largest cost of the start before): a start only has to lie in the basin of the optimum, which
+// the minimiser then finds to its own tolerance. When the Gram matrix is too ill-conditioned for
+// that (reciprocal condition below 1e-10, about 5 digits left) the QR least squares is used.
+Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& cols, const double* y,
+                                  Eigen::Index t_begin, Eigen::Index t_end) {
+  Eigen::MatrixXd gram;
+  Eigen::VectorXd cross;
+  LaggedGram(cols, y, t_begin, t_end, gram, cross);
+  const Eigen::LLT<Eigen::MatrixXd> llt(gram);
+  if (llt.info() == Eigen::Success && llt.rcond() > 1e-10) {
+    Eigen::VectorXd theta = llt.solve(cross);
+    if (theta.allFinite()) return theta;
+  }
+  return LaggedLeastSquares(cols, y, t_begin, t_end).theta;
+}
+
 // Hannan-Rissanen: D v = C e. A long AR model gives e-hat, then v is regressed on its own past
 // and the past of e-hat. Returns {D, C}, both stabilised.
 std::pair<Eigen::VectorXd, Eigen::VectorXd> FitArma(const Eigen::VectorXd& v, int nd, int nc,
@@ -174,17 +192,17 @@ std::pair<Eigen::VectorXd, Eigen::VectorXd> FitArma(const Eigen::VectorXd& v, in
     m = std::max(m, nc + nd);
     std::vector<LaggedColumn> cols;
     for (int k = 1; k <= m; ++k) cols.push_back({v.data(), k, -1.0});
-    const auto ar = LaggedLeastSquares(cols, v.data(), t_begin + m, n);
-    ehat = Filter(MonicFrom(ar.theta), One(), v);
+    const Eigen::VectorXd ar = StartLeastSquares(cols, v.data(), t_begin + m, n);
+    ehat = Filter(MonicFrom(ar), One(), v);
     ehat.head(std::min<Eigen::Index>(t_begin + m, n)).setZero();
   }
   std::vector<LaggedColumn> cols;
   for (int k = 1; k <= nd; ++k) cols.push_back({v.data(), k, -1.0});
   for (int k = 1; k <= nc; ++k) cols.push_back({ehat.data(), k, 1.0});
   const Eigen::Index start = t_begin + m + std::max(nc, nd);
-  const auto ls = LaggedLeastSquares(cols, v.data(), std::min(start, n), n);
-  d = MonicFrom(ls.theta.head(nd));
-  c = MonicFrom(ls.theta.tail(nc));
+  const Eigen::VectorXd theta = StartLeastSquares(cols, v.data(), std::min(start, n), n);
+  d = MonicFrom(theta.head(nd));
+  c = MonicFrom(theta.tail(nc));
   d = ReflectIntoUnitCircle(d, 1e-3);
   c = ReflectIntoUnitCircle(c, 1e-3);
   d(0) = 1.0;
