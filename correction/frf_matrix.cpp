@@ -1,12 +1,12 @@
 #include "correction/frf_matrix.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
+#include <utility>
 
 #include "correction/spectral.hpp"
 
@@ -158,6 +158,33 @@ WeightFn MultipleCoherenceWeight(const FrfMatrixEstimate& frf, double threshold)
       w[i] = p.t > 0 ? good[p.k] * (1.0 - p.t) + good[p.k + 1] * p.t : good[p.k];
     }
     return w;
+  };
+}
+
+MatrixResponseFn BlendedMatrixResponse(MatrixResponseFn measured, WeightFn trusted,
+                                       MatrixResponseFn model) {
+  return [measured = std::move(measured), trusted = std::move(trusted),
+          model = std::move(model)](const Eigen::VectorXd& omega) {
+    std::vector<Eigen::MatrixXcd> out = measured(omega);
+    const std::vector<Eigen::MatrixXcd> fallback = model(omega);
+    const Eigen::VectorXd w = trusted(omega);
+    if (out.size() != fallback.size() || w.size() != omega.size() ||
+        static_cast<Eigen::Index>(out.size()) != omega.size()) {
+      throw std::invalid_argument(
+          "blended response: the measured table, its weight and the model "
+          "give different numbers of frequencies");
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (out[i].rows() != fallback[i].rows() || out[i].cols() != fallback[i].cols()) {
+        throw std::invalid_argument(
+            "blended response: the measured table is " + std::to_string(out[i].rows()) + " x " +
+            std::to_string(out[i].cols()) + ", the model " + std::to_string(fallback[i].rows()) +
+            " x " + std::to_string(fallback[i].cols()));
+      }
+      const double wi = w[static_cast<Eigen::Index>(i)];
+      out[i] = wi * out[i] + (1.0 - wi) * fallback[i];
+    }
+    return out;
   };
 }
 

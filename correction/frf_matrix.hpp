@@ -12,10 +12,9 @@
 // correlated there) G is not identifiable and is set to 0, its coherence to 0.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/state_space_model.hpp"
 #include "correction/frf.hpp"
@@ -57,6 +56,13 @@ MatrixResponseFn TabulatedMatrixResponse(const FrfMatrixEstimate& frf);
 // threshold]: one weight per bin for the whole matrix (an error in one output corrects every
 // drive, so a bin is trusted only when every output is). @throws unless 0 < threshold < 1.
 WeightFn MultipleCoherenceWeight(const FrfMatrixEstimate& frf, double threshold);
+
+// G = W measured + (1 - W) model per frequency, W = trusted(omega) in [0, 1]: the measured table
+// where it is trusted (MultipleCoherenceWeight), a parametric model where the measurement is not
+// (the "hybrid" model of the multi-channel campaign). Both must give the same shapes.
+// @throws std::invalid_argument (when called) if the shapes or counts differ.
+MatrixResponseFn BlendedMatrixResponse(MatrixResponseFn measured, WeightFn trusted,
+                                       MatrixResponseFn model);
 
 // G(e^{j omega}) = C (e^{j omega} I - A)^-1 B + D of a MIMO state-space model (the `ss:` /
 // `ssest:` estimators' result), ny x nu per frequency. The model is copied.

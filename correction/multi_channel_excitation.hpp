@@ -13,19 +13,36 @@
 // Welch segment the same relative phase between channels per line, so S_uu would be rank one
 // per bin and G = S_yu S_uu^-1 undefined (several realisations or orthogonal multisines would
 // be needed; not built).
+//
+// The spectrum of each channel's displacement noise (ExcitationShape): flat in the band (the
+// single-channel excitation's), or pink, PSD(f) proportional to 1/max(f, corner_hz) in the band
+// (amplitude H(f) = sqrt(corner_hz / max(f, corner_hz)) applied to the band-limited noise before
+// its taper and level): the same power in every octave above the corner, so the 1-2 Hz body
+// modes of a vehicle on a road simulator are excited as much as the 100 Hz ones, as a road
+// profile does (docs/correction.md, "Several channels on the road simulators").
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "correction/drive_safety.hpp"
 #include "correction/excitation.hpp"
 #include "correction/multi_channel_signals.hpp"
 
 namespace rigloop::correction {
+
+enum class ExcitationSpectrum { kFlat, kPink };
+std::string ToString(ExcitationSpectrum spectrum);  // "flat", "pink"
+// @throws std::invalid_argument naming the known spectra.
+ExcitationSpectrum ExcitationSpectrumFromString(const std::string& name);
+
+struct ExcitationShape {
+  ExcitationSpectrum spectrum = ExcitationSpectrum::kFlat;
+  double corner_hz = 0.5;  // kPink: flat below this; > 0
+  bool Validate(std::string* error) const;
+};
 
 struct MultiChannelExcitation {
   Eigen::MatrixXd drive_m;    // N x n_d, every column within its channel's (1 - margin) limits
@@ -42,6 +59,6 @@ std::uint64_t ChannelSeed(std::uint64_t seed, Eigen::Index channel);
 //         drive refused: channel '<name>': ...").
 MultiChannelExcitation GenerateMultiChannelExcitation(
     const ExcitationOptions& options, const std::vector<DriveChannelLimits>& channels,
-    const DriveSafetyOptions& safety);
+    const DriveSafetyOptions& safety, const ExcitationShape& shape = {});
 
 }  // namespace rigloop::correction

@@ -147,6 +147,32 @@ MultiChannelSession MultiChannelSession::Resume(
   return MultiChannelSession(std::move(state), std::move(inverse), true);
 }
 
+void MultiChannelSession::RequireFittingInverse(const MultiChannelInverse* inverse) const {
+  if (inverse == nullptr) throw std::invalid_argument("correction session: no inverse given");
+  const Eigen::Index n = state_.reference.rows();
+  const auto nd = static_cast<Eigen::Index>(state_.drives.size());
+  const auto nr = static_cast<Eigen::Index>(state_.controlled.size());
+  if (inverse->drives() != nd || inverse->responses() != nr) {
+    throw std::invalid_argument("correction session: the inverse is for " +
+                                std::to_string(inverse->drives()) + " drive and " +
+                                std::to_string(inverse->responses()) +
+                                " controlled channels, the session has " + std::to_string(nd) +
+                                " (" + JoinNames(DriveNames(state_.drives)) + ") and " +
+                                std::to_string(nr) + " (" + JoinNames(state_.controlled) + ")");
+  }
+  if (n != inverse->grid().record_length) {
+    throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
+                                " samples, the inverse was built for " +
+                                std::to_string(inverse->grid().record_length));
+  }
+  if (!core::SameSampleRate(inverse->sample_rate_hz(), state_.sample_rate_hz)) {
+    std::ostringstream out;
+    out << "correction session: the reference is at " << state_.sample_rate_hz
+        << " Hz, the inverse was built for " << inverse->sample_rate_hz() << " Hz";
+    throw std::invalid_argument(out.str());
+  }
+}
+
 MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
                                          std::shared_ptr<const MultiChannelInverse> inverse,
                                          bool resumed)
@@ -155,28 +181,10 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
   window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz,
                                                state_.drives, state_.controlled, state_.options);
   taper_samples_ = TaperSamples(state_.options.safety.taper_s, state_.sample_rate_hz);
+  RequireFittingInverse(inverse_.get());
   const Eigen::Index n = state_.reference.rows();
   const auto nd = static_cast<Eigen::Index>(state_.drives.size());
   const auto nr = static_cast<Eigen::Index>(state_.controlled.size());
-  if (inverse_->drives() != nd || inverse_->responses() != nr) {
-    throw std::invalid_argument("correction session: the inverse is for " +
-                                std::to_string(inverse_->drives()) + " drive and " +
-                                std::to_string(inverse_->responses()) +
-                                " controlled channels, the session has " + std::to_string(nd) +
-                                " (" + JoinNames(DriveNames(state_.drives)) + ") and " +
-                                std::to_string(nr) + " (" + JoinNames(state_.controlled) + ")");
-  }
-  if (n != inverse_->grid().record_length) {
-    throw std::invalid_argument("correction session: the reference has " + std::to_string(n) +
-                                " samples, the inverse was built for " +
-                                std::to_string(inverse_->grid().record_length));
-  }
-  if (!core::SameSampleRate(inverse_->sample_rate_hz(), state_.sample_rate_hz)) {
-    std::ostringstream out;
-    out << "correction session: the reference is at " << state_.sample_rate_hz
-        << " Hz, the inverse was built for " << inverse_->sample_rate_hz() << " Hz";
-    throw std::invalid_argument(out.str());
-  }
   if ((state_.options.initial_drive == InitialDrive::kReference ||
        state_.options.initial_around_reference) &&
       nd != nr) {
@@ -332,6 +340,17 @@ void MultiChannelSession::RefusePending(const std::string& why) {
     message += "; no drive was measured";
   }
   Stop(SessionStatus::kRefused, message);
+}
+
+void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInverse> inverse) {
+  if (done()) throw std::logic_error("correction session is done: nothing to re-plan");
+  RequireFittingInverse(inverse.get());
+  inverse_ = std::move(inverse);
+  if (state_.best_index < 0) return;  // u_0 stays as offered
+  Eigen::MatrixXd error = state_.best_error;
+  for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
+  Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index,
+        state_.gain);
 }
 
 void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,

@@ -29,13 +29,12 @@
 // Units: drives m, responses in their channels' SI units, s.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "correction/correction_session.hpp"
 #include "correction/drive_safety.hpp"
@@ -158,12 +157,20 @@ class MultiChannelSession {
   double best_error_percent() const { return state_.best_error_percent; }
   EvaluationWindow window() const { return window_; }
   const MultiChannelInverse& inverse() const { return *inverse_; }
+  // A model update between iterations (the campaign's model around the trajectory): later drives
+  // use `inverse`, and the pending drive is recomputed with it from the best iteration (u_0 stays
+  // as offered while nothing was measured). The saved state does not hold the inverse: a resumed
+  // session must be given the replacement.
+  // @throws std::logic_error if done(); std::invalid_argument if the inverse is null or built
+  //         for other channel counts, record length or rate.
+  void ReplaceInverse(std::shared_ptr<const MultiChannelInverse> inverse);
 
  private:
   MultiChannelSession(MultiChannelSessionState state,
                       std::shared_ptr<const MultiChannelInverse> inverse, bool resumed);
   void Offer(const Eigen::MatrixXd& raw_drive, int index, double gain);
   void Stop(SessionStatus status, const std::string& message);
+  void RequireFittingInverse(const MultiChannelInverse* inverse) const;
 
   MultiChannelSessionState state_;
   std::shared_ptr<const MultiChannelInverse> inverse_;

@@ -1,14 +1,19 @@
 #include "services/campaign/multi_channel_campaign.hpp"
 
+#include <cmath>
+#include <complex>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "core/drive_check.hpp"
 #include "core/state_space_pem.hpp"
+#include "correction/drive_safety.hpp"
 #include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_excitation.hpp"
+#include "correction/spectral.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -56,6 +61,25 @@ Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& d
   return Select(response.samples, columns);
 }
 
+// Every column low-passed (zero-phase raised-cosine mask: 1 up to 0.75 cut_hz, 0 beyond cut_hz,
+// on a zero-padded FFT) and every `decimation`-th sample kept.
+Eigen::MatrixXd Decimate(const Eigen::MatrixXd& x, double fs, double cut_hz, int decimation) {
+  const Eigen::Index n = x.rows();
+  const Eigen::Index m = correction::FastFftLength(2 * n);
+  Eigen::VectorXd f(m / 2 + 1);
+  for (Eigen::Index k = 0; k < f.size(); ++k)
+    f[k] = fs * static_cast<double>(k) / static_cast<double>(m);
+  const Eigen::VectorXcd h =
+      correction::CosineBandMask(f, 0.0, 0.75 * cut_hz, 0.25 * cut_hz).cast<std::complex<double>>();
+  const Eigen::Index rows = (n + decimation - 1) / decimation;
+  Eigen::MatrixXd out(rows, x.cols());
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    const Eigen::VectorXd low = correction::FilterOnGrid(x.col(c), h, m);
+    for (Eigen::Index i = 0; i < rows; ++i) out(i, c) = low[i * decimation];
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string ToString(MultiChannelMethod method) {
@@ -94,9 +118,32 @@ bool MultiChannelCampaignSettings::Validate(std::string* error) const {
     return fail("coherence_threshold must lie in (0, 1)");
   }
   std::string why;
+  if (!excitation_shape.Validate(&why)) return fail("excitation_shape: " + why);
+  if (trajectory == MultiChannelTrajectory::kSuperposed &&
+      !(trajectory_level_m > 0 && std::isfinite(trajectory_level_m))) {
+    return fail("trajectory_level_m must be > 0");
+  }
+  if (!(low_band_hz >= 0 && std::isfinite(low_band_hz))) return fail("low_band_hz must be >= 0");
+  if (low_band_hz > 0 && low_band_decimation < 2) return fail("low_band_decimation must be >= 2");
+  if (low_band_hz > 0 && method != MultiChannelMethod::kFrf && low_band_orders.empty())
+    return fail("low_band_orders: no state-space order given");
+  for (Eigen::Index order : low_band_orders) {
+    if (order < 0) return fail("low_band_orders must be >= 0");
+  }
   if (!welch.Validate(&why)) return fail("welch: " + why);
   if (!correction.Validate(&why)) return fail("correction: " + why);
   return true;
+}
+
+std::string ToString(MultiChannelTrajectory trajectory) {
+  return trajectory == MultiChannelTrajectory::kSuperposed ? "superposed" : "rest";
+}
+
+MultiChannelTrajectory MultiChannelTrajectoryFromString(const std::string& name) {
+  if (name == "rest") return MultiChannelTrajectory::kRest;
+  if (name == "superposed") return MultiChannelTrajectory::kSuperposed;
+  throw std::invalid_argument("unknown multi-channel trajectory '" + name +
+                              "' (expected rest or superposed)");
 }
 
 MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
@@ -112,6 +159,15 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
         << " Hz";
     throw std::invalid_argument(out.str());
   }
+  if (settings.low_band_hz > 0 && settings.method != MultiChannelMethod::kFrf &&
+      !(settings.low_band_hz < fs / (2.0 * settings.low_band_decimation))) {
+    std::ostringstream out;
+    out << "multi-channel campaign: low_band_hz " << settings.low_band_hz
+        << " Hz is not below the decimated rate's Nyquist frequency "
+        << fs / (2.0 * settings.low_band_decimation) << " Hz (" << fs << " Hz / "
+        << settings.low_band_decimation << " / 2)";
+    throw std::invalid_argument(out.str());
+  }
   const std::vector<Eigen::Index> columns =
       ColumnsOf(settings.controlled, plant.response_channels());
   std::vector<correction::DriveChannelLimits> drives;
@@ -124,8 +180,8 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
                                                  settings.correction);
   correction::ExcitationOptions excitation = settings.excitation;
   excitation.sample_rate_hz = fs;
-  const correction::MultiChannelExcitation id_drive =
-      correction::GenerateMultiChannelExcitation(excitation, drives, settings.correction.safety);
+  const correction::MultiChannelExcitation id_drive = correction::GenerateMultiChannelExcitation(
+      excitation, drives, settings.correction.safety, settings.excitation_shape);
 
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
@@ -133,8 +189,6 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
       Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
   ++result.replays;
 
-  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
-      id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
   const Eigen::Index n = reference.rows();
   const auto build = [&](const correction::MatrixResponseFn& g,
                          const correction::WeightFn& weight) {
@@ -142,55 +196,173 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
         correction::MultiChannelInverse::Build(g, n, fs, settings.inverse, settings.coupling,
                                                weight));
   };
-  // The check of an inverse against the measured H1 on its coherent bins.
-  const auto check = [&](const correction::MultiChannelInverse& inv) {
+  // The check of an inverse against a measured H1 on its coherent bins.
+  const auto check = [&](const correction::MultiChannelInverse& inv,
+                         const correction::FrfMatrixEstimate& h1) {
     const Eigen::VectorXd& omega = inv.grid().omega;
     return inv.CheckConvergence(
         correction::TabulatedMatrixResponse(h1)(omega), settings.correction.gain,
         correction::MultipleCoherenceWeight(h1, settings.coherence_threshold)(omega));
   };
-  std::shared_ptr<const correction::MultiChannelInverse> inverse;
-  if (settings.method == MultiChannelMethod::kFrf) {
-    inverse = build(correction::TabulatedMatrixResponse(h1),
-                    correction::MultipleCoherenceWeight(h1, settings.coherence_threshold));
-    result.model = "H1";
-    result.convergence_check = check(*inverse);
-  } else {
+  struct Choice {
+    std::shared_ptr<const correction::MultiChannelInverse> inverse;
+    std::string model;
+    correction::MatrixConvergenceReport report;
+  };
+  const auto describe = [](const std::string& name, const correction::MatrixConvergenceReport& r) {
+    std::ostringstream line;
+    line << name << ": " << r.max_factor << " at " << r.worst_frequency_hz << " Hz";
+    return line.str();
+  };
+  // Every model of the settings fitted to (u, y), the one whose inverse contracts best against
+  // the H1 of (u, y) chosen; `lines` gets one line per candidate.
+  const auto fit = [&](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                       const correction::FrfMatrixEstimate& h1, std::vector<std::string>& lines) {
+    Choice best;
+    if (settings.method == MultiChannelMethod::kFrf) {
+      best.inverse = build(correction::TabulatedMatrixResponse(h1),
+                           correction::MultipleCoherenceWeight(h1, settings.coherence_threshold));
+      best.model = "H1";
+      best.report = check(*best.inverse, h1);
+      return best;
+    }
+    core::StateSpaceModel best_model;
     for (Eigen::Index order : settings.orders) {
       core::SubspaceOptions subspace;
       subspace.order = order;
       subspace.weighting = settings.weighting;
       std::ostringstream name;
       core::StateSpaceModel model;
-      if (settings.method == MultiChannelMethod::kSubspace) {
-        const core::SubspaceResult fit =
-            core::EstimateSubspace(id_drive.drive_m, id_response, subspace, 1.0 / fs);
-        model = fit.model;
-        name << "ss(" << fit.order << ", " << core::ToString(settings.weighting) << ")";
+      if (settings.method != MultiChannelMethod::kPem) {
+        const core::SubspaceResult result = core::EstimateSubspace(u, y, subspace, 1.0 / fs);
+        model = result.model;
+        name << "ss(" << result.order << ", " << core::ToString(settings.weighting) << ")";
       } else {
-        model = core::EstimateStateSpacePem(id_drive.drive_m, id_response, subspace, {}, 1.0 / fs)
-                    .model;
+        model = core::EstimateStateSpacePem(u, y, subspace, {}, 1.0 / fs).model;
         name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting)
              << " start)";
       }
       auto candidate = build(correction::StateSpaceMatrixResponse(model), {});
-      const correction::MatrixConvergenceReport report = check(*candidate);
-      std::ostringstream line;
-      line << name.str() << ": " << report.max_factor << " at " << report.worst_frequency_hz
-           << " Hz";
-      result.candidates.push_back(line.str());
-      if (!inverse || report.max_factor < result.convergence_check.max_factor) {
-        inverse = std::move(candidate);
-        result.model = name.str();
-        result.convergence_check = report;
+      const correction::MatrixConvergenceReport report = check(*candidate, h1);
+      lines.push_back(describe(name.str(), report));
+      if (!best.inverse || report.max_factor < best.report.max_factor) {
+        best = {std::move(candidate), name.str(), report};
+        best_model = model;
       }
     }
-  }
+    if (settings.low_band_hz > 0) {
+      // The low band at a decimated rate (always by subspace), blended below low_band_hz.
+      const int d = settings.low_band_decimation;
+      const Eigen::MatrixXd ul = Decimate(u, fs, settings.low_band_hz, d);
+      const Eigen::MatrixXd yl = Decimate(y, fs, settings.low_band_hz, d);
+      const double split = settings.low_band_hz;
+      const correction::WeightFn low_weight = [split, fs](const Eigen::VectorXd& omega) {
+        const Eigen::VectorXd f = omega * (fs / (2.0 * std::numbers::pi));
+        return correction::CosineBandMask(f, 0.0, 0.5 * split, 0.5 * split);
+      };
+      Choice blended = best;
+      core::StateSpaceModel blended_model;
+      for (Eigen::Index order : settings.low_band_orders) {
+        core::SubspaceOptions subspace;
+        subspace.order = order;
+        subspace.weighting = settings.weighting;
+        const core::SubspaceResult low = core::EstimateSubspace(ul, yl, subspace, d / fs);
+        const core::StateSpaceModel low_model = low.model;
+        const correction::MatrixResponseFn low_g = [low_model, d](const Eigen::VectorXd& omega) {
+          return low_model.FrequencyResponse(
+              (omega * static_cast<double>(d)).cwiseMin(std::numbers::pi));
+        };
+        auto candidate =
+            build(correction::BlendedMatrixResponse(
+                      low_g, low_weight, correction::StateSpaceMatrixResponse(best_model)),
+                  {});
+        const correction::MatrixConvergenceReport report = check(*candidate, h1);
+        std::ostringstream name;
+        name << best.model << " + low ss(" << low.order << ", /" << d << ")";
+        lines.push_back(describe(name.str(), report));
+        if (report.max_factor < blended.report.max_factor || blended.inverse == best.inverse) {
+          blended = {std::move(candidate), name.str(), report};
+        }
+      }
+      best = std::move(blended);
+    }
+    return best;
+  };
+
+  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
+      id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
+  const Choice rest = fit(id_drive.drive_m, id_response, h1, result.candidates);
+  result.model = rest.model;
+  result.convergence_check = rest.report;
 
   correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
-                                          settings.correction, inverse);
+                                          settings.correction, rest.inverse);
+  bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
   while (!session.done()) {
     const correction::MultiChannelPendingDrive& d = session.pending();
+    if (!around_trajectory_done && d.index == 1) {
+      // Identification around the trajectory: u_0 + e once, the models fitted to the change it
+      // makes, as the single-channel campaign does (docs/correction.md, "Several channels on
+      // the road simulators").
+      around_trajectory_done = true;
+      const Eigen::MatrixXd& u0 = session.state().best_drive_m;
+      const Eigen::MatrixXd y0 = reference - session.state().best_error;
+      correction::ExcitationOptions around = excitation;
+      around.duration_s = static_cast<double>(n) / fs;
+      around.level_m = settings.trajectory_level_m;
+      around.seed = excitation.seed + 1;
+      std::string skipped;
+      Eigen::MatrixXd played = u0;
+      try {
+        const correction::MultiChannelExcitation e = correction::GenerateMultiChannelExcitation(
+            around, drives, settings.correction.safety, settings.excitation_shape);
+        if (e.drive_m.rows() != n) throw std::invalid_argument("the excitation has another length");
+        played += e.drive_m;
+      } catch (const std::invalid_argument& e) {
+        skipped = std::string("no replay around the trajectory: ") + e.what();
+      }
+      for (std::size_t c = 0; c < drives.size() && skipped.empty(); ++c) {
+        const auto col = static_cast<Eigen::Index>(c);
+        const correction::SafeDrive safe = correction::MakeSafeDrive(
+            played.col(col), fs, drives[c].limits, settings.correction.safety);
+        if (safe.refused) {
+          skipped = "no replay around the trajectory: u_0 + e refused: channel '" + drives[c].name +
+                    "': " + safe.message;
+        } else {
+          played.col(col) = safe.drive_m;
+        }
+      }
+      Eigen::MatrixXd y;
+      if (skipped.empty()) {
+        try {
+          y = Play(plant, played, settings.noise_seed * 1000 + 500, columns);
+          ++result.replays;
+        } catch (const std::invalid_argument& e) {
+          skipped = std::string("no replay around the trajectory: u_0 + e refused by the rig: ") +
+                    e.what();
+        }
+      }
+      if (!skipped.empty()) {
+        result.trajectory_candidates.push_back(skipped);
+      } else {
+        const Eigen::MatrixXd du = played - u0;
+        const Eigen::MatrixXd dy = y - y0;
+        const correction::FrfMatrixEstimate h1_around = correction::EstimateFrfMatrixH1(
+            du, dy, fs, drive_names, settings.controlled, settings.welch);
+        Choice best = fit(du, dy, h1_around, result.trajectory_candidates);
+        const correction::MatrixConvergenceReport rest_around = check(*rest.inverse, h1_around);
+        result.trajectory_candidates.push_back(describe(rest.model + " (rest)", rest_around));
+        if (rest_around.max_factor <= best.report.max_factor) {
+          best = {rest.inverse, rest.model, rest_around};
+        } else {
+          result.trajectory_model = true;
+          result.model = best.model + " around the trajectory";
+        }
+        result.convergence_check = best.report;
+        session.ReplaceInverse(best.inverse);
+      }
+      if (session.done()) break;
+    }
     Eigen::MatrixXd response;
     try {
       response =

@@ -8,16 +8,16 @@
 // files or the command line: the lead wires it to the multi-axis rigs.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/state_space_subspace.hpp"
 #include "correction/excitation.hpp"
 #include "correction/frf.hpp"
 #include "correction/inverse.hpp"
+#include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_inverse.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/multi_channel_plant.hpp"
@@ -33,6 +33,14 @@ std::string ToString(MultiChannelMethod method);  // "frf", "ss", "ssest"
 // @throws std::invalid_argument naming the known methods.
 MultiChannelMethod MultiChannelMethodFromString(const std::string& name);
 
+// Which data the inverted model is fitted to: the identification run's only (rest), or, after
+// iteration 0, a replay of u_0 + e with the fit to (e, y(u_0 + e) - y(u_0)) (superposed), the
+// single-channel campaign's identification around the trajectory.
+enum class MultiChannelTrajectory { kRest, kSuperposed };
+std::string ToString(MultiChannelTrajectory trajectory);  // "rest", "superposed"
+// @throws std::invalid_argument naming the known values.
+MultiChannelTrajectory MultiChannelTrajectoryFromString(const std::string& name);
+
 struct MultiChannelCampaignSettings {
   // The controlled response channels, by the plant's names, one per reference column.
   std::vector<std::string> controlled;
@@ -47,6 +55,9 @@ struct MultiChannelCampaignSettings {
     e.taper_s = 0.5;
     return e;
   }();
+  // The identification noise's displacement spectrum (correction/multi_channel_excitation.hpp):
+  // flat in the band, or pink above corner_hz.
+  correction::ExcitationShape excitation_shape;
   MultiChannelMethod method = MultiChannelMethod::kSubspace;
   // State-space orders to fit (ss, ssest); 0 in the list: chosen from the singular values. With
   // several, the model inverted is the one whose inverse contracts best against the measured H1
@@ -54,6 +65,17 @@ struct MultiChannelCampaignSettings {
   // the single-channel campaign ranks its candidates by validation fit. 12 and 16 for two or
   // four actuators under a vehicle, where 4-8 left the check above 1 (docs/correction.md).
   std::vector<Eigen::Index> orders = {4, 6, 8, 12, 16};
+  // > 0 (ss, ssest): a second subspace fit for the low band: u and y low-passed (zero-phase,
+  // flat to 0.75 low_band_hz, zero beyond low_band_hz) and decimated by low_band_decimation,
+  // every order of low_band_orders fitted there, and G = that model below low_band_hz / 2, the
+  // full-rate model above low_band_hz, a raised cosine between: a 1-2 Hz body mode is ~850
+  // samples per period at 1024 Hz, beyond what a horizon of 15-40 samples resolves. The low
+  // order chosen is the one whose blended inverse contracts best against the H1. 0: off (the
+  // default: measured no better with flat noise, docs/correction.md). low_band_hz must be below
+  // the decimated Nyquist frequency.
+  double low_band_hz = 0.0;
+  int low_band_decimation = 16;
+  std::vector<Eigen::Index> low_band_orders = {4, 6, 8, 10};
   // MOESP, not the subspace default N4SID: on the coupled test plants N4SID's G was 37-120 %
   // off where MOESP's was within 0.02 % (docs/correction.md, "Several channels").
   core::SubspaceWeighting weighting = core::SubspaceWeighting::kMoesp;
@@ -69,6 +91,13 @@ struct MultiChannelCampaignSettings {
   }();
   correction::CouplingMode coupling = correction::CouplingMode::kFull;
   correction::MultiChannelOptions correction;
+  // kSuperposed: after iteration 0 one replay of u_0 + e, e the identification noise (same
+  // kind, band and shape, the reference's length, seed excitation.seed + 1) at peak
+  // trajectory_level_m; every order is fitted to (e, y(u_0 + e) - y(u_0)) and checked against
+  // that pair's H1, the identification run's model with them; the best inverse replaces the
+  // session's before the first correction. Its replay uses noise stream noise_seed * 1000 + 500.
+  MultiChannelTrajectory trajectory = MultiChannelTrajectory::kRest;
+  double trajectory_level_m = 0.001;
   // Replay i uses the plant's noise stream noise_seed * 1000 + i (0: the identification run).
   std::uint64_t noise_seed = 1;
   bool Validate(std::string* error) const;
@@ -82,6 +111,10 @@ struct MultiChannelCampaignResult {
   correction::MatrixConvergenceReport convergence_check;
   // Every state-space order fitted and its convergence check ("ss(6, moesp): 0.14 at 164 Hz").
   std::vector<std::string> candidates;
+  // kSuperposed: the candidates fitted around the trajectory ("ss(8, moesp): 0.2 at 3 Hz", the
+  // identification run's model last), or why no replay around the trajectory was made.
+  std::vector<std::string> trajectory_candidates;
+  bool trajectory_model = false;  // the session's corrections used the model around the trajectory
   std::vector<correction::MultiChannelRecord> iterations;
   std::vector<double> final_percent;  // e_rel per controlled channel of the best iteration
   double final_worst_percent = 0.0;
@@ -89,6 +122,9 @@ struct MultiChannelCampaignResult {
   int replays = 0;                // including the identification run
 };
 
+// With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is
+// not played (or not used): the campaign goes on with the identification run's model and says
+// why in trajectory_candidates.
 // A correction drive the plant refuses (std::invalid_argument from Play, e.g. the road
 // simulator's motion guard) is not played and ends the campaign: status kRefused, the message
 // "iteration k: drive refused: <channel>: ...; best drive kept (...)", the best drive so far and

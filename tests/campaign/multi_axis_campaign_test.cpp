@@ -4,17 +4,22 @@
 // full inverse against the diagonal one; and the four-poster (four_poster.yaml), four remote
 // body accelerations. The references are recorded on the same rig model driven
 // by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
-// noise). Issue 16's acceptance figures are NOT reached yet; each test says what is measured and
+// noise); the coupling of G per band from an H1 of pink noise. Issue 16's acceptance figures are
+// NOT reached yet (the diagonal comparison is); each test says what is measured and
 // holds what is reached (docs/correction.md, "Several channels on the road simulators"). Slow:
 // every replay is a CVODE integration of the whole rig.
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <gtest/gtest.h>
-
+#include "correction/frf_matrix.hpp"
+#include "correction/multi_channel_excitation.hpp"
 #include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
@@ -28,7 +33,8 @@ constexpr double kDurationS = 20.0;
 constexpr double kRestS = 1.5;  // at rest at each end: longer than every drive's 1 s taper
 
 rig_sim::RoadSimulatorRig LoadRig(const std::string& file) {
-  return rig_sim::RoadSimulatorRig(LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + file)));
+  return rig_sim::RoadSimulatorRig(
+      LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/" + file)));
 }
 
 Eigen::Index ChannelIndex(const rig_sim::MultiChannelPlant& plant, const std::string& name) {
@@ -63,7 +69,9 @@ Eigen::MatrixXd RecordReference(rig_sim::RoadSimulatorRig& rig,
   const rig_sim::MultiChannelResponse& recorded = trace.response;
   std::cout << "[reference] tyre lifted off: " << trace.tyre_lifted_off << ", peak velocity "
             << trace.peak_velocity_m_s[0] << " m/s, rms per channel:";
-  for (Eigen::Index c = 0; c < recorded.samples.cols(); ++c) std::cout << " " << rig.response_channels()[c].name << "=" << std::sqrt(recorded.samples.col(c).squaredNorm() / recorded.samples.rows());
+  for (Eigen::Index c = 0; c < recorded.samples.cols(); ++c)
+    std::cout << " " << rig.response_channels()[c].name << "="
+              << std::sqrt(recorded.samples.col(c).squaredNorm() / recorded.samples.rows());
   std::cout << "\n";
   Eigen::MatrixXd reference(n, static_cast<Eigen::Index>(controlled.size()));
   for (std::size_t i = 0; i < controlled.size(); ++i) {
@@ -111,8 +119,7 @@ MultiChannelCampaignSettings Settings(const std::vector<std::string>& controlled
   return s;
 }
 
-const std::vector<std::string> kTwoPostBody = {"body.front.acceleration",
-                                               "body.rear.acceleration"};
+const std::vector<std::string> kTwoPostBody = {"body.front.acceleration", "body.rear.acceleration"};
 
 // What every campaign on the real rig model must show, reached or not: it ran to its end (a
 // refusal by the rig's motion guard included), the kept iterations never got worse, and it ended
@@ -150,7 +157,7 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   const std::vector<double> floor = NoiseFloorPercent(rig, kTwoPostBody, reference);
   Print("two-post body, full", full, floor);
   Print("two-post body, diagonal", diagonal, floor);
-  ExpectKeptIterationsImprove(full, 0.25);  // measured 0.14
+  ExpectKeptIterationsImprove(full, 0.25);                    // measured 0.14
   EXPECT_LE(full.final_worst_percent, 15.0) << full.message;  // measured 9.36
   ExpectKeptIterationsImprove(diagonal, 1.0);
   EXPECT_TRUE(diagonal.status == correction::SessionStatus::kDiverged ||
@@ -158,25 +165,146 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
 }
 
-// Issue 16 asks <= 0.2 % per channel within 3 corrections. NOT reached with the defaults:
-// measured (orders 4-16, ss(16) chosen, check 0.87 at 165 Hz) 12.4/4.95 % -> 1.20/1.09 % in 3
-// (another reference, seed 61: 1.25 %; another identification noise, noise_seed 2: 1.31 %).
-// With orders 4, 6, 8 (ss(6), check 1.30) it stalled at 33.6 %. Measured by hand, not a default:
-// the H1 table (8192-sample segments, 60 s, 1 mm to 40 Hz) 0.28 %.
+// Issue 16 asks <= 0.2 % per channel within 3 corrections. NOT reached; what is, with the
+// identification for displacements (docs/correction.md, "Several channels on the road
+// simulators"): the H1 table (method frf) from 60 s of 1 mm noise band-limited to 40 Hz (20 Hz
+// roll-off), 2048-sample segments. Measured: 5.34/5.70 % -> 0.826/0.950 -> 0.335/0.312 ->
+// 0.249/0.202 % (seed 47, the tuning reference); seed 61: 0.250 %; noise_seed 2: 0.242 %. The
+// campaign's defaults (ss orders 4-16, flat 0-150 Hz, 30 s) give 1.20 % (ss(16), its error at
+// 20-100 Hz); the floor the transducer noise of reference and replay sets is about 0.13 %, and
+// what is left above it is at 20-50 Hz (0.13-0.18 % of the reference's rms).
+MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSettings s) {
+  s.method = MultiChannelMethod::kFrf;
+  s.excitation.duration_s = 60.0;
+  s.excitation.band_high_hz = 40.0;
+  return s;
+}
+
 TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
   const std::vector<std::string> controlled = {"front.displacement", "rear.displacement"};
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
-  const Eigen::MatrixXd reference = RecordReference(rig, controlled, 47);
-  const MultiChannelCampaignResult r = RunMultiChannelCampaign(
-      rig, reference, rig.sample_rate_hz(), Settings(controlled, 0.2, 3));
-  Print("two-post displacement", r, NoiseFloorPercent(rig, controlled, reference));
-  ExpectKeptIterationsImprove(r, 0.2);                  // measured 0.097
-  EXPECT_LE(r.final_worst_percent, 2.0) << r.message;  // measured 1.20
+  for (const auto& [seed, noise_seed] : {std::pair<std::uint64_t, std::uint64_t>{47, 1}, {61, 1}}) {
+    SCOPED_TRACE("reference seed " + std::to_string(seed));
+    const Eigen::MatrixXd reference = RecordReference(rig, controlled, seed);
+    MultiChannelCampaignSettings settings =
+        DisplacementIdentification(Settings(controlled, 0.2, 3));
+    settings.noise_seed = noise_seed;
+    const MultiChannelCampaignResult r =
+        RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
+    Print("two-post displacement, seed " + std::to_string(seed), r,
+          NoiseFloorPercent(rig, controlled, reference));
+    EXPECT_EQ(r.model, "H1");
+    ExpectKeptIterationsImprove(r, 0.08);                 // measured 0.044-0.045
+    EXPECT_LE(r.final_worst_percent, 0.35) << r.message;  // measured 0.249, 0.250
+    EXPECT_LE(r.replays, 5);                              // identification, iteration 0, 3
+  }
 }
 
+// How far the off-diagonal terms of G are from zero, per band: the H1 matrix (8192-sample
+// segments, 0.125 Hz) of 60 s of pink noise (2 mm peak, flat below 0.5 Hz, 0-150 Hz) on every
+// actuator, over the bins where every output's multiple coherence is >= 0.8; per bin
+// c = max over i != j |G_ij| / sqrt(|G_ii| |G_jj|), the median per band printed with the number
+// of coherent bins (docs/correction.md, "Coupling"). The asserts hold what the physics says and
+// the measurement showed: the body accelerations are coupled through the body (heave and pitch
+// move both ends) in every band, the actuator displacements barely (each servo loop holds its
+// own actuator).
 const std::vector<std::string> kFourPosterBody = {
-    "body.front_left.acceleration", "body.front_right.acceleration",
-    "body.rear_left.acceleration", "body.rear_right.acceleration"};
+    "body.front_left.acceleration", "body.front_right.acceleration", "body.rear_left.acceleration",
+    "body.rear_right.acceleration"};
+
+struct BandCoupling {
+  double median = 0.0;
+  int bins = 0;
+};
+
+std::vector<BandCoupling> CouplingPerBand(rig_sim::RoadSimulatorRig& rig,
+                                          const std::vector<std::string>& controlled) {
+  const double fs = rig.sample_rate_hz();
+  std::vector<correction::DriveChannelLimits> drives;
+  std::vector<std::string> drive_names;
+  for (const auto& d : rig.drive_channels()) {
+    drives.push_back({d.name, d.limits});
+    drive_names.push_back(d.name);
+  }
+  correction::ExcitationOptions e = MultiChannelCampaignSettings{}.excitation;
+  e.sample_rate_hz = fs;
+  e.duration_s = 60.0;
+  e.level_m = 0.002;
+  correction::ExcitationShape pink;
+  pink.spectrum = correction::ExcitationSpectrum::kPink;
+  const correction::MultiChannelExcitation x =
+      correction::GenerateMultiChannelExcitation(e, drives, {}, pink);
+  const rig_sim::MultiChannelResponse response = rig.Play(x.drive_m, fs, {998});
+  Eigen::MatrixXd y(x.drive_m.rows(), static_cast<Eigen::Index>(controlled.size()));
+  for (std::size_t i = 0; i < controlled.size(); ++i)
+    y.col(static_cast<Eigen::Index>(i)) = response.samples.col(ChannelIndex(rig, controlled[i]));
+  correction::WelchOptions welch;
+  welch.segment_length = 8192;
+  const correction::FrfMatrixEstimate h1 =
+      correction::EstimateFrfMatrixH1(x.drive_m, y, fs, drive_names, controlled, welch);
+  const std::vector<std::pair<double, double>> bands = {{0.0, 2.0}, {2.0, 20.0}, {20.0, 150.0}};
+  std::vector<BandCoupling> out;
+  for (const auto& [lo, hi] : bands) {
+    std::vector<double> c;
+    for (Eigen::Index k = 0; k < h1.frequency_hz.size(); ++k) {
+      const double f = h1.frequency_hz[k];
+      if (f < lo || f >= hi || h1.excited[k] < 0.5 || h1.multiple_coherence.row(k).minCoeff() < 0.8)
+        continue;
+      const Eigen::MatrixXcd& g = h1.response[static_cast<std::size_t>(k)];
+      double worst = 0.0;
+      for (Eigen::Index i = 0; i < g.rows(); ++i) {
+        for (Eigen::Index j = 0; j < g.cols(); ++j) {
+          if (i != j)
+            worst = std::max(worst,
+                             std::abs(g(i, j)) / std::sqrt(std::abs(g(i, i)) * std::abs(g(j, j))));
+        }
+      }
+      c.push_back(worst);
+    }
+    BandCoupling b;
+    b.bins = static_cast<int>(c.size());
+    if (!c.empty()) {
+      std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+      b.median = c[c.size() / 2];
+    }
+    out.push_back(b);
+  }
+  return out;
+}
+
+void PrintCoupling(const std::string& name, const std::vector<BandCoupling>& c) {
+  std::cout << "[coupling] " << name << ": 0-2 Hz " << c[0].median << " (" << c[0].bins
+            << " bins), 2-20 Hz " << c[1].median << " (" << c[1].bins << "), 20-150 Hz "
+            << c[2].median << " (" << c[2].bins << ")\n";
+}
+
+TEST(MultiAxisCampaign, CouplingPerBandOnTheTwoPostRig) {
+  rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
+  const std::vector<BandCoupling> body = CouplingPerBand(rig, kTwoPostBody);
+  const std::vector<BandCoupling> displacement =
+      CouplingPerBand(rig, {"front.displacement", "rear.displacement"});
+  PrintCoupling("two-post body accelerations", body);
+  PrintCoupling("two-post actuator displacements", displacement);
+  // Measured: body 0.193 (3 coherent bins) / 0.121 / 0.161, displacements 0.024 / 0.058 / 0.038.
+  for (std::size_t b = 0; b < 3; ++b) {
+    ASSERT_GT(displacement[b].bins, 0) << b;
+    ASSERT_GT(body[b].bins, 0) << b;
+  }
+  for (std::size_t b = 1; b < 3; ++b) {
+    EXPECT_GT(body[b].median, 0.06) << b;
+    EXPECT_LT(displacement[b].median, 0.75 * body[b].median) << b;
+  }
+}
+
+TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
+  rig_sim::RoadSimulatorRig rig = LoadRig("four_poster.yaml");
+  const std::vector<BandCoupling> body = CouplingPerBand(rig, kFourPosterBody);
+  PrintCoupling("four-poster body accelerations", body);
+  // Measured 0.723 (4 coherent bins) / 0.549 / 0.598: every corner's drive moves every corner.
+  for (std::size_t b = 0; b < 3; ++b) ASSERT_GT(body[b].bins, 0) << b;
+  EXPECT_GT(body[1].median, 0.25);
+  EXPECT_GT(body[2].median, 0.25);
+}
 
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
 // the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz) 45.6/66.3/50.8/45.9 %
@@ -189,8 +317,8 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   rig_sim::RoadSimulatorRig rig = LoadRig("four_poster.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kFourPosterBody, 53);
   const std::vector<double> floor = NoiseFloorPercent(rig, kFourPosterBody, reference);
-  const MultiChannelCampaignResult r = RunMultiChannelCampaign(
-      rig, reference, rig.sample_rate_hz(), Settings(kFourPosterBody, 1.0, 8));
+  const MultiChannelCampaignResult r = RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(),
+                                                               Settings(kFourPosterBody, 1.0, 8));
   Print("four-poster body", r, floor);
   ASSERT_NE(r.status, correction::SessionStatus::kRunning);
   EXPECT_NE(r.status, correction::SessionStatus::kRefused) << r.message;

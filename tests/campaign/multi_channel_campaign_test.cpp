@@ -3,16 +3,17 @@
 // model (ss, ssest, H1), matrix inverse and session to convergence per channel; the diagonal
 // inverse on the same rig; bad input refused before anything is played; a drive the rig refuses
 // ends the campaign refused with the best drive kept.
+#include "services/campaign/multi_channel_campaign.hpp"
+
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "correction/reference_synthesis.hpp"
-#include "services/campaign/multi_channel_campaign.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_rig.hpp"
 
@@ -219,6 +220,79 @@ TEST(MultiChannelCampaign, ARefusedCorrectionDriveEndsTheCampaignWithTheBestDriv
     for (const auto& it : r.iterations) least = std::min(least, it.worst_percent);
     EXPECT_NEAR(r.final_worst_percent, least, 1e-12);
   }
+}
+
+// Identification around the trajectory: one replay of u_0 + e after iteration 0, the model fitted
+// to the change it makes replaces the session's, every drive (u_0 + e included) within the
+// channels' limits; a u_0 + e the rig refuses leaves the identification run's model, as a
+// campaign without the replay, and says why.
+TEST(MultiChannelCampaign, AroundTheTrajectoryOneReplayMoreAndEveryDriveWithinItsLimits) {
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.orders = {8};
+  settings.trajectory = MultiChannelTrajectory::kSuperposed;
+  settings.trajectory_level_m = 0.001;  // a tenth of the 10 mm road drives
+  FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  const Eigen::MatrixXd reference = Reference(rig.plant(), 21);
+  const MultiChannelCampaignResult r = RunMultiChannelCampaign(rig, reference, kFs, settings);
+  Print("around the trajectory", r);
+  for (const auto& line : r.trajectory_candidates) std::cout << "  " << line << "\n";
+  EXPECT_EQ(r.status, correction::SessionStatus::kConverged) << r.message;
+  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 2);
+  EXPECT_EQ(rig.plays(), r.replays);
+  ASSERT_EQ(r.trajectory_candidates.size(), 2u);
+  EXPECT_EQ(r.trajectory_candidates[0].rfind("ss(8, moesp): ", 0), 0u);
+  EXPECT_NE(r.trajectory_candidates[1].find("(rest)"), std::string::npos);
+  EXPECT_TRUE(rig.plant().violations().empty());
+
+  FakeMultiChannelRig refusing(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  refusing.RefuseAttempt(3, "drive0");  // 1: identification, 2: iteration 0, 3: u_0 + e
+  const MultiChannelCampaignResult kept =
+      RunMultiChannelCampaign(refusing, reference, kFs, settings);
+  ASSERT_EQ(kept.trajectory_candidates.size(), 1u);
+  EXPECT_EQ(kept.trajectory_candidates[0].rfind(
+                "no replay around the trajectory: u_0 + e refused by the rig: drive refused: "
+                "drive0",
+                0),
+            0u)
+      << kept.trajectory_candidates[0];
+  EXPECT_FALSE(kept.trajectory_model);
+  MultiChannelCampaignSettings rest = settings;
+  rest.trajectory = MultiChannelTrajectory::kRest;
+  FakeMultiChannelRig plain(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  const MultiChannelCampaignResult expected = RunMultiChannelCampaign(plain, reference, kFs, rest);
+  EXPECT_EQ(kept.replays, expected.replays);
+  EXPECT_EQ(kept.status, expected.status) << kept.message;
+  EXPECT_TRUE(testing::AllNearAbs(kept.final_drive_m, expected.final_drive_m, 1e-12));
+}
+
+// The identification options of the road simulators on the fake two-post: pink noise and the low
+// band fitted at a decimated rate, blended below low_band_hz with the full-rate model.
+TEST(MultiChannelCampaign, PinkNoiseAndADecimatedLowBandFit) {
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.orders = {8};
+  settings.excitation_shape.spectrum = correction::ExcitationSpectrum::kPink;
+  settings.low_band_hz = 20.0;
+  settings.low_band_decimation = 8;
+  settings.low_band_orders = {4, 8};
+  FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  const MultiChannelCampaignResult r =
+      RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings);
+  Print("pink, low band", r);
+  for (const auto& line : r.candidates) std::cout << "  " << line << "\n";
+  ASSERT_EQ(r.candidates.size(), 3u);  // ss(8), then ss(8) + each low-band order
+  EXPECT_NE(r.candidates[1].find("ss(8, moesp) + low ss(4, /8): "), std::string::npos)
+      << r.candidates[1];
+  EXPECT_NE(r.model.find(" + low ss("), std::string::npos) << r.model;
+  EXPECT_EQ(r.status, correction::SessionStatus::kConverged) << r.message;
+  EXPECT_TRUE(rig.plant().violations().empty());
+  // A low band the decimated rate cannot hold is refused before anything is played.
+  FakeMultiChannelRig untouched(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  settings.low_band_decimation = 16;  // 512 Hz / 16 / 2 = 16 Hz < 20 Hz
+  EXPECT_NE(
+      Refusal(untouched, Reference(untouched.plant(), 21), kFs, settings)
+          .find("low_band_hz 20 Hz is not below the decimated rate's Nyquist frequency 16 Hz"),
+      std::string::npos);
+  EXPECT_EQ(untouched.plays(), 0);
 }
 
 // Nothing is played when the rig refuses the identification drive: the campaign throws that

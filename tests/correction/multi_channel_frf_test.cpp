@@ -2,19 +2,21 @@
 // correction/frf_matrix): uncorrelated seeded excitation within every channel's limits, the H1
 // matrix and multiple coherence against the analytic G of a coupled fake plant, and the
 // parametric path (a MIMO ss: model's G on the inverse's grid).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/drive_check.hpp"
 #include "core/state_space_subspace.hpp"
 #include "correction/excitation.hpp"
 #include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_excitation.hpp"
+#include "correction/spectral.hpp"
 #include "tests/support/fake_multi_channel_plant.hpp"
 
 namespace rigloop::correction {
@@ -84,6 +86,57 @@ TEST(MultiChannelExcitation, ChannelsAreUncorrelatedSeededAndWithinTheirLimits) 
   const MultiChannelExcitation again =
       GenerateMultiChannelExcitation(Noise(30.0, 0.005), channels, safety);
   EXPECT_LE((again.drive_m - x.drive_m).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// Power of x between lo and hi Hz (periodogram sum).
+double BandPower(const Eigen::VectorXd& x, double lo, double hi) {
+  const Eigen::Index m = FastFftLength(x.size());
+  const Eigen::VectorXcd spectrum = RealFft(x, m);
+  double p = 0.0;
+  for (Eigen::Index k = 0; k < spectrum.size(); ++k) {
+    const double f = kFs * static_cast<double>(k) / static_cast<double>(m);
+    if (f >= lo && f < hi) p += std::norm(spectrum[k]);
+  }
+  return p;
+}
+
+// Pink: the same power in every octave above the corner (PSD ~ 1/f), where flat noise has 8x
+// more in 32-64 Hz than in 4-8 Hz; the level, the limits and the seeds hold as for flat noise.
+TEST(MultiChannelExcitation, APinkSpectrumHasTheSamePowerPerOctave) {
+  const std::vector<DriveChannelLimits> channels = {{"left", {}}, {"right", {}}};
+  ExcitationShape pink;
+  pink.spectrum = ExcitationSpectrum::kPink;
+  pink.corner_hz = 0.5;
+  DriveSafetyOptions safety;
+  const MultiChannelExcitation flat_x =
+      GenerateMultiChannelExcitation(Noise(60.0, 0.002), channels, safety);
+  const MultiChannelExcitation pink_x =
+      GenerateMultiChannelExcitation(Noise(60.0, 0.002), channels, safety, pink);
+  for (Eigen::Index c = 0; c < 2; ++c) {
+    // 4-8 Hz holds ~1200 bins of 60 s: the periodogram sum is within a few % of its mean.
+    const double flat_ratio =
+        BandPower(flat_x.drive_m.col(c), 32, 64) / BandPower(flat_x.drive_m.col(c), 4, 8);
+    const double pink_ratio =
+        BandPower(pink_x.drive_m.col(c), 32, 64) / BandPower(pink_x.drive_m.col(c), 4, 8);
+    EXPECT_NEAR(flat_ratio, 8.0, 0.8) << c;
+    EXPECT_NEAR(pink_ratio, 1.0, 0.15) << c;
+    EXPECT_NEAR(pink_x.drive_m.col(c).cwiseAbs().maxCoeff(), 0.002, 1e-12) << c;
+    EXPECT_TRUE(core::CheckDrive(pink_x.drive_m.col(c), kFs, kFs, {}).accepted) << c;
+  }
+  const double rho = pink_x.drive_m.col(0).dot(pink_x.drive_m.col(1)) /
+                     (pink_x.drive_m.col(0).norm() * pink_x.drive_m.col(1).norm());
+  EXPECT_LT(std::abs(rho), 0.1);  // pink noise has fewer independent samples than flat: 0.1
+  EXPECT_EQ(ToString(ExcitationSpectrum::kPink), "pink");
+  EXPECT_EQ(ExcitationSpectrumFromString("flat"), ExcitationSpectrum::kFlat);
+  EXPECT_THROW(ExcitationSpectrumFromString("brown"), std::invalid_argument);
+  ExcitationShape bad = pink;
+  bad.corner_hz = 0.0;
+  try {
+    GenerateMultiChannelExcitation(Noise(60.0, 0.002), channels, safety, bad);
+    ADD_FAILURE() << "a zero corner was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("corner_hz must be > 0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MultiChannelExcitation, RefusesBadInputNamingTheChannel) {
@@ -286,6 +339,39 @@ TEST(FrfMatrixH1, RefusesBadInputNamingTheChannel) {
   EXPECT_NE(message(u, y, 0.0).find("sample rate"), std::string::npos);
   EXPECT_NE(message(u.topRows(1000), y.topRows(1000), kFs).find("fewer than one segment"),
             std::string::npos);
+}
+
+// The measured table where trusted, the model elsewhere, the weighted mean between.
+TEST(BlendedMatrixResponse, TakesTheTableWhereTrustedAndTheModelElsewhere) {
+  const MatrixResponseFn measured = [](const Eigen::VectorXd& w) {
+    return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()),
+                                         Eigen::MatrixXcd::Constant(2, 2, {1.0, 1.0}));
+  };
+  const MatrixResponseFn model = [](const Eigen::VectorXd& w) {
+    return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()),
+                                         Eigen::MatrixXcd::Constant(2, 2, {3.0, -1.0}));
+  };
+  const WeightFn trusted = [](const Eigen::VectorXd& w) {
+    return Eigen::VectorXd((w.array() < 1.0).cast<double>() * 1.0 +
+                           (w.array() >= 1.0 && w.array() < 2.0).cast<double>() * 0.5);
+  };
+  const Eigen::VectorXd omega = (Eigen::VectorXd(3) << 0.5, 1.5, 2.5).finished();
+  const std::vector<Eigen::MatrixXcd> g = BlendedMatrixResponse(measured, trusted, model)(omega);
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_LT((g[0] - Eigen::MatrixXcd::Constant(2, 2, {1.0, 1.0})).norm(), 1e-15);
+  EXPECT_LT((g[1] - Eigen::MatrixXcd::Constant(2, 2, {2.0, 0.0})).norm(), 1e-15);
+  EXPECT_LT((g[2] - Eigen::MatrixXcd::Constant(2, 2, {3.0, -1.0})).norm(), 1e-15);
+  const MatrixResponseFn other = [](const Eigen::VectorXd& w) {
+    return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()),
+                                         Eigen::MatrixXcd::Zero(2, 1));
+  };
+  try {
+    BlendedMatrixResponse(measured, trusted, other)(omega);
+    ADD_FAILURE() << "shapes 2 x 2 and 2 x 1 were blended";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is 2 x 2, the model 2 x 1"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(StateSpaceMatrixResponse, AMimoSubspaceModelGivesTheAnalyticMatrix) {

@@ -3,6 +3,10 @@
 // with the exact and a 20 % wrong model, the diagonal inverse against the full one on a strongly
 // coupled plant, the per-channel safety property over random wrong models, roll-back and
 // divergence, resume from the saved state, and bad input refused naming the channel.
+#include "correction/multi_channel_session.hpp"
+
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -12,11 +16,8 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "core/drive_check.hpp"
 #include "correction/multi_channel_inverse.hpp"
-#include "correction/multi_channel_session.hpp"
 #include "correction/reference_synthesis.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_plant.hpp"
@@ -294,6 +295,55 @@ TEST(MultiChannelSession, APendingDriveThePlantRefusedEndsItRefusedKeepingTheBes
             SessionStatus::kRefused);
   EXPECT_THROW(session.RefusePending("again"), std::logic_error);
   EXPECT_THROW(session.pending(), std::logic_error);
+}
+
+// A model update after iteration 0 (the campaign's model around the trajectory): the pending
+// correction is recomputed from the best iteration with the new inverse, the same drive a session
+// built on that inverse offers from the same best drive and error; a misfit inverse is refused.
+TEST(MultiChannelSession, AReplacedInverseRecomputesThePendingCorrection) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
+  const auto exact = InverseOf(plant);
+  MultiChannelSession session(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
+                              Options(0.0, 4), InverseOf(plant, TwentyPercentWrong(2)));
+  const Eigen::MatrixXd u0 = session.pending().drive_m;
+  session.ReplaceInverse(exact);  // nothing measured yet: u_0 stays
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(session.pending().drive_m, u0, 0.0));
+  session.ReplaceInverse(InverseOf(plant, TwentyPercentWrong(2)));
+  session.SubmitResponse(plant.Play(u0, 1));
+  const Eigen::MatrixXd wrong_step = session.pending().drive_m;
+  MultiChannelSession wrong(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
+                            Options(0.0, 4), InverseOf(plant, TwentyPercentWrong(2)));
+  wrong.SubmitResponse(plant.Play(wrong.pending().drive_m, 1));
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(wrong_step, wrong.pending().drive_m, 1e-15));
+  session.ReplaceInverse(exact);
+  // By hand: Q[u_b + gamma L T(e_b)] with the exact inverse, then the safety pass (not binding).
+  Eigen::MatrixXd error = session.state().best_error;
+  const Eigen::Index taper = TaperSamples(Options(0.0, 4).safety.taper_s, kFs);
+  for (Eigen::Index c = 0; c < 2; ++c) ApplyCosineTaper(error.col(c), taper);
+  Eigen::MatrixXd expected = exact->Update(session.best_drive(), error, 1.0);
+  for (Eigen::Index c = 0; c < 2; ++c) ApplyCosineTaper(expected.col(c), taper);  // the offer's
+  EXPECT_FALSE(session.pending().clipped);
+  EXPECT_EQ(session.pending().index, 1);
+  EXPECT_GT((session.pending().drive_m - wrong_step).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((session.pending().drive_m - expected).cwiseAbs().maxCoeff(), 1e-9);
+  // The exact inverse's step ends far better than the wrong one's.
+  const MultiChannelRecord next = session.SubmitResponse(plant.Play(session.pending().drive_m, 2));
+  const MultiChannelRecord next_wrong =
+      wrong.SubmitResponse(plant.Play(wrong.pending().drive_m, 2));
+  EXPECT_LT(next.worst_percent, 0.5 * next_wrong.worst_percent);
+  // Other channel counts or record lengths are refused.
+  FakeMultiChannelPlant four = MakeFourPosterPlant(kFs, kNoise);
+  try {
+    session.ReplaceInverse(InverseOf(four));
+    ADD_FAILURE() << "a 4 x 4 inverse replaced a 2 x 2 one";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the inverse is for 4 drive and 4 controlled channels"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(session.ReplaceInverse(nullptr), std::invalid_argument);
+  session.RefusePending("stop");
+  EXPECT_THROW(session.ReplaceInverse(exact), std::logic_error);
 }
 
 TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
