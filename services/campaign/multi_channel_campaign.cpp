@@ -224,6 +224,7 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
                            correction::MultipleCoherenceWeight(h1, settings.coherence_threshold));
       best.model = "H1";
       best.report = check(*best.inverse, h1);
+      lines.push_back(describe(best.model, best.report));
       return best;
     }
     core::StateSpaceModel best_model;
@@ -261,7 +262,6 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
         return correction::CosineBandMask(f, 0.0, 0.5 * split, 0.5 * split);
       };
       Choice blended = best;
-      core::StateSpaceModel blended_model;
       for (Eigen::Index order : settings.low_band_orders) {
         core::SubspaceOptions subspace;
         subspace.order = order;

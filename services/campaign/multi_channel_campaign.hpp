@@ -109,7 +109,8 @@ struct MultiChannelCampaignResult {
   std::vector<std::string> controlled;
   std::string model;  // "H1", "ss(8, moesp)", "ssest(8, moesp start)"
   correction::MatrixConvergenceReport convergence_check;
-  // Every state-space order fitted and its convergence check ("ss(6, moesp): 0.14 at 164 Hz").
+  // Every state-space order fitted and its convergence check ("ss(6, moesp): 0.14 at 164 Hz"),
+  // then each low-band blend; with frf the one line of the H1.
   std::vector<std::string> candidates;
   // kSuperposed: the candidates fitted around the trajectory ("ss(8, moesp): 0.2 at 3 Hz", the
   // identification run's model last), or why no replay around the trajectory was made.
