@@ -95,11 +95,12 @@ rigloop_add_unit_test(multi_channel_msp25_test
   LABELS campaign
   TIMEOUT 900)
 
-# Issue 16 on the CVODE two-post road simulator: remote body
-# accelerations and actuator displacements controlled, the diagonal inverse against the full one
-# (slow: every replay integrates the whole rig).
+# Issue 16 on the CVODE two-post and four-poster road simulators: remote body accelerations and
+# actuator displacements controlled, the diagonal inverse against the full one, the coupling of G
+# per band (slow: every replay integrates the whole rig; the four-poster campaign alone took 351 s
+# with another campaign beside it on the 2 shared cores).
 rigloop_add_unit_test(multi_axis_campaign_test
   SOURCES campaign/multi_axis_campaign_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1200)
+  TIMEOUT 1500)
