@@ -17,8 +17,10 @@ namespace rigloop::correction {
 namespace {
 
 // /2: the learning options and the learned sums (a /1 file predates learning and is refused);
-// /3: options.learning.step_gain.
-constexpr const char* kStateSchema = "rigloop.correction_session/3";
+// /3: options.learning.step_gain; /4: the replay scatter (options.scatter_band, floor_replays,
+// the noise floor, the streak's excess, the best drive's replay sums, the records' and the
+// pending drive's repeat and within_scatter flags).
+constexpr const char* kStateSchema = "rigloop.correction_session/4";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -85,6 +87,7 @@ std::string ToString(SessionStatus status) {
     case SessionStatus::kMaxIterations: return "max_iterations";
     case SessionStatus::kDiverged: return "diverged";
     case SessionStatus::kRefused: return "refused";
+    case SessionStatus::kAtFloor: return "at_floor";
   }
   return "unknown";
 }
@@ -92,7 +95,7 @@ std::string ToString(SessionStatus status) {
 SessionStatus SessionStatusFromString(const std::string& name) {
   for (SessionStatus s : {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
                           SessionStatus::kMaxIterations, SessionStatus::kDiverged,
-                          SessionStatus::kRefused}) {
+                          SessionStatus::kRefused, SessionStatus::kAtFloor}) {
     if (ToString(s) == name) return s;
   }
   throw std::invalid_argument("unknown session status '" + name + "'");
@@ -111,6 +114,8 @@ bool CorrectionOptions::Validate(std::string* error) const {
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
   if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
+  if (!(scatter_band >= 0 && scatter_band <= 10)) return fail("scatter_band must lie in [0, 10]");
+  if (floor_replays < 0 || floor_replays > 8) return fail("floor_replays must lie in [0, 8]");
   if (!std::isfinite(evaluation_begin_s) || !std::isfinite(evaluation_end_s)) {
     return fail("evaluation window bounds must be finite");
   }
@@ -181,6 +186,10 @@ CorrectionSession::CorrectionSession(SessionState state,
     if (state_.best_index >= 0 &&
         (state_.best_drive_m.size() != n || state_.best_error_m.size() != n)) {
       throw std::invalid_argument("correction session: the saved best drive has the wrong length");
+    }
+    if (state_.best_error_sum_m.size() != 0 && state_.best_error_sum_m.size() != window_.size()) {
+      throw std::invalid_argument(
+          "correction session: the saved best replays' sum does not fit the evaluation window");
     }
     if (!state_.learned.empty() && (state_.learned.cross.size() != inverse_->grid().bins() ||
                                     state_.learned.power.size() != inverse_->grid().bins())) {
@@ -259,6 +268,14 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   const double e = record.metrics.rel_rms_error_percent;
   const CorrectionOptions& opt = state_.options;
   const int k = played.index;
+  if (played.repeat) {
+    // The best drive once more, with fresh noise: what its replays scatter by, and its own e_rel.
+    record.repeat = true;
+    state_.history.push_back(record);
+    AddBestReplay(state_.reference_m - response_m, e);
+    EndStreak(k);
+    return record;
+  }
   if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
     // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
     // with y_b = r - e_b and y_k = response. A rolled-back step teaches as much as a kept one.
@@ -274,7 +291,10 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     state_.best_error_percent = e;
     state_.best_drive_m = played.drive_m;
     state_.best_error_m = state_.reference_m - response_m;
+    state_.best_replays = 0;
+    AddBestReplay(state_.best_error_m, e);
     state_.consecutive_rollbacks = 0;
+    state_.streak_excess_percent = 0.0;
     if (opt.learning.mode == LearningMode::kSecant && !first) {
       // A roll-back halved gamma because the inverse was wrong; the step that was just kept was
       // learned from, so gamma grows back towards the configured gain, one halving per kept
@@ -297,23 +317,26 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
                std::to_string(k));
     }
   } else {
-    record.rolled_back = true;
+    // Not better. Within the scatter a replay of the best drive itself has, it says nothing
+    // about the correction; beyond it the correction made things worse. Either way the next
+    // correction starts from the best again, with a smaller gamma (at the floor a smaller step
+    // also feeds less of the last replay's non-repeating disturbance back into the drive).
+    const double excess = e - state_.best_error_percent;
+    record.within_scatter = opt.scatter_band > 0 && excess <= scatter_percent();
+    record.rolled_back = !record.within_scatter;
     state_.history.push_back(record);
     ++state_.consecutive_rollbacks;
     state_.gain *= opt.gain_reduction;
+    state_.streak_excess_percent = std::max(state_.streak_excess_percent, excess);
     if (state_.consecutive_rollbacks >= opt.max_consecutive_rollbacks) {
-      Stop(SessionStatus::kDiverged,
-           "diverged: e_rel rose in " + std::to_string(state_.consecutive_rollbacks) +
-               " consecutive iterations; best drive kept (iteration " +
-               std::to_string(state_.best_index) + ", e_rel " + Percent(state_.best_error_percent) +
-               ")");
+      EndStreak(k);
     } else if (k >= opt.max_iterations) {
       Stop(SessionStatus::kMaxIterations,
            "maximum iterations reached: best e_rel " + Percent(state_.best_error_percent) +
                " at iteration " + std::to_string(state_.best_index));
     }
   }
-  if (!done()) {
+  if (!done() && !state_.pending.repeat) {
     Learn();
     Eigen::VectorXd error = state_.best_error_m;
     ApplyCosineTaper(error, taper_samples_);
@@ -321,6 +344,120 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     Offer(effective_->Update(state_.best_drive_m, error, gamma), k + 1, gamma);
   }
   return record;
+}
+
+void CorrectionSession::AddBestReplay(const Eigen::VectorXd& error, double e_rel_percent) {
+  const auto w = error.segment(window_.begin, window_.size());
+  if (state_.best_replays == 1 && state_.best_error_sum_m.size() == 0) {
+    // One replay so far: its sum is best_error_m itself (kept out of the saved state until a
+    // repeat needs it).
+    state_.best_error_sum_m = state_.best_error_m.segment(window_.begin, window_.size());
+  }
+  if (state_.best_replays == 0) {
+    state_.best_error_sum_m.resize(0);
+    state_.best_error_square_sum = w.squaredNorm();
+    state_.best_rel_square_sum = e_rel_percent * e_rel_percent;
+  } else {
+    state_.best_error_sum_m += w;
+    state_.best_error_square_sum += w.squaredNorm();
+    state_.best_rel_square_sum += e_rel_percent * e_rel_percent;
+  }
+  ++state_.best_replays;
+}
+
+double CorrectionSession::measured_floor_percent() const {
+  const int k = state_.best_replays;
+  if (k < 2 || state_.best_error_sum_m.size() != window_.size()) return 0.0;
+  const double r2 = state_.reference_m.segment(window_.begin, window_.size()).squaredNorm();
+  const double pairs = k * state_.best_error_square_sum - state_.best_error_sum_m.squaredNorm();
+  return 100.0 * std::sqrt(std::max(0.0, pairs) / (k * (k - 1.0) * r2));
+}
+
+double CorrectionSession::floor_percent() const {
+  return std::max(state_.noise_floor_percent, measured_floor_percent());
+}
+
+double CorrectionSession::scatter_percent() const {
+  return state_.options.scatter_band * floor_percent();
+}
+
+double CorrectionSession::kept_drive_error_percent() const {
+  if (state_.best_replays <= 0) return state_.best_error_percent;
+  return std::sqrt(state_.best_rel_square_sum / state_.best_replays);
+}
+
+void CorrectionSession::SetNoiseFloor(double percent) {
+  if (!(percent >= 0) || !std::isfinite(percent)) {
+    throw std::invalid_argument("correction session: the noise floor must be finite and >= 0, not " +
+                                std::to_string(percent));
+  }
+  state_.noise_floor_percent = percent;
+}
+
+void CorrectionSession::EndStreak(int index) {
+  const CorrectionOptions& opt = state_.options;
+  const std::string best = "iteration " + std::to_string(state_.best_index);
+  // The non-repeating floor cannot exceed the error of a replay, nor (while unmeasured) be more
+  // than kMaxFloorOverNoiseFloor times a known noise floor, so no scatter reaches beyond
+  // scatter_band times that: a streak beyond it is a divergence whatever a repeat would measure,
+  // and the rig's time is not spent on repeats.
+  double largest_floor = state_.best_error_percent;
+  if (state_.noise_floor_percent > 0) {
+    largest_floor = std::min(largest_floor, kMaxFloorOverNoiseFloor * state_.noise_floor_percent);
+  }
+  const double widest = opt.scatter_band * std::max(largest_floor, floor_percent());
+  const bool plausible = opt.scatter_band > 0 && state_.streak_excess_percent <= widest;
+  if (plausible && state_.best_replays - 1 < opt.floor_replays) {
+    state_.pending = PendingDrive{};
+    state_.pending.index = index + 1;
+    state_.pending.drive_m = state_.best_drive_m;  // played before: within the limits as it is
+    state_.pending.repeat = true;
+    state_.pending.note = "repeat of " + best + " (the kept drive): the replay scatter";
+    return;
+  }
+  if (plausible && state_.streak_excess_percent <= scatter_percent()) {
+    // Judged again with the floor the repeats measured: every iteration since the best lies
+    // within the scatter, whatever the floor known when it was recorded said.
+    for (IterationRecord& r : state_.history) {
+      if (r.index > state_.best_index && !r.repeat) {
+        r.rolled_back = false;
+        r.within_scatter = true;
+      }
+    }
+    const double kept = kept_drive_error_percent();
+    const double f = floor_percent();
+    std::ostringstream what;
+    what << "e_rel stopped falling within the replay scatter (+-" << Percent(scatter_percent())
+         << ") of " << best << "; the kept drive's e_rel " << Percent(kept) << " over "
+         << state_.best_replays << " replays";
+    if (f > 0) {
+      what << ", " << std::setprecision(3) << kept / f << "x the non-repeating floor "
+           << Percent(f);
+    }
+    if (f > 0 && kept <= kAtFloorRatio * f) {
+      Stop(SessionStatus::kAtFloor, "at floor: " + what.str());
+    } else {
+      Stop(SessionStatus::kStalled, "stalled: " + what.str() +
+                                        (f > 0 ? " (above 1.5x)" : " (the floor is not known)"));
+    }
+    return;
+  }
+  Stop(SessionStatus::kDiverged,
+       "diverged: e_rel rose in " + std::to_string(state_.consecutive_rollbacks) +
+           " consecutive iterations; best drive kept (" + best + ", e_rel " +
+           Percent(state_.best_error_percent) + ")");
+}
+
+void CorrectionSession::RefusePending(const std::string& why) {
+  if (done()) throw std::logic_error("correction session is done: no drive pending to refuse");
+  std::string message = "iteration " + std::to_string(state_.pending.index) + ": " + why;
+  if (state_.best_index >= 0) {
+    message += "; best drive kept (iteration " + std::to_string(state_.best_index) + ", e_rel " +
+               Percent(state_.best_error_percent) + ")";
+  } else {
+    message += "; no drive was measured";
+  }
+  Stop(SessionStatus::kRefused, message);
 }
 
 void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse) {
@@ -382,6 +519,7 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Value("pending.clipped", s.pending.clipped ? 1 : 0);
   w.Value("pending.scale", s.pending.scale);
   w.Text("pending.note", s.pending.note);
+  w.Value("pending.repeat", s.pending.repeat ? 1 : 0);
   w.Vector("pending.drive_m", s.pending.drive_m);
   w.Value("best_index", s.best_index);
   if (std::isinf(s.best_error_percent)) {
@@ -401,6 +539,8 @@ std::string SerializeSessionState(const SessionState& s) {
     w.Value("record.clipped", r.clipped ? 1 : 0);
     w.Value("record.drive_scale", r.drive_scale);
     w.Value("record.rolled_back", r.rolled_back ? 1 : 0);
+    w.Value("record.within_scatter", r.within_scatter ? 1 : 0);
+    w.Value("record.repeat", r.repeat ? 1 : 0);
     w.Text("record.note", r.note);
   }
   w.Vector("reference_m", s.reference_m);
@@ -409,6 +549,12 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Vector("learned.cross_re", s.learned.cross.real());
   w.Vector("learned.cross_im", s.learned.cross.imag());
   w.Vector("learned.power", s.learned.power);
+  w.Value("noise_floor_percent", s.noise_floor_percent);
+  w.Value("streak_excess_percent", s.streak_excess_percent);
+  w.Value("best_replays", s.best_replays);
+  w.Vector("best_error_sum_m", s.best_error_sum_m);
+  w.Value("best_error_square_sum", s.best_error_square_sum);
+  w.Value("best_rel_square_sum", s.best_rel_square_sum);
   return w.str();
 }
 
@@ -442,6 +588,7 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.pending.clipped = r.Bool("pending.clipped");
   s.pending.scale = r.Double("pending.scale");
   s.pending.note = r.Text("pending.note");
+  s.pending.repeat = r.Bool("pending.repeat");
   s.pending.drive_m = r.Vector("pending.drive_m");
   s.best_index = static_cast<int>(r.Int("best_index"));
   s.best_error_percent = r.Double("best_error_percent");
@@ -459,6 +606,8 @@ SessionState DeserializeSessionState(const std::string& text) {
     rec.clipped = r.Bool("record.clipped");
     rec.drive_scale = r.Double("record.drive_scale");
     rec.rolled_back = r.Bool("record.rolled_back");
+    rec.within_scatter = r.Bool("record.within_scatter");
+    rec.repeat = r.Bool("record.repeat");
     rec.note = r.Text("record.note");
     s.history.push_back(std::move(rec));
   }
@@ -478,6 +627,14 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.learned.cross.resize(re.size());
   s.learned.cross.real() = re;
   s.learned.cross.imag() = im;
+  s.noise_floor_percent = r.Double("noise_floor_percent");
+  if (!(s.noise_floor_percent >= 0)) r.Fail("noise_floor_percent", "must be >= 0");
+  s.streak_excess_percent = r.Double("streak_excess_percent");
+  s.best_replays = static_cast<int>(r.Int("best_replays"));
+  if (s.best_replays < 0) r.Fail("best_replays", "negative count");
+  s.best_error_sum_m = r.Vector("best_error_sum_m");
+  s.best_error_square_sum = r.Double("best_error_square_sum");
+  s.best_rel_square_sum = r.Double("best_rel_square_sum");
   return s;
 }
 

@@ -16,12 +16,24 @@
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
 //                            else the next drive is computed from it.
-//   not better            -> rolled back (the best is kept), gamma *= gain_reduction; after
-//                            max_consecutive_rollbacks in a row: diverged (best drive kept).
+//   not better            -> not kept (the next correction starts from the best again),
+//                            gamma *= gain_reduction, and judged against the replay scatter
+//                            B = scatter_band * f, f the non-repeating floor (the larger of the
+//                            noise floor SetNoiseFloor gives and the one measured by replaying
+//                            the best drive): e_rel <= best + B is within the scatter (a replay
+//                            of the best drive itself could have measured it), beyond that it is
+//                            rolled back (worse).
+//   max_consecutive_rollbacks not-better iterations in a row end the session: if every one of
+//   them lies within the widest band the floor allows (f <= best e_rel, and f <=
+//   kMaxFloorOverNoiseFloor x a known noise floor), the best drive is first
+//   replayed floor_replays times more (fresh noise): that measures f and the kept drive's own
+//   e_rel; then all within B -> at_floor when the kept drive's e_rel (rms over its replays) is
+//   <= kAtFloorRatio * f, stalled otherwise; else diverged (best drive kept).
 // With learning (options.learning.mode secant) a kept step also undoes one reduction:
 // gamma <- min(gain, gamma / gain_reduction).
-// Iteration 0 is the replay of u_0; iteration k the replay after the k-th correction; at most
-// max_iterations + 1 replays.
+// Iteration 0 is the replay of u_0; iteration k the replay after the k-th correction (or a
+// repeat of the best drive, IterationRecord::repeat); at most max_iterations + 1 +
+// floor_replays replays.
 #pragma once
 
 #include <functional>
@@ -44,8 +56,16 @@ enum class InitialDrive { kReference, kInverse };
 std::string ToString(InitialDrive kind);
 InitialDrive InitialDriveFromString(const std::string& name);  // "reference" | "inverse"
 
-enum class SessionStatus { kRunning, kConverged, kStalled, kMaxIterations, kDiverged, kRefused };
-// "running", "converged", "stalled", "max_iterations", "diverged", "refused".
+enum class SessionStatus {
+  kRunning,
+  kConverged,
+  kStalled,
+  kMaxIterations,
+  kDiverged,
+  kRefused,
+  kAtFloor,  // the error stopped falling within the replay scatter, at the non-repeating floor
+};
+// "running", "converged", "stalled", "max_iterations", "diverged", "refused", "at_floor".
 std::string ToString(SessionStatus status);
 SessionStatus SessionStatusFromString(const std::string& name);
 
@@ -56,6 +76,13 @@ struct CorrectionOptions {
   int max_iterations = 10;             // corrections after iteration 0; >= 0
   int max_consecutive_rollbacks = 2;   // rollbacks in a row that end the session "diverged"; >= 1
   double gain_reduction = 0.5;         // gamma <- gamma * gain_reduction on a rollback; (0, 1)
+  // The replay scatter band in units of the non-repeating floor f (percent of r): two replays of
+  // one drive differ in e_rel by at most ||n_a - n_b|| / ||r||, whose rms is sqrt(2) f. 0: no
+  // band (every iteration not better than the best is rolled back); [0, 10].
+  double scatter_band = 1.4142135623730951;
+  // Replays of the best drive that measure f and the kept drive's e_rel before a streak of
+  // iterations within the scatter ends the session; [0, 8].
+  int floor_replays = 2;
   InitialDrive initial_drive = InitialDrive::kInverse;
   // Evaluation window in s from the start; < 0: everything but the taper at each end.
   double evaluation_begin_s = -1.0;
@@ -74,6 +101,7 @@ struct PendingDrive {
   bool clipped = false;     // MakeSafeDrive had to scale or clip it
   double scale = 1.0;
   std::string note;         // MakeSafeDrive's message, if any
+  bool repeat = false;      // a replay of the best drive (floor_replays), not a correction
 };
 
 // One replayed iteration.
@@ -83,9 +111,20 @@ struct IterationRecord {
   double gain = 0.0;
   bool clipped = false;
   double drive_scale = 1.0;
-  bool rolled_back = false;  // worse than the best so far: discarded
+  bool rolled_back = false;  // worse than the best by more than the replay scatter: discarded
+  // Not better than the best but within the replay scatter: not kept either, not a roll-back.
+  bool within_scatter = false;
+  bool repeat = false;  // a replay of the best drive (floor_replays), not a correction
   std::string note;
 };
+
+// At the end of a streak within the scatter: at_floor when the kept drive's e_rel is at most
+// this times the non-repeating floor (issue 19's bound), else stalled.
+inline constexpr double kAtFloorRatio = 1.5;
+// Before it is measured, the non-repeating floor is taken to be at most this times a known noise
+// floor (the lab rigs' is 1.8-2x their transducer's: docs/correction.md): a streak worse than
+// scatter_band times that is a divergence without repeats of the best drive.
+inline constexpr double kMaxFloorOverNoiseFloor = 10.0;
 
 // Everything a session is, as plain data (the inverse is rebuilt from the model on resume).
 struct SessionState {
@@ -106,9 +145,21 @@ struct SessionState {
   // What the replays taught (options.learning): every played iteration after the first as the
   // pair (u_k - u_b, y_k - y_b) against the best iteration b it was computed from.
   SecantSums learned;
+  // The replay scatter (docs/correction.md, "Stopping at the floor"):
+  double noise_floor_percent = 0.0;  // given (SetNoiseFloor): the rig's or the setting's; 0: none
+  // The current streak of not-better iterations: the largest e_rel - best among them.
+  double streak_excess_percent = 0.0;
+  // The best drive's replays over the evaluation window: their count (1 after it was measured,
+  // more after repeats), sum of (r - y) and sum of ||r - y||^2; floor_nr^2 = (K sum ||.||^2 -
+  // ||sum||^2) / (K (K - 1) ||r||^2) over the K replays (the mean over pairs of
+  // ||y_a - y_b||^2 / (2 ||r||^2)), and the kept drive's e_rel^2 = the mean of their e_rel^2.
+  int best_replays = 0;
+  Eigen::VectorXd best_error_sum_m;
+  double best_error_square_sum = 0.0;
+  double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/3"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/4"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -157,12 +208,34 @@ class CorrectionSession {
   // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
   // for the same record length and rate. @throws std::invalid_argument otherwise.
   void ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse);
+  // The noise floor known from outside (rig or setting), percent of r: a lower bound of the
+  // non-repeating floor. @throws std::invalid_argument unless finite and >= 0.
+  void SetNoiseFloor(double percent);
+  // A drive the rig refused to play (its limits, or a simulator's motion guard): the session
+  // ends refused there with the best drive and the history kept. @pre !done() (std::logic_error).
+  void RefusePending(const std::string& why);
+
+  // The non-repeating floor f: the larger of the given noise floor and the one measured from the
+  // best drive's replays (0 when neither is known), percent.
+  double floor_percent() const;
+  // f measured from the best drive's replays (0 before a repeat).
+  double measured_floor_percent() const;
+  // The replay scatter band B = scatter_band * floor_percent(), percent.
+  double scatter_percent() const;
+  // The best drive's replays so far, and its e_rel as their rms (best_error_percent() is the
+  // first of them, the one the stop rules compared with).
+  int kept_drive_replays() const { return state_.best_replays; }
+  double kept_drive_error_percent() const;
 
  private:
   CorrectionSession(SessionState state, std::shared_ptr<const FrequencyDomainInverse> inverse,
                     bool resumed);
   void Offer(const Eigen::VectorXd& raw_drive, int index, double gain);
   void Stop(SessionStatus status, const std::string& message);
+  // The end of a streak of not-better iterations (or of the repeats that followed it).
+  void EndStreak(int index);
+  // Adds the replay of the best drive with error r - y = `error` to the floor sums.
+  void AddBestReplay(const Eigen::VectorXd& error, double e_rel_percent);
   void Learn();  // effective_ from inverse_ and state_.learned
   // gamma of the next correction: state_.gain, times learning.step_gain when it is computed
   // from a learned response.

@@ -28,6 +28,8 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("max_iterations", options.max_iterations);
   visit("max_consecutive_rollbacks", options.max_consecutive_rollbacks);
   visit("gain_reduction", options.gain_reduction);
+  visit("scatter_band", options.scatter_band);
+  visit("floor_replays", options.floor_replays);
   visit("initial_drive", options.initial_drive);
   visit("evaluation_begin_s", options.evaluation_begin_s);
   visit("evaluation_end_s", options.evaluation_end_s);
@@ -70,9 +72,9 @@ consteval int AggregateFieldCount() {
 }
 }  // namespace internal
 
-// 9 fields of CorrectionOptions + `safety` and `learning`, whose fields are listed as safety.*
+// 11 fields of CorrectionOptions + `safety` and `learning`, whose fields are listed as safety.*
 // and learning.*.
-static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 11,
+static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 13,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");

@@ -156,6 +156,20 @@ int main(int argc, char** argv) {
   state.best_error_m = Ramp(4) * 0.01;
   state.history.emplace_back();
   state.history.back().note = "first";
+  // The replay scatter's fields (rigloop.correction_session/4), away from their defaults.
+  state.history.emplace_back();
+  state.history.back().index = 1;
+  state.history.back().within_scatter = true;
+  state.history.emplace_back();
+  state.history.back().index = 2;
+  state.history.back().repeat = true;
+  state.pending.repeat = true;
+  state.noise_floor_percent = 0.0345;
+  state.streak_excess_percent = 0.004;
+  state.best_replays = 2;
+  state.best_error_sum_m = Ramp(4) * 0.02;
+  state.best_error_square_sum = 2e-10;
+  state.best_rel_square_sum = 12.5;
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

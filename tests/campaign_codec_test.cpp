@@ -28,7 +28,7 @@ TEST(CampaignCodec, StatusKeepsPhaseOutcomeAndRollbacks) {
     for (const CampaignOutcome outcome :
          {CampaignOutcome::kConverged, CampaignOutcome::kStalled, CampaignOutcome::kMaxIterations,
           CampaignOutcome::kDiverged, CampaignOutcome::kRefused, CampaignOutcome::kFailed,
-          CampaignOutcome::kStopped}) {
+          CampaignOutcome::kStopped, CampaignOutcome::kAtFloor}) {
       CampaignStatusRecord sent;
       sent.rig_id = "rig-a";
       sent.campaign_id = "c1";

@@ -44,6 +44,12 @@ rigloop_add_unit_test(campaign_resume_test
   DEPS rigloop_services
   TIMEOUT 600
   LABELS campaign)
+# A correction drive the rig refuses ends the campaign refused with the best drive kept.
+rigloop_add_unit_test(campaign_refusal_test
+  SOURCES campaign/campaign_refusal_test.cpp
+  DEPS rigloop_services
+  TIMEOUT 300
+  LABELS campaign)
 # rigloop campaign --model and the noise floor, through real processes (domains 110-111).
 rigloop_add_unit_test(campaign_model_test
   SOURCES campaign/campaign_model_test.cpp

@@ -65,8 +65,10 @@ correction:
     # stroke limit scale stalls: 0.145 % where clip reaches 0.012 % (docs/correction.md).
     policy: clip
   stall_threshold: 0.02       # stalled when e_rel improves by less than 2 % (relative)
-  max_consecutive_rollbacks: 2  # worse twice in a row: diverged (the best drive is kept)
-  gain_reduction: 0.5         # gamma halves on every roll-back
+  max_consecutive_rollbacks: 2  # not better twice in a row: the end (diverged, or at_floor / stalled within the scatter)
+  gain_reduction: 0.5         # gamma halves on every iteration that is not better
+  scatter_band: 1.4142135623730951  # replay scatter band / non-repeating floor: sqrt(2), the most two replays of one drive differ by (rms)
+  floor_replays: 2            # replays of the best drive that measure the floor before a streak within the scatter ends
   learning:                   # the rig's response along the trajectory, learnt from the replays
     mode: secant              # secant | none (the identified model's inverse throughout)
     forgetting: 0.3           # weight of a pair one replay older than the newest

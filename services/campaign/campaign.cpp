@@ -11,6 +11,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 #include "core/checksum.hpp"
 #include "core/drive_check.hpp"
@@ -27,6 +28,15 @@ using Clock = std::chrono::steady_clock;
 struct Stopped : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// The rig refused to play a drive on its limits: every rig says so with "drive refused: " (the
+// rig node's and the bridge's drive check, rig_sim::Plant's, the simulator's motion guard), and
+// nothing of the drive was played. Other rejections (a response file the bridge refuses, a
+// controller's interlock) are failures the campaign can be resumed after.
+struct DriveRefused : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+constexpr std::string_view kDriveRefused = "drive refused: ";
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -213,7 +223,13 @@ Eigen::VectorXd CampaignRunner::Play(const Eigen::VectorXd& drive_m, std::uint32
   }
   if (observer_ != nullptr) observer_->OnStepEnd();
   replay_s_per_sample_ = SecondsSince(started) / static_cast<double>(std::max<Eigen::Index>(drive_m.size(), 1));
-  if (response.rejected) throw std::runtime_error("the rig rejected the drive: " + response.error);
+  if (response.rejected) {
+    if (std::string_view(response.error).starts_with(kDriveRefused)) {
+      --replays_;  // not played: the next drive gets this one's noise stream
+      throw DriveRefused("the rig rejected the drive: " + response.error);
+    }
+    throw std::runtime_error("the rig rejected the drive: " + response.error);
+  }
   if (response.displacement_m.size() != drive_m.size()) {
     throw std::runtime_error("the rig answered " + std::to_string(response.displacement_m.size()) +
                              " samples for a drive of " + std::to_string(drive_m.size()));
@@ -482,18 +498,18 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       result.noise_floor_percent = 100.0 * noise_rms / r_rms;
       result.noise_floor_source = settings_.measurement_noise_rms_m > 0 ? "setting" : "rig";
     }
+    // The lower bound of the replay scatter's floor (docs/correction.md, "Stopping at the floor").
+    session.SetNoiseFloor(result.noise_floor_percent);
     double iteration_total_s = 0.0;
     bool stopped = false;
     // The best accepted iteration's response, for the fatigue comparison (the session keeps
     // only its drive).
     Eigen::VectorXd best_response;
     int best_index = -1;
-    double best_error = 0.0;
     if (resume != nullptr && resume->state.best_index >= 0 &&
         resume->best_response_m.size() == reference_m.size()) {
       best_response = resume->best_response_m;
       best_index = resume->state.best_index;
-      best_error = resume->state.best_error_percent;
     }
     while (!session.done()) {
       // SIGINT/SIGTERM: stop between replays (one replay of a 60 s drive takes about 1 s); every
@@ -504,15 +520,24 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       }
       const auto ti = Clock::now();
       const correction::PendingDrive drive = session.pending();
-      const Eigen::VectorXd y =
-          Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection);
+      Eigen::VectorXd y;
+      try {
+        y = Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection,
+                 drive.repeat ? "replay of iteration " + std::to_string(drive.index) +
+                                    " (the kept drive again)"
+                              : std::string());
+      } catch (const DriveRefused& e) {
+        // Nothing was played: the campaign ends refused with the best drive and the history,
+        // as the multi-channel campaign does (and as the session does when its own pass
+        // refuses).
+        session.RefusePending(e.what());
+        break;
+      }
       const correction::IterationRecord record = session.SubmitResponse(y);
       iteration_total_s += SecondsSince(ti);
-      if (!record.rolled_back &&
-          (best_index < 0 || record.metrics.rel_rms_error_percent <= best_error)) {
+      if (record.index == session.state().best_index) {
         best_response = y;
         best_index = record.index;
-        best_error = record.metrics.rel_rms_error_percent;
       }
       if (around_trajectory && !trajectory_done && record.index == 0 && !session.done()) {
         // One replay of u_0 + e: y(u_0 + e) - y(u_0) is the rig's response to e along the
@@ -549,9 +574,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                              : session.message();
     result.final_drive_m = session.best_drive();
     result.final_rel_rms_error_percent = session.best_error_percent();
+    result.kept_drive_replays = session.kept_drive_replays();
+    result.kept_drive_rel_rms_error_percent = session.kept_drive_error_percent();
+    result.non_repeating_floor_percent = session.measured_floor_percent();
+    result.replay_scatter_percent = session.scatter_percent();
     for (const correction::IterationRecord& record : result.iterations) {
-      if (!record.rolled_back &&
-          record.metrics.rel_rms_error_percent == result.final_rel_rms_error_percent) {
+      if (record.index == session.state().best_index) {
         result.final_peak_error_m = record.metrics.peak_error_m;
         if (record.index == best_index && best_response.size() == reference_m.size()) {
           const auto w = session.window();

@@ -113,7 +113,15 @@ struct CampaignResult {
   // played before the resume).
   std::optional<correction::FatigueComparison> fatigue;
   int replays = 0;
-  double final_rel_rms_error_percent = 0.0;  // of the best iteration
+  double final_rel_rms_error_percent = 0.0;  // of the best iteration (its first replay)
+  // The kept drive honestly (docs/correction.md, "Stopping at the floor"): its replays (1, or
+  // more when the session replayed it to measure the scatter) and its e_rel as their rms; the
+  // floor those replays measured (0: not replayed) and the band two replays of one drive differ
+  // in e_rel by, scatter_band x the floor (0 when no floor is known).
+  int kept_drive_replays = 0;
+  double kept_drive_rel_rms_error_percent = 0.0;
+  double non_repeating_floor_percent = 0.0;
+  double replay_scatter_percent = 0.0;
   double noise_floor_percent = 0.0;  // rms(noise) / rms(r): see docs/correction.md; 0: not known
   // Where the noise rms came from: "rig" (its transducer, RigInfoRecord), "setting"
   // (measurement_noise_rms_m) or "not known".

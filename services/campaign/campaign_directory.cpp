@@ -230,6 +230,7 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   json.Field("schema", "rigloop.campaign/2");
   json.Field("status", ToString(r.outcome));
   json.Field("converged", r.outcome == CampaignOutcome::kConverged);
+  json.Field("at_floor", r.outcome == CampaignOutcome::kAtFloor);
   json.Field("message", r.message);
   json.Field("method", ToString(r.method));
   json.Key("model").BeginObject().Field("spec", r.model_spec).Field("fit", r.model_fit).EndObject();
@@ -248,6 +249,8 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
         .Field("drive_peak", it.metrics.drive_peak_m)
         .Field("clipped", it.clipped)
         .Field("rolled_back", it.rolled_back)
+        .Field("within_scatter", it.within_scatter)
+        .Field("repeat", it.repeat)
         .Field("gain", it.gain)
         .EndObject();
   }
@@ -255,6 +258,12 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   json.Field("rollbacks", r.rollbacks());
   json.Field("replays", r.replays);
   json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
+  // Added within /2: the kept drive's e_rel over all its replays and how much one replay
+  // scatters (docs/correction.md, "Stopping at the floor").
+  json.Field("kept_drive_replays", r.kept_drive_replays);
+  json.Field("kept_drive_rel_rms_error_percent", r.kept_drive_rel_rms_error_percent);
+  json.Field("replay_scatter_percent", r.replay_scatter_percent);
+  json.Field("non_repeating_floor_percent", r.non_repeating_floor_percent);
   json.Field("noise_floor_percent", r.noise_floor_percent);
   // Beside it (added within /2, nothing renamed): where the floor comes from and the error's
   // ratio to it, null when it is not known.

@@ -22,6 +22,8 @@ std::string ToString(CampaignOutcome outcome) {
       return "failed";
     case CampaignOutcome::kStopped:
       return "stopped";
+    case CampaignOutcome::kAtFloor:
+      return "at_floor";
   }
   return "failed";
 }
@@ -30,12 +32,12 @@ CampaignOutcome CampaignOutcomeFromString(const std::string& text) {
   for (const CampaignOutcome outcome :
        {CampaignOutcome::kConverged, CampaignOutcome::kStalled, CampaignOutcome::kMaxIterations,
         CampaignOutcome::kDiverged, CampaignOutcome::kRefused, CampaignOutcome::kFailed,
-        CampaignOutcome::kStopped}) {
+        CampaignOutcome::kStopped, CampaignOutcome::kAtFloor}) {
     if (text == ToString(outcome)) return outcome;
   }
   throw std::invalid_argument("unknown campaign outcome '" + text +
                               "' (expected converged, stalled, max_iterations, diverged, refused, "
-                              "failed or stopped)");
+                              "failed, stopped or at_floor)");
 }
 
 CampaignOutcome OutcomeOf(correction::SessionStatus status) {
@@ -50,6 +52,8 @@ CampaignOutcome OutcomeOf(correction::SessionStatus status) {
       return CampaignOutcome::kDiverged;
     case correction::SessionStatus::kRefused:
       return CampaignOutcome::kRefused;
+    case correction::SessionStatus::kAtFloor:
+      return CampaignOutcome::kAtFloor;
     case correction::SessionStatus::kRunning:
       break;
   }
@@ -59,6 +63,7 @@ CampaignOutcome OutcomeOf(correction::SessionStatus status) {
 int ExitCode(CampaignOutcome outcome) {
   switch (outcome) {
     case CampaignOutcome::kConverged:
+    case CampaignOutcome::kAtFloor:
     case CampaignOutcome::kStalled:
     case CampaignOutcome::kMaxIterations:
       return 0;

@@ -23,9 +23,13 @@ enum class CampaignOutcome {
   kRefused,        // safety.policy refuse: the next drive would exceed the limits; best kept
   kFailed,
   kStopped,
+  // The error stopped falling within the replay scatter, the kept drive within 1.5x the
+  // non-repeating floor (correction::SessionStatus::kAtFloor): the floor run's success.
+  kAtFloor,
 };
 
-// "converged", "stalled", "max_iterations", "diverged", "refused", "failed", "stopped".
+// "converged", "stalled", "max_iterations", "diverged", "refused", "failed", "stopped",
+// "at_floor".
 std::string ToString(CampaignOutcome outcome);
 // @throws std::invalid_argument naming the text if it is none of ToString's names.
 CampaignOutcome CampaignOutcomeFromString(const std::string& text);
@@ -35,7 +39,7 @@ CampaignOutcome CampaignOutcomeFromString(const std::string& text);
 CampaignOutcome OutcomeOf(correction::SessionStatus status);
 
 // The exit code of `rigloop campaign` for each outcome (README, "Campaigns"): 0 for converged,
-// stalled and max_iterations (the summary says which), 3 diverged, 4 refused, 1 failed,
+// at_floor, stalled and max_iterations (the summary says which), 3 diverged, 4 refused, 1 failed,
 // 130 stopped. (2, bad input, is refused before a campaign has an outcome.)
 inline constexpr int kExitCampaignDiverged = 3;
 inline constexpr int kExitCampaignRefused = 4;

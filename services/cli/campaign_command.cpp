@@ -166,6 +166,27 @@ std::string NoiseFloorLine(const std::string& summary_json) {
          << "); final e_rel " << std::setprecision(3) << summary.NumberAt("noise_floor_ratio")
          << "x the floor";
   }
+  // The kept drive honestly: its e_rel over its replays and how much a single replay scatters
+  // (docs/correction.md, "Stopping at the floor"); absent from an older summary.
+  const io::JsonValue* kept = summary.Find("kept_drive_rel_rms_error_percent");
+  const io::JsonValue* scatter = summary.Find("replay_scatter_percent");
+  if (kept != nullptr && scatter != nullptr) {
+    line << "\nkept drive: e_rel " << std::setprecision(4) << kept->Number() << " % over "
+         << summary.NumberAt("kept_drive_replays") << " replay(s); ";
+    if (scatter->Number() > 0) {
+      line << "a single replay scatters by up to +-" << std::setprecision(3) << scatter->Number()
+           << " %";
+      const double measured = summary.NumberAt("non_repeating_floor_percent");
+      if (measured > 0) {
+        line << " (non-repeating floor " << std::setprecision(3) << measured
+             << " % measured from its replays)";
+      } else {
+        line << " (from the noise floor)";
+      }
+    } else {
+      line << "the replay scatter is not known";
+    }
+  }
   return line.str();
 }
 
@@ -397,9 +418,9 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   CLI::App* cmd = root.add_subcommand(
       "campaign",
       "Find the drive that makes the rig follow a reference: excite, identify, iterate.\n"
-      "Exit code 0 when the campaign finished (converged, stalled or at the iteration limit; "
-      "the status says which), 3 when it diverged (the best drive is kept), 4 when a drive "
-      "was refused (safety.policy: refuse; the best drive so far is kept), 1 when it failed, "
+      "Exit code 0 when the campaign finished (converged, at_floor, stalled or at the iteration "
+      "limit; the status says which), 3 when it diverged (the best drive is kept), 4 when a drive "
+      "was refused (by safety.policy: refuse or by the rig; the best drive so far is kept), 1 when it failed, "
       "2 for bad input, 130 when stopped by SIGINT/SIGTERM (DIR can be resumed); the same in "
       "both modes.");
   cmd->add_option("--mode", options->mode,

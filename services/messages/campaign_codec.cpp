@@ -53,6 +53,8 @@ msg::CampaignOutcome ToIdl(CampaignOutcome outcome) {
       return msg::OUTCOME_FAILED;
     case CampaignOutcome::kStopped:
       return msg::OUTCOME_STOPPED;
+    case CampaignOutcome::kAtFloor:
+      return msg::OUTCOME_AT_FLOOR;
   }
   return msg::OUTCOME_FAILED;
 }
@@ -73,6 +75,8 @@ CampaignOutcome FromIdl(msg::CampaignOutcome outcome) {
       return CampaignOutcome::kFailed;
     case msg::OUTCOME_STOPPED:
       return CampaignOutcome::kStopped;
+    case msg::OUTCOME_AT_FLOOR:
+      return CampaignOutcome::kAtFloor;
   }
   throw MessageRejected("unknown campaign outcome " + std::to_string(static_cast<long>(outcome)));
 }

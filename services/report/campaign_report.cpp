@@ -153,6 +153,8 @@ Data Load(const std::string& dir, const ReportContext& context) {
       r.gain = it.NumberAt("gain");
       r.clipped = it.Find("clipped") != nullptr && it.Find("clipped")->Bool();
       r.rolled_back = it.Find("rolled_back") != nullptr && it.Find("rolled_back")->Bool();
+      r.within_scatter = it.Find("within_scatter") != nullptr && it.Find("within_scatter")->Bool();
+      r.repeat = it.Find("repeat") != nullptr && it.Find("repeat")->Bool();
       d.iterations.push_back(r);
     }
   } else if (state) {
@@ -161,7 +163,8 @@ Data Load(const std::string& dir, const ReportContext& context) {
   double best = INFINITY;
   for (const auto& r : d.iterations) {
     if (d.first_index < 0) d.first_index = r.index;
-    if (!r.rolled_back && r.metrics.rel_rms_error_percent < best) {
+    // The best drive: the lowest e_rel of a correction (a repeat replays a drive already kept).
+    if (!r.rolled_back && !r.repeat && r.metrics.rel_rms_error_percent < best) {
       best = r.metrics.rel_rms_error_percent;
       d.final_index = r.index;
     }
@@ -639,7 +642,8 @@ std::string CampaignReportXhtml(const std::string& dir, const ReportContext& con
   add("bode", [&] { return BodeFigure(d, welch); });
   add("limits", [&] { return LimitsFigure(d); });
   add("fatigue", [&] { return FatigueFigure(d); });
-  const bool good = d.outcome == "converged" || d.outcome == "stalled" || d.outcome == "max_iterations";
+  const bool good = d.outcome == "converged" || d.outcome == "at_floor" || d.outcome == "stalled" ||
+                    d.outcome == "max_iterations";
   std::string html;
   html += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!DOCTYPE html>\n";
   html += "<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\" xml:lang=\"en\"><head><meta charset=\"UTF-8\"/>";

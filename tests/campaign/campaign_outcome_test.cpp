@@ -14,7 +14,7 @@ namespace {
 const CampaignOutcome kAll[] = {CampaignOutcome::kConverged, CampaignOutcome::kStalled,
                                 CampaignOutcome::kMaxIterations, CampaignOutcome::kDiverged,
                                 CampaignOutcome::kRefused, CampaignOutcome::kFailed,
-                                CampaignOutcome::kStopped};
+                                CampaignOutcome::kStopped, CampaignOutcome::kAtFloor};
 
 TEST(CampaignOutcome, NamesReadBackToTheSameOutcome) {
   std::set<std::string> names;
@@ -35,7 +35,7 @@ TEST(CampaignOutcome, EveryEndOfASessionIsAnOutcomeOfTheSameName) {
   using correction::SessionStatus;
   for (const SessionStatus status : {SessionStatus::kConverged, SessionStatus::kStalled,
                                      SessionStatus::kMaxIterations, SessionStatus::kDiverged,
-                                     SessionStatus::kRefused}) {
+                                     SessionStatus::kRefused, SessionStatus::kAtFloor}) {
     EXPECT_EQ(ToString(OutcomeOf(status)), correction::ToString(status));
   }
   EXPECT_THROW((void)OutcomeOf(SessionStatus::kRunning), std::logic_error);
@@ -43,6 +43,7 @@ TEST(CampaignOutcome, EveryEndOfASessionIsAnOutcomeOfTheSameName) {
 
 TEST(CampaignOutcome, ExitCodesAsTheReadmeStatesThem) {
   EXPECT_EQ(ExitCode(CampaignOutcome::kConverged), 0);
+  EXPECT_EQ(ExitCode(CampaignOutcome::kAtFloor), 0);
   EXPECT_EQ(ExitCode(CampaignOutcome::kStalled), 0);
   EXPECT_EQ(ExitCode(CampaignOutcome::kMaxIterations), 0);
   EXPECT_EQ(ExitCode(CampaignOutcome::kDiverged), 3);

@@ -7,7 +7,9 @@
 // (fresh transducer noise and fresh disturbance phases), rms_w over the campaign's evaluation
 // window. The campaign's own floor is measured the same way, as the rms e_rel of those replays
 // (a single replay's e_rel scatters with the disturbance's phases; the best one a campaign keeps
-// is a lucky draw). The numbers it prints are the ones quoted in docs/correction.md.
+// is a lucky draw). Run to its floor the campaign ends "at_floor", not "diverged": the session
+// reads the replay scatter as such (docs/correction.md, "Stopping at the floor"). The numbers it
+// prints are the ones quoted in docs/correction.md.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -83,8 +85,10 @@ void Print(const std::string& name, const CampaignResult& r) {
               name.c_str(), r.model_spec.c_str(), r.model_fit, ToString(r.outcome).c_str(),
               r.replays, r.final_rel_rms_error_percent);
   for (const auto& it : r.iterations) {
-    std::printf("[%s]   iteration %d: e_rel %.4f %%, gain %.2f%s\n", name.c_str(), it.index,
-                it.metrics.rel_rms_error_percent, it.gain, it.rolled_back ? ", rolled back" : "");
+      std::printf("[%s]   iteration %d: e_rel %.4f %%, gain %.2f%s%s%s\n", name.c_str(), it.index,
+                it.metrics.rel_rms_error_percent, it.gain, it.rolled_back ? ", rolled back" : "",
+                it.within_scatter ? ", within the scatter" : "",
+                it.repeat ? ", repeat of the kept drive" : "");
   }
   std::fflush(stdout);
 }
@@ -118,6 +122,16 @@ TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFl
   Print(settings.campaign_id, floor_run);
   ASSERT_NE(floor_run.outcome, CampaignOutcome::kFailed) << floor_run.message;
   ASSERT_EQ(floor_run.final_drive_m.size(), reference.size());
+  // The replay scatter is not divergence (docs/correction.md, "Stopping at the floor"): the run
+  // ends at the floor, having replayed its kept drive to measure the floor and its own e_rel.
+  EXPECT_TRUE(floor_run.outcome == CampaignOutcome::kAtFloor ||
+              floor_run.outcome == CampaignOutcome::kConverged)
+      << ToString(floor_run.outcome) << ": " << floor_run.message;
+  std::printf("[%s] kept drive: e_rel %.4f %% over %d replays (best single %.4f %%); measured "
+              "floor %.4f %%, replay scatter +-%.4f %%\n",
+              file.c_str(), floor_run.kept_drive_rel_rms_error_percent,
+              floor_run.kept_drive_replays, floor_run.final_rel_rms_error_percent,
+              floor_run.non_repeating_floor_percent, floor_run.replay_scatter_percent);
 
   const auto window = correction::WindowWithoutTaper(
       reference.size(), static_cast<Eigen::Index>(std::lround(settings.correction.safety.taper_s *
@@ -139,6 +153,12 @@ TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFl
       file.c_str(), m.std_e_rel_percent, worse, kFreshReplays,
       floor_run.final_rel_rms_error_percent);
   EXPECT_LE(m.mean_e_rel_percent, 1.5 * m.floor_nr_percent);
+  // What the campaign measured of its own kept drive against the 16 fresh replays: the floor
+  // from its 3 replays to within a factor 1.5 (3 pairs of a disturbance that draws its drift per
+  // replay), and its e_rel reported as the rms over them, not the luckiest single replay.
+  EXPECT_GT(floor_run.non_repeating_floor_percent, m.floor_nr_percent / 1.5);
+  EXPECT_LT(floor_run.non_repeating_floor_percent, m.floor_nr_percent * 1.5);
+  EXPECT_GE(floor_run.kept_drive_rel_rms_error_percent, floor_run.final_rel_rms_error_percent);
 }
 
 INSTANTIATE_TEST_SUITE_P(LabRigs, CampaignOnLabRig,

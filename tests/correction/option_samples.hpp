@@ -21,6 +21,8 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.max_iterations = 7;
   o.max_consecutive_rollbacks = 3;
   o.gain_reduction = 0.25;
+  o.scatter_band = 2.5;
+  o.floor_replays = 3;
   o.initial_drive = correction::InitialDrive::kReference;
   o.evaluation_begin_s = 1.5;
   o.evaluation_end_s = 12.25;

@@ -3,6 +3,10 @@
 // save/restore. Plants are discrete transfer functions with seeded noise (fake_plant.hpp).
 #include <cmath>
 #include <memory>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -116,7 +120,9 @@ TEST(CorrectionSession, ModelAThirdOfTheGainRollsBackAndReducesTheGain) {
 }
 
 // Without learning, a model of the wrong sign makes every correction worse: two roll-backs in a
-// row end the session "diverged" and the best drive (u_0) is kept.
+// row end the session "diverged" and the best drive (u_0) is kept. The noise floor is known (as
+// the simulated rig announces it), so errors of tens of percent are no scatter and u_0 is not
+// replayed (RealDivergenceStillDiverges has the same on a scattering rig).
 TEST(CorrectionSession, WrongSignModelEndsDivergedKeepingTheBestDrive) {
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
   const Eigen::VectorXd r = Reference(8.0, 14);
@@ -124,6 +130,8 @@ TEST(CorrectionSession, WrongSignModelEndsDivergedKeepingTheBestDrive) {
   options.initial_drive = InitialDrive::kReference;
   options.learning.mode = LearningMode::kNone;
   CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(plant, -1.0, r.size()));
+  const auto w = session.window();
+  session.SetNoiseFloor(100.0 * 2e-6 / (r.segment(w.begin, w.size()).norm() / std::sqrt(w.size())));
   const Eigen::VectorXd u0 = session.pending().drive_m;
   RunSession(session, PlayOn(plant));
   EXPECT_EQ(session.status(), SessionStatus::kDiverged) << session.message();
@@ -176,10 +184,12 @@ TEST(CorrectionSession, StallsAtTheNoiseFloor) {
   options.gain = 0.5;
   CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(PerturbedModel(), 1.05, r.size()));
   RunSession(session, PlayOn(plant));
+  // at_floor: the error stopped falling within the scatter the repeats of the best measure.
   EXPECT_TRUE(session.status() == SessionStatus::kStalled ||
-              session.status() == SessionStatus::kDiverged)
+              session.status() == SessionStatus::kDiverged ||
+              session.status() == SessionStatus::kAtFloor)
       << session.message();
-  EXPECT_LT(plant.plays(), 11);
+  EXPECT_LT(plant.plays(), 11 + options.floor_replays);
   // The floor: rms noise / rms reference over the window, in percent.
   const auto w = session.window();
   const double floor = 100.0 * 3e-4 / (r.segment(w.begin, w.size()).norm() / std::sqrt(w.size()));
@@ -241,7 +251,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/3\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/4\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
@@ -280,6 +290,293 @@ TEST(CorrectionSession, RefusesAReferenceBeyondTheLimitsNamingTheLimit) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("velocity"), std::string::npos) << e.what();
   }
+}
+
+
+// ---- the replay scatter (docs/correction.md, "Stopping at the floor") -------------------------
+
+// A rig whose replays of one drive differ as a lab rig's do: the fake plant's white transducer
+// noise (2 um) plus, per replay, a seeded slow disturbance asynchronous to the drive, a supply
+// drift (a level and a slope, each N(0, 1) x 5 um) and a 1.3 Hz pickup of random phase (4 um):
+// few degrees of freedom per replay, so single replays' e_rel scatter (the white noise alone
+// barely makes them scatter over thousands of samples).
+class ScatteringRig {
+ public:
+  explicit ScatteringRig(std::uint64_t seed) : plant_(MakeLoopPlant(kFs, 20.0, 0.4, 2e-6)), seed_(seed) {}
+  Eigen::VectorXd Play(const Eigen::VectorXd& u, std::uint64_t stream) {
+    Eigen::VectorXd y = plant_.Play(u, stream);
+    std::mt19937_64 rng(seed_ * 1000003ULL + stream);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    std::uniform_real_distribution<double> phase(0.0, 2.0 * 3.14159265358979323846);
+    const double level = 5e-6 * normal(rng), slope = 5e-6 * normal(rng), phi = phase(rng);
+    const double n = static_cast<double>(y.size());
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      const double t = static_cast<double>(i) / kFs;
+      y[i] += level + slope * (static_cast<double>(i) / n - 0.5) +
+              4e-6 * std::sin(2.0 * 3.14159265358979323846 * 1.3 * t + phi);
+    }
+    return y;
+  }
+  const FakeTfPlant& plant() const { return plant_; }
+  int plays() const { return plant_.plays(); }
+
+ private:
+  FakeTfPlant plant_;
+  std::uint64_t seed_;
+};
+
+ReplayFn PlayOn(ScatteringRig& rig) {
+  return [&rig](const PendingDrive& d) {
+    return rig.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
+  };
+}
+
+// The white transducer noise's floor, 100 sigma / rms(r) over the window: what a campaign
+// gives the session as the rig's noise floor.
+double WhiteFloorPercent(const CorrectionSession& session, const Eigen::VectorXd& r) {
+  const auto w = session.window();
+  return 100.0 * 2e-6 / (r.segment(w.begin, w.size()).norm() / std::sqrt(w.size()));
+}
+
+// The non-repeating floor of a drive measured as disturbed_rig_test does, from 12 fresh replays
+// (streams no session uses): floor_nr^2 = mean over pairs of ||y_a - y_b||^2 / (2 ||r||^2), and
+// the drive's e_rel as the rms over the replays.
+struct Fresh {
+  double floor_percent = 0.0, e_rel_percent = 0.0;
+};
+Fresh MeasureFresh(ScatteringRig& rig, const Eigen::VectorXd& r, const Eigen::VectorXd& drive,
+                   const EvaluationWindow& w) {
+  std::vector<Eigen::VectorXd> ys;
+  double e2 = 0.0;
+  for (int k = 0; k < 12; ++k) {
+    ys.push_back(rig.Play(drive, 5000 + static_cast<std::uint64_t>(k)));
+    const double e = ComputeMetrics(r, ys.back(), drive, w).rel_rms_error_percent;
+    e2 += e * e / 12.0;
+  }
+  const double r2 = r.segment(w.begin, w.size()).squaredNorm();
+  double f2 = 0.0;
+  int pairs = 0;
+  for (std::size_t a = 0; a < ys.size(); ++a) {
+    for (std::size_t b = a + 1; b < ys.size(); ++b) {
+      f2 += 0.5 * (ys[a] - ys[b]).segment(w.begin, w.size()).squaredNorm() / r2;
+      ++pairs;
+    }
+  }
+  return {100.0 * std::sqrt(f2 / pairs), std::sqrt(e2)};
+}
+
+void PrintHistory(const char* name, const CorrectionSession& session) {
+  std::printf("%s: %s\n", name, session.message().c_str());
+  for (const auto& rec : session.history()) {
+    std::printf("  iteration %d: e_rel %.4f %%, gain %.3f%s%s%s\n", rec.index,
+                rec.metrics.rel_rms_error_percent, rec.gain, rec.rolled_back ? ", rolled back" : "",
+                rec.within_scatter ? ", within the scatter" : "", rec.repeat ? ", repeat" : "");
+  }
+}
+
+CorrectionOptions FloorRun() {
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;  // run to the floor
+  options.stall_threshold = 0.0;
+  options.max_iterations = 16;
+  return options;
+}
+
+// The old rule (scatter_band 0: every iteration not better than the best single replay is
+// rolled back) reads the scatter as divergence on this rig: every one of 8 disturbance seeds
+// ends "diverged". The band ends the same runs within the scatter: at the floor, or stalled
+// when the kept drive's e_rel is above 1.5x the floor its replays measure; never diverged.
+TEST(SessionScatter, ReplayScatterEndsAtTheFloorNotDiverged) {
+  const Eigen::VectorXd r = Reference(16.0, 21);
+  int at_floor = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
+    SCOPED_TRACE("disturbance seed " + std::to_string(seed));
+    ScatteringRig old_rig(seed);
+    CorrectionOptions old_rule = FloorRun();
+    old_rule.scatter_band = 0.0;
+    CorrectionSession old_session(r, kFs, old_rig.plant().limits(), old_rule,
+                                  InverseOf(PerturbedModel(), 1.0, r.size()));
+    old_session.SetNoiseFloor(WhiteFloorPercent(old_session, r));
+    RunSession(old_session, PlayOn(old_rig));
+    PrintHistory("old rule", old_session);
+    EXPECT_EQ(old_session.status(), SessionStatus::kDiverged) << old_session.message();
+
+    ScatteringRig rig(seed);
+    CorrectionSession session(r, kFs, rig.plant().limits(), FloorRun(),
+                              InverseOf(PerturbedModel(), 1.0, r.size()));
+    session.SetNoiseFloor(WhiteFloorPercent(session, r));
+    RunSession(session, PlayOn(rig));
+    PrintHistory("band", session);
+    ASSERT_TRUE(session.status() == SessionStatus::kAtFloor ||
+                session.status() == SessionStatus::kStalled)
+        << session.message();
+    at_floor += session.status() == SessionStatus::kAtFloor ? 1 : 0;
+    const auto& h = session.history();
+    int within = 0, repeats = 0;
+    for (const auto& rec : h) {
+      within += rec.within_scatter ? 1 : 0;
+      repeats += rec.repeat ? 1 : 0;
+      EXPECT_FALSE(rec.within_scatter && rec.rolled_back);
+    }
+    // The streak that ended it, judged with the floor the repeats measured: within the band.
+    EXPECT_GE(within, 1);
+    for (const auto& rec : h) {
+      if (rec.index > session.state().best_index && !rec.repeat) {
+        EXPECT_TRUE(rec.within_scatter) << rec.index;
+        EXPECT_LE(rec.metrics.rel_rms_error_percent - session.best_error_percent(),
+                  session.scatter_percent());
+      }
+    }
+    ASSERT_EQ(repeats, FloorRun().floor_replays);
+    ASSERT_TRUE(h.back().repeat);
+    EXPECT_EQ(session.kept_drive_replays(), 1 + FloorRun().floor_replays);
+    // The repeat replays the kept drive itself, exactly.
+    EXPECT_LE(rig.plays(), FloorRun().max_iterations + 1 + FloorRun().floor_replays);
+    // What the session measured against 12 fresh replays of its kept drive: the floor from one
+    // pair to within a factor 2 (one pair of a disturbance with few degrees of freedom), the
+    // kept drive within 1.5x the floor by the fresh replays too.
+    const Fresh fresh = MeasureFresh(rig, r, session.best_drive(), session.window());
+    std::printf("seed %d: %zu replays, best %.4f %%, kept %.4f %% over %d, floor %.4f %% (band "
+                "%.4f %%); fresh: e_rel %.4f %%, floor %.4f %%, ratio %.2f\n",
+                static_cast<int>(seed), h.size(), session.best_error_percent(),
+                session.kept_drive_error_percent(), session.kept_drive_replays(),
+                session.floor_percent(),
+                session.scatter_percent(), fresh.e_rel_percent, fresh.floor_percent,
+                fresh.e_rel_percent / fresh.floor_percent);
+    EXPECT_GT(session.measured_floor_percent(), 0.5 * fresh.floor_percent);
+    EXPECT_LT(session.measured_floor_percent(), 2.0 * fresh.floor_percent);
+    // The label against the 12 fresh replays: the 3 replays of the kept drive put its ratio to
+    // the floor within about +-30 % (0.69-1.36x the fresh floor on these seeds), so "at floor"
+    // is right to within that: never for a drive whose fresh ratio is above 1.6, and "stalled"
+    // never for one below 1.4.
+    const double fresh_ratio = fresh.e_rel_percent / fresh.floor_percent;
+    if (session.status() == SessionStatus::kAtFloor) {
+      EXPECT_LE(session.kept_drive_error_percent(), kAtFloorRatio * session.floor_percent());
+      EXPECT_LE(fresh_ratio, 1.6);
+    } else {
+      EXPECT_GE(fresh_ratio, 1.4);
+    }
+    EXPECT_TRUE(rig.plant().violations().empty());
+  }
+  EXPECT_GE(at_floor, 6);  // measured: 7 of 8 (seed 4 stalled, its fresh ratio 1.59)
+}
+
+// A real divergence on the same scattering rig (a model of the wrong sign, no learning): the
+// errors grow far beyond any scatter, so they are rolled back, not within the scatter, and the
+// session ends "diverged" with u_0 kept, without replaying it.
+TEST(SessionScatter, RealDivergenceStillDiverges) {
+  const Eigen::VectorXd r = Reference(8.0, 14);
+  ScatteringRig rig(4);
+  CorrectionOptions options;
+  options.initial_drive = InitialDrive::kReference;
+  options.learning.mode = LearningMode::kNone;
+  CorrectionSession session(r, kFs, rig.plant().limits(), options,
+                            InverseOf(rig.plant(), -1.0, r.size()));
+  session.SetNoiseFloor(WhiteFloorPercent(session, r));
+  RunSession(session, PlayOn(rig));
+  EXPECT_EQ(session.status(), SessionStatus::kDiverged) << session.message();
+  EXPECT_EQ(ToString(session.status()), "diverged");
+  const auto& h = session.history();
+  ASSERT_EQ(h.size(), 3u);  // u_0 and two roll-backs, no repeat
+  EXPECT_TRUE(h[1].rolled_back && h[2].rolled_back);
+  EXPECT_FALSE(h[1].within_scatter || h[2].within_scatter);
+  EXPECT_EQ(session.state().best_index, 0);
+}
+
+// A rig whose noise floor is not known (a controller bridge without measurement_noise_rms_m):
+// a divergence below 2.4x the best (a gain of 1.9 against a model 1/1.5 of the rig's gain, no
+// learning) might be scatter, so the best drive is replayed; the floor its replays measure is
+// far below the streak's excess: still "diverged", after the repeats.
+TEST(SessionScatter, GrowthBeyondTheMeasuredBandIsDivergence) {
+  const Eigen::VectorXd r = Reference(8.0, 22);
+  ScatteringRig rig(5);
+  CorrectionOptions options;
+  options.learning.mode = LearningMode::kNone;
+  options.tolerance_percent = 0.0;
+  options.stall_threshold = 0.0;
+  options.gain = 1.9;
+  options.gain_reduction = 0.99;  // keep the overshoot: the streak must grow
+  options.initial_drive = InitialDrive::kReference;
+  CorrectionSession session(r, kFs, rig.plant().limits(), options,
+                            InverseOf(rig.plant(), 1.0 / 1.5, r.size()));
+  RunSession(session, PlayOn(rig));
+  PrintHistory("growth", session);
+  EXPECT_EQ(session.status(), SessionStatus::kDiverged) << session.message();
+  const auto& h = session.history();
+  ASSERT_EQ(h.size(), 3u + static_cast<std::size_t>(options.floor_replays));
+  EXPECT_TRUE(h[1].rolled_back && h[2].rolled_back);  // no floor known yet: no band
+  EXPECT_TRUE(h.back().repeat);
+  EXPECT_GT(session.measured_floor_percent(), 0.0);
+  EXPECT_GT(h[1].metrics.rel_rms_error_percent - session.best_error_percent(),
+            10.0 * session.scatter_percent());
+}
+
+TEST(SessionScatter, OutcomeNamesRoundTrip) {
+  for (SessionStatus s : {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
+                          SessionStatus::kMaxIterations, SessionStatus::kDiverged,
+                          SessionStatus::kRefused, SessionStatus::kAtFloor}) {
+    EXPECT_EQ(SessionStatusFromString(ToString(s)), s);
+  }
+  EXPECT_EQ(ToString(SessionStatus::kAtFloor), "at_floor");
+  EXPECT_THROW(SessionStatusFromString("floor"), std::invalid_argument);
+}
+
+// Saved while the repeat of the kept drive is pending and resumed: the same end, bit for bit.
+TEST(SessionScatter, ResumedDuringTheRepeatEndsAsUninterrupted) {
+  const Eigen::VectorXd r = Reference(16.0, 21);
+  ScatteringRig straight_rig(1);
+  CorrectionSession straight(r, kFs, straight_rig.plant().limits(), FloorRun(),
+                             InverseOf(PerturbedModel(), 1.0, r.size()));
+  straight.SetNoiseFloor(WhiteFloorPercent(straight, r));
+  RunSession(straight, PlayOn(straight_rig));
+  ASSERT_EQ(straight.status(), SessionStatus::kAtFloor) << straight.message();
+
+  ScatteringRig rig(1);
+  auto first = std::make_unique<CorrectionSession>(r, kFs, rig.plant().limits(), FloorRun(),
+                                                   InverseOf(PerturbedModel(), 1.0, r.size()));
+  first->SetNoiseFloor(WhiteFloorPercent(*first, r));
+  while (!first->pending().repeat) {
+    const PendingDrive& d = first->pending();
+    first->SubmitResponse(rig.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1));
+  }
+  const std::string saved = SerializeSessionState(first->state());
+  first.reset();
+  CorrectionSession resumed = CorrectionSession::Resume(DeserializeSessionState(saved),
+                                                        InverseOf(PerturbedModel(), 1.0, r.size()));
+  ASSERT_TRUE(resumed.pending().repeat);
+  RunSession(resumed, PlayOn(rig));
+  EXPECT_EQ(resumed.status(), straight.status());
+  EXPECT_EQ(resumed.message(), straight.message());
+  EXPECT_EQ(resumed.kept_drive_error_percent(), straight.kept_drive_error_percent());
+  EXPECT_EQ(resumed.measured_floor_percent(), straight.measured_floor_percent());
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.best_drive(), straight.best_drive(), 0.0));
+}
+
+// A drive the rig refused to play (its limits, a motion guard) ends the session refused with
+// the best drive and the history kept; nothing is pending after it.
+TEST(CorrectionSession, RefusePendingKeepsTheBestDrive) {
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  const Eigen::VectorXd r = Reference(8.0, 23);
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;
+  CorrectionSession session(r, kFs, plant.limits(), options,
+                            InverseOf(PerturbedModel(), 1.0, r.size()));
+  for (int i = 0; i < 2; ++i) {
+    const PendingDrive& d = session.pending();
+    session.SubmitResponse(plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1));
+  }
+  const Eigen::VectorXd best = session.best_drive();
+  session.RefusePending("drive refused: the rig's velocity would reach 2.1 m/s");
+  EXPECT_EQ(session.status(), SessionStatus::kRefused);
+  EXPECT_NE(session.message().find("iteration 2: drive refused: the rig's velocity"),
+            std::string::npos)
+      << session.message();
+  EXPECT_NE(session.message().find("best drive kept (iteration 1"), std::string::npos)
+      << session.message();
+  EXPECT_EQ(session.history().size(), 2u);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), best, 0.0));
+  EXPECT_THROW(session.pending(), std::logic_error);
+  EXPECT_THROW(session.RefusePending("again"), std::logic_error);
 }
 
 }  // namespace
