@@ -56,7 +56,7 @@ TEST(CampaignCodec, UnknownPhaseOrOutcomeIsRejected) {
   CampaignStatusRecord sent;
   sent.rig_id = "rig-a";
   msg::CampaignStatus outcome = ToMessage(sent);
-  outcome.outcome(static_cast<msg::CampaignOutcome>(7));
+  outcome.outcome(static_cast<msg::CampaignOutcome>(8));  // one past OUTCOME_AT_FLOOR
   EXPECT_THROW((void)FromMessage(outcome), MessageRejected);
   msg::CampaignStatus phase = ToMessage(sent);
   phase.phase(static_cast<msg::CampaignPhase>(4));

@@ -67,7 +67,7 @@ class CampaignRefusal : public ::testing::Test {
   }
 
   Eigen::VectorXd reference_;
-  RigConfig rig_;
+  rig_sim::Msp25Config rig_;
   CampaignSettings settings_;
 };
 
