@@ -87,15 +87,17 @@ std::string ToString(SessionStatus status) {
     case SessionStatus::kMaxIterations: return "max_iterations";
     case SessionStatus::kDiverged: return "diverged";
     case SessionStatus::kRefused: return "refused";
-    case SessionStatus::kAtFloor: return "at_floor";
+    case SessionStatus::kAtFloor:
+      return "at_floor";
   }
   return "unknown";
 }
 
 SessionStatus SessionStatusFromString(const std::string& name) {
-  for (SessionStatus s : {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
-                          SessionStatus::kMaxIterations, SessionStatus::kDiverged,
-                          SessionStatus::kRefused, SessionStatus::kAtFloor}) {
+  for (SessionStatus s :
+       {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
+        SessionStatus::kMaxIterations, SessionStatus::kDiverged, SessionStatus::kRefused,
+        SessionStatus::kAtFloor}) {
     if (ToString(s) == name) return s;
   }
   throw std::invalid_argument("unknown session status '" + name + "'");
@@ -388,8 +390,9 @@ double CorrectionSession::kept_drive_error_percent() const {
 
 void CorrectionSession::SetNoiseFloor(double percent) {
   if (!(percent >= 0) || !std::isfinite(percent)) {
-    throw std::invalid_argument("correction session: the noise floor must be finite and >= 0, not " +
-                                std::to_string(percent));
+    throw std::invalid_argument(
+        "correction session: the noise floor must be finite and >= 0, not " +
+        std::to_string(percent));
   }
   state_.noise_floor_percent = percent;
 }
@@ -437,15 +440,15 @@ void CorrectionSession::EndStreak(int index) {
     if (f > 0 && kept <= kAtFloorRatio * f) {
       Stop(SessionStatus::kAtFloor, "at floor: " + what.str());
     } else {
-      Stop(SessionStatus::kStalled, "stalled: " + what.str() +
-                                        (f > 0 ? " (above 1.5x)" : " (the floor is not known)"));
+      Stop(SessionStatus::kStalled,
+           "stalled: " + what.str() + (f > 0 ? " (above 1.5x)" : " (the floor is not known)"));
     }
     return;
   }
-  Stop(SessionStatus::kDiverged,
-       "diverged: e_rel rose in " + std::to_string(state_.consecutive_rollbacks) +
-           " consecutive iterations; best drive kept (" + best + ", e_rel " +
-           Percent(state_.best_error_percent) + ")");
+  Stop(SessionStatus::kDiverged, "diverged: e_rel rose in " +
+                                     std::to_string(state_.consecutive_rollbacks) +
+                                     " consecutive iterations; best drive kept (" + best +
+                                     ", e_rel " + Percent(state_.best_error_percent) + ")");
 }
 
 void CorrectionSession::RefusePending(const std::string& why) {

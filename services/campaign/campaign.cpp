@@ -1,22 +1,21 @@
 #include "services/campaign/campaign.hpp"
 
 #include <algorithm>
-#include <tuple>
-
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <iomanip>
 #include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
+#include <tuple>
 
 #include "core/checksum.hpp"
 #include "core/drive_check.hpp"
-#include "correction/drive_safety.hpp"
 #include "core/model_selection.hpp"
+#include "correction/drive_safety.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services {

@@ -10,8 +10,8 @@
 
 namespace rigloop::services {
 
-// The first five are the correction session's own ends (correction::SessionStatus, see
-// correction/correction_session.hpp); kFailed is a campaign that could not go on (the rig
+// The first five and kAtFloor are the correction session's own ends (correction::SessionStatus,
+// see correction/correction_session.hpp); kFailed is a campaign that could not go on (the rig
 // rejected a drive, no candidate could be fitted, a node was lost); kStopped is not a session
 // outcome but the end a stop request (SIGINT/SIGTERM) gives a campaign between two steps: its
 // directory stays resumable.

@@ -420,7 +420,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       "Find the drive that makes the rig follow a reference: excite, identify, iterate.\n"
       "Exit code 0 when the campaign finished (converged, at_floor, stalled or at the iteration "
       "limit; the status says which), 3 when it diverged (the best drive is kept), 4 when a drive "
-      "was refused (by safety.policy: refuse or by the rig; the best drive so far is kept), 1 when it failed, "
+      "was refused (by safety.policy: refuse or by the rig; the best drive so far is kept), 1 when "
+      "it failed, "
       "2 for bad input, 130 when stopped by SIGINT/SIGTERM (DIR can be resumed); the same in "
       "both modes.");
   cmd->add_option("--mode", options->mode,

@@ -11,10 +11,10 @@
 namespace rigloop::services {
 namespace {
 
-const CampaignOutcome kAll[] = {CampaignOutcome::kConverged, CampaignOutcome::kStalled,
+const CampaignOutcome kAll[] = {CampaignOutcome::kConverged,     CampaignOutcome::kStalled,
                                 CampaignOutcome::kMaxIterations, CampaignOutcome::kDiverged,
-                                CampaignOutcome::kRefused, CampaignOutcome::kFailed,
-                                CampaignOutcome::kStopped, CampaignOutcome::kAtFloor};
+                                CampaignOutcome::kRefused,       CampaignOutcome::kFailed,
+                                CampaignOutcome::kStopped,       CampaignOutcome::kAtFloor};
 
 TEST(CampaignOutcome, NamesReadBackToTheSameOutcome) {
   std::set<std::string> names;
@@ -33,9 +33,9 @@ TEST(CampaignOutcome, NamesReadBackToTheSameOutcome) {
 
 TEST(CampaignOutcome, EveryEndOfASessionIsAnOutcomeOfTheSameName) {
   using correction::SessionStatus;
-  for (const SessionStatus status : {SessionStatus::kConverged, SessionStatus::kStalled,
-                                     SessionStatus::kMaxIterations, SessionStatus::kDiverged,
-                                     SessionStatus::kRefused, SessionStatus::kAtFloor}) {
+  for (const SessionStatus status :
+       {SessionStatus::kConverged, SessionStatus::kStalled, SessionStatus::kMaxIterations,
+        SessionStatus::kDiverged, SessionStatus::kRefused, SessionStatus::kAtFloor}) {
     EXPECT_EQ(ToString(OutcomeOf(status)), correction::ToString(status));
   }
   EXPECT_THROW((void)OutcomeOf(SessionStatus::kRunning), std::logic_error);

@@ -4,11 +4,11 @@
 // multi-channel campaign does; a rejection that is not a refusal of the drive (a response file
 // the bridge refuses) still ends it "failed", resumable. A short in-process campaign on the
 // simulated MSP25 (6 s of the bundled road, an 8 s identification run, one candidate).
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <memory>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "rig_sim/msp25_rig.hpp"
 #include "services/campaign/campaign.hpp"

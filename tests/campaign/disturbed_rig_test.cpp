@@ -85,7 +85,7 @@ void Print(const std::string& name, const CampaignResult& r) {
               name.c_str(), r.model_spec.c_str(), r.model_fit, ToString(r.outcome).c_str(),
               r.replays, r.final_rel_rms_error_percent);
   for (const auto& it : r.iterations) {
-      std::printf("[%s]   iteration %d: e_rel %.4f %%, gain %.2f%s%s%s\n", name.c_str(), it.index,
+    std::printf("[%s]   iteration %d: e_rel %.4f %%, gain %.2f%s%s%s\n", name.c_str(), it.index,
                 it.metrics.rel_rms_error_percent, it.gain, it.rolled_back ? ", rolled back" : "",
                 it.within_scatter ? ", within the scatter" : "",
                 it.repeat ? ", repeat of the kept drive" : "");
@@ -127,11 +127,12 @@ TEST_P(CampaignOnLabRig, ConvergesAndEndsWithinOneAndAHalfTimesTheNonRepeatingFl
   EXPECT_TRUE(floor_run.outcome == CampaignOutcome::kAtFloor ||
               floor_run.outcome == CampaignOutcome::kConverged)
       << ToString(floor_run.outcome) << ": " << floor_run.message;
-  std::printf("[%s] kept drive: e_rel %.4f %% over %d replays (best single %.4f %%); measured "
-              "floor %.4f %%, replay scatter +-%.4f %%\n",
-              file.c_str(), floor_run.kept_drive_rel_rms_error_percent,
-              floor_run.kept_drive_replays, floor_run.final_rel_rms_error_percent,
-              floor_run.non_repeating_floor_percent, floor_run.replay_scatter_percent);
+  std::printf(
+      "[%s] kept drive: e_rel %.4f %% over %d replays (best single %.4f %%); measured "
+      "floor %.4f %%, replay scatter +-%.4f %%\n",
+      file.c_str(), floor_run.kept_drive_rel_rms_error_percent, floor_run.kept_drive_replays,
+      floor_run.final_rel_rms_error_percent, floor_run.non_repeating_floor_percent,
+      floor_run.replay_scatter_percent);
 
   const auto window = correction::WindowWithoutTaper(
       reference.size(), static_cast<Eigen::Index>(std::lround(settings.correction.safety.taper_s *

@@ -1,14 +1,14 @@
 // Tests of correction/correction_session: convergence on minimum- and non-minimum-phase fake
 // plants with noise, roll-back and gain reduction with a wrong model, the stop rules, and
 // save/restore. Plants are discrete transfer functions with seeded noise (fake_plant.hpp).
+#include <gtest/gtest.h>
+
 #include <cmath>
-#include <memory>
 #include <cstdio>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "correction/correction_session.hpp"
 #include "correction/reference_synthesis.hpp"
@@ -292,7 +292,6 @@ TEST(CorrectionSession, RefusesAReferenceBeyondTheLimitsNamingTheLimit) {
   }
 }
 
-
 // ---- the replay scatter (docs/correction.md, "Stopping at the floor") -------------------------
 
 // A rig whose replays of one drive differ as a lab rig's do: the fake plant's white transducer
@@ -302,7 +301,8 @@ TEST(CorrectionSession, RefusesAReferenceBeyondTheLimitsNamingTheLimit) {
 // barely makes them scatter over thousands of samples).
 class ScatteringRig {
  public:
-  explicit ScatteringRig(std::uint64_t seed) : plant_(MakeLoopPlant(kFs, 20.0, 0.4, 2e-6)), seed_(seed) {}
+  explicit ScatteringRig(std::uint64_t seed)
+      : plant_(MakeLoopPlant(kFs, 20.0, 0.4, 2e-6)), seed_(seed) {}
   Eigen::VectorXd Play(const Eigen::VectorXd& u, std::uint64_t stream) {
     Eigen::VectorXd y = plant_.Play(u, stream);
     std::mt19937_64 rng(seed_ * 1000003ULL + stream);
@@ -436,13 +436,13 @@ TEST(SessionScatter, ReplayScatterEndsAtTheFloorNotDiverged) {
     // pair to within a factor 2 (one pair of a disturbance with few degrees of freedom), the
     // kept drive within 1.5x the floor by the fresh replays too.
     const Fresh fresh = MeasureFresh(rig, r, session.best_drive(), session.window());
-    std::printf("seed %d: %zu replays, best %.4f %%, kept %.4f %% over %d, floor %.4f %% (band "
-                "%.4f %%); fresh: e_rel %.4f %%, floor %.4f %%, ratio %.2f\n",
-                static_cast<int>(seed), h.size(), session.best_error_percent(),
-                session.kept_drive_error_percent(), session.kept_drive_replays(),
-                session.floor_percent(),
-                session.scatter_percent(), fresh.e_rel_percent, fresh.floor_percent,
-                fresh.e_rel_percent / fresh.floor_percent);
+    std::printf(
+        "seed %d: %zu replays, best %.4f %%, kept %.4f %% over %d, floor %.4f %% (band "
+        "%.4f %%); fresh: e_rel %.4f %%, floor %.4f %%, ratio %.2f\n",
+        static_cast<int>(seed), h.size(), session.best_error_percent(),
+        session.kept_drive_error_percent(), session.kept_drive_replays(), session.floor_percent(),
+        session.scatter_percent(), fresh.e_rel_percent, fresh.floor_percent,
+        fresh.e_rel_percent / fresh.floor_percent);
     EXPECT_GT(session.measured_floor_percent(), 0.5 * fresh.floor_percent);
     EXPECT_LT(session.measured_floor_percent(), 2.0 * fresh.floor_percent);
     // The label against the 12 fresh replays: the 3 replays of the kept drive put its ratio to
@@ -512,9 +512,10 @@ TEST(SessionScatter, GrowthBeyondTheMeasuredBandIsDivergence) {
 }
 
 TEST(SessionScatter, OutcomeNamesRoundTrip) {
-  for (SessionStatus s : {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
-                          SessionStatus::kMaxIterations, SessionStatus::kDiverged,
-                          SessionStatus::kRefused, SessionStatus::kAtFloor}) {
+  for (SessionStatus s :
+       {SessionStatus::kRunning, SessionStatus::kConverged, SessionStatus::kStalled,
+        SessionStatus::kMaxIterations, SessionStatus::kDiverged, SessionStatus::kRefused,
+        SessionStatus::kAtFloor}) {
     EXPECT_EQ(SessionStatusFromString(ToString(s)), s);
   }
   EXPECT_EQ(ToString(SessionStatus::kAtFloor), "at_floor");
