@@ -29,6 +29,11 @@ identification:               # uncorrelated band-limited noise on every drive c
   transition_hz: 20
   taper_s: 0.5
   seed: 1                     # channel c uses seed + c * 0x9E3779B97F4A7C15
+  spectrum: flat              # flat | pink (equal power per octave above corner_hz: more drive in the ride band)
+  corner_hz: 0.5              # pink only: flat below this, Hz
+  low_band_hz: 0              # > 0: a second, decimated subspace fit blended in below this (ss, ssest); 0: off
+  low_band_decimation: 16     # decimation of that fit; low_band_hz must be below its Nyquist frequency
+  low_band_orders: [4, 6, 8, 10]  # orders of the low-band fit; the best blended check is inverted
 
 inverse:
   band_low_hz: 0

@@ -141,6 +141,26 @@ const std::map<std::string, Setter>& Setters() {
        Number([](Config & c) -> auto& { return c.settings.excitation.taper_s; })},
       {"identification.seed",
        Integer([](Config & c) -> auto& { return c.settings.excitation.seed; })},
+      {"identification.spectrum",
+       Named(
+           [](Config & c) -> auto& { return c.settings.excitation_shape.spectrum; },
+           correction::ExcitationSpectrumFromString)},
+      {"identification.corner_hz",
+       Number([](Config & c) -> auto& { return c.settings.excitation_shape.corner_hz; })},
+      {"identification.low_band_hz",
+       Number([](Config & c) -> auto& { return c.settings.low_band_hz; })},
+      {"identification.low_band_decimation",
+       Integer([](Config & c) -> auto& { return c.settings.low_band_decimation; })},
+      {"identification.low_band_orders",
+       [](Config& c, const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence()) Bad(n, k, "expected a list of state-space orders");
+         c.settings.low_band_orders.clear();
+         for (const auto& item : n) {
+           const long long order = Get<long long>(item, k, "an integer order >= 1");
+           if (order < 1 || order > 200) Bad(item, k, "expected an order in [1, 200]");
+           c.settings.low_band_orders.push_back(static_cast<Eigen::Index>(order));
+         }
+       }},
       // inverse
       {"inverse.band_low_hz",
        Number([](Config & c) -> auto& { return c.settings.inverse.band_low_hz; })},
