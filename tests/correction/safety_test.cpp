@@ -170,7 +170,9 @@ TEST(DriveSafetyProperty, NoDriveBeyondTheLimitsIsEverPlayed) {
       ++session_plays;
       session.SubmitResponse(plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index)));
     }
-    EXPECT_LE(session_plays, co.max_iterations + 1);
+    // The session's bound (correction_session.hpp): the iterations plus the repeats of the best
+    // drive that measure the non-repeating floor when a streak could be replay scatter.
+    EXPECT_LE(session_plays, co.max_iterations + 1 + co.floor_replays) << "trial " << trial;
   }
   EXPECT_GT(plays, 60);
   EXPECT_GT(clipped, 0) << "the property test never exercised clipping";
