@@ -19,42 +19,24 @@ namespace {
 
 using Setter = std::function<void(CampaignSettings&, const YAML::Node&, const std::string& key)>;
 
-[[noreturn]] void Bad(const YAML::Node& node, const std::string& key, const std::string& what) {
-  std::ostringstream out;
-  out << key << ": " << what;
-  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
-  out << " (line " << node.Mark().line + 1 << ")";
-  throw std::invalid_argument(out.str());
-}
-
-template <typename T>
-T Get(const YAML::Node& node, const std::string& key, const char* expected) {
-  if (!node.IsScalar()) Bad(node, key, std::string("expected ") + expected);
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    Bad(node, key, std::string("expected ") + expected);
-  }
-}
-
 template <typename Fn>
 Setter Number(Fn field) {
   return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
-    field(s) = Get<double>(n, k, "a number");
+    field(s) = GetSetting<double>(n, k, "a number");
   };
 }
 
 template <typename Fn>
 Setter Integer(Fn field) {
   return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
-    field(s) = Get<long long>(n, k, "an integer");
+    field(s) = GetSetting<long long>(n, k, "an integer");
   };
 }
 
 template <typename Fn>
 Setter Flag(Fn field) {
   return [field](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
-    field(s) = Get<bool>(n, k, "true or false");
+    field(s) = GetSetting<bool>(n, k, "true or false");
   };
 }
 
@@ -62,11 +44,11 @@ Setter Flag(Fn field) {
 template <typename Fn, typename Parse>
 Setter Named(Fn field, Parse parse) {
   return [field, parse](CampaignSettings& s, const YAML::Node& n, const std::string& k) {
-    const std::string text = Get<std::string>(n, k, "a name");
+    const std::string text = GetSetting<std::string>(n, k, "a name");
     try {
       field(s) = parse(text);
     } catch (const std::invalid_argument& e) {
-      Bad(n, k, e.what());
+      BadSetting(n, k, e.what());
     }
   };
 }
@@ -77,9 +59,13 @@ const std::map<std::string, Setter>& Setters() {
       {"method", Named([](S& s) -> auto& { return s.method; }, CorrectionMethodFromString)},
       {"candidates",
        [](S& s, const YAML::Node& n, const std::string& k) {
-         if (!n.IsSequence() || n.size() == 0) Bad(n, k, "expected a non-empty list of specs");
+         if (!n.IsSequence() || n.size() == 0) {
+           BadSetting(n, k, "expected a non-empty list of specs");
+         }
          s.candidates.clear();
-         for (const auto& item : n) s.candidates.push_back(Get<std::string>(item, k, "a spec"));
+         for (const auto& item : n) {
+           s.candidates.push_back(GetSetting<std::string>(item, k, "a spec"));
+         }
        }},
       {"noise_seed", Integer([](S& s) -> auto& { return s.noise_seed; })},
       {"measurement_noise_rms_m",
@@ -113,9 +99,9 @@ const std::map<std::string, Setter>& Setters() {
        Number([](S& s) -> auto& { return s.estimation_fraction; })},
       {"identification.detrend",
        [](S& s, const YAML::Node& n, const std::string& k) {
-         s.detrend = Get<std::string>(n, k, "none, mean or linear");
+         s.detrend = GetSetting<std::string>(n, k, "none, mean or linear");
          if (s.detrend != "none" && s.detrend != "mean" && s.detrend != "linear") {
-           Bad(n, k, "expected none, mean or linear");
+           BadSetting(n, k, "expected none, mean or linear");
          }
        }},
       // inverse
@@ -136,23 +122,23 @@ const std::map<std::string, Setter>& Setters() {
 
 // A correction option from YAML, by its kind (the fields: correction::VisitFields).
 void ReadOption(const YAML::Node& n, const std::string& k, double& field) {
-  field = Get<double>(n, k, "a number");
+  field = GetSetting<double>(n, k, "a number");
 }
 void ReadOption(const YAML::Node& n, const std::string& k, int& field) {
-  const long long value = Get<long long>(n, k, "an integer");
+  const long long value = GetSetting<long long>(n, k, "an integer");
   if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max()) {
-    Bad(n, k, "out of range");
+    BadSetting(n, k, "out of range");
   }
   field = static_cast<int>(value);
 }
 template <typename Enum>
   requires std::is_enum_v<Enum>
 void ReadOption(const YAML::Node& n, const std::string& k, Enum& field) {
-  const std::string text = Get<std::string>(n, k, "a name");
+  const std::string text = GetSetting<std::string>(n, k, "a name");
   try {
     correction::FromString(text, &field);
   } catch (const std::invalid_argument& e) {
-    Bad(n, k, e.what());
+    BadSetting(n, k, e.what());
   }
 }
 

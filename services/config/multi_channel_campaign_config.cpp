@@ -17,28 +17,10 @@ namespace {
 using Config = MultiChannelCampaignConfig;
 using Setter = std::function<void(Config&, const YAML::Node&, const std::string& key)>;
 
-[[noreturn]] void Bad(const YAML::Node& node, const std::string& key, const std::string& what) {
-  std::ostringstream out;
-  out << key << ": " << what;
-  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
-  out << " (line " << node.Mark().line + 1 << ")";
-  throw std::invalid_argument(out.str());
-}
-
-template <typename T>
-T Get(const YAML::Node& node, const std::string& key, const char* expected) {
-  if (!node.IsScalar()) Bad(node, key, std::string("expected ") + expected);
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    Bad(node, key, std::string("expected ") + expected);
-  }
-}
-
 template <typename Fn>
 Setter Number(Fn field) {
   return [field](Config& c, const YAML::Node& n, const std::string& k) {
-    field(c) = Get<double>(n, k, "a number");
+    field(c) = GetSetting<double>(n, k, "a number");
   };
 }
 
@@ -49,14 +31,14 @@ Setter Integer(Fn field) {
     auto& target = field(c);
     using T = std::remove_reference_t<decltype(target)>;
     if constexpr (std::is_unsigned_v<T>) {
-      const long long value = Get<long long>(n, k, "an integer >= 0");
-      if (value < 0) Bad(n, k, "expected an integer >= 0");
+      const long long value = GetSetting<long long>(n, k, "an integer >= 0");
+      if (value < 0) BadSetting(n, k, "expected an integer >= 0");
       target = static_cast<T>(value);
     } else {
-      const long long value = Get<long long>(n, k, "an integer");
+      const long long value = GetSetting<long long>(n, k, "an integer");
       if (value < static_cast<long long>(std::numeric_limits<T>::min()) ||
           value > static_cast<long long>(std::numeric_limits<T>::max())) {
-        Bad(n, k, "out of range");
+        BadSetting(n, k, "out of range");
       }
       target = static_cast<T>(value);
     }
@@ -66,7 +48,7 @@ Setter Integer(Fn field) {
 template <typename Fn>
 Setter Flag(Fn field) {
   return [field](Config& c, const YAML::Node& n, const std::string& k) {
-    field(c) = Get<bool>(n, k, "true or false");
+    field(c) = GetSetting<bool>(n, k, "true or false");
   };
 }
 
@@ -74,11 +56,11 @@ Setter Flag(Fn field) {
 template <typename Fn, typename Parse>
 Setter Named(Fn field, Parse parse) {
   return [field, parse](Config& c, const YAML::Node& n, const std::string& k) {
-    const std::string text = Get<std::string>(n, k, "a name");
+    const std::string text = GetSetting<std::string>(n, k, "a name");
     try {
       field(c) = parse(text);
     } catch (const std::invalid_argument& e) {
-      Bad(n, k, e.what());
+      BadSetting(n, k, e.what());
     }
   };
 }
@@ -87,10 +69,10 @@ Setter Named(Fn field, Parse parse) {
 template <typename Fn>
 Setter Names(Fn field) {
   return [field](Config& c, const YAML::Node& n, const std::string& k) {
-    if (!n.IsSequence()) Bad(n, k, "expected a list of channel names");
+    if (!n.IsSequence()) BadSetting(n, k, "expected a list of channel names");
     std::vector<std::string>& names = field(c);
     names.clear();
-    for (const auto& item : n) names.push_back(Get<std::string>(item, k, "a channel name"));
+    for (const auto& item : n) names.push_back(GetSetting<std::string>(item, k, "a channel name"));
   };
 }
 
@@ -103,11 +85,11 @@ const std::map<std::string, Setter>& Setters() {
       {"controlled", Names([](Config & c) -> auto& { return c.settings.controlled; })},
       {"orders",
        [](Config& c, const YAML::Node& n, const std::string& k) {
-         if (!n.IsSequence()) Bad(n, k, "expected a list of state-space orders");
+         if (!n.IsSequence()) BadSetting(n, k, "expected a list of state-space orders");
          c.settings.orders.clear();
          for (const auto& item : n) {
-           const long long order = Get<long long>(item, k, "an integer order >= 0");
-           if (order < 0 || order > 200) Bad(item, k, "expected an order in [0, 200]");
+           const long long order = GetSetting<long long>(item, k, "an integer order >= 0");
+           if (order < 0 || order > 200) BadSetting(item, k, "expected an order in [0, 200]");
            c.settings.orders.push_back(static_cast<Eigen::Index>(order));
          }
        }},
@@ -153,11 +135,11 @@ const std::map<std::string, Setter>& Setters() {
        Integer([](Config & c) -> auto& { return c.settings.low_band_decimation; })},
       {"identification.low_band_orders",
        [](Config& c, const YAML::Node& n, const std::string& k) {
-         if (!n.IsSequence()) Bad(n, k, "expected a list of state-space orders");
+         if (!n.IsSequence()) BadSetting(n, k, "expected a list of state-space orders");
          c.settings.low_band_orders.clear();
          for (const auto& item : n) {
-           const long long order = Get<long long>(item, k, "an integer order >= 1");
-           if (order < 1 || order > 200) Bad(item, k, "expected an order in [1, 200]");
+           const long long order = GetSetting<long long>(item, k, "an integer order >= 1");
+           if (order < 1 || order > 200) BadSetting(item, k, "expected an order in [1, 200]");
            c.settings.low_band_orders.push_back(static_cast<Eigen::Index>(order));
          }
        }},

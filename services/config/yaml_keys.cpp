@@ -1,6 +1,7 @@
 #include "services/config/yaml_keys.hpp"
 
 #include <map>
+#include <sstream>
 #include <stdexcept>
 
 namespace rigloop::services {
@@ -57,6 +58,14 @@ void Check(const YAML::Node& node, const std::string& prefix, int depth, int& vi
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
   int visited = 0;
   Check(node, prefix, 0, visited);
+}
+
+void BadSetting(const YAML::Node& node, const std::string& key, const std::string& what) {
+  std::ostringstream out;
+  out << key << ": " << what;
+  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
+  out << " (line " << node.Mark().line + 1 << ")";
+  throw std::invalid_argument(out.str());
 }
 
 }  // namespace rigloop::services

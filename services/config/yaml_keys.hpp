@@ -3,9 +3,9 @@
 // walked), so a second `limits:` block or a repeated `stroke_m:` is an error naming both lines.
 #pragma once
 
-#include <string>
-
 #include <yaml-cpp/yaml.h>
+
+#include <string>
 
 namespace rigloop::services {
 
@@ -15,5 +15,22 @@ namespace rigloop::services {
 //         for a document of more than 100000 nodes or 64 levels (aliases that expand or
 //         contain themselves).
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix = "");
+
+// The settings readers' one error form: "<key>: <what>, got '<scalar>' (line N)" (the "got"
+// part only for a scalar node). @throws std::invalid_argument, always.
+[[noreturn]] void BadSetting(const YAML::Node& node, const std::string& key,
+                             const std::string& what);
+
+// The scalar `node` as a T. @throws std::invalid_argument "<key>: expected <expected>, ..." by
+// BadSetting for a map, a list or a scalar yaml-cpp cannot convert.
+template <typename T>
+T GetSetting(const YAML::Node& node, const std::string& key, const char* expected) {
+  if (!node.IsScalar()) BadSetting(node, key, std::string("expected ") + expected);
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    BadSetting(node, key, std::string("expected ") + expected);
+  }
+}
 
 }  // namespace rigloop::services
