@@ -38,6 +38,7 @@ rigloop_add_library(rigloop_services
     io/model_json.cpp
     io/rpc3.cpp
     io/time_history.cpp
+    io/units.cpp
     io/csv.cpp
     io/file_bytes.cpp
     cli/identify_command.cpp

@@ -14,6 +14,10 @@ rigloop_add_unit_test(rpc3_test
   SOURCES rpc3_test.cpp
   DEPS rigloop_services
   LABELS unit)
+rigloop_add_unit_test(units_test
+  SOURCES units_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
 rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp

@@ -254,7 +254,9 @@ TEST(SimulateCli, PlaysRpc3DriveFilesAndWritesRpc3Responses) {
   const ProcessResult back = RunProcess({RigloopExecutable(), "convert", dir + "/b.rsp",
                                          dir + "/b.csv"});
   ASSERT_EQ(back.exit_code, 0) << back.err;
-  EXPECT_NE(back.out.find("2 displacement [mm]"), std::string::npos) << back.out;
+  // The response's RPC III channel is in mm; a CSV holds SI values, so it comes back in metres.
+  EXPECT_NE(back.out.find("2 displacement [m] (converted from mm, x 0.001)"), std::string::npos)
+      << back.out;
   const auto column = [](const std::string& path, int index) {
     std::ifstream in(path);
     std::string line;
@@ -269,7 +271,8 @@ TEST(SimulateCli, PlaysRpc3DriveFilesAndWritesRpc3Responses) {
     return values;
   };
   const std::vector<double> x_m = column(dir + "/a.csv", 2);
-  const std::vector<double> x_mm = column(dir + "/b.csv", 2);
+  std::vector<double> x_mm = column(dir + "/b.csv", 2);
+  for (double& x : x_mm) x *= 1e3;
   ASSERT_EQ(x_m.size(), x_mm.size());
   double peak = 0.0, worst = 0.0;
   for (std::size_t i = 0; i < x_m.size(); ++i) {

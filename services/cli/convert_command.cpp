@@ -1,11 +1,17 @@
 // `rigloop convert`: a time history from CSV to RPC III or back (or RPC III to RPC III, to change
-// the layout), keeping the channels' names and units, and prints what it wrote.
+// the layout), keeping the channels' names, scaling values when their unit changes, and prints
+// what it wrote.
 //   rigloop convert IN OUT [--channels A,B,...] [--from auto|csv|rpc3] [--to auto|csv|rpc3]
-//                   [--rate HZ] [--units U[,U...]] [--data-type short|float]
+//                   [--rate HZ] [--input-units U[,U...]] [--units U[,U...]]
+//                   [--data-type short|float]
 //                   [--byte-order little|big] [--time-type DRIVE|RESPONSE|...]
 // Formats by extension (.rsp .drv .tim .rpc: RPC III) unless --from/--to name them. A CSV without
-// a `t` column needs --rate; a CSV's channels have no units unless --units gives them (one for
-// all or one per channel). RPC III written as SHORT_INTEGER (each channel's peak at 32752 counts;
+// a `t` column needs --rate. Values change unit by scaling, never by relabelling: each channel is
+// scaled from its unit (RPC III UNITS, --input-units, or SI for a CSV, which names none) to the
+// one --units gives (services/io/units.hpp); a unit of another quantity, or one rigloop does not
+// know, is refused unless the names are equal (labelling a CSV's SI values, e.g. "V", still
+// works). A CSV written holds SI values, as every reader takes a CSV to (an RPC III channel in mm
+// becomes metres); --units naming a non-SI unit for a CSV is refused. RPC III written as SHORT_INTEGER (each channel's peak at 32752 counts;
 // the quantisation error is printed) or FLOATING_POINT. OUT is written atomically, only after IN
 // was read and checked.
 #include <cstdio>
@@ -21,6 +27,7 @@
 
 #include "services/cli/commands.hpp"
 #include "services/io/time_history.hpp"
+#include "services/io/units.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -31,6 +38,7 @@ struct ConvertOptions {
   std::string from = "auto", to = "auto";
   std::optional<double> rate_hz;
   std::string units;
+  std::string input_units;
   std::string data_type = "short";
   std::string byte_order = "little";
   std::string time_type = "RESPONSE";
@@ -79,17 +87,55 @@ int RunConvert(const ConvertOptions& o) {
   } else {
     for (const std::string& name : SplitCommaList(o.channels)) picked.push_back(in.Channel(name));
   }
-  const std::vector<std::string> units = SplitCommaList(o.units);
-  if (!units.empty() && units.size() != 1 && units.size() != picked.size()) {
-    throw std::invalid_argument("--units: give one unit for all channels or one per channel (" +
-                                std::to_string(picked.size()) + ")");
+  // One unit for every channel, or one per channel; empty: none given.
+  const auto per_channel = [&](const std::string& option, const std::string& text) {
+    const std::vector<std::string> list = SplitCommaList(text);
+    if (!list.empty() && list.size() != 1 && list.size() != picked.size()) {
+      throw std::invalid_argument(option + ": give one unit for all channels or one per channel (" +
+                                  std::to_string(picked.size()) + "), got " +
+                                  std::to_string(list.size()));
+    }
+    return [list](std::size_t k) -> std::optional<std::string> {
+      if (list.empty()) return std::nullopt;
+      return list[list.size() == 1 ? 0 : k];
+    };
+  };
+  const auto output_unit = per_channel("--units", o.units);
+  const auto input_unit = per_channel("--input-units", o.input_units);
+  const bool csv_out = write.format == io::TimeHistoryFormat::kCsv;
+  std::vector<double> factors;
+  std::vector<std::string> from_units;
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    const auto c = static_cast<std::size_t>(picked[k]);
+    std::string from = in.units[c];
+    if (const std::optional<std::string> given = input_unit(k)) {
+      if (!from.empty() && from != *given) {
+        throw std::invalid_argument("--input-units: channel '" + in.names[c] + "' of " + o.in +
+                                    " says it is in '" + from + "', not '" + *given + "'");
+      }
+      from = *given;
+    }
+    // A CSV holds SI values (it cannot name a unit, and every reader takes it as SI).
+    const std::optional<io::PhysicalUnit> known = io::FindPhysicalUnit(from);
+    std::string to = output_unit(k).value_or(
+        !csv_out || !known ? from : std::string(io::SiUnitOf(known->quantity)));
+    if (csv_out) {
+      const std::optional<io::PhysicalUnit> target = io::FindPhysicalUnit(to);
+      if (target && target->si_per_unit != 1.0) {
+        throw std::invalid_argument("--units " + to + ": a CSV holds SI values (" +
+                                    std::string(io::SiUnitOf(target->quantity)) + " for " +
+                                    std::string(io::ToString(target->quantity)) +
+                                    "); write RPC III to keep '" + to + "'");
+      }
+    }
+    factors.push_back(io::UnitConversionFactor(from, to, in.names[c]));  // before any writing
+    from_units.push_back(from);
+    out.names.push_back(in.names[c]);
+    out.units.push_back(to);
   }
   out.values.resize(in.samples(), static_cast<Eigen::Index>(picked.size()));
   for (std::size_t k = 0; k < picked.size(); ++k) {
-    const auto c = static_cast<std::size_t>(picked[k]);
-    out.names.push_back(in.names[c]);
-    out.units.push_back(units.empty() ? in.units[c] : units[units.size() == 1 ? 0 : k]);
-    out.values.col(static_cast<Eigen::Index>(k)) = in.values.col(picked[k]);
+    out.values.col(static_cast<Eigen::Index>(k)) = in.values.col(picked[k]) * factors[k];
   }
   const io::Rpc3WriteReport report = io::WriteTimeHistory(o.out, out, write);
 
@@ -103,6 +149,10 @@ int RunConvert(const ConvertOptions& o) {
   for (std::size_t k = 0; k < picked.size(); ++k) {
     std::printf("  %zu %s [%s]", k + 1, out.names[k].c_str(),
                 out.units[k].empty() ? "-" : out.units[k].c_str());
+    if (factors[k] != 1.0) {
+      std::printf(" (converted from %s, x %.10g)",
+                  from_units[k].empty() ? "SI" : from_units[k].c_str(), factors[k]);
+    }
     if (rpc3) {
       std::printf(": scale %.6g, max quantisation error %.3g", report.scale[k],
                   report.max_quantisation_error[k]);
@@ -122,7 +172,8 @@ void RegisterConvertCommand(CLI::App& root, CommandContext& context) {
   auto options = std::make_shared<ConvertOptions>();
   CLI::App* cmd = root.add_subcommand(
       "convert", "Convert a time history between CSV and RPC III (.rsp .drv .tim .rpc), keeping "
-                 "channel names and units, and print the channels written");
+                 "channel names, scaling values to the units asked for (a CSV holds SI values), "
+                 "and print the channels written");
   cmd->add_option("IN", options->in, "input file")->required();
   cmd->add_option("OUT", options->out, "output file (written atomically)")->required();
   cmd->add_option("--channels", options->channels,
@@ -133,8 +184,13 @@ void RegisterConvertCommand(CLI::App& root, CommandContext& context) {
       ->capture_default_str();
   cmd->add_option("--rate", options->rate_hz, "sample rate in Hz of a CSV without a t column");
   cmd->add_option("--units", options->units,
-                  "units of the channels written: one for all or one per channel, comma-separated "
-                  "(default: the input's; a CSV has none)");
+                  "units of the channels written, one for all or one per channel, comma-separated; "
+                  "values are converted from the input's units (a CSV's are SI unless "
+                  "--input-units says otherwise): " + io::KnownPhysicalUnits() +
+                  " (default: the input's)");
+  cmd->add_option("--input-units", options->input_units,
+                  "units of the input's channels when the file does not name them (a CSV), one "
+                  "for all or one per channel (default: SI)");
   cmd->add_option("--data-type", options->data_type,
                   "RPC III values: short (int16, peak at 32752 counts) or float")
       ->capture_default_str();

@@ -3,11 +3,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/io/units.hpp"
 
 namespace rigloop::services::io {
 
@@ -161,14 +163,12 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
 }
 
 double MetresPerLengthUnit(std::string_view unit) {
-  if (unit == "m") return 1.0;
-  if (unit == "mm") return 1e-3;
-  if (unit == "cm") return 1e-2;
-  if (unit == "um" || unit == "\xC2\xB5m" || unit == "micron") return 1e-6;
-  if (unit == "in" || unit == "inch") return 0.0254;
-  if (unit == "ft") return 0.3048;
-  throw std::invalid_argument("unknown length unit '" + std::string(unit) +
-                              "' (m, mm, cm, um, in, ft)");
+  const std::optional<PhysicalUnit> known = FindPhysicalUnit(unit);
+  if (!known || known->quantity != PhysicalQuantity::kLength) {
+    throw std::invalid_argument("unknown length unit '" + std::string(unit) +
+                                "' (m, mm, cm, um, in, ft)");
+  }
+  return known->si_per_unit;
 }
 
 }  // namespace rigloop::services::io

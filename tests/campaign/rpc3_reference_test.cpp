@@ -133,13 +133,23 @@ TEST(ConvertCli, RoundTripsCsvAndRpc3AndPrintsTheChannels) {
   const auto to_csv = RunProcess({RigloopExecutable(), "convert", rsp, dir + "/t.csv"});
   ASSERT_EQ(to_csv.exit_code, 0) << to_csv.err;
   EXPECT_NE(to_csv.out.find("5 channels x 2048 samples at 250 Hz"), std::string::npos) << to_csv.out;
-  EXPECT_NE(to_csv.out.find("5 D_23magLo [mm]"), std::string::npos) << to_csv.out;
+  // A CSV holds SI values: the channel in mm is written in metres.
+  EXPECT_NE(to_csv.out.find("5 D_23magLo [m] (converted from mm, x 0.001)"), std::string::npos)
+      << to_csv.out;
+  const io::TimeHistory csv = io::ReadTimeHistory(dir + "/t.csv");
+  const io::Rpc3TimeHistory original = io::ReadRpc3(rsp);
+  ASSERT_EQ(csv.channels(), 5);
+  EXPECT_LE((csv.values.col(4) - 1e-3 * original.channels[4].values).cwiseAbs().maxCoeff(),
+            1e-9 * original.channels[4].values.cwiseAbs().maxCoeff());
+  EXPECT_LE((csv.values.col(0) - original.channels[0].values).cwiseAbs().maxCoeff(),
+            1e-9 * original.channels[0].values.cwiseAbs().maxCoeff());  // N stays N
   const auto back = RunProcess({RigloopExecutable(), "convert", dir + "/t.csv", dir + "/t.drv",
                                 "--channels", "D_23magLo,1", "--units", "mm,N", "--time-type",
                                 "DRIVE"});
   ASSERT_EQ(back.exit_code, 0) << back.err;
   EXPECT_NE(back.out.find("max quantisation error"), std::string::npos) << back.out;
-  const io::Rpc3TimeHistory original = io::ReadRpc3(rsp);
+  EXPECT_NE(back.out.find("1 D_23magLo [mm] (converted from SI, x 1000)"), std::string::npos)
+      << back.out;
   const io::Rpc3TimeHistory converted = io::ReadRpc3(dir + "/t.drv");
   ASSERT_EQ(converted.channels.size(), 2u);
   EXPECT_EQ(converted.channels[0].description, "D_23magLo");
@@ -148,6 +158,35 @@ TEST(ConvertCli, RoundTripsCsvAndRpc3AndPrintsTheChannels) {
   // CSV keeps 12 digits; the rewrite quantises again with its own scale.
   EXPECT_LE((converted.channels[0].values - original.channels[4].values).cwiseAbs().maxCoeff(),
             converted.channels[0].scale / 2 + 1e-9);
+
+  // Another quantity, a unit nobody knows, a non-SI unit for a CSV: refused, nothing written.
+  const auto mm_to_newton =
+      RunProcess({RigloopExecutable(), "convert", rsp, dir + "/x.rsp", "--channels", "D_23magLo",
+                  "--units", "N"});
+  EXPECT_EQ(mm_to_newton.exit_code, 2);
+  EXPECT_NE(mm_to_newton.err.find(
+                "channel 'D_23magLo' is in 'mm' (length): cannot convert it to 'N' (force)"),
+            std::string::npos)
+      << mm_to_newton.err;
+  const auto unknown = RunProcess({RigloopExecutable(), "convert", rsp, dir + "/x.rsp",
+                                   "--channels", "D_23magLo", "--units", "furlong"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("'furlong' is not a unit rigloop knows"), std::string::npos)
+      << unknown.err;
+  const auto mm_csv = RunProcess({RigloopExecutable(), "convert", rsp, dir + "/x.csv",
+                                  "--channels", "D_23magLo", "--units", "mm"});
+  EXPECT_EQ(mm_csv.exit_code, 2);
+  EXPECT_NE(mm_csv.err.find("--units mm: a CSV holds SI values (m for length)"), std::string::npos)
+      << mm_csv.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.rsp"));
+  // A CSV in mm says so with --input-units and is scaled to metres on the way to RPC III in m.
+  const auto mm_in = RunProcess({RigloopExecutable(), "convert", dir + "/t.csv", dir + "/m.rsp",
+                                 "--channels", "D_23magLo", "--input-units", "mm", "--units", "m",
+                                 "--data-type", "float"});
+  ASSERT_EQ(mm_in.exit_code, 0) << mm_in.err;
+  EXPECT_NEAR(io::ReadRpc3(dir + "/m.rsp").channels[0].values.cwiseAbs().maxCoeff(),
+              1e-6 * original.channels[4].values.cwiseAbs().maxCoeff(),
+              1e-6 * 1e-6 * original.channels[4].values.cwiseAbs().maxCoeff());
 
   const auto bad = RunProcess({RigloopExecutable(), "convert", rsp, dir + "/x.csv", "--channels",
                                "nope"});
