@@ -67,7 +67,10 @@ TEST(CampaignConfig, CorrectionOptionErrorsNameTheKey) {
             "c.yaml: correction.max_iterations: out of range, got '4294967297' (line 2)");
   const std::string policy = CampaignError("correction:\n  safety:\n    policy: sometimes\n");
   EXPECT_NE(policy.find("correction.safety.policy: "), std::string::npos) << policy;
-  EXPECT_NE(policy.find("got 'sometimes' (line 3)"), std::string::npos) << policy;
+  EXPECT_NE(policy.find("unknown drive safety policy 'sometimes' (expected scale, clip or "
+                        "refuse) (line 3)"),
+            std::string::npos)
+      << policy;
   // Ranges are CorrectionOptions::Validate's.
   EXPECT_NE(CampaignError("correction:\n  gain: 2.5\n").find("gain must lie in (0, 2)"),
             std::string::npos);

@@ -150,15 +150,15 @@ TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) 
             "m.yaml: unknown multi-channel campaign setting 'candidates' (line 2; a road "
             "simulator's keys: config/campaigns/multi_axis_default.yaml)");
   EXPECT_EQ(ParseError("method: arx\n"),
-            "m.yaml: method: unknown multi-channel method 'arx' (expected frf, ss or ssest), got "
-            "'arx' (line 1)");
+            "m.yaml: method: unknown multi-channel method 'arx' (expected frf, ss or ssest) "
+            "(line 1)");
   EXPECT_EQ(ParseError("orders: [8, -1]\n"),
             "m.yaml: orders: expected an order in [0, 200], got '-1' (line 1)");
   EXPECT_EQ(ParseError("noise_seed: -3\n"),
             "m.yaml: noise_seed: expected an integer >= 0, got '-3' (line 1)");
   EXPECT_EQ(ParseError("coupling: partial\n"),
-            "m.yaml: coupling: unknown coupling mode 'partial' (expected full or diagonal), got "
-            "'partial' (line 1)");
+            "m.yaml: coupling: unknown coupling mode 'partial' (expected full or diagonal) "
+            "(line 1)");
   EXPECT_EQ(ParseError("controlled: body.front.acceleration\n"),
             "m.yaml: controlled: expected a list of channel names, got 'body.front.acceleration' "
             "(line 1)");

@@ -89,5 +89,16 @@ TEST(YamlKeys, DuplicateKeysStillNameBothLines) {
   EXPECT_EQ(ErrorOf([] { RequireUniqueKeys(YAML::Load("a: [1, {b: 1}]\n")); }), "");
 }
 
+// A bad value is named once: the parser's message names it, or ", got 'x'" does.
+TEST(YamlKeys, ABadValueIsNamedOnce) {
+  const std::string named = CampaignError("identification:\n  excitation: purple\n");
+  EXPECT_EQ(named,
+            "c.yaml: identification.excitation: unknown excitation 'purple' (expected "
+            "uniform_noise, prbs or multisine) (line 2)");
+  const std::string number = CampaignError("correction:\n  gain: fast\n");
+  EXPECT_NE(number.find("correction.gain: "), std::string::npos) << number;
+  EXPECT_NE(number.find("got 'fast' (line 2)"), std::string::npos) << number;
+}
+
 }  // namespace
 }  // namespace rigloop::services

@@ -63,7 +63,10 @@ void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
 void BadSetting(const YAML::Node& node, const std::string& key, const std::string& what) {
   std::ostringstream out;
   out << key << ": " << what;
-  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
+  // The value once: a parser's own message ("unknown excitation 'purple' ...") may name it.
+  if (node.IsScalar() && what.find("'" + node.Scalar() + "'") == std::string::npos) {
+    out << ", got '" << node.Scalar() << "'";
+  }
   out << " (line " << node.Mark().line + 1 << ")";
   throw std::invalid_argument(out.str());
 }
