@@ -22,7 +22,8 @@ ProcessResult RunProcess(const std::vector<std::string>& argv,
                          std::chrono::seconds timeout = std::chrono::seconds(120));
 
 // A child process with stdout/stderr redirected to files; killed (SIGKILL) on destruction if
-// still running.
+// still running, and sent SIGTERM by the kernel when the thread that started it ends (the test
+// program killed from outside leaves no child behind): start it on a thread that outlives it.
 class ChildProcess {
  public:
   ChildProcess(const std::vector<std::string>& argv, const std::string& log_prefix);
