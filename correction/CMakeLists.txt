@@ -18,5 +18,6 @@ rigloop_add_library(rigloop_correction
     multi_channel_excitation.cpp
     frf_matrix.cpp
     multi_channel_inverse.cpp
+    multi_channel_learning.cpp
     multi_channel_session.cpp
   PUBLIC_DEPS rigloop_core)

@@ -146,6 +146,38 @@ MultiChannelInverse MultiChannelInverse::Build(const MatrixResponseFn& g,
   return inv;
 }
 
+MultiChannelInverse MultiChannelInverse::WithModelResponse(
+    const std::vector<Eigen::MatrixXcd>& g_on_grid) const {
+  const Eigen::Index bins = grid_.bins();
+  if (static_cast<Eigen::Index>(g_on_grid.size()) != bins) {
+    throw std::invalid_argument("multi-channel inverse: a replacement response needs " +
+                                std::to_string(bins) + " matrices");
+  }
+  MultiChannelInverse inv = *this;
+  const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(nd_, nd_);
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    const Eigen::MatrixXcd& gk = g_on_grid[static_cast<std::size_t>(k)];
+    if (gk.rows() != nr_ || gk.cols() != nd_ || !gk.allFinite()) {
+      throw std::invalid_argument("multi-channel inverse: the replacement response at bin " +
+                                  std::to_string(k) + " is not a finite " + std::to_string(nr_) +
+                                  " x " + std::to_string(nd_) + " matrix");
+    }
+    inv.g_.row(k) = gk.reshaped().transpose();
+    if (band_[k] == 0) continue;  // L = 0 there
+    if (mode_ == CouplingMode::kDiagonal) {
+      for (Eigen::Index i = 0; i < nd_; ++i) {
+        inv.l_(k, i + nd_ * i) =
+            band_[k] * std::conj(gk(i, i)) / (std::norm(gk(i, i)) + lambda_[i]);
+      }
+    } else {
+      const Eigen::MatrixXcd normal = gk.adjoint() * gk + lambda_[0] * identity;
+      const Eigen::MatrixXcd lk = band_[k] * normal.llt().solve(gk.adjoint());
+      inv.l_.row(k) = lk.reshaped().transpose();
+    }
+  }
+  return inv;
+}
+
 Eigen::MatrixXcd MultiChannelInverse::ModelAt(Eigen::Index bin) const {
   return g_.row(bin).transpose().reshaped(nr_, nd_);
 }

@@ -71,6 +71,11 @@ class MultiChannelInverse {
   Eigen::MatrixXcd ModelAt(Eigen::Index bin) const;                // G, n_r x n_d
   Eigen::MatrixXcd InverseAt(Eigen::Index bin) const;              // L, n_d x n_r
   std::vector<Eigen::MatrixXcd> ModelResponse() const;             // G on every bin
+  // The same inverse (grid, band and weight B W, Q, lambda, mode) of another G on the grid: L
+  // recomputed per bin from `g_on_grid` with this inverse's lambda (the learned response of
+  // multi_channel_learning.hpp; lambda stays the identified model's, as for one channel).
+  // @throws std::invalid_argument if g_on_grid has not one finite n_r x n_d matrix per bin.
+  MultiChannelInverse WithModelResponse(const std::vector<Eigen::MatrixXcd>& g_on_grid) const;
 
   // L e (non-causal, zero-padded): N x n_r -> N x n_d.
   // @throws std::invalid_argument if e has not grid().record_length rows or n_r columns.

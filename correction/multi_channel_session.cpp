@@ -13,7 +13,7 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.multi_channel_session/1";
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/2";
 
 std::string Percent(double v) {
   std::ostringstream out;
@@ -121,6 +121,7 @@ bool MultiChannelOptions::Validate(std::string* error) const {
   }
   std::string safety_error;
   if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
+  if (!learning.Validate(error)) return false;
   return true;
 }
 
@@ -176,7 +177,7 @@ void MultiChannelSession::RequireFittingInverse(const MultiChannelInverse* inver
 MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
                                          std::shared_ptr<const MultiChannelInverse> inverse,
                                          bool resumed)
-    : state_(std::move(state)), inverse_(std::move(inverse)) {
+    : state_(std::move(state)), inverse_(std::move(inverse)), effective_(inverse_) {
   if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
   window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz,
                                                state_.drives, state_.controlled, state_.options);
@@ -193,6 +194,14 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
         "reference as a drive and need as many drive as controlled channels (" +
         std::to_string(nd) + " and " + std::to_string(nr) + ")");
   }
+  if (state_.options.learning.mode != MatrixLearningMode::kNone &&
+      !(inverse_->StopFrequencyHz() < 0.5 * state_.sample_rate_hz)) {
+    std::ostringstream out;
+    out << "correction session: learning.mode " << ToString(state_.options.learning.mode)
+        << " measures the noise above the inverse's stop frequency (" << inverse_->StopFrequencyHz()
+        << " Hz), which must lie below fs/2; lower inverse.band_high_hz or use learning.mode none";
+    throw std::invalid_argument(out.str());
+  }
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
         (state_.pending.drive_m.rows() != n || state_.pending.drive_m.cols() != nd)) {
@@ -206,6 +215,21 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
       throw std::invalid_argument(
           "correction session: the saved best drive or error has the wrong shape");
     }
+    if (!state_.learned.empty()) {
+      const Eigen::Index bins = inverse_->grid().bins();
+      const MatrixSecantSums& l = state_.learned;
+      const bool broyden = state_.options.learning.mode == MatrixLearningMode::kBroyden;
+      const bool fits =
+          state_.options.learning.mode != MatrixLearningMode::kNone && l.noise.size() == nr &&
+          (broyden ? (l.g.rows() == bins && l.g.cols() == nr * nd)
+                   : (l.uu.rows() == bins && l.uu.cols() == nd * nd && l.yu.rows() == bins &&
+                      l.yu.cols() == nr * nd));
+      if (!fits) {
+        throw std::invalid_argument(
+            "correction session: the saved learned sums do not fit the inverse or the mode");
+      }
+    }
+    Learn();
     return;
   }
   if (state_.options.initial_drive == InitialDrive::kReference) {
@@ -225,6 +249,26 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
 const MultiChannelPendingDrive& MultiChannelSession::pending() const {
   if (done()) throw std::logic_error("correction session is done: no drive pending");
   return state_.pending;
+}
+
+void MultiChannelSession::Learn() {
+  effective_ = inverse_;
+  if (state_.options.learning.mode == MatrixLearningMode::kNone || state_.learned.empty()) return;
+  effective_ = std::make_shared<const MultiChannelInverse>(inverse_->WithModelResponse(
+      LearnedMatrixResponse(*inverse_, state_.options.learning, state_.learned)));
+}
+
+double MultiChannelSession::StepGain() const {
+  const bool learned =
+      state_.options.learning.mode != MatrixLearningMode::kNone && !state_.learned.empty();
+  return learned ? state_.gain * state_.options.learning.step_gain : state_.gain;
+}
+
+void MultiChannelSession::OfferCorrection(int index) {
+  Eigen::MatrixXd error = state_.best_error;
+  for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
+  const double gamma = StepGain();
+  Offer(effective_->Update(state_.best_drive_m, error, gamma), index, gamma);
 }
 
 void MultiChannelSession::Stop(SessionStatus status, const std::string& message) {
@@ -281,6 +325,12 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
   const double e = record.worst_percent;
   const MultiChannelOptions& opt = state_.options;
   const int k = played.index;
+  if (opt.learning.mode != MatrixLearningMode::kNone && state_.best_index >= 0) {
+    // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
+    // y_b = r - e_b. A rolled-back step teaches as much as a kept one.
+    AddMatrixSecantPair(*inverse_, opt.learning, played.drive_m - state_.best_drive_m,
+                        state_.best_error - (state_.reference - response), &state_.learned);
+  }
 
   if (state_.best_index < 0 || e < state_.best_error_percent) {
     const bool first = state_.best_index < 0;
@@ -292,6 +342,11 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
     state_.best_drive_m = played.drive_m;
     state_.best_error = state_.reference - response;
     state_.consecutive_rollbacks = 0;
+    if (opt.learning.mode != MatrixLearningMode::kNone && !first) {
+      // As for one channel: a kept step was learned from, so gamma grows back towards the
+      // configured gain by one halving.
+      state_.gain = std::min(opt.gain, state_.gain / opt.gain_reduction);
+    }
     state_.history.push_back(record);
     const std::string channels =
         " (" + PerChannel(state_.controlled, state_.best_channel_percent) + ")";
@@ -323,9 +378,8 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
     }
   }
   if (!done()) {
-    Eigen::MatrixXd error = state_.best_error;
-    for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
-    Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), k + 1, state_.gain);
+    Learn();
+    OfferCorrection(k + 1);
   }
   return record;
 }
@@ -346,11 +400,9 @@ void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInver
   if (done()) throw std::logic_error("correction session is done: nothing to re-plan");
   RequireFittingInverse(inverse.get());
   inverse_ = std::move(inverse);
+  Learn();  // the learned sums stay: they are measurements, the new model is their prior
   if (state_.best_index < 0) return;  // u_0 stays as offered
-  Eigen::MatrixXd error = state_.best_error;
-  for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
-  Offer(inverse_->Update(state_.best_drive_m, error, state_.gain), state_.pending.index,
-        state_.gain);
+  OfferCorrection(state_.pending.index);
 }
 
 void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
@@ -391,6 +443,23 @@ core::RigLimits ReadLimits(state_text::Reader& r, const std::string& prefix) {
   return l;
 }
 
+void WriteComplex(state_text::Writer& w, const std::string& key, const Eigen::MatrixXcd& m) {
+  w.Matrix(key + "_re", m.real());
+  w.Matrix(key + "_im", m.imag());
+}
+
+Eigen::MatrixXcd ReadComplex(state_text::Reader& r, const std::string& key) {
+  const Eigen::MatrixXd re = r.Matrix(key + "_re");
+  const Eigen::MatrixXd im = r.Matrix(key + "_im");
+  if (re.rows() != im.rows() || re.cols() != im.cols()) {
+    r.Fail(key + "_im", "differs in shape from " + key + "_re");
+  }
+  Eigen::MatrixXcd m(re.rows(), re.cols());
+  m.real() = re;
+  m.imag() = im;
+  return m;
+}
+
 // Channel counts and record lengths beyond these are damage, not a rig.
 constexpr long long kMaxChannels = 4096;
 constexpr long long kMaxRecords = 1000000;
@@ -422,6 +491,11 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Value("options.safety.taper_s", o.safety.taper_s);
   w.Value("options.safety.margin", o.safety.margin);
   w.Line("options.safety.policy", ToString(o.safety.policy));
+  w.Line("options.learning.mode", ToString(o.learning.mode));
+  w.Value("options.learning.forgetting", o.learning.forgetting);
+  w.Value("options.learning.smoothing_bins", o.learning.smoothing_bins);
+  w.Value("options.learning.prior_std", o.learning.prior_std);
+  w.Value("options.learning.step_gain", o.learning.step_gain);
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -450,6 +524,11 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
     w.Text("record.note", r.note);
   }
   w.Matrix("reference", s.reference);
+  w.Value("learned.pairs", s.learned.pairs);
+  w.Vector("learned.noise", s.learned.noise);
+  WriteComplex(w, "learned.uu", s.learned.uu);
+  WriteComplex(w, "learned.yu", s.learned.yu);
+  WriteComplex(w, "learned.g", s.learned.g);
   return w.str();
 }
 
@@ -481,6 +560,11 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   o.safety.taper_s = r.Double("options.safety.taper_s");
   o.safety.margin = r.Double("options.safety.margin");
   o.safety.policy = SafetyPolicyFromString(r.Rest("options.safety.policy"));
+  o.learning.mode = MatrixLearningModeFromString(r.Rest("options.learning.mode"));
+  o.learning.forgetting = r.Double("options.learning.forgetting");
+  o.learning.smoothing_bins = static_cast<int>(r.Int("options.learning.smoothing_bins"));
+  o.learning.prior_std = r.Double("options.learning.prior_std");
+  o.learning.step_gain = r.Double("options.learning.step_gain");
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");
   s.gain = r.Double("gain");
@@ -511,6 +595,15 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     s.history.push_back(std::move(rec));
   }
   s.reference = r.Matrix("reference");
+  s.learned.pairs = static_cast<int>(r.Int("learned.pairs"));
+  if (s.learned.pairs < 0) r.Fail("learned.pairs", "negative count");
+  s.learned.noise = r.Vector("learned.noise");
+  s.learned.uu = ReadComplex(r, "learned.uu");
+  s.learned.yu = ReadComplex(r, "learned.yu");
+  s.learned.g = ReadComplex(r, "learned.g");
+  if ((s.learned.pairs == 0) != (s.learned.noise.size() == 0)) {
+    r.Fail("learned.pairs", "does not match the learned vectors");
+  }
   return s;
 }
 

@@ -24,8 +24,12 @@
 // Every drive passes MakeSafeDrive column by column against its own channel's limits before it is
 // offered; a channel that had to be scaled or clipped is named in the note, one that cannot be
 // brought within its limits ends the session "refused" naming it, as does a drive the plant itself
-// refuses (RefusePending). The single-channel learning from the replays (trajectory_learning.hpp)
-// is not part of this session.
+// refuses (RefusePending).
+// Learning (options.learning, multi_channel_learning.hpp): every replay k >= 1 adds the pair
+// (u_k - u_b, y_k - y_b) to the learned sums, and every correction after it is computed from the
+// inverse of the learned G (WithModelResponse: the same band, weight, Q and lambda) with gamma_k
+// x step_gain; a kept step after a roll-back lets gamma grow back by one halving, as for one
+// channel.
 // Units: drives m, responses in their channels' SI units, s.
 #pragma once
 
@@ -40,6 +44,7 @@
 #include "correction/drive_safety.hpp"
 #include "correction/error_metrics.hpp"
 #include "correction/multi_channel_inverse.hpp"
+#include "correction/multi_channel_learning.hpp"
 #include "correction/multi_channel_signals.hpp"
 
 namespace rigloop::correction {
@@ -59,6 +64,7 @@ struct MultiChannelOptions {
   double evaluation_begin_s = -1.0;
   double evaluation_end_s = -1.0;
   DriveSafetyOptions safety;  // applied to every drive channel against its own limits
+  MatrixLearningOptions learning;  // G learned from the replays (multi_channel_learning.hpp)
   bool Validate(std::string* error) const;
 };
 
@@ -99,9 +105,11 @@ struct MultiChannelSessionState {
   Eigen::MatrixXd best_drive_m;                                         // the deliverable
   Eigen::MatrixXd best_error;  // r - y of the best iteration
   std::vector<MultiChannelRecord> history;
+  MatrixSecantSums learned;  // what options.learning learned so far (empty: nothing yet)
 };
 
-// A versioned text form ("rigloop.multi_channel_session/1"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.multi_channel_session/2"; /2 added the learning options and
+// the learned sums, a /1 file is refused), doubles to 17 significant digits.
 std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
@@ -157,6 +165,8 @@ class MultiChannelSession {
   double best_error_percent() const { return state_.best_error_percent; }
   EvaluationWindow window() const { return window_; }
   const MultiChannelInverse& inverse() const { return *inverse_; }
+  // The inverse the next correction is computed from: of the learned G once something is learned.
+  const MultiChannelInverse& effective_inverse() const { return *effective_; }
   // A model update between iterations (the campaign's model around the trajectory): later drives
   // use `inverse`, and the pending drive is recomputed with it from the best iteration (u_0 stays
   // as offered while nothing was measured). The saved state does not hold the inverse: a resumed
@@ -171,9 +181,14 @@ class MultiChannelSession {
   void Offer(const Eigen::MatrixXd& raw_drive, int index, double gain);
   void Stop(SessionStatus status, const std::string& message);
   void RequireFittingInverse(const MultiChannelInverse* inverse) const;
+  // effective_ = the inverse of the learned G, or inverse_ while nothing is learned.
+  void Learn();
+  double StepGain() const;  // gamma, x step_gain once a response is learned
+  void OfferCorrection(int index);
 
   MultiChannelSessionState state_;
-  std::shared_ptr<const MultiChannelInverse> inverse_;
+  std::shared_ptr<const MultiChannelInverse> inverse_;    // of the identified model
+  std::shared_ptr<const MultiChannelInverse> effective_;  // what the corrections use
   EvaluationWindow window_;
   Eigen::Index taper_samples_ = 0;
 };

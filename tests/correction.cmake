@@ -74,6 +74,7 @@ rigloop_add_unit_test(multi_channel_correction_test
   SOURCES
     correction/multi_channel_frf_test.cpp
     correction/multi_channel_inverse_test.cpp
+    correction/multi_channel_learning_test.cpp
     correction/multi_channel_session_test.cpp
   DEPS rigloop_correction
   LABELS unit

@@ -254,10 +254,13 @@ TEST(MultiChannelSession, AClippedChannelIsNamedInTheNote) {
   EXPECT_DOUBLE_EQ(d.scale[0], 1.0);
 }
 
+// Without learning (with it the rolled-back step teaches the sign: multi_channel_learning_test).
 TEST(MultiChannelSession, AWrongSignModelRollsBackAndEndsDivergedKeepingTheBest) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
+  MultiChannelOptions options = Options(0.1, 10);
+  options.learning.mode = MatrixLearningMode::kNone;
   MultiChannelSession session(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
-                              Options(0.1, 10), InverseOf(plant, -Eigen::MatrixXd::Ones(2, 2)));
+                              options, InverseOf(plant, -Eigen::MatrixXd::Ones(2, 2)));
   PlayToTheEnd(session, plant);
   ASSERT_EQ(session.status(), SessionStatus::kDiverged) << History(session);
   ASSERT_EQ(session.history().size(), 3u);
@@ -361,7 +364,7 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
         plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
   }
   const std::string text = SerializeMultiChannelState(first.state());
-  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/1\n", 0), 0u);
+  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/2\n", 0), 0u);
   MultiChannelSession resumed =
       MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
   EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
@@ -388,6 +391,11 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   }
   EXPECT_THROW(DeserializeMultiChannelState("schema rigloop.correction_session/2\n"),
                std::invalid_argument);
+  // A /1 state (before learning) is refused, not read with learning made up.
+  std::string old = text;
+  old.replace(0, std::string("schema rigloop.multi_channel_session/2").size(),
+              "schema rigloop.multi_channel_session/1");
+  EXPECT_THROW(DeserializeMultiChannelState(old), std::invalid_argument);
   FakeMultiChannelPlant two = MakeTwoPostPlant(kFs, 0.3, kNoise);
   EXPECT_THROW(MultiChannelSession::Resume(DeserializeMultiChannelState(text), InverseOf(two)),
                std::invalid_argument);

@@ -1,0 +1,91 @@
+// Learning the rig's matrix of incremental frequency responses along the reference's trajectory
+// from the replays themselves, for several drives and controlled channels (docs/correction.md,
+// "Learning G from the replays"): trajectory_learning.hpp for an n_r x n_d G.
+//
+// Every replay k after the first was computed from the best iteration b; per bin of the
+// inverse's grid the pair
+//   DU = FFT(u_k - u_b) (n_d),   DY = FFT(y_k - y_b) (n_r)
+// is a secant of the rig's drive-to-response map along the trajectory, kept or rolled back alike.
+// One pair gives rank-one information per bin (one drive direction), so the estimate pools the
+// 2 h + 1 neighbouring bins (h: smoothing_bins), where G varies slowly and the steps' directions
+// differ, as the single-channel secant does. Per controlled channel i (row G_i, 1 x n_d), with
+//   P = sum over the window of S_uu (n_d x n_d),  c_i = sum over the window of S_yu,i (1 x n_d),
+//   mu_i = (2 h + 1) S_nn,i / (prior_std^2 s_i^2),  s_i^2 = |G_m,i|^2 / n_d (the row's mean
+//   squared entry of the identified model G_m at the bin),
+//   S_nn,i the noise power per bin of DY_i, measured on the bins above the inverse's stop
+//   frequency, where no drive has content,
+// the estimate is the posterior mean under a prior row G0_i with standard deviation
+// prior_std s_i per entry:
+//   G_i (P + mu_i I) = c_i + mu_i G0_i.
+// Two forms:
+//   least_squares: S_uu = sum over the pairs of f^age DU DU^H, S_yu = sum of f^age DY DU^H
+//                  (forgetting f), G0 = G_m: every pair of the window and of the past replays
+//                  at once, the identified model as the prior (the 1 x 1 case is
+//                  trajectory_learning.hpp's estimate);
+//   broyden:       S_uu = DU DU^H, S_yu = DY DU^H of the newest pair only, G0 = the previous
+//                  estimate (G_m before the first pair): G <- G + (c - G P)(P + mu I)^-1, the
+//                  damped "good" Broyden update, rank one per bin when h = 0.
+// Where the steps carry no energy against the noise, mu dominates and G stays the prior. The
+// window's bins are correlated by the zero padding, so the window counts as one measurement
+// ((2 h + 1) in mu), as for one channel.
+// Units: as the signals (drives m, responses in their SI units).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "correction/multi_channel_inverse.hpp"
+
+namespace rigloop::correction {
+
+enum class MatrixLearningMode {
+  kNone,          // the identified model's inverse throughout
+  kBroyden,       // damped Broyden update along each step, pooled over the window
+  kLeastSquares,  // the pooled posterior of all pairs (with forgetting), G_m as the prior
+};
+std::string ToString(MatrixLearningMode mode);  // "none", "broyden", "least_squares"
+// @throws std::invalid_argument naming the known modes.
+MatrixLearningMode MatrixLearningModeFromString(const std::string& name);
+
+struct MatrixLearningOptions {
+  MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
+  double forgetting = 0.3;  // least_squares: weight of a pair one replay older; [0, 1]
+  int smoothing_bins = 8;   // h: 2 h + 1 bins per estimate; >= 0
+  double prior_std = 0.5;   // the model's (or the previous estimate's) relative uncertainty; > 0
+  // gamma of a correction computed from a learned response is gain x step_gain; (0, 1].
+  double step_gain = 1.0;
+  // True when consistent; else names the field in *error ("learning.forgetting ...").
+  bool Validate(std::string* error) const;
+};
+
+// What the estimate is made of, as plain data (persisted with the session state). One row per
+// bin; layouts as MultiChannelInverse's: S_uu col(a + n_d b) = (DU DU^H)_ab, S_yu col(r + n_r d)
+// = (DY DU^H)_rd, G col(r + n_r d) = G_rd.
+struct MatrixSecantSums {
+  Eigen::MatrixXcd uu;    // least_squares: S_uu per bin (empty for broyden)
+  Eigen::MatrixXcd yu;    // least_squares: S_yu per bin (empty for broyden)
+  Eigen::VectorXd noise;  // S_nn per controlled channel (broyden: the newest pair's)
+  Eigen::MatrixXcd g;     // broyden: the estimate per bin (empty for least_squares)
+  int pairs = 0;
+  bool empty() const { return pairs == 0; }
+};
+
+// Adds the pair (du, dy) (N x n_d, N x n_r, N = inverse.grid().record_length) to `sums`; the
+// prior is `inverse`'s model (the identified one).
+// @throws std::invalid_argument if options.mode is kNone, the records have the wrong shape or
+//         are not finite, the sums were made on another grid or channel count, or the grid has
+//         no bin at or above inverse.StopFrequencyHz() (no noise reference: learning refused).
+void AddMatrixSecantPair(const MultiChannelInverse& inverse, const MatrixLearningOptions& options,
+                         const Eigen::Ref<const Eigen::MatrixXd>& du,
+                         const Eigen::Ref<const Eigen::MatrixXd>& dy, MatrixSecantSums* sums);
+
+// The learned G on `inverse`'s grid, one n_r x n_d matrix per bin.
+// @pre !sums.empty() and the sums were made on this grid with options.mode (throws
+//      std::invalid_argument otherwise).
+std::vector<Eigen::MatrixXcd> LearnedMatrixResponse(const MultiChannelInverse& inverse,
+                                                    const MatrixLearningOptions& options,
+                                                    const MatrixSecantSums& sums);
+
+}  // namespace rigloop::correction

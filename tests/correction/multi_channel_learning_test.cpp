@@ -1,0 +1,327 @@
+// Tests of correction/multi_channel_learning (G learned from the replays' steps) on the coupled
+// linear fake plants (tests/support/fake_multi_channel_plant.hpp): the 1 x 1 case is the
+// single-channel secant (trajectory_learning.hpp), steps with energy move a wrong model to the
+// plant's G, steps without energy leave the prior, bad input is refused; and in the session:
+// learning corrects a wrong model's overshoot, and a resumed session learns as the uninterrupted
+// one, to the bit.
+#include "correction/multi_channel_learning.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "correction/inverse.hpp"
+#include "correction/multi_channel_inverse.hpp"
+#include "correction/multi_channel_session.hpp"
+#include "correction/reference_synthesis.hpp"
+#include "correction/trajectory_learning.hpp"
+#include "tests/support/fake_multi_channel_plant.hpp"
+
+namespace rigloop::correction {
+namespace {
+
+using rigloop::testing::FakeMultiChannelPlant;
+using rigloop::testing::MakeFourPosterPlant;
+using rigloop::testing::MakeTwoPostPlant;
+
+constexpr double kFs = 512.0;
+constexpr double kDuration = 16.0;
+constexpr double kNoise = 1e-6;  // 1 um on responses of mm
+
+Eigen::Index Samples() { return static_cast<Eigen::Index>(kDuration * kFs); }
+
+// Road-like drives, one seed per channel, at rest 1.5 s at each end (as the session test's).
+Eigen::MatrixXd RoadDrives(Eigen::Index channels, std::uint64_t seed, double peak_m) {
+  const Eigen::Index n = Samples();
+  const auto rest = static_cast<Eigen::Index>(1.5 * kFs);
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, channels);
+  for (Eigen::Index c = 0; c < channels; ++c) {
+    RoadReferenceOptions o;
+    o.duration_s = kDuration - 3.0;
+    o.sample_rate_hz = kFs;
+    o.seed = seed + static_cast<std::uint64_t>(c);
+    o.peak_displacement_m = peak_m;
+    o.peak_velocity_m_s = 30.0 * peak_m;
+    u.col(c).segment(rest, n - 2 * rest) = SynthesizeRoadReference(o);
+  }
+  return u;
+}
+
+InverseOptions Band() {
+  InverseOptions o;
+  o.band_high_hz = 40.0;
+  o.transition_hz = 20.0;
+  return o;
+}
+
+std::shared_ptr<const MultiChannelInverse> InverseOf(const FakeMultiChannelPlant& plant,
+                                                     const Eigen::MatrixXd& factor = {}) {
+  return std::make_shared<const MultiChannelInverse>(MultiChannelInverse::Build(
+      [&](const Eigen::VectorXd& w) { return plant.Response(w, factor); }, Samples(), kFs,
+      Band()));
+}
+
+Eigen::MatrixXd TwentyPercentWrong(Eigen::Index n) {
+  Eigen::MatrixXd f(n, n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    for (Eigen::Index c = 0; c < n; ++c) f(r, c) = (r + 2 * c) % 3 == 0 ? 1.2 : 0.8;
+  }
+  return f;
+}
+
+MatrixLearningOptions Learning(MatrixLearningMode mode) {
+  MatrixLearningOptions o;
+  o.mode = mode;
+  return o;
+}
+
+// sqrt(sum over the bins in [lo, hi) Hz of ||G_a - G_b||_F^2 / sum of ||G_b||_F^2).
+double RelativeDistance(const std::vector<Eigen::MatrixXcd>& a,
+                        const std::vector<Eigen::MatrixXcd>& b, const Eigen::VectorXd& f, double lo,
+                        double hi) {
+  double num = 0.0;
+  double den = 0.0;
+  for (Eigen::Index k = 0; k < f.size(); ++k) {
+    if (f[k] < lo || f[k] >= hi) continue;
+    const auto i = static_cast<std::size_t>(k);
+    num += (a[i] - b[i]).squaredNorm();
+    den += b[i].squaredNorm();
+  }
+  return std::sqrt(num / den);
+}
+
+TEST(MultiChannelLearning, TheOneByOneLeastSquaresIsTheSingleChannelSecant) {
+  FakeMultiChannelPlant two = MakeTwoPostPlant(kFs, 0.0, kNoise);
+  const Eigen::MatrixXd wrong = 1.3 * Eigen::MatrixXd::Ones(2, 2);
+  // Channel 0 of the uncoupled plant as a 1 x 1 model, 30 % too large.
+  const auto g11 = [&](const Eigen::VectorXd& w) {
+    std::vector<Eigen::MatrixXcd> g = two.Response(w, wrong);
+    for (Eigen::MatrixXcd& gk : g) gk = gk.topLeftCorner(1, 1).eval();
+    return g;
+  };
+  const MultiChannelInverse matrix = MultiChannelInverse::Build(g11, Samples(), kFs, Band());
+  const FrequencyDomainInverse single = FrequencyDomainInverse::Build(
+      [&](const Eigen::VectorXd& w) {
+        const std::vector<Eigen::MatrixXcd> g = g11(w);
+        Eigen::VectorXcd v(w.size());
+        for (Eigen::Index k = 0; k < w.size(); ++k) v[k] = g[static_cast<std::size_t>(k)](0, 0);
+        return v;
+      },
+      Samples(), kFs, Band());
+  LearningOptions one;  // the single-channel defaults: forgetting 0.3, h 8, prior_std 0.5
+  MatrixLearningOptions many = Learning(MatrixLearningMode::kLeastSquares);
+  many.forgetting = one.forgetting;
+  many.smoothing_bins = one.smoothing_bins;
+  many.prior_std = one.prior_std;
+  SecantSums s1;
+  MatrixSecantSums sm;
+  for (std::uint64_t j = 1; j <= 3; ++j) {
+    const Eigen::MatrixXd du = RoadDrives(2, 10 * j, 0.002);
+    const Eigen::MatrixXd dy = two.Play(du, j);
+    AddSecantPair(single, one, du.col(0), dy.col(0), &s1);
+    AddMatrixSecantPair(matrix, many, du.leftCols(1), dy.leftCols(1), &sm);
+  }
+  const Eigen::VectorXcd expected = LearnedResponse(single, one, s1);
+  const std::vector<Eigen::MatrixXcd> learned = LearnedMatrixResponse(matrix, many, sm);
+  const Eigen::VectorXd& band = matrix.active_band();
+  double worst = 0.0;
+  Eigen::Index compared = 0;
+  for (Eigen::Index k = 0; k < band.size(); ++k) {
+    if (band[k] == 0) continue;  // outside the band the matrix form keeps the prior (L = 0)
+    worst = std::max(worst, std::abs(learned[static_cast<std::size_t>(k)](0, 0) - expected[k]) /
+                                std::abs(expected[k]));
+    ++compared;
+  }
+  EXPECT_GT(compared, 1000);
+  EXPECT_LT(worst, 1e-10);
+}
+
+// The 2 x 2 plant with coupling 0.6, the model 20 % wrong in every entry; three steps of road
+// drives (5 mm, 1000 times the noise). Where the road's steps carry energy (1-8 Hz: the road's
+// band, where it has most of its power), the learned G is 4-5 times closer to the plant than the
+// model.
+TEST(MultiChannelLearning, StepsWithEnergyMoveAWrongModelToThePlant) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  const std::vector<Eigen::MatrixXcd> truth = plant.Response(model->grid().omega);
+  const Eigen::VectorXd f = model->grid().FrequenciesHz(kFs);
+  const double before = RelativeDistance(model->ModelResponse(), truth, f, 1.0, 8.0);
+  EXPECT_GT(before, 0.15);
+  for (MatrixLearningMode mode : {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
+    SCOPED_TRACE(ToString(mode));
+    const MatrixLearningOptions options = Learning(mode);
+    MatrixSecantSums sums;
+    std::vector<double> after;
+    for (std::uint64_t j = 1; j <= 3; ++j) {
+      const Eigen::MatrixXd du = RoadDrives(2, 10 * j, 0.005);
+      AddMatrixSecantPair(*model, options, du, plant.Play(du, j), &sums);
+      after.push_back(
+          RelativeDistance(LearnedMatrixResponse(*model, options, sums), truth, f, 1.0, 8.0));
+    }
+    EXPECT_EQ(sums.pairs, 3);
+    // Measured (model 0.200): least_squares 0.0457, 0.0458, 0.0384; broyden 0.0457, 0.0616,
+    // 0.0540 (each step moves the previous estimate, and its own rank-limited window is all it
+    // knows of the step: the pooled sums of every pair do better).
+    const double ratio = mode == MatrixLearningMode::kLeastSquares ? 0.25 : 0.35;
+    EXPECT_LT(after.back(), ratio * before) << after[0] << " " << after[1] << " " << after[2];
+  }
+}
+
+TEST(MultiChannelLearning, StepsWithoutEnergyLeaveThePrior) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  const Eigen::MatrixXd du = Eigen::MatrixXd::Zero(Samples(), 2);
+  for (MatrixLearningMode mode : {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
+    const MatrixLearningOptions options = Learning(mode);
+    MatrixSecantSums sums;
+    AddMatrixSecantPair(*model, options, du, plant.Play(du, 1), &sums);
+    const std::vector<Eigen::MatrixXcd> g = LearnedMatrixResponse(*model, options, sums);
+    const std::vector<Eigen::MatrixXcd> prior = model->ModelResponse();
+    double worst = 0.0;
+    for (std::size_t k = 0; k < g.size(); ++k)
+      worst = std::max(worst, (g[k] - prior[k]).norm() / std::max(prior[k].norm(), 1e-300));
+    EXPECT_LT(worst, 1e-12) << ToString(mode);
+  }
+}
+
+TEST(MultiChannelLearning, RefusesBadInput) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const auto model = InverseOf(plant);
+  const MatrixLearningOptions options = Learning(MatrixLearningMode::kLeastSquares);
+  MatrixSecantSums sums;
+  const Eigen::MatrixXd du = RoadDrives(2, 3, 0.005);
+  const Eigen::MatrixXd dy = plant.Play(du, 1);
+  EXPECT_THROW(AddMatrixSecantPair(*model, options, du.leftCols(1), dy, &sums),
+               std::invalid_argument);
+  EXPECT_THROW(AddMatrixSecantPair(*model, options, du.topRows(100), dy.topRows(100), &sums),
+               std::invalid_argument);
+  Eigen::MatrixXd nan = dy;
+  nan(5, 1) = std::nan("");
+  EXPECT_THROW(AddMatrixSecantPair(*model, options, du, nan, &sums), std::invalid_argument);
+  EXPECT_THROW(AddMatrixSecantPair(*model, Learning(MatrixLearningMode::kNone), du, dy, &sums),
+               std::invalid_argument);
+  EXPECT_TRUE(sums.empty());
+  EXPECT_THROW(LearnedMatrixResponse(*model, options, sums), std::invalid_argument);
+  // Sums of one mode are not the other's.
+  AddMatrixSecantPair(*model, options, du, dy, &sums);
+  EXPECT_THROW(LearnedMatrixResponse(*model, Learning(MatrixLearningMode::kBroyden), sums),
+               std::invalid_argument);
+  EXPECT_EQ(MatrixLearningModeFromString("broyden"), MatrixLearningMode::kBroyden);
+  EXPECT_EQ(ToString(MatrixLearningModeFromString("least_squares")), "least_squares");
+  try {
+    MatrixLearningModeFromString("secant");
+    FAIL() << "unknown mode accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("none | broyden | least_squares"), std::string::npos);
+  }
+  std::string error;
+  MatrixLearningOptions bad = options;
+  bad.step_gain = 0.0;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.step_gain must lie in (0, 1]");
+  bad = options;
+  bad.smoothing_bins = -1;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.smoothing_bins must be >= 0");
+}
+
+MultiChannelOptions SessionOptions(MatrixLearningMode mode, int max_iterations) {
+  MultiChannelOptions o;
+  o.tolerance_percent = 0.0;  // run the whole budget
+  o.stall_threshold = 0.0;
+  o.max_iterations = max_iterations;
+  o.learning.mode = mode;
+  return o;
+}
+
+void PlayToTheEnd(MultiChannelSession& session, FakeMultiChannelPlant& plant) {
+  RunMultiChannelSession(session, [&](const MultiChannelPendingDrive& d) {
+    return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
+  });
+}
+
+// The 4 x 4 plant with a model 20 % wrong in every entry: the corrections computed from the
+// learned G end lower than the identified model's in the same budget.
+TEST(MultiChannelLearning, TheSessionCorrectsAWrongModelBetterWithLearning) {
+  FakeMultiChannelPlant plant = MakeFourPosterPlant(kFs, kNoise);
+  const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(4, 9, 0.01));
+  const auto model = InverseOf(plant, TwentyPercentWrong(4));
+  std::vector<double> end;
+  for (MatrixLearningMode mode : {MatrixLearningMode::kNone, MatrixLearningMode::kLeastSquares,
+                                  MatrixLearningMode::kBroyden}) {
+    MultiChannelSession session(reference, kFs, plant.drives(), plant.responses(),
+                                SessionOptions(mode, 3), model);
+    PlayToTheEnd(session, plant);
+    end.push_back(session.best_error_percent());
+    std::cout << "[learning " << ToString(mode) << "] worst e_rel per iteration:";
+    for (const MultiChannelRecord& r : session.history()) std::cout << " " << r.worst_percent;
+    std::cout << "\n";
+  }
+  EXPECT_LT(end[1], 0.7 * end[0]);
+  EXPECT_LT(end[2], 0.7 * end[0]);
+}
+
+// A model of the wrong sign: without learning the session rolls back twice and ends diverged
+// (multi_channel_session_test); with it the rolled-back step is a measurement of the rig like
+// any other, and the next correction uses the sign it measured.
+TEST(MultiChannelLearning, ARolledBackStepTeachesAWrongSignModelTheRig) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
+  const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(2, 3, 0.01));
+  const auto wrong_sign = InverseOf(plant, -Eigen::MatrixXd::Ones(2, 2));
+  for (MatrixLearningMode mode : {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
+    MultiChannelOptions options = SessionOptions(mode, 5);
+    options.tolerance_percent = 0.1;
+    MultiChannelSession session(reference, kFs, plant.drives(), plant.responses(), options,
+                                wrong_sign);
+    PlayToTheEnd(session, plant);
+    ASSERT_GE(session.history().size(), 3u) << ToString(mode);
+    EXPECT_TRUE(session.history()[1].rolled_back) << ToString(mode);
+    // Measured (least_squares): 199.9, 399.5 (rolled back), 99.8, 3.12, 0.132, 0.0392 %.
+    EXPECT_EQ(session.status(), SessionStatus::kConverged) << ToString(mode) << ": "
+                                                           << session.message();
+  }
+}
+
+TEST(MultiChannelLearning, AResumedSessionLearnsAsTheUninterruptedOne) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(2, 5, 0.01));
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  for (MatrixLearningMode mode : {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
+    SCOPED_TRACE(ToString(mode));
+    const MultiChannelOptions options = SessionOptions(mode, 4);
+    MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), options, model);
+    PlayToTheEnd(whole, plant);
+    MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), options, model);
+    for (int i = 0; i < 3; ++i) {
+      first.SubmitResponse(plant.Play(first.pending().drive_m,
+                                      static_cast<std::uint64_t>(first.pending().index) + 1));
+    }
+    ASSERT_EQ(first.state().learned.pairs, 2);
+    const std::string text = SerializeMultiChannelState(first.state());
+    MultiChannelSession resumed =
+        MultiChannelSession::Resume(DeserializeMultiChannelState(text), model);
+    EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
+    PlayToTheEnd(resumed, plant);
+    ASSERT_EQ(resumed.history().size(), whole.history().size());
+    for (std::size_t i = 0; i < whole.history().size(); ++i) {
+      EXPECT_DOUBLE_EQ(resumed.history()[i].worst_percent, whole.history()[i].worst_percent) << i;
+    }
+    EXPECT_LE((resumed.best_drive() - whole.best_drive()).cwiseAbs().maxCoeff(), 0.0);
+    // Sums saved by one mode do not resume under the other.
+    MultiChannelSessionState other = DeserializeMultiChannelState(text);
+    other.options.learning.mode = mode == MatrixLearningMode::kBroyden
+                                      ? MatrixLearningMode::kLeastSquares
+                                      : MatrixLearningMode::kBroyden;
+    EXPECT_THROW(MultiChannelSession::Resume(other, model), std::invalid_argument);
+  }
+}
+
+}  // namespace
+}  // namespace rigloop::correction
