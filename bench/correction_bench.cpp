@@ -130,10 +130,15 @@ BENCHMARK(BM_MultiChannelUpdate)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMilli
 // One iteration's whole correction arithmetic in the session: SubmitResponse (metrics per channel,
 // the decision, the taper of the error, the update, MakeSafeDrive on every drive channel). The
 // same response every time: each step is rolled back and computes the next drive (the same work
-// as an accepted one); the roll-back limit is set out of reach.
+// as an accepted one); the roll-back limit is set out of reach. Second argument: the learning
+// mode (0 none, 1 least_squares, 2 broyden): with learning, each step also adds its pair and
+// rebuilds G and L on every bin (multi_channel_learning.hpp).
 void BM_MultiChannelSessionStep(benchmark::State& state) {
   using namespace rigloop::correction;
   const Eigen::Index n = state.range(0);
+  const MatrixLearningMode modes[] = {MatrixLearningMode::kNone, MatrixLearningMode::kLeastSquares,
+                                      MatrixLearningMode::kBroyden};
+  const MatrixLearningMode learning = modes[state.range(1)];
   const auto inverse = std::make_shared<const MultiChannelInverse>(CoupledInverse(n));
   const Eigen::MatrixXd r = 0.01 * RoadColumns(n);
   std::vector<DriveChannelLimits> drives;
@@ -147,6 +152,7 @@ void BM_MultiChannelSessionStep(benchmark::State& state) {
   options.max_iterations = 1 << 30;
   options.max_consecutive_rollbacks = 1 << 30;
   options.gain_reduction = 0.999999;
+  options.learning.mode = learning;
   MultiChannelSession session(r, 1024.0, drives, controlled, options, inverse);
   const Eigen::MatrixXd y = 0.9 * r;
   for (auto _ : state) {
@@ -154,7 +160,9 @@ void BM_MultiChannelSessionStep(benchmark::State& state) {
     benchmark::DoNotOptimize(record.worst_percent);
   }
 }
-BENCHMARK(BM_MultiChannelSessionStep)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MultiChannelSessionStep)
+    ->ArgsProduct({{1, 2, 4}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -41,6 +41,19 @@ Eigen::MatrixXcd Posterior(const MultiChannelInverse& inverse, const MatrixLearn
     const Eigen::MatrixXcd model = inverse.ModelAt(k);
     const Eigen::MatrixXcd g0 = prior.row(k).transpose().reshaped(nr, nd);
     Eigen::MatrixXcd gk = g0;
+    if (inverse.mode() == CouplingMode::kDiagonal) {
+      // Coupling ignored in the estimate as in the inverse: G_ii from drive i's step and
+      // channel i's response alone (the single-channel secant per channel); the off-diagonal
+      // entries, which L does not use, keep the prior.
+      for (Eigen::Index i = 0; i < nd; ++i) {
+        const double s2 = std::norm(model(i, i));
+        if (!(s2 > 0)) continue;
+        const double mu = window * noise[i] / (prior_var * s2);
+        gk(i, i) = (c(i, i) + mu * g0(i, i)) / (p(i, i).real() + mu);
+      }
+      g.row(k) = gk.reshaped().transpose();
+      continue;
+    }
     for (Eigen::Index i = 0; i < nr; ++i) {
       const double s2 = model.row(i).squaredNorm() / static_cast<double>(nd);
       if (!(s2 > 0)) continue;

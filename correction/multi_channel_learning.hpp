@@ -25,6 +25,9 @@
 //   broyden:       S_uu = DU DU^H, S_yu = DY DU^H of the newest pair only, G0 = the previous
 //                  estimate (G_m before the first pair): G <- G + (c - G P)(P + mu I)^-1, the
 //                  damped "good" Broyden update, rank one per bin when h = 0.
+// For a diagonal inverse (CouplingMode::kDiagonal: coupling ignored) the estimate ignores it too:
+// G_ii (P_ii + mu_i) = C_ii + mu_i G0_ii with s_i^2 = |G_m,ii|^2, drive i's step and channel i's
+// response alone, the single-channel secant per channel; the off-diagonal entries keep the prior.
 // Where the steps carry no energy against the noise, mu dominates and G stays the prior. The
 // window's bins are correlated by the zero padding, so the window counts as one measurement
 // ((2 h + 1) in mu), as for one channel.
@@ -52,10 +55,12 @@ MatrixLearningMode MatrixLearningModeFromString(const std::string& name);
 struct MatrixLearningOptions {
   MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
   double forgetting = 0.3;  // least_squares: weight of a pair one replay older; [0, 1]
-  int smoothing_bins = 8;   // h: 2 h + 1 bins per estimate; >= 0
+  int smoothing_bins = 4;   // h: 2 h + 1 bins per estimate; >= 0
   double prior_std = 0.5;   // the model's (or the previous estimate's) relative uncertainty; > 0
-  // gamma of a correction computed from a learned response is gain x step_gain; (0, 1].
-  double step_gain = 1.0;
+  // gamma of a correction computed from a learned response is gain x step_gain, as for one
+  // channel: a learned step is smaller than the one it learned from and the rig answers it with
+  // a larger gain (two-post displacements: 0.330 % after 3 with 1, 0.188 % with 0.7); (0, 1].
+  double step_gain = 0.7;
   // True when consistent; else names the field in *error ("learning.forgetting ...").
   bool Validate(std::string* error) const;
 };

@@ -118,6 +118,11 @@ TEST(MultiChannelCampaignConfig, TheDefaultsFileIsTheBuiltInDefaults) {
   EXPECT_EQ(c.safety.taper_s, d.safety.taper_s);
   EXPECT_EQ(c.safety.margin, d.safety.margin);
   EXPECT_EQ(c.safety.policy, d.safety.policy);
+  EXPECT_EQ(c.learning.mode, d.learning.mode);
+  EXPECT_EQ(c.learning.forgetting, d.learning.forgetting);
+  EXPECT_EQ(c.learning.smoothing_bins, d.learning.smoothing_bins);
+  EXPECT_EQ(c.learning.prior_std, d.learning.prior_std);
+  EXPECT_EQ(c.learning.step_gain, d.learning.step_gain);
 }
 
 TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
@@ -127,7 +132,8 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
       "identification:\n  duration_s: 12.5\n  seed: 3\n"
       "inverse:\n  pad_samples: 8192\n"
       "frf:\n  segment_length: 4096\n  coherence_threshold: 0.6\n"
-      "correction:\n  initial_around_reference: true\n  safety:\n    policy: refuse\n",
+      "correction:\n  initial_around_reference: true\n  safety:\n    policy: refuse\n"
+      "  learning:\n    mode: broyden\n    smoothing_bins: 3\n    step_gain: 0.6\n",
       "m.yaml");
   EXPECT_EQ(c.settings.method, MultiChannelMethod::kPem);
   EXPECT_EQ(c.drives, (std::vector<std::string>{"rear.drive"}));
@@ -143,6 +149,9 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
   EXPECT_DOUBLE_EQ(c.settings.coherence_threshold, 0.6);
   EXPECT_TRUE(c.settings.correction.initial_around_reference);
   EXPECT_EQ(c.settings.correction.safety.policy, correction::SafetyPolicy::kRefuse);
+  EXPECT_EQ(c.settings.correction.learning.mode, correction::MatrixLearningMode::kBroyden);
+  EXPECT_EQ(c.settings.correction.learning.smoothing_bins, 3);
+  EXPECT_DOUBLE_EQ(c.settings.correction.learning.step_gain, 0.6);
 }
 
 TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) {
@@ -163,6 +172,11 @@ TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) 
             "m.yaml: controlled: expected a list of channel names, got 'body.front.acceleration' "
             "(line 1)");
   EXPECT_EQ(ParseError("correction:\n  gain: 3\n"), "m.yaml: correction: gain must lie in (0, 2)");
+  EXPECT_NE(ParseError("correction:\n  learning:\n    mode: secant\n")
+                .find("unknown learning mode 'secant' (none | broyden | least_squares)"),
+            std::string::npos);
+  EXPECT_EQ(ParseError("correction:\n  learning:\n    step_gain: 0\n"),
+            "m.yaml: correction: learning.step_gain must lie in (0, 1]");
   EXPECT_EQ(ParseError("method: ss\norders: []\n"),
             "m.yaml: orders: no state-space order given for method ss");
   EXPECT_EQ(ParseError("frf:\n  coherence_threshold: 1\n"),

@@ -66,3 +66,9 @@ correction:
     taper_s: 1.0
     margin: 0.02
     policy: clip              # clip | scale | refuse
+  learning:                   # G learned from the replays' steps (docs/correction.md, "Learning G from the replays")
+    mode: least_squares       # least_squares (pooled posterior, the model as prior) | broyden | none
+    forgetting: 0.3           # least_squares: weight of a pair one replay older
+    smoothing_bins: 4         # the 2 h + 1 neighbouring bins pooled per estimate
+    prior_std: 0.5            # the model's relative uncertainty per entry
+    step_gain: 0.7            # gamma x this for a correction from a learned G

@@ -195,6 +195,18 @@ const std::map<std::string, Setter>& Setters() {
        Named(
            [](Config & c) -> auto& { return c.settings.correction.safety.policy; },
            correction::SafetyPolicyFromString)},
+      {"correction.learning.mode",
+       Named(
+           [](Config & c) -> auto& { return c.settings.correction.learning.mode; },
+           correction::MatrixLearningModeFromString)},
+      {"correction.learning.forgetting",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.forgetting; })},
+      {"correction.learning.smoothing_bins",
+       Integer([](Config & c) -> auto& { return c.settings.correction.learning.smoothing_bins; })},
+      {"correction.learning.prior_std",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.prior_std; })},
+      {"correction.learning.step_gain",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain; })},
   };
   return setters;
 }

@@ -4,10 +4,12 @@
 // full inverse against the diagonal one; and the four-poster (four_poster.yaml), four remote
 // body accelerations. The references are recorded on the same rig model driven
 // by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
-// noise); the coupling of G per band from an H1 of pink noise. Issue 16's acceptance figures are
-// NOT reached yet (the diagonal comparison is); each test says what is measured and
-// holds what is reached (docs/correction.md, "Several channels on the road simulators"). Slow:
-// every replay is a CVODE integration of the whole rig.
+// noise); the coupling of G per band from an H1 of pink noise. The campaigns learn G from the
+// replays (the default, correction/multi_channel_learning.hpp). Of issue 16's acceptance figures
+// the diagonal comparison and the displacements' 0.2 % in 3 (on the tuning reference and another
+// noise seed) are reached, the remote accelerations' 1 % is not; each test says what is measured
+// and holds what is reached (docs/correction.md, "Several channels on the road simulators",
+// "Learning G from the replays"). Slow: every replay is a CVODE integration of the whole rig.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -138,41 +140,67 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 
 // Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
 // least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md,
-// "Several channels on the road simulators"): measured (orders 4-16, ss(12) chosen, check 0.31)
-// 66.8/47.9 % -> 9.36/6.83 % after 5 (full); the diagonal one (ss(16), check 0.32) diverges, its
-// best iteration 0 at 88.9 %: the second holds. (With orders 4, 6, 8: 17.5/31.8 % against a
-// diagonal 1.27x worse.) The identification noise is flat in displacement, so the body's 1-2 Hz
-// ride band, where the reference's accelerations are, has little coherence. This test holds what
-// is reached, with margin.
+// "Learning G from the replays"): measured (orders 4-16, ss(12) chosen, check 0.31, G learned
+// from the replays) 66.8/47.9 % -> 80.7/41.6 (rolled back) -> 43.7/31.6 -> 16.0/11.9 ->
+// 7.90/5.88 -> 4.46/3.64 % after 5 (without learning 9.36/6.83 %). The second holds without
+// learning, as the issue measured it (the identified models' inverses: the diagonal one, ss(16),
+// check 0.32, diverges, its best iteration 0 at 88.9 %), NOT with learning on both sides: the
+// diagonal inverse with each G_ii learned from its own channel ends at 5.74/5.09 %, only 1.29x
+// worse (what the learning corrects is mostly the model's error in the ride band, which the
+// diagonal inverse suffers from as much as the full one). The identification noise is flat in
+// displacement, so the body's 1-2 Hz ride band has little coherence; the corrections' own steps
+// are where the learning finds it. This test holds what is reached, with margin.
 TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kTwoPostBody, 43);
   // The same budget for both, no early stop at a tolerance: what each reaches in 5 corrections.
   MultiChannelCampaignSettings settings = Settings(kTwoPostBody, 0.0, 5);
-  const MultiChannelCampaignResult full =
-      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
-  settings.coupling = correction::CouplingMode::kDiagonal;
-  const MultiChannelCampaignResult diagonal =
-      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
+  const auto run = [&](correction::CouplingMode coupling, correction::MatrixLearningMode mode) {
+    MultiChannelCampaignSettings s = settings;
+    s.coupling = coupling;
+    s.correction.learning.mode = mode;
+    return RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), s);
+  };
+  const correction::MatrixLearningMode learned = settings.correction.learning.mode;
+  ASSERT_EQ(learned, correction::MatrixLearningMode::kLeastSquares);  // the default
+  const MultiChannelCampaignResult full = run(correction::CouplingMode::kFull, learned);
+  const MultiChannelCampaignResult diagonal = run(correction::CouplingMode::kDiagonal, learned);
+  const MultiChannelCampaignResult full_model =
+      run(correction::CouplingMode::kFull, correction::MatrixLearningMode::kNone);
+  const MultiChannelCampaignResult diagonal_model =
+      run(correction::CouplingMode::kDiagonal, correction::MatrixLearningMode::kNone);
   const std::vector<double> floor = NoiseFloorPercent(rig, kTwoPostBody, reference);
   Print("two-post body, full", full, floor);
   Print("two-post body, diagonal", diagonal, floor);
-  ExpectKeptIterationsImprove(full, 0.25);                    // measured 0.14
-  EXPECT_LE(full.final_worst_percent, 15.0) << full.message;  // measured 9.36
-  ExpectKeptIterationsImprove(diagonal, 1.0);
-  EXPECT_TRUE(diagonal.status == correction::SessionStatus::kDiverged ||
-              diagonal.final_worst_percent >= 2.0 * full.final_worst_percent)
+  Print("two-post body, full, no learning", full_model, floor);
+  Print("two-post body, diagonal, no learning", diagonal_model, floor);
+  ExpectKeptIterationsImprove(full, 0.1);                    // measured 0.067
+  EXPECT_LE(full.final_worst_percent, 5.0) << full.message;  // measured 4.46
+  ExpectKeptIterationsImprove(full_model, 0.25);             // measured 0.14
+  EXPECT_LE(full_model.final_worst_percent, 10.0) << full_model.message;  // measured 9.36
+  // Learning halves the full campaign's error in the same budget.
+  EXPECT_LE(full.final_worst_percent, 0.6 * full_model.final_worst_percent);
+  // The issue's comparison, the identified models' inverses: holds.
+  ExpectKeptIterationsImprove(diagonal_model, 1.0);
+  EXPECT_TRUE(diagonal_model.status == correction::SessionStatus::kDiverged ||
+              diagonal_model.final_worst_percent >= 2.0 * full_model.final_worst_percent)
+      << "diagonal " << diagonal_model.message << " against full "
+      << full_model.final_worst_percent << " %";
+  // With learning on both: the full inverse still better, by less than 2x (measured 1.29x).
+  ExpectKeptIterationsImprove(diagonal, 0.1);  // measured 0.065
+  EXPECT_GE(diagonal.final_worst_percent, 1.15 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
 }
 
-// Issue 16 asks <= 0.2 % per channel within 3 corrections. NOT reached; what is, with the
-// identification for displacements (docs/correction.md, "Several channels on the road
-// simulators"): the H1 table (method frf) from 60 s of 1 mm noise band-limited to 40 Hz (20 Hz
-// roll-off), 2048-sample segments. Measured: 5.34/5.70 % -> 0.826/0.950 -> 0.335/0.312 ->
-// 0.249/0.202 % (seed 47, the tuning reference); seed 61: 0.250 %; noise_seed 2: 0.242 %. The
-// campaign's defaults (ss orders 4-16, flat 0-150 Hz, 30 s) give 1.20 % (ss(16), its error at
-// 20-100 Hz); the floor the transducer noise of reference and replay sets is about 0.13 %, and
-// what is left above it is at 20-50 Hz (0.13-0.18 % of the reference's rms).
+// Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on the tuning reference and
+// another noise seed, not quite on the second reference, with the identification for
+// displacements (docs/correction.md, "Several channels on the road simulators"): the H1 table
+// (method frf) from 60 s of 1 mm noise band-limited to 40 Hz (20 Hz roll-off), 2048-sample
+// segments, and G learned from the replays (the default). Measured: 5.34/5.70 % -> 0.826/0.950
+// -> 0.345/0.366 -> 0.177/0.188 % (seed 47, the tuning reference; without learning 0.249 %);
+// seed 61: 0.187/0.210 % (0.250); noise_seed 2: 0.178/0.190 % (0.242). The campaign's defaults
+// (ss orders 4-16, flat 0-150 Hz, 30 s) give 1.20 % without learning (ss(16), its error at
+// 20-100 Hz); the floor the transducer noise of reference and replay sets is about 0.13 %.
 MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSettings s) {
   s.method = MultiChannelMethod::kFrf;
   s.excitation.duration_s = 60.0;
@@ -183,7 +211,16 @@ MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSett
 TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
   const std::vector<std::string> controlled = {"front.displacement", "rear.displacement"};
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
-  for (const auto& [seed, noise_seed] : {std::pair<std::uint64_t, std::uint64_t>{47, 1}, {61, 1}}) {
+  // Each case's bound: the goal where it is reached, the measurement with a little margin where
+  // it is not.
+  struct Case {
+    std::uint64_t seed;
+    std::uint64_t noise_seed;
+    double bound;
+  };
+  for (const Case& c : {Case{47, 1, 0.2}, Case{61, 1, 0.22}}) {
+    const std::uint64_t seed = c.seed;
+    const std::uint64_t noise_seed = c.noise_seed;
     SCOPED_TRACE("reference seed " + std::to_string(seed));
     const Eigen::MatrixXd reference = RecordReference(rig, controlled, seed);
     MultiChannelCampaignSettings settings =
@@ -194,8 +231,8 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
     Print("two-post displacement, seed " + std::to_string(seed), r,
           NoiseFloorPercent(rig, controlled, reference));
     EXPECT_EQ(r.model, "H1");
-    ExpectKeptIterationsImprove(r, 0.08);                 // measured 0.044-0.045
-    EXPECT_LE(r.final_worst_percent, 0.35) << r.message;  // measured 0.249, 0.250
+    ExpectKeptIterationsImprove(r, 0.05);                    // measured 0.033-0.035
+    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.188, 0.210
     EXPECT_LE(r.replays, 5);                              // identification, iteration 0, 3
   }
 }
@@ -307,8 +344,9 @@ TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
 }
 
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
-// the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz) 45.6/66.3/50.8/45.9 %
-// -> 8.27/14.0/6.65/6.34 % after 8 corrections (maximum iterations; ~64 s). With orders 4, 6, 8
+// the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G learned from the
+// replays) 45.6/66.3/50.8/45.9 % -> 2.55/3.13/2.77/2.73 % after 8 corrections (maximum
+// iterations; without learning 8.27/14.0/6.65/6.34 %). With orders 4, 6, 8
 // (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion guard refuses
 // iteration 1 (front_left.drive would reach 3.43 m/s against 2 m/s at t = 3.75 s): the campaign
 // ends refused with iteration 0's drive kept, 2 replays (it used to throw out of
@@ -324,8 +362,8 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   EXPECT_NE(r.status, correction::SessionStatus::kRefused) << r.message;
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
-  ExpectKeptIterationsImprove(r, 0.4);                  // measured 0.21
-  EXPECT_LE(r.final_worst_percent, 25.0) << r.message;  // measured 14.0
+  ExpectKeptIterationsImprove(r, 0.08);                 // measured 0.047
+  EXPECT_LE(r.final_worst_percent, 3.6) << r.message;   // measured 3.13 (none: 14.0)
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

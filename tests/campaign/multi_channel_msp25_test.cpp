@@ -1,8 +1,9 @@
 // The multi-channel campaign as its own 1 x 1 case on the simulated MSP25 (CVODE), through
 // rig_sim::SingleChannelAdapter, against the single-channel campaign on the same rig, reference
 // and noise streams (issue 16: "must give a result comparable to the single-channel campaign").
-// Both without learning from the replays (the multi-channel session has none). The numbers it
-// prints are those of docs/correction.md, "Several channels".
+// Both without learning from the replays (the single-channel secant and the multi-channel
+// learning are compared elsewhere). The numbers it prints are those of docs/correction.md,
+// "Several channels".
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -66,6 +67,7 @@ MultiChannelCampaignResult RunMulti(const Eigen::VectorXd& r, MultiChannelMethod
   settings.correction.max_iterations = 6;
   // The controlled channel is the drive's own displacement: u_0 as the single-channel session's.
   settings.correction.initial_around_reference = true;
+  settings.correction.learning.mode = correction::MatrixLearningMode::kNone;
   return RunMultiChannelCampaign(rig, r, rig.sample_rate_hz(), settings);
 }
 

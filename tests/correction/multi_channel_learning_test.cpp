@@ -145,7 +145,7 @@ TEST(MultiChannelLearning, TheOneByOneLeastSquaresIsTheSingleChannelSecant) {
 
 // The 2 x 2 plant with coupling 0.6, the model 20 % wrong in every entry; three steps of road
 // drives (5 mm, 1000 times the noise). Where the road's steps carry energy (1-8 Hz: the road's
-// band, where it has most of its power), the learned G is 4-5 times closer to the plant than the
+// band, where it has most of its power), the learned G is 5-7 times closer to the plant than the
 // model.
 TEST(MultiChannelLearning, StepsWithEnergyMoveAWrongModelToThePlant) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
@@ -166,11 +166,13 @@ TEST(MultiChannelLearning, StepsWithEnergyMoveAWrongModelToThePlant) {
           RelativeDistance(LearnedMatrixResponse(*model, options, sums), truth, f, 1.0, 8.0));
     }
     EXPECT_EQ(sums.pairs, 3);
-    // Measured (model 0.200): least_squares 0.0457, 0.0458, 0.0384; broyden 0.0457, 0.0616,
-    // 0.0540 (each step moves the previous estimate, and its own rank-limited window is all it
-    // knows of the step: the pooled sums of every pair do better).
-    const double ratio = mode == MatrixLearningMode::kLeastSquares ? 0.25 : 0.35;
+    // Measured (model 0.200, h 4): least_squares 0.0435, 0.0309, 0.0268; broyden 0.0435,
+    // 0.0475, 0.0398 (each step moves the previous estimate, and its own rank-limited window is
+    // all it knows of the step: the pooled sums of every pair do better).
+    const double ratio = mode == MatrixLearningMode::kLeastSquares ? 0.2 : 0.3;
     EXPECT_LT(after.back(), ratio * before) << after[0] << " " << after[1] << " " << after[2];
+    std::cout << "[learning " << ToString(mode) << "] distance to the plant's G: model " << before
+              << ", after each pair " << after[0] << " " << after[1] << " " << after[2] << "\n";
   }
 }
 
@@ -238,6 +240,9 @@ MultiChannelOptions SessionOptions(MatrixLearningMode mode, int max_iterations) 
   o.stall_threshold = 0.0;
   o.max_iterations = max_iterations;
   o.learning.mode = mode;
+  // A linear plant answers a small step with the gain of a large one: no step_gain to allow for
+  // (the default 0.7 is for the road simulators' nonlinear response, docs/correction.md).
+  o.learning.step_gain = 1.0;
   return o;
 }
 
@@ -248,7 +253,8 @@ void PlayToTheEnd(MultiChannelSession& session, FakeMultiChannelPlant& plant) {
 }
 
 // The 4 x 4 plant with a model 20 % wrong in every entry: the corrections computed from the
-// learned G end lower than the identified model's in the same budget.
+// learned G end lower than the identified model's in the same budget (measured worst e_rel
+// after 3: none 0.730 %, least_squares 0.040 %, broyden 0.045 %).
 TEST(MultiChannelLearning, TheSessionCorrectsAWrongModelBetterWithLearning) {
   FakeMultiChannelPlant plant = MakeFourPosterPlant(kFs, kNoise);
   const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(4, 9, 0.01));
@@ -264,8 +270,8 @@ TEST(MultiChannelLearning, TheSessionCorrectsAWrongModelBetterWithLearning) {
     for (const MultiChannelRecord& r : session.history()) std::cout << " " << r.worst_percent;
     std::cout << "\n";
   }
-  EXPECT_LT(end[1], 0.7 * end[0]);
-  EXPECT_LT(end[2], 0.7 * end[0]);
+  EXPECT_LT(end[1], 0.2 * end[0]);
+  EXPECT_LT(end[2], 0.2 * end[0]);
 }
 
 // A model of the wrong sign: without learning the session rolls back twice and ends diverged
@@ -283,7 +289,7 @@ TEST(MultiChannelLearning, ARolledBackStepTeachesAWrongSignModelTheRig) {
     PlayToTheEnd(session, plant);
     ASSERT_GE(session.history().size(), 3u) << ToString(mode);
     EXPECT_TRUE(session.history()[1].rolled_back) << ToString(mode);
-    // Measured (least_squares): 199.9, 399.5 (rolled back), 99.8, 3.12, 0.132, 0.0392 %.
+    // Without learning: diverged after iteration 2 (multi_channel_session_test).
     EXPECT_EQ(session.status(), SessionStatus::kConverged) << ToString(mode) << ": "
                                                            << session.message();
   }
