@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "correction/option_fields.hpp"
+#include "correction/reference_synthesis.hpp"
 #include "correction/state_text.hpp"
 
 namespace rigloop::correction {
@@ -19,8 +20,9 @@ namespace {
 // /2: the learning options and the learned sums (a /1 file predates learning and is refused);
 // /3: options.learning.step_gain; /4: the replay scatter (options.scatter_band, floor_replays,
 // the noise floor, the streak's excess, the best drive's replay sums, the records' and the
-// pending drive's repeat and within_scatter flags).
-constexpr const char* kStateSchema = "rigloop.correction_session/4";
+// pending drive's repeat and within_scatter flags); /5: options.learning.origin,
+// origin_drift_limit and origin_step_gain.
+constexpr const char* kStateSchema = "rigloop.correction_session/5";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -32,6 +34,21 @@ std::string Percent(double v) {
   std::ostringstream out;
   out << std::setprecision(4) << v << " %";
   return out.str();
+}
+
+// Whether iteration 0 is learned from as a secant through the origin (LearningOptions::origin).
+// A reference too short for ContentDrift's parts counts as steady, as the campaign's
+// identification.trajectory auto takes it.
+bool UsesOriginPair(const LearningOptions& learning, const Eigen::VectorXd& reference_m,
+                    double sample_rate_hz) {
+  if (learning.mode != LearningMode::kSecant || learning.origin == LearningOrigin::kNone) {
+    return false;
+  }
+  if (learning.origin == LearningOrigin::kAlways) return true;
+  const ContentDriftOptions parts;
+  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * sample_rate_hz));
+  if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
+  return ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
 }
 
 }  // namespace
@@ -180,6 +197,8 @@ CorrectionSession::CorrectionSession(SessionState state,
         " Hz), which must lie below fs/2; lower inverse.band_high_hz or use learning.mode none");
   }
 
+  origin_pair_ = UsesOriginPair(state_.options.learning, state_.reference_m, state_.sample_rate_hz);
+
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
         state_.pending.drive_m.size() != n) {
@@ -224,9 +243,12 @@ void CorrectionSession::Learn() {
 }
 
 double CorrectionSession::StepGain() const {
-  const bool learned =
-      state_.options.learning.mode != LearningMode::kNone && !state_.learned.empty();
-  return learned ? state_.gain * state_.options.learning.step_gain : state_.gain;
+  const LearningOptions& learning = state_.options.learning;
+  const bool learned = learning.mode != LearningMode::kNone && !state_.learned.empty();
+  if (!learned) return state_.gain;
+  // The origin pair alone: the first correction (iteration 0 was its only replay).
+  const bool origin_only = origin_pair_ && state_.learned.pairs == 1;
+  return state_.gain * (origin_only ? learning.origin_step_gain : learning.step_gain);
 }
 
 void CorrectionSession::Stop(SessionStatus status, const std::string& message) {
@@ -283,6 +305,10 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     // with y_b = r - e_b and y_k = response. A rolled-back step teaches as much as a kept one.
     AddSecantPair(*inverse_, opt.learning, played.drive_m - state_.best_drive_m,
                   state_.best_error_m - (state_.reference_m - response_m), &state_.learned);
+  } else if (origin_pair_) {
+    // Iteration 0 against the rig at rest (u = 0, y = 0): the large-signal secant along the
+    // whole trajectory, the first correction's response.
+    AddSecantPair(*inverse_, opt.learning, played.drive_m, response_m, &state_.learned);
   }
 
   if (state_.best_index < 0 || e < state_.best_error_percent) {

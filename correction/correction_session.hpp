@@ -11,7 +11,9 @@
 // with b the best iteration so far (lowest e_rel), T the cosine taper and L, Q from
 // FrequencyDomainInverse. L_k is the model's inverse, or (options.learning.mode secant, the
 // default) from the second correction on the inverse of the response learned from the replays
-// so far (trajectory_learning.hpp). Every drive passes MakeSafeDrive (taper, limits) before it is offered.
+// so far (trajectory_learning.hpp), or (learning.origin, on a reference whose content drifts
+// such as a sweep) from the first correction on, iteration 0 being learned from against the rig
+// at rest (u = 0, y = 0). Every drive passes MakeSafeDrive (taper, limits) before it is offered.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
@@ -159,7 +161,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/4"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/5"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -246,6 +248,9 @@ class CorrectionSession {
   std::shared_ptr<const FrequencyDomainInverse> effective_;
   EvaluationWindow window_;
   Eigen::Index taper_samples_ = 0;
+  // Iteration 0 is learned from against the origin (options.learning.origin; derived from the
+  // options and the reference, so the same on resume).
+  bool origin_pair_ = false;
 };
 
 // The tiny synchronous driver for tests and in-process campaigns: plays pending drives until the

@@ -18,7 +18,7 @@ namespace rigloop::correction {
 // Calls visit(name, field) once per field of `options`, in this fixed order (the order of the
 // session state text). `name` is a const char* ("gain", nested options dotted: "safety.policy");
 // `field` is a reference (const if `options` is) to a double, an int, an InitialDrive, a
-// SafetyPolicy or a LearningMode. Units and ranges: CorrectionOptions and DriveSafetyOptions.
+// SafetyPolicy, a LearningMode or a LearningOrigin. Units and ranges: CorrectionOptions and DriveSafetyOptions.
 template <typename Options, typename Visitor>
   requires std::same_as<std::remove_const_t<Options>, CorrectionOptions>
 void VisitFields(Options& options, Visitor&& visit) {
@@ -41,6 +41,9 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("learning.smoothing_bins", options.learning.smoothing_bins);
   visit("learning.prior_std", options.learning.prior_std);
   visit("learning.step_gain", options.learning.step_gain);
+  visit("learning.origin", options.learning.origin);
+  visit("learning.origin_drift_limit", options.learning.origin_drift_limit);
+  visit("learning.origin_step_gain", options.learning.origin_step_gain);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -53,6 +56,9 @@ inline void FromString(const std::string& name, SafetyPolicy* value) {
 }
 inline void FromString(const std::string& name, LearningMode* value) {
   *value = LearningModeFromString(name);
+}
+inline void FromString(const std::string& name, LearningOrigin* value) {
+  *value = LearningOriginFromString(name);
 }
 
 namespace internal {
@@ -78,7 +84,7 @@ static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 13,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
-static_assert(internal::AggregateFieldCount<LearningOptions>() == 5,
+static_assert(internal::AggregateFieldCount<LearningOptions>() == 8,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

@@ -25,6 +25,25 @@ LearningMode LearningModeFromString(const std::string& name) {
   throw std::invalid_argument("unknown learning mode '" + name + "' (none | secant)");
 }
 
+std::string ToString(LearningOrigin origin) {
+  switch (origin) {
+    case LearningOrigin::kNone:
+      return "none";
+    case LearningOrigin::kDrifting:
+      return "drifting";
+    case LearningOrigin::kAlways:
+      return "always";
+  }
+  return "unknown";
+}
+
+LearningOrigin LearningOriginFromString(const std::string& name) {
+  if (name == "none") return LearningOrigin::kNone;
+  if (name == "drifting") return LearningOrigin::kDrifting;
+  if (name == "always") return LearningOrigin::kAlways;
+  throw std::invalid_argument("unknown learning origin '" + name + "' (none | drifting | always)");
+}
+
 bool LearningOptions::Validate(std::string* error) const {
   auto fail = [error](const std::string& what) {
     if (error != nullptr) *error = what;
@@ -36,6 +55,12 @@ bool LearningOptions::Validate(std::string* error) const {
     return fail("learning.prior_std must be finite and > 0");
   }
   if (!(step_gain > 0 && step_gain <= 1)) return fail("learning.step_gain must lie in (0, 1]");
+  if (!(origin_drift_limit >= 1) || !std::isfinite(origin_drift_limit)) {
+    return fail("learning.origin_drift_limit must be finite and >= 1");
+  }
+  if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
+    return fail("learning.origin_step_gain must lie in (0, 1]");
+  }
   return true;
 }
 

@@ -38,6 +38,12 @@ std::string ToString(LearningMode mode);  // "none", "secant"
 // @throws std::invalid_argument naming the known modes.
 LearningMode LearningModeFromString(const std::string& name);
 
+// When iteration 0's replay is learned from as a secant through the origin (LearningOptions).
+enum class LearningOrigin { kNone, kDrifting, kAlways };
+std::string ToString(LearningOrigin origin);  // "none", "drifting", "always"
+// @throws std::invalid_argument naming the known values.
+LearningOrigin LearningOriginFromString(const std::string& name);
+
 struct LearningOptions {
   LearningMode mode = LearningMode::kSecant;
   double forgetting = 0.3;   // weight of a pair one replay older than the newest; [0, 1]
@@ -46,6 +52,18 @@ struct LearningOptions {
   // gamma of a correction computed from a learned response is gain x step_gain: a learned step
   // is smaller than the one it learned from and sees a larger gain on the MSP25; (0, 1].
   double step_gain = 0.7;
+  // Iteration 0's own replay as a secant through the origin, the pair (u_0 - 0, y_0 - 0), added
+  // to the sums before the first correction, so that the first correction already inverts the
+  // rig along this trajectory (docs/correction.md, "The first correction from iteration 0"). On
+  // a reference whose content drifts along the record (a sweep) each bin belongs to one time
+  // window, and Y_0 / U_0 is the rig's describing function at the reference's amplitude there;
+  // on a road every bin averages the whole record. kDrifting: when ContentDrift of the reference
+  // (reference_synthesis.hpp) exceeds origin_drift_limit.
+  LearningOrigin origin = LearningOrigin::kDrifting;
+  double origin_drift_limit = 4.0;  // >= 1
+  // gamma x this (instead of step_gain) for the correction learned from the origin pair alone
+  // (the first correction); (0, 1].
+  double origin_step_gain = 1.0;
   // True when the options are consistent; else names the field in *error ("learning.forgetting").
   bool Validate(std::string* error) const;
 };

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -106,7 +107,8 @@ Eigen::VectorXd Reference(std::uint64_t seed) {
   return SynthesizeRoadReference(o);
 }
 
-std::vector<IterationRecord> RunWith(LearningMode mode, double model_gain, std::uint64_t seed) {
+std::vector<IterationRecord> RunWith(LearningMode mode, double model_gain, std::uint64_t seed,
+                                     LearningOrigin origin = LearningOrigin::kNone) {
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
   const Eigen::VectorXd r = Reference(seed);
   CorrectionOptions options;
@@ -115,6 +117,8 @@ std::vector<IterationRecord> RunWith(LearningMode mode, double model_gain, std::
   // test is that it is learned (step_gain shortens learned steps for the MSP25's nonlinearity;
   // LearnedStepsTakeTheStepGain below).
   options.learning.step_gain = 1.0;
+  options.learning.origin = origin;
+  options.learning.origin_step_gain = 1.0;
   options.tolerance_percent = 0.0;
   options.stall_threshold = 0.0;
   options.max_iterations = 4;
@@ -146,8 +150,45 @@ TEST(TrajectoryLearning, SessionLearnsAGainTheModelMissed) {
   }
 }
 
-// A correction computed from a learned response is offered with gamma x step_gain; the first
-// correction (from the model alone) with gamma. (The model misses the gain by 1/1.6, so that
+// Iteration 0's replay as a secant through the origin (learning.origin always): the first
+// correction already inverts the plant's gain, not the model's 1/1.6 of it, so iteration 1 lands
+// at least 10 times closer than the model's inverse alone (which overshoots by 60 %). `drifting`
+// leaves a road reference (content drift below 4) to the model: bit for bit the same as `none`.
+TEST(TrajectoryLearning, TheOriginPairTeachesTheFirstCorrection) {
+  for (std::uint64_t seed : {21u, 22u}) {
+    const auto model = RunWith(LearningMode::kSecant, 1.0 / 1.6, seed, LearningOrigin::kNone);
+    const auto origin = RunWith(LearningMode::kSecant, 1.0 / 1.6, seed, LearningOrigin::kAlways);
+    const auto drifting = RunWith(LearningMode::kSecant, 1.0 / 1.6, seed, LearningOrigin::kDrifting);
+    ASSERT_GE(model.size(), 3u);
+    ASSERT_GE(origin.size(), 2u);
+    ASSERT_EQ(drifting.size(), model.size());
+    EXPECT_EQ(model[0].metrics.rel_rms_error_percent, origin[0].metrics.rel_rms_error_percent);
+    const double e_model = model[1].metrics.rel_rms_error_percent;
+    const double e_origin = origin[1].metrics.rel_rms_error_percent;
+    std::printf("seed %llu: iteration 1 e_rel %.4f %% from the model, %.4f %% from the origin pair\n",
+                static_cast<unsigned long long>(seed), e_model, e_origin);
+    EXPECT_LT(10.0 * e_origin, e_model);
+    for (std::size_t k = 0; k < model.size(); ++k) {
+      EXPECT_EQ(drifting[k].metrics.rel_rms_error_percent, model[k].metrics.rel_rms_error_percent);
+    }
+  }
+  EXPECT_EQ(LearningOriginFromString("drifting"), LearningOrigin::kDrifting);
+  EXPECT_EQ(ToString(LearningOrigin::kAlways), "always");
+  EXPECT_THROW(LearningOriginFromString("sometimes"), std::invalid_argument);
+  LearningOptions bad;
+  bad.origin_drift_limit = 0.5;
+  std::string error;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.origin_drift_limit must be finite and >= 1");
+  bad = {};
+  bad.origin_step_gain = 1.5;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.origin_step_gain must lie in (0, 1]");
+}
+
+// A correction computed from a learned response is offered with gamma x step_gain, and the one
+// learned from the origin pair alone with gamma x origin_step_gain; the first correction (from the
+// model alone, learning.origin none) with gamma. (The model misses the gain by 1/1.6, so that
 // every step improves and none is rolled back.)
 TEST(TrajectoryLearning, LearnedStepsTakeTheStepGain) {
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
@@ -157,17 +198,23 @@ TEST(TrajectoryLearning, LearnedStepsTakeTheStepGain) {
   options.tolerance_percent = 0.0;
   options.stall_threshold = 0.0;
   options.max_iterations = 3;
-  CorrectionSession session(r, kFs, plant.limits(), options,
-                            testing::InverseOf(plant, 1.0 / 1.6, r.size(), kFs));
-  RunSession(session, [&plant](const PendingDrive& d) {
-    return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
-  });
-  const auto& h = session.history();
-  ASSERT_EQ(h.size(), 4u) << session.message();
-  EXPECT_EQ(h[1].gain, 1.0);  // from the model: nothing learned yet
-  for (std::size_t k = 2; k < h.size(); ++k) {
-    ASSERT_FALSE(h[k - 1].rolled_back);
-    EXPECT_NEAR(h[k].gain, 0.7, 1e-15) << "iteration " << k;
+  for (LearningOrigin origin : {LearningOrigin::kNone, LearningOrigin::kAlways}) {
+    options.learning.origin = origin;
+    options.learning.origin_step_gain = 0.9;
+    CorrectionSession session(r, kFs, plant.limits(), options,
+                              testing::InverseOf(plant, 1.0 / 1.6, r.size(), kFs));
+    RunSession(session, [&plant](const PendingDrive& d) {
+      return plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
+    });
+    const auto& h = session.history();
+    ASSERT_EQ(h.size(), 4u) << session.message();
+    // From the model (nothing learned yet), or from the origin pair alone.
+    EXPECT_NEAR(h[1].gain, origin == LearningOrigin::kAlways ? 0.9 : 1.0, 1e-15)
+        << ToString(origin);
+    for (std::size_t k = 2; k < h.size(); ++k) {
+      ASSERT_FALSE(h[k - 1].rolled_back);
+      EXPECT_NEAR(h[k].gain, 0.7, 1e-15) << "iteration " << k << ", " << ToString(origin);
+    }
   }
   CorrectionOptions bad = options;
   bad.learning.step_gain = 0.0;
