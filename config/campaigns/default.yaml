@@ -85,6 +85,17 @@ correction:
     # overshoots. 0.7 (with identification.trajectory superposed): 0.10-0.11 % at iteration 2
     # where 1 gave 0.19-0.22 % (docs/correction.md, "Two corrections").
     step_gain: 0.7
+    # Iteration 0's replay as a secant through the origin (u = 0, y = 0), learned before the
+    # first correction: none | drifting (when the reference's content drift exceeds
+    # origin_drift_limit: a sweep, where each bin belongs to one time window, so Y_0 / U_0 is the
+    # rig's describing function there) | always. drifting: the sweep's iterations 1 and 2 at
+    # 1.21-1.48 % and 0.52-0.67 % instead of 1.65-2.45 % and 0.66-0.79 %; on a road it made
+    # iteration 2 worse (0.170-0.195 % instead of 0.105-0.109 %, closed and no specimen), so roads
+    # keep the model around the trajectory alone (docs/correction.md, "The first correction from
+    # iteration 0").
+    origin: drifting
+    origin_drift_limit: 4     # the content drift (as identification.trajectory_drift_limit)
+    origin_step_gain: 1.0     # gamma x this for the correction learned from the origin pair: 0.7 left 3.1-3.5 % at iteration 1
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

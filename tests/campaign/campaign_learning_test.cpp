@@ -123,14 +123,14 @@ INSTANTIATE_TEST_SUITE_P(
 class OnSweep : public ::testing::TestWithParam<Case> {};
 
 // The 1-100 Hz sweep does NOT reach the issue's goal (0.2 % within 2 corrections, 1.5x the noise
-// floor; docs/correction.md, "What sets the sweep's floor" and "The sweep: which model to
-// invert"). identification.trajectory auto inverts the identification run's model on it (content
-// drift 27 > 4: the model around the trajectory averages the rig over the record at every
-// frequency, where the sweep is at each frequency once), so no replay around the trajectory: 8
-// replays for 6 corrections. What is reached, and asserted so that a regression fails: at most one
-// roll-back, iteration 2 within 1 % and the best of 6 corrections within 2.2x the noise floor
-// (measured 0.66-0.79 % and 1.51-2.04x, no roll-back; with the model around the trajectory
-// iteration 2 was 0.66-1.20 %).
+// floor; docs/correction.md, "What sets the sweep's floor", "The sweep: which model to invert"
+// and "The first correction from iteration 0"). identification.trajectory auto inverts the
+// identification run's model on it (content drift 27 > 4), so no replay around the trajectory: 8
+// replays for 6 corrections; correction.learning.origin drifting learns the first correction from
+// iteration 0's replay against the origin. What is reached, and asserted so that a regression
+// fails: at most one roll-back, iteration 1 within 1.6 % (measured 1.21-1.48 %; from the model
+// alone 1.65-2.45 %, which fails it on every rig), iteration 2 within 0.75 % (0.52-0.67 %) and the
+// best of 6 corrections within 2.1x the noise floor (1.53-1.99x).
 TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
@@ -139,9 +139,10 @@ TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
       << r.trajectory_choice;
   EXPECT_EQ(r.replays, 8);  // the identification run and 7 iterations
   ASSERT_GE(r.iterations.size(), 3u);
-  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 1.0);
+  EXPECT_LE(r.iterations[1].metrics.rel_rms_error_percent, 1.6);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.75);
   ASSERT_GT(r.noise_floor_percent, 0.0);
-  EXPECT_LE(r.final_rel_rms_error_percent, 2.2 * r.noise_floor_percent);
+  EXPECT_LE(r.final_rel_rms_error_percent, 2.1 * r.noise_floor_percent);
   int rollbacks = 0;
   for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
   EXPECT_LE(rollbacks, 1);

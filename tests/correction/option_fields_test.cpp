@@ -23,9 +23,9 @@ TEST(OptionFields, EveryFieldHasOneDistinctName) {
   for (const auto& [name, text] : fields) {
     EXPECT_TRUE(names.insert(name).second) << "listed twice: " << name;
   }
-  // The 11 scalar fields, the 3 of safety and the 5 of learning (the static_asserts count the
+  // The 11 scalar fields, the 3 of safety and the 8 of learning (the static_asserts count the
   // struct members).
-  EXPECT_EQ(fields.size(), 19u);
+  EXPECT_EQ(fields.size(), 22u);
 }
 
 // The sample below is what the other tests rely on: a field left at its default would pass a
@@ -63,6 +63,10 @@ TEST(OptionFields, EnumFieldsParseByTheirToStringNames) {
   FromString(ToString(SafetyPolicy::kRefuse), &policy);
   EXPECT_EQ(policy, SafetyPolicy::kRefuse);
   EXPECT_THROW(FromString("sometimes", &policy), std::invalid_argument);
+  LearningOrigin origin = LearningOrigin::kDrifting;
+  FromString(ToString(LearningOrigin::kNone), &origin);
+  EXPECT_EQ(origin, LearningOrigin::kNone);
+  EXPECT_THROW(FromString("sometimes", &origin), std::invalid_argument);
 }
 
 }  // namespace

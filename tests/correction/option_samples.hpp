@@ -34,6 +34,9 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.learning.smoothing_bins = 4;
   o.learning.prior_std = 0.25;
   o.learning.step_gain = 0.9;
+  o.learning.origin = correction::LearningOrigin::kAlways;
+  o.learning.origin_drift_limit = 6.0;
+  o.learning.origin_step_gain = 0.8;
   return o;
 }
 

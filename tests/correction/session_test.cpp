@@ -200,34 +200,49 @@ TEST(CorrectionSession, StallsAtTheNoiseFloor) {
 // Saving after two iterations and resuming gives the same result as running straight through.
 TEST(CorrectionSession, SavedStateResumesIdentically) {
   const Eigen::VectorXd r = Reference(8.0, 17);
-  CorrectionOptions options;
-  options.tolerance_percent = 0.0;
-  options.max_iterations = 4;
-  options.stall_threshold = 0.0;
   const FakeTfPlant model = PerturbedModel();
-  FakeTfPlant straight_plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
-  CorrectionSession straight(r, kFs, straight_plant.limits(), options, InverseOf(model, 1.0, r.size()));
-  RunSession(straight, PlayOn(straight_plant));
+  // learning.origin always: saved right after iteration 0 the origin pair is the only one, and
+  // the resumed session must take origin_step_gain for the first correction as the uninterrupted.
+  for (LearningOrigin origin : {LearningOrigin::kDrifting, LearningOrigin::kAlways}) {
+    for (int played : {1, 2}) {
+      CorrectionOptions options;
+      options.tolerance_percent = 0.0;
+      options.max_iterations = 4;
+      options.stall_threshold = 0.0;
+      options.learning.origin = origin;
+      options.learning.origin_step_gain = 0.8;
+      FakeTfPlant straight_plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+      CorrectionSession straight(r, kFs, straight_plant.limits(), options,
+                                 InverseOf(model, 1.0, r.size()));
+      RunSession(straight, PlayOn(straight_plant));
 
-  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
-  auto first = std::make_unique<CorrectionSession>(r, kFs, plant.limits(), options,
-                                                   InverseOf(model, 1.0, r.size()));
-  for (int i = 0; i < 2; ++i) {
-    const PendingDrive& d = first->pending();
-    first->SubmitResponse(plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1));
+      FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+      auto first = std::make_unique<CorrectionSession>(r, kFs, plant.limits(), options,
+                                                       InverseOf(model, 1.0, r.size()));
+      for (int i = 0; i < played; ++i) {
+        const PendingDrive& d = first->pending();
+        first->SubmitResponse(plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1));
+      }
+      const std::string saved = SerializeSessionState(first->state());
+      first.reset();  // the "crash"
+      CorrectionSession resumed = CorrectionSession::Resume(DeserializeSessionState(saved),
+                                                            InverseOf(model, 1.0, r.size()));
+      RunSession(resumed, PlayOn(plant));
+      SCOPED_TRACE(ToString(origin) + ", saved after " + std::to_string(played) + " replays");
+      EXPECT_EQ(resumed.status(), straight.status());
+      ASSERT_EQ(resumed.history().size(), straight.history().size());
+      for (std::size_t k = 0; k < resumed.history().size(); ++k) {
+        EXPECT_NEAR(resumed.history()[k].metrics.rel_rms_error_percent,
+                    straight.history()[k].metrics.rel_rms_error_percent, 1e-9);
+        EXPECT_EQ(resumed.history()[k].gain, straight.history()[k].gain);
+      }
+      EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.best_drive(), straight.best_drive(), 1e-15));
+      if (origin == LearningOrigin::kAlways) {
+        ASSERT_GE(straight.history().size(), 2u);
+        EXPECT_NEAR(straight.history()[1].gain, 0.8, 1e-15);
+      }
+    }
   }
-  const std::string saved = SerializeSessionState(first->state());
-  first.reset();  // the "crash"
-  CorrectionSession resumed =
-      CorrectionSession::Resume(DeserializeSessionState(saved), InverseOf(model, 1.0, r.size()));
-  RunSession(resumed, PlayOn(plant));
-  EXPECT_EQ(resumed.status(), straight.status());
-  ASSERT_EQ(resumed.history().size(), straight.history().size());
-  for (std::size_t k = 0; k < resumed.history().size(); ++k) {
-    EXPECT_NEAR(resumed.history()[k].metrics.rel_rms_error_percent,
-                straight.history()[k].metrics.rel_rms_error_percent, 1e-9);
-  }
-  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.best_drive(), straight.best_drive(), 1e-15));
 }
 
 // A damaged session_state.txt stating a huge vector length: the reader sized the vector from
