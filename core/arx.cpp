@@ -9,6 +9,7 @@
 #include <Eigen/QR>
 
 #include "core/block_least_squares.hpp"
+#include "core/iv4_start.hpp"
 #include "core/polynomial_estimation.hpp"
 #include "core/polynomial_filter.hpp"
 
@@ -120,7 +121,73 @@ IvSolution InstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
   return s;
 }
 
+// IvSolution::theta for a start: M = sum zeta phi^T and r = sum zeta y from the lagged
+// correlations of the joint column list [phi zeta] (LaggedGram), no covariance.
+Eigen::VectorXd StartInstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
+                                           const std::vector<LaggedColumn>& zeta_cols,
+                                           const double* y, Eigen::Index t0, Eigen::Index t1) {
+  const Eigen::Index p = static_cast<Eigen::Index>(phi_cols.size());
+  std::vector<LaggedColumn> cols = phi_cols;
+  cols.insert(cols.end(), zeta_cols.begin(), zeta_cols.end());
+  Eigen::MatrixXd gram;
+  Eigen::VectorXd cross;
+  LaggedGram(cols, y, t0, t1, gram, cross);
+  const Eigen::MatrixXd m = gram.bottomLeftCorner(p, p);
+  const Eigen::VectorXd r = cross.tail(p);
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(m);
+  lu.setThreshold(1e-12);
+  if (lu.rank() < p) return Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>(m).solve(r);
+  return lu.solve(r);
+}
+
 }  // namespace
+
+PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
+  const Eigen::Index n = data.samples();
+  const Eigen::Index t0 = orders.MaxLag();
+  const Eigen::VectorXd y = data.outputs().col(0);
+  const Eigen::MatrixXd& u = data.inputs();
+  const auto u_ptr = InputPointers(u);
+  const Eigen::VectorXd arx =
+      StartLeastSquares(ArxColumns(orders, y.data(), u_ptr), y.data(), t0, n);
+  const PolynomialModel m1 = ArxModel(orders, arx, data.ts());
+  if (orders.na == 0) return m1;  // FIR: least squares is already consistent
+
+  auto simulate_stable = [&](const PolynomialModel& m) {
+    const Eigen::VectorXd a = ReflectIntoUnitCircle(m.a(), 1e-6);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    for (int i = 0; i < m.nu(); ++i) x += Filter(m.b(i), a, u.col(i), m.nk(i));
+    return x;
+  };
+  const Eigen::VectorXd x1 = simulate_stable(m1);
+  const PolynomialModel m2 =
+      ArxModel(orders,
+               StartInstrumentalVariables(ArxColumns(orders, y.data(), u_ptr),
+                                          ArxColumns(orders, x1.data(), u_ptr), y.data(), t0, n),
+               data.ts());
+
+  const Eigen::VectorXd w = EquationError(m2, y, u);
+  int nl = orders.na;
+  for (int v : orders.nb) nl += v;
+  nl = static_cast<int>(std::min<Eigen::Index>(nl, (n - t0) / 4));
+  std::vector<LaggedColumn> ar_cols;
+  for (int k = 1; k <= nl; ++k) ar_cols.push_back({w.data(), k, -1.0});
+  Eigen::VectorXd l = Eigen::VectorXd::Ones(nl + 1);
+  l.tail(nl) = StartLeastSquares(ar_cols, w.data(), t0 + nl, n);
+
+  const Eigen::VectorXd x2 = simulate_stable(m2);
+  const Eigen::VectorXd one = Eigen::VectorXd::Ones(1);
+  const Eigen::VectorXd yf = Filter(l, one, y);
+  const Eigen::VectorXd xf = Filter(l, one, x2);
+  Eigen::MatrixXd uf(n, u.cols());
+  for (Eigen::Index i = 0; i < u.cols(); ++i) uf.col(i) = Filter(l, one, u.col(i));
+  const auto uf_ptr = InputPointers(uf);
+  return ArxModel(
+      orders,
+      StartInstrumentalVariables(ArxColumns(orders, yf.data(), uf_ptr),
+                                 ArxColumns(orders, xf.data(), uf_ptr), yf.data(), t0 + nl, n),
+      data.ts());
+}
 
 PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders) {
   const auto start = std::chrono::steady_clock::now();

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 
 namespace rigloop::core {
@@ -104,6 +106,70 @@ double EdgeSum(const double* s1, const double* s2, Eigen::Index a, Eigen::Index 
   return acc;
 }
 
+// Two doubles as one SIMD value (GCC and clang vector extension: SSE2 on the build's x86-64
+// baseline, two scalar operations on a target without it).
+using Pair = double __attribute__((vector_size(16)));
+
+Pair LoadPair(const double* p) {
+  Pair v;
+  std::memcpy(&v, p, sizeof v);  // an unaligned load
+  return v;
+}
+
+// One lagged dot product of the bulk sums: *out += sum_t a(t) b(t), b a signal shifted by the
+// lag difference.
+struct LaggedProduct {
+  const double* b = nullptr;
+  double* out = nullptr;
+};
+
+// K lagged dot products of one signal a over [t0, t0 + len) in one pass, so a is read once for
+// all K, with two two-wide partial sums per product.
+template <int K>
+void LaggedDots(const double* a, const LaggedProduct* products, Eigen::Index t0, Eigen::Index len) {
+  const double* __restrict x = a + t0;
+  const double* b[K];
+  for (int k = 0; k < K; ++k) b[k] = products[k].b + t0;
+  Pair acc[K][2] = {};
+  Eigen::Index t = 0;
+  for (; t + 4 <= len; t += 4) {
+    const Pair x0 = LoadPair(x + t);
+    const Pair x1 = LoadPair(x + t + 2);
+    for (int k = 0; k < K; ++k) {
+      acc[k][0] += x0 * LoadPair(b[k] + t);
+      acc[k][1] += x1 * LoadPair(b[k] + t + 2);
+    }
+  }
+  for (int k = 0; k < K; ++k) {
+    const Pair s = acc[k][0] + acc[k][1];
+    double tail = 0.0;
+    for (Eigen::Index r = t; r < len; ++r) tail += x[r] * b[k][r];
+    *products[k].out += (s[0] + s[1]) + tail;
+  }
+}
+
+// All the products of a, four at a time.
+void LaggedDotsAll(const double* a, const std::vector<LaggedProduct>& products, Eigen::Index t0,
+                   Eigen::Index len) {
+  const int count = static_cast<int>(products.size());
+  const LaggedProduct* p = products.data();
+  int k = 0;
+  for (; k + 4 <= count; k += 4) LaggedDots<4>(a, p + k, t0, len);
+  switch (count - k) {
+    case 3:
+      LaggedDots<3>(a, p + k, t0, len);
+      break;
+    case 2:
+      LaggedDots<2>(a, p + k, t0, len);
+      break;
+    case 1:
+      LaggedDots<1>(a, p + k, t0, len);
+      break;
+    default:
+      break;
+  }
+}
+
 void DenseGram(const std::vector<LaggedColumn>& columns, const double* target,
                Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
                Eigen::VectorXd& cross) {
@@ -167,15 +233,19 @@ void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
       pairs.push_back(std::move(ps));
     }
   }
+  // Every bulk sum of signal gi in one pass per chunk (LaggedDots).
+  std::vector<std::vector<LaggedProduct>> products(static_cast<std::size_t>(ng - 1));
+  for (PairSums& ps : pairs) {
+    for (int m = ps.m_min; m <= ps.m_max; ++m) {
+      products[static_cast<std::size_t>(ps.gi)].push_back(
+          {groups[ps.gj].signal + m, &ps.sums[static_cast<std::size_t>(m - ps.m_min)]});
+    }
+  }
   constexpr Eigen::Index kChunk = 2048;
   for (Eigen::Index b0 = lo; b0 < hi; b0 += kChunk) {
     const Eigen::Index len = std::min(kChunk, hi - b0);
-    for (PairSums& ps : pairs) {
-      const Eigen::Map<const Eigen::VectorXd> a(groups[ps.gi].signal + b0, len);
-      const double* s2 = groups[ps.gj].signal + b0;
-      for (int m = ps.m_min; m <= ps.m_max; ++m) {
-        ps.sums[m - ps.m_min] += a.dot(Eigen::Map<const Eigen::VectorXd>(s2 + m, len));
-      }
+    for (int gi = 0; gi < ng - 1; ++gi) {
+      LaggedDotsAll(groups[gi].signal, products[static_cast<std::size_t>(gi)], b0, len);
     }
   }
   // Entries: bulk sum plus the edges [t_begin - k, lo) and [hi, t_end - k) of tau = t - k.
@@ -221,6 +291,19 @@ QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& col
     ls.Add(block.topLeftCorner(rows, p), Eigen::Map<const Eigen::VectorXd>(y + t, rows));
   }
   return ls.Solve();
+}
+
+Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& columns, const double* y,
+                                  Eigen::Index t_begin, Eigen::Index t_end) {
+  Eigen::MatrixXd gram;
+  Eigen::VectorXd cross;
+  LaggedGram(columns, y, t_begin, t_end, gram, cross);
+  const Eigen::LLT<Eigen::MatrixXd> llt(gram);
+  if (llt.info() == Eigen::Success && llt.rcond() > 1e-10) {
+    Eigen::VectorXd theta = llt.solve(cross);
+    if (theta.allFinite()) return theta;
+  }
+  return LaggedLeastSquares(columns, y, t_begin, t_end).theta;
 }
 
 }  // namespace rigloop::core

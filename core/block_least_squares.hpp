@@ -59,6 +59,14 @@ void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
                 Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
                 Eigen::VectorXd& cross);
 
+// Least squares of y(t) on the lagged columns over t = t_begin .. t_end-1 for a start, by the
+// normal equations from LaggedGram (O(N x lags) instead of the O(N d^2) of a QR on the
+// regressor): a start only has to lie in the basin of the optimum, which the minimiser then
+// finds to its own tolerance. When the Gram matrix is too ill-conditioned for that (reciprocal
+// condition below 1e-10, about 5 digits left) the QR least squares below is used.
+Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& columns, const double* y,
+                                  Eigen::Index t_begin, Eigen::Index t_end);
+
 // Least squares of y(t) on the lagged columns over t = t_begin .. t_end-1, in blocks.
 QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& columns,
                                             const double* y, Eigen::Index t_begin,

@@ -1,7 +1,6 @@
 // Prediction-error minimisation for polynomial models by Levenberg-Marquardt on the exact
 // filtered-signal Jacobian (see polynomial_estimation.hpp for the equations), with starts from
 // IV4 / Steiglitz-McBride and Hannan-Rissanen.
-#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
@@ -11,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/block_least_squares.hpp"
+#include "core/iv4_start.hpp"
 #include "core/levenberg_marquardt.hpp"
 #include "core/polynomial_estimation.hpp"
 #include "core/polynomial_filter.hpp"
@@ -102,24 +102,41 @@ void NormalEquations(const PolynomialModel& m, Problem& p, Eigen::MatrixXd& jtj,
     RunFilter(m.d(), m.c(), 0, p.y, p.sig_a.data(), n);
     for (int k = 1; k <= m.na(); ++k) cols.push_back({p.sig_a.data(), k, 1.0});
   }
+  // The B_i and F_i signals share their filter D/(C F_i), the C and D signals 1/C: each pair
+  // runs through it in one pass (FilterRaw2), and the sign of -D/(C F_i) u_i and -(1/C) eps
+  // is carried by the column's scale (exact: every product and sum only changes sign).
   for (int i = 0; i < m.nu(); ++i) {
-    if (m.nb(i) == 0) continue;
+    if (m.nb(i) == 0 && m.nf(i) == 0) continue;
     const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
-    RunFilter(-m.d(), cf, 0, p.u[i], p.sig_b[i].data(), n);
-    for (int k = 0; k < m.nb(i); ++k) cols.push_back({p.sig_b[i].data(), m.nk(i) + k, 1.0});
+    const Eigen::VectorXd& d = m.d();
+    const int dl = static_cast<int>(d.size());
+    const int cl = static_cast<int>(cf.size());
+    if (m.nb(i) > 0 && m.nf(i) > 0) {
+      FilterRaw2(d.data(), dl, cf.data(), cl, 0, p.u[i], p.sig_b[i].data(), p.w[i].data(),
+                 p.sig_f[i].data(), n);
+    } else if (m.nb(i) > 0) {
+      FilterRaw(d.data(), dl, cf.data(), cl, 0, p.u[i], p.sig_b[i].data(), n);
+    } else {
+      FilterRaw(d.data(), dl, cf.data(), cl, 0, p.w[i].data(), p.sig_f[i].data(), n);
+    }
   }
-  if (m.nc() > 0) {
-    RunFilter(-One(), m.c(), 0, p.e.data(), p.sig_c.data(), n);
-    for (int k = 1; k <= m.nc(); ++k) cols.push_back({p.sig_c.data(), k, 1.0});
+  for (int i = 0; i < m.nu(); ++i) {
+    for (int k = 0; k < m.nb(i); ++k) cols.push_back({p.sig_b[i].data(), m.nk(i) + k, -1.0});
   }
-  if (m.nd() > 0) {
-    RunFilter(One(), m.c(), 0, p.v.data(), p.sig_d.data(), n);
-    for (int k = 1; k <= m.nd(); ++k) cols.push_back({p.sig_d.data(), k, 1.0});
+  const double one = 1.0;
+  const Eigen::VectorXd& c = m.c();
+  const int cl = static_cast<int>(c.size());
+  if (m.nc() > 0 && m.nd() > 0) {
+    FilterRaw2(&one, 1, c.data(), cl, 0, p.e.data(), p.sig_c.data(), p.v.data(), p.sig_d.data(), n);
+  } else if (m.nc() > 0) {
+    FilterRaw(&one, 1, c.data(), cl, 0, p.e.data(), p.sig_c.data(), n);
+  } else if (m.nd() > 0) {
+    FilterRaw(&one, 1, c.data(), cl, 0, p.v.data(), p.sig_d.data(), n);
   }
+  for (int k = 1; k <= m.nc(); ++k) cols.push_back({p.sig_c.data(), k, -1.0});
+  for (int k = 1; k <= m.nd(); ++k) cols.push_back({p.sig_d.data(), k, 1.0});
   for (int i = 0; i < m.nu(); ++i) {
     if (m.nf(i) == 0) continue;
-    const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
-    RunFilter(m.d(), cf, 0, p.w[i].data(), p.sig_f[i].data(), n);
     if (p.n_ic > 0) {
       // The transient X/(C prod F) moves with F_i too: d tau / d f_ik = -(1/F_i) tau(t-k).
       RunFilter(One(), m.f(i), 0, p.tau.data(), p.tmp.data(), n);
@@ -157,24 +174,6 @@ PolynomialModel Stabilized(const PolynomialModel& m, double margin, bool* change
   Eigen::VectorXd d = fix(m.d());
   if (!*changed) return m;
   return PolynomialModel(m.a(), b, c, d, f, nk, m.ts());
-}
-
-// Least squares of y on lagged columns for a start, by the normal equations from lagged
-// correlations (LaggedGram: O(N x lags) instead of the O(N d^2) of a QR on the regressor, the
-// largest cost of the start before): a start only has to lie in the basin of the optimum, which
-// the minimiser then finds to its own tolerance. When the Gram matrix is too ill-conditioned for
-// that (reciprocal condition below 1e-10, about 5 digits left) the QR least squares is used.
-Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& cols, const double* y,
-                                  Eigen::Index t_begin, Eigen::Index t_end) {
-  Eigen::MatrixXd gram;
-  Eigen::VectorXd cross;
-  LaggedGram(cols, y, t_begin, t_end, gram, cross);
-  const Eigen::LLT<Eigen::MatrixXd> llt(gram);
-  if (llt.info() == Eigen::Success && llt.rcond() > 1e-10) {
-    Eigen::VectorXd theta = llt.solve(cross);
-    if (theta.allFinite()) return theta;
-  }
-  return LaggedLeastSquares(cols, y, t_begin, t_end).theta;
 }
 
 // Hannan-Rissanen: D v = C e. A long AR model gives e-hat, then v is regressed on its own past
@@ -243,11 +242,11 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
     PolynomialOrders arx = orders;
     arx.nc = arx.nd = 0;
     std::fill(arx.nf.begin(), arx.nf.end(), 0);
-    const PolynomialEstimate est =
-        (which == 0 && orders.na > 0) ? EstimateIv4(data, arx) : EstimateArx(data, arx);
-    a = est.model.a();
+    const PolynomialModel est =
+        (which == 0 && orders.na > 0) ? Iv4Start(data, arx) : EstimateArx(data, arx).model;
+    a = est.a();
     for (int i = 0; i < nu; ++i) {
-      b[i] = est.model.b(i);
+      b[i] = est.b(i);
       f[i] = Eigen::VectorXd::Zero(orders.nf[i] + 1);
       f[i](0) = 1.0;
     }
@@ -261,9 +260,9 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
         f[i] = One();
         continue;
       }
-      PolynomialEstimate est = EstimateIv4(di, arx);
-      Eigen::VectorXd fi = ReflectIntoUnitCircle(est.model.a(), 1e-3);
-      Eigen::VectorXd bi = est.model.b();
+      const PolynomialModel est = Iv4Start(di, arx);
+      Eigen::VectorXd fi = ReflectIntoUnitCircle(est.a(), 1e-3);
+      Eigen::VectorXd bi = est.b();
       if (which == 1 && orders.nf[i] > 0) {
         // Steiglitz-McBride: refit B/F on data prefiltered by 1/F, a few rounds.
         const Eigen::VectorXd ui = di.inputs().col(0);

@@ -36,6 +36,46 @@ void Recursion(const double* a, double* y, Eigen::Index t0, Eigen::Index t1, dou
   for (int k = 0; k < K; ++k) h[k] = r[k];
 }
 
+// Recursion on two signals with the same coefficients, interleaved: the arithmetic of each is
+// that of Recursion<K> (bit for bit), and each one's chain from sample to sample runs while the
+// other's waits on its latency.
+template <int K>
+void Recursion2(const double* a, double* y1, double* y2, Eigen::Index t0, Eigen::Index t1,
+                double* h1, double* h2) {
+  double r1[K > 0 ? K : 1];
+  double r2[K > 0 ? K : 1];
+  double c[K + 1];
+  for (int k = 0; k < K; ++k) {
+    r1[k] = h1[k];
+    r2[k] = h2[k];
+  }
+  for (int k = 1; k <= K; ++k) c[k] = a[k];
+  for (Eigen::Index t = t0; t < t1; ++t) {
+    double s1 = y1[t];
+    double s2 = y2[t];
+    for (int k = K - 1; k >= 1; --k) {
+      s1 -= c[k + 1] * r1[k];
+      s2 -= c[k + 1] * r2[k];
+    }
+    if constexpr (K > 0) {
+      s1 -= c[1] * r1[0];
+      s2 -= c[1] * r2[0];
+      for (int k = K - 1; k >= 1; --k) {
+        r1[k] = r1[k - 1];
+        r2[k] = r2[k - 1];
+      }
+      r1[0] = s1;
+      r2[0] = s2;
+    }
+    y1[t] = s1;
+    y2[t] = s2;
+  }
+  for (int k = 0; k < K; ++k) {
+    h1[k] = r1[k];
+    h2[k] = r2[k];
+  }
+}
+
 void RecursionAny(const double* a, int na, double* y, Eigen::Index t0, Eigen::Index t1,
                   double* h) {
   for (Eigen::Index t = t0; t < t1; ++t) {
@@ -47,55 +87,194 @@ void RecursionAny(const double* a, int na, double* y, Eigen::Index t0, Eigen::In
   }
 }
 
+// Moving-average part on [t0, t1), tap by tap: yo[t] = sum_k nb[k] x[t - delay - k], x taken
+// as 0 before t = 0 (vectorisable).
+void MovingAverageTaps(const double* nb, int num_len, int delay, const double* __restrict xi,
+                       double* __restrict yo, Eigen::Index t0, Eigen::Index t1) {
+  if (num_len == 0) {
+    for (Eigen::Index t = t0; t < t1; ++t) yo[t] = 0.0;
+    return;
+  }
+  // First tap assigns (no separate zeroing pass).
+  const Eigen::Index shift = delay;
+  const Eigen::Index first = std::min(t1, std::max(t0, shift));
+  for (Eigen::Index t = t0; t < first; ++t) yo[t] = 0.0;
+  const double* src = xi - shift;
+  const double c = nb[0];
+  for (Eigen::Index t = first; t < t1; ++t) yo[t] = c * src[t];
+  for (int k = 1; k < num_len; ++k) {
+    const double ck = nb[k];
+    const Eigen::Index shift_k = delay + k;
+    const Eigen::Index first_k = std::max(t0, shift_k);
+    const double* src_k = xi - shift_k;
+    for (Eigen::Index t = first_k; t < t1; ++t) yo[t] += ck * src_k[t];
+  }
+}
+
+// The same where every tap reads inside x (t >= delay + L - 1), all L taps in one pass: the
+// sum is formed in the order of the tap-by-tap loop (tap 0, then + tap 1, ...), so the result
+// is the same bit for bit, with one store per sample instead of one per tap.
+template <int L>
+void MovingAverageFused(const double* nb, const double* __restrict src, double* __restrict yo,
+                        Eigen::Index t0, Eigen::Index t1) {
+  double c[L];
+  for (int k = 0; k < L; ++k) c[k] = nb[k];
+  for (Eigen::Index t = t0; t < t1; ++t) {
+    double s = c[0] * src[t];
+    for (int k = 1; k < L; ++k) s += c[k] * src[t - k];
+    yo[t] = s;
+  }
+}
+
+void MovingAverage(const double* nb, int num_len, int delay, const double* xi, double* yo,
+                   Eigen::Index t0, Eigen::Index t1) {
+  if (num_len == 1 && nb[0] == 1.0 && delay == 0) {  // 1 * x is x
+    std::copy(xi + t0, xi + t1, yo + t0);
+    return;
+  }
+  const Eigen::Index inside = std::min(t1, std::max<Eigen::Index>(t0, delay + num_len - 1));
+  if (num_len == 0 || num_len > 8) {
+    MovingAverageTaps(nb, num_len, delay, xi, yo, t0, t1);
+    return;
+  }
+  if (t0 < inside) MovingAverageTaps(nb, num_len, delay, xi, yo, t0, inside);
+  const double* src = xi - delay;
+  switch (num_len) {
+    case 1:
+      MovingAverageFused<1>(nb, src, yo, inside, t1);
+      break;
+    case 2:
+      MovingAverageFused<2>(nb, src, yo, inside, t1);
+      break;
+    case 3:
+      MovingAverageFused<3>(nb, src, yo, inside, t1);
+      break;
+    case 4:
+      MovingAverageFused<4>(nb, src, yo, inside, t1);
+      break;
+    case 5:
+      MovingAverageFused<5>(nb, src, yo, inside, t1);
+      break;
+    case 6:
+      MovingAverageFused<6>(nb, src, yo, inside, t1);
+      break;
+    case 7:
+      MovingAverageFused<7>(nb, src, yo, inside, t1);
+      break;
+    default:
+      MovingAverageFused<8>(nb, src, yo, inside, t1);
+      break;
+  }
+}
+
+// The filter's coefficients normalised to a monic denominator once, so the inner loops have
+// no division.
+struct MonicFilter {
+  int na = 0;
+  std::vector<double> nb, da;
+  MonicFilter(const double* num, int num_len, const double* den, int den_len)
+      : na(den_len - 1),
+        nb(static_cast<std::size_t>(std::max(num_len, 1))),
+        da(static_cast<std::size_t>(den_len)) {
+    const double d0 = den[0];
+    for (int k = 0; k < num_len; ++k) nb[k] = num[k] / d0;
+    for (int k = 1; k <= na; ++k) da[k] = den[k] / d0;
+  }
+};
+
 }  // namespace
 
 void FilterRaw(const double* num, int num_len, const double* den, int den_len, int delay,
                const double* x, double* y, Eigen::Index n) {
-  // Normalise to a monic denominator once, so the inner loops have no division.
-  const double d0 = den[0];
-  const int na = den_len - 1;
-  std::vector<double> nb(static_cast<std::size_t>(std::max(num_len, 1)));
-  std::vector<double> da(static_cast<std::size_t>(na + 1));
+  const MonicFilter f(num, num_len, den, den_len);
+  const int na = f.na;
+  const double* da = f.da.data();
   std::vector<double> hist(static_cast<std::size_t>(std::max(na, 1)), 0.0);
-  for (int k = 0; k < num_len; ++k) nb[k] = num[k] / d0;
-  for (int k = 1; k <= na; ++k) da[k] = den[k] / d0;
-  double* __restrict yo = y;
-  const double* __restrict xi = x;
+  double* h = hist.data();
   for (Eigen::Index t0 = 0; t0 < n; t0 += kFilterBlock) {
     const Eigen::Index t1 = std::min(n, t0 + kFilterBlock);
-    // Moving-average part, tap by tap over the block (vectorisable, x is 0 before t = 0).
-    if (num_len == 0) {
-      for (Eigen::Index t = t0; t < t1; ++t) yo[t] = 0.0;
-    } else {
-      // First tap assigns (no separate zeroing pass).
-      const Eigen::Index shift = delay;
-      const Eigen::Index first = std::min(t1, std::max(t0, shift));
-      for (Eigen::Index t = t0; t < first; ++t) yo[t] = 0.0;
-      const double* src = xi - shift;
-      const double c = nb[0];
-      for (Eigen::Index t = first; t < t1; ++t) yo[t] = c * src[t];
-    }
-    for (int k = 1; k < num_len; ++k) {
-      const double c = nb[k];
-      const Eigen::Index shift = delay + k;
-      const Eigen::Index first = std::max(t0, shift);
-      const double* src = xi - shift;
-      for (Eigen::Index t = first; t < t1; ++t) yo[t] += c * src[t];
-    }
+    MovingAverage(f.nb.data(), num_len, delay, x, y, t0, t1);
     // Autoregressive part on the block while it is in cache.
     switch (na) {
       case 0: break;
-      case 1: Recursion<1>(da.data(), yo, t0, t1, hist.data()); break;
-      case 2: Recursion<2>(da.data(), yo, t0, t1, hist.data()); break;
-      case 3: Recursion<3>(da.data(), yo, t0, t1, hist.data()); break;
-      case 4: Recursion<4>(da.data(), yo, t0, t1, hist.data()); break;
-      case 5: Recursion<5>(da.data(), yo, t0, t1, hist.data()); break;
-      case 6: Recursion<6>(da.data(), yo, t0, t1, hist.data()); break;
-      case 7: Recursion<7>(da.data(), yo, t0, t1, hist.data()); break;
-      case 8: Recursion<8>(da.data(), yo, t0, t1, hist.data()); break;
-      case 9: Recursion<9>(da.data(), yo, t0, t1, hist.data()); break;
-      case 10: Recursion<10>(da.data(), yo, t0, t1, hist.data()); break;
-      default: RecursionAny(da.data(), na, yo, t0, t1, hist.data());
+      case 1:
+        Recursion<1>(da, y, t0, t1, h);
+        break;
+      case 2:
+        Recursion<2>(da, y, t0, t1, h);
+        break;
+      case 3:
+        Recursion<3>(da, y, t0, t1, h);
+        break;
+      case 4:
+        Recursion<4>(da, y, t0, t1, h);
+        break;
+      case 5:
+        Recursion<5>(da, y, t0, t1, h);
+        break;
+      case 6:
+        Recursion<6>(da, y, t0, t1, h);
+        break;
+      case 7:
+        Recursion<7>(da, y, t0, t1, h);
+        break;
+      case 8:
+        Recursion<8>(da, y, t0, t1, h);
+        break;
+      case 9:
+        Recursion<9>(da, y, t0, t1, h);
+        break;
+      case 10:
+        Recursion<10>(da, y, t0, t1, h);
+        break;
+      default:
+        RecursionAny(da, na, y, t0, t1, h);
+    }
+  }
+}
+
+void FilterRaw2(const double* num, int num_len, const double* den, int den_len, int delay,
+                const double* x1, double* y1, const double* x2, double* y2, Eigen::Index n) {
+  const MonicFilter f(num, num_len, den, den_len);
+  const int na = f.na;
+  const double* da = f.da.data();
+  std::vector<double> hist(static_cast<std::size_t>(2 * std::max(na, 1)), 0.0);
+  double* h1 = hist.data();
+  double* h2 = hist.data() + std::max(na, 1);
+  for (Eigen::Index t0 = 0; t0 < n; t0 += kFilterBlock) {
+    const Eigen::Index t1 = std::min(n, t0 + kFilterBlock);
+    MovingAverage(f.nb.data(), num_len, delay, x1, y1, t0, t1);
+    MovingAverage(f.nb.data(), num_len, delay, x2, y2, t0, t1);
+    switch (na) {
+      case 0:
+        break;
+      case 1:
+        Recursion2<1>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 2:
+        Recursion2<2>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 3:
+        Recursion2<3>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 4:
+        Recursion2<4>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 5:
+        Recursion2<5>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 6:
+        Recursion2<6>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 7:
+        Recursion2<7>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      case 8:
+        Recursion2<8>(da, y1, y2, t0, t1, h1, h2);
+        break;
+      default:
+        RecursionAny(da, na, y1, t0, t1, h1);
+        RecursionAny(da, na, y2, t0, t1, h2);
     }
   }
 }

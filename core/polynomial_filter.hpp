@@ -18,6 +18,12 @@ namespace rigloop::core {
 void FilterRaw(const double* num, int num_len, const double* den, int den_len, int delay,
                const double* x, double* y, Eigen::Index n);
 
+// Two signals through the same filter in one pass: y1 = q^-delay (num / den) x1 and y2 the
+// same of x2, bit for bit those of two FilterRaw calls, the two recursions interleaved (each
+// hides the other's latency from sample to sample). No array may overlap another.
+void FilterRaw2(const double* num, int num_len, const double* den, int den_len, int delay,
+                const double* x1, double* y1, const double* x2, double* y2, Eigen::Index n);
+
 // The same on vectors. @throws std::invalid_argument if den is empty or den(0) == 0, or if
 // delay < 0.
 Eigen::VectorXd Filter(const Eigen::VectorXd& num, const Eigen::VectorXd& den,
