@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -507,7 +508,9 @@ PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& order
 
   const Eigen::Index n = data.samples();
   const bool coarse = n > 2 * options.max_start_samples;
-  const IoData start_data = coarse ? data.Range(0, options.max_start_samples) : data;
+  std::optional<IoData> head;  // the first max_start_samples samples when coarse; no copy else
+  if (coarse) head.emplace(data.Range(0, options.max_start_samples));
+  const IoData& start_data = coarse ? *head : data;
   const Eigen::Index skip = SkipFor(options, orders.MaxLag());
 
   auto run_start = [&](int which) {

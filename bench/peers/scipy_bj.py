@@ -24,6 +24,7 @@ def main():
     u, y = d[:, 1], d[:, 2]
     n = len(y)
     start = time.perf_counter()
+    cpu_start = time.process_time()
     # ARX start: y(t) = -a1 y(t-1) .. - a_nf y(t-nf) + b1 u(t-nk) .. + b_nb u(t-nk-nb+1)
     lag = max(nf, nk + nb - 1)
     rows = np.arange(lag, n)
@@ -42,7 +43,10 @@ def main():
 
     fit = least_squares(residuals, x0, method="lm")
     elapsed = time.perf_counter() - start
+    cpu = time.process_time() - cpu_start
     print("fit_s %.6f" % elapsed)
+    # The fit's CPU time (this process, all threads): on a loaded machine the figure to compare.
+    print("fit_cpu_s %.6f" % cpu)
     print("loss %.15g" % np.mean(fit.fun ** 2))
     print("nfev %d" % fit.nfev)
 
