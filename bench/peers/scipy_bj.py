@@ -6,8 +6,9 @@ MINPACK, finite-difference Jacobian), as a user of scipy would write it.
   scipy_bj.py FILE NB NC ND NF NK
 
 Start: B and F from an ARX(NF, NB, NK) least-squares fit (F := A), C = D = 1. Prints
-"fit_s SECONDS" (the start and the minimisation; reading the CSV is not counted), "loss V"
-(mean of e^2 at the optimum, over all samples) and "nfev N".
+"fit_s SECONDS" (the start and the minimisation; reading the CSV is not counted), "fit_cpu_s
+SECONDS" (the same span's CPU time, time.process_time), "loss V" (mean of e^2 at the optimum,
+over all samples) and "nfev N".
 """
 import sys
 import time
