@@ -65,6 +65,38 @@ TEST(PolynomialFilterTest, MatchesDifferenceEquationForAllOrders) {
   EXPECT_THROW(Filter(Eigen::VectorXd::Ones(1), Eigen::VectorXd::Zero(1), x), std::invalid_argument);
 }
 
+// FilterRaw2 runs the two recursions interleaved but each with FilterRaw's arithmetic, so the
+// outputs are those of two FilterRaw calls exactly (tolerance 0), for every order and delay.
+TEST(PolynomialFilterTest, FilterRaw2IsTwoFilterRawCalls) {
+  std::mt19937 rng(11);
+  const Eigen::Index n = 1300;  // spans several internal blocks
+  const Eigen::VectorXd x1 = Random(n, rng);
+  const Eigen::VectorXd x2 = Random(n, rng);
+  std::uniform_real_distribution<double> pole(-0.9, 0.9);
+  for (int na = 0; na <= 10; ++na) {
+    for (int delay = 0; delay <= 2; ++delay) {
+      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
+      for (int k = 0; k < na; ++k) {
+        Eigen::VectorXd factor(2);
+        factor << 1.0, -pole(rng);
+        den = PolyMultiply(den, factor);
+      }
+      den *= 1.5;
+      const Eigen::VectorXd num =
+          (na % 3 == 0 && delay == 0) ? Eigen::VectorXd::Ones(1) : Random(1 + na % 4, rng);
+      const int nl = static_cast<int>(num.size());
+      const int dl = static_cast<int>(den.size());
+      Eigen::VectorXd y1(n), y2(n), z1(n), z2(n);
+      FilterRaw(num.data(), nl, den.data(), dl, delay, x1.data(), y1.data(), n);
+      FilterRaw(num.data(), nl, den.data(), dl, delay, x2.data(), y2.data(), n);
+      FilterRaw2(num.data(), nl, den.data(), dl, delay, x1.data(), z1.data(), x2.data(),
+                 z2.data(), n);
+      EXPECT_TRUE(AllNearAbs(z1, y1, 0.0)) << "na=" << na << " delay=" << delay;
+      EXPECT_TRUE(AllNearAbs(z2, y2, 0.0)) << "na=" << na << " delay=" << delay;
+    }
+  }
+}
+
 TEST(PolynomialFilterTest, RootsRoundTripAndReflection) {
   Eigen::VectorXcd roots(3);
   roots << std::complex<double>(0.5, 0.3), std::complex<double>(0.5, -0.3), 2.0;
