@@ -89,8 +89,8 @@ TEST(PolynomialFilterTest, FilterRaw2IsTwoFilterRawCalls) {
       Eigen::VectorXd y1(n), y2(n), z1(n), z2(n);
       FilterRaw(num.data(), nl, den.data(), dl, delay, x1.data(), y1.data(), n);
       FilterRaw(num.data(), nl, den.data(), dl, delay, x2.data(), y2.data(), n);
-      FilterRaw2(num.data(), nl, den.data(), dl, delay, x1.data(), z1.data(), x2.data(),
-                 z2.data(), n);
+      FilterRaw2(num.data(), nl, den.data(), dl, delay, x1.data(), z1.data(), x2.data(), z2.data(),
+                 n);
       EXPECT_TRUE(AllNearAbs(z1, y1, 0.0)) << "na=" << na << " delay=" << delay;
       EXPECT_TRUE(AllNearAbs(z2, y2, 0.0)) << "na=" << na << " delay=" << delay;
     }
