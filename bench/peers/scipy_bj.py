@@ -6,8 +6,9 @@ MINPACK, finite-difference Jacobian), as a user of scipy would write it.
   scipy_bj.py FILE NB NC ND NF NK
 
 Start: B and F from an ARX(NF, NB, NK) least-squares fit (F := A), C = D = 1. Prints
-"fit_s SECONDS" (the start and the minimisation; reading the CSV is not counted), "loss V"
-(mean of e^2 at the optimum, over all samples) and "nfev N".
+"fit_s SECONDS" (the start and the minimisation; reading the CSV is not counted), "fit_cpu_s
+SECONDS" (the same span's CPU time, time.process_time), "loss V" (mean of e^2 at the optimum,
+over all samples) and "nfev N".
 """
 import sys
 import time
@@ -24,6 +25,7 @@ def main():
     u, y = d[:, 1], d[:, 2]
     n = len(y)
     start = time.perf_counter()
+    cpu_start = time.process_time()
     # ARX start: y(t) = -a1 y(t-1) .. - a_nf y(t-nf) + b1 u(t-nk) .. + b_nb u(t-nk-nb+1)
     lag = max(nf, nk + nb - 1)
     rows = np.arange(lag, n)
@@ -42,7 +44,10 @@ def main():
 
     fit = least_squares(residuals, x0, method="lm")
     elapsed = time.perf_counter() - start
+    cpu = time.process_time() - cpu_start
     print("fit_s %.6f" % elapsed)
+    # The fit's CPU time (this process, all threads): on a loaded machine the figure to compare.
+    print("fit_cpu_s %.6f" % cpu)
     print("loss %.15g" % np.mean(fit.fun ** 2))
     print("nfev %d" % fit.nfev)
 
