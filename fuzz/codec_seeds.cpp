@@ -71,6 +71,34 @@ int main(int argc, char** argv) {
   info.limits.force_n = 25000;
   Write(root / "drive_codec_fuzz", "rig_info", fuzz::Serialize<msg::RigInfoPubSub>(0x02, services::ToMessage(info)));
 
+  // A multi-channel rig (a two-post road simulator): its channels in RigInfo, a drive of two
+  // named channels and a response of three.
+  info.kind = "road-sim";
+  info.drive_channels = {{"front.drive", info.limits}, {"rear.drive", info.limits}};
+  info.response_channels = {
+      {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-6},
+      {"front.force", rig_sim::ChannelQuantity::kForce, 2.0},
+      {"body.front.acceleration", rig_sim::ChannelQuantity::kAcceleration, 0.01}};
+  Write(root / "drive_codec_fuzz", "rig_info_multi_channel",
+        fuzz::Serialize<msg::RigInfoPubSub>(0x02, services::ToMessage(info)));
+  services::DriveRecord multi = drive;
+  multi.drive_m.resize(0);
+  multi.channel_names = {"front.drive", "rear.drive"};
+  multi.channels_m = Eigen::MatrixXd(4, 2);
+  multi.channels_m << Ramp(4), -Ramp(4);
+  Write(root / "drive_codec_fuzz", "drive_multi_channel",
+        fuzz::Serialize<msg::DriveFilePubSub>(0x00, services::ToMessage(multi)));
+  services::ResponseRecord multi_response;
+  multi_response.rig_id = "rig-a";
+  multi_response.campaign_id = "c1";
+  multi_response.iteration = 2;
+  multi_response.sample_rate_hz = 1024;
+  multi_response.channel_names = {"front.displacement", "front.force", "body.front.acceleration"};
+  multi_response.channels = Eigen::MatrixXd(4, 3);
+  multi_response.channels << Ramp(4), Ramp(4) * 1e6, Ramp(4) * 1e3;
+  Write(root / "drive_codec_fuzz", "response_multi_channel",
+        fuzz::Serialize<msg::ResponsePubSub>(0x01, services::ToMessage(multi_response)));
+
   services::CampaignRequestRecord request;
   request.rig_id = "rig-a";
   request.campaign_id = "c1";

@@ -1,7 +1,8 @@
 // libFuzzer target: the drive, response and rig-info messages (services/messages/drive_codec):
 // CDR deserialisation of the generated types, then FromMessage on whatever fields that gives.
 // FromMessage must return a record that is consistent with the message or throw
-// MessageRejected; the records must be usable (sizes as announced).
+// MessageRejected; the records must be usable (sizes as announced; a multi-channel drive or
+// response in its named columns, a multi-channel rig info with both channel lists).
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -25,7 +26,15 @@ void Drive(const fuzz::CdrInput& in) {
   if (in.repair_checksum()) message.checksum(Checksum(message.samples()));
   try {
     const services::DriveRecord record = services::FromMessage(message);
-    if (static_cast<std::size_t>(record.drive_m.size()) != message.samples().size()) __builtin_trap();
+    // One channel in drive_m, or several (named as in the message) in channels_m.
+    const auto held = static_cast<std::size_t>(record.multi_channel() ? record.channels_m.size()
+                                                                      : record.drive_m.size());
+    if (held != message.samples().size()) __builtin_trap();
+    if (record.multi_channel() &&
+        (record.channel_names != message.channel_names() ||
+         static_cast<std::size_t>(record.channels_m.cols()) != record.channel_names.size())) {
+      __builtin_trap();
+    }
   } catch (const services::MessageRejected&) {
   }
 }
@@ -40,6 +49,14 @@ void Response(const fuzz::CdrInput& in) {
   if (in.repair_checksum()) message.checksum(Checksum(message.samples()));
   try {
     const services::ResponseRecord record = services::FromMessage(message);
+    if (!record.channel_names.empty()) {  // a multi-channel rig's response
+      if (static_cast<std::size_t>(record.channels.rows()) != message.samples_per_channel() ||
+          static_cast<std::size_t>(record.channels.cols()) != channels ||
+          record.displacement_m.size() != 0) {
+        __builtin_trap();
+      }
+      return;
+    }
     const auto n = static_cast<std::size_t>(record.displacement_m.size());
     if (n != message.samples_per_channel()) __builtin_trap();
     if (record.force_n.size() != 0 && static_cast<std::size_t>(record.force_n.size()) != n) {
@@ -55,6 +72,11 @@ void RigInfo(const fuzz::CdrInput& in) {
   try {
     const services::RigInfoRecord record = services::FromMessage(message);
     if (!(record.sample_rate_hz > 0)) __builtin_trap();
+    if (record.drive_channels.size() != message.drive_channels().size() ||
+        record.response_channels.size() != message.response_channels().size() ||
+        record.drive_channels.empty() != record.response_channels.empty()) {
+      __builtin_trap();
+    }
   } catch (const services::MessageRejected&) {
   }
 }

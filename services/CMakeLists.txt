@@ -22,6 +22,7 @@ rigloop_add_library(rigloop_services
     campaign/rig_port.cpp
     campaign/dds_identifier_port.cpp
     campaign/dds_rig_port.cpp
+    campaign/dds_multi_channel_plant.cpp
     campaign/graph_campaign.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp

@@ -110,5 +110,68 @@ TEST(DriveCodec, DriveKindNames) {
   EXPECT_THROW(DriveKindFromString("replay"), std::invalid_argument);
 }
 
+// A multi-channel rig's records (issue 16): named channels in, named channels out, the rig's
+// channels with their limits in RigInfo; the checksum is over the channel-major samples.
+TEST(DriveCodec, MultiChannelRecordsRoundTrip) {
+  DriveRecord drive = MakeDrive(0);
+  drive.channel_names = {"front.drive", "rear.drive"};
+  drive.channels_m = Eigen::MatrixXd::Random(300, 2) * 0.01;
+  const msg::DriveFile message = ToMessage(drive);
+  EXPECT_EQ(message.samples_per_channel(), 300u);
+  EXPECT_EQ(message.checksum(), DriveChecksum(drive));
+  EXPECT_EQ(message.samples()[300], drive.channels_m(0, 1));  // channel-major
+  const DriveRecord got = FromMessage(message);
+  EXPECT_TRUE(got.multi_channel());
+  EXPECT_EQ(got.channel_names, drive.channel_names);
+  EXPECT_EQ(got.drive_m.size(), 0);
+  EXPECT_TRUE(testing::AllNearAbs(got.channels_m, drive.channels_m, 0.0));
+  EXPECT_EQ(got.samples_per_channel(), 300);
+  // The single-channel layout stays one: ["drive"].
+  EXPECT_FALSE(FromMessage(ToMessage(MakeDrive(10))).multi_channel());
+  msg::DriveFile twice = message;
+  twice.channel_names({"front.drive", "front.drive"});
+  EXPECT_THROW(FromMessage(twice), MessageRejected);
+
+  ResponseRecord response = ResponseTo(drive);
+  EXPECT_EQ(response.drive_checksum, DriveChecksum(drive));
+  response.channel_names = {"front.displacement", "rear.displacement", "body.front.acceleration"};
+  response.channels = Eigen::MatrixXd::Random(300, 3);
+  const ResponseRecord back = FromMessage(ToMessage(response));
+  EXPECT_EQ(back.channel_names, response.channel_names);
+  EXPECT_TRUE(testing::AllNearAbs(back.channels, response.channels, 0.0));
+  EXPECT_EQ(back.displacement_m.size(), 0);
+
+  RigInfoRecord info;
+  info.rig_id = "two-post";
+  info.kind = "road-sim";
+  info.sample_rate_hz = 1024.0;
+  core::RigLimits rear;
+  rear.stroke_m = 0.1;
+  info.drive_channels = {{"front.drive", info.limits}, {"rear.drive", rear}};
+  info.response_channels = {
+      {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-5},
+      {"body.front.acceleration", rig_sim::ChannelQuantity::kAcceleration, 0.02}};
+  const RigInfoRecord announced = FromMessage(ToMessage(info));
+  ASSERT_EQ(announced.drive_channels.size(), 2u);
+  EXPECT_EQ(announced.drive_channels[1].name, "rear.drive");
+  EXPECT_DOUBLE_EQ(announced.drive_channels[1].limits.stroke_m, 0.1);
+  ASSERT_EQ(announced.response_channels.size(), 2u);
+  EXPECT_EQ(announced.response_channels[1].quantity, rig_sim::ChannelQuantity::kAcceleration);
+  EXPECT_DOUBLE_EQ(announced.response_channels[1].noise_rms, 0.02);
+  // A channel's invalid limits, or an unknown quantity, are refused naming the channel.
+  msg::RigInfo bad = ToMessage(info);
+  bad.drive_channels()[1].velocity_m_s(-1.0);
+  try {
+    FromMessage(bad);
+    FAIL() << "negative velocity limit accepted";
+  } catch (const MessageRejected& e) {
+    EXPECT_NE(std::string(e.what()).find("drive channel 'rear.drive'"), std::string::npos)
+        << e.what();
+  }
+  bad = ToMessage(info);
+  bad.response_channels()[0].quantity("jerk");
+  EXPECT_THROW(FromMessage(bad), MessageRejected);
+}
+
 }  // namespace
 }  // namespace rigloop::services

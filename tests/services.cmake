@@ -31,6 +31,21 @@ rigloop_add_unit_test(multi_channel_campaign_cli_test
   LABELS campaign
   TIMEOUT 600)
 add_dependencies(multi_channel_campaign_cli_test rigloop)
+# The same campaign with its rig node over DDS (--mode processes), against in process; a rig
+# node killed mid-campaign; the node's own per-channel check (domains 185-189).
+rigloop_add_unit_test(multi_channel_graph_test
+  SOURCES campaign/multi_channel_graph_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(multi_channel_graph_test rigloop)
+# --resume for the multi-channel campaign: stopped after iteration 0 and 2, resumed bit for bit.
+rigloop_add_unit_test(multi_channel_resume_test
+  SOURCES campaign/multi_channel_resume_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(multi_channel_resume_test rigloop)
 rigloop_add_unit_test(campaign_config_test
   SOURCES campaign_config_test.cpp
   DEPS rigloop_services yaml-cpp

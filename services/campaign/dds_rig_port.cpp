@@ -26,18 +26,44 @@ std::string NodeName(const RigInfoRecord& info) {
   return info.node_id.empty() ? std::string("(unnamed)") : info.node_id;
 }
 
-// Same rate and limits: a restarted node of the same rig, not another rig under its id.
+bool SameLimits(const core::RigLimits& a, const core::RigLimits& b) {
+  return a.stroke_m == b.stroke_m && a.velocity_m_s == b.velocity_m_s &&
+         a.acceleration_m_s2 == b.acceleration_m_s2 && a.force_n == b.force_n;
+}
+
+// Same rate and limits (and channels): a restarted node of the same rig, not another rig under
+// its id.
 bool SameRig(const RigInfoRecord& a, const RigInfoRecord& b) {
+  if (a.drive_channels.size() != b.drive_channels.size() ||
+      a.response_channels.size() != b.response_channels.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.drive_channels.size(); ++i) {
+    if (a.drive_channels[i].name != b.drive_channels[i].name ||
+        !SameLimits(a.drive_channels[i].limits, b.drive_channels[i].limits)) {
+      return false;
+    }
+  }
+  for (std::size_t i = 0; i < a.response_channels.size(); ++i) {
+    if (a.response_channels[i].name != b.response_channels[i].name ||
+        a.response_channels[i].quantity != b.response_channels[i].quantity) {
+      return false;
+    }
+  }
   return a.kind == b.kind && a.sample_rate_hz == b.sample_rate_hz &&
-         a.limits.stroke_m == b.limits.stroke_m && a.limits.velocity_m_s == b.limits.velocity_m_s &&
-         a.limits.acceleration_m_s2 == b.limits.acceleration_m_s2 &&
-         a.limits.force_n == b.limits.force_n;
+         SameLimits(a.limits, b.limits);
 }
 
 std::string Limits(const RigInfoRecord& info) {
   std::ostringstream text;
-  text << info.kind << ", " << info.sample_rate_hz << " Hz, stroke " << info.limits.stroke_m
-       << " m, velocity " << info.limits.velocity_m_s << " m/s";
+  text << info.kind << ", " << info.sample_rate_hz << " Hz, ";
+  if (info.multi_channel()) {
+    text << info.drive_channels.size() << " drive channels, " << info.response_channels.size()
+         << " response channels";
+  } else {
+    text << "stroke " << info.limits.stroke_m << " m, velocity " << info.limits.velocity_m_s
+         << " m/s";
+  }
   return text.str();
 }
 
@@ -241,7 +267,8 @@ void DdsRigPort::RefuseIfBusy(const std::string& campaign_id) {
 }
 
 ResponseRecord DdsRigPort::Play(const DriveRecord& drive) {
-  const double duration_s = static_cast<double>(drive.drive_m.size()) / drive.sample_rate_hz;
+  const double duration_s =
+      static_cast<double>(drive.samples_per_channel()) / drive.sample_rate_hz;
   const auto timeout =
       options_.response_timeout_base +
       milliseconds(static_cast<long>(options_.response_timeout_factor * duration_s * 1000.0));
@@ -300,10 +327,13 @@ ResponseRecord DdsRigPort::Play(const DriveRecord& drive) {
           UpdateNodes();
           RefuseIfBusy(drive.campaign_id);
         }
-        if (!response.rejected &&
-            response.displacement_m.size() != drive.drive_m.size()) {
-          throw MessageRejected("response has " + std::to_string(response.displacement_m.size()) +
-                                " samples for a drive of " + std::to_string(drive.drive_m.size()));
+        const Eigen::Index answered = response.channel_names.empty()
+                                          ? response.displacement_m.size()
+                                          : response.channels.rows();
+        if (!response.rejected && answered != drive.samples_per_channel()) {
+          throw MessageRejected("response has " + std::to_string(answered) +
+                                " samples for a drive of " +
+                                std::to_string(drive.samples_per_channel()));
         }
         return response;
       } catch (const MessageRejected& e) {

@@ -146,11 +146,14 @@ MultiChannelTrajectory MultiChannelTrajectoryFromString(const std::string& name)
                               "' (expected rest or superposed)");
 }
 
-MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
-                                                   const Eigen::MatrixXd& reference,
-                                                   double reference_rate_hz,
-                                                   const MultiChannelCampaignSettings& settings,
-                                                   MultiChannelCampaignObserver* observer) {
+namespace {
+
+// The campaign from the start (resume == nullptr) or from a resume point.
+MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference,
+                               double reference_rate_hz,
+                               const MultiChannelCampaignSettings& settings,
+                               MultiChannelCampaignObserver* observer,
+                               const MultiChannelResumePoint* resume) {
   std::string error;
   if (!settings.Validate(&error)) throw std::invalid_argument("multi-channel campaign: " + error);
   const double fs = plant.sample_rate_hz();
@@ -186,10 +189,42 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
 
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
-  const Eigen::MatrixXd id_response =
-      Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
+  Eigen::MatrixXd id_response;
+  if (resume == nullptr) {
+    id_response = Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
+    if (observer != nullptr) observer->OnIdentification(id_drive.drive_m, id_response);
+  } else {
+    // The recorded run must be this campaign's: the same excitation, read back bit for bit.
+    const Eigen::MatrixXd& recorded = resume->identification_drive_m;
+    if (recorded.rows() != id_drive.drive_m.rows() || recorded.cols() != id_drive.drive_m.cols() ||
+        (recorded - id_drive.drive_m).cwiseAbs().maxCoeff() != 0.0) {
+      throw std::invalid_argument(
+          "resume refused: the recorded identification drive is not the excitation of these "
+          "settings");
+    }
+    if (resume->identification_response.rows() != recorded.rows() ||
+        resume->identification_response.cols() !=
+            static_cast<Eigen::Index>(settings.controlled.size())) {
+      throw std::invalid_argument(
+          "resume refused: the recorded identification response has not one column per "
+          "controlled channel and the drive's samples");
+    }
+    const correction::MultiChannelSessionState& state = resume->state;
+    std::vector<std::string> state_drives;
+    for (const auto& d : state.drives) state_drives.push_back(d.name);
+    if (state.controlled != settings.controlled || state_drives != drive_names) {
+      throw std::invalid_argument(
+          "resume refused: the saved session's drive or controlled channels are not this "
+          "campaign's");
+    }
+    if (settings.trajectory == MultiChannelTrajectory::kSuperposed && !state.history.empty()) {
+      throw std::invalid_argument(
+          "resume refused: a campaign fitted around the trajectory cannot be resumed after "
+          "iteration 0 (that replay is not recorded)");
+    }
+    id_response = resume->identification_response;
+  }
   ++result.replays;
-  if (observer != nullptr) observer->OnIdentification(id_drive.drive_m, id_response);
 
   const Eigen::Index n = reference.rows();
   const auto build = [&](const correction::MatrixResponseFn& g,
@@ -299,8 +334,14 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
 
   if (observer != nullptr) observer->OnModel(result);
 
-  correction::MultiChannelSession session(reference, fs, drives, settings.controlled,
-                                          settings.correction, rest.inverse);
+  correction::MultiChannelSession session =
+      resume == nullptr
+          ? correction::MultiChannelSession(reference, fs, drives, settings.controlled,
+                                            settings.correction, rest.inverse)
+          : correction::MultiChannelSession::Resume(resume->state, rest.inverse);
+  // Every iteration recorded before the interruption was a replay.
+  if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
+  if (observer != nullptr) observer->OnSessionState(session.state());
   bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
   while (!session.done()) {
     if (observer != nullptr && observer->StopRequested()) break;
@@ -384,7 +425,10 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
     ++result.replays;
     const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
-    if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
+    if (observer != nullptr) {
+      observer->OnIteration(session.history().back(), played, response);
+      observer->OnSessionState(session.state());
+    }
   }
   result.status = session.status();
   result.message = session.message();
@@ -393,6 +437,24 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
   result.final_worst_percent = session.best_error_percent();
   result.final_drive_m = session.best_drive();
   return result;
+}
+
+}  // namespace
+
+MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
+                                                   const Eigen::MatrixXd& reference,
+                                                   double reference_rate_hz,
+                                                   const MultiChannelCampaignSettings& settings,
+                                                   MultiChannelCampaignObserver* observer) {
+  return Run(plant, reference, reference_rate_hz, settings, observer, nullptr);
+}
+
+MultiChannelCampaignResult ResumeMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
+                                                      const MultiChannelResumePoint& resume,
+                                                      const MultiChannelCampaignSettings& settings,
+                                                      MultiChannelCampaignObserver* observer) {
+  return Run(plant, resume.state.reference, resume.state.sample_rate_hz, settings, observer,
+             &resume);
 }
 
 }  // namespace rigloop::services

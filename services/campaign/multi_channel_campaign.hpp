@@ -140,9 +140,22 @@ class MultiChannelCampaignObserver {
   virtual void OnIteration(const correction::MultiChannelRecord& /*record*/,
                            const Eigen::MatrixXd& /*drive_m*/,
                            const Eigen::MatrixXd& /*response*/) {}
+  // The session as it stands (correction::SerializeMultiChannelState makes it a file): once it
+  // starts (u_0 pending) and after every iteration, after OnIteration. What a resumed campaign
+  // continues from (ResumeMultiChannelCampaign).
+  virtual void OnSessionState(const correction::MultiChannelSessionState& /*state*/) {}
   // True ends the campaign before the next correction replay; the result's status is then
   // still kRunning (the front end's "stopped"), with the history and best drive so far.
   virtual bool StopRequested() { return false; }
+};
+
+// Where an interrupted campaign continues: its identification run as recorded (the drive and
+// the controlled channels' response, bit for bit: the model is fitted again from them, and the
+// same data give the same model) and its session's last saved state.
+struct MultiChannelResumePoint {
+  Eigen::MatrixXd identification_drive_m;   // N_id x n_d
+  Eigen::MatrixXd identification_response;  // N_id x n_r, the controlled channels
+  correction::MultiChannelSessionState state;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is
@@ -159,6 +172,21 @@ class MultiChannelCampaignObserver {
 //         the plant fails or answers the wrong shape.
 MultiChannelCampaignResult RunMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
+    const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
+
+// Continues an interrupted campaign of the same settings on the same rig: nothing of the
+// identification run is played again; every candidate is fitted again from the recorded run
+// (the same model, convergence check and candidates), the session continues from `resume.state`
+// with that inverse, and the result is the uninterrupted campaign's (replays counting the
+// identification run and every iteration recorded). The reference is the state's. The observer
+// sees OnModel, then each new iteration as in RunMultiChannelCampaign (not OnIdentification).
+// @throws std::invalid_argument as RunMultiChannelCampaign does, and if the recorded
+//         identification drive is not the excitation these settings generate (bit for bit),
+//         the response has not one column per controlled channel and its rows, the state's
+//         channels are not the settings' and the plant's, or (kSuperposed) the state is past
+//         iteration 0: the model around the trajectory is not recorded.
+MultiChannelCampaignResult ResumeMultiChannelCampaign(
+    rig_sim::MultiChannelPlant& plant, const MultiChannelResumePoint& resume,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
 
 }  // namespace rigloop::services

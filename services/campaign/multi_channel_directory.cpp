@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -120,7 +121,8 @@ MultiChannelCampaignDirectory::MultiChannelCampaignDirectory(std::string dir,
 
 void MultiChannelCampaignDirectory::WriteColumns(const std::string& path,
                                                  const std::vector<std::string>& names,
-                                                 const Eigen::MatrixXd& values) const {
+                                                 const Eigen::MatrixXd& values,
+                                                 int digits) const {
   io::TimeHistory h;
   h.sample_rate_hz = context_.sample_rate_hz;
   h.names = names;
@@ -128,6 +130,7 @@ void MultiChannelCampaignDirectory::WriteColumns(const std::string& path,
   h.values = values;
   io::TimeHistoryWriteOptions csv;
   csv.format = io::TimeHistoryFormat::kCsv;
+  csv.csv_digits = digits;
   io::WriteTimeHistory(path, h, csv);
 }
 
@@ -141,7 +144,8 @@ void MultiChannelCampaignDirectory::OnIdentification(const Eigen::MatrixXd& driv
   names.insert(names.end(), controlled_.begin(), controlled_.end());
   Eigen::MatrixXd both(drive_m.rows(), drive_m.cols() + response.cols());
   both << drive_m, response;
-  WriteColumns(dir_ + "/identification.csv", names, both);
+  // 17 digits: a resumed campaign fits its model again from these very doubles.
+  WriteColumns(dir_ + "/identification.csv", names, both, 17);
   if (progress_ != nullptr) {
     *progress_ << "campaign: identification run played (" << drive_m.rows() << " samples x "
                << drive_m.cols() << " drive channels)\n";
@@ -149,6 +153,7 @@ void MultiChannelCampaignDirectory::OnIdentification(const Eigen::MatrixXd& driv
 }
 
 void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so_far) {
+  model_ = so_far;
   if (progress_ == nullptr) return;
   for (const std::string& candidate : so_far.candidates) {
     *progress_ << "campaign: candidate " << candidate << "\n";
@@ -194,8 +199,8 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
   MultiChannelCampaignResult r = result;
   if (outcome == CampaignOutcome::kStopped && r.message.empty()) {
     r.message = "stopped by a signal after " + std::to_string(r.iterations.size()) +
-                " iteration(s); the best drive so far is kept (a multi-channel campaign cannot "
-                "be resumed yet)";
+                " iteration(s); the best drive so far is kept (continue with rigloop campaign "
+                "--resume " + dir_ + ")";
   }
   if (r.final_drive_m.size() > 0) {
     WriteColumns(dir_ + "/drive_final.csv", context_.drives, r.final_drive_m);
@@ -216,6 +221,68 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   io::WriteFileAtomically(dir_ + "/summary.json", MultiChannelSummaryJson(r, outcome, context));
   return outcome;
+}
+
+void MultiChannelCampaignDirectory::OnSessionState(
+    const correction::MultiChannelSessionState& state) {
+  io::WriteFileAtomically(dir_ + "/session_state.txt", correction::SerializeMultiChannelState(state));
+}
+
+void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& resume) {
+  history_ = resume.state.history;
+}
+
+std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
+    const std::string& dir, const std::vector<std::string>& drives,
+    const std::vector<std::string>& controlled) {
+  const std::string state_file = dir + "/session_state.txt";
+  if (!std::filesystem::exists(state_file)) return std::nullopt;
+  MultiChannelResumePoint point;
+  {
+    std::ifstream in(state_file);
+    std::stringstream text;
+    text << in.rdbuf();
+    if (!in) throw std::invalid_argument(state_file + ": cannot be read");
+    try {
+      point.state = correction::DeserializeMultiChannelState(text.str());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(state_file + ": " + e.what());
+    }
+  }
+  const std::string id_file = dir + "/identification.csv";
+  const io::TimeHistory h = io::ReadTimeHistory(id_file, io::TimeHistoryFormat::kCsv);
+  const auto columns = [&](const std::vector<std::string>& names) {
+    Eigen::MatrixXd out(h.values.rows(), static_cast<Eigen::Index>(names.size()));
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      Eigen::Index found = -1;
+      for (std::size_t c = 0; c < h.names.size(); ++c) {
+        if (h.names[c] == names[i]) found = static_cast<Eigen::Index>(c);
+      }
+      if (found < 0) {
+        throw std::invalid_argument(id_file + ": no column '" + names[i] + "'");
+      }
+      out.col(static_cast<Eigen::Index>(i)) = h.values.col(found);
+    }
+    return out;
+  };
+  point.identification_drive_m = columns(drives);
+  point.identification_response = columns(controlled);
+  return point;
+}
+
+void MultiChannelCampaignDirectory::WriteFailure(const std::string& message,
+                                                 CampaignOutcome outcome) {
+  MultiChannelCampaignResult r = model_;
+  r.status = correction::SessionStatus::kRunning;
+  r.message = message;
+  r.controlled = controlled_;
+  r.iterations = history_;
+  r.final_drive_m.resize(0, 0);
+  MultiChannelSummaryContext context = context_;
+  context.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  io::WriteFileAtomically(dir_ + "/summary.json",
+                          MultiChannelSummaryJson(r, outcome, context));
 }
 
 }  // namespace rigloop::services

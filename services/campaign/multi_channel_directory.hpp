@@ -1,14 +1,17 @@
 // The campaign directory of a multi-channel campaign (`rigloop campaign` on a road simulator,
 // docs/correction.md "Several channels from the command line"), the single-channel directory's
-// counterpart: campaign.yaml, rig.yaml, reference.csv (named columns, SI), identification.csv,
-// iterations/NNN_drive.csv and NNN_response.csv, history.csv, drive_final.csv, drive_final.drv
-// (RPC III, TIME_TYPE DRIVE, mm) and summary.json (rigloop.multi_channel_campaign/1). Every file
-// is written atomically, and each iteration is on disk (with its progress line) before the
-// campaign plays the next drive: the directory is the campaign's observer.
+// counterpart: campaign.yaml, rig.yaml, reference.csv (named columns, SI), identification.csv
+// (17 significant digits: a resumed campaign refits the same model from it), session_state.txt
+// (correction::SerializeMultiChannelState, after every iteration), iterations/NNN_drive.csv and
+// NNN_response.csv, history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
+// and summary.json (rigloop.multi_channel_campaign/1). Every file is written atomically, and each
+// iteration is on disk (with its progress line and the session state) before the campaign plays
+// the next drive: the directory is the campaign's observer.
 #pragma once
 
 #include <Eigen/Core>
 #include <chrono>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -29,6 +32,15 @@ struct MultiChannelSummaryContext {
   double tolerance_percent = 0.0;
   double wall_time_s = 0.0;
 };
+
+// The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
+// `controlled` and session_state.txt; std::nullopt if session_state.txt is not there (the
+// campaign was interrupted before its model).
+// @throws std::invalid_argument naming the file if one is unreadable, lacks a column or is
+//         malformed.
+std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
+    const std::string& dir, const std::vector<std::string>& drives,
+    const std::vector<std::string>& controlled);
 
 // The campaign's outcome: the session's own end, or kStopped while it is still running.
 CampaignOutcome OutcomeOf(const MultiChannelCampaignResult& result);
@@ -51,20 +63,30 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
   void OnModel(const MultiChannelCampaignResult& so_far) override;
   void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
                    const Eigen::MatrixXd& response) override;
+  void OnSessionState(const correction::MultiChannelSessionState& state) override;
   bool StopRequested() override;
+  // A resumed campaign: history.csv goes on from `resume`'s recorded iterations.
+  void ContinueFrom(const MultiChannelResumePoint& resume);
 
   // drive_final.csv / .drv (when there is a best drive) and summary.json; returns the outcome.
   CampaignOutcome WriteResult(const MultiChannelCampaignResult& result);
+  // A campaign that could not go on (the rig node lost, RunMultiChannelCampaign threw; or a
+  // stop request that ended a wait for the rig, `outcome` kStopped): summary.json with that
+  // outcome, `message`, the model and the iterations recorded so far; no drive_final (the
+  // iterations' drives are on disk).
+  void WriteFailure(const std::string& message,
+                    CampaignOutcome outcome = CampaignOutcome::kFailed);
 
  private:
   void WriteColumns(const std::string& path, const std::vector<std::string>& names,
-                    const Eigen::MatrixXd& values) const;
+                    const Eigen::MatrixXd& values, int digits = 12) const;
 
   std::string dir_;
   MultiChannelSummaryContext context_;
   std::vector<std::string> controlled_;
   std::ostream* progress_;
   std::vector<correction::MultiChannelRecord> history_;
+  MultiChannelCampaignResult model_;  // the model as OnModel saw it
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 

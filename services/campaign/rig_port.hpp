@@ -11,6 +11,7 @@
 
 namespace rigloop::rig_sim {
 class Plant;
+class MultiChannelPlant;
 }
 
 namespace rigloop::services {
@@ -43,5 +44,29 @@ class PlantRigPort : public RigPort {
 // The response a rig node or PlantRigPort sends for `drive` after playing it on `plant`: the
 // one place that turns Plant::Play into a ResponseRecord.
 ResponseRecord PlayOnPlant(rig_sim::Plant& plant, const DriveRecord& drive);
+
+// RigPort over a MultiChannelPlant in this process (not owned; must outlive the port): info()
+// names every drive channel with its limits and every response channel; Play takes a
+// multi-channel drive (DriveRecord::channel_names, the plant's drive channels in their order)
+// and answers every response channel. The rig node serves a road simulator through it.
+class MultiChannelPlantRigPort : public RigPort {
+ public:
+  MultiChannelPlantRigPort(rig_sim::MultiChannelPlant& plant, std::string kind);
+  const RigInfoRecord& info() const override { return info_; }
+  // A drive the plant refuses (a channel beyond its limits, the motion guard, wrong channels)
+  // comes back rejected with the plant's message.
+  ResponseRecord Play(const DriveRecord& drive) override;
+
+ private:
+  rig_sim::MultiChannelPlant& plant_;
+  RigInfoRecord info_;
+};
+
+// Why a rig node must not play `drive` on `rig` ("drive refused: ..."), or "" if it may: the
+// one check of every drive before a sample of it is played. A single-channel rig: core::
+// CheckDrive from rest against its limits; a multi-channel rig: the drive's channels must be the
+// rig's drive channels in their order, then rig_sim::RequireSafeDrives (the check every
+// MultiChannelPlant::Play makes in process) on every channel against its own limits.
+std::string DriveRefusal(const DriveRecord& drive, const RigInfoRecord& rig);
 
 }  // namespace rigloop::services

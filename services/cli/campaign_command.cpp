@@ -227,12 +227,27 @@ int RunCampaign(CampaignCliOptions options) {
         "--model starts a campaign with an earlier campaign's model; --resume DIR continues "
         "with the model DIR records: leave out --model");
   }
-  // A road simulator: the multi-channel campaign (in process, its own settings keys and
-  // defaults file). Not resumable yet: its directory has no session state.
+  // A road simulator: the multi-channel campaign (its own settings keys and defaults file).
+  // Resumed with the settings and the rig DIR records, as one channel's.
   if (!options.resume_dir.empty() && IsRoadRigConfig(options.resume_dir + "/rig.yaml")) {
-    throw std::invalid_argument("--resume " + options.resume_dir +
-                                ": a multi-channel campaign (road simulator) cannot be resumed "
-                                "yet; start a new one with --out");
+    if (!options.out_dir.empty() && options.out_dir != options.resume_dir) {
+      throw std::invalid_argument("--resume DIR continues in DIR; leave out --out");
+    }
+    options.out_dir = options.resume_dir;
+    const std::string stored_settings =
+        Slurp(options.resume_dir + "/campaign.yaml", "campaign settings");
+    const std::string given = WithOverrides(
+        options.config_given
+            ? LoadYaml(Slurp(options.config_file, "campaign config"), options.config_file)
+            : LoadYaml(stored_settings, "campaign.yaml"),
+        options);
+    const std::string settings_change = SettingsDifference(stored_settings, given);
+    if (!settings_change.empty()) {
+      throw std::invalid_argument("--resume " + options.resume_dir + ": " + settings_change +
+                                  " (a resumed campaign keeps its settings)");
+    }
+    return RunMultiChannelCampaignCommand(options, options.resume_dir + "/campaign.yaml",
+                                          stored_settings);
   }
   if (options.resume_dir.empty() && IsRoadRigConfig(options.rig_file)) {
     const std::string config_file =
@@ -422,7 +437,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--mode", options->mode,
                   "processes: rig-sim, identifier and corrector as DDS processes; "
                   "in-process: everything in this process (a road simulator's campaign runs in "
-                  "process only)")
+                  "process unless --mode processes is given: then only its rig node is a "
+                  "process, reached over DDS)")
       ->capture_default_str();
   cmd->add_option("--config", options->config_file,
                   "Campaign settings (YAML); on a road simulator the multi-channel keys, "
@@ -466,7 +482,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "
                   "--rig, --rig-id or override that differs is refused; give the same "
-                  "--reference (not a road simulator's campaign yet)");
+                  "--reference (a road simulator's campaign takes its reference from DIR: "
+                  "--reference, if given, must be the same)");
   cmd->add_option("--model", options->model_file,
                   "Invert the model of an earlier campaign (its DIR/model.json) instead of "
                   "identifying one: no identification replay (the rig and specimen must not have "

@@ -1,17 +1,23 @@
 // `rigloop campaign` on a road simulator (two_post_halfcar.yaml, four_poster.yaml): the
-// multi-channel campaign (services/campaign/multi_channel_campaign) in process, with its settings
-// from YAML (services/config/multi_channel_campaign_config), its reference from a CSV or RPC III
-// file with one named channel per controlled channel, and the campaign directory of
-// services/campaign/multi_channel_directory. Every input is checked before a directory is
-// written or anything is played: one line, exit 2. Not yet: the DDS process graph, --resume,
-// --model, report.html (docs/correction.md, "Several channels from the command line").
+// multi-channel campaign (services/campaign/multi_channel_campaign) with its settings from YAML
+// (services/config/multi_channel_campaign_config), its reference from a CSV or RPC III file with
+// one named channel per controlled channel, and the campaign directory of
+// services/campaign/multi_channel_directory. In process by default; `--mode processes` starts
+// the rig node (`rigloop node rig-sim` on DIR/rig.yaml) as a child process and plays every drive
+// through it over DDS (services/campaign/dds_multi_channel_plant). Every input is checked before
+// a directory is written or anything is played: one line, exit 2. --resume DIR continues from
+// DIR's session state and recorded identification run (the same model fitted again). Not yet:
+// --attach, --model, report.html (docs/correction.md, "Several channels from the command line").
 #include <yaml-cpp/yaml.h>
+
+#include <unistd.h>
 
 #include <cmath>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,6 +25,7 @@
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
@@ -26,9 +33,11 @@
 #include "services/cli/campaign_options.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "services/dds/participant.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/logging.hpp"
 #include "services/stop_signal.hpp"
+#include "services/supervisor.hpp"
 
 namespace rigloop::services::cli {
 namespace fs = std::filesystem;
@@ -52,10 +61,10 @@ void RequireSupportedOptions(const CampaignCliOptions& o) {
                                 " (a road simulator's campaign, docs/correction.md "
                                 "\"Several channels from the command line\")");
   };
-  if (o.attach || (o.mode_given && o.mode != "in-process")) {
+  if (o.attach) {
     refuse(
-        "--mode processes and --attach: multi-channel drives do not travel through the DDS "
-        "process graph yet; use --mode in-process");
+        "--attach: a road simulator's campaign starts its own rig node (--mode processes) or "
+        "runs in process");
   }
   if (!o.model_file.empty())
     refuse("--model: a multi-channel campaign always identifies its model");
@@ -64,7 +73,7 @@ void RequireSupportedOptions(const CampaignCliOptions& o) {
         "--reference-channel and --units: a multi-channel reference names every channel "
         "and its unit itself");
   }
-  if (!o.reference_given) {
+  if (!o.reference_given && o.resume_dir.empty()) {
     refuse(
         "--reference FILE is needed: a CSV (t and one column per controlled channel) or an "
         "RPC III file with those channel names");
@@ -76,6 +85,32 @@ std::string DefaultOutDir() {
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
   return std::string("campaigns/") + stamp;
+}
+
+// The rig node a campaign reaches over DDS must be the rig of the local file: the same drive
+// channels with the same limits, the same response channels, the same rate.
+void RequireSameRig(const rig_sim::MultiChannelPlant& local, const DdsMultiChannelPlant& remote) {
+  std::string why;
+  if (local.sample_rate_hz() != remote.sample_rate_hz()) why = "another sample rate";
+  const auto& a = local.drive_channels();
+  const auto& b = remote.drive_channels();
+  bool same = a.size() == b.size();
+  for (std::size_t i = 0; same && i < a.size(); ++i) {
+    same = a[i].name == b[i].name && a[i].limits.stroke_m == b[i].limits.stroke_m &&
+           a[i].limits.velocity_m_s == b[i].limits.velocity_m_s &&
+           a[i].limits.acceleration_m_s2 == b[i].limits.acceleration_m_s2;
+  }
+  if (!same) why = "other drive channels or limits";
+  const auto& c = local.response_channels();
+  const auto& d = remote.response_channels();
+  same = c.size() == d.size();
+  for (std::size_t i = 0; same && i < c.size(); ++i) same = c[i].name == d[i].name;
+  if (!same) why = "other response channels";
+  if (!why.empty()) {
+    throw std::runtime_error("the rig node of '" + remote.rig_id() + "' (node " +
+                             remote.info().node_id + ") announces " + why +
+                             " than the rig file; refusing to play");
+  }
 }
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& v) {
@@ -90,9 +125,25 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   auto log = Logger("campaign");
   RequireSupportedOptions(options);
   // The rig, and the rig.yaml the directory keeps: the file's own keys, with --rig-id applied.
-  rig_sim::RoadSimulatorConfig rig_config = LoadRoadRigConfig(options.rig_file);
-  YAML::Node rig_yaml = YAML::Load(ReadText(options.rig_file));
-  if (!options.rig_id.empty()) {
+  // A resumed campaign runs on the rig DIR/rig.yaml records; a --rig or --rig-id that differs
+  // is refused.
+  const bool resuming = !options.resume_dir.empty();
+  const std::string rig_file = resuming ? options.resume_dir + "/rig.yaml" : options.rig_file;
+  rig_sim::RoadSimulatorConfig rig_config = LoadRoadRigConfig(rig_file);
+  YAML::Node rig_yaml = YAML::Load(ReadText(rig_file));
+  if (resuming && (options.rig_given || !options.rig_id.empty())) {
+    YAML::Node given = options.rig_given ? YAML::Load(ReadText(options.rig_file))
+                                         : YAML::Load(ReadText(rig_file));
+    if (!options.rig_id.empty()) given["rig_id"] = options.rig_id;
+    YAML::Emitter a, b;
+    a << rig_yaml;
+    b << given;
+    if (std::string(a.c_str()) != std::string(b.c_str())) {
+      throw std::invalid_argument("--resume " + options.resume_dir + ": the rig differs from " +
+                                  rig_file + "; a campaign resumes on the rig it ran on");
+    }
+  }
+  if (!resuming && !options.rig_id.empty()) {
     rig_config.rig_id = options.rig_id;
     rig_yaml["rig_id"] = options.rig_id;
   }
@@ -135,10 +186,40 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     throw std::invalid_argument(settings_source + ": " + e.what());
   }
 
-  // The reference: every controlled channel by name, at the rig's rate, usable.
-  const MultiChannelReference reference = ReadMultiChannelReference(
-      options.reference_file, io::TimeHistoryFormatFromString(options.reference_format),
-      settings.controlled, rig.response_channels());
+  // A resumed campaign: its recorded identification run and session state (none if it was
+  // stopped before its model: it starts again from the identification run, in DIR).
+  std::optional<MultiChannelResumePoint> resume;
+  if (resuming) {
+    std::vector<std::string> drive_names;
+    for (const auto& d : plant.drive_channels()) drive_names.push_back(d.name);
+    resume = LoadMultiChannelResumePoint(options.resume_dir, drive_names, settings.controlled);
+    if (!resume && !options.reference_given) {
+      throw std::invalid_argument("--resume " + options.resume_dir +
+                                  ": nothing to resume (no session_state.txt); give --reference "
+                                  "to start it again from the identification run");
+    }
+  }
+  // The reference: every controlled channel by name, at the rig's rate, usable; resumed, the
+  // session's own (a --reference given must be the same).
+  MultiChannelReference reference;
+  if (options.reference_given) {
+    reference = ReadMultiChannelReference(
+        options.reference_file, io::TimeHistoryFormatFromString(options.reference_format),
+        settings.controlled, rig.response_channels());
+  }
+  if (resume) {
+    const Eigen::MatrixXd& stored = resume->state.reference;
+    if (options.reference_given &&
+        (reference.values.rows() != stored.rows() || reference.values.cols() != stored.cols() ||
+         reference.values != stored)) {
+      throw std::invalid_argument("--resume " + options.resume_dir + ": " +
+                                  options.reference_file +
+                                  " is not the reference the campaign ran with (leave it out: "
+                                  "the campaign's own is in its session state)");
+    }
+    reference.values = stored;
+    reference.sample_rate_hz = resume->state.sample_rate_hz;
+  }
   if (!core::SameSampleRate(reference.sample_rate_hz, fs_hz)) {
     std::ostringstream msg;
     msg << options.reference_file << ": the reference is at " << reference.sample_rate_hz
@@ -155,13 +236,14 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const std::string dir = fs::absolute(options.out_dir.empty() ? DefaultOutDir() : options.out_dir)
                               .lexically_normal()
                               .string();
-  if (fs::exists(dir + "/identification.csv") || fs::exists(dir + "/session_state.txt") ||
-      fs::exists(dir + "/summary.json")) {
-    throw std::invalid_argument(dir + " holds an earlier campaign: choose another --out");
+  if (!resuming && (fs::exists(dir + "/identification.csv") ||
+                    fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
+    throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
+                                dir + ", or choose another --out");
   }
   fs::create_directories(dir);
-  io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
-  {
+  if (!resuming) {  // a resumed campaign's are DIR's own, unchanged
+    io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
     YAML::Emitter out;
     out << rig_yaml;
     io::WriteFileAtomically(dir + "/rig.yaml", std::string(out.c_str()) + "\n");
@@ -181,7 +263,12 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   context.coupling = settings.coupling;
   context.tolerance_percent = settings.correction.tolerance_percent;
   MultiChannelCampaignDirectory directory(dir, context, settings.controlled, &std::cerr);
-  directory.WriteReference(reference.values);
+  if (resume) {
+    directory.ContinueFrom(*resume);
+    log->info("resuming {} after {} recorded iteration(s)", dir, resume->state.history.size());
+  } else {
+    directory.WriteReference(reference.values);
+  }
 
   std::string drives_text, controlled_text;
   for (const std::string& d : context.drives) drives_text += (drives_text.empty() ? "" : ", ") + d;
@@ -189,17 +276,92 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     controlled_text += (controlled_text.empty() ? "" : ", ") + c;
   }
   log->info(
-      "multi-channel campaign on rig {} (in process): drives {}; controlled {}; {} s of "
+      "multi-channel campaign on rig {} ({}): drives {}; controlled {}; {} s of "
       "reference; method {}, coupling {}; results in {}",
-      rig_config.rig_id, drives_text, controlled_text,
+      rig_config.rig_id,
+      options.mode_given && options.mode == "processes" ? "rig node over DDS" : "in process",
+      drives_text, controlled_text,
       static_cast<double>(reference.values.rows()) / fs_hz, ToString(settings.method),
       correction::ToString(settings.coupling), dir);
-  std::cerr << "campaign: identification run: " << excitation.duration_s << " s at " << fs_hz
-            << " Hz on " << context.drives.size() << " drive channels\n";
+  if (!resume) {
+    std::cerr << "campaign: identification run: " << excitation.duration_s << " s at " << fs_hz
+              << " Hz on " << context.drives.size() << " drive channels\n";
+  }
 
   if (StopRequested()) return kExitStoppedBySignal;
-  const MultiChannelCampaignResult result =
-      RunMultiChannelCampaign(plant, reference.values, fs_hz, settings, &directory);
+  // --mode processes: the rig node as a child process on DIR/rig.yaml (the rig as the directory
+  // states it), reached over DDS; the campaign runs here, unchanged, on its plant. A rig node
+  // that dies is not restarted: the campaign fails with the reason (summary.json: failed).
+  const bool processes = options.mode_given && options.mode == "processes";
+  Supervisor supervisor;
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<DdsMultiChannelPlant> remote;
+  const auto rig_down = [&supervisor](const std::string& why) {
+    const std::string exited = supervisor.FirstExited();
+    return exited.empty() ? why : why + " (rig node down: " + exited + ")";
+  };
+  rig_sim::MultiChannelPlant* target = &rig;
+  if (processes) {
+    const std::string campaign_id = fs::path(dir).filename().string() + "-" +
+                                    std::to_string(std::time(nullptr)) + "-" +
+                                    std::to_string(::getpid());
+    const std::string logs = dir + "/logs";
+    fs::create_directories(logs);
+    ChildSpec child;
+    child.name = "rig-sim";
+    child.argv = {Supervisor::SelfExecutable(), "node", "rig-sim", "--rig", dir + "/rig.yaml",
+                  "--rig-id", rig_config.rig_id, "--dds-domain",
+                  std::to_string(options.dds.domain_id), "--dds-partition",
+                  options.dds.EffectivePartition()};
+    if (!options.dds.profile_file.empty()) {
+      child.argv.insert(child.argv.end(), {"--dds-profile", options.dds.profile_file});
+    }
+    const std::string security_dir = options.dds.EffectiveSecurityDir();
+    if (!security_dir.empty()) {
+      child.argv.insert(child.argv.end(), {"--security", fs::absolute(security_dir).string(),
+                                           "--identity", "rig-sim"});
+    }
+    child.log_file = logs + "/rig-sim.log";
+    supervisor.Start(child);
+    participant =
+        std::make_unique<dds::Participant>(options.dds.ToParticipantOptions("rigloop campaign"));
+    log->info("DDS: {} ({}); campaign {}", participant->profile_file(), participant->Where(),
+              campaign_id);
+    DdsRigPortOptions port;
+    port.rig_id = rig_config.rig_id;
+    port.campaign_id = campaign_id;
+    port.max_sends = 1;  // its node is not restarted: a lost node ends the campaign
+    // The node's start on a loaded host: exec, DDS discovery, its 2 s check for a rival.
+    port.discovery_timeout = std::chrono::milliseconds(60000);
+    try {
+      remote = std::make_unique<DdsMultiChannelPlant>(*participant, port, Logger("rig-port"));
+      RequireSameRig(rig, *remote);
+    } catch (const std::runtime_error& e) {
+      const std::string why = rig_down(e.what());
+      directory.WriteFailure(why);
+      std::cerr << "campaign failed: " << why << "\n";
+      return ExitCode(CampaignOutcome::kFailed);
+    }
+    target = remote.get();
+  }
+  DriveSubsetPlant played_on(*target, config.drives);
+  MultiChannelCampaignResult result;
+  try {
+    result = resume ? ResumeMultiChannelCampaign(played_on, *resume, settings, &directory)
+                    : RunMultiChannelCampaign(played_on, reference.values, fs_hz, settings,
+                                              &directory);
+  } catch (const std::runtime_error& e) {
+    if (!processes) throw;
+    if (StopRequested()) {
+      directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what(),
+                             CampaignOutcome::kStopped);
+      return ExitCode(CampaignOutcome::kStopped);
+    }
+    const std::string why = rig_down(e.what());
+    directory.WriteFailure(why);
+    std::cerr << "campaign failed: " << why << "\n";
+    return ExitCode(CampaignOutcome::kFailed);
+  }
   const CampaignOutcome outcome = directory.WriteResult(result);
 
   std::cout << "campaign " << ToString(outcome) << ": final worst e_rel "

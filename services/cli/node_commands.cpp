@@ -7,11 +7,13 @@
 #include <CLI/CLI.hpp>
 
 #include "rig_sim/msp25_rig.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
 #include "services/bridge/standin_controller.hpp"
 #include "services/campaign/local_identifier.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/rig_config.hpp"
+#include "services/config/road_rig_config.hpp"
 #include "services/dds/participant.hpp"
 #include "services/logging.hpp"
 #include "services/nodes/bridge_node.hpp"
@@ -64,7 +66,22 @@ struct CorrectorOptions {
   double rig_timeout_s = 30.0;
 };
 
+// A road simulator's rig YAML (model: two_post_halfcar or four_poster): the multi-channel rig
+// node, every drive channel with its own limits.
+int RunRoadRigSim(const RigSimOptions& options) {
+  rig_sim::RoadSimulatorConfig config = LoadRoadRigConfig(options.rig_file);
+  if (!options.rig_id.empty()) config.rig_id = options.rig_id;
+  if (options.seed >= 0) config.actuator.seed = static_cast<std::uint64_t>(options.seed);
+  rig_sim::RoadSimulatorRig rig(config);
+  dds::Participant participant(options.dds.ToParticipantOptions("rigloop rig-sim " + config.rig_id));
+  LogStart(participant, "rig-sim");
+  RigSimNode node(participant, rig, "road-sim", Logger("rig-sim"));
+  node.Run();
+  return 0;
+}
+
 int RunRigSim(const RigSimOptions& options) {
+  if (IsRoadRigConfig(options.rig_file)) return RunRoadRigSim(options);
   rig_sim::Msp25Config config = LoadRigConfig(options.rig_file);
   if (!options.rig_id.empty()) config.rig_id = options.rig_id;
   if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
@@ -144,7 +161,9 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
   auto rig = std::make_shared<RigSimOptions>();
   CLI::App* rig_cmd = group->add_subcommand(
       "rig-sim", "The simulated rig: answers drive files with measured responses");
-  rig_cmd->add_option("--rig", rig->rig_file, "Rig config (config/rigs/*.yaml)")
+  rig_cmd->add_option("--rig", rig->rig_file,
+                      "Rig config (config/rigs/*.yaml; a road simulator's serves every drive "
+                      "and response channel)")
       ->required()
       ->check(CLI::ExistingFile);
   rig_cmd->add_option("--rig-id", rig->rig_id, "Rig id on the DDS domain (default: the config's)");

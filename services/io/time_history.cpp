@@ -119,6 +119,10 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
     throw std::invalid_argument(path + ": the sample rate is not known (give --rate)");
   }
   if (ResolveFormat(options.format, path) == TimeHistoryFormat::kCsv) {
+    if (options.csv_digits < 1 || options.csv_digits > 17) {
+      throw std::invalid_argument(path + ": csv_digits must be 1-17, not " +
+                                  std::to_string(options.csv_digits));
+    }
     WriteFileAtomically(path, [&](std::ostream& out) {
       out << "t";
       for (const std::string& name : history.names) out << ',' << name;
@@ -135,7 +139,8 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
         for (Eigen::Index c = 0; c < history.channels(); ++c) {
           row += ',';
           row.append(number, std::to_chars(number, number + sizeof number, history.values(i, c),
-                                           std::chars_format::general, 12).ptr);
+                                           std::chars_format::general, options.csv_digits)
+                                 .ptr);
         }
         row += '\n';
         out.write(row.data(), static_cast<std::streamsize>(row.size()));

@@ -51,10 +51,12 @@ TimeHistory ReadTimeHistory(const std::string& path,
 struct TimeHistoryWriteOptions {
   TimeHistoryFormat format = TimeHistoryFormat::kAuto;
   Rpc3WriteOptions rpc3;  // RPC III only
+  // CSV only: significant digits of the values (1-17); 17 reads back as the same doubles.
+  int csv_digits = 12;
 };
 
-// Writes `history` atomically: CSV as `t,<names>` (t = start_s + i / rate, 12 significant
-// digits), RPC III with its names as DESC and units as UNITS. Returns the RPC III write report
+// Writes `history` atomically: CSV as `t,<names>` (t = start_s + i / rate, 10 decimals; the
+// values at csv_digits significant digits), RPC III with its names as DESC and units as UNITS. Returns the RPC III write report
 // (empty for CSV). @throws std::invalid_argument for a missing rate or mismatched names/units.
 Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& history,
                                  const TimeHistoryWriteOptions& options = {});

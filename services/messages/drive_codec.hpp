@@ -1,5 +1,9 @@
 // Conversion between the drive/response records and their DDS messages, with verification:
 // a received sample whose length or checksum does not match is rejected, never used.
+// A drive whose channel_names are ["drive"] is a single-channel drive (DriveRecord::drive_m),
+// any other a multi-channel one (channel_names, channels_m); a response whose channel_names are
+// ["displacement"] or ["displacement", "force"] is single-channel, any other multi-channel.
+// Multi-channel names must be distinct and not empty.
 #pragma once
 
 #include <stdexcept>
@@ -18,6 +22,8 @@ class MessageRejected : public std::runtime_error {
 
 // Checksum of a drive as carried in DriveFile and echoed in Response::drive_checksum.
 std::uint64_t DriveChecksum(const Eigen::VectorXd& drive_m);
+// The same for a record: drive_m's, or a multi-channel drive's over its channel-major samples.
+std::uint64_t DriveChecksum(const DriveRecord& drive);
 
 // The response to `drive` before anything was measured: its rig, campaign, iteration, kind, rate
 // and `drive_checksum` (DriveChecksum of the drive unless given), no samples, not rejected.

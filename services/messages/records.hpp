@@ -4,8 +4,11 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
+
+#include "rig_sim/multi_channel_plant.hpp"
 
 namespace rigloop::services {
 
@@ -15,7 +18,9 @@ const char* ToString(DriveKind kind);
 //         verification.
 DriveKind DriveKindFromString(const std::string& text);
 
-// One drive file for one rig: the displacement command (m) at sample_rate_hz.
+// One drive file for one rig: the displacement command (m) at sample_rate_hz. A single-channel
+// rig's drive is drive_m (the channel "drive"); a multi-channel rig's (RigInfoRecord::
+// drive_channels not empty) is channels_m, one column per name of channel_names, drive_m empty.
 struct DriveRecord {
   std::string rig_id;
   std::string campaign_id;
@@ -25,6 +30,14 @@ struct DriveRecord {
   double sample_rate_hz = 0.0;
   Eigen::VectorXd drive_m;
   std::string node_id;  // the rig node it is for; empty: any node of rig_id
+  std::vector<std::string> channel_names;  // empty: the single channel drive_m
+  Eigen::MatrixXd channels_m;              // N x channel_names.size(), m
+
+  bool multi_channel() const { return !channel_names.empty(); }
+  // Samples per channel: drive_m's, or channels_m's rows.
+  Eigen::Index samples_per_channel() const {
+    return multi_channel() ? channels_m.rows() : drive_m.size();
+  }
 };
 
 // The rig's answer to one drive file.
@@ -43,6 +56,10 @@ struct ResponseRecord {
   std::string error;
   // Receiver side, not in the message: the answering rig node (its writer's GUID prefix).
   std::string node_id;
+  // A multi-channel rig's answer: every response channel by name, one column each (N x
+  // channel_names.size(), each in its SI unit); displacement_m and force_n are then empty.
+  std::vector<std::string> channel_names;
+  Eigen::MatrixXd channels;
 };
 
 }  // namespace rigloop::services
@@ -64,6 +81,12 @@ struct RigInfoRecord {
   std::string node_id;              // unique per node process (participant GUID prefix)
   std::uint64_t announced_ns = 0;   // first announcement, ns since the Unix epoch
   std::string serving_campaign_id;  // the campaign holding the rig; empty: free
+  // A multi-channel rig (a road simulator): every drive channel with its own limits (`limits`
+  // is then the first one's) and every response channel, in the column order of its drives and
+  // responses. Both empty: a single-channel rig.
+  std::vector<rig_sim::DriveChannel> drive_channels;
+  std::vector<rig_sim::ResponseChannel> response_channels;
+  bool multi_channel() const { return !drive_channels.empty(); }
 };
 
 }  // namespace rigloop::services

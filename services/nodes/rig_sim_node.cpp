@@ -6,7 +6,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 
-#include "core/drive_check.hpp"
+#include "rig_sim/multi_channel_plant.hpp"
 #include "rig_sim/plant.hpp"
 #include "services/campaign/rig_port.hpp"
 #include "services/dds/endpoint.hpp"
@@ -82,11 +82,17 @@ RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std
     : RigSimNode(participant, std::make_unique<PlantRigPort>(plant, std::move(kind)), nullptr,
                  std::move(log), options) {}
 
+RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::MultiChannelPlant& plant,
+                       std::string kind, std::shared_ptr<spdlog::logger> log,
+                       RigSimNodeOptions options)
+    : RigSimNode(participant, std::make_unique<MultiChannelPlantRigPort>(plant, std::move(kind)),
+                 nullptr, std::move(log), options) {}
+
 RigSimNode::RigSimNode(dds::Participant& participant, RigPort& rig,
                        std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options)
     : RigSimNode(participant, nullptr, &rig, std::move(log), options) {}
 
-RigSimNode::RigSimNode(dds::Participant& participant, std::unique_ptr<PlantRigPort> owned,
+RigSimNode::RigSimNode(dds::Participant& participant, std::unique_ptr<RigPort> owned,
                        RigPort* rig, std::shared_ptr<spdlog::logger> log,
                        RigSimNodeOptions options)
     : endpoints_(std::make_unique<Endpoints>(participant)),
@@ -122,9 +128,15 @@ RigSimNode::RigSimNode(dds::Participant& participant, std::unique_ptr<PlantRigPo
           std::chrono::system_clock::now().time_since_epoch())
           .count());
   Announce();
-  log_->info("rig '{}' ({}) ready as node {}: {} Hz, stroke +/-{} m, velocity {} m/s",
-             info_.rig_id, info_.kind, info_.node_id, info_.sample_rate_hz, info_.limits.stroke_m,
-             info_.limits.velocity_m_s);
+  if (info_.multi_channel()) {
+    log_->info("rig '{}' ({}) ready as node {}: {} Hz, {} drive channels, {} response channels",
+               info_.rig_id, info_.kind, info_.node_id, info_.sample_rate_hz,
+               info_.drive_channels.size(), info_.response_channels.size());
+  } else {
+    log_->info("rig '{}' ({}) ready as node {}: {} Hz, stroke +/-{} m, velocity {} m/s",
+               info_.rig_id, info_.kind, info_.node_id, info_.sample_rate_hz,
+               info_.limits.stroke_m, info_.limits.velocity_m_s);
+  }
 }
 
 RigSimNode::~RigSimNode() = default;
@@ -224,11 +236,11 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
   ResponseRecord response;
   try {
     const DriveRecord drive = FromMessage(*message);
-    // The one drive check (core::CheckDrive, from rest, at the plant's rate), before a single
-    // sample is played: a drive that fails it is never started.
-    const core::DriveVerdict verdict = core::CheckDrive(drive.drive_m, drive.sample_rate_hz,
-                                                        info_.sample_rate_hz, info_.limits);
-    if (!verdict.accepted) {
+    // The one drive check (DriveRefusal: core::CheckDrive from rest at the plant's rate, on
+    // every channel of a multi-channel rig), before a single sample is played: a drive that
+    // fails it is never started.
+    const std::string refusal = DriveRefusal(drive, info_);
+    if (!refusal.empty()) {
       // Checked before a single sample is played: a drive beyond the limits is never started.
       response.rig_id = drive.rig_id;
       response.campaign_id = drive.campaign_id;
@@ -237,7 +249,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
       response.sample_rate_hz = drive.sample_rate_hz;
       response.drive_checksum = message->checksum();
       response.rejected = true;
-      response.error = "drive refused: " + verdict.message;
+      response.error = refusal;
     } else {
       log_->info("playing drive {} of campaign {}", drive.iteration, drive.campaign_id);
       const auto start = std::chrono::steady_clock::now();
@@ -245,7 +257,7 @@ bool RigSimNode::ServeOne(std::chrono::milliseconds timeout) {
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       log_->info("played drive {} of campaign {}: {} samples in {:.2f} s{}{}", drive.iteration,
-                 drive.campaign_id, drive.drive_m.size(), seconds,
+                 drive.campaign_id, drive.samples_per_channel(), seconds,
                  response.stroke_limit_hit ? ", end stop hit" : "",
                  response.valve_saturated ? ", valve saturated" : "");
     }

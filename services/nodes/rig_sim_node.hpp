@@ -1,6 +1,7 @@
-// The rig node: announces its rig (RigInfo: id, rate, limits), answers each DriveFile for its
-// rig id with a Response, and never plays a drive that fails verification or exceeds the
-// limits (it answers rejected, with the reason). It plays on any rig_sim::Plant (the MSP25
+// The rig node: announces its rig (RigInfo: id, rate, limits; a multi-channel rig's channels
+// with their own limits), answers each DriveFile for its rig id with a Response, and never
+// plays a drive that fails verification or exceeds the limits (it answers rejected, with the
+// reason: DriveRefusal, services/campaign/rig_port.hpp). It plays on any rig_sim::Plant (the MSP25
 // simulator in `rigloop node rig-sim`) or on any RigPort: `rigloop node bridge` serves a
 // FileExchangeRig (services/bridge/file_exchange_rig.hpp), which files each drive for a real
 // controller, and inherits the claims, the drive check and the answers unchanged.
@@ -28,6 +29,7 @@
 
 namespace rigloop::rig_sim {
 class Plant;
+class MultiChannelPlant;
 }
 
 namespace rigloop::services {
@@ -55,6 +57,12 @@ class RigSimNode {
   //         plant.rig_id() on the domain.
   RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std::string kind,
              std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options = {});
+  // A multi-channel rig (a road simulator; not owned, must outlive the node): RigInfo announces
+  // every drive channel with its limits and every response channel (MultiChannelPlantRigPort),
+  // and only drives of exactly those channels that pass the per-channel check are played.
+  // @throws RigIdInUse as above.
+  RigSimNode(dds::Participant& participant, rig_sim::MultiChannelPlant& plant, std::string kind,
+             std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options = {});
   // Serves `rig` (not owned; must outlive the node): its info() is announced (kind included),
   // and every drive that passed the node's check is played by rig.Play. A rejected answer that
   // rig.Play returns once a stop was requested is not sent: a stopped node does not answer, and
@@ -74,14 +82,14 @@ class RigSimNode {
   const RigInfoRecord& info() const { return info_; }
 
  private:
-  RigSimNode(dds::Participant& participant, std::unique_ptr<PlantRigPort> owned, RigPort* rig,
+  RigSimNode(dds::Participant& participant, std::unique_ptr<RigPort> owned, RigPort* rig,
              std::shared_ptr<spdlog::logger> log, RigSimNodeOptions options);
   struct Endpoints;
   void Announce();
   void ReleaseEndedClaim();
   void WatchRivals();
   std::unique_ptr<Endpoints> endpoints_;
-  std::unique_ptr<PlantRigPort> plant_port_;  // when constructed over a Plant
+  std::unique_ptr<RigPort> plant_port_;  // when constructed over a plant
   RigPort& rig_;
   std::shared_ptr<spdlog::logger> log_;
   RigInfoRecord info_;  // as announced; serving_campaign_id is the claim

@@ -283,10 +283,12 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
   const std::string earlier = tmp + "/earlier";
   fs::create_directories(earlier);
   WriteText(earlier + "/summary.json", "{}\n");
-  // A multi-channel campaign's directory (its rig.yaml a road simulator's): not resumable yet.
+  // A multi-channel campaign's directory (its rig.yaml a road simulator's) stopped before its
+  // model: no session state, nothing to resume.
   const std::string resumable = tmp + "/resumable";
   fs::create_directories(resumable);
   WriteText(resumable + "/rig.yaml", ReadText(SourcePath(kRig)));
+  WriteText(resumable + "/campaign.yaml", kQuickSettings);
 
   const std::vector<BadCase> cases = {
       {"missing column",
@@ -334,14 +336,18 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
         config("c7.yaml",
                "identification:\n  level_m: 0.5\ncorrection:\n  safety:\n    policy: refuse\n")},
        "identification drive refused"},
-      {"processes mode",
-       {"--reference", good, "--mode", "processes"},
-       "multi-channel drives do not travel through the DDS process graph yet"},
+      {"attach",
+       {"--reference", good, "--mode", "processes", "--attach"},
+       "--attach: a road simulator's campaign starts its own rig node"},
       {"no reference", {}, "--reference FILE is needed"},
       {"earlier campaign", {"--reference", good, "--out", earlier}, "holds an earlier campaign"},
-      {"resume",
-       {"--reference", good, "--resume", resumable, "--out", resumable},
-       "a multi-channel campaign (road simulator) cannot be resumed yet"},
+      {"resume with nothing to resume",
+       {"--resume", resumable, "--out", resumable},
+       "nothing to resume (no session_state.txt); give --reference"},
+      {"resume with other settings",
+       {"--resume", resumable, "--out", resumable, "--max-iterations", "7"},
+       "correction.max_iterations is 7 here but 3 in the campaign (a resumed campaign keeps its "
+       "settings)"},
   };
   for (const BadCase& c : cases) {
     const std::string dir = tmp + "/out_" + std::to_string(&c - cases.data());

@@ -1,7 +1,8 @@
 // Two campaign summaries (summary.json, rigloop.campaign/2) compared field by field: every
 // number bit for bit (the resume promise is the uninterrupted run's result exactly, and both
 // are written with 17 significant digits), every text and flag equal, the same members in the
-// same order; wall times (`wall_s`, `timing_s`) are the only fields left out.
+// same order; wall times (`wall_s`, `timing_s`, and a multi-channel summary's `wall_time_s`) are
+// the only fields left out.
 #pragma once
 
 #include <cstring>
@@ -11,6 +12,10 @@
 #include "services/io/json_reader.hpp"
 
 namespace rigloop::testing {
+
+inline bool WallTime(const std::string& key) {
+  return key == "wall_s" || key == "timing_s" || key == "wall_time_s";
+}
 
 // The first difference between `a` and `b` below `path` ("iterations[2].gain: 0.5 vs 0.25"), or
 // "" when there is none.
@@ -44,10 +49,10 @@ inline std::string SummaryDifference(const services::io::JsonValue& a,
     case Type::kObject: {
       std::vector<std::pair<std::string, const services::io::JsonValue*>> x, y;
       for (const auto& [key, value] : a.members()) {
-        if (key != "wall_s" && key != "timing_s") x.emplace_back(key, &value);
+        if (!WallTime(key)) x.emplace_back(key, &value);
       }
       for (const auto& [key, value] : b.members()) {
-        if (key != "wall_s" && key != "timing_s") y.emplace_back(key, &value);
+        if (!WallTime(key)) y.emplace_back(key, &value);
       }
       if (x.size() != y.size()) return path + ": objects differ in their members";
       for (std::size_t i = 0; i < x.size(); ++i) {
