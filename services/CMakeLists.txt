@@ -67,6 +67,7 @@ rigloop_add_library(rigloop_services
     io/json_reader.cpp
     report/svg_plot.cpp
     report/campaign_report.cpp
+    report/multi_channel_report.cpp
     cli/report_command.cpp
     cli/security_command.cpp
     security/openssl.cpp

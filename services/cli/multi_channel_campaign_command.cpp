@@ -6,8 +6,9 @@
 // the rig node (`rigloop node rig-sim` on DIR/rig.yaml) as a child process and plays every drive
 // through it over DDS (services/campaign/dds_multi_channel_plant). Every input is checked before
 // a directory is written or anything is played: one line, exit 2. --resume DIR continues from
-// DIR's session state and recorded identification run (the same model fitted again). Not yet:
-// --attach, --model, report.html (docs/correction.md, "Several channels from the command line").
+// DIR's session state and recorded identification run (the same model fitted again). DIR/
+// report.html (services/report/multi_channel_report) whatever the outcome. Not yet: --attach,
+// --model (docs/correction.md, "Several channels from the command line").
 #include <yaml-cpp/yaml.h>
 
 #include <unistd.h>
@@ -36,6 +37,7 @@
 #include "services/dds/participant.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/logging.hpp"
+#include "services/report/multi_channel_report.hpp"
 #include "services/stop_signal.hpp"
 #include "services/supervisor.hpp"
 
@@ -110,6 +112,16 @@ void RequireSameRig(const rig_sim::MultiChannelPlant& local, const DdsMultiChann
     throw std::runtime_error("the rig node of '" + remote.rig_id() + "' (node " +
                              remote.info().node_id + ") announces " + why +
                              " than the rig file; refusing to play");
+  }
+}
+
+// DIR/report.html, whatever the outcome; a report that cannot be written is a warning.
+template <class Log>
+void WriteReport(const std::string& dir, Log& log) {
+  try {
+    log.info("report: {}", report::WriteMultiChannelReport(dir));
+  } catch (const std::exception& e) {
+    log.warn("no report written: {}", e.what());
   }
 }
 
@@ -339,6 +351,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     } catch (const std::runtime_error& e) {
       const std::string why = rig_down(e.what());
       directory.WriteFailure(why);
+      WriteReport(dir, *log);
       std::cerr << "campaign failed: " << why << "\n";
       return ExitCode(CampaignOutcome::kFailed);
     }
@@ -355,14 +368,17 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     if (StopRequested()) {
       directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what(),
                              CampaignOutcome::kStopped);
+      WriteReport(dir, *log);
       return ExitCode(CampaignOutcome::kStopped);
     }
     const std::string why = rig_down(e.what());
     directory.WriteFailure(why);
+    WriteReport(dir, *log);
     std::cerr << "campaign failed: " << why << "\n";
     return ExitCode(CampaignOutcome::kFailed);
   }
   const CampaignOutcome outcome = directory.WriteResult(result);
+  WriteReport(dir, *log);
 
   std::cout << "campaign " << ToString(outcome) << ": final worst e_rel "
             << result.final_worst_percent << " % after " << result.replays << " replays\n";

@@ -1,5 +1,6 @@
 // `rigloop report DIR [--out FILE.html]`: the campaign report of a campaign directory
-// (services/report/campaign_report.hpp), written atomically; prints the file's path.
+// (services/report/campaign_report.hpp; a road simulator's: services/report/
+// multi_channel_report.hpp), written atomically; prints the file's path.
 #include <iostream>
 #include <memory>
 
@@ -7,6 +8,7 @@
 
 #include "services/cli/commands.hpp"
 #include "services/report/campaign_report.hpp"
+#include "services/report/multi_channel_report.hpp"
 
 namespace rigloop::services::cli {
 
@@ -19,11 +21,17 @@ void RegisterReportCommand(CLI::App& root, CommandContext& context) {
       "report",
       "Write the campaign report of DIR: one self-contained XHTML file with inline SVG plots "
       "(summary, convergence, tracking, error, PSD, model vs H1, drive vs limits, fatigue "
-      "equivalence). Every campaign writes DIR/report.html when it ends.");
+      "equivalence; a road simulator's campaign: summary, e_rel per channel by iteration, the "
+      "kept drive per channel vs its limits). Every campaign writes DIR/report.html when it "
+      "ends.");
   cmd->add_option("DIR", options->dir, "Campaign directory")->required();
   cmd->add_option("--out", options->out, "Output file (default DIR/report.html)");
   cmd->callback([options, &context] {
-    std::cout << report::WriteCampaignReport(options->dir, {}, options->out) << "\n";
+    // A road simulator's directory: the multi-channel report (services/report/multi_channel_report).
+    std::cout << (report::IsMultiChannelCampaignDir(options->dir)
+                      ? report::WriteMultiChannelReport(options->dir, options->out)
+                      : report::WriteCampaignReport(options->dir, {}, options->out))
+              << "\n";
     context.exit_code = 0;
   });
 }

@@ -181,8 +181,35 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
   EXPECT_LE((drv.values - 1e3 * final_csv.values.rightCols(2)).cwiseAbs().maxCoeff(),
             peak_mm / 32752.0);
   EXPECT_EQ(CountLines(ReadText(dir + "/history.csv")), 5);
-  for (const char* file : {"campaign.yaml", "rig.yaml", "reference.csv", "identification.csv"}) {
+  for (const char* file : {"campaign.yaml", "rig.yaml", "reference.csv", "identification.csv",
+                           "session_state.txt", "report.html"}) {
     EXPECT_TRUE(fs::exists(dir + "/" + file)) << file;
+  }
+
+  // report.html (services/report/multi_channel_report): its three figures, each controlled
+  // channel's final e_rel exactly as summary.json's, and each drive channel's peak stroke as
+  // the drive check measures it on drive_final.csv.
+  const std::string report = ReadText(dir + "/report.html");
+  for (const char* id : {"id=\"fig-summary\"", "id=\"fig-convergence\"", "id=\"fig-limits\"",
+                         "Outcome: <b>max_iterations</b>"}) {
+    EXPECT_NE(report.find(id), std::string::npos) << id;
+  }
+  EXPECT_EQ(report.find("Not available"), std::string::npos);
+  const auto data_value = [&](const std::string& key) {
+    const std::size_t at = report.find("data-key=\"" + key + "\" data-value=\"");
+    if (at == std::string::npos) return std::string("(no " + key + ")");
+    const std::size_t begin = report.find("data-value=\"", at) + 12;
+    return report.substr(begin, report.find('"', begin) - begin);
+  };
+  for (const std::string channel : {"front.displacement", "rear.displacement"}) {
+    EXPECT_EQ(std::stod(data_value("final_percent." + channel)),
+              Member(final_percent, channel).Number())
+        << channel;
+  }
+  for (Eigen::Index c = 0; c < 2; ++c) {
+    const std::string name = c == 0 ? "front.drive" : "rear.drive";
+    const double peak = final_csv.values.col(c + 1).cwiseAbs().maxCoeff();
+    EXPECT_NEAR(std::stod(data_value("limits." + name + ".stroke_m")), peak, 1e-15) << name;
   }
 
   // The final drive played again by `rigloop simulate` (another noise stream) gives the

@@ -1,0 +1,361 @@
+#include "services/report/multi_channel_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "core/drive_check.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "services/io/atomic_file.hpp"
+#include "services/io/json_reader.hpp"
+#include "services/io/time_history.hpp"
+#include "services/report/svg_plot.hpp"
+
+namespace rigloop::services::report {
+namespace fs = std::filesystem;
+namespace {
+
+// One colour per channel, repeated past ten.
+const char* Colour(std::size_t i) {
+  static const char* kColours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b",
+                                   "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#d62728"};
+  return kColours[i % 10];
+}
+constexpr const char* kRed = "#d62728";
+
+std::string Fmt(const char* format, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, format, v);
+  return b;
+}
+std::string Exact(double v) { return Fmt("%.17g", v); }
+
+std::string Figure(const std::string& id, const std::string& title, const std::string& body,
+                   const std::string& caption) {
+  return "<figure id=\"" + id + "\"><h2>" + XmlEscape(title) + "</h2>" + body + "<figcaption>" +
+         XmlEscape(caption) + "</figcaption></figure>\n";
+}
+
+std::string Missing(const std::string& what) {
+  return "<p class=\"missing\">Not available: " + XmlEscape(what) + "</p>";
+}
+
+std::string Row(const std::string& label, const std::string& text, const std::string& key = "",
+                std::optional<double> value = std::nullopt) {
+  std::string cell = "<td";
+  if (!key.empty()) cell += " data-key=\"" + XmlEscape(key) + "\"";
+  if (value) cell += " data-value=\"" + Exact(*value) + "\"";
+  return "<tr><th>" + XmlEscape(label) + "</th>" + cell + ">" + XmlEscape(text) + "</td></tr>";
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string Joined(const io::JsonValue* list) {
+  std::string text;
+  if (list == nullptr) return text;
+  for (const io::JsonValue& item : list->items()) text += (text.empty() ? "" : ", ") + item.Text();
+  return text;
+}
+
+// What the directory holds; what it lacks is noted, never thrown.
+struct Data {
+  std::string dir;
+  std::vector<std::string> notes;
+  std::optional<io::JsonValue> summary;
+  std::vector<rig_sim::DriveChannel> drives;  // from rig.yaml
+  double fs = 0.0;
+  std::optional<io::TimeHistory> final_drive;
+  std::string outcome = "unknown", message;
+
+  void Try(const std::string& what, const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::exception& e) {
+      notes.push_back(what + ": " + e.what());
+    }
+  }
+  std::string Path(const std::string& name) const { return dir + "/" + name; }
+  bool Has(const std::string& name) const { return fs::exists(Path(name)); }
+};
+
+Data Load(const std::string& dir) {
+  Data d;
+  d.dir = dir;
+  if (d.Has("summary.json")) {
+    d.Try("summary.json", [&] {
+      d.summary = io::ParseJson(Slurp(d.Path("summary.json")));
+      d.outcome = d.summary->TextAt("status");
+      d.message = d.summary->TextAt("message");
+    });
+  } else {
+    d.notes.push_back("no summary.json: the campaign did not write a result (interrupted, or "
+                      "still running)");
+  }
+  if (d.Has("rig.yaml")) {
+    d.Try("rig.yaml", [&] {
+      const rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(d.Path("rig.yaml")));
+      d.drives = rig.drive_channels();
+      d.fs = rig.sample_rate_hz();
+    });
+  } else {
+    d.notes.push_back("no rig.yaml: the drive limits are not known");
+  }
+  if (d.Has("drive_final.csv")) {
+    d.Try("drive_final.csv", [&] {
+      d.final_drive = io::ReadTimeHistory(d.Path("drive_final.csv"), io::TimeHistoryFormat::kCsv);
+    });
+  }
+  return d;
+}
+
+std::string SummaryFigure(const Data& d) {
+  if (!d.summary) return Figure("fig-summary", "Summary", Missing("summary.json"), "");
+  const io::JsonValue& s = *d.summary;
+  std::string body = "<table class=\"summary\">";
+  body += Row("rig", s.TextAt("rig_id") + ", " + Fmt("%g", s.NumberAt("sample_rate_hz")) + " Hz",
+              "sample_rate_hz", s.NumberAt("sample_rate_hz"));
+  body += Row("drive channels", Joined(s.Find("drives")));
+  body += Row("controlled channels", Joined(s.Find("controlled")));
+  body += Row("method, coupling", s.TextAt("method") + ", " + s.TextAt("coupling"));
+  body += Row("model", s.TextAt("model"));
+  if (const io::JsonValue* check = s.Find("convergence_check")) {
+    body += Row("convergence check", check->TextAt("message"), "convergence_check.max_factor",
+                check->NumberAt("max_factor"));
+  }
+  const auto number = [&](const std::string& label, const std::string& key, const char* format,
+                          const std::string& unit) {
+    const io::JsonValue* v = s.Find(key);
+    if (v == nullptr || v->type() != io::JsonValue::Type::kNumber) return Row(label, "-", key);
+    return Row(label, Fmt(format, v->Number()) + unit, key, v->Number());
+  };
+  body += number("tolerance", "tolerance_percent", "%g", " %");
+  body += number("replays (with the identification run)", "replays", "%.0f", "");
+  body += number("best iteration", "best_iteration", "%.0f", "");
+  body += number("rollbacks", "rollbacks", "%.0f", "");
+  body += number("final worst e_rel", "final_worst_percent", "%.4g", " %");
+  if (const io::JsonValue* wall = s.Find("wall_time_s")) {
+    body += Row("wall time", Fmt("%.1f", wall->NumberAt("total")) + " s", "wall_time_s.total",
+                wall->NumberAt("total"));
+  }
+  body += "</table><table class=\"channels\"><tr><th>controlled channel</th><th>final e_rel</th>"
+          "<th>noise floor</th></tr>";
+  const io::JsonValue* finals = s.Find("final_percent");
+  const io::JsonValue* floors = s.Find("noise_floor_percent");
+  if (finals != nullptr) {
+    for (const auto& [name, value] : finals->members()) {
+      const io::JsonValue* floor = floors != nullptr ? floors->Find(name) : nullptr;
+      body += "<tr><th>" + XmlEscape(name) + "</th><td data-key=\"final_percent." +
+              XmlEscape(name) + "\" data-value=\"" + Exact(value.Number()) + "\">" +
+              Fmt("%.4g", value.Number()) + " %</td><td>" +
+              (floor != nullptr ? Fmt("%.4g", floor->Number()) + " %" : std::string("-")) +
+              "</td></tr>";
+    }
+  }
+  body += "</table>";
+  if (const io::JsonValue* candidates = s.Find("candidates")) {
+    body += "<table class=\"candidates\"><tr><th>candidate model: convergence check</th></tr>";
+    for (const io::JsonValue& c : candidates->items()) {
+      body += "<tr><td>" + XmlEscape(c.Text()) + "</td></tr>";
+    }
+    body += "</table>";
+  }
+  return Figure("fig-summary", "Summary", body,
+                "The campaign as summary.json states it; e_rel is the rms of r - y over the "
+                "evaluation window relative to the reference's, per controlled channel.");
+}
+
+std::string ConvergenceFigure(const Data& d) {
+  const io::JsonValue* iterations = d.summary ? d.summary->Find("iterations") : nullptr;
+  if (iterations == nullptr || iterations->items().empty()) {
+    return Figure("fig-convergence", "Convergence per channel", Missing("iterations"), "");
+  }
+  const std::vector<std::string> names = [&] {
+    std::vector<std::string> out;
+    if (const io::JsonValue* c = d.summary->Find("controlled")) {
+      for (const io::JsonValue& item : c->items()) out.push_back(item.Text());
+    }
+    return out;
+  }();
+  const auto n = static_cast<Eigen::Index>(iterations->items().size());
+  std::vector<PlotSeries> series;
+  std::vector<double> back_x, back_y;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    PlotSeries line;
+    line.name = names[c];
+    line.color = Colour(c);
+    line.x.resize(n);
+    line.y.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const io::JsonValue& it = iterations->items()[static_cast<std::size_t>(i)];
+      line.x(i) = it.NumberAt("index");
+      const io::JsonValue* e = it.Find("rel_rms_error_percent");
+      line.y(i) = e != nullptr ? e->NumberAt(names[c], std::numeric_limits<double>::quiet_NaN())
+                               : std::numeric_limits<double>::quiet_NaN();
+      if (c == 0 && it.Find("rolled_back") != nullptr && it.Find("rolled_back")->Bool()) {
+        back_x.push_back(it.NumberAt("index"));
+        back_y.push_back(it.NumberAt("worst_percent"));
+      }
+    }
+    series.push_back(line);
+  }
+  if (!back_x.empty()) {
+    PlotSeries back;
+    back.name = "rolled back (worst channel)";
+    back.color = kRed;
+    back.markers = true;
+    back.x = Eigen::Map<const Eigen::VectorXd>(back_x.data(), static_cast<Eigen::Index>(back_x.size()));
+    back.y = Eigen::Map<const Eigen::VectorXd>(back_y.data(), static_cast<Eigen::Index>(back_y.size()));
+    series.push_back(back);
+  }
+  PlotOptions o;
+  o.x_label = "iteration";
+  o.y_label = "e_rel (%)";
+  o.log_y = true;
+  const double tolerance = d.summary->NumberAt("tolerance_percent");
+  if (tolerance > 0) o.lines = {{tolerance, "tolerance", kRed}};
+  return Figure("fig-convergence", "Convergence per channel", RenderSvgPlot(o, series),
+                "e_rel of every controlled channel by iteration (log scale); the session decides "
+                "on the worst one; red points are iterations it rolled back.");
+}
+
+std::string LimitsFigure(const Data& d) {
+  if (!d.final_drive || d.drives.empty() || !(d.fs > 0)) {
+    return Figure("fig-limits", "Kept drive and each actuator's limits",
+                  Missing("drive_final.csv or rig.yaml"), "No drive to check.");
+  }
+  const io::TimeHistory& h = *d.final_drive;
+  std::string body = "<table class=\"limits\"><tr><th>drive channel</th><th>quantity</th>"
+                     "<th>peak</th><th>limit</th><th>margin left</th></tr>";
+  const auto margin = [](double peak, double limit) {
+    return limit > 0 ? Fmt("%.1f", 100.0 * (1.0 - peak / limit)) + " %"
+                     : std::string("not checked");
+  };
+  std::vector<PlotSeries> series;
+  const Eigen::Index n = h.values.rows();
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / d.fs;
+  double smallest_stroke = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < h.names.size(); ++c) {
+    const rig_sim::DriveChannel* channel = nullptr;
+    for (const auto& drive : d.drives) {
+      if (drive.name == h.names[c]) channel = &drive;
+    }
+    if (channel == nullptr) {
+      body += "<tr><th>" + XmlEscape(h.names[c]) + "</th><td colspan=\"4\" class=\"missing\">not "
+              "a drive channel of the rig</td></tr>";
+      continue;
+    }
+    const core::RigLimits& lim = channel->limits;
+    smallest_stroke = std::min(smallest_stroke, lim.stroke_m);
+    const Eigen::VectorXd x = h.values.col(static_cast<Eigen::Index>(c));
+    const core::DrivePeaks peaks = core::DrivePeaksOf(x, d.fs, core::DriveCheckOptions{});
+    const std::string key = "limits." + channel->name;
+    const auto row = [&](const std::string& quantity, const std::string& what, double peak,
+                         const std::string& shown, const std::string& limit_text, double limit) {
+      return "<tr><th>" + XmlEscape(channel->name) + "</th><td>" + quantity + "</td><td data-key=\"" +
+             XmlEscape(key + "." + what) + "\" data-value=\"" + Exact(peak) + "\">" + shown +
+             "</td><td>" + limit_text + "</td><td>" + margin(peak, limit) + "</td></tr>";
+    };
+    body += row("stroke", "stroke_m", peaks.stroke_m, Fmt("%.3f", peaks.stroke_m * 1e3) + " mm",
+                Fmt("%.1f", lim.stroke_m * 1e3) + " mm", lim.stroke_m);
+    body += row("velocity", "velocity_m_s", peaks.velocity_m_s,
+                Fmt("%.3f", peaks.velocity_m_s) + " m/s", Fmt("%.2f", lim.velocity_m_s) + " m/s",
+                lim.velocity_m_s);
+    body += row("acceleration", "acceleration_m_s2", peaks.acceleration_m_s2,
+                Fmt("%.2f", peaks.acceleration_m_s2) + " m/s^2",
+                lim.acceleration_m_s2 > 0 ? Fmt("%.1f", lim.acceleration_m_s2) + " m/s^2"
+                                          : std::string("not set"),
+                lim.acceleration_m_s2);
+    PlotSeries line;
+    line.name = channel->name;
+    line.color = Colour(c);
+    line.x = t;
+    line.y = x * 1e3;
+    series.push_back(line);
+  }
+  body += "</table>";
+  PlotOptions o;
+  o.x_label = "time (s)";
+  o.y_label = "drive (mm)";
+  if (std::isfinite(smallest_stroke)) {
+    o.lines = {{smallest_stroke * 1e3, "+stroke (smallest)", kRed},
+               {-smallest_stroke * 1e3, "-stroke (smallest)", kRed}};
+  }
+  body = RenderSvgPlot(o, series) + body;
+  return Figure("fig-limits", "Kept drive and each actuator's limits", body,
+                "The drive the rig will play, per actuator, from rest and back, against that "
+                "actuator's stroke, velocity and acceleration limits (the drive check's "
+                "differences): the margin is what is left.");
+}
+
+}  // namespace
+
+bool IsMultiChannelCampaignDir(const std::string& dir) {
+  return fs::exists(dir + "/rig.yaml") && IsRoadRigConfig(dir + "/rig.yaml");
+}
+
+std::string MultiChannelReportXhtml(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw std::invalid_argument("report: no campaign directory " + dir);
+  Data d = Load(dir);
+  std::string figures;
+  const auto add = [&](const std::string& what, const std::function<std::string()>& f) {
+    try {
+      figures += f();
+    } catch (const std::exception& e) {
+      d.notes.push_back(what + ": " + e.what());
+    }
+  };
+  add("summary", [&] { return SummaryFigure(d); });
+  add("convergence", [&] { return ConvergenceFigure(d); });
+  add("limits", [&] { return LimitsFigure(d); });
+  const bool good = d.outcome == "converged" || d.outcome == "at_floor" ||
+                    d.outcome == "stalled" || d.outcome == "max_iterations";
+  const std::string name = XmlEscape(fs::path(dir).filename().string());
+  std::string html;
+  html += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!DOCTYPE html>\n";
+  html += "<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\" xml:lang=\"en\"><head>"
+          "<meta charset=\"UTF-8\"/>";
+  html += "<title>rigloop multi-channel campaign report: " + name + "</title>";
+  html += "<style>body{font-family:sans-serif;margin:1.5em;max-width:960px;color:#222}"
+          "figure{margin:0 0 2em 0;border-top:1px solid #ccc}"
+          "figcaption{font-style:italic;color:#444}table{border-collapse:collapse;margin:.5em 0}"
+          "th,td{border:1px solid #ccc;padding:2px 8px;text-align:left}"
+          ".outcome{padding:.6em;font-size:1.2em}.good{background:#e5f5e0}"
+          ".bad{background:#fde0dd}.missing{color:#a00}</style></head><body>\n";
+  html += "<h1>Multi-channel campaign report: " + name + "</h1>\n";
+  html += "<p class=\"outcome " + std::string(good ? "good" : "bad") +
+          "\" id=\"outcome\">Outcome: <b>" + XmlEscape(d.outcome) + "</b>" +
+          (d.message.empty() ? "" : ": " + XmlEscape(d.message)) + "</p>\n";
+  if (!d.notes.empty()) {
+    html += "<ul class=\"notes\">";
+    for (const std::string& n : d.notes) html += "<li>" + XmlEscape(n) + "</li>";
+    html += "</ul>\n";
+  }
+  html += figures;
+  html += "<p class=\"footer\">Directory " + XmlEscape(dir) +
+          ". Plots are decimated for drawing (min/max per bucket); every figure is computed on "
+          "the full records.</p></body></html>\n";
+  return html;
+}
+
+std::string WriteMultiChannelReport(const std::string& dir, std::string out_file) {
+  if (out_file.empty()) out_file = dir + "/report.html";
+  io::WriteFileAtomically(out_file, MultiChannelReportXhtml(dir));
+  return out_file;
+}
+
+}  // namespace rigloop::services::report
