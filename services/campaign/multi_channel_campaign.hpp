@@ -5,8 +5,9 @@
 // or state-space PEM), the matrix inverse, its convergence check against the H1 on the coherent
 // bins, then the multi-channel session until it ends. Every drive passes the per-channel safety
 // pass (correction/) before the plant's own RequireSafeDrives. `rigloop campaign` runs it on a
-// road simulator in process (services/cli/multi_channel_campaign_command.cpp); not yet behind
-// DDS.
+// road simulator (services/cli/multi_channel_campaign_command.cpp), in process or, with
+// `--mode processes`, on the rig node over DDS (services/campaign/dds_multi_channel_plant.hpp);
+// ResumeMultiChannelCampaign continues an interrupted one.
 #pragma once
 
 #include <Eigen/Core>
