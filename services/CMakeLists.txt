@@ -22,6 +22,7 @@ rigloop_add_library(rigloop_services
     campaign/rig_port.cpp
     campaign/dds_identifier_port.cpp
     campaign/dds_rig_port.cpp
+    campaign/dds_multi_channel_plant.cpp
     campaign/graph_campaign.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp
@@ -67,6 +68,7 @@ rigloop_add_library(rigloop_services
     io/json_reader.cpp
     report/svg_plot.cpp
     report/campaign_report.cpp
+    report/multi_channel_report.cpp
     cli/report_command.cpp
     cli/security_command.cpp
     security/openssl.cpp

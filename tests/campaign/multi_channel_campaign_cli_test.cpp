@@ -181,8 +181,35 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
   EXPECT_LE((drv.values - 1e3 * final_csv.values.rightCols(2)).cwiseAbs().maxCoeff(),
             peak_mm / 32752.0);
   EXPECT_EQ(CountLines(ReadText(dir + "/history.csv")), 5);
-  for (const char* file : {"campaign.yaml", "rig.yaml", "reference.csv", "identification.csv"}) {
+  for (const char* file : {"campaign.yaml", "rig.yaml", "reference.csv", "identification.csv",
+                           "session_state.txt", "report.html"}) {
     EXPECT_TRUE(fs::exists(dir + "/" + file)) << file;
+  }
+
+  // report.html (services/report/multi_channel_report): its three figures, each controlled
+  // channel's final e_rel exactly as summary.json's, and each drive channel's peak stroke as
+  // the drive check measures it on drive_final.csv.
+  const std::string report = ReadText(dir + "/report.html");
+  for (const char* id : {"id=\"fig-summary\"", "id=\"fig-convergence\"", "id=\"fig-limits\"",
+                         "Outcome: <b>max_iterations</b>"}) {
+    EXPECT_NE(report.find(id), std::string::npos) << id;
+  }
+  EXPECT_EQ(report.find("Not available"), std::string::npos);
+  const auto data_value = [&](const std::string& key) {
+    const std::size_t at = report.find("data-key=\"" + key + "\" data-value=\"");
+    if (at == std::string::npos) return std::string("(no " + key + ")");
+    const std::size_t begin = report.find("data-value=\"", at) + 12;
+    return report.substr(begin, report.find('"', begin) - begin);
+  };
+  for (const std::string channel : {"front.displacement", "rear.displacement"}) {
+    EXPECT_EQ(std::stod(data_value("final_percent." + channel)),
+              Member(final_percent, channel).Number())
+        << channel;
+  }
+  for (Eigen::Index c = 0; c < 2; ++c) {
+    const std::string name = c == 0 ? "front.drive" : "rear.drive";
+    const double peak = final_csv.values.col(c + 1).cwiseAbs().maxCoeff();
+    EXPECT_NEAR(std::stod(data_value("limits." + name + ".stroke_m")), peak, 1e-15) << name;
   }
 
   // The final drive played again by `rigloop simulate` (another noise stream) gives the
@@ -283,10 +310,12 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
   const std::string earlier = tmp + "/earlier";
   fs::create_directories(earlier);
   WriteText(earlier + "/summary.json", "{}\n");
-  // A multi-channel campaign's directory (its rig.yaml a road simulator's): not resumable yet.
+  // A multi-channel campaign's directory (its rig.yaml a road simulator's) stopped before its
+  // model: no session state, nothing to resume.
   const std::string resumable = tmp + "/resumable";
   fs::create_directories(resumable);
   WriteText(resumable + "/rig.yaml", ReadText(SourcePath(kRig)));
+  WriteText(resumable + "/campaign.yaml", kQuickSettings);
 
   const std::vector<BadCase> cases = {
       {"missing column",
@@ -338,14 +367,18 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
         config("c7.yaml",
                "identification:\n  level_m: 0.5\ncorrection:\n  safety:\n    policy: refuse\n")},
        "identification drive refused"},
-      {"processes mode",
-       {"--reference", good, "--mode", "processes"},
-       "multi-channel drives do not travel through the DDS process graph yet"},
+      {"attach",
+       {"--reference", good, "--mode", "processes", "--attach"},
+       "--attach: a road simulator's campaign starts its own rig node"},
       {"no reference", {}, "--reference FILE is needed"},
       {"earlier campaign", {"--reference", good, "--out", earlier}, "holds an earlier campaign"},
-      {"resume",
-       {"--reference", good, "--resume", resumable, "--out", resumable},
-       "a multi-channel campaign (road simulator) cannot be resumed yet"},
+      {"resume with nothing to resume",
+       {"--resume", resumable, "--out", resumable},
+       "nothing to resume (no session_state.txt); give --reference"},
+      {"resume with other settings",
+       {"--resume", resumable, "--out", resumable, "--max-iterations", "7"},
+       "correction.max_iterations is 7 here but 3 in the campaign (a resumed campaign keeps its "
+       "settings)"},
   };
   for (const BadCase& c : cases) {
     const std::string dir = tmp + "/out_" + std::to_string(&c - cases.data());
