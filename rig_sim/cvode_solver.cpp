@@ -8,6 +8,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <stdexcept>
@@ -65,6 +66,7 @@ struct CvodeSolver::Impl {
   std::unique_ptr<_generic_SUNLinearSolver, LinearSolverDeleter> linear_solver;
   std::unique_ptr<void, CvodeMemDeleter> mem;
   double initial_step = 0.0;
+  double relative_tolerance = 0.0;
   double t = 0.0;
   std::string last_error;
   std::exception_ptr callback_exception;
@@ -73,7 +75,8 @@ struct CvodeSolver::Impl {
   static int RhsTrampoline(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
     auto* self = static_cast<Impl*>(user_data);
     try {
-      return self->system->Rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot)) ? 0 : 1;
+      // Every vector here is a serial one (made by N_VNew_Serial or cloned from one).
+      return self->system->Rhs(t, NV_DATA_S(y), NV_DATA_S(ydot)) ? 0 : 1;
     } catch (...) {
       self->callback_exception = std::current_exception();
       return -1;
@@ -86,11 +89,26 @@ struct CvodeSolver::Impl {
     try {
       double* data = SUNDenseMatrix_Data(jac);
       std::fill(data, data + static_cast<std::ptrdiff_t>(self->n) * self->n, 0.0);
-      return self->system->Jacobian(t, N_VGetArrayPointer(y), data) ? 0 : 1;
+      return self->system->Jacobian(t, NV_DATA_S(y), data) ? 0 : 1;
     } catch (...) {
       self->callback_exception = std::current_exception();
       return -1;
     }
+  }
+
+  // The error weights w_i = 1 / (rtol |y_i| + atol_i), computed as CVODE's own weights for
+  // CVodeSVtolerances (|y|, then rtol |y| + 1 atol, then the reciprocal: the same operations, so
+  // the same weights bit for bit), without its four vector operations through the library.
+  // The absolute tolerances are > 0 (checked in the constructor), so, as CVODE with them, no
+  // weight is tested for a zero denominator.
+  static int ErrorWeights(N_Vector y, N_Vector ewt, void* user_data) {
+    const auto* self = static_cast<const Impl*>(user_data);
+    const double* yd = NV_DATA_S(y);
+    const double* atol = NV_DATA_S(self->abstol.get());
+    double* w = NV_DATA_S(ewt);
+    const double rtol = self->relative_tolerance;
+    for (int i = 0; i < self->n; ++i) w[i] = 1.0 / (rtol * std::abs(yd[i]) + atol[i]);
+    return 0;
   }
 
   static void ErrorHandler(int /*error_code*/, const char* /*module*/, const char* function,
@@ -135,6 +153,7 @@ CvodeSolver::CvodeSolver(OdeSystem& system, const CvodeOptions& options)
   s.system = &system;
   s.n = n;
   s.initial_step = options.initial_step;
+  s.relative_tolerance = options.relative_tolerance;
 
   SUNContext ctx = nullptr;
   Check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
@@ -159,7 +178,7 @@ CvodeSolver::CvodeSolver(OdeSystem& system, const CvodeOptions& options)
   Check(CVodeSetErrHandlerFn(mem, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
   Check(CVodeInit(mem, &Impl::RhsTrampoline, 0.0, s.y.get()), "CVodeInit");
   Check(CVodeSetUserData(mem, &s), "CVodeSetUserData");
-  Check(CVodeSVtolerances(mem, options.relative_tolerance, s.abstol.get()), "CVodeSVtolerances");
+  Check(CVodeWFtolerances(mem, &Impl::ErrorWeights), "CVodeWFtolerances");
   Check(CVodeSetLinearSolver(mem, s.linear_solver.get(), s.matrix.get()), "CVodeSetLinearSolver");
   Check(CVodeSetJacFn(mem, &Impl::JacTrampoline), "CVodeSetJacFn");
   Check(CVodeSetMaxNumSteps(mem, options.max_steps), "CVodeSetMaxNumSteps");

@@ -14,22 +14,69 @@ namespace {
 inline sunindextype Length(N_Vector v) { return NV_LENGTH_S(v); }
 inline realtype* Data(N_Vector v) { return NV_DATA_S(v); }
 
+// The loops below are written for a length fixed at compile time (the MSP25's hydraulics have
+// 5 states, 7 with the frame: ForEachLength picks the instance) and for any length (N = 0).
+// With N fixed the elements are read into registers before any is stored, so a result that is
+// one of the operands (z == x, CVODE's in-place updates) needs no aliasing checks; each element
+// only depends on the same element of the operands, so the order of the stores does not matter.
+template <int N>
+inline sunindextype Fixed(sunindextype n) {
+  return N > 0 ? N : n;
+}
+
+// Calls body.template operator()<N>() with N = 5, 7 or 0 (any length).
+template <typename Body>
+inline auto ForEachLength(sunindextype n, Body&& body) {
+  if (n == 5) return body.template operator()<5>();
+  if (n == 7) return body.template operator()<7>();
+  return body.template operator()<0>();
+}
+
 // z = a x + b y as the serial implementation computes it. Its special cases for a or b of ±1
 // (x + y, x - y, a x + y, b y - x, ...) give the values of the plain formula bit for bit (a
 // product by ±1 and a negation are exact, a sum commutes); only a == b, computed as a (x + y),
 // and a == -b, as a (x - y), round differently, so those two are kept.
-void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
-  const sunindextype n = Length(x);
-  const realtype* xd = Data(x);
-  const realtype* yd = Data(y);
-  realtype* zd = Data(z);
-  if (a == b) {
+template <int N>
+inline void LinearSumData(realtype a, const realtype* xd, realtype b, const realtype* yd,
+                          realtype* zd, sunindextype n_runtime) {
+  const sunindextype n = Fixed<N>(n_runtime);
+  if constexpr (N > 0) {
+    realtype r[N];
+    if (a == b) {
+      for (int i = 0; i < N; ++i) r[i] = a * (xd[i] + yd[i]);
+    } else if (a == -b) {
+      for (int i = 0; i < N; ++i) r[i] = a * (xd[i] - yd[i]);
+    } else {
+      for (int i = 0; i < N; ++i) r[i] = a * xd[i] + b * yd[i];
+    }
+    for (int i = 0; i < N; ++i) zd[i] = r[i];
+  } else if (a == b) {
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
   } else if (a == -b) {
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
   } else {
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
   }
+}
+
+template <int N>
+inline void ScaleData(realtype c, const realtype* xd, realtype* zd, sunindextype n_runtime) {
+  const sunindextype n = Fixed<N>(n_runtime);
+  if constexpr (N > 0) {
+    realtype r[N];
+    for (int i = 0; i < N; ++i) r[i] = c * xd[i];
+    for (int i = 0; i < N; ++i) zd[i] = r[i];
+  } else {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
+  }
+}
+
+void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const realtype* xd = Data(x);
+  const realtype* yd = Data(y);
+  realtype* zd = Data(z);
+  const sunindextype n = Length(x);
+  ForEachLength(n, [&]<int N>() { LinearSumData<N>(a, xd, b, yd, zd, n); });
 }
 
 void Const(realtype c, N_Vector z) {
@@ -52,7 +99,8 @@ void Div(N_Vector x, N_Vector y, N_Vector z) {
 void Scale(realtype c, N_Vector x, N_Vector z) {
   const realtype* xd = Data(x);
   realtype* zd = Data(z);
-  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = c * xd[i];
+  const sunindextype n = Length(x);
+  ForEachLength(n, [&]<int N>() { ScaleData<N>(c, xd, zd, n); });
 }
 
 void Abs(N_Vector x, N_Vector z) {
@@ -89,14 +137,18 @@ realtype MaxNorm(N_Vector x) {
   return max;
 }
 
+// The sum runs in index order, as the library's.
 realtype WSqrSum(N_Vector x, N_Vector w) {
   const realtype *xd = Data(x), *wd = Data(w);
-  realtype sum = 0.0;
-  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
-    const realtype p = xd[i] * wd[i];
-    sum += p * p;
-  }
-  return sum;
+  const sunindextype n = Length(x);
+  return ForEachLength(n, [&]<int N>() {
+    realtype sum = 0.0;
+    for (sunindextype i = 0, m = Fixed<N>(n); i < m; ++i) {
+      const realtype p = xd[i] * wd[i];
+      sum += p * p;
+    }
+    return sum;
+  });
 }
 
 realtype WSqrSumMask(N_Vector x, N_Vector w, N_Vector id) {
@@ -188,6 +240,71 @@ realtype MinQuotient(N_Vector num, N_Vector denom) {
     }
   }
   return min;
+}
+
+// ---- fused and vector-array operations ---------------------------------------------------
+
+// Each does what SUNDIALS' generic layer does when the operation is unset: a loop of the
+// vector's own N_VScale / N_VLinearSum / N_VDotProd / N_VWrmsNorm over the vectors, the same
+// operations on the same operands in the same order; only the dispatch through the library's
+// wrappers, one per vector, goes.
+
+// z = c_0 X_0, then z = c_i X_i + 1 z for i = 1 .. nvec - 1 (as N_VScale, then N_VLinearSum).
+int LinearCombination(int nvec, realtype* c, N_Vector* x, N_Vector z) {
+  const sunindextype n = Length(z);
+  realtype* zd = Data(z);
+  ForEachLength(n, [&]<int N>() {
+    ScaleData<N>(c[0], Data(x[0]), zd, n);
+    for (int i = 1; i < nvec; ++i) LinearSumData<N>(c[i], Data(x[i]), 1.0, zd, zd, n);
+  });
+  return 0;
+}
+
+// Z_i = a_i x + 1 Y_i.
+int ScaleAddMulti(int nvec, realtype* a, N_Vector x, N_Vector* y, N_Vector* z) {
+  const sunindextype n = Length(x);
+  const realtype* xd = Data(x);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) LinearSumData<N>(a[i], xd, 1.0, Data(y[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int DotProdMulti(int nvec, N_Vector x, N_Vector* y, realtype* dotprods) {
+  for (int i = 0; i < nvec; ++i) dotprods[i] = DotProd(x, y[i]);
+  return 0;
+}
+
+int LinearSumVectorArray(int nvec, realtype a, N_Vector* x, realtype b, N_Vector* y,
+                         N_Vector* z) {
+  const sunindextype n = Length(z[0]);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) LinearSumData<N>(a, Data(x[i]), b, Data(y[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int ScaleVectorArray(int nvec, realtype* c, N_Vector* x, N_Vector* z) {
+  const sunindextype n = Length(z[0]);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) ScaleData<N>(c[i], Data(x[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int ConstVectorArray(int nvec, realtype c, N_Vector* z) {
+  for (int i = 0; i < nvec; ++i) Const(c, z[i]);
+  return 0;
+}
+
+int WrmsNormVectorArray(int nvec, N_Vector* x, N_Vector* w, realtype* norms) {
+  for (int i = 0; i < nvec; ++i) norms[i] = WrmsNorm(x[i], w[i]);
+  return 0;
+}
+
+int WrmsNormMaskVectorArray(int nvec, N_Vector* x, N_Vector* w, N_Vector id, realtype* norms) {
+  for (int i = 0; i < nvec; ++i) norms[i] = WrmsNormMask(x[i], w[i], id);
+  return 0;
 }
 
 // ---- dense SUNMatrix -------------------------------------------------------------------------
@@ -357,6 +474,14 @@ void InstallVectorOps(N_Vector v) {
   ops->nvminquotientlocal = MinQuotient;
   ops->nvwsqrsumlocal = WSqrSum;
   ops->nvwsqrsummasklocal = WSqrSumMask;
+  ops->nvlinearcombination = LinearCombination;
+  ops->nvscaleaddmulti = ScaleAddMulti;
+  ops->nvdotprodmulti = DotProdMulti;
+  ops->nvlinearsumvectorarray = LinearSumVectorArray;
+  ops->nvscalevectorarray = ScaleVectorArray;
+  ops->nvconstvectorarray = ConstVectorArray;
+  ops->nvwrmsnormvectorarray = WrmsNormVectorArray;
+  ops->nvwrmsnormmaskvectorarray = WrmsNormMaskVectorArray;
 }
 
 void InstallDenseMatrixOps(SUNMatrix a) {
