@@ -96,7 +96,33 @@ double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_vel
 }
 
 bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
-  const double xv = y[kSpool], wv = y[kSpoolVelocity];
+  // Spool.
+  ydot[kSpool] = y[kSpoolVelocity];
+  ydot[kSpoolVelocity] = SpoolAcceleration(command_, y[kSpool], y[kSpoolVelocity]);
+
+  double f_gas = 0.0;
+  if (!HydraulicRhs(t, y, ydot, &f_gas)) return false;
+
+  // Anti-alias filters.
+  const double x = y[kPosition], fh = y[kDamperForce];
+  const double w = omega_aa_;
+  const double* ax = y + kAntiAliasX;
+  double* dax = ydot + kAntiAliasX;
+  dax[0] = w * ax[1];
+  dax[1] = w * (x - ax[0]) - kTwoZetaAa1 * w * ax[1];
+  dax[2] = w * ax[3];
+  dax[3] = w * (ax[0] - ax[2]) - kTwoZetaAa2 * w * ax[3];
+  const double* af = y + kAntiAliasF;
+  double* daf = ydot + kAntiAliasF;
+  daf[0] = w * af[1];
+  daf[1] = w * (fh + f_gas - af[0]) - kTwoZetaAa1 * w * af[1];
+  daf[2] = w * af[3];
+  daf[3] = w * (af[0] - af[2]) - kTwoZetaAa2 * w * af[3];
+  return true;
+}
+
+bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double* gas_force) const {
+  const double xv = y[kSpool];
   const double pa = y[kPressureA], pb = y[kPressureB];
   const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
   // The specimen's stroke and rate (relative to the crosshead with the frame resonance).
@@ -104,18 +130,16 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
   const double vs = frame_ ? v - y[kFrameVelocity] : v;
   const double ps = SupplyPressure(t);
 
-  // Spool.
-  ydot[kSpool] = wv;
-  ydot[kSpoolVelocity] = SpoolAcceleration(command_, xv, wv);
-
   // Valve lands.
   const LandOpenings o = Openings(c_.valve, xv);
   const double qa = ValveFlow(c_, kv_, o.pa_bt, o.pb_at, o.dpa_bt, o.dpb_at, pa, ps).q;
   const double qb = ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, pb, ps).q;
   const double q_cross = CrossFlow(c_, k_bypass_, pa - pb, nullptr);
 
-  // Chambers.
-  const double va = ChamberVolume(c_, x, true), vb = ChamberVolume(c_, x, false);
+  // Chambers (ChamberVolume's V_0 + A (S/2 ± x), with A computed once).
+  const double half = 0.5 * c_.actuator.stroke_m;
+  const double va = c_.actuator.dead_volume_m3 + area_ * (half + x);
+  const double vb = c_.actuator.dead_volume_m3 + area_ * (half - x);
   if (!(va > 0.0) || !(vb > 0.0)) return false;  // far beyond an end stop: retry smaller
   ydot[kPressureA] = BulkModulus(c_.oil, pa).value / va * (qa - area_ * v - q_cross);
   ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
@@ -136,21 +160,6 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
   }
 
-  // Anti-alias filters.
-  const double w = omega_aa_;
-  const double* ax = y + kAntiAliasX;
-  double* dax = ydot + kAntiAliasX;
-  dax[0] = w * ax[1];
-  dax[1] = w * (x - ax[0]) - kTwoZetaAa1 * w * ax[1];
-  dax[2] = w * ax[3];
-  dax[3] = w * (ax[0] - ax[2]) - kTwoZetaAa2 * w * ax[3];
-  const double* af = y + kAntiAliasF;
-  double* daf = ydot + kAntiAliasF;
-  daf[0] = w * af[1];
-  daf[1] = w * (fh + f_gas - af[0]) - kTwoZetaAa1 * w * af[1];
-  daf[2] = w * af[3];
-  daf[3] = w * (af[0] - af[2]) - kTwoZetaAa2 * w * af[3];
-
   // Crosshead.
   if (frame_) {
     const auto& f = c_.disturbances.frame;
@@ -159,6 +168,7 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
         (fh + f_gas - f.stiffness_n_m * y[kFramePosition] - frame_damping_ * y[kFrameVelocity]) /
         f.mass_kg;
   }
+  *gas_force = f_gas;
   return true;
 }
 
@@ -397,7 +407,9 @@ bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
   full_[kSpool] = track_->Position(t);
   full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
   for (int i = 0; i < count_; ++i) full_[FullIndex(i)] = y[i];
-  if (!dynamics_->Rhs(t, full_, full_dot_)) return false;
+  // Only the hydraulic and mechanical derivatives: the spool's and the filters' are not needed.
+  double f_gas = 0.0;
+  if (!dynamics_->HydraulicRhs(t, full_, full_dot_, &f_gas)) return false;
   for (int i = 0; i < count_; ++i) ydot[i] = full_dot_[FullIndex(i)];
   return true;
 }

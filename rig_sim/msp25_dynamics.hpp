@@ -81,6 +81,10 @@ class Msp25Dynamics final : public OdeSystem {
   bool frame() const { return frame_; }
   bool Rhs(double t, const double* y, double* ydot) override;
   bool Jacobian(double t, const double* y, double* jac) override;
+  // The derivatives of the hydraulic and mechanical states alone (p_A, p_B, x, v, F_h and the
+  // crosshead's z, ż), the same values as Rhs writes there, and the gas force F_gas of the
+  // specimen's stroke; the other entries of ydot are left as they are. False where Rhs is.
+  bool HydraulicRhs(double t, const double* y, double* ydot, double* gas_force) const;
 
   // The spool acceleration dw_v/dt for a held command u (the spool is a one-way cascade: nothing
   // downstream acts on it, so it can be integrated on its own; see SpoolTrack).

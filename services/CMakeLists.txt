@@ -39,6 +39,7 @@ rigloop_add_library(rigloop_services
     io/rpc3.cpp
     io/time_history.cpp
     io/csv.cpp
+    io/g12_text.cpp
     io/file_bytes.cpp
     cli/identify_command.cpp
     cli/convert_command.cpp

@@ -10,6 +10,7 @@ rigloop_add_unit_test(polynomial_model_test SOURCES polynomial_model_test.cpp DE
 rigloop_add_unit_test(polynomial_estimation_test SOURCES polynomial_estimation_test.cpp
                       DEPS rigloop_core LABELS unit TIMEOUT 60)
 rigloop_add_unit_test(csv_test SOURCES csv_test.cpp DEPS rigloop_services LABELS unit TIMEOUT 30)
+rigloop_add_unit_test(g12_text_test SOURCES g12_text_test.cpp DEPS rigloop_services LABELS unit TIMEOUT 60)
 rigloop_add_unit_test(identify_command_test SOURCES identify_command_test.cpp DEPS rigloop_core
                       LABELS unit
                       TIMEOUT 120)

@@ -17,7 +17,6 @@
 // writes t, the drives and every response channel by its name (RPC III: m as mm). --resample,
 // --rate, --units, --seed as for the MSP25.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -40,6 +39,7 @@
 #include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/io/g12_text.hpp"
 #include "services/io/time_history.hpp"
 #include "services/stop_signal.hpp"
 
@@ -355,14 +355,12 @@ int RunSimulate(const SimulateOptions& o) {
       out << "t";
       for (const std::string& name : names) out << "," << name;
       out << "\n";
-      // Every number as the stream's precision 12 wrote it (%.12g), by std::to_chars (the
-      // standard defines it so) without the stream's formatting per number: one write per row.
+      // Every number as the stream's precision 12 wrote it (%.12g, io::WriteG12) without the
+      // stream's formatting per number: one write per row.
       std::string row;
-      char number[32];  // %.12g of any double: sign, 12 digits, point, e-308
+      char number[io::kG12MaxChars];
       const auto append = [&row, &number](double value) {
-        row.append(number,
-                   std::to_chars(number, number + sizeof number, value, std::chars_format::general,
-                                 12).ptr);
+        row.append(number, io::WriteG12(number, number + sizeof number, value));
       };
       for (Eigen::Index i = 0; i < drive.drive.size(); ++i) {
         row.clear();

@@ -8,6 +8,7 @@
 
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/io/g12_text.hpp"
 
 namespace rigloop::services::io {
 
@@ -123,8 +124,9 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
       out << "t";
       for (const std::string& name : history.names) out << ',' << name;
       out << '\n';
-      // std::to_chars with a precision writes what printf's %.10f and %.12g write (the standard
-      // defines it so), without the format parsing and the locale: one row per buffer.
+      // std::to_chars with a precision writes what printf's %.10f writes (the standard defines
+      // it so), WriteG12 what %.12g writes, without the format parsing and the locale: one row
+      // per buffer.
       std::string row;
       char number[400];  // any double at %.10f fits (309 digits, the point, 10 decimals)
       for (Eigen::Index i = 0; i < history.samples(); ++i) {
@@ -134,8 +136,7 @@ Rpc3WriteReport WriteTimeHistory(const std::string& path, const TimeHistory& his
                                          std::chars_format::fixed, 10).ptr);
         for (Eigen::Index c = 0; c < history.channels(); ++c) {
           row += ',';
-          row.append(number, std::to_chars(number, number + sizeof number, history.values(i, c),
-                                           std::chars_format::general, 12).ptr);
+          row.append(number, WriteG12(number, number + sizeof number, history.values(i, c)));
         }
         row += '\n';
         out.write(row.data(), static_cast<std::streamsize>(row.size()));

@@ -1,0 +1,121 @@
+#include "services/io/g12_text.hpp"
+
+#include <charconv>
+#include <cstdint>
+#include <cstring>
+
+namespace rigloop::services::io {
+namespace {
+
+// A GCC and Clang extension (__extension__: no -Wpedantic warning for it).
+__extension__ typedef unsigned __int128 Uint128;
+
+constexpr std::uint64_t kPow10[] = {1ULL,
+                                    10ULL,
+                                    100ULL,
+                                    1000ULL,
+                                    10000ULL,
+                                    100000ULL,
+                                    1000000ULL,
+                                    10000000ULL,
+                                    100000000ULL,
+                                    1000000000ULL,
+                                    10000000000ULL,
+                                    100000000000ULL,
+                                    1000000000000ULL,
+                                    10000000000000ULL,
+                                    100000000000000ULL,
+                                    1000000000000000ULL,
+                                    10000000000000000ULL,
+                                    100000000000000000ULL,
+                                    1000000000000000000ULL,
+                                    10000000000000000000ULL};
+
+// 10^k for 0 <= k <= 22 (10^22 < 2^74).
+Uint128 Pow10Wide(int k) {
+  return k <= 19 ? Uint128{kPow10[k]} : Uint128{kPow10[19]} * kPow10[k - 19];
+}
+
+// round(m 2^-s 10^k) to nearest, ties to even, and whether it is exact; m < 2^53, 0 < s < 128,
+// 0 <= k <= 22, so m 10^k < 2^127.
+std::uint64_t ScaledRounded(std::uint64_t m, int s, int k) {
+  const Uint128 p = Uint128{m} * Pow10Wide(k);
+  const Uint128 n = p >> s;
+  const Uint128 rest = p - (n << s);
+  const Uint128 half = Uint128{1} << (s - 1);
+  const bool up = rest > half || (rest == half && (n & 1) != 0);
+  return static_cast<std::uint64_t>(n) + (up ? 1 : 0);
+}
+
+char* Fallback(char* first, char* last, double value) {
+  return std::to_chars(first, last, value, std::chars_format::general, 12).ptr;
+}
+
+}  // namespace
+
+char* WriteG12(char* first, char* last, double value) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  const int biased = static_cast<int>((bits >> 52) & 0x7FF);
+  // Zero, subnormals, infinities and NaN: the library.
+  if (biased == 0 || biased == 0x7FF) return Fallback(first, last, value);
+  const std::uint64_t m = (bits & ((1ULL << 52) - 1)) | (1ULL << 52);  // |value| = m 2^(b - 52)
+  const int b = biased - 1023;                                          // 2^b <= |value| < 2^(b+1)
+  // floor(b log10 2) (78913 / 2^18 = 0.30102997: exact for |b| < 1000); the decimal exponent X of
+  // |value| is that or one more, since [2^b, 2^(b+1)) spans less than one decade.
+  int x = (b * 78913) >> 18;
+  if (x < -11 || x > 11) return Fallback(first, last, value);
+  const int s = 52 - b;  // > 0: |value| < 2^53 here
+  // The 12 significant digits: round(|value| 10^(11 - X)) in [10^11, 10^12].
+  std::uint64_t n = ScaledRounded(m, s, 11 - x);
+  if (n >= kPow10[12]) {
+    // X is one more: unless that leaves the range, scale by one decade less.
+    if (x == 11) return Fallback(first, last, value);
+    ++x;
+    n = ScaledRounded(m, s, 11 - x);
+  }
+  if (n == kPow10[12]) {  // rounded up to the next decade (9.999999999995 -> 10)
+    n = kPow10[11];
+    ++x;
+  }
+  char digits[12];
+  for (int i = 11; i >= 0; --i) {
+    digits[i] = static_cast<char>('0' + n % 10);
+    n /= 10;
+  }
+  int count = 12;  // significant digits without the trailing zeros
+  while (count > 1 && digits[count - 1] == '0') --count;
+
+  char* out = first;
+  if (bits >> 63) *out++ = '-';
+  if (x < -4) {  // d.ddde-XX
+    *out++ = digits[0];
+    if (count > 1) {
+      *out++ = '.';
+      std::memcpy(out, digits + 1, static_cast<std::size_t>(count - 1));
+      out += count - 1;
+    }
+    *out++ = 'e';
+    *out++ = '-';
+    *out++ = static_cast<char>('0' + (-x) / 10);
+    *out++ = static_cast<char>('0' + (-x) % 10);
+  } else if (x < 0) {  // 0.000ddd
+    *out++ = '0';
+    *out++ = '.';
+    for (int i = 0; i < -x - 1; ++i) *out++ = '0';
+    std::memcpy(out, digits, static_cast<std::size_t>(count));
+    out += count;
+  } else {  // ddd.ddd (X <= 11: every integer digit is among the 12)
+    std::memcpy(out, digits, static_cast<std::size_t>(x + 1));
+    out += x + 1;
+    if (count > x + 1) {
+      *out++ = '.';
+      std::memcpy(out, digits + x + 1, static_cast<std::size_t>(count - x - 1));
+      out += count - x - 1;
+    }
+  }
+  (void)last;
+  return out;
+}
+
+}  // namespace rigloop::services::io
