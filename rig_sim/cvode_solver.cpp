@@ -49,6 +49,9 @@ struct MatrixDeleter {
 struct LinearSolverDeleter {
   void operator()(_generic_SUNLinearSolver* s) const { SUNLinSolFree(s); }
 };
+struct NonlinearSolverDeleter {
+  void operator()(_generic_SUNNonlinearSolver* s) const { SUNNonlinSolFree(s); }
+};
 struct CvodeMemDeleter {
   void operator()(void* mem) const { CVodeFree(&mem); }
 };
@@ -64,6 +67,7 @@ struct CvodeSolver::Impl {
   std::unique_ptr<_generic_N_Vector, VectorDeleter> abstol;
   std::unique_ptr<_generic_SUNMatrix, MatrixDeleter> matrix;
   std::unique_ptr<_generic_SUNLinearSolver, LinearSolverDeleter> linear_solver;
+  std::unique_ptr<_generic_SUNNonlinearSolver, NonlinearSolverDeleter> nonlinear_solver;
   std::unique_ptr<void, CvodeMemDeleter> mem;
   double initial_step = 0.0;
   double relative_tolerance = 0.0;
@@ -179,6 +183,11 @@ CvodeSolver::CvodeSolver(OdeSystem& system, const CvodeOptions& options)
   Check(CVodeInit(mem, &Impl::RhsTrampoline, 0.0, s.y.get()), "CVodeInit");
   Check(CVodeSetUserData(mem, &s), "CVodeSetUserData");
   Check(CVodeWFtolerances(mem, &Impl::ErrorWeights), "CVodeWFtolerances");
+  // CVODE's Newton iteration, with its vector operations compiled here (sundials_kernels.hpp);
+  // CVODE does not own it: freed after cvode_mem.
+  s.nonlinear_solver.reset(
+      CheckHandle(sundials_kernels::NewNewtonSolver(s.y.get()), "NewNewtonSolver"));
+  Check(CVodeSetNonlinearSolver(mem, s.nonlinear_solver.get()), "CVodeSetNonlinearSolver");
   Check(CVodeSetLinearSolver(mem, s.linear_solver.get(), s.matrix.get()), "CVodeSetLinearSolver");
   Check(CVodeSetJacFn(mem, &Impl::JacTrampoline), "CVodeSetJacFn");
   Check(CVodeSetMaxNumSteps(mem, options.max_steps), "CVodeSetMaxNumSteps");

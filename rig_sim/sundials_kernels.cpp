@@ -424,8 +424,8 @@ int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype
     return SUNLS_MEM_NULL;
   }
   const sunindextype n = SM_ROWS_D(a);
-  realtype* xd = N_VGetArrayPointer(x);
-  const realtype* bd = N_VGetArrayPointer(b);
+  realtype* xd = NV_DATA_S(x);  // CVODE's vectors here are all serial ones
+  const realtype* bd = NV_DATA_S(b);
   if (xd != bd) {
     for (sunindextype i = 0; i < n; ++i) xd[i] = bd[i];
   }
@@ -442,7 +442,177 @@ int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype
   return SUNLS_SUCCESS;
 }
 
+// ---- Newton SUNNonlinearSolver ---------------------------------------------------------------
+
+struct NewtonContent {
+  SUNNonlinSolSysFn sys = nullptr;
+  SUNNonlinSolLSetupFn lsetup = nullptr;
+  SUNNonlinSolLSolveFn lsolve = nullptr;
+  SUNNonlinSolConvTestFn ctest = nullptr;
+  void* ctest_data = nullptr;
+  N_Vector delta = nullptr;
+  booleantype jcur = SUNFALSE;  // the Jacobian was updated by the last setup
+  int curiter = 0;
+  int maxiters = 3;
+  long niters = 0;
+  long nconvfails = 0;
+};
+
+NewtonContent& Newton(SUNNonlinearSolver s) { return *static_cast<NewtonContent*>(s->content); }
+
+SUNNonlinearSolver_Type NewtonType(SUNNonlinearSolver) { return SUNNONLINEARSOLVER_ROOTFIND; }
+
+int NewtonInitialize(SUNNonlinearSolver s) {
+  NewtonContent& c = Newton(s);
+  if (c.sys == nullptr || c.lsolve == nullptr || c.ctest == nullptr) return SUN_NLS_MEM_NULL;
+  c.niters = 0;
+  c.nconvfails = 0;
+  c.jcur = SUNFALSE;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSolve(SUNNonlinearSolver s, N_Vector y0, N_Vector ycor, N_Vector w, realtype tol,
+                booleantype call_lsetup, void* mem) {
+  if (s == nullptr || y0 == nullptr || ycor == nullptr || w == nullptr || mem == nullptr) {
+    return SUN_NLS_MEM_NULL;
+  }
+  NewtonContent& c = Newton(s);
+  if (c.sys == nullptr || c.lsolve == nullptr || (call_lsetup && c.lsetup == nullptr) ||
+      c.ctest == nullptr) {
+    return SUN_NLS_MEM_NULL;
+  }
+  N_Vector delta = c.delta;
+  booleantype jbad = SUNFALSE;
+  c.niters = 0;
+  c.nconvfails = 0;
+  int flag = SUN_NLS_SUCCESS;
+  for (;;) {
+    // F(ycor) into delta; the linear system's setup when asked.
+    flag = c.sys(ycor, delta, mem);
+    if (flag != SUN_NLS_SUCCESS) break;
+    if (call_lsetup) {
+      flag = c.lsetup(jbad, &c.jcur, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+    }
+    c.curiter = 0;
+    for (;;) {
+      ++c.niters;
+      delta->ops->nvscale(-1.0, delta, delta);
+      flag = c.lsolve(delta, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+      ycor->ops->nvlinearsum(1.0, ycor, 1.0, delta, ycor);
+      flag = c.ctest(s, ycor, delta, tol, w, c.ctest_data);
+      if (flag == SUN_NLS_SUCCESS) {
+        c.jcur = SUNFALSE;
+        return SUN_NLS_SUCCESS;
+      }
+      if (flag != SUN_NLS_CONTINUE) break;
+      if (++c.curiter >= c.maxiters) {
+        flag = SUN_NLS_CONV_RECVR;
+        break;
+      }
+      flag = c.sys(ycor, delta, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+    }
+    // A recoverable failure with a Jacobian that is not current: once more, from ycor = 0, with
+    // a fresh setup.
+    if (flag > 0 && !c.jcur && c.lsetup != nullptr) {
+      ++c.nconvfails;
+      call_lsetup = SUNTRUE;
+      jbad = SUNTRUE;
+      ycor->ops->nvconst(0.0, ycor);
+      continue;
+    }
+    break;
+  }
+  ++c.nconvfails;
+  return flag;
+}
+
+int NewtonFree(SUNNonlinearSolver s) {
+  if (s == nullptr) return SUN_NLS_SUCCESS;
+  if (s->content != nullptr) {
+    NewtonContent* c = static_cast<NewtonContent*>(s->content);
+    if (c->delta != nullptr) N_VDestroy(c->delta);
+    delete c;
+    s->content = nullptr;
+  }
+  SUNNonlinSolFreeEmpty(s);
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetSys(SUNNonlinearSolver s, SUNNonlinSolSysFn f) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).sys = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetLSetup(SUNNonlinearSolver s, SUNNonlinSolLSetupFn f) {
+  Newton(s).lsetup = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetLSolve(SUNNonlinearSolver s, SUNNonlinSolLSolveFn f) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).lsolve = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetConvTest(SUNNonlinearSolver s, SUNNonlinSolConvTestFn f, void* data) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).ctest = f;
+  Newton(s).ctest_data = data;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetMaxIters(SUNNonlinearSolver s, int maxiters) {
+  if (maxiters < 1) return SUN_NLS_ILL_INPUT;
+  Newton(s).maxiters = maxiters;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonNumIters(SUNNonlinearSolver s, long* n) {
+  *n = Newton(s).niters;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonCurIter(SUNNonlinearSolver s, int* iter) {
+  *iter = Newton(s).curiter;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonNumConvFails(SUNNonlinearSolver s, long* n) {
+  *n = Newton(s).nconvfails;
+  return SUN_NLS_SUCCESS;
+}
+
 }  // namespace
+
+SUNNonlinearSolver NewNewtonSolver(N_Vector y) {
+  if (y == nullptr) return nullptr;
+  SUNNonlinearSolver s = SUNNonlinSolNewEmpty(y->sunctx);
+  if (s == nullptr) return nullptr;
+  auto* content = new NewtonContent;
+  s->content = content;
+  content->delta = N_VClone(y);
+  if (content->delta == nullptr) {
+    NewtonFree(s);
+    return nullptr;
+  }
+  s->ops->gettype = NewtonType;
+  s->ops->initialize = NewtonInitialize;
+  s->ops->solve = NewtonSolve;
+  s->ops->free = NewtonFree;
+  s->ops->setsysfn = NewtonSetSys;
+  s->ops->setlsetupfn = NewtonSetLSetup;
+  s->ops->setlsolvefn = NewtonSetLSolve;
+  s->ops->setctestfn = NewtonSetConvTest;
+  s->ops->setmaxiters = NewtonSetMaxIters;
+  s->ops->getnumiters = NewtonNumIters;
+  s->ops->getcuriter = NewtonCurIter;
+  s->ops->getnumconvfails = NewtonNumConvFails;
+  return s;
+}
 
 void InstallVectorOps(N_Vector v) {
   N_Vector_Ops ops = v->ops;

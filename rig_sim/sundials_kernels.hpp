@@ -14,6 +14,7 @@
 #pragma once
 
 #include <nvector/nvector_serial.h>
+#include <sundials/sundials_nonlinearsolver.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 
@@ -35,5 +36,17 @@ void InstallDenseMatrixOps(SUNMatrix a);
 // SUNLinearSolver (SUNLinSol_Dense); its content (pivots, last flag) stays the library's.
 // @pre s is a SUNLinSol_Dense solver, used with a dense SUNMatrix.
 void InstallDenseSolverOps(SUNLinearSolver s);
+
+// A Newton SUNNonlinearSolver for CVODE (CVodeSetNonlinearSolver), the iteration of SUNDIALS'
+// SUNNonlinSol_Newton step for step: per attempt the residual F(ycor) (CVODE's function), the
+// linear setup when asked, then up to max_iters corrections delta = -(LSolve of F), ycor +=
+// delta, CVODE's convergence test after each; a recoverable failure with a Jacobian that is not
+// current retries once from ycor = 0 with a fresh setup. The counters (iterations, convergence
+// failures, the current iteration CVODE's test reads) and the jcur flag behave as the library
+// solver's, so CVODE takes the same steps. What differs: its vector operations go to the
+// kernels above directly, not through the library's wrappers.
+// `y` is the template the correction work vector is cloned from (a serial vector with the ops
+// installed). The caller owns the result (SUNNonlinSolFree); CVODE does not free it.
+SUNNonlinearSolver NewNewtonSolver(N_Vector y);
 
 }  // namespace rigloop::rig_sim::sundials_kernels
