@@ -33,29 +33,59 @@ inline auto ForEachLength(sunindextype n, Body&& body) {
 }
 
 // z = a x + b y as the serial implementation computes it. Its special cases for a or b of ±1
-// (x + y, x - y, a x + y, b y - x, ...) give the values of the plain formula bit for bit (a
-// product by ±1 and a negation are exact, a sum commutes); only a == b, computed as a (x + y),
-// and a == -b, as a (x - y), round differently, so those two are kept.
+// (x + y, y - x, a x + y, b y - x, ...) give the values of the plain formula bit for bit, signed
+// zeros included (a product by ±1 and a negation are exact, u - v is u + (-v), a sum commutes);
+// only a == b, computed as a (x + y), and a == -b, as a (x - y), round differently, and the
+// library takes those two only when a is not ±1 (for a = b = -1 it computes -y - x, which is +0
+// where -(x + y) would be -0).
+enum class SumCase { kGeneral, kSum, kScaleSum, kScaleDiff };
+
+inline SumCase CaseOf(realtype a, realtype b) {
+  if (a == b) {
+    if (a == 1.0) return SumCase::kSum;  // x + y, the general formula's value
+    return a == -1.0 ? SumCase::kGeneral : SumCase::kScaleSum;
+  }
+  if (a == -b && a != 1.0 && a != -1.0) return SumCase::kScaleDiff;
+  return SumCase::kGeneral;
+}
+
 template <int N>
 inline void LinearSumData(realtype a, const realtype* xd, realtype b, const realtype* yd,
                           realtype* zd, sunindextype n_runtime) {
   const sunindextype n = Fixed<N>(n_runtime);
+  const SumCase sum_case = CaseOf(a, b);
   if constexpr (N > 0) {
     realtype r[N];
-    if (a == b) {
-      for (int i = 0; i < N; ++i) r[i] = a * (xd[i] + yd[i]);
-    } else if (a == -b) {
-      for (int i = 0; i < N; ++i) r[i] = a * (xd[i] - yd[i]);
-    } else {
-      for (int i = 0; i < N; ++i) r[i] = a * xd[i] + b * yd[i];
+    switch (sum_case) {
+      case SumCase::kSum:
+        for (int i = 0; i < N; ++i) r[i] = xd[i] + yd[i];
+        break;
+      case SumCase::kScaleSum:
+        for (int i = 0; i < N; ++i) r[i] = a * (xd[i] + yd[i]);
+        break;
+      case SumCase::kScaleDiff:
+        for (int i = 0; i < N; ++i) r[i] = a * (xd[i] - yd[i]);
+        break;
+      case SumCase::kGeneral:
+        for (int i = 0; i < N; ++i) r[i] = a * xd[i] + b * yd[i];
+        break;
     }
     for (int i = 0; i < N; ++i) zd[i] = r[i];
-  } else if (a == b) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
-  } else if (a == -b) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
   } else {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+    switch (sum_case) {
+      case SumCase::kSum:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + yd[i];
+        break;
+      case SumCase::kScaleSum:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
+        break;
+      case SumCase::kScaleDiff:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
+        break;
+      case SumCase::kGeneral:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+        break;
+    }
   }
 }
 
@@ -377,7 +407,8 @@ sunindextype Factor(realtype* a, sunindextype n_runtime, sunindextype* p) {
 }
 
 template <sunindextype N>
-void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype* p, realtype* b) {
+void SolveFactoredInPlace(const realtype* a, sunindextype n_runtime, const sunindextype* p,
+                          realtype* b) {
   const sunindextype n = N > 0 ? N : n_runtime;
   for (sunindextype k = 0; k < n; ++k) {
     const sunindextype pk = p[k];
@@ -397,6 +428,19 @@ void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype
     for (sunindextype i = 0; i < k; ++i) b[i] -= col_k[i] * b[k];
   }
   b[0] /= a[0];
+}
+
+// With N fixed, the right-hand side is solved in a local copy (registers) and stored once.
+template <sunindextype N>
+void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype* p, realtype* b) {
+  if constexpr (N > 0) {
+    realtype r[N];
+    for (sunindextype i = 0; i < N; ++i) r[i] = b[i];
+    SolveFactoredInPlace<N>(a, N, p, r);
+    for (sunindextype i = 0; i < N; ++i) b[i] = r[i];
+  } else {
+    SolveFactoredInPlace<0>(a, n_runtime, p, b);
+  }
 }
 
 SUNLinearSolverContent_Dense Content(SUNLinearSolver s) {

@@ -1,6 +1,7 @@
 // Compiled-here arithmetic for the SUNDIALS objects of CvodeSolver: the serial N_Vector's
 // operations, the dense SUNMatrix's copy and I + cA, and the dense SUNLinearSolver's LU
-// factorisation and solve, installed in place of the library's own function pointers.
+// factorisation and solve, installed in place of the library's own function pointers; and a
+// Newton nonlinear solver in place of SUNNonlinSol_Newton.
 //
 // Why: the Debian 12 build of SUNDIALS 6.4.1 (libsundials-cvode6 6.4.1+dfsg1-3) is compiled
 // without optimisation (its disassembly keeps every local on the stack), and for the 5-16 states
@@ -14,16 +15,18 @@
 #pragma once
 
 #include <nvector/nvector_serial.h>
-#include <sundials/sundials_nonlinearsolver.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nonlinearsolver.h>
 
 namespace rigloop::rig_sim::sundials_kernels {
 
 // Replaces the arithmetic operations of a serial N_Vector (N_VNew_Serial); clones made from it
 // afterwards inherit them (N_VCloneEmpty copies the operations). The fused and vector-array
-// operations are left as they are (unset by default: CVODE then falls back to N_VLinearSum and
-// N_VScale, which are replaced).
+// operations (N_VLinearCombination, N_VScaleAddMulti, ...) are set too, each computing what the
+// library's generic fallback for an unset one computes (N_VScale, then N_VLinearSum per vector,
+// in that order), not what the serial vector's own fused operations would: the same bits as
+// with them unset.
 // @pre v is a serial N_Vector.
 void InstallVectorOps(N_Vector v);
 

@@ -1,7 +1,11 @@
 // rig_sim/sundials_kernels against the SUNDIALS library's own serial N_Vector, dense SUNMatrix
 // and dense SUNLinearSolver: the same inputs through both must give the same bits (the kernels
 // promise the same operations in the same order), on seeded random data, every special case of
-// N_VLinearSum and the aliasing CVODE uses (z = x, z = y).
+// N_VLinearSum and the aliasing CVODE uses (z = x, z = y); the fused and vector-array operations
+// against the library's fallback for unset ones; the Newton solver against SUNNonlinSol_Newton
+// in a whole CVODE integration.
+#include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
 #include <gtest/gtest.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -220,6 +224,140 @@ TEST_F(SundialsKernels, ASingularMatrixFailsAsTheLibrarysDoes) {
   EXPECT_EQ(lib_flag, SUNLS_LUFACT_FAIL);
   EXPECT_EQ(SUNLinSolSetup(s_fast.get(), a_fast.get()), lib_flag);
   EXPECT_EQ(SUNLinSolLastFlag(s_fast.get()), SUNLinSolLastFlag(s_lib.get()));
+}
+
+// The library vectors have no fused operations, so N_VLinearCombination & co. run SUNDIALS'
+// generic fallback (N_VScale, N_VLinearSum per vector) on them: the kernels' fused operations
+// must give those bits, with the aliasing CVODE uses (z = X_0, Z = Y in place).
+TEST_F(SundialsKernels, FusedAndVectorArrayOpsMatchTheLibrarysFallback) {
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<int> pick(0, 3);
+  const auto coefficient = [&rng, &pick] {
+    const int k = pick(rng);  // ±1 take N_VLinearSum's special cases
+    return k == 0 ? 1.0 : k == 1 ? -1.0 : std::normal_distribution<double>(0.0, 2.0)(rng);
+  };
+  for (int n : {1, 5, 7, 16, 30}) {
+    for (int nvec : {1, 2, 3, 6}) {
+      for (int alias = 0; alias < 2; ++alias) {
+        std::vector<Pair> x, y, z;
+        std::vector<double> c(static_cast<std::size_t>(nvec));
+        for (int i = 0; i < nvec; ++i) {
+          x.push_back(MakePair(ctx(), Random(rng, n, 1e2)));
+          y.push_back(MakePair(ctx(), Random(rng, n, 1e-3)));
+          z.push_back(MakePair(ctx(), Random(rng, n, 1.0)));
+          c[static_cast<std::size_t>(i)] = coefficient();
+        }
+        const auto lib = [](std::vector<Pair>& v) {
+          std::vector<N_Vector> out;
+          for (Pair& p : v) out.push_back(p.lib.get());
+          return out;
+        };
+        const auto fast = [](std::vector<Pair>& v) {
+          std::vector<N_Vector> out;
+          for (Pair& p : v) out.push_back(p.fast.get());
+          return out;
+        };
+        std::vector<N_Vector> xl = lib(x), xf = fast(x), yl = lib(y), yf = fast(y);
+        std::vector<N_Vector> zl = alias ? yl : lib(z), zf = alias ? yf : fast(z);
+        // z = sum c_i X_i, into a distinct z or into X_0.
+        N_Vector lc_l = alias ? xl[0] : z[0].lib.get(), lc_f = alias ? xf[0] : z[0].fast.get();
+        ASSERT_EQ(N_VLinearCombination(nvec, c.data(), xl.data(), lc_l), 0);
+        ASSERT_EQ(N_VLinearCombination(nvec, c.data(), xf.data(), lc_f), 0);
+        EXPECT_TRUE(SameBits(lc_l, lc_f)) << "LinearCombination n " << n << " nvec " << nvec;
+        // Z_i = c_i x + Y_i (in place: Z = Y, as CVODE updates its history).
+        // x is also Y_0 here: with c_0 = -1 that is x - x, +0 (not -0) in both.
+        ASSERT_EQ(N_VScaleAddMulti(nvec, c.data(), y[0].lib.get(), yl.data(), zl.data()), 0);
+        ASSERT_EQ(N_VScaleAddMulti(nvec, c.data(), y[0].fast.get(), yf.data(), zf.data()), 0);
+        ASSERT_EQ(N_VScaleVectorArray(nvec, c.data(), xl.data(), zl.data()), 0);
+        ASSERT_EQ(N_VScaleVectorArray(nvec, c.data(), xf.data(), zf.data()), 0);
+        // Z_i = c_0 X_i - Y_i; where Y_i = c_0 X_i and c_0 = -1 it is the library's -y - x = +0.
+        ASSERT_EQ(N_VLinearSumVectorArray(nvec, c[0], xl.data(), -1.0, yl.data(), zl.data()), 0);
+        ASSERT_EQ(N_VLinearSumVectorArray(nvec, c[0], xf.data(), -1.0, yf.data(), zf.data()), 0);
+        std::vector<double> dl(static_cast<std::size_t>(nvec)), df(dl.size());
+        ASSERT_EQ(N_VDotProdMulti(nvec, x[0].lib.get(), yl.data(), dl.data()), 0);
+        ASSERT_EQ(N_VDotProdMulti(nvec, x[0].fast.get(), yf.data(), df.data()), 0);
+        std::vector<double> nl(dl.size()), nf(dl.size());
+        ASSERT_EQ(N_VWrmsNormVectorArray(nvec, xl.data(), yl.data(), nl.data()), 0);
+        ASSERT_EQ(N_VWrmsNormVectorArray(nvec, xf.data(), yf.data(), nf.data()), 0);
+        for (int i = 0; i < nvec; ++i) {
+          const auto k = static_cast<std::size_t>(i);
+          EXPECT_TRUE(SameBits(zl[k], zf[k])) << "vector arrays n " << n << " vector " << i;
+          EXPECT_TRUE(SameBits(yl[k], yf[k])) << "ScaleAddMulti n " << n << " vector " << i;
+          EXPECT_TRUE(SameBits(dl[k], df[k])) << "DotProdMulti n " << n << " vector " << i;
+          EXPECT_TRUE(SameBits(nl[k], nf[k])) << "WrmsNormVectorArray n " << n << " vector " << i;
+        }
+      }
+    }
+  }
+}
+
+// Van der Pol at mu = 1000 as a first-order system: stiff, with the Newton iteration's
+// convergence failures and retries along the relaxation oscillation.
+int VanDerPol(realtype, N_Vector y, N_Vector ydot, void*) {
+  const double* u = NV_DATA_S(y);
+  double* du = NV_DATA_S(ydot);
+  du[0] = u[1];
+  du[1] = 1000.0 * (1.0 - u[0] * u[0]) * u[1] - u[0];
+  return 0;
+}
+
+struct CvodeRun {
+  std::vector<double> states;  // y at every output time
+  long steps = 0, rhs = 0, iterations = 0, conv_fails = 0, error_fails = 0, setups = 0;
+};
+
+// One CVODE integration to t = 1, 2, ..., 3000 with the kernels' vectors; with `own_newton` the
+// kernels' Newton solver, else the library's default SUNNonlinSol_Newton.
+CvodeRun Integrate(SUNContext ctx, bool own_newton) {
+  Vector y(N_VNew_Serial(2, ctx));
+  sundials_kernels::InstallVectorOps(y.get());
+  NV_Ith_S(y.get(), 0) = 2.0;
+  NV_Ith_S(y.get(), 1) = 0.0;
+  Matrix a(SUNDenseMatrix(2, 2, ctx));
+  Solver ls(SUNLinSol_Dense(y.get(), a.get(), ctx));
+  void* mem = CVodeCreate(CV_BDF, ctx);
+  EXPECT_EQ(CVodeInit(mem, VanDerPol, 0.0, y.get()), CV_SUCCESS);
+  EXPECT_EQ(CVodeSStolerances(mem, 1e-6, 1e-8), CV_SUCCESS);
+  EXPECT_EQ(CVodeSetLinearSolver(mem, ls.get(), a.get()), CV_SUCCESS);
+  EXPECT_EQ(CVodeSetMaxNumSteps(mem, 100000), CV_SUCCESS);
+  SUNNonlinearSolver nls = own_newton ? sundials_kernels::NewNewtonSolver(y.get()) : nullptr;
+  if (own_newton) {
+    EXPECT_EQ(CVodeSetNonlinearSolver(mem, nls), CV_SUCCESS);
+  }
+  CvodeRun run;
+  for (int k = 1; k <= 3000; ++k) {
+    double t = 0.0;
+    if (CVode(mem, static_cast<double>(k), y.get(), &t, CV_NORMAL) < 0) {
+      ADD_FAILURE() << "CVode failed at t " << k;
+      break;
+    }
+    run.states.push_back(NV_Ith_S(y.get(), 0));
+    run.states.push_back(NV_Ith_S(y.get(), 1));
+  }
+  CVodeGetNumSteps(mem, &run.steps);
+  CVodeGetNumRhsEvals(mem, &run.rhs);
+  CVodeGetNumNonlinSolvIters(mem, &run.iterations);
+  CVodeGetNumNonlinSolvConvFails(mem, &run.conv_fails);
+  CVodeGetNumErrTestFails(mem, &run.error_fails);
+  CVodeGetNumLinSolvSetups(mem, &run.setups);
+  CVodeFree(&mem);
+  if (nls != nullptr) SUNNonlinSolFree(nls);
+  return run;
+}
+
+TEST_F(SundialsKernels, NewtonSolverTakesTheLibrarysSteps) {
+  const CvodeRun lib = Integrate(ctx(), false);
+  const CvodeRun own = Integrate(ctx(), true);
+  ASSERT_EQ(lib.states.size(), own.states.size());
+  EXPECT_EQ(std::memcmp(lib.states.data(), own.states.data(), sizeof(double) * lib.states.size()),
+            0);
+  EXPECT_EQ(own.steps, lib.steps);
+  EXPECT_EQ(own.rhs, lib.rhs);
+  EXPECT_EQ(own.iterations, lib.iterations);
+  EXPECT_EQ(own.conv_fails, lib.conv_fails);
+  EXPECT_EQ(own.error_fails, lib.error_fails);
+  EXPECT_EQ(own.setups, lib.setups);
+  EXPECT_GT(lib.conv_fails, 0);  // the retry path was taken
 }
 
 }  // namespace

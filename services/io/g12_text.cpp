@@ -47,6 +47,28 @@ std::uint64_t ScaledRounded(std::uint64_t m, int s, int k) {
   return static_cast<std::uint64_t>(n) + (up ? 1 : 0);
 }
 
+// "00" "01" ... "99".
+constexpr char kPairs[201] =
+    "0001020304050607080910111213141516171819202122232425262728293031323334353637383940414243444546"
+    "4748495051525354555657585960616263646566676869707172737475767778798081828384858687888990919293"
+    "949596979899";
+
+// The 12 decimal digits of n < 10^12 (leading zeros included), two at a time.
+void WriteTwelveDigits(std::uint64_t n, char* out) {
+  std::uint32_t parts[2] = {static_cast<std::uint32_t>(n / 1000000),
+                            static_cast<std::uint32_t>(n % 1000000)};
+  for (int h = 0; h < 2; ++h) {
+    std::uint32_t v = parts[h];
+    char* o = out + 6 * h;
+    for (int k = 2; k >= 0; --k) {
+      const std::uint32_t pair = v % 100;
+      v /= 100;
+      o[2 * k] = kPairs[2 * pair];
+      o[2 * k + 1] = kPairs[2 * pair + 1];
+    }
+  }
+}
+
 char* Fallback(char* first, char* last, double value) {
   return std::to_chars(first, last, value, std::chars_format::general, 12).ptr;
 }
@@ -79,10 +101,7 @@ char* WriteG12(char* first, char* last, double value) {
     ++x;
   }
   char digits[12];
-  for (int i = 11; i >= 0; --i) {
-    digits[i] = static_cast<char>('0' + n % 10);
-    n /= 10;
-  }
+  WriteTwelveDigits(n, digits);
   int count = 12;  // significant digits without the trailing zeros
   while (count > 1 && digits[count - 1] == '0') --count;
 
