@@ -103,8 +103,8 @@ struct CvodeSolver::Impl {
   // The error weights w_i = 1 / (rtol |y_i| + atol_i), computed as CVODE's own weights for
   // CVodeSVtolerances (|y|, then rtol |y| + 1 atol, then the reciprocal: the same operations, so
   // the same weights bit for bit), without its four vector operations through the library.
-  // The absolute tolerances are > 0 (checked in the constructor), so, as CVODE with them, no
-  // weight is tested for a zero denominator.
+  // The absolute tolerances are > 0 (checked in the constructor), so CVODE's test for a
+  // denominator <= 0 cannot fail (a NaN state gives NaN weights in both) and is left out.
   static int ErrorWeights(N_Vector y, N_Vector ewt, void* user_data) {
     const auto* self = static_cast<const Impl*>(user_data);
     const double* yd = NV_DATA_S(y);
