@@ -14,22 +14,99 @@ namespace {
 inline sunindextype Length(N_Vector v) { return NV_LENGTH_S(v); }
 inline realtype* Data(N_Vector v) { return NV_DATA_S(v); }
 
+// The loops below are written for a length fixed at compile time (the MSP25's hydraulics have
+// 5 states, 7 with the frame: ForEachLength picks the instance) and for any length (N = 0).
+// With N fixed the elements are read into registers before any is stored, so a result that is
+// one of the operands (z == x, CVODE's in-place updates) needs no aliasing checks; each element
+// only depends on the same element of the operands, so the order of the stores does not matter.
+template <int N>
+inline sunindextype Fixed(sunindextype n) {
+  return N > 0 ? N : n;
+}
+
+// Calls body.template operator()<N>() with N = 5, 7 or 0 (any length).
+template <typename Body>
+inline auto ForEachLength(sunindextype n, Body&& body) {
+  if (n == 5) return body.template operator()<5>();
+  if (n == 7) return body.template operator()<7>();
+  return body.template operator()<0>();
+}
+
 // z = a x + b y as the serial implementation computes it. Its special cases for a or b of ±1
-// (x + y, x - y, a x + y, b y - x, ...) give the values of the plain formula bit for bit (a
-// product by ±1 and a negation are exact, a sum commutes); only a == b, computed as a (x + y),
-// and a == -b, as a (x - y), round differently, so those two are kept.
+// (x + y, y - x, a x + y, b y - x, ...) give the values of the plain formula bit for bit, signed
+// zeros included (a product by ±1 and a negation are exact, u - v is u + (-v), a sum commutes);
+// only a == b, computed as a (x + y), and a == -b, as a (x - y), round differently, and the
+// library takes those two only when a is not ±1 (for a = b = -1 it computes -y - x, which is +0
+// where -(x + y) would be -0).
+enum class SumCase { kGeneral, kSum, kScaleSum, kScaleDiff };
+
+inline SumCase CaseOf(realtype a, realtype b) {
+  if (a == b) {
+    if (a == 1.0) return SumCase::kSum;  // x + y, the general formula's value
+    return a == -1.0 ? SumCase::kGeneral : SumCase::kScaleSum;
+  }
+  if (a == -b && a != 1.0 && a != -1.0) return SumCase::kScaleDiff;
+  return SumCase::kGeneral;
+}
+
+template <int N>
+inline void LinearSumData(realtype a, const realtype* xd, realtype b, const realtype* yd,
+                          realtype* zd, sunindextype n_runtime) {
+  const sunindextype n = Fixed<N>(n_runtime);
+  const SumCase sum_case = CaseOf(a, b);
+  if constexpr (N > 0) {
+    realtype r[N];
+    switch (sum_case) {
+      case SumCase::kSum:
+        for (int i = 0; i < N; ++i) r[i] = xd[i] + yd[i];
+        break;
+      case SumCase::kScaleSum:
+        for (int i = 0; i < N; ++i) r[i] = a * (xd[i] + yd[i]);
+        break;
+      case SumCase::kScaleDiff:
+        for (int i = 0; i < N; ++i) r[i] = a * (xd[i] - yd[i]);
+        break;
+      case SumCase::kGeneral:
+        for (int i = 0; i < N; ++i) r[i] = a * xd[i] + b * yd[i];
+        break;
+    }
+    for (int i = 0; i < N; ++i) zd[i] = r[i];
+  } else {
+    switch (sum_case) {
+      case SumCase::kSum:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + yd[i];
+        break;
+      case SumCase::kScaleSum:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
+        break;
+      case SumCase::kScaleDiff:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
+        break;
+      case SumCase::kGeneral:
+        for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+        break;
+    }
+  }
+}
+
+template <int N>
+inline void ScaleData(realtype c, const realtype* xd, realtype* zd, sunindextype n_runtime) {
+  const sunindextype n = Fixed<N>(n_runtime);
+  if constexpr (N > 0) {
+    realtype r[N];
+    for (int i = 0; i < N; ++i) r[i] = c * xd[i];
+    for (int i = 0; i < N; ++i) zd[i] = r[i];
+  } else {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
+  }
+}
+
 void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
-  const sunindextype n = Length(x);
   const realtype* xd = Data(x);
   const realtype* yd = Data(y);
   realtype* zd = Data(z);
-  if (a == b) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
-  } else if (a == -b) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
-  } else {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
-  }
+  const sunindextype n = Length(x);
+  ForEachLength(n, [&]<int N>() { LinearSumData<N>(a, xd, b, yd, zd, n); });
 }
 
 void Const(realtype c, N_Vector z) {
@@ -52,7 +129,8 @@ void Div(N_Vector x, N_Vector y, N_Vector z) {
 void Scale(realtype c, N_Vector x, N_Vector z) {
   const realtype* xd = Data(x);
   realtype* zd = Data(z);
-  for (sunindextype i = 0, n = Length(x); i < n; ++i) zd[i] = c * xd[i];
+  const sunindextype n = Length(x);
+  ForEachLength(n, [&]<int N>() { ScaleData<N>(c, xd, zd, n); });
 }
 
 void Abs(N_Vector x, N_Vector z) {
@@ -89,14 +167,18 @@ realtype MaxNorm(N_Vector x) {
   return max;
 }
 
+// The sum runs in index order, as the library's.
 realtype WSqrSum(N_Vector x, N_Vector w) {
   const realtype *xd = Data(x), *wd = Data(w);
-  realtype sum = 0.0;
-  for (sunindextype i = 0, n = Length(x); i < n; ++i) {
-    const realtype p = xd[i] * wd[i];
-    sum += p * p;
-  }
-  return sum;
+  const sunindextype n = Length(x);
+  return ForEachLength(n, [&]<int N>() {
+    realtype sum = 0.0;
+    for (sunindextype i = 0, m = Fixed<N>(n); i < m; ++i) {
+      const realtype p = xd[i] * wd[i];
+      sum += p * p;
+    }
+    return sum;
+  });
 }
 
 realtype WSqrSumMask(N_Vector x, N_Vector w, N_Vector id) {
@@ -190,6 +272,71 @@ realtype MinQuotient(N_Vector num, N_Vector denom) {
   return min;
 }
 
+// ---- fused and vector-array operations ---------------------------------------------------
+
+// Each does what SUNDIALS' generic layer does when the operation is unset: a loop of the
+// vector's own N_VScale / N_VLinearSum / N_VDotProd / N_VWrmsNorm over the vectors, the same
+// operations on the same operands in the same order; only the dispatch through the library's
+// wrappers, one per vector, goes.
+
+// z = c_0 X_0, then z = c_i X_i + 1 z for i = 1 .. nvec - 1 (as N_VScale, then N_VLinearSum).
+int LinearCombination(int nvec, realtype* c, N_Vector* x, N_Vector z) {
+  const sunindextype n = Length(z);
+  realtype* zd = Data(z);
+  ForEachLength(n, [&]<int N>() {
+    ScaleData<N>(c[0], Data(x[0]), zd, n);
+    for (int i = 1; i < nvec; ++i) LinearSumData<N>(c[i], Data(x[i]), 1.0, zd, zd, n);
+  });
+  return 0;
+}
+
+// Z_i = a_i x + 1 Y_i.
+int ScaleAddMulti(int nvec, realtype* a, N_Vector x, N_Vector* y, N_Vector* z) {
+  const sunindextype n = Length(x);
+  const realtype* xd = Data(x);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) LinearSumData<N>(a[i], xd, 1.0, Data(y[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int DotProdMulti(int nvec, N_Vector x, N_Vector* y, realtype* dotprods) {
+  for (int i = 0; i < nvec; ++i) dotprods[i] = DotProd(x, y[i]);
+  return 0;
+}
+
+int LinearSumVectorArray(int nvec, realtype a, N_Vector* x, realtype b, N_Vector* y,
+                         N_Vector* z) {
+  const sunindextype n = Length(z[0]);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) LinearSumData<N>(a, Data(x[i]), b, Data(y[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int ScaleVectorArray(int nvec, realtype* c, N_Vector* x, N_Vector* z) {
+  const sunindextype n = Length(z[0]);
+  ForEachLength(n, [&]<int N>() {
+    for (int i = 0; i < nvec; ++i) ScaleData<N>(c[i], Data(x[i]), Data(z[i]), n);
+  });
+  return 0;
+}
+
+int ConstVectorArray(int nvec, realtype c, N_Vector* z) {
+  for (int i = 0; i < nvec; ++i) Const(c, z[i]);
+  return 0;
+}
+
+int WrmsNormVectorArray(int nvec, N_Vector* x, N_Vector* w, realtype* norms) {
+  for (int i = 0; i < nvec; ++i) norms[i] = WrmsNorm(x[i], w[i]);
+  return 0;
+}
+
+int WrmsNormMaskVectorArray(int nvec, N_Vector* x, N_Vector* w, N_Vector id, realtype* norms) {
+  for (int i = 0; i < nvec; ++i) norms[i] = WrmsNormMask(x[i], w[i], id);
+  return 0;
+}
+
 // ---- dense SUNMatrix -------------------------------------------------------------------------
 
 int MatrixCopy(SUNMatrix a, SUNMatrix b) {
@@ -260,7 +407,8 @@ sunindextype Factor(realtype* a, sunindextype n_runtime, sunindextype* p) {
 }
 
 template <sunindextype N>
-void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype* p, realtype* b) {
+void SolveFactoredInPlace(const realtype* a, sunindextype n_runtime, const sunindextype* p,
+                          realtype* b) {
   const sunindextype n = N > 0 ? N : n_runtime;
   for (sunindextype k = 0; k < n; ++k) {
     const sunindextype pk = p[k];
@@ -280,6 +428,19 @@ void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype
     for (sunindextype i = 0; i < k; ++i) b[i] -= col_k[i] * b[k];
   }
   b[0] /= a[0];
+}
+
+// With N fixed, the right-hand side is solved in a local copy (registers) and stored once.
+template <sunindextype N>
+void SolveFactored(const realtype* a, sunindextype n_runtime, const sunindextype* p, realtype* b) {
+  if constexpr (N > 0) {
+    realtype r[N];
+    for (sunindextype i = 0; i < N; ++i) r[i] = b[i];
+    SolveFactoredInPlace<N>(a, N, p, r);
+    for (sunindextype i = 0; i < N; ++i) b[i] = r[i];
+  } else {
+    SolveFactoredInPlace<0>(a, n_runtime, p, b);
+  }
 }
 
 SUNLinearSolverContent_Dense Content(SUNLinearSolver s) {
@@ -307,8 +468,8 @@ int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype
     return SUNLS_MEM_NULL;
   }
   const sunindextype n = SM_ROWS_D(a);
-  realtype* xd = N_VGetArrayPointer(x);
-  const realtype* bd = N_VGetArrayPointer(b);
+  realtype* xd = NV_DATA_S(x);  // CVODE's vectors here are all serial ones
+  const realtype* bd = NV_DATA_S(b);
   if (xd != bd) {
     for (sunindextype i = 0; i < n; ++i) xd[i] = bd[i];
   }
@@ -325,7 +486,177 @@ int SolverSolve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype
   return SUNLS_SUCCESS;
 }
 
+// ---- Newton SUNNonlinearSolver ---------------------------------------------------------------
+
+struct NewtonContent {
+  SUNNonlinSolSysFn sys = nullptr;
+  SUNNonlinSolLSetupFn lsetup = nullptr;
+  SUNNonlinSolLSolveFn lsolve = nullptr;
+  SUNNonlinSolConvTestFn ctest = nullptr;
+  void* ctest_data = nullptr;
+  N_Vector delta = nullptr;
+  booleantype jcur = SUNFALSE;  // the Jacobian was updated by the last setup
+  int curiter = 0;
+  int maxiters = 3;
+  long niters = 0;
+  long nconvfails = 0;
+};
+
+NewtonContent& Newton(SUNNonlinearSolver s) { return *static_cast<NewtonContent*>(s->content); }
+
+SUNNonlinearSolver_Type NewtonType(SUNNonlinearSolver) { return SUNNONLINEARSOLVER_ROOTFIND; }
+
+int NewtonInitialize(SUNNonlinearSolver s) {
+  NewtonContent& c = Newton(s);
+  if (c.sys == nullptr || c.lsolve == nullptr || c.ctest == nullptr) return SUN_NLS_MEM_NULL;
+  c.niters = 0;
+  c.nconvfails = 0;
+  c.jcur = SUNFALSE;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSolve(SUNNonlinearSolver s, N_Vector y0, N_Vector ycor, N_Vector w, realtype tol,
+                booleantype call_lsetup, void* mem) {
+  if (s == nullptr || y0 == nullptr || ycor == nullptr || w == nullptr || mem == nullptr) {
+    return SUN_NLS_MEM_NULL;
+  }
+  NewtonContent& c = Newton(s);
+  if (c.sys == nullptr || c.lsolve == nullptr || (call_lsetup && c.lsetup == nullptr) ||
+      c.ctest == nullptr) {
+    return SUN_NLS_MEM_NULL;
+  }
+  N_Vector delta = c.delta;
+  booleantype jbad = SUNFALSE;
+  c.niters = 0;
+  c.nconvfails = 0;
+  int flag = SUN_NLS_SUCCESS;
+  for (;;) {
+    // F(ycor) into delta; the linear system's setup when asked.
+    flag = c.sys(ycor, delta, mem);
+    if (flag != SUN_NLS_SUCCESS) break;
+    if (call_lsetup) {
+      flag = c.lsetup(jbad, &c.jcur, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+    }
+    c.curiter = 0;
+    for (;;) {
+      ++c.niters;
+      delta->ops->nvscale(-1.0, delta, delta);
+      flag = c.lsolve(delta, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+      ycor->ops->nvlinearsum(1.0, ycor, 1.0, delta, ycor);
+      flag = c.ctest(s, ycor, delta, tol, w, c.ctest_data);
+      if (flag == SUN_NLS_SUCCESS) {
+        c.jcur = SUNFALSE;
+        return SUN_NLS_SUCCESS;
+      }
+      if (flag != SUN_NLS_CONTINUE) break;
+      if (++c.curiter >= c.maxiters) {
+        flag = SUN_NLS_CONV_RECVR;
+        break;
+      }
+      flag = c.sys(ycor, delta, mem);
+      if (flag != SUN_NLS_SUCCESS) break;
+    }
+    // A recoverable failure with a Jacobian that is not current: once more, from ycor = 0, with
+    // a fresh setup.
+    if (flag > 0 && !c.jcur && c.lsetup != nullptr) {
+      ++c.nconvfails;
+      call_lsetup = SUNTRUE;
+      jbad = SUNTRUE;
+      ycor->ops->nvconst(0.0, ycor);
+      continue;
+    }
+    break;
+  }
+  ++c.nconvfails;
+  return flag;
+}
+
+int NewtonFree(SUNNonlinearSolver s) {
+  if (s == nullptr) return SUN_NLS_SUCCESS;
+  if (s->content != nullptr) {
+    NewtonContent* c = static_cast<NewtonContent*>(s->content);
+    if (c->delta != nullptr) N_VDestroy(c->delta);
+    delete c;
+    s->content = nullptr;
+  }
+  SUNNonlinSolFreeEmpty(s);
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetSys(SUNNonlinearSolver s, SUNNonlinSolSysFn f) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).sys = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetLSetup(SUNNonlinearSolver s, SUNNonlinSolLSetupFn f) {
+  Newton(s).lsetup = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetLSolve(SUNNonlinearSolver s, SUNNonlinSolLSolveFn f) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).lsolve = f;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetConvTest(SUNNonlinearSolver s, SUNNonlinSolConvTestFn f, void* data) {
+  if (f == nullptr) return SUN_NLS_ILL_INPUT;
+  Newton(s).ctest = f;
+  Newton(s).ctest_data = data;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonSetMaxIters(SUNNonlinearSolver s, int maxiters) {
+  if (maxiters < 1) return SUN_NLS_ILL_INPUT;
+  Newton(s).maxiters = maxiters;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonNumIters(SUNNonlinearSolver s, long* n) {
+  *n = Newton(s).niters;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonCurIter(SUNNonlinearSolver s, int* iter) {
+  *iter = Newton(s).curiter;
+  return SUN_NLS_SUCCESS;
+}
+
+int NewtonNumConvFails(SUNNonlinearSolver s, long* n) {
+  *n = Newton(s).nconvfails;
+  return SUN_NLS_SUCCESS;
+}
+
 }  // namespace
+
+SUNNonlinearSolver NewNewtonSolver(N_Vector y) {
+  if (y == nullptr) return nullptr;
+  SUNNonlinearSolver s = SUNNonlinSolNewEmpty(y->sunctx);
+  if (s == nullptr) return nullptr;
+  auto* content = new NewtonContent;
+  s->content = content;
+  content->delta = N_VClone(y);
+  if (content->delta == nullptr) {
+    NewtonFree(s);
+    return nullptr;
+  }
+  s->ops->gettype = NewtonType;
+  s->ops->initialize = NewtonInitialize;
+  s->ops->solve = NewtonSolve;
+  s->ops->free = NewtonFree;
+  s->ops->setsysfn = NewtonSetSys;
+  s->ops->setlsetupfn = NewtonSetLSetup;
+  s->ops->setlsolvefn = NewtonSetLSolve;
+  s->ops->setctestfn = NewtonSetConvTest;
+  s->ops->setmaxiters = NewtonSetMaxIters;
+  s->ops->getnumiters = NewtonNumIters;
+  s->ops->getcuriter = NewtonCurIter;
+  s->ops->getnumconvfails = NewtonNumConvFails;
+  return s;
+}
 
 void InstallVectorOps(N_Vector v) {
   N_Vector_Ops ops = v->ops;
@@ -357,6 +688,14 @@ void InstallVectorOps(N_Vector v) {
   ops->nvminquotientlocal = MinQuotient;
   ops->nvwsqrsumlocal = WSqrSum;
   ops->nvwsqrsummasklocal = WSqrSumMask;
+  ops->nvlinearcombination = LinearCombination;
+  ops->nvscaleaddmulti = ScaleAddMulti;
+  ops->nvdotprodmulti = DotProdMulti;
+  ops->nvlinearsumvectorarray = LinearSumVectorArray;
+  ops->nvscalevectorarray = ScaleVectorArray;
+  ops->nvconstvectorarray = ConstVectorArray;
+  ops->nvwrmsnormvectorarray = WrmsNormVectorArray;
+  ops->nvwrmsnormmaskvectorarray = WrmsNormMaskVectorArray;
 }
 
 void InstallDenseMatrixOps(SUNMatrix a) {
