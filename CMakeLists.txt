@@ -15,8 +15,9 @@ option(RIGLOOP_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" 
 option(RIGLOOP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; ASan + UBSan)" OFF)
 include(CTest)  # defines BUILD_TESTING
 
+# ccache unless a launcher is given (-DCMAKE_CXX_COMPILER_LAUNCHER=...).
 find_program(RIGLOOP_CCACHE ccache)
-if(RIGLOOP_CCACHE)
+if(RIGLOOP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${RIGLOOP_CCACHE})
 endif()
 

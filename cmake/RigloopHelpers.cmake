@@ -11,6 +11,18 @@ function(rigloop_target_options target)
   endif()
 endfunction()
 
+# rigloop_test_options(TARGET): rigloop_target_options plus what test code is compiled with. The
+# precompiled header of the tests (tests/CMakeLists.txt) is made with these options too: a
+# precompiled header is only used by sources compiled with the options it was made with.
+function(rigloop_test_options target)
+  rigloop_target_options(${target})
+  # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
+  # test bodies (GCC bug 105562); the library code keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
+endfunction()
+
 # rigloop_include_root(FOLDER OUT_VAR): a directory of the build tree that holds one symbolic link,
 # FOLDER -> the source folder, and nothing else. A target whose include path has this root can
 # include "FOLDER/x.hpp" and no other folder's headers: the source root itself is on no include
@@ -61,12 +73,9 @@ function(rigloop_add_unit_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support rigloop_test_partition
                         GTest::gtest_main)
-  rigloop_target_options(${name})
-  # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
-  # test bodies (GCC bug 105562); the library code keeps the warning.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
-  endif()
+  rigloop_test_options(${name})
+  # gtest, Eigen and the standard headers come precompiled, made once for all test programs.
+  target_precompile_headers(${name} REUSE_FROM rigloop_test_pch)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"

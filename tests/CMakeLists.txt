@@ -4,6 +4,19 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The headers nearly every test source includes, parsed once per build instead of once per source:
+# this target makes the precompiled header, and every test program (rigloop_add_unit_test) and the
+# support library reuse it (REUSE_FROM), so they are compiled with the same options
+# (rigloop_test_options). About 4 CPU seconds a source, measured in docs/performance.md, "Build";
+# -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without it.
+add_library(rigloop_test_pch OBJECT support/precompiled.cpp)
+target_link_libraries(rigloop_test_pch PRIVATE Eigen3::Eigen GTest::gtest)
+target_precompile_headers(rigloop_test_pch PRIVATE
+  <gtest/gtest.h> <Eigen/Core>
+  <algorithm> <cmath> <filesystem> <fstream> <memory> <random> <sstream> <stdexcept> <string>
+  <vector>)
+rigloop_test_options(rigloop_test_pch)
+
 add_library(rigloop_test_support STATIC support/eigen_compare.cpp support/process.cpp support/test_paths.cpp)
 # "tests/..." only: a test sees the libraries' headers through the libraries it links (DEPS).
 rigloop_include_root(tests tests_root)
@@ -12,7 +25,8 @@ target_link_libraries(rigloop_test_support PUBLIC Eigen3::Eigen GTest::gtest)
 target_compile_definitions(rigloop_test_support PRIVATE
   RIGLOOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RIGLOOP_BINARY_DIR="${PROJECT_BINARY_DIR}")
-rigloop_target_options(rigloop_test_support)
+rigloop_test_options(rigloop_test_support)
+target_precompile_headers(rigloop_test_support REUSE_FROM rigloop_test_pch)
 
 # The run's own DDS partition (support/test_partition.cpp), in every test program: an object
 # library's objects are always linked, whether or not the program references them.
