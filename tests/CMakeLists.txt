@@ -7,7 +7,7 @@ include(GoogleTest)
 # The headers nearly every test source includes, parsed once per build instead of once per source:
 # this target makes the precompiled header, and every test program (rigloop_add_unit_test) and the
 # support library reuse it (REUSE_FROM), so they are compiled with the same options
-# (rigloop_test_options). About 4 CPU seconds a source, measured in docs/performance.md, "Build";
+# (rigloop_test_options). 1.4-3.8 CPU s a source, measured in docs/performance.md, "Build";
 # -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without it.
 add_library(rigloop_test_pch OBJECT support/precompiled.cpp)
 target_link_libraries(rigloop_test_pch PRIVATE Eigen3::Eigen GTest::gtest)
