@@ -126,8 +126,15 @@ TEST(CsvTest, OnePassNumbersAreFromCharsNumbersBitForBit) {
       }
       if (coin(rng)) {
         const int e = exponent(rng);
-        number += (coin(rng) ? "e" : "E") + std::string(e < 0 ? "-" : coin(rng) ? "+" : "") +
-                  std::string(coin(rng) ? "0" : "") + std::to_string(std::abs(e));
+        // Appended piece by piece (GCC 12 warned falsely on one string sum here).
+        number += coin(rng) ? 'e' : 'E';
+        if (e < 0) {
+          number += '-';
+        } else if (coin(rng)) {
+          number += '+';
+        }
+        if (coin(rng)) number += '0';
+        number += std::to_string(std::abs(e));
       }
       text += number + "\n";
     }

@@ -344,7 +344,7 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
        {"--reference", good, "--config",
         config("c2b.yaml", "correction:\n  learning:\n    mode: secant\n")},
        "c2b.yaml: correction.learning.mode: unknown learning mode 'secant' (none | broyden | "
-       "least_squares), got 'secant' (line 3)"},
+       "least_squares) (line 3)"},
       {"wrong type",
        {"--reference", good, "--config", config("c3.yaml", "orders: 8\n")},
        "c3.yaml: orders: expected a list of state-space orders"},
