@@ -68,6 +68,7 @@ rigloop_add_library(rigloop_services
     config/multi_channel_campaign_config.cpp
     io/json_reader.cpp
     report/svg_plot.cpp
+    report/xhtml.cpp
     report/campaign_report.cpp
     report/multi_channel_report.cpp
     cli/report_command.cpp

@@ -25,6 +25,7 @@
 #include "services/io/csv.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/report/svg_plot.hpp"
+#include "services/report/xhtml.hpp"
 
 namespace rigloop::services::report {
 namespace fs = std::filesystem;
@@ -44,12 +45,6 @@ std::string Slurp(const std::string& path) {
   return text.str();
 }
 
-std::string Fmt(const char* format, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, format, v);
-  return b;
-}
-std::string Exact(double v) { return Fmt("%.17g", v); }
 std::string Nnn(int i) {
   char b[16];
   std::snprintf(b, sizeof b, "%03d", i);
@@ -211,24 +206,6 @@ Data Load(const std::string& dir, const ReportContext& context) {
 }
 
 // ---- XHTML pieces ----
-
-std::string Figure(const std::string& id, const std::string& title, const std::string& body,
-                   const std::string& caption) {
-  return "<figure id=\"" + id + "\"><h2>" + XmlEscape(title) + "</h2>" + body + "<figcaption>" +
-         XmlEscape(caption) + "</figcaption></figure>\n";
-}
-
-std::string Missing(const std::string& what) {
-  return "<p class=\"missing\">Not available: " + XmlEscape(what) + "</p>";
-}
-
-std::string Row(const std::string& label, const std::string& text, const std::string& key = "",
-                std::optional<double> value = std::nullopt) {
-  std::string cell = "<td";
-  if (!key.empty()) cell += " data-key=\"" + XmlEscape(key) + "\"";
-  if (value) cell += " data-value=\"" + Exact(*value) + "\"";
-  return "<tr><th>" + XmlEscape(label) + "</th>" + cell + ">" + XmlEscape(text) + "</td></tr>";
-}
 
 // A summary.json number as a row: shown as `format` of value * scale, exact in data-value.
 // "converged: e_rel ..." under the outcome converged reads "e_rel ...": the word once.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -19,6 +18,7 @@
 #include "services/io/json_reader.hpp"
 #include "services/io/time_history.hpp"
 #include "services/report/svg_plot.hpp"
+#include "services/report/xhtml.hpp"
 
 namespace rigloop::services::report {
 namespace fs = std::filesystem;
@@ -31,31 +31,6 @@ const char* Colour(std::size_t i) {
   return kColours[i % 10];
 }
 constexpr const char* kRed = "#d62728";
-
-std::string Fmt(const char* format, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, format, v);
-  return b;
-}
-std::string Exact(double v) { return Fmt("%.17g", v); }
-
-std::string Figure(const std::string& id, const std::string& title, const std::string& body,
-                   const std::string& caption) {
-  return "<figure id=\"" + id + "\"><h2>" + XmlEscape(title) + "</h2>" + body + "<figcaption>" +
-         XmlEscape(caption) + "</figcaption></figure>\n";
-}
-
-std::string Missing(const std::string& what) {
-  return "<p class=\"missing\">Not available: " + XmlEscape(what) + "</p>";
-}
-
-std::string Row(const std::string& label, const std::string& text, const std::string& key = "",
-                std::optional<double> value = std::nullopt) {
-  std::string cell = "<td";
-  if (!key.empty()) cell += " data-key=\"" + XmlEscape(key) + "\"";
-  if (value) cell += " data-value=\"" + Exact(*value) + "\"";
-  return "<tr><th>" + XmlEscape(label) + "</th>" + cell + ">" + XmlEscape(text) + "</td></tr>";
-}
 
 std::string Slurp(const std::string& path) {
   std::ifstream in(path);
