@@ -31,28 +31,10 @@ std::string Text(double value) {
   return out.str();
 }
 
-[[noreturn]] void BadValue(const YAML::Node& node, const std::string& key, const char* expected) {
-  std::ostringstream out;
-  out << key << ": expected " << expected;
-  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
-  out << " (line " << node.Mark().line + 1 << ")";
-  throw std::invalid_argument(out.str());
-}
-
-template <typename T>
-T Scalar(const YAML::Node& node, const std::string& key, const char* expected) {
-  if (!node.IsScalar()) BadValue(node, key, expected);
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    BadValue(node, key, expected);
-  }
-}
-
 Field Double(const char* key, double Msp25Config::*m) {
   return {key,
           [m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
-            c.*m = Scalar<double>(n, k, "a number");
+            c.*m = GetSetting<double>(n, k, "a number");
           },
           [m](const Msp25Config& c) { return Text(c.*m); }};
 }
@@ -61,7 +43,7 @@ template <typename S>
 Field Double(const char* key, S Msp25Config::*section, double S::*m) {
   return {key,
           [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
-            (c.*section).*m = Scalar<double>(n, k, "a number");
+            (c.*section).*m = GetSetting<double>(n, k, "a number");
           },
           [section, m](const Msp25Config& c) { return Text((c.*section).*m); }};
 }
@@ -70,7 +52,7 @@ template <typename S>
 Field Bool(const char* key, S Msp25Config::*section, bool S::*m) {
   return {key,
           [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
-            (c.*section).*m = Scalar<bool>(n, k, "true or false");
+            (c.*section).*m = GetSetting<bool>(n, k, "true or false");
           },
           [section, m](const Msp25Config& c) {
             return std::string((c.*section).*m ? "true" : "false");
@@ -84,11 +66,11 @@ Field Disturbance(const char* key, S Msp25Config::Disturbances::*block, T S::*m)
           [block, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             T& value = (c.disturbances.*block).*m;
             if constexpr (std::is_same_v<T, bool>) {
-              value = Scalar<bool>(n, k, "true or false");
+              value = GetSetting<bool>(n, k, "true or false");
             } else if constexpr (std::is_same_v<T, int>) {
-              value = Scalar<int>(n, k, "an integer");
+              value = GetSetting<int>(n, k, "an integer");
             } else {
-              value = Scalar<double>(n, k, "a number");
+              value = GetSetting<double>(n, k, "a number");
             }
           },
           [block, m](const Msp25Config& c) {
@@ -108,9 +90,9 @@ Field ChannelField(const char* key, Msp25Config::Channel Msp25Config::Transducer
   return {key,
           [channel, which](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             Msp25Config::Channel& ch = c.transducers.*channel;
-            if (which == 0) ch.range = Scalar<double>(n, k, "a number");
-            if (which == 1) ch.bits = Scalar<int>(n, k, "an integer");
-            if (which == 2) ch.noise_std = Scalar<double>(n, k, "a number");
+            if (which == 0) ch.range = GetSetting<double>(n, k, "a number");
+            if (which == 1) ch.bits = GetSetting<int>(n, k, "an integer");
+            if (which == 2) ch.noise_std = GetSetting<double>(n, k, "a number");
           },
           [channel, which](const Msp25Config& c) {
             const Msp25Config::Channel& ch = c.transducers.*channel;
@@ -124,7 +106,7 @@ const std::vector<Field>& Fields() {
   static const std::vector<Field> fields = {
       {"model",
        [](C&, const YAML::Node& n, const std::string& k) {
-         const auto model = Scalar<std::string>(n, k, "a string");
+         const auto model = GetSetting<std::string>(n, k, "a string");
          if (model != "msp25") {
            throw std::invalid_argument("model: unknown model '" + model + "' (expected msp25)");
          }
@@ -132,7 +114,7 @@ const std::vector<Field>& Fields() {
        [](const C&) { return std::string("msp25"); }},
       {"rig_id",
        [](C& c, const YAML::Node& n, const std::string& k) {
-         c.rig_id = Scalar<std::string>(n, k, "a string");
+         c.rig_id = GetSetting<std::string>(n, k, "a string");
        },
        [](const C& c) { return c.rig_id; }},
       Double("limits.stroke_m", &C::limits, &core::RigLimits::stroke_m),
@@ -204,7 +186,7 @@ const std::vector<Field>& Fields() {
              &C::Transducers::anti_alias_cutoff_ratio),
       {"seed",
        [](C& c, const YAML::Node& n, const std::string& k) {
-         c.seed = Scalar<std::uint64_t>(n, k, "a non-negative integer");
+         c.seed = GetSetting<std::uint64_t>(n, k, "a non-negative integer");
        },
        [](const C& c) { return std::to_string(c.seed); }},
       Disturbance("disturbances.supply_ripple.enabled", &C::Disturbances::supply_ripple,
@@ -245,11 +227,11 @@ const std::vector<Field>& Fields() {
       Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
       {"solver.formulation",
        [](C& c, const YAML::Node& n, const std::string& k) {
-         const auto text = Scalar<std::string>(n, k, "cascade or monolithic");
+         const auto text = GetSetting<std::string>(n, k, "cascade or monolithic");
          try {
            c.solver.formulation = rig_sim::SolverFormulationFromString(text);
          } catch (const std::invalid_argument&) {
-           BadValue(n, k, "cascade or monolithic");
+           BadSetting(n, k, "expected cascade or monolithic");
          }
        },
        [](const C& c) { return std::string(rig_sim::ToString(c.solver.formulation)); }},

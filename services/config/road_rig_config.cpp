@@ -23,29 +23,11 @@ struct Field {
   bool full_car_only = false;
 };
 
-[[noreturn]] void BadValue(const YAML::Node& node, const std::string& key, const char* expected) {
-  std::ostringstream out;
-  out << key << ": expected " << expected;
-  if (node.IsScalar()) out << ", got '" << node.Scalar() << "'";
-  out << " (line " << node.Mark().line + 1 << ")";
-  throw std::invalid_argument(out.str());
-}
-
-template <typename T>
-T Scalar(const YAML::Node& node, const std::string& key, const char* expected) {
-  if (!node.IsScalar()) BadValue(node, key, expected);
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    BadValue(node, key, expected);
-  }
-}
-
 template <typename Get>
 Field Number(std::string key, Get get, bool full_car_only = false) {
   return {std::move(key),
           [get](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
-            get(c) = Scalar<double>(n, k, "a number");
+            get(c) = GetSetting<double>(n, k, "a number");
           },
           full_car_only};
 }
@@ -84,7 +66,7 @@ void AddAccelerometer(std::vector<Field>& fields, const std::string& name,
   }));
   fields.push_back(
       {name + ".bits", [a](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
-         (c.accelerometers.*a).bits = Scalar<int>(n, k, "an integer");
+         (c.accelerometers.*a).bits = GetSetting<int>(n, k, "an integer");
        }});
   fields.push_back(Number(name + ".noise_std", [a](RoadSimulatorConfig& c) -> double& {
     return (c.accelerometers.*a).noise_std;
@@ -97,7 +79,7 @@ const std::vector<Field>& VehicleFields() {
     using C = RoadSimulatorConfig;
     std::vector<Field> f;
     f.push_back({"rig_id", [](C& c, const YAML::Node& n, const std::string& k) {
-                   c.rig_id = Scalar<std::string>(n, k, "a string");
+                   c.rig_id = GetSetting<std::string>(n, k, "a string");
                    c.actuator.rig_id = c.rig_id;
                  }});
     f.push_back(
@@ -182,7 +164,7 @@ rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
     if (!model) {
       throw std::invalid_argument("model: missing (two_post_halfcar or four_poster)");
     }
-    const std::string text = Scalar<std::string>(model, "model", "a string");
+    const std::string text = GetSetting<std::string>(model, "model", "a string");
     try {
       config = rig_sim::VehicleLayoutFromString(text) == VehicleLayout::kFullCar
                    ? rig_sim::FourPosterConfig()
