@@ -100,5 +100,16 @@ TEST(YamlKeys, ABadValueIsNamedOnce) {
   EXPECT_NE(number.find("got 'fast' (line 2)"), std::string::npos) << number;
 }
 
+// Malformed YAML reads the same from every reader: the file, "malformed YAML", the line and
+// column of the fault, then yaml-cpp's own words.
+TEST(YamlKeys, MalformedYamlNamesTheLineAndColumnInEveryReader) {
+  const std::string text = "a: 1\nb: [1, 2\n";
+  const std::string alone = ErrorOf([&] { ParseYaml(text); });
+  EXPECT_EQ(alone.rfind("malformed YAML (line 3, column 1): ", 0), 0u) << alone;
+  EXPECT_EQ(RigError(text), "rig.yaml: " + alone);
+  EXPECT_EQ(CampaignError(text), "c.yaml: " + alone);
+  EXPECT_EQ(ErrorOf([] { ParseYaml("a: 1\n"); }), "");
+}
+
 }  // namespace
 }  // namespace rigloop::services

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "rig_sim/plant.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services::bridge {
@@ -18,13 +19,6 @@ namespace {
 
 std::string Join(const std::string& dir, const std::string& name) {
   return (fs::path(dir) / name).string();
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 }  // namespace
@@ -98,7 +92,7 @@ bool StandinController::ServeOne() {
   const std::string ticket_path = Join(layout_.outbox, TicketFileName(stem));
   if (fs::exists(ticket_path, error)) {
     try {
-      play.noise_stream = DriveTicket::Parse(Slurp(ticket_path), ticket_path).noise_stream;
+      play.noise_stream = DriveTicket::Parse(io::ReadTextFile(ticket_path, "the ticket"), ticket_path).noise_stream;
     } catch (const std::invalid_argument& e) {
       log_->warn("ignoring the ticket: {}", e.what());
     }

@@ -34,7 +34,9 @@
 #include "services/config/campaign_config.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "services/config/yaml_keys.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/logging.hpp"
 #include "services/report/campaign_report.hpp"
@@ -45,20 +47,12 @@ namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
 
-std::string Slurp(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(std::string("cannot read ") + what + " " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 YAML::Node LoadYaml(const std::string& text, const std::string& source) {
   try {
-    YAML::Node root = YAML::Load(text);
+    YAML::Node root = ParseYaml(text);
     return root.IsNull() ? YAML::Node(YAML::NodeType::Map) : root;
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(source + ": malformed YAML: " + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
   }
 }
 
@@ -235,10 +229,10 @@ int RunCampaign(CampaignCliOptions options) {
     }
     options.out_dir = options.resume_dir;
     const std::string stored_settings =
-        Slurp(options.resume_dir + "/campaign.yaml", "campaign settings");
+        io::ReadTextFile(options.resume_dir + "/campaign.yaml", "campaign settings");
     const std::string given = WithOverrides(
         options.config_given
-            ? LoadYaml(Slurp(options.config_file, "campaign config"), options.config_file)
+            ? LoadYaml(io::ReadTextFile(options.config_file, "campaign config"), options.config_file)
             : LoadYaml(stored_settings, "campaign.yaml"),
         options);
     const std::string settings_change = SettingsDifference(stored_settings, given);
@@ -255,7 +249,7 @@ int RunCampaign(CampaignCliOptions options) {
                              : dds::ConfigDir() + "/campaigns/multi_axis_default.yaml";
     return RunMultiChannelCampaignCommand(
         options, config_file,
-        WithOverrides(LoadYaml(Slurp(config_file, "campaign config"), config_file), options));
+        WithOverrides(LoadYaml(io::ReadTextFile(config_file, "campaign config"), config_file), options));
   }
   std::string settings_yaml;
   rig_sim::Msp25Config rig_config;
@@ -269,9 +263,9 @@ int RunCampaign(CampaignCliOptions options) {
     options.out_dir = options.resume_dir;
     // A resumed campaign runs with its own settings and on its own rig, as DIR states them;
     // anything given here that differs is refused, so campaign.yaml and rig.yaml stay true.
-    const std::string stored_settings = Slurp(options.resume_dir + "/campaign.yaml", "campaign settings");
+    const std::string stored_settings = io::ReadTextFile(options.resume_dir + "/campaign.yaml", "campaign settings");
     const std::string given = WithOverrides(
-        options.config_given ? LoadYaml(Slurp(options.config_file, "campaign config"), options.config_file)
+        options.config_given ? LoadYaml(io::ReadTextFile(options.config_file, "campaign config"), options.config_file)
                              : LoadYaml(stored_settings, "campaign.yaml"),
         options);
     const std::string settings_change = SettingsDifference(stored_settings, given);
@@ -297,7 +291,7 @@ int RunCampaign(CampaignCliOptions options) {
       }
     }
   } else {
-    settings_yaml = WithOverrides(LoadYaml(Slurp(options.config_file, "campaign config"),
+    settings_yaml = WithOverrides(LoadYaml(io::ReadTextFile(options.config_file, "campaign config"),
                                            options.config_file),
                                   options);
     rig_config = LoadRigConfig(options.rig_file);

@@ -34,8 +34,10 @@
 #include "services/cli/campaign_options.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "services/config/yaml_keys.hpp"
 #include "services/dds/participant.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/logging.hpp"
 #include "services/report/multi_channel_report.hpp"
 #include "services/stop_signal.hpp"
@@ -47,14 +49,6 @@ namespace {
 
 // The identification run is bounded as the single-channel campaign's (README, "Campaigns").
 constexpr double kMaxIdentificationS = 600.0;
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument("cannot read rig config " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // The options a multi-channel campaign does not take (yet), refused by name.
 void RequireSupportedOptions(const CampaignCliOptions& o) {
@@ -142,10 +136,10 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const bool resuming = !options.resume_dir.empty();
   const std::string rig_file = resuming ? options.resume_dir + "/rig.yaml" : options.rig_file;
   rig_sim::RoadSimulatorConfig rig_config = LoadRoadRigConfig(rig_file);
-  YAML::Node rig_yaml = YAML::Load(ReadText(rig_file));
+  YAML::Node rig_yaml = ParseYaml(io::ReadTextFile(rig_file, "rig config"));
   if (resuming && (options.rig_given || !options.rig_id.empty())) {
-    YAML::Node given = options.rig_given ? YAML::Load(ReadText(options.rig_file))
-                                         : YAML::Load(ReadText(rig_file));
+    YAML::Node given = options.rig_given ? ParseYaml(io::ReadTextFile(options.rig_file, "rig config"))
+                                         : ParseYaml(io::ReadTextFile(rig_file, "rig config"));
     if (!options.rig_id.empty()) given["rig_id"] = options.rig_id;
     YAML::Emitter a, b;
     a << rig_yaml;

@@ -13,6 +13,7 @@
 
 #include "correction/option_fields.hpp"
 #include "services/config/yaml_keys.hpp"
+#include "services/io/file_bytes.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -189,9 +190,9 @@ std::vector<std::string> CampaignSettingKeys() {
 CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(source + ": malformed YAML: " + e.what());
+    root = ParseYaml(yaml_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
   }
   CampaignSettings settings;
   if (root.IsNull()) return settings;
@@ -208,11 +209,7 @@ CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::
 }
 
 CampaignSettings LoadCampaignSettings(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument("cannot read campaign config " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseCampaignSettings(text.str(), path);
+  return ParseCampaignSettings(io::ReadTextFile(path, "campaign config"), path);
 }
 
 }  // namespace rigloop::services

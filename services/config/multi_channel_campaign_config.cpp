@@ -256,9 +256,9 @@ MultiChannelCampaignConfig ParseMultiChannelCampaignConfig(const std::string& ya
                                                            const std::string& source) {
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(source + ": malformed YAML: " + e.what());
+    root = ParseYaml(yaml_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
   }
   MultiChannelCampaignConfig config;
   // The rig decides the default channels; an empty list is "not given".

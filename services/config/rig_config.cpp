@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "services/config/yaml_keys.hpp"
+#include "services/io/file_bytes.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -269,13 +270,7 @@ void Walk(Msp25Config& config, const YAML::Node& map, const std::string& prefix)
 rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source) {
   Msp25Config config;
   try {
-    YAML::Node root;
-    try {
-      root = YAML::Load(yaml_text);
-    } catch (const YAML::Exception& e) {
-      throw std::invalid_argument("malformed YAML (line " + std::to_string(e.mark.line + 1) +
-                                  "): " + e.msg);
-    }
+    const YAML::Node root = ParseYaml(yaml_text);
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
     RequireUniqueKeys(root);
     Walk(config, root, "");
@@ -296,11 +291,7 @@ bool SetRigConfigKey(rig_sim::Msp25Config& config, const std::string& key,
 }
 
 rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read the rig config");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseRigConfig(text.str(), path);
+  return ParseRigConfig(io::ReadTextFile(path, "rig config"), path);
 }
 
 std::vector<std::pair<std::string, std::string>> RigConfigValues(

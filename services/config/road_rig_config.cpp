@@ -9,6 +9,7 @@
 
 #include "services/config/rig_config.hpp"
 #include "services/config/yaml_keys.hpp"
+#include "services/io/file_bytes.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -151,13 +152,7 @@ rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
                                                 const std::string& source) {
   RoadSimulatorConfig config;
   try {
-    YAML::Node root;
-    try {
-      root = YAML::Load(yaml_text);
-    } catch (const YAML::Exception& e) {
-      throw std::invalid_argument("malformed YAML (line " + std::to_string(e.mark.line + 1) +
-                                  "): " + e.msg);
-    }
+    const YAML::Node root = ParseYaml(yaml_text);
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
     RequireUniqueKeys(root);
     const YAML::Node model = root["model"];
@@ -182,11 +177,7 @@ rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
 }
 
 rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read the rig config");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseRoadRigConfig(text.str(), path);
+  return ParseRoadRigConfig(io::ReadTextFile(path, "rig config"), path);
 }
 
 std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout) {

@@ -60,6 +60,15 @@ void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
   Check(node, prefix, 0, visited);
 }
 
+YAML::Node ParseYaml(const std::string& text) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument("malformed YAML (line " + std::to_string(e.mark.line + 1) +
+                                ", column " + std::to_string(e.mark.column + 1) + "): " + e.msg);
+  }
+}
+
 void BadSetting(const YAML::Node& node, const std::string& key, const std::string& what) {
   std::ostringstream out;
   out << key << ": " << what;

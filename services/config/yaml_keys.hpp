@@ -16,6 +16,10 @@ namespace rigloop::services {
 //         contain themselves).
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix = "");
 
+// The YAML document in `text` (null for an empty one). @throws std::invalid_argument
+// "malformed YAML (line 3, column 7): <yaml-cpp's message>".
+YAML::Node ParseYaml(const std::string& text);
+
 // The settings readers' one error form: "<key>: <what>, got '<scalar>' (line N)" (the "got"
 // part only for a scalar node). @throws std::invalid_argument, always.
 [[noreturn]] void BadSetting(const YAML::Node& node, const std::string& key,

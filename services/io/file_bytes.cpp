@@ -70,4 +70,12 @@ FileBytes ReadFileBytes(const std::string& path) {
   return out;
 }
 
+std::string ReadTextFile(const std::string& path, const std::string& what) {
+  try {
+    return std::string(ReadFileBytes(path).view());
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("cannot read " + what + " '" + path + "'");
+  }
+}
+
 }  // namespace rigloop::services::io

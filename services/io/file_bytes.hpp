@@ -29,4 +29,8 @@ class FileBytes {
 // read, or is a directory.
 FileBytes ReadFileBytes(const std::string& path);
 
+// The whole content of a (small) text file such as a config. @throws std::invalid_argument
+// "cannot read <what> 'PATH'" (say what = "rig config") if it cannot be opened or read.
+std::string ReadTextFile(const std::string& path, const std::string& what);
+
 }  // namespace rigloop::services::io

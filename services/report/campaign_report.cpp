@@ -23,6 +23,7 @@
 #include "services/config/rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/report/svg_plot.hpp"
 #include "services/report/xhtml.hpp"
@@ -36,14 +37,6 @@ constexpr const char* kOrange = "#ff7f0e";
 constexpr const char* kGreen = "#2ca02c";
 constexpr const char* kRed = "#d62728";
 constexpr const char* kGrey = "#7f7f7f";
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 std::string Nnn(int i) {
   char b[16];
@@ -94,7 +87,7 @@ Data Load(const std::string& dir, const ReportContext& context) {
   Data d;
   d.dir = dir;
   if (d.Has("summary.json")) {
-    d.Try("summary.json", [&] { d.summary = io::ParseJson(Slurp(d.Path("summary.json"))); });
+    d.Try("summary.json", [&] { d.summary = io::ParseJson(io::ReadTextFile(d.Path("summary.json"), "the summary")); });
   } else {
     d.notes.push_back("no summary.json: the campaign did not write a result (it failed over a "
                       "resumable directory, was interrupted, or is still running)");
@@ -111,7 +104,7 @@ Data Load(const std::string& dir, const ReportContext& context) {
   std::optional<correction::SessionState> state;
   if (d.Has("session_state.txt")) {
     d.Try("session_state.txt", [&] {
-      state = correction::DeserializeSessionState(Slurp(d.Path("session_state.txt")));
+      state = correction::DeserializeSessionState(io::ReadTextFile(d.Path("session_state.txt"), "the session state"));
       if (!(d.fs > 0)) d.fs = state->sample_rate_hz;
     });
   }
@@ -194,7 +187,7 @@ Data Load(const std::string& dir, const ReportContext& context) {
   }
   if (d.summary && d.summary->Find("model") != nullptr) d.model_spec = d.summary->Find("model")->TextAt("spec");
   if (d.model_spec.empty() && d.Has("model.json")) {
-    d.Try("model.json", [&] { d.model_spec = io::ParseJson(Slurp(d.Path("model.json"))).TextAt("spec"); });
+    d.Try("model.json", [&] { d.model_spec = io::ParseJson(io::ReadTextFile(d.Path("model.json"), "the model")).TextAt("spec"); });
   }
   d.window = {0, d.reference.size()};
   if (d.reference.size() > 0 && d.settings && d.rig) {

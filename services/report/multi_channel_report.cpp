@@ -15,6 +15,7 @@
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/io/time_history.hpp"
 #include "services/report/svg_plot.hpp"
@@ -31,14 +32,6 @@ const char* Colour(std::size_t i) {
   return kColours[i % 10];
 }
 constexpr const char* kRed = "#d62728";
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 std::string Joined(const io::JsonValue* list) {
   std::string text;
@@ -73,7 +66,7 @@ Data Load(const std::string& dir) {
   d.dir = dir;
   if (d.Has("summary.json")) {
     d.Try("summary.json", [&] {
-      d.summary = io::ParseJson(Slurp(d.Path("summary.json")));
+      d.summary = io::ParseJson(io::ReadTextFile(d.Path("summary.json"), "the summary"));
       d.outcome = d.summary->TextAt("status");
       d.message = d.summary->TextAt("message");
     });
