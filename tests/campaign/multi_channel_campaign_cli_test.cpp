@@ -15,13 +15,13 @@
 #include <thread>
 #include <vector>
 
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/io/time_history.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop {
@@ -48,42 +48,10 @@ int CountLines(const std::string& text) {
 // Every response channel of the two-post rig played with road-like drives (8 s, at rest 1.5 s at
 // each end, one seed per actuator, 20 mm / 0.3 m/s peak targets), noise stream 999 (no campaign
 // replay uses it): so an exact drive exists.
-struct Recording {
-  std::vector<std::string> names;
-  Eigen::MatrixXd samples;
-  double sample_rate_hz = 0.0;
-  Eigen::MatrixXd Columns(const std::vector<std::string>& wanted) const {
-    Eigen::MatrixXd out(samples.rows(), static_cast<Eigen::Index>(wanted.size()));
-    for (std::size_t i = 0; i < wanted.size(); ++i) {
-      const auto it = std::find(names.begin(), names.end(), wanted[i]);
-      EXPECT_NE(it, names.end()) << wanted[i];
-      out.col(static_cast<Eigen::Index>(i)) = samples.col(it - names.begin());
-    }
-    return out;
-  }
-};
-
-const Recording& TwoPostRecording() {
-  static const Recording recording = [] {
+const testing::RoadRecording& TwoPostRecording() {
+  static const testing::RoadRecording recording = [] {
     rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-    const double fs = rig.sample_rate_hz();
-    const Eigen::Index n = static_cast<Eigen::Index>(8.0 * fs);
-    const Eigen::Index rest = static_cast<Eigen::Index>(1.5 * fs);
-    Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, 2);
-    for (Eigen::Index c = 0; c < 2; ++c) {
-      correction::RoadReferenceOptions o;
-      o.duration_s = 5.0;
-      o.sample_rate_hz = fs;
-      o.seed = 5 + 17 * static_cast<std::uint64_t>(c);
-      o.peak_displacement_m = 0.02;
-      o.peak_velocity_m_s = 0.3;
-      drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-    }
-    Recording r;
-    r.sample_rate_hz = fs;
-    r.samples = rig.Play(drives, fs, {999}).samples;
-    for (const auto& channel : rig.response_channels()) r.names.push_back(channel.name);
-    return r;
+    return testing::RecordRoads(rig);
   }();
   return recording;
 }
@@ -91,7 +59,7 @@ const Recording& TwoPostRecording() {
 // A reference file of `names` (in that column order) from the recording; RPC III by extension.
 std::string WriteReference(const std::string& path, const std::vector<std::string>& names,
                            const std::vector<std::string>& units = {}) {
-  const Recording& r = TwoPostRecording();
+  const testing::RoadRecording& r = TwoPostRecording();
   services::io::TimeHistory h;
   h.sample_rate_hz = r.sample_rate_hz;
   h.names = names;
@@ -239,7 +207,7 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
 // the correction improves on iteration 0 (not the 1 %: docs/correction.md).
 TEST(MultiChannelCampaignCli, TwoPostBodyAccelerationsFromRpc3InG) {
   const std::string tmp = rigloop::testing::TempDir("mc_cli_rpc3");
-  const Recording& rec = TwoPostRecording();
+  const testing::RoadRecording& rec = TwoPostRecording();
   services::io::TimeHistory h;
   h.sample_rate_hz = rec.sample_rate_hz;
   h.names = {"body.rear.acceleration", "body.front.acceleration"};

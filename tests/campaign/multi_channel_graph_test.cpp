@@ -20,7 +20,6 @@
 #include <thread>
 #include <vector>
 
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/config/road_rig_config.hpp"
@@ -32,6 +31,7 @@
 #include "services/logging.hpp"
 #include "services/messages/drive_codec.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -54,32 +54,12 @@ std::string Profile() { return SourcePath("config/dds/loopback.xml"); }
 // campaign replay uses: an exact drive exists.
 std::string WriteReference(const std::string& path) {
   rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-  const double fs = rig.sample_rate_hz();
-  const Eigen::Index n = static_cast<Eigen::Index>(8.0 * fs);
-  const Eigen::Index rest = static_cast<Eigen::Index>(1.5 * fs);
-  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, 2);
-  for (Eigen::Index c = 0; c < 2; ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = 5.0;
-    o.sample_rate_hz = fs;
-    o.seed = 5 + 17 * static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = 0.02;
-    o.peak_velocity_m_s = 0.3;
-    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
-  const Eigen::MatrixXd all = rig.Play(drives, fs, {999}).samples;
+  const testing::RoadRecording recording = testing::RecordRoads(rig);
   services::io::TimeHistory h;
-  h.sample_rate_hz = fs;
+  h.sample_rate_hz = recording.sample_rate_hz;
   h.names = {"front.displacement", "rear.displacement"};
   h.units = {"", ""};
-  h.values.resize(n, 2);
-  for (std::size_t i = 0; i < h.names.size(); ++i) {
-    for (std::size_t r = 0; r < rig.response_channels().size(); ++r) {
-      if (rig.response_channels()[r].name == h.names[i]) {
-        h.values.col(static_cast<Eigen::Index>(i)) = all.col(static_cast<Eigen::Index>(r));
-      }
-    }
-  }
+  h.values = recording.Columns(h.names);
   services::io::WriteTimeHistory(path, h, {});
   return path;
 }

@@ -15,13 +15,13 @@
 #include <thread>
 #include <vector>
 
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/time_history.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -37,26 +37,7 @@ const std::string kRig = "config/rigs/two_post_halfcar.yaml";
 // The two-post rig's front and rear displacements played with road-like drives (8 s, 1.5 s at
 // rest at each end, seeds 5 and 22, 20 mm / 0.3 m/s) on noise stream 999.
 Eigen::MatrixXd Reference(rig_sim::RoadSimulatorRig& rig) {
-  const double fs = rig.sample_rate_hz();
-  const Eigen::Index n = static_cast<Eigen::Index>(8.0 * fs);
-  const Eigen::Index rest = static_cast<Eigen::Index>(1.5 * fs);
-  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, 2);
-  for (Eigen::Index c = 0; c < 2; ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = 5.0;
-    o.sample_rate_hz = fs;
-    o.seed = 5 + 17 * static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = 0.02;
-    o.peak_velocity_m_s = 0.3;
-    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
-  const Eigen::MatrixXd all = rig.Play(drives, fs, {999}).samples;
-  Eigen::MatrixXd out(n, 2);
-  for (std::size_t r = 0; r < rig.response_channels().size(); ++r) {
-    if (rig.response_channels()[r].name == "front.displacement") out.col(0) = all.col(r);
-    if (rig.response_channels()[r].name == "rear.displacement") out.col(1) = all.col(r);
-  }
-  return out;
+  return rigloop::testing::RecordRoads(rig).Columns({"front.displacement", "rear.displacement"});
 }
 
 // Writes the directory and asks the campaign to stop once iteration `stop_after` is recorded.
