@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -12,7 +13,12 @@
 #include <vector>
 
 #include "core/drive_check.hpp"
+#include "correction/error_metrics.hpp"
+#include "correction/fatigue.hpp"
+#include "correction/multi_channel_session.hpp"
+#include "correction/psd.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/file_bytes.hpp"
@@ -46,8 +52,15 @@ struct Data {
   std::vector<std::string> notes;
   std::optional<io::JsonValue> summary;
   std::vector<rig_sim::DriveChannel> drives;  // from rig.yaml
+  std::vector<rig_sim::ResponseChannel> responses;
   double fs = 0.0;
   std::optional<io::TimeHistory> final_drive;
+  // The controlled channels' reference and the kept (best) iteration's response, the same
+  // columns in the same order; the evaluation window the session scored them on.
+  std::optional<io::TimeHistory> reference, best_response;
+  int best_index = -1;
+  correction::EvaluationWindow window;
+  correction::WelchOptions welch;
   std::string outcome = "unknown", message;
 
   void Try(const std::string& what, const std::function<void()>& f) {
@@ -60,6 +73,61 @@ struct Data {
   std::string Path(const std::string& name) const { return dir + "/" + name; }
   bool Has(const std::string& name) const { return fs::exists(Path(name)); }
 };
+
+// reference.csv, the best iteration's response and the window, as the session had them: the
+// window from campaign.yaml's options through the session's own reference check.
+void LoadTracking(Data& d) {
+  if (!d.summary || !(d.fs > 0)) return;
+  const io::JsonValue* best = d.summary->Find("best_iteration");
+  if (best == nullptr || best->type() != io::JsonValue::Type::kNumber || best->Number() < 0) return;
+  d.best_index = static_cast<int>(best->Number());
+  char stem[32];
+  std::snprintf(stem, sizeof stem, "iterations/%03d_response.csv", d.best_index);
+  d.Try("reference.csv", [&] {
+    d.reference = io::ReadTimeHistory(d.Path("reference.csv"), io::TimeHistoryFormat::kCsv);
+  });
+  d.Try(stem, [&] {
+    d.best_response = io::ReadTimeHistory(d.Path(stem), io::TimeHistoryFormat::kCsv);
+  });
+  if (!d.reference || !d.best_response) return;
+  if (d.reference->names != d.best_response->names ||
+      d.reference->values.rows() != d.best_response->values.rows()) {
+    d.notes.push_back(std::string(stem) + ": not the reference's channels and length");
+    d.reference.reset();
+    return;
+  }
+  d.window = {0, d.reference->values.rows()};
+  d.Try("campaign.yaml", [&] {
+    const MultiChannelCampaignConfig config = ParseMultiChannelCampaignConfig(
+        io::ReadTextFile(d.Path("campaign.yaml"), "the campaign settings"), "campaign.yaml");
+    d.welch = config.settings.welch;
+    std::vector<correction::DriveChannelLimits> limits;
+    for (const auto& drive : d.drives) limits.push_back({drive.name, drive.limits});
+    d.window = correction::RequireUsableMultiChannelReference(
+        d.reference->values, d.fs, limits, d.reference->names, config.settings.correction);
+  });
+}
+
+// How a channel's quantity is drawn: displacement in mm, force in kN, acceleration in m/s^2.
+struct Display {
+  double factor = 1.0;
+  std::string unit;
+  std::string quantity;
+};
+Display DisplayOf(const Data& d, const std::string& channel) {
+  rig_sim::ChannelQuantity q = rig_sim::ChannelQuantity::kDisplacement;
+  for (const auto& r : d.responses) {
+    if (r.name == channel) q = r.quantity;
+  }
+  switch (q) {
+    case rig_sim::ChannelQuantity::kForce: return {1e-3, "kN", "force"};
+    case rig_sim::ChannelQuantity::kAcceleration: return {1.0, "m/s^2", "acceleration"};
+    case rig_sim::ChannelQuantity::kDisplacement: break;
+  }
+  return {1e3, "mm", "displacement"};
+}
+
+bool HaveTracking(const Data& d) { return d.reference && d.best_response && d.window.size() > 0; }
 
 Data Load(const std::string& dir) {
   Data d;
@@ -78,6 +146,7 @@ Data Load(const std::string& dir) {
     d.Try("rig.yaml", [&] {
       const rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(d.Path("rig.yaml")));
       d.drives = rig.drive_channels();
+      d.responses = rig.response_channels();
       d.fs = rig.sample_rate_hz();
     });
   } else {
@@ -88,6 +157,7 @@ Data Load(const std::string& dir) {
       d.final_drive = io::ReadTimeHistory(d.Path("drive_final.csv"), io::TimeHistoryFormat::kCsv);
     });
   }
+  LoadTracking(d);
   return d;
 }
 
@@ -270,6 +340,107 @@ std::string LimitsFigure(const Data& d) {
                 "differences): the margin is what is left.");
 }
 
+std::string TrackingFigure(const Data& d) {
+  if (!HaveTracking(d)) {
+    return Figure("fig-tracking", "Reference and kept response per channel",
+                  Missing("reference.csv or the kept iteration's response"), "Nothing to compare.");
+  }
+  const io::TimeHistory& r = *d.reference;
+  const Eigen::Index n = r.values.rows();
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / d.fs;
+  std::string body;
+  for (std::size_t c = 0; c < r.names.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    const Display show = DisplayOf(d, r.names[c]);
+    const Eigen::VectorXd ref = r.values.col(col), y = d.best_response->values.col(col);
+    const double e = correction::ComputeMetrics(ref, y, Eigen::VectorXd::Zero(n), d.window)
+                         .rel_rms_error_percent;
+    PlotOptions o;
+    o.x_label = "time (s)";
+    o.y_label = r.names[c] + " (" + show.unit + ")";
+    o.height = 220;
+    body += "<h3>" + XmlEscape(r.names[c]) + ": e_rel <span data-key=\"tracking." +
+            XmlEscape(r.names[c]) + ".percent\" data-value=\"" + Exact(e) + "\">" +
+            Fmt("%.4g", e) + " %</span></h3>";
+    body += RenderSvgPlot(o, {{"reference", t, ref * show.factor, Colour(0)},
+                              {"iteration " + std::to_string(d.best_index), t, y * show.factor,
+                               Colour(1), false, true},
+                              {"error r - y", t, (ref - y) * show.factor, kRed}});
+  }
+  return Figure("fig-tracking", "Reference and kept response per channel", body,
+                "Every controlled channel: the reference, the response of the iteration the "
+                "campaign kept, and their difference; e_rel over the evaluation window, as "
+                "summary.json scores it.");
+}
+
+std::string PsdFigure(const Data& d) {
+  if (!HaveTracking(d) || d.window.size() < d.welch.segment_length) {
+    return Figure("fig-psd", "Power spectral density per channel",
+                  Missing("a kept response of at least one Welch segment"), "No spectrum.");
+  }
+  const io::TimeHistory& r = *d.reference;
+  std::string body;
+  for (std::size_t c = 0; c < r.names.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    const Display show = DisplayOf(d, r.names[c]);
+    const Eigen::VectorXd ref = r.values.col(col).segment(d.window.begin, d.window.size()) * show.factor;
+    const Eigen::VectorXd y =
+        d.best_response->values.col(col).segment(d.window.begin, d.window.size()) * show.factor;
+    const auto pr = correction::EstimatePsdWelch(ref, d.fs, d.welch);
+    const auto py = correction::EstimatePsdWelch(y, d.fs, d.welch);
+    const auto pe = correction::EstimatePsdWelch(ref - y, d.fs, d.welch);
+    const Eigen::Index bins = pr.frequency_hz.size() - 1;
+    PlotOptions o;
+    o.x_label = "frequency (Hz)";
+    o.y_label = r.names[c] + " PSD (" + show.unit + "^2/Hz)";
+    o.log_x = true;
+    o.log_y = true;
+    o.height = 240;
+    const Eigen::VectorXd f = pr.frequency_hz.tail(bins);
+    body += RenderSvgPlot(o, {{"reference", f, pr.density.tail(bins), Colour(0)},
+                              {"kept response", f, py.density.tail(bins), Colour(1), false, true},
+                              {"error", f, pe.density.tail(bins), kRed}});
+  }
+  return Figure("fig-psd", "Power spectral density per channel (Welch)", body,
+                "Where each channel's energy is and where its error is left: the error's "
+                "spectrum should lie well below the reference's where the reference has energy.");
+}
+
+std::string FatigueFigure(const Data& d) {
+  if (!HaveTracking(d)) {
+    return Figure("fig-fatigue", "Fatigue equivalence per channel",
+                  Missing("reference.csv or the kept iteration's response"), "Nothing to compare.");
+  }
+  const io::TimeHistory& r = *d.reference;
+  std::string body = "<table class=\"fatigue\"><tr><th>channel</th>";
+  for (double m : correction::FatigueComparison::kSlopes) {
+    body += "<th>damage ratio, m = " + Fmt("%.0f", m) + "</th>";
+  }
+  body += "<th>cycles (reference / response)</th><th>largest range (reference / response)</th></tr>";
+  for (std::size_t c = 0; c < r.names.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    const Display show = DisplayOf(d, r.names[c]);
+    const correction::FatigueComparison f = correction::CompareFatigue(
+        d.best_response->values.col(col).segment(d.window.begin, d.window.size()),
+        r.values.col(col).segment(d.window.begin, d.window.size()));
+    body += "<tr><th>" + XmlEscape(r.names[c]) + "</th>";
+    for (int k = 0; k < 3; ++k) {
+      body += "<td data-key=\"fatigue." + XmlEscape(r.names[c]) + ".damage_ratio." +
+              std::to_string(k) + "\" data-value=\"" + Exact(f.damage_ratio[k]) + "\">" +
+              Fmt("%.4f", f.damage_ratio[k]) + "</td>";
+    }
+    body += "<td>" + Fmt("%.1f", f.reference_cycles) + " / " + Fmt("%.1f", f.response_cycles) +
+            "</td><td>" + Fmt("%.4g", f.reference_max_range * show.factor) + " / " +
+            Fmt("%.4g", f.response_max_range * show.factor) + " " + show.unit + "</td></tr>";
+  }
+  body += "</table>";
+  return Figure("fig-fatigue", "Fatigue equivalence per channel", body,
+                "Does each channel's response do the reference's damage over the evaluation "
+                "window? Pseudo-damage ratios response / reference (rainflow per ASTM E1049-85, "
+                "Miner's sum of S^m) near 1 for m = 3, 5 and 10 say yes; m = 10 weighs the "
+                "largest cycles most.");
+}
+
 }  // namespace
 
 bool IsMultiChannelCampaignDir(const std::string& dir) {
@@ -289,6 +460,9 @@ std::string MultiChannelReportXhtml(const std::string& dir) {
   };
   add("summary", [&] { return SummaryFigure(d); });
   add("convergence", [&] { return ConvergenceFigure(d); });
+  add("tracking", [&] { return TrackingFigure(d); });
+  add("psd", [&] { return PsdFigure(d); });
+  add("fatigue", [&] { return FatigueFigure(d); });
   add("limits", [&] { return LimitsFigure(d); });
   const bool good = d.outcome == "converged" || d.outcome == "at_floor" ||
                     d.outcome == "stalled" || d.outcome == "max_iterations";

@@ -15,7 +15,10 @@
 #include <thread>
 #include <vector>
 
+#include "correction/fatigue.hpp"
+#include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/json_reader.hpp"
@@ -158,8 +161,9 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
   // channel's final e_rel exactly as summary.json's, and each drive channel's peak stroke as
   // the drive check measures it on drive_final.csv.
   const std::string report = ReadText(dir + "/report.html");
-  for (const char* id : {"id=\"fig-summary\"", "id=\"fig-convergence\"", "id=\"fig-limits\"",
-                         "Outcome: <b>max_iterations</b>"}) {
+  for (const char* id : {"id=\"fig-summary\"", "id=\"fig-convergence\"", "id=\"fig-tracking\"",
+                         "id=\"fig-psd\"", "id=\"fig-fatigue\"", "id=\"fig-limits\"",
+                         "front.displacement (mm)", "Outcome: <b>max_iterations</b>"}) {
     EXPECT_NE(report.find(id), std::string::npos) << id;
   }
   EXPECT_EQ(report.find("Not available"), std::string::npos);
@@ -173,6 +177,35 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
     EXPECT_EQ(std::stod(data_value("final_percent." + channel)),
               Member(final_percent, channel).Number())
         << channel;
+  }
+  // The tracking figure scores the kept iteration's response file against reference.csv over
+  // the session's window: summary.json's e_rel to the files' 12 significant digits. The
+  // fatigue table is CompareFatigue of those columns over that window.
+  const int best = static_cast<int>(summary.NumberAt("best_iteration"));
+  const services::io::CsvTable kept =
+      services::io::ReadCsv(dir + "/iterations/00" + std::to_string(best) + "_response.csv");
+  const services::io::CsvTable stored = services::io::ReadCsv(dir + "/reference.csv");
+  const services::MultiChannelCampaignConfig config = services::ParseMultiChannelCampaignConfig(
+      ReadText(dir + "/campaign.yaml"), "campaign.yaml");
+  const rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
+  std::vector<correction::DriveChannelLimits> limits;
+  for (const auto& drive : rig.drive_channels()) limits.push_back({drive.name, drive.limits});
+  const correction::EvaluationWindow window = correction::RequireUsableMultiChannelReference(
+      stored.values.rightCols(2), rig.sample_rate_hz(), limits,
+      {"front.displacement", "rear.displacement"}, config.settings.correction);
+  for (const std::string channel : {"front.displacement", "rear.displacement"}) {
+    EXPECT_NEAR(std::stod(data_value("tracking." + channel + ".percent")),
+                Member(final_percent, channel).Number(),
+                1e-9 * Member(final_percent, channel).Number())
+        << channel;
+    const correction::FatigueComparison f = correction::CompareFatigue(
+        kept.Column(channel).segment(window.begin, window.size()),
+        stored.Column(channel).segment(window.begin, window.size()));
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(std::stod(data_value("fatigue." + channel + ".damage_ratio." + std::to_string(k))),
+                f.damage_ratio[k])
+          << channel << " m index " << k;
+    }
   }
   for (Eigen::Index c = 0; c < 2; ++c) {
     const std::string name = c == 0 ? "front.drive" : "rear.drive";
