@@ -212,17 +212,23 @@ TEST(MultiChannelGraph, TheRigNodeChecksEveryChannelBeforeItPlays) {
   services::DriveRecord record;
   record.rig_id = "mc-check";
   record.campaign_id = "check";
-  record.iteration = 9;
   record.sample_rate_hz = fs;
   record.channel_names = {"front.drive", "rear.drive"};
   record.channels_m = fast;
   record.node_id = plant.info().node_id;
-  drives.Write(services::ToMessage(record));
+  // Our reader has matched the node's response writer, but the writer may not have matched our
+  // reader yet (discovery is per side); a VOLATILE answer written before then never reaches
+  // us. So the drive goes out again, as a new iteration, every 10 s until one is answered.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   std::optional<services::ResponseRecord> answer;
-  while (!answer && std::chrono::steady_clock::now() < deadline) {
-    auto message = responses.Take(milliseconds(200));
-    if (message && message->iteration() == 9) answer = services::FromMessage(*message);
+  for (record.iteration = 9; !answer && std::chrono::steady_clock::now() < deadline;
+       ++record.iteration) {
+    drives.Write(services::ToMessage(record));
+    const auto resend = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!answer && std::chrono::steady_clock::now() < std::min(resend, deadline)) {
+      auto message = responses.Take(milliseconds(200));
+      if (message && message->iteration() >= 9) answer = services::FromMessage(*message);
+    }
   }
   ASSERT_TRUE(answer.has_value());
   EXPECT_TRUE(answer->rejected);
