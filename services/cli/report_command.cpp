@@ -21,9 +21,9 @@ void RegisterReportCommand(CLI::App& root, CommandContext& context) {
       "report",
       "Write the campaign report of DIR: one self-contained XHTML file with inline SVG plots "
       "(summary, convergence, tracking, error, PSD, model vs H1, drive vs limits, fatigue "
-      "equivalence; a road simulator's campaign: summary, e_rel per channel by iteration, the "
-      "kept drive per channel vs its limits). Every campaign writes DIR/report.html when it "
-      "ends.");
+      "equivalence; a road simulator's campaign: summary, e_rel per channel by iteration, and "
+      "per controlled channel tracking, PSD and fatigue equivalence, the kept drive per channel "
+      "vs its limits). Every campaign writes DIR/report.html when it ends.");
   cmd->add_option("DIR", options->dir, "Campaign directory")->required();
   cmd->add_option("--out", options->out, "Output file (default DIR/report.html)");
   cmd->callback([options, &context] {
