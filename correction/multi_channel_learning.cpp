@@ -97,6 +97,25 @@ MatrixLearningMode MatrixLearningModeFromString(const std::string& name) {
                               "' (none | broyden | least_squares)");
 }
 
+std::string ToString(MatrixLearningOrigin origin) {
+  switch (origin) {
+    case MatrixLearningOrigin::kNone:
+      return "none";
+    case MatrixLearningOrigin::kAlways:
+      return "always";
+    case MatrixLearningOrigin::kAuto:
+      return "auto";
+  }
+  return "unknown";
+}
+
+MatrixLearningOrigin MatrixLearningOriginFromString(const std::string& name) {
+  if (name == "none") return MatrixLearningOrigin::kNone;
+  if (name == "always") return MatrixLearningOrigin::kAlways;
+  if (name == "auto") return MatrixLearningOrigin::kAuto;
+  throw std::invalid_argument("unknown learning origin '" + name + "' (none | always | auto)");
+}
+
 bool MatrixLearningOptions::Validate(std::string* error) const {
   auto fail = [error](const std::string& what) {
     if (error != nullptr) *error = what;
@@ -108,6 +127,12 @@ bool MatrixLearningOptions::Validate(std::string* error) const {
     return fail("learning.prior_std must be finite and > 0");
   }
   if (!(step_gain > 0 && step_gain <= 1)) return fail("learning.step_gain must lie in (0, 1]");
+  if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
+    return fail("learning.origin_step_gain must lie in (0, 1]");
+  }
+  if (!(origin_error_limit_percent >= 0) || !std::isfinite(origin_error_limit_percent)) {
+    return fail("learning.origin_error_limit_percent must be finite and >= 0");
+  }
   return true;
 }
 

@@ -31,6 +31,14 @@
 // Where the steps carry no energy against the noise, mu dominates and G stays the prior. The
 // window's bins are correlated by the zero padding, so the window counts as one measurement
 // ((2 h + 1) in mu), as for one channel.
+// The origin pair (origin: always): iteration 0's own replay as a secant through the rig at rest,
+//   DU = FFT(u_0),   DY = FFT(y_0 - y_rest)
+// (y_rest per controlled channel the response before the drive moves: a force channel carries
+// its static load, an acceleration or displacement 0), added before the first correction, which
+// then uses G learned along this trajectory with gamma x origin_step_gain instead of the model's
+// inverse: on the road simulators the identification is incoherent in the 1-2 Hz ride band where
+// the road's drive is (docs/correction.md, "The first correction from iteration 0, for several
+// channels").
 // Units: as the signals (drives m, responses in their SI units).
 #pragma once
 
@@ -52,6 +60,18 @@ std::string ToString(MatrixLearningMode mode);  // "none", "broyden", "least_squ
 // @throws std::invalid_argument naming the known modes.
 MatrixLearningMode MatrixLearningModeFromString(const std::string& name);
 
+enum class MatrixLearningOrigin {
+  kNone,    // the first correction from the identified model's inverse
+  kAlways,  // iteration 0's replay (u_0, y_0 - y_rest) is the first pair
+  // kAlways when iteration 0's worst e_rel exceeds origin_error_limit_percent: u_0 is the model's
+  // inverse of r, so e_0 is how far the model is from the rig along this trajectory; a model that
+  // close is a better guide than the large-signal secant of one replay (docs/correction.md).
+  kAuto,
+};
+std::string ToString(MatrixLearningOrigin origin);  // "none", "always", "auto"
+// @throws std::invalid_argument naming the known values.
+MatrixLearningOrigin MatrixLearningOriginFromString(const std::string& name);
+
 struct MatrixLearningOptions {
   MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
   double forgetting = 0.3;  // least_squares: weight of a pair one replay older; [0, 1]
@@ -61,6 +81,12 @@ struct MatrixLearningOptions {
   // channel: a learned step is smaller than the one it learned from and the rig answers it with
   // a larger gain (two-post displacements: 0.330 % after 3 with 1, 0.188 % with 0.7); (0, 1].
   double step_gain = 0.7;
+  // kAuto: the road simulators' remote accelerations (e_0 45-67 %) learn it, their actuator
+  // displacements (e_0 5-6 %, where it made the end worse) do not (docs/correction.md).
+  MatrixLearningOrigin origin = MatrixLearningOrigin::kAuto;
+  // gamma x this for the first correction when it is learned from the origin pair alone; (0, 1].
+  double origin_step_gain = 1.0;
+  double origin_error_limit_percent = 20.0;  // kAuto: the origin pair above this e_0; >= 0
   // True when consistent; else names the field in *error ("learning.forgetting ...").
   bool Validate(std::string* error) const;
 };

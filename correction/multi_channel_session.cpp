@@ -13,7 +13,10 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.multi_channel_session/2";
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/3";
+// /2: as /3 without options.learning.origin, origin_step_gain and origin_error_limit_percent
+// (read as none, 1 and 20: the behaviour /2 had).
+constexpr const char* kStateSchema2 = "rigloop.multi_channel_session/2";
 
 std::string Percent(double v) {
   std::ostringstream out;
@@ -59,6 +62,31 @@ void RequireValid(const std::vector<DriveChannelLimits>& drives,
   if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
     throw std::invalid_argument("correction session: sample rate must be finite and > 0");
   }
+}
+
+// Each controlled channel's level before the drive moves: the mean of the record's first
+// max(1, taper / 8) samples, where every offered drive is still within 1 % of its taper's end
+// value (the ramp is (1 - cos)/2). What a channel reads at rest: 0 for an acceleration or an
+// actuator displacement, the static load for a force.
+Eigen::RowVectorXd RestLevel(const Eigen::Ref<const Eigen::MatrixXd>& response,
+                             Eigen::Index taper_samples) {
+  const Eigen::Index n = std::min(response.rows(), std::max<Eigen::Index>(1, taper_samples / 8));
+  return response.topRows(n).colwise().mean();
+}
+
+// Whether iteration 0 (worst e_rel e0) is learned as the origin pair: the session's options and
+// its first record decide, so a resumed session decides as the uninterrupted one.
+bool UsesOrigin(const MatrixLearningOptions& learning, double e0) {
+  if (learning.mode == MatrixLearningMode::kNone) return false;
+  switch (learning.origin) {
+    case MatrixLearningOrigin::kNone:
+      return false;
+    case MatrixLearningOrigin::kAlways:
+      return true;
+    case MatrixLearningOrigin::kAuto:
+      return e0 > learning.origin_error_limit_percent;
+  }
+  return false;
 }
 
 }  // namespace
@@ -259,9 +287,12 @@ void MultiChannelSession::Learn() {
 }
 
 double MultiChannelSession::StepGain() const {
-  const bool learned =
-      state_.options.learning.mode != MatrixLearningMode::kNone && !state_.learned.empty();
-  return learned ? state_.gain * state_.options.learning.step_gain : state_.gain;
+  const MatrixLearningOptions& learning = state_.options.learning;
+  if (learning.mode == MatrixLearningMode::kNone || state_.learned.empty()) return state_.gain;
+  // The origin pair is the first one when it is learned: one pair is the origin's alone.
+  const bool origin_only = state_.learned.pairs == 1 && !state_.history.empty() &&
+                           UsesOrigin(learning, state_.history.front().worst_percent);
+  return state_.gain * (origin_only ? learning.origin_step_gain : learning.step_gain);
 }
 
 void MultiChannelSession::OfferCorrection(int index) {
@@ -330,6 +361,10 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
     // y_b = r - e_b. A rolled-back step teaches as much as a kept one.
     AddMatrixSecantPair(*inverse_, opt.learning, played.drive_m - state_.best_drive_m,
                         state_.best_error - (state_.reference - response), &state_.learned);
+  } else if (UsesOrigin(opt.learning, record.worst_percent)) {
+    // Iteration 0 as a step from the rig at rest: (u_0 - 0, y_0 - y_rest).
+    AddMatrixSecantPair(*inverse_, opt.learning, played.drive_m,
+                        response.rowwise() - RestLevel(response, taper_samples_), &state_.learned);
   }
 
   if (state_.best_index < 0 || e < state_.best_error_percent) {
@@ -496,6 +531,9 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Value("options.learning.smoothing_bins", o.learning.smoothing_bins);
   w.Value("options.learning.prior_std", o.learning.prior_std);
   w.Value("options.learning.step_gain", o.learning.step_gain);
+  w.Line("options.learning.origin", ToString(o.learning.origin));
+  w.Value("options.learning.origin_step_gain", o.learning.origin_step_gain);
+  w.Value("options.learning.origin_error_limit_percent", o.learning.origin_error_limit_percent);
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -534,7 +572,10 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
 
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   state_text::Reader r(text, "multi-channel session state");
-  if (r.Rest("schema") != kStateSchema) r.Fail("schema", std::string("expected ") + kStateSchema);
+  const std::string schema = r.Rest("schema");
+  if (schema != kStateSchema && schema != kStateSchema2) {
+    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema2 + ")");
+  }
   MultiChannelSessionState s;
   s.sample_rate_hz = r.Double("sample_rate_hz");
   const long long drives = r.Count("drives", kMaxChannels);
@@ -565,6 +606,15 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   o.learning.smoothing_bins = static_cast<int>(r.Int("options.learning.smoothing_bins"));
   o.learning.prior_std = r.Double("options.learning.prior_std");
   o.learning.step_gain = r.Double("options.learning.step_gain");
+  if (schema == kStateSchema) {
+    o.learning.origin = MatrixLearningOriginFromString(r.Rest("options.learning.origin"));
+    o.learning.origin_step_gain = r.Double("options.learning.origin_step_gain");
+    o.learning.origin_error_limit_percent = r.Double("options.learning.origin_error_limit_percent");
+  } else {
+    o.learning.origin = MatrixLearningOrigin::kNone;
+    o.learning.origin_step_gain = 1.0;
+    o.learning.origin_error_limit_percent = 20.0;
+  }
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");
   s.gain = r.Double("gain");

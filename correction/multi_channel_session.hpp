@@ -29,7 +29,9 @@
 // (u_k - u_b, y_k - y_b) to the learned sums, and every correction after it is computed from the
 // inverse of the learned G (WithModelResponse: the same band, weight, Q and lambda) with gamma_k
 // x step_gain; a kept step after a roll-back lets gamma grow back by one halving, as for one
-// channel.
+// channel. With learning.origin (always, or auto when iteration 0's worst e_rel exceeds
+// origin_error_limit_percent) iteration 0 itself is the first pair, (u_0, y_0 - y_rest) through
+// the rig at rest, and the first correction uses its learned G with gamma x origin_step_gain.
 // Units: drives m, responses in their channels' SI units, s.
 #pragma once
 
@@ -108,8 +110,9 @@ struct MultiChannelSessionState {
   MatrixSecantSums learned;  // what options.learning learned so far (empty: nothing yet)
 };
 
-// A versioned text form ("rigloop.multi_channel_session/2"; /2 added the learning options and
-// the learned sums, a /1 file is refused), doubles to 17 significant digits.
+// A versioned text form ("rigloop.multi_channel_session/3"; /2 added the learning options and
+// the learned sums, /3 the origin options: a /2 file is read with origin none, as it ran; a /1
+// file is refused), doubles to 17 significant digits.
 std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);

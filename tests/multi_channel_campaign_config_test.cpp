@@ -123,6 +123,9 @@ TEST(MultiChannelCampaignConfig, TheDefaultsFileIsTheBuiltInDefaults) {
   EXPECT_EQ(c.learning.smoothing_bins, d.learning.smoothing_bins);
   EXPECT_EQ(c.learning.prior_std, d.learning.prior_std);
   EXPECT_EQ(c.learning.step_gain, d.learning.step_gain);
+  EXPECT_EQ(c.learning.origin, d.learning.origin);
+  EXPECT_EQ(c.learning.origin_step_gain, d.learning.origin_step_gain);
+  EXPECT_EQ(c.learning.origin_error_limit_percent, d.learning.origin_error_limit_percent);
 }
 
 TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
@@ -133,7 +136,8 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
       "inverse:\n  pad_samples: 8192\n"
       "frf:\n  segment_length: 4096\n  coherence_threshold: 0.6\n"
       "correction:\n  initial_around_reference: true\n  safety:\n    policy: refuse\n"
-      "  learning:\n    mode: broyden\n    smoothing_bins: 3\n    step_gain: 0.6\n",
+      "  learning:\n    mode: broyden\n    smoothing_bins: 3\n    step_gain: 0.6\n"
+      "    origin: always\n    origin_step_gain: 0.9\n    origin_error_limit_percent: 5\n",
       "m.yaml");
   EXPECT_EQ(c.settings.method, MultiChannelMethod::kPem);
   EXPECT_EQ(c.drives, (std::vector<std::string>{"rear.drive"}));
@@ -152,6 +156,9 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
   EXPECT_EQ(c.settings.correction.learning.mode, correction::MatrixLearningMode::kBroyden);
   EXPECT_EQ(c.settings.correction.learning.smoothing_bins, 3);
   EXPECT_DOUBLE_EQ(c.settings.correction.learning.step_gain, 0.6);
+  EXPECT_EQ(c.settings.correction.learning.origin, correction::MatrixLearningOrigin::kAlways);
+  EXPECT_DOUBLE_EQ(c.settings.correction.learning.origin_step_gain, 0.9);
+  EXPECT_DOUBLE_EQ(c.settings.correction.learning.origin_error_limit_percent, 5.0);
 }
 
 TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) {
@@ -177,6 +184,9 @@ TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) 
             std::string::npos);
   EXPECT_EQ(ParseError("correction:\n  learning:\n    step_gain: 0\n"),
             "m.yaml: correction: learning.step_gain must lie in (0, 1]");
+  EXPECT_NE(ParseError("correction:\n  learning:\n    origin: drifting\n")
+                .find("unknown learning origin 'drifting' (none | always | auto)"),
+            std::string::npos);
   EXPECT_EQ(ParseError("method: ss\norders: []\n"),
             "m.yaml: orders: no state-space order given for method ss");
   EXPECT_EQ(ParseError("frf:\n  coherence_threshold: 1\n"),

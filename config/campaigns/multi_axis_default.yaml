@@ -72,3 +72,8 @@ correction:
     smoothing_bins: 4         # the 2 h + 1 neighbouring bins pooled per estimate
     prior_std: 0.5            # the model's relative uncertainty per entry
     step_gain: 0.7            # gamma x this for a correction from a learned G
+    # iteration 0's replay as a step from rest, learned before the first correction: none |
+    # always | auto (when iteration 0's worst e_rel exceeds origin_error_limit_percent)
+    origin: auto
+    origin_step_gain: 1.0     # gamma x this for the first correction, learned from that pair alone
+    origin_error_limit_percent: 20

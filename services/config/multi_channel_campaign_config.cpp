@@ -207,6 +207,15 @@ const std::map<std::string, Setter>& Setters() {
        Number([](Config & c) -> auto& { return c.settings.correction.learning.prior_std; })},
       {"correction.learning.step_gain",
        Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain; })},
+      {"correction.learning.origin",
+       Named(
+           [](Config & c) -> auto& { return c.settings.correction.learning.origin; },
+           correction::MatrixLearningOriginFromString)},
+      {"correction.learning.origin_step_gain",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.origin_step_gain; })},
+      {"correction.learning.origin_error_limit_percent", Number([](Config & c) -> auto& {
+         return c.settings.correction.learning.origin_error_limit_percent;
+       })},
   };
   return setters;
 }

@@ -5,11 +5,13 @@
 // body accelerations. The references are recorded on the same rig model driven
 // by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
 // noise); the coupling of G per band from an H1 of pink noise. The campaigns learn G from the
-// replays (the default, correction/multi_channel_learning.hpp). Of issue 16's acceptance figures
+// replays (the default, correction/multi_channel_learning.hpp), on the remote cases from
+// iteration 0's replay too (learning.origin auto). Of issue 16's acceptance figures
 // the diagonal comparison and the displacements' 0.2 % in 3 (on the tuning reference and another
 // noise seed) are reached, the remote accelerations' 1 % is not; each test says what is measured
 // and holds what is reached (docs/correction.md, "Several channels on the road simulators",
-// "Learning G from the replays"). Slow: every replay is a CVODE integration of the whole rig.
+// "Learning G from the replays", "The first correction from iteration 0, for several
+// channels"). Slow: every replay is a CVODE integration of the whole rig.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -140,14 +142,17 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 
 // Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
 // least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md,
-// "Learning G from the replays"): measured (orders 4-16, ss(12) chosen, check 0.31, G learned
-// from the replays) 66.8/47.9 % -> 80.7/41.6 (rolled back) -> 43.7/31.6 -> 16.0/11.9 ->
-// 7.90/5.88 -> 4.46/3.64 % after 5 (without learning 9.36/6.83 %). The second holds without
+// "The first correction from iteration 0, for several channels"): measured (orders 4-16, ss(12)
+// chosen, check 0.31, G learned from the replays and from iteration 0 as the origin pair)
+// 66.8/47.9 % -> 17.6/14.0 -> 8.87/7.13 -> 5.44/4.64 -> 3.60/3.43 -> 2.68/2.78 % after 5
+// (without the origin pair iteration 1 was rolled back at 80.7/41.6 and the end 4.46/3.64 %;
+// without learning 9.36/6.83 %). The second holds without
 // learning, as the issue measured it (the identified models' inverses: the diagonal one, ss(16),
 // check 0.32, diverges, its best iteration 0 at 88.9 %), NOT with learning on both sides: the
-// diagonal inverse with each G_ii learned from its own channel ends at 5.74/5.09 %, only 1.29x
-// worse (what the learning corrects is mostly the model's error in the ride band, which the
-// diagonal inverse suffers from as much as the full one). The identification noise is flat in
+// diagonal inverse with each G_ii learned from its own channel (and the origin pair) ends at
+// 2.94 %, only 1.06x worse (1.29x before the origin pair; what the learning corrects is mostly
+// the model's error in the ride band, which the diagonal inverse suffers from as much as the
+// full one). The identification noise is flat in
 // displacement, so the body's 1-2 Hz ride band has little coherence; the corrections' own steps
 // are where the learning finds it. This test holds what is reached, with margin.
 TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
@@ -174,21 +179,25 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   Print("two-post body, diagonal", diagonal, floor);
   Print("two-post body, full, no learning", full_model, floor);
   Print("two-post body, diagonal, no learning", diagonal_model, floor);
-  ExpectKeptIterationsImprove(full, 0.1);                    // measured 0.067
-  EXPECT_LE(full.final_worst_percent, 5.0) << full.message;  // measured 4.46
+  ExpectKeptIterationsImprove(full, 0.06);                   // measured 0.042
+  EXPECT_LE(full.final_worst_percent, 3.1) << full.message;  // measured 2.78 (1 % not reached)
+  // The first correction, learned from iteration 0, is kept (the model's own was rolled back).
+  ASSERT_GE(full.iterations.size(), 2u);
+  EXPECT_FALSE(full.iterations[1].rolled_back);
+  EXPECT_LE(full.iterations[1].worst_percent, 0.35 * full.iterations[0].worst_percent);  // 0.26
   ExpectKeptIterationsImprove(full_model, 0.25);             // measured 0.14
   EXPECT_LE(full_model.final_worst_percent, 10.0) << full_model.message;  // measured 9.36
-  // Learning halves the full campaign's error in the same budget.
-  EXPECT_LE(full.final_worst_percent, 0.6 * full_model.final_worst_percent);
+  // Learning takes the full campaign's error to a third in the same budget (measured 0.30).
+  EXPECT_LE(full.final_worst_percent, 0.36 * full_model.final_worst_percent);
   // The issue's comparison, the identified models' inverses: holds.
   ExpectKeptIterationsImprove(diagonal_model, 1.0);
   EXPECT_TRUE(diagonal_model.status == correction::SessionStatus::kDiverged ||
               diagonal_model.final_worst_percent >= 2.0 * full_model.final_worst_percent)
       << "diagonal " << diagonal_model.message << " against full "
       << full_model.final_worst_percent << " %";
-  // With learning on both: the full inverse still better, by less than 2x (measured 1.29x).
-  ExpectKeptIterationsImprove(diagonal, 0.1);  // measured 0.065
-  EXPECT_GE(diagonal.final_worst_percent, 1.15 * full.final_worst_percent)
+  // With learning on both: the full inverse still better, by far less than 2x (measured 1.06x).
+  ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.033
+  EXPECT_GE(diagonal.final_worst_percent, 1.03 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
 }
 
@@ -345,11 +354,13 @@ TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
 
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
 // the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G learned from the
-// replays) 45.6/66.3/50.8/45.9 % -> 2.55/3.13/2.77/2.73 % after 8 corrections (maximum
-// iterations; without learning 8.27/14.0/6.65/6.34 %). With orders 4, 6, 8
-// (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion guard refuses
-// iteration 1 (front_left.drive would reach 3.43 m/s against 2 m/s at t = 3.75 s): the campaign
-// ends refused with iteration 0's drive kept, 2 replays (it used to throw out of
+// replays and from iteration 0) 45.6/66.3/50.8/45.9 % -> 35.0/48.0/37.3/36.5 (kept; without the
+// origin pair rolled back) -> ... -> 2.45/2.95/2.59/2.63 % at iteration 7, iteration 8 rolled
+// back (maximum iterations; without the origin pair 3.13 %, without learning 14.0 %). With
+// orders 4, 6, 8 (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion
+// guard refuses iteration 1, learned from it (front_left.drive would reach 2.45 m/s against 2 m/s
+// at t = 12.4 s; from the model alone 3.43 m/s at 3.75 s): the campaign ends refused with
+// iteration 0's drive kept, 2 replays (it used to throw out of
 // RunMultiChannelCampaign there). Both are held here; the refusal is the real rig's, not a fake's.
 TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   rig_sim::RoadSimulatorRig rig = LoadRig("four_poster.yaml");
@@ -362,8 +373,10 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   EXPECT_NE(r.status, correction::SessionStatus::kRefused) << r.message;
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
-  ExpectKeptIterationsImprove(r, 0.08);                 // measured 0.047
-  EXPECT_LE(r.final_worst_percent, 3.6) << r.message;   // measured 3.13 (none: 14.0)
+  ExpectKeptIterationsImprove(r, 0.06);                // measured 0.044
+  EXPECT_LE(r.final_worst_percent, 3.1) << r.message;  // measured 2.95 (none: 14.0)
+  ASSERT_GE(r.iterations.size(), 2u);
+  EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

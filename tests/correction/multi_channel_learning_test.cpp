@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "correction/drive_safety.hpp"
 #include "correction/inverse.hpp"
 #include "correction/multi_channel_inverse.hpp"
 #include "correction/multi_channel_session.hpp"
@@ -243,6 +244,9 @@ MultiChannelOptions SessionOptions(MatrixLearningMode mode, int max_iterations) 
   // A linear plant answers a small step with the gain of a large one: no step_gain to allow for
   // (the default 0.7 is for the road simulators' nonlinear response, docs/correction.md).
   o.learning.step_gain = 1.0;
+  // The first correction from the model, whatever iteration 0's error: what these tests compare
+  // (the origin pair has its own test).
+  o.learning.origin = MatrixLearningOrigin::kNone;
   return o;
 }
 
@@ -295,37 +299,129 @@ TEST(MultiChannelLearning, ARolledBackStepTeachesAWrongSignModelTheRig) {
   }
 }
 
+// The origin pair (learning.origin always): iteration 0's replay as a step from the rig at rest.
+// On a linear plant it is an exact secant along u_0, so the first correction, learned from it,
+// is better than the 20 %-wrong model's; the pending drive is the hand-computed one: the pair (u_0,
+// y_0 - y_rest) learned, its G's inverse, gamma x origin_step_gain, MakeSafeDrive per channel.
+TEST(MultiChannelLearning, TheOriginPairLearnsTheFirstCorrectionFromIterationZero) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(2, 7, 0.01));
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  MultiChannelOptions none = SessionOptions(MatrixLearningMode::kLeastSquares, 2);
+  MultiChannelOptions origin = none;
+  origin.learning.origin = MatrixLearningOrigin::kAlways;
+  origin.learning.origin_step_gain = 0.8;
+  MultiChannelSession a(reference, kFs, plant.drives(), plant.responses(), none, model);
+  MultiChannelSession b(reference, kFs, plant.drives(), plant.responses(), origin, model);
+  const Eigen::MatrixXd u0 = b.pending().drive_m;
+  ASSERT_LE((u0 - a.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);  // u_0 does not change
+  const Eigen::MatrixXd y0 = plant.Play(u0, 1);
+  a.SubmitResponse(y0);
+  b.SubmitResponse(y0);
+  EXPECT_EQ(a.state().learned.pairs, 0);
+  ASSERT_EQ(b.state().learned.pairs, 1);
+  EXPECT_DOUBLE_EQ(b.pending().gain, 0.8);
+  EXPECT_DOUBLE_EQ(a.pending().gain, 1.0);
+
+  const Eigen::Index taper = TaperSamples(origin.safety.taper_s, kFs);
+  const Eigen::RowVectorXd rest = y0.topRows(taper / 8).colwise().mean();
+  MatrixSecantSums sums;
+  AddMatrixSecantPair(*model, origin.learning, u0, y0.rowwise() - rest, &sums);
+  const MultiChannelInverse learned =
+      model->WithModelResponse(LearnedMatrixResponse(*model, origin.learning, sums));
+  Eigen::MatrixXd e0 = reference - y0;
+  for (Eigen::Index c = 0; c < e0.cols(); ++c) ApplyCosineTaper(e0.col(c), taper);
+  const Eigen::MatrixXd raw = learned.Update(u0, e0, 0.8);
+  Eigen::MatrixXd expected(raw.rows(), raw.cols());
+  for (Eigen::Index c = 0; c < raw.cols(); ++c) {
+    expected.col(c) =
+        MakeSafeDrive(raw.col(c), kFs, plant.drives()[static_cast<std::size_t>(c)].limits,
+                      origin.safety)
+            .drive_m;
+  }
+  EXPECT_LE((b.pending().drive_m - expected).cwiseAbs().maxCoeff(),
+            1e-12 * expected.cwiseAbs().maxCoeff());
+
+  // auto: the origin pair when iteration 0's worst e_rel exceeds the limit, else the model.
+  const double first = a.history().front().worst_percent;
+  for (const double limit : {0.5 * first, 2.0 * first}) {
+    MultiChannelOptions automatic = origin;
+    automatic.learning.origin = MatrixLearningOrigin::kAuto;
+    automatic.learning.origin_error_limit_percent = limit;
+    MultiChannelSession c(reference, kFs, plant.drives(), plant.responses(), automatic, model);
+    c.SubmitResponse(y0);
+    const MultiChannelSession& same = limit < first ? b : a;
+    EXPECT_EQ(c.state().learned.pairs, same.state().learned.pairs) << limit;
+    EXPECT_DOUBLE_EQ(c.pending().gain, limit < first ? 0.8 : 1.0) << limit;
+    EXPECT_LE((c.pending().drive_m - same.pending().drive_m).cwiseAbs().maxCoeff(), 0.0) << limit;
+  }
+
+  // The first correction with the full origin step (1) against the model's.
+  MultiChannelOptions full_step = origin;
+  full_step.learning.origin_step_gain = 1.0;
+  MultiChannelSession d(reference, kFs, plant.drives(), plant.responses(), full_step, model);
+  d.SubmitResponse(y0);
+  const MultiChannelRecord ra = a.SubmitResponse(plant.Play(a.pending().drive_m, 2));
+  const MultiChannelRecord rd = d.SubmitResponse(plant.Play(d.pending().drive_m, 2));
+  std::cout << "[origin] iteration 1 worst e_rel: model " << ra.worst_percent << " %, origin pair "
+            << rd.worst_percent << " % (iteration 0 " << first << " %)\n";
+  // Measured 4.60 % against 5.57 % (iteration 0 9.53 %): one pair is rank one per bin, pooled
+  // over 9 bins of two road drives, so it corrects the model along u_0 and leaves the rest.
+  EXPECT_LT(rd.worst_percent, 0.9 * ra.worst_percent);
+  // Once a second pair is learned, the later corrections take step_gain again.
+  EXPECT_DOUBLE_EQ(d.pending().gain, d.state().gain * full_step.learning.step_gain);
+
+  EXPECT_EQ(MatrixLearningOriginFromString("always"), MatrixLearningOrigin::kAlways);
+  EXPECT_EQ(ToString(MatrixLearningOriginFromString("none")), "none");
+  try {
+    MatrixLearningOriginFromString("drifting");
+    FAIL() << "unknown origin accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'drifting' (none | always | auto)"), std::string::npos);
+  }
+  std::string error;
+  MatrixLearningOptions bad = origin.learning;
+  bad.origin_step_gain = 1.5;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "learning.origin_step_gain must lie in (0, 1]");
+}
+
 TEST(MultiChannelLearning, AResumedSessionLearnsAsTheUninterruptedOne) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
   const Eigen::MatrixXd reference = plant.Simulate(RoadDrives(2, 5, 0.01));
   const auto model = InverseOf(plant, TwentyPercentWrong(2));
-  for (MatrixLearningMode mode : {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
-    SCOPED_TRACE(ToString(mode));
-    const MultiChannelOptions options = SessionOptions(mode, 4);
-    MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), options, model);
-    PlayToTheEnd(whole, plant);
-    MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), options, model);
-    for (int i = 0; i < 3; ++i) {
-      first.SubmitResponse(plant.Play(first.pending().drive_m,
-                                      static_cast<std::uint64_t>(first.pending().index) + 1));
+  for (const MatrixLearningOrigin origin :
+       {MatrixLearningOrigin::kNone, MatrixLearningOrigin::kAlways}) {
+    for (MatrixLearningMode mode :
+         {MatrixLearningMode::kLeastSquares, MatrixLearningMode::kBroyden}) {
+      SCOPED_TRACE(ToString(mode) + ", origin " + ToString(origin));
+      MultiChannelOptions options = SessionOptions(mode, 4);
+      options.learning.origin = origin;
+      MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), options, model);
+      PlayToTheEnd(whole, plant);
+      MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), options, model);
+      for (int i = 0; i < 3; ++i) {
+        first.SubmitResponse(plant.Play(first.pending().drive_m,
+                                        static_cast<std::uint64_t>(first.pending().index) + 1));
+      }
+      ASSERT_EQ(first.state().learned.pairs, origin == MatrixLearningOrigin::kAlways ? 3 : 2);
+      const std::string text = SerializeMultiChannelState(first.state());
+      MultiChannelSession resumed =
+          MultiChannelSession::Resume(DeserializeMultiChannelState(text), model);
+      EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
+      PlayToTheEnd(resumed, plant);
+      ASSERT_EQ(resumed.history().size(), whole.history().size());
+      for (std::size_t i = 0; i < whole.history().size(); ++i) {
+        EXPECT_DOUBLE_EQ(resumed.history()[i].worst_percent, whole.history()[i].worst_percent) << i;
+      }
+      EXPECT_LE((resumed.best_drive() - whole.best_drive()).cwiseAbs().maxCoeff(), 0.0);
+      // Sums saved by one mode do not resume under the other.
+      MultiChannelSessionState other = DeserializeMultiChannelState(text);
+      other.options.learning.mode = mode == MatrixLearningMode::kBroyden
+                                        ? MatrixLearningMode::kLeastSquares
+                                        : MatrixLearningMode::kBroyden;
+      EXPECT_THROW(MultiChannelSession::Resume(other, model), std::invalid_argument);
     }
-    ASSERT_EQ(first.state().learned.pairs, 2);
-    const std::string text = SerializeMultiChannelState(first.state());
-    MultiChannelSession resumed =
-        MultiChannelSession::Resume(DeserializeMultiChannelState(text), model);
-    EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
-    PlayToTheEnd(resumed, plant);
-    ASSERT_EQ(resumed.history().size(), whole.history().size());
-    for (std::size_t i = 0; i < whole.history().size(); ++i) {
-      EXPECT_DOUBLE_EQ(resumed.history()[i].worst_percent, whole.history()[i].worst_percent) << i;
-    }
-    EXPECT_LE((resumed.best_drive() - whole.best_drive()).cwiseAbs().maxCoeff(), 0.0);
-    // Sums saved by one mode do not resume under the other.
-    MultiChannelSessionState other = DeserializeMultiChannelState(text);
-    other.options.learning.mode = mode == MatrixLearningMode::kBroyden
-                                      ? MatrixLearningMode::kLeastSquares
-                                      : MatrixLearningMode::kBroyden;
-    EXPECT_THROW(MultiChannelSession::Resume(other, model), std::invalid_argument);
   }
 }
 

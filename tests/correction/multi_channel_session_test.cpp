@@ -364,7 +364,7 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
         plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
   }
   const std::string text = SerializeMultiChannelState(first.state());
-  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/2\n", 0), 0u);
+  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/3\n", 0), 0u);
   MultiChannelSession resumed =
       MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
   EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
@@ -393,9 +393,30 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
                std::invalid_argument);
   // A /1 state (before learning) is refused, not read with learning made up.
   std::string old = text;
-  old.replace(0, std::string("schema rigloop.multi_channel_session/2").size(),
+  old.replace(0, std::string("schema rigloop.multi_channel_session/3").size(),
               "schema rigloop.multi_channel_session/1");
   EXPECT_THROW(DeserializeMultiChannelState(old), std::invalid_argument);
+  // A /2 state (before the origin pair) is read as it behaved, with origin none: the same state
+  // as the /3 one of origin none; /3 without the origin fields is refused.
+  MultiChannelSessionState none = first.state();
+  none.options.learning.origin = MatrixLearningOrigin::kNone;
+  const std::string text_none = SerializeMultiChannelState(none);
+  std::string v2 = text_none;
+  v2.replace(0, std::string("schema rigloop.multi_channel_session/3").size(),
+             "schema rigloop.multi_channel_session/2");
+  for (const std::string key : {"options.learning.origin ", "options.learning.origin_step_gain ",
+                                "options.learning.origin_error_limit_percent "}) {
+    const std::size_t at = v2.find("\n" + key);
+    ASSERT_NE(at, std::string::npos) << key;
+    v2.erase(at + 1, v2.find('\n', at + 1) - at);
+  }
+  const MultiChannelSessionState read2 = DeserializeMultiChannelState(v2);
+  EXPECT_EQ(read2.options.learning.origin, MatrixLearningOrigin::kNone);
+  EXPECT_EQ(SerializeMultiChannelState(read2), text_none);
+  std::string v3 = v2;
+  v3.replace(0, std::string("schema rigloop.multi_channel_session/2").size(),
+             "schema rigloop.multi_channel_session/3");
+  EXPECT_THROW(DeserializeMultiChannelState(v3), std::invalid_argument);
   FakeMultiChannelPlant two = MakeTwoPostPlant(kFs, 0.3, kNoise);
   EXPECT_THROW(MultiChannelSession::Resume(DeserializeMultiChannelState(text), InverseOf(two)),
                std::invalid_argument);
