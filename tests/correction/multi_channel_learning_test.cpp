@@ -342,6 +342,19 @@ TEST(MultiChannelLearning, TheOriginPairLearnsTheFirstCorrectionFromIterationZer
   EXPECT_LE((b.pending().drive_m - expected).cwiseAbs().maxCoeff(),
             1e-12 * expected.cwiseAbs().maxCoeff());
 
+  // A static level on every controlled channel (a force channel's load) is the rig at rest, not
+  // a step: the same pair is learned.
+  {
+    const Eigen::RowVectorXd load = Eigen::RowVectorXd::Constant(2, 0.05);  // 50 mm on mm
+    MultiChannelSession loaded(reference, kFs, plant.drives(), plant.responses(), origin, model);
+    loaded.SubmitResponse(y0.rowwise() + load);
+    const MatrixSecantSums& with = loaded.state().learned;
+    const MatrixSecantSums& without = b.state().learned;
+    ASSERT_EQ(with.pairs, 1);
+    EXPECT_LE((with.yu - without.yu).cwiseAbs().maxCoeff(),
+              1e-9 * without.yu.cwiseAbs().maxCoeff());
+    EXPECT_LE((with.uu - without.uu).cwiseAbs().maxCoeff(), 0.0);
+  }
   // auto: the origin pair when iteration 0's worst e_rel exceeds the limit, else the model.
   const double first = a.history().front().worst_percent;
   for (const double limit : {0.5 * first, 2.0 * first}) {
