@@ -81,7 +81,7 @@ struct MatrixLearningOptions {
   // channel: a learned step is smaller than the one it learned from and the rig answers it with
   // a larger gain (two-post displacements: 0.330 % after 3 with 1, 0.188 % with 0.7); (0, 1].
   double step_gain = 0.7;
-  // kAuto: the road simulators' remote accelerations (e_0 45-67 %) learn it, their actuator
+  // kAuto: the road simulators' remote accelerations (e_0 46-68 %) learn it, their actuator
   // displacements (e_0 5-6 %, where it made the end worse) do not (docs/correction.md).
   MatrixLearningOrigin origin = MatrixLearningOrigin::kAuto;
   // gamma x this for the first correction when it is learned from the origin pair alone; (0, 1].
