@@ -4,9 +4,12 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "core/state_space_kernels.hpp"
 
 namespace rigloop::core {
 namespace {
@@ -147,15 +150,20 @@ Eigen::MatrixXd StateSpaceModel::Simulate(const Eigen::MatrixXd& u,
                                 " entries, expected " + std::to_string(order()));
   }
   const Eigen::Index n_samples = u.rows();
-  // Row-major work copies so each sample is a contiguous vector.
+  const Eigen::Index n = order(), m = nu(), l = ny();
+  // Samples as columns; x(t+1) = [A B] [x; u], y(t) = [C D] [x; u] with w = [x; u].
   const Eigen::MatrixXd ut = u.transpose();
-  Eigen::MatrixXd yt(ny(), n_samples);
-  Eigen::VectorXd x = x0;
-  Eigen::VectorXd x_next(order());
+  Eigen::MatrixXd ab(n, n + m), cd(l, n + m);
+  ab << a_, b_;
+  cd << c_, d_;
+  Eigen::MatrixXd yt(l, n_samples);
+  Eigen::VectorXd w(n + m), x_next(n);
+  w.head(n) = x0;
   for (Eigen::Index t = 0; t < n_samples; ++t) {
-    yt.col(t).noalias() = c_ * x + d_ * ut.col(t);
-    x_next.noalias() = a_ * x + b_ * ut.col(t);
-    x = x_next;
+    std::copy_n(ut.data() + t * m, m, w.data() + n);
+    kernels::Product(cd.data(), l, n + m, w.data(), yt.data() + t * l);
+    kernels::Product(ab.data(), n, n + m, w.data(), x_next.data());
+    std::copy_n(x_next.data(), n, w.data());
   }
   return yt.transpose();
 }
@@ -171,14 +179,19 @@ Eigen::MatrixXd StateSpaceModel::Predict(const Eigen::MatrixXd& u, const Eigen::
   if (k >= n_samples) return Simulate(u);
   const Eigen::MatrixXd ut = u.transpose();
   const Eigen::MatrixXd yt = y.transpose();
-  const Eigen::MatrixXd a_bar = a_ - k_ * c_;
-  const Eigen::MatrixXd b_bar = b_ - k_ * d_;
-  // Predictor states xh(t|t-1), t = 0..N-1, as columns.
-  Eigen::MatrixXd xh(order(), n_samples);
-  Eigen::VectorXd x = x0_;
+  const Eigen::Index n = order(), m = nu(), l = ny();
+  // Predictor states xh(t|t-1), t = 0..N-1, as columns: xh(t+1) = [Abar Bbar K] [xh; u; y].
+  Eigen::MatrixXd g(n, n + m + l);
+  g << a_ - k_ * c_, b_ - k_ * d_, k_;
+  Eigen::MatrixXd xh(n, n_samples);
+  Eigen::VectorXd z(n + m + l), x_next(n);
+  z.head(n) = x0_;
   for (Eigen::Index t = 0; t < n_samples; ++t) {
-    xh.col(t) = x;
-    x = a_bar * x + b_bar * ut.col(t) + k_ * yt.col(t);
+    std::copy_n(z.data(), n, xh.data() + t * n);
+    std::copy_n(ut.data() + t * m, m, z.data() + n);
+    std::copy_n(yt.data() + t * l, l, z.data() + n + m);
+    kernels::Product(g.data(), n, n + m + l, z.data(), x_next.data());
+    std::copy_n(x_next.data(), n, z.data());
   }
   Eigen::MatrixXd out(ny(), n_samples);
   if (k == 1) {
@@ -186,18 +199,26 @@ Eigen::MatrixXd StateSpaceModel::Predict(const Eigen::MatrixXd& u, const Eigen::
     return out.transpose();
   }
   // yh(t|t-k): start at xh(t-k+1) (or x0 at time 0) and run k-1 noise-free steps.
-  Eigen::VectorXd z(order());
+  Eigen::MatrixXd ab(n, n + m), cd(l, n + m);
+  ab << a_, b_;
+  cd << c_, d_;
+  Eigen::VectorXd w(n + m);
   for (Eigen::Index t = 0; t < n_samples; ++t) {
     const Eigen::Index start = t - k + 1;
     Eigen::Index j = start;
     if (start <= 0) {
-      z = x0_;
+      w.head(n) = x0_;
       j = 0;
     } else {
-      z = xh.col(start);
+      w.head(n) = xh.col(start);
     }
-    for (; j < t; ++j) z = a_ * z + b_ * ut.col(j);
-    out.col(t) = c_ * z + d_ * ut.col(t);
+    for (; j < t; ++j) {
+      w.tail(m) = ut.col(j);
+      kernels::Product(ab.data(), n, n + m, w.data(), x_next.data());
+      w.head(n) = x_next;
+    }
+    w.tail(m) = ut.col(t);
+    kernels::Product(cd.data(), l, n + m, w.data(), out.col(t).data());
   }
   return out.transpose();
 }
@@ -210,20 +231,40 @@ Eigen::VectorXd StateSpaceModel::EstimateInitialState(const Eigen::MatrixXd& u,
   if (n == 0) return Eigen::VectorXd();
   const bool predictor = horizon == 1;
   const Eigen::MatrixXd a = predictor ? Eigen::MatrixXd(a_ - k_ * c_) : a_;
+  const Eigen::Index l = ny();
+  Eigen::Index rows = u.rows();
+  const bool stable = core::SpectralRadius(a) < 1.0;
+  if (!stable) rows = std::min<Eigen::Index>(rows, 10 * n);
+  // The regressor's rows C a^t, transposed (column t l + r is row r of C a^t). For a stable a
+  // they decay geometrically: once every entry is below kNegligible times the largest one seen,
+  // the rest (and the samples they weigh) change no sum of the least squares beyond rounding
+  // (their squares are 1e-60 of the first rows', their products with the residuals, summed over
+  // the whole record, 1e-30 times N of them) and are left out.
+  constexpr double kNegligible = 1e-30;
+  const Eigen::MatrixXd at = a.transpose();
+  Eigen::MatrixXd phit(n, rows * l);
+  Eigen::MatrixXd obs_t = c_.transpose();  // (C a^t)'
+  double largest = 0.0;
+  Eigen::Index used = 0;
+  while (used < rows) {
+    phit.middleCols(used * l, l) = obs_t;
+    ++used;
+    const double now = obs_t.cwiseAbs().maxCoeff();
+    largest = std::max(largest, now);
+    if (stable && now < kNegligible * largest) break;
+    const Eigen::MatrixXd prev = obs_t;
+    obs_t.setZero();
+    kernels::AddProduct(at.data(), n, n, prev.data(), l, obs_t.data());
+  }
   StateSpaceModel from_rest = *this;
   from_rest.x0_.setZero();
-  const Eigen::MatrixXd r = y - (predictor ? from_rest.Predict(u, y, 1) : from_rest.Simulate(u));
-  Eigen::Index rows = u.rows();
-  if (core::SpectralRadius(a) >= 1.0) rows = std::min<Eigen::Index>(rows, 10 * n);
-  const Eigen::Index l = ny();
-  Eigen::MatrixXd phi(rows * l, n);
-  Eigen::VectorXd target(rows * l);
-  Eigen::MatrixXd obs = c_;
-  for (Eigen::Index t = 0; t < rows; ++t) {
-    phi.middleRows(t * l, l) = obs;
-    target.segment(t * l, l) = r.row(t).transpose();
-    obs = obs * a;
-  }
+  const Eigen::MatrixXd u_used = u.topRows(used);
+  const Eigen::MatrixXd y_used = y.topRows(used);
+  const Eigen::MatrixXd r =
+      y_used - (predictor ? from_rest.Predict(u_used, y_used, 1) : from_rest.Simulate(u_used));
+  const Eigen::MatrixXd phi = phit.leftCols(used * l).transpose();
+  const Eigen::MatrixXd rt = r.transpose();
+  const Eigen::VectorXd target = Eigen::Map<const Eigen::VectorXd>(rt.data(), used * l);
   return phi.colPivHouseholderQr().solve(target);
 }
 

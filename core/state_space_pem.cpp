@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/levenberg_marquardt.hpp"
+#include "core/state_space_kernels.hpp"
 
 namespace rigloop::core {
 namespace {
@@ -17,54 +19,11 @@ namespace {
 using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+using kernels::AddProduct;
 
 // Samples per block of the sensitivity pass: the forcing of 60 directions of order 8 for a
 // block (n d x kBlock doubles, 240 KB) stays in the second-level cache.
 constexpr Index kBlock = 64;
-
-// out += a b for column-major a (rows x inner), b (inner x cols), out (rows x cols). The
-// per-sample products of the sensitivity pass are too small for Eigen's blocked product (its
-// packing costs more than the arithmetic) and its coefficient-wise lazy product does not
-// vectorise them. One column of out at a time, kept in registers when the row count is a
-// compile-time constant (orders and channel counts up to 16), one axpy per column of a.
-template <int kRows>
-void AddProductFixed(const double* a, Index inner, const double* b, Index cols, double* out) {
-  for (Index j = 0; j < cols; ++j) {
-    double acc[kRows];
-    double* o = out + j * kRows;
-    for (int i = 0; i < kRows; ++i) acc[i] = o[i];
-    const double* bj = b + j * inner;
-    for (Index k = 0; k < inner; ++k) {
-      const double c = bj[k];
-      const double* ak = a + k * kRows;
-      for (int i = 0; i < kRows; ++i) acc[i] += ak[i] * c;
-    }
-    for (int i = 0; i < kRows; ++i) o[i] = acc[i];
-  }
-}
-
-template <int kMax>
-void AddProductUpTo(const double* a, Index rows, Index inner, const double* b, Index cols,
-                    double* out) {
-  if constexpr (kMax > 0) {
-    if (rows == kMax) return AddProductFixed<kMax>(a, inner, b, cols, out);
-    return AddProductUpTo<kMax - 1>(a, rows, inner, b, cols, out);
-  }
-}
-
-void AddProduct(const double* a, Index rows, Index inner, const double* b, Index cols,
-                double* out) {
-  if (rows <= 16) return AddProductUpTo<16>(a, rows, inner, b, cols, out);
-  for (Index j = 0; j < cols; ++j) {
-    double* o = out + j * rows;
-    const double* bj = b + j * inner;
-    for (Index k = 0; k < inner; ++k) {
-      const double c = bj[k];
-      const double* ak = a + k * rows;
-      for (Index i = 0; i < rows; ++i) o[i] += ak[i] * c;
-    }
-  }
-}
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -151,17 +110,26 @@ bool Residuals(const Blocks& m, const MatrixXd& ut, const MatrixXd& yt, MatrixXd
                MatrixXd* xh) {
   const MatrixXd a_bar = m.a - m.k * m.c;
   if (SpectralRadius(a_bar) >= 1.0) return false;
-  const MatrixXd b_bar = m.b - m.k * m.d;
+  const Index n = m.a.rows(), nu = ut.rows(), l = yt.rows();
   const Index n_samples = ut.cols();
-  et->resize(yt.rows(), n_samples);
-  if (xh != nullptr) xh->resize(m.a.rows(), n_samples);
-  VectorXd x = m.x0;
-  VectorXd x_next(x.size());
+  // xh(t+1) = [Abar Bbar K] z(t), e(t) = y(t) - [C D] z(t), z(t) = [xh(t); u(t); y(t)].
+  MatrixXd g(n, n + nu + l), h(l, n + nu);
+  g << a_bar, m.b - m.k * m.d, m.k;
+  h << m.c, m.d;
+  et->resize(l, n_samples);
+  if (xh != nullptr) xh->resize(n, n_samples);
+  VectorXd z(n + nu + l), x_next(n), yh(l);
+  z.head(n) = m.x0;
   for (Index t = 0; t < n_samples; ++t) {
-    if (xh != nullptr) xh->col(t) = x;
-    et->col(t).noalias() = yt.col(t) - m.c * x - m.d * ut.col(t);
-    x_next.noalias() = a_bar * x + b_bar * ut.col(t) + m.k * yt.col(t);
-    x = x_next;
+    if (xh != nullptr) std::copy_n(z.data(), n, xh->data() + t * n);
+    const double* y = yt.data() + t * l;
+    std::copy_n(ut.data() + t * nu, nu, z.data() + n);
+    std::copy_n(y, l, z.data() + n + nu);
+    kernels::Product(h.data(), l, n + nu, z.data(), yh.data());
+    double* e = et->data() + t * l;
+    for (Index r = 0; r < l; ++r) e[r] = y[r] - yh(r);
+    kernels::Product(g.data(), n, n + nu + l, z.data(), x_next.data());
+    std::copy_n(x_next.data(), n, z.data());
   }
   return et->allFinite();
 }

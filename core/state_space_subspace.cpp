@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/state_space_kernels.hpp"
 #include "core/state_space_riccati.hpp"
 
 namespace rigloop::core {
@@ -100,8 +101,17 @@ Index OrderFromGap(const VectorXd& sv, Index max_order) {
   return best;
 }
 
-// B, D (columns of theta) and x0 by least squares on the simulation error with A, C fixed.
-// Regressor rows are t * ny + r. @pre A stable.
+// B, D (columns of theta) and x0 by least squares on the simulation error with A, C fixed:
+//   y(t) = C A^t x0 + sum_jj V_jj(t) b_jj + D u(t),  V_jj(t) = C sum_{k<t} A^(t-k-1) u_jj(k),
+// b_jj the column jj of B. Regressor rows are t * ny + r. Every block comes from one filter run
+// of n x ny (1 + nu) states, Z(t) = [(C A^t)', V_1(t)', ..., V_nu(t)'],
+//   Z(t+1) = A' Z(t) + [0, u_1(t) C', ..., u_nu(t) C'],
+// since sum_k A^(t-k-1) u(k) commutes with A (V_jj(t+1) = V_jj(t) A + u_jj(t) C; simulating the
+// n x n state response to each input instead costs n times more). The rows are reduced a
+// block at a time to the triangular factor of [regressor | y] (a Householder QR of the factor
+// stacked on the new rows), so the N ny x p regressor is never stored; theta solves the p x p
+// triangular system, by a column-pivoting QR (R has the regressor's singular values, so the
+// rank decision is the full QR's). @pre A stable.
 void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
                       const MatrixXd& yt, bool with_d, bool with_x0, MatrixXd* b, MatrixXd* d,
                       VectorXd* x0) {
@@ -110,34 +120,48 @@ void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
   const Index l = yt.rows();
   const Index n_samples = ut.cols();
   const Index p = (with_x0 ? n : 0) + n * m + (with_d ? l * m : 0);
-  MatrixXd phi(n_samples * l, p);
-  MatrixXd obs = c;  // C A^t
-  std::vector<MatrixXd> xs(static_cast<std::size_t>(m), MatrixXd::Zero(n, n));
-  MatrixXd tmp(n, n);
+  const Index z_cols = l * (1 + m);
+  const MatrixXd at = a.transpose();
+  const MatrixXd ct = c.transpose();
+  MatrixXd z = MatrixXd::Zero(n, z_cols);
+  MatrixXd z_next(n, z_cols);
+  z.leftCols(l) = ct;
+  constexpr Index kBlockRows = 512;  // regressor rows reduced at a time
+  MatrixXd w = MatrixXd::Zero(p + 1 + kBlockRows, p + 1);
+  Index fill = p + 1;  // rows 0..p hold the triangular factor so far
+  const auto reduce = [&]() {
+    Eigen::Ref<MatrixXd> stacked(w.topRows(fill));
+    const Eigen::HouseholderQR<Eigen::Ref<MatrixXd>> qr(stacked);
+    w.topRows(p + 1).triangularView<Eigen::StrictlyLower>().setZero();
+    fill = p + 1;
+  };
   for (Index t = 0; t < n_samples; ++t) {
-    Index col = 0;
-    if (with_x0) {
-      phi.block(t * l, 0, l, n) = obs;
-      obs = obs * a;
-      col = n;
-    }
-    for (Index jj = 0; jj < m; ++jj) {
-      MatrixXd& x = xs[static_cast<std::size_t>(jj)];
-      phi.block(t * l, col + jj * n, l, n).noalias() = c * x;
-      tmp.noalias() = a * x;
-      x = tmp;
-      x.diagonal().array() += ut(jj, t);
-    }
-    col += n * m;
-    if (with_d) {
-      phi.block(t * l, col, l, l * m).setZero();
-      for (Index jj = 0; jj < m; ++jj) {
-        for (Index r = 0; r < l; ++r) phi(t * l + r, col + jj * l + r) = ut(jj, t);
+    if (fill + l > w.rows()) reduce();
+    for (Index r = 0; r < l; ++r, ++fill) {
+      Index col = 0;
+      if (with_x0) {
+        for (Index i = 0; i < n; ++i) w(fill, i) = z(i, r);
+        col = n;
       }
+      for (Index jj = 0; jj < m; ++jj) {
+        for (Index i = 0; i < n; ++i) w(fill, col + jj * n + i) = z(i, l + jj * l + r);
+      }
+      col += n * m;
+      if (with_d) {
+        for (Index jj = 0; jj < m; ++jj) {
+          for (Index rr = 0; rr < l; ++rr) w(fill, col + jj * l + rr) = rr == r ? ut(jj, t) : 0.0;
+        }
+      }
+      w(fill, p) = yt(r, t);
     }
+    z_next.setZero();
+    kernels::AddProduct(at.data(), n, n, z.data(), z_cols, z_next.data());
+    for (Index jj = 0; jj < m; ++jj) z_next.middleCols(l + jj * l, l) += ut(jj, t) * ct;
+    z.swap(z_next);
   }
-  const VectorXd target = Eigen::Map<const VectorXd>(yt.data(), n_samples * l);
-  const VectorXd theta = phi.colPivHouseholderQr().solve(target);
+  if (fill > p + 1) reduce();
+  const MatrixXd r_factor = w.topLeftCorner(p, p);
+  const VectorXd theta = r_factor.colPivHouseholderQr().solve(VectorXd(w.col(p).head(p)));
   Index col = 0;
   *x0 = VectorXd::Zero(n);
   if (with_x0) {
