@@ -10,6 +10,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "core/state_space_kernels.hpp"
@@ -46,19 +47,76 @@ void FillHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index t0, Index
   }
 }
 
+// H H' for the j columns of the stacked Hankel matrix of FillHankel, from the lagged products
+// of w = [u; y] (p = nu + ny channels). Row r of H is the channel a(r) of w shifted by o(r)
+// samples (o = s + i for the future block rows i, i for the past), so the entry of rows r1, r2
+// with o(r1) >= o(r2) is
+//   P_ab(d, k) = sum_{t=k}^{k+j-1} w_a(t + d) w_b(t),  a = a(r1), b = a(r2), d = o(r1) - o(r2),
+// k = o(r2), and a window one sample later is P(d, k+1) = P(d, k) - w(k+d) w(k)' +
+// w(k+j+d) w(k+j)'. The 2s lags P(d, 0) (one 2 s p x j times j x p product) and (2s)^2 / 2
+// rank-one corrections replace the rank updates of the whole 2 p s x j matrix: s times fewer
+// multiply-adds (SLICOT's fast IB01MD uses the same shift structure). Each entry carries at
+// most 2 (2s) more roundings of its size than a direct sum; against a long-double Gram matrix
+// of the ss4 data (docs/performance.md) both are accurate to 5e-16 in norm.
+MatrixXd HankelGram(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j) {
+  const Index m = ut.rows();
+  const Index l = yt.rows();
+  const Index p = m + l;
+  const Index n_lags = 2 * s;
+  MatrixXd w(p, ut.cols());
+  w.topRows(m) = ut;
+  w.bottomRows(l) = yt;
+  // Every P(d, 0) in one product: column t of the 2s p x j matrix v is w(t), ..., w(t + 2s - 1)
+  // stacked, which is w's storage from sample t on (columns one sample apart, overlapping).
+  const Eigen::Map<const MatrixXd, 0, Eigen::OuterStride<>> v(w.data(), n_lags * p, j,
+                                                               Eigen::OuterStride<>(p));
+  const MatrixXd first = v * w.leftCols(j).transpose();
+  // lag[d][k] = P(d, k), k < 2s - d (offsets run 0 .. 2s - 1).
+  std::vector<std::vector<MatrixXd>> lag(static_cast<std::size_t>(n_lags));
+  for (Index d = 0; d < n_lags; ++d) {
+    auto& row = lag[static_cast<std::size_t>(d)];
+    row.resize(static_cast<std::size_t>(n_lags - d));
+    row[0] = first.middleRows(d * p, p);
+    for (Index k = 0; k + 1 < n_lags - d; ++k) {
+      MatrixXd next = row[static_cast<std::size_t>(k)];
+      next.noalias() -= w.col(k + d) * w.col(k).transpose();
+      next.noalias() += w.col(k + j + d) * w.col(k + j).transpose();
+      row[static_cast<std::size_t>(k + 1)] = std::move(next);
+    }
+  }
+  // Offset and channel of each row of [Uf; Up; Yp; Yf].
+  const Index ms = m * s, ls = l * s, nr = 2 * (ms + ls);
+  std::vector<Index> offset(static_cast<std::size_t>(nr)), channel(static_cast<std::size_t>(nr));
+  for (Index r = 0; r < nr; ++r) {
+    const bool input = r < 2 * ms;
+    const Index q = input ? r : r - 2 * ms;  // row within [Uf; Up] or [Yp; Yf]
+    const Index width = input ? m : l;
+    const Index block = input ? (q < ms ? q + ms : q - ms) : q;  // Up / Yp first, then future
+    offset[static_cast<std::size_t>(r)] = block / width;
+    channel[static_cast<std::size_t>(r)] = (input ? 0 : m) + block % width;
+  }
+  MatrixXd gram(nr, nr);
+  for (Index r2 = 0; r2 < nr; ++r2) {
+    for (Index r1 = 0; r1 < nr; ++r1) {
+      Index o1 = offset[static_cast<std::size_t>(r1)], o2 = offset[static_cast<std::size_t>(r2)];
+      Index a = channel[static_cast<std::size_t>(r1)], b = channel[static_cast<std::size_t>(r2)];
+      if (o1 < o2) {
+        std::swap(o1, o2);
+        std::swap(a, b);
+      }
+      gram(r1, r2) = lag[static_cast<std::size_t>(o1 - o2)][static_cast<std::size_t>(o2)](a, b);
+    }
+  }
+  return gram;
+}
+
 // Lower-triangular L with H = L Q' (Q'Q = I): Cholesky of H H', or QR of H' when the
 // Gram matrix is numerically singular.
 MatrixXd CompressHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j,
                         bool* used_qr) {
   const Index nr = 2 * (ut.rows() + yt.rows()) * s;
-  MatrixXd gram = MatrixXd::Zero(nr, nr);
+  const MatrixXd gram = HankelGram(ut, yt, s, j);
   MatrixXd h;
-  for (Index t0 = 0; t0 < j; t0 += kChunk) {
-    const Index cols = std::min(kChunk, j - t0);
-    FillHankel(ut, yt, s, t0, cols, &h);
-    gram.selfadjointView<Eigen::Lower>().rankUpdate(h);
-  }
-  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
   Eigen::LLT<MatrixXd> llt(gram);
   *used_qr = false;
   if (llt.info() == Eigen::Success) {
