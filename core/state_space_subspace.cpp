@@ -55,9 +55,10 @@ void FillHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index t0, Index
 // k = o(r2), and a window one sample later is P(d, k+1) = P(d, k) - w(k+d) w(k)' +
 // w(k+j+d) w(k+j)'. The 2s lags P(d, 0) (one 2 s p x j times j x p product) and (2s)^2 / 2
 // rank-one corrections replace the rank updates of the whole 2 p s x j matrix: s times fewer
-// multiply-adds (SLICOT's fast IB01MD uses the same shift structure). Each entry carries at
-// most 2 (2s) more roundings of its size than a direct sum; against a long-double Gram matrix
-// of the ss4 data (docs/performance.md) both are accurate to 5e-16 in norm.
+// multiply-adds (SLICOT's IB01MD has a fast option built on the same block-Hankel
+// structure). Each entry carries at most 2 (2s) more roundings of its size than a direct sum;
+// against a long-double Gram matrix of the ss4 data (docs/performance.md) both are accurate to
+// 5.3e-16 in norm.
 MatrixXd HankelGram(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j) {
   const Index m = ut.rows();
   const Index l = yt.rows();
@@ -69,7 +70,7 @@ MatrixXd HankelGram(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j) {
   // Every P(d, 0) in one product: column t of the 2s p x j matrix v is w(t), ..., w(t + 2s - 1)
   // stacked, which is w's storage from sample t on (columns one sample apart, overlapping).
   const Eigen::Map<const MatrixXd, 0, Eigen::OuterStride<>> v(w.data(), n_lags * p, j,
-                                                               Eigen::OuterStride<>(p));
+                                                              Eigen::OuterStride<>(p));
   const MatrixXd first = v * w.leftCols(j).transpose();
   // lag[d][k] = P(d, k), k < 2s - d (offsets run 0 .. 2s - 1).
   std::vector<std::vector<MatrixXd>> lag(static_cast<std::size_t>(n_lags));
