@@ -10,8 +10,10 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
+#include "core/state_space_kernels.hpp"
 #include "core/state_space_riccati.hpp"
 
 namespace rigloop::core {
@@ -45,19 +47,77 @@ void FillHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index t0, Index
   }
 }
 
+// H H' for the j columns of the stacked Hankel matrix of FillHankel, from the lagged products
+// of w = [u; y] (p = nu + ny channels). Row r of H is the channel a(r) of w shifted by o(r)
+// samples (o = s + i for the future block rows i, i for the past), so the entry of rows r1, r2
+// with o(r1) >= o(r2) is
+//   P_ab(d, k) = sum_{t=k}^{k+j-1} w_a(t + d) w_b(t),  a = a(r1), b = a(r2), d = o(r1) - o(r2),
+// k = o(r2), and a window one sample later is P(d, k+1) = P(d, k) - w(k+d) w(k)' +
+// w(k+j+d) w(k+j)'. The 2s lags P(d, 0) (one 2 s p x j times j x p product) and (2s)^2 / 2
+// rank-one corrections replace the rank updates of the whole 2 p s x j matrix: s times fewer
+// multiply-adds (SLICOT's IB01MD has a fast option built on the same block-Hankel
+// structure). Each entry carries at most 2 (2s) more roundings of its size than a direct sum;
+// against a long-double Gram matrix of the ss4 data (docs/performance.md) both are accurate to
+// 5.3e-16 in norm.
+MatrixXd HankelGram(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j) {
+  const Index m = ut.rows();
+  const Index l = yt.rows();
+  const Index p = m + l;
+  const Index n_lags = 2 * s;
+  MatrixXd w(p, ut.cols());
+  w.topRows(m) = ut;
+  w.bottomRows(l) = yt;
+  // Every P(d, 0) in one product: column t of the 2s p x j matrix v is w(t), ..., w(t + 2s - 1)
+  // stacked, which is w's storage from sample t on (columns one sample apart, overlapping).
+  const Eigen::Map<const MatrixXd, 0, Eigen::OuterStride<>> v(w.data(), n_lags * p, j,
+                                                              Eigen::OuterStride<>(p));
+  const MatrixXd first = v * w.leftCols(j).transpose();
+  // lag[d][k] = P(d, k), k < 2s - d (offsets run 0 .. 2s - 1).
+  std::vector<std::vector<MatrixXd>> lag(static_cast<std::size_t>(n_lags));
+  for (Index d = 0; d < n_lags; ++d) {
+    auto& row = lag[static_cast<std::size_t>(d)];
+    row.resize(static_cast<std::size_t>(n_lags - d));
+    row[0] = first.middleRows(d * p, p);
+    for (Index k = 0; k + 1 < n_lags - d; ++k) {
+      MatrixXd next = row[static_cast<std::size_t>(k)];
+      next.noalias() -= w.col(k + d) * w.col(k).transpose();
+      next.noalias() += w.col(k + j + d) * w.col(k + j).transpose();
+      row[static_cast<std::size_t>(k + 1)] = std::move(next);
+    }
+  }
+  // Offset and channel of each row of [Uf; Up; Yp; Yf].
+  const Index ms = m * s, ls = l * s, nr = 2 * (ms + ls);
+  std::vector<Index> offset(static_cast<std::size_t>(nr)), channel(static_cast<std::size_t>(nr));
+  for (Index r = 0; r < nr; ++r) {
+    const bool input = r < 2 * ms;
+    const Index q = input ? r : r - 2 * ms;  // row within [Uf; Up] or [Yp; Yf]
+    const Index width = input ? m : l;
+    const Index block = input ? (q < ms ? q + ms : q - ms) : q;  // Up / Yp first, then future
+    offset[static_cast<std::size_t>(r)] = block / width;
+    channel[static_cast<std::size_t>(r)] = (input ? 0 : m) + block % width;
+  }
+  MatrixXd gram(nr, nr);
+  for (Index r2 = 0; r2 < nr; ++r2) {
+    for (Index r1 = 0; r1 < nr; ++r1) {
+      Index o1 = offset[static_cast<std::size_t>(r1)], o2 = offset[static_cast<std::size_t>(r2)];
+      Index a = channel[static_cast<std::size_t>(r1)], b = channel[static_cast<std::size_t>(r2)];
+      if (o1 < o2) {
+        std::swap(o1, o2);
+        std::swap(a, b);
+      }
+      gram(r1, r2) = lag[static_cast<std::size_t>(o1 - o2)][static_cast<std::size_t>(o2)](a, b);
+    }
+  }
+  return gram;
+}
+
 // Lower-triangular L with H = L Q' (Q'Q = I): Cholesky of H H', or QR of H' when the
 // Gram matrix is numerically singular.
 MatrixXd CompressHankel(const MatrixXd& ut, const MatrixXd& yt, Index s, Index j,
                         bool* used_qr) {
   const Index nr = 2 * (ut.rows() + yt.rows()) * s;
-  MatrixXd gram = MatrixXd::Zero(nr, nr);
+  const MatrixXd gram = HankelGram(ut, yt, s, j);
   MatrixXd h;
-  for (Index t0 = 0; t0 < j; t0 += kChunk) {
-    const Index cols = std::min(kChunk, j - t0);
-    FillHankel(ut, yt, s, t0, cols, &h);
-    gram.selfadjointView<Eigen::Lower>().rankUpdate(h);
-  }
-  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
   Eigen::LLT<MatrixXd> llt(gram);
   *used_qr = false;
   if (llt.info() == Eigen::Success) {
@@ -100,8 +160,17 @@ Index OrderFromGap(const VectorXd& sv, Index max_order) {
   return best;
 }
 
-// B, D (columns of theta) and x0 by least squares on the simulation error with A, C fixed.
-// Regressor rows are t * ny + r. @pre A stable.
+// B, D (columns of theta) and x0 by least squares on the simulation error with A, C fixed:
+//   y(t) = C A^t x0 + sum_jj V_jj(t) b_jj + D u(t),  V_jj(t) = C sum_{k<t} A^(t-k-1) u_jj(k),
+// b_jj the column jj of B. Regressor rows are t * ny + r. Every block comes from one filter run
+// of n x ny (1 + nu) states, Z(t) = [(C A^t)', V_1(t)', ..., V_nu(t)'],
+//   Z(t+1) = A' Z(t) + [0, u_1(t) C', ..., u_nu(t) C'],
+// since sum_k A^(t-k-1) u(k) commutes with A (V_jj(t+1) = V_jj(t) A + u_jj(t) C; simulating the
+// n x n state response to each input instead costs n times more). The rows are reduced a
+// block at a time to the triangular factor of [regressor | y] (a Householder QR of the factor
+// stacked on the new rows), so the N ny x p regressor is never stored; theta solves the p x p
+// triangular system, by a column-pivoting QR (R has the regressor's singular values, so the
+// rank decision is the full QR's). @pre A stable.
 void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
                       const MatrixXd& yt, bool with_d, bool with_x0, MatrixXd* b, MatrixXd* d,
                       VectorXd* x0) {
@@ -110,34 +179,48 @@ void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
   const Index l = yt.rows();
   const Index n_samples = ut.cols();
   const Index p = (with_x0 ? n : 0) + n * m + (with_d ? l * m : 0);
-  MatrixXd phi(n_samples * l, p);
-  MatrixXd obs = c;  // C A^t
-  std::vector<MatrixXd> xs(static_cast<std::size_t>(m), MatrixXd::Zero(n, n));
-  MatrixXd tmp(n, n);
+  const Index z_cols = l * (1 + m);
+  const MatrixXd at = a.transpose();
+  const MatrixXd ct = c.transpose();
+  MatrixXd z = MatrixXd::Zero(n, z_cols);
+  MatrixXd z_next(n, z_cols);
+  z.leftCols(l) = ct;
+  constexpr Index kBlockRows = 512;  // regressor rows reduced at a time
+  MatrixXd w = MatrixXd::Zero(p + 1 + kBlockRows, p + 1);
+  Index fill = p + 1;  // rows 0..p hold the triangular factor so far
+  const auto reduce = [&]() {
+    Eigen::Ref<MatrixXd> stacked(w.topRows(fill));
+    const Eigen::HouseholderQR<Eigen::Ref<MatrixXd>> qr(stacked);
+    w.topRows(p + 1).triangularView<Eigen::StrictlyLower>().setZero();
+    fill = p + 1;
+  };
   for (Index t = 0; t < n_samples; ++t) {
-    Index col = 0;
-    if (with_x0) {
-      phi.block(t * l, 0, l, n) = obs;
-      obs = obs * a;
-      col = n;
-    }
-    for (Index jj = 0; jj < m; ++jj) {
-      MatrixXd& x = xs[static_cast<std::size_t>(jj)];
-      phi.block(t * l, col + jj * n, l, n).noalias() = c * x;
-      tmp.noalias() = a * x;
-      x = tmp;
-      x.diagonal().array() += ut(jj, t);
-    }
-    col += n * m;
-    if (with_d) {
-      phi.block(t * l, col, l, l * m).setZero();
-      for (Index jj = 0; jj < m; ++jj) {
-        for (Index r = 0; r < l; ++r) phi(t * l + r, col + jj * l + r) = ut(jj, t);
+    if (fill + l > w.rows()) reduce();
+    for (Index r = 0; r < l; ++r, ++fill) {
+      Index col = 0;
+      if (with_x0) {
+        for (Index i = 0; i < n; ++i) w(fill, i) = z(i, r);
+        col = n;
       }
+      for (Index jj = 0; jj < m; ++jj) {
+        for (Index i = 0; i < n; ++i) w(fill, col + jj * n + i) = z(i, l + jj * l + r);
+      }
+      col += n * m;
+      if (with_d) {
+        for (Index jj = 0; jj < m; ++jj) {
+          for (Index rr = 0; rr < l; ++rr) w(fill, col + jj * l + rr) = rr == r ? ut(jj, t) : 0.0;
+        }
+      }
+      w(fill, p) = yt(r, t);
     }
+    z_next.setZero();
+    kernels::AddProduct(at.data(), n, n, z.data(), z_cols, z_next.data());
+    for (Index jj = 0; jj < m; ++jj) z_next.middleCols(l + jj * l, l) += ut(jj, t) * ct;
+    z.swap(z_next);
   }
-  const VectorXd target = Eigen::Map<const VectorXd>(yt.data(), n_samples * l);
-  const VectorXd theta = phi.colPivHouseholderQr().solve(target);
+  if (fill > p + 1) reduce();
+  const MatrixXd r_factor = w.topLeftCorner(p, p);
+  const VectorXd theta = r_factor.colPivHouseholderQr().solve(VectorXd(w.col(p).head(p)));
   Index col = 0;
   *x0 = VectorXd::Zero(n);
   if (with_x0) {
