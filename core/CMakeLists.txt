@@ -27,3 +27,10 @@ rigloop_add_library(rigloop_core
     state_space_families.cpp
     model_selection.cpp
   PUBLIC_DEPS Eigen3::Eigen)
+# Eigen and the standard headers most sources include, parsed once for core, correction and
+# rig_sim (they reuse this header: the same options) instead of once per source. The code compiled
+# is the same (docs/performance.md, "Build"); -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without.
+target_precompile_headers(rigloop_core PRIVATE
+  <Eigen/Core> <Eigen/Cholesky> <Eigen/LU> <Eigen/QR> <Eigen/SVD> <Eigen/Eigenvalues>
+  <algorithm> <cmath> <complex> <cstdint> <limits> <sstream> <stdexcept> <string> <string_view>
+  <utility> <vector>)

@@ -21,3 +21,5 @@ rigloop_add_library(rigloop_correction
     multi_channel_learning.cpp
     multi_channel_session.cpp
   PUBLIC_DEPS rigloop_core)
+# Eigen and the standard headers come precompiled, made once for core (core/CMakeLists.txt).
+target_precompile_headers(rigloop_correction REUSE_FROM rigloop_core)

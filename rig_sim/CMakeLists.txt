@@ -18,4 +18,8 @@ rigloop_add_library(rigloop_rig_sim
   PRIVATE_DEPS SUNDIALS::cvode)
 # The SUNDIALS kernels run on vectors of 5-30 entries: the vectoriser's alignment prologue and
 # remainder loops cost more there than they save (the arithmetic is the same either way).
-set_source_files_properties(sundials_kernels.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize)
+# (It is compiled without the precompiled header below, which was made with other options.)
+set_source_files_properties(sundials_kernels.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize
+                            SKIP_PRECOMPILE_HEADERS ON)
+# Eigen and the standard headers come precompiled, made once for core (core/CMakeLists.txt).
+target_precompile_headers(rigloop_rig_sim REUSE_FROM rigloop_core)

@@ -80,8 +80,17 @@ rigloop_add_library(rigloop_services
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
               Threads::Threads
   PRIVATE_DEPS yaml-cpp CLI11::CLI11 OpenSSL::Crypto)
-target_compile_definitions(rigloop_services PRIVATE
-  RIGLOOP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# The source tree's path is given to the one source that uses it: the other sources' commands do
+# not hold it, so a clone at another path gets them (and the precompiled header) from ccache.
+set_source_files_properties(dds/participant.cpp PROPERTIES
+  COMPILE_DEFINITIONS RIGLOOP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# Eigen, spdlog, yaml-cpp and the standard headers most sources include, parsed once. Fast DDS and
+# CLI11 are left out: with them every source paid more to load the header than the few that use
+# them saved (docs/performance.md, "Build").
+target_precompile_headers(rigloop_services PRIVATE
+  <algorithm> <chrono> <cmath> <cstdint> <cstdio> <filesystem> <fstream> <functional> <map>
+  <memory> <optional> <sstream> <stdexcept> <string> <string_view> <utility> <vector>
+  <Eigen/Core> <spdlog/logger.h> <yaml-cpp/yaml.h>)
 
 add_executable(rigloop rigloop_main.cpp)
 target_link_libraries(rigloop PRIVATE rigloop_services)
