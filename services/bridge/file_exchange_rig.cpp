@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <spdlog/logger.h>
+
 #include "core/drive_check.hpp"
 #include "services/messages/drive_codec.hpp"
 #include "services/stop_signal.hpp"

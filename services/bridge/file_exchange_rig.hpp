@@ -22,7 +22,7 @@
 #include <memory>
 #include <string>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/bridge/file_exchange.hpp"
 #include "services/campaign/rig_port.hpp"

@@ -8,6 +8,8 @@
 #include <thread>
 #include <vector>
 
+#include <spdlog/logger.h>
+
 #include "rig_sim/plant.hpp"
 #include "services/stop_signal.hpp"
 

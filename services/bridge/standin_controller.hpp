@@ -12,7 +12,7 @@
 #include <memory>
 #include <string>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/bridge/file_exchange.hpp"
 

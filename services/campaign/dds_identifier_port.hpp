@@ -7,7 +7,7 @@
 #include <chrono>
 #include <memory>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/campaign/identifier_port.hpp"
 

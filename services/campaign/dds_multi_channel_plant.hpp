@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "rig_sim/multi_channel_plant.hpp"
 #include "services/campaign/dds_rig_port.hpp"

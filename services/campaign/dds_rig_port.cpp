@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <spdlog/logger.h>
+
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/messages/drive_codec.hpp"

@@ -20,7 +20,7 @@
 #include <set>
 #include <string>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/campaign/rig_port.hpp"
 

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <spdlog/logger.h>
+
 #include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/step_progress.hpp"
 #include "services/dds/endpoint.hpp"

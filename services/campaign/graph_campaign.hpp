@@ -12,7 +12,7 @@
 #include <string>
 
 #include <Eigen/Core>
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/messages/campaign_codec.hpp"
 

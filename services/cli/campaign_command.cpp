@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
 
 #include "correction/correction_session.hpp"
 #include "rig_sim/msp25_rig.hpp"

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
 
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
 
 #include "core/io_data.hpp"
 #include "services/cli/commands.hpp"

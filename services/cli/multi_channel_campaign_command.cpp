@@ -22,6 +22,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <spdlog/logger.h>
+
 #include "core/drive_check.hpp"
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"

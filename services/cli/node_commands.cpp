@@ -5,6 +5,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
 
 #include "rig_sim/msp25_rig.hpp"
 #include "rig_sim/road_simulator_rig.hpp"

@@ -10,9 +10,11 @@
 #include <utility>
 #include <vector>
 
-#include <yaml-cpp/yaml.h>
-
 #include "rig_sim/msp25_config.hpp"
+
+namespace YAML {
+class Node;
+}  // namespace YAML
 
 namespace rigloop::services {
 

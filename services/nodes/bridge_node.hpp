@@ -6,7 +6,7 @@
 
 #include <memory>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/bridge/file_exchange_rig.hpp"
 #include "services/messages/records.hpp"

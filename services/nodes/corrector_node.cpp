@@ -4,6 +4,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include <spdlog/logger.h>
+
 #include "core/drive_check.hpp"
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"

@@ -14,7 +14,7 @@
 #include <string>
 
 #include <fastdds/rtps/common/Guid.h>
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/campaign/dds_identifier_port.hpp"
 #include "services/campaign/dds_rig_port.hpp"

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include <spdlog/logger.h>
+
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/messages/identification_codec.hpp"

@@ -4,12 +4,13 @@
 // request id, e.g. re-sent after a timeout) is answered from a cache, not fitted again.
 #pragma once
 
+#include <chrono>
 #include <map>
 #include <memory>
 #include <string>
 #include <tuple>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/campaign/identifier_port.hpp"
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <spdlog/logger.h>
 
 #include "rig_sim/multi_channel_plant.hpp"
 #include "rig_sim/plant.hpp"

@@ -22,7 +22,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <spdlog/logger.h>
+#include <spdlog/fwd.h>
 
 #include "services/campaign/rig_port.hpp"
 #include "services/messages/records.hpp"
