@@ -9,6 +9,7 @@ rigloop_add_library(rigloop_correction
     error_metrics.cpp
     correction_session.cpp
     trajectory_learning.cpp
+    frame_learning.cpp
     frf.cpp
     excitation.cpp
     reference_synthesis.cpp

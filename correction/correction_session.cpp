@@ -21,8 +21,9 @@ namespace {
 // /3: options.learning.step_gain; /4: the replay scatter (options.scatter_band, floor_replays,
 // the noise floor, the streak's excess, the best drive's replay sums, the records' and the
 // pending drive's repeat and within_scatter flags); /5: options.learning.origin,
-// origin_drift_limit and origin_step_gain.
-constexpr const char* kStateSchema = "rigloop.correction_session/5";
+// origin_drift_limit and origin_step_gain; /6: options.learning.frames, frame_s,
+// frame_smoothing_bins and the frames' learned sums.
+constexpr const char* kStateSchema = "rigloop.correction_session/6";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -39,12 +40,10 @@ std::string Percent(double v) {
 // Whether iteration 0 is learned from as a secant through the origin (LearningOptions::origin).
 // A reference too short for ContentDrift's parts counts as steady, as the campaign's
 // identification.trajectory auto takes it.
-bool UsesOriginPair(const LearningOptions& learning, const Eigen::VectorXd& reference_m,
-                    double sample_rate_hz) {
-  if (learning.mode != LearningMode::kSecant || learning.origin == LearningOrigin::kNone) {
-    return false;
-  }
-  if (learning.origin == LearningOrigin::kAlways) return true;
+bool DriftRule(const LearningOptions& learning, LearningOrigin choice,
+               const Eigen::VectorXd& reference_m, double sample_rate_hz) {
+  if (learning.mode != LearningMode::kSecant || choice == LearningOrigin::kNone) return false;
+  if (choice == LearningOrigin::kAlways) return true;
   const ContentDriftOptions parts;
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * sample_rate_hz));
   if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
@@ -197,7 +196,10 @@ CorrectionSession::CorrectionSession(SessionState state,
         " Hz), which must lie below fs/2; lower inverse.band_high_hz or use learning.mode none");
   }
 
-  origin_pair_ = UsesOriginPair(state_.options.learning, state_.reference_m, state_.sample_rate_hz);
+  const LearningOptions& learning = state_.options.learning;
+  origin_pair_ = DriftRule(learning, learning.origin, state_.reference_m, state_.sample_rate_hz);
+  frames_ = DriftRule(learning, learning.frames, state_.reference_m, state_.sample_rate_hz);
+  if (frames_) frame_grid_ = FrameGrid::ForRecord(n, state_.sample_rate_hz, learning.frame_s);
 
   if (resumed) {
     if (state_.status == SessionStatus::kRunning &&
@@ -215,6 +217,18 @@ CorrectionSession::CorrectionSession(SessionState state,
     if (!state_.learned.empty() && (state_.learned.cross.size() != inverse_->grid().bins() ||
                                     state_.learned.power.size() != inverse_->grid().bins())) {
       throw std::invalid_argument("correction session: the saved learned response has the wrong length");
+    }
+    if (!state_.learned_frames.empty()) {
+      bool fits = frames_ && static_cast<Eigen::Index>(state_.learned_frames.size()) ==
+                                 frame_grid_.frames();
+      for (const SecantSums& f : state_.learned_frames) {
+        fits = fits && f.pairs == state_.learned.pairs && f.cross.size() == frame_grid_.bins() &&
+               f.power.size() == frame_grid_.bins();
+      }
+      if (!fits) {
+        throw std::invalid_argument(
+            "correction session: the saved frames' learned sums do not fit learning.frames");
+      }
     }
     Learn();
     return;
@@ -237,9 +251,31 @@ const PendingDrive& CorrectionSession::pending() const {
 
 void CorrectionSession::Learn() {
   effective_ = inverse_;
+  frame_inverse_.reset();
   if (state_.options.learning.mode == LearningMode::kNone || state_.learned.empty()) return;
   effective_ = std::make_shared<const FrequencyDomainInverse>(inverse_->WithModelResponse(
       LearnedResponse(*inverse_, state_.options.learning, state_.learned)));
+  if (frames_ && !state_.learned_frames.empty()) {
+    // The record-long estimate is the frames' prior: where a frame's change has no energy of
+    // its own the correction is the record-long secant's.
+    frame_inverse_ = std::make_shared<const FrameInverse>(
+        FrameInverse::Learn(*inverse_, effective_->model_response(), frame_grid_,
+                            state_.options.learning, state_.learned_frames));
+  }
+}
+
+Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
+  Eigen::VectorXd error = state_.best_error_m;
+  ApplyCosineTaper(error, taper_samples_);
+  if (frame_inverse_) return frame_inverse_->Update(state_.best_drive_m, error, gamma);
+  return effective_->Update(state_.best_drive_m, error, gamma);
+}
+
+void CorrectionSession::AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy) {
+  AddSecantPair(*inverse_, state_.options.learning, du, dy, &state_.learned);
+  if (frames_) {
+    AddFramePair(*inverse_, frame_grid_, state_.options.learning, du, dy, &state_.learned_frames);
+  }
 }
 
 double CorrectionSession::StepGain() const {
@@ -303,12 +339,12 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
     // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
     // with y_b = r - e_b and y_k = response. A rolled-back step teaches as much as a kept one.
-    AddSecantPair(*inverse_, opt.learning, played.drive_m - state_.best_drive_m,
-                  state_.best_error_m - (state_.reference_m - response_m), &state_.learned);
+    AddPair(played.drive_m - state_.best_drive_m,
+            state_.best_error_m - (state_.reference_m - response_m));
   } else if (origin_pair_) {
     // Iteration 0 against the rig at rest (u = 0, y = 0): the large-signal secant along the
     // whole trajectory, the first correction's response.
-    AddSecantPair(*inverse_, opt.learning, played.drive_m, response_m, &state_.learned);
+    AddPair(played.drive_m, response_m);
   }
 
   if (state_.best_index < 0 || e < state_.best_error_percent) {
@@ -366,10 +402,8 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   }
   if (!done() && !state_.pending.repeat) {
     Learn();
-    Eigen::VectorXd error = state_.best_error_m;
-    ApplyCosineTaper(error, taper_samples_);
     const double gamma = StepGain();
-    Offer(effective_->Update(state_.best_drive_m, error, gamma), k + 1, gamma);
+    Offer(NextDrive(gamma), k + 1, gamma);
   }
   return record;
 }
@@ -498,10 +532,8 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
   inverse_ = std::move(inverse);
   Learn();  // the learned sums stay: they are measurements, the new model is their prior
   if (state_.best_index < 0) return;  // u_0 stays as offered
-  Eigen::VectorXd error = state_.best_error_m;
-  ApplyCosineTaper(error, taper_samples_);
   const double gamma = StepGain();
-  Offer(effective_->Update(state_.best_drive_m, error, gamma), state_.pending.index, gamma);
+  Offer(NextDrive(gamma), state_.pending.index, gamma);
 }
 
 void RunSession(CorrectionSession& session, const ReplayFn& play,
@@ -578,6 +610,14 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Vector("learned.cross_re", s.learned.cross.real());
   w.Vector("learned.cross_im", s.learned.cross.imag());
   w.Vector("learned.power", s.learned.power);
+  w.Value("learned_frames", s.learned_frames.size());
+  for (const SecantSums& f : s.learned_frames) {
+    w.Value("frame.pairs", f.pairs);
+    w.Value("frame.noise", f.noise);
+    w.Vector("frame.cross_re", f.cross.real());
+    w.Vector("frame.cross_im", f.cross.imag());
+    w.Vector("frame.power", f.power);
+  }
   w.Value("noise_floor_percent", s.noise_floor_percent);
   w.Value("streak_excess_percent", s.streak_excess_percent);
   w.Value("best_replays", s.best_replays);
@@ -656,6 +696,24 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.learned.cross.resize(re.size());
   s.learned.cross.real() = re;
   s.learned.cross.imag() = im;
+  const long long frames = r.Int("learned_frames");
+  if (frames < 0) r.Fail("learned_frames", "negative count");
+  for (long long i = 0; i < frames; ++i) {
+    SecantSums f;
+    f.pairs = static_cast<int>(r.Int("frame.pairs"));
+    if (f.pairs <= 0) r.Fail("frame.pairs", "must be > 0");
+    f.noise = r.Double("frame.noise");
+    const Eigen::VectorXd fre = r.Vector("frame.cross_re");
+    const Eigen::VectorXd fim = r.Vector("frame.cross_im");
+    f.power = r.Vector("frame.power");
+    if (fre.size() != fim.size() || fre.size() != f.power.size() || fre.size() == 0) {
+      r.Fail("frame.power", "the frame's learned vectors differ in length or are empty");
+    }
+    f.cross.resize(fre.size());
+    f.cross.real() = fre;
+    f.cross.imag() = fim;
+    s.learned_frames.push_back(std::move(f));
+  }
   s.noise_floor_percent = r.Double("noise_floor_percent");
   if (!(s.noise_floor_percent >= 0)) r.Fail("noise_floor_percent", "must be >= 0");
   s.streak_excess_percent = r.Double("streak_excess_percent");

@@ -11,7 +11,7 @@
 // with b the best iteration so far (lowest e_rel), T the cosine taper and L, Q from
 // FrequencyDomainInverse. L_k is the model's inverse, or (options.learning.mode secant, the
 // default) from the second correction on the inverse of the response learned from the replays
-// so far (trajectory_learning.hpp), or (learning.origin, on a reference whose content drifts
+// so far (trajectory_learning.hpp; per time frame with learning.frames, frame_learning.hpp), or (learning.origin, on a reference whose content drifts
 // such as a sweep) from the first correction on, iteration 0 being learned from against the rig
 // at rest (u = 0, y = 0). Every drive passes MakeSafeDrive (taper, limits) before it is offered.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
@@ -49,6 +49,7 @@
 #include "core/rig_limits.hpp"
 #include "correction/drive_safety.hpp"
 #include "correction/error_metrics.hpp"
+#include "correction/frame_learning.hpp"
 #include "correction/inverse.hpp"
 #include "correction/trajectory_learning.hpp"
 
@@ -147,6 +148,9 @@ struct SessionState {
   // What the replays taught (options.learning): every played iteration after the first as the
   // pair (u_k - u_b, y_k - y_b) against the best iteration b it was computed from.
   SecantSums learned;
+  // The same pairs per time frame (options.learning.frames, frame_learning.hpp): one sum per
+  // frame; empty unless the session learns per frame.
+  std::vector<SecantSums> learned_frames;
   // The replay scatter (docs/correction.md, "Stopping at the floor"):
   double noise_floor_percent = 0.0;  // given (SetNoiseFloor): the rig's or the setting's; 0: none
   // The current streak of not-better iterations: the largest e_rel - best among them.
@@ -161,7 +165,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/5"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/6"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -238,7 +242,12 @@ class CorrectionSession {
   void EndStreak(int index);
   // Adds the replay of the best drive with error r - y = `error` to the floor sums.
   void AddBestReplay(const Eigen::VectorXd& error, double e_rel_percent);
-  void Learn();  // effective_ from inverse_ and state_.learned
+  void Learn();  // effective_ (and frame_inverse_) from inverse_ and the learned sums
+  // Q[u_b + gamma L T(e_b)] from the best iteration, L the effective inverse (per frame when
+  // the session learns per frame and has learned).
+  Eigen::VectorXd NextDrive(double gamma) const;
+  // Adds the pair (du, dy) to the learned sums (and the frames' sums).
+  void AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy);
   // gamma of the next correction: state_.gain, times learning.step_gain when it is computed
   // from a learned response.
   double StepGain() const;
@@ -251,6 +260,10 @@ class CorrectionSession {
   // Iteration 0 is learned from against the origin (options.learning.origin; derived from the
   // options and the reference, so the same on resume).
   bool origin_pair_ = false;
+  // The secant is learned per time frame (options.learning.frames; derived likewise).
+  bool frames_ = false;
+  FrameGrid frame_grid_;
+  std::shared_ptr<const FrameInverse> frame_inverse_;
 };
 
 // The tiny synchronous driver for tests and in-process campaigns: plays pending drives until the

@@ -44,6 +44,10 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("learning.origin", options.learning.origin);
   visit("learning.origin_drift_limit", options.learning.origin_drift_limit);
   visit("learning.origin_step_gain", options.learning.origin_step_gain);
+  visit("learning.frames", options.learning.frames);
+  visit("learning.frame_s", options.learning.frame_s);
+  visit("learning.frame_smoothing_bins", options.learning.frame_smoothing_bins);
+  visit("learning.frame_floor", options.learning.frame_floor);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -84,7 +88,7 @@ static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 13,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
-static_assert(internal::AggregateFieldCount<LearningOptions>() == 8,
+static_assert(internal::AggregateFieldCount<LearningOptions>() == 12,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

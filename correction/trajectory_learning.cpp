@@ -61,23 +61,24 @@ bool LearningOptions::Validate(std::string* error) const {
   if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
     return fail("learning.origin_step_gain must lie in (0, 1]");
   }
+  if (!(frame_s > 0) || !std::isfinite(frame_s)) {
+    return fail("learning.frame_s must be finite and > 0");
+  }
+  if (frame_smoothing_bins < 0) return fail("learning.frame_smoothing_bins must be >= 0");
+  if (!(frame_floor >= 0 && frame_floor <= 1)) return fail("learning.frame_floor must lie in [0, 1]");
   return true;
 }
 
-void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions& options,
-                   const Eigen::Ref<const Eigen::VectorXd>& du,
-                   const Eigen::Ref<const Eigen::VectorXd>& dy, SecantSums* sums) {
-  const FrequencyGrid& grid = inverse.grid();
-  if (du.size() != grid.record_length || dy.size() != grid.record_length) {
-    throw std::invalid_argument("learning: a drive/response change must have " +
-                                std::to_string(grid.record_length) + " samples");
+void AccumulateSecantPair(const Eigen::VectorXcd& du_spectrum, const Eigen::VectorXcd& dy_spectrum,
+                          const Eigen::VectorXd& frequencies_hz, double stop_hz, double forgetting,
+                          SecantSums* sums) {
+  const Eigen::Index bins = frequencies_hz.size();
+  if (du_spectrum.size() != bins || dy_spectrum.size() != bins) {
+    throw std::invalid_argument("learning: the spectra of a change have the wrong number of bins");
   }
-  if (!du.allFinite() || !dy.allFinite()) throw std::invalid_argument("learning: change not finite");
-  const Eigen::Index bins = grid.bins();
-  const Eigen::VectorXd f = grid.FrequenciesHz(inverse.sample_rate_hz());
-  const double stop_hz = inverse.StopFrequencyHz();
-  const Eigen::VectorXcd u = RealFft(du, grid.fft_length);
-  const Eigen::VectorXcd y = RealFft(dy, grid.fft_length);
+  const Eigen::VectorXcd& u = du_spectrum;
+  const Eigen::VectorXcd& y = dy_spectrum;
+  const Eigen::VectorXd& f = frequencies_hz;
   double noise = 0.0;
   Eigen::Index noise_bins = 0;
   for (Eigen::Index k = 0; k < bins; ++k) {
@@ -98,22 +99,35 @@ void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions&
   } else if (sums->cross.size() != bins || sums->power.size() != bins) {
     throw std::invalid_argument("learning: the sums were made on another grid");
   }
-  const double age = options.forgetting;
+  const double age = forgetting;
   sums->cross = age * sums->cross + u.conjugate().cwiseProduct(y);
   sums->power = age * sums->power + u.cwiseAbs2();
   sums->noise = age * sums->noise + noise / static_cast<double>(noise_bins);
   ++sums->pairs;
 }
 
-Eigen::VectorXcd LearnedResponse(const FrequencyDomainInverse& inverse, const LearningOptions& options,
-                                 const SecantSums& sums) {
-  const Eigen::VectorXcd& model = inverse.model_response();
+void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                   const Eigen::Ref<const Eigen::VectorXd>& du,
+                   const Eigen::Ref<const Eigen::VectorXd>& dy, SecantSums* sums) {
+  const FrequencyGrid& grid = inverse.grid();
+  if (du.size() != grid.record_length || dy.size() != grid.record_length) {
+    throw std::invalid_argument("learning: a drive/response change must have " +
+                                std::to_string(grid.record_length) + " samples");
+  }
+  if (!du.allFinite() || !dy.allFinite()) throw std::invalid_argument("learning: change not finite");
+  AccumulateSecantPair(RealFft(du, grid.fft_length), RealFft(dy, grid.fft_length),
+                       grid.FrequenciesHz(inverse.sample_rate_hz()), inverse.StopFrequencyHz(),
+                       options.forgetting, sums);
+}
+
+Eigen::VectorXcd SecantEstimate(const Eigen::VectorXcd& model, const SecantSums& sums,
+                                int smoothing_bins, double prior_std) {
   const Eigen::Index bins = model.size();
   if (sums.empty() || sums.cross.size() != bins || sums.power.size() != bins) {
     throw std::invalid_argument("learning: no pair on this grid to learn from");
   }
-  const Eigen::Index h = options.smoothing_bins;
-  const double prior_var = options.prior_std * options.prior_std;
+  const Eigen::Index h = smoothing_bins;
+  const double prior_var = prior_std * prior_std;
   const double window_noise = static_cast<double>(2 * h + 1) * sums.noise;
   Eigen::VectorXcd g(bins);
   for (Eigen::Index k = 0; k < bins; ++k) {
@@ -134,6 +148,11 @@ Eigen::VectorXcd LearnedResponse(const FrequencyDomainInverse& inverse, const Le
     g[k] = (cross + p * model[k]) / (power + p);
   }
   return g;
+}
+
+Eigen::VectorXcd LearnedResponse(const FrequencyDomainInverse& inverse, const LearningOptions& options,
+                                 const SecantSums& sums) {
+  return SecantEstimate(inverse.model_response(), sums, options.smoothing_bins, options.prior_std);
 }
 
 }  // namespace rigloop::correction

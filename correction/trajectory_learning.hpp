@@ -64,6 +64,17 @@ struct LearningOptions {
   // gamma x this (instead of step_gain) for the correction learned from the origin pair alone
   // (the first correction); (0, 1].
   double origin_step_gain = 1.0;
+  // The secant per time frame (frame_learning.hpp) instead of per bin of the whole record: the
+  // inverse of frame j's learned response corrects the error within frame j, so that on a
+  // reference whose content drifts (a sweep) a harmonic at time t is corrected with what the
+  // replays measured at time t. kDrifting: when ContentDrift exceeds origin_drift_limit (the
+  // same rule as origin; a road keeps the record-long secant).
+  LearningOrigin frames = LearningOrigin::kNone;
+  double frame_s = 2.0;          // the frame length (50 % overlap), s; > 0
+  int frame_smoothing_bins = 2;  // h on the frame's bins (fs / M_f apart); >= 0
+  // A frame's bins whose change power is below this fraction of the frame's largest keep the
+  // prior (frame_learning.hpp); [0, 1].
+  double frame_floor = 0.01;
   // True when the options are consistent; else names the field in *error ("learning.forgetting").
   bool Validate(std::string* error) const;
 };
@@ -85,6 +96,17 @@ struct SecantSums {
 void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions& options,
                    const Eigen::Ref<const Eigen::VectorXd>& du,
                    const Eigen::Ref<const Eigen::VectorXd>& dy, SecantSums* sums);
+
+// The two steps above on any grid (the record's, or a time frame's, frame_learning.hpp): adds
+// the pair's spectra (one value per frequency) to `sums`, the noise the mean |DY|^2 over the
+// frequencies at or above stop_hz. @throws std::invalid_argument as AddSecantPair.
+void AccumulateSecantPair(const Eigen::VectorXcd& du_spectrum, const Eigen::VectorXcd& dy_spectrum,
+                          const Eigen::VectorXd& frequencies_hz, double stop_hz, double forgetting,
+                          SecantSums* sums);
+// G per bin from `sums` and the model G_m on the same bins (h = smoothing_bins).
+// @throws std::invalid_argument if the sums are empty or of another length.
+Eigen::VectorXcd SecantEstimate(const Eigen::VectorXcd& model, const SecantSums& sums,
+                                int smoothing_bins, double prior_std);
 
 // G on the inverse's grid from `sums` and the model's response inverse.model_response().
 // @pre !sums.empty() and the sums were made on this grid (throws std::invalid_argument otherwise).

@@ -198,6 +198,12 @@ int main(int argc, char** argv) {
   state.best_error_sum_m = Ramp(4) * 0.02;
   state.best_error_square_sum = 2e-10;
   state.best_rel_square_sum = 12.5;
+  // The frames' learned sums (rigloop.correction_session/6).
+  state.learned_frames.emplace_back();
+  state.learned_frames.back().pairs = 1;
+  state.learned_frames.back().noise = 1e-12;
+  state.learned_frames.back().cross = Eigen::VectorXcd::Constant(3, {1e-6, -2e-6});
+  state.learned_frames.back().power = Eigen::VectorXd::Constant(3, 4e-6);
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

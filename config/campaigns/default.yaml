@@ -96,6 +96,14 @@ correction:
     origin: drifting
     origin_drift_limit: 4     # the content drift (as identification.trajectory_drift_limit)
     origin_step_gain: 1.0     # gamma x this for the correction learned from the origin pair: 0.7 left 3.1-3.5 % at iteration 1
+    # The secant per time frame (Hann frames of frame_s, 50 % overlap) instead of per bin of the
+    # whole record: none | drifting (content drift above origin_drift_limit: a sweep, whose
+    # harmonics at time t fall into record-long bins of later times) | always
+    # (docs/correction.md, "Time frames").
+    frames: none
+    frame_s: 2.0              # the frame length, s
+    frame_smoothing_bins: 2   # 2 h + 1 of the frame's bins (fs / M_f apart) per estimate
+    frame_floor: 0.01         # a frame's bins with less change power than this x its largest keep the prior
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

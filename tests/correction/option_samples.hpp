@@ -37,6 +37,10 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.learning.origin = correction::LearningOrigin::kAlways;
   o.learning.origin_drift_limit = 6.0;
   o.learning.origin_step_gain = 0.8;
+  o.learning.frames = correction::LearningOrigin::kAlways;
+  o.learning.frame_s = 3.0;
+  o.learning.frame_smoothing_bins = 1;
+  o.learning.frame_floor = 0.05;
   return o;
 }
 

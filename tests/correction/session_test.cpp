@@ -203,14 +203,17 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
   const FakeTfPlant model = PerturbedModel();
   // learning.origin always: saved right after iteration 0 the origin pair is the only one, and
   // the resumed session must take origin_step_gain for the first correction as the uninterrupted.
+  // learning.frames always: the frames' sums are saved and restored as well (schema /6).
   for (LearningOrigin origin : {LearningOrigin::kDrifting, LearningOrigin::kAlways}) {
     for (int played : {1, 2}) {
+     for (LearningOrigin frames : {LearningOrigin::kNone, LearningOrigin::kAlways}) {
       CorrectionOptions options;
       options.tolerance_percent = 0.0;
       options.max_iterations = 4;
       options.stall_threshold = 0.0;
       options.learning.origin = origin;
       options.learning.origin_step_gain = 0.8;
+      options.learning.frames = frames;
       FakeTfPlant straight_plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
       CorrectionSession straight(r, kFs, straight_plant.limits(), options,
                                  InverseOf(model, 1.0, r.size()));
@@ -228,7 +231,11 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
       CorrectionSession resumed = CorrectionSession::Resume(DeserializeSessionState(saved),
                                                             InverseOf(model, 1.0, r.size()));
       RunSession(resumed, PlayOn(plant));
-      SCOPED_TRACE(ToString(origin) + ", saved after " + std::to_string(played) + " replays");
+      SCOPED_TRACE(ToString(origin) + ", frames " + ToString(frames) + ", saved after " +
+                   std::to_string(played) + " replays");
+      if (frames == LearningOrigin::kAlways) {
+        EXPECT_FALSE(resumed.state().learned_frames.empty());
+      }
       EXPECT_EQ(resumed.status(), straight.status());
       ASSERT_EQ(resumed.history().size(), straight.history().size());
       for (std::size_t k = 0; k < resumed.history().size(); ++k) {
@@ -241,6 +248,7 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
         ASSERT_GE(straight.history().size(), 2u);
         EXPECT_NEAR(straight.history()[1].gain, 0.8, 1e-15);
       }
+     }
     }
   }
 }
@@ -266,7 +274,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/5\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/6\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
