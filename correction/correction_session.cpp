@@ -22,7 +22,8 @@ namespace {
 // the noise floor, the streak's excess, the best drive's replay sums, the records' and the
 // pending drive's repeat and within_scatter flags); /5: options.learning.origin,
 // origin_drift_limit and origin_step_gain; /6: options.learning.frames, frame_s,
-// frame_smoothing_bins and the frames' learned sums.
+// frame_smoothing_bins, frame_floor, the frames' learned sums and the pairs learned from outside
+// the iteration (LearnPair).
 constexpr const char* kStateSchema = "rigloop.correction_session/6";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
@@ -271,11 +272,23 @@ Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
   return effective_->Update(state_.best_drive_m, error, gamma);
 }
 
-void CorrectionSession::AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy) {
-  AddSecantPair(*inverse_, state_.options.learning, du, dy, &state_.learned);
-  if (frames_) {
-    AddFramePair(*inverse_, frame_grid_, state_.options.learning, du, dy, &state_.learned_frames);
+void CorrectionSession::AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy, bool age) {
+  LearningOptions learning = state_.options.learning;
+  if (!age) learning.forgetting = 1.0;
+  AddSecantPair(*inverse_, learning, du, dy, &state_.learned);
+  if (frames_) AddFramePair(*inverse_, frame_grid_, learning, du, dy, &state_.learned_frames);
+}
+
+void CorrectionSession::LearnPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy) {
+  if (done() || state_.best_index < 0 || state_.options.learning.mode != LearningMode::kSecant) {
+    throw std::logic_error("correction session: a pair is learned from while running, after iteration 0, with learning.mode secant");
   }
+  AddPair(du, dy, false);
+  ++state_.outside_pairs;
+  Learn();
+  if (state_.pending.repeat) return;
+  const double gamma = StepGain();
+  Offer(NextDrive(gamma), state_.pending.index, gamma);
 }
 
 double CorrectionSession::StepGain() const {
@@ -283,7 +296,7 @@ double CorrectionSession::StepGain() const {
   const bool learned = learning.mode != LearningMode::kNone && !state_.learned.empty();
   if (!learned) return state_.gain;
   // The origin pair alone: the first correction (iteration 0 was its only replay).
-  const bool origin_only = origin_pair_ && state_.learned.pairs == 1;
+  const bool origin_only = origin_pair_ && state_.learned.pairs == 1 + state_.outside_pairs;
   return state_.gain * (origin_only ? learning.origin_step_gain : learning.step_gain);
 }
 
@@ -610,6 +623,7 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Vector("learned.cross_re", s.learned.cross.real());
   w.Vector("learned.cross_im", s.learned.cross.imag());
   w.Vector("learned.power", s.learned.power);
+  w.Value("outside_pairs", s.outside_pairs);
   w.Value("learned_frames", s.learned_frames.size());
   for (const SecantSums& f : s.learned_frames) {
     w.Value("frame.pairs", f.pairs);
@@ -696,6 +710,10 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.learned.cross.resize(re.size());
   s.learned.cross.real() = re;
   s.learned.cross.imag() = im;
+  s.outside_pairs = static_cast<int>(r.Int("outside_pairs"));
+  if (s.outside_pairs < 0 || s.outside_pairs > s.learned.pairs) {
+    r.Fail("outside_pairs", "must lie in [0, learned.pairs]");
+  }
   const long long frames = r.Int("learned_frames");
   if (frames < 0) r.Fail("learned_frames", "negative count");
   for (long long i = 0; i < frames; ++i) {

@@ -151,6 +151,7 @@ struct SessionState {
   // The same pairs per time frame (options.learning.frames, frame_learning.hpp): one sum per
   // frame; empty unless the session learns per frame.
   std::vector<SecantSums> learned_frames;
+  int outside_pairs = 0;  // of them, pairs LearnPair added (not a correction's)
   // The replay scatter (docs/correction.md, "Stopping at the floor"):
   double noise_floor_percent = 0.0;  // given (SetNoiseFloor): the rig's or the setting's; 0: none
   // The current streak of not-better iterations: the largest e_rel - best among them.
@@ -214,6 +215,13 @@ class CorrectionSession {
   // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
   // for the same record length and rate. @throws std::invalid_argument otherwise.
   void ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse);
+  // A pair measured outside the iteration (the campaign's replay of u_0 + e around the
+  // trajectory: du = e, dy = y(u_0 + e) - y(u_0)), added to the learned sums (and the frames')
+  // without ageing them; the pending drive is recomputed from the best iteration with what was
+  // learned. It does not count as a correction's pair (the first correction keeps
+  // origin_step_gain). @pre !done(), learning.mode secant and the best iteration known
+  // (std::logic_error otherwise); @throws std::invalid_argument as AddSecantPair.
+  void LearnPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy);
   // The noise floor known from outside (rig or setting), percent of r: a lower bound of the
   // non-repeating floor. @throws std::invalid_argument unless finite and >= 0.
   void SetNoiseFloor(double percent);
@@ -247,7 +255,7 @@ class CorrectionSession {
   // the session learns per frame and has learned).
   Eigen::VectorXd NextDrive(double gamma) const;
   // Adds the pair (du, dy) to the learned sums (and the frames' sums).
-  void AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy);
+  void AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy, bool age = true);
   // gamma of the next correction: state_.gain, times learning.step_gain when it is computed
   // from a learned response.
   double StepGain() const;

@@ -40,7 +40,9 @@ identification:
   # ratio of the highest to the lowest mean frequency of its four quarters, <= trajectory_drift_limit:
   # roads 1.1-2.3), else rest (a 1-100 Hz sweep, drift 27: iteration 2 at 0.66-0.79 % instead of
   # 0.66-1.20 %, one replay fewer; docs/correction.md, "The sweep: which model to invert");
-  # superposed whatever the reference with --model (this rig's only identification).
+  # superposed whatever the reference with --model (this rig's only identification). pair: rest,
+  # plus the same replay learned from as a secant pair (a measurement: no better on the sweep,
+  # docs/correction.md, "Time frames").
   trajectory: auto
   trajectory_level_m: 0.0005  # peak of e, m
   trajectory_drift_limit: 4   # auto: superposed up to this content drift

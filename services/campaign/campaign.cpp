@@ -87,6 +87,8 @@ std::string ToString(TrajectoryIdentification mode) {
       return "superposed";
     case TrajectoryIdentification::kAuto:
       return "auto";
+    case TrajectoryIdentification::kPair:
+      return "pair";
   }
   return "unknown";
 }
@@ -95,8 +97,9 @@ TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& n
   if (name == "rest") return TrajectoryIdentification::kRest;
   if (name == "superposed") return TrajectoryIdentification::kSuperposed;
   if (name == "auto") return TrajectoryIdentification::kAuto;
+  if (name == "pair") return TrajectoryIdentification::kPair;
   throw std::invalid_argument("unknown trajectory identification '" + name +
-                              "' (expected rest, superposed or auto)");
+                              "' (expected rest, superposed, auto or pair)");
 }
 
 bool CampaignSettings::Validate(std::string* error) const {
@@ -505,9 +508,14 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     }
     // The model around the trajectory: fitted after iteration 0 (below), or again from the
     // recorded replay on resume (the same doubles, so the same model).
+    // kPair: the same replay, learned from as a secant pair instead of fitted (its sums are in
+    // the session state, so nothing is rebuilt on resume).
+    const bool pair = settings_.trajectory == TrajectoryIdentification::kPair &&
+                      settings_.correction.learning.mode == correction::LearningMode::kSecant;
     const bool around_trajectory =
         settings_.method == CorrectionMethod::kParametric &&
         AroundTrajectory(settings_, reference_m, fs, given.has_value(), &result.trajectory_choice);
+    const bool trajectory_replay = around_trajectory || pair;
     if (observer != nullptr) observer->OnModel(result);
 
     bool trajectory_done = false;
@@ -522,8 +530,10 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
       trajectory_done = true;
-      if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
-                                         resume->trajectory_response_change_m)) {
+      if (!around_trajectory) {
+        // kPair: learned from, and the sums are in the saved state
+      } else if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
+                                                resume->trajectory_response_change_m)) {
         session_inverse = traj;
       }
     }
@@ -585,7 +595,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         best_response = y;
         best_index = record.index;
       }
-      if (around_trajectory && !trajectory_done && record.index == 0 && !session.done()) {
+      if (trajectory_replay && !trajectory_done && record.index == 0 && !session.done()) {
         // One replay of u_0 + e: y(u_0 + e) - y(u_0) is the rig's response to e along the
         // trajectory. Its state (the next drive from the new inverse) is persisted with
         // iteration 0 below, the replay itself before it.
@@ -599,7 +609,11 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                                             "replay around the trajectory");
           const Eigen::VectorXd dy = y_e - y;
           if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
-          if (auto traj = trajectory_inverse(e, dy)) session.ReplaceInverse(traj);
+          if (!around_trajectory) {
+            session.LearnPair(e, dy);
+          } else if (auto traj = trajectory_inverse(e, dy)) {
+            session.ReplaceInverse(traj);
+          }
         }
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());

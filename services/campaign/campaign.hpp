@@ -48,8 +48,13 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name);
 //               at every frequency, where a sweep is at each frequency at one time only);
 //               always kSuperposed for a given model (UseModel): it is then the only
 //               identification on this rig, what makes a model from another rig recover.
-enum class TrajectoryIdentification { kRest, kSuperposed, kAuto };
-std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed", "auto"
+//  kPair:       the model of the identification run is inverted (as kRest), and the same replay
+//               u_0 + e as kSuperposed is learned from as a secant pair (e, y(u_0 + e) - y(u_0))
+//               (CorrectionSession::LearnPair): e has energy at every frequency of the band at
+//               every time, so with correction.learning.frames each time frame learns the rig's
+//               incremental response there, at the harmonics too.
+enum class TrajectoryIdentification { kRest, kSuperposed, kAuto, kPair };
+std::string ToString(TrajectoryIdentification mode);  // "rest", "superposed", "auto", "pair"
 TrajectoryIdentification TrajectoryIdentificationFromString(const std::string& name);
 
 struct CampaignSettings {

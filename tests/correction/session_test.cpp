@@ -253,6 +253,45 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
   }
 }
 
+// A pair learned from outside the iteration (the campaign's replay around the trajectory,
+// identification.trajectory: pair): refused before iteration 0, added without counting as a
+// correction's pair (the first correction keeps origin_step_gain), the pending drive recomputed
+// with it, and kept across a save and resume.
+TEST(CorrectionSession, LearnsAPairFromOutsideTheIteration) {
+  const Eigen::VectorXd r = Reference(8.0, 17);
+  const FakeTfPlant model = PerturbedModel();
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;
+  options.max_iterations = 3;
+  options.stall_threshold = 0.0;
+  options.learning.origin = LearningOrigin::kAlways;
+  options.learning.origin_step_gain = 0.8;
+  options.learning.frames = LearningOrigin::kAlways;
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(model, 1.0, r.size()));
+  const Eigen::VectorXd e = 1e-4 * Eigen::VectorXd::LinSpaced(r.size(), 0.0, 400.0).array().sin().matrix();
+  EXPECT_THROW(session.LearnPair(e, e), std::logic_error);
+  const Eigen::VectorXd u0 = session.pending().drive_m;
+  const Eigen::VectorXd y0 = plant.Play(u0, 1);
+  session.SubmitResponse(y0);
+  const Eigen::VectorXd before = session.pending().drive_m;
+  session.LearnPair(e, plant.Play(u0 + e, 2) - y0);
+  EXPECT_EQ(session.state().outside_pairs, 1);
+  EXPECT_EQ(session.state().learned.pairs, 2);
+  EXPECT_NEAR(session.pending().gain, 0.8, 1e-15);  // still the origin's step
+  EXPECT_GT((session.pending().drive_m - before).norm(), 0.0);
+  const SessionState saved = DeserializeSessionState(SerializeSessionState(session.state()));
+  EXPECT_EQ(saved.outside_pairs, 1);
+  ASSERT_EQ(saved.learned_frames.size(), session.state().learned_frames.size());
+  CorrectionSession resumed = CorrectionSession::Resume(saved, InverseOf(model, 1.0, r.size()));
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  const Eigen::VectorXd y1 = plant.Play(session.pending().drive_m, 3);
+  session.SubmitResponse(y1);
+  resumed.SubmitResponse(y1);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  EXPECT_NEAR(session.pending().gain, session.state().gain * 0.7, 1e-15);  // step_gain
+}
+
 // A damaged session_state.txt stating a huge vector length: the reader sized the vector from
 // the count first (10^12 doubles, an 8 TB allocation) before finding the values missing.
 TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
