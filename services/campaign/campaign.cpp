@@ -529,12 +529,16 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     };
     std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
-      trajectory_done = true;
       if (!around_trajectory) {
-        // kPair: learned from, and the sums are in the saved state
-      } else if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
-                                                resume->trajectory_response_change_m)) {
-        session_inverse = traj;
+        // kPair: the pair's sums are in the saved state once it was learned from (a stop
+        // between the replay and the state's save plays it again).
+        trajectory_done = resume->state.outside_pairs > 0;
+      } else {
+        trajectory_done = true;
+        if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
+                                           resume->trajectory_response_change_m)) {
+          session_inverse = traj;
+        }
       }
     }
 

@@ -4,8 +4,10 @@
 #include "correction/frame_learning.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <complex>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -78,8 +80,8 @@ TEST(FrameInverse, WithNothingLearnedIsTheModelsInverse) {
 }
 
 // The plant's gain is 1.6 in the first half of the record and 1.0 in the second: frames in the
-// first half learn 1.6 times the model, those in the second 1.0 (within 10 % in 3-25 Hz),
-// where the record-long secant learns about the average.
+// first half learn 1.6 times the model, those in the second 1.0 (3-25 Hz: the frame's median
+// within 6 %, every bin within 30 %), where the record-long secant learns about the average.
 TEST(FrameInverse, LearnsEachPartsOwnGain) {
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
   const Eigen::Index n = 32 * 512;
@@ -103,13 +105,20 @@ TEST(FrameInverse, LearnsEachPartsOwnGain) {
     const bool first = centre + grid.hop <= n / 2;
     const bool second = centre - grid.hop >= n / 2 && centre + grid.hop <= n;
     if (!first && !second) continue;  // across the change, or clipped at the record's end
+    std::vector<double> ratios;
     for (Eigen::Index k = 0; k < grid.bins(); ++k) {
       if (f[k] < 3.0 || f[k] > 25.0) continue;
-      const double ratio = std::abs(frames.responses()[static_cast<std::size_t>(j)][k] / model[k]);
-      EXPECT_NEAR(ratio, first ? 1.6 : 1.0, first ? 0.16 : 0.1) << "frame " << j << ", "
-                                                                << f[k] << " Hz";
-      ++checked;
+      ratios.push_back(std::abs(frames.responses()[static_cast<std::size_t>(j)][k] / model[k]));
     }
+    // One pair per frame: a bin's estimate scatters by the response to the change before the
+    // frame (the plant's memory across the window's edges), so the frame's median is checked
+    // to 6 % and every bin to 30 %.
+    std::sort(ratios.begin(), ratios.end());
+    const double target = first ? 1.6 : 1.0;
+    EXPECT_NEAR(ratios[ratios.size() / 2] / target, 1.0, 0.06) << "frame " << j;
+    EXPECT_NEAR(ratios.front() / target, 1.0, 0.3) << "frame " << j;
+    EXPECT_NEAR(ratios.back() / target, 1.0, 0.3) << "frame " << j;
+    checked += static_cast<int>(ratios.size());
   }
   EXPECT_GT(checked, 1000);
   const Eigen::VectorXcd g = LearnedResponse(*inv, options, record);
