@@ -131,6 +131,27 @@ TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBi
   std::filesystem::remove_all(root);
 }
 
+// The replay around the trajectory learned from as a pair (identification.trajectory: pair)
+// and the secant per time frame (correction.learning.frames: always): the pair's and the
+// frames' sums come back from the saved state, nothing is replayed or refitted on resume.
+TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_pair");
+  settings_.trajectory = TrajectoryIdentification::kPair;
+  settings_.correction.learning.frames = correction::LearningOrigin::kAlways;
+  settings_.correction.max_iterations = 3;
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  EXPECT_TRUE(std::filesystem::exists(root + "/whole/trajectory.csv"));
+  for (const int stop_after : {0, 2}) {
+    const std::string dir = root + "/after_" + std::to_string(stop_after);
+    const std::string resumed = Campaign(dir, stop_after);
+    EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
+        << "resumed after iteration " << stop_after << ":\n"
+        << resumed;
+  }
+  std::filesystem::remove_all(root);
+}
+
 // A campaign started with a given model (--model) has no identification.csv: it resumes with
 // its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
 TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
