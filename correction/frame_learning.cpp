@@ -15,8 +15,8 @@ namespace {
 // Linear interpolation of values on the inverse's grid (bin k at k fs / M) at the frames' bins.
 template <typename Vector>
 Vector OnFrames(const FrequencyDomainInverse& inverse, const FrameGrid& frames, const Vector& v) {
-  const double ratio = static_cast<double>(inverse.grid().fft_length) /
-                       static_cast<double>(frames.fft_length);
+  const double ratio =
+      static_cast<double>(inverse.grid().fft_length) / static_cast<double>(frames.fft_length);
   const Eigen::Index last = v.size() - 1;
   Vector out(frames.bins());
   for (Eigen::Index k = 0; k < frames.bins(); ++k) {
@@ -57,7 +57,9 @@ Eigen::Index FrameGrid::frames() const {
   return (record_length - 1 + hop - 1) / hop + 1;  // J = ceil((N - 1) / H), frames 0 .. J
 }
 
-Eigen::Index FrameGrid::Begin(Eigen::Index j) const { return std::max<Eigen::Index>(0, (j - 1) * hop); }
+Eigen::Index FrameGrid::Begin(Eigen::Index j) const {
+  return std::max<Eigen::Index>(0, (j - 1) * hop);
+}
 
 Eigen::Index FrameGrid::Length(Eigen::Index j) const {
   return std::min(record_length, (j + 1) * hop) - Begin(j);
@@ -90,7 +92,8 @@ void AddFramePair(const FrequencyDomainInverse& inverse, const FrameGrid& frames
     throw std::invalid_argument("learning: a drive/response change must have " +
                                 std::to_string(frames.record_length) + " samples");
   }
-  if (!du.allFinite() || !dy.allFinite()) throw std::invalid_argument("learning: change not finite");
+  if (!du.allFinite() || !dy.allFinite())
+    throw std::invalid_argument("learning: change not finite");
   const Eigen::Index count = frames.frames();
   if (sums->empty()) sums->resize(static_cast<std::size_t>(count));
   if (static_cast<Eigen::Index>(sums->size()) != count) {

@@ -75,7 +75,7 @@ class FrameInverse {
 
  private:
   FrameGrid frames_;
-  Eigen::VectorXd q_;         // the inverse's Q on its grid
+  Eigen::VectorXd q_;            // the inverse's Q on its grid
   Eigen::Index record_fft_ = 0;  // the inverse's grid length
   std::vector<Eigen::VectorXcd> g_;
   std::vector<Eigen::VectorXcd> l_;
