@@ -40,7 +40,9 @@ identification:
   # ratio of the highest to the lowest mean frequency of its four quarters, <= trajectory_drift_limit:
   # roads 1.1-2.3), else rest (a 1-100 Hz sweep, drift 27: iteration 2 at 0.66-0.79 % instead of
   # 0.66-1.20 %, one replay fewer; docs/correction.md, "The sweep: which model to invert");
-  # superposed whatever the reference with --model (this rig's only identification).
+  # superposed whatever the reference with --model (this rig's only identification). pair: rest,
+  # plus the same replay learned from as a secant pair (a measurement: no better on the sweep,
+  # docs/correction.md, "Time frames").
   trajectory: auto
   trajectory_level_m: 0.0005  # peak of e, m
   trajectory_drift_limit: 4   # auto: superposed up to this content drift
@@ -96,6 +98,14 @@ correction:
     origin: drifting
     origin_drift_limit: 4     # the content drift (as identification.trajectory_drift_limit)
     origin_step_gain: 1.0     # gamma x this for the correction learned from the origin pair: 0.7 left 3.1-3.5 % at iteration 1
+    # The secant per time frame (Hann frames of frame_s, 50 % overlap) instead of per bin of the
+    # whole record: none | drifting (content drift above origin_drift_limit: a sweep, whose
+    # harmonics at time t fall into record-long bins of later times) | always
+    # (docs/correction.md, "Time frames").
+    frames: none
+    frame_s: 2.0              # the frame length, s
+    frame_smoothing_bins: 2   # 2 h + 1 of the frame's bins (fs / M_f apart) per estimate
+    frame_floor: 0.01         # a frame's bins with less change power than this x its largest keep the prior
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

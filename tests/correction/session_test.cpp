@@ -203,14 +203,17 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
   const FakeTfPlant model = PerturbedModel();
   // learning.origin always: saved right after iteration 0 the origin pair is the only one, and
   // the resumed session must take origin_step_gain for the first correction as the uninterrupted.
+  // learning.frames always: the frames' sums are saved and restored as well (schema /6).
   for (LearningOrigin origin : {LearningOrigin::kDrifting, LearningOrigin::kAlways}) {
     for (int played : {1, 2}) {
+     for (LearningOrigin frames : {LearningOrigin::kNone, LearningOrigin::kAlways}) {
       CorrectionOptions options;
       options.tolerance_percent = 0.0;
       options.max_iterations = 4;
       options.stall_threshold = 0.0;
       options.learning.origin = origin;
       options.learning.origin_step_gain = 0.8;
+      options.learning.frames = frames;
       FakeTfPlant straight_plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
       CorrectionSession straight(r, kFs, straight_plant.limits(), options,
                                  InverseOf(model, 1.0, r.size()));
@@ -228,7 +231,11 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
       CorrectionSession resumed = CorrectionSession::Resume(DeserializeSessionState(saved),
                                                             InverseOf(model, 1.0, r.size()));
       RunSession(resumed, PlayOn(plant));
-      SCOPED_TRACE(ToString(origin) + ", saved after " + std::to_string(played) + " replays");
+      SCOPED_TRACE(ToString(origin) + ", frames " + ToString(frames) + ", saved after " +
+                   std::to_string(played) + " replays");
+      if (frames == LearningOrigin::kAlways) {
+        EXPECT_FALSE(resumed.state().learned_frames.empty());
+      }
       EXPECT_EQ(resumed.status(), straight.status());
       ASSERT_EQ(resumed.history().size(), straight.history().size());
       for (std::size_t k = 0; k < resumed.history().size(); ++k) {
@@ -241,8 +248,48 @@ TEST(CorrectionSession, SavedStateResumesIdentically) {
         ASSERT_GE(straight.history().size(), 2u);
         EXPECT_NEAR(straight.history()[1].gain, 0.8, 1e-15);
       }
+     }
     }
   }
+}
+
+// A pair learned from outside the iteration (the campaign's replay around the trajectory,
+// identification.trajectory: pair): refused before iteration 0, added without counting as a
+// correction's pair (the first correction keeps origin_step_gain), the pending drive recomputed
+// with it, and kept across a save and resume.
+TEST(CorrectionSession, LearnsAPairFromOutsideTheIteration) {
+  const Eigen::VectorXd r = Reference(8.0, 17);
+  const FakeTfPlant model = PerturbedModel();
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;
+  options.max_iterations = 3;
+  options.stall_threshold = 0.0;
+  options.learning.origin = LearningOrigin::kAlways;
+  options.learning.origin_step_gain = 0.8;
+  options.learning.frames = LearningOrigin::kAlways;
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(model, 1.0, r.size()));
+  const Eigen::VectorXd e = 1e-4 * Eigen::VectorXd::LinSpaced(r.size(), 0.0, 400.0).array().sin().matrix();
+  EXPECT_THROW(session.LearnPair(e, e), std::logic_error);
+  const Eigen::VectorXd u0 = session.pending().drive_m;
+  const Eigen::VectorXd y0 = plant.Play(u0, 1);
+  session.SubmitResponse(y0);
+  const Eigen::VectorXd before = session.pending().drive_m;
+  session.LearnPair(e, plant.Play(u0 + e, 2) - y0);
+  EXPECT_EQ(session.state().outside_pairs, 1);
+  EXPECT_EQ(session.state().learned.pairs, 2);
+  EXPECT_NEAR(session.pending().gain, 0.8, 1e-15);  // still the origin's step
+  EXPECT_GT((session.pending().drive_m - before).norm(), 0.0);
+  const SessionState saved = DeserializeSessionState(SerializeSessionState(session.state()));
+  EXPECT_EQ(saved.outside_pairs, 1);
+  ASSERT_EQ(saved.learned_frames.size(), session.state().learned_frames.size());
+  CorrectionSession resumed = CorrectionSession::Resume(saved, InverseOf(model, 1.0, r.size()));
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  const Eigen::VectorXd y1 = plant.Play(session.pending().drive_m, 3);
+  session.SubmitResponse(y1);
+  resumed.SubmitResponse(y1);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  EXPECT_NEAR(session.pending().gain, session.state().gain * 0.7, 1e-15);  // step_gain
 }
 
 // A damaged session_state.txt stating a huge vector length: the reader sized the vector from
@@ -266,7 +313,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/5\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/6\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
