@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
@@ -90,18 +91,13 @@ QrLeastSquares::Solution QrLeastSquares::Solve() {
 
 namespace {
 
-struct SignalGroup {
-  const double* signal = nullptr;
-  std::vector<int> columns;  // indices into the column list; -1 is the target
-  std::vector<int> lags;
-};
-
-// sum over tau in [a, b) of s1(tau) s2(tau + m), with s(negative index) = 0.
+// sum over tau in [a, b) of s1(tau) s2(tau + m), with s(negative index) = 0; s[i] holds sample
+// origin + i.
 double EdgeSum(const double* s1, const double* s2, Eigen::Index a, Eigen::Index b,
-               Eigen::Index m) {
+               Eigen::Index m, Eigen::Index origin = 0) {
   double acc = 0.0;
   for (Eigen::Index tau = std::max<Eigen::Index>({a, 0, -m}); tau < b; ++tau) {
-    acc += s1[tau] * s2[tau + m];
+    acc += s1[tau - origin] * s2[tau + m - origin];
   }
   return acc;
 }
@@ -187,95 +183,236 @@ void DenseGram(const std::vector<LaggedColumn>& columns, const double* target,
 
 }  // namespace
 
+// The bulk and edge sums of LaggedGram, planned once for a column list: columns grouped by their
+// signal (key), one bulk sum B(gi, gj, m) = sum_{tau in [lo, hi)} s_i(tau) s_j(tau + m) per
+// group pair gi <= gj and lag difference m = k - l (k a lag of gi, l of gj; the target is the
+// last group), over chunks of kChunk samples from lo.
+struct GramPlan {
+  static constexpr Eigen::Index kChunk = 2048;
+  struct Group {
+    int key = 0;
+    std::vector<int> columns;  // indices into the column list; -1 is the target
+    std::vector<int> lags;
+  };
+  struct PairSums {
+    int gi, gj;
+    int m_min, m_max;
+    std::vector<double> sums;
+  };
+  std::vector<Group> groups;
+  std::vector<PairSums> pairs;
+  std::vector<double> scales;
+  int max_lag = 0;
+  Eigen::Index t_begin = 0, t_end = 0, lo = 0, hi = 0;
+  bool dense = false;  // too short for the bulk sums: DenseGram
+  std::vector<LaggedProduct> scratch;  // the products of one signal in AddChunk
+
+  // keys[j], lags[j], scales[j] of column j; the target is its own group.
+  GramPlan(const std::vector<int>& keys, const std::vector<int>& lags, std::vector<double> scale,
+           int target_key, Eigen::Index begin, Eigen::Index end)
+      : scales(std::move(scale)), t_begin(begin), t_end(end) {
+    for (int lag : lags) max_lag = std::max(max_lag, lag);
+    lo = std::max<Eigen::Index>(t_begin, max_lag);
+    hi = t_end - max_lag;
+    dense = hi - lo < 64 * (max_lag + 1);
+    if (dense) return;
+    for (int j = 0; j < static_cast<int>(keys.size()); ++j) {
+      auto it = std::find_if(groups.begin(), groups.end(),
+                             [&](const Group& g) { return g.key == keys[j]; });
+      if (it == groups.end()) {
+        groups.push_back({keys[j], {}, {}});
+        it = groups.end() - 1;
+      }
+      it->columns.push_back(j);
+      it->lags.push_back(lags[j]);
+    }
+    groups.push_back({target_key, {-1}, {0}});
+    const int ng = static_cast<int>(groups.size());
+    for (int gi = 0; gi < ng - 1; ++gi) {
+      for (int gj = gi; gj < ng; ++gj) {
+        const auto k = std::minmax_element(groups[gi].lags.begin(), groups[gi].lags.end());
+        const auto l = std::minmax_element(groups[gj].lags.begin(), groups[gj].lags.end());
+        PairSums ps{gi, gj, *k.first - *l.second, *k.second - *l.first, {}};
+        if (gi == gj) ps.m_min = 0;  // self pairs are symmetric: order so that k >= l
+        ps.sums.assign(static_cast<std::size_t>(ps.m_max - ps.m_min + 1), 0.0);
+        pairs.push_back(std::move(ps));
+      }
+    }
+  }
+
+  Eigen::Index chunks() const { return (hi - lo + kChunk - 1) / kChunk; }
+
+  // The bulk sums of chunk c; signal(key) points at sample `origin` of that group's signal,
+  // readable on [lo + kChunk c - max_lag, chunk end + max_lag).
+  template <typename SignalOf>
+  void AddChunk(Eigen::Index c, Eigen::Index origin, const SignalOf& signal) {
+    const Eigen::Index b0 = lo + kChunk * c;
+    const Eigen::Index len = std::min(kChunk, hi - b0);
+    const int ng = static_cast<int>(groups.size());
+    for (int gi = 0; gi < ng - 1; ++gi) {
+      scratch.clear();
+      const double* a = signal(groups[gi].key) + (b0 - origin);
+      for (PairSums& ps : pairs) {
+        if (ps.gi != gi) continue;
+        const double* b = signal(groups[ps.gj].key) + (b0 - origin);
+        for (int m = ps.m_min; m <= ps.m_max; ++m) {
+          scratch.push_back({b + m, &ps.sums[static_cast<std::size_t>(m - ps.m_min)]});
+        }
+      }
+      LaggedDotsAll(a, scratch, 0, len);
+    }
+  }
+
+  // Entries: bulk sum plus the edges [t_begin - k, lo) and [hi, t_end - k) of tau = t - k, from
+  // head(key) (samples from 0) and tail(key) (samples from tail_origin).
+  template <typename HeadOf, typename TailOf>
+  void Finish(const HeadOf& head, const TailOf& tail, Eigen::Index tail_origin,
+              Eigen::MatrixXd& gram, Eigen::VectorXd& cross) const {
+    auto entry = [&](const PairSums& ps, int k, int l) {
+      const Eigen::Index m = k - l;
+      const int key1 = groups[ps.gi].key;
+      const int key2 = groups[ps.gj].key;
+      return ps.sums[m - ps.m_min] + EdgeSum(head(key1), head(key2), t_begin - k, lo, m) +
+             EdgeSum(tail(key1), tail(key2), hi, t_end - k, m, tail_origin);
+    };
+    for (const PairSums& ps : pairs) {
+      const Group& g1 = groups[ps.gi];
+      const Group& g2 = groups[ps.gj];
+      for (std::size_t a = 0; a < g1.columns.size(); ++a) {
+        for (std::size_t b = 0; b < g2.columns.size(); ++b) {
+          const int c1 = g1.columns[a];
+          const int c2 = g2.columns[b];
+          const int k = g1.lags[a];
+          const int l = g2.lags[b];
+          if (c2 < 0) {
+            cross(c1) = scales[c1] * entry(ps, k, 0);
+            continue;
+          }
+          if (ps.gi == ps.gj && k < l) continue;  // the (l, k) ordering covers it
+          const double v = scales[c1] * scales[c2] * entry(ps, k, l);
+          gram(c1, c2) = v;
+          gram(c2, c1) = v;
+        }
+      }
+    }
+  }
+};
+
 void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
                 Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
                 Eigen::VectorXd& cross) {
   const Eigen::Index p = static_cast<Eigen::Index>(columns.size());
   gram.setZero(p, p);
   cross.setZero(p);
-  int max_lag = 0;
-  for (const auto& c : columns) max_lag = std::max(max_lag, c.lag);
-  const Eigen::Index lo = std::max<Eigen::Index>(t_begin, max_lag);
-  const Eigen::Index hi = t_end - max_lag;
-  if (hi - lo < 64 * (max_lag + 1)) {
+  // Columns sharing a signal pointer share a key: the signal's index in `signals`.
+  std::vector<const double*> signals;
+  std::vector<int> keys, lags;
+  std::vector<double> scales;
+  for (const LaggedColumn& c : columns) {
+    const auto it = std::find(signals.begin(), signals.end(), c.signal);
+    keys.push_back(static_cast<int>(it - signals.begin()));
+    if (it == signals.end()) signals.push_back(c.signal);
+    lags.push_back(c.lag);
+    scales.push_back(c.scale);
+  }
+  const int target_key = static_cast<int>(signals.size());
+  signals.push_back(target);
+  GramPlan plan(keys, lags, std::move(scales), target_key, t_begin, t_end);
+  if (plan.dense) {
     DenseGram(columns, target, t_begin, t_end, gram, cross);
     return;
   }
-  std::vector<SignalGroup> groups;
-  for (int j = 0; j < static_cast<int>(p); ++j) {
-    auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const SignalGroup& g) { return g.signal == columns[j].signal; });
-    if (it == groups.end()) {
-      groups.push_back({columns[j].signal, {}, {}});
-      it = groups.end() - 1;
-    }
-    it->columns.push_back(j);
-    it->lags.push_back(columns[j].lag);
-  }
-  groups.push_back({target, {-1}, {0}});
-  const int ng = static_cast<int>(groups.size());
+  // Every bulk sum of one signal in one pass per chunk (LaggedDots).
+  const auto signal = [&](int key) { return signals[static_cast<std::size_t>(key)]; };
+  for (Eigen::Index c = 0; c < plan.chunks(); ++c) plan.AddChunk(c, 0, signal);
+  plan.Finish(signal, signal, 0, gram, cross);
+}
 
-  // Bulk sums B(gi, gj, m) = sum_{tau in [lo, hi)} s_i(tau) s_j(tau + m) for m = k - l,
-  // k a lag of group gi and l of group gj (gi <= gj; the target is the last group).
-  struct PairSums {
-    int gi, gj;
-    int m_min, m_max;
-    std::vector<double> sums;
-  };
-  std::vector<PairSums> pairs;
-  for (int gi = 0; gi < ng - 1; ++gi) {
-    for (int gj = gi; gj < ng; ++gj) {
-      const auto [kmin, kmax] = std::minmax_element(groups[gi].lags.begin(), groups[gi].lags.end());
-      const auto [lmin, lmax] = std::minmax_element(groups[gj].lags.begin(), groups[gj].lags.end());
-      PairSums ps{gi, gj, *kmin - *lmax, *kmax - *lmin, {}};
-      if (gi == gj) ps.m_min = 0;  // self pairs are symmetric: order so that k >= l
-      ps.sums.assign(static_cast<std::size_t>(ps.m_max - ps.m_min + 1), 0.0);
-      pairs.push_back(std::move(ps));
+StreamedLaggedGram::StreamedLaggedGram(const std::vector<StreamColumn>& columns, int signals,
+                                       int target, Eigen::Index t_begin, Eigen::Index t_end)
+    : columns_(columns), target_(target), t_begin_(t_begin), t_end_(t_end) {
+  std::vector<int> keys, lags;
+  std::vector<double> scales;
+  for (const StreamColumn& c : columns) {
+    keys.push_back(c.signal);
+    lags.push_back(c.lag);
+    scales.push_back(c.scale);
+    max_lag_ = std::max(max_lag_, c.lag);
+  }
+  plan_ = std::make_unique<GramPlan>(keys, lags, std::move(scales), target, t_begin, t_end);
+  history_ = 2 * static_cast<Eigen::Index>(max_lag_);
+  used_.assign(static_cast<std::size_t>(signals), false);
+  for (const StreamColumn& c : columns) used_[static_cast<std::size_t>(c.signal)] = true;
+  used_[static_cast<std::size_t>(target)] = true;
+  // One piece when the plan has at most one bulk chunk (or none: DenseGram): the signals are
+  // then short and held whole.
+  if (plan_->dense || plan_->chunks() <= 1) {
+    begins_ = {0, t_end};
+  } else {
+    begins_.push_back(0);
+    for (Eigen::Index c = 1; c < plan_->chunks(); ++c) {
+      begins_.push_back(plan_->lo + max_lag_ + GramPlan::kChunk * c);
+    }
+    begins_.push_back(t_end);
+  }
+}
+
+StreamedLaggedGram::~StreamedLaggedGram() = default;
+
+Eigen::Index StreamedLaggedGram::longest_piece() const {
+  Eigen::Index longest = 0;
+  for (std::size_t c = 0; c + 1 < begins_.size(); ++c) {
+    longest = std::max(longest, begins_[c + 1] - begins_[c]);
+  }
+  return longest;
+}
+
+void StreamedLaggedGram::Add(int c, const std::vector<const double*>& at) {
+  const Eigen::Index begin = begins_[static_cast<std::size_t>(c)];
+  const Eigen::Index end = begins_[static_cast<std::size_t>(c) + 1];
+  const int last = pieces() - 1;
+  if (pieces() == 1) {
+    std::vector<LaggedColumn> cols;
+    for (const StreamColumn& col : columns_) {
+      cols.push_back({at[static_cast<std::size_t>(col.signal)], col.lag, col.scale});
+    }
+    LaggedGram(cols, at[static_cast<std::size_t>(target_)], t_begin_, t_end_, gram_, cross_);
+    return;
+  }
+  const auto signal = [&](int key) { return at[static_cast<std::size_t>(key)]; };
+  plan_->AddChunk(c, begin, signal);
+  const std::size_t ns = used_.size();
+  if (c == 0) {
+    // The first edge reads samples [0, lo + max_lag).
+    head_.assign(ns, {});
+    const Eigen::Index keep = std::min(plan_->lo + max_lag_, end);
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (used_[s]) head_[s].assign(at[s], at[s] + keep);
     }
   }
-  // Every bulk sum of signal gi in one pass per chunk (LaggedDots).
-  std::vector<std::vector<LaggedProduct>> products(static_cast<std::size_t>(ng - 1));
-  for (PairSums& ps : pairs) {
-    for (int m = ps.m_min; m <= ps.m_max; ++m) {
-      products[static_cast<std::size_t>(ps.gi)].push_back(
-          {groups[ps.gj].signal + m, &ps.sums[static_cast<std::size_t>(m - ps.m_min)]});
+  if (c == last) {
+    // The second edge reads samples [t_end - 2 max_lag, t_end).
+    tail_.assign(ns, {});
+    tail_origin_ = std::max<Eigen::Index>(0, t_end_ - history_);
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (used_[s]) tail_[s].assign(at[s] + (tail_origin_ - begin), at[s] + (end - begin));
     }
   }
-  constexpr Eigen::Index kChunk = 2048;
-  for (Eigen::Index b0 = lo; b0 < hi; b0 += kChunk) {
-    const Eigen::Index len = std::min(kChunk, hi - b0);
-    for (int gi = 0; gi < ng - 1; ++gi) {
-      LaggedDotsAll(groups[gi].signal, products[static_cast<std::size_t>(gi)], b0, len);
-    }
+}
+
+void StreamedLaggedGram::Finish(Eigen::MatrixXd& gram, Eigen::VectorXd& cross) {
+  if (pieces() == 1) {
+    gram = gram_;
+    cross = cross_;
+    return;
   }
-  // Entries: bulk sum plus the edges [t_begin - k, lo) and [hi, t_end - k) of tau = t - k.
-  auto entry = [&](const PairSums& ps, int k, int l) {
-    const Eigen::Index m = k - l;
-    const double* s1 = groups[ps.gi].signal;
-    const double* s2 = groups[ps.gj].signal;
-    return ps.sums[m - ps.m_min] + EdgeSum(s1, s2, t_begin - k, lo, m) +
-           EdgeSum(s1, s2, hi, t_end - k, m);
-  };
-  for (const PairSums& ps : pairs) {
-    const SignalGroup& g1 = groups[ps.gi];
-    const SignalGroup& g2 = groups[ps.gj];
-    for (std::size_t a = 0; a < g1.columns.size(); ++a) {
-      for (std::size_t b = 0; b < g2.columns.size(); ++b) {
-        const int c1 = g1.columns[a];
-        const int c2 = g2.columns[b];
-        int k = g1.lags[a];
-        int l = g2.lags[b];
-        if (c2 < 0) {
-          cross(c1) = columns[c1].scale * entry(ps, k, 0);
-          continue;
-        }
-        if (ps.gi == ps.gj && k < l) continue;  // the (l, k) ordering covers it
-        const double v = columns[c1].scale * columns[c2].scale * entry(ps, k, l);
-        gram(c1, c2) = v;
-        gram(c2, c1) = v;
-      }
-    }
-  }
+  const Eigen::Index p = static_cast<Eigen::Index>(columns_.size());
+  gram.setZero(p, p);
+  cross.setZero(p);
+  const auto head = [&](int key) { return head_[static_cast<std::size_t>(key)].data(); };
+  const auto tail = [&](int key) { return tail_[static_cast<std::size_t>(key)].data(); };
+  plan_->Finish(head, tail, tail_origin_, gram, cross);
+  for (GramPlan::PairSums& ps : plan_->pairs) std::fill(ps.sums.begin(), ps.sums.end(), 0.0);
 }
 
 QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& columns,

@@ -4,6 +4,7 @@
 // Internal to the polynomial estimators.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -58,6 +59,54 @@ class QrLeastSquares {
 void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
                 Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
                 Eigen::VectorXd& cross);
+
+// One column of StreamedLaggedGram: scale * s_signal(t - lag), signals named by number.
+struct StreamColumn {
+  int signal = 0;
+  int lag = 0;
+  double scale = 1.0;
+};
+
+struct GramPlan;
+
+// LaggedGram of signals that are produced piece by piece and never held whole (the PEM's
+// filtered signals): the same sums in the same order, so gram and cross are LaggedGram's bit
+// for bit, with O(piece) memory. The caller produces every signal over the pieces
+// [piece_begin(c), piece_begin(c + 1)), c = 0 .. pieces() - 1, in order, keeping history()
+// samples of each before the piece. A record too short for the bulk sums is one piece, held
+// whole. @pre 0 <= t_begin <= t_end, every lag >= 0, signal numbers in [0, signals).
+class StreamedLaggedGram {
+ public:
+  StreamedLaggedGram(const std::vector<StreamColumn>& columns, int signals, int target,
+                     Eigen::Index t_begin, Eigen::Index t_end);
+  ~StreamedLaggedGram();
+  StreamedLaggedGram(const StreamedLaggedGram&) = delete;
+  StreamedLaggedGram& operator=(const StreamedLaggedGram&) = delete;
+
+  int pieces() const { return static_cast<int>(begins_.size()) - 1; }
+  Eigen::Index piece_begin(int c) const { return begins_[static_cast<std::size_t>(c)]; }
+  Eigen::Index longest_piece() const;
+  Eigen::Index history() const { return history_; }  // 2 x the largest lag
+  // Piece c: at[s][j] is signal s at sample piece_begin(c) + j, readable for j in
+  // [-min(history(), piece_begin(c)), piece length). Signals without a column may be null.
+  void Add(int c, const std::vector<const double*>& at);
+  // Once every piece was added; the sums start again from zero after it.
+  void Finish(Eigen::MatrixXd& gram, Eigen::VectorXd& cross);
+
+ private:
+  std::vector<StreamColumn> columns_;
+  int target_;
+  Eigen::Index t_begin_, t_end_;
+  int max_lag_ = 0;
+  Eigen::Index history_ = 0;
+  std::unique_ptr<GramPlan> plan_;
+  std::vector<Eigen::Index> begins_;
+  std::vector<bool> used_;
+  std::vector<std::vector<double>> head_, tail_;  // samples [0, ..) and [tail_origin_, t_end)
+  Eigen::Index tail_origin_ = 0;
+  Eigen::MatrixXd gram_;  // one piece: LaggedGram's result
+  Eigen::VectorXd cross_;
+};
 
 // Least squares of y(t) on the lagged columns over t = t_begin .. t_end-1 for a start, by the
 // normal equations from LaggedGram (O(N x lags) instead of the O(N d^2) of a QR on the

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -31,127 +32,250 @@ Eigen::VectorXd MonicFrom(const Eigen::VectorXd& tail) {
   return p;
 }
 
-// Data and scratch signals of one PEM problem. Signals are length-N arrays.
-struct Problem {
-  Eigen::Index n = 0;
-  Eigen::Index t_skip = 0;  // samples [0, t_skip) are left out of V
-  const double* y = nullptr;
-  std::vector<const double*> u;
-  // Scratch, sized once.
-  std::vector<Eigen::VectorXd> w;  // (B_i/F_i) u_i(t - nk_i)
-  Eigen::VectorXd v;               // A y - sum w_i
-  Eigen::VectorXd e;               // (D/C) v
-  Eigen::VectorXd tmp;
-  // Estimated initial state (InitialCondition::kEstimate): tau = X(q)/(C prod F) impulse,
-  // X = ic (n_ic coefficients).
-  int n_ic = 0;
-  Eigen::VectorXd ic, tau, impulse, sig_ic;
-  // Jacobian base signals.
-  Eigen::VectorXd sig_a, sig_c, sig_d;
-  std::vector<Eigen::VectorXd> sig_b, sig_f;
-
-  Problem(const IoData& data, Eigen::Index skip) {
-    n = data.samples();
-    t_skip = std::min(skip, n);
-    y = data.outputs().col(0).data();
-    for (Eigen::Index i = 0; i < data.nu(); ++i) u.push_back(data.inputs().col(i).data());
-    w.assign(u.size(), Eigen::VectorXd(n));
-    sig_b.assign(u.size(), Eigen::VectorXd(n));
-    sig_f.assign(u.size(), Eigen::VectorXd(n));
-    v.resize(n);
-    e.resize(n);
-    tmp.resize(n);
-  }
-};
-
-void RunFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den, int delay, const double* x,
-               double* out, Eigen::Index n) {
-  FilterRaw(num.data(), static_cast<int>(num.size()), den.data(), static_cast<int>(den.size()),
-            delay, x, out, n);
-}
-
 Eigen::VectorXd PredictorDenominator(const PolynomialModel& m) {
   Eigen::VectorXd den = m.c();
   for (int i = 0; i < m.nu(); ++i) den = PolyMultiply(den, m.f(i));
   return den;
 }
 
-// Fills w, v and e for model m (and the transient tau of p.ic); returns
-// sum_{t >= t_skip} e(t)^2.
-double ComputeResiduals(const PolynomialModel& m, Problem& p) {
-  const Eigen::Index n = p.n;
-  RunFilter(m.a(), One(), 0, p.y, p.v.data(), n);
-  for (int i = 0; i < m.nu(); ++i) {
-    RunFilter(m.b(i), m.f(i), m.nk(i), p.u[i], p.w[i].data(), n);
-    p.v -= p.w[i];
+// sum_i x_i^2 over a vector of `size` entries that arrives in pieces, summed in the order of
+// Eigen's squaredNorm on that vector (the SSE2 build's reduction: four partial sums over
+// i mod 4, a last pair and a last odd entry), so the PEM's loss is the one the stored
+// residual vector gave before the pass was streamed, bit for bit.
+class SquaredNormInEigenOrder {
+ public:
+  explicit SquaredNormInEigenOrder(Eigen::Index size)
+      : size_(size), bulk_((size / 4) * 4) {}
+  // x[0, len) are entries i0 .. i0 + len - 1.
+  void Add(const double* x, Eigen::Index i0, Eigen::Index len) {
+    Eigen::Index j = 0;
+    for (; j < len && i0 + j < bulk_ && (i0 + j) % 4 != 0; ++j) lane_[(i0 + j) % 4] += x[j] * x[j];
+    for (; j + 4 <= len && i0 + j + 4 <= bulk_; j += 4) {
+      lane_[0] += x[j] * x[j];
+      lane_[1] += x[j + 1] * x[j + 1];
+      lane_[2] += x[j + 2] * x[j + 2];
+      lane_[3] += x[j + 3] * x[j + 3];
+    }
+    for (; j < len && i0 + j < bulk_; ++j) lane_[(i0 + j) % 4] += x[j] * x[j];
+    for (; j < len; ++j) rest_[i0 + j - bulk_] = x[j] * x[j];
   }
-  RunFilter(m.d(), m.c(), 0, p.v.data(), p.e.data(), n);
-  if (p.n_ic > 0) {
-    RunFilter(p.ic, PredictorDenominator(m), 0, p.impulse.data(), p.tau.data(), n);
-    p.e -= p.tau;
+  double Sum() const {
+    double r0 = lane_[0] + lane_[2];
+    double r1 = lane_[1] + lane_[3];
+    if (size_ - bulk_ >= 2) {
+      r0 += rest_[0];
+      r1 += rest_[1];
+    }
+    double sum = r0 + r1;
+    if (size_ % 2 == 1) sum += rest_[size_ - bulk_ - 1];
+    return sum;
   }
-  return p.e.tail(n - p.t_skip).squaredNorm();
-}
 
-// J^T J (lower triangle filled, then symmetrised) and J^T e at m, from the signals that
-// ComputeResiduals left in p. Columns follow PolynomialModel::Parameters().
-void NormalEquations(const PolynomialModel& m, Problem& p, Eigen::MatrixXd& jtj,
-                     Eigen::VectorXd& jte) {
-  const Eigen::Index n = p.n;
-  std::vector<LaggedColumn> cols;
-  if (m.na() > 0) {
-    RunFilter(m.d(), m.c(), 0, p.y, p.sig_a.data(), n);
-    for (int k = 1; k <= m.na(); ++k) cols.push_back({p.sig_a.data(), k, 1.0});
-  }
-  // The B_i and F_i signals share their filter D/(C F_i), the C and D signals 1/C: each pair
-  // runs through it in one pass (FilterRaw2), and the sign of -D/(C F_i) u_i and -(1/C) eps
-  // is carried by the column's scale (exact: every product and sum only changes sign).
-  for (int i = 0; i < m.nu(); ++i) {
-    if (m.nb(i) == 0 && m.nf(i) == 0) continue;
-    const Eigen::VectorXd cf = PolyMultiply(m.c(), m.f(i));
-    const Eigen::VectorXd& d = m.d();
-    const int dl = static_cast<int>(d.size());
-    const int cl = static_cast<int>(cf.size());
-    if (m.nb(i) > 0 && m.nf(i) > 0) {
-      FilterRaw2(d.data(), dl, cf.data(), cl, 0, p.u[i], p.sig_b[i].data(), p.w[i].data(),
-                 p.sig_f[i].data(), n);
-    } else if (m.nb(i) > 0) {
-      FilterRaw(d.data(), dl, cf.data(), cl, 0, p.u[i], p.sig_b[i].data(), n);
-    } else {
-      FilterRaw(d.data(), dl, cf.data(), cl, 0, p.w[i].data(), p.sig_f[i].data(), n);
+ private:
+  Eigen::Index size_, bulk_;
+  double lane_[4] = {0.0, 0.0, 0.0, 0.0};
+  double rest_[3] = {0.0, 0.0, 0.0};
+};
+
+// The data of one PEM problem and the pass over them that gives eps and, on request, J^T J and
+// J^T eps, in the pieces of a StreamedLaggedGram: every signal (w_i = (B_i/F_i) u_i,
+// v = A y - sum w_i, eps = (D/C) v, the transient and the Jacobian's filtered signals) lives
+// in a window of one piece plus the history the lags need, so the pass touches O(piece)
+// memory whatever N, and every number is the one of whole-signal filters and LaggedGram.
+class Problem {
+ public:
+  Problem(const IoData& data, Eigen::Index skip, const PolynomialModel& structure, int n_ic)
+      : n_(data.samples()), t_skip_(std::min(skip, data.samples())), n_ic_(n_ic) {
+    y_ = data.outputs().col(0).data();
+    for (Eigen::Index i = 0; i < data.nu(); ++i) u_.push_back(data.inputs().col(i).data());
+    const int nu = structure.nu();
+    // Signal numbers: the residual's, then the Jacobian's.
+    int next = 0;
+    const auto number = [&next]() { return next++; };
+    kV_ = number();
+    kE_ = number();
+    for (int i = 0; i < nu; ++i) kW_.push_back(number());
+    if (n_ic_ > 0) {
+      kImpulse_ = number();
+      kTau_ = number();
     }
-  }
-  for (int i = 0; i < m.nu(); ++i) {
-    for (int k = 0; k < m.nb(i); ++k) cols.push_back({p.sig_b[i].data(), m.nk(i) + k, -1.0});
-  }
-  const double one = 1.0;
-  const Eigen::VectorXd& c = m.c();
-  const int cl = static_cast<int>(c.size());
-  if (m.nc() > 0 && m.nd() > 0) {
-    FilterRaw2(&one, 1, c.data(), cl, 0, p.e.data(), p.sig_c.data(), p.v.data(), p.sig_d.data(), n);
-  } else if (m.nc() > 0) {
-    FilterRaw(&one, 1, c.data(), cl, 0, p.e.data(), p.sig_c.data(), n);
-  } else if (m.nd() > 0) {
-    FilterRaw(&one, 1, c.data(), cl, 0, p.v.data(), p.sig_d.data(), n);
-  }
-  for (int k = 1; k <= m.nc(); ++k) cols.push_back({p.sig_c.data(), k, -1.0});
-  for (int k = 1; k <= m.nd(); ++k) cols.push_back({p.sig_d.data(), k, 1.0});
-  for (int i = 0; i < m.nu(); ++i) {
-    if (m.nf(i) == 0) continue;
-    if (p.n_ic > 0) {
-      // The transient X/(C prod F) moves with F_i too: d tau / d f_ik = -(1/F_i) tau(t-k).
-      RunFilter(One(), m.f(i), 0, p.tau.data(), p.tmp.data(), n);
-      p.sig_f[i] += p.tmp;
+    kA_ = number();
+    kC_ = number();
+    kD_ = number();
+    kIc_ = number();
+    kTmp_ = number();
+    for (int i = 0; i < nu; ++i) {
+      kB_.push_back(number());
+      kF_.push_back(number());
     }
-    for (int k = 1; k <= m.nf(i); ++k) cols.push_back({p.sig_f[i].data(), k, 1.0});
+    signals_ = next;
+    // Columns in PolynomialModel::Parameters() order, then the initial state.
+    std::vector<StreamColumn> cols;
+    for (int k = 1; k <= structure.na(); ++k) cols.push_back({kA_, k, 1.0});
+    for (int i = 0; i < nu; ++i) {
+      for (int k = 0; k < structure.nb(i); ++k) cols.push_back({kB_[i], structure.nk(i) + k, -1.0});
+    }
+    for (int k = 1; k <= structure.nc(); ++k) cols.push_back({kC_, k, -1.0});
+    for (int k = 1; k <= structure.nd(); ++k) cols.push_back({kD_, k, 1.0});
+    for (int i = 0; i < nu; ++i) {
+      for (int k = 1; k <= structure.nf(i); ++k) cols.push_back({kF_[i], k, 1.0});
+    }
+    for (int j = 0; j < n_ic_; ++j) cols.push_back({kIc_, j, 1.0});
+    gram_ = std::make_unique<StreamedLaggedGram>(cols, signals_, kE_, t_skip_, n_);
+    // The filters reading a window need nd (D on v and w_i) and n_ic - 1 (the transient's
+    // numerator on the impulse) samples before the piece; the lagged products 2 x max lag.
+    history_ = std::max<Eigen::Index>({gram_->history(), structure.nd(), n_ic_, 1});
+    const Eigen::Index window = history_ + gram_->longest_piece();
+    used_.assign(static_cast<std::size_t>(signals_), false);
+    const auto use = [&](int s) { used_[static_cast<std::size_t>(s)] = true; };
+    use(kV_);
+    use(kE_);
+    for (int i = 0; i < nu; ++i) use(kW_[i]);
+    if (n_ic_ > 0) {
+      use(kImpulse_);
+      use(kTau_);
+      use(kIc_);
+    }
+    if (structure.na() > 0) use(kA_);
+    if (structure.nc() > 0) use(kC_);
+    if (structure.nd() > 0) use(kD_);
+    bool any_f = false;
+    for (int i = 0; i < nu; ++i) {
+      if (structure.nb(i) > 0) use(kB_[i]);
+      if (structure.nf(i) > 0) use(kF_[i]);
+      any_f = any_f || structure.nf(i) > 0;
+    }
+    if (n_ic_ > 0 && any_f) use(kTmp_);
+    windows_.resize(static_cast<std::size_t>(signals_));
+    at_.assign(static_cast<std::size_t>(signals_), nullptr);
+    for (int sgn = 0; sgn < signals_; ++sgn) {
+      if (!used_[static_cast<std::size_t>(sgn)]) continue;
+      windows_[static_cast<std::size_t>(sgn)].assign(static_cast<std::size_t>(window), 0.0);
+      at_[static_cast<std::size_t>(sgn)] = windows_[static_cast<std::size_t>(sgn)].data() + history_;
+    }
+    at_read_.assign(at_.begin(), at_.end());
   }
-  if (p.n_ic > 0) {
-    // d eps / d x_j = -q^-j / (C prod F) impulse. (The C columns already use the corrected eps.)
-    RunFilter(-One(), PredictorDenominator(m), 0, p.impulse.data(), p.sig_ic.data(), n);
-    for (int j = 0; j < p.n_ic; ++j) cols.push_back({p.sig_ic.data(), j, 1.0});
+
+  Eigen::Index n() const { return n_; }
+
+  // sum_{t >= t_skip} eps(t)^2 of model m with the initial-state coefficients ic, and with
+  // jtj / jte the Gauss-Newton model (J^T J, J^T eps; columns in Parameters() order, then ic).
+  double Pass(const PolynomialModel& m, const Eigen::VectorXd& ic, Eigen::MatrixXd* jtj,
+              Eigen::VectorXd* jte) {
+    const bool jacobian = jtj != nullptr;
+    const int nu = m.nu();
+    const Eigen::VectorXd one = One();
+    const auto filter = [](const Eigen::VectorXd& num, const Eigen::VectorXd& den, int delay) {
+      return FilterStream(num.data(), static_cast<int>(num.size()), den.data(),
+                          static_cast<int>(den.size()), delay);
+    };
+    FilterStream fa = filter(m.a(), one, 0);
+    std::vector<FilterStream> fw;
+    for (int i = 0; i < nu; ++i) fw.push_back(filter(m.b(i), m.f(i), m.nk(i)));
+    FilterStream fe = filter(m.d(), m.c(), 0);
+    const Eigen::VectorXd den_ic = n_ic_ > 0 ? PredictorDenominator(m) : one;
+    FilterStream ftau = filter(n_ic_ > 0 ? ic : one, den_ic, 0);
+    // The Jacobian's filters. The B_i and F_i signals share D/(C F_i), the C and D signals
+    // 1/C: each pair runs through it side by side (Run2), and the sign of -D/(C F_i) u_i and
+    // -(1/C) eps is carried by the column's scale (exact: every product and sum only changes
+    // sign).
+    FilterStream fsa = filter(m.d(), m.c(), 0);
+    std::vector<FilterStream> fbf, ftmp;
+    for (int i = 0; i < nu; ++i) {
+      fbf.push_back(filter(m.d(), PolyMultiply(m.c(), m.f(i)), 0));
+      ftmp.push_back(filter(one, m.f(i), 0));
+    }
+    FilterStream fcd = filter(one, m.c(), 0);
+    FilterStream fic = filter(-one, den_ic, 0);
+
+    SquaredNormInEigenOrder cost(n_ - t_skip_);
+    const auto w = [&](int sgn) { return at_[static_cast<std::size_t>(sgn)]; };
+    for (int c = 0; c < gram_->pieces(); ++c) {
+      const Eigen::Index t0 = gram_->piece_begin(c);
+      const Eigen::Index len = gram_->piece_begin(c + 1) - t0;
+      const Eigen::Index avail = std::min(t0, history_);
+      double* v = w(kV_);
+      double* e = w(kE_);
+      fa.Run(y_ + t0, t0, v, len);
+      for (int i = 0; i < nu; ++i) {
+        double* wi = w(kW_[i]);
+        fw[i].Run(u_[i] + t0, t0, wi, len);
+        for (Eigen::Index j = 0; j < len; ++j) v[j] -= wi[j];
+      }
+      fe.Run(v, avail, e, len);
+      if (n_ic_ > 0) {
+        double* impulse = w(kImpulse_);
+        double* tau = w(kTau_);
+        std::fill(impulse, impulse + len, 0.0);
+        if (t0 == 0) impulse[0] = 1.0;
+        ftau.Run(impulse, avail, tau, len);
+        for (Eigen::Index j = 0; j < len; ++j) e[j] -= tau[j];
+      }
+      const Eigen::Index from = std::max<Eigen::Index>(t_skip_ - t0, 0);
+      if (from < len) cost.Add(e + from, t0 + from - t_skip_, len - from);
+      if (jacobian) {
+        if (m.na() > 0) fsa.Run(y_ + t0, t0, w(kA_), len);
+        for (int i = 0; i < nu; ++i) {
+          if (m.nb(i) > 0 && m.nf(i) > 0) {
+            fbf[i].Run2(u_[i] + t0, t0, w(kB_[i]), w(kW_[i]), avail, w(kF_[i]), len);
+          } else if (m.nb(i) > 0) {
+            fbf[i].Run(u_[i] + t0, t0, w(kB_[i]), len);
+          } else if (m.nf(i) > 0) {
+            fbf[i].Run(w(kW_[i]), avail, w(kF_[i]), len);
+          }
+        }
+        if (m.nc() > 0 && m.nd() > 0) {
+          fcd.Run2(e, avail, w(kC_), v, avail, w(kD_), len);
+        } else if (m.nc() > 0) {
+          fcd.Run(e, avail, w(kC_), len);
+        } else if (m.nd() > 0) {
+          fcd.Run(v, avail, w(kD_), len);
+        }
+        if (n_ic_ > 0) {
+          // The transient X/(C prod F) moves with F_i too: d tau / d f_ik = -(1/F_i)
+          // tau(t-k). (The C columns already use the corrected eps.)
+          for (int i = 0; i < nu; ++i) {
+            if (m.nf(i) == 0) continue;
+            double* tmp = w(kTmp_);
+            double* fi = w(kF_[i]);
+            ftmp[i].Run(w(kTau_), avail, tmp, len);
+            for (Eigen::Index j = 0; j < len; ++j) fi[j] += tmp[j];
+          }
+          // d eps / d x_j = -q^-j / (C prod F) impulse.
+          fic.Run(w(kImpulse_), avail, w(kIc_), len);
+        }
+        gram_->Add(c, at_read_);
+      }
+      if (c + 1 < gram_->pieces()) {
+        // The last history_ samples become the next piece's history.
+        for (int sgn = 0; sgn < signals_; ++sgn) {
+          if (!used_[static_cast<std::size_t>(sgn)]) continue;
+          double* p = w(sgn);
+          std::copy(p + len - history_, p + len, p - history_);
+        }
+      }
+    }
+    if (jacobian) gram_->Finish(*jtj, *jte);
+    return cost.Sum();
   }
-  LaggedGram(cols, p.e.data(), p.t_skip, n, jtj, jte);
-}
+
+ private:
+  Eigen::Index n_ = 0;
+  Eigen::Index t_skip_ = 0;  // samples [0, t_skip) are left out of V
+  int n_ic_ = 0;
+  const double* y_ = nullptr;
+  std::vector<const double*> u_;
+  int kV_ = 0, kE_ = 0, kImpulse_ = -1, kTau_ = -1, kA_ = 0, kC_ = 0, kD_ = 0, kIc_ = 0,
+      kTmp_ = 0;
+  std::vector<int> kW_, kB_, kF_;
+  int signals_ = 0;
+  std::unique_ptr<StreamedLaggedGram> gram_;
+  Eigen::Index history_ = 0;
+  std::vector<bool> used_;
+  std::vector<std::vector<double>> windows_;
+  std::vector<double*> at_;  // sample piece_begin of each window
+  std::vector<const double*> at_read_;
+};
 
 // C, D and every F_i with roots reflected to modulus <= 1 - margin.
 PolynomialModel Stabilized(const PolynomialModel& m, double margin, bool* changed) {
@@ -298,41 +422,56 @@ class PemProblem final : public LevenbergMarquardtProblem {
  public:
   PemProblem(const IoData& data, const PolynomialModel& start, const PemOptions& options,
              Eigen::Index skip)
-      : p_(data, skip), model_(start), trial_(start), margin_(options.stability_margin) {
-    if (options.initial_condition == InitialCondition::kEstimate) {
-      p_.n_ic = std::max(1, start.PredictorTransientOrder());
-      p_.ic = Eigen::VectorXd::Zero(p_.n_ic);
-      p_.tau = Eigen::VectorXd::Zero(p_.n);
-      p_.sig_ic.resize(p_.n);
-      p_.impulse = Eigen::VectorXd::Zero(p_.n);
-      p_.impulse(0) = 1.0;
-    }
-    if (start.na() > 0) p_.sig_a.resize(p_.n);
-    if (start.nc() > 0) p_.sig_c.resize(p_.n);
-    if (start.nd() > 0) p_.sig_d.resize(p_.n);
-  }
+      : n_ic_(options.initial_condition == InitialCondition::kEstimate
+                  ? std::max(1, start.PredictorTransientOrder())
+                  : 0),
+        p_(data, skip, start, n_ic_),
+        model_(start),
+        trial_(start),
+        ic_(Eigen::VectorXd::Zero(n_ic_)),
+        trial_ic_(ic_),
+        margin_(options.stability_margin) {}
 
   Eigen::VectorXd Start() const {
-    Eigen::VectorXd theta(model_.NumParameters() + p_.n_ic);
-    theta << model_.Parameters(), p_.ic;
+    Eigen::VectorXd theta(model_.NumParameters() + n_ic_);
+    theta << model_.Parameters(), ic_;
     return theta;
   }
-  int n_ic() const { return p_.n_ic; }
+  int n_ic() const { return n_ic_; }
   const PolynomialModel& model() const { return model_; }  // at the current point
   const Eigen::MatrixXd& jtj() const { return jtj_; }      // of the last Linearize
 
+  // While steps are being accepted, the pass at a trial point also forms the Gauss-Newton
+  // model there (the signals are at hand only during the pass), ready for the Linearize
+  // that follows acceptance; after a rejection the trials are residuals only until one is
+  // accepted, and Linearize then runs its own pass.
   bool Evaluate(const Eigen::VectorXd& theta, double* cost) override {
+    if (evaluated_) rejected_ = true;  // the last trial was not accepted
     trial_ = model_.WithParameters(theta.head(model_.NumParameters()));
-    p_.ic = theta.tail(p_.n_ic);
-    *cost = ComputeResiduals(trial_, p_);
+    trial_ic_ = theta.tail(n_ic_);
+    trial_has_gn_ = !rejected_;
+    *cost = trial_has_gn_ ? p_.Pass(trial_, trial_ic_, &trial_jtj_, &trial_jte_)
+                          : p_.Pass(trial_, trial_ic_, nullptr, nullptr);
+    evaluated_ = true;
     return true;
   }
-  void Accept(const Eigen::VectorXd&) override { model_ = trial_; }
-  // The signals of the Evaluate at this point are still in p_.
+  void Accept(const Eigen::VectorXd&) override {
+    model_ = trial_;
+    ic_ = trial_ic_;
+    has_gn_ = trial_has_gn_;
+    if (has_gn_) {
+      jtj_.swap(trial_jtj_);
+      jte_.swap(trial_jte_);
+    }
+    evaluated_ = false;
+    rejected_ = false;
+  }
   void Linearize(const Eigen::VectorXd&, GaussNewtonModel* gn) override {
-    NormalEquations(model_, p_, gn->jtj, gn->jtr);
+    if (!has_gn_) p_.Pass(model_, ic_, &jtj_, &jte_);
+    has_gn_ = true;
+    gn->jtj = jtj_;
+    gn->jtr = jte_;
     gn->scale = 1.0;
-    jtj_ = gn->jtj;
   }
   Eigen::VectorXd Plus(const Eigen::VectorXd& theta, const Eigen::VectorXd& delta) override {
     const Eigen::Index n_model = model_.NumParameters();
@@ -341,15 +480,22 @@ class PemProblem final : public LevenbergMarquardtProblem {
     const PolynomialModel stable =
         Stabilized(model_.WithParameters(candidate.head(n_model)), margin_, &changed);
     Eigen::VectorXd out(candidate.size());
-    out << stable.Parameters(), candidate.tail(p_.n_ic);
+    out << stable.Parameters(), candidate.tail(n_ic_);
     return out;
   }
 
  private:
+  int n_ic_;
   Problem p_;
   PolynomialModel model_;  // at the current point
   PolynomialModel trial_;  // at the last evaluated point
-  Eigen::MatrixXd jtj_;
+  Eigen::VectorXd ic_, trial_ic_;
+  Eigen::MatrixXd jtj_, trial_jtj_;  // at the current point / at the trial
+  Eigen::VectorXd jte_, trial_jte_;
+  bool has_gn_ = false;        // jtj_, jte_ are at the current point
+  bool trial_has_gn_ = false;  // trial_jtj_, trial_jte_ are at the trial point
+  bool evaluated_ = false;     // a trial was evaluated since the last Accept
+  bool rejected_ = false;      // a trial was rejected since the last Accept
   double margin_;
 };
 

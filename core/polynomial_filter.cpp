@@ -4,7 +4,6 @@
 #include <cmath>
 #include <stdexcept>
 #include <type_traits>
-#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -87,196 +86,210 @@ void RecursionAny(const double* a, int na, double* y, Eigen::Index t0, Eigen::In
   }
 }
 
-// Moving-average part on [t0, t1), tap by tap: yo[t] = sum_k nb[k] x[t - delay - k], x taken
-// as 0 before t = 0 (vectorisable).
-void MovingAverageTaps(const double* nb, int num_len, int delay, const double* __restrict xi,
-                       double* __restrict yo, Eigen::Index t0, Eigen::Index t1) {
+// Moving-average part on [j0, j1), tap by tap: y[j] = sum_k nb[k] x[j - delay - k], where
+// x[-1], .., x[-avail] exist and earlier inputs count as 0 (before t = 0): their terms are left
+// out (vectorisable).
+void MovingAverageTaps(const double* nb, int num_len, int delay, const double* __restrict x,
+                       Eigen::Index avail, double* __restrict y, Eigen::Index j0, Eigen::Index j1) {
   if (num_len == 0) {
-    for (Eigen::Index t = t0; t < t1; ++t) yo[t] = 0.0;
+    for (Eigen::Index j = j0; j < j1; ++j) y[j] = 0.0;
     return;
   }
   // First tap assigns (no separate zeroing pass).
-  const Eigen::Index shift = delay;
-  const Eigen::Index first = std::min(t1, std::max(t0, shift));
-  for (Eigen::Index t = t0; t < first; ++t) yo[t] = 0.0;
-  const double* src = xi - shift;
+  const Eigen::Index first = std::min(j1, std::max<Eigen::Index>(j0, delay - avail));
+  for (Eigen::Index j = j0; j < first; ++j) y[j] = 0.0;
   const double c = nb[0];
-  for (Eigen::Index t = first; t < t1; ++t) yo[t] = c * src[t];
+  for (Eigen::Index j = first; j < j1; ++j) y[j] = c * x[j - delay];
   for (int k = 1; k < num_len; ++k) {
     const double ck = nb[k];
     const Eigen::Index shift_k = delay + k;
-    const Eigen::Index first_k = std::max(t0, shift_k);
-    const double* src_k = xi - shift_k;
-    for (Eigen::Index t = first_k; t < t1; ++t) yo[t] += ck * src_k[t];
+    const Eigen::Index first_k = std::max<Eigen::Index>(j0, shift_k - avail);
+    for (Eigen::Index j = first_k; j < j1; ++j) y[j] += ck * x[j - shift_k];
   }
 }
 
-// The same where every tap reads inside x (t >= delay + L - 1), all L taps in one pass: the
-// sum is formed in the order of the tap-by-tap loop (tap 0, then + tap 1, ...), so the result
-// is the same bit for bit, with one store per sample instead of one per tap.
+// The same where every tap reads an existing input (j - delay - L + 1 >= -avail), all L taps in
+// one pass: the sum is formed in the order of the tap-by-tap loop (tap 0, then + tap 1, ...),
+// so the result is the same bit for bit, with one store per sample instead of one per tap.
 template <int L>
-void MovingAverageFused(const double* nb, const double* __restrict src, double* __restrict yo,
-                        Eigen::Index t0, Eigen::Index t1) {
+void MovingAverageFused(const double* nb, int delay, const double* __restrict x,
+                        double* __restrict y, Eigen::Index j0, Eigen::Index j1) {
   double c[L];
   for (int k = 0; k < L; ++k) c[k] = nb[k];
-  for (Eigen::Index t = t0; t < t1; ++t) {
-    double s = c[0] * src[t];
-    for (int k = 1; k < L; ++k) s += c[k] * src[t - k];
-    yo[t] = s;
+  for (Eigen::Index j = j0; j < j1; ++j) {
+    const Eigen::Index i = j - delay;
+    double s = c[0] * x[i];
+    for (int k = 1; k < L; ++k) s += c[k] * x[i - k];
+    y[j] = s;
   }
 }
 
-void MovingAverage(const double* nb, int num_len, int delay, const double* xi, double* yo,
-                   Eigen::Index t0, Eigen::Index t1) {
+void MovingAverage(const double* nb, int num_len, int delay, const double* x, Eigen::Index avail,
+                   double* y, Eigen::Index j0, Eigen::Index j1) {
   if (num_len == 1 && nb[0] == 1.0 && delay == 0) {  // 1 * x is x
-    std::copy(xi + t0, xi + t1, yo + t0);
+    std::copy(x + j0, x + j1, y + j0);
     return;
   }
-  const Eigen::Index inside = std::min(t1, std::max<Eigen::Index>(t0, delay + num_len - 1));
+  const Eigen::Index inside =
+      std::min(j1, std::max<Eigen::Index>(j0, delay + num_len - 1 - avail));
   if (num_len == 0 || num_len > 8) {
-    MovingAverageTaps(nb, num_len, delay, xi, yo, t0, t1);
+    MovingAverageTaps(nb, num_len, delay, x, avail, y, j0, j1);
     return;
   }
-  if (t0 < inside) MovingAverageTaps(nb, num_len, delay, xi, yo, t0, inside);
-  const double* src = xi - delay;
+  if (j0 < inside) MovingAverageTaps(nb, num_len, delay, x, avail, y, j0, inside);
   switch (num_len) {
     case 1:
-      MovingAverageFused<1>(nb, src, yo, inside, t1);
+      MovingAverageFused<1>(nb, delay, x, y, inside, j1);
       break;
     case 2:
-      MovingAverageFused<2>(nb, src, yo, inside, t1);
+      MovingAverageFused<2>(nb, delay, x, y, inside, j1);
       break;
     case 3:
-      MovingAverageFused<3>(nb, src, yo, inside, t1);
+      MovingAverageFused<3>(nb, delay, x, y, inside, j1);
       break;
     case 4:
-      MovingAverageFused<4>(nb, src, yo, inside, t1);
+      MovingAverageFused<4>(nb, delay, x, y, inside, j1);
       break;
     case 5:
-      MovingAverageFused<5>(nb, src, yo, inside, t1);
+      MovingAverageFused<5>(nb, delay, x, y, inside, j1);
       break;
     case 6:
-      MovingAverageFused<6>(nb, src, yo, inside, t1);
+      MovingAverageFused<6>(nb, delay, x, y, inside, j1);
       break;
     case 7:
-      MovingAverageFused<7>(nb, src, yo, inside, t1);
+      MovingAverageFused<7>(nb, delay, x, y, inside, j1);
       break;
     default:
-      MovingAverageFused<8>(nb, src, yo, inside, t1);
+      MovingAverageFused<8>(nb, delay, x, y, inside, j1);
       break;
   }
 }
 
-// The filter's coefficients normalised to a monic denominator once, so the inner loops have
-// no division.
-struct MonicFilter {
-  int na = 0;
-  std::vector<double> nb, da;
-  MonicFilter(const double* num, int num_len, const double* den, int den_len)
-      : na(den_len - 1),
-        nb(static_cast<std::size_t>(std::max(num_len, 1))),
-        da(static_cast<std::size_t>(den_len)) {
-    const double d0 = den[0];
-    for (int k = 0; k < num_len; ++k) nb[k] = num[k] / d0;
-    for (int k = 1; k <= na; ++k) da[k] = den[k] / d0;
+// The autoregressive part on y[t0, t1) with the history h, the order's specialisation.
+void RecursionOf(const double* da, int na, double* y, Eigen::Index t0, Eigen::Index t1,
+                 double* h) {
+  switch (na) {
+    case 0:
+      break;
+    case 1:
+      Recursion<1>(da, y, t0, t1, h);
+      break;
+    case 2:
+      Recursion<2>(da, y, t0, t1, h);
+      break;
+    case 3:
+      Recursion<3>(da, y, t0, t1, h);
+      break;
+    case 4:
+      Recursion<4>(da, y, t0, t1, h);
+      break;
+    case 5:
+      Recursion<5>(da, y, t0, t1, h);
+      break;
+    case 6:
+      Recursion<6>(da, y, t0, t1, h);
+      break;
+    case 7:
+      Recursion<7>(da, y, t0, t1, h);
+      break;
+    case 8:
+      Recursion<8>(da, y, t0, t1, h);
+      break;
+    case 9:
+      Recursion<9>(da, y, t0, t1, h);
+      break;
+    case 10:
+      Recursion<10>(da, y, t0, t1, h);
+      break;
+    default:
+      RecursionAny(da, na, y, t0, t1, h);
   }
-};
+}
+
+void Recursion2Of(const double* da, int na, double* y1, double* y2, Eigen::Index t0,
+                  Eigen::Index t1, double* h1, double* h2) {
+  switch (na) {
+    case 0:
+      break;
+    case 1:
+      Recursion2<1>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 2:
+      Recursion2<2>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 3:
+      Recursion2<3>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 4:
+      Recursion2<4>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 5:
+      Recursion2<5>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 6:
+      Recursion2<6>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 7:
+      Recursion2<7>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    case 8:
+      Recursion2<8>(da, y1, y2, t0, t1, h1, h2);
+      break;
+    default:
+      RecursionAny(da, na, y1, t0, t1, h1);
+      RecursionAny(da, na, y2, t0, t1, h2);
+  }
+}
 
 }  // namespace
 
+FilterStream::FilterStream(const double* num, int num_len, const double* den, int den_len,
+                           int delay)
+    : num_len_(num_len),
+      na_(den_len - 1),
+      delay_(delay),
+      nb_(static_cast<std::size_t>(std::max(num_len, 1))),
+      da_(static_cast<std::size_t>(den_len)),
+      history_(static_cast<std::size_t>(2 * std::max(den_len - 1, 1)), 0.0) {
+  // The coefficients normalised to a monic denominator once, so the inner loops have no
+  // division.
+  const double d0 = den[0];
+  for (int k = 0; k < num_len; ++k) nb_[k] = num[k] / d0;
+  for (int k = 1; k <= na_; ++k) da_[k] = den[k] / d0;
+}
+
+void FilterStream::Reset() { std::fill(history_.begin(), history_.end(), 0.0); }
+
+void FilterStream::Run(const double* x, Eigen::Index available, double* y, Eigen::Index len) {
+  double* h = history_.data();
+  for (Eigen::Index j0 = 0; j0 < len; j0 += kFilterBlock) {
+    const Eigen::Index j1 = std::min(len, j0 + kFilterBlock);
+    MovingAverage(nb_.data(), num_len_, delay_, x, available, y, j0, j1);
+    // Autoregressive part on the block while it is in cache.
+    RecursionOf(da_.data(), na_, y, j0, j1, h);
+  }
+}
+
+void FilterStream::Run2(const double* x1, Eigen::Index available1, double* y1, const double* x2,
+                        Eigen::Index available2, double* y2, Eigen::Index len) {
+  double* h1 = history_.data();
+  double* h2 = history_.data() + std::max(na_, 1);
+  for (Eigen::Index j0 = 0; j0 < len; j0 += kFilterBlock) {
+    const Eigen::Index j1 = std::min(len, j0 + kFilterBlock);
+    MovingAverage(nb_.data(), num_len_, delay_, x1, available1, y1, j0, j1);
+    MovingAverage(nb_.data(), num_len_, delay_, x2, available2, y2, j0, j1);
+    Recursion2Of(da_.data(), na_, y1, y2, j0, j1, h1, h2);
+  }
+}
+
 void FilterRaw(const double* num, int num_len, const double* den, int den_len, int delay,
                const double* x, double* y, Eigen::Index n) {
-  const MonicFilter f(num, num_len, den, den_len);
-  const int na = f.na;
-  const double* da = f.da.data();
-  std::vector<double> hist(static_cast<std::size_t>(std::max(na, 1)), 0.0);
-  double* h = hist.data();
-  for (Eigen::Index t0 = 0; t0 < n; t0 += kFilterBlock) {
-    const Eigen::Index t1 = std::min(n, t0 + kFilterBlock);
-    MovingAverage(f.nb.data(), num_len, delay, x, y, t0, t1);
-    // Autoregressive part on the block while it is in cache.
-    switch (na) {
-      case 0: break;
-      case 1:
-        Recursion<1>(da, y, t0, t1, h);
-        break;
-      case 2:
-        Recursion<2>(da, y, t0, t1, h);
-        break;
-      case 3:
-        Recursion<3>(da, y, t0, t1, h);
-        break;
-      case 4:
-        Recursion<4>(da, y, t0, t1, h);
-        break;
-      case 5:
-        Recursion<5>(da, y, t0, t1, h);
-        break;
-      case 6:
-        Recursion<6>(da, y, t0, t1, h);
-        break;
-      case 7:
-        Recursion<7>(da, y, t0, t1, h);
-        break;
-      case 8:
-        Recursion<8>(da, y, t0, t1, h);
-        break;
-      case 9:
-        Recursion<9>(da, y, t0, t1, h);
-        break;
-      case 10:
-        Recursion<10>(da, y, t0, t1, h);
-        break;
-      default:
-        RecursionAny(da, na, y, t0, t1, h);
-    }
-  }
+  FilterStream(num, num_len, den, den_len, delay).Run(x, 0, y, n);
 }
 
 void FilterRaw2(const double* num, int num_len, const double* den, int den_len, int delay,
                 const double* x1, double* y1, const double* x2, double* y2, Eigen::Index n) {
-  const MonicFilter f(num, num_len, den, den_len);
-  const int na = f.na;
-  const double* da = f.da.data();
-  std::vector<double> hist(static_cast<std::size_t>(2 * std::max(na, 1)), 0.0);
-  double* h1 = hist.data();
-  double* h2 = hist.data() + std::max(na, 1);
-  for (Eigen::Index t0 = 0; t0 < n; t0 += kFilterBlock) {
-    const Eigen::Index t1 = std::min(n, t0 + kFilterBlock);
-    MovingAverage(f.nb.data(), num_len, delay, x1, y1, t0, t1);
-    MovingAverage(f.nb.data(), num_len, delay, x2, y2, t0, t1);
-    switch (na) {
-      case 0:
-        break;
-      case 1:
-        Recursion2<1>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 2:
-        Recursion2<2>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 3:
-        Recursion2<3>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 4:
-        Recursion2<4>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 5:
-        Recursion2<5>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 6:
-        Recursion2<6>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 7:
-        Recursion2<7>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      case 8:
-        Recursion2<8>(da, y1, y2, t0, t1, h1, h2);
-        break;
-      default:
-        RecursionAny(da, na, y1, t0, t1, h1);
-        RecursionAny(da, na, y2, t0, t1, h2);
-    }
-  }
+  FilterStream(num, num_len, den, den_len, delay).Run2(x1, 0, y1, x2, 0, y2, n);
 }
 
 Eigen::VectorXd Filter(const Eigen::VectorXd& num, const Eigen::VectorXd& den,

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <complex>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -23,6 +24,32 @@ void FilterRaw(const double* num, int num_len, const double* den, int den_len, i
 // hides the other's latency from sample to sample). No array may overlap another.
 void FilterRaw2(const double* num, int num_len, const double* den, int den_len, int delay,
                 const double* x1, double* y1, const double* x2, double* y2, Eigen::Index n);
+
+// One filter q^-delay num / den (den0 != 0, delay >= 0) run over a signal in consecutive
+// pieces, with its state carried from one piece to the next: the outputs are those of one
+// FilterRaw call over the whole signal, bit for bit, in O(piece) memory. Two signals can go
+// through it side by side (Run2, each with its own state, as FilterRaw2); use either Run or Run2
+// on one object, not both.
+class FilterStream {
+ public:
+  FilterStream(const double* num, int num_len, const double* den, int den_len, int delay);
+  // y[0, len) = the next len outputs, x[0, len) the inputs at the same samples; x[-1], ..,
+  // x[-available] are the inputs before them and earlier ones count as 0 (before t = 0), so
+  // available must be min(samples so far, what the caller keeps) with at least delay +
+  // num_len - 1 kept. x and y must not overlap.
+  void Run(const double* x, Eigen::Index available, double* y, Eigen::Index len);
+  void Run2(const double* x1, Eigen::Index available1, double* y1, const double* x2,
+            Eigen::Index available2, double* y2, Eigen::Index len);
+  // Back to rest, for a new signal.
+  void Reset();
+
+ private:
+  int num_len_;
+  int na_;
+  int delay_;
+  std::vector<double> nb_, da_;  // num / den0 and den / den0
+  std::vector<double> history_;  // the last na outputs (newest first), per signal
+};
 
 // The same on vectors. @throws std::invalid_argument if den is empty or den(0) == 0, or if
 // delay < 0.
