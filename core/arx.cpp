@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/QR>
 
@@ -121,17 +122,10 @@ IvSolution InstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
   return s;
 }
 
-// IvSolution::theta for a start: M = sum zeta phi^T and r = sum zeta y from the lagged
-// correlations of the joint column list [phi zeta] (LaggedGram), no covariance.
-Eigen::VectorXd StartInstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
-                                           const std::vector<LaggedColumn>& zeta_cols,
-                                           const double* y, Eigen::Index t0, Eigen::Index t1) {
-  const Eigen::Index p = static_cast<Eigen::Index>(phi_cols.size());
-  std::vector<LaggedColumn> cols = phi_cols;
-  cols.insert(cols.end(), zeta_cols.begin(), zeta_cols.end());
-  Eigen::MatrixXd gram;
-  Eigen::VectorXd cross;
-  LaggedGram(cols, y, t0, t1, gram, cross);
+// theta = (sum zeta phi^T)^-1 sum zeta y for a start, from the Gram matrix and cross vector of
+// the joint column list [phi zeta] (LaggedGram), no covariance.
+Eigen::VectorXd SolveInstrumental(const Eigen::MatrixXd& gram, const Eigen::VectorXd& cross,
+                                  Eigen::Index p) {
   const Eigen::MatrixXd m = gram.bottomLeftCorner(p, p);
   const Eigen::VectorXd r = cross.tail(p);
   Eigen::FullPivLU<Eigen::MatrixXd> lu(m);
@@ -140,53 +134,196 @@ Eigen::VectorXd StartInstrumentalVariables(const std::vector<LaggedColumn>& phi_
   return lu.solve(r);
 }
 
+// The columns of ArxColumns with signals named by number: y as y_signal, u_i as u_signal + i.
+std::vector<StreamColumn> ArxStreamColumns(const PolynomialOrders& orders, int y_signal,
+                                           int u_signal) {
+  std::vector<StreamColumn> cols;
+  for (int k = 1; k <= orders.na; ++k) cols.push_back({y_signal, k, -1.0});
+  for (int i = 0; i < orders.nu(); ++i) {
+    for (int k = 0; k < orders.nb[i]; ++k) cols.push_back({u_signal + i, orders.nk[i] + k, 1.0});
+  }
+  return cols;
+}
+
+std::vector<StreamColumn> Concatenated(std::vector<StreamColumn> a,
+                                       const std::vector<StreamColumn>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// x = 0 + sum_i (B_i / A) u_i(t - nk_i), A with its roots reflected into the unit disc: the
+// noise-free simulation of EstimateIv4's stages, piece by piece (x and scratch windows of the
+// piece, the sums those of the vector expression in the same order).
+class StableSimulation {
+ public:
+  StableSimulation(const PolynomialModel& m, const std::vector<const double*>& u) : u_(u) {
+    const Eigen::VectorXd a = ReflectIntoUnitCircle(m.a(), 1e-6);
+    for (int i = 0; i < m.nu(); ++i) {
+      filters_.emplace_back(m.b(i).data(), static_cast<int>(m.b(i).size()), a.data(),
+                            static_cast<int>(a.size()), m.nk(i));
+    }
+  }
+  void Run(Eigen::Index t0, Eigen::Index len, double* x, double* scratch) {
+    if (filters_.empty()) std::fill(x, x + len, 0.0);
+    for (std::size_t i = 0; i < filters_.size(); ++i) {
+      double* out = i == 0 ? x : scratch;
+      filters_[i].Run(u_[i] + t0, t0, out, len);
+      if (i == 0) {
+        for (Eigen::Index j = 0; j < len; ++j) x[j] = 0.0 + x[j];
+      } else {
+        for (Eigen::Index j = 0; j < len; ++j) x[j] += out[j];
+      }
+    }
+  }
+
+ private:
+  std::vector<const double*> u_;
+  std::vector<FilterStream> filters_;
+};
+
 }  // namespace
 
+// The stages of EstimateIv4 with every derived signal (the simulations, the equation error, the
+// prefiltered data) produced piece by piece for a StreamedLaggedGram and never held whole; the
+// data are read in place. Every sum is the one of whole-signal filters and LaggedGram.
 PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
   const Eigen::Index n = data.samples();
   const Eigen::Index t0 = orders.MaxLag();
-  const Eigen::VectorXd y = data.outputs().col(0);
+  const int nu = orders.nu();
+  const double* y = data.outputs().col(0).data();
   const Eigen::MatrixXd& u = data.inputs();
   const auto u_ptr = InputPointers(u);
-  const Eigen::VectorXd arx =
-      StartLeastSquares(ArxColumns(orders, y.data(), u_ptr), y.data(), t0, n);
+  const Eigen::VectorXd arx = StartLeastSquares(ArxColumns(orders, y, u_ptr), y, t0, n);
   const PolynomialModel m1 = ArxModel(orders, arx, data.ts());
   if (orders.na == 0) return m1;  // FIR: least squares is already consistent
+  const Eigen::Index p = orders.NumParameters();
 
-  auto simulate_stable = [&](const PolynomialModel& m) {
-    const Eigen::VectorXd a = ReflectIntoUnitCircle(m.a(), 1e-6);
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-    for (int i = 0; i < m.nu(); ++i) x += Filter(m.b(i), a, u.col(i), m.nk(i));
-    return x;
+  // Signal numbers: y, u_i, then the produced ones.
+  const int kY = 0;
+  const int kU = 1;
+  const int kX = 1 + nu;  // a simulation
+  const int kScratch = 2 + nu;
+  const int kW = 3 + nu;   // the equation error, then L y
+  const int kXf = 4 + nu;  // L x
+  const int kUf = 5 + nu;  // L u_i
+  const int signals = 5 + 2 * nu;
+  const auto windows_for = [&](const StreamedLaggedGram& gram, Eigen::Index history) {
+    PieceWindows win(signals, std::max(gram.history(), history), gram.longest_piece());
+    win.SetWhole(kY, y);
+    for (int i = 0; i < nu; ++i) win.SetWhole(kU + i, u_ptr[static_cast<std::size_t>(i)]);
+    return win;
   };
-  const Eigen::VectorXd x1 = simulate_stable(m1);
-  const PolynomialModel m2 =
-      ArxModel(orders,
-               StartInstrumentalVariables(ArxColumns(orders, y.data(), u_ptr),
-                                          ArxColumns(orders, x1.data(), u_ptr), y.data(), t0, n),
-               data.ts());
 
-  const Eigen::VectorXd w = EquationError(m2, y, u);
+  // Stage 2: IV with instruments from the simulation of the ARX model.
+  Eigen::VectorXd theta2;
+  {
+    StreamedLaggedGram gram(Concatenated(ArxStreamColumns(orders, kY, kU),
+                                         ArxStreamColumns(orders, kX, kU)),
+                            signals, kY, t0, n);
+    PieceWindows win = windows_for(gram, 0);
+    win.Allocate(kX);
+    if (nu > 1) win.Allocate(kScratch);
+    StableSimulation sim(m1, u_ptr);
+    for (int c = 0; c < gram.pieces(); ++c) {
+      const Eigen::Index b = gram.piece_begin(c);
+      const Eigen::Index len = gram.piece_begin(c + 1) - b;
+      win.Begin(b);
+      sim.Run(b, len, win.at(kX), win.at(kScratch));
+      gram.Add(c, win.read());
+      if (c + 1 < gram.pieces()) win.Shift(len);
+    }
+    Eigen::MatrixXd g;
+    Eigen::VectorXd r;
+    gram.Finish(g, r);
+    theta2 = SolveInstrumental(g, r, p);
+  }
+  const PolynomialModel m2 = ArxModel(orders, theta2, data.ts());
+
+  // Stage 3: an AR model L of the equation error w = A y - sum B_i u_i.
   int nl = orders.na;
   for (int v : orders.nb) nl += v;
   nl = static_cast<int>(std::min<Eigen::Index>(nl, (n - t0) / 4));
-  std::vector<LaggedColumn> ar_cols;
-  for (int k = 1; k <= nl; ++k) ar_cols.push_back({w.data(), k, -1.0});
   Eigen::VectorXd l = Eigen::VectorXd::Ones(nl + 1);
-  l.tail(nl) = StartLeastSquares(ar_cols, w.data(), t0 + nl, n);
+  {
+    const double one = 1.0;
+    FilterStream fa(m2.a().data(), static_cast<int>(m2.a().size()), &one, 1, 0);
+    std::vector<FilterStream> fb;
+    for (int i = 0; i < nu; ++i) {
+      fb.emplace_back(m2.b(i).data(), static_cast<int>(m2.b(i).size()), &one, 1, m2.nk(i));
+    }
+    std::vector<StreamColumn> cols;
+    for (int k = 1; k <= nl; ++k) cols.push_back({kW, k, -1.0});
+    StreamedLaggedGram gram(cols, signals, kW, t0 + nl, n);
+    PieceWindows win = windows_for(gram, 0);
+    win.Allocate(kW);
+    win.Allocate(kScratch);
+    for (int c = 0; c < gram.pieces(); ++c) {
+      const Eigen::Index b = gram.piece_begin(c);
+      const Eigen::Index len = gram.piece_begin(c + 1) - b;
+      win.Begin(b);
+      double* w = win.at(kW);
+      double* scratch = win.at(kScratch);
+      fa.Run(y + b, b, w, len);
+      for (int i = 0; i < nu; ++i) {
+        fb[static_cast<std::size_t>(i)].Run(u_ptr[static_cast<std::size_t>(i)] + b, b, scratch,
+                                            len);
+        for (Eigen::Index j = 0; j < len; ++j) w[j] -= scratch[j];
+      }
+      gram.Add(c, win.read());
+      if (c + 1 < gram.pieces()) win.Shift(len);
+    }
+    Eigen::MatrixXd g;
+    Eigen::VectorXd r;
+    gram.Finish(g, r);
+    const Eigen::LLT<Eigen::MatrixXd> llt(g);
+    Eigen::VectorXd theta;
+    if (llt.info() == Eigen::Success && llt.rcond() > 1e-10) theta = llt.solve(r);
+    if (theta.size() == nl && theta.allFinite()) {
+      l.tail(nl) = theta;
+    } else {
+      // StartLeastSquares' QR on the whole equation error.
+      const Eigen::VectorXd w = EquationError(m2, Eigen::Map<const Eigen::VectorXd>(y, n), u);
+      std::vector<LaggedColumn> ar_cols;
+      for (int k = 1; k <= nl; ++k) ar_cols.push_back({w.data(), k, -1.0});
+      l.tail(nl) = StartLeastSquares(ar_cols, w.data(), t0 + nl, n);
+    }
+  }
 
-  const Eigen::VectorXd x2 = simulate_stable(m2);
-  const Eigen::VectorXd one = Eigen::VectorXd::Ones(1);
-  const Eigen::VectorXd yf = Filter(l, one, y);
-  const Eigen::VectorXd xf = Filter(l, one, x2);
-  Eigen::MatrixXd uf(n, u.cols());
-  for (Eigen::Index i = 0; i < u.cols(); ++i) uf.col(i) = Filter(l, one, u.col(i));
-  const auto uf_ptr = InputPointers(uf);
-  return ArxModel(
-      orders,
-      StartInstrumentalVariables(ArxColumns(orders, yf.data(), uf_ptr),
-                                 ArxColumns(orders, xf.data(), uf_ptr), yf.data(), t0 + nl, n),
-      data.ts());
+  // Stage 4: IV with instruments from the IV model's simulation, everything prefiltered by L.
+  const double one = 1.0;
+  const int ll = static_cast<int>(l.size());
+  FilterStream fy(l.data(), ll, &one, 1, 0);
+  FilterStream fx(l.data(), ll, &one, 1, 0);
+  std::vector<FilterStream> fu;
+  for (int i = 0; i < nu; ++i) fu.emplace_back(l.data(), ll, &one, 1, 0);
+  StreamedLaggedGram gram(Concatenated(ArxStreamColumns(orders, kW, kUf),
+                                       ArxStreamColumns(orders, kXf, kUf)),
+                          signals, kW, t0 + nl, n);
+  PieceWindows win = windows_for(gram, nl);  // L x reads nl samples of x before the piece
+  win.Allocate(kX);
+  if (nu > 1) win.Allocate(kScratch);
+  win.Allocate(kW);
+  win.Allocate(kXf);
+  for (int i = 0; i < nu; ++i) win.Allocate(kUf + i);
+  StableSimulation sim(m2, u_ptr);
+  for (int c = 0; c < gram.pieces(); ++c) {
+    const Eigen::Index b = gram.piece_begin(c);
+    const Eigen::Index len = gram.piece_begin(c + 1) - b;
+    win.Begin(b);
+    sim.Run(b, len, win.at(kX), win.at(kScratch));
+    fy.Run(y + b, b, win.at(kW), len);
+    fx.Run(win.at(kX), std::min(b, win.history()), win.at(kXf), len);
+    for (int i = 0; i < nu; ++i) {
+      fu[static_cast<std::size_t>(i)].Run(u_ptr[static_cast<std::size_t>(i)] + b, b,
+                                          win.at(kUf + i), len);
+    }
+    gram.Add(c, win.read());
+    if (c + 1 < gram.pieces()) win.Shift(len);
+  }
+  Eigen::MatrixXd g;
+  Eigen::VectorXd r;
+  gram.Finish(g, r);
+  return ArxModel(orders, SolveInstrumental(g, r, p), data.ts());
 }
 
 PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders) {

@@ -415,6 +415,39 @@ void StreamedLaggedGram::Finish(Eigen::MatrixXd& gram, Eigen::VectorXd& cross) {
   for (GramPlan::PairSums& ps : plan_->pairs) std::fill(ps.sums.begin(), ps.sums.end(), 0.0);
 }
 
+PieceWindows::PieceWindows(int signals, Eigen::Index history, Eigen::Index longest_piece)
+    : history_(history),
+      size_(history + longest_piece),
+      buffers_(static_cast<std::size_t>(signals)),
+      whole_(static_cast<std::size_t>(signals), nullptr),
+      at_(static_cast<std::size_t>(signals), nullptr),
+      read_(static_cast<std::size_t>(signals), nullptr) {}
+
+void PieceWindows::Allocate(int s) {
+  auto& b = buffers_[static_cast<std::size_t>(s)];
+  b.assign(static_cast<std::size_t>(size_), 0.0);
+  at_[static_cast<std::size_t>(s)] = b.data() + history_;
+  read_[static_cast<std::size_t>(s)] = b.data() + history_;
+}
+
+void PieceWindows::SetWhole(int s, const double* whole) {
+  whole_[static_cast<std::size_t>(s)] = whole;
+}
+
+void PieceWindows::Begin(Eigen::Index t0) {
+  for (std::size_t s = 0; s < whole_.size(); ++s) {
+    if (whole_[s] != nullptr) read_[s] = whole_[s] + t0;
+  }
+}
+
+void PieceWindows::Shift(Eigen::Index len) {
+  for (std::size_t s = 0; s < buffers_.size(); ++s) {
+    if (buffers_[s].empty()) continue;
+    double* p = at_[s];
+    std::copy(p + len - history_, p + len, p - history_);
+  }
+}
+
 QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& columns,
                                             const double* y, Eigen::Index t_begin,
                                             Eigen::Index t_end) {

@@ -108,6 +108,30 @@ class StreamedLaggedGram {
   Eigen::VectorXd cross_;
 };
 
+// The signals of a StreamedLaggedGram pass: produced ones in windows of history + one piece
+// (at(s) is the piece's first sample, history samples before it), data held whole read in
+// place.
+class PieceWindows {
+ public:
+  PieceWindows(int signals, Eigen::Index history, Eigen::Index longest_piece);
+  void Allocate(int s);                      // s is produced piece by piece
+  void SetWhole(int s, const double* whole);  // s is held whole: sample t at whole[t]
+  void Begin(Eigen::Index t0);                // the piece starting at sample t0
+  double* at(int s) { return at_[static_cast<std::size_t>(s)]; }
+  const std::vector<const double*>& read() const { return read_; }
+  // After a piece of len samples: its last history samples become the next one's history.
+  void Shift(Eigen::Index len);
+  Eigen::Index history() const { return history_; }
+
+ private:
+  Eigen::Index history_;
+  Eigen::Index size_;
+  std::vector<std::vector<double>> buffers_;
+  std::vector<const double*> whole_;
+  std::vector<double*> at_;
+  std::vector<const double*> read_;
+};
+
 // Least squares of y(t) on the lagged columns over t = t_begin .. t_end-1 for a start, by the
 // normal equations from LaggedGram (O(N x lags) instead of the O(N d^2) of a QR on the
 // regressor): a start only has to lie in the basin of the optimum, which the minimiser then

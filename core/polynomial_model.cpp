@@ -238,15 +238,13 @@ Eigen::VectorXd PolynomialModel::Residuals(const Eigen::Ref<const Eigen::VectorX
   RequireInputs(u.cols());
   if (u.rows() != y.size()) throw std::invalid_argument("input and output lengths differ");
   const Eigen::Index n = y.size();
+  // y and the columns of u are contiguous (Ref's inner stride 1): read in place.
   Eigen::VectorXd v(n);
-  const Eigen::VectorXd yy = y;
-  FilterRaw(a_.data(), static_cast<int>(a_.size()), One().data(), 1, 0, yy.data(), v.data(), n);
+  FilterRaw(a_.data(), static_cast<int>(a_.size()), One().data(), 1, 0, y.data(), v.data(), n);
   Eigen::VectorXd w(n);
-  Eigen::VectorXd ui(n);
   for (int i = 0; i < nu(); ++i) {
-    ui = u.col(i);
     FilterRaw(b_[i].data(), nb(i), f_[i].data(), static_cast<int>(f_[i].size()), nk_[i],
-              ui.data(), w.data(), n);
+              u.col(i).data(), w.data(), n);
     v -= w;
   }
   Eigen::VectorXd e(n);
