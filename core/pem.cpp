@@ -44,8 +44,7 @@ Eigen::VectorXd PredictorDenominator(const PolynomialModel& m) {
 // residual vector gave before the pass was streamed, bit for bit.
 class SquaredNormInEigenOrder {
  public:
-  explicit SquaredNormInEigenOrder(Eigen::Index size)
-      : size_(size), bulk_((size / 4) * 4) {}
+  explicit SquaredNormInEigenOrder(Eigen::Index size) : size_(size), bulk_((size / 4) * 4) {}
   // x[0, len) are entries i0 .. i0 + len - 1.
   void Add(const double* x, Eigen::Index i0, Eigen::Index len) {
     Eigen::Index j = 0;
@@ -151,7 +150,8 @@ class Problem {
     for (int sgn = 0; sgn < signals_; ++sgn) {
       if (!used_[static_cast<std::size_t>(sgn)]) continue;
       windows_[static_cast<std::size_t>(sgn)].assign(static_cast<std::size_t>(window), 0.0);
-      at_[static_cast<std::size_t>(sgn)] = windows_[static_cast<std::size_t>(sgn)].data() + history_;
+      at_[static_cast<std::size_t>(sgn)] =
+          windows_[static_cast<std::size_t>(sgn)].data() + history_;
     }
     at_read_.assign(at_.begin(), at_.end());
   }
@@ -265,8 +265,7 @@ class Problem {
   int n_ic_ = 0;
   const double* y_ = nullptr;
   std::vector<const double*> u_;
-  int kV_ = 0, kE_ = 0, kImpulse_ = -1, kTau_ = -1, kA_ = 0, kC_ = 0, kD_ = 0, kIc_ = 0,
-      kTmp_ = 0;
+  int kV_ = 0, kE_ = 0, kImpulse_ = -1, kTau_ = -1, kA_ = 0, kC_ = 0, kD_ = 0, kIc_ = 0, kTmp_ = 0;
   std::vector<int> kW_, kB_, kF_;
   int signals_ = 0;
   std::unique_ptr<StreamedLaggedGram> gram_;

@@ -1,8 +1,10 @@
 #include "core/polynomial_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -97,6 +99,57 @@ TEST(PolynomialFilterTest, FilterRaw2IsTwoFilterRawCalls) {
   }
 }
 
+// A FilterStream run over random pieces, keeping only the history the numerator reads, gives
+// the outputs of one FilterRaw call over the whole signal exactly (tolerance 0), alone and in
+// pairs, for every order and delay.
+TEST(PolynomialFilterTest, FilterStreamInPiecesIsFilterRaw) {
+  std::mt19937 rng(12);
+  const Eigen::Index n = 3000;
+  const Eigen::VectorXd x1 = Random(n, rng);
+  const Eigen::VectorXd x2 = Random(n, rng);
+  std::uniform_real_distribution<double> pole(-0.9, 0.9);
+  std::uniform_int_distribution<Eigen::Index> piece(1, 700);
+  for (int na = 0; na <= 11; ++na) {
+    for (int delay = 0; delay <= 3; ++delay) {
+      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
+      for (int k = 0; k < na; ++k) {
+        Eigen::VectorXd factor(2);
+        factor << 1.0, -pole(rng);
+        den = PolyMultiply(den, factor);
+      }
+      den *= 0.7;
+      const Eigen::VectorXd num = (na % 4 == 0 && delay == 0) ? Eigen::VectorXd::Ones(1)
+                                                              : Random(1 + (na + delay) % 10, rng);
+      const int nl = static_cast<int>(num.size());
+      const int dl = static_cast<int>(den.size());
+      Eigen::VectorXd y1(n), y2(n);
+      FilterRaw(num.data(), nl, den.data(), dl, delay, x1.data(), y1.data(), n);
+      FilterRaw(num.data(), nl, den.data(), dl, delay, x2.data(), y2.data(), n);
+      // The inputs arrive in windows holding `kept` samples before each piece.
+      const Eigen::Index kept = delay + nl - 1;
+      FilterStream one(num.data(), nl, den.data(), dl, delay);
+      FilterStream two(num.data(), nl, den.data(), dl, delay);
+      Eigen::VectorXd z(n), z1(n), z2(n);
+      for (Eigen::Index t0 = 0; t0 < n;) {
+        const Eigen::Index len = std::min(piece(rng), n - t0);
+        std::vector<double> w1(static_cast<std::size_t>(kept + len), 0.0), w2 = w1;
+        for (Eigen::Index j = -std::min(t0, kept); j < len; ++j) {
+          w1[static_cast<std::size_t>(kept + j)] = x1(t0 + j);
+          w2[static_cast<std::size_t>(kept + j)] = x2(t0 + j);
+        }
+        const Eigen::Index avail = std::min(t0, kept);
+        one.Run(w1.data() + kept, avail, z.data() + t0, len);
+        two.Run2(w1.data() + kept, avail, z1.data() + t0, x2.data() + t0, t0, z2.data() + t0,
+                 len);
+        t0 += len;
+      }
+      EXPECT_TRUE(AllNearAbs(z, y1, 0.0)) << "na=" << na << " delay=" << delay;
+      EXPECT_TRUE(AllNearAbs(z1, y1, 0.0)) << "na=" << na << " delay=" << delay;
+      EXPECT_TRUE(AllNearAbs(z2, y2, 0.0)) << "na=" << na << " delay=" << delay;
+    }
+  }
+}
+
 TEST(PolynomialFilterTest, RootsRoundTripAndReflection) {
   Eigen::VectorXcd roots(3);
   roots << std::complex<double>(0.5, 0.3), std::complex<double>(0.5, -0.3), 2.0;
@@ -147,6 +200,53 @@ TEST(PolynomialFilterTest, LaggedGramMatchesDenseProducts) {
     const Eigen::VectorXd expected_cross = j.transpose() * target.tail(rows);
     EXPECT_TRUE(AllNearAbs(gram, expected_gram, 1e-9)) << "t_begin=" << t_begin;
     EXPECT_TRUE(AllNearAbs(cross, expected_cross, 1e-9)) << "t_begin=" << t_begin;
+  }
+}
+
+// StreamedLaggedGram fed piece by piece from windows of history() samples gives LaggedGram's
+// gram and cross exactly (tolerance 0): several signals, a signal that is also the target,
+// lags 0-6, records that are one piece (short) and many, several begin offsets.
+TEST(PolynomialFilterTest, StreamedLaggedGramIsLaggedGram) {
+  std::mt19937 rng(13);
+  std::uniform_int_distribution<int> lag(0, 6);
+  std::uniform_int_distribution<int> signal(0, 3);
+  for (Eigen::Index n : {40, 500, 2100, 4500, 9001}) {
+    std::vector<Eigen::VectorXd> s;
+    for (int k = 0; k < 4; ++k) s.push_back(Random(n, rng));
+    for (int trial = 0; trial < 6; ++trial) {
+      const int target = trial % 2 == 0 ? 3 : 0;  // 0 also has columns
+      std::vector<StreamColumn> stream_cols;
+      std::vector<LaggedColumn> cols;
+      for (int j = 0; j < 2 + trial; ++j) {
+        const StreamColumn c{signal(rng) % 3, lag(rng), j % 2 == 0 ? 1.0 : -0.5};
+        stream_cols.push_back(c);
+        cols.push_back({s[static_cast<std::size_t>(c.signal)].data(), c.lag, c.scale});
+      }
+      const Eigen::Index t_begin = trial % 3 == 0 ? 0 : trial;
+      Eigen::MatrixXd gram, streamed_gram;
+      Eigen::VectorXd cross, streamed_cross;
+      LaggedGram(cols, s[static_cast<std::size_t>(target)].data(), t_begin, n, gram, cross);
+      StreamedLaggedGram streamed(stream_cols, 4, target, t_begin, n);
+      const Eigen::Index h = streamed.history();
+      std::vector<std::vector<double>> windows(4);
+      for (int c = 0; c < streamed.pieces(); ++c) {
+        const Eigen::Index t0 = streamed.piece_begin(c);
+        const Eigen::Index len = streamed.piece_begin(c + 1) - t0;
+        std::vector<const double*> at;
+        for (std::size_t k = 0; k < 4; ++k) {
+          windows[k].assign(static_cast<std::size_t>(h + len), 0.0);
+          for (Eigen::Index j = -std::min(t0, h); j < len; ++j) {
+            windows[k][static_cast<std::size_t>(h + j)] = s[k](t0 + j);
+          }
+          at.push_back(windows[k].data() + h);
+        }
+        streamed.Add(c, at);
+      }
+      streamed.Finish(streamed_gram, streamed_cross);
+      EXPECT_TRUE(AllNearAbs(streamed_gram, gram, 0.0)) << "n=" << n << " trial=" << trial;
+      EXPECT_TRUE(AllNearAbs(streamed_cross, cross, 0.0)) << "n=" << n << " trial=" << trial;
+      if (n >= 4500) EXPECT_GT(streamed.pieces(), 1);
+    }
   }
 }
 
