@@ -245,7 +245,9 @@ TEST(PolynomialFilterTest, StreamedLaggedGramIsLaggedGram) {
       streamed.Finish(streamed_gram, streamed_cross);
       EXPECT_TRUE(AllNearAbs(streamed_gram, gram, 0.0)) << "n=" << n << " trial=" << trial;
       EXPECT_TRUE(AllNearAbs(streamed_cross, cross, 0.0)) << "n=" << n << " trial=" << trial;
-      if (n >= 4500) EXPECT_GT(streamed.pieces(), 1);
+      if (n >= 4500) {
+        EXPECT_GT(streamed.pieces(), 1);
+      }
     }
   }
 }
