@@ -258,8 +258,6 @@ FilterStream::FilterStream(const double* num, int num_len, const double* den, in
   for (int k = 1; k <= na_; ++k) da_[k] = den[k] / d0;
 }
 
-void FilterStream::Reset() { std::fill(history_.begin(), history_.end(), 0.0); }
-
 void FilterStream::Run(const double* x, Eigen::Index available, double* y, Eigen::Index len) {
   double* h = history_.data();
   for (Eigen::Index j0 = 0; j0 < len; j0 += kFilterBlock) {

@@ -40,8 +40,6 @@ class FilterStream {
   void Run(const double* x, Eigen::Index available, double* y, Eigen::Index len);
   void Run2(const double* x1, Eigen::Index available1, double* y1, const double* x2,
             Eigen::Index available2, double* y2, Eigen::Index len);
-  // Back to rest, for a new signal.
-  void Reset();
 
  private:
   int num_len_;
