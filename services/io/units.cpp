@@ -51,8 +51,10 @@ constexpr std::array kUnits{
 
 std::string Described(std::string_view unit) {
   const std::optional<PhysicalUnit> known = FindPhysicalUnit(unit);
-  std::string text = "'" + std::string(unit) + "'";
-  if (known) text += " (" + std::string(ToString(known->quantity)) + ")";
+  // Appended piece by piece: GCC 12 warns falsely (-Wstringop-overflow) on "'" + std::string.
+  std::string text(1, '\'');
+  text.append(unit).push_back('\'');
+  if (known) text.append(" (").append(ToString(known->quantity)).push_back(')');
   return text;
 }
 
