@@ -41,7 +41,7 @@ LearningOrigin LearningOriginFromString(const std::string& name) {
   if (name == "none") return LearningOrigin::kNone;
   if (name == "drifting") return LearningOrigin::kDrifting;
   if (name == "always") return LearningOrigin::kAlways;
-  throw std::invalid_argument("unknown learning origin '" + name + "' (none | drifting | always)");
+  throw std::invalid_argument("unknown value '" + name + "' (none | drifting | always)");
 }
 
 bool LearningOptions::Validate(std::string* error) const {

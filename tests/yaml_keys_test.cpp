@@ -100,6 +100,13 @@ TEST(YamlKeys, ABadValueIsNamedOnce) {
   EXPECT_NE(number.find("got 'fast' (line 2)"), std::string::npos) << number;
 }
 
+// A "when" setting names its own key, not the option it shares its values with.
+TEST(YamlKeys, ASharedValueTypeNamesItsOwnKey) {
+  EXPECT_EQ(CampaignError("correction:\n  learning:\n    frames: purple\n"),
+            "c.yaml: correction.learning.frames: unknown value 'purple' (none | drifting | always) "
+            "(line 3)");
+}
+
 // Malformed YAML reads the same from every reader: the file, "malformed YAML", the line and
 // column of the fault, then yaml-cpp's own words.
 TEST(YamlKeys, MalformedYamlNamesTheLineAndColumnInEveryReader) {
