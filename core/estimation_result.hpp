@@ -26,6 +26,7 @@ struct EstimationSummary {
   double initial_loss = 0.0;   // V at the start, (1/N) sum e^2
   double loss = 0.0;           // V at the end
   double wall_s = 0.0;         // wall-clock time of the estimation
+  double cpu_s = 0.0;          // processor time of the estimation (every thread of the process)
 
   // "PEM (Levenberg-Marquardt): converged after 12 iterations (1 start), loss 0.0123 (from
   // 0.0456): relative loss decrease below 1e-10".

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -47,6 +48,12 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// Processor time since `start` (std::clock: the whole process, every thread), so that a fit's
+// cost compares across machines and loads where its wall time does not.
+double CpuSecondsSince(std::clock_t start) {
+  return static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
+}
+
 FitScores NotScored(Eigen::Index ny) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   FitScores s{nan, nan, nan, Eigen::VectorXd::Constant(ny, nan), Eigen::VectorXd::Constant(ny, nan),
@@ -71,11 +78,13 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
     c.family = &FindModelFamily(spec);
     c.spec = std::move(spec);
     const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu_start = std::clock();
     try {
       FitResult fit = c.family->fit(c.spec, estimation);
       c.model = std::move(fit.model);
       c.summary = fit.summary;
       c.summary.wall_s = SecondsSince(start);
+      c.summary.cpu_s = CpuSecondsSince(cpu_start);
       c.estimation = ScoreModel(*c.model, estimation, options.scoring);
       c.validation = &validation == &estimation ? c.estimation
                                                 : ScoreModel(*c.model, validation, options.scoring);
@@ -92,6 +101,7 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
         c.estimation = NotScored(estimation.ny());
         c.validation = NotScored(estimation.ny());
         c.summary.wall_s = SecondsSince(start);
+        c.summary.cpu_s = CpuSecondsSince(cpu_start);
       }
     }
     if (options.on_fitted) options.on_fitted(c);

@@ -89,7 +89,7 @@ TEST_F(IdentifyCommandTest, JsonToStdoutFollowsTheContract) {
   for (const char* key : {"\"schema\": \"rigloop.identify/1\"", "\"samples\": 600", "\"ts\": 0.01",
                           "\"structure\": \"OE\"", "\"noise_variance\"", "\"parameter_std\"",
                           "\"prediction1\"", "\"r2_percent\"", "\"aicc\"", "\"fpe\"", "\"wall_s\"",
-                          "\"ranking\"", "\"F\": [1,"}) {
+                          "\"cpu_s\"", "\"ranking\"", "\"F\": [1,"}) {
     EXPECT_NE(j.find(key), std::string::npos) << key << " missing in " << j;
   }
   // Models in command-line order; OE (the true structure) ranks first on validation fit.

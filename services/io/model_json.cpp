@@ -77,6 +77,7 @@ void WriteCandidateJson(JsonWriter& json, const core::CandidateFit& c) {
   json.Field("bic", c.criteria.bic);
   json.Field("fpe", c.criteria.fpe);
   json.Field("wall_s", c.summary.wall_s);
+  json.Field("cpu_s", c.summary.cpu_s);
   json.EndObject();
 }
 

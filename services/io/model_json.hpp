@@ -31,7 +31,8 @@ class JsonModelWriter final : public core::ModelWriter {
 
 // {"spec", "structure", <family fields>, "noise_variance", "loss", "iterations", "status",
 //  ["message" when failed], "fit": {"estimation": {"simulation", "prediction1"}, "validation":
-//  {...}}, "r2_percent": {"estimation", "validation"}, "aic", "aicc", "bic", "fpe", "wall_s"}.
+//  {...}}, "r2_percent": {"estimation", "validation"}, "aic", "aicc", "bic", "fpe", "wall_s",
+//  "cpu_s"}.
 // With several outputs the scores are arrays, one entry per output.
 void WriteCandidateJson(JsonWriter& json, const core::CandidateFit& candidate);
 

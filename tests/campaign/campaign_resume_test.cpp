@@ -109,6 +109,17 @@ class CampaignResume : public ::testing::Test {
     return ReadText(dir + "/summary.json");
   }
 
+  // Stopped after iteration 0 and after iteration 2 (in root/after_0 and root/after_2) and
+  // resumed, the campaign's summary equals `uninterrupted` field by field.
+  void ExpectResumesEqual(const std::string& root, const std::string& uninterrupted) {
+    for (const int stop_after : {0, 2}) {
+      const std::string resumed = Campaign(root + "/after_" + std::to_string(stop_after), stop_after);
+      EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
+          << "resumed after iteration " << stop_after << ":\n"
+          << resumed;
+    }
+  }
+
   Eigen::VectorXd reference_;
   double fs_ = 0.0;
   CampaignSettings settings_;
@@ -121,13 +132,7 @@ TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBi
   ASSERT_FALSE(uninterrupted.empty());
   // The summary has something to compare: the fatigue ratios are there, not null.
   ASSERT_NE(uninterrupted.find("\"damage_ratio\""), std::string::npos) << uninterrupted;
-  for (const int stop_after : {0, 2}) {
-    const std::string dir = root + "/after_" + std::to_string(stop_after);
-    const std::string resumed = Campaign(dir, stop_after);
-    EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
-        << "resumed after iteration " << stop_after << ":\n"
-        << resumed;
-  }
+  ExpectResumesEqual(root, uninterrupted);
   std::filesystem::remove_all(root);
 }
 
@@ -142,13 +147,7 @@ TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
   const std::string uninterrupted = Campaign(root + "/whole", -1);
   ASSERT_FALSE(uninterrupted.empty());
   EXPECT_TRUE(std::filesystem::exists(root + "/whole/trajectory.csv"));
-  for (const int stop_after : {0, 2}) {
-    const std::string dir = root + "/after_" + std::to_string(stop_after);
-    const std::string resumed = Campaign(dir, stop_after);
-    EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
-        << "resumed after iteration " << stop_after << ":\n"
-        << resumed;
-  }
+  ExpectResumesEqual(root, uninterrupted);
   std::filesystem::remove_all(root);
 }
 

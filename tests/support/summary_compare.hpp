@@ -1,8 +1,8 @@
 // Two campaign summaries (summary.json, rigloop.campaign/2) compared field by field: every
 // number bit for bit (the resume promise is the uninterrupted run's result exactly, and both
 // are written with 17 significant digits), every text and flag equal, the same members in the
-// same order; wall times (`wall_s`, `timing_s`, and a multi-channel summary's `wall_time_s`) are
-// the only fields left out.
+// same order; wall and processor times (`wall_s`, a fit's `cpu_s`, `timing_s`, and a multi-channel summary's
+// `wall_time_s`) are the only fields left out.
 #pragma once
 
 #include <cstring>
@@ -14,7 +14,7 @@
 namespace rigloop::testing {
 
 inline bool WallTime(const std::string& key) {
-  return key == "wall_s" || key == "timing_s" || key == "wall_time_s";
+  return key == "wall_s" || key == "cpu_s" || key == "timing_s" || key == "wall_time_s";
 }
 
 // The first difference between `a` and `b` below `path` ("iterations[2].gain: 0.5 vs 0.25"), or
