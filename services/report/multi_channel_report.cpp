@@ -15,6 +15,7 @@
 #include "core/drive_check.hpp"
 #include "correction/error_metrics.hpp"
 #include "correction/fatigue.hpp"
+#include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "correction/psd.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
@@ -60,7 +61,11 @@ struct Data {
   std::optional<io::TimeHistory> reference, best_response;
   int best_index = -1;
   correction::EvaluationWindow window;
+  // campaign.yaml as the campaign read it: its Welch segments, band and coherence threshold.
+  std::optional<MultiChannelCampaignConfig> config;
   correction::WelchOptions welch;
+  // identification.csv: the identification run's drives and controlled responses.
+  std::optional<io::TimeHistory> identification;
   std::string outcome = "unknown", message;
 
   void Try(const std::string& what, const std::function<void()>& f) {
@@ -97,14 +102,12 @@ void LoadTracking(Data& d) {
     return;
   }
   d.window = {0, d.reference->values.rows()};
-  d.Try("campaign.yaml", [&] {
-    const MultiChannelCampaignConfig config = ParseMultiChannelCampaignConfig(
-        io::ReadTextFile(d.Path("campaign.yaml"), "the campaign settings"), "campaign.yaml");
-    d.welch = config.settings.welch;
+  if (!d.config) return;
+  d.Try("the evaluation window", [&] {
     std::vector<correction::DriveChannelLimits> limits;
     for (const auto& drive : d.drives) limits.push_back({drive.name, drive.limits});
     d.window = correction::RequireUsableMultiChannelReference(
-        d.reference->values, d.fs, limits, d.reference->names, config.settings.correction);
+        d.reference->values, d.fs, limits, d.reference->names, d.config->settings.correction);
   });
 }
 
@@ -155,6 +158,17 @@ Data Load(const std::string& dir) {
   if (d.Has("drive_final.csv")) {
     d.Try("drive_final.csv", [&] {
       d.final_drive = io::ReadTimeHistory(d.Path("drive_final.csv"), io::TimeHistoryFormat::kCsv);
+    });
+  }
+  d.Try("campaign.yaml", [&] {
+    d.config = ParseMultiChannelCampaignConfig(
+        io::ReadTextFile(d.Path("campaign.yaml"), "the campaign settings"), "campaign.yaml");
+    d.welch = d.config->settings.welch;
+  });
+  if (d.Has("identification.csv")) {
+    d.Try("identification.csv", [&] {
+      d.identification =
+          io::ReadTimeHistory(d.Path("identification.csv"), io::TimeHistoryFormat::kCsv);
     });
   }
   LoadTracking(d);
@@ -441,6 +455,107 @@ std::string FatigueFigure(const Data& d) {
                 "largest cycles most.");
 }
 
+
+// The identification run's H1 matrix as the campaign estimated it (identification.csv, the
+// Welch segments of campaign.yaml): per controlled channel |H| from every drive, and every
+// channel's multiple coherence with the threshold the campaign trusts bins above.
+std::string FrfFigure(const Data& d) {
+  const char* title = "The rig's frequency-response matrix (identification run, H1)";
+  if (!d.identification || !d.config || !(d.fs > 0)) {
+    return Figure("fig-frf", title, Missing("identification.csv, campaign.yaml or rig.yaml"),
+                  "No frequency response.");
+  }
+  const io::TimeHistory& id = *d.identification;
+  // Its columns: the corrected drives (campaign.yaml's, else every drive of the rig), then the
+  // controlled responses.
+  const auto nd = static_cast<Eigen::Index>(d.config->drives.empty() ? d.drives.size()
+                                                                      : d.config->drives.size());
+  const Eigen::Index nr = static_cast<Eigen::Index>(id.names.size()) - nd;
+  if (nd == 0 || nr <= 0) {
+    return Figure("fig-frf", title,
+                  Missing("the drive and response columns of identification.csv"),
+                  "No frequency response.");
+  }
+  std::vector<std::string> drive_names(id.names.begin(), id.names.begin() + nd);
+  std::vector<std::string> response_names(id.names.begin() + nd, id.names.end());
+  const MultiChannelCampaignSettings& settings = d.config->settings;
+  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
+      id.values.leftCols(nd), id.values.rightCols(nr), d.fs, drive_names, response_names,
+      settings.welch);
+  // The bins drawn and scored: excited, above 0 Hz, up to the excitation's band edge.
+  std::vector<Eigen::Index> bins;
+  for (Eigen::Index k = 1; k < h1.frequency_hz.size(); ++k) {
+    if (h1.excited(k) > 0.0 && h1.frequency_hz(k) <= settings.excitation.band_high_hz) {
+      bins.push_back(k);
+    }
+  }
+  if (bins.empty()) {
+    return Figure("fig-frf", title, Missing("an excited bin below the excitation's band edge"),
+                  "No frequency response.");
+  }
+  const auto count = static_cast<Eigen::Index>(bins.size());
+  const auto bin = [&bins](Eigen::Index i) { return bins[static_cast<std::size_t>(i)]; };
+  Eigen::VectorXd f(count);
+  for (Eigen::Index i = 0; i < count; ++i) f(i) = h1.frequency_hz(bin(i));
+  const double threshold = settings.coherence_threshold;
+  std::string body = "<table class=\"frf\"><tr><th>channel</th><th>bins with multiple coherence "
+                     ">= " + Fmt("%.2f", threshold) + "</th><th>mean multiple coherence</th></tr>";
+  std::vector<PlotSeries> coherence;
+  std::string plots;
+  for (Eigen::Index r = 0; r < nr; ++r) {
+    const std::string& channel = response_names[static_cast<std::size_t>(r)];
+    const Display show = DisplayOf(d, channel);
+    Eigen::VectorXd gamma(count);
+    std::vector<PlotSeries> series;
+    for (Eigen::Index j = 0; j < nd; ++j) {
+      Eigen::VectorXd magnitude(count);
+      for (Eigen::Index i = 0; i < count; ++i) {
+        // Per mm of drive: the drives are displacements in metres.
+        const Eigen::MatrixXcd& g = h1.response[static_cast<std::size_t>(bin(i))];
+        magnitude(i) = std::abs(g(r, j)) * show.factor / 1e3;
+      }
+      series.push_back({"from " + drive_names[static_cast<std::size_t>(j)], f, magnitude,
+                        Colour(static_cast<std::size_t>(j))});
+    }
+    Eigen::Index coherent = 0;
+    for (Eigen::Index i = 0; i < count; ++i) {
+      gamma(i) = h1.multiple_coherence(bin(i), r);
+      if (gamma(i) >= threshold) ++coherent;
+    }
+    const double fraction = static_cast<double>(coherent) / static_cast<double>(count);
+    body += "<tr><th>" + XmlEscape(channel) + "</th><td data-key=\"frf." + XmlEscape(channel) +
+            ".coherent_fraction\" data-value=\"" + Exact(fraction) + "\">" +
+            Fmt("%.1f", 100.0 * fraction) + " %</td><td>" + Fmt("%.3f", gamma.mean()) +
+            "</td></tr>";
+    coherence.push_back({channel, f, gamma, Colour(static_cast<std::size_t>(r))});
+    PlotOptions o;
+    o.x_label = "frequency (Hz)";
+    o.y_label = "|H| " + channel + " (" + show.unit + "/mm)";
+    o.log_x = true;
+    o.log_y = true;
+    o.height = 220;
+    plots += "<h3>" + XmlEscape(channel) + "</h3>" + RenderSvgPlot(o, series);
+  }
+  body += "</table>";
+  PlotOptions o;
+  o.x_label = "frequency (Hz)";
+  o.y_label = "multiple coherence";
+  o.log_x = true;
+  o.y_min = 0.0;
+  o.y_max = 1.0;
+  o.height = 220;
+  o.lines.push_back({threshold, "trusted above " + Fmt("%.2f", threshold)});
+  body += RenderSvgPlot(o, coherence) + plots;
+  return Figure("fig-frf", title, body,
+                "How each controlled channel answers every drive (the H1 estimate of the "
+                "identification run, " + std::to_string(h1.segments) + " Welch segments of " +
+                std::to_string(settings.welch.segment_length) + " samples, excited bins up to "
+                "the excitation's " + Fmt("%.0f", settings.excitation.band_high_hz) +
+                " Hz): curves from the other drives close to a channel's own say the rig is "
+                "coupled there; where the multiple coherence is below the threshold the "
+                "campaign did not trust the measurement (noise, nonlinearity, or no energy).");
+}
+
 }  // namespace
 
 bool IsMultiChannelCampaignDir(const std::string& dir) {
@@ -464,6 +579,7 @@ std::string MultiChannelReportXhtml(const std::string& dir) {
   add("psd", [&] { return PsdFigure(d); });
   add("fatigue", [&] { return FatigueFigure(d); });
   add("limits", [&] { return LimitsFigure(d); });
+  add("frequency response", [&] { return FrfFigure(d); });
   const bool good = d.outcome == "converged" || d.outcome == "at_floor" ||
                     d.outcome == "stalled" || d.outcome == "max_iterations";
   const std::string name = XmlEscape(fs::path(dir).filename().string());

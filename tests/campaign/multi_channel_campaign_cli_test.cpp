@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "correction/fatigue.hpp"
+#include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
@@ -163,7 +164,7 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
   const std::string report = ReadText(dir + "/report.html");
   for (const char* id : {"id=\"fig-summary\"", "id=\"fig-convergence\"", "id=\"fig-tracking\"",
                          "id=\"fig-psd\"", "id=\"fig-fatigue\"", "id=\"fig-limits\"",
-                         "front.displacement (mm)", "Outcome: <b>max_iterations</b>"}) {
+                         "id=\"fig-frf\"", "front.displacement (mm)", "Outcome: <b>max_iterations</b>"}) {
     EXPECT_NE(report.find(id), std::string::npos) << id;
   }
   EXPECT_EQ(report.find("Not available"), std::string::npos);
@@ -206,6 +207,28 @@ TEST(MultiChannelCampaignCli, TwoPostDisplacementsEndToEnd) {
                 f.damage_ratio[k])
           << channel << " m index " << k;
     }
+  }
+  // The frequency-response figure is the H1 of identification.csv with campaign.yaml's Welch
+  // segments: each channel's share of coherent bins up to the excitation's band edge.
+  const services::io::CsvTable id = services::io::ReadCsv(dir + "/identification.csv");
+  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
+      id.values.middleCols(1, 2), id.values.rightCols(2), rig.sample_rate_hz(),
+      {"front.drive", "rear.drive"}, {"front.displacement", "rear.displacement"},
+      config.settings.welch);
+  for (Eigen::Index c = 0; c < 2; ++c) {
+    const std::string channel = c == 0 ? "front.displacement" : "rear.displacement";
+    int bins = 0, coherent = 0;
+    for (Eigen::Index k = 1; k < h1.frequency_hz.size(); ++k) {
+      if (h1.excited(k) > 0.0 && h1.frequency_hz(k) <= config.settings.excitation.band_high_hz) {
+        ++bins;
+        if (h1.multiple_coherence(k, c) >= config.settings.coherence_threshold) ++coherent;
+      }
+    }
+    ASSERT_GT(bins, 0);
+    const double fraction = static_cast<double>(coherent) / bins;
+    EXPECT_EQ(std::stod(data_value("frf." + channel + ".coherent_fraction")), fraction) << channel;
+    // A displacement controlled at its own actuator: coherent over most of the band.
+    EXPECT_GT(fraction, 0.5) << channel;
   }
   for (Eigen::Index c = 0; c < 2; ++c) {
     const std::string name = c == 0 ? "front.drive" : "rear.drive";
