@@ -18,6 +18,7 @@
 #include "rig_sim/road_simulator_dynamics.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/road_rigs.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::rig_sim {
@@ -26,32 +27,10 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-RoadSimulatorConfig TwoPost() {
-  return services::LoadRoadRigConfig(
-      rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
-}
-RoadSimulatorConfig FourPoster() {
-  return services::LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/four_poster.yaml"));
-}
-
-Eigen::Index ChannelIndex(const MultiChannelPlant& rig, const std::string& name) {
-  const auto& channels = rig.response_channels();
-  for (std::size_t i = 0; i < channels.size(); ++i) {
-    if (channels[i].name == name) return static_cast<Eigen::Index>(i);
-  }
-  ADD_FAILURE() << "no response channel " << name;
-  return 0;
-}
-
-// A raised-cosine fade over `fade` samples at both ends, so that a drive starts and ends at rest.
-VectorXd Faded(VectorXd x, Eigen::Index fade) {
-  for (Eigen::Index i = 0; i < fade && i < x.size(); ++i) {
-    const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * static_cast<double>(i) / fade);
-    x[i] *= w;
-    x[x.size() - 1 - i] *= w;
-  }
-  return x;
-}
+using testing::Faded;
+using testing::FourPosterConfig;
+using testing::ResponseChannelIndex;
+using testing::TwoPostConfig;
 
 // A periodic multisine with lines k / period_s on [f_lo, f_hi] (seeded random phases, equal
 // amplitudes, rms `rms`), played for lead_s + period_s + 2 s with 2 s raised-cosine fades, so that
@@ -156,13 +135,13 @@ class RoadSimulatorModes : public ::testing::Test {
 };
 
 TEST_F(RoadSimulatorModes, TwoPostHeavePitchAndWheelHopAreTheAnalyticModes) {
-  const RoadSimulatorConfig config = LightlyDamped(TwoPost());
+  const RoadSimulatorConfig config = LightlyDamped(TwoPostConfig());
   RoadSimulatorRig rig(config);
   const double fs = rig.sample_rate_hz(), a = config.body.cg_to_front_axle_m,
                b = config.body.cg_to_rear_axle_m;
-  const Eigen::Index front = ChannelIndex(rig, "front.displacement");
-  const Eigen::Index body_front = ChannelIndex(rig, "body.front.acceleration");
-  const Eigen::Index body_rear = ChannelIndex(rig, "body.rear.acceleration");
+  const Eigen::Index front = ResponseChannelIndex(rig, "front.displacement");
+  const Eigen::Index body_front = ResponseChannelIndex(rig, "body.front.acceleration");
+  const Eigen::Index body_rear = ResponseChannelIndex(rig, "body.rear.acceleration");
 
   const Replay heave = Play(rig, {1.0, 1.0});
   // The CG's vertical acceleration from the two body points.
@@ -172,7 +151,7 @@ TEST_F(RoadSimulatorModes, TwoPostHeavePitchAndWheelHopAreTheAnalyticModes) {
   EXPECT_NEAR(f_heave, ModeHz(config, "heave"), kTolerance * ModeHz(config, "heave"));
   const double f_hop = PeakFrequencyHz(
       heave.m, heave.samples.col(front),
-      heave.samples.col(ChannelIndex(rig, "wheel.front.acceleration")), fs, 6.0, 25.0);
+      heave.samples.col(ResponseChannelIndex(rig, "wheel.front.acceleration")), fs, 6.0, 25.0);
   EXPECT_NEAR(f_hop, ModeHz(config, "wheel_hop.front"),
               kTolerance * ModeHz(config, "wheel_hop.front"));
 
@@ -186,13 +165,13 @@ TEST_F(RoadSimulatorModes, TwoPostHeavePitchAndWheelHopAreTheAnalyticModes) {
 }
 
 TEST_F(RoadSimulatorModes, FourPosterHeavePitchAndRollAreTheAnalyticModes) {
-  const RoadSimulatorConfig config = LightlyDamped(FourPoster());
+  const RoadSimulatorConfig config = LightlyDamped(FourPosterConfig());
   RoadSimulatorRig rig(config);
   const double fs = rig.sample_rate_hz(), a = config.body.cg_to_front_axle_m,
                b = config.body.cg_to_rear_axle_m;
-  const Eigen::Index fl = ChannelIndex(rig, "front_left.displacement");
+  const Eigen::Index fl = ResponseChannelIndex(rig, "front_left.displacement");
   const auto body = [&](const MatrixXd& s, const char* corner) -> VectorXd {
-    return s.col(ChannelIndex(rig, std::string("body.") + corner + ".acceleration"));
+    return s.col(ResponseChannelIndex(rig, std::string("body.") + corner + ".acceleration"));
   };
   const auto front_mean = [&](const MatrixXd& s) -> VectorXd {
     return 0.5 * (body(s, "front_left") + body(s, "front_right"));

@@ -23,6 +23,7 @@
 #include "services/config/road_rig_config.hpp"
 #include "services/io/csv.hpp"
 #include "tests/support/process.hpp"
+#include "tests/support/road_rigs.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::rig_sim {
@@ -31,37 +32,15 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-RoadSimulatorConfig TwoPost() {
-  return services::LoadRoadRigConfig(
-      rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
-}
-RoadSimulatorConfig FourPoster() {
-  return services::LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/four_poster.yaml"));
-}
-
-Eigen::Index ChannelIndex(const MultiChannelPlant& rig, const std::string& name) {
-  const auto& channels = rig.response_channels();
-  for (std::size_t i = 0; i < channels.size(); ++i) {
-    if (channels[i].name == name) return static_cast<Eigen::Index>(i);
-  }
-  ADD_FAILURE() << "no response channel " << name;
-  return 0;
-}
+using testing::Faded;
+using testing::FourPosterConfig;
+using testing::ResponseChannelIndex;
+using testing::TwoPostConfig;
 
 double Rms(const VectorXd& x) { return std::sqrt(x.squaredNorm() / static_cast<double>(x.size())); }
 
-// A raised-cosine fade over `fade` samples at both ends, so that a drive starts and ends at rest.
-VectorXd Faded(VectorXd x, Eigen::Index fade) {
-  for (Eigen::Index i = 0; i < fade && i < x.size(); ++i) {
-    const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * static_cast<double>(i) / fade);
-    x[i] *= w;
-    x[x.size() - 1 - i] *= w;
-  }
-  return x;
-}
-
 TEST(RoadSimulatorDynamics, AnalyticJacobianMatchesCentralDifferences) {
-  for (const RoadSimulatorConfig& config : {TwoPost(), FourPoster()}) {
+  for (const RoadSimulatorConfig& config : {TwoPostConfig(), FourPosterConfig()}) {
     RoadSimulatorDynamics dynamics(config);
     std::vector<double> rest_spool;
     const VectorXd rest = dynamics.RestState(&rest_spool);
@@ -118,7 +97,7 @@ TEST(RoadSimulatorDynamics, AnalyticJacobianMatchesCentralDifferences) {
 }
 
 TEST(RoadSimulatorRest, ZeroDrivesGiveAResponseAtRestWithinNoise) {
-  for (const RoadSimulatorConfig& config : {TwoPost(), FourPoster()}) {
+  for (const RoadSimulatorConfig& config : {TwoPostConfig(), FourPosterConfig()}) {
     RoadSimulatorRig rig(config);
     const Eigen::Index n = 2048;  // 2 s
     const RoadSimulatorTrace trace =
@@ -165,7 +144,7 @@ TEST(RoadSimulatorModesAnalytic, LinearModesAgreeWithTheQuarterCarFigures) {
   // The coupled modes sit near the quarter-car figures of docs/rig_sim.md: the body modes
   // between the front and rear axles' ride frequencies (within 10 %, heave and pitch mix the
   // two), the wheel hops within 2 % of sqrt((k_s + k_t) / m_u) (the body is nearly still then).
-  for (const RoadSimulatorConfig& c : {TwoPost(), FourPoster()}) {
+  for (const RoadSimulatorConfig& c : {TwoPostConfig(), FourPosterConfig()}) {
     const double f_front = QuarterCarBodyFrequencyHz(c, true),
                  f_rear = QuarterCarBodyFrequencyHz(c, false);
     for (const char* name : {"heave", "pitch"}) {
@@ -218,7 +197,7 @@ VectorXd RoadLike(Eigen::Index n, double fs, double rms, unsigned seed) {
 }
 
 TEST(RoadSimulatorSymmetry, EqualDrivesLeftAndRightGiveNoRoll) {
-  RoadSimulatorRig rig(FourPoster());
+  RoadSimulatorRig rig(FourPosterConfig());
   const double fs = rig.sample_rate_hz();
   const Eigen::Index n = static_cast<Eigen::Index>(8 * fs);
   const VectorXd front = RoadLike(n, fs, 5e-3, 3), rear = RoadLike(n, fs, 5e-3, 4);
@@ -228,7 +207,7 @@ TEST(RoadSimulatorSymmetry, EqualDrivesLeftAndRightGiveNoRoll) {
   for (const char* axle : {"front", "rear"}) {
     const std::string left = std::string("body.") + axle + "_left.acceleration";
     const std::string right = std::string("body.") + axle + "_right.acceleration";
-    const Eigen::Index l = ChannelIndex(rig, left), r = ChannelIndex(rig, right);
+    const Eigen::Index l = ResponseChannelIndex(rig, left), r = ResponseChannelIndex(rig, right);
     const double noise = rig.response_channels()[static_cast<std::size_t>(l)].noise_rms;
     const double difference = Rms(trace.response.samples.col(l) - trace.response.samples.col(r));
     const double motion = Rms(trace.response.samples.col(l));
@@ -241,7 +220,7 @@ TEST(RoadSimulatorSymmetry, EqualDrivesLeftAndRightGiveNoRoll) {
 }
 
 TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
-  RoadSimulatorRig rig(TwoPost());
+  RoadSimulatorRig rig(TwoPostConfig());
   const double fs = rig.sample_rate_hz();
   const Eigen::Index n = static_cast<Eigen::Index>(8 * fs);
   MatrixXd drives = MatrixXd::Zero(n, 2);
@@ -254,7 +233,7 @@ TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
   for (const auto& [name, ratio] :
        {std::pair{"body.rear.acceleration", 20.0}, std::pair{"wheel.rear.acceleration", 3.0},
         std::pair{"rear.force", 3.0}}) {
-    const Eigen::Index c = ChannelIndex(rig, name);
+    const Eigen::Index c = ResponseChannelIndex(rig, name);
     const ResponseChannel& channel = rig.response_channels()[static_cast<std::size_t>(c)];
     VectorXd x = response.samples.col(c);
     x.array() -= x.mean();
@@ -264,12 +243,12 @@ TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
   }
   // The rear actuator holds its pad: its displacement stays within its loop's error (< 0.1 mm)
   // while the front moves 5 mm rms.
-  const VectorXd rear = response.samples.col(ChannelIndex(rig, "rear.displacement"));
+  const VectorXd rear = response.samples.col(ResponseChannelIndex(rig, "rear.displacement"));
   EXPECT_LT(rear.cwiseAbs().maxCoeff(), 1e-4);
 }
 
 TEST(RoadSimulatorDeterminism, SameStreamIsBitIdenticalAnotherGivesFreshNoise) {
-  RoadSimulatorRig rig(TwoPost());
+  RoadSimulatorRig rig(TwoPostConfig());
   const double fs = rig.sample_rate_hz();
   const Eigen::Index n = static_cast<Eigen::Index>(2 * fs);
   MatrixXd drives(n, 2);
@@ -284,7 +263,7 @@ TEST(RoadSimulatorDeterminism, SameStreamIsBitIdenticalAnotherGivesFreshNoise) {
 }
 
 TEST(RoadSimulatorSafety, RefusalsNameTheChannelBeforeAnythingIsPlayed) {
-  RoadSimulatorRig rig(FourPoster());
+  RoadSimulatorRig rig(FourPosterConfig());
   const double fs = rig.sample_rate_hz();
   const Eigen::Index n = 1024;
   const auto refusal = [&](const MatrixXd& drives) -> std::string {
@@ -343,10 +322,10 @@ TEST(RoadRigConfig, BundledFilesSpellOutEveryKey) {
   EXPECT_FALSE(services::IsRoadRigConfig(
       rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml")));
   // The bundled files are the nominal configs of road_simulator_config.hpp.
-  const RoadSimulatorConfig two = TwoPost(), nominal = TwoPostHalfCarConfig();
+  const RoadSimulatorConfig two = TwoPostConfig(), nominal = TwoPostHalfCarConfig();
   EXPECT_EQ(two.front.spring_n_m, nominal.front.spring_n_m);
   EXPECT_EQ(two.rear.damper.rebound_low_n_s_m, nominal.rear.damper.rebound_low_n_s_m);
-  EXPECT_EQ(FourPoster().front.anti_roll_bar_n_m, FourPosterConfig().front.anti_roll_bar_n_m);
+  EXPECT_EQ(FourPosterConfig().front.anti_roll_bar_n_m, FourPosterConfig().front.anti_roll_bar_n_m);
 }
 
 TEST(RoadRigConfig, ErrorsNameTheKey) {
@@ -390,7 +369,7 @@ TEST(RoadRigConfig, ErrorsNameTheKey) {
 TEST(RoadSimulatorCli, SimulatePlaysNamedDriveColumnsAndRefusesNamingTheChannel) {
   const std::string dir = rigloop::testing::TempDir("road_simulate");
   const std::string rig_file = rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml");
-  RoadSimulatorRig rig(TwoPost());
+  RoadSimulatorRig rig(TwoPostConfig());
   const double fs = rig.sample_rate_hz();
   const Eigen::Index n = 1024;
   MatrixXd drives(n, 2);
