@@ -111,7 +111,12 @@ struct CvodeSolver::Impl {
     const double* atol = NV_DATA_S(self->abstol.get());
     double* w = NV_DATA_S(ewt);
     const double rtol = self->relative_tolerance;
-    for (int i = 0; i < self->n; ++i) w[i] = 1.0 / (rtol * std::abs(yd[i]) + atol[i]);
+    const auto weigh = [&](int i) { w[i] = 1.0 / (rtol * std::abs(yd[i]) + atol[i]); };
+    if (self->n == 5) {  // the MSP25's hydraulics: a loop of known length
+      for (int i = 0; i < 5; ++i) weigh(i);
+    } else {
+      for (int i = 0; i < self->n; ++i) weigh(i);
+    }
     return 0;
   }
 

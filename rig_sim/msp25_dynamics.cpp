@@ -1,6 +1,7 @@
 #include "rig_sim/msp25_dynamics.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -400,17 +401,36 @@ Eigen::VectorXd HydraulicSubsystem::Gather(const Eigen::VectorXd& full) const {
 
 void HydraulicSubsystem::Scatter(const Eigen::Ref<const Eigen::VectorXd>& reduced,
                                  Eigen::VectorXd* full) const {
-  for (int i = 0; i < count_; ++i) (*full)[FullIndex(i)] = reduced[i];
+  // As Rhs: the first kCount contiguous, then the crosshead's two.
+  assert(reduced.size() == count_);
+  const double* r = reduced.data();
+  double* f = full->data();
+  for (int i = 0; i < kCount; ++i) f[kOffset + i] = r[i];
+  if (count_ > kCount) {
+    f[kFramePosition] = r[kCount];
+    f[kFrameVelocity] = r[kCount + 1];
+  }
 }
 
 bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
   full_[kSpool] = track_->Position(t);
   full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
-  for (int i = 0; i < count_; ++i) full_[FullIndex(i)] = y[i];
+  // The first kCount reduced states are contiguous in the full vector (FullIndex), the crosshead's
+  // two follow the filters'.
+  const bool frame = count_ > kCount;
+  for (int i = 0; i < kCount; ++i) full_[kOffset + i] = y[i];
+  if (frame) {
+    full_[kFramePosition] = y[kCount];
+    full_[kFrameVelocity] = y[kCount + 1];
+  }
   // Only the hydraulic and mechanical derivatives: the spool's and the filters' are not needed.
   double f_gas = 0.0;
   if (!dynamics_->HydraulicRhs(t, full_, full_dot_, &f_gas)) return false;
-  for (int i = 0; i < count_; ++i) ydot[i] = full_dot_[FullIndex(i)];
+  for (int i = 0; i < kCount; ++i) ydot[i] = full_dot_[kOffset + i];
+  if (frame) {
+    ydot[kCount] = full_dot_[kFramePosition];
+    ydot[kCount + 1] = full_dot_[kFrameVelocity];
+  }
   return true;
 }
 

@@ -149,7 +149,10 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   // force and its rate at the period's ends.
   const double omega_aa =
       2.0 * std::numbers::pi * c.transducers.anti_alias_cutoff_ratio * c.rates.output_hz;
-  AntiAliasFilter aa_x(omega_aa, tc), aa_f(omega_aa, tc);
+  // Both transducers' filters have the same cut-off and period: one precomputation (1,024 RK4
+  // substeps for each of 8 responses), copied.
+  AntiAliasFilter aa_x(omega_aa, tc);
+  AntiAliasFilter aa_f = aa_x;
   aa_x.Reset(y[kPosition]);
   aa_f.Reset(dynamics.LoadCellForce(y.data()));
   double x_prev = y[kPosition], v_prev = y[kVelocity];
