@@ -188,6 +188,46 @@ MatrixResponseFn BlendedMatrixResponse(MatrixResponseFn measured, WeightFn trust
   };
 }
 
+Eigen::MatrixXd ModelDistanceFromH1(const FrfMatrixEstimate& h1,
+                                    const std::vector<Eigen::MatrixXcd>& model,
+                                    const Eigen::VectorXd& omega, double threshold) {
+  if (static_cast<Eigen::Index>(model.size()) != omega.size()) {
+    throw std::invalid_argument("model distance: " + std::to_string(model.size()) +
+                                " model matrices for " + std::to_string(omega.size()) +
+                                " frequencies");
+  }
+  const Eigen::VectorXd trusted = MultipleCoherenceWeight(h1, threshold)(omega);
+  const std::vector<Eigen::MatrixXcd> measured = TabulatedMatrixResponse(h1)(omega);
+  const Eigen::Index nr = h1.responses();
+  const Eigen::Index nd = h1.drives();
+  const Eigen::Index bins = h1.frequency_hz.size();
+  const double df = h1.frequency_hz[1] - h1.frequency_hz[0];
+  const double segments = static_cast<double>(std::max<Eigen::Index>(1, h1.segments));
+  Eigen::MatrixXd d = Eigen::MatrixXd::Constant(omega.size(), nr, -1.0);
+  for (Eigen::Index i = 0; i < omega.size(); ++i) {
+    const Eigen::MatrixXcd& g = model[static_cast<std::size_t>(i)];
+    if (g.rows() != nr || g.cols() != nd) {
+      throw std::invalid_argument("model distance: the model at frequency " + std::to_string(i) +
+                                  " is " + std::to_string(g.rows()) + " x " +
+                                  std::to_string(g.cols()) + ", the H1 " + std::to_string(nr) +
+                                  " x " + std::to_string(nd));
+    }
+    if (trusted[i] < 0.5) continue;
+    const Position p = Locate(omega[i] * h1.sample_rate_hz / (2.0 * std::numbers::pi), df, bins);
+    for (Eigen::Index r = 0; r < nr; ++r) {
+      const double norm = g.row(r).norm();
+      if (!(norm > 0)) continue;
+      const double c2 = p.t > 0 ? h1.multiple_coherence(p.k, r) * (1.0 - p.t) +
+                                      h1.multiple_coherence(p.k + 1, r) * p.t
+                                : h1.multiple_coherence(p.k, r);
+      const double random = c2 > 0 ? std::sqrt(std::max(0.0, 1.0 - c2) / (2.0 * segments * c2))
+                                   : 0.0;
+      d(i, r) = (g.row(r) - measured[static_cast<std::size_t>(i)].row(r)).norm() / norm + random;
+    }
+  }
+  return d;
+}
+
 MatrixResponseFn StateSpaceMatrixResponse(const core::StateSpaceModel& model) {
   return [model](const Eigen::VectorXd& omega) { return model.FrequencyResponse(omega); };
 }

@@ -64,6 +64,19 @@ WeightFn MultipleCoherenceWeight(const FrfMatrixEstimate& frf, double threshold)
 MatrixResponseFn BlendedMatrixResponse(MatrixResponseFn measured, WeightFn trusted,
                                        MatrixResponseFn model);
 
+// How far a model is from the H1 matrix, per frequency and controlled channel r (a relative
+// standard deviation of the model's row, the per-bin prior of multi_channel_learning.hpp):
+//   d_r(w) = ||G_m,r(w) - H1_r(w)|| / ||G_m,r(w)|| + sqrt(1 - gamma_r^2) / (gamma_r sqrt(2 n))
+// (rows over the drives, 2-norm; the second term the H1's own relative random error with n
+// Welch segments, Bendat & Piersol's, overlap ignored), on the trusted frequencies
+// (MultipleCoherenceWeight(h1, threshold) >= 0.5) where the row does not vanish; -1 elsewhere
+// (not measured). `model` one n_r x n_d matrix per entry of omega (rad/sample).
+// @throws std::invalid_argument if the counts or shapes differ from h1's, or unless
+//         0 < threshold < 1.
+Eigen::MatrixXd ModelDistanceFromH1(const FrfMatrixEstimate& h1,
+                                    const std::vector<Eigen::MatrixXcd>& model,
+                                    const Eigen::VectorXd& omega, double threshold);
+
 // G(e^{j omega}) = C (e^{j omega} I - A)^-1 B + D of a MIMO state-space model (the `ss:` /
 // `ssest:` estimators' result), ny x nu per frequency. The model is copied.
 MatrixResponseFn StateSpaceMatrixResponse(const core::StateSpaceModel& model);

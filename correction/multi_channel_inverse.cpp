@@ -178,6 +178,18 @@ MultiChannelInverse MultiChannelInverse::WithModelResponse(
   return inv;
 }
 
+MultiChannelInverse MultiChannelInverse::WithModelDistance(const Eigen::MatrixXd& distance) const {
+  if (distance.size() != 0 &&
+      (distance.rows() != grid_.bins() || distance.cols() != nr_ || !distance.allFinite())) {
+    throw std::invalid_argument("multi-channel inverse: a model distance must be a finite " +
+                                std::to_string(grid_.bins()) + " x " + std::to_string(nr_) +
+                                " matrix (bins x controlled channels)");
+  }
+  MultiChannelInverse inv = *this;
+  inv.model_distance_ = distance;
+  return inv;
+}
+
 Eigen::MatrixXcd MultiChannelInverse::ModelAt(Eigen::Index bin) const {
   return g_.row(bin).transpose().reshaped(nr_, nd_);
 }

@@ -76,6 +76,14 @@ class MultiChannelInverse {
   // multi_channel_learning.hpp; lambda stays the identified model's, as for one channel).
   // @throws std::invalid_argument if g_on_grid has not one finite n_r x n_d matrix per bin.
   MultiChannelInverse WithModelResponse(const std::vector<Eigen::MatrixXcd>& g_on_grid) const;
+  // The model's measured relative distance per bin and controlled channel (bins x n_r: >= 0
+  // where measured, < 0 where not; empty: nothing measured), the per-bin prior of
+  // multi_channel_learning.hpp (MatrixLearningPrior::kMeasured; frf_matrix.hpp's
+  // ModelDistanceFromH1). Kept by WithModelResponse: it describes the identified model.
+  const Eigen::MatrixXd& model_distance() const { return model_distance_; }
+  // The same inverse with `distance` as its model_distance().
+  // @throws std::invalid_argument unless distance is bins x n_r and finite (or empty).
+  MultiChannelInverse WithModelDistance(const Eigen::MatrixXd& distance) const;
 
   // L e (non-causal, zero-padded): N x n_r -> N x n_d.
   // @throws std::invalid_argument if e has not grid().record_length rows or n_r columns.
@@ -107,6 +115,7 @@ class MultiChannelInverse {
   Eigen::VectorXd q_;
   Eigen::VectorXd band_;
   Eigen::VectorXd lambda_;
+  Eigen::MatrixXd model_distance_;
 };
 
 }  // namespace rigloop::correction

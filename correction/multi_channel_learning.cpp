@@ -17,14 +17,25 @@ using Complex = std::complex<double>;
 // Per bin k, with P and C the sums of uu, yu over [k - h, k + h] (clipped at the grid's ends,
 // summed directly as trajectory_learning.cpp does), each row i of G solves
 // G_i (P + mu_i I) = C_i + mu_i G0_i; a row whose model vanishes keeps its prior.
+// yy and weight (the sum of f^age over the pairs) only for the residual noise (yy empty: the
+// transducer noise alone).
 Eigen::MatrixXcd Posterior(const MultiChannelInverse& inverse, const MatrixLearningOptions& options,
                            const Eigen::MatrixXcd& uu, const Eigen::MatrixXcd& yu,
-                           const Eigen::VectorXd& noise, const Eigen::MatrixXcd& prior) {
+                           const Eigen::VectorXd& noise, const Eigen::MatrixXcd& prior,
+                           const Eigen::MatrixXd& yy = {}, double weight = 0.0) {
   const Eigen::Index nd = inverse.drives();
   const Eigen::Index nr = inverse.responses();
   const Eigen::Index bins = inverse.grid().bins();
   const Eigen::Index h = options.smoothing_bins;
   const double prior_var = options.prior_std * options.prior_std;
+  const Eigen::MatrixXd& distance = inverse.model_distance();
+  const bool measured = options.prior == MatrixLearningPrior::kMeasured && distance.size() != 0;
+  // The prior's variance for channel i at bin k.
+  const auto variance = [&](Eigen::Index k, Eigen::Index i) {
+    if (!measured || distance(k, i) < 0) return prior_var;
+    const double s = std::max(options.prior_std_min, distance(k, i));
+    return s * s;
+  };
   const double window = static_cast<double>(2 * h + 1);
   const Eigen::VectorXd& band = inverse.active_band();
   Eigen::MatrixXcd g = prior;
@@ -32,10 +43,19 @@ Eigen::MatrixXcd Posterior(const MultiChannelInverse& inverse, const MatrixLearn
     if (band[k] == 0) continue;  // L = 0 there whatever G: the prior stays
     Eigen::RowVectorXcd p_flat = Eigen::RowVectorXcd::Zero(nd * nd);
     Eigen::RowVectorXcd c_flat = Eigen::RowVectorXcd::Zero(nr * nd);
-    for (Eigen::Index j = std::max<Eigen::Index>(0, k - h); j <= std::min(bins - 1, k + h); ++j) {
+    Eigen::RowVectorXd y_sum = Eigen::RowVectorXd::Zero(nr);
+    const bool residual = yy.size() != 0;
+    const Eigen::Index first = std::max<Eigen::Index>(0, k - h);
+    const Eigen::Index last = std::min(bins - 1, k + h);
+    for (Eigen::Index j = first; j <= last; ++j) {
       p_flat += uu.row(j);
       c_flat += yu.row(j);
+      if (residual) y_sum += yy.row(j);
     }
+    // The residual's degrees of freedom per row: the window's samples (bins x pairs' weight)
+    // less the row's unknowns.
+    const double samples = static_cast<double>(last - first + 1) * weight;
+
     const Eigen::MatrixXcd p = p_flat.transpose().reshaped(nd, nd);
     const Eigen::MatrixXcd c = c_flat.transpose().reshaped(nr, nd);
     const Eigen::MatrixXcd model = inverse.ModelAt(k);
@@ -48,8 +68,17 @@ Eigen::MatrixXcd Posterior(const MultiChannelInverse& inverse, const MatrixLearn
       for (Eigen::Index i = 0; i < nd; ++i) {
         const double s2 = std::norm(model(i, i));
         if (!(s2 > 0)) continue;
-        const double mu = window * noise[i] / (prior_var * s2);
+        double mu = window * noise[i] / (variance(k, i) * s2);
         gk(i, i) = (c(i, i) + mu * g0(i, i)) / (p(i, i).real() + mu);
+        if (residual && samples - 1.0 >= 1.0) {
+          const double r = y_sum[i] - 2.0 * std::real(c(i, i) * std::conj(gk(i, i))) +
+                           std::norm(gk(i, i)) * p(i, i).real();
+          const double fitted = std::max(0.0, r) / (samples - 1.0) * weight;
+          if (fitted > noise[i]) {
+            mu = window * fitted / (variance(k, i) * s2);
+            gk(i, i) = (c(i, i) + mu * g0(i, i)) / (p(i, i).real() + mu);
+          }
+        }
       }
       g.row(k) = gk.reshaped().transpose();
       continue;
@@ -57,11 +86,22 @@ Eigen::MatrixXcd Posterior(const MultiChannelInverse& inverse, const MatrixLearn
     for (Eigen::Index i = 0; i < nr; ++i) {
       const double s2 = model.row(i).squaredNorm() / static_cast<double>(nd);
       if (!(s2 > 0)) continue;
-      const double mu = window * noise[i] / (prior_var * s2);
-      const Eigen::MatrixXcd a = p + mu * Eigen::MatrixXcd::Identity(nd, nd);
-      // G_i A = b_i  <=>  A^H G_i^H = b_i^H, and A is Hermitian.
-      const Eigen::VectorXcd rhs = (c.row(i) + mu * g0.row(i)).adjoint();
-      gk.row(i) = a.llt().solve(rhs).adjoint();
+      const auto solve = [&](double mu) -> Eigen::RowVectorXcd {
+        const Eigen::MatrixXcd a = p + mu * Eigen::MatrixXcd::Identity(nd, nd);
+        // G_i A = b_i  <=>  A^H G_i^H = b_i^H, and A is Hermitian.
+        const Eigen::VectorXcd rhs = (c.row(i) + mu * g0.row(i)).adjoint();
+        return a.llt().solve(rhs).adjoint();
+      };
+      gk.row(i) = solve(window * noise[i] / (variance(k, i) * s2));
+      const double dof = samples - static_cast<double>(nd);
+      if (residual && dof >= 1.0) {
+        // sum |y - G u|^2 = yy - 2 Re(c G^H) + G P G^H for the row's estimate.
+        const Eigen::RowVectorXcd gi = gk.row(i);
+        const double r = y_sum[i] - 2.0 * std::real(c.row(i).dot(gi)) +
+                         std::real((gi * p * gi.adjoint())(0, 0));
+        const double fitted = std::max(0.0, r) / dof * weight;
+        if (fitted > noise[i]) gk.row(i) = solve(window * fitted / (variance(k, i) * s2));
+      }
     }
     g.row(k) = gk.reshaped().transpose();
   }
@@ -116,6 +156,26 @@ MatrixLearningOrigin MatrixLearningOriginFromString(const std::string& name) {
   throw std::invalid_argument("unknown learning origin '" + name + "' (none | always | auto)");
 }
 
+std::string ToString(MatrixLearningPrior prior) {
+  return prior == MatrixLearningPrior::kMeasured ? "measured" : "uniform";
+}
+
+MatrixLearningPrior MatrixLearningPriorFromString(const std::string& name) {
+  if (name == "uniform") return MatrixLearningPrior::kUniform;
+  if (name == "measured") return MatrixLearningPrior::kMeasured;
+  throw std::invalid_argument("unknown value '" + name + "' (uniform | measured)");
+}
+
+std::string ToString(MatrixLearningNoise noise) {
+  return noise == MatrixLearningNoise::kResidual ? "residual" : "transducer";
+}
+
+MatrixLearningNoise MatrixLearningNoiseFromString(const std::string& name) {
+  if (name == "transducer") return MatrixLearningNoise::kTransducer;
+  if (name == "residual") return MatrixLearningNoise::kResidual;
+  throw std::invalid_argument("unknown value '" + name + "' (transducer | residual)");
+}
+
 bool MatrixLearningOptions::Validate(std::string* error) const {
   auto fail = [error](const std::string& what) {
     if (error != nullptr) *error = what;
@@ -125,6 +185,12 @@ bool MatrixLearningOptions::Validate(std::string* error) const {
   if (smoothing_bins < 0) return fail("learning.smoothing_bins must be >= 0");
   if (!(prior_std > 0) || !std::isfinite(prior_std)) {
     return fail("learning.prior_std must be finite and > 0");
+  }
+  if (!(prior_std_min > 0) || !std::isfinite(prior_std_min)) {
+    return fail("learning.prior_std_min must be finite and > 0");
+  }
+  if (noise == MatrixLearningNoise::kResidual && mode == MatrixLearningMode::kBroyden) {
+    return fail("learning.noise residual needs learning.mode least_squares");
   }
   if (!(step_gain > 0 && step_gain <= 1)) return fail("learning.step_gain must lie in (0, 1]");
   if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
@@ -173,6 +239,7 @@ void AddMatrixSecantPair(const MultiChannelInverse& inverse, const MatrixLearnin
                                 " Hz) to measure the noise on; use learning.mode none");
   }
   noise /= static_cast<double>(noise_bins);
+  const Eigen::MatrixXd y2 = y.cwiseAbs2();
   // This pair's outer products per bin.
   Eigen::MatrixXcd uu(bins, nd * nd);
   Eigen::MatrixXcd yu(bins, nr * nd);
@@ -200,14 +267,18 @@ void AddMatrixSecantPair(const MultiChannelInverse& inverse, const MatrixLearnin
     sums->uu = Eigen::MatrixXcd::Zero(bins, nd * nd);
     sums->yu = Eigen::MatrixXcd::Zero(bins, nr * nd);
     sums->noise = Eigen::VectorXd::Zero(nr);
+    sums->yy = Eigen::MatrixXd::Zero(bins, nr);
     sums->g.resize(0, 0);
   } else if (sums->uu.rows() != bins || sums->uu.cols() != nd * nd || sums->yu.rows() != bins ||
-             sums->yu.cols() != nr * nd || sums->noise.size() != nr) {
+             sums->yu.cols() != nr * nd || sums->noise.size() != nr ||
+             (options.noise == MatrixLearningNoise::kResidual &&
+              (sums->yy.rows() != bins || sums->yy.cols() != nr))) {
     throw std::invalid_argument("learning: the sums were made on another grid");
   }
   const double age = options.forgetting;
   sums->uu = age * sums->uu + uu;
   sums->yu = age * sums->yu + yu;
+  if (sums->yy.rows() == bins && sums->yy.cols() == nr) sums->yy = age * sums->yy + y2;
   sums->noise = age * sums->noise + noise;
   ++sums->pairs;
 }
@@ -229,7 +300,18 @@ std::vector<Eigen::MatrixXcd> LearnedMatrixResponse(const MultiChannelInverse& i
         sums.yu.rows() != bins || sums.yu.cols() != nr * nd || sums.noise.size() != nr) {
       throw std::invalid_argument("learning: no pair on this grid to learn from");
     }
-    g = Posterior(inverse, options, sums.uu, sums.yu, sums.noise, ModelOnGrid(inverse));
+    if (options.noise == MatrixLearningNoise::kResidual) {
+      if (sums.yy.rows() != bins || sums.yy.cols() != nr) {
+        throw std::invalid_argument("learning: no response power summed for the residual noise");
+      }
+      // The pairs' total weight, sum of f^age.
+      double weight = 0.0;
+      for (int j = 0; j < sums.pairs; ++j) weight = options.forgetting * weight + 1.0;
+      g = Posterior(inverse, options, sums.uu, sums.yu, sums.noise, ModelOnGrid(inverse), sums.yy,
+                    weight);
+    } else {
+      g = Posterior(inverse, options, sums.uu, sums.yu, sums.noise, ModelOnGrid(inverse));
+    }
   } else {
     throw std::invalid_argument("learning: mode none learns nothing");
   }

@@ -28,6 +28,13 @@
 // For a diagonal inverse (CouplingMode::kDiagonal: coupling ignored) the estimate ignores it too:
 // G_ii (P_ii + mu_i) = C_ii + mu_i G0_ii with s_i^2 = |G_m,ii|^2, drive i's step and channel i's
 // response alone, the single-channel secant per channel; the off-diagonal entries keep the prior.
+// The prior's standard deviation (prior: uniform) is prior_std on every bin; with prior:
+// measured it is, per bin k and controlled channel i, the model's measured distance from the H1
+// matrix d_ki (MultiChannelInverse::model_distance(), frf_matrix.hpp's ModelDistanceFromH1)
+// where it was measured, at least prior_std_min (the H1 is measured at the identification's
+// small amplitude, the replays run along the reference's large one), and prior_std where it was
+// not (the incoherent bins): the replays are trusted where the model was seen to be wrong or
+// could not be checked, the model where it was seen to be right.
 // Where the steps carry no energy against the noise, mu dominates and G stays the prior. The
 // window's bins are correlated by the zero padding, so the window counts as one measurement
 // ((2 h + 1) in mu), as for one channel.
@@ -72,11 +79,36 @@ std::string ToString(MatrixLearningOrigin origin);  // "none", "always", "auto"
 // @throws std::invalid_argument naming the known values.
 MatrixLearningOrigin MatrixLearningOriginFromString(const std::string& name);
 
+enum class MatrixLearningPrior {
+  kUniform,   // prior_std on every bin
+  kMeasured,  // the model's distance from the H1 per bin (at least prior_std_min), else prior_std
+};
+std::string ToString(MatrixLearningPrior prior);  // "uniform", "measured"
+// @throws std::invalid_argument naming the known values.
+MatrixLearningPrior MatrixLearningPriorFromString(const std::string& name);
+
+enum class MatrixLearningNoise {
+  kTransducer,  // S_nn measured above the inverse's stop frequency: the transducer noise alone
+  // least_squares: per bin and row the larger of that and the residual of the pooled fit
+  // itself, sum |DY_i - G_i DU|^2 over the window and the pairs / (window x weight - n_d): what
+  // no G constant over the window explains (nonlinear and time-varying response, other
+  // frequencies' intermodulation) counts as noise, so the prior weighs more where the pairs do
+  // not agree with a linear G.
+  kResidual,
+};
+std::string ToString(MatrixLearningNoise noise);  // "transducer", "residual"
+// @throws std::invalid_argument naming the known values.
+MatrixLearningNoise MatrixLearningNoiseFromString(const std::string& name);
+
 struct MatrixLearningOptions {
   MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
   double forgetting = 0.3;  // least_squares: weight of a pair one replay older; [0, 1]
   int smoothing_bins = 4;   // h: 2 h + 1 bins per estimate; >= 0
   double prior_std = 0.5;   // the model's (or the previous estimate's) relative uncertainty; > 0
+  MatrixLearningPrior prior = MatrixLearningPrior::kUniform;
+  // kMeasured: the least relative uncertainty a measured bin gets; > 0.
+  double prior_std_min = 0.1;
+  MatrixLearningNoise noise = MatrixLearningNoise::kTransducer;
   // gamma of a correction computed from a learned response is gain x step_gain, as for one
   // channel: a learned step is smaller than the one it learned from and the rig answers it with
   // a larger gain (two-post displacements: 0.330 % after 3 with 1, 0.188 % with 0.7); (0, 1].
@@ -97,6 +129,7 @@ struct MatrixLearningOptions {
 struct MatrixSecantSums {
   Eigen::MatrixXcd uu;    // least_squares: S_uu per bin (empty for broyden)
   Eigen::MatrixXcd yu;    // least_squares: S_yu per bin (empty for broyden)
+  Eigen::MatrixXd yy;     // least_squares: sum of f^age |DY_r|^2 per bin and row (empty: none)
   Eigen::VectorXd noise;  // S_nn per controlled channel (broyden: the newest pair's)
   Eigen::MatrixXcd g;     // broyden: the estimate per bin (empty for least_squares)
   int pairs = 0;

@@ -13,7 +13,10 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.multi_channel_session/3";
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/4";
+// /3: as /4 without options.learning.prior, prior_std_min and noise and learned.yy (read as
+// uniform, 0.1, transducer and none: the behaviour /3 had).
+constexpr const char* kStateSchema3 = "rigloop.multi_channel_session/3";
 // /2: as /3 without options.learning.origin, origin_step_gain and origin_error_limit_percent
 // (read as none, 1 and 20: the behaviour /2 had).
 constexpr const char* kStateSchema2 = "rigloop.multi_channel_session/2";
@@ -251,7 +254,9 @@ MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
           state_.options.learning.mode != MatrixLearningMode::kNone && l.noise.size() == nr &&
           (broyden ? (l.g.rows() == bins && l.g.cols() == nr * nd)
                    : (l.uu.rows() == bins && l.uu.cols() == nd * nd && l.yu.rows() == bins &&
-                      l.yu.cols() == nr * nd));
+                      l.yu.cols() == nr * nd &&
+                      (state_.options.learning.noise != MatrixLearningNoise::kResidual ||
+                       (l.yy.rows() == bins && l.yy.cols() == nr))));
       if (!fits) {
         throw std::invalid_argument(
             "correction session: the saved learned sums do not fit the inverse or the mode");
@@ -534,6 +539,9 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Line("options.learning.origin", ToString(o.learning.origin));
   w.Value("options.learning.origin_step_gain", o.learning.origin_step_gain);
   w.Value("options.learning.origin_error_limit_percent", o.learning.origin_error_limit_percent);
+  w.Line("options.learning.prior", ToString(o.learning.prior));
+  w.Value("options.learning.prior_std_min", o.learning.prior_std_min);
+  w.Line("options.learning.noise", ToString(o.learning.noise));
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -567,14 +575,16 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   WriteComplex(w, "learned.uu", s.learned.uu);
   WriteComplex(w, "learned.yu", s.learned.yu);
   WriteComplex(w, "learned.g", s.learned.g);
+  w.Matrix("learned.yy", s.learned.yy);
   return w.str();
 }
 
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   state_text::Reader r(text, "multi-channel session state");
   const std::string schema = r.Rest("schema");
-  if (schema != kStateSchema && schema != kStateSchema2) {
-    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema2 + ")");
+  if (schema != kStateSchema && schema != kStateSchema3 && schema != kStateSchema2) {
+    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema3 + ", " +
+                         kStateSchema2 + ")");
   }
   MultiChannelSessionState s;
   s.sample_rate_hz = r.Double("sample_rate_hz");
@@ -606,7 +616,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   o.learning.smoothing_bins = static_cast<int>(r.Int("options.learning.smoothing_bins"));
   o.learning.prior_std = r.Double("options.learning.prior_std");
   o.learning.step_gain = r.Double("options.learning.step_gain");
-  if (schema == kStateSchema) {
+  if (schema != kStateSchema2) {
     o.learning.origin = MatrixLearningOriginFromString(r.Rest("options.learning.origin"));
     o.learning.origin_step_gain = r.Double("options.learning.origin_step_gain");
     o.learning.origin_error_limit_percent = r.Double("options.learning.origin_error_limit_percent");
@@ -614,6 +624,15 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     o.learning.origin = MatrixLearningOrigin::kNone;
     o.learning.origin_step_gain = 1.0;
     o.learning.origin_error_limit_percent = 20.0;
+  }
+  if (schema == kStateSchema) {
+    o.learning.prior = MatrixLearningPriorFromString(r.Rest("options.learning.prior"));
+    o.learning.prior_std_min = r.Double("options.learning.prior_std_min");
+    o.learning.noise = MatrixLearningNoiseFromString(r.Rest("options.learning.noise"));
+  } else {
+    o.learning.prior = MatrixLearningPrior::kUniform;
+    o.learning.prior_std_min = 0.1;
+    o.learning.noise = MatrixLearningNoise::kTransducer;
   }
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");
@@ -651,6 +670,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   s.learned.uu = ReadComplex(r, "learned.uu");
   s.learned.yu = ReadComplex(r, "learned.yu");
   s.learned.g = ReadComplex(r, "learned.g");
+  if (schema == kStateSchema) s.learned.yy = r.Matrix("learned.yy");
   if ((s.learned.pairs == 0) != (s.learned.noise.size() == 0)) {
     r.Fail("learned.pairs", "does not match the learned vectors");
   }

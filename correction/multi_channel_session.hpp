@@ -110,9 +110,10 @@ struct MultiChannelSessionState {
   MatrixSecantSums learned;  // what options.learning learned so far (empty: nothing yet)
 };
 
-// A versioned text form ("rigloop.multi_channel_session/3"; /2 added the learning options and
-// the learned sums, /3 the origin options: a /2 file is read with origin none, as it ran; a /1
-// file is refused), doubles to 17 significant digits.
+// A versioned text form ("rigloop.multi_channel_session/4"; /2 added the learning options and
+// the learned sums, /3 the origin options, /4 the prior and noise options and the summed
+// response power: a /3 file is read with the uniform prior and the transducer noise, a /2 file
+// also with origin none, as they ran; a /1 file is refused), doubles to 17 significant digits.
 std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);

@@ -123,6 +123,9 @@ TEST(MultiChannelCampaignConfig, TheDefaultsFileIsTheBuiltInDefaults) {
   EXPECT_EQ(c.learning.smoothing_bins, d.learning.smoothing_bins);
   EXPECT_EQ(c.learning.prior_std, d.learning.prior_std);
   EXPECT_EQ(c.learning.step_gain, d.learning.step_gain);
+  EXPECT_EQ(c.learning.prior, d.learning.prior);
+  EXPECT_EQ(c.learning.prior_std_min, d.learning.prior_std_min);
+  EXPECT_EQ(c.learning.noise, d.learning.noise);
   EXPECT_EQ(c.learning.origin, d.learning.origin);
   EXPECT_EQ(c.learning.origin_step_gain, d.learning.origin_step_gain);
   EXPECT_EQ(c.learning.origin_error_limit_percent, d.learning.origin_error_limit_percent);
@@ -137,7 +140,13 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
       "frf:\n  segment_length: 4096\n  coherence_threshold: 0.6\n"
       "correction:\n  initial_around_reference: true\n  safety:\n    policy: refuse\n"
       "  learning:\n    mode: broyden\n    smoothing_bins: 3\n    step_gain: 0.6\n"
-      "    origin: always\n    origin_step_gain: 0.9\n    origin_error_limit_percent: 5\n",
+      "    origin: always\n    origin_step_gain: 0.9\n    origin_error_limit_percent: 5\n"
+      "    prior: measured\n    prior_std_min: 0.05\n",
+      "m.yaml");
+  EXPECT_EQ(c.settings.correction.learning.prior, correction::MatrixLearningPrior::kMeasured);
+  EXPECT_DOUBLE_EQ(c.settings.correction.learning.prior_std_min, 0.05);
+  const MultiChannelCampaignConfig residual = ParseMultiChannelCampaignConfig(
+      "correction:\n  learning:\n    noise: residual\n",
       "m.yaml");
   EXPECT_EQ(c.settings.method, MultiChannelMethod::kPem);
   EXPECT_EQ(c.drives, (std::vector<std::string>{"rear.drive"}));
@@ -159,6 +168,7 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
   EXPECT_EQ(c.settings.correction.learning.origin, correction::MatrixLearningOrigin::kAlways);
   EXPECT_DOUBLE_EQ(c.settings.correction.learning.origin_step_gain, 0.9);
   EXPECT_DOUBLE_EQ(c.settings.correction.learning.origin_error_limit_percent, 5.0);
+  EXPECT_EQ(residual.settings.correction.learning.noise, correction::MatrixLearningNoise::kResidual);
 }
 
 TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) {

@@ -71,6 +71,13 @@ correction:
     forgetting: 0.3           # least_squares: weight of a pair one replay older
     smoothing_bins: 4         # the 2 h + 1 neighbouring bins pooled per estimate
     prior_std: 0.5            # the model's relative uncertainty per entry
+    # uniform (prior_std on every bin) | measured (per bin the model's distance from the H1 where
+    # it is coherent, at least prior_std_min; prior_std elsewhere)
+    prior: uniform
+    prior_std_min: 0.1
+    # transducer (S_nn above the inverse's stop frequency) | residual (least_squares: also what
+    # the pooled fit leaves unexplained, per bin and channel)
+    noise: transducer
     step_gain: 0.7            # gamma x this for a correction from a learned G
     # iteration 0's replay as a step from rest, learned before the first correction: none |
     # always | auto (when iteration 0's worst e_rel exceeds origin_error_limit_percent)

@@ -326,9 +326,21 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     return best;
   };
 
+  // With learning.prior measured, the chosen inverse carries its model's distance from the H1 it
+  // was checked against, per bin and controlled channel: the learning's per-bin prior.
+  const auto measure = [&](Choice c, const correction::FrfMatrixEstimate& h) {
+    if (settings.correction.learning.mode == correction::MatrixLearningMode::kNone ||
+        settings.correction.learning.prior != correction::MatrixLearningPrior::kMeasured) {
+      return c;
+    }
+    c.inverse = std::make_shared<const correction::MultiChannelInverse>(
+        c.inverse->WithModelDistance(correction::ModelDistanceFromH1(
+            h, c.inverse->ModelResponse(), c.inverse->grid().omega, settings.coherence_threshold)));
+    return c;
+  };
   const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
       id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
-  const Choice rest = fit(id_drive.drive_m, id_response, h1, result.candidates);
+  const Choice rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
   result.model = rest.model;
   result.convergence_check = rest.report;
 
@@ -405,6 +417,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
           result.model = best.model + " around the trajectory";
         }
         result.convergence_check = best.report;
+        if (best.inverse != rest.inverse) best = measure(std::move(best), h1_around);
         session.ReplaceInverse(best.inverse);
       }
       if (session.done()) break;

@@ -205,6 +205,16 @@ const std::map<std::string, Setter>& Setters() {
        Integer([](Config & c) -> auto& { return c.settings.correction.learning.smoothing_bins; })},
       {"correction.learning.prior_std",
        Number([](Config & c) -> auto& { return c.settings.correction.learning.prior_std; })},
+      {"correction.learning.prior",
+       Named(
+           [](Config & c) -> auto& { return c.settings.correction.learning.prior; },
+           correction::MatrixLearningPriorFromString)},
+      {"correction.learning.prior_std_min",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.prior_std_min; })},
+      {"correction.learning.noise",
+       Named(
+           [](Config & c) -> auto& { return c.settings.correction.learning.noise; },
+           correction::MatrixLearningNoiseFromString)},
       {"correction.learning.step_gain",
        Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain; })},
       {"correction.learning.origin",

@@ -180,7 +180,7 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   Print("two-post body, full, no learning", full_model, floor);
   Print("two-post body, diagonal, no learning", diagonal_model, floor);
   ExpectKeptIterationsImprove(full, 0.06);                   // measured 0.042
-  EXPECT_LE(full.final_worst_percent, 3.1) << full.message;  // measured 2.78 (1 % not reached)
+  EXPECT_LE(full.final_worst_percent, 2.9) << full.message;  // measured 2.78 (1 % not reached)
   // The first correction, learned from iteration 0, is kept (the model's own was rolled back).
   ASSERT_GE(full.iterations.size(), 2u);
   EXPECT_FALSE(full.iterations[1].rolled_back);
@@ -199,6 +199,18 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.033
   EXPECT_GE(diagonal.final_worst_percent, 1.03 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
+  // learning.noise residual (not the default: worse on the four-poster, 3.35 against 2.95 %):
+  // what the pooled fit leaves unexplained counted as noise, the model trusted more where the
+  // replays disagree with a linear G per bin. Measured 2.46 % (seed 59: 2.48 against 3.04 %,
+  // docs/correction.md, "What limits the wheel-hop band").
+  MultiChannelCampaignSettings residual_settings = settings;
+  residual_settings.correction.learning.noise = correction::MatrixLearningNoise::kResidual;
+  const MultiChannelCampaignResult residual =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), residual_settings);
+  Print("two-post body, full, residual noise", residual, floor);
+  ExpectKeptIterationsImprove(residual, 0.05);  // measured 0.037
+  EXPECT_LE(residual.final_worst_percent, 2.6) << residual.message;
+  EXPECT_LE(residual.final_worst_percent, 0.92 * full.final_worst_percent);  // measured 0.89
 }
 
 // Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on the tuning reference and
@@ -227,7 +239,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
     std::uint64_t noise_seed;
     double bound;
   };
-  for (const Case& c : {Case{47, 1, 0.2}, Case{61, 1, 0.22}}) {
+  for (const Case& c : {Case{47, 1, 0.2}, Case{61, 1, 0.215}}) {
     const std::uint64_t seed = c.seed;
     const std::uint64_t noise_seed = c.noise_seed;
     SCOPED_TRACE("reference seed " + std::to_string(seed));
@@ -374,9 +386,22 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
   ExpectKeptIterationsImprove(r, 0.06);                // measured 0.044
-  EXPECT_LE(r.final_worst_percent, 3.1) << r.message;  // measured 2.95 (none: 14.0)
+  EXPECT_LE(r.final_worst_percent, 3.0) << r.message;  // measured 2.95 (none: 14.0)
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
+
+  // learning.prior measured (not the default: 2.82 against 2.78 % on the two-post body): the
+  // prior's uncertainty per bin from the model's distance from the H1 (0.19-0.32 at 10-160 Hz
+  // here, where the model's check is 1.04 at 18 Hz), prior_std below 10 Hz where nothing is
+  // coherent. Measured 2.70 % (seed 67: 2.79 against 2.85 %).
+  MultiChannelCampaignSettings measured_settings = Settings(kFourPosterBody, 1.0, 8);
+  measured_settings.correction.learning.prior = correction::MatrixLearningPrior::kMeasured;
+  const MultiChannelCampaignResult measured =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), measured_settings);
+  Print("four-poster body, measured prior", measured, floor);
+  ExpectKeptIterationsImprove(measured, 0.06);  // measured 0.041
+  EXPECT_LE(measured.final_worst_percent, 2.8) << measured.message;
+  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.915
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

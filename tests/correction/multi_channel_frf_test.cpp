@@ -342,6 +342,56 @@ TEST(FrfMatrixH1, RefusesBadInputNamingTheChannel) {
 }
 
 // The measured table where trusted, the model elsewhere, the weighted mean between.
+// The model's distance from the H1 per bin and row (the learning's measured prior): the exact
+// G is within the H1's own error of it, a G with every entry 20 % off (rows scaled by 1.2 and
+// 0.8) is about 0.2 from it, and the bins the coherence weight does not trust are not measured.
+TEST(FrfMatrixH1, ModelDistanceMeasuresAWrongModelOnTheTrustedBins) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.4, 2e-4);
+  const IdentificationRun run = Identify(plant, 32.0);
+  const FrfMatrixEstimate frf =
+      EstimateFrfMatrixH1(run.u, run.y, kFs, plant.responses(), plant.responses());
+  Eigen::VectorXd omega(400);
+  for (Eigen::Index k = 0; k < omega.size(); ++k)
+    omega[k] = std::numbers::pi * static_cast<double>(k) / static_cast<double>(omega.size());
+  const Eigen::VectorXd trusted = MultipleCoherenceWeight(frf, 0.8)(omega);
+  Eigen::MatrixXd rows(2, 2);
+  rows << 1.2, 1.2, 0.8, 0.8;
+  const std::vector<Eigen::MatrixXcd> exact = plant.Response(omega);
+  const std::vector<Eigen::MatrixXcd> wrong = plant.Response(omega, rows);
+  const Eigen::MatrixXd d_exact = ModelDistanceFromH1(frf, exact, omega, 0.8);
+  const Eigen::MatrixXd d_wrong = ModelDistanceFromH1(frf, wrong, omega, 0.8);
+  ASSERT_EQ(d_exact.rows(), omega.size());
+  ASSERT_EQ(d_exact.cols(), 2);
+  std::vector<double> exact_values, row0, row1;
+  int unmeasured = 0;
+  for (Eigen::Index k = 0; k < omega.size(); ++k) {
+    if (trusted[k] < 0.5) {
+      EXPECT_EQ(d_exact(k, 0), -1.0) << k;
+      EXPECT_EQ(d_wrong(k, 1), -1.0) << k;
+      ++unmeasured;
+      continue;
+    }
+    exact_values.push_back(std::max(d_exact(k, 0), d_exact(k, 1)));
+    // G_m,r = s H_r: ||G_m,r - H1_r|| / ||G_m,r|| is |s - 1| / s off the H1's own error:
+    // 0.2 / 1.2 = 0.167 for the row scaled by 1.2, 0.2 / 0.8 = 0.25 for the one by 0.8.
+    row0.push_back(d_wrong(k, 0));
+    row1.push_back(d_wrong(k, 1));
+  }
+  ASSERT_GT(exact_values.size(), 50u);
+  EXPECT_GT(unmeasured, 50);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::cout << "model distance medians: exact " << median(exact_values) << ", rows x1.2 "
+            << median(row0) << ", x0.8 " << median(row1) << "\n";
+  EXPECT_LT(median(exact_values), 0.08);  // measured 0.049: the H1's own error
+  EXPECT_NEAR(median(row0), 0.2 / 1.2, 0.04);
+  EXPECT_NEAR(median(row1), 0.2 / 0.8, 0.05);
+  EXPECT_THROW(ModelDistanceFromH1(frf, exact, omega.head(10), 0.8), std::invalid_argument);
+  EXPECT_THROW(ModelDistanceFromH1(frf, exact, omega, 1.0), std::invalid_argument);
+}
+
 TEST(BlendedMatrixResponse, TakesTheTableWhereTrustedAndTheModelElsewhere) {
   const MatrixResponseFn measured = [](const Eigen::VectorXd& w) {
     return std::vector<Eigen::MatrixXcd>(static_cast<std::size_t>(w.size()),

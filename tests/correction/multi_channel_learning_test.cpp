@@ -194,6 +194,119 @@ TEST(MultiChannelLearning, StepsWithoutEnergyLeaveThePrior) {
   }
 }
 
+// prior: measured takes the prior's standard deviation per bin and row from the inverse's
+// model_distance(): where nothing was measured (-1) it is prior_std (the uniform estimate, to the
+// bit); where the model was measured right (distance 0, prior_std_min 1e-6) the estimate stays
+// at the model although the steps have energy (with the uniform prior they move it most of the
+// way to the plant).
+TEST(MultiChannelLearning, TheMeasuredPriorTrustsTheModelWhereItWasMeasured) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  const Eigen::Index bins = model->grid().bins();
+  const std::vector<Eigen::MatrixXcd> truth = plant.Response(model->grid().omega);
+  const std::vector<Eigen::MatrixXcd> prior = model->ModelResponse();
+  const Eigen::VectorXd f = model->grid().FrequenciesHz(kFs);
+  MatrixLearningOptions uniform = Learning(MatrixLearningMode::kLeastSquares);
+  MatrixLearningOptions measured = uniform;
+  measured.prior = MatrixLearningPrior::kMeasured;
+  measured.prior_std_min = 1e-6;
+  MatrixSecantSums sums;
+  for (std::uint64_t j = 1; j <= 2; ++j) {
+    const Eigen::MatrixXd du = RoadDrives(2, 10 * j, 0.005);
+    AddMatrixSecantPair(*model, uniform, du, plant.Play(du, j), &sums);
+  }
+  const std::vector<Eigen::MatrixXcd> learned_uniform =
+      LearnedMatrixResponse(*model, uniform, sums);
+  // Nothing measured: the uniform estimate.
+  const MultiChannelInverse unmeasured =
+      model->WithModelDistance(Eigen::MatrixXd::Constant(bins, 2, -1.0));
+  const std::vector<Eigen::MatrixXcd> same = LearnedMatrixResponse(unmeasured, measured, sums);
+  for (std::size_t k = 0; k < same.size(); ++k) {
+    ASSERT_EQ((same[k] - learned_uniform[k]).cwiseAbs().maxCoeff(), 0.0) << k;
+  }
+  // Measured right everywhere: the model stays.
+  const MultiChannelInverse right = model->WithModelDistance(Eigen::MatrixXd::Zero(bins, 2));
+  const std::vector<Eigen::MatrixXcd> kept = LearnedMatrixResponse(right, measured, sums);
+  const double model_error = RelativeDistance(prior, truth, f, 1.0, 8.0);
+  const double moved = RelativeDistance(learned_uniform, prior, f, 1.0, 8.0);
+  const double stayed = RelativeDistance(kept, prior, f, 1.0, 8.0);
+  std::cout << "[measured prior] model " << model_error << " from the plant; uniform moved "
+            << moved << ", measured-right moved " << stayed << "\n";
+  EXPECT_GT(moved, 0.5 * model_error);
+  EXPECT_LT(stayed, 0.01 * model_error);
+  // The same with the uniform option: the distance is ignored.
+  const std::vector<Eigen::MatrixXcd> ignored = LearnedMatrixResponse(right, uniform, sums);
+  for (std::size_t k = 0; k < ignored.size(); ++k) {
+    ASSERT_EQ((ignored[k] - learned_uniform[k]).cwiseAbs().maxCoeff(), 0.0) << k;
+  }
+  EXPECT_THROW(model->WithModelDistance(Eigen::MatrixXd::Zero(bins, 3)), std::invalid_argument);
+  MatrixLearningOptions bad = measured;
+  bad.prior_std_min = 0.0;
+  EXPECT_FALSE(bad.Validate(nullptr));
+  EXPECT_EQ(MatrixLearningPriorFromString(ToString(MatrixLearningPrior::kMeasured)),
+            MatrixLearningPrior::kMeasured);
+  EXPECT_THROW(MatrixLearningPriorFromString("per_bin"), std::invalid_argument);
+}
+
+// noise: residual counts what the pooled fit does not explain as noise. On the linear plant
+// (what is left is the transducer noise) the estimate is the transducer one's, within a few % of
+// the model's error; with a disturbance in the band no drive causes (here 1-8 Hz noise added to
+// the responses, invisible above the stop frequency, where the transducer noise is measured) it
+// stays nearer the prior than the transducer estimate, which fits the disturbance.
+TEST(MultiChannelLearning, TheResidualNoiseTrustsThePriorWhereThePairsDisagree) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const auto model = InverseOf(plant, TwentyPercentWrong(2));
+  const std::vector<Eigen::MatrixXcd> truth = plant.Response(model->grid().omega);
+  const std::vector<Eigen::MatrixXcd> prior = model->ModelResponse();
+  const Eigen::VectorXd f = model->grid().FrequenciesHz(kFs);
+  MatrixLearningOptions transducer = Learning(MatrixLearningMode::kLeastSquares);
+  MatrixLearningOptions residual = transducer;
+  residual.noise = MatrixLearningNoise::kResidual;
+  const double model_error = RelativeDistance(prior, truth, f, 1.0, 8.0);
+  for (const bool disturbed : {false, true}) {
+    SCOPED_TRACE(disturbed ? "disturbed" : "linear");
+    MatrixSecantSums sums;
+    for (std::uint64_t j = 1; j <= 2; ++j) {
+      const Eigen::MatrixXd du = RoadDrives(2, 10 * j, 0.005);
+      Eigen::MatrixXd dy = plant.Play(du, j);
+      // A response no drive explains: another road's drive through the plant, rms about the
+      // step's response.
+      if (disturbed) dy += plant.Play(RoadDrives(2, 100 * j + 7, 0.005), 50 + j);
+      AddMatrixSecantPair(*model, residual, du, dy, &sums);
+    }
+    const auto by_transducer = LearnedMatrixResponse(*model, transducer, sums);
+    const auto by_residual = LearnedMatrixResponse(*model, residual, sums);
+    const double t_truth = RelativeDistance(by_transducer, truth, f, 1.0, 8.0);
+    const double r_truth = RelativeDistance(by_residual, truth, f, 1.0, 8.0);
+    const double t_prior = RelativeDistance(by_transducer, prior, f, 1.0, 8.0);
+    const double r_prior = RelativeDistance(by_residual, prior, f, 1.0, 8.0);
+    std::cout << "[residual noise, " << (disturbed ? "disturbed" : "linear")
+              << "] from the plant: transducer " << t_truth << ", residual " << r_truth
+              << "; from the prior: " << t_prior << ", " << r_prior << " (model " << model_error
+              << ")\n";
+    if (!disturbed) {
+      EXPECT_LT(r_truth, 0.3 * model_error);
+      EXPECT_NEAR(r_truth, t_truth, 0.05 * model_error);
+    } else {
+      EXPECT_LT(r_prior, 0.8 * t_prior);
+    }
+  }
+  // The transducer form does not need the summed response power; the residual one refuses sums
+  // without it, and the Broyden recursion refuses the residual noise.
+  MatrixSecantSums without;
+  const Eigen::MatrixXd du = RoadDrives(2, 10, 0.005);
+  AddMatrixSecantPair(*model, transducer, du, plant.Play(du, 1), &without);
+  without.yy.resize(0, 0);
+  EXPECT_NO_THROW(LearnedMatrixResponse(*model, transducer, without));
+  EXPECT_THROW(LearnedMatrixResponse(*model, residual, without), std::invalid_argument);
+  MatrixLearningOptions broyden = residual;
+  broyden.mode = MatrixLearningMode::kBroyden;
+  EXPECT_FALSE(broyden.Validate(nullptr));
+  EXPECT_EQ(MatrixLearningNoiseFromString(ToString(MatrixLearningNoise::kResidual)),
+            MatrixLearningNoise::kResidual);
+  EXPECT_THROW(MatrixLearningNoiseFromString("fitted"), std::invalid_argument);
+}
+
 TEST(MultiChannelLearning, RefusesBadInput) {
   FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
   const auto model = InverseOf(plant);
@@ -436,6 +549,35 @@ TEST(MultiChannelLearning, AResumedSessionLearnsAsTheUninterruptedOne) {
       EXPECT_THROW(MultiChannelSession::Resume(other, model), std::invalid_argument);
     }
   }
+  // The measured prior: the options are in the state, the distance in the inverse the campaign
+  // builds again from its identification run.
+  Eigen::MatrixXd distance = Eigen::MatrixXd::Constant(model->grid().bins(), 2, -1.0);
+  distance.topRows(distance.rows() / 8).setConstant(0.05);
+  const auto measured_model =
+      std::make_shared<const MultiChannelInverse>(model->WithModelDistance(distance));
+  MultiChannelOptions options = SessionOptions(MatrixLearningMode::kLeastSquares, 4);
+  options.learning.prior = MatrixLearningPrior::kMeasured;
+  options.learning.prior_std_min = 0.02;
+  MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), options,
+                            measured_model);
+  PlayToTheEnd(whole, plant);
+  MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), options,
+                            measured_model);
+  for (int i = 0; i < 3; ++i) {
+    first.SubmitResponse(plant.Play(first.pending().drive_m,
+                                    static_cast<std::uint64_t>(first.pending().index) + 1));
+  }
+  const MultiChannelSessionState read =
+      DeserializeMultiChannelState(SerializeMultiChannelState(first.state()));
+  EXPECT_EQ(read.options.learning.prior, MatrixLearningPrior::kMeasured);
+  EXPECT_EQ(read.options.learning.prior_std_min, 0.02);
+  MultiChannelSession resumed = MultiChannelSession::Resume(read, measured_model);
+  PlayToTheEnd(resumed, plant);
+  ASSERT_EQ(resumed.history().size(), whole.history().size());
+  for (std::size_t i = 0; i < whole.history().size(); ++i) {
+    EXPECT_DOUBLE_EQ(resumed.history()[i].worst_percent, whole.history()[i].worst_percent) << i;
+  }
+  EXPECT_LE((resumed.best_drive() - whole.best_drive()).cwiseAbs().maxCoeff(), 0.0);
 }
 
 }  // namespace
