@@ -150,7 +150,7 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 // learning, as the issue measured it (the identified models' inverses: the diagonal one, ss(16),
 // check 0.32, diverges, its best iteration 0 at 88.9 %), NOT with learning on both sides: the
 // diagonal inverse with each G_ii learned from its own channel (and the origin pair) ends at
-// 2.94 %, only 1.06x worse (1.29x before the origin pair; what the learning corrects is mostly
+// 2.93-2.94 %, only 1.06x worse (1.29x before the origin pair; what the learning corrects is mostly
 // the model's error in the ride band, which the diagonal inverse suffers from as much as the
 // full one). The identification noise is flat in
 // displacement, so the body's 1-2 Hz ride band has little coherence; the corrections' own steps
@@ -199,7 +199,7 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.033
   EXPECT_GE(diagonal.final_worst_percent, 1.03 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
-  // learning.noise residual (not the default: worse on the four-poster, 3.35 against 2.95 %):
+  // learning.noise residual (not the default: worse on the four-poster, 3.35 against 2.91 %):
   // what the pooled fit leaves unexplained counted as noise, the model trusted more where the
   // replays disagree with a linear G per bin. Measured 2.46 % (seed 59: 2.48 against 3.04 %,
   // docs/correction.md, "What limits the wheel-hop band").
@@ -367,8 +367,9 @@ TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
 // the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G learned from the
 // replays and from iteration 0) 45.6/66.3/50.8/45.9 % -> 35.0/48.0/37.3/36.5 (kept; without the
-// origin pair rolled back) -> ... -> 2.45/2.95/2.59/2.63 % at iteration 7, iteration 8 rolled
-// back (maximum iterations; without the origin pair 3.13 %, without learning 14.0 %). With
+// origin pair rolled back) -> ... -> 2.43/3.00/2.63/2.65 % at iteration 7 -> 2.24/2.91/2.48/2.54
+// at iteration 8 (maximum iterations; at an earlier commit 2.95 % with iteration 8 rolled back;
+// without the origin pair 3.13 %, without learning 14.0 %). With
 // orders 4, 6, 8 (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion
 // guard refuses iteration 1, learned from it (front_left.drive would reach 2.45 m/s against 2 m/s
 // at t = 12.4 s; from the model alone 3.43 m/s at 3.75 s): the campaign ends refused with
@@ -386,14 +387,14 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
   ExpectKeptIterationsImprove(r, 0.06);                // measured 0.044
-  EXPECT_LE(r.final_worst_percent, 3.0) << r.message;  // measured 2.95 (none: 14.0)
+  EXPECT_LE(r.final_worst_percent, 3.0) << r.message;  // measured 2.91 (none: 14.0)
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
 
   // learning.prior measured (not the default: 2.82 against 2.78 % on the two-post body): the
   // prior's uncertainty per bin from the model's distance from the H1 (0.19-0.32 at 10-160 Hz
   // here, where the model's check is 1.04 at 18 Hz), prior_std below 10 Hz where nothing is
-  // coherent. Measured 2.70 % (seed 67: 2.79 against 2.85 %).
+  // coherent. Measured 2.70 % against 2.91 (seed 67: 2.79 against 2.85 %).
   MultiChannelCampaignSettings measured_settings = Settings(kFourPosterBody, 1.0, 8);
   measured_settings.correction.learning.prior = correction::MatrixLearningPrior::kMeasured;
   const MultiChannelCampaignResult measured =
@@ -401,7 +402,7 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   Print("four-poster body, measured prior", measured, floor);
   ExpectKeptIterationsImprove(measured, 0.06);  // measured 0.041
   EXPECT_LE(measured.final_worst_percent, 2.8) << measured.message;
-  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.915
+  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.927
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};
