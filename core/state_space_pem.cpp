@@ -1,14 +1,17 @@
 #include "core/state_space_pem.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include "core/levenberg_marquardt.hpp"
 #include "core/state_space_kernels.hpp"
@@ -148,8 +151,9 @@ double Criterion(const MatrixXd& et, MatrixXd* lambda) {
 // Lambda, s = 1/N: d log det Lambda = (2/N) sum e' Lambda^-1 de.
 class StateSpaceProblem final : public LevenbergMarquardtProblem {
  public:
-  StateSpaceProblem(const Layout& lay, const MatrixXd& ut, const MatrixXd& yt, Blocks fixed)
-      : lay_(lay), ut_(ut), yt_(yt), fixed_(std::move(fixed)) {}
+  StateSpaceProblem(const Layout& lay, const MatrixXd& ut, const MatrixXd& yt, Blocks fixed,
+                    bool modal)
+      : lay_(lay), ut_(ut), yt_(yt), fixed_(std::move(fixed)), modal_(modal) {}
 
   // The model at the current point and its residual covariance.
   const Blocks& current() const { return cur_; }
@@ -185,6 +189,7 @@ class StateSpaceProblem final : public LevenbergMarquardtProblem {
   const MatrixXd& ut_;
   const MatrixXd& yt_;
   const Blocks fixed_;  // the blocks that are not free
+  const bool modal_;    // the modal sensitivity pass where it applies
   Blocks cur_, trial_;
   MatrixXd et_, xh_, lambda_;
   MatrixXd et_trial_, xh_trial_, lambda_trial_;
@@ -194,69 +199,246 @@ class StateSpaceProblem final : public LevenbergMarquardtProblem {
   MatrixXd basis_;  // local coordinates at cur_
 };
 
-void StateSpaceProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
-  const Index n = lay_.n, m = lay_.m, l = lay_.l;
+// What both sensitivity passes need at the current point, whitened by Lc^-1 (Lambda = Lc Lc').
+struct SensitivityInputs {
+  MatrixXd a_bar;    // Abar = A - K C
+  MatrixXd gbig;     // n d x nz: G_i = [dAbar dBbar dK] of direction i in rows i n .. i n + n - 1
+  MatrixXd hbig;     // l d x (n + m): Lc^-1 [dC dD] of direction i in rows i l .. i l + l - 1
+  MatrixXd dx0;      // n x d
+  MatrixXd c_white;  // Lc^-1 C
+  MatrixXd lc_inv;   // Lc^-1
+};
+
+// The direct pass: the sensitivities S(t) = d xh(t) / d zeta (n x d) of every direction,
+// S(t+1) = Abar S(t) + G_i z(t), S(0) = dx0, and J'J as a rank update of their outputs.
+void DirectPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& ut,
+                const MatrixXd& yt, const MatrixXd& et, GaussNewtonModel* model) {
+  const Index n = in.a_bar.rows(), m = ut.rows(), l = yt.rows();
   const Index nz = n + m + l;
-  const Index n_samples = ut_.cols();
-  const Blocks& cur = cur_;
-  basis_ = LocalBasis(lay_, cur);
-  const MatrixXd& basis = basis_;
-  const Index d = basis.cols();
-  // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1, folded into the output
-  // equation once: the whitened error derivative is -(Lc^-1 C Sx + Lc^-1 H_i z).
-  const Eigen::LLT<MatrixXd> lam_llt(lambda_);
-  const MatrixXd lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
-  const MatrixXd c_white = lc_inv * cur.c;
-  // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], Lc^-1 H_i = Lc^-1 [dC dD]
-  // on [xh; u], stacked so that one product over a block of samples gives every direction's
-  // forcing (a matrix product instead of one matrix-vector product per sample).
-  MatrixXd gbig(n * d, nz), hbig(l * d, n + m);
-  MatrixXd dx0(n, d);
-  for (Index i = 0; i < d; ++i) {
-    const Blocks dm = Unpack(lay_, basis.col(i), nullptr);
-    gbig.middleRows(i * n, n) << dm.a - dm.k * cur.c - cur.k * dm.c,
-        dm.b - dm.k * cur.d - cur.k * dm.d, dm.k;
-    MatrixXd h(l, n + m);
-    h << dm.c, dm.d;
-    hbig.middleRows(i * l, l).noalias() = lc_inv * h;
-    dx0.col(i) = dm.x0;
-  }
-  const MatrixXd a_bar = cur.a - cur.k * cur.c;
+  const Index n_samples = ut.cols();
+  const Index d = in.dx0.cols();
   MatrixXd& jtj = model->jtj;
   VectorXd& jte = model->jtr;
   jtj = MatrixXd::Zero(d, d);
   jte = VectorXd::Zero(d);
-  // Sensitivities S(t) = d xh(t) / d zeta (n x d): S(t+1) = Abar S(t) + G_i z(t) per direction.
   // S(t+1) is formed in place in the forcing block's column t, so the recursion copies nothing.
   MatrixXd zc(nz, kBlock);
   MatrixXd forcing(n * d, kBlock), output(l * d, kBlock);
   MatrixXd jc(kBlock * l, d);
-  MatrixXd sx = dx0;  // S(t) at the start of the block
+  MatrixXd sx = in.dx0;  // S(t) at the start of the block
   for (Index t0 = 0; t0 < n_samples; t0 += kBlock) {
     const Index rows = std::min(kBlock, n_samples - t0);
-    zc.topLeftCorner(n, rows) = xh_.middleCols(t0, rows);
-    zc.block(n, 0, m, rows) = ut_.middleCols(t0, rows);
-    zc.block(n + m, 0, l, rows) = yt_.middleCols(t0, rows);
-    forcing.leftCols(rows).noalias() = gbig * zc.leftCols(rows);
-    output.leftCols(rows).noalias() = hbig * zc.topLeftCorner(n + m, rows);
+    zc.topLeftCorner(n, rows) = xh.middleCols(t0, rows);
+    zc.block(n, 0, m, rows) = ut.middleCols(t0, rows);
+    zc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
+    forcing.leftCols(rows).noalias() = in.gbig * zc.leftCols(rows);
+    output.leftCols(rows).noalias() = in.hbig * zc.topLeftCorner(n + m, rows);
     const double* s_now = sx.data();
     for (Index r = 0; r < rows; ++r) {
       // d e_w / d zeta = -(Lc^-1 C S + Lc^-1 H z), l x d, into rows r l .. r l + l - 1.
       double* de = output.col(r).data();
-      AddProduct(c_white.data(), l, n, s_now, d, de);
+      AddProduct(in.c_white.data(), l, n, s_now, d, de);
       jc.middleRows(r * l, l) = -Eigen::Map<const MatrixXd>(de, l, d);
       double* s_next = forcing.col(r).data();
-      AddProduct(a_bar.data(), n, n, s_now, d, s_next);
+      AddProduct(in.a_bar.data(), n, n, s_now, d, s_next);
       s_now = s_next;
     }
     sx = Eigen::Map<const MatrixXd>(s_now, n, d);
     const auto jb = jc.topRows(rows * l);
-    const MatrixXd ew = lc_inv * et_.middleCols(t0, rows);
+    const MatrixXd ew = in.lc_inv * et.middleCols(t0, rows);
     jtj.selfadjointView<Eigen::Lower>().rankUpdate(jb.transpose());
     jte.noalias() += jb.transpose() * Eigen::Map<const VectorXd>(ew.data(), rows * l);
   }
   jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
-  model->scale = 1.0 / static_cast<double>(n_samples);
+}
+
+// Above this 1-norm condition number of Abar's eigenvector matrix the modal pass is not used:
+// its J'J carries rounding of about eps cond(V)^2 relative to |J|^2 (the direct pass's eps).
+constexpr double kMaxModalCondition = 1e4;
+// The free responses lambda^t below this are set to 0 (no denormal arithmetic on long records).
+constexpr double kNegligibleFreeResponse = 1e-150;
+
+// The modal pass. With Abar = V diag(lambda) V^-1, S(t) of direction i is
+//   S(t) = sum_k sum_j V(:, j) (V^-1 G_i)(j, k) f_jk(t) + sum_j V(:, j) (V^-1 dx0_i)(j) lambda_j^t,
+//   f_jk(t + 1) = lambda_j f_jk(t) + z_k(t), f_jk(0) = 0:
+// every direction's d e_w / d zeta is a fixed combination of the same p = n nz + n + m (+ n)
+// signals phi(t) = [f(t); xh(t); u(t); lambda^t] (one first-order filter per mode and signal of
+// z = [xh; u; y] instead of n d sensitivities), so J'J = sum_r M_r' (sum_t phi phi') M_r and
+// J'e_w = -sum_r M_r' sum_t phi e_w,r, M_r (p x d) the combination for whitened output r. A
+// complex pair (lambda, conj lambda) adds up to twice the real part of lambda's term: its two
+// real signals are the real and imaginary parts of f of lambda. Per sample that is p (p + 1) / 2
+// multiply-adds of one rank update instead of the direct pass's n d (n + m + l) + d^2 l / 2.
+// False (nothing written) when Abar's eigenvectors are too ill-conditioned for it.
+bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& ut,
+               const MatrixXd& yt, const MatrixXd& et, bool x0_free, GaussNewtonModel* model) {
+  using Complex = std::complex<double>;
+  const Index n = in.a_bar.rows(), m = ut.rows(), l = yt.rows();
+  const Index nz = n + m + l;
+  const Index n_samples = ut.cols();
+  const Index d = in.dx0.cols();
+  const Eigen::EigenSolver<MatrixXd> eigen(in.a_bar);
+  if (eigen.info() != Eigen::Success) return false;
+  const Eigen::VectorXcd& lambda = eigen.eigenvalues();
+  const Eigen::MatrixXcd v = eigen.eigenvectors();
+  const Eigen::FullPivLU<Eigen::MatrixXcd> lu(v);
+  if (!lu.isInvertible()) return false;
+  const Eigen::MatrixXcd v_inv = lu.inverse();
+  const double condition = v.cwiseAbs().colwise().sum().maxCoeff() *
+                           v_inv.cwiseAbs().colwise().sum().maxCoeff();
+  if (!(condition <= kMaxModalCondition)) return false;
+  // Each real eigenvalue takes one slot of a signal's n filter states, each complex pair two.
+  struct Mode {
+    Index index, slot;
+    bool pair;
+    double re, im;
+  };
+  std::vector<Mode> modes;
+  for (Index j = 0, slot = 0; j < n; ++j) {
+    const Complex z = lambda(j);
+    if (z.imag() == 0.0) {
+      modes.push_back({j, slot, false, z.real(), 0.0});
+      slot += 1;
+      continue;
+    }
+    // EigenSolver returns a pair as lambda, conj(lambda) with conjugate eigenvectors.
+    if (j + 1 >= n || lambda(j + 1) != std::conj(z)) return false;
+    modes.push_back({j, slot, true, z.real(), z.imag()});
+    slot += 2;
+    ++j;
+  }
+  const Index p_filtered = n * nz, p_raw = n + m, p_free = x0_free ? n : 0;
+  const Index p = p_filtered + p_raw + p_free;
+  // M = [M_0 .. M_l-1], column r d + i: the combination giving (d e_w / d zeta_i)_r = -phi' M.
+  MatrixXd coef = MatrixXd::Zero(p, l * d);
+  const Eigen::MatrixXcd cv = in.c_white.cast<Complex>() * v;
+  for (Index i = 0; i < d; ++i) {
+    const Eigen::MatrixXcd w = v_inv * in.gbig.middleRows(i * n, n).cast<Complex>();
+    const Eigen::VectorXcd w0 = v_inv * in.dx0.col(i).cast<Complex>();
+    for (Index r = 0; r < l; ++r) {
+      double* col = coef.col(r * d + i).data();
+      const auto put = [&](const Mode& mode, Index row, Complex a) {
+        if (mode.pair) {
+          col[row] = 2.0 * a.real();
+          col[row + 1] = -2.0 * a.imag();
+        } else {
+          col[row] = a.real();
+        }
+      };
+      for (const Mode& mode : modes) {
+        const Complex c = cv(r, mode.index);
+        for (Index k = 0; k < nz; ++k) put(mode, k * n + mode.slot, c * w(mode.index, k));
+        if (x0_free) put(mode, p_filtered + p_raw + mode.slot, c * w0(mode.index));
+      }
+      for (Index j = 0; j < p_raw; ++j) col[p_filtered + j] = in.hbig(i * l + r, j);
+    }
+  }
+  MatrixXd gram = MatrixXd::Zero(p, p);   // sum phi phi'
+  MatrixXd cross = MatrixXd::Zero(p, l);  // sum phi e_w'
+  MatrixXd phi(p, kBlock);
+  VectorXd f = VectorXd::Zero(p_filtered);
+  VectorXd free = VectorXd::Zero(p_free);  // lambda^t in the slots
+  for (const Mode& mode : modes) {
+    if (x0_free) free(mode.slot) = 1.0;
+  }
+  bool free_alive = x0_free;
+  for (Index t0 = 0; t0 < n_samples; t0 += kBlock) {
+    const Index rows = std::min(kBlock, n_samples - t0);
+    for (Index c = 0; c < rows; ++c) {
+      const Index t = t0 + c;
+      double* col = phi.col(c).data();
+      std::copy_n(f.data(), p_filtered, col);
+      std::copy_n(xh.data() + t * n, n, col + p_filtered);
+      std::copy_n(ut.data() + t * m, m, col + p_filtered + n);
+      const double* zs[3] = {xh.data() + t * n, ut.data() + t * m, yt.data() + t * l};
+      const Index zn[3] = {n, m, l};
+      double* fk = f.data();
+      for (int part = 0; part < 3; ++part) {
+        for (Index k = 0; k < zn[part]; ++k, fk += n) {
+          const double s = zs[part][k];
+          for (const Mode& mode : modes) {
+            double* x = fk + mode.slot;
+            if (mode.pair) {
+              const double re = x[0], im = x[1];
+              x[0] = mode.re * re - mode.im * im + s;
+              x[1] = mode.im * re + mode.re * im;
+            } else {
+              x[0] = mode.re * x[0] + s;
+            }
+          }
+        }
+      }
+      if (free_alive) {
+        std::copy_n(free.data(), p_free, col + p_filtered + p_raw);
+        for (const Mode& mode : modes) {
+          double* x = free.data() + mode.slot;
+          if (mode.pair) {
+            const double re = x[0], im = x[1];
+            x[0] = mode.re * re - mode.im * im;
+            x[1] = mode.im * re + mode.re * im;
+            if (std::abs(x[1]) < kNegligibleFreeResponse) x[1] = 0.0;
+          } else {
+            x[0] *= mode.re;
+          }
+          if (std::abs(x[0]) < kNegligibleFreeResponse) x[0] = 0.0;
+        }
+      }
+    }
+    // Once lambda^t is 0 everywhere its rows of phi are left out.
+    const Index active = free_alive ? p : p - p_free;
+    const auto block = phi.topLeftCorner(active, rows);
+    gram.topLeftCorner(active, active).selfadjointView<Eigen::Lower>().rankUpdate(block);
+    const MatrixXd ew = in.lc_inv * et.middleCols(t0, rows);
+    cross.topRows(active).noalias() += block * ew.transpose();
+    if (free_alive && free.cwiseAbs().maxCoeff() == 0.0) free_alive = false;
+  }
+  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
+  const MatrixXd gram_coef = gram * coef;
+  MatrixXd& jtj = model->jtj;
+  VectorXd& jte = model->jtr;
+  jtj = MatrixXd::Zero(d, d);
+  jte = VectorXd::Zero(d);
+  for (Index r = 0; r < l; ++r) {
+    const auto m_r = coef.middleCols(r * d, d);
+    jtj.noalias() += m_r.transpose() * gram_coef.middleCols(r * d, d);
+    jte.noalias() -= m_r.transpose() * cross.col(r);
+  }
+  jtj = 0.5 * (jtj + jtj.transpose()).eval();
+  return true;
+}
+
+void StateSpaceProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
+  const Index n = lay_.n, m = lay_.m, l = lay_.l;
+  const Index nz = n + m + l;
+  const Blocks& cur = cur_;
+  basis_ = LocalBasis(lay_, cur);
+  const MatrixXd& basis = basis_;
+  const Index d = basis.cols();
+  SensitivityInputs in;
+  // Whitening with the current covariance: W = Lambda^-1 = Lc^-T Lc^-1, folded into the output
+  // equation once: the whitened error derivative is -(Lc^-1 C Sx + Lc^-1 H_i z).
+  const Eigen::LLT<MatrixXd> lam_llt(lambda_);
+  in.lc_inv = lam_llt.matrixL().solve(MatrixXd::Identity(l, l));
+  in.c_white = in.lc_inv * cur.c;
+  // Per direction i: G_i = [dAbar dBbar dK] acting on z = [xh; u; y], Lc^-1 H_i = Lc^-1 [dC dD]
+  // on [xh; u], stacked so that one product over a block of samples gives every direction's
+  // forcing (a matrix product instead of one matrix-vector product per sample).
+  in.gbig.resize(n * d, nz);
+  in.hbig.resize(l * d, n + m);
+  in.dx0.resize(n, d);
+  for (Index i = 0; i < d; ++i) {
+    const Blocks dm = Unpack(lay_, basis.col(i), nullptr);
+    in.gbig.middleRows(i * n, n) << dm.a - dm.k * cur.c - cur.k * dm.c,
+        dm.b - dm.k * cur.d - cur.k * dm.d, dm.k;
+    MatrixXd h(l, n + m);
+    h << dm.c, dm.d;
+    in.hbig.middleRows(i * l, l).noalias() = in.lc_inv * h;
+    in.dx0.col(i) = dm.x0;
+  }
+  in.a_bar = cur.a - cur.k * cur.c;
+  if (!modal_ || !ModalPass(in, xh_, ut_, yt_, et_, lay_.x0, model)) {
+    DirectPass(in, xh_, ut_, yt_, et_, model);
+  }
+  model->scale = 1.0 / static_cast<double>(ut_.cols());
 }
 
 // Levenberg-Marquardt as levmar runs it: from mu = 1e-3, a rejected step raises mu tenfold and
@@ -332,12 +514,12 @@ StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Ma
   result.summary.method = "state-space PEM (Levenberg-Marquardt)";
   std::string note;
   std::unique_ptr<StateSpaceProblem> problem =
-      std::make_unique<StateSpaceProblem>(lay, ut, yt, cur);
+      std::make_unique<StateSpaceProblem>(lay, ut, yt, cur, options.modal_sensitivities);
   VectorXd x = Pack(lay, cur);
   double v0 = 0.0;
   if (!problem->Evaluate(x, &v0)) {
     cur.k.setZero();  // fall back to the output-error predictor
-    problem = std::make_unique<StateSpaceProblem>(lay, ut, yt, cur);
+    problem = std::make_unique<StateSpaceProblem>(lay, ut, yt, cur, options.modal_sensitivities);
     x = Pack(lay, cur);
     if (!problem->Evaluate(x, &v0)) {
       throw std::invalid_argument("ssest: the initial model is unstable (|eig(A)| >= 1)");

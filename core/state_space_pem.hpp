@@ -36,6 +36,11 @@ struct StateSpacePemOptions {
   bool estimate_d = false;  // else D stays as in the initial model
   bool estimate_k = true;   // false: output-error model, K stays as given (usually 0)
   bool estimate_x0 = true;  // else x0 stays as in the initial model
+  // The Gauss-Newton model from the modal pass (first-order filters per mode of A - K C) where
+  // the eigenvectors of A - K C are well conditioned, else from the direct pass (the
+  // sensitivities of every local direction); false: always the direct pass. Both give the same
+  // J'J and gradient but for rounding.
+  bool modal_sensitivities = true;
   bool Validate(std::string* error) const;
 };
 
