@@ -159,6 +159,7 @@ class StateSpaceProblem final : public LevenbergMarquardtProblem {
   const Blocks& current() const { return cur_; }
   const MatrixXd& lambda() const { return lambda_; }
   Index free_parameters() const { return basis_.cols(); }
+  int modal_linearizations() const { return modal_linearizations_; }
 
   bool Evaluate(const VectorXd& x, double* cost) override {
     if (have_trial_ && x == trial_x_) {  // the start, already run by the caller
@@ -190,6 +191,7 @@ class StateSpaceProblem final : public LevenbergMarquardtProblem {
   const MatrixXd& yt_;
   const Blocks fixed_;  // the blocks that are not free
   const bool modal_;    // the modal sensitivity pass where it applies
+  int modal_linearizations_ = 0;
   Blocks cur_, trial_;
   MatrixXd et_, xh_, lambda_;
   MatrixXd et_trial_, xh_trial_, lambda_trial_;
@@ -255,7 +257,8 @@ void DirectPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd&
 // Above this 1-norm condition number of Abar's eigenvector matrix the modal pass is not used:
 // its J'J carries rounding of about eps cond(V)^2 relative to |J|^2 (the direct pass's eps).
 constexpr double kMaxModalCondition = 1e4;
-// The free responses lambda^t below this are set to 0 (no denormal arithmetic on long records).
+// The free responses lambda^t below this are set to 0: no denormal arithmetic on long records,
+// and their products with phi are far below the rounding of the sums they would join.
 constexpr double kNegligibleFreeResponse = 1e-150;
 
 // The modal pass. With Abar = V diag(lambda) V^-1, S(t) of direction i is
@@ -266,8 +269,10 @@ constexpr double kNegligibleFreeResponse = 1e-150;
 // z = [xh; u; y] instead of n d sensitivities), so J'J = sum_r M_r' (sum_t phi phi') M_r and
 // J'e_w = -sum_r M_r' sum_t phi e_w,r, M_r (p x d) the combination for whitened output r. A
 // complex pair (lambda, conj lambda) adds up to twice the real part of lambda's term: its two
-// real signals are the real and imaginary parts of f of lambda. Per sample that is p (p + 1) / 2
-// multiply-adds of one rank update instead of the direct pass's n d (n + m + l) + d^2 l / 2.
+// real signals are the real and imaginary parts of f of lambda. sum phi phi' is not summed
+// sample by sample: its filtered block solves a Stein equation in sum f z' and sum z z' (below),
+// so a sample costs about n nz (nz + l + 2) multiply-adds (1,540 for n = 8, 2x2) instead of the
+// direct pass's n d (2 n + m + 2 l) + l d (n + m) + d^2 l / 2 (14,100 for d = 56).
 // False (nothing written) when Abar's eigenvectors are too ill-conditioned for it.
 bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& ut,
                const MatrixXd& yt, const MatrixXd& et, bool x0_free, GaussNewtonModel* model) {
@@ -332,9 +337,14 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       for (Index j = 0; j < p_raw; ++j) col[p_filtered + j] = in.hbig(i * l + r, j);
     }
   }
-  MatrixXd gram = MatrixXd::Zero(p, p);   // sum phi phi'
-  MatrixXd cross = MatrixXd::Zero(p, l);  // sum phi e_w'
-  MatrixXd phi(p, kBlock);
+  // Accumulated per block: X = sum f z' and Z = sum z z' (the filtered rows of sum phi phi'
+  // follow from them, below), sum phi e_w', and the free responses' rows of sum phi phi' while
+  // they last.
+  MatrixXd fz = MatrixXd::Zero(p_filtered, nz);
+  MatrixXd zz = MatrixXd::Zero(nz, nz);
+  MatrixXd cross = MatrixXd::Zero(p, l);      // sum phi e_w'
+  MatrixXd free_rows = MatrixXd::Zero(p_free, p);  // sum lambda^t phi'
+  MatrixXd phi(p, kBlock), zc(nz, kBlock);
   VectorXd f = VectorXd::Zero(p_filtered);
   VectorXd free = VectorXd::Zero(p_free);  // lambda^t in the slots
   for (const Mode& mode : modes) {
@@ -343,27 +353,25 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
   bool free_alive = x0_free;
   for (Index t0 = 0; t0 < n_samples; t0 += kBlock) {
     const Index rows = std::min(kBlock, n_samples - t0);
+    zc.topLeftCorner(n, rows) = xh.middleCols(t0, rows);
+    zc.block(n, 0, m, rows) = ut.middleCols(t0, rows);
+    zc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
     for (Index c = 0; c < rows; ++c) {
-      const Index t = t0 + c;
       double* col = phi.col(c).data();
       std::copy_n(f.data(), p_filtered, col);
-      std::copy_n(xh.data() + t * n, n, col + p_filtered);
-      std::copy_n(ut.data() + t * m, m, col + p_filtered + n);
-      const double* zs[3] = {xh.data() + t * n, ut.data() + t * m, yt.data() + t * l};
-      const Index zn[3] = {n, m, l};
+      std::copy_n(zc.col(c).data(), p_raw, col + p_filtered);
+      const double* z = zc.col(c).data();
       double* fk = f.data();
-      for (int part = 0; part < 3; ++part) {
-        for (Index k = 0; k < zn[part]; ++k, fk += n) {
-          const double s = zs[part][k];
-          for (const Mode& mode : modes) {
-            double* x = fk + mode.slot;
-            if (mode.pair) {
-              const double re = x[0], im = x[1];
-              x[0] = mode.re * re - mode.im * im + s;
-              x[1] = mode.im * re + mode.re * im;
-            } else {
-              x[0] = mode.re * x[0] + s;
-            }
+      for (Index k = 0; k < nz; ++k, fk += n) {
+        const double s = z[k];
+        for (const Mode& mode : modes) {
+          double* x = fk + mode.slot;
+          if (mode.pair) {
+            const double re = x[0], im = x[1];
+            x[0] = mode.re * re - mode.im * im + s;
+            x[1] = mode.im * re + mode.re * im;
+          } else {
+            x[0] = mode.re * x[0] + s;
           }
         }
       }
@@ -383,15 +391,101 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
         }
       }
     }
+    const auto filtered = phi.topLeftCorner(p_filtered, rows);
+    const auto zb = zc.leftCols(rows);
+    fz.noalias() += filtered * zb.transpose();
+    zz.selfadjointView<Eigen::Lower>().rankUpdate(zb);
     // Once lambda^t is 0 everywhere its rows of phi are left out.
     const Index active = free_alive ? p : p - p_free;
     const auto block = phi.topLeftCorner(active, rows);
-    gram.topLeftCorner(active, active).selfadjointView<Eigen::Lower>().rankUpdate(block);
     const MatrixXd ew = in.lc_inv * et.middleCols(t0, rows);
     cross.topRows(active).noalias() += block * ew.transpose();
-    if (free_alive && free.cwiseAbs().maxCoeff() == 0.0) free_alive = false;
+    if (free_alive) {
+      free_rows.noalias() += phi.bottomLeftCorner(p_free, rows) * block.transpose();
+      if (free.cwiseAbs().maxCoeff() == 0.0) free_alive = false;
+    }
   }
-  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
+  zz.triangularView<Eigen::StrictlyUpper>() = zz.transpose();
+  // The filtered block P = sum_{t<N} f f' of f(t+1) = L f(t) + E z(t), f(0) = 0 (L = I_nz (x)
+  // the modes' 1 x 1 and 2 x 2 blocks, E puts z_k into the first slot of each of signal k's
+  // modes): summing f(t+1) f(t+1)' over t gives the Stein equation
+  //   P - L P L' = L X E' + E X' L' + E Z E' - f(N) f(N)',
+  // solved block by block, (I - L_b (x) L_a) vec P_ab = vec Q_ab (its eigenvalues 1 - lambda_a
+  // lambda_b, |lambda| < 1). The sums over the record are X and Z: per sample p_f nz + nz^2 / 2
+  // multiply-adds instead of p_f^2 / 2.
+  MatrixXd lx = MatrixXd::Zero(p_filtered, nz);  // L X E' is (L X) E'
+  for (Index k = 0; k < nz; ++k) {
+    for (const Mode& mode : modes) {
+      const Index r0 = k * n + mode.slot;
+      if (mode.pair) {
+        lx.row(r0) = mode.re * fz.row(r0) - mode.im * fz.row(r0 + 1);
+        lx.row(r0 + 1) = mode.im * fz.row(r0) + mode.re * fz.row(r0 + 1);
+      } else {
+        lx.row(r0) = mode.re * fz.row(r0);
+      }
+    }
+  }
+  MatrixXd q = -f * f.transpose();
+  for (Index k = 0; k < nz; ++k) {
+    for (const Mode& mode : modes) {
+      const Index c0 = k * n + mode.slot;  // E's column k has its ones in rows c0
+      q.col(c0) += lx.col(k);
+      q.row(c0) += lx.col(k).transpose();
+      for (Index k2 = 0; k2 < nz; ++k2) {
+        for (const Mode& mode2 : modes) q(c0, k2 * n + mode2.slot) += zz(k, k2);
+      }
+    }
+  }
+  MatrixXd gram(p, p);  // sum phi phi'
+  {
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
+    using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
+    std::vector<Small> blocks;  // L_a per mode
+    for (const Mode& mode : modes) {
+      Small b(mode.pair ? 2 : 1, mode.pair ? 2 : 1);
+      if (mode.pair) {
+        b << mode.re, -mode.im, mode.im, mode.re;
+      } else {
+        b(0, 0) = mode.re;
+      }
+      blocks.push_back(b);
+    }
+    const Index nm = static_cast<Index>(modes.size());
+    for (Index ka = 0; ka < nz; ++ka) {
+      for (Index ma = 0; ma < nm; ++ma) {
+        const Small& la = blocks[ma];
+        const Index ra = ka * n + modes[ma].slot, sa = la.rows();
+        for (Index kb = 0; kb <= ka; ++kb) {
+          for (Index mb = 0; mb < nm; ++mb) {
+            const Small& lb = blocks[mb];
+            const Index rb = kb * n + modes[mb].slot, sb = lb.rows();
+            // vec(L_a P L_b') = (L_b (x) L_a) vec P
+            Small system(sa * sb, sa * sb);
+            for (Index j = 0; j < sb; ++j) {
+              for (Index jj = 0; jj < sb; ++jj) {
+                system.block(j * sa, jj * sa, sa, sa) = -lb(j, jj) * la;
+              }
+            }
+            system.diagonal().array() += 1.0;
+            SmallVec rhs(sa * sb);
+            for (Index j = 0; j < sb; ++j) rhs.segment(j * sa, sa) = q.block(ra, rb + j, sa, 1);
+            const SmallVec sol = system.partialPivLu().solve(rhs);
+            for (Index j = 0; j < sb; ++j) {
+              gram.block(ra, rb + j, sa, 1) = sol.segment(j * sa, sa);
+              gram.block(rb + j, ra, 1, sa) = sol.segment(j * sa, sa).transpose();
+            }
+          }
+        }
+      }
+    }
+  }
+  gram.block(p_filtered, 0, p_raw, p_filtered) = fz.leftCols(p_raw).transpose();
+  gram.block(0, p_filtered, p_filtered, p_raw) = fz.leftCols(p_raw);
+  gram.block(p_filtered, p_filtered, p_raw, p_raw) = zz.topLeftCorner(p_raw, p_raw);
+  if (x0_free) {
+    gram.bottomRows(p_free) = free_rows;
+    gram.rightCols(p_free) = free_rows.transpose();
+  }
   const MatrixXd gram_coef = gram * coef;
   MatrixXd& jtj = model->jtj;
   VectorXd& jte = model->jtr;
@@ -435,7 +529,9 @@ void StateSpaceProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
     in.dx0.col(i) = dm.x0;
   }
   in.a_bar = cur.a - cur.k * cur.c;
-  if (!modal_ || !ModalPass(in, xh_, ut_, yt_, et_, lay_.x0, model)) {
+  if (modal_ && ModalPass(in, xh_, ut_, yt_, et_, lay_.x0, model)) {
+    ++modal_linearizations_;
+  } else {
     DirectPass(in, xh_, ut_, yt_, et_, model);
   }
   model->scale = 1.0 / static_cast<double>(ut_.cols());
@@ -529,6 +625,7 @@ StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Ma
   const LevenbergMarquardtSummary lm = MinimizeLevenbergMarquardt(LmOptions(options), *problem, &x);
   const Blocks& fit = problem->current();
   result.free_parameters = problem->free_parameters();
+  result.modal_linearizations = problem->modal_linearizations();
   result.summary.status = ToEstimationStatus(lm.termination_type);
   result.summary.message = note.empty() ? lm.message : note + "; " + lm.message;
   result.summary.iterations = lm.iterations;

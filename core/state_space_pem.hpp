@@ -49,6 +49,7 @@ struct StateSpacePemOptions {
 struct StateSpacePemResult {
   EstimationSummary summary;
   Eigen::Index free_parameters = 0;  // local dimension (parameters minus similarity)
+  int modal_linearizations = 0;  // Gauss-Newton models from the modal pass (the rest: direct)
   StateSpaceModel model;
 };
 

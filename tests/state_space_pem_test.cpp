@@ -1,9 +1,11 @@
 // State-space prediction-error refinement (ssest) on a known system and on the CD-player arm.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 #include "core/state_space_model.hpp"
 #include "core/state_space_pem.hpp"
@@ -73,6 +75,93 @@ TEST(StateSpacePem, CdPlayerArmMimoLossNotAboveN4sid) {
   EXPECT_LT(result.summary.loss, 0.9 * start.loss)
       << "PEM should improve clearly: " << result.summary.BriefReport();
   EXPECT_LT(result.model.PredictorSpectralRadius(), 1.0);
+}
+
+// A 2x2 system of order 4 (two resonant modes, D != 0) for the comparisons of the two
+// sensitivity passes.
+StateSpaceModel KnownTwoByTwo() {
+  MatrixXd a = MatrixXd::Zero(4, 4);
+  a << 0.9 * std::cos(0.3), -0.9 * std::sin(0.3), 0.0, 0.0,  //
+      0.9 * std::sin(0.3), 0.9 * std::cos(0.3), 0.0, 0.0,    //
+      0.0, 0.0, 0.7, 0.0,                                    //
+      0.0, 0.0, 0.2, -0.5;
+  MatrixXd b(4, 2);
+  b << 1.0, 0.0, 0.3, 0.5, 0.0, 1.0, -0.4, 0.2;
+  MatrixXd c(2, 4);
+  c << 0.5, 0.1, 0.6, 0.0, -0.2, 0.4, 0.1, 0.7;
+  MatrixXd d(2, 2);
+  d << 0.1, 0.0, 0.0, -0.2;
+  MatrixXd k(4, 2);
+  k << 0.3, 0.1, -0.2, 0.2, 0.1, 0.3, 0.0, -0.1;
+  return StateSpaceModel(a, b, c, d, k);
+}
+
+double RelativeDifference(const MatrixXd& actual, const MatrixXd& expected) {
+  return (actual - expected).norm() / std::max(expected.norm(), 1e-300);
+}
+
+// The modal pass (filters per mode of A - K C) and the direct pass (the sensitivities of every
+// direction) build the same Gauss-Newton model but for rounding, so the minimiser takes the
+// same path: the same iterations, the loss to 1e-10 and the parameters to 1e-7 relative (far
+// above the 1e-15 seen here and the 1e-12 on the benchmark's 8th-order record), for every
+// choice of free blocks; the modal pass is the one used in all of them.
+TEST(StateSpacePem, ModalAndDirectPassesTakeTheSamePath) {
+  const StateSpaceModel truth = KnownTwoByTwo();
+  MatrixXd u, y;
+  SimulateInnovations(truth, 2000, 0.2, 5, &u, &y);
+  SubspaceOptions sub;
+  sub.order = 4;
+  sub.horizon = 8;
+  sub.feedthrough = true;
+  const StateSpaceModel start = EstimateSubspace(u, y, sub).model;
+  for (int free = 0; free < 8; ++free) {
+    StateSpacePemOptions modal;
+    modal.estimate_d = (free & 1) != 0;
+    modal.estimate_k = (free & 2) != 0;
+    modal.estimate_x0 = (free & 4) != 0;
+    StateSpacePemOptions direct = modal;
+    direct.modal_sensitivities = false;
+    const StateSpacePemResult a = RefineStateSpacePem(start, u, y, modal);
+    const StateSpacePemResult b = RefineStateSpacePem(start, u, y, direct);
+    SCOPED_TRACE("d " + std::to_string(modal.estimate_d) + ", k " +
+                 std::to_string(modal.estimate_k) + ", x0 " + std::to_string(modal.estimate_x0));
+    EXPECT_EQ(a.modal_linearizations, a.summary.iterations);
+    EXPECT_EQ(b.modal_linearizations, 0);
+    EXPECT_GE(a.summary.iterations, 2) << a.summary.BriefReport();
+    EXPECT_EQ(a.summary.iterations, b.summary.iterations);
+    EXPECT_EQ(a.summary.status, b.summary.status);
+    EXPECT_NEAR(a.summary.loss, b.summary.loss, 1e-10 * b.summary.loss);
+    EXPECT_LT(RelativeDifference(a.model.a(), b.model.a()), 1e-7);
+    EXPECT_LT(RelativeDifference(a.model.b(), b.model.b()), 1e-7);
+    EXPECT_LT(RelativeDifference(a.model.c(), b.model.c()), 1e-7);
+    EXPECT_LT(RelativeDifference(a.model.d(), b.model.d()), 1e-7);
+    EXPECT_LT(RelativeDifference(a.model.k(), b.model.k()), 1e-7);
+    EXPECT_LT(RelativeDifference(a.model.x0(), b.model.x0()), 1e-7);
+  }
+}
+
+// A - K C with a double pole (a Jordan block) has no well-conditioned eigenvector basis: the
+// direct pass takes over, and the fit is the one the direct pass alone finds.
+TEST(StateSpacePem, DefectivePredictorFallsBackToTheDirectPass) {
+  MatrixXd a(2, 2);
+  a << 0.8, 1.0, 0.0, 0.8;
+  MatrixXd b(2, 1);
+  b << 0.0, 1.0;
+  MatrixXd c(1, 2);
+  c << 1.0, 0.0;
+  const StateSpaceModel truth(a, b, c, MatrixXd::Zero(1, 1), MatrixXd::Zero(2, 1));
+  MatrixXd u, y;
+  SimulateInnovations(truth, 1000, 0.1, 3, &u, &y);
+  StateSpacePemOptions modal;
+  modal.estimate_k = false;  // A - K C = A, defective at the start
+  StateSpacePemOptions direct = modal;
+  direct.modal_sensitivities = false;
+  const StateSpacePemResult r = RefineStateSpacePem(truth, u, y, modal);
+  const StateSpacePemResult ref = RefineStateSpacePem(truth, u, y, direct);
+  EXPECT_LT(r.modal_linearizations, r.summary.iterations) << r.summary.BriefReport();
+  EXPECT_EQ(r.summary.iterations, ref.summary.iterations);
+  EXPECT_NEAR(r.summary.loss, ref.summary.loss, 1e-10 * ref.summary.loss);
+  EXPECT_LE(r.summary.loss, r.summary.initial_loss);
 }
 
 TEST(StateSpacePem, RejectsMismatchedData) {
