@@ -337,14 +337,17 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       for (Index j = 0; j < p_raw; ++j) col[p_filtered + j] = in.hbig(i * l + r, j);
     }
   }
-  // Accumulated per block: X = sum f z' and Z = sum z z' (the filtered rows of sum phi phi'
-  // follow from them, below), sum phi e_w', and the free responses' rows of sum phi phi' while
-  // they last.
-  MatrixXd fz = MatrixXd::Zero(p_filtered, nz);
-  MatrixXd zz = MatrixXd::Zero(nz, nz);
-  MatrixXd cross = MatrixXd::Zero(p, l);      // sum phi e_w'
-  MatrixXd free_rows = MatrixXd::Zero(p_free, p);  // sum lambda^t phi'
-  MatrixXd phi(p, kBlock), zc(nz, kBlock);
+  // Accumulated per block, with w = [z; e_w]: sum f w' and sum w w' (X = sum f z' and
+  // Z = sum z z', from which the filtered rows of sum phi phi' follow below, and sum phi e_w'
+  // but for the free responses), the free responses' rows of sum phi phi' and their sum
+  // lambda^t e_w' while they last. One product per block each: a product with the l columns of
+  // e_w alone runs at a fraction of the blocked kernel's speed.
+  const Index nw = nz + l;
+  MatrixXd fz = MatrixXd::Zero(p_filtered, nw);
+  MatrixXd zz = MatrixXd::Zero(nw, nw);
+  MatrixXd free_rows = MatrixXd::Zero(p_free, p);   // sum lambda^t phi'
+  MatrixXd free_cross = MatrixXd::Zero(p_free, l);  // sum lambda^t e_w'
+  MatrixXd phi(p, kBlock), zc(nw, kBlock);
   VectorXd f = VectorXd::Zero(p_filtered);
   VectorXd free = VectorXd::Zero(p_free);  // lambda^t in the slots
   for (const Mode& mode : modes) {
@@ -356,6 +359,7 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
     zc.topLeftCorner(n, rows) = xh.middleCols(t0, rows);
     zc.block(n, 0, m, rows) = ut.middleCols(t0, rows);
     zc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
+    zc.block(nz, 0, l, rows).noalias() = in.lc_inv * et.middleCols(t0, rows);
     for (Index c = 0; c < rows; ++c) {
       double* col = phi.col(c).data();
       std::copy_n(f.data(), p_filtered, col);
@@ -392,20 +396,22 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       }
     }
     const auto filtered = phi.topLeftCorner(p_filtered, rows);
-    const auto zb = zc.leftCols(rows);
-    fz.noalias() += filtered * zb.transpose();
-    zz.selfadjointView<Eigen::Lower>().rankUpdate(zb);
+    const auto wb = zc.leftCols(rows);
+    fz.noalias() += filtered * wb.transpose();
+    zz.selfadjointView<Eigen::Lower>().rankUpdate(wb);
     // Once lambda^t is 0 everywhere its rows of phi are left out.
-    const Index active = free_alive ? p : p - p_free;
-    const auto block = phi.topLeftCorner(active, rows);
-    const MatrixXd ew = in.lc_inv * et.middleCols(t0, rows);
-    cross.topRows(active).noalias() += block * ew.transpose();
     if (free_alive) {
-      free_rows.noalias() += phi.bottomLeftCorner(p_free, rows) * block.transpose();
+      const auto free_block = phi.bottomLeftCorner(p_free, rows);
+      free_rows.noalias() += free_block * phi.leftCols(rows).transpose();
+      free_cross.noalias() += free_block * zc.block(nz, 0, l, rows).transpose();
       if (free.cwiseAbs().maxCoeff() == 0.0) free_alive = false;
     }
   }
   zz.triangularView<Eigen::StrictlyUpper>() = zz.transpose();
+  MatrixXd cross(p, l);  // sum phi e_w'
+  cross.topRows(p_filtered) = fz.rightCols(l);
+  cross.middleRows(p_filtered, p_raw) = zz.block(0, nz, p_raw, l);
+  cross.bottomRows(p_free) = free_cross;
   // The filtered block P = sum_{t<N} f f' of f(t+1) = L f(t) + E z(t), f(0) = 0 (L = I_nz (x)
   // the modes' 1 x 1 and 2 x 2 blocks, E puts z_k into the first slot of each of signal k's
   // modes): summing f(t+1) f(t+1)' over t gives the Stein equation
@@ -413,15 +419,16 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
   // solved block by block, (I - L_b (x) L_a) vec P_ab = vec Q_ab (its eigenvalues 1 - lambda_a
   // lambda_b, |lambda| < 1). The sums over the record are X and Z: per sample p_f nz + nz^2 / 2
   // multiply-adds instead of p_f^2 / 2.
+  const auto sum_fz = fz.leftCols(nz);
   MatrixXd lx = MatrixXd::Zero(p_filtered, nz);  // L X E' is (L X) E'
   for (Index k = 0; k < nz; ++k) {
     for (const Mode& mode : modes) {
       const Index r0 = k * n + mode.slot;
       if (mode.pair) {
-        lx.row(r0) = mode.re * fz.row(r0) - mode.im * fz.row(r0 + 1);
-        lx.row(r0 + 1) = mode.im * fz.row(r0) + mode.re * fz.row(r0 + 1);
+        lx.row(r0) = mode.re * sum_fz.row(r0) - mode.im * sum_fz.row(r0 + 1);
+        lx.row(r0 + 1) = mode.im * sum_fz.row(r0) + mode.re * sum_fz.row(r0 + 1);
       } else {
-        lx.row(r0) = mode.re * fz.row(r0);
+        lx.row(r0) = mode.re * sum_fz.row(r0);
       }
     }
   }
@@ -479,8 +486,8 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       }
     }
   }
-  gram.block(p_filtered, 0, p_raw, p_filtered) = fz.leftCols(p_raw).transpose();
-  gram.block(0, p_filtered, p_filtered, p_raw) = fz.leftCols(p_raw);
+  gram.block(p_filtered, 0, p_raw, p_filtered) = sum_fz.leftCols(p_raw).transpose();
+  gram.block(0, p_filtered, p_filtered, p_raw) = sum_fz.leftCols(p_raw);
   gram.block(p_filtered, p_filtered, p_raw, p_raw) = zz.topLeftCorner(p_raw, p_raw);
   if (x0_free) {
     gram.bottomRows(p_free) = free_rows;

@@ -9,8 +9,11 @@
 // Parameters: all entries of A, B, C, and optionally D, K, x0 ("free" parameterisation). A
 // similarity transform x -> T x leaves the predictor unchanged, so each step is restricted to
 // the orthogonal complement of the similarity directions at the current point (data-driven
-// local coordinates, McKelvey 1995). The Jacobian is exact: the predictor's sensitivity
-// equations are run for every local direction. Steps that make A - K C unstable are rejected.
+// local coordinates, McKelvey 1995). The Jacobian is exact: J'J and J'e come from the
+// predictor's sensitivity equations run for every local direction, or, when A - K C has a
+// well-conditioned eigenvector basis, from one first-order filter per mode of A - K C and
+// signal of [xh; u; y] (the same sums but for rounding, about 9x fewer operations for n = 8,
+// 2x2). Steps that make A - K C unstable are rejected.
 // Minimiser (levenberg_marquardt.hpp): the Gauss-Newton model of the whitened sum of squares
 // sum e' Lambda^-1 e at the current Lambda; damping from mu = 1e-3, times 10 on a rejected step
 // (at most 12 in a row, then status no_progress), divided by 10 (>= 1e-9) on an accepted one;
