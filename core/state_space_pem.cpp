@@ -264,15 +264,16 @@ constexpr double kNegligibleFreeResponse = 1e-150;
 // The modal pass. With Abar = V diag(lambda) V^-1, S(t) of direction i is
 //   S(t) = sum_k sum_j V(:, j) (V^-1 G_i)(j, k) f_jk(t) + sum_j V(:, j) (V^-1 dx0_i)(j) lambda_j^t,
 //   f_jk(t + 1) = lambda_j f_jk(t) + z_k(t), f_jk(0) = 0:
-// every direction's d e_w / d zeta is a fixed combination of the same p = n nz + n + m (+ n)
-// signals phi(t) = [f(t); xh(t); u(t); lambda^t] (one first-order filter per mode and signal of
+// every direction's d e_w / d zeta is a fixed combination of the same p = n nz (+ n) + n + m
+// signals phi(t) = [f(t); lambda^t; xh(t); u(t)] (one first-order filter per mode and signal of
 // z = [xh; u; y] instead of n d sensitivities), so J'J = sum_r M_r' (sum_t phi phi') M_r and
 // J'e_w = -sum_r M_r' sum_t phi e_w,r, M_r (p x d) the combination for whitened output r. A
 // complex pair (lambda, conj lambda) adds up to twice the real part of lambda's term: its two
 // real signals are the real and imaginary parts of f of lambda. sum phi phi' is not summed
 // sample by sample: its filtered block solves a Stein equation in sum f z' and sum z z' (below),
-// so a sample costs about n nz (nz + l + 2) multiply-adds (1,540 for n = 8, 2x2) instead of the
-// direct pass's n d (2 n + m + 2 l) + l d (n + m) + d^2 l / 2 (14,100 for d = 56).
+// so a sample costs about n (nz + 1) (nz + l) + (nz + l)^2 / 2 multiply-adds and the filters'
+// 2 n (nz + 1) (1,800 for n = 8, 2x2) instead of the direct pass's n d (2 n + m + 2 l) +
+// l d (n + m) + d^2 l / 2 (14,100 for d = 56).
 // False (nothing written) when Abar's eigenvectors are too ill-conditioned for it.
 bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& ut,
                const MatrixXd& yt, const MatrixXd& et, bool x0_free, GaussNewtonModel* model) {
@@ -311,8 +312,12 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
     slot += 2;
     ++j;
   }
-  const Index p_filtered = n * nz, p_raw = n + m, p_free = x0_free ? n : 0;
-  const Index p = p_filtered + p_raw + p_free;
+  // phi = [f; xh; u]: f holds one group of n filter states per signal of z and, when x0 is
+  // free, a last group for lambda^t (the same recursion without input, from f(0) = 1 in the
+  // first slot of each mode instead of 0).
+  const Index groups = nz + (x0_free ? 1 : 0);
+  const Index p_filtered = n * groups, p_raw = n + m;
+  const Index p = p_filtered + p_raw;
   // M = [M_0 .. M_l-1], column r d + i: the combination giving (d e_w / d zeta_i)_r = -phi' M.
   MatrixXd coef = MatrixXd::Zero(p, l * d);
   const Eigen::MatrixXcd cv = in.c_white.cast<Complex>() * v;
@@ -332,39 +337,33 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       for (const Mode& mode : modes) {
         const Complex c = cv(r, mode.index);
         for (Index k = 0; k < nz; ++k) put(mode, k * n + mode.slot, c * w(mode.index, k));
-        if (x0_free) put(mode, p_filtered + p_raw + mode.slot, c * w0(mode.index));
+        if (x0_free) put(mode, nz * n + mode.slot, c * w0(mode.index));
       }
       for (Index j = 0; j < p_raw; ++j) col[p_filtered + j] = in.hbig(i * l + r, j);
     }
   }
   // Accumulated per block, with w = [z; e_w]: sum f w' and sum w w' (X = sum f z' and
-  // Z = sum z z', from which the filtered rows of sum phi phi' follow below, and sum phi e_w'
-  // but for the free responses), the free responses' rows of sum phi phi' and their sum
-  // lambda^t e_w' while they last. One product per block each: a product with the l columns of
-  // e_w alone runs at a fraction of the blocked kernel's speed.
+  // Z = sum z z', from which sum phi phi' follows below, and sum phi e_w'), one product each.
   const Index nw = nz + l;
-  MatrixXd fz = MatrixXd::Zero(p_filtered, nw);
-  MatrixXd zz = MatrixXd::Zero(nw, nw);
-  MatrixXd free_rows = MatrixXd::Zero(p_free, p);   // sum lambda^t phi'
-  MatrixXd free_cross = MatrixXd::Zero(p_free, l);  // sum lambda^t e_w'
-  MatrixXd phi(p, kBlock), zc(nw, kBlock);
+  MatrixXd fw = MatrixXd::Zero(p_filtered, nw);
+  MatrixXd ww = MatrixXd::Zero(nw, nw);
+  MatrixXd phi(p, kBlock), wc(nw, kBlock);
   VectorXd f = VectorXd::Zero(p_filtered);
-  VectorXd free = VectorXd::Zero(p_free);  // lambda^t in the slots
   for (const Mode& mode : modes) {
-    if (x0_free) free(mode.slot) = 1.0;
+    if (x0_free) f(nz * n + mode.slot) = 1.0;
   }
-  bool free_alive = x0_free;
+  const VectorXd f_start = f;
   for (Index t0 = 0; t0 < n_samples; t0 += kBlock) {
     const Index rows = std::min(kBlock, n_samples - t0);
-    zc.topLeftCorner(n, rows) = xh.middleCols(t0, rows);
-    zc.block(n, 0, m, rows) = ut.middleCols(t0, rows);
-    zc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
-    zc.block(nz, 0, l, rows).noalias() = in.lc_inv * et.middleCols(t0, rows);
+    wc.topLeftCorner(n, rows) = xh.middleCols(t0, rows);
+    wc.block(n, 0, m, rows) = ut.middleCols(t0, rows);
+    wc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
+    wc.block(nz, 0, l, rows).noalias() = in.lc_inv * et.middleCols(t0, rows);
     for (Index c = 0; c < rows; ++c) {
       double* col = phi.col(c).data();
       std::copy_n(f.data(), p_filtered, col);
-      std::copy_n(zc.col(c).data(), p_raw, col + p_filtered);
-      const double* z = zc.col(c).data();
+      std::copy_n(wc.col(c).data(), p_raw, col + p_filtered);
+      const double* z = wc.col(c).data();
       double* fk = f.data();
       for (Index k = 0; k < nz; ++k, fk += n) {
         const double s = z[k];
@@ -379,10 +378,9 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
           }
         }
       }
-      if (free_alive) {
-        std::copy_n(free.data(), p_free, col + p_filtered + p_raw);
+      if (x0_free) {
         for (const Mode& mode : modes) {
-          double* x = free.data() + mode.slot;
+          double* x = fk + mode.slot;
           if (mode.pair) {
             const double re = x[0], im = x[1];
             x[0] = mode.re * re - mode.im * im;
@@ -395,33 +393,21 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
         }
       }
     }
-    const auto filtered = phi.topLeftCorner(p_filtered, rows);
-    const auto wb = zc.leftCols(rows);
-    fz.noalias() += filtered * wb.transpose();
-    zz.selfadjointView<Eigen::Lower>().rankUpdate(wb);
-    // Once lambda^t is 0 everywhere its rows of phi are left out.
-    if (free_alive) {
-      const auto free_block = phi.bottomLeftCorner(p_free, rows);
-      free_rows.noalias() += free_block * phi.leftCols(rows).transpose();
-      free_cross.noalias() += free_block * zc.block(nz, 0, l, rows).transpose();
-      if (free.cwiseAbs().maxCoeff() == 0.0) free_alive = false;
-    }
+    const auto wb = wc.leftCols(rows);
+    fw.noalias() += phi.topLeftCorner(p_filtered, rows) * wb.transpose();
+    ww.selfadjointView<Eigen::Lower>().rankUpdate(wb);
   }
-  zz.triangularView<Eigen::StrictlyUpper>() = zz.transpose();
-  MatrixXd cross(p, l);  // sum phi e_w'
-  cross.topRows(p_filtered) = fz.rightCols(l);
-  cross.middleRows(p_filtered, p_raw) = zz.block(0, nz, p_raw, l);
-  cross.bottomRows(p_free) = free_cross;
-  // The filtered block P = sum_{t<N} f f' of f(t+1) = L f(t) + E z(t), f(0) = 0 (L = I_nz (x)
-  // the modes' 1 x 1 and 2 x 2 blocks, E puts z_k into the first slot of each of signal k's
-  // modes): summing f(t+1) f(t+1)' over t gives the Stein equation
-  //   P - L P L' = L X E' + E X' L' + E Z E' - f(N) f(N)',
+  ww.triangularView<Eigen::StrictlyUpper>() = ww.transpose();
+  const auto sum_fz = fw.leftCols(nz);
+  // The filtered block P = sum_{t<N} f f' of f(t+1) = L f(t) + E z(t) (L = I_groups (x) the
+  // modes' 1 x 1 and 2 x 2 blocks, E puts z_k into the first slot of each of signal k's modes):
+  // summing f(t+1) f(t+1)' over t gives the Stein equation
+  //   P - L P L' = L X E' + E X' L' + E Z E' + f(0) f(0)' - f(N) f(N)',
   // solved block by block, (I - L_b (x) L_a) vec P_ab = vec Q_ab (its eigenvalues 1 - lambda_a
-  // lambda_b, |lambda| < 1). The sums over the record are X and Z: per sample p_f nz + nz^2 / 2
-  // multiply-adds instead of p_f^2 / 2.
-  const auto sum_fz = fz.leftCols(nz);
-  MatrixXd lx = MatrixXd::Zero(p_filtered, nz);  // L X E' is (L X) E'
-  for (Index k = 0; k < nz; ++k) {
+  // lambda_b, |lambda| < 1). The sums over the record are X and Z: per sample p_f (nz + l) +
+  // (nz + l)^2 / 2 multiply-adds instead of p^2 / 2.
+  MatrixXd lx(p_filtered, nz);  // L X, so that L X E' is (L X) E'
+  for (Index k = 0; k < groups; ++k) {
     for (const Mode& mode : modes) {
       const Index r0 = k * n + mode.slot;
       if (mode.pair) {
@@ -432,14 +418,14 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       }
     }
   }
-  MatrixXd q = -f * f.transpose();
+  MatrixXd q = f_start * f_start.transpose() - f * f.transpose();
   for (Index k = 0; k < nz; ++k) {
     for (const Mode& mode : modes) {
       const Index c0 = k * n + mode.slot;  // E's column k has its ones in rows c0
       q.col(c0) += lx.col(k);
       q.row(c0) += lx.col(k).transpose();
       for (Index k2 = 0; k2 < nz; ++k2) {
-        for (const Mode& mode2 : modes) q(c0, k2 * n + mode2.slot) += zz(k, k2);
+        for (const Mode& mode2 : modes) q(c0, k2 * n + mode2.slot) += ww(k, k2);
       }
     }
   }
@@ -458,7 +444,7 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       blocks.push_back(b);
     }
     const Index nm = static_cast<Index>(modes.size());
-    for (Index ka = 0; ka < nz; ++ka) {
+    for (Index ka = 0; ka < groups; ++ka) {
       for (Index ma = 0; ma < nm; ++ma) {
         const Small& la = blocks[ma];
         const Index ra = ka * n + modes[ma].slot, sa = la.rows();
@@ -488,11 +474,10 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
   }
   gram.block(p_filtered, 0, p_raw, p_filtered) = sum_fz.leftCols(p_raw).transpose();
   gram.block(0, p_filtered, p_filtered, p_raw) = sum_fz.leftCols(p_raw);
-  gram.block(p_filtered, p_filtered, p_raw, p_raw) = zz.topLeftCorner(p_raw, p_raw);
-  if (x0_free) {
-    gram.bottomRows(p_free) = free_rows;
-    gram.rightCols(p_free) = free_rows.transpose();
-  }
+  gram.block(p_filtered, p_filtered, p_raw, p_raw) = ww.topLeftCorner(p_raw, p_raw);
+  MatrixXd cross(p, l);  // sum phi e_w'
+  cross.topRows(p_filtered) = fw.rightCols(l);
+  cross.bottomRows(p_raw) = ww.block(0, nz, p_raw, l);
   const MatrixXd gram_coef = gram * coef;
   MatrixXd& jtj = model->jtj;
   VectorXd& jte = model->jtr;
