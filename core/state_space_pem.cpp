@@ -347,7 +347,7 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
   const Index nw = nz + l;
   MatrixXd fw = MatrixXd::Zero(p_filtered, nw);
   MatrixXd ww = MatrixXd::Zero(nw, nw);
-  MatrixXd phi(p, kBlock), wc(nw, kBlock);
+  MatrixXd fc(p_filtered, kBlock), wc(nw, kBlock);  // f(t) and w(t) of a block's samples
   VectorXd f = VectorXd::Zero(p_filtered);
   for (const Mode& mode : modes) {
     if (x0_free) f(nz * n + mode.slot) = 1.0;
@@ -360,9 +360,7 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
     wc.block(n + m, 0, l, rows) = yt.middleCols(t0, rows);
     wc.block(nz, 0, l, rows).noalias() = in.lc_inv * et.middleCols(t0, rows);
     for (Index c = 0; c < rows; ++c) {
-      double* col = phi.col(c).data();
-      std::copy_n(f.data(), p_filtered, col);
-      std::copy_n(wc.col(c).data(), p_raw, col + p_filtered);
+      std::copy_n(f.data(), p_filtered, fc.col(c).data());
       const double* z = wc.col(c).data();
       double* fk = f.data();
       for (Index k = 0; k < nz; ++k, fk += n) {
@@ -394,7 +392,7 @@ bool ModalPass(const SensitivityInputs& in, const MatrixXd& xh, const MatrixXd& 
       }
     }
     const auto wb = wc.leftCols(rows);
-    fw.noalias() += phi.topLeftCorner(p_filtered, rows) * wb.transpose();
+    fw.noalias() += fc.leftCols(rows) * wb.transpose();
     ww.selfadjointView<Eigen::Lower>().rankUpdate(wb);
   }
   ww.triangularView<Eigen::StrictlyUpper>() = ww.transpose();
