@@ -9,8 +9,11 @@
 // Parameters: all entries of A, B, C, and optionally D, K, x0 ("free" parameterisation). A
 // similarity transform x -> T x leaves the predictor unchanged, so each step is restricted to
 // the orthogonal complement of the similarity directions at the current point (data-driven
-// local coordinates, McKelvey 1995). The Jacobian is exact: the predictor's sensitivity
-// equations are run for every local direction. Steps that make A - K C unstable are rejected.
+// local coordinates, McKelvey 1995). The Jacobian is exact: J'J and J'e come from the
+// predictor's sensitivity equations run for every local direction, or, when A - K C has a
+// well-conditioned eigenvector basis, from one first-order filter per mode of A - K C and
+// signal of [xh; u; y] (the same sums but for rounding, about 9x fewer operations for n = 8,
+// 2x2). Steps that make A - K C unstable are rejected.
 // Minimiser (levenberg_marquardt.hpp): the Gauss-Newton model of the whitened sum of squares
 // sum e' Lambda^-1 e at the current Lambda; damping from mu = 1e-3, times 10 on a rejected step
 // (at most 12 in a row, then status no_progress), divided by 10 (>= 1e-9) on an accepted one;
@@ -36,6 +39,11 @@ struct StateSpacePemOptions {
   bool estimate_d = false;  // else D stays as in the initial model
   bool estimate_k = true;   // false: output-error model, K stays as given (usually 0)
   bool estimate_x0 = true;  // else x0 stays as in the initial model
+  // The Gauss-Newton model from the modal pass (first-order filters per mode of A - K C) where
+  // the eigenvectors of A - K C are well conditioned, else from the direct pass (the
+  // sensitivities of every local direction); false: always the direct pass. Both give the same
+  // J'J and gradient but for rounding.
+  bool modal_sensitivities = true;
   bool Validate(std::string* error) const;
 };
 
@@ -44,6 +52,7 @@ struct StateSpacePemOptions {
 struct StateSpacePemResult {
   EstimationSummary summary;
   Eigen::Index free_parameters = 0;  // local dimension (parameters minus similarity)
+  int modal_linearizations = 0;  // Gauss-Newton models from the modal pass (the rest: direct)
   StateSpaceModel model;
 };
 
