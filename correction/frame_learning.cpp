@@ -146,18 +146,9 @@ FrameInverse FrameInverse::Learn(const FrequencyDomainInverse& inverse,
       throw std::invalid_argument("learning: a frame has no pair on the frames' bins");
     }
     // The windows' sums, then the estimate with the prior weight p_j + floor * max S_uu,j.
-    Eigen::VectorXcd cross(bins);
-    Eigen::VectorXd power(bins);
-    for (Eigen::Index k = 0; k < bins; ++k) {
-      std::complex<double> c = 0.0;
-      double pw = 0.0;
-      for (Eigen::Index i = std::max<Eigen::Index>(0, k - h); i <= std::min(bins - 1, k + h); ++i) {
-        c += s.cross[i];
-        pw += s.power[i];
-      }
-      cross[k] = c;
-      power[k] = pw;
-    }
+    Eigen::VectorXcd cross;
+    Eigen::VectorXd power;
+    PoolSecantSums(s, options.frame_smoothing_bins, &cross, &power);
     const double floor = options.frame_floor * power.maxCoeff();
     const double window_noise = static_cast<double>(2 * h + 1) * s.noise;
     Eigen::VectorXcd g(bins);

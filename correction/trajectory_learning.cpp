@@ -1,6 +1,7 @@
 #include "correction/trajectory_learning.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <complex>
 #include <stdexcept>
@@ -120,32 +121,45 @@ void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions&
                        options.forgetting, sums);
 }
 
+void PoolSecantSums(const SecantSums& sums, int smoothing_bins, Eigen::VectorXcd* cross,
+                    Eigen::VectorXd* power) {
+  assert(sums.cross.size() == sums.power.size() && smoothing_bins >= 0);
+  const Eigen::Index bins = sums.power.size();
+  const Eigen::Index h = smoothing_bins;
+  cross->resize(bins);
+  power->resize(bins);
+  for (Eigen::Index k = 0; k < bins; ++k) {
+    std::complex<double> c = 0.0;
+    double p = 0.0;
+    for (Eigen::Index j = std::max<Eigen::Index>(0, k - h); j <= std::min(bins - 1, k + h); ++j) {
+      c += sums.cross[j];
+      p += sums.power[j];
+    }
+    (*cross)[k] = c;
+    (*power)[k] = p;
+  }
+}
+
 Eigen::VectorXcd SecantEstimate(const Eigen::VectorXcd& model, const SecantSums& sums,
                                 int smoothing_bins, double prior_std) {
   const Eigen::Index bins = model.size();
   if (sums.empty() || sums.cross.size() != bins || sums.power.size() != bins) {
     throw std::invalid_argument("learning: no pair on this grid to learn from");
   }
-  const Eigen::Index h = smoothing_bins;
   const double prior_var = prior_std * prior_std;
-  const double window_noise = static_cast<double>(2 * h + 1) * sums.noise;
+  const double window_noise = static_cast<double>(2 * smoothing_bins + 1) * sums.noise;
+  Eigen::VectorXcd cross;
+  Eigen::VectorXd power;
+  PoolSecantSums(sums, smoothing_bins, &cross, &power);
   Eigen::VectorXcd g(bins);
   for (Eigen::Index k = 0; k < bins; ++k) {
-    // The window [k - h, k + h], clipped at the ends of the grid (summed directly: a running
-    // sum would carry the rounding of the large low-frequency terms into the small ones).
-    std::complex<double> cross = 0.0;
-    double power = 0.0;
-    for (Eigen::Index j = std::max<Eigen::Index>(0, k - h); j <= std::min(bins - 1, k + h); ++j) {
-      cross += sums.cross[j];
-      power += sums.power[j];
-    }
     const double m2 = std::norm(model[k]);
     if (!(m2 > 0)) {
       g[k] = model[k];  // no prior to scale: the model's zero stays
       continue;
     }
     const double p = window_noise / (prior_var * m2);
-    g[k] = (cross + p * model[k]) / (power + p);
+    g[k] = (cross[k] + p * model[k]) / (power[k] + p);
   }
   return g;
 }

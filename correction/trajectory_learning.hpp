@@ -103,6 +103,14 @@ void AddSecantPair(const FrequencyDomainInverse& inverse, const LearningOptions&
 void AccumulateSecantPair(const Eigen::VectorXcd& du_spectrum, const Eigen::VectorXcd& dy_spectrum,
                           const Eigen::VectorXd& frequencies_hz, double stop_hz, double forgetting,
                           SecantSums* sums);
+// The sums pooled over the 2 h + 1 bins [k - h, k + h] around every bin k, clipped at the ends
+// of the grid (h = smoothing_bins): *cross[k] = sum_j sums.cross[j], *power[k] = sum_j
+// sums.power[j], each summed directly in increasing j (a running sum would carry the rounding of
+// the large low-frequency terms into the small ones). The record-long estimate below and the
+// frames' (frame_learning.hpp) both pool this way.
+// @pre sums.cross and sums.power have the same length; smoothing_bins >= 0.
+void PoolSecantSums(const SecantSums& sums, int smoothing_bins, Eigen::VectorXcd* cross,
+                    Eigen::VectorXd* power);
 // G per bin from `sums` and the model G_m on the same bins (h = smoothing_bins).
 // @throws std::invalid_argument if the sums are empty or of another length.
 Eigen::VectorXcd SecantEstimate(const Eigen::VectorXcd& model, const SecantSums& sums,
