@@ -23,8 +23,8 @@ namespace {
 // pending drive's repeat and within_scatter flags); /5: options.learning.origin,
 // origin_drift_limit and origin_step_gain; /6: options.learning.frames, frame_s,
 // frame_smoothing_bins, frame_floor, the frames' learned sums and the pairs learned from outside
-// the iteration (LearnPair).
-constexpr const char* kStateSchema = "rigloop.correction_session/6";
+// the iteration (LearnPair); /7: options.nonlinear.* and the nonlinear model's normal equations.
+constexpr const char* kStateSchema = "rigloop.correction_session/7";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -144,6 +144,7 @@ bool CorrectionOptions::Validate(std::string* error) const {
   std::string safety_error;
   if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
   if (!learning.Validate(error)) return false;
+  if (!nonlinear.Validate(error)) return false;
   return true;
 }
 
@@ -200,6 +201,13 @@ CorrectionSession::CorrectionSession(SessionState state,
   const LearningOptions& learning = state_.options.learning;
   origin_pair_ = DriftRule(learning, learning.origin, state_.reference_m, state_.sample_rate_hz);
   frames_ = DriftRule(learning, learning.frames, state_.reference_m, state_.sample_rate_hz);
+  {
+    // The same rule for the nonlinear model, whatever the learning mode.
+    LearningOptions rule = learning;
+    rule.mode = LearningMode::kSecant;
+    nonlinear_ = DriftRule(rule, state_.options.nonlinear.use, state_.reference_m,
+                           state_.sample_rate_hz);
+  }
   if (frames_) frame_grid_ = FrameGrid::ForRecord(n, state_.sample_rate_hz, learning.frame_s);
 
   if (resumed) {
@@ -231,6 +239,12 @@ CorrectionSession::CorrectionSession(SessionState state,
             "correction session: the saved frames' learned sums do not fit learning.frames");
       }
     }
+    if (!state_.nonlinear_sums.empty() &&
+        (!nonlinear_ ||
+         state_.nonlinear_sums.gram.rows() != NonlinearModel::Parameters(state_.options.nonlinear.taps))) {
+      throw std::invalid_argument(
+          "correction session: the saved nonlinear model's sums do not fit options.nonlinear");
+    }
     Learn();
     return;
   }
@@ -253,6 +267,16 @@ const PendingDrive& CorrectionSession::pending() const {
 void CorrectionSession::Learn() {
   effective_ = inverse_;
   frame_inverse_.reset();
+  nonlinear_model_.reset();
+  // The next correction's number: every replay so far but the best drive's repeats (iteration 0
+  // is the first), so the first correction is number 1.
+  const auto played = std::count_if(state_.history.begin(), state_.history.end(),
+                                    [](const IterationRecord& r) { return !r.repeat; });
+  const int limit = state_.options.nonlinear.corrections;
+  if (nonlinear_ && !state_.nonlinear_sums.empty() && (limit == 0 || played <= limit)) {
+    nonlinear_model_ = std::make_shared<const NonlinearModel>(
+        NonlinearModel::Fit(*inverse_, state_.options.nonlinear, state_.nonlinear_sums));
+  }
   if (state_.options.learning.mode == LearningMode::kNone || state_.learned.empty()) return;
   effective_ = std::make_shared<const FrequencyDomainInverse>(inverse_->WithModelResponse(
       LearnedResponse(*inverse_, state_.options.learning, state_.learned)));
@@ -266,6 +290,17 @@ void CorrectionSession::Learn() {
 }
 
 Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
+  if (nonlinear_model_) {
+    // The model iterations from the best iteration b: y_b = r - e_b.
+    const FrequencyDomainInverse& linear =
+        state_.options.nonlinear.linear == NonlinearLinearPart::kLearned ? *effective_ : *inverse_;
+    const ModelDriveResult step = nonlinear_model_->Drive(
+        linear, state_.reference_m, state_.best_drive_m,
+        state_.reference_m - state_.best_error_m, window_, taper_samples_);
+    const Eigen::VectorXd next = state_.best_drive_m + gamma * step.drive_step;
+    return FilterOnGrid(next, inverse_->robustness_filter().cast<std::complex<double>>(),
+                        inverse_->grid().fft_length);
+  }
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);
   if (frame_inverse_) return frame_inverse_->Update(state_.best_drive_m, error, gamma);
@@ -292,6 +327,7 @@ void CorrectionSession::LearnPair(const Eigen::VectorXd& du, const Eigen::Vector
 }
 
 double CorrectionSession::StepGain() const {
+  if (nonlinear_model_) return state_.gain * state_.options.nonlinear.step_gain;
   const LearningOptions& learning = state_.options.learning;
   const bool learned = learning.mode != LearningMode::kNone && !state_.learned.empty();
   if (!learned) return state_.gain;
@@ -348,6 +384,10 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     AddBestReplay(state_.reference_m - response_m, e);
     EndStreak(k);
     return record;
+  }
+  if (nonlinear_) {
+    NonlinearModel::AddReplay(*inverse_, opt.nonlinear, window_, played.drive_m, response_m,
+                              &state_.nonlinear_sums);
   }
   if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
     // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
@@ -543,6 +583,9 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
     throw std::invalid_argument("replacement inverse does not fit the session's record");
   }
   inverse_ = std::move(inverse);
+  // The nonlinear model's residuals were taken against the old model: refitted from the next
+  // replay on.
+  state_.nonlinear_sums = NonlinearSums{};
   Learn();  // the learned sums stay: they are measurements, the new model is their prior
   if (state_.best_index < 0) return;  // u_0 stays as offered
   const double gamma = StepGain();
@@ -632,6 +675,10 @@ std::string SerializeSessionState(const SessionState& s) {
     w.Vector("frame.cross_im", f.cross.imag());
     w.Vector("frame.power", f.power);
   }
+  w.Value("nonlinear.replays", s.nonlinear_sums.replays);
+  w.Value("nonlinear.residual_square", s.nonlinear_sums.residual_square);
+  w.Vector("nonlinear.gram", s.nonlinear_sums.gram.reshaped());
+  w.Vector("nonlinear.moment", s.nonlinear_sums.moment);
   w.Value("noise_floor_percent", s.noise_floor_percent);
   w.Value("streak_excess_percent", s.streak_excess_percent);
   w.Value("best_replays", s.best_replays);
@@ -732,6 +779,16 @@ SessionState DeserializeSessionState(const std::string& text) {
     f.cross.imag() = fim;
     s.learned_frames.push_back(std::move(f));
   }
+  s.nonlinear_sums.replays = static_cast<int>(r.Int("nonlinear.replays"));
+  if (s.nonlinear_sums.replays < 0) r.Fail("nonlinear.replays", "negative count");
+  s.nonlinear_sums.residual_square = r.Double("nonlinear.residual_square");
+  const Eigen::VectorXd gram = r.Vector("nonlinear.gram");
+  s.nonlinear_sums.moment = r.Vector("nonlinear.moment");
+  const Eigen::Index p = s.nonlinear_sums.moment.size();
+  if (gram.size() != p * p || (s.nonlinear_sums.replays == 0) != (p == 0)) {
+    r.Fail("nonlinear.gram", "does not match nonlinear.moment and nonlinear.replays");
+  }
+  s.nonlinear_sums.gram = gram.reshaped(p, p);
   s.noise_floor_percent = r.Double("noise_floor_percent");
   if (!(s.noise_floor_percent >= 0)) r.Fail("noise_floor_percent", "must be >= 0");
   s.streak_excess_percent = r.Double("streak_excess_percent");

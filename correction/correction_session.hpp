@@ -13,7 +13,9 @@
 // default) from the second correction on the inverse of the response learned from the replays
 // so far (trajectory_learning.hpp; per time frame with learning.frames, frame_learning.hpp), or (learning.origin, on a reference whose content drifts
 // such as a sweep) from the first correction on, iteration 0 being learned from against the rig
-// at rest (u = 0, y = 0). Every drive passes MakeSafeDrive (taper, limits) before it is offered.
+// at rest (u = 0, y = 0). With options.nonlinear.use the corrections instead come from a
+// nonlinear model fitted to every replay (nonlinear_model.hpp): u_{k+1} = Q[u_b + gamma_k du],
+// du the model iterations' drive step from the best iteration. Every drive passes MakeSafeDrive (taper, limits) before it is offered.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
@@ -51,6 +53,7 @@
 #include "correction/error_metrics.hpp"
 #include "correction/frame_learning.hpp"
 #include "correction/inverse.hpp"
+#include "correction/nonlinear_model.hpp"
 #include "correction/trajectory_learning.hpp"
 
 namespace rigloop::correction {
@@ -93,6 +96,9 @@ struct CorrectionOptions {
   DriveSafetyOptions safety;
   // Learning the rig's response along the trajectory from the replays (trajectory_learning.hpp).
   LearningOptions learning;
+  // The corrections from a nonlinear model of the rig fitted to the replays, iterated on before
+  // the rig plays (nonlinear_model.hpp).
+  NonlinearModelOptions nonlinear;
   bool Validate(std::string* error) const;
 };
 
@@ -152,6 +158,9 @@ struct SessionState {
   // frame; empty unless the session learns per frame.
   std::vector<SecantSums> learned_frames;
   int outside_pairs = 0;  // of them, pairs LearnPair added (not a correction's)
+  // The nonlinear model's normal equations over every replay (options.nonlinear; empty unless
+  // the session uses it), made with the current inverse's model (ReplaceInverse clears them).
+  NonlinearSums nonlinear_sums;
   // The replay scatter (docs/correction.md, "Stopping at the floor"):
   double noise_floor_percent = 0.0;  // given (SetNoiseFloor): the rig's or the setting's; 0: none
   // The current streak of not-better iterations: the largest e_rel - best among them.
@@ -166,7 +175,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/6"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/7"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -272,6 +281,9 @@ class CorrectionSession {
   bool frames_ = false;
   FrameGrid frame_grid_;
   std::shared_ptr<const FrameInverse> frame_inverse_;
+  // The corrections come from the nonlinear model (options.nonlinear.use; derived likewise).
+  bool nonlinear_ = false;
+  std::shared_ptr<const NonlinearModel> nonlinear_model_;  // fitted in Learn()
 };
 
 // The tiny synchronous driver for tests and in-process campaigns: plays pending drives until the

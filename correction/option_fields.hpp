@@ -18,7 +18,7 @@ namespace rigloop::correction {
 // Calls visit(name, field) once per field of `options`, in this fixed order (the order of the
 // session state text). `name` is a const char* ("gain", nested options dotted: "safety.policy");
 // `field` is a reference (const if `options` is) to a double, an int, an InitialDrive, a
-// SafetyPolicy, a LearningMode or a LearningOrigin. Units and ranges: CorrectionOptions and DriveSafetyOptions.
+// SafetyPolicy, a LearningMode, a LearningOrigin or a NonlinearLinearPart. Units and ranges: CorrectionOptions and DriveSafetyOptions.
 template <typename Options, typename Visitor>
   requires std::same_as<std::remove_const_t<Options>, CorrectionOptions>
 void VisitFields(Options& options, Visitor&& visit) {
@@ -48,6 +48,15 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("learning.frame_s", options.learning.frame_s);
   visit("learning.frame_smoothing_bins", options.learning.frame_smoothing_bins);
   visit("learning.frame_floor", options.learning.frame_floor);
+  visit("nonlinear.use", options.nonlinear.use);
+  visit("nonlinear.taps", options.nonlinear.taps);
+  visit("nonlinear.velocity_1_m_s", options.nonlinear.velocity_1_m_s);
+  visit("nonlinear.velocity_2_m_s", options.nonlinear.velocity_2_m_s);
+  visit("nonlinear.iterations", options.nonlinear.iterations);
+  visit("nonlinear.step_gain", options.nonlinear.step_gain);
+  visit("nonlinear.ridge", options.nonlinear.ridge);
+  visit("nonlinear.linear", options.nonlinear.linear);
+  visit("nonlinear.corrections", options.nonlinear.corrections);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -63,6 +72,9 @@ inline void FromString(const std::string& name, LearningMode* value) {
 }
 inline void FromString(const std::string& name, LearningOrigin* value) {
   *value = LearningOriginFromString(name);
+}
+inline void FromString(const std::string& name, NonlinearLinearPart* value) {
+  *value = NonlinearLinearPartFromString(name);
 }
 
 namespace internal {
@@ -82,13 +94,15 @@ consteval int AggregateFieldCount() {
 }
 }  // namespace internal
 
-// 11 fields of CorrectionOptions + `safety` and `learning`, whose fields are listed as safety.*
-// and learning.*.
-static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 13,
+// 11 fields of CorrectionOptions + `safety`, `learning` and `nonlinear`, whose fields are listed
+// as safety.*, learning.* and nonlinear.*.
+static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 14,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<LearningOptions>() == 12,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
+static_assert(internal::AggregateFieldCount<NonlinearModelOptions>() == 9,
+              "NonlinearModelOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

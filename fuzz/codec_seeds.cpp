@@ -204,6 +204,11 @@ int main(int argc, char** argv) {
   state.learned_frames.back().noise = 1e-12;
   state.learned_frames.back().cross = Eigen::VectorXcd::Constant(3, {1e-6, -2e-6});
   state.learned_frames.back().power = Eigen::VectorXd::Constant(3, 4e-6);
+  // The nonlinear model's normal equations (rigloop.correction_session/7).
+  state.nonlinear_sums.replays = 1;
+  state.nonlinear_sums.residual_square = 3e-9;
+  state.nonlinear_sums.gram = Eigen::MatrixXd::Identity(2, 2) * 1e-6;
+  state.nonlinear_sums.moment = Eigen::VectorXd::Constant(2, 5e-7);
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

@@ -106,6 +106,19 @@ correction:
     frame_s: 2.0              # the frame length, s
     frame_smoothing_bins: 2   # 2 h + 1 of the frame's bins (fs / M_f apart) per estimate
     frame_floor: 0.01         # a frame's bins with less change power than this x its largest keep the prior
+  nonlinear:                  # corrections from a nonlinear model of the rig fitted to every replay
+    # (LTI model + a branch of the response's velocity: tanh, |v| v, linear terms), iterated on
+    # before the rig plays: none | drifting (content drift above learning.origin_drift_limit) |
+    # always (docs/correction.md, "Iterating on a nonlinear model").
+    use: none
+    taps: 4                   # P: 2 P + 1 shifts per regressor and branch
+    velocity_1_m_s: 0.002     # v_1 of tanh(v / v_1): above the velocity noise (0.75 mm/s rms on the MSP25)
+    velocity_2_m_s: 0.02      # v_2 of tanh(v / v_2)
+    iterations: 10            # model iterations per correction
+    step_gain: 1.0            # gamma x this for a correction from the nonlinear model
+    ridge: 0.03               # the fit's ridge, relative to the normal equations' diagonal
+    linear: model             # the iterations' linear part and preconditioner: model | learned
+    corrections: 0            # the first this many corrections from the model, then the learning's; 0: all
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

@@ -41,6 +41,15 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.learning.frame_s = 3.0;
   o.learning.frame_smoothing_bins = 1;
   o.learning.frame_floor = 0.05;
+  o.nonlinear.use = correction::LearningOrigin::kAlways;
+  o.nonlinear.taps = 2;
+  o.nonlinear.velocity_1_m_s = 0.004;
+  o.nonlinear.velocity_2_m_s = 0.05;
+  o.nonlinear.iterations = 5;
+  o.nonlinear.step_gain = 0.6;
+  o.nonlinear.ridge = 1e-4;
+  o.nonlinear.linear = correction::NonlinearLinearPart::kLearned;
+  o.nonlinear.corrections = 2;
   return o;
 }
 

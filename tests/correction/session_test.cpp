@@ -313,7 +313,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/6\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/7\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
