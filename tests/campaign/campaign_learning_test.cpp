@@ -190,5 +190,22 @@ TEST(LearningAgainstNone, EndsLowerOnTheClosedRig) {
   EXPECT_LE(with.final_rel_rms_error_percent, 0.7 * without.final_rel_rms_error_percent);
 }
 
+// Iterating on a nonlinear model (correction.nonlinear, docs/correction.md "Iterating on a
+// nonlinear model"): with use always and corrections 1 on the closed rig's sweep the first
+// correction comes from the model fitted to iteration 0 and the later ones from the learning.
+// What is reached, asserted so that a regression fails: iteration 1 within 1.2 % (measured
+// 1.116 %; the learning's first correction, the default, 1.318 % fails it) and iteration 2 within
+// 0.6 % (0.535 %): not the goal's 0.2 %.
+TEST(NonlinearModel, FirstCorrectionOnTheClosedSweepBelowTheLearningsNotTheGoal) {
+  CampaignSettings settings = DefaultSettings("closed-sweep-nonlinear");
+  settings.correction.nonlinear.use = correction::LearningOrigin::kAlways;
+  settings.correction.nonlinear.corrections = 1;
+  const CampaignResult r = RunCampaign("msp25_bypass_closed", "sweep", settings);
+  ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
+  ASSERT_GE(r.iterations.size(), 3u);
+  EXPECT_LE(r.iterations[1].metrics.rel_rms_error_percent, 1.2);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.6);
+}
+
 }  // namespace
 }  // namespace rigloop::services
