@@ -152,6 +152,27 @@ TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
   std::filesystem::remove_all(root);
 }
 
+// The nonlinear model (correction.nonlinear: always, the first correction from it, then the
+// learning) with the identification run's model (trajectory rest): its normal equations come
+// back from the saved state, so the resumed campaign fits and iterates on the same model.
+TEST_F(CampaignResume, TheNonlinearModelResumesBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_nonlinear");
+  settings_.trajectory = TrajectoryIdentification::kRest;
+  settings_.correction.nonlinear.use = correction::LearningOrigin::kAlways;
+  settings_.correction.nonlinear.corrections = 1;
+  settings_.correction.max_iterations = 3;
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  for (const int stop_after : {0, 1}) {
+    const std::string dir = root + "/after_" + std::to_string(stop_after);
+    const std::string resumed = Campaign(dir, stop_after);
+    EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "")
+        << "resumed after iteration " << stop_after << ":\n"
+        << resumed;
+  }
+  std::filesystem::remove_all(root);
+}
+
 // A campaign started with a given model (--model) has no identification.csv: it resumes with
 // its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
 TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
