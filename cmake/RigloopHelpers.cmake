@@ -16,6 +16,10 @@ endfunction()
 # precompiled header is only used by sources compiled with the options it was made with.
 function(rigloop_test_options target)
   rigloop_target_options(${target})
+  # The tests' own code (fixtures, data generation, checks) is compiled at -Og, which comes after
+  # the build type's -O3 and wins; the libraries under test keep their flags, so every computed
+  # result is the same. 16-47 % less CPU a test source (docs/performance.md, "Build").
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-Og>)
   # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
   # test bodies (GCC bug 105562); the library code keeps the warning.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
