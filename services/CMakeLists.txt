@@ -45,6 +45,7 @@ rigloop_add_library(rigloop_services
     campaign/graph_campaign.cpp
     campaign/identifier_port.cpp
     io/atomic_file.cpp
+    io/output_path.cpp
     nodes/corrector_node.cpp
     nodes/identifier_node.cpp
     nodes/rig_sim_node.cpp

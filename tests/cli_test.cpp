@@ -4,7 +4,13 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -214,6 +220,62 @@ TEST(Cli, AProcessesCampaignStartsItsNodesInItsPartition) {
       << campaign.Stderr();
   campaign.Signal(SIGTERM);
   EXPECT_EQ(campaign.Wait(std::chrono::milliseconds(60000)), 130) << campaign.Stderr();
+}
+
+// A bad input is one line on stderr that names it, exit code 2, and stdout empty.
+void ExpectBadInput(const rigloop::testing::ProcessResult& r, const std::string& message) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err, "rigloop: error: " + message + "\n");
+  EXPECT_EQ(r.out, "");
+}
+
+std::string WriteText(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// An output path that is a directory, or under a file, was found only when the result was
+// renamed into place (exit 1, "cannot rename <temp> to ..."), after the work, and a campaign's
+// --out that is a file ended in std::filesystem's "cannot create directories" (exit 1). Now
+// every command names the option and the path in one line, exit 2, before it works.
+TEST(Cli, OutputPathsThatCannotBeWrittenAreRefusedFirst) {
+  const std::string dir = rigloop::testing::TempDir("cli_output_paths");
+  const std::string file = WriteText(dir + "/kept.csv", "t,u\n0,1\n0.001,2\n");
+  const std::string rig = rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml");
+  const std::string road = rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml");
+  const std::string exe = RigloopExecutable();
+  ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", dir}),
+                 "--out " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", file + "/r.csv"}),
+                 "--out " + file + "/r.csv: cannot write into " + file + " (not a directory)");
+  ExpectBadInput(RunProcess({exe, "convert", file, dir}), "OUT " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "convert", file, dir + "/none/x.rsp"}),
+                 "OUT " + dir + "/none/x.rsp: cannot write into " + dir + "/none (no such directory)");
+  ExpectBadInput(RunProcess({exe, "report", dir, "--out", dir}),
+                 "--out " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "campaign", "--mode", "in-process", "--rig", rig, "--out", file}),
+                 "--out " + file + ": is a file, not a directory");
+  ExpectBadInput(RunProcess({exe, "campaign", "--mode", "in-process", "--rig", rig, "--out",
+                             file + "/sub/c"}),
+                 "--out " + file + "/sub/c: cannot make it: " + file + " is a file, not a directory");
+  std::ostringstream road_csv;  // 4 s of a 2 Hz sine, faded in and out, on both wheels
+  road_csv.precision(12);
+  road_csv << "t,front.displacement,rear.displacement\n";
+  for (int k = 0; k < 4096; ++k) {
+    const double fade = std::sin(M_PI * k / 4095.0);
+    const double x = 0.001 * fade * fade * std::sin(2 * M_PI * 2 * k / 1024.0);
+    road_csv << k / 1024.0 << "," << x << "," << -x << "\n";
+  }
+  const std::string reference = WriteText(dir + "/road_reference.csv", road_csv.str());
+  ExpectBadInput(RunProcess({exe, "campaign", "--rig", road, "--reference", reference, "--out", file}),
+                 "--out " + file + ": is a file, not a directory");
+  EXPECT_EQ(ReadText(file), "t,u\n0,1\n0.001,2\n");  // nothing written over it
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -180,6 +180,9 @@ TEST_F(IdentifyCommandTest, BadInputIsOneLineExitTwoAndNoJson) {
   ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2,1", "--json",
                            dir_ + "/no/such/dir/out.json"}),
                  "--json " + dir_ + "/no/such/dir/out.json: cannot write into");
+  // A --json that is a directory was found only after the fit, exit 1 with the temp file's name.
+  ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2,1", "--json", dir_}),
+                 "--json " + dir_ + ": is a directory, not a file");
   // The same failures with --json - leave stdout empty (checked in ExpectBadInput).
   ExpectBadInput(Identify({"--data", data_, "--model", "arx:2,2", "--json", "-"}), "needs 3");
 }

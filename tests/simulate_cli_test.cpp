@@ -108,6 +108,38 @@ TEST(SimulateCli, MalformedDriveFilesGiveOneLineErrorsWithTheLineNumber) {
   EXPECT_NE(r.err.find("stroke"), std::string::npos) << r.err;
 }
 
+// An --out that is a directory, or under a file, was found only after the drive was played:
+// exit 1 and a message naming the temporary file. Now one line naming --out, exit 2, before the
+// drive is read (a road simulator's too), and an earlier output is kept.
+TEST(SimulateCli, AnOutThatCannotBeWrittenIsRefusedBeforeTheDriveIsPlayed) {
+  const std::string dir = TempDir("simulate_out");
+  const std::string drive = Write(dir, "drive.csv", SineCsv(true, 512));
+  const std::string kept = Write(dir, "kept.csv", "earlier output\n");
+  const struct {
+    std::string out, expect;
+  } cases[] = {
+      {dir, "--out " + dir + ": is a directory, not a file"},
+      {kept + "/out.csv", "--out " + kept + "/out.csv: cannot write into " + kept +
+                              " (not a directory)"},
+      {dir + "/no/such/out.csv", "cannot write into " + dir + "/no/such (no such directory)"},
+  };
+  for (const std::string& rig : {std::string("config/rigs/msp25_bypass_closed.yaml"),
+                                 std::string("config/rigs/two_post_halfcar.yaml")}) {
+    for (const auto& c : cases) {
+      const ProcessResult r = RunProcess({RigloopExecutable(), "simulate", "--rig",
+                                          SourcePath(rig), "--drive", drive, "--out", c.out},
+                                         std::chrono::seconds(60));
+      EXPECT_EQ(r.exit_code, 2) << rig << " " << c.out << ": " << r.err;
+      EXPECT_EQ(r.err, "rigloop: error: " + c.expect + "\n") << rig;
+    }
+  }
+  std::ifstream in(kept);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "earlier output");
+  std::filesystem::remove_all(dir);
+}
+
 std::string ColumnCsv(const std::vector<double>& x, double rate_hz) {
   std::ostringstream s;
   s << "t,drive\n";

@@ -39,6 +39,7 @@
 #include "services/io/atomic_file.hpp"
 #include "services/io/file_bytes.hpp"
 #include "services/io/json_reader.hpp"
+#include "services/io/output_path.hpp"
 #include "services/logging.hpp"
 #include "services/report/campaign_report.hpp"
 #include "services/security/lab_credentials.hpp"
@@ -349,7 +350,7 @@ int RunCampaign(CampaignCliOptions options) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 options.out_dir + ", or choose another --out");
   }
-  fs::create_directories(dir);
+  io::MakeOutputDirectory("--out", dir);
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
   const std::string rig_yaml = dir + "/rig.yaml";
   io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));

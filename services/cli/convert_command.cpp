@@ -26,6 +26,7 @@
 #include <CLI/CLI.hpp>
 
 #include "services/cli/commands.hpp"
+#include "services/io/output_path.hpp"
 #include "services/io/time_history.hpp"
 #include "services/io/units.hpp"
 
@@ -45,6 +46,7 @@ struct ConvertOptions {
 };
 
 int RunConvert(const ConvertOptions& o) {
+  io::RequireWritableFile("OUT", o.out);  // before IN is read
   const io::TimeHistoryFormat from = io::TimeHistoryFormatFromString(o.from);
   io::TimeHistoryWriteOptions write;
   write.format = io::ResolveFormat(io::TimeHistoryFormatFromString(o.to), o.out);

@@ -12,13 +12,11 @@
 // default; --initial-state zero scores from rest). Estimation itself starts from rest.
 // Output: a table ranked by validation simulation fit on stdout (stderr with --json -) and the
 // JSON document "rigloop.identify/1", written only after every model was fitted.
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <numeric>
 #include <optional>
@@ -35,6 +33,7 @@
 #include "core/model_family.hpp"
 #include "core/model_selection.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/output_path.hpp"
 #include "services/io/time_history.hpp"
 #include "services/io/json_writer.hpp"
 #include "services/io/model_json.hpp"
@@ -146,14 +145,8 @@ void WriteTable(std::ostream& out, const core::ModelSelection& selection) {
 int RunIdentify(const IdentifyOptions& o) {
   ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   auto log = Logger("identify");
-  if (!o.json.empty() && o.json != "-") {
-    // Found out before the fit, not after it (the file itself is written atomically at the end).
-    const std::filesystem::path dir =
-        std::filesystem::absolute(o.json).parent_path();
-    if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0) {
-      throw std::invalid_argument("--json " + o.json + ": cannot write into " + dir.string());
-    }
-  }
+  // Found out before the fit, not after it (the file itself is written atomically at the end).
+  if (!o.json.empty() && o.json != "-") io::RequireWritableFile("--json", o.json);
   io::TimeHistory table;
   const core::IoData all = LoadData(o, table);
   const core::Detrend detrend = core::DetrendFromString(o.detrend);

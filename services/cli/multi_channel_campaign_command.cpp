@@ -40,6 +40,7 @@
 #include "services/dds/participant.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/file_bytes.hpp"
+#include "services/io/output_path.hpp"
 #include "services/logging.hpp"
 #include "services/report/multi_channel_report.hpp"
 #include "services/stop_signal.hpp"
@@ -249,7 +250,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 dir + ", or choose another --out");
   }
-  fs::create_directories(dir);
+  io::MakeOutputDirectory("--out", dir);
   if (!resuming) {  // a resumed campaign's are DIR's own, unchanged
     io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
     YAML::Emitter out;

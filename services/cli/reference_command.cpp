@@ -15,6 +15,7 @@
 #include "correction/reference_synthesis.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "services/cli/commands.hpp"
+#include "services/io/output_path.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -32,6 +33,7 @@ int RunReference(const ReferenceCliOptions& o) {
   if (o.kind != "road" && o.kind != "sweep") {
     throw std::invalid_argument("unknown reference kind '" + o.kind + "' (expected road or sweep)");
   }
+  io::RequireWritableFile("--out", o.out);
   core::RigLimits limits;
   limits.stroke_m = o.stroke_m;
   limits.velocity_m_s = o.velocity_m_s;

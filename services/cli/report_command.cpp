@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "services/cli/commands.hpp"
+#include "services/io/output_path.hpp"
 #include "services/report/campaign_report.hpp"
 #include "services/report/multi_channel_report.hpp"
 
@@ -27,6 +28,7 @@ void RegisterReportCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("DIR", options->dir, "Campaign directory")->required();
   cmd->add_option("--out", options->out, "Output file (default DIR/report.html)");
   cmd->callback([options, &context] {
+    if (!options->out.empty()) io::RequireWritableFile("--out", options->out);
     // A road simulator's directory: the multi-channel report (services/report/multi_channel_report).
     std::cout << (report::IsMultiChannelCampaignDir(options->dir)
                       ? report::WriteMultiChannelReport(options->dir, options->out)

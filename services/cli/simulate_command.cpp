@@ -40,6 +40,7 @@
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/g12_text.hpp"
+#include "services/io/output_path.hpp"
 #include "services/io/time_history.hpp"
 #include "services/stop_signal.hpp"
 
@@ -303,6 +304,7 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.rate_hz && !(*o.rate_hz > 0 && std::isfinite(*o.rate_hz))) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
+  io::RequireWritableFile("--out", o.out);  // before the drive is read or played
   if (IsRoadRigConfig(o.rig)) return RunSimulateRoad(o);
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
   if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
