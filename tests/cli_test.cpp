@@ -278,5 +278,37 @@ TEST(Cli, OutputPathsThatCannotBeWrittenAreRefusedFirst) {
   std::filesystem::remove_all(dir);
 }
 
+// `reference` named the synthesis' fields, not its options ("taper_s must be >= 0 and shorter
+// than half the duration" for --duration 2, "band_high_hz must lie in (band_low_hz, fs/2)"), and
+// --duration 1e9 ended in std::bad_alloc, exit 1. Now each names the option and its value.
+TEST(Cli, ReferenceErrorsNameTheOptionAndItsValue) {
+  const std::string dir = rigloop::testing::TempDir("cli_reference_options");
+  const std::string out = WriteText(dir + "/kept.csv", "earlier\n");
+  const auto reference = [&out](std::vector<std::string> args) {
+    args.insert(args.begin(), {RigloopExecutable(), "reference"});
+    args.insert(args.end(), {"--out", out});
+    return RunProcess(args);
+  };
+  ExpectBadInput(reference({"--duration", "2"}),
+                 "--duration 2 s: must be longer than 2 s (the profile fades in and out over 1 s "
+                 "at each end)");
+  ExpectBadInput(reference({"--duration", "nan"}), "--duration nan: must be a finite number > 0 (s)");
+  ExpectBadInput(reference({"--duration", "1e9"}),
+                 "--duration 1e+09 s at --rate 1024 Hz is 1.024e+12 samples, beyond the 1e+08 "
+                 "this command writes");
+  ExpectBadInput(reference({"--rate", "0"}), "--rate 0: must be a finite number > 0 (Hz)");
+  ExpectBadInput(reference({"--band-high", "600"}),
+                 "--band-high 600: must lie between --band-low (0.3 Hz) and half --rate (512 Hz)");
+  ExpectBadInput(reference({"--peak-velocity", "-1"}),
+                 "--peak-velocity -1: must be a finite number > 0 (m/s)");
+  ExpectBadInput(reference({"--stroke", "inf"}), "--stroke inf: must be a finite number > 0 (m)");
+  ExpectBadInput(reference({"--kind", "sweep", "--sweep-start", "0"}),
+                 "--sweep-start 0: must be a finite number > 0 (Hz)");
+  ExpectBadInput(reference({"--kind", "sweep", "--sweep-end", "1000"}),
+                 "--sweep-end 1000: must lie between --sweep-start (1 Hz) and half --rate (512 Hz)");
+  EXPECT_EQ(ReadText(out), "earlier\n");
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace rigloop

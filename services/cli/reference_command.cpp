@@ -5,6 +5,7 @@
 //       --out config/references/road_profile_60s.csv   (one command line)
 #include <cmath>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -29,10 +30,73 @@ struct ReferenceCliOptions {
   double velocity_m_s = core::RigLimits{}.velocity_m_s;
 };
 
+// More samples than this are refused before synthesis (27 h at 1024 Hz; the synthesis holds a
+// few copies of 8 bytes per sample): --duration 1e9 ended in std::bad_alloc, exit 1.
+constexpr double kMaxReferenceSamples = 1e8;
+
+std::string Number(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+// The options checked by their own names and values, before synthesis: the synthesis' own
+// Validate() names its fields (duration_s, taper_s, fs/2), which a user of this command never sees.
+void CheckReferenceOptions(const ReferenceCliOptions& o) {
+  const auto positive = [](const char* option, double value, const char* unit) {
+    if (!(value > 0) || !std::isfinite(value)) {
+      throw std::invalid_argument(std::string(option) + " " + Number(value) +
+                                  ": must be a finite number > 0 (" + unit + ")");
+    }
+  };
+  const double rate = o.road.sample_rate_hz;
+  const double duration = o.road.duration_s;
+  positive("--rate", rate, "Hz");
+  positive("--duration", duration, "s");
+  if (duration * rate > kMaxReferenceSamples) {
+    throw std::invalid_argument("--duration " + Number(duration) + " s at --rate " + Number(rate) +
+                                " Hz is " + Number(duration * rate) + " samples, beyond the " +
+                                Number(kMaxReferenceSamples) + " this command writes");
+  }
+  const double taper_s = o.kind == "road" ? o.road.taper_s : o.sweep.taper_s;
+  if (!(duration > 2 * taper_s)) {
+    throw std::invalid_argument("--duration " + Number(duration) + " s: must be longer than " +
+                                Number(2 * taper_s) + " s (the profile fades in and out over " +
+                                Number(taper_s) + " s at each end)");
+  }
+  positive("--stroke", o.stroke_m, "m");
+  positive("--velocity", o.velocity_m_s, "m/s");
+  const auto band = [rate](const char* low_option, double low, const char* high_option,
+                           double high, bool low_may_be_zero) {
+    if (!(low_may_be_zero ? low >= 0 : low > 0) || !std::isfinite(low)) {
+      throw std::invalid_argument(std::string(low_option) + " " + Number(low) + ": must be a " +
+                                  "finite number " + (low_may_be_zero ? ">= 0" : "> 0") + " (Hz)");
+    }
+    if (!(high > low && high < rate / 2)) {
+      throw std::invalid_argument(std::string(high_option) + " " + Number(high) +
+                                  ": must lie between " + low_option + " (" + Number(low) +
+                                  " Hz) and half --rate (" + Number(rate / 2) + " Hz)");
+    }
+  };
+  if (o.kind == "road") {
+    band("--band-low", o.road.band_low_hz, "--band-high", o.road.band_high_hz, true);
+    positive("--peak-displacement", o.road.peak_displacement_m, "m");
+    positive("--peak-velocity", o.road.peak_velocity_m_s, "m/s");
+    if (!(o.road.events_per_minute >= 0) || !std::isfinite(o.road.events_per_minute)) {
+      throw std::invalid_argument("--events-per-minute " + Number(o.road.events_per_minute) +
+                                  ": must be a finite number >= 0");
+    }
+  } else {
+    band("--sweep-start", o.sweep.start_hz, "--sweep-end", o.sweep.end_hz, false);
+    positive("--amplitude", o.sweep.amplitude_m, "m");
+  }
+}
+
 int RunReference(const ReferenceCliOptions& o) {
   if (o.kind != "road" && o.kind != "sweep") {
     throw std::invalid_argument("unknown reference kind '" + o.kind + "' (expected road or sweep)");
   }
+  CheckReferenceOptions(o);
   io::RequireWritableFile("--out", o.out);
   core::RigLimits limits;
   limits.stroke_m = o.stroke_m;
