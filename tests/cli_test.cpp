@@ -310,5 +310,30 @@ TEST(Cli, ReferenceErrorsNameTheOptionAndItsValue) {
   std::filesystem::remove_all(dir);
 }
 
+// CLI11 took --seed -1 and --seed 99999999999999999999 for a std::uint64_t and wrapped both to
+// 2^64 - 1 (the same "random" reference for both, exit 0); the nodes' "-1" meant "the config's".
+TEST(Cli, ASeedMustBeAWholeNumberInRange) {
+  const std::string dir = rigloop::testing::TempDir("cli_seed");
+  const std::string rig = rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml");
+  const std::string exe = RigloopExecutable();
+  ExpectBadInput(RunProcess({exe, "reference", "--seed", "-1", "--out", dir + "/r.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not '-1' (see "
+                 "--help)");
+  ExpectBadInput(RunProcess({exe, "reference", "--seed", "99999999999999999999", "--out",
+                             dir + "/r.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not "
+                 "'99999999999999999999' (see --help)");
+  ExpectBadInput(RunProcess({exe, "simulate", "--rig", rig, "--drive", dir + "/none.csv", "--seed",
+                             "-2", "--out", dir + "/o.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not '-2' (see "
+                 "--help)");
+  // Refused while parsing, before a participant is made.
+  ExpectBadInput(RunProcess({exe, "node", "rig-sim", "--rig", rig, "--seed", "-1"}),
+                 "--seed: a seed is a whole number from 0 to 9223372036854775807, not '-1' (see "
+                 "--help)");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/r.csv"));
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace rigloop

@@ -1,10 +1,13 @@
 #include "services/cli/app.hpp"
 
+#include <charconv>
+#include <cstdint>
 #include <exception>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include <CLI/CLI.hpp>
 
@@ -21,6 +24,21 @@ std::vector<std::string> SplitCommaList(const std::string& text) {
   std::string item;
   while (std::getline(in, item, ',')) out.push_back(item);
   return out;
+}
+
+CLI::Validator SeedValidator(std::uint64_t max) {
+  return CLI::Validator(
+      [max](std::string& text) -> std::string {
+        std::uint64_t value = 0;
+        const char* end = text.data() + text.size();
+        const std::from_chars_result parsed = std::from_chars(text.data(), end, value);
+        if (text.empty() || parsed.ec != std::errc() || parsed.ptr != end || value > max) {
+          return "a seed is a whole number from 0 to " + std::to_string(max) + ", not '" + text +
+                 "'";
+        }
+        return std::string();
+      },
+      "");
 }
 
 namespace {

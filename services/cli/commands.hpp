@@ -3,11 +3,14 @@
 // Caller mistakes throw std::invalid_argument (exit 2); other failures std::runtime_error (exit 1).
 #pragma once
 
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace CLI {
 class App;
+class Validator;
 }
 
 namespace rigloop::services::cli {
@@ -28,5 +31,10 @@ void RegisterSecurityCommands(CLI::App& root, CommandContext& context);
 
 // "a,b,,c" -> {"a", "b", "", "c"}: the comma-separated lists of options (--input, --channels).
 std::vector<std::string> SplitCommaList(const std::string& text);
+
+// The check of a --seed: a whole number from 0 to `max` (the largest its variable holds). CLI11
+// alone takes "-1" and "99999999999999999999" for a std::uint64_t and wraps them to 2^64 - 1
+// without a word.
+CLI::Validator SeedValidator(std::uint64_t max = std::numeric_limits<std::uint64_t>::max());
 
 }  // namespace rigloop::services::cli

@@ -301,7 +301,9 @@ void RegisterDdsCommands(CLI::App& root, CommandContext& context) {
   ping_cmd->add_option("--rig-id", ping->rig_id, "Rig id (DDS key)")->capture_default_str();
   ping_cmd->add_option("--timeout", ping->timeout_s, "Seconds to wait for the echo")
       ->capture_default_str();
-  ping_cmd->add_option("--seed", ping->seed, "Seed of the random drive")->capture_default_str();
+  ping_cmd->add_option("--seed", ping->seed, "Seed of the random drive")
+      ->check(SeedValidator(std::numeric_limits<unsigned>::max()))
+      ->capture_default_str();
   ping_cmd->add_option("--repeat", ping->repeat, "Round trips to time (median, min, max)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));

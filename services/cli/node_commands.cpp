@@ -168,7 +168,8 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
       ->required()
       ->check(CLI::ExistingFile);
   rig_cmd->add_option("--rig-id", rig->rig_id, "Rig id on the DDS domain (default: the config's)");
-  rig_cmd->add_option("--seed", rig->seed, "Noise seed (default: the config's)");
+  rig_cmd->add_option("--seed", rig->seed, "Noise seed (default: the config's)")
+      ->check(SeedValidator(std::numeric_limits<long long>::max()));
   AddDdsOptions(*rig_cmd, rig->dds, "rig-sim");
   rig_cmd->callback([rig, &context] { context.exit_code = RunRigSim(*rig); });
 
@@ -205,7 +206,8 @@ void RegisterNodeCommands(CLI::App& root, CommandContext& context) {
       ->required()
       ->check(CLI::ExistingFile);
   standin_cmd->add_option("--exchange", standin->exchange_dir, "Exchange directory")->required();
-  standin_cmd->add_option("--seed", standin->seed, "Noise seed (default: the config's)");
+  standin_cmd->add_option("--seed", standin->seed, "Noise seed (default: the config's)")
+      ->check(SeedValidator(std::numeric_limits<long long>::max()));
   standin_cmd->add_option("--delay", standin->delay_s,
                           "Seconds to wait before playing each drive")
       ->capture_default_str();

@@ -144,7 +144,9 @@ void RegisterReferenceCommand(CLI::App& root, CommandContext& context) {
       ->capture_default_str();
   cmd->add_option("--duration", options->road.duration_s, "Duration, s")->capture_default_str();
   cmd->add_option("--rate", options->road.sample_rate_hz, "Sample rate, Hz")->capture_default_str();
-  cmd->add_option("--seed", options->road.seed, "road: random seed")->capture_default_str();
+  cmd->add_option("--seed", options->road.seed, "road: random seed")
+      ->check(SeedValidator())
+      ->capture_default_str();
   cmd->add_option("--out", options->out, "Output CSV (t, reference)")->required();
   cmd->add_option("--peak-displacement", options->road.peak_displacement_m,
                   "road: peak displacement target, m")

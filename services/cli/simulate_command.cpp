@@ -408,7 +408,8 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
                   "RPC III drive: the length unit of its values when the file names none or "
                   "another (m, mm, cm, um, in, ft)");
   cmd->add_option("--rate", options->rate_hz, "Drive sample rate in Hz (needed without t)");
-  cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)");
+  cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)")
+      ->check(SeedValidator());
   cmd->add_flag("--resample", options->resample,
                 "Resample a drive at another rate linearly to the rig's rate (the resampled "
                 "drive is checked, played and written); without it such a drive is refused");
