@@ -76,6 +76,19 @@ TEST(CampaignConfig, CorrectionOptionErrorsNameTheKey) {
             std::string::npos);
 }
 
+// A value out of range named its key but not its line, unlike every other settings error (and
+// the README's promise); now the key's line follows Validate()'s message, nested or top level.
+TEST(CampaignConfig, AValueOutOfRangeNamesItsLine) {
+  EXPECT_EQ(CampaignError("method: parametric\ncorrection:\n  tolerance_percent: -1\n"),
+            "c.yaml: correction: tolerance_percent must be finite and >= 0 (line 3)");
+  EXPECT_EQ(CampaignError("correction:\n  gain: 0.5\n  tolerance_percent: .nan\n"),
+            "c.yaml: correction: tolerance_percent must be finite and >= 0 (line 3)");
+  EXPECT_EQ(CampaignError("identification:\n  duration_s: 30\n  estimation_fraction: 2\n"),
+            "c.yaml: estimation_fraction must lie in (0.1, 1) (line 3)");
+  const std::string taper = CampaignError("correction:\n  safety:\n    taper_s: -1\n");
+  EXPECT_NE(taper.find("(line 3)"), std::string::npos) << taper;
+}
+
 // Every key the reader takes is stated in the defaults file (with its default), in the README's
 // settings list and in docs/correction.md's table (with its reason), so no setting the code has
 // is hidden (issue 15, part 2: update_model was a field but not a key).

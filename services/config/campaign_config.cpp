@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string_view>
 #include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "correction/option_fields.hpp"
 #include "services/config/yaml_keys.hpp"
@@ -175,6 +177,52 @@ void Walk(const YAML::Node& node, const std::string& prefix, CampaignSettings& s
   }
 }
 
+// Every scalar key of the file, dotted ("correction.safety.policy"), with its 1-based line.
+void KeyLines(const YAML::Node& node, const std::string& prefix,
+              std::vector<std::pair<std::string, int>>* out) {
+  for (const auto& entry : node) {
+    const std::string key = prefix + entry.first.as<std::string>();
+    if (entry.second.IsMap()) {
+      KeyLines(entry.second, key + ".", out);
+    } else {
+      out->emplace_back(key, entry.first.Mark().line + 1);
+    }
+  }
+}
+
+// Validate()'s message names a field by its own name, after the section for some
+// ("correction: tolerance_percent must be ...", "estimation_fraction must ..."); the file's
+// key whose dotted name ends with that field (in that section) gives the line, which every
+// other settings error states. Returns the message with " (line N)", or unchanged when no key
+// or more than one matches.
+std::string WithKeyLine(const YAML::Node& root, const std::string& error) {
+  std::string section;  // "correction: safety: taper_s ..." -> "correction.safety"
+  std::string rest = error;
+  for (std::size_t colon = rest.find(": ");
+       colon != std::string::npos && rest.find(' ') == colon + 1; colon = rest.find(": ")) {
+    section += (section.empty() ? "" : ".") + rest.substr(0, colon);
+    rest = rest.substr(colon + 2);
+  }
+  const std::string field = rest.substr(0, rest.find(' '));
+  if (field.empty()) return error;
+  std::vector<std::pair<std::string, int>> keys;
+  KeyLines(root, "", &keys);
+  int line = 0;
+  int matches = 0;
+  for (const auto& key_line : keys) {
+    const std::string& key = key_line.first;
+    const bool named = key == field || (key.size() > field.size() &&
+                                        key.compare(key.size() - field.size(), field.size(),
+                                                    field) == 0 &&
+                                        key[key.size() - field.size() - 1] == '.');
+    if (named && (section.empty() || key.compare(0, section.size() + 1, section + ".") == 0)) {
+      line = key_line.second;
+      ++matches;
+    }
+  }
+  return matches == 1 ? error + " (line " + std::to_string(line) + ")" : error;
+}
+
 }  // namespace
 
 std::vector<std::string> CampaignSettingKeys() {
@@ -204,7 +252,9 @@ CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::
     throw std::invalid_argument(source + ": " + e.what());
   }
   std::string error;
-  if (!settings.Validate(&error)) throw std::invalid_argument(source + ": " + error);
+  if (!settings.Validate(&error)) {
+    throw std::invalid_argument(source + ": " + WithKeyLine(root, error));
+  }
   return settings;
 }
 
