@@ -124,7 +124,19 @@ TEST(RigConfig, WrongTypeAndModelAndSyntaxAreOneLineErrors) {
   EXPECT_NE(type.find("oil.bulk_modulus_pa: expected a number, got 'stiff'"), std::string::npos)
       << type;
   EXPECT_NE(ErrorOf("bypass:\n  open: maybe\n").find("bypass.open"), std::string::npos);
-  EXPECT_NE(ErrorOf("model: shaker\n").find("unknown model 'shaker'"), std::string::npos);
+  // The road simulators' models are named too (the message said "expected msp25" alone, and
+  // `node bridge --rig two_post_halfcar.yaml` "unknown model 'two_post_halfcar'"), with the line
+  // as for every other key.
+  EXPECT_NE(ErrorOf("rig_id: r\nmodel: shaker\n")
+                .find("unknown model 'shaker' (expected msp25; two_post_halfcar or four_poster "
+                      "for a road simulator) (line 2)"),
+            std::string::npos)
+      << ErrorOf("rig_id: r\nmodel: shaker\n");
+  EXPECT_NE(ErrorOf("model: four_poster\n")
+                .find("model: 'four_poster' is a road simulator; this command takes an MSP25 rig "
+                      "(model: msp25) (line 1)"),
+            std::string::npos)
+      << ErrorOf("model: four_poster\n");
   EXPECT_NE(ErrorOf("solver:\n  formulation: euler\n").find("solver.formulation"),
             std::string::npos);
   const std::string syntax = ErrorOf("valve: [1, 2\n");

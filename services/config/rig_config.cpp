@@ -108,8 +108,18 @@ const std::vector<Field>& Fields() {
       {"model",
        [](C&, const YAML::Node& n, const std::string& k) {
          const auto model = GetSetting<std::string>(n, k, "a string");
+         // A road simulator's models are read by road_rig_config; a command that reads this
+         // file takes an MSP25 (node bridge, node standin-controller).
+         const std::string line = " (line " + std::to_string(n.Mark().line + 1) + ")";
+         if (model == "two_post_halfcar" || model == "four_poster") {
+           throw std::invalid_argument("model: '" + model +
+                                       "' is a road simulator; this command takes an MSP25 rig "
+                                       "(model: msp25)" + line);
+         }
          if (model != "msp25") {
-           throw std::invalid_argument("model: unknown model '" + model + "' (expected msp25)");
+           throw std::invalid_argument("model: unknown model '" + model +
+                                       "' (expected msp25; two_post_halfcar or four_poster for a "
+                                       "road simulator)" + line);
          }
        },
        [](const C&) { return std::string("msp25"); }},
