@@ -153,6 +153,10 @@ TEST_F(IdentifyCommandTest, BadInputIsOneLineExitTwoAndNoJson) {
   WriteFile(dir_ + "/ragged.csv", "u,y\n1,2\n3,4\n5\n6,7\n");
   ExpectBadInput(with_json({"--data", dir_ + "/ragged.csv", "--model", "arx:1,1,1"}),
                  "ragged.csv:4: ragged row");
+  // A time column that goes back was "not uniformly sampled"; now it says what is wrong.
+  WriteFile(dir_ + "/back.csv", "t,u,y\n0,1,2\n0.01,2,1\n0.005,1,2\n0.03,2,1\n0.04,1,1\n");
+  ExpectBadInput(with_json({"--data", dir_ + "/back.csv", "--model", "arx:1,1,1"}),
+                 "back.csv: column 't' is not increasing at data row 3 (t = 0.005 after 0.01)");
   // Unknown and malformed specs.
   ExpectBadInput(with_json({"--data", data_, "--model", "tfest:2,2"}), "unknown model family");
   ExpectBadInput(with_json({"--data", data_, "--model", "arx:2,x,1"}), "malformed model spec");

@@ -69,6 +69,12 @@ TimeHistory FromCsv(const std::string& path, bool rate_given) {
     const double dt = (t(t.size() - 1) - t(0)) / static_cast<double>(t.size() - 1);
     if (!(dt > 0)) throw std::invalid_argument(path + ": column 't' is not increasing");
     for (Eigen::Index i = 1; i < t.size(); ++i) {
+      if (!(t(i) > t(i - 1))) {  // said "not uniformly sampled": true, but not what is wrong
+        std::ostringstream what;
+        what << path << ": column 't' is not increasing at data row " << i + 1 << " (t = "
+             << t(i) << " after " << t(i - 1) << ")";
+        throw std::invalid_argument(what.str());
+      }
       if (std::abs((t(i) - t(i - 1)) - dt) > 1e-6 * dt + 1e-12) {
         throw std::invalid_argument(path + ": column 't' is not uniformly sampled (data row " +
                                     std::to_string(i + 1) + "); give the rate");
