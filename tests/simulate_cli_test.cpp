@@ -121,7 +121,8 @@ TEST(SimulateCli, AnOutThatCannotBeWrittenIsRefusedBeforeTheDriveIsPlayed) {
       {dir, "--out " + dir + ": is a directory, not a file"},
       {kept + "/out.csv", "--out " + kept + "/out.csv: cannot write into " + kept +
                               " (not a directory)"},
-      {dir + "/no/such/out.csv", "cannot write into " + dir + "/no/such (no such directory)"},
+      {dir + "/no/such/out.csv", "--out " + dir + "/no/such/out.csv: cannot write into " + dir +
+                                     "/no/such (no such directory)"},
   };
   for (const std::string& rig : {std::string("config/rigs/msp25_bypass_closed.yaml"),
                                  std::string("config/rigs/two_post_halfcar.yaml")}) {
