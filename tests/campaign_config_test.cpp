@@ -89,6 +89,18 @@ TEST(CampaignConfig, AValueOutOfRangeNamesItsLine) {
   EXPECT_NE(taper.find("(line 3)"), std::string::npos) << taper;
 }
 
+// identification.duration_s: 0.5 (shorter than its two 1 s tapers) passed the settings and was
+// refused by the campaign as "excitation options: taper_s must be ...", without the file.
+TEST(CampaignConfig, AnExcitationThatCannotBeMadeNamesTheFile) {
+  EXPECT_EQ(CampaignError("identification:\n  duration_s: 0.5\n"),
+            "c.yaml: identification: taper_s must be >= 0 and shorter than half the duration");
+  EXPECT_EQ(CampaignError("identification:\n  duration_s: 30\n  taper_s: -1\n"),
+            "c.yaml: identification: taper_s must be >= 0 and shorter than half the duration "
+            "(line 3)");
+  EXPECT_EQ(CampaignError("identification:\n  level_m: 0\n"),
+            "c.yaml: identification: level_m must be finite and > 0 (line 2)");
+}
+
 // Every key the reader takes is stated in the defaults file (with its default), in the README's
 // settings list and in docs/correction.md's table (with its reason), so no setting the code has
 // is hidden (issue 15, part 2: update_model was a field but not a key).

@@ -200,7 +200,8 @@ std::string WithKeyLine(const YAML::Node& root, const std::string& error) {
   std::string rest = error;
   for (std::size_t colon = rest.find(": ");
        colon != std::string::npos && rest.find(' ') == colon + 1; colon = rest.find(": ")) {
-    section += (section.empty() ? "" : ".") + rest.substr(0, colon);
+    if (!section.empty()) section += '.';
+    section.append(rest, 0, colon);
     rest = rest.substr(colon + 2);
   }
   const std::string field = rest.substr(0, rest.find(' '));
@@ -254,6 +255,14 @@ CampaignSettings ParseCampaignSettings(const std::string& yaml_text, const std::
   std::string error;
   if (!settings.Validate(&error)) {
     throw std::invalid_argument(source + ": " + WithKeyLine(root, error));
+  }
+  // The excitation's checks that do not depend on the rig's rate (the campaign sets it), here so
+  // that they name the file: identification.duration_s: 0.5 was refused by the campaign as
+  // "excitation options: taper_s must be ...", naming neither the file nor the section.
+  correction::ExcitationOptions excitation = settings.excitation;
+  excitation.sample_rate_hz = 1e9;  // no rate-dependent bound fails here; the campaign checks them
+  if (!excitation.Validate(&error)) {
+    throw std::invalid_argument(source + ": " + WithKeyLine(root, "identification: " + error));
   }
   return settings;
 }
