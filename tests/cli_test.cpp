@@ -327,8 +327,12 @@ TEST(Cli, ASeedMustBeAWholeNumberInRange) {
                              "-2", "--out", dir + "/o.csv"}),
                  "--seed: a seed is a whole number from 0 to 18446744073709551615, not '-2' (see "
                  "--help)");
-  // Refused while parsing, before a participant is made.
-  ExpectBadInput(RunProcess({exe, "node", "rig-sim", "--rig", rig, "--seed", "-1"}),
+  // The nodes' seeds (a long long, -1 inside for "the config's"): the stand-in controller, which
+  // makes no DDS participant (node rig-sim takes the same check), would run until stopped
+  // without the check, hence the short deadline.
+  ExpectBadInput(RunProcess({exe, "node", "standin-controller", "--rig", rig, "--exchange",
+                             dir + "/exchange", "--seed", "-1"},
+                            std::chrono::seconds(20)),
                  "--seed: a seed is a whole number from 0 to 9223372036854775807, not '-1' (see "
                  "--help)");
   EXPECT_FALSE(std::filesystem::exists(dir + "/r.csv"));
