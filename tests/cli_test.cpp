@@ -4,7 +4,13 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -214,6 +220,123 @@ TEST(Cli, AProcessesCampaignStartsItsNodesInItsPartition) {
       << campaign.Stderr();
   campaign.Signal(SIGTERM);
   EXPECT_EQ(campaign.Wait(std::chrono::milliseconds(60000)), 130) << campaign.Stderr();
+}
+
+// A bad input is one line on stderr that names it, exit code 2, and stdout empty.
+void ExpectBadInput(const rigloop::testing::ProcessResult& r, const std::string& message) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err, "rigloop: error: " + message + "\n");
+  EXPECT_EQ(r.out, "");
+}
+
+std::string WriteText(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// An output path that is a directory, or under a file, was found only when the result was
+// renamed into place (exit 1, "cannot rename <temp> to ..."), after the work, and a campaign's
+// --out that is a file ended in std::filesystem's "cannot create directories" (exit 1). Now
+// every command names the option and the path in one line, exit 2, before it works.
+TEST(Cli, OutputPathsThatCannotBeWrittenAreRefusedFirst) {
+  const std::string dir = rigloop::testing::TempDir("cli_output_paths");
+  const std::string file = WriteText(dir + "/kept.csv", "t,u\n0,1\n0.001,2\n");
+  const std::string rig = rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml");
+  const std::string road = rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml");
+  const std::string exe = RigloopExecutable();
+  ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", dir}),
+                 "--out " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", file + "/r.csv"}),
+                 "--out " + file + "/r.csv: cannot write into " + file + " (not a directory)");
+  ExpectBadInput(RunProcess({exe, "convert", file, dir}), "OUT " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "convert", file, dir + "/none/x.rsp"}),
+                 "OUT " + dir + "/none/x.rsp: cannot write into " + dir + "/none (no such directory)");
+  ExpectBadInput(RunProcess({exe, "report", dir, "--out", dir}),
+                 "--out " + dir + ": is a directory, not a file");
+  ExpectBadInput(RunProcess({exe, "campaign", "--mode", "in-process", "--rig", rig, "--out", file}),
+                 "--out " + file + ": is a file, not a directory");
+  ExpectBadInput(RunProcess({exe, "campaign", "--mode", "in-process", "--rig", rig, "--out",
+                             file + "/sub/c"}),
+                 "--out " + file + "/sub/c: cannot make it: " + file + " is a file, not a directory");
+  std::ostringstream road_csv;  // 4 s of a 2 Hz sine, faded in and out, on both wheels
+  road_csv.precision(12);
+  road_csv << "t,front.displacement,rear.displacement\n";
+  for (int k = 0; k < 4096; ++k) {
+    const double fade = std::sin(M_PI * k / 4095.0);
+    const double x = 0.001 * fade * fade * std::sin(2 * M_PI * 2 * k / 1024.0);
+    road_csv << k / 1024.0 << "," << x << "," << -x << "\n";
+  }
+  const std::string reference = WriteText(dir + "/road_reference.csv", road_csv.str());
+  ExpectBadInput(RunProcess({exe, "campaign", "--rig", road, "--reference", reference, "--out", file}),
+                 "--out " + file + ": is a file, not a directory");
+  EXPECT_EQ(ReadText(file), "t,u\n0,1\n0.001,2\n");  // nothing written over it
+  std::filesystem::remove_all(dir);
+}
+
+// `reference` named the synthesis' fields, not its options ("taper_s must be >= 0 and shorter
+// than half the duration" for --duration 2, "band_high_hz must lie in (band_low_hz, fs/2)"), and
+// --duration 1e9 ended in std::bad_alloc, exit 1. Now each names the option and its value.
+TEST(Cli, ReferenceErrorsNameTheOptionAndItsValue) {
+  const std::string dir = rigloop::testing::TempDir("cli_reference_options");
+  const std::string out = WriteText(dir + "/kept.csv", "earlier\n");
+  const auto reference = [&out](std::vector<std::string> args) {
+    args.insert(args.begin(), {RigloopExecutable(), "reference"});
+    args.insert(args.end(), {"--out", out});
+    return RunProcess(args);
+  };
+  ExpectBadInput(reference({"--duration", "2"}),
+                 "--duration 2 s: must be longer than 2 s (the profile fades in and out over 1 s "
+                 "at each end)");
+  ExpectBadInput(reference({"--duration", "nan"}), "--duration nan: must be a finite number > 0 (s)");
+  ExpectBadInput(reference({"--duration", "1e9"}),
+                 "--duration 1e+09 s at --rate 1024 Hz is 1.024e+12 samples, beyond the 1e+08 "
+                 "this command writes");
+  ExpectBadInput(reference({"--rate", "0"}), "--rate 0: must be a finite number > 0 (Hz)");
+  ExpectBadInput(reference({"--band-high", "600"}),
+                 "--band-high 600: must lie between --band-low (0.3 Hz) and half --rate (512 Hz)");
+  ExpectBadInput(reference({"--peak-velocity", "-1"}),
+                 "--peak-velocity -1: must be a finite number > 0 (m/s)");
+  ExpectBadInput(reference({"--stroke", "inf"}), "--stroke inf: must be a finite number > 0 (m)");
+  ExpectBadInput(reference({"--kind", "sweep", "--sweep-start", "0"}),
+                 "--sweep-start 0: must be a finite number > 0 (Hz)");
+  ExpectBadInput(reference({"--kind", "sweep", "--sweep-end", "1000"}),
+                 "--sweep-end 1000: must lie between --sweep-start (1 Hz) and half --rate (512 Hz)");
+  EXPECT_EQ(ReadText(out), "earlier\n");
+  std::filesystem::remove_all(dir);
+}
+
+// CLI11 took --seed -1 and --seed 99999999999999999999 for a std::uint64_t and wrapped both to
+// 2^64 - 1 (the same "random" reference for both, exit 0); the nodes' "-1" meant "the config's".
+TEST(Cli, ASeedMustBeAWholeNumberInRange) {
+  const std::string dir = rigloop::testing::TempDir("cli_seed");
+  const std::string rig = rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml");
+  const std::string exe = RigloopExecutable();
+  ExpectBadInput(RunProcess({exe, "reference", "--seed", "-1", "--out", dir + "/r.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not '-1' (see "
+                 "--help)");
+  ExpectBadInput(RunProcess({exe, "reference", "--seed", "99999999999999999999", "--out",
+                             dir + "/r.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not "
+                 "'99999999999999999999' (see --help)");
+  ExpectBadInput(RunProcess({exe, "simulate", "--rig", rig, "--drive", dir + "/none.csv", "--seed",
+                             "-2", "--out", dir + "/o.csv"}),
+                 "--seed: a seed is a whole number from 0 to 18446744073709551615, not '-2' (see "
+                 "--help)");
+  // The nodes' seeds (a long long, -1 inside for "the config's"): the stand-in controller, which
+  // makes no DDS participant (node rig-sim takes the same check), would run until stopped
+  // without the check, hence the short deadline.
+  ExpectBadInput(RunProcess({exe, "node", "standin-controller", "--rig", rig, "--exchange",
+                             dir + "/exchange", "--seed", "-1"},
+                            std::chrono::seconds(20)),
+                 "--seed: a seed is a whole number from 0 to 9223372036854775807, not '-1' (see "
+                 "--help)");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/r.csv"));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

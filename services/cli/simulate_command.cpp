@@ -40,6 +40,7 @@
 #include "services/io/atomic_file.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/g12_text.hpp"
+#include "services/io/output_path.hpp"
 #include "services/io/time_history.hpp"
 #include "services/stop_signal.hpp"
 
@@ -303,6 +304,7 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.rate_hz && !(*o.rate_hz > 0 && std::isfinite(*o.rate_hz))) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
+  io::RequireWritableFile("--out", o.out);  // before the drive is read or played
   if (IsRoadRigConfig(o.rig)) return RunSimulateRoad(o);
   rig_sim::Msp25Config config = LoadRigConfig(o.rig);
   if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
@@ -406,7 +408,8 @@ void RegisterSimulateCommand(CLI::App& root, CommandContext& context) {
                   "RPC III drive: the length unit of its values when the file names none or "
                   "another (m, mm, cm, um, in, ft)");
   cmd->add_option("--rate", options->rate_hz, "Drive sample rate in Hz (needed without t)");
-  cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)");
+  cmd->add_option("--seed", options->seed, "Noise seed (overrides the config's seed)")
+      ->check(SeedValidator());
   cmd->add_flag("--resample", options->resample,
                 "Resample a drive at another rate linearly to the rig's rate (the resampled "
                 "drive is checked, played and written); without it such a drive is refused");
