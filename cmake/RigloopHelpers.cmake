@@ -17,8 +17,10 @@ endfunction()
 function(rigloop_test_options target)
   rigloop_target_options(${target})
   # The tests' own code (fixtures, data generation, checks) is compiled at -Og, which comes after
-  # the build type's -O3 and wins; the libraries under test keep their flags, so every computed
-  # result is the same. 16-47 % less CPU a test source (docs/performance.md, "Build").
+  # the build type's -O3 and wins; the libraries' sources keep their flags. Inline and template
+  # code a test shares with a library (Eigen's kernels) may be linked from the test's -Og copy:
+  # the same results (no -march, FMA contraction or fast-math in this build), perhaps slower
+  # there. 16-47 % less CPU a test source (docs/performance.md, "Build").
   target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-Og>)
   # GCC 12 reports false -Wmaybe-uninitialized on short std::string assignments inlined into
   # test bodies (GCC bug 105562); the library code keeps the warning.

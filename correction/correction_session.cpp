@@ -297,9 +297,13 @@ Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
     const ModelDriveResult step = nonlinear_model_->Drive(
         linear, state_.reference_m, state_.best_drive_m,
         state_.reference_m - state_.best_error_m, window_, taper_samples_);
-    const Eigen::VectorXd next = state_.best_drive_m + gamma * step.drive_step;
-    return FilterOnGrid(next, inverse_->robustness_filter().cast<std::complex<double>>(),
-                        inverse_->grid().fft_length);
+    // No finite prediction on any model iteration (a fit with huge parameters): the model has
+    // no drive to give, and the correction is the linear one below.
+    if (step.drive_step.size() == state_.best_drive_m.size() && step.drive_step.allFinite()) {
+      const Eigen::VectorXd next = state_.best_drive_m + gamma * step.drive_step;
+      return FilterOnGrid(next, inverse_->robustness_filter().cast<std::complex<double>>(),
+                          inverse_->grid().fft_length);
+    }
   }
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);

@@ -89,6 +89,19 @@ TEST(CampaignConfig, AValueOutOfRangeNamesItsLine) {
   EXPECT_NE(taper.find("(line 3)"), std::string::npos) << taper;
 }
 
+// update_model refits the model after every kept iteration, which discards the nonlinear
+// model's fit: the two together would never play a correction from the nonlinear model.
+TEST(CampaignConfig, UpdateModelAndTheNonlinearModelAreRefusedTogether) {
+  const std::string both =
+      CampaignError("update_model: true\ncorrection:\n  nonlinear:\n    use: always\n");
+  EXPECT_NE(both.find("update_model: true cannot be combined with correction.nonlinear.use: "
+                      "always"),
+            std::string::npos)
+      << both;
+  EXPECT_EQ(CampaignError("update_model: true\n"), "");
+  EXPECT_EQ(CampaignError("correction:\n  nonlinear:\n    use: always\n"), "");
+}
+
 // identification.duration_s: 0.5 (shorter than its two 1 s tapers) passed the settings and was
 // refused by the campaign as "excitation options: taper_s must be ...", without the file.
 TEST(CampaignConfig, AnExcitationThatCannotBeMadeNamesTheFile) {

@@ -253,6 +253,10 @@ TEST(Cli, OutputPathsThatCannotBeWrittenAreRefusedFirst) {
                  "--out " + dir + ": is a directory, not a file");
   ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", file + "/r.csv"}),
                  "--out " + file + "/r.csv: cannot write into " + file + " (not a directory)");
+  // A name that fits the directory but not with the temporary file's suffix (atomic_file).
+  const std::string long_name = dir + "/" + std::string(240, 'a') + ".csv";
+  ExpectBadInput(RunProcess({exe, "reference", "--duration", "5", "--out", long_name}),
+                 "--out " + long_name + ": file name too long (244 bytes; at most 228 here)");
   ExpectBadInput(RunProcess({exe, "convert", file, dir}), "OUT " + dir + ": is a directory, not a file");
   ExpectBadInput(RunProcess({exe, "convert", file, dir + "/none/x.rsp"}),
                  "OUT " + dir + "/none/x.rsp: cannot write into " + dir + "/none (no such directory)");

@@ -132,6 +132,13 @@ bool CampaignSettings::Validate(std::string* error) const {
   std::string inner;
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
   if (!welch.Validate(&inner)) return fail("welch: " + inner);
+  // Each refitted model replaces the inverse, and a replaced inverse starts the nonlinear model's
+  // sums anew (its branch is fitted through G), so no correction would come from it.
+  if (update_model && correction.nonlinear.use != correction::LearningOrigin::kNone) {
+    return fail("update_model: true cannot be combined with correction.nonlinear.use: " +
+                correction::ToString(correction.nonlinear.use) +
+                " (each refitted model would discard the nonlinear model's fit)");
+  }
   return true;
 }
 

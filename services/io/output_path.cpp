@@ -27,6 +27,18 @@ void RequireWritableFile(const std::string& option, const std::string& path) {
     throw std::invalid_argument(named + ": cannot write into " + dir.string() + " (" +
                                 std::strerror(errno) + ")");
   }
+  // The file is written as "<name>.tmp.<pid>.<n>" and renamed (atomic_file): that name must fit
+  // the directory's limit too, or the write would fail after the work. 27 bytes: ".tmp." and two
+  // 32-bit numbers of up to 10 digits with the dot between.
+  constexpr long kTempSuffixBytes = 27;
+  long name_max = ::pathconf(dir.c_str(), _PC_NAME_MAX);
+  if (name_max <= 0) name_max = 255;
+  const auto name_bytes = static_cast<long>(fs::path(path).filename().string().size());
+  if (name_bytes + kTempSuffixBytes > name_max) {
+    throw std::invalid_argument(named + ": file name too long (" + std::to_string(name_bytes) +
+                                " bytes; at most " + std::to_string(name_max - kTempSuffixBytes) +
+                                " here)");
+  }
 }
 
 void MakeOutputDirectory(const std::string& option, const std::string& dir) {
