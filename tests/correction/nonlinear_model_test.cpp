@@ -58,6 +58,22 @@ double RelPercent(const Eigen::VectorXd& e, const Eigen::VectorXd& r) {
   return 100.0 * e.segment(w.begin, w.size()).norm() / r.segment(w.begin, w.size()).norm();
 }
 
+// The sessions of these tests: no tolerance or stall stop, the reference as iteration 0's drive,
+// no learning from the replays (so what corrects is the model or the plain inverse), and a small
+// ridge for the noise-free replays.
+CorrectionOptions ModelSessionOptions(int max_iterations, LearningOrigin use) {
+  CorrectionOptions o;
+  o.tolerance_percent = 0.0;
+  o.stall_threshold = 0.0;
+  o.max_iterations = max_iterations;
+  o.initial_drive = InitialDrive::kReference;
+  o.safety.taper_s = 0.5;
+  o.learning.mode = LearningMode::kNone;
+  o.nonlinear.use = use;
+  o.nonlinear.ridge = 1e-6;
+  return o;
+}
+
 class NonlinearModelTest : public ::testing::Test {
  protected:
   FakeTfPlant plant_ = MakeLoopPlant(kFs, 20.0, 0.4, 0.0);
@@ -196,15 +212,8 @@ TEST_F(NonlinearModelTest, ASessionCorrectsWithTheModelAndResumesBitForBit) {
   limits.stroke_m = 0.05;
   limits.velocity_m_s = 1.0;
   auto run = [&](bool with_model, int iterations) {
-    CorrectionOptions o;
-    o.tolerance_percent = 0.0;
-    o.stall_threshold = 0.0;
-    o.max_iterations = iterations;
-    o.initial_drive = InitialDrive::kReference;
-    o.safety.taper_s = 0.5;
-    o.learning.mode = LearningMode::kNone;
-    if (with_model) o.nonlinear.use = LearningOrigin::kAlways;
-    o.nonlinear.ridge = 1e-6;  // noise-free replays
+    const CorrectionOptions o =
+        ModelSessionOptions(iterations, with_model ? LearningOrigin::kAlways : LearningOrigin::kNone);
     CorrectionSession s(r, kFs, limits, o, inverse_);
     RunSession(s, [&](const PendingDrive& d) { return plant.Simulate(d.drive_m); });
     return s;
@@ -219,16 +228,7 @@ TEST_F(NonlinearModelTest, ASessionCorrectsWithTheModelAndResumesBitForBit) {
   EXPECT_LT(linear.history()[1].metrics.rel_rms_error_percent, e0);
 
   // Resume: iteration 1 submitted, the session saved and restored, the same next drive.
-  CorrectionOptions o;
-  o.tolerance_percent = 0.0;
-  o.stall_threshold = 0.0;
-  o.max_iterations = 4;
-  o.initial_drive = InitialDrive::kReference;
-  o.safety.taper_s = 0.5;
-  o.learning.mode = LearningMode::kNone;
-  o.nonlinear.use = LearningOrigin::kAlways;
-  o.nonlinear.ridge = 1e-6;
-  CorrectionSession s(r, kFs, limits, o, inverse_);
+  CorrectionSession s(r, kFs, limits, ModelSessionOptions(4, LearningOrigin::kAlways), inverse_);
   for (int k = 0; k < 2; ++k) s.SubmitResponse(plant.Simulate(s.pending().drive_m));
   ASSERT_FALSE(s.done());
   EXPECT_EQ(s.state().nonlinear_sums.replays, 2);
@@ -249,17 +249,9 @@ TEST_F(NonlinearModelTest, CorrectionsAndTheDriftRuleSayWhichCorrectionsUseTheMo
   limits.stroke_m = 0.05;
   limits.velocity_m_s = 1.0;
   auto run = [&](LearningOrigin use, int corrections) {
-    CorrectionOptions o;
-    o.tolerance_percent = 0.0;
-    o.stall_threshold = 0.0;
-    o.max_iterations = 2;
+    CorrectionOptions o = ModelSessionOptions(2, use);
     o.max_consecutive_rollbacks = 3;
-    o.initial_drive = InitialDrive::kReference;
-    o.safety.taper_s = 0.5;
-    o.learning.mode = LearningMode::kNone;
-    o.nonlinear.use = use;
     o.nonlinear.corrections = corrections;
-    o.nonlinear.ridge = 1e-6;
     CorrectionSession s(r, kFs, limits, o, inverse_);
     std::vector<Eigen::VectorXd> drives;
     RunSession(s, [&](const PendingDrive& d) {
