@@ -37,7 +37,9 @@ identification:               # uncorrelated band-limited noise on every drive c
 
 inverse:
   band_low_hz: 0
-  band_high_hz: 160
+  # not the single-channel 160: a drive change above 50-100 Hz moves the road simulators'
+  # wheel-hop band more than its own (docs/correction.md, "What the wheel-hop error is")
+  band_high_hz: 70
   transition_hz: 30
   regularisation: 1.0e-4      # lambda relative to max over the band of sigma_max(G)^2
   q_high_hz: 0                # 0: band_high_hz + transition_hz

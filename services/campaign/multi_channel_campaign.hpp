@@ -83,10 +83,15 @@ struct MultiChannelCampaignSettings {
   core::SubspaceWeighting weighting = core::SubspaceWeighting::kMoesp;
   correction::WelchOptions welch;
   double coherence_threshold = 0.8;  // H1 bins trusted by the check (and kFrf's mask)
-  // The single-channel campaign's band: 0-160 Hz, 30 Hz roll-offs.
+  // 0-70 Hz, 30 Hz roll-offs (L zero from 100 Hz, Q from 130 Hz), not the single-channel
+  // campaign's 160 Hz: on the road simulators a drive change above 50-100 Hz moves the body's
+  // 10-20 Hz (wheel-hop) acceleration more than the band it was computed for, and what the
+  // references hold above 50 Hz the rig makes from the lower band's drive (docs/correction.md,
+  // "What the wheel-hop error is": two-post body 2.78 -> 2.03 % after 5, the displacements
+  // unchanged).
   correction::InverseOptions inverse = [] {
     correction::InverseOptions o;
-    o.band_high_hz = 160.0;
+    o.band_high_hz = 70.0;
     o.transition_hz = 30.0;
     o.q_transition_hz = 30.0;
     return o;

@@ -6,12 +6,13 @@
 // by road-like displacement drives (so an exact drive exists, up to the recording's own transducer
 // noise); the coupling of G per band from an H1 of pink noise. The campaigns learn G from the
 // replays (the default, correction/multi_channel_learning.hpp), on the remote cases from
-// iteration 0's replay too (learning.origin auto). Of issue 16's acceptance figures
-// the diagonal comparison and the displacements' 0.2 % in 3 (on the tuning reference and another
-// noise seed) are reached, the remote accelerations' 1 % is not; each test says what is measured
-// and holds what is reached (docs/correction.md, "Several channels on the road simulators",
-// "Learning G from the replays", "The first correction from iteration 0, for several
-// channels"). Slow: every replay is a CVODE integration of the whole rig.
+// iteration 0's replay too (learning.origin auto), on the 0-70 Hz band. Of issue 16's acceptance
+// figures the displacements' 0.2 % in 3 (on the tuning reference and another noise seed) is
+// reached, the diagonal comparison only on the 160 Hz band without learning, the remote
+// accelerations' 1 % is not; each test says what is measured and holds what is reached
+// (docs/correction.md, "Several channels on the road simulators", "Learning G from the replays",
+// "The first correction from iteration 0, for several channels", "What the wheel-hop error is").
+// Slow: every replay is a CVODE integration of the whole rig.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -141,76 +142,87 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 }
 
 // Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
-// least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md,
-// "The first correction from iteration 0, for several channels"): measured (orders 4-16, ss(12)
-// chosen, check 0.31, G learned from the replays and from iteration 0 as the origin pair)
-// 66.8/47.9 % -> 17.6/14.0 -> 8.87/7.13 -> 5.44/4.64 -> 3.60/3.43 -> 2.68/2.78 % after 5
-// (without the origin pair iteration 1 was rolled back at 80.7/41.6 and the end 4.46/3.64 %;
-// without learning 9.36/6.83 %). The second holds without
-// learning, as the issue measured it (the identified models' inverses: the diagonal one, ss(16),
-// check 0.32, diverges, its best iteration 0 at 88.9 %), NOT with learning on both sides: the
-// diagonal inverse with each G_ii learned from its own channel (and the origin pair) ends at
-// 2.93-2.94 %, only 1.06x worse (1.29x before the origin pair; what the learning corrects is mostly
-// the model's error in the ride band, which the diagonal inverse suffers from as much as the
-// full one). The identification noise is flat in
-// displacement, so the body's 1-2 Hz ride band has little coherence; the corrections' own steps
-// are where the learning finds it. This test holds what is reached, with margin.
+// least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md, "What
+// the wheel-hop error is"): measured (the 0-70 Hz band, orders 4-16, ss(12) chosen, check 0.52,
+// G learned from the replays and from iteration 0 as the origin pair) 67.0/48.2 % -> 17.4/13.7
+// -> 8.94/6.91 -> 5.28/4.17 -> 3.17/2.65 -> 2.03/1.82 % after 5; on the single-channel
+// campaign's 160 Hz band, the default before, 2.78 % (the steps above 50-100 Hz move the 10-20 Hz
+// wheel-hop band more than their own). The second NOT reached either: the diagonal inverse, each
+// G_ii learned from its own channel, ends at 2.18 %, 1.07x the full one's; without learning (the
+// identified models' inverses) 9.94 against 9.39 %, 1.06x. On the 160 Hz band the diagonal
+// inverse without learning diverged (ss(16), check 0.32: iterations 1, 2 rolled back, best
+// iteration 0 at 88.9 %), which is where the issue's comparison held; it is kept below. What the
+// learning corrects is mostly the model's error in the ride band, which the diagonal inverse
+// suffers from as much as the full one. This test holds what is reached, with margin.
 TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kTwoPostBody, 43);
   // The same budget for both, no early stop at a tolerance: what each reaches in 5 corrections.
   MultiChannelCampaignSettings settings = Settings(kTwoPostBody, 0.0, 5);
-  const auto run = [&](correction::CouplingMode coupling, correction::MatrixLearningMode mode) {
+  ASSERT_DOUBLE_EQ(settings.inverse.band_high_hz, 70.0);  // the default
+  const auto run = [&](correction::CouplingMode coupling, correction::MatrixLearningMode mode,
+                       double band_high_hz) {
     MultiChannelCampaignSettings s = settings;
     s.coupling = coupling;
     s.correction.learning.mode = mode;
+    s.inverse.band_high_hz = band_high_hz;
     return RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), s);
   };
   const correction::MatrixLearningMode learned = settings.correction.learning.mode;
+  const correction::MatrixLearningMode none = correction::MatrixLearningMode::kNone;
   ASSERT_EQ(learned, correction::MatrixLearningMode::kLeastSquares);  // the default
-  const MultiChannelCampaignResult full = run(correction::CouplingMode::kFull, learned);
-  const MultiChannelCampaignResult diagonal = run(correction::CouplingMode::kDiagonal, learned);
-  const MultiChannelCampaignResult full_model =
-      run(correction::CouplingMode::kFull, correction::MatrixLearningMode::kNone);
-  const MultiChannelCampaignResult diagonal_model =
-      run(correction::CouplingMode::kDiagonal, correction::MatrixLearningMode::kNone);
+  const auto full_mode = correction::CouplingMode::kFull;
+  const auto diagonal_mode = correction::CouplingMode::kDiagonal;
+  const MultiChannelCampaignResult full = run(full_mode, learned, 70.0);
+  const MultiChannelCampaignResult diagonal = run(diagonal_mode, learned, 70.0);
+  const MultiChannelCampaignResult full_model = run(full_mode, none, 70.0);
+  const MultiChannelCampaignResult diagonal_model = run(diagonal_mode, none, 70.0);
+  const MultiChannelCampaignResult full_160 = run(full_mode, learned, 160.0);
+  const MultiChannelCampaignResult diagonal_model_160 = run(diagonal_mode, none, 160.0);
   const std::vector<double> floor = NoiseFloorPercent(rig, kTwoPostBody, reference);
   Print("two-post body, full", full, floor);
   Print("two-post body, diagonal", diagonal, floor);
   Print("two-post body, full, no learning", full_model, floor);
   Print("two-post body, diagonal, no learning", diagonal_model, floor);
-  ExpectKeptIterationsImprove(full, 0.06);                   // measured 0.042
-  EXPECT_LE(full.final_worst_percent, 2.9) << full.message;  // measured 2.78 (1 % not reached)
+  Print("two-post body, full, 160 Hz band", full_160, floor);
+  Print("two-post body, diagonal, no learning, 160 Hz band", diagonal_model_160, floor);
+  ExpectKeptIterationsImprove(full, 0.045);                   // measured 0.030
+  EXPECT_LE(full.final_worst_percent, 2.15) << full.message;  // measured 2.03 (1 % not reached)
   // The first correction, learned from iteration 0, is kept (the model's own was rolled back).
   ASSERT_GE(full.iterations.size(), 2u);
   EXPECT_FALSE(full.iterations[1].rolled_back);
   EXPECT_LE(full.iterations[1].worst_percent, 0.35 * full.iterations[0].worst_percent);  // 0.26
-  ExpectKeptIterationsImprove(full_model, 0.25);             // measured 0.14
-  EXPECT_LE(full_model.final_worst_percent, 10.0) << full_model.message;  // measured 9.36
-  // Learning takes the full campaign's error to a third in the same budget (measured 0.30).
-  EXPECT_LE(full.final_worst_percent, 0.36 * full_model.final_worst_percent);
-  // The issue's comparison, the identified models' inverses: holds.
-  ExpectKeptIterationsImprove(diagonal_model, 1.0);
-  EXPECT_TRUE(diagonal_model.status == correction::SessionStatus::kDiverged ||
-              diagonal_model.final_worst_percent >= 2.0 * full_model.final_worst_percent)
-      << "diagonal " << diagonal_model.message << " against full "
-      << full_model.final_worst_percent << " %";
-  // With learning on both: the full inverse still better, by far less than 2x (measured 1.06x).
-  ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.033
+  // The 70 Hz band against the 160 Hz one (measured 2.03 against 2.78 %, 0.73x).
+  ExpectKeptIterationsImprove(full_160, 0.06);  // measured 0.042
+  EXPECT_LE(full.final_worst_percent, 0.8 * full_160.final_worst_percent);
+  ExpectKeptIterationsImprove(full_model, 0.25);                          // measured 0.14
+  EXPECT_LE(full_model.final_worst_percent, 10.0) << full_model.message;  // measured 9.39
+  // Learning takes the full campaign's error to a quarter in the same budget (measured 0.22).
+  EXPECT_LE(full.final_worst_percent, 0.25 * full_model.final_worst_percent);
+  // The issue's comparison, the identified models' inverses: held on the 160 Hz band only.
+  ExpectKeptIterationsImprove(diagonal_model_160, 1.0);
+  EXPECT_EQ(diagonal_model_160.status, correction::SessionStatus::kDiverged)
+      << diagonal_model_160.message;
+  ExpectKeptIterationsImprove(diagonal_model, 0.25);  // measured 0.17
+  // On the 70 Hz band the diagonal inverse converges too, only a little worse (measured 1.06x).
+  EXPECT_NE(diagonal_model.status, correction::SessionStatus::kDiverged) << diagonal_model.message;
+  EXPECT_GE(diagonal_model.final_worst_percent, 1.02 * full_model.final_worst_percent);
+  // With learning on both: the full inverse still better, by far less than 2x (measured 1.07x).
+  ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.036
   EXPECT_GE(diagonal.final_worst_percent, 1.03 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
-  // learning.noise residual (not the default: worse on the four-poster, 3.35 against 2.91 %):
-  // what the pooled fit leaves unexplained counted as noise, the model trusted more where the
-  // replays disagree with a linear G per bin. Measured 2.46 % (seed 59: 2.48 against 3.04 %,
-  // docs/correction.md, "What limits the wheel-hop band").
+  // learning.noise residual (not the default): what the pooled fit leaves unexplained counted as
+  // noise, the model trusted more where the replays disagree with a linear G per bin. On the
+  // 160 Hz band it gained (2.46 against 2.78 %; seed 59: 2.48 against 3.04 %), on the 70 Hz band
+  // it does not: measured 2.08 against 2.03 % (docs/correction.md, "What limits the wheel-hop
+  // band", "What the wheel-hop error is").
   MultiChannelCampaignSettings residual_settings = settings;
   residual_settings.correction.learning.noise = correction::MatrixLearningNoise::kResidual;
   const MultiChannelCampaignResult residual =
       RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), residual_settings);
   Print("two-post body, full, residual noise", residual, floor);
-  ExpectKeptIterationsImprove(residual, 0.05);  // measured 0.037
-  EXPECT_LE(residual.final_worst_percent, 2.6) << residual.message;
-  EXPECT_LE(residual.final_worst_percent, 0.92 * full.final_worst_percent);  // measured 0.89
+  ExpectKeptIterationsImprove(residual, 0.045);  // measured 0.031
+  EXPECT_LE(residual.final_worst_percent, 2.2) << residual.message;
 }
 
 // Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on the tuning reference and
@@ -253,7 +265,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
           NoiseFloorPercent(rig, controlled, reference));
     EXPECT_EQ(r.model, "H1");
     ExpectKeptIterationsImprove(r, 0.05);                    // measured 0.033-0.035
-    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.188, 0.210
+    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.187, 0.210
     EXPECT_LE(r.replays, 5);                              // identification, iteration 0, 3
   }
 }
@@ -365,14 +377,15 @@ TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
 }
 
 // Issue 16 asks <= 1 % per channel on the four-poster's four remote channels. NOT reached with
-// the defaults: measured (orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G learned from the
-// replays and from iteration 0) 45.6/66.3/50.8/45.9 % -> 35.0/48.0/37.3/36.5 (kept; without the
-// origin pair rolled back) -> ... -> 2.43/3.00/2.63/2.65 % at iteration 7 -> 2.24/2.91/2.48/2.54
-// at iteration 8 (maximum iterations; at an earlier commit 2.95 % with iteration 8 rolled back;
-// without the origin pair 3.13 %, without learning 14.0 %). With
-// orders 4, 6, 8 (ss(8), check 15.1 at 91.5 Hz) iteration 0 is at 226-407 % and the rig's motion
-// guard refuses iteration 1, learned from it (front_left.drive would reach 2.45 m/s against 2 m/s
-// at t = 12.4 s; from the model alone 3.43 m/s at 3.75 s): the campaign ends refused with
+// the defaults: measured (the 0-70 Hz band, orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G
+// learned from the replays and from iteration 0) 45.8/66.4/51.0/46.1 % -> 32.6/48.0/34.7/35.9
+// (kept; without the origin pair rolled back) -> ... -> 1.82/2.31/2.00/1.98 % at iteration 7 ->
+// 1.73/2.16/1.91/1.94 at iteration 8 (maximum iterations; on the 160 Hz band 2.91 %, without the
+// origin pair 3.13 %, without learning 14.0 %; docs/correction.md, "What the wheel-hop error
+// is"). With orders 4, 6, 8 (ss(8), check 10.5 at 15 Hz) iteration 0 is at 222-408 % and the
+// rig's motion guard refuses iteration 1, learned from it (front_left.drive would reach 2.53 m/s
+// against 2 m/s at t = 11.1 s; on the 160 Hz band 2.45 m/s at 12.4 s, from the model alone
+// 3.43 m/s at 3.75 s): the campaign ends refused with
 // iteration 0's drive kept, 2 replays (it used to throw out of
 // RunMultiChannelCampaign there). Both are held here; the refusal is the real rig's, not a fake's.
 TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
@@ -386,23 +399,24 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   EXPECT_NE(r.status, correction::SessionStatus::kRefused) << r.message;
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
-  ExpectKeptIterationsImprove(r, 0.06);                // measured 0.044
-  EXPECT_LE(r.final_worst_percent, 3.0) << r.message;  // measured 2.91 (none: 14.0)
+  ExpectKeptIterationsImprove(r, 0.045);               // measured 0.032
+  EXPECT_LE(r.final_worst_percent, 2.3) << r.message;  // measured 2.16 (160 Hz band: 2.91)
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
 
-  // learning.prior measured (not the default: 2.82 against 2.78 % on the two-post body): the
-  // prior's uncertainty per bin from the model's distance from the H1 (0.19-0.32 at 10-160 Hz
-  // here, where the model's check is 1.04 at 18 Hz), prior_std below 10 Hz where nothing is
-  // coherent. Measured 2.70 % against 2.91 (seed 67: 2.79 against 2.85 %).
+  // learning.prior measured (not the default: on the 160 Hz band 2.82 against 2.78 % on the
+  // two-post body): the prior's uncertainty per bin from the model's distance from the H1
+  // (0.19-0.32 at 10-160 Hz here, where the model's check is 1.04 at 18 Hz), prior_std below
+  // 10 Hz where nothing is coherent. Measured 1.94 % against 2.16 (on the 160 Hz band 2.70
+  // against 2.91; seed 67 there: 2.79 against 2.85 %).
   MultiChannelCampaignSettings measured_settings = Settings(kFourPosterBody, 1.0, 8);
   measured_settings.correction.learning.prior = correction::MatrixLearningPrior::kMeasured;
   const MultiChannelCampaignResult measured =
       RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), measured_settings);
   Print("four-poster body, measured prior", measured, floor);
-  ExpectKeptIterationsImprove(measured, 0.06);  // measured 0.041
-  EXPECT_LE(measured.final_worst_percent, 2.8) << measured.message;
-  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.927
+  ExpectKeptIterationsImprove(measured, 0.045);  // measured 0.029
+  EXPECT_LE(measured.final_worst_percent, 2.05) << measured.message;
+  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.90
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

@@ -68,6 +68,9 @@ MultiChannelCampaignResult RunMulti(const Eigen::VectorXd& r, MultiChannelMethod
   // The controlled channel is the drive's own displacement: u_0 as the single-channel session's.
   settings.correction.initial_around_reference = true;
   settings.correction.learning.mode = correction::MatrixLearningMode::kNone;
+  // The single-channel campaign's band (the multi-channel default stops at 70 Hz for the road
+  // simulators' remote channels): this compares the inverses on the same band.
+  settings.inverse.band_high_hz = 160.0;
   return RunMultiChannelCampaign(rig, r, rig.sample_rate_hz(), settings);
 }
 
