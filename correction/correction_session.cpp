@@ -47,11 +47,20 @@ bool DriftRule(const LearningOptions& learning, LearningOrigin choice,
   if (choice == LearningOrigin::kAlways) return true;
   const ContentDriftOptions parts;
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * sample_rate_hz));
-  if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
-  return ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
+  const bool drifting = reference_m.size() - 2 * skip >= 64 * parts.segments &&
+                        ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
+  return choice == LearningOrigin::kSteady ? !drifting : drifting;
 }
 
 }  // namespace
+
+bool UsesNonlinearModel(const CorrectionOptions& options, const Eigen::VectorXd& reference_m,
+                        double sample_rate_hz) {
+  // The same rule as learning.origin's, whatever the learning mode.
+  LearningOptions rule = options.learning;
+  rule.mode = LearningMode::kSecant;
+  return DriftRule(rule, options.nonlinear.use, reference_m, sample_rate_hz);
+}
 
 EvaluationWindow RequireUsableReference(const Eigen::Ref<const Eigen::VectorXd>& reference_m,
                                         double sample_rate_hz, const core::RigLimits& limits,
@@ -201,13 +210,7 @@ CorrectionSession::CorrectionSession(SessionState state,
   const LearningOptions& learning = state_.options.learning;
   origin_pair_ = DriftRule(learning, learning.origin, state_.reference_m, state_.sample_rate_hz);
   frames_ = DriftRule(learning, learning.frames, state_.reference_m, state_.sample_rate_hz);
-  {
-    // The same rule for the nonlinear model, whatever the learning mode.
-    LearningOptions rule = learning;
-    rule.mode = LearningMode::kSecant;
-    nonlinear_ = DriftRule(rule, state_.options.nonlinear.use, state_.reference_m,
-                           state_.sample_rate_hz);
-  }
+  nonlinear_ = UsesNonlinearModel(state_.options, state_.reference_m, state_.sample_rate_hz);
   if (frames_) frame_grid_ = FrameGrid::ForRecord(n, state_.sample_rate_hz, learning.frame_s);
 
   if (resumed) {

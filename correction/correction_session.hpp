@@ -180,6 +180,13 @@ std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
 
+// Whether a session with `options` on this reference fits the nonlinear model to its replays
+// (options.nonlinear.use, resolved by the reference's ContentDrift against
+// learning.origin_drift_limit; a reference too short to measure counts as steady). The campaign
+// asks it before the first replay (identification.trajectory auto).
+bool UsesNonlinearModel(const CorrectionOptions& options, const Eigen::VectorXd& reference_m,
+                        double sample_rate_hz);
+
 // The checks a reference must pass before anything is played for it (a campaign calls this
 // before its identification replay): options and limits valid, finite, within the limits
 // (RequireReferenceWithinLimits), long enough for the two tapers, an evaluation window inside

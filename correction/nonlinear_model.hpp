@@ -53,7 +53,8 @@ NonlinearLinearPart NonlinearLinearPartFromString(const std::string& name);
 
 struct NonlinearModelOptions {
   // When the corrections come from the nonlinear model: never, when the reference's content
-  // drifts along the record (learning.origin_drift_limit, as learning.origin), or always.
+  // drifts along the record (learning.origin_drift_limit, as learning.origin), when it stays put
+  // (steady: a road), or always.
   LearningOrigin use = LearningOrigin::kNone;
   int taps = 4;                  // P: 2 P + 1 taps per branch and regressor; [0, 32]
   double velocity_1_m_s = 0.002;  // v_1 of the first tanh; > 0

@@ -34,6 +34,8 @@ std::string ToString(LearningOrigin origin) {
       return "drifting";
     case LearningOrigin::kAlways:
       return "always";
+    case LearningOrigin::kSteady:
+      return "steady";
   }
   return "unknown";
 }
@@ -42,7 +44,8 @@ LearningOrigin LearningOriginFromString(const std::string& name) {
   if (name == "none") return LearningOrigin::kNone;
   if (name == "drifting") return LearningOrigin::kDrifting;
   if (name == "always") return LearningOrigin::kAlways;
-  throw std::invalid_argument("unknown value '" + name + "' (none | drifting | always)");
+  if (name == "steady") return LearningOrigin::kSteady;
+  throw std::invalid_argument("unknown value '" + name + "' (none | drifting | steady | always)");
 }
 
 bool LearningOptions::Validate(std::string* error) const {

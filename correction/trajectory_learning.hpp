@@ -38,9 +38,12 @@ std::string ToString(LearningMode mode);  // "none", "secant"
 // @throws std::invalid_argument naming the known modes.
 LearningMode LearningModeFromString(const std::string& name);
 
-// When iteration 0's replay is learned from as a secant through the origin (LearningOptions).
-enum class LearningOrigin { kNone, kDrifting, kAlways };
-std::string ToString(LearningOrigin origin);  // "none", "drifting", "always"
+// When iteration 0's replay is learned from as a secant through the origin (LearningOptions), and
+// likewise when the frames and the nonlinear model are used: never, when the reference's content
+// drifts along the record (ContentDrift above learning.origin_drift_limit: a sweep), when it stays
+// put (at most the limit, or too short to measure: a road), or always.
+enum class LearningOrigin { kNone, kDrifting, kAlways, kSteady };
+std::string ToString(LearningOrigin origin);  // "none", "drifting", "always", "steady"
 // @throws std::invalid_argument naming the known values.
 LearningOrigin LearningOriginFromString(const std::string& name);
 

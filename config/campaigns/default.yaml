@@ -38,9 +38,12 @@ identification:
   # every rig (docs/correction.md, "Two corrections"); it costs one replay. auto (the default):
   # superposed when the reference's content stays put along the record (its content drift, the
   # ratio of the highest to the lowest mean frequency of its four quarters, <= trajectory_drift_limit:
-  # roads 1.1-2.3), else rest (a 1-100 Hz sweep, drift 27: iteration 2 at 0.66-0.79 % instead of
-  # 0.66-1.20 %, one replay fewer; docs/correction.md, "The sweep: which model to invert");
-  # superposed whatever the reference with --model (this rig's only identification). pair: rest,
+  # roads 1.1-2.3) and the nonlinear model does not make the first correction, else rest (a
+  # 1-100 Hz sweep, drift 27: iteration 2 at 0.66-0.79 % instead of 0.66-1.20 %, one replay
+  # fewer; docs/correction.md, "The sweep: which model to invert"; a road with
+  # correction.nonlinear.use steady, the default: the model fitted to iteration 0 takes this
+  # replay's place, "One replay fewer on a road"); superposed whatever the reference with
+  # --model (this rig's only identification). pair: rest,
   # plus the same replay learned from as a secant pair (a measurement: no better on the sweep,
   # docs/correction.md, "Time frames").
   trajectory: auto
@@ -109,8 +112,12 @@ correction:
   nonlinear:                  # corrections from a nonlinear model of the rig fitted to every replay
     # (LTI model + a branch of the response's velocity: tanh, |v| v, linear terms), iterated on
     # before the rig plays: none | drifting (content drift above learning.origin_drift_limit) |
-    # always (docs/correction.md, "Iterating on a nonlinear model").
-    use: none
+    # steady (at most that: a road) | always (docs/correction.md, "Iterating on a nonlinear
+    # model"). steady with corrections 1: on a road the model fitted to iteration 0 makes the
+    # first correction in place of the replay around the trajectory (identification.trajectory
+    # auto), one replay fewer to 0.2 % on every rig (docs/correction.md, "One replay fewer on a
+    # road"); the sweep (drift 27) keeps the learning alone. Not with method frf or update_model.
+    use: steady
     taps: 4                   # P: 2 P + 1 shifts per regressor and branch
     velocity_1_m_s: 0.002     # v_1 of tanh(v / v_1): above the velocity noise (0.75 mm/s rms on the MSP25)
     velocity_2_m_s: 0.02      # v_2 of tanh(v / v_2)
@@ -118,7 +125,7 @@ correction:
     step_gain: 1.0            # gamma x this for a correction from the nonlinear model
     ridge: 0.03               # the fit's ridge, relative to the normal equations' diagonal
     linear: model             # the iterations' linear part and preconditioner: model | learned
-    corrections: 0            # the first this many corrections from the model, then the learning's; 0: all
+    corrections: 1            # the first this many corrections from the model, then the learning's; 0: all
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

@@ -133,8 +133,10 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
   if (!welch.Validate(&inner)) return fail("welch: " + inner);
   // Each refitted model replaces the inverse, and a replaced inverse starts the nonlinear model's
-  // sums anew (its branch is fitted through G), so no correction would come from it.
-  if (update_model && correction.nonlinear.use != correction::LearningOrigin::kNone) {
+  // sums anew (its branch is fitted through G), so no correction would come from it. steady (the
+  // default) is left out with update_model (SessionOptions).
+  if (update_model && correction.nonlinear.use != correction::LearningOrigin::kNone &&
+      correction.nonlinear.use != correction::LearningOrigin::kSteady) {
     return fail("update_model: true cannot be combined with correction.nonlinear.use: " +
                 correction::ToString(correction.nonlinear.use) +
                 " (each refitted model would discard the nonlinear model's fit)");
@@ -414,10 +416,24 @@ Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::In
   return x;
 }
 
+// The options the session runs with: the settings' correction, but nonlinear.use steady (the
+// default) is the parametric method's without update_model: the frf baseline inverts H1 alone,
+// and every refit of update_model would discard the nonlinear model's fit.
+correction::CorrectionOptions SessionOptions(const CampaignSettings& settings) {
+  correction::CorrectionOptions o = settings.correction;
+  if (o.nonlinear.use == correction::LearningOrigin::kSteady &&
+      (settings.method != CorrectionMethod::kParametric || settings.update_model)) {
+    o.nonlinear.use = correction::LearningOrigin::kNone;
+  }
+  return o;
+}
+
 // Whether the corrections invert the model around the trajectory (settings.trajectory, kAuto
 // resolved from the reference, or superposed for a given model), and the one line that says so.
+// nonlinear_first: the nonlinear model fitted to iteration 0 makes the first correction, which
+// takes the place of the model around the trajectory under kAuto.
 bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& reference_m,
-                      double fs, bool model_given, std::string* why) {
+                      double fs, bool model_given, bool nonlinear_first, std::string* why) {
   if (settings.trajectory != TrajectoryIdentification::kAuto) {
     *why = "model around the trajectory: " + ToString(settings.trajectory) + " (the setting)";
     return settings.trajectory == TrajectoryIdentification::kSuperposed;
@@ -430,19 +446,21 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
   }
   const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
+  const char* const nonlinear_part =
+      nonlinear_first ? ": the nonlinear model fitted to iteration 0 makes the first correction" : "";
   if (reference_m.size() - 2 * skip < 64 * parts.segments) {
-    *why =
-        "model around the trajectory: superposed (auto: the reference is too short to measure "
-        "its content drift)";
-    return true;
+    *why = std::string("model around the trajectory: ") + (nonlinear_first ? "rest" : "superposed") +
+           " (auto: the reference is too short to measure its content drift" + nonlinear_part + ")";
+    return !nonlinear_first;
   }
   const double drift = correction::ContentDrift(reference_m, fs, parts);
-  const bool superposed = drift <= settings.trajectory_drift_limit;
-  char line[160];
+  const bool steady = drift <= settings.trajectory_drift_limit;
+  const bool superposed = steady && !nonlinear_first;
+  char line[240];
   std::snprintf(line, sizeof line,
-                "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g)",
-                superposed ? "superposed" : "rest", drift, superposed ? "<=" : ">",
-                settings.trajectory_drift_limit);
+                "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g%s)",
+                superposed ? "superposed" : "rest", drift, steady ? "<=" : ">",
+                settings.trajectory_drift_limit, steady ? nonlinear_part : "");
   *why = line;
   return superposed;
 }
@@ -519,13 +537,18 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     // the session state, so nothing is rebuilt on resume).
     const bool pair = settings_.trajectory == TrajectoryIdentification::kPair &&
                       settings_.correction.learning.mode == correction::LearningMode::kSecant;
+    const correction::CorrectionOptions session_options = SessionOptions(settings_);
     const bool around_trajectory =
         settings_.method == CorrectionMethod::kParametric &&
-        AroundTrajectory(settings_, reference_m, fs, given.has_value(), &result.trajectory_choice);
+        AroundTrajectory(settings_, reference_m, fs, given.has_value(),
+                         correction::UsesNonlinearModel(session_options, reference_m, fs),
+                         &result.trajectory_choice);
     const bool trajectory_replay = around_trajectory || pair;
     if (observer != nullptr) observer->OnModel(result);
 
     bool trajectory_done = false;
+    // Whether the replay around the trajectory was played (it came right after iteration 0).
+    bool trajectory_played = resume != nullptr && resume->trajectory_excitation_m.size() > 0;
     auto trajectory_inverse = [&](const Eigen::VectorXd& e, const Eigen::VectorXd& dy)
         -> std::shared_ptr<const correction::FrequencyDomainInverse> {
       const correction::FrequencyResponseFn g_traj = TrajectoryModel(result.model_spec, e, dy);
@@ -554,7 +577,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         resume != nullptr
             ? correction::CorrectionSession::Resume(resume->state, session_inverse)
             : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
-                                            settings_.correction, inverse);
+                                            session_options, inverse);
     // The noise floor: the setting when given, else the rig's own transducer noise.
     const double noise_rms = settings_.measurement_noise_rms_m > 0
                                  ? settings_.measurement_noise_rms_m
@@ -618,6 +641,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
           const Eigen::VectorXd e = safe.drive_m - drive.drive_m;
           const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification,
                                             "replay around the trajectory");
+          trajectory_played = true;
           const Eigen::VectorXd dy = y_e - y;
           if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
           if (!around_trajectory) {
@@ -639,6 +663,18 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       }
     }
     result.iterations = session.history();
+    // Replays in the order played: the identification run (none for a given model), iteration 0,
+    // the replay around the trajectory, then one per record (repeats of the kept drive included).
+    const int before_iterations = given ? 0 : 1;
+    for (std::size_t j = 0; j < result.iterations.size(); ++j) {
+      const int replay = before_iterations + static_cast<int>(j) + 1 + (j >= 1 && trajectory_played ? 1 : 0);
+      result.iteration_replays.push_back(replay);
+      const correction::IterationRecord& it = result.iterations[j];
+      if (result.replays_to_tolerance < 0 && !it.rolled_back && !it.repeat &&
+          it.metrics.rel_rms_error_percent <= settings_.correction.tolerance_percent) {
+        result.replays_to_tolerance = replay;
+      }
+    }
     result.outcome = stopped ? CampaignOutcome::kStopped : OutcomeOf(session.status());
     result.message = stopped ? "stopped by SIGINT/SIGTERM after " + std::to_string(replays_) +
                                    " replays; continue it with --resume"

@@ -6,7 +6,8 @@
 // every step: the identification run, the model, each iteration's drive and response.
 //
 // Replays: one identification run, one replay around the trajectory after iteration 0
-// (settings.trajectory superposed, the default) and one per iteration (summary "replays").
+// (settings.trajectory superposed; auto on a road only with a given model or without the
+// nonlinear model's first correction) and one per iteration (summary "replays").
 // Methods: parametric = the inverse of the chosen identified model's G; frf = the inverse of the
 // H1 estimate of the identification run (Welch), masked to the bins with coherence >= threshold.
 #pragma once
@@ -43,11 +44,14 @@ CorrectionMethod CorrectionMethodFromString(const std::string& name);
 //               to (e, y(u_0 + e) - y(u_0)): the rig's incremental dynamics along this very
 //               trajectory. The corrections (and the learning's prior) invert that model.
 //  kAuto:       kSuperposed when the reference's content stays put along the record
-//               (correction::ContentDrift <= trajectory_drift_limit: a road profile), else kRest
-//               (a sweep: the model around the trajectory averages the rig over the whole record
-//               at every frequency, where a sweep is at each frequency at one time only);
-//               always kSuperposed for a given model (UseModel): it is then the only
-//               identification on this rig, what makes a model from another rig recover.
+//               (correction::ContentDrift <= trajectory_drift_limit: a road profile) and the
+//               first correction is not the nonlinear model's, else kRest (a sweep: the model
+//               around the trajectory averages the rig over the whole record at every
+//               frequency, where a sweep is at each frequency at one time only; a road with
+//               correction.nonlinear.use steady, the default: the nonlinear model fitted to
+//               iteration 0 makes the first correction, one replay fewer); always kSuperposed
+//               for a given model (UseModel): it is then the only identification on this rig,
+//               what makes a model from another rig recover.
 //  kPair:       the model of the identification run is inverted (as kRest), and the same replay
 //               u_0 + e as kSuperposed is learned from as a secant pair (e, y(u_0 + e) - y(u_0))
 //               (CorrectionSession::LearnPair): e has energy at every frequency of the band at
@@ -85,7 +89,17 @@ struct CampaignSettings {
     o.q_transition_hz = 30.0;
     return o;
   }();
-  correction::CorrectionOptions correction;
+  // The library's defaults but for one: on a steady reference (a road) the nonlinear model
+  // fitted to iteration 0 makes the first correction, the learning the later ones
+  // (nonlinear.use kSteady, corrections 1), and identification.trajectory auto then saves the
+  // replay around the trajectory (docs/correction.md, "One replay fewer on a road"). The frf
+  // baseline and update_model run without it (kSteady only; an explicit use applies as set).
+  correction::CorrectionOptions correction = [] {
+    correction::CorrectionOptions o;
+    o.nonlinear.use = correction::LearningOrigin::kSteady;
+    o.nonlinear.corrections = 1;
+    return o;
+  }();
   correction::WelchOptions welch;        // the FRF of the identification run
   double coherence_threshold = 0.8;      // frf method: the band the inverse knows
   std::uint64_t noise_seed = 1;          // noise streams are noise_seed * 1000 + replay index
@@ -126,6 +140,11 @@ struct CampaignResult {
   // played before the resume).
   std::optional<correction::FatigueComparison> fatigue;
   int replays = 0;
+  // The replay (1 = the first the campaign played, the identification run included) each entry
+  // of `iterations` was, and the replay of the first kept one within
+  // correction.tolerance_percent: what reaching the tolerance cost in rig time (-1: not reached).
+  std::vector<int> iteration_replays;
+  int replays_to_tolerance = -1;
   double final_rel_rms_error_percent = 0.0;  // of the best iteration (its first replay)
   // The kept drive honestly (docs/correction.md, "Stopping at the floor"): its replays (1, or
   // more when the session replayed it to measure the scatter) and its e_rel as their rms; the

@@ -244,7 +244,8 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
       .Field("worst_frequency_hz", r.convergence_check.worst_frequency_hz)
       .EndObject();
   json.Key("iterations").BeginArray();
-  for (const auto& it : r.iterations) {
+  for (std::size_t j = 0; j < r.iterations.size(); ++j) {
+    const correction::IterationRecord& it = r.iterations[j];
     json.BeginObject()
         .Field("index", it.index)
         .Field("rel_rms_error_percent", it.metrics.rel_rms_error_percent)
@@ -254,12 +255,23 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
         .Field("rolled_back", it.rolled_back)
         .Field("within_scatter", it.within_scatter)
         .Field("repeat", it.repeat)
-        .Field("gain", it.gain)
-        .EndObject();
+        .Field("gain", it.gain);
+    // Added within /2: which replay this was (1 = the campaign's first, the identification run
+    // included).
+    if (j < r.iteration_replays.size()) json.Field("replay", r.iteration_replays[j]);
+    json.EndObject();
   }
   json.EndArray();
   json.Field("rollbacks", r.rollbacks());
   json.Field("replays", r.replays);
+  // Added within /2: the replay of the first kept iteration within correction.tolerance_percent,
+  // the rig time reaching it took (null: not reached).
+  json.Key("replays_to_tolerance");
+  if (r.replays_to_tolerance > 0) {
+    json.Value(r.replays_to_tolerance);
+  } else {
+    json.Null();
+  }
   json.Field("final_rel_rms_error_percent", r.final_rel_rms_error_percent);
   // Added within /2: the kept drive's e_rel over all its replays and how much one replay
   // scatters (docs/correction.md, "Stopping at the floor").

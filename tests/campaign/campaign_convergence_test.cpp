@@ -93,8 +93,11 @@ TEST_P(CampaignOnMsp25, ParametricReachesTwoTenthsPercentWithinThreeIterations) 
         << "iteration " << k;
     EXPECT_FALSE(r.iterations[k].clipped);
   }
-  // + the identification run and the replay around the trajectory (after iteration 0)
-  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 2);
+  // + the identification run: on a road the nonlinear model fitted to iteration 0 makes the
+  // first correction, in place of the replay around the trajectory (docs/correction.md, "One
+  // replay fewer on a road")
+  EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
+  EXPECT_EQ(r.replays_to_tolerance, r.replays);
   EXPECT_EQ(r.final_drive_m.size(), 61440);
 }
 
@@ -108,8 +111,8 @@ TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline
   ASSERT_GT(parametric.noise_floor_percent, 0.0);
   EXPECT_LE(parametric.final_rel_rms_error_percent, 3.0 * parametric.noise_floor_percent);
   EXPECT_LT(parametric.final_rel_rms_error_percent, frf.final_rel_rms_error_percent);
-  // identification run + the replay around the trajectory + 11 iterations
-  EXPECT_LE(parametric.replays, 13);
+  // identification run + 11 iterations (the 10 and u_0)
+  EXPECT_LE(parametric.replays, 12);
   EXPECT_LE(frf.replays, 12);
 }
 
@@ -288,6 +291,8 @@ TEST(CampaignOnTransferFunctionPlant, AnnouncesEachLongStepBeforeItsResult) {
   settings.correction.max_iterations = 2;
   settings.correction.tolerance_percent = 0.0;
   settings.correction.stall_threshold = 0.0;
+  // The replay around the trajectory is announced too (on a road the default plays none).
+  settings.trajectory = TrajectoryIdentification::kSuperposed;
   CampaignRunner runner(port, identifier, settings);
   StepRecorder steps;
   const CampaignResult r = runner.Run(ShortReference(9), &steps);

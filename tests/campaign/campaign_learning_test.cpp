@@ -1,9 +1,11 @@
 // Acceptance of issue 15, "Convergence on nonlinear rigs" (docs/correction.md, "Learning from
-// every replay" and "Two corrections"), on the three bundled rig configs, read from config/rigs/
-// as `rigloop campaign --rig` reads them, with the settings of config/campaigns/default.yaml and
-// references the defaults were not tuned on: road profiles of seeds 5, 7 and 9 (40 s, 25 mm
-// peak; learning.step_gain was chosen on seed 3, the learning's other defaults on seeds 1 and
-// 11) and a 1-100 Hz, 2 mm sweep, as scripts/correction-study makes them. In process, seeded,
+// every replay", "Two corrections" and "One replay fewer on a road"), on the three bundled rig
+// configs, read from config/rigs/ as `rigloop campaign --rig` reads them, with the settings of
+// config/campaigns/default.yaml and references the defaults were not tuned on: road profiles of
+// seeds 13, 17 and 19 (40 s, 25 mm peak; learning.step_gain was chosen on seed 3, the learning's
+// other defaults on seeds 1 and 11, the nonlinear model's first correction on roads on seed 5
+// and checked on 7 and 9) and a 1-100 Hz, 2 mm sweep, as scripts/correction-study makes them;
+// the model from another rig on seed 5. In process, seeded,
 // deterministic; each campaign runs 6 corrections with tolerance 0 so that the floor is seen.
 // The numbers printed are the ones in docs/correction.md.
 #include <cmath>
@@ -74,8 +76,9 @@ CampaignResult RunCampaign(const std::string& rig_name, const std::string& refer
   for (const auto& it : r.iterations) {
     std::printf(it.rolled_back ? " (%.3f)" : " %.3f", it.metrics.rel_rms_error_percent);
   }
-  std::printf(" %%; best %.4f %% = %.2fx the noise floor %.4f %%\n", r.final_rel_rms_error_percent,
-              r.final_rel_rms_error_percent / r.noise_floor_percent, r.noise_floor_percent);
+  std::printf(" %%; best %.4f %% = %.2fx the noise floor %.4f %%; %s\n", r.final_rel_rms_error_percent,
+              r.final_rel_rms_error_percent / r.noise_floor_percent, r.noise_floor_percent,
+              r.trajectory_choice.c_str());
   std::fflush(stdout);
   return r;
 }
@@ -90,34 +93,60 @@ int CorrectionsTo(const CampaignResult& r, double threshold) {
   return -1;
 }
 
+// The replay (the identification run included) of the first correction at or below `threshold`:
+// the rig time reaching it took; -1 when none is.
+int ReplaysTo(const CampaignResult& r, double threshold) {
+  for (std::size_t j = 0; j < r.iterations.size() && j < r.iteration_replays.size(); ++j) {
+    const auto& it = r.iterations[j];
+    if (it.index >= 1 && !it.rolled_back && it.metrics.rel_rms_error_percent <= threshold) {
+      return r.iteration_replays[j];
+    }
+  }
+  return -1;
+}
+
 std::string Name(const Case& c) { return c.rig.substr(6) + "_" + c.reference; }
 
 class OnRoad : public ::testing::TestWithParam<Case> {};
 
 // The issue's goal on every rig and three unseen road references: 0.2 % within 2 corrections
-// (measured 0.10-0.14 % at iteration 2) and the best of 6 corrections within 1.5x the noise floor
-// (measured 1.3-1.4x).
-TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndTheFloorWithinOneAndAHalfNoiseFloors) {
+// and the best of 6 corrections within 1.5x the noise floor, in 4 replays (docs/correction.md,
+// "One replay fewer on a road"): correction.nonlinear.use steady with corrections 1 makes the
+// first correction from the nonlinear model fitted to iteration 0, so identification.trajectory
+// auto plays no replay around the trajectory. Measured: 0.2 % at correction 1 or 2 after 3-4
+// replays, iteration 2 at 0.085-0.141 %, 1.20-1.34x the noise floor. The earlier default (the
+// model around the trajectory) took 5 replays on every one of these cases, which fails here.
+TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndFourReplaysAndTheFloorWithinOneAndAHalf) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
   ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
   const int to = CorrectionsTo(r, 0.2);
   EXPECT_GE(to, 1);
   EXPECT_LE(to, 2);
+  const int replays_to = ReplaysTo(r, 0.2);
+  std::printf("[%s] 0.2 %% at correction %d, replay %d\n", Name(c).c_str(), to, replays_to);
+  EXPECT_GE(replays_to, 3);
+  EXPECT_LE(replays_to, 4);
+  EXPECT_EQ(r.replays, 8);  // the identification run and 7 iterations: no replay around the trajectory
+  ASSERT_GE(r.iterations.size(), 3u);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.15);
   ASSERT_GT(r.noise_floor_percent, 0.0);
   EXPECT_LE(r.final_rel_rms_error_percent, 1.5 * r.noise_floor_percent);
-  // identification.trajectory auto: a road's content stays put (drift 1.2-1.7), so superposed.
-  EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: superposed (auto", 0), 0u)
+  // identification.trajectory auto: a road's content stays put (drift 1.2-1.7) and the nonlinear
+  // model makes the first correction, so rest.
+  EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: rest (auto", 0), 0u)
+      << r.trajectory_choice;
+  EXPECT_NE(r.trajectory_choice.find("the nonlinear model fitted to iteration 0"), std::string::npos)
       << r.trajectory_choice;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     EveryRigThreeSeeds, OnRoad,
-    ::testing::Values(Case{"msp25_bypass_closed", "5"}, Case{"msp25_bypass_closed", "7"},
-                      Case{"msp25_bypass_closed", "9"}, Case{"msp25_bypass_open", "5"},
-                      Case{"msp25_bypass_open", "7"}, Case{"msp25_bypass_open", "9"},
-                      Case{"msp25_no_specimen", "5"}, Case{"msp25_no_specimen", "7"},
-                      Case{"msp25_no_specimen", "9"}),
+    ::testing::Values(Case{"msp25_bypass_closed", "13"}, Case{"msp25_bypass_closed", "17"},
+                      Case{"msp25_bypass_closed", "19"}, Case{"msp25_bypass_open", "13"},
+                      Case{"msp25_bypass_open", "17"}, Case{"msp25_bypass_open", "19"},
+                      Case{"msp25_no_specimen", "13"}, Case{"msp25_no_specimen", "17"},
+                      Case{"msp25_no_specimen", "19"}),
     [](const auto& info) { return Name(info.param); });
 
 class OnSweep : public ::testing::TestWithParam<Case> {};
