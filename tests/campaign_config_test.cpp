@@ -50,7 +50,10 @@ TEST(CampaignConfig, ReadsEveryCorrectionOptionByItsName) {
 
 TEST(CampaignConfig, UnsetCorrectionOptionsKeepTheirDefaults) {
   const CampaignSettings settings = ParseCampaignSettings("correction:\n  gain: 0.5\n", "c.yaml");
-  correction::CorrectionOptions expected;
+  // The campaign's defaults: the library's, but the nonlinear model's first correction on a road.
+  correction::CorrectionOptions expected = CampaignSettings{}.correction;
+  EXPECT_EQ(expected.nonlinear.use, correction::LearningOrigin::kSteady);
+  EXPECT_EQ(expected.nonlinear.corrections, 1);
   expected.gain = 0.5;
   EXPECT_EQ(FieldTexts(settings.correction), FieldTexts(expected));
 }
