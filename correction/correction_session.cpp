@@ -47,8 +47,9 @@ bool DriftRule(const LearningOptions& learning, LearningOrigin choice,
   if (choice == LearningOrigin::kAlways) return true;
   const ContentDriftOptions parts;
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * sample_rate_hz));
-  const bool drifting = reference_m.size() - 2 * skip >= 64 * parts.segments &&
-                        ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
+  const bool drifting =
+      reference_m.size() - 2 * skip >= 64 * parts.segments &&
+      ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
   return choice == LearningOrigin::kSteady ? !drifting : drifting;
 }
 

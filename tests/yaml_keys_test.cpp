@@ -103,7 +103,8 @@ TEST(YamlKeys, ABadValueIsNamedOnce) {
 // A "when" setting names its own key, not the option it shares its values with.
 TEST(YamlKeys, ASharedValueTypeNamesItsOwnKey) {
   EXPECT_EQ(CampaignError("correction:\n  learning:\n    frames: purple\n"),
-            "c.yaml: correction.learning.frames: unknown value 'purple' (none | drifting | steady | always) "
+            "c.yaml: correction.learning.frames: unknown value 'purple' (none | drifting | steady "
+            "| always) "
             "(line 3)");
 }
 

@@ -447,9 +447,11 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
   const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
   const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
   const char* const nonlinear_part =
-      nonlinear_first ? ": the nonlinear model fitted to iteration 0 makes the first correction" : "";
+      nonlinear_first ? ": the nonlinear model fitted to iteration 0 makes the first correction"
+                      : "";
   if (reference_m.size() - 2 * skip < 64 * parts.segments) {
-    *why = std::string("model around the trajectory: ") + (nonlinear_first ? "rest" : "superposed") +
+    *why = std::string("model around the trajectory: ") +
+           (nonlinear_first ? "rest" : "superposed") +
            " (auto: the reference is too short to measure its content drift" + nonlinear_part + ")";
     return !nonlinear_first;
   }
@@ -457,10 +459,11 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
   const bool steady = drift <= settings.trajectory_drift_limit;
   const bool superposed = steady && !nonlinear_first;
   char line[240];
-  std::snprintf(line, sizeof line,
-                "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g%s)",
-                superposed ? "superposed" : "rest", drift, steady ? "<=" : ">",
-                settings.trajectory_drift_limit, steady ? nonlinear_part : "");
+  std::snprintf(
+      line, sizeof line,
+      "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g%s)",
+      superposed ? "superposed" : "rest", drift, steady ? "<=" : ">",
+      settings.trajectory_drift_limit, steady ? nonlinear_part : "");
   *why = line;
   return superposed;
 }
@@ -574,10 +577,9 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
 
     // 4. Iterate.
     correction::CorrectionSession session =
-        resume != nullptr
-            ? correction::CorrectionSession::Resume(resume->state, session_inverse)
-            : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
-                                            session_options, inverse);
+        resume != nullptr ? correction::CorrectionSession::Resume(resume->state, session_inverse)
+                          : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
+                                                          session_options, inverse);
     // The noise floor: the setting when given, else the rig's own transducer noise.
     const double noise_rms = settings_.measurement_noise_rms_m > 0
                                  ? settings_.measurement_noise_rms_m
@@ -667,7 +669,8 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     // the replay around the trajectory, then one per record (repeats of the kept drive included).
     const int before_iterations = given ? 0 : 1;
     for (std::size_t j = 0; j < result.iterations.size(); ++j) {
-      const int replay = before_iterations + static_cast<int>(j) + 1 + (j >= 1 && trajectory_played ? 1 : 0);
+      const int replay =
+          before_iterations + static_cast<int>(j) + 1 + (j >= 1 && trajectory_played ? 1 : 0);
       result.iteration_replays.push_back(replay);
       const correction::IterationRecord& it = result.iterations[j];
       if (result.replays_to_tolerance < 0 && !it.rolled_back && !it.repeat &&

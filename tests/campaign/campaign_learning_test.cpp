@@ -76,9 +76,9 @@ CampaignResult RunCampaign(const std::string& rig_name, const std::string& refer
   for (const auto& it : r.iterations) {
     std::printf(it.rolled_back ? " (%.3f)" : " %.3f", it.metrics.rel_rms_error_percent);
   }
-  std::printf(" %%; best %.4f %% = %.2fx the noise floor %.4f %%; %s\n", r.final_rel_rms_error_percent,
-              r.final_rel_rms_error_percent / r.noise_floor_percent, r.noise_floor_percent,
-              r.trajectory_choice.c_str());
+  std::printf(" %%; best %.4f %% = %.2fx the noise floor %.4f %%; %s\n",
+              r.final_rel_rms_error_percent, r.final_rel_rms_error_percent / r.noise_floor_percent,
+              r.noise_floor_percent, r.trajectory_choice.c_str());
   std::fflush(stdout);
   return r;
 }
@@ -127,7 +127,8 @@ TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndFourReplaysAndTheFloorWith
   std::printf("[%s] 0.2 %% at correction %d, replay %d\n", Name(c).c_str(), to, replays_to);
   EXPECT_GE(replays_to, 3);
   EXPECT_LE(replays_to, 4);
-  EXPECT_EQ(r.replays, 8);  // the identification run and 7 iterations: no replay around the trajectory
+  // The identification run and 7 iterations: no replay around the trajectory.
+  EXPECT_EQ(r.replays, 8);
   ASSERT_GE(r.iterations.size(), 3u);
   EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.15);
   ASSERT_GT(r.noise_floor_percent, 0.0);
@@ -136,7 +137,8 @@ TEST_P(OnRoad, TwoTenthsPercentWithinTwoCorrectionsAndFourReplaysAndTheFloorWith
   // model makes the first correction, so rest.
   EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: rest (auto", 0), 0u)
       << r.trajectory_choice;
-  EXPECT_NE(r.trajectory_choice.find("the nonlinear model fitted to iteration 0"), std::string::npos)
+  EXPECT_NE(r.trajectory_choice.find("the nonlinear model fitted to iteration 0"),
+            std::string::npos)
       << r.trajectory_choice;
 }
 
