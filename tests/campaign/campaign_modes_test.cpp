@@ -67,14 +67,15 @@ std::vector<OutcomeCase> Cases() {
            "correction:\n  tolerance_percent: 0\n  max_iterations: 1\n  stall_threshold: 0\n"},
       // A model that does not match the rig (ARX(2,2,1), 43 % fit) and gamma 1.9: iteration 1
       // is worse than iteration 0 (246 % against 92 %), rolled back, and one is the limit. With
-      // the defaults' model around the trajectory and learned steps the same campaign recovers
-      // (92 -> 83 -> 28 -> 9.0 %), so both are off here: this case is the divergence path.
+      // the model around the trajectory and learned steps the same campaign recovered (92 -> 83
+      // -> 28 -> 9.0 %), so they are off here, and so is the defaults' nonlinear model's first
+      // correction on a road: this case is the divergence path.
       {"diverged", CampaignOutcome::kDiverged,
        "candidates: [\"arx:2,2,1\"]\n" + kShort +
            "  trajectory: rest\n"
            "correction:\n  tolerance_percent: 0\n  max_iterations: 3\n  gain: 1.9\n"
            "  stall_threshold: 0\n  max_consecutive_rollbacks: 1\n"
-           "  learning:\n    mode: none\n"},
+           "  learning:\n    mode: none\n  nonlinear:\n    use: none\n"},
       // A tight limit: 0.9 m/s less a 35 % margin is 0.585 m/s; u_0 needs 0.546 m/s and is
       // played, u_1 would need 0.617 m/s and is refused. (The identification run at half the
       // usual level needs 0.32 m/s; the reference's 0.8 m/s is within the 0.9 m/s limit.)

@@ -186,6 +186,40 @@ TEST(TrajectoryLearning, TheOriginPairTeachesTheFirstCorrection) {
   EXPECT_EQ(error, "learning.origin_step_gain must lie in (0, 1]");
 }
 
+// steady is drifting's complement: a road (its content stays put) is steady, a 1-100 Hz sweep
+// drifts, and a reference too short to measure counts as steady. The campaign asks
+// UsesNonlinearModel before the first replay (identification.trajectory auto), the session
+// applies the same rule to nonlinear.use, whatever the learning mode.
+TEST(TrajectoryLearning, SteadyIsTheComplementOfDriftingAndAShortReferenceIsSteady) {
+  const Eigen::VectorXd road = Reference(7);
+  SweepReferenceOptions so;
+  so.duration_s = 16.0;
+  so.sample_rate_hz = kFs;
+  const Eigen::VectorXd sweep = SynthesizeSweepReference(so);
+  const Eigen::VectorXd short_road = road.head(static_cast<Eigen::Index>(2.4 * kFs));
+  CorrectionOptions o;
+  o.learning.mode = LearningMode::kNone;
+  auto uses = [&o](LearningOrigin use, const Eigen::VectorXd& r) {
+    o.nonlinear.use = use;
+    return UsesNonlinearModel(o, r, kFs);
+  };
+  EXPECT_TRUE(uses(LearningOrigin::kSteady, road));
+  EXPECT_FALSE(uses(LearningOrigin::kDrifting, road));
+  EXPECT_FALSE(uses(LearningOrigin::kSteady, sweep));
+  EXPECT_TRUE(uses(LearningOrigin::kDrifting, sweep));
+  EXPECT_TRUE(uses(LearningOrigin::kSteady, short_road));
+  EXPECT_FALSE(uses(LearningOrigin::kDrifting, short_road));
+  for (const Eigen::VectorXd* r : {&road, &sweep}) {
+    EXPECT_TRUE(uses(LearningOrigin::kAlways, *r));
+    EXPECT_FALSE(uses(LearningOrigin::kNone, *r));
+  }
+  // The limit decides: a sweep under a limit above its drift is steady.
+  o.learning.origin_drift_limit = 1000.0;
+  EXPECT_TRUE(uses(LearningOrigin::kSteady, sweep));
+  EXPECT_EQ(LearningOriginFromString("steady"), LearningOrigin::kSteady);
+  EXPECT_EQ(ToString(LearningOrigin::kSteady), "steady");
+}
+
 // A correction computed from a learned response is offered with gamma x step_gain, and the one
 // learned from the origin pair alone with gamma x origin_step_gain; the first correction (from the
 // model alone, learning.origin none) with gamma. (The model misses the gain by 1/1.6, so that
