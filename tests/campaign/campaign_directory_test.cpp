@@ -89,5 +89,30 @@ TEST(CampaignDirectory, TheSummaryStatesTheOutcomeAndTheRolledBackIterations) {
   EXPECT_EQ(flags, 2u) << json;
 }
 
+// Issue 15: the replay count to tolerance per campaign. Each iteration says which replay it
+// was (the identification run is replay 1), and replays_to_tolerance is the first kept one
+// within the tolerance, null when none was.
+TEST(CampaignDirectory, TheSummaryStatesTheReplaysToTolerance) {
+  CampaignResult result;
+  result.outcome = CampaignOutcome::kConverged;
+  for (int k = 0; k < 3; ++k) {
+    correction::IterationRecord record;
+    record.index = k;
+    result.iterations.push_back(record);
+    result.iteration_replays.push_back(k + 2);
+  }
+  result.replays = 4;
+  result.replays_to_tolerance = 4;
+  std::string json = CampaignSummaryJson(result);
+  EXPECT_NE(json.find("\"replays_to_tolerance\": 4,"), std::string::npos) << json;
+  for (const char* replay : {"\"replay\": 2\n", "\"replay\": 3\n", "\"replay\": 4\n"}) {
+    EXPECT_NE(json.find(replay), std::string::npos) << replay << json;
+  }
+  result.outcome = CampaignOutcome::kMaxIterations;
+  result.replays_to_tolerance = -1;
+  json = CampaignSummaryJson(result);
+  EXPECT_NE(json.find("\"replays_to_tolerance\": null,"), std::string::npos) << json;
+}
+
 }  // namespace
 }  // namespace rigloop::services
