@@ -23,8 +23,9 @@ namespace {
 // pending drive's repeat and within_scatter flags); /5: options.learning.origin,
 // origin_drift_limit and origin_step_gain; /6: options.learning.frames, frame_s,
 // frame_smoothing_bins, frame_floor, the frames' learned sums and the pairs learned from outside
-// the iteration (LearnPair); /7: options.nonlinear.* and the nonlinear model's normal equations.
-constexpr const char* kStateSchema = "rigloop.correction_session/7";
+// the iteration (LearnPair); /7: options.nonlinear.* and the nonlinear model's normal equations;
+// /8: band_high_hz (WidenBand).
+constexpr const char* kStateSchema = "rigloop.correction_session/8";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -190,6 +191,11 @@ CorrectionSession::CorrectionSession(SessionState state,
   if (!core::SameSampleRate(inverse_->sample_rate_hz(), state_.sample_rate_hz)) {
     throw std::invalid_argument("correction session: the reference rate differs from the inverse's");
   }
+  if (state_.band_high_hz > 0) {
+    // A saved session whose band was widened (WidenBand): the same widening of the inverse.
+    inverse_ = std::make_shared<const FrequencyDomainInverse>(inverse_->WithBand(state_.band_high_hz));
+    effective_ = inverse_;
+  }
   if (state_.options.learning.mode == LearningMode::kSecant &&
       !(inverse_->StopFrequencyHz() < 0.5 * state_.sample_rate_hz)) {
     throw std::invalid_argument(
@@ -326,6 +332,27 @@ void CorrectionSession::LearnPair(const Eigen::VectorXd& du, const Eigen::Vector
   ++state_.outside_pairs;
   Learn();
   if (state_.pending.repeat) return;
+  const double gamma = StepGain();
+  Offer(NextDrive(gamma), state_.pending.index, gamma);
+}
+
+void CorrectionSession::WidenBand(double band_high_hz) {
+  if (done()) throw std::logic_error("correction session is done: no band to widen");
+  if (!(band_high_hz > inverse_->options().band_high_hz)) {
+    throw std::invalid_argument("correction session: a widened band must exceed the inverse's (" +
+                                std::to_string(inverse_->options().band_high_hz) + " Hz)");
+  }
+  auto widened = std::make_shared<const FrequencyDomainInverse>(inverse_->WithBand(band_high_hz));
+  if (state_.options.learning.mode == LearningMode::kSecant &&
+      !(widened->StopFrequencyHz() < 0.5 * state_.sample_rate_hz)) {
+    throw std::invalid_argument(
+        "correction session: a band to " + std::to_string(band_high_hz) +
+        " Hz stops Q at or beyond fs/2, where learning.mode secant measures the noise");
+  }
+  inverse_ = std::move(widened);
+  state_.band_high_hz = band_high_hz;
+  Learn();
+  if (state_.best_index < 0 || state_.pending.repeat) return;  // u_0 stays as offered
   const double gamma = StepGain();
   Offer(NextDrive(gamma), state_.pending.index, gamma);
 }
@@ -671,6 +698,7 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Vector("learned.cross_im", s.learned.cross.imag());
   w.Vector("learned.power", s.learned.power);
   w.Value("outside_pairs", s.outside_pairs);
+  w.Value("band_high_hz", s.band_high_hz);
   w.Value("learned_frames", s.learned_frames.size());
   for (const SecantSums& f : s.learned_frames) {
     w.Value("frame.pairs", f.pairs);
@@ -764,6 +792,10 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.outside_pairs = static_cast<int>(r.Int("outside_pairs"));
   if (s.outside_pairs < 0 || s.outside_pairs > s.learned.pairs) {
     r.Fail("outside_pairs", "must lie in [0, learned.pairs]");
+  }
+  s.band_high_hz = r.Double("band_high_hz");
+  if (!(s.band_high_hz >= 0) || !std::isfinite(s.band_high_hz)) {
+    r.Fail("band_high_hz", "must be finite and >= 0");
   }
   const long long frames = r.Int("learned_frames");
   if (frames < 0) r.Fail("learned_frames", "negative count");

@@ -158,6 +158,8 @@ struct SessionState {
   // frame; empty unless the session learns per frame.
   std::vector<SecantSums> learned_frames;
   int outside_pairs = 0;  // of them, pairs LearnPair added (not a correction's)
+  // The inverse's band widened to this upper edge (WidenBand); 0: the inverse's own band.
+  double band_high_hz = 0.0;
   // The nonlinear model's normal equations over every replay (options.nonlinear; empty unless
   // the session uses it), made with the current inverse's model (ReplaceInverse clears them).
   NonlinearSums nonlinear_sums;
@@ -175,7 +177,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/7"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/8"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -231,6 +233,14 @@ class CorrectionSession {
   // origin_step_gain). @pre !done(), learning.mode secant and the best iteration known
   // (std::logic_error otherwise); @throws std::invalid_argument as AddSecantPair.
   void LearnPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy);
+  // The band widened to the harmonics the campaign measured (FindHarmonicBand, inverse.hpp):
+  // later drives use inverse().WithBand(band_high_hz), the pending one is recomputed from the
+  // best iteration with it; the learned sums stay (the same grid). Kept in the state, so a
+  // resumed session widens the inverse it is given the same way.
+  // @pre !done() (std::logic_error otherwise); @throws std::invalid_argument as WithBand, or if
+  //      band_high_hz does not exceed the inverse's band or its stop frequency leaves no bin
+  //      below fs/2 for the learning's noise.
+  void WidenBand(double band_high_hz);
   // The noise floor known from outside (rig or setting), percent of r: a lower bound of the
   // non-repeating floor. @throws std::invalid_argument unless finite and >= 0.
   void SetNoiseFloor(double percent);

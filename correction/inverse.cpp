@@ -1,6 +1,8 @@
 #include "correction/inverse.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -78,6 +80,7 @@ FrequencyDomainInverse FrequencyDomainInverse::Build(const FrequencyResponseFn& 
       throw std::invalid_argument("inverse: the validity weight has the wrong size or is not finite");
     }
     inv.band_ = inv.band_.cwiseProduct(w.cwiseMax(0.0).cwiseMin(1.0));
+    inv.weighted_ = true;
   }
   const Eigen::VectorXd g2 = inv.g_.cwiseAbs2();
   double g2_max = 0.0;
@@ -106,6 +109,28 @@ FrequencyDomainInverse FrequencyDomainInverse::WithModelResponse(const Eigen::Ve
   for (Eigen::Index k = 0; k < grid_.bins(); ++k) {
     inv.l_[k] = band_[k] * std::conj(g_on_grid[k]) / (std::norm(g_on_grid[k]) + lambda_);
   }
+  return inv;
+}
+
+FrequencyDomainInverse FrequencyDomainInverse::WithBand(double band_high_hz) const {
+  if (weighted_) {
+    throw std::logic_error("inverse: a band cannot be widened past a validity weight");
+  }
+  InverseOptions options = options_;
+  options.band_high_hz = band_high_hz;
+  options.q_high_hz = 0.0;
+  std::string error;
+  if (!options.Validate(sample_rate_hz_, &error)) {
+    throw std::invalid_argument("inverse: widened band: " + error);
+  }
+  FrequencyDomainInverse inv = *this;
+  inv.options_ = options;
+  const Eigen::VectorXd f = grid_.FrequenciesHz(sample_rate_hz_);
+  inv.band_ = CosineBandMask(f, options.band_low_hz, options.band_high_hz, options.transition_hz);
+  for (Eigen::Index k = 0; k < grid_.bins(); ++k) {
+    inv.l_[k] = inv.band_[k] * std::conj(g_[k]) / (std::norm(g_[k]) + lambda_);
+  }
+  inv.q_ = CosineBandMask(f, 0.0, QHighHz(options), options.q_transition_hz);
   return inv;
 }
 
@@ -168,6 +193,72 @@ ConvergenceReport FrequencyDomainInverse::CheckConvergence(const Eigen::VectorXc
   }
   report.message = out.str();
   return report;
+}
+
+bool HarmonicBandOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (!(ratio > 0) || !std::isfinite(ratio)) return fail("ratio must be finite and > 0");
+  if (!(band_width_hz > 0) || !std::isfinite(band_width_hz)) {
+    return fail("band_width_hz must be finite and > 0");
+  }
+  if (!(max_hz > 0) || !std::isfinite(max_hz)) return fail("max_hz must be finite and > 0");
+  return true;
+}
+
+HarmonicBand FindHarmonicBand(const Eigen::Ref<const Eigen::VectorXd>& error_m, double sample_rate_hz,
+                              double noise_rms_m, double from_hz, const HarmonicBandOptions& options) {
+  std::string why;
+  if (!options.Validate(&why)) throw std::invalid_argument("harmonic band: " + why);
+  if (error_m.size() < 2 || !error_m.allFinite()) {
+    throw std::invalid_argument("harmonic band: the error needs at least 2 finite samples");
+  }
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    throw std::invalid_argument("harmonic band: the sample rate must be finite and > 0");
+  }
+  if (!(noise_rms_m > 0) || !std::isfinite(noise_rms_m)) {
+    throw std::invalid_argument("harmonic band: noise_rms_m must be finite and > 0");
+  }
+  const double nyquist = 0.5 * sample_rate_hz;
+  if (!(from_hz >= 0) || !(from_hz < nyquist)) {
+    throw std::invalid_argument("harmonic band: from_hz must lie in [0, fs/2)");
+  }
+  // The periodogram on the record's own bins (no padding): the sum over bins is the mean square.
+  const Eigen::Index n = error_m.size();
+  const Eigen::Index m = FastFftLength(n);
+  const Eigen::VectorXcd spectrum = RealFft(error_m, m);
+  const double df = sample_rate_hz / static_cast<double>(m);
+  const double scale = 2.0 / (static_cast<double>(n) * static_cast<double>(m));
+  const double noise_share = noise_rms_m * std::sqrt(options.band_width_hz / nyquist);
+  HarmonicBand out;
+  const double top = std::min(options.max_hz, nyquist);
+  for (double lo = from_hz; lo + options.band_width_hz <= top + 1e-9; lo += options.band_width_hz) {
+    const double hi = lo + options.band_width_hz;
+    double power = 0.0;
+    for (auto k = static_cast<Eigen::Index>(std::ceil(lo / df)); k < spectrum.size() && k * df < hi; ++k) {
+      power += std::norm(spectrum[k]) * scale;
+    }
+    const double ratio = std::sqrt(power) / noise_share;
+    if (ratio > out.largest_ratio) {
+      out.largest_ratio = ratio;
+      out.largest_ratio_hz = 0.5 * (lo + hi);
+    }
+    if (ratio >= options.ratio) out.band_high_hz = hi;
+  }
+  char line[200];
+  if (out.band_high_hz > 0) {
+    std::snprintf(line, sizeof line,
+                  "the error exceeds %g x the noise up to %.0f Hz (at most %.3g x at %.0f Hz)",
+                  options.ratio, out.band_high_hz, out.largest_ratio, out.largest_ratio_hz);
+  } else {
+    std::snprintf(line, sizeof line,
+                  "the error above %.0f Hz stays within %g x the noise (at most %.3g x at %.0f Hz)",
+                  from_hz, options.ratio, out.largest_ratio, out.largest_ratio_hz);
+  }
+  out.message = line;
+  return out;
 }
 
 }  // namespace rigloop::correction

@@ -75,6 +75,14 @@ class FrequencyDomainInverse {
   // lambda from the model keeps the regularisation the same from iteration to iteration.
   // @throws std::invalid_argument if g_on_grid has not bins() values or is not finite.
   FrequencyDomainInverse WithModelResponse(const Eigen::VectorXcd& g_on_grid) const;
+  // The same inverse (grid, model response, lambda) with the band's upper edge at
+  // `band_high_hz` and Q's pass band following it (q_high_hz automatic: band_high_hz +
+  // transition_hz): how a campaign widens the band to the harmonics it measured
+  // (harmonic_band.hpp). Keeping lambda keeps the regularisation of the narrower band.
+  // @pre the inverse was built without a validity weight (std::logic_error otherwise: a weight
+  //      is known only on the band it was built for).
+  // @throws std::invalid_argument unless band_high_hz lies in (band_low_hz, fs/2].
+  FrequencyDomainInverse WithBand(double band_high_hz) const;
   // Q is 0 at and beyond this frequency: no drive this inverse makes has content there.
   double StopFrequencyHz() const;
   // |Q (1 - gamma L G_check)| over the active band; G_check on the grid (bins() values), optional
@@ -91,6 +99,35 @@ class FrequencyDomainInverse {
   Eigen::VectorXd q_;
   Eigen::VectorXd band_;
   double lambda_ = 0.0;
+  bool weighted_ = false;  // built with a validity weight
 };
+
+// Where a replay's error has energy above the noise beyond the inverse's band: the band a
+// campaign widens the inverse to (docs/correction.md, "The band that follows the error"). On a
+// 1-100 Hz sweep the rig's 2nd and 3rd harmonics of the 100 Hz end lie at 200-300 Hz, beyond a
+// band that covers the reference's own content; no correction inside the band reaches them.
+// The error e (the evaluation window's samples) in bands of band_width_hz from from_hz up to
+// max_hz (and below fs/2): per band its rms, from the periodogram, against the share white noise
+// of rms noise_rms_m puts there, noise_rms_m sqrt(band_width_hz / (fs / 2)). The band reaches
+// the upper edge of the highest band whose rms is at least `ratio` times the noise's share.
+// Units: m, Hz.
+struct HarmonicBandOptions {
+  double ratio = 2.0;           // error rms over the noise's share; > 0
+  double band_width_hz = 10.0;  // > 0
+  double max_hz = 400.0;        // the band reaches at most here; > 0
+  // True when the options are consistent; else names the field in *error ("ratio").
+  bool Validate(std::string* error) const;
+};
+struct HarmonicBand {
+  double band_high_hz = 0.0;      // the band's new upper edge; 0: no band above the noise
+  double largest_ratio = 0.0;     // the largest error / noise ratio over the bands scanned
+  double largest_ratio_hz = 0.0;  // the centre of that band
+  std::string message;            // one line: what was found
+};
+// @throws std::invalid_argument if the options are invalid, e has fewer than 2 samples or is not
+//         finite, the rate or noise_rms_m is not finite and > 0, or from_hz is not in [0, fs/2).
+HarmonicBand FindHarmonicBand(const Eigen::Ref<const Eigen::VectorXd>& error_m, double sample_rate_hz,
+                              double noise_rms_m, double from_hz,
+                              const HarmonicBandOptions& options = {});
 
 }  // namespace rigloop::correction

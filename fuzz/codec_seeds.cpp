@@ -209,6 +209,8 @@ int main(int argc, char** argv) {
   state.nonlinear_sums.residual_square = 3e-9;
   state.nonlinear_sums.gram = Eigen::MatrixXd::Identity(2, 2) * 1e-6;
   state.nonlinear_sums.moment = Eigen::VectorXd::Constant(2, 5e-7);
+  // The widened band (rigloop.correction_session/8).
+  state.band_high_hz = 300.0;
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

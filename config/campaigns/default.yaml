@@ -58,6 +58,18 @@ inverse:                      # L = B conj(G) / (|G|^2 + lambda), Q a zero-phase
   q_high_hz: 0                # Q passes up to here; 0 = band_high_hz + transition_hz
   q_transition_hz: 30         # Q's roll-off
   pad_samples: -1             # zero padding of the FFT filtering; -1 = max(N / 4, 4096)
+  # The band that follows the error (docs/correction.md, "The band that follows the error"): after
+  # iteration 0, where r - y_0 lies above ratio x white noise's share beyond band_high_hz (bands
+  # of band_width_hz, up to max_hz: a sweep's harmonics), one replay of u_0 + an excitation of
+  # that added band at level_m peak is learned from as a secant pair and the band is widened to
+  # it. none | drifting (only on a reference whose content drift exceeds
+  # identification.trajectory_drift_limit: a sweep, never a road) | always.
+  harmonics:
+    use: drifting
+    ratio: 2                  # error rms / the noise's share per band
+    band_width_hz: 10
+    max_hz: 400               # the band reaches at most here (Q stops 60 Hz above)
+    level_m: 0.00025          # peak of the added band's excitation, m
 
 correction:
   gain: 1.0                   # gamma

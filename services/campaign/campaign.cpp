@@ -129,7 +129,11 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (!(trajectory_drift_limit >= 1) || !std::isfinite(trajectory_drift_limit)) {
     return fail("identification.trajectory_drift_limit must be finite and >= 1");
   }
+  if (!(harmonics_level_m > 0) || !std::isfinite(harmonics_level_m)) {
+    return fail("inverse.harmonics.level_m must be finite and > 0");
+  }
   std::string inner;
+  if (!harmonic_band.Validate(&inner)) return fail("inverse.harmonics." + inner);
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
   if (!welch.Validate(&inner)) return fail("welch: " + inner);
   // Each refitted model replaces the inverse, and a replaced inverse starts the nonlinear model's
@@ -447,7 +451,89 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
   return superposed;
 }
 
+// The excitation of the replay for the harmonics: the identification excitation's kind in
+// [from_hz, to_hz] at settings.harmonics_level_m over the reference's `samples`, its own seed.
+Eigen::VectorXd HarmonicExcitation(const CampaignSettings& settings, Eigen::Index samples, double fs,
+                                   double from_hz, double to_hz) {
+  correction::ExcitationOptions e = settings.excitation;
+  e.sample_rate_hz = fs;
+  e.duration_s = static_cast<double>(samples) / fs;
+  e.band_low_hz = from_hz;
+  e.band_high_hz = to_hz;
+  e.prbs_clock_divider = 0;
+  e.level_m = settings.harmonics_level_m;
+  e.taper_s = settings.correction.safety.taper_s;
+  e.seed = settings.excitation.seed + 2;
+  Eigen::VectorXd x = correction::GenerateExcitation(e);
+  if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
+  return x;
+}
+
+// Whether the band follows the error on this reference (settings.harmonics; the caller has
+// excluded the cases whose replay after iteration 0 is taken), and the line that says why not.
+bool HarmonicsApply(const CampaignSettings& settings, const Eigen::VectorXd& reference_m, double fs,
+                    std::string* why) {
+  if (settings.harmonics == correction::LearningOrigin::kNone) return false;
+  if (settings.harmonics == correction::LearningOrigin::kAlways) return true;
+  const correction::ContentDriftOptions parts;
+  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
+  if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
+  const double drift = correction::ContentDrift(reference_m, fs, parts);
+  if (drift > settings.trajectory_drift_limit) return true;
+  char line[160];
+  std::snprintf(line, sizeof line, "band: the setting's (drifting: the reference's content drift %.3g <= %g)",
+                drift, settings.trajectory_drift_limit);
+  *why = line;
+  return false;
+}
+
 }  // namespace
+
+void CampaignRunner::FollowTheError(correction::CorrectionSession& session,
+                                    const Eigen::VectorXd& u_0, const Eigen::VectorXd& y_0,
+                                    const Eigen::VectorXd& reference_m, double noise_rms_m,
+                                    CampaignResult* result) {
+  const double fs = rig_.info().sample_rate_hz;
+  if (!(noise_rms_m > 0)) {
+    result->band_choice = "band: the setting's (the noise floor is not known, so no error lies above it)";
+    return;
+  }
+  const correction::InverseOptions& inv = settings_.inverse;
+  correction::HarmonicBandOptions options = settings_.harmonic_band;
+  // Q's stop must leave bins below fs/2 for the learning's noise (and one band above it).
+  options.max_hz = std::min(options.max_hz, 0.5 * fs - inv.transition_hz - inv.q_transition_hz -
+                                                options.band_width_hz);
+  const auto w = session.window();
+  const Eigen::VectorXd error = (reference_m - y_0).segment(w.begin, w.size());
+  const correction::HarmonicBand band =
+      options.max_hz > inv.band_high_hz
+          ? correction::FindHarmonicBand(error, fs, noise_rms_m, inv.band_high_hz, options)
+          : correction::HarmonicBand{};
+  if (!(band.band_high_hz > inv.band_high_hz)) {
+    result->band_choice = "band: the setting's (" +
+                          (band.message.empty() ? std::string("no room below fs/2") : band.message) + ")";
+    return;
+  }
+  session.WidenBand(band.band_high_hz);
+  char line[240];
+  std::snprintf(line, sizeof line, "band: widened to %.0f Hz (%s)", band.band_high_hz,
+                band.message.c_str());
+  result->band_choice = line;
+  correction::SafeDrive safe = correction::MakeSafeDrive(
+      u_0 + HarmonicExcitation(settings_, reference_m.size(), fs, inv.band_high_hz, band.band_high_hz),
+      fs, rig_.info().limits, settings_.correction.safety);
+  if (safe.refused) {
+    result->band_choice += "; its replay was refused (" + safe.message + ")";
+    return;
+  }
+  const Eigen::VectorXd e = safe.drive_m - u_0;
+  char label[64];
+  std::snprintf(label, sizeof label, "replay for the harmonics (band to %.0f Hz)", band.band_high_hz);
+  const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification, label);
+  const Eigen::VectorXd dy = y_e - y_0;
+  if (observer_ != nullptr) observer_->OnTrajectoryRun(e, dy);
+  session.LearnPair(e, dy);
+}
 
 CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignObserver* observer) {
   return Execute(reference_m, nullptr, observer);
@@ -523,6 +609,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         settings_.method == CorrectionMethod::kParametric &&
         AroundTrajectory(settings_, reference_m, fs, given.has_value(), &result.trajectory_choice);
     const bool trajectory_replay = around_trajectory || pair;
+    // The band that follows the error: its replay after iteration 0 is the one a model around
+    // the trajectory or a pair would take, so it applies only without them.
+    const bool harmonics =
+        settings_.method == CorrectionMethod::kParametric && !trajectory_replay &&
+        settings_.correction.learning.mode == correction::LearningMode::kSecant &&
+        HarmonicsApply(settings_, reference_m, fs, &result.band_choice);
     if (observer != nullptr) observer->OnModel(result);
 
     bool trajectory_done = false;
@@ -535,6 +627,8 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                                                     settings_.inverse, weight));
     };
     std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
+    // Decided after iteration 0 and kept in the session state (its band, the pair's sums).
+    bool harmonics_done = resume != nullptr && !resume->state.history.empty();
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
       if (!around_trajectory) {
         // kPair: the pair's sums are in the saved state once it was learned from (a stop
@@ -626,6 +720,10 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
             session.ReplaceInverse(traj);
           }
         }
+      }
+      if (harmonics && !harmonics_done && record.index == 0 && !session.done()) {
+        harmonics_done = true;
+        FollowTheError(session, drive.drive_m, y, reference_m, noise_rms, &result);
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&

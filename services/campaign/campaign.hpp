@@ -102,6 +102,18 @@ struct CampaignSettings {
   double trajectory_level_m = 0.0005;  // peak of e; > 0
   // kAuto: the largest content drift (correction::ContentDrift, 4 parts) still superposed; >= 1.
   double trajectory_drift_limit = 4.0;
+  // The band that follows the error (docs/correction.md, "The band that follows the error";
+  // parametric with learning.mode secant, not with a model fitted around the trajectory, whose
+  // replay it would take): after iteration 0, where r - y_0 exceeds harmonic_band.ratio x the
+  // noise's share above the inverse's band (correction::FindHarmonicBand), one replay of u_0 +
+  // e_h, e_h the identification excitation's kind in [inverse.band_high_hz, the band found] at
+  // harmonics_level_m peak (seed identification.seed + 2), learned from as a secant pair, and
+  // the inverse's band widened to the band found (CorrectionSession::WidenBand). kDrifting:
+  // only on a reference whose content drifts (correction::ContentDrift above
+  // trajectory_drift_limit: a sweep), so a road campaign plays exactly what it did.
+  correction::LearningOrigin harmonics = correction::LearningOrigin::kDrifting;
+  correction::HarmonicBandOptions harmonic_band;
+  double harmonics_level_m = 0.00025;  // peak of e_h; > 0
   bool Validate(std::string* error) const;
 };
 
@@ -142,6 +154,9 @@ struct CampaignResult {
   // Which model the corrections invert and why, one line ("model around the trajectory: rest
   // (auto: the reference's content drift 26.6 > 4)"); parametric only, else empty.
   std::string trajectory_choice;
+  // Whether the band followed the error and why, one line ("band: widened to 300 Hz (the error
+  // exceeds 2 x the noise up to 300 Hz ...)"); empty when the rule did not apply.
+  std::string band_choice;
   double wall_s = 0.0;
   double identification_s = 0.0;    // excitation replay + fitting
   double inversion_s = 0.0;
@@ -289,6 +304,12 @@ class CampaignRunner {
  private:
   CampaignResult Execute(const Eigen::VectorXd& reference_m, const ResumePoint* resume,
                          CampaignObserver* observer);
+  // The band that follows the error (settings.harmonics), after iteration 0 (u_0, y_0): finds
+  // where r - y_0 lies above the noise beyond the band, widens the session's band to it, plays
+  // u_0 + e_h and learns from the pair; says what it did in result->band_choice.
+  void FollowTheError(correction::CorrectionSession& session, const Eigen::VectorXd& u_0,
+                      const Eigen::VectorXd& y_0, const Eigen::VectorXd& reference_m,
+                      double noise_rms_m, CampaignResult* result);
 
   RigPort& rig_;
   IdentifierPort& identifier_;

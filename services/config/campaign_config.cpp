@@ -115,6 +115,13 @@ const std::map<std::string, Setter>& Setters() {
       {"inverse.q_high_hz", Number([](S& s) -> auto& { return s.inverse.q_high_hz; })},
       {"inverse.q_transition_hz", Number([](S& s) -> auto& { return s.inverse.q_transition_hz; })},
       {"inverse.pad_samples", Integer([](S& s) -> auto& { return s.inverse.pad_samples; })},
+      {"inverse.harmonics.use",
+       Named([](S& s) -> auto& { return s.harmonics; }, correction::LearningOriginFromString)},
+      {"inverse.harmonics.ratio", Number([](S& s) -> auto& { return s.harmonic_band.ratio; })},
+      {"inverse.harmonics.band_width_hz",
+       Number([](S& s) -> auto& { return s.harmonic_band.band_width_hz; })},
+      {"inverse.harmonics.max_hz", Number([](S& s) -> auto& { return s.harmonic_band.max_hz; })},
+      {"inverse.harmonics.level_m", Number([](S& s) -> auto& { return s.harmonics_level_m; })},
       // the FRF of the identification run (frf method, convergence check)
       {"frf.segment_length", Integer([](S& s) -> auto& { return s.welch.segment_length; })},
       {"frf.overlap", Number([](S& s) -> auto& { return s.welch.overlap; })},

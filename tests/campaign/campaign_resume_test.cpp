@@ -151,6 +151,24 @@ TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
   std::filesystem::remove_all(root);
 }
 
+// The band that follows the error (inverse.harmonics.use: always, ratio 0.5 so that the road's
+// iteration 0 widens it; trajectory rest, whose replay it would otherwise take): the widened band
+// and the added band's pair come back from the saved state; nothing is replayed on resume.
+TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_harmonics");
+  settings_.trajectory = TrajectoryIdentification::kRest;
+  settings_.harmonics = correction::LearningOrigin::kAlways;
+  settings_.harmonic_band.ratio = 0.5;
+  settings_.correction.max_iterations = 3;
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  EXPECT_TRUE(std::filesystem::exists(root + "/whole/trajectory.csv"));
+  const std::string state = ReadText(root + "/whole/session_state.txt");
+  EXPECT_EQ(state.find("band_high_hz 0\n"), std::string::npos) << "the band was not widened";
+  ExpectResumesEqual(root, uninterrupted);
+  std::filesystem::remove_all(root);
+}
+
 // The nonlinear model (correction.nonlinear: always, the first correction from it, then the
 // learning) with the identification run's model (trajectory rest): its normal equations come
 // back from the saved state, so the resumed campaign fits and iterates on the same model.

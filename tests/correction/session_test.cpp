@@ -292,6 +292,43 @@ TEST(CorrectionSession, LearnsAPairFromOutsideTheIteration) {
   EXPECT_NEAR(session.pending().gain, session.state().gain * 0.7, 1e-15);  // step_gain
 }
 
+// The band widened after iteration 0 (the campaign's band that follows the error): the pending
+// correction is recomputed with L and Q to the new edge (content up to it, none beyond the new
+// stop), the state keeps the band, and a session resumed with the narrow inverse widens it the
+// same way (the same pending drive, bit for bit). Narrower bands and a band whose Q would stop
+// beyond fs/2 are refused.
+TEST(CorrectionSession, WidensItsBandAndKeepsItAcrossAResume) {
+  const Eigen::VectorXd r = Reference(8.0, 19);
+  const FakeTfPlant model = PerturbedModel();
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;
+  options.max_iterations = 3;
+  options.stall_threshold = 0.0;
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(model, 1.0, r.size()));
+  EXPECT_EQ(session.state().band_high_hz, 0.0);
+  const Eigen::VectorXd y0 = plant.Play(session.pending().drive_m, 1);
+  session.SubmitResponse(y0);
+  const Eigen::VectorXd before = session.pending().drive_m;
+  EXPECT_THROW(session.WidenBand(30.0), std::invalid_argument);
+  EXPECT_THROW(session.WidenBand(250.0), std::invalid_argument);  // stop 290 Hz > fs/2
+  EXPECT_EQ(session.state().band_high_hz, 0.0);
+  session.WidenBand(100.0);
+  EXPECT_EQ(session.state().band_high_hz, 100.0);
+  EXPECT_EQ(session.inverse().options().band_high_hz, 100.0);
+  EXPECT_NEAR(session.inverse().StopFrequencyHz(), 140.0, 1e-12);
+  EXPECT_GT((session.pending().drive_m - before).norm(), 1e-3 * before.norm());
+  const SessionState saved = DeserializeSessionState(SerializeSessionState(session.state()));
+  EXPECT_EQ(saved.band_high_hz, 100.0);
+  CorrectionSession resumed = CorrectionSession::Resume(saved, InverseOf(model, 1.0, r.size()));
+  EXPECT_EQ(resumed.inverse().options().band_high_hz, 100.0);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  const Eigen::VectorXd y1 = plant.Play(session.pending().drive_m, 2);
+  session.SubmitResponse(y1);
+  resumed.SubmitResponse(y1);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+}
+
 // A damaged session_state.txt stating a huge vector length: the reader sized the vector from
 // the count first (10^12 doubles, an 8 TB allocation) before finding the values missing.
 TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
@@ -313,7 +350,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/7\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/8\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();

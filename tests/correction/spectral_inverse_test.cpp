@@ -186,5 +186,79 @@ TEST(FrequencyDomainInverse, RejectsBadInput) {
   EXPECT_THROW(inverse.ApplyInverse(Eigen::VectorXd::Zero(1000)), std::invalid_argument);
 }
 
+// WithBand (the band that follows the error): the same L and lambda inside the old band, L and
+// Q reaching the new edge, nothing beyond the new stop; a weighted inverse is refused.
+TEST(FrequencyDomainInverse, WithBandWidensLAndQAndKeepsLambda) {
+  const double fs = 1024.0;
+  const auto plant = testing::MakeLoopPlant(fs, 60.0, 0.4, 0.0);
+  const auto g = [&](const Eigen::VectorXd& w) { return plant.Response(w); };
+  InverseOptions o;
+  o.band_high_hz = 160.0;
+  o.transition_hz = 30.0;
+  o.q_transition_hz = 30.0;
+  const auto narrow = FrequencyDomainInverse::Build(g, 4096, fs, o);
+  const auto wide = narrow.WithBand(300.0);
+  EXPECT_EQ(wide.lambda(), narrow.lambda());
+  EXPECT_EQ(wide.options().band_high_hz, 300.0);
+  EXPECT_NEAR(wide.StopFrequencyHz(), 360.0, 1e-12);
+  o.band_high_hz = 300.0;
+  const auto built = FrequencyDomainInverse::Build(g, 4096, fs, o);
+  const Eigen::VectorXd f = wide.grid().FrequenciesHz(fs);
+  for (Eigen::Index k = 0; k < f.size(); ++k) {
+    if (f[k] <= 160.0) {
+      EXPECT_NEAR(std::abs(wide.inverse_response()[k] - narrow.inverse_response()[k]), 0.0,
+                  1e-12 * std::abs(narrow.inverse_response()[k]))
+          << f[k];
+    }
+    EXPECT_NEAR(wide.robustness_filter()[k], built.robustness_filter()[k], 1e-15) << f[k];
+    EXPECT_NEAR(wide.active_band()[k], built.active_band()[k], 1e-15) << f[k];
+    if (f[k] > 250.0 && f[k] <= 300.0) EXPECT_GT(std::abs(wide.inverse_response()[k]), 0.0) << f[k];
+    if (f[k] > 250.0) EXPECT_EQ(std::abs(narrow.inverse_response()[k]), 0.0) << f[k];
+    if (f[k] >= 360.0) EXPECT_EQ(wide.robustness_filter()[k], 0.0) << f[k];
+  }
+  EXPECT_THROW(narrow.WithBand(600.0), std::invalid_argument);
+  const auto weighted = FrequencyDomainInverse::Build(
+      g, 4096, fs, o, [](const Eigen::VectorXd& w) { return Eigen::VectorXd::Ones(w.size()).eval(); });
+  EXPECT_THROW(weighted.WithBand(350.0), std::logic_error);
+}
+
+// FindHarmonicBand: white noise of the stated rms finds no band; a tone at 251 Hz 5x the noise's
+// share of its 10 Hz band makes the band reach that band's upper edge (260 Hz), and nothing
+// beyond it (ratio 2; seeded noise, 40 s at 1024 Hz).
+TEST(FindHarmonicBand, FollowsAToneAboveTheNoiseAndNotTheNoise) {
+  const double fs = 1024.0;
+  const Eigen::Index n = 40 * 1024;
+  const double sigma = 2e-6;
+  const Eigen::VectorXd noise = sigma * RandomVector(n, 7);
+  const HarmonicBand none = FindHarmonicBand(noise, fs, sigma, 160.0);
+  EXPECT_EQ(none.band_high_hz, 0.0) << none.message;
+  EXPECT_LT(none.largest_ratio, 1.5) << none.message;
+  EXPECT_GT(none.largest_ratio, 0.5) << none.message;
+  const double share = sigma * std::sqrt(10.0 / 512.0);
+  Eigen::VectorXd tone = noise;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    tone[i] += 5.0 * share * std::sqrt(2.0) * std::sin(2.0 * std::numbers::pi * 251.0 * i / fs);
+  }
+  const HarmonicBand found = FindHarmonicBand(tone, fs, sigma, 160.0);
+  EXPECT_EQ(found.band_high_hz, 260.0) << found.message;
+  EXPECT_NEAR(found.largest_ratio, 5.1, 0.3) << found.message;
+  EXPECT_EQ(found.largest_ratio_hz, 255.0);
+  EXPECT_EQ(found.message.rfind("the error exceeds 2 x the noise up to 260 Hz", 0), 0u) << found.message;
+  // max_hz below the tone: not reached.
+  HarmonicBandOptions below;
+  below.max_hz = 240.0;
+  EXPECT_EQ(FindHarmonicBand(tone, fs, sigma, 160.0, below).band_high_hz, 0.0);
+  // Bad input: named, thrown.
+  EXPECT_THROW(FindHarmonicBand(tone, fs, 0.0, 160.0), std::invalid_argument);
+  EXPECT_THROW(FindHarmonicBand(tone, fs, sigma, 512.0), std::invalid_argument);
+  EXPECT_THROW(FindHarmonicBand(Eigen::VectorXd::Zero(1), fs, sigma, 160.0), std::invalid_argument);
+  HarmonicBandOptions bad;
+  bad.ratio = 0.0;
+  std::string error;
+  EXPECT_FALSE(bad.Validate(&error));
+  EXPECT_EQ(error, "ratio must be finite and > 0");
+  EXPECT_THROW(FindHarmonicBand(tone, fs, sigma, 160.0, bad), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rigloop::correction
