@@ -70,6 +70,7 @@ inverse:                      # L = B conj(G) / (|G|^2 + lambda), Q a zero-phase
     band_width_hz: 10
     max_hz: 400               # the band reaches at most here (Q stops 60 Hz above)
     level_m: 0.00025          # peak of the added band's excitation, m
+    from_hz: 0                # its lower edge; 0 = inverse.band_high_hz (the added band alone)
 
 correction:
   gain: 1.0                   # gamma

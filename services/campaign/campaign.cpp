@@ -132,6 +132,9 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (!(harmonics_level_m > 0) || !std::isfinite(harmonics_level_m)) {
     return fail("inverse.harmonics.level_m must be finite and > 0");
   }
+  if (!(harmonics_from_hz >= 0) || !(harmonics_from_hz <= inverse.band_high_hz)) {
+    return fail("inverse.harmonics.from_hz must lie in [0, inverse.band_high_hz]");
+  }
   std::string inner;
   if (!harmonic_band.Validate(&inner)) return fail("inverse.harmonics." + inner);
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
@@ -520,7 +523,10 @@ void CampaignRunner::FollowTheError(correction::CorrectionSession& session,
                 band.message.c_str());
   result->band_choice = line;
   correction::SafeDrive safe = correction::MakeSafeDrive(
-      u_0 + HarmonicExcitation(settings_, reference_m.size(), fs, inv.band_high_hz, band.band_high_hz),
+      u_0 + HarmonicExcitation(settings_, reference_m.size(), fs,
+                               settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
+                                                               : inv.band_high_hz,
+                               band.band_high_hz),
       fs, rig_.info().limits, settings_.correction.safety);
   if (safe.refused) {
     result->band_choice += "; its replay was refused (" + safe.message + ")";

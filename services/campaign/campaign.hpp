@@ -107,13 +107,17 @@ struct CampaignSettings {
   // replay it would take): after iteration 0, where r - y_0 exceeds harmonic_band.ratio x the
   // noise's share above the inverse's band (correction::FindHarmonicBand), one replay of u_0 +
   // e_h, e_h the identification excitation's kind in [inverse.band_high_hz, the band found] at
-  // harmonics_level_m peak (seed identification.seed + 2), learned from as a secant pair, and
+  // harmonics_level_m peak (seed identification.seed + 2; from harmonics_from_hz when set), learned from as a secant pair, and
   // the inverse's band widened to the band found (CorrectionSession::WidenBand). kDrifting:
   // only on a reference whose content drifts (correction::ContentDrift above
   // trajectory_drift_limit: a sweep), so a road campaign plays exactly what it did.
   correction::LearningOrigin harmonics = correction::LearningOrigin::kDrifting;
   correction::HarmonicBandOptions harmonic_band;
   double harmonics_level_m = 0.00025;  // peak of e_h; > 0
+  // The lower edge of e_h's band, Hz: 0 is inverse.band_high_hz (e_h covers only the added
+  // band); lower, it also covers the band's upper part, where the harmonics of a sweep's
+  // middle lie; in [0, inverse.band_high_hz].
+  double harmonics_from_hz = 0.0;
   bool Validate(std::string* error) const;
 };
 

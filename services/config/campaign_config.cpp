@@ -122,6 +122,7 @@ const std::map<std::string, Setter>& Setters() {
        Number([](S& s) -> auto& { return s.harmonic_band.band_width_hz; })},
       {"inverse.harmonics.max_hz", Number([](S& s) -> auto& { return s.harmonic_band.max_hz; })},
       {"inverse.harmonics.level_m", Number([](S& s) -> auto& { return s.harmonics_level_m; })},
+      {"inverse.harmonics.from_hz", Number([](S& s) -> auto& { return s.harmonics_from_hz; })},
       // the FRF of the identification run (frf method, convergence check)
       {"frf.segment_length", Integer([](S& s) -> auto& { return s.welch.segment_length; })},
       {"frf.overlap", Number([](S& s) -> auto& { return s.welch.overlap; })},

@@ -120,29 +120,40 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"msp25_no_specimen", "9"}),
     [](const auto& info) { return Name(info.param); });
 
+// The sweep's bound on the best of 6 corrections over the noise floor, per rig (what is reached,
+// below).
+double SweepFloorBound(const std::string& rig) {
+  return rig == "msp25_no_specimen" ? 1.75 : 1.5;
+}
+
 class OnSweep : public ::testing::TestWithParam<Case> {};
 
-// The 1-100 Hz sweep does NOT reach the issue's goal (0.2 % within 2 corrections, 1.5x the noise
-// floor; docs/correction.md, "What sets the sweep's floor", "The sweep: which model to invert"
-// and "The first correction from iteration 0"). identification.trajectory auto inverts the
-// identification run's model on it (content drift 27 > 4), so no replay around the trajectory: 8
-// replays for 6 corrections; correction.learning.origin drifting learns the first correction from
-// iteration 0's replay against the origin. What is reached, and asserted so that a regression
-// fails: at most one roll-back, iteration 1 within 1.6 % (measured 1.21-1.48 %; from the model
-// alone 1.65-2.45 %, which fails it on every rig), iteration 2 within 0.75 % (0.52-0.67 %) and the
-// best of 6 corrections within 2.1x the noise floor (1.53-1.99x).
+// The 1-100 Hz sweep does NOT reach the issue's goal of 0.2 % within 2 corrections
+// (docs/correction.md, "What sets the sweep's floor", "The sweep: which model to invert", "The
+// first correction from iteration 0" and "The band that follows the error"); the floor within
+// 1.5x the noise floor is reached on the closed and open rigs, not without specimen.
+// identification.trajectory auto inverts the identification run's model on it (content drift
+// 27 > 4), correction.learning.origin drifting learns the first correction from iteration 0's
+// replay against the origin, and inverse.harmonics drifting widens the band to where iteration
+// 0's error lies above the noise (220-270 Hz) with one replay of an excitation there: 9 replays
+// for 6 corrections. What is reached, and asserted so that a regression fails: at most one
+// roll-back, iteration 1 within 1.6 % (measured 1.26-1.44 %; from the model alone 1.65-2.45 %,
+// which fails it on every rig), iteration 2 within 0.7 % (0.48-0.62 %) and the best of 6
+// corrections within SweepFloorBound (1.31x closed, 1.37x open, 1.68x without specimen; without
+// the band that follows the error 1.53x, 1.99x, 1.82x, which fails it on the closed and open rigs).
 TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
   ASSERT_EQ(r.outcome, CampaignOutcome::kMaxIterations) << r.message;
   EXPECT_EQ(r.trajectory_choice.rfind("model around the trajectory: rest (auto", 0), 0u)
       << r.trajectory_choice;
-  EXPECT_EQ(r.replays, 8);  // the identification run and 7 iterations
+  EXPECT_EQ(r.band_choice.rfind("band: widened to ", 0), 0u) << r.band_choice;
+  EXPECT_EQ(r.replays, 9);  // the identification run, 7 iterations and the harmonics' replay
   ASSERT_GE(r.iterations.size(), 3u);
   EXPECT_LE(r.iterations[1].metrics.rel_rms_error_percent, 1.6);
-  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.75);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.7);
   ASSERT_GT(r.noise_floor_percent, 0.0);
-  EXPECT_LE(r.final_rel_rms_error_percent, 2.1 * r.noise_floor_percent);
+  EXPECT_LE(r.final_rel_rms_error_percent, SweepFloorBound(c.rig) * r.noise_floor_percent);
   int rollbacks = 0;
   for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
   EXPECT_LE(rollbacks, 1);
@@ -195,9 +206,11 @@ TEST(LearningAgainstNone, EndsLowerOnTheClosedRig) {
 // correction comes from the model fitted to iteration 0 and the later ones from the learning.
 // What is reached, asserted so that a regression fails: iteration 1 within 1.2 % (measured
 // 1.116 %; the learning's first correction, the default, 1.318 % fails it) and iteration 2 within
-// 0.6 % (0.535 %): not the goal's 0.2 %.
+// 0.6 % (0.535 %): not the goal's 0.2 %. Measured with the band of the settings
+// (inverse.harmonics none): with the band that follows the error iteration 1 is 1.225 %.
 TEST(NonlinearModel, FirstCorrectionOnTheClosedSweepBelowTheLearningsNotTheGoal) {
   CampaignSettings settings = DefaultSettings("closed-sweep-nonlinear");
+  settings.harmonics = correction::LearningOrigin::kNone;
   settings.correction.nonlinear.use = correction::LearningOrigin::kAlways;
   settings.correction.nonlinear.corrections = 1;
   const CampaignResult r = RunCampaign("msp25_bypass_closed", "sweep", settings);

@@ -212,9 +212,15 @@ TEST(FrequencyDomainInverse, WithBandWidensLAndQAndKeepsLambda) {
     }
     EXPECT_NEAR(wide.robustness_filter()[k], built.robustness_filter()[k], 1e-15) << f[k];
     EXPECT_NEAR(wide.active_band()[k], built.active_band()[k], 1e-15) << f[k];
-    if (f[k] > 250.0 && f[k] <= 300.0) EXPECT_GT(std::abs(wide.inverse_response()[k]), 0.0) << f[k];
-    if (f[k] > 250.0) EXPECT_EQ(std::abs(narrow.inverse_response()[k]), 0.0) << f[k];
-    if (f[k] >= 360.0) EXPECT_EQ(wide.robustness_filter()[k], 0.0) << f[k];
+    if (f[k] > 250.0 && f[k] <= 300.0) {
+      EXPECT_GT(std::abs(wide.inverse_response()[k]), 0.0) << f[k];
+    }
+    if (f[k] > 250.0) {
+      EXPECT_EQ(std::abs(narrow.inverse_response()[k]), 0.0) << f[k];
+    }
+    if (f[k] >= 360.0) {
+      EXPECT_EQ(wide.robustness_filter()[k], 0.0) << f[k];
+    }
   }
   EXPECT_THROW(narrow.WithBand(600.0), std::invalid_argument);
   const auto weighted = FrequencyDomainInverse::Build(
