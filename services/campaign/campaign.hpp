@@ -6,7 +6,8 @@
 // every step: the identification run, the model, each iteration's drive and response.
 //
 // Replays: one identification run, one replay around the trajectory after iteration 0
-// (settings.trajectory superposed, the default) and one per iteration (summary "replays").
+// (settings.trajectory superposed, the default), one replay for the harmonics after iteration 0
+// (settings.harmonics, on a sweep) and one per iteration (summary "replays").
 // Methods: parametric = the inverse of the chosen identified model's G; frf = the inverse of the
 // H1 estimate of the identification run (Welch), masked to the bins with coherence >= threshold.
 #pragma once
