@@ -517,11 +517,9 @@ void CampaignRunner::FollowTheError(correction::CorrectionSession& session,
                           (band.message.empty() ? std::string("no room below fs/2") : band.message) + ")";
     return;
   }
-  session.WidenBand(band.band_high_hz);
   char line[240];
   std::snprintf(line, sizeof line, "band: widened to %.0f Hz (%s)", band.band_high_hz,
                 band.message.c_str());
-  result->band_choice = line;
   correction::SafeDrive safe = correction::MakeSafeDrive(
       u_0 + HarmonicExcitation(settings_, reference_m.size(), fs,
                                settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
@@ -529,9 +527,14 @@ void CampaignRunner::FollowTheError(correction::CorrectionSession& session,
                                band.band_high_hz),
       fs, rig_.info().limits, settings_.correction.safety);
   if (safe.refused) {
-    result->band_choice += "; its replay was refused (" + safe.message + ")";
+    // Without its replay the added band would invert the model's extrapolation: not widened.
+    result->band_choice = "band: the setting's (" + band.message + "; its replay was refused: " +
+                          safe.message + ")";
     return;
   }
+  result->band_choice = line;
+  // Widened before the pair is learned: its noise is measured above the widened band's stop.
+  session.WidenBand(band.band_high_hz);
   const Eigen::VectorXd e = safe.drive_m - u_0;
   char label[64];
   std::snprintf(label, sizeof label, "replay for the harmonics (band to %.0f Hz)", band.band_high_hz);
