@@ -89,7 +89,7 @@ struct IvSolution {
 // theta = (sum zeta phi^T)^-1 sum zeta y over t in [t0, t1), in blocks.
 IvSolution InstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
                                  const std::vector<LaggedColumn>& zeta_cols, const double* y,
-                                 Eigen::Index t0, Eigen::Index t1) {
+                                 Eigen::Index t0, Eigen::Index t1, const StopFlag* stop) {
   const Eigen::Index p = static_cast<Eigen::Index>(phi_cols.size());
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(p, p);
   Eigen::MatrixXd zz = Eigen::MatrixXd::Zero(p, p);
@@ -97,6 +97,7 @@ IvSolution InstrumentalVariables(const std::vector<LaggedColumn>& phi_cols,
   Eigen::MatrixXd phi(kBlock, p);
   Eigen::MatrixXd zeta(kBlock, p);
   for (Eigen::Index t = t0; t < t1; t += kBlock) {
+    ThrowIfStopped(stop);
     const Eigen::Index rows = std::min(kBlock, t1 - t);
     FillLaggedBlock(phi_cols, t, rows, phi);
     FillLaggedBlock(zeta_cols, t, rows, zeta);
@@ -186,14 +187,15 @@ class StableSimulation {
 // The stages of EstimateIv4 with every derived signal (the simulations, the equation error, the
 // prefiltered data) produced piece by piece for a StreamedLaggedGram and never held whole; the
 // data are read in place. Every sum is the one of whole-signal filters and LaggedGram.
-PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
+PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders,
+                         const StopFlag* stop) {
   const Eigen::Index n = data.samples();
   const Eigen::Index t0 = orders.MaxLag();
   const int nu = orders.nu();
   const double* y = data.outputs().col(0).data();
   const Eigen::MatrixXd& u = data.inputs();
   const auto u_ptr = InputPointers(u);
-  const Eigen::VectorXd arx = StartLeastSquares(ArxColumns(orders, y, u_ptr), y, t0, n);
+  const Eigen::VectorXd arx = StartLeastSquares(ArxColumns(orders, y, u_ptr), y, t0, n, stop);
   const PolynomialModel m1 = ArxModel(orders, arx, data.ts());
   if (orders.na == 0) return m1;  // FIR: least squares is already consistent
   const Eigen::Index p = orders.NumParameters();
@@ -219,7 +221,7 @@ PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
   {
     StreamedLaggedGram gram(Concatenated(ArxStreamColumns(orders, kY, kU),
                                          ArxStreamColumns(orders, kX, kU)),
-                            signals, kY, t0, n);
+                            signals, kY, t0, n, stop);
     PieceWindows win = windows_for(gram, 0);
     win.Allocate(kX);
     if (nu > 1) win.Allocate(kScratch);
@@ -253,7 +255,7 @@ PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
     }
     std::vector<StreamColumn> cols;
     for (int k = 1; k <= nl; ++k) cols.push_back({kW, k, -1.0});
-    StreamedLaggedGram gram(cols, signals, kW, t0 + nl, n);
+    StreamedLaggedGram gram(cols, signals, kW, t0 + nl, n, stop);
     PieceWindows win = windows_for(gram, 0);
     win.Allocate(kW);
     win.Allocate(kScratch);
@@ -285,7 +287,7 @@ PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
       const Eigen::VectorXd w = EquationError(m2, Eigen::Map<const Eigen::VectorXd>(y, n), u);
       std::vector<LaggedColumn> ar_cols;
       for (int k = 1; k <= nl; ++k) ar_cols.push_back({w.data(), k, -1.0});
-      l.tail(nl) = StartLeastSquares(ar_cols, w.data(), t0 + nl, n);
+      l.tail(nl) = StartLeastSquares(ar_cols, w.data(), t0 + nl, n, stop);
     }
   }
 
@@ -298,7 +300,7 @@ PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
   for (int i = 0; i < nu; ++i) fu.emplace_back(l.data(), ll, &one, 1, 0);
   StreamedLaggedGram gram(Concatenated(ArxStreamColumns(orders, kW, kUf),
                                        ArxStreamColumns(orders, kXf, kUf)),
-                          signals, kW, t0 + nl, n);
+                          signals, kW, t0 + nl, n, stop);
   PieceWindows win = windows_for(gram, nl);  // L x reads nl samples of x before the piece
   win.Allocate(kX);
   if (nu > 1) win.Allocate(kScratch);
@@ -326,14 +328,15 @@ PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders) {
   return ArxModel(orders, SolveInstrumental(g, r, p), data.ts());
 }
 
-PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders) {
+PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders,
+                               const StopFlag* stop) {
   const auto start = std::chrono::steady_clock::now();
   RequireArxOrders(data, orders, "ARX");
   const Eigen::Index n = data.samples();
   const Eigen::Index t0 = orders.MaxLag();
   const Eigen::VectorXd& y = data.outputs().col(0);
   const auto cols = ArxColumns(orders, data.outputs().col(0).data(), InputPointers(data.inputs()));
-  QrLeastSquares::Solution sol = LaggedLeastSquares(cols, y.data(), t0, n);
+  QrLeastSquares::Solution sol = LaggedLeastSquares(cols, y.data(), t0, n, stop);
   const Eigen::Index rows = n - t0;
   const Eigen::Index d = orders.NumParameters();
   PolynomialModel model = ArxModel(orders, sol.theta, data.ts());
@@ -351,10 +354,11 @@ PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& order
   return est;
 }
 
-PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& orders) {
+PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& orders,
+                               const StopFlag* stop) {
   const auto start = std::chrono::steady_clock::now();
   RequireArxOrders(data, orders, "IV4");
-  PolynomialEstimate arx = EstimateArx(data, orders);
+  PolynomialEstimate arx = EstimateArx(data, orders, stop);
   if (orders.na == 0) {  // FIR: least squares is already consistent
     arx.summary.method = "IV4 (FIR: least squares)";
     arx.summary.wall_s = Seconds(start);
@@ -375,7 +379,8 @@ PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& order
   };
   const Eigen::VectorXd x1 = simulate_stable(arx.model);
   IvSolution iv2 = InstrumentalVariables(ArxColumns(orders, y.data(), u_ptr),
-                                         ArxColumns(orders, x1.data(), u_ptr), y.data(), t0, n);
+                                         ArxColumns(orders, x1.data(), u_ptr), y.data(), t0, n,
+                                         stop);
   const PolynomialModel m2 = ArxModel(orders, iv2.theta, data.ts());
 
   // Stage 3: an AR model L of the equation error, of order na + sum(nb).
@@ -385,7 +390,7 @@ PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& order
   nl = static_cast<int>(std::min<Eigen::Index>(nl, (n - t0) / 4));
   std::vector<LaggedColumn> ar_cols;
   for (int k = 1; k <= nl; ++k) ar_cols.push_back({w.data(), k, -1.0});
-  const auto ar = LaggedLeastSquares(ar_cols, w.data(), t0 + nl, n);
+  const auto ar = LaggedLeastSquares(ar_cols, w.data(), t0 + nl, n, stop);
   Eigen::VectorXd l = Eigen::VectorXd::Ones(nl + 1);
   l.tail(nl) = ar.theta;
 
@@ -399,7 +404,7 @@ PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& order
   const auto uf_ptr = InputPointers(uf);
   IvSolution iv4 = InstrumentalVariables(ArxColumns(orders, yf.data(), uf_ptr),
                                          ArxColumns(orders, xf.data(), uf_ptr), yf.data(),
-                                         t0 + nl, n);
+                                         t0 + nl, n, stop);
   PolynomialModel model = ArxModel(orders, iv4.theta, data.ts());
   const Eigen::VectorXd e = EquationError(model, y, u);
   const Eigen::Index rows = n - t0;

@@ -168,11 +168,12 @@ void LaggedDotsAll(const double* a, const std::vector<LaggedProduct>& products, 
 
 void DenseGram(const std::vector<LaggedColumn>& columns, const double* target,
                Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
-               Eigen::VectorXd& cross) {
+               Eigen::VectorXd& cross, const StopFlag* stop) {
   constexpr Eigen::Index kRows = 256;
   const Eigen::Index p = static_cast<Eigen::Index>(columns.size());
   Eigen::MatrixXd block(kRows, p);
   for (Eigen::Index t = t_begin; t < t_end; t += kRows) {
+    ThrowIfStopped(stop);
     const Eigen::Index rows = std::min(kRows, t_end - t);
     FillLaggedBlock(columns, t, rows, block);
     const auto jb = block.topRows(rows);
@@ -300,7 +301,7 @@ struct GramPlan {
 
 void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
                 Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
-                Eigen::VectorXd& cross) {
+                Eigen::VectorXd& cross, const StopFlag* stop) {
   const Eigen::Index p = static_cast<Eigen::Index>(columns.size());
   gram.setZero(p, p);
   cross.setZero(p);
@@ -319,18 +320,22 @@ void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
   signals.push_back(target);
   GramPlan plan(keys, lags, std::move(scales), target_key, t_begin, t_end);
   if (plan.dense) {
-    DenseGram(columns, target, t_begin, t_end, gram, cross);
+    DenseGram(columns, target, t_begin, t_end, gram, cross, stop);
     return;
   }
   // Every bulk sum of one signal in one pass per chunk (LaggedDots).
   const auto signal = [&](int key) { return signals[static_cast<std::size_t>(key)]; };
-  for (Eigen::Index c = 0; c < plan.chunks(); ++c) plan.AddChunk(c, 0, signal);
+  for (Eigen::Index c = 0; c < plan.chunks(); ++c) {
+    ThrowIfStopped(stop);
+    plan.AddChunk(c, 0, signal);
+  }
   plan.Finish(signal, signal, 0, gram, cross);
 }
 
 StreamedLaggedGram::StreamedLaggedGram(const std::vector<StreamColumn>& columns, int signals,
-                                       int target, Eigen::Index t_begin, Eigen::Index t_end)
-    : columns_(columns), target_(target), t_begin_(t_begin), t_end_(t_end) {
+                                       int target, Eigen::Index t_begin, Eigen::Index t_end,
+                                       const StopFlag* stop)
+    : columns_(columns), target_(target), t_begin_(t_begin), t_end_(t_end), stop_(stop) {
   std::vector<int> keys, lags;
   std::vector<double> scales;
   for (const StreamColumn& c : columns) {
@@ -368,6 +373,7 @@ Eigen::Index StreamedLaggedGram::longest_piece() const {
 }
 
 void StreamedLaggedGram::Add(int c, const std::vector<const double*>& at) {
+  ThrowIfStopped(stop_);
   const Eigen::Index begin = begins_[static_cast<std::size_t>(c)];
   const Eigen::Index end = begins_[static_cast<std::size_t>(c) + 1];
   const int last = pieces() - 1;
@@ -376,7 +382,7 @@ void StreamedLaggedGram::Add(int c, const std::vector<const double*>& at) {
     for (const StreamColumn& col : columns_) {
       cols.push_back({at[static_cast<std::size_t>(col.signal)], col.lag, col.scale});
     }
-    LaggedGram(cols, at[static_cast<std::size_t>(target_)], t_begin_, t_end_, gram_, cross_);
+    LaggedGram(cols, at[static_cast<std::size_t>(target_)], t_begin_, t_end_, gram_, cross_, stop_);
     return;
   }
   const auto signal = [&](int key) { return at[static_cast<std::size_t>(key)]; };
@@ -450,12 +456,13 @@ void PieceWindows::Shift(Eigen::Index len) {
 
 QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& columns,
                                             const double* y, Eigen::Index t_begin,
-                                            Eigen::Index t_end) {
+                                            Eigen::Index t_end, const StopFlag* stop) {
   constexpr Eigen::Index kBlock = 1024;
   const Eigen::Index p = static_cast<Eigen::Index>(columns.size());
   QrLeastSquares ls(p, kBlock);
   Eigen::MatrixXd block(kBlock, std::max<Eigen::Index>(p, 1));
   for (Eigen::Index t = t_begin; t < t_end; t += kBlock) {
+    ThrowIfStopped(stop);
     const Eigen::Index rows = std::min(kBlock, t_end - t);
     FillLaggedBlock(columns, t, rows, block);
     ls.Add(block.topLeftCorner(rows, p), Eigen::Map<const Eigen::VectorXd>(y + t, rows));
@@ -464,16 +471,18 @@ QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& col
 }
 
 Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& columns, const double* y,
-                                  Eigen::Index t_begin, Eigen::Index t_end) {
+                                  Eigen::Index t_begin, Eigen::Index t_end,
+                                  const StopFlag* stop) {
   Eigen::MatrixXd gram;
   Eigen::VectorXd cross;
-  LaggedGram(columns, y, t_begin, t_end, gram, cross);
+  LaggedGram(columns, y, t_begin, t_end, gram, cross, stop);
   const Eigen::LLT<Eigen::MatrixXd> llt(gram);
   if (llt.info() == Eigen::Success && llt.rcond() > 1e-10) {
     Eigen::VectorXd theta = llt.solve(cross);
     if (theta.allFinite()) return theta;
   }
-  return LaggedLeastSquares(columns, y, t_begin, t_end).theta;
+  ThrowIfStopped(stop);
+  return LaggedLeastSquares(columns, y, t_begin, t_end, stop).theta;
 }
 
 }  // namespace rigloop::core

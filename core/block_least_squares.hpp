@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "core/estimation_result.hpp"
+
 namespace rigloop::core {
 
 // One regressor column: scale * signal[t - lag], taken as 0 for t - lag < 0.
@@ -56,9 +58,11 @@ class QrLeastSquares {
 // entry is a lagged correlation: one dot product per distinct (signal pair, lag difference)
 // over the bulk of the range plus a few edge terms. O(N (#signal pairs) (#lags)) instead of
 // O(N d^2). @pre every signal and target readable on [0, t_end).
+// Every function here takes an optional stop flag, read once per block or chunk of samples.
+// @throws EstimationStopped when *stop is set.
 void LaggedGram(const std::vector<LaggedColumn>& columns, const double* target,
                 Eigen::Index t_begin, Eigen::Index t_end, Eigen::MatrixXd& gram,
-                Eigen::VectorXd& cross);
+                Eigen::VectorXd& cross, const StopFlag* stop = nullptr);
 
 // One column of StreamedLaggedGram: scale * s_signal(t - lag), signals named by number.
 struct StreamColumn {
@@ -78,7 +82,7 @@ struct GramPlan;
 class StreamedLaggedGram {
  public:
   StreamedLaggedGram(const std::vector<StreamColumn>& columns, int signals, int target,
-                     Eigen::Index t_begin, Eigen::Index t_end);
+                     Eigen::Index t_begin, Eigen::Index t_end, const StopFlag* stop = nullptr);
   ~StreamedLaggedGram();
   StreamedLaggedGram(const StreamedLaggedGram&) = delete;
   StreamedLaggedGram& operator=(const StreamedLaggedGram&) = delete;
@@ -89,6 +93,7 @@ class StreamedLaggedGram {
   Eigen::Index history() const { return history_; }  // 2 x the largest lag
   // Piece c: at[s][j] is signal s at sample piece_begin(c) + j, readable for j in
   // [-min(history(), piece_begin(c)), piece length). Signals without a column may be null.
+  // @throws EstimationStopped when the constructor's stop flag is set.
   void Add(int c, const std::vector<const double*>& at);
   // Once every piece was added; the sums start again from zero after it.
   void Finish(Eigen::MatrixXd& gram, Eigen::VectorXd& cross);
@@ -97,6 +102,7 @@ class StreamedLaggedGram {
   std::vector<StreamColumn> columns_;
   int target_;
   Eigen::Index t_begin_, t_end_;
+  const StopFlag* stop_;
   int max_lag_ = 0;
   Eigen::Index history_ = 0;
   std::unique_ptr<GramPlan> plan_;
@@ -138,11 +144,12 @@ class PieceWindows {
 // finds to its own tolerance. When the Gram matrix is too ill-conditioned for that (reciprocal
 // condition below 1e-10, about 5 digits left) the QR least squares below is used.
 Eigen::VectorXd StartLeastSquares(const std::vector<LaggedColumn>& columns, const double* y,
-                                  Eigen::Index t_begin, Eigen::Index t_end);
+                                  Eigen::Index t_begin, Eigen::Index t_end,
+                                  const StopFlag* stop = nullptr);
 
 // Least squares of y(t) on the lagged columns over t = t_begin .. t_end-1, in blocks.
 QrLeastSquares::Solution LaggedLeastSquares(const std::vector<LaggedColumn>& columns,
                                             const double* y, Eigen::Index t_begin,
-                                            Eigen::Index t_end);
+                                            Eigen::Index t_end, const StopFlag* stop = nullptr);
 
 }  // namespace rigloop::core

@@ -14,6 +14,8 @@ std::string ToString(EstimationStatus status) {
       return "no_progress";
     case EstimationStatus::kIllConditioned:
       return "ill_conditioned";
+    case EstimationStatus::kStopped:
+      return "stopped";
   }
   return "unknown";
 }

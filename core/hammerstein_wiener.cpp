@@ -155,7 +155,8 @@ void HwProblem::Linearize(const VectorXd&, GaussNewtonModel* model) {
 // in a row, /10 down to 1e-10 on an accepted one; an iteration is one Gauss-Newton model),
 // converged when two accepted steps in a row lower V by less than `tolerance` (relative).
 Fit Refine(const HammersteinWienerModel& start, const VectorXd& u, const VectorXd& y,
-           bool free_in, bool free_out, int max_iterations, double tolerance) {
+           bool free_in, bool free_out, int max_iterations, double tolerance,
+           const StopFlag* stop) {
   LevenbergMarquardtOptions lm;
   lm.max_iterations = max_iterations;
   lm.iteration_unit = IterationUnit::kLinearization;
@@ -170,6 +171,7 @@ Fit Refine(const HammersteinWienerModel& start, const VectorXd& u, const VectorX
   lm.function_tolerance = tolerance;
   lm.function_tolerance_repeats = 2;
   lm.step_tolerance = 0.0;
+  lm.stop = stop;
   HwProblem problem(start, u, y, free_in, free_out);
   VectorXd x = problem.Start();
   const LevenbergMarquardtSummary summary = MinimizeLevenbergMarquardt(lm, problem, &x);
@@ -201,7 +203,7 @@ Fit LinearFit(const StaticNonlinearity& in, const StaticNonlinearity& out, const
   VectorXd b, f;
   ArxStart(in.Evaluate(u), y, o.nb, o.nf, o.nk, &b, &f);
   const HammersteinWienerModel start(in, b, f, o.nk, out, ts);
-  return Refine(start, u, y, false, false, iterations, o.tolerance);
+  return Refine(start, u, y, false, false, iterations, o.tolerance, o.stop);
 }
 
 }  // namespace
@@ -326,7 +328,7 @@ HammersteinWienerResult EstimateHammersteinWiener(const Eigen::VectorXd& u,
                                      out0, ts);
   const Fit joint = Refine(start, u, y, o.input.kind != NonlinearityKind::kNone,
                            o.output.kind != NonlinearityKind::kNone, o.max_iterations,
-                           o.tolerance);
+                           o.tolerance, o.stop);
   result.model = joint.model;
   result.summary.loss = joint.loss;
   result.summary.iterations = joint.lm.iterations;

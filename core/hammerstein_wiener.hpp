@@ -61,6 +61,9 @@ struct HammersteinWienerOptions {
   NonlinearitySpec output;
   int max_iterations = 100;  // Gauss-Newton models (linearisations) of the joint fit
   double tolerance = 1e-8;   // relative decrease of V that counts as converged (twice in a row)
+  // Read before every minimiser iteration (the start's linear fits and the joint one): when
+  // set, the fit throws EstimationStopped (estimation_result.hpp). Null: never stopped.
+  const StopFlag* stop = nullptr;
   bool Validate(std::string* error) const;
 };
 

@@ -3,6 +3,7 @@
 // correlations. Internal to the polynomial estimators.
 #pragma once
 
+#include "core/estimation_result.hpp"
 #include "core/io_data.hpp"
 #include "core/polynomial_model.hpp"
 #include "core/polynomial_orders.hpp"
@@ -18,6 +19,8 @@ namespace rigloop::core {
 // computed. A start only has to lie in the basin of the optimum. EstimateIv4 stays the public
 // estimator. @pre orders are ARX orders (nc = nd = nf = 0) valid for data, data.ny() == 1 and
 // data already checked for excitation (the PEM does that once).
-PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders);
+// @throws EstimationStopped when *stop is set (read once per block of samples).
+PolynomialModel Iv4Start(const IoData& data, const PolynomialOrders& orders,
+                         const StopFlag* stop = nullptr);
 
 }  // namespace rigloop::core

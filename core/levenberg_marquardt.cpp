@@ -231,6 +231,7 @@ LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOpt
   };
 
   for (;;) {
+    ThrowIfStopped(options.stop);
     // A rejected step retries from the same linearisation, within the same kLinearization
     // iteration.
     if ((per_step || !linearized) && summary.iterations >= options.max_iterations) {

@@ -128,6 +128,10 @@ struct LevenbergMarquardtOptions {
   // problems whose Plus is x + delta in fixed coordinates. The stopping tests, the gain ratio's
   // prediction aside (it uses H), and the J'J of the problem are those of Gauss-Newton.
   bool secant_second_order = false;
+  // Read before every iteration (each Evaluate and Linearize): when set, the minimisation throws
+  // EstimationStopped (estimation_result.hpp) instead of returning a summary, so that it unwinds
+  // the starts and passes of the estimator it runs in. Null: never stopped.
+  const StopFlag* stop = nullptr;
 
   // False with the first problem found in *error (when not null).
   bool IsValid(std::string* error) const;
@@ -171,7 +175,8 @@ struct LevenbergMarquardtSummary {
 EstimationStatus ToEstimationStatus(LevenbergMarquardtTermination termination);
 
 // Minimises F from *x, which receives the best point found (the last accepted one).
-// @throws std::invalid_argument if the options are invalid.
+// @throws std::invalid_argument if the options are invalid; EstimationStopped when
+//         *options.stop is set.
 LevenbergMarquardtSummary MinimizeLevenbergMarquardt(const LevenbergMarquardtOptions& options,
                                                      LevenbergMarquardtProblem& problem,
                                                      Eigen::VectorXd* x);

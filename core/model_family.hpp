@@ -100,8 +100,10 @@ struct ModelFamily {
   // options) or cannot be fitted on data of this shape (too few samples for the orders, an
   // order above the subspace horizon, several outputs for a single-output family).
   std::function<void(const ModelSpec&, const DataShape&)> check;
-  // @pre check passed for data of this shape. Throws what the estimator throws.
-  std::function<FitResult(const ModelSpec&, const IoData& estimation)> fit;
+  // @pre check passed for data of this shape. Throws what the estimator throws; with `stop`
+  // (may be null) set during the fit, EstimationStopped (estimation_result.hpp) from the
+  // estimator's long loops.
+  std::function<FitResult(const ModelSpec&, const IoData& estimation, const StopFlag* stop)> fit;
 };
 
 // Every family (the dispatch point: add a group's list here).

@@ -80,7 +80,7 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
     const auto start = std::chrono::steady_clock::now();
     const std::clock_t cpu_start = std::clock();
     try {
-      FitResult fit = c.family->fit(c.spec, estimation);
+      FitResult fit = c.family->fit(c.spec, estimation, options.stop);
       c.model = std::move(fit.model);
       c.summary = fit.summary;
       c.summary.wall_s = SecondsSince(start);
@@ -94,6 +94,17 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
         c.failed = true;
         c.failure = "the simulated validation output is not finite (unstable model)";
       }
+    } catch (const EstimationStopped& e) {
+      c.failed = true;
+      c.failure = e.what();
+      c.model.reset();
+      c.summary.status = EstimationStatus::kStopped;
+      c.summary.message = e.what();
+      c.summary.wall_s = SecondsSince(start);
+      c.summary.cpu_s = CpuSecondsSince(cpu_start);
+      c.estimation = NotScored(estimation.ny());
+      c.validation = NotScored(estimation.ny());
+      selection.stopped = true;
     } catch (const std::exception& e) {
       c.failed = true;
       c.failure = e.what();
@@ -104,8 +115,13 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
         c.summary.cpu_s = CpuSecondsSince(cpu_start);
       }
     }
+    // Scoring is not interrupted from inside: a request during it is seen here.
+    if (!selection.stopped && options.stop != nullptr && options.stop->load()) {
+      selection.stopped = true;
+    }
     if (options.on_fitted) options.on_fitted(c);
     selection.candidates.push_back(std::move(c));
+    if (selection.stopped) break;
   }
   const auto& all = selection.candidates;
   selection.ranking.resize(all.size());
@@ -116,7 +132,9 @@ ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& 
   };
   std::stable_sort(selection.ranking.begin(), selection.ranking.end(),
                    [&](std::size_t a, std::size_t b) { return key(a) > key(b); });
-  if (!all[selection.ranking[0]].failed) selection.chosen = static_cast<int>(selection.ranking[0]);
+  if (!selection.stopped && !all[selection.ranking[0]].failed) {
+    selection.chosen = static_cast<int>(selection.ranking[0]);
+  }
   return selection;
 }
 

@@ -9,6 +9,8 @@
 // Information criteria from the estimation loss, N estimation samples and the model's d.
 // A candidate whose estimator throws, or whose simulated validation output is not finite (an
 // unstable model), is failed: it keeps its message, ranks last and is never chosen.
+// A stop request (ModelSelectionOptions::stop) ends the candidate being fitted with status
+// kStopped (failed, no model) and fits none after it: the selection is `stopped`.
 #pragma once
 
 #include <cstddef>
@@ -45,6 +47,9 @@ struct ModelSelectionOptions {
   InitialState scoring = InitialState::kEstimate;
   // Called after each candidate is fitted and scored (progress reports); may be empty.
   std::function<void(const CandidateFit&)> on_fitted;
+  // Passed to every family's fit (model_family.hpp), read inside the estimators' long loops;
+  // null: never stopped.
+  const StopFlag* stop = nullptr;
 };
 
 struct CandidateFit {
@@ -57,7 +62,7 @@ struct CandidateFit {
   FitScores estimation, validation;
   InformationCriteria criteria;
 
-  // "failed" or the estimator's status ("converged", "max_iterations", ...).
+  // "failed" (stopped ones too) or the estimator's status ("converged", "max_iterations", ...).
   std::string StatusText() const;
 };
 
@@ -65,6 +70,9 @@ struct ModelSelection {
   std::vector<CandidateFit> candidates;  // in the order of the specs
   std::vector<std::size_t> ranking;      // indices, best validation simulation fit first
   int chosen = -1;                       // the best candidate that did not fail; -1: none
+  // A stop request ended it: the last candidate has status kStopped, the later specs have no
+  // entry, and chosen is -1 (a partial selection is no choice).
+  bool stopped = false;
 };
 
 // Every spec parsed and checked against data of `shape`, in order.
@@ -75,7 +83,8 @@ std::vector<ModelSpec> CheckModelSpecs(const std::vector<std::string>& specs,
 // @pre estimation and validation have the same inputs and outputs. Passing the same object as
 // both (no separate validation data) scores each model once and copies the scores.
 // @throws std::invalid_argument if `specs` is empty or a spec does not pass CheckModelSpecs on
-//         `estimation` (before anything is fitted). Estimator failures are results (failed).
+//         `estimation` (before anything is fitted). Estimator failures are results (failed),
+//         and so is a stop request (stopped).
 ModelSelection SelectModel(const std::vector<std::string>& specs, const IoData& estimation,
                            const IoData& validation, const ModelSelectionOptions& options = {});
 

@@ -83,7 +83,8 @@ class SquaredNormInEigenOrder {
 // memory whatever N, and every number is the one of whole-signal filters and LaggedGram.
 class Problem {
  public:
-  Problem(const IoData& data, Eigen::Index skip, const PolynomialModel& structure, int n_ic)
+  Problem(const IoData& data, Eigen::Index skip, const PolynomialModel& structure, int n_ic,
+          const StopFlag* stop)
       : n_(data.samples()), t_skip_(std::min(skip, data.samples())), n_ic_(n_ic) {
     y_ = data.outputs().col(0).data();
     for (Eigen::Index i = 0; i < data.nu(); ++i) u_.push_back(data.inputs().col(i).data());
@@ -120,7 +121,7 @@ class Problem {
       for (int k = 1; k <= structure.nf(i); ++k) cols.push_back({kF_[i], k, 1.0});
     }
     for (int j = 0; j < n_ic_; ++j) cols.push_back({kIc_, j, 1.0});
-    gram_ = std::make_unique<StreamedLaggedGram>(cols, signals_, kE_, t_skip_, n_);
+    gram_ = std::make_unique<StreamedLaggedGram>(cols, signals_, kE_, t_skip_, n_, stop);
     // The filters reading a window need nd (D on v and w_i) and n_ic - 1 (the transient's
     // numerator on the impulse) samples before the piece; the lagged products 2 x max lag.
     history_ = std::max<Eigen::Index>({gram_->history(), structure.nd(), n_ic_, 1});
@@ -355,7 +356,8 @@ PolynomialModel WithNoiseModel(const IoData& data, const PolynomialOrders& order
 
 // Start 1: IV4 for the deterministic part, Hannan-Rissanen for the noise part.
 // Start 2: Steiglitz-McBride for F (structures without A), plain ARX for A.
-PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders, int which) {
+PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders, int which,
+                             const StopFlag* stop) {
   const int nu = orders.nu();
   Eigen::VectorXd a = Eigen::VectorXd::Ones(orders.na + 1);
   std::vector<Eigen::VectorXd> b(nu);
@@ -367,7 +369,8 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
     arx.nc = arx.nd = 0;
     std::fill(arx.nf.begin(), arx.nf.end(), 0);
     const PolynomialModel est =
-        (which == 0 && orders.na > 0) ? Iv4Start(data, arx) : EstimateArx(data, arx).model;
+        (which == 0 && orders.na > 0) ? Iv4Start(data, arx, stop)
+                                      : EstimateArx(data, arx, stop).model;
     a = est.a();
     for (int i = 0; i < nu; ++i) {
       b[i] = est.b(i);
@@ -384,7 +387,7 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
         f[i] = One();
         continue;
       }
-      const PolynomialModel est = Iv4Start(di, arx);
+      const PolynomialModel est = Iv4Start(di, arx, stop);
       Eigen::VectorXd fi = ReflectIntoUnitCircle(est.a(), 1e-3);
       Eigen::VectorXd bi = est.b();
       if (which == 1 && orders.nf[i] > 0) {
@@ -393,7 +396,7 @@ PolynomialModel InitialModel(const IoData& data, const PolynomialOrders& orders,
         const Eigen::VectorXd yi = di.outputs().col(0);
         for (int round = 0; round < 8; ++round) {
           const IoData filtered = IoData::Siso(Filter(One(), fi, ui), Filter(One(), fi, yi));
-          const PolynomialEstimate sm = EstimateArx(filtered, arx);
+          const PolynomialEstimate sm = EstimateArx(filtered, arx, stop);
           fi = ReflectIntoUnitCircle(sm.model.a(), 1e-3);
           bi = sm.model.b();
         }
@@ -424,7 +427,7 @@ class PemProblem final : public LevenbergMarquardtProblem {
       : n_ic_(options.initial_condition == InitialCondition::kEstimate
                   ? std::max(1, start.PredictorTransientOrder())
                   : 0),
-        p_(data, skip, start, n_ic_),
+        p_(data, skip, start, n_ic_, options.stop),
         model_(start),
         trial_(start),
         ic_(Eigen::VectorXd::Zero(n_ic_)),
@@ -517,6 +520,7 @@ LevenbergMarquardtOptions LmOptions(const PemOptions& options, bool check_rank) 
   // docs/performance.md) when the residuals at the optimum are coloured, as for any structure
   // below the true one; the secant second-order term halves the steps there.
   lm.secant_second_order = true;
+  lm.stop = options.stop;
   return lm;
 }
 
@@ -649,7 +653,7 @@ PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& order
   RequirePemInput(data, orders, options);
   const bool is_arx = orders.nc == 0 && orders.nd == 0 &&
                       std::all_of(orders.nf.begin(), orders.nf.end(), [](int v) { return v == 0; });
-  if (is_arx) return EstimateArx(data, orders);
+  if (is_arx) return EstimateArx(data, orders, options.stop);
 
   const Eigen::Index n = data.samples();
   const bool coarse = n > 2 * options.max_start_samples;
@@ -659,7 +663,7 @@ PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& order
   const Eigen::Index skip = SkipFor(options, orders.MaxLag());
 
   auto run_start = [&](int which) {
-    PolynomialModel start = InitialModel(start_data, orders, which);
+    PolynomialModel start = InitialModel(start_data, orders, which, options.stop);
     if (coarse) start = LevenbergMarquardt(start_data, start, options, skip, false).model;
     return LevenbergMarquardt(data, start, options, skip);
   };

@@ -69,6 +69,10 @@ struct PemOptions {
   Eigen::Index max_start_samples = 50000;
   // Roots of C, D and F are kept at modulus <= 1 - stability_margin.
   double stability_margin = 1e-6;
+  // Read before every minimiser iteration and once per block of samples in the starts' least
+  // squares and the Jacobian sums; when set the fit throws EstimationStopped
+  // (estimation_result.hpp). Null: never stopped.
+  const StopFlag* stop = nullptr;
 
   bool IsValid(std::string* error) const;
   // @throws std::invalid_argument with the first problem found.
@@ -77,15 +81,19 @@ struct PemOptions {
 
 // ARX A y = sum_i B_i u_i(t - nk_i) + e by least squares (QR, block-updated so memory stays
 // O(block x d)) on the samples t = MaxLag() .. N-1. @pre orders.nc == orders.nd == 0 and every
-// nf == 0. @throws std::invalid_argument on bad orders, a constant input, or ny != 1.
-PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders);
+// nf == 0. @throws std::invalid_argument on bad orders, a constant input, or ny != 1;
+// EstimationStopped when *stop is set (read once per block of 1024 rows).
+PolynomialEstimate EstimateArx(const IoData& data, const PolynomialOrders& orders,
+                               const StopFlag* stop = nullptr);
 
 // IV4 for the ARX structure (same preconditions): consistent B/A under coloured noise. The
-// covariance is the IV asymptotic one, lambda R_zp^-1 R_zz R_zp^-T.
-PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& orders);
+// covariance is the IV asymptotic one, lambda R_zp^-1 R_zz R_zp^-T. stop as for EstimateArx.
+PolynomialEstimate EstimateIv4(const IoData& data, const PolynomialOrders& orders,
+                               const StopFlag* stop = nullptr);
 
 // Prediction-error estimate of any polynomial structure. An ARX structure is solved directly by
-// EstimateArx. @throws std::invalid_argument on bad orders/options or a constant input.
+// EstimateArx. @throws std::invalid_argument on bad orders/options or a constant input;
+// EstimationStopped when *options.stop is set.
 PolynomialEstimate EstimatePem(const IoData& data, const PolynomialOrders& orders,
                                const PemOptions& options = {});
 

@@ -101,9 +101,11 @@ ModelFamily Family(std::string name, std::string usage, std::size_t count, Order
       throw std::invalid_argument("model '" + spec.text + "': " + e.what());
     }
   };
-  f.fit = [orders, iv4](const ModelSpec& spec, const IoData& est) {
+  f.fit = [orders, iv4](const ModelSpec& spec, const IoData& est, const StopFlag* stop) {
     const PolynomialOrders o = Repeat(orders(spec.orders), Inputs(est.nu()));
-    PolynomialEstimate e = iv4 ? EstimateIv4(est, o) : EstimatePem(est, o);
+    PemOptions pem;
+    pem.stop = stop;
+    PolynomialEstimate e = iv4 ? EstimateIv4(est, o, stop) : EstimatePem(est, o, pem);
     return FitResult{std::make_unique<FittedPolynomial>(std::move(e.model)), e.summary};
   };
   return f;

@@ -223,8 +223,9 @@ ModelFamily SubspaceFamily(bool pem) {
       throw std::invalid_argument("model '" + spec.text + "': " + e.what());
     }
   };
-  f.fit = [pem, usage](const ModelSpec& spec, const IoData& est) {
-    const SubspaceOptions o = SubspaceFromSpec(spec, usage);
+  f.fit = [pem, usage](const ModelSpec& spec, const IoData& est, const StopFlag* stop) {
+    SubspaceOptions o = SubspaceFromSpec(spec, usage);
+    o.stop = stop;
     if (!pem) {
       SubspaceResult r = EstimateSubspace(est.inputs(), est.outputs(), o, est.ts());
       return FitResult{std::make_unique<FittedStateSpace>(r.model,
@@ -234,7 +235,9 @@ ModelFamily SubspaceFamily(bool pem) {
                                r.message, 0, r.loss, r.loss)};
     }
     SubspaceResult start;
-    StateSpacePemResult r = EstimateStateSpacePem(est.inputs(), est.outputs(), o, {}, est.ts(),
+    StateSpacePemOptions refine;
+    refine.stop = stop;
+    StateSpacePemResult r = EstimateStateSpacePem(est.inputs(), est.outputs(), o, refine, est.ts(),
                                                   &start);
     return FitResult{std::make_unique<FittedStateSpace>(r.model,
                                                         "PEM(" + std::to_string(o.order) + ")",
@@ -270,8 +273,9 @@ ModelFamily HwFamily() {
                                   std::to_string(needed) + ")");
     }
   };
-  f.fit = [](const ModelSpec& spec, const IoData& est) {
-    const HammersteinWienerOptions o = HwFromSpec(spec);
+  f.fit = [](const ModelSpec& spec, const IoData& est, const StopFlag* stop) {
+    HammersteinWienerOptions o = HwFromSpec(spec);
+    o.stop = stop;
     HammersteinWienerResult r =
         EstimateHammersteinWiener(est.inputs().col(0), est.outputs().col(0), o, est.ts());
     return FitResult{std::make_unique<FittedHammersteinWiener>(r.model, r.summary.loss),

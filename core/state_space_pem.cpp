@@ -548,6 +548,7 @@ LevenbergMarquardtOptions LmOptions(const StateSpacePemOptions& options) {
   lm.function_tolerance_repeats = 2;
   lm.min_cost_scale = 1.0;
   lm.step_tolerance = 0.0;
+  lm.stop = options.stop;
   return lm;
 }
 

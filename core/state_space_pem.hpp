@@ -44,6 +44,9 @@ struct StateSpacePemOptions {
   // sensitivities of every local direction); false: always the direct pass. Both give the same
   // J'J and gradient but for rounding.
   bool modal_sensitivities = true;
+  // Read before every minimiser iteration: when set, the fit throws EstimationStopped
+  // (estimation_result.hpp). Null: never stopped.
+  const StopFlag* stop = nullptr;
   bool Validate(std::string* error) const;
 };
 
@@ -65,6 +68,7 @@ StateSpacePemResult RefineStateSpacePem(const StateSpaceModel& initial, const Ei
 
 // ssest: subspace estimate of order subspace.order (with subspace.feedthrough deciding D),
 // then RefineStateSpacePem. The subspace result is returned through *start when not null.
+// subspace.stop and options.stop are read by their own stages.
 StateSpacePemResult EstimateStateSpacePem(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
                                           const SubspaceOptions& subspace,
                                           StateSpacePemOptions options = {}, double ts = 1.0,

@@ -173,7 +173,7 @@ Index OrderFromGap(const VectorXd& sv, Index max_order) {
 // rank decision is the full QR's). @pre A stable.
 void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
                       const MatrixXd& yt, bool with_d, bool with_x0, MatrixXd* b, MatrixXd* d,
-                      VectorXd* x0) {
+                      VectorXd* x0, const StopFlag* stop) {
   const Index n = a.rows();
   const Index m = ut.rows();
   const Index l = yt.rows();
@@ -189,6 +189,7 @@ void LeastSquaresBdx0(const MatrixXd& a, const MatrixXd& c, const MatrixXd& ut,
   MatrixXd w = MatrixXd::Zero(p + 1 + kBlockRows, p + 1);
   Index fill = p + 1;  // rows 0..p hold the triangular factor so far
   const auto reduce = [&]() {
+    ThrowIfStopped(stop);
     Eigen::Ref<MatrixXd> stacked(w.topRows(fill));
     const Eigen::HouseholderQR<Eigen::Ref<MatrixXd>> qr(stacked);
     w.topRows(p + 1).triangularView<Eigen::StrictlyLower>().setZero();
@@ -358,7 +359,9 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   const Index ps = ms + ls;  // rows of Wp
 
   bool used_qr = false;
+  ThrowIfStopped(options.stop);
   const MatrixXd lfac = CompressHankel(ut, yt, s, j, &used_qr);
+  ThrowIfStopped(options.stop);
   // Blocks of L: rows/cols [Uf | Up | Yp | Yf].
   const MatrixXd l_pp = lfac.block(ms, ms, ps, ps);            // Wp on Q2, Q3
   const MatrixXd l_fp = lfac.block(2 * ms + ls, ms, ls, ps);   // Yf on Q2, Q3
@@ -389,7 +392,9 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
       break;
     }
   }
+  ThrowIfStopped(options.stop);
   Eigen::JacobiSVD<MatrixXd> svd(weighted, Eigen::ComputeThinU);
+  ThrowIfStopped(options.stop);
   result.singular_values = svd.singularValues();
 
   Index n = options.order;
@@ -424,6 +429,7 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   {
     MatrixXd h;
     for (Index t0 = 0; t0 < j; t0 += kChunk) {
+      ThrowIfStopped(options.stop);
       const Index cols = std::min(kChunk, j - t0);
       FillHankel(ut, yt, s, t0, cols, &h);
       xh.middleCols(t0, cols).noalias() = t_state * h.middleRows(ms, ps);
@@ -452,6 +458,7 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
         PseudoInverse(gamma.topRows(ls - l)) * theta.rightCols(theta.cols() - n_ufm);
     MatrixXd h;
     for (Index t0 = 0; t0 < j; t0 += kChunk) {
+      ThrowIfStopped(options.stop);
       const Index cols = std::min(kChunk, j - t0);
       FillHankel(ut, yt, s, t0, cols, &h);
       auto out = xh_next.middleCols(t0, cols);
@@ -468,7 +475,8 @@ SubspaceResult EstimateSubspace(const MatrixXd& u, const MatrixXd& y,
   VectorXd x0 = VectorXd::Zero(n);
   const bool stable = SpectralRadius(a) < 1.0 - 1e-9;
   if (stable) {
-    LeastSquaresBdx0(a, c, ut, yt, options.feedthrough, options.estimate_x0, &b, &d, &x0);
+    LeastSquaresBdx0(a, c, ut, yt, options.feedthrough, options.estimate_x0, &b, &d, &x0,
+                     options.stop);
   } else {
     // State-sequence regression: [Xh+ - A Xh; y - C Xh] = [B; D] u.
     MatrixXd lhs(n + l, j);

@@ -31,6 +31,7 @@
 
 #include <Eigen/Core>
 
+#include "core/estimation_result.hpp"
 #include "core/state_space_model.hpp"
 
 namespace rigloop::core {
@@ -54,6 +55,11 @@ struct SubspaceOptions {
   // into the disc (lambda -> 1/conj(lambda)); Maciejowski's Gamma^+ [Gamma_down; 0] was tried
   // and found far more biased on wh2009.
   bool enforce_stability = true;
+  // Read between the passes (the Hankel Gram matrix, its compression, the SVD, each chunk of
+  // the state sequences, each block of the B, D, x0 regression): when set, the estimate throws
+  // EstimationStopped (estimation_result.hpp). A single decomposition is not interrupted. Null:
+  // never stopped.
+  const StopFlag* stop = nullptr;
 
   // False with a message naming the field when an option is negative.
   bool Validate(std::string* error) const;

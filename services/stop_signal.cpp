@@ -46,6 +46,7 @@ void InstallStopHandlers() {
 }
 
 bool StopRequested() { return g_stop.load(); }
+const std::atomic<bool>* StopRequestFlag() { return &g_stop; }
 void RequestStop() { g_stop.store(true); }
 void ResetStop() { g_stop.store(false); }
 

@@ -3,6 +3,7 @@
 // `rigloop identify`, a long replay in `rigloop simulate`) asks to exit at once instead.
 #pragma once
 
+#include <atomic>
 #include <string>
 
 namespace rigloop::services {
@@ -21,6 +22,9 @@ void ClearPendingTempFile();
 void InstallStopHandlers();
 // True once SIGINT or SIGTERM arrived, or RequestStop() was called.
 bool StopRequested();
+// The flag itself, for what polls it from inside a long computation (a campaign's in-process
+// fits: core::ModelSelectionOptions::stop). Set exactly when StopRequested() is true.
+const std::atomic<bool>* StopRequestFlag();
 // Asks every run() loop of this process to stop (tests, composed nodes).
 void RequestStop();
 // Clears the flag (tests that run several nodes in sequence in one process).

@@ -4,3 +4,5 @@ rigloop_add_unit_test(model_spec_test SOURCES model_spec_test.cpp DEPS rigloop_c
                       LABELS unit TIMEOUT 30)
 rigloop_add_unit_test(model_selection_test SOURCES model_selection_test.cpp DEPS rigloop_core
                       LABELS unit TIMEOUT 120)
+rigloop_add_unit_test(estimation_stop_test SOURCES estimation_stop_test.cpp DEPS rigloop_core
+                      LABELS unit TIMEOUT 300)

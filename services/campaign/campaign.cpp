@@ -168,10 +168,24 @@ void RequireFittableCandidates(const CampaignSettings& settings, double sample_r
   const auto samples =
       static_cast<Eigen::Index>(std::lround(settings.excitation.duration_s * sample_rate_hz));
   const auto estimation = static_cast<Eigen::Index>(settings.estimation_fraction * samples);
+  std::vector<core::ModelSpec> specs;
   try {
-    (void)core::CheckModelSpecs(settings.candidates, core::DataShape{estimation, 1, 1});
+    specs = core::CheckModelSpecs(settings.candidates, core::DataShape{estimation, 1, 1});
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("candidates: " + std::string(e.what()));
+  }
+  for (const core::ModelSpec& spec : specs) {
+    // The polynomial families' orders are counts of coefficients but for the delay (last).
+    if (core::FindModelFamily(spec).order_count == 0) continue;
+    Eigen::Index parameters = 0;
+    for (std::size_t i = 0; i + 1 < spec.orders.size(); ++i) parameters += spec.orders[i];
+    if (parameters * kMinSamplesPerParameter > estimation) {
+      throw std::invalid_argument(
+          "candidates: model '" + spec.text + "' has " + std::to_string(parameters) +
+          " parameters, more than 1/" + std::to_string(kMinSamplesPerParameter) + " of the " +
+          std::to_string(estimation) + " estimation samples of the identification run (at most " +
+          std::to_string(estimation / kMinSamplesPerParameter) + ")");
+    }
   }
 }
 
@@ -667,6 +681,10 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
   } catch (const Stopped& e) {
     result.outcome = CampaignOutcome::kStopped;
     result.message = std::string("stopped by SIGINT/SIGTERM ") + e.what();
+  } catch (const IdentificationStopped& e) {
+    result.outcome = CampaignOutcome::kStopped;
+    result.message = std::string("stopped by SIGINT/SIGTERM ") + e.what() +
+                     "; continue it with --resume";
   } catch (const std::exception& e) {
     result.outcome = CampaignOutcome::kFailed;
     result.message = e.what();

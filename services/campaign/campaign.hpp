@@ -218,9 +218,20 @@ double IdentificationMemoryBytes(const CampaignSettings& settings, double sample
 // @throws std::invalid_argument "identification.duration_s = 1e+05 s is beyond the 600 s bound:
 //         102400000 samples at 1024 Hz would take about 78 GB ..." when the settings exceed it.
 void RequireWithinBounds(const CampaignSettings& settings, double sample_rate_hz);
+// A polynomial candidate may have at most one parameter per this many estimation samples. The
+// estimators' own bound (about two samples per parameter) lets arx:4000,4000,1 through on the
+// default 30 s run (8000 parameters, 21504 samples): a QR least squares of hours whose every block
+// of 1024 rows costs about 2 (d + 1024) d^2 flops (minutes), too long for a stop request to be
+// seen between blocks. Ten samples per parameter is the usual least for a meaningful fit, and
+// bounds a block on the default run to about 4 s at d = 2150.
+inline constexpr Eigen::Index kMinSamplesPerParameter = 10;
+
 // Every candidate spec checked against the estimation range of the identification run it will be
-// fitted on (duration_s x rate x estimation_fraction samples), before anything is played.
-// @throws std::invalid_argument "candidates: model 'arx:400,400,1': ... too large for the data".
+// fitted on (duration_s x rate x estimation_fraction samples), before anything is played, and
+// each polynomial one against kMinSamplesPerParameter.
+// @throws std::invalid_argument "candidates: model 'arx:400,400,1': ... too large for the data",
+//         "candidates: model 'arx:4000,4000,1' has 8000 parameters, more than 1/10 of the 21504
+//         estimation samples of the identification run (at most 2150)".
 void RequireFittableCandidates(const CampaignSettings& settings, double sample_rate_hz);
 
 // The identification run's drive on a rig of `sample_rate_hz` and `limits`: the settings'

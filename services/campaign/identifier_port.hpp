@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -69,11 +70,18 @@ struct IdentificationOutcome {
   std::string error;
 };
 
+// A stop request (SIGINT/SIGTERM) ended the fit before a model was chosen.
+class IdentificationStopped : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class IdentifierPort {
  public:
   virtual ~IdentifierPort() = default;
   // @throws std::invalid_argument for a malformed job (bad spec, ranges, data);
-  //         std::runtime_error if the identifier cannot be reached.
+  //         std::runtime_error if the identifier cannot be reached; IdentificationStopped when
+  //         a stop request ended the fit.
   virtual IdentificationOutcome Identify(const IdentificationJob& job) = 0;
 };
 

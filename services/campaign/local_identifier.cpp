@@ -83,9 +83,16 @@ IdentificationOutcome LocalIdentifier::Identify(const IdentificationJob& job) {
       core::IoData::Siso(job.input, job.output, job.sample_period_s).Detrended(detrend);
   core::ModelSelectionOptions options;
   options.scoring = core::InitialState::kZero;
+  options.stop = stop_;
   const core::ModelSelection selection =
       core::SelectModel(job.candidates, all.Range(job.estimation_begin, est_end),
                         all.Range(job.validation_begin, val_end), options);
+  if (selection.stopped) {
+    throw IdentificationStopped("while " + selection.candidates.back().spec.text +
+                                " was fitted (candidate " +
+                                std::to_string(selection.candidates.size()) + " of " +
+                                std::to_string(job.candidates.size()) + ")");
+  }
 
   IdentificationOutcome outcome;
   for (const core::CandidateFit& c : selection.candidates) {

@@ -5,15 +5,25 @@
 // simulation fit, the chosen model the best one that did not fail.
 #pragma once
 
+#include <atomic>
+
 #include "services/campaign/identifier_port.hpp"
 
 namespace rigloop::services {
 
 class LocalIdentifier final : public IdentifierPort {
  public:
-  // @throws std::invalid_argument for a malformed job (spec, ranges, data). A candidate whose
+  // `stop` (may be null; StopRequestFlag() in a command) is read inside the estimators' long
+  // loops (core::ModelSelectionOptions::stop), so a signal ends even a huge fit promptly.
+  explicit LocalIdentifier(const std::atomic<bool>* stop = nullptr) : stop_(stop) {}
+
+  // @throws std::invalid_argument for a malformed job (spec, ranges, data);
+  //         IdentificationStopped when *stop was set during the fit. A candidate whose
   //         estimator fails is reported with status "failed" and its message; the others go on.
   IdentificationOutcome Identify(const IdentificationJob& job) override;
+
+ private:
+  const std::atomic<bool>* stop_;
 };
 
 }  // namespace rigloop::services

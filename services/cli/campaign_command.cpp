@@ -369,7 +369,7 @@ int RunCampaign(CampaignCliOptions options) {
   if (options.mode == "in-process") {
     rig_sim::Msp25Rig rig(rig_config);
     PlantRigPort rig_port(rig, "msp25-sim");
-    LocalIdentifier identifier;
+    LocalIdentifier identifier(StopRequestFlag());
     CampaignRunner runner(rig_port, identifier, settings);
     if (given_model) runner.UseModel(*given_model);
     CampaignDirectory directory(dir, reference.sample_rate_hz, &std::cerr);

@@ -135,7 +135,8 @@ int RunStandin(const StandinCliOptions& options) {
 int RunIdentifier(const IdentifierOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop identifier"));
   LogStart(participant, "identifier");
-  IdentifierNode node(participant, std::make_unique<LocalIdentifier>(), Logger("identifier"));
+  IdentifierNode node(participant, std::make_unique<LocalIdentifier>(StopRequestFlag()),
+                      Logger("identifier"));
   node.Run();
   return 0;
 }

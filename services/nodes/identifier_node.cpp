@@ -60,6 +60,10 @@ bool IdentifierNode::ServeOne(std::chrono::milliseconds timeout) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       log_->info("identified in {:.2f} s; chosen: {}", seconds,
                  outcome.chosen >= 0 ? outcome.models[outcome.chosen].spec : "none");
+    } catch (const IdentificationStopped& e) {
+      // Stopping: no answer (the campaign is stopping too, and a resumed one asks again).
+      log_->info("identification stopped {}", e.what());
+      return false;
     } catch (const MessageRejected& e) {
       log_->warn("rejected identification request: {}", e.what());
       outcome.error = e.what();
