@@ -188,21 +188,35 @@ TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) 
   EXPECT_EQ(ParseError("controlled: body.front.acceleration\n"),
             "m.yaml: controlled: expected a list of channel names, got 'body.front.acceleration' "
             "(line 1)");
-  EXPECT_EQ(ParseError("correction:\n  gain: 3\n"), "m.yaml: correction: gain must lie in (0, 2)");
+  EXPECT_EQ(ParseError("correction:\n  gain: 3\n"),
+            "m.yaml: correction: gain must lie in (0, 2) (line 2)");
   EXPECT_NE(ParseError("correction:\n  learning:\n    mode: secant\n")
                 .find("unknown learning mode 'secant' (none | broyden | least_squares)"),
             std::string::npos);
   EXPECT_EQ(ParseError("correction:\n  learning:\n    step_gain: 0\n"),
-            "m.yaml: correction: learning.step_gain must lie in (0, 1]");
+            "m.yaml: correction: learning.step_gain must lie in (0, 1] (line 3)");
   EXPECT_NE(ParseError("correction:\n  learning:\n    origin: drifting\n")
                 .find("unknown learning origin 'drifting' (none | always | auto)"),
             std::string::npos);
   EXPECT_EQ(ParseError("method: ss\norders: []\n"),
-            "m.yaml: orders: no state-space order given for method ss");
+            "m.yaml: orders: no state-space order given for method ss (line 2)");
   EXPECT_EQ(ParseError("frf:\n  coherence_threshold: 1\n"),
-            "m.yaml: frf.coherence_threshold must lie in (0, 1)");
+            "m.yaml: frf.coherence_threshold must lie in (0, 1) (line 2)");
   EXPECT_NE(ParseError("noise_seed: 1\nnoise_seed: 2\n").find("duplicate key 'noise_seed'"),
             std::string::npos);
+  // Values out of range name the key's line too, the rig-independent checks of the settings
+  // and of the excitation included (they were met only with the rig, naming neither).
+  EXPECT_EQ(ParseError("noise_seed: 1\nidentification:\n  corner_hz: 0\n"),
+            "m.yaml: identification: corner_hz must be > 0 (line 3)");
+  EXPECT_EQ(ParseError("identification:\n  low_band_hz: -2\n"),
+            "m.yaml: low_band_hz must be >= 0 (line 2)");
+  EXPECT_EQ(ParseError("identification:\n  low_band_hz: 5\n  low_band_decimation: 1\n"),
+            "m.yaml: low_band_decimation must be >= 2 (line 3)");
+  EXPECT_NE(ParseError("frf:\n  overlap: 1.5\n").find("(line 2)"), std::string::npos)
+      << ParseError("frf:\n  overlap: 1.5\n");
+  EXPECT_NE(ParseError("identification:\n  level_m: -1\n").find("level_m"), std::string::npos);
+  EXPECT_NE(ParseError("identification:\n  level_m: -1\n").find("(line 2)"), std::string::npos)
+      << ParseError("identification:\n  level_m: -1\n");
   // [] is the rig's default, and frf needs no orders.
   EXPECT_EQ(ParseError("method: frf\norders: []\ndrives: []\n"), "(no error)");
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 #include "services/config/yaml_keys.hpp"
 
@@ -290,20 +291,35 @@ MultiChannelCampaignConfig ParseMultiChannelCampaignConfig(const std::string& ya
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(source + ": " + e.what());
   }
+  // Every check that does not need the rig, here so that it names the file and the key's line
+  // (a value out of range was "correction: gain must ..." without either).
+  const auto refuse = [&](const std::string& error) {
+    throw std::invalid_argument(source + ": " + WithKeyLine(root, error));
+  };
   std::string error;
-  if (!config.settings.correction.Validate(&error)) {
-    throw std::invalid_argument(source + ": correction: " + error);
-  }
-  if (!config.settings.welch.Validate(&error)) {
-    throw std::invalid_argument(source + ": frf: " + error);
-  }
+  if (!config.settings.correction.Validate(&error)) refuse("correction: " + error);
+  if (!config.settings.welch.Validate(&error)) refuse("frf: " + error);
   if (!(config.settings.coherence_threshold > 0 && config.settings.coherence_threshold < 1)) {
-    throw std::invalid_argument(source + ": frf.coherence_threshold must lie in (0, 1)");
+    refuse("frf.coherence_threshold must lie in (0, 1)");
   }
   if (config.settings.method != MultiChannelMethod::kFrf && config.settings.orders.empty()) {
-    throw std::invalid_argument(source + ": orders: no state-space order given for method " +
-                                ToString(config.settings.method));
+    refuse("orders: no state-space order given for method " + ToString(config.settings.method));
   }
+  // The rest of the settings' own checks, with the controlled channels (the rig's when none are
+  // named) stood in for; their names are the settings' fields, mapped to the file's sections.
+  MultiChannelCampaignSettings checked = config.settings;
+  if (checked.controlled.empty()) checked.controlled = {"the rig's"};
+  if (!checked.Validate(&error)) {
+    const std::string_view shape = "excitation_shape: ";
+    if (error.compare(0, shape.size(), shape) == 0) {
+      error = "identification: " + error.substr(shape.size());
+    }
+    refuse(error);
+  }
+  // The excitation's rate-independent checks (the campaign checks the rest at the rig's rate).
+  correction::ExcitationOptions excitation = config.settings.excitation;
+  excitation.sample_rate_hz = 1e9;
+  if (!excitation.Validate(&error)) refuse("identification: " + error);
   return config;
 }
 

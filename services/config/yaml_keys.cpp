@@ -3,6 +3,8 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace rigloop::services {
 namespace {
@@ -53,6 +55,19 @@ void Check(const YAML::Node& node, const std::string& prefix, int depth, int& vi
   }
 }
 
+// Every scalar key of the file, dotted ("correction.safety.policy"), with its 1-based line.
+void KeyLines(const YAML::Node& node, const std::string& prefix,
+              std::vector<std::pair<std::string, int>>* out) {
+  for (const auto& entry : node) {
+    const std::string key = prefix + entry.first.as<std::string>();
+    if (entry.second.IsMap()) {
+      KeyLines(entry.second, key + ".", out);
+    } else {
+      out->emplace_back(key, entry.first.Mark().line + 1);
+    }
+  }
+}
+
 }  // namespace
 
 void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix) {
@@ -78,6 +93,35 @@ void BadSetting(const YAML::Node& node, const std::string& key, const std::strin
   }
   out << " (line " << node.Mark().line + 1 << ")";
   throw std::invalid_argument(out.str());
+}
+
+std::string WithKeyLine(const YAML::Node& root, const std::string& error) {
+  std::string section;  // "correction: safety: taper_s ..." -> "correction.safety"
+  std::string rest = error;
+  for (std::size_t colon = rest.find(": ");
+       colon != std::string::npos && rest.find(' ') == colon + 1; colon = rest.find(": ")) {
+    if (!section.empty()) section += '.';
+    section.append(rest, 0, colon);
+    rest = rest.substr(colon + 2);
+  }
+  const std::string field = rest.substr(0, rest.find(' '));
+  if (field.empty()) return error;
+  std::vector<std::pair<std::string, int>> keys;
+  KeyLines(root, "", &keys);
+  int line = 0;
+  int matches = 0;
+  for (const auto& key_line : keys) {
+    const std::string& key = key_line.first;
+    const bool named = key == field || (key.size() > field.size() &&
+                                        key.compare(key.size() - field.size(), field.size(),
+                                                    field) == 0 &&
+                                        key[key.size() - field.size() - 1] == '.');
+    if (named && (section.empty() || key.compare(0, section.size() + 1, section + ".") == 0)) {
+      line = key_line.second;
+      ++matches;
+    }
+  }
+  return matches == 1 ? error + " (line " + std::to_string(line) + ")" : error;
 }
 
 }  // namespace rigloop::services

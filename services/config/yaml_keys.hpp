@@ -25,6 +25,13 @@ YAML::Node ParseYaml(const std::string& text);
 [[noreturn]] void BadSetting(const YAML::Node& node, const std::string& key,
                              const std::string& what);
 
+// A settings check's message with the line of the key it names: Validate() messages name a
+// field by its own name, after the section for some ("correction: tolerance_percent must be
+// ...", "estimation_fraction must ..."); the key of the document `root` whose dotted name ends
+// with that field (in that section) gives the line, which every other settings error states.
+// Returns the message with " (line N)", or unchanged when no key or more than one matches.
+std::string WithKeyLine(const YAML::Node& root, const std::string& error);
+
 // The scalar `node` as a T. @throws std::invalid_argument "<key>: expected <expected>, ..." by
 // BadSetting for a map, a list or a scalar yaml-cpp cannot convert.
 template <typename T>
