@@ -4,7 +4,8 @@
 // campaign --resume` does (a fresh rig, the resume point read from session_state.txt and
 // identification.csv at 17 digits, the model fitted again from it), ends with the summary.json
 // of an uninterrupted campaign: every field bit for bit but wall_time_s; history.csv and
-// drive_final.csv byte for byte. Through the executable: SIGINT, then --resume, the same.
+// drive_final.csv byte for byte; also with learning.noise residual and learning.prior measured.
+// Through the executable: SIGINT, then --resume, the same.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -141,6 +142,27 @@ TEST_F(MultiChannelResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitF
           << file << " after " << stop_after;
     }
   }
+}
+
+// learning.noise residual and learning.prior measured (not the defaults): the residual's sums
+// (session state /4: the summed response power) travel in session_state.txt and the measured
+// prior is the refitted model's distance from the identification H1 again, so a campaign stopped
+// after iteration 1 and resumed ends with the uninterrupted one's summary bit for bit.
+TEST_F(MultiChannelResume, ResidualNoiseAndMeasuredPriorResumeBitForBit) {
+  settings_.correction.learning.noise = correction::MatrixLearningNoise::kResidual;
+  settings_.correction.learning.prior = correction::MatrixLearningPrior::kMeasured;
+  const std::string root = rigloop::testing::TempDir("mc_resume_learning");
+  const std::string whole = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(whole.empty());
+  const std::string resumed = Campaign(root + "/after_1", 1);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << resumed;
+  for (const char* file : {"history.csv", "drive_final.csv", "iterations/004_drive.csv"}) {
+    EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(root + "/after_1/" + file)) << file;
+  }
+  // The options were in force: the state names them.
+  const std::string state = ReadText(root + "/after_1/session_state.txt");
+  EXPECT_NE(state.find("\noptions.learning.noise residual\n"), std::string::npos) << state;
+  EXPECT_NE(state.find("\noptions.learning.prior measured\n"), std::string::npos);
 }
 
 // A recorded identification run that is not this campaign's excitation (another seed) is
