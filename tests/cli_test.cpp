@@ -1,7 +1,12 @@
 // The rigloop command line: --version, --help, one-line errors with exit code 2, and the
 // `dds ping` / `dds echo` round trip between two processes (domain 43), kept apart from another
 // partition's echo on the same domain and rig id.
+#include <fcntl.h>
+#include <grp.h>
 #include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -237,6 +242,93 @@ std::string WriteText(const std::string& path, const std::string& text) {
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Runs argv as user and group 65534 (nobody), stdout and stderr captured, for at most 120 s.
+// @pre running as root (the test skips otherwise).
+rigloop::testing::ProcessResult RunAsNobody(const std::vector<std::string>& argv,
+                                            const std::string& scratch) {
+  const std::string out_path = scratch + "/nobody.out", err_path = scratch + "/nobody.err";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (out < 0 || err < 0 || ::dup2(out, 1) < 0 || ::dup2(err, 2) < 0) ::_exit(126);
+    if (::setgroups(0, nullptr) != 0 || ::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(126);
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execv(args[0], args.data());
+    ::_exit(127);
+  }
+  rigloop::testing::ProcessResult r;
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      r.timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (!r.timed_out && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+  std::ifstream out(out_path), err(err_path);
+  r.out.assign(std::istreambuf_iterator<char>(out), std::istreambuf_iterator<char>());
+  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
+  std::filesystem::remove(out_path);
+  std::filesystem::remove(err_path);
+  return r;
+}
+
+// Output files go through a temporary file and a rename; in a sticky directory (mode 1777, as
+// /tmp) the rename over another user's file fails with EPERM, which came after the work (exit 1,
+// "cannot rename ..."). Now: one line naming the option, the owner and the directory, exit 2,
+// before the work, the file as it was and no temporary file. A directory the user cannot write
+// is refused the same way. As another user: needs root (permissions do not bite root itself).
+TEST(Cli, AnotherUsersFileInAStickyDirectoryIsRefusedFirst) {
+  if (::geteuid() != 0) {
+    GTEST_SKIP() << "needs root to run rigloop as a second user (uid 65534)";
+  }
+  const std::string dir = rigloop::testing::TempDir("cli_sticky");
+  ASSERT_EQ(::chmod(dir.c_str(), 0755), 0);
+  const std::string sticky = dir + "/sticky";
+  std::filesystem::create_directory(sticky);
+  ASSERT_EQ(::chmod(sticky.c_str(), 01777), 0);
+  const std::string input = WriteText(sticky + "/in.csv", "t,u\n0,1\n0.001,2\n");
+  const std::string kept = WriteText(sticky + "/kept.csv", "root's file\n");
+  ASSERT_EQ(::chmod(input.c_str(), 0644), 0);
+  ASSERT_EQ(::chmod(kept.c_str(), 0644), 0);
+  const std::string exe = RigloopExecutable();
+  const std::string refusal =
+      ": cannot replace it: it belongs to user 0 and " + sticky +
+      " is sticky (only a file's owner may replace it there)";
+  ExpectBadInput(RunAsNobody({exe, "convert", input, kept}, dir), "OUT " + kept + refusal);
+  ExpectBadInput(RunAsNobody({exe, "reference", "--duration", "5", "--out", kept}, dir),
+                 "--out " + kept + refusal);
+  EXPECT_EQ(ReadText(kept), "root's file\n");
+  // A file of its own there it may replace (nothing else changed: the check is the owner's).
+  const rigloop::testing::ProcessResult own =
+      RunAsNobody({exe, "convert", input, sticky + "/own.csv"}, dir);
+  EXPECT_EQ(own.exit_code, 0) << own.err;
+  const rigloop::testing::ProcessResult again =
+      RunAsNobody({exe, "convert", input, sticky + "/own.csv"}, dir);
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  // A directory it cannot write at all.
+  const std::string closed = dir + "/closed";
+  std::filesystem::create_directory(closed);
+  ASSERT_EQ(::chmod(closed.c_str(), 0755), 0);
+  ExpectBadInput(RunAsNobody({exe, "convert", input, closed + "/out.csv"}, dir),
+                 "OUT " + closed + "/out.csv: cannot write into " + closed +
+                     " (Permission denied)");
+  // Nothing half-written: no temporary file anywhere.
+  for (const std::string& d : {sticky, closed}) {
+    for (const auto& entry : std::filesystem::directory_iterator(d)) {
+      EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos)
+          << entry.path();
+    }
+  }
 }
 
 // An output path that is a directory, or under a file, was found only when the result was

@@ -1,5 +1,6 @@
 #include "services/io/output_path.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -26,6 +27,20 @@ void RequireWritableFile(const std::string& option, const std::string& path) {
   if (::access(dir.c_str(), W_OK) != 0) {
     throw std::invalid_argument(named + ": cannot write into " + dir.string() + " (" +
                                 std::strerror(errno) + ")");
+  }
+  // In a sticky directory (mode 1777, as /tmp) a file may be replaced only by its owner or the
+  // directory's: the rename that ends the atomic write would fail with EPERM after the work.
+  // (root may replace any file: CAP_FOWNER.)
+  struct stat dir_stat {};
+  struct stat file_stat {};
+  if (::stat(dir.c_str(), &dir_stat) == 0 && (dir_stat.st_mode & S_ISVTX) != 0 &&
+      ::lstat(path.c_str(), &file_stat) == 0) {
+    const uid_t me = ::geteuid();
+    if (me != 0 && file_stat.st_uid != me && dir_stat.st_uid != me) {
+      throw std::invalid_argument(named + ": cannot replace it: it belongs to user " +
+                                  std::to_string(file_stat.st_uid) + " and " + dir.string() +
+                                  " is sticky (only a file's owner may replace it there)");
+    }
   }
   // The file is written as "<name>.tmp.<pid>.<n>" and renamed (atomic_file): that name must fit
   // the directory's limit too, or the write would fail after the work. 27 bytes: ".tmp." and two

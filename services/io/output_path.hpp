@@ -7,9 +7,10 @@
 namespace rigloop::services::io {
 
 // Checks, before any work, that WriteFileAtomically (atomic_file.hpp) can write `path`: its
-// directory exists and is writable and `path` is not a directory. A command calls it on its
-// output before it reads, fits or plays anything, so a bad --out costs nothing and leaves
-// nothing. `option` names the path in the message ("--out").
+// directory exists and is writable, `path` is not a directory, and not another user's file in a
+// sticky directory (/tmp-like, mode 1777: the final rename would fail with EPERM). A command
+// calls it on its output before it reads, fits or plays anything, so a bad --out costs nothing
+// and leaves nothing. `option` names the path in the message ("--out").
 // @throws std::invalid_argument "--out /tmp: is a directory, not a file" or "--out a/b.csv:
 // cannot write into a (no such directory)".
 void RequireWritableFile(const std::string& option, const std::string& path);
