@@ -21,6 +21,7 @@
 #include "services/nodes/corrector_node.hpp"
 #include "services/nodes/identifier_node.hpp"
 #include "services/nodes/rig_sim_node.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
