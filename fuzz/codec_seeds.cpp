@@ -1,5 +1,6 @@
 // Writes the seed corpora of the binary-format fuzz targets: valid DDS messages, serialised as
-// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), and a session state file.
+// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), and the two session state
+// files (one channel, several channels).
 // Run by hand after a message type or the state format changes:
 //   build-sanitize/fuzz/codec_seeds fuzz/corpus
 #include <cstdint>
@@ -12,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "correction/correction_session.hpp"
+#include "correction/multi_channel_session.hpp"
 #include "fuzz/cdr_input.hpp"
 #include "services/messages/campaign_codec.hpp"
 #include "services/messages/identification_codec.hpp"
@@ -212,5 +214,35 @@ int main(int argc, char** argv) {
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));
+
+  // A multi-channel campaign's state (rigloop.multi_channel_session/4): two drives, two
+  // controlled channels, least-squares learning with the /4 prior and noise options away from
+  // their defaults and one pair's sums.
+  correction::MultiChannelSessionState multi_state;
+  multi_state.sample_rate_hz = 1024;
+  multi_state.reference = Eigen::MatrixXd(4, 2);
+  multi_state.reference << Ramp(4), -Ramp(4);
+  multi_state.drives = {{"front.drive", info.limits}, {"rear.drive", info.limits}};
+  multi_state.controlled = {"front.displacement", "rear.displacement"};
+  multi_state.options.learning.mode = correction::MatrixLearningMode::kLeastSquares;
+  multi_state.options.learning.prior = correction::MatrixLearningPrior::kMeasured;
+  multi_state.options.learning.noise = correction::MatrixLearningNoise::kResidual;
+  multi_state.pending.index = 1;
+  multi_state.pending.drive_m = multi_state.reference * 0.9;
+  multi_state.pending.gain = 1.0;
+  multi_state.pending.scale = {1.0, 1.0};
+  multi_state.best_index = 0;
+  multi_state.best_error_percent = 2.5;
+  multi_state.best_channel_percent = {2.0, 3.0};
+  multi_state.best_drive_m = multi_state.reference;
+  multi_state.best_error = multi_state.reference * 0.01;
+  multi_state.learned.pairs = 1;
+  multi_state.learned.uu = Eigen::MatrixXcd::Constant(3, 4, {1e-6, 0.0});
+  multi_state.learned.yu = Eigen::MatrixXcd::Constant(3, 4, {2e-6, -1e-6});
+  multi_state.learned.yy = Eigen::MatrixXd::Constant(3, 2, 4e-6);
+  multi_state.learned.noise = Eigen::VectorXd::Constant(2, 1e-12);
+  const std::string multi_text = correction::SerializeMultiChannelState(multi_state);
+  Write(root / "session_state_fuzz", "multi_channel_state",
+        std::vector<std::uint8_t>(multi_text.begin(), multi_text.end()));
   return 0;
 }
