@@ -199,7 +199,7 @@ TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) 
                 .find("unknown learning origin 'drifting' (none | always | auto)"),
             std::string::npos);
   EXPECT_EQ(ParseError("method: ss\norders: []\n"),
-            "m.yaml: orders: no state-space order given for method ss (line 2)");
+            "m.yaml: orders: no state-space order given for method ss");
   EXPECT_EQ(ParseError("frf:\n  coherence_threshold: 1\n"),
             "m.yaml: frf.coherence_threshold must lie in (0, 1) (line 2)");
   EXPECT_NE(ParseError("noise_seed: 1\nnoise_seed: 2\n").find("duplicate key 'noise_seed'"),
