@@ -29,6 +29,7 @@
 #include "services/io/output_path.hpp"
 #include "services/io/time_history.hpp"
 #include "services/io/units.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -46,6 +47,7 @@ struct ConvertOptions {
 };
 
 int RunConvert(const ConvertOptions& o) {
+  ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   io::RequireWritableFile("OUT", o.out);  // before IN is read
   const io::TimeHistoryFormat from = io::TimeHistoryFormatFromString(o.from);
   io::TimeHistoryWriteOptions write;

@@ -17,6 +17,7 @@
 #include "services/campaign/reference_csv.hpp"
 #include "services/cli/commands.hpp"
 #include "services/io/output_path.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -93,6 +94,7 @@ void CheckReferenceOptions(const ReferenceCliOptions& o) {
 }
 
 int RunReference(const ReferenceCliOptions& o) {
+  ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
   if (o.kind != "road" && o.kind != "sweep") {
     throw std::invalid_argument("unknown reference kind '" + o.kind + "' (expected road or sweep)");
   }

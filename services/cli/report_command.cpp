@@ -10,6 +10,7 @@
 #include "services/io/output_path.hpp"
 #include "services/report/campaign_report.hpp"
 #include "services/report/multi_channel_report.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 
@@ -28,6 +29,7 @@ void RegisterReportCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("DIR", options->dir, "Campaign directory")->required();
   cmd->add_option("--out", options->out, "Output file (default DIR/report.html)");
   cmd->callback([options, &context] {
+    ExitAtOnceOnStop();  // nothing here polls a stop flag: SIGINT/SIGTERM end it at once
     if (!options->out.empty()) io::RequireWritableFile("--out", options->out);
     // A road simulator's directory: the multi-channel report (services/report/multi_channel_report).
     std::cout << (report::IsMultiChannelCampaignDir(options->dir)
