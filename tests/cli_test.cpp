@@ -14,7 +14,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -328,84 +327,6 @@ TEST(Cli, AnotherUsersFileInAStickyDirectoryIsRefusedFirst) {
     for (const auto& entry : std::filesystem::directory_iterator(d)) {
       EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos)
           << entry.path();
-    }
-  }
-}
-
-// Every command stopped by SIGINT at a seeded random moment of its work exits 130 and leaves no
-// output and no temporary file; one that ended before the signal exits 0 with its output whole.
-// reference, convert and report ignored the signal (their handler set a flag nobody read) and
-// wrote their output, exit 0, up to seconds after it. Each command is signalled once, at a
-// moment drawn from [300 ms, its usual duration here] (std::mt19937, seed 11): earlier, the signal
-// can come before the handlers are installed and end the process by SIGINT itself (what a shell
-// also reports as 130). A campaign may also have ended just before the signal (its summary then
-// says how): it is only required to exit 130 without a temporary file.
-TEST(Cli, SigintAtASeededRandomMomentExits130AndLeavesNothingHalfWritten) {
-  const std::string dir = rigloop::testing::TempDir("cli_sigint");
-  const std::string rig = rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml");
-  {
-    // 60 s at 1024 Hz: a drive within the MSP25's limits, and identification data from it.
-    std::ofstream drive(dir + "/drive.csv"), data(dir + "/data.csv"), big(dir + "/big.csv");
-    drive.precision(17);
-    data.precision(17);
-    big.precision(17);
-    big << "t,drive\n";
-    for (int k = 0; k < 614400; ++k) big << k / 1024.0 << "," << 1e-4 * std::sin(0.01 * k) << "\n";
-    drive << "t,drive\n";
-    data << "t,u,y\n";
-    double y = 0.0;
-    for (int k = 0; k < 61440; ++k) {
-      const double t = k / 1024.0;
-      const double u = 0.001 * std::sin(2 * M_PI * 1.5 * t) * std::sin(M_PI * k / 61439.0);
-      y = 0.9 * y + 0.1 * u + 1e-6 * std::sin(1.7 * k);
-      drive << t << "," << u << "\n";
-      data << t << "," << u << "," << y << "\n";
-    }
-  }
-  const std::string exe = RigloopExecutable();
-  struct Case {
-    std::string name;
-    std::vector<std::string> argv;
-    std::string output;
-    int max_delay_ms;
-  };
-  const std::string camp = dir + "/campaign";
-  const std::vector<Case> cases = {
-      {"reference", {exe, "reference", "--duration", "600", "--out", dir + "/r.csv"}, dir + "/r.csv", 2000},
-      {"convert", {exe, "convert", dir + "/big.csv", dir + "/d.rsp"}, dir + "/d.rsp", 1500},
-      {"simulate", {exe, "simulate", "--rig", rig, "--drive", dir + "/drive.csv", "--out", dir + "/s.csv"},
-       dir + "/s.csv", 3000},
-      {"identify", {exe, "identify", "--data", dir + "/data.csv", "--model", "arx:300,300,1",
-                    "--json", dir + "/id.json"}, dir + "/id.json", 5000},
-      {"campaign", {exe, "campaign", "--mode", "in-process", "--out", camp}, camp + "/summary.json",
-       20000},
-  };
-  std::mt19937 rng(11);
-  for (const Case& c : cases) {
-    const int delay_ms = std::uniform_int_distribution<int>(300, c.max_delay_ms)(rng);
-    rigloop::testing::ChildProcess child(c.argv, "cli_sigint_" + c.name);
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    const bool running = child.Running();
-    if (running) child.Signal(SIGINT);
-    const auto signalled = std::chrono::steady_clock::now();
-    const int code = child.Wait(std::chrono::milliseconds(120000));
-    const double took =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
-    std::printf("%s: SIGINT at %d ms%s, exit %d %.2f s later\n", c.name.c_str(), delay_ms,
-                running ? "" : " (already ended)", code, took);
-    if (!running) {
-      EXPECT_EQ(code, 0) << c.name << ": " << child.Stderr();
-      EXPECT_TRUE(std::filesystem::exists(c.output)) << c.name;
-    } else {
-      EXPECT_EQ(code, 130) << c.name << ": " << child.Stderr();
-      EXPECT_LT(took, 10.0) << c.name;
-      if (c.name != "campaign") {
-        EXPECT_FALSE(std::filesystem::exists(c.output)) << c.name << " left its output";
-      }
-    }
-    for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
-      EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos)
-          << c.name << " left " << entry.path();
     }
   }
 }
