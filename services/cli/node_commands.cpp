@@ -21,6 +21,7 @@
 #include "services/nodes/corrector_node.hpp"
 #include "services/nodes/identifier_node.hpp"
 #include "services/nodes/rig_sim_node.hpp"
+#include "services/stop_signal.hpp"
 
 namespace rigloop::services::cli {
 namespace {
@@ -135,7 +136,8 @@ int RunStandin(const StandinCliOptions& options) {
 int RunIdentifier(const IdentifierOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop identifier"));
   LogStart(participant, "identifier");
-  IdentifierNode node(participant, std::make_unique<LocalIdentifier>(), Logger("identifier"));
+  IdentifierNode node(participant, std::make_unique<LocalIdentifier>(StopRequestFlag()),
+                      Logger("identifier"));
   node.Run();
   return 0;
 }
