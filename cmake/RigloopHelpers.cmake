@@ -2,17 +2,8 @@
 
 set(RIGLOOP_WARNINGS -Wall -Wextra -Wpedantic)
 
-# The optimisation level of the project's own code (libraries, executables, benchmarks, examples)
-# in Release builds. It comes after the build type's -O3 and wins. -O2 rather than -O3: the same
-# results bit for bit (GCC reorders no floating-point sum without -ffast-math or
-# -fassociative-math at either level, and without -march there is no FMA to contract into) for
-# less compile time (docs/performance.md, "Build", "The libraries at -O2"). The instrumented build
-# (RIGLOOP_SANITIZE) keeps the level its build type gives it (-O1, scripts/sanitize-build).
-set(RIGLOOP_RELEASE_LEVEL -O2 CACHE STRING
-    "Optimisation flag of the project's code in Release builds (empty: the build type's -O3)")
-
-# _rigloop_common_options(TARGET): the project's warnings and optional sanitizers.
-function(_rigloop_common_options target)
+# rigloop_target_options(TARGET): the project's warnings and optional sanitizers.
+function(rigloop_target_options target)
   target_compile_options(${target} PRIVATE ${RIGLOOP_WARNINGS})
   if(RIGLOOP_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
@@ -20,20 +11,11 @@ function(_rigloop_common_options target)
   endif()
 endfunction()
 
-# rigloop_target_options(TARGET): the project's warnings, optional sanitizers and, in Release,
-# RIGLOOP_RELEASE_LEVEL.
-function(rigloop_target_options target)
-  _rigloop_common_options(${target})
-  if(RIGLOOP_RELEASE_LEVEL AND NOT RIGLOOP_SANITIZE)
-    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:${RIGLOOP_RELEASE_LEVEL}>)
-  endif()
-endfunction()
-
-# rigloop_test_options(TARGET): the warnings and sanitizers plus what test code is compiled with. The
+# rigloop_test_options(TARGET): rigloop_target_options plus what test code is compiled with. The
 # precompiled header of the tests (tests/CMakeLists.txt) is made with these options too: a
 # precompiled header is only used by sources compiled with the options it was made with.
 function(rigloop_test_options target)
-  _rigloop_common_options(${target})
+  rigloop_target_options(${target})
   # The tests' own code (fixtures, data generation, checks) is compiled at -Og, which comes after
   # the build type's -O3 and wins; the libraries' sources keep their flags. Inline and template
   # code a test shares with a library (Eigen's kernels) may be linked from the test's -Og copy:
