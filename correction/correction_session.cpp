@@ -617,6 +617,11 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
       std::abs(inverse->sample_rate_hz() - state_.sample_rate_hz) > 1e-9 * state_.sample_rate_hz) {
     throw std::invalid_argument("replacement inverse does not fit the session's record");
   }
+  // A band widened by WidenBand stays widened: the replacement (a refitted model) is inverted
+  // on the same band, as a resumed session's is.
+  if (state_.band_high_hz > inverse->options().band_high_hz) {
+    inverse = std::make_shared<const FrequencyDomainInverse>(inverse->WithBand(state_.band_high_hz));
+  }
   inverse_ = std::move(inverse);
   // The nonlinear model's residuals were taken against the old model: refitted from the next
   // replay on.

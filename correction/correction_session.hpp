@@ -231,7 +231,8 @@ class CorrectionSession {
   const FrequencyDomainInverse& inverse() const { return *inverse_; }
   // Model update between iterations (off-line adaptive): later drives use `inverse`, the pending
   // one is recomputed from the best iteration with it. @pre !done(); the inverse must be built
-  // for the same record length and rate. @throws std::invalid_argument otherwise.
+  // for the same record length and rate; a band widened by WidenBand is kept (the replacement
+  // is widened to it). @throws std::invalid_argument otherwise.
   void ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse);
   // A pair measured outside the iteration (the campaign's replay of u_0 + e around the
   // trajectory: du = e, dy = y(u_0 + e) - y(u_0)), added to the learned sums (and the frames')

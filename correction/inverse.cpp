@@ -118,7 +118,8 @@ FrequencyDomainInverse FrequencyDomainInverse::WithBand(double band_high_hz) con
   }
   InverseOptions options = options_;
   options.band_high_hz = band_high_hz;
-  options.q_high_hz = 0.0;
+  // Q follows the widened band, unless an explicit edge of the settings already lies above it.
+  if (options.q_high_hz <= band_high_hz + options.transition_hz) options.q_high_hz = 0.0;
   std::string error;
   if (!options.Validate(sample_rate_hz_, &error)) {
     throw std::invalid_argument("inverse: widened band: " + error);

@@ -77,7 +77,7 @@ class FrequencyDomainInverse {
   FrequencyDomainInverse WithModelResponse(const Eigen::VectorXcd& g_on_grid) const;
   // The same inverse (grid, model response, lambda) with the band's upper edge at
   // `band_high_hz` and Q's pass band following it (q_high_hz automatic: band_high_hz +
-  // transition_hz): how a campaign widens the band to the harmonics it measured
+  // transition_hz, unless the options' own q_high_hz lies above that): how a campaign widens the band to the harmonics it measured
   // (harmonic_band.hpp). Keeping lambda keeps the regularisation of the narrower band.
   // @pre the inverse was built without a validity weight (std::logic_error otherwise: a weight
   //      is known only on the band it was built for).

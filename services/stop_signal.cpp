@@ -26,7 +26,11 @@ extern "C" void OnStopSignal(int) {
 
 }  // namespace
 
-void ExitAtOnceOnStop() { g_exit_at_once = 1; }
+void ExitAtOnceOnStop() {
+  g_exit_at_once = 1;
+  // A signal between InstallStopHandlers and here only set the flag: exit for it now.
+  if (g_stop.load()) ::_exit(kExitStoppedBySignal);
+}
 
 void SetPendingTempFile(const std::string& path) {
   g_have_pending_temp = 0;

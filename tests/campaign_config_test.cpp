@@ -90,6 +90,12 @@ TEST(CampaignConfig, AValueOutOfRangeNamesItsLine) {
             "c.yaml: estimation_fraction must lie in (0.1, 1) (line 3)");
   const std::string taper = CampaignError("correction:\n  safety:\n    taper_s: -1\n");
   EXPECT_NE(taper.find("(line 3)"), std::string::npos) << taper;
+  // steady is a value of the shared enum (the nonlinear model's), not one the band takes.
+  const std::string steady = CampaignError("inverse:\n  harmonics:\n    use: steady\n");
+  EXPECT_NE(steady.find("inverse.harmonics.use must be none, drifting or always"),
+            std::string::npos)
+      << steady;
+  EXPECT_EQ(CampaignError("inverse:\n  harmonics:\n    use: always\n"), "");
 }
 
 // update_model refits the model after every kept iteration, which discards the nonlinear

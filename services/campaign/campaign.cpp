@@ -135,6 +135,10 @@ bool CampaignSettings::Validate(std::string* error) const {
   if (!(harmonics_from_hz >= 0) || !(harmonics_from_hz <= inverse.band_high_hz)) {
     return fail("inverse.harmonics.from_hz must lie in [0, inverse.band_high_hz]");
   }
+  if (harmonics == correction::LearningOrigin::kSteady) {
+    // The band follows the error where the content drifts; steady is the nonlinear model's.
+    return fail("inverse.harmonics.use must be none, drifting or always");
+  }
   std::string inner;
   if (!harmonic_band.Validate(&inner)) return fail("inverse.harmonics." + inner);
   if (!correction.Validate(&inner)) return fail("correction: " + inner);
@@ -567,16 +571,25 @@ bool CampaignRunner::FollowTheError(correction::CorrectionSession& session,
                           safe.message + ")";
     return false;
   }
-  result->band_choice = line;
-  // Widened before the pair is learned: its noise is measured above the widened band's stop.
-  session.WidenBand(band.band_high_hz);
   const Eigen::VectorXd e = safe.drive_m - u_0;
   char label[64];
   std::snprintf(label, sizeof label, "replay for the harmonics (band to %.0f Hz)", band.band_high_hz);
-  const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification, label);
+  Eigen::VectorXd y_e;
+  try {
+    y_e = Play(safe.drive_m, 0, DriveKind::kIdentification, label);
+  } catch (const DriveRefused& refused) {
+    // Refused by the rig: nothing was played, and the band stays as set.
+    result->band_choice = "band: the setting's (" + band.message + "; its replay was refused: " +
+                          refused.what() + ")";
+    return false;
+  }
   const Eigen::VectorXd dy = y_e - y_0;
   if (observer_ != nullptr) observer_->OnTrajectoryRun(e, dy);
-  session.LearnPair(e, dy);
+  result->band_choice = line;
+  // Widened before the pair is learned: its noise is measured above the widened band's stop.
+  // The widening re-offers the next drive; if that is refused the session ends there.
+  session.WidenBand(band.band_high_hz);
+  if (!session.done()) session.LearnPair(e, dy);
   return true;
 }
 
@@ -781,7 +794,15 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&
           !given && !session.done() && !record.rolled_back) {
-        const correction::FrequencyResponseFn updated = UpdatedModel(result.model_spec, drive.drive_m, y);
+        correction::FrequencyResponseFn updated;
+        try {
+          updated = UpdatedModel(result.model_spec, drive.drive_m, y);
+        } catch (const IdentificationStopped&) {
+          // A stop during the refit: this iteration is on disk (OnIteration above), so the
+          // campaign stops here with its history, as between two replays.
+          stopped = true;
+          break;
+        }
         if (updated) {
           session.ReplaceInverse(std::make_shared<const correction::FrequencyDomainInverse>(
               correction::FrequencyDomainInverse::Build(updated, reference_m.size(), fs,

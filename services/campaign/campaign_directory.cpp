@@ -133,7 +133,7 @@ void CampaignDirectory::OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
   WriteSignalCsv(dir_ + "/trajectory.csv", fs_, {"excitation", "response_change"},
                  {&excitation_m, &response_change_m});
   if (progress_ != nullptr) {
-    *progress_ << "campaign: replay around the trajectory played (u_0 + e)\n";
+    *progress_ << "campaign: replay after iteration 0 played (u_0 + e: around the trajectory, or for the harmonics)\n";
   }
 }
 

@@ -327,6 +327,10 @@ TEST(CorrectionSession, WidensItsBandAndKeepsItAcrossAResume) {
   session.SubmitResponse(y1);
   resumed.SubmitResponse(y1);
   EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  // A refitted model (update_model) replacing the inverse is inverted on the widened band too.
+  session.ReplaceInverse(InverseOf(PerturbedModel(), 1.0, r.size()));
+  EXPECT_EQ(session.inverse().options().band_high_hz, 100.0);
+  EXPECT_NEAR(session.inverse().StopFrequencyHz(), 140.0, 1e-12);
 }
 
 // A damaged session_state.txt stating a huge vector length: the reader sized the vector from
