@@ -275,7 +275,9 @@ TEST_F(BridgeGraph, BridgeKilledWhileWaitingIsRestartedAndTheCampaignEndsAsUnint
   EXPECT_NE(second_log.find("from an earlier run"), std::string::npos) << second_log;
   const auto written = Count(first_log + second_log, "wrote drive file ([^:]+\\.drv):");
   const auto played = Count(standin_log, "playing ([^ ]+\\.drv) \\(");
-  EXPECT_GE(written.size(), 4u);
+  // The identification run, iteration 0 and iteration 1 at least (a road plays no replay around
+  // the trajectory by default: correction.nonlinear.use steady).
+  EXPECT_GE(written.size(), 3u);
   for (const auto& [file, times] : written) EXPECT_EQ(times, 1) << file;
   for (const auto& [file, times] : played) EXPECT_EQ(times, 1) << file;
   EXPECT_EQ(played.size(), written.size());
