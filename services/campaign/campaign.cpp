@@ -426,16 +426,31 @@ correction::FrequencyResponseFn CampaignRunner::TrajectoryModel(const std::strin
 
 namespace {
 
-// The excitation of the replay around the trajectory: the identification excitation's kind and
-// band at `level_m` over the reference's `samples`, its own seed.
-Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::Index samples,
-                                     double fs) {
+// The band of an added excitation when it is not the identification excitation's own.
+struct AddedBand {
+  double low_hz = 0.0;
+  double high_hz = 0.0;
+};
+
+// The excitation of a replay after iteration 0 (u_0 + e): the identification excitation's kind
+// at `level_m` peak over the reference's `samples` with the session's taper and seed
+// identification.seed + `seed_offset` (1: the replay around the trajectory, 2: the one for the
+// harmonics); in the identification excitation's band, or in `band` (then a PRBS is clocked for
+// that band: prbs_clock_divider 0).
+Eigen::VectorXd AddedExcitation(const CampaignSettings& settings, Eigen::Index samples, double fs,
+                                double level_m, std::uint64_t seed_offset,
+                                const std::optional<AddedBand>& band = std::nullopt) {
   correction::ExcitationOptions e = settings.excitation;
   e.sample_rate_hz = fs;
   e.duration_s = static_cast<double>(samples) / fs;
-  e.level_m = settings.trajectory_level_m;
+  if (band) {
+    e.band_low_hz = band->low_hz;
+    e.band_high_hz = band->high_hz;
+    e.prbs_clock_divider = 0;
+  }
+  e.level_m = level_m;
   e.taper_s = settings.correction.safety.taper_s;
-  e.seed = settings.excitation.seed + 1;
+  e.seed = settings.excitation.seed + seed_offset;
   Eigen::VectorXd x = correction::GenerateExcitation(e);
   if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
   return x;
@@ -493,24 +508,6 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
   return superposed;
 }
 
-// The excitation of the replay for the harmonics: the identification excitation's kind in
-// [from_hz, to_hz] at settings.harmonics_level_m over the reference's `samples`, its own seed.
-Eigen::VectorXd HarmonicExcitation(const CampaignSettings& settings, Eigen::Index samples, double fs,
-                                   double from_hz, double to_hz) {
-  correction::ExcitationOptions e = settings.excitation;
-  e.sample_rate_hz = fs;
-  e.duration_s = static_cast<double>(samples) / fs;
-  e.band_low_hz = from_hz;
-  e.band_high_hz = to_hz;
-  e.prbs_clock_divider = 0;
-  e.level_m = settings.harmonics_level_m;
-  e.taper_s = settings.correction.safety.taper_s;
-  e.seed = settings.excitation.seed + 2;
-  Eigen::VectorXd x = correction::GenerateExcitation(e);
-  if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
-  return x;
-}
-
 // Whether the band follows the error on this reference (settings.harmonics; the caller has
 // excluded the cases whose replay after iteration 0 is taken), and the line that says why not.
 bool HarmonicsApply(const CampaignSettings& settings, const Eigen::VectorXd& reference_m, double fs,
@@ -560,10 +557,10 @@ bool CampaignRunner::FollowTheError(correction::CorrectionSession& session,
   std::snprintf(line, sizeof line, "band: widened to %.0f Hz (%s)", band.band_high_hz,
                 band.message.c_str());
   correction::SafeDrive safe = correction::MakeSafeDrive(
-      u_0 + HarmonicExcitation(settings_, reference_m.size(), fs,
-                               settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
-                                                               : inv.band_high_hz,
-                               band.band_high_hz),
+      u_0 + AddedExcitation(settings_, reference_m.size(), fs, settings_.harmonics_level_m, 2,
+                            AddedBand{settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
+                                                                      : inv.band_high_hz,
+                                      band.band_high_hz}),
       fs, rig_.info().limits, settings_.correction.safety);
   if (safe.refused) {
     // Without its replay the added band would invert the model's extrapolation: not widened.
@@ -768,8 +765,9 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         // iteration 0 below, the replay itself before it.
         trajectory_done = true;
         correction::SafeDrive safe = correction::MakeSafeDrive(
-            drive.drive_m + TrajectoryExcitation(settings_, reference_m.size(), fs), fs,
-            rig_.info().limits, settings_.correction.safety);
+            drive.drive_m +
+                AddedExcitation(settings_, reference_m.size(), fs, settings_.trajectory_level_m, 1),
+            fs, rig_.info().limits, settings_.correction.safety);
         if (!safe.refused) {
           const Eigen::VectorXd e = safe.drive_m - drive.drive_m;
           const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification,
