@@ -40,17 +40,14 @@ std::string Percent(double v) {
 }
 
 // Whether iteration 0 is learned from as a secant through the origin (LearningOptions::origin).
-// A reference too short for ContentDrift's parts counts as steady, as the campaign's
-// identification.trajectory auto takes it.
+// A reference too short for ContentDrift's parts counts as steady (JudgeContentDrift), as the
+// campaign's identification.trajectory auto takes it.
 bool DriftRule(const LearningOptions& learning, LearningOrigin choice,
                const Eigen::VectorXd& reference_m, double sample_rate_hz) {
   if (learning.mode != LearningMode::kSecant || choice == LearningOrigin::kNone) return false;
   if (choice == LearningOrigin::kAlways) return true;
-  const ContentDriftOptions parts;
-  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * sample_rate_hz));
   const bool drifting =
-      reference_m.size() - 2 * skip >= 64 * parts.segments &&
-      ContentDrift(reference_m, sample_rate_hz, parts) > learning.origin_drift_limit;
+      JudgeContentDrift(reference_m, sample_rate_hz, learning.origin_drift_limit).drifting;
   return choice == LearningOrigin::kSteady ? !drifting : drifting;
 }
 

@@ -179,4 +179,15 @@ double ContentDrift(const Eigen::VectorXd& r, double sample_rate_hz, const Conte
   return with_power < 2 ? 1.0 : highest / lowest;
 }
 
+DriftVerdict JudgeContentDrift(const Eigen::VectorXd& r, double sample_rate_hz, double limit,
+                               const ContentDriftOptions& options) {
+  DriftVerdict verdict;
+  const auto skip = static_cast<Eigen::Index>(std::llround(options.skip_s * sample_rate_hz));
+  if (r.size() - 2 * skip < 64 * options.segments) return verdict;
+  verdict.measured = true;
+  verdict.drift = ContentDrift(r, sample_rate_hz, options);
+  verdict.drifting = verdict.drift > limit;
+  return verdict;
+}
+
 }  // namespace rigloop::correction

@@ -70,4 +70,17 @@ struct ContentDriftOptions {
 double ContentDrift(const Eigen::VectorXd& r, double sample_rate_hz,
                     const ContentDriftOptions& options = {});
 
+// The drift rule the session and the campaign share (learning.origin, learning.frames,
+// nonlinear.use, identification.trajectory auto, inverse.harmonics.use): a reference too short
+// for the parts of `options` (fewer than 64 samples each) counts as steady, else it drifts when
+// its ContentDrift exceeds `limit`.
+struct DriftVerdict {
+  bool measured = false;  // long enough for ContentDrift
+  double drift = 1.0;     // ContentDrift when measured
+  bool drifting = false;  // measured and drift > limit
+};
+// @throws std::invalid_argument as ContentDrift, for anything but the length.
+DriftVerdict JudgeContentDrift(const Eigen::VectorXd& r, double sample_rate_hz, double limit,
+                               const ContentDriftOptions& options = {});
+
 }  // namespace rigloop::correction

@@ -484,25 +484,25 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
     *why = "model around the trajectory: superposed (auto: the model was given)";
     return true;
   }
-  const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
-  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
+  // 4 parts, without the 1 s taper at each end; too short to measure counts as steady.
+  const correction::DriftVerdict content =
+      correction::JudgeContentDrift(reference_m, fs, settings.trajectory_drift_limit);
   const char* const nonlinear_part =
       nonlinear_first ? ": the nonlinear model fitted to iteration 0 makes the first correction"
                       : "";
-  if (reference_m.size() - 2 * skip < 64 * parts.segments) {
+  if (!content.measured) {
     *why = std::string("model around the trajectory: ") +
            (nonlinear_first ? "rest" : "superposed") +
            " (auto: the reference is too short to measure its content drift" + nonlinear_part + ")";
     return !nonlinear_first;
   }
-  const double drift = correction::ContentDrift(reference_m, fs, parts);
-  const bool steady = drift <= settings.trajectory_drift_limit;
+  const bool steady = !content.drifting;
   const bool superposed = steady && !nonlinear_first;
   char line[240];
   std::snprintf(
       line, sizeof line,
       "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g%s)",
-      superposed ? "superposed" : "rest", drift, steady ? "<=" : ">",
+      superposed ? "superposed" : "rest", content.drift, steady ? "<=" : ">",
       settings.trajectory_drift_limit, steady ? nonlinear_part : "");
   *why = line;
   return superposed;
@@ -514,14 +514,14 @@ bool HarmonicsApply(const CampaignSettings& settings, const Eigen::VectorXd& ref
                     std::string* why) {
   if (settings.harmonics == correction::LearningOrigin::kNone) return false;
   if (settings.harmonics == correction::LearningOrigin::kAlways) return true;
-  const correction::ContentDriftOptions parts;
-  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
-  if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
-  const double drift = correction::ContentDrift(reference_m, fs, parts);
-  if (drift > settings.trajectory_drift_limit) return true;
+  const correction::DriftVerdict content =
+      correction::JudgeContentDrift(reference_m, fs, settings.trajectory_drift_limit);
+  if (!content.measured) return false;  // too short to measure: steady
+  if (content.drifting) return true;
   char line[160];
-  std::snprintf(line, sizeof line, "band: the setting's (drifting: the reference's content drift %.3g <= %g)",
-                drift, settings.trajectory_drift_limit);
+  std::snprintf(line, sizeof line,
+                "band: the setting's (drifting: the reference's content drift %.3g <= %g)",
+                content.drift, settings.trajectory_drift_limit);
   *why = line;
   return false;
 }

@@ -205,5 +205,25 @@ TEST(ContentDrift, RefusesBadInput) {
   EXPECT_THROW(ContentDrift(r, 0.0), std::invalid_argument);
 }
 
+// The one drift rule of the session and the campaign: too short to measure (4 x 64 + 2 x 1024 - 1
+// samples at 1024 Hz: parts of 63 samples after the 1 s at each end) is steady whatever the
+// limit; one sample more and the drift is measured; the sweep's is judged against the limit.
+TEST(ContentDrift, TooShortToMeasureCountsAsSteadyElseTheLimitJudges) {
+  const double fs = 1024.0;
+  SweepReferenceOptions sweep;
+  sweep.sample_rate_hz = fs;
+  const Eigen::VectorXd r = SynthesizeSweepReference(sweep);
+  const DriftVerdict short_one = JudgeContentDrift(r.head(4 * 64 + 2048 - 1), fs, 1.0);
+  EXPECT_FALSE(short_one.measured);
+  EXPECT_FALSE(short_one.drifting);
+  EXPECT_EQ(short_one.drift, 1.0);
+  EXPECT_TRUE(JudgeContentDrift(r.head(4 * 64 + 2048), fs, 1.0).measured);
+  const DriftVerdict whole = JudgeContentDrift(r, fs, 4.0);
+  EXPECT_TRUE(whole.measured);
+  EXPECT_EQ(whole.drift, ContentDrift(r, fs));
+  EXPECT_TRUE(whole.drifting);                                   // 26.6 > 4
+  EXPECT_FALSE(JudgeContentDrift(r, fs, whole.drift).drifting);  // not above the limit itself
+}
+
 }  // namespace
 }  // namespace rigloop::correction
