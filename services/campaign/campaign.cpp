@@ -687,8 +687,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                                                     settings_.inverse, weight));
     };
     std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
-    // Decided after iteration 0 and kept in the session state (its band, the pair's sums).
+    // Decided after iteration 0 and kept in the session state (its band, the pair's sums), the
+    // line that says so in the campaign directory.
     bool harmonics_done = resume != nullptr && !resume->state.history.empty();
+    if (harmonics && harmonics_done && !resume->band_choice.empty()) {
+      result.band_choice = resume->band_choice;
+    }
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
       if (!around_trajectory) {
         // kPair: the pair's sums are in the saved state once it was learned from (a stop
@@ -788,6 +792,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         if (FollowTheError(session, drive.drive_m, y, reference_m, noise_rms, &result)) {
           trajectory_played = true;
         }
+        if (observer != nullptr) observer->OnBandChoice(result.band_choice);
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&

@@ -217,6 +217,9 @@ class CampaignObserver {
     (void)expected_s;
   }
   virtual void OnStepEnd() {}
+  // The band's choice after iteration 0 (CampaignResult::band_choice, settings.harmonics), made
+  // before that iteration is recorded: what a resumed campaign reports again.
+  virtual void OnBandChoice(const std::string& band_choice) { (void)band_choice; }
   // After the session decided on the iteration; `state` is what to persist to resume.
   virtual void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                            const correction::IterationRecord& record,
@@ -245,6 +248,8 @@ struct ResumePoint {
   // corrections invert is fitted again from it.
   Eigen::VectorXd trajectory_excitation_m;
   Eigen::VectorXd trajectory_response_change_m;
+  // The band's choice after iteration 0 (OnBandChoice); empty when none was made.
+  std::string band_choice;
 };
 
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the

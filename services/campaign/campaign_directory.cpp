@@ -137,6 +137,10 @@ void CampaignDirectory::OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
   }
 }
 
+void CampaignDirectory::OnBandChoice(const std::string& band_choice) {
+  io::WriteFileAtomically(dir_ + "/band_choice.txt", band_choice + "\n");
+}
+
 void CampaignDirectory::OnModel(const CampaignResult& partial) {
   io::WriteFileAtomically(dir_ + "/model.json", partial.model_json + "\n");
   if (partial.model_response.size() > 0) {
@@ -205,6 +209,11 @@ std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
     const io::CsvTable table = io::ReadCsv(trajectory_file);
     point.trajectory_excitation_m = table.values.col(table.ColumnIndex("excitation"));
     point.trajectory_response_change_m = table.values.col(table.ColumnIndex("response_change"));
+  }
+  const std::string band_file = dir + "/band_choice.txt";
+  if (std::filesystem::exists(band_file)) {
+    std::ifstream band(band_file);
+    std::getline(band, point.band_choice);
   }
   // The best iteration's response, for the summary's fatigue comparison (17 digits: exact).
   const std::string best =
@@ -286,6 +295,14 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   json.Key("noise_floor_ratio");
   if (r.noise_floor_percent > 0) {
     json.Value(r.noise_floor_ratio());
+  } else {
+    json.Null();
+  }
+  // Added within /2: whether the band followed the error after iteration 0 and why
+  // (inverse.harmonics; null when the rule did not apply).
+  json.Key("band_choice");
+  if (!r.band_choice.empty()) {
+    json.Value(r.band_choice);
   } else {
     json.Null();
   }

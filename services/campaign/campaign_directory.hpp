@@ -3,6 +3,8 @@
 //   DIR/identification.csv          t, drive, response of the identification run
 //   DIR/trajectory.csv              t, excitation, response_change of the replay around the
 //                                   trajectory (identification.trajectory superposed)
+//   DIR/band_choice.txt             the band's choice after iteration 0 (inverse.harmonics),
+//                                   one line, when it was made
 //   DIR/model.json                  the chosen model (rigloop.identify/1 model object, or FRF)
 //   DIR/model_response.csv          f_hz, re, im: its G on the bins of the identification H1
 //   DIR/reference.csv               t, reference: what the campaign reproduces (m)
@@ -79,6 +81,7 @@ class CampaignDirectory final : public CampaignObserver {
   void OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
                        const Eigen::VectorXd& response_change_m) override;
   void OnModel(const CampaignResult& partial) override;
+  void OnBandChoice(const std::string& band_choice) override;
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override;
@@ -96,10 +99,10 @@ class CampaignDirectory final : public CampaignObserver {
   std::unique_ptr<StepProgress> steps_;
 };
 
-// The resume point persisted in `dir` (identification.csv, trajectory.csv if there, session_state.txt and the best
-// iteration's iterations/NNN_response.csv; for a campaign started with --model, which has no
-// identification.csv, model.json instead), or nullopt when the campaign there never got past its
-// identification (then it must start again).
+// The resume point persisted in `dir` (identification.csv, trajectory.csv and band_choice.txt if
+// there, session_state.txt and the best iteration's iterations/NNN_response.csv; for a campaign
+// started with --model, which has no identification.csv, model.json instead), or nullopt when the
+// campaign there never got past its identification (then it must start again).
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
 
@@ -120,7 +123,8 @@ std::string IterationProgressLine(int index, double rel_rms_error_percent, doubl
 // pseudo-damage ratios response/reference for "basquin_slopes" 3, 5, 10, cycle counts and the
 // largest ranges in m; null when the best response is not in memory), "noise_floor_source"
 // ("rig", "setting", "not known") and "noise_floor_ratio" (final e_rel / floor, null when the
-// floor is not known).
+// floor is not known), "band_choice" (CampaignResult::band_choice, null when the rule did not
+// apply).
 std::string CampaignSummaryJson(const CampaignResult& result);
 
 }  // namespace rigloop::services

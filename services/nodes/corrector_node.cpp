@@ -69,6 +69,11 @@ class StatusPublisher final : public CampaignObserver {
     ++status_.replays;
   }
 
+  void OnBandChoice(const std::string& band_choice) override {
+    if (directory_ != nullptr) directory_->OnBandChoice(band_choice);
+    log_->info("{}", band_choice);
+  }
+
   void OnModel(const CampaignResult& partial) override {
     if (directory_ != nullptr) directory_->OnModel(partial);
     status_.model_spec = partial.model_spec;

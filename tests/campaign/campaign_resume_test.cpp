@@ -43,6 +43,9 @@ class StopAfter final : public CampaignObserver {
     directory_.OnTrajectoryRun(e, dy);
   }
   void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
+  void OnBandChoice(const std::string& band_choice) override {
+    directory_.OnBandChoice(band_choice);
+  }
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override {
@@ -153,7 +156,8 @@ TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
 
 // The band that follows the error (inverse.harmonics.use: always, ratio 0.5 so that the road's
 // iteration 0 widens it; trajectory rest, whose replay it would otherwise take): the widened band
-// and the added band's pair come back from the saved state; nothing is replayed on resume.
+// and the added band's pair come back from the saved state, the summary's band_choice from the
+// directory; nothing is replayed on resume.
 TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
   const std::string root = rigloop::testing::TempDir("campaign_resume_harmonics");
   settings_.trajectory = TrajectoryIdentification::kRest;
@@ -165,6 +169,9 @@ TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
   EXPECT_TRUE(std::filesystem::exists(root + "/whole/trajectory.csv"));
   const std::string state = ReadText(root + "/whole/session_state.txt");
   EXPECT_EQ(state.find("band_high_hz 0\n"), std::string::npos) << "the band was not widened";
+  // The summary says so, and so does a resumed campaign's (band_choice.txt, not recomputed).
+  EXPECT_NE(uninterrupted.find("\"band_choice\": \"band: widened to "), std::string::npos)
+      << uninterrupted;
   ExpectResumesEqual(root, uninterrupted);
   std::filesystem::remove_all(root);
 }
