@@ -772,10 +772,16 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
             drive.drive_m +
                 AddedExcitation(settings_, reference_m.size(), fs, settings_.trajectory_level_m, 1),
             fs, rig_.info().limits, settings_.correction.safety);
+        Eigen::VectorXd y_e;
         if (!safe.refused) {
+          try {
+            y_e = Play(safe.drive_m, 0, DriveKind::kIdentification, "replay around the trajectory");
+          } catch (const DriveRefused&) {
+            // Refused by the rig: nothing was played, the session goes on as if refused here.
+          }
+        }
+        if (y_e.size() > 0) {
           const Eigen::VectorXd e = safe.drive_m - drive.drive_m;
-          const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification,
-                                            "replay around the trajectory");
           trajectory_played = true;
           const Eigen::VectorXd dy = y_e - y;
           if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
@@ -784,6 +790,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
           } else if (auto traj = trajectory_inverse(e, dy)) {
             session.ReplaceInverse(traj);
           }
+        } else if (around_trajectory && given) {
+          // No replay around the trajectory, so the given model stays: the nonlinear model's
+          // sums of iteration 0 are residuals against a model from another campaign (perhaps
+          // another rig), which this rig's model around the trajectory was to replace; they
+          // start anew from the next replay, as ReplaceInverse starts them (the same inverse).
+          session.ReplaceInverse(inverse);
         }
       }
       if (harmonics && !harmonics_done && record.index == 0 && !session.done()) {

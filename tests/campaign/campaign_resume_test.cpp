@@ -112,6 +112,16 @@ class CampaignResume : public ::testing::Test {
     return ReadText(dir + "/summary.json");
   }
 
+  // The model.json of an earlier campaign in `dir` (its identification and u_0 only), as
+  // --model takes it.
+  SavedModel EarlierModel(const std::string& dir) {
+    const int iterations = settings_.correction.max_iterations;
+    settings_.correction.max_iterations = 0;
+    EXPECT_FALSE(Campaign(dir, -1).empty());
+    settings_.correction.max_iterations = iterations;
+    return LoadSavedModel(dir + "/model.json", fs_);
+  }
+
   // Stopped after iteration 0 and after iteration 2 (in root/after_0 and root/after_2) and
   // resumed, the campaign's summary equals `uninterrupted` field by field.
   void ExpectResumesEqual(const std::string& root, const std::string& uninterrupted) {
@@ -201,15 +211,74 @@ TEST_F(CampaignResume, TheNonlinearModelResumesBitForBit) {
 // its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
 TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
   const std::string root = rigloop::testing::TempDir("campaign_resume_model");
-  settings_.correction.max_iterations = 0;
-  ASSERT_FALSE(Campaign(root + "/first", -1).empty());
-  const SavedModel model = LoadSavedModel(root + "/first/model.json", fs_);
+  const SavedModel model = EarlierModel(root + "/first");
   settings_.correction.max_iterations = 3;
   const std::string uninterrupted = Campaign(root + "/whole", -1, &model);
   ASSERT_FALSE(uninterrupted.empty());
   EXPECT_FALSE(std::filesystem::exists(root + "/whole/identification.csv"));
   const std::string resumed = Campaign(root + "/after_1", 1, &model);
   EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "") << resumed;
+  std::filesystem::remove_all(root);
+}
+
+// A rig that refuses the replay around the trajectory (a campaign with a given model plays no
+// other drive of the identification kind) as a rig refuses a drive beyond its limits.
+class RefusingTheReplayAroundTheTrajectory final : public RigPort {
+ public:
+  explicit RefusingTheReplayAroundTheTrajectory(RigPort& rig) : rig_(rig) {}
+  const RigInfoRecord& info() const override { return rig_.info(); }
+  ResponseRecord Play(const DriveRecord& drive) override {
+    if (drive.kind != DriveKind::kIdentification) return rig_.Play(drive);
+    ++refused;
+    ResponseRecord response;
+    response.rig_id = drive.rig_id;
+    response.campaign_id = drive.campaign_id;
+    response.iteration = drive.iteration;
+    response.kind = drive.kind;
+    response.rejected = true;
+    response.error = "drive refused: velocity limit exceeded (the test's rig)";
+    return response;
+  }
+  int refused = 0;
+
+ private:
+  RigPort& rig_;
+};
+
+// Sees the session state recorded with each iteration.
+class StateRecorder final : public CampaignObserver {
+ public:
+  void OnIteration(const correction::PendingDrive&, const Eigen::VectorXd&,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState& state) override {
+    if (record.index == 0) after_0 = state;
+  }
+  correction::SessionState after_0;
+};
+
+// With a given model the replay around the trajectory is refused by the rig: the campaign goes
+// on with the given model (it failed), and the nonlinear model's sums of iteration 0, residuals
+// against that model from another campaign, are cleared as a replaced inverse clears them (they
+// were kept, and the nonlinear model fitted to them made the first correction).
+TEST_F(CampaignResume, ARefusedReplayAroundTheTrajectoryClearsTheNonlinearSumsOfAGivenModel) {
+  const std::string root = rigloop::testing::TempDir("campaign_refused_trajectory");
+  const SavedModel model = EarlierModel(root + "/first");
+  settings_.correction.max_iterations = 2;
+  rig_sim::Msp25Rig rig(rig_);
+  PlantRigPort plant(rig, "msp25-sim");
+  RefusingTheReplayAroundTheTrajectory port(plant);
+  LocalIdentifier identifier;
+  CampaignRunner runner(port, identifier, settings_);
+  runner.UseModel(model);
+  StateRecorder recorder;
+  const CampaignResult result = runner.Run(reference_, &recorder);
+  EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+  EXPECT_EQ(port.refused, 1);
+  EXPECT_EQ(result.replays, 3);  // iterations 0-2, nothing around the trajectory
+  ASSERT_EQ(result.iterations.size(), 3u);
+  ASSERT_EQ(recorder.after_0.history.size(), 1u);
+  EXPECT_TRUE(recorder.after_0.nonlinear_sums.empty())
+      << recorder.after_0.nonlinear_sums.replays << " replay(s) in the nonlinear model's sums";
   std::filesystem::remove_all(root);
 }
 
