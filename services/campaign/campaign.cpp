@@ -693,6 +693,11 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     if (harmonics && harmonics_done && !resume->band_choice.empty()) {
       result.band_choice = resume->band_choice;
     }
+    // Resumed right after iteration 0 with the replay around the trajectory recorded, the model
+    // around it replaces the inverse as it did after that replay (the saved state may be from
+    // before the model's fit, when a stop request ended the fit; after it, replacing it again
+    // gives the same state: the same sums, the same next drive).
+    std::shared_ptr<const correction::FrequencyDomainInverse> replace_after_resume;
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
       if (!around_trajectory) {
         // kPair: the pair's sums are in the saved state once it was learned from (a stop
@@ -702,7 +707,13 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         trajectory_done = true;
         if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
                                            resume->trajectory_response_change_m)) {
-          session_inverse = traj;
+          const std::vector<correction::IterationRecord>& history = resume->state.history;
+          if (history.size() == 1 && history.front().index == 0 &&
+              resume->state.status == correction::SessionStatus::kRunning) {
+            replace_after_resume = traj;
+          } else {
+            session_inverse = traj;
+          }
         }
       }
     }
@@ -712,6 +723,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         resume != nullptr ? correction::CorrectionSession::Resume(resume->state, session_inverse)
                           : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
                                                           session_options, inverse);
+    if (replace_after_resume) session.ReplaceInverse(replace_after_resume);
     // The noise floor: the setting when given, else the rig's own transducer noise.
     const double noise_rms = settings_.measurement_noise_rms_m > 0
                                  ? settings_.measurement_noise_rms_m
@@ -787,8 +799,19 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
           if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
           if (!around_trajectory) {
             session.LearnPair(e, dy);
-          } else if (auto traj = trajectory_inverse(e, dy)) {
-            session.ReplaceInverse(traj);
+          } else {
+            std::shared_ptr<const correction::FrequencyDomainInverse> traj;
+            try {
+              traj = trajectory_inverse(e, dy);
+            } catch (const IdentificationStopped&) {
+              // A stop during the model's fit: iteration 0 is recorded as it stands (the replay
+              // is on disk, OnTrajectoryRun above; a resume fits the model again and replaces
+              // the inverse then), so the campaign stops with its history.
+              if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
+              stopped = true;
+              break;
+            }
+            if (traj) session.ReplaceInverse(traj);
           }
         } else if (around_trajectory && given) {
           // No replay around the trajectory, so the given model stays: the nonlinear model's

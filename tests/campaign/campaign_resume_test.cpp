@@ -31,16 +31,23 @@ namespace {
 using rigloop::testing::ReadText;
 using rigloop::testing::SourcePath;
 
-// Writes the directory and asks the campaign to stop once iteration `stop_after` is recorded.
+// Where StopAfter asks the campaign to stop.
+enum class StopAt {
+  kIteration,      // once iteration `stop_after` is recorded
+  kTrajectoryFit,  // when the replay around the trajectory is recorded: in the model's fit
+};
+
+// Writes the directory and asks the campaign to stop (RequestStop, as SIGINT does) at `at`.
 class StopAfter final : public CampaignObserver {
  public:
-  StopAfter(CampaignDirectory& directory, int stop_after)
-      : directory_(directory), stop_after_(stop_after) {}
+  StopAfter(CampaignDirectory& directory, int stop_after, StopAt at = StopAt::kIteration)
+      : directory_(directory), stop_after_(stop_after), at_(at) {}
   void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
     directory_.OnIdentificationRun(u, y);
   }
   void OnTrajectoryRun(const Eigen::VectorXd& e, const Eigen::VectorXd& dy) override {
     directory_.OnTrajectoryRun(e, dy);
+    if (at_ == StopAt::kTrajectoryFit) RequestStop();
   }
   void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
   void OnBandChoice(const std::string& band_choice) override {
@@ -50,12 +57,13 @@ class StopAfter final : public CampaignObserver {
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override {
     directory_.OnIteration(drive, response_m, record, state);
-    if (record.index == stop_after_) RequestStop();
+    if (at_ == StopAt::kIteration && record.index == stop_after_) RequestStop();
   }
 
  private:
   CampaignDirectory& directory_;
   int stop_after_;
+  StopAt at_;
 };
 
 class CampaignResume : public ::testing::Test {
@@ -76,17 +84,19 @@ class CampaignResume : public ::testing::Test {
   }
   void TearDown() override { ResetStop(); }
 
-  // A whole campaign in `dir` (stopped after `stop_after` >= 0, then resumed with a fresh rig,
-  // identifier and runner, as a new process would); returns summary.json.
-  std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr) {
+  // A whole campaign in `dir` (stopped after `stop_after` >= 0, or in the fit around the
+  // trajectory, then resumed with a fresh rig, identifier and runner, as a new process would);
+  // returns summary.json. The identifier reads the stop flag inside its fits, as a command's.
+  std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr,
+                       StopAt at = StopAt::kIteration) {
     {
       rig_sim::Msp25Rig rig(rig_);
       PlantRigPort port(rig, "msp25-sim");
-      LocalIdentifier identifier;
+      LocalIdentifier identifier(StopRequestFlag());
       CampaignRunner runner(port, identifier, settings_);
       if (model != nullptr) runner.UseModel(*model);
       CampaignDirectory directory(dir, fs_, nullptr);
-      StopAfter observer(directory, stop_after);
+      StopAfter observer(directory, stop_after, at);
       const CampaignResult result = runner.Run(reference_, &observer);
       directory.WriteResult(result);
       if (stop_after < 0) {
@@ -218,6 +228,12 @@ TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
   EXPECT_FALSE(std::filesystem::exists(root + "/whole/identification.csv"));
   const std::string resumed = Campaign(root + "/after_1", 1, &model);
   EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "") << resumed;
+  // A stop request during the fit of the model around the trajectory (the default auto fits the
+  // given structure to that replay) stops with iteration 0 recorded (it lost the history, and
+  // the directory could not be resumed); resumed, the model is fitted again and replaces the
+  // inverse as in the uninterrupted campaign.
+  const std::string in_fit = Campaign(root + "/in_fit", 0, &model, StopAt::kTrajectoryFit);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, in_fit), "") << in_fit;
   std::filesystem::remove_all(root);
 }
 
