@@ -202,6 +202,11 @@ void RequireFittableCandidates(const CampaignSettings& settings, double sample_r
   }
 }
 
+int RecordedReplays(const ResumePoint& resume) {
+  return (resume.model ? 0 : 1) + static_cast<int>(resume.state.history.size()) +
+         (resume.trajectory_excitation_m.size() > 0 ? 1 : 0);
+}
+
 double CampaignResult::noise_floor_ratio() const {
   return noise_floor_percent > 0 ? final_rel_rms_error_percent / noise_floor_percent : 0.0;
 }
@@ -625,8 +630,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     if (resume != nullptr) {
       u_id = resume->identification_drive_m;
       y_id = resume->identification_response_m;
-      replays_ = (given ? 0 : 1) + static_cast<int>(resume->state.history.size()) +
-                 (resume->trajectory_excitation_m.size() > 0 ? 1 : 0);
+      replays_ = RecordedReplays(*resume);
     } else if (!given) {
       if (StopRequested()) throw Stopped("before the identification run");
       std::tie(u_id, y_id) = RunIdentificationReplay();

@@ -252,6 +252,12 @@ struct ResumePoint {
   std::string band_choice;
 };
 
+// The replays `resume` records as played: the identification run (none for a given model), every
+// recorded iteration and the replay after iteration 0 when it was made (around the trajectory or
+// for the harmonics). A resumed campaign's replay count and noise streams go on from there, and
+// so does the corrector node's progress count.
+int RecordedReplays(const ResumePoint& resume);
+
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the
 // identification run measured on the MSP25 with the default candidates (docs/correction.md):
 // about 760 bytes of memory and 0.1 ms of fitting per identification sample.

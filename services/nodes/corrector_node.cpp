@@ -196,7 +196,7 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     // a corrector restarted after a crash picks the campaign up where it was.
     if (!request.output_dir.empty()) resume = LoadResumePoint(request.output_dir);
     if (resume) {
-      base.replays = static_cast<std::uint32_t>(1 + resume->state.history.size());
+      base.replays = static_cast<std::uint32_t>(RecordedReplays(*resume));
       for (const correction::IterationRecord& record : resume->state.history) {
         base.rollbacks += record.rolled_back ? 1 : 0;
       }

@@ -89,6 +89,7 @@ class CampaignResume : public ::testing::Test {
   // returns summary.json. The identifier reads the stop flag inside its fits, as a command's.
   std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr,
                        StopAt at = StopAt::kIteration) {
+    int stopped_replays = 0;
     {
       rig_sim::Msp25Rig rig(rig_);
       PlantRigPort port(rig, "msp25-sim");
@@ -105,12 +106,16 @@ class CampaignResume : public ::testing::Test {
       }
       EXPECT_EQ(result.outcome, CampaignOutcome::kStopped) << result.message;
       EXPECT_EQ(result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
+      stopped_replays = result.replays;
     }
     ResetStop();
     const std::optional<ResumePoint> point = LoadResumePoint(dir);
     EXPECT_TRUE(point.has_value());
     if (!point) return {};
     EXPECT_EQ(point->model.has_value(), model != nullptr);
+    // What the directory records as played is what was played (the count the corrector node's
+    // progress starts from on resume: it once left out the replay after iteration 0).
+    EXPECT_EQ(RecordedReplays(*point), stopped_replays);
     rig_sim::Msp25Rig rig(rig_);
     PlantRigPort port(rig, "msp25-sim");
     LocalIdentifier identifier;
