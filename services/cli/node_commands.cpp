@@ -10,7 +10,6 @@
 #include "rig_sim/msp25_rig.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/bridge/standin_controller.hpp"
-#include "services/campaign/local_identifier.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/rig_config.hpp"
@@ -136,8 +135,7 @@ int RunStandin(const StandinCliOptions& options) {
 int RunIdentifier(const IdentifierOptions& options) {
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop identifier"));
   LogStart(participant, "identifier");
-  IdentifierNode node(participant, std::make_unique<LocalIdentifier>(StopRequestFlag()),
-                      Logger("identifier"));
+  IdentifierNode node(participant, Logger("identifier"));
   node.Run();
   return 0;
 }

@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include <spdlog/logger.h>
 
+#include "services/campaign/local_identifier.hpp"
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/messages/identification_codec.hpp"
@@ -22,20 +24,25 @@ struct IdentifierNode::Endpoints {
   dds::Writer<msg::ModelUpdate, msg::ModelUpdatePubSub> models;
 };
 
-IdentifierNode::IdentifierNode(dds::Participant& participant,
-                               std::unique_ptr<IdentifierPort> fitter,
-                               std::shared_ptr<spdlog::logger> log)
+IdentifierNode::IdentifierNode(dds::Participant& participant, std::shared_ptr<spdlog::logger> log)
     : endpoints_(std::make_unique<Endpoints>(participant)),
-      fitter_(std::move(fitter)),
+      fitter_(std::make_unique<LocalIdentifier>(&stop_)),
       log_(std::move(log)) {}
 
 IdentifierNode::~IdentifierNode() = default;
 
-void IdentifierNode::Stop() { stop_ = true; }
+void IdentifierNode::Stop() { stop_.store(true); }
 
 void IdentifierNode::Run() {
   log_->info("identifier ready");
-  while (!stop_ && !StopRequested()) ServeOne(std::chrono::milliseconds(200));
+  // The fit runs on this thread, inside ServeOne: a signal reaches it through the node's flag.
+  std::jthread relay([this](std::stop_token done) {
+    while (!done.stop_requested() && !stop_.load()) {
+      if (StopRequested()) stop_.store(true);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  while (!stop_.load()) ServeOne(std::chrono::milliseconds(200));
   log_->info("identifier stopped");
 }
 
