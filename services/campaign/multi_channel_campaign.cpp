@@ -251,6 +251,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     line << name << ": " << r.max_factor << " at " << r.worst_frequency_hz << " Hz";
     return line.str();
   };
+  // Read inside the fits' loops: a stop ends one with core::EstimationStopped.
+  const core::StopFlag* const fit_stop = observer != nullptr ? observer->FitStopFlag() : nullptr;
   // Every model of the settings fitted to (u, y), the one whose inverse contracts best against
   // the H1 of (u, y) chosen; `lines` gets one line per candidate.
   const auto fit = [&](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
@@ -269,6 +271,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       core::SubspaceOptions subspace;
       subspace.order = order;
       subspace.weighting = settings.weighting;
+      subspace.stop = fit_stop;
       std::ostringstream name;
       core::StateSpaceModel model;
       if (settings.method != MultiChannelMethod::kPem) {
@@ -276,7 +279,9 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         model = result.model;
         name << "ss(" << result.order << ", " << core::ToString(settings.weighting) << ")";
       } else {
-        model = core::EstimateStateSpacePem(u, y, subspace, {}, 1.0 / fs).model;
+        core::StateSpacePemOptions pem;
+        pem.stop = fit_stop;
+        model = core::EstimateStateSpacePem(u, y, subspace, pem, 1.0 / fs).model;
         name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting)
              << " start)";
       }
@@ -303,6 +308,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         core::SubspaceOptions subspace;
         subspace.order = order;
         subspace.weighting = settings.weighting;
+        subspace.stop = fit_stop;
         const core::SubspaceResult low = core::EstimateSubspace(ul, yl, subspace, d / fs);
         const core::StateSpaceModel low_model = low.model;
         const correction::MatrixResponseFn low_g = [low_model, d](const Eigen::VectorXd& omega) {
@@ -340,7 +346,12 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   };
   const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
       id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
-  const Choice rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
+  Choice rest;
+  try {
+    rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
+  } catch (const core::EstimationStopped&) {
+    return result;  // stopped (kRunning) with no model: a resume starts from the identification
+  }
   result.model = rest.model;
   result.convergence_check = rest.report;
 
@@ -407,7 +418,12 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         const Eigen::MatrixXd dy = y - y0;
         const correction::FrfMatrixEstimate h1_around = correction::EstimateFrfMatrixH1(
             du, dy, fs, drive_names, settings.controlled, settings.welch);
-        Choice best = fit(du, dy, h1_around, result.trajectory_candidates);
+        Choice best;
+        try {
+          best = fit(du, dy, h1_around, result.trajectory_candidates);
+        } catch (const core::EstimationStopped&) {
+          break;  // stopped (kRunning) after iteration 0, as before the next replay
+        }
         const correction::MatrixConvergenceReport rest_around = check(*rest.inverse, h1_around);
         result.trajectory_candidates.push_back(describe(rest.model + " (rest)", rest_around));
         if (rest_around.max_factor <= best.report.max_factor) {

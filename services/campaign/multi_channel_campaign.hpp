@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/estimation_result.hpp"
 #include "core/state_space_subspace.hpp"
 #include "correction/excitation.hpp"
 #include "correction/frf.hpp"
@@ -153,6 +154,10 @@ class MultiChannelCampaignObserver {
   // True ends the campaign before the next correction replay; the result's status is then
   // still kRunning (the front end's "stopped"), with the history and best drive so far.
   virtual bool StopRequested() { return false; }
+  // The flag the state-space fits read inside their loops (core::StopFlag; null: a fit is never
+  // stopped): set, it ends a fit under way within one block, and the campaign as StopRequested
+  // does (stopped in the identification run's fit: no iteration, nothing to resume from).
+  virtual const core::StopFlag* FitStopFlag() { return nullptr; }
 };
 
 // Where an interrupted campaign continues: its identification run as recorded (the drive and

@@ -192,6 +192,9 @@ void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRe
 }
 
 bool MultiChannelCampaignDirectory::StopRequested() { return services::StopRequested(); }
+const core::StopFlag* MultiChannelCampaignDirectory::FitStopFlag() {
+  return services::StopRequestFlag();
+}
 
 CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
     const MultiChannelCampaignResult& result) {

@@ -65,6 +65,7 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
                    const Eigen::MatrixXd& response) override;
   void OnSessionState(const correction::MultiChannelSessionState& state) override;
   bool StopRequested() override;
+  const core::StopFlag* FitStopFlag() override;  // services::StopRequestFlag()
   // A resumed campaign: history.csv goes on from `resume`'s recorded iterations.
   void ContinueFrom(const MultiChannelResumePoint& resume);
 

@@ -265,6 +265,62 @@ TEST(MultiChannelCampaign, AroundTheTrajectoryOneReplayMoreAndEveryDriveWithinIt
   EXPECT_TRUE(testing::AllNearAbs(kept.final_drive_m, expected.final_drive_m, 1e-12));
 }
 
+// Sets the fits' stop flag when a chosen step is recorded (as SIGINT sets a command's), and never
+// asks to stop between replays: what ends the campaign is the flag read inside a fit.
+class StopInTheFit final : public MultiChannelCampaignObserver {
+ public:
+  explicit StopInTheFit(bool after_iteration_0) : after_iteration_0_(after_iteration_0) {}
+  void OnIdentification(const Eigen::MatrixXd&, const Eigen::MatrixXd&) override {
+    if (!after_iteration_0_) flag_.store(true);
+  }
+  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd&,
+                   const Eigen::MatrixXd&) override {
+    if (after_iteration_0_ && record.index == 0) flag_.store(true);
+  }
+  void OnModel(const MultiChannelCampaignResult&) override { ++models_; }
+  const core::StopFlag* FitStopFlag() override { return &flag_; }
+  int models() const { return models_; }
+
+ private:
+  bool after_iteration_0_;
+  core::StopFlag flag_{false};
+  int models_ = 0;
+};
+
+// The state-space fits (subspace, ssest, the model around the trajectory) read the stop flag
+// (they did not: a stop waited for the fit, and the campaign went on to iteration 0): set after
+// the identification run, the campaign ends stopped without a model or an iteration; set after
+// iteration 0 of a campaign fitted around the trajectory, it ends stopped there, in that fit.
+TEST(MultiChannelCampaign, AStopFlagSetDuringAFitEndsTheCampaignStopped) {
+  for (const MultiChannelMethod method :
+       {MultiChannelMethod::kSubspace, MultiChannelMethod::kPem}) {
+    MultiChannelCampaignSettings settings = Settings(2, method);
+    settings.orders = {8};
+    FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+    StopInTheFit observer(false);
+    const MultiChannelCampaignResult r =
+        RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings, &observer);
+    EXPECT_EQ(r.status, correction::SessionStatus::kRunning)
+        << ToString(method) << ": " << r.message;
+    EXPECT_TRUE(r.iterations.empty()) << ToString(method);
+    EXPECT_EQ(observer.models(), 0) << ToString(method);
+    EXPECT_EQ(rig.plays(), 1) << ToString(method);  // the identification run only
+  }
+  MultiChannelCampaignSettings settings = Settings(2, MultiChannelMethod::kSubspace);
+  settings.orders = {8};
+  settings.trajectory = MultiChannelTrajectory::kSuperposed;
+  settings.trajectory_level_m = 0.001;
+  FakeMultiChannelRig rig(MakeTwoPostPlant(kFs, 0.6, 1e-6));
+  StopInTheFit observer(true);
+  const MultiChannelCampaignResult r =
+      RunMultiChannelCampaign(rig, Reference(rig.plant(), 21), kFs, settings, &observer);
+  EXPECT_EQ(r.status, correction::SessionStatus::kRunning) << r.message;
+  ASSERT_EQ(r.iterations.size(), 1u);
+  EXPECT_FALSE(r.trajectory_model);
+  EXPECT_EQ(rig.plays(), 3);  // identification, iteration 0, u_0 + e
+  EXPECT_EQ(r.replays, 3);
+}
+
 // The identification options of the road simulators on the fake two-post: pink noise and the low
 // band fitted at a decimated rate, blended below low_band_hz with the full-rate model.
 TEST(MultiChannelCampaign, PinkNoiseAndADecimatedLowBandFit) {
