@@ -1,6 +1,6 @@
 // The rigloop command line: --version, --help, one-line errors with exit code 2, and the
 // `dds ping` / `dds echo` round trip between two processes (domain 43), kept apart from another
-// partition's echo on the same domain and rig id.
+// partition's echo on the same domain and rig id (domain 225).
 #include <fcntl.h>
 #include <grp.h>
 #include <signal.h>
@@ -162,21 +162,25 @@ TEST(Cli, BadPartitionNamesAreOneLineErrorsWithExitCode2) {
 
 // Two echoes on one domain with one rig id, in two partitions: pings in one partition are
 // answered by its echo alone, and the other echo never sees their drives. Three round trips, so
-// that a leak would be seen even if the other echo matched the ping's writer late.
+// that a leak would be seen even if the other echo matched the ping's writer late. What the test
+// needs of the domain is only that both partitions share it; its own id (not 43, which the other
+// tests here share) keeps its four participants out of theirs, as every DDS test has its own,
+// and the partitions of this run keep it apart from other runs on the machine.
+constexpr const char* kPartitionsDomain = "225";
 TEST(Cli, APingIsAnsweredOnlyByTheEchoInItsOwnPartition) {
   const std::string profile = rigloop::testing::SourcePath("config/dds/loopback.xml");
   const std::string mine = RunPartition("mine"), other = RunPartition("other");
   rigloop::testing::ChildProcess other_echo(
-      {RigloopExecutable(), "dds", "echo", "--dds-profile", profile, "--dds-domain", "43",
-       "--dds-partition", other, "--count", "0"},
+      {RigloopExecutable(), "dds", "echo", "--dds-profile", profile, "--dds-domain",
+       kPartitionsDomain, "--dds-partition", other, "--count", "0"},
       "cli_echo_other");
-  rigloop::testing::ChildProcess echo({RigloopExecutable(), "dds", "echo", "--dds-profile",
-                                       profile, "--dds-domain", "43", "--dds-partition", mine,
-                                       "--count", "3", "--timeout", "60"},
-                                      "cli_echo_mine");
+  rigloop::testing::ChildProcess echo(
+      {RigloopExecutable(), "dds", "echo", "--dds-profile", profile, "--dds-domain",
+       kPartitionsDomain, "--dds-partition", mine, "--count", "3", "--timeout", "60"},
+      "cli_echo_mine");
   const auto ping = RunProcess({RigloopExecutable(), "dds", "ping", "--dds-profile", profile,
-                                "--dds-domain", "43", "--dds-partition", mine, "--samples",
-                                "20000", "--repeat", "3", "--timeout", "60"},
+                                "--dds-domain", kPartitionsDomain, "--dds-partition", mine,
+                                "--samples", "20000", "--repeat", "3", "--timeout", "60"},
                                std::chrono::seconds(90));
   EXPECT_EQ(ping.exit_code, 0) << ping.err;
   EXPECT_NE(ping.out.find("verified 3 times"), std::string::npos) << ping.out;
@@ -185,10 +189,10 @@ TEST(Cli, APingIsAnsweredOnlyByTheEchoInItsOwnPartition) {
   EXPECT_NE(echo.Stderr().find("partition '" + mine + "'"), std::string::npos) << echo.Stderr();
   // The other echo is alive and reachable in its own partition (a positive control: its
   // silence above is not that of a node that never started) ...
-  const auto other_ping = RunProcess(
-      {RigloopExecutable(), "dds", "ping", "--dds-profile", profile, "--dds-domain", "43",
-       "--dds-partition", other, "--samples", "1000", "--seed", "7", "--timeout", "60"},
-      std::chrono::seconds(90));
+  const auto other_ping = RunProcess({RigloopExecutable(), "dds", "ping", "--dds-profile", profile,
+                                      "--dds-domain", kPartitionsDomain, "--dds-partition", other,
+                                      "--samples", "1000", "--seed", "7", "--timeout", "60"},
+                                     std::chrono::seconds(90));
   EXPECT_EQ(other_ping.exit_code, 0) << other_ping.err;
   ASSERT_TRUE(other_echo.Running()) << other_echo.Stderr();
   other_echo.Signal(SIGTERM);

@@ -58,6 +58,7 @@ rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services
   TIMEOUT 120)
+# Domain 43; the two partitions' ping test 225.
 rigloop_add_unit_test(cli_test
   SOURCES cli_test.cpp
   DEPS rigloop_services
