@@ -202,6 +202,11 @@ void RequireFittableCandidates(const CampaignSettings& settings, double sample_r
   }
 }
 
+int RecordedReplays(const ResumePoint& resume) {
+  return (resume.model ? 0 : 1) + static_cast<int>(resume.state.history.size()) +
+         (resume.trajectory_excitation_m.size() > 0 ? 1 : 0);
+}
+
 double CampaignResult::noise_floor_ratio() const {
   return noise_floor_percent > 0 ? final_rel_rms_error_percent / noise_floor_percent : 0.0;
 }
@@ -426,16 +431,31 @@ correction::FrequencyResponseFn CampaignRunner::TrajectoryModel(const std::strin
 
 namespace {
 
-// The excitation of the replay around the trajectory: the identification excitation's kind and
-// band at `level_m` over the reference's `samples`, its own seed.
-Eigen::VectorXd TrajectoryExcitation(const CampaignSettings& settings, Eigen::Index samples,
-                                     double fs) {
+// The band of an added excitation when it is not the identification excitation's own.
+struct AddedBand {
+  double low_hz = 0.0;
+  double high_hz = 0.0;
+};
+
+// The excitation of a replay after iteration 0 (u_0 + e): the identification excitation's kind
+// at `level_m` peak over the reference's `samples` with the session's taper and seed
+// identification.seed + `seed_offset` (1: the replay around the trajectory, 2: the one for the
+// harmonics); in the identification excitation's band, or in `band` (then a PRBS is clocked for
+// that band: prbs_clock_divider 0).
+Eigen::VectorXd AddedExcitation(const CampaignSettings& settings, Eigen::Index samples, double fs,
+                                double level_m, std::uint64_t seed_offset,
+                                const std::optional<AddedBand>& band = std::nullopt) {
   correction::ExcitationOptions e = settings.excitation;
   e.sample_rate_hz = fs;
   e.duration_s = static_cast<double>(samples) / fs;
-  e.level_m = settings.trajectory_level_m;
+  if (band) {
+    e.band_low_hz = band->low_hz;
+    e.band_high_hz = band->high_hz;
+    e.prbs_clock_divider = 0;
+  }
+  e.level_m = level_m;
   e.taper_s = settings.correction.safety.taper_s;
-  e.seed = settings.excitation.seed + 1;
+  e.seed = settings.excitation.seed + seed_offset;
   Eigen::VectorXd x = correction::GenerateExcitation(e);
   if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
   return x;
@@ -469,46 +489,28 @@ bool AroundTrajectory(const CampaignSettings& settings, const Eigen::VectorXd& r
     *why = "model around the trajectory: superposed (auto: the model was given)";
     return true;
   }
-  const correction::ContentDriftOptions parts;  // 4 parts, without the 1 s taper at each end
-  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
+  // 4 parts, without the 1 s taper at each end; too short to measure counts as steady.
+  const correction::DriftVerdict content =
+      correction::JudgeContentDrift(reference_m, fs, settings.trajectory_drift_limit);
   const char* const nonlinear_part =
       nonlinear_first ? ": the nonlinear model fitted to iteration 0 makes the first correction"
                       : "";
-  if (reference_m.size() - 2 * skip < 64 * parts.segments) {
+  if (!content.measured) {
     *why = std::string("model around the trajectory: ") +
            (nonlinear_first ? "rest" : "superposed") +
            " (auto: the reference is too short to measure its content drift" + nonlinear_part + ")";
     return !nonlinear_first;
   }
-  const double drift = correction::ContentDrift(reference_m, fs, parts);
-  const bool steady = drift <= settings.trajectory_drift_limit;
+  const bool steady = !content.drifting;
   const bool superposed = steady && !nonlinear_first;
   char line[240];
   std::snprintf(
       line, sizeof line,
       "model around the trajectory: %s (auto: the reference's content drift %.3g %s %g%s)",
-      superposed ? "superposed" : "rest", drift, steady ? "<=" : ">",
+      superposed ? "superposed" : "rest", content.drift, steady ? "<=" : ">",
       settings.trajectory_drift_limit, steady ? nonlinear_part : "");
   *why = line;
   return superposed;
-}
-
-// The excitation of the replay for the harmonics: the identification excitation's kind in
-// [from_hz, to_hz] at settings.harmonics_level_m over the reference's `samples`, its own seed.
-Eigen::VectorXd HarmonicExcitation(const CampaignSettings& settings, Eigen::Index samples, double fs,
-                                   double from_hz, double to_hz) {
-  correction::ExcitationOptions e = settings.excitation;
-  e.sample_rate_hz = fs;
-  e.duration_s = static_cast<double>(samples) / fs;
-  e.band_low_hz = from_hz;
-  e.band_high_hz = to_hz;
-  e.prbs_clock_divider = 0;
-  e.level_m = settings.harmonics_level_m;
-  e.taper_s = settings.correction.safety.taper_s;
-  e.seed = settings.excitation.seed + 2;
-  Eigen::VectorXd x = correction::GenerateExcitation(e);
-  if (x.size() != samples) x.conservativeResize(samples);  // the duration's rounding
-  return x;
 }
 
 // Whether the band follows the error on this reference (settings.harmonics; the caller has
@@ -517,14 +519,14 @@ bool HarmonicsApply(const CampaignSettings& settings, const Eigen::VectorXd& ref
                     std::string* why) {
   if (settings.harmonics == correction::LearningOrigin::kNone) return false;
   if (settings.harmonics == correction::LearningOrigin::kAlways) return true;
-  const correction::ContentDriftOptions parts;
-  const auto skip = static_cast<Eigen::Index>(std::llround(parts.skip_s * fs));
-  if (reference_m.size() - 2 * skip < 64 * parts.segments) return false;
-  const double drift = correction::ContentDrift(reference_m, fs, parts);
-  if (drift > settings.trajectory_drift_limit) return true;
+  const correction::DriftVerdict content =
+      correction::JudgeContentDrift(reference_m, fs, settings.trajectory_drift_limit);
+  if (!content.measured) return false;  // too short to measure: steady
+  if (content.drifting) return true;
   char line[160];
-  std::snprintf(line, sizeof line, "band: the setting's (drifting: the reference's content drift %.3g <= %g)",
-                drift, settings.trajectory_drift_limit);
+  std::snprintf(line, sizeof line,
+                "band: the setting's (drifting: the reference's content drift %.3g <= %g)",
+                content.drift, settings.trajectory_drift_limit);
   *why = line;
   return false;
 }
@@ -560,10 +562,10 @@ bool CampaignRunner::FollowTheError(correction::CorrectionSession& session,
   std::snprintf(line, sizeof line, "band: widened to %.0f Hz (%s)", band.band_high_hz,
                 band.message.c_str());
   correction::SafeDrive safe = correction::MakeSafeDrive(
-      u_0 + HarmonicExcitation(settings_, reference_m.size(), fs,
-                               settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
-                                                               : inv.band_high_hz,
-                               band.band_high_hz),
+      u_0 + AddedExcitation(settings_, reference_m.size(), fs, settings_.harmonics_level_m, 2,
+                            AddedBand{settings_.harmonics_from_hz > 0 ? settings_.harmonics_from_hz
+                                                                      : inv.band_high_hz,
+                                      band.band_high_hz}),
       fs, rig_.info().limits, settings_.correction.safety);
   if (safe.refused) {
     // Without its replay the added band would invert the model's extrapolation: not widened.
@@ -628,8 +630,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
     if (resume != nullptr) {
       u_id = resume->identification_drive_m;
       y_id = resume->identification_response_m;
-      replays_ = (given ? 0 : 1) + static_cast<int>(resume->state.history.size()) +
-                 (resume->trajectory_excitation_m.size() > 0 ? 1 : 0);
+      replays_ = RecordedReplays(*resume);
     } else if (!given) {
       if (StopRequested()) throw Stopped("before the identification run");
       std::tie(u_id, y_id) = RunIdentificationReplay();
@@ -690,8 +691,17 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
                                                     settings_.inverse, weight));
     };
     std::shared_ptr<const correction::FrequencyDomainInverse> session_inverse = inverse;
-    // Decided after iteration 0 and kept in the session state (its band, the pair's sums).
+    // Decided after iteration 0 and kept in the session state (its band, the pair's sums), the
+    // line that says so in the campaign directory.
     bool harmonics_done = resume != nullptr && !resume->state.history.empty();
+    if (harmonics && harmonics_done && !resume->band_choice.empty()) {
+      result.band_choice = resume->band_choice;
+    }
+    // Resumed right after iteration 0 with the replay around the trajectory recorded, the model
+    // around it replaces the inverse as it did after that replay (the saved state may be from
+    // before the model's fit, when a stop request ended the fit; after it, replacing it again
+    // gives the same state: the same sums, the same next drive).
+    std::shared_ptr<const correction::FrequencyDomainInverse> replace_after_resume;
     if (resume != nullptr && resume->trajectory_excitation_m.size() > 0) {
       if (!around_trajectory) {
         // kPair: the pair's sums are in the saved state once it was learned from (a stop
@@ -701,7 +711,13 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         trajectory_done = true;
         if (auto traj = trajectory_inverse(resume->trajectory_excitation_m,
                                            resume->trajectory_response_change_m)) {
-          session_inverse = traj;
+          const std::vector<correction::IterationRecord>& history = resume->state.history;
+          if (history.size() == 1 && history.front().index == 0 &&
+              resume->state.status == correction::SessionStatus::kRunning) {
+            replace_after_resume = traj;
+          } else {
+            session_inverse = traj;
+          }
         }
       }
     }
@@ -711,6 +727,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         resume != nullptr ? correction::CorrectionSession::Resume(resume->state, session_inverse)
                           : correction::CorrectionSession(reference_m, fs, rig_.info().limits,
                                                           session_options, inverse);
+    if (replace_after_resume) session.ReplaceInverse(replace_after_resume);
     // The noise floor: the setting when given, else the rig's own transducer noise.
     const double noise_rms = settings_.measurement_noise_rms_m > 0
                                  ? settings_.measurement_noise_rms_m
@@ -768,20 +785,44 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         // iteration 0 below, the replay itself before it.
         trajectory_done = true;
         correction::SafeDrive safe = correction::MakeSafeDrive(
-            drive.drive_m + TrajectoryExcitation(settings_, reference_m.size(), fs), fs,
-            rig_.info().limits, settings_.correction.safety);
+            drive.drive_m +
+                AddedExcitation(settings_, reference_m.size(), fs, settings_.trajectory_level_m, 1),
+            fs, rig_.info().limits, settings_.correction.safety);
+        Eigen::VectorXd y_e;
         if (!safe.refused) {
+          try {
+            y_e = Play(safe.drive_m, 0, DriveKind::kIdentification, "replay around the trajectory");
+          } catch (const DriveRefused&) {
+            // Refused by the rig: nothing was played, the session goes on as if refused here.
+          }
+        }
+        if (y_e.size() > 0) {
           const Eigen::VectorXd e = safe.drive_m - drive.drive_m;
-          const Eigen::VectorXd y_e = Play(safe.drive_m, 0, DriveKind::kIdentification,
-                                            "replay around the trajectory");
           trajectory_played = true;
           const Eigen::VectorXd dy = y_e - y;
           if (observer != nullptr) observer->OnTrajectoryRun(e, dy);
           if (!around_trajectory) {
             session.LearnPair(e, dy);
-          } else if (auto traj = trajectory_inverse(e, dy)) {
-            session.ReplaceInverse(traj);
+          } else {
+            std::shared_ptr<const correction::FrequencyDomainInverse> traj;
+            try {
+              traj = trajectory_inverse(e, dy);
+            } catch (const IdentificationStopped&) {
+              // A stop during the model's fit: iteration 0 is recorded as it stands (the replay
+              // is on disk, OnTrajectoryRun above; a resume fits the model again and replaces
+              // the inverse then), so the campaign stops with its history.
+              if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
+              stopped = true;
+              break;
+            }
+            if (traj) session.ReplaceInverse(traj);
           }
+        } else if (around_trajectory && given) {
+          // No replay around the trajectory, so the given model stays: the nonlinear model's
+          // sums of iteration 0 are residuals against a model from another campaign (perhaps
+          // another rig), which this rig's model around the trajectory was to replace; they
+          // start anew from the next replay, as ReplaceInverse starts them (the same inverse).
+          session.ReplaceInverse(inverse);
         }
       }
       if (harmonics && !harmonics_done && record.index == 0 && !session.done()) {
@@ -790,6 +831,7 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
         if (FollowTheError(session, drive.drive_m, y, reference_m, noise_rms, &result)) {
           trajectory_played = true;
         }
+        if (observer != nullptr) observer->OnBandChoice(result.band_choice);
       }
       if (observer != nullptr) observer->OnIteration(drive, y, record, session.state());
       if (settings_.update_model && settings_.method == CorrectionMethod::kParametric &&

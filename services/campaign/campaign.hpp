@@ -217,6 +217,9 @@ class CampaignObserver {
     (void)expected_s;
   }
   virtual void OnStepEnd() {}
+  // The band's choice after iteration 0 (CampaignResult::band_choice, settings.harmonics), made
+  // before that iteration is recorded: what a resumed campaign reports again.
+  virtual void OnBandChoice(const std::string& band_choice) { (void)band_choice; }
   // After the session decided on the iteration; `state` is what to persist to resume.
   virtual void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                            const correction::IterationRecord& record,
@@ -245,7 +248,15 @@ struct ResumePoint {
   // corrections invert is fitted again from it.
   Eigen::VectorXd trajectory_excitation_m;
   Eigen::VectorXd trajectory_response_change_m;
+  // The band's choice after iteration 0 (OnBandChoice); empty when none was made.
+  std::string band_choice;
 };
+
+// The replays `resume` records as played: the identification run (none for a given model), every
+// recorded iteration and the replay after iteration 0 when it was made (around the trajectory or
+// for the harmonics). A resumed campaign's replay count and noise streams go on from there, and
+// so does the corrector node's progress count.
+int RecordedReplays(const ResumePoint& resume);
 
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the
 // identification run measured on the MSP25 with the default candidates (docs/correction.md):

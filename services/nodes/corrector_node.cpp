@@ -69,6 +69,11 @@ class StatusPublisher final : public CampaignObserver {
     ++status_.replays;
   }
 
+  void OnBandChoice(const std::string& band_choice) override {
+    if (directory_ != nullptr) directory_->OnBandChoice(band_choice);
+    log_->info("{}", band_choice);
+  }
+
   void OnModel(const CampaignResult& partial) override {
     if (directory_ != nullptr) directory_->OnModel(partial);
     status_.model_spec = partial.model_spec;
@@ -191,7 +196,7 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     // a corrector restarted after a crash picks the campaign up where it was.
     if (!request.output_dir.empty()) resume = LoadResumePoint(request.output_dir);
     if (resume) {
-      base.replays = static_cast<std::uint32_t>(1 + resume->state.history.size());
+      base.replays = static_cast<std::uint32_t>(RecordedReplays(*resume));
       for (const correction::IterationRecord& record : resume->state.history) {
         base.rollbacks += record.rolled_back ? 1 : 0;
       }

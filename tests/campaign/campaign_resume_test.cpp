@@ -31,28 +31,39 @@ namespace {
 using rigloop::testing::ReadText;
 using rigloop::testing::SourcePath;
 
-// Writes the directory and asks the campaign to stop once iteration `stop_after` is recorded.
+// Where StopAfter asks the campaign to stop.
+enum class StopAt {
+  kIteration,      // once iteration `stop_after` is recorded
+  kTrajectoryFit,  // when the replay around the trajectory is recorded: in the model's fit
+};
+
+// Writes the directory and asks the campaign to stop (RequestStop, as SIGINT does) at `at`.
 class StopAfter final : public CampaignObserver {
  public:
-  StopAfter(CampaignDirectory& directory, int stop_after)
-      : directory_(directory), stop_after_(stop_after) {}
+  StopAfter(CampaignDirectory& directory, int stop_after, StopAt at = StopAt::kIteration)
+      : directory_(directory), stop_after_(stop_after), at_(at) {}
   void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
     directory_.OnIdentificationRun(u, y);
   }
   void OnTrajectoryRun(const Eigen::VectorXd& e, const Eigen::VectorXd& dy) override {
     directory_.OnTrajectoryRun(e, dy);
+    if (at_ == StopAt::kTrajectoryFit) RequestStop();
   }
   void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
+  void OnBandChoice(const std::string& band_choice) override {
+    directory_.OnBandChoice(band_choice);
+  }
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override {
     directory_.OnIteration(drive, response_m, record, state);
-    if (record.index == stop_after_) RequestStop();
+    if (at_ == StopAt::kIteration && record.index == stop_after_) RequestStop();
   }
 
  private:
   CampaignDirectory& directory_;
   int stop_after_;
+  StopAt at_;
 };
 
 class CampaignResume : public ::testing::Test {
@@ -73,17 +84,20 @@ class CampaignResume : public ::testing::Test {
   }
   void TearDown() override { ResetStop(); }
 
-  // A whole campaign in `dir` (stopped after `stop_after` >= 0, then resumed with a fresh rig,
-  // identifier and runner, as a new process would); returns summary.json.
-  std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr) {
+  // A whole campaign in `dir` (stopped after `stop_after` >= 0, or in the fit around the
+  // trajectory, then resumed with a fresh rig, identifier and runner, as a new process would);
+  // returns summary.json. The identifier reads the stop flag inside its fits, as a command's.
+  std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr,
+                       StopAt at = StopAt::kIteration) {
+    int stopped_replays = 0;
     {
       rig_sim::Msp25Rig rig(rig_);
       PlantRigPort port(rig, "msp25-sim");
-      LocalIdentifier identifier;
+      LocalIdentifier identifier(StopRequestFlag());
       CampaignRunner runner(port, identifier, settings_);
       if (model != nullptr) runner.UseModel(*model);
       CampaignDirectory directory(dir, fs_, nullptr);
-      StopAfter observer(directory, stop_after);
+      StopAfter observer(directory, stop_after, at);
       const CampaignResult result = runner.Run(reference_, &observer);
       directory.WriteResult(result);
       if (stop_after < 0) {
@@ -92,12 +106,16 @@ class CampaignResume : public ::testing::Test {
       }
       EXPECT_EQ(result.outcome, CampaignOutcome::kStopped) << result.message;
       EXPECT_EQ(result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
+      stopped_replays = result.replays;
     }
     ResetStop();
     const std::optional<ResumePoint> point = LoadResumePoint(dir);
     EXPECT_TRUE(point.has_value());
     if (!point) return {};
     EXPECT_EQ(point->model.has_value(), model != nullptr);
+    // What the directory records as played is what was played (the count the corrector node's
+    // progress starts from on resume: it once left out the replay after iteration 0).
+    EXPECT_EQ(RecordedReplays(*point), stopped_replays);
     rig_sim::Msp25Rig rig(rig_);
     PlantRigPort port(rig, "msp25-sim");
     LocalIdentifier identifier;
@@ -107,6 +125,16 @@ class CampaignResume : public ::testing::Test {
     EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
     directory.WriteResult(result);
     return ReadText(dir + "/summary.json");
+  }
+
+  // The model.json of an earlier campaign in `dir` (its identification and u_0 only), as
+  // --model takes it.
+  SavedModel EarlierModel(const std::string& dir) {
+    const int iterations = settings_.correction.max_iterations;
+    settings_.correction.max_iterations = 0;
+    EXPECT_FALSE(Campaign(dir, -1).empty());
+    settings_.correction.max_iterations = iterations;
+    return LoadSavedModel(dir + "/model.json", fs_);
   }
 
   // Stopped after iteration 0 and after iteration 2 (in root/after_0 and root/after_2) and
@@ -153,7 +181,8 @@ TEST_F(CampaignResume, APairAndTimeFramesResumeBitForBit) {
 
 // The band that follows the error (inverse.harmonics.use: always, ratio 0.5 so that the road's
 // iteration 0 widens it; trajectory rest, whose replay it would otherwise take): the widened band
-// and the added band's pair come back from the saved state; nothing is replayed on resume.
+// and the added band's pair come back from the saved state, the summary's band_choice from the
+// directory; nothing is replayed on resume.
 TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
   const std::string root = rigloop::testing::TempDir("campaign_resume_harmonics");
   settings_.trajectory = TrajectoryIdentification::kRest;
@@ -165,6 +194,9 @@ TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
   EXPECT_TRUE(std::filesystem::exists(root + "/whole/trajectory.csv"));
   const std::string state = ReadText(root + "/whole/session_state.txt");
   EXPECT_EQ(state.find("band_high_hz 0\n"), std::string::npos) << "the band was not widened";
+  // The summary says so, and so does a resumed campaign's (band_choice.txt, not recomputed).
+  EXPECT_NE(uninterrupted.find("\"band_choice\": \"band: widened to "), std::string::npos)
+      << uninterrupted;
   ExpectResumesEqual(root, uninterrupted);
   std::filesystem::remove_all(root);
 }
@@ -194,15 +226,80 @@ TEST_F(CampaignResume, TheNonlinearModelResumesBitForBit) {
 // its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
 TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {
   const std::string root = rigloop::testing::TempDir("campaign_resume_model");
-  settings_.correction.max_iterations = 0;
-  ASSERT_FALSE(Campaign(root + "/first", -1).empty());
-  const SavedModel model = LoadSavedModel(root + "/first/model.json", fs_);
+  const SavedModel model = EarlierModel(root + "/first");
   settings_.correction.max_iterations = 3;
   const std::string uninterrupted = Campaign(root + "/whole", -1, &model);
   ASSERT_FALSE(uninterrupted.empty());
   EXPECT_FALSE(std::filesystem::exists(root + "/whole/identification.csv"));
   const std::string resumed = Campaign(root + "/after_1", 1, &model);
   EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, resumed), "") << resumed;
+  // A stop request during the fit of the model around the trajectory (the default auto fits the
+  // given structure to that replay) stops with iteration 0 recorded (it lost the history, and
+  // the directory could not be resumed); resumed, the model is fitted again and replaces the
+  // inverse as in the uninterrupted campaign.
+  const std::string in_fit = Campaign(root + "/in_fit", 0, &model, StopAt::kTrajectoryFit);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, in_fit), "") << in_fit;
+  std::filesystem::remove_all(root);
+}
+
+// A rig that refuses the replay around the trajectory (a campaign with a given model plays no
+// other drive of the identification kind) as a rig refuses a drive beyond its limits.
+class RefusingTheReplayAroundTheTrajectory final : public RigPort {
+ public:
+  explicit RefusingTheReplayAroundTheTrajectory(RigPort& rig) : rig_(rig) {}
+  const RigInfoRecord& info() const override { return rig_.info(); }
+  ResponseRecord Play(const DriveRecord& drive) override {
+    if (drive.kind != DriveKind::kIdentification) return rig_.Play(drive);
+    ++refused;
+    ResponseRecord response;
+    response.rig_id = drive.rig_id;
+    response.campaign_id = drive.campaign_id;
+    response.iteration = drive.iteration;
+    response.kind = drive.kind;
+    response.rejected = true;
+    response.error = "drive refused: velocity limit exceeded (the test's rig)";
+    return response;
+  }
+  int refused = 0;
+
+ private:
+  RigPort& rig_;
+};
+
+// Sees the session state recorded with each iteration.
+class StateRecorder final : public CampaignObserver {
+ public:
+  void OnIteration(const correction::PendingDrive&, const Eigen::VectorXd&,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState& state) override {
+    if (record.index == 0) after_0 = state;
+  }
+  correction::SessionState after_0;
+};
+
+// With a given model the replay around the trajectory is refused by the rig: the campaign goes
+// on with the given model (it failed), and the nonlinear model's sums of iteration 0, residuals
+// against that model from another campaign, are cleared as a replaced inverse clears them (they
+// were kept, and the nonlinear model fitted to them made the first correction).
+TEST_F(CampaignResume, ARefusedReplayAroundTheTrajectoryClearsTheNonlinearSumsOfAGivenModel) {
+  const std::string root = rigloop::testing::TempDir("campaign_refused_trajectory");
+  const SavedModel model = EarlierModel(root + "/first");
+  settings_.correction.max_iterations = 2;
+  rig_sim::Msp25Rig rig(rig_);
+  PlantRigPort plant(rig, "msp25-sim");
+  RefusingTheReplayAroundTheTrajectory port(plant);
+  LocalIdentifier identifier;
+  CampaignRunner runner(port, identifier, settings_);
+  runner.UseModel(model);
+  StateRecorder recorder;
+  const CampaignResult result = runner.Run(reference_, &recorder);
+  EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+  EXPECT_EQ(port.refused, 1);
+  EXPECT_EQ(result.replays, 3);  // iterations 0-2, nothing around the trajectory
+  ASSERT_EQ(result.iterations.size(), 3u);
+  ASSERT_EQ(recorder.after_0.history.size(), 1u);
+  EXPECT_TRUE(recorder.after_0.nonlinear_sums.empty())
+      << recorder.after_0.nonlinear_sums.replays << " replay(s) in the nonlinear model's sums";
   std::filesystem::remove_all(root);
 }
 
