@@ -10,6 +10,7 @@ rigloop_add_library(rigloop_correction
     correction_session.cpp
     trajectory_learning.cpp
     frame_learning.cpp
+    measured_step.cpp
     nonlinear_model.cpp
     frf.cpp
     excitation.cpp

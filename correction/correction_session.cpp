@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "correction/measured_step.hpp"
 #include "correction/option_fields.hpp"
 #include "correction/reference_synthesis.hpp"
 #include "correction/state_text.hpp"
@@ -24,8 +25,9 @@ namespace {
 // origin_drift_limit and origin_step_gain; /6: options.learning.frames, frame_s,
 // frame_smoothing_bins, frame_floor, the frames' learned sums and the pairs learned from outside
 // the iteration (LearnPair); /7: options.nonlinear.* and the nonlinear model's normal equations;
-// /8: band_high_hz (WidenBand).
-constexpr const char* kStateSchema = "rigloop.correction_session/8";
+// /8: band_high_hz (WidenBand); /9: options.learning.measured_step, measured_step_target,
+// measured_window_s and the measured gains.
+constexpr const char* kStateSchema = "rigloop.correction_session/9";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -218,6 +220,9 @@ CorrectionSession::CorrectionSession(SessionState state,
   origin_pair_ = DriftRule(learning, learning.origin, state_.reference_m, state_.sample_rate_hz);
   frames_ = DriftRule(learning, learning.frames, state_.reference_m, state_.sample_rate_hz);
   nonlinear_ = UsesNonlinearModel(state_.options, state_.reference_m, state_.sample_rate_hz);
+  measured_ = DriftRule(learning, learning.measured_step, state_.reference_m, state_.sample_rate_hz);
+  measured_window_ = std::max<Eigen::Index>(
+      1, static_cast<Eigen::Index>(std::llround(learning.measured_window_s * state_.sample_rate_hz)));
   if (frames_) frame_grid_ = FrameGrid::ForRecord(n, state_.sample_rate_hz, learning.frame_s);
 
   if (resumed) {
@@ -248,6 +253,11 @@ CorrectionSession::CorrectionSession(SessionState state,
         throw std::invalid_argument(
             "correction session: the saved frames' learned sums do not fit learning.frames");
       }
+    }
+    if (state_.measured_gains.size() != 0 &&
+        (!measured_ || state_.measured_gains.size() != (n + measured_window_ - 1) / measured_window_)) {
+      throw std::invalid_argument(
+          "correction session: the saved measured gains do not fit learning.measured_step");
     }
     if (!state_.nonlinear_sums.empty() &&
         (!nonlinear_ ||
@@ -317,6 +327,10 @@ Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
   }
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);
+  if (state_.measured_gains.size() != 0) {
+    // The measured step: the error's share each window's step is meant to remove.
+    error.array() *= GainProfile(state_.measured_gains, measured_window_, error.size()).array();
+  }
   if (frame_inverse_) return frame_inverse_->Update(state_.best_drive_m, error, gamma);
   return effective_->Update(state_.best_drive_m, error, gamma);
 }
@@ -366,9 +380,19 @@ double CorrectionSession::StepGain() const {
   const LearningOptions& learning = state_.options.learning;
   const bool learned = learning.mode != LearningMode::kNone && !state_.learned.empty();
   if (!learned) return state_.gain;
+  if (state_.measured_gains.size() != 0) return state_.gain;  // the gains per window in NextDrive
   // The origin pair alone: the first correction (iteration 0 was its only replay).
   const bool origin_only = origin_pair_ && state_.learned.pairs == 1 + state_.outside_pairs;
   return state_.gain * (origin_only ? learning.origin_step_gain : learning.step_gain);
+}
+
+void CorrectionSession::MeasureStep(const Eigen::VectorXd& du, const Eigen::VectorXd& dy) {
+  // The response the next step will be computed from, predicted for the step just measured.
+  const Eigen::VectorXd predicted =
+      FilterOnGrid(du, effective_->model_response(), inverse_->grid().fft_length);
+  const LearningOptions& learning = state_.options.learning;
+  state_.measured_gains = MeasuredStepGains(predicted, dy, measured_window_,
+                                            learning.measured_step_target, learning.step_gain);
 }
 
 void CorrectionSession::Stop(SessionStatus status, const std::string& message) {
@@ -402,6 +426,11 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   if (!response_m.allFinite()) throw std::invalid_argument("response holds NaN or inf");
 
   const PendingDrive played = state_.pending;
+  // Whether this drive was a learned step (not the model's, the nonlinear model's or the origin
+  // pair's own first correction): the steps whose response measures the next one's gain.
+  const bool learned_step =
+      measured_ && !played.repeat && !nonlinear_model_ && state_.best_index >= 0 &&
+      !state_.learned.empty() && !(origin_pair_ && state_.learned.pairs == 1 + state_.outside_pairs);
   IterationRecord record;
   record.index = played.index;
   record.metrics = ComputeMetrics(state_.reference_m, response_m, played.drive_m, window_);
@@ -424,11 +453,13 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     NonlinearModel::AddReplay(*inverse_, opt.nonlinear, window_, played.drive_m, response_m,
                               &state_.nonlinear_sums);
   }
+  Eigen::VectorXd step_du, step_dy;
   if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
     // The step from the best iteration b this drive was computed from: (u_k - u_b, y_k - y_b),
     // with y_b = r - e_b and y_k = response. A rolled-back step teaches as much as a kept one.
-    AddPair(played.drive_m - state_.best_drive_m,
-            state_.best_error_m - (state_.reference_m - response_m));
+    step_du = played.drive_m - state_.best_drive_m;
+    step_dy = state_.best_error_m - (state_.reference_m - response_m);
+    AddPair(step_du, step_dy);
   } else if (origin_pair_) {
     // Iteration 0 against the rig at rest (u = 0, y = 0): the large-signal secant along the
     // whole trajectory, the first correction's response.
@@ -490,6 +521,7 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   }
   if (!done() && !state_.pending.repeat) {
     Learn();
+    if (learned_step) MeasureStep(step_du, step_dy);
     const double gamma = StepGain();
     Offer(NextDrive(gamma), k + 1, gamma);
   }
@@ -708,6 +740,7 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Vector("learned.power", s.learned.power);
   w.Value("outside_pairs", s.outside_pairs);
   w.Value("band_high_hz", s.band_high_hz);
+  w.Vector("measured_gains", s.measured_gains);
   w.Value("learned_frames", s.learned_frames.size());
   for (const SecantSums& f : s.learned_frames) {
     w.Value("frame.pairs", f.pairs);
@@ -805,6 +838,12 @@ SessionState DeserializeSessionState(const std::string& text) {
   s.band_high_hz = r.Double("band_high_hz");
   if (!(s.band_high_hz >= 0) || !std::isfinite(s.band_high_hz)) {
     r.Fail("band_high_hz", "must be finite and >= 0");
+  }
+  s.measured_gains = r.Vector("measured_gains");
+  if (!s.measured_gains.allFinite() || (s.measured_gains.size() != 0 &&
+                                        !(s.measured_gains.minCoeff() > 0 &&
+                                          s.measured_gains.maxCoeff() <= 1))) {
+    r.Fail("measured_gains", "must lie in (0, 1]");
   }
   const long long frames = r.Int("learned_frames");
   if (frames < 0) r.Fail("learned_frames", "negative count");

@@ -160,6 +160,9 @@ struct SessionState {
   int outside_pairs = 0;  // of them, pairs LearnPair added (not a correction's)
   // The inverse's band widened to this upper edge (WidenBand); 0: the inverse's own band.
   double band_high_hz = 0.0;
+  // The next learned correction's gain per time window (options.learning.measured_step,
+  // measured_step.hpp), measured from the last learned step; empty until one was measured.
+  Eigen::VectorXd measured_gains;
   // The nonlinear model's normal equations over every replay (options.nonlinear; empty unless
   // the session uses it), made with the current inverse's model (ReplaceInverse clears them).
   NonlinearSums nonlinear_sums;
@@ -177,7 +180,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/8"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/9"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -284,8 +287,10 @@ class CorrectionSession {
   // Adds the pair (du, dy) to the learned sums (and the frames' sums).
   void AddPair(const Eigen::VectorXd& du, const Eigen::VectorXd& dy, bool age = true);
   // gamma of the next correction: state_.gain, times learning.step_gain when it is computed
-  // from a learned response.
+  // from a learned response (the measured gains instead, per window, once there are some).
   double StepGain() const;
+  // Measures the gains of the next learned correction from the last learned step (du, dy).
+  void MeasureStep(const Eigen::VectorXd& du, const Eigen::VectorXd& dy);
 
   SessionState state_;
   std::shared_ptr<const FrequencyDomainInverse> inverse_;
@@ -297,6 +302,10 @@ class CorrectionSession {
   bool origin_pair_ = false;
   // The secant is learned per time frame (options.learning.frames; derived likewise).
   bool frames_ = false;
+  // A learned correction's gain is measured per time window (options.learning.measured_step;
+  // derived likewise) in windows of this many samples.
+  bool measured_ = false;
+  Eigen::Index measured_window_ = 1;
   FrameGrid frame_grid_;
   std::shared_ptr<const FrameInverse> frame_inverse_;
   // The corrections come from the nonlinear model (options.nonlinear.use; derived likewise).

@@ -48,6 +48,9 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("learning.frame_s", options.learning.frame_s);
   visit("learning.frame_smoothing_bins", options.learning.frame_smoothing_bins);
   visit("learning.frame_floor", options.learning.frame_floor);
+  visit("learning.measured_step", options.learning.measured_step);
+  visit("learning.measured_step_target", options.learning.measured_step_target);
+  visit("learning.measured_window_s", options.learning.measured_window_s);
   visit("nonlinear.use", options.nonlinear.use);
   visit("nonlinear.taps", options.nonlinear.taps);
   visit("nonlinear.velocity_1_m_s", options.nonlinear.velocity_1_m_s);
@@ -100,7 +103,7 @@ static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 14,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
-static_assert(internal::AggregateFieldCount<LearningOptions>() == 12,
+static_assert(internal::AggregateFieldCount<LearningOptions>() == 15,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<NonlinearModelOptions>() == 9,
               "NonlinearModelOptions changed: list every field in VisitFields (option_fields.hpp)");

@@ -70,6 +70,12 @@ bool LearningOptions::Validate(std::string* error) const {
   }
   if (frame_smoothing_bins < 0) return fail("learning.frame_smoothing_bins must be >= 0");
   if (!(frame_floor >= 0 && frame_floor <= 1)) return fail("learning.frame_floor must lie in [0, 1]");
+  if (!(measured_step_target > 0 && measured_step_target <= 1)) {
+    return fail("learning.measured_step_target must lie in (0, 1]");
+  }
+  if (!(measured_window_s > 0) || !std::isfinite(measured_window_s)) {
+    return fail("learning.measured_window_s must be finite and > 0");
+  }
   return true;
 }
 

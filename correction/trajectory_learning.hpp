@@ -78,6 +78,13 @@ struct LearningOptions {
   // A frame's bins whose change power is below this fraction of the frame's largest keep the
   // prior (frame_learning.hpp); [0, 1].
   double frame_floor = 0.01;
+  // The gain of a learned correction per time window, measured from the last learned step
+  // (measured_step.hpp: how much more the rig responded to it than the learned response says)
+  // instead of step_gain; step_gain stays for the first learned step, the first with a
+  // measurement to go on. kDrifting: when ContentDrift exceeds origin_drift_limit (a sweep).
+  LearningOrigin measured_step = LearningOrigin::kDrifting;
+  double measured_step_target = 0.7;  // the share of the error a step is meant to remove; (0, 1]
+  double measured_window_s = 1.0;     // the windows' length, s; > 0
   // True when the options are consistent; else names the field in *error ("learning.forgetting").
   bool Validate(std::string* error) const;
 };

@@ -213,6 +213,8 @@ int main(int argc, char** argv) {
   state.nonlinear_sums.moment = Eigen::VectorXd::Constant(2, 5e-7);
   // The widened band (rigloop.correction_session/8).
   state.band_high_hz = 300.0;
+  // The measured gains of the next learned step (rigloop.correction_session/9).
+  state.measured_gains = Eigen::VectorXd::Constant(2, 0.6);
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

@@ -5,6 +5,7 @@ rigloop_add_unit_test(correction_test
     correction/session_test.cpp
     correction/trajectory_learning_test.cpp
     correction/frame_learning_test.cpp
+    correction/measured_step_test.cpp
     correction/nonlinear_model_test.cpp
     correction/safety_test.cpp
     correction/signals_test.cpp

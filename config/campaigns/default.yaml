@@ -122,6 +122,13 @@ correction:
     frame_s: 2.0              # the frame length, s
     frame_smoothing_bins: 2   # 2 h + 1 of the frame's bins (fs / M_f apart) per estimate
     frame_floor: 0.01         # a frame's bins with less change power than this x its largest keep the prior
+    # The gain of a learned correction per time window, measured from the last learned step (how
+    # much more the rig responded to it than the learned response says) instead of step_gain:
+    # none | drifting (content drift above origin_drift_limit: a sweep) | steady | always
+    # (docs/correction.md, "A step gain measured per time window").
+    measured_step: drifting
+    measured_step_target: 0.7 # the share of the error a measured step is meant to remove
+    measured_window_s: 1.0    # the windows' length, s
   nonlinear:                  # corrections from a nonlinear model of the rig fitted to every replay
     # (LTI model + a branch of the response's velocity: tanh, |v| v, linear terms), iterated on
     # before the rig plays: none | drifting (content drift above learning.origin_drift_limit) |

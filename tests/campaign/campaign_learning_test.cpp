@@ -151,27 +151,24 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"msp25_no_specimen", "19"}),
     [](const auto& info) { return Name(info.param); });
 
-// The sweep's bound on the best of 6 corrections over the noise floor, per rig (what is reached,
-// below).
-double SweepFloorBound(const std::string& rig) {
-  return rig == "msp25_no_specimen" ? 1.75 : 1.5;
-}
-
 class OnSweep : public ::testing::TestWithParam<Case> {};
 
 // The 1-100 Hz sweep does NOT reach the issue's goal of 0.2 % within 2 corrections
 // (docs/correction.md, "What sets the sweep's floor", "The sweep: which model to invert", "The
-// first correction from iteration 0" and "The band that follows the error"); the floor within
-// 1.5x the noise floor is reached on the closed and open rigs, not without specimen.
+// first correction from iteration 0", "The band that follows the error" and "A step gain
+// measured per time window"); the floor within 1.5x the noise floor is reached on every rig.
 // identification.trajectory auto inverts the identification run's model on it (content drift
 // 27 > 4), correction.learning.origin drifting learns the first correction from iteration 0's
 // replay against the origin, and inverse.harmonics drifting widens the band to where iteration
 // 0's error lies above the noise (220-270 Hz) with one replay of an excitation there: 9 replays
-// for 6 corrections. What is reached, and asserted so that a regression fails: at most one
-// roll-back, iteration 1 within 1.6 % (measured 1.26-1.44 %; from the model alone 1.65-2.45 %,
-// which fails it on every rig), iteration 2 within 0.7 % (0.48-0.62 %) and the best of 6
-// corrections within SweepFloorBound (1.31x closed, 1.37x open, 1.68x without specimen; without
-// the band that follows the error 1.53x, 1.99x, 1.82x, which fails it on the closed and open rigs).
+// for 6 corrections; correction.learning.measured_step drifting takes every learned correction
+// after the first with the gain per 1 s window measured from the last learned step (the record's
+// gain is then gamma, 1, not gamma x step_gain). What is reached, and asserted so that a
+// regression fails: at most one roll-back, iteration 1 within 1.6 % (measured 1.26-1.44 %; from
+// the model alone 1.65-2.45 %, which fails it on every rig), iteration 2 within 0.7 %
+// (0.48-0.62 %) and the best of 6 corrections within 1.5x the noise floor (1.22x closed, 1.31x
+// open, 1.24x without specimen; with the fixed step_gain 1.31x, 1.37x, 1.68x, which fails it
+// without specimen; without the band that follows the error 1.53x, 1.99x, 1.82x).
 TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
@@ -188,7 +185,11 @@ TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   EXPECT_LE(r.iterations[1].metrics.rel_rms_error_percent, 1.6);
   EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.7);
   ASSERT_GT(r.noise_floor_percent, 0.0);
-  EXPECT_LE(r.final_rel_rms_error_percent, SweepFloorBound(c.rig) * r.noise_floor_percent);
+  EXPECT_LE(r.final_rel_rms_error_percent, 1.5 * r.noise_floor_percent);
+  // The second correction is the first learned one (step_gain), the third takes measured gains.
+  EXPECT_NEAR(r.iterations[2].gain, 0.7, 1e-12);
+  ASSERT_GE(r.iterations.size(), 4u);
+  EXPECT_EQ(r.iterations[3].gain, 1.0);
   int rollbacks = 0;
   for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
   EXPECT_LE(rollbacks, 1);

@@ -169,6 +169,21 @@ TEST_F(CampaignResume, TheBandThatFollowsTheErrorResumesBitForBit) {
   std::filesystem::remove_all(root);
 }
 
+// The step gain measured per time window (correction.learning.measured_step: always, so that
+// the road takes it; on a road its first learned step is the second correction): stopped after
+// iteration 2, the saved state holds the gains measured from that step, and the resumed
+// campaign's third and fourth corrections use them as the uninterrupted one's do.
+TEST_F(CampaignResume, TheMeasuredStepGainsResumeBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_measured");
+  settings_.correction.learning.measured_step = correction::LearningOrigin::kAlways;
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  const std::string state = ReadText(root + "/whole/session_state.txt");
+  EXPECT_EQ(state.find("measured_gains 0\n"), std::string::npos) << "no gains were measured";
+  ExpectResumesEqual(root, uninterrupted);
+  std::filesystem::remove_all(root);
+}
+
 // The nonlinear model (correction.nonlinear: always, the first correction from it, then the
 // learning) with the identification run's model (trajectory rest): its normal equations come
 // back from the saved state, so the resumed campaign fits and iterates on the same model.

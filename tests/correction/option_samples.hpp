@@ -41,6 +41,9 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.learning.frame_s = 3.0;
   o.learning.frame_smoothing_bins = 1;
   o.learning.frame_floor = 0.05;
+  o.learning.measured_step = correction::LearningOrigin::kSteady;
+  o.learning.measured_step_target = 0.9;
+  o.learning.measured_window_s = 0.5;
   o.nonlinear.use = correction::LearningOrigin::kAlways;
   o.nonlinear.taps = 2;
   o.nonlinear.velocity_1_m_s = 0.004;

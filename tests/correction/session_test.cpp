@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "correction/correction_session.hpp"
+#include "correction/measured_step.hpp"
 #include "correction/reference_synthesis.hpp"
 #include "tests/correction/fake_plant.hpp"
 #include "tests/support/eigen_compare.hpp"
@@ -354,7 +355,7 @@ TEST(SessionState, HugeStatedLengthIsTruncatedNotAllocated) {
 TEST(SessionState, MalformedTextIsRejectedNamingTheField) {
   EXPECT_THROW(DeserializeSessionState("nonsense"), std::invalid_argument);
   try {
-    DeserializeSessionState("schema rigloop.correction_session/8\nsample_rate_hz abc\n");
+    DeserializeSessionState("schema rigloop.correction_session/9\nsample_rate_hz abc\n");
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
@@ -681,6 +682,78 @@ TEST(CorrectionSession, RefusePendingKeepsTheBestDrive) {
   EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), best, 0.0));
   EXPECT_THROW(session.pending(), std::logic_error);
   EXPECT_THROW(session.RefusePending("again"), std::logic_error);
+}
+
+}  // namespace
+}  // namespace rigloop::correction
+
+namespace rigloop::correction {
+namespace {
+
+// learning.measured_step (measured_step.hpp): the first learned step keeps learning.step_gain;
+// once a learned step was played its measured response sets the next step's gain per window
+// (on a linear plant whose learned response is right, about the target: 1), the record's gain
+// is then gamma alone, and the gains are part of the state (a session resumed after the
+// measurement offers the same drives bit for bit). With measured_step none nothing is measured.
+TEST(CorrectionSession, MeasuresTheNextLearnedStepsGainAndResumesIt) {
+  const Eigen::VectorXd r = Reference(8.0, 17);
+  const FakeTfPlant model = PerturbedModel();
+  CorrectionOptions options;
+  options.tolerance_percent = 0.0;
+  options.max_iterations = 5;
+  options.stall_threshold = 0.0;
+  options.learning.origin = LearningOrigin::kNone;
+  options.learning.measured_step = LearningOrigin::kAlways;
+  options.learning.measured_window_s = 0.5;
+  FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(model, 1.0, r.size()));
+  auto play = [&](CorrectionSession& s, CorrectionSession* twin) {
+    const PendingDrive d = s.pending();
+    const Eigen::VectorXd y = plant.Play(d.drive_m, static_cast<std::uint64_t>(d.index) + 1);
+    s.SubmitResponse(y);
+    if (twin != nullptr) twin->SubmitResponse(y);
+  };
+  play(session, nullptr);  // iteration 0
+  play(session, nullptr);  // iteration 1, the model's step: nothing measured yet
+  EXPECT_EQ(session.state().measured_gains.size(), 0);
+  EXPECT_NEAR(session.pending().gain, session.state().gain * options.learning.step_gain, 1e-15);
+  play(session, nullptr);  // iteration 2, the first learned step: measured
+  const Eigen::VectorXd& gains = session.state().measured_gains;
+  ASSERT_EQ(gains.size(), 16);  // 8 s in windows of 0.5 s
+  int measured = 0;
+  for (Eigen::Index w = 0; w < gains.size(); ++w) {
+    EXPECT_GE(gains[w], kMinMeasuredGain);
+    EXPECT_LE(gains[w], 1.0);
+    if (gains[w] != options.learning.step_gain) {
+      ++measured;
+      EXPECT_GT(gains[w], 0.8) << w;  // the plant responds as learned: about the full step
+    }
+  }
+  EXPECT_GE(measured, 12);
+  EXPECT_DOUBLE_EQ(session.pending().gain, session.state().gain);
+
+  CorrectionSession resumed = CorrectionSession::Resume(
+      DeserializeSessionState(SerializeSessionState(session.state())),
+      InverseOf(model, 1.0, r.size()));
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  while (!session.done()) {
+    play(session, &resumed);
+    if (session.done()) break;
+    EXPECT_TRUE(rigloop::testing::AllNearAbs(resumed.pending().drive_m, session.pending().drive_m, 0.0));
+  }
+  EXPECT_EQ(resumed.status(), session.status());
+
+  options.learning.measured_step = LearningOrigin::kNone;
+  FakeTfPlant fixed_plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
+  CorrectionSession fixed(r, kFs, fixed_plant.limits(), options, InverseOf(model, 1.0, r.size()));
+  RunSession(fixed, PlayOn(fixed_plant));
+  EXPECT_EQ(fixed.state().measured_gains.size(), 0);
+  ASSERT_GE(fixed.history().size(), 4u);
+  EXPECT_NEAR(fixed.history()[3].gain, fixed.history()[3].gain > 0 ? 0.7 * options.gain : 0.0, 1e-12);
+  // Corrupt gains in a saved state are refused by name.
+  SessionState bad = session.state();
+  bad.measured_gains = Eigen::VectorXd::Constant(16, 1.5);
+  EXPECT_THROW(DeserializeSessionState(SerializeSessionState(bad)), std::invalid_argument);
 }
 
 }  // namespace
