@@ -692,7 +692,7 @@ namespace {
 
 // learning.measured_step (measured_step.hpp): the first learned step keeps learning.step_gain;
 // once a learned step was played its measured response sets the next step's gain per window
-// (on a linear plant whose learned response is right, about the target: 1), the record's gain
+// (on a linear plant whose learned response is right, about the target), the record's gain
 // is then gamma alone, and the gains are part of the state (a session resumed after the
 // measurement offers the same drives bit for bit). With measured_step none nothing is measured.
 TEST(CorrectionSession, MeasuresTheNextLearnedStepsGainAndResumesIt) {
@@ -705,6 +705,7 @@ TEST(CorrectionSession, MeasuresTheNextLearnedStepsGainAndResumesIt) {
   options.learning.origin = LearningOrigin::kNone;
   options.learning.measured_step = LearningOrigin::kAlways;
   options.learning.measured_window_s = 0.5;
+  options.learning.measured_step_target = 0.9;  // away from step_gain (0.7), to tell them apart
   FakeTfPlant plant = MakeLoopPlant(kFs, 20.0, 0.4, 2e-6);
   CorrectionSession session(r, kFs, plant.limits(), options, InverseOf(model, 1.0, r.size()));
   auto play = [&](CorrectionSession& s, CorrectionSession* twin) {
@@ -724,10 +725,8 @@ TEST(CorrectionSession, MeasuresTheNextLearnedStepsGainAndResumesIt) {
   for (Eigen::Index w = 0; w < gains.size(); ++w) {
     EXPECT_GE(gains[w], kMinMeasuredGain);
     EXPECT_LE(gains[w], 1.0);
-    if (gains[w] != options.learning.step_gain) {
-      ++measured;
-      EXPECT_GT(gains[w], 0.8) << w;  // the plant responds as learned: about the full step
-    }
+    // The plant responds as learned (rho about 1): about the target.
+    if (std::abs(gains[w] - options.learning.measured_step_target) < 0.05) ++measured;
   }
   EXPECT_GE(measured, 12);
   EXPECT_DOUBLE_EQ(session.pending().gain, session.state().gain);
