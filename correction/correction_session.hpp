@@ -16,6 +16,10 @@
 // at rest (u = 0, y = 0). With options.nonlinear.use the corrections instead come from a
 // nonlinear model fitted to every replay (nonlinear_model.hpp): u_{k+1} = Q[u_b + gamma_k du],
 // du the model iterations' drive step from the best iteration. Every drive passes MakeSafeDrive (taper, limits) before it is offered.
+// With learning.measured_step (on a drifting reference by default, measured_step.hpp) a learned
+// correction after the first weights T(e_b) per time window by g_w = clamp(target / rho_w,
+// 0.25, 1), rho_w how the rig answered the last learned step against the learned response's
+// prediction in that window, and gamma_k is then not multiplied by learning.step_gain.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
