@@ -276,6 +276,25 @@ Eigen::MatrixXd MultiChannelInverse::Update(const Eigen::Ref<const Eigen::Matrix
   return Signals(next, grid_.fft_length, grid_.record_length);
 }
 
+Eigen::MatrixXd MultiChannelInverse::Update(const Eigen::Ref<const Eigen::MatrixXd>& u,
+                                            const Eigen::Ref<const Eigen::MatrixXd>& e,
+                                            const Eigen::VectorXd& gamma) const {
+  RequireShape(u, grid_.record_length, nd_, "the drive");
+  RequireShape(e, grid_.record_length, nr_, "the error");
+  if (gamma.size() != grid_.bins() || !gamma.allFinite()) {
+    throw std::invalid_argument("update: the gain must have one finite value per grid bin (" +
+                                std::to_string(grid_.bins()) + ")");
+  }
+  const Eigen::MatrixXcd correction = ApplyOnGrid(l_, nd_, Spectra(e, grid_.fft_length));
+  Eigen::MatrixXcd next = Spectra(u, grid_.fft_length);
+  const Eigen::VectorXcd q = q_.cast<Complex>();
+  const Eigen::VectorXcd g = gamma.cast<Complex>();
+  for (Eigen::Index c = 0; c < nd_; ++c) {
+    next.col(c) = q.cwiseProduct(next.col(c) + g.cwiseProduct(correction.col(c)));
+  }
+  return Signals(next, grid_.fft_length, grid_.record_length);
+}
+
 MatrixConvergenceReport MultiChannelInverse::CheckConvergence(
     const std::vector<Eigen::MatrixXcd>& g_check, double gamma,
     const Eigen::VectorXd& trusted) const {

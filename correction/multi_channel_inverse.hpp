@@ -93,6 +93,11 @@ class MultiChannelInverse {
   // Q[u + gamma L e]: u N x n_d, e N x n_r -> N x n_d.
   Eigen::MatrixXd Update(const Eigen::Ref<const Eigen::MatrixXd>& u,
                          const Eigen::Ref<const Eigen::MatrixXd>& e, double gamma) const;
+  // Q[u + gamma_k L e] with one gamma per bin of grid() (a gain that differs by band).
+  // @throws std::invalid_argument as Update, or if gamma has not grid().bins() finite values.
+  Eigen::MatrixXd Update(const Eigen::Ref<const Eigen::MatrixXd>& u,
+                         const Eigen::Ref<const Eigen::MatrixXd>& e,
+                         const Eigen::VectorXd& gamma) const;
   // Q is 0 at and beyond this frequency.
   double StopFrequencyHz() const;
   // The largest singular value of Q (I - gamma L G_check) over the active band (B W >= 0.5),

@@ -193,6 +193,12 @@ bool MatrixLearningOptions::Validate(std::string* error) const {
     return fail("learning.noise residual needs learning.mode least_squares");
   }
   if (!(step_gain > 0 && step_gain <= 1)) return fail("learning.step_gain must lie in (0, 1]");
+  if (!(step_gain_low > 0 && step_gain_low <= 1)) {
+    return fail("learning.step_gain_low must lie in (0, 1]");
+  }
+  if (!(step_gain_low_hz >= 0) || !std::isfinite(step_gain_low_hz)) {
+    return fail("learning.step_gain_low_hz must be finite and >= 0");
+  }
   if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
     return fail("learning.origin_step_gain must lie in (0, 1]");
   }

@@ -100,6 +100,9 @@ std::string ToString(MatrixLearningNoise noise);  // "transducer", "residual"
 // @throws std::invalid_argument naming the known values.
 MatrixLearningNoise MatrixLearningNoiseFromString(const std::string& name);
 
+// The width of step_gain_low's raised-cosine roll-off, Hz.
+inline constexpr double kStepGainLowTransitionHz = 2.0;
+
 struct MatrixLearningOptions {
   MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
   double forgetting = 0.3;  // least_squares: weight of a pair one replay older; [0, 1]
@@ -113,6 +116,14 @@ struct MatrixLearningOptions {
   // channel: a learned step is smaller than the one it learned from and the rig answers it with
   // a larger gain (two-post displacements: 0.330 % after 3 with 1, 0.188 % with 0.7); (0, 1].
   double step_gain = 0.7;
+  // Below step_gain_low_hz (a raised cosine from there to step_gain_low_hz +
+  // kStepGainLowTransitionHz) a correction from learned pairs uses gain x step_gain_low instead:
+  // the ride band, where the pairs carry the road's drive and the learned G is right, contracts
+  // by 0.5 per replay at 0.7 (two-post body accelerations; docs/correction.md, "A step gain
+  // for the ride band"); the first correction from the origin pair alone keeps origin_step_gain.
+  // step_gain_low in (0, 1]; step_gain_low_hz >= 0, 0: off.
+  double step_gain_low = 1.0;
+  double step_gain_low_hz = 5.0;
   // kAuto: the road simulators' remote accelerations (e_0 46-68 %) learn it, their actuator
   // displacements (e_0 5-6 %, where it made the end worse) do not (docs/correction.md).
   MatrixLearningOrigin origin = MatrixLearningOrigin::kAuto;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -13,7 +14,10 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.multi_channel_session/4";
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/5";
+// /4: as /5 without options.learning.step_gain_low and step_gain_low_hz (read as 1 and 0, off:
+// the behaviour /4 had).
+constexpr const char* kStateSchema4 = "rigloop.multi_channel_session/4";
 // /3: as /4 without options.learning.prior, prior_std_min and noise and learned.yy (read as
 // uniform, 0.1, transducer and none: the behaviour /3 had).
 constexpr const char* kStateSchema3 = "rigloop.multi_channel_session/3";
@@ -90,6 +94,12 @@ bool UsesOrigin(const MatrixLearningOptions& learning, double e0) {
       return e0 > learning.origin_error_limit_percent;
   }
   return false;
+}
+
+// The learned sums hold the origin pair alone: the next correction is the first, learned from it.
+bool OriginPairOnly(const MultiChannelSessionState& s) {
+  return s.learned.pairs == 1 && !s.history.empty() &&
+         UsesOrigin(s.options.learning, s.history.front().worst_percent);
 }
 
 }  // namespace
@@ -295,16 +305,36 @@ double MultiChannelSession::StepGain() const {
   const MatrixLearningOptions& learning = state_.options.learning;
   if (learning.mode == MatrixLearningMode::kNone || state_.learned.empty()) return state_.gain;
   // The origin pair is the first one when it is learned: one pair is the origin's alone.
-  const bool origin_only = state_.learned.pairs == 1 && !state_.history.empty() &&
-                           UsesOrigin(learning, state_.history.front().worst_percent);
-  return state_.gain * (origin_only ? learning.origin_step_gain : learning.step_gain);
+  return state_.gain *
+         (OriginPairOnly(state_) ? learning.origin_step_gain : learning.step_gain);
+}
+
+bool MultiChannelSession::LowBandStepGain() const {
+  const MatrixLearningOptions& learning = state_.options.learning;
+  return learning.mode != MatrixLearningMode::kNone && !state_.learned.empty() &&
+         learning.step_gain_low_hz > 0 && !OriginPairOnly(state_);
 }
 
 void MultiChannelSession::OfferCorrection(int index) {
   Eigen::MatrixXd error = state_.best_error;
   for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
   const double gamma = StepGain();
-  Offer(effective_->Update(state_.best_drive_m, error, gamma), index, gamma);
+  if (!LowBandStepGain()) {
+    Offer(effective_->Update(state_.best_drive_m, error, gamma), index, gamma);
+    return;
+  }
+  // gamma x step_gain below step_gain_low_hz, gamma x step_gain_low there, a raised cosine
+  // between (the record's gain is the one above).
+  const MatrixLearningOptions& learning = state_.options.learning;
+  const double low = state_.gain * learning.step_gain_low;
+  const Eigen::VectorXd f = effective_->grid().FrequenciesHz(state_.sample_rate_hz);
+  Eigen::VectorXd per_bin(f.size());
+  for (Eigen::Index k = 0; k < f.size(); ++k) {
+    const double x = (f[k] - learning.step_gain_low_hz) / kStepGainLowTransitionHz;
+    const double w = x <= 0 ? 1.0 : (x >= 1 ? 0.0 : 0.5 * (1.0 + std::cos(std::numbers::pi * x)));
+    per_bin[k] = gamma + (low - gamma) * w;
+  }
+  Offer(effective_->Update(state_.best_drive_m, error, per_bin), index, gamma);
 }
 
 void MultiChannelSession::Stop(SessionStatus status, const std::string& message) {
@@ -542,6 +572,8 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Line("options.learning.prior", ToString(o.learning.prior));
   w.Value("options.learning.prior_std_min", o.learning.prior_std_min);
   w.Line("options.learning.noise", ToString(o.learning.noise));
+  w.Value("options.learning.step_gain_low", o.learning.step_gain_low);
+  w.Value("options.learning.step_gain_low_hz", o.learning.step_gain_low_hz);
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -582,10 +614,12 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   state_text::Reader r(text, "multi-channel session state");
   const std::string schema = r.Rest("schema");
-  if (schema != kStateSchema && schema != kStateSchema3 && schema != kStateSchema2) {
-    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema3 + ", " +
-                         kStateSchema2 + ")");
+  if (schema != kStateSchema && schema != kStateSchema4 && schema != kStateSchema3 &&
+      schema != kStateSchema2) {
+    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema4 + ", " +
+                         kStateSchema3 + ", " + kStateSchema2 + ")");
   }
+  const bool since4 = schema == kStateSchema || schema == kStateSchema4;
   MultiChannelSessionState s;
   s.sample_rate_hz = r.Double("sample_rate_hz");
   const long long drives = r.Count("drives", kMaxChannels);
@@ -625,7 +659,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     o.learning.origin_step_gain = 1.0;
     o.learning.origin_error_limit_percent = 20.0;
   }
-  if (schema == kStateSchema) {
+  if (since4) {
     o.learning.prior = MatrixLearningPriorFromString(r.Rest("options.learning.prior"));
     o.learning.prior_std_min = r.Double("options.learning.prior_std_min");
     o.learning.noise = MatrixLearningNoiseFromString(r.Rest("options.learning.noise"));
@@ -633,6 +667,13 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     o.learning.prior = MatrixLearningPrior::kUniform;
     o.learning.prior_std_min = 0.1;
     o.learning.noise = MatrixLearningNoise::kTransducer;
+  }
+  if (schema == kStateSchema) {
+    o.learning.step_gain_low = r.Double("options.learning.step_gain_low");
+    o.learning.step_gain_low_hz = r.Double("options.learning.step_gain_low_hz");
+  } else {
+    o.learning.step_gain_low = 1.0;
+    o.learning.step_gain_low_hz = 0.0;
   }
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");
@@ -670,7 +711,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   s.learned.uu = ReadComplex(r, "learned.uu");
   s.learned.yu = ReadComplex(r, "learned.yu");
   s.learned.g = ReadComplex(r, "learned.g");
-  if (schema == kStateSchema) s.learned.yy = r.Matrix("learned.yy");
+  if (since4) s.learned.yy = r.Matrix("learned.yy");
   if ((s.learned.pairs == 0) != (s.learned.noise.size() == 0)) {
     r.Fail("learned.pairs", "does not match the learned vectors");
   }

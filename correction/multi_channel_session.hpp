@@ -13,7 +13,8 @@
 //                                      channels are the drives' own displacements);
 //   u_0     = r                       (kReference; only when n_d = n_r, e.g. actuator
 //                                      displacements controlled);
-//   u_{k+1} = Q[u_b + gamma_k L T(e_b)],  b the best iteration so far, T the cosine taper.
+//   u_{k+1} = Q[u_b + gamma_k L T(e_b)],  b the best iteration so far, T the cosine taper
+//                                        (gamma_k per bin with learning.step_gain_low).
 // Error per controlled channel i over the evaluation window: e_rel,i = 100 ||r_i - y_i|| / ||r_i||;
 // the decisions use the worst channel, E = max_i e_rel,i (converged means every channel within
 // tolerance, and a step that makes any channel the new worst is not an improvement):
@@ -110,10 +111,11 @@ struct MultiChannelSessionState {
   MatrixSecantSums learned;  // what options.learning learned so far (empty: nothing yet)
 };
 
-// A versioned text form ("rigloop.multi_channel_session/4"; /2 added the learning options and
+// A versioned text form ("rigloop.multi_channel_session/5"; /2 added the learning options and
 // the learned sums, /3 the origin options, /4 the prior and noise options and the summed
-// response power: a /3 file is read with the uniform prior and the transducer noise, a /2 file
-// also with origin none, as they ran; a /1 file is refused), doubles to 17 significant digits.
+// response power, /5 step_gain_low and step_gain_low_hz: a /4 file is read with the low-band
+// gain off, a /3 file also with the uniform prior and the transducer noise, a /2 file also with
+// origin none, as they ran; a /1 file is refused), doubles to 17 significant digits.
 std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
@@ -188,6 +190,8 @@ class MultiChannelSession {
   // effective_ = the inverse of the learned G, or inverse_ while nothing is learned.
   void Learn();
   double StepGain() const;  // gamma, x step_gain once a response is learned
+  // learning.step_gain_low applies to the next correction (learned, not the origin pair alone).
+  bool LowBandStepGain() const;
   void OfferCorrection(int index);
 
   MultiChannelSessionState state_;

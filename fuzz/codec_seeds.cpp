@@ -217,9 +217,9 @@ int main(int argc, char** argv) {
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));
 
-  // A multi-channel campaign's state (rigloop.multi_channel_session/4): two drives, two
-  // controlled channels, least-squares learning with the /4 prior and noise options away from
-  // their defaults and one pair's sums.
+  // A multi-channel campaign's state (rigloop.multi_channel_session/5): two drives, two
+  // controlled channels, least-squares learning with the /4 prior and noise options and the /5
+  // ride band's step gain away from their defaults and one pair's sums.
   correction::MultiChannelSessionState multi_state;
   multi_state.sample_rate_hz = 1024;
   multi_state.reference = Eigen::MatrixXd(4, 2);
@@ -229,6 +229,8 @@ int main(int argc, char** argv) {
   multi_state.options.learning.mode = correction::MatrixLearningMode::kLeastSquares;
   multi_state.options.learning.prior = correction::MatrixLearningPrior::kMeasured;
   multi_state.options.learning.noise = correction::MatrixLearningNoise::kResidual;
+  multi_state.options.learning.step_gain_low = 0.9;
+  multi_state.options.learning.step_gain_low_hz = 4.0;
   multi_state.pending.index = 1;
   multi_state.pending.drive_m = multi_state.reference * 0.9;
   multi_state.pending.gain = 1.0;

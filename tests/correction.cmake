@@ -108,6 +108,14 @@ rigloop_add_unit_test(multi_axis_campaign_test
   LABELS campaign
   TIMEOUT 1500)
 
+# What a correction step above 20 Hz does to the two-post's 5-20 Hz body accelerations, and the
+# bound of compensating it (slow: CVODE replays and five resumed campaigns).
+rigloop_add_unit_test(multi_axis_cross_frequency_test
+  SOURCES campaign/multi_axis_cross_frequency_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+
 # The session-state fuzzer's committed seeds are of today's schemas (docs/fuzzing.md).
 rigloop_add_unit_test(fuzz_seeds_test
   SOURCES fuzz_seeds_test.cpp

@@ -123,6 +123,8 @@ TEST(MultiChannelCampaignConfig, TheDefaultsFileIsTheBuiltInDefaults) {
   EXPECT_EQ(c.learning.smoothing_bins, d.learning.smoothing_bins);
   EXPECT_EQ(c.learning.prior_std, d.learning.prior_std);
   EXPECT_EQ(c.learning.step_gain, d.learning.step_gain);
+  EXPECT_EQ(c.learning.step_gain_low, d.learning.step_gain_low);
+  EXPECT_EQ(c.learning.step_gain_low_hz, d.learning.step_gain_low_hz);
   EXPECT_EQ(c.learning.prior, d.learning.prior);
   EXPECT_EQ(c.learning.prior_std_min, d.learning.prior_std_min);
   EXPECT_EQ(c.learning.noise, d.learning.noise);

@@ -81,6 +81,10 @@ correction:
     # the pooled fit leaves unexplained, per bin and channel)
     noise: transducer
     step_gain: 0.7            # gamma x this for a correction from a learned G
+    # gamma x step_gain_low for such a correction below step_gain_low_hz (2 Hz raised cosine
+    # above it; 0: off): the ride band, where the learned G is right, contracts faster at 1
+    step_gain_low: 1.0
+    step_gain_low_hz: 5
     # iteration 0's replay as a step from rest, learned before the first correction: none |
     # always | auto (when iteration 0's worst e_rel exceeds origin_error_limit_percent)
     origin: auto

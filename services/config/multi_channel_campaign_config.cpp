@@ -218,6 +218,10 @@ const std::map<std::string, Setter>& Setters() {
            correction::MatrixLearningNoiseFromString)},
       {"correction.learning.step_gain",
        Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain; })},
+      {"correction.learning.step_gain_low",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain_low; })},
+      {"correction.learning.step_gain_low_hz",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain_low_hz; })},
       {"correction.learning.origin",
        Named(
            [](Config & c) -> auto& { return c.settings.correction.learning.origin; },

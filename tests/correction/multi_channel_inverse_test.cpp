@@ -150,6 +150,38 @@ TEST(MultiChannelInverse, ApplyInverseUndoesTheModelForABandLimitedDrive) {
   EXPECT_LT((inv.ApplyModel(u) - y).cwiseAbs().maxCoeff(), 1e-6 * y.cwiseAbs().maxCoeff());
 }
 
+// The update with one gain per bin (learning.step_gain_low): a constant gain is the scalar
+// update bit for bit; a gain that differs below a frequency changes the drive there only.
+TEST(MultiChannelInverse, AGainPerBinChangesTheStepWhereItDiffersOnly) {
+  const FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, 0.0);
+  const MultiChannelInverse inv = MultiChannelInverse::Build(ResponseOf(plant), kN, kFs, Band());
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0.0, 1e-3);
+  Eigen::MatrixXd u(kN, 2);
+  Eigen::MatrixXd e(kN, 2);
+  for (Eigen::Index i = 0; i < u.size(); ++i) u.data()[i] = normal(rng);
+  for (Eigen::Index i = 0; i < e.size(); ++i) e.data()[i] = normal(rng);
+  const Eigen::Index bins = inv.grid().bins();
+  const Eigen::MatrixXd scalar = inv.Update(u, e, 0.7);
+  EXPECT_EQ((inv.Update(u, e, Eigen::VectorXd::Constant(bins, 0.7)) - scalar).cwiseAbs().maxCoeff(),
+            0.0);
+  // gamma 1 below 5 Hz, 0.7 above: the difference is 0.3 L e below 5 Hz and nothing above.
+  const Eigen::VectorXd f = inv.grid().FrequenciesHz(kFs);
+  const Eigen::VectorXd gamma = (f.array() < 5.0).select(1.0, Eigen::VectorXd::Constant(bins, 0.7));
+  const Eigen::MatrixXd difference = inv.Update(u, e, gamma) - scalar;
+  const Eigen::MatrixXd expected =
+      inv.Update(Eigen::MatrixXd::Zero(kN, 2), e, ((f.array() < 5.0).cast<double>() * 0.3).matrix());
+  EXPECT_LT((difference - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff());
+  const Eigen::VectorXcd above =
+      CosineBandMask(f, 7.0, 0.5 * kFs, 0.0).cast<std::complex<double>>();
+  for (Eigen::Index c = 0; c < 2; ++c) {
+    EXPECT_GT(difference.col(c).norm(), 0.0);
+    EXPECT_LT(FilterOnGrid(difference.col(c), above, inv.grid().fft_length).norm(),
+              0.05 * difference.col(c).norm());
+  }
+  EXPECT_THROW(inv.Update(u, e, Eigen::VectorXd::Constant(bins - 1, 0.7)), std::invalid_argument);
+}
+
 TEST(MultiChannelInverse, CheckSeesAWrongModelAndTheCouplingTheDiagonalInverseIgnores) {
   const FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.7, 0.0);
   const std::vector<Eigen::MatrixXcd> truth =

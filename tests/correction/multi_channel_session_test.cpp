@@ -364,7 +364,7 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
         plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
   }
   const std::string text = SerializeMultiChannelState(first.state());
-  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/4\n", 0), 0u);
+  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/5\n", 0), 0u);
   MultiChannelSession resumed =
       MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
   EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
@@ -392,15 +392,16 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   EXPECT_THROW(DeserializeMultiChannelState("schema rigloop.correction_session/2\n"),
                std::invalid_argument);
   // A /1 state (before learning) is refused, not read with learning made up.
+  const std::string schema5 = "schema rigloop.multi_channel_session/5";
   const std::string schema4 = "schema rigloop.multi_channel_session/4";
   std::string old = text;
-  old.replace(0, schema4.size(), "schema rigloop.multi_channel_session/1");
+  old.replace(0, schema5.size(), "schema rigloop.multi_channel_session/1");
   EXPECT_THROW(DeserializeMultiChannelState(old), std::invalid_argument);
-  const auto erase = [](std::string t, const std::vector<std::string>& keys) {
-    // learned.yy, the last entry, spans its values' lines: cut there.
+  const auto erase = [](std::string t, const std::vector<std::string>& keys, bool cut_yy = true) {
+    // learned.yy (/4 on), the last entry, spans its values' lines: cut there.
     const std::size_t yy = t.find("\nlearned.yy ");
     EXPECT_NE(yy, std::string::npos);
-    if (yy != std::string::npos) t.erase(yy + 1);
+    if (cut_yy && yy != std::string::npos) t.erase(yy + 1);
     for (const std::string& key : keys) {
       const std::size_t at = t.find("\n" + key);
       EXPECT_NE(at, std::string::npos) << key;
@@ -408,35 +409,53 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
     }
     return t;
   };
+  const std::vector<std::string> gain_keys = {"options.learning.step_gain_low ",
+                                              "options.learning.step_gain_low_hz "};
+  // A /4 state (before the ride band's step gain) is read as it behaved, with step_gain_low_hz
+  // 0 (off): the same state as the /5 one of that; /5 without the two keys is refused.
+  MultiChannelSessionState flat = first.state();
+  flat.options.learning.step_gain_low = 1.0;
+  flat.options.learning.step_gain_low_hz = 0.0;
+  const std::string text_flat = SerializeMultiChannelState(flat);
+  std::string v4 = erase(text_flat, gain_keys, false);
+  v4.replace(0, schema5.size(), schema4);
+  const MultiChannelSessionState read4 = DeserializeMultiChannelState(v4);
+  EXPECT_EQ(read4.options.learning.step_gain_low_hz, 0.0);
+  EXPECT_EQ(SerializeMultiChannelState(read4), text_flat);
+  std::string v4as5 = v4;
+  v4as5.replace(0, schema4.size(), schema5);
+  EXPECT_THROW(DeserializeMultiChannelState(v4as5), std::invalid_argument);
   const std::vector<std::string> prior_keys = {
-      "options.learning.prior ", "options.learning.prior_std_min ", "options.learning.noise "};
+      "options.learning.prior ", "options.learning.prior_std_min ", "options.learning.noise ",
+      "options.learning.step_gain_low ", "options.learning.step_gain_low_hz "};
   // A /3 state (before the measured prior and the residual noise) is read as it behaved, with the
   // uniform prior, prior_std_min 0.1, the transducer noise and no summed response power: the
-  // same state as the /4 one of those; /4 without them is refused.
-  MultiChannelSessionState uniform = first.state();
+  // same state as the /5 one of those; /4 without them is refused.
+  MultiChannelSessionState uniform = flat;
   uniform.options.learning.prior = MatrixLearningPrior::kUniform;
   uniform.options.learning.prior_std_min = 0.1;
   uniform.options.learning.noise = MatrixLearningNoise::kTransducer;
   uniform.learned.yy.resize(0, 0);
   const std::string text_uniform = SerializeMultiChannelState(uniform);
   std::string v3 = erase(text_uniform, prior_keys);
-  v3.replace(0, schema4.size(), "schema rigloop.multi_channel_session/3");
+  v3.replace(0, schema5.size(), "schema rigloop.multi_channel_session/3");
   const MultiChannelSessionState read3 = DeserializeMultiChannelState(v3);
   EXPECT_EQ(read3.options.learning.prior, MatrixLearningPrior::kUniform);
   EXPECT_EQ(SerializeMultiChannelState(read3), text_uniform);
-  std::string v4 = v3;
-  v4.replace(0, std::string("schema rigloop.multi_channel_session/3").size(), schema4);
-  EXPECT_THROW(DeserializeMultiChannelState(v4), std::invalid_argument);
+  std::string v3as4 = v3;
+  v3as4.replace(0, std::string("schema rigloop.multi_channel_session/3").size(), schema4);
+  EXPECT_THROW(DeserializeMultiChannelState(v3as4), std::invalid_argument);
   // A /2 state (before the origin pair) is read as it behaved, with origin none: the same state
-  // as the /4 one of origin none; /3 without the origin fields is refused.
+  // as the /5 one of origin none; /3 without the origin fields is refused.
   MultiChannelSessionState none = uniform;
   none.options.learning.origin = MatrixLearningOrigin::kNone;
   const std::string text_none = SerializeMultiChannelState(none);
   std::string v2 = erase(text_none, {"options.learning.origin ", "options.learning.origin_step_gain ",
                                      "options.learning.origin_error_limit_percent ",
                                      "options.learning.prior ", "options.learning.prior_std_min ",
-                                     "options.learning.noise "});
-  v2.replace(0, schema4.size(), "schema rigloop.multi_channel_session/2");
+                                     "options.learning.noise ", "options.learning.step_gain_low ",
+                                     "options.learning.step_gain_low_hz "});
+  v2.replace(0, schema5.size(), "schema rigloop.multi_channel_session/2");
   const MultiChannelSessionState read2 = DeserializeMultiChannelState(v2);
   EXPECT_EQ(read2.options.learning.origin, MatrixLearningOrigin::kNone);
   EXPECT_EQ(SerializeMultiChannelState(read2), text_none);
