@@ -144,11 +144,13 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 // Issue 16's acceptance asks <= 1 % per channel within 5 corrections, and a diagonal inverse at
 // least 2x worse. The first NOT reached with the campaign's defaults (docs/correction.md, "What
 // the wheel-hop error is"): measured (the 0-70 Hz band, orders 4-16, ss(12) chosen, check 0.52,
-// G learned from the replays and from iteration 0 as the origin pair) 67.0/48.2 % -> 17.4/13.7
-// -> 8.94/6.91 -> 5.28/4.17 -> 3.17/2.65 -> 2.03/1.82 % after 5; on the single-channel
-// campaign's 160 Hz band, the default before, 2.78 % (the steps above 50-100 Hz move the 10-20 Hz
-// wheel-hop band more than their own). The second NOT reached either: the diagonal inverse, each
-// G_ii learned from its own channel, ends at 2.18 %, 1.07x the full one's; without learning (the
+// G learned from the replays and from iteration 0 as the origin pair, the learned steps at
+// gamma x 1 below 5 Hz and x 0.7 above) 67.0/48.2 % -> 17.4/13.7 -> 8.13/6.34 -> 4.46/3.80 ->
+// 2.64/2.46 -> 1.80/1.72 % after 5 (x 0.7 on every bin: 2.03 %; on the single-channel campaign's
+// 160 Hz band 2.71 %, 2.78 before the ride band's gain: the steps above 50-100 Hz move the
+// 10-20 Hz wheel-hop band more than their own). The second NOT reached either: the diagonal
+// inverse, each G_ii learned from its own channel, ends at 1.85 %, 1.03x the full one's; without
+// learning (the
 // identified models' inverses) 9.94 against 9.39 %, 1.06x. On the 160 Hz band the diagonal
 // inverse without learning diverged (ss(16), check 0.32: iterations 1, 2 rolled back, best
 // iteration 0 at 88.9 %), which is where the issue's comparison held; it is kept below. What the
@@ -186,18 +188,18 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   Print("two-post body, diagonal, no learning", diagonal_model, floor);
   Print("two-post body, full, 160 Hz band", full_160, floor);
   Print("two-post body, diagonal, no learning, 160 Hz band", diagonal_model_160, floor);
-  ExpectKeptIterationsImprove(full, 0.045);                   // measured 0.030
-  EXPECT_LE(full.final_worst_percent, 2.15) << full.message;  // measured 2.03 (1 % not reached)
+  ExpectKeptIterationsImprove(full, 0.045);                   // measured 0.027
+  EXPECT_LE(full.final_worst_percent, 1.9) << full.message;  // measured 1.80 (1 % not reached)
   // The first correction, learned from iteration 0, is kept (the model's own was rolled back).
   ASSERT_GE(full.iterations.size(), 2u);
   EXPECT_FALSE(full.iterations[1].rolled_back);
   EXPECT_LE(full.iterations[1].worst_percent, 0.35 * full.iterations[0].worst_percent);  // 0.26
-  // The 70 Hz band against the 160 Hz one (measured 2.03 against 2.78 %, 0.73x).
+  // The 70 Hz band against the 160 Hz one (measured 1.80 against 2.71 %, 0.66x).
   ExpectKeptIterationsImprove(full_160, 0.06);  // measured 0.042
   EXPECT_LE(full.final_worst_percent, 0.8 * full_160.final_worst_percent);
   ExpectKeptIterationsImprove(full_model, 0.25);                          // measured 0.14
   EXPECT_LE(full_model.final_worst_percent, 10.0) << full_model.message;  // measured 9.39
-  // Learning takes the full campaign's error to a quarter in the same budget (measured 0.22).
+  // Learning takes the full campaign's error to a quarter in the same budget (measured 0.19).
   EXPECT_LE(full.final_worst_percent, 0.25 * full_model.final_worst_percent);
   // The issue's comparison, the identified models' inverses: held on the 160 Hz band only.
   ExpectKeptIterationsImprove(diagonal_model_160, 1.0);
@@ -207,22 +209,24 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   // On the 70 Hz band the diagonal inverse converges too, only a little worse (measured 1.06x).
   EXPECT_NE(diagonal_model.status, correction::SessionStatus::kDiverged) << diagonal_model.message;
   EXPECT_GE(diagonal_model.final_worst_percent, 1.02 * full_model.final_worst_percent);
-  // With learning on both: the full inverse still better, by far less than 2x (measured 1.07x).
-  ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.036
-  EXPECT_GE(diagonal.final_worst_percent, 1.03 * full.final_worst_percent)
+  // With learning on both: the full inverse still better, by far less than 2x (measured 1.03x).
+  ExpectKeptIterationsImprove(diagonal, 0.05);  // measured 0.031
+  EXPECT_GE(diagonal.final_worst_percent, 1.01 * full.final_worst_percent)
       << "diagonal " << diagonal.message << " against full " << full.final_worst_percent << " %";
   // learning.noise residual (not the default): what the pooled fit leaves unexplained counted as
   // noise, the model trusted more where the replays disagree with a linear G per bin. On the
   // 160 Hz band it gained (2.46 against 2.78 %; seed 59: 2.48 against 3.04 %), on the 70 Hz band
-  // it does not: measured 2.08 against 2.03 % (docs/correction.md, "What limits the wheel-hop
-  // band", "What the wheel-hop error is").
+  // it did not (2.08 against 2.03 %), and with the ride band's gain it loses: measured 3.12
+  // against 1.80 % (the model, wrong in the ride band, weighs more there; docs/correction.md,
+  // "What limits the wheel-hop band", "The cross-frequency step, measured, and the ride band's
+  // gain").
   MultiChannelCampaignSettings residual_settings = settings;
   residual_settings.correction.learning.noise = correction::MatrixLearningNoise::kResidual;
   const MultiChannelCampaignResult residual =
       RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), residual_settings);
   Print("two-post body, full, residual noise", residual, floor);
-  ExpectKeptIterationsImprove(residual, 0.045);  // measured 0.031
-  EXPECT_LE(residual.final_worst_percent, 2.2) << residual.message;
+  ExpectKeptIterationsImprove(residual, 0.05);  // measured 0.047
+  EXPECT_LE(residual.final_worst_percent, 3.3) << residual.message;
 }
 
 // Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on the tuning reference and
@@ -231,7 +235,8 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
 // (method frf) from 60 s of 1 mm noise band-limited to 40 Hz (20 Hz roll-off), 2048-sample
 // segments, and G learned from the replays (the default). Measured: 5.34/5.70 % -> 0.826/0.950
 // -> 0.345/0.366 -> 0.177/0.188 % (seed 47, the tuning reference; without learning 0.249 %);
-// seed 61: 0.187/0.210 % (0.250); noise_seed 2: 0.178/0.190 % (0.242). The campaign's defaults
+// seed 61: 0.187/0.210 % (0.250); noise_seed 2: 0.178/0.190 % (0.242); with the learned steps at
+// gamma x 1 below 5 Hz (the default since) 0.171/0.183 % and 0.181/0.207 %. The campaign's defaults
 // (ss orders 4-16, flat 0-150 Hz, 30 s) give 1.20 % without learning (ss(16), its error at
 // 20-100 Hz); the floor the transducer noise of reference and replay sets is about 0.13 %.
 MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSettings s) {
@@ -265,7 +270,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
           NoiseFloorPercent(rig, controlled, reference));
     EXPECT_EQ(r.model, "H1");
     ExpectKeptIterationsImprove(r, 0.05);                    // measured 0.033-0.035
-    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.187, 0.210
+    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.183, 0.207
     EXPECT_LE(r.replays, 5);                              // identification, iteration 0, 3
   }
 }

@@ -284,9 +284,10 @@ TEST(MultiAxisCrossFrequency, CompensatingItExactlyGainsLittle) {
   }
   std::cout << "\n";
   const double oracle = stepper.state.best_error_percent;
-  // A perfect prediction of the effect gains about a tenth, and 1 % is not within reach of it
+  // Measured 1.80 -> 1.47 % (iterations 2-5: 8.13 / 7.75, 4.46 / 3.94, 2.64 / 2.20, 1.80 / 1.47):
+  // a perfect prediction of the effect gains a fifth, and 1 % is not within reach of it
   // (docs/correction.md).
-  EXPECT_LT(oracle, 0.97 * plain.final_worst_percent);
+  EXPECT_LT(oracle, 0.9 * plain.final_worst_percent);  // measured 0.82
   EXPECT_GT(oracle, 1.2);
 }
 
