@@ -385,9 +385,10 @@ TEST(MultiAxisCampaign, CouplingPerBandOnTheFourPoster) {
 // the defaults: measured (the 0-70 Hz band, orders 4-16, ss(16) chosen, check 1.04 at 18 Hz, G
 // learned from the replays and from iteration 0) 45.8/66.4/51.0/46.1 % -> 32.6/48.0/34.7/35.9
 // (kept; without the origin pair rolled back) -> ... -> 1.82/2.31/2.00/1.98 % at iteration 7 ->
-// 1.73/2.16/1.91/1.94 at iteration 8 (maximum iterations; on the 160 Hz band 2.91 %, without the
+// 1.73/2.16/1.91/1.94 at iteration 8 (maximum iterations; with the learned steps at gamma x 1
+// below 5 Hz, the default since, 1.70/2.14/1.90/1.87; on the 160 Hz band 2.91 %, without the
 // origin pair 3.13 %, without learning 14.0 %; docs/correction.md, "What the wheel-hop error
-// is"). With orders 4, 6, 8 (ss(8), check 10.5 at 15 Hz) iteration 0 is at 222-408 % and the
+// is", "The cross-frequency step, measured, and the ride band's gain"). With orders 4, 6, 8 (ss(8), check 10.5 at 15 Hz) iteration 0 is at 222-408 % and the
 // rig's motion guard refuses iteration 1, learned from it (front_left.drive would reach 2.53 m/s
 // against 2 m/s at t = 11.1 s; on the 160 Hz band 2.45 m/s at 12.4 s, from the model alone
 // 3.43 m/s at 3.75 s): the campaign ends refused with
@@ -405,15 +406,15 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   ASSERT_EQ(r.final_percent.size(), kFourPosterBody.size());
   EXPECT_EQ(r.replays, static_cast<int>(r.iterations.size()) + 1);
   ExpectKeptIterationsImprove(r, 0.045);               // measured 0.032
-  EXPECT_LE(r.final_worst_percent, 2.3) << r.message;  // measured 2.16 (160 Hz band: 2.91)
+  EXPECT_LE(r.final_worst_percent, 2.3) << r.message;  // measured 2.14 (160 Hz band: 2.91)
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
 
   // learning.prior measured (not the default: on the 160 Hz band 2.82 against 2.78 % on the
   // two-post body): the prior's uncertainty per bin from the model's distance from the H1
   // (0.19-0.32 at 10-160 Hz here, where the model's check is 1.04 at 18 Hz), prior_std below
-  // 10 Hz where nothing is coherent. Measured 1.94 % against 2.16 (on the 160 Hz band 2.70
-  // against 2.91; seed 67 there: 2.79 against 2.85 %).
+  // 10 Hz where nothing is coherent. Measured 1.89 % against 2.14 (before the ride band's gain
+  // 1.94 against 2.16; on the 160 Hz band 2.70 against 2.91; seed 67 there: 2.79 against 2.85 %).
   MultiChannelCampaignSettings measured_settings = Settings(kFourPosterBody, 1.0, 8);
   measured_settings.correction.learning.prior = correction::MatrixLearningPrior::kMeasured;
   const MultiChannelCampaignResult measured =
@@ -421,7 +422,7 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   Print("four-poster body, measured prior", measured, floor);
   ExpectKeptIterationsImprove(measured, 0.045);  // measured 0.029
   EXPECT_LE(measured.final_worst_percent, 2.05) << measured.message;
-  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.90
+  EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.88
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};
