@@ -119,8 +119,9 @@ struct MatrixLearningOptions {
   // Below step_gain_low_hz (a raised cosine from there to step_gain_low_hz +
   // kStepGainLowTransitionHz) a correction from learned pairs uses gain x step_gain_low instead:
   // the ride band, where the pairs carry the road's drive and the learned G is right, contracts
-  // by 0.5 per replay at 0.7 (two-post body accelerations; docs/correction.md, "A step gain
-  // for the ride band"); the first correction from the origin pair alone keeps origin_step_gain.
+  // by 0.47-0.57 per replay at 0.7 (two-post body accelerations 2.03 -> 1.80 % with 1 below
+  // 5 Hz; docs/correction.md, "The cross-frequency step, measured, and the ride band's gain");
+  // the first correction from the origin pair alone keeps origin_step_gain.
   // step_gain_low in (0, 1]; step_gain_low_hz >= 0, 0: off.
   double step_gain_low = 1.0;
   double step_gain_low_hz = 5.0;

@@ -323,8 +323,8 @@ void MultiChannelSession::OfferCorrection(int index) {
     Offer(effective_->Update(state_.best_drive_m, error, gamma), index, gamma);
     return;
   }
-  // gamma x step_gain below step_gain_low_hz, gamma x step_gain_low there, a raised cosine
-  // between (the record's gain is the one above).
+  // gamma x step_gain_low below step_gain_low_hz, gamma x step_gain from 2 Hz above it, a
+  // raised cosine between (the record's gain is the one above).
   const MatrixLearningOptions& learning = state_.options.learning;
   const double low = state_.gain * learning.step_gain_low;
   const Eigen::VectorXd f = effective_->grid().FrequenciesHz(state_.sample_rate_hz);
