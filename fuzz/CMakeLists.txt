@@ -13,6 +13,7 @@ set(RIGLOOP_FUZZ_TARGETS
   campaign_codec_fuzz
   identification_codec_fuzz
   session_state_fuzz
+  multi_channel_model_fuzz
   rpc3_fuzz)
 
 # "fuzz/cdr_input.hpp" through fuzz/'s own include root; the rest comes with rigloop_services.

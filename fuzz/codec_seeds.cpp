@@ -1,6 +1,7 @@
 // Writes the seed corpora of the binary-format fuzz targets: valid DDS messages, serialised as
-// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), and the two session state
-// files (one channel, several channels).
+// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), the two session state
+// files (one channel, several channels) and two small multi-channel model.json files (a
+// state-space model with a low band, an H1 table).
 // Run by hand after a message type or the state format changes:
 //   build-sanitize/fuzz/codec_seeds fuzz/corpus
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include "correction/correction_session.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "fuzz/cdr_input.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
 #include "services/messages/campaign_codec.hpp"
 #include "services/messages/identification_codec.hpp"
 
@@ -246,5 +248,48 @@ int main(int argc, char** argv) {
   const std::string multi_text = correction::SerializeMultiChannelState(multi_state);
   Write(root / "session_state_fuzz", "multi_channel_state",
         std::vector<std::uint8_t>(multi_text.begin(), multi_text.end()));
+
+  // Multi-channel model.json (rigloop.multi_channel_model/1): 2 drives, 2 controlled channels,
+  // an H1 of 4 bins; a second-order state-space model with a low band, and the frf form.
+  services::MultiChannelModel model;
+  model.method = services::MultiChannelMethod::kSubspace;
+  model.name = "ss(2, moesp) + low ss(2, /16)";
+  model.sample_rate_hz = 1024;
+  model.drives = {"front.drive", "rear.drive"};
+  model.drive_units = {"m", "m"};
+  model.controlled = {"front.displacement", "body.front.acceleration"};
+  model.controlled_units = {"m", "m/s^2"};
+  Eigen::MatrixXd a(2, 2), b(2, 2), c(2, 2), d = Eigen::MatrixXd::Zero(2, 2);
+  a << 0.9, 0.1, -0.1, 0.8;
+  b << 1.0, 0.5, 0.0, 1.0;
+  c << 0.1, 0.0, 2.0, -1.0;
+  model.state_space = core::StateSpaceModel(a, b, c, d, {}, {}, 1.0 / 1024);
+  model.low_band_hz = 20.0;
+  model.low_band_decimation = 16;
+  model.low_band = core::StateSpaceModel(a * 0.5, b, c, d, {}, {}, 16.0 / 1024);
+  model.h1.sample_rate_hz = 1024;
+  model.h1.segments = 9;
+  model.h1.frequency_hz = Eigen::VectorXd::LinSpaced(4, 0.0, 3.0);
+  model.h1.excited = Eigen::VectorXd::Ones(4);
+  model.h1.excited[0] = 0.0;
+  model.h1.multiple_coherence = Eigen::MatrixXd::Constant(4, 2, 0.95);
+  for (int k = 0; k < 4; ++k) {
+    model.h1.response.push_back(Eigen::MatrixXcd::Constant(2, 2, {0.5 + 0.1 * k, -0.25 * k}));
+  }
+  model.check.ok = true;
+  model.check.max_factor = 0.25;
+  model.check.worst_frequency_hz = 2.0;
+  model.check.checked_bins = 3;
+  model.check.message = "max sigma 0.25 at 2 Hz over 3 bins";
+  model.candidates = {"ss(2, moesp): 0.25 at 2 Hz"};
+  const std::string ss_text = services::MultiChannelModelJson(model);
+  Write(root / "multi_channel_model_fuzz", "model_ss",
+        std::vector<std::uint8_t>(ss_text.begin(), ss_text.end()));
+  model.method = services::MultiChannelMethod::kFrf;
+  model.name = "H1";
+  model.low_band_hz = 0.0;
+  const std::string frf_text = services::MultiChannelModelJson(model);
+  Write(root / "multi_channel_model_fuzz", "model_frf",
+        std::vector<std::uint8_t>(frf_text.begin(), frf_text.end()));
   return 0;
 }

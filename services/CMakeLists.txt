@@ -75,6 +75,7 @@ rigloop_add_library(rigloop_services
     campaign/multi_channel_campaign.cpp
     campaign/drive_subset_plant.cpp
     campaign/multi_channel_directory.cpp
+    campaign/multi_channel_model_file.cpp
     campaign/multi_channel_reference.cpp
     cli/multi_channel_campaign_command.cpp
     config/multi_channel_campaign_config.cpp

@@ -108,9 +108,10 @@ rigloop_add_unit_test(multi_axis_campaign_test
   LABELS campaign
   TIMEOUT 1500)
 
-# The session-state fuzzer's committed seeds are of today's schemas (docs/fuzzing.md).
+# The session-state and multi-channel model fuzzers' committed seeds are of today's schemas
+# (docs/fuzzing.md).
 rigloop_add_unit_test(fuzz_seeds_test
   SOURCES fuzz_seeds_test.cpp
-  DEPS rigloop_correction
+  DEPS rigloop_services
   LABELS unit
   TIMEOUT 60)

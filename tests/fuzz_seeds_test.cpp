@@ -10,6 +10,7 @@
 
 #include "correction/correction_session.hpp"
 #include "correction/multi_channel_session.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::testing {
@@ -30,6 +31,21 @@ TEST(FuzzSeeds, SessionStateSeedsAreTodaysSchemas) {
   EXPECT_EQ(FirstLine(multi), FirstLine(correction::SerializeMultiChannelState({})));
   EXPECT_EQ(correction::SerializeMultiChannelState(correction::DeserializeMultiChannelState(multi)),
             multi);
+}
+
+// The multi-channel model seeds (fuzz/corpus/multi_channel_model_fuzz/) are read by today's
+// reader and written back the same: the schema the campaign writes and no field it lacks.
+TEST(FuzzSeeds, MultiChannelModelSeedsAreTodaysSchema) {
+  const std::string dir = SourcePath("fuzz/corpus/multi_channel_model_fuzz/");
+  for (const char* name : {"model_ss", "model_frf"}) {
+    const std::string text = ReadText(dir + name);
+    ASSERT_FALSE(text.empty()) << dir << name;
+    EXPECT_NE(text.find(std::string("\"") + services::kMultiChannelModelSchema + "\""),
+              std::string::npos)
+        << name;
+    EXPECT_EQ(services::MultiChannelModelJson(services::ParseMultiChannelModel(text, name)), text)
+        << name;
+  }
 }
 
 }  // namespace

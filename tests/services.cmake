@@ -50,6 +50,19 @@ rigloop_add_unit_test(multi_channel_resume_test
   LABELS campaign
   TIMEOUT 1500)
 add_dependencies(multi_channel_resume_test rigloop)
+# The multi-channel model.json (--model on a road simulator): the file written and read back, its
+# refusals (unit); a campaign given an identified campaign's model plays its drives bit for bit,
+# resumes bit for bit, and the command line's --model (campaign).
+rigloop_add_unit_test(multi_channel_model_file_test
+  SOURCES campaign/multi_channel_model_file_test.cpp
+  DEPS rigloop_services
+  LABELS unit)
+rigloop_add_unit_test(multi_channel_model_test
+  SOURCES campaign/multi_channel_model_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(multi_channel_model_test rigloop)
 rigloop_add_unit_test(campaign_config_test
   SOURCES campaign_config_test.cpp
   DEPS rigloop_services yaml-cpp

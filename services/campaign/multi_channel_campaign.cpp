@@ -14,6 +14,7 @@
 #include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/spectral.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -153,7 +154,9 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
                                double reference_rate_hz,
                                const MultiChannelCampaignSettings& settings,
                                MultiChannelCampaignObserver* observer,
-                               const MultiChannelResumePoint* resume) {
+                               const MultiChannelResumePoint* resume,
+                               const MultiChannelModel* given) {
+  if (resume != nullptr && resume->model) given = resume->model.get();
   std::string error;
   if (!settings.Validate(&error)) throw std::invalid_argument("multi-channel campaign: " + error);
   const double fs = plant.sample_rate_hz();
@@ -182,15 +185,46 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   }
   correction::RequireUsableMultiChannelReference(reference, fs, drives, settings.controlled,
                                                  settings.correction);
+  std::vector<std::string> controlled_units;
+  for (const Eigen::Index c : columns) {
+    controlled_units.push_back(
+        rig_sim::UnitOf(plant.response_channels()[static_cast<std::size_t>(c)].quantity));
+  }
+  if (given != nullptr) {
+    RequireModelFits(*given, "the given model", fs, drive_names, settings.controlled,
+                     controlled_units, settings.method);
+  }
   correction::ExcitationOptions excitation = settings.excitation;
   excitation.sample_rate_hz = fs;
-  const correction::MultiChannelExcitation id_drive = correction::GenerateMultiChannelExcitation(
-      excitation, drives, settings.correction.safety, settings.excitation_shape);
+  // Not generated (nor played) with a given model.
+  const correction::MultiChannelExcitation id_drive =
+      given != nullptr ? correction::MultiChannelExcitation{}
+                       : correction::GenerateMultiChannelExcitation(
+                             excitation, drives, settings.correction.safety,
+                             settings.excitation_shape);
 
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
+  result.model_given = given != nullptr;
+  // A saved session must be this campaign's.
+  const auto require_state = [&](const correction::MultiChannelSessionState& state) {
+    std::vector<std::string> state_drives;
+    for (const auto& d : state.drives) state_drives.push_back(d.name);
+    if (state.controlled != settings.controlled || state_drives != drive_names) {
+      throw std::invalid_argument(
+          "resume refused: the saved session's drive or controlled channels are not this "
+          "campaign's");
+    }
+    if (settings.trajectory == MultiChannelTrajectory::kSuperposed && !state.history.empty()) {
+      throw std::invalid_argument(
+          "resume refused: a campaign fitted around the trajectory cannot be resumed after "
+          "iteration 0 (that replay is not recorded)");
+    }
+  };
   Eigen::MatrixXd id_response;
-  if (resume == nullptr) {
+  if (given != nullptr) {
+    if (resume != nullptr) require_state(resume->state);
+  } else if (resume == nullptr) {
     id_response = Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
     if (observer != nullptr) observer->OnIdentification(id_drive.drive_m, id_response);
   } else {
@@ -209,22 +243,10 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
           "resume refused: the recorded identification response has not one column per "
           "controlled channel and the drive's samples");
     }
-    const correction::MultiChannelSessionState& state = resume->state;
-    std::vector<std::string> state_drives;
-    for (const auto& d : state.drives) state_drives.push_back(d.name);
-    if (state.controlled != settings.controlled || state_drives != drive_names) {
-      throw std::invalid_argument(
-          "resume refused: the saved session's drive or controlled channels are not this "
-          "campaign's");
-    }
-    if (settings.trajectory == MultiChannelTrajectory::kSuperposed && !state.history.empty()) {
-      throw std::invalid_argument(
-          "resume refused: a campaign fitted around the trajectory cannot be resumed after "
-          "iteration 0 (that replay is not recorded)");
-    }
+    require_state(resume->state);
     id_response = resume->identification_response;
   }
-  ++result.replays;
+  if (given == nullptr) ++result.replays;
 
   const Eigen::Index n = reference.rows();
   const auto build = [&](const correction::MatrixResponseFn& g,
@@ -245,6 +267,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     std::shared_ptr<const correction::MultiChannelInverse> inverse;
     std::string model;
     correction::MatrixConvergenceReport report;
+    MultiChannelModel data;  // G as model.json holds it (h1 only for frf)
   };
   const auto describe = [](const std::string& name, const correction::MatrixConvergenceReport& r) {
     std::ostringstream line;
@@ -256,15 +279,17 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   const auto fit = [&](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
                        const correction::FrfMatrixEstimate& h1, std::vector<std::string>& lines) {
     Choice best;
+    best.data.method = settings.method;
+    best.data.sample_rate_hz = fs;
     if (settings.method == MultiChannelMethod::kFrf) {
-      best.inverse = build(correction::TabulatedMatrixResponse(h1),
-                           correction::MultipleCoherenceWeight(h1, settings.coherence_threshold));
+      best.data.h1 = h1;
+      best.inverse =
+          build(best.data.Response(), best.data.Weight(settings.coherence_threshold));
       best.model = "H1";
       best.report = check(*best.inverse, h1);
       lines.push_back(describe(best.model, best.report));
       return best;
     }
-    core::StateSpaceModel best_model;
     for (Eigen::Index order : settings.orders) {
       core::SubspaceOptions subspace;
       subspace.order = order;
@@ -280,12 +305,13 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         name << "ssest(" << model.order() << ", " << core::ToString(settings.weighting)
              << " start)";
       }
-      auto candidate = build(correction::StateSpaceMatrixResponse(model), {});
+      MultiChannelModel data = best.data;
+      data.state_space = model;
+      auto candidate = build(data.Response(), data.Weight(settings.coherence_threshold));
       const correction::MatrixConvergenceReport report = check(*candidate, h1);
       lines.push_back(describe(name.str(), report));
       if (!best.inverse || report.max_factor < best.report.max_factor) {
-        best = {std::move(candidate), name.str(), report};
-        best_model = model;
+        best = {std::move(candidate), name.str(), report, std::move(data)};
       }
     }
     if (settings.low_band_hz > 0) {
@@ -293,32 +319,24 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       const int d = settings.low_band_decimation;
       const Eigen::MatrixXd ul = Decimate(u, fs, settings.low_band_hz, d);
       const Eigen::MatrixXd yl = Decimate(y, fs, settings.low_band_hz, d);
-      const double split = settings.low_band_hz;
-      const correction::WeightFn low_weight = [split, fs](const Eigen::VectorXd& omega) {
-        const Eigen::VectorXd f = omega * (fs / (2.0 * std::numbers::pi));
-        return correction::CosineBandMask(f, 0.0, 0.5 * split, 0.5 * split);
-      };
       Choice blended = best;
       for (Eigen::Index order : settings.low_band_orders) {
         core::SubspaceOptions subspace;
         subspace.order = order;
         subspace.weighting = settings.weighting;
         const core::SubspaceResult low = core::EstimateSubspace(ul, yl, subspace, d / fs);
-        const core::StateSpaceModel low_model = low.model;
-        const correction::MatrixResponseFn low_g = [low_model, d](const Eigen::VectorXd& omega) {
-          return low_model.FrequencyResponse(
-              (omega * static_cast<double>(d)).cwiseMin(std::numbers::pi));
-        };
-        auto candidate =
-            build(correction::BlendedMatrixResponse(
-                      low_g, low_weight, correction::StateSpaceMatrixResponse(best_model)),
-                  {});
+        // G blended (MultiChannelModel::Response): the low model below low_band_hz / 2.
+        MultiChannelModel data = best.data;
+        data.low_band_hz = settings.low_band_hz;
+        data.low_band_decimation = d;
+        data.low_band = low.model;
+        auto candidate = build(data.Response(), data.Weight(settings.coherence_threshold));
         const correction::MatrixConvergenceReport report = check(*candidate, h1);
         std::ostringstream name;
         name << best.model << " + low ss(" << low.order << ", /" << d << ")";
         lines.push_back(describe(name.str(), report));
         if (report.max_factor < blended.report.max_factor || blended.inverse == best.inverse) {
-          blended = {std::move(candidate), name.str(), report};
+          blended = {std::move(candidate), name.str(), report, std::move(data)};
         }
       }
       best = std::move(blended);
@@ -338,11 +356,31 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
             h, c.inverse->ModelResponse(), c.inverse->grid().omega, settings.coherence_threshold)));
     return c;
   };
-  const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
-      id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
-  const Choice rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
+  Choice rest;
+  if (given != nullptr) {
+    // The given model's inverse, built as the campaign that identified it built it, checked
+    // against that campaign's H1.
+    rest.data = *given;
+    rest.model = given->name;
+    rest.inverse = build(given->Response(), given->Weight(settings.coherence_threshold));
+    rest.report = check(*rest.inverse, given->h1);
+    rest = measure(std::move(rest), given->h1);
+  } else {
+    const correction::FrfMatrixEstimate h1 = correction::EstimateFrfMatrixH1(
+        id_drive.drive_m, id_response, fs, drive_names, settings.controlled, settings.welch);
+    rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
+    rest.data.name = rest.model;
+    rest.data.drives = drive_names;
+    rest.data.drive_units.assign(drive_names.size(), "m");
+    rest.data.controlled = settings.controlled;
+    rest.data.controlled_units = controlled_units;
+    rest.data.h1 = h1;
+    rest.data.check = rest.report;
+    rest.data.candidates = result.candidates;
+  }
   result.model = rest.model;
   result.convergence_check = rest.report;
+  result.model_data = std::make_shared<const MultiChannelModel>(rest.data);
 
   if (observer != nullptr) observer->OnModel(result);
 
@@ -411,7 +449,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         const correction::MatrixConvergenceReport rest_around = check(*rest.inverse, h1_around);
         result.trajectory_candidates.push_back(describe(rest.model + " (rest)", rest_around));
         if (rest_around.max_factor <= best.report.max_factor) {
-          best = {rest.inverse, rest.model, rest_around};
+          best = {rest.inverse, rest.model, rest_around, rest.data};
         } else {
           result.trajectory_model = true;
           result.model = best.model + " around the trajectory";
@@ -459,7 +497,14 @@ MultiChannelCampaignResult RunMultiChannelCampaign(rig_sim::MultiChannelPlant& p
                                                    double reference_rate_hz,
                                                    const MultiChannelCampaignSettings& settings,
                                                    MultiChannelCampaignObserver* observer) {
-  return Run(plant, reference, reference_rate_hz, settings, observer, nullptr);
+  return Run(plant, reference, reference_rate_hz, settings, observer, nullptr, nullptr);
+}
+
+MultiChannelCampaignResult RunMultiChannelCampaignWithModel(
+    rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
+    const MultiChannelModel& model, const MultiChannelCampaignSettings& settings,
+    MultiChannelCampaignObserver* observer) {
+  return Run(plant, reference, reference_rate_hz, settings, observer, nullptr, &model);
 }
 
 MultiChannelCampaignResult ResumeMultiChannelCampaign(rig_sim::MultiChannelPlant& plant,
@@ -467,7 +512,7 @@ MultiChannelCampaignResult ResumeMultiChannelCampaign(rig_sim::MultiChannelPlant
                                                       const MultiChannelCampaignSettings& settings,
                                                       MultiChannelCampaignObserver* observer) {
   return Run(plant, resume.state.reference, resume.state.sample_rate_hz, settings, observer,
-             &resume);
+             &resume, nullptr);
 }
 
 }  // namespace rigloop::services

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@
 #include "rig_sim/multi_channel_plant.hpp"
 
 namespace rigloop::services {
+
+struct MultiChannelModel;  // services/campaign/multi_channel_model_file.hpp
 
 enum class MultiChannelMethod {
   kFrf,       // invert the H1 matrix, masked where the multiple coherence is low
@@ -128,6 +131,11 @@ struct MultiChannelCampaignResult {
   double final_worst_percent = 0.0;
   Eigen::MatrixXd final_drive_m;  // N x n_d
   int replays = 0;                // including the identification run
+  // The model identified (or given), as DIR/model.json holds it: the identification run's model
+  // with its H1, check and candidates (the model around the trajectory is not kept there). Set
+  // before OnModel.
+  std::shared_ptr<const MultiChannelModel> model_data;
+  bool model_given = false;  // RunMultiChannelCampaignWithModel: no identification run
 };
 
 // What a front end (`rigloop campaign`, services/cli/multi_channel_campaign_command.cpp) sees
@@ -162,6 +170,9 @@ struct MultiChannelResumePoint {
   Eigen::MatrixXd identification_drive_m;   // N_id x n_d
   Eigen::MatrixXd identification_response;  // N_id x n_r, the controlled channels
   correction::MultiChannelSessionState state;
+  // Set: the campaign was started with this model (RunMultiChannelCampaignWithModel) and
+  // recorded no identification run; the identification members are then empty.
+  std::shared_ptr<const MultiChannelModel> model;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is
@@ -180,12 +191,29 @@ MultiChannelCampaignResult RunMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
 
+// The same campaign with a model given instead of identified (an earlier campaign's
+// DIR/model.json): no identification replay, the inverse built from `model` exactly as the
+// campaign that identified it built it (the same settings give the same drives bit for bit), its
+// convergence check made against the model's own H1; result.replays counts the iterations only
+// and result.candidates is empty. Fitting around the trajectory (kSuperposed) works as above,
+// with `model` as the model from rest.
+// @throws std::invalid_argument as RunMultiChannelCampaign does (but for the identification
+//         drive, which is not played), and, before anything is played, if the model's rate,
+//         drive or controlled channels, units or method are not the plant's and the settings'
+//         (RequireModelFits).
+MultiChannelCampaignResult RunMultiChannelCampaignWithModel(
+    rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
+    const MultiChannelModel& model, const MultiChannelCampaignSettings& settings,
+    MultiChannelCampaignObserver* observer = nullptr);
+
 // Continues an interrupted campaign of the same settings on the same rig: nothing of the
 // identification run is played again; every candidate is fitted again from the recorded run
 // (the same model, convergence check and candidates), the session continues from `resume.state`
 // with that inverse, and the result is the uninterrupted campaign's (replays counting the
 // identification run and every iteration recorded). The reference is the state's. The observer
 // sees OnModel, then each new iteration as in RunMultiChannelCampaign (not OnIdentification).
+// With resume.model set (a campaign started with a given model) that model is inverted again,
+// checked as RunMultiChannelCampaignWithModel does.
 // @throws std::invalid_argument as RunMultiChannelCampaign does, and if the recorded
 //         identification drive is not the excitation these settings generate (bit for bit),
 //         the response has not one column per controlled channel and its rows, the state's

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <utility>
 
+#include "services/campaign/multi_channel_model_file.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/json_writer.hpp"
 #include "services/io/time_history.hpp"
@@ -59,6 +60,7 @@ std::string MultiChannelSummaryJson(const MultiChannelCampaignResult& r, Campaig
   json.Field("coupling", correction::ToString(c.coupling));
   json.Field("tolerance_percent", c.tolerance_percent);
   json.Field("model", r.model);
+  json.Field("model_given", r.model_given);
   json.Field("candidates", r.candidates);
   json.Key("convergence_check").BeginObject();
   json.Field("ok", r.convergence_check.ok)
@@ -154,6 +156,9 @@ void MultiChannelCampaignDirectory::OnIdentification(const Eigen::MatrixXd& driv
 
 void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so_far) {
   model_ = so_far;
+  if (so_far.model_data) {
+    io::WriteFileAtomically(dir_ + "/model.json", MultiChannelModelJson(*so_far.model_data));
+  }
   if (progress_ == nullptr) return;
   for (const std::string& candidate : so_far.candidates) {
     *progress_ << "campaign: candidate " << candidate << "\n";
@@ -250,6 +255,14 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
     }
   }
   const std::string id_file = dir + "/identification.csv";
+  const std::string model_file = dir + "/model.json";
+  // A campaign started with a given model has no identification run: its model.json is the
+  // model.
+  if (!std::filesystem::exists(id_file) && std::filesystem::exists(model_file)) {
+    point.model =
+        std::make_shared<const MultiChannelModel>(LoadMultiChannelModel(model_file, "--resume"));
+    return point;
+  }
   const io::TimeHistory h = io::ReadTimeHistory(id_file, io::TimeHistoryFormat::kCsv);
   const auto columns = [&](const std::vector<std::string>& names) {
     Eigen::MatrixXd out(h.values.rows(), static_cast<Eigen::Index>(names.size()));

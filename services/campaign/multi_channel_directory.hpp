@@ -1,7 +1,9 @@
 // The campaign directory of a multi-channel campaign (`rigloop campaign` on a road simulator,
 // docs/correction.md "Several channels from the command line"), the single-channel directory's
 // counterpart: campaign.yaml, rig.yaml, reference.csv (named columns, SI), identification.csv
-// (17 significant digits: a resumed campaign refits the same model from it), session_state.txt
+// (17 significant digits: a resumed campaign refits the same model from it), model.json (the
+// model inverted, services/campaign/multi_channel_model_file; none in an older campaign),
+// session_state.txt
 // (correction::SerializeMultiChannelState, after every iteration), iterations/NNN_drive.csv and
 // NNN_response.csv, history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
 // and summary.json (rigloop.multi_channel_campaign/1). Every file is written atomically, and each
@@ -35,7 +37,8 @@ struct MultiChannelSummaryContext {
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
 // `controlled` and session_state.txt; std::nullopt if session_state.txt is not there (the
-// campaign was interrupted before its model).
+// campaign was interrupted before its model). A directory with model.json and no
+// identification.csv (a campaign started with a given model) gives that model instead.
 // @throws std::invalid_argument naming the file if one is unreadable, lacks a column or is
 //         malformed.
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(

@@ -484,7 +484,9 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                   "Invert the model of an earlier campaign (its DIR/model.json) instead of "
                   "identifying one: no identification replay (the rig and specimen must not have "
                   "changed); refused when missing, malformed, an frf campaign's or fitted at "
-                  "another sample rate, and on a road simulator");
+                  "another sample rate; on a road simulator a multi-channel campaign's "
+                  "model.json, refused unless its rate, drive and controlled channels, units "
+                  "and method are this campaign's");
   AddDdsOptions(*cmd, options->dds, "campaign");
   cmd->callback([options, cmd, &context] {
     options->config_given = cmd->count("--config") > 0;

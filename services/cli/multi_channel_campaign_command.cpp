@@ -6,9 +6,11 @@
 // the rig node (`rigloop node rig-sim` on DIR/rig.yaml) as a child process and plays every drive
 // through it over DDS (services/campaign/dds_multi_channel_plant). Every input is checked before
 // a directory is written or anything is played: one line, exit 2. --resume DIR continues from
-// DIR's session state and recorded identification run (the same model fitted again). DIR/
-// report.html (services/report/multi_channel_report) whatever the outcome. Not yet: --attach,
-// --model (docs/correction.md, "Several channels from the command line").
+// DIR's session state and recorded identification run (the same model fitted again), or DIR/
+// model.json for a campaign started with --model FILE (an earlier campaign's model.json,
+// services/campaign/multi_channel_model_file: no identification run). DIR/report.html
+// (services/report/multi_channel_report) whatever the outcome. Not yet: --attach
+// (docs/correction.md, "Several channels from the command line").
 #include <yaml-cpp/yaml.h>
 
 #include <unistd.h>
@@ -18,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -32,6 +35,7 @@
 #include "services/campaign/drive_subset_plant.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
 #include "services/campaign/multi_channel_reference.hpp"
 #include "services/cli/campaign_options.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
@@ -65,8 +69,6 @@ void RequireSupportedOptions(const CampaignCliOptions& o) {
         "--attach: a road simulator's campaign starts its own rig node (--mode processes) or "
         "runs in process");
   }
-  if (!o.model_file.empty())
-    refuse("--model: a multi-channel campaign always identifies its model");
   if (!o.reference_channel.empty() || !o.reference_units.empty()) {
     refuse(
         "--reference-channel and --units: a multi-channel reference names every channel "
@@ -187,25 +189,57 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     throw std::invalid_argument(settings_source + ": inverse: " + why);
   }
   std::vector<correction::DriveChannelLimits> limits;
-  for (const auto& d : plant.drive_channels()) limits.push_back({d.name, d.limits});
-  try {
-    (void)correction::GenerateMultiChannelExcitation(excitation, limits,
-                                                     settings.correction.safety);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(settings_source + ": " + e.what());
+  std::vector<std::string> drive_names;
+  for (const auto& d : plant.drive_channels()) {
+    limits.push_back({d.name, d.limits});
+    drive_names.push_back(d.name);
+  }
+  std::vector<std::string> controlled_units;
+  for (const std::string& name : settings.controlled) {
+    for (const auto& r : rig.response_channels()) {
+      if (r.name == name) controlled_units.push_back(rig_sim::UnitOf(r.quantity));
+    }
   }
 
   // A resumed campaign: its recorded identification run and session state (none if it was
-  // stopped before its model: it starts again from the identification run, in DIR).
+  // stopped before its model: it starts again from the identification run, in DIR), or the
+  // model DIR/model.json records for a campaign started with --model.
   std::optional<MultiChannelResumePoint> resume;
+  std::shared_ptr<const MultiChannelModel> given;
+  std::string model_source;
+  if (!options.model_file.empty()) {
+    model_source = "--model " + options.model_file;
+    given = std::make_shared<const MultiChannelModel>(
+        LoadMultiChannelModel(options.model_file, "--model"));
+  }
   if (resuming) {
-    std::vector<std::string> drive_names;
-    for (const auto& d : plant.drive_channels()) drive_names.push_back(d.name);
     resume = LoadMultiChannelResumePoint(options.resume_dir, drive_names, settings.controlled);
+    const std::string stored = options.resume_dir + "/model.json";
+    if (resume && resume->model) {
+      given = resume->model;
+      model_source = stored;
+    } else if (!resume && !fs::exists(options.resume_dir + "/identification.csv") &&
+               fs::exists(stored)) {
+      given = std::make_shared<const MultiChannelModel>(LoadMultiChannelModel(stored, "--resume"));
+      model_source = stored;
+    }
     if (!resume && !options.reference_given) {
       throw std::invalid_argument("--resume " + options.resume_dir +
                                   ": nothing to resume (no session_state.txt); give --reference "
-                                  "to start it again from the identification run");
+                                  "to start it again from " +
+                                  (given ? "its model.json" : "the identification run"));
+    }
+  }
+  if (given) {
+    // Checked here, before a directory is written or a rig node started.
+    RequireModelFits(*given, model_source, fs_hz, drive_names, settings.controlled,
+                     controlled_units, settings.method);
+  } else {
+    try {
+      (void)correction::GenerateMultiChannelExcitation(excitation, limits,
+                                                       settings.correction.safety);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(settings_source + ": " + e.what());
     }
   }
   // The reference: every controlled channel by name, at the rig's rate, usable; resumed, the
@@ -245,8 +279,9 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const std::string dir = fs::absolute(options.out_dir.empty() ? DefaultOutDir() : options.out_dir)
                               .lexically_normal()
                               .string();
-  if (!resuming && (fs::exists(dir + "/identification.csv") ||
-                    fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
+  if (!resuming &&
+      (fs::exists(dir + "/identification.csv") || fs::exists(dir + "/model.json") ||
+       fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 dir + ", or choose another --out");
   }
@@ -292,7 +327,10 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
       drives_text, controlled_text,
       static_cast<double>(reference.values.rows()) / fs_hz, ToString(settings.method),
       correction::ToString(settings.coupling), dir);
-  if (!resume) {
+  if (!resume && given) {
+    std::cerr << "campaign: model " << given->name << " from " << model_source
+              << ", no identification run\n";
+  } else if (!resume) {
     std::cerr << "campaign: identification run: " << excitation.duration_s << " s at " << fs_hz
               << " Hz on " << context.drives.size() << " drive channels\n";
   }
@@ -357,9 +395,14 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   DriveSubsetPlant played_on(*target, config.drives);
   MultiChannelCampaignResult result;
   try {
-    result = resume ? ResumeMultiChannelCampaign(played_on, *resume, settings, &directory)
-                    : RunMultiChannelCampaign(played_on, reference.values, fs_hz, settings,
-                                              &directory);
+    if (resume) {
+      result = ResumeMultiChannelCampaign(played_on, *resume, settings, &directory);
+    } else if (given) {
+      result = RunMultiChannelCampaignWithModel(played_on, reference.values, fs_hz, *given,
+                                                settings, &directory);
+    } else {
+      result = RunMultiChannelCampaign(played_on, reference.values, fs_hz, settings, &directory);
+    }
   } catch (const std::runtime_error& e) {
     if (!processes) throw;
     if (StopRequested()) {

@@ -1,0 +1,375 @@
+// A multi-channel campaign's model.json reused (issue 16: `rigloop campaign --model FILE` on a
+// road simulator; services/campaign/multi_channel_model_file). On the two-post rig, front and
+// rear displacements: an identified campaign writes model.json; read back, it rebuilds the same
+// G bit for bit, and a campaign given it (no identification run) plays the identified
+// campaign's drives bit for bit at every iteration, so it converges as that one does, one replay
+// fewer (the noise streams follow the iteration index, not the replay count). The same for the
+// H1 table (frf) and a state-space model with a low band. A campaign given the model, stopped
+// after iteration 0 and after iteration 2 and resumed from its directory (no identification.csv:
+// the model is DIR/model.json), ends with the uninterrupted one's summary.json bit for bit. A
+// model of other channels is refused before anything is played. Through the executable: the
+// campaign with --model, and the refusals (one line, exit 2, no directory).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <complex>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/campaign/multi_channel_directory.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "services/io/json_reader.hpp"
+#include "services/io/time_history.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
+#include "tests/support/summary_compare.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop::services {
+namespace {
+
+namespace fs = std::filesystem;
+using rigloop::testing::ReadText;
+using rigloop::testing::SourcePath;
+
+const std::string kRig = "config/rigs/two_post_halfcar.yaml";
+const std::vector<std::string> kControlled = {"front.displacement", "rear.displacement"};
+
+bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+// A rig that counts what it plays.
+class CountingRig final : public rig_sim::MultiChannelPlant {
+ public:
+  explicit CountingRig(rig_sim::MultiChannelPlant& rig) : rig_(rig) {}
+  const std::string& rig_id() const override { return rig_.rig_id(); }
+  double sample_rate_hz() const override { return rig_.sample_rate_hz(); }
+  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
+    return rig_.drive_channels();
+  }
+  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
+    return rig_.response_channels();
+  }
+  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
+                                     const rig_sim::PlayOptions& options) override {
+    ++plays;
+    return rig_.Play(drives, sample_rate_hz, options);
+  }
+  int plays = 0;
+
+ private:
+  rig_sim::MultiChannelPlant& rig_;
+};
+
+// Writes the directory, keeps every iteration's drive and asks the campaign to stop once
+// iteration `stop_after` is recorded (never when < 0).
+class Recorder final : public MultiChannelCampaignObserver {
+ public:
+  Recorder(MultiChannelCampaignDirectory& directory, int stop_after)
+      : directory_(directory), stop_after_(stop_after) {}
+  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
+    directory_.OnIdentification(u, y);
+  }
+  void OnModel(const MultiChannelCampaignResult& so_far) override { directory_.OnModel(so_far); }
+  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
+                   const Eigen::MatrixXd& response) override {
+    directory_.OnIteration(record, drive_m, response);
+    drives.push_back(drive_m);
+    recorded_ = record.index;
+  }
+  void OnSessionState(const correction::MultiChannelSessionState& state) override {
+    directory_.OnSessionState(state);
+  }
+  bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
+  std::vector<Eigen::MatrixXd> drives;
+
+ private:
+  MultiChannelCampaignDirectory& directory_;
+  int stop_after_;
+  int recorded_ = -1;
+};
+
+struct Outcome {
+  MultiChannelCampaignResult result;
+  std::vector<Eigen::MatrixXd> drives;  // iteration 0, 1, ...
+  int plays = 0;
+  std::string summary;
+};
+
+class MultiChannelModelCampaign : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    rig_config_ = LoadRoadRigConfig(SourcePath(kRig));
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    reference_ = rigloop::testing::RecordRoads(rig).Columns(kControlled);
+    fs_ = rig.sample_rate_hz();
+    settings_.controlled = kControlled;
+    settings_.excitation.duration_s = 10.0;
+    settings_.orders = {8, 12};
+    // Tolerance and stall threshold 0: three corrections, four replays after identification.
+    settings_.correction.tolerance_percent = 0.0;
+    settings_.correction.stall_threshold = 0.0;
+    settings_.correction.max_iterations = 3;
+    context_.rig_id = rig_config_.rig_id;
+    context_.sample_rate_hz = fs_;
+    for (const auto& d : rig.drive_channels()) context_.drives.push_back(d.name);
+    context_.method = settings_.method;
+  }
+
+  // A campaign in `dir`: identified (model null), or given `model`, or resumed from `dir`.
+  enum class Start { kIdentify, kModel, kResume };
+  Outcome Campaign(const std::string& dir, Start start, const MultiChannelModel* model = nullptr,
+                   int stop_after = -1) {
+    fs::create_directories(dir);
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CountingRig counting(rig);
+    context_.method = settings_.method;
+    MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
+    Recorder recorder(directory, stop_after);
+    Outcome out;
+    if (start == Start::kResume) {
+      const std::optional<MultiChannelResumePoint> point =
+          LoadMultiChannelResumePoint(dir, context_.drives, settings_.controlled);
+      EXPECT_TRUE(point.has_value());
+      if (!point) return out;
+      EXPECT_TRUE(point->model != nullptr) << "the resume point has no model";
+      EXPECT_EQ(point->identification_drive_m.size(), 0);
+      directory.ContinueFrom(*point);
+      out.result = ResumeMultiChannelCampaign(counting, *point, settings_, &recorder);
+    } else {
+      directory.WriteReference(reference_);
+      out.result = start == Start::kModel
+                       ? RunMultiChannelCampaignWithModel(counting, reference_, fs_, *model,
+                                                          settings_, &recorder)
+                       : RunMultiChannelCampaign(counting, reference_, fs_, settings_, &recorder);
+    }
+    directory.WriteResult(out.result);
+    out.drives = recorder.drives;
+    out.plays = counting.plays;
+    out.summary = ReadText(dir + "/summary.json");
+    return out;
+  }
+
+  // An identified campaign and one given its model.json, both whole; every drive the same bit
+  // for bit.
+  void ExpectTheSameDrives(const std::string& root) {
+    const Outcome identified = Campaign(root + "/identified", Start::kIdentify);
+    const std::string file = root + "/identified/model.json";
+    ASSERT_TRUE(fs::exists(file));
+    const MultiChannelModel model = LoadMultiChannelModel(file, "--model");
+    EXPECT_EQ(MultiChannelModelJson(model), ReadText(file));
+    EXPECT_EQ(model.name, identified.result.model);
+    const Outcome given = Campaign(root + "/given", Start::kModel, &model);
+    EXPECT_FALSE(fs::exists(root + "/given/identification.csv"));
+    EXPECT_EQ(ReadText(root + "/given/model.json"), ReadText(file));
+    EXPECT_TRUE(given.result.model_given);
+    EXPECT_TRUE(given.result.candidates.empty());
+    EXPECT_EQ(given.plays, identified.plays - 1);  // no identification run
+    EXPECT_EQ(given.result.replays, identified.result.replays - 1);
+    ASSERT_EQ(given.drives.size(), identified.drives.size());
+    ASSERT_EQ(given.drives.size(), 4u);
+    for (std::size_t i = 0; i < given.drives.size(); ++i) {
+      EXPECT_TRUE(SameBits(given.drives[i], identified.drives[i])) << "iteration " << i;
+    }
+    // So every iteration's errors, the check and the result, bit for bit.
+    const io::JsonValue a = io::ParseJson(identified.summary);
+    const io::JsonValue b = io::ParseJson(given.summary);
+    for (const char* key : {"iterations", "final_percent", "convergence_check", "status", "model",
+                            "final_worst_percent"}) {
+      ASSERT_NE(a.Find(key), nullptr) << key;
+      EXPECT_EQ(rigloop::testing::SummaryDifference(*a.Find(key), *b.Find(key), key), "");
+    }
+    EXPECT_EQ(b.Find("model_given")->Bool(), true);
+    EXPECT_EQ(a.Find("model_given")->Bool(), false);
+  }
+
+  rig_sim::RoadSimulatorConfig rig_config_;
+  Eigen::MatrixXd reference_;
+  double fs_ = 0.0;
+  MultiChannelCampaignSettings settings_;
+  MultiChannelSummaryContext context_;
+};
+
+TEST_F(MultiChannelModelCampaign, AGivenModelPlaysTheIdentifiedCampaignsDrivesBitForBit) {
+  const std::string root = rigloop::testing::TempDir("mc_model_ss");
+  ExpectTheSameDrives(root);
+  // The rebuilt G is the G inverted, bit for bit, on a fine grid.
+  const MultiChannelModel model = LoadMultiChannelModel(root + "/identified/model.json", "m");
+  const Eigen::VectorXd omega = Eigen::VectorXd::LinSpaced(2049, 0.0, std::numbers::pi);
+  const auto g = model.Response()(omega);
+  const auto again = ParseMultiChannelModel(MultiChannelModelJson(model), "again").Response()(omega);
+  ASSERT_EQ(g.size(), again.size());
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    ASSERT_EQ(std::memcmp(g[i].data(), again[i].data(), sizeof(std::complex<double>) * 4), 0);
+  }
+  // It converges as the identified campaign does (the same numbers): measured 89.6 / 14.3 % at
+  // iteration 0 (drive seeds 5 and 22, ss(12) of a 10 s identification), each channel at least
+  // 10x better after 3 corrections.
+  const io::JsonValue summary = io::ParseJson(ReadText(root + "/given/summary.json"));
+  const double first = summary.Find("iterations")->items().front().NumberAt("worst_percent");
+  EXPECT_LT(summary.NumberAt("final_worst_percent"), first / 10.0);
+  EXPECT_EQ(summary.NumberAt("replays"), 4);
+}
+
+TEST_F(MultiChannelModelCampaign, TheH1TableAndALowBandModelPlayTheSameDrivesToo) {
+  settings_.method = MultiChannelMethod::kFrf;
+  ExpectTheSameDrives(rigloop::testing::TempDir("mc_model_frf"));
+  settings_.method = MultiChannelMethod::kSubspace;
+  settings_.orders = {8};
+  settings_.low_band_hz = 20.0;
+  settings_.low_band_orders = {4};
+  const std::string root = rigloop::testing::TempDir("mc_model_low");
+  ExpectTheSameDrives(root);
+  const MultiChannelModel model = LoadMultiChannelModel(root + "/identified/model.json", "m");
+  EXPECT_EQ(model.low_band_decimation, 16);
+  EXPECT_NE(model.name.find(" + low ss("), std::string::npos) << model.name;
+}
+
+TEST_F(MultiChannelModelCampaign, AResumedCampaignWithAGivenModelEqualsTheUninterruptedOne) {
+  const std::string root = rigloop::testing::TempDir("mc_model_resume");
+  const Outcome identified = Campaign(root + "/identified", Start::kIdentify);
+  const MultiChannelModel model = LoadMultiChannelModel(root + "/identified/model.json", "m");
+  const Outcome whole = Campaign(root + "/whole", Start::kModel, &model);
+  for (const int stop_after : {0, 2}) {
+    const std::string dir = root + "/after_" + std::to_string(stop_after);
+    const Outcome stopped = Campaign(dir, Start::kModel, &model, stop_after);
+    EXPECT_EQ(stopped.result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
+    const Outcome resumed = Campaign(dir, Start::kResume);
+    EXPECT_EQ(resumed.plays, 3 - stop_after);  // nothing played twice, no identification
+    EXPECT_EQ(rigloop::testing::SummaryDifference(whole.summary, resumed.summary), "")
+        << "resumed after iteration " << stop_after << ":\n"
+        << resumed.summary;
+    for (const char* file : {"history.csv", "drive_final.csv", "iterations/003_drive.csv"}) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << file << " after " << stop_after;
+    }
+  }
+}
+
+TEST_F(MultiChannelModelCampaign, AModelOfOtherChannelsIsRefusedBeforeAnythingIsPlayed) {
+  const std::string root = rigloop::testing::TempDir("mc_model_refused");
+  settings_.correction.max_iterations = 0;
+  (void)Campaign(root + "/identified", Start::kIdentify);
+  const MultiChannelModel model = LoadMultiChannelModel(root + "/identified/model.json", "m");
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  CountingRig counting(rig);
+  MultiChannelCampaignSettings other = settings_;
+  other.controlled = {kControlled[1], kControlled[0]};
+  const Eigen::MatrixXd swapped = reference_.rowwise().reverse();
+  try {
+    RunMultiChannelCampaignWithModel(counting, swapped, fs_, model, other);
+    ADD_FAILURE() << "a model of other controlled channels was inverted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the given model: the model's controlled channels are "
+                                         "[front.displacement, rear.displacement], the settings "
+                                         "control [rear.displacement, front.displacement]"),
+              std::string::npos)
+        << e.what();
+  }
+  other = settings_;
+  other.method = MultiChannelMethod::kPem;
+  EXPECT_THROW(RunMultiChannelCampaignWithModel(counting, reference_, fs_, model, other),
+               std::invalid_argument);
+  EXPECT_EQ(counting.plays, 0);
+}
+
+// Through the executable: --model DIR/model.json of an in-process campaign on the same rig;
+// summary.json says the model was given, the directory holds no identification run, and the
+// errors are the identified campaign's. Then the refusals.
+TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
+  const std::string tmp = rigloop::testing::TempDir("mc_model_cli");
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = kControlled;
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
+  io::TimeHistoryWriteOptions csv;
+  csv.csv_digits = 17;
+  const std::string reference = tmp + "/reference.csv";
+  io::WriteTimeHistory(reference, h, csv);
+  const std::string settings = rigloop::testing::WriteText(
+      tmp + "/settings.yaml",
+      "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 1\n"
+      "  tolerance_percent: 0\n  stall_threshold: 0\n");
+  const auto campaign = [&](const std::string& dir, std::vector<std::string> extra,
+                            const std::string& config) {
+    std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(),
+                                     "campaign",
+                                     "--rig",
+                                     SourcePath(kRig),
+                                     "--reference",
+                                     reference,
+                                     "--config",
+                                     config,
+                                     "--out",
+                                     dir};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return rigloop::testing::RunProcess(argv, std::chrono::seconds(600));
+  };
+  const auto identified = campaign(tmp + "/identified", {}, settings);
+  ASSERT_EQ(identified.exit_code, 0) << identified.err;
+  const std::string model = tmp + "/identified/model.json";
+  const auto given = campaign(tmp + "/given", {"--model", model}, settings);
+  ASSERT_EQ(given.exit_code, 0) << given.err;
+  EXPECT_NE(given.err.find("from --model " + model + ", no identification run"),
+            std::string::npos)
+      << given.err;
+  EXPECT_FALSE(fs::exists(tmp + "/given/identification.csv"));
+  const io::JsonValue a = io::ParseJson(ReadText(tmp + "/identified/summary.json"));
+  const io::JsonValue b = io::ParseJson(ReadText(tmp + "/given/summary.json"));
+  EXPECT_TRUE(b.Find("model_given")->Bool());
+  EXPECT_EQ(b.NumberAt("replays"), a.NumberAt("replays") - 1);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(*a.Find("iterations"), *b.Find("iterations")), "");
+  EXPECT_EQ(ReadText(tmp + "/identified/drive_final.csv"), ReadText(tmp + "/given/drive_final.csv"));
+
+  // Refused, one line and exit 2, before a directory is written.
+  const std::string text = ReadText(model);
+  const std::string wrong_version = rigloop::testing::WriteText(
+      tmp + "/v2.json", std::string(text).replace(text.find("/1\""), 3, "/2\""));
+  const std::string body = rigloop::testing::WriteText(
+      tmp + "/body.yaml",
+      "identification:\n  duration_s: 10\ncontrolled: [body.front.acceleration, "
+      "body.rear.acceleration]\n");
+  struct BadCase {
+    const char* what;
+    std::vector<std::string> extra;
+    std::string expected;
+    std::string config;
+  };
+  const std::vector<BadCase> cases = {
+      {"missing file", {"--model", tmp + "/none.json"}, "cannot read the file", settings},
+      {"wrong version", {"--model", wrong_version},
+       "this rigloop reads rigloop.multi_channel_model/1", settings},
+      {"other method", {"--model", model, "--method", "frf"},
+       "the model is a ss model, the settings' method is frf", settings},
+      {"other controlled channels", {"--model", model},
+       "the model's controlled channels are [front.displacement, rear.displacement], the "
+       "settings control [body.front.acceleration, body.rear.acceleration]",
+       body},
+      {"with --resume", {"--model", model, "--resume", tmp + "/identified"},
+       "--resume DIR continues with the model DIR records: leave out --model", settings},
+  };
+  for (const BadCase& c : cases) {
+    const std::string dir = tmp + "/bad_" + std::to_string(&c - cases.data());
+    const auto r = campaign(dir, c.extra, c.config);
+    EXPECT_EQ(r.exit_code, 2) << c.what << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.what << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir)) << c.what;
+  }
+}
+
+}  // namespace
+}  // namespace rigloop::services
