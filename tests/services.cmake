@@ -52,7 +52,8 @@ rigloop_add_unit_test(multi_channel_resume_test
 add_dependencies(multi_channel_resume_test rigloop)
 # The multi-channel model.json (--model on a road simulator): the file written and read back, its
 # refusals (unit); a campaign given an identified campaign's model plays its drives bit for bit,
-# resumes bit for bit, and the command line's --model (campaign).
+# resumes bit for bit, and the command line's --model, in process and over DDS (domain 210)
+# (campaign).
 rigloop_add_unit_test(multi_channel_model_file_test
   SOURCES campaign/multi_channel_model_file_test.cpp
   DEPS rigloop_services

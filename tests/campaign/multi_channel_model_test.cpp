@@ -213,12 +213,13 @@ TEST_F(MultiChannelModelCampaign, AGivenModelPlaysTheIdentifiedCampaignsDrivesBi
   for (std::size_t i = 0; i < g.size(); ++i) {
     ASSERT_EQ(std::memcmp(g[i].data(), again[i].data(), sizeof(std::complex<double>) * 4), 0);
   }
-  // It converges as the identified campaign does (the same numbers): measured 89.6 / 14.3 % at
-  // iteration 0 (drive seeds 5 and 22, ss(12) of a 10 s identification), each channel at least
-  // 10x better after 3 corrections.
+  // It converges as the identified campaign does (the same numbers): measured front / rear
+  // 98.4 / 51.9 % at iteration 0, 6.56 / 2.81, 2.52 / 1.13, 1.15 / 0.562 % after 3 corrections
+  // (drive seeds 5 and 22, ss(12) of a 10 s identification, check 0.868 at 26 Hz); held with 2x
+  // margin: the worst channel 40x better than at iteration 0.
   const io::JsonValue summary = io::ParseJson(ReadText(root + "/given/summary.json"));
   const double first = summary.Find("iterations")->items().front().NumberAt("worst_percent");
-  EXPECT_LT(summary.NumberAt("final_worst_percent"), first / 10.0);
+  EXPECT_LT(summary.NumberAt("final_worst_percent"), first / 40.0);
   EXPECT_EQ(summary.NumberAt("replays"), 4);
 }
 
@@ -286,7 +287,8 @@ TEST_F(MultiChannelModelCampaign, AModelOfOtherChannelsIsRefusedBeforeAnythingIs
 
 // Through the executable: --model DIR/model.json of an in-process campaign on the same rig;
 // summary.json says the model was given, the directory holds no identification run, and the
-// errors are the identified campaign's. Then the refusals.
+// errors are the identified campaign's; in processes mode (DDS domain 210) the same summary.
+// Then the refusals.
 TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
   const std::string tmp = rigloop::testing::TempDir("mc_model_cli");
   rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
@@ -333,6 +335,18 @@ TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
   EXPECT_EQ(b.NumberAt("replays"), a.NumberAt("replays") - 1);
   EXPECT_EQ(rigloop::testing::SummaryDifference(*a.Find("iterations"), *b.Find("iterations")), "");
   EXPECT_EQ(ReadText(tmp + "/identified/drive_final.csv"), ReadText(tmp + "/given/drive_final.csv"));
+  // The same with the rig node as a process over DDS (loopback, domain 210): the same summary
+  // but for wall_time_s, no identification run played through the node either.
+  const auto processes =
+      campaign(tmp + "/processes",
+               {"--model", model, "--mode", "processes", "--dds-profile",
+                SourcePath("config/dds/loopback.xml"), "--dds-domain", "210"},
+               settings);
+  ASSERT_EQ(processes.exit_code, 0) << processes.err;
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(tmp + "/given/summary.json"),
+                                                ReadText(tmp + "/processes/summary.json")),
+            "");
+  EXPECT_FALSE(fs::exists(tmp + "/processes/identification.csv"));
 
   // Refused, one line and exit 2, before a directory is written.
   const std::string text = ReadText(model);
