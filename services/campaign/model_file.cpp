@@ -99,8 +99,7 @@ std::string WithSampleRate(const std::string& model_json, double sample_rate_hz)
   return out.str();
 }
 
-SavedModel ParseSavedModel(const std::string& json_text, const std::string& source,
-                           double sample_rate_hz) {
+io::JsonValue ParseModelObject(const std::string& json_text, const std::string& source) {
   JsonValue root;
   try {
     root = io::ParseJson(json_text);
@@ -110,9 +109,19 @@ SavedModel ParseSavedModel(const std::string& json_text, const std::string& sour
   if (root.type() != JsonValue::Type::kObject) {
     throw std::invalid_argument(source + ": not a model.json: expected a JSON object");
   }
+  return root;
+}
+
+SavedModel ParseSavedModel(const std::string& json_text, const std::string& source,
+                           double sample_rate_hz) {
+  const JsonValue root = ParseModelObject(json_text, source);
   const Fields f(root, source);
   SavedModel model;
   model.spec = root.TextAt("spec");
+  if (model.spec.empty() && root.TextAt("schema").rfind("rigloop.multi_channel_model/", 0) == 0) {
+    f.Fail("a multi-channel campaign's model.json (" + root.TextAt("model") +
+           "), not a single-channel one: it is for a road simulator's campaign");
+  }
   if (model.spec.empty()) f.Fail("no \"spec\": not a campaign's model.json");
   if (model.spec == "frf") {
     f.Fail("the model.json of an frf campaign holds an H1 summary, no model to invert; take a "

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "services/campaign/identifier_port.hpp"
+#include "services/io/json_reader.hpp"
 
 namespace rigloop::services {
 
@@ -34,6 +35,11 @@ SavedModel ParseSavedModel(const std::string& json_text, const std::string& sour
                            double sample_rate_hz);
 // The file at `path` (one line naming it when it cannot be read), as ParseSavedModel.
 SavedModel LoadSavedModel(const std::string& path, double sample_rate_hz);
+
+// `json_text` parsed as a JSON object (a model.json of one channel or several).
+// @throws std::invalid_argument "<source>: not a model.json: ..." for malformed JSON or another
+//         value than an object.
+io::JsonValue ParseModelObject(const std::string& json_text, const std::string& source);
 
 // `model_json` (a model object, "{...}") with "sample_rate_hz" as its first member.
 std::string WithSampleRate(const std::string& model_json, double sample_rate_hz);

@@ -13,6 +13,7 @@
 
 #include "core/drive_check.hpp"
 #include "correction/spectral.hpp"
+#include "services/campaign/model_file.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/io/json_writer.hpp"
 
@@ -274,15 +275,7 @@ std::string MultiChannelModelJson(const MultiChannelModel& m) {
 }
 
 MultiChannelModel ParseMultiChannelModel(const std::string& json_text, const std::string& source) {
-  JsonValue root;
-  try {
-    root = io::ParseJson(json_text);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(source + ": not a model.json: " + e.what());
-  }
-  if (root.type() != JsonValue::Type::kObject) {
-    throw std::invalid_argument(source + ": not a model.json: expected a JSON object");
-  }
+  const JsonValue root = ParseModelObject(json_text, source);
   const Reader f(root, source, "");
   if (!f.Has("schema") && f.Has("spec")) {
     f.Fail("a single-channel campaign's model.json (" + root.TextAt("spec") +

@@ -29,6 +29,7 @@
 #include "services/config/road_rig_config.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/io/time_history.hpp"
+#include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
@@ -72,34 +73,6 @@ class CountingRig final : public rig_sim::MultiChannelPlant {
   rig_sim::MultiChannelPlant& rig_;
 };
 
-// Writes the directory, keeps every iteration's drive and asks the campaign to stop once
-// iteration `stop_after` is recorded (never when < 0).
-class Recorder final : public MultiChannelCampaignObserver {
- public:
-  Recorder(MultiChannelCampaignDirectory& directory, int stop_after)
-      : directory_(directory), stop_after_(stop_after) {}
-  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
-    directory_.OnIdentification(u, y);
-  }
-  void OnModel(const MultiChannelCampaignResult& so_far) override { directory_.OnModel(so_far); }
-  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
-                   const Eigen::MatrixXd& response) override {
-    directory_.OnIteration(record, drive_m, response);
-    drives.push_back(drive_m);
-    recorded_ = record.index;
-  }
-  void OnSessionState(const correction::MultiChannelSessionState& state) override {
-    directory_.OnSessionState(state);
-  }
-  bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
-  std::vector<Eigen::MatrixXd> drives;
-
- private:
-  MultiChannelCampaignDirectory& directory_;
-  int stop_after_;
-  int recorded_ = -1;
-};
-
 struct Outcome {
   MultiChannelCampaignResult result;
   std::vector<Eigen::MatrixXd> drives;  // iteration 0, 1, ...
@@ -136,7 +109,7 @@ class MultiChannelModelCampaign : public ::testing::Test {
     CountingRig counting(rig);
     context_.method = settings_.method;
     MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
-    Recorder recorder(directory, stop_after);
+    rigloop::testing::DirectoryObserver recorder(directory, stop_after);
     Outcome out;
     if (start == Start::kResume) {
       const std::optional<MultiChannelResumePoint> point =
@@ -375,14 +348,24 @@ TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
       {"with --resume", {"--model", model, "--resume", tmp + "/identified"},
        "--resume DIR continues with the model DIR records: leave out --model", settings},
   };
+  const auto expect_refused = [](const rigloop::testing::ProcessResult& r, const std::string& what,
+                                 const std::string& expected, const std::string& dir) {
+    EXPECT_EQ(r.exit_code, 2) << what << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": " << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir)) << what;
+  };
   for (const BadCase& c : cases) {
     const std::string dir = tmp + "/bad_" + std::to_string(&c - cases.data());
-    const auto r = campaign(dir, c.extra, c.config);
-    EXPECT_EQ(r.exit_code, 2) << c.what << ": " << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.what << ": " << r.err;
-    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.what << ": " << r.err;
-    EXPECT_FALSE(fs::exists(dir)) << c.what;
+    expect_refused(campaign(dir, c.extra, c.config), c.what, c.expected, dir);
   }
+  // And a single-channel campaign (the MSP25) given a multi-channel model.json.
+  const std::string msp25 = tmp + "/msp25";
+  expect_refused(rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "campaign",
+                                               "--mode", "in-process", "--rig",
+                                               SourcePath("config/rigs/msp25_bypass_closed.yaml"),
+                                               "--model", model, "--out", msp25}),
+                 "single channel", "a multi-channel campaign's model.json (ss(", msp25);
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/time_history.hpp"
+#include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
@@ -40,31 +41,6 @@ const std::string kRig = "config/rigs/two_post_halfcar.yaml";
 Eigen::MatrixXd Reference(rig_sim::RoadSimulatorRig& rig) {
   return rigloop::testing::RecordRoads(rig).Columns({"front.displacement", "rear.displacement"});
 }
-
-// Writes the directory and asks the campaign to stop once iteration `stop_after` is recorded.
-class StopAfter final : public MultiChannelCampaignObserver {
- public:
-  StopAfter(MultiChannelCampaignDirectory& directory, int stop_after)
-      : directory_(directory), stop_after_(stop_after) {}
-  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
-    directory_.OnIdentification(u, y);
-  }
-  void OnModel(const MultiChannelCampaignResult& so_far) override { directory_.OnModel(so_far); }
-  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
-                   const Eigen::MatrixXd& response) override {
-    directory_.OnIteration(record, drive_m, response);
-    recorded_ = record.index;
-  }
-  void OnSessionState(const correction::MultiChannelSessionState& state) override {
-    directory_.OnSessionState(state);
-  }
-  bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
-
- private:
-  MultiChannelCampaignDirectory& directory_;
-  int stop_after_;
-  int recorded_ = -1;
-};
 
 class MultiChannelResume : public ::testing::Test {
  protected:
@@ -94,7 +70,7 @@ class MultiChannelResume : public ::testing::Test {
       rig_sim::RoadSimulatorRig rig(rig_config_);
       MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
       directory.WriteReference(reference_);
-      StopAfter observer(directory, stop_after);
+      rigloop::testing::DirectoryObserver observer(directory, stop_after);
       const MultiChannelCampaignResult result =
           RunMultiChannelCampaign(rig, reference_, fs_, settings_, &observer);
       const CampaignOutcome outcome = directory.WriteResult(result);

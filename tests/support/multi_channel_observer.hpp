@@ -1,0 +1,44 @@
+// A multi-channel campaign's observer for the tests: writes the campaign directory (every call
+// forwarded to it), keeps every iteration's drive, and asks the campaign to stop once iteration
+// `stop_after` is recorded (never when < 0), as SIGINT does between two replays.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/campaign/multi_channel_directory.hpp"
+
+namespace rigloop::testing {
+
+class DirectoryObserver final : public services::MultiChannelCampaignObserver {
+ public:
+  DirectoryObserver(services::MultiChannelCampaignDirectory& directory, int stop_after)
+      : directory_(directory), stop_after_(stop_after) {}
+  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
+    directory_.OnIdentification(u, y);
+  }
+  void OnModel(const services::MultiChannelCampaignResult& so_far) override {
+    directory_.OnModel(so_far);
+  }
+  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
+                   const Eigen::MatrixXd& response) override {
+    directory_.OnIteration(record, drive_m, response);
+    drives.push_back(drive_m);
+    recorded_ = record.index;
+  }
+  void OnSessionState(const correction::MultiChannelSessionState& state) override {
+    directory_.OnSessionState(state);
+  }
+  bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
+
+  std::vector<Eigen::MatrixXd> drives;  // iteration 0, 1, ... as played
+
+ private:
+  services::MultiChannelCampaignDirectory& directory_;
+  int stop_after_;
+  int recorded_ = -1;
+};
+
+}  // namespace rigloop::testing
