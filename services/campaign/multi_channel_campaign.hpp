@@ -7,7 +7,9 @@
 // pass (correction/) before the plant's own RequireSafeDrives. `rigloop campaign` runs it on a
 // road simulator (services/cli/multi_channel_campaign_command.cpp), in process or, with
 // `--mode processes`, on the rig node over DDS (services/campaign/dds_multi_channel_plant.hpp);
-// ResumeMultiChannelCampaign continues an interrupted one.
+// ResumeMultiChannelCampaign continues an interrupted one; RunMultiChannelCampaignWithModel
+// inverts an earlier campaign's model (its model.json, multi_channel_model_file.hpp) instead of
+// identifying one.
 #pragma once
 
 #include <Eigen/Core>
