@@ -1,19 +1,24 @@
 # rig_sim: the plants. Adds SUNDIALS (CVODE) to core.
+# The single-actuator plants compiled as one source (rigloop_unity_source): half the CPU of one by
+# one. The road simulators' sources stay on their own: grouped, they took as long (paired compiles
+# in docs/performance.md, "Build"). The SUNDIALS kernels keep their own options below.
+rigloop_unity_source(rig_sim_plants
+  plant.cpp
+  multi_channel_plant.cpp
+  cvode_solver.cpp
+  noise.cpp
+  msp25_config.cpp
+  msp25_dynamics.cpp
+  msp25_rig.cpp
+  paper_plant.cpp
+  transfer_function_plant.cpp)
 rigloop_add_library(rigloop_rig_sim
   SOURCES
-    plant.cpp
-    multi_channel_plant.cpp
-    cvode_solver.cpp
-    sundials_kernels.cpp
-    noise.cpp
-    msp25_config.cpp
-    msp25_dynamics.cpp
-    msp25_rig.cpp
+    ${rig_sim_plants}
     road_simulator_config.cpp
     road_simulator_dynamics.cpp
     road_simulator_rig.cpp
-    paper_plant.cpp
-    transfer_function_plant.cpp
+    sundials_kernels.cpp
   PUBLIC_DEPS rigloop_core
   PRIVATE_DEPS SUNDIALS::cvode)
 # The SUNDIALS kernels run on vectors of 5-30 entries: the vectoriser's alignment prologue and

@@ -24,69 +24,85 @@ foreach(part 1 2)
   file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/cli_commands_${part}.cpp CONTENT "${content}")
 endforeach()
 
+# Most other sources compiled in groups too (rigloop_unity_source): a group parses Fast DDS's and
+# the libraries' headers once, 15-64 % less CPU than its sources one by one (docs/performance.md,
+# "Build"). Sources that define the same name in their anonymous namespaces are in different
+# groups (the bridge's three Join, the two codecs' Checksum). On their own: the config parsers
+# (each defines its own Setter and Field), dds/participant.cpp (its own definition), and the
+# reports and the process helpers, which took as long grouped.
+rigloop_unity_source(services_io
+  io/atomic_file.cpp
+  io/output_path.cpp
+  io/json_writer.cpp
+  io/model_json.cpp
+  io/rpc3.cpp
+  io/time_history.cpp
+  io/units.cpp
+  io/csv.cpp
+  io/g12_text.cpp
+  io/file_bytes.cpp
+  io/json_reader.cpp)
+rigloop_unity_source(services_dds_ports
+  messages/campaign_codec.cpp
+  messages/identification_codec.cpp
+  campaign/rig_port.cpp
+  campaign/dds_identifier_port.cpp
+  campaign/dds_rig_port.cpp
+  campaign/dds_multi_channel_plant.cpp
+  campaign/graph_campaign.cpp
+  campaign/identifier_port.cpp
+  bridge/file_exchange_rig.cpp)
+rigloop_unity_source(services_nodes
+  nodes/corrector_node.cpp
+  nodes/identifier_node.cpp
+  nodes/rig_sim_node.cpp
+  nodes/bridge_node.cpp
+  bridge/file_exchange.cpp
+  messages/drive_codec.cpp)
+rigloop_unity_source(services_campaign
+  campaign/reference_csv.cpp
+  campaign/local_identifier.cpp
+  campaign/step_progress.cpp
+  campaign/campaign_outcome.cpp
+  campaign/campaign.cpp
+  campaign/campaign_directory.cpp
+  campaign/model_file.cpp
+  campaign/multi_channel_campaign.cpp
+  campaign/drive_subset_plant.cpp
+  campaign/multi_channel_directory.cpp
+  campaign/multi_channel_reference.cpp
+  cli/multi_channel_campaign_command.cpp
+  bridge/standin_controller.cpp)
+rigloop_unity_source(services_security
+  security/openssl.cpp
+  security/pki.cpp
+  security/access_documents.cpp
+  security/lab_credentials.cpp)
 rigloop_add_library(rigloop_services
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_qos.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/cli_commands_1.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/cli_commands_2.cpp
+    ${services_io}
+    ${services_dds_ports}
+    ${services_nodes}
+    ${services_campaign}
+    ${services_security}
     logging.cpp
     memory_policy.cpp
     stop_signal.cpp
     supervisor.cpp
-    dds/participant.cpp
-    messages/campaign_codec.cpp
-    messages/drive_codec.cpp
-    messages/identification_codec.cpp
-    campaign/rig_port.cpp
-    campaign/dds_identifier_port.cpp
-    campaign/dds_rig_port.cpp
-    campaign/dds_multi_channel_plant.cpp
-    campaign/graph_campaign.cpp
-    campaign/identifier_port.cpp
-    io/atomic_file.cpp
-    io/output_path.cpp
-    nodes/corrector_node.cpp
-    nodes/identifier_node.cpp
-    nodes/rig_sim_node.cpp
-    nodes/bridge_node.cpp
-    bridge/file_exchange.cpp
-    bridge/file_exchange_rig.cpp
-    bridge/standin_controller.cpp
-    io/json_writer.cpp
-    io/model_json.cpp
-    io/rpc3.cpp
-    io/time_history.cpp
-    io/units.cpp
-    io/csv.cpp
-    io/g12_text.cpp
-    io/file_bytes.cpp
-    config/campaign_config.cpp
-    config/rig_config.cpp
-    config/road_rig_config.cpp
-    config/yaml_keys.cpp
-    campaign/reference_csv.cpp
-    campaign/local_identifier.cpp
-    campaign/step_progress.cpp
-    campaign/campaign_outcome.cpp
-    campaign/campaign.cpp
-    campaign/campaign_directory.cpp
-    campaign/model_file.cpp
-    campaign/multi_channel_campaign.cpp
-    campaign/drive_subset_plant.cpp
-    campaign/multi_channel_directory.cpp
-    campaign/multi_channel_reference.cpp
-    cli/multi_channel_campaign_command.cpp
-    config/multi_channel_campaign_config.cpp
-    io/json_reader.cpp
     report/svg_plot.cpp
     report/xhtml.cpp
     report/campaign_report.cpp
     report/multi_channel_report.cpp
-    security/openssl.cpp
-    security/pki.cpp
-    security/access_documents.cpp
-    security/lab_credentials.cpp
+    dds/participant.cpp
+    config/campaign_config.cpp
+    config/rig_config.cpp
+    config/road_rig_config.cpp
+    config/yaml_keys.cpp
+    config/multi_channel_campaign_config.cpp
   PUBLIC_DEPS rigloop_core rigloop_rig_sim rigloop_correction rigloop_msgs spdlog::spdlog
               Threads::Threads
   PRIVATE_DEPS yaml-cpp CLI11::CLI11 OpenSSL::Crypto)
