@@ -1,24 +1,16 @@
 # correction: unit tests on fake plants (tests/correction/fake_plant.hpp).
-# Its sources compiled in three groups and one alone (rigloop_unity_source; docs/performance.md,
-# "Build"): the four that define their own kFs and BandNoise are in different parts.
-rigloop_unity_source(correction_test_part1
-  correction/session_test.cpp
-  correction/spectral_inverse_test.cpp
-  correction/safety_test.cpp)
-rigloop_unity_source(correction_test_part2
-  correction/trajectory_learning_test.cpp
-  correction/signals_test.cpp
-  correction/option_fields_test.cpp)
-rigloop_unity_source(correction_test_part3
-  correction/frame_learning_test.cpp
-  correction/fatigue_test.cpp
-  correction/psd_test.cpp)
 rigloop_add_unit_test(correction_test
   SOURCES
-    ${correction_test_part1}
-    ${correction_test_part2}
-    ${correction_test_part3}
+    correction/spectral_inverse_test.cpp
+    correction/session_test.cpp
+    correction/trajectory_learning_test.cpp
+    correction/frame_learning_test.cpp
     correction/nonlinear_model_test.cpp
+    correction/safety_test.cpp
+    correction/signals_test.cpp
+    correction/option_fields_test.cpp
+    correction/fatigue_test.cpp
+    correction/psd_test.cpp
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 120)
