@@ -424,9 +424,11 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
 
   const PendingDrive played = state_.pending;
   // Whether this drive was a learned step (not the model's, the nonlinear model's or the origin
-  // pair's own first correction): the steps whose response measures the next one's gain.
+  // pair's own first correction): the steps whose response measures the next one's gain. Not
+  // with time frames (learning.frames): their steps come from the frames' inverses, not from the
+  // learned response the gains are measured against.
   const bool learned_step =
-      measured_ && !played.repeat && !nonlinear_model_ && state_.best_index >= 0 &&
+      measured_ && !frames_ && !played.repeat && !nonlinear_model_ && state_.best_index >= 0 &&
       !state_.learned.empty() && !(origin_pair_ && state_.learned.pairs == 1 + state_.outside_pairs);
   IterationRecord record;
   record.index = played.index;

@@ -80,6 +80,16 @@ TEST(IdentifierNode, StopEndsAFitUnderWayWithoutAnAnswer) {
   auto log = std::make_shared<spdlog::logger>("identifier-test", watch);
   IdentifierNode node(participant, log);
   std::thread serving([&node] { node.Run(); });
+  // Stops and joins the node on every way out of the test (a failed ASSERT too).
+  struct StopAndJoin {
+    IdentifierNode& node;
+    std::thread& serving;
+    ~StopAndJoin() {
+      if (!serving.joinable()) return;
+      node.Stop();
+      serving.join();
+    }
+  } stop_and_join{node, serving};
 
   dds::Writer<msg::IdentificationRequest, msg::IdentificationRequestPubSub> requests(
       participant, dds::kIdentificationRequestTopic.topic,

@@ -377,7 +377,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     try {
       rest = measure(fit(id_drive.drive_m, id_response, h1, result.candidates), h1);
     } catch (const core::EstimationStopped&) {
-      return result;  // stopped (kRunning) with no model: a resume starts from the identification
+      // Stopped (kRunning) with no model: a fresh run's resume starts from the identification; a
+      // resumed one keeps what its directory recorded (the summary is written again from it).
+      if (resume != nullptr && !resume->state.history.empty()) {
+        result.iterations = resume->state.history;
+        result.replays += static_cast<int>(resume->state.history.size());
+        result.final_percent = resume->state.best_channel_percent;
+        result.final_worst_percent = resume->state.best_error_percent;
+        result.final_drive_m = resume->state.best_drive_m;
+      }
+      return result;
     }
     rest.data.name = rest.model;
     rest.data.drives = drive_names;

@@ -159,6 +159,13 @@ void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so
   if (so_far.model_data) {
     io::WriteFileAtomically(dir_ + "/model.json", MultiChannelModelJson(*so_far.model_data));
   }
+  // What tells a resume that model.json is the campaign's given model, not its identified one
+  // (every campaign writes model.json; only one started with --model has no identification run).
+  if (so_far.model_given) {
+    io::WriteFileAtomically(dir_ + "/model_given.txt",
+                            std::string("started with a given model (--model): model.json is it; "
+                                        "there is no identification run\n"));
+  }
   if (progress_ == nullptr) return;
   for (const std::string& candidate : so_far.candidates) {
     *progress_ << "campaign: candidate " << candidate << "\n";
@@ -260,8 +267,9 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
   const std::string id_file = dir + "/identification.csv";
   const std::string model_file = dir + "/model.json";
   // A campaign started with a given model has no identification run: its model.json is the
-  // model.
-  if (!std::filesystem::exists(id_file) && std::filesystem::exists(model_file)) {
+  // model (model_given.txt says so; an identified campaign's model.json is refitted from
+  // identification.csv, whose absence is then an error).
+  if (std::filesystem::exists(dir + "/model_given.txt")) {
     point.model =
         std::make_shared<const MultiChannelModel>(LoadMultiChannelModel(model_file, "--resume"));
     return point;

@@ -218,8 +218,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     if (resume && resume->model) {
       given = resume->model;
       model_source = stored;
-    } else if (!resume && !fs::exists(options.resume_dir + "/identification.csv") &&
-               fs::exists(stored)) {
+    } else if (!resume && fs::exists(options.resume_dir + "/model_given.txt")) {
       given = std::make_shared<const MultiChannelModel>(LoadMultiChannelModel(stored, "--resume"));
       model_source = stored;
     }

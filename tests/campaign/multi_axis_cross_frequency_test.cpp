@@ -273,7 +273,8 @@ TEST(MultiAxisCrossFrequency, CompensatingItExactlyGainsLittle) {
     }
     stepper.replays = 0;
     ResumeMultiChannelCampaign(
-        rig, {stepper.identification_drive, stepper.identification_response, state}, settings,
+        rig, {stepper.identification_drive, stepper.identification_response, state, nullptr},
+        settings,
         &stepper);
   }
   ASSERT_EQ(stepper.records.size(), plain.iterations.size());

@@ -145,6 +145,8 @@ class MultiChannelModelCampaign : public ::testing::Test {
     EXPECT_EQ(model.name, identified.result.model);
     const Outcome given = Campaign(root + "/given", Start::kModel, &model);
     EXPECT_FALSE(fs::exists(root + "/given/identification.csv"));
+    EXPECT_TRUE(fs::exists(root + "/given/model_given.txt"));
+    EXPECT_FALSE(fs::exists(root + "/identified/model_given.txt"));
     EXPECT_EQ(ReadText(root + "/given/model.json"), ReadText(file));
     EXPECT_TRUE(given.result.model_given);
     EXPECT_TRUE(given.result.candidates.empty());
@@ -228,6 +230,23 @@ TEST_F(MultiChannelModelCampaign, AResumedCampaignWithAGivenModelEqualsTheUninte
       EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
           << file << " after " << stop_after;
     }
+  }
+}
+
+// Every campaign writes model.json; only one started with a model resumes from it. An identified
+// campaign stopped after iteration 0 whose identification.csv is gone is refused, naming it.
+TEST_F(MultiChannelModelCampaign, AnIdentifiedCampaignWithoutItsIdentificationRunIsNotResumed) {
+  const std::string dir = rigloop::testing::TempDir("mc_model_lost_identification") + "/c";
+  const Outcome stopped = Campaign(dir, Start::kIdentify, nullptr, 0);
+  ASSERT_EQ(stopped.result.iterations.size(), 1u);
+  ASSERT_TRUE(fs::exists(dir + "/model.json"));
+  EXPECT_FALSE(fs::exists(dir + "/model_given.txt"));
+  ASSERT_TRUE(fs::remove(dir + "/identification.csv"));
+  try {
+    LoadMultiChannelResumePoint(dir, context_.drives, settings_.controlled);
+    ADD_FAILURE() << "resumed without identification.csv";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("identification.csv"), std::string::npos) << e.what();
   }
 }
 
