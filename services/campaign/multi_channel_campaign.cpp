@@ -150,6 +150,15 @@ MultiChannelTrajectory MultiChannelTrajectoryFromString(const std::string& name)
 namespace {
 
 // The campaign from the start (resume == nullptr) or from a resume point.
+// The iterations and the best iteration's drive and errors of a session's state into `result`.
+void TakeRecord(const correction::MultiChannelSessionState& state,
+                MultiChannelCampaignResult& result) {
+  result.iterations = state.history;
+  result.final_percent = state.best_channel_percent;
+  result.final_worst_percent = state.best_error_percent;
+  result.final_drive_m = state.best_drive_m;
+}
+
 MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference,
                                double reference_rate_hz,
                                const MultiChannelCampaignSettings& settings,
@@ -380,11 +389,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       // Stopped (kRunning) with no model: a fresh run's resume starts from the identification; a
       // resumed one keeps what its directory recorded (the summary is written again from it).
       if (resume != nullptr && !resume->state.history.empty()) {
-        result.iterations = resume->state.history;
         result.replays += static_cast<int>(resume->state.history.size());
-        result.final_percent = resume->state.best_channel_percent;
-        result.final_worst_percent = resume->state.best_error_percent;
-        result.final_drive_m = resume->state.best_drive_m;
+        TakeRecord(resume->state, result);
       }
       return result;
     }
@@ -507,10 +513,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   }
   result.status = session.status();
   result.message = session.message();
-  result.iterations = session.history();
-  result.final_percent = session.state().best_channel_percent;
-  result.final_worst_percent = session.best_error_percent();
-  result.final_drive_m = session.best_drive();
+  TakeRecord(session.state(), result);
   return result;
 }
 
