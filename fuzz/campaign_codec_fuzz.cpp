@@ -10,6 +10,7 @@
 #include "core/checksum.hpp"
 #include "fuzz/cdr_input.hpp"
 #include "services/config/campaign_config.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
 #include "services/messages/campaign_codec.hpp"
 
 namespace {
@@ -26,9 +27,19 @@ void Request(const fuzz::CdrInput& in) {
   }
   try {
     const services::CampaignRequestRecord record = services::FromMessage(message);
-    if (static_cast<std::size_t>(record.reference_m.size()) != message.samples()) __builtin_trap();
+    const Eigen::Index samples =
+        record.multi_channel() ? record.reference.size() : record.reference_m.size();
+    if (static_cast<std::size_t>(samples) != message.samples()) __builtin_trap();
+    if (record.multi_channel() &&
+        static_cast<std::size_t>(record.reference.cols()) != record.reference_channels.size()) {
+      __builtin_trap();
+    }
     try {
-      (void)services::ParseCampaignSettings(record.config_yaml, "<request>");
+      if (record.multi_channel()) {
+        (void)services::ParseMultiChannelCampaignConfig(record.config_yaml, "<request>");
+      } else {
+        (void)services::ParseCampaignSettings(record.config_yaml, "<request>");
+      }
     } catch (const std::invalid_argument&) {
     }
   } catch (const services::MessageRejected&) {

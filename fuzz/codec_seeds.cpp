@@ -113,6 +113,16 @@ int main(int argc, char** argv) {
   Write(root / "campaign_codec_fuzz", "request",
         fuzz::Serialize<msg::CampaignRequestPubSub>(0x00, services::ToMessage(request)));
 
+  services::CampaignRequestRecord multi_request = request;
+  multi_request.config_yaml = "orders: [8]\ncorrection:\n  max_iterations: 2\n";
+  multi_request.settings_schema = services::kMultiChannelSettingsSchema;
+  multi_request.reference_channels = {"front.displacement", "body.front.acceleration"};
+  multi_request.reference_units = {"m", "m/s^2"};
+  multi_request.reference = Eigen::MatrixXd(5, 2);
+  multi_request.reference << Ramp(5), Ramp(5) * 1e3;
+  Write(root / "campaign_codec_fuzz", "request_multi_channel",
+        fuzz::Serialize<msg::CampaignRequestPubSub>(0x00, services::ToMessage(multi_request)));
+
   services::CampaignStatusRecord status;
   status.rig_id = "rig-a";
   status.campaign_id = "c1";
@@ -123,6 +133,11 @@ int main(int argc, char** argv) {
   status.message = "iteration 1";
   Write(root / "campaign_codec_fuzz", "status",
         fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
+  services::CampaignStatusRecord multi_status = status;
+  multi_status.channels = {"front.displacement", "rear.displacement"};
+  multi_status.channel_rel_rms_error_percent = {1.5, 0.75};
+  Write(root / "campaign_codec_fuzz", "status_multi_channel",
+        fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(multi_status)));
   status.finished = true;
   status.outcome = services::CampaignOutcome::kRefused;
   status.rolled_back = true;

@@ -44,6 +44,7 @@ rigloop_unity_source(services_io
   io/json_reader.cpp)
 rigloop_unity_source(services_dds_ports
   messages/campaign_codec.cpp
+  messages/older_layout.cpp
   messages/identification_codec.cpp
   campaign/rig_port.cpp
   campaign/dds_identifier_port.cpp
@@ -54,6 +55,7 @@ rigloop_unity_source(services_dds_ports
   bridge/file_exchange_rig.cpp)
 rigloop_unity_source(services_nodes
   nodes/corrector_node.cpp
+  nodes/multi_channel_corrector.cpp
   nodes/identifier_node.cpp
   nodes/rig_sim_node.cpp
   nodes/bridge_node.cpp

@@ -43,6 +43,14 @@ rigloop_add_unit_test(multi_channel_graph_test
   LABELS campaign
   TIMEOUT 1500)
 add_dependencies(multi_channel_graph_test rigloop)
+# The multi-channel corrector node (--attach on a road simulator) against in process, a corrector
+# killed and started again, --attach --model, and the refusals (domains 211-214).
+rigloop_add_unit_test(multi_channel_corrector_test
+  SOURCES campaign/multi_channel_corrector_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(multi_channel_corrector_test rigloop)
 # --resume for the multi-channel campaign: stopped after iteration 0 and 2, resumed bit for bit.
 rigloop_add_unit_test(multi_channel_resume_test
   SOURCES campaign/multi_channel_resume_test.cpp

@@ -60,6 +60,19 @@ void StartNodes(const GraphCampaignOptions& options, const std::string& partitio
 }
 
 void PrintProgress(const CampaignStatusRecord& status, std::ostream& progress) {
+  if (!status.channels.empty()) {
+    // A multi-channel campaign's iteration: every controlled channel's e_rel and the worst.
+    progress << "campaign: iteration " << status.iteration << ": e_rel";
+    for (std::size_t i = 0; i < status.channels.size(); ++i) {
+      progress << (i == 0 ? " " : ", ") << status.channels[i] << " "
+               << status.channel_rel_rms_error_percent[i] << " %";
+    }
+    progress << " (worst " << status.rel_rms_error_percent << " %)"
+             << (status.rolled_back ? ", rolled back" : "")
+             << (status.clipped ? ", drive scaled or clipped" : "") << "\n"
+             << std::flush;
+    return;
+  }
   progress << IterationProgressLine(static_cast<int>(status.iteration),
                                     status.rel_rms_error_percent, status.peak_error,
                                     status.drive_peak, status.clipped, status.rolled_back)
@@ -105,10 +118,16 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   dds::Reader<msg::RigInfo, msg::RigInfoPubSub> rig_info(participant, dds::kRigInfoTopic.topic,
                                                          dds::kRigInfoTopic.reader_profile);
   std::map<std::string, std::string> claims;  // node id -> campaign it serves
+  std::optional<RigInfoRecord> announced;     // the rig's latest RigInfo
   auto busy = [&]() -> std::string {
     while (auto message = rig_info.Take(milliseconds(0))) {
       if (message->rig_id() == options.rig_id) {
         claims[message->node_id()] = message->serving_campaign_id();
+        try {
+          announced = FromMessage(*message);
+        } catch (const std::exception& e) {
+          log->warn("ignored a rig info: {}", e.what());
+        }
       }
     }
     for (const auto& [node, campaign] : claims) {
@@ -125,7 +144,10 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
 
   log->info("waiting for the corrector of rig {}", options.rig_id);
   const auto match_deadline = Clock::now() + options.corrector_timeout;
-  while (requests.matched() == 0 && Clock::now() < match_deadline && !StopRequested()) {
+  const auto waiting = [&] {
+    return requests.matched() == 0 || (options.check_rig && !announced);
+  };
+  while (waiting() && Clock::now() < match_deadline && !StopRequested()) {
     if (const std::string why = busy(); !why.empty()) return failed(why);
     for (const std::string& line : supervisor.RestartExited(options.max_restarts)) {
       log->warn("{}", line);
@@ -146,6 +168,13 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   // Discovery of a running rig node takes about as long as that of the corrector: look once
   // more before the request goes out.
   if (const std::string why = busy(); !why.empty()) return failed(why);
+  if (options.check_rig) {
+    if (!announced) {
+      throw std::runtime_error("no rig node announced rig '" + options.rig_id + "' within " +
+                               std::to_string(options.corrector_timeout.count() / 1000) + " s");
+    }
+    options.check_rig(*announced);
+  }
   CampaignRequestRecord request;
   request.rig_id = options.rig_id;
   request.campaign_id = options.campaign_id;
@@ -155,6 +184,10 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   request.output_dir = options.out_dir;
   request.resume = options.resume;
   request.model_json = options.model_json;
+  request.settings_schema = options.settings_schema;
+  request.reference_channels = options.reference_channels;
+  request.reference_units = options.reference_units;
+  request.reference = options.reference;
   requests.Write(ToMessage(request));
   log->info("campaign {} sent to the corrector", options.campaign_id);
 
@@ -166,8 +199,10 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   std::string step;
   auto step_started = Clock::now();
   double replay_s = 0.0;
-  const double drive_s = static_cast<double>(options.reference_m.size()) /
-                         std::max(options.sample_rate_hz, 1.0);
+  const bool multi_channel = !options.settings_schema.empty();
+  const double drive_s =
+      static_cast<double>(multi_channel ? options.reference.rows() : options.reference_m.size()) /
+      std::max(options.sample_rate_hz, 1.0);
   const auto begin_step = [&](const std::string& what, double expected_s) {
     if (!steps || what == step) return;
     step = what;
@@ -201,8 +236,12 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
       log->warn("ignored a campaign status: {}", e.what());
       continue;
     }
+    // An iteration's status: after the identification run's (replays 1); a multi-channel
+    // campaign's carry the channels' e_rel (its --model campaign has no identification run).
+    const bool iteration =
+        multi_channel ? !status.channel_rel_rms_error_percent.empty() : status.replays >= 2;
     if (!status.finished && status.phase == CampaignPhase::kIterating &&
-        status.replays > printed_replays && status.replays >= 2) {
+        status.replays > printed_replays && iteration) {
       if (steps) {
         steps->End();
         if (step.rfind("replay", 0) == 0) {

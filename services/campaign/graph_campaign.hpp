@@ -7,7 +7,9 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <optional>
+#include <vector>
 #include <ostream>
 #include <string>
 
@@ -25,6 +27,17 @@ struct GraphCampaignOptions {
   std::string settings_yaml;  // the effective campaign settings
   Eigen::VectorXd reference_m;
   double sample_rate_hz = 0.0;
+  // A multi-channel campaign (a road simulator's, --attach only): the request's settings schema
+  // (kMultiChannelSettingsSchema) and its reference of several named channels (N x n, SI),
+  // instead of reference_m.
+  std::string settings_schema;
+  std::vector<std::string> reference_channels;
+  std::vector<std::string> reference_units;
+  Eigen::MatrixXd reference;
+  // Set: the request is sent only once the rig's RigInfo has arrived (within
+  // corrector_timeout) and this accepted it; std::invalid_argument from it refuses the
+  // campaign (RunGraphCampaign rethrows it; nothing is sent or played).
+  std::function<void(const RigInfoRecord&)> check_rig;
   std::string out_dir;        // the corrector's campaign directory (absolute)
   bool attach = false;
   bool resume = false;
@@ -53,7 +66,8 @@ struct GraphCampaignOptions {
 // Runs the campaign and returns the corrector's final status (finished == true, its outcome the
 // campaign's), or a status with outcome kFailed and the reason when the graph could not finish
 // it (kStopped when a stop request ended the wait).
-// @throws std::runtime_error if a node cannot be started or no corrector appears.
+// @throws std::runtime_error if a node cannot be started or no corrector appears (or, with
+//         check_rig, no rig node); std::invalid_argument from check_rig.
 CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::ostream& progress,
                                       std::shared_ptr<spdlog::logger> log);
 

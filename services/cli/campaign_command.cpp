@@ -473,7 +473,9 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   cmd->add_option("--rig-id", options->rig_id, "Rig id on the DDS domain (default: the config's)");
   cmd->add_flag("--attach", options->attach,
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
-                "starting them (not on a road simulator)");
+                "starting them (needs --mode processes); on a road simulator the running "
+                "corrector runs the multi-channel campaign on the running rig node, which must "
+                "announce the rig of --rig, and writes DIR on its host (not with --resume)");
   cmd->add_option("--resume", options->resume_dir,
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "

@@ -9,8 +9,9 @@
 // DIR's session state and recorded identification run (the same model fitted again), or DIR/
 // model.json for a campaign started with --model FILE (an earlier campaign's model.json,
 // services/campaign/multi_channel_model_file: no identification run). DIR/report.html
-// (services/report/multi_channel_report) whatever the outcome. Not yet: --attach
-// (docs/correction.md, "Several channels from the command line").
+// (services/report/multi_channel_report) whatever the outcome. `--mode processes --attach`
+// sends the campaign to the corrector node that serves the rig (services/nodes/
+// multi_channel_corrector), which runs it and writes the directory on its host.
 #include <yaml-cpp/yaml.h>
 
 #include <unistd.h>
@@ -33,6 +34,8 @@
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
+#include "services/campaign/graph_campaign.hpp"
+#include "services/campaign/step_progress.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
@@ -64,10 +67,10 @@ void RequireSupportedOptions(const CampaignCliOptions& o) {
                                 " (a road simulator's campaign, docs/correction.md "
                                 "\"Several channels from the command line\")");
   };
-  if (o.attach) {
+  if (o.attach && !o.resume_dir.empty()) {
     refuse(
-        "--attach: a road simulator's campaign starts its own rig node (--mode processes) or "
-        "runs in process");
+        "--attach --resume: the attached corrector continues its own directory when it is "
+        "restarted while the campaign's front end runs");
   }
   if (!o.reference_channel.empty() || !o.reference_units.empty()) {
     refuse(
@@ -89,12 +92,15 @@ std::string DefaultOutDir() {
 }
 
 // The rig node a campaign reaches over DDS must be the rig of the local file: the same drive
-// channels with the same limits, the same response channels, the same rate.
-void RequireSameRig(const rig_sim::MultiChannelPlant& local, const DdsMultiChannelPlant& remote) {
+// channels with the same limits, the same response channels, the same rate. `remote` is the
+// node's RigInfo (DdsMultiChannelPlant::info() in processes mode, the announcement with
+// --attach).
+// @throws std::runtime_error naming the node and the first difference.
+void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote) {
   std::string why;
-  if (local.sample_rate_hz() != remote.sample_rate_hz()) why = "another sample rate";
+  if (local.sample_rate_hz() != remote.sample_rate_hz) why = "another sample rate";
   const auto& a = local.drive_channels();
-  const auto& b = remote.drive_channels();
+  const auto& b = remote.drive_channels;
   bool same = a.size() == b.size();
   for (std::size_t i = 0; same && i < a.size(); ++i) {
     same = a[i].name == b[i].name && a[i].limits.stroke_m == b[i].limits.stroke_m &&
@@ -103,14 +109,14 @@ void RequireSameRig(const rig_sim::MultiChannelPlant& local, const DdsMultiChann
   }
   if (!same) why = "other drive channels or limits";
   const auto& c = local.response_channels();
-  const auto& d = remote.response_channels();
+  const auto& d = remote.response_channels;
   same = c.size() == d.size();
   for (std::size_t i = 0; same && i < c.size(); ++i) same = c[i].name == d[i].name;
   if (!same) why = "other response channels";
+  if (b.empty()) why = "a single-channel rig (no drive channels)";
   if (!why.empty()) {
-    throw std::runtime_error("the rig node of '" + remote.rig_id() + "' (node " +
-                             remote.info().node_id + ") announces " + why +
-                             " than the rig file; refusing to play");
+    throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
+                             ") announces " + why + " than the rig file; refusing to play");
   }
 }
 
@@ -126,6 +132,63 @@ void WriteReport(const std::string& dir, Log& log) {
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& v) {
   return v.size() == 0 ? 0.0 : std::sqrt(v.squaredNorm() / static_cast<double>(v.size()));
+}
+
+// --attach: the campaign runs in the corrector node that serves the rig (on its host, in the
+// directory `dir` names there), sent as a CampaignRequest of the multi-channel settings schema;
+// this process prints its progress and keeps summary.json (and the report, when the directory
+// is shared with the corrector). The rig node's RigInfo must announce the rig of the local
+// file before anything is sent (exit 2 otherwise).
+template <class Log>
+int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPlant& rig,
+                const std::string& rig_id, const std::string& settings_yaml,
+                const std::vector<std::string>& controlled,
+                const std::vector<std::string>& controlled_units,
+                const MultiChannelReference& reference, const std::string& dir, Log& log) {
+  GraphCampaignOptions graph;
+  graph.campaign_id = fs::path(dir).filename().string() + "-" +
+                      std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
+  graph.rig_id = rig_id;
+  graph.settings_yaml = settings_yaml;
+  graph.sample_rate_hz = reference.sample_rate_hz;
+  graph.settings_schema = kMultiChannelSettingsSchema;
+  graph.reference_channels = controlled;
+  graph.reference_units = controlled_units;
+  graph.reference = reference.values;
+  graph.out_dir = dir;
+  graph.attach = true;
+  if (!options.model_file.empty()) graph.model_json = io::ReadTextFile(options.model_file, "--model");
+  graph.dds_profile = options.dds.profile_file;
+  graph.dds_domain = options.dds.domain_id;
+  graph.dds_partition = options.dds.EffectivePartition();
+  const std::string security_dir = options.dds.EffectiveSecurityDir();
+  if (!security_dir.empty()) {
+    graph.security_dir = fs::absolute(security_dir).lexically_normal().string();
+    graph.identity = options.dds.EffectiveIdentity();
+  }
+  graph.show_steps = true;
+  graph.live_steps = IsTerminal(STDERR_FILENO);
+  graph.check_rig = [&rig](const RigInfoRecord& info) {
+    try {
+      RequireSameRig(rig, info);
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(e.what());
+    }
+  };
+  log.info("campaign {} sent to the corrector of rig {} (--attach): its directory is {} on the "
+           "corrector's host",
+           graph.campaign_id, rig_id, dir);
+  const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, Logger("graph"));
+  if (fs::exists(dir + "/history.csv")) WriteReport(dir, log);  // the corrector's, shared
+  std::cout << "campaign " << ToString(status.outcome) << ": final worst e_rel "
+            << status.rel_rms_error_percent << " % after " << status.replays << " replays\n";
+  for (std::size_t i = 0; i < status.channels.size(); ++i) {
+    std::cout << "  " << status.channels[i] << ": " << status.channel_rel_rms_error_percent[i]
+              << " %\n";
+  }
+  std::cout << "summary:    " << dir << "/summary.json\n";
+  if (!status.message.empty()) std::cerr << "campaign: " << status.message << "\n";
+  return ExitCode(status.outcome);
 }
 
 }  // namespace
@@ -291,6 +354,10 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     out << rig_yaml;
     io::WriteFileAtomically(dir + "/rig.yaml", std::string(out.c_str()) + "\n");
   }
+  if (options.attach) {
+    return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
+                       controlled_units, reference, dir, *log);
+  }
   MultiChannelSummaryContext context;
   context.rig_id = rig_config.rig_id;
   context.sample_rate_hz = fs_hz;
@@ -381,7 +448,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     port.discovery_timeout = std::chrono::milliseconds(60000);
     try {
       remote = std::make_unique<DdsMultiChannelPlant>(*participant, port, Logger("rig-port"));
-      RequireSameRig(rig, *remote);
+      RequireSameRig(rig, remote->info());
     } catch (const std::runtime_error& e) {
       const std::string why = rig_down(e.what());
       directory.WriteFailure(why);

@@ -115,14 +115,20 @@ msg::CampaignRequest ToMessage(const CampaignRequestRecord& record) {
   message.rig_id(record.rig_id);
   message.campaign_id(record.campaign_id);
   message.sample_rate_hz(record.sample_rate_hz);
-  message.samples(static_cast<std::uint64_t>(record.reference_m.size()));
-  message.reference().assign(record.reference_m.data(),
-                             record.reference_m.data() + record.reference_m.size());
+  // Eigen's column-major storage of N x n is the channel-major layout of DriveFile.
+  const double* reference = record.multi_channel() ? record.reference.data() : record.reference_m.data();
+  const Eigen::Index samples =
+      record.multi_channel() ? record.reference.size() : record.reference_m.size();
+  message.samples(static_cast<std::uint64_t>(samples));
+  message.reference().assign(reference, reference + samples);
   message.checksum(Checksum(message.reference()));
   message.config_yaml(record.config_yaml);
   message.output_dir(record.output_dir);
   message.resume(record.resume);
   message.model_json(record.model_json);
+  message.settings_schema(record.settings_schema);
+  message.reference_channels(record.reference_channels);
+  message.reference_units(record.reference_units);
   return message;
 }
 
@@ -145,6 +151,32 @@ CampaignRequestRecord FromMessage(const msg::CampaignRequest& message) {
   record.output_dir = message.output_dir();
   record.resume = message.resume();
   record.model_json = message.model_json();
+  record.settings_schema = message.settings_schema();
+  const std::string what = "campaign request " + message.campaign_id();
+  if (!record.settings_schema.empty() && !record.multi_channel()) {
+    throw MessageRejected(what + ": settings schema '" + record.settings_schema +
+                          "' is not one this build knows ('' for one channel, " +
+                          kMultiChannelSettingsSchema + "); update this node");
+  }
+  if (!record.multi_channel()) {
+    if (!message.reference_channels().empty()) {
+      throw MessageRejected(what + ": reference channels without the multi-channel schema");
+    }
+    return record;
+  }
+  record.reference_channels = message.reference_channels();
+  record.reference_units = message.reference_units();
+  const std::size_t n = record.reference_channels.size();
+  if (n == 0 || record.reference_units.size() != n || message.reference().size() % n != 0) {
+    throw MessageRejected(what + ": " + std::to_string(n) + " reference channel(s) with " +
+                          std::to_string(record.reference_units.size()) + " unit(s) and " +
+                          std::to_string(message.reference().size()) +
+                          " samples do not make one block per channel");
+  }
+  record.reference = Eigen::Map<const Eigen::MatrixXd>(
+      message.reference().data(), static_cast<Eigen::Index>(message.reference().size() / n),
+      static_cast<Eigen::Index>(n));
+  record.reference_m.resize(0);
   return record;
 }
 
@@ -166,6 +198,8 @@ msg::CampaignStatus ToMessage(const CampaignStatusRecord& record) {
   message.model_spec(record.model_spec);
   message.message(record.message);
   message.summary_json(record.summary_json);
+  message.channels(record.channels);
+  message.channel_rel_rms_error_percent(record.channel_rel_rms_error_percent);
   return message;
 }
 
@@ -187,6 +221,14 @@ CampaignStatusRecord FromMessage(const msg::CampaignStatus& message) {
   record.model_spec = message.model_spec();
   record.message = message.message();
   record.summary_json = message.summary_json();
+  record.channels = message.channels();
+  record.channel_rel_rms_error_percent = message.channel_rel_rms_error_percent();
+  if (record.channels.size() != record.channel_rel_rms_error_percent.size()) {
+    throw MessageRejected("campaign status " + message.campaign_id() + ": " +
+                          std::to_string(record.channels.size()) + " channel(s) with " +
+                          std::to_string(record.channel_rel_rms_error_percent.size()) +
+                          " e_rel figure(s)");
+  }
   return record;
 }
 

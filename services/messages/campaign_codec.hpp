@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -11,6 +12,11 @@
 #include "services/messages/drive_codec.hpp"
 
 namespace rigloop::services {
+
+// CampaignRequest::settings_schema of a multi-channel campaign (a road simulator's): config_yaml
+// has the keys of services/config/multi_channel_campaign_config.hpp and the reference is
+// `reference` (several named channels). "" is the single-channel request.
+inline constexpr const char* kMultiChannelSettingsSchema = "rigloop.multi_channel_settings/1";
 
 // A campaign for one rig: the reference to reproduce and the campaign settings (YAML text of
 // config/campaigns/*.yaml), persisted by the corrector under output_dir.
@@ -25,6 +31,13 @@ struct CampaignRequestRecord {
   // An earlier campaign's model.json to invert instead of identifying (rigloop campaign
   // --model); empty: identify.
   std::string model_json;
+  // "" (one channel: reference_m) or kMultiChannelSettingsSchema (several: reference).
+  std::string settings_schema;
+  std::vector<std::string> reference_channels;  // the controlled channels, reference's columns
+  std::vector<std::string> reference_units;     // each one's SI unit (rig_sim::UnitOf)
+  Eigen::MatrixXd reference;                    // N x reference_channels.size()
+
+  bool multi_channel() const { return settings_schema == kMultiChannelSettingsSchema; }
 };
 
 // Where a campaign is; a final status keeps the phase it ended in.
@@ -50,15 +63,23 @@ struct CampaignStatusRecord {
   std::uint32_t replays = 0;
   std::string model_spec;
   std::string message;
-  std::string summary_json;  // rigloop.campaign/2 once finished
+  std::string summary_json;  // rigloop.campaign/2 (multi-channel: /1 of that one) once finished
+  // A multi-channel campaign: the controlled channels and each one's e_rel (the iteration's, or
+  // the best iteration's once finished); rel_rms_error_percent is then the worst. Empty: one
+  // channel.
+  std::vector<std::string> channels;
+  std::vector<double> channel_rel_rms_error_percent;
 };
 
 msg::CampaignRequest ToMessage(const CampaignRequestRecord& record);
-// @throws MessageRejected if the length or the checksum does not match.
+// @throws MessageRejected if the length or the checksum does not match, the settings schema is
+//         not one this build knows, or a multi-channel request's channels, units and samples
+//         do not make one block per channel.
 CampaignRequestRecord FromMessage(const msg::CampaignRequest& message);
 
 msg::CampaignStatus ToMessage(const CampaignStatusRecord& record);
-// @throws MessageRejected if the phase or the outcome is not one this build knows.
+// @throws MessageRejected if the phase or the outcome is not one this build knows, or the
+//         per-channel figures are not one per channel.
 CampaignStatusRecord FromMessage(const msg::CampaignStatus& message);
 
 }  // namespace rigloop::services

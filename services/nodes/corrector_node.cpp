@@ -14,6 +14,7 @@
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/messages/campaign_codec.hpp"
+#include "services/nodes/multi_channel_corrector.hpp"
 #include "services/stop_signal.hpp"
 
 namespace rigloop::services {
@@ -165,6 +166,11 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   CampaignSettings settings;
   try {
     request = FromMessage(*message);
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  if (request.multi_channel()) return ServeMultiChannel(request, base);
+  try {
     settings = ParseCampaignSettings(request.config_yaml, "campaign " + request.campaign_id);
     settings.campaign_id = request.campaign_id;
   } catch (const std::exception& e) {
@@ -185,6 +191,14 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     rig_options.rig_id = request.rig_id;
     rig_options.campaign_id = request.campaign_id;
     DdsRigPort rig(participant_, rig_options, log_);
+    if (!rig.info().drive_channels.empty()) {
+      // An older front end's request (no settings schema) for a road simulator.
+      return fail("rig " + request.rig_id + " has " +
+                  std::to_string(rig.info().drive_channels.size()) +
+                  " drive channels: a single-channel request (one reference channel in m) "
+                  "cannot run on it; send a multi-channel one (rigloop campaign --attach --rig "
+                  "with the road simulator's rig file)");
+    }
     DdsIdentifierPort identifier(participant_, options_.identifier, log_);
     if (!core::SameSampleRate(rig.info().sample_rate_hz, request.sample_rate_hz)) {
       return fail("the reference is sampled at " + std::to_string(request.sample_rate_hz) +
@@ -257,6 +271,43 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   } catch (const std::exception& e) {
     return fail(e.what());
   }
+  return true;
+}
+
+bool CorrectorNode::ServeMultiChannel(const CampaignRequestRecord& request,
+                                      const CampaignStatusRecord& base) {
+  log_->info("multi-channel campaign {} for rig {}: {} channel(s) x {} samples at {} Hz, "
+             "persisted in {}",
+             request.campaign_id, request.rig_id, request.reference.cols(),
+             request.reference.rows(), request.sample_rate_hz, request.output_dir);
+  MultiChannelServeContext context;
+  context.participant = &participant_;
+  context.rig = options_.rig;
+  context.publish = [this](const CampaignStatusRecord& status) {
+    endpoints_->status.Write(ToMessage(status));
+  };
+  context.stop = [this] { return stop_ || StopRequested(); };
+  context.log = log_;
+  CampaignStatusRecord status;
+  try {
+    status = ServeMultiChannelCampaign(request, base, context);
+  } catch (const std::exception& e) {
+    status = base;
+    status.finished = true;
+    status.outcome = CampaignOutcome::kFailed;
+    status.message = e.what();
+    log_->error("campaign {} failed: {}", base.campaign_id, status.message);
+  }
+  endpoints_->status.Write(ToMessage(status));
+  if (StopRequested() || stop_) {
+    // Interrupted: no wait for a front end that may be gone; the directory stays resumable.
+    log_->warn("campaign {} interrupted; {} stays resumable", request.campaign_id,
+               request.output_dir);
+    return true;
+  }
+  log_->info("campaign {} {}: worst e_rel {:.4f} % after {} replays", request.campaign_id,
+             ToString(status.outcome), status.rel_rms_error_percent, status.replays);
+  endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(5000));
   return true;
 }
 

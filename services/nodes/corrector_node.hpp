@@ -4,7 +4,10 @@
 // (CampaignDirectory, locked for the campaign: no two correctors write one directory) when the
 // request names one, and publishes a CampaignStatus after every step and a final one carrying
 // summary.json. A campaign stopped by a signal ends without a result: its directory stays
-// resumable, as the last recorded iteration left it.
+// resumable, as the last recorded iteration left it. A request of the multi-channel settings
+// schema (a road simulator's) runs the multi-channel campaign instead
+// (services/nodes/multi_channel_corrector.hpp); a single-channel request for a rig that
+// announces several drive channels fails with one line saying so.
 #pragma once
 
 #include <chrono>
@@ -18,6 +21,7 @@
 
 #include "services/campaign/dds_identifier_port.hpp"
 #include "services/campaign/dds_rig_port.hpp"
+#include "services/messages/campaign_codec.hpp"
 
 namespace rigloop::services {
 namespace dds {
@@ -46,6 +50,9 @@ class CorrectorNode {
   bool ServeOne(std::chrono::milliseconds timeout);
 
  private:
+  // A request of the multi-channel settings schema (services/nodes/multi_channel_corrector).
+  bool ServeMultiChannel(const CampaignRequestRecord& request, const CampaignStatusRecord& base);
+
   struct Endpoints;
   std::unique_ptr<Endpoints> endpoints_;
   dds::Participant& participant_;

@@ -1,0 +1,31 @@
+// The layouts older peers send of the message types that grew appended fields (idl/*.idl,
+// "Appended"). A peer built before an append writes the fields above it only; fastddsgen's
+// deserialize then runs out of bytes at the first appended field and Fast DDS drops the sample,
+// so an older front end's request (or an older corrector's status) would never be read. These
+// readers decode exactly that older layout, the appended fields left at their defaults (empty:
+// a single-channel request or status), and refuse anything else. A newer sample read by an older
+// peer needs nothing: its reader stops after the fields it knows.
+#pragma once
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include "idl/generated_campaign.hpp"
+
+namespace rigloop::services {
+
+// True if `payload` is a CampaignRequest as written before settings_schema, reference_channels
+// and reference_units (every byte of it read), decoded into `out`.
+bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                     msg::CampaignRequest* out);
+// True if `payload` is a CampaignStatus as written before channels and
+// channel_rel_rms_error_percent, decoded into `out`.
+bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                     msg::CampaignStatus* out);
+// Every other type: no older layout.
+template <class Message>
+bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& /*payload*/,
+                     Message* /*out*/) {
+  return false;
+}
+
+}  // namespace rigloop::services

@@ -1,0 +1,274 @@
+#include "services/nodes/multi_channel_corrector.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+
+#include <spdlog/logger.h>
+
+#include "core/drive_check.hpp"
+#include "correction/multi_channel_session.hpp"
+#include "services/campaign/campaign_directory.hpp"
+#include "services/campaign/dds_multi_channel_plant.hpp"
+#include "services/campaign/drive_subset_plant.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/campaign/multi_channel_directory.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
+#include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
+
+namespace rigloop::services {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Joined(const std::vector<std::string>& names) {
+  std::string text;
+  for (const std::string& name : names) text += (text.empty() ? "" : ", ") + name;
+  return text;
+}
+
+// The campaign directory's steps forwarded to it, and each one published as a CampaignStatus.
+class MultiChannelStatusObserver final : public MultiChannelCampaignObserver {
+ public:
+  MultiChannelStatusObserver(MultiChannelCampaignDirectory& directory, CampaignStatusRecord base,
+                             const MultiChannelServeContext& context)
+      : directory_(directory), status_(std::move(base)), context_(context) {}
+
+  void Publish(CampaignPhase phase, const std::string& message) {
+    status_.phase = phase;
+    status_.message = message;
+    context_.publish(status_);
+  }
+
+  void OnIdentification(const Eigen::MatrixXd& drive_m, const Eigen::MatrixXd& response) override {
+    directory_.OnIdentification(drive_m, response);
+    status_.replays = 1;
+    Publish(CampaignPhase::kIdentifying, "identification run played; fitting the candidates");
+  }
+
+  void OnModel(const MultiChannelCampaignResult& so_far) override {
+    directory_.OnModel(so_far);
+    status_.model_spec = so_far.model;
+    context_.log->info("model {}; {}", so_far.model, so_far.convergence_check.message);
+    Publish(CampaignPhase::kIterating,
+            "model " + so_far.model + ": " + so_far.convergence_check.message);
+  }
+
+  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
+                   const Eigen::MatrixXd& response) override {
+    directory_.OnIteration(record, drive_m, response);
+    status_.iteration = static_cast<std::uint32_t>(record.index);
+    status_.channels = directory_controlled_;
+    status_.channel_rel_rms_error_percent = record.metrics.rel_rms_error_percent;
+    status_.rel_rms_error_percent = record.worst_percent;
+    status_.peak_error = 0.0;  // per channel in its own unit: no one figure
+    status_.drive_peak = 0.0;
+    for (double peak : record.metrics.drive_peak_m) {
+      status_.drive_peak = std::max(status_.drive_peak, peak);
+    }
+    status_.clipped = record.clipped;
+    status_.rolled_back = record.rolled_back;
+    if (record.rolled_back) ++status_.rollbacks;
+    ++status_.replays;
+    context_.log->info("iteration {}: worst e_rel {:.4f} %{}", record.index, record.worst_percent,
+                       record.rolled_back ? " (rolled back)" : "");
+    Publish(CampaignPhase::kIterating, record.note);
+  }
+
+  void OnSessionState(const correction::MultiChannelSessionState& state) override {
+    directory_.OnSessionState(state);
+  }
+  bool StopRequested() override { return context_.stop() || directory_.StopRequested(); }
+  const core::StopFlag* FitStopFlag() override { return directory_.FitStopFlag(); }
+
+  void SetControlled(std::vector<std::string> controlled) {
+    directory_controlled_ = std::move(controlled);
+  }
+  CampaignStatusRecord& status() { return status_; }
+
+ private:
+  MultiChannelCampaignDirectory& directory_;
+  CampaignStatusRecord status_;
+  const MultiChannelServeContext& context_;
+  std::vector<std::string> directory_controlled_;
+};
+
+}  // namespace
+
+CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& request,
+                                               const CampaignStatusRecord& base,
+                                               const MultiChannelServeContext& context) {
+  const std::string source = "campaign " + request.campaign_id;
+  if (request.output_dir.empty()) {
+    throw std::invalid_argument(source +
+                                ": a multi-channel campaign needs output_dir (its directory on "
+                                "the corrector's host)");
+  }
+  MultiChannelCampaignConfig config = ParseMultiChannelCampaignConfig(request.config_yaml, source);
+  const std::string& dir = request.output_dir;
+  fs::create_directories(dir);
+  // Locked before anything is played: a second corrector for this directory stops here.
+  CampaignDirectoryLock lock(dir, LockHolder(request.campaign_id));
+
+  DdsRigPortOptions rig_options = context.rig;
+  rig_options.rig_id = request.rig_id;
+  rig_options.campaign_id = request.campaign_id;
+  DdsMultiChannelPlant rig(*context.participant, rig_options, context.log);
+  try {
+    ResolveMultiChannelChannels(rig, &config);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  MultiChannelCampaignSettings& settings = config.settings;
+  DriveSubsetPlant plant(rig, config.drives);
+  const double fs_hz = rig.sample_rate_hz();
+
+  // The reference against the rig this corrector reaches: its channels are the controlled ones,
+  // in their order and units, at the rig's rate.
+  if (request.reference_channels != settings.controlled) {
+    throw std::invalid_argument(source + ": the reference's channels (" +
+                                Joined(request.reference_channels) +
+                                ") are not the controlled channels (" +
+                                Joined(settings.controlled) + ") of rig " + request.rig_id);
+  }
+  std::vector<std::string> controlled_units;
+  for (const std::string& name : settings.controlled) {
+    for (const auto& r : rig.response_channels()) {
+      if (r.name == name) controlled_units.push_back(rig_sim::UnitOf(r.quantity));
+    }
+  }
+  for (std::size_t i = 0; i < controlled_units.size(); ++i) {
+    if (request.reference_units[i] != controlled_units[i]) {
+      throw std::invalid_argument(source + ": the reference's " + settings.controlled[i] +
+                                  " is in " + request.reference_units[i] + ", rig " +
+                                  request.rig_id + " measures it in " + controlled_units[i]);
+    }
+  }
+  if (!core::SameSampleRate(request.sample_rate_hz, fs_hz)) {
+    throw std::invalid_argument(source + ": the reference is sampled at " +
+                                std::to_string(request.sample_rate_hz) + " Hz but rig " +
+                                request.rig_id + " runs at " + std::to_string(fs_hz) + " Hz");
+  }
+  std::vector<correction::DriveChannelLimits> limits;
+  std::vector<std::string> drive_names;
+  for (const auto& d : plant.drive_channels()) {
+    limits.push_back({d.name, d.limits});
+    drive_names.push_back(d.name);
+  }
+  try {
+    correction::RequireUsableMultiChannelReference(request.reference, fs_hz, limits,
+                                                   settings.controlled, settings.correction);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+
+  // A directory with a session state is continued, never overwritten (a restarted corrector);
+  // a campaign started with a given model records it in model.json (model_given.txt).
+  std::optional<MultiChannelResumePoint> resume =
+      LoadMultiChannelResumePoint(dir, drive_names, settings.controlled);
+  std::shared_ptr<const MultiChannelModel> given;
+  if (resume && resume->model) {
+    given = resume->model;
+  } else if (!resume && !request.model_json.empty()) {
+    given = std::make_shared<const MultiChannelModel>(
+        ParseMultiChannelModel(request.model_json, source + ": the given model"));
+  }
+  if (given) {
+    RequireModelFits(*given, source + ": the given model", fs_hz, drive_names, settings.controlled,
+                     controlled_units, settings.method);
+  }
+  if (resume && (resume->state.reference.rows() != request.reference.rows() ||
+                 resume->state.reference.cols() != request.reference.cols() ||
+                 resume->state.reference != request.reference)) {
+    throw std::invalid_argument(source + ": " + dir +
+                                " holds a campaign with another reference; choose another "
+                                "directory");
+  }
+
+  MultiChannelSummaryContext summary;
+  summary.rig_id = request.rig_id;
+  summary.sample_rate_hz = fs_hz;
+  summary.drives = drive_names;
+  for (std::size_t i = 0; i < settings.controlled.size(); ++i) {
+    for (const auto& r : rig.response_channels()) {
+      if (r.name != settings.controlled[i]) continue;
+      const Eigen::VectorXd column = request.reference.col(static_cast<Eigen::Index>(i));
+      const double rms =
+          column.size() == 0 ? 0.0
+                             : std::sqrt(column.squaredNorm() / static_cast<double>(column.size()));
+      summary.noise_floor_percent.push_back(rms > 0 ? 100.0 * r.noise_rms / rms : 0.0);
+    }
+  }
+  summary.method = settings.method;
+  summary.coupling = settings.coupling;
+  summary.tolerance_percent = settings.correction.tolerance_percent;
+  MultiChannelCampaignDirectory directory(dir, summary, settings.controlled, nullptr);
+  if (!fs::exists(dir + "/campaign.yaml")) {
+    io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
+  }
+  CampaignStatusRecord status = base;
+  if (resume) {
+    directory.ContinueFrom(*resume);
+    status.replays = static_cast<std::uint32_t>((resume->model ? 0 : 1) +
+                                                resume->state.history.size());
+    for (const auto& record : resume->state.history) status.rollbacks += record.rolled_back;
+    context.log->info("resuming {} after {} recorded iteration(s)", dir,
+                      resume->state.history.size());
+  } else {
+    directory.WriteReference(request.reference);
+  }
+  MultiChannelStatusObserver observer(directory, status, context);
+  observer.SetControlled(settings.controlled);
+  context.log->info("multi-channel campaign {} on rig {}: drives {}; controlled {}; {} samples",
+                    request.campaign_id, request.rig_id, Joined(drive_names),
+                    Joined(settings.controlled), request.reference.rows());
+
+  MultiChannelCampaignResult result;
+  try {
+    if (resume) {
+      observer.Publish(CampaignPhase::kIdentifying, "resuming: fitting the model again");
+      result = ResumeMultiChannelCampaign(plant, *resume, settings, &observer);
+    } else if (given) {
+      observer.Publish(CampaignPhase::kIterating,
+                       "inverting the given model " + given->name + " (no identification run)");
+      result = RunMultiChannelCampaignWithModel(plant, request.reference, fs_hz, *given, settings,
+                                                &observer);
+    } else {
+      observer.Publish(CampaignPhase::kExciting, "playing the identification run");
+      result = RunMultiChannelCampaign(plant, request.reference, fs_hz, settings, &observer);
+    }
+  } catch (const std::runtime_error& e) {
+    // The rig lost, or a stop that ended the wait for its answer: the iterations so far stay.
+    CampaignStatusRecord& final_status = observer.status();
+    final_status.finished = true;
+    final_status.outcome = observer.StopRequested() ? CampaignOutcome::kStopped
+                                                    : CampaignOutcome::kFailed;
+    final_status.message =
+        (final_status.outcome == CampaignOutcome::kStopped ? "stopped while waiting for the rig: "
+                                                           : "") +
+        std::string(e.what());
+    directory.WriteFailure(final_status.message, final_status.outcome);
+    final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
+    return final_status;
+  }
+  CampaignStatusRecord& final_status = observer.status();
+  final_status.finished = true;
+  final_status.outcome = directory.WriteResult(result);
+  final_status.message = result.message;
+  final_status.replays = static_cast<std::uint32_t>(result.replays);
+  final_status.rel_rms_error_percent = result.final_worst_percent;
+  final_status.channels = result.controlled;
+  final_status.channel_rel_rms_error_percent = result.final_percent;
+  if (final_status.channels.size() != final_status.channel_rel_rms_error_percent.size()) {
+    final_status.channels.clear();  // no best iteration (stopped before iteration 0)
+    final_status.channel_rel_rms_error_percent.clear();
+  }
+  if (fs::exists(dir + "/summary.json")) {
+    final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
+  }
+  return final_status;
+}
+
+}  // namespace rigloop::services

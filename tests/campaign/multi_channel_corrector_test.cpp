@@ -1,0 +1,318 @@
+// The multi-channel corrector node (issue 16; docs/process_graph.md, "A multi-channel corrector
+// node"): `rigloop campaign --rig two_post_halfcar.yaml --mode processes --attach` sends the
+// campaign to a running `rigloop node corrector`, which runs it over DDS on a running
+// `rigloop node rig-sim` of the road simulator (real Fast DDS on the loopback profile, real
+// CVODE) and writes the campaign directory. Held here: the attached campaign's summary.json,
+// history, identification run and drives equal the in-process campaign's of the same settings
+// bit for bit (every member but wall_time_s); a corrector killed with SIGKILL mid-campaign and
+// started again resumes from its directory and ends with the same result; --attach --model
+// plays no identification run and the identified campaign's drives; bad input is refused before
+// anything is played (by the front end, exit 2, and by the corrector itself for a request sent
+// directly). DDS domains 211-214 belong to this file.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "services/dds/endpoint.hpp"
+#include "services/dds/participant.hpp"
+#include "services/dds/topics.hpp"
+#include "services/io/json_reader.hpp"
+#include "services/io/time_history.hpp"
+#include "services/messages/campaign_codec.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
+#include "tests/support/summary_compare.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop {
+namespace {
+
+namespace fs = std::filesystem;
+using rigloop::testing::ChildProcess;
+using rigloop::testing::ReadText;
+using rigloop::testing::RigloopExecutable;
+using rigloop::testing::RunProcess;
+using rigloop::testing::SourcePath;
+using rigloop::testing::WriteText;
+using std::chrono::milliseconds;
+
+const std::string kRig = "config/rigs/two_post_halfcar.yaml";
+std::string Profile() { return SourcePath("config/dds/loopback.xml"); }
+
+// Short: a 10 s identification run, two orders, two corrections of an 8 s reference.
+const char* kSettings =
+    "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 2\n"
+    "  tolerance_percent: 0\n  stall_threshold: 0\n";
+
+std::vector<std::string> DdsArgs(int domain) {
+  return {"--dds-profile", Profile(), "--dds-domain", std::to_string(domain)};
+}
+
+std::vector<std::string> Campaign(const std::string& rig_id, const std::string& dir,
+                                  std::vector<std::string> extra = {}) {
+  std::vector<std::string> argv = {RigloopExecutable(), "campaign", "--rig", SourcePath(kRig),
+                                   "--rig-id", rig_id, "--out", dir};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+std::vector<std::string> Attached(std::vector<std::string> argv, int domain) {
+  argv.insert(argv.end(), {"--mode", "processes", "--attach"});
+  for (const std::string& a : DdsArgs(domain)) argv.push_back(a);
+  return argv;
+}
+
+std::vector<std::string> Node(const std::vector<std::string>& args, int domain) {
+  std::vector<std::string> argv = {RigloopExecutable(), "node"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  for (const std::string& a : DdsArgs(domain)) argv.push_back(a);
+  return argv;
+}
+
+// The files a campaign writes that must be the same bit for bit in both modes.
+void ExpectSameCampaign(const std::string& a, const std::string& b,
+                        const std::vector<std::string>& files) {
+  ASSERT_TRUE(fs::exists(b + "/summary.json")) << b;
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(a + "/summary.json"),
+                                                ReadText(b + "/summary.json")),
+            "");
+  for (const std::string& file : files) {
+    EXPECT_EQ(ReadText(a + "/" + file), ReadText(b + "/" + file)) << file;
+  }
+}
+
+class MultiChannelCorrector : public ::testing::Test {
+ protected:
+  // One in-process campaign for the whole suite (the reference every test compares with).
+  static void SetUpTestSuite() {
+    root_ = new std::string(rigloop::testing::TempDir("mc_corrector"));
+    rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
+    const testing::RoadRecording recording = testing::RecordRoads(rig);
+    services::io::TimeHistory h;
+    h.sample_rate_hz = recording.sample_rate_hz;
+    h.names = {"front.displacement", "rear.displacement"};
+    h.units = {"", ""};
+    h.values = recording.Columns(h.names);
+    services::io::WriteTimeHistory(*root_ + "/reference.csv", h, {});
+    WriteText(*root_ + "/settings.yaml", kSettings);
+    const auto local = RunProcess(
+        Campaign("mc-rig", *root_ + "/local",
+                 {"--reference", *root_ + "/reference.csv", "--config", *root_ + "/settings.yaml"}),
+        std::chrono::seconds(600));
+    ASSERT_EQ(local.exit_code, 0) << local.err;
+  }
+  static void TearDownTestSuite() { delete root_; }
+
+  std::vector<std::string> Inputs() const {
+    return {"--reference", *root_ + "/reference.csv", "--config", *root_ + "/settings.yaml"};
+  }
+  static std::string* root_;
+};
+std::string* MultiChannelCorrector::root_ = nullptr;
+
+TEST_F(MultiChannelCorrector, AnAttachedCampaignEqualsTheInProcessOneBitForBit) {
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-rig"}, 211),
+                   "mc_corrector_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-rig"}, 211), "mc_corrector_node");
+  const std::string dir = *root_ + "/attached";
+  const auto attached =
+      RunProcess(Attached(Campaign("mc-rig", dir, Inputs()), 211), std::chrono::seconds(900));
+  ASSERT_EQ(attached.exit_code, 0) << attached.err << corrector.Stderr();
+  // The front end's progress: every controlled channel's e_rel per iteration, from the status.
+  EXPECT_NE(attached.err.find("campaign: iteration 2: e_rel front.displacement "),
+            std::string::npos)
+      << attached.err;
+  EXPECT_NE(attached.out.find("  rear.displacement: "), std::string::npos) << attached.out;
+  ExpectSameCampaign(*root_ + "/local", dir,
+                     {"history.csv", "drive_final.csv", "identification.csv", "model.json",
+                      "reference.csv", "session_state.txt", "iterations/002_drive.csv",
+                      "iterations/002_response.csv"});
+  EXPECT_NE(corrector.Stderr().find("multi-channel campaign"), std::string::npos)
+      << corrector.Stderr();
+  EXPECT_TRUE(corrector.Running());  // it serves the next campaign
+}
+
+TEST_F(MultiChannelCorrector, ACorrectorKilledMidCampaignResumesWhenStartedAgain) {
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-rig"}, 212),
+                   "mc_resume_rig");
+  auto corrector = std::make_unique<ChildProcess>(Node({"corrector", "--rig-id", "mc-rig"}, 212),
+                                                  "mc_resume_node");
+  const std::string dir = *root_ + "/killed";
+  ChildProcess campaign(Attached(Campaign("mc-rig", dir, Inputs()), 212), "mc_resume_campaign");
+  // Killed once iteration 0 is on disk (polled, generous deadline): 2 corrections remain.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(400);
+  while (!fs::exists(dir + "/iterations/000_response.csv") &&
+         std::chrono::steady_clock::now() < deadline && campaign.Running()) {
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  ASSERT_TRUE(fs::exists(dir + "/iterations/000_response.csv")) << campaign.Stderr();
+  corrector->Signal(SIGKILL);
+  ASSERT_NE(corrector->Wait(std::chrono::seconds(30)), 0);
+  EXPECT_TRUE(campaign.Running()) << campaign.Stderr();
+  // The front end still offers its request (TRANSIENT_LOCAL): a new corrector takes it and
+  // continues the directory from its session state.
+  corrector = std::make_unique<ChildProcess>(Node({"corrector", "--rig-id", "mc-rig"}, 212),
+                                             "mc_resume_node2");
+  ASSERT_EQ(campaign.Wait(std::chrono::seconds(600)), 0) << campaign.Stderr()
+                                                         << corrector->Stderr();
+  EXPECT_NE(corrector->Stderr().find("resuming " + dir + " after"), std::string::npos)
+      << corrector->Stderr();
+  ExpectSameCampaign(*root_ + "/local", dir,
+                     {"history.csv", "drive_final.csv", "iterations/002_drive.csv",
+                      "iterations/002_response.csv"});
+}
+
+TEST_F(MultiChannelCorrector, AGivenModelSkipsTheIdentificationRun) {
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-rig"}, 213),
+                   "mc_model_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-rig"}, 213), "mc_model_node");
+  const std::string dir = *root_ + "/given";
+  std::vector<std::string> inputs = Inputs();
+  inputs.insert(inputs.end(), {"--model", *root_ + "/local/model.json"});
+  const auto given =
+      RunProcess(Attached(Campaign("mc-rig", dir, inputs), 213), std::chrono::seconds(900));
+  ASSERT_EQ(given.exit_code, 0) << given.err << corrector.Stderr();
+  EXPECT_FALSE(fs::exists(dir + "/identification.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/model_given.txt"));
+  // Three replays (iterations 0-2), none of them an identification run.
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 3 drive(s)"), std::string::npos) << rig.Stderr();
+  const services::io::JsonValue a =
+      services::io::ParseJson(ReadText(*root_ + "/local/summary.json"));
+  const services::io::JsonValue b = services::io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(b.Find("model_given")->Bool(), true);
+  // The identified campaign's model inverted on the same noise streams: the same drives and
+  // errors, bit for bit.
+  for (const char* key : {"iterations", "final_percent", "model", "final_worst_percent"}) {
+    ASSERT_NE(a.Find(key), nullptr) << key;
+    EXPECT_EQ(rigloop::testing::SummaryDifference(*a.Find(key), *b.Find(key), key), "");
+  }
+  for (const char* file : {"drive_final.csv", "iterations/000_drive.csv"}) {
+    EXPECT_EQ(ReadText(*root_ + "/local/" + file), ReadText(dir + "/" + file)) << file;
+  }
+}
+
+// Refused before anything is played: by the front end (exit 2, the error its last line) and,
+// for a request sent to it directly, by the corrector (a failed status naming the problem).
+TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
+  // Another rig under the id the front end's rig file names: its channels are not the file's.
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath("config/rigs/four_poster.yaml"),
+                         "--rig-id", "mc-four"},
+                        214),
+                   "mc_bad_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-four"}, 214), "mc_bad_node");
+  {
+    const auto r = RunProcess(Attached(Campaign("mc-four", *root_ + "/bad_rig", Inputs()), 214),
+                              std::chrono::seconds(180));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("rigloop: error: the rig node of 'mc-four'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("other drive channels or limits than the rig file"), std::string::npos)
+        << r.err;
+  }
+  // A model of another rig (its drive channels renamed) and a reference with one of the two
+  // controlled channels: one line, exit 2, no directory, nothing sent.
+  std::string model = ReadText(*root_ + "/local/model.json");
+  for (std::size_t at = model.find("front.drive"); at != std::string::npos;
+       at = model.find("front.drive", at)) {
+    model.replace(at, 11, "fl.drive");
+  }
+  WriteText(*root_ + "/other_model.json", model);
+  WriteText(*root_ + "/one_channel.csv", "t,front.displacement\n0,0\n0.0009765625,0\n");
+  struct BadCase {
+    std::vector<std::string> extra;
+    std::string expected;
+  };
+  const std::vector<BadCase> cases = {
+      {{"--model", *root_ + "/other_model.json"}, "fl.drive"},
+      {{"--reference", *root_ + "/one_channel.csv"}, "rear.displacement"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string dir = *root_ + "/bad_" + std::to_string(&c - cases.data());
+    std::vector<std::string> inputs = Inputs();
+    if (c.extra[0] == "--reference") inputs.erase(inputs.begin(), inputs.begin() + 2);
+    inputs.insert(inputs.end(), c.extra.begin(), c.extra.end());
+    const auto r = RunProcess(Attached(Campaign("mc-four", dir, inputs), 214));
+    EXPECT_EQ(r.exit_code, 2) << c.expected << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("rigloop: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir)) << dir;
+  }
+
+  // Requests sent straight to the corrector: a two-post campaign for the four-poster, and an
+  // older front end's single-channel request for it. Each ends failed at once, naming why.
+  services::dds::ParticipantOptions participant_options;
+  participant_options.profile_file = Profile();
+  participant_options.domain_id = 214;
+  services::dds::Participant participant(participant_options);
+  services::dds::Writer<services::msg::CampaignRequest, services::msg::CampaignRequestPubSub>
+      requests(participant, services::dds::kCampaignRequestTopic.topic,
+               services::dds::kCampaignRequestTopic.writer_profile);
+  services::dds::Reader<services::msg::CampaignStatus, services::msg::CampaignStatusPubSub>
+      statuses(participant, services::dds::kCampaignStatusTopic.topic,
+               services::dds::kCampaignStatusTopic.reader_profile);
+  const auto final_status = [&](const std::string& campaign_id) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto message = statuses.Take(milliseconds(200));
+      if (!message || message->campaign_id() != campaign_id) continue;
+      const services::CampaignStatusRecord status = services::FromMessage(*message);
+      if (status.finished) return status;
+    }
+    ADD_FAILURE() << "no final status for " << campaign_id;
+    return services::CampaignStatusRecord{};
+  };
+  const auto wait_matched = [&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (requests.matched() == 0 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(milliseconds(50));
+    }
+    ASSERT_GT(requests.matched(), 0u);
+  };
+  wait_matched();
+  services::CampaignRequestRecord request;
+  request.rig_id = "mc-four";
+  request.campaign_id = "mc-bad-channels";
+  request.sample_rate_hz = 1024.0;
+  request.config_yaml = std::string(kSettings) + "controlled: [front.displacement, "
+                                                 "rear.displacement]\n";
+  request.output_dir = *root_ + "/bad_direct";
+  request.settings_schema = services::kMultiChannelSettingsSchema;
+  request.reference_channels = {"front.displacement", "rear.displacement"};
+  request.reference_units = {"m", "m"};
+  request.reference = Eigen::MatrixXd::Zero(8192, 2);
+  requests.Write(services::ToMessage(request));
+  services::CampaignStatusRecord status = final_status(request.campaign_id);
+  EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
+  EXPECT_NE(status.message.find("front.displacement"), std::string::npos) << status.message;
+
+  services::CampaignRequestRecord single;
+  single.rig_id = "mc-four";
+  single.campaign_id = "mc-bad-single";
+  single.sample_rate_hz = 1024.0;
+  single.reference_m = Eigen::VectorXd::Zero(8192);
+  single.config_yaml = "{}\n";
+  requests.Write(services::ToMessage(single));
+  status = final_status(single.campaign_id);
+  EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
+  EXPECT_NE(status.message.find("drive channels: a single-channel request"), std::string::npos)
+      << status.message;
+  // Nothing of any was played.
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
+  EXPECT_FALSE(fs::exists(request.output_dir + "/iterations"));
+}
+
+}  // namespace
+}  // namespace rigloop
