@@ -190,18 +190,34 @@ TEST(CampaignCodec, AnOlderPeersRequestIsReadAsSingleChannelAndANewerOneStartsWi
   EXPECT_FALSE(type.deserialize(&older, &received));
   older.length += 1;
 
-  // A newer sample (multi-channel even) begins with the older layout's bytes of its fields:
-  // an older reader, which stops after the fields it knows, reads them as sent.
+  // A newer sample (multi-channel even), read as an older peer reads it (the fields it knows, in
+  // order, then it stops), gives those fields as sent; the appended ones follow them.
   const msg::CampaignRequest newer = ToMessage(MultiChannelRequest());
   eprosima::fastrtps::rtps::SerializedPayload_t payload;
   (void)ThroughCheckedType<msg::CampaignRequestPubSub>(newer, &payload);
-  eprosima::fastcdr::FastBuffer prefix_buffer(bytes.data(), bytes.size());
-  eprosima::fastcdr::Cdr prefix(prefix_buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                                eprosima::fastcdr::Cdr::DDS_CDR);
-  prefix.serialize_encapsulation();
-  WriteOlderRequest(newer, prefix);
-  ASSERT_GT(payload.length, prefix.getSerializedDataLength() + 3);
-  EXPECT_EQ(std::memcmp(payload.data, bytes.data(), prefix.getSerializedDataLength()), 0);
+  eprosima::fastcdr::FastBuffer newer_buffer(reinterpret_cast<char*>(payload.data), payload.length);
+  eprosima::fastcdr::Cdr in(newer_buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                            eprosima::fastcdr::Cdr::DDS_CDR);
+  in.read_encapsulation();
+  std::string rig_id, campaign_id, config_yaml, output_dir, model_json;
+  double rate = 0.0;
+  std::uint64_t samples = 0, checksum = 0;
+  std::vector<double> reference;
+  bool resume = true;
+  in >> rig_id >> campaign_id >> rate >> samples >> reference >> checksum >> config_yaml >>
+      output_dir >> resume >> model_json;
+  EXPECT_EQ(rig_id, newer.rig_id());
+  EXPECT_EQ(campaign_id, newer.campaign_id());
+  EXPECT_EQ(rate, newer.sample_rate_hz());
+  EXPECT_EQ(samples, 6u);
+  ASSERT_EQ(reference.size(), 6u);
+  EXPECT_EQ(std::memcmp(reference.data(), newer.reference().data(), 6 * sizeof(double)), 0);
+  EXPECT_EQ(checksum, newer.checksum());
+  EXPECT_EQ(config_yaml, newer.config_yaml());
+  EXPECT_EQ(output_dir, newer.output_dir());
+  EXPECT_FALSE(resume);
+  EXPECT_EQ(model_json, "");
+  EXPECT_GT(payload.length, in.getSerializedDataLength() + 3);
 }
 
 TEST(CampaignCodec, AnOlderPeersStatusIsReadAsSingleChannel) {

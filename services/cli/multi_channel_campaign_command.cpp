@@ -95,10 +95,11 @@ std::string DefaultOutDir() {
 // channels with the same limits, the same response channels, the same rate. `remote` is the
 // node's RigInfo (DdsMultiChannelPlant::info() in processes mode, the announcement with
 // --attach).
-// @throws std::runtime_error naming the node and the first difference.
+// @throws std::runtime_error naming the node and the first difference (rate, drive channels and
+//         limits, response channels).
 void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote) {
   std::string why;
-  if (local.sample_rate_hz() != remote.sample_rate_hz) why = "another sample rate";
+  if (local.sample_rate_hz() != remote.sample_rate_hz) why = "another sample rate than the rig file";
   const auto& a = local.drive_channels();
   const auto& b = remote.drive_channels;
   bool same = a.size() == b.size();
@@ -107,16 +108,16 @@ void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord
            a[i].limits.velocity_m_s == b[i].limits.velocity_m_s &&
            a[i].limits.acceleration_m_s2 == b[i].limits.acceleration_m_s2;
   }
-  if (!same) why = "other drive channels or limits";
+  if (!same && why.empty()) why = "other drive channels or limits than the rig file";
   const auto& c = local.response_channels();
   const auto& d = remote.response_channels;
   same = c.size() == d.size();
   for (std::size_t i = 0; same && i < c.size(); ++i) same = c[i].name == d[i].name;
-  if (!same) why = "other response channels";
-  if (b.empty()) why = "a single-channel rig (no drive channels)";
+  if (!same && why.empty()) why = "other response channels than the rig file";
+  if (b.empty()) why = "a single-channel rig (no drive channels), not the rig file's";
   if (!why.empty()) {
     throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
-                             ") announces " + why + " than the rig file; refusing to play");
+                             ") announces " + why + "; refusing to play");
   }
 }
 
@@ -175,7 +176,7 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
       throw std::invalid_argument(e.what());
     }
   };
-  log.info("campaign {} sent to the corrector of rig {} (--attach): its directory is {} on the "
+  log.info("campaign {} for the corrector of rig {} (--attach): its directory is {} on the "
            "corrector's host",
            graph.campaign_id, rig_id, dir);
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, Logger("graph"));

@@ -148,13 +148,15 @@ TEST_F(MultiChannelCorrector, ACorrectorKilledMidCampaignResumesWhenStartedAgain
                                                   "mc_resume_node");
   const std::string dir = *root_ + "/killed";
   ChildProcess campaign(Attached(Campaign("mc-rig", dir, Inputs()), 212), "mc_resume_campaign");
-  // Killed once iteration 0 is on disk (polled, generous deadline): 2 corrections remain.
+  // Killed once the session has started (session_state.txt, written before iteration 0 is
+  // played: polled, generous deadline), so that 3 replays (iterations 0-2) are still ahead and
+  // the kill lands before the campaign ends even on an idle machine.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(400);
-  while (!fs::exists(dir + "/iterations/000_response.csv") &&
+  while (!fs::exists(dir + "/session_state.txt") &&
          std::chrono::steady_clock::now() < deadline && campaign.Running()) {
-    std::this_thread::sleep_for(milliseconds(50));
+    std::this_thread::sleep_for(milliseconds(20));
   }
-  ASSERT_TRUE(fs::exists(dir + "/iterations/000_response.csv")) << campaign.Stderr();
+  ASSERT_TRUE(fs::exists(dir + "/session_state.txt")) << campaign.Stderr();
   corrector->Signal(SIGKILL);
   ASSERT_NE(corrector->Wait(std::chrono::seconds(30)), 0);
   EXPECT_TRUE(campaign.Running()) << campaign.Stderr();
@@ -255,10 +257,10 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   participant_options.profile_file = Profile();
   participant_options.domain_id = 214;
   services::dds::Participant participant(participant_options);
-  services::dds::Writer<services::msg::CampaignRequest, services::msg::CampaignRequestPubSub>
+  services::dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub>
       requests(participant, services::dds::kCampaignRequestTopic.topic,
                services::dds::kCampaignRequestTopic.writer_profile);
-  services::dds::Reader<services::msg::CampaignStatus, services::msg::CampaignStatusPubSub>
+  services::dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub>
       statuses(participant, services::dds::kCampaignStatusTopic.topic,
                services::dds::kCampaignStatusTopic.reader_profile);
   const auto final_status = [&](const std::string& campaign_id) {
