@@ -144,6 +144,21 @@ TEST(CampaignCodec, AnUnknownSchemaOrChannelsWithoutBlocksAreRejected) {
   EXPECT_THROW((void)FromMessage(ToMessage(status)), MessageRejected);
 }
 
+// A payload as an older peer's writer makes it: the encapsulation, then what `write` writes.
+template <class Write>
+void OlderPayload(Write write, eprosima::fastrtps::rtps::SerializedPayload_t* out) {
+  std::vector<char> bytes(4096);
+  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  write(cdr);
+  const auto length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+  out->reserve(length);
+  std::memcpy(out->data, bytes.data(), length);
+  out->length = length;
+}
+
 // The fields of CampaignRequest before the append, as an older peer writes them.
 void WriteOlderRequest(const msg::CampaignRequest& m, eprosima::fastcdr::Cdr& cdr) {
   cdr << m.rig_id() << m.campaign_id() << m.sample_rate_hz() << m.samples() << m.reference()
@@ -161,16 +176,8 @@ TEST(CampaignCodec, AnOlderPeersRequestIsReadAsSingleChannelAndANewerOneStartsWi
   sent.resume = true;
   sent.model_json = "{}";
   const msg::CampaignRequest message = ToMessage(sent);
-  std::vector<char> bytes(4096);
-  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
-  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
-  cdr.serialize_encapsulation();
-  WriteOlderRequest(message, cdr);
-  eprosima::fastrtps::rtps::SerializedPayload_t older(
-      static_cast<std::uint32_t>(cdr.getSerializedDataLength()));
-  std::memcpy(older.data, bytes.data(), cdr.getSerializedDataLength());
-  older.length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+  eprosima::fastrtps::rtps::SerializedPayload_t older;
+  OlderPayload([&](eprosima::fastcdr::Cdr& cdr) { WriteOlderRequest(message, cdr); }, &older);
 
   dds::CheckedType<msg::CampaignRequestPubSub> type;
   msg::CampaignRequest received;
@@ -232,19 +239,16 @@ TEST(CampaignCodec, AnOlderPeersStatusIsReadAsSingleChannel) {
   sent.replays = 5;
   sent.summary_json = "{}\n";
   const msg::CampaignStatus m = ToMessage(sent);
-  std::vector<char> bytes(4096);
-  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
-  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
-  cdr.serialize_encapsulation();
-  cdr << m.rig_id() << m.campaign_id() << static_cast<std::uint32_t>(m.phase()) << m.finished()
-      << static_cast<std::uint32_t>(m.outcome()) << m.iteration() << m.rel_rms_error_percent()
-      << m.peak_error() << m.drive_peak() << m.clipped() << m.rolled_back() << m.rollbacks()
-      << m.replays() << m.model_spec() << m.message() << m.summary_json();
-  eprosima::fastrtps::rtps::SerializedPayload_t older(
-      static_cast<std::uint32_t>(cdr.getSerializedDataLength()));
-  std::memcpy(older.data, bytes.data(), cdr.getSerializedDataLength());
-  older.length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+  eprosima::fastrtps::rtps::SerializedPayload_t older;
+  OlderPayload(
+      [&m](eprosima::fastcdr::Cdr& cdr) {
+        cdr << m.rig_id() << m.campaign_id() << static_cast<std::uint32_t>(m.phase())
+            << m.finished() << static_cast<std::uint32_t>(m.outcome()) << m.iteration()
+            << m.rel_rms_error_percent() << m.peak_error() << m.drive_peak() << m.clipped()
+            << m.rolled_back() << m.rollbacks() << m.replays() << m.model_spec() << m.message()
+            << m.summary_json();
+      },
+      &older);
   dds::CheckedType<msg::CampaignStatusPubSub> type;
   msg::CampaignStatus received;
   ASSERT_TRUE(type.deserialize(&older, &received));

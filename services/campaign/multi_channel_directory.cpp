@@ -247,6 +247,31 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
   history_ = resume.state.history;
 }
 
+MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
+                                              const rig_sim::MultiChannelPlant& plant,
+                                              const std::vector<rig_sim::ResponseChannel>& channels,
+                                              const MultiChannelCampaignSettings& settings,
+                                              const Eigen::MatrixXd& reference) {
+  MultiChannelSummaryContext context;
+  context.rig_id = rig_id;
+  context.sample_rate_hz = plant.sample_rate_hz();
+  for (const auto& d : plant.drive_channels()) context.drives.push_back(d.name);
+  for (std::size_t i = 0; i < settings.controlled.size(); ++i) {
+    for (const auto& r : channels) {
+      if (r.name != settings.controlled[i]) continue;
+      const auto column = reference.col(static_cast<Eigen::Index>(i));
+      const double rms = column.size() == 0 ? 0.0
+                                            : std::sqrt(column.squaredNorm() /
+                                                        static_cast<double>(column.size()));
+      context.noise_floor_percent.push_back(rms > 0 ? 100.0 * r.noise_rms / rms : 0.0);
+    }
+  }
+  context.method = settings.method;
+  context.coupling = settings.coupling;
+  context.tolerance_percent = settings.correction.tolerance_percent;
+  return context;
+}
+
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
     const std::string& dir, const std::vector<std::string>& drives,
     const std::vector<std::string>& controlled) {

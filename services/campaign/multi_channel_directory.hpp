@@ -35,6 +35,15 @@ struct MultiChannelSummaryContext {
   double wall_time_s = 0.0;
 };
 
+// The context of a campaign of `settings` on `plant` (its drive channels, the ones corrected)
+// reproducing `reference` (N x settings.controlled.size()), whose controlled channels' noise
+// is their noise_rms among `channels` (the whole rig's response channels).
+MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
+                                              const rig_sim::MultiChannelPlant& plant,
+                                              const std::vector<rig_sim::ResponseChannel>& channels,
+                                              const MultiChannelCampaignSettings& settings,
+                                              const Eigen::MatrixXd& reference);
+
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
 // `controlled` and session_state.txt; std::nullopt if session_state.txt is not there (the
 // campaign was interrupted before its model). A directory with model.json and no

@@ -131,9 +131,6 @@ void WriteReport(const std::string& dir, Log& log) {
   }
 }
 
-double Rms(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  return v.size() == 0 ? 0.0 : std::sqrt(v.squaredNorm() / static_cast<double>(v.size()));
-}
 
 // --attach: the campaign runs in the corrector node that serves the rig (on its host, in the
 // directory `dir` names there), sent as a CampaignRequest of the multi-channel settings schema;
@@ -359,20 +356,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
                        controlled_units, reference, dir, *log);
   }
-  MultiChannelSummaryContext context;
-  context.rig_id = rig_config.rig_id;
-  context.sample_rate_hz = fs_hz;
-  for (const auto& d : plant.drive_channels()) context.drives.push_back(d.name);
-  for (std::size_t i = 0; i < settings.controlled.size(); ++i) {
-    for (const auto& r : rig.response_channels()) {
-      if (r.name != settings.controlled[i]) continue;
-      const double rms = Rms(reference.values.col(static_cast<Eigen::Index>(i)));
-      context.noise_floor_percent.push_back(rms > 0 ? 100.0 * r.noise_rms / rms : 0.0);
-    }
-  }
-  context.method = settings.method;
-  context.coupling = settings.coupling;
-  context.tolerance_percent = settings.correction.tolerance_percent;
+  const MultiChannelSummaryContext context = MakeSummaryContext(
+      rig_config.rig_id, plant, rig.response_channels(), settings, reference.values);
   MultiChannelCampaignDirectory directory(dir, context, settings.controlled, &std::cerr);
   if (resume) {
     directory.ContinueFrom(*resume);

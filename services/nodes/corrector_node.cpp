@@ -300,7 +300,12 @@ bool CorrectorNode::ServeMultiChannel(const CampaignRequestRecord& request,
   }
   endpoints_->status.Write(ToMessage(status));
   if (StopRequested() || stop_) {
-    // Interrupted: no wait for a front end that may be gone; the directory stays resumable.
+    // Interrupted; the directory stays resumable. A front end that is still there (--attach:
+    // not this node's parent) gets the final status before the node goes (1 s at most); one
+    // that is gone is not waited for.
+    if (endpoints_->requests.present_writers() > 0) {
+      endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+    }
     log_->warn("campaign {} interrupted; {} stays resumable", request.campaign_id,
                request.output_dir);
     return true;

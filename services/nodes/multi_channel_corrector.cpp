@@ -33,8 +33,12 @@ std::string Joined(const std::vector<std::string>& names) {
 class MultiChannelStatusObserver final : public MultiChannelCampaignObserver {
  public:
   MultiChannelStatusObserver(MultiChannelCampaignDirectory& directory, CampaignStatusRecord base,
+                             std::vector<std::string> controlled,
                              const MultiChannelServeContext& context)
-      : directory_(directory), status_(std::move(base)), context_(context) {}
+      : directory_(directory),
+        status_(std::move(base)),
+        controlled_(std::move(controlled)),
+        context_(context) {}
 
   void Publish(CampaignPhase phase, const std::string& message) {
     status_.phase = phase;
@@ -60,7 +64,7 @@ class MultiChannelStatusObserver final : public MultiChannelCampaignObserver {
                    const Eigen::MatrixXd& response) override {
     directory_.OnIteration(record, drive_m, response);
     status_.iteration = static_cast<std::uint32_t>(record.index);
-    status_.channels = directory_controlled_;
+    status_.channels = controlled_;
     status_.channel_rel_rms_error_percent = record.metrics.rel_rms_error_percent;
     status_.rel_rms_error_percent = record.worst_percent;
     status_.peak_error = 0.0;  // per channel in its own unit: no one figure
@@ -83,16 +87,13 @@ class MultiChannelStatusObserver final : public MultiChannelCampaignObserver {
   bool StopRequested() override { return context_.stop() || directory_.StopRequested(); }
   const core::StopFlag* FitStopFlag() override { return directory_.FitStopFlag(); }
 
-  void SetControlled(std::vector<std::string> controlled) {
-    directory_controlled_ = std::move(controlled);
-  }
   CampaignStatusRecord& status() { return status_; }
 
  private:
   MultiChannelCampaignDirectory& directory_;
   CampaignStatusRecord status_;
+  std::vector<std::string> controlled_;
   const MultiChannelServeContext& context_;
-  std::vector<std::string> directory_controlled_;
 };
 
 }  // namespace
@@ -187,23 +188,8 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
                                 "directory");
   }
 
-  MultiChannelSummaryContext summary;
-  summary.rig_id = request.rig_id;
-  summary.sample_rate_hz = fs_hz;
-  summary.drives = drive_names;
-  for (std::size_t i = 0; i < settings.controlled.size(); ++i) {
-    for (const auto& r : rig.response_channels()) {
-      if (r.name != settings.controlled[i]) continue;
-      const Eigen::VectorXd column = request.reference.col(static_cast<Eigen::Index>(i));
-      const double rms =
-          column.size() == 0 ? 0.0
-                             : std::sqrt(column.squaredNorm() / static_cast<double>(column.size()));
-      summary.noise_floor_percent.push_back(rms > 0 ? 100.0 * r.noise_rms / rms : 0.0);
-    }
-  }
-  summary.method = settings.method;
-  summary.coupling = settings.coupling;
-  summary.tolerance_percent = settings.correction.tolerance_percent;
+  const MultiChannelSummaryContext summary =
+      MakeSummaryContext(request.rig_id, plant, rig.response_channels(), settings, request.reference);
   MultiChannelCampaignDirectory directory(dir, summary, settings.controlled, nullptr);
   if (!fs::exists(dir + "/campaign.yaml")) {
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
@@ -219,8 +205,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   } else {
     directory.WriteReference(request.reference);
   }
-  MultiChannelStatusObserver observer(directory, status, context);
-  observer.SetControlled(settings.controlled);
+  MultiChannelStatusObserver observer(directory, status, settings.controlled, context);
   context.log->info("multi-channel campaign {} on rig {}: drives {}; controlled {}; {} samples",
                     request.campaign_id, request.rig_id, Joined(drive_names),
                     Joined(settings.controlled), request.reference.rows());
@@ -245,10 +230,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     final_status.finished = true;
     final_status.outcome = observer.StopRequested() ? CampaignOutcome::kStopped
                                                     : CampaignOutcome::kFailed;
-    final_status.message =
-        (final_status.outcome == CampaignOutcome::kStopped ? "stopped while waiting for the rig: "
-                                                           : "") +
-        std::string(e.what());
+    final_status.message = e.what();  // a stop's says "stopped while waiting for the rig"
     directory.WriteFailure(final_status.message, final_status.outcome);
     final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
     return final_status;
