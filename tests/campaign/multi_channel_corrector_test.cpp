@@ -6,7 +6,8 @@
 // history, identification run and drives equal the in-process campaign's of the same settings
 // bit for bit (every member but wall_time_s); a corrector killed with SIGKILL mid-campaign and
 // started again resumes from its directory and ends with the same result; --attach --model
-// plays no identification run and the identified campaign's drives; bad input is refused before
+// plays no identification run and the identified campaign's drives; a corrector stopped by
+// SIGTERM ends the campaign stopped and the front end hears it; bad input is refused before
 // anything is played (by the front end, exit 2, and by the corrector itself for a request sent
 // directly). DDS domains 211-214 belong to this file.
 #include <gtest/gtest.h>
@@ -171,6 +172,33 @@ TEST_F(MultiChannelCorrector, ACorrectorKilledMidCampaignResumesWhenStartedAgain
   ExpectSameCampaign(*root_ + "/local", dir,
                      {"history.csv", "drive_final.csv", "iterations/002_drive.csv",
                       "iterations/002_response.csv"});
+}
+
+// SIGTERM to the corrector mid-campaign: it ends the campaign stopped (summary.json says so,
+// with the iterations so far), the attached front end hears the final status and exits 130 at
+// once (not after its status timeout), and the corrector exits 0.
+TEST_F(MultiChannelCorrector, AStoppedCorrectorEndsTheCampaignStoppedAndTheFrontEndHearsIt) {
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-rig"}, 212),
+                   "mc_stop_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-rig"}, 212), "mc_stop_node");
+  const std::string dir = *root_ + "/stopped";
+  std::vector<std::string> inputs = Inputs();
+  inputs.insert(inputs.end(), {"--max-iterations", "30"});
+  ChildProcess campaign(Attached(Campaign("mc-rig", dir, inputs), 212), "mc_stop_campaign");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(400);
+  while (!fs::exists(dir + "/iterations/001_response.csv") &&
+         std::chrono::steady_clock::now() < deadline && campaign.Running()) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  ASSERT_TRUE(fs::exists(dir + "/iterations/001_response.csv")) << campaign.Stderr();
+  corrector.Signal(SIGTERM);
+  EXPECT_EQ(corrector.Wait(std::chrono::seconds(120)), 0) << corrector.Stderr();
+  EXPECT_EQ(campaign.Wait(std::chrono::seconds(60)), 130) << campaign.Stderr();
+  const services::io::JsonValue summary = services::io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(summary.TextAt("status"), "stopped");
+  EXPECT_GE(summary.Find("iterations")->items().size(), 2u);
+  EXPECT_LT(summary.Find("iterations")->items().size(), 31u);
+  EXPECT_TRUE(fs::exists(dir + "/session_state.txt"));
 }
 
 TEST_F(MultiChannelCorrector, AGivenModelSkipsTheIdentificationRun) {
