@@ -116,11 +116,3 @@ rigloop_add_unit_test(multi_axis_cross_frequency_test
   DEPS rigloop_services
   LABELS campaign
   TIMEOUT 1500)
-
-# The session-state and multi-channel model fuzzers' committed seeds are of today's schemas
-# (docs/fuzzing.md).
-rigloop_add_unit_test(fuzz_seeds_test
-  SOURCES fuzz_seeds_test.cpp
-  DEPS rigloop_services
-  LABELS unit
-  TIMEOUT 60)

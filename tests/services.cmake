@@ -10,6 +10,13 @@ rigloop_add_unit_test(checked_type_test
   SOURCES checked_type_test.cpp
   DEPS rigloop_services
   LABELS unit)
+# The session-state and multi-channel model fuzzers' committed seeds are of today's schemas
+# (docs/fuzzing.md); the model seeds are read by services/campaign/multi_channel_model_file.
+rigloop_add_unit_test(fuzz_seeds_test
+  SOURCES fuzz_seeds_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 60)
 rigloop_add_unit_test(rpc3_test
   SOURCES rpc3_test.cpp
   DEPS rigloop_services
