@@ -98,6 +98,14 @@ rigloop_add_unit_test(campaign_resume_test
   DEPS rigloop_services
   TIMEOUT 600
   LABELS campaign)
+# A campaign pointed at a busy campaign directory is refused before it writes a file, on every
+# path (runs the rigloop executable; every run refused at once; DDS domains 215-216, never used).
+rigloop_add_unit_test(busy_directory_test
+  SOURCES campaign/busy_directory_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 300)
+add_dependencies(busy_directory_test rigloop)
 # A correction drive the rig refuses ends the campaign refused with the best drive kept.
 rigloop_add_unit_test(campaign_refusal_test
   SOURCES campaign/campaign_refusal_test.cpp

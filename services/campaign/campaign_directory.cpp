@@ -54,8 +54,9 @@ std::string LockHolder(const std::string& campaign_id) {
          std::to_string(::getpid()) + " on host " + host;
 }
 
-CampaignDirectoryLock::CampaignDirectoryLock(const std::string& dir, const std::string& holder) {
-  const std::string path = dir + "/.lock";
+CampaignDirectoryLock::CampaignDirectoryLock(const std::string& dir, const std::string& holder,
+                                             const std::string& file) {
+  const std::string path = dir + "/" + file;
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -84,8 +85,8 @@ CampaignDirectoryLock::~CampaignDirectoryLock() {
   ::close(fd_);
 }
 
-std::string CampaignDirectoryLock::Holder(const std::string& dir) {
-  const std::string path = dir + "/.lock";
+std::string CampaignDirectoryLock::Holder(const std::string& dir, const std::string& file) {
+  const std::string path = dir + "/" + file;
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return {};
   std::string holder;
@@ -97,6 +98,17 @@ std::string CampaignDirectoryLock::Holder(const std::string& dir) {
   }
   ::close(fd);
   return holder;
+}
+
+std::unique_ptr<CampaignDirectoryLock> LockForFrontEnd(const std::string& dir,
+                                                       const std::string& holder) {
+  auto lock = std::make_unique<CampaignDirectoryLock>(dir, holder, kFrontEndLockFile);
+  // Checked once the front end's lock is held: from then on only this front end's own corrector
+  // takes DIR/.lock.
+  if (const std::string writer = CampaignDirectoryLock::Holder(dir); !writer.empty()) {
+    throw DirectoryInUse("campaign directory " + dir + " is being written by " + writer);
+  }
+  return lock;
 }
 
 CampaignDirectory::CampaignDirectory(std::string dir, double sample_rate_hz, std::ostream* progress,

@@ -18,6 +18,8 @@
 //                                   candidates, fatigue)
 //   DIR/report.html                 the campaign report (services/report), whatever the outcome
 //   DIR/.lock                       held (flock) by the one process writing DIR; names it
+//   DIR/.front_end.lock             held (flock) by the `rigloop campaign` running in DIR, from
+//                                   before it writes anything there (LockForFrontEnd)
 // A failed campaign never writes summary.json over a directory that can be resumed: the
 // directory stays as the last recorded iteration left it.
 #pragma once
@@ -45,19 +47,36 @@ class DirectoryInUse : public std::runtime_error {
 // good as the server's lock support.)
 class CampaignDirectoryLock {
  public:
-  // `holder` says who writes DIR ("campaign X, pid P on host H").
-  // @throws DirectoryInUse naming the holder; std::runtime_error if DIR/.lock cannot be opened.
-  CampaignDirectoryLock(const std::string& dir, const std::string& holder);
+  // `holder` says who writes DIR ("campaign X, pid P on host H"); `file` is the lock file's name
+  // in DIR (kFrontEndLockFile for the front end's).
+  // @throws DirectoryInUse naming the holder; std::runtime_error if DIR/file cannot be opened.
+  CampaignDirectoryLock(const std::string& dir, const std::string& holder,
+                        const std::string& file = ".lock");
   ~CampaignDirectoryLock();
   CampaignDirectoryLock(const CampaignDirectoryLock&) = delete;
   CampaignDirectoryLock& operator=(const CampaignDirectoryLock&) = delete;
 
-  // Who holds the lock of `dir` now, or "" if no one does.
-  static std::string Holder(const std::string& dir);
+  // Who holds the lock DIR/file now, or "" if no one does.
+  static std::string Holder(const std::string& dir, const std::string& file = ".lock");
 
  private:
   int fd_ = -1;
 };
+
+// The lock file of the `rigloop campaign` process that runs a campaign in DIR (its front end),
+// beside DIR/.lock, the lock of the process that writes the iterations (the corrector node, or
+// the front end itself in process): in processes mode these are two processes, and flock
+// excludes two open files even in one process.
+inline constexpr const char* kFrontEndLockFile = ".front_end.lock";
+
+// Locks DIR for a campaign's front end before it writes anything there (campaign.yaml, rig.yaml,
+// reference.csv), held until the returned lock is destroyed, at the command's end: a second
+// campaign pointed at DIR meanwhile is refused before it writes a file, whether DIR's writer is
+// this front end or its corrector. Also refused while DIR/.lock is held (a corrector still
+// writing DIR: one left running by a killed --attach front end). DIR must exist.
+// @throws DirectoryInUse naming the holder.
+std::unique_ptr<CampaignDirectoryLock> LockForFrontEnd(const std::string& dir,
+                                                       const std::string& holder);
 
 // "campaign C, pid P on host H": the holder text of this process for campaign C.
 std::string LockHolder(const std::string& campaign_id);

@@ -346,19 +346,23 @@ int RunCampaign(CampaignCliOptions options) {
   }
   if (options.out_dir.empty()) options.out_dir = DefaultOutDir();
   const std::string dir = fs::absolute(options.out_dir).lexically_normal().string();
+  // Unique on the domain, readable in logs: the directory's name plus when and by whom.
+  settings.campaign_id = fs::path(dir).filename().string() + "-" +
+                         std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
+  io::MakeOutputDirectory("--out", dir);
+  // Held to the end, taken before anything is written to DIR: a campaign running there (this
+  // front end's or its corrector's) is never touched by this one (in every mode).
+  const std::unique_ptr<CampaignDirectoryLock> front_end =
+      LockOrRefuse(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
   if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 options.out_dir + ", or choose another --out");
   }
-  io::MakeOutputDirectory("--out", dir);
   io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
   const std::string rig_yaml = dir + "/rig.yaml";
   io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
   // The reference as the campaign reproduces it (m, at its rate), for the report.
   WriteSignalCsv(dir + "/reference.csv", reference.sample_rate_hz, {"reference"}, {&reference.values});
-  // Unique on the domain, readable in logs: the directory's name plus when and by whom.
-  settings.campaign_id = fs::path(dir).filename().string() + "-" +
-                         std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
   log->info("campaign {} on rig {} ({} mode): {} s of reference, results in {}",
             settings.campaign_id, rig_config.rig_id, options.mode,
             static_cast<double>(reference.values.size()) / reference.sample_rate_hz, dir);
@@ -414,6 +418,17 @@ int RunCampaign(CampaignCliOptions options) {
 }
 
 }  // namespace
+
+std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
+                                                    const std::string& holder, bool resuming) {
+  try {
+    return LockForFrontEnd(dir, holder);
+  } catch (const DirectoryInUse& e) {
+    throw std::invalid_argument(std::string(e.what()) +
+                                (resuming ? ": resume it once that campaign has ended"
+                                          : ": wait for it to end, or choose another --out"));
+  }
+}
 
 void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
   auto options = std::make_shared<CampaignCliOptions>();

@@ -2,10 +2,15 @@
 // and its multi-channel path on a road simulator (multi_channel_campaign_command.cpp).
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 
 #include "services/cli/dds_options.hpp"
+
+namespace rigloop::services {
+class CampaignDirectoryLock;
+}
 
 namespace rigloop::services::cli {
 
@@ -39,6 +44,12 @@ struct CampaignCliOptions {
 // text with the command line's overrides applied, `settings_source` names it in messages.
 // Returns the exit code (as the single-channel campaign's for each outcome).
 // @throws std::invalid_argument for bad input, before anything is played.
+// services::LockForFrontEnd on DIR, taken before the command writes anything there; a busy
+// DIR is refused as a caller's mistake (std::invalid_argument: one line, exit 2) naming its
+// holder.
+std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
+                                                    const std::string& holder, bool resuming);
+
 int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
                                    const std::string& settings_source,
                                    const std::string& settings_yaml);

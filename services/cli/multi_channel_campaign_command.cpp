@@ -31,6 +31,7 @@
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
@@ -278,13 +279,20 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const std::string dir = fs::absolute(options.out_dir.empty() ? DefaultOutDir() : options.out_dir)
                               .lexically_normal()
                               .string();
+  io::MakeOutputDirectory("--out", dir);
+  // Held to the end, taken before anything is written to DIR: a campaign running there is never
+  // touched by this one (the front end writes DIR itself, in both modes).
+  const std::string campaign_id = fs::path(dir).filename().string() + "-" +
+                                  std::to_string(std::time(nullptr)) + "-" +
+                                  std::to_string(::getpid());
+  const std::unique_ptr<CampaignDirectoryLock> front_end =
+      LockOrRefuse(dir, LockHolder(campaign_id), resuming);
   if (!resuming &&
       (fs::exists(dir + "/identification.csv") || fs::exists(dir + "/model.json") ||
        fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 dir + ", or choose another --out");
   }
-  io::MakeOutputDirectory("--out", dir);
   if (!resuming) {  // a resumed campaign's are DIR's own, unchanged
     io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
     YAML::Emitter out;
@@ -348,9 +356,6 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   };
   rig_sim::MultiChannelPlant* target = &rig;
   if (processes) {
-    const std::string campaign_id = fs::path(dir).filename().string() + "-" +
-                                    std::to_string(std::time(nullptr)) + "-" +
-                                    std::to_string(::getpid());
     const std::string logs = dir + "/logs";
     fs::create_directories(logs);
     ChildSpec child;
