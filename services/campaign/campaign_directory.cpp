@@ -318,6 +318,15 @@ std::string CampaignSummaryJson(const CampaignResult& r) {
   } else {
     json.Null();
   }
+  // Added within /2: which model the corrections invert and why (identification.trajectory,
+  // auto resolved from the reference; null for the frf method). A resumed campaign decides it
+  // again from the same settings and reference, so it states the same line.
+  json.Key("trajectory_choice");
+  if (!r.trajectory_choice.empty()) {
+    json.Value(r.trajectory_choice);
+  } else {
+    json.Null();
+  }
   // Added in rigloop.campaign/2 (every field of /1 kept as it was):
   json.Field("final_peak_error", r.final_peak_error_m);
   json.Key("candidates").BeginArray();

@@ -143,7 +143,7 @@ std::string IterationProgressLine(int index, double rel_rms_error_percent, doubl
 // largest ranges in m; null when the best response is not in memory), "noise_floor_source"
 // ("rig", "setting", "not known") and "noise_floor_ratio" (final e_rel / floor, null when the
 // floor is not known), "band_choice" (CampaignResult::band_choice, null when the rule did not
-// apply).
+// apply) and "trajectory_choice" (CampaignResult::trajectory_choice, null for the frf method).
 std::string CampaignSummaryJson(const CampaignResult& result);
 
 }  // namespace rigloop::services

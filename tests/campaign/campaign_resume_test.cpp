@@ -160,6 +160,11 @@ TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBi
   ASSERT_FALSE(uninterrupted.empty());
   // The summary has something to compare: the fatigue ratios are there, not null.
   ASSERT_NE(uninterrupted.find("\"damage_ratio\""), std::string::npos) << uninterrupted;
+  // What identification.trajectory chose and why, as band_choice: the resumed summaries must
+  // state the same line (ExpectResumesEqual compares every member).
+  EXPECT_NE(uninterrupted.find("\"trajectory_choice\": \"model around the trajectory: "),
+            std::string::npos)
+      << uninterrupted;
   ExpectResumesEqual(root, uninterrupted);
   std::filesystem::remove_all(root);
 }
