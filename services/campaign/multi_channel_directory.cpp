@@ -60,7 +60,7 @@ std::string MultiChannelSummaryJson(const MultiChannelCampaignResult& r, Campaig
   json.Field("coupling", correction::ToString(c.coupling));
   json.Field("tolerance_percent", c.tolerance_percent);
   json.Field("model", r.model);
-  json.Field("model_given", r.model_given);
+  json.Field("model_given", r.model_given || c.model_given);
   json.Field("candidates", r.candidates);
   json.Key("convergence_check").BeginObject();
   json.Field("ok", r.convergence_check.ok)

@@ -33,6 +33,10 @@ struct MultiChannelSummaryContext {
   correction::CouplingMode coupling = correction::CouplingMode::kFull;
   double tolerance_percent = 0.0;
   double wall_time_s = 0.0;
+  // The campaign inverts a given model (--model, or a resumed campaign that was started with
+  // one): summary.json's "model_given" says so even when the campaign ends before its model is
+  // taken (a rig node that fails first).
+  bool model_given = false;
 };
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and

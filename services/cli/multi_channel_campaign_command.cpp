@@ -313,6 +313,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   context.method = settings.method;
   context.coupling = settings.coupling;
   context.tolerance_percent = settings.correction.tolerance_percent;
+  context.model_given = given != nullptr;
   MultiChannelCampaignDirectory directory(dir, context, settings.controlled, &std::cerr);
   if (resume) {
     directory.ContinueFrom(*resume);

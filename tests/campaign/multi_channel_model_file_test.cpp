@@ -6,12 +6,15 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <filesystem>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
+#include "services/io/json_reader.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
@@ -19,6 +22,7 @@ namespace {
 
 using rigloop::testing::ReadText;
 using rigloop::testing::SourcePath;
+using rigloop::testing::TempDir;
 
 std::string Seed(const std::string& name) {
   return ReadText(SourcePath("fuzz/corpus/multi_channel_model_fuzz/" + name));
@@ -182,6 +186,29 @@ TEST(MultiChannelModelFile, AMissingFileIsOneLineNamingIt) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "--model /nonexistent/model.json: cannot read the file");
   }
+}
+
+// A --model campaign whose rig node fails before the model is taken (no OnModel: over DDS the
+// plant is reached first) still states in summary.json that its model was given, and an
+// identified one's that it was not.
+TEST(MultiChannelModelFile, ACampaignThatFailsBeforeItsModelStatesWhetherItWasGiven) {
+  const std::string root = TempDir("mc_model_given_failure");
+  for (const bool given : {true, false}) {
+    const std::string dir = root + (given ? "/given" : "/identified");
+    std::filesystem::create_directories(dir);
+    MultiChannelSummaryContext context;
+    context.rig_id = "two-post";
+    context.sample_rate_hz = 1024.0;
+    context.drives = {"front", "rear"};
+    context.model_given = given;
+    MultiChannelCampaignDirectory directory(dir, context, {"body_front", "body_rear"}, nullptr);
+    directory.WriteFailure("the rig node of 'two-post' was not found");
+    const io::JsonValue summary = io::ParseJson(ReadText(dir + "/summary.json"));
+    ASSERT_NE(summary.Find("model_given"), nullptr);
+    EXPECT_EQ(summary.Find("model_given")->Bool(), given);
+    EXPECT_EQ(summary.TextAt("status"), "failed");
+  }
+  std::filesystem::remove_all(root);
 }
 
 }  // namespace
