@@ -214,8 +214,11 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
   MultiChannelCampaignResult r = result;
   if (outcome == CampaignOutcome::kStopped && r.message.empty()) {
     r.message = "stopped by a signal after " + std::to_string(r.iterations.size()) +
-                " iteration(s); the best drive so far is kept (continue with rigloop campaign "
-                "--resume " + dir_ + ")";
+                " iteration(s); " +
+                (r.final_drive_m.size() > 0
+                     ? "the best drive so far is kept in drive_final.csv; "
+                     : "no drive of the reference was played, so there is no drive_final.csv; ") +
+                ContinueCommand();
   }
   if (r.final_drive_m.size() > 0) {
     WriteColumns(dir_ + "/drive_final.csv", context_.drives, r.final_drive_m);
@@ -236,6 +239,27 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   io::WriteFileAtomically(dir_ + "/summary.json", MultiChannelSummaryJson(r, outcome, context));
   return outcome;
+}
+
+std::string MultiChannelCampaignDirectory::ContinueCommand() const {
+  namespace fs = std::filesystem;
+  if (fs::exists(dir_ + "/session_state.txt")) {
+    return "continue with rigloop campaign --resume " + dir_;
+  }
+  const std::string reference =
+      "--reference " + (context_.reference_file.empty() ? "FILE" : context_.reference_file);
+  if (fs::exists(dir_ + "/model_given.txt")) {
+    return "nothing was recorded to resume from: start it again from its model.json with "
+           "rigloop campaign --resume " + dir_ + " " + reference;
+  }
+  if (context_.model_given) {
+    return "nothing was recorded to resume from: start it again in another directory with "
+           "rigloop campaign --model " +
+           (context_.model_file.empty() ? "FILE" : context_.model_file) + " " + reference +
+           " --out NEW_DIR";
+  }
+  return "nothing was recorded to resume from: start it again, from the identification run, "
+         "with rigloop campaign --resume " + dir_ + " " + reference;
 }
 
 void MultiChannelCampaignDirectory::OnSessionState(

@@ -37,6 +37,10 @@ struct MultiChannelSummaryContext {
   // one): summary.json's "model_given" says so even when the campaign ends before its model is
   // taken (a rig node that fails first).
   bool model_given = false;
+  // The command's --reference and --model files, for what a stopped campaign tells to run to
+  // continue when nothing was recorded to resume from ("" when not known).
+  std::string reference_file;
+  std::string model_file;
 };
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
@@ -77,7 +81,14 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
   void ContinueFrom(const MultiChannelResumePoint& resume);
 
   // drive_final.csv / .drv (when there is a best drive) and summary.json; returns the outcome.
+  // A stopped campaign's message says what to run to continue it (ContinueCommand).
   CampaignOutcome WriteResult(const MultiChannelCampaignResult& result);
+  // What to run to continue the campaign after a stop, from what DIR holds now: `--resume DIR`
+  // once session_state.txt is there; before it (stopped in the identification run or its fit)
+  // nothing can be resumed and the campaign starts again: `--resume DIR --reference FILE`
+  // replays the identification run (or takes the model.json a --model campaign recorded), and a
+  // --model campaign stopped before it recorded its model is started again with --model.
+  std::string ContinueCommand() const;
   // A campaign that could not go on (the rig node lost, RunMultiChannelCampaign threw; or a
   // stop request that ended a wait for the rig, `outcome` kStopped): summary.json with that
   // outcome, `message`, the model and the iterations recorded so far; no drive_final (the

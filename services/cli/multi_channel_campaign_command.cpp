@@ -314,6 +314,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   context.coupling = settings.coupling;
   context.tolerance_percent = settings.correction.tolerance_percent;
   context.model_given = given != nullptr;
+  if (options.reference_given) context.reference_file = options.reference_file;
+  context.model_file = options.model_file;
   MultiChannelCampaignDirectory directory(dir, context, settings.controlled, &std::cerr);
   if (resume) {
     directory.ContinueFrom(*resume);
@@ -411,7 +413,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   } catch (const std::runtime_error& e) {
     if (!processes) throw;
     if (StopRequested()) {
-      directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what(),
+      directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what() +
+                                 "; " + directory.ContinueCommand(),
                              CampaignOutcome::kStopped);
       WriteReport(dir, *log);
       return ExitCode(CampaignOutcome::kStopped);
@@ -434,9 +437,16 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     }
     std::cout << "\n";
   }
-  std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
-            << "summary:    " << dir << "/summary.json\n";
-  if (!result.message.empty()) std::cerr << "campaign: " << result.message << "\n";
+  // Only the files there are: a campaign stopped before iteration 0 has no drive_final.
+  if (result.final_drive_m.size() > 0) {
+    std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n";
+  }
+  std::cout << "summary:    " << dir << "/summary.json\n";
+  if (!result.message.empty()) {
+    std::cerr << "campaign: " << result.message << "\n";
+  } else if (outcome == CampaignOutcome::kStopped) {
+    std::cerr << "campaign: stopped; " << directory.ContinueCommand() << "\n";
+  }
   if (StopRequested()) return ExitCode(CampaignOutcome::kStopped);
   return ExitCode(outcome);
 }

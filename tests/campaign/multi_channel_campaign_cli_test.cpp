@@ -483,6 +483,67 @@ TEST(MultiChannelCampaignCli, SigintStopsBetweenReplaysWithTheDirectoryWritten) 
   EXPECT_TRUE(fs::exists(dir + "/drive_final.drv"));
 }
 
+// SIGINT in the identification fit of a fresh campaign (sent once the identification run's
+// progress line is on stderr; the ssest fit, subspace then PEM per order, takes seconds): nothing
+// can be resumed yet, so what the campaign prints to continue is `--resume DIR --reference FILE`
+// (which plays the identification run again) and it names no drive_final.csv, which was never
+// written; that command then runs the campaign to its end. Had the fit ended before the signal
+// (a session state on disk), `--resume DIR` alone is what it must say.
+TEST(MultiChannelCampaignCli, SigintInTheIdentificationFitSaysWhatToRunToContinue) {
+  const std::string tmp = rigloop::testing::TempDir("mc_cli_fit_stop");
+  const std::string reference =
+      WriteReference(tmp + "/reference.csv", {"front.displacement", "rear.displacement"});
+  const std::string settings =
+      WriteText(tmp + "/settings.yaml",
+                "method: ssest\nidentification:\n  duration_s: 10\ncorrection:\n"
+                "  max_iterations: 1\n");
+  const std::string dir = tmp + "/campaign";
+  std::string out, err;
+  {
+    rigloop::testing::ChildProcess child(
+        {RigloopExecutable(), "campaign", "--rig", SourcePath(kRig), "--reference", reference,
+         "--config", settings, "--out", dir},
+        "mc_cli_fit_stop");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+    while (child.Stderr().find("identification run played") == std::string::npos &&
+           std::chrono::steady_clock::now() < deadline && child.Running()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_NE(child.Stderr().find("identification run played"), std::string::npos)
+        << child.Stderr();
+    child.Signal(SIGINT);
+    ASSERT_EQ(child.Wait(std::chrono::seconds(240)), 130) << child.Stderr();
+    out = child.Stdout();
+    err = child.Stderr();
+  }
+  const std::string message = Summary(dir).TextAt("message");
+  // Only files that exist are named, on stdout and in the summary.
+  EXPECT_EQ(out.find("drive_final") == std::string::npos, !fs::exists(dir + "/drive_final.csv"))
+      << out;
+  if (!fs::exists(dir + "/drive_final.csv")) {
+    EXPECT_EQ(message.find("kept in drive_final"), std::string::npos) << message;
+  }
+  if (fs::exists(dir + "/session_state.txt")) {
+    ADD_FAILURE() << "the fit ended before the signal: the stop was not in the fit (" << message
+                  << ")";
+    EXPECT_NE(message.find("continue with rigloop campaign --resume " + dir), std::string::npos);
+    return;
+  }
+  EXPECT_FALSE(fs::exists(dir + "/model.json"));
+  const std::string command = "rigloop campaign --resume " + dir + " --reference " + reference;
+  EXPECT_NE(message.find("nothing was recorded to resume from"), std::string::npos) << message;
+  EXPECT_NE(message.find(command), std::string::npos) << message;
+  EXPECT_NE(err.find(command), std::string::npos) << err;
+  // What it says to run continues the campaign (from the identification run) to its end.
+  const auto again =
+      RunProcess({RigloopExecutable(), "campaign", "--resume", dir, "--reference", reference},
+                 std::chrono::seconds(600));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(fs::exists(dir + "/drive_final.csv"));
+  EXPECT_EQ(Summary(dir).Find("iterations")->items().size(), 2u);
+  fs::remove_all(tmp);
+}
+
 TEST(MultiChannelCampaignCli, HelpNamesTheRoadSimulatorsSettingsAndMethods) {
   const auto help = RunProcess({RigloopExecutable(), "campaign", "--help"});
   ASSERT_EQ(help.exit_code, 0);
