@@ -10,6 +10,7 @@
 // model of other channels is refused before anything is played. Through the executable: the
 // campaign with --model, and the refusals (one line, exit 2, no directory).
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,6 +21,7 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "rig_sim/road_simulator_rig.hpp"
@@ -385,6 +387,90 @@ TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
                                                SourcePath("config/rigs/msp25_bypass_closed.yaml"),
                                                "--model", model, "--out", msp25}),
                  "single channel", "a multi-channel campaign's model.json (ss(", msp25);
+}
+
+// The resume of a --model campaign through the executable: `rigloop campaign --model M`
+// stopped by SIGINT once an iteration is on disk (its progress line polled; where it stops then
+// depends on the machine), continued with `--resume DIR` alone (the model from DIR/model.json,
+// no identification run), ends as the uninterrupted --model command: summary.json bit for bit
+// but wall_time_s, history.csv and drive_final.csv byte for byte.
+TEST(MultiChannelModelCli, ACampaignWithModelStoppedBySigintResumesBitForBit) {
+  const std::string tmp = rigloop::testing::TempDir("mc_model_sigint");
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = kControlled;
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
+  io::TimeHistoryWriteOptions csv;
+  csv.csv_digits = 17;
+  const std::string reference = tmp + "/reference.csv";
+  io::WriteTimeHistory(reference, h, csv);
+  // The model's campaign: its identification and model only. The --model campaign: four
+  // corrections and nothing that ends it early, so a stop after iteration 0 leaves some to go.
+  const std::string identify = rigloop::testing::WriteText(
+      tmp + "/identify.yaml",
+      "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 0\n");
+  const std::string settings = rigloop::testing::WriteText(
+      tmp + "/settings.yaml",
+      "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 4\n"
+      "  tolerance_percent: 0\n  stall_threshold: 0\n");
+  const auto campaign = [&](const std::string& dir, const std::string& config,
+                            const std::string& model) {
+    std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(),
+                                     "campaign",
+                                     "--rig",
+                                     SourcePath(kRig),
+                                     "--reference",
+                                     reference,
+                                     "--config",
+                                     config,
+                                     "--out",
+                                     dir};
+    if (!model.empty()) argv.insert(argv.end(), {"--model", model});
+    return argv;
+  };
+  const auto identified =
+      rigloop::testing::RunProcess(campaign(tmp + "/identified", identify, ""),
+                                   std::chrono::seconds(600));
+  ASSERT_EQ(identified.exit_code, 0) << identified.err;
+  const std::string model = tmp + "/identified/model.json";
+  const auto whole = rigloop::testing::RunProcess(campaign(tmp + "/whole", settings, model),
+                                                  std::chrono::seconds(600));
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+
+  const std::string dir = tmp + "/stopped";
+  {
+    rigloop::testing::ChildProcess child(campaign(dir, settings, model), "mc_model_sigint");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(400);
+    while (child.Stderr().find("campaign: iteration 0:") == std::string::npos &&
+           std::chrono::steady_clock::now() < deadline && child.Running()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_NE(child.Stderr().find("campaign: iteration 0:"), std::string::npos) << child.Stderr();
+    child.Signal(SIGINT);
+    ASSERT_EQ(child.Wait(std::chrono::seconds(400)), 130) << child.Stderr();
+    EXPECT_NE(child.Stderr().find("continue with rigloop campaign --resume " + dir),
+              std::string::npos)
+        << child.Stderr();
+  }
+  const io::JsonValue stopped = io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(stopped.TextAt("status"), "stopped");
+  EXPECT_TRUE(stopped.Find("model_given")->Bool());
+  EXPECT_LT(stopped.Find("iterations")->items().size(), 5u) << "it was not stopped";
+  EXPECT_TRUE(fs::exists(dir + "/model_given.txt"));
+  const auto resumed = rigloop::testing::RunProcess(
+      {rigloop::testing::RigloopExecutable(), "campaign", "--resume", dir},
+      std::chrono::seconds(600));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming"), std::string::npos) << resumed.err;
+  EXPECT_FALSE(fs::exists(dir + "/identification.csv"));
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(tmp + "/whole/summary.json"),
+                                                ReadText(dir + "/summary.json")),
+            "");
+  EXPECT_EQ(ReadText(tmp + "/whole/history.csv"), ReadText(dir + "/history.csv"));
+  EXPECT_EQ(ReadText(tmp + "/whole/drive_final.csv"), ReadText(dir + "/drive_final.csv"));
+  fs::remove_all(tmp);
 }
 
 }  // namespace
