@@ -202,6 +202,14 @@ void RequireFittableCandidates(const CampaignSettings& settings, double sample_r
   }
 }
 
+void RequireResumedReference(const correction::SessionState& state,
+                             const Eigen::VectorXd& reference_m) {
+  if (state.reference_m.size() != reference_m.size() ||
+      (state.reference_m - reference_m).cwiseAbs().maxCoeff() > 1e-9) {
+    throw std::invalid_argument("cannot resume: the reference differs from the interrupted campaign's");
+  }
+}
+
 int RecordedReplays(const ResumePoint& resume) {
   return (resume.model ? 0 : 1) + static_cast<int>(resume.state.history.size()) +
          (resume.trajectory_excitation_m.size() > 0 ? 1 : 0);
@@ -601,10 +609,7 @@ CampaignResult CampaignRunner::Run(const Eigen::VectorXd& reference_m, CampaignO
 
 CampaignResult CampaignRunner::Resume(const Eigen::VectorXd& reference_m,
                                       const ResumePoint& resume, CampaignObserver* observer) {
-  if (resume.state.reference_m.size() != reference_m.size() ||
-      (resume.state.reference_m - reference_m).cwiseAbs().maxCoeff() > 1e-9) {
-    throw std::invalid_argument("cannot resume: the reference differs from the interrupted campaign's");
-  }
+  RequireResumedReference(resume.state, reference_m);
   if (!resume.model && (resume.identification_drive_m.size() == 0 ||
                         resume.identification_drive_m.size() != resume.identification_response_m.size())) {
     throw std::invalid_argument("cannot resume: the identification run is missing or malformed");

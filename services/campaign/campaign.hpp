@@ -258,6 +258,13 @@ struct ResumePoint {
 // so does the corrector node's progress count.
 int RecordedReplays(const ResumePoint& resume);
 
+// Refuses to resume `state` with another reference than the one it records (its length, each
+// sample within 1e-9 m): a resumed campaign reproduces the reference it ran with.
+// @throws std::invalid_argument "cannot resume: the reference differs from the interrupted
+//         campaign's".
+void RequireResumedReference(const correction::SessionState& state,
+                             const Eigen::VectorXd& reference_m);
+
 // Bounds that keep a campaign within this machine's memory and a sensible time, from the
 // identification run measured on the MSP25 with the default candidates (docs/correction.md):
 // about 760 bytes of memory and 0.1 ms of fitting per identification sample.

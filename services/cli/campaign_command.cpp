@@ -354,13 +354,27 @@ int RunCampaign(CampaignCliOptions options) {
   // front end's or its corrector's) is never touched by this one (in every mode).
   const std::unique_ptr<CampaignDirectoryLock> front_end =
       LockOrRefuse(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
-  if (options.resume_dir.empty() && fs::exists(dir + "/session_state.txt")) {
+  const bool recorded = fs::exists(dir + "/session_state.txt");
+  if (options.resume_dir.empty() && recorded) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 options.out_dir + ", or choose another --out");
   }
-  io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
   const std::string rig_yaml = dir + "/rig.yaml";
-  io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
+  if (options.resume_dir.empty()) {  // a resumed campaign's are DIR's own, unchanged
+    io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
+    io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
+  } else if (recorded) {
+    // The reference the session records, checked before reference.csv would be written over.
+    try {
+      RequireResumedReference(
+          correction::DeserializeSessionState(
+              io::ReadTextFile(dir + "/session_state.txt", "session state")),
+          reference.values);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("--resume " + options.resume_dir + ": " + e.what() + " (" +
+                                  options.reference_file + ")");
+    }
+  }
   // The reference as the campaign reproduces it (m, at its rate), for the report.
   WriteSignalCsv(dir + "/reference.csv", reference.sample_rate_hz, {"reference"}, {&reference.values});
   log->info("campaign {} on rig {} ({} mode): {} s of reference, results in {}",

@@ -1,6 +1,7 @@
 // Tests of the reference CSV reader/writer (services/campaign/reference_csv) and of the CLI's
 // bad-input contract for references and `rigloop reference`: one line on stderr naming what is
 // wrong, exit code 2, and nothing played (no iteration files).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "correction/correction_session.hpp"
 #include "services/campaign/reference_csv.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/process.hpp"
@@ -88,6 +90,60 @@ TEST(CampaignCli, ABadReferenceIsOneLineExitTwoAndNothingPlayed) {
     EXPECT_FALSE(std::filesystem::exists(out + "/iterations")) << "something was played";
     EXPECT_FALSE(std::filesystem::exists(out + "/identification.csv"));
   }
+}
+
+// A resume given another reference than the one its session state records is refused before
+// anything is written: DIR/reference.csv (what the report shows) was written over with the
+// wrong reference first, and campaign.yaml and rig.yaml written again, before the refusal.
+TEST(CampaignCli, ResumeWithAnotherReferenceIsRefusedBeforeDirIsTouched) {
+  const std::string dir = rigloop::testing::TempDir("campaign_cli_resume_reference");
+  const std::string campaign = dir + "/c";
+  std::filesystem::create_directories(campaign);
+  const auto reference = [&](const std::string& seed) {
+    const std::string path = dir + "/road_" + seed + ".csv";
+    const auto made = rigloop::testing::RunProcess(
+        {rigloop::testing::RigloopExecutable(), "reference", "--kind", "road", "--duration", "10",
+         "--rate", "1024", "--seed", seed, "--out", path});
+    EXPECT_EQ(made.exit_code, 0) << made.err;
+    return path;
+  };
+  const std::string recorded = reference("3");
+  const std::string other = reference("4");
+  std::ifstream closed(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  std::stringstream rig;
+  rig << closed.rdbuf();
+  WriteText(campaign, "campaign.yaml",
+            "candidates: [\"arx:4,3,1\"]\nidentification:\n  duration_s: 8\ncorrection:\n"
+            "  max_iterations: 1\n");
+  WriteText(campaign, "rig.yaml", rig.str());
+  WriteText(campaign, "reference.csv", "the campaign's reference\n");
+  correction::SessionState state;
+  state.reference_m = ReadReferenceCsv(recorded).values;
+  WriteText(campaign, "session_state.txt", correction::SerializeSessionState(state));
+  const auto files = [&] {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& entry : std::filesystem::directory_iterator(campaign)) {
+      // The locks' files (.lock, .front_end.lock) are not the campaign's.
+      if (entry.path().filename().string().front() == '.') continue;
+      std::ifstream in(entry.path());
+      std::stringstream text;
+      text << in.rdbuf();
+      out.emplace_back(entry.path().filename().string(), text.str());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  const auto before = files();
+  const auto r = rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "campaign",
+                                               "--mode", "in-process", "--resume", campaign,
+                                               "--reference", other});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("the reference differs from the interrupted campaign's"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_TRUE(files() == before) << "the campaign directory was written";
+  EXPECT_FALSE(std::filesystem::exists(campaign + "/identification.csv")) << "something ran";
 }
 
 // Issue "Reliability", finding 6: a reference of 5 samples, an all-zero reference and a bad
