@@ -190,7 +190,9 @@ TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   EXPECT_NEAR(r.iterations[2].gain, 0.7, 1e-12);
   ASSERT_GE(r.iterations.size(), 4u);
   // gamma 1 unless a roll-back before it reduced it (at most one is allowed below).
-  if (!r.iterations[2].rolled_back) EXPECT_NEAR(r.iterations[3].gain, 1.0, 1e-12);
+  if (!r.iterations[2].rolled_back) {
+    EXPECT_NEAR(r.iterations[3].gain, 1.0, 1e-12);
+  }
   int rollbacks = 0;
   for (const auto& it : r.iterations) rollbacks += it.rolled_back ? 1 : 0;
   EXPECT_LE(rollbacks, 1);
