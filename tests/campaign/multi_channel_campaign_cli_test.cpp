@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "correction/fatigue.hpp"
@@ -460,12 +459,9 @@ TEST(MultiChannelCampaignCli, SigintStopsBetweenReplaysWithTheDirectoryWritten) 
       {RigloopExecutable(), "campaign", "--rig", SourcePath(kRig), "--reference", reference,
        "--config", settings, "--out", dir},
       "mc_cli_stop");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
-  while (child.Stderr().find("campaign: iteration 0:") == std::string::npos &&
-         std::chrono::steady_clock::now() < deadline && child.Running()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ASSERT_NE(child.Stderr().find("campaign: iteration 0:"), std::string::npos) << child.Stderr();
+  ASSERT_TRUE(rigloop::testing::WaitForStderr(child, "campaign: iteration 0:",
+                                              std::chrono::seconds(240)))
+      << child.Stderr();
   child.Signal(SIGINT);
   ASSERT_EQ(child.Wait(std::chrono::seconds(240)), 130) << child.Stderr();
   const services::io::JsonValue summary = Summary(dir);
@@ -504,12 +500,8 @@ TEST(MultiChannelCampaignCli, SigintInTheIdentificationFitSaysWhatToRunToContinu
         {RigloopExecutable(), "campaign", "--rig", SourcePath(kRig), "--reference", reference,
          "--config", settings, "--out", dir},
         "mc_cli_fit_stop");
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
-    while (child.Stderr().find("identification run played") == std::string::npos &&
-           std::chrono::steady_clock::now() < deadline && child.Running()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    ASSERT_NE(child.Stderr().find("identification run played"), std::string::npos)
+    ASSERT_TRUE(rigloop::testing::WaitForStderr(child, "identification run played",
+                                                std::chrono::seconds(240)))
         << child.Stderr();
     child.Signal(SIGINT);
     ASSERT_EQ(child.Wait(std::chrono::seconds(240)), 130) << child.Stderr();

@@ -8,7 +8,8 @@
 // after iteration 0 and after iteration 2 and resumed from its directory (no identification.csv:
 // the model is DIR/model.json), ends with the uninterrupted one's summary.json bit for bit. A
 // model of other channels is refused before anything is played. Through the executable: the
-// campaign with --model, and the refusals (one line, exit 2, no directory).
+// campaign with --model, and the refusals (one line, exit 2, no directory); and the campaign
+// with --model stopped by SIGINT, then `--resume DIR`, bit for bit.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -21,7 +22,6 @@
 #include <numbers>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "rig_sim/road_simulator_rig.hpp"
@@ -50,6 +50,21 @@ const std::vector<std::string> kControlled = {"front.displacement", "rear.displa
 bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() &&
          std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+// The two-post's kControlled recorded from road-like drives (RecordRoads), as a CSV at 17
+// digits (the campaign reads back the very doubles): the CLI tests' reference.
+std::string WriteReference(const std::string& path) {
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = kControlled;
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
+  io::TimeHistoryWriteOptions csv;
+  csv.csv_digits = 17;
+  io::WriteTimeHistory(path, h, csv);
+  return path;
 }
 
 // A rig that counts what it plays.
@@ -285,16 +300,7 @@ TEST_F(MultiChannelModelCampaign, AModelOfOtherChannelsIsRefusedBeforeAnythingIs
 // Then the refusals.
 TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
   const std::string tmp = rigloop::testing::TempDir("mc_model_cli");
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = kControlled;
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
-  io::TimeHistoryWriteOptions csv;
-  csv.csv_digits = 17;
-  const std::string reference = tmp + "/reference.csv";
-  io::WriteTimeHistory(reference, h, csv);
+  const std::string reference = WriteReference(tmp + "/reference.csv");
   const std::string settings = rigloop::testing::WriteText(
       tmp + "/settings.yaml",
       "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 1\n"
@@ -396,16 +402,7 @@ TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
 // but wall_time_s, history.csv and drive_final.csv byte for byte.
 TEST(MultiChannelModelCli, ACampaignWithModelStoppedBySigintResumesBitForBit) {
   const std::string tmp = rigloop::testing::TempDir("mc_model_sigint");
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = kControlled;
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
-  io::TimeHistoryWriteOptions csv;
-  csv.csv_digits = 17;
-  const std::string reference = tmp + "/reference.csv";
-  io::WriteTimeHistory(reference, h, csv);
+  const std::string reference = WriteReference(tmp + "/reference.csv");
   // The model's campaign: its identification and model only. The --model campaign: four
   // corrections and nothing that ends it early, so a stop after iteration 0 leaves some to go.
   const std::string identify = rigloop::testing::WriteText(
@@ -442,12 +439,9 @@ TEST(MultiChannelModelCli, ACampaignWithModelStoppedBySigintResumesBitForBit) {
   const std::string dir = tmp + "/stopped";
   {
     rigloop::testing::ChildProcess child(campaign(dir, settings, model), "mc_model_sigint");
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(400);
-    while (child.Stderr().find("campaign: iteration 0:") == std::string::npos &&
-           std::chrono::steady_clock::now() < deadline && child.Running()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    ASSERT_NE(child.Stderr().find("campaign: iteration 0:"), std::string::npos) << child.Stderr();
+    ASSERT_TRUE(rigloop::testing::WaitForStderr(child, "campaign: iteration 0:",
+                                                std::chrono::seconds(400)))
+        << child.Stderr();
     child.Signal(SIGINT);
     ASSERT_EQ(child.Wait(std::chrono::seconds(400)), 130) << child.Stderr();
     EXPECT_NE(child.Stderr().find("continue with rigloop campaign --resume " + dir),

@@ -137,4 +137,15 @@ bool WaitForText(const std::string& file, const std::string& text, std::chrono::
   return false;
 }
 
+bool WaitForStderr(ChildProcess& child, const std::string& text, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (child.Stderr().find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() >= deadline || !child.Running()) {
+      return child.Stderr().find(text) != std::string::npos;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 }  // namespace rigloop::testing

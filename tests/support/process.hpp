@@ -52,4 +52,8 @@ pid_t FindProcess(const std::vector<std::string>& needles);
 // Polls (every 20 ms) until `file` contains `text`; false if `timeout` passes first.
 bool WaitForText(const std::string& file, const std::string& text, std::chrono::seconds timeout);
 
+// Polls (every 20 ms) until `child`'s stderr contains `text`; false if the child exits or
+// `timeout` passes first (the point at which a test signals a campaign, with no fixed sleep).
+bool WaitForStderr(ChildProcess& child, const std::string& text, std::chrono::seconds timeout);
+
 }  // namespace rigloop::testing
