@@ -10,6 +10,13 @@ rigloop_add_unit_test(checked_type_test
   SOURCES checked_type_test.cpp
   DEPS rigloop_services
   LABELS unit)
+# The session-state and multi-channel model fuzzers' committed seeds are of today's schemas
+# (docs/fuzzing.md); the model seeds are read by services/campaign/multi_channel_model_file.
+rigloop_add_unit_test(fuzz_seeds_test
+  SOURCES fuzz_seeds_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 60)
 rigloop_add_unit_test(rpc3_test
   SOURCES rpc3_test.cpp
   DEPS rigloop_services
@@ -99,6 +106,14 @@ rigloop_add_unit_test(campaign_resume_test
   DEPS rigloop_services
   TIMEOUT 600
   LABELS campaign)
+# A campaign pointed at a busy campaign directory is refused before it writes a file, on every
+# path (runs the rigloop executable; every run refused at once; DDS domains 215-216, never used).
+rigloop_add_unit_test(busy_directory_test
+  SOURCES campaign/busy_directory_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  TIMEOUT 300)
+add_dependencies(busy_directory_test rigloop)
 # A correction drive the rig refuses ends the campaign refused with the best drive kept.
 rigloop_add_unit_test(campaign_refusal_test
   SOURCES campaign/campaign_refusal_test.cpp

@@ -32,6 +32,7 @@
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
 #include "services/campaign/graph_campaign.hpp"
@@ -339,13 +340,20 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const std::string dir = fs::absolute(options.out_dir.empty() ? DefaultOutDir() : options.out_dir)
                               .lexically_normal()
                               .string();
+  io::MakeOutputDirectory("--out", dir);
+  // Held to the end, taken before anything is written to DIR: a campaign running there is never
+  // touched by this one (the front end writes DIR itself, in both modes).
+  const std::string campaign_id = fs::path(dir).filename().string() + "-" +
+                                  std::to_string(std::time(nullptr)) + "-" +
+                                  std::to_string(::getpid());
+  const std::unique_ptr<CampaignDirectoryLock> front_end =
+      LockOrRefuse(dir, LockHolder(campaign_id), resuming);
   if (!resuming &&
       (fs::exists(dir + "/identification.csv") || fs::exists(dir + "/model.json") ||
        fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
                                 dir + ", or choose another --out");
   }
-  io::MakeOutputDirectory("--out", dir);
   if (!resuming) {  // a resumed campaign's are DIR's own, unchanged
     io::WriteFileAtomically(dir + "/campaign.yaml", settings_yaml);
     YAML::Emitter out;
@@ -356,8 +364,11 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
                        controlled_units, reference, dir, *log);
   }
-  const MultiChannelSummaryContext context = MakeSummaryContext(
+  MultiChannelSummaryContext context = MakeSummaryContext(
       rig_config.rig_id, plant, rig.response_channels(), settings, reference.values);
+  context.model_given = given != nullptr;
+  if (options.reference_given) context.reference_file = options.reference_file;
+  context.model_file = options.model_file;
   MultiChannelCampaignDirectory directory(dir, context, settings.controlled, &std::cerr);
   if (resume) {
     directory.ContinueFrom(*resume);
@@ -401,9 +412,6 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   };
   rig_sim::MultiChannelPlant* target = &rig;
   if (processes) {
-    const std::string campaign_id = fs::path(dir).filename().string() + "-" +
-                                    std::to_string(std::time(nullptr)) + "-" +
-                                    std::to_string(::getpid());
     const std::string logs = dir + "/logs";
     fs::create_directories(logs);
     ChildSpec child;
@@ -458,7 +466,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   } catch (const std::runtime_error& e) {
     if (!processes) throw;
     if (StopRequested()) {
-      directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what(),
+      directory.WriteFailure(std::string("stopped while waiting for the rig: ") + e.what() +
+                                 "; " + directory.ContinueCommand(),
                              CampaignOutcome::kStopped);
       WriteReport(dir, *log);
       return ExitCode(CampaignOutcome::kStopped);
@@ -481,9 +490,16 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     }
     std::cout << "\n";
   }
-  std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
-            << "summary:    " << dir << "/summary.json\n";
-  if (!result.message.empty()) std::cerr << "campaign: " << result.message << "\n";
+  // Only the files there are: a campaign stopped before iteration 0 has no drive_final.
+  if (result.final_drive_m.size() > 0) {
+    std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n";
+  }
+  std::cout << "summary:    " << dir << "/summary.json\n";
+  if (!result.message.empty()) {
+    std::cerr << "campaign: " << result.message << "\n";
+  } else if (outcome == CampaignOutcome::kStopped) {
+    std::cerr << "campaign: stopped; " << directory.ContinueCommand() << "\n";
+  }
   if (StopRequested()) return ExitCode(CampaignOutcome::kStopped);
   return ExitCode(outcome);
 }

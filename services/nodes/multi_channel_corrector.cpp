@@ -188,8 +188,9 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
                                 "directory");
   }
 
-  const MultiChannelSummaryContext summary =
+  MultiChannelSummaryContext summary =
       MakeSummaryContext(request.rig_id, plant, rig.response_channels(), settings, request.reference);
+  summary.model_given = given != nullptr;  // true even if the campaign ends before taking it
   MultiChannelCampaignDirectory directory(dir, summary, settings.controlled, nullptr);
   if (!fs::exists(dir + "/campaign.yaml")) {
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);

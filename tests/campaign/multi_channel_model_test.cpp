@@ -8,8 +8,10 @@
 // after iteration 0 and after iteration 2 and resumed from its directory (no identification.csv:
 // the model is DIR/model.json), ends with the uninterrupted one's summary.json bit for bit. A
 // model of other channels is refused before anything is played. Through the executable: the
-// campaign with --model, and the refusals (one line, exit 2, no directory).
+// campaign with --model, and the refusals (one line, exit 2, no directory); and the campaign
+// with --model stopped by SIGINT, then `--resume DIR`, bit for bit.
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
@@ -48,6 +50,21 @@ const std::vector<std::string> kControlled = {"front.displacement", "rear.displa
 bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() &&
          std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+// The two-post's kControlled recorded from road-like drives (RecordRoads), as a CSV at 17
+// digits (the campaign reads back the very doubles): the CLI tests' reference.
+std::string WriteReference(const std::string& path) {
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = kControlled;
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
+  io::TimeHistoryWriteOptions csv;
+  csv.csv_digits = 17;
+  io::WriteTimeHistory(path, h, csv);
+  return path;
 }
 
 // A rig that counts what it plays.
@@ -283,16 +300,7 @@ TEST_F(MultiChannelModelCampaign, AModelOfOtherChannelsIsRefusedBeforeAnythingIs
 // Then the refusals.
 TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
   const std::string tmp = rigloop::testing::TempDir("mc_model_cli");
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = kControlled;
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
-  io::TimeHistoryWriteOptions csv;
-  csv.csv_digits = 17;
-  const std::string reference = tmp + "/reference.csv";
-  io::WriteTimeHistory(reference, h, csv);
+  const std::string reference = WriteReference(tmp + "/reference.csv");
   const std::string settings = rigloop::testing::WriteText(
       tmp + "/settings.yaml",
       "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 1\n"
@@ -385,6 +393,78 @@ TEST(MultiChannelModelCli, ACampaignWithModelAndItsRefusals) {
                                                SourcePath("config/rigs/msp25_bypass_closed.yaml"),
                                                "--model", model, "--out", msp25}),
                  "single channel", "a multi-channel campaign's model.json (ss(", msp25);
+}
+
+// The resume of a --model campaign through the executable: `rigloop campaign --model M`
+// stopped by SIGINT once an iteration is on disk (its progress line polled; where it stops then
+// depends on the machine), continued with `--resume DIR` alone (the model from DIR/model.json,
+// no identification run), ends as the uninterrupted --model command: summary.json bit for bit
+// but wall_time_s, history.csv and drive_final.csv byte for byte.
+TEST(MultiChannelModelCli, ACampaignWithModelStoppedBySigintResumesBitForBit) {
+  const std::string tmp = rigloop::testing::TempDir("mc_model_sigint");
+  const std::string reference = WriteReference(tmp + "/reference.csv");
+  // The model's campaign: its identification and model only. The --model campaign: four
+  // corrections and nothing that ends it early, so a stop after iteration 0 leaves some to go.
+  const std::string identify = rigloop::testing::WriteText(
+      tmp + "/identify.yaml",
+      "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 0\n");
+  const std::string settings = rigloop::testing::WriteText(
+      tmp + "/settings.yaml",
+      "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 4\n"
+      "  tolerance_percent: 0\n  stall_threshold: 0\n");
+  const auto campaign = [&](const std::string& dir, const std::string& config,
+                            const std::string& model) {
+    std::vector<std::string> argv = {rigloop::testing::RigloopExecutable(),
+                                     "campaign",
+                                     "--rig",
+                                     SourcePath(kRig),
+                                     "--reference",
+                                     reference,
+                                     "--config",
+                                     config,
+                                     "--out",
+                                     dir};
+    if (!model.empty()) argv.insert(argv.end(), {"--model", model});
+    return argv;
+  };
+  const auto identified =
+      rigloop::testing::RunProcess(campaign(tmp + "/identified", identify, ""),
+                                   std::chrono::seconds(600));
+  ASSERT_EQ(identified.exit_code, 0) << identified.err;
+  const std::string model = tmp + "/identified/model.json";
+  const auto whole = rigloop::testing::RunProcess(campaign(tmp + "/whole", settings, model),
+                                                  std::chrono::seconds(600));
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+
+  const std::string dir = tmp + "/stopped";
+  {
+    rigloop::testing::ChildProcess child(campaign(dir, settings, model), "mc_model_sigint");
+    ASSERT_TRUE(rigloop::testing::WaitForStderr(child, "campaign: iteration 0:",
+                                                std::chrono::seconds(400)))
+        << child.Stderr();
+    child.Signal(SIGINT);
+    ASSERT_EQ(child.Wait(std::chrono::seconds(400)), 130) << child.Stderr();
+    EXPECT_NE(child.Stderr().find("continue with rigloop campaign --resume " + dir),
+              std::string::npos)
+        << child.Stderr();
+  }
+  const io::JsonValue stopped = io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(stopped.TextAt("status"), "stopped");
+  EXPECT_TRUE(stopped.Find("model_given")->Bool());
+  EXPECT_LT(stopped.Find("iterations")->items().size(), 5u) << "it was not stopped";
+  EXPECT_TRUE(fs::exists(dir + "/model_given.txt"));
+  const auto resumed = rigloop::testing::RunProcess(
+      {rigloop::testing::RigloopExecutable(), "campaign", "--resume", dir},
+      std::chrono::seconds(600));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming"), std::string::npos) << resumed.err;
+  EXPECT_FALSE(fs::exists(dir + "/identification.csv"));
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(tmp + "/whole/summary.json"),
+                                                ReadText(dir + "/summary.json")),
+            "");
+  EXPECT_EQ(ReadText(tmp + "/whole/history.csv"), ReadText(dir + "/history.csv"));
+  EXPECT_EQ(ReadText(tmp + "/whole/drive_final.csv"), ReadText(dir + "/drive_final.csv"));
+  fs::remove_all(tmp);
 }
 
 }  // namespace
