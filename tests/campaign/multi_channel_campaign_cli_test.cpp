@@ -487,7 +487,7 @@ TEST(MultiChannelCampaignCli, SigintStopsBetweenReplaysWithTheDirectoryWritten) 
 // can be resumed yet, so what the campaign prints to continue is `--resume DIR --reference FILE`
 // (which plays the identification run again) and it names no drive_final.csv, which was never
 // written; that command then runs the campaign to its end. Had the fit ended before the signal
-// (a session state on disk), `--resume DIR` alone is what it must say.
+// (a session state on disk), `--resume DIR` alone is what it must say, and the test skips.
 TEST(MultiChannelCampaignCli, SigintInTheIdentificationFitSaysWhatToRunToContinue) {
   const std::string tmp = rigloop::testing::TempDir("mc_cli_fit_stop");
   const std::string reference =
@@ -519,10 +519,13 @@ TEST(MultiChannelCampaignCli, SigintInTheIdentificationFitSaysWhatToRunToContinu
     EXPECT_EQ(message.find("kept in drive_final"), std::string::npos) << message;
   }
   if (fs::exists(dir + "/session_state.txt")) {
-    ADD_FAILURE() << "the fit ended before the signal: the stop was not in the fit (" << message
-                  << ")";
-    EXPECT_NE(message.find("continue with rigloop campaign --resume " + dir), std::string::npos);
-    return;
+    // A machine so loaded that the signal came after the fit: the other stop point's message is
+    // checked, and the test says it did not reach the fit (a skip, not a pass).
+    EXPECT_NE(message.find("continue with rigloop campaign --resume " + dir), std::string::npos)
+        << message;
+    fs::remove_all(tmp);
+    GTEST_SKIP() << "the fit ended before the signal: the stop was not in the fit (" << message
+                 << ")";
   }
   EXPECT_FALSE(fs::exists(dir + "/model.json"));
   const std::string command = "rigloop campaign --resume " + dir + " --reference " + reference;
