@@ -199,6 +199,12 @@ bool MatrixLearningOptions::Validate(std::string* error) const {
   if (!(step_gain_low_hz >= 0) || !std::isfinite(step_gain_low_hz)) {
     return fail("learning.step_gain_low_hz must be finite and >= 0");
   }
+  if (!(step_gain_high > 0 && step_gain_high <= 1)) {
+    return fail("learning.step_gain_high must lie in (0, 1]");
+  }
+  if (!(step_gain_high_hz >= 0) || !std::isfinite(step_gain_high_hz)) {
+    return fail("learning.step_gain_high_hz must be finite and >= 0");
+  }
   if (!(origin_step_gain > 0 && origin_step_gain <= 1)) {
     return fail("learning.origin_step_gain must lie in (0, 1]");
   }

@@ -102,6 +102,8 @@ MatrixLearningNoise MatrixLearningNoiseFromString(const std::string& name);
 
 // The width of step_gain_low's raised-cosine roll-off, Hz.
 inline constexpr double kStepGainLowTransitionHz = 2.0;
+// The width of step_gain_high's raised-cosine roll-on, Hz.
+inline constexpr double kStepGainHighTransitionHz = 10.0;
 
 struct MatrixLearningOptions {
   MatrixLearningMode mode = MatrixLearningMode::kLeastSquares;
@@ -125,6 +127,16 @@ struct MatrixLearningOptions {
   // step_gain_low in (0, 1]; step_gain_low_hz >= 0, 0: off.
   double step_gain_low = 1.0;
   double step_gain_low_hz = 5.0;
+  // Above step_gain_high_hz (a raised cosine from there to step_gain_high_hz +
+  // kStepGainHighTransitionHz) every correction from learned pairs, the origin pair's included,
+  // has its gain multiplied by step_gain_high: with an inverse's band above the wheel-hop band a
+  // step's part above 50-100 Hz moves the 10-20 Hz band through the dampers (docs/correction.md,
+  // "What the wheel-hop error is"), and that effect is linear in the step, so a small high-band
+  // step does little harm there and still converges where the four-poster's error repeats
+  // (0-160 Hz band, x 0.3 above 70 Hz: four-poster 2.14 -> 1.73 %; "What of the error repeats").
+  // step_gain_high in (0, 1]; step_gain_high_hz >= 0, 0: off.
+  double step_gain_high = 1.0;
+  double step_gain_high_hz = 0.0;
   // kAuto: the road simulators' remote accelerations (e_0 46-68 %) learn it, their actuator
   // displacements (e_0 5-6 %, where it made the end worse) do not (docs/correction.md).
   MatrixLearningOrigin origin = MatrixLearningOrigin::kAuto;

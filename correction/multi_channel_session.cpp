@@ -14,7 +14,10 @@
 namespace rigloop::correction {
 namespace {
 
-constexpr const char* kStateSchema = "rigloop.multi_channel_session/5";
+constexpr const char* kStateSchema = "rigloop.multi_channel_session/6";
+// /5: as /6 without options.learning.step_gain_high and step_gain_high_hz (read as 1 and 0, off:
+// the behaviour /5 had).
+constexpr const char* kStateSchema5 = "rigloop.multi_channel_session/5";
 // /4: as /5 without options.learning.step_gain_low and step_gain_low_hz (read as 1 and 0, off:
 // the behaviour /4 had).
 constexpr const char* kStateSchema4 = "rigloop.multi_channel_session/4";
@@ -315,24 +318,40 @@ bool MultiChannelSession::LowBandStepGain() const {
          learning.step_gain_low_hz > 0 && !OriginPairOnly(state_);
 }
 
+bool MultiChannelSession::HighBandStepGain() const {
+  const MatrixLearningOptions& learning = state_.options.learning;
+  return learning.mode != MatrixLearningMode::kNone && !state_.learned.empty() &&
+         learning.step_gain_high_hz > 0;
+}
+
 void MultiChannelSession::OfferCorrection(int index) {
   Eigen::MatrixXd error = state_.best_error;
   for (Eigen::Index c = 0; c < error.cols(); ++c) ApplyCosineTaper(error.col(c), taper_samples_);
   const double gamma = StepGain();
-  if (!LowBandStepGain()) {
+  const bool low_band = LowBandStepGain();
+  const bool high_band = HighBandStepGain();
+  if (!low_band && !high_band) {
     Offer(effective_->Update(state_.best_drive_m, error, gamma), index, gamma);
     return;
   }
   // gamma x step_gain_low below step_gain_low_hz, gamma x step_gain from 2 Hz above it, a
-  // raised cosine between (the record's gain is the one above).
+  // raised cosine between; then x step_gain_high from 10 Hz above step_gain_high_hz, a raised
+  // cosine between (the record's gain is gamma).
   const MatrixLearningOptions& learning = state_.options.learning;
   const double low = state_.gain * learning.step_gain_low;
   const Eigen::VectorXd f = effective_->grid().FrequenciesHz(state_.sample_rate_hz);
-  Eigen::VectorXd per_bin(f.size());
+  Eigen::VectorXd per_bin = Eigen::VectorXd::Constant(f.size(), gamma);
   for (Eigen::Index k = 0; k < f.size(); ++k) {
-    const double x = (f[k] - learning.step_gain_low_hz) / kStepGainLowTransitionHz;
-    const double w = x <= 0 ? 1.0 : (x >= 1 ? 0.0 : 0.5 * (1.0 + std::cos(std::numbers::pi * x)));
-    per_bin[k] = gamma + (low - gamma) * w;
+    if (low_band) {
+      const double x = (f[k] - learning.step_gain_low_hz) / kStepGainLowTransitionHz;
+      const double w = x <= 0 ? 1.0 : (x >= 1 ? 0.0 : 0.5 * (1.0 + std::cos(std::numbers::pi * x)));
+      per_bin[k] = gamma + (low - gamma) * w;
+    }
+    if (high_band) {
+      const double z = (f[k] - learning.step_gain_high_hz) / kStepGainHighTransitionHz;
+      const double v = z <= 0 ? 0.0 : (z >= 1 ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * z)));
+      per_bin[k] *= 1.0 + (learning.step_gain_high - 1.0) * v;
+    }
   }
   Offer(effective_->Update(state_.best_drive_m, error, per_bin), index, gamma);
 }
@@ -574,6 +593,8 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Line("options.learning.noise", ToString(o.learning.noise));
   w.Value("options.learning.step_gain_low", o.learning.step_gain_low);
   w.Value("options.learning.step_gain_low_hz", o.learning.step_gain_low_hz);
+  w.Value("options.learning.step_gain_high", o.learning.step_gain_high);
+  w.Value("options.learning.step_gain_high_hz", o.learning.step_gain_high_hz);
   w.Line("status", ToString(s.status));
   w.Text("message", s.message);
   w.Value("gain", s.gain);
@@ -614,12 +635,13 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
   state_text::Reader r(text, "multi-channel session state");
   const std::string schema = r.Rest("schema");
-  if (schema != kStateSchema && schema != kStateSchema4 && schema != kStateSchema3 &&
-      schema != kStateSchema2) {
-    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema4 + ", " +
-                         kStateSchema3 + ", " + kStateSchema2 + ")");
+  if (schema != kStateSchema && schema != kStateSchema5 && schema != kStateSchema4 &&
+      schema != kStateSchema3 && schema != kStateSchema2) {
+    r.Fail("schema", std::string("expected ") + kStateSchema + " (or " + kStateSchema5 + ", " +
+                         kStateSchema4 + ", " + kStateSchema3 + ", " + kStateSchema2 + ")");
   }
-  const bool since4 = schema == kStateSchema || schema == kStateSchema4;
+  const bool since5 = schema == kStateSchema || schema == kStateSchema5;
+  const bool since4 = since5 || schema == kStateSchema4;
   MultiChannelSessionState s;
   s.sample_rate_hz = r.Double("sample_rate_hz");
   const long long drives = r.Count("drives", kMaxChannels);
@@ -668,12 +690,19 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     o.learning.prior_std_min = 0.1;
     o.learning.noise = MatrixLearningNoise::kTransducer;
   }
-  if (schema == kStateSchema) {
+  if (since5) {
     o.learning.step_gain_low = r.Double("options.learning.step_gain_low");
     o.learning.step_gain_low_hz = r.Double("options.learning.step_gain_low_hz");
   } else {
     o.learning.step_gain_low = 1.0;
     o.learning.step_gain_low_hz = 0.0;
+  }
+  if (schema == kStateSchema) {
+    o.learning.step_gain_high = r.Double("options.learning.step_gain_high");
+    o.learning.step_gain_high_hz = r.Double("options.learning.step_gain_high_hz");
+  } else {
+    o.learning.step_gain_high = 1.0;
+    o.learning.step_gain_high_hz = 0.0;
   }
   s.status = SessionStatusFromString(r.Rest("status"));
   s.message = r.Text("message");

@@ -111,11 +111,12 @@ struct MultiChannelSessionState {
   MatrixSecantSums learned;  // what options.learning learned so far (empty: nothing yet)
 };
 
-// A versioned text form ("rigloop.multi_channel_session/5"; /2 added the learning options and
+// A versioned text form ("rigloop.multi_channel_session/6"; /2 added the learning options and
 // the learned sums, /3 the origin options, /4 the prior and noise options and the summed
-// response power, /5 step_gain_low and step_gain_low_hz: a /4 file is read with the low-band
-// gain off, a /3 file also with the uniform prior and the transducer noise, a /2 file also with
-// origin none, as they ran; a /1 file is refused), doubles to 17 significant digits.
+// response power, /5 step_gain_low and step_gain_low_hz, /6 step_gain_high and
+// step_gain_high_hz: a /5 file is read with the high-band gain off, a /4 file also with the
+// low-band gain off, a /3 file also with the uniform prior and the transducer noise, a /2 file
+// also with origin none, as they ran; a /1 file is refused), doubles to 17 significant digits.
 std::string SerializeMultiChannelState(const MultiChannelSessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 MultiChannelSessionState DeserializeMultiChannelState(const std::string& text);
@@ -192,6 +193,8 @@ class MultiChannelSession {
   double StepGain() const;  // gamma, x step_gain once a response is learned
   // learning.step_gain_low applies to the next correction (learned, not the origin pair alone).
   bool LowBandStepGain() const;
+  // learning.step_gain_high applies to the next correction (any learned one).
+  bool HighBandStepGain() const;
   void OfferCorrection(int index);
 
   MultiChannelSessionState state_;

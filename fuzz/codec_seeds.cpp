@@ -221,9 +221,9 @@ int main(int argc, char** argv) {
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));
 
-  // A multi-channel campaign's state (rigloop.multi_channel_session/5): two drives, two
-  // controlled channels, least-squares learning with the /4 prior and noise options and the /5
-  // ride band's step gain away from their defaults and one pair's sums.
+  // A multi-channel campaign's state (rigloop.multi_channel_session/6): two drives, two
+  // controlled channels, least-squares learning with the /4 prior and noise options, the /5
+  // ride band's and the /6 high band's step gains away from their defaults and one pair's sums.
   correction::MultiChannelSessionState multi_state;
   multi_state.sample_rate_hz = 1024;
   multi_state.reference = Eigen::MatrixXd(4, 2);
@@ -235,6 +235,8 @@ int main(int argc, char** argv) {
   multi_state.options.learning.noise = correction::MatrixLearningNoise::kResidual;
   multi_state.options.learning.step_gain_low = 0.9;
   multi_state.options.learning.step_gain_low_hz = 4.0;
+  multi_state.options.learning.step_gain_high = 0.5;
+  multi_state.options.learning.step_gain_high_hz = 60.0;
   multi_state.pending.index = 1;
   multi_state.pending.drive_m = multi_state.reference * 0.9;
   multi_state.pending.gain = 1.0;

@@ -124,3 +124,11 @@ rigloop_add_unit_test(fuzz_seeds_test
   DEPS rigloop_services
   LABELS unit
   TIMEOUT 60)
+
+# What of the road simulators' final error repeats, per band, and how well the learned G and the
+# dampers' law predict a correction's effect (slow: two campaigns and a dozen CVODE replays).
+rigloop_add_unit_test(multi_axis_error_split_test
+  SOURCES campaign/multi_axis_error_split_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)

@@ -222,6 +222,11 @@ const std::map<std::string, Setter>& Setters() {
        Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain_low; })},
       {"correction.learning.step_gain_low_hz",
        Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain_low_hz; })},
+      {"correction.learning.step_gain_high",
+       Number([](Config & c) -> auto& { return c.settings.correction.learning.step_gain_high; })},
+      {"correction.learning.step_gain_high_hz", Number([](Config & c) -> auto& {
+         return c.settings.correction.learning.step_gain_high_hz;
+       })},
       {"correction.learning.origin",
        Named(
            [](Config & c) -> auto& { return c.settings.correction.learning.origin; },

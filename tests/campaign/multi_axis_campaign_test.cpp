@@ -7,11 +7,12 @@
 // noise); the coupling of G per band from an H1 of pink noise. The campaigns learn G from the
 // replays (the default, correction/multi_channel_learning.hpp), on the remote cases from
 // iteration 0's replay too (learning.origin auto), on the 0-70 Hz band. Of issue 16's acceptance
-// figures the displacements' 0.2 % in 3 (on the tuning reference and another noise seed) is
-// reached, the diagonal comparison only on the 160 Hz band without learning, the remote
-// accelerations' 1 % is not; each test says what is measured and holds what is reached
+// figures the displacements' 0.2 % in 3 (on both references, with their identification's
+// recipe) is reached, the diagonal comparison only on the 160 Hz band without learning, the
+// remote accelerations' 1 % is not; each test says what is measured and holds what is reached
 // (docs/correction.md, "Several channels on the road simulators", "Learning G from the replays",
-// "The first correction from iteration 0, for several channels", "What the wheel-hop error is").
+// "The first correction from iteration 0, for several channels", "What the wheel-hop error is",
+// "What of the error repeats, per band").
 // Slow: every replay is a CVODE integration of the whole rig.
 #include <gtest/gtest.h>
 
@@ -229,9 +230,9 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   EXPECT_LE(residual.final_worst_percent, 3.3) << residual.message;
 }
 
-// Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on the tuning reference and
-// another noise seed, not quite on the second reference, with the identification for
-// displacements (docs/correction.md, "Several channels on the road simulators"): the H1 table
+// Issue 16 asks <= 0.2 % per channel within 3 corrections. Reached on both references with the
+// identification for displacements (docs/correction.md, "Several channels on the road
+// simulators"): the H1 table
 // (method frf) from 60 s of 1 mm noise band-limited to 40 Hz (20 Hz roll-off), 2048-sample
 // segments, and G learned from the replays (the default). Measured: 5.34/5.70 % -> 0.826/0.950
 // -> 0.345/0.366 -> 0.177/0.188 % (seed 47, the tuning reference; without learning 0.249 %);
@@ -239,10 +240,17 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
 // gamma x 1 below 5 Hz (the default since) 0.171/0.183 % and 0.181/0.207 %. The campaign's defaults
 // (ss orders 4-16, flat 0-150 Hz, 30 s) give 1.20 % without learning (ss(16), its error at
 // 20-100 Hz); the floor the transducer noise of reference and replay sets is about 0.13 %.
+//
+// Both reach it with the excitation to 50 Hz (20 Hz roll-off) and 2 h + 1 = 17 bins per learned
+// estimate (smoothing_bins 8): 0.179 % and 0.199 % (with 40 Hz and 4 bins 0.183 and 0.207 %;
+// 50 Hz alone 0.180 / 0.202, 8 bins alone 0.180 / 0.205; docs/correction.md, "What of the error
+// repeats, per band"). Of seed 61's 0.21 % the transducer noise of reference and replay is
+// 0.158 %, the repeating rest 0.144 % (20-50 Hz 0.104 of it).
 MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSettings s) {
   s.method = MultiChannelMethod::kFrf;
   s.excitation.duration_s = 60.0;
-  s.excitation.band_high_hz = 40.0;
+  s.excitation.band_high_hz = 50.0;
+  s.correction.learning.smoothing_bins = 8;
   return s;
 }
 
@@ -256,7 +264,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
     std::uint64_t noise_seed;
     double bound;
   };
-  for (const Case& c : {Case{47, 1, 0.2}, Case{61, 1, 0.215}}) {
+  for (const Case& c : {Case{47, 1, 0.2}, Case{61, 1, 0.2}}) {
     const std::uint64_t seed = c.seed;
     const std::uint64_t noise_seed = c.noise_seed;
     SCOPED_TRACE("reference seed " + std::to_string(seed));
@@ -270,7 +278,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
           NoiseFloorPercent(rig, controlled, reference));
     EXPECT_EQ(r.model, "H1");
     ExpectKeptIterationsImprove(r, 0.05);                    // measured 0.033-0.035
-    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.183, 0.207
+    EXPECT_LE(r.final_worst_percent, c.bound) << r.message;  // measured 0.179, 0.199
     EXPECT_LE(r.replays, 5);                              // identification, iteration 0, 3
   }
 }
@@ -423,6 +431,22 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   ExpectKeptIterationsImprove(measured, 0.045);  // measured 0.029
   EXPECT_LE(measured.final_worst_percent, 2.05) << measured.message;
   EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.88
+
+  // The inverse's band to 160 Hz with the learned steps x 0.3 above 70 Hz (learning.step_gain_high,
+  // not the default): the band above 100 Hz, which repeats (1.09-1.28 % of the 1.17-1.41 % left
+  // there by the 70 Hz band), is corrected, and the small high-band steps move the wheel-hop band
+  // little. Measured 1.73 % against 2.14 (seed 67: 1.62 against 1.95; the 160 Hz band with x 1:
+  // 2.95 %, iteration 8 rolled back; docs/correction.md, "What of the error repeats, per band").
+  MultiChannelCampaignSettings high_settings = Settings(kFourPosterBody, 1.0, 8);
+  high_settings.inverse.band_high_hz = 160.0;
+  high_settings.correction.learning.step_gain_high = 0.3;
+  high_settings.correction.learning.step_gain_high_hz = 70.0;
+  const MultiChannelCampaignResult high =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), high_settings);
+  Print("four-poster body, 160 Hz band, high-band step gain 0.3", high, floor);
+  ExpectKeptIterationsImprove(high, 0.035);  // measured 0.026
+  EXPECT_LE(high.final_worst_percent, 1.85) << high.message;
+  EXPECT_LE(high.final_worst_percent, 0.87 * r.final_worst_percent);  // measured 0.81
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

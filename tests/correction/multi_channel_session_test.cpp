@@ -353,18 +353,20 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   FakeMultiChannelPlant plant = MakeFourPosterPlant(kFs, kNoise);
   const Eigen::MatrixXd reference = ReferenceOf(plant, 9);
   const auto inverse = InverseOf(plant, TwentyPercentWrong(4));
-  MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8),
-                            inverse);
+  // The high band's step gain on (every option of the state in play).
+  MultiChannelOptions options = Options(0.05, 8);
+  options.learning.step_gain_high = 0.5;
+  options.learning.step_gain_high_hz = 40.0;
+  MultiChannelSession whole(reference, kFs, plant.drives(), plant.responses(), options, inverse);
   PlayToTheEnd(whole, plant);
 
-  MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), Options(0.05, 8),
-                            inverse);
+  MultiChannelSession first(reference, kFs, plant.drives(), plant.responses(), options, inverse);
   for (int i = 0; i < 2; ++i) {
     first.SubmitResponse(
         plant.Play(first.pending().drive_m, static_cast<std::uint64_t>(first.pending().index) + 1));
   }
   const std::string text = SerializeMultiChannelState(first.state());
-  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/5\n", 0), 0u);
+  EXPECT_EQ(text.rfind("schema rigloop.multi_channel_session/6\n", 0), 0u);
   MultiChannelSession resumed =
       MultiChannelSession::Resume(DeserializeMultiChannelState(text), inverse);
   EXPECT_LE((resumed.pending().drive_m - first.pending().drive_m).cwiseAbs().maxCoeff(), 0.0);
@@ -392,6 +394,7 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   EXPECT_THROW(DeserializeMultiChannelState("schema rigloop.correction_session/2\n"),
                std::invalid_argument);
   // A /1 state (before learning) is refused, not read with learning made up.
+  const std::string schema6 = "schema rigloop.multi_channel_session/6";
   const std::string schema5 = "schema rigloop.multi_channel_session/5";
   const std::string schema4 = "schema rigloop.multi_channel_session/4";
   std::string old = text;
@@ -409,11 +412,30 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
     }
     return t;
   };
-  const std::vector<std::string> gain_keys = {"options.learning.step_gain_low ",
-                                              "options.learning.step_gain_low_hz "};
+  const std::vector<std::string> high_keys = {"options.learning.step_gain_high ",
+                                              "options.learning.step_gain_high_hz "};
+  // A /5 state (before the high band's step gain) is read as it behaved, with
+  // step_gain_high_hz 0 (off): the same state as the /6 one of that; /6 without the two keys is
+  // refused.
+  MultiChannelSessionState low_only = first.state();
+  low_only.options.learning.step_gain_high = 1.0;
+  low_only.options.learning.step_gain_high_hz = 0.0;
+  const std::string text_low_only = SerializeMultiChannelState(low_only);
+  std::string v5 = erase(text_low_only, high_keys, false);
+  v5.replace(0, schema6.size(), schema5);
+  const MultiChannelSessionState read5 = DeserializeMultiChannelState(v5);
+  EXPECT_EQ(read5.options.learning.step_gain_high_hz, 0.0);
+  EXPECT_EQ(read5.options.learning.step_gain_high, 1.0);
+  EXPECT_EQ(SerializeMultiChannelState(read5), text_low_only);
+  std::string v5as6 = v5;
+  v5as6.replace(0, schema5.size(), schema6);
+  EXPECT_THROW(DeserializeMultiChannelState(v5as6), std::invalid_argument);
+  std::vector<std::string> gain_keys = {"options.learning.step_gain_low ",
+                                        "options.learning.step_gain_low_hz "};
+  gain_keys.insert(gain_keys.end(), high_keys.begin(), high_keys.end());
   // A /4 state (before the ride band's step gain) is read as it behaved, with step_gain_low_hz
-  // 0 (off): the same state as the /5 one of that; /5 without the two keys is refused.
-  MultiChannelSessionState flat = first.state();
+  // 0 (off): the same state as the /6 one of that; /5 without the two keys is refused.
+  MultiChannelSessionState flat = low_only;
   flat.options.learning.step_gain_low = 1.0;
   flat.options.learning.step_gain_low_hz = 0.0;
   const std::string text_flat = SerializeMultiChannelState(flat);
@@ -422,15 +444,18 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   const MultiChannelSessionState read4 = DeserializeMultiChannelState(v4);
   EXPECT_EQ(read4.options.learning.step_gain_low_hz, 0.0);
   EXPECT_EQ(SerializeMultiChannelState(read4), text_flat);
-  std::string v4as5 = v4;
-  v4as5.replace(0, schema4.size(), schema5);
+  std::string v4as5 = erase(text_flat, high_keys, false);
+  v4as5.replace(0, schema6.size(), schema5);
+  v4as5 = erase(v4as5, {"options.learning.step_gain_low ", "options.learning.step_gain_low_hz "},
+                false);
   EXPECT_THROW(DeserializeMultiChannelState(v4as5), std::invalid_argument);
   const std::vector<std::string> prior_keys = {
       "options.learning.prior ", "options.learning.prior_std_min ", "options.learning.noise ",
-      "options.learning.step_gain_low ", "options.learning.step_gain_low_hz "};
+      "options.learning.step_gain_low ", "options.learning.step_gain_low_hz ",
+      "options.learning.step_gain_high ", "options.learning.step_gain_high_hz "};
   // A /3 state (before the measured prior and the residual noise) is read as it behaved, with the
   // uniform prior, prior_std_min 0.1, the transducer noise and no summed response power: the
-  // same state as the /5 one of those; /4 without them is refused.
+  // same state as the /6 one of those; /4 without them is refused.
   MultiChannelSessionState uniform = flat;
   uniform.options.learning.prior = MatrixLearningPrior::kUniform;
   uniform.options.learning.prior_std_min = 0.1;
@@ -446,7 +471,7 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
   v3as4.replace(0, std::string("schema rigloop.multi_channel_session/3").size(), schema4);
   EXPECT_THROW(DeserializeMultiChannelState(v3as4), std::invalid_argument);
   // A /2 state (before the origin pair) is read as it behaved, with origin none: the same state
-  // as the /5 one of origin none; /3 without the origin fields is refused.
+  // as the /6 one of origin none; /3 without the origin fields is refused.
   MultiChannelSessionState none = uniform;
   none.options.learning.origin = MatrixLearningOrigin::kNone;
   const std::string text_none = SerializeMultiChannelState(none);
@@ -454,7 +479,9 @@ TEST(MultiChannelSession, ResumedFromItsSavedStateEndsAsUninterrupted) {
                                      "options.learning.origin_error_limit_percent ",
                                      "options.learning.prior ", "options.learning.prior_std_min ",
                                      "options.learning.noise ", "options.learning.step_gain_low ",
-                                     "options.learning.step_gain_low_hz "});
+                                     "options.learning.step_gain_low_hz ",
+                                     "options.learning.step_gain_high ",
+                                     "options.learning.step_gain_high_hz "});
   v2.replace(0, schema5.size(), "schema rigloop.multi_channel_session/2");
   const MultiChannelSessionState read2 = DeserializeMultiChannelState(v2);
   EXPECT_EQ(read2.options.learning.origin, MatrixLearningOrigin::kNone);
