@@ -133,7 +133,8 @@ struct MatrixLearningOptions {
   // step's part above 50-100 Hz moves the 10-20 Hz band through the dampers (docs/correction.md,
   // "What the wheel-hop error is"), and that effect is linear in the step, so a small high-band
   // step does little harm there and still converges where the four-poster's error repeats
-  // (0-160 Hz band, x 0.3 above 70 Hz: four-poster 2.14 -> 1.73 %; "What of the error repeats").
+  // (0-160 Hz band, x 0.3 above 70 Hz: four-poster 2.14 -> 1.73 %; "What of the error repeats,
+  // per band"). Not the default: the 160 Hz band moves displacements 61 0.2068 -> 0.2072 %.
   // step_gain_high in (0, 1]; step_gain_high_hz >= 0, 0: off.
   double step_gain_high = 1.0;
   double step_gain_high_hz = 0.0;

@@ -14,7 +14,8 @@
 //   u_0     = r                       (kReference; only when n_d = n_r, e.g. actuator
 //                                      displacements controlled);
 //   u_{k+1} = Q[u_b + gamma_k L T(e_b)],  b the best iteration so far, T the cosine taper
-//                                        (gamma_k per bin with learning.step_gain_low).
+//                                        (gamma_k per bin with learning.step_gain_low and
+//                                        learning.step_gain_high).
 // Error per controlled channel i over the evaluation window: e_rel,i = 100 ||r_i - y_i|| / ||r_i||;
 // the decisions use the worst channel, E = max_i e_rel,i (converged means every channel within
 // tolerance, and a step that makes any channel the new worst is not an improvement):
