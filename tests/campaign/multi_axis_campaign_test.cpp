@@ -29,6 +29,7 @@
 #include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -246,11 +247,22 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
 // 50 Hz alone 0.180 / 0.202, 8 bins alone 0.180 / 0.205; docs/correction.md, "What of the error
 // repeats, per band"). Of seed 61's 0.21 % the transducer noise of reference and replay is
 // 0.158 %, the repeating rest 0.144 % (20-50 Hz 0.104 of it).
-MultiChannelCampaignSettings DisplacementIdentification(MultiChannelCampaignSettings s) {
-  s.method = MultiChannelMethod::kFrf;
-  s.excitation.duration_s = 60.0;
-  s.excitation.band_high_hz = 50.0;
-  s.correction.learning.smoothing_bins = 8;
+// These settings are the bundled config/campaigns/two_post_displacements.yaml, read here as
+// `rigloop campaign --config` reads it, so the file a user is given is the one measured.
+MultiChannelCampaignSettings DisplacementSettings(const std::vector<std::string>& controlled,
+                                                  double tolerance_percent, int max_iterations) {
+  const std::string file = "config/campaigns/two_post_displacements.yaml";
+  MultiChannelCampaignSettings s =
+      ParseMultiChannelCampaignConfig(rigloop::testing::ReadText(rigloop::testing::SourcePath(file)),
+                                      file)
+          .settings;
+  EXPECT_EQ(s.controlled, controlled);
+  EXPECT_EQ(s.method, MultiChannelMethod::kFrf);
+  EXPECT_DOUBLE_EQ(s.excitation.duration_s, 60.0);
+  EXPECT_DOUBLE_EQ(s.excitation.band_high_hz, 50.0);
+  EXPECT_EQ(s.correction.learning.smoothing_bins, 8);
+  s.correction.tolerance_percent = tolerance_percent;
+  s.correction.max_iterations = max_iterations;
   return s;
 }
 
@@ -269,8 +281,7 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
     const std::uint64_t noise_seed = c.noise_seed;
     SCOPED_TRACE("reference seed " + std::to_string(seed));
     const Eigen::MatrixXd reference = RecordReference(rig, controlled, seed);
-    MultiChannelCampaignSettings settings =
-        DisplacementIdentification(Settings(controlled, 0.2, 3));
+    MultiChannelCampaignSettings settings = DisplacementSettings(controlled, 0.2, 3);
     settings.noise_seed = noise_seed;
     const MultiChannelCampaignResult r =
         RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), settings);
