@@ -34,11 +34,15 @@ rigloop_add_library(rigloop_core
     state_space_subspace.cpp
     state_space_pem.cpp
     hammerstein_wiener.cpp
+    eigen_instances.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 # Eigen and the standard headers most sources include, parsed once for core, correction and
 # rig_sim (they reuse this header: the same options) instead of once per source. The code compiled
 # is the same (docs/performance.md, "Build"); -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without.
+# <core/eigen_instances.hpp> (through the include root, so that the list holds no path of the clone)
+# declares the Eigen members that eigen_instances.cpp compiles once for all of them.
 target_precompile_headers(rigloop_core PRIVATE
   <Eigen/Core> <Eigen/Cholesky> <Eigen/LU> <Eigen/QR> <Eigen/SVD> <Eigen/Eigenvalues>
+  <core/eigen_instances.hpp>
   <algorithm> <cmath> <complex> <cstdint> <limits> <sstream> <stdexcept> <string> <string_view>
   <utility> <vector>)
