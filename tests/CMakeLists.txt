@@ -11,8 +11,13 @@ include(GoogleTest)
 # -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without it.
 add_library(rigloop_test_pch OBJECT support/precompiled.cpp)
 target_link_libraries(rigloop_test_pch PRIVATE Eigen3::Eigen GTest::gtest)
+# <core/eigen_instances.hpp>: the Eigen members core compiles once (core/CMakeLists.txt) are not
+# compiled again in a test source at -Og, so the library's calls to them do not end up linked to a
+# test's slower copy.
+rigloop_include_root(core core_root)
+target_include_directories(rigloop_test_pch PRIVATE ${core_root})
 target_precompile_headers(rigloop_test_pch PRIVATE
-  <gtest/gtest.h> <Eigen/Core>
+  <gtest/gtest.h> <Eigen/Core> <core/eigen_instances.hpp>
   <algorithm> <cmath> <filesystem> <fstream> <memory> <random> <sstream> <stdexcept> <string>
   <vector>)
 rigloop_test_options(rigloop_test_pch)
