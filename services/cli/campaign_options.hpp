@@ -34,22 +34,25 @@ struct CampaignCliOptions {
   // Given on the command line (not the defaults): a resumed campaign refuses any that differ.
   bool config_given = false;
   bool rig_given = false;
-  // A road simulator's campaign runs in process: an explicit --mode processes is refused there.
+  // A road simulator's campaign runs in process unless --mode processes is given explicitly
+  // (its rig node as a process; with --attach, the campaign in a running corrector).
   bool mode_given = false;
   bool reference_given = false;
 };
 
-// `rigloop campaign` on a road simulator (a rig YAML with model: two_post_halfcar or
-// four_poster): the multi-channel campaign in process. `settings_yaml` is the settings file's
-// text with the command line's overrides applied, `settings_source` names it in messages.
-// Returns the exit code (as the single-channel campaign's for each outcome).
-// @throws std::invalid_argument for bad input, before anything is played.
 // services::LockForFrontEnd on DIR, taken before the command writes anything there; a busy
 // DIR is refused as a caller's mistake (std::invalid_argument: one line, exit 2) naming its
 // holder.
 std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
                                                     const std::string& holder, bool resuming);
 
+// `rigloop campaign` on a road simulator (a rig YAML with model: two_post_halfcar or
+// four_poster): the multi-channel campaign, in process, with its rig node as a process
+// (--mode processes) or in a running corrector node (--mode processes --attach).
+// `settings_yaml` is the settings file's text with the command line's overrides applied,
+// `settings_source` names it in messages. Returns the exit code (as the single-channel
+// campaign's for each outcome).
+// @throws std::invalid_argument for bad input, before anything is played.
 int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
                                    const std::string& settings_source,
                                    const std::string& settings_yaml);
