@@ -184,6 +184,11 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         << settings.low_band_decimation << " / 2)";
     throw std::invalid_argument(out.str());
   }
+  // The inverse's band at the rig's rate, before the identification run (the command line checks
+  // it too; a corrector node's request reaches here without that check).
+  if (std::string why; !settings.inverse.Validate(fs, &why)) {
+    throw std::invalid_argument("multi-channel campaign: inverse: " + why);
+  }
   const std::vector<Eigen::Index> columns =
       ColumnsOf(settings.controlled, plant.response_channels());
   std::vector<correction::DriveChannelLimits> drives;

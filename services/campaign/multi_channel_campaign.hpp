@@ -190,7 +190,8 @@ struct MultiChannelResumePoint {
 // "iteration k: drive refused: <channel>: ...; best drive kept (...)", the best drive so far and
 // the history as the result; replays counts only what was played.
 // @throws std::invalid_argument, before anything is played, naming the problem: invalid
-//         settings, a controlled name the plant does not have, a reference whose columns,
+//         settings (the inverse's band against the plant's rate too), a controlled name the
+//         plant does not have, a reference whose columns,
 //         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
 //         drive refused (by the excitation's safety pass or by the plant); std::runtime_error if
 //         the plant fails or answers the wrong shape.

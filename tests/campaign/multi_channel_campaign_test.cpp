@@ -155,6 +155,14 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   MultiChannelCampaignSettings noise = settings;
   noise.excitation.kind = correction::ExcitationKind::kMultisine;
   EXPECT_NE(Refusal(rig, reference, kFs, noise).find("use uniform_noise"), std::string::npos);
+  // An inverse band above the rig's Nyquist frequency (256 Hz here): refused at the rig's rate
+  // before the identification run, as the command line refuses it (a corrector node's request
+  // reaches the campaign without the command line's checks).
+  MultiChannelCampaignSettings band = settings;
+  band.inverse.band_high_hz = 300.0;
+  EXPECT_NE(Refusal(rig, reference, kFs, band).find("inverse: band_high_hz must lie in"),
+            std::string::npos)
+      << Refusal(rig, reference, kFs, band);
   EXPECT_EQ(rig.plays(), 0);
 }
 
