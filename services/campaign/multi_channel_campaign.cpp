@@ -14,6 +14,7 @@
 #include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/spectral.hpp"
+#include "services/campaign/campaign.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
 
 namespace rigloop::services {
@@ -188,6 +189,15 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // it too; a corrector node's request reaches here without that check).
   if (std::string why; !settings.inverse.Validate(fs, &why)) {
     throw std::invalid_argument("multi-channel campaign: inverse: " + why);
+  }
+  // The identification run within the single-channel campaign's bound (campaign.hpp), here for
+  // the same reason; a given model or a resume point plays none.
+  if (given == nullptr && resume == nullptr &&
+      settings.excitation.duration_s > kMaxIdentificationDuration_s) {
+    std::ostringstream out;
+    out << "multi-channel campaign: identification.duration_s is " << settings.excitation.duration_s
+        << " s; at most " << kMaxIdentificationDuration_s << " s";
+    throw std::invalid_argument(out.str());
   }
   const std::vector<Eigen::Index> columns =
       ColumnsOf(settings.controlled, plant.response_channels());

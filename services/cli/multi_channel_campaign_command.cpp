@@ -32,6 +32,7 @@
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/campaign.hpp"
 #include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
@@ -57,9 +58,6 @@
 namespace rigloop::services::cli {
 namespace fs = std::filesystem;
 namespace {
-
-// The identification run is bounded as the single-channel campaign's (README, "Campaigns").
-constexpr double kMaxIdentificationS = 600.0;
 
 // The options a multi-channel campaign does not take (yet), refused by name.
 void RequireSupportedOptions(const CampaignCliOptions& o) {
@@ -241,10 +239,10 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   if (!excitation.Validate(&why)) {
     throw std::invalid_argument(settings_source + ": identification: " + why);
   }
-  if (excitation.duration_s > kMaxIdentificationS) {
+  if (excitation.duration_s > kMaxIdentificationDuration_s) {
     std::ostringstream msg;
     msg << settings_source << ": identification.duration_s is " << excitation.duration_s
-        << " s; at most " << kMaxIdentificationS << " s";
+        << " s; at most " << kMaxIdentificationDuration_s << " s";
     throw std::invalid_argument(msg.str());
   }
   if (!settings.inverse.Validate(fs_hz, &why)) {

@@ -163,6 +163,12 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   EXPECT_NE(Refusal(rig, reference, kFs, band).find("inverse: band_high_hz must lie in"),
             std::string::npos)
       << Refusal(rig, reference, kFs, band);
+  // An identification run beyond the single-channel campaign's 600 s bound, likewise.
+  MultiChannelCampaignSettings longer = settings;
+  longer.excitation.duration_s = 601.0;
+  EXPECT_NE(Refusal(rig, reference, kFs, longer).find("identification.duration_s is 601 s"),
+            std::string::npos)
+      << Refusal(rig, reference, kFs, longer);
   EXPECT_EQ(rig.plays(), 0);
 }
 
