@@ -183,7 +183,8 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
     std::cout << "  " << status.channels[i] << ": " << status.channel_rel_rms_error_percent[i]
               << " %\n";
   }
-  std::cout << "summary:    " << dir << "/summary.json\n";
+  // Named only once written (a front end stopped by a signal may end before the summary).
+  if (fs::exists(dir + "/summary.json")) std::cout << "summary:    " << dir << "/summary.json\n";
   if (!status.message.empty()) std::cerr << "campaign: " << status.message << "\n";
   return ExitCode(status.outcome);
 }

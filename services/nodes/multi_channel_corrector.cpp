@@ -109,9 +109,6 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   }
   MultiChannelCampaignConfig config = ParseMultiChannelCampaignConfig(request.config_yaml, source);
   const std::string& dir = request.output_dir;
-  fs::create_directories(dir);
-  // Locked before anything is played: a second corrector for this directory stops here.
-  CampaignDirectoryLock lock(dir, LockHolder(request.campaign_id));
 
   DdsRigPortOptions rig_options = context.rig;
   rig_options.rig_id = request.rig_id;
@@ -164,6 +161,11 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(source + ": " + e.what());
   }
+
+  // The request checked, the directory made and locked before it is read or anything is played
+  // (a refused request leaves no directory behind): a second corrector for it stops here.
+  fs::create_directories(dir);
+  CampaignDirectoryLock lock(dir, LockHolder(request.campaign_id));
 
   // A directory with a session state is continued, never overwritten (a restarted corrector);
   // a campaign started with a given model records it in model.json (model_given.txt).

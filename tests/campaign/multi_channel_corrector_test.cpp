@@ -337,11 +337,12 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("drive channels: a single-channel request"), std::string::npos)
       << status.message;
-  // Nothing of any was played.
+  // Nothing of any was played,
   rig.Signal(SIGTERM);
   EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
   EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
-  EXPECT_FALSE(fs::exists(request.output_dir + "/iterations"));
+  // and a refused request leaves no directory behind on the corrector's host.
+  EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
 }
 
 }  // namespace
