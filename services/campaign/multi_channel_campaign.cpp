@@ -84,6 +84,15 @@ Eigen::MatrixXd Decimate(const Eigen::MatrixXd& x, double fs, double cut_hz, int
 
 }  // namespace
 
+std::vector<std::string> UnitsOfChannels(const std::vector<std::string>& names,
+                                         const std::vector<rig_sim::ResponseChannel>& channels) {
+  std::vector<std::string> units;
+  for (const Eigen::Index c : ColumnsOf(names, channels)) {
+    units.push_back(rig_sim::UnitOf(channels[static_cast<std::size_t>(c)].quantity));
+  }
+  return units;
+}
+
 std::string ToString(MultiChannelMethod method) {
   switch (method) {
     case MultiChannelMethod::kFrf:
@@ -209,11 +218,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   }
   correction::RequireUsableMultiChannelReference(reference, fs, drives, settings.controlled,
                                                  settings.correction);
-  std::vector<std::string> controlled_units;
-  for (const Eigen::Index c : columns) {
-    controlled_units.push_back(
-        rig_sim::UnitOf(plant.response_channels()[static_cast<std::size_t>(c)].quantity));
-  }
+  const std::vector<std::string> controlled_units =
+      UnitsOfChannels(settings.controlled, plant.response_channels());
   if (given != nullptr) {
     RequireModelFits(*given, "the given model", fs, drive_names, settings.controlled,
                      controlled_units, settings.method);

@@ -231,4 +231,10 @@ MultiChannelCampaignResult ResumeMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const MultiChannelResumePoint& resume,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
 
+// The unit of each of the response channels `names` (rig_sim::UnitOf), in their order: what a
+// reference, a model file or a request must state for the controlled channels.
+// @throws std::invalid_argument naming a channel `channels` does not hold.
+std::vector<std::string> UnitsOfChannels(const std::vector<std::string>& names,
+                                         const std::vector<rig_sim::ResponseChannel>& channels);
+
 }  // namespace rigloop::services

@@ -255,12 +255,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     limits.push_back({d.name, d.limits});
     drive_names.push_back(d.name);
   }
-  std::vector<std::string> controlled_units;
-  for (const std::string& name : settings.controlled) {
-    for (const auto& r : rig.response_channels()) {
-      if (r.name == name) controlled_units.push_back(rig_sim::UnitOf(r.quantity));
-    }
-  }
+  const std::vector<std::string> controlled_units =
+      UnitsOfChannels(settings.controlled, rig.response_channels());
 
   // A resumed campaign: its recorded identification run and session state (none if it was
   // stopped before its model: it starts again from the identification run, in DIR), or the

@@ -131,12 +131,8 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
                                 ") are not the controlled channels (" +
                                 Joined(settings.controlled) + ") of rig " + request.rig_id);
   }
-  std::vector<std::string> controlled_units;
-  for (const std::string& name : settings.controlled) {
-    for (const auto& r : rig.response_channels()) {
-      if (r.name == name) controlled_units.push_back(rig_sim::UnitOf(r.quantity));
-    }
-  }
+  const std::vector<std::string> controlled_units =
+      UnitsOfChannels(settings.controlled, rig.response_channels());
   for (std::size_t i = 0; i < controlled_units.size(); ++i) {
     if (request.reference_units[i] != controlled_units[i]) {
       throw std::invalid_argument(source + ": the reference's " + settings.controlled[i] +
