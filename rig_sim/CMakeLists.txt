@@ -18,13 +18,18 @@ rigloop_add_library(rigloop_rig_sim
     road_simulator_config.cpp
     road_simulator_dynamics.cpp
     road_simulator_rig.cpp
+    sundials_dispatch.cpp
     sundials_kernels.cpp
   PUBLIC_DEPS rigloop_core
   PRIVATE_DEPS SUNDIALS::cvode)
-# The SUNDIALS kernels run on vectors of 5-30 entries: the vectoriser's alignment prologue and
-# remainder loops cost more there than they save (the arithmetic is the same either way).
+# The SUNDIALS kernels run on vectors of 5-30 entries: the loop vectoriser's alignment prologue and
+# remainder loops cost more there than they save; the straight-line (SLP) vectoriser pairs the
+# elements of the fixed-length 5 and 7 loops without either: 2,680 M -> 2,633 M instructions of
+# the 60 s `rigloop simulate` (docs/performance.md, "Issue 17, fourth pass"). Elementwise IEEE
+# operations and no reassociation: the arithmetic is the same either way.
 # (It is compiled without the precompiled header below, which was made with other options.)
-set_source_files_properties(sundials_kernels.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize
+set_source_files_properties(sundials_kernels.cpp PROPERTIES
+                            COMPILE_OPTIONS "-fno-tree-loop-vectorize;-ftree-slp-vectorize"
                             SKIP_PRECOMPILE_HEADERS ON)
 # Eigen and the standard headers come precompiled, made once for core (core/CMakeLists.txt).
 target_precompile_headers(rigloop_rig_sim REUSE_FROM rigloop_core)

@@ -15,6 +15,11 @@ rigloop_add_unit_test(rig_sim_sundials_kernels_test
   SOURCES rig_sim_sundials_kernels_test.cpp
   DEPS rigloop_rig_sim SUNDIALS::cvode
   LABELS unit)
+# The compiled SUNDIALS dispatch functions: bound in place of the library's, the library's bits.
+rigloop_add_unit_test(rig_sim_sundials_dispatch_test
+  SOURCES rig_sim_sundials_dispatch_test.cpp
+  DEPS rigloop_rig_sim SUNDIALS::cvode
+  LABELS unit)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim
