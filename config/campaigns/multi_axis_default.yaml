@@ -88,7 +88,8 @@ correction:
     # x step_gain_high for every learned correction above step_gain_high_hz (10 Hz raised
     # cosine above it; 0: off): with inverse.band_high_hz 160 and x 0.3 above 70 Hz the
     # four-poster ends at 1.73 % instead of 2.14, the two-post body at 1.84 instead of 1.80
-    # (docs/correction.md, "What of the error repeats, per band")
+    # (docs/correction.md, "What of the error repeats, per band"); four_poster_remote.yaml
+    # takes the four-poster to 1.60 % with the 250 Hz band and the identification to 270 Hz
     step_gain_high: 1.0
     step_gain_high_hz: 0
     # iteration 0's replay as a step from rest, learned before the first correction: none |

@@ -8,8 +8,10 @@
 // replays (the default, correction/multi_channel_learning.hpp), on the remote cases from
 // iteration 0's replay too (learning.origin auto), on the 0-70 Hz band. Of issue 16's acceptance
 // figures the displacements' 0.2 % in 3 (on both references, with their identification's
-// recipe) is reached, the diagonal comparison only on the 160 Hz band without learning, the
-// remote accelerations' 1 % is not; each test says what is measured and holds what is reached
+// recipe) is reached; the diagonal comparison (each channel alone, in the inverse and the
+// learning) holds on the four-poster's tuning reference (3.3x) but not on its second one (1.27x),
+// nor on the two-post, whose coupling is weak (1.03x; without learning only on the 160 Hz band);
+// the remote accelerations' 1 % is not reached; each test says what is measured and holds what is reached
 // (docs/correction.md, "Several channels on the road simulators", "Learning G from the replays",
 // "The first correction from iteration 0, for several channels", "What the wheel-hop error is",
 // "What of the error repeats, per band").
@@ -157,7 +159,11 @@ void ExpectKeptIterationsImprove(const MultiChannelCampaignResult& r, double max
 // inverse without learning diverged (ss(16), check 0.32: iterations 1, 2 rolled back, best
 // iteration 0 at 88.9 %), which is where the issue's comparison held; it is kept below. What the
 // learning corrects is mostly the model's error in the ride band, which the diagonal inverse
-// suffers from as much as the full one. This test holds what is reached, with margin.
+// suffers from as much as the full one. The coupling here is too weak for 2x: each end's
+// acceleration sees 0.19 / 0.12 / 0.16 of the other actuator (median |G_ij| / sqrt(|G_ii| |G_jj|)
+// at 0-2 / 2-20 / 20-150 Hz, CouplingPerBandOnTheTwoPostRig), so a diagonal step misses by about
+// that much per bin; on the four-poster (0.55-0.72) the diagonal ends 3.3x worse on seed 53
+// (FourPosterRemoteBodyAccelerations). This test holds what is reached, with margin.
 TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
   rig_sim::RoadSimulatorRig rig = LoadRig("two_post_halfcar.yaml");
   const Eigen::MatrixXd reference = RecordReference(rig, kTwoPostBody, 43);
@@ -429,6 +435,22 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   ASSERT_GE(r.iterations.size(), 2u);
   EXPECT_FALSE(r.iterations[1].rolled_back);  // learned from iteration 0
 
+  // Issue 16's comparison where the coupling is strong (every corner sees 0.55-0.72 of another
+  // corner's actuator, "Coupling"): coupling diagonal, each drive corrected from its own corner
+  // alone, in the inverse and in the learning (G_ii from drive i's steps and corner i's
+  // response, multi_channel_learning.hpp). Its model's check is 1.28 at 53 Hz (the full one's
+  // 1.04 at 18 Hz); measured 6.99 % against 2.14 after 8, 3.3x (iterations 3 and 7 rolled back).
+  // Not robust: on reference seed 67 the diagonal ends at 2.46 % against 1.93, 1.27x (no
+  // roll-back); docs/correction.md, "The diagonal comparison, each channel alone".
+  MultiChannelCampaignSettings diagonal_settings = Settings(kFourPosterBody, 1.0, 8);
+  diagonal_settings.coupling = correction::CouplingMode::kDiagonal;
+  const MultiChannelCampaignResult diagonal =
+      RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), diagonal_settings);
+  Print("four-poster body, diagonal", diagonal, floor);
+  EXPECT_NE(diagonal.status, correction::SessionStatus::kRefused) << diagonal.message;
+  ExpectKeptIterationsImprove(diagonal, 0.08);  // measured 0.044
+  EXPECT_GE(diagonal.final_worst_percent, 2.0 * r.final_worst_percent) << diagonal.message;
+
   // learning.prior measured (not the default: on the 160 Hz band 2.82 against 2.78 % on the
   // two-post body): the prior's uncertainty per bin from the model's distance from the H1
   // (0.19-0.32 at 10-160 Hz here, where the model's check is 1.04 at 18 Hz), prior_std below
@@ -443,21 +465,31 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   EXPECT_LE(measured.final_worst_percent, 2.05) << measured.message;
   EXPECT_LE(measured.final_worst_percent, 0.95 * r.final_worst_percent);  // measured 0.88
 
-  // The inverse's band to 160 Hz with the learned steps x 0.3 above 70 Hz (learning.step_gain_high,
-  // not the default): the band above 100 Hz, which repeats (1.09-1.28 % of the 1.17-1.41 % left
-  // there by the 70 Hz band), is corrected, and the small high-band steps move the wheel-hop band
-  // little. Measured 1.73 % against 2.14 (seed 67: 1.62 against 1.95; the 160 Hz band with x 1:
-  // 2.95 %, iteration 8 rolled back; docs/correction.md, "What of the error repeats, per band").
-  MultiChannelCampaignSettings high_settings = Settings(kFourPosterBody, 1.0, 8);
-  high_settings.inverse.band_high_hz = 160.0;
-  high_settings.correction.learning.step_gain_high = 0.3;
-  high_settings.correction.learning.step_gain_high_hz = 70.0;
+  // The bundled config/campaigns/four_poster_remote.yaml, read as `rigloop campaign --config`
+  // reads it: the inverse's band to 250 Hz with the learned steps x 0.3 above 70 Hz
+  // (learning.step_gain_high) and the identification noise to 270 Hz. The band above 100 Hz,
+  // which repeats (1.09-1.28 % of the 1.17-1.41 % left there by the 70 Hz band), is corrected,
+  // the small high-band steps move the wheel-hop band little, and the model is measured to the
+  // band's edge. Measured 1.600 % against 2.139 (seed 67: 1.507 against 1.930; the 160 Hz band
+  // with x 0.3 and the identification to 150 Hz, before: 1.731 / 1.618 %; docs/correction.md,
+  // "The four-poster above 100 Hz"). The 160-250 Hz error does not fall (0.67 -> 0.67 %).
+  const std::string file = "config/campaigns/four_poster_remote.yaml";
+  MultiChannelCampaignSettings high_settings =
+      ParseMultiChannelCampaignConfig(rigloop::testing::ReadText(rigloop::testing::SourcePath(file)),
+                                      file)
+          .settings;
+  EXPECT_EQ(high_settings.controlled, kFourPosterBody);
+  EXPECT_DOUBLE_EQ(high_settings.inverse.band_high_hz, 250.0);
+  EXPECT_DOUBLE_EQ(high_settings.excitation.band_high_hz, 270.0);
+  EXPECT_DOUBLE_EQ(high_settings.correction.learning.step_gain_high, 0.3);
+  high_settings.correction.tolerance_percent = 1.0;
+  high_settings.correction.max_iterations = 8;
   const MultiChannelCampaignResult high =
       RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), high_settings);
-  Print("four-poster body, 160 Hz band, high-band step gain 0.3", high, floor);
-  ExpectKeptIterationsImprove(high, 0.035);  // measured 0.026
-  EXPECT_LE(high.final_worst_percent, 1.85) << high.message;
-  EXPECT_LE(high.final_worst_percent, 0.87 * r.final_worst_percent);  // measured 0.81
+  Print("four-poster body, four_poster_remote.yaml", high, floor);
+  ExpectKeptIterationsImprove(high, 0.035);  // measured 0.024
+  EXPECT_LE(high.final_worst_percent, 1.7) << high.message;
+  EXPECT_LE(high.final_worst_percent, 0.8 * r.final_worst_percent);  // measured 0.75
 
   MultiChannelCampaignSettings low = Settings(kFourPosterBody, 1.0, 8);
   low.orders = {4, 6, 8};

@@ -1,7 +1,8 @@
 // Tests of correction/multi_channel_learning (G learned from the replays' steps) on the coupled
 // linear fake plants (tests/support/fake_multi_channel_plant.hpp): the 1 x 1 case is the
-// single-channel secant (trajectory_learning.hpp), steps with energy move a wrong model to the
-// plant's G, steps without energy leave the prior, bad input is refused; and in the session:
+// single-channel secant (trajectory_learning.hpp), the diagonal inverse learns each channel
+// from its own drive and response alone, steps with energy move a wrong model to the plant's G,
+// steps without energy leave the prior, bad input is refused; and in the session:
 // learning corrects a wrong model's overshoot, and a resumed session learns as the uninterrupted
 // one, to the bit.
 #include "correction/multi_channel_learning.hpp"
@@ -142,6 +143,77 @@ TEST(MultiChannelLearning, TheOneByOneLeastSquaresIsTheSingleChannelSecant) {
   }
   EXPECT_GT(compared, 1000);
   EXPECT_LT(worst, 1e-10);
+}
+
+// coupling: diagonal ignores the coupling in the learning as in the inverse (the comparison issue
+// 16 asks for: each channel corrected alone). On the 2 x 2 plant with coupling 0.6 and a model
+// 20 % wrong, three road steps on both drives at once: the learned G_ii is the 1 x 1 estimate of
+// channel i alone (its model G_ii, drive i's steps, response i's), the off-diagonal entries stay
+// the model's; with the full inverse the same pairs move the off-diagonal entries too.
+TEST(MultiChannelLearning, TheDiagonalInverseLearnsEachChannelFromItsOwnDriveAndResponse) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.6, kNoise);
+  const Eigen::MatrixXd factor = TwentyPercentWrong(2);
+  const auto model = [&](const Eigen::VectorXd& w) { return plant.Response(w, factor); };
+  const MultiChannelInverse diagonal =
+      MultiChannelInverse::Build(model, Samples(), kFs, Band(), CouplingMode::kDiagonal);
+  const MultiChannelInverse full = MultiChannelInverse::Build(model, Samples(), kFs, Band());
+  const MatrixLearningOptions options = Learning(MatrixLearningMode::kLeastSquares);
+  std::vector<MatrixSecantSums> alone(2);
+  std::vector<MultiChannelInverse> single;
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    single.push_back(MultiChannelInverse::Build(
+        [&, i](const Eigen::VectorXd& w) {
+          std::vector<Eigen::MatrixXcd> g = model(w);
+          for (Eigen::MatrixXcd& gk : g) gk = gk.block(i, i, 1, 1).eval();
+          return g;
+        },
+        Samples(), kFs, Band()));
+  }
+  MatrixSecantSums sums_diagonal;
+  MatrixSecantSums sums_full;
+  for (std::uint64_t j = 1; j <= 3; ++j) {
+    const Eigen::MatrixXd du = RoadDrives(2, 10 * j, 0.005);
+    const Eigen::MatrixXd dy = plant.Play(du, j);
+    AddMatrixSecantPair(diagonal, options, du, dy, &sums_diagonal);
+    AddMatrixSecantPair(full, options, du, dy, &sums_full);
+    for (Eigen::Index i = 0; i < 2; ++i) {
+      AddMatrixSecantPair(single[static_cast<std::size_t>(i)], options, du.col(i), dy.col(i),
+                          &alone[static_cast<std::size_t>(i)]);
+    }
+  }
+  const std::vector<Eigen::MatrixXcd> g = LearnedMatrixResponse(diagonal, options, sums_diagonal);
+  const std::vector<Eigen::MatrixXcd> g_full = LearnedMatrixResponse(full, options, sums_full);
+  const std::vector<Eigen::MatrixXcd> prior = diagonal.ModelResponse();
+  std::vector<std::vector<Eigen::MatrixXcd>> g_alone;
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    g_alone.push_back(LearnedMatrixResponse(single[static_cast<std::size_t>(i)], options,
+                                            alone[static_cast<std::size_t>(i)]));
+  }
+  const Eigen::VectorXd& band = diagonal.active_band();
+  double worst_diagonal = 0.0;
+  double worst_off = 0.0;
+  double moved_full = 0.0;
+  double moved_diagonal = 0.0;
+  for (Eigen::Index k = 0; k < band.size(); ++k) {
+    if (band[k] == 0) continue;
+    const auto b = static_cast<std::size_t>(k);
+    for (Eigen::Index i = 0; i < 2; ++i) {
+      const std::complex<double> expected = g_alone[static_cast<std::size_t>(i)][b](0, 0);
+      worst_diagonal =
+          std::max(worst_diagonal, std::abs(g[b](i, i) - expected) / std::abs(expected));
+      moved_diagonal = std::max(moved_diagonal, std::abs(g[b](i, i) - prior[b](i, i)) /
+                                                    std::abs(prior[b](i, i)));
+      const Eigen::Index j = 1 - i;
+      worst_off = std::max(worst_off, std::abs(g[b](i, j) - prior[b](i, j)) /
+                                          std::abs(prior[b](i, j)));
+      moved_full = std::max(moved_full, std::abs(g_full[b](i, j) - prior[b](i, j)) /
+                                            std::abs(prior[b](i, j)));
+    }
+  }
+  EXPECT_LT(worst_diagonal, 1e-10);  // channel i's own 1 x 1 estimate
+  EXPECT_LT(worst_off, 1e-14);       // the off-diagonal entries are the model's, untouched
+  EXPECT_GT(moved_diagonal, 0.1);    // the steps did move G_ii (the test can fail)
+  EXPECT_GT(moved_full, 0.1);        // and the full estimate moves the coupling terms
 }
 
 // The 2 x 2 plant with coupling 0.6, the model 20 % wrong in every entry; three steps of road
