@@ -253,22 +253,31 @@ TEST(MultiAxisCampaign, TwoPostRemoteBodyAccelerationsFullAgainstDiagonal) {
 // 50 Hz alone 0.180 / 0.202, 8 bins alone 0.180 / 0.205; docs/correction.md, "What of the error
 // repeats, per band"). Of seed 61's 0.21 % the transducer noise of reference and replay is
 // 0.158 %, the repeating rest 0.144 % (20-50 Hz 0.104 of it).
-// These settings are the bundled config/campaigns/two_post_displacements.yaml, read here as
-// `rigloop campaign --config` reads it, so the file a user is given is the one measured.
-MultiChannelCampaignSettings DisplacementSettings(const std::vector<std::string>& controlled,
-                                                  double tolerance_percent, int max_iterations) {
-  const std::string file = "config/campaigns/two_post_displacements.yaml";
+// A bundled settings file (config/campaigns/FILE), read as `rigloop campaign --config` reads it,
+// so the file a user is given is the one measured; its controlled channels must be `controlled`.
+MultiChannelCampaignSettings BundledSettings(const std::string& file,
+                                             const std::vector<std::string>& controlled,
+                                             double tolerance_percent, int max_iterations) {
+  const std::string path = "config/campaigns/" + file;
   MultiChannelCampaignSettings s =
-      ParseMultiChannelCampaignConfig(rigloop::testing::ReadText(rigloop::testing::SourcePath(file)),
-                                      file)
+      ParseMultiChannelCampaignConfig(rigloop::testing::ReadText(rigloop::testing::SourcePath(path)),
+                                      path)
           .settings;
   EXPECT_EQ(s.controlled, controlled);
+  s.correction.tolerance_percent = tolerance_percent;
+  s.correction.max_iterations = max_iterations;
+  return s;
+}
+
+// These settings are the bundled config/campaigns/two_post_displacements.yaml.
+MultiChannelCampaignSettings DisplacementSettings(const std::vector<std::string>& controlled,
+                                                  double tolerance_percent, int max_iterations) {
+  MultiChannelCampaignSettings s = BundledSettings("two_post_displacements.yaml", controlled,
+                                                   tolerance_percent, max_iterations);
   EXPECT_EQ(s.method, MultiChannelMethod::kFrf);
   EXPECT_DOUBLE_EQ(s.excitation.duration_s, 60.0);
   EXPECT_DOUBLE_EQ(s.excitation.band_high_hz, 50.0);
   EXPECT_EQ(s.correction.learning.smoothing_bins, 8);
-  s.correction.tolerance_percent = tolerance_percent;
-  s.correction.max_iterations = max_iterations;
   return s;
 }
 
@@ -473,17 +482,11 @@ TEST(MultiAxisCampaign, FourPosterRemoteBodyAccelerations) {
   // band's edge. Measured 1.600 % against 2.139 (seed 67: 1.507 against 1.930; the 160 Hz band
   // with x 0.3 and the identification to 150 Hz, before: 1.731 / 1.618 %; docs/correction.md,
   // "The four-poster above 100 Hz"). The 160-250 Hz error does not fall (0.67 -> 0.67 %).
-  const std::string file = "config/campaigns/four_poster_remote.yaml";
   MultiChannelCampaignSettings high_settings =
-      ParseMultiChannelCampaignConfig(rigloop::testing::ReadText(rigloop::testing::SourcePath(file)),
-                                      file)
-          .settings;
-  EXPECT_EQ(high_settings.controlled, kFourPosterBody);
+      BundledSettings("four_poster_remote.yaml", kFourPosterBody, 1.0, 8);
   EXPECT_DOUBLE_EQ(high_settings.inverse.band_high_hz, 250.0);
   EXPECT_DOUBLE_EQ(high_settings.excitation.band_high_hz, 270.0);
   EXPECT_DOUBLE_EQ(high_settings.correction.learning.step_gain_high, 0.3);
-  high_settings.correction.tolerance_percent = 1.0;
-  high_settings.correction.max_iterations = 8;
   const MultiChannelCampaignResult high =
       RunMultiChannelCampaign(rig, reference, rig.sample_rate_hz(), high_settings);
   Print("four-poster body, four_poster_remote.yaml", high, floor);
