@@ -14,6 +14,7 @@ rigloop_unity_source(correction_single_channel
   frame_learning.cpp
   measured_step.cpp
   nonlinear_model.cpp
+  change_branch.cpp
   frf.cpp
   excitation.cpp)
 rigloop_add_library(rigloop_correction

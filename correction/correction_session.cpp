@@ -26,8 +26,9 @@ namespace {
 // frame_smoothing_bins, frame_floor, the frames' learned sums and the pairs learned from outside
 // the iteration (LearnPair); /7: options.nonlinear.* and the nonlinear model's normal equations;
 // /8: band_high_hz (WidenBand); /9: options.learning.measured_step, measured_step_target,
-// measured_window_s and the measured gains.
-constexpr const char* kStateSchema = "rigloop.correction_session/9";
+// measured_window_s and the measured gains; /10: options.change.* and the change branch's
+// parameters.
+constexpr const char* kStateSchema = "rigloop.correction_session/10";
 
 void RequireValid(const CorrectionOptions& options, const core::RigLimits& limits) {
   std::string error;
@@ -155,6 +156,7 @@ bool CorrectionOptions::Validate(std::string* error) const {
   if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
   if (!learning.Validate(error)) return false;
   if (!nonlinear.Validate(error)) return false;
+  if (!change.Validate(error)) return false;
   return true;
 }
 
@@ -218,6 +220,7 @@ CorrectionSession::CorrectionSession(SessionState state,
   frames_ = DriftRule(learning, learning.frames, state_.reference_m, state_.sample_rate_hz);
   nonlinear_ = UsesNonlinearModel(state_.options, state_.reference_m, state_.sample_rate_hz);
   measured_ = DriftRule(learning, learning.measured_step, state_.reference_m, state_.sample_rate_hz);
+  change_ = DriftRule(learning, state_.options.change.use, state_.reference_m, state_.sample_rate_hz);
   measured_window_ = std::max<Eigen::Index>(
       1, static_cast<Eigen::Index>(std::llround(learning.measured_window_s * state_.sample_rate_hz)));
   if (frames_) frame_grid_ = FrameGrid::ForRecord(n, state_.sample_rate_hz, learning.frame_s);
@@ -262,6 +265,11 @@ CorrectionSession::CorrectionSession(SessionState state,
       throw std::invalid_argument(
           "correction session: the saved nonlinear model's sums do not fit options.nonlinear");
     }
+    if (state_.change_theta.size() != 0 &&
+        (!change_ || state_.change_theta.size() != ChangeBranch::Parameters(state_.options.change))) {
+      throw std::invalid_argument(
+          "correction session: the saved change branch does not fit options.change");
+    }
     Learn();
     return;
   }
@@ -294,6 +302,10 @@ void CorrectionSession::Learn() {
     nonlinear_model_ = std::make_shared<const NonlinearModel>(
         NonlinearModel::Fit(*inverse_, state_.options.nonlinear, state_.nonlinear_sums));
   }
+  // The change branch makes corrections 2 .. 1 + change.corrections (the first has no pair).
+  const int change_limit = state_.options.change.corrections;
+  change_next_ = change_ && !nonlinear_model_ && state_.change_theta.size() != 0 &&
+                 (change_limit == 0 || played <= 1 + change_limit);
   if (state_.options.learning.mode == LearningMode::kNone || state_.learned.empty()) return;
   effective_ = std::make_shared<const FrequencyDomainInverse>(inverse_->WithModelResponse(
       LearnedResponse(*inverse_, state_.options.learning, state_.learned)));
@@ -321,6 +333,14 @@ Eigen::VectorXd CorrectionSession::NextDrive(double gamma) const {
       return FilterOnGrid(next, inverse_->robustness_filter().cast<std::complex<double>>(),
                           inverse_->grid().fft_length);
     }
+  }
+  if (change_next_) {
+    // The model's inverse of the step the change branch says makes y = r (change_branch.hpp).
+    Eigen::VectorXd error =
+        ChangeBranch::Error(*inverse_, state_.options.change, state_.change_theta,
+                            state_.reference_m, state_.reference_m - state_.best_error_m);
+    ApplyCosineTaper(error, taper_samples_);
+    return inverse_->Update(state_.best_drive_m, error, gamma);
   }
   Eigen::VectorXd error = state_.best_error_m;
   ApplyCosineTaper(error, taper_samples_);
@@ -374,6 +394,7 @@ void CorrectionSession::WidenBand(double band_high_hz) {
 
 double CorrectionSession::StepGain() const {
   if (nonlinear_model_) return state_.gain * state_.options.nonlinear.step_gain;
+  if (change_next_) return state_.gain * state_.options.change.step_gain;
   const LearningOptions& learning = state_.options.learning;
   const bool learned = learning.mode != LearningMode::kNone && !state_.learned.empty();
   if (!learned) return state_.gain;
@@ -428,7 +449,8 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   // with time frames (learning.frames): their steps come from the frames' inverses, not from the
   // learned response the gains are measured against.
   const bool learned_step =
-      measured_ && !frames_ && !played.repeat && !nonlinear_model_ && state_.best_index >= 0 &&
+      measured_ && !frames_ && !played.repeat && !nonlinear_model_ && !change_next_ &&
+      state_.best_index >= 0 &&
       !state_.learned.empty() && !(origin_pair_ && state_.learned.pairs == 1 + state_.outside_pairs);
   IterationRecord record;
   record.index = played.index;
@@ -451,6 +473,17 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
   if (nonlinear_) {
     NonlinearModel::AddReplay(*inverse_, opt.nonlinear, window_, played.drive_m, response_m,
                               &state_.nonlinear_sums);
+  }
+  if (change_ && state_.best_index >= 0) {
+    // The pair against the best replay this drive was computed from, fitted only while the
+    // next correction can still be the branch's (correction number played + 1, as Learn counts).
+    const auto played_before = std::count_if(state_.history.begin(), state_.history.end(),
+                                             [](const IterationRecord& r) { return !r.repeat; });
+    if (opt.change.corrections == 0 || played_before <= opt.change.corrections) {
+      state_.change_theta = ChangeBranch::FitPair(*inverse_, opt.change, window_, played.drive_m,
+                                                  response_m, state_.best_drive_m,
+                                                  state_.reference_m - state_.best_error_m);
+    }
   }
   Eigen::VectorXd step_du, step_dy;
   if (opt.learning.mode == LearningMode::kSecant && state_.best_index >= 0) {
@@ -657,6 +690,7 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
   // The nonlinear model's residuals were taken against the old model: refitted from the next
   // replay on.
   state_.nonlinear_sums = NonlinearSums{};
+  state_.change_theta.resize(0);  // fitted against the old model too
   Learn();  // the learned sums stay: they are measurements, the new model is their prior
   if (state_.best_index < 0) return;  // u_0 stays as offered
   const double gamma = StepGain();
@@ -752,6 +786,7 @@ std::string SerializeSessionState(const SessionState& s) {
   w.Value("nonlinear.residual_square", s.nonlinear_sums.residual_square);
   w.Vector("nonlinear.gram", s.nonlinear_sums.gram.reshaped());
   w.Vector("nonlinear.moment", s.nonlinear_sums.moment);
+  w.Vector("change.theta", s.change_theta);
   w.Value("noise_floor_percent", s.noise_floor_percent);
   w.Value("streak_excess_percent", s.streak_excess_percent);
   w.Value("best_replays", s.best_replays);
@@ -872,6 +907,7 @@ SessionState DeserializeSessionState(const std::string& text) {
     r.Fail("nonlinear.gram", "does not match nonlinear.moment and nonlinear.replays");
   }
   s.nonlinear_sums.gram = gram.reshaped(p, p);
+  s.change_theta = r.Vector("change.theta");
   s.noise_floor_percent = r.Double("noise_floor_percent");
   if (!(s.noise_floor_percent >= 0)) r.Fail("noise_floor_percent", "must be >= 0");
   s.streak_excess_percent = r.Double("streak_excess_percent");

@@ -57,6 +57,7 @@
 #include "correction/error_metrics.hpp"
 #include "correction/frame_learning.hpp"
 #include "correction/inverse.hpp"
+#include "correction/change_branch.hpp"
 #include "correction/nonlinear_model.hpp"
 #include "correction/trajectory_learning.hpp"
 
@@ -103,6 +104,9 @@ struct CorrectionOptions {
   // The corrections from a nonlinear model of the rig fitted to the replays, iterated on before
   // the rig plays (nonlinear_model.hpp).
   NonlinearModelOptions nonlinear;
+  // The corrections after the first from a branch of the response fitted on the change between
+  // the last replay and the best one it was computed from (change_branch.hpp).
+  ChangeBranchOptions change;
   bool Validate(std::string* error) const;
 };
 
@@ -170,6 +174,9 @@ struct SessionState {
   // The nonlinear model's normal equations over every replay (options.nonlinear; empty unless
   // the session uses it), made with the current inverse's model (ReplaceInverse clears them).
   NonlinearSums nonlinear_sums;
+  // The change branch's parameters (options.change), fitted on the last correction's pair;
+  // empty until one was fitted, and after ReplaceInverse (they were fitted against the old model).
+  Eigen::VectorXd change_theta;
   // The replay scatter (docs/correction.md, "Stopping at the floor"):
   double noise_floor_percent = 0.0;  // given (SetNoiseFloor): the rig's or the setting's; 0: none
   // The current streak of not-better iterations: the largest e_rel - best among them.
@@ -184,7 +191,7 @@ struct SessionState {
   double best_rel_square_sum = 0.0;  // sum of e_rel^2 (percent^2) of the best drive's replays
 };
 
-// A versioned text form ("rigloop.correction_session/9"), doubles to 17 significant digits.
+// A versioned text form ("rigloop.correction_session/10"), doubles to 17 significant digits.
 std::string SerializeSessionState(const SessionState& state);
 // @throws std::invalid_argument naming the first malformed field.
 SessionState DeserializeSessionState(const std::string& text);
@@ -315,6 +322,10 @@ class CorrectionSession {
   // The corrections come from the nonlinear model (options.nonlinear.use; derived likewise).
   bool nonlinear_ = false;
   std::shared_ptr<const NonlinearModel> nonlinear_model_;  // fitted in Learn()
+  // The corrections after the first come from the change branch (options.change.use; derived),
+  // and the next one does (set in Learn()).
+  bool change_ = false;
+  bool change_next_ = false;
 };
 
 // The tiny synchronous driver for tests and in-process campaigns: plays pending drives until the

@@ -60,6 +60,16 @@ void VisitFields(Options& options, Visitor&& visit) {
   visit("nonlinear.ridge", options.nonlinear.ridge);
   visit("nonlinear.linear", options.nonlinear.linear);
   visit("nonlinear.corrections", options.nonlinear.corrections);
+  visit("change.use", options.change.use);
+  visit("change.taps_before", options.change.taps_before);
+  visit("change.taps_after", options.change.taps_after);
+  visit("change.velocity_1_m_s", options.change.velocity_1_m_s);
+  visit("change.velocity_2_m_s", options.change.velocity_2_m_s);
+  visit("change.knee_1_m_s", options.change.knee_1_m_s);
+  visit("change.knee_2_m_s", options.change.knee_2_m_s);
+  visit("change.ridge", options.change.ridge);
+  visit("change.step_gain", options.change.step_gain);
+  visit("change.corrections", options.change.corrections);
 }
 
 // The enum fields by name, one spelling for every reader: *value = the enum named `name`.
@@ -97,9 +107,9 @@ consteval int AggregateFieldCount() {
 }
 }  // namespace internal
 
-// 11 fields of CorrectionOptions + `safety`, `learning` and `nonlinear`, whose fields are listed
-// as safety.*, learning.* and nonlinear.*.
-static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 14,
+// 11 fields of CorrectionOptions + `safety`, `learning`, `nonlinear` and `change`, whose fields
+// are listed as safety.*, learning.*, nonlinear.* and change.*.
+static_assert(internal::AggregateFieldCount<CorrectionOptions>() == 15,
               "CorrectionOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<DriveSafetyOptions>() == 3,
               "DriveSafetyOptions changed: list every field in VisitFields (option_fields.hpp)");
@@ -107,5 +117,7 @@ static_assert(internal::AggregateFieldCount<LearningOptions>() == 15,
               "LearningOptions changed: list every field in VisitFields (option_fields.hpp)");
 static_assert(internal::AggregateFieldCount<NonlinearModelOptions>() == 9,
               "NonlinearModelOptions changed: list every field in VisitFields (option_fields.hpp)");
+static_assert(internal::AggregateFieldCount<ChangeBranchOptions>() == 10,
+              "ChangeBranchOptions changed: list every field in VisitFields (option_fields.hpp)");
 
 }  // namespace rigloop::correction

@@ -50,10 +50,13 @@ TEST(CampaignConfig, ReadsEveryCorrectionOptionByItsName) {
 
 TEST(CampaignConfig, UnsetCorrectionOptionsKeepTheirDefaults) {
   const CampaignSettings settings = ParseCampaignSettings("correction:\n  gain: 0.5\n", "c.yaml");
-  // The campaign's defaults: the library's, but the nonlinear model's first correction on a road.
+  // The campaign's defaults: the library's, but the nonlinear model's first correction on a road
+  // and the change branch's corrections on a sweep.
   correction::CorrectionOptions expected = CampaignSettings{}.correction;
   EXPECT_EQ(expected.nonlinear.use, correction::LearningOrigin::kSteady);
   EXPECT_EQ(expected.nonlinear.corrections, 1);
+  EXPECT_EQ(expected.change.use, correction::LearningOrigin::kDrifting);
+  EXPECT_EQ(expected.change.corrections, 0);
   expected.gain = 0.5;
   EXPECT_EQ(FieldTexts(settings.correction), FieldTexts(expected));
 }

@@ -7,6 +7,7 @@ rigloop_add_unit_test(correction_test
     correction/frame_learning_test.cpp
     correction/measured_step_test.cpp
     correction/nonlinear_model_test.cpp
+    correction/change_branch_test.cpp
     correction/safety_test.cpp
     correction/signals_test.cpp
     correction/option_fields_test.cpp

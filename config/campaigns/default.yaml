@@ -146,6 +146,21 @@ correction:
     ridge: 0.03               # the fit's ridge, relative to the normal equations' diagonal
     linear: model             # the iterations' linear part and preconditioner: model | learned
     corrections: 1            # the first this many corrections from the model, then the learning's; 0: all
+  change:                     # the corrections after the first from a branch of the measured response
+    # (smooth signs of its velocity, hinges at two knee velocities each way, max(v, 0), |v| v,
+    # linear terms, each through a FIR) fitted on the change between the last replay and
+    # the best one: none | drifting (content drift above learning.origin_drift_limit: a sweep) |
+    # steady | always (docs/correction.md, "The second step from a branch fitted on the change").
+    use: drifting
+    taps_before: 4            # FIR taps before each sample (the velocity's zero-phase filter)
+    taps_after: 64            # FIR taps after it (the closed loop's force-to-displacement response)
+    velocity_1_m_s: 0.002     # v_1 of tanh(v / v_1)
+    velocity_2_m_s: 0.02      # v_2 of tanh(v / v_2)
+    knee_1_m_s: 0.05          # k_1 of the hinges max(v - k_1, 0), max(-v - k_1, 0)
+    knee_2_m_s: 0.2           # k_2 of max(v - k_2, 0), max(-v - k_2, 0)
+    ridge: 0.03               # the fit's ridge, relative to the normal equations' diagonal
+    step_gain: 1.0            # gamma x this for a correction from the branch
+    corrections: 0            # corrections 2 .. 1 + this from the branch, then the learning's; 0: all
 
 frf:                          # H1 (Welch) of the identification run: the frf method's model and
   segment_length: 2048        # the convergence check |Q (1 - gamma L G)| < 1 of both methods

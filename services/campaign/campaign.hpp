@@ -90,15 +90,20 @@ struct CampaignSettings {
     o.q_transition_hz = 30.0;
     return o;
   }();
-  // The library's defaults but for one: on a steady reference (a road) the nonlinear model
+  // The library's defaults but for two: on a steady reference (a road) the nonlinear model
   // fitted to iteration 0 makes the first correction, the learning the later ones
   // (nonlinear.use kSteady, corrections 1), and identification.trajectory auto then saves the
   // replay around the trajectory (docs/correction.md, "One replay fewer on a road"). The frf
   // baseline and update_model run without it (kSteady only; an explicit use applies as set).
+  // On a drifting reference (a sweep) every correction after the first comes from the branch
+  // fitted on the last replay's change (change.use kDrifting, corrections 0; docs/correction.md,
+  // "The second step from a branch fitted on the change").
   correction::CorrectionOptions correction = [] {
     correction::CorrectionOptions o;
     o.nonlinear.use = correction::LearningOrigin::kSteady;
     o.nonlinear.corrections = 1;
+    o.change.use = correction::LearningOrigin::kDrifting;
+    o.change.corrections = 0;
     return o;
   }();
   correction::WelchOptions welch;        // the FRF of the identification run

@@ -163,12 +163,17 @@ class OnSweep : public ::testing::TestWithParam<Case> {};
 // 0's error lies above the noise (220-270 Hz) with one replay of an excitation there: 9 replays
 // for 6 corrections; correction.learning.measured_step drifting takes every learned correction
 // after the first with the gain per 1 s window measured from the last learned step (the record's
-// gain is then gamma, 1, not gamma x step_gain). What is reached, and asserted so that a
-// regression fails: at most one roll-back, iteration 1 within 1.6 % (measured 1.26-1.44 %; from
-// the model alone 1.65-2.45 %, which fails it on every rig), iteration 2 within 0.7 %
-// (0.48-0.62 %) and the best of 6 corrections within 1.5x the noise floor (1.22x closed, 1.31x
-// open, 1.24x without specimen; with the fixed step_gain 1.31x, 1.37x, 1.68x, which fails it
-// without specimen; without the band that follows the error 1.53x, 1.99x, 1.82x).
+// gain is then gamma, 1, not gamma x step_gain). correction.change drifting makes every
+// correction after the first from the branch fitted on the last replay's change (gain gamma x
+// change.step_gain, 1; docs/correction.md, "The second step from a branch fitted on the
+// change"). What is reached, and asserted so that a regression fails: at most one roll-back,
+// iteration 1 within 1.6 % (measured 1.26-1.44 %; from the model alone 1.65-2.45 %, which fails
+// it on every rig), iteration 2 within 0.45 % (0.333 %, 0.395 %, 0.399 %; the learned step
+// before the branch 0.48-0.62 %, which fails it on every rig), 0.2 % within 5 corrections
+// (4, 4, 5; before the branch 6 on the closed rig, never in 6 on the others) and the best of 6
+// corrections within 1.5x the noise floor (1.17x closed, 1.12x open, 1.16x without specimen;
+// before the branch 1.22x, 1.31x, 1.24x; without the band that follows the error and the
+// measured step 1.53x, 1.99x, 1.82x).
 TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   const Case& c = GetParam();
   const CampaignResult r = RunCampaign(c.rig, c.reference, DefaultSettings(Name(c)));
@@ -183,13 +188,17 @@ TEST_P(OnSweep, FallsEveryCorrectionButStaysAboveTheGoal) {
   EXPECT_EQ(r.iteration_replays.back(), r.replays);
   ASSERT_GE(r.iterations.size(), 3u);
   EXPECT_LE(r.iterations[1].metrics.rel_rms_error_percent, 1.6);
-  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.7);
+  EXPECT_LE(r.iterations[2].metrics.rel_rms_error_percent, 0.45);
+  const int to = CorrectionsTo(r, 0.2);
+  EXPECT_GE(to, 1);
+  EXPECT_LE(to, 5);
   ASSERT_GT(r.noise_floor_percent, 0.0);
   EXPECT_LE(r.final_rel_rms_error_percent, 1.5 * r.noise_floor_percent);
-  // The second correction is the first learned one (step_gain), the third takes measured gains.
-  EXPECT_NEAR(r.iterations[2].gain, 0.7, 1e-12);
+  // The second correction is the change branch's (gamma x change.step_gain, 1; a learned step's
+  // would be gamma x learning.step_gain, 0.7), and so is the third unless a roll-back reduced
+  // gamma (at most one is allowed below).
+  EXPECT_NEAR(r.iterations[2].gain, 1.0, 1e-12);
   ASSERT_GE(r.iterations.size(), 4u);
-  // gamma 1 unless a roll-back before it reduced it (at most one is allowed below).
   if (!r.iterations[2].rolled_back) {
     EXPECT_NEAR(r.iterations[3].gain, 1.0, 1e-12);
   }

@@ -242,6 +242,22 @@ TEST_F(CampaignResume, TheNonlinearModelResumesBitForBit) {
   std::filesystem::remove_all(root);
 }
 
+// The change branch (correction.change: always, so that the road takes it, every correction
+// after the first from it): stopped after iterations 0 and 2, the saved state holds the branch
+// fitted on the last pair (none yet after iteration 0), and the resumed campaign's corrections
+// are the uninterrupted one's.
+TEST_F(CampaignResume, TheChangeBranchResumesBitForBit) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_change");
+  settings_.correction.change.use = correction::LearningOrigin::kAlways;
+  settings_.correction.change.corrections = 0;
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  const std::string state = ReadText(root + "/whole/session_state.txt");
+  EXPECT_EQ(state.find("change.theta 0\n"), std::string::npos) << "no branch was fitted";
+  ExpectResumesEqual(root, uninterrupted);
+  std::filesystem::remove_all(root);
+}
+
 // A campaign started with a given model (--model) has no identification.csv: it resumes with
 // its model.json, and its replays (iteration 0 is replay 0) go on with the same noise streams.
 TEST_F(CampaignResume, ACampaignWithAGivenModelResumesBitForBitToo) {

@@ -53,6 +53,16 @@ inline correction::CorrectionOptions NonDefaultCorrectionOptions() {
   o.nonlinear.ridge = 1e-4;
   o.nonlinear.linear = correction::NonlinearLinearPart::kLearned;
   o.nonlinear.corrections = 2;
+  o.change.use = correction::LearningOrigin::kSteady;
+  o.change.taps_before = 2;
+  o.change.taps_after = 16;
+  o.change.velocity_1_m_s = 0.003;
+  o.change.velocity_2_m_s = 0.03;
+  o.change.knee_1_m_s = 0.07;
+  o.change.knee_2_m_s = 0.3;
+  o.change.ridge = 0.1;
+  o.change.step_gain = 0.8;
+  o.change.corrections = 3;
   return o;
 }
 
