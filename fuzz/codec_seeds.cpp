@@ -232,6 +232,8 @@ int main(int argc, char** argv) {
   state.band_high_hz = 300.0;
   // The measured gains of the next learned step (rigloop.correction_session/9).
   state.measured_gains = Eigen::VectorXd::Constant(2, 0.6);
+  // The change branch's parameters (rigloop.correction_session/10).
+  state.change_theta = Eigen::Vector2d(1e-6, -2e-6);
   const std::string text = correction::SerializeSessionState(state);
   Write(root / "session_state_fuzz", "state",
         std::vector<std::uint8_t>(text.begin(), text.end()));

@@ -14,6 +14,7 @@
 #include "correction/correction_session.hpp"
 #include "correction/drive_safety.hpp"
 #include "correction/spectral.hpp"
+#include "tests/correction/band_noise.hpp"
 #include "tests/correction/fake_plant.hpp"
 
 namespace rigloop::correction {
@@ -25,17 +26,9 @@ using testing::MakeLoopPlant;
 constexpr double kFs = 512.0;
 constexpr Eigen::Index kN = 8 * 512;
 
-// Seeded noise band-limited to 0-`high_hz` Hz at `rms_m`, tapered like a drive (0.5 s).
 Eigen::VectorXd BandNoise(std::uint64_t seed, double high_hz, double rms_m,
                           const FrequencyDomainInverse& inv) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::VectorXd x(kN);
-  for (Eigen::Index i = 0; i < kN; ++i) x[i] = normal(rng);
-  const Eigen::VectorXd mask = CosineBandMask(inv.grid().FrequenciesHz(kFs), 0.0, high_hz, 5.0);
-  x = FilterOnGrid(x, mask.cast<std::complex<double>>(), inv.grid().fft_length);
-  ApplyCosineTaper(x, TaperSamples(0.5, kFs));
-  return x * (rms_m / std::sqrt(x.squaredNorm() / static_cast<double>(kN)));
+  return testing::BandNoise(seed, high_hz, rms_m, inv, kFs);
 }
 
 // A friction-like plant of the model's form: y = G u + N(u) with a sign-like term of the linear

@@ -23,9 +23,9 @@ TEST(OptionFields, EveryFieldHasOneDistinctName) {
   for (const auto& [name, text] : fields) {
     EXPECT_TRUE(names.insert(name).second) << "listed twice: " << name;
   }
-  // The 11 scalar fields, the 3 of safety, the 15 of learning and the 9 of nonlinear (the
-  // static_asserts count the struct members).
-  EXPECT_EQ(fields.size(), 38u);
+  // The 11 scalar fields, the 3 of safety, the 15 of learning, the 9 of nonlinear and the 10 of
+  // change (the static_asserts count the struct members).
+  EXPECT_EQ(fields.size(), 48u);
 }
 
 // The sample below is what the other tests rely on: a field left at its default would pass a
