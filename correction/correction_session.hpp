@@ -20,6 +20,9 @@
 // correction after the first weights T(e_b) per time window by g_w = clamp(target / rho_w,
 // 0.25, 1), rho_w how the rig answered the last learned step against the learned response's
 // prediction in that window, and gamma_k is then not multiplied by learning.step_gain.
+// With options.change.use (on a drifting reference in a campaign, change_branch.hpp) the
+// corrections after the first are u_{k+1} = Q[u_b + gamma_k L T((r - y_b) - (N(r) - N(y_b)))],
+// N a branch of the measured response fitted on the last replay's change against its best.
 // Decisions after the response to iteration k (e_rel over the evaluation window):
 //   better than the best  -> accepted; converged if e_rel <= tolerance; stalled if the relative
 //                            improvement is below stall_threshold; max_iterations if k reached it;
