@@ -174,8 +174,13 @@ int Report(CampaignOutcome outcome, double error_percent, int replays, const std
   if (const std::string floor = NoiseFloorLine(summary_json); !floor.empty()) {
     std::cout << floor << "\n";
   }
-  std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
-            << "summary:    " << dir << "/summary.json\n";
+  // Only the files there are: a campaign stopped before its first replay has no drive_final,
+  // and one stopped before the summary was written (or an attached one whose corrector writes
+  // on another host) has none here either.
+  if (fs::exists(dir + "/drive_final.csv")) {
+    std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n";
+  }
+  if (fs::exists(dir + "/summary.json")) std::cout << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
   // Stopped by a signal: the directory holds every finished iteration and can be resumed.
   if (StopRequested()) return ExitCode(CampaignOutcome::kStopped);

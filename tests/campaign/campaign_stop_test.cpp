@@ -116,6 +116,11 @@ TEST(CampaignStop, ASignalDuringALongFitStopsTheCampaign) {
   EXPECT_NE(summary.find("while arx:600,600,1 was fitted"), std::string::npos) << summary;
   EXPECT_TRUE(std::filesystem::exists(out + "/identification.csv"));
   EXPECT_FALSE(std::filesystem::exists(out + "/session_state.txt"));
+  // No drive was corrected: the result lines name summary.json only, the files there are.
+  EXPECT_FALSE(std::filesystem::exists(out + "/drive_final.csv"));
+  EXPECT_EQ(campaign.Stdout().find("drive_final"), std::string::npos) << campaign.Stdout();
+  EXPECT_NE(campaign.Stdout().find("summary:    " + out + "/summary.json"), std::string::npos)
+      << campaign.Stdout();
 }
 
 // A candidate far too large for the run is refused before any replay: the estimators' own bound
