@@ -218,8 +218,36 @@ TEST(SimulateCli, ADriveAtAnotherRateIsRefusedUnlessResampled) {
     }
     EXPECT_EQ(rows, 2049) << rate;  // 2 s at 1024 Hz and the end sample
     EXPECT_NEAR(peak, 0.005, 0.5e-3) << rate << " Hz: the rig followed the resampled sine";
-    EXPECT_EQ(played.err.find("END STOP"), std::string::npos) << played.err;
+    EXPECT_EQ(played.out.find("END STOP"), std::string::npos) << played.out;
+    EXPECT_NE(played.err.find("resampled from"), std::string::npos) << played.err;
   }
+}
+
+// The result line is a result: on stdout, whatever --log-level says (it went to stderr, where
+// logs go, and `--log-level error` did not silence it); the resampling note is a log line.
+TEST(SimulateCli, TheResultLineIsOnStdoutAndLogsFollowTheLogLevel) {
+  const std::string dir = TempDir("simulate_streams");
+  const std::string drive = Write(dir, "drive.csv", SineCsv(true, 512));
+  const std::string out = dir + "/out.csv";
+  const ProcessResult r = RunProcess(
+      {RigloopExecutable(), "--log-level", "error", "simulate", "--rig",
+       SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--drive", drive, "--out", out},
+      std::chrono::seconds(60));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.out.rfind("simulate: ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find(" -> " + out + "\n"), std::string::npos) << r.out;
+
+  std::vector<double> x(129);  // 2 s at 64 Hz, resampled: the note is a log, silenced here
+  const std::string slow = Write(dir, "slow.csv", ColumnCsv(x, 64.0));
+  const ProcessResult quiet = RunProcess(
+      {RigloopExecutable(), "--log-level", "error", "simulate", "--rig",
+       SourcePath("config/rigs/msp25_bypass_closed.yaml"), "--drive", slow, "--resample", "--out",
+       dir + "/slow_out.csv"},
+      std::chrono::seconds(60));
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err, "");
+  EXPECT_EQ(quiet.out.rfind("simulate: ", 0), 0u) << quiet.out;
 }
 
 // Issue "Reliability", deliver 2: a long command stops on SIGINT within a second or two. simulate

@@ -16,6 +16,8 @@
 // "rear.drive"; RPC III: those channel names, lengths converted to m), every one required, and
 // writes t, the drives and every response channel by its name (RPC III: m as mm). --resample,
 // --rate, --units, --seed as for the MSP25.
+// The result line ("simulate: RIG, N samples[, END STOP HIT] -> OUT") goes to stdout, as every
+// command's results do; a resampling note is a log line on stderr (--log-level).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -28,6 +30,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
 
 #include "core/drive_check.hpp"
 #include "core/resample.hpp"
@@ -38,6 +41,7 @@
 #include "services/config/rig_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/logging.hpp"
 #include "services/io/csv.hpp"
 #include "services/io/g12_text.hpp"
 #include "services/io/output_path.hpp"
@@ -267,8 +271,8 @@ int RunSimulateRoad(const SimulateOptions& o) {
                                 (rate_refused ? " (or give --resample)" : ""));
   }
   if (resampled) {
-    std::cerr << "simulate: drives resampled from " << file.sample_rate_hz << " Hz to " << rate
-              << " Hz (" << drives.rows() << " samples)\n";
+    Logger("simulate")->info("drives resampled from {} Hz to {} Hz ({} samples)",
+                             file.sample_rate_hz, rate, drives.rows());
   }
   io::TimeHistory out;
   out.sample_rate_hz = rate;
@@ -292,7 +296,7 @@ int RunSimulateRoad(const SimulateOptions& o) {
   io::TimeHistoryWriteOptions write;
   write.format = rpc3_out ? io::TimeHistoryFormat::kRpc3 : io::TimeHistoryFormat::kCsv;
   io::WriteTimeHistory(o.out, out, write);
-  std::cerr << "simulate: " << config.rig_id << ", " << drives.rows() << " samples x "
+  std::cout << "simulate: " << config.rig_id << ", " << drives.rows() << " samples x "
             << drives.cols() << " drive channels"
             << (response.stroke_limit_hit ? ", END STOP HIT" : "")
             << (response.valve_saturated ? ", VALVE SATURATED" : "") << " -> " << o.out << "\n";
@@ -322,8 +326,8 @@ int RunSimulate(const SimulateOptions& o) {
     throw std::invalid_argument(o.drive + ": " + e.what());
   }
   if (played.resampled) {
-    std::cerr << "simulate: drive resampled from " << drive.sample_rate_hz << " Hz to "
-              << played.sample_rate_hz << " Hz (" << played.drive_m.size() << " samples)\n";
+    Logger("simulate")->info("drive resampled from {} Hz to {} Hz ({} samples)",
+                             drive.sample_rate_hz, played.sample_rate_hz, played.drive_m.size());
   }
   const rig_sim::Msp25Trace& trace = played.trace;
   drive.drive = played.drive_m;
@@ -376,7 +380,7 @@ int RunSimulate(const SimulateOptions& o) {
       }
     });
   }
-  std::cerr << "simulate: " << config.rig_id << ", " << drive.drive.size() << " samples"
+  std::cout << "simulate: " << config.rig_id << ", " << drive.drive.size() << " samples"
             << (trace.response.stroke_limit_hit ? ", END STOP HIT" : "")
             << (trace.response.valve_saturated ? ", VALVE SATURATED" : "") << " -> " << o.out
             << "\n";
