@@ -57,7 +57,10 @@ std::string LockHolder(const std::string& campaign_id) {
 CampaignDirectoryLock::CampaignDirectoryLock(const std::string& dir, const std::string& holder,
                                              const std::string& file) {
   const std::string path = dir + "/" + file;
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  path_ = path;
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  created_ = fd_ >= 0;
+  if (fd_ < 0 && errno == EEXIST) fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
   if (fd_ < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     const int error = errno;
@@ -74,6 +77,16 @@ CampaignDirectoryLock::CampaignDirectoryLock(const std::string& dir, const std::
   if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, text.data(), text.size(), 0) < 0) {
     // The lock holds without the note; only the message of a refused writer is poorer.
   }
+}
+
+void CampaignDirectoryLock::Discard() {
+  if (fd_ < 0) return;
+  // Unlinked while still held: a process that opened the file meanwhile finds it locked and
+  // gives up (LOCK_NB), and the next one makes a new file.
+  if (created_) ::unlink(path_.c_str());
+  ::flock(fd_, LOCK_UN);
+  ::close(fd_);
+  fd_ = -1;
 }
 
 CampaignDirectoryLock::~CampaignDirectoryLock() {
@@ -106,6 +119,7 @@ std::unique_ptr<CampaignDirectoryLock> LockForFrontEnd(const std::string& dir,
   // Checked once the front end's lock is held: from then on only this front end's own corrector
   // takes DIR/.lock.
   if (const std::string writer = CampaignDirectoryLock::Holder(dir); !writer.empty()) {
+    lock->Discard();  // refused: no lock file of ours left behind
     throw DirectoryInUse("campaign directory " + dir + " is being written by " + writer);
   }
   return lock;

@@ -59,7 +59,13 @@ class CampaignDirectoryLock {
   // Who holds the lock DIR/file now, or "" if no one does.
   static std::string Holder(const std::string& dir, const std::string& file = ".lock");
 
+  // Releases the lock now, and removes its file first if this lock made it: what a refused
+  // campaign calls, so that it leaves nothing the user did not have. Idempotent.
+  void Discard();
+
  private:
+  std::string path_;
+  bool created_ = false;  // DIR/file did not exist before this lock
   int fd_ = -1;
 };
 
@@ -73,7 +79,8 @@ inline constexpr const char* kFrontEndLockFile = ".front_end.lock";
 // reference.csv), held until the returned lock is destroyed, at the command's end: a second
 // campaign pointed at DIR meanwhile is refused before it writes a file, whether DIR's writer is
 // this front end or its corrector. Also refused while DIR/.lock is held (a corrector still
-// writing DIR: one left running by a killed --attach front end). DIR must exist.
+// writing DIR: one left running by a killed --attach front end); the lock file it made for that
+// is removed again. DIR must exist.
 // @throws DirectoryInUse naming the holder.
 std::unique_ptr<CampaignDirectoryLock> LockForFrontEnd(const std::string& dir,
                                                        const std::string& holder);

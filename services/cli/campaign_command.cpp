@@ -354,11 +354,9 @@ int RunCampaign(CampaignCliOptions options) {
   // Unique on the domain, readable in logs: the directory's name plus when and by whom.
   settings.campaign_id = fs::path(dir).filename().string() + "-" +
                          std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
-  io::MakeOutputDirectory("--out", dir);
   // Held to the end, taken before anything is written to DIR: a campaign running there (this
   // front end's or its corrector's) is never touched by this one (in every mode).
-  const std::unique_ptr<CampaignDirectoryLock> front_end =
-      LockOrRefuse(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
+  FrontEndDirectory front_end(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
   const bool recorded = fs::exists(dir + "/session_state.txt");
   if (options.resume_dir.empty() && recorded) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
@@ -390,6 +388,7 @@ int RunCampaign(CampaignCliOptions options) {
             IdentificationMemoryBytes(settings, rig_config.rates.output_hz) / 1e6);
 
   if (options.mode == "in-process") {
+    front_end.Keep();
     rig_sim::Msp25Rig rig(rig_config);
     PlantRigPort rig_port(rig, "msp25-sim");
     LocalIdentifier identifier(StopRequestFlag());
@@ -430,7 +429,11 @@ int RunCampaign(CampaignCliOptions options) {
     graph.security_dir = fs::absolute(security_dir).lexically_normal().string();
     graph.identity = options.dds.EffectiveIdentity();
   }
+  // Nodes started here log in DIR/logs: kept from now on. Attached, nothing but this command's
+  // own files is in DIR until the corrector has taken the request.
+  if (!options.attach) front_end.Keep();
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
+  front_end.Keep();
   WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,
                 static_cast<int>(status.replays), dir, status.message, status.summary_json);
@@ -447,6 +450,31 @@ std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
                                 (resuming ? ": resume it once that campaign has ended"
                                           : ": wait for it to end, or choose another --out"));
   }
+}
+
+FrontEndDirectory::FrontEndDirectory(const std::string& dir, const std::string& holder,
+                                     bool resuming)
+    : dir_(dir), made_(!fs::exists(dir)) {
+  io::MakeOutputDirectory("--out", dir);
+  try {
+    lock_ = LockOrRefuse(dir, holder, resuming);
+  } catch (...) {
+    if (made_) fs::remove_all(dir);  // empty but for a lock file of ours
+    throw;
+  }
+}
+
+FrontEndDirectory::~FrontEndDirectory() {
+  if (!kept_) Refuse();
+}
+
+void FrontEndDirectory::Refuse() {
+  if (!lock_) return;
+  lock_->Discard();
+  lock_.reset();
+  // Everything in a DIR this command made was written by it, under its lock.
+  std::error_code ignored;
+  if (made_) fs::remove_all(dir_, ignored);
 }
 
 void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {

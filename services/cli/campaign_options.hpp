@@ -46,6 +46,33 @@ struct CampaignCliOptions {
 std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
                                                     const std::string& holder, bool resuming);
 
+// The campaign directory of a front end: made (io::MakeOutputDirectory) and locked (LockOrRefuse)
+// before anything is written there, and what the command made removed again when the campaign
+// is refused, so that a refusal leaves nothing the user did not have: DIR itself when this
+// command made it, else the front end's lock file when it was not there before (a refused
+// campaign left an empty DIR/.front_end.lock). Refused is what happens unless Keep() was called
+// first: an exception before the campaign began, or Refuse().
+class FrontEndDirectory {
+ public:
+  // @throws std::invalid_argument from MakeOutputDirectory or LockOrRefuse (nothing made stays).
+  FrontEndDirectory(const std::string& dir, const std::string& holder, bool resuming);
+  ~FrontEndDirectory();
+  FrontEndDirectory(const FrontEndDirectory&) = delete;
+  FrontEndDirectory& operator=(const FrontEndDirectory&) = delete;
+
+  // The campaign has begun (something may be played): DIR stays whatever happens now.
+  void Keep() { kept_ = true; }
+  // Refused after all (an attached corrector refused the request's input): removes what this
+  // command made and releases the lock, Keep() or not.
+  void Refuse();
+
+ private:
+  std::string dir_;
+  bool made_ = false;  // DIR did not exist before this command
+  bool kept_ = false;
+  std::unique_ptr<CampaignDirectoryLock> lock_;
+};
+
 // `rigloop campaign` on a road simulator (a rig YAML with model: two_post_halfcar or
 // four_poster): the multi-channel campaign, in process, with its rig node as a process
 // (--mode processes) or in a running corrector node (--mode processes --attach).

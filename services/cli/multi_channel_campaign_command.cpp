@@ -141,7 +141,8 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
                 const std::string& rig_id, const std::string& settings_yaml,
                 const std::vector<std::string>& controlled,
                 const std::vector<std::string>& controlled_units,
-                const MultiChannelReference& reference, const std::string& dir, Log& log) {
+                const MultiChannelReference& reference, const std::string& dir,
+                FrontEndDirectory& front_end, Log& log) {
   GraphCampaignOptions graph;
   graph.campaign_id = fs::path(dir).filename().string() + "-" +
                       std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
@@ -176,6 +177,7 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
            "corrector's host",
            graph.campaign_id, rig_id, dir);
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, Logger("graph"));
+  front_end.Keep();
   if (fs::exists(dir + "/history.csv")) WriteReport(dir, log);  // the corrector's, shared
   std::cout << "campaign " << ToString(status.outcome) << ": final worst e_rel "
             << status.rel_rms_error_percent << " % after " << status.replays << " replays\n";
@@ -335,14 +337,12 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   const std::string dir = fs::absolute(options.out_dir.empty() ? DefaultOutDir() : options.out_dir)
                               .lexically_normal()
                               .string();
-  io::MakeOutputDirectory("--out", dir);
   // Held to the end, taken before anything is written to DIR: a campaign running there is never
   // touched by this one (the front end writes DIR itself, in both modes).
   const std::string campaign_id = fs::path(dir).filename().string() + "-" +
                                   std::to_string(std::time(nullptr)) + "-" +
                                   std::to_string(::getpid());
-  const std::unique_ptr<CampaignDirectoryLock> front_end =
-      LockOrRefuse(dir, LockHolder(campaign_id), resuming);
+  FrontEndDirectory front_end(dir, LockHolder(campaign_id), resuming);
   if (!resuming &&
       (fs::exists(dir + "/identification.csv") || fs::exists(dir + "/model.json") ||
        fs::exists(dir + "/session_state.txt") || fs::exists(dir + "/summary.json"))) {
@@ -357,8 +357,9 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   }
   if (options.attach) {
     return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
-                       controlled_units, reference, dir, *log);
+                       controlled_units, reference, dir, front_end, *log);
   }
+  front_end.Keep();
   MultiChannelSummaryContext context = MakeSummaryContext(
       rig_config.rig_id, plant, rig.response_channels(), settings, reference.values);
   context.model_given = given != nullptr;

@@ -147,5 +147,57 @@ TEST(BusyCampaignDirectory, EveryPathIsRefusedBeforeItWritesAFile) {
   fs::remove_all(tmp);
 }
 
+// A refused campaign leaves nothing the user did not have (it left an empty .front_end.lock
+// behind): refused for a directory that holds an earlier campaign, and for one whose writer's
+// lock (DIR/.lock) is held, each path leaves the directory's files as they were and no lock
+// file of its own. A directory the refused command made itself would be removed again; those
+// refusals come from an attached corrector (multi_channel_corrector_test).
+TEST(BusyCampaignDirectory, ARefusedCampaignLeavesNoLockFileBehind) {
+  const std::string tmp = rigloop::testing::TempDir("refused_directory");
+  const std::string single = tmp + "/single";
+  fs::create_directories(single);
+  WriteText(single + "/session_state.txt", "an earlier campaign's session\n");
+  const std::string busy = tmp + "/busy";
+  fs::create_directories(busy);
+  const std::string two_post = SourcePath("config/rigs/two_post_halfcar.yaml");
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(two_post));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = {"front.displacement", "rear.displacement"};
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(h.names);
+  const std::string reference = tmp + "/two_post_reference.csv";
+  io::WriteTimeHistory(reference, h, io::TimeHistoryWriteOptions{});
+  struct Refused {
+    std::string what;
+    std::vector<std::string> args;
+    std::string dir;
+    std::string expected;
+  };
+  const std::vector<Refused> cases = {
+      {"single-channel over an earlier campaign",
+       {"--mode", "in-process", "--max-iterations", "0", "--out", single}, single,
+       "holds an earlier campaign"},
+      {"multi-channel over an earlier campaign",
+       {"--rig", two_post, "--reference", reference, "--out", single}, single,
+       "holds an earlier campaign"},
+      {"single-channel, its writer's lock held",
+       {"--mode", "in-process", "--max-iterations", "0", "--out", busy}, busy,
+       "is being written by campaign the-corrector"},
+  };
+  CampaignDirectoryLock writer(busy, LockHolder("the-corrector"));
+  for (const Refused& c : cases) {
+    const std::map<std::string, std::string> before = Contents(c.dir);
+    std::vector<std::string> argv = {RigloopExecutable(), "campaign"};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    const auto run = rigloop::testing::RunProcess(argv, std::chrono::seconds(300));
+    EXPECT_EQ(run.exit_code, 2) << c.what << ":\n" << run.err;
+    EXPECT_NE(run.err.find(c.expected), std::string::npos) << c.what << ":\n" << run.err;
+    EXPECT_EQ(Changes(before, Contents(c.dir)), "") << c.what;
+    EXPECT_FALSE(fs::exists(c.dir + "/" + kFrontEndLockFile)) << c.what;
+  }
+  fs::remove_all(tmp);
+}
+
 }  // namespace
 }  // namespace rigloop::services
