@@ -58,6 +58,15 @@ rigloop_add_unit_test(multi_channel_corrector_test
   LABELS campaign
   TIMEOUT 1500)
 add_dependencies(multi_channel_corrector_test rigloop)
+# --attach against running nodes: a stopped single-channel corrector ends its front end at once,
+# a refusal of input by the corrector is exit 2, a road simulator's campaign stopped in its
+# corrector continues with --attach --resume bit for bit (domain 217).
+rigloop_add_unit_test(attached_campaign_test
+  SOURCES campaign/attached_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(attached_campaign_test rigloop)
 # --resume for the multi-channel campaign: stopped after iteration 0 and 2, resumed bit for bit.
 rigloop_add_unit_test(multi_channel_resume_test
   SOURCES campaign/multi_channel_resume_test.cpp

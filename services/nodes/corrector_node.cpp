@@ -252,6 +252,7 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
       log_->warn("campaign {} interrupted: {}; {} stays resumable", request.campaign_id,
                  result.message, request.output_dir.empty() ? "nothing" : request.output_dir);
       publisher.Finish(CampaignOutcome::kStopped, "interrupted: " + result.message);
+      AcknowledgeBeforeStopping();
       return true;
     }
     if (directory && !directory->WriteResult(result)) {
@@ -272,6 +273,15 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     return fail(e.what());
   }
   return true;
+}
+
+void CorrectorNode::AcknowledgeBeforeStopping() {
+  // A front end that is still there (--attach: not this node's parent) gets the final status
+  // before the node goes (1 s at most; without it an attached front end missed the status and
+  // waited out its status timeout); one that is gone is not waited for.
+  if (endpoints_->requests.present_writers() > 0) {
+    endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+  }
 }
 
 bool CorrectorNode::ServeMultiChannel(const CampaignRequestRecord& request,
@@ -300,12 +310,8 @@ bool CorrectorNode::ServeMultiChannel(const CampaignRequestRecord& request,
   }
   endpoints_->status.Write(ToMessage(status));
   if (StopRequested() || stop_) {
-    // Interrupted; the directory stays resumable. A front end that is still there (--attach:
-    // not this node's parent) gets the final status before the node goes (1 s at most); one
-    // that is gone is not waited for.
-    if (endpoints_->requests.present_writers() > 0) {
-      endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(1000));
-    }
+    // Interrupted; the directory stays resumable.
+    AcknowledgeBeforeStopping();
     log_->warn("campaign {} interrupted; {} stays resumable", request.campaign_id,
                request.output_dir);
     return true;

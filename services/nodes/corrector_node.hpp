@@ -52,6 +52,9 @@ class CorrectorNode {
  private:
   // A request of the multi-channel settings schema (services/nodes/multi_channel_corrector).
   bool ServeMultiChannel(const CampaignRequestRecord& request, const CampaignStatusRecord& base);
+  // After a stop's final status: waits up to 1 s for its acknowledgement while a front end's
+  // request writer is there.
+  void AcknowledgeBeforeStopping();
 
   struct Endpoints;
   std::unique_ptr<Endpoints> endpoints_;
