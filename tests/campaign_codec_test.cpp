@@ -165,6 +165,14 @@ void WriteOlderRequest(const msg::CampaignRequest& m, eprosima::fastcdr::Cdr& cd
       << m.checksum() << m.config_yaml() << m.output_dir() << m.resume() << m.model_json();
 }
 
+// The fields of CampaignStatus before the channels, as the oldest peer writes them.
+void WriteOlderStatus(const msg::CampaignStatus& m, eprosima::fastcdr::Cdr& cdr) {
+  cdr << m.rig_id() << m.campaign_id() << static_cast<std::uint32_t>(m.phase()) << m.finished()
+      << static_cast<std::uint32_t>(m.outcome()) << m.iteration() << m.rel_rms_error_percent()
+      << m.peak_error() << m.drive_peak() << m.clipped() << m.rolled_back() << m.rollbacks()
+      << m.replays() << m.model_spec() << m.message() << m.summary_json();
+}
+
 TEST(CampaignCodec, AnOlderPeersRequestIsReadAsSingleChannelAndANewerOneStartsWithIt) {
   CampaignRequestRecord sent;
   sent.rig_id = "msp25";
@@ -241,13 +249,7 @@ TEST(CampaignCodec, AnOlderPeersStatusIsReadAsSingleChannel) {
   const msg::CampaignStatus m = ToMessage(sent);
   eprosima::fastrtps::rtps::SerializedPayload_t older;
   OlderPayload(
-      [&m](eprosima::fastcdr::Cdr& cdr) {
-        cdr << m.rig_id() << m.campaign_id() << static_cast<std::uint32_t>(m.phase())
-            << m.finished() << static_cast<std::uint32_t>(m.outcome()) << m.iteration()
-            << m.rel_rms_error_percent() << m.peak_error() << m.drive_peak() << m.clipped()
-            << m.rolled_back() << m.rollbacks() << m.replays() << m.model_spec() << m.message()
-            << m.summary_json();
-      },
+      [&m](eprosima::fastcdr::Cdr& cdr) { WriteOlderStatus(m, cdr); },
       &older);
   dds::CheckedType<msg::CampaignStatusPubSub> type;
   msg::CampaignStatus received;
@@ -259,6 +261,52 @@ TEST(CampaignCodec, AnOlderPeersStatusIsReadAsSingleChannel) {
   EXPECT_EQ(got.replays, 5u);
   EXPECT_EQ(got.summary_json, "{}\n");
   EXPECT_TRUE(got.channels.empty());
+}
+
+// input_refused (appended after the channels): a corrector's refusal of the request's input
+// comes back as sent; the multi-channel layout written before it (a peer of the previous
+// build) is still read, with its channels and input_refused false (a failure, as that peer
+// meant); set on anything but a failed campaign's end it is rejected.
+TEST(CampaignCodec, ARefusalOfInputIsCarriedAndTheLayoutBeforeItIsStillRead) {
+  CampaignStatusRecord sent;
+  sent.rig_id = "two-post";
+  sent.campaign_id = "refused-1";
+  sent.finished = true;
+  sent.outcome = CampaignOutcome::kFailed;
+  sent.message = "reference.csv: the reference exceeds the stroke";
+  sent.input_refused = true;
+  const CampaignStatusRecord got = ThroughCdr(sent);
+  EXPECT_TRUE(got.input_refused);
+  EXPECT_EQ(got.message, sent.message);
+  sent.outcome = CampaignOutcome::kStopped;
+  EXPECT_THROW((void)FromMessage(ToMessage(sent)), MessageRejected);
+
+  CampaignStatusRecord multi;
+  multi.rig_id = "two-post";
+  multi.campaign_id = "mc-old";
+  multi.phase = CampaignPhase::kIterating;
+  multi.iteration = 2;
+  multi.channels = {"front.displacement", "rear.displacement"};
+  multi.channel_rel_rms_error_percent = {0.5, 0.25};
+  const msg::CampaignStatus m = ToMessage(multi);
+  eprosima::fastrtps::rtps::SerializedPayload_t older;
+  OlderPayload(
+      [&m](eprosima::fastcdr::Cdr& cdr) {
+        WriteOlderStatus(m, cdr);
+        cdr << m.channels() << m.channel_rel_rms_error_percent();
+      },
+      &older);
+  dds::CheckedType<msg::CampaignStatusPubSub> type;
+  msg::CampaignStatus received;
+  ASSERT_TRUE(type.deserialize(&older, &received));
+  const CampaignStatusRecord read = FromMessage(received);
+  EXPECT_EQ(read.iteration, 2u);
+  EXPECT_EQ(read.channels, multi.channels);
+  EXPECT_EQ(read.channel_rel_rms_error_percent, multi.channel_rel_rms_error_percent);
+  EXPECT_FALSE(read.input_refused);
+  // Cut inside the channels, it is no layout at all: dropped.
+  older.length -= 5;
+  EXPECT_FALSE(type.deserialize(&older, &received));
 }
 
 }  // namespace

@@ -433,6 +433,9 @@ int RunCampaign(CampaignCliOptions options) {
   // own files is in DIR until the corrector has taken the request.
   if (!options.attach) front_end.Keep();
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
+  // The corrector refused the request's input before anything was played: bad input, its one
+  // line, exit 2, and DIR as it was before this command (FrontEndDirectory).
+  if (status.finished && status.input_refused) throw std::invalid_argument(status.message);
   front_end.Keep();
   WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,

@@ -177,6 +177,9 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
            "corrector's host",
            graph.campaign_id, rig_id, dir);
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, Logger("graph"));
+  // The corrector refused the request's input before anything was played: bad input, its one
+  // line, exit 2, and DIR as it was before this command (FrontEndDirectory).
+  if (status.finished && status.input_refused) throw std::invalid_argument(status.message);
   front_end.Keep();
   if (fs::exists(dir + "/history.csv")) WriteReport(dir, log);  // the corrector's, shared
   std::cout << "campaign " << ToString(status.outcome) << ": final worst e_rel "

@@ -200,6 +200,7 @@ msg::CampaignStatus ToMessage(const CampaignStatusRecord& record) {
   message.summary_json(record.summary_json);
   message.channels(record.channels);
   message.channel_rel_rms_error_percent(record.channel_rel_rms_error_percent);
+  message.input_refused(record.input_refused);
   return message;
 }
 
@@ -223,6 +224,11 @@ CampaignStatusRecord FromMessage(const msg::CampaignStatus& message) {
   record.summary_json = message.summary_json();
   record.channels = message.channels();
   record.channel_rel_rms_error_percent = message.channel_rel_rms_error_percent();
+  record.input_refused = message.input_refused();
+  if (record.input_refused && !(record.finished && record.outcome == CampaignOutcome::kFailed)) {
+    throw MessageRejected("campaign status " + message.campaign_id() +
+                          ": input_refused on a status that is not a failed campaign's end");
+  }
   if (record.channels.size() != record.channel_rel_rms_error_percent.size()) {
     throw MessageRejected("campaign status " + message.campaign_id() + ": " +
                           std::to_string(record.channels.size()) + " channel(s) with " +

@@ -69,6 +69,9 @@ struct CampaignStatusRecord {
   // channel.
   std::vector<std::string> channels;
   std::vector<double> channel_rel_rms_error_percent;
+  // Finished with kFailed because the corrector refused the request's input before anything
+  // was played; `message` says why in one line (the front end's exit code 2).
+  bool input_refused = false;
 };
 
 msg::CampaignRequest ToMessage(const CampaignRequestRecord& record);

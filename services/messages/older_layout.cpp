@@ -14,17 +14,32 @@ namespace {
 using eprosima::fastcdr::Cdr;
 using eprosima::fastcdr::FastBuffer;
 
-// Runs `read` over the payload; true if it read every byte without running out (but for up to
-// 3 bytes of padding to a 4-byte boundary, which RTPS may add to a sample's payload).
-template <class Read>
-bool ReadExactly(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, Read read) {
+// True if `cdr` has read every byte of `payload` (but for up to 3 bytes of padding to a 4-byte
+// boundary, which RTPS may add to a sample's payload).
+bool AtEnd(const Cdr& cdr, const eprosima::fastrtps::rtps::SerializedPayload_t& payload) {
+  const std::size_t read_bytes = cdr.getSerializedDataLength();
+  return read_bytes <= payload.length && payload.length - read_bytes < 4;
+}
+
+// Runs the readers of `groups` in turn over the payload, each the fields one append added, and
+// is true as soon as the payload has been read exactly to its end after one of them (an older
+// layout: the fields of the later groups stay at their defaults); false if it ends elsewhere or
+// runs out of bytes.
+template <class... Read>
+bool ReadOneOfTheLayouts(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                         Read... groups) {
   try {
     FastBuffer buffer(reinterpret_cast<char*>(payload.data), payload.length);
     Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
     cdr.read_encapsulation();
-    read(cdr);
-    const std::size_t read_bytes = cdr.getSerializedDataLength();
-    return read_bytes <= payload.length && payload.length - read_bytes < 4;
+    bool ended = false;
+    const auto step = [&](auto& read) {
+      if (ended) return;
+      read(cdr);
+      ended = AtEnd(cdr, payload);
+    };
+    (step(groups), ...);
+    return ended;
   } catch (const eprosima::fastcdr::exception::Exception&) {
     return false;
   }
@@ -35,7 +50,7 @@ bool ReadExactly(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, R
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignRequest* out) {
   msg::CampaignRequest m;
-  const bool ok = ReadExactly(payload, [&m](Cdr& cdr) {
+  const auto before_channels = [&m](Cdr& cdr) {
     std::string text;
     double number = 0.0;
     std::uint64_t count = 0;
@@ -61,7 +76,8 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     m.resume(flag);
     cdr >> text;
     m.model_json(text);
-  });
+  };
+  const bool ok = ReadOneOfTheLayouts(payload, before_channels);
   if (ok) *out = std::move(m);
   return ok;
 }
@@ -69,7 +85,7 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignStatus* out) {
   msg::CampaignStatus m;
-  const bool ok = ReadExactly(payload, [&m](Cdr& cdr) {
+  const auto before_channels = [&m](Cdr& cdr) {
     std::string text;
     double number = 0.0;
     std::uint32_t value = 0;
@@ -106,7 +122,16 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     m.message(text);
     cdr >> text;
     m.summary_json(text);
-  });
+  };
+  const auto channels = [&m](Cdr& cdr) {
+    std::vector<std::string> names;
+    std::vector<double> figures;
+    cdr >> names;
+    m.channels(std::move(names));
+    cdr >> figures;
+    m.channel_rel_rms_error_percent(std::move(figures));
+  };
+  const bool ok = ReadOneOfTheLayouts(payload, before_channels, channels);
   if (ok) *out = std::move(m);
   return ok;
 }

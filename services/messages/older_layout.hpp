@@ -18,7 +18,8 @@ namespace rigloop::services {
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignRequest* out);
 // True if `payload` is a CampaignStatus as written before channels and
-// channel_rel_rms_error_percent, decoded into `out`.
+// channel_rel_rms_error_percent, or before input_refused (the multi-channel layout), decoded
+// into `out`.
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignStatus* out);
 // Every other type: no older layout.

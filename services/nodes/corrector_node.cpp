@@ -38,10 +38,15 @@ namespace {
 // campaign directory, if there is one.
 class StatusPublisher final : public CampaignObserver {
  public:
+  // `played` is set once a replay has been played (an error after it is no refusal of input).
   StatusPublisher(dds::Writer<msg::CampaignStatus, msg::CampaignStatusPubSub>& writer,
                   CampaignStatusRecord base, CampaignDirectory* directory,
-                  std::shared_ptr<spdlog::logger> log)
-      : writer_(writer), status_(std::move(base)), directory_(directory), log_(std::move(log)) {}
+                  std::shared_ptr<spdlog::logger> log, bool* played)
+      : writer_(writer),
+        status_(std::move(base)),
+        directory_(directory),
+        log_(std::move(log)),
+        played_(played) {}
 
   void Publish(CampaignPhase phase, const std::string& message) {
     status_.phase = phase;
@@ -60,6 +65,7 @@ class StatusPublisher final : public CampaignObserver {
   void OnIdentificationRun(const Eigen::VectorXd& drive_m,
                            const Eigen::VectorXd& response_m) override {
     if (directory_ != nullptr) directory_->OnIdentificationRun(drive_m, response_m);
+    *played_ = true;
     status_.replays = 1;
     Publish(CampaignPhase::kIdentifying, "identification run played; fitting the candidates");
   }
@@ -67,6 +73,7 @@ class StatusPublisher final : public CampaignObserver {
   void OnTrajectoryRun(const Eigen::VectorXd& excitation_m,
                        const Eigen::VectorXd& response_change_m) override {
     if (directory_ != nullptr) directory_->OnTrajectoryRun(excitation_m, response_change_m);
+    *played_ = true;
     ++status_.replays;
   }
 
@@ -88,6 +95,7 @@ class StatusPublisher final : public CampaignObserver {
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override {
     if (directory_ != nullptr) directory_->OnIteration(drive, response_m, record, state);
+    *played_ = true;
     status_.iteration = static_cast<std::uint32_t>(record.index);
     status_.rel_rms_error_percent = record.metrics.rel_rms_error_percent;
     status_.peak_error = record.metrics.peak_error_m;
@@ -109,6 +117,7 @@ class StatusPublisher final : public CampaignObserver {
   CampaignStatusRecord status_;
   CampaignDirectory* directory_;
   std::shared_ptr<spdlog::logger> log_;
+  bool* played_;
 };
 
 }  // namespace
@@ -152,13 +161,17 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   CampaignStatusRecord base;
   base.rig_id = message->rig_id();
   base.campaign_id = message->campaign_id();
-  auto fail = [&](const std::string& why) {
-    log_->error("campaign {} failed: {}", base.campaign_id, why);
+  // `refused`: the request's input was refused before anything was played (the front end
+  // exits 2 with `why`, the one line).
+  auto fail = [&](const std::string& why, bool refused) {
+    log_->error("campaign {} {}: {}", base.campaign_id, refused ? "refused" : "failed", why);
     CampaignStatusRecord status = base;
     status.finished = true;
     status.outcome = CampaignOutcome::kFailed;
     status.message = why;
+    status.input_refused = refused;
     endpoints_->status.Write(ToMessage(status));
+    if (stop_ || StopRequested()) AcknowledgeBeforeStopping();
     return true;
   };
 
@@ -167,15 +180,16 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
   try {
     request = FromMessage(*message);
   } catch (const std::exception& e) {
-    return fail(e.what());
+    return fail(e.what(), true);
   }
   if (request.multi_channel()) return ServeMultiChannel(request, base);
   try {
     settings = ParseCampaignSettings(request.config_yaml, "campaign " + request.campaign_id);
     settings.campaign_id = request.campaign_id;
   } catch (const std::exception& e) {
-    return fail(e.what());
+    return fail(e.what(), true);
   }
+  bool played = false;  // a replay of this campaign was played here
   log_->info("campaign {} for rig {}: {} samples at {} Hz{}", request.campaign_id,
              request.rig_id, request.reference_m.size(), request.sample_rate_hz,
              request.output_dir.empty() ? "" : ", persisted in " + request.output_dir);
@@ -197,13 +211,15 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
                   std::to_string(rig.info().drive_channels.size()) +
                   " drive channels: a single-channel request (one reference channel in m) "
                   "cannot run on it; send a multi-channel one (rigloop campaign --attach --rig "
-                  "with the road simulator's rig file)");
+                  "with the road simulator's rig file)",
+                  true);
     }
     DdsIdentifierPort identifier(participant_, options_.identifier, log_);
     if (!core::SameSampleRate(rig.info().sample_rate_hz, request.sample_rate_hz)) {
       return fail("the reference is sampled at " + std::to_string(request.sample_rate_hz) +
                   " Hz but rig " + request.rig_id + " runs at " +
-                  std::to_string(rig.info().sample_rate_hz) + " Hz");
+                  std::to_string(rig.info().sample_rate_hz) + " Hz",
+                  true);
     }
     std::optional<ResumePoint> resume;
     // A campaign directory with a recorded iteration is always continued, never overwritten:
@@ -221,7 +237,8 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
       log_->warn("nothing to resume in {}: starting the campaign from the identification run",
                  request.output_dir);
     }
-    StatusPublisher publisher(endpoints_->status, base, directory ? &*directory : nullptr, log_);
+    StatusPublisher publisher(endpoints_->status, base, directory ? &*directory : nullptr, log_,
+                              &played);
     CampaignRunner runner(rig, identifier, settings);
     // rigloop campaign --model: checked there, and here against the rig's own rate (--attach).
     if (!resume && !request.model_json.empty()) {
@@ -269,8 +286,12 @@ bool CorrectorNode::ServeOne(std::chrono::milliseconds timeout) {
     log_->info("campaign {} {}: e_rel {:.4f} % after {} replays", request.campaign_id,
                ToString(result.outcome), result.final_rel_rms_error_percent, result.replays);
     endpoints_->status.WaitForAcknowledgments(std::chrono::milliseconds(5000));
+  } catch (const std::invalid_argument& e) {
+    return fail(e.what(), !played);  // the reference or model, before anything is played
+  } catch (const DirectoryInUse& e) {
+    return fail(e.what(), true);
   } catch (const std::exception& e) {
-    return fail(e.what());
+    return fail(e.what(), false);
   }
   return true;
 }
@@ -306,7 +327,12 @@ bool CorrectorNode::ServeMultiChannel(const CampaignRequestRecord& request,
     status.finished = true;
     status.outcome = CampaignOutcome::kFailed;
     status.message = e.what();
-    log_->error("campaign {} failed: {}", base.campaign_id, status.message);
+    // Bad input (ServeMultiChannelCampaign's std::invalid_argument, a directory another
+    // campaign writes) is refused before anything is played: the front end exits 2.
+    status.input_refused = dynamic_cast<const std::invalid_argument*>(&e) != nullptr ||
+                           dynamic_cast<const DirectoryInUse*>(&e) != nullptr;
+    log_->error("campaign {} {}: {}", base.campaign_id,
+                status.input_refused ? "refused" : "failed", status.message);
   }
   endpoints_->status.Write(ToMessage(status));
   if (StopRequested() || stop_) {

@@ -127,5 +127,37 @@ TEST_F(AttachedCampaign, AStoppedSingleChannelCorrectorEndsItsFrontEndPromptly) 
   EXPECT_TRUE(fs::exists(dir + "/session_state.txt"));
 }
 
+// A reference beyond the rig's stroke, sent with --attach (the front end does not know the rig:
+// the corrector checks the reference against the rig it reaches): the corrector refuses it
+// before anything is played, the front end exits 2 with the corrector's line as its last line,
+// and the directory it made is gone again. The rig node plays nothing.
+TEST_F(AttachedCampaign, InputTheCorrectorRefusesIsBadInputWithExitCode2) {
+  StartSingleChannelGraph("rig-attached-bad");
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "t,reference\n";
+  for (int k = 0; k <= 4096; ++k) {
+    csv << k / 1024.0 << "," << 0.5 * std::sin(M_PI * k / 4096.0) << "\n";  // 0.5 m: beyond
+  }
+  const std::string reference = WriteText(root_ + "/too_far.csv", csv.str());
+  const std::string dir = root_ + "/refused";
+  const auto r = RunProcess(Attached({"--rig", SourcePath("config/rigs/msp25_bypass_closed.yaml"),
+                                      "--rig-id", "rig-attached-bad", "--reference", reference,
+                                      "--out", dir}),
+                            seconds(300));
+  EXPECT_EQ(r.exit_code, 2) << r.err << corrector_->Stderr();
+  EXPECT_EQ(LastLine(r.err).rfind("rigloop: error: ", 0), 0u) << r.err;
+  EXPECT_NE(corrector_->Stderr().find("refused: "), std::string::npos) << corrector_->Stderr();
+  // The front end's last line is the corrector's reason, as the corrector logged it.
+  const std::string reason = LastLine(r.err).substr(std::string("rigloop: error: ").size());
+  EXPECT_FALSE(reason.empty());
+  EXPECT_NE(corrector_->Stderr().find(reason), std::string::npos)
+      << reason << "\n" << corrector_->Stderr();
+  EXPECT_FALSE(fs::exists(dir)) << dir;
+  rig_->Signal(SIGTERM);
+  EXPECT_EQ(rig_->Wait(milliseconds(60000)), 0);
+  EXPECT_NE(rig_->Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig_->Stderr();
+}
+
 }  // namespace
 }  // namespace rigloop
