@@ -188,6 +188,7 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
   request.reference_channels = options.reference_channels;
   request.reference_units = options.reference_units;
   request.reference = options.reference;
+  request.rig_yaml = options.rig_yaml;
   requests.Write(ToMessage(request));
   log->info("campaign {} sent to the corrector", options.campaign_id);
 

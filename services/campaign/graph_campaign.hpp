@@ -34,6 +34,7 @@ struct GraphCampaignOptions {
   std::vector<std::string> reference_channels;
   std::vector<std::string> reference_units;
   Eigen::MatrixXd reference;
+  std::string rig_yaml;  // the rig file checked against the rig node, for the corrector's DIR
   // Set: the request is sent only once the rig's RigInfo has arrived (within
   // corrector_timeout) and this accepted it; std::invalid_argument from it refuses the
   // campaign (RunGraphCampaign rethrows it; nothing is sent or played).

@@ -153,6 +153,9 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
   graph.reference_channels = controlled;
   graph.reference_units = controlled_units;
   graph.reference = reference.values;
+  // DIR/rig.yaml as this command wrote it (or the resumed campaign's own), for the corrector's
+  // directory on its host.
+  graph.rig_yaml = io::ReadTextFile(dir + "/rig.yaml", "rig config");
   graph.out_dir = dir;
   graph.attach = true;
   if (!options.model_file.empty()) graph.model_json = io::ReadTextFile(options.model_file, "--model");
@@ -181,7 +184,6 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
   // line, exit 2, and DIR as it was before this command (FrontEndDirectory).
   if (status.finished && status.input_refused) throw std::invalid_argument(status.message);
   front_end.Keep();
-  if (fs::exists(dir + "/history.csv")) WriteReport(dir, log);  // the corrector's, shared
   std::cout << "campaign " << ToString(status.outcome) << ": final worst e_rel "
             << status.rel_rms_error_percent << " % after " << status.replays << " replays\n";
   for (std::size_t i = 0; i < status.channels.size(); ++i) {

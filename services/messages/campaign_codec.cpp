@@ -129,6 +129,7 @@ msg::CampaignRequest ToMessage(const CampaignRequestRecord& record) {
   message.settings_schema(record.settings_schema);
   message.reference_channels(record.reference_channels);
   message.reference_units(record.reference_units);
+  message.rig_yaml(record.rig_yaml);
   return message;
 }
 
@@ -152,6 +153,7 @@ CampaignRequestRecord FromMessage(const msg::CampaignRequest& message) {
   record.resume = message.resume();
   record.model_json = message.model_json();
   record.settings_schema = message.settings_schema();
+  record.rig_yaml = message.rig_yaml();
   const std::string what = "campaign request " + message.campaign_id();
   if (!record.settings_schema.empty() && !record.multi_channel()) {
     throw MessageRejected(what + ": settings schema '" + record.settings_schema +

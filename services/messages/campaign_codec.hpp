@@ -36,6 +36,8 @@ struct CampaignRequestRecord {
   std::vector<std::string> reference_channels;  // the controlled channels, reference's columns
   std::vector<std::string> reference_units;     // each one's SI unit (rig_sim::UnitOf)
   Eigen::MatrixXd reference;                    // N x reference_channels.size()
+  // The front end's rig file (YAML) checked against the rig node, for DIR/rig.yaml; may be empty.
+  std::string rig_yaml;
 
   bool multi_channel() const { return settings_schema == kMultiChannelSettingsSchema; }
 };

@@ -77,7 +77,17 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     cdr >> text;
     m.model_json(text);
   };
-  const bool ok = ReadOneOfTheLayouts(payload, before_channels);
+  const auto channels = [&m](Cdr& cdr) {
+    std::string text;
+    std::vector<std::string> names;
+    cdr >> text;
+    m.settings_schema(text);
+    cdr >> names;
+    m.reference_channels(names);
+    cdr >> names;
+    m.reference_units(names);
+  };
+  const bool ok = ReadOneOfTheLayouts(payload, before_channels, channels);
   if (ok) *out = std::move(m);
   return ok;
 }

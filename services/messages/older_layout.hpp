@@ -14,7 +14,8 @@
 namespace rigloop::services {
 
 // True if `payload` is a CampaignRequest as written before settings_schema, reference_channels
-// and reference_units (every byte of it read), decoded into `out`.
+// and reference_units, or before rig_yaml (the multi-channel layout), every byte of it read,
+// decoded into `out`.
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignRequest* out);
 // True if `payload` is a CampaignStatus as written before channels and

@@ -18,10 +18,21 @@
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/file_bytes.hpp"
+#include "services/report/multi_channel_report.hpp"
 
 namespace rigloop::services {
 namespace fs = std::filesystem;
 namespace {
+
+// DIR/report.html, whatever the outcome, as the in-process campaign writes it; a report that
+// cannot be written is a warning, never the campaign's failure.
+void WriteReport(const std::string& dir, spdlog::logger& log) {
+  try {
+    log.info("report: {}", report::WriteMultiChannelReport(dir));
+  } catch (const std::exception& e) {
+    log.warn("no report written: {}", e.what());
+  }
+}
 
 std::string Joined(const std::vector<std::string>& names) {
   std::string text;
@@ -193,6 +204,10 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   if (!fs::exists(dir + "/campaign.yaml")) {
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
   }
+  // The rig file the front end checked this rig node against (its report's drive limits).
+  if (!request.rig_yaml.empty() && !fs::exists(dir + "/rig.yaml")) {
+    io::WriteFileAtomically(dir + "/rig.yaml", request.rig_yaml);
+  }
   CampaignStatusRecord status = base;
   if (resume) {
     directory.ContinueFrom(*resume);
@@ -232,6 +247,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     final_status.message = e.what();  // a stop's says "stopped while waiting for the rig"
     directory.WriteFailure(final_status.message, final_status.outcome);
     final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
+    WriteReport(dir, *context.log);
     return final_status;
   }
   CampaignStatusRecord& final_status = observer.status();
@@ -249,6 +265,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   if (fs::exists(dir + "/summary.json")) {
     final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
   }
+  WriteReport(dir, *context.log);
   return final_status;
 }
 

@@ -159,5 +159,61 @@ TEST_F(AttachedCampaign, InputTheCorrectorRefusesIsBadInputWithExitCode2) {
   EXPECT_NE(rig_->Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig_->Stderr();
 }
 
+// The corrector's directory, written with no front end in it (a request sent straight to the
+// corrector, as a front end on another host sends it): rig.yaml is the request's rig file and
+// report.html is written, with the drive limits from it (the corrector wrote neither).
+TEST_F(AttachedCampaign, TheCorrectorsDirectoryHasTheRigFileAndTheReport) {
+  const std::string rig_file = SourcePath("config/rigs/two_post_halfcar.yaml");
+  rig_sim::RoadSimulatorRig road(services::LoadRoadRigConfig(rig_file));
+  const testing::RoadRecording recording = testing::RecordRoads(road);
+  ChildProcess rig(Node({"rig-sim", "--rig", rig_file, "--rig-id", "mc-direct"}),
+                   "attached_direct_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-direct"}), "attached_direct_corrector");
+
+  services::dds::ParticipantOptions participant_options;
+  participant_options.profile_file = SourcePath("config/dds/loopback.xml");
+  participant_options.domain_id = kDomain;
+  services::dds::Participant participant(participant_options);
+  services::dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub> requests(
+      participant, services::dds::kCampaignRequestTopic.topic,
+      services::dds::kCampaignRequestTopic.writer_profile);
+  services::dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub> statuses(
+      participant, services::dds::kCampaignStatusTopic.topic,
+      services::dds::kCampaignStatusTopic.reader_profile);
+  const auto matched_by = Clock::now() + seconds(120);
+  while (requests.matched() == 0 && Clock::now() < matched_by) {
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  ASSERT_GT(requests.matched(), 0u) << corrector.Stderr();
+
+  services::CampaignRequestRecord request;
+  request.rig_id = "mc-direct";
+  request.campaign_id = "mc-direct-1";
+  request.sample_rate_hz = recording.sample_rate_hz;
+  request.config_yaml =
+      "identification:\n  duration_s: 10\norders: [8]\ncorrection:\n  max_iterations: 0\n";
+  request.output_dir = root_ + "/direct";
+  request.settings_schema = services::kMultiChannelSettingsSchema;
+  request.reference_channels = {"front.displacement", "rear.displacement"};
+  request.reference_units = {"m", "m"};
+  request.reference = recording.Columns(request.reference_channels);
+  request.rig_yaml = ReadText(rig_file);
+  requests.Write(services::ToMessage(request));
+  services::CampaignStatusRecord status;
+  const auto deadline = Clock::now() + seconds(600);
+  while (!status.finished && Clock::now() < deadline) {
+    auto message = statuses.Take(milliseconds(200));
+    if (message && message->campaign_id() == request.campaign_id) {
+      status = services::FromMessage(*message);
+    }
+  }
+  ASSERT_TRUE(status.finished) << corrector.Stderr();
+  EXPECT_NE(status.outcome, services::CampaignOutcome::kFailed) << status.message;
+  EXPECT_EQ(ReadText(request.output_dir + "/rig.yaml"), request.rig_yaml);
+  const std::string report = ReadText(request.output_dir + "/report.html");
+  ASSERT_FALSE(report.empty()) << corrector.Stderr();
+  EXPECT_EQ(report.find("no rig.yaml"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace rigloop
