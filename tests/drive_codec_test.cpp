@@ -1,9 +1,16 @@
 // The drive/response codecs: what goes out comes back whole, and a sample whose length or
-// checksum does not match is rejected, never used.
+// checksum does not match is rejected, never used. An older rig node's RigInfo (the layouts
+// before the channels and before the noise) is read, not dropped.
 #include "services/messages/drive_codec.hpp"
 
+#include <cstring>
+#include <vector>
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 #include <gtest/gtest.h>
 
+#include "services/dds/checked_type.hpp"
 #include "tests/support/eigen_compare.hpp"
 
 namespace rigloop::services {
@@ -171,6 +178,77 @@ TEST(DriveCodec, MultiChannelRecordsRoundTrip) {
   bad = ToMessage(info);
   bad.response_channels()[0].quantity("jerk");
   EXPECT_THROW(FromMessage(bad), MessageRejected);
+}
+
+// A payload as an older peer's writer makes it: the encapsulation, then what `write` writes.
+template <class Write>
+eprosima::fastrtps::rtps::SerializedPayload_t OlderPayload(Write write) {
+  std::vector<char> bytes(4096);
+  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  write(cdr);
+  const auto length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(length);
+  std::memcpy(payload.data, bytes.data(), length);
+  payload.length = length;
+  return payload;
+}
+
+// A rig node of the build before the road simulators writes RigInfo without drive_channels and
+// response_channels; one of the build before the noise floor without measurement_noise_rms_m
+// (inserted after force_n). fastddsgen's reader runs out of bytes (or misreads) on both and the
+// sample was dropped: a newer campaign never saw such a node. Both are read now, the missing
+// fields empty or 0; cut short, neither is a layout.
+TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
+  const std::string node = "0123456789abcdef01234567";
+  const auto common = [](eprosima::fastcdr::Cdr& cdr) {
+    cdr << std::string("msp25") << std::string("msp25-sim") << 1024.0 << 0.125 << 2.0 << 0.0
+        << 25000.0;
+  };
+  dds::CheckedType<msg::RigInfoPubSub> type;
+  {
+    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+      common(cdr);
+      cdr << 2.28e-6 << node << std::uint64_t{1700000000000000000} << std::string("c-7");
+    });
+    msg::RigInfo received;
+    ASSERT_TRUE(type.deserialize(&payload, &received));
+    const RigInfoRecord got = FromMessage(received);
+    EXPECT_EQ(got.rig_id, "msp25");
+    EXPECT_EQ(got.kind, "msp25-sim");
+    EXPECT_EQ(got.sample_rate_hz, 1024.0);
+    EXPECT_EQ(got.limits.stroke_m, 0.125);
+    EXPECT_EQ(got.limits.force_n, 25000.0);
+    EXPECT_EQ(got.measurement_noise_rms_m, 2.28e-6);
+    EXPECT_EQ(got.node_id, node);
+    EXPECT_EQ(got.announced_ns, 1700000000000000000u);
+    EXPECT_EQ(got.serving_campaign_id, "c-7");
+    EXPECT_FALSE(got.multi_channel());
+    payload.length -= 4;  // cut inside serving_campaign_id
+    EXPECT_FALSE(type.deserialize(&payload, &received));
+  }
+  {
+    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+      common(cdr);
+      cdr << node << std::uint64_t{1600000000000000000} << std::string("");
+    });
+    msg::RigInfo received;
+    ASSERT_TRUE(type.deserialize(&payload, &received));
+    const RigInfoRecord got = FromMessage(received);
+    EXPECT_EQ(got.node_id, node);
+    EXPECT_EQ(got.announced_ns, 1600000000000000000u);
+    EXPECT_EQ(got.serving_campaign_id, "");
+    EXPECT_EQ(got.measurement_noise_rms_m, 0.0);  // not known
+    EXPECT_EQ(got.limits.velocity_m_s, 2.0);
+  }
+  {
+    // The first layout (no node id, no claim) is not read: such a node keeps no claim.
+    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) { common(cdr); });
+    msg::RigInfo received;
+    EXPECT_FALSE(type.deserialize(&payload, &received));
+  }
 }
 
 }  // namespace

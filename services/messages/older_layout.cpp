@@ -146,4 +146,58 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
   return ok;
 }
 
+bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                     msg::RigInfo* out) {
+  const auto limits = [](msg::RigInfo& m, Cdr& cdr) {
+    std::string text;
+    double number = 0.0;
+    cdr >> text;
+    m.rig_id(text);
+    cdr >> text;
+    m.kind(text);
+    cdr >> number;
+    m.sample_rate_hz(number);
+    cdr >> number;
+    m.stroke_m(number);
+    cdr >> number;
+    m.velocity_m_s(number);
+    cdr >> number;
+    m.acceleration_m_s2(number);
+    cdr >> number;
+    m.force_n(number);
+  };
+  const auto claim = [](msg::RigInfo& m, Cdr& cdr) {
+    std::string text;
+    std::uint64_t ns = 0;
+    cdr >> text;
+    m.node_id(text);
+    cdr >> ns;
+    m.announced_ns(ns);
+    cdr >> text;
+    m.serving_campaign_id(text);
+  };
+  // Before the channels: the limits, the noise, the claim.
+  msg::RigInfo single;
+  if (ReadOneOfTheLayouts(payload, [&](Cdr& cdr) {
+        limits(single, cdr);
+        double noise = 0.0;
+        cdr >> noise;
+        single.measurement_noise_rms_m(noise);
+        claim(single, cdr);
+      })) {
+    *out = std::move(single);
+    return true;
+  }
+  // Before the noise: the limits, the claim.
+  msg::RigInfo unnoised;
+  if (ReadOneOfTheLayouts(payload, [&](Cdr& cdr) {
+        limits(unnoised, cdr);
+        claim(unnoised, cdr);
+      })) {
+    *out = std::move(unnoised);
+    return true;
+  }
+  return false;
+}
+
 }  // namespace rigloop::services

@@ -10,6 +10,7 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "idl/generated_campaign.hpp"
+#include "idl/generated_drive.hpp"
 
 namespace rigloop::services {
 
@@ -23,6 +24,15 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
 // into `out`.
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignStatus* out);
+// True if `payload` is a RigInfo as an older rig node writes it, decoded into `out`: the layout
+// before drive_channels and response_channels (a single-channel node of the build before the
+// road simulators), or the one before measurement_noise_rms_m (that field was inserted after
+// force_n, not appended: a layout of its own; the noise then reads 0, not known). The first
+// layout, before node_id, announced_ns and serving_campaign_id, is not read: such a node keeps
+// no claim and plays drives addressed to any node, so the one-campaign-per-rig rule cannot
+// hold with it (docs/process_graph.md, "One campaign per rig"); it stays dropped.
+bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                     msg::RigInfo* out);
 // Every other type: no older layout.
 template <class Message>
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& /*payload*/,
