@@ -15,6 +15,7 @@
 #include "services/dds/endpoint.hpp"
 #include "services/dds/topics.hpp"
 #include "services/io/atomic_file.hpp"
+#include "services/io/file_bytes.hpp"
 #include "services/stop_signal.hpp"
 #include "services/supervisor.hpp"
 
@@ -270,10 +271,11 @@ CampaignStatusRecord RunGraphCampaign(const GraphCampaignOptions& options, std::
     }
     if (status.finished && steps) steps->End();
     if (status.finished) {
-      // With --attach the corrector may write on another host: keep a local summary too.
+      // With --attach the corrector may write on another host: keep a local summary too (a
+      // resumed campaign's over the stopped one's; a shared directory has it already).
       const std::string summary = options.out_dir + "/summary.json";
-      if (!status.summary_json.empty() && !fs::exists(summary) &&
-          ResultMayOverwrite(options.out_dir, status.outcome)) {
+      if (!status.summary_json.empty() && ResultMayOverwrite(options.out_dir, status.outcome) &&
+          (!fs::exists(summary) || io::ReadTextFile(summary, "summary") != status.summary_json)) {
         io::WriteFileAtomically(summary, status.summary_json);
       }
       return status;

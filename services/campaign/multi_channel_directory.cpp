@@ -243,23 +243,29 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
 
 std::string MultiChannelCampaignDirectory::ContinueCommand() const {
   namespace fs = std::filesystem;
+  const std::string campaign =
+      "rigloop campaign" + (context_.resume_options.empty() ? "" : " " + context_.resume_options);
+  // Run in a corrector node: attached again, to a corrector that serves the rig.
+  const std::string where = context_.resume_options.empty()
+                                ? ""
+                                : " (with this campaign's DDS options, a corrector serving the "
+                                  "rig running)";
   if (fs::exists(dir_ + "/session_state.txt")) {
-    return "continue with rigloop campaign --resume " + dir_;
+    return "continue with " + campaign + " --resume " + dir_ + where;
   }
   const std::string reference =
       "--reference " + (context_.reference_file.empty() ? "FILE" : context_.reference_file);
   if (fs::exists(dir_ + "/model_given.txt")) {
-    return "nothing was recorded to resume from: start it again from its model.json with "
-           "rigloop campaign --resume " + dir_ + " " + reference;
+    return "nothing was recorded to resume from: start it again from its model.json with " +
+           campaign + " --resume " + dir_ + " " + reference + where;
   }
   if (context_.model_given) {
-    return "nothing was recorded to resume from: start it again in another directory with "
-           "rigloop campaign --model " +
-           (context_.model_file.empty() ? "FILE" : context_.model_file) + " " + reference +
-           " --out NEW_DIR";
+    return "nothing was recorded to resume from: start it again in another directory with " +
+           campaign + " --model " + (context_.model_file.empty() ? "FILE" : context_.model_file) +
+           " " + reference + " --out NEW_DIR" + where;
   }
   return "nothing was recorded to resume from: start it again, from the identification run, "
-         "with rigloop campaign --resume " + dir_ + " " + reference;
+         "with " + campaign + " --resume " + dir_ + " " + reference + where;
 }
 
 void MultiChannelCampaignDirectory::OnSessionState(

@@ -41,6 +41,10 @@ struct MultiChannelSummaryContext {
   // continue when nothing was recorded to resume from ("" when not known).
   std::string reference_file;
   std::string model_file;
+  // The options of `rigloop campaign` besides --resume DIR that continue it: "" in process
+  // (and with the rig node as a process: the resume runs in process, the same result);
+  // "--mode processes --attach" for a campaign run in a corrector node.
+  std::string resume_options;
 };
 
 // The context of a campaign of `settings` on `plant` (its drive channels, the ones corrected)

@@ -540,7 +540,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
                 "starting them (needs --mode processes); on a road simulator the running "
                 "corrector runs the multi-channel campaign on the running rig node, which must "
-                "announce the rig of --rig, and writes DIR on its host (not with --resume)");
+                "announce the rig of --rig, and writes DIR on its host; with --resume DIR the "
+                "corrector continues its directory's session state");
   cmd->add_option("--resume", options->resume_dir,
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "

@@ -66,11 +66,6 @@ void RequireSupportedOptions(const CampaignCliOptions& o) {
                                 " (a road simulator's campaign, docs/correction.md "
                                 "\"Several channels from the command line\")");
   };
-  if (o.attach && !o.resume_dir.empty()) {
-    refuse(
-        "--attach --resume: the attached corrector continues its own directory when it is "
-        "restarted while the campaign's front end runs");
-  }
   if (!o.reference_channel.empty() || !o.reference_units.empty()) {
     refuse(
         "--reference-channel and --units: a multi-channel reference names every channel "
@@ -133,16 +128,17 @@ void WriteReport(const std::string& dir, Log& log) {
 
 // --attach: the campaign runs in the corrector node that serves the rig (on its host, in the
 // directory `dir` names there), sent as a CampaignRequest of the multi-channel settings schema;
-// this process prints its progress and keeps summary.json (and the report, when the directory
-// is shared with the corrector). The rig node's RigInfo must announce the rig of the local
-// file before anything is sent (exit 2 otherwise).
+// this process prints its progress and keeps campaign.yaml, rig.yaml and summary.json (the
+// corrector writes the whole directory, the report included, on its host). The rig node's
+// RigInfo must announce the rig of the local file before anything is sent (exit 2 otherwise); a
+// refusal of the request's input by the corrector is bad input too (exit 2, its line).
 template <class Log>
 int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPlant& rig,
                 const std::string& rig_id, const std::string& settings_yaml,
                 const std::vector<std::string>& controlled,
                 const std::vector<std::string>& controlled_units,
-                const MultiChannelReference& reference, const std::string& dir,
-                FrontEndDirectory& front_end, Log& log) {
+                const MultiChannelReference& reference, const std::string& model_json,
+                const std::string& dir, FrontEndDirectory& front_end, Log& log) {
   GraphCampaignOptions graph;
   graph.campaign_id = fs::path(dir).filename().string() + "-" +
                       std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
@@ -158,7 +154,10 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
   graph.rig_yaml = io::ReadTextFile(dir + "/rig.yaml", "rig config");
   graph.out_dir = dir;
   graph.attach = true;
-  if (!options.model_file.empty()) graph.model_json = io::ReadTextFile(options.model_file, "--model");
+  // --resume: the corrector continues its directory's session state (with no reference here,
+  // the one recorded there).
+  graph.resume = !options.resume_dir.empty();
+  graph.model_json = model_json;
   graph.dds_profile = options.dds.profile_file;
   graph.dds_domain = options.dds.domain_id;
   graph.dds_partition = options.dds.EffectivePartition();
@@ -286,7 +285,9 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
       given = std::make_shared<const MultiChannelModel>(LoadMultiChannelModel(stored, "--resume"));
       model_source = stored;
     }
-    if (!resume && !options.reference_given) {
+    // Attached, the session state is in the corrector's directory, on its host: without one
+    // here (DIR not shared with it) the corrector takes the reference from its own.
+    if (!resume && !options.reference_given && !options.attach) {
       throw std::invalid_argument("--resume " + options.resume_dir +
                                   ": nothing to resume (no session_state.txt); give --reference "
                                   "to start it again from " +
@@ -326,6 +327,14 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     reference.values = stored;
     reference.sample_rate_hz = resume->state.sample_rate_hz;
   }
+  // --attach --resume with no session state here and no --reference: the corrector's own
+  // reference, checked there against its session state and the rig.
+  const bool reference_in_corrector = resuming && options.attach && !resume &&
+                                      !options.reference_given;
+  if (reference_in_corrector) {
+    reference.values.resize(0, static_cast<Eigen::Index>(settings.controlled.size()));
+    reference.sample_rate_hz = fs_hz;
+  }
   if (!core::SameSampleRate(reference.sample_rate_hz, fs_hz)) {
     std::ostringstream msg;
     msg << options.reference_file << ": the reference is at " << reference.sample_rate_hz
@@ -333,8 +342,10 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     throw std::invalid_argument(msg.str());
   }
   try {
-    correction::RequireUsableMultiChannelReference(reference.values, fs_hz, limits,
-                                                   settings.controlled, settings.correction);
+    if (!reference_in_corrector) {
+      correction::RequireUsableMultiChannelReference(reference.values, fs_hz, limits,
+                                                     settings.controlled, settings.correction);
+    }
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(options.reference_file + ": " + e.what());
   }
@@ -361,8 +372,16 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     io::WriteFileAtomically(dir + "/rig.yaml", std::string(out.c_str()) + "\n");
   }
   if (options.attach) {
+    // The model the corrector inverts when it starts the campaign (again): --model, or a
+    // resumed campaign's own model.json when it was started with one and recorded nothing.
+    std::string model_json;
+    if (!options.model_file.empty()) {
+      model_json = io::ReadTextFile(options.model_file, "--model");
+    } else if (resuming && !resume && given) {
+      model_json = io::ReadTextFile(model_source, "--resume");
+    }
     return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
-                       controlled_units, reference, dir, front_end, *log);
+                       controlled_units, reference, model_json, dir, front_end, *log);
   }
   front_end.Keep();
   MultiChannelSummaryContext context = MakeSummaryContext(

@@ -144,6 +144,31 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   }
   const std::vector<std::string> controlled_units =
       UnitsOfChannels(settings.controlled, rig.response_channels());
+  std::vector<std::string> drive_names;
+  for (const auto& d : plant.drive_channels()) drive_names.push_back(d.name);
+
+  // `rigloop campaign --attach --resume DIR` sends no reference when DIR holds none on its host
+  // (the corrector's directory is on another one): the campaign's own is in the session state
+  // here. The directory is locked before it is read, as for every campaign; a resume of nothing
+  // is refused (no directory is made for it).
+  std::unique_ptr<CampaignDirectoryLock> lock;
+  std::optional<MultiChannelResumePoint> resume;
+  Eigen::MatrixXd reference = request.reference;
+  double reference_rate_hz = request.sample_rate_hz;
+  if (request.resume && request.reference.rows() == 0) {
+    if (!fs::exists(dir + "/session_state.txt")) {
+      throw std::invalid_argument(source + ": nothing to resume in " + dir +
+                                  " on the corrector's host (no session_state.txt); give "
+                                  "--reference to start it again");
+    }
+    lock = std::make_unique<CampaignDirectoryLock>(dir, LockHolder(request.campaign_id));
+    resume = LoadMultiChannelResumePoint(dir, drive_names, settings.controlled);
+    if (!resume) {
+      throw std::invalid_argument(source + ": nothing to resume in " + dir);
+    }
+    reference = resume->state.reference;
+    reference_rate_hz = resume->state.sample_rate_hz;
+  }
   for (std::size_t i = 0; i < controlled_units.size(); ++i) {
     if (request.reference_units[i] != controlled_units[i]) {
       throw std::invalid_argument(source + ": the reference's " + settings.controlled[i] +
@@ -151,19 +176,15 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
                                   request.rig_id + " measures it in " + controlled_units[i]);
     }
   }
-  if (!core::SameSampleRate(request.sample_rate_hz, fs_hz)) {
+  if (!core::SameSampleRate(reference_rate_hz, fs_hz)) {
     throw std::invalid_argument(source + ": the reference is sampled at " +
-                                std::to_string(request.sample_rate_hz) + " Hz but rig " +
+                                std::to_string(reference_rate_hz) + " Hz but rig " +
                                 request.rig_id + " runs at " + std::to_string(fs_hz) + " Hz");
   }
   std::vector<correction::DriveChannelLimits> limits;
-  std::vector<std::string> drive_names;
-  for (const auto& d : plant.drive_channels()) {
-    limits.push_back({d.name, d.limits});
-    drive_names.push_back(d.name);
-  }
+  for (const auto& d : plant.drive_channels()) limits.push_back({d.name, d.limits});
   try {
-    correction::RequireUsableMultiChannelReference(request.reference, fs_hz, limits,
+    correction::RequireUsableMultiChannelReference(reference, fs_hz, limits,
                                                    settings.controlled, settings.correction);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(source + ": " + e.what());
@@ -171,13 +192,17 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
 
   // The request checked, the directory made and locked before it is read or anything is played
   // (a refused request leaves no directory behind): a second corrector for it stops here.
-  fs::create_directories(dir);
-  CampaignDirectoryLock lock(dir, LockHolder(request.campaign_id));
-
-  // A directory with a session state is continued, never overwritten (a restarted corrector);
-  // a campaign started with a given model records it in model.json (model_given.txt).
-  std::optional<MultiChannelResumePoint> resume =
-      LoadMultiChannelResumePoint(dir, drive_names, settings.controlled);
+  if (!lock) {
+    fs::create_directories(dir);
+    lock = std::make_unique<CampaignDirectoryLock>(dir, LockHolder(request.campaign_id));
+    // A directory with a session state is continued, never overwritten (a restarted corrector,
+    // or --attach --resume with the reference); a campaign started with a given model records
+    // it in model.json (model_given.txt).
+    resume = LoadMultiChannelResumePoint(dir, drive_names, settings.controlled);
+  }
+  if (request.resume && !resume) {
+    context.log->warn("nothing to resume in {}: starting the campaign from the beginning", dir);
+  }
   std::shared_ptr<const MultiChannelModel> given;
   if (resume && resume->model) {
     given = resume->model;
@@ -189,17 +214,19 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     RequireModelFits(*given, source + ": the given model", fs_hz, drive_names, settings.controlled,
                      controlled_units, settings.method);
   }
-  if (resume && (resume->state.reference.rows() != request.reference.rows() ||
-                 resume->state.reference.cols() != request.reference.cols() ||
-                 resume->state.reference != request.reference)) {
+  if (resume && (resume->state.reference.rows() != reference.rows() ||
+                 resume->state.reference.cols() != reference.cols() ||
+                 resume->state.reference != reference)) {
     throw std::invalid_argument(source + ": " + dir +
                                 " holds a campaign with another reference; choose another "
                                 "directory");
   }
 
   MultiChannelSummaryContext summary =
-      MakeSummaryContext(request.rig_id, plant, rig.response_channels(), settings, request.reference);
+      MakeSummaryContext(request.rig_id, plant, rig.response_channels(), settings, reference);
   summary.model_given = given != nullptr;  // true even if the campaign ends before taking it
+  // What continues it: the front end attached again (a corrector serving the rig running).
+  summary.resume_options = "--mode processes --attach";
   MultiChannelCampaignDirectory directory(dir, summary, settings.controlled, nullptr);
   if (!fs::exists(dir + "/campaign.yaml")) {
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
@@ -217,12 +244,12 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     context.log->info("resuming {} after {} recorded iteration(s)", dir,
                       resume->state.history.size());
   } else {
-    directory.WriteReference(request.reference);
+    directory.WriteReference(reference);
   }
   MultiChannelStatusObserver observer(directory, status, settings.controlled, context);
   context.log->info("multi-channel campaign {} on rig {}: drives {}; controlled {}; {} samples",
                     request.campaign_id, request.rig_id, Joined(drive_names),
-                    Joined(settings.controlled), request.reference.rows());
+                    Joined(settings.controlled), reference.rows());
 
   MultiChannelCampaignResult result;
   try {
@@ -232,11 +259,11 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     } else if (given) {
       observer.Publish(CampaignPhase::kIterating,
                        "inverting the given model " + given->name + " (no identification run)");
-      result = RunMultiChannelCampaignWithModel(plant, request.reference, fs_hz, *given, settings,
+      result = RunMultiChannelCampaignWithModel(plant, reference, fs_hz, *given, settings,
                                                 &observer);
     } else {
       observer.Publish(CampaignPhase::kExciting, "playing the identification run");
-      result = RunMultiChannelCampaign(plant, request.reference, fs_hz, settings, &observer);
+      result = RunMultiChannelCampaign(plant, reference, fs_hz, settings, &observer);
     }
   } catch (const std::runtime_error& e) {
     // The rig lost, or a stop that ended the wait for its answer: the iterations so far stay.
@@ -245,6 +272,9 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     final_status.outcome = observer.StopRequested() ? CampaignOutcome::kStopped
                                                     : CampaignOutcome::kFailed;
     final_status.message = e.what();  // a stop's says "stopped while waiting for the rig"
+    if (final_status.outcome == CampaignOutcome::kStopped) {
+      final_status.message += "; " + directory.ContinueCommand();
+    }
     directory.WriteFailure(final_status.message, final_status.outcome);
     final_status.summary_json = io::ReadTextFile(dir + "/summary.json", "summary");
     WriteReport(dir, *context.log);
@@ -254,6 +284,9 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   final_status.finished = true;
   final_status.outcome = directory.WriteResult(result);
   final_status.message = result.message;
+  if (final_status.outcome == CampaignOutcome::kStopped && final_status.message.empty()) {
+    final_status.message = "stopped; " + directory.ContinueCommand();
+  }
   final_status.replays = static_cast<std::uint32_t>(result.replays);
   final_status.rel_rms_error_percent = result.final_worst_percent;
   final_status.channels = result.controlled;

@@ -3,9 +3,11 @@
 // over a DdsMultiChannelPlant on the rig node it names, the model fitted here (no
 // identification node: its request and ModelUpdate carry one output's coefficients), and writes
 // the multi-channel campaign directory (MultiChannelCampaignDirectory, locked for the campaign)
-// on this host: the files of the in-process campaign but rig.yaml, which the front end keeps. A
-// directory with a session state is continued (ResumeMultiChannelCampaign), so a corrector
-// restarted after a crash picks the campaign up where it was.
+// on this host: the files of the in-process campaign, rig.yaml the request's (the front end's
+// rig file) and report.html whatever the outcome. A directory with a session state is continued
+// (ResumeMultiChannelCampaign), so a corrector restarted after a crash picks the campaign up
+// where it was, and so does a request with the resume flag (`rigloop campaign --attach --resume
+// DIR`), which may leave the reference out: then the session state's is run.
 #pragma once
 
 #include <functional>

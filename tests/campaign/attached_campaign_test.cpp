@@ -159,6 +159,73 @@ TEST_F(AttachedCampaign, InputTheCorrectorRefusesIsBadInputWithExitCode2) {
   EXPECT_NE(rig_->Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig_->Stderr();
 }
 
+// A road simulator's attached campaign stopped in its corrector (SIGTERM once iteration 0 is on
+// disk, two corrections ahead): the front end exits 130 naming what continues it (`--mode
+// processes --attach --resume DIR`; it named `--resume DIR`, which resumes in process), and that
+// command, with a corrector running again, ends with the uninterrupted attached campaign's
+// summary.json (every member but wall_time_s, numbers by their bits), history, session state
+// and drives byte for byte. The directory is shared with the corrector (one host).
+TEST_F(AttachedCampaign, AStoppedMultiChannelCampaignContinuesWithAttachResumeBitForBit) {
+  const std::string rig_file = SourcePath("config/rigs/two_post_halfcar.yaml");
+  rig_sim::RoadSimulatorRig road(services::LoadRoadRigConfig(rig_file));
+  const testing::RoadRecording recording = testing::RecordRoads(road);
+  services::io::TimeHistory h;
+  h.sample_rate_hz = recording.sample_rate_hz;
+  h.names = {"front.displacement", "rear.displacement"};
+  h.units = {"", ""};
+  h.values = recording.Columns(h.names);
+  services::io::WriteTimeHistory(root_ + "/reference.csv", h, {});
+  // Short: a 10 s identification run, two orders, two corrections of an 8 s reference.
+  WriteText(root_ + "/settings.yaml",
+            "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: "
+            "2\n  tolerance_percent: 0\n  stall_threshold: 0\n");
+  const std::vector<std::string> inputs = {"--rig", rig_file, "--rig-id", "mc-attached",
+                                           "--reference", root_ + "/reference.csv", "--config",
+                                           root_ + "/settings.yaml"};
+  ChildProcess rig(Node({"rig-sim", "--rig", rig_file, "--rig-id", "mc-attached"}),
+                   "attached_road_rig");
+  auto corrector = std::make_unique<ChildProcess>(Node({"corrector", "--rig-id", "mc-attached"}),
+                                                  "attached_road_corrector");
+
+  const std::string whole = root_ + "/uninterrupted";
+  std::vector<std::string> args = inputs;
+  args.insert(args.end(), {"--out", whole});
+  const auto uninterrupted = RunProcess(Attached(args), seconds(900));
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted.err << corrector->Stderr();
+
+  const std::string dir = root_ + "/stopped";
+  args = inputs;
+  args.insert(args.end(), {"--out", dir});
+  ChildProcess stopped(Attached(args), "attached_road_stopped");
+  ASSERT_TRUE(WaitForFile(dir + "/iterations/000_response.csv", stopped, seconds(600)))
+      << stopped.Stderr() << corrector->Stderr();
+  corrector->Signal(SIGTERM);
+  EXPECT_EQ(corrector->Wait(milliseconds(120000)), 0) << corrector->Stderr();
+  ASSERT_EQ(stopped.Wait(milliseconds(120000)), 130) << stopped.Stderr();
+  EXPECT_NE(stopped.Stderr().find("rigloop campaign --mode processes --attach --resume " + dir),
+            std::string::npos)
+      << stopped.Stderr();
+  const services::io::JsonValue summary = services::io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(summary.TextAt("status"), "stopped");
+  EXPECT_NE(summary.TextAt("message").find("--attach --resume " + dir), std::string::npos)
+      << summary.TextAt("message");
+
+  corrector = std::make_unique<ChildProcess>(Node({"corrector", "--rig-id", "mc-attached"}),
+                                             "attached_road_corrector2");
+  const auto resumed = RunProcess(Attached({"--resume", dir}), seconds(900));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << corrector->Stderr();
+  EXPECT_NE(corrector->Stderr().find("resuming " + dir + " after"), std::string::npos)
+      << corrector->Stderr();
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(whole + "/summary.json"),
+                                                ReadText(dir + "/summary.json")),
+            "");
+  for (const char* file : {"history.csv", "drive_final.csv", "session_state.txt",
+                           "identification.csv", "model.json", "iterations/002_drive.csv",
+                           "iterations/002_response.csv"}) {
+    EXPECT_EQ(ReadText(whole + "/" + file), ReadText(dir + "/" + file)) << file;
+  }
+}
+
 // The corrector's directory, written with no front end in it (a request sent straight to the
 // corrector, as a front end on another host sends it): rig.yaml is the request's rig file and
 // report.html is written, with the drive limits from it (the corrector wrote neither).
