@@ -1,7 +1,9 @@
 // Writes the seed corpora of the binary-format fuzz targets: valid DDS messages, serialised as
-// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), the two session state
-// files (one channel, several channels) and two small multi-channel model.json files (a
-// state-space model with a low band, an H1 table).
+// they travel (flags byte, then the CDR payload; fuzz/cdr_input.hpp), in today's layouts and,
+// named *_before_*, in the layouts older peers write (services/messages/older_layout.hpp: the
+// fields before an append, written here field by field), the two session state files (one
+// channel, several channels) and two small multi-channel model.json files (a state-space model
+// with a low band, an H1 table). FuzzSeeds.CodecSeedsAreTodaysLayoutsOrNamedOlder checks them.
 // Run by hand after a message type or the state format changes:
 //   build-sanitize/fuzz/codec_seeds fuzz/corpus
 #include <cstdint>
@@ -12,6 +14,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 
 #include "correction/correction_session.hpp"
 #include "correction/multi_channel_session.hpp"
@@ -32,6 +36,36 @@ void Write(const std::filesystem::path& dir, const std::string& name,
 }
 
 Eigen::VectorXd Ramp(Eigen::Index n) { return Eigen::VectorXd::LinSpaced(n, -1e-3, 1e-3); }
+
+// A seed in an older peer's layout: flags, the encapsulation, then what `write` writes.
+template <class Write>
+std::vector<std::uint8_t> OlderSeed(std::uint8_t flags, Write write) {
+  std::vector<char> bytes(1 << 16);
+  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  write(cdr);
+  std::vector<std::uint8_t> out{flags};
+  out.insert(out.end(), bytes.begin(), bytes.begin() + cdr.getSerializedDataLength());
+  return out;
+}
+
+// The fields every layout of a message starts with, as the first layout wrote them.
+void RequestBeforeChannels(const msg::CampaignRequest& m, eprosima::fastcdr::Cdr& cdr) {
+  cdr << m.rig_id() << m.campaign_id() << m.sample_rate_hz() << m.samples() << m.reference()
+      << m.checksum() << m.config_yaml() << m.output_dir() << m.resume() << m.model_json();
+}
+void StatusBeforeChannels(const msg::CampaignStatus& m, eprosima::fastcdr::Cdr& cdr) {
+  cdr << m.rig_id() << m.campaign_id() << static_cast<std::uint32_t>(m.phase()) << m.finished()
+      << static_cast<std::uint32_t>(m.outcome()) << m.iteration() << m.rel_rms_error_percent()
+      << m.peak_error() << m.drive_peak() << m.clipped() << m.rolled_back() << m.rollbacks()
+      << m.replays() << m.model_spec() << m.message() << m.summary_json();
+}
+void RigInfoLimits(const msg::RigInfo& m, eprosima::fastcdr::Cdr& cdr) {
+  cdr << m.rig_id() << m.kind() << m.sample_rate_hz() << m.stroke_m() << m.velocity_m_s()
+      << m.acceleration_m_s2() << m.force_n();
+}
 
 }  // namespace
 
@@ -74,6 +108,29 @@ int main(int argc, char** argv) {
   info.limits.velocity_m_s = 2;
   info.limits.force_n = 25000;
   Write(root / "drive_codec_fuzz", "rig_info", fuzz::Serialize<msg::RigInfoPubSub>(0x02, services::ToMessage(info)));
+  // An older rig node's: before the channels (the build before the road simulators) and before
+  // the noise (inserted after force_n), both with a node id and a claim.
+  info.measurement_noise_rms_m = 2.28e-6;
+  info.node_id = "0123456789abcdef01234567";
+  info.announced_ns = 1700000000000000000u;
+  info.serving_campaign_id = "c1";
+  const msg::RigInfo older_info = services::ToMessage(info);
+  Write(root / "drive_codec_fuzz", "rig_info_before_channels",
+        OlderSeed(0x02, [&](eprosima::fastcdr::Cdr& cdr) {
+          RigInfoLimits(older_info, cdr);
+          cdr << older_info.measurement_noise_rms_m() << older_info.node_id()
+              << older_info.announced_ns() << older_info.serving_campaign_id();
+        }));
+  Write(root / "drive_codec_fuzz", "rig_info_before_noise",
+        OlderSeed(0x02, [&](eprosima::fastcdr::Cdr& cdr) {
+          RigInfoLimits(older_info, cdr);
+          cdr << older_info.node_id() << older_info.announced_ns()
+              << older_info.serving_campaign_id();
+        }));
+  info.measurement_noise_rms_m = 0.0;
+  info.node_id.clear();
+  info.announced_ns = 0;
+  info.serving_campaign_id.clear();
 
   // A multi-channel rig (a two-post road simulator): its channels in RigInfo, a drive of two
   // named channels and a response of three.
@@ -112,6 +169,11 @@ int main(int argc, char** argv) {
   request.output_dir = "campaigns/x";
   Write(root / "campaign_codec_fuzz", "request",
         fuzz::Serialize<msg::CampaignRequestPubSub>(0x00, services::ToMessage(request)));
+  const msg::CampaignRequest older_request = services::ToMessage(request);
+  Write(root / "campaign_codec_fuzz", "request_before_channels",
+        OlderSeed(0x00, [&](eprosima::fastcdr::Cdr& cdr) {
+          RequestBeforeChannels(older_request, cdr);
+        }));
 
   services::CampaignRequestRecord multi_request = request;
   multi_request.config_yaml = "orders: [8]\ncorrection:\n  max_iterations: 2\n";
@@ -120,6 +182,13 @@ int main(int argc, char** argv) {
   multi_request.reference_units = {"m", "m/s^2"};
   multi_request.reference = Eigen::MatrixXd(5, 2);
   multi_request.reference << Ramp(5), Ramp(5) * 1e3;
+  Write(root / "campaign_codec_fuzz", "request_before_rig_yaml",
+        OlderSeed(0x00, [&](eprosima::fastcdr::Cdr& cdr) {
+          const msg::CampaignRequest m = services::ToMessage(multi_request);
+          RequestBeforeChannels(m, cdr);
+          cdr << m.settings_schema() << m.reference_channels() << m.reference_units();
+        }));
+  multi_request.rig_yaml = "model: two_post_halfcar\nrig_id: rig-a\n";
   Write(root / "campaign_codec_fuzz", "request_multi_channel",
         fuzz::Serialize<msg::CampaignRequestPubSub>(0x00, services::ToMessage(multi_request)));
 
@@ -133,11 +202,22 @@ int main(int argc, char** argv) {
   status.message = "iteration 1";
   Write(root / "campaign_codec_fuzz", "status",
         fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
+  const msg::CampaignStatus older_status = services::ToMessage(status);
+  Write(root / "campaign_codec_fuzz", "status_before_channels",
+        OlderSeed(0x01, [&](eprosima::fastcdr::Cdr& cdr) {
+          StatusBeforeChannels(older_status, cdr);
+        }));
   services::CampaignStatusRecord multi_status = status;
   multi_status.channels = {"front.displacement", "rear.displacement"};
   multi_status.channel_rel_rms_error_percent = {1.5, 0.75};
   Write(root / "campaign_codec_fuzz", "status_multi_channel",
         fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(multi_status)));
+  Write(root / "campaign_codec_fuzz", "status_before_input_refused",
+        OlderSeed(0x01, [&](eprosima::fastcdr::Cdr& cdr) {
+          const msg::CampaignStatus m = services::ToMessage(multi_status);
+          StatusBeforeChannels(m, cdr);
+          cdr << m.channels() << m.channel_rel_rms_error_percent();
+        }));
   status.finished = true;
   status.outcome = services::CampaignOutcome::kRefused;
   status.rolled_back = true;
@@ -145,6 +225,20 @@ int main(int argc, char** argv) {
   status.summary_json = "{\"schema\": \"rigloop.campaign/1\", \"status\": \"refused\"}\n";
   Write(root / "campaign_codec_fuzz", "status_final",
         fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(status)));
+  const msg::CampaignStatus older_final = services::ToMessage(status);
+  Write(root / "campaign_codec_fuzz", "status_final_before_channels",
+        OlderSeed(0x01, [&](eprosima::fastcdr::Cdr& cdr) {
+          StatusBeforeChannels(older_final, cdr);
+        }));
+  services::CampaignStatusRecord refused;
+  refused.rig_id = "rig-a";
+  refused.campaign_id = "c2";
+  refused.finished = true;
+  refused.outcome = services::CampaignOutcome::kFailed;
+  refused.message = "campaign c2: reference.csv: the reference exceeds the stroke";
+  refused.input_refused = true;
+  Write(root / "campaign_codec_fuzz", "status_refused",
+        fuzz::Serialize<msg::CampaignStatusPubSub>(0x01, services::ToMessage(refused)));
 
   services::IdentificationJob job;
   job.rig_id = "rig-a";

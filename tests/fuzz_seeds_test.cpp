@@ -4,6 +4,8 @@
 // was rigloop.correction_session/6 while the session wrote /7). Each seed is read by its reader
 // and must carry the schema the serialiser writes now; regenerate them with
 // `build-sanitize/fuzz/codec_seeds fuzz/corpus` (docs/fuzzing.md).
+#include <cstring>
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,9 @@
 #include "correction/correction_session.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
+#include "services/dds/checked_type.hpp"
+#include "services/messages/campaign_codec.hpp"
+#include "services/messages/drive_codec.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::testing {
@@ -46,6 +51,71 @@ TEST(FuzzSeeds, MultiChannelModelSeedsAreTodaysSchema) {
     EXPECT_EQ(services::MultiChannelModelJson(services::ParseMultiChannelModel(text, name)), text)
         << name;
   }
+}
+
+// Whether `bytes` (a seed's payload) decodes as `Message` with fastddsgen's reader of today's
+// layout (`today`) and with the type support the topics register (CheckedType: today's or an
+// older peer's layout), then FromMessage.
+template <class PubSub>
+void Decode(const std::string& bytes, bool* today, bool* checked) {
+  const auto payload_of = [&] {
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+    std::memcpy(payload.data, bytes.data(), bytes.size());
+    payload.length = static_cast<std::uint32_t>(bytes.size());
+    return payload;
+  };
+  typename PubSub::type message;
+  auto a = payload_of();
+  PubSub plain;
+  try {
+    *today = plain.deserialize(&a, &message);
+  } catch (const std::exception&) {
+    *today = false;
+  }
+  auto b = payload_of();
+  services::dds::CheckedType<PubSub> type;
+  *checked = type.deserialize(&b, &message);
+  if (*checked) (void)services::FromMessage(message);  // throws if it is not a valid message
+}
+
+// The codec seeds (fuzz/corpus/{campaign,drive}_codec_fuzz/) are valid messages of today's
+// layouts, and those named *_before_* of an older peer's layout, which only the older-layout
+// readers take (services/messages/older_layout.hpp): the campaign seeds were still the layouts
+// from before the multi-channel fields, under today's names, so the fuzzer never started from a
+// multi-channel request or status.
+TEST(FuzzSeeds, CodecSeedsAreTodaysLayoutsOrNamedOlder) {
+  int older = 0, today_seen = 0;
+  for (const char* target : {"campaign_codec_fuzz", "drive_codec_fuzz"}) {
+    for (const auto& entry :
+         std::filesystem::directory_iterator(SourcePath(std::string("fuzz/corpus/") + target))) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("finding-", 0) == 0) continue;  // a fuzzer's finding, malformed on purpose
+      const std::string seed = ReadText(entry.path().string());
+      ASSERT_GT(seed.size(), 1u) << name;
+      const unsigned type = static_cast<unsigned char>(seed[0]) & 0x0f;
+      const std::string payload = seed.substr(1);
+      bool today = false, checked = false;
+      if (std::string(target) == "campaign_codec_fuzz") {
+        if (type == 0) Decode<msg::CampaignRequestPubSub>(payload, &today, &checked);
+        if (type == 1) Decode<msg::CampaignStatusPubSub>(payload, &today, &checked);
+      } else {
+        if (type == 0) Decode<msg::DriveFilePubSub>(payload, &today, &checked);
+        if (type == 1) Decode<msg::ResponsePubSub>(payload, &today, &checked);
+        if (type == 2) Decode<msg::RigInfoPubSub>(payload, &today, &checked);
+      }
+      EXPECT_TRUE(checked) << target << "/" << name << " does not decode";
+      const bool named_older = name.find("_before_") != std::string::npos;
+      EXPECT_EQ(today, !named_older)
+          << target << "/" << name
+          << (today ? " is today's layout but named older" : " is an older layout: name it so");
+      (named_older ? older : today_seen) += 1;
+    }
+  }
+  // Older: 3 campaign messages before the channels, the request before rig_yaml, the status
+  // before input_refused, the rig info before the channels and before the noise. Today's: 6
+  // campaign messages, 7 drives, responses and rig infos.
+  EXPECT_EQ(older, 7);
+  EXPECT_EQ(today_seen, 13);
 }
 
 }  // namespace
