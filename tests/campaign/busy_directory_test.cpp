@@ -58,6 +58,20 @@ std::string Changes(const std::map<std::string, std::string>& before,
   return changes;
 }
 
+// A multi-channel reference of the two-post's displacements (usable: recorded on the rig), in
+// dir/two_post_reference.csv.
+std::string TwoPostReference(const std::string& dir) {
+  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath("config/rigs/two_post_halfcar.yaml")));
+  io::TimeHistory h;
+  h.sample_rate_hz = rig.sample_rate_hz();
+  h.names = {"front.displacement", "rear.displacement"};
+  h.units = {"", ""};
+  h.values = rigloop::testing::RecordRoads(rig).Columns(h.names);
+  const std::string reference = dir + "/two_post_reference.csv";
+  io::WriteTimeHistory(reference, h, io::TimeHistoryWriteOptions{});
+  return reference;
+}
+
 struct Case {
   std::string what;
   std::vector<std::string> args;  // after `rigloop campaign`
@@ -78,15 +92,7 @@ TEST(BusyCampaignDirectory, EveryPathIsRefusedBeforeItWritesAFile) {
     WriteText(dir + "/reference.csv", "the running campaign's reference\n");
     return dir;
   };
-  // A multi-channel reference of the two-post's displacements (usable: recorded on the rig).
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath("config/rigs/two_post_halfcar.yaml")));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(h.names);
-  const std::string reference = tmp + "/two_post_reference.csv";
-  io::WriteTimeHistory(reference, h, io::TimeHistoryWriteOptions{});
+  const std::string reference = TwoPostReference(tmp);
   const std::string two_post_settings = WriteText(
       tmp + "/two_post.yaml",
       "controlled: [front.displacement, rear.displacement]\nidentification:\n  duration_s: "
@@ -160,14 +166,7 @@ TEST(BusyCampaignDirectory, ARefusedCampaignLeavesNoLockFileBehind) {
   const std::string busy = tmp + "/busy";
   fs::create_directories(busy);
   const std::string two_post = SourcePath("config/rigs/two_post_halfcar.yaml");
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(two_post));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(h.names);
-  const std::string reference = tmp + "/two_post_reference.csv";
-  io::WriteTimeHistory(reference, h, io::TimeHistoryWriteOptions{});
+  const std::string reference = TwoPostReference(tmp);
   struct Refused {
     std::string what;
     std::vector<std::string> args;
