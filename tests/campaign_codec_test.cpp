@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "services/dds/checked_type.hpp"
+#include "tests/support/older_payload.hpp"
 
 #include <fastcdr/Cdr.h>
 #include <fastdds/rtps/common/SerializedPayload.h>
@@ -144,20 +145,7 @@ TEST(CampaignCodec, AnUnknownSchemaOrChannelsWithoutBlocksAreRejected) {
   EXPECT_THROW((void)FromMessage(ToMessage(status)), MessageRejected);
 }
 
-// A payload as an older peer's writer makes it: the encapsulation, then what `write` writes.
-template <class Write>
-void OlderPayload(Write write, eprosima::fastrtps::rtps::SerializedPayload_t* out) {
-  std::vector<char> bytes(4096);
-  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
-  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
-  cdr.serialize_encapsulation();
-  write(cdr);
-  const auto length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
-  out->reserve(length);
-  std::memcpy(out->data, bytes.data(), length);
-  out->length = length;
-}
+using rigloop::testing::OlderPayload;
 
 // The fields of CampaignRequest before the append, as an older peer writes them.
 void WriteOlderRequest(const msg::CampaignRequest& m, eprosima::fastcdr::Cdr& cdr) {

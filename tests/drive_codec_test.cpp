@@ -3,14 +3,11 @@
 // before the channels and before the noise) is read, not dropped.
 #include "services/messages/drive_codec.hpp"
 
-#include <cstring>
-#include <vector>
-
 #include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
 #include <gtest/gtest.h>
 
 #include "services/dds/checked_type.hpp"
+#include "tests/support/older_payload.hpp"
 #include "tests/support/eigen_compare.hpp"
 
 namespace rigloop::services {
@@ -180,21 +177,7 @@ TEST(DriveCodec, MultiChannelRecordsRoundTrip) {
   EXPECT_THROW(FromMessage(bad), MessageRejected);
 }
 
-// A payload as an older peer's writer makes it: the encapsulation, then what `write` writes.
-template <class Write>
-eprosima::fastrtps::rtps::SerializedPayload_t OlderPayload(Write write) {
-  std::vector<char> bytes(4096);
-  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
-  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
-                             eprosima::fastcdr::Cdr::DDS_CDR);
-  cdr.serialize_encapsulation();
-  write(cdr);
-  const auto length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(length);
-  std::memcpy(payload.data, bytes.data(), length);
-  payload.length = length;
-  return payload;
-}
+using rigloop::testing::OlderPayload;
 
 // A rig node of the build before the road simulators writes RigInfo without drive_channels and
 // response_channels; one of the build before the noise floor without measurement_noise_rms_m
@@ -209,10 +192,11 @@ TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
   };
   dds::CheckedType<msg::RigInfoPubSub> type;
   {
-    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+    eprosima::fastrtps::rtps::SerializedPayload_t payload;
+    OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
       common(cdr);
       cdr << 2.28e-6 << node << std::uint64_t{1700000000000000000} << std::string("c-7");
-    });
+    }, &payload);
     msg::RigInfo received;
     ASSERT_TRUE(type.deserialize(&payload, &received));
     const RigInfoRecord got = FromMessage(received);
@@ -230,10 +214,11 @@ TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
     EXPECT_FALSE(type.deserialize(&payload, &received));
   }
   {
-    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+    eprosima::fastrtps::rtps::SerializedPayload_t payload;
+    OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
       common(cdr);
       cdr << node << std::uint64_t{1600000000000000000} << std::string("");
-    });
+    }, &payload);
     msg::RigInfo received;
     ASSERT_TRUE(type.deserialize(&payload, &received));
     const RigInfoRecord got = FromMessage(received);
@@ -245,7 +230,8 @@ TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
   }
   {
     // The first layout (no node id, no claim) is not read: such a node keeps no claim.
-    auto payload = OlderPayload([&](eprosima::fastcdr::Cdr& cdr) { common(cdr); });
+    eprosima::fastrtps::rtps::SerializedPayload_t payload;
+    OlderPayload([&](eprosima::fastcdr::Cdr& cdr) { common(cdr); }, &payload);
     msg::RigInfo received;
     EXPECT_FALSE(type.deserialize(&payload, &received));
   }
