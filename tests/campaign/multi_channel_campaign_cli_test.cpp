@@ -393,9 +393,8 @@ TEST(MultiChannelCampaignCli, BadInputIsOneLineExit2AndNothingWritten) {
       {"attach in process",
        {"--reference", good, "--mode", "in-process", "--attach"},
        "--attach needs --mode processes"},
-      {"attach and resume",
-       {"--resume", resumable, "--out", resumable, "--mode", "processes", "--attach"},
-       "--attach --resume: the attached corrector continues its own directory"},
+      // --attach --resume is no longer refused: the corrector continues its directory
+      // (attached_campaign_test).
       {"no reference", {}, "--reference FILE is needed"},
       {"earlier campaign", {"--reference", good, "--out", earlier}, "holds an earlier campaign"},
       {"resume with nothing to resume",
