@@ -174,8 +174,13 @@ int Report(CampaignOutcome outcome, double error_percent, int replays, const std
   if (const std::string floor = NoiseFloorLine(summary_json); !floor.empty()) {
     std::cout << floor << "\n";
   }
-  std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n"
-            << "summary:    " << dir << "/summary.json\n";
+  // Only the files there are: a campaign stopped before its first replay has no drive_final,
+  // and one stopped before the summary was written (or an attached one whose corrector writes
+  // on another host) has none here either.
+  if (fs::exists(dir + "/drive_final.csv")) {
+    std::cout << "drive file: " << dir << "/drive_final.csv (RPC III: drive_final.drv)\n";
+  }
+  if (fs::exists(dir + "/summary.json")) std::cout << "summary:    " << dir << "/summary.json\n";
   if (!message.empty()) std::cerr << "campaign: " << message << "\n";
   // Stopped by a signal: the directory holds every finished iteration and can be resumed.
   if (StopRequested()) return ExitCode(CampaignOutcome::kStopped);
@@ -349,11 +354,9 @@ int RunCampaign(CampaignCliOptions options) {
   // Unique on the domain, readable in logs: the directory's name plus when and by whom.
   settings.campaign_id = fs::path(dir).filename().string() + "-" +
                          std::to_string(std::time(nullptr)) + "-" + std::to_string(::getpid());
-  io::MakeOutputDirectory("--out", dir);
   // Held to the end, taken before anything is written to DIR: a campaign running there (this
   // front end's or its corrector's) is never touched by this one (in every mode).
-  const std::unique_ptr<CampaignDirectoryLock> front_end =
-      LockOrRefuse(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
+  FrontEndDirectory front_end(dir, LockHolder(settings.campaign_id), !options.resume_dir.empty());
   const bool recorded = fs::exists(dir + "/session_state.txt");
   if (options.resume_dir.empty() && recorded) {
     throw std::invalid_argument(dir + " holds an earlier campaign: continue it with --resume " +
@@ -385,6 +388,7 @@ int RunCampaign(CampaignCliOptions options) {
             IdentificationMemoryBytes(settings, rig_config.rates.output_hz) / 1e6);
 
   if (options.mode == "in-process") {
+    front_end.Keep();
     rig_sim::Msp25Rig rig(rig_config);
     PlantRigPort rig_port(rig, "msp25-sim");
     LocalIdentifier identifier(StopRequestFlag());
@@ -425,7 +429,14 @@ int RunCampaign(CampaignCliOptions options) {
     graph.security_dir = fs::absolute(security_dir).lexically_normal().string();
     graph.identity = options.dds.EffectiveIdentity();
   }
+  // Nodes started here log in DIR/logs: kept from now on. Attached, nothing but this command's
+  // own files is in DIR until the corrector has taken the request.
+  if (!options.attach) front_end.Keep();
   const CampaignStatusRecord status = RunGraphCampaign(graph, std::cerr, log);
+  // The corrector refused the request's input before anything was played: bad input, its one
+  // line, exit 2, and DIR as it was before this command (FrontEndDirectory).
+  if (status.finished && status.input_refused) throw std::invalid_argument(status.message);
+  front_end.Keep();
   WriteReport(dir, status.outcome, status.message, *log);
   return Report(status.outcome, status.rel_rms_error_percent,
                 static_cast<int>(status.replays), dir, status.message, status.summary_json);
@@ -442,6 +453,31 @@ std::unique_ptr<CampaignDirectoryLock> LockOrRefuse(const std::string& dir,
                                 (resuming ? ": resume it once that campaign has ended"
                                           : ": wait for it to end, or choose another --out"));
   }
+}
+
+FrontEndDirectory::FrontEndDirectory(const std::string& dir, const std::string& holder,
+                                     bool resuming)
+    : dir_(dir), made_(!fs::exists(dir)) {
+  io::MakeOutputDirectory("--out", dir);
+  try {
+    lock_ = LockOrRefuse(dir, holder, resuming);
+  } catch (...) {
+    if (made_) fs::remove_all(dir);  // empty but for a lock file of ours
+    throw;
+  }
+}
+
+FrontEndDirectory::~FrontEndDirectory() {
+  if (!kept_) Refuse();
+}
+
+void FrontEndDirectory::Refuse() {
+  if (!lock_) return;
+  lock_->Discard();
+  lock_.reset();
+  // Everything in a DIR this command made was written by it, under its lock.
+  std::error_code ignored;
+  if (made_) fs::remove_all(dir_, ignored);
 }
 
 void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
@@ -504,7 +540,8 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                 "Use nodes that already run (other hosts, a controller bridge) instead of "
                 "starting them (needs --mode processes); on a road simulator the running "
                 "corrector runs the multi-channel campaign on the running rig node, which must "
-                "announce the rig of --rig, and writes DIR on its host (not with --resume)");
+                "announce the rig of --rig, and writes DIR on its host; with --resume DIR the "
+                "corrector continues its directory's session state");
   cmd->add_option("--resume", options->resume_dir,
                   "Continue the interrupted campaign in DIR from its last recorded iteration, "
                   "with the settings and rig DIR records (campaign.yaml, rig.yaml); a --config, "

@@ -129,6 +129,7 @@ msg::CampaignRequest ToMessage(const CampaignRequestRecord& record) {
   message.settings_schema(record.settings_schema);
   message.reference_channels(record.reference_channels);
   message.reference_units(record.reference_units);
+  message.rig_yaml(record.rig_yaml);
   return message;
 }
 
@@ -152,6 +153,7 @@ CampaignRequestRecord FromMessage(const msg::CampaignRequest& message) {
   record.resume = message.resume();
   record.model_json = message.model_json();
   record.settings_schema = message.settings_schema();
+  record.rig_yaml = message.rig_yaml();
   const std::string what = "campaign request " + message.campaign_id();
   if (!record.settings_schema.empty() && !record.multi_channel()) {
     throw MessageRejected(what + ": settings schema '" + record.settings_schema +
@@ -200,6 +202,7 @@ msg::CampaignStatus ToMessage(const CampaignStatusRecord& record) {
   message.summary_json(record.summary_json);
   message.channels(record.channels);
   message.channel_rel_rms_error_percent(record.channel_rel_rms_error_percent);
+  message.input_refused(record.input_refused);
   return message;
 }
 
@@ -223,6 +226,11 @@ CampaignStatusRecord FromMessage(const msg::CampaignStatus& message) {
   record.summary_json = message.summary_json();
   record.channels = message.channels();
   record.channel_rel_rms_error_percent = message.channel_rel_rms_error_percent();
+  record.input_refused = message.input_refused();
+  if (record.input_refused && !(record.finished && record.outcome == CampaignOutcome::kFailed)) {
+    throw MessageRejected("campaign status " + message.campaign_id() +
+                          ": input_refused on a status that is not a failed campaign's end");
+  }
   if (record.channels.size() != record.channel_rel_rms_error_percent.size()) {
     throw MessageRejected("campaign status " + message.campaign_id() + ": " +
                           std::to_string(record.channels.size()) + " channel(s) with " +

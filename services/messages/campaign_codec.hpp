@@ -36,6 +36,8 @@ struct CampaignRequestRecord {
   std::vector<std::string> reference_channels;  // the controlled channels, reference's columns
   std::vector<std::string> reference_units;     // each one's SI unit (rig_sim::UnitOf)
   Eigen::MatrixXd reference;                    // N x reference_channels.size()
+  // The front end's rig file (YAML) checked against the rig node, for DIR/rig.yaml; may be empty.
+  std::string rig_yaml;
 
   bool multi_channel() const { return settings_schema == kMultiChannelSettingsSchema; }
 };
@@ -69,6 +71,9 @@ struct CampaignStatusRecord {
   // channel.
   std::vector<std::string> channels;
   std::vector<double> channel_rel_rms_error_percent;
+  // Finished with kFailed because the corrector refused the request's input before anything
+  // was played; `message` says why in one line (the front end's exit code 2).
+  bool input_refused = false;
 };
 
 msg::CampaignRequest ToMessage(const CampaignRequestRecord& record);
