@@ -91,12 +91,36 @@ function(rigloop_add_library name)
   endif()
 endfunction()
 
-# rigloop_add_unit_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
+# The linker of the test programs. GNU gold links them 3-4 times faster than the default GNU ld
+# (bfd) in the same size (bridge_graph_test 1.2 -> 0.3 CPU s; docs/performance.md, "Build"); the
+# rigloop executable, the benchmarks and the examples keep the default linker, so nothing shipped
+# or timed changes. Empty: the compiler's default. Only for GCC builds without sanitizers (the
+# instrumented clang tree keeps its linker).
+set(RIGLOOP_TEST_LINKER_DEFAULT "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT RIGLOOP_SANITIZE AND NOT RIGLOOP_BUILD_FUZZERS)
+  find_program(RIGLOOP_LD_GOLD ld.gold)
+  if(RIGLOOP_LD_GOLD)
+    set(RIGLOOP_TEST_LINKER_DEFAULT gold)
+  endif()
+endif()
+set(RIGLOOP_TEST_LINKER "${RIGLOOP_TEST_LINKER_DEFAULT}" CACHE STRING
+    "Linker of the test programs (-fuse-ld=...); empty for the compiler's default")
+
+# rigloop_add_unit_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [PROGRAM P])
 # One GoogleTest executable, registered with ctest per test case. LABELS unit marks the fast tests
 # of core, correction, rig_sim and the services parsers that CI also runs sanitized; the target
 # `unit_tests` builds just those (scripts/test).
+# PROGRAM P: NAME's sources go into the test program P, shared with the other tests that name P
+# (same LABELS and TIMEOUT, checked), compiled as one source (rigloop_unity_source) and linked
+# once; rigloop_add_test_programs() makes P after every area list is read. Each test source costs
+# about 1.5 CPU s before its first line (loading the tests' 160 MB precompiled header and the
+# template instantiations its headers leave to the end of every translation unit), and each
+# program a link: docs/performance.md, "Build". NAME stays a build target (it builds P), so
+# `add_dependencies(NAME ...)` and `ninja NAME` work as before; ctest lists the same tests, each
+# run on its own as before. Sources of one program must not define the same name in their
+# anonymous namespaces.
 function(rigloop_add_unit_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;PROGRAM" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
@@ -106,14 +130,61 @@ function(rigloop_add_unit_test name)
   if("unit" IN_LIST ARG_LABELS)
     set_property(GLOBAL APPEND PROPERTY RIGLOOP_UNIT_TEST_TARGETS ${name})
   endif()
-  add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rigloop_test_support rigloop_test_partition
+  if(ARG_PROGRAM)
+    set(program ${ARG_PROGRAM})
+    get_property(known GLOBAL PROPERTY RIGLOOP_TEST_PROGRAMS)
+    if(program IN_LIST known)
+      get_property(labels GLOBAL PROPERTY RIGLOOP_TEST_PROGRAM_${program}_LABELS)
+      get_property(timeout GLOBAL PROPERTY RIGLOOP_TEST_PROGRAM_${program}_TIMEOUT)
+      if(NOT "${labels}" STREQUAL "${ARG_LABELS}" OR NOT timeout EQUAL ARG_TIMEOUT)
+        message(FATAL_ERROR "${name}: test program ${program} has LABELS '${labels}' and TIMEOUT "
+                            "${timeout}, ${name} '${ARG_LABELS}' and ${ARG_TIMEOUT}")
+      endif()
+    else()
+      set_property(GLOBAL APPEND PROPERTY RIGLOOP_TEST_PROGRAMS ${program})
+      set_property(GLOBAL PROPERTY RIGLOOP_TEST_PROGRAM_${program}_LABELS "${ARG_LABELS}")
+      set_property(GLOBAL PROPERTY RIGLOOP_TEST_PROGRAM_${program}_TIMEOUT ${ARG_TIMEOUT})
+    endif()
+    set_property(GLOBAL APPEND PROPERTY RIGLOOP_TEST_PROGRAM_${program}_SOURCES ${ARG_SOURCES})
+    set_property(GLOBAL APPEND PROPERTY RIGLOOP_TEST_PROGRAM_${program}_DEPS ${ARG_DEPS})
+    set_property(GLOBAL APPEND PROPERTY RIGLOOP_TEST_PROGRAM_${program}_MEMBERS ${name})
+    add_custom_target(${name})
+    return()
+  endif()
+  rigloop_add_test_program(${name} "${ARG_SOURCES}" "${ARG_DEPS}" "${ARG_LABELS}" ${ARG_TIMEOUT})
+endfunction()
+
+# rigloop_add_test_program(NAME SOURCES DEPS LABELS TIMEOUT): the executable of
+# rigloop_add_unit_test, its tests discovered at build time.
+function(rigloop_add_test_program name sources deps labels timeout)
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${deps} rigloop_test_support rigloop_test_partition
                         GTest::gtest_main)
   rigloop_test_options(${name})
+  if(RIGLOOP_TEST_LINKER)
+    target_link_options(${name} PRIVATE -fuse-ld=${RIGLOOP_TEST_LINKER})
+  endif()
   # gtest, Eigen and the standard headers come precompiled, made once for all test programs.
   target_precompile_headers(${name} REUSE_FROM rigloop_test_pch)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+    PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
     DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# rigloop_add_test_programs(): the programs named by rigloop_add_unit_test(... PROGRAM P), each
+# compiled as one source; called once, after every test is declared.
+function(rigloop_add_test_programs)
+  get_property(programs GLOBAL PROPERTY RIGLOOP_TEST_PROGRAMS)
+  foreach(program IN LISTS programs)
+    foreach(what SOURCES DEPS LABELS TIMEOUT MEMBERS)
+      get_property(${what} GLOBAL PROPERTY RIGLOOP_TEST_PROGRAM_${program}_${what})
+    endforeach()
+    list(REMOVE_DUPLICATES DEPS)
+    rigloop_unity_source(${program}_sources ${SOURCES})
+    rigloop_add_test_program(${program} "${${program}_sources}" "${DEPS}" "${LABELS}" ${TIMEOUT})
+    foreach(member IN LISTS MEMBERS)
+      add_dependencies(${member} ${program})
+    endforeach()
+  endforeach()
 endfunction()

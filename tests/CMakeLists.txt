@@ -43,6 +43,8 @@ list(SORT area_lists)
 foreach(area_list IN LISTS area_lists)
   include(${area_list})
 endforeach()
+# The test programs several area lists' tests share (rigloop_add_unit_test(... PROGRAM P)).
+rigloop_add_test_programs()
 
 # The tests labelled `unit` (see rigloop_add_unit_test), as one build target.
 get_property(unit_test_targets GLOBAL PROPERTY RIGLOOP_UNIT_TEST_TARGETS)

@@ -4,7 +4,8 @@
 rigloop_add_unit_test(file_exchange_test
   SOURCES file_exchange_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(file_exchange_rig_test
   SOURCES file_exchange_rig_test.cpp
   DEPS rigloop_services

@@ -36,7 +36,8 @@ rigloop_add_unit_test(reference_csv_test
   SOURCES campaign/reference_csv_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM rig_sim_unit_tests)
 add_dependencies(reference_csv_test rigloop)
 
 # RPC III references, drive files and `rigloop convert` (runs the rigloop executable; one
@@ -53,7 +54,8 @@ rigloop_add_unit_test(step_progress_test
   SOURCES campaign/step_progress_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 30)
+  TIMEOUT 30
+  PROGRAM services_fast_tests)
 
 # The seed paper's Tables 2 and 3 on the plain and the lab rigs (docs/paper_reproduction.md):
 # prints the table; checks every fit and the BJ noise model's peak at the pump frequency.
@@ -89,7 +91,8 @@ rigloop_add_unit_test(multi_channel_campaign_test
   SOURCES campaign/multi_channel_campaign_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM services_unit_tests)
 
 # The multi-channel campaign as its 1 x 1 case on the simulated MSP25 against the single-channel
 # campaign (slow: CVODE replays of the 60 s reference, three campaigns).

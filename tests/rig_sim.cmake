@@ -4,7 +4,8 @@ rigloop_add_unit_test(rig_sim_msp25_test
   SOURCES rig_sim_msp25_test.cpp
   DEPS rigloop_rig_sim
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM rig_sim_unit_tests)
 rigloop_add_unit_test(rig_sim_disturbances_test
   SOURCES rig_sim_disturbances_test.cpp
   DEPS rigloop_rig_sim
@@ -14,20 +15,24 @@ rigloop_add_unit_test(rig_sim_disturbances_test
 rigloop_add_unit_test(rig_sim_sundials_kernels_test
   SOURCES rig_sim_sundials_kernels_test.cpp
   DEPS rigloop_rig_sim SUNDIALS::cvode
-  LABELS unit)
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim
-  LABELS unit)
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
 rigloop_add_unit_test(rig_config_test
   SOURCES rig_config_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
 rigloop_add_unit_test(simulate_cli_test
   SOURCES simulate_cli_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM rig_sim_unit_tests)
 add_dependencies(simulate_cli_test rigloop)
 rigloop_add_unit_test(rig_sim_node_test
   SOURCES rig_sim_node_test.cpp
@@ -38,7 +43,8 @@ rigloop_add_unit_test(rig_sim_multi_axis_test
   SOURCES rig_sim_multi_axis_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM rig_sim_model_tests)
 add_dependencies(rig_sim_multi_axis_test rigloop)
 # The measured modes: five 59 s replays, about 15 s of CPU, so not in the sanitized unit stage.
 rigloop_add_unit_test(rig_sim_multi_axis_modes_test

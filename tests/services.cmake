@@ -4,36 +4,43 @@
 rigloop_add_unit_test(drive_codec_test
   SOURCES drive_codec_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # Found by the fuzz targets (docs/fuzzing.md): they read the inputs in fuzz/corpus/*/finding-*.
 rigloop_add_unit_test(checked_type_test
   SOURCES checked_type_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # The session-state and multi-channel model fuzzers' committed seeds are of today's schemas
 # (docs/fuzzing.md); the model seeds are read by services/campaign/multi_channel_model_file.
 rigloop_add_unit_test(fuzz_seeds_test
   SOURCES fuzz_seeds_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 60)
+  TIMEOUT 60
+  PROGRAM services_data_tests)
 rigloop_add_unit_test(rpc3_test
   SOURCES rpc3_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(units_test
   SOURCES units_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(yaml_keys_test
   SOURCES yaml_keys_test.cpp
   DEPS rigloop_services yaml-cpp
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # The multi-channel campaign's YAML settings and the drive subset plant (issue 16).
 rigloop_add_unit_test(multi_channel_campaign_config_test
   SOURCES multi_channel_campaign_config_test.cpp
   DEPS rigloop_services yaml-cpp
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # `rigloop campaign` on the two-post road simulator through the real executable (in process, no
 # DDS): one short end-to-end campaign per test, a few seconds each, and the bad-input cases.
 rigloop_add_unit_test(multi_channel_campaign_cli_test
@@ -72,7 +79,8 @@ add_dependencies(multi_channel_resume_test rigloop)
 rigloop_add_unit_test(multi_channel_model_file_test
   SOURCES campaign/multi_channel_model_file_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(multi_channel_model_test
   SOURCES campaign/multi_channel_model_test.cpp
   DEPS rigloop_services
@@ -95,11 +103,13 @@ rigloop_add_unit_test(cli_test
 rigloop_add_unit_test(io_test
   SOURCES io_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(campaign_directory_test
   SOURCES campaign/campaign_directory_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # --resume gives the uninterrupted run's summary bit for bit, in process (issue 15, part 5).
 rigloop_add_unit_test(campaign_resume_test
   SOURCES campaign/campaign_resume_test.cpp
@@ -112,7 +122,8 @@ rigloop_add_unit_test(busy_directory_test
   SOURCES campaign/busy_directory_test.cpp
   DEPS rigloop_services
   LABELS unit
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM services_unit_tests)
 add_dependencies(busy_directory_test rigloop)
 # A correction drive the rig refuses ends the campaign refused with the best drive kept.
 rigloop_add_unit_test(campaign_refusal_test
@@ -162,11 +173,13 @@ rigloop_add_unit_test(drive_safety_property_test
 rigloop_add_unit_test(campaign_outcome_test
   SOURCES campaign/campaign_outcome_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(campaign_codec_test
   SOURCES campaign_codec_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # Every outcome in both modes through real `rigloop campaign` processes (domains 80-85).
 rigloop_add_unit_test(campaign_modes_test
   SOURCES campaign/campaign_modes_test.cpp
@@ -184,7 +197,8 @@ add_dependencies(campaign_report_test rigloop)
 rigloop_add_unit_test(svg_plot_test
   SOURCES report/svg_plot_test.cpp
   DEPS rigloop_services
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 # A secured lab (issue 18): the credentials of `rigloop security init` (real OpenSSL) and the
 # refusals of check and of a node (no DDS traffic: it refuses before its participant exists).
 rigloop_add_unit_test(security_test
