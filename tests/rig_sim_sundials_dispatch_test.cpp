@@ -18,31 +18,17 @@
 
 #include "rig_sim/sundials_dispatch.hpp"
 #include "rig_sim/sundials_kernels.hpp"
+#include "tests/support/sundials_vectors.hpp"
 
 namespace rigloop::rig_sim {
 namespace {
 
-struct ContextOwner {
-  SUNContext ctx = nullptr;
-  ContextOwner() { SUNContext_Create(nullptr, &ctx); }
-  ~ContextOwner() { SUNContext_Free(&ctx); }
-};
-
-struct VectorDeleter {
-  void operator()(_generic_N_Vector* v) const { N_VDestroy(v); }
-};
-using Vector = std::unique_ptr<_generic_N_Vector, VectorDeleter>;
+using rigloop::testing::SameBits;
+using rigloop::testing::Vector;
 
 template <typename Function>
 Function* Library(const char* name) {
   return reinterpret_cast<Function*>(dlsym(RTLD_NEXT, name));
-}
-
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
-bool SameBits(N_Vector a, N_Vector b) {
-  return std::memcmp(NV_DATA_S(a), NV_DATA_S(b),
-                     sizeof(double) * static_cast<std::size_t>(NV_LENGTH_S(a))) == 0;
 }
 
 class SundialsDispatch : public ::testing::Test {
@@ -62,7 +48,7 @@ class SundialsDispatch : public ::testing::Test {
     return c;
   }
 
-  ContextOwner context_;
+  rigloop::testing::SundialsContext context_;
   std::mt19937 rng_{31};
 };
 
@@ -83,7 +69,7 @@ TEST_F(SundialsDispatch, VectorOperationsGiveTheLibrarysBits) {
   ASSERT_TRUE(linear_sum && scale && wrms_norm && combination && scale_add_multi && scale_array);
   for (bool kernels : {true, false}) {  // plain vectors: the fused ops unset, the fallbacks
     for (int n : {1, 5, 7, 30}) {
-      SCOPED_TRACE(testing::Message() << "kernels " << kernels << ", n " << n);
+      SCOPED_TRACE(::testing::Message() << "kernels " << kernels << ", n " << n);
       Vector x = Make(n, kernels), y = Make(n, kernels), z = Make(n, kernels);
       Vector z_lib = Copy(z.get());
       N_VLinearSum(0.37, x.get(), -1.0, y.get(), z.get());

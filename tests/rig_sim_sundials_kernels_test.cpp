@@ -18,20 +18,13 @@
 #include <vector>
 
 #include "rig_sim/sundials_kernels.hpp"
+#include "tests/support/sundials_vectors.hpp"
 
 namespace rigloop::rig_sim {
 namespace {
 
-struct ContextOwner {
-  SUNContext ctx = nullptr;
-  ContextOwner() { SUNContext_Create(nullptr, &ctx); }
-  ~ContextOwner() { SUNContext_Free(&ctx); }
-};
-
-struct VectorDeleter {
-  void operator()(_generic_N_Vector* v) const { N_VDestroy(v); }
-};
-using Vector = std::unique_ptr<_generic_N_Vector, VectorDeleter>;
+using rigloop::testing::SameBits;
+using rigloop::testing::Vector;
 
 // A library vector and a kernel vector holding the same values.
 struct Pair {
@@ -47,14 +40,6 @@ Pair MakePair(SUNContext ctx, const std::vector<double>& values) {
   return p;
 }
 
-bool SameBits(N_Vector a, N_Vector b) {
-  return N_VGetLength(a) == N_VGetLength(b) &&
-         std::memcmp(N_VGetArrayPointer(a), N_VGetArrayPointer(b),
-                     sizeof(double) * static_cast<std::size_t>(N_VGetLength(a))) == 0;
-}
-
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
 std::vector<double> Random(std::mt19937& rng, int n, double scale) {
   std::normal_distribution<double> g(0.0, scale);
   std::vector<double> v(static_cast<std::size_t>(n));
@@ -64,7 +49,7 @@ std::vector<double> Random(std::mt19937& rng, int n, double scale) {
 
 class SundialsKernels : public ::testing::Test {
  protected:
-  ContextOwner context_;
+  rigloop::testing::SundialsContext context_;
   SUNContext ctx() const { return context_.ctx; }
 };
 
