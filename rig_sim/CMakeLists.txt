@@ -27,9 +27,13 @@ rigloop_add_library(rigloop_rig_sim
 # elements of the fixed-length 5 and 7 loops without either: 2,680 M -> 2,633 M instructions of
 # the 60 s `rigloop simulate` (docs/performance.md, "Issue 17, fourth pass"). Elementwise IEEE
 # operations and no reassociation: the arithmetic is the same either way.
+# GCC spells the two -fno-tree-loop-vectorize and -ftree-slp-vectorize; clang (the instrumented
+# build, scripts/sanitize-build) refuses the first ("unknown argument") and spells them
+# -fno-vectorize and -fslp-vectorize.
 # (It is compiled without the precompiled header below, which was made with other options.)
 set_source_files_properties(sundials_kernels.cpp PROPERTIES
-                            COMPILE_OPTIONS "-fno-tree-loop-vectorize;-ftree-slp-vectorize"
+                            COMPILE_OPTIONS
+                              "$<IF:$<CXX_COMPILER_ID:GNU>,-fno-tree-loop-vectorize,-fno-vectorize>;$<IF:$<CXX_COMPILER_ID:GNU>,-ftree-slp-vectorize,-fslp-vectorize>"
                             SKIP_PRECOMPILE_HEADERS ON)
 # Eigen and the standard headers come precompiled, made once for core (core/CMakeLists.txt).
 target_precompile_headers(rigloop_rig_sim REUSE_FROM rigloop_core)
