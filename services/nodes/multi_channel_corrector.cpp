@@ -246,6 +246,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   } else {
     directory.WriteReference(reference);
   }
+  const std::uint32_t replays_before = status.replays;  // a resumed campaign's, played before
   MultiChannelStatusObserver observer(directory, status, settings.controlled, context);
   context.log->info("multi-channel campaign {} on rig {}: drives {}; controlled {}; {} samples",
                     request.campaign_id, request.rig_id, Joined(drive_names),
@@ -265,8 +266,16 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
       observer.Publish(CampaignPhase::kExciting, "playing the identification run");
       result = RunMultiChannelCampaign(plant, reference, fs_hz, settings, &observer);
     }
-  } catch (const std::runtime_error& e) {
+  } catch (const std::exception& e) {
     // The rig lost, or a stop that ended the wait for its answer: the iterations so far stay.
+    // So for bad input found only once a replay was played here (an frf.segment_length longer
+    // than the identification run, found by the H1 after it): a failure, not a refusal (that
+    // would be exit 2 for a campaign that played, and its front end would remove a DIR it made).
+    const bool played = observer.status().replays > replays_before;
+    if (dynamic_cast<const std::runtime_error*>(&e) == nullptr &&
+        !(played && dynamic_cast<const std::invalid_argument*>(&e) != nullptr)) {
+      throw;
+    }
     CampaignStatusRecord& final_status = observer.status();
     final_status.finished = true;
     final_status.outcome = observer.StopRequested() ? CampaignOutcome::kStopped

@@ -9,7 +9,8 @@
 // plays no identification run and the identified campaign's drives; a corrector stopped by
 // SIGTERM ends the campaign stopped and the front end hears it; bad input is refused before
 // anything is played (by the front end, exit 2, and by the corrector itself for a request sent
-// directly). DDS domains 211-214 belong to this file.
+// directly); bad input found only after a replay is a failure that keeps the directory. DDS
+// domains 211-214 and 220 belong to this file.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -343,6 +344,43 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
   // and a refused request leaves no directory behind on the corrector's host.
   EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
+}
+
+
+// Bad input found only once something was played (an H1 segment longer than the 2 s
+// identification run: FRF matrix after the identification run) is the campaign's failure, not a
+// refusal of its input: exit 1, and the directory the front end made stays with what was played
+// and a failed summary.json (as a refusal, exit 2, the front end removed it, the corrector's
+// identification run with it).
+TEST(MultiChannelCorrectorFailure, BadInputFoundAfterAReplayIsAFailureThatKeepsTheDirectory) {
+  const std::string root = rigloop::testing::TempDir("mc_corrector_late");
+  rig_sim::RoadSimulatorRig road(services::LoadRoadRigConfig(SourcePath(kRig)));
+  const testing::RoadRecording recording = testing::RecordRoads(road);
+  services::io::TimeHistory h;
+  h.sample_rate_hz = recording.sample_rate_hz;
+  h.names = {"front.displacement", "rear.displacement"};
+  h.units = {"", ""};
+  h.values = recording.Columns(h.names);
+  services::io::WriteTimeHistory(root + "/reference.csv", h, {});
+  WriteText(root + "/settings.yaml",
+            "identification:\n  duration_s: 2\norders: [8]\nfrf:\n  segment_length: 65536\n");
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-late"}, 220),
+                   "mc_late_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-late"}, 220), "mc_late_node");
+  const std::string dir = root + "/late";
+  const auto r = RunProcess(
+      Attached(Campaign("mc-late", dir,
+                        {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
+               220),
+      std::chrono::seconds(300));
+  EXPECT_EQ(r.exit_code, 1) << r.err << corrector.Stderr();
+  EXPECT_NE(r.err.find("fewer than one segment of 65536"), std::string::npos) << r.err;
+  EXPECT_EQ(corrector.Stderr().find("refused: "), std::string::npos) << corrector.Stderr();
+  EXPECT_TRUE(fs::exists(dir + "/identification.csv")) << dir;
+  ASSERT_TRUE(fs::exists(dir + "/summary.json")) << dir;
+  const services::io::JsonValue summary = services::io::ParseJson(ReadText(dir + "/summary.json"));
+  EXPECT_EQ(summary.TextAt("status"), "failed");
+  fs::remove_all(root);
 }
 
 }  // namespace
