@@ -80,6 +80,18 @@ std::vector<std::string> Node(const std::vector<std::string>& args, int domain) 
   return argv;
 }
 
+// The two-post's displacements recorded on its roads, as a reference CSV at `path`.
+void WriteReference(const std::string& path) {
+  rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
+  const testing::RoadRecording recording = testing::RecordRoads(rig);
+  services::io::TimeHistory h;
+  h.sample_rate_hz = recording.sample_rate_hz;
+  h.names = {"front.displacement", "rear.displacement"};
+  h.units = {"", ""};
+  h.values = recording.Columns(h.names);
+  services::io::WriteTimeHistory(path, h, {});
+}
+
 // The files a campaign writes that must be the same bit for bit in both modes.
 void ExpectSameCampaign(const std::string& a, const std::string& b,
                         const std::vector<std::string>& files) {
@@ -97,14 +109,7 @@ class MultiChannelCorrector : public ::testing::Test {
   // One in-process campaign for the whole suite (the reference every test compares with).
   static void SetUpTestSuite() {
     root_ = new std::string(rigloop::testing::TempDir("mc_corrector"));
-    rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-    const testing::RoadRecording recording = testing::RecordRoads(rig);
-    services::io::TimeHistory h;
-    h.sample_rate_hz = recording.sample_rate_hz;
-    h.names = {"front.displacement", "rear.displacement"};
-    h.units = {"", ""};
-    h.values = recording.Columns(h.names);
-    services::io::WriteTimeHistory(*root_ + "/reference.csv", h, {});
+    WriteReference(*root_ + "/reference.csv");
     WriteText(*root_ + "/settings.yaml", kSettings);
     const auto local = RunProcess(
         Campaign("mc-rig", *root_ + "/local",
@@ -354,14 +359,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 // identification run with it).
 TEST(MultiChannelCorrectorFailure, BadInputFoundAfterAReplayIsAFailureThatKeepsTheDirectory) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_late");
-  rig_sim::RoadSimulatorRig road(services::LoadRoadRigConfig(SourcePath(kRig)));
-  const testing::RoadRecording recording = testing::RecordRoads(road);
-  services::io::TimeHistory h;
-  h.sample_rate_hz = recording.sample_rate_hz;
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = recording.Columns(h.names);
-  services::io::WriteTimeHistory(root + "/reference.csv", h, {});
+  WriteReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml",
             "identification:\n  duration_s: 2\norders: [8]\nfrf:\n  segment_length: 65536\n");
   ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-late"}, 220),
