@@ -58,21 +58,24 @@ TEST(FuzzSeeds, MultiChannelModelSeedsAreTodaysSchema) {
 // older peer's layout), then FromMessage.
 template <class PubSub>
 void Decode(const std::string& bytes, bool* today, bool* checked) {
-  const auto payload_of = [&] {
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
-    std::memcpy(payload.data, bytes.data(), bytes.size());
-    payload.length = static_cast<std::uint32_t>(bytes.size());
-    return payload;
+  // Filled in place: SerializedPayload_t copies its data pointer, not the bytes, so a payload
+  // returned by value without copy elision was freed twice (ASan: double-free, build-sanitize).
+  const auto fill = [&](eprosima::fastrtps::rtps::SerializedPayload_t* payload) {
+    payload->reserve(static_cast<std::uint32_t>(bytes.size()));
+    std::memcpy(payload->data, bytes.data(), bytes.size());
+    payload->length = static_cast<std::uint32_t>(bytes.size());
   };
   typename PubSub::type message;
-  auto a = payload_of();
+  eprosima::fastrtps::rtps::SerializedPayload_t a;
+  fill(&a);
   PubSub plain;
   try {
     *today = plain.deserialize(&a, &message);
   } catch (const std::exception&) {
     *today = false;
   }
-  auto b = payload_of();
+  eprosima::fastrtps::rtps::SerializedPayload_t b;
+  fill(&b);
   services::dds::CheckedType<PubSub> type;
   *checked = type.deserialize(&b, &message);
   if (*checked) (void)services::FromMessage(message);  // throws if it is not a valid message
