@@ -233,6 +233,27 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
                              excitation, drives, settings.correction.safety,
                              settings.excitation_shape);
 
+  // The H1 of the identification run (and, fitted around the trajectory, of iteration 0's change)
+  // needs one Welch segment: a shorter record is bad input, refused before anything is played
+  // (EstimateFrfMatrixH1 would refuse it only after the run).
+  const Eigen::Index segment = settings.welch.segment_length;
+  if (given == nullptr && id_drive.drive_m.rows() < segment) {
+    std::ostringstream out;
+    out << "multi-channel campaign: frf.segment_length " << segment
+        << " samples is longer than the identification run's " << id_drive.drive_m.rows()
+        << " samples (identification.duration_s " << settings.excitation.duration_s << " s at "
+        << fs << " Hz)";
+    throw std::invalid_argument(out.str());
+  }
+  if (given == nullptr && settings.trajectory == MultiChannelTrajectory::kSuperposed &&
+      reference.rows() < segment) {
+    std::ostringstream out;
+    out << "multi-channel campaign: frf.segment_length " << segment
+        << " samples is longer than the reference's " << reference.rows()
+        << " samples (identification.trajectory superposed fits iteration 0's change)";
+    throw std::invalid_argument(out.str());
+  }
+
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
   result.model_given = given != nullptr;

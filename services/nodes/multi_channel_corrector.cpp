@@ -268,9 +268,10 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     }
   } catch (const std::exception& e) {
     // The rig lost, or a stop that ended the wait for its answer: the iterations so far stay.
-    // So for bad input found only once a replay was played here (an frf.segment_length longer
-    // than the identification run, found by the H1 after it): a failure, not a refusal (that
-    // would be exit 2 for a campaign that played, and its front end would remove a DIR it made).
+    // So for bad input found only once a replay was played here (no such case is known: an
+    // frf.segment_length longer than the identification run, once found by the H1 after it, is
+    // refused before the run now): a failure, not a refusal (that would be exit 2 for a campaign
+    // that played, and its front end would remove a DIR it made).
     const bool played = observer.status().replays > replays_before;
     if (dynamic_cast<const std::runtime_error*>(&e) == nullptr &&
         !(played && dynamic_cast<const std::invalid_argument*>(&e) != nullptr)) {

@@ -169,6 +169,14 @@ TEST(MultiChannelCampaign, RefusesBadInputBeforeAnythingIsPlayed) {
   EXPECT_NE(Refusal(rig, reference, kFs, longer).find("identification.duration_s is 601 s"),
             std::string::npos)
       << Refusal(rig, reference, kFs, longer);
+  // A Welch segment longer than the identification run: its H1 cannot be formed, so the run is
+  // not played (it was, and the campaign failed after it).
+  MultiChannelCampaignSettings segment = settings;
+  segment.welch.segment_length = 65536;
+  EXPECT_NE(Refusal(rig, reference, kFs, segment)
+                .find("frf.segment_length 65536 samples is longer than the identification run's"),
+            std::string::npos)
+      << Refusal(rig, reference, kFs, segment);
   EXPECT_EQ(rig.plays(), 0);
 }
 

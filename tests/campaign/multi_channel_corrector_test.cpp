@@ -357,7 +357,10 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 // refusal of its input: exit 1, and the directory the front end made stays with what was played
 // and a failed summary.json (as a refusal, exit 2, the front end removed it, the corrector's
 // identification run with it).
-TEST(MultiChannelCorrectorFailure, BadInputFoundAfterAReplayIsAFailureThatKeepsTheDirectory) {
+// A Welch segment longer than the identification run: the corrector refuses the request before
+// it plays anything (it once played the run and failed at the H1 after it), the front end exits 2
+// with that line and removes the directory it made.
+TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefusedBeforeItIsPlayed) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_late");
   WriteReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml",
@@ -371,13 +374,11 @@ TEST(MultiChannelCorrectorFailure, BadInputFoundAfterAReplayIsAFailureThatKeepsT
                         {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
                220),
       std::chrono::seconds(300));
-  EXPECT_EQ(r.exit_code, 1) << r.err << corrector.Stderr();
-  EXPECT_NE(r.err.find("fewer than one segment of 65536"), std::string::npos) << r.err;
-  EXPECT_EQ(corrector.Stderr().find("refused: "), std::string::npos) << corrector.Stderr();
-  EXPECT_TRUE(fs::exists(dir + "/identification.csv")) << dir;
-  ASSERT_TRUE(fs::exists(dir + "/summary.json")) << dir;
-  const services::io::JsonValue summary = services::io::ParseJson(ReadText(dir + "/summary.json"));
-  EXPECT_EQ(summary.TextAt("status"), "failed");
+  EXPECT_EQ(r.exit_code, 2) << r.err << corrector.Stderr();
+  EXPECT_NE(r.err.find("frf.segment_length 65536 samples is longer than the identification run's"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/identification.csv")) << dir;
   fs::remove_all(root);
 }
 
