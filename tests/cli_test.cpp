@@ -410,6 +410,21 @@ TEST(Cli, ReferenceErrorsNameTheOptionAndItsValue) {
   std::filesystem::remove_all(dir);
 }
 
+// `reference` printed its result line on stderr, where `simulate` and `convert` print theirs on
+// stdout: a script reading stdout got nothing. Now the line is on stdout and stderr is empty.
+TEST(Cli, ReferencePrintsItsResultLineOnStdout) {
+  const std::string dir = rigloop::testing::TempDir("cli_reference_result");
+  const std::string out = dir + "/r.csv";
+  const auto made = RunProcess({RigloopExecutable(), "reference", "--duration", "5", "--out", out});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  EXPECT_EQ(made.out.rfind("reference: 5120 samples at 1024 Hz, peak ", 0), 0u) << made.out;
+  EXPECT_NE(made.out.find("-> " + out), std::string::npos) << made.out;
+  EXPECT_EQ(CountLines(made.out), 1) << made.out;
+  EXPECT_EQ(made.err, "") << made.err;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  std::filesystem::remove_all(dir);
+}
+
 // CLI11 took --seed -1 and --seed 99999999999999999999 for a std::uint64_t and wrapped both to
 // 2^64 - 1 (the same "random" reference for both, exit 0); the nodes' "-1" meant "the config's".
 TEST(Cli, ASeedMustBeAWholeNumberInRange) {

@@ -126,7 +126,8 @@ int RunReference(const ReferenceCliOptions& o) {
   const double peak_v = ((r.segment(2, n - 2) - r.segment(0, n - 2)) * (0.5 * o.road.sample_rate_hz))
                             .cwiseAbs()
                             .maxCoeff();
-  std::cerr << "reference: " << n << " samples at " << o.road.sample_rate_hz << " Hz, peak "
+  // The result line on stdout, as simulate's and convert's (scripts read it); logs go to stderr.
+  std::cout << "reference: " << n << " samples at " << o.road.sample_rate_hz << " Hz, peak "
             << r.cwiseAbs().maxCoeff() * 1e3 << " mm, rms "
             << r.norm() / std::sqrt(static_cast<double>(n)) * 1e3 << " mm, peak velocity "
             << peak_v << " m/s -> " << o.out << "\n";
