@@ -144,26 +144,99 @@ void LaggedDots(const double* a, const LaggedProduct* products, Eigen::Index t0,
   }
 }
 
-// All the products of a, four at a time.
-void LaggedDotsAll(const double* a, const std::vector<LaggedProduct>& products, Eigen::Index t0,
-                   Eigen::Index len) {
+#if defined(__x86_64__) || defined(__i386__)
+#define RIGLOOP_LAGGED_DOTS_AVX 1
+// Four doubles as one AVX value, only inside functions compiled for AVX (below).
+using Quad = double __attribute__((vector_size(32)));
+
+// LaggedDots on a processor with AVX (checked at run time: the build's baseline is SSE2), the
+// same sums bit for bit: lanes 0-1 of each product's one four-wide sum are LaggedDots' first
+// two-wide sum (samples t, t+1 of every 4) and lanes 2-3 its second (t+2, t+3), reduced at the
+// end in its order, (l0 + l2) + (l1 + l3). AVX alone has no FMA, so every x * b + acc stays a
+// rounded product and a rounded sum. Half the loads, multiplications and additions.
+template <int K>
+__attribute__((target("avx"))) void LaggedDotsAvx(const double* a, const LaggedProduct* products,
+                                                   Eigen::Index t0, Eigen::Index len) {
+  const double* __restrict x = a + t0;
+  const double* b[K];
+  for (int k = 0; k < K; ++k) b[k] = products[k].b + t0;
+  Quad acc[K] = {};
+  Eigen::Index t = 0;
+  for (; t + 4 <= len; t += 4) {
+    Quad x4;
+    std::memcpy(&x4, x + t, sizeof x4);  // unaligned loads
+    for (int k = 0; k < K; ++k) {
+      Quad b4;
+      std::memcpy(&b4, b[k] + t, sizeof b4);
+      acc[k] += x4 * b4;
+    }
+  }
+  for (int k = 0; k < K; ++k) {
+    const double s0 = acc[k][0] + acc[k][2];
+    const double s1 = acc[k][1] + acc[k][3];
+    double tail = 0.0;
+    for (Eigen::Index r = t; r < len; ++r) tail += x[r] * b[k][r];
+    *products[k].out += (s0 + s1) + tail;
+  }
+}
+
+bool HasAvx() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx") != 0;
+  }();
+  return has;
+}
+#endif
+
+// All the products of a, four at a time (Dots<K>(a, products, t0, len) runs K of them).
+template <template <int> class Dots>
+void LaggedDotsAllWith(const double* a, const std::vector<LaggedProduct>& products,
+                       Eigen::Index t0, Eigen::Index len) {
   const int count = static_cast<int>(products.size());
   const LaggedProduct* p = products.data();
   int k = 0;
-  for (; k + 4 <= count; k += 4) LaggedDots<4>(a, p + k, t0, len);
+  for (; k + 4 <= count; k += 4) Dots<4>::Run(a, p + k, t0, len);
   switch (count - k) {
     case 3:
-      LaggedDots<3>(a, p + k, t0, len);
+      Dots<3>::Run(a, p + k, t0, len);
       break;
     case 2:
-      LaggedDots<2>(a, p + k, t0, len);
+      Dots<2>::Run(a, p + k, t0, len);
       break;
     case 1:
-      LaggedDots<1>(a, p + k, t0, len);
+      Dots<1>::Run(a, p + k, t0, len);
       break;
     default:
       break;
   }
+}
+
+template <int K>
+struct Sse2Dots {
+  static void Run(const double* a, const LaggedProduct* p, Eigen::Index t0, Eigen::Index len) {
+    LaggedDots<K>(a, p, t0, len);
+  }
+};
+
+#ifdef RIGLOOP_LAGGED_DOTS_AVX
+template <int K>
+struct AvxDots {
+  static void Run(const double* a, const LaggedProduct* p, Eigen::Index t0, Eigen::Index len) {
+    LaggedDotsAvx<K>(a, p, t0, len);
+  }
+};
+#endif
+
+void LaggedDotsAll(const double* a, const std::vector<LaggedProduct>& products, Eigen::Index t0,
+                   Eigen::Index len) {
+#ifdef RIGLOOP_LAGGED_DOTS_AVX
+  if (HasAvx()) {
+    LaggedDotsAllWith<AvxDots>(a, products, t0, len);
+    return;
+  }
+#endif
+  LaggedDotsAllWith<Sse2Dots>(a, products, t0, len);
 }
 
 void DenseGram(const std::vector<LaggedColumn>& columns, const double* target,

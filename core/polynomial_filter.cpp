@@ -1,6 +1,7 @@
 #include "core/polynomial_filter.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <stdexcept>
 #include <type_traits>
@@ -241,6 +242,136 @@ void Recursion2Of(const double* da, int na, double* y1, double* y2, Eigen::Index
   }
 }
 
+// The moving-average and autoregressive parts in one pass over y[t0, t1), where every tap
+// reads an existing input: per sample the arithmetic of MovingAverageFused (tap 0, then + tap 1,
+// ...) and then of Recursion<K> on its result, bit for bit, but the taps' products and sums,
+// which do not depend on the previous output, run while the recursion's chain from y[t-1] to
+// y[t] waits on its latency (and y is written once). 1 <= num_len <= kMaxFusedTaps.
+constexpr int kMaxFusedTaps = 8;
+
+template <int K>
+void FilterFused(const double* nb, int num_len, int delay, const double* __restrict x,
+                 const double* a, double* __restrict y, Eigen::Index t0, Eigen::Index t1,
+                 double* h) {
+  double b[kMaxFusedTaps];
+  double r[K];
+  double c[K + 1];
+  for (int k = 0; k < num_len; ++k) b[k] = nb[k];
+  for (int k = 0; k < K; ++k) r[k] = h[k];
+  for (int k = 1; k <= K; ++k) c[k] = a[k];
+  for (Eigen::Index t = t0; t < t1; ++t) {
+    const double* xi = x + (t - delay);
+    double s = b[0] * xi[0];
+    for (int k = 1; k < num_len; ++k) s += b[k] * xi[-k];
+    for (int k = K - 1; k >= 1; --k) s -= c[k + 1] * r[k];
+    s -= c[1] * r[0];
+    for (int k = K - 1; k >= 1; --k) r[k] = r[k - 1];
+    r[0] = s;
+    y[t] = s;
+  }
+  for (int k = 0; k < K; ++k) h[k] = r[k];
+}
+
+// FilterFused on two signals with the same filter, interleaved as Recursion2.
+template <int K>
+void FilterFused2(const double* nb, int num_len, int delay, const double* __restrict x1,
+                  const double* __restrict x2, const double* a, double* __restrict y1,
+                  double* __restrict y2, Eigen::Index t0, Eigen::Index t1, double* h1,
+                  double* h2) {
+  double b[kMaxFusedTaps];
+  double r1[K];
+  double r2[K];
+  double c[K + 1];
+  for (int k = 0; k < num_len; ++k) b[k] = nb[k];
+  for (int k = 0; k < K; ++k) {
+    r1[k] = h1[k];
+    r2[k] = h2[k];
+  }
+  for (int k = 1; k <= K; ++k) c[k] = a[k];
+  for (Eigen::Index t = t0; t < t1; ++t) {
+    const double* xi1 = x1 + (t - delay);
+    const double* xi2 = x2 + (t - delay);
+    double s1 = b[0] * xi1[0];
+    double s2 = b[0] * xi2[0];
+    for (int k = 1; k < num_len; ++k) {
+      s1 += b[k] * xi1[-k];
+      s2 += b[k] * xi2[-k];
+    }
+    for (int k = K - 1; k >= 1; --k) {
+      s1 -= c[k + 1] * r1[k];
+      s2 -= c[k + 1] * r2[k];
+    }
+    s1 -= c[1] * r1[0];
+    s2 -= c[1] * r2[0];
+    for (int k = K - 1; k >= 1; --k) {
+      r1[k] = r1[k - 1];
+      r2[k] = r2[k - 1];
+    }
+    r1[0] = s1;
+    r2[0] = s2;
+    y1[t] = s1;
+    y2[t] = s2;
+  }
+  for (int k = 0; k < K; ++k) {
+    h1[k] = r1[k];
+    h2[k] = r2[k];
+  }
+}
+
+// The fused pass for denominators of order 1 .. kMaxFusedOrder (a pair: 1 .. 3); false
+// (nothing done) otherwise.
+constexpr int kMaxFusedOrder = 6;
+
+bool FilterFusedOf(const double* nb, int num_len, int delay, const double* x, const double* da,
+                   int na, double* y, Eigen::Index t0, Eigen::Index t1, double* h) {
+  switch (na) {
+    case 1:
+      FilterFused<1>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    case 2:
+      FilterFused<2>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    case 3:
+      FilterFused<3>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    case 4:
+      FilterFused<4>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    case 5:
+      FilterFused<5>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    case 6:
+      FilterFused<6>(nb, num_len, delay, x, da, y, t0, t1, h);
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool FilterFused2Of(const double* nb, int num_len, int delay, const double* x1, const double* x2,
+                    const double* da, int na, double* y1, double* y2, Eigen::Index t0,
+                    Eigen::Index t1, double* h1, double* h2) {
+  switch (na) {
+    case 1:
+      FilterFused2<1>(nb, num_len, delay, x1, x2, da, y1, y2, t0, t1, h1, h2);
+      return true;
+    case 2:
+      FilterFused2<2>(nb, num_len, delay, x1, x2, da, y1, y2, t0, t1, h1, h2);
+      return true;
+    case 3:
+      FilterFused2<3>(nb, num_len, delay, x1, x2, da, y1, y2, t0, t1, h1, h2);
+      return true;
+    default:
+      return false;
+  }
+}
+
+// The first output of [0, len) whose taps all read existing inputs (x[-available] is the
+// earliest), or len if there is none.
+Eigen::Index FirstInside(int num_len, int delay, Eigen::Index available, Eigen::Index len) {
+  return std::min(len, std::max<Eigen::Index>(0, delay + num_len - 1 - available));
+}
+
 }  // namespace
 
 FilterStream::FilterStream(const double* num, int num_len, const double* den, int den_len,
@@ -258,13 +389,32 @@ FilterStream::FilterStream(const double* num, int num_len, const double* den, in
   for (int k = 1; k <= na_; ++k) da_[k] = den[k] / d0;
 }
 
+bool FilterStream::Fusable(bool pair) const {
+  if (num_len_ < 1 || na_ < 1) return false;
+  // Two fused recursions run out of arithmetic units before latency beyond order 3 or taps +
+  // order 5 (2e4 samples, scalar taps against the separate two-wide moving average: 1 tap and
+  // order 3 35-37 against 38 us, 3 taps and order 2 37-38 against 47 us, but 1 and 4 40-45
+  // against 39 us, 3 and 3 47-49 against 48 us, 3 and 4 59 against 47 us; docs/performance.md,
+  // fourth pass).
+  if (pair) return na_ <= 3 && num_len_ + na_ <= 5;
+  return num_len_ <= kMaxFusedTaps && na_ <= kMaxFusedOrder;
+}
+
 void FilterStream::Run(const double* x, Eigen::Index available, double* y, Eigen::Index len) {
   double* h = history_.data();
-  for (Eigen::Index j0 = 0; j0 < len; j0 += kFilterBlock) {
-    const Eigen::Index j1 = std::min(len, j0 + kFilterBlock);
+  // Samples whose taps reach before the kept inputs in blocks (moving average, then the
+  // recursion on the block while it is in cache), the rest fused.
+  const Eigen::Index fused = Fusable(false) ? FirstInside(num_len_, delay_, available, len) : len;
+  for (Eigen::Index j0 = 0; j0 < fused; j0 += kFilterBlock) {
+    const Eigen::Index j1 = std::min(fused, j0 + kFilterBlock);
     MovingAverage(nb_.data(), num_len_, delay_, x, available, y, j0, j1);
-    // Autoregressive part on the block while it is in cache.
     RecursionOf(da_.data(), na_, y, j0, j1, h);
+  }
+  if (fused < len) {
+    const bool done =
+        FilterFusedOf(nb_.data(), num_len_, delay_, x, da_.data(), na_, y, fused, len, h);
+    assert(done);  // Fusable(false) admits only orders it has
+    (void)done;
   }
 }
 
@@ -272,11 +422,21 @@ void FilterStream::Run2(const double* x1, Eigen::Index available1, double* y1, c
                         Eigen::Index available2, double* y2, Eigen::Index len) {
   double* h1 = history_.data();
   double* h2 = history_.data() + std::max(na_, 1);
-  for (Eigen::Index j0 = 0; j0 < len; j0 += kFilterBlock) {
-    const Eigen::Index j1 = std::min(len, j0 + kFilterBlock);
+  const Eigen::Index fused =
+      Fusable(true) ? std::max(FirstInside(num_len_, delay_, available1, len),
+                           FirstInside(num_len_, delay_, available2, len))
+                : len;
+  for (Eigen::Index j0 = 0; j0 < fused; j0 += kFilterBlock) {
+    const Eigen::Index j1 = std::min(fused, j0 + kFilterBlock);
     MovingAverage(nb_.data(), num_len_, delay_, x1, available1, y1, j0, j1);
     MovingAverage(nb_.data(), num_len_, delay_, x2, available2, y2, j0, j1);
     Recursion2Of(da_.data(), na_, y1, y2, j0, j1, h1, h2);
+  }
+  if (fused < len) {
+    const bool done = FilterFused2Of(nb_.data(), num_len_, delay_, x1, x2, da_.data(), na_, y1,
+                                     y2, fused, len, h1, h2);
+    assert(done);  // Fusable(true) admits only orders it has
+    (void)done;
   }
 }
 

@@ -42,6 +42,10 @@ class FilterStream {
             Eigen::Index available2, double* y2, Eigen::Index len);
 
  private:
+  // Moving average and recursion in one pass (one signal: orders 1-6, 1-8 taps; two: orders
+  // 1-3, taps + order <= 5): the same arithmetic per sample, the taps overlapping the recursion's latency.
+  bool Fusable(bool pair) const;
+
   int num_len_;
   int na_;
   int delay_;

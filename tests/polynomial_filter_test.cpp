@@ -67,6 +67,57 @@ TEST(PolynomialFilterTest, MatchesDifferenceEquationForAllOrders) {
   EXPECT_THROW(Filter(Eigen::VectorXd::Ones(1), Eigen::VectorXd::Zero(1), x), std::invalid_argument);
 }
 
+// The filter's arithmetic written out in its documented order, as the reference of the exact
+// tests: coefficients divided by den0 first; per sample tap 0 (or 0 when it reads before t = 0),
+// then + each later tap that reads at t >= 0, then - den_k y(t - k) for k = na down to 1.
+Eigen::VectorXd OrderedFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den,
+                              const Eigen::VectorXd& x, int delay) {
+  const Eigen::VectorXd b = num / den(0);
+  const Eigen::VectorXd a = den / den(0);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(x.size());
+  for (Eigen::Index t = 0; t < x.size(); ++t) {
+    double s = 0.0;
+    for (Eigen::Index k = 0; k < b.size(); ++k) {
+      const Eigen::Index i = t - delay - k;
+      if (i < 0) continue;
+      s = k == 0 ? b(0) * x(i) : s + b(k) * x(i);
+    }
+    for (Eigen::Index k = a.size() - 1; k >= 1; --k) {
+      if (t - k >= 0) s -= a(k) * y(t - k);
+    }
+    y(t) = s;
+  }
+  return y;
+}
+
+// Whichever of its passes FilterRaw takes (the moving average and the recursion fused in one
+// loop for the low orders, in separate block passes for the others and for the first samples),
+// its outputs are the written-out arithmetic exactly (tolerance 0): orders 0-12, 0-9 taps,
+// delays 0-3, the numerator 1 (a copy), a record of several blocks.
+TEST(PolynomialFilterTest, FilterIsTheWrittenOutArithmeticBitForBit) {
+  std::mt19937 rng(17);
+  const Eigen::Index n = 1300;
+  const Eigen::VectorXd x = Random(n, rng);
+  std::uniform_real_distribution<double> pole(-0.9, 0.9);
+  for (int na = 0; na <= 12; ++na) {
+    for (int taps = 0; taps <= 9; ++taps) {
+      for (int delay = 0; delay <= 3; ++delay) {
+        Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
+        for (int k = 0; k < na; ++k) {
+          Eigen::VectorXd factor(2);
+          factor << 1.0, -pole(rng);
+          den = PolyMultiply(den, factor);
+        }
+        const bool copy = taps == 1 && delay % 2 == 0;
+        if (!copy) den *= 1.5;
+        const Eigen::VectorXd num = copy ? Eigen::VectorXd::Ones(1) : Random(taps, rng);
+        EXPECT_TRUE(AllNearAbs(Filter(num, den, x, delay), OrderedFilter(num, den, x, delay), 0.0))
+            << "na=" << na << " taps=" << taps << " delay=" << delay;
+      }
+    }
+  }
+}
+
 // FilterRaw2 runs the two recursions interleaved but each with FilterRaw's arithmetic, so the
 // outputs are those of two FilterRaw calls exactly (tolerance 0), for every order and delay.
 TEST(PolynomialFilterTest, FilterRaw2IsTwoFilterRawCalls) {
