@@ -1,7 +1,8 @@
 // Polynomial identification speed: ARX(4,4,1) by block QR, OE(3,4,1) and BJ(3,3,4,4,1) by
 // Levenberg-Marquardt (full estimate: IV4/Hannan-Rissanen start, coarse-to-fine, refinement),
 // at N = 1e4, 1e5 and 1e6 samples of a 4th-order BJ system driven by white noise (seeded), and
-// BJ(2,2,2,2,1) at N = 2e4 (the structure bench/peers/run times against scipy).
+// BJ(2,2,2,2,1) at N = 2e4 (the structure bench/peers/run times against scipy), and the PEM
+// pass's filters alone (BM_Filter, BM_Filter2).
 // Run: build/bench/identification_bench --benchmark_counters_tabular=true
 #include <map>
 #include <random>
@@ -71,6 +72,41 @@ BENCHMARK(BM_Bj_3_3_4_4_1)
     ->Range(10000, 1000000)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Bj_2_2_2_2_1)->Arg(20000)->Unit(benchmark::kMillisecond);
+
+// The PEM pass's filters alone on 2e4 samples (docs/performance.md, "fourth pass"): one signal
+// (FilterRaw) or two through one filter (FilterRaw2), args {taps, denominator order}; the
+// orders where the moving average runs fused into the recursion and beyond them.
+void FilterCase(benchmark::State& s, bool pair) {
+  const Eigen::Index n = 20000;
+  const int taps = static_cast<int>(s.range(0));
+  const int order = static_cast<int>(s.range(1));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> dist(0.0, 1.0);
+  Eigen::VectorXd x1(n), x2(n), y1(n), y2(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    x1(t) = dist(rng);
+    x2(t) = dist(rng);
+  }
+  Eigen::VectorXd num = Eigen::VectorXd::Constant(taps, 0.3);
+  num(0) = 1.0;
+  Eigen::VectorXd den = V({1.0});
+  for (int k = 0; k < order; ++k) den = rigloop::core::PolyMultiply(den, V({1.0, -0.5}));
+  for (auto _ : s) {
+    if (pair) {
+      rigloop::core::FilterRaw2(num.data(), taps, den.data(), order + 1, 0, x1.data(), y1.data(),
+                                x2.data(), y2.data(), n);
+    } else {
+      rigloop::core::FilterRaw(num.data(), taps, den.data(), order + 1, 0, x1.data(), y1.data(),
+                               n);
+    }
+    benchmark::DoNotOptimize(y1.data());
+    benchmark::DoNotOptimize(y2.data());
+  }
+}
+void BM_Filter(benchmark::State& s) { FilterCase(s, false); }
+void BM_Filter2(benchmark::State& s) { FilterCase(s, true); }
+BENCHMARK(BM_Filter)->ArgsProduct({{1, 3}, {2, 4, 6}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Filter2)->ArgsProduct({{1, 3}, {2, 3, 4}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
