@@ -43,7 +43,8 @@ class FilterStream {
 
  private:
   // Moving average and recursion in one pass (one signal: orders 1-6, 1-8 taps; two: orders
-  // 1-3, taps + order <= 5): the same arithmetic per sample, the taps overlapping the recursion's latency.
+  // 1-3, taps + order <= 5): the same arithmetic per sample, the taps overlapping the
+  // recursion's latency.
   bool Fusable(bool pair) const;
 
   int num_len_;
