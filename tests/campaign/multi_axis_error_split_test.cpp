@@ -240,7 +240,9 @@ std::vector<Eigen::MatrixXcd> Pooled(const std::vector<Eigen::MatrixXcd>& regs,
 // Measured, the misprediction ||dY - dY_hat|| / ||dY|| at 10-20 Hz for iterations 1 -> 2 to 4 -> 5:
 // G 0.57-0.81; with the slopes and the measured dv 0.31-0.43; with dv predicted 0.55-0.74. So
 // the dampers' law explains half of what a G per bin misses, but only where the suspension's
-// velocity change is known: predicted per bin it is missed as much (the damper is inside the
+// velocity change is known (a bound that flatters the slopes: the measured dv holds the body
+// velocity's change, the integral of the very dY predicted; the same bound fitted with FIRs in
+// time, scripts/multi-step-predict, leaves 0.59): predicted per bin it is missed as much (the damper is inside the
 // loop that sets it), and a learned response that sees the wheel channels gains 0.02-0.07.
 TEST(MultiAxisErrorSplit, NextStepPredictedByGPerBinAndByTheDampersSlopes) {
   rig_sim::RoadSimulatorRig rig(testing::TwoPostConfig());
