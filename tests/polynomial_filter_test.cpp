@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -251,6 +252,97 @@ TEST(PolynomialFilterTest, LaggedGramMatchesDenseProducts) {
     const Eigen::VectorXd expected_cross = j.transpose() * target.tail(rows);
     EXPECT_TRUE(AllNearAbs(gram, expected_gram, 1e-9)) << "t_begin=" << t_begin;
     EXPECT_TRUE(AllNearAbs(cross, expected_cross, 1e-9)) << "t_begin=" << t_begin;
+  }
+}
+
+// One entry of LaggedGram written out in its documented order (columns of lags k and l, every
+// scale 1): sum_tau s1(tau) s2(tau + k - l) as the bulk sum over [lo, hi) in chunks of 2,048
+// samples, each chunk in four lanes (lane j takes the samples 4i + j) reduced as (l0 + l2) +
+// (l1 + l3) plus the samples after the last four, then the head edge [t_begin - k, lo) and the
+// tail edge [hi, t_end - k) one sample at a time.
+double OrderedGramEntry(const double* s1, const double* s2, int k, int l, int max_lag,
+                        Eigen::Index t_begin, Eigen::Index t_end) {
+  const Eigen::Index m = k - l;
+  const Eigen::Index lo = std::max<Eigen::Index>(t_begin, max_lag);
+  const Eigen::Index hi = t_end - max_lag;
+  double bulk = 0.0;
+  for (Eigen::Index c0 = lo; c0 < hi; c0 += 2048) {
+    const Eigen::Index len = std::min<Eigen::Index>(2048, hi - c0);
+    double lane[4] = {0.0, 0.0, 0.0, 0.0};
+    Eigen::Index t = 0;
+    for (; t + 4 <= len; t += 4) {
+      for (int j = 0; j < 4; ++j) lane[j] += s1[c0 + t + j] * s2[c0 + t + j + m];
+    }
+    double tail = 0.0;
+    for (; t < len; ++t) tail += s1[c0 + t] * s2[c0 + t + m];
+    bulk += ((lane[0] + lane[2]) + (lane[1] + lane[3])) + tail;
+  }
+  const auto edge = [&](Eigen::Index a, Eigen::Index b) {
+    double acc = 0.0;
+    for (Eigen::Index tau = std::max<Eigen::Index>({a, 0, -m}); tau < b; ++tau) {
+      acc += s1[tau] * s2[tau + m];
+    }
+    return acc;
+  };
+  return bulk + edge(t_begin - k, lo) + edge(hi, t_end - k);
+}
+
+// LaggedGram's bulk sums are the same arithmetic whichever loop runs them (four-wide on a
+// processor with AVX, two two-wide sums on SSE2 alone, chosen at run time): every entry is the
+// written-out lane order exactly (tolerance 0), for records of every length modulo 4 over one to
+// three chunks, begin offsets 0-7 and signals at every offset modulo 32 bytes, with 1-6 lags
+// of one signal (one to two sets of four products in a pass and each remainder).
+TEST(PolynomialFilterTest, LaggedGramIsTheWrittenOutLaneOrderBitForBit) {
+  std::mt19937 rng(29);
+  const Eigen::Index longest = 6200;
+  const Eigen::VectorXd pool = Random(3 * (longest + 8), rng);
+  for (int lags = 1; lags <= 6; ++lags) {
+    for (int offset = 0; offset < 4; ++offset) {
+      for (const Eigen::Index n : {Eigen::Index{1100}, Eigen::Index{2101}, Eigen::Index{4098},
+                                   Eigen::Index{4099}, longest}) {
+        const Eigen::Index t_begin = (lags + offset + n) % 8;
+        // Three signals from one pool, each at its own offset from a 32-byte boundary.
+        const double* x = pool.data() + offset;
+        const double* z = pool.data() + (longest + 8) + (offset + 1) % 4;
+        const double* y = pool.data() + 2 * (longest + 8) + (offset + 3) % 4;
+        std::vector<LaggedColumn> cols;
+        std::vector<const double*> signal_of;
+        std::vector<int> lag_of;
+        for (int k = 0; k < lags; ++k) {
+          cols.push_back({x, k, 1.0});
+          signal_of.push_back(x);
+          lag_of.push_back(k);
+        }
+        cols.push_back({z, 2, 1.0});
+        signal_of.push_back(z);
+        lag_of.push_back(2);
+        const int max_lag = std::max(lags - 1, 2);
+        Eigen::MatrixXd gram;
+        Eigen::VectorXd cross;
+        LaggedGram(cols, y, t_begin, n, gram, cross);
+        const auto p = static_cast<Eigen::Index>(cols.size());
+        Eigen::MatrixXd expected_gram(p, p);
+        Eigen::VectorXd expected_cross(p);
+        for (Eigen::Index i = 0; i < p; ++i) {
+          const auto ui = static_cast<std::size_t>(i);
+          expected_cross(i) =
+              OrderedGramEntry(signal_of[ui], y, lag_of[ui], 0, max_lag, t_begin, n);
+          for (Eigen::Index j = 0; j < p; ++j) {
+            // The pair in LaggedGram's order: x's columns before z's, in one signal the larger
+            // lag first.
+            auto a = static_cast<std::size_t>(j < i ? j : i);
+            auto b = static_cast<std::size_t>(j < i ? i : j);
+            if (signal_of[a] == signal_of[b] && lag_of[a] < lag_of[b]) std::swap(a, b);
+            expected_gram(i, j) = OrderedGramEntry(signal_of[a], signal_of[b], lag_of[a],
+                                                   lag_of[b], max_lag, t_begin, n);
+          }
+        }
+        EXPECT_TRUE(AllNearAbs(gram, expected_gram, 0.0))
+            << "lags=" << lags << " offset=" << offset << " n=" << n;
+        EXPECT_TRUE(AllNearAbs(cross, expected_cross, 0.0))
+            << "lags=" << lags << " offset=" << offset << " n=" << n;
+      }
+    }
   }
 }
 
