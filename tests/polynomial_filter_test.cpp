@@ -28,6 +28,19 @@ Eigen::VectorXd Random(Eigen::Index n, std::mt19937& rng, double scale = 1.0) {
   return x;
 }
 
+// A stable denominator of order na: the product of first-order factors with poles drawn in
+// (-0.9, 0.9).
+Eigen::VectorXd StableDenominator(int na, std::mt19937& rng) {
+  std::uniform_real_distribution<double> pole(-0.9, 0.9);
+  Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
+  for (int k = 0; k < na; ++k) {
+    Eigen::VectorXd factor(2);
+    factor << 1.0, -pole(rng);
+    den = PolyMultiply(den, factor);
+  }
+  return den;
+}
+
 // The difference equation written out, as the reference.
 Eigen::VectorXd NaiveFilter(const Eigen::VectorXd& num, const Eigen::VectorXd& den,
                             const Eigen::VectorXd& x, int delay) {
@@ -50,14 +63,7 @@ TEST(PolynomialFilterTest, MatchesDifferenceEquationForAllOrders) {
   const Eigen::VectorXd x = Random(1500, rng);  // spans several internal blocks
   for (int na = 0; na <= 12; ++na) {
     for (int delay = 0; delay <= 3; ++delay) {
-      // A stable denominator: product of first-order factors with poles inside 0.9.
-      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
-      std::uniform_real_distribution<double> pole(-0.9, 0.9);
-      for (int k = 0; k < na; ++k) {
-        Eigen::VectorXd factor(2);
-        factor << 1.0, -pole(rng);
-        den = PolyMultiply(den, factor);
-      }
+      Eigen::VectorXd den = StableDenominator(na, rng);
       den *= 2.0;  // a non-monic denominator exercises the normalisation
       const Eigen::VectorXd num = Random(1 + (na + delay) % 5, rng);
       const Eigen::VectorXd y = Filter(num, den, x, delay);
@@ -99,16 +105,10 @@ TEST(PolynomialFilterTest, FilterIsTheWrittenOutArithmeticBitForBit) {
   std::mt19937 rng(17);
   const Eigen::Index n = 1300;
   const Eigen::VectorXd x = Random(n, rng);
-  std::uniform_real_distribution<double> pole(-0.9, 0.9);
   for (int na = 0; na <= 12; ++na) {
     for (int taps = 0; taps <= 9; ++taps) {
       for (int delay = 0; delay <= 3; ++delay) {
-        Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
-        for (int k = 0; k < na; ++k) {
-          Eigen::VectorXd factor(2);
-          factor << 1.0, -pole(rng);
-          den = PolyMultiply(den, factor);
-        }
+        Eigen::VectorXd den = StableDenominator(na, rng);
         const bool copy = taps == 1 && delay % 2 == 0;
         if (!copy) den *= 1.5;
         const Eigen::VectorXd num = copy ? Eigen::VectorXd::Ones(1) : Random(taps, rng);
@@ -126,15 +126,9 @@ TEST(PolynomialFilterTest, FilterRaw2IsTwoFilterRawCalls) {
   const Eigen::Index n = 1300;  // spans several internal blocks
   const Eigen::VectorXd x1 = Random(n, rng);
   const Eigen::VectorXd x2 = Random(n, rng);
-  std::uniform_real_distribution<double> pole(-0.9, 0.9);
   for (int na = 0; na <= 10; ++na) {
     for (int delay = 0; delay <= 2; ++delay) {
-      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
-      for (int k = 0; k < na; ++k) {
-        Eigen::VectorXd factor(2);
-        factor << 1.0, -pole(rng);
-        den = PolyMultiply(den, factor);
-      }
+      Eigen::VectorXd den = StableDenominator(na, rng);
       den *= 1.5;
       const Eigen::VectorXd num =
           (na % 3 == 0 && delay == 0) ? Eigen::VectorXd::Ones(1) : Random(1 + na % 4, rng);
@@ -159,16 +153,10 @@ TEST(PolynomialFilterTest, FilterStreamInPiecesIsFilterRaw) {
   const Eigen::Index n = 3000;
   const Eigen::VectorXd x1 = Random(n, rng);
   const Eigen::VectorXd x2 = Random(n, rng);
-  std::uniform_real_distribution<double> pole(-0.9, 0.9);
   std::uniform_int_distribution<Eigen::Index> piece(1, 700);
   for (int na = 0; na <= 11; ++na) {
     for (int delay = 0; delay <= 3; ++delay) {
-      Eigen::VectorXd den = Eigen::VectorXd::Ones(1);
-      for (int k = 0; k < na; ++k) {
-        Eigen::VectorXd factor(2);
-        factor << 1.0, -pole(rng);
-        den = PolyMultiply(den, factor);
-      }
+      Eigen::VectorXd den = StableDenominator(na, rng);
       den *= 0.7;
       const Eigen::VectorXd num = (na % 4 == 0 && delay == 0) ? Eigen::VectorXd::Ones(1)
                                                               : Random(1 + (na + delay) % 10, rng);
