@@ -14,6 +14,18 @@ namespace {
 
 constexpr Eigen::Index kFilterBlock = 512;
 
+// One sample of the autoregressive part, K >= 1: s -= c[k] r[k - 1] for k = K down to 1 (so
+// c[1] r[0], the only term on the critical path from one sample to the next, last), then the
+// history r (r[0] the previous output) shifts and r[0] = s. Every loop of this file that runs the
+// recursion takes it from here, so their arithmetic is the same bit for bit.
+template <int K>
+[[gnu::always_inline]] inline void RecursionStep(const double* c, double* r, double& s) {
+  for (int k = K - 1; k >= 1; --k) s -= c[k + 1] * r[k];
+  s -= c[1] * r[0];
+  for (int k = K - 1; k >= 1; --k) r[k] = r[k - 1];
+  r[0] = s;
+}
+
 // y[t] -= sum_{k=1..K} a[k] y[t-k] for t in [t0, t1), history h (h[0] = y[t0-1], ...) carried
 // in registers. The a[1] y[t-1] term is subtracted last: it is the only one on the critical
 // path from one sample to the next.
@@ -25,12 +37,7 @@ void Recursion(const double* a, double* y, Eigen::Index t0, Eigen::Index t1, dou
   for (int k = 1; k <= K; ++k) c[k] = a[k];
   for (Eigen::Index t = t0; t < t1; ++t) {
     double s = y[t];
-    for (int k = K - 1; k >= 1; --k) s -= c[k + 1] * r[k];
-    if constexpr (K > 0) {
-      s -= c[1] * r[0];
-      for (int k = K - 1; k >= 1; --k) r[k] = r[k - 1];
-      r[0] = s;
-    }
+    if constexpr (K > 0) RecursionStep<K>(c, r, s);
     y[t] = s;
   }
   for (int k = 0; k < K; ++k) h[k] = r[k];
@@ -53,19 +60,9 @@ void Recursion2(const double* a, double* y1, double* y2, Eigen::Index t0, Eigen:
   for (Eigen::Index t = t0; t < t1; ++t) {
     double s1 = y1[t];
     double s2 = y2[t];
-    for (int k = K - 1; k >= 1; --k) {
-      s1 -= c[k + 1] * r1[k];
-      s2 -= c[k + 1] * r2[k];
-    }
     if constexpr (K > 0) {
-      s1 -= c[1] * r1[0];
-      s2 -= c[1] * r2[0];
-      for (int k = K - 1; k >= 1; --k) {
-        r1[k] = r1[k - 1];
-        r2[k] = r2[k - 1];
-      }
-      r1[0] = s1;
-      r2[0] = s2;
+      RecursionStep<K>(c, r1, s1);
+      RecursionStep<K>(c, r2, s2);
     }
     y1[t] = s1;
     y2[t] = s2;
@@ -263,10 +260,7 @@ void FilterFused(const double* nb, int num_len, int delay, const double* __restr
     const double* xi = x + (t - delay);
     double s = b[0] * xi[0];
     for (int k = 1; k < num_len; ++k) s += b[k] * xi[-k];
-    for (int k = K - 1; k >= 1; --k) s -= c[k + 1] * r[k];
-    s -= c[1] * r[0];
-    for (int k = K - 1; k >= 1; --k) r[k] = r[k - 1];
-    r[0] = s;
+    RecursionStep<K>(c, r, s);
     y[t] = s;
   }
   for (int k = 0; k < K; ++k) h[k] = r[k];
@@ -297,18 +291,8 @@ void FilterFused2(const double* nb, int num_len, int delay, const double* __rest
       s1 += b[k] * xi1[-k];
       s2 += b[k] * xi2[-k];
     }
-    for (int k = K - 1; k >= 1; --k) {
-      s1 -= c[k + 1] * r1[k];
-      s2 -= c[k + 1] * r2[k];
-    }
-    s1 -= c[1] * r1[0];
-    s2 -= c[1] * r2[0];
-    for (int k = K - 1; k >= 1; --k) {
-      r1[k] = r1[k - 1];
-      r2[k] = r2[k - 1];
-    }
-    r1[0] = s1;
-    r2[0] = s2;
+    RecursionStep<K>(c, r1, s1);
+    RecursionStep<K>(c, r2, s2);
     y1[t] = s1;
     y2[t] = s2;
   }
