@@ -165,6 +165,12 @@ rigloop_add_unit_test(graph_faults_test
   LABELS campaign)
 add_dependencies(graph_faults_test rigloop)
 add_dependencies(cli_test rigloop)
+# The two executables: what rigloop runs itself, what it hands to rigloop-all/rigloop (no DDS).
+rigloop_add_unit_test(file_commands_test
+  SOURCES file_commands_test.cpp
+  DEPS rigloop_services CLI11::CLI11
+  TIMEOUT 120)
+add_dependencies(file_commands_test rigloop)
 add_dependencies(dds_participant_test rigloop)
 
 # Multi-host on one machine (network namespaces; skipped where that is impossible).

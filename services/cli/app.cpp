@@ -57,7 +57,7 @@ int OneLineError(const std::string& message, int code) {
 
 }  // namespace
 
-int RunRigloop(int argc, char** argv) {
+int RunRigloop(int argc, char** argv, std::span<const RegisterCommand> commands) {
   CLI::App app{"rigloop: off-line drive-file correction for servo-hydraulic test rigs"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("rigloop ") + Version());
@@ -68,15 +68,7 @@ int RunRigloop(int argc, char** argv) {
 
   InstallStopHandlers();
   CommandContext context;
-  RegisterDdsCommands(app, context);
-  RegisterNodeCommands(app, context);
-  RegisterCampaignCommand(app, context);
-  RegisterIdentifyCommand(app, context);
-  RegisterSimulateCommand(app, context);
-  RegisterReferenceCommand(app, context);
-  RegisterConvertCommand(app, context);
-  RegisterReportCommand(app, context);
-  RegisterSecurityCommands(app, context);
+  for (const RegisterCommand add : commands) add(app, context);
 
   try {
     app.parse(argc, argv);

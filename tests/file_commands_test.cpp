@@ -1,0 +1,170 @@
+// The two executables (services/cli/file_commands.hpp): rigloop runs the file-to-file commands
+// without Fast DDS or OpenSSL loaded and hands every other command line to rigloop-all/rigloop,
+// with the same results as that executable run directly; the command lines it keeps; and a
+// missing rigloop-all/rigloop is one line with exit code 2.
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <gtest/gtest.h>
+
+#include "services/cli/app.hpp"
+#include "services/cli/commands.hpp"
+#include "services/cli/file_commands.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/test_paths.hpp"
+
+namespace rigloop {
+namespace {
+
+using services::cli::AllCommandNames;
+using services::cli::AllCommands;
+using services::cli::FileCommands;
+using services::cli::IsFileCommandLine;
+using testing::RigloopExecutable;
+using testing::RunProcess;
+
+std::string AllCommandsPath() {
+  return (std::filesystem::path(RigloopExecutable()).parent_path() / "rigloop-all" / "rigloop")
+      .string();
+}
+
+bool IsFileLine(std::vector<std::string> words) {
+  words.insert(words.begin(), "rigloop");
+  std::vector<char*> argv;
+  for (std::string& word : words) argv.push_back(word.data());
+  argv.push_back(nullptr);
+  return IsFileCommandLine(static_cast<int>(words.size()), argv.data());
+}
+
+TEST(FileCommands, TheNamesAreTheRootAppsSubcommandsInOrder) {
+  CLI::App app;
+  services::cli::CommandContext context;
+  for (const auto add : AllCommands()) add(app, context);
+  std::vector<std::string> names;
+  for (const CLI::App* command : app.get_subcommands({})) names.push_back(command->get_name());
+  const std::vector<std::string> listed(AllCommandNames().begin(), AllCommandNames().end());
+  EXPECT_EQ(names, listed);
+}
+
+TEST(FileCommands, AreAPartOfAllCommandsInTheSameOrder) {
+  const auto all = AllCommands();
+  auto at = all.begin();
+  for (const auto command : FileCommands()) {
+    at = std::find(at, all.end(), command);
+    ASSERT_NE(at, all.end()) << "a file command out of AllCommands' order";
+  }
+}
+
+TEST(FileCommands, KeepsOnlyAFileCommandAfterTheLogLevel) {
+  EXPECT_TRUE(IsFileLine({"simulate", "--rig", "r.yaml"}));
+  EXPECT_TRUE(IsFileLine({"identify"}));
+  EXPECT_TRUE(IsFileLine({"reference", "--help"}));
+  EXPECT_TRUE(IsFileLine({"convert", "a.csv", "b.rsp"}));
+  EXPECT_TRUE(IsFileLine({"report", "DIR"}));
+  EXPECT_TRUE(IsFileLine({"--log-level", "debug", "simulate"}));
+  EXPECT_TRUE(IsFileLine({"--log-level=warn", "convert"}));
+  EXPECT_TRUE(IsFileLine({"--log-level", "off", "--log-level", "off", "report"}));
+
+  EXPECT_FALSE(IsFileLine({}));
+  EXPECT_FALSE(IsFileLine({"node", "rig-sim"}));
+  EXPECT_FALSE(IsFileLine({"campaign"}));
+  EXPECT_FALSE(IsFileLine({"dds", "echo"}));
+  EXPECT_FALSE(IsFileLine({"security", "check", "DIR"}));
+  EXPECT_FALSE(IsFileLine({"--help"}));
+  EXPECT_FALSE(IsFileLine({"-h", "simulate"}));
+  EXPECT_FALSE(IsFileLine({"--version"}));
+  EXPECT_FALSE(IsFileLine({"Simulate"}));
+  EXPECT_FALSE(IsFileLine({"simulate-x"}));
+  EXPECT_FALSE(IsFileLine({"--log-level"}));
+  EXPECT_FALSE(IsFileLine({"--log-level", "debug"}));
+  // The root app does not take an option or a subcommand's name for the level's value.
+  EXPECT_FALSE(IsFileLine({"--log-level", "--help", "simulate"}));
+  EXPECT_FALSE(IsFileLine({"--log-level", "node", "convert"}));
+  EXPECT_FALSE(IsFileLine({"--log-level", "simulate", "simulate"}));
+  EXPECT_FALSE(IsFileLine({"--", "simulate"}));
+}
+
+TEST(FileCommands, RigloopLoadsNeitherFastDdsNorOpenSsl) {
+  for (const std::string& path : {RigloopExecutable(), AllCommandsPath()}) {
+    const auto result = RunProcess({"readelf", "--dynamic", path});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_NE(result.out.find("libsundials_cvode"), std::string::npos) << path;
+    const bool is_front = path == RigloopExecutable();
+    for (const char* library : {"libfastrtps", "libfastcdr", "libcrypto", "libssl"}) {
+      EXPECT_EQ(result.out.find(library) == std::string::npos, is_front) << path << ": " << library;
+    }
+  }
+}
+
+// Each command line run through rigloop and through rigloop-all/rigloop directly, both started by
+// the same path (a symbolic link, pointed at one and then the other), so that the usage lines
+// CLI11 prints from argv[0] are the same: exit code, stdout and stderr equal.
+TEST(FileCommands, EveryCommandLineGivesWhatRigloopAllGives) {
+  const std::string dir = testing::TempDir("file_commands_same");
+  const std::string link = dir + "/rigloop";
+  const std::string out = dir + "/out.csv";
+  const std::vector<std::vector<std::string>> lines = {
+      {"--help"},
+      {"--version"},
+      {},
+      {"frobnicate"},
+      {"simulate", "--help"},
+      {"identify", "--help"},
+      {"reference", "--help"},
+      {"convert", "--help"},
+      {"report", "--help"},
+      {"node", "--help"},
+      {"campaign", "--help"},
+      {"simulate"},
+      {"simulate", "--bogus"},
+      {"--log-level", "loud", "simulate", "--help"},
+      {"--log-level", "node", "convert"},
+      {"reference", "--kind", "road", "--duration", "0.5", "--rate", "1024", "--seed", "3",
+       "--out", out},
+      {"reference", "--kind", "nope", "--out", out},
+      {"convert", dir + "/missing.csv", out},
+      {"dds", "echo", "--count", "-1"},
+      {"security", "check", dir + "/missing"},
+  };
+  for (const auto& words : lines) {
+    std::vector<std::string> argv = words;
+    argv.insert(argv.begin(), link);
+    std::string label;
+    for (const std::string& word : words) label += " " + word;
+    testing::ProcessResult results[2];
+    for (int i = 0; i < 2; ++i) {
+      std::filesystem::remove(link);
+      std::filesystem::create_symlink(i == 0 ? RigloopExecutable() : AllCommandsPath(), link);
+      std::filesystem::remove(out);
+      results[i] = RunProcess(argv);
+    }
+    EXPECT_EQ(results[0].exit_code, results[1].exit_code) << label;
+    EXPECT_EQ(results[0].out, results[1].out) << label;
+    EXPECT_EQ(results[0].err, results[1].err) << label;
+  }
+}
+
+TEST(FileCommands, AMissingRigloopAllIsOneLineWithExitCode2) {
+  const std::string dir = testing::TempDir("file_commands_missing");
+  const std::string alone = dir + "/rigloop";
+  std::filesystem::copy_file(RigloopExecutable(), alone);
+  const auto node = RunProcess({alone, "node", "identifier"});
+  EXPECT_EQ(node.exit_code, 2);
+  EXPECT_EQ(node.err, "rigloop: error: this command runs in " + dir +
+                          "/rigloop-all/rigloop, which is missing (build the target rigloop, "
+                          "which makes it)\n");
+  EXPECT_EQ(node.out, "");
+  // The file commands do not need it.
+  const auto simulate = RunProcess({alone, "simulate", "--help"});
+  EXPECT_EQ(simulate.exit_code, 0) << simulate.err;
+  EXPECT_NE(simulate.out.find("--drive"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace rigloop
