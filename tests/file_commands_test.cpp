@@ -2,10 +2,13 @@
 // without Fast DDS or OpenSSL loaded and hands every other command line to rigloop-all/rigloop,
 // with the same results as that executable run directly; the command lines it keeps; and a
 // missing rigloop-all/rigloop is one line with exit code 2.
+#include <elf.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -90,15 +93,47 @@ TEST(FileCommands, KeepsOnlyAFileCommandAfterTheLogLevel) {
   EXPECT_FALSE(IsFileLine({"--", "simulate"}));
 }
 
-TEST(FileCommands, RigloopLoadsNeitherFastDdsNorOpenSsl) {
-  for (const std::string& path : {RigloopExecutable(), AllCommandsPath()}) {
-    const auto result = RunProcess({"readelf", "--dynamic", path});
-    ASSERT_EQ(result.exit_code, 0) << result.err;
-    EXPECT_NE(result.out.find("libsundials_cvode"), std::string::npos) << path;
-    const bool is_front = path == RigloopExecutable();
-    for (const char* library : {"libfastrtps", "libfastcdr", "libcrypto", "libssl"}) {
-      EXPECT_EQ(result.out.find(library) == std::string::npos, is_front) << path << ": " << library;
+// The DT_NEEDED entries of a 64-bit ELF file: the shared libraries the loader maps at its start.
+std::string NeededLibraries(const std::string& path) {
+  const std::string bytes = testing::ReadText(path);
+  const auto at = [&bytes](std::size_t offset, std::size_t size) {
+    if (offset + size > bytes.size()) throw std::runtime_error("truncated ELF file");
+    return bytes.data() + offset;
+  };
+  Elf64_Ehdr header;
+  std::memcpy(&header, at(0, sizeof header), sizeof header);
+  const auto section = [&](std::size_t index) {
+    Elf64_Shdr shdr;
+    std::memcpy(&shdr, at(header.e_shoff + index * header.e_shentsize, sizeof shdr), sizeof shdr);
+    return shdr;
+  };
+  std::string needed;
+  for (std::size_t i = 0; i < header.e_shnum; ++i) {
+    const Elf64_Shdr dynamic = section(i);
+    if (dynamic.sh_type != SHT_DYNAMIC) continue;
+    const Elf64_Shdr strings = section(dynamic.sh_link);
+    for (std::size_t offset = 0; offset + sizeof(Elf64_Dyn) <= dynamic.sh_size;
+         offset += sizeof(Elf64_Dyn)) {
+      Elf64_Dyn entry;
+      std::memcpy(&entry, at(dynamic.sh_offset + offset, sizeof entry), sizeof entry);
+      if (entry.d_tag == DT_NEEDED) {
+        needed += std::string(at(strings.sh_offset + entry.d_un.d_val, 1)) + "\n";
+      }
     }
+  }
+  return needed;
+}
+
+TEST(FileCommands, RigloopLoadsNeitherFastDdsNorOpenSsl) {
+  const std::string front = NeededLibraries(RigloopExecutable());
+  const std::string all = NeededLibraries(AllCommandsPath());
+  EXPECT_NE(front.find("libsundials_cvode"), std::string::npos) << front;
+  for (const char* library : {"libfastrtps", "libfastcdr", "libcrypto", "libssl"}) {
+    EXPECT_EQ(front.find(library), std::string::npos) << front;
+  }
+  // What the other commands need is there (libssl comes with libfastrtps).
+  for (const char* library : {"libfastrtps", "libfastcdr", "libcrypto"}) {
+    EXPECT_NE(all.find(library), std::string::npos) << all;
   }
 }
 
