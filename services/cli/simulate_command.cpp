@@ -362,22 +362,27 @@ int RunSimulate(const SimulateOptions& o) {
       for (const std::string& name : names) out << "," << name;
       out << "\n";
       // Every number as the stream's precision 12 wrote it (%.12g, io::WriteG12) without the
-      // stream's formatting per number: one write per row.
-      std::string row;
-      char number[io::kG12MaxChars];
-      const auto append = [&row, &number](double value) {
-        row.append(number, io::WriteG12(number, number + sizeof number, value));
-      };
+      // stream's formatting per number, straight into a buffer that goes to the stream in
+      // pieces of about 64 KiB: a write per row cost about 160 instructions (docs/performance.md,
+      // "Issue 17, fifth pass"). The buffer holds a piece and one more row of the longest text.
+      constexpr std::ptrdiff_t kPiece = 1 << 16;
+      std::vector<char> buffer(kPiece + (columns.size() + 1) * (io::kG12MaxChars + 1));
+      char* const first = buffer.data();
+      char* const last = first + buffer.size();
+      char* at = first;
       for (Eigen::Index i = 0; i < drive.drive.size(); ++i) {
-        row.clear();
-        append(static_cast<double>(i) / drive.sample_rate_hz);
+        at = io::WriteG12(at, last, static_cast<double>(i) / drive.sample_rate_hz);
         for (const Eigen::VectorXd* column : columns) {
-          row += ',';
-          append((*column)[i]);
+          *at++ = ',';
+          at = io::WriteG12(at, last, (*column)[i]);
         }
-        row += '\n';
-        out.write(row.data(), static_cast<std::streamsize>(row.size()));
+        *at++ = '\n';
+        if (at - first >= kPiece) {
+          out.write(first, at - first);
+          at = first;
+        }
       }
+      out.write(first, at - first);
     });
   }
   std::cout << "simulate: " << config.rig_id << ", " << drive.drive.size() << " samples"
