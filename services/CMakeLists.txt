@@ -127,14 +127,15 @@ target_precompile_headers(rigloop_services PRIVATE
   <memory> <optional> <sstream> <stdexcept> <string> <string_view> <utility> <vector>
   <Eigen/Core> <spdlog/logger.h> <yaml-cpp/yaml.h>)
 
-# Two executables (services/cli/file_commands.hpp). rigloop-all/rigloop has every command.
-# rigloop runs the file-to-file commands and hands every other command line to rigloop-all/rigloop
+# Two executables (services/cli/file_commands.hpp). rigloop-all has every command.
+# rigloop runs the file-to-file commands and hands every other command line to rigloop-all
 # beside it; --as-needed leaves out of it the shared libraries that none of the objects it takes
 # from the archive uses (Fast DDS and its chain, OpenSSL): about 20 ms less of the dynamic loader
 # at each start (docs/performance.md, "Issue 17, fifth pass"). Building rigloop builds both.
 add_executable(rigloop_all rigloop_all_main.cpp)
-set_target_properties(rigloop_all PROPERTIES OUTPUT_NAME rigloop
-                      RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/rigloop-all)
+# Not rigloop-all/rigloop: CMake's Ninja generator names a phony target after every executable's
+# file name, and one named rigloop would take the rigloop target's name (`ninja rigloop`).
+set_target_properties(rigloop_all PROPERTIES OUTPUT_NAME rigloop-all)
 target_link_libraries(rigloop_all PRIVATE rigloop_services)
 rigloop_target_options(rigloop_all)
 add_executable(rigloop rigloop_main.cpp)

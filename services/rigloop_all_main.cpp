@@ -1,4 +1,4 @@
-// rigloop-all/rigloop: the executable with every command, the DDS nodes, campaigns, `dds` and
+// rigloop-all: the executable with every command, the DDS nodes, campaigns, `dds` and
 // `security` among them. `rigloop` hands it every command line it does not run itself
 // (services/cli/file_commands.hpp); it can be run directly too. main stays thin.
 #include "services/cli/app.hpp"

@@ -1,5 +1,5 @@
 // rigloop: the executable users run. It runs the file-to-file commands itself and hands every
-// other command line to rigloop-all/rigloop (services/cli/file_commands.hpp); main stays thin.
+// other command line to rigloop-all (services/cli/file_commands.hpp); main stays thin.
 #include "services/cli/app.hpp"
 #include "services/cli/file_commands.hpp"
 #include "services/memory_policy.hpp"

@@ -1,7 +1,7 @@
 // The two executables (services/cli/file_commands.hpp): rigloop runs the file-to-file commands
-// without Fast DDS or OpenSSL loaded and hands every other command line to rigloop-all/rigloop,
+// without Fast DDS or OpenSSL loaded and hands every other command line to rigloop-all,
 // with the same results as that executable run directly; the command lines it keeps; and a
-// missing rigloop-all/rigloop is one line with exit code 2.
+// missing rigloop-all is one line with exit code 2.
 #include <elf.h>
 #include <unistd.h>
 
@@ -33,8 +33,7 @@ using testing::RigloopExecutable;
 using testing::RunProcess;
 
 std::string AllCommandsPath() {
-  return (std::filesystem::path(RigloopExecutable()).parent_path() / "rigloop-all" / "rigloop")
-      .string();
+  return (std::filesystem::path(RigloopExecutable()).parent_path() / "rigloop-all").string();
 }
 
 bool IsFileLine(std::vector<std::string> words) {
@@ -137,7 +136,7 @@ TEST(FileCommands, RigloopLoadsNeitherFastDdsNorOpenSsl) {
   }
 }
 
-// Each command line run through rigloop and through rigloop-all/rigloop directly, both started by
+// Each command line run through rigloop and through rigloop-all directly, both started by
 // the same path (a symbolic link, pointed at one and then the other), so that the usage lines
 // CLI11 prints from argv[0] are the same: exit code, stdout and stderr equal.
 TEST(FileCommands, EveryCommandLineGivesWhatRigloopAllGives) {
@@ -192,7 +191,7 @@ TEST(FileCommands, AMissingRigloopAllIsOneLineWithExitCode2) {
   const auto node = RunProcess({alone, "node", "identifier"});
   EXPECT_EQ(node.exit_code, 2);
   EXPECT_EQ(node.err, "rigloop: error: this command runs in " + dir +
-                          "/rigloop-all/rigloop, which is missing (build the target rigloop, "
+                          "/rigloop-all, which is missing (build the target rigloop, "
                           "which makes it)\n");
   EXPECT_EQ(node.out, "");
   // The file commands do not need it.

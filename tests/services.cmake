@@ -165,7 +165,7 @@ rigloop_add_unit_test(graph_faults_test
   LABELS campaign)
 add_dependencies(graph_faults_test rigloop)
 add_dependencies(cli_test rigloop)
-# The two executables: what rigloop runs itself, what it hands to rigloop-all/rigloop (no DDS).
+# The two executables: what rigloop runs itself, what it hands to rigloop-all (no DDS).
 rigloop_add_unit_test(file_commands_test
   SOURCES file_commands_test.cpp
   DEPS rigloop_services CLI11::CLI11

@@ -64,7 +64,7 @@ bool IsFileCommandLine(int argc, char** argv) {
 std::string AllCommandsExecutable() {
   std::error_code error;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  return (self.parent_path() / "rigloop-all" / "rigloop").string();
+  return (self.parent_path() / "rigloop-all").string();
 }
 
 int RunWithAllCommands(char** argv) {

@@ -3,7 +3,7 @@
 // file-to-file command (simulate, identify, reference, convert, report) does not pay the dynamic
 // loader's work for them at every start (about 20 ms of CPU: docs/performance.md, "Issue 17,
 // fifth pass"). Every other command line (the nodes, campaigns, dds, security, --help,
-// --version, a usage error) is handed unchanged to rigloop-all/rigloop beside it, by exec: the
+// --version, a usage error) is handed unchanged to rigloop-all beside it, by exec: the
 // same process id, arguments, environment and descriptors, parsed by the same code as before.
 #pragma once
 
@@ -28,7 +28,7 @@ std::span<const std::string_view> AllCommandNames();
 // the command's, and the root app's own options are the same.
 bool IsFileCommandLine(int argc, char** argv);
 
-// rigloop-all/rigloop in the folder of this process's executable (/proc/self/exe).
+// rigloop-all in the folder of this process's executable (/proc/self/exe).
 std::string AllCommandsExecutable();
 
 // Replaces this process by AllCommandsExecutable() with the same argv. Returns only if that

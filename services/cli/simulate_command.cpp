@@ -27,6 +27,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -191,8 +193,7 @@ SimulatedDrive SimulateDrive(const rig_sim::Msp25Config& config, Eigen::VectorXd
 namespace {
 
 // `rigloop simulate` on a road simulator: every drive channel by name, every response channel out.
-int RunSimulateRoad(const SimulateOptions& o) {
-  rig_sim::RoadSimulatorConfig config = LoadRoadRigConfig(o.rig);
+int RunSimulateRoad(const SimulateOptions& o, rig_sim::RoadSimulatorConfig config) {
   if (o.all_states || !o.drive_channel.empty()) {
     throw std::invalid_argument(
         "--all-states and --drive-channel are for the MSP25 rig; a road simulator reads every "
@@ -309,8 +310,11 @@ int RunSimulate(const SimulateOptions& o) {
     throw std::invalid_argument("--rate must be a positive number of Hz");
   }
   io::RequireWritableFile("--out", o.out);  // before the drive is read or played
-  if (IsRoadRigConfig(o.rig)) return RunSimulateRoad(o);
-  rig_sim::Msp25Config config = LoadRigConfig(o.rig);
+  auto rig = LoadSimulatedRigConfig(o.rig);
+  if (auto* road = std::get_if<rig_sim::RoadSimulatorConfig>(&rig)) {
+    return RunSimulateRoad(o, std::move(*road));
+  }
+  rig_sim::Msp25Config config = std::get<rig_sim::Msp25Config>(std::move(rig));
   if (!o.units.empty()) (void)io::MetresPerLengthUnit(o.units);  // a bad --units, up front
   const bool rpc3_in = io::ResolveFormat(io::TimeHistoryFormatFromString(o.format), o.drive) ==
                        io::TimeHistoryFormat::kRpc3;

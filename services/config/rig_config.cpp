@@ -278,9 +278,18 @@ void Walk(Msp25Config& config, const YAML::Node& map, const std::string& prefix)
 }  // namespace
 
 rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = ParseYaml(yaml_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return ParseRigConfig(root, source);
+}
+
+rig_sim::Msp25Config ParseRigConfig(const YAML::Node& root, const std::string& source) {
   Msp25Config config;
   try {
-    const YAML::Node root = ParseYaml(yaml_text);
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
     RequireUniqueKeys(root);
     Walk(config, root, "");

@@ -24,6 +24,9 @@ namespace rigloop::services {
 //         a model other than msp25, or malformed YAML (with its line).
 rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source);
 
+// The same from the document that text parses to (LoadSimulatedRigConfig parses a file once).
+rig_sim::Msp25Config ParseRigConfig(const YAML::Node& root, const std::string& source);
+
 // Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
 rig_sim::Msp25Config LoadRigConfig(const std::string& path);
 

@@ -150,9 +150,19 @@ void Walk(RoadSimulatorConfig& config, const YAML::Node& map, const std::string&
 
 rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
                                                 const std::string& source) {
+  YAML::Node root;
+  try {
+    root = ParseYaml(yaml_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return ParseRoadRigConfig(root, source);
+}
+
+rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const YAML::Node& root,
+                                                const std::string& source) {
   RoadSimulatorConfig config;
   try {
-    const YAML::Node root = ParseYaml(yaml_text);
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
     RequireUniqueKeys(root);
     const YAML::Node model = root["model"];
@@ -191,19 +201,43 @@ std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout) {
   return keys;
 }
 
+namespace {
+
+bool IsRoadRigDocument(const YAML::Node& root) {
+  if (!root.IsMap() || !root["model"] || !root["model"].IsScalar()) return false;
+  const std::string model = root["model"].Scalar();
+  return model == "two_post_halfcar" || model == "four_poster";
+}
+
+}  // namespace
+
 bool IsRoadRigConfig(const std::string& path) {
   try {
     std::ifstream in(path);
     if (!in) return false;
     std::ostringstream text;
     text << in.rdbuf();
-    const YAML::Node root = YAML::Load(text.str());
-    if (!root.IsMap() || !root["model"] || !root["model"].IsScalar()) return false;
-    const std::string model = root["model"].Scalar();
-    return model == "two_post_halfcar" || model == "four_poster";
+    return IsRoadRigDocument(YAML::Load(text.str()));
   } catch (const YAML::Exception&) {
     return false;
   }
+}
+
+std::variant<rig_sim::Msp25Config, rig_sim::RoadSimulatorConfig> LoadSimulatedRigConfig(
+    const std::string& path) {
+  // IsRoadRigConfig and then one of the loaders read and parsed the file twice (6.9 M
+  // instructions of yaml-cpp for an MSP25 file: docs/performance.md, "Issue 17, fifth pass").
+  // Both loaders start with the same read, so its errors come first here too; text that does not
+  // parse is the MSP25 loader's to report, as IsRoadRigConfig's false sent it there.
+  const std::string text = io::ReadTextFile(path, "rig config");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception&) {
+    return ParseRigConfig(text, path);
+  }
+  if (IsRoadRigDocument(root)) return ParseRoadRigConfig(root, path);
+  return ParseRigConfig(root, path);
 }
 
 }  // namespace rigloop::services

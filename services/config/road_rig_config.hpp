@@ -9,9 +9,15 @@
 #pragma once
 
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "rig_sim/msp25_config.hpp"
 #include "rig_sim/road_simulator_config.hpp"
+
+namespace YAML {
+class Node;
+}  // namespace YAML
 
 namespace rigloop::services {
 
@@ -24,6 +30,9 @@ namespace rigloop::services {
 rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
                                                 const std::string& source);
 
+// The same from the document that text parses to.
+rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const YAML::Node& root, const std::string& source);
+
 // Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
 rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path);
 
@@ -34,5 +43,11 @@ std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout);
 // how `rigloop simulate` chooses between the MSP25 and the multi-axis rigs. False for msp25, no
 // model key, or a file that does not parse (LoadRigConfig then reports what is wrong).
 bool IsRoadRigConfig(const std::string& path);
+
+// A rig file of either kind, read and parsed once (`rigloop simulate`): the road simulator's
+// config when IsRoadRigConfig(path) is true, else LoadRigConfig(path)'s, with the same messages.
+// @throws std::invalid_argument as LoadRoadRigConfig or LoadRigConfig.
+std::variant<rig_sim::Msp25Config, rig_sim::RoadSimulatorConfig> LoadSimulatedRigConfig(
+    const std::string& path);
 
 }  // namespace rigloop::services
