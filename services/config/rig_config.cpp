@@ -278,13 +278,7 @@ void Walk(Msp25Config& config, const YAML::Node& map, const std::string& prefix)
 }  // namespace
 
 rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = ParseYaml(yaml_text);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(source + ": " + e.what());
-  }
-  return ParseRigConfig(root, source);
+  return ParseRigConfig(ParseYaml(yaml_text, source), source);
 }
 
 rig_sim::Msp25Config ParseRigConfig(const YAML::Node& root, const std::string& source) {

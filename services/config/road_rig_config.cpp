@@ -150,13 +150,7 @@ void Walk(RoadSimulatorConfig& config, const YAML::Node& map, const std::string&
 
 rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const std::string& yaml_text,
                                                 const std::string& source) {
-  YAML::Node root;
-  try {
-    root = ParseYaml(yaml_text);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(source + ": " + e.what());
-  }
-  return ParseRoadRigConfig(root, source);
+  return ParseRoadRigConfig(ParseYaml(yaml_text, source), source);
 }
 
 rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const YAML::Node& root,

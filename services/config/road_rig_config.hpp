@@ -40,8 +40,8 @@ rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path);
 std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout);
 
 // True when the YAML file's `model:` names a road simulator (two_post_halfcar, four_poster):
-// how `rigloop simulate` chooses between the MSP25 and the multi-axis rigs. False for msp25, no
-// model key, or a file that does not parse (LoadRigConfig then reports what is wrong).
+// how the commands choose between the MSP25 and the multi-axis rigs. False for msp25, no model
+// key, or a file that does not parse (LoadRigConfig then reports what is wrong).
 bool IsRoadRigConfig(const std::string& path);
 
 // A rig file of either kind, read and parsed once (`rigloop simulate`): the road simulator's

@@ -84,6 +84,14 @@ YAML::Node ParseYaml(const std::string& text) {
   }
 }
 
+YAML::Node ParseYaml(const std::string& text, const std::string& source) {
+  try {
+    return ParseYaml(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+}
+
 void BadSetting(const YAML::Node& node, const std::string& key, const std::string& what) {
   std::ostringstream out;
   out << key << ": " << what;

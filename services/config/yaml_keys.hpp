@@ -20,6 +20,9 @@ void RequireUniqueKeys(const YAML::Node& node, const std::string& prefix = "");
 // "malformed YAML (line 3, column 7): <yaml-cpp's message>".
 YAML::Node ParseYaml(const std::string& text);
 
+// ParseYaml with its message as the loaders give it: "<source>: malformed YAML ...".
+YAML::Node ParseYaml(const std::string& text, const std::string& source);
+
 // The settings readers' one error form: "<key>: <what>, got '<scalar>' (line N)" (the "got"
 // part only for a scalar node). @throws std::invalid_argument, always.
 [[noreturn]] void BadSetting(const YAML::Node& node, const std::string& key,
