@@ -18,7 +18,16 @@ namespace rigloop::services {
 Supervisor::~Supervisor() { StopAll(); }
 
 std::string Supervisor::SelfExecutable() {
-  return std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
+  // rigloop-all starts its nodes through the rigloop beside it, which hands them back to it
+  // (services/cli/file_commands.hpp): a node's command line is `.../rigloop node ...` whichever
+  // of the two the user ran, as it was when there was one executable.
+  if (self.filename() == "rigloop-all") {
+    std::error_code error;
+    const std::filesystem::path front = self.parent_path() / "rigloop";
+    if (std::filesystem::exists(front, error)) return front.string();
+  }
+  return self.string();
 }
 
 void Supervisor::Start(const ChildSpec& spec) {

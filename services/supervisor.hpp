@@ -38,7 +38,8 @@ class Supervisor {
   std::vector<std::string> RestartExited(int max_restarts);
   // Sends SIGTERM to every running child, waits up to `grace` for them, then SIGKILLs the rest.
   void StopAll(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));
-  // The path of this executable (/proc/self/exe), to start nodes from.
+  // The path of this executable (/proc/self/exe), to start nodes from; in rigloop-all, the
+  // rigloop beside it (services/cli/file_commands.hpp), as the one the user runs.
   static std::string SelfExecutable();
 
  private:
