@@ -9,10 +9,12 @@ rigloop_add_unit_test(file_exchange_test
 rigloop_add_unit_test(file_exchange_rig_test
   SOURCES file_exchange_rig_test.cpp
   DEPS rigloop_services
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM services_process_tests)
 rigloop_add_unit_test(bridge_graph_test
   SOURCES bridge_graph_test.cpp
   DEPS rigloop_services
   TIMEOUT 600
-  LABELS campaign)
+  LABELS campaign
+  PROGRAM campaign_short_tests_1)
 add_dependencies(bridge_graph_test rigloop)

@@ -14,6 +14,7 @@
 
 #include "tests/correction/option_samples.hpp"
 #include "tests/support/test_paths.hpp"
+#include "tests/support/yaml_keys.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -21,7 +22,7 @@ namespace {
 using rigloop::testing::FieldTexts;
 using rigloop::testing::NonDefaultCorrectionOptions;
 
-std::string CampaignError(const std::string& text) {
+std::string SettingsError(const std::string& text) {
   try {
     ParseCampaignSettings(text, "c.yaml");
   } catch (const std::invalid_argument& e) {
@@ -62,89 +63,78 @@ TEST(CampaignConfig, UnsetCorrectionOptionsKeepTheirDefaults) {
 }
 
 TEST(CampaignConfig, CorrectionOptionErrorsNameTheKey) {
-  EXPECT_EQ(CampaignError("correction:\n  gian: 1\n"),
+  EXPECT_EQ(SettingsError("correction:\n  gian: 1\n"),
             "c.yaml: unknown campaign setting 'correction.gian' (line 2)");
-  EXPECT_EQ(CampaignError("correction:\n  gain: fast\n"),
+  EXPECT_EQ(SettingsError("correction:\n  gain: fast\n"),
             "c.yaml: correction.gain: expected a number, got 'fast' (line 2)");
-  EXPECT_EQ(CampaignError("correction:\n  max_iterations: 2.5\n"),
+  EXPECT_EQ(SettingsError("correction:\n  max_iterations: 2.5\n"),
             "c.yaml: correction.max_iterations: expected an integer, got '2.5' (line 2)");
   // 2^32 + 1 used to wrap to 1 in the int.
-  EXPECT_EQ(CampaignError("correction:\n  max_iterations: 4294967297\n"),
+  EXPECT_EQ(SettingsError("correction:\n  max_iterations: 4294967297\n"),
             "c.yaml: correction.max_iterations: out of range, got '4294967297' (line 2)");
-  const std::string policy = CampaignError("correction:\n  safety:\n    policy: sometimes\n");
+  const std::string policy = SettingsError("correction:\n  safety:\n    policy: sometimes\n");
   EXPECT_NE(policy.find("correction.safety.policy: "), std::string::npos) << policy;
   EXPECT_NE(policy.find("unknown drive safety policy 'sometimes' (expected scale, clip or "
                         "refuse) (line 3)"),
             std::string::npos)
       << policy;
   // Ranges are CorrectionOptions::Validate's.
-  EXPECT_NE(CampaignError("correction:\n  gain: 2.5\n").find("gain must lie in (0, 2)"),
+  EXPECT_NE(SettingsError("correction:\n  gain: 2.5\n").find("gain must lie in (0, 2)"),
             std::string::npos);
 }
 
 // A value out of range named its key but not its line, unlike every other settings error (and
 // the README's promise); now the key's line follows Validate()'s message, nested or top level.
 TEST(CampaignConfig, AValueOutOfRangeNamesItsLine) {
-  EXPECT_EQ(CampaignError("method: parametric\ncorrection:\n  tolerance_percent: -1\n"),
+  EXPECT_EQ(SettingsError("method: parametric\ncorrection:\n  tolerance_percent: -1\n"),
             "c.yaml: correction: tolerance_percent must be finite and >= 0 (line 3)");
-  EXPECT_EQ(CampaignError("correction:\n  gain: 0.5\n  tolerance_percent: .nan\n"),
+  EXPECT_EQ(SettingsError("correction:\n  gain: 0.5\n  tolerance_percent: .nan\n"),
             "c.yaml: correction: tolerance_percent must be finite and >= 0 (line 3)");
-  EXPECT_EQ(CampaignError("identification:\n  duration_s: 30\n  estimation_fraction: 2\n"),
+  EXPECT_EQ(SettingsError("identification:\n  duration_s: 30\n  estimation_fraction: 2\n"),
             "c.yaml: estimation_fraction must lie in (0.1, 1) (line 3)");
-  const std::string taper = CampaignError("correction:\n  safety:\n    taper_s: -1\n");
+  const std::string taper = SettingsError("correction:\n  safety:\n    taper_s: -1\n");
   EXPECT_NE(taper.find("(line 3)"), std::string::npos) << taper;
   // steady is a value of the shared enum (the nonlinear model's), not one the band takes.
-  const std::string steady = CampaignError("inverse:\n  harmonics:\n    use: steady\n");
+  const std::string steady = SettingsError("inverse:\n  harmonics:\n    use: steady\n");
   EXPECT_NE(steady.find("inverse.harmonics.use must be none, drifting or always"),
             std::string::npos)
       << steady;
-  EXPECT_EQ(CampaignError("inverse:\n  harmonics:\n    use: always\n"), "");
+  EXPECT_EQ(SettingsError("inverse:\n  harmonics:\n    use: always\n"), "");
 }
 
 // update_model refits the model after every kept iteration, which discards the nonlinear
 // model's fit: the two together would never play a correction from the nonlinear model.
 TEST(CampaignConfig, UpdateModelAndTheNonlinearModelAreRefusedTogether) {
   const std::string both =
-      CampaignError("update_model: true\ncorrection:\n  nonlinear:\n    use: always\n");
+      SettingsError("update_model: true\ncorrection:\n  nonlinear:\n    use: always\n");
   EXPECT_NE(both.find("update_model: true cannot be combined with correction.nonlinear.use: "
                       "always"),
             std::string::npos)
       << both;
-  EXPECT_EQ(CampaignError("update_model: true\n"), "");
-  EXPECT_EQ(CampaignError("correction:\n  nonlinear:\n    use: always\n"), "");
+  EXPECT_EQ(SettingsError("update_model: true\n"), "");
+  EXPECT_EQ(SettingsError("correction:\n  nonlinear:\n    use: always\n"), "");
 }
 
 // identification.duration_s: 0.5 (shorter than its two 1 s tapers) passed the settings and was
 // refused by the campaign as "excitation options: taper_s must be ...", without the file.
 TEST(CampaignConfig, AnExcitationThatCannotBeMadeNamesTheFile) {
-  EXPECT_EQ(CampaignError("identification:\n  duration_s: 0.5\n"),
+  EXPECT_EQ(SettingsError("identification:\n  duration_s: 0.5\n"),
             "c.yaml: identification: taper_s must be >= 0 and shorter than half the duration");
-  EXPECT_EQ(CampaignError("identification:\n  duration_s: 30\n  taper_s: -1\n"),
+  EXPECT_EQ(SettingsError("identification:\n  duration_s: 30\n  taper_s: -1\n"),
             "c.yaml: identification: taper_s must be >= 0 and shorter than half the duration "
             "(line 3)");
-  EXPECT_EQ(CampaignError("identification:\n  level_m: 0\n"),
+  EXPECT_EQ(SettingsError("identification:\n  level_m: 0\n"),
             "c.yaml: identification: level_m must be finite and > 0 (line 2)");
 }
 
 // Every key the reader takes is stated in the defaults file (with its default), in the README's
 // settings list and in docs/correction.md's table (with its reason), so no setting the code has
 // is hidden (issue 15, part 2: update_model was a field but not a key).
-void Flatten(const YAML::Node& node, const std::string& prefix, std::set<std::string>* keys) {
-  for (const auto& entry : node) {
-    const std::string key = prefix + entry.first.as<std::string>();
-    if (entry.second.IsMap()) {
-      Flatten(entry.second, key + ".", keys);
-    } else {
-      keys->insert(key);
-    }
-  }
-}
-
 TEST(CampaignConfig, EveryKeyIsInTheDefaultsTheReadmeAndThisPage) {
   const std::string defaults_text = rigloop::testing::ReadText(
       rigloop::testing::SourcePath("config/campaigns/default.yaml"));
   std::set<std::string> defaults;
-  Flatten(YAML::Load(defaults_text), "", &defaults);
+  rigloop::testing::FlattenKeys(YAML::Load(defaults_text), "", &defaults);
   const std::string readme = rigloop::testing::ReadText(rigloop::testing::SourcePath("README.md"));
   const std::string page =
       rigloop::testing::ReadText(rigloop::testing::SourcePath("docs/correction.md"));
@@ -179,7 +169,7 @@ TEST(CampaignConfig, ReadsTheModelUpdateAndThePrbsAndPaddingKeys) {
   EXPECT_EQ(s.excitation.prbs_order, 12);
   EXPECT_EQ(s.excitation.prbs_clock_divider, 3);
   EXPECT_EQ(s.inverse.pad_samples, 8192);
-  EXPECT_EQ(CampaignError("update_model: sometimes\n"),
+  EXPECT_EQ(SettingsError("update_model: sometimes\n"),
             "c.yaml: update_model: expected true or false, got 'sometimes' (line 1)");
 }
 

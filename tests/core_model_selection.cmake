@@ -7,4 +7,5 @@ rigloop_add_unit_test(model_selection_test SOURCES model_selection_test.cpp DEPS
                       LABELS unit TIMEOUT 120
                       PROGRAM core_model_tests)
 rigloop_add_unit_test(estimation_stop_test SOURCES estimation_stop_test.cpp DEPS rigloop_core
-                      LABELS unit TIMEOUT 300)
+                      LABELS unit TIMEOUT 300
+                      PROGRAM services_unit_tests)

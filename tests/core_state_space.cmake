@@ -14,7 +14,8 @@ rigloop_add_unit_test(state_space_pem_test
   SOURCES state_space_pem_test.cpp
   DEPS rigloop_core rigloop_state_space_test_data
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM core_model_tests)
 rigloop_add_unit_test(hammerstein_wiener_test
   SOURCES hammerstein_wiener_test.cpp
   DEPS rigloop_core rigloop_state_space_test_data

@@ -22,7 +22,8 @@ rigloop_add_unit_test(campaign_convergence_test
   SOURCES campaign/campaign_convergence_test.cpp
   DEPS rigloop_services
   LABELS slow
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM slow_campaign_tests)
 
 # Issue 15's acceptance on the three bundled rigs, unseen references, a sweep, a model from another
 # rig (slow: 18 campaigns of 40 s; 8.5 min on the 2 shared cores under load).
@@ -30,7 +31,8 @@ rigloop_add_unit_test(campaign_learning_test
   SOURCES campaign/campaign_learning_test.cpp
   DEPS rigloop_services
   LABELS slow
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM slow_campaign_tests)
 
 # Reference CSV files and the CLI's bad-input contract (runs the rigloop executable).
 rigloop_add_unit_test(reference_csv_test
@@ -47,7 +49,8 @@ rigloop_add_unit_test(rpc3_reference_test
   SOURCES campaign/rpc3_reference_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 900)
+  TIMEOUT 900
+  PROGRAM campaign_medium_tests)
 add_dependencies(rpc3_reference_test rigloop)
 
 # The campaign's step progress (a line per step, or a live line on a terminal).
@@ -101,7 +104,8 @@ rigloop_add_unit_test(multi_channel_msp25_test
   SOURCES campaign/multi_channel_msp25_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 900)
+  TIMEOUT 900
+  PROGRAM campaign_medium_tests)
 
 # Issue 16 on the CVODE two-post and four-poster road simulators: remote body accelerations and
 # actuator displacements controlled, the diagonal inverse against the full one, the coupling of G
@@ -111,7 +115,8 @@ rigloop_add_unit_test(multi_axis_campaign_test
   SOURCES campaign/multi_axis_campaign_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 
 # What a correction step above 20 Hz does to the two-post's 5-20 Hz body accelerations, and the
 # bound of compensating it (slow: CVODE replays and five resumed campaigns).
@@ -119,7 +124,8 @@ rigloop_add_unit_test(multi_axis_cross_frequency_test
   SOURCES campaign/multi_axis_cross_frequency_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 
 # What of the road simulators' final error repeats, per band, and how well the learned G and the
 # dampers' law predict a correction's effect (slow: two campaigns and a dozen CVODE replays).
@@ -127,4 +133,5 @@ rigloop_add_unit_test(multi_axis_error_split_test
   SOURCES campaign/multi_axis_error_split_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_2)

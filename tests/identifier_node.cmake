@@ -2,4 +2,5 @@
 rigloop_add_unit_test(identifier_node_test
   SOURCES identifier_node_test.cpp
   DEPS rigloop_services
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM services_node_tests)

@@ -17,23 +17,14 @@
 #include "services/campaign/drive_subset_plant.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "tests/support/test_paths.hpp"
+#include "tests/support/yaml_keys.hpp"
 
 namespace rigloop::services {
 namespace {
 
+using rigloop::testing::FlattenKeys;
 using rigloop::testing::ReadText;
 using rigloop::testing::SourcePath;
-
-void Flatten(const YAML::Node& node, const std::string& prefix, std::set<std::string>* keys) {
-  for (const auto& entry : node) {
-    const std::string key = prefix + entry.first.as<std::string>();
-    if (entry.second.IsMap()) {
-      Flatten(entry.second, key + ".", keys);
-    } else {
-      keys->insert(key);
-    }
-  }
-}
 
 std::string ParseError(const std::string& text) {
   try {
@@ -52,7 +43,7 @@ rig_sim::RoadSimulatorRig TwoPost() {
 TEST(MultiChannelCampaignConfig, EveryKeyIsInTheDefaultsTheReadmeAndTheCorrectionPage) {
   const std::string text = ReadText(SourcePath("config/campaigns/multi_axis_default.yaml"));
   std::set<std::string> in_file;
-  Flatten(YAML::Load(text), "", &in_file);
+  FlattenKeys(YAML::Load(text), "", &in_file);
   const std::string readme = ReadText(SourcePath("README.md"));
   const std::string page = ReadText(SourcePath("docs/correction.md"));
   const std::vector<std::string> keys = MultiChannelCampaignSettingKeys();

@@ -10,7 +10,8 @@ rigloop_add_unit_test(rig_sim_disturbances_test
   SOURCES rig_sim_disturbances_test.cpp
   DEPS rigloop_rig_sim
   LABELS unit
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM rig_sim_unit_tests)
 # The compiled SUNDIALS kernels against the library's own serial vector and dense solver.
 rigloop_add_unit_test(rig_sim_sundials_kernels_test
   SOURCES rig_sim_sundials_kernels_test.cpp
@@ -42,7 +43,8 @@ add_dependencies(simulate_cli_test rigloop)
 rigloop_add_unit_test(rig_sim_node_test
   SOURCES rig_sim_node_test.cpp
   DEPS rigloop_services
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM services_process_tests)
 add_dependencies(rig_sim_node_test rigloop)
 rigloop_add_unit_test(rig_sim_multi_axis_test
   SOURCES rig_sim_multi_axis_test.cpp
@@ -55,4 +57,5 @@ add_dependencies(rig_sim_multi_axis_test rigloop)
 rigloop_add_unit_test(rig_sim_multi_axis_modes_test
   SOURCES rig_sim_multi_axis_modes_test.cpp
   DEPS rigloop_services
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM services_node_tests)

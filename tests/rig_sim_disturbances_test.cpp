@@ -20,8 +20,6 @@
 namespace rigloop::rig_sim {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // The complex amplitude of the component at f_hz in y[from, from + n) sampled at fs, phase
 // referred to t = 0 of the record (single-bin DFT; the window spans whole periods).
 std::complex<double> Line(const Eigen::VectorXd& y, Eigen::Index from, Eigen::Index n, double f_hz,
@@ -29,13 +27,14 @@ std::complex<double> Line(const Eigen::VectorXd& y, Eigen::Index from, Eigen::In
   std::complex<double> acc = 0.0;
   const double mean = y.segment(from, n).mean();
   for (Eigen::Index k = from; k < from + n; ++k) {
-    acc += (y[k] - mean) * std::polar(1.0, -2.0 * kPi * f_hz * static_cast<double>(k) / fs);
+    acc += (y[k] - mean) *
+           std::polar(1.0, -2.0 * std::numbers::pi * f_hz * static_cast<double>(k) / fs);
   }
   return 2.0 * acc / static_cast<double>(n);
 }
 
 // The phase difference a - b wrapped into (-π, π].
-double PhaseDifference(double a, double b) { return std::remainder(a - b, 2.0 * kPi); }
+double PhaseDifference(double a, double b) { return std::remainder(a - b, 2.0 * std::numbers::pi); }
 
 Msp25Config WithRipple() {
   Msp25Config c;
@@ -60,8 +59,8 @@ Eigen::VectorXd MovingDrive(double fs, double duration_s = 3.0) {
   for (Eigen::Index k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) / fs;
     const double edge = std::min(t, static_cast<double>(n - 1 - k) / fs);
-    const double w = edge < 0.5 ? 0.5 * (1.0 - std::cos(kPi * edge / 0.5)) : 1.0;
-    d[k] = 0.01 * w * std::sin(2.0 * kPi * 5.0 * t);
+    const double w = edge < 0.5 ? 0.5 * (1.0 - std::cos(std::numbers::pi * edge / 0.5)) : 1.0;
+    d[k] = 0.01 * w * std::sin(2.0 * std::numbers::pi * 5.0 * t);
   }
   return d;
 }
@@ -136,8 +135,9 @@ TEST(Msp25Disturbances, SupplyRippleReachesTheChambersThroughTheValveFlowLaw) {
   const double gs = kv * (xu + xv) / (2.0 * std::sqrt(c.supply.supply_pressure_pa - pa));
   const double gr = kv * (xu - xv) / (2.0 * std::sqrt(pa - c.supply.return_pressure_pa));
   const double cap = ChamberVolume(c, 0.0, true) / c.oil.bulk_modulus_pa;
-  const double expected = c.disturbances.supply_ripple.fundamental_pa *
-                          std::abs(gs / std::complex<double>(gs + gr, 2.0 * kPi * fp * cap));
+  const double expected =
+      c.disturbances.supply_ripple.fundamental_pa *
+      std::abs(gs / std::complex<double>(gs + gr, 2.0 * std::numbers::pi * fp * cap));
   // The linearisation neglects the piston's motion and the cross-piston leakage: 10 %.
   EXPECT_NEAR(std::abs(line), expected, 0.10 * expected) << "expected " << expected << " Pa";
   // The second harmonic (0.6 bar at 435 Hz) is there too, smaller by the capacitance.
@@ -256,7 +256,7 @@ TEST(Msp25Disturbances, FrameResonanceIsAModeNearItsNaturalFrequency) {
     const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(sub).eigenvalues();
     int count = 0;
     for (Eigen::Index i = 0; i < eig.size(); ++i) {
-      const double f = std::abs(eig[i]) / (2.0 * kPi);
+      const double f = std::abs(eig[i]) / (2.0 * std::numbers::pi);
       if (eig[i].imag() > 0 && std::abs(f - f_hz) < 0.1 * f_hz) ++count;
     }
     return count;
@@ -285,7 +285,7 @@ TEST(Msp25Disturbances, FrameResonanceIsAModeNearItsNaturalFrequency) {
   Msp25Dynamics da(all);
   SupplyDisturbance s;
   s.ripple_pa[0] = 1.5e5;
-  s.pumping_omega = 2.0 * kPi * 217.5;
+  s.pumping_omega = 2.0 * std::numbers::pi * 217.5;
   s.drift_pa = 1e5;
   s.drift_omega = 0.01;
   da.set_supply_disturbance(s);

@@ -47,7 +47,8 @@ rigloop_add_unit_test(multi_channel_campaign_cli_test
   SOURCES campaign/multi_channel_campaign_cli_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 600)
+  TIMEOUT 600
+  PROGRAM campaign_short_tests_1)
 add_dependencies(multi_channel_campaign_cli_test rigloop)
 # The same campaign with its rig node over DDS (--mode processes), against in process; a rig
 # node killed mid-campaign; the node's own per-channel check (domains 185-189).
@@ -55,7 +56,8 @@ rigloop_add_unit_test(multi_channel_graph_test
   SOURCES campaign/multi_channel_graph_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 add_dependencies(multi_channel_graph_test rigloop)
 # The multi-channel corrector node (--attach on a road simulator) against in process, a corrector
 # killed and started again, --attach --model, and the refusals (domains 211-214).
@@ -63,7 +65,8 @@ rigloop_add_unit_test(multi_channel_corrector_test
   SOURCES campaign/multi_channel_corrector_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_2)
 add_dependencies(multi_channel_corrector_test rigloop)
 # --attach against running nodes: a stopped single-channel corrector ends its front end at once,
 # a refusal of input by the corrector is exit 2, a road simulator's campaign stopped in its
@@ -72,7 +75,8 @@ rigloop_add_unit_test(attached_campaign_test
   SOURCES campaign/attached_campaign_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 add_dependencies(attached_campaign_test rigloop)
 # --resume for the multi-channel campaign: stopped after iteration 0 and 2, resumed bit for bit.
 rigloop_add_unit_test(multi_channel_resume_test
@@ -99,16 +103,19 @@ add_dependencies(multi_channel_model_test rigloop)
 rigloop_add_unit_test(campaign_config_test
   SOURCES campaign_config_test.cpp
   DEPS rigloop_services yaml-cpp
-  LABELS unit)
+  LABELS unit
+  PROGRAM services_unit_tests)
 rigloop_add_unit_test(dds_participant_test
   SOURCES dds_participant_test.cpp
   DEPS rigloop_services
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM services_process_tests)
 # Domain 43; the two partitions' ping test 225.
 rigloop_add_unit_test(cli_test
   SOURCES cli_test.cpp
   DEPS rigloop_services
-  TIMEOUT 120)
+  TIMEOUT 120
+  PROGRAM services_process_tests)
 rigloop_add_unit_test(io_test
   SOURCES io_test.cpp
   DEPS rigloop_services
@@ -124,7 +131,8 @@ rigloop_add_unit_test(campaign_resume_test
   SOURCES campaign/campaign_resume_test.cpp
   DEPS rigloop_services
   TIMEOUT 600
-  LABELS campaign)
+  LABELS campaign
+  PROGRAM campaign_short_tests_1)
 # A campaign pointed at a busy campaign directory is refused before it writes a file, on every
 # path (runs the rigloop executable; every run refused at once; DDS domains 215-216, never used).
 rigloop_add_unit_test(busy_directory_test
@@ -145,24 +153,28 @@ rigloop_add_unit_test(campaign_model_test
   SOURCES campaign/campaign_model_test.cpp
   DEPS rigloop_services
   TIMEOUT 900
-  LABELS campaign)
+  LABELS campaign
+  PROGRAM campaign_medium_tests)
 add_dependencies(campaign_model_test rigloop)
 rigloop_add_unit_test(dds_rig_port_test
   SOURCES dds_rig_port_test.cpp
   DEPS rigloop_services
-  TIMEOUT 180)
+  TIMEOUT 180
+  PROGRAM services_dds_tests)
 add_dependencies(dds_rig_port_test rigloop)
 rigloop_add_unit_test(graph_campaign_test
   SOURCES graph_campaign_test.cpp
   DEPS rigloop_services
   TIMEOUT 600
-  LABELS campaign)
+  LABELS campaign
+  PROGRAM campaign_short_tests_1)
 add_dependencies(graph_campaign_test rigloop)
 rigloop_add_unit_test(graph_faults_test
   SOURCES graph_faults_test.cpp
   DEPS rigloop_services
   TIMEOUT 1500
-  LABELS campaign)
+  LABELS campaign
+  PROGRAM campaign_long_tests_1)
 add_dependencies(graph_faults_test rigloop)
 add_dependencies(cli_test rigloop)
 add_dependencies(dds_participant_test rigloop)
@@ -194,14 +206,16 @@ rigloop_add_unit_test(campaign_modes_test
   SOURCES campaign/campaign_modes_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 600)
+  TIMEOUT 600
+  PROGRAM campaign_short_tests_2)
 add_dependencies(campaign_modes_test rigloop)
 # The campaign report (issue 14): a default in-process campaign, a failed and a refused one.
 rigloop_add_unit_test(campaign_report_test
   SOURCES report/campaign_report_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 900)
+  TIMEOUT 900
+  PROGRAM campaign_medium_tests)
 add_dependencies(campaign_report_test rigloop)
 rigloop_add_unit_test(svg_plot_test
   SOURCES report/svg_plot_test.cpp
@@ -213,7 +227,8 @@ rigloop_add_unit_test(svg_plot_test
 rigloop_add_unit_test(security_test
   SOURCES security_test.cpp
   DEPS rigloop_services
-  TIMEOUT 300)
+  TIMEOUT 300
+  PROGRAM services_node_tests)
 add_dependencies(security_test rigloop)
 # The secured process graph on real Fast DDS security plugins, loopback, domains 100-106.
 rigloop_add_unit_test(security_graph_test

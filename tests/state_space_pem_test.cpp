@@ -20,7 +20,7 @@ using Eigen::MatrixXd;
 using rigloop::testing::SimulateInnovations;
 using Eigen::VectorXd;
 
-StateSpaceModel KnownFourthOrder() {
+StateSpaceModel ColouredNoiseFourthOrder() {
   MatrixXd a(4, 4);
   a << 1.6, -0.9, 0.0, 0.0,  //
       1.0, 0.0, 0.0, 0.0,    //
@@ -39,7 +39,7 @@ StateSpaceModel KnownFourthOrder() {
 // not be worse than its start, must reach the true model's loss (the optimum lies at or below
 // the truth's loss on the same data), and must keep the poles within 1%.
 TEST(StateSpacePem, ImprovesOnSubspaceAndReachesTheTruth) {
-  const StateSpaceModel truth = KnownFourthOrder();
+  const StateSpaceModel truth = ColouredNoiseFourthOrder();
   MatrixXd u, y;
   SimulateInnovations(truth, 3000, 0.3, 11, &u, &y);
   SubspaceOptions sub;
@@ -165,7 +165,7 @@ TEST(StateSpacePem, DefectivePredictorFallsBackToTheDirectPass) {
 }
 
 TEST(StateSpacePem, RejectsMismatchedData) {
-  const StateSpaceModel truth = KnownFourthOrder();
+  const StateSpaceModel truth = ColouredNoiseFourthOrder();
   MatrixXd u, y;
   SimulateInnovations(truth, 100, 0.1, 1, &u, &y);
   EXPECT_THROW(RefineStateSpacePem(truth, MatrixXd::Zero(100, 2), y), std::invalid_argument);
