@@ -1,18 +1,22 @@
 # correction: unit tests on fake plants (tests/correction/fake_plant.hpp).
+# Eight of its sources compile as one (rigloop_unity_source); the other four define names of theirs
+# (kFs, BandNoise, kN, Window) in their anonymous namespaces too and compile on their own.
+rigloop_unity_source(correction_test_group
+  correction/spectral_inverse_test.cpp
+  correction/session_test.cpp
+  correction/measured_step_test.cpp
+  correction/safety_test.cpp
+  correction/signals_test.cpp
+  correction/option_fields_test.cpp
+  correction/fatigue_test.cpp
+  correction/psd_test.cpp)
 rigloop_add_unit_test(correction_test
   SOURCES
-    correction/spectral_inverse_test.cpp
-    correction/session_test.cpp
+    ${correction_test_group}
     correction/trajectory_learning_test.cpp
     correction/frame_learning_test.cpp
-    correction/measured_step_test.cpp
     correction/nonlinear_model_test.cpp
     correction/change_branch_test.cpp
-    correction/safety_test.cpp
-    correction/signals_test.cpp
-    correction/option_fields_test.cpp
-    correction/fatigue_test.cpp
-    correction/psd_test.cpp
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 120)
