@@ -1,18 +1,22 @@
 # correction: unit tests on fake plants (tests/correction/fake_plant.hpp).
+# Eight of its sources compile as one (rigloop_unity_source); the other four define names of theirs
+# (kFs, BandNoise, kN, Window) in their anonymous namespaces too and compile on their own.
+rigloop_unity_source(correction_test_group
+  correction/spectral_inverse_test.cpp
+  correction/session_test.cpp
+  correction/measured_step_test.cpp
+  correction/safety_test.cpp
+  correction/signals_test.cpp
+  correction/option_fields_test.cpp
+  correction/fatigue_test.cpp
+  correction/psd_test.cpp)
 rigloop_add_unit_test(correction_test
   SOURCES
-    correction/spectral_inverse_test.cpp
-    correction/session_test.cpp
+    ${correction_test_group}
     correction/trajectory_learning_test.cpp
     correction/frame_learning_test.cpp
-    correction/measured_step_test.cpp
     correction/nonlinear_model_test.cpp
     correction/change_branch_test.cpp
-    correction/safety_test.cpp
-    correction/signals_test.cpp
-    correction/option_fields_test.cpp
-    correction/fatigue_test.cpp
-    correction/psd_test.cpp
   DEPS rigloop_correction
   LABELS unit
   TIMEOUT 120)
@@ -22,7 +26,8 @@ rigloop_add_unit_test(campaign_convergence_test
   SOURCES campaign/campaign_convergence_test.cpp
   DEPS rigloop_services
   LABELS slow
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM slow_campaign_tests)
 
 # Issue 15's acceptance on the three bundled rigs, unseen references, a sweep, a model from another
 # rig (slow: 18 campaigns of 40 s; 8.5 min on the 2 shared cores under load).
@@ -30,7 +35,8 @@ rigloop_add_unit_test(campaign_learning_test
   SOURCES campaign/campaign_learning_test.cpp
   DEPS rigloop_services
   LABELS slow
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM slow_campaign_tests)
 
 # Reference CSV files and the CLI's bad-input contract (runs the rigloop executable).
 rigloop_add_unit_test(reference_csv_test
@@ -47,7 +53,8 @@ rigloop_add_unit_test(rpc3_reference_test
   SOURCES campaign/rpc3_reference_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 900)
+  TIMEOUT 900
+  PROGRAM campaign_medium_tests)
 add_dependencies(rpc3_reference_test rigloop)
 
 # The campaign's step progress (a line per step, or a live line on a terminal).
@@ -101,7 +108,8 @@ rigloop_add_unit_test(multi_channel_msp25_test
   SOURCES campaign/multi_channel_msp25_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 900)
+  TIMEOUT 900
+  PROGRAM campaign_medium_tests)
 
 # Issue 16 on the CVODE two-post and four-poster road simulators: remote body accelerations and
 # actuator displacements controlled, the diagonal inverse against the full one, the coupling of G
@@ -111,7 +119,8 @@ rigloop_add_unit_test(multi_axis_campaign_test
   SOURCES campaign/multi_axis_campaign_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 
 # What a correction step above 20 Hz does to the two-post's 5-20 Hz body accelerations, and the
 # bound of compensating it (slow: CVODE replays and five resumed campaigns).
@@ -119,7 +128,8 @@ rigloop_add_unit_test(multi_axis_cross_frequency_test
   SOURCES campaign/multi_axis_cross_frequency_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_1)
 
 # What of the road simulators' final error repeats, per band, and how well the learned G and the
 # dampers' law predict a correction's effect (slow: two campaigns and a dozen CVODE replays).
@@ -127,4 +137,5 @@ rigloop_add_unit_test(multi_axis_error_split_test
   SOURCES campaign/multi_axis_error_split_test.cpp
   DEPS rigloop_services
   LABELS campaign
-  TIMEOUT 1500)
+  TIMEOUT 1500
+  PROGRAM campaign_long_tests_2)

@@ -278,9 +278,12 @@ void Walk(Msp25Config& config, const YAML::Node& map, const std::string& prefix)
 }  // namespace
 
 rig_sim::Msp25Config ParseRigConfig(const std::string& yaml_text, const std::string& source) {
+  return ParseRigConfig(ParseYaml(yaml_text, source), source);
+}
+
+rig_sim::Msp25Config ParseRigConfig(const YAML::Node& root, const std::string& source) {
   Msp25Config config;
   try {
-    const YAML::Node root = ParseYaml(yaml_text);
     if (!root.IsMap()) throw std::invalid_argument("expected a map of rig parameters");
     RequireUniqueKeys(root);
     Walk(config, root, "");
