@@ -200,5 +200,41 @@ TEST(FileCommands, AMissingRigloopAllIsOneLineWithExitCode2) {
   EXPECT_NE(simulate.out.find("--drive"), std::string::npos);
 }
 
+// Without /proc (a mount namespace with an empty /proc over it: root with CAP_SYS_ADMIN, else
+// skipped) the folder of rigloop is unknown; it ran "rigloop-all" from the working directory,
+// whatever that was. Now a command it hands on is one line with exit code 1, and nothing runs.
+TEST(FileCommands, WithoutProcNoRigloopAllIsTakenFromTheWorkingDirectory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reads /proc/self/maps at start";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  GTEST_SKIP() << "AddressSanitizer reads /proc/self/maps at start";
+#endif
+#endif
+  const std::string dir = testing::TempDir("file_commands_no_proc");
+  const std::string marker = dir + "/ran";
+  testing::WriteText(dir + "/rigloop-all", "#!/bin/sh\ntouch " + marker + "\n");
+  std::filesystem::permissions(dir + "/rigloop-all", std::filesystem::perms::owner_all);
+  const std::string unshare = "/usr/bin/unshare";
+  const std::vector<std::string> namespace_argv = {unshare, "-m", "--propagation", "private",
+                                                   "/bin/sh", "-c"};
+  std::vector<std::string> probe = namespace_argv;
+  probe.push_back("mount -t tmpfs none /proc");
+  if (!std::filesystem::exists(unshare) || RunProcess(probe).exit_code != 0) {
+    GTEST_SKIP() << "no mount namespace here (needs root with CAP_SYS_ADMIN)";
+  }
+  std::vector<std::string> argv = namespace_argv;
+  argv.insert(argv.end(), {"mount -t tmpfs none /proc && cd \"$1\" && exec \"$2\" node --help",
+                           "sh", dir, RigloopExecutable()});
+  const auto run = RunProcess(argv);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_EQ(run.out, "");
+  EXPECT_EQ(run.err,
+            "rigloop: error: this command runs in rigloop-all beside this executable, whose "
+            "folder cannot be read from /proc/self/exe: No such file or directory\n");
+  EXPECT_FALSE(std::filesystem::exists(marker))
+      << "rigloop ran the working directory's rigloop-all";
+}
+
 }  // namespace
 }  // namespace rigloop

@@ -61,14 +61,22 @@ bool IsFileCommandLine(int argc, char** argv) {
   return false;
 }
 
-std::string AllCommandsExecutable() {
-  std::error_code error;
+std::string AllCommandsExecutable(std::error_code& error) {
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (error) return std::string();
   return (self.parent_path() / "rigloop-all").string();
 }
 
 int RunWithAllCommands(char** argv) {
-  const std::string path = AllCommandsExecutable();
+  std::error_code found;
+  const std::string path = AllCommandsExecutable(found);
+  if (found) {
+    // Not "rigloop-all" alone: execv would take it from the working directory, whatever it is.
+    std::cerr << "rigloop: error: this command runs in rigloop-all beside this executable, whose "
+                 "folder cannot be read from /proc/self/exe: "
+              << found.message() << "\n";
+    return 1;
+  }
   ::execv(path.c_str(), argv);
   const int error = errno;
   const bool missing = error == ENOENT || error == ENOTDIR;

@@ -10,6 +10,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 #include "services/cli/app.hpp"
 
@@ -28,11 +29,13 @@ std::span<const std::string_view> AllCommandNames();
 // the command's, and the root app's own options are the same.
 bool IsFileCommandLine(int argc, char** argv);
 
-// rigloop-all in the folder of this process's executable (/proc/self/exe).
-std::string AllCommandsExecutable();
+// rigloop-all in the folder of this process's executable (/proc/self/exe); "" with `error` set
+// if that link cannot be read (no /proc).
+std::string AllCommandsExecutable(std::error_code& error);
 
 // Replaces this process by AllCommandsExecutable() with the same argv. Returns only if that
-// fails, after one line on stderr: exit code 2 if the executable is missing, 1 otherwise.
+// fails, after one line on stderr: exit code 2 if the executable is missing, 1 otherwise (its
+// folder unknown without /proc, or it cannot be run).
 int RunWithAllCommands(char** argv);
 
 }  // namespace rigloop::services::cli
