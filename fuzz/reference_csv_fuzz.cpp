@@ -1,5 +1,6 @@
 // libFuzzer target: services::ReadReferenceCsv (the reference a campaign reproduces). The reader
-// takes a path, so each input is written to a file of this process in /dev/shm (or TMPDIR).
+// takes a path, so each input is written to a file of this process in TMPDIR (or /dev/shm, or
+// /tmp) and removed after it (removed at exit by a static destructor, one file stayed per run).
 // Any input must load or throw std::invalid_argument, with or without an expected rate.
 #include <unistd.h>
 
@@ -18,19 +19,23 @@ namespace {
 const std::string& InputPath() {
   static const std::string path = [] {
     const char* dir = std::getenv("TMPDIR");
-    std::string base = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (dir ? dir : "/tmp");
+    const std::string base = dir != nullptr && *dir != '\0'  ? dir
+                             : access("/dev/shm", W_OK) == 0 ? "/dev/shm"
+                                                             : "/tmp";
     return base + "/rigloop_reference_fuzz_" + std::to_string(getpid()) + ".csv";
   }();
   return path;
 }
 
-struct RemoveAtExit {
-  ~RemoveAtExit() { std::remove(InputPath().c_str()); }
-} remove_at_exit;
+// Removes the input's file when the input is done, whatever the reader did.
+struct RemoveWhenDone {
+  ~RemoveWhenDone() { std::remove(InputPath().c_str()); }
+};
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const RemoveWhenDone remove_when_done;
   {
     std::ofstream out(InputPath(), std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
