@@ -1,7 +1,7 @@
 // The two executables (services/cli/file_commands.hpp): rigloop runs the file-to-file commands
 // without Fast DDS or OpenSSL loaded and hands every other command line to rigloop-all,
 // with the same results as that executable run directly; the command lines it keeps; and a
-// missing rigloop-all is one line with exit code 2.
+// missing rigloop-all is one line with exit code 1 (an incomplete installation, not bad input).
 #include <elf.h>
 #include <unistd.h>
 
@@ -184,12 +184,12 @@ TEST(FileCommands, EveryCommandLineGivesWhatRigloopAllGives) {
   }
 }
 
-TEST(FileCommands, AMissingRigloopAllIsOneLineWithExitCode2) {
+TEST(FileCommands, AMissingRigloopAllIsOneLineWithExitCode1) {
   const std::string dir = testing::TempDir("file_commands_missing");
   const std::string alone = dir + "/rigloop";
   std::filesystem::copy_file(RigloopExecutable(), alone);
   const auto node = RunProcess({alone, "node", "identifier"});
-  EXPECT_EQ(node.exit_code, 2);
+  EXPECT_EQ(node.exit_code, 1);  // 2 is for bad input or usage
   EXPECT_EQ(node.err, "rigloop: error: this command runs in " + dir +
                           "/rigloop-all, which is missing (build the target rigloop, "
                           "which makes it)\n");

@@ -84,7 +84,8 @@ int RunWithAllCommands(char** argv) {
             << (missing ? "is missing (build the target rigloop, which makes it)"
                         : std::string("cannot be run: ") + std::strerror(error))
             << "\n";
-  return missing ? 2 : 1;
+  // Not bad input: the installation is incomplete, a failure like any other (exit 1).
+  return 1;
 }
 
 }  // namespace rigloop::services::cli

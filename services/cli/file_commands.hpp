@@ -34,8 +34,8 @@ bool IsFileCommandLine(int argc, char** argv);
 std::string AllCommandsExecutable(std::error_code& error);
 
 // Replaces this process by AllCommandsExecutable() with the same argv. Returns only if that
-// fails, after one line on stderr: exit code 2 if the executable is missing, 1 otherwise (its
-// folder unknown without /proc, or it cannot be run).
+// fails, after one line on stderr, with exit code 1: the executable is missing, its folder is
+// unknown without /proc, or it cannot be run (an incomplete installation, not bad input).
 int RunWithAllCommands(char** argv);
 
 }  // namespace rigloop::services::cli
