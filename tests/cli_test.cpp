@@ -286,6 +286,19 @@ rigloop::testing::ProcessResult RunAsNobody(const std::vector<std::string>& argv
   return r;
 }
 
+// Whether user and group 65534 may access path with mode (access(2)'s R_OK, X_OK ...): a build
+// under a directory closed to others (a clone in /root, mode 700) is not reachable by them.
+bool NobodyCanAccess(const std::string& path, int mode) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::setgroups(0, nullptr) != 0 || ::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(126);
+    ::_exit(::access(path.c_str(), mode) == 0 ? 0 : 1);
+  }
+  int status = 0;
+  return pid > 0 && ::waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+         WEXITSTATUS(status) == 0;
+}
+
 // Output files go through a temporary file and a rename; in a sticky directory (mode 1777, as
 // /tmp) the rename over another user's file fails with EPERM, which came after the work (exit 1,
 // "cannot rename ..."). Now: one line naming the option, the owner and the directory, exit 2,
@@ -305,6 +318,11 @@ TEST(Cli, AnotherUsersFileInAStickyDirectoryIsRefusedFirst) {
   ASSERT_EQ(::chmod(input.c_str(), 0644), 0);
   ASSERT_EQ(::chmod(kept.c_str(), 0644), 0);
   const std::string exe = RigloopExecutable();
+  if (!NobodyCanAccess(exe, X_OK) || !NobodyCanAccess(input, R_OK)) {
+    GTEST_SKIP() << exe << " or " << input
+                 << " is not reachable by uid 65534 (a directory above it is closed to others, "
+                    "e.g. a clone under /root)";
+  }
   const std::string refusal =
       ": cannot replace it: it belongs to user 0 and " + sticky +
       " is sticky (only a file's owner may replace it there)";
