@@ -21,12 +21,9 @@
 
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
-#include "services/dds/endpoint.hpp"
-#include "services/dds/participant.hpp"
-#include "services/dds/topics.hpp"
 #include "services/io/json_reader.hpp"
-#include "services/io/time_history.hpp"
 #include "services/messages/campaign_codec.hpp"
+#include "tests/support/corrector_requests.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
@@ -167,14 +164,7 @@ TEST_F(AttachedCampaign, InputTheCorrectorRefusesIsBadInputWithExitCode2) {
 // and drives byte for byte. The directory is shared with the corrector (one host).
 TEST_F(AttachedCampaign, AStoppedMultiChannelCampaignContinuesWithAttachResumeBitForBit) {
   const std::string rig_file = SourcePath("config/rigs/two_post_halfcar.yaml");
-  rig_sim::RoadSimulatorRig road(services::LoadRoadRigConfig(rig_file));
-  const testing::RoadRecording recording = testing::RecordRoads(road);
-  services::io::TimeHistory h;
-  h.sample_rate_hz = recording.sample_rate_hz;
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = recording.Columns(h.names);
-  services::io::WriteTimeHistory(root_ + "/reference.csv", h, {});
+  testing::WriteTwoPostReference(root_ + "/reference.csv");
   // Short: a 10 s identification run, two orders, two corrections of an 8 s reference.
   WriteText(root_ + "/settings.yaml",
             "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: "
@@ -237,22 +227,8 @@ TEST_F(AttachedCampaign, TheCorrectorsDirectoryHasTheRigFileAndTheReport) {
                    "attached_direct_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-direct"}), "attached_direct_corrector");
 
-  services::dds::ParticipantOptions participant_options;
-  participant_options.profile_file = SourcePath("config/dds/loopback.xml");
-  participant_options.domain_id = kDomain;
-  services::dds::Participant participant(participant_options);
-  services::dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub> requests(
-      participant, services::dds::kCampaignRequestTopic.topic,
-      services::dds::kCampaignRequestTopic.writer_profile);
-  services::dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub> statuses(
-      participant, services::dds::kCampaignStatusTopic.topic,
-      services::dds::kCampaignStatusTopic.reader_profile);
-  const auto matched_by = Clock::now() + seconds(120);
-  while (requests.matched() == 0 && Clock::now() < matched_by) {
-    std::this_thread::sleep_for(milliseconds(50));
-  }
-  ASSERT_GT(requests.matched(), 0u) << corrector.Stderr();
-
+  rigloop::testing::CorrectorRequests requests(SourcePath("config/dds/loopback.xml"), kDomain);
+  requests.WaitForCorrector();
   services::CampaignRequestRecord request;
   request.rig_id = "mc-direct";
   request.campaign_id = "mc-direct-1";
@@ -265,15 +241,7 @@ TEST_F(AttachedCampaign, TheCorrectorsDirectoryHasTheRigFileAndTheReport) {
   request.reference_units = {"m", "m"};
   request.reference = recording.Columns(request.reference_channels);
   request.rig_yaml = ReadText(rig_file);
-  requests.Write(services::ToMessage(request));
-  services::CampaignStatusRecord status;
-  const auto deadline = Clock::now() + seconds(600);
-  while (!status.finished && Clock::now() < deadline) {
-    auto message = statuses.Take(milliseconds(200));
-    if (message && message->campaign_id() == request.campaign_id) {
-      status = services::FromMessage(*message);
-    }
-  }
+  const services::CampaignStatusRecord status = requests.Run(request, seconds(600));
   ASSERT_TRUE(status.finished) << corrector.Stderr();
   EXPECT_NE(status.outcome, services::CampaignOutcome::kFailed) << status.message;
   EXPECT_EQ(ReadText(request.output_dir + "/rig.yaml"), request.rig_yaml);

@@ -15,10 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/campaign_directory.hpp"
-#include "services/config/road_rig_config.hpp"
-#include "services/io/time_history.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/test_paths.hpp"
@@ -61,15 +58,7 @@ std::string Changes(const std::map<std::string, std::string>& before,
 // A multi-channel reference of the two-post's displacements (usable: recorded on the rig), in
 // dir/two_post_reference.csv.
 std::string TwoPostReference(const std::string& dir) {
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath("config/rigs/two_post_halfcar.yaml")));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(h.names);
-  const std::string reference = dir + "/two_post_reference.csv";
-  io::WriteTimeHistory(reference, h, io::TimeHistoryWriteOptions{});
-  return reference;
+  return rigloop::testing::WriteTwoPostReference(dir + "/two_post_reference.csv");
 }
 
 struct Case {

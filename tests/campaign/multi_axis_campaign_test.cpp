@@ -28,11 +28,11 @@
 
 #include "correction/frf_matrix.hpp"
 #include "correction/multi_channel_excitation.hpp"
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/road_drives.hpp"
 #include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
@@ -62,18 +62,10 @@ Eigen::MatrixXd RecordReference(rig_sim::RoadSimulatorRig& rig,
                                 const std::vector<std::string>& controlled, std::uint64_t seed) {
   const double fs = rig.sample_rate_hz();
   const auto n = static_cast<Eigen::Index>(kDurationS * fs);
-  const auto rest = static_cast<Eigen::Index>(kRestS * fs);
-  const auto actuators = static_cast<Eigen::Index>(rig.drive_channels().size());
-  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, actuators);
-  for (Eigen::Index c = 0; c < actuators; ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = kDurationS - 2.0 * kRestS;
-    o.sample_rate_hz = fs;
-    o.seed = seed + 17 * static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = 0.025;
-    o.peak_velocity_m_s = 0.3;
-    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
+  const Eigen::MatrixXd drives = testing::RoadDrives(
+      static_cast<Eigen::Index>(rig.drive_channels().size()), fs,
+      {.duration_s = kDurationS, .rest_s = kRestS, .first_seed = seed,
+       .peak_displacement_m = 0.025});
   const rig_sim::RoadSimulatorTrace trace = rig.PlayTrace(drives, fs, {999});
   const rig_sim::MultiChannelResponse& recorded = trace.response;
   std::cout << "[reference] tyre lifted off: " << trace.tyre_lifted_off << ", peak velocity "

@@ -62,16 +62,9 @@ const testing::RoadRecording& TwoPostRecording() {
 // A reference file of `names` (in that column order) from the recording; RPC III by extension.
 std::string WriteReference(const std::string& path, const std::vector<std::string>& names,
                            const std::vector<std::string>& units = {}) {
-  const testing::RoadRecording& r = TwoPostRecording();
-  services::io::TimeHistory h;
-  h.sample_rate_hz = r.sample_rate_hz;
-  h.names = names;
-  h.units = units.empty() ? std::vector<std::string>(names.size(), "") : units;
-  h.values = r.Columns(names);
   services::io::TimeHistoryWriteOptions options;
   options.rpc3.data_type = services::io::Rpc3DataType::kFloatingPoint;
-  services::io::WriteTimeHistory(path, h, options);
-  return path;
+  return testing::WriteRecordedReference(TwoPostRecording(), path, names, options, units);
 }
 
 services::io::JsonValue Summary(const std::string& dir) {

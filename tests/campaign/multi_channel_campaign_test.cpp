@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "correction/reference_synthesis.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_rig.hpp"
+#include "tests/support/road_drives.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -29,19 +29,9 @@ constexpr double kFs = 512.0;
 // The rig's noise-free coupled responses to road drives at rest for the first and last 1.5 s
 // (longer than the 1 s taper every drive gets): an exact drive exists.
 Eigen::MatrixXd Reference(const testing::FakeMultiChannelPlant& plant, std::uint64_t seed) {
-  const auto n = static_cast<Eigen::Index>(20.0 * kFs);
-  const auto rest = static_cast<Eigen::Index>(1.5 * kFs);
-  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, plant.channels());
-  for (Eigen::Index c = 0; c < plant.channels(); ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = 17.0;
-    o.sample_rate_hz = kFs;
-    o.seed = seed + static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = 0.01;
-    o.peak_velocity_m_s = 0.3;
-    u.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
-  return plant.Simulate(u);
+  return plant.Simulate(testing::RoadDrives(
+      plant.channels(), kFs,
+      {.duration_s = 20.0, .first_seed = seed, .seed_step = 1, .peak_displacement_m = 0.01}));
 }
 
 MultiChannelCampaignSettings Settings(Eigen::Index channels, MultiChannelMethod method) {

@@ -24,12 +24,9 @@
 
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
-#include "services/dds/endpoint.hpp"
-#include "services/dds/participant.hpp"
-#include "services/dds/topics.hpp"
 #include "services/io/json_reader.hpp"
-#include "services/io/time_history.hpp"
 #include "services/messages/campaign_codec.hpp"
+#include "tests/support/corrector_requests.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
@@ -80,18 +77,6 @@ std::vector<std::string> Node(const std::vector<std::string>& args, int domain) 
   return argv;
 }
 
-// The two-post's displacements recorded on its roads, as a reference CSV at `path`.
-void WriteReference(const std::string& path) {
-  rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-  const testing::RoadRecording recording = testing::RecordRoads(rig);
-  services::io::TimeHistory h;
-  h.sample_rate_hz = recording.sample_rate_hz;
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = recording.Columns(h.names);
-  services::io::WriteTimeHistory(path, h, {});
-}
-
 // The files a campaign writes that must be the same bit for bit in both modes.
 void ExpectSameCampaign(const std::string& a, const std::string& b,
                         const std::vector<std::string>& files) {
@@ -109,7 +94,7 @@ class MultiChannelCorrector : public ::testing::Test {
   // One in-process campaign for the whole suite (the reference every test compares with).
   static void SetUpTestSuite() {
     root_ = new std::string(rigloop::testing::TempDir("mc_corrector"));
-    WriteReference(*root_ + "/reference.csv");
+    rigloop::testing::WriteTwoPostReference(*root_ + "/reference.csv");
     WriteText(*root_ + "/settings.yaml", kSettings);
     const auto local = RunProcess(
         Campaign("mc-rig", *root_ + "/local",
@@ -287,35 +272,8 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 
   // Requests sent straight to the corrector: a two-post campaign for the four-poster, and an
   // older front end's single-channel request for it. Each ends failed at once, naming why.
-  services::dds::ParticipantOptions participant_options;
-  participant_options.profile_file = Profile();
-  participant_options.domain_id = 214;
-  services::dds::Participant participant(participant_options);
-  services::dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub>
-      requests(participant, services::dds::kCampaignRequestTopic.topic,
-               services::dds::kCampaignRequestTopic.writer_profile);
-  services::dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub>
-      statuses(participant, services::dds::kCampaignStatusTopic.topic,
-               services::dds::kCampaignStatusTopic.reader_profile);
-  const auto final_status = [&](const std::string& campaign_id) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-    while (std::chrono::steady_clock::now() < deadline) {
-      auto message = statuses.Take(milliseconds(200));
-      if (!message || message->campaign_id() != campaign_id) continue;
-      const services::CampaignStatusRecord status = services::FromMessage(*message);
-      if (status.finished) return status;
-    }
-    ADD_FAILURE() << "no final status for " << campaign_id;
-    return services::CampaignStatusRecord{};
-  };
-  const auto wait_matched = [&] {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (requests.matched() == 0 && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(milliseconds(50));
-    }
-    ASSERT_GT(requests.matched(), 0u);
-  };
-  wait_matched();
+  rigloop::testing::CorrectorRequests corrector_requests(Profile(), 214);
+  corrector_requests.WaitForCorrector(std::chrono::seconds(60));
   services::CampaignRequestRecord request;
   request.rig_id = "mc-four";
   request.campaign_id = "mc-bad-channels";
@@ -327,8 +285,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   request.reference_channels = {"front.displacement", "rear.displacement"};
   request.reference_units = {"m", "m"};
   request.reference = Eigen::MatrixXd::Zero(8192, 2);
-  requests.Write(services::ToMessage(request));
-  services::CampaignStatusRecord status = final_status(request.campaign_id);
+  services::CampaignStatusRecord status = corrector_requests.Run(request);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("front.displacement"), std::string::npos) << status.message;
 
@@ -338,8 +295,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   single.sample_rate_hz = 1024.0;
   single.reference_m = Eigen::VectorXd::Zero(8192);
   single.config_yaml = "{}\n";
-  requests.Write(services::ToMessage(single));
-  status = final_status(single.campaign_id);
+  status = corrector_requests.Run(single);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("drive channels: a single-channel request"), std::string::npos)
       << status.message;
@@ -351,7 +307,6 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
 }
 
-
 // Bad input found only once something was played (an H1 segment longer than the 2 s
 // identification run: FRF matrix after the identification run) is the campaign's failure, not a
 // refusal of its input: exit 1, and the directory the front end made stays with what was played
@@ -362,7 +317,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 // with that line and removes the directory it made.
 TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefusedBeforeItIsPlayed) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_late");
-  WriteReference(root + "/reference.csv");
+  rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml",
             "identification:\n  duration_s: 2\norders: [8]\nfrf:\n  segment_length: 65536\n");
   ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-late"}, 220),

@@ -27,7 +27,6 @@
 #include "services/dds/participant.hpp"
 #include "services/dds/topics.hpp"
 #include "services/io/json_reader.hpp"
-#include "services/io/time_history.hpp"
 #include "services/logging.hpp"
 #include "services/messages/drive_codec.hpp"
 #include "tests/support/process.hpp"
@@ -49,21 +48,6 @@ using std::chrono::milliseconds;
 const std::string kRig = "config/rigs/two_post_halfcar.yaml";
 std::string Profile() { return SourcePath("config/dds/loopback.xml"); }
 
-// The two-post rig's front and rear displacements played with road-like drives (8 s, 1.5 s at
-// rest at each end, seeds 5 and 22, 20 mm / 0.3 m/s targets) on noise stream 999, which no
-// campaign replay uses: an exact drive exists.
-std::string WriteReference(const std::string& path) {
-  rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-  const testing::RoadRecording recording = testing::RecordRoads(rig);
-  services::io::TimeHistory h;
-  h.sample_rate_hz = recording.sample_rate_hz;
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = recording.Columns(h.names);
-  services::io::WriteTimeHistory(path, h, {});
-  return path;
-}
-
 std::vector<std::string> Campaign(const std::string& reference, const std::string& settings,
                                   const std::string& dir) {
   return {RigloopExecutable(), "campaign", "--rig",    SourcePath(kRig), "--reference",
@@ -83,7 +67,7 @@ pid_t RigNodeOf(const std::string& dir) {
 
 TEST(MultiChannelGraph, ProcessesModeEqualsInProcessBitForBit) {
   const std::string tmp = rigloop::testing::TempDir("mc_graph_equal");
-  const std::string reference = WriteReference(tmp + "/reference.csv");
+  const std::string reference = rigloop::testing::WriteTwoPostReference(tmp + "/reference.csv");
   const std::string settings = WriteText(
       tmp + "/settings.yaml",
       "identification:\n  duration_s: 10\norders: [8, 12]\ncorrection:\n  max_iterations: 2\n"
@@ -115,7 +99,7 @@ TEST(MultiChannelGraph, ProcessesModeEqualsInProcessBitForBit) {
 
 TEST(MultiChannelGraph, ARigNodeKilledMidCampaignFailsItWithTheReason) {
   const std::string tmp = rigloop::testing::TempDir("mc_graph_kill");
-  const std::string reference = WriteReference(tmp + "/reference.csv");
+  const std::string reference = rigloop::testing::WriteTwoPostReference(tmp + "/reference.csv");
   const std::string settings = WriteText(
       tmp + "/settings.yaml",
       "identification:\n  duration_s: 10\norders: [8]\ncorrection:\n  max_iterations: 20\n"

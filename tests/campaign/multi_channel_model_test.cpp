@@ -55,16 +55,9 @@ bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 // The two-post's kControlled recorded from road-like drives (RecordRoads), as a CSV at 17
 // digits (the campaign reads back the very doubles): the CLI tests' reference.
 std::string WriteReference(const std::string& path) {
-  rig_sim::RoadSimulatorRig rig(LoadRoadRigConfig(SourcePath(kRig)));
-  io::TimeHistory h;
-  h.sample_rate_hz = rig.sample_rate_hz();
-  h.names = kControlled;
-  h.units = {"", ""};
-  h.values = rigloop::testing::RecordRoads(rig).Columns(kControlled);
   io::TimeHistoryWriteOptions csv;
   csv.csv_digits = 17;
-  io::WriteTimeHistory(path, h, csv);
-  return path;
+  return rigloop::testing::WriteTwoPostReference(path, csv);
 }
 
 // A rig that counts what it plays.

@@ -22,9 +22,9 @@
 #include "correction/inverse.hpp"
 #include "correction/multi_channel_inverse.hpp"
 #include "correction/multi_channel_session.hpp"
-#include "correction/reference_synthesis.hpp"
 #include "correction/trajectory_learning.hpp"
 #include "tests/support/fake_multi_channel_plant.hpp"
+#include "tests/support/road_drives.hpp"
 
 namespace rigloop::correction {
 namespace {
@@ -41,19 +41,9 @@ Eigen::Index Samples() { return static_cast<Eigen::Index>(kDuration * kFs); }
 
 // Road-like drives, one seed per channel, at rest 1.5 s at each end (as the session test's).
 Eigen::MatrixXd RoadDrives(Eigen::Index channels, std::uint64_t seed, double peak_m) {
-  const Eigen::Index n = Samples();
-  const auto rest = static_cast<Eigen::Index>(1.5 * kFs);
-  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, channels);
-  for (Eigen::Index c = 0; c < channels; ++c) {
-    RoadReferenceOptions o;
-    o.duration_s = kDuration - 3.0;
-    o.sample_rate_hz = kFs;
-    o.seed = seed + static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = peak_m;
-    o.peak_velocity_m_s = 30.0 * peak_m;
-    u.col(c).segment(rest, n - 2 * rest) = SynthesizeRoadReference(o);
-  }
-  return u;
+  return testing::RoadDrives(channels, kFs,
+                             {.duration_s = kDuration, .first_seed = seed, .seed_step = 1,
+                              .peak_displacement_m = peak_m, .peak_velocity_m_s = 30.0 * peak_m});
 }
 
 InverseOptions Band() {

@@ -18,9 +18,9 @@
 
 #include "core/drive_check.hpp"
 #include "correction/multi_channel_inverse.hpp"
-#include "correction/reference_synthesis.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_plant.hpp"
+#include "tests/support/road_drives.hpp"
 
 namespace rigloop::correction {
 namespace {
@@ -42,19 +42,9 @@ constexpr double kNoise = 1e-6;
 // (four-poster) of error on these plants, whose body modes remember the first second
 // (docs/correction.md, "Several channels").
 Eigen::MatrixXd RoadDrives(Eigen::Index channels, std::uint64_t seed, double peak_m = 0.01) {
-  const auto n = static_cast<Eigen::Index>(kDuration * kFs);
-  const auto rest = static_cast<Eigen::Index>(1.5 * kFs);
-  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, channels);
-  for (Eigen::Index c = 0; c < channels; ++c) {
-    RoadReferenceOptions o;
-    o.duration_s = kDuration - 3.0;
-    o.sample_rate_hz = kFs;
-    o.seed = seed + static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = peak_m;
-    o.peak_velocity_m_s = 30.0 * peak_m;
-    u.col(c).segment(rest, n - 2 * rest) = SynthesizeRoadReference(o);
-  }
-  return u;
+  return testing::RoadDrives(channels, kFs,
+                             {.duration_s = kDuration, .first_seed = seed, .seed_step = 1,
+                              .peak_displacement_m = peak_m, .peak_velocity_m_s = 30.0 * peak_m});
 }
 
 // The reference: the plant's noise-free response to road drives, so an exact drive exists.

@@ -1,6 +1,7 @@
 // References for the multi-channel tests on the road simulators, for which an exact drive
 // exists: every response channel of the rig played with road-like drives, one seeded road per
-// actuator, at rest at each end, on a noise stream no campaign replay uses.
+// actuator, at rest at each end, on a noise stream no campaign replay uses; and such a
+// recording written as the reference file a campaign reads.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -12,17 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "services/io/time_history.hpp"
+#include "tests/support/road_drives.hpp"
+#include "tests/support/test_paths.hpp"
 
 namespace rigloop::testing {
 
-struct RoadRecordingOptions {
-  double duration_s = 8.0;
-  double rest_s = 1.5;  // at rest at each end
-  std::uint64_t first_seed = 5;  // actuator c's road from seed first_seed + 17 c
-  double peak_displacement_m = 0.02;
-  double peak_velocity_m_s = 0.3;
+// The drives (actuator c's road from seed first_seed + 17 c), and the replay's noise stream.
+struct RoadRecordingOptions : RoadDriveOptions {
   std::uint64_t noise_stream = 999;
 };
 
@@ -49,24 +49,39 @@ struct RoadRecording {
 inline RoadRecording RecordRoads(rig_sim::RoadSimulatorRig& rig,
                                  const RoadRecordingOptions& options = {}) {
   const double fs = rig.sample_rate_hz();
-  const auto n = static_cast<Eigen::Index>(options.duration_s * fs);
-  const auto rest = static_cast<Eigen::Index>(options.rest_s * fs);
-  const auto channels = static_cast<Eigen::Index>(rig.drive_channels().size());
   RoadRecording r;
   r.sample_rate_hz = fs;
-  r.drives = Eigen::MatrixXd::Zero(n, channels);
-  for (Eigen::Index c = 0; c < channels; ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = options.duration_s - 2.0 * options.rest_s;
-    o.sample_rate_hz = fs;
-    o.seed = options.first_seed + 17 * static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = options.peak_displacement_m;
-    o.peak_velocity_m_s = options.peak_velocity_m_s;
-    r.drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
+  r.drives = RoadDrives(static_cast<Eigen::Index>(rig.drive_channels().size()), fs, options);
   r.samples = rig.Play(r.drives, fs, {options.noise_stream}).samples;
   for (const auto& channel : rig.response_channels()) r.names.push_back(channel.name);
   return r;
+}
+
+// The recording's columns `names`, in that order, as a reference file at `path` (CSV or RPC III
+// by its extension; `units` one per column, default none: SI values). Returns `path`.
+inline std::string WriteRecordedReference(const RoadRecording& recording, const std::string& path,
+                                          const std::vector<std::string>& names,
+                                          const services::io::TimeHistoryWriteOptions& options = {},
+                                          const std::vector<std::string>& units = {}) {
+  services::io::TimeHistory h;
+  h.sample_rate_hz = recording.sample_rate_hz;
+  h.names = names;
+  h.units = units.empty() ? std::vector<std::string>(names.size(), "") : units;
+  h.values = recording.Columns(names);
+  services::io::WriteTimeHistory(path, h, options);
+  return path;
+}
+
+// The two-post rig's (config/rigs/two_post_halfcar.yaml) front and rear displacements recorded
+// on its roads (RecordRoads' defaults: 8 s, 1.5 s at rest at each end, seeds 5 and 22, 20 mm /
+// 0.3 m/s, noise stream 999), as a CSV at `path`: the two-post campaign tests' reference.
+// Returns `path`.
+inline std::string WriteTwoPostReference(const std::string& path,
+                                         const services::io::TimeHistoryWriteOptions& options = {}) {
+  rig_sim::RoadSimulatorRig rig(
+      services::LoadRoadRigConfig(SourcePath("config/rigs/two_post_halfcar.yaml")));
+  return WriteRecordedReference(RecordRoads(rig), path, {"front.displacement", "rear.displacement"},
+                                options);
 }
 
 }  // namespace rigloop::testing
