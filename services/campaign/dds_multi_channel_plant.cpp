@@ -1,8 +1,50 @@
 #include "services/campaign/dds_multi_channel_plant.hpp"
 
+#include <algorithm>
+#include <charconv>
 #include <stdexcept>
 
 namespace rigloop::services {
+namespace {
+
+// The shortest text that reads back as `value` (two limits that differ never print alike).
+std::string Shortest(double value) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, value).ptr;
+  return std::string(text, end);
+}
+
+template <class Channel>
+std::string Names(const std::vector<Channel>& channels) {
+  std::string text;
+  for (const Channel& c : channels) text += (text.empty() ? "" : ", ") + c.name;
+  return text;
+}
+
+template <class Channel>
+bool SameNames(const std::vector<Channel>& a, const std::vector<Channel>& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(),
+                    [](const Channel& x, const Channel& y) { return x.name == y.name; });
+}
+
+// The first limit of `node` that is not `file`'s, "stroke 0.1 m; the file's 0.12 m"; empty if
+// none differs.
+std::string LimitDifference(const core::RigLimits& node, const core::RigLimits& file) {
+  const auto differs = [](const char* what, double a, double b, const char* unit) {
+    return std::string(what) + " " + Shortest(a) + " " + unit + "; the file's " + Shortest(b) +
+           " " + unit;
+  };
+  if (node.stroke_m != file.stroke_m) return differs("stroke", node.stroke_m, file.stroke_m, "m");
+  if (node.velocity_m_s != file.velocity_m_s) {
+    return differs("velocity", node.velocity_m_s, file.velocity_m_s, "m/s");
+  }
+  if (node.acceleration_m_s2 != file.acceleration_m_s2) {
+    return differs("acceleration", node.acceleration_m_s2, file.acceleration_m_s2, "m/s^2");
+  }
+  return "";
+}
+
+}  // namespace
 
 DdsMultiChannelPlant::DdsMultiChannelPlant(dds::Participant& participant,
                                            const DdsRigPortOptions& options,
@@ -49,6 +91,49 @@ rig_sim::MultiChannelResponse DdsMultiChannelPlant::Play(const Eigen::MatrixXd& 
   out.stroke_limit_hit = response.stroke_limit_hit;
   out.valve_saturated = response.valve_saturated;
   return out;
+}
+
+void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote) {
+  const auto& file_drives = local.drive_channels();
+  const auto& node_drives = remote.drive_channels;
+  std::string why;
+  if (node_drives.empty()) {
+    why = "a single-channel rig (no drive channels), not the rig file's";
+  } else if (local.sample_rate_hz() != remote.sample_rate_hz) {
+    why = "another sample rate than the rig file (" + Shortest(remote.sample_rate_hz) +
+          " Hz; the file's " + Shortest(local.sample_rate_hz()) + " Hz)";
+  } else if (!SameNames(node_drives, file_drives)) {
+    why = "other drive channels or limits than the rig file (" + Names(node_drives) +
+          "; the file's " + Names(file_drives) + ")";
+  } else {
+    for (std::size_t i = 0; why.empty() && i < node_drives.size(); ++i) {
+      const std::string limit = LimitDifference(node_drives[i].limits, file_drives[i].limits);
+      if (!limit.empty()) {
+        why = "other drive channels or limits than the rig file (" + node_drives[i].name + ": " +
+              limit + ")";
+      }
+    }
+  }
+  const auto& file_responses = local.response_channels();
+  const auto& node_responses = remote.response_channels;
+  if (why.empty() && !SameNames(node_responses, file_responses)) {
+    std::size_t i = 0;
+    while (i < node_responses.size() && i < file_responses.size() &&
+           node_responses[i].name == file_responses[i].name) {
+      ++i;
+    }
+    const bool both = i < node_responses.size() && i < file_responses.size();
+    why = "other response channels than the rig file (" +
+          (both ? "channel " + std::to_string(i + 1) + " '" + node_responses[i].name +
+                      "'; the file's '" + file_responses[i].name + "'"
+                : std::to_string(node_responses.size()) + " channels; the file's " +
+                      std::to_string(file_responses.size())) +
+          ")";
+  }
+  if (!why.empty()) {
+    throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
+                             ") announces " + why + "; refusing to play");
+  }
 }
 
 }  // namespace rigloop::services

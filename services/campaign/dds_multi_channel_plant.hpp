@@ -54,4 +54,14 @@ class DdsMultiChannelPlant final : public rig_sim::MultiChannelPlant {
   int plays_ = 0;
 };
 
+// The rig node a campaign reaches over DDS must be the rig of its rig file `local`: the same
+// sample rate, drive channels (names, in order) with the same stroke, velocity and acceleration
+// limits, and response channels (names, in order). `remote` is the node's RigInfo. The rig id is
+// not compared: the node was found by it, and a rig file's own id is replaced by --rig-id. The
+// front end checks its --rig file with it (processes mode, --attach) and the multi-channel
+// corrector node the request's rig_yaml, each before anything is written or played.
+// @throws std::runtime_error "the rig node of 'ID' (node N) announces ... than the rig file
+//         (the first difference, the node's value and the file's); refusing to play".
+void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote);
+
 }  // namespace rigloop::services

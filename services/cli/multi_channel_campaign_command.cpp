@@ -85,36 +85,6 @@ std::string DefaultOutDir() {
   return std::string("campaigns/") + stamp;
 }
 
-// The rig node a campaign reaches over DDS must be the rig of the local file: the same drive
-// channels with the same limits, the same response channels, the same rate. `remote` is the
-// node's RigInfo (DdsMultiChannelPlant::info() in processes mode, the announcement with
-// --attach).
-// @throws std::runtime_error naming the node and the first difference (rate, drive channels and
-//         limits, response channels).
-void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote) {
-  std::string why;
-  if (local.sample_rate_hz() != remote.sample_rate_hz) why = "another sample rate than the rig file";
-  const auto& a = local.drive_channels();
-  const auto& b = remote.drive_channels;
-  bool same = a.size() == b.size();
-  for (std::size_t i = 0; same && i < a.size(); ++i) {
-    same = a[i].name == b[i].name && a[i].limits.stroke_m == b[i].limits.stroke_m &&
-           a[i].limits.velocity_m_s == b[i].limits.velocity_m_s &&
-           a[i].limits.acceleration_m_s2 == b[i].limits.acceleration_m_s2;
-  }
-  if (!same && why.empty()) why = "other drive channels or limits than the rig file";
-  const auto& c = local.response_channels();
-  const auto& d = remote.response_channels;
-  same = c.size() == d.size();
-  for (std::size_t i = 0; same && i < c.size(); ++i) same = c[i].name == d[i].name;
-  if (!same && why.empty()) why = "other response channels than the rig file";
-  if (b.empty()) why = "a single-channel rig (no drive channels), not the rig file's";
-  if (!why.empty()) {
-    throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
-                             ") announces " + why + "; refusing to play");
-  }
-}
-
 // DIR/report.html, whatever the outcome; a report that cannot be written is a warning.
 template <class Log>
 void WriteReport(const std::string& dir, Log& log) {

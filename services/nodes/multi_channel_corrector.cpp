@@ -9,6 +9,7 @@
 
 #include "core/drive_check.hpp"
 #include "correction/multi_channel_session.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/campaign_directory.hpp"
 #include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/campaign/drive_subset_plant.hpp"
@@ -16,6 +17,7 @@
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
+#include "services/config/road_rig_config.hpp"
 #include "services/io/atomic_file.hpp"
 #include "services/io/file_bytes.hpp"
 #include "services/report/multi_channel_report.hpp"
@@ -125,6 +127,19 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   rig_options.rig_id = request.rig_id;
   rig_options.campaign_id = request.campaign_id;
   DdsMultiChannelPlant rig(*context.participant, rig_options, context.log);
+  // The rig file the directory will keep (DIR/rig.yaml: the report's drive limits, what a resume
+  // runs on) must be the rig this corrector plays on, as the front end checked its own: a
+  // request with another rig's file is refused before anything is written or played.
+  if (!request.rig_yaml.empty()) {
+    const rig_sim::RoadSimulatorRig file_rig(
+        ParseRoadRigConfig(request.rig_yaml, source + ": the request's rig_yaml"));
+    try {
+      RequireSameRig(file_rig, rig.info());
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(source + ": the request's rig_yaml is not this rig: " +
+                                  e.what());
+    }
+  }
   try {
     ResolveMultiChannelChannels(rig, &config);
   } catch (const std::invalid_argument& e) {
@@ -231,7 +246,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   if (!fs::exists(dir + "/campaign.yaml")) {
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
   }
-  // The rig file the front end checked this rig node against (its report's drive limits).
+  // The rig file checked above against this rig node (the report's drive limits).
   if (!request.rig_yaml.empty() && !fs::exists(dir + "/rig.yaml")) {
     io::WriteFileAtomically(dir + "/rig.yaml", request.rig_yaml);
   }

@@ -9,8 +9,9 @@
 // plays no identification run and the identified campaign's drives; a corrector stopped by
 // SIGTERM ends the campaign stopped and the front end hears it; bad input is refused before
 // anything is played (by the front end, exit 2, and by the corrector itself for a request sent
-// directly); bad input found only after a replay is a failure that keeps the directory. DDS
-// domains 211-214 and 220 belong to this file.
+// directly, a request whose rig file is not the rig the corrector plays on among them); bad
+// input found only after a replay is a failure that keeps the directory. DDS domains 200,
+// 211-214 and 220 belong to this file.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -18,6 +19,7 @@
 #include <chrono>
 #include <memory>
 #include <filesystem>
+#include <iostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -306,6 +308,72 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   // and a refused request leaves no directory behind on the corrector's host.
   EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
 }
+
+// The rig file a request carries (rig_yaml: the directory's rig.yaml, the report's limits, what
+// a resume runs on) is checked by the corrector itself against the RigInfo of the rig node it
+// plays on, with the front end's function (RequireSameRig): sent straight to the corrector of a
+// two-post, the four-poster's file, the two-post's with another stroke limit and an MSP25's are
+// refused, each with one line naming what differs, marked input_refused; no directory is made
+// and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
+// roads, the short settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport
+// runs it with the two-post's own file. Domain 200.
+TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWrittenOrPlayed) {
+  const std::string root = rigloop::testing::TempDir("mc_corrector_rig_file");
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-file"}, 200),
+                   "mc_file_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-file"}, 200), "mc_file_node");
+  rig_sim::RoadSimulatorRig local(services::LoadRoadRigConfig(SourcePath(kRig)));
+  const testing::RoadRecording recording = testing::RecordRoads(local);
+
+  std::string other_stroke = ReadText(SourcePath(kRig));
+  const std::string stroke = "  stroke_m: 0.120 ";
+  ASSERT_NE(other_stroke.find(stroke), std::string::npos);
+  other_stroke.replace(other_stroke.find(stroke), stroke.size(), "  stroke_m: 0.100 ");
+  struct ForeignFile {
+    std::string yaml;
+    std::string expected;  // what the line names
+  };
+  const std::vector<ForeignFile> files = {
+      {ReadText(SourcePath("config/rigs/four_poster.yaml")),
+       "announces other drive channels or limits than the rig file (front.drive, rear.drive; "
+       "the file's front_left.drive, front_right.drive, rear_left.drive, rear_right.drive)"},
+      {other_stroke,
+       "announces other drive channels or limits than the rig file (front.drive: stroke 0.12 m; "
+       "the file's 0.1 m)"},
+      {ReadText(SourcePath("config/rigs/msp25_bypass_closed.yaml")), "the request's rig_yaml: "},
+  };
+  rigloop::testing::CorrectorRequests requests(Profile(), 200);
+  requests.WaitForCorrector();
+  for (const ForeignFile& file : files) {
+    const std::size_t i = static_cast<std::size_t>(&file - files.data());
+    services::CampaignRequestRecord request;
+    request.rig_id = "mc-file";
+    request.campaign_id = "mc-file-" + std::to_string(i);
+    request.sample_rate_hz = recording.sample_rate_hz;
+    request.config_yaml = kSettings;
+    request.output_dir = root + "/campaign_" + std::to_string(i);
+    request.settings_schema = services::kMultiChannelSettingsSchema;
+    request.reference_channels = {"front.displacement", "rear.displacement"};
+    request.reference_units = {"m", "m"};
+    request.reference = recording.Columns(request.reference_channels);
+    request.rig_yaml = file.yaml;
+    const services::CampaignStatusRecord status = requests.Run(request);
+    std::cout << "[refused] " << status.message << "\n";
+    EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed) << i;
+    EXPECT_TRUE(status.input_refused) << status.message;
+    EXPECT_EQ(status.message.rfind("campaign " + request.campaign_id + ": ", 0), 0u)
+        << status.message;
+    EXPECT_NE(status.message.find(file.expected), std::string::npos) << status.message;
+    EXPECT_EQ(status.message.find('\n'), std::string::npos) << status.message;
+    EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
+  }
+  EXPECT_TRUE(corrector.Running()) << corrector.Stderr();
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
+  fs::remove_all(root);
+}
+
 
 // Bad input found only once something was played (an H1 segment longer than the 2 s
 // identification run: FRF matrix after the identification run) is the campaign's failure, not a
