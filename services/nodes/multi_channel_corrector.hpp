@@ -4,10 +4,11 @@
 // identification node: its request and ModelUpdate carry one output's coefficients), and writes
 // the multi-channel campaign directory (MultiChannelCampaignDirectory, locked for the campaign)
 // on this host: the files of the in-process campaign, rig.yaml the request's (the front end's
-// rig file) and report.html whatever the outcome. A directory with a session state is continued
-// (ResumeMultiChannelCampaign), so a corrector restarted after a crash picks the campaign up
-// where it was, and so does a request with the resume flag (`rigloop campaign --attach --resume
-// DIR`), which may leave the reference out: then the session state's is run.
+// rig file, checked against the rig node's RigInfo first) and report.html whatever the
+// outcome. A directory with a session state is continued (ResumeMultiChannelCampaign), so a
+// corrector restarted after a crash picks the campaign up where it was, and so does a request
+// with the resume flag (`rigloop campaign --attach --resume DIR`), which may leave the
+// reference out: then the session state's is run.
 #pragma once
 
 #include <functional>
@@ -37,7 +38,9 @@ struct MultiChannelServeContext {
 // outcome, the worst and per-channel e_rel of the best iteration and summary.json's text);
 // `base` names the rig and campaign. A stop request ends it with outcome kStopped (summary.json
 // "stopped" when it stopped between two replays; the directory stays resumable).
-// @throws std::invalid_argument before anything is played, naming the problem: no output_dir,
+// @throws std::invalid_argument before anything is written or played, naming the problem: no
+//         output_dir, a rig_yaml that does not parse as a road simulator's rig file or is not
+//         the rig node's (RequireSameRig: rate, drive channels and limits, response channels),
 //         settings that do not parse or name channels the rig lacks, a reference whose
 //         channels, units or rate are not the controlled channels' on this rig, a given model
 //         for another rig or method; std::runtime_error if the rig node is not there, announces
