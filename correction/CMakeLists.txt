@@ -10,6 +10,7 @@ rigloop_unity_source(correction_single_channel
   drive_safety.cpp
   error_metrics.cpp
   correction_session.cpp
+  session_rules.cpp
   trajectory_learning.cpp
   frame_learning.cpp
   measured_step.cpp

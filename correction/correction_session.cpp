@@ -13,6 +13,7 @@
 #include "correction/measured_step.hpp"
 #include "correction/option_fields.hpp"
 #include "correction/reference_synthesis.hpp"
+#include "correction/session_rules.hpp"
 #include "correction/state_text.hpp"
 
 namespace rigloop::correction {
@@ -34,12 +35,6 @@ void RequireValid(const CorrectionOptions& options, const core::RigLimits& limit
   std::string error;
   if (!options.Validate(&error)) throw std::invalid_argument("correction options: " + error);
   if (!limits.Validate(&error)) throw std::invalid_argument("rig limits: " + error);
-}
-
-std::string Percent(double v) {
-  std::ostringstream out;
-  out << std::setprecision(4) << v << " %";
-  return out.str();
 }
 
 // Whether iteration 0 is learned from as a secant through the origin (LearningOptions::origin).
@@ -72,25 +67,9 @@ EvaluationWindow RequireUsableReference(const Eigen::Ref<const Eigen::VectorXd>&
     throw std::invalid_argument("correction session: sample rate must be finite and > 0");
   }
   RequireReferenceWithinLimits(reference_m, sample_rate_hz, limits);
-  const Eigen::Index n = reference_m.size();
-  const Eigen::Index taper = TaperSamples(options.safety.taper_s, sample_rate_hz);
-  if (2 * taper >= n) {
-    std::ostringstream out;
-    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / sample_rate_hz
-        << " s) do not hold the two " << options.safety.taper_s
-        << " s tapers of every drive (correction.safety.taper_s)";
-    throw std::invalid_argument(out.str());
-  }
-  EvaluationWindow window = WindowWithoutTaper(n, taper);
-  if (options.evaluation_begin_s >= 0) {
-    window.begin = static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
-  }
-  if (options.evaluation_end_s >= 0) {
-    window.end = static_cast<Eigen::Index>(std::lround(options.evaluation_end_s * sample_rate_hz));
-  }
-  if (window.begin < 0 || window.end > n || window.size() <= 0) {
-    throw std::invalid_argument("reference refused: the evaluation window lies outside the record");
-  }
+  const EvaluationWindow window =
+      RequireEvaluationWindow(reference_m.size(), sample_rate_hz, options.safety.taper_s,
+                              options.evaluation_begin_s, options.evaluation_end_s);
   if (!(reference_m.segment(window.begin, window.size()).norm() > 0)) {
     throw std::invalid_argument("reference refused: it is zero over the evaluation window");
   }
@@ -136,24 +115,10 @@ bool CorrectionOptions::Validate(std::string* error) const {
     if (error != nullptr) *error = what;
     return false;
   };
-  if (!(gain > 0 && gain < 2)) return fail("gain must lie in (0, 2)");
-  if (!(tolerance_percent >= 0) || !std::isfinite(tolerance_percent)) {
-    return fail("tolerance_percent must be finite and >= 0");
-  }
-  if (!(stall_threshold >= 0 && stall_threshold < 1)) return fail("stall_threshold must lie in [0, 1)");
-  if (max_iterations < 0) return fail("max_iterations must be >= 0");
-  if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
-  if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
+  if (!ValidateStepRules(*this, error)) return false;
   if (!(scatter_band >= 0 && scatter_band <= 10)) return fail("scatter_band must lie in [0, 10]");
   if (floor_replays < 0 || floor_replays > 8) return fail("floor_replays must lie in [0, 8]");
-  if (!std::isfinite(evaluation_begin_s) || !std::isfinite(evaluation_end_s)) {
-    return fail("evaluation window bounds must be finite");
-  }
-  if (evaluation_begin_s >= 0 && evaluation_end_s >= 0 && evaluation_end_s <= evaluation_begin_s) {
-    return fail("evaluation_end_s must exceed evaluation_begin_s");
-  }
-  std::string safety_error;
-  if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
+  if (!ValidateWindowAndSafety(*this, error)) return false;
   if (!learning.Validate(error)) return false;
   if (!nonlinear.Validate(error)) return false;
   if (!change.Validate(error)) return false;
@@ -519,16 +484,16 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
     }
     state_.history.push_back(record);
     if (e <= opt.tolerance_percent) {
-      Stop(SessionStatus::kConverged, "converged: e_rel " + Percent(e) + " <= tolerance " +
-                                          Percent(opt.tolerance_percent) + " at iteration " +
+      Stop(SessionStatus::kConverged, "converged: e_rel " + PercentText(e) + " <= tolerance " +
+                                          PercentText(opt.tolerance_percent) + " at iteration " +
                                           std::to_string(k));
     } else if (!first && improvement < opt.stall_threshold) {
-      Stop(SessionStatus::kStalled, "stalled: e_rel " + Percent(e) + " improved by only " +
-                                        Percent(100.0 * improvement) + " (relative) at iteration " +
+      Stop(SessionStatus::kStalled, "stalled: e_rel " + PercentText(e) + " improved by only " +
+                                        PercentText(100.0 * improvement) + " (relative) at iteration " +
                                         std::to_string(k));
     } else if (k >= opt.max_iterations) {
       Stop(SessionStatus::kMaxIterations,
-           "maximum iterations reached: best e_rel " + Percent(e) + " at iteration " +
+           "maximum iterations reached: best e_rel " + PercentText(e) + " at iteration " +
                std::to_string(k));
     }
   } else {
@@ -547,7 +512,7 @@ IterationRecord CorrectionSession::SubmitResponse(const Eigen::Ref<const Eigen::
       EndStreak(k);
     } else if (k >= opt.max_iterations) {
       Stop(SessionStatus::kMaxIterations,
-           "maximum iterations reached: best e_rel " + Percent(state_.best_error_percent) +
+           "maximum iterations reached: best e_rel " + PercentText(state_.best_error_percent) +
                " at iteration " + std::to_string(state_.best_index));
     }
   }
@@ -642,12 +607,12 @@ void CorrectionSession::EndStreak(int index) {
     const double kept = kept_drive_error_percent();
     const double f = floor_percent();
     std::ostringstream what;
-    what << "e_rel stopped falling within the replay scatter (+-" << Percent(scatter_percent())
-         << ") of " << best << "; the kept drive's e_rel " << Percent(kept) << " over "
+    what << "e_rel stopped falling within the replay scatter (+-" << PercentText(scatter_percent())
+         << ") of " << best << "; the kept drive's e_rel " << PercentText(kept) << " over "
          << state_.best_replays << " replays";
     if (f > 0) {
       what << ", " << std::setprecision(3) << kept / f << "x the non-repeating floor "
-           << Percent(f);
+           << PercentText(f);
     }
     if (f > 0 && kept <= kAtFloorRatio * f) {
       Stop(SessionStatus::kAtFloor, "at floor: " + what.str());
@@ -660,19 +625,13 @@ void CorrectionSession::EndStreak(int index) {
   Stop(SessionStatus::kDiverged, "diverged: e_rel rose in " +
                                      std::to_string(state_.consecutive_rollbacks) +
                                      " consecutive iterations; best drive kept (" + best +
-                                     ", e_rel " + Percent(state_.best_error_percent) + ")");
+                                     ", e_rel " + PercentText(state_.best_error_percent) + ")");
 }
 
 void CorrectionSession::RefusePending(const std::string& why) {
   if (done()) throw std::logic_error("correction session is done: no drive pending to refuse");
-  std::string message = "iteration " + std::to_string(state_.pending.index) + ": " + why;
-  if (state_.best_index >= 0) {
-    message += "; best drive kept (iteration " + std::to_string(state_.best_index) + ", e_rel " +
-               Percent(state_.best_error_percent) + ")";
-  } else {
-    message += "; no drive was measured";
-  }
-  Stop(SessionStatus::kRefused, message);
+  Stop(SessionStatus::kRefused, RefusalMessage(state_.pending.index, why, state_.best_index,
+                                               "e_rel", state_.best_error_percent));
 }
 
 void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInverse> inverse) {
@@ -699,11 +658,7 @@ void CorrectionSession::ReplaceInverse(std::shared_ptr<const FrequencyDomainInve
 
 void RunSession(CorrectionSession& session, const ReplayFn& play,
                 const std::function<void(const IterationRecord&)>& on_iteration) {
-  while (!session.done()) {
-    const Eigen::VectorXd response = play(session.pending());
-    const IterationRecord record = session.SubmitResponse(response);
-    if (on_iteration) on_iteration(record);
-  }
+  RunUntilDone(session, play, on_iteration);
 }
 
 // ---- persistence -------------------------------------------------------------------------------
@@ -732,13 +687,7 @@ std::string SerializeSessionState(const SessionState& s) {
       w.Value(key, field);
     }
   });
-  w.Line("status", ToString(s.status));
-  w.Text("message", s.message);
-  w.Value("gain", s.gain);
-  w.Value("consecutive_rollbacks", s.consecutive_rollbacks);
-  w.Value("pending.index", s.pending.index);
-  w.Value("pending.gain", s.pending.gain);
-  w.Value("pending.clipped", s.pending.clipped ? 1 : 0);
+  WriteProgress(w, s);
   w.Value("pending.scale", s.pending.scale);
   w.Text("pending.note", s.pending.note);
   w.Value("pending.repeat", s.pending.repeat ? 1 : 0);
@@ -817,13 +766,7 @@ SessionState DeserializeSessionState(const std::string& text) {
       FromString(r.Rest(key), &field);
     }
   });
-  s.status = SessionStatusFromString(r.Rest("status"));
-  s.message = r.Text("message");
-  s.gain = r.Double("gain");
-  s.consecutive_rollbacks = static_cast<int>(r.Int("consecutive_rollbacks"));
-  s.pending.index = static_cast<int>(r.Int("pending.index"));
-  s.pending.gain = r.Double("pending.gain");
-  s.pending.clipped = r.Bool("pending.clipped");
+  ReadProgress(r, &s);
   s.pending.scale = r.Double("pending.scale");
   s.pending.note = r.Text("pending.note");
   s.pending.repeat = r.Bool("pending.repeat");

@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "core/drive_check.hpp"
+#include "correction/session_rules.hpp"
 #include "correction/state_text.hpp"
 
 namespace rigloop::correction {
@@ -28,18 +28,12 @@ constexpr const char* kStateSchema3 = "rigloop.multi_channel_session/3";
 // (read as none, 1 and 20: the behaviour /2 had).
 constexpr const char* kStateSchema2 = "rigloop.multi_channel_session/2";
 
-std::string Percent(double v) {
-  std::ostringstream out;
-  out << std::setprecision(4) << v << " %";
-  return out.str();
-}
-
 // "a 0.12 %, b 0.3 %".
 std::string PerChannel(const std::vector<std::string>& names, const std::vector<double>& percent) {
   std::string out;
   for (std::size_t i = 0; i < names.size() && i < percent.size(); ++i) {
     if (i > 0) out += ", ";
-    out += names[i] + " " + Percent(percent[i]);
+    out += names[i] + " " + PercentText(percent[i]);
   }
   return out;
 }
@@ -114,25 +108,9 @@ EvaluationWindow RequireUsableMultiChannelReference(
   RequireValid(drives, controlled, options, sample_rate_hz);
   RequireChannelColumns(reference, controlled, "reference refused: the reference");
   RequireFiniteChannels(reference, controlled, "reference refused");
-  const Eigen::Index n = reference.rows();
-  const Eigen::Index taper = TaperSamples(options.safety.taper_s, sample_rate_hz);
-  if (2 * taper >= n) {
-    std::ostringstream out;
-    out << "reference refused: " << n << " samples (" << static_cast<double>(n) / sample_rate_hz
-        << " s) do not hold the two " << options.safety.taper_s << " s tapers of every drive";
-    throw std::invalid_argument(out.str());
-  }
-  EvaluationWindow window = WindowWithoutTaper(n, taper);
-  if (options.evaluation_begin_s >= 0) {
-    window.begin =
-        static_cast<Eigen::Index>(std::lround(options.evaluation_begin_s * sample_rate_hz));
-  }
-  if (options.evaluation_end_s >= 0) {
-    window.end = static_cast<Eigen::Index>(std::lround(options.evaluation_end_s * sample_rate_hz));
-  }
-  if (window.begin < 0 || window.end > n || window.size() <= 0) {
-    throw std::invalid_argument("reference refused: the evaluation window lies outside the record");
-  }
+  const EvaluationWindow window =
+      RequireEvaluationWindow(reference.rows(), sample_rate_hz, options.safety.taper_s,
+                              options.evaluation_begin_s, options.evaluation_end_s);
   for (Eigen::Index c = 0; c < reference.cols(); ++c) {
     if (!(reference.col(c).segment(window.begin, window.size()).norm() > 0)) {
       throw std::invalid_argument("reference refused: channel '" +
@@ -144,29 +122,8 @@ EvaluationWindow RequireUsableMultiChannelReference(
 }
 
 bool MultiChannelOptions::Validate(std::string* error) const {
-  auto fail = [error](const std::string& what) {
-    if (error != nullptr) *error = what;
-    return false;
-  };
-  if (!(gain > 0 && gain < 2)) return fail("gain must lie in (0, 2)");
-  if (!(tolerance_percent >= 0) || !std::isfinite(tolerance_percent)) {
-    return fail("tolerance_percent must be finite and >= 0");
-  }
-  if (!(stall_threshold >= 0 && stall_threshold < 1))
-    return fail("stall_threshold must lie in [0, 1)");
-  if (max_iterations < 0) return fail("max_iterations must be >= 0");
-  if (max_consecutive_rollbacks < 1) return fail("max_consecutive_rollbacks must be >= 1");
-  if (!(gain_reduction > 0 && gain_reduction < 1)) return fail("gain_reduction must lie in (0, 1)");
-  if (!std::isfinite(evaluation_begin_s) || !std::isfinite(evaluation_end_s)) {
-    return fail("evaluation window bounds must be finite");
-  }
-  if (evaluation_begin_s >= 0 && evaluation_end_s >= 0 && evaluation_end_s <= evaluation_begin_s) {
-    return fail("evaluation_end_s must exceed evaluation_begin_s");
-  }
-  std::string safety_error;
-  if (!safety.Validate(&safety_error)) return fail("safety: " + safety_error);
-  if (!learning.Validate(error)) return false;
-  return true;
+  return ValidateStepRules(*this, error) && ValidateWindowAndSafety(*this, error) &&
+         learning.Validate(error);
 }
 
 MultiChannelSession::MultiChannelSession(Eigen::MatrixXd reference, double sample_rate_hz,
@@ -441,14 +398,14 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
         " (" + PerChannel(state_.controlled, state_.best_channel_percent) + ")";
     if (e <= opt.tolerance_percent) {
       Stop(SessionStatus::kConverged, "converged: every channel's e_rel <= tolerance " +
-                                          Percent(opt.tolerance_percent) + " at iteration " +
+                                          PercentText(opt.tolerance_percent) + " at iteration " +
                                           std::to_string(k) + channels);
     } else if (!first && improvement < opt.stall_threshold) {
-      Stop(SessionStatus::kStalled, "stalled: the worst e_rel " + Percent(e) +
-                                        " improved by only " + Percent(100.0 * improvement) +
+      Stop(SessionStatus::kStalled, "stalled: the worst e_rel " + PercentText(e) +
+                                        " improved by only " + PercentText(100.0 * improvement) +
                                         " (relative) at iteration " + std::to_string(k) + channels);
     } else if (k >= opt.max_iterations) {
-      Stop(SessionStatus::kMaxIterations, "maximum iterations reached: worst e_rel " + Percent(e) +
+      Stop(SessionStatus::kMaxIterations, "maximum iterations reached: worst e_rel " + PercentText(e) +
                                               " at iteration " + std::to_string(k) + channels);
     }
   } else {
@@ -457,7 +414,7 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
     ++state_.consecutive_rollbacks;
     state_.gain *= opt.gain_reduction;
     const std::string best = "best drive kept (iteration " + std::to_string(state_.best_index) +
-                             ", worst e_rel " + Percent(state_.best_error_percent) + ")";
+                             ", worst e_rel " + PercentText(state_.best_error_percent) + ")";
     if (state_.consecutive_rollbacks >= opt.max_consecutive_rollbacks) {
       Stop(SessionStatus::kDiverged, "diverged: the worst e_rel rose in " +
                                          std::to_string(state_.consecutive_rollbacks) +
@@ -475,14 +432,8 @@ MultiChannelRecord MultiChannelSession::SubmitResponse(
 
 void MultiChannelSession::RefusePending(const std::string& why) {
   if (done()) throw std::logic_error("correction session is done: no drive pending to refuse");
-  std::string message = "iteration " + std::to_string(state_.pending.index) + ": " + why;
-  if (state_.best_index >= 0) {
-    message += "; best drive kept (iteration " + std::to_string(state_.best_index) +
-               ", worst e_rel " + Percent(state_.best_error_percent) + ")";
-  } else {
-    message += "; no drive was measured";
-  }
-  Stop(SessionStatus::kRefused, message);
+  Stop(SessionStatus::kRefused, RefusalMessage(state_.pending.index, why, state_.best_index,
+                                               "worst e_rel", state_.best_error_percent));
 }
 
 void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInverse> inverse) {
@@ -496,11 +447,7 @@ void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInver
 
 void RunMultiChannelSession(MultiChannelSession& session, const MultiChannelReplayFn& play,
                             const std::function<void(const MultiChannelRecord&)>& on_iteration) {
-  while (!session.done()) {
-    const Eigen::MatrixXd response = play(session.pending());
-    const MultiChannelRecord record = session.SubmitResponse(response);
-    if (on_iteration) on_iteration(record);
-  }
+  RunUntilDone(session, play, on_iteration);
 }
 
 // ---- persistence -------------------------------------------------------------------------------
@@ -595,13 +542,7 @@ std::string SerializeMultiChannelState(const MultiChannelSessionState& s) {
   w.Value("options.learning.step_gain_low_hz", o.learning.step_gain_low_hz);
   w.Value("options.learning.step_gain_high", o.learning.step_gain_high);
   w.Value("options.learning.step_gain_high_hz", o.learning.step_gain_high_hz);
-  w.Line("status", ToString(s.status));
-  w.Text("message", s.message);
-  w.Value("gain", s.gain);
-  w.Value("consecutive_rollbacks", s.consecutive_rollbacks);
-  w.Value("pending.index", s.pending.index);
-  w.Value("pending.gain", s.pending.gain);
-  w.Value("pending.clipped", s.pending.clipped ? 1 : 0);
+  WriteProgress(w, s);
   WriteDoubles(w, "pending.scale", s.pending.scale);
   w.Text("pending.note", s.pending.note);
   w.Matrix("pending.drive_m", s.pending.drive_m);
@@ -704,13 +645,7 @@ MultiChannelSessionState DeserializeMultiChannelState(const std::string& text) {
     o.learning.step_gain_high = 1.0;
     o.learning.step_gain_high_hz = 0.0;
   }
-  s.status = SessionStatusFromString(r.Rest("status"));
-  s.message = r.Text("message");
-  s.gain = r.Double("gain");
-  s.consecutive_rollbacks = static_cast<int>(r.Int("consecutive_rollbacks"));
-  s.pending.index = static_cast<int>(r.Int("pending.index"));
-  s.pending.gain = r.Double("pending.gain");
-  s.pending.clipped = r.Bool("pending.clipped");
+  ReadProgress(r, &s);
   s.pending.scale = ReadDoubles(r, "pending.scale");
   s.pending.note = r.Text("pending.note");
   s.pending.drive_m = r.Matrix("pending.drive_m");
