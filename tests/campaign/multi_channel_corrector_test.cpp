@@ -9,8 +9,9 @@
 // plays no identification run and the identified campaign's drives; a corrector stopped by
 // SIGTERM ends the campaign stopped and the front end hears it; bad input is refused before
 // anything is played (by the front end, exit 2, and by the corrector itself for a request sent
-// directly); bad input found only after a replay is a failure that keeps the directory. DDS
-// domains 211-214 and 220 belong to this file.
+// directly, a request whose rig file is not the rig the corrector plays on among them); bad
+// input found only after a replay is a failure that keeps the directory. DDS domains 200,
+// 211-214 and 220 belong to this file.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -18,18 +19,16 @@
 #include <chrono>
 #include <memory>
 #include <filesystem>
+#include <iostream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/config/road_rig_config.hpp"
-#include "services/dds/endpoint.hpp"
-#include "services/dds/participant.hpp"
-#include "services/dds/topics.hpp"
 #include "services/io/json_reader.hpp"
-#include "services/io/time_history.hpp"
 #include "services/messages/campaign_codec.hpp"
+#include "tests/support/corrector_requests.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/summary_compare.hpp"
@@ -80,18 +79,6 @@ std::vector<std::string> Node(const std::vector<std::string>& args, int domain) 
   return argv;
 }
 
-// The two-post's displacements recorded on its roads, as a reference CSV at `path`.
-void WriteReference(const std::string& path) {
-  rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
-  const testing::RoadRecording recording = testing::RecordRoads(rig);
-  services::io::TimeHistory h;
-  h.sample_rate_hz = recording.sample_rate_hz;
-  h.names = {"front.displacement", "rear.displacement"};
-  h.units = {"", ""};
-  h.values = recording.Columns(h.names);
-  services::io::WriteTimeHistory(path, h, {});
-}
-
 // The files a campaign writes that must be the same bit for bit in both modes.
 void ExpectSameCampaign(const std::string& a, const std::string& b,
                         const std::vector<std::string>& files) {
@@ -109,7 +96,7 @@ class MultiChannelCorrector : public ::testing::Test {
   // One in-process campaign for the whole suite (the reference every test compares with).
   static void SetUpTestSuite() {
     root_ = new std::string(rigloop::testing::TempDir("mc_corrector"));
-    WriteReference(*root_ + "/reference.csv");
+    rigloop::testing::WriteTwoPostReference(*root_ + "/reference.csv");
     WriteText(*root_ + "/settings.yaml", kSettings);
     const auto local = RunProcess(
         Campaign("mc-rig", *root_ + "/local",
@@ -287,35 +274,8 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 
   // Requests sent straight to the corrector: a two-post campaign for the four-poster, and an
   // older front end's single-channel request for it. Each ends failed at once, naming why.
-  services::dds::ParticipantOptions participant_options;
-  participant_options.profile_file = Profile();
-  participant_options.domain_id = 214;
-  services::dds::Participant participant(participant_options);
-  services::dds::Writer<msg::CampaignRequest, msg::CampaignRequestPubSub>
-      requests(participant, services::dds::kCampaignRequestTopic.topic,
-               services::dds::kCampaignRequestTopic.writer_profile);
-  services::dds::Reader<msg::CampaignStatus, msg::CampaignStatusPubSub>
-      statuses(participant, services::dds::kCampaignStatusTopic.topic,
-               services::dds::kCampaignStatusTopic.reader_profile);
-  const auto final_status = [&](const std::string& campaign_id) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-    while (std::chrono::steady_clock::now() < deadline) {
-      auto message = statuses.Take(milliseconds(200));
-      if (!message || message->campaign_id() != campaign_id) continue;
-      const services::CampaignStatusRecord status = services::FromMessage(*message);
-      if (status.finished) return status;
-    }
-    ADD_FAILURE() << "no final status for " << campaign_id;
-    return services::CampaignStatusRecord{};
-  };
-  const auto wait_matched = [&] {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (requests.matched() == 0 && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(milliseconds(50));
-    }
-    ASSERT_GT(requests.matched(), 0u);
-  };
-  wait_matched();
+  rigloop::testing::CorrectorRequests corrector_requests(Profile(), 214);
+  corrector_requests.WaitForCorrector(std::chrono::seconds(60));
   services::CampaignRequestRecord request;
   request.rig_id = "mc-four";
   request.campaign_id = "mc-bad-channels";
@@ -327,8 +287,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   request.reference_channels = {"front.displacement", "rear.displacement"};
   request.reference_units = {"m", "m"};
   request.reference = Eigen::MatrixXd::Zero(8192, 2);
-  requests.Write(services::ToMessage(request));
-  services::CampaignStatusRecord status = final_status(request.campaign_id);
+  services::CampaignStatusRecord status = corrector_requests.Run(request);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("front.displacement"), std::string::npos) << status.message;
 
@@ -338,8 +297,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   single.sample_rate_hz = 1024.0;
   single.reference_m = Eigen::VectorXd::Zero(8192);
   single.config_yaml = "{}\n";
-  requests.Write(services::ToMessage(single));
-  status = final_status(single.campaign_id);
+  status = corrector_requests.Run(single);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("drive channels: a single-channel request"), std::string::npos)
       << status.message;
@@ -349,6 +307,71 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
   // and a refused request leaves no directory behind on the corrector's host.
   EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
+}
+
+// The rig file a request carries (rig_yaml: the directory's rig.yaml, the report's limits, what
+// a resume runs on) is checked by the corrector itself against the RigInfo of the rig node it
+// plays on, with the front end's function (RequireSameRig): sent straight to the corrector of a
+// two-post, the four-poster's file, the two-post's with another stroke limit and an MSP25's are
+// refused, each with one line naming what differs, marked input_refused; no directory is made
+// and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
+// roads, the short settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport
+// runs it with the two-post's own file. Domain 200.
+TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWrittenOrPlayed) {
+  const std::string root = rigloop::testing::TempDir("mc_corrector_rig_file");
+  ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-file"}, 200),
+                   "mc_file_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-file"}, 200), "mc_file_node");
+  rig_sim::RoadSimulatorRig local(services::LoadRoadRigConfig(SourcePath(kRig)));
+  const testing::RoadRecording recording = testing::RecordRoads(local);
+
+  std::string other_stroke = ReadText(SourcePath(kRig));
+  const std::string stroke = "  stroke_m: 0.120 ";
+  ASSERT_NE(other_stroke.find(stroke), std::string::npos);
+  other_stroke.replace(other_stroke.find(stroke), stroke.size(), "  stroke_m: 0.100 ");
+  struct ForeignFile {
+    std::string yaml;
+    std::string expected;  // what the line names
+  };
+  const std::vector<ForeignFile> files = {
+      {ReadText(SourcePath("config/rigs/four_poster.yaml")),
+       "announces other drive channels or limits than the rig file (front.drive, rear.drive; "
+       "the file's front_left.drive, front_right.drive, rear_left.drive, rear_right.drive)"},
+      {other_stroke,
+       "announces other drive channels or limits than the rig file (front.drive: stroke 0.12 m; "
+       "the file's 0.1 m)"},
+      {ReadText(SourcePath("config/rigs/msp25_bypass_closed.yaml")), "the request's rig_yaml: "},
+  };
+  rigloop::testing::CorrectorRequests requests(Profile(), 200);
+  requests.WaitForCorrector();
+  for (const ForeignFile& file : files) {
+    const std::size_t i = static_cast<std::size_t>(&file - files.data());
+    services::CampaignRequestRecord request;
+    request.rig_id = "mc-file";
+    request.campaign_id = "mc-file-" + std::to_string(i);
+    request.sample_rate_hz = recording.sample_rate_hz;
+    request.config_yaml = kSettings;
+    request.output_dir = root + "/campaign_" + std::to_string(i);
+    request.settings_schema = services::kMultiChannelSettingsSchema;
+    request.reference_channels = {"front.displacement", "rear.displacement"};
+    request.reference_units = {"m", "m"};
+    request.reference = recording.Columns(request.reference_channels);
+    request.rig_yaml = file.yaml;
+    const services::CampaignStatusRecord status = requests.Run(request);
+    std::cout << "[refused] " << status.message << "\n";
+    EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed) << i;
+    EXPECT_TRUE(status.input_refused) << status.message;
+    EXPECT_EQ(status.message.rfind("campaign " + request.campaign_id + ": ", 0), 0u)
+        << status.message;
+    EXPECT_NE(status.message.find(file.expected), std::string::npos) << status.message;
+    EXPECT_EQ(status.message.find('\n'), std::string::npos) << status.message;
+    EXPECT_FALSE(fs::exists(request.output_dir)) << request.output_dir;
+  }
+  EXPECT_TRUE(corrector.Running()) << corrector.Stderr();
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
+  fs::remove_all(root);
 }
 
 
@@ -362,7 +385,7 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 // with that line and removes the directory it made.
 TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefusedBeforeItIsPlayed) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_late");
-  WriteReference(root + "/reference.csv");
+  rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml",
             "identification:\n  duration_s: 2\norders: [8]\nfrf:\n  segment_length: 65536\n");
   ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-late"}, 220),
