@@ -45,6 +45,7 @@ rigloop_unity_source(services_io
   io/time_history.cpp
   io/units.cpp
   io/csv.cpp
+  io/decimal_to_double.cpp
   io/g12_text.cpp
   io/file_bytes.cpp
   io/json_reader.cpp)

@@ -14,6 +14,7 @@ rigloop_add_unit_test(polynomial_estimation_test SOURCES polynomial_estimation_t
                       PROGRAM services_data_tests)
 rigloop_add_unit_test(csv_test SOURCES csv_test.cpp DEPS rigloop_services LABELS unit TIMEOUT 30 PROGRAM services_fast_tests)
 rigloop_add_unit_test(g12_text_test SOURCES g12_text_test.cpp DEPS rigloop_services LABELS unit TIMEOUT 60 PROGRAM services_data_tests)
+rigloop_add_unit_test(decimal_to_double_test SOURCES decimal_to_double_test.cpp DEPS rigloop_services LABELS unit TIMEOUT 60 PROGRAM services_data_tests)
 rigloop_add_unit_test(identify_command_test SOURCES identify_command_test.cpp DEPS rigloop_core
                       LABELS unit
                       TIMEOUT 120

@@ -1,12 +1,14 @@
 #include "services/io/csv.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 
+#include "services/io/decimal_to_double.hpp"
 #include "services/io/file_bytes.hpp"
 #include "services/memory_policy.hpp"
 
@@ -98,12 +100,38 @@ void ParseRow(std::string_view line, std::size_t line_no, const CsvTable& table,
   }
 }
 
-// The common case of std::from_chars (general format), inline: [-]digits[.digits][(e|E)[+|-]d]
-// with at most 19 significant digits, a mantissa m <= 2^53 and a decimal exponent k, |k| <= 22,
-// where m and 10^|k| are exact doubles and one multiplication or division rounds correctly
-// (Clinger's fast path): the value from_chars gives, bit for bit. Returns the end of the number,
-// or nullptr for anything else (then from_chars itself reads it). rigloop writes %.12g and
-// %.10f: all of its numbers take this path.
+// Whether the 8 bytes at p are all '0'-'9' (their high nibbles 3, and no low nibble above 9:
+// adding 6 keeps the high nibble 3 only for 0-9).
+bool EightDigits(const char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return ((v & 0xF0F0F0F0F0F0F0F0) | (((v + 0x0606060606060606) & 0xF0F0F0F0F0F0F0F0) >> 4)) ==
+         0x3333333333333333;
+}
+
+// The number the 8 digits at p spell (p[0] the most significant), three multiplications instead
+// of eight: adjacent digits to pairs, pairs to fours, fours to eight (the bytes little-endian).
+std::uint64_t EightDigitsValue(const char* p) {
+  static_assert(std::endian::native == std::endian::little);
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  v -= 0x3030303030303030;
+  v = v * 10 + (v >> 8);  // byte 2i: the pair 10 d_2i + d_2i+1
+  v = ((v & 0x000000FF000000FF) * (100 + (std::uint64_t{1000000} << 32)) +
+       ((v >> 16) & 0x000000FF000000FF) * (1 + (std::uint64_t{10000} << 32))) >>
+      32;
+  return v & 0xFFFFFFFF;
+}
+
+// The common cases of std::from_chars (general format), inline: [-]digits[.digits][(e|E)[+|-]d]
+// with at most 19 significant digits, a mantissa m and a decimal exponent k. With m <= 2^53 and
+// |k| <= 22, m and 10^|k| are exact doubles and one multiplication or division rounds correctly
+// (Clinger's fast path); rigloop's %.12g and %.10f numbers all take it. A larger m (the 17-digit
+// numbers of `rigloop reference`, most above 2^53) or exponent goes to DecimalToDouble's
+// 64 x 128-bit product for kDecimalMinExponent <= k <= kDecimalMaxExponent. Either gives the
+// value from_chars gives, bit for bit. Returns the end of the number, or nullptr for anything else
+// (more than 19 digits, k out of range, a product DecimalToDouble leaves open): then from_chars
+// itself reads it.
 const char* ParseDecimal(const char* p, const char* end, double* value) {
   static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                       1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
@@ -117,6 +145,9 @@ const char* ParseDecimal(const char* p, const char* end, double* value) {
   int exponent = 0;
   bool any = false;
   while (s < end && *s == '0') ++s, any = true;
+  for (; digits <= 11 && end - s >= 8 && EightDigits(s); s += 8, digits += 8, any = true) {
+    m = 100000000 * m + EightDigitsValue(s);
+  }
   for (; s < end && digit(*s) <= 9; ++s, any = true) {
     if (++digits > 19) return nullptr;
     m = 10 * m + digit(*s);
@@ -125,6 +156,10 @@ const char* ParseDecimal(const char* p, const char* end, double* value) {
     ++s;
     if (digits == 0) {
       for (; s < end && *s == '0'; ++s, any = true) --exponent;
+    }
+    for (; digits <= 11 && end - s >= 8 && EightDigits(s);
+         s += 8, digits += 8, exponent -= 8, any = true) {
+      m = 100000000 * m + EightDigitsValue(s);
     }
     for (; s < end && digit(*s) <= 9; ++s, any = true) {
       if (++digits > 19) return nullptr;
@@ -147,12 +182,17 @@ const char* ParseDecimal(const char* p, const char* end, double* value) {
     exponent += negative_exponent ? -x : x;
     s = e;
   }
-  if (m > (std::uint64_t{1} << 53) || exponent < -22 || exponent > 22) return nullptr;
-  double v = static_cast<double>(m);
-  if (exponent < 0) {
-    v /= kPow10[-exponent];
-  } else {
-    v *= kPow10[exponent];
+  double v;
+  if (m <= (std::uint64_t{1} << 53) && exponent >= -22 && exponent <= 22) {
+    v = static_cast<double>(m);
+    if (exponent < 0) {
+      v /= kPow10[-exponent];
+    } else {
+      v *= kPow10[exponent];
+    }
+  } else if (m == 0 || exponent < kDecimalMinExponent || exponent > kDecimalMaxExponent ||
+             !DecimalToDouble(m, exponent, &v)) {
+    return nullptr;
   }
   *value = negative ? -v : v;
   return s;
