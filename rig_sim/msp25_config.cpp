@@ -180,6 +180,8 @@ bool Msp25Config::Validate(std::string* error) const {
   c.Range("disturbances.frame.damping_ratio", frame.damping_ratio, 0.0, 1.0, false);
   c.Range("solver.relative_tolerance", solver.relative_tolerance, 1e-12, 1e-2);
   c.Range("solver.max_step_s", solver.max_step_s, 0.0, 1.0, false);
+  c.Range("solver.max_order", solver.max_order, 1.0, 5.0, false);
+  c.Range("solver.spool_substeps", solver.spool_substeps, 1.0, 16.0, false);
   if (c.ok()) {
     // Limits that cannot lie: each within what this actuator, valve and supply can do.
     const double area = PistonArea(*this);

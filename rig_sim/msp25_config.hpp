@@ -175,6 +175,11 @@ struct Msp25Config {
   struct Solver {
     double relative_tolerance = 1e-4;
     double max_step_s = 0.0;  // 0: the controller period bounds every step anyway
+    // CVODE's highest BDF order (1..5) and the cascade's RK4 substeps of the spool per controller
+    // period (1..16): 4 and 1 are as accurate at the transducers as 5 and 2 and 6 % cheaper
+    // (docs/rig_sim.md, "Solver settings").
+    int max_order = 4;
+    int spool_substeps = 1;
     SolverFormulation formulation = SolverFormulation::kCascade;
   } solver;
 

@@ -358,11 +358,11 @@ Eigen::VectorXd Msp25Dynamics::AbsoluteTolerances() const {
 void SpoolTrack::Advance(double t0, double period, double u, double spool,
                          double spool_velocity) {
   t0_ = t0;
-  h_ = period / kSubsteps;
+  h_ = period / substeps_;
   x_[0] = spool;
   w_[0] = spool_velocity;
   const Msp25Dynamics& d = *dynamics_;
-  for (int k = 0; k < kSubsteps; ++k) {
+  for (int k = 0; k < substeps_; ++k) {
     const double x = x_[k], w = w_[k], h = h_;
     const double k1x = w, k1w = d.SpoolAcceleration(u, x, w);
     const double k2x = w + 0.5 * h * k1w, k2w = d.SpoolAcceleration(u, x + 0.5 * h * k1x, k2x);
@@ -376,9 +376,9 @@ void SpoolTrack::Advance(double t0, double period, double u, double spool,
 double SpoolTrack::Position(double t) const {
   double s = (t - t0_) / h_;
   if (s < 0.0) s = 0.0;
-  if (s > kSubsteps) s = kSubsteps;
+  if (s > substeps_) s = substeps_;
   int k = static_cast<int>(s);
-  if (k == kSubsteps) k = kSubsteps - 1;
+  if (k == substeps_) k = substeps_ - 1;
   const double a = s - k;
   // Cubic Hermite on [k, k+1] with end values x and slopes h w.
   const double a2 = a * a, a3 = a2 * a;
@@ -389,7 +389,7 @@ double SpoolTrack::Position(double t) const {
 
 double SpoolTrack::max_abs_position() const {
   double m = 0.0;
-  for (double x : x_) m = std::max(m, std::abs(x));
+  for (int k = 0; k <= substeps_; ++k) m = std::max(m, std::abs(x_[k]));
   return m;
 }
 

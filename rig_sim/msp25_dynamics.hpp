@@ -38,6 +38,8 @@
 // the load cell (between specimen and crosshead) still measures F_h + F_gas.
 #pragma once
 
+#include <cassert>
+
 #include "rig_sim/cvode_solver.hpp"
 #include "rig_sim/msp25_config.hpp"
 
@@ -131,25 +133,31 @@ class Msp25Dynamics final : public OdeSystem {
 };
 
 // The spool's trajectory over one controller period for a held command, integrated by classic
-// RK4 on kSubsteps equal substeps (local error ~ (ω_v h)^5 / 120 ≈ 2e-7 at the nominal 4096 Hz,
-// and the spool is damped at ζ_v = 0.7, so errors do not accumulate)
-// and interpolated by cubic Hermite polynomials, so that the hydraulics integrated by CVODE see
-// x_v(t) as a C1 function of time inside the period.
+// RK4 on `substeps` equal substeps (local error ~ (ω_v h)^5 / 120 ≈ 2e-7 at the nominal 4096 Hz
+// on 2 substeps, 6e-6 on 1; the spool is damped at ζ_v = 0.7, so errors do not accumulate;
+// docs/rig_sim.md measures what either means at the transducers) and interpolated by cubic
+// Hermite polynomials, so that the hydraulics integrated by CVODE see x_v(t) as a C1 function of
+// time inside the period.
 class SpoolTrack {
  public:
-  static constexpr int kSubsteps = 2;
-  explicit SpoolTrack(const Msp25Dynamics& dynamics) : dynamics_(&dynamics) {}
+  static constexpr int kMaxSubsteps = 16;
+  // @pre 1 <= substeps <= kMaxSubsteps (Msp25Config::Validate checks solver.spool_substeps).
+  SpoolTrack(const Msp25Dynamics& dynamics, int substeps)
+      : dynamics_(&dynamics), substeps_(substeps) {
+    assert(substeps >= 1 && substeps <= kMaxSubsteps);
+  }
   // Integrates from (x_v, w_v) at t0 over [t0, t0 + period] with the command u held.
   void Advance(double t0, double period, double u, double spool, double spool_velocity);
   double Position(double t) const;  // x_v(t), t clamped into the period
-  double end_position() const { return x_[kSubsteps]; }
-  double end_velocity() const { return w_[kSubsteps]; }
+  double end_position() const { return x_[substeps_]; }
+  double end_velocity() const { return w_[substeps_]; }
   double max_abs_position() const;
 
  private:
   const Msp25Dynamics* dynamics_;
+  int substeps_;
   double t0_ = 0.0, h_ = 1.0;
-  double x_[kSubsteps + 1] = {}, w_[kSubsteps + 1] = {};
+  double x_[kMaxSubsteps + 1] = {}, w_[kMaxSubsteps + 1] = {};
 };
 
 // The hydraulic and mechanical states p_A, p_B, x, v, F_h (and the crosshead z, ż with the frame

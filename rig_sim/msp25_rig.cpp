@@ -97,7 +97,7 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   const bool pickup = c.disturbances.mains_pickup.enabled;
   // The rig rests at the supply pressure of the replay's start (the drift moves it).
   const Eigen::VectorXd rest = supply_disturbed ? dynamics.RestState() : rest_state_;
-  SpoolTrack track(dynamics);
+  SpoolTrack track(dynamics, c.solver.spool_substeps);
   HydraulicSubsystem hydraulics(dynamics, track);
   const bool cascade = c.solver.formulation == SolverFormulation::kCascade;
   CvodeOptions solver_options;
@@ -105,6 +105,7 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   solver_options.absolute_tolerance =
       cascade ? hydraulics.Gather(dynamics.AbsoluteTolerances()) : dynamics.AbsoluteTolerances();
   solver_options.max_step = c.solver.max_step_s;
+  solver_options.max_order = c.solver.max_order;
   // A first step of a fraction of the tick spares CVODE's initial-step estimate (several f
   // evaluations) after every restart; its error test still shrinks it when needed.
   solver_options.initial_step = tc / 8.0;
@@ -127,6 +128,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
   trace.velocity_m_s.resize(n_out);
   trace.position_m.resize(n_out);
   trace.command.resize(n_out);
+  trace.filtered_displacement_m.resize(n_out);
+  trace.filtered_force_n.resize(n_out);
 
   // Controller state, at rest: the integrator holds the spool at its null.
   const auto& k = c.controller;
@@ -182,6 +185,8 @@ Msp25Trace Msp25Rig::PlayTrace(const Eigen::VectorXd& drive_m, double sample_rat
       trace.pressure_b_pa[i] = y[kPressureB];
       trace.velocity_m_s[i] = y[kVelocity];
       trace.position_m[i] = y[kPosition];
+      trace.filtered_displacement_m[i] = y[kAntiAliasX + 2];
+      trace.filtered_force_n[i] = y[kAntiAliasF + 2];
     }
     if (tick == n_ticks - 1) {
       trace.command[i] = std::isnan(u_prev) ? rest[kSpool] : u_prev;

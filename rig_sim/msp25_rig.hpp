@@ -48,6 +48,10 @@ struct Msp25Trace {
   Eigen::VectorXd velocity_m_s;   // v
   Eigen::VectorXd position_m;     // x, true (unfiltered, noise-free)
   Eigen::VectorXd command;        // u held after the sample instant, normalised
+  // The transducers' signals after the anti-alias filters, before the noise, the mains pickup
+  // and the quantisation (what the integrator's accuracy is measured on, bench/rig_sim_accuracy).
+  Eigen::VectorXd filtered_displacement_m;
+  Eigen::VectorXd filtered_force_n;
   double peak_position_m = 0.0;   // max |x| over every controller tick
   double peak_velocity_m_s = 0.0; // max |v| over every controller tick
   CvodeStats solver;              // integrator counters of this replay

@@ -51,6 +51,9 @@ class RoadSimulatorDynamics final : public OdeSystem {
   void set_spool_tracks(std::vector<const SpoolTrack*> tracks) { tracks_ = std::move(tracks); }
   // The spool model (the MSP25's valve law) the tracks integrate.
   const Msp25Dynamics& valve() const { return valve_; }
+  // The tracks' RK4 substeps per controller period (the MSP25's solver.spool_substeps is not a
+  // key here: the road simulators keep the 2 their figures were measured with).
+  static constexpr int kSpoolSubsteps = 2;
 
   // The rest state (pads, wheels and body at rest, pressures carrying each corner) and each
   // actuator's rest spool position.

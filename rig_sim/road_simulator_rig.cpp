@@ -114,7 +114,9 @@ RoadSimulatorTrace RoadSimulatorRig::PlayTrace(const Eigen::MatrixXd& drives, do
   const int nr = 4 * na;
   std::vector<double> rest_spool;
   Eigen::VectorXd y = dynamics.RestState(&rest_spool);
-  std::vector<SpoolTrack> tracks(static_cast<std::size_t>(na), SpoolTrack(dynamics.valve()));
+  std::vector<SpoolTrack> tracks(
+      static_cast<std::size_t>(na),
+      SpoolTrack(dynamics.valve(), RoadSimulatorDynamics::kSpoolSubsteps));
   std::vector<const SpoolTrack*> track_pointers;
   for (const SpoolTrack& track : tracks) track_pointers.push_back(&track);
   for (int i = 0; i < na; ++i) {  // at rest the spool holds its null over the first period

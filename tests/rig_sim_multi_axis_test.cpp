@@ -45,8 +45,9 @@ TEST(RoadSimulatorDynamics, AnalyticJacobianMatchesCentralDifferences) {
     std::vector<double> rest_spool;
     const VectorXd rest = dynamics.RestState(&rest_spool);
     const int n = dynamics.size();
-    std::vector<SpoolTrack> tracks(static_cast<std::size_t>(dynamics.actuators()),
-                                   SpoolTrack(dynamics.valve()));
+    std::vector<SpoolTrack> tracks(
+        static_cast<std::size_t>(dynamics.actuators()),
+        SpoolTrack(dynamics.valve(), RoadSimulatorDynamics::kSpoolSubsteps));
     std::vector<const SpoolTrack*> pointers;
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> unit(-1.0, 1.0);

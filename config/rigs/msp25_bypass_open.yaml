@@ -126,4 +126,6 @@ disturbances:                    # a real rig's disturbances (docs/rig_sim.md, "
 solver:                          # CVODE BDF / Newton with the analytic Jacobian
   relative_tolerance: 1.0e-4     # 1 (absolute tolerances scale with it, docs/rig_sim.md)
   max_step_s: 0                  # s, 0 = bounded by the controller period only
+  max_order: 4                   # 1, CVODE's highest BDF order, 1..5 (docs/rig_sim.md)
+  spool_substeps: 1              # 1, cascade: the spool's RK4 substeps per controller period
   formulation: cascade           # cascade (fast) or monolithic (CVodeReInit every tick)

@@ -60,6 +60,15 @@ Field Bool(const char* key, S Msp25Config::*section, bool S::*m) {
           }};
 }
 
+template <typename S>
+Field Int(const char* key, S Msp25Config::*section, int S::*m) {
+  return {key,
+          [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
+            (c.*section).*m = GetSetting<int>(n, k, "an integer");
+          },
+          [section, m](const Msp25Config& c) { return std::to_string((c.*section).*m); }};
+}
+
 // A field of one disturbance block (disturbances.<block>.<name>): bool, int or double.
 template <typename S, typename T>
 Field Disturbance(const char* key, S Msp25Config::Disturbances::*block, T S::*m) {
@@ -236,6 +245,8 @@ const std::vector<Field>& Fields() {
                   &C::FrameResonance::damping_ratio),
       Double("solver.relative_tolerance", &C::solver, &C::Solver::relative_tolerance),
       Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
+      Int("solver.max_order", &C::solver, &C::Solver::max_order),
+      Int("solver.spool_substeps", &C::solver, &C::Solver::spool_substeps),
       {"solver.formulation",
        [](C& c, const YAML::Node& n, const std::string& k) {
          const auto text = GetSetting<std::string>(n, k, "cascade or monolithic");

@@ -1,0 +1,111 @@
+// The MSP25 simulator's integration error at the transducers: each integrator setting (CVODE's
+// highest BDF order, the spool's RK4 substeps per controller period) plays 60 s of the default
+// road reference (correction::SynthesizeRoadReference, seed 1 unless --seed: the drive of
+// `rigloop reference --kind road --duration 60 --rate 1024 --seed 1`) on each MSP25 rig config, and
+// its anti-alias filter outputs (before the noise, the mains pickup and the quantisation) are
+// compared with a reference solution of the same rig and drive integrated far tighter
+// (solver.relative_tolerance 1e-9, the absolute tolerances scaling with it, order 5, the spool on
+// 16 substeps). Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
+// row "reference at 1e-10" is the reference's own error (the same at rtol 1e-10). The loop closes
+// on the noisy quantised displacement of every variant (the same noise stream), so the errors
+// include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
+// "Issue 17, sixth pass".
+//   build/bench/rig_sim_accuracy [--seed N] [rig names...]   (default: seed 1, the four below)
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "correction/reference_synthesis.hpp"
+#include "rig_sim/msp25_rig.hpp"
+#include "services/config/rig_config.hpp"
+
+namespace {
+
+using rigloop::rig_sim::Msp25Config;
+using rigloop::rig_sim::Msp25Rig;
+using rigloop::rig_sim::Msp25Trace;
+
+struct Setting {
+  const char* name;
+  double relative_tolerance;  // 0: the config's
+  int max_order;
+  int spool_substeps;
+};
+
+struct Error {
+  double rms = 0.0, max = 0.0;
+};
+
+Error Compare(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double lsb) {
+  Error e;
+  const Eigen::ArrayXd d = (a - b).array().abs() / lsb;
+  e.rms = std::sqrt(d.square().mean());
+  e.max = d.maxCoeff();
+  return e;
+}
+
+Msp25Trace Play(Msp25Config config, const Setting& s, const Eigen::VectorXd& drive) {
+  if (s.relative_tolerance > 0.0) config.solver.relative_tolerance = s.relative_tolerance;
+  config.solver.max_order = s.max_order;
+  config.solver.spool_substeps = s.spool_substeps;
+  Msp25Rig rig(config);
+  return rig.PlayTrace(drive, config.rates.output_hz, {1});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> rigs;
+  std::uint64_t seed = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--seed" && i + 1 < argc) {
+      seed = std::stoull(argv[++i]);
+    } else {
+      rigs.push_back(arg);
+    }
+  }
+  if (rigs.empty()) {
+    rigs = {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen", "msp25_lab"};
+  }
+  const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps)", 1e-9, 5, 16};
+  const std::vector<Setting> settings = {
+      {"reference at 1e-10", 1e-10, 5, 16}, {"order 5, 2 substeps", 0.0, 5, 2},
+      {"order 5, 1 substep", 0.0, 5, 1},    {"order 4, 2 substeps", 0.0, 4, 2},
+      {"order 4, 1 substep", 0.0, 4, 1},    {"order 3, 2 substeps", 0.0, 3, 2},
+      {"order 3, 1 substep", 0.0, 3, 1},
+  };
+  std::printf(
+      "| rig | setting | displacement rms / max (LSB) | force rms / max (LSB) | recorded "
+      "displacement: samples off the reference's | steps per tick |\n|---|---|---|---|---|---|\n");
+  for (const std::string& name : rigs) {
+    const Msp25Config config = rigloop::services::LoadRigConfig(std::string(RIGLOOP_SOURCE_DIR) +
+                                                                "/config/rigs/" + name + ".yaml");
+    rigloop::correction::RoadReferenceOptions road;
+    road.duration_s = 60.0;
+    road.sample_rate_hz = config.rates.output_hz;
+    road.seed = seed;
+    const Eigen::VectorXd drive = rigloop::correction::SynthesizeRoadReference(road);
+    const double lsb_x = 2.0 * config.transducers.displacement.range /
+                         std::ldexp(1.0, config.transducers.displacement.bits);
+    const double lsb_f =
+        2.0 * config.transducers.force.range / std::ldexp(1.0, config.transducers.force.bits);
+    const Msp25Trace ref = Play(config, reference, drive);
+    const auto ticks = static_cast<double>(drive.size() - 1) * 4.0;
+    for (const Setting& s : settings) {
+      const Msp25Trace t = Play(config, s, drive);
+      const Error ex = Compare(t.filtered_displacement_m, ref.filtered_displacement_m, lsb_x);
+      const Error ef = Compare(t.filtered_force_n, ref.filtered_force_n, lsb_f);
+      const Eigen::Index off =
+          (t.response.displacement_m.array() != ref.response.displacement_m.array()).count();
+      std::printf("| %s | %s | %.4f / %.3f | %.4f / %.3f | %ld of %ld | %.2f |\n", name.c_str(),
+                  s.name, ex.rms, ex.max, ef.rms, ef.max, static_cast<long>(off),
+                  static_cast<long>(drive.size()), static_cast<double>(t.solver.steps) / ticks);
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
