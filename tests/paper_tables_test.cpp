@@ -397,14 +397,22 @@ TEST(PaperTables, TheBoxJenkinsNoiseModelSpendsItsPolesOnTheModelErrorNotOnThePu
       std::printf("\n");
       EXPECT_FALSE(near_fp(peaks6));
       // Starts with a pole pair at f_p (radius 0.99 and 0.998, zeros 0.02 inside): D = that pair
-      // times the estimate's complex pair or its two real poles, C = the zero pair times the
-      // estimate's real zero. Levenberg-Marquardt from there ends at the estimate's loss
-      // (within 1e-6) without a peak at f_p: there is no lower optimum with the pump in H.
+      // times the estimate's model-error pair (the complex pair of the largest imaginary part,
+      // near 160 Hz) or its other two poles (two real ones on the integrator of issue 17's fifth
+      // pass, a pair at 2.8 Hz on order 4 with one spool substep: both the low-frequency colour),
+      // C = the zero pair times the estimate's real zero. Levenberg-Marquardt from there ends at
+      // the estimate's loss (within 1e-6) without a peak at f_p: there is no lower optimum with
+      // the pump in H.
       const double theta = 2.0 * kPi * fp / fs;
-      std::vector<std::complex<double>> pair, reals;
-      for (const auto& z : bj.model.NoisePoles()) {
-        (std::abs(z.imag()) > 1e-9 ? pair : reals).push_back(z);
-      }
+      std::vector<std::complex<double>> poles;
+      for (const auto& z : bj.model.NoisePoles()) poles.push_back(z);
+      std::sort(poles.begin(), poles.end(), [](const auto& a, const auto& b) {
+        return std::abs(a.imag()) > std::abs(b.imag());
+      });
+      ASSERT_EQ(poles.size(), 4u);
+      ASSERT_GT(std::abs(poles[0].imag()), 1e-9);  // a conjugate pair first
+      const std::vector<std::complex<double>> pair(poles.begin(), poles.begin() + 2);
+      const std::vector<std::complex<double>> reals(poles.begin() + 2, poles.end());
       std::complex<double> real_zero = 0.0;
       for (const auto& z : bj.model.NoiseZeros()) {
         if (std::abs(z.imag()) <= 1e-9) real_zero = z;
@@ -423,7 +431,7 @@ TEST(PaperTables, TheBoxJenkinsNoiseModelSpendsItsPolesOnTheModelErrorNotOnThePu
           const core::PolynomialEstimate refined = core::RefinePem(est, start);
           const std::vector<Peak> peaks = NoiseModelPeaks(refined.model, fs);
           std::printf("start with poles at f_p, r %.3f, with the %s: loss %.4g -> %.6g, peaks",
-                      radius, with_pair ? "complex pair" : "real poles",
+                      radius, with_pair ? "complex pair" : "other two poles",
                       core::PredictionErrorLoss(start, est), refined.summary.loss);
           print_peaks(peaks);
           std::printf("\n");
