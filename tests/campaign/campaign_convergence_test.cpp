@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "correction/correction_session.hpp"
 #include "correction/reference_synthesis.hpp"
 #include "rig_sim/msp25_rig.hpp"
 #include "rig_sim/transfer_function_plant.hpp"
@@ -111,8 +112,15 @@ TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline
   ASSERT_GT(parametric.noise_floor_percent, 0.0);
   EXPECT_LE(parametric.final_rel_rms_error_percent, 3.0 * parametric.noise_floor_percent);
   EXPECT_LT(parametric.final_rel_rms_error_percent, frf.final_rel_rms_error_percent);
-  // identification run + 11 iterations (the 10 and u_0)
-  EXPECT_LE(parametric.replays, 12);
+  // identification run + 11 iterations (the 10 and u_0), and where the run ends at the floor by
+  // the replay scatter the best drive's floor_replays repeats (docs/correction.md, "Stopping at
+  // the floor"): the open rig does on the integrator of 2026-12-17 (order 4, one spool substep;
+  // iterations 9 and 10 not better than the best, within the scatter, then two repeats: 14
+  // replays, at_floor); it ran its 10 iterations in 12 before.
+  const int repeats = parametric.outcome == CampaignOutcome::kAtFloor
+                          ? correction::CorrectionOptions{}.floor_replays
+                          : 0;
+  EXPECT_LE(parametric.replays, 12 + repeats);
   EXPECT_LE(frf.replays, 12);
 }
 
