@@ -1,0 +1,365 @@
+// A study, not a benchmark and not run by CI: the drive correction of a road simulator's remote
+// accelerations iterated on a nonlinear model M of the rig, with output-mismatch compensation
+// (docs/correction.md, "A nonlinear model of the rig in the correction, measured"). At correction
+// k, with the drive u_k played and y_k measured,
+//   d_k = y_k - M(u_k),   u_{k+1} = MakeSafeDrive(u_k + δ),  δ solving M(u_k + δ) = r - d_k,
+// i.e. M(u_k + δ) - M(u_k) = r - y_k: the measured error made by a change of the drive on the
+// model. δ is found by a multi-channel campaign on the model alone (the session with its learned
+// G, from the identified model's inverse; every inner iteration one CVODE simulation of M, no rig
+// replay), on the plant "δ -> M(u_k + δ) - M(u_k)". Iteration 0 is that solve from rest
+// (M(δ) = r). M is a RoadSimulatorRig of the rig's config without transducer noise
+// (noise_std 0, 32 bits), its parameters optionally wrong: seeded random factors
+// uniform in [1 - p, 1 + p] on every vehicle and actuator parameter, or one systematic change.
+//
+//   model_correction_study --rig two_post_halfcar.yaml --seed 43 [--config FILE]
+//       [--corrections 5] [--inner 8] [--perturb P --perturb-seed S] [--systematic NAME]
+//       [--band-high HZ]
+// NAME: damper+20, damper-20, mass+10, mass-10, tyre+20, tyre-20, symmetric (every damper's
+// compression slopes = its rebound ones). Prints one line per correction: each channel's e_rel
+// (%), the mismatch ||d_k|| / ||r|| and the inner iterations used. The reference is the one
+// tests/campaign/multi_axis_campaign_test.cpp records (20 s, road drives of 25 mm peak and
+// 0.3 m/s, at rest 1.5 s at each end, noise stream 999).
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "correction/drive_safety.hpp"
+#include "correction/error_metrics.hpp"
+#include "correction/multi_channel_session.hpp"
+#include "correction/multi_channel_signals.hpp"
+#include "correction/reference_synthesis.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/campaign/multi_channel_model_file.hpp"
+#include "services/config/multi_channel_campaign_config.hpp"
+#include "services/config/road_rig_config.hpp"
+
+namespace rigloop::services {
+namespace {
+
+constexpr double kDurationS = 20.0;
+constexpr double kRestS = 1.5;
+
+std::string SourcePath(const std::string& relative) {
+  return std::string(RIGLOOP_SOURCE_DIR) + "/" + relative;
+}
+
+std::vector<Eigen::Index> Columns(const rig_sim::MultiChannelPlant& plant,
+                                  const std::vector<std::string>& names) {
+  std::vector<Eigen::Index> out;
+  for (const std::string& name : names) {
+    const auto& channels = plant.response_channels();
+    const auto it = std::find_if(channels.begin(), channels.end(),
+                                 [&](const rig_sim::ResponseChannel& c) { return c.name == name; });
+    if (it == channels.end()) throw std::invalid_argument("no response channel " + name);
+    out.push_back(static_cast<Eigen::Index>(it - channels.begin()));
+  }
+  return out;
+}
+
+Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::Index>& columns) {
+  Eigen::MatrixXd out(samples.rows(), static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
+  return out;
+}
+
+// The reference of multi_axis_campaign_test (its RecordReference): road drives per actuator,
+// played once on the rig with noise stream 999, the controlled channels recorded.
+Eigen::MatrixXd RecordReference(rig_sim::RoadSimulatorRig& rig,
+                                const std::vector<std::string>& controlled, std::uint64_t seed) {
+  const double fs = rig.sample_rate_hz();
+  const auto n = static_cast<Eigen::Index>(kDurationS * fs);
+  const auto rest = static_cast<Eigen::Index>(kRestS * fs);
+  const auto actuators = static_cast<Eigen::Index>(rig.drive_channels().size());
+  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, actuators);
+  for (Eigen::Index c = 0; c < actuators; ++c) {
+    correction::RoadReferenceOptions o;
+    o.duration_s = kDurationS - 2.0 * kRestS;
+    o.sample_rate_hz = fs;
+    o.seed = seed + 17 * static_cast<std::uint64_t>(c);
+    o.peak_displacement_m = 0.025;
+    o.peak_velocity_m_s = 0.3;
+    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
+  }
+  return Select(rig.Play(drives, fs, {999}).samples, Columns(rig, controlled));
+}
+
+// The model M: the rig's config without transducer noise and quantisation, its parameters
+// optionally wrong.
+rig_sim::RoadSimulatorConfig NoiseFree(rig_sim::RoadSimulatorConfig c) {
+  auto& t = c.actuator.transducers;
+  t.displacement.noise_std = 0.0;
+  t.displacement.bits = 32;
+  t.force.noise_std = 0.0;
+  t.force.bits = 32;
+  for (auto* a : {&c.accelerometers.body, &c.accelerometers.wheel}) {
+    a->noise_std = 0.0;
+    a->bits = 32;
+  }
+  return c;
+}
+
+// Every vehicle and actuator parameter (not the controller, the geometry of the actuator's
+// bore and stroke, the transducers or the limits: a lab knows those) times its own factor,
+// uniform in [1 - p, 1 + p], drawn in a fixed order from `seed`. The friction's static force
+// keeps its ratio to the Coulomb force (one factor), as Validate requires F_S >= F_C.
+void PerturbRandomly(rig_sim::RoadSimulatorConfig& c, double p, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(1.0 - p, 1.0 + p);
+  const auto f = [&](double& x) { x *= u(rng); };
+  f(c.body.sprung_mass_kg);
+  f(c.body.pitch_inertia_kg_m2);
+  f(c.body.roll_inertia_kg_m2);
+  for (auto* a : {&c.front, &c.rear}) {
+    f(a->unsprung_mass_kg);
+    f(a->spring_n_m);
+    f(a->tyre_stiffness_n_m);
+    f(a->tyre_damping_n_s_m);
+    f(a->anti_roll_bar_n_m);
+    f(a->damper.rebound_low_n_s_m);
+    f(a->damper.rebound_high_n_s_m);
+    f(a->damper.rebound_knee_m_s);
+    f(a->damper.compression_low_n_s_m);
+    f(a->damper.compression_high_n_s_m);
+    f(a->damper.compression_knee_m_s);
+    f(a->damper.blend_velocity_m_s);
+  }
+  auto& a = c.actuator;
+  f(a.actuator.moving_mass_kg);
+  f(a.actuator.dead_volume_m3);
+  f(a.oil.bulk_modulus_pa);
+  f(a.valve.rated_flow_m3_s);
+  f(a.valve.natural_frequency_hz);
+  f(a.valve.damping_ratio);
+  f(a.valve.underlap);
+  f(a.leakage.cross_piston_m3_s_pa);
+  const double friction = u(rng);
+  a.friction.coulomb_n *= friction;
+  a.friction.static_n *= friction;
+  f(a.friction.viscous_n_s_m);
+}
+
+void PerturbSystematically(rig_sim::RoadSimulatorConfig& c, const std::string& name) {
+  const auto dampers = [&](double k) {
+    for (auto* a : {&c.front, &c.rear}) {
+      a->damper.rebound_low_n_s_m *= k;
+      a->damper.rebound_high_n_s_m *= k;
+      a->damper.compression_low_n_s_m *= k;
+      a->damper.compression_high_n_s_m *= k;
+    }
+  };
+  const auto masses = [&](double k) {
+    c.body.sprung_mass_kg *= k;
+    c.body.pitch_inertia_kg_m2 *= k;
+    c.body.roll_inertia_kg_m2 *= k;
+    c.front.unsprung_mass_kg *= k;
+    c.rear.unsprung_mass_kg *= k;
+  };
+  const auto tyres = [&](double k) {
+    c.front.tyre_stiffness_n_m *= k;
+    c.rear.tyre_stiffness_n_m *= k;
+  };
+  if (name == "damper+20") {
+    dampers(1.2);
+  } else if (name == "damper-20") {
+    dampers(0.8);
+  } else if (name == "mass+10") {
+    masses(1.1);
+  } else if (name == "mass-10") {
+    masses(0.9);
+  } else if (name == "tyre+20") {
+    tyres(1.2);
+  } else if (name == "tyre-20") {
+    tyres(0.8);
+  } else if (name == "symmetric") {
+    for (auto* a : {&c.front, &c.rear}) {
+      a->damper.compression_low_n_s_m = a->damper.rebound_low_n_s_m;
+      a->damper.compression_high_n_s_m = a->damper.rebound_high_n_s_m;
+      a->damper.compression_knee_m_s = a->damper.rebound_knee_m_s;
+    }
+  } else {
+    throw std::invalid_argument("--systematic " + name + ": unknown");
+  }
+}
+
+// The plant "δ -> M(base + δ) - M(base)", every response channel: the change a drive change
+// makes on the model along the base trajectory. A drive M's own motion guard refuses is refused
+// here too (the inner campaign ends refused with its best δ kept).
+class ChangeOnModel final : public rig_sim::MultiChannelPlant {
+ public:
+  ChangeOnModel(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base)
+      : model_(model), base_(std::move(base)) {
+    base_response_ = model_.Play(base_, model_.sample_rate_hz(), {0}).samples;
+  }
+  const std::string& rig_id() const override { return model_.rig_id(); }
+  double sample_rate_hz() const override { return model_.sample_rate_hz(); }
+  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
+    return model_.drive_channels();
+  }
+  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
+    return model_.response_channels();
+  }
+  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
+                                     const rig_sim::PlayOptions& options) override {
+    if (drives.rows() != base_.rows() || drives.cols() != base_.cols())
+      throw std::invalid_argument("drive refused: not the base drive's shape");
+    ++plays_;
+    rig_sim::MultiChannelResponse r = model_.Play(base_ + drives, sample_rate_hz, options);
+    r.samples -= base_response_;
+    return r;
+  }
+  const Eigen::MatrixXd& base_response() const { return base_response_; }
+  int plays() const { return plays_; }
+
+ private:
+  rig_sim::RoadSimulatorRig& model_;
+  Eigen::MatrixXd base_;
+  Eigen::MatrixXd base_response_;
+  int plays_ = 0;
+};
+
+// Stops the identifying campaign once its model is chosen (before iteration 0 is played).
+class StopAtModel final : public MultiChannelCampaignObserver {
+ public:
+  bool StopRequested() override { return true; }
+};
+
+std::string Arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (argv[i] == name) return argv[i + 1];
+  }
+  return fallback;
+}
+
+int Run(int argc, char** argv) {
+  const std::string rig_file = Arg(argc, argv, "--rig", "two_post_halfcar.yaml");
+  const auto seed = static_cast<std::uint64_t>(std::stoull(Arg(argc, argv, "--seed", "43")));
+  const int corrections = std::stoi(Arg(argc, argv, "--corrections", "5"));
+  const int inner = std::stoi(Arg(argc, argv, "--inner", "8"));
+  const double perturb = std::stod(Arg(argc, argv, "--perturb", "0"));
+  const auto perturb_seed =
+      static_cast<std::uint64_t>(std::stoull(Arg(argc, argv, "--perturb-seed", "1")));
+  const std::string systematic = Arg(argc, argv, "--systematic", "");
+  const std::string config_file = Arg(argc, argv, "--config", "");
+  const double band_high = std::stod(Arg(argc, argv, "--band-high", "0"));
+
+  const rig_sim::RoadSimulatorConfig rig_config =
+      LoadRoadRigConfig(SourcePath("config/rigs/" + rig_file));
+  rig_sim::RoadSimulatorRig rig(rig_config);
+  MultiChannelCampaignSettings settings;
+  if (!config_file.empty()) {
+    std::ifstream in(SourcePath("config/campaigns/" + config_file));
+    std::stringstream text;
+    text << in.rdbuf();
+    settings = ParseMultiChannelCampaignConfig(text.str(), config_file).settings;
+  }
+  if (settings.controlled.empty()) {
+    for (const rig_sim::Corner& c : rig_sim::CornersOf(rig_config))
+      settings.controlled.push_back("body." + c.name + ".acceleration");
+  }
+  if (band_high > 0) settings.inverse.band_high_hz = band_high;
+  const double fs = rig.sample_rate_hz();
+  const std::vector<Eigen::Index> columns = Columns(rig, settings.controlled);
+
+  rig_sim::RoadSimulatorConfig model_config = NoiseFree(rig_config);
+  if (perturb > 0) PerturbRandomly(model_config, perturb, perturb_seed);
+  if (!systematic.empty()) PerturbSystematically(model_config, systematic);
+  rig_sim::RoadSimulatorRig model(model_config);
+
+  const Eigen::MatrixXd reference = RecordReference(rig, settings.controlled, seed);
+  std::vector<correction::DriveChannelLimits> drives;
+  for (const rig_sim::DriveChannel& d : rig.drive_channels()) drives.push_back({d.name, d.limits});
+  const correction::EvaluationWindow window = correction::RequireUsableMultiChannelReference(
+      reference, fs, drives, settings.controlled, settings.correction);
+
+  // The identified model (the campaign's identification run on the rig): the inner session's
+  // inverse.
+  StopAtModel stop;
+  MultiChannelCampaignSettings identify = settings;
+  const MultiChannelCampaignResult identified =
+      RunMultiChannelCampaign(rig, reference, fs, identify, &stop);
+  std::cout << "rig " << rig_file << ", reference seed " << seed << ", model "
+            << identified.model << " (" << identified.convergence_check.message << ")"
+            << ", M perturbed " << perturb << " (seed " << perturb_seed << ")"
+            << (systematic.empty() ? "" : ", systematic " + systematic) << ", inner " << inner
+            << ", band " << settings.inverse.band_high_hz << " Hz\n";
+
+  MultiChannelCampaignSettings inner_settings = settings;
+  inner_settings.correction.max_iterations = inner;
+  inner_settings.correction.tolerance_percent = 0.0;
+
+  const Eigen::Index n = reference.rows();
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(drives.size()));
+  Eigen::MatrixXd error = reference;  // r - y at rest: the rest response is zero
+  int replays = 1;                    // the identification run
+  for (int k = 0; k <= corrections; ++k) {
+    ChangeOnModel change(model, u);
+    const MultiChannelCampaignResult solve =
+        RunMultiChannelCampaignWithModel(change, error, fs, *identified.model_data, inner_settings);
+    Eigen::MatrixXd next = u + solve.final_drive_m;
+    std::string note;
+    for (std::size_t c = 0; c < drives.size(); ++c) {
+      const auto col = static_cast<Eigen::Index>(c);
+      const correction::SafeDrive safe =
+          correction::MakeSafeDrive(next.col(col), fs, drives[c].limits, settings.correction.safety);
+      if (safe.refused) {
+        std::cout << "iteration " << k << ": refused by MakeSafeDrive: " << drives[c].name << ": "
+                  << safe.message << "\n";
+        return 1;
+      }
+      if (safe.clipped) note += " " + drives[c].name + " clipped;";
+      next.col(col) = safe.drive_m;
+    }
+    Eigen::MatrixXd y;
+    try {
+      y = Select(rig.Play(next, fs, {settings.noise_seed * 1000 + static_cast<std::uint64_t>(k) + 1})
+                     .samples,
+                 columns);
+    } catch (const std::invalid_argument& e) {
+      std::cout << "iteration " << k << ": the rig refused: " << e.what() << "\n";
+      return 1;
+    }
+    ++replays;
+    u = next;
+    error = reference - y;
+    // The model's prediction of this replay and the mismatch d = y - M(u).
+    const Eigen::MatrixXd predicted =
+        Select(model.Play(u, fs, {0}).samples, columns);
+    const correction::ChannelMetrics m =
+        correction::ComputeChannelMetrics(reference, y, u, window, settings.controlled);
+    const correction::ChannelMetrics mismatch =
+        correction::ComputeChannelMetrics(reference, reference - (y - predicted), u, window,
+                                          settings.controlled);
+    std::cout << "iteration " << k << " (replay " << replays << "): e_rel";
+    for (double e : m.rel_rms_error_percent) std::cout << " " << e;
+    std::cout << " %, worst " << m.WorstPercent() << " %; mismatch |d|/|r|";
+    for (double e : mismatch.rel_rms_error_percent) std::cout << " " << e;
+    std::cout << " %; inner: " << solve.iterations.size() << " model runs, best inner e_rel "
+              << solve.final_worst_percent << " % of |r - y_prev| (" << solve.message << ")"
+              << note << std::endl;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace rigloop::services
+
+int main(int argc, char** argv) {
+  try {
+    return rigloop::services::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "model_correction_study: error: " << e.what() << "\n";
+    return 2;
+  }
+}
