@@ -3,7 +3,7 @@
 // (docs/correction.md, "A nonlinear model of the rig in the correction, measured"). At correction
 // k, with the drive u_k played and y_k measured,
 //   d_k = y_k - M(u_k),   u_{k+1} = MakeSafeDrive(u_k + δ),  δ solving M(u_k + δ) = r - d_k,
-// i.e. M(u_k + δ) - M(u_k) = r - y_k: the measured error made by a change of the drive on the
+// i.e. M(u_k + δ) - M(u_k) = r - y_k (S(u_k + δ) on the model, S the safety pass): the measured error made by a change of the drive on the
 // model. δ is found by a multi-channel campaign on the model alone (the session with its learned
 // G, from the identified model's inverse; every inner iteration one CVODE simulation of M, no rig
 // replay), on the plant "δ -> M(u_k + δ) - M(u_k)". Iteration 0 is that solve from rest
@@ -13,7 +13,10 @@
 //
 //   model_correction_study --rig two_post_halfcar.yaml --seed 43 [--config FILE]
 //       [--corrections 5] [--inner 8] [--perturb P --perturb-seed S] [--systematic NAME]
-//       [--band-high HZ]
+//       [--band-high HZ] [--identify ITERATIONS]
+// --identify: M's parameters fitted first (FittedParameters, Levenberg-Marquardt on the output
+// error of every channel the rig records in the campaign's identification run), from the
+// perturbed model.
 // NAME: damper+20, damper-20, mass+10, mass-10, tyre+20, tyre-20, symmetric (every damper's
 // compression slopes = its rebound ones). Prints one line per correction: each channel's e_rel
 // (%), the mismatch ||d_k|| / ||r|| and the inner iterations used. The reference is the one
@@ -33,8 +36,10 @@
 #include <string>
 #include <vector>
 
+#include "core/levenberg_marquardt.hpp"
 #include "correction/drive_safety.hpp"
 #include "correction/error_metrics.hpp"
+#include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "correction/multi_channel_signals.hpp"
 #include "correction/reference_synthesis.hpp"
@@ -193,14 +198,162 @@ void PerturbSystematically(rig_sim::RoadSimulatorConfig& c, const std::string& n
   }
 }
 
-// The plant "δ -> M(base + δ) - M(base)", every response channel: the change a drive change
-// makes on the model along the base trajectory. A drive M's own motion guard refuses is refused
-// here too (the inner campaign ends refused with its best δ kept).
+// The parameters the identification fits (the vehicle's and the actuators' most likely to be
+// wrong and seen by the body accelerations), as factors on the starting model, by their YAML keys.
+std::vector<std::pair<std::string, double*>> FittedParameters(rig_sim::RoadSimulatorConfig& c) {
+  std::vector<std::pair<std::string, double*>> p = {
+      {"body.sprung_mass_kg", &c.body.sprung_mass_kg},
+      {"body.pitch_inertia_kg_m2", &c.body.pitch_inertia_kg_m2}};
+  for (auto [name, a] : {std::pair{"front", &c.front}, std::pair{"rear", &c.rear}}) {
+    const std::string k = name;
+    p.push_back({k + ".unsprung_mass_kg", &a->unsprung_mass_kg});
+    p.push_back({k + ".spring_n_m", &a->spring_n_m});
+    p.push_back({k + ".tyre_stiffness_n_m", &a->tyre_stiffness_n_m});
+    p.push_back({k + ".damper.rebound_low_n_s_m", &a->damper.rebound_low_n_s_m});
+    p.push_back({k + ".damper.rebound_high_n_s_m", &a->damper.rebound_high_n_s_m});
+    p.push_back({k + ".damper.compression_low_n_s_m", &a->damper.compression_low_n_s_m});
+    p.push_back({k + ".damper.compression_high_n_s_m", &a->damper.compression_high_n_s_m});
+  }
+  if (c.layout == rig_sim::VehicleLayout::kFullCar) {
+    p.push_back({"body.roll_inertia_kg_m2", &c.body.roll_inertia_kg_m2});
+  }
+  p.push_back({"actuator.valve.rated_flow_m3_s", &c.actuator.valve.rated_flow_m3_s});
+  p.push_back({"actuator.oil.bulk_modulus_pa", &c.actuator.oil.bulk_modulus_pa});
+  p.push_back({"actuator.actuator.moving_mass_kg", &c.actuator.actuator.moving_mass_kg});
+  return p;
+}
+
+// Output error of the model on the identification run: r = (y_measured - M_x(u)) / rms(y) per
+// response channel (every channel the rig records), x the log factors on FittedParameters of the
+// starting model; F = r' r / N. Jacobian by forward differences of 1 % in x.
+class IdentificationProblem final : public core::LevenbergMarquardtProblem {
+ public:
+  IdentificationProblem(rig_sim::RoadSimulatorConfig start, Eigen::MatrixXd drive,
+                        Eigen::MatrixXd measured, double fs)
+      : start_(std::move(start)), drive_(std::move(drive)), measured_(std::move(measured)),
+        fs_(fs) {
+    scale_ = (measured_.colwise().squaredNorm() / static_cast<double>(measured_.rows()))
+                 .cwiseSqrt()
+                 .cwiseInverse();
+  }
+  Eigen::Index size() { return static_cast<Eigen::Index>(FittedParameters(start_).size()); }
+  rig_sim::RoadSimulatorConfig ConfigAt(const Eigen::VectorXd& x) const {
+    rig_sim::RoadSimulatorConfig c = start_;
+    const auto p = FittedParameters(c);
+    for (std::size_t j = 0; j < p.size(); ++j) *p[j].second *= std::exp(x[static_cast<Eigen::Index>(j)]);
+    return c;
+  }
+  bool Evaluate(const Eigen::VectorXd& x, double* cost) override {
+    if (!Residual(x, &last_)) return false;
+    ++simulations_;
+    *cost = last_.squaredNorm() / static_cast<double>(last_.size());
+    return true;
+  }
+  void Accept(const Eigen::VectorXd&) override { current_ = last_; }
+  void Linearize(const Eigen::VectorXd& x, core::GaussNewtonModel* model) override {
+    const double h = 0.01;
+    Eigen::MatrixXd j(current_.size(), x.size());
+    for (Eigen::Index k = 0; k < x.size(); ++k) {
+      Eigen::VectorXd xk = x;
+      xk[k] += h;
+      Eigen::VectorXd rk;
+      if (!Residual(xk, &rk)) {
+        xk[k] -= 2 * h;
+        if (!Residual(xk, &rk)) throw std::runtime_error("identification: no Jacobian column");
+        j.col(k) = (current_ - rk) / h;
+      } else {
+        j.col(k) = (rk - current_) / h;
+      }
+      ++simulations_;
+    }
+    const double n = static_cast<double>(current_.size());
+    model->jtj = j.transpose() * j;
+    model->jtr = j.transpose() * current_;
+    model->scale = 1.0 / n;
+  }
+  int simulations() const { return simulations_; }
+
+ private:
+  bool Residual(const Eigen::VectorXd& x, Eigen::VectorXd* r) const {
+    rig_sim::RoadSimulatorConfig c = ConfigAt(x);
+    std::string error;
+    if (!c.Validate(&error)) return false;
+    rig_sim::RoadSimulatorRig model(c);
+    Eigen::MatrixXd y;
+    try {
+      y = model.Play(drive_, fs_, {0}).samples;
+    } catch (const std::exception&) {
+      return false;
+    }
+    const Eigen::MatrixXd e = (measured_ - y) * scale_.asDiagonal();
+    *r = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
+    return r->allFinite();
+  }
+
+  rig_sim::RoadSimulatorConfig start_;
+  Eigen::MatrixXd drive_, measured_;
+  double fs_;
+  Eigen::VectorXd scale_;
+  Eigen::VectorXd last_, current_;
+  int simulations_ = 0;
+};
+
+// Fits FittedParameters of `start` to the identification run (drive, every channel measured).
+rig_sim::RoadSimulatorConfig Identify(const rig_sim::RoadSimulatorConfig& start,
+                                      const rig_sim::RoadSimulatorConfig& truth,
+                                      const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
+                                      double fs, int max_iterations) {
+  IdentificationProblem problem(start, drive, measured, fs);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(problem.size());
+  core::LevenbergMarquardtOptions o;
+  o.max_iterations = max_iterations;
+  o.iteration_unit = core::IterationUnit::kLinearization;
+  o.initial_damping = 1e-2;
+  o.function_tolerance = 1e-4;
+  const core::LevenbergMarquardtSummary s = core::MinimizeLevenbergMarquardt(o, problem, &x);
+  std::cout << "identification: " << s.BriefReport() << ", " << problem.simulations()
+            << " simulations of the identification run\n";
+  rig_sim::RoadSimulatorConfig fitted = problem.ConfigAt(x);
+  rig_sim::RoadSimulatorConfig s0 = start, t0 = truth;
+  const auto ps = FittedParameters(s0), pt = FittedParameters(t0), pf = FittedParameters(fitted);
+  for (std::size_t j = 0; j < ps.size(); ++j) {
+    std::cout << "  " << ps[j].first << ": start/truth " << *ps[j].second / *pt[j].second
+              << ", fitted/truth " << *pf[j].second / *pt[j].second << "\n";
+  }
+  return fitted;
+}
+
+// Every column of a drive through MakeSafeDrive, as every played drive; empty when a column is
+// refused (*why says which).
+Eigen::MatrixXd SafeDrive(const Eigen::MatrixXd& drive, double fs,
+                          const std::vector<correction::DriveChannelLimits>& limits,
+                          const correction::DriveSafetyOptions& safety, std::string* why) {
+  Eigen::MatrixXd out = drive;
+  for (std::size_t c = 0; c < limits.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    const correction::SafeDrive safe =
+        correction::MakeSafeDrive(drive.col(col), fs, limits[c].limits, safety);
+    if (safe.refused) {
+      *why = limits[c].name + ": " + safe.message;
+      return {};
+    }
+    if (safe.clipped) *why += limits[c].name + " clipped; ";
+    out.col(col) = safe.drive_m;
+  }
+  return out;
+}
+
+// The plant "δ -> M(S(base + δ)) - M(S(base))", every response channel, S the safety pass every
+// played drive takes: the change a drive change makes on the model along the base trajectory,
+// for the drive as it would be played. A drive S refuses is refused here too (the inner
+// campaign then ends refused with its best δ kept).
 class ChangeOnModel final : public rig_sim::MultiChannelPlant {
  public:
-  ChangeOnModel(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base)
-      : model_(model), base_(std::move(base)) {
-    base_response_ = model_.Play(base_, model_.sample_rate_hz(), {0}).samples;
+  ChangeOnModel(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base,
+                std::vector<correction::DriveChannelLimits> limits,
+                correction::DriveSafetyOptions safety)
+      : model_(model), base_(std::move(base)), limits_(std::move(limits)), safety_(safety) {
+    base_response_ = model_.Play(Safe(base_), model_.sample_rate_hz(), {0}).samples;
   }
   const std::string& rig_id() const override { return model_.rig_id(); }
   double sample_rate_hz() const override { return model_.sample_rate_hz(); }
@@ -214,19 +367,23 @@ class ChangeOnModel final : public rig_sim::MultiChannelPlant {
                                      const rig_sim::PlayOptions& options) override {
     if (drives.rows() != base_.rows() || drives.cols() != base_.cols())
       throw std::invalid_argument("drive refused: not the base drive's shape");
-    ++plays_;
-    rig_sim::MultiChannelResponse r = model_.Play(base_ + drives, sample_rate_hz, options);
+    rig_sim::MultiChannelResponse r = model_.Play(Safe(base_ + drives), sample_rate_hz, options);
     r.samples -= base_response_;
     return r;
   }
-  const Eigen::MatrixXd& base_response() const { return base_response_; }
-  int plays() const { return plays_; }
+  Eigen::MatrixXd Safe(const Eigen::MatrixXd& drive) const {
+    std::string why;
+    Eigen::MatrixXd safe = SafeDrive(drive, model_.sample_rate_hz(), limits_, safety_, &why);
+    if (safe.size() == 0) throw std::invalid_argument("drive refused: " + why);
+    return safe;
+  }
 
  private:
   rig_sim::RoadSimulatorRig& model_;
   Eigen::MatrixXd base_;
+  std::vector<correction::DriveChannelLimits> limits_;
+  correction::DriveSafetyOptions safety_;
   Eigen::MatrixXd base_response_;
-  int plays_ = 0;
 };
 
 // Stops the identifying campaign once its model is chosen (before iteration 0 is played).
@@ -253,6 +410,7 @@ int Run(int argc, char** argv) {
   const std::string systematic = Arg(argc, argv, "--systematic", "");
   const std::string config_file = Arg(argc, argv, "--config", "");
   const double band_high = std::stod(Arg(argc, argv, "--band-high", "0"));
+  const int identify_iterations = std::stoi(Arg(argc, argv, "--identify", "0"));
 
   const rig_sim::RoadSimulatorConfig rig_config =
       LoadRoadRigConfig(SourcePath("config/rigs/" + rig_file));
@@ -275,6 +433,19 @@ int Run(int argc, char** argv) {
   rig_sim::RoadSimulatorConfig model_config = NoiseFree(rig_config);
   if (perturb > 0) PerturbRandomly(model_config, perturb, perturb_seed);
   if (!systematic.empty()) PerturbSystematically(model_config, systematic);
+  if (identify_iterations > 0) {
+    // The campaign's identification drive, played as the campaign plays it (noise stream
+    // noise_seed * 1000: the same record), every channel kept.
+    correction::ExcitationOptions e = settings.excitation;
+    e.sample_rate_hz = fs;
+    std::vector<correction::DriveChannelLimits> limits;
+    for (const rig_sim::DriveChannel& d : rig.drive_channels()) limits.push_back({d.name, d.limits});
+    const Eigen::MatrixXd id_drive = correction::GenerateMultiChannelExcitation(
+        e, limits, settings.correction.safety, settings.excitation_shape).drive_m;
+    const Eigen::MatrixXd id_measured = rig.Play(id_drive, fs, {settings.noise_seed * 1000}).samples;
+    model_config = Identify(model_config, NoiseFree(rig_config), id_drive, id_measured, fs,
+                            identify_iterations);
+  }
   rig_sim::RoadSimulatorRig model(model_config);
 
   const Eigen::MatrixXd reference = RecordReference(rig, settings.controlled, seed);
@@ -302,24 +473,22 @@ int Run(int argc, char** argv) {
   const Eigen::Index n = reference.rows();
   Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(drives.size()));
   Eigen::MatrixXd error = reference;  // r - y at rest: the rest response is zero
-  int replays = 1;                    // the identification run
+  int replays = 1;                    // the identification run (iteration 0 is replay 2)
   for (int k = 0; k <= corrections; ++k) {
-    ChangeOnModel change(model, u);
+    ChangeOnModel change(model, u, drives, settings.correction.safety);
     const MultiChannelCampaignResult solve =
         RunMultiChannelCampaignWithModel(change, error, fs, *identified.model_data, inner_settings);
-    Eigen::MatrixXd next = u + solve.final_drive_m;
+    if (solve.final_drive_m.rows() != n) {
+      std::cout << "iteration " << k << ": the solve on the model kept no drive: " << solve.message
+                << "\n";
+      return 1;
+    }
     std::string note;
-    for (std::size_t c = 0; c < drives.size(); ++c) {
-      const auto col = static_cast<Eigen::Index>(c);
-      const correction::SafeDrive safe =
-          correction::MakeSafeDrive(next.col(col), fs, drives[c].limits, settings.correction.safety);
-      if (safe.refused) {
-        std::cout << "iteration " << k << ": refused by MakeSafeDrive: " << drives[c].name << ": "
-                  << safe.message << "\n";
-        return 1;
-      }
-      if (safe.clipped) note += " " + drives[c].name + " clipped;";
-      next.col(col) = safe.drive_m;
+    const Eigen::MatrixXd next =
+        SafeDrive(u + solve.final_drive_m, fs, drives, settings.correction.safety, &note);
+    if (next.size() == 0) {
+      std::cout << "iteration " << k << ": refused by MakeSafeDrive: " << note << "\n";
+      return 1;
     }
     Eigen::MatrixXd y;
     try {
@@ -345,9 +514,12 @@ int Run(int argc, char** argv) {
     for (double e : m.rel_rms_error_percent) std::cout << " " << e;
     std::cout << " %, worst " << m.WorstPercent() << " %; mismatch |d|/|r|";
     for (double e : mismatch.rel_rms_error_percent) std::cout << " " << e;
-    std::cout << " %; inner: " << solve.iterations.size() << " model runs, best inner e_rel "
+    const double peak_velocity =
+        ((u.bottomRows(n - 1) - u.topRows(n - 1)) * fs).cwiseAbs().maxCoeff();
+    std::cout << " %; drive peak velocity " << peak_velocity << " m/s";
+    std::cout << "; inner: " << solve.iterations.size() << " model runs, best inner e_rel "
               << solve.final_worst_percent << " % of |r - y_prev| (" << solve.message << ")"
-              << note << std::endl;
+              << (note.empty() ? "" : "; " + note) << std::endl;
   }
   return 0;
 }
