@@ -42,22 +42,18 @@
 #include "correction/multi_channel_excitation.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "correction/multi_channel_signals.hpp"
-#include "correction/reference_synthesis.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/road_recording.hpp"
+#include "tests/support/test_paths.hpp"
 
 namespace rigloop::services {
 namespace {
 
-constexpr double kDurationS = 20.0;
-constexpr double kRestS = 1.5;
-
-std::string SourcePath(const std::string& relative) {
-  return std::string(RIGLOOP_SOURCE_DIR) + "/" + relative;
-}
+using testing::SourcePath;
 
 std::vector<Eigen::Index> Columns(const rig_sim::MultiChannelPlant& plant,
                                   const std::vector<std::string>& names) {
@@ -77,27 +73,6 @@ Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::
   for (std::size_t i = 0; i < columns.size(); ++i)
     out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
   return out;
-}
-
-// The reference of multi_axis_campaign_test (its RecordReference): road drives per actuator,
-// played once on the rig with noise stream 999, the controlled channels recorded.
-Eigen::MatrixXd RecordReference(rig_sim::RoadSimulatorRig& rig,
-                                const std::vector<std::string>& controlled, std::uint64_t seed) {
-  const double fs = rig.sample_rate_hz();
-  const auto n = static_cast<Eigen::Index>(kDurationS * fs);
-  const auto rest = static_cast<Eigen::Index>(kRestS * fs);
-  const auto actuators = static_cast<Eigen::Index>(rig.drive_channels().size());
-  Eigen::MatrixXd drives = Eigen::MatrixXd::Zero(n, actuators);
-  for (Eigen::Index c = 0; c < actuators; ++c) {
-    correction::RoadReferenceOptions o;
-    o.duration_s = kDurationS - 2.0 * kRestS;
-    o.sample_rate_hz = fs;
-    o.seed = seed + 17 * static_cast<std::uint64_t>(c);
-    o.peak_displacement_m = 0.025;
-    o.peak_velocity_m_s = 0.3;
-    drives.col(c).segment(rest, n - 2 * rest) = correction::SynthesizeRoadReference(o);
-  }
-  return Select(rig.Play(drives, fs, {999}).samples, Columns(rig, controlled));
 }
 
 // The model M: the rig's config without transducer noise and quantisation, its parameters
@@ -448,7 +423,13 @@ int Run(int argc, char** argv) {
   }
   rig_sim::RoadSimulatorRig model(model_config);
 
-  const Eigen::MatrixXd reference = RecordReference(rig, settings.controlled, seed);
+  // multi_axis_campaign_test's references: 20 s, a road per actuator (25 mm, 0.3 m/s).
+  testing::RoadRecordingOptions recording;
+  recording.duration_s = 20.0;
+  recording.first_seed = seed;
+  recording.peak_displacement_m = 0.025;
+  const Eigen::MatrixXd reference =
+      testing::RecordRoads(rig, recording).Columns(settings.controlled);
   std::vector<correction::DriveChannelLimits> drives;
   for (const rig_sim::DriveChannel& d : rig.drive_channels()) drives.push_back({d.name, d.limits});
   const correction::EvaluationWindow window = correction::RequireUsableMultiChannelReference(
