@@ -2,14 +2,15 @@
 // accelerations iterated on a nonlinear model M of the rig, with output-mismatch compensation
 // (docs/correction.md, "A nonlinear model of the rig in the correction, measured"). At correction
 // k, with the drive u_k played and y_k measured,
-//   d_k = y_k - M(u_k),   u_{k+1} = MakeSafeDrive(u_k + δ),  δ solving M(u_k + δ) = r - d_k,
-// i.e. M(u_k + δ) - M(u_k) = r - y_k (S(u_k + δ) on the model, S the safety pass): the measured error made by a change of the drive on the
-// model. δ is found by a multi-channel campaign on the model alone (the session with its learned
-// G, from the identified model's inverse; every inner iteration one CVODE simulation of M, no rig
-// replay), on the plant "δ -> M(u_k + δ) - M(u_k)". Iteration 0 is that solve from rest
-// (M(δ) = r). M is a RoadSimulatorRig of the rig's config without transducer noise
-// (noise_std 0, 32 bits), its parameters optionally wrong: seeded random factors
-// uniform in [1 - p, 1 + p] on every vehicle and actuator parameter, or one systematic change.
+//   d_k = y_k - M(u_k),   u_{k+1} = S(u_k + δ),   δ solving M(S(u_k + δ)) = r - d_k,
+// i.e. M(S(u_k + δ)) - M(S(u_k)) = r - y_k, S the per-channel MakeSafeDrive every played drive
+// takes. δ is found by a multi-channel campaign on the model alone (the session with its learned
+// G, from the campaign's identified model's inverse; every inner iteration one CVODE simulation
+// of M, no rig replay) on the plant "δ -> M(S(u_k + δ)) - M(S(u_k))"; iteration 0 is that solve
+// from rest (M(S(δ)) = r). No roll-back in the outer loop. M is a RoadSimulatorRig of the rig's
+// config without transducer noise (noise_std 0, 32 bits), its parameters optionally wrong:
+// seeded random factors uniform in [1 - p, 1 + p] on every vehicle and actuator parameter, or one
+// systematic change, and optionally fitted to the identification run (--identify).
 //
 //   model_correction_study --rig two_post_halfcar.yaml --seed 43 [--config FILE]
 //       [--corrections 5] [--inner 8] [--perturb P --perturb-seed S] [--systematic NAME]
@@ -19,9 +20,10 @@
 // perturbed model.
 // NAME: damper+20, damper-20, mass+10, mass-10, tyre+20, tyre-20, symmetric (every damper's
 // compression slopes = its rebound ones). Prints one line per correction: each channel's e_rel
-// (%), the mismatch ||d_k|| / ||r|| and the inner iterations used. The reference is the one
-// tests/campaign/multi_axis_campaign_test.cpp records (20 s, road drives of 25 mm peak and
-// 0.3 m/s, at rest 1.5 s at each end, noise stream 999).
+// (%), the mismatch ||d_k|| / ||r||, the drive's peak velocity and the inner solve. The reference
+// is the one tests/campaign/multi_axis_campaign_test.cpp records (20 s, road drives of 25 mm peak
+// and 0.3 m/s, at rest 1.5 s at each end, noise stream 999). Exit 1 when the rig or the safety
+// pass refuses a drive (the line says which), 2 for bad arguments.
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -205,7 +207,9 @@ class IdentificationProblem final : public core::LevenbergMarquardtProblem {
  public:
   IdentificationProblem(rig_sim::RoadSimulatorConfig start, Eigen::MatrixXd drive,
                         Eigen::MatrixXd measured, double fs)
-      : start_(std::move(start)), drive_(std::move(drive)), measured_(std::move(measured)),
+      : start_(std::move(start)),
+        drive_(std::move(drive)),
+        measured_(std::move(measured)),
         fs_(fs) {
     scale_ = (measured_.colwise().squaredNorm() / static_cast<double>(measured_.rows()))
                  .cwiseSqrt()
@@ -215,7 +219,8 @@ class IdentificationProblem final : public core::LevenbergMarquardtProblem {
   rig_sim::RoadSimulatorConfig ConfigAt(const Eigen::VectorXd& x) const {
     rig_sim::RoadSimulatorConfig c = start_;
     const auto p = FittedParameters(c);
-    for (std::size_t j = 0; j < p.size(); ++j) *p[j].second *= std::exp(x[static_cast<Eigen::Index>(j)]);
+    for (std::size_t j = 0; j < p.size(); ++j)
+      *p[j].second *= std::exp(x[static_cast<Eigen::Index>(j)]);
     return c;
   }
   bool Evaluate(const Eigen::VectorXd& x, double* cost) override {
@@ -414,10 +419,14 @@ int Run(int argc, char** argv) {
     correction::ExcitationOptions e = settings.excitation;
     e.sample_rate_hz = fs;
     std::vector<correction::DriveChannelLimits> limits;
-    for (const rig_sim::DriveChannel& d : rig.drive_channels()) limits.push_back({d.name, d.limits});
-    const Eigen::MatrixXd id_drive = correction::GenerateMultiChannelExcitation(
-        e, limits, settings.correction.safety, settings.excitation_shape).drive_m;
-    const Eigen::MatrixXd id_measured = rig.Play(id_drive, fs, {settings.noise_seed * 1000}).samples;
+    for (const rig_sim::DriveChannel& d : rig.drive_channels())
+      limits.push_back({d.name, d.limits});
+    const Eigen::MatrixXd id_drive =
+        correction::GenerateMultiChannelExcitation(e, limits, settings.correction.safety,
+                                                   settings.excitation_shape)
+            .drive_m;
+    const Eigen::MatrixXd id_measured =
+        rig.Play(id_drive, fs, {settings.noise_seed * 1000}).samples;
     model_config = Identify(model_config, NoiseFree(rig_config), id_drive, id_measured, fs,
                             identify_iterations);
   }
@@ -441,8 +450,8 @@ int Run(int argc, char** argv) {
   MultiChannelCampaignSettings identify = settings;
   const MultiChannelCampaignResult identified =
       RunMultiChannelCampaign(rig, reference, fs, identify, &stop);
-  std::cout << "rig " << rig_file << ", reference seed " << seed << ", model "
-            << identified.model << " (" << identified.convergence_check.message << ")"
+  std::cout << "rig " << rig_file << ", reference seed " << seed << ", model " << identified.model
+            << " (" << identified.convergence_check.message << ")"
             << ", M perturbed " << perturb << " (seed " << perturb_seed << ")"
             << (systematic.empty() ? "" : ", systematic " + systematic) << ", inner " << inner
             << ", band " << settings.inverse.band_high_hz << " Hz\n";
@@ -473,9 +482,10 @@ int Run(int argc, char** argv) {
     }
     Eigen::MatrixXd y;
     try {
-      y = Select(rig.Play(next, fs, {settings.noise_seed * 1000 + static_cast<std::uint64_t>(k) + 1})
-                     .samples,
-                 columns);
+      y = Select(
+          rig.Play(next, fs, {settings.noise_seed * 1000 + static_cast<std::uint64_t>(k) + 1})
+              .samples,
+          columns);
     } catch (const std::invalid_argument& e) {
       std::cout << "iteration " << k << ": the rig refused: " << e.what() << "\n";
       return 1;
@@ -484,13 +494,11 @@ int Run(int argc, char** argv) {
     u = next;
     error = reference - y;
     // The model's prediction of this replay and the mismatch d = y - M(u).
-    const Eigen::MatrixXd predicted =
-        Select(model.Play(u, fs, {0}).samples, columns);
+    const Eigen::MatrixXd predicted = Select(model.Play(u, fs, {0}).samples, columns);
     const correction::ChannelMetrics m =
         correction::ComputeChannelMetrics(reference, y, u, window, settings.controlled);
-    const correction::ChannelMetrics mismatch =
-        correction::ComputeChannelMetrics(reference, reference - (y - predicted), u, window,
-                                          settings.controlled);
+    const correction::ChannelMetrics mismatch = correction::ComputeChannelMetrics(
+        reference, reference - (y - predicted), u, window, settings.controlled);
     std::cout << "iteration " << k << " (replay " << replays << "): e_rel";
     for (double e : m.rel_rms_error_percent) std::cout << " " << e;
     std::cout << " %, worst " << m.WorstPercent() << " %; mismatch |d|/|r|";
