@@ -57,24 +57,13 @@ namespace {
 
 using testing::SourcePath;
 
-std::vector<Eigen::Index> Columns(const rig_sim::MultiChannelPlant& plant,
-                                  const std::vector<std::string>& names) {
-  std::vector<Eigen::Index> out;
-  for (const std::string& name : names) {
-    const auto& channels = plant.response_channels();
-    const auto it = std::find_if(channels.begin(), channels.end(),
-                                 [&](const rig_sim::ResponseChannel& c) { return c.name == name; });
-    if (it == channels.end()) throw std::invalid_argument("no response channel " + name);
-    out.push_back(static_cast<Eigen::Index>(it - channels.begin()));
-  }
-  return out;
-}
-
-Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::Index>& columns) {
-  Eigen::MatrixXd out(samples.rows(), static_cast<Eigen::Index>(columns.size()));
-  for (std::size_t i = 0; i < columns.size(); ++i)
-    out.col(static_cast<Eigen::Index>(i)) = samples.col(columns[i]);
-  return out;
+// The response channels `names` of a plant's `samples` (every channel), in that order.
+Eigen::MatrixXd Select(const rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& samples,
+                       const std::vector<std::string>& names) {
+  testing::RoadRecording all;
+  for (const rig_sim::ResponseChannel& c : plant.response_channels()) all.names.push_back(c.name);
+  all.samples = samples;
+  return all.Columns(names);
 }
 
 // The model M: the rig's config without transducer noise and quantisation, its parameters
@@ -408,7 +397,7 @@ int Run(int argc, char** argv) {
   }
   if (band_high > 0) settings.inverse.band_high_hz = band_high;
   const double fs = rig.sample_rate_hz();
-  const std::vector<Eigen::Index> columns = Columns(rig, settings.controlled);
+  UnitsOfChannels(settings.controlled, rig.response_channels());  // throws naming a missing one
 
   rig_sim::RoadSimulatorConfig model_config = NoiseFree(rig_config);
   if (perturb > 0) PerturbRandomly(model_config, perturb, perturb_seed);
@@ -483,9 +472,10 @@ int Run(int argc, char** argv) {
     Eigen::MatrixXd y;
     try {
       y = Select(
+          rig,
           rig.Play(next, fs, {settings.noise_seed * 1000 + static_cast<std::uint64_t>(k) + 1})
               .samples,
-          columns);
+          settings.controlled);
     } catch (const std::invalid_argument& e) {
       std::cout << "iteration " << k << ": the rig refused: " << e.what() << "\n";
       return 1;
@@ -494,7 +484,8 @@ int Run(int argc, char** argv) {
     u = next;
     error = reference - y;
     // The model's prediction of this replay and the mismatch d = y - M(u).
-    const Eigen::MatrixXd predicted = Select(model.Play(u, fs, {0}).samples, columns);
+    const Eigen::MatrixXd predicted =
+        Select(model, model.Play(u, fs, {0}).samples, settings.controlled);
     const correction::ChannelMetrics m =
         correction::ComputeChannelMetrics(reference, y, u, window, settings.controlled);
     const correction::ChannelMetrics mismatch = correction::ComputeChannelMetrics(
