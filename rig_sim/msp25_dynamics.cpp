@@ -375,11 +375,17 @@ void SpoolTrack::Advance(double t0, double period, double u, double spool,
 
 double SpoolTrack::Position(double t) const {
   double s = (t - t0_) / h_;
-  if (s < 0.0) s = 0.0;
-  if (s > substeps_) s = substeps_;
-  int k = static_cast<int>(s);
-  if (k == substeps_) k = substeps_ - 1;
-  const double a = s - k;
+  int k = 0;
+  double a = 0.0;
+  if (substeps_ == 1) {  // the default: no substep to find, one clamp (the same a as below)
+    a = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+  } else {
+    if (s < 0.0) s = 0.0;
+    if (s > substeps_) s = substeps_;
+    k = static_cast<int>(s);
+    if (k == substeps_) k = substeps_ - 1;
+    a = s - k;
+  }
   // Cubic Hermite on [k, k+1] with end values x and slopes h w.
   const double a2 = a * a, a3 = a2 * a;
   const double h00 = 2.0 * a3 - 3.0 * a2 + 1.0, h10 = a3 - 2.0 * a2 + a;

@@ -82,5 +82,46 @@ TEST(G12TextTest, MatchesTheLibraryOnSeededValues) {
   EXPECT_EQ(differing, 0);
 }
 
+TEST(G12TextTest, MatchesTheLibraryOnShortDigitStrings) {
+  // 1-12 significant digits (the last nonzero) at every decade of the fast range and one past
+  // each end: every count of trailing zeros in every output form (d.ddde-XX, 0.000ddd, ddd.ddd).
+  std::mt19937_64 engine(29);
+  int differing = 0;
+  for (int digits = 1; digits <= 12; ++digits) {
+    std::uniform_int_distribution<std::uint64_t> leading(1, 9), other(0, 9), last(1, 9);
+    for (int e = -13; e <= 13; ++e) {
+      for (int i = 0; i < 6000; ++i) {
+        std::string text(1, static_cast<char>('0' + leading(engine)));
+        for (int d = 1; d < digits; ++d) {
+          text += static_cast<char>('0' + (d == digits - 1 ? last(engine) : other(engine)));
+        }
+        text += "e" + std::to_string(e - digits + 1);  // d.dd..d 10^e
+        const double v = std::stod(text);
+        for (const double w : {v, -v}) {
+          if (G12(w) != Reference(w) && ++differing <= 5) {
+            ADD_FAILURE() << "value " << text << ": WriteG12 wrote " << G12(w) << ", %.12g is "
+                          << Reference(w);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(differing, 0);
+}
+
+TEST(G12TextTest, WritesNothingPastItsMaximum) {
+  // WriteG12 may use [end, first + kG12MaxChars) as scratch, never a byte past it.
+  std::mt19937_64 engine(31);
+  std::uniform_real_distribution<double> decade(-14.0, 14.0);
+  for (int i = 0; i < 100000; ++i) {
+    char text[kG12MaxChars + 8];
+    std::memset(text, '#', sizeof text);
+    const double v = (i % 2 ? -1.0 : 1.0) * std::pow(10.0, decade(engine));
+    char* const end = WriteG12(text, text + kG12MaxChars, v);
+    ASSERT_EQ(std::string(text, end), Reference(v));
+    for (int k = kG12MaxChars; k < kG12MaxChars + 8; ++k) ASSERT_EQ(text[k], '#') << Reference(v);
+  }
+}
+
 }  // namespace
 }  // namespace rigloop::services::io

@@ -1,5 +1,6 @@
 #include "services/io/g12_text.hpp"
 
+#include <bit>
 #include <charconv>
 #include <cstdint>
 #include <cstring>
@@ -36,14 +37,15 @@ Uint128 Pow10Wide(int k) {
   return k <= 19 ? Uint128{kPow10[k]} : Uint128{kPow10[19]} * kPow10[k - 19];
 }
 
-// round(m 2^-s 10^k) to nearest, ties to even, and whether it is exact; m < 2^53, 0 < s < 128,
-// 0 <= k <= 22, so m 10^k < 2^127.
+// round(m 2^-s 10^k) to nearest, ties to even; m < 2^53, 0 < s < 128, 0 <= k <= 22, so
+// m 10^k < 2^127. The s bits shifted out, moved to the top of a 128-bit word, are the fraction:
+// above 2^127 rounds up, 2^127 is the tie (two variable shifts, not three).
 std::uint64_t ScaledRounded(std::uint64_t m, int s, int k) {
   const Uint128 p = Uint128{m} * Pow10Wide(k);
   const Uint128 n = p >> s;
-  const Uint128 rest = p - (n << s);
-  const Uint128 half = Uint128{1} << (s - 1);
-  const bool up = rest > half || (rest == half && (n & 1) != 0);
+  const Uint128 fraction = p << (128 - s);
+  const Uint128 half = Uint128{1} << 127;
+  const bool up = fraction > half || (fraction == half && (n & 1) != 0);
   return static_cast<std::uint64_t>(n) + (up ? 1 : 0);
 }
 
@@ -66,6 +68,25 @@ void WriteTwelveDigits(std::uint64_t n, char* out) {
       o[2 * k] = kPairs[2 * pair];
       o[2 * k + 1] = kPairs[2 * pair + 1];
     }
+  }
+}
+
+// The number of digits up to the last nonzero one of 12 digits whose first is not '0': the
+// highest byte that differs from '0' in little-endian loads of digits 4-11 and 0-3.
+int SignificantCount(const char* digits) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::uint64_t tail = 0;
+    std::memcpy(&tail, digits + 4, sizeof tail);
+    tail ^= 0x3030303030303030ULL;
+    if (tail != 0) return 4 + (63 - std::countl_zero(tail)) / 8 + 1;
+    std::uint32_t head = 0;
+    std::memcpy(&head, digits, sizeof head);
+    head ^= 0x30303030U;
+    return (31 - std::countl_zero(head)) / 8 + 1;
+  } else {
+    int count = 12;
+    while (count > 1 && digits[count - 1] == '0') --count;
+    return count;
   }
 }
 
@@ -100,41 +121,41 @@ char* WriteG12(char* first, char* last, double value) {
     n = kPow10[11];
     ++x;
   }
-  char digits[12];
+  // The digits twice over, so that a fixed 12-byte copy from any of the first 12 stays inside.
+  char digits[24];
   WriteTwelveDigits(n, digits);
-  int count = 12;  // significant digits without the trailing zeros
-  while (count > 1 && digits[count - 1] == '0') --count;
+  std::memcpy(digits + 12, digits, 12);
+  const int count = SignificantCount(digits);  // without the trailing zeros
 
-  char* out = first;
+  // The text is composed in `text` by fixed-size copies (bytes past its end are scratch) and
+  // moved to `first` by one fixed 20-byte copy: no variable-length memcpy calls.
+  char text[32];
+  char* out = text;
   if (bits >> 63) *out++ = '-';
   if (x < -4) {  // d.ddde-XX
-    *out++ = digits[0];
-    if (count > 1) {
-      *out++ = '.';
-      std::memcpy(out, digits + 1, static_cast<std::size_t>(count - 1));
-      out += count - 1;
-    }
-    *out++ = 'e';
-    *out++ = '-';
-    *out++ = static_cast<char>('0' + (-x) / 10);
-    *out++ = static_cast<char>('0' + (-x) % 10);
-  } else if (x < 0) {  // 0.000ddd
-    *out++ = '0';
-    *out++ = '.';
-    for (int i = 0; i < -x - 1; ++i) *out++ = '0';
-    std::memcpy(out, digits, static_cast<std::size_t>(count));
-    out += count;
+    out[0] = digits[0];
+    out[1] = '.';
+    std::memcpy(out + 2, digits + 1, 12);
+    out += count > 1 ? count + 1 : 1;
+    out[0] = 'e';
+    out[1] = '-';
+    out[2] = static_cast<char>('0' + (-x) / 10);
+    out[3] = static_cast<char>('0' + (-x) % 10);
+    out += 4;
+  } else if (x < 0) {  // 0.000ddd: "0." and -X - 1 zeros
+    std::memcpy(out, "0.000", 5);
+    std::memcpy(out + 1 - x, digits, 12);
+    out += 1 - x + count;
   } else {  // ddd.ddd (X <= 11: every integer digit is among the 12)
-    std::memcpy(out, digits, static_cast<std::size_t>(x + 1));
-    out += x + 1;
-    if (count > x + 1) {
-      *out++ = '.';
-      std::memcpy(out, digits + x + 1, static_cast<std::size_t>(count - x - 1));
-      out += count - x - 1;
-    }
+    std::memcpy(out, digits, 12);
+    out[x + 1] = '.';
+    std::memcpy(out + x + 2, digits + x + 1, 12);
+    out += count > x + 1 ? count + 1 : x + 1;
   }
+  static_assert(sizeof text >= 1 + 11 + 2 + 12, "the integer form's fraction copy");
+  std::memcpy(first, text, kG12MaxChars);
   (void)last;
-  return out;
+  return first + (out - text);
 }
 
 }  // namespace rigloop::services::io

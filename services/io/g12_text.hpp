@@ -12,7 +12,8 @@ inline constexpr int kG12MaxChars = 20;
 // std::chars_format::general, 12) does (the C standard's %.12g: 12 significant digits rounded
 // to nearest, ties to even, on the exact binary value; trailing zeros and a bare point dropped;
 // exponent form below 1e-4 and from 1e12), and returns the end of the text.
-// @pre last - first >= kG12MaxChars.
+// @pre last - first >= kG12MaxChars. The bytes from the returned end to first + kG12MaxChars
+// are overwritten with scratch (the text is moved there by one fixed-size copy).
 // For 1e-11 <= |value| < 1e12 the digits are computed here (exact integer arithmetic); zero,
 // infinities, NaN and other magnitudes are passed to std::to_chars.
 char* WriteG12(char* first, char* last, double value);
