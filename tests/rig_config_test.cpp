@@ -182,6 +182,63 @@ TEST(RigConfig, TheWrittenConfigReadsBackToTheSameRig) {
       << RigConfigDifference(closed, open);
 }
 
+// solver.max_order and solver.spool_substeps: integers in 1..5 and 1..16, anything else one line
+// naming the key.
+TEST(RigConfig, TheIntegratorSettingsOutOfRangeAreOneLineNamingTheKey) {
+  for (const char* yaml : {"solver:\n  max_order: 6\n", "solver:\n  max_order: 0\n",
+                           "solver:\n  max_order: 4.5\n", "solver:\n  spool_substeps: 17\n",
+                           "solver:\n  spool_substeps: -1\n", "solver:\n  spool_substeps: two\n"}) {
+    const std::string error = ErrorOf(yaml);
+    const std::string key = std::string(yaml).find("max_order") != std::string::npos
+                                ? "solver.max_order"
+                                : "solver.spool_substeps";
+    EXPECT_NE(error.find(key), std::string::npos) << yaml << ": " << error;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  }
+  const auto c = ParseRigConfig("solver:\n  max_order: 5\n  spool_substeps: 16\n", "<string>");
+  EXPECT_EQ(c.solver.max_order, 5);
+  EXPECT_EQ(c.solver.spool_substeps, 16);
+}
+
+// A campaign directory's rig.yaml written before the two integrator keys existed ran on order 5
+// and two spool substeps (then the code's values): read as that rig, not today's defaults 4 and
+// 1, so that its campaign resumes on the rig it ran on; a rig.yaml with the keys is as written.
+TEST(RigConfig, ARecordedRigFromBeforeTheIntegratorKeysIsTheRigThatRan) {
+  const auto closed =
+      LoadRigConfig(rigloop::testing::SourcePath("config/rigs/msp25_bypass_closed.yaml"));
+  ASSERT_EQ(closed.solver.max_order, 4);
+  ASSERT_EQ(closed.solver.spool_substeps, 1);
+  const std::string dir = rigloop::testing::TempDir("recorded_rig");
+  const std::string now = RigConfigYaml(closed);
+  std::string older;  // the same file without the two keys, as RigConfigYaml wrote it then
+  std::istringstream lines(now);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("max_order:") == std::string::npos &&
+        line.find("spool_substeps:") == std::string::npos) {
+      older += line + "\n";
+    }
+  }
+  ASSERT_NE(older, now);
+  bool completed = true;
+  const auto recorded = LoadRecordedRigConfig(
+      rigloop::testing::WriteText(dir + "/now.yaml", now), &completed);
+  EXPECT_FALSE(completed);
+  EXPECT_EQ(RigConfigDifference(closed, recorded), "");
+  const auto ran = LoadRecordedRigConfig(
+      rigloop::testing::WriteText(dir + "/older.yaml", older), &completed);
+  EXPECT_TRUE(completed);
+  EXPECT_EQ(ran.solver.max_order, 5);
+  EXPECT_EQ(ran.solver.spool_substeps, 2);
+  EXPECT_EQ(RigConfigDifference(closed, ran),
+            "solver.max_order is 4 in one and 5 in the other; solver.spool_substeps is 1 in one "
+            "and 2 in the other");
+  // Written again, it reads back as the rig that ran (a resume completes DIR/rig.yaml so).
+  const auto again = LoadRecordedRigConfig(
+      rigloop::testing::WriteText(dir + "/again.yaml", RigConfigYaml(ran)), &completed);
+  EXPECT_FALSE(completed);
+  EXPECT_EQ(RigConfigDifference(ran, again), "");
+}
+
 TEST(RigConfig, OmittedKeysKeepTheNominalDefaults) {
   const auto c = ParseRigConfig("rig_id: bench-2\nbypass:\n  open: true\n", "<string>");
   EXPECT_EQ(c.rig_id, "bench-2");

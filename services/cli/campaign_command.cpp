@@ -260,6 +260,7 @@ int RunCampaign(CampaignCliOptions options) {
   }
   std::string settings_yaml;
   rig_sim::Msp25Config rig_config;
+  bool stored_rig_completed = false;  // DIR's rig.yaml predates keys LoadRecordedRigConfig filled
   if (!options.resume_dir.empty()) {
     if (!options.out_dir.empty() && options.out_dir != options.resume_dir) {
       throw std::invalid_argument("--resume DIR continues in DIR; leave out --out");
@@ -286,7 +287,7 @@ int RunCampaign(CampaignCliOptions options) {
       throw std::invalid_argument("--resume " + options.resume_dir +
                                   ": no rig.yaml (the rig the campaign ran on is not recorded)");
     }
-    rig_config = LoadRigConfig(stored_rig);
+    rig_config = LoadRecordedRigConfig(stored_rig, &stored_rig_completed);
     if (options.rig_given || !options.rig_id.empty()) {
       rig_sim::Msp25Config given_rig = options.rig_given ? LoadRigConfig(options.rig_file) : rig_config;
       if (!options.rig_id.empty()) given_rig.rig_id = options.rig_id;
@@ -378,6 +379,9 @@ int RunCampaign(CampaignCliOptions options) {
                                   options.reference_file + ")");
     }
   }
+  // A rig.yaml from before the solver keys gets the values the campaign ran on written in, so
+  // that it states the rig that runs now too (processes mode's rig node reads the file).
+  if (stored_rig_completed) io::WriteFileAtomically(rig_yaml, RigConfigYaml(rig_config));
   // The reference as the campaign reproduces it (m, at its rate), for the report.
   WriteSignalCsv(dir + "/reference.csv", reference.sample_rate_hz, {"reference"}, {&reference.values});
   log->info("campaign {} on rig {} ({} mode): {} s of reference, results in {}",

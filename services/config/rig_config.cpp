@@ -318,6 +318,27 @@ rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
   return ParseRigConfig(io::ReadTextFile(path, "rig config"), path);
 }
 
+rig_sim::Msp25Config LoadRecordedRigConfig(const std::string& path, bool* completed) {
+  // The integrator's settings in code before they were keys (issue 17, sixth pass).
+  constexpr int kOlderMaxOrder = 5;
+  constexpr int kOlderSpoolSubsteps = 2;
+  const YAML::Node root = ParseYaml(io::ReadTextFile(path, "rig config"), path);
+  Msp25Config config = ParseRigConfig(root, path);
+  const YAML::Node solver = root["solver"];
+  const auto absent = [&solver](const char* key) { return !solver.IsMap() || !solver[key]; };
+  bool filled = false;
+  if (absent("max_order")) {
+    config.solver.max_order = kOlderMaxOrder;
+    filled = true;
+  }
+  if (absent("spool_substeps")) {
+    config.solver.spool_substeps = kOlderSpoolSubsteps;
+    filled = true;
+  }
+  if (completed != nullptr) *completed = filled;
+  return config;
+}
+
 std::vector<std::pair<std::string, std::string>> RigConfigValues(
     const rig_sim::Msp25Config& config) {
   std::vector<std::pair<std::string, std::string>> values;

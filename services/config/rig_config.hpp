@@ -30,6 +30,13 @@ rig_sim::Msp25Config ParseRigConfig(const YAML::Node& root, const std::string& s
 // Reads and parses a file. @throws std::invalid_argument as above, or if it cannot be read.
 rig_sim::Msp25Config LoadRigConfig(const std::string& path);
 
+// The rig a campaign directory's rig.yaml states (RigConfigYaml wrote it: every key). A file
+// without solver.max_order or solver.spool_substeps was written before they were keys, when the
+// MSP25 ran on BDF order 5 and two spool substeps: those, not today's defaults (4 and 1), are
+// its values, so that a campaign started then resumes on the rig it ran on. *completed (when
+// not null) tells whether a key was filled in so. @throws std::invalid_argument as LoadRigConfig.
+rig_sim::Msp25Config LoadRecordedRigConfig(const std::string& path, bool* completed = nullptr);
+
 // Sets the one key `key` (a dotted path of RigConfigKeys()) of `config` from a YAML scalar, as the
 // loader does (the road-simulator loader reuses it for its actuators' sections). Returns false
 // when the key is not one of RigConfigKeys(). @throws std::invalid_argument for a bad value.

@@ -21,6 +21,7 @@
 
 #include <gtest/gtest.h>
 
+#include "services/config/rig_config.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/test_paths.hpp"
 
@@ -71,6 +72,59 @@ TEST(CampaignStop, InProcessCampaignStopsOnSignalAndResumes) {
       EXPECT_EQ(Slurp(dir + "/summary.json").find("\"status\": \"stopped\""), std::string::npos);
     }
   }
+}
+
+// A campaign directory from before solver.max_order and solver.spool_substeps were keys (its
+// rig.yaml, written by RigConfigYaml, without them) ran on BDF order 5 and two spool substeps:
+// --resume continues on that rig, not on today's defaults 4 and 1. A --rig of today's bundled
+// file differs from it and is refused (one line naming both keys, exit 2, rig.yaml untouched);
+// resumed on its own rig.yaml, the campaign runs and rig.yaml then states the two values it ran
+// on (processes mode's rig node reads that file). Short: an 8 s identification run, iteration 0.
+TEST(CampaignStop, ADirectoryFromBeforeTheIntegratorKeysResumesOnTheRigItRanOn) {
+  const std::string root = TempDir("campaign_resume_older_rig");
+  const std::string dir = root + "/c";
+  std::filesystem::create_directories(dir);
+  const std::string reference = root + "/road.csv";
+  const ProcessResult made =
+      RunProcess({RigloopExecutable(), "reference", "--kind", "road", "--duration", "10", "--rate",
+                  "1024", "--seed", "3", "--out", reference});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  std::ofstream(dir + "/campaign.yaml")
+      << "candidates: [\"arx:4,3,1\"]\nidentification:\n  duration_s: 8\ncorrection:\n"
+         "  max_iterations: 0\n";
+  const std::string bundled = SourcePath("config/rigs/msp25_bypass_closed.yaml");
+  std::istringstream lines(services::RigConfigYaml(services::LoadRigConfig(bundled)));
+  std::string older;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("max_order:") == std::string::npos &&
+        line.find("spool_substeps:") == std::string::npos) {
+      older += line + "\n";
+    }
+  }
+  std::ofstream(dir + "/rig.yaml") << older;
+
+  const ProcessResult refused =
+      RunProcess({RigloopExecutable(), "campaign", "--mode", "in-process", "--resume", dir,
+                  "--rig", bundled, "--reference", reference});
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("solver.max_order is 5 in one and 4 in the other; "
+                             "solver.spool_substeps is 2 in one and 1 in the other"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_EQ(Slurp(dir + "/rig.yaml"), older);
+
+  const ProcessResult resumed =
+      RunProcess({RigloopExecutable(), "campaign", "--mode", "in-process", "--resume", dir,
+                  "--reference", reference},
+                 std::chrono::seconds(600));
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/iterations/000_response.csv")) << resumed.err;
+  const rig_sim::Msp25Config stated = services::LoadRigConfig(dir + "/rig.yaml");
+  EXPECT_EQ(stated.solver.max_order, 5);
+  EXPECT_EQ(stated.solver.spool_substeps, 2);
+  EXPECT_EQ(services::RigConfigDifference(stated, services::LoadRecordedRigConfig(dir + "/rig.yaml")),
+            "");
 }
 
 // The default settings with `candidates` replaced by `specs` (a YAML flow list), in dir/name.
