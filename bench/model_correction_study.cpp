@@ -34,7 +34,9 @@
 #include <iostream>
 #include <memory>
 #include <random>
+#include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -368,7 +370,33 @@ std::string Arg(int argc, char** argv, const std::string& name, const std::strin
   return fallback;
 }
 
+constexpr const char* kUsage =
+    "usage: model_correction_study [--rig FILE] [--seed N] [--config FILE] [--corrections N]\n"
+    "    [--inner N] [--perturb P] [--perturb-seed S] [--systematic NAME] [--band-high HZ]\n"
+    "    [--identify ITERATIONS]   (docs/correction.md, 'A nonlinear model of the rig in the\n"
+    "    correction, measured')\n";
+
+// Every argument is one of the options above followed by its value: anything else (a typo, a
+// flag without its value) is refused before a simulation runs.
+void RequireKnownOptions(int argc, char** argv) {
+  static const std::set<std::string> kOptions = {
+      "--rig",     "--seed",         "--config",     "--corrections", "--inner",
+      "--perturb", "--perturb-seed", "--systematic", "--band-high",   "--identify"};
+  for (int i = 1; i < argc; i += 2) {
+    if (kOptions.count(argv[i]) == 0) {
+      throw std::invalid_argument(std::string("unknown option '") + argv[i] +
+                                  "' (--help lists them)");
+    }
+    if (i + 1 >= argc) throw std::invalid_argument(std::string(argv[i]) + " needs a value");
+  }
+}
+
 int Run(int argc, char** argv) {
+  if (argc == 2 && std::string(argv[1]) == "--help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  RequireKnownOptions(argc, argv);
   const std::string rig_file = Arg(argc, argv, "--rig", "two_post_halfcar.yaml");
   const auto seed = static_cast<std::uint64_t>(std::stoull(Arg(argc, argv, "--seed", "43")));
   const int corrections = std::stoi(Arg(argc, argv, "--corrections", "5"));
