@@ -10,11 +10,14 @@
 // on the noisy quantised displacement of every variant (the same noise stream), so the errors
 // include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
 // "Issue 17, sixth pass".
-//   build/bench/rig_sim_accuracy [--seed N] [rig names...]   (default: seed 1, the four below)
+// "steps per tick" counts CVODE's steps per controller period of the rig (rates.controller_hz).
+//   build/bench/rig_sim_accuracy [--seed N] [rig names or FILE.yaml...]
+//   (default: seed 1, the four below; a name is config/rigs/NAME.yaml)
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -71,6 +74,19 @@ int main(int argc, char** argv) {
   if (rigs.empty()) {
     rigs = {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen", "msp25_lab"};
   }
+  // Every rig read before anything is played: a bad one is one line, exit 2.
+  std::vector<Msp25Config> configs;
+  for (const std::string& name : rigs) {
+    try {
+      configs.push_back(rigloop::services::LoadRigConfig(
+          name.ends_with(".yaml") ? name
+                                  : std::string(RIGLOOP_SOURCE_DIR) + "/config/rigs/" + name +
+                                        ".yaml"));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "rig_sim_accuracy: %s\n", e.what());
+      return 2;
+    }
+  }
   const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps)", 1e-9, 5, 16};
   const std::vector<Setting> settings = {
       {"reference at 1e-10", 1e-10, 5, 16}, {"order 5, 2 substeps", 0.0, 5, 2},
@@ -81,9 +97,9 @@ int main(int argc, char** argv) {
   std::printf(
       "| rig | setting | displacement rms / max (LSB) | force rms / max (LSB) | recorded "
       "displacement: samples off the reference's | steps per tick |\n|---|---|---|---|---|---|\n");
-  for (const std::string& name : rigs) {
-    const Msp25Config config = rigloop::services::LoadRigConfig(std::string(RIGLOOP_SOURCE_DIR) +
-                                                                "/config/rigs/" + name + ".yaml");
+  for (std::size_t r = 0; r < rigs.size(); ++r) {
+    const std::string& name = rigs[r];
+    const Msp25Config& config = configs[r];
     rigloop::correction::RoadReferenceOptions road;
     road.duration_s = 60.0;
     road.sample_rate_hz = config.rates.output_hz;
@@ -94,7 +110,10 @@ int main(int argc, char** argv) {
     const double lsb_f =
         2.0 * config.transducers.force.range / std::ldexp(1.0, config.transducers.force.bits);
     const Msp25Trace ref = Play(config, reference, drive);
-    const auto ticks = static_cast<double>(drive.size() - 1) * 4.0;
+    // The rig's own controller ticks per output sample (4 on the bundled MSP25 rigs; the loader
+    // refuses a controller rate that is not an integer multiple of the output rate).
+    const long ratio = std::lround(config.rates.controller_hz / config.rates.output_hz);
+    const auto ticks = static_cast<double>(drive.size() - 1) * static_cast<double>(ratio);
     for (const Setting& s : settings) {
       const Msp25Trace t = Play(config, s, drive);
       const Error ex = Compare(t.filtered_displacement_m, ref.filtered_displacement_m, lsb_x);

@@ -27,4 +27,13 @@ std::uint64_t SampleChecksum(std::span<const double> samples) {
   return MixWord(hash, static_cast<std::uint64_t>(samples.size()));
 }
 
+std::uint64_t TextChecksum(std::string_view text) {
+  std::uint64_t hash = kFnvOffset;
+  for (char c : text) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= kFnvPrime;
+  }
+  return MixWord(hash, static_cast<std::uint64_t>(text.size()));
+}
+
 }  // namespace rigloop::core

@@ -155,7 +155,9 @@ TEST(DriveCodec, MultiChannelRecordsRoundTrip) {
   info.response_channels = {
       {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-5},
       {"body.front.acceleration", rig_sim::ChannelQuantity::kAcceleration, 0.02}};
+  info.config_digest = "fnv1a64:0123456789abcdef";
   const RigInfoRecord announced = FromMessage(ToMessage(info));
+  EXPECT_EQ(announced.config_digest, info.config_digest);
   ASSERT_EQ(announced.drive_channels.size(), 2u);
   EXPECT_EQ(announced.drive_channels[1].name, "rear.drive");
   EXPECT_DOUBLE_EQ(announced.drive_channels[1].limits.stroke_m, 0.1);
@@ -181,9 +183,10 @@ using rigloop::testing::OlderPayload;
 
 // A rig node of the build before the road simulators writes RigInfo without drive_channels and
 // response_channels; one of the build before the noise floor without measurement_noise_rms_m
-// (inserted after force_n). fastddsgen's reader runs out of bytes (or misreads) on both and the
-// sample was dropped: a newer campaign never saw such a node. Both are read now, the missing
-// fields empty or 0; cut short, neither is a layout.
+// (inserted after force_n); a road simulator's node of the build before config_digest without
+// it. fastddsgen's reader runs out of bytes (or misreads) on each and the sample was dropped: a
+// newer campaign never saw such a node. Each is read now, the missing fields empty or 0; cut
+// short, none is a layout.
 TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
   const std::string node = "0123456789abcdef01234567";
   const auto common = [](eprosima::fastcdr::Cdr& cdr) {
@@ -227,6 +230,36 @@ TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
     EXPECT_EQ(got.serving_campaign_id, "");
     EXPECT_EQ(got.measurement_noise_rms_m, 0.0);  // not known
     EXPECT_EQ(got.limits.velocity_m_s, 2.0);
+  }
+  {
+    // A road simulator's node of the build before config_digest: its channels are read, the
+    // digest is empty (not announced).
+    RigInfoRecord info;
+    info.rig_id = "two-post";
+    info.kind = "road-sim";
+    info.sample_rate_hz = 1024.0;
+    info.node_id = node;
+    info.drive_channels = {{"front.drive", info.limits}, {"rear.drive", info.limits}};
+    info.response_channels = {
+        {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-5}};
+    const msg::RigInfo m = ToMessage(info);
+    eprosima::fastrtps::rtps::SerializedPayload_t payload;
+    OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+      cdr << m.rig_id() << m.kind() << m.sample_rate_hz() << m.stroke_m() << m.velocity_m_s()
+          << m.acceleration_m_s2() << m.force_n() << m.measurement_noise_rms_m() << m.node_id()
+          << m.announced_ns() << m.serving_campaign_id() << m.drive_channels()
+          << m.response_channels();
+    }, &payload);
+    msg::RigInfo received;
+    ASSERT_TRUE(type.deserialize(&payload, &received));
+    const RigInfoRecord got = FromMessage(received);
+    EXPECT_EQ(got.kind, "road-sim");
+    ASSERT_EQ(got.drive_channels.size(), 2u);
+    EXPECT_EQ(got.drive_channels[1].name, "rear.drive");
+    ASSERT_EQ(got.response_channels.size(), 1u);
+    EXPECT_EQ(got.config_digest, "");
+    payload.length -= 8;  // cut inside the response channels
+    EXPECT_FALSE(type.deserialize(&payload, &received));
   }
   {
     // The first layout (no node id, no claim) is not read: such a node keeps no claim.

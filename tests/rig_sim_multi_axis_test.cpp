@@ -20,6 +20,7 @@
 #include "rig_sim/road_simulator_config.hpp"
 #include "rig_sim/road_simulator_dynamics.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/config/rig_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/csv.hpp"
 #include "tests/support/process.hpp"
@@ -362,6 +363,66 @@ TEST(RoadRigConfig, ErrorsNameTheKey) {
   EXPECT_EQ(error("model: four_poster\nbody:\n  sprung_mass_kg: 9000\n")
                 .rfind("rig.yaml: limits.force_n = 24000: the static load of corner front_left", 0),
             0u);
+}
+
+// The digest a road simulator's node announces (RigInfo.config_digest): the same for every
+// spelling of one rig (a key left out at its default, another number format, another rig id),
+// another for a change of any one key the loader accepts. Without it a corrector compared only
+// the rate, channels and limits, so a rig file with another body mass ran as this rig.
+TEST(RoadRigConfig, TheDigestCoversEveryKeyButTheRigId) {
+  const std::string nominal = services::RoadRigConfigDigest(TwoPostHalfCarConfig());
+  EXPECT_EQ(nominal.rfind("fnv1a64:", 0), 0u) << nominal;
+  EXPECT_EQ(nominal.size(), 8u + 16u) << nominal;
+  const auto digest = [](const std::string& yaml) {
+    return services::RoadRigConfigDigest(services::ParseRoadRigConfig(yaml, "rig.yaml"));
+  };
+  EXPECT_EQ(digest("model: two_post_halfcar\n"), nominal);
+  EXPECT_EQ(digest("model: two_post_halfcar\nrig_id: other\nfront:\n  spring_n_m: 26e3\n"),
+            nominal);
+  EXPECT_EQ(digest(rigloop::testing::ReadText(
+                rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"))),
+            nominal);
+  EXPECT_NE(digest("model: four_poster\n"), nominal);
+  // Each key in turn, nested as in the files: a bool flipped, an integer + 1, a number * 1.01
+  // (or 1 for 0). A value the loader refuses (out of range, not an integer multiple) is skipped.
+  int changed = 0;
+  std::vector<std::string> refused;
+  for (const auto& [key, value] : services::RoadRigConfigValues(TwoPostHalfCarConfig())) {
+    if (key == "model" || key == "rig_id") continue;
+    std::string other;
+    if (value == "true" || value == "false") {
+      other = value == "true" ? "false" : "true";
+    } else if (value.find_first_of(".e") == std::string::npos) {
+      other = std::to_string(std::stoll(value) + 1);
+    } else {
+      const double v = std::stod(value);
+      other = services::ConfigNumberText(v == 0.0 ? 1.0 : v * 1.01);
+    }
+    std::string yaml = "model: two_post_halfcar\n", indent;
+    std::string::size_type from = 0, dot;
+    while ((dot = key.find('.', from)) != std::string::npos) {
+      yaml += indent + key.substr(from, dot - from) + ":\n";
+      indent += "  ";
+      from = dot + 1;
+    }
+    yaml += indent + key.substr(from) + ": " + other + "\n";
+    std::string got;
+    try {
+      got = digest(yaml);
+    } catch (const std::invalid_argument&) {
+      refused.push_back(key);
+      continue;
+    }
+    EXPECT_NE(got, nominal) << key << ": " << value << " -> " << other;
+    ++changed;
+  }
+  std::string names;
+  for (const std::string& key : refused) names += " " + key;
+  std::cout << "[digest] " << changed << " keys changed it; values refused:" << names << "\n";
+  // All but a few keys take the changed value (the refused ones are limits at their bound and
+  // rates that must stay integer multiples).
+  EXPECT_GE(changed, 75);
+  EXPECT_LE(refused.size(), 6u) << names;
 }
 
 // `rigloop simulate` on a road simulator: named drive columns in, named response columns out, the

@@ -61,7 +61,7 @@ rigloop_add_unit_test(multi_channel_graph_test
 add_dependencies(multi_channel_graph_test rigloop)
 # The multi-channel corrector node (--attach on a road simulator) against in process, a corrector
 # killed and started again, --attach --model, and the refusals, another rig's rig file among them
-# (domains 200, 211-214, 220).
+# (domains 200, 211-214, 220, 221).
 rigloop_add_unit_test(multi_channel_corrector_test
   SOURCES campaign/multi_channel_corrector_test.cpp
   DEPS rigloop_services

@@ -4,6 +4,8 @@
 #include <charconv>
 #include <stdexcept>
 
+#include "services/config/road_rig_config.hpp"
+
 namespace rigloop::services {
 namespace {
 
@@ -42,6 +44,11 @@ std::string LimitDifference(const core::RigLimits& node, const core::RigLimits& 
     return differs("acceleration", node.acceleration_m_s2, file.acceleration_m_s2, "m/s^2");
   }
   return "";
+}
+
+[[noreturn]] void Refuse(const RigInfoRecord& remote, const std::string& why) {
+  throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
+                           ") announces " + why + "; refusing to play");
 }
 
 }  // namespace
@@ -130,9 +137,29 @@ void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord
                       std::to_string(file_responses.size())) +
           ")";
   }
-  if (!why.empty()) {
-    throw std::runtime_error("the rig node of '" + remote.rig_id + "' (node " + remote.node_id +
-                             ") announces " + why + "; refusing to play");
+  if (!why.empty()) Refuse(remote, why);
+}
+
+void RequireSameRigParameters(const rig_sim::RoadSimulatorConfig& file,
+                              const RigInfoRecord& remote) {
+  if (file.rig_id != remote.rig_id) {
+    Refuse(remote, "another rig id than the rig file ('" + remote.rig_id + "'; the file's '" +
+                       file.rig_id + "')");
+  }
+  if (remote.config_digest.empty()) {
+    if (remote.kind == kRoadSimKind) {
+      Refuse(remote,
+             "no config digest (a road simulator's node of an older build: update it), so the "
+             "rig file's simulator parameters cannot be compared");
+    }
+    return;  // a controller bridge: no simulator parameters; RequireSameRig compared the rest
+  }
+  const std::string digest = RoadRigConfigDigest(file);
+  if (remote.config_digest != digest) {
+    Refuse(remote, "other simulator parameters than the rig file (config digest " +
+                       remote.config_digest + "; the file's " + digest +
+                       ": a key RigInfo does not carry differs, such as a mass, a spring, a "
+                       "damper, a controller gain, a transducer or the seed)");
   }
 }
 

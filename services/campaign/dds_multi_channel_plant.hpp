@@ -14,6 +14,7 @@
 #include <spdlog/fwd.h>
 
 #include "rig_sim/multi_channel_plant.hpp"
+#include "rig_sim/road_simulator_config.hpp"
 #include "services/campaign/dds_rig_port.hpp"
 
 namespace rigloop::services {
@@ -56,12 +57,26 @@ class DdsMultiChannelPlant final : public rig_sim::MultiChannelPlant {
 
 // The rig node a campaign reaches over DDS must be the rig of its rig file `local`: the same
 // sample rate, drive channels (names, in order) with the same stroke, velocity and acceleration
-// limits, and response channels (names, in order). `remote` is the node's RigInfo. The rig id is
-// not compared: the node was found by it, and a rig file's own id is replaced by --rig-id. The
-// front end checks its --rig file with it (processes mode, --attach) and the multi-channel
-// corrector node the request's rig_yaml, each before anything is written or played.
+// limits, and response channels (names, in order). `remote` is the node's RigInfo. The rig id
+// and what RigInfo does not carry are RequireSameRigParameters'. The front end checks its --rig
+// file with both (processes mode, --attach) and the multi-channel corrector node the request's
+// rig_yaml, each before anything is written or played.
 // @throws std::runtime_error "the rig node of 'ID' (node N) announces ... than the rig file
 //         (the first difference, the node's value and the file's); refusing to play".
 void RequireSameRig(const rig_sim::MultiChannelPlant& local, const RigInfoRecord& remote);
+
+// The RigInfo kind of a road simulator's rig node (`rigloop node rig-sim` on a road rig file).
+inline constexpr char kRoadSimKind[] = "road-sim";
+
+// What RigInfo does not carry of the rig file `file`, after RequireSameRig: its rig id must be
+// the node's (the node was found by the campaign's rig id; a file naming another rig would be
+// kept in DIR/rig.yaml and resumed under that id), and when the node announces a config digest,
+// every simulator parameter (RoadRigConfigDigest(file) equal to it). A node that announces none
+// is a controller bridge, which has no simulator parameters: nothing more is compared; a
+// road-sim node without one is of a build before the digest and is refused (update it).
+// @throws std::runtime_error "the rig node of 'ID' (node N) announces ...; refusing to play",
+//         naming the rig ids or both digests.
+void RequireSameRigParameters(const rig_sim::RoadSimulatorConfig& file,
+                              const RigInfoRecord& remote);
 
 }  // namespace rigloop::services

@@ -104,7 +104,7 @@ void WriteReport(const std::string& dir, Log& log) {
 // refusal of the request's input by the corrector is bad input too (exit 2, its line).
 template <class Log>
 int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPlant& rig,
-                const std::string& rig_id, const std::string& settings_yaml,
+                const rig_sim::RoadSimulatorConfig& rig_config, const std::string& rig_id, const std::string& settings_yaml,
                 const std::vector<std::string>& controlled,
                 const std::vector<std::string>& controlled_units,
                 const MultiChannelReference& reference, const std::string& model_json,
@@ -138,9 +138,10 @@ int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPl
   }
   graph.show_steps = true;
   graph.live_steps = IsTerminal(STDERR_FILENO);
-  graph.check_rig = [&rig](const RigInfoRecord& info) {
+  graph.check_rig = [&rig, &rig_config](const RigInfoRecord& info) {
     try {
       RequireSameRig(rig, info);
+      RequireSameRigParameters(rig_config, info);
     } catch (const std::runtime_error& e) {
       throw std::invalid_argument(e.what());
     }
@@ -350,7 +351,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     } else if (resuming && !resume && given) {
       model_json = io::ReadTextFile(model_source, "--resume");
     }
-    return RunAttached(options, rig, rig_config.rig_id, settings_yaml, settings.controlled,
+    return RunAttached(options, rig, rig_config, rig_config.rig_id, settings_yaml, settings.controlled,
                        controlled_units, reference, model_json, dir, front_end, *log);
   }
   front_end.Keep();
@@ -433,6 +434,7 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     try {
       remote = std::make_unique<DdsMultiChannelPlant>(*participant, port, Logger("rig-port"));
       RequireSameRig(rig, remote->info());
+      RequireSameRigParameters(rig_config, remote->info());
     } catch (const std::runtime_error& e) {
       const std::string why = rig_down(e.what());
       directory.WriteFailure(why);

@@ -10,6 +10,7 @@
 #include "rig_sim/msp25_rig.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/bridge/standin_controller.hpp"
+#include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/cli/commands.hpp"
 #include "services/cli/dds_options.hpp"
 #include "services/config/rig_config.hpp"
@@ -76,7 +77,10 @@ int RunRoadRigSim(const RigSimOptions& options) {
   rig_sim::RoadSimulatorRig rig(config);
   dds::Participant participant(options.dds.ToParticipantOptions("rigloop rig-sim " + config.rig_id));
   LogStart(participant, "rig-sim");
-  RigSimNode node(participant, rig, "road-sim", Logger("rig-sim"));
+  // The config it runs (--rig-id and --seed applied), for a corrector to compare its rig file.
+  RigSimNodeOptions node_options;
+  node_options.config_digest = RoadRigConfigDigest(config);
+  RigSimNode node(participant, rig, kRoadSimKind, Logger("rig-sim"), node_options);
   node.Run();
   return 0;
 }

@@ -13,6 +13,14 @@
 #include "services/io/file_bytes.hpp"
 
 namespace rigloop::services {
+
+std::string ConfigNumberText(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
 namespace {
 
 using rig_sim::Msp25Config;
@@ -25,19 +33,12 @@ struct Field {
   Getter get;  // the value as YAML scalar text that parses back to the same value
 };
 
-std::string Text(double value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
-
 Field Double(const char* key, double Msp25Config::*m) {
   return {key,
           [m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             c.*m = GetSetting<double>(n, k, "a number");
           },
-          [m](const Msp25Config& c) { return Text(c.*m); }};
+          [m](const Msp25Config& c) { return ConfigNumberText(c.*m); }};
 }
 
 template <typename S>
@@ -46,7 +47,7 @@ Field Double(const char* key, S Msp25Config::*section, double S::*m) {
           [section, m](Msp25Config& c, const YAML::Node& n, const std::string& k) {
             (c.*section).*m = GetSetting<double>(n, k, "a number");
           },
-          [section, m](const Msp25Config& c) { return Text((c.*section).*m); }};
+          [section, m](const Msp25Config& c) { return ConfigNumberText((c.*section).*m); }};
 }
 
 template <typename S>
@@ -90,7 +91,7 @@ Field Disturbance(const char* key, S Msp25Config::Disturbances::*block, T S::*m)
             } else if constexpr (std::is_same_v<T, int>) {
               return std::to_string(value);
             } else {
-              return Text(value);
+              return ConfigNumberText(value);
             }
           }};
 }
@@ -107,7 +108,7 @@ Field ChannelField(const char* key, Msp25Config::Channel Msp25Config::Transducer
           [channel, which](const Msp25Config& c) {
             const Msp25Config::Channel& ch = c.transducers.*channel;
             if (which == 1) return std::to_string(ch.bits);
-            return Text(which == 0 ? ch.range : ch.noise_std);
+            return ConfigNumberText(which == 0 ? ch.range : ch.noise_std);
           }};
 }
 

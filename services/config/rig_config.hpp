@@ -46,6 +46,10 @@ bool SetRigConfigKey(rig_sim::Msp25Config& config, const std::string& key,
 // Every key the loader accepts, as dotted paths ("valve.damping_ratio"), in file order.
 std::vector<std::string> RigConfigKeys();
 
+// A number as YAML scalar text that parses back to the same double (17 significant digits):
+// the form of RigConfigValues and RoadRigConfigValues.
+std::string ConfigNumberText(double value);
+
 // Every key with its value in `config`, as YAML scalar text that parses back to the same value.
 std::vector<std::pair<std::string, std::string>> RigConfigValues(const rig_sim::Msp25Config& config);
 

@@ -2,11 +2,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/checksum.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/config/yaml_keys.hpp"
 #include "services/io/file_bytes.hpp"
@@ -17,30 +19,33 @@ namespace {
 using rig_sim::RoadSimulatorConfig;
 using rig_sim::VehicleLayout;
 using Setter = std::function<void(RoadSimulatorConfig&, const YAML::Node&, const std::string&)>;
+using Getter = std::function<std::string(const RoadSimulatorConfig&)>;
 
 struct Field {
   std::string key;
   Setter set;
+  Getter get;  // the value as YAML scalar text that parses back to the same value
   bool full_car_only = false;
 };
 
+// `get` is generic (`[](auto& c) -> auto& {...}`): the field of a config to set or to show.
 template <typename Get>
 Field Number(std::string key, Get get, bool full_car_only = false) {
   return {std::move(key),
           [get](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
             get(c) = GetSetting<double>(n, k, "a number");
           },
-          full_car_only};
+          [get](const RoadSimulatorConfig& c) { return ConfigNumberText(get(c)); }, full_car_only};
 }
 
 void AddAxle(std::vector<Field>& fields, const std::string& name,
              RoadSimulatorConfig::Axle RoadSimulatorConfig::*axle) {
   using A = RoadSimulatorConfig::Axle;
   const auto member = [axle](double A::*m) {
-    return [axle, m](RoadSimulatorConfig& c) -> double& { return (c.*axle).*m; };
+    return [axle, m](auto& c) -> auto& { return (c.*axle).*m; };
   };
   const auto damper = [axle](double rig_sim::Msp25Config::Damper::*m) {
-    return [axle, m](RoadSimulatorConfig& c) -> double& { return (c.*axle).damper.*m; };
+    return [axle, m](auto& c) -> auto& { return (c.*axle).damper.*m; };
   };
   fields.push_back(Number(name + ".unsprung_mass_kg", member(&A::unsprung_mass_kg)));
   fields.push_back(Number(name + ".spring_n_m", member(&A::spring_n_m)));
@@ -62,16 +67,16 @@ void AddAxle(std::vector<Field>& fields, const std::string& name,
 
 void AddAccelerometer(std::vector<Field>& fields, const std::string& name,
                       RoadSimulatorConfig::Accelerometer RoadSimulatorConfig::Accelerometers::*a) {
-  fields.push_back(Number(name + ".range", [a](RoadSimulatorConfig& c) -> double& {
-    return (c.accelerometers.*a).range;
-  }));
   fields.push_back(
-      {name + ".bits", [a](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
+      Number(name + ".range", [a](auto& c) -> auto& { return (c.accelerometers.*a).range; }));
+  fields.push_back(
+      {name + ".bits",
+       [a](RoadSimulatorConfig& c, const YAML::Node& n, const std::string& k) {
          (c.accelerometers.*a).bits = GetSetting<int>(n, k, "an integer");
-       }});
-  fields.push_back(Number(name + ".noise_std", [a](RoadSimulatorConfig& c) -> double& {
-    return (c.accelerometers.*a).noise_std;
-  }));
+       },
+       [a](const RoadSimulatorConfig& c) { return std::to_string((c.accelerometers.*a).bits); }});
+  fields.push_back(Number(name + ".noise_std",
+                          [a](auto& c) -> auto& { return (c.accelerometers.*a).noise_std; }));
 }
 
 // The vehicle's keys; the actuators' are the MSP25 loader's (ActuatorKey).
@@ -79,21 +84,22 @@ const std::vector<Field>& VehicleFields() {
   static const std::vector<Field> fields = [] {
     using C = RoadSimulatorConfig;
     std::vector<Field> f;
-    f.push_back({"rig_id", [](C& c, const YAML::Node& n, const std::string& k) {
+    f.push_back({"rig_id",
+                 [](C& c, const YAML::Node& n, const std::string& k) {
                    c.rig_id = GetSetting<std::string>(n, k, "a string");
                    c.actuator.rig_id = c.rig_id;
-                 }});
-    f.push_back(
-        Number("body.sprung_mass_kg", [](C& c) -> double& { return c.body.sprung_mass_kg; }));
+                 },
+                 [](const C& c) { return c.rig_id; }});
+    f.push_back(Number("body.sprung_mass_kg", [](auto& c) -> auto& { return c.body.sprung_mass_kg; }));
     f.push_back(Number("body.pitch_inertia_kg_m2",
-                       [](C& c) -> double& { return c.body.pitch_inertia_kg_m2; }));
+                       [](auto& c) -> auto& { return c.body.pitch_inertia_kg_m2; }));
     f.push_back(Number(
-        "body.roll_inertia_kg_m2", [](C& c) -> double& { return c.body.roll_inertia_kg_m2; },
+        "body.roll_inertia_kg_m2", [](auto& c) -> auto& { return c.body.roll_inertia_kg_m2; },
         true));
     f.push_back(Number("body.cg_to_front_axle_m",
-                       [](C& c) -> double& { return c.body.cg_to_front_axle_m; }));
+                       [](auto& c) -> auto& { return c.body.cg_to_front_axle_m; }));
     f.push_back(
-        Number("body.cg_to_rear_axle_m", [](C& c) -> double& { return c.body.cg_to_rear_axle_m; }));
+        Number("body.cg_to_rear_axle_m", [](auto& c) -> auto& { return c.body.cg_to_rear_axle_m; }));
     AddAxle(f, "front", &C::front);
     AddAxle(f, "rear", &C::rear);
     AddAccelerometer(f, "accelerometers.body", &C::Accelerometers::body);
@@ -183,6 +189,30 @@ rig_sim::RoadSimulatorConfig ParseRoadRigConfig(const YAML::Node& root,
 
 rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path) {
   return ParseRoadRigConfig(io::ReadTextFile(path, "rig config"), path);
+}
+
+std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
+    const rig_sim::RoadSimulatorConfig& config) {
+  const bool full = config.layout == VehicleLayout::kFullCar;
+  std::vector<std::pair<std::string, std::string>> values = {{"model", ToString(config.layout)}};
+  for (const Field& f : VehicleFields()) {
+    if (!f.full_car_only || full) values.emplace_back(f.key, f.get(config));
+  }
+  for (auto& [key, value] : RigConfigValues(config.actuator)) {
+    if (ActuatorKey(key)) values.emplace_back(std::move(key), std::move(value));
+  }
+  return values;
+}
+
+std::string RoadRigConfigDigest(const rig_sim::RoadSimulatorConfig& config) {
+  std::string text;
+  for (const auto& [key, value] : RoadRigConfigValues(config)) {
+    if (key != "rig_id") text += key + ": " + value + "\n";
+  }
+  char digest[32];
+  std::snprintf(digest, sizeof digest, "fnv1a64:%016llx",
+                static_cast<unsigned long long>(core::TextChecksum(text)));
+  return digest;
 }
 
 std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout) {

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -38,6 +39,20 @@ rig_sim::RoadSimulatorConfig LoadRoadRigConfig(const std::string& path);
 
 // Every key the loader accepts for the layout, as dotted paths.
 std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout);
+
+// Every key of RoadRigConfigKeys(config.layout) with its value in `config`, in that order, as
+// YAML scalar text that parses back to the same value (a key left out of a file shows its
+// default, so two files that spell the same rig differently have the same values).
+std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
+    const rig_sim::RoadSimulatorConfig& config);
+
+// "fnv1a64:" and 16 hex digits: core::TextChecksum over the "key: value" lines of
+// RoadRigConfigValues but rig_id (a node is found by its id, and --rig-id replaces a file's).
+// What a road simulator's rig node announces in RigInfo.config_digest, so that a corrector can
+// tell a rig file with another mass, damper, controller gain or seed from the rig it plays on
+// (docs/process_graph.md, "A multi-channel corrector node"). Not a cryptographic hash: it
+// catches a mistaken file, not a forged one.
+std::string RoadRigConfigDigest(const rig_sim::RoadSimulatorConfig& config);
 
 // True when the YAML file's `model:` names a road simulator (two_post_halfcar, four_poster):
 // how the commands choose between the MSP25 and the multi-axis rigs. False for msp25, no model

@@ -281,6 +281,7 @@ msg::RigInfo ToMessage(const RigInfoRecord& record) {
     info.noise_rms(channel.noise_rms);
     message.response_channels().push_back(info);
   }
+  message.config_digest(record.config_digest);
   return message;
 }
 
@@ -297,6 +298,7 @@ RigInfoRecord FromMessage(const msg::RigInfo& message) {
   record.node_id = message.node_id();
   record.announced_ns = message.announced_ns();
   record.serving_campaign_id = message.serving_campaign_id();
+  record.config_digest = message.config_digest();
   std::string error;
   if (!(record.measurement_noise_rms_m >= 0) || !std::isfinite(record.measurement_noise_rms_m)) {
     throw MessageRejected("rig info of " + record.rig_id +

@@ -176,16 +176,26 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     cdr >> text;
     m.serving_campaign_id(text);
   };
-  // Before the channels: the limits, the noise, the claim.
-  msg::RigInfo single;
-  if (ReadOneOfTheLayouts(payload, [&](Cdr& cdr) {
-        limits(single, cdr);
-        double noise = 0.0;
-        cdr >> noise;
-        single.measurement_noise_rms_m(noise);
-        claim(single, cdr);
-      })) {
-    *out = std::move(single);
+  // Before the channels (the limits, the noise, the claim), or before the config digest (the
+  // channels too).
+  msg::RigInfo noised;
+  const auto before_channels = [&](Cdr& cdr) {
+    limits(noised, cdr);
+    double noise = 0.0;
+    cdr >> noise;
+    noised.measurement_noise_rms_m(noise);
+    claim(noised, cdr);
+  };
+  const auto channels = [&](Cdr& cdr) {
+    std::vector<msg::DriveChannelInfo> drives;
+    std::vector<msg::ResponseChannelInfo> responses;
+    cdr >> drives;
+    noised.drive_channels(std::move(drives));
+    cdr >> responses;
+    noised.response_channels(std::move(responses));
+  };
+  if (ReadOneOfTheLayouts(payload, before_channels, channels)) {
+    *out = std::move(noised);
     return true;
   }
   // Before the noise: the limits, the claim.

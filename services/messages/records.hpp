@@ -86,6 +86,9 @@ struct RigInfoRecord {
   // responses. Both empty: a single-channel rig.
   std::vector<rig_sim::DriveChannel> drive_channels;
   std::vector<rig_sim::ResponseChannel> response_channels;
+  // A simulator's RoadRigConfigDigest of the config it runs (services/config/road_rig_config.hpp);
+  // empty: a controller bridge (no simulator parameters) or a node of an older build.
+  std::string config_digest;
   bool multi_channel() const { return !drive_channels.empty(); }
 };
 

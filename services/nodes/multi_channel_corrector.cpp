@@ -120,6 +120,14 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
                                 ": a multi-channel campaign needs output_dir (its directory on "
                                 "the corrector's host)");
   }
+  // The rig file is what the rig node is checked against (below) and what DIR/rig.yaml, the
+  // report and a resume take the rig from: without it nothing says which rig the campaign is for.
+  if (request.rig_yaml.empty()) {
+    throw std::invalid_argument(source +
+                                ": a multi-channel campaign needs rig_yaml (the front end's rig "
+                                "file, checked against the rig node before anything is played; "
+                                "a front end of an older build sends none: update it)");
+  }
   MultiChannelCampaignConfig config = ParseMultiChannelCampaignConfig(request.config_yaml, source);
   const std::string& dir = request.output_dir;
 
@@ -129,12 +137,15 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
   DdsMultiChannelPlant rig(*context.participant, rig_options, context.log);
   // The rig file the directory will keep (DIR/rig.yaml: the report's drive limits, what a resume
   // runs on) must be the rig this corrector plays on, as the front end checked its own: a
-  // request with another rig's file is refused before anything is written or played.
-  if (!request.rig_yaml.empty()) {
-    const rig_sim::RoadSimulatorRig file_rig(
-        ParseRoadRigConfig(request.rig_yaml, source + ": the request's rig_yaml"));
+  // request with another rig's file is refused before anything is written or played: the rate,
+  // channels and limits RigInfo announces, then the rig id and the simulator's parameters.
+  {
+    const rig_sim::RoadSimulatorConfig file =
+        ParseRoadRigConfig(request.rig_yaml, source + ": the request's rig_yaml");
+    const rig_sim::RoadSimulatorRig file_rig(file);
     try {
       RequireSameRig(file_rig, rig.info());
+      RequireSameRigParameters(file, rig.info());
     } catch (const std::runtime_error& e) {
       throw std::invalid_argument(source + ": the request's rig_yaml is not this rig: " +
                                   e.what());
@@ -247,7 +258,7 @@ CampaignStatusRecord ServeMultiChannelCampaign(const CampaignRequestRecord& requ
     io::WriteFileAtomically(dir + "/campaign.yaml", request.config_yaml);
   }
   // The rig file checked above against this rig node (the report's drive limits).
-  if (!request.rig_yaml.empty() && !fs::exists(dir + "/rig.yaml")) {
+  if (!fs::exists(dir + "/rig.yaml")) {
     io::WriteFileAtomically(dir + "/rig.yaml", request.rig_yaml);
   }
   CampaignStatusRecord status = base;

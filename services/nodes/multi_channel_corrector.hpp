@@ -39,8 +39,9 @@ struct MultiChannelServeContext {
 // `base` names the rig and campaign. A stop request ends it with outcome kStopped (summary.json
 // "stopped" when it stopped between two replays; the directory stays resumable).
 // @throws std::invalid_argument before anything is written or played, naming the problem: no
-//         output_dir, a rig_yaml that does not parse as a road simulator's rig file or is not
-//         the rig node's (RequireSameRig: rate, drive channels and limits, response channels),
+//         output_dir, no rig_yaml, a rig_yaml that does not parse as a road simulator's rig
+//         file or is not the rig node's (RequireSameRig: rate, drive channels and limits,
+//         response channels; RequireSameRigParameters: rig id, the config digest),
 //         settings that do not parse or name channels the rig lacks, a reference whose
 //         channels, units or rate are not the controlled channels' on this rig, a given model
 //         for another rig or method; std::runtime_error if the rig node is not there, announces

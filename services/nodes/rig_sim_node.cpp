@@ -86,7 +86,9 @@ RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::Plant& plant, std
 RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::MultiChannelPlant& plant,
                        std::string kind, std::shared_ptr<spdlog::logger> log,
                        RigSimNodeOptions options)
-    : RigSimNode(participant, std::make_unique<MultiChannelPlantRigPort>(plant, std::move(kind)),
+    : RigSimNode(participant,
+                 std::make_unique<MultiChannelPlantRigPort>(plant, std::move(kind),
+                                                            options.config_digest),
                  nullptr, std::move(log), options) {}
 
 RigSimNode::RigSimNode(dds::Participant& participant, RigPort& rig,

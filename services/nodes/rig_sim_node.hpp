@@ -42,6 +42,9 @@ struct RigSimNodeOptions {
   // Rig info is TRANSIENT_LOCAL, so a running node's announcement arrives as soon as discovery
   // has matched the two; on loopback that takes well under a second, even on a loaded host.
   std::chrono::milliseconds exclusive_check{2000};
+  // What a multi-channel rig's RigInfo announces as config_digest (RoadRigConfigDigest of the
+  // simulator's config; empty: none, as a controller bridge announces).
+  std::string config_digest;
 };
 
 // Thrown by the RigSimNode constructor when another node already serves the rig id.

@@ -240,7 +240,11 @@ TEST_F(AttachedCampaign, TheCorrectorsDirectoryHasTheRigFileAndTheReport) {
   request.reference_channels = {"front.displacement", "rear.displacement"};
   request.reference_units = {"m", "m"};
   request.reference = recording.Columns(request.reference_channels);
+  // The file names the rig it is for (the corrector refuses another rig id).
   request.rig_yaml = ReadText(rig_file);
+  const std::string own_id = "rig_id: two-post-sim";
+  ASSERT_NE(request.rig_yaml.find(own_id), std::string::npos);
+  request.rig_yaml.replace(request.rig_yaml.find(own_id), own_id.size(), "rig_id: mc-direct");
   const services::CampaignStatusRecord status = requests.Run(request, seconds(600));
   ASSERT_TRUE(status.finished) << corrector.Stderr();
   EXPECT_NE(status.outcome, services::CampaignOutcome::kFailed) << status.message;

@@ -61,20 +61,30 @@ Eigen::VectorXd BundledReference(double rate_hz) {
       .values;
 }
 
-CampaignResult RunOnMsp25(bool bypass_open, CorrectionMethod method, double tolerance) {
-  rig_sim::Msp25Rig rig(RigConfig(bypass_open));
-  PlantRigPort port(rig, "msp25");
-  LocalIdentifier identifier;
+// The settings of a campaign on the MSP25 (the tests' own, which their expectations read).
+CampaignSettings Msp25Settings(bool bypass_open, CorrectionMethod method, double tolerance) {
   CampaignSettings settings;
   settings.campaign_id = std::string(bypass_open ? "open-" : "closed-") + ToString(method);
   settings.method = method;
   settings.correction.tolerance_percent = tolerance;
   settings.correction.max_iterations = 10;
   if (tolerance == 0) settings.correction.stall_threshold = 0.0;  // run to the floor
+  return settings;
+}
+
+CampaignResult RunOnMsp25(bool bypass_open, const CampaignSettings& settings) {
+  rig_sim::Msp25Rig rig(RigConfig(bypass_open));
+  PlantRigPort port(rig, "msp25");
+  LocalIdentifier identifier;
   CampaignRunner runner(port, identifier, settings);
   const CampaignResult result = runner.Run(BundledReference(rig.sample_rate_hz()));
-  Print(settings.campaign_id + (tolerance == 0 ? "-floor" : ""), result);
+  Print(settings.campaign_id + (settings.correction.tolerance_percent == 0 ? "-floor" : ""),
+        result);
   return result;
+}
+
+CampaignResult RunOnMsp25(bool bypass_open, CorrectionMethod method, double tolerance) {
+  return RunOnMsp25(bypass_open, Msp25Settings(bypass_open, method, tolerance));
 }
 
 class CampaignOnMsp25 : public ::testing::TestWithParam<bool> {};
@@ -105,7 +115,8 @@ TEST_P(CampaignOnMsp25, ParametricReachesTwoTenthsPercentWithinThreeIterations) 
 // Floor and baseline: with tolerance 0 and 10 iterations the parametric method ends within 3x
 // the noise floor; the FRF baseline on the same rig and reference ends higher.
 TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline) {
-  const CampaignResult parametric = RunOnMsp25(GetParam(), CorrectionMethod::kParametric, 0.0);
+  const CampaignSettings settings = Msp25Settings(GetParam(), CorrectionMethod::kParametric, 0.0);
+  const CampaignResult parametric = RunOnMsp25(GetParam(), settings);
   const CampaignResult frf = RunOnMsp25(GetParam(), CorrectionMethod::kFrf, 0.0);
   ASSERT_NE(parametric.outcome, CampaignOutcome::kFailed) << parametric.message;
   ASSERT_NE(frf.outcome, CampaignOutcome::kFailed) << frf.message;
@@ -118,7 +129,7 @@ TEST_P(CampaignOnMsp25, ParametricFloorIsNearTheNoiseFloorAndBelowTheFrfBaseline
   // iterations 9 and 10 not better than the best, within the scatter, then two repeats: 14
   // replays, at_floor); it ran its 10 iterations in 12 before.
   const int repeats = parametric.outcome == CampaignOutcome::kAtFloor
-                          ? correction::CorrectionOptions{}.floor_replays
+                          ? settings.correction.floor_replays
                           : 0;
   EXPECT_LE(parametric.replays, 12 + repeats);
   EXPECT_LE(frf.replays, 12);

@@ -311,10 +311,11 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 
 // The rig file a request carries (rig_yaml: the directory's rig.yaml, the report's limits, what
 // a resume runs on) is checked by the corrector itself against the RigInfo of the rig node it
-// plays on, with the front end's function (RequireSameRig): sent straight to the corrector of a
-// two-post, the four-poster's file, the two-post's with another stroke limit and an MSP25's are
-// refused, each with one line naming what differs, marked input_refused; no directory is made
-// and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
+// plays on, with the front end's functions (RequireSameRig, RequireSameRigParameters): sent
+// straight to the corrector of a two-post, the four-poster's file, the two-post's with another
+// stroke limit, an MSP25's, the two-post's naming another rig id, with another body mass or rear
+// spring (not in RigInfo: the node's config digest), and no file are refused, each with one line
+// naming what differs, marked input_refused; no directory is made and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
 // roads, the short settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport
 // runs it with the two-post's own file. Domain 200.
 TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWrittenOrPlayed) {
@@ -325,10 +326,14 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
   rig_sim::RoadSimulatorRig local(services::LoadRoadRigConfig(SourcePath(kRig)));
   const testing::RoadRecording recording = testing::RecordRoads(local);
 
-  std::string other_stroke = ReadText(SourcePath(kRig));
-  const std::string stroke = "  stroke_m: 0.120 ";
-  ASSERT_NE(other_stroke.find(stroke), std::string::npos);
-  other_stroke.replace(other_stroke.find(stroke), stroke.size(), "  stroke_m: 0.100 ");
+  // The bundled file with one text replaced (the text must be there).
+  const auto with = [](std::string text, const std::string& from, const std::string& to) {
+    EXPECT_NE(text.find(from), std::string::npos) << from;
+    if (text.find(from) != std::string::npos) text.replace(text.find(from), from.size(), to);
+    return text;
+  };
+  const std::string own = with(ReadText(SourcePath(kRig)), "rig_id: two-post-sim", "rig_id: mc-file");
+  const std::string other_stroke = with(own, "  stroke_m: 0.120 ", "  stroke_m: 0.100 ");
   struct ForeignFile {
     std::string yaml;
     std::string expected;  // what the line names
@@ -341,6 +346,16 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
        "announces other drive channels or limits than the rig file (front.drive: stroke 0.12 m; "
        "the file's 0.1 m)"},
       {ReadText(SourcePath("config/rigs/msp25_bypass_closed.yaml")), "the request's rig_yaml: "},
+      // What RigInfo does not carry: the rig id, and a simulator parameter (a heavier body, a
+      // stiffer rear spring) that the node's config digest covers; and no file at all. Each of
+      // these ran its campaign before the corrector compared them.
+      {ReadText(SourcePath(kRig)),
+       "announces another rig id than the rig file ('mc-file'; the file's 'two-post-sim')"},
+      {with(own, "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "),
+       "announces other simulator parameters than the rig file (config digest fnv1a64:"},
+      {with(own, "  spring_n_m: 24000 ", "  spring_n_m: 25000 "),
+       "announces other simulator parameters than the rig file (config digest fnv1a64:"},
+      {"", "a multi-channel campaign needs rig_yaml"},
   };
   rigloop::testing::CorrectorRequests requests(Profile(), 200);
   requests.WaitForCorrector();
@@ -374,6 +389,43 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
   fs::remove_all(root);
 }
 
+// The front end compares what RigInfo does not carry too (RequireSameRigParameters), before
+// the request goes out: a rig node that runs the two-post with a heavier body under the
+// campaign's rig id (its channels, rate and limits the file's) is refused, exit 2, one line
+// naming both config digests, no directory left and no drive played. Without the digest this
+// campaign ran on the heavier rig and DIR/rig.yaml stated the nominal one. Domain 221.
+TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorParameters) {
+  const std::string root = rigloop::testing::TempDir("mc_front_end_params");
+  rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
+  WriteText(root + "/settings.yaml", kSettings);
+  std::string heavier = ReadText(SourcePath(kRig));
+  const std::string mass = "  sprung_mass_kg: 700 ";
+  ASSERT_NE(heavier.find(mass), std::string::npos);
+  heavier.replace(heavier.find(mass), mass.size(), "  sprung_mass_kg: 760 ");
+  WriteText(root + "/heavier.yaml", heavier);
+  ChildProcess rig(Node({"rig-sim", "--rig", root + "/heavier.yaml", "--rig-id", "mc-params"}, 221),
+                   "mc_params_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-params"}, 221), "mc_params_node");
+  const std::string dir = root + "/campaign";
+  const auto r = RunProcess(
+      Attached(Campaign("mc-params", dir,
+                        {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
+               221),
+      std::chrono::seconds(180));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("rigloop: error: the rig node of 'mc-params' (node "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("announces other simulator parameters than the rig file (config digest "
+                       "fnv1a64:"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir)) << dir;
+  EXPECT_TRUE(corrector.Running()) << corrector.Stderr();
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
+  fs::remove_all(root);
+}
 
 // Bad input found only once something was played (an H1 segment longer than the 2 s
 // identification run: FRF matrix after the identification run) is the campaign's failure, not a
