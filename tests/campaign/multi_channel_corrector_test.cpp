@@ -72,6 +72,22 @@ std::vector<std::string> Attached(std::vector<std::string> argv, int domain) {
   return argv;
 }
 
+// An attached campaign of `rig_id` into `dir` with root/reference.csv and root/settings.yaml.
+std::vector<std::string> AttachedFromFiles(const std::string& rig_id, const std::string& dir,
+                                           const std::string& root, int domain) {
+  return Attached(Campaign(rig_id, dir,
+                           {"--reference", root + "/reference.csv", "--config",
+                            root + "/settings.yaml"}),
+                  domain);
+}
+
+// `text` with its first `from` replaced by `to` (the test fails if `from` is not there).
+std::string Replaced(std::string text, const std::string& from, const std::string& to) {
+  EXPECT_NE(text.find(from), std::string::npos) << from;
+  if (text.find(from) != std::string::npos) text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
 std::vector<std::string> Node(const std::vector<std::string>& args, int domain) {
   std::vector<std::string> argv = {RigloopExecutable(), "node"};
   argv.insert(argv.end(), args.begin(), args.end());
@@ -326,14 +342,9 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
   rig_sim::RoadSimulatorRig local(services::LoadRoadRigConfig(SourcePath(kRig)));
   const testing::RoadRecording recording = testing::RecordRoads(local);
 
-  // The bundled file with one text replaced (the text must be there).
-  const auto with = [](std::string text, const std::string& from, const std::string& to) {
-    EXPECT_NE(text.find(from), std::string::npos) << from;
-    if (text.find(from) != std::string::npos) text.replace(text.find(from), from.size(), to);
-    return text;
-  };
-  const std::string own = with(ReadText(SourcePath(kRig)), "rig_id: two-post-sim", "rig_id: mc-file");
-  const std::string other_stroke = with(own, "  stroke_m: 0.120 ", "  stroke_m: 0.100 ");
+  const std::string own =
+      Replaced(ReadText(SourcePath(kRig)), "rig_id: two-post-sim", "rig_id: mc-file");
+  const std::string other_stroke = Replaced(own, "  stroke_m: 0.120 ", "  stroke_m: 0.100 ");
   struct ForeignFile {
     std::string yaml;
     std::string expected;  // what the line names
@@ -351,9 +362,9 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
       // these ran its campaign before the corrector compared them.
       {ReadText(SourcePath(kRig)),
        "announces another rig id than the rig file ('mc-file'; the file's 'two-post-sim')"},
-      {with(own, "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "),
+      {Replaced(own, "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "),
        "announces other simulator parameters than the rig file (config digest fnv1a64:"},
-      {with(own, "  spring_n_m: 24000 ", "  spring_n_m: 25000 "),
+      {Replaced(own, "  spring_n_m: 24000 ", "  spring_n_m: 25000 "),
        "announces other simulator parameters than the rig file (config digest fnv1a64:"},
       {"", "a multi-channel campaign needs rig_yaml"},
   };
@@ -398,20 +409,14 @@ TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorP
   const std::string root = rigloop::testing::TempDir("mc_front_end_params");
   rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml", kSettings);
-  std::string heavier = ReadText(SourcePath(kRig));
-  const std::string mass = "  sprung_mass_kg: 700 ";
-  ASSERT_NE(heavier.find(mass), std::string::npos);
-  heavier.replace(heavier.find(mass), mass.size(), "  sprung_mass_kg: 760 ");
-  WriteText(root + "/heavier.yaml", heavier);
+  WriteText(root + "/heavier.yaml",
+            Replaced(ReadText(SourcePath(kRig)), "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "));
   ChildProcess rig(Node({"rig-sim", "--rig", root + "/heavier.yaml", "--rig-id", "mc-params"}, 221),
                    "mc_params_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-params"}, 221), "mc_params_node");
   const std::string dir = root + "/campaign";
-  const auto r = RunProcess(
-      Attached(Campaign("mc-params", dir,
-                        {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
-               221),
-      std::chrono::seconds(180));
+  const auto r =
+      RunProcess(AttachedFromFiles("mc-params", dir, root, 221), std::chrono::seconds(180));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("rigloop: error: the rig node of 'mc-params' (node "), std::string::npos)
       << r.err;
@@ -444,11 +449,7 @@ TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefus
                    "mc_late_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-late"}, 220), "mc_late_node");
   const std::string dir = root + "/late";
-  const auto r = RunProcess(
-      Attached(Campaign("mc-late", dir,
-                        {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
-               220),
-      std::chrono::seconds(300));
+  const auto r = RunProcess(AttachedFromFiles("mc-late", dir, root, 220), std::chrono::seconds(300));
   EXPECT_EQ(r.exit_code, 2) << r.err << corrector.Stderr();
   EXPECT_NE(r.err.find("frf.segment_length 65536 samples is longer than the identification run's"),
             std::string::npos)
