@@ -79,9 +79,9 @@ int main(int argc, char** argv) {
   for (const std::string& name : rigs) {
     try {
       configs.push_back(rigloop::services::LoadRigConfig(
-          name.ends_with(".yaml") ? name
-                                  : std::string(RIGLOOP_SOURCE_DIR) + "/config/rigs/" + name +
-                                        ".yaml"));
+          name.ends_with(".yaml")
+              ? name
+              : std::string(RIGLOOP_SOURCE_DIR) + "/config/rigs/" + name + ".yaml"));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "rig_sim_accuracy: %s\n", e.what());
       return 2;

@@ -104,8 +104,8 @@ void WriteReport(const std::string& dir, Log& log) {
 // refusal of the request's input by the corrector is bad input too (exit 2, its line).
 template <class Log>
 int RunAttached(const CampaignCliOptions& options, const rig_sim::MultiChannelPlant& rig,
-                const rig_sim::RoadSimulatorConfig& rig_config, const std::string& rig_id, const std::string& settings_yaml,
-                const std::vector<std::string>& controlled,
+                const rig_sim::RoadSimulatorConfig& rig_config, const std::string& rig_id,
+                const std::string& settings_yaml, const std::vector<std::string>& controlled,
                 const std::vector<std::string>& controlled_units,
                 const MultiChannelReference& reference, const std::string& model_json,
                 const std::string& dir, FrontEndDirectory& front_end, Log& log) {
@@ -351,8 +351,9 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     } else if (resuming && !resume && given) {
       model_json = io::ReadTextFile(model_source, "--resume");
     }
-    return RunAttached(options, rig, rig_config, rig_config.rig_id, settings_yaml, settings.controlled,
-                       controlled_units, reference, model_json, dir, front_end, *log);
+    return RunAttached(options, rig, rig_config, rig_config.rig_id, settings_yaml,
+                       settings.controlled, controlled_units, reference, model_json, dir, front_end,
+                       *log);
   }
   front_end.Keep();
   MultiChannelSummaryContext context = MakeSummaryContext(

@@ -90,7 +90,8 @@ const std::vector<Field>& VehicleFields() {
                    c.actuator.rig_id = c.rig_id;
                  },
                  [](const C& c) { return c.rig_id; }});
-    f.push_back(Number("body.sprung_mass_kg", [](auto& c) -> auto& { return c.body.sprung_mass_kg; }));
+    f.push_back(
+        Number("body.sprung_mass_kg", [](auto& c) -> auto& { return c.body.sprung_mass_kg; }));
     f.push_back(Number("body.pitch_inertia_kg_m2",
                        [](auto& c) -> auto& { return c.body.pitch_inertia_kg_m2; }));
     f.push_back(Number(
@@ -98,8 +99,8 @@ const std::vector<Field>& VehicleFields() {
         true));
     f.push_back(Number("body.cg_to_front_axle_m",
                        [](auto& c) -> auto& { return c.body.cg_to_front_axle_m; }));
-    f.push_back(
-        Number("body.cg_to_rear_axle_m", [](auto& c) -> auto& { return c.body.cg_to_rear_axle_m; }));
+    f.push_back(Number("body.cg_to_rear_axle_m",
+                       [](auto& c) -> auto& { return c.body.cg_to_rear_axle_m; }));
     AddAxle(f, "front", &C::front);
     AddAxle(f, "rear", &C::rear);
     AddAccelerometer(f, "accelerometers.body", &C::Accelerometers::body);

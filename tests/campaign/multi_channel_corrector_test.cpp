@@ -303,6 +303,8 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   request.reference_channels = {"front.displacement", "rear.displacement"};
   request.reference_units = {"m", "m"};
   request.reference = Eigen::MatrixXd::Zero(8192, 2);
+  request.rig_yaml = Replaced(ReadText(SourcePath("config/rigs/four_poster.yaml")),
+                              "rig_id: four-poster-sim", "rig_id: mc-four");
   services::CampaignStatusRecord status = corrector_requests.Run(request);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("front.displacement"), std::string::npos) << status.message;
@@ -331,9 +333,10 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 // straight to the corrector of a two-post, the four-poster's file, the two-post's with another
 // stroke limit, an MSP25's, the two-post's naming another rig id, with another body mass or rear
 // spring (not in RigInfo: the node's config digest), and no file are refused, each with one line
-// naming what differs, marked input_refused; no directory is made and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
-// roads, the short settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport
-// runs it with the two-post's own file. Domain 200.
+// naming what differs, marked input_refused; no directory is made and the rig node plays
+// nothing. The request is otherwise one the corrector runs (the recorded roads, the short
+// settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport runs it with the
+// two-post's own file (its rig id the node's). Domain 200.
 TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWrittenOrPlayed) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_rig_file");
   ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-file"}, 200),
@@ -410,7 +413,8 @@ TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorP
   rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
   WriteText(root + "/settings.yaml", kSettings);
   WriteText(root + "/heavier.yaml",
-            Replaced(ReadText(SourcePath(kRig)), "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "));
+            Replaced(ReadText(SourcePath(kRig)), "  sprung_mass_kg: 700 ",
+                     "  sprung_mass_kg: 760 "));
   ChildProcess rig(Node({"rig-sim", "--rig", root + "/heavier.yaml", "--rig-id", "mc-params"}, 221),
                    "mc_params_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-params"}, 221), "mc_params_node");
@@ -449,7 +453,8 @@ TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefus
                    "mc_late_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-late"}, 220), "mc_late_node");
   const std::string dir = root + "/late";
-  const auto r = RunProcess(AttachedFromFiles("mc-late", dir, root, 220), std::chrono::seconds(300));
+  const auto r =
+      RunProcess(AttachedFromFiles("mc-late", dir, root, 220), std::chrono::seconds(300));
   EXPECT_EQ(r.exit_code, 2) << r.err << corrector.Stderr();
   EXPECT_NE(r.err.find("frf.segment_length 65536 samples is longer than the identification run's"),
             std::string::npos)
