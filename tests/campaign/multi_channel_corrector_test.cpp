@@ -72,6 +72,22 @@ std::vector<std::string> Attached(std::vector<std::string> argv, int domain) {
   return argv;
 }
 
+// An attached campaign of `rig_id` into `dir` with root/reference.csv and root/settings.yaml.
+std::vector<std::string> AttachedFromFiles(const std::string& rig_id, const std::string& dir,
+                                           const std::string& root, int domain) {
+  return Attached(Campaign(rig_id, dir,
+                           {"--reference", root + "/reference.csv", "--config",
+                            root + "/settings.yaml"}),
+                  domain);
+}
+
+// `text` with its first `from` replaced by `to` (the test fails if `from` is not there).
+std::string Replaced(std::string text, const std::string& from, const std::string& to) {
+  EXPECT_NE(text.find(from), std::string::npos) << from;
+  if (text.find(from) != std::string::npos) text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
 std::vector<std::string> Node(const std::vector<std::string>& args, int domain) {
   std::vector<std::string> argv = {RigloopExecutable(), "node"};
   argv.insert(argv.end(), args.begin(), args.end());
@@ -287,6 +303,8 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
   request.reference_channels = {"front.displacement", "rear.displacement"};
   request.reference_units = {"m", "m"};
   request.reference = Eigen::MatrixXd::Zero(8192, 2);
+  request.rig_yaml = Replaced(ReadText(SourcePath("config/rigs/four_poster.yaml")),
+                              "rig_id: four-poster-sim", "rig_id: mc-four");
   services::CampaignStatusRecord status = corrector_requests.Run(request);
   EXPECT_EQ(status.outcome, services::CampaignOutcome::kFailed);
   EXPECT_NE(status.message.find("front.displacement"), std::string::npos) << status.message;
@@ -311,12 +329,14 @@ TEST_F(MultiChannelCorrector, BadInputIsRefusedBeforeAnythingIsPlayed) {
 
 // The rig file a request carries (rig_yaml: the directory's rig.yaml, the report's limits, what
 // a resume runs on) is checked by the corrector itself against the RigInfo of the rig node it
-// plays on, with the front end's function (RequireSameRig): sent straight to the corrector of a
-// two-post, the four-poster's file, the two-post's with another stroke limit and an MSP25's are
-// refused, each with one line naming what differs, marked input_refused; no directory is made
-// and the rig node plays nothing. The request is otherwise one the corrector runs (the recorded
-// roads, the short settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport
-// runs it with the two-post's own file. Domain 200.
+// plays on, with the front end's functions (RequireSameRig, RequireSameRigParameters): sent
+// straight to the corrector of a two-post, the four-poster's file, the two-post's with another
+// stroke limit, an MSP25's, the two-post's naming another rig id, with another body mass or rear
+// spring (not in RigInfo: the node's config digest), and no file are refused, each with one line
+// naming what differs, marked input_refused; no directory is made and the rig node plays
+// nothing. The request is otherwise one the corrector runs (the recorded roads, the short
+// settings): AttachedCampaign.TheCorrectorsDirectoryHasTheRigFileAndTheReport runs it with the
+// two-post's own file (its rig id the node's). Domain 200.
 TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWrittenOrPlayed) {
   const std::string root = rigloop::testing::TempDir("mc_corrector_rig_file");
   ChildProcess rig(Node({"rig-sim", "--rig", SourcePath(kRig), "--rig-id", "mc-file"}, 200),
@@ -325,10 +345,9 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
   rig_sim::RoadSimulatorRig local(services::LoadRoadRigConfig(SourcePath(kRig)));
   const testing::RoadRecording recording = testing::RecordRoads(local);
 
-  std::string other_stroke = ReadText(SourcePath(kRig));
-  const std::string stroke = "  stroke_m: 0.120 ";
-  ASSERT_NE(other_stroke.find(stroke), std::string::npos);
-  other_stroke.replace(other_stroke.find(stroke), stroke.size(), "  stroke_m: 0.100 ");
+  const std::string own =
+      Replaced(ReadText(SourcePath(kRig)), "rig_id: two-post-sim", "rig_id: mc-file");
+  const std::string other_stroke = Replaced(own, "  stroke_m: 0.120 ", "  stroke_m: 0.100 ");
   struct ForeignFile {
     std::string yaml;
     std::string expected;  // what the line names
@@ -341,6 +360,16 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
        "announces other drive channels or limits than the rig file (front.drive: stroke 0.12 m; "
        "the file's 0.1 m)"},
       {ReadText(SourcePath("config/rigs/msp25_bypass_closed.yaml")), "the request's rig_yaml: "},
+      // What RigInfo does not carry: the rig id, and a simulator parameter (a heavier body, a
+      // stiffer rear spring) that the node's config digest covers; and no file at all. Each of
+      // these ran its campaign before the corrector compared them.
+      {ReadText(SourcePath(kRig)),
+       "announces another rig id than the rig file ('mc-file'; the file's 'two-post-sim')"},
+      {Replaced(own, "  sprung_mass_kg: 700 ", "  sprung_mass_kg: 760 "),
+       "announces other simulator parameters than the rig file (config digest fnv1a64:"},
+      {Replaced(own, "  spring_n_m: 24000 ", "  spring_n_m: 25000 "),
+       "announces other simulator parameters than the rig file (config digest fnv1a64:"},
+      {"", "a multi-channel campaign needs rig_yaml"},
   };
   rigloop::testing::CorrectorRequests requests(Profile(), 200);
   requests.WaitForCorrector();
@@ -374,6 +403,38 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
   fs::remove_all(root);
 }
 
+// The front end compares what RigInfo does not carry too (RequireSameRigParameters), before
+// the request goes out: a rig node that runs the two-post with a heavier body under the
+// campaign's rig id (its channels, rate and limits the file's) is refused, exit 2, one line
+// naming both config digests, no directory left and no drive played. Without the digest this
+// campaign ran on the heavier rig and DIR/rig.yaml stated the nominal one. Domain 221.
+TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorParameters) {
+  const std::string root = rigloop::testing::TempDir("mc_front_end_params");
+  rigloop::testing::WriteTwoPostReference(root + "/reference.csv");
+  WriteText(root + "/settings.yaml", kSettings);
+  WriteText(root + "/heavier.yaml",
+            Replaced(ReadText(SourcePath(kRig)), "  sprung_mass_kg: 700 ",
+                     "  sprung_mass_kg: 760 "));
+  ChildProcess rig(Node({"rig-sim", "--rig", root + "/heavier.yaml", "--rig-id", "mc-params"}, 221),
+                   "mc_params_rig");
+  ChildProcess corrector(Node({"corrector", "--rig-id", "mc-params"}, 221), "mc_params_node");
+  const std::string dir = root + "/campaign";
+  const auto r =
+      RunProcess(AttachedFromFiles("mc-params", dir, root, 221), std::chrono::seconds(180));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("rigloop: error: the rig node of 'mc-params' (node "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("announces other simulator parameters than the rig file (config digest "
+                       "fnv1a64:"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir)) << dir;
+  EXPECT_TRUE(corrector.Running()) << corrector.Stderr();
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.Wait(std::chrono::seconds(60)), 0);
+  EXPECT_NE(rig.Stderr().find("stopped after 0 drive(s)"), std::string::npos) << rig.Stderr();
+  fs::remove_all(root);
+}
 
 // Bad input found only once something was played (an H1 segment longer than the 2 s
 // identification run: FRF matrix after the identification run) is the campaign's failure, not a
@@ -392,11 +453,8 @@ TEST(MultiChannelCorrectorFailure, ASegmentLongerThanTheIdentificationRunIsRefus
                    "mc_late_rig");
   ChildProcess corrector(Node({"corrector", "--rig-id", "mc-late"}, 220), "mc_late_node");
   const std::string dir = root + "/late";
-  const auto r = RunProcess(
-      Attached(Campaign("mc-late", dir,
-                        {"--reference", root + "/reference.csv", "--config", root + "/settings.yaml"}),
-               220),
-      std::chrono::seconds(300));
+  const auto r =
+      RunProcess(AttachedFromFiles("mc-late", dir, root, 220), std::chrono::seconds(300));
   EXPECT_EQ(r.exit_code, 2) << r.err << corrector.Stderr();
   EXPECT_NE(r.err.find("frf.segment_length 65536 samples is longer than the identification run's"),
             std::string::npos)
