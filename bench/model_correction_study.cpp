@@ -33,14 +33,12 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <random>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "core/levenberg_marquardt.hpp"
 #include "correction/drive_safety.hpp"
 #include "correction/error_metrics.hpp"
 #include "correction/multi_channel_excitation.hpp"
@@ -49,10 +47,12 @@
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_model_file.hpp"
+#include "services/campaign/vehicle_model.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "tests/support/road_recording.hpp"
 #include "tests/support/test_paths.hpp"
+#include "tests/support/vehicle_perturbation.hpp"
 
 namespace rigloop::services {
 namespace {
@@ -66,61 +66,6 @@ Eigen::MatrixXd Select(const rig_sim::MultiChannelPlant& plant, const Eigen::Mat
   for (const rig_sim::ResponseChannel& c : plant.response_channels()) all.names.push_back(c.name);
   all.samples = samples;
   return all.Columns(names);
-}
-
-// The model M: the rig's config without transducer noise and quantisation, its parameters
-// optionally wrong.
-rig_sim::RoadSimulatorConfig NoiseFree(rig_sim::RoadSimulatorConfig c) {
-  auto& t = c.actuator.transducers;
-  t.displacement.noise_std = 0.0;
-  t.displacement.bits = 32;
-  t.force.noise_std = 0.0;
-  t.force.bits = 32;
-  for (auto* a : {&c.accelerometers.body, &c.accelerometers.wheel}) {
-    a->noise_std = 0.0;
-    a->bits = 32;
-  }
-  return c;
-}
-
-// Every vehicle and actuator parameter (not the controller, the geometry of the actuator's
-// bore and stroke, the transducers or the limits: a lab knows those) times its own factor,
-// uniform in [1 - p, 1 + p], drawn in a fixed order from `seed`. The friction's static force
-// keeps its ratio to the Coulomb force (one factor), as Validate requires F_S >= F_C.
-void PerturbRandomly(rig_sim::RoadSimulatorConfig& c, double p, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(1.0 - p, 1.0 + p);
-  const auto f = [&](double& x) { x *= u(rng); };
-  f(c.body.sprung_mass_kg);
-  f(c.body.pitch_inertia_kg_m2);
-  f(c.body.roll_inertia_kg_m2);
-  for (auto* a : {&c.front, &c.rear}) {
-    f(a->unsprung_mass_kg);
-    f(a->spring_n_m);
-    f(a->tyre_stiffness_n_m);
-    f(a->tyre_damping_n_s_m);
-    f(a->anti_roll_bar_n_m);
-    f(a->damper.rebound_low_n_s_m);
-    f(a->damper.rebound_high_n_s_m);
-    f(a->damper.rebound_knee_m_s);
-    f(a->damper.compression_low_n_s_m);
-    f(a->damper.compression_high_n_s_m);
-    f(a->damper.compression_knee_m_s);
-    f(a->damper.blend_velocity_m_s);
-  }
-  auto& a = c.actuator;
-  f(a.actuator.moving_mass_kg);
-  f(a.actuator.dead_volume_m3);
-  f(a.oil.bulk_modulus_pa);
-  f(a.valve.rated_flow_m3_s);
-  f(a.valve.natural_frequency_hz);
-  f(a.valve.damping_ratio);
-  f(a.valve.underlap);
-  f(a.leakage.cross_piston_m3_s_pa);
-  const double friction = u(rng);
-  a.friction.coulomb_n *= friction;
-  a.friction.static_n *= friction;
-  f(a.friction.viscous_n_s_m);
 }
 
 void PerturbSystematically(rig_sim::RoadSimulatorConfig& c, const std::string& name) {
@@ -166,196 +111,26 @@ void PerturbSystematically(rig_sim::RoadSimulatorConfig& c, const std::string& n
   }
 }
 
-// The parameters the identification fits (the vehicle's and the actuators' most likely to be
-// wrong and seen by the body accelerations), as factors on the starting model, by their YAML keys.
-std::vector<std::pair<std::string, double*>> FittedParameters(rig_sim::RoadSimulatorConfig& c) {
-  std::vector<std::pair<std::string, double*>> p = {
-      {"body.sprung_mass_kg", &c.body.sprung_mass_kg},
-      {"body.pitch_inertia_kg_m2", &c.body.pitch_inertia_kg_m2}};
-  for (auto [name, a] : {std::pair{"front", &c.front}, std::pair{"rear", &c.rear}}) {
-    const std::string k = name;
-    p.push_back({k + ".unsprung_mass_kg", &a->unsprung_mass_kg});
-    p.push_back({k + ".spring_n_m", &a->spring_n_m});
-    p.push_back({k + ".tyre_stiffness_n_m", &a->tyre_stiffness_n_m});
-    p.push_back({k + ".damper.rebound_low_n_s_m", &a->damper.rebound_low_n_s_m});
-    p.push_back({k + ".damper.rebound_high_n_s_m", &a->damper.rebound_high_n_s_m});
-    p.push_back({k + ".damper.compression_low_n_s_m", &a->damper.compression_low_n_s_m});
-    p.push_back({k + ".damper.compression_high_n_s_m", &a->damper.compression_high_n_s_m});
-  }
-  if (c.layout == rig_sim::VehicleLayout::kFullCar) {
-    p.push_back({"body.roll_inertia_kg_m2", &c.body.roll_inertia_kg_m2});
-  }
-  p.push_back({"actuator.valve.rated_flow_m3_s", &c.actuator.valve.rated_flow_m3_s});
-  p.push_back({"actuator.oil.bulk_modulus_pa", &c.actuator.oil.bulk_modulus_pa});
-  p.push_back({"actuator.actuator.moving_mass_kg", &c.actuator.actuator.moving_mass_kg});
-  return p;
-}
-
-// Output error of the model on the identification run: r = (y_measured - M_x(u)) / rms(y) per
-// response channel (every channel the rig records), x the log factors on FittedParameters of the
-// starting model; F = r' r / N. Jacobian by forward differences of 1 % in x.
-class IdentificationProblem final : public core::LevenbergMarquardtProblem {
- public:
-  IdentificationProblem(rig_sim::RoadSimulatorConfig start, Eigen::MatrixXd drive,
-                        Eigen::MatrixXd measured, double fs)
-      : start_(std::move(start)),
-        drive_(std::move(drive)),
-        measured_(std::move(measured)),
-        fs_(fs) {
-    scale_ = (measured_.colwise().squaredNorm() / static_cast<double>(measured_.rows()))
-                 .cwiseSqrt()
-                 .cwiseInverse();
-  }
-  Eigen::Index size() { return static_cast<Eigen::Index>(FittedParameters(start_).size()); }
-  rig_sim::RoadSimulatorConfig ConfigAt(const Eigen::VectorXd& x) const {
-    rig_sim::RoadSimulatorConfig c = start_;
-    const auto p = FittedParameters(c);
-    for (std::size_t j = 0; j < p.size(); ++j)
-      *p[j].second *= std::exp(x[static_cast<Eigen::Index>(j)]);
-    return c;
-  }
-  bool Evaluate(const Eigen::VectorXd& x, double* cost) override {
-    if (!Residual(x, &last_)) return false;
-    ++simulations_;
-    *cost = last_.squaredNorm() / static_cast<double>(last_.size());
-    return true;
-  }
-  void Accept(const Eigen::VectorXd&) override { current_ = last_; }
-  void Linearize(const Eigen::VectorXd& x, core::GaussNewtonModel* model) override {
-    const double h = 0.01;
-    Eigen::MatrixXd j(current_.size(), x.size());
-    for (Eigen::Index k = 0; k < x.size(); ++k) {
-      Eigen::VectorXd xk = x;
-      xk[k] += h;
-      Eigen::VectorXd rk;
-      if (!Residual(xk, &rk)) {
-        xk[k] -= 2 * h;
-        if (!Residual(xk, &rk)) throw std::runtime_error("identification: no Jacobian column");
-        j.col(k) = (current_ - rk) / h;
-      } else {
-        j.col(k) = (rk - current_) / h;
-      }
-      ++simulations_;
-    }
-    const double n = static_cast<double>(current_.size());
-    model->jtj = j.transpose() * j;
-    model->jtr = j.transpose() * current_;
-    model->scale = 1.0 / n;
-  }
-  int simulations() const { return simulations_; }
-
- private:
-  bool Residual(const Eigen::VectorXd& x, Eigen::VectorXd* r) const {
-    rig_sim::RoadSimulatorConfig c = ConfigAt(x);
-    std::string error;
-    if (!c.Validate(&error)) return false;
-    rig_sim::RoadSimulatorRig model(c);
-    Eigen::MatrixXd y;
-    try {
-      y = model.Play(drive_, fs_, {0}).samples;
-    } catch (const std::exception&) {
-      return false;
-    }
-    const Eigen::MatrixXd e = (measured_ - y) * scale_.asDiagonal();
-    *r = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
-    return r->allFinite();
-  }
-
-  rig_sim::RoadSimulatorConfig start_;
-  Eigen::MatrixXd drive_, measured_;
-  double fs_;
-  Eigen::VectorXd scale_;
-  Eigen::VectorXd last_, current_;
-  int simulations_ = 0;
-};
-
-// Fits FittedParameters of `start` to the identification run (drive, every channel measured).
+// Fits the vehicle model's parameters (FitVehicleModel) from `start` to the identification run
+// (drive, every channel measured) and prints each fitted parameter against the truth.
 rig_sim::RoadSimulatorConfig Identify(const rig_sim::RoadSimulatorConfig& start,
                                       const rig_sim::RoadSimulatorConfig& truth,
                                       const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
                                       double fs, int max_iterations) {
-  IdentificationProblem problem(start, drive, measured, fs);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(problem.size());
-  core::LevenbergMarquardtOptions o;
-  o.max_iterations = max_iterations;
-  o.iteration_unit = core::IterationUnit::kLinearization;
-  o.initial_damping = 1e-2;
-  o.function_tolerance = 1e-4;
-  const core::LevenbergMarquardtSummary s = core::MinimizeLevenbergMarquardt(o, problem, &x);
-  std::cout << "identification: " << s.BriefReport() << ", " << problem.simulations()
+  VehicleModelOptions options;
+  options.fit_linearisations = max_iterations;
+  const VehicleModelFit fit = FitVehicleModel(start, drive, measured, fs, options);
+  std::cout << "identification: " << fit.report << ", " << fit.simulations
             << " simulations of the identification run\n";
-  rig_sim::RoadSimulatorConfig fitted = problem.ConfigAt(x);
-  rig_sim::RoadSimulatorConfig s0 = start, t0 = truth;
-  const auto ps = FittedParameters(s0), pt = FittedParameters(t0), pf = FittedParameters(fitted);
-  for (std::size_t j = 0; j < ps.size(); ++j) {
-    std::cout << "  " << ps[j].first << ": start/truth " << *ps[j].second / *pt[j].second
-              << ", fitted/truth " << *pf[j].second / *pt[j].second << "\n";
+  const rig_sim::RoadSimulatorConfig fitted = WithLogFactors(start, fit.log_factors);
+  const std::vector<double> s = FittedVehicleValues(start), t = FittedVehicleValues(truth),
+                            f = FittedVehicleValues(fitted);
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    std::cout << "  " << fit.parameters[j] << ": start/truth " << s[j] / t[j] << ", fitted/truth "
+              << f[j] / t[j] << "\n";
   }
   return fitted;
 }
-
-// Every column of a drive through MakeSafeDrive, as every played drive; empty when a column is
-// refused (*why says which).
-Eigen::MatrixXd SafeDrive(const Eigen::MatrixXd& drive, double fs,
-                          const std::vector<correction::DriveChannelLimits>& limits,
-                          const correction::DriveSafetyOptions& safety, std::string* why) {
-  Eigen::MatrixXd out = drive;
-  for (std::size_t c = 0; c < limits.size(); ++c) {
-    const auto col = static_cast<Eigen::Index>(c);
-    const correction::SafeDrive safe =
-        correction::MakeSafeDrive(drive.col(col), fs, limits[c].limits, safety);
-    if (safe.refused) {
-      *why = limits[c].name + ": " + safe.message;
-      return {};
-    }
-    if (safe.clipped) *why += limits[c].name + " clipped; ";
-    out.col(col) = safe.drive_m;
-  }
-  return out;
-}
-
-// The plant "δ -> M(S(base + δ)) - M(S(base))", every response channel, S the safety pass every
-// played drive takes: the change a drive change makes on the model along the base trajectory,
-// for the drive as it would be played. A drive S refuses is refused here too (the inner
-// campaign then ends refused with its best δ kept).
-class ChangeOnModel final : public rig_sim::MultiChannelPlant {
- public:
-  ChangeOnModel(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base,
-                std::vector<correction::DriveChannelLimits> limits,
-                correction::DriveSafetyOptions safety)
-      : model_(model), base_(std::move(base)), limits_(std::move(limits)), safety_(safety) {
-    base_response_ = model_.Play(Safe(base_), model_.sample_rate_hz(), {0}).samples;
-  }
-  const std::string& rig_id() const override { return model_.rig_id(); }
-  double sample_rate_hz() const override { return model_.sample_rate_hz(); }
-  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
-    return model_.drive_channels();
-  }
-  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
-    return model_.response_channels();
-  }
-  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
-                                     const rig_sim::PlayOptions& options) override {
-    if (drives.rows() != base_.rows() || drives.cols() != base_.cols())
-      throw std::invalid_argument("drive refused: not the base drive's shape");
-    rig_sim::MultiChannelResponse r = model_.Play(Safe(base_ + drives), sample_rate_hz, options);
-    r.samples -= base_response_;
-    return r;
-  }
-  Eigen::MatrixXd Safe(const Eigen::MatrixXd& drive) const {
-    std::string why;
-    Eigen::MatrixXd safe = SafeDrive(drive, model_.sample_rate_hz(), limits_, safety_, &why);
-    if (safe.size() == 0) throw std::invalid_argument("drive refused: " + why);
-    return safe;
-  }
-
- private:
-  rig_sim::RoadSimulatorRig& model_;
-  Eigen::MatrixXd base_;
-  std::vector<correction::DriveChannelLimits> limits_;
-  correction::DriveSafetyOptions safety_;
-  Eigen::MatrixXd base_response_;
-};
 
 // Stops the identifying campaign once its model is chosen (before iteration 0 is played).
 class StopAtModel final : public MultiChannelCampaignObserver {
@@ -427,8 +202,8 @@ int Run(int argc, char** argv) {
   const double fs = rig.sample_rate_hz();
   UnitsOfChannels(settings.controlled, rig.response_channels());  // throws naming a missing one
 
-  rig_sim::RoadSimulatorConfig model_config = NoiseFree(rig_config);
-  if (perturb > 0) PerturbRandomly(model_config, perturb, perturb_seed);
+  rig_sim::RoadSimulatorConfig model_config = NoiseFreeModel(rig_config);
+  if (perturb > 0) testing::PerturbRandomly(model_config, perturb, perturb_seed);
   if (!systematic.empty()) PerturbSystematically(model_config, systematic);
   if (identify_iterations > 0) {
     // The campaign's identification drive, played as the campaign plays it (noise stream
@@ -444,7 +219,7 @@ int Run(int argc, char** argv) {
             .drive_m;
     const Eigen::MatrixXd id_measured =
         rig.Play(id_drive, fs, {settings.noise_seed * 1000}).samples;
-    model_config = Identify(model_config, NoiseFree(rig_config), id_drive, id_measured, fs,
+    model_config = Identify(model_config, NoiseFreeModel(rig_config), id_drive, id_measured, fs,
                             identify_iterations);
   }
   rig_sim::RoadSimulatorRig model(model_config);
@@ -482,7 +257,7 @@ int Run(int argc, char** argv) {
   Eigen::MatrixXd error = reference;  // r - y at rest: the rest response is zero
   int replays = 1;                    // the identification run (iteration 0 is replay 2)
   for (int k = 0; k <= corrections; ++k) {
-    ChangeOnModel change(model, u, drives, settings.correction.safety);
+    ModelChangePlant change(model, u, drives, settings.correction.safety);
     const MultiChannelCampaignResult solve =
         RunMultiChannelCampaignWithModel(change, error, fs, *identified.model_data, inner_settings);
     if (solve.final_drive_m.rows() != n) {
@@ -491,10 +266,11 @@ int Run(int argc, char** argv) {
       return 1;
     }
     std::string note;
-    const Eigen::MatrixXd next =
-        SafeDrive(u + solve.final_drive_m, fs, drives, settings.correction.safety, &note);
-    if (next.size() == 0) {
-      std::cout << "iteration " << k << ": refused by MakeSafeDrive: " << note << "\n";
+    Eigen::MatrixXd next;
+    try {
+      next = MakeSafeDrives(u + solve.final_drive_m, fs, drives, settings.correction.safety, &note);
+    } catch (const std::invalid_argument& e) {
+      std::cout << "iteration " << k << ": refused by MakeSafeDrive: " << e.what() << "\n";
       return 1;
     }
     Eigen::MatrixXd y;

@@ -436,6 +436,21 @@ void MultiChannelSession::RefusePending(const std::string& why) {
                                                "worst e_rel", state_.best_error_percent));
 }
 
+void MultiChannelSession::OfferDrive(const Eigen::MatrixXd& raw_drive) {
+  if (done()) throw std::logic_error("correction session is done: no drive pending to replace");
+  if (raw_drive.rows() != state_.reference.rows() ||
+      raw_drive.cols() != static_cast<Eigen::Index>(state_.drives.size())) {
+    throw std::invalid_argument(
+        "correction session: the drive offered is " + std::to_string(raw_drive.rows()) + " x " +
+        std::to_string(raw_drive.cols()) + ", not the pending drive's " +
+        std::to_string(state_.reference.rows()) + " x " + std::to_string(state_.drives.size()));
+  }
+  if (!raw_drive.allFinite()) {
+    throw std::invalid_argument("correction session: the drive offered holds NaN or inf");
+  }
+  Offer(raw_drive, state_.pending.index, state_.pending.gain);
+}
+
 void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInverse> inverse) {
   if (done()) throw std::logic_error("correction session is done: nothing to re-plan");
   RequireFittingInverse(inverse.get());

@@ -175,6 +175,14 @@ class MultiChannelSession {
   const MultiChannelInverse& inverse() const { return *inverse_; }
   // The inverse the next correction is computed from: of the learned G once something is learned.
   const MultiChannelInverse& effective_inverse() const { return *effective_; }
+  // The pending drive replaced by one computed outside the session (the campaign's correction
+  // on a nonlinear model of the rig, services/campaign/vehicle_model.hpp): `raw_drive` through
+  // the same per-channel safety pass, with the pending drive's index and gain; the decisions on
+  // its response are the session's own (best kept, roll-back, divergence). A channel the pass
+  // cannot bring within its limits ends the session refused, as for the session's own drives.
+  // @throws std::logic_error if done(); std::invalid_argument if the shape is not N x n_d or the
+  //         drive holds NaN or inf.
+  void OfferDrive(const Eigen::MatrixXd& raw_drive);
   // A model update between iterations (the campaign's model around the trajectory): later drives
   // use `inverse`, and the pending drive is recomputed with it from the best iteration (u_0 stays
   // as offered while nothing was measured). The saved state does not hold the inverse: a resumed

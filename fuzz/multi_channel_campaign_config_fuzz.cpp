@@ -16,6 +16,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         rigloop::services::ParseMultiChannelCampaignConfig(text, "fuzz.yaml");
     rigloop::services::MultiChannelCampaignSettings settings = config.settings;
     settings.controlled = {"a"};  // the rig's default, filled in by ResolveMultiChannelChannels
+    // correction.model nonlinear: the vehicle model, read from its file by the front end.
+    if (settings.vehicle_model.model == rigloop::services::CorrectionModel::kNonlinear) {
+      settings.vehicle_model.start = rigloop::rig_sim::RoadSimulatorConfig{};
+    }
     std::string error;
     if (!settings.Validate(&error)) __builtin_trap();  // the parser returned invalid settings
   } catch (const std::invalid_argument&) {

@@ -77,6 +77,7 @@ rigloop_unity_source(services_campaign
   campaign/campaign_directory.cpp
   campaign/model_file.cpp
   campaign/multi_channel_campaign.cpp
+  campaign/vehicle_model.cpp
   campaign/drive_subset_plant.cpp
   campaign/multi_channel_directory.cpp
   campaign/multi_channel_reference.cpp

@@ -122,6 +122,17 @@ rigloop_add_unit_test(multi_axis_campaign_test
   TIMEOUT 1500
   PROGRAM campaign_long_tests_1)
 
+# correction.model nonlinear on the two-post road simulator: the remote body accelerations
+# within 1 % on a vehicle model fitted to the identification run, the same model unfitted, its
+# refusals, drive safety with grossly wrong models, resume bit for bit, the command's refusal of
+# a bad model file (slow: the fit and every inner solve simulate the rig).
+rigloop_add_unit_test(vehicle_model_campaign_test
+  SOURCES campaign/vehicle_model_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+add_dependencies(vehicle_model_campaign_test rigloop)
+
 # What a correction step above 20 Hz does to the two-post's 5-20 Hz body accelerations, and the
 # bound of compensating it (slow: CVODE replays and five resumed campaigns).
 rigloop_add_unit_test(multi_axis_cross_frequency_test

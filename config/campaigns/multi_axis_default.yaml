@@ -68,6 +68,16 @@ correction:
     taper_s: 1.0
     margin: 0.02
     policy: clip              # clip | scale | refuse
+  # linear: every correction from the identified model's inverse (and the learned G);
+  # nonlinear: every drive solved on the lab's vehicle model, fitted to the identification run
+  # first (docs/correction.md, "The nonlinear model of the rig as a campaign setting")
+  model: linear
+  vehicle_model:
+    file: ""                  # a road-simulator rig YAML (its structure and starting parameters)
+    fit_linearisations: 10    # Levenberg-Marquardt linearisations of the fit; 0: not fitted
+    fit_duration_s: 0         # the first seconds of the identification run fitted; 0: all
+    fit_threads: 1            # the Jacobian's columns simulated on this many threads
+    inner_iterations: 8       # corrections on the model per drive (each one simulation)
   learning:                   # G learned from the replays' steps (docs/correction.md, "Learning G from the replays")
     mode: least_squares       # least_squares (pooled posterior, the model as prior) | broyden | none
     forgetting: 0.3           # least_squares: weight of a pair one replay older

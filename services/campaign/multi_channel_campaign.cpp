@@ -47,9 +47,9 @@ Eigen::MatrixXd Select(const Eigen::MatrixXd& samples, const std::vector<Eigen::
   return out;
 }
 
-// Plays on the plant and checks the answer's shape.
-Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& drive,
-                     std::uint64_t stream, const std::vector<Eigen::Index>& columns) {
+// Plays on the plant and checks the answer's shape: every response channel.
+Eigen::MatrixXd PlayAll(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& drive,
+                        std::uint64_t stream) {
   rig_sim::PlayOptions options;
   options.noise_stream = stream;
   const rig_sim::MultiChannelResponse response = plant.Play(drive, plant.sample_rate_hz(), options);
@@ -60,7 +60,13 @@ Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& d
                              std::to_string(response.samples.cols()) + " samples for a drive of " +
                              std::to_string(drive.rows()) + " samples");
   }
-  return Select(response.samples, columns);
+  return response.samples;
+}
+
+// The same, the channels `columns` of it.
+Eigen::MatrixXd Play(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& drive,
+                     std::uint64_t stream, const std::vector<Eigen::Index>& columns) {
+  return Select(PlayAll(plant, drive, stream), columns);
 }
 
 // Every column low-passed (zero-phase raised-cosine mask: 1 up to 0.75 cut_hz, 0 beyond cut_hz,
@@ -142,6 +148,11 @@ bool MultiChannelCampaignSettings::Validate(std::string* error) const {
     if (order < 0) return fail("low_band_orders must be >= 0");
   }
   if (!welch.Validate(&why)) return fail("welch: " + why);
+  if (!vehicle_model.Validate(&why)) return fail("correction." + why);
+  if (vehicle_model.model == CorrectionModel::kNonlinear &&
+      trajectory == MultiChannelTrajectory::kSuperposed) {
+    return fail("correction.model nonlinear does not fit around the trajectory (trajectory rest)");
+  }
   if (!correction.Validate(&why)) return fail("correction: " + why);
   return true;
 }
@@ -224,6 +235,27 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     RequireModelFits(*given, "the given model", fs, drive_names, settings.controlled,
                      controlled_units, settings.method);
   }
+  // correction.model nonlinear: the vehicle model must stand for this rig, and its fit needs the
+  // identification run (none with a given model), all before anything is played.
+  const bool nonlinear = settings.vehicle_model.model == CorrectionModel::kNonlinear;
+  const VehicleModelOptions& vm = settings.vehicle_model;
+  const std::string vm_source = "vehicle model" + (vm.file.empty() ? "" : " " + vm.file);
+  const bool vehicle_fitted = nonlinear && vm.fit_linearisations > 0;
+  if (nonlinear) {
+    rig_sim::RoadSimulatorRig check_model(NoiseFreeModel(*vm.start));
+    RequireVehicleModelFits(check_model, plant, vm_source);
+    if (vehicle_fitted && given != nullptr && (resume == nullptr || !resume->vehicle_fit)) {
+      throw std::invalid_argument(
+          "multi-channel campaign: correction.vehicle_model.fit_linearisations " +
+          std::to_string(vm.fit_linearisations) +
+          " fits the vehicle model to the identification run, and a given model has none (set "
+          "it to 0 to correct on the vehicle model as given)");
+    }
+    if (vehicle_fitted && resume != nullptr && !resume->vehicle_fit) {
+      throw std::invalid_argument(
+          "resume refused: the vehicle model's fit is not recorded (vehicle_model_fit.txt)");
+    }
+  }
   correction::ExcitationOptions excitation = settings.excitation;
   excitation.sample_rate_hz = fs;
   // Not generated (nor played) with a given model.
@@ -273,10 +305,12 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     }
   };
   Eigen::MatrixXd id_response;
+  Eigen::MatrixXd id_every_channel;  // correction.model nonlinear: what the vehicle fit sees
   if (given != nullptr) {
     if (resume != nullptr) require_state(resume->state);
   } else if (resume == nullptr) {
-    id_response = Play(plant, id_drive.drive_m, settings.noise_seed * 1000, columns);
+    id_every_channel = PlayAll(plant, id_drive.drive_m, settings.noise_seed * 1000);
+    id_response = Select(id_every_channel, columns);
     if (observer != nullptr) observer->OnIdentification(id_drive.drive_m, id_response);
   } else {
     // The recorded run must be this campaign's: the same excitation, read back bit for bit.
@@ -449,15 +483,100 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   result.convergence_check = rest.report;
   result.model_data = std::make_shared<const MultiChannelModel>(rest.data);
 
+  // correction.model nonlinear: M fitted to the identification run (or the recorded fit, or M
+  // as given), then every drive from the inner solve on it.
+  std::optional<rig_sim::RoadSimulatorRig> vehicle;
+  if (nonlinear) {
+    const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*vm.start);
+    VehicleModelFit fit;
+    if (resume != nullptr && resume->vehicle_fit) {
+      fit = *resume->vehicle_fit;
+      if (fit.parameters != FittedVehicleParameters(start)) {
+        throw std::invalid_argument(
+            "resume refused: the recorded vehicle model fit is not of this vehicle model's "
+            "parameters");
+      }
+    } else if (vehicle_fitted) {
+      try {
+        fit = FitVehicleModel(start, id_drive.drive_m, id_every_channel, fs, vm, fit_stop);
+      } catch (const core::EstimationStopped&) {
+        return result;  // stopped (kRunning) before the session: started again from the run
+      }
+    } else {
+      fit.parameters = FittedVehicleParameters(start);
+      fit.log_factors = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fit.parameters.size()));
+      fit.report = "not fitted (fit_linearisations 0)";
+    }
+    vehicle.emplace(WithLogFactors(start, fit.log_factors));
+    result.vehicle_fit = fit;
+    if (observer != nullptr) observer->OnVehicleModelFit(fit);
+  }
+  // The inner solve's campaign on M: the same settings, its linear model given, inner_iterations
+  // corrections, no tolerance stop (its best drive is what is wanted).
+  MultiChannelCampaignSettings inner = settings;
+  inner.vehicle_model = VehicleModelOptions{};
+  inner.correction.max_iterations = vm.inner_iterations;
+  inner.correction.tolerance_percent = 0.0;
+  // The outer session decides on the rig's replays; its own learned G would not be used.
+  correction::MultiChannelOptions outer = settings.correction;
+  if (nonlinear) outer.learning.mode = correction::MatrixLearningMode::kNone;
+  // The pending drive of `s` solved on M from its best iteration (from rest for iteration 0):
+  // u = S(u_b + gamma delta), delta the inner campaign's best drive on the change plant.
+  const auto solve_on_model = [&](correction::MultiChannelSession& s) {
+    const correction::MultiChannelSessionState& st = s.state();
+    ModelCorrectionRecord record;
+    record.index = st.pending.index;
+    record.base = st.best_index;
+    const bool from_rest = st.best_index < 0;
+    record.gain = from_rest ? 1.0 : st.gain;
+    const Eigen::MatrixXd base =
+        from_rest ? Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(drives.size()))
+                  : st.best_drive_m;
+    const Eigen::MatrixXd error = from_rest ? reference : st.best_error;
+    std::string refused;
+    Eigen::MatrixXd next;
+    try {
+      ModelChangePlant change(*vehicle, base, drives, settings.correction.safety);
+      if (!from_rest) {
+        const Eigen::MatrixXd predicted = Select(change.base_response(), columns);
+        const Eigen::MatrixXd measured = reference - error;
+        record.mismatch_percent =
+            correction::ComputeChannelMetrics(reference, reference - (measured - predicted), base,
+                                              s.window(), settings.controlled)
+                .rel_rms_error_percent;
+      }
+      const MultiChannelCampaignResult solve =
+          RunMultiChannelCampaignWithModel(change, error, fs, *result.model_data, inner);
+      record.inner_runs = static_cast<int>(solve.iterations.size());
+      record.inner_worst_percent = solve.final_worst_percent;
+      record.inner_message = solve.message;
+      if (solve.final_drive_m.rows() != n) {
+        refused = "the solve on the vehicle model kept no drive: " + solve.message;
+      } else {
+        next = base + record.gain * solve.final_drive_m;
+      }
+    } catch (const std::invalid_argument& e) {
+      refused = std::string("the solve on the vehicle model failed: ") + e.what();
+    }
+    result.model_corrections.push_back(record);
+    if (observer != nullptr) observer->OnModelCorrection(record);
+    if (refused.empty()) {
+      s.OfferDrive(next);
+    } else {
+      s.RefusePending(refused);
+    }
+  };
+
   if (observer != nullptr) observer->OnModel(result);
 
   correction::MultiChannelSession session =
-      resume == nullptr
-          ? correction::MultiChannelSession(reference, fs, drives, settings.controlled,
-                                            settings.correction, rest.inverse)
-          : correction::MultiChannelSession::Resume(resume->state, rest.inverse);
+      resume == nullptr ? correction::MultiChannelSession(reference, fs, drives,
+                                                          settings.controlled, outer, rest.inverse)
+                        : correction::MultiChannelSession::Resume(resume->state, rest.inverse);
   // Every iteration recorded before the interruption was a replay.
   if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
+  // Resumed, the pending drive in the state is already the model's.
+  if (nonlinear && resume == nullptr && !session.done()) solve_on_model(session);
   if (observer != nullptr) observer->OnSessionState(session.state());
   bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
   while (!session.done()) {
@@ -548,10 +667,9 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     ++result.replays;
     const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
-    if (observer != nullptr) {
-      observer->OnIteration(session.history().back(), played, response);
-      observer->OnSessionState(session.state());
-    }
+    if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
+    if (nonlinear && !session.done()) solve_on_model(session);
+    if (observer != nullptr) observer->OnSessionState(session.state());
   }
   result.status = session.status();
   result.message = session.message();

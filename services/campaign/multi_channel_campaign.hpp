@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "correction/multi_channel_inverse.hpp"
 #include "correction/multi_channel_session.hpp"
 #include "rig_sim/multi_channel_plant.hpp"
+#include "services/campaign/vehicle_model.hpp"
 
 namespace rigloop::services {
 
@@ -113,7 +115,26 @@ struct MultiChannelCampaignSettings {
   double trajectory_level_m = 0.001;
   // Replay i uses the plant's noise stream noise_seed * 1000 + i (0: the identification run).
   std::uint64_t noise_seed = 1;
+  // correction.model nonlinear: every drive from the inner solve on the vehicle model M
+  // (vehicle_model.hpp), fitted to the identification run's every response channel first; the
+  // session above still decides (best kept, roll-back with gamma, divergence, stall), without
+  // learning (its learned G would not be used), and inverts its linear model only inside the
+  // inner solve. Not with trajectory superposed.
+  VehicleModelOptions vehicle_model;
   bool Validate(std::string* error) const;
+};
+
+// One correction computed on the vehicle model (correction.model nonlinear).
+struct ModelCorrectionRecord {
+  int index = 0;      // the iteration whose drive it computed
+  int base = -1;      // the iteration it started from (the best so far; -1: rest)
+  double gain = 1.0;  // u = S(u_base + gain delta)
+  // Per controlled channel, 100 ||y_b - M(S(u_b))|| / ||r|| over the evaluation window: the
+  // mismatch the solve compensates (empty from rest).
+  std::vector<double> mismatch_percent;
+  int inner_runs = 0;                // simulations of M by the inner session
+  double inner_worst_percent = 0.0;  // its best worst e_rel against r - y_b
+  std::string inner_message;
 };
 
 struct MultiChannelCampaignResult {
@@ -139,6 +160,10 @@ struct MultiChannelCampaignResult {
   // before OnModel.
   std::shared_ptr<const MultiChannelModel> model_data;
   bool model_given = false;  // RunMultiChannelCampaignWithModel: no identification run
+  // correction.model nonlinear: the vehicle model's fit (log factors 0 and linearisations 0 when
+  // not fitted), set before OnModel, and each correction solved on it in this run.
+  std::optional<VehicleModelFit> vehicle_fit;
+  std::vector<ModelCorrectionRecord> model_corrections;
 };
 
 // What a front end (`rigloop campaign`, services/cli/multi_channel_campaign_command.cpp) sees
@@ -153,6 +178,12 @@ class MultiChannelCampaignObserver {
                                 const Eigen::MatrixXd& /*response*/) {}
   // The model chosen (result.model, .candidates, .convergence_check set), before iteration 0.
   virtual void OnModel(const MultiChannelCampaignResult& /*so_far*/) {}
+  // correction.model nonlinear: the vehicle model's fit, before OnModel (what a resumed campaign
+  // takes instead of fitting again: MultiChannelResumePoint::vehicle_fit).
+  virtual void OnVehicleModelFit(const VehicleModelFit& /*fit*/) {}
+  // correction.model nonlinear: a drive solved on the vehicle model, after the iteration it
+  // follows (OnIteration) and before the session state that holds it as the pending drive.
+  virtual void OnModelCorrection(const ModelCorrectionRecord& /*record*/) {}
   // Iteration record.index: the drive played (N x n_d, m) and the controlled channels' response.
   virtual void OnIteration(const correction::MultiChannelRecord& /*record*/,
                            const Eigen::MatrixXd& /*drive_m*/,
@@ -180,6 +211,9 @@ struct MultiChannelResumePoint {
   // Set: the campaign was started with this model (RunMultiChannelCampaignWithModel) and
   // recorded no identification run; the identification members are then empty.
   std::shared_ptr<const MultiChannelModel> model;
+  // correction.model nonlinear: the recorded fit of the vehicle model (its log factors applied to
+  // the settings' start model, bit for bit); the fit is not run again.
+  std::optional<VehicleModelFit> vehicle_fit;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is

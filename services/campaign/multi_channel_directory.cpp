@@ -104,6 +104,32 @@ std::string MultiChannelSummaryJson(const MultiChannelCampaignResult& r, Campaig
   }
   json.EndArray();
   json.Field("rollbacks", rollbacks);
+  if (r.vehicle_fit) {
+    // correction.model nonlinear: the vehicle model's fit and each correction solved on it.
+    const VehicleModelFit& f = *r.vehicle_fit;
+    json.Key("vehicle_model").BeginObject();
+    json.Field("fit_report", f.report)
+        .Field("fit_window_s", f.window_s)
+        .Field("fit_cost_before", f.initial_cost)
+        .Field("fit_cost_after", f.final_cost)
+        .Field("fit_linearisations", f.linearisations)
+        .Field("fit_simulations", f.simulations);
+    json.Key("fitted_factors").BeginObject();
+    for (std::size_t j = 0; j < f.parameters.size(); ++j) {
+      json.Field(f.parameters[j], std::exp(f.log_factors[static_cast<Eigen::Index>(j)]));
+    }
+    json.EndObject();
+    json.Key("corrections").BeginArray();
+    for (const ModelCorrectionRecord& m : r.model_corrections) {
+      json.BeginObject();
+      json.Field("index", m.index).Field("base", m.base).Field("gain", m.gain);
+      NamedNumbers(json, "mismatch_percent", r.controlled, m.mismatch_percent);
+      json.Field("inner_runs", m.inner_runs).Field("inner_worst_percent", m.inner_worst_percent);
+      json.EndObject();
+    }
+    json.EndArray();
+    json.EndObject();
+  }
   json.Key("wall_time_s").BeginObject().Field("total", c.wall_time_s).EndObject();
   json.EndObject();
   out << "\n";
@@ -174,6 +200,47 @@ void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so
              << "\n";
 }
 
+void MultiChannelCampaignDirectory::OnVehicleModelFit(const VehicleModelFit& fit) {
+  vehicle_fit_ = fit;
+  io::WriteFileAtomically(dir_ + "/vehicle_model_fit.txt", SerializeVehicleModelFit(fit));
+  if (progress_ == nullptr) return;
+  *progress_ << "campaign: vehicle model: " << fit.report << " (" << fit.simulations
+             << " simulations of " << fit.window_s << " s); fitted factors";
+  for (std::size_t j = 0; j < fit.parameters.size(); ++j) {
+    *progress_ << (j ? ", " : " ") << fit.parameters[j] << " " << std::setprecision(4)
+               << std::exp(fit.log_factors[static_cast<Eigen::Index>(j)]);
+  }
+  *progress_ << "\n";
+}
+
+void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecord& record) {
+  model_corrections_.push_back(record);
+  io::WriteFileAtomically(dir_ + "/model_corrections.csv", [&](std::ostream& out) {
+    out << "iteration,base,gain,inner_runs,inner_worst_percent";
+    for (const std::string& name : controlled_) out << ",mismatch " << name;
+    out << "\n";
+    out.precision(17);
+    for (const ModelCorrectionRecord& m : model_corrections_) {
+      out << m.index << "," << m.base << "," << m.gain << "," << m.inner_runs << ","
+          << m.inner_worst_percent;
+      for (std::size_t i = 0; i < controlled_.size(); ++i) {
+        out << ",";
+        if (i < m.mismatch_percent.size()) out << m.mismatch_percent[i];
+      }
+      out << "\n";
+    }
+  });
+  if (progress_ == nullptr) return;
+  *progress_ << "campaign: drive " << record.index << " solved on the vehicle model from "
+             << (record.base < 0 ? std::string("rest") : "iteration " + std::to_string(record.base))
+             << " (gain " << std::setprecision(4) << record.gain << "; " << record.inner_runs
+             << " model runs, inner worst e_rel " << record.inner_worst_percent << " %)";
+  if (!record.mismatch_percent.empty()) {
+    *progress_ << "; mismatch " << ErrorList(controlled_, record.mismatch_percent);
+  }
+  *progress_ << "\n";
+}
+
 void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRecord& record,
                                                 const Eigen::MatrixXd& drive_m,
                                                 const Eigen::MatrixXd& response) {
@@ -234,6 +301,9 @@ CampaignOutcome MultiChannelCampaignDirectory::WriteResult(
     rpc3.rpc3.time_type = "DRIVE";
     io::WriteTimeHistory(dir_ + "/drive_final.drv", drive, rpc3);
   }
+  // Resumed: the fit and the corrections solved before the interruption, as recorded.
+  if (!r.vehicle_fit) r.vehicle_fit = vehicle_fit_;
+  if (r.vehicle_fit) r.model_corrections = model_corrections_;
   MultiChannelSummaryContext context = context_;
   context.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -275,6 +345,35 @@ void MultiChannelCampaignDirectory::OnSessionState(
 
 void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& resume) {
   history_ = resume.state.history;
+  vehicle_fit_ = resume.vehicle_fit;
+  model_corrections_.clear();
+  const std::string file = dir_ + "/model_corrections.csv";
+  if (!resume.vehicle_fit || !std::filesystem::exists(file)) return;
+  // Only the corrections whose drives the saved state holds (played, or the pending one).
+  const int pending = resume.state.history.empty() ? 0 : resume.state.history.back().index + 1;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream split(line);
+    for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+    if (line.back() == ',') fields.emplace_back();
+    if (fields.size() != 5 + controlled_.size()) {
+      throw std::invalid_argument(file + ": a line has not " +
+                                  std::to_string(5 + controlled_.size()) + " fields");
+    }
+    ModelCorrectionRecord m;
+    m.index = std::stoi(fields[0]);
+    m.base = std::stoi(fields[1]);
+    m.gain = std::stod(fields[2]);
+    m.inner_runs = std::stoi(fields[3]);
+    m.inner_worst_percent = std::stod(fields[4]);
+    for (std::size_t i = 5; i < fields.size(); ++i) {
+      if (!fields[i].empty()) m.mismatch_percent.push_back(std::stod(fields[i]));
+    }
+    if (m.index <= pending) model_corrections_.push_back(m);
+  }
 }
 
 MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
@@ -317,6 +416,17 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
       point.state = correction::DeserializeMultiChannelState(text.str());
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(state_file + ": " + e.what());
+    }
+  }
+  const std::string fit_file = dir + "/vehicle_model_fit.txt";
+  if (std::filesystem::exists(fit_file)) {
+    std::ifstream in(fit_file);
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+      point.vehicle_fit = DeserializeVehicleModelFit(text.str());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fit_file + ": " + e.what());
     }
   }
   const std::string id_file = dir + "/identification.csv";

@@ -6,9 +6,11 @@
 // session_state.txt
 // (correction::SerializeMultiChannelState, after every iteration), iterations/NNN_drive.csv and
 // NNN_response.csv, history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
-// and summary.json (rigloop.multi_channel_campaign/1). Every file is written atomically, and each
-// iteration is on disk (with its progress line and the session state) before the campaign plays
-// the next drive: the directory is the campaign's observer.
+// and summary.json (rigloop.multi_channel_campaign/1); with correction.model nonlinear also
+// vehicle_model.yaml (the front end's copy of the model file), vehicle_model_fit.txt
+// (SerializeVehicleModelFit) and model_corrections.csv (17 digits). Every file is written
+// atomically, and each iteration is on disk (with its progress line and the session state) before
+// the campaign plays the next drive: the directory is the campaign's observer.
 #pragma once
 
 #include <Eigen/Core>
@@ -57,9 +59,10 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
                                               const Eigen::MatrixXd& reference);
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
-// `controlled` and session_state.txt; std::nullopt if session_state.txt is not there (the
-// campaign was interrupted before its model). A directory with model.json and no
-// identification.csv (a campaign started with a given model) gives that model instead.
+// `controlled`, session_state.txt and vehicle_model_fit.txt when there is one; std::nullopt if
+// session_state.txt is not there (the campaign was interrupted before its model). A directory with
+// model.json and no identification.csv (a campaign started with a given model) gives that model
+// instead.
 // @throws std::invalid_argument naming the file if one is unreadable, lacks a column or is
 //         malformed.
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
@@ -85,6 +88,8 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
 
   void OnIdentification(const Eigen::MatrixXd& drive_m, const Eigen::MatrixXd& response) override;
   void OnModel(const MultiChannelCampaignResult& so_far) override;
+  void OnVehicleModelFit(const VehicleModelFit& fit) override;
+  void OnModelCorrection(const ModelCorrectionRecord& record) override;
   void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
                    const Eigen::MatrixXd& response) override;
   void OnSessionState(const correction::MultiChannelSessionState& state) override;
@@ -118,6 +123,8 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
   std::vector<std::string> controlled_;
   std::ostream* progress_;
   std::vector<correction::MultiChannelRecord> history_;
+  std::optional<VehicleModelFit> vehicle_fit_;
+  std::vector<ModelCorrectionRecord> model_corrections_;  // with a resumed campaign's recorded
   MultiChannelCampaignResult model_;  // the model as OnModel saw it
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };

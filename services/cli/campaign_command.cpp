@@ -507,7 +507,11 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
       ->capture_default_str();
   cmd->add_option("--config", options->config_file,
                   "Campaign settings (YAML); on a road simulator the multi-channel keys, "
-                  "default config/campaigns/multi_axis_default.yaml")
+                  "default config/campaigns/multi_axis_default.yaml (with correction.model: "
+                  "nonlinear every drive is solved on the vehicle model that "
+                  "correction.vehicle_model.file names, a road-simulator rig YAML relative to the "
+                  "working directory, fitted to the identification run; kept in DIR as "
+                  "vehicle_model.yaml; not with --attach)")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
   cmd->add_option("--reference", options->reference_file,

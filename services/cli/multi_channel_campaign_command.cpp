@@ -200,6 +200,25 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
 
   MultiChannelCampaignConfig config =
       ParseMultiChannelCampaignConfig(settings_yaml, settings_source);
+  // correction.model nonlinear: the vehicle model's rig YAML (the file named, relative to the
+  // working directory; resumed, the copy DIR/vehicle_model.yaml), before anything is written.
+  VehicleModelOptions& vehicle = config.settings.vehicle_model;
+  std::string vehicle_text;
+  const std::string vehicle_file =
+      resuming ? options.resume_dir + "/vehicle_model.yaml" : vehicle.file;
+  if (vehicle.model == CorrectionModel::kNonlinear) {
+    if (options.attach) {
+      throw std::invalid_argument(settings_source +
+                                  ": correction.model nonlinear runs in this process only (not "
+                                  "with --attach: the corrector node has no vehicle model)");
+    }
+    vehicle_text = io::ReadTextFile(vehicle_file, "correction.vehicle_model.file");
+    try {
+      vehicle.start = ParseRoadRigConfig(vehicle_text, vehicle_file);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(settings_source + ": correction.vehicle_model.file: " + e.what());
+    }
+  }
   try {
     ResolveMultiChannelChannels(rig, &config);
   } catch (const std::invalid_argument& e) {
@@ -207,6 +226,12 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
   }
   MultiChannelCampaignSettings& settings = config.settings;
   DriveSubsetPlant plant(rig, config.drives);
+  if (vehicle.model == CorrectionModel::kNonlinear) {
+    // Every drive of the rig (a `drives:` subset is refused by the drive channels' names).
+    rig_sim::RoadSimulatorRig model(NoiseFreeModel(*vehicle.start));
+    RequireVehicleModelFits(model, plant,
+                            settings_source + ": correction.vehicle_model.file " + vehicle_file);
+  }
 
   // The settings that need the rig's rate, and the identification drive itself (a refuse policy
   // refuses it here, not after the directory is made).
@@ -340,6 +365,8 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     YAML::Emitter out;
     out << rig_yaml;
     io::WriteFileAtomically(dir + "/rig.yaml", std::string(out.c_str()) + "\n");
+    // The vehicle model as read: what a resumed campaign corrects on.
+    if (!vehicle_text.empty()) io::WriteFileAtomically(dir + "/vehicle_model.yaml", vehicle_text);
   }
   if (options.attach) {
     // The model the corrector inverts when it starts the campaign (again): --model, or a

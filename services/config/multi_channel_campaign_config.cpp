@@ -77,6 +77,14 @@ Setter Names(Fn field) {
   };
 }
 
+// A text value (a file name).
+template <typename Fn>
+Setter Text(Fn field) {
+  return [field](Config& c, const YAML::Node& n, const std::string& k) {
+    field(c) = GetSetting<std::string>(n, k, "a file name");
+  };
+}
+
 const std::map<std::string, Setter>& Setters() {
   static const std::map<std::string, Setter> setters = {
       {"method",
@@ -196,6 +204,19 @@ const std::map<std::string, Setter>& Setters() {
        Named(
            [](Config & c) -> auto& { return c.settings.correction.safety.policy; },
            correction::SafetyPolicyFromString)},
+      {"correction.model", Named(
+                               [](Config & c) -> auto& { return c.settings.vehicle_model.model; },
+                               CorrectionModelFromString)},
+      {"correction.vehicle_model.file",
+       Text([](Config & c) -> auto& { return c.settings.vehicle_model.file; })},
+      {"correction.vehicle_model.fit_linearisations",
+       Integer([](Config & c) -> auto& { return c.settings.vehicle_model.fit_linearisations; })},
+      {"correction.vehicle_model.fit_duration_s",
+       Number([](Config & c) -> auto& { return c.settings.vehicle_model.fit_duration_s; })},
+      {"correction.vehicle_model.fit_threads",
+       Integer([](Config & c) -> auto& { return c.settings.vehicle_model.fit_threads; })},
+      {"correction.vehicle_model.inner_iterations",
+       Integer([](Config & c) -> auto& { return c.settings.vehicle_model.inner_iterations; })},
       {"correction.learning.mode",
        Named(
            [](Config & c) -> auto& { return c.settings.correction.learning.mode; },
@@ -318,6 +339,15 @@ MultiChannelCampaignConfig ParseMultiChannelCampaignConfig(const std::string& ya
   // named) stood in for; their names are the settings' fields, mapped to the file's sections.
   MultiChannelCampaignSettings checked = config.settings;
   if (checked.controlled.empty()) checked.controlled = {"the rig's"};
+  // The vehicle model's file is read by the front end (LoadVehicleModel): here only named.
+  if (checked.vehicle_model.model == CorrectionModel::kNonlinear) {
+    if (checked.vehicle_model.file.empty()) {
+      refuse(
+          "correction.vehicle_model.file: correction.model nonlinear needs the vehicle model "
+          "(a road-simulator rig YAML)");
+    }
+    checked.vehicle_model.start = rig_sim::RoadSimulatorConfig{};
+  }
   if (!checked.Validate(&error)) {
     const std::string_view shape = "excitation_shape: ";
     if (error.compare(0, shape.size(), shape) == 0) {

@@ -22,6 +22,12 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
   void OnModel(const services::MultiChannelCampaignResult& so_far) override {
     directory_.OnModel(so_far);
   }
+  void OnVehicleModelFit(const services::VehicleModelFit& fit) override {
+    directory_.OnVehicleModelFit(fit);
+  }
+  void OnModelCorrection(const services::ModelCorrectionRecord& record) override {
+    directory_.OnModelCorrection(record);
+  }
   void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
                    const Eigen::MatrixXd& response) override {
     directory_.OnIteration(record, drive_m, response);

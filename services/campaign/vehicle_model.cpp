@@ -1,0 +1,398 @@
+#include "services/campaign/vehicle_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "core/drive_check.hpp"
+#include "core/levenberg_marquardt.hpp"
+
+namespace rigloop::services {
+namespace {
+
+// FittedVehicleParameters with where each lives in `c`.
+std::vector<std::pair<std::string, double*>> VehicleParameterPointers(
+    rig_sim::RoadSimulatorConfig& c) {
+  std::vector<std::pair<std::string, double*>> p = {
+      {"body.sprung_mass_kg", &c.body.sprung_mass_kg},
+      {"body.pitch_inertia_kg_m2", &c.body.pitch_inertia_kg_m2}};
+  for (auto [name, a] : {std::pair{"front", &c.front}, std::pair{"rear", &c.rear}}) {
+    const std::string k = name;
+    p.push_back({k + ".unsprung_mass_kg", &a->unsprung_mass_kg});
+    p.push_back({k + ".spring_n_m", &a->spring_n_m});
+    p.push_back({k + ".tyre_stiffness_n_m", &a->tyre_stiffness_n_m});
+    p.push_back({k + ".damper.rebound_low_n_s_m", &a->damper.rebound_low_n_s_m});
+    p.push_back({k + ".damper.rebound_high_n_s_m", &a->damper.rebound_high_n_s_m});
+    p.push_back({k + ".damper.compression_low_n_s_m", &a->damper.compression_low_n_s_m});
+    p.push_back({k + ".damper.compression_high_n_s_m", &a->damper.compression_high_n_s_m});
+  }
+  if (c.layout == rig_sim::VehicleLayout::kFullCar) {
+    p.push_back({"body.roll_inertia_kg_m2", &c.body.roll_inertia_kg_m2});
+  }
+  p.push_back({"valve.rated_flow_m3_s", &c.actuator.valve.rated_flow_m3_s});
+  p.push_back({"oil.bulk_modulus_pa", &c.actuator.oil.bulk_modulus_pa});
+  p.push_back({"actuator.moving_mass_kg", &c.actuator.actuator.moving_mass_kg});
+  return p;
+}
+
+// The fit's problem (the header's F): residuals of M_x on the window, the Jacobian's columns
+// simulated on `threads` threads (each column its own model: the same numbers on any count).
+class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
+ public:
+  VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start, Eigen::MatrixXd drive,
+                    Eigen::MatrixXd measured, double fs, int threads)
+      : start_(start),
+        drive_(std::move(drive)),
+        measured_(std::move(measured)),
+        fs_(fs),
+        threads_(threads) {
+    scale_ = (measured_.colwise().squaredNorm() / static_cast<double>(measured_.rows()))
+                 .cwiseSqrt()
+                 .cwiseInverse();
+  }
+  bool Evaluate(const Eigen::VectorXd& x, double* cost) override {
+    if (!Residual(x, &last_)) return false;
+    ++simulations_;
+    *cost = last_.squaredNorm() / static_cast<double>(last_.size());
+    return true;
+  }
+  void Accept(const Eigen::VectorXd&) override { current_ = last_; }
+  void Linearize(const Eigen::VectorXd& x, core::GaussNewtonModel* model) override {
+    constexpr double kStep = 0.01;
+    Eigen::MatrixXd j(current_.size(), x.size());
+    std::vector<std::string> failed(static_cast<std::size_t>(x.size()));
+    const auto column = [&](Eigen::Index k) {
+      try {
+        Eigen::VectorXd xk = x, rk;
+        xk[k] += kStep;
+        if (Residual(xk, &rk)) {
+          j.col(k) = (rk - current_) / kStep;
+          return;
+        }
+        xk[k] -= 2 * kStep;  // the forward step left M's domain: the backward one
+        if (Residual(xk, &rk)) {
+          j.col(k) = (current_ - rk) / kStep;
+          return;
+        }
+        failed[static_cast<std::size_t>(k)] = "no simulation either side";
+      } catch (const std::exception& e) {
+        failed[static_cast<std::size_t>(k)] = e.what();
+      }
+    };
+    const int workers = std::max(1, std::min<int>(threads_, static_cast<int>(x.size())));
+    std::vector<std::thread> pool;
+    for (int w = 1; w < workers; ++w) {
+      pool.emplace_back([&, w] {
+        for (Eigen::Index k = w; k < x.size(); k += workers) column(k);
+      });
+    }
+    for (Eigen::Index k = 0; k < x.size(); k += workers) column(k);
+    for (std::thread& t : pool) t.join();
+    simulations_ += static_cast<int>(x.size());
+    for (std::size_t k = 0; k < failed.size(); ++k) {
+      if (!failed[k].empty()) {
+        throw std::runtime_error("vehicle model fit: no Jacobian column for " + names_[k] + ": " +
+                                 failed[k]);
+      }
+    }
+    model->jtj = j.transpose() * j;
+    model->jtr = j.transpose() * current_;
+    model->scale = 1.0 / static_cast<double>(current_.size());
+  }
+  int simulations() const { return simulations_; }
+
+ private:
+  bool Residual(const Eigen::VectorXd& x, Eigen::VectorXd* r) const {
+    const rig_sim::RoadSimulatorConfig c = WithLogFactors(start_, x);
+    std::string error;
+    if (!c.Validate(&error)) return false;
+    Eigen::MatrixXd y;
+    try {
+      rig_sim::RoadSimulatorRig model(c);
+      y = model.Play(drive_, fs_, {0}).samples;
+    } catch (const std::exception&) {
+      return false;  // a parameter set M cannot simulate: outside the domain
+    }
+    const Eigen::MatrixXd e = (measured_ - y) * scale_.asDiagonal();
+    *r = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
+    return r->allFinite();
+  }
+
+  rig_sim::RoadSimulatorConfig start_;
+  Eigen::MatrixXd drive_, measured_;
+  double fs_;
+  int threads_;
+  std::vector<std::string> names_ = FittedVehicleParameters(start_);
+  Eigen::VectorXd scale_;
+  Eigen::VectorXd last_, current_;
+  int simulations_ = 0;
+};
+
+}  // namespace
+
+std::string ToString(CorrectionModel model) {
+  return model == CorrectionModel::kNonlinear ? "nonlinear" : "linear";
+}
+
+CorrectionModel CorrectionModelFromString(const std::string& name) {
+  if (name == "linear") return CorrectionModel::kLinear;
+  if (name == "nonlinear") return CorrectionModel::kNonlinear;
+  throw std::invalid_argument("unknown correction model '" + name +
+                              "' (expected linear or nonlinear)");
+}
+
+bool VehicleModelOptions::Validate(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (model == CorrectionModel::kLinear) return true;
+  if (!start) {
+    return fail(
+        "vehicle_model.file: correction.model nonlinear needs the vehicle model (a "
+        "road-simulator rig YAML)");
+  }
+  std::string why;
+  if (!start->Validate(&why)) return fail("vehicle_model: " + why);
+  if (fit_linearisations < 0) return fail("vehicle_model.fit_linearisations must be >= 0");
+  if (!(fit_duration_s >= 0 && std::isfinite(fit_duration_s))) {
+    return fail("vehicle_model.fit_duration_s must be >= 0");
+  }
+  if (fit_threads < 1 || fit_threads > 64) {
+    return fail("vehicle_model.fit_threads must lie in [1, 64]");
+  }
+  if (inner_iterations < 1) return fail("vehicle_model.inner_iterations must be >= 1");
+  return true;
+}
+
+rig_sim::RoadSimulatorConfig NoiseFreeModel(rig_sim::RoadSimulatorConfig c) {
+  auto& t = c.actuator.transducers;
+  t.displacement.noise_std = 0.0;
+  t.displacement.bits = 32;
+  t.force.noise_std = 0.0;
+  t.force.bits = 32;
+  for (auto* a : {&c.accelerometers.body, &c.accelerometers.wheel}) {
+    a->noise_std = 0.0;
+    a->bits = 32;
+  }
+  return c;
+}
+
+std::vector<std::string> FittedVehicleParameters(const rig_sim::RoadSimulatorConfig& config) {
+  rig_sim::RoadSimulatorConfig c = config;
+  std::vector<std::string> names;
+  for (const auto& [name, value] : VehicleParameterPointers(c)) names.push_back(name);
+  return names;
+}
+
+std::vector<double> FittedVehicleValues(const rig_sim::RoadSimulatorConfig& config) {
+  rig_sim::RoadSimulatorConfig c = config;
+  std::vector<double> values;
+  for (const auto& [name, value] : VehicleParameterPointers(c)) values.push_back(*value);
+  return values;
+}
+
+Eigen::MatrixXd MakeSafeDrives(const Eigen::MatrixXd& drive, double sample_rate_hz,
+                               const std::vector<correction::DriveChannelLimits>& limits,
+                               const correction::DriveSafetyOptions& safety, std::string* notes) {
+  Eigen::MatrixXd out = drive;
+  for (std::size_t c = 0; c < limits.size(); ++c) {
+    const auto col = static_cast<Eigen::Index>(c);
+    const correction::SafeDrive safe =
+        correction::MakeSafeDrive(drive.col(col), sample_rate_hz, limits[c].limits, safety);
+    if (safe.refused) {
+      throw std::invalid_argument("drive refused: " + limits[c].name + ": " + safe.message);
+    }
+    if (safe.clipped && notes != nullptr) *notes += limits[c].name + " clipped; ";
+    out.col(col) = safe.drive_m;
+  }
+  return out;
+}
+
+rig_sim::RoadSimulatorConfig WithLogFactors(const rig_sim::RoadSimulatorConfig& start,
+                                            const Eigen::VectorXd& log_factors) {
+  rig_sim::RoadSimulatorConfig c = start;
+  const auto p = VehicleParameterPointers(c);
+  if (log_factors.size() != static_cast<Eigen::Index>(p.size())) {
+    throw std::invalid_argument("vehicle model: " + std::to_string(log_factors.size()) +
+                                " fitted factors for " + std::to_string(p.size()) + " parameters");
+  }
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    *p[j].second *= std::exp(log_factors[static_cast<Eigen::Index>(j)]);
+  }
+  return c;
+}
+
+VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
+                                const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
+                                double sample_rate_hz, const VehicleModelOptions& options,
+                                const core::StopFlag* stop) {
+  if (drive.rows() != measured.rows()) {
+    throw std::invalid_argument("vehicle model fit: the drive has " + std::to_string(drive.rows()) +
+                                " samples, the response " + std::to_string(measured.rows()));
+  }
+  Eigen::Index n = drive.rows();
+  if (options.fit_duration_s > 0) {
+    n = std::min(n,
+                 static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
+  }
+  if (n < 2) throw std::invalid_argument("vehicle model fit: the fitted window is empty");
+  const Eigen::MatrixXd u = drive.topRows(n), y = measured.topRows(n);
+  for (Eigen::Index c = 0; c < y.cols(); ++c) {
+    if (!(y.col(c).squaredNorm() > 0)) {
+      throw std::invalid_argument("vehicle model fit: response channel " + std::to_string(c) +
+                                  " is zero over the fitted window");
+    }
+  }
+  VehicleFitProblem problem(start, u, y, sample_rate_hz, options.fit_threads);
+  VehicleModelFit fit;
+  fit.parameters = FittedVehicleParameters(start);
+  fit.window_s = static_cast<double>(n) / sample_rate_hz;
+  fit.log_factors = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fit.parameters.size()));
+  core::LevenbergMarquardtOptions o;
+  o.max_iterations = options.fit_linearisations;
+  o.iteration_unit = core::IterationUnit::kLinearization;
+  o.initial_damping = 1e-2;
+  o.function_tolerance = 1e-4;
+  o.stop = stop;
+  const core::LevenbergMarquardtSummary s =
+      core::MinimizeLevenbergMarquardt(o, problem, &fit.log_factors);
+  fit.initial_cost = s.initial_cost;
+  fit.final_cost = s.final_cost;
+  fit.linearisations = s.iterations;
+  fit.simulations = problem.simulations();
+  fit.report = s.BriefReport();
+  return fit;
+}
+
+std::string SerializeVehicleModelFit(const VehicleModelFit& fit) {
+  std::ostringstream out;
+  out << std::setprecision(17);
+  out << "rigloop.vehicle_model_fit/1\n"
+      << "window_s " << fit.window_s << "\n"
+      << "initial_cost " << fit.initial_cost << "\n"
+      << "final_cost " << fit.final_cost << "\n"
+      << "linearisations " << fit.linearisations << "\n"
+      << "simulations " << fit.simulations << "\n"
+      << "report " << fit.report << "\n";
+  for (std::size_t j = 0; j < fit.parameters.size(); ++j) {
+    out << "log_factor " << fit.parameters[j] << " "
+        << fit.log_factors[static_cast<Eigen::Index>(j)] << "\n";
+  }
+  return out.str();
+}
+
+VehicleModelFit DeserializeVehicleModelFit(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || line != "rigloop.vehicle_model_fit/1") {
+    throw std::invalid_argument("not a rigloop.vehicle_model_fit/1 file");
+  }
+  VehicleModelFit fit;
+  std::vector<double> factors;
+  int number = 1;
+  const auto number_of = [&](const std::string& value) {
+    std::size_t used = 0;
+    double x = 0.0;
+    try {
+      x = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != value.size()) {
+      throw std::invalid_argument("line " + std::to_string(number) + ": '" + value +
+                                  "' is not a number");
+    }
+    return x;
+  };
+  while (std::getline(in, line)) {
+    ++number;
+    const std::size_t space = line.find(' ');
+    const std::string key = line.substr(0, space);
+    const std::string value = space == std::string::npos ? "" : line.substr(space + 1);
+    if (key == "window_s") {
+      fit.window_s = number_of(value);
+    } else if (key == "initial_cost") {
+      fit.initial_cost = number_of(value);
+    } else if (key == "final_cost") {
+      fit.final_cost = number_of(value);
+    } else if (key == "linearisations") {
+      fit.linearisations = static_cast<int>(number_of(value));
+    } else if (key == "simulations") {
+      fit.simulations = static_cast<int>(number_of(value));
+    } else if (key == "report") {
+      fit.report = value;
+    } else if (key == "log_factor") {
+      const std::size_t split = value.find(' ');
+      if (split == std::string::npos) {
+        throw std::invalid_argument("line " + std::to_string(number) + ": log_factor NAME VALUE");
+      }
+      fit.parameters.push_back(value.substr(0, split));
+      factors.push_back(number_of(value.substr(split + 1)));
+    } else {
+      throw std::invalid_argument("line " + std::to_string(number) + ": unknown key '" + key + "'");
+    }
+  }
+  fit.log_factors =
+      Eigen::Map<const Eigen::VectorXd>(factors.data(), static_cast<Eigen::Index>(factors.size()));
+  return fit;
+}
+
+void RequireVehicleModelFits(const rig_sim::MultiChannelPlant& model,
+                             const rig_sim::MultiChannelPlant& rig, const std::string& source) {
+  if (!core::SameSampleRate(model.sample_rate_hz(), rig.sample_rate_hz())) {
+    throw std::invalid_argument(source + ": the vehicle model runs at " +
+                                std::to_string(model.sample_rate_hz()) + " Hz, the rig at " +
+                                std::to_string(rig.sample_rate_hz()) + " Hz");
+  }
+  const auto& md = model.drive_channels();
+  const auto& rd = rig.drive_channels();
+  for (std::size_t i = 0; i < std::max(md.size(), rd.size()); ++i) {
+    if (i >= md.size() || i >= rd.size() || md[i].name != rd[i].name) {
+      throw std::invalid_argument(
+          source + ": the vehicle model's drive channel " + std::to_string(i + 1) + " is '" +
+          (i < md.size() ? md[i].name : std::string("none")) + "', the rig's '" +
+          (i < rd.size() ? rd[i].name : std::string("none")) +
+          "' (the model must have every drive channel the campaign plays, in its order)");
+    }
+  }
+  const auto& mr = model.response_channels();
+  const auto& rr = rig.response_channels();
+  for (std::size_t i = 0; i < std::max(mr.size(), rr.size()); ++i) {
+    if (i >= mr.size() || i >= rr.size() || mr[i].name != rr[i].name) {
+      throw std::invalid_argument(
+          source + ": the vehicle model's response channel " + std::to_string(i + 1) + " is '" +
+          (i < mr.size() ? mr[i].name : std::string("none")) + "', the rig's '" +
+          (i < rr.size() ? rr[i].name : std::string("none")) + "'");
+    }
+  }
+}
+
+ModelChangePlant::ModelChangePlant(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base,
+                                   std::vector<correction::DriveChannelLimits> limits,
+                                   correction::DriveSafetyOptions safety)
+    : model_(model), base_(std::move(base)), limits_(std::move(limits)), safety_(safety) {
+  base_response_ = model_
+                       .Play(MakeSafeDrives(base_, model_.sample_rate_hz(), limits_, safety_),
+                             model_.sample_rate_hz(), {0})
+                       .samples;
+}
+
+rig_sim::MultiChannelResponse ModelChangePlant::Play(const Eigen::MatrixXd& drives,
+                                                     double sample_rate_hz,
+                                                     const rig_sim::PlayOptions& options) {
+  if (drives.rows() != base_.rows() || drives.cols() != base_.cols()) {
+    throw std::invalid_argument("drive refused: not the base drive's shape");
+  }
+  rig_sim::MultiChannelResponse r = model_.Play(
+      MakeSafeDrives(base_ + drives, sample_rate_hz, limits_, safety_), sample_rate_hz, options);
+  r.samples -= base_response_;
+  return r;
+}
+
+}  // namespace rigloop::services

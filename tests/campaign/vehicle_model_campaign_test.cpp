@@ -1,0 +1,340 @@
+// correction.model nonlinear (services/campaign/vehicle_model.hpp; docs/correction.md, "The
+// nonlinear model of the rig as a campaign setting") on the CVODE two-post road simulator: the
+// remote body accelerations of multi_axis_campaign_test's reference (seed 43) corrected on a
+// vehicle model that starts ±20 % wrong (the nominal config times seeded factors) and is fitted
+// to the campaign's identification run: <= 1 % per channel within 5 corrections, where the same
+// model unfitted is not; a vehicle model that does not stand for the rig refused before anything
+// is played; no played drive beyond the actuators' limits with grossly wrong models; a campaign
+// stopped after iteration 0 and resumed from its directory ends with the uninterrupted one's
+// summary.json bit for bit; and the command line's refusal of a bad model file (one line, exit 2,
+// no directory).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/drive_check.hpp"
+#include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/multi_channel_campaign.hpp"
+#include "services/campaign/multi_channel_directory.hpp"
+#include "services/campaign/vehicle_model.hpp"
+#include "services/config/road_rig_config.hpp"
+#include "tests/support/multi_channel_observer.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/road_recording.hpp"
+#include "tests/support/summary_compare.hpp"
+#include "tests/support/test_paths.hpp"
+#include "tests/support/vehicle_perturbation.hpp"
+
+namespace rigloop::services {
+namespace {
+
+namespace fs = std::filesystem;
+using rigloop::testing::ReadText;
+using rigloop::testing::SourcePath;
+
+const std::string kRig = "config/rigs/two_post_halfcar.yaml";
+const std::vector<std::string> kTwoPostBody = {"body.front.acceleration", "body.rear.acceleration"};
+
+// The rig seen through its Play: every drive played is checked against its channel's limits
+// (core::CheckDrive, no margin), and counted.
+class CheckedRig final : public rig_sim::MultiChannelPlant {
+ public:
+  explicit CheckedRig(rig_sim::RoadSimulatorRig& rig) : rig_(rig) {}
+  const std::string& rig_id() const override { return rig_.rig_id(); }
+  double sample_rate_hz() const override { return rig_.sample_rate_hz(); }
+  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
+    return rig_.drive_channels();
+  }
+  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
+    return rig_.response_channels();
+  }
+  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double rate,
+                                     const rig_sim::PlayOptions& options) override {
+    ++plays;
+    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
+      const core::DriveVerdict v =
+          core::CheckDrive(drives.col(c), rate, rig_.sample_rate_hz(),
+                           rig_.drive_channels()[static_cast<std::size_t>(c)].limits);
+      if (!v.accepted) {
+        beyond_limits.push_back("play " + std::to_string(plays) + ", " +
+                                rig_.drive_channels()[static_cast<std::size_t>(c)].name + ": " +
+                                v.message);
+      }
+      peak_velocity = std::max(
+          peak_velocity,
+          ((drives.col(c).tail(drives.rows() - 1) - drives.col(c).head(drives.rows() - 1)) * rate)
+              .cwiseAbs()
+              .maxCoeff());
+    }
+    return rig_.Play(drives, rate, options);
+  }
+  int plays = 0;
+  double peak_velocity = 0.0;
+  std::vector<std::string> beyond_limits;
+
+ private:
+  rig_sim::RoadSimulatorRig& rig_;
+};
+
+class VehicleModelCampaign : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    rig_config_ = LoadRoadRigConfig(SourcePath(kRig));
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    // multi_axis_campaign_test's reference: 20 s, a road per actuator (25 mm, 0.3 m/s).
+    rigloop::testing::RoadRecordingOptions recording;
+    recording.duration_s = 20.0;
+    recording.first_seed = 43;
+    recording.peak_displacement_m = 0.025;
+    reference_ = rigloop::testing::RecordRoads(rig, recording).Columns(kTwoPostBody);
+    fs_ = rig.sample_rate_hz();
+    settings_.controlled = kTwoPostBody;
+    settings_.correction.tolerance_percent = 1.0;
+    settings_.correction.max_iterations = 5;
+    settings_.vehicle_model.model = CorrectionModel::kNonlinear;
+    settings_.vehicle_model.file = "the nominal two-post, ±20 % (draw 1)";
+    settings_.vehicle_model.start = Wrong(0.2, 1);
+    // The test's cheaper fit (docs/correction.md, "The nonlinear model of the rig as a campaign
+    // setting": measured against the whole run's 10 linearisations).
+    settings_.vehicle_model.fit_duration_s = kFitWindow_s;
+    settings_.vehicle_model.fit_linearisations = kFitLinearisations;
+    settings_.vehicle_model.fit_threads = 2;
+  }
+
+  // The nominal two-post config, every vehicle and actuator parameter times a factor uniform in
+  // [1 - p, 1 + p] (seed `draw`).
+  rig_sim::RoadSimulatorConfig Wrong(double p, std::uint64_t draw) const {
+    rig_sim::RoadSimulatorConfig c = rig_config_;
+    rigloop::testing::PerturbRandomly(c, p, draw);
+    return c;
+  }
+
+  MultiChannelCampaignResult Run(const MultiChannelCampaignSettings& s,
+                                 CheckedRig* checked = nullptr) {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig own(rig);
+    CheckedRig& plant = checked != nullptr ? *checked : own;
+    return RunMultiChannelCampaign(plant, reference_, fs_, s);
+  }
+
+  static void Print(const std::string& name, const MultiChannelCampaignResult& r) {
+    if (r.vehicle_fit) {
+      const VehicleModelFit& f = *r.vehicle_fit;
+      std::cout << "[" << name << "] fit: " << f.report << ", " << f.simulations
+                << " simulations of " << f.window_s << " s; factors";
+      for (Eigen::Index j = 0; j < f.log_factors.size(); ++j) {
+        std::cout << " " << std::exp(f.log_factors[j]);
+      }
+      std::cout << "\n";
+    }
+    for (std::size_t i = 0; i < r.iterations.size(); ++i) {
+      const auto& it = r.iterations[i];
+      std::cout << "[" << name << "] iteration " << it.index
+                << (it.rolled_back ? " (rolled back)" : "") << ":";
+      for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
+      std::cout << "\n";
+    }
+    for (const ModelCorrectionRecord& m : r.model_corrections) {
+      std::cout << "[" << name << "] drive " << m.index << " from " << m.base << ", gain " << m.gain
+                << ", inner " << m.inner_runs << " runs, " << m.inner_worst_percent
+                << " %, mismatch";
+      for (double e : m.mismatch_percent) std::cout << " " << e;
+      std::cout << "\n";
+    }
+    std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+  }
+
+  static constexpr double kFitWindow_s = 10.0;
+  static constexpr int kFitLinearisations = 6;
+
+  rig_sim::RoadSimulatorConfig rig_config_;
+  Eigen::MatrixXd reference_;
+  double fs_ = 0.0;
+  MultiChannelCampaignSettings settings_;
+};
+
+// The issue's acceptance on the two-post body with the vehicle model fitted, and the same model
+// not fitted.
+TEST_F(VehicleModelCampaign, TwoPostBodyWithinOnePercentOnTheFittedModel) {
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  CheckedRig checked(rig);
+  const MultiChannelCampaignResult fitted = Run(settings_, &checked);
+  Print("fitted", fitted);
+  ASSERT_TRUE(fitted.vehicle_fit.has_value());
+  EXPECT_LE(fitted.vehicle_fit->final_cost, 0.05 * fitted.vehicle_fit->initial_cost)
+      << fitted.vehicle_fit->report;
+  EXPECT_EQ(fitted.status, correction::SessionStatus::kConverged) << fitted.message;
+  ASSERT_FALSE(fitted.iterations.empty());
+  EXPECT_LE(fitted.iterations.back().index, 5);
+  for (double e : fitted.final_percent) EXPECT_LE(e, 1.0) << fitted.message;
+  // One solve per drive played, each inner solve its iterations on M.
+  EXPECT_EQ(fitted.model_corrections.size(), fitted.iterations.size());
+  EXPECT_TRUE(checked.beyond_limits.empty()) << checked.beyond_limits.front();
+  EXPECT_EQ(checked.plays, fitted.replays);
+
+  MultiChannelCampaignSettings unfitted = settings_;
+  unfitted.vehicle_model.fit_linearisations = 0;
+  const MultiChannelCampaignResult as_given = Run(unfitted);
+  Print("not fitted", as_given);
+  EXPECT_NE(as_given.status, correction::SessionStatus::kConverged) << as_given.message;
+  EXPECT_GT(as_given.final_worst_percent, 2.0) << as_given.message;
+}
+
+// A vehicle model that cannot stand for the rig, or settings that cannot use it, are refused
+// with one line before anything is played.
+TEST_F(VehicleModelCampaign, AModelThatDoesNotFitTheRigIsRefusedBeforeAnythingIsPlayed) {
+  const auto refused = [&](const MultiChannelCampaignSettings& s, const std::string& expected) {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig checked(rig);
+    try {
+      RunMultiChannelCampaign(checked, reference_, fs_, s);
+      ADD_FAILURE() << "not refused: " << expected;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(checked.plays, 0) << expected;
+  };
+  MultiChannelCampaignSettings four_poster = settings_;
+  four_poster.vehicle_model.start = rig_sim::FourPosterConfig();
+  refused(four_poster,
+          "the vehicle model's drive channel 1 is 'front_left.drive', the rig's "
+          "'front.drive'");
+  MultiChannelCampaignSettings none = settings_;
+  none.vehicle_model.start.reset();
+  refused(none, "correction.model nonlinear needs the vehicle model");
+  MultiChannelCampaignSettings invalid = settings_;
+  invalid.vehicle_model.start->front.spring_n_m = -1.0;
+  refused(invalid, "front.spring_n_m");
+  MultiChannelCampaignSettings superposed = settings_;
+  superposed.trajectory = MultiChannelTrajectory::kSuperposed;
+  refused(superposed, "does not fit around the trajectory");
+  MultiChannelCampaignSettings threads = settings_;
+  threads.vehicle_model.fit_threads = 0;
+  refused(threads, "fit_threads");
+}
+
+// Drive safety with grossly wrong vehicle models (±50 %, three draws, not fitted: their
+// inverses ask for what the rig does not need): every drive played is within its actuator's
+// limits, and a campaign ends by its own decisions or a refusal, never by a drive beyond them.
+TEST_F(VehicleModelCampaign, NoPlayedDriveBeyondTheLimitsWithGrosslyWrongModels) {
+  for (const std::uint64_t draw : {1u, 2u, 3u}) {
+    MultiChannelCampaignSettings s = settings_;
+    s.orders = {12};
+    s.vehicle_model.start = Wrong(0.5, draw);
+    s.vehicle_model.fit_linearisations = 0;
+    s.vehicle_model.inner_iterations = 4;
+    s.correction.max_iterations = 2;
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig checked(rig);
+    const MultiChannelCampaignResult r = Run(s, &checked);
+    Print("±50 %, draw " + std::to_string(draw), r);
+    std::cout << "[±50 %, draw " << draw << "] peak drive velocity " << checked.peak_velocity
+              << " m/s\n";
+    EXPECT_TRUE(checked.beyond_limits.empty()) << checked.beyond_limits.front();
+    EXPECT_GE(checked.plays, 1);
+    EXPECT_NE(r.status, correction::SessionStatus::kRunning) << r.message;
+  }
+}
+
+// Stopped after iteration 0 (as SIGINT does, between two replays) and resumed from the
+// directory (the resume point read back: the fit's log factors at 17 digits, the model's
+// corrections, the session state with the model's pending drive), the campaign ends with the
+// uninterrupted one's summary.json, every field bit for bit but wall_time_s; history.csv and
+// drive_final.csv byte for byte.
+TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
+  MultiChannelCampaignSettings s = settings_;
+  s.orders = {12};
+  s.excitation.duration_s = 10.0;
+  s.vehicle_model.fit_duration_s = 4.0;
+  s.vehicle_model.fit_linearisations = 2;
+  s.vehicle_model.inner_iterations = 3;
+  s.correction.tolerance_percent = 0.0;
+  s.correction.stall_threshold = 0.0;
+  s.correction.max_iterations = 2;
+  MultiChannelSummaryContext context;
+  context.rig_id = rig_config_.rig_id;
+  context.sample_rate_hz = fs_;
+  context.drives = {"front.drive", "rear.drive"};
+  const std::string root = rigloop::testing::TempDir("vehicle_model_resume");
+  const auto campaign = [&](const std::string& dir, int stop_after) {
+    fs::create_directories(dir);
+    {
+      rig_sim::RoadSimulatorRig rig(rig_config_);
+      MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+      directory.WriteReference(reference_);
+      rigloop::testing::DirectoryObserver observer(directory, stop_after);
+      const MultiChannelCampaignResult result =
+          RunMultiChannelCampaign(rig, reference_, fs_, s, &observer);
+      const CampaignOutcome outcome = directory.WriteResult(result);
+      if (stop_after < 0) return ReadText(dir + "/summary.json");
+      EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
+    }
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
+    EXPECT_TRUE(point.has_value() && point->vehicle_fit.has_value());
+    if (!point || !point->vehicle_fit) return std::string();
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    const MultiChannelCampaignResult result =
+        ResumeMultiChannelCampaign(rig, *point, s, &directory);
+    directory.WriteResult(result);
+    return ReadText(dir + "/summary.json");
+  };
+  const std::string whole = campaign(root + "/whole", -1);
+  ASSERT_NE(whole.find("\"vehicle_model\""), std::string::npos) << whole;
+  ASSERT_NE(whole.find("\"mismatch_percent\""), std::string::npos) << whole;
+  const std::string resumed = campaign(root + "/after_0", 0);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << resumed;
+  for (const char* file :
+       {"history.csv", "drive_final.csv", "model_corrections.csv", "vehicle_model_fit.txt"}) {
+    EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(root + "/after_0/" + file)) << file;
+  }
+}
+
+// The command line: a model file that is not a road simulator's or not this rig's layout is one
+// line naming it, exit 2, before a directory is written.
+TEST_F(VehicleModelCampaign, TheCommandRefusesABadModelFileWithOneLine) {
+  const std::string tmp = rigloop::testing::TempDir("vehicle_model_cli");
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  rigloop::testing::RoadRecordingOptions recording;
+  recording.duration_s = 8.0;
+  const std::string reference = tmp + "/reference.csv";
+  rigloop::testing::WriteRecordedReference(rigloop::testing::RecordRoads(rig, recording), reference,
+                                           kTwoPostBody);
+  const auto command = [&](const std::string& model, const std::string& out) {
+    const std::string settings = rigloop::testing::WriteText(
+        tmp + "/settings.yaml",
+        "controlled: [body.front.acceleration, body.rear.acceleration]\n"
+        "correction:\n  model: nonlinear\n  vehicle_model:\n    file: " +
+            model + "\n");
+    return rigloop::testing::RunProcess({rigloop::testing::RigloopExecutable(), "campaign", "--rig",
+                                         SourcePath(kRig), "--reference", reference, "--config",
+                                         settings, "--out", out});
+  };
+  const struct {
+    std::string model, expected;
+  } cases[] = {
+      {SourcePath("config/rigs/four_poster.yaml"), "the vehicle model's drive channel 1"},
+      {SourcePath("config/rigs/msp25_lab.yaml"), "correction.vehicle_model.file"},
+      {tmp + "/missing.yaml", "correction.vehicle_model.file"},
+  };
+  for (const auto& c : cases) {
+    const std::string out = tmp + "/out";
+    const auto r = command(c.model, out);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.model;
+  }
+}
+
+}  // namespace
+}  // namespace rigloop::services
