@@ -220,11 +220,18 @@ TEST_F(VehicleModelCampaign, AModelThatDoesNotFitTheRigIsRefusedBeforeAnythingIs
   refused(threads, "fit_threads");
 }
 
-// Drive safety with grossly wrong vehicle models (±50 %, three draws, not fitted: their
+// Drive safety with grossly wrong vehicle models (±50 %, three valid draws, not fitted: their
 // inverses ask for what the rig does not need): every drive played is within its actuator's
 // limits, and a campaign ends by its own decisions or a refusal, never by a drive beyond them.
 TEST_F(VehicleModelCampaign, NoPlayedDriveBeyondTheLimitsWithGrosslyWrongModels) {
-  for (const std::uint64_t draw : {1u, 2u, 3u}) {
+  // The first three draws that are a valid rig (draw 3 is not: its valve's rated flow leaves the
+  // open valve's no-load velocity below limits.velocity_m_s, refused as a bad model file is).
+  std::vector<std::uint64_t> draws;
+  for (std::uint64_t draw = 1; draws.size() < 3 && draw < 20; ++draw) {
+    if (Wrong(0.5, draw).Validate(nullptr)) draws.push_back(draw);
+  }
+  ASSERT_EQ(draws.size(), 3u);
+  for (const std::uint64_t draw : draws) {
     MultiChannelCampaignSettings s = settings_;
     s.orders = {12};
     s.vehicle_model.start = Wrong(0.5, draw);
