@@ -164,6 +164,41 @@ TEST(MultiChannelCampaignConfig, ReadsEveryKindOfValue) {
   EXPECT_EQ(residual.settings.correction.learning.noise, correction::MatrixLearningNoise::kResidual);
 }
 
+// correction.model nonlinear (services/campaign/vehicle_model.hpp): the keys read, the model
+// file only named here (the front end reads it), and the refusals without a file or with a
+// value out of range, naming the key and its line.
+TEST(MultiChannelCampaignConfig, TheVehicleModelKeys) {
+  const MultiChannelCampaignConfig c = ParseMultiChannelCampaignConfig(
+      "correction:\n  model: nonlinear\n  vehicle_model:\n    file: lab.yaml\n"
+      "    fit_linearisations: 4\n    fit_duration_s: 8.5\n    fit_threads: 2\n"
+      "    inner_iterations: 5\n",
+      "m.yaml");
+  const VehicleModelOptions& v = c.settings.vehicle_model;
+  EXPECT_EQ(v.model, CorrectionModel::kNonlinear);
+  EXPECT_EQ(v.file, "lab.yaml");
+  EXPECT_FALSE(v.start.has_value());
+  EXPECT_EQ(v.fit_linearisations, 4);
+  EXPECT_DOUBLE_EQ(v.fit_duration_s, 8.5);
+  EXPECT_EQ(v.fit_threads, 2);
+  EXPECT_EQ(v.inner_iterations, 5);
+  EXPECT_EQ(ParseMultiChannelCampaignConfig("", "m.yaml").settings.vehicle_model.model,
+            CorrectionModel::kLinear);
+  EXPECT_EQ(ParseError("correction:\n  model: nonlinear\n"),
+            "m.yaml: correction.vehicle_model.file: correction.model nonlinear needs the vehicle "
+            "model (a road-simulator rig YAML)");
+  EXPECT_NE(ParseError("correction:\n  model: quadratic\n")
+                .find("unknown correction model 'quadratic' (expected linear or nonlinear)"),
+            std::string::npos);
+  EXPECT_NE(ParseError("correction:\n  model: nonlinear\n  vehicle_model:\n    file: a.yaml\n"
+                       "    fit_threads: 0\n")
+                .find("correction.vehicle_model.fit_threads must lie in [1, 64]"),
+            std::string::npos);
+  EXPECT_NE(ParseError("correction:\n  model: nonlinear\n  vehicle_model:\n    file: a.yaml\n"
+                       "    inner_iterations: 0\n")
+                .find("correction.vehicle_model.inner_iterations must be >= 1"),
+            std::string::npos);
+}
+
 TEST(MultiChannelCampaignConfig, BadKeysAndValuesAreOneLineNamingTheKeyAndLine) {
   EXPECT_EQ(ParseError("method: ss\ncandidates: [\"arx:1,1,1\"]\n"),
             "m.yaml: unknown multi-channel campaign setting 'candidates' (line 2; a road "

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -288,6 +289,43 @@ TEST(MultiChannelSession, APendingDriveThePlantRefusedEndsItRefusedKeepingTheBes
             SessionStatus::kRefused);
   EXPECT_THROW(session.RefusePending("again"), std::logic_error);
   EXPECT_THROW(session.pending(), std::logic_error);
+}
+
+// A drive computed outside the session (the campaign's solve on a vehicle model): offered through
+// the same safety pass with the pending index and gain (here a drive 10x the stroke: clipped and
+// named), decided on as the session's own (a worse replay rolled back, the best kept); a drive
+// of the wrong shape or with NaN is refused, and nothing can be offered once done.
+TEST(MultiChannelSession, ADriveOfferedFromOutsideIsMadeSafeAndDecidedOn) {
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise);
+  MultiChannelSession session(ReferenceOf(plant, 3), kFs, plant.drives(), plant.responses(),
+                              Options(0.0, 2), InverseOf(plant));
+  const Eigen::MatrixXd u0 = session.pending().drive_m;
+  const MultiChannelRecord first = session.SubmitResponse(plant.Play(u0, 1));
+  const int index = session.pending().index;
+  const double gain = session.pending().gain;
+  const double stroke = plant.drives()[0].limits.stroke_m;
+  Eigen::MatrixXd far = session.best_drive();
+  far.col(0) *= 10.0 * stroke / far.col(0).cwiseAbs().maxCoeff();
+  session.OfferDrive(far);
+  EXPECT_EQ(session.pending().index, index);
+  EXPECT_EQ(session.pending().gain, gain);
+  EXPECT_TRUE(session.pending().clipped);
+  EXPECT_NE(session.pending().note.find("drive channel '" + plant.drives()[0].name + "'"),
+            std::string::npos)
+      << session.pending().note;
+  EXPECT_LE(session.pending().drive_m.col(0).cwiseAbs().maxCoeff(), stroke);
+  const MultiChannelRecord worse = session.SubmitResponse(plant.Play(session.pending().drive_m, 2));
+  EXPECT_TRUE(worse.rolled_back);
+  EXPECT_GT(worse.worst_percent, first.worst_percent);
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(session.best_drive(), u0, 0.0));
+  EXPECT_THROW(session.OfferDrive(Eigen::MatrixXd::Zero(3, 2)), std::invalid_argument);
+  Eigen::MatrixXd nan = u0;
+  nan(5, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(session.OfferDrive(nan), std::invalid_argument);
+  session.OfferDrive(u0);  // the best drive again: its replay ends the budget
+  session.SubmitResponse(plant.Play(session.pending().drive_m, 3));
+  ASSERT_TRUE(session.done()) << session.message();
+  EXPECT_THROW(session.OfferDrive(u0), std::logic_error);
 }
 
 // A model update after iteration 0 (the campaign's model around the trajectory): the pending
