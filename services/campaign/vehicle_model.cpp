@@ -350,27 +350,22 @@ void RequireVehicleModelFits(const rig_sim::MultiChannelPlant& model,
                                 std::to_string(model.sample_rate_hz()) + " Hz, the rig at " +
                                 std::to_string(rig.sample_rate_hz()) + " Hz");
   }
-  const auto& md = model.drive_channels();
-  const auto& rd = rig.drive_channels();
-  for (std::size_t i = 0; i < std::max(md.size(), rd.size()); ++i) {
-    if (i >= md.size() || i >= rd.size() || md[i].name != rd[i].name) {
-      throw std::invalid_argument(
-          source + ": the vehicle model's drive channel " + std::to_string(i + 1) + " is '" +
-          (i < md.size() ? md[i].name : std::string("none")) + "', the rig's '" +
-          (i < rd.size() ? rd[i].name : std::string("none")) +
-          "' (the model must have every drive channel the campaign plays, in its order)");
+  // The channels' names, position by position ("none" past the end of the shorter list).
+  const auto require_same = [&](const auto& mine, const auto& theirs, const std::string& what,
+                                const std::string& why) {
+    for (std::size_t i = 0; i < std::max(mine.size(), theirs.size()); ++i) {
+      const std::string m = i < mine.size() ? mine[i].name : "none";
+      const std::string r = i < theirs.size() ? theirs[i].name : "none";
+      if (m != r) {
+        throw std::invalid_argument(source + ": the vehicle model's " + what + " channel " +
+                                    std::to_string(i + 1) + " is '" + m + "', the rig's '" + r +
+                                    "'" + why);
+      }
     }
-  }
-  const auto& mr = model.response_channels();
-  const auto& rr = rig.response_channels();
-  for (std::size_t i = 0; i < std::max(mr.size(), rr.size()); ++i) {
-    if (i >= mr.size() || i >= rr.size() || mr[i].name != rr[i].name) {
-      throw std::invalid_argument(
-          source + ": the vehicle model's response channel " + std::to_string(i + 1) + " is '" +
-          (i < mr.size() ? mr[i].name : std::string("none")) + "', the rig's '" +
-          (i < rr.size() ? rr[i].name : std::string("none")) + "'");
-    }
-  }
+  };
+  require_same(model.drive_channels(), rig.drive_channels(), "drive",
+               " (the model must have every drive channel the campaign plays, in its order)");
+  require_same(model.response_channels(), rig.response_channels(), "response", "");
 }
 
 ModelChangePlant::ModelChangePlant(rig_sim::RoadSimulatorRig& model, Eigen::MatrixXd base,

@@ -212,6 +212,13 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
                                   ": correction.model nonlinear runs in this process only (not "
                                   "with --attach: the corrector node has no vehicle model)");
     }
+    if (!options.model_file.empty() && vehicle.fit_linearisations > 0) {
+      throw std::invalid_argument(
+          settings_source +
+          ": correction.vehicle_model.fit_linearisations fits the vehicle model to the "
+          "identification run, which --model skips (set it to 0 to correct on the model as "
+          "given)");
+    }
     vehicle_text = io::ReadTextFile(vehicle_file, "correction.vehicle_model.file");
     try {
       vehicle.start = ParseRoadRigConfig(vehicle_text, vehicle_file);

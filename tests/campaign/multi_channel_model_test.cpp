@@ -31,6 +31,7 @@
 #include "services/config/road_rig_config.hpp"
 #include "services/io/json_reader.hpp"
 #include "services/io/time_history.hpp"
+#include "tests/support/forwarding_plant.hpp"
 #include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
@@ -61,26 +62,13 @@ std::string WriteReference(const std::string& path) {
 }
 
 // A rig that counts what it plays.
-class CountingRig final : public rig_sim::MultiChannelPlant {
+class CountingRig final : public rigloop::testing::ForwardingPlant {
  public:
-  explicit CountingRig(rig_sim::MultiChannelPlant& rig) : rig_(rig) {}
-  const std::string& rig_id() const override { return rig_.rig_id(); }
-  double sample_rate_hz() const override { return rig_.sample_rate_hz(); }
-  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
-    return rig_.drive_channels();
-  }
-  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
-    return rig_.response_channels();
-  }
-  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
-                                     const rig_sim::PlayOptions& options) override {
-    ++plays;
-    return rig_.Play(drives, sample_rate_hz, options);
-  }
+  using ForwardingPlant::ForwardingPlant;
   int plays = 0;
 
  private:
-  rig_sim::MultiChannelPlant& rig_;
+  void OnPlay(const Eigen::MatrixXd& /*drives*/, double /*sample_rate_hz*/) override { ++plays; }
 };
 
 struct Outcome {

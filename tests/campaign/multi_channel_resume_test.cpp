@@ -65,15 +65,10 @@ class MultiChannelResume : public ::testing::Test {
   // A whole campaign in `dir` (stopped after `stop_after` >= 0, then resumed with a fresh rig
   // and directory, as a new process would); returns summary.json.
   std::string Campaign(const std::string& dir, int stop_after) {
-    fs::create_directories(dir);
     {
       rig_sim::RoadSimulatorRig rig(rig_config_);
-      MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
-      directory.WriteReference(reference_);
-      rigloop::testing::DirectoryObserver observer(directory, stop_after);
-      const MultiChannelCampaignResult result =
-          RunMultiChannelCampaign(rig, reference_, fs_, settings_, &observer);
-      const CampaignOutcome outcome = directory.WriteResult(result);
+      const auto [result, outcome] =
+          rigloop::testing::RunInDirectory(rig, reference_, settings_, dir, context_, stop_after);
       if (stop_after < 0) {
         EXPECT_EQ(outcome, CampaignOutcome::kMaxIterations) << result.message;
         return ReadText(dir + "/summary.json");

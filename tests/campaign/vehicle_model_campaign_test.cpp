@@ -24,6 +24,7 @@
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/vehicle_model.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/forwarding_plant.hpp"
 #include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
@@ -43,42 +44,30 @@ const std::vector<std::string> kTwoPostBody = {"body.front.acceleration", "body.
 
 // The rig seen through its Play: every drive played is checked against its channel's limits
 // (core::CheckDrive, no margin), and counted.
-class CheckedRig final : public rig_sim::MultiChannelPlant {
+class CheckedRig final : public rigloop::testing::ForwardingPlant {
  public:
-  explicit CheckedRig(rig_sim::RoadSimulatorRig& rig) : rig_(rig) {}
-  const std::string& rig_id() const override { return rig_.rig_id(); }
-  double sample_rate_hz() const override { return rig_.sample_rate_hz(); }
-  const std::vector<rig_sim::DriveChannel>& drive_channels() const override {
-    return rig_.drive_channels();
-  }
-  const std::vector<rig_sim::ResponseChannel>& response_channels() const override {
-    return rig_.response_channels();
-  }
-  rig_sim::MultiChannelResponse Play(const Eigen::MatrixXd& drives, double rate,
-                                     const rig_sim::PlayOptions& options) override {
-    ++plays;
-    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
-      const core::DriveVerdict v =
-          core::CheckDrive(drives.col(c), rate, rig_.sample_rate_hz(),
-                           rig_.drive_channels()[static_cast<std::size_t>(c)].limits);
-      if (!v.accepted) {
-        beyond_limits.push_back("play " + std::to_string(plays) + ", " +
-                                rig_.drive_channels()[static_cast<std::size_t>(c)].name + ": " +
-                                v.message);
-      }
-      peak_velocity = std::max(
-          peak_velocity,
-          ((drives.col(c).tail(drives.rows() - 1) - drives.col(c).head(drives.rows() - 1)) * rate)
-              .cwiseAbs()
-              .maxCoeff());
-    }
-    return rig_.Play(drives, rate, options);
-  }
+  explicit CheckedRig(rig_sim::RoadSimulatorRig& rig) : ForwardingPlant(rig), rig_(rig) {}
   int plays = 0;
   double peak_velocity = 0.0;
   std::vector<std::string> beyond_limits;
 
  private:
+  void OnPlay(const Eigen::MatrixXd& drives, double rate) override {
+    ++plays;
+    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
+      const rig_sim::DriveChannel& channel = rig_.drive_channels()[static_cast<std::size_t>(c)];
+      const core::DriveVerdict v =
+          core::CheckDrive(drives.col(c), rate, rig_.sample_rate_hz(), channel.limits);
+      if (!v.accepted) {
+        beyond_limits.push_back("play " + std::to_string(plays) + ", " + channel.name + ": " +
+                                v.message);
+      }
+      const Eigen::Index n = drives.rows();
+      peak_velocity = std::max(
+          peak_velocity,
+          ((drives.col(c).tail(n - 1) - drives.col(c).head(n - 1)) * rate).cwiseAbs().maxCoeff());
+    }
+  }
   rig_sim::RoadSimulatorRig& rig_;
 };
 
@@ -271,15 +260,10 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   context.drives = {"front.drive", "rear.drive"};
   const std::string root = rigloop::testing::TempDir("vehicle_model_resume");
   const auto campaign = [&](const std::string& dir, int stop_after) {
-    fs::create_directories(dir);
     {
       rig_sim::RoadSimulatorRig rig(rig_config_);
-      MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
-      directory.WriteReference(reference_);
-      rigloop::testing::DirectoryObserver observer(directory, stop_after);
-      const MultiChannelCampaignResult result =
-          RunMultiChannelCampaign(rig, reference_, fs_, s, &observer);
-      const CampaignOutcome outcome = directory.WriteResult(result);
+      const auto [result, outcome] =
+          rigloop::testing::RunInDirectory(rig, reference_, s, dir, context, stop_after);
       if (stop_after < 0) return ReadText(dir + "/summary.json");
       EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
     }

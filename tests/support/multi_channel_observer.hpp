@@ -3,9 +3,11 @@
 // `stop_after` is recorded (never when < 0), as SIGINT does between two replays.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
@@ -46,5 +48,22 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
   int stop_after_;
   int recorded_ = -1;
 };
+
+// A campaign of `settings` on `plant` reproducing `reference`, written to `dir` (created,
+// reference.csv first) through DirectoryObserver(stop_after), its result written as the command
+// writes it. Returns the result and its outcome.
+inline std::pair<services::MultiChannelCampaignResult, services::CampaignOutcome> RunInDirectory(
+    rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference,
+    const services::MultiChannelCampaignSettings& settings, const std::string& dir,
+    const services::MultiChannelSummaryContext& context, int stop_after) {
+  std::filesystem::create_directories(dir);
+  services::MultiChannelCampaignDirectory directory(dir, context, settings.controlled, nullptr);
+  directory.WriteReference(reference);
+  DirectoryObserver observer(directory, stop_after);
+  services::MultiChannelCampaignResult result = services::RunMultiChannelCampaign(
+      plant, reference, plant.sample_rate_hz(), settings, &observer);
+  const services::CampaignOutcome outcome = directory.WriteResult(result);
+  return {std::move(result), outcome};
+}
 
 }  // namespace rigloop::testing
