@@ -227,8 +227,10 @@ struct MultiChannelResumePoint {
 //         settings (the inverse's band against the plant's rate too), a controlled name the
 //         plant does not have, a reference whose columns,
 //         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
-//         drive refused (by the excitation's safety pass or by the plant); std::runtime_error if
-//         the plant fails or answers the wrong shape.
+//         drive refused (by the excitation's safety pass or by the plant), and with
+//         correction.model nonlinear a vehicle model whose rate, drive or response channels are
+//         not the plant's (RequireVehicleModelFits), or a fit asked of a campaign with a given
+//         model; std::runtime_error if the plant fails or answers the wrong shape.
 MultiChannelCampaignResult RunMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);
@@ -259,8 +261,9 @@ MultiChannelCampaignResult RunMultiChannelCampaignWithModel(
 // @throws std::invalid_argument as RunMultiChannelCampaign does, and if the recorded
 //         identification drive is not the excitation these settings generate (bit for bit),
 //         the response has not one column per controlled channel and its rows, the state's
-//         channels are not the settings' and the plant's, or (kSuperposed) the state is past
-//         iteration 0: the model around the trajectory is not recorded.
+//         channels are not the settings' and the plant's, (kSuperposed) the state is past
+//         iteration 0: the model around the trajectory is not recorded, or (correction.model
+//         nonlinear, fitted) resume.vehicle_fit is missing or of other parameters.
 MultiChannelCampaignResult ResumeMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const MultiChannelResumePoint& resume,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);

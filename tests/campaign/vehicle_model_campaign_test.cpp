@@ -290,8 +290,8 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   }
 }
 
-// The command line: a model file that is not a road simulator's or not this rig's layout is one
-// line naming it, exit 2, before a directory is written.
+// The command line: a model file that is not a road simulator's or not this rig's layout, or a
+// fit asked with --model, is one line naming it, exit 2, before a directory is written.
 TEST_F(VehicleModelCampaign, TheCommandRefusesABadModelFileWithOneLine) {
   const std::string tmp = rigloop::testing::TempDir("vehicle_model_cli");
   rig_sim::RoadSimulatorRig rig(rig_config_);
@@ -325,6 +325,20 @@ TEST_F(VehicleModelCampaign, TheCommandRefusesABadModelFileWithOneLine) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(out)) << c.model;
   }
+  // --model with a fit asked: the fit needs the identification run --model skips.
+  const std::string out = tmp + "/out";
+  const std::string settings =
+      rigloop::testing::WriteText(tmp + "/fitted.yaml",
+                                  "controlled: [body.front.acceleration, body.rear.acceleration]\n"
+                                  "correction:\n  model: nonlinear\n  vehicle_model:\n    file: " +
+                                      SourcePath(kRig) + "\n");
+  const auto r = rigloop::testing::RunProcess(
+      {rigloop::testing::RigloopExecutable(), "campaign", "--rig", SourcePath(kRig), "--reference",
+       reference, "--config", settings, "--out", out, "--model",
+       rigloop::testing::WriteText(tmp + "/model.json", "{}\n")});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("which --model skips"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace
