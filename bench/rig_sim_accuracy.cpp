@@ -5,7 +5,8 @@
 // its anti-alias filter outputs (before the noise, the mains pickup and the quantisation) are
 // compared with a reference solution of the same rig and drive integrated far tighter
 // (solver.relative_tolerance 1e-9, the absolute tolerances scaling with it, order 5, the spool on
-// 16 substeps). Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
+// 16 substeps, libm's functions). Each setting uses rig_sim's tanh and gas spring
+// (solver.libm_functions false, the default) unless it says "libm". Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
 // row "reference at 1e-10" is the reference's own error (the same at rtol 1e-10). The loop closes
 // on the noisy quantised displacement of every variant (the same noise stream), so the errors
 // include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
@@ -33,6 +34,7 @@ struct Setting {
   double relative_tolerance;  // 0: the config's
   int max_order;
   int spool_substeps;
+  bool libm_functions = false;
 };
 
 struct Error {
@@ -51,6 +53,7 @@ Msp25Trace Play(Msp25Config config, const Setting& s, const Eigen::VectorXd& dri
   if (s.relative_tolerance > 0.0) config.solver.relative_tolerance = s.relative_tolerance;
   config.solver.max_order = s.max_order;
   config.solver.spool_substeps = s.spool_substeps;
+  config.solver.libm_functions = s.libm_functions;
   Msp25Rig rig(config);
   return rig.PlayTrace(drive, config.rates.output_hz, {1});
 }
@@ -71,9 +74,11 @@ int main(int argc, char** argv) {
   if (rigs.empty()) {
     rigs = {"msp25_bypass_closed", "msp25_bypass_open", "msp25_no_specimen", "msp25_lab"};
   }
-  const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps)", 1e-9, 5, 16};
+  const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps, libm)", 1e-9, 5, 16, true};
   const std::vector<Setting> settings = {
-      {"reference at 1e-10", 1e-10, 5, 16}, {"order 5, 2 substeps", 0.0, 5, 2},
+      {"reference at 1e-10", 1e-10, 5, 16, true},
+      {"order 4, 1 substep, libm", 0.0, 4, 1, true},
+      {"order 5, 2 substeps", 0.0, 5, 2},
       {"order 5, 1 substep", 0.0, 5, 1},    {"order 4, 2 substeps", 0.0, 4, 2},
       {"order 4, 1 substep", 0.0, 4, 1},    {"order 3, 2 substeps", 0.0, 3, 2},
       {"order 3, 1 substep", 0.0, 3, 1},

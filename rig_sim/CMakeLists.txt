@@ -8,6 +8,7 @@ rigloop_unity_source(rig_sim_plants
   cvode_solver.cpp
   noise.cpp
   msp25_config.cpp
+  gas_spring.cpp
   msp25_dynamics.cpp
   msp25_rig.cpp
   paper_plant.cpp

@@ -180,6 +180,11 @@ struct Msp25Config {
     // (docs/rig_sim.md, "Solver settings").
     int max_order = 4;
     int spool_substeps = 1;
+    // true: libm's tanh and pow (the gas spring) in the model's laws; false: tanh from one exp
+    // and the gas spring from a table and a series, each within a few ulp (absolute, for tanh)
+    // of libm's and about 6 % fewer instructions for a replay (docs/rig_sim.md, "Solver
+    // settings"). Not a different model: a different rounding of the same one.
+    bool libm_functions = false;
     SolverFormulation formulation = SolverFormulation::kCascade;
   } solver;
 

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "rig_sim/gas_spring.hpp"
 #include "rig_sim/servo_hydraulics.hpp"
 
 namespace rigloop::rig_sim {
@@ -17,7 +18,9 @@ const double kTwoZetaAa2 = 2.0 * std::cos(3.0 * std::numbers::pi / 8.0);
 
 }  // namespace
 
-Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
+Msp25Dynamics::Msp25Dynamics(const Msp25Config& config)
+    : c_(config),
+      tanh_form_(config.solver.libm_functions ? TanhForm::kLibrary : TanhForm::kExp) {
   kv_ = ValveFlowCoefficient(c_);
   area_ = PistonArea(c_);
   rod_area_ = GasRodArea(c_);
@@ -30,6 +33,27 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config) : c_(config) {
   n_ = frame_ ? kMsp25MaxStateCount : kMsp25StateCount;
   const auto& f = c_.disturbances.frame;
   frame_damping_ = 2.0 * f.damping_ratio * std::sqrt(f.stiffness_n_m * f.mass_kg);
+  if (c_.damper.present && !c_.solver.libm_functions) {
+    // The table reaches 5 % of the half stroke past each end stop; beyond it GasSpring uses pow.
+    gas_spring_ = std::make_shared<const GasSpring>(
+        c_.damper.gas_pressure_pa, rod_area_, c_.damper.gas_volume_m3,
+        c_.damper.gas_polytropic_index, 0.525 * c_.actuator.stroke_m);
+  }
+}
+
+// The laws with a tanh, in the form solver.libm_functions chose.
+double Msp25Dynamics::Tanh(double z) const {
+  return tanh_form_ == TanhForm::kExp ? ExpTanh(z) : std::tanh(z);
+}
+
+double Msp25Dynamics::Friction(double v, double* slope) const {
+  return tanh_form_ == TanhForm::kExp ? FrictionForce<TanhForm::kExp>(c_.friction, v, slope)
+                                      : FrictionForce(c_.friction, v, slope);
+}
+
+double Msp25Dynamics::SteadyDamper(double v, double* slope) const {
+  return tanh_form_ == TanhForm::kExp ? SteadyDamperForce<TanhForm::kExp>(c_.damper, v, slope)
+                                      : SteadyDamperForce(c_.damper, v, slope);
 }
 
 void Msp25Dynamics::set_supply_disturbance(const SupplyDisturbance& d) {
@@ -48,6 +72,7 @@ double Msp25Dynamics::SupplyPressure(double t) const {
 
 double Msp25Dynamics::GasForce(double x) const {
   if (!c_.damper.present) return 0.0;
+  if (gas_spring_ != nullptr) return gas_spring_->Force(x);
   const double v0 = c_.damper.gas_volume_m3;
   return c_.damper.gas_pressure_pa * rod_area_ *
          std::pow(v0 / (v0 - rod_area_ * x), c_.damper.gas_polytropic_index);
@@ -74,7 +99,7 @@ void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double*
   double rate = -fh / c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     const auto& dm = c_.damper;
-    rate += SteadyDamperForce(dm, v, nullptr) / dm.hysteresis_lag_s;
+    rate += SteadyDamper(v, nullptr) / dm.hysteresis_lag_s;
     rate += GasStiffness(dm, rod_area_, x, gas) * v;
   }
   *rate_out = rate;
@@ -92,8 +117,8 @@ double Msp25Dynamics::ValveFlowB(double spool, double p_b) const {
 
 double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
   const double uc = std::clamp(u, -1.0, 1.0);
-  return two_zeta_omega_v_ *
-         (c_.valve.rate_limit_per_s * std::tanh(tanh_scale_ * (uc - spool)) - spool_velocity);
+  const double z = tanh_scale_ * (uc - spool);
+  return two_zeta_omega_v_ * (c_.valve.rate_limit_per_s * Tanh(z) - spool_velocity);
 }
 
 bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
@@ -146,7 +171,7 @@ bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double
   ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
 
   // Mechanics.
-  const double f_fr = FrictionForce(c_.friction, v, nullptr);
+  const double f_fr = Friction(v, nullptr);
   const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
   const double f_gas = GasForce(xs);
   const double m = c_.actuator.moving_mass_kg;
@@ -155,7 +180,7 @@ bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double
 
   // Damper.
   if (c_.damper.present) {
-    const double fss = SteadyDamperForce(c_.damper, vs, nullptr);
+    const double fss = SteadyDamper(vs, nullptr);
     ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
@@ -186,7 +211,8 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   // Spool.
   const double uc = std::clamp(command_, -1.0, 1.0);
   J(kSpool, kSpoolVelocity) = 1.0;
-  J(kSpoolVelocity, kSpool) = -omega_v_ * omega_v_ * Sech2(tanh_scale_ * (uc - xv));
+  const double t_spool = Tanh(tanh_scale_ * (uc - xv));
+  J(kSpoolVelocity, kSpool) = -omega_v_ * omega_v_ * (1.0 - t_spool * t_spool);
   J(kSpoolVelocity, kSpoolVelocity) = -two_zeta_omega_v_;
 
   // Valve lands: Q_A(x_v, p_A), Q_B(x_v, p_B).
@@ -218,7 +244,7 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   // Mechanics.
   const double m = c_.actuator.moving_mass_kg;
   double dfr_dv = 0.0, des_dx = 0.0, des_dv = 0.0;
-  FrictionForce(c_.friction, v, &dfr_dv);
+  Friction(v, &dfr_dv);
   EndStopForce(c_, x, v, &des_dx, &des_dv);
   double dgas_dx = 0.0;
   double gas = 0.0;
@@ -237,7 +263,7 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   const double tau = c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     double dfss_dv = 0.0;
-    SteadyDamperForce(c_.damper, vs, &dfss_dv);
+    SteadyDamper(vs, &dfss_dv);
     J(kDamperForce, kVelocity) = dfss_dv / tau;
     if (frame_) J(kDamperForce, kFrameVelocity) = -dfss_dv / tau;
   }

@@ -39,11 +39,15 @@
 #pragma once
 
 #include <cassert>
+#include <memory>
 
 #include "rig_sim/cvode_solver.hpp"
 #include "rig_sim/msp25_config.hpp"
+#include "rig_sim/servo_hydraulics.hpp"
 
 namespace rigloop::rig_sim {
+
+class GasSpring;
 
 enum Msp25State : int {
   kSpool = 0,
@@ -120,7 +124,14 @@ class Msp25Dynamics final : public OdeSystem {
   Eigen::VectorXd AbsoluteTolerances() const;
 
  private:
+  double Tanh(double z) const;
+  double Friction(double v, double* slope) const;
+  double SteadyDamper(double v, double* slope) const;
+
   Msp25Config c_;
+  // solver.libm_functions: libm's tanh and pow, or ExpTanh and the gas spring's table.
+  TanhForm tanh_form_;
+  std::shared_ptr<const GasSpring> gas_spring_;  // null: pow (or no specimen)
   double kv_, area_, rod_area_, k_bypass_;
   double omega_v_, two_zeta_omega_v_, tanh_scale_;
   double omega_aa_;

@@ -8,11 +8,13 @@
 namespace rigloop::rig_sim {
 namespace {
 
-// The actuator's parameters as the MSP25 model sees them: no specimen, no disturbances.
+// The actuator's parameters as the MSP25 model sees them: no specimen, no disturbances, libm's
+// tanh for the spool (the road simulators' figures were measured so; docs/rig_sim.md).
 Msp25Config ValveModelConfig(const RoadSimulatorConfig& c) {
   Msp25Config a = c.actuator;
   a.damper.present = false;
   a.disturbances = Msp25Config::Disturbances{};
+  a.solver.libm_functions = true;
   return a;
 }
 

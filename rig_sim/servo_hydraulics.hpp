@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rig_sim/exp_tanh.hpp"
 #include "rig_sim/msp25_config.hpp"
 
 namespace rigloop::rig_sim {
@@ -55,9 +56,15 @@ inline double Tanh(double z) {
   return std::tanh(z);
 }
 
-inline double Sech2(double z) {
-  const double t = Tanh(z);
-  return 1.0 - t * t;
+// The tanh of the laws below in the form chosen (solver.libm_functions: kLibrary when true); a
+// template argument, so that each form's law compiles to its own straight code.
+template <TanhForm form>
+inline double Tanh(double z) {
+  if constexpr (form == TanhForm::kExp) {
+    return ExpTanh(z);
+  } else {
+    return Tanh(z);
+  }
 }
 
 // Each law of the model once; the right-hand sides, Jacobians, rest states and public helpers all
@@ -110,12 +117,13 @@ inline double CrossFlow(const Msp25Config& c, double k_bypass, double dp, double
 // Friction F_fr(v) = (F_C + (F_S - F_C) exp(-(v/v_S)²)) tanh(v/v_ε) + b v, and dF_fr/dv.
 // exp(-(v/v_S)²) is exactly 0 beyond (v/v_S)² = 745.13 (the smallest subnormal is e^-744.4), so
 // the call is skipped there.
+template <TanhForm form = TanhForm::kLibrary>
 inline double FrictionForce(const Msp25Config::Friction& fr, double v, double* slope) {
   const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
   const double r2 = (v / vs) * (v / vs);
   const double stribeck = r2 > 746.0 ? 0.0 : std::exp(-r2);
   const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
-  const double t = Tanh(v / ve);
+  const double t = Tanh<form>(v / ve);
   if (slope != nullptr) {
     const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
     *slope = dlevel * t + level * (1.0 - t * t) / ve + fr.viscous_n_s_m;
@@ -140,16 +148,25 @@ inline double EndStopForce(const Msp25Config& c, double x, double v, double* dx,
 //   F_r(v) = c_r2 v + (c_r1 - c_r2) v_kr tanh(v / v_kr),
 //   σ(v) = (1 + tanh(v / v_b)) / 2,  F_ss = σ F_c + (1 - σ) F_r.
 // Equal knees (the bundled specimens) share one tanh, the same value.
+template <TanhForm form = TanhForm::kLibrary>
 inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double* slope) {
   const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
-  const double tc = std::tanh(v / kc);
-  const double tr = kr == kc ? tc : std::tanh(v / kr);
+  // std::tanh itself, not Tanh: the knees' arguments are rarely beyond 20.
+  const auto tanh = [](double z) {
+    if constexpr (form == TanhForm::kExp) {
+      return ExpTanh(z);
+    } else {
+      return std::tanh(z);
+    }
+  };
+  const double tc = tanh(v / kc);
+  const double tr = kr == kc ? tc : tanh(v / kr);
   const double fc = dm.compression_high_n_s_m * v +
                     (dm.compression_low_n_s_m - dm.compression_high_n_s_m) * kc * tc;
   const double frb =
       dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * tr;
   const double vb = dm.blend_velocity_m_s;
-  const double tb = Tanh(v / vb);
+  const double tb = Tanh<form>(v / vb);
   const double sigma = 0.5 * (1.0 + tb);
   if (slope != nullptr) {
     const double dfc = dm.compression_high_n_s_m +

@@ -23,6 +23,17 @@ rigloop_add_unit_test(rig_sim_sundials_dispatch_test
   SOURCES rig_sim_sundials_dispatch_test.cpp
   DEPS rigloop_rig_sim SUNDIALS::cvode
   LABELS unit)
+# rig_sim's tanh and gas spring (solver.libm_functions false) against libm's.
+rigloop_add_unit_test(rig_sim_exp_tanh_test
+  SOURCES rig_sim_exp_tanh_test.cpp
+  DEPS rigloop_rig_sim
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
+rigloop_add_unit_test(rig_sim_gas_spring_test
+  SOURCES rig_sim_gas_spring_test.cpp
+  DEPS rigloop_rig_sim
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim

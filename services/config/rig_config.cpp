@@ -247,6 +247,7 @@ const std::vector<Field>& Fields() {
       Double("solver.max_step_s", &C::solver, &C::Solver::max_step_s),
       Int("solver.max_order", &C::solver, &C::Solver::max_order),
       Int("solver.spool_substeps", &C::solver, &C::Solver::spool_substeps),
+      Bool("solver.libm_functions", &C::solver, &C::Solver::libm_functions),
       {"solver.formulation",
        [](C& c, const YAML::Node& n, const std::string& k) {
          const auto text = GetSetting<std::string>(n, k, "cascade or monolithic");
@@ -319,9 +320,10 @@ rig_sim::Msp25Config LoadRigConfig(const std::string& path) {
 }
 
 rig_sim::Msp25Config LoadRecordedRigConfig(const std::string& path, bool* completed) {
-  // The integrator's settings in code before they were keys (issue 17, sixth pass).
+  // The integrator's settings in code before they were keys (issue 17, sixth and eighth passes).
   constexpr int kOlderMaxOrder = 5;
   constexpr int kOlderSpoolSubsteps = 2;
+  constexpr bool kOlderLibmFunctions = true;
   const YAML::Node root = ParseYaml(io::ReadTextFile(path, "rig config"), path);
   Msp25Config config = ParseRigConfig(root, path);
   const YAML::Node solver = root["solver"];
@@ -333,6 +335,10 @@ rig_sim::Msp25Config LoadRecordedRigConfig(const std::string& path, bool* comple
   }
   if (absent("spool_substeps")) {
     config.solver.spool_substeps = kOlderSpoolSubsteps;
+    filled = true;
+  }
+  if (absent("libm_functions")) {
+    config.solver.libm_functions = kOlderLibmFunctions;
     filled = true;
   }
   if (completed != nullptr) *completed = filled;

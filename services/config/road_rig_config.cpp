@@ -105,11 +105,12 @@ const std::vector<Field>& VehicleFields() {
 
 // The MSP25 keys that describe a road simulator's actuators: everything but the specimen, the
 // disturbances, the formulation (the road simulators integrate as the cascade only), the BDF
-// order and spool substeps (measured on the MSP25 only: the road simulators keep order 5 and 2
-// substeps) and the identity, which are the rig's.
+// order, spool substeps and libm functions (measured on the MSP25 only: the road simulators keep
+// order 5, 2 substeps and libm's tanh) and the identity, which are the rig's.
 bool ActuatorKey(const std::string& key) {
   for (const char* excluded : {"model", "rig_id", "damper.", "disturbances.", "solver.formulation",
-                               "solver.max_order", "solver.spool_substeps"}) {
+                               "solver.max_order", "solver.spool_substeps",
+                               "solver.libm_functions"}) {
     const std::string prefix(excluded);
     if (key.compare(0, prefix.size(), prefix) == 0) return false;
   }
