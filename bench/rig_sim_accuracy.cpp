@@ -6,7 +6,7 @@
 // compared with a reference solution of the same rig and drive integrated far tighter
 // (solver.relative_tolerance 1e-9, the absolute tolerances scaling with it, order 5, the spool on
 // 16 substeps, libm's functions). Each setting uses rig_sim's tanh and gas spring
-// (solver.libm_functions false, the default) unless it says "libm". Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
+// (solver.libm_functions false) unless it says "libm". Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
 // row "reference at 1e-10" is the reference's own error (the same at rtol 1e-10). The loop closes
 // on the noisy quantised displacement of every variant (the same noise stream), so the errors
 // include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
@@ -78,6 +78,12 @@ int main(int argc, char** argv) {
   const std::vector<Setting> settings = {
       {"reference at 1e-10", 1e-10, 5, 16, true},
       {"order 4, 1 substep, libm", 0.0, 4, 1, true},
+      // The scatter of a change that cannot change the accuracy: the tolerance moved by 1e-6 of
+      // itself either way (the steps move by ~2e-7 of themselves, the loop's LSB flips move).
+      {"order 4, 1 substep, libm, rtol 1.000001e-4", 1.000001e-4, 4, 1, true},
+      {"order 4, 1 substep, libm, rtol 0.999999e-4", 0.999999e-4, 4, 1, true},
+      {"order 4, 1 substep, rtol 1.000001e-4", 1.000001e-4, 4, 1},
+      {"order 4, 1 substep, rtol 0.999999e-4", 0.999999e-4, 4, 1},
       {"order 5, 2 substeps", 0.0, 5, 2},
       {"order 5, 1 substep", 0.0, 5, 1},    {"order 4, 2 substeps", 0.0, 4, 2},
       {"order 4, 1 substep", 0.0, 4, 1},    {"order 3, 2 substeps", 0.0, 3, 2},

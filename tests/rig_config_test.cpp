@@ -237,25 +237,29 @@ TEST(RigConfig, ARecordedRigFromBeforeTheIntegratorKeysIsTheRigThatRan) {
       rigloop::testing::WriteText(dir + "/again.yaml", RigConfigYaml(ran)), &completed);
   EXPECT_FALSE(completed);
   EXPECT_EQ(RigConfigDifference(ran, again), "");
-  // One written before solver.libm_functions (issue 17, eighth pass) ran on libm's tanh and pow.
+  // One written before solver.libm_functions (issue 17, eighth pass) ran on libm's tanh and pow,
+  // whatever the default (true, as then; a rig with false set shows that it is read so).
+  auto own = closed;
+  own.solver.libm_functions = false;
+  const std::string own_now = RigConfigYaml(own);
   std::string before_libm_key;
-  std::istringstream lines_now(now);
+  std::istringstream lines_now(own_now);
   for (std::string line; std::getline(lines_now, line);) {
     if (line.find("libm_functions:") == std::string::npos) before_libm_key += line + "\n";
   }
-  ASSERT_NE(before_libm_key, now);
+  ASSERT_NE(before_libm_key, own_now);
   const auto ran_on_libm = LoadRecordedRigConfig(
       rigloop::testing::WriteText(dir + "/before_libm_key.yaml", before_libm_key), &completed);
   EXPECT_TRUE(completed);
   EXPECT_TRUE(ran_on_libm.solver.libm_functions);
-  EXPECT_EQ(RigConfigDifference(closed, ran_on_libm),
+  EXPECT_EQ(RigConfigDifference(own, ran_on_libm),
             "solver.libm_functions is false in one and true in the other");
 }
 
-TEST(RigConfig, LibmFunctionsIsABooleanDefaultFalse) {
-  EXPECT_FALSE(ParseRigConfig("rig_id: bench-2\n", "<string>").solver.libm_functions);
-  EXPECT_TRUE(
-      ParseRigConfig("solver:\n  libm_functions: true\n", "<string>").solver.libm_functions);
+TEST(RigConfig, LibmFunctionsIsABooleanDefaultTrue) {
+  EXPECT_TRUE(ParseRigConfig("rig_id: bench-2\n", "<string>").solver.libm_functions);
+  EXPECT_FALSE(
+      ParseRigConfig("solver:\n  libm_functions: false\n", "<string>").solver.libm_functions);
   const std::string error = ErrorOf("solver:\n  libm_functions: sometimes\n");
   EXPECT_NE(error.find("solver.libm_functions"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;

@@ -82,6 +82,7 @@ TEST(GasSpring, BeyondTheTableItIsPow) {
 // each derivative's scale.
 TEST(GasSpring, TheRightHandSidesOfBothFormsAgree) {
   Msp25Config own, libm;
+  own.solver.libm_functions = false;
   libm.solver.libm_functions = true;
   Msp25Dynamics a(own), b(libm);
   std::mt19937_64 g(11);
