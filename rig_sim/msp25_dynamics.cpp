@@ -41,17 +41,20 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config)
   }
 }
 
-// The laws with a tanh, in the form solver.libm_functions chose.
-double Msp25Dynamics::Tanh(double z) const {
+// The laws with a tanh, in the form solver.libm_functions chose. Inlined where they are called
+// (only in this file): as calls they cost the libm form 1.9 % more instructions than the laws
+// inlined before the choice existed.
+[[gnu::always_inline]] inline double Msp25Dynamics::Tanh(double z) const {
   return tanh_form_ == TanhForm::kExp ? ExpTanh(z) : std::tanh(z);
 }
 
-double Msp25Dynamics::Friction(double v, double* slope) const {
+[[gnu::always_inline]] inline double Msp25Dynamics::Friction(double v, double* slope) const {
   return tanh_form_ == TanhForm::kExp ? FrictionForce<TanhForm::kExp>(c_.friction, v, slope)
                                       : FrictionForce(c_.friction, v, slope);
 }
 
-double Msp25Dynamics::SteadyDamper(double v, double* slope) const {
+[[gnu::always_inline]] inline double Msp25Dynamics::SteadyDamper(double v,
+                                                                 double* slope) const {
   return tanh_form_ == TanhForm::kExp ? SteadyDamperForce<TanhForm::kExp>(c_.damper, v, slope)
                                       : SteadyDamperForce(c_.damper, v, slope);
 }
