@@ -5,7 +5,8 @@
 // its anti-alias filter outputs (before the noise, the mains pickup and the quantisation) are
 // compared with a reference solution of the same rig and drive integrated far tighter
 // (solver.relative_tolerance 1e-9, the absolute tolerances scaling with it, order 5, the spool on
-// 16 substeps). Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
+// 16 substeps, libm's functions). Each setting uses rig_sim's tanh and gas spring
+// (solver.libm_functions false) unless it says "libm". Errors are in the transducer's LSB (q = 2 range / 2^bits: 3.81 µm, 0.763 N). The
 // row "reference at 1e-10" is the reference's own error (the same at rtol 1e-10). The loop closes
 // on the noisy quantised displacement of every variant (the same noise stream), so the errors
 // include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
@@ -14,11 +15,13 @@
 //   build/bench/rig_sim_accuracy [--seed N] [rig names or FILE.yaml...]
 //   (default: seed 1, the four below; a name is config/rigs/NAME.yaml)
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "correction/reference_synthesis.hpp"
@@ -36,6 +39,7 @@ struct Setting {
   double relative_tolerance;  // 0: the config's
   int max_order;
   int spool_substeps;
+  bool libm_functions = false;
 };
 
 struct Error {
@@ -54,6 +58,7 @@ Msp25Trace Play(Msp25Config config, const Setting& s, const Eigen::VectorXd& dri
   if (s.relative_tolerance > 0.0) config.solver.relative_tolerance = s.relative_tolerance;
   config.solver.max_order = s.max_order;
   config.solver.spool_substeps = s.spool_substeps;
+  config.solver.libm_functions = s.libm_functions;
   Msp25Rig rig(config);
   return rig.PlayTrace(drive, config.rates.output_hz, {1});
 }
@@ -65,8 +70,14 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--seed" && i + 1 < argc) {
-      seed = std::stoull(argv[++i]);
+    if (arg == "--seed") {
+      const std::string value = i + 1 < argc ? argv[++i] : "";
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seed);
+      if (value.empty() || ec != std::errc() || end != value.data() + value.size()) {
+        std::fprintf(stderr, "rig_sim_accuracy: --seed needs a non-negative integer, got '%s'\n",
+                     value.c_str());
+        return 2;
+      }
     } else {
       rigs.push_back(arg);
     }
@@ -87,9 +98,17 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps)", 1e-9, 5, 16};
+  const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps, libm)", 1e-9, 5, 16, true};
   const std::vector<Setting> settings = {
-      {"reference at 1e-10", 1e-10, 5, 16}, {"order 5, 2 substeps", 0.0, 5, 2},
+      {"reference at 1e-10", 1e-10, 5, 16, true},
+      {"order 4, 1 substep, libm", 0.0, 4, 1, true},
+      // The scatter of a change that cannot change the accuracy: the tolerance moved by 1e-6 of
+      // itself either way (the steps move by ~2e-7 of themselves, the loop's LSB flips move).
+      {"order 4, 1 substep, libm, rtol 1.000001e-4", 1.000001e-4, 4, 1, true},
+      {"order 4, 1 substep, libm, rtol 0.999999e-4", 0.999999e-4, 4, 1, true},
+      {"order 4, 1 substep, rtol 1.000001e-4", 1.000001e-4, 4, 1},
+      {"order 4, 1 substep, rtol 0.999999e-4", 0.999999e-4, 4, 1},
+      {"order 5, 2 substeps", 0.0, 5, 2},
       {"order 5, 1 substep", 0.0, 5, 1},    {"order 4, 2 substeps", 0.0, 4, 2},
       {"order 4, 1 substep", 0.0, 4, 1},    {"order 3, 2 substeps", 0.0, 3, 2},
       {"order 3, 1 substep", 0.0, 3, 1},

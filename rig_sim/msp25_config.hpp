@@ -180,6 +180,12 @@ struct Msp25Config {
     // (docs/rig_sim.md, "Solver settings").
     int max_order = 4;
     int spool_substeps = 1;
+    // true: libm's tanh and pow (the gas spring) in the model's laws; false: tanh from one exp
+    // and the gas spring from a table and a series, each within a few ulp (absolute, for tanh)
+    // of libm's, 5.3 % fewer instructions for a replay. Not a different model: a different
+    // rounding of the same one; true stays the default because false missed the accuracy
+    // criterion on one of 14 figures (docs/rig_sim.md, "Solver settings").
+    bool libm_functions = true;
     SolverFormulation formulation = SolverFormulation::kCascade;
   } solver;
 
