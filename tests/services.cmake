@@ -41,6 +41,13 @@ rigloop_add_unit_test(multi_channel_campaign_config_test
   DEPS rigloop_services yaml-cpp
   LABELS unit
   PROGRAM services_unit_tests)
+# What a correction.model nonlinear campaign keeps for --resume: vehicle_model_fit.txt and
+# model_corrections.csv read back, malformed ones refused naming the line (no simulation).
+rigloop_add_unit_test(vehicle_model_file_test
+  SOURCES campaign/vehicle_model_file_test.cpp
+  DEPS rigloop_services
+  LABELS unit
+  PROGRAM services_unit_tests)
 # `rigloop campaign` on the two-post road simulator through the real executable (in process, no
 # DDS): one short end-to-end campaign per test, a few seconds each, and the bad-input cases.
 rigloop_add_unit_test(multi_channel_campaign_cli_test

@@ -1,5 +1,6 @@
 #include "services/campaign/multi_channel_directory.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -354,23 +355,43 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
   std::ifstream in(file);
   std::string line;
   std::getline(in, line);  // the header
+  int number = 1;
+  // A field as written (17 digits), all of it a number; else the file and line are named.
+  const auto value = [&](const std::string& field) {
+    double x = 0.0;
+    const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), x);
+    if (field.empty() || error != std::errc() || end != field.data() + field.size()) {
+      throw std::invalid_argument(file + ": line " + std::to_string(number) + ": '" + field +
+                                  "' is not a number");
+    }
+    return x;
+  };
+  const auto integer = [&](const std::string& field) {
+    const double x = value(field);
+    if (!(std::abs(x) < 1e9) || x != std::trunc(x)) {
+      throw std::invalid_argument(file + ": line " + std::to_string(number) + ": '" + field +
+                                  "' is not an iteration count");
+    }
+    return static_cast<int>(x);
+  };
   while (std::getline(in, line)) {
+    ++number;
     std::vector<std::string> fields;
     std::stringstream split(line);
     for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
-    if (line.back() == ',') fields.emplace_back();
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
     if (fields.size() != 5 + controlled_.size()) {
-      throw std::invalid_argument(file + ": a line has not " +
+      throw std::invalid_argument(file + ": line " + std::to_string(number) + " has not " +
                                   std::to_string(5 + controlled_.size()) + " fields");
     }
     ModelCorrectionRecord m;
-    m.index = std::stoi(fields[0]);
-    m.base = std::stoi(fields[1]);
-    m.gain = std::stod(fields[2]);
-    m.inner_runs = std::stoi(fields[3]);
-    m.inner_worst_percent = std::stod(fields[4]);
+    m.index = integer(fields[0]);
+    m.base = integer(fields[1]);
+    m.gain = value(fields[2]);
+    m.inner_runs = integer(fields[3]);
+    m.inner_worst_percent = value(fields[4]);
     for (std::size_t i = 5; i < fields.size(); ++i) {
-      if (!fields[i].empty()) m.mismatch_percent.push_back(std::stod(fields[i]));
+      if (!fields[i].empty()) m.mismatch_percent.push_back(value(fields[i]));
     }
     if (m.index <= pending) model_corrections_.push_back(m);
   }

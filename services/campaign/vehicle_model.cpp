@@ -334,6 +334,11 @@ VehicleModelFit DeserializeVehicleModelFit(const std::string& text) {
       }
       fit.parameters.push_back(value.substr(0, split));
       factors.push_back(number_of(value.substr(split + 1)));
+      // The fit accepts only points where M simulates: NaN or inf was not written by it.
+      if (!std::isfinite(factors.back())) {
+        throw std::invalid_argument("line " + std::to_string(number) + ": the log factor of " +
+                                    fit.parameters.back() + " is not finite");
+      }
     } else {
       throw std::invalid_argument("line " + std::to_string(number) + ": unknown key '" + key + "'");
     }
