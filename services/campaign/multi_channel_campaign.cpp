@@ -557,6 +557,11 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       }
     } catch (const std::invalid_argument& e) {
       refused = std::string("the solve on the vehicle model failed: ") + e.what();
+    } catch (const core::EstimationStopped&) {
+      throw;  // not raised here (the inner solve has no stop flag): a stop stays a stop
+    } catch (const std::runtime_error& e) {
+      // M itself failed (CVODE on the model): nothing to offer; the rig played nothing of it.
+      refused = std::string("the solve on the vehicle model failed: ") + e.what();
     }
     result.model_corrections.push_back(record);
     if (observer != nullptr) observer->OnModelCorrection(record);

@@ -239,6 +239,28 @@ TEST_F(VehicleModelCampaign, NoPlayedDriveBeyondTheLimitsWithGrosslyWrongModels)
   }
 }
 
+// A vehicle model CVODE cannot simulate (its solver's max_step_s 1e-9: more than the 20000
+// steps of one controller period) ends the campaign refused, with its reason, after the
+// identification run alone: the pending drive is not offered, nothing of M reaches the rig. It
+// was an uncaught std::runtime_error (exit 1, no summary.json, the same on every resume).
+TEST_F(VehicleModelCampaign, AModelThatCannotBeSimulatedEndsItRefused) {
+  MultiChannelCampaignSettings s = settings_;
+  s.orders = {12};
+  s.excitation.duration_s = 10.0;
+  s.vehicle_model.fit_linearisations = 0;
+  s.vehicle_model.start->actuator.solver.max_step_s = 1e-9;
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  CheckedRig checked(rig);
+  const MultiChannelCampaignResult r = Run(s, &checked);
+  EXPECT_EQ(r.status, correction::SessionStatus::kRefused) << r.message;
+  EXPECT_NE(r.message.find("the solve on the vehicle model failed: "), std::string::npos)
+      << r.message;
+  EXPECT_EQ(checked.plays, 1);  // the identification run
+  EXPECT_TRUE(r.iterations.empty());
+  ASSERT_EQ(r.model_corrections.size(), 1u);
+  EXPECT_EQ(r.model_corrections[0].index, 0);
+}
+
 // Stopped after iteration 0 (as SIGINT does, between two replays) and resumed from the
 // directory (the resume point read back: the fit's log factors at 17 digits, the model's
 // corrections, the session state with the model's pending drive), the campaign ends with the
