@@ -370,6 +370,23 @@ void RequireVehicleModelFits(const rig_sim::MultiChannelPlant& model,
   };
   require_same(model.drive_channels(), rig.drive_channels(), "drive",
                " (the model must have every drive channel the campaign plays, in its order)");
+  // M's own drive check and motion guard act inside the fit and every inner solve: with other
+  // limits they would refuse (or pass) what the rig's do not.
+  for (std::size_t i = 0; i < rig.drive_channels().size(); ++i) {
+    const core::RigLimits& ml = model.drive_channels()[i].limits;
+    const core::RigLimits& rl = rig.drive_channels()[i].limits;
+    if (ml.stroke_m != rl.stroke_m || ml.velocity_m_s != rl.velocity_m_s ||
+        ml.acceleration_m_s2 != rl.acceleration_m_s2) {
+      std::ostringstream why;
+      why.precision(10);
+      why << source << ": the vehicle model's drive channel '" << rig.drive_channels()[i].name
+          << "' has other limits than the rig's (stroke " << ml.stroke_m << " m, velocity "
+          << ml.velocity_m_s << " m/s, acceleration " << ml.acceleration_m_s2
+          << " m/s^2; the rig's " << rl.stroke_m << " m, " << rl.velocity_m_s << " m/s, "
+          << rl.acceleration_m_s2 << " m/s^2)";
+      throw std::invalid_argument(why.str());
+    }
+  }
   require_same(model.response_channels(), rig.response_channels(), "response", "");
 }
 

@@ -93,8 +93,9 @@ VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
                                 double sample_rate_hz, const VehicleModelOptions& options,
                                 const core::StopFlag* stop = nullptr);
 
-// The model must stand for the rig: the same rate, drive channels and response channels (by
-// name and order).
+// The model must stand for the rig: the same rate, drive channels (by name and order, with the
+// rig's stroke, velocity and acceleration limits: M's own drive check and motion guard act in
+// the fit and the inner solve) and response channels (by name and order).
 // @throws std::invalid_argument "<source>: ..." naming the first channel that differs.
 void RequireVehicleModelFits(const rig_sim::MultiChannelPlant& model,
                              const rig_sim::MultiChannelPlant& rig, const std::string& source);

@@ -195,6 +195,13 @@ TEST_F(VehicleModelCampaign, AModelThatDoesNotFitTheRigIsRefusedBeforeAnythingIs
   refused(four_poster,
           "the vehicle model's drive channel 1 is 'front_left.drive', the rig's "
           "'front.drive'");
+  // The rig's channels with a shorter stroke: M's own drive check and motion guard would refuse
+  // in the fit and the inner solve what the rig takes (found only after the identification run).
+  MultiChannelCampaignSettings shorter = settings_;
+  shorter.vehicle_model.start->actuator.limits.stroke_m = 0.1;
+  refused(shorter,
+          "the vehicle model's drive channel 'front.drive' has other limits than the rig's "
+          "(stroke 0.1 m, velocity 2 m/s");
   MultiChannelCampaignSettings none = settings_;
   none.vehicle_model.start.reset();
   refused(none, "correction.model nonlinear needs the vehicle model");
