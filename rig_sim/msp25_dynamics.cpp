@@ -41,23 +41,26 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config)
   }
 }
 
-// The laws with a tanh, in the form solver.libm_functions chose. Inlined where they are called
-// (only in this file): as calls they cost the libm form 1.9 % more instructions than the laws
-// inlined before the choice existed.
-[[gnu::always_inline]] inline double Msp25Dynamics::Tanh(double z) const {
-  return tanh_form_ == TanhForm::kExp ? ExpTanh(z) : std::tanh(z);
+namespace {
+
+// The spool's tanh: std::tanh itself in the library form (main's arithmetic before the choice).
+template <TanhForm form>
+inline double SpoolTanh(double z) {
+  if constexpr (form == TanhForm::kExp) {
+    return ExpTanh(z);
+  } else {
+    return std::tanh(z);
+  }
 }
 
-[[gnu::always_inline]] inline double Msp25Dynamics::Friction(double v, double* slope) const {
-  return tanh_form_ == TanhForm::kExp ? FrictionForce<TanhForm::kExp>(c_.friction, v, slope)
-                                      : FrictionForce(c_.friction, v, slope);
+// Calls body.template operator()<form>() for the form of `form` (the one test of the form).
+template <typename Body>
+inline auto WithForm(TanhForm form, Body&& body) {
+  if (form == TanhForm::kExp) return body.template operator()<TanhForm::kExp>();
+  return body.template operator()<TanhForm::kLibrary>();
 }
 
-[[gnu::always_inline]] inline double Msp25Dynamics::SteadyDamper(double v,
-                                                                 double* slope) const {
-  return tanh_form_ == TanhForm::kExp ? SteadyDamperForce<TanhForm::kExp>(c_.damper, v, slope)
-                                      : SteadyDamperForce(c_.damper, v, slope);
-}
+}  // namespace
 
 void Msp25Dynamics::set_supply_disturbance(const SupplyDisturbance& d) {
   supply_ = d;
@@ -73,12 +76,20 @@ double Msp25Dynamics::SupplyPressure(double t) const {
   return ps + supply_.drift_pa * std::sin(supply_.drift_omega * t + supply_.drift_phase);
 }
 
-double Msp25Dynamics::GasForce(double x) const {
+template <TanhForm form>
+inline double Msp25Dynamics::GasForceIn(double x) const {
   if (!c_.damper.present) return 0.0;
-  if (gas_spring_ != nullptr) return gas_spring_->Force(x);
-  const double v0 = c_.damper.gas_volume_m3;
-  return c_.damper.gas_pressure_pa * rod_area_ *
-         std::pow(v0 / (v0 - rod_area_ * x), c_.damper.gas_polytropic_index);
+  if constexpr (form == TanhForm::kExp) {
+    return gas_spring_->Force(x);  // made with the form when a damper is present
+  } else {
+    const double v0 = c_.damper.gas_volume_m3;
+    return c_.damper.gas_pressure_pa * rod_area_ *
+           std::pow(v0 / (v0 - rod_area_ * x), c_.damper.gas_polytropic_index);
+  }
+}
+
+double Msp25Dynamics::GasForce(double x) const {
+  return WithForm(tanh_form_, [&]<TanhForm form>() { return GasForceIn<form>(x); });
 }
 
 double Msp25Dynamics::LoadCellForce(const double* y) const {
@@ -92,17 +103,23 @@ double Msp25Dynamics::LoadCellForceRate(const double* y) const {
   return rate;
 }
 
-void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double* rate_out) const {
+void Msp25Dynamics::LoadCellForceAndRate(const double* y, double* force, double* rate) const {
+  WithForm(tanh_form_, [&]<TanhForm form>() { LoadCellForceAndRateIn<form>(y, force, rate); });
+}
+
+template <TanhForm form>
+void Msp25Dynamics::LoadCellForceAndRateIn(const double* y, double* force,
+                                           double* rate_out) const {
   // The specimen's stroke and rate: relative to the crosshead when the frame moves.
   const double x = frame_ ? y[kPosition] - y[kFramePosition] : y[kPosition];
   const double v = frame_ ? y[kVelocity] - y[kFrameVelocity] : y[kVelocity];
   const double fh = y[kDamperForce];
-  const double gas = GasForce(x);
+  const double gas = GasForceIn<form>(x);
   *force = fh + gas;
   double rate = -fh / c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     const auto& dm = c_.damper;
-    rate += SteadyDamper(v, nullptr) / dm.hysteresis_lag_s;
+    rate += SteadyDamperForce<form>(dm, v, nullptr) / dm.hysteresis_lag_s;
     rate += GasStiffness(dm, rod_area_, x, gas) * v;
   }
   *rate_out = rate;
@@ -118,19 +135,28 @@ double Msp25Dynamics::ValveFlowB(double spool, double p_b) const {
   return ValveFlow(c_, kv_, o.pb_at, o.pa_bt, o.dpb_at, o.dpa_bt, p_b, SupplyPressure(0.0)).q;
 }
 
-double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
+template <TanhForm form>
+double Msp25Dynamics::SpoolAccelerationIn(double u, double spool, double spool_velocity) const {
   const double uc = std::clamp(u, -1.0, 1.0);
   const double z = tanh_scale_ * (uc - spool);
-  return two_zeta_omega_v_ * (c_.valve.rate_limit_per_s * Tanh(z) - spool_velocity);
+  return two_zeta_omega_v_ * (c_.valve.rate_limit_per_s * SpoolTanh<form>(z) - spool_velocity);
+}
+
+double Msp25Dynamics::SpoolAcceleration(double u, double spool, double spool_velocity) const {
+  return WithForm(tanh_form_, [&]<TanhForm form>() {
+    return SpoolAccelerationIn<form>(u, spool, spool_velocity);
+  });
 }
 
 bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
-  // Spool.
-  ydot[kSpool] = y[kSpoolVelocity];
-  ydot[kSpoolVelocity] = SpoolAcceleration(command_, y[kSpool], y[kSpoolVelocity]);
-
   double f_gas = 0.0;
-  if (!HydraulicRhs(t, y, ydot, &f_gas)) return false;
+  const bool ok = WithForm(tanh_form_, [&]<TanhForm form>() {
+    // Spool.
+    ydot[kSpool] = y[kSpoolVelocity];
+    ydot[kSpoolVelocity] = SpoolAccelerationIn<form>(command_, y[kSpool], y[kSpoolVelocity]);
+    return HydraulicRhsIn<form>(t, y, ydot, &f_gas);
+  });
+  if (!ok) return false;
 
   // Anti-alias filters.
   const double x = y[kPosition], fh = y[kDamperForce];
@@ -151,6 +177,14 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
 }
 
 bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double* gas_force) const {
+  return WithForm(tanh_form_, [&]<TanhForm form>() {
+    return HydraulicRhsIn<form>(t, y, ydot, gas_force);
+  });
+}
+
+template <TanhForm form>
+bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
+                                   double* gas_force) const {
   const double xv = y[kSpool];
   const double pa = y[kPressureA], pb = y[kPressureB];
   const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
@@ -174,16 +208,16 @@ bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double
   ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
 
   // Mechanics.
-  const double f_fr = Friction(v, nullptr);
+  const double f_fr = FrictionForce<form>(c_.friction, v, nullptr);
   const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
-  const double f_gas = GasForce(xs);
+  const double f_gas = GasForceIn<form>(xs);
   const double m = c_.actuator.moving_mass_kg;
   ydot[kPosition] = v;
   ydot[kVelocity] = (area_ * (pa - pb) - f_fr - fh - f_gas - f_es) / m - c_.gravity_m_s2;
 
   // Damper.
   if (c_.damper.present) {
-    const double fss = SteadyDamper(vs, nullptr);
+    const double fss = SteadyDamperForce<form>(c_.damper, vs, nullptr);
     ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
@@ -202,6 +236,11 @@ bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double
 }
 
 bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
+  return WithForm(tanh_form_, [&]<TanhForm form>() { return JacobianIn<form>(t, y, jac); });
+}
+
+template <TanhForm form>
+bool Msp25Dynamics::JacobianIn(double t, const double* y, double* jac) {
   const int n = n_;
   auto J = [jac, n](int row, int col) -> double& { return jac[row + col * n]; };
   const double xv = y[kSpool];
@@ -214,7 +253,7 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   // Spool.
   const double uc = std::clamp(command_, -1.0, 1.0);
   J(kSpool, kSpoolVelocity) = 1.0;
-  const double t_spool = Tanh(tanh_scale_ * (uc - xv));
+  const double t_spool = SpoolTanh<form>(tanh_scale_ * (uc - xv));
   J(kSpoolVelocity, kSpool) = -omega_v_ * omega_v_ * (1.0 - t_spool * t_spool);
   J(kSpoolVelocity, kSpoolVelocity) = -two_zeta_omega_v_;
 
@@ -247,12 +286,12 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   // Mechanics.
   const double m = c_.actuator.moving_mass_kg;
   double dfr_dv = 0.0, des_dx = 0.0, des_dv = 0.0;
-  Friction(v, &dfr_dv);
+  FrictionForce<form>(c_.friction, v, &dfr_dv);
   EndStopForce(c_, x, v, &des_dx, &des_dv);
   double dgas_dx = 0.0;
   double gas = 0.0;
   if (c_.damper.present) {
-    gas = GasForce(xs);
+    gas = GasForceIn<form>(xs);
     dgas_dx = GasStiffness(c_.damper, rod_area_, xs, gas);
   }
   J(kPosition, kVelocity) = 1.0;
@@ -266,7 +305,7 @@ bool Msp25Dynamics::Jacobian(double t, const double* y, double* jac) {
   const double tau = c_.damper.hysteresis_lag_s;
   if (c_.damper.present) {
     double dfss_dv = 0.0;
-    SteadyDamper(vs, &dfss_dv);
+    SteadyDamperForce<form>(c_.damper, vs, &dfss_dv);
     J(kDamperForce, kVelocity) = dfss_dv / tau;
     if (frame_) J(kDamperForce, kFrameVelocity) = -dfss_dv / tau;
   }
@@ -390,13 +429,20 @@ void SpoolTrack::Advance(double t0, double period, double u, double spool,
   h_ = period / substeps_;
   x_[0] = spool;
   w_[0] = spool_velocity;
+  WithForm(dynamics_->tanh_form(), [&]<TanhForm form>() { AdvanceIn<form>(u); });
+}
+
+template <TanhForm form>
+void SpoolTrack::AdvanceIn(double u) {
   const Msp25Dynamics& d = *dynamics_;
   for (int k = 0; k < substeps_; ++k) {
     const double x = x_[k], w = w_[k], h = h_;
-    const double k1x = w, k1w = d.SpoolAcceleration(u, x, w);
-    const double k2x = w + 0.5 * h * k1w, k2w = d.SpoolAcceleration(u, x + 0.5 * h * k1x, k2x);
-    const double k3x = w + 0.5 * h * k2w, k3w = d.SpoolAcceleration(u, x + 0.5 * h * k2x, k3x);
-    const double k4x = w + h * k3w, k4w = d.SpoolAcceleration(u, x + h * k3x, k4x);
+    const double k1x = w, k1w = d.SpoolAccelerationIn<form>(u, x, w);
+    const double k2x = w + 0.5 * h * k1w;
+    const double k2w = d.SpoolAccelerationIn<form>(u, x + 0.5 * h * k1x, k2x);
+    const double k3x = w + 0.5 * h * k2w;
+    const double k3w = d.SpoolAccelerationIn<form>(u, x + 0.5 * h * k2x, k3x);
+    const double k4x = w + h * k3w, k4w = d.SpoolAccelerationIn<form>(u, x + h * k3x, k4x);
     x_[k + 1] = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
     w_[k + 1] = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
   }

@@ -123,10 +123,23 @@ class Msp25Dynamics final : public OdeSystem {
   // Suggested CVODE absolute tolerances for each state (scaled to the state's natural size).
   Eigen::VectorXd AbsoluteTolerances() const;
 
+  // solver.libm_functions as the form of the model's tanh (kLibrary when true).
+  TanhForm tanh_form() const { return tanh_form_; }
+  // The members above in one form, without a test of the form inside: the public ones choose
+  // the form once per call, SpoolTrack once per controller period (defined and instantiated in
+  // msp25_dynamics.cpp, its only callers).
+  template <TanhForm form>
+  double SpoolAccelerationIn(double u, double spool, double spool_velocity) const;
+  template <TanhForm form>
+  bool HydraulicRhsIn(double t, const double* y, double* ydot, double* gas_force) const;
+
  private:
-  double Tanh(double z) const;
-  double Friction(double v, double* slope) const;
-  double SteadyDamper(double v, double* slope) const;
+  template <TanhForm form>
+  double GasForceIn(double x) const;
+  template <TanhForm form>
+  bool JacobianIn(double t, const double* y, double* jac);
+  template <TanhForm form>
+  void LoadCellForceAndRateIn(const double* y, double* force, double* rate) const;
 
   Msp25Config c_;
   // solver.libm_functions: libm's tanh and pow, or ExpTanh and the gas spring's table.
@@ -165,6 +178,9 @@ class SpoolTrack {
   double max_abs_position() const;
 
  private:
+  template <TanhForm form>
+  void AdvanceIn(double u);
+
   const Msp25Dynamics* dynamics_;
   int substeps_;
   double t0_ = 0.0, h_ = 1.0;

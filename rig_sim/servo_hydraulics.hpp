@@ -30,7 +30,7 @@ struct Beta {
 
 // β(p) = β_oil (1 + ε p_a / p) / (1 + ε p_a β_oil / p²); the pressure is floored at 1 kPa so that
 // the law stays finite through transient cavitation.
-inline Beta BulkModulus(const Msp25Config::Oil& oil, double p) {
+[[gnu::always_inline]] inline Beta BulkModulus(const Msp25Config::Oil& oil, double p) {
   if (oil.air_fraction <= 0.0) return {oil.bulk_modulus_pa, 0.0};
   constexpr double kFloor = 1e3;
   const bool floored = p < kFloor;
@@ -92,8 +92,12 @@ inline LandOpenings Openings(const Msp25Config::Valve& valve, double xv) {
 struct PortFlow {
   double q, dq_dxv, dq_dp;
 };
-inline PortFlow ValveFlow(const Msp25Config& c, double kv, double open_supply, double open_return,
-                          double dopen_supply, double dopen_return, double p, double ps) {
+// Forced inline, as BulkModulus: with both tanh forms of Msp25Dynamics compiled, GCC made them
+// calls (docs/performance.md, "Issue 17, ninth pass").
+[[gnu::always_inline]] inline PortFlow ValveFlow(const Msp25Config& c, double kv,
+                                                 double open_supply, double open_return,
+                                                 double dopen_supply, double dopen_return,
+                                                 double p, double ps) {
   const double ptr2 = c.valve.transition_pressure_pa * c.valve.transition_pressure_pa;
   double s_sup, d_sup, s_ret, d_ret;
   SignedRoot(ps - p, ptr2, &s_sup, &d_sup);
