@@ -12,7 +12,12 @@
 // include what the loop makes of a measurement that flips by an LSB. Figures: docs/performance.md,
 // "Issue 17, sixth pass".
 // "steps per tick" counts CVODE's steps per controller period of the rig (rates.controller_hz).
-//   build/bench/rig_sim_accuracy [--seed N] [rig names or FILE.yaml...]
+// With --forms it prints instead the criterion of docs/performance.md, "Issue 17, ninth pass",
+// on the two forms of solver.libm_functions at the rig's own solver settings: for each rig and
+// channel the rms errors of 5 tolerance nudges (rtol (1 + k 1e-6), k = -2..2) x the drive seeds
+// 1..N (--seeds, default 8) per form, each against the reference of its drive; their means, the
+// paired differences (false - true, same drive and nudge), their standard error, and the verdict.
+//   build/bench/rig_sim_accuracy [--seed N | --forms [--seeds N]] [rig names or FILE.yaml...]
 //   (default: seed 1, the four below; a name is config/rigs/NAME.yaml)
 #include <algorithm>
 #include <charconv>
@@ -54,6 +59,14 @@ Error Compare(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double lsb) {
   return e;
 }
 
+Eigen::VectorXd RoadDrive(const Msp25Config& config, std::uint64_t seed) {
+  rigloop::correction::RoadReferenceOptions road;
+  road.duration_s = 60.0;
+  road.sample_rate_hz = config.rates.output_hz;
+  road.seed = seed;
+  return rigloop::correction::SynthesizeRoadReference(road);
+}
+
 Msp25Trace Play(Msp25Config config, const Setting& s, const Eigen::VectorXd& drive) {
   if (s.relative_tolerance > 0.0) config.solver.relative_tolerance = s.relative_tolerance;
   config.solver.max_order = s.max_order;
@@ -63,14 +76,108 @@ Msp25Trace Play(Msp25Config config, const Setting& s, const Eigen::VectorXd& dri
   return rig.PlayTrace(drive, config.rates.output_hz, {1});
 }
 
+// The rms errors of one channel over the runs, per form (the same drive and nudge at index i).
+struct FormRuns {
+  std::vector<double> libm, own;
+};
+
+// The criterion, set before it was measured: the false form's mean within 3 % of libm's, the
+// difference of the means not more than 2 standard errors of the paired differences, and (for
+// the displacement) the false form's mean below 0.1 LSB. Prints one row; true if it passes.
+bool ReportForms(const std::string& rig, const char* channel, const FormRuns& runs,
+                 bool displacement) {
+  const auto n = static_cast<double>(runs.libm.size());
+  double mean_libm = 0.0, mean_own = 0.0, min_libm = 1e300, max_libm = 0.0;
+  double min_own = 1e300, max_own = 0.0;
+  for (std::size_t i = 0; i < runs.libm.size(); ++i) {
+    mean_libm += runs.libm[i] / n;
+    mean_own += runs.own[i] / n;
+    min_libm = std::min(min_libm, runs.libm[i]);
+    max_libm = std::max(max_libm, runs.libm[i]);
+    min_own = std::min(min_own, runs.own[i]);
+    max_own = std::max(max_own, runs.own[i]);
+  }
+  const double diff = mean_own - mean_libm;
+  double ss = 0.0;
+  for (std::size_t i = 0; i < runs.libm.size(); ++i) {
+    const double d = runs.own[i] - runs.libm[i] - diff;
+    ss += d * d;
+  }
+  const double se = std::sqrt(ss / (n - 1.0) / n);
+  const bool within = std::abs(diff) <= 0.03 * mean_libm;
+  const bool unresolved = std::abs(diff) <= 2.0 * se;
+  const bool below = !displacement || mean_own < 0.1;
+  const bool pass = within && unresolved && below;
+  std::printf("| %s | %s | %.0f | %.4f (%.4f-%.4f) | %.4f (%.4f-%.4f) | %+.2f %% | %.2f %% | %s |\n",
+              rig.c_str(), channel, n, mean_libm, min_libm, max_libm, mean_own, min_own, max_own,
+              100.0 * diff / mean_libm, 200.0 * se / mean_libm, pass ? "pass" : "FAIL");
+  std::fflush(stdout);
+  return pass;
+}
+
+// --forms: the criterion on every rig; exit 0 whether it passes or not (a measurement).
+void FormAverages(const std::vector<std::string>& rigs, const std::vector<Msp25Config>& configs,
+                  int seeds) {
+  const Setting reference{"reference", 1e-9, 5, 16, true};
+  constexpr int kNudges[] = {-2, -1, 0, 1, 2};
+  std::printf(
+      "| rig | channel | runs per form | libm: mean rms (min-max), LSB | false: mean rms (min-max), "
+      "LSB | difference of the means | 2 standard errors | criterion |\n"
+      "|---|---|---|---|---|---|---|---|\n");
+  int passed = 0, figures = 0;
+  for (std::size_t r = 0; r < rigs.size(); ++r) {
+    const Msp25Config& config = configs[r];
+    const double lsb_x = 2.0 * config.transducers.displacement.range /
+                         std::ldexp(1.0, config.transducers.displacement.bits);
+    const double lsb_f =
+        2.0 * config.transducers.force.range / std::ldexp(1.0, config.transducers.force.bits);
+    FormRuns x, f;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const Eigen::VectorXd drive = RoadDrive(config, static_cast<std::uint64_t>(seed));
+      const Msp25Trace ref = Play(config, reference, drive);
+      for (const int k : kNudges) {
+        const double rtol = config.solver.relative_tolerance * (1.0 + k * 1e-6);
+        for (const bool libm : {true, false}) {
+          const Setting s{"", rtol, config.solver.max_order, config.solver.spool_substeps, libm};
+          const Msp25Trace t = Play(config, s, drive);
+          const double ex =
+              Compare(t.filtered_displacement_m, ref.filtered_displacement_m, lsb_x).rms;
+          const double ef = Compare(t.filtered_force_n, ref.filtered_force_n, lsb_f).rms;
+          (libm ? x.libm : x.own).push_back(ex);
+          (libm ? f.libm : f.own).push_back(ef);
+        }
+      }
+    }
+    passed += ReportForms(rigs[r], "displacement", x, true) ? 1 : 0;
+    ++figures;
+    if (config.damper.present) {
+      passed += ReportForms(rigs[r], "force", f, false) ? 1 : 0;
+      ++figures;
+    }
+  }
+  std::printf("\n%d of %d figures meet the criterion.\n", passed, figures);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> rigs;
   std::uint64_t seed = 1;
+  bool forms = false;
+  int seeds = 8;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--seed") {
+    if (arg == "--forms") {
+      forms = true;
+    } else if (arg == "--seeds") {
+      const std::string value = i + 1 < argc ? argv[++i] : "";
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seeds);
+      if (value.empty() || ec != std::errc() || end != value.data() + value.size() || seeds < 2) {
+        std::fprintf(stderr, "rig_sim_accuracy: --seeds needs an integer >= 2, got '%s'\n",
+                     value.c_str());
+        return 2;
+      }
+    } else if (arg == "--seed") {
       const std::string value = i + 1 < argc ? argv[++i] : "";
       const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seed);
       if (value.empty() || ec != std::errc() || end != value.data() + value.size()) {
@@ -98,6 +205,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (forms) {
+    FormAverages(rigs, configs, seeds);
+    return 0;
+  }
   const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps, libm)", 1e-9, 5, 16, true};
   const std::vector<Setting> settings = {
       {"reference at 1e-10", 1e-10, 5, 16, true},
@@ -119,11 +230,7 @@ int main(int argc, char** argv) {
   for (std::size_t r = 0; r < rigs.size(); ++r) {
     const std::string& name = rigs[r];
     const Msp25Config& config = configs[r];
-    rigloop::correction::RoadReferenceOptions road;
-    road.duration_s = 60.0;
-    road.sample_rate_hz = config.rates.output_hz;
-    road.seed = seed;
-    const Eigen::VectorXd drive = rigloop::correction::SynthesizeRoadReference(road);
+    const Eigen::VectorXd drive = RoadDrive(config, seed);
     const double lsb_x = 2.0 * config.transducers.displacement.range /
                          std::ldexp(1.0, config.transducers.displacement.bits);
     const double lsb_f =
