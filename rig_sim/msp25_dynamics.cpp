@@ -33,6 +33,8 @@ Msp25Dynamics::Msp25Dynamics(const Msp25Config& config)
   n_ = frame_ ? kMsp25MaxStateCount : kMsp25StateCount;
   const auto& f = c_.disturbances.frame;
   frame_damping_ = 2.0 * f.damping_ratio * std::sqrt(f.stiffness_n_m * f.mass_kg);
+  blend_is_friction_ =
+      !frame_ && c_.friction.smoothing_velocity_m_s == c_.damper.blend_velocity_m_s;
   if (c_.damper.present && !c_.solver.libm_functions) {
     // The table reaches 5 % of the half stroke past each end stop; beyond it GasSpring uses pow.
     gas_spring_ = std::make_shared<const GasSpring>(
@@ -208,7 +210,9 @@ bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
   ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
 
   // Mechanics.
-  const double f_fr = FrictionForce<form>(c_.friction, v, nullptr);
+  // tanh(v / v_ε), also the damper's blend tanh(v_s / v_b) where that is the same number.
+  const double t_fr = Tanh<form>(v / c_.friction.smoothing_velocity_m_s);
+  const double f_fr = FrictionForceOfTanh(c_.friction, v, t_fr, nullptr);
   const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
   const double f_gas = GasForceIn<form>(xs);
   const double m = c_.actuator.moving_mass_kg;
@@ -217,7 +221,8 @@ bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
 
   // Damper.
   if (c_.damper.present) {
-    const double fss = SteadyDamperForce<form>(c_.damper, vs, nullptr);
+    const double tb = blend_is_friction_ ? t_fr : Tanh<form>(vs / c_.damper.blend_velocity_m_s);
+    const double fss = SteadyDamperForceOfBlend<form>(c_.damper, vs, tb, nullptr);
     ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
     ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value

@@ -152,6 +152,9 @@ class Msp25Dynamics final : public OdeSystem {
   bool frame_ = false;
   int n_ = kMsp25StateCount;
   double frame_damping_ = 0.0;  // c_f
+  // The damper's blend tanh(v_s / v_b) is the friction's tanh(v / v_ε), the same number: no
+  // frame (v_s = v) and v_b = v_ε (the bundled rigs; half of the tanh below 20 mm/s).
+  bool blend_is_friction_ = false;
   bool supply_disturbed_ = false;
   SupplyDisturbance supply_;
 };

@@ -118,21 +118,27 @@ inline double CrossFlow(const Msp25Config& c, double k_bypass, double dp, double
   return k_bypass * s + cli * dp;
 }
 
-// Friction F_fr(v) = (F_C + (F_S - F_C) exp(-(v/v_S)²)) tanh(v/v_ε) + b v, and dF_fr/dv.
+// Friction F_fr(v) = (F_C + (F_S - F_C) exp(-(v/v_S)²)) tanh(v/v_ε) + b v, and dF_fr/dv, given
+// t = tanh(v/v_ε) (FrictionForce below computes it; Msp25Dynamics shares it with the damper's
+// blend where the two velocities are equal).
 // exp(-(v/v_S)²) is exactly 0 beyond (v/v_S)² = 745.13 (the smallest subnormal is e^-744.4), so
 // the call is skipped there.
-template <TanhForm form = TanhForm::kLibrary>
-inline double FrictionForce(const Msp25Config::Friction& fr, double v, double* slope) {
+inline double FrictionForceOfTanh(const Msp25Config::Friction& fr, double v, double t,
+                                  double* slope) {
   const double vs = fr.stribeck_velocity_m_s, ve = fr.smoothing_velocity_m_s;
   const double r2 = (v / vs) * (v / vs);
   const double stribeck = r2 > 746.0 ? 0.0 : std::exp(-r2);
   const double level = fr.coulomb_n + (fr.static_n - fr.coulomb_n) * stribeck;
-  const double t = Tanh<form>(v / ve);
   if (slope != nullptr) {
     const double dlevel = (fr.static_n - fr.coulomb_n) * stribeck * (-2.0 * v / (vs * vs));
     *slope = dlevel * t + level * (1.0 - t * t) / ve + fr.viscous_n_s_m;
   }
   return level * t + fr.viscous_n_s_m * v;
+}
+
+template <TanhForm form = TanhForm::kLibrary>
+inline double FrictionForce(const Msp25Config::Friction& fr, double v, double* slope) {
+  return FrictionForceOfTanh(fr, v, Tanh<form>(v / fr.smoothing_velocity_m_s), slope);
 }
 
 // End stops beyond ±S/2: F_es = k_es (x ∓ S/2) + c_es v there, 0 inside; dF_es/dx, dF_es/dv.
@@ -151,9 +157,11 @@ inline double EndStopForce(const Msp25Config& c, double x, double v, double* dx,
 //   F_c(v) = c_c2 v + (c_c1 - c_c2) v_kc tanh(v / v_kc),
 //   F_r(v) = c_r2 v + (c_r1 - c_r2) v_kr tanh(v / v_kr),
 //   σ(v) = (1 + tanh(v / v_b)) / 2,  F_ss = σ F_c + (1 - σ) F_r.
-// Equal knees (the bundled specimens) share one tanh, the same value.
+// Equal knees (the bundled specimens) share one tanh, the same value. Given tb = tanh(v / v_b)
+// (SteadyDamperForce below computes it).
 template <TanhForm form = TanhForm::kLibrary>
-inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double* slope) {
+inline double SteadyDamperForceOfBlend(const Msp25Config::Damper& dm, double v, double tb,
+                                       double* slope) {
   const double kc = dm.compression_knee_m_s, kr = dm.rebound_knee_m_s;
   // std::tanh itself, not Tanh: the knees' arguments are rarely beyond 20.
   const auto tanh = [](double z) {
@@ -170,7 +178,6 @@ inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double*
   const double frb =
       dm.rebound_high_n_s_m * v + (dm.rebound_low_n_s_m - dm.rebound_high_n_s_m) * kr * tr;
   const double vb = dm.blend_velocity_m_s;
-  const double tb = Tanh<form>(v / vb);
   const double sigma = 0.5 * (1.0 + tb);
   if (slope != nullptr) {
     const double dfc = dm.compression_high_n_s_m +
@@ -181,6 +188,11 @@ inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double*
     *slope = dsigma * (fc - frb) + sigma * dfc + (1.0 - sigma) * dfrb;
   }
   return sigma * fc + (1.0 - sigma) * frb;
+}
+
+template <TanhForm form = TanhForm::kLibrary>
+inline double SteadyDamperForce(const Msp25Config::Damper& dm, double v, double* slope) {
+  return SteadyDamperForceOfBlend<form>(dm, v, Tanh<form>(v / dm.blend_velocity_m_s), slope);
 }
 
 // The gas spring's stiffness dF_gas/dx = F_gas n A_r / (V_g0 - A_r x), given F_gas(x).
