@@ -19,13 +19,17 @@
 namespace rigloop::rig_sim {
 namespace {
 
-// The one place a SUNDIALS return flag is checked. `detail` carries CVODE's own message when the
-// error handler captured one.
-void Check(int flag, const char* function, const std::string& detail = {}) {
-  if (flag >= 0) return;
+[[noreturn, gnu::noinline]] void Fail(int flag, const char* function, const std::string& detail) {
   std::string message = std::string(function) + " failed: " + CVodeGetReturnFlagName(flag);
   if (!detail.empty()) message += " (" + detail + ")";
   throw std::runtime_error(message);
+}
+
+// The one place a SUNDIALS return flag is checked. `detail` carries CVODE's own message when the
+// error handler captured one. The test inline, the message out of line (AdvanceTo checks two
+// flags per controller tick).
+inline void Check(int flag, const char* function, const std::string& detail = {}) {
+  if (flag < 0) [[unlikely]] Fail(flag, function, detail);
 }
 
 template <typename T>
@@ -225,7 +229,7 @@ Eigen::Map<const Eigen::VectorXd> CvodeSolver::AdvanceTo(double t_stop) {
   void* mem = s.mem.get();
   Check(CVodeSetStopTime(mem, t_stop), "CVodeSetStopTime", s.last_error);
   double t_reached = s.t;
-  s.callback_exception = nullptr;
+  if (s.callback_exception) s.callback_exception = nullptr;
   const int flag = CVode(mem, t_stop, s.y.get(), &t_reached, CV_NORMAL);
   if (s.callback_exception) std::rethrow_exception(s.callback_exception);
   Check(flag, "CVode", s.last_error);
@@ -234,7 +238,7 @@ Eigen::Map<const Eigen::VectorXd> CvodeSolver::AdvanceTo(double t_stop) {
 }
 
 Eigen::Map<const Eigen::VectorXd> CvodeSolver::state() const {
-  return Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(impl_->y.get()), impl_->n);
+  return Eigen::Map<const Eigen::VectorXd>(NV_DATA_S(impl_->y.get()), impl_->n);  // serial
 }
 
 Eigen::VectorXd CvodeSolver::WeightedLocalErrors() const {

@@ -156,7 +156,8 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
     // Spool.
     ydot[kSpool] = y[kSpoolVelocity];
     ydot[kSpoolVelocity] = SpoolAccelerationIn<form>(command_, y[kSpool], y[kSpoolVelocity]);
-    return HydraulicRhsIn<form>(t, y, ydot, &f_gas);
+    return HydraulicRhsIn<form>(t, y[kSpool], y + kPressureA, y + kFramePosition,
+                                ydot + kPressureA, ydot + kFramePosition, &f_gas);
   });
   if (!ok) return false;
 
@@ -180,19 +181,24 @@ bool Msp25Dynamics::Rhs(double t, const double* y, double* ydot) {
 
 bool Msp25Dynamics::HydraulicRhs(double t, const double* y, double* ydot, double* gas_force) const {
   return WithForm(tanh_form_, [&]<TanhForm form>() {
-    return HydraulicRhsIn<form>(t, y, ydot, gas_force);
+    return HydraulicRhsIn<form>(t, y[kSpool], y + kPressureA, y + kFramePosition,
+                                ydot + kPressureA, ydot + kFramePosition, gas_force);
   });
 }
 
 template <TanhForm form>
-bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
-                                   double* gas_force) const {
-  const double xv = y[kSpool];
-  const double pa = y[kPressureA], pb = y[kPressureB];
-  const double x = y[kPosition], v = y[kVelocity], fh = y[kDamperForce];
+bool Msp25Dynamics::HydraulicRhsIn(double t, double xv, const double* h, const double* z,
+                                   double* hdot, double* zdot, double* gas_force) const {
+  // h and hdot: p_A, p_B, x, v, F_h (the full states kPressureA..kDamperForce); z and zdot: the
+  // crosshead's z, ż.
+  constexpr int kPa = kPressureA - kPressureA, kPb = kPressureB - kPressureA;
+  constexpr int kX = kPosition - kPressureA, kV = kVelocity - kPressureA;
+  constexpr int kFh = kDamperForce - kPressureA;
+  const double pa = h[kPa], pb = h[kPb];
+  const double x = h[kX], v = h[kV], fh = h[kFh];
   // The specimen's stroke and rate (relative to the crosshead with the frame resonance).
-  const double xs = frame_ ? x - y[kFramePosition] : x;
-  const double vs = frame_ ? v - y[kFrameVelocity] : v;
+  const double xs = frame_ ? x - z[0] : x;
+  const double vs = frame_ ? v - z[1] : v;
   const double ps = SupplyPressure(t);
 
   // Valve lands.
@@ -206,8 +212,8 @@ bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
   const double va = c_.actuator.dead_volume_m3 + area_ * (half + x);
   const double vb = c_.actuator.dead_volume_m3 + area_ * (half - x);
   if (!(va > 0.0) || !(vb > 0.0)) return false;  // far beyond an end stop: retry smaller
-  ydot[kPressureA] = BulkModulus(c_.oil, pa).value / va * (qa - area_ * v - q_cross);
-  ydot[kPressureB] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
+  hdot[kPa] = BulkModulus(c_.oil, pa).value / va * (qa - area_ * v - q_cross);
+  hdot[kPb] = BulkModulus(c_.oil, pb).value / vb * (qb + area_ * v + q_cross);
 
   // Mechanics.
   // tanh(v / v_ε), also the damper's blend tanh(v_s / v_b) where that is the same number.
@@ -216,25 +222,23 @@ bool Msp25Dynamics::HydraulicRhsIn(double t, const double* y, double* ydot,
   const double f_es = EndStopForce(c_, x, v, nullptr, nullptr);
   const double f_gas = GasForceIn<form>(xs);
   const double m = c_.actuator.moving_mass_kg;
-  ydot[kPosition] = v;
-  ydot[kVelocity] = (area_ * (pa - pb) - f_fr - fh - f_gas - f_es) / m - c_.gravity_m_s2;
+  hdot[kX] = v;
+  hdot[kV] = (area_ * (pa - pb) - f_fr - fh - f_gas - f_es) / m - c_.gravity_m_s2;
 
   // Damper.
   if (c_.damper.present) {
     const double tb = blend_is_friction_ ? t_fr : Tanh<form>(vs / c_.damper.blend_velocity_m_s);
     const double fss = SteadyDamperForceOfBlend<form>(c_.damper, vs, tb, nullptr);
-    ydot[kDamperForce] = (fss - fh) / c_.damper.hysteresis_lag_s;
+    hdot[kFh] = (fss - fh) / c_.damper.hysteresis_lag_s;
   } else {
-    ydot[kDamperForce] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
+    hdot[kFh] = -fh / c_.damper.hysteresis_lag_s;  // stays at its zero rest value
   }
 
   // Crosshead.
   if (frame_) {
     const auto& f = c_.disturbances.frame;
-    ydot[kFramePosition] = y[kFrameVelocity];
-    ydot[kFrameVelocity] =
-        (fh + f_gas - f.stiffness_n_m * y[kFramePosition] - frame_damping_ * y[kFrameVelocity]) /
-        f.mass_kg;
+    zdot[0] = z[1];
+    zdot[1] = (fh + f_gas - f.stiffness_n_m * z[0] - frame_damping_ * z[1]) / f.mass_kg;
   }
   *gas_force = f_gas;
   return true;
@@ -499,25 +503,13 @@ void HydraulicSubsystem::Scatter(const Eigen::Ref<const Eigen::VectorXd>& reduce
 }
 
 bool HydraulicSubsystem::Rhs(double t, const double* y, double* ydot) {
-  full_[kSpool] = track_->Position(t);
-  full_[kSpoolVelocity] = 0.0;  // not read by the hydraulics
-  // The first kCount reduced states are contiguous in the full vector (FullIndex), the crosshead's
-  // two follow the filters'.
-  const bool frame = count_ > kCount;
-  for (int i = 0; i < kCount; ++i) full_[kOffset + i] = y[i];
-  if (frame) {
-    full_[kFramePosition] = y[kCount];
-    full_[kFrameVelocity] = y[kCount + 1];
-  }
-  // Only the hydraulic and mechanical derivatives: the spool's and the filters' are not needed.
+  // The reduced states are the hydraulics' kPressureA..kDamperForce, then the crosshead's z, ż
+  // (FullIndex): HydraulicRhsIn reads and writes them in place.
+  const double xv = track_->Position(t);
   double f_gas = 0.0;
-  if (!dynamics_->HydraulicRhs(t, full_, full_dot_, &f_gas)) return false;
-  for (int i = 0; i < kCount; ++i) ydot[i] = full_dot_[kOffset + i];
-  if (frame) {
-    ydot[kCount] = full_dot_[kFramePosition];
-    ydot[kCount + 1] = full_dot_[kFrameVelocity];
-  }
-  return true;
+  return WithForm(dynamics_->tanh_form(), [&]<TanhForm form>() {
+    return dynamics_->HydraulicRhsIn<form>(t, xv, y, y + kCount, ydot, ydot + kCount, &f_gas);
+  });
 }
 
 bool HydraulicSubsystem::Jacobian(double t, const double* y, double* jac) {

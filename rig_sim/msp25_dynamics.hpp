@@ -130,8 +130,11 @@ class Msp25Dynamics final : public OdeSystem {
   // msp25_dynamics.cpp, its only callers).
   template <TanhForm form>
   double SpoolAccelerationIn(double u, double spool, double spool_velocity) const;
+  // HydraulicRhs on the spool position xv, the states p_A, p_B, x, v, F_h at h (derivatives to
+  // hdot) and the crosshead's z, ż at z (to zdot; read only with the frame resonance).
   template <TanhForm form>
-  bool HydraulicRhsIn(double t, const double* y, double* ydot, double* gas_force) const;
+  bool HydraulicRhsIn(double t, double xv, const double* h, const double* z, double* hdot,
+                      double* zdot, double* gas_force) const;
 
  private:
   template <TanhForm form>
@@ -214,8 +217,7 @@ class HydraulicSubsystem final : public OdeSystem {
   Msp25Dynamics* dynamics_;
   const SpoolTrack* track_;
   int count_;
-  double full_[kMsp25MaxStateCount] = {};
-  double full_dot_[kMsp25MaxStateCount] = {};
+  double full_[kMsp25MaxStateCount] = {};  // the Jacobian's full state
   double full_jac_[kMsp25MaxStateCount * kMsp25MaxStateCount] = {};
 };
 
