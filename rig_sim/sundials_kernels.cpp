@@ -111,7 +111,10 @@ void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
 
 void Const(realtype c, N_Vector z) {
   realtype* zd = Data(z);
-  for (sunindextype i = 0, n = Length(z); i < n; ++i) zd[i] = c;
+  const sunindextype n = Length(z);
+  ForEachLength(n, [&]<int N>() {
+    for (sunindextype i = 0, m = Fixed<N>(n); i < m; ++i) zd[i] = c;
+  });
 }
 
 void Prod(N_Vector x, N_Vector y, N_Vector z) {
@@ -346,19 +349,26 @@ int MatrixCopy(SUNMatrix a, SUNMatrix b) {
   }
   const realtype* src = SM_DATA_D(a);
   realtype* dst = SM_DATA_D(b);
-  for (sunindextype k = 0, n = SM_LDATA_D(a); k < n; ++k) dst[k] = src[k];
+  const sunindextype rows = SM_ROWS_D(a);
+  // Square 5 x 5 and 7 x 7 (the MSP25's hydraulics) at a size known at compile time.
+  ForEachLength(rows == SM_COLUMNS_D(a) ? rows : 0, [&]<int N>() {
+    for (sunindextype k = 0, n = N > 0 ? N * N : SM_LDATA_D(a); k < n; ++k) dst[k] = src[k];
+  });
   return SUNMAT_SUCCESS;
 }
 
-// A = c A + I.
+// A = c A + I (the diagonal's c a_jj + 1 as the library's: the product, then the sum).
 int MatrixScaleAddI(realtype c, SUNMatrix a) {
-  const sunindextype rows = SM_ROWS_D(a), cols = SM_COLUMNS_D(a);
+  const sunindextype rows_runtime = SM_ROWS_D(a), cols_runtime = SM_COLUMNS_D(a);
   realtype* d = SM_DATA_D(a);
-  for (sunindextype j = 0; j < cols; ++j) {
-    realtype* col = d + j * rows;
-    for (sunindextype i = 0; i < rows; ++i) col[i] *= c;
-    if (j < rows) col[j] += 1.0;
-  }
+  ForEachLength(rows_runtime == cols_runtime ? rows_runtime : 0, [&]<int N>() {
+    const sunindextype rows = Fixed<N>(rows_runtime), cols = Fixed<N>(cols_runtime);
+    for (sunindextype j = 0; j < cols; ++j) {
+      realtype* col = d + j * rows;
+      for (sunindextype i = 0; i < rows; ++i) col[i] *= c;
+      if (j < rows) col[j] += 1.0;
+    }
+  });
   return SUNMAT_SUCCESS;
 }
 
