@@ -15,9 +15,11 @@
 // With --forms it prints instead the criterion of docs/performance.md, "Issue 17, ninth pass",
 // on the two forms of solver.libm_functions at the rig's own solver settings: for each rig and
 // channel the rms errors of 5 tolerance nudges (rtol (1 + k 1e-6), k = -2..2) x the drive seeds
-// 1..N (--seeds, default 8) per form, each against the reference of its drive; their means, the
-// paired differences (false - true, same drive and nudge), their standard error, and the verdict.
-//   build/bench/rig_sim_accuracy [--seed N | --forms [--seeds N]] [rig names or FILE.yaml...]
+// F..F+N-1 (--first-seed F, default 1; --seeds N, default 8) per form, each against the
+// reference of its drive; their means, the paired differences (false - true, same drive and
+// nudge), their standard error, and the verdicts of the two criteria there (ReportForms).
+//   build/bench/rig_sim_accuracy [--seed N | --forms [--first-seed F] [--seeds N]]
+//       [rig names or FILE.yaml...]
 //   (default: seed 1, the four below; a name is config/rigs/NAME.yaml)
 #include <algorithm>
 #include <charconv>
@@ -84,6 +86,10 @@ struct FormRuns {
 // The criterion, set before it was measured: the false form's mean within 3 % of libm's, the
 // difference of the means not more than 2 standard errors of the paired differences, and (for
 // the displacement) the false form's mean below 0.1 LSB. Prints one row; true if it passes.
+// The row also gives the second criterion, set after the first had failed on seeds 1-8 (by a
+// lower error of the false form) and before it was measured on seeds 9-16: "no worse", the false
+// form's mean not more than 3 % above libm's, not more than 2 standard errors above it, and the
+// displacement's below 0.1 LSB.
 bool ReportForms(const std::string& rig, const char* channel, const FormRuns& runs,
                  bool displacement) {
   const auto n = static_cast<double>(runs.libm.size());
@@ -108,23 +114,26 @@ bool ReportForms(const std::string& rig, const char* channel, const FormRuns& ru
   const bool unresolved = std::abs(diff) <= 2.0 * se;
   const bool below = !displacement || mean_own < 0.1;
   const bool pass = within && unresolved && below;
-  std::printf("| %s | %s | %.0f | %.4f (%.4f-%.4f) | %.4f (%.4f-%.4f) | %+.2f %% | %.2f %% | %s |\n",
-              rig.c_str(), channel, n, mean_libm, min_libm, max_libm, mean_own, min_own, max_own,
-              100.0 * diff / mean_libm, 200.0 * se / mean_libm, pass ? "pass" : "FAIL");
+  const bool no_worse = diff <= 0.03 * mean_libm && diff <= 2.0 * se && below;
+  std::printf(
+      "| %s | %s | %.0f | %.4f (%.4f-%.4f) | %.4f (%.4f-%.4f) | %+.2f %% | %.2f %% | %s | %s |\n",
+      rig.c_str(), channel, n, mean_libm, min_libm, max_libm, mean_own, min_own, max_own,
+      100.0 * diff / mean_libm, 200.0 * se / mean_libm, pass ? "pass" : "FAIL",
+      no_worse ? "pass" : "FAIL");
   std::fflush(stdout);
   return pass;
 }
 
 // --forms: the criterion on every rig; exit 0 whether it passes or not (a measurement).
 void FormAverages(const std::vector<std::string>& rigs, const std::vector<Msp25Config>& configs,
-                  int seeds) {
+                  int first_seed, int seeds) {
   const Setting reference{"reference", 1e-9, 5, 16, true};
   constexpr int kNudges[] = {-2, -1, 0, 1, 2};
   std::printf(
       "| rig | channel | runs per form | libm: mean rms (min-max), LSB | false: mean rms (min-max), "
-      "LSB | difference of the means | 2 standard errors | criterion |\n"
-      "|---|---|---|---|---|---|---|---|\n");
-  int passed = 0, figures = 0;
+      "LSB | difference of the means | 2 standard errors | criterion | no worse |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
+  int passed = 0, figures = 0;  // the first criterion
   for (std::size_t r = 0; r < rigs.size(); ++r) {
     const Msp25Config& config = configs[r];
     const double lsb_x = 2.0 * config.transducers.displacement.range /
@@ -132,7 +141,7 @@ void FormAverages(const std::vector<std::string>& rigs, const std::vector<Msp25C
     const double lsb_f =
         2.0 * config.transducers.force.range / std::ldexp(1.0, config.transducers.force.bits);
     FormRuns x, f;
-    for (int seed = 1; seed <= seeds; ++seed) {
+    for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
       const Eigen::VectorXd drive = RoadDrive(config, static_cast<std::uint64_t>(seed));
       const Msp25Trace ref = Play(config, reference, drive);
       for (const int k : kNudges) {
@@ -164,7 +173,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> rigs;
   std::uint64_t seed = 1;
   bool forms = false;
-  int seeds = 8;
+  int seeds = 8, first_seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--forms") {
@@ -174,6 +183,15 @@ int main(int argc, char** argv) {
       const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seeds);
       if (value.empty() || ec != std::errc() || end != value.data() + value.size() || seeds < 2) {
         std::fprintf(stderr, "rig_sim_accuracy: --seeds needs an integer >= 2, got '%s'\n",
+                     value.c_str());
+        return 2;
+      }
+    } else if (arg == "--first-seed") {
+      const std::string value = i + 1 < argc ? argv[++i] : "";
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), first_seed);
+      if (value.empty() || ec != std::errc() || end != value.data() + value.size() ||
+          first_seed < 0) {
+        std::fprintf(stderr, "rig_sim_accuracy: --first-seed needs an integer >= 0, got '%s'\n",
                      value.c_str());
         return 2;
       }
@@ -206,7 +224,7 @@ int main(int argc, char** argv) {
     }
   }
   if (forms) {
-    FormAverages(rigs, configs, seeds);
+    FormAverages(rigs, configs, first_seed, seeds);
     return 0;
   }
   const Setting reference{"reference (rtol 1e-9, order 5, 16 substeps, libm)", 1e-9, 5, 16, true};
