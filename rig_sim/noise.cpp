@@ -44,7 +44,7 @@ Quantiser::Quantiser(double range, int bits) {
 }
 
 double Quantiser::operator()(double value) const {
-  double code = std::round(value / q_);
+  double code = RoundHalfAway(value / q_);
   if (code < lowest_code_) code = lowest_code_;
   if (code > highest_code_) code = highest_code_;
   return q_ * code + 0.0;  // + 0.0 turns -0 into 0

@@ -3,6 +3,7 @@
 // so that a (seed, stream) pair gives the same realisation with every standard library.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 
@@ -23,6 +24,18 @@ class GaussianNoise {
   double spare_ = 0.0;
   bool has_spare_ = false;
 };
+
+// std::round (halves away from zero) bit for bit, signed zeros included, without libm's call
+// (x86-64's baseline has no rounding instruction; two per controller tick in Msp25Rig): below
+// 2^52 the truncation by conversion and the fraction |v| - trunc|v| are exact; from 2^52 on every
+// double is an integer, and ±inf and NaN come back as they are.
+inline double RoundHalfAway(double v) {
+  const double a = std::abs(v);
+  if (!(a < 0x1p52)) return v;
+  double t = static_cast<double>(static_cast<std::int64_t>(a));
+  if (a - t >= 0.5) t += 1.0;
+  return std::copysign(t, v);
+}
 
 // A bipolar ADC channel: q = 2 range / 2^bits; value -> q round(value / q), clipped to the
 // codes -2^(bits-1) .. 2^(bits-1) - 1.

@@ -170,8 +170,9 @@ realtype MaxNorm(N_Vector x) {
   return max;
 }
 
-// The sum runs in index order, as the library's.
-realtype WSqrSum(N_Vector x, N_Vector w) {
+// The sum runs in index order, as the library's. Inlined into WrmsNorm (a million calls in the
+// 60 s replay: as a call it cost 8 instructions each).
+[[gnu::always_inline]] inline realtype WSqrSum(N_Vector x, N_Vector w) {
   const realtype *xd = Data(x), *wd = Data(w);
   const sunindextype n = Length(x);
   return ForEachLength(n, [&]<int N>() {

@@ -34,6 +34,12 @@ rigloop_add_unit_test(rig_sim_gas_spring_test
   DEPS rigloop_rig_sim
   LABELS unit
   PROGRAM rig_sim_model_tests)
+# The quantiser's rounding against std::round, bit for bit.
+rigloop_add_unit_test(rig_sim_noise_test
+  SOURCES rig_sim_noise_test.cpp
+  DEPS rigloop_rig_sim
+  LABELS unit
+  PROGRAM rig_sim_model_tests)
 rigloop_add_unit_test(rig_sim_plants_test
   SOURCES rig_sim_plants_test.cpp
   DEPS rigloop_rig_sim
