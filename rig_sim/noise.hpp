@@ -28,10 +28,11 @@ class GaussianNoise {
 // std::round (halves away from zero) bit for bit, signed zeros included, without libm's call
 // (x86-64's baseline has no rounding instruction; two per controller tick in Msp25Rig): below
 // 2^52 the truncation by conversion and the fraction |v| - trunc|v| are exact; from 2^52 on every
-// double is an integer, and ±inf and NaN come back as they are.
+// double is an integer, and ±inf and NaN come back as they are (a signalling NaN quietened, as
+// libm's: the + 0.0).
 inline double RoundHalfAway(double v) {
   const double a = std::abs(v);
-  if (!(a < 0x1p52)) return v;
+  if (!(a < 0x1p52)) return v + 0.0;
   double t = static_cast<double>(static_cast<std::int64_t>(a));
   if (a - t >= 0.5) t += 1.0;
   return std::copysign(t, v);

@@ -350,11 +350,7 @@ int MatrixCopy(SUNMatrix a, SUNMatrix b) {
   }
   const realtype* src = SM_DATA_D(a);
   realtype* dst = SM_DATA_D(b);
-  const sunindextype rows = SM_ROWS_D(a);
-  // Square 5 x 5 and 7 x 7 (the MSP25's hydraulics) at a size known at compile time.
-  ForEachLength(rows == SM_COLUMNS_D(a) ? rows : 0, [&]<int N>() {
-    for (sunindextype k = 0, n = N > 0 ? N * N : SM_LDATA_D(a); k < n; ++k) dst[k] = src[k];
-  });
+  for (sunindextype k = 0, n = SM_LDATA_D(a); k < n; ++k) dst[k] = src[k];
   return SUNMAT_SUCCESS;
 }
 
