@@ -167,6 +167,21 @@ void FormAverages(const std::vector<std::string>& rigs, const std::vector<Msp25C
   std::printf("\n%d of %d figures meet the criterion.\n", passed, figures);
 }
 
+// The integer after the option argv[*i] (advancing *i), at least `minimum`; false, with one line
+// on stderr, if there is none.
+template <typename T>
+bool OptionValue(int argc, char** argv, int* i, T minimum, T* out) {
+  const std::string option = argv[*i];
+  const std::string value = *i + 1 < argc ? argv[++*i] : "";
+  const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), *out);
+  if (value.empty() || ec != std::errc() || end != value.data() + value.size() || *out < minimum) {
+    std::fprintf(stderr, "rig_sim_accuracy: %s needs an integer >= %lld, got '%s'\n",
+                 option.c_str(), static_cast<long long>(minimum), value.c_str());
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -179,30 +194,11 @@ int main(int argc, char** argv) {
     if (arg == "--forms") {
       forms = true;
     } else if (arg == "--seeds") {
-      const std::string value = i + 1 < argc ? argv[++i] : "";
-      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seeds);
-      if (value.empty() || ec != std::errc() || end != value.data() + value.size() || seeds < 2) {
-        std::fprintf(stderr, "rig_sim_accuracy: --seeds needs an integer >= 2, got '%s'\n",
-                     value.c_str());
-        return 2;
-      }
+      if (!OptionValue(argc, argv, &i, 2, &seeds)) return 2;
     } else if (arg == "--first-seed") {
-      const std::string value = i + 1 < argc ? argv[++i] : "";
-      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), first_seed);
-      if (value.empty() || ec != std::errc() || end != value.data() + value.size() ||
-          first_seed < 0) {
-        std::fprintf(stderr, "rig_sim_accuracy: --first-seed needs an integer >= 0, got '%s'\n",
-                     value.c_str());
-        return 2;
-      }
+      if (!OptionValue(argc, argv, &i, 0, &first_seed)) return 2;
     } else if (arg == "--seed") {
-      const std::string value = i + 1 < argc ? argv[++i] : "";
-      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), seed);
-      if (value.empty() || ec != std::errc() || end != value.data() + value.size()) {
-        std::fprintf(stderr, "rig_sim_accuracy: --seed needs a non-negative integer, got '%s'\n",
-                     value.c_str());
-        return 2;
-      }
+      if (!OptionValue<std::uint64_t>(argc, argv, &i, 0, &seed)) return 2;
     } else {
       rigs.push_back(arg);
     }
