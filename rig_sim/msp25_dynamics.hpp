@@ -123,10 +123,26 @@ class Msp25Dynamics final : public OdeSystem {
   // Suggested CVODE absolute tolerances for each state (scaled to the state's natural size).
   Eigen::VectorXd AbsoluteTolerances() const;
 
+  // solver.libm_functions as the form of the model's tanh (kLibrary when true).
+  TanhForm tanh_form() const { return tanh_form_; }
+  // The members above in one form, without a test of the form inside: the public ones choose
+  // the form once per call, SpoolTrack once per controller period (defined and instantiated in
+  // msp25_dynamics.cpp, its only callers).
+  template <TanhForm form>
+  double SpoolAccelerationIn(double u, double spool, double spool_velocity) const;
+  // HydraulicRhs on the spool position xv, the states p_A, p_B, x, v, F_h at h (derivatives to
+  // hdot) and the crosshead's z, ż at z (to zdot; read only with the frame resonance).
+  template <TanhForm form>
+  bool HydraulicRhsIn(double t, double xv, const double* h, const double* z, double* hdot,
+                      double* zdot, double* gas_force) const;
+
  private:
-  double Tanh(double z) const;
-  double Friction(double v, double* slope) const;
-  double SteadyDamper(double v, double* slope) const;
+  template <TanhForm form>
+  double GasForceIn(double x) const;
+  template <TanhForm form>
+  bool JacobianIn(double t, const double* y, double* jac);
+  template <TanhForm form>
+  void LoadCellForceAndRateIn(const double* y, double* force, double* rate) const;
 
   Msp25Config c_;
   // solver.libm_functions: libm's tanh and pow, or ExpTanh and the gas spring's table.
@@ -139,6 +155,9 @@ class Msp25Dynamics final : public OdeSystem {
   bool frame_ = false;
   int n_ = kMsp25StateCount;
   double frame_damping_ = 0.0;  // c_f
+  // The damper's blend tanh(v_s / v_b) is the friction's tanh(v / v_ε), the same number: no
+  // frame (v_s = v) and v_b = v_ε (the bundled rigs; half of the tanh below 20 mm/s).
+  bool blend_is_friction_ = false;
   bool supply_disturbed_ = false;
   SupplyDisturbance supply_;
 };
@@ -165,6 +184,9 @@ class SpoolTrack {
   double max_abs_position() const;
 
  private:
+  template <TanhForm form>
+  void AdvanceIn(double u);
+
   const Msp25Dynamics* dynamics_;
   int substeps_;
   double t0_ = 0.0, h_ = 1.0;
@@ -195,8 +217,7 @@ class HydraulicSubsystem final : public OdeSystem {
   Msp25Dynamics* dynamics_;
   const SpoolTrack* track_;
   int count_;
-  double full_[kMsp25MaxStateCount] = {};
-  double full_dot_[kMsp25MaxStateCount] = {};
+  double full_[kMsp25MaxStateCount] = {};  // the Jacobian's full state
   double full_jac_[kMsp25MaxStateCount * kMsp25MaxStateCount] = {};
 };
 

@@ -111,7 +111,10 @@ void LinearSum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
 
 void Const(realtype c, N_Vector z) {
   realtype* zd = Data(z);
-  for (sunindextype i = 0, n = Length(z); i < n; ++i) zd[i] = c;
+  const sunindextype n = Length(z);
+  ForEachLength(n, [&]<int N>() {
+    for (sunindextype i = 0, m = Fixed<N>(n); i < m; ++i) zd[i] = c;
+  });
 }
 
 void Prod(N_Vector x, N_Vector y, N_Vector z) {
@@ -167,8 +170,9 @@ realtype MaxNorm(N_Vector x) {
   return max;
 }
 
-// The sum runs in index order, as the library's.
-realtype WSqrSum(N_Vector x, N_Vector w) {
+// The sum runs in index order, as the library's. Inlined into WrmsNorm (a million calls in the
+// 60 s replay: as a call it cost 8 instructions each).
+[[gnu::always_inline]] inline realtype WSqrSum(N_Vector x, N_Vector w) {
   const realtype *xd = Data(x), *wd = Data(w);
   const sunindextype n = Length(x);
   return ForEachLength(n, [&]<int N>() {
@@ -350,15 +354,18 @@ int MatrixCopy(SUNMatrix a, SUNMatrix b) {
   return SUNMAT_SUCCESS;
 }
 
-// A = c A + I.
+// A = c A + I (the diagonal's c a_jj + 1 as the library's: the product, then the sum).
 int MatrixScaleAddI(realtype c, SUNMatrix a) {
-  const sunindextype rows = SM_ROWS_D(a), cols = SM_COLUMNS_D(a);
+  const sunindextype rows_runtime = SM_ROWS_D(a), cols_runtime = SM_COLUMNS_D(a);
   realtype* d = SM_DATA_D(a);
-  for (sunindextype j = 0; j < cols; ++j) {
-    realtype* col = d + j * rows;
-    for (sunindextype i = 0; i < rows; ++i) col[i] *= c;
-    if (j < rows) col[j] += 1.0;
-  }
+  ForEachLength(rows_runtime == cols_runtime ? rows_runtime : 0, [&]<int N>() {
+    const sunindextype rows = Fixed<N>(rows_runtime), cols = Fixed<N>(cols_runtime);
+    for (sunindextype j = 0; j < cols; ++j) {
+      realtype* col = d + j * rows;
+      for (sunindextype i = 0; i < rows; ++i) col[i] *= c;
+      if (j < rows) col[j] += 1.0;
+    }
+  });
   return SUNMAT_SUCCESS;
 }
 
