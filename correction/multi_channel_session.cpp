@@ -130,7 +130,8 @@ MultiChannelSession::MultiChannelSession(Eigen::MatrixXd reference, double sampl
                                          std::vector<DriveChannelLimits> drives,
                                          std::vector<std::string> controlled,
                                          const MultiChannelOptions& options,
-                                         std::shared_ptr<const MultiChannelInverse> inverse)
+                                         std::shared_ptr<const MultiChannelInverse> inverse,
+                                         OwnDrives own_drives)
     : MultiChannelSession(
           [&] {
             MultiChannelSessionState s;
@@ -142,11 +143,12 @@ MultiChannelSession::MultiChannelSession(Eigen::MatrixXd reference, double sampl
             s.gain = options.gain;
             return s;
           }(),
-          std::move(inverse), false) {}
+          std::move(inverse), false, own_drives) {}
 
-MultiChannelSession MultiChannelSession::Resume(
-    MultiChannelSessionState state, std::shared_ptr<const MultiChannelInverse> inverse) {
-  return MultiChannelSession(std::move(state), std::move(inverse), true);
+MultiChannelSession MultiChannelSession::Resume(MultiChannelSessionState state,
+                                                std::shared_ptr<const MultiChannelInverse> inverse,
+                                                OwnDrives own_drives) {
+  return MultiChannelSession(std::move(state), std::move(inverse), true, own_drives);
 }
 
 void MultiChannelSession::RequireFittingInverse(const MultiChannelInverse* inverse) const {
@@ -177,8 +179,11 @@ void MultiChannelSession::RequireFittingInverse(const MultiChannelInverse* inver
 
 MultiChannelSession::MultiChannelSession(MultiChannelSessionState state,
                                          std::shared_ptr<const MultiChannelInverse> inverse,
-                                         bool resumed)
-    : state_(std::move(state)), inverse_(std::move(inverse)), effective_(inverse_) {
+                                         bool resumed, OwnDrives own_drives)
+    : state_(std::move(state)),
+      inverse_(std::move(inverse)),
+      effective_(inverse_),
+      own_drives_(own_drives) {
   if (!inverse_) throw std::invalid_argument("correction session: no inverse given");
   window_ = RequireUsableMultiChannelReference(state_.reference, state_.sample_rate_hz,
                                                state_.drives, state_.controlled, state_.options);
@@ -319,7 +324,8 @@ void MultiChannelSession::Stop(SessionStatus status, const std::string& message)
   state_.pending = MultiChannelPendingDrive{};
 }
 
-void MultiChannelSession::Offer(const Eigen::MatrixXd& raw_drive, int index, double gain) {
+void MultiChannelSession::Offer(const Eigen::MatrixXd& raw_drive, int index, double gain,
+                                bool own) {
   MultiChannelPendingDrive next;
   next.index = index;
   next.gain = gain;
@@ -329,8 +335,20 @@ void MultiChannelSession::Offer(const Eigen::MatrixXd& raw_drive, int index, dou
     SafeDrive safe = MakeSafeDrive(raw_drive.col(col), state_.sample_rate_hz,
                                    state_.drives[c].limits, state_.options.safety);
     if (safe.refused) {
-      Stop(SessionStatus::kRefused, "iteration " + std::to_string(index) + ": drive channel '" +
-                                        state_.drives[c].name + "': " + safe.message);
+      const std::string why = "iteration " + std::to_string(index) + ": drive channel '" +
+                              state_.drives[c].name + "': " + safe.message;
+      if (own && own_drives_ == OwnDrives::kReplaced) {
+        // Never played: the caller's drive takes its place (OfferDrive) or it refuses.
+        MultiChannelPendingDrive rest;
+        rest.index = index;
+        rest.gain = gain;
+        rest.drive_m = Eigen::MatrixXd::Zero(raw_drive.rows(), raw_drive.cols());
+        rest.scale.assign(state_.drives.size(), 1.0);
+        rest.note = "the session's own candidate, to be replaced: " + why;
+        state_.pending = std::move(rest);
+        return;
+      }
+      Stop(SessionStatus::kRefused, why);
       return;
     }
     next.drive_m.col(col) = safe.drive_m;
@@ -448,7 +466,7 @@ void MultiChannelSession::OfferDrive(const Eigen::MatrixXd& raw_drive) {
   if (!raw_drive.allFinite()) {
     throw std::invalid_argument("correction session: the drive offered holds NaN or inf");
   }
-  Offer(raw_drive, state_.pending.index, state_.pending.gain);
+  Offer(raw_drive, state_.pending.index, state_.pending.gain, false);
 }
 
 void MultiChannelSession::ReplaceInverse(std::shared_ptr<const MultiChannelInverse> inverse) {

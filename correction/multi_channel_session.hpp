@@ -26,7 +26,7 @@
 // Every drive passes MakeSafeDrive column by column against its own channel's limits before it is
 // offered; a channel that had to be scaled or clipped is named in the note, one that cannot be
 // brought within its limits ends the session "refused" naming it, as does a drive the plant itself
-// refuses (RefusePending).
+// refuses (RefusePending); with OwnDrives::kReplaced only a drive that would be played ends it so.
 // Learning (options.learning, multi_channel_learning.hpp): every replay k >= 1 adds the pair
 // (u_k - u_b, y_k - y_b) to the learned sums, and every correction after it is computed from the
 // inverse of the learned G (WithModelResponse: the same band, weight, Q and lambda) with gamma_k
@@ -71,6 +71,14 @@ struct MultiChannelOptions {
   MatrixLearningOptions learning;  // G learned from the replays (multi_channel_learning.hpp)
   bool Validate(std::string* error) const;
 };
+
+// What the session's own drives are: the drives played (kPlayed), or candidates that the caller
+// replaces with OfferDrive (or refuses, RefusePending) before anything is played (kReplaced: the
+// campaign's correction on a vehicle model, services/campaign/vehicle_model.hpp). A candidate the
+// safety pass refuses ends a kPlayed session refused; in a kReplaced one it is never played, so it
+// ends nothing: the pending drive is then rest (zeros) with the refusal in its note, until the
+// caller offers its own.
+enum class OwnDrives { kPlayed, kReplaced };
 
 struct MultiChannelPendingDrive {
   int index = 0;
@@ -145,11 +153,13 @@ class MultiChannelSession {
   MultiChannelSession(Eigen::MatrixXd reference, double sample_rate_hz,
                       std::vector<DriveChannelLimits> drives, std::vector<std::string> controlled,
                       const MultiChannelOptions& options,
-                      std::shared_ptr<const MultiChannelInverse> inverse);
+                      std::shared_ptr<const MultiChannelInverse> inverse,
+                      OwnDrives own_drives = OwnDrives::kPlayed);
   // Continues a saved session with the inverse rebuilt from the same model.
   // @throws std::invalid_argument if state and inverse do not fit together.
   static MultiChannelSession Resume(MultiChannelSessionState state,
-                                    std::shared_ptr<const MultiChannelInverse> inverse);
+                                    std::shared_ptr<const MultiChannelInverse> inverse,
+                                    OwnDrives own_drives = OwnDrives::kPlayed);
 
   bool done() const { return state_.status != SessionStatus::kRunning; }
   SessionStatus status() const { return state_.status; }
@@ -193,8 +203,10 @@ class MultiChannelSession {
 
  private:
   MultiChannelSession(MultiChannelSessionState state,
-                      std::shared_ptr<const MultiChannelInverse> inverse, bool resumed);
-  void Offer(const Eigen::MatrixXd& raw_drive, int index, double gain);
+                      std::shared_ptr<const MultiChannelInverse> inverse, bool resumed,
+                      OwnDrives own_drives);
+  // own: the session's own drive (OwnDrives applies), not one OfferDrive was given.
+  void Offer(const Eigen::MatrixXd& raw_drive, int index, double gain, bool own = true);
   void Stop(SessionStatus status, const std::string& message);
   void RequireFittingInverse(const MultiChannelInverse* inverse) const;
   // effective_ = the inverse of the learned G, or inverse_ while nothing is learned.
@@ -211,6 +223,7 @@ class MultiChannelSession {
   std::shared_ptr<const MultiChannelInverse> effective_;  // what the corrections use
   EvaluationWindow window_;
   Eigen::Index taper_samples_ = 0;
+  OwnDrives own_drives_ = OwnDrives::kPlayed;
 };
 
 // Plays pending drives until the session is done: `play` returns the controlled responses.

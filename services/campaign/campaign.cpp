@@ -756,6 +756,12 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       best_response = resume->best_response_m;
       best_index = resume->state.best_index;
     }
+    // Resumed with the pending drive's replay on disk but not the session state saved after it
+    // (ResumePoint::unsaved_response_m): that replay is adopted, counted and not played again,
+    // when the drive is the one the session plays next. The state on disk is always saved with
+    // an iteration (OnIteration), so that replay is never iteration 0's, and what follows
+    // iteration 0 (the replay around the trajectory or for the harmonics) is never re-made.
+    bool adopt = resume != nullptr && resume->unsaved_response_m.size() > 0;
     while (!session.done()) {
       // SIGINT/SIGTERM: stop between replays (one replay of a 60 s drive takes about 1 s); every
       // finished iteration is already on disk, so the directory can be resumed.
@@ -766,18 +772,26 @@ CampaignResult CampaignRunner::Execute(const Eigen::VectorXd& reference_m, const
       const auto ti = Clock::now();
       const correction::PendingDrive drive = session.pending();
       Eigen::VectorXd y;
-      try {
-        y = Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection,
-                 drive.repeat ? "replay of iteration " + std::to_string(drive.index) +
-                                    " (the kept drive again)"
-                              : std::string());
-      } catch (const DriveRefused& e) {
-        // Nothing was played: the campaign ends refused with the best drive and the history,
-        // as the multi-channel campaign does (and as the session does when its own pass
-        // refuses).
-        session.RefusePending(e.what());
-        break;
+      if (adopt && drive.index == resume->state.pending.index &&
+          drive.drive_m.size() == resume->unsaved_drive_m.size() &&
+          drive.drive_m == resume->unsaved_drive_m) {
+        y = resume->unsaved_response_m;
+        ++replays_;  // played before the interruption, with this noise stream
+      } else {
+        try {
+          y = Play(drive.drive_m, static_cast<std::uint32_t>(drive.index), DriveKind::kCorrection,
+                   drive.repeat ? "replay of iteration " + std::to_string(drive.index) +
+                                      " (the kept drive again)"
+                                : std::string());
+        } catch (const DriveRefused& e) {
+          // Nothing was played: the campaign ends refused with the best drive and the history,
+          // as the multi-channel campaign does (and as the session does when its own pass
+          // refuses).
+          session.RefusePending(e.what());
+          break;
+        }
       }
+      adopt = false;
       const correction::IterationRecord record = session.SubmitResponse(y);
       iteration_total_s += SecondsSince(ti);
       if (record.index == session.state().best_index) {

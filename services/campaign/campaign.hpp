@@ -255,12 +255,21 @@ struct ResumePoint {
   Eigen::VectorXd trajectory_response_change_m;
   // The band's choice after iteration 0 (OnBandChoice); empty when none was made.
   std::string band_choice;
+  // The replay of iteration state.pending.index when it is on disk but the session state saved
+  // after it is not (a process killed between the iteration's files and session_state.txt):
+  // iterations/NNN_drive.csv and NNN_response.csv (UnsavedReplay). The resumed campaign adopts it
+  // as the replay of the drive it plays next when that drive is unsaved_drive_m bit for bit,
+  // instead of playing the drive again; empty when there is none (a half-written iteration:
+  // played again).
+  Eigen::VectorXd unsaved_drive_m;
+  Eigen::VectorXd unsaved_response_m;
 };
 
 // The replays `resume` records as played: the identification run (none for a given model), every
 // recorded iteration and the replay after iteration 0 when it was made (around the trajectory or
 // for the harmonics). A resumed campaign's replay count and noise streams go on from there, and
-// so does the corrector node's progress count.
+// so does the corrector node's progress count. An unsaved replay (ResumePoint::
+// unsaved_response_m) is not counted: the resumed campaign counts it when it adopts it.
 int RecordedReplays(const ResumePoint& resume);
 
 // Refuses to resume `state` with another reference than the one it records (its length, each

@@ -12,6 +12,7 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "services/campaign/reference_csv.hpp"
 #include "services/io/atomic_file.hpp"
@@ -205,6 +206,26 @@ void CampaignDirectory::OnIteration(const correction::PendingDrive& drive,
   }
 }
 
+std::pair<Eigen::VectorXd, Eigen::VectorXd> UnsavedReplay(const std::string& dir,
+                                                          const correction::SessionState& state) {
+  if (state.status != correction::SessionStatus::kRunning) return {};
+  const std::string stem = dir + "/iterations/" + Nnn(state.pending.index);
+  if (!std::filesystem::exists(stem + "_drive.csv") ||
+      !std::filesystem::exists(stem + "_response.csv")) {
+    return {};  // not played, or half-written (each file is written whole, by a rename)
+  }
+  try {
+    const io::CsvTable drive = io::ReadCsv(stem + "_drive.csv");
+    Eigen::VectorXd u = drive.values.col(drive.ColumnIndex("drive"));
+    const io::CsvTable response = io::ReadCsv(stem + "_response.csv");
+    Eigen::VectorXd y = response.values.col(response.ColumnIndex("response"));
+    if (u.size() != state.reference_m.size() || y.size() != u.size() || !y.allFinite()) return {};
+    return {std::move(u), std::move(y)};
+  } catch (const std::exception&) {
+    return {};  // not readable as an iteration's files: the drive is played again
+  }
+}
+
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
   const std::string state_file = dir + "/session_state.txt";
   const std::string id_file = dir + "/identification.csv";
@@ -230,6 +251,7 @@ std::optional<ResumePoint> LoadResumePoint(const std::string& dir) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(state_file + ": " + e.what());
   }
+  std::tie(point.unsaved_drive_m, point.unsaved_response_m) = UnsavedReplay(dir, point.state);
   const std::string trajectory_file = dir + "/trajectory.csv";
   if (std::filesystem::exists(trajectory_file)) {
     const io::CsvTable table = io::ReadCsv(trajectory_file);

@@ -29,6 +29,7 @@
 #include <stdexcept>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "services/campaign/campaign.hpp"
 #include "services/campaign/step_progress.hpp"
@@ -126,11 +127,20 @@ class CampaignDirectory final : public CampaignObserver {
 };
 
 // The resume point persisted in `dir` (identification.csv, trajectory.csv and band_choice.txt if
-// there, session_state.txt and the best iteration's iterations/NNN_response.csv; for a campaign
-// started with --model, which has no identification.csv, model.json instead), or nullopt when the
-// campaign there never got past its identification (then it must start again).
+// there, session_state.txt, the best iteration's iterations/NNN_response.csv and the pending
+// drive's unsaved replay, UnsavedReplay; for a campaign started with --model, which has no
+// identification.csv, model.json instead), or nullopt when the campaign there never got past its
+// identification (then it must start again).
 // @throws std::invalid_argument naming the file if one is there but malformed.
 std::optional<ResumePoint> LoadResumePoint(const std::string& dir);
+
+// The drive and response of iteration state.pending.index when `dir` holds them but not the
+// state saved after them (a process killed between iterations/NNN_*.csv and session_state.txt):
+// both files there, read back whole (17 digits: the doubles written), the reference's length;
+// else both empty (nothing played, or a half-written iteration: the drive is played again).
+// Whether the drive is the one to play next is the resumed campaign's check.
+std::pair<Eigen::VectorXd, Eigen::VectorXd> UnsavedReplay(const std::string& dir,
+                                                          const correction::SessionState& state);
 
 // Whether a result with `outcome` may be written over `dir`: anything but kFailed, and kFailed
 // only while the directory holds no recorded iteration (session_state.txt). A failure or an

@@ -286,6 +286,11 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     throw std::invalid_argument(out.str());
   }
 
+  // A fit that cannot start: M must simulate the start of the identification run it is fitted to.
+  if (vehicle_fitted && given == nullptr && resume == nullptr) {
+    RequireVehicleModelSimulates(NoiseFreeModel(*vm.start), id_drive.drive_m, fs, vm, vm_source);
+  }
+
   MultiChannelCampaignResult result;
   result.controlled = settings.controlled;
   result.model_given = given != nullptr;
@@ -520,8 +525,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // The outer session decides on the rig's replays; its own learned G would not be used.
   correction::MultiChannelOptions outer = settings.correction;
   if (nonlinear) outer.learning.mode = correction::MatrixLearningMode::kNone;
+  // The campaign's stop request, asked by the inner solve before each of its simulations of M.
+  struct InnerStop final : MultiChannelCampaignObserver {
+    explicit InnerStop(MultiChannelCampaignObserver* outer) : outer(outer) {}
+    bool StopRequested() override { return outer != nullptr && outer->StopRequested(); }
+    MultiChannelCampaignObserver* outer;
+  } inner_stop(observer);
   // The pending drive of `s` solved on M from its best iteration (from rest for iteration 0):
-  // u = S(u_b + gamma delta), delta the inner campaign's best drive on the change plant.
+  // u = S(u_b + gamma delta), delta the inner campaign's best drive on the change plant. False:
+  // a stop request ended the solve; nothing is recorded or offered, the pending drive stays
+  // unsolved (a resume solves it again: MultiChannelResumePoint::pending_solved).
   const auto solve_on_model = [&](correction::MultiChannelSession& s) {
     const correction::MultiChannelSessionState& st = s.state();
     ModelCorrectionRecord record;
@@ -545,8 +558,9 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
                                               s.window(), settings.controlled)
                 .rel_rms_error_percent;
       }
-      const MultiChannelCampaignResult solve =
-          RunMultiChannelCampaignWithModel(change, error, fs, *result.model_data, inner);
+      const MultiChannelCampaignResult solve = RunMultiChannelCampaignWithModel(
+          change, error, fs, *result.model_data, inner, &inner_stop);
+      if (solve.status == correction::SessionStatus::kRunning) return false;  // stopped
       record.inner_runs = static_cast<int>(solve.iterations.size());
       record.inner_worst_percent = solve.final_worst_percent;
       record.inner_message = solve.message;
@@ -570,21 +584,33 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     } else {
       s.RefusePending(refused);
     }
+    return true;
   };
 
   if (observer != nullptr) observer->OnModel(result);
 
+  // With M every drive played is the solve's: the session's own are candidates it replaces, and
+  // one the safety pass refuses ends nothing (only a drive that would be played may).
+  const correction::OwnDrives own =
+      nonlinear ? correction::OwnDrives::kReplaced : correction::OwnDrives::kPlayed;
   correction::MultiChannelSession session =
-      resume == nullptr ? correction::MultiChannelSession(reference, fs, drives,
-                                                          settings.controlled, outer, rest.inverse)
-                        : correction::MultiChannelSession::Resume(resume->state, rest.inverse);
+      resume == nullptr
+          ? correction::MultiChannelSession(reference, fs, drives, settings.controlled, outer,
+                                            rest.inverse, own)
+          : correction::MultiChannelSession::Resume(resume->state, rest.inverse, own);
   // Every iteration recorded before the interruption was a replay.
   if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
-  // Resumed, the pending drive in the state is already the model's.
-  if (nonlinear && resume == nullptr && !session.done()) solve_on_model(session);
+  // Resumed, the pending drive in the state is the model's unless a stop ended its solve.
+  bool stopped_in_solve = false;
+  if (nonlinear && !session.done() && (resume == nullptr || !resume->pending_solved)) {
+    stopped_in_solve = !solve_on_model(session);
+  }
   if (observer != nullptr) observer->OnSessionState(session.state());
   bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
-  while (!session.done()) {
+  // Resumed with the pending drive's replay on disk but not the state saved after it: adopted
+  // (counted, not played again) when the drive is the one the session plays next.
+  bool adopt = resume != nullptr && resume->unsaved_response.size() > 0;
+  while (!stopped_in_solve && !session.done()) {
     if (observer != nullptr && observer->StopRequested()) break;
     const correction::MultiChannelPendingDrive& d = session.pending();
     if (!around_trajectory_done && d.index == 1) {
@@ -657,23 +683,33 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       if (session.done()) break;
     }
     Eigen::MatrixXd response;
-    try {
-      response =
-          Play(plant, d.drive_m,
-               settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
-    } catch (const std::invalid_argument& e) {
-      // The plant refused a drive the session's per-channel safety pass let through (a rig's
-      // motion guard predicts the closed loop, the drive check sees only the drive): nothing was
-      // played, so the campaign ends there as the session does when its own pass refuses, with
-      // the best drive and the history kept.
-      session.RefusePending(e.what());
-      break;
+    if (adopt && d.index == resume->state.pending.index &&
+        d.drive_m.rows() == resume->unsaved_drive_m.rows() &&
+        d.drive_m.cols() == resume->unsaved_drive_m.cols() &&
+        d.drive_m == resume->unsaved_drive_m &&
+        resume->unsaved_response.rows() == n &&
+        resume->unsaved_response.cols() == static_cast<Eigen::Index>(columns.size())) {
+      response = resume->unsaved_response;  // played before the interruption (its noise stream)
+    } else {
+      try {
+        response =
+            Play(plant, d.drive_m,
+                 settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
+      } catch (const std::invalid_argument& e) {
+        // The plant refused a drive the session's per-channel safety pass let through (a rig's
+        // motion guard predicts the closed loop, the drive check sees only the drive): nothing
+        // was played, so the campaign ends there as the session does when its own pass
+        // refuses, with the best drive and the history kept.
+        session.RefusePending(e.what());
+        break;
+      }
     }
+    adopt = false;
     ++result.replays;
     const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
     if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
-    if (nonlinear && !session.done()) solve_on_model(session);
+    if (nonlinear && !session.done()) stopped_in_solve = !solve_on_model(session);
     if (observer != nullptr) observer->OnSessionState(session.state());
   }
   result.status = session.status();

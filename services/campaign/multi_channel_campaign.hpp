@@ -214,6 +214,18 @@ struct MultiChannelResumePoint {
   // correction.model nonlinear: the recorded fit of the vehicle model (its log factors applied to
   // the settings' start model, bit for bit); the fit is not run again.
   std::optional<VehicleModelFit> vehicle_fit;
+  // The replay of iteration state.pending.index when it is on disk but the session state saved
+  // after it is not (a process killed, or a stop in the solve on the vehicle model, between the
+  // iteration's files and session_state.txt): its drive (N x n_d) and controlled channels' response
+  // (N x n_r). The resumed campaign adopts it as the replay of the drive it plays next when that
+  // drive is unsaved_drive_m bit for bit, instead of playing it again; empty when there is none.
+  Eigen::MatrixXd unsaved_drive_m;
+  Eigen::MatrixXd unsaved_response;
+  // correction.model nonlinear: whether the state's pending drive is the solve's on the vehicle
+  // model (model_corrections.csv records a correction of its index); false when a stop request
+  // ended that solve (the state was saved with the session's own candidate): the resumed campaign
+  // solves it again.
+  bool pending_solved = true;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is
@@ -229,8 +241,13 @@ struct MultiChannelResumePoint {
 //         samples or rate do not fit (RequireUsableMultiChannelReference), an identification
 //         drive refused (by the excitation's safety pass or by the plant), and with
 //         correction.model nonlinear a vehicle model whose rate, drive or response channels are
-//         not the plant's (RequireVehicleModelFits), or a fit asked of a campaign with a given
-//         model; std::runtime_error if the plant fails or answers the wrong shape.
+//         not the plant's (RequireVehicleModelFits), a fitted one whose start cannot be
+//         simulated on the identification drive (RequireVehicleModelSimulates), or a fit asked
+//         of a campaign with a given model; std::runtime_error if the plant fails or answers
+//         the wrong shape.
+// correction.model nonlinear: the observer's stop request is asked before each simulation of the
+// solve on the vehicle model too; one that ends a solve ends the campaign stopped, its state
+// saved with the pending drive unsolved (MultiChannelResumePoint::pending_solved).
 MultiChannelCampaignResult RunMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference, double reference_rate_hz,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);

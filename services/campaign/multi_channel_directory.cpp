@@ -1,5 +1,6 @@
 #include "services/campaign/multi_channel_directory.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "services/campaign/multi_channel_model_file.hpp"
@@ -247,8 +249,10 @@ void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRe
                                                 const Eigen::MatrixXd& response) {
   std::ostringstream stem;
   stem << dir_ << "/iterations/" << std::setw(3) << std::setfill('0') << record.index;
-  WriteColumns(stem.str() + "_drive.csv", context_.drives, drive_m);
-  WriteColumns(stem.str() + "_response.csv", controlled_, response);
+  // 17 digits: a resume that finds this iteration without its session state adopts these very
+  // doubles as its replay (MultiChannelResumePoint::unsaved_response).
+  WriteColumns(stem.str() + "_drive.csv", context_.drives, drive_m, 17);
+  WriteColumns(stem.str() + "_response.csv", controlled_, response, 17);
   history_.push_back(record);
   io::WriteFileAtomically(dir_ + "/history.csv", [&](std::ostream& out) {
     out << "iteration,worst_percent,gain,rolled_back,clipped";
@@ -422,6 +426,36 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
   return context;
 }
 
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> UnsavedMultiChannelReplay(
+    const std::string& dir, const correction::MultiChannelSessionState& state,
+    const std::vector<std::string>& drives, const std::vector<std::string>& controlled) {
+  if (state.status != correction::SessionStatus::kRunning) return {};
+  std::ostringstream stem;
+  stem << dir << "/iterations/" << std::setw(3) << std::setfill('0') << state.pending.index;
+  const std::string drive_file = stem.str() + "_drive.csv";
+  const std::string response_file = stem.str() + "_response.csv";
+  // Not played, or half-written (each file is written whole, by a rename): played again.
+  if (!std::filesystem::exists(drive_file) || !std::filesystem::exists(response_file)) return {};
+  const auto columns = [&](const std::string& file, const std::vector<std::string>& names) {
+    const io::TimeHistory h = io::ReadTimeHistory(file, io::TimeHistoryFormat::kCsv);
+    Eigen::MatrixXd out(h.values.rows(), static_cast<Eigen::Index>(names.size()));
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const auto found = std::find(h.names.begin(), h.names.end(), names[i]);
+      if (found == h.names.end()) throw std::invalid_argument(file + ": no column " + names[i]);
+      out.col(static_cast<Eigen::Index>(i)) = h.values.col(found - h.names.begin());
+    }
+    return out;
+  };
+  try {
+    Eigen::MatrixXd u = columns(drive_file, drives);
+    Eigen::MatrixXd y = columns(response_file, controlled);
+    if (u.rows() != state.reference.rows() || y.rows() != u.rows() || !y.allFinite()) return {};
+    return {std::move(u), std::move(y)};
+  } catch (const std::exception&) {
+    return {};  // not readable as an iteration's files: the drive is played again
+  }
+}
+
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
     const std::string& dir, const std::vector<std::string>& drives,
     const std::vector<std::string>& controlled) {
@@ -439,7 +473,22 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
       throw std::invalid_argument(state_file + ": " + e.what());
     }
   }
+  std::tie(point.unsaved_drive_m, point.unsaved_response) =
+      UnsavedMultiChannelReplay(dir, point.state, drives, controlled);
   const std::string fit_file = dir + "/vehicle_model_fit.txt";
+  if (std::filesystem::exists(fit_file) &&
+      point.state.status == correction::SessionStatus::kRunning) {
+    // The solve of the pending drive is recorded once it was made (OnModelCorrection comes
+    // before the state that holds its drive); ContinueFrom reads the file strictly.
+    point.pending_solved = false;
+    std::ifstream corrections(dir + "/model_corrections.csv");
+    std::string line;
+    std::getline(corrections, line);  // the header
+    const std::string index = std::to_string(point.state.pending.index) + ",";
+    while (std::getline(corrections, line)) {
+      if (line.rfind(index, 0) == 0) point.pending_solved = true;
+    }
+  }
   if (std::filesystem::exists(fit_file)) {
     std::ifstream in(fit_file);
     std::stringstream text;

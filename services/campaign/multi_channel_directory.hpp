@@ -18,6 +18,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "services/campaign/campaign_outcome.hpp"
@@ -59,7 +60,8 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
                                               const Eigen::MatrixXd& reference);
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
-// `controlled`, session_state.txt and vehicle_model_fit.txt when there is one; std::nullopt if
+// `controlled`, session_state.txt, the pending drive's unsaved replay
+// (UnsavedMultiChannelReplay) and vehicle_model_fit.txt when there is one; std::nullopt if
 // session_state.txt is not there (the campaign was interrupted before its model). A directory with
 // model.json and no identification.csv (a campaign started with a given model) gives that model
 // instead.
@@ -68,6 +70,16 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
     const std::string& dir, const std::vector<std::string>& drives,
     const std::vector<std::string>& controlled);
+
+// The drive (N x drives) and controlled channels' response (N x controlled) of iteration
+// state.pending.index when `dir` holds them but not the state saved after them (a process killed,
+// or a stop in the solve on the vehicle model, between iterations/NNN_*.csv and
+// session_state.txt): both files there, read back whole (17 digits: the doubles written), the
+// reference's length; else both empty (nothing played, or a half-written iteration: the drive is
+// played again). Whether the drive is the one to play next is the resumed campaign's check.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> UnsavedMultiChannelReplay(
+    const std::string& dir, const correction::MultiChannelSessionState& state,
+    const std::vector<std::string>& drives, const std::vector<std::string>& controlled);
 
 // The campaign's outcome: the session's own end, or kStopped while it is still running.
 CampaignOutcome OutcomeOf(const MultiChannelCampaignResult& result);

@@ -228,6 +228,39 @@ rig_sim::RoadSimulatorConfig WithLogFactors(const rig_sim::RoadSimulatorConfig& 
   return c;
 }
 
+namespace {
+
+// The rows FitVehicleModel fits: the first options.fit_duration_s (all when 0 or longer).
+Eigen::Index FittedRows(Eigen::Index rows, double sample_rate_hz,
+                        const VehicleModelOptions& options) {
+  if (!(options.fit_duration_s > 0)) return rows;
+  return std::min(rows,
+                  static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
+}
+
+}  // namespace
+
+void RequireVehicleModelSimulates(const rig_sim::RoadSimulatorConfig& start,
+                                  const Eigen::MatrixXd& drive, double sample_rate_hz,
+                                  const VehicleModelOptions& options, const std::string& source) {
+  const Eigen::Index n = FittedRows(drive.rows(), sample_rate_hz, options);
+  std::ostringstream where;
+  where << source << ": its start cannot be simulated on the identification run's first "
+        << static_cast<double>(n) / sample_rate_hz << " s (what the fit simulates first)";
+  std::string why;
+  try {
+    rig_sim::RoadSimulatorRig model(start);
+    if (!model.Play(drive.topRows(n), sample_rate_hz, {0}).samples.allFinite()) {
+      why = "the response holds NaN or inf";
+    }
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  if (why.empty()) return;
+  std::replace(why.begin(), why.end(), '\n', ' ');
+  throw std::invalid_argument(where.str() + ": " + why);
+}
+
 VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
                                 const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
                                 double sample_rate_hz, const VehicleModelOptions& options,
@@ -236,11 +269,7 @@ VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
     throw std::invalid_argument("vehicle model fit: the drive has " + std::to_string(drive.rows()) +
                                 " samples, the response " + std::to_string(measured.rows()));
   }
-  Eigen::Index n = drive.rows();
-  if (options.fit_duration_s > 0) {
-    n = std::min(n,
-                 static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
-  }
+  const Eigen::Index n = FittedRows(drive.rows(), sample_rate_hz, options);
   if (n < 2) throw std::invalid_argument("vehicle model fit: the fitted window is empty");
   const Eigen::MatrixXd u = drive.topRows(n), y = measured.topRows(n);
   for (Eigen::Index c = 0; c < y.cols(); ++c) {

@@ -93,6 +93,14 @@ VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
                                 double sample_rate_hz, const VehicleModelOptions& options,
                                 const core::StopFlag* stop = nullptr);
 
+// The fit's start must be simulated: M (`start`) plays the identification drive's fitted window
+// (options.fit_duration_s, as FitVehicleModel takes it) once, before the run is played.
+// @throws std::invalid_argument "<source>: its start cannot be simulated on ...: <why>" (one
+//         line) if M throws there (CVODE failing on the starting parameters) or answers NaN/inf.
+void RequireVehicleModelSimulates(const rig_sim::RoadSimulatorConfig& start,
+                                  const Eigen::MatrixXd& drive, double sample_rate_hz,
+                                  const VehicleModelOptions& options, const std::string& source);
+
 // The model must stand for the rig: the same rate, drive channels (by name and order, with the
 // rig's stroke, velocity and acceleration limits: M's own drive check and motion guard act in
 // the fit and the inner solve) and response channels (by name and order).

@@ -302,11 +302,21 @@ int RunMultiChannelCampaignCommand(const CampaignCliOptions& options,
     RequireModelFits(*given, model_source, fs_hz, drive_names, settings.controlled,
                      controlled_units, settings.method);
   } else {
+    correction::MultiChannelExcitation id_drive;
     try {
-      (void)correction::GenerateMultiChannelExcitation(excitation, limits,
-                                                       settings.correction.safety);
+      id_drive = correction::GenerateMultiChannelExcitation(excitation, limits,
+                                                            settings.correction.safety,
+                                                            settings.excitation_shape);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(settings_source + ": " + e.what());
+    }
+    // A vehicle model to be fitted must simulate the start of that run (checked here too, before
+    // a directory is written; a resume plays no run and fits nothing).
+    if (vehicle.model == CorrectionModel::kNonlinear && vehicle.fit_linearisations > 0 &&
+        !resume) {
+      RequireVehicleModelSimulates(
+          NoiseFreeModel(*vehicle.start), id_drive.drive_m, fs_hz, vehicle,
+          settings_source + ": correction.vehicle_model.file " + vehicle_file);
     }
   }
   // The reference: every controlled channel by name, at the rig's rate, usable; resumed, the

@@ -7,9 +7,12 @@
 // (RequestStop, as SIGINT does) after iteration 0 and after iteration 2, resumed from its
 // directory as `rigloop campaign --resume` does, and its summary.json is compared with an
 // uninterrupted campaign's: every field bit for bit but the wall times.
+#include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -336,6 +339,131 @@ TEST_F(CampaignResume, ARefusedReplayAroundTheTrajectoryClearsTheNonlinearSumsOf
   ASSERT_EQ(recorder.after_0.history.size(), 1u);
   EXPECT_TRUE(recorder.after_0.nonlinear_sums.empty())
       << recorder.after_0.nonlinear_sums.replays << " replay(s) in the nonlinear model's sums";
+  std::filesystem::remove_all(root);
+}
+
+// A rig port that keeps every drive it forwards (the drives a campaign played).
+class PlayedDrives final : public RigPort {
+ public:
+  explicit PlayedDrives(RigPort& rig) : rig_(rig) {}
+  const RigInfoRecord& info() const override { return rig_.info(); }
+  ResponseRecord Play(const DriveRecord& drive) override {
+    drives.push_back(drive.drive_m);
+    return rig_.Play(drive);
+  }
+  std::vector<Eigen::VectorXd> drives;
+
+ private:
+  RigPort& rig_;
+};
+
+// What a SIGKILL between iteration `kill_at`'s files and its session_state.txt leaves: the
+// iteration's drive and response on disk, the state of the iteration before. The directory
+// writes everything, then the state file is rolled back to its content before and the campaign
+// ends at once (an exception, as nothing more of the process would run).
+class KilledBeforeTheState final : public CampaignObserver {
+ public:
+  struct Killed : std::runtime_error {
+    Killed() : std::runtime_error("killed (the test's SIGKILL)") {}
+  };
+  KilledBeforeTheState(CampaignDirectory& directory, int kill_at)
+      : directory_(directory), kill_at_(kill_at) {}
+  void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
+    directory_.OnIdentificationRun(u, y);
+  }
+  void OnTrajectoryRun(const Eigen::VectorXd& e, const Eigen::VectorXd& dy) override {
+    directory_.OnTrajectoryRun(e, dy);
+  }
+  void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
+  void OnBandChoice(const std::string& band_choice) override {
+    directory_.OnBandChoice(band_choice);
+  }
+  void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
+                   const correction::IterationRecord& record,
+                   const correction::SessionState& state) override {
+    const std::string file = directory_.dir() + "/session_state.txt";
+    const std::string before = ReadText(file);
+    directory_.OnIteration(drive, response_m, record, state);
+    if (record.index != kill_at_) return;
+    rigloop::testing::WriteText(file, before);
+    throw Killed();
+  }
+
+ private:
+  CampaignDirectory& directory_;
+  int kill_at_;
+};
+
+// Issue 17 (review), finding 1: a SIGKILL between an iteration's files and session_state.txt
+// made --resume play that iteration's drive again (rig time, specimen life). Resumed, the
+// replay on disk is adopted when its drive is the one the saved state plays next: no drive is
+// played twice, and the campaign ends with the uninterrupted one's summary.json bit for bit.
+// With the iteration half-written (its response file missing) the drive is played again, as
+// before, to the same end.
+TEST_F(CampaignResume, AKillBeforeTheStateIsSavedPlaysNoDriveTwice) {
+  const std::string root = rigloop::testing::TempDir("campaign_resume_killed");
+  const std::string uninterrupted = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(uninterrupted.empty());
+  constexpr int kKillAt = 2;
+  // The killed campaign and its resume; returns summary.json, the drives of each run in *played.
+  const auto killed_and_resumed = [&](const std::string& dir, bool half_written,
+                                      std::vector<Eigen::VectorXd>* first,
+                                      std::vector<Eigen::VectorXd>* resumed) {
+    {
+      rig_sim::Msp25Rig rig(rig_);
+      PlantRigPort plant(rig, "msp25-sim");
+      PlayedDrives port(plant);
+      LocalIdentifier identifier;
+      CampaignRunner runner(port, identifier, settings_);
+      CampaignDirectory directory(dir, fs_, nullptr);
+      KilledBeforeTheState observer(directory, kKillAt);
+      const CampaignResult result = runner.Run(reference_, &observer);
+      EXPECT_EQ(result.outcome, CampaignOutcome::kFailed) << result.message;
+      *first = port.drives;
+    }
+    char stem[32];
+    std::snprintf(stem, sizeof stem, "/iterations/%03d_", kKillAt);
+    EXPECT_TRUE(std::filesystem::exists(dir + stem + "response.csv"));
+    if (half_written) std::filesystem::remove(dir + stem + "response.csv");
+    const std::optional<ResumePoint> point = LoadResumePoint(dir);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return std::string();
+    EXPECT_EQ(point->state.history.size(), static_cast<std::size_t>(kKillAt));
+    EXPECT_EQ(point->unsaved_response_m.size() > 0, !half_written);
+    rig_sim::Msp25Rig rig(rig_);
+    PlantRigPort plant(rig, "msp25-sim");
+    PlayedDrives port(plant);
+    LocalIdentifier identifier;
+    CampaignRunner runner(port, identifier, settings_);
+    CampaignDirectory directory(dir, fs_, nullptr);
+    const CampaignResult result = runner.Resume(reference_, *point, &directory);
+    EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+    directory.WriteResult(result);
+    *resumed = port.drives;
+    return ReadText(dir + "/summary.json");
+  };
+  const auto played_twice = [](const std::vector<Eigen::VectorXd>& first,
+                               const std::vector<Eigen::VectorXd>& resumed) {
+    int twice = 0;
+    for (const Eigen::VectorXd& u : resumed) {
+      for (const Eigen::VectorXd& v : first) twice += u.size() == v.size() && u == v ? 1 : 0;
+    }
+    return twice;
+  };
+  std::vector<Eigen::VectorXd> first, resumed;
+  const std::string adopted = killed_and_resumed(root + "/killed", false, &first, &resumed);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, adopted), "") << adopted;
+  EXPECT_EQ(played_twice(first, resumed), 0);
+  // Every replay of the uninterrupted campaign, once: the identification run, iterations 0-4
+  // and the replay after iteration 0.
+  const std::size_t replays = first.size() + resumed.size();
+  EXPECT_NE(uninterrupted.find("\"replays\": " + std::to_string(replays) + ","),
+            std::string::npos)
+      << replays << " drives played\n" << uninterrupted;
+
+  const std::string replayed = killed_and_resumed(root + "/half", true, &first, &resumed);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, replayed), "") << replayed;
+  EXPECT_EQ(played_twice(first, resumed), 1);  // the half-written iteration's drive
   std::filesystem::remove_all(root);
 }
 

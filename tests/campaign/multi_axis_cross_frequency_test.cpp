@@ -272,10 +272,11 @@ TEST(MultiAxisCrossFrequency, CompensatingItExactlyGainsLittle) {
       state.pending.drive_m.col(c) = safe.drive_m;
     }
     stepper.replays = 0;
-    ResumeMultiChannelCampaign(
-        rig, {stepper.identification_drive, stepper.identification_response, state, nullptr, {}},
-        settings,
-        &stepper);
+    MultiChannelResumePoint point;
+    point.identification_drive_m = stepper.identification_drive;
+    point.identification_response = stepper.identification_response;
+    point.state = state;
+    ResumeMultiChannelCampaign(rig, point, settings, &stepper);
   }
   ASSERT_EQ(stepper.records.size(), plain.iterations.size());
   std::cout << "[cross] worst e_rel per iteration, campaign / compensated by the oracle:";

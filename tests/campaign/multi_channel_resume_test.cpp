@@ -4,7 +4,8 @@
 // campaign --resume` does (a fresh rig, the resume point read from session_state.txt and
 // identification.csv at 17 digits, the model fitted again from it), ends with the summary.json
 // of an uninterrupted campaign: every field bit for bit but wall_time_s; history.csv and
-// drive_final.csv byte for byte; also with learning.noise residual and learning.prior measured.
+// drive_final.csv byte for byte; also with learning.noise residual and learning.prior measured;
+// also killed between an iteration's files and the state saved after it (no drive played twice).
 // Through the executable: SIGINT, then --resume, the same.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -21,6 +22,7 @@
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/time_history.hpp"
+#include "tests/support/forwarding_plant.hpp"
 #include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
@@ -134,6 +136,95 @@ TEST_F(MultiChannelResume, ResidualNoiseAndMeasuredPriorResumeBitForBit) {
   const std::string state = ReadText(root + "/after_1/session_state.txt");
   EXPECT_NE(state.find("\noptions.learning.noise residual\n"), std::string::npos) << state;
   EXPECT_NE(state.find("\noptions.learning.prior measured\n"), std::string::npos);
+}
+
+// The drives a campaign plays, kept.
+class PlayedDrives final : public rigloop::testing::ForwardingPlant {
+ public:
+  using ForwardingPlant::ForwardingPlant;
+  std::vector<Eigen::MatrixXd> drives;
+
+ private:
+  void OnPlay(const Eigen::MatrixXd& drives_m, double) override { drives.push_back(drives_m); }
+};
+
+// What a SIGKILL between iteration `kill_at`'s files and the session state saved after it
+// leaves: the directory writes the iteration (drive, response, history.csv), and the process
+// dies before session_state.txt is written again (an exception: nothing more of it runs).
+class KilledBeforeTheState final : public MultiChannelCampaignObserver {
+ public:
+  struct Killed {};
+  KilledBeforeTheState(MultiChannelCampaignDirectory& directory, int kill_at)
+      : directory_(directory), kill_at_(kill_at) {}
+  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
+    directory_.OnIdentification(u, y);
+  }
+  void OnModel(const MultiChannelCampaignResult& so_far) override { directory_.OnModel(so_far); }
+  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
+                   const Eigen::MatrixXd& response) override {
+    directory_.OnIteration(record, drive_m, response);
+    recorded_ = record.index;
+  }
+  void OnSessionState(const correction::MultiChannelSessionState& state) override {
+    if (recorded_ == kill_at_) throw Killed{};
+    directory_.OnSessionState(state);
+  }
+
+ private:
+  MultiChannelCampaignDirectory& directory_;
+  int kill_at_;
+  int recorded_ = -1;
+};
+
+// Issue 17 (review), finding 1, for several channels: killed between iteration k's files and the
+// state saved after it (k = 0, whose state before it is the one saved with the model, and k =
+// 2), the resumed campaign adopts the replay on disk, whose drive is the state's pending one:
+// no drive is played twice, and it ends with the uninterrupted campaign's summary.json bit for
+// bit, history.csv and the last drive byte for byte. Before, --resume played that drive again.
+TEST_F(MultiChannelResume, AKillBeforeTheStateIsSavedPlaysNoDriveTwice) {
+  const std::string root = rigloop::testing::TempDir("mc_resume_killed");
+  const std::string whole = Campaign(root + "/whole", -1);
+  ASSERT_FALSE(whole.empty());
+  for (const int kill_at : {0, 2}) {
+    const std::string dir = root + "/killed_" + std::to_string(kill_at);
+    std::vector<Eigen::MatrixXd> first;
+    {
+      fs::create_directories(dir);
+      rig_sim::RoadSimulatorRig rig(rig_config_);
+      PlayedDrives plant(rig);
+      MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
+      directory.WriteReference(reference_);
+      KilledBeforeTheState observer(directory, kill_at);
+      EXPECT_THROW(RunMultiChannelCampaign(plant, reference_, fs_, settings_, &observer),
+                   KilledBeforeTheState::Killed);
+      first = plant.drives;
+    }
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context_.drives, settings_.controlled);
+    ASSERT_TRUE(point.has_value());
+    EXPECT_EQ(point->state.history.size(), static_cast<std::size_t>(kill_at));
+    EXPECT_GT(point->unsaved_response.size(), 0) << "kill at " << kill_at;
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    PlayedDrives plant(rig);
+    MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    const MultiChannelCampaignResult result =
+        ResumeMultiChannelCampaign(plant, *point, settings_, &directory);
+    EXPECT_EQ(directory.WriteResult(result), CampaignOutcome::kMaxIterations) << result.message;
+    int twice = 0;
+    for (const Eigen::MatrixXd& u : plant.drives) {
+      for (const Eigen::MatrixXd& v : first) twice += u.rows() == v.rows() && u == v ? 1 : 0;
+    }
+    EXPECT_EQ(twice, 0) << "kill at " << kill_at;
+    // The identification run and iterations 0-4, each once.
+    EXPECT_EQ(first.size() + plant.drives.size(), 6u) << "kill at " << kill_at;
+    EXPECT_EQ(rigloop::testing::SummaryDifference(whole, ReadText(dir + "/summary.json")), "")
+        << "kill at " << kill_at;
+    for (const char* file : {"history.csv", "drive_final.csv", "iterations/004_drive.csv"}) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << file << ", kill at " << kill_at;
+    }
+  }
 }
 
 // A recorded identification run that is not this campaign's excitation (another seed) is

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -268,6 +269,32 @@ TEST_F(VehicleModelCampaign, AModelThatCannotBeSimulatedEndsItRefused) {
   EXPECT_EQ(r.model_corrections[0].index, 0);
 }
 
+// Issue 17 (review), finding 3: a vehicle model whose start CVODE cannot simulate (max_step_s
+// 1e-9, as above) and that is to be fitted went on unfitted after the identification run (the
+// fit's every evaluation failed) and the campaign ended refused at its first solve. It is refused
+// before anything is played, in one line naming the model and what failed.
+TEST_F(VehicleModelCampaign, AFitWhoseStartCannotBeSimulatedIsRefusedBeforeAnythingIsPlayed) {
+  MultiChannelCampaignSettings s = settings_;
+  s.orders = {12};
+  s.excitation.duration_s = 10.0;
+  s.vehicle_model.start->actuator.solver.max_step_s = 1e-9;
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  CheckedRig checked(rig);
+  try {
+    RunMultiChannelCampaign(checked, reference_, fs_, s);
+    ADD_FAILURE() << "not refused";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("vehicle model the nominal two-post, ±20 % (draw 1): its start cannot be "
+                         "simulated on the identification run's first 10 s",
+                         0),
+              0u)
+        << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+  EXPECT_EQ(checked.plays, 0);
+}
+
 // Stopped after iteration 0 (as SIGINT does, between two replays) and resumed from the
 // directory (the resume point read back: the fit's log factors at 17 digits, the model's
 // corrections, the session state with the model's pending drive), the campaign ends with the
@@ -288,6 +315,8 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   context.sample_rate_hz = fs_;
   context.drives = {"front.drive", "rear.drive"};
   const std::string root = rigloop::testing::TempDir("vehicle_model_resume");
+  std::string stopped_corrections;
+  bool stopped_pending_solved = true;
   const auto campaign = [&](const std::string& dir, int stop_after) {
     {
       rig_sim::RoadSimulatorRig rig(rig_config_);
@@ -300,6 +329,16 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
         LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
     EXPECT_TRUE(point.has_value() && point->vehicle_fit.has_value());
     if (!point || !point->vehicle_fit) return std::string();
+    {
+      // model_corrections.csv as the stop left it, its lines after the first (drive 0's) solve.
+      std::istringstream lines(ReadText(dir + "/model_corrections.csv"));
+      std::string line, header;
+      std::getline(lines, header);
+      std::getline(lines, line);  // drive 0, solved before iteration 0
+      stopped_corrections.clear();
+      while (std::getline(lines, line)) stopped_corrections += line + "\n";
+    }
+    stopped_pending_solved = point->pending_solved;
     rig_sim::RoadSimulatorRig rig(rig_config_);
     MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
     directory.ContinueFrom(*point);
@@ -313,6 +352,11 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   ASSERT_NE(whole.find("\"mismatch_percent\""), std::string::npos) << whole;
   const std::string resumed = campaign(root + "/after_0", 0);
   EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << resumed;
+  // The stop request came once iteration 0 was recorded, in the solve of drive 1 on M (finding
+  // 4: the inner solve asks it before each simulation; it ran to its end before), so the stopped
+  // campaign recorded only drive 0's solve and the resume solved drive 1 again.
+  EXPECT_EQ(stopped_corrections, "");
+  EXPECT_FALSE(stopped_pending_solved);
   for (const char* file :
        {"history.csv", "drive_final.csv", "model_corrections.csv", "vehicle_model_fit.txt"}) {
     EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(root + "/after_0/" + file)) << file;
@@ -339,9 +383,16 @@ TEST_F(VehicleModelCampaign, TheCommandRefusesABadModelFileWithOneLine) {
                                          SourcePath(kRig), "--reference", reference, "--config",
                                          settings, "--out", out});
   };
+  // The two-post with a CVODE step CVODE cannot take (finding 3): refused before the run.
+  std::string two_post = ReadText(SourcePath(kRig));
+  const std::size_t step = two_post.find("max_step_s: 0 ");
+  ASSERT_NE(step, std::string::npos);
+  two_post.replace(step, 14, "max_step_s: 1e-9 ");
+  const std::string unsimulable = rigloop::testing::WriteText(tmp + "/unsimulable.yaml", two_post);
   const struct {
     std::string model, expected;
   } cases[] = {
+      {unsimulable, "correction.vehicle_model.file " + unsimulable + ": its start cannot be simulated"},
       {SourcePath("config/rigs/four_poster.yaml"), "the vehicle model's drive channel 1"},
       {SourcePath("config/rigs/msp25_lab.yaml"), "correction.vehicle_model.file"},
       {tmp + "/missing.yaml", "correction.vehicle_model.file"},

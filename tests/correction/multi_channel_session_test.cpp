@@ -328,6 +328,58 @@ TEST(MultiChannelSession, ADriveOfferedFromOutsideIsMadeSafeAndDecidedOn) {
   EXPECT_THROW(session.OfferDrive(u0), std::logic_error);
 }
 
+// Issue 17 (review), finding 2: with safety.policy refuse, the session's own candidate (computed
+// from a model of a fifth of the plant's gain: five times the drive it needs, beyond the stroke)
+// ended a session whose drives are all replaced from outside (the campaign's solve on a vehicle
+// model), though it is never played. With OwnDrives::kReplaced it ends nothing: the pending drive
+// is rest, the refusal in its note, until a drive is offered; a drive offered that the pass
+// refuses, which would be played, still ends the session refused.
+TEST(MultiChannelSession, ACandidateThatIsReplacedIsNeverRefused) {
+  // The exact drives peak at 10 mm and 0.3 m/s; five times that is beyond these limits.
+  core::RigLimits limits;
+  limits.stroke_m = 0.02;
+  limits.velocity_m_s = 0.6;
+  FakeMultiChannelPlant plant = MakeTwoPostPlant(kFs, 0.3, kNoise, limits);
+  MultiChannelOptions options = Options(0.0, 3);
+  options.safety.policy = SafetyPolicy::kRefuse;
+  const Eigen::MatrixXd reference = ReferenceOf(plant, 3);
+  const auto weak = InverseOf(plant, Eigen::MatrixXd::Constant(2, 2, 0.2));
+  // As it was, and as a session whose drives are played still is: refused at u_0.
+  MultiChannelSession played(reference, kFs, plant.drives(), plant.responses(), options, weak);
+  ASSERT_EQ(played.status(), SessionStatus::kRefused) << played.message();
+  MultiChannelSession session(reference, kFs, plant.drives(), plant.responses(), options, weak,
+                              OwnDrives::kReplaced);
+  ASSERT_FALSE(session.done()) << session.message();
+  EXPECT_EQ(session.pending().drive_m.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_NE(session.pending().note.find("the session's own candidate, to be replaced"),
+            std::string::npos)
+      << session.pending().note;
+  // The drive that is played: the exact model's u_0, within the limits.
+  const MultiChannelSession exact(reference, kFs, plant.drives(), plant.responses(), options,
+                                  InverseOf(plant));
+  ASSERT_FALSE(exact.done()) << exact.message();
+  session.OfferDrive(exact.pending().drive_m);
+  // Through the safety pass again (its taper once more): the same drive to 1 nm.
+  EXPECT_TRUE(rigloop::testing::AllNearAbs(session.pending().drive_m, exact.pending().drive_m, 1e-9));
+  session.SubmitResponse(plant.Play(session.pending().drive_m, 1));
+  // The next candidate is five times the correction again: not refused, to be replaced.
+  ASSERT_FALSE(session.done()) << session.message();
+  EXPECT_EQ(session.pending().index, 1);
+  // Saved and resumed in that state (a stop before the drive was offered), it stays so.
+  const MultiChannelSession resumed = MultiChannelSession::Resume(
+      DeserializeMultiChannelState(SerializeMultiChannelState(session.state())), weak,
+      OwnDrives::kReplaced);
+  EXPECT_FALSE(resumed.done());
+  // A drive offered beyond the stroke under refuse would be played: it ends the session.
+  Eigen::MatrixXd far = session.best_drive();
+  far.col(0) *= 10.0 * plant.drives()[0].limits.stroke_m / far.col(0).cwiseAbs().maxCoeff();
+  session.OfferDrive(far);
+  EXPECT_EQ(session.status(), SessionStatus::kRefused);
+  EXPECT_NE(session.message().find("iteration 1: drive channel '" + plant.drives()[0].name + "'"),
+            std::string::npos)
+      << session.message();
+}
+
 // A model update after iteration 0 (the campaign's model around the trajectory): the pending
 // correction is recomputed from the best iteration with the new inverse, the same drive a session
 // built on that inverse offers from the same best drive and error; a misfit inverse is refused.
