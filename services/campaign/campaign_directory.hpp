@@ -11,7 +11,9 @@
 //   DIR/iterations/NNN_drive.csv    t, drive     (NNN = iteration index, 000 = u_0)
 //   DIR/iterations/NNN_response.csv t, response
 //   DIR/session_state.txt           correction::SerializeSessionState after each iteration (every
-//                                   iteration with its rolled_back flag: what a resume reads)
+//                                   iteration with its rolled_back flag: what a resume reads),
+//                                   written after the iteration's files: a process killed between
+//                                   them leaves a replay a resume adopts (UnsavedReplay)
 //   DIR/drive_final.csv             t, drive: the best drive
 //   DIR/drive_final.drv             the same drive as RPC III (TIME_TYPE DRIVE, mm)
 //   DIR/summary.json                schema rigloop.campaign/2 (/1 plus final_peak_error,

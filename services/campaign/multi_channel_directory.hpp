@@ -5,7 +5,8 @@
 // model inverted, services/campaign/multi_channel_model_file; none in an older campaign),
 // session_state.txt
 // (correction::SerializeMultiChannelState, after every iteration), iterations/NNN_drive.csv and
-// NNN_response.csv, history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
+// NNN_response.csv (17 digits: a resume adopts an iteration whose state was not saved,
+// UnsavedMultiChannelReplay), history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
 // and summary.json (rigloop.multi_channel_campaign/1); with correction.model nonlinear also
 // vehicle_model.yaml (the front end's copy of the model file), vehicle_model_fit.txt
 // (SerializeVehicleModelFit) and model_corrections.csv (17 digits). Every file is written
