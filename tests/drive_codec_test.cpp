@@ -156,8 +156,10 @@ TEST(DriveCodec, MultiChannelRecordsRoundTrip) {
       {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-5},
       {"body.front.acceleration", rig_sim::ChannelQuantity::kAcceleration, 0.02}};
   info.config_digest = "fnv1a64:0123456789abcdef";
+  info.config_values = "model: two_post_halfcar\nbody.sprung_mass_kg: 700\n";
   const RigInfoRecord announced = FromMessage(ToMessage(info));
   EXPECT_EQ(announced.config_digest, info.config_digest);
+  EXPECT_EQ(announced.config_values, info.config_values);
   ASSERT_EQ(announced.drive_channels.size(), 2u);
   EXPECT_EQ(announced.drive_channels[1].name, "rear.drive");
   EXPECT_DOUBLE_EQ(announced.drive_channels[1].limits.stroke_m, 0.1);
@@ -260,6 +262,20 @@ TEST(DriveCodec, AnOlderRigNodesRigInfoIsRead) {
     EXPECT_EQ(got.config_digest, "");
     payload.length -= 8;  // cut inside the response channels
     EXPECT_FALSE(type.deserialize(&payload, &received));
+    // A road simulator's node of the build before config_values: the digest is read, the
+    // values are empty (not announced: a mismatch is named by digest only).
+    eprosima::fastrtps::rtps::SerializedPayload_t with_digest;
+    OlderPayload([&](eprosima::fastcdr::Cdr& cdr) {
+      cdr << m.rig_id() << m.kind() << m.sample_rate_hz() << m.stroke_m() << m.velocity_m_s()
+          << m.acceleration_m_s2() << m.force_n() << m.measurement_noise_rms_m() << m.node_id()
+          << m.announced_ns() << m.serving_campaign_id() << m.drive_channels()
+          << m.response_channels() << std::string("fnv1a64:0123456789abcdef");
+    }, &with_digest);
+    ASSERT_TRUE(type.deserialize(&with_digest, &received));
+    const RigInfoRecord digested = FromMessage(received);
+    EXPECT_EQ(digested.config_digest, "fnv1a64:0123456789abcdef");
+    EXPECT_EQ(digested.config_values, "");
+    ASSERT_EQ(digested.drive_channels.size(), 2u);
   }
   {
     // The first layout (no node id, no claim) is not read: such a node keeps no claim.

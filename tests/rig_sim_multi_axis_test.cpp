@@ -425,6 +425,27 @@ TEST(RoadRigConfig, TheDigestCoversEveryKeyButTheRigId) {
   EXPECT_LE(refused.size(), 6u) << names;
 }
 
+// Issue 17 (review), finding 5: the text the digest is taken over, which a rig node announces
+// (RigInfo.config_values), names the first key that differs from a file's and counts the rest;
+// two spellings of one rig differ in none.
+TEST(RoadRigConfig, TheDigestsTextNamesTheKeyThatDiffers) {
+  const auto text = [](const std::string& yaml) {
+    return services::RoadRigConfigDigestText(services::ParseRoadRigConfig(yaml, "rig.yaml"));
+  };
+  const std::string nominal = text("model: two_post_halfcar\n");
+  EXPECT_EQ(services::FirstDifferingConfigKey(nominal, text("model: two_post_halfcar\nrig_id: x\n")),
+            "");
+  EXPECT_EQ(services::FirstDifferingConfigKey(
+                text("model: two_post_halfcar\nbody:\n  sprung_mass_kg: 760\n"), nominal),
+            "body.sprung_mass_kg is 760 on the node, 700 in the file");
+  EXPECT_EQ(services::FirstDifferingConfigKey(
+                text("model: two_post_halfcar\nbody:\n  sprung_mass_kg: 760\nrear:\n  "
+                     "spring_n_m: 30000\n"),
+                nominal),
+            "body.sprung_mass_kg is 760 on the node, 700 in the file (and 1 more key)");
+  EXPECT_NE(services::FirstDifferingConfigKey(text("model: four_poster\n"), nominal), "");
+}
+
 // `rigloop simulate` on a road simulator: named drive columns in, named response columns out, the
 // same replay as RoadSimulatorRig::Play; refusals are one line naming the channel, exit 2, no
 // output.

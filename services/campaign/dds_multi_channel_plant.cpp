@@ -156,10 +156,18 @@ void RequireSameRigParameters(const rig_sim::RoadSimulatorConfig& file,
   }
   const std::string digest = RoadRigConfigDigest(file);
   if (remote.config_digest != digest) {
+    // A node that announces its values is named the key; an older one only the digest.
+    const std::string key =
+        remote.config_values.empty()
+            ? std::string()
+            : FirstDifferingConfigKey(remote.config_values, RoadRigConfigDigestText(file));
     Refuse(remote, "other simulator parameters than the rig file (config digest " +
-                       remote.config_digest + "; the file's " + digest +
-                       ": a key RigInfo does not carry differs, such as a mass, a spring, a "
-                       "damper, a controller gain, a transducer or the seed)");
+                       remote.config_digest + "; the file's " + digest + ": " +
+                       (key.empty() ? "a key RigInfo does not carry differs, such as a mass, a "
+                                      "spring, a damper, a controller gain, a transducer or the "
+                                      "seed"
+                                    : key) +
+                       ")");
   }
 }
 

@@ -536,6 +536,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // a stop request ended the solve; nothing is recorded or offered, the pending drive stays
   // unsolved (a resume solves it again: MultiChannelResumePoint::pending_solved).
   const auto solve_on_model = [&](correction::MultiChannelSession& s) {
+    if (inner_stop.StopRequested()) return false;  // not even M(S(u_b)) simulated
     const correction::MultiChannelSessionState& st = s.state();
     ModelCorrectionRecord record;
     record.index = st.pending.index;

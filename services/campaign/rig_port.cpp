@@ -53,11 +53,13 @@ std::vector<std::string> DriveNames(const RigInfoRecord& rig) {
 }  // namespace
 
 MultiChannelPlantRigPort::MultiChannelPlantRigPort(rig_sim::MultiChannelPlant& plant,
-                                                   std::string kind, std::string config_digest)
+                                                   std::string kind, std::string config_digest,
+                                                   std::string config_values)
     : plant_(plant) {
   info_.rig_id = plant.rig_id();
   info_.kind = std::move(kind);
   info_.config_digest = std::move(config_digest);
+  info_.config_values = std::move(config_values);
   info_.sample_rate_hz = plant.sample_rate_hz();
   info_.drive_channels = plant.drive_channels();
   info_.response_channels = plant.response_channels();

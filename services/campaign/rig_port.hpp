@@ -51,9 +51,9 @@ ResponseRecord PlayOnPlant(rig_sim::Plant& plant, const DriveRecord& drive);
 // and answers every response channel. The rig node serves a road simulator through it.
 class MultiChannelPlantRigPort : public RigPort {
  public:
-  // `config_digest` is announced as RigInfo.config_digest (empty: none).
+  // `config_digest` and `config_values` are announced as RigInfo's (empty: none).
   MultiChannelPlantRigPort(rig_sim::MultiChannelPlant& plant, std::string kind,
-                           std::string config_digest = {});
+                           std::string config_digest = {}, std::string config_values = {});
   const RigInfoRecord& info() const override { return info_; }
   // A drive the plant refuses (a channel beyond its limits, the motion guard, wrong channels)
   // comes back rejected with the plant's message.

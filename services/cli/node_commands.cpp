@@ -80,6 +80,7 @@ int RunRoadRigSim(const RigSimOptions& options) {
   // The config it runs (--rig-id and --seed applied), for a corrector to compare its rig file.
   RigSimNodeOptions node_options;
   node_options.config_digest = RoadRigConfigDigest(config);
+  node_options.config_values = RoadRigConfigDigestText(config);
   RigSimNode node(participant, rig, kRoadSimKind, Logger("rig-sim"), node_options);
   node.Run();
   return 0;

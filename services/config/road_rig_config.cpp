@@ -206,11 +206,52 @@ std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
   return values;
 }
 
-std::string RoadRigConfigDigest(const rig_sim::RoadSimulatorConfig& config) {
+std::string RoadRigConfigDigestText(const rig_sim::RoadSimulatorConfig& config) {
   std::string text;
   for (const auto& [key, value] : RoadRigConfigValues(config)) {
     if (key != "rig_id") text += key + ": " + value + "\n";
   }
+  return text;
+}
+
+std::string FirstDifferingConfigKey(const std::string& node_text, const std::string& file_text) {
+  // key -> value of each "key: value" line, in the text's order.
+  const auto lines = [](const std::string& text) {
+    std::vector<std::pair<std::string, std::string>> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      const std::size_t colon = line.find(": ");
+      if (colon == std::string::npos) continue;
+      out.emplace_back(line.substr(0, colon), line.substr(colon + 2));
+    }
+    return out;
+  };
+  const auto node = lines(node_text), file = lines(file_text);
+  const auto value_of = [](const std::vector<std::pair<std::string, std::string>>& kv,
+                           const std::string& key) -> std::string {
+    for (const auto& [k, v] : kv) {
+      if (k == key) return v;
+    }
+    return "none";
+  };
+  std::string first;
+  int differing = 0;
+  const auto compare = [&](const std::string& key) {
+    const std::string a = value_of(node, key), b = value_of(file, key);
+    if (a == b) return;
+    if (++differing == 1) first = key + " is " + a + " on the node, " + b + " in the file";
+  };
+  for (const auto& [key, value] : file) compare(key);
+  for (const auto& [key, value] : node) {
+    if (value_of(file, key) == "none") compare(key);
+  }
+  if (differing == 2) first += " (and 1 more key)";
+  if (differing > 2) first += " (and " + std::to_string(differing - 1) + " more keys)";
+  return first;
+}
+
+std::string RoadRigConfigDigest(const rig_sim::RoadSimulatorConfig& config) {
+  const std::string text = RoadRigConfigDigestText(config);
   char digest[32];
   std::snprintf(digest, sizeof digest, "fnv1a64:%016llx",
                 static_cast<unsigned long long>(core::TextChecksum(text)));

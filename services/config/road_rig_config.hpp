@@ -53,6 +53,13 @@ std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
 // (docs/process_graph.md, "A multi-channel corrector node"). Not a cryptographic hash: it
 // catches a mistaken file, not a forged one.
 std::string RoadRigConfigDigest(const rig_sim::RoadSimulatorConfig& config);
+// The text RoadRigConfigDigest is taken over: "key: value\n" per key of RoadRigConfigValues but
+// rig_id. What a rig node announces in RigInfo.config_values, so that a corrector whose file's
+// digest differs names the key (FirstDifferingConfigKey).
+std::string RoadRigConfigDigestText(const rig_sim::RoadSimulatorConfig& config);
+// The first key whose line differs between two such texts, as "KEY is A on the node, B in the
+// file" (a key one side lacks: "none"), with how many more differ; "" when none does.
+std::string FirstDifferingConfigKey(const std::string& node_text, const std::string& file_text);
 
 // True when the YAML file's `model:` names a road simulator (two_post_halfcar, four_poster):
 // how the commands choose between the MSP25 and the multi-axis rigs. False for msp25, no model

@@ -282,6 +282,7 @@ msg::RigInfo ToMessage(const RigInfoRecord& record) {
     message.response_channels().push_back(info);
   }
   message.config_digest(record.config_digest);
+  message.config_values(record.config_values);
   return message;
 }
 
@@ -299,6 +300,7 @@ RigInfoRecord FromMessage(const msg::RigInfo& message) {
   record.announced_ns = message.announced_ns();
   record.serving_campaign_id = message.serving_campaign_id();
   record.config_digest = message.config_digest();
+  record.config_values = message.config_values();
   std::string error;
   if (!(record.measurement_noise_rms_m >= 0) || !std::isfinite(record.measurement_noise_rms_m)) {
     throw MessageRejected("rig info of " + record.rig_id +

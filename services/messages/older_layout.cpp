@@ -176,8 +176,8 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     cdr >> text;
     m.serving_campaign_id(text);
   };
-  // Before the channels (the limits, the noise, the claim), or before the config digest (the
-  // channels too).
+  // Before the channels (the limits, the noise, the claim), before the config digest (the
+  // channels too), or before the config values (the digest too).
   msg::RigInfo noised;
   const auto before_channels = [&](Cdr& cdr) {
     limits(noised, cdr);
@@ -194,7 +194,12 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
     cdr >> responses;
     noised.response_channels(std::move(responses));
   };
-  if (ReadOneOfTheLayouts(payload, before_channels, channels)) {
+  const auto digest = [&](Cdr& cdr) {
+    std::string text;
+    cdr >> text;
+    noised.config_digest(text);
+  };
+  if (ReadOneOfTheLayouts(payload, before_channels, channels, digest)) {
     *out = std::move(noised);
     return true;
   }

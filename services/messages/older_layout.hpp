@@ -25,7 +25,8 @@ bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payloa
 bool ReadOlderLayout(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
                      msg::CampaignStatus* out);
 // True if `payload` is a RigInfo as an older rig node writes it, decoded into `out`: the layout
-// before config_digest (the digest then reads empty, not announced), the one before
+// before config_values (the values then read empty, not announced), the one before
+// config_digest (the digest then reads empty, not announced), the one before
 // drive_channels and response_channels (a single-channel node of the build before the road
 // simulators), or the one before measurement_noise_rms_m (that field was inserted after
 // force_n, not appended: a layout of its own; the noise then reads 0, not known). The first

@@ -89,6 +89,9 @@ struct RigInfoRecord {
   // A simulator's RoadRigConfigDigest of the config it runs (services/config/road_rig_config.hpp);
   // empty: a controller bridge (no simulator parameters) or a node of an older build.
   std::string config_digest;
+  // The "key: value" lines that digest is taken over (RoadRigConfigDigestText); empty: not
+  // announced (a controller bridge, or a node of a build before it).
+  std::string config_values;
   bool multi_channel() const { return !drive_channels.empty(); }
 };
 

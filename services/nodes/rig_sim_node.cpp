@@ -88,7 +88,8 @@ RigSimNode::RigSimNode(dds::Participant& participant, rig_sim::MultiChannelPlant
                        RigSimNodeOptions options)
     : RigSimNode(participant,
                  std::make_unique<MultiChannelPlantRigPort>(plant, std::move(kind),
-                                                            options.config_digest),
+                                                            options.config_digest,
+                                                            options.config_values),
                  nullptr, std::move(log), options) {}
 
 RigSimNode::RigSimNode(dds::Participant& participant, RigPort& rig,

@@ -45,6 +45,9 @@ struct RigSimNodeOptions {
   // What a multi-channel rig's RigInfo announces as config_digest (RoadRigConfigDigest of the
   // simulator's config; empty: none, as a controller bridge announces).
   std::string config_digest;
+  // And the text it is taken over (RoadRigConfigDigestText; empty: none), announced as
+  // config_values so that a corrector names the key that differs.
+  std::string config_values;
 };
 
 // Thrown by the RigSimNode constructor when another node already serves the rig id.

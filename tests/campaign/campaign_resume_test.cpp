@@ -6,7 +6,8 @@
 // back). Here an in-process campaign on the simulated MSP25 is stopped between two replays
 // (RequestStop, as SIGINT does) after iteration 0 and after iteration 2, resumed from its
 // directory as `rigloop campaign --resume` does, and its summary.json is compared with an
-// uninterrupted campaign's: every field bit for bit but the wall times.
+// uninterrupted campaign's: every field bit for bit but the wall times. Also killed between an
+// iteration's files and its session state (a SIGKILL there): the resume plays no drive twice.
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -38,9 +39,19 @@ using rigloop::testing::SourcePath;
 enum class StopAt {
   kIteration,      // once iteration `stop_after` is recorded
   kTrajectoryFit,  // when the replay around the trajectory is recorded: in the model's fit
+  // Killed (SIGKILL) between iteration `stop_after`'s files and its session_state.txt: the
+  // directory writes everything, then the state file is rolled back to its content before and
+  // the campaign ends at once (an exception: nothing more of the process would run).
+  kKilledBeforeTheState,
 };
 
-// Writes the directory and asks the campaign to stop (RequestStop, as SIGINT does) at `at`.
+// The exception of StopAt::kKilledBeforeTheState.
+struct Killed : std::runtime_error {
+  Killed() : std::runtime_error("killed (the test's SIGKILL)") {}
+};
+
+// Writes the directory and asks the campaign to stop (RequestStop, as SIGINT does) at `at`, or
+// kills it there.
 class StopAfter final : public CampaignObserver {
  public:
   StopAfter(CampaignDirectory& directory, int stop_after, StopAt at = StopAt::kIteration)
@@ -59,14 +70,35 @@ class StopAfter final : public CampaignObserver {
   void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
                    const correction::IterationRecord& record,
                    const correction::SessionState& state) override {
+    const std::string file = directory_.dir() + "/session_state.txt";
+    const bool killed = at_ == StopAt::kKilledBeforeTheState && record.index == stop_after_;
+    const std::string before = killed ? ReadText(file) : std::string();
     directory_.OnIteration(drive, response_m, record, state);
     if (at_ == StopAt::kIteration && record.index == stop_after_) RequestStop();
+    if (!killed) return;
+    rigloop::testing::WriteText(file, before);
+    throw Killed();
   }
 
  private:
   CampaignDirectory& directory_;
   int stop_after_;
   StopAt at_;
+};
+
+// A rig port that keeps every drive it forwards (the drives a campaign played).
+class PlayedDrives final : public RigPort {
+ public:
+  explicit PlayedDrives(RigPort& rig) : rig_(rig) {}
+  const RigInfoRecord& info() const override { return rig_.info(); }
+  ResponseRecord Play(const DriveRecord& drive) override {
+    drives.push_back(drive.drive_m);
+    return rig_.Play(drive);
+  }
+  std::vector<Eigen::VectorXd> drives;
+
+ private:
+  RigPort& rig_;
 };
 
 class CampaignResume : public ::testing::Test {
@@ -88,46 +120,77 @@ class CampaignResume : public ::testing::Test {
   void TearDown() override { ResetStop(); }
 
   // A whole campaign in `dir` (stopped after `stop_after` >= 0, or in the fit around the
-  // trajectory, then resumed with a fresh rig, identifier and runner, as a new process would);
-  // returns summary.json. The identifier reads the stop flag inside its fits, as a command's.
+  // trajectory, or killed before iteration `stop_after`'s state, then resumed with a fresh rig,
+  // identifier and runner, as a new process would); returns summary.json. The identifier reads
+  // the stop flag inside its fits, as a command's. The drives each run played are kept in
+  // first_drives_ and resumed_drives_; half_written_ removes the killed iteration's response.
   std::string Campaign(const std::string& dir, int stop_after, const SavedModel* model = nullptr,
                        StopAt at = StopAt::kIteration) {
+    const bool killed = at == StopAt::kKilledBeforeTheState;
     int stopped_replays = 0;
     {
       rig_sim::Msp25Rig rig(rig_);
-      PlantRigPort port(rig, "msp25-sim");
+      PlantRigPort plant(rig, "msp25-sim");
+      PlayedDrives port(plant);
       LocalIdentifier identifier(StopRequestFlag());
       CampaignRunner runner(port, identifier, settings_);
       if (model != nullptr) runner.UseModel(*model);
       CampaignDirectory directory(dir, fs_, nullptr);
       StopAfter observer(directory, stop_after, at);
       const CampaignResult result = runner.Run(reference_, &observer);
-      directory.WriteResult(result);
-      if (stop_after < 0) {
-        EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
-        return ReadText(dir + "/summary.json");
+      first_drives_ = port.drives;
+      if (killed) {
+        // Nothing more of a killed process runs: no summary.json.
+        EXPECT_EQ(result.outcome, CampaignOutcome::kFailed) << result.message;
+      } else {
+        directory.WriteResult(result);
+        if (stop_after < 0) {
+          EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
+          return ReadText(dir + "/summary.json");
+        }
+        EXPECT_EQ(result.outcome, CampaignOutcome::kStopped) << result.message;
+        EXPECT_EQ(result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
+        stopped_replays = result.replays;
       }
-      EXPECT_EQ(result.outcome, CampaignOutcome::kStopped) << result.message;
-      EXPECT_EQ(result.iterations.size(), static_cast<std::size_t>(stop_after + 1));
-      stopped_replays = result.replays;
     }
     ResetStop();
+    char response[48];
+    std::snprintf(response, sizeof response, "/iterations/%03d_response.csv", stop_after);
+    if (killed && half_written_) {
+      EXPECT_TRUE(std::filesystem::remove(dir + response));
+    }
     const std::optional<ResumePoint> point = LoadResumePoint(dir);
     EXPECT_TRUE(point.has_value());
     if (!point) return {};
     EXPECT_EQ(point->model.has_value(), model != nullptr);
-    // What the directory records as played is what was played (the count the corrector node's
-    // progress starts from on resume: it once left out the replay after iteration 0).
-    EXPECT_EQ(RecordedReplays(*point), stopped_replays);
+    if (killed) {
+      EXPECT_EQ(point->state.history.size(), static_cast<std::size_t>(stop_after));
+      EXPECT_EQ(point->unsaved_response_m.size() > 0, !half_written_);
+    } else {
+      // What the directory records as played is what was played (the count the corrector
+      // node's progress starts from on resume: it once left out the replay after iteration 0).
+      EXPECT_EQ(RecordedReplays(*point), stopped_replays);
+    }
     rig_sim::Msp25Rig rig(rig_);
-    PlantRigPort port(rig, "msp25-sim");
+    PlantRigPort plant(rig, "msp25-sim");
+    PlayedDrives port(plant);
     LocalIdentifier identifier;
     CampaignRunner runner(port, identifier, settings_);
     CampaignDirectory directory(dir, fs_, nullptr);
     const CampaignResult result = runner.Resume(reference_, *point, &directory);
     EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
     directory.WriteResult(result);
+    resumed_drives_ = port.drives;
     return ReadText(dir + "/summary.json");
+  }
+
+  // How many drives the resumed campaign played that the first run had played (bit for bit).
+  int PlayedTwice() const {
+    int twice = 0;
+    for (const Eigen::VectorXd& u : resumed_drives_) {
+      for (const Eigen::VectorXd& v : first_drives_) twice += u.size() == v.size() && u == v;
+    }
+    return twice;
   }
 
   // The model.json of an earlier campaign in `dir` (its identification and u_0 only), as
@@ -155,6 +218,8 @@ class CampaignResume : public ::testing::Test {
   double fs_ = 0.0;
   CampaignSettings settings_;
   rig_sim::Msp25Config rig_;
+  std::vector<Eigen::VectorXd> first_drives_, resumed_drives_;
+  bool half_written_ = false;
 };
 
 TEST_F(CampaignResume, AResumedCampaignsSummaryEqualsTheUninterruptedOneBitForBit) {
@@ -342,58 +407,6 @@ TEST_F(CampaignResume, ARefusedReplayAroundTheTrajectoryClearsTheNonlinearSumsOf
   std::filesystem::remove_all(root);
 }
 
-// A rig port that keeps every drive it forwards (the drives a campaign played).
-class PlayedDrives final : public RigPort {
- public:
-  explicit PlayedDrives(RigPort& rig) : rig_(rig) {}
-  const RigInfoRecord& info() const override { return rig_.info(); }
-  ResponseRecord Play(const DriveRecord& drive) override {
-    drives.push_back(drive.drive_m);
-    return rig_.Play(drive);
-  }
-  std::vector<Eigen::VectorXd> drives;
-
- private:
-  RigPort& rig_;
-};
-
-// What a SIGKILL between iteration `kill_at`'s files and its session_state.txt leaves: the
-// iteration's drive and response on disk, the state of the iteration before. The directory
-// writes everything, then the state file is rolled back to its content before and the campaign
-// ends at once (an exception, as nothing more of the process would run).
-class KilledBeforeTheState final : public CampaignObserver {
- public:
-  struct Killed : std::runtime_error {
-    Killed() : std::runtime_error("killed (the test's SIGKILL)") {}
-  };
-  KilledBeforeTheState(CampaignDirectory& directory, int kill_at)
-      : directory_(directory), kill_at_(kill_at) {}
-  void OnIdentificationRun(const Eigen::VectorXd& u, const Eigen::VectorXd& y) override {
-    directory_.OnIdentificationRun(u, y);
-  }
-  void OnTrajectoryRun(const Eigen::VectorXd& e, const Eigen::VectorXd& dy) override {
-    directory_.OnTrajectoryRun(e, dy);
-  }
-  void OnModel(const CampaignResult& partial) override { directory_.OnModel(partial); }
-  void OnBandChoice(const std::string& band_choice) override {
-    directory_.OnBandChoice(band_choice);
-  }
-  void OnIteration(const correction::PendingDrive& drive, const Eigen::VectorXd& response_m,
-                   const correction::IterationRecord& record,
-                   const correction::SessionState& state) override {
-    const std::string file = directory_.dir() + "/session_state.txt";
-    const std::string before = ReadText(file);
-    directory_.OnIteration(drive, response_m, record, state);
-    if (record.index != kill_at_) return;
-    rigloop::testing::WriteText(file, before);
-    throw Killed();
-  }
-
- private:
-  CampaignDirectory& directory_;
-  int kill_at_;
-};
-
 // Issue 17 (review), finding 1: a SIGKILL between an iteration's files and session_state.txt
 // made --resume play that iteration's drive again (rig time, specimen life). Resumed, the
 // replay on disk is adopted when its drive is the one the saved state plays next: no drive is
@@ -404,66 +417,20 @@ TEST_F(CampaignResume, AKillBeforeTheStateIsSavedPlaysNoDriveTwice) {
   const std::string root = rigloop::testing::TempDir("campaign_resume_killed");
   const std::string uninterrupted = Campaign(root + "/whole", -1);
   ASSERT_FALSE(uninterrupted.empty());
-  constexpr int kKillAt = 2;
-  // The killed campaign and its resume; returns summary.json, the drives of each run in *played.
-  const auto killed_and_resumed = [&](const std::string& dir, bool half_written,
-                                      std::vector<Eigen::VectorXd>* first,
-                                      std::vector<Eigen::VectorXd>* resumed) {
-    {
-      rig_sim::Msp25Rig rig(rig_);
-      PlantRigPort plant(rig, "msp25-sim");
-      PlayedDrives port(plant);
-      LocalIdentifier identifier;
-      CampaignRunner runner(port, identifier, settings_);
-      CampaignDirectory directory(dir, fs_, nullptr);
-      KilledBeforeTheState observer(directory, kKillAt);
-      const CampaignResult result = runner.Run(reference_, &observer);
-      EXPECT_EQ(result.outcome, CampaignOutcome::kFailed) << result.message;
-      *first = port.drives;
-    }
-    char stem[32];
-    std::snprintf(stem, sizeof stem, "/iterations/%03d_", kKillAt);
-    EXPECT_TRUE(std::filesystem::exists(dir + stem + "response.csv"));
-    if (half_written) std::filesystem::remove(dir + stem + "response.csv");
-    const std::optional<ResumePoint> point = LoadResumePoint(dir);
-    EXPECT_TRUE(point.has_value());
-    if (!point) return std::string();
-    EXPECT_EQ(point->state.history.size(), static_cast<std::size_t>(kKillAt));
-    EXPECT_EQ(point->unsaved_response_m.size() > 0, !half_written);
-    rig_sim::Msp25Rig rig(rig_);
-    PlantRigPort plant(rig, "msp25-sim");
-    PlayedDrives port(plant);
-    LocalIdentifier identifier;
-    CampaignRunner runner(port, identifier, settings_);
-    CampaignDirectory directory(dir, fs_, nullptr);
-    const CampaignResult result = runner.Resume(reference_, *point, &directory);
-    EXPECT_EQ(result.outcome, CampaignOutcome::kMaxIterations) << result.message;
-    directory.WriteResult(result);
-    *resumed = port.drives;
-    return ReadText(dir + "/summary.json");
-  };
-  const auto played_twice = [](const std::vector<Eigen::VectorXd>& first,
-                               const std::vector<Eigen::VectorXd>& resumed) {
-    int twice = 0;
-    for (const Eigen::VectorXd& u : resumed) {
-      for (const Eigen::VectorXd& v : first) twice += u.size() == v.size() && u == v ? 1 : 0;
-    }
-    return twice;
-  };
-  std::vector<Eigen::VectorXd> first, resumed;
-  const std::string adopted = killed_and_resumed(root + "/killed", false, &first, &resumed);
+  const std::string adopted =
+      Campaign(root + "/killed", 2, nullptr, StopAt::kKilledBeforeTheState);
   EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, adopted), "") << adopted;
-  EXPECT_EQ(played_twice(first, resumed), 0);
+  EXPECT_EQ(PlayedTwice(), 0);
   // Every replay of the uninterrupted campaign, once: the identification run, iterations 0-4
   // and the replay after iteration 0.
-  const std::size_t replays = first.size() + resumed.size();
+  const std::size_t replays = first_drives_.size() + resumed_drives_.size();
   EXPECT_NE(uninterrupted.find("\"replays\": " + std::to_string(replays) + ","),
             std::string::npos)
       << replays << " drives played\n" << uninterrupted;
-
-  const std::string replayed = killed_and_resumed(root + "/half", true, &first, &resumed);
+  half_written_ = true;
+  const std::string replayed = Campaign(root + "/half", 2, nullptr, StopAt::kKilledBeforeTheState);
   EXPECT_EQ(rigloop::testing::SummaryDifference(uninterrupted, replayed), "") << replayed;
-  EXPECT_EQ(played_twice(first, resumed), 1);  // the half-written iteration's drive
+  EXPECT_EQ(PlayedTwice(), 1);  // the half-written iteration's drive
   std::filesystem::remove_all(root);
 }
 

@@ -406,7 +406,8 @@ TEST(MultiChannelCorrectorRigFile, AnotherRigsFileIsRefusedBeforeAnythingIsWritt
 // The front end compares what RigInfo does not carry too (RequireSameRigParameters), before
 // the request goes out: a rig node that runs the two-post with a heavier body under the
 // campaign's rig id (its channels, rate and limits the file's) is refused, exit 2, one line
-// naming both config digests, no directory left and no drive played. Without the digest this
+// naming both config digests and the key (the node's announced values), no directory left and
+// no drive played. Without the digest this
 // campaign ran on the heavier rig and DIR/rig.yaml stated the nominal one. Domain 221.
 TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorParameters) {
   const std::string root = rigloop::testing::TempDir("mc_front_end_params");
@@ -426,6 +427,10 @@ TEST(MultiChannelCorrectorRigFile, TheFrontEndRefusesARigNodeWithOtherSimulatorP
       << r.err;
   EXPECT_NE(r.err.find("announces other simulator parameters than the rig file (config digest "
                        "fnv1a64:"),
+            std::string::npos)
+      << r.err;
+  // The key that differs, from the values the node announces (issue 17 review, finding 5).
+  EXPECT_NE(r.err.find(": body.sprung_mass_kg is 760 on the node, 700 in the file)"),
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir)) << dir;
