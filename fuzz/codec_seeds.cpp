@@ -140,16 +140,21 @@ int main(int argc, char** argv) {
       {"front.displacement", rig_sim::ChannelQuantity::kDisplacement, 1e-6},
       {"front.force", rig_sim::ChannelQuantity::kForce, 2.0},
       {"body.front.acceleration", rig_sim::ChannelQuantity::kAcceleration, 0.01}};
-  // A road simulator's node of the build before config_digest: the channels, no digest.
-  const msg::RigInfo before_digest = services::ToMessage(info);
-  Write(root / "drive_codec_fuzz", "rig_info_before_digest",
-        OlderSeed(0x02, [&](eprosima::fastcdr::Cdr& cdr) {
-          RigInfoLimits(before_digest, cdr);
-          cdr << before_digest.measurement_noise_rms_m() << before_digest.node_id()
-              << before_digest.announced_ns() << before_digest.serving_campaign_id()
-              << before_digest.drive_channels() << before_digest.response_channels();
-        }));
+  // A road simulator's node of the build before config_digest (the channels, no digest) and of
+  // the one before config_values (the digest, no values).
+  const auto with_channels = [&](const char* name, bool digest) {
+    const msg::RigInfo m = services::ToMessage(info);
+    Write(root / "drive_codec_fuzz", name, OlderSeed(0x02, [&](eprosima::fastcdr::Cdr& cdr) {
+            RigInfoLimits(m, cdr);
+            cdr << m.measurement_noise_rms_m() << m.node_id() << m.announced_ns()
+                << m.serving_campaign_id() << m.drive_channels() << m.response_channels();
+            if (digest) cdr << m.config_digest();
+          }));
+  };
+  with_channels("rig_info_before_digest", false);
   info.config_digest = "fnv1a64:0123456789abcdef";
+  with_channels("rig_info_before_values", true);
+  info.config_values = "model: two_post_halfcar\nbody.sprung_mass_kg: 700\n";
   Write(root / "drive_codec_fuzz", "rig_info_multi_channel",
         fuzz::Serialize<msg::RigInfoPubSub>(0x02, services::ToMessage(info)));
   services::DriveRecord multi = drive;

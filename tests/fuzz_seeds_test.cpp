@@ -115,9 +115,10 @@ TEST(FuzzSeeds, CodecSeedsAreTodaysLayoutsOrNamedOlder) {
     }
   }
   // Older: 3 campaign messages before the channels, the request before rig_yaml, the status
-  // before input_refused, the rig info before the channels, before the noise and before the
-  // config digest. Today's: 6 campaign messages, 7 drives, responses and rig infos.
-  EXPECT_EQ(older, 8);
+  // before input_refused, the rig info before the channels, before the noise, before the
+  // config digest and before the config values. Today's: 6 campaign messages, 7 drives,
+  // responses and rig infos.
+  EXPECT_EQ(older, 9);
   EXPECT_EQ(today_seen, 13);
 }
 
