@@ -5,7 +5,8 @@
 // model inverted, services/campaign/multi_channel_model_file; none in an older campaign),
 // session_state.txt
 // (correction::SerializeMultiChannelState, after every iteration), iterations/NNN_drive.csv and
-// NNN_response.csv, history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
+// NNN_response.csv (17 digits: a resume adopts an iteration whose state was not saved,
+// UnsavedMultiChannelReplay), history.csv, drive_final.csv, drive_final.drv (RPC III, TIME_TYPE DRIVE, mm)
 // and summary.json (rigloop.multi_channel_campaign/1); with correction.model nonlinear also
 // vehicle_model.yaml (the front end's copy of the model file), vehicle_model_fit.txt
 // (SerializeVehicleModelFit) and model_corrections.csv (17 digits). Every file is written
@@ -18,6 +19,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "services/campaign/campaign_outcome.hpp"
@@ -59,7 +61,8 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
                                               const Eigen::MatrixXd& reference);
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
-// `controlled`, session_state.txt and vehicle_model_fit.txt when there is one; std::nullopt if
+// `controlled`, session_state.txt, the pending drive's unsaved replay
+// (UnsavedMultiChannelReplay) and vehicle_model_fit.txt when there is one; std::nullopt if
 // session_state.txt is not there (the campaign was interrupted before its model). A directory with
 // model.json and no identification.csv (a campaign started with a given model) gives that model
 // instead.
@@ -68,6 +71,16 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
 std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
     const std::string& dir, const std::vector<std::string>& drives,
     const std::vector<std::string>& controlled);
+
+// The drive (N x drives) and controlled channels' response (N x controlled) of iteration
+// state.pending.index when `dir` holds them but not the state saved after them (a process killed,
+// or a stop in the solve on the vehicle model, between iterations/NNN_*.csv and
+// session_state.txt): both files there, read back whole (17 digits: the doubles written), the
+// reference's length; else both empty (nothing played, or a half-written iteration: the drive is
+// played again). Whether the drive is the one to play next is the resumed campaign's check.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> UnsavedMultiChannelReplay(
+    const std::string& dir, const correction::MultiChannelSessionState& state,
+    const std::vector<std::string>& drives, const std::vector<std::string>& controlled);
 
 // The campaign's outcome: the session's own end, or kStopped while it is still running.
 CampaignOutcome OutcomeOf(const MultiChannelCampaignResult& result);
