@@ -171,7 +171,7 @@ TEST(MultiChannelCampaignConfig, TheVehicleModelKeys) {
   const MultiChannelCampaignConfig c = ParseMultiChannelCampaignConfig(
       "correction:\n  model: nonlinear\n  vehicle_model:\n    file: lab.yaml\n"
       "    fit_linearisations: 4\n    fit_duration_s: 8.5\n    fit_threads: 2\n"
-      "    inner_iterations: 5\n",
+      "    inner_iterations: 5\n    refit: replays\n    refit_linearisations: 3\n",
       "m.yaml");
   const VehicleModelOptions& v = c.settings.vehicle_model;
   EXPECT_EQ(v.model, CorrectionModel::kNonlinear);
@@ -181,8 +181,12 @@ TEST(MultiChannelCampaignConfig, TheVehicleModelKeys) {
   EXPECT_DOUBLE_EQ(v.fit_duration_s, 8.5);
   EXPECT_EQ(v.fit_threads, 2);
   EXPECT_EQ(v.inner_iterations, 5);
+  EXPECT_EQ(v.refit, VehicleRefit::kReplays);
+  EXPECT_EQ(v.refit_linearisations, 3);
   EXPECT_EQ(ParseMultiChannelCampaignConfig("", "m.yaml").settings.vehicle_model.model,
             CorrectionModel::kLinear);
+  EXPECT_EQ(ParseMultiChannelCampaignConfig("", "m.yaml").settings.vehicle_model.refit,
+            VehicleRefit::kNone);
   EXPECT_EQ(ParseError("correction:\n  model: nonlinear\n"),
             "m.yaml: correction.vehicle_model.file: correction.model nonlinear needs the vehicle "
             "model (a road-simulator rig YAML)");
@@ -196,6 +200,14 @@ TEST(MultiChannelCampaignConfig, TheVehicleModelKeys) {
   EXPECT_NE(ParseError("correction:\n  model: nonlinear\n  vehicle_model:\n    file: a.yaml\n"
                        "    inner_iterations: 0\n")
                 .find("correction.vehicle_model.inner_iterations must be >= 1"),
+            std::string::npos);
+  EXPECT_NE(ParseError("correction:\n  model: nonlinear\n  vehicle_model:\n    file: a.yaml\n"
+                       "    refit: always\n")
+                .find("unknown vehicle model refit 'always' (expected none or replays)"),
+            std::string::npos);
+  EXPECT_NE(ParseError("correction:\n  model: nonlinear\n  vehicle_model:\n    file: a.yaml\n"
+                       "    refit: replays\n    refit_linearisations: 0\n")
+                .find("correction.vehicle_model.refit_linearisations must be >= 1"),
             std::string::npos);
 }
 

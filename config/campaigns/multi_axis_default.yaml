@@ -78,6 +78,10 @@ correction:
     fit_duration_s: 0         # the first seconds of the identification run fitted; 0: all
     fit_threads: 1            # the Jacobian's columns simulated on this many threads
     inner_iterations: 8       # corrections on the model per drive (each one simulation)
+    # replays: after every replay the model fitted again (from its current factors) on the
+    # identification run and the replays so far; none: the identification run's fit throughout
+    refit: none
+    refit_linearisations: 2   # linearisations of each refit
   learning:                   # G learned from the replays' steps (docs/correction.md, "Learning G from the replays")
     mode: least_squares       # least_squares (pooled posterior, the model as prior) | broyden | none
     forgetting: 0.3           # least_squares: weight of a pair one replay older

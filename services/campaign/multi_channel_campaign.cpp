@@ -486,8 +486,15 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // correction.model nonlinear: M fitted to the identification run (or the recorded fit, or M
   // as given), then every drive from the inner solve on it.
   std::optional<rig_sim::RoadSimulatorRig> vehicle;
+  const rig_sim::RoadSimulatorConfig vehicle_start =
+      nonlinear ? NoiseFreeModel(*vm.start) : rig_sim::RoadSimulatorConfig{};
+  Eigen::VectorXd vehicle_x;  // M's current log factors
+  // refit replays: what M is fitted to again after every replay (the identification run first).
+  const bool refit = nonlinear && vm.refit == VehicleRefit::kReplays;
+  std::vector<VehicleFitRecord> vehicle_records;
+  std::optional<VehicleModelFit> pending_refit;  // the refit the next solve runs on
   if (nonlinear) {
-    const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*vm.start);
+    const rig_sim::RoadSimulatorConfig& start = vehicle_start;
     VehicleModelFit fit;
     if (resume != nullptr && resume->vehicle_fit) {
       fit = *resume->vehicle_fit;
@@ -507,7 +514,28 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       fit.log_factors = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fit.parameters.size()));
       fit.report = "not fitted (fit_linearisations 0)";
     }
-    vehicle.emplace(WithLogFactors(start, fit.log_factors));
+    vehicle_x = fit.log_factors;
+    if (refit && resume == nullptr) {
+      vehicle_records.push_back({id_drive.drive_m, id_every_channel, 1.0});
+      if (observer != nullptr) observer->OnVehicleRecord(-1, vehicle_records.back());
+    } else if (refit) {
+      // Resumed: the run and every replay the state holds, as recorded; M the last refit's.
+      if (resume->vehicle_records.size() != resume->state.history.size() + 1) {
+        throw std::invalid_argument(
+            "resume refused: the vehicle model's records (the identification run and every "
+            "replay, every channel) are not all recorded");
+      }
+      vehicle_records = resume->vehicle_records;
+      if (resume->vehicle_refit) {
+        if (resume->vehicle_refit->log_factors.size() != vehicle_x.size()) {
+          throw std::invalid_argument(
+              "resume refused: the recorded vehicle model refit is not of this vehicle model's "
+              "parameters");
+        }
+        vehicle_x = resume->vehicle_refit->log_factors;
+      }
+    }
+    vehicle.emplace(WithLogFactors(start, vehicle_x));
     result.vehicle_fit = fit;
     if (observer != nullptr) observer->OnVehicleModelFit(fit);
   }
@@ -563,6 +591,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       // M itself failed (CVODE on the model): nothing to offer; the rig played nothing of it.
       refused = std::string("the solve on the vehicle model failed: ") + e.what();
     }
+    record.refit = std::move(pending_refit);
+    pending_refit.reset();
     result.model_corrections.push_back(record);
     if (observer != nullptr) observer->OnModelCorrection(record);
     if (refused.empty()) {
@@ -656,11 +686,10 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       }
       if (session.done()) break;
     }
-    Eigen::MatrixXd response;
+    Eigen::MatrixXd every_channel;
     try {
-      response =
-          Play(plant, d.drive_m,
-               settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
+      every_channel = PlayAll(plant, d.drive_m,
+                              settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1);
     } catch (const std::invalid_argument& e) {
       // The plant refused a drive the session's per-channel safety pass let through (a rig's
       // motion guard predicts the closed loop, the drive check sees only the drive): nothing was
@@ -670,9 +699,32 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       break;
     }
     ++result.replays;
+    const Eigen::MatrixXd response = Select(every_channel, columns);
     const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
     if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
+    if (refit && !session.done()) {
+      // M fitted again from its current factors on the run and every replay so far (the
+      // header's weights), without a stop flag: a few linearisations, as the inner solve runs.
+      vehicle_records.push_back({played, std::move(every_channel), 0.0});
+      if (observer != nullptr) {
+        observer->OnVehicleRecord(session.history().back().index, vehicle_records.back());
+      }
+      const std::vector<double> w =
+          VehicleRecordWeights(static_cast<int>(vehicle_records.size()) - 1);
+      for (std::size_t k = 0; k < w.size(); ++k) vehicle_records[k].weight = w[k];
+      try {
+        pending_refit = FitVehicleModelToRecords(vehicle_start, vehicle_records, fs, vm, vehicle_x,
+                                                 vm.refit_linearisations);
+      } catch (const std::exception& e) {
+        pending_refit = VehicleModelFit{};
+        pending_refit->parameters = FittedVehicleParameters(vehicle_start);
+        pending_refit->log_factors = vehicle_x;
+        pending_refit->report = std::string("refit failed, factors kept: ") + e.what();
+      }
+      vehicle_x = pending_refit->log_factors;
+      vehicle.emplace(WithLogFactors(vehicle_start, vehicle_x));
+    }
     if (nonlinear && !session.done()) solve_on_model(session);
     if (observer != nullptr) observer->OnSessionState(session.state());
   }

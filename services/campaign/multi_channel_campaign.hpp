@@ -135,6 +135,11 @@ struct ModelCorrectionRecord {
   int inner_runs = 0;                // simulations of M by the inner session
   double inner_worst_percent = 0.0;  // its best worst e_rel against r - y_b
   std::string inner_message;
+  // refit replays: M's refit after the replay before (on the identification run and every
+  // replay so far, from the factors the previous drive was solved on) that this drive was solved
+  // on; unset for iteration 0 and without refit. A refit that fails keeps the factors it started
+  // from (its report says why).
+  std::optional<VehicleModelFit> refit;
 };
 
 struct MultiChannelCampaignResult {
@@ -181,6 +186,10 @@ class MultiChannelCampaignObserver {
   // correction.model nonlinear: the vehicle model's fit, before OnModel (what a resumed campaign
   // takes instead of fitting again: MultiChannelResumePoint::vehicle_fit).
   virtual void OnVehicleModelFit(const VehicleModelFit& /*fit*/) {}
+  // refit replays: a record M is fitted to again after every replay, with every response channel
+  // (index -1: the identification run, before the fit; k: replay k, after OnIteration): what a
+  // resumed campaign refits on (MultiChannelResumePoint::vehicle_records).
+  virtual void OnVehicleRecord(int /*index*/, const VehicleFitRecord& /*record*/) {}
   // correction.model nonlinear: a drive solved on the vehicle model, after the iteration it
   // follows (OnIteration) and before the session state that holds it as the pending drive.
   virtual void OnModelCorrection(const ModelCorrectionRecord& /*record*/) {}
@@ -214,6 +223,11 @@ struct MultiChannelResumePoint {
   // correction.model nonlinear: the recorded fit of the vehicle model (its log factors applied to
   // the settings' start model, bit for bit); the fit is not run again.
   std::optional<VehicleModelFit> vehicle_fit;
+  // refit replays: the identification run and every replay of state.history as recorded (their
+  // drives and every response channel, bit for bit), and the last refit a drive the state holds
+  // was solved on (unset before the first: M is vehicle_fit's).
+  std::vector<VehicleFitRecord> vehicle_records;
+  std::optional<VehicleModelFit> vehicle_refit;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is

@@ -37,6 +37,23 @@ std::string ErrorList(const std::vector<std::string>& names, const std::vector<d
   return out.str();
 }
 
+// DIR/vehicle_model_records/identification.csv (index -1) or NNN.csv (replay NNN).
+std::string VehicleRecordFile(const std::string& dir, int index) {
+  if (index < 0) return dir + "/vehicle_model_records/identification.csv";
+  std::ostringstream stem;
+  stem << dir << "/vehicle_model_records/" << std::setw(3) << std::setfill('0') << index
+       << ".csv";
+  return stem.str();
+}
+
+// DIR/iterations/NNN_vehicle_model_fit.txt: the refit drive NNN was solved on.
+std::string RefitFile(const std::string& dir, int index) {
+  std::ostringstream stem;
+  stem << dir << "/iterations/" << std::setw(3) << std::setfill('0') << index
+       << "_vehicle_model_fit.txt";
+  return stem.str();
+}
+
 }  // namespace
 
 CampaignOutcome OutcomeOf(const MultiChannelCampaignResult& result) {
@@ -126,6 +143,23 @@ std::string MultiChannelSummaryJson(const MultiChannelCampaignResult& r, Campaig
       json.Field("index", m.index).Field("base", m.base).Field("gain", m.gain);
       NamedNumbers(json, "mismatch_percent", r.controlled, m.mismatch_percent);
       json.Field("inner_runs", m.inner_runs).Field("inner_worst_percent", m.inner_worst_percent);
+      if (m.refit) {
+        // refit replays: the model this drive was solved on.
+        json.Key("refit").BeginObject();
+        json.Field("report", m.refit->report)
+            .Field("window_s", m.refit->window_s)
+            .Field("cost_before", m.refit->initial_cost)
+            .Field("cost_after", m.refit->final_cost)
+            .Field("linearisations", m.refit->linearisations)
+            .Field("simulations", m.refit->simulations);
+        json.Key("fitted_factors").BeginObject();
+        for (std::size_t j = 0; j < m.refit->parameters.size(); ++j) {
+          json.Field(m.refit->parameters[j],
+                     std::exp(m.refit->log_factors[static_cast<Eigen::Index>(j)]));
+        }
+        json.EndObject();
+        json.EndObject();
+      }
       json.EndObject();
     }
     json.EndArray();
@@ -214,12 +248,42 @@ void MultiChannelCampaignDirectory::OnVehicleModelFit(const VehicleModelFit& fit
   *progress_ << "\n";
 }
 
+void MultiChannelCampaignDirectory::OnVehicleRecord(int index, const VehicleFitRecord& record) {
+  std::filesystem::create_directories(dir_ + "/vehicle_model_records");
+  if (static_cast<Eigen::Index>(context_.response_channels.size()) != record.measured.cols()) {
+    throw std::invalid_argument(
+        "campaign directory: the summary context names " +
+        std::to_string(context_.response_channels.size()) + " response channels, the record has " +
+        std::to_string(record.measured.cols()));
+  }
+  std::vector<std::string> names = context_.drives;
+  names.insert(names.end(), context_.response_channels.begin(), context_.response_channels.end());
+  Eigen::MatrixXd both(record.drive.rows(), record.drive.cols() + record.measured.cols());
+  both << record.drive, record.measured;
+  WriteColumns(VehicleRecordFile(dir_, index), names, both, 17);
+}
+
 void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecord& record) {
   model_corrections_.push_back(record);
+  if (record.refit) {
+    // The factors at 17 digits: a resumed campaign solves on them and refits from them.
+    io::WriteFileAtomically(RefitFile(dir_, record.index), SerializeVehicleModelFit(*record.refit));
+    if (progress_ != nullptr) {
+      *progress_ << "campaign: vehicle model refitted before drive " << record.index << ": "
+                 << record.refit->report << " (" << record.refit->simulations
+                 << " simulations of " << record.refit->window_s << " s); fitted factors";
+      for (std::size_t j = 0; j < record.refit->parameters.size(); ++j) {
+        *progress_ << (j ? ", " : " ") << record.refit->parameters[j] << " "
+                   << std::setprecision(4)
+                   << std::exp(record.refit->log_factors[static_cast<Eigen::Index>(j)]);
+      }
+      *progress_ << "\n";
+    }
+  }
   io::WriteFileAtomically(dir_ + "/model_corrections.csv", [&](std::ostream& out) {
     out << "iteration,base,gain,inner_runs,inner_worst_percent";
     for (const std::string& name : controlled_) out << ",mismatch " << name;
-    out << "\n";
+    out << ",refit_cost_before,refit_cost_after\n";
     out.precision(17);
     for (const ModelCorrectionRecord& m : model_corrections_) {
       out << m.index << "," << m.base << "," << m.gain << "," << m.inner_runs << ","
@@ -228,6 +292,11 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
         out << ",";
         if (i < m.mismatch_percent.size()) out << m.mismatch_percent[i];
       }
+      // refit replays: the refit's cost (its factors: iterations/NNN_vehicle_model_fit.txt).
+      out << ",";
+      if (m.refit) out << m.refit->initial_cost;
+      out << ",";
+      if (m.refit) out << m.refit->final_cost;
       out << "\n";
     }
   });
@@ -380,9 +449,10 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
     std::stringstream split(line);
     for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
     if (!line.empty() && line.back() == ',') fields.emplace_back();
-    if (fields.size() != 5 + controlled_.size()) {
+    const std::size_t width = 7 + controlled_.size();
+    if (fields.size() != width) {
       throw std::invalid_argument(file + ": line " + std::to_string(number) + " has not " +
-                                  std::to_string(5 + controlled_.size()) + " fields");
+                                  std::to_string(width) + " fields");
     }
     ModelCorrectionRecord m;
     m.index = integer(fields[0]);
@@ -390,10 +460,29 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
     m.gain = value(fields[2]);
     m.inner_runs = integer(fields[3]);
     m.inner_worst_percent = value(fields[4]);
-    for (std::size_t i = 5; i < fields.size(); ++i) {
+    for (std::size_t i = 5; i < width - 2; ++i) {
       if (!fields[i].empty()) m.mismatch_percent.push_back(value(fields[i]));
     }
-    if (m.index <= pending) model_corrections_.push_back(m);
+    const bool refitted = !fields[width - 2].empty();
+    if (refitted) {
+      value(fields[width - 2]);
+      value(fields[width - 1]);
+    }
+    if (m.index > pending) continue;
+    if (refitted) {
+      // The refit as recorded (its factors at 17 digits), not the costs' decimal form.
+      const std::string refit_file = RefitFile(dir_, m.index);
+      std::ifstream refit_in(refit_file);
+      std::stringstream text;
+      text << refit_in.rdbuf();
+      if (!refit_in) throw std::invalid_argument(refit_file + ": cannot be read");
+      try {
+        m.refit = DeserializeVehicleModelFit(text.str());
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(refit_file + ": " + e.what());
+      }
+    }
+    model_corrections_.push_back(m);
   }
 }
 
@@ -406,6 +495,7 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
   context.rig_id = rig_id;
   context.sample_rate_hz = plant.sample_rate_hz();
   for (const auto& d : plant.drive_channels()) context.drives.push_back(d.name);
+  for (const auto& r : channels) context.response_channels.push_back(r.name);
   for (std::size_t i = 0; i < settings.controlled.size(); ++i) {
     for (const auto& r : channels) {
       if (r.name != settings.controlled[i]) continue;
@@ -477,6 +567,42 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
   };
   point.identification_drive_m = columns(drives);
   point.identification_response = columns(controlled);
+  // refit replays: the records M is refitted on and its last refit (none without them).
+  if (!std::filesystem::exists(VehicleRecordFile(dir, -1))) return point;
+  const auto record = [&](int index) {
+    const std::string file = VehicleRecordFile(dir, index);
+    if (!std::filesystem::exists(file)) {
+      throw std::invalid_argument(file + ": missing (the vehicle model refits on every replay)");
+    }
+    const io::TimeHistory r = io::ReadTimeHistory(file, io::TimeHistoryFormat::kCsv);
+    const auto n_d = static_cast<Eigen::Index>(drives.size());
+    for (std::size_t c = 0; c < drives.size(); ++c) {
+      if (c >= r.names.size() || r.names[c] != drives[c]) {
+        throw std::invalid_argument(file + ": column " + std::to_string(c + 1) + " is not '" +
+                                    drives[c] + "'");
+      }
+    }
+    if (r.values.cols() <= n_d) throw std::invalid_argument(file + ": no response channel");
+    return VehicleFitRecord{r.values.leftCols(n_d), r.values.rightCols(r.values.cols() - n_d),
+                            1.0};
+  };
+  point.vehicle_records.push_back(record(-1));
+  for (const correction::MultiChannelRecord& it : point.state.history) {
+    point.vehicle_records.push_back(record(it.index));
+  }
+  const int pending = point.state.history.empty() ? 0 : point.state.history.back().index + 1;
+  for (int k = pending; k >= 1 && !point.vehicle_refit; --k) {
+    const std::string file = RefitFile(dir, k);
+    if (!std::filesystem::exists(file)) continue;
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+      point.vehicle_refit = DeserializeVehicleModelFit(text.str());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(file + ": " + e.what());
+    }
+  }
   return point;
 }
 

@@ -30,6 +30,7 @@ struct MultiChannelSummaryContext {
   std::string rig_id;
   double sample_rate_hz = 0.0;
   std::vector<std::string> drives;          // n_d names, the drive columns' order
+  std::vector<std::string> response_channels;  // every response channel of the rig, its order
   std::vector<double> noise_floor_percent;  // per controlled channel: noise rms / reference rms
   MultiChannelMethod method = MultiChannelMethod::kSubspace;
   correction::CouplingMode coupling = correction::CouplingMode::kFull;
@@ -59,7 +60,9 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
                                               const Eigen::MatrixXd& reference);
 
 // The resume point of the campaign in `dir`: identification.csv's columns named `drives` and
-// `controlled`, session_state.txt and vehicle_model_fit.txt when there is one; std::nullopt if
+// `controlled`, session_state.txt and vehicle_model_fit.txt when there is one (with refit
+// replays also vehicle_model_records/: the identification run and every replay the state holds,
+// and the last iterations/NNN_vehicle_model_fit.txt up to its pending drive); std::nullopt if
 // session_state.txt is not there (the campaign was interrupted before its model). A directory with
 // model.json and no identification.csv (a campaign started with a given model) gives that model
 // instead.
@@ -90,6 +93,9 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
   void OnModel(const MultiChannelCampaignResult& so_far) override;
   void OnVehicleModelFit(const VehicleModelFit& fit) override;
   void OnModelCorrection(const ModelCorrectionRecord& record) override;
+  // vehicle_model_records/identification.csv or NNN.csv: t, the drives, every response channel
+  // (17 digits: a resumed campaign refits on these very doubles).
+  void OnVehicleRecord(int index, const VehicleFitRecord& record) override;
   void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
                    const Eigen::MatrixXd& response) override;
   void OnSessionState(const correction::MultiChannelSessionState& state) override;

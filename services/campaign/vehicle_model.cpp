@@ -40,20 +40,25 @@ std::vector<std::pair<std::string, double*>> VehicleParameterPointers(
   return p;
 }
 
-// The fit's problem (the header's F): residuals of M_x on the window, the Jacobian's columns
-// simulated on `threads` threads (each column its own model: the same numbers on any count).
+// The fit's problem (the header's F): residuals of M_x on every record's window, each record's
+// scaled by sqrt(w_k N / N_k) (N the residuals of all records: F = r'r / N is the header's sum;
+// one record of weight 1 is the run's F as it was), the Jacobian's columns simulated on
+// `threads` threads (each column its own models: the same numbers on any count).
 class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
  public:
-  VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start, Eigen::MatrixXd drive,
-                    Eigen::MatrixXd measured, double fs, int threads)
-      : start_(start),
-        drive_(std::move(drive)),
-        measured_(std::move(measured)),
-        fs_(fs),
-        threads_(threads) {
-    scale_ = (measured_.colwise().squaredNorm() / static_cast<double>(measured_.rows()))
-                 .cwiseSqrt()
-                 .cwiseInverse();
+  VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start, std::vector<VehicleFitRecord> records,
+                    double fs, int threads)
+      : start_(start), records_(std::move(records)), fs_(fs), threads_(threads) {
+    Eigen::Index total = 0;
+    for (const VehicleFitRecord& r : records_) total += r.measured.size();
+    for (const VehicleFitRecord& r : records_) {
+      const auto rows = static_cast<double>(r.measured.rows());
+      const double weight = std::sqrt(r.weight * static_cast<double>(total) /
+                                      static_cast<double>(r.measured.size()));
+      scales_.push_back((r.measured.colwise().squaredNorm() / rows).cwiseSqrt().cwiseInverse() *
+                        weight);
+    }
+    size_ = total;
   }
   bool Evaluate(const Eigen::VectorXd& x, double* cost) override {
     if (!Residual(x, &last_)) return false;
@@ -111,24 +116,30 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
     const rig_sim::RoadSimulatorConfig c = WithLogFactors(start_, x);
     std::string error;
     if (!c.Validate(&error)) return false;
-    Eigen::MatrixXd y;
-    try {
-      rig_sim::RoadSimulatorRig model(c);
-      y = model.Play(drive_, fs_, {0}).samples;
-    } catch (const std::exception&) {
-      return false;  // a parameter set M cannot simulate: outside the domain
+    r->resize(size_);
+    Eigen::Index at = 0;
+    for (std::size_t k = 0; k < records_.size(); ++k) {
+      Eigen::MatrixXd y;
+      try {
+        rig_sim::RoadSimulatorRig model(c);
+        y = model.Play(records_[k].drive, fs_, {0}).samples;
+      } catch (const std::exception&) {
+        return false;  // a parameter set M cannot simulate: outside the domain
+      }
+      const Eigen::MatrixXd e = (records_[k].measured - y) * scales_[k].asDiagonal();
+      r->segment(at, e.size()) = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
+      at += e.size();
     }
-    const Eigen::MatrixXd e = (measured_ - y) * scale_.asDiagonal();
-    *r = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
     return r->allFinite();
   }
 
   rig_sim::RoadSimulatorConfig start_;
-  Eigen::MatrixXd drive_, measured_;
+  std::vector<VehicleFitRecord> records_;
   double fs_;
   int threads_;
   std::vector<std::string> names_ = FittedVehicleParameters(start_);
-  Eigen::VectorXd scale_;
+  std::vector<Eigen::VectorXd> scales_;
+  Eigen::Index size_ = 0;
   Eigen::VectorXd last_, current_;
   int simulations_ = 0;
 };
@@ -144,6 +155,17 @@ CorrectionModel CorrectionModelFromString(const std::string& name) {
   if (name == "nonlinear") return CorrectionModel::kNonlinear;
   throw std::invalid_argument("unknown correction model '" + name +
                               "' (expected linear or nonlinear)");
+}
+
+std::string ToString(VehicleRefit refit) {
+  return refit == VehicleRefit::kReplays ? "replays" : "none";
+}
+
+VehicleRefit VehicleRefitFromString(const std::string& name) {
+  if (name == "none") return VehicleRefit::kNone;
+  if (name == "replays") return VehicleRefit::kReplays;
+  throw std::invalid_argument("unknown vehicle model refit '" + name +
+                              "' (expected none or replays)");
 }
 
 bool VehicleModelOptions::Validate(std::string* error) const {
@@ -167,6 +189,7 @@ bool VehicleModelOptions::Validate(std::string* error) const {
     return fail("vehicle_model.fit_threads must lie in [1, 64]");
   }
   if (inner_iterations < 1) return fail("vehicle_model.inner_iterations must be >= 1");
+  if (refit_linearisations < 1) return fail("vehicle_model.refit_linearisations must be >= 1");
   return true;
 }
 
@@ -228,34 +251,58 @@ rig_sim::RoadSimulatorConfig WithLogFactors(const rig_sim::RoadSimulatorConfig& 
   return c;
 }
 
-VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
-                                const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
-                                double sample_rate_hz, const VehicleModelOptions& options,
-                                const core::StopFlag* stop) {
-  if (drive.rows() != measured.rows()) {
-    throw std::invalid_argument("vehicle model fit: the drive has " + std::to_string(drive.rows()) +
-                                " samples, the response " + std::to_string(measured.rows()));
-  }
-  Eigen::Index n = drive.rows();
-  if (options.fit_duration_s > 0) {
-    n = std::min(n,
-                 static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
-  }
-  if (n < 2) throw std::invalid_argument("vehicle model fit: the fitted window is empty");
-  const Eigen::MatrixXd u = drive.topRows(n), y = measured.topRows(n);
-  for (Eigen::Index c = 0; c < y.cols(); ++c) {
-    if (!(y.col(c).squaredNorm() > 0)) {
-      throw std::invalid_argument("vehicle model fit: response channel " + std::to_string(c) +
-                                  " is zero over the fitted window");
-    }
-  }
-  VehicleFitProblem problem(start, u, y, sample_rate_hz, options.fit_threads);
+std::vector<double> VehicleRecordWeights(int replays) {
+  if (replays <= 0) return {1.0};
+  std::vector<double> w(static_cast<std::size_t>(replays) + 1, 0.5 / replays);
+  w[0] = 0.5;
+  return w;
+}
+
+VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& start,
+                                         const std::vector<VehicleFitRecord>& records,
+                                         double sample_rate_hz, const VehicleModelOptions& options,
+                                         const Eigen::VectorXd& x0, int linearisations,
+                                         const core::StopFlag* stop) {
+  if (records.empty()) throw std::invalid_argument("vehicle model fit: no record to fit");
   VehicleModelFit fit;
   fit.parameters = FittedVehicleParameters(start);
-  fit.window_s = static_cast<double>(n) / sample_rate_hz;
-  fit.log_factors = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fit.parameters.size()));
+  if (x0.size() != static_cast<Eigen::Index>(fit.parameters.size())) {
+    throw std::invalid_argument("vehicle model fit: " + std::to_string(x0.size()) +
+                                " start factors for " + std::to_string(fit.parameters.size()) +
+                                " parameters");
+  }
+  std::vector<VehicleFitRecord> cut;
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    const VehicleFitRecord& record = records[k];
+    const std::string which = "vehicle model fit: record " + std::to_string(k + 1) + ": ";
+    if (record.drive.rows() != record.measured.rows()) {
+      throw std::invalid_argument(which + "the drive has " + std::to_string(record.drive.rows()) +
+                                  " samples, the response " +
+                                  std::to_string(record.measured.rows()));
+    }
+    if (!(record.weight > 0 && std::isfinite(record.weight))) {
+      throw std::invalid_argument(which + "the weight must be positive");
+    }
+    Eigen::Index n = record.drive.rows();
+    if (options.fit_duration_s > 0) {
+      n = std::min(n, static_cast<Eigen::Index>(
+                          std::llround(options.fit_duration_s * sample_rate_hz)));
+    }
+    if (n < 2) throw std::invalid_argument(which + "the fitted window is empty");
+    VehicleFitRecord c{record.drive.topRows(n), record.measured.topRows(n), record.weight};
+    for (Eigen::Index col = 0; col < c.measured.cols(); ++col) {
+      if (!(c.measured.col(col).squaredNorm() > 0)) {
+        throw std::invalid_argument(which + "response channel " + std::to_string(col) +
+                                    " is zero over the fitted window");
+      }
+    }
+    fit.window_s += static_cast<double>(n) / sample_rate_hz;
+    cut.push_back(std::move(c));
+  }
+  VehicleFitProblem problem(start, std::move(cut), sample_rate_hz, options.fit_threads);
+  fit.log_factors = x0;
   core::LevenbergMarquardtOptions o;
-  o.max_iterations = options.fit_linearisations;
+  o.max_iterations = linearisations;
   o.iteration_unit = core::IterationUnit::kLinearization;
   o.initial_damping = 1e-2;
   o.function_tolerance = 1e-4;
@@ -268,6 +315,16 @@ VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
   fit.simulations = problem.simulations();
   fit.report = s.BriefReport();
   return fit;
+}
+
+VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
+                                const Eigen::MatrixXd& drive, const Eigen::MatrixXd& measured,
+                                double sample_rate_hz, const VehicleModelOptions& options,
+                                const core::StopFlag* stop) {
+  const Eigen::VectorXd x0 =
+      Eigen::VectorXd::Zero(static_cast<Eigen::Index>(FittedVehicleParameters(start).size()));
+  return FitVehicleModelToRecords(start, {{drive, measured, 1.0}}, sample_rate_hz, options, x0,
+                                  options.fit_linearisations, stop);
 }
 
 std::string SerializeVehicleModelFit(const VehicleModelFit& fit) {

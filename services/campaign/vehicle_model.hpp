@@ -33,6 +33,13 @@ std::string ToString(CorrectionModel model);  // "linear", "nonlinear"
 // @throws std::invalid_argument naming the known values.
 CorrectionModel CorrectionModelFromString(const std::string& name);
 
+// Whether M is fitted again on the played replays: never (kNone, M stays the identification
+// run's fit), or after every replay on the run and the replays so far (kReplays).
+enum class VehicleRefit { kNone, kReplays };
+std::string ToString(VehicleRefit refit);  // "none", "replays"
+// @throws std::invalid_argument naming the known values.
+VehicleRefit VehicleRefitFromString(const std::string& name);
+
 struct VehicleModelOptions {
   CorrectionModel model = CorrectionModel::kLinear;
   // The rig YAML the model came from (messages and the campaign's record only); `start` is what
@@ -46,6 +53,10 @@ struct VehicleModelOptions {
   double fit_duration_s = 0.0;
   int fit_threads = 1;       // the Jacobian's columns simulated on this many threads; >= 1
   int inner_iterations = 8;  // corrections of the inner solve (each one simulation of M); >= 1
+  // kReplays: after every replay, refit_linearisations linearisations from M's current factors
+  // on the identification run and the replays so far, each cut to fit_duration_s (header).
+  VehicleRefit refit = VehicleRefit::kNone;
+  int refit_linearisations = 2;  // >= 1
   bool Validate(std::string* error) const;
 };
 
@@ -82,6 +93,30 @@ struct VehicleModelFit {
 std::string SerializeVehicleModelFit(const VehicleModelFit& fit);
 // @throws std::invalid_argument naming the first malformed line.
 VehicleModelFit DeserializeVehicleModelFit(const std::string& text);
+
+// One record the fit sees: a drive played (N x n_d, m), every response channel it gave
+// (N x n_y, in M's channel order) and its weight w_k (the header's F).
+struct VehicleFitRecord {
+  Eigen::MatrixXd drive;
+  Eigen::MatrixXd measured;
+  double weight = 1.0;
+};
+
+// The header's weights for the identification run and `replays` replays (w sums to 1).
+std::vector<double> VehicleRecordWeights(int replays);
+
+// Fits `start` to the records from log factors x0 (the fit's start point; its cost is
+// initial_cost), `linearisations` linearisations; every record cut to options.fit_duration_s
+// (all of it when 0 or longer). A point where M cannot be simulated on any record is outside
+// the domain. The returned fit's window_s is the sum of the records' fitted windows.
+// @throws std::invalid_argument if there is no record, x0 has not one entry per fitted
+//         parameter, a record's shapes do not fit M, a weight is not positive or a measured
+//         channel is zero; core::EstimationStopped when `stop` is set during the fit.
+VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& start,
+                                         const std::vector<VehicleFitRecord>& records,
+                                         double sample_rate_hz, const VehicleModelOptions& options,
+                                         const Eigen::VectorXd& x0, int linearisations,
+                                         const core::StopFlag* stop = nullptr);
 
 // Fits `start` to an identification run: `drive` (N x n_d, m) played on the rig, `measured`
 // (N x n_y) every response channel it recorded, in M's channel order. Only the first

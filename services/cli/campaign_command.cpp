@@ -510,8 +510,10 @@ void RegisterCampaignCommand(CLI::App& root, CommandContext& context) {
                   "default config/campaigns/multi_axis_default.yaml (with correction.model: "
                   "nonlinear every drive is solved on the vehicle model that "
                   "correction.vehicle_model.file names, a road-simulator rig YAML relative to the "
-                  "working directory, fitted to the identification run; kept in DIR as "
-                  "vehicle_model.yaml; not with --attach)")
+                  "working directory, fitted to the identification run, and with "
+                  "correction.vehicle_model.refit: replays fitted again after every replay on "
+                  "the run and the replays so far; kept in DIR as vehicle_model.yaml; not with "
+                  "--attach)")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
   cmd->add_option("--reference", options->reference_file,

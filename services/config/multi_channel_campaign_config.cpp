@@ -217,6 +217,11 @@ const std::map<std::string, Setter>& Setters() {
        Integer([](Config & c) -> auto& { return c.settings.vehicle_model.fit_threads; })},
       {"correction.vehicle_model.inner_iterations",
        Integer([](Config & c) -> auto& { return c.settings.vehicle_model.inner_iterations; })},
+      {"correction.vehicle_model.refit",
+       Named([](Config & c) -> auto& { return c.settings.vehicle_model.refit; },
+             VehicleRefitFromString)},
+      {"correction.vehicle_model.refit_linearisations",
+       Integer([](Config & c) -> auto& { return c.settings.vehicle_model.refit_linearisations; })},
       {"correction.learning.mode",
        Named(
            [](Config & c) -> auto& { return c.settings.correction.learning.mode; },

@@ -273,7 +273,7 @@ TEST(MultiAxisCrossFrequency, CompensatingItExactlyGainsLittle) {
     }
     stepper.replays = 0;
     ResumeMultiChannelCampaign(
-        rig, {stepper.identification_drive, stepper.identification_response, state, nullptr, {}},
+        rig, {stepper.identification_drive, stepper.identification_response, state, nullptr, {}, {}, {}},
         settings,
         &stepper);
   }

@@ -273,26 +273,35 @@ TEST_F(VehicleModelCampaign, AModelThatCannotBeSimulatedEndsItRefused) {
 // corrections, the session state with the model's pending drive), the campaign ends with the
 // uninterrupted one's summary.json, every field bit for bit but wall_time_s; history.csv and
 // drive_final.csv byte for byte.
-TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
-  MultiChannelCampaignSettings s = settings_;
+// With refit replays (the model fitted again after every replay) the same holds stopped after
+// iteration 0 (the first refit read back from DIR, the second made in the resumed part from its
+// factors, on the identification run and the replays as DIR recorded them) and after iteration
+// 1 (both read back); every refit's factors in iterations/ byte for byte.
+void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
+                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
+                                VehicleRefit refit, const std::vector<int>& stops) {
   s.orders = {12};
   s.excitation.duration_s = 10.0;
   s.vehicle_model.fit_duration_s = 4.0;
   s.vehicle_model.fit_linearisations = 2;
   s.vehicle_model.inner_iterations = 3;
+  s.vehicle_model.refit = refit;
+  s.vehicle_model.refit_linearisations = 1;
   s.correction.tolerance_percent = 0.0;
   s.correction.stall_threshold = 0.0;
   s.correction.max_iterations = 2;
+  rig_sim::RoadSimulatorRig channels(rig_config);
   MultiChannelSummaryContext context;
-  context.rig_id = rig_config_.rig_id;
-  context.sample_rate_hz = fs_;
+  context.rig_id = rig_config.rig_id;
+  context.sample_rate_hz = channels.sample_rate_hz();
   context.drives = {"front.drive", "rear.drive"};
-  const std::string root = rigloop::testing::TempDir("vehicle_model_resume");
+  for (const auto& r : channels.response_channels()) context.response_channels.push_back(r.name);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit));
   const auto campaign = [&](const std::string& dir, int stop_after) {
     {
-      rig_sim::RoadSimulatorRig rig(rig_config_);
+      rig_sim::RoadSimulatorRig rig(rig_config);
       const auto [result, outcome] =
-          rigloop::testing::RunInDirectory(rig, reference_, s, dir, context, stop_after);
+          rigloop::testing::RunInDirectory(rig, reference, s, dir, context, stop_after);
       if (stop_after < 0) return ReadText(dir + "/summary.json");
       EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
     }
@@ -300,7 +309,10 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
         LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
     EXPECT_TRUE(point.has_value() && point->vehicle_fit.has_value());
     if (!point || !point->vehicle_fit) return std::string();
-    rig_sim::RoadSimulatorRig rig(rig_config_);
+    EXPECT_EQ(point->vehicle_records.size(),
+              refit == VehicleRefit::kReplays ? point->state.history.size() + 1 : 0u);
+    EXPECT_EQ(point->vehicle_refit.has_value(), refit == VehicleRefit::kReplays);
+    rig_sim::RoadSimulatorRig rig(rig_config);
     MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
     directory.ContinueFrom(*point);
     const MultiChannelCampaignResult result =
@@ -311,12 +323,31 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   const std::string whole = campaign(root + "/whole", -1);
   ASSERT_NE(whole.find("\"vehicle_model\""), std::string::npos) << whole;
   ASSERT_NE(whole.find("\"mismatch_percent\""), std::string::npos) << whole;
-  const std::string resumed = campaign(root + "/after_0", 0);
-  EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << resumed;
-  for (const char* file :
-       {"history.csv", "drive_final.csv", "model_corrections.csv", "vehicle_model_fit.txt"}) {
-    EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(root + "/after_0/" + file)) << file;
+  EXPECT_EQ(whole.find("\"refit\"") != std::string::npos, refit == VehicleRefit::kReplays)
+      << whole;
+  std::vector<std::string> files = {"history.csv", "drive_final.csv", "model_corrections.csv",
+                                    "vehicle_model_fit.txt"};
+  if (refit == VehicleRefit::kReplays) {
+    files.push_back("iterations/001_vehicle_model_fit.txt");
+    files.push_back("iterations/002_vehicle_model_fit.txt");
   }
+  for (const int stop : stops) {
+    const std::string dir = root + "/after_" + std::to_string(stop);
+    const std::string resumed = campaign(dir, stop);
+    EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << stop << ": " << resumed;
+    for (const std::string& file : files) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << file << ", stopped after " << stop;
+    }
+  }
+}
+
+TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kNone, {0});
+}
+
+TEST_F(VehicleModelCampaign, AResumedRefittingCampaignEqualsTheUninterruptedOneBitForBit) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1});
 }
 
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a

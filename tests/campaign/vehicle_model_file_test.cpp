@@ -136,11 +136,11 @@ TEST_F(ModelCorrectionsFile, ReadBackAsWrittenAndAMalformedLineNamed) {
     return MessageOf([&] { directory.ContinueFrom(resume_); });
   };
   std::string why = refusal(written + "\n");
-  EXPECT_NE(why.find(file + ": line 4 has not 7 fields"), std::string::npos) << why;
+  EXPECT_NE(why.find(file + ": line 4 has not 9 fields"), std::string::npos) << why;
   const std::string first_row = written.substr(written.find('\n') + 1);
   why = refusal(written.substr(0, written.find('\n') + 1) + "x" + first_row.substr(1));
   EXPECT_NE(why.find(file + ": line 2: 'x' is not a number"), std::string::npos) << why;
-  why = refusal(written + "1.5,0,0.5,9,1,,\n");
+  why = refusal(written + "1.5,0,0.5,9,1,,,,\n");
   EXPECT_NE(why.find(file + ": line 4: '1.5' is not an iteration count"), std::string::npos)
       << why;
 }

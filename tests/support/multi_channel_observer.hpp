@@ -27,6 +27,9 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
   void OnVehicleModelFit(const services::VehicleModelFit& fit) override {
     directory_.OnVehicleModelFit(fit);
   }
+  void OnVehicleRecord(int index, const services::VehicleFitRecord& record) override {
+    directory_.OnVehicleRecord(index, record);
+  }
   void OnModelCorrection(const services::ModelCorrectionRecord& record) override {
     directory_.OnModelCorrection(record);
   }
