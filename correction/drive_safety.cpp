@@ -63,7 +63,11 @@ Eigen::Index TaperSamples(double taper_s, double sample_rate_hz) {
   return static_cast<Eigen::Index>(std::lround(taper_s * sample_rate_hz));
 }
 
-void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples) {
+namespace {
+
+// Each end's ramp through `apply` (w_n = (1 - cos(pi (n + 1) / (taper_samples + 1))) / 2).
+template <typename Apply>
+void ForEachRampSample(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples, Apply apply) {
   const Eigen::Index n = x.size();
   if (taper_samples < 0 || 2 * taper_samples > n) {
     throw std::invalid_argument("taper of " + std::to_string(taper_samples) +
@@ -72,9 +76,19 @@ void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples)
   for (Eigen::Index i = 0; i < taper_samples; ++i) {
     const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * static_cast<double>(i + 1) /
                                            static_cast<double>(taper_samples + 1)));
-    x[i] *= w;
-    x[n - 1 - i] *= w;
+    apply(x[i], w);
+    apply(x[n - 1 - i], w);
   }
+}
+
+}  // namespace
+
+void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples) {
+  ForEachRampSample(x, taper_samples, [](double& v, double w) { v *= w; });
+}
+
+void UndoCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples) {
+  ForEachRampSample(x, taper_samples, [](double& v, double w) { v /= w; });
 }
 
 SafeDrive MakeSafeDrive(const Eigen::Ref<const Eigen::VectorXd>& drive, double sample_rate_hz,

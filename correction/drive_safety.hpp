@@ -47,6 +47,13 @@ struct SafeDrive {
 // at rest. @throws std::invalid_argument if 2 taper_samples > x.size().
 void ApplyCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples);
 
+// Divides the first and last `taper_samples` samples of x by the same ramp (w_n > 0 at every
+// tapered sample): the drive whose taper is x, so that a correction adds to the drive as played
+// instead of tapering it once more (every MakeSafeDrive tapers; a base drive already played
+// through it would be tapered again, its ends shrinking by w per correction).
+// @throws std::invalid_argument if 2 taper_samples > x.size().
+void UndoCosineTaper(Eigen::Ref<Eigen::VectorXd> x, Eigen::Index taper_samples);
+
 // Taper samples for a taper of taper_s at sample_rate_hz.
 Eigen::Index TaperSamples(double taper_s, double sample_rate_hz);
 

@@ -549,7 +549,9 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   correction::MultiChannelOptions outer = settings.correction;
   if (nonlinear) outer.learning.mode = correction::MatrixLearningMode::kNone;
   // The pending drive of `s` solved on M from its best iteration (from rest for iteration 0):
-  // u = S(u_b + gamma delta), delta the inner campaign's best drive on the change plant.
+  // u = S(T(u_b) + gamma T(delta)), delta the inner campaign's best drive on the change plant
+  // and T undoing the taper (UndoTapers), so that u = u_b + gamma delta where S clips nothing:
+  // the played drive's ends are not tapered again by every correction.
   const auto solve_on_model = [&](correction::MultiChannelSession& s) {
     const correction::MultiChannelSessionState& st = s.state();
     ModelCorrectionRecord record;
@@ -559,7 +561,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     record.gain = from_rest ? 1.0 : st.gain;
     const Eigen::MatrixXd base =
         from_rest ? Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(drives.size()))
-                  : st.best_drive_m;
+                  : UndoTapers(st.best_drive_m, fs, settings.correction.safety);
     const Eigen::MatrixXd error = from_rest ? reference : st.best_error;
     std::string refused;
     Eigen::MatrixXd next;
@@ -569,7 +571,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         const Eigen::MatrixXd predicted = Select(change.base_response(), columns);
         const Eigen::MatrixXd measured = reference - error;
         record.mismatch_percent =
-            correction::ComputeChannelMetrics(reference, reference - (measured - predicted), base,
+            correction::ComputeChannelMetrics(reference, reference - (measured - predicted), st.best_drive_m,
                                               s.window(), settings.controlled)
                 .rel_rms_error_percent;
       }
@@ -581,7 +583,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       if (solve.final_drive_m.rows() != n) {
         refused = "the solve on the vehicle model kept no drive: " + solve.message;
       } else {
-        next = base + record.gain * solve.final_drive_m;
+        next = base + record.gain * UndoTapers(solve.final_drive_m, fs, settings.correction.safety);
       }
     } catch (const std::invalid_argument& e) {
       refused = std::string("the solve on the vehicle model failed: ") + e.what();

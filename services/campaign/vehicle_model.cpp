@@ -237,6 +237,14 @@ Eigen::MatrixXd MakeSafeDrives(const Eigen::MatrixXd& drive, double sample_rate_
   return out;
 }
 
+Eigen::MatrixXd UndoTapers(const Eigen::MatrixXd& drive, double sample_rate_hz,
+                           const correction::DriveSafetyOptions& safety) {
+  Eigen::MatrixXd out = drive;
+  const Eigen::Index taper = correction::TaperSamples(safety.taper_s, sample_rate_hz);
+  for (Eigen::Index c = 0; c < out.cols(); ++c) correction::UndoCosineTaper(out.col(c), taper);
+  return out;
+}
+
 rig_sim::RoadSimulatorConfig WithLogFactors(const rig_sim::RoadSimulatorConfig& start,
                                             const Eigen::VectorXd& log_factors) {
   rig_sim::RoadSimulatorConfig c = start;
@@ -464,7 +472,9 @@ rig_sim::MultiChannelResponse ModelChangePlant::Play(const Eigen::MatrixXd& driv
     throw std::invalid_argument("drive refused: not the base drive's shape");
   }
   rig_sim::MultiChannelResponse r = model_.Play(
-      MakeSafeDrives(base_ + drives, sample_rate_hz, limits_, safety_), sample_rate_hz, options);
+      MakeSafeDrives(base_ + UndoTapers(drives, sample_rate_hz, safety_), sample_rate_hz, limits_,
+                     safety_),
+      sample_rate_hz, options);
   r.samples -= base_response_;
   return r;
 }

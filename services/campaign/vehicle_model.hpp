@@ -144,9 +144,17 @@ Eigen::MatrixXd MakeSafeDrives(const Eigen::MatrixXd& drive, double sample_rate_
                                const correction::DriveSafetyOptions& safety,
                                std::string* notes = nullptr);
 
-// The plant "delta -> M(S(base + delta)) - M(S(base))", every response channel: the change a
-// drive change makes on the model along the base trajectory, for the drive as it would be
-// played. A drive S refuses is refused (std::invalid_argument, as a rig's guard refuses).
+// Every column of `drive` with its taper undone (correction::UndoCosineTaper, safety.taper_s):
+// for a drive d that MakeSafeDrives passed unclipped, S(UndoTapers(d)) is d again.
+Eigen::MatrixXd UndoTapers(const Eigen::MatrixXd& drive, double sample_rate_hz,
+                           const correction::DriveSafetyOptions& safety);
+
+// The plant "delta -> M(S(base + T(delta))) - M(S(base))", every response channel, T =
+// UndoTapers: the change a drive change makes on the model along the base trajectory, for the
+// drive as it would be played. With base = T(u_b), u_b played, S(base) is u_b and the change
+// played is delta itself (delta already tapered by the inner session's own pass): neither the
+// base nor the change is tapered twice. A drive S refuses is refused (std::invalid_argument, as
+// a rig's guard refuses).
 class ModelChangePlant final : public rig_sim::MultiChannelPlant {
  public:
   // @pre model outlives this. Simulates M(S(base)) once.

@@ -18,13 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "core/drive_check.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/vehicle_model.hpp"
 #include "services/config/road_rig_config.hpp"
-#include "tests/support/forwarding_plant.hpp"
+#include "tests/support/checked_road_rig.hpp"
 #include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
@@ -42,34 +41,7 @@ using rigloop::testing::SourcePath;
 const std::string kRig = "config/rigs/two_post_halfcar.yaml";
 const std::vector<std::string> kTwoPostBody = {"body.front.acceleration", "body.rear.acceleration"};
 
-// The rig seen through its Play: every drive played is checked against its channel's limits
-// (core::CheckDrive, no margin), and counted.
-class CheckedRig final : public rigloop::testing::ForwardingPlant {
- public:
-  explicit CheckedRig(rig_sim::RoadSimulatorRig& rig) : ForwardingPlant(rig), rig_(rig) {}
-  int plays = 0;
-  double peak_velocity = 0.0;
-  std::vector<std::string> beyond_limits;
-
- private:
-  void OnPlay(const Eigen::MatrixXd& drives, double rate) override {
-    ++plays;
-    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
-      const rig_sim::DriveChannel& channel = rig_.drive_channels()[static_cast<std::size_t>(c)];
-      const core::DriveVerdict v =
-          core::CheckDrive(drives.col(c), rate, rig_.sample_rate_hz(), channel.limits);
-      if (!v.accepted) {
-        beyond_limits.push_back("play " + std::to_string(plays) + ", " + channel.name + ": " +
-                                v.message);
-      }
-      const Eigen::Index n = drives.rows();
-      peak_velocity = std::max(
-          peak_velocity,
-          ((drives.col(c).tail(n - 1) - drives.col(c).head(n - 1)) * rate).cwiseAbs().maxCoeff());
-    }
-  }
-  rig_sim::RoadSimulatorRig& rig_;
-};
+using rigloop::testing::CheckedRig;
 
 class VehicleModelCampaign : public ::testing::Test {
  protected:

@@ -27,6 +27,25 @@ TEST(CosineTaper, StartsAndEndsAtRestAndLeavesTheMiddle) {
   EXPECT_THROW(ApplyCosineTaper(x, 51), std::invalid_argument);
 }
 
+// Undone, a taper gives the drive back (to rounding), and a tapered drive's correction added to
+// the undone drive is tapered once: S(T(u_b) + T(d)) = u_b + d where nothing is clipped.
+TEST(CosineTaper, UndoneGivesTheDriveBack) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1e-3);
+  Eigen::VectorXd u(200);
+  for (Eigen::Index i = 0; i < u.size(); ++i) u[i] = g(rng);
+  Eigen::VectorXd x = u;
+  ApplyCosineTaper(x, 40);
+  UndoCosineTaper(x, 40);
+  EXPECT_TRUE(rigloop::testing::AllNearRel(x, u, 1e-12));
+  Eigen::VectorXd tapered = u;
+  ApplyCosineTaper(tapered, 40);
+  Eigen::VectorXd twice = tapered;
+  ApplyCosineTaper(twice, 40);
+  EXPECT_LT(std::abs(twice[10]), 0.9 * std::abs(tapered[10]));  // what undoing it avoids
+  EXPECT_THROW(UndoCosineTaper(x, 101), std::invalid_argument);
+}
+
 Eigen::VectorXd Sine(double amplitude_m, double f_hz, double fs, Eigen::Index n) {
   Eigen::VectorXd x(n);
   for (Eigen::Index i = 0; i < n; ++i) {
