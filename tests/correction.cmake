@@ -133,6 +133,15 @@ rigloop_add_unit_test(vehicle_model_campaign_test
   TIMEOUT 1500)
 add_dependencies(vehicle_model_campaign_test rigloop)
 
+# correction.model nonlinear on the four-poster: the four body-corner accelerations within 1 %
+# on a hand-made wrong vehicle model fitted to the identification run (slow: the fit and every
+# inner solve simulate the full car; 160 s CPU).
+rigloop_add_unit_test(vehicle_model_four_poster_test
+  SOURCES campaign/vehicle_model_four_poster_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+
 # What a correction step above 20 Hz does to the two-post's 5-20 Hz body accelerations, and the
 # bound of compensating it (slow: CVODE replays and five resumed campaigns).
 rigloop_add_unit_test(multi_axis_cross_frequency_test

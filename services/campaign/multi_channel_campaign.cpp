@@ -571,8 +571,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         const Eigen::MatrixXd predicted = Select(change.base_response(), columns);
         const Eigen::MatrixXd measured = reference - error;
         record.mismatch_percent =
-            correction::ComputeChannelMetrics(reference, reference - (measured - predicted), st.best_drive_m,
-                                              s.window(), settings.controlled)
+            correction::ComputeChannelMetrics(reference, reference - (measured - predicted),
+                                              st.best_drive_m, s.window(), settings.controlled)
                 .rel_rms_error_percent;
       }
       const MultiChannelCampaignResult solve =

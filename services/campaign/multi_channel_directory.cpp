@@ -41,8 +41,7 @@ std::string ErrorList(const std::vector<std::string>& names, const std::vector<d
 std::string VehicleRecordFile(const std::string& dir, int index) {
   if (index < 0) return dir + "/vehicle_model_records/identification.csv";
   std::ostringstream stem;
-  stem << dir << "/vehicle_model_records/" << std::setw(3) << std::setfill('0') << index
-       << ".csv";
+  stem << dir << "/vehicle_model_records/" << std::setw(3) << std::setfill('0') << index << ".csv";
   return stem.str();
 }
 
@@ -251,10 +250,10 @@ void MultiChannelCampaignDirectory::OnVehicleModelFit(const VehicleModelFit& fit
 void MultiChannelCampaignDirectory::OnVehicleRecord(int index, const VehicleFitRecord& record) {
   std::filesystem::create_directories(dir_ + "/vehicle_model_records");
   if (static_cast<Eigen::Index>(context_.response_channels.size()) != record.measured.cols()) {
-    throw std::invalid_argument(
-        "campaign directory: the summary context names " +
-        std::to_string(context_.response_channels.size()) + " response channels, the record has " +
-        std::to_string(record.measured.cols()));
+    throw std::invalid_argument("campaign directory: the summary context names " +
+                                std::to_string(context_.response_channels.size()) +
+                                " response channels, the record has " +
+                                std::to_string(record.measured.cols()));
   }
   std::vector<std::string> names = context_.drives;
   names.insert(names.end(), context_.response_channels.begin(), context_.response_channels.end());
@@ -270,11 +269,10 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
     io::WriteFileAtomically(RefitFile(dir_, record.index), SerializeVehicleModelFit(*record.refit));
     if (progress_ != nullptr) {
       *progress_ << "campaign: vehicle model refitted before drive " << record.index << ": "
-                 << record.refit->report << " (" << record.refit->simulations
-                 << " simulations of " << record.refit->window_s << " s); fitted factors";
+                 << record.refit->report << " (" << record.refit->simulations << " simulations of "
+                 << record.refit->window_s << " s); fitted factors";
       for (std::size_t j = 0; j < record.refit->parameters.size(); ++j) {
-        *progress_ << (j ? ", " : " ") << record.refit->parameters[j] << " "
-                   << std::setprecision(4)
+        *progress_ << (j ? ", " : " ") << record.refit->parameters[j] << " " << std::setprecision(4)
                    << std::exp(record.refit->log_factors[static_cast<Eigen::Index>(j)]);
       }
       *progress_ << "\n";
@@ -583,8 +581,7 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
       }
     }
     if (r.values.cols() <= n_d) throw std::invalid_argument(file + ": no response channel");
-    return VehicleFitRecord{r.values.leftCols(n_d), r.values.rightCols(r.values.cols() - n_d),
-                            1.0};
+    return VehicleFitRecord{r.values.leftCols(n_d), r.values.rightCols(r.values.cols() - n_d), 1.0};
   };
   point.vehicle_records.push_back(record(-1));
   for (const correction::MultiChannelRecord& it : point.state.history) {

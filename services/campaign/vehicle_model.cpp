@@ -46,15 +46,15 @@ std::vector<std::pair<std::string, double*>> VehicleParameterPointers(
 // `threads` threads (each column its own models: the same numbers on any count).
 class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
  public:
-  VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start, std::vector<VehicleFitRecord> records,
-                    double fs, int threads)
+  VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start,
+                    std::vector<VehicleFitRecord> records, double fs, int threads)
       : start_(start), records_(std::move(records)), fs_(fs), threads_(threads) {
     Eigen::Index total = 0;
     for (const VehicleFitRecord& r : records_) total += r.measured.size();
     for (const VehicleFitRecord& r : records_) {
       const auto rows = static_cast<double>(r.measured.rows());
-      const double weight = std::sqrt(r.weight * static_cast<double>(total) /
-                                      static_cast<double>(r.measured.size()));
+      const double weight =
+          std::sqrt(r.weight * static_cast<double>(total) / static_cast<double>(r.measured.size()));
       scales_.push_back((r.measured.colwise().squaredNorm() / rows).cwiseSqrt().cwiseInverse() *
                         weight);
     }
@@ -293,8 +293,8 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
     }
     Eigen::Index n = record.drive.rows();
     if (options.fit_duration_s > 0) {
-      n = std::min(n, static_cast<Eigen::Index>(
-                          std::llround(options.fit_duration_s * sample_rate_hz)));
+      n = std::min(
+          n, static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
     }
     if (n < 2) throw std::invalid_argument(which + "the fitted window is empty");
     VehicleFitRecord c{record.drive.topRows(n), record.measured.topRows(n), record.weight};
@@ -471,10 +471,10 @@ rig_sim::MultiChannelResponse ModelChangePlant::Play(const Eigen::MatrixXd& driv
   if (drives.rows() != base_.rows() || drives.cols() != base_.cols()) {
     throw std::invalid_argument("drive refused: not the base drive's shape");
   }
-  rig_sim::MultiChannelResponse r = model_.Play(
-      MakeSafeDrives(base_ + UndoTapers(drives, sample_rate_hz, safety_), sample_rate_hz, limits_,
-                     safety_),
-      sample_rate_hz, options);
+  rig_sim::MultiChannelResponse r =
+      model_.Play(MakeSafeDrives(base_ + UndoTapers(drives, sample_rate_hz, safety_),
+                                 sample_rate_hz, limits_, safety_),
+                  sample_rate_hz, options);
   r.samples -= base_response_;
   return r;
 }

@@ -218,8 +218,9 @@ const std::map<std::string, Setter>& Setters() {
       {"correction.vehicle_model.inner_iterations",
        Integer([](Config & c) -> auto& { return c.settings.vehicle_model.inner_iterations; })},
       {"correction.vehicle_model.refit",
-       Named([](Config & c) -> auto& { return c.settings.vehicle_model.refit; },
-             VehicleRefitFromString)},
+       Named(
+           [](Config & c) -> auto& { return c.settings.vehicle_model.refit; },
+           VehicleRefitFromString)},
       {"correction.vehicle_model.refit_linearisations",
        Integer([](Config & c) -> auto& { return c.settings.vehicle_model.refit_linearisations; })},
       {"correction.learning.mode",

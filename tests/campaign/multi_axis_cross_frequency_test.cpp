@@ -273,9 +273,9 @@ TEST(MultiAxisCrossFrequency, CompensatingItExactlyGainsLittle) {
     }
     stepper.replays = 0;
     ResumeMultiChannelCampaign(
-        rig, {stepper.identification_drive, stepper.identification_response, state, nullptr, {}, {}, {}},
-        settings,
-        &stepper);
+        rig,
+        {stepper.identification_drive, stepper.identification_response, state, nullptr, {}, {}, {}},
+        settings, &stepper);
   }
   ASSERT_EQ(stepper.records.size(), plain.iterations.size());
   std::cout << "[cross] worst e_rel per iteration, campaign / compensated by the oracle:";

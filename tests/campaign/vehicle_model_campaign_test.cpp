@@ -295,8 +295,7 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
   const std::string whole = campaign(root + "/whole", -1);
   ASSERT_NE(whole.find("\"vehicle_model\""), std::string::npos) << whole;
   ASSERT_NE(whole.find("\"mismatch_percent\""), std::string::npos) << whole;
-  EXPECT_EQ(whole.find("\"refit\"") != std::string::npos, refit == VehicleRefit::kReplays)
-      << whole;
+  EXPECT_EQ(whole.find("\"refit\"") != std::string::npos, refit == VehicleRefit::kReplays) << whole;
   std::vector<std::string> files = {"history.csv", "drive_final.csv", "model_corrections.csv",
                                     "vehicle_model_fit.txt"};
   if (refit == VehicleRefit::kReplays) {
