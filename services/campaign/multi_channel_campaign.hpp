@@ -116,7 +116,8 @@ struct MultiChannelCampaignSettings {
   // Replay i uses the plant's noise stream noise_seed * 1000 + i (0: the identification run).
   std::uint64_t noise_seed = 1;
   // correction.model nonlinear: every drive from the inner solve on the vehicle model M
-  // (vehicle_model.hpp), fitted to the identification run's every response channel first; the
+  // (vehicle_model.hpp), fitted to the identification run's every response channel first (and
+  // with refit replays again after every replay, on the run and the replays so far); the
   // session above still decides (best kept, roll-back with gamma, divergence, stall), without
   // learning (its learned G would not be used), and inverts its linear model only inside the
   // inner solve. Not with trajectory superposed.
@@ -277,7 +278,8 @@ MultiChannelCampaignResult RunMultiChannelCampaignWithModel(
 //         the response has not one column per controlled channel and its rows, the state's
 //         channels are not the settings' and the plant's, (kSuperposed) the state is past
 //         iteration 0: the model around the trajectory is not recorded, or (correction.model
-//         nonlinear, fitted) resume.vehicle_fit is missing or of other parameters.
+//         nonlinear, fitted) resume.vehicle_fit is missing or of other parameters, or (refit
+//         replays) resume.vehicle_records has not the run and every replay of the state.
 MultiChannelCampaignResult ResumeMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const MultiChannelResumePoint& resume,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);

@@ -3,9 +3,10 @@
 // body-corner accelerations of road drives (seeds 53-56, 25 mm / 0.3 m/s, played on the rig
 // itself, so an exact drive exists) corrected on a vehicle model made wrong by hand (the masses
 // x 1.1, every damper slope x 0.8, the tyres x 0.8, the bulk modulus x 0.85) and fitted to the
-// identification run, the drives adding to the drive as played (the taper undone), the 160 Hz
-// band with 10 Hz roll-offs: <= 1 % per channel within 5 corrections, and no played drive beyond
-// its actuator's limits. Without the taper undone the route stopped at 1.09-1.15 % (by hand).
+// identification run (its first 5 s), the drives adding to the drive as played (the taper undone),
+// the 160 Hz band with 10 Hz roll-offs: <= 1 % per channel within 5 corrections, and no played
+// drive beyond its actuator's limits. Without the taper undone the route stopped at 1.09-1.15 % (by
+// hand).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,7 +79,9 @@ TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnTheFittedModel) {
   s.vehicle_model.model = CorrectionModel::kNonlinear;
   s.vehicle_model.file = "the four-poster, hand-made wrong";
   s.vehicle_model.start = HandMadeWrong(config);
-  s.vehicle_model.fit_duration_s = 10.0;
+  // The first 5 s of the run (the by-hand route fits 10 s: 0.926 % there, at 160 s CPU against
+  // this test's 105 s; docs/correction.md).
+  s.vehicle_model.fit_duration_s = 5.0;
   s.vehicle_model.fit_linearisations = 6;
   s.vehicle_model.fit_threads = 2;
 
