@@ -491,8 +491,15 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // correction.model nonlinear: M fitted to the identification run (or the recorded fit, or M
   // as given), then every drive from the inner solve on it.
   std::optional<rig_sim::RoadSimulatorRig> vehicle;
+  const rig_sim::RoadSimulatorConfig vehicle_start =
+      nonlinear ? NoiseFreeModel(*vm.start) : rig_sim::RoadSimulatorConfig{};
+  Eigen::VectorXd vehicle_x;  // M's current log factors
+  // refit replays: what M is fitted to again after every replay (the identification run first).
+  const bool refit = nonlinear && vm.refit == VehicleRefit::kReplays;
+  std::vector<VehicleFitRecord> vehicle_records;
+  std::optional<VehicleModelFit> pending_refit;  // the refit the next solve runs on
   if (nonlinear) {
-    const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*vm.start);
+    const rig_sim::RoadSimulatorConfig& start = vehicle_start;
     VehicleModelFit fit;
     if (resume != nullptr && resume->vehicle_fit) {
       fit = *resume->vehicle_fit;
@@ -512,7 +519,28 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       fit.log_factors = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fit.parameters.size()));
       fit.report = "not fitted (fit_linearisations 0)";
     }
-    vehicle.emplace(WithLogFactors(start, fit.log_factors));
+    vehicle_x = fit.log_factors;
+    if (refit && resume == nullptr) {
+      vehicle_records.push_back({id_drive.drive_m, id_every_channel, 1.0});
+      if (observer != nullptr) observer->OnVehicleRecord(-1, vehicle_records.back());
+    } else if (refit) {
+      // Resumed: the run and every replay the state holds, as recorded; M the last refit's.
+      if (resume->vehicle_records.size() != resume->state.history.size() + 1) {
+        throw std::invalid_argument(
+            "resume refused: the vehicle model's records (the identification run and every "
+            "replay, every channel) are not all recorded");
+      }
+      vehicle_records = resume->vehicle_records;
+      if (resume->vehicle_refit) {
+        if (resume->vehicle_refit->log_factors.size() != vehicle_x.size()) {
+          throw std::invalid_argument(
+              "resume refused: the recorded vehicle model refit is not of this vehicle model's "
+              "parameters");
+        }
+        vehicle_x = resume->vehicle_refit->log_factors;
+      }
+    }
+    vehicle.emplace(WithLogFactors(start, vehicle_x));
     result.vehicle_fit = fit;
     if (observer != nullptr) observer->OnVehicleModelFit(fit);
   }
@@ -532,9 +560,11 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     MultiChannelCampaignObserver* outer;
   } inner_stop(observer);
   // The pending drive of `s` solved on M from its best iteration (from rest for iteration 0):
-  // u = S(u_b + gamma delta), delta the inner campaign's best drive on the change plant. False:
-  // a stop request ended the solve; nothing is recorded or offered, the pending drive stays
-  // unsolved (a resume solves it again: MultiChannelResumePoint::pending_solved).
+  // u = S(T(u_b) + gamma T(delta)), delta the inner campaign's best drive on the change plant
+  // and T undoing the taper (UndoTapers), so that u = u_b + gamma delta where S clips nothing:
+  // the played drive's ends are not tapered again by every correction. False: a stop request
+  // ended the solve; nothing is recorded or offered, the pending drive stays unsolved (a resume
+  // solves it again: MultiChannelResumePoint::pending_solved).
   const auto solve_on_model = [&](correction::MultiChannelSession& s) {
     if (inner_stop.StopRequested()) return false;  // not even M(S(u_b)) simulated
     const correction::MultiChannelSessionState& st = s.state();
@@ -545,7 +575,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     record.gain = from_rest ? 1.0 : st.gain;
     const Eigen::MatrixXd base =
         from_rest ? Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(drives.size()))
-                  : st.best_drive_m;
+                  : UndoTapers(st.best_drive_m, fs, settings.correction.safety);
     const Eigen::MatrixXd error = from_rest ? reference : st.best_error;
     std::string refused;
     Eigen::MatrixXd next;
@@ -555,8 +585,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         const Eigen::MatrixXd predicted = Select(change.base_response(), columns);
         const Eigen::MatrixXd measured = reference - error;
         record.mismatch_percent =
-            correction::ComputeChannelMetrics(reference, reference - (measured - predicted), base,
-                                              s.window(), settings.controlled)
+            correction::ComputeChannelMetrics(reference, reference - (measured - predicted),
+                                              st.best_drive_m, s.window(), settings.controlled)
                 .rel_rms_error_percent;
       }
       const MultiChannelCampaignResult solve = RunMultiChannelCampaignWithModel(
@@ -568,7 +598,7 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       if (solve.final_drive_m.rows() != n) {
         refused = "the solve on the vehicle model kept no drive: " + solve.message;
       } else {
-        next = base + record.gain * solve.final_drive_m;
+        next = base + record.gain * UndoTapers(solve.final_drive_m, fs, settings.correction.safety);
       }
     } catch (const std::invalid_argument& e) {
       refused = std::string("the solve on the vehicle model failed: ") + e.what();
@@ -578,6 +608,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       // M itself failed (CVODE on the model): nothing to offer; the rig played nothing of it.
       refused = std::string("the solve on the vehicle model failed: ") + e.what();
     }
+    record.refit = std::move(pending_refit);
+    pending_refit.reset();
     result.model_corrections.push_back(record);
     if (observer != nullptr) observer->OnModelCorrection(record);
     if (refused.empty()) {
@@ -601,9 +633,30 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
           : correction::MultiChannelSession::Resume(resume->state, rest.inverse, own);
   // Every iteration recorded before the interruption was a replay.
   if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
-  // Resumed, the pending drive in the state is the model's unless a stop ended its solve.
+  // refit replays: M fitted again from its current factors on every record so far (the
+  // header's weights); the next solve records it.
+  const auto refit_on_records = [&] {
+    const std::vector<double> w =
+        VehicleRecordWeights(static_cast<int>(vehicle_records.size()) - 1);
+    for (std::size_t k = 0; k < w.size(); ++k) vehicle_records[k].weight = w[k];
+    try {
+      pending_refit = FitVehicleModelToRecords(vehicle_start, vehicle_records, fs, vm, vehicle_x,
+                                               vm.refit_linearisations);
+    } catch (const std::exception& e) {
+      pending_refit = VehicleModelFit{};
+      pending_refit->parameters = FittedVehicleParameters(vehicle_start);
+      pending_refit->log_factors = vehicle_x;
+      pending_refit->report = std::string("refit failed, factors kept: ") + e.what();
+    }
+    vehicle_x = pending_refit->log_factors;
+    vehicle.emplace(WithLogFactors(vehicle_start, vehicle_x));
+  };
+  // Resumed, the pending drive in the state is the model's unless a stop ended its solve. A stop
+  // in the solve came after the refit of the last replay, which only the solve records: it is
+  // run again from the last recorded refit on the same records, as the uninterrupted run did.
   bool stopped_in_solve = false;
   if (nonlinear && !session.done() && (resume == nullptr || !resume->pending_solved)) {
+    if (refit && resume != nullptr && !resume->state.history.empty()) refit_on_records();
     stopped_in_solve = !solve_on_model(session);
   }
   if (observer != nullptr) observer->OnSessionState(session.state());
@@ -683,8 +736,11 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       }
       if (session.done()) break;
     }
+    Eigen::MatrixXd every_channel;
     Eigen::MatrixXd response;
-    if (adopt && d.index == resume->state.pending.index &&
+    // The unsaved replay holds the controlled channels only; with refit replays the vehicle
+    // records need every channel, so there that drive is played again (as before the adoption).
+    if (adopt && !refit && d.index == resume->state.pending.index &&
         d.drive_m.rows() == resume->unsaved_drive_m.rows() &&
         d.drive_m.cols() == resume->unsaved_drive_m.cols() &&
         d.drive_m == resume->unsaved_drive_m &&
@@ -693,9 +749,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
       response = resume->unsaved_response;  // played before the interruption (its noise stream)
     } else {
       try {
-        response =
-            Play(plant, d.drive_m,
-                 settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1, columns);
+        every_channel = PlayAll(plant, d.drive_m,
+                                settings.noise_seed * 1000 + static_cast<std::uint64_t>(d.index) + 1);
       } catch (const std::invalid_argument& e) {
         // The plant refused a drive the session's per-channel safety pass let through (a rig's
         // motion guard predicts the closed loop, the drive check sees only the drive): nothing
@@ -704,12 +759,22 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         session.RefusePending(e.what());
         break;
       }
+      response = Select(every_channel, columns);
     }
     adopt = false;
     ++result.replays;
     const Eigen::MatrixXd played = d.drive_m;  // SubmitResponse replaces the pending drive
     session.SubmitResponse(response);
     if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
+    if (refit && !session.done()) {
+      // M fitted again from its current factors on the run and every replay so far (the
+      // header's weights), without a stop flag: a few linearisations, as the inner solve runs.
+      vehicle_records.push_back({played, std::move(every_channel), 0.0});
+      if (observer != nullptr) {
+        observer->OnVehicleRecord(session.history().back().index, vehicle_records.back());
+      }
+      refit_on_records();
+    }
     if (nonlinear && !session.done()) stopped_in_solve = !solve_on_model(session);
     if (observer != nullptr) observer->OnSessionState(session.state());
   }

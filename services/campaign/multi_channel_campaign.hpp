@@ -116,7 +116,8 @@ struct MultiChannelCampaignSettings {
   // Replay i uses the plant's noise stream noise_seed * 1000 + i (0: the identification run).
   std::uint64_t noise_seed = 1;
   // correction.model nonlinear: every drive from the inner solve on the vehicle model M
-  // (vehicle_model.hpp), fitted to the identification run's every response channel first; the
+  // (vehicle_model.hpp), fitted to the identification run's every response channel first (and
+  // with refit replays again after every replay, on the run and the replays so far); the
   // session above still decides (best kept, roll-back with gamma, divergence, stall), without
   // learning (its learned G would not be used), and inverts its linear model only inside the
   // inner solve. Not with trajectory superposed.
@@ -135,6 +136,11 @@ struct ModelCorrectionRecord {
   int inner_runs = 0;                // simulations of M by the inner session
   double inner_worst_percent = 0.0;  // its best worst e_rel against r - y_b
   std::string inner_message;
+  // refit replays: M's refit after the replay before (on the identification run and every
+  // replay so far, from the factors the previous drive was solved on) that this drive was solved
+  // on; unset for iteration 0 and without refit. A refit that fails keeps the factors it started
+  // from (its report says why).
+  std::optional<VehicleModelFit> refit;
 };
 
 struct MultiChannelCampaignResult {
@@ -181,6 +187,10 @@ class MultiChannelCampaignObserver {
   // correction.model nonlinear: the vehicle model's fit, before OnModel (what a resumed campaign
   // takes instead of fitting again: MultiChannelResumePoint::vehicle_fit).
   virtual void OnVehicleModelFit(const VehicleModelFit& /*fit*/) {}
+  // refit replays: a record M is fitted to again after every replay, with every response channel
+  // (index -1: the identification run, before the fit; k: replay k, after OnIteration): what a
+  // resumed campaign refits on (MultiChannelResumePoint::vehicle_records).
+  virtual void OnVehicleRecord(int /*index*/, const VehicleFitRecord& /*record*/) {}
   // correction.model nonlinear: a drive solved on the vehicle model, after the iteration it
   // follows (OnIteration) and before the session state that holds it as the pending drive.
   virtual void OnModelCorrection(const ModelCorrectionRecord& /*record*/) {}
@@ -226,6 +236,11 @@ struct MultiChannelResumePoint {
   // ended that solve (the state was saved with the session's own candidate): the resumed campaign
   // solves it again.
   bool pending_solved = true;
+  // refit replays: the identification run and every replay of state.history as recorded (their
+  // drives and every response channel, bit for bit), and the last refit a drive the state holds
+  // was solved on (unset before the first: M is vehicle_fit's).
+  std::vector<VehicleFitRecord> vehicle_records;
+  std::optional<VehicleModelFit> vehicle_refit;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is
@@ -280,7 +295,8 @@ MultiChannelCampaignResult RunMultiChannelCampaignWithModel(
 //         the response has not one column per controlled channel and its rows, the state's
 //         channels are not the settings' and the plant's, (kSuperposed) the state is past
 //         iteration 0: the model around the trajectory is not recorded, or (correction.model
-//         nonlinear, fitted) resume.vehicle_fit is missing or of other parameters.
+//         nonlinear, fitted) resume.vehicle_fit is missing or of other parameters, or (refit
+//         replays) resume.vehicle_records has not the run and every replay of the state.
 MultiChannelCampaignResult ResumeMultiChannelCampaign(
     rig_sim::MultiChannelPlant& plant, const MultiChannelResumePoint& resume,
     const MultiChannelCampaignSettings& settings, MultiChannelCampaignObserver* observer = nullptr);

@@ -19,13 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "core/drive_check.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
 #include "services/campaign/vehicle_model.hpp"
 #include "services/config/road_rig_config.hpp"
-#include "tests/support/forwarding_plant.hpp"
+#include "tests/support/checked_road_rig.hpp"
 #include "tests/support/multi_channel_observer.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/road_recording.hpp"
@@ -43,34 +42,7 @@ using rigloop::testing::SourcePath;
 const std::string kRig = "config/rigs/two_post_halfcar.yaml";
 const std::vector<std::string> kTwoPostBody = {"body.front.acceleration", "body.rear.acceleration"};
 
-// The rig seen through its Play: every drive played is checked against its channel's limits
-// (core::CheckDrive, no margin), and counted.
-class CheckedRig final : public rigloop::testing::ForwardingPlant {
- public:
-  explicit CheckedRig(rig_sim::RoadSimulatorRig& rig) : ForwardingPlant(rig), rig_(rig) {}
-  int plays = 0;
-  double peak_velocity = 0.0;
-  std::vector<std::string> beyond_limits;
-
- private:
-  void OnPlay(const Eigen::MatrixXd& drives, double rate) override {
-    ++plays;
-    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
-      const rig_sim::DriveChannel& channel = rig_.drive_channels()[static_cast<std::size_t>(c)];
-      const core::DriveVerdict v =
-          core::CheckDrive(drives.col(c), rate, rig_.sample_rate_hz(), channel.limits);
-      if (!v.accepted) {
-        beyond_limits.push_back("play " + std::to_string(plays) + ", " + channel.name + ": " +
-                                v.message);
-      }
-      const Eigen::Index n = drives.rows();
-      peak_velocity = std::max(
-          peak_velocity,
-          ((drives.col(c).tail(n - 1) - drives.col(c).head(n - 1)) * rate).cwiseAbs().maxCoeff());
-    }
-  }
-  rig_sim::RoadSimulatorRig& rig_;
-};
+using rigloop::testing::CheckedRig;
 
 class VehicleModelCampaign : public ::testing::Test {
  protected:
@@ -300,28 +272,37 @@ TEST_F(VehicleModelCampaign, AFitWhoseStartCannotBeSimulatedIsRefusedBeforeAnyth
 // corrections, the session state with the model's pending drive), the campaign ends with the
 // uninterrupted one's summary.json, every field bit for bit but wall_time_s; history.csv and
 // drive_final.csv byte for byte.
-TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
-  MultiChannelCampaignSettings s = settings_;
+// With refit replays (the model fitted again after every replay) the same holds stopped after
+// iteration 0 (the first refit read back from DIR, the second made in the resumed part from its
+// factors, on the identification run and the replays as DIR recorded them) and after iteration
+// 1 (both read back); every refit's factors in iterations/ byte for byte.
+void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
+                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
+                                VehicleRefit refit, const std::vector<int>& stops) {
   s.orders = {12};
   s.excitation.duration_s = 10.0;
   s.vehicle_model.fit_duration_s = 4.0;
   s.vehicle_model.fit_linearisations = 2;
   s.vehicle_model.inner_iterations = 3;
+  s.vehicle_model.refit = refit;
+  s.vehicle_model.refit_linearisations = 1;
   s.correction.tolerance_percent = 0.0;
   s.correction.stall_threshold = 0.0;
   s.correction.max_iterations = 2;
+  rig_sim::RoadSimulatorRig channels(rig_config);
   MultiChannelSummaryContext context;
-  context.rig_id = rig_config_.rig_id;
-  context.sample_rate_hz = fs_;
+  context.rig_id = rig_config.rig_id;
+  context.sample_rate_hz = channels.sample_rate_hz();
   context.drives = {"front.drive", "rear.drive"};
-  const std::string root = rigloop::testing::TempDir("vehicle_model_resume");
+  for (const auto& r : channels.response_channels()) context.response_channels.push_back(r.name);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit));
   std::string stopped_corrections;
   bool stopped_pending_solved = true;
   const auto campaign = [&](const std::string& dir, int stop_after) {
     {
-      rig_sim::RoadSimulatorRig rig(rig_config_);
+      rig_sim::RoadSimulatorRig rig(rig_config);
       const auto [result, outcome] =
-          rigloop::testing::RunInDirectory(rig, reference_, s, dir, context, stop_after);
+          rigloop::testing::RunInDirectory(rig, reference, s, dir, context, stop_after);
       if (stop_after < 0) return ReadText(dir + "/summary.json");
       EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
     }
@@ -339,7 +320,9 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
       while (std::getline(lines, line)) stopped_corrections += line + "\n";
     }
     stopped_pending_solved = point->pending_solved;
-    rig_sim::RoadSimulatorRig rig(rig_config_);
+    EXPECT_EQ(point->vehicle_records.size(),
+              refit == VehicleRefit::kReplays ? point->state.history.size() + 1 : 0u);
+    rig_sim::RoadSimulatorRig rig(rig_config);
     MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
     directory.ContinueFrom(*point);
     const MultiChannelCampaignResult result =
@@ -350,17 +333,36 @@ TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit)
   const std::string whole = campaign(root + "/whole", -1);
   ASSERT_NE(whole.find("\"vehicle_model\""), std::string::npos) << whole;
   ASSERT_NE(whole.find("\"mismatch_percent\""), std::string::npos) << whole;
-  const std::string resumed = campaign(root + "/after_0", 0);
-  EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << resumed;
-  // The stop request came once iteration 0 was recorded, in the solve of drive 1 on M (finding
-  // 4: the inner solve asks it before each simulation; it ran to its end before), so the stopped
-  // campaign recorded only drive 0's solve and the resume solved drive 1 again.
-  EXPECT_EQ(stopped_corrections, "");
-  EXPECT_FALSE(stopped_pending_solved);
-  for (const char* file :
-       {"history.csv", "drive_final.csv", "model_corrections.csv", "vehicle_model_fit.txt"}) {
-    EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(root + "/after_0/" + file)) << file;
+  EXPECT_EQ(whole.find("\"refit\"") != std::string::npos, refit == VehicleRefit::kReplays) << whole;
+  std::vector<std::string> files = {"history.csv", "drive_final.csv", "model_corrections.csv",
+                                    "vehicle_model_fit.txt"};
+  if (refit == VehicleRefit::kReplays) {
+    files.push_back("iterations/001_vehicle_model_fit.txt");
+    files.push_back("iterations/002_vehicle_model_fit.txt");
   }
+  for (const int stop : stops) {
+    const std::string dir = root + "/after_" + std::to_string(stop);
+    const std::string resumed = campaign(dir, stop);
+    EXPECT_EQ(rigloop::testing::SummaryDifference(whole, resumed), "") << stop << ": " << resumed;
+    // The stop request came once iteration `stop` was recorded, in the solve of the next drive on
+    // M (the inner solve asks it before each simulation), so the stopped campaign recorded no
+    // solve after it and the resume solved that drive again (with refit replays after refitting
+    // M on the same records).
+    EXPECT_EQ(stopped_corrections.empty(), stop == 0) << stop << ": " << stopped_corrections;
+    EXPECT_FALSE(stopped_pending_solved) << stop;
+    for (const std::string& file : files) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << file << ", stopped after " << stop;
+    }
+  }
+}
+
+TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kNone, {0});
+}
+
+TEST_F(VehicleModelCampaign, AResumedRefittingCampaignEqualsTheUninterruptedOneBitForBit) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1});
 }
 
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a
