@@ -426,6 +426,12 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
   std::ifstream in(file);
   std::string line;
   std::getline(in, line);  // the header
+  // A file written before refit replays (2026-12-17) has no refit columns: nothing was refitted.
+  const std::string refit_columns = ",refit_cost_before,refit_cost_after";
+  const bool with_refit = line.size() >= refit_columns.size() &&
+                          line.compare(line.size() - refit_columns.size(), refit_columns.size(),
+                                       refit_columns) == 0;
+  const std::size_t width = (with_refit ? 7 : 5) + controlled_.size();
   int number = 1;
   // A field as written (17 digits), all of it a number; else the file and line are named.
   const auto value = [&](const std::string& field) {
@@ -451,7 +457,6 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
     std::stringstream split(line);
     for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
     if (!line.empty() && line.back() == ',') fields.emplace_back();
-    const std::size_t width = 7 + controlled_.size();
     if (fields.size() != width) {
       throw std::invalid_argument(file + ": line " + std::to_string(number) + " has not " +
                                   std::to_string(width) + " fields");
@@ -462,10 +467,10 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
     m.gain = value(fields[2]);
     m.inner_runs = integer(fields[3]);
     m.inner_worst_percent = value(fields[4]);
-    for (std::size_t i = 5; i < width - 2; ++i) {
+    for (std::size_t i = 5; i < 5 + controlled_.size(); ++i) {
       if (!fields[i].empty()) m.mismatch_percent.push_back(value(fields[i]));
     }
-    const bool refitted = !fields[width - 2].empty();
+    const bool refitted = with_refit && !fields[width - 2].empty();
     if (refitted) {
       value(fields[width - 2]);
       value(fields[width - 1]);

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -143,6 +144,66 @@ TEST_F(ModelCorrectionsFile, ReadBackAsWrittenAndAMalformedLineNamed) {
   why = refusal(written + "1.5,0,0.5,9,1,,,,\n");
   EXPECT_NE(why.find(file + ": line 4: '1.5' is not an iteration count"), std::string::npos)
       << why;
+}
+
+// A campaign directory written before refit replays (model_corrections.csv without the two refit
+// columns) resumes: its corrections are read back as they were (they were refused as "line 2 has
+// not 9 fields") and written again in the new layout, as a directory of this build writes them.
+TEST_F(ModelCorrectionsFile, AFileWithoutTheRefitColumnsIsReadBack) {
+  ModelCorrectionRecord rest;
+  rest.index = 0;
+  rest.inner_runs = 9;
+  rest.inner_worst_percent = 4.0753178901234567;
+  ModelCorrectionRecord next = rest;
+  next.index = 1;
+  next.gain = 0.5;
+  next.inner_worst_percent = 0.71329876543210987;
+  next.mismatch_percent = {3.9123456789012345, 3.3};
+  const std::string file = dir_ + "/model_corrections.csv";
+  {
+    MultiChannelCampaignDirectory directory(dir_, context_, controlled_, nullptr);
+    directory.OnModelCorrection(rest);
+    directory.OnModelCorrection(next);
+  }
+  const std::string written = ReadText(file);
+  // The same file as the build before wrote it: every line without its last two fields.
+  std::string older;
+  std::istringstream lines(written);
+  for (std::string line; std::getline(lines, line);) {
+    const std::size_t last = line.rfind(',');
+    ASSERT_NE(last, std::string::npos);
+    const std::size_t before = line.rfind(',', last - 1);
+    ASSERT_NE(before, std::string::npos);
+    older += line.substr(0, before) + "\n";
+  }
+  ASSERT_EQ(older.find("refit"), std::string::npos) << older;
+  WriteText(file, older);
+  {
+    MultiChannelCampaignDirectory directory(dir_, context_, controlled_, nullptr);
+    EXPECT_EQ(MessageOf([&] { directory.ContinueFrom(resume_); }), "");
+    ModelCorrectionRecord again;
+    again.index = 2;
+    again.base = 1;
+    directory.OnModelCorrection(again);  // rewrites the file from what it read, plus this one
+  }
+  std::string expected;
+  {
+    const std::string other = TempDir("model_corrections_file_new");
+    MultiChannelCampaignDirectory directory(other, context_, controlled_, nullptr);
+    directory.OnModelCorrection(rest);
+    directory.OnModelCorrection(next);
+    ModelCorrectionRecord again;
+    again.index = 2;
+    again.base = 1;
+    directory.OnModelCorrection(again);
+    expected = ReadText(other + "/model_corrections.csv");
+  }
+  EXPECT_EQ(ReadText(file), expected);
+  // A row of the older width under the newer header is still refused.
+  WriteText(file, written.substr(0, written.find('\n') + 1) + older.substr(older.find('\n') + 1));
+  MultiChannelCampaignDirectory directory(dir_, context_, controlled_, nullptr);
+  EXPECT_NE(MessageOf([&] { directory.ContinueFrom(resume_); }).find(": line 2 has not 9 fields"),
+            std::string::npos);
 }
 
 }  // namespace
