@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <iomanip>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -122,7 +123,8 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
       Eigen::MatrixXd y;
       try {
         rig_sim::RoadSimulatorRig model(c);
-        y = model.Play(records_[k].drive, fs_, {0}).samples;
+        // The window's rows (a drive played on to rest after it: FitVehicleModelToRecords).
+        y = model.Play(records_[k].drive, fs_, {0}).samples.topRows(records_[k].measured.rows());
       } catch (const std::exception&) {
         return false;  // a parameter set M cannot simulate: outside the domain
       }
@@ -313,6 +315,7 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
                                 " parameters");
   }
   std::vector<VehicleFitRecord> cut;
+  const rig_sim::RoadSimulatorRig limits(start);  // M's drive channels and their limits
   for (std::size_t k = 0; k < records.size(); ++k) {
     const VehicleFitRecord& record = records[k];
     const std::string which = "vehicle model fit: record " + std::to_string(k + 1) + ": ";
@@ -326,7 +329,32 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
     }
     const Eigen::Index n = FittedRows(record.drive.rows(), sample_rate_hz, options);
     if (n < 2) throw std::invalid_argument(which + "the fitted window is empty");
-    VehicleFitRecord c{record.drive.topRows(n), record.measured.topRows(n), record.weight};
+    // M checks every drive it plays, its return to rest after the last sample too: a window cut
+    // where the drive moves (a replay's, mostly) was refused at every point, so the fit could not
+    // start. Such a window is played on with the record's own drive faded to rest over up to 1 s
+    // after it (a cosine); only the window's rows are compared (M is causal). A window M accepts
+    // is played as it is.
+    Eigen::MatrixXd u = record.drive.topRows(n);
+    bool accepted = true;
+    for (Eigen::Index col = 0; col < u.cols() && accepted; ++col) {
+      const auto& channels = limits.drive_channels();
+      accepted = static_cast<std::size_t>(col) >= channels.size() ||
+                 core::CheckDrive(u.col(col), sample_rate_hz, sample_rate_hz,
+                                  channels[static_cast<std::size_t>(col)].limits)
+                     .accepted;
+    }
+    if (!accepted) {
+      const Eigen::Index fade = std::min<Eigen::Index>(
+          record.drive.rows() - n, static_cast<Eigen::Index>(std::llround(sample_rate_hz)));
+      u = record.drive.topRows(n + fade);
+      if (n + fade < record.drive.rows()) {  // else the record's own end, at rest
+        for (Eigen::Index j = 0; j < fade; ++j) {
+          u.row(n + j) *= 0.5 * (1.0 + std::cos(std::numbers::pi * static_cast<double>(j + 1) /
+                                                static_cast<double>(fade + 1)));
+        }
+      }
+    }
+    VehicleFitRecord c{std::move(u), record.measured.topRows(n), record.weight};
     for (Eigen::Index col = 0; col < c.measured.cols(); ++col) {
       if (!(c.measured.col(col).squaredNorm() > 0)) {
         throw std::invalid_argument(which + "response channel " + std::to_string(col) +

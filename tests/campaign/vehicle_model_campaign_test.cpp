@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/drive_check.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
@@ -355,6 +356,34 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
           << file << ", stopped after " << stop;
     }
   }
+}
+
+// A replay's record cut to fit_duration_s where its drive moves: M's drive check refuses a
+// drive that does not return to rest after its last sample, so every evaluation of a refit on
+// it failed and M was never refitted (report invalid_start, cost nan; with the two-post's 25 mm
+// roads at nearly any cut). The window is played on to rest: the refit starts and lowers F.
+TEST_F(VehicleModelCampaign, ARefitOnAWindowCutWhereTheDriveMovesStarts) {
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  rigloop::testing::RoadRecordingOptions recording;
+  recording.duration_s = 8.0;
+  recording.first_seed = 43;
+  recording.peak_displacement_m = 0.025;
+  const rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
+  std::vector<std::string> every;
+  for (const auto& r : rig.response_channels()) every.push_back(r.name);
+  VehicleModelOptions o = settings_.vehicle_model;
+  o.fit_duration_s = 4.0;
+  const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
+  // The premise: the cut window is refused as it is.
+  ASSERT_FALSE(core::CheckDrive(road.drives.col(0).head(n), fs_, fs_,
+                                rig.drive_channels()[0].limits)
+                   .accepted);
+  const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*o.start);
+  const VehicleModelFit fit = FitVehicleModelToRecords(
+      start, {{road.drives, road.Columns(every), 1.0}}, fs_, o,
+      Eigen::VectorXd::Zero(static_cast<Eigen::Index>(FittedVehicleParameters(start).size())), 1);
+  EXPECT_TRUE(std::isfinite(fit.initial_cost)) << fit.report;
+  EXPECT_LT(fit.final_cost, fit.initial_cost) << fit.report;
 }
 
 TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
