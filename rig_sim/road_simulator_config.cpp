@@ -28,15 +28,22 @@ class Checker {
     if (ok_ && !condition) Fail(key, value, reason);
   }
   void Fail(const std::string& key, double value, const std::string& reason) {
-    ok_ = false;
-    if (error_ != nullptr) {
-      std::ostringstream out;
-      out << key << " = " << value << ": " << reason;
-      *error_ = out.str();
-    }
+    std::ostringstream out;
+    out << key << " = " << value << ": " << reason;
+    Set(out.str());
+  }
+  // "<key> <value> <reason>": for a value that is not a number.
+  void FailText(const std::string& key, const std::string& value, const std::string& reason) {
+    Set(key + " " + value + " " + reason);
   }
 
  private:
+  void Set(const std::string& message) {
+    if (!ok_) return;
+    ok_ = false;
+    if (error_ != nullptr) *error_ = message;
+  }
+
   std::string* error_;
   bool ok_ = true;
 };
@@ -67,6 +74,41 @@ void CheckAccelerometer(Checker& c, const std::string& key,
   c.Range(key + ".range", a.range, 0.0, 1e5);
   c.Range(key + ".bits", a.bits, 1.0, 32.0, true);
   c.Range(key + ".noise_std", a.noise_std, 0.0, 0.1 * a.range, true);
+}
+
+// Names, positions and count of the extra body accelerometers (each becomes a response channel
+// "body.<name>.acceleration", so a name must be a plain word and differ from every corner's).
+// Each is named by its place in the list, as the loader names it: accelerometers.body_points[2].
+void CheckBodyPoints(Checker& c, const RoadSimulatorConfig& config) {
+  constexpr std::size_t kMaxPoints = 16;
+  const auto& points = config.accelerometers.body_points;
+  c.Range("accelerometers.body_points (count)", static_cast<double>(points.size()), 0.0,
+          static_cast<double>(kMaxPoints), true);
+  const bool full = config.layout == VehicleLayout::kFullCar;
+  const std::vector<Corner> corners = CornersOf(config);
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const RoadSimulatorConfig::BodyPoint& point = points[p];
+    const std::string key = "accelerometers.body_points[" + std::to_string(p + 1) + "]";
+    const bool word = !point.name.empty() && point.name.size() <= 40 &&
+                      point.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") ==
+                          std::string::npos;
+    bool clash = false;
+    for (const Corner& corner : corners) clash = clash || corner.name == point.name;
+    bool twice = false;
+    for (std::size_t q = 0; q < p; ++q) twice = twice || points[q].name == point.name;
+    const char* reason = !word   ? "must be 1-40 of a-z, 0-9 and _"
+                         : clash ? "is a corner's (its channel would be the corner's)"
+                         : twice ? "is an earlier point's"
+                                 : nullptr;
+    if (reason != nullptr) {
+      c.FailText(key + ".name", "'" + point.name + "'", reason);
+      return;
+    }
+    c.Range(key + ".x_m", point.x_m, -10.0, 10.0, true);
+    c.Range(key + ".y_m", point.y_m, -5.0, 5.0, true);
+    c.Require(full || point.y_m == 0.0, key + ".y_m", point.y_m,
+              "a half car has no roll: its points lie on its centre line");
+  }
 }
 
 // The damper law of the MSP25's specimen with a passenger car's coefficients at the wheel.
@@ -127,6 +169,7 @@ bool RoadSimulatorConfig::Validate(std::string* error) const {
   CheckAxle(c, "rear", rear, full);
   CheckAccelerometer(c, "accelerometers.body", accelerometers.body);
   CheckAccelerometer(c, "accelerometers.wheel", accelerometers.wheel);
+  CheckBodyPoints(c, *this);
   if (!c.ok()) return false;
   // Each actuator carries its pad and its corner at rest; half its force rating is left for the
   // motion.

@@ -1,9 +1,9 @@
 // The parameters of the multi-axis road simulators (docs/rig_sim.md, "Multi-axis rigs"): a two-post
 // rig under a half vehicle (front and rear wheel of one side, body heave and pitch) and a
 // four-poster under a full vehicle (four corners, body heave, pitch and roll). A plain aggregate
-// with defaults (the two-post rig of config/rigs/two_post_halfcar.yaml), Validate(), and the
-// figures derived from it (static loads, quarter-car frequencies, the linear modes) that the tests
-// check the simulation against. SI units. The field paths are the keys of the YAML (services/config
+// with defaults (the two-post rig of config/rigs/two_post_halfcar.yaml without its seat points),
+// Validate(), and the figures derived from it (static loads, quarter-car frequencies, the linear
+// modes) that the tests check the simulation against. SI units. The field paths are the keys of the YAML (services/config
 // parses them; rig_sim knows no YAML), and Validate() names a bad field by that key.
 //
 // Every wheel pad sits on one servo-hydraulic actuator, the MSP25's model (docs/rig_model.md)
@@ -62,9 +62,20 @@ struct RoadSimulatorConfig {
     int bits = 16;            // q = 2 range / 2^bits
     double noise_std = 2e-3;  // σ before quantisation (m/s²)
   };
+  // A body accelerometer at a named point besides the corners (a comfort test's seat rails): its
+  // channel "body.<name>.acceleration" is z̈ + x θ̈ + y φ̈ at (x, y) from the CG, through
+  // accelerometers.body's transducer. Positions as Corner's: x forward, y left (full car only).
+  struct BodyPoint {
+    std::string name;  // [a-z0-9_], not a corner's name
+    double x_m = 0.0;
+    double y_m = 0.0;  // 0 on the half car (it has no roll)
+  };
   struct Accelerometers {
     Accelerometer body{50.0, 16, 2e-3};
     Accelerometer wheel{500.0, 16, 2e-2};
+    // None by default: a rig file without accelerometers.body_points, and every rig.yaml recorded
+    // before the key, is the rig without them (the bundled files name two seat rails each).
+    std::vector<BodyPoint> body_points;
   } accelerometers;
 
   RoadSimulatorConfig();
@@ -74,7 +85,8 @@ struct RoadSimulatorConfig {
   bool Validate(std::string* error) const;
 };
 
-// The nominal two-post (half car) and four-poster (full car) rigs of config/rigs/.
+// The nominal two-post (half car) and four-poster (full car) rigs of config/rigs/, but for the
+// files' body points (accelerometers.body_points: none here, the layout's default).
 RoadSimulatorConfig TwoPostHalfCarConfig();
 RoadSimulatorConfig FourPosterConfig();
 

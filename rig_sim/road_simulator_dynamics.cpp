@@ -241,6 +241,12 @@ void RoadSimulatorDynamics::Channels(double t, const double* y, double* out) {
     if (nb_ == 3) a_body += corner.y_m * ydot[body(2) + 1];
     out[3 * na_ + i] = a_body;
   }
+  const auto& points = c_.accelerometers.body_points;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    double a_point = ydot[body(0) + 1] + points[p].x_m * ydot[body(1) + 1];
+    if (nb_ == 3) a_point += points[p].y_m * ydot[body(2) + 1];
+    out[4 * na_ + static_cast<int>(p)] = a_point;
+  }
 }
 
 }  // namespace rigloop::rig_sim

@@ -62,8 +62,10 @@ class RoadSimulatorDynamics final : public OdeSystem {
 
   // The true (noise-free, unfiltered) value of every response channel at (t, y), in the order
   // displacements x_i, tyre contact forces F_t,i, wheel accelerations z̈_u,i, body accelerations
-  // z̈ + x_i θ̈ + y_i φ̈ at each corner (m, N, m/s², m/s²). Writes 4 n_a values.
+  // z̈ + x_i θ̈ + y_i φ̈ at each corner, then at each body point (accelerometers.body_points, at
+  // its (x, y)) (m, N, m/s², m/s²). Writes channels() values.
   void Channels(double t, const double* y, double* out);
+  int channels() const { return 4 * na_ + static_cast<int>(c_.accelerometers.body_points.size()); }
   // Tyre contact force of corner i at y.
   double TyreForce(int i, const double* y) const;
 

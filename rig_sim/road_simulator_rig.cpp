@@ -92,6 +92,10 @@ RoadSimulatorRig::RoadSimulatorRig(RoadSimulatorConfig config)
     responses_.push_back({"body." + c.name + ".acceleration", ChannelQuantity::kAcceleration,
                           NoiseRms(acc.body.range, acc.body.bits, acc.body.noise_std)});
   }
+  for (const RoadSimulatorConfig::BodyPoint& p : acc.body_points) {
+    responses_.push_back({"body." + p.name + ".acceleration", ChannelQuantity::kAcceleration,
+                          NoiseRms(acc.body.range, acc.body.bits, acc.body.noise_std)});
+  }
 }
 
 MultiChannelResponse RoadSimulatorRig::Play(const Eigen::MatrixXd& drives, double sample_rate_hz,
@@ -111,7 +115,7 @@ RoadSimulatorTrace RoadSimulatorRig::PlayTrace(const Eigen::MatrixXd& drives, do
 
   RoadSimulatorDynamics dynamics(config_);
   const int na = dynamics.actuators();
-  const int nr = 4 * na;
+  const int nr = dynamics.channels();
   std::vector<double> rest_spool;
   Eigen::VectorXd y = dynamics.RestState(&rest_spool);
   std::vector<SpoolTrack> tracks(
@@ -139,7 +143,7 @@ RoadSimulatorTrace RoadSimulatorRig::PlayTrace(const Eigen::MatrixXd& drives, do
   std::vector<GaussianNoise> noise;
   std::vector<Quantiser> quant;
   for (int ch = 0; ch < nr; ++ch) {
-    const int kind = ch / na;  // 0 displacement, 1 force, 2 wheel, 3 body
+    const int kind = std::min(ch / na, 3);  // 0 displacement, 1 force, 2 wheel, 3 body (points)
     const double sigma = kind == 0   ? t.displacement.noise_std
                          : kind == 1 ? t.force.noise_std
                          : kind == 2 ? acc.wheel.noise_std

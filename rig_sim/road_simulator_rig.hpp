@@ -12,6 +12,8 @@
 //   "<corner>.force"               tyre contact force on the pad (load cell), N, static load in
 //   "wheel.<corner>.acceleration"  the wheel's (unsprung mass's) vertical acceleration, m/s²
 //   "body.<corner>.acceleration"   the body's vertical acceleration over the corner, m/s²
+//   "body.<point>.acceleration"    the same at each of accelerometers.body_points (seat rails:
+//                                  z̈ + x θ̈ + y φ̈ at the point), in their order, m/s²
 // (accelerations from rest: gravity is not in them). Noise: transducer noise and quantisation per
 // channel, the displacement drawn per controller tick (the controller sees it), the others per
 // output sample; one stream per channel mixed from the config's seed and PlayOptions::noise_stream

@@ -133,6 +133,15 @@ rigloop_add_unit_test(vehicle_model_campaign_test
   TIMEOUT 1500)
 add_dependencies(vehicle_model_campaign_test rigloop)
 
+# Issue 16's diagonal comparison on the two-post with the seat rails controlled (a comfort test's
+# channels, strongly coupled): the coupling per band there, the full route within 1 % against
+# the diagonal inverse (slow: campaigns, a vehicle model's fit and inner solves on the rig).
+rigloop_add_unit_test(comfort_campaign_test
+  SOURCES campaign/comfort_campaign_test.cpp
+  DEPS rigloop_services
+  LABELS campaign
+  TIMEOUT 1500)
+
 # correction.model nonlinear on the four-poster: the four body-corner accelerations within 1 %
 # on a hand-made wrong vehicle model fitted to the identification run (slow: the fit and every
 # inner solve simulate the full car; 105 s CPU).

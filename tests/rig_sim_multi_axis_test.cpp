@@ -249,6 +249,135 @@ TEST(RoadSimulatorCoupling, DrivingTheFrontActuatorMovesTheRearBodyChannel) {
   EXPECT_LT(rear.cwiseAbs().maxCoeff(), 1e-4);
 }
 
+// The body accelerometers at named points (accelerometers.body_points, the bundled files' seat
+// rails, and here one point more at a corner's place and one at the CG): each point's channel is
+// z̈ + x θ̈ + y φ̈ at its (x, y). Heave, pitch (and roll) are solved from the body corners'
+// channels of a simulated record (8 s of road-like motion on every pad), and the point's channel
+// is compared with them: the true channels to 1e-9 of the point's rms (rounding only), the
+// measured ones within the noise of the channels combined (1.5x its rms, the point's motion above
+// 50x it). The point at a corner's place repeats the corner's channel and the point at the CG is
+// the heave. The corners' channels come first, unchanged in name and order.
+TEST(RoadSimulatorBodyPoints, APointsAccelerationIsHeavePlusXPitchPlusYRoll) {
+  for (RoadSimulatorConfig config : {TwoPostConfig(), FourPosterConfig()}) {
+    const bool full = config.layout == VehicleLayout::kFullCar;
+    SCOPED_TRACE(ToString(config.layout));
+    const std::vector<Corner> corners = CornersOf(config);
+    auto& points = config.accelerometers.body_points;
+    ASSERT_EQ(points.size(), 2u);  // the bundled seat rails
+    EXPECT_EQ(points[0].name, "driver_seat");
+    EXPECT_EQ(points[1].name, "rear_seat");
+    points.push_back({"over_rear", corners.back().x_m, corners.back().y_m});
+    points.push_back({"at_cg", 0.0, 0.0});
+    RoadSimulatorRig rig(config);
+    RoadSimulatorConfig without = config;
+    without.accelerometers.body_points.clear();
+    const RoadSimulatorRig plain(without);
+    const auto& channels = rig.response_channels();
+    ASSERT_EQ(channels.size(), plain.response_channels().size() + points.size());
+    for (std::size_t c = 0; c < plain.response_channels().size(); ++c) {
+      EXPECT_EQ(channels[c].name, plain.response_channels()[c].name);
+    }
+    const double fs = rig.sample_rate_hz();
+    const auto n = static_cast<Eigen::Index>(8 * fs);
+    MatrixXd drives(n, static_cast<Eigen::Index>(corners.size()));
+    for (Eigen::Index c = 0; c < drives.cols(); ++c) {
+      drives.col(c) = RoadLike(n, fs, 5e-3, 11 + static_cast<unsigned>(c));
+    }
+    const RoadSimulatorTrace trace = rig.PlayTrace(drives, fs, {});
+    // Rows [1, x_i, y_i] of the corners: their body channels are A (z̈, θ̈[, φ̈]).
+    const Eigen::Index nb = full ? 3 : 2;
+    MatrixXd a(static_cast<Eigen::Index>(corners.size()), nb);
+    for (std::size_t i = 0; i < corners.size(); ++i) {
+      a(static_cast<Eigen::Index>(i), 0) = 1.0;
+      a(static_cast<Eigen::Index>(i), 1) = corners[i].x_m;
+      if (full) a(static_cast<Eigen::Index>(i), 2) = corners[i].y_m;
+    }
+    const auto body_of = [&](const MatrixXd& samples) {
+      MatrixXd b(n, static_cast<Eigen::Index>(corners.size()));
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        b.col(static_cast<Eigen::Index>(i)) =
+            samples.col(ResponseChannelIndex(rig, "body." + corners[i].name + ".acceleration"));
+      }
+      return b;
+    };
+    // The coordinates' accelerations (n x nb) by least squares (exact for the four corners of a
+    // rigid body), and the weights c_i that map the corners' channels to (x, y).
+    const Eigen::ColPivHouseholderQR<MatrixXd> qr(a);
+    const MatrixXd q_true = qr.solve(body_of(trace.true_channels).transpose()).transpose();
+    const MatrixXd q_measured = qr.solve(body_of(trace.response.samples).transpose()).transpose();
+    const double noise = channels.back().noise_rms;
+    for (const RoadSimulatorConfig::BodyPoint& point : points) {
+      SCOPED_TRACE(point.name);
+      VectorXd at(nb);
+      at << 1.0, point.x_m;
+      if (full) at[2] = point.y_m;
+      const Eigen::Index c = ResponseChannelIndex(rig, "body." + point.name + ".acceleration");
+      const VectorXd truth = trace.true_channels.col(c);
+      const double motion = Rms(truth);
+      EXPECT_GT(motion, 50.0 * noise);
+      EXPECT_LT((truth - q_true * at).cwiseAbs().maxCoeff(), 1e-9 * motion);
+      // The measured point against the measured corners combined: independent noise of equal
+      // rms on each, weights w = at' (A'A)^-1 A' on the corners.
+      const VectorXd w = qr.solve(MatrixXd::Identity(a.rows(), a.rows())).transpose() * at;
+      const double combined = noise * std::sqrt(1.0 + w.squaredNorm());
+      const double residual = Rms(trace.response.samples.col(c) - q_measured * at);
+      EXPECT_LT(residual, 1.5 * combined) << "residual " << residual << ", noise " << combined;
+      std::cout << "[body point] " << ToString(config.layout) << " " << point.name << ": rms "
+                << motion << " m/s^2, measured residual " << residual << " (noise combined "
+                << combined << ")\n";
+    }
+    // The point over the rear corner is that corner's channel; the point at the CG the heave.
+    const Eigen::Index over = ResponseChannelIndex(rig, "body.over_rear.acceleration");
+    const Eigen::Index corner =
+        ResponseChannelIndex(rig, "body." + corners.back().name + ".acceleration");
+    EXPECT_LT((trace.true_channels.col(over) - trace.true_channels.col(corner)).cwiseAbs().maxCoeff(),
+              1e-12 * Rms(trace.true_channels.col(corner)));
+    const Eigen::Index cg = ResponseChannelIndex(rig, "body.at_cg.acceleration");
+    EXPECT_LT((trace.true_channels.col(cg) - q_true.col(0)).cwiseAbs().maxCoeff(),
+              1e-9 * Rms(q_true.col(0)));
+  }
+}
+
+// The same from the dynamics' own state derivatives (RoadSimulatorDynamics::Channels at a
+// random state): a point's channel is z̈ + x θ̈ + y φ̈ of Rhs's body accelerations.
+TEST(RoadSimulatorBodyPoints, ChannelsAreTheBodysAccelerationsAtThePoint) {
+  for (const RoadSimulatorConfig& config : {TwoPostConfig(), FourPosterConfig()}) {
+    RoadSimulatorDynamics dynamics(config);
+    std::vector<double> rest_spool;
+    VectorXd y = dynamics.RestState(&rest_spool);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<SpoolTrack> tracks(static_cast<std::size_t>(dynamics.actuators()),
+                                   SpoolTrack(dynamics.valve(), 2));
+    std::vector<const SpoolTrack*> pointers;
+    for (std::size_t i = 0; i < tracks.size(); ++i) {
+      tracks[i].Advance(0.0, 1e-3, rest_spool[i], rest_spool[i], 0.0);
+      pointers.push_back(&tracks[i]);
+    }
+    dynamics.set_spool_tracks(pointers);
+    for (int i = 0; i < dynamics.actuators(); ++i) {
+      y[dynamics.wheel(i)] += 2e-3 * u(rng);
+      y[dynamics.wheel(i) + 1] += 0.1 * u(rng);
+    }
+    for (int k = 0; k < dynamics.body_coordinates(); ++k) {
+      y[dynamics.body(k)] += 1e-3 * u(rng);
+      y[dynamics.body(k) + 1] += 0.05 * u(rng);
+    }
+    VectorXd ydot(dynamics.size()), out(dynamics.channels());
+    ASSERT_TRUE(dynamics.Rhs(1e-4, y.data(), ydot.data()));
+    dynamics.Channels(1e-4, y.data(), out.data());
+    const int first = 4 * dynamics.actuators();
+    ASSERT_EQ(dynamics.channels(), first + 2);
+    for (std::size_t p = 0; p < config.accelerometers.body_points.size(); ++p) {
+      const auto& point = config.accelerometers.body_points[p];
+      double expected = ydot[dynamics.body(0) + 1] + point.x_m * ydot[dynamics.body(1) + 1];
+      if (dynamics.body_coordinates() == 3) expected += point.y_m * ydot[dynamics.body(2) + 1];
+      EXPECT_NEAR(out[first + static_cast<int>(p)], expected, 1e-12 * (1.0 + std::abs(expected)))
+          << point.name;
+    }
+  }
+}
+
 TEST(RoadSimulatorDeterminism, SameStreamIsBitIdenticalAnotherGivesFreshNoise) {
   RoadSimulatorRig rig(TwoPostConfig());
   const double fs = rig.sample_rate_hz();
@@ -379,9 +508,12 @@ TEST(RoadRigConfig, TheDigestCoversEveryKeyButTheRigId) {
   EXPECT_EQ(digest("model: two_post_halfcar\n"), nominal);
   EXPECT_EQ(digest("model: two_post_halfcar\nrig_id: other\nfront:\n  spring_n_m: 26e3\n"),
             nominal);
+  // The bundled file is the nominal rig and its seat points (BodyPointsAreReadChecked...).
+  RoadSimulatorConfig with_points = TwoPostHalfCarConfig();
+  with_points.accelerometers.body_points = TwoPostConfig().accelerometers.body_points;
   EXPECT_EQ(digest(rigloop::testing::ReadText(
                 rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"))),
-            nominal);
+            services::RoadRigConfigDigest(with_points));
   EXPECT_NE(digest("model: four_poster\n"), nominal);
   // Each key in turn, nested as in the files: a bool flipped, an integer + 1, a number * 1.01
   // (or 1 for 0). A value the loader refuses (out of range, not an integer multiple) is skipped.
@@ -444,6 +576,100 @@ TEST(RoadRigConfig, TheDigestsTextNamesTheKeyThatDiffers) {
                 nominal),
             "body.sprung_mass_kg is 760 on the node, 700 in the file (and 1 more key)");
   EXPECT_NE(services::FirstDifferingConfigKey(text("model: four_poster\n"), nominal), "");
+}
+
+// accelerometers.body_points: the bundled files' seat rails read, a bad point one line naming it,
+// and the digest. A file without the key (and so every rig.yaml a campaign directory recorded
+// before it: the rig file's own text) is the rig without points, whose digest and values are
+// what they were before the key; the points are in the digest (a name, a position, the order).
+TEST(RoadRigConfig, BodyPointsAreReadCheckedAndInTheDigest) {
+  const RoadSimulatorConfig two = TwoPostConfig(), four = FourPosterConfig();
+  ASSERT_EQ(two.accelerometers.body_points.size(), 2u);
+  EXPECT_EQ(two.accelerometers.body_points[0].name, "driver_seat");
+  EXPECT_DOUBLE_EQ(two.accelerometers.body_points[0].x_m, -0.20);
+  EXPECT_DOUBLE_EQ(two.accelerometers.body_points[1].x_m, -1.05);
+  ASSERT_EQ(four.accelerometers.body_points.size(), 2u);
+  EXPECT_DOUBLE_EQ(four.accelerometers.body_points[0].y_m, 0.37);
+  EXPECT_DOUBLE_EQ(four.accelerometers.body_points[1].y_m, -0.37);
+  const RoadSimulatorRig rig(two);
+  ASSERT_EQ(rig.response_channels().size(), 10u);
+  EXPECT_EQ(rig.response_channels()[8].name, "body.driver_seat.acceleration");
+  EXPECT_EQ(rig.response_channels()[9].name, "body.rear_seat.acceleration");
+  EXPECT_DOUBLE_EQ(rig.response_channels()[9].noise_rms, rig.response_channels()[7].noise_rms);
+
+  // A recorded rig.yaml from before the key: the bundled file without its body_points block.
+  std::string older = rigloop::testing::ReadText(
+      rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
+  older = older.substr(0, older.find("  body_points:"));
+  const RoadSimulatorConfig ran = services::ParseRoadRigConfig(older, "DIR/rig.yaml");
+  EXPECT_TRUE(ran.accelerometers.body_points.empty());
+  EXPECT_EQ(RoadSimulatorRig(ran).response_channels().size(), 8u);
+  EXPECT_EQ(services::RoadRigConfigDigest(ran), services::RoadRigConfigDigest(TwoPostHalfCarConfig()));
+  EXPECT_EQ(services::RoadRigConfigDigestText(ran).find("body_points"), std::string::npos);
+  // The bundled file is that rig and its points; the points change the digest and name the key.
+  EXPECT_NE(services::RoadRigConfigDigest(two), services::RoadRigConfigDigest(ran));
+  EXPECT_EQ(services::FirstDifferingConfigKey(services::RoadRigConfigDigestText(ran),
+                                              services::RoadRigConfigDigestText(two)),
+            "accelerometers.body_points is none on the node, [{name: driver_seat, x_m: "
+            "-0.20000000000000001}, {name: rear_seat, x_m: -1.05}] in the file");
+  const auto digest = [](const std::string& yaml) {
+    return services::RoadRigConfigDigest(services::ParseRoadRigConfig(yaml, "rig.yaml"));
+  };
+  const std::string head = "model: two_post_halfcar\naccelerometers:\n  body_points:\n";
+  const std::string a = digest(head + "    - {name: p, x_m: 0.1}\n    - {name: q, x_m: -1}\n");
+  EXPECT_EQ(digest(head + "    - {x_m: 1.0e-1, name: p}\n    - {name: q, x_m: -1.0}\n"), a);
+  EXPECT_NE(digest(head + "    - {name: p, x_m: 0.11}\n    - {name: q, x_m: -1}\n"), a);
+  EXPECT_NE(digest(head + "    - {name: r, x_m: 0.1}\n    - {name: q, x_m: -1}\n"), a);
+  EXPECT_NE(digest(head + "    - {name: q, x_m: -1}\n    - {name: p, x_m: 0.1}\n"), a);
+  // The values' line parses back to the same points.
+  for (const RoadSimulatorConfig& c : {two, four}) {
+    for (const auto& [key, value] : services::RoadRigConfigValues(c)) {
+      if (key != "accelerometers.body_points") continue;
+      const RoadSimulatorConfig back = services::ParseRoadRigConfig(
+          std::string("model: ") + ToString(c.layout) + "\naccelerometers:\n  body_points: " +
+              value + "\n",
+          "rig.yaml");
+      ASSERT_EQ(back.accelerometers.body_points.size(), c.accelerometers.body_points.size());
+      for (std::size_t p = 0; p < c.accelerometers.body_points.size(); ++p) {
+        EXPECT_EQ(back.accelerometers.body_points[p].name, c.accelerometers.body_points[p].name);
+        EXPECT_EQ(back.accelerometers.body_points[p].x_m, c.accelerometers.body_points[p].x_m);
+        EXPECT_EQ(back.accelerometers.body_points[p].y_m, c.accelerometers.body_points[p].y_m);
+      }
+    }
+  }
+
+  const auto error = [](const std::string& yaml) -> std::string {
+    try {
+      services::ParseRoadRigConfig(yaml, "rig.yaml");
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  EXPECT_EQ(error(head + "    - {name: p, x_m: 0.1, y_m: 0.3}\n"),
+            "rig.yaml: key 'accelerometers.body_points[1].y_m' is for the four_poster, not a "
+            "two_post_halfcar (line 4)");
+  EXPECT_EQ(error(head + "    - {name: p, x_m: 0.1}\n    - {name: q, z_m: 1}\n"),
+            "rig.yaml: unknown key 'accelerometers.body_points[2].z_m' (line 5)");
+  EXPECT_EQ(error(head + "    - {name: p}\n"),
+            "rig.yaml: accelerometers.body_points[1]: x_m missing (line 4)");
+  EXPECT_EQ(error(head + "    - {name: p, x_m: far}\n"),
+            "rig.yaml: accelerometers.body_points[1].x_m: expected a number, got 'far' (line 4)");
+  EXPECT_EQ(error(head + "    - {name: p, x_m: 12}\n"),
+            "rig.yaml: accelerometers.body_points[1].x_m = 12: must be in [-10, 10]");
+  EXPECT_EQ(error(head + "    - {name: front, x_m: 0}\n"),
+            "rig.yaml: accelerometers.body_points[1].name 'front' is a corner's (its channel "
+            "would be the corner's)");
+  EXPECT_EQ(error(head + "    - {name: Seat, x_m: 0}\n"),
+            "rig.yaml: accelerometers.body_points[1].name 'Seat' must be 1-40 of a-z, 0-9 and _");
+  EXPECT_EQ(error(head + "    - {name: p, x_m: 0}\n    - {name: p, x_m: 1}\n"),
+            "rig.yaml: accelerometers.body_points[2].name 'p' is an earlier point's");
+  EXPECT_EQ(error("model: two_post_halfcar\naccelerometers:\n  body_points:\n    name: p\n"),
+            "rig.yaml: accelerometers.body_points: expected a list of {name, x_m, y_m} points "
+            "(line 4)");
+  EXPECT_EQ(error(head + "    - 3\n"),
+            "rig.yaml: accelerometers.body_points[1]: expected a map {name, x_m, y_m}, got '3' "
+            "(line 4)");
 }
 
 // `rigloop simulate` on a road simulator: named drive columns in, named response columns out, the

@@ -139,3 +139,12 @@ accelerometers:                  # vertical accelerations from rest (gravity not
     range: 500                   # m/s^2, full scale +/- (50 g)
     bits: 16                     # -> q = 15 mm/s^2
     noise_std: 2.0e-2            # m/s^2, sigma
+  body_points:                   # more body accelerometers (accelerometers.body's transducer):
+                                 # a comfort test's seat rails, under each seat's hip point,
+                                 # channels body.<name>.acceleration after the corners'
+    - name: driver_seat          # the driver's seat rail (left-hand drive)
+      x_m: -0.20                 # m from the CG: 1.35 m behind the front axle (1.30-1.45 m)
+      y_m: 0.37                  # m, left of the centre line (seat centre 0.35-0.40 m)
+    - name: rear_seat            # the rear right passenger's seat rail
+      x_m: -1.05                 # m: 0.85 m behind the driver's (couple distance 0.80-0.90 m)
+      y_m: -0.37                 # m, right of the centre line

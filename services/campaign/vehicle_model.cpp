@@ -124,7 +124,8 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
       try {
         rig_sim::RoadSimulatorRig model(c);
         // The window's rows (a drive played on to rest after it: FitVehicleModelToRecords).
-        y = model.Play(records_[k].drive, fs_, {0}).samples.topRows(records_[k].measured.rows());
+        y = model.Play(records_[k].drive, fs_, {0})
+                .samples.topLeftCorner(records_[k].measured.rows(), records_[k].measured.cols());
       } catch (const std::exception&) {
         return false;  // a parameter set M cannot simulate: outside the domain
       }
@@ -316,6 +317,10 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
   }
   std::vector<VehicleFitRecord> cut;
   const rig_sim::RoadSimulatorRig limits(start);  // M's drive channels and their limits
+  // The corners' channels are fitted, not the body points' (accelerometers.body_points, after
+  // them): on a rigid body those are linear combinations of the body corners' accelerations, so
+  // they would only weigh the body more.
+  const auto fitted_channels = 4 * static_cast<Eigen::Index>(rig_sim::CornersOf(start).size());
   for (std::size_t k = 0; k < records.size(); ++k) {
     const VehicleFitRecord& record = records[k];
     const std::string which = "vehicle model fit: record " + std::to_string(k + 1) + ": ";
@@ -323,6 +328,11 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
       throw std::invalid_argument(which + "the drive has " + std::to_string(record.drive.rows()) +
                                   " samples, the response " +
                                   std::to_string(record.measured.rows()));
+    }
+    if (record.measured.cols() != static_cast<Eigen::Index>(limits.response_channels().size())) {
+      throw std::invalid_argument(which + "the response has " +
+                                  std::to_string(record.measured.cols()) + " channels, the model " +
+                                  std::to_string(limits.response_channels().size()));
     }
     if (!(record.weight > 0 && std::isfinite(record.weight))) {
       throw std::invalid_argument(which + "the weight must be positive");
@@ -354,7 +364,8 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
         }
       }
     }
-    VehicleFitRecord c{std::move(u), record.measured.topRows(n), record.weight};
+    VehicleFitRecord c{std::move(u), record.measured.topLeftCorner(n, fitted_channels),
+                       record.weight};
     for (Eigen::Index col = 0; col < c.measured.cols(); ++col) {
       if (!(c.measured.col(col).squaredNorm() > 0)) {
         throw std::invalid_argument(which + "response channel " + std::to_string(col) +

@@ -6,8 +6,9 @@
 // on. The correction with output-mismatch compensation: with u_b played and y_b measured,
 //   u_next = S(u_b + gamma delta),  delta solving  M(S(u_b + delta)) - M(S(u_b)) = r - y_b,
 // S the per-channel MakeSafeDrive every played drive takes (multi_channel_campaign.cpp runs the
-// solve). The fit: Levenberg-Marquardt on the output error of every response channel the rig
-// records, over log factors x on FittedVehicleParameters of the starting model:
+// solve). The fit: Levenberg-Marquardt on the output error of every corner's response channel the
+// rig records (not the body points', accelerometers.body_points: on a rigid body they repeat the
+// body corners'), over log factors x on FittedVehicleParameters of the starting model:
 //   r_j(x) = (y_j - M_x(u)_j) / rms(y_j),  F(x) = r'r / N,  J by forward differences of 1 %.
 // SI units throughout.
 #pragma once

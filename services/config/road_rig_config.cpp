@@ -79,6 +79,59 @@ void AddAccelerometer(std::vector<Field>& fields, const std::string& name,
                           [a](auto& c) -> auto& { return (c.accelerometers.*a).noise_std; }));
 }
 
+// accelerometers.body_points: a list of maps {name, x_m[, y_m]} (y_m on the full car only).
+// Shown as one line of flow YAML that parses back to the same points; an empty list is left out
+// of RoadRigConfigValues, so a rig without points has the digest it had before the key.
+constexpr const char* kBodyPointsKey = "accelerometers.body_points";
+
+void SetBodyPoints(RoadSimulatorConfig& c, const YAML::Node& n, const std::string& key) {
+  if (!n.IsSequence()) BadSetting(n, key, "expected a list of {name, x_m, y_m} points");
+  const bool full = c.layout == VehicleLayout::kFullCar;
+  std::vector<RoadSimulatorConfig::BodyPoint> points;
+  for (std::size_t p = 0; p < n.size(); ++p) {
+    const YAML::Node item = n[p];
+    const std::string at = key + "[" + std::to_string(p + 1) + "]";
+    if (!item.IsMap()) BadSetting(item, at, "expected a map {name, x_m, y_m}");
+    RoadSimulatorConfig::BodyPoint point;
+    bool named = false, placed = false;
+    for (const auto& entry : item) {
+      const std::string field = entry.first.as<std::string>();
+      const std::string line = " (line " + std::to_string(entry.first.Mark().line + 1) + ")";
+      if (field == "name") {
+        point.name = GetSetting<std::string>(entry.second, at + ".name", "a string");
+        named = true;
+      } else if (field == "x_m") {
+        point.x_m = GetSetting<double>(entry.second, at + ".x_m", "a number");
+        placed = true;
+      } else if (field == "y_m" && full) {
+        point.y_m = GetSetting<double>(entry.second, at + ".y_m", "a number");
+      } else if (field == "y_m") {
+        throw std::invalid_argument("key '" + at + ".y_m' is for the four_poster, not a " +
+                                    ToString(c.layout) + line);
+      } else {
+        throw std::invalid_argument("unknown key '" + at + "." + field + "'" + line);
+      }
+    }
+    if (!named || !placed) {
+      throw std::invalid_argument(at + ": " + (named ? "x_m" : "name") + " missing (line " +
+                                  std::to_string(item.Mark().line + 1) + ")");
+    }
+    points.push_back(std::move(point));
+  }
+  c.accelerometers.body_points = std::move(points);
+}
+
+std::string BodyPointsText(const RoadSimulatorConfig& c) {
+  std::string text = "[";
+  for (const RoadSimulatorConfig::BodyPoint& p : c.accelerometers.body_points) {
+    if (text.size() > 1) text += ", ";
+    text += "{name: " + p.name + ", x_m: " + ConfigNumberText(p.x_m);
+    if (c.layout == VehicleLayout::kFullCar) text += ", y_m: " + ConfigNumberText(p.y_m);
+    text += "}";
+  }
+  return text + "]";
+}
+
 // The vehicle's keys; the actuators' are the MSP25 loader's (ActuatorKey).
 const std::vector<Field>& VehicleFields() {
   static const std::vector<Field> fields = [] {
@@ -105,6 +158,7 @@ const std::vector<Field>& VehicleFields() {
     AddAxle(f, "rear", &C::rear);
     AddAccelerometer(f, "accelerometers.body", &C::Accelerometers::body);
     AddAccelerometer(f, "accelerometers.wheel", &C::Accelerometers::wheel);
+    f.push_back({kBodyPointsKey, SetBodyPoints, BodyPointsText});
     return f;
   }();
   return fields;
@@ -133,7 +187,7 @@ void Walk(RoadSimulatorConfig& config, const YAML::Node& map, const std::string&
     const std::string name = entry.first.as<std::string>();
     const std::string key = prefix.empty() ? name : prefix + "." + name;
     const YAML::Node& value = entry.second;
-    if (value.IsMap()) {
+    if (value.IsMap() && key != kBodyPointsKey) {
       Walk(config, value, key);
       continue;
     }
@@ -198,6 +252,7 @@ std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
   const bool full = config.layout == VehicleLayout::kFullCar;
   std::vector<std::pair<std::string, std::string>> values = {{"model", ToString(config.layout)}};
   for (const Field& f : VehicleFields()) {
+    if (f.key == kBodyPointsKey && config.accelerometers.body_points.empty()) continue;
     if (!f.full_car_only || full) values.emplace_back(f.key, f.get(config));
   }
   for (auto& [key, value] : RigConfigValues(config.actuator)) {

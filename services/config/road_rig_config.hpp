@@ -4,8 +4,10 @@
 // an MSP25 rig YAML (limits, rates, supply, valve, actuator, oil, leakage, bypass, friction,
 // end_stops, controller, transducers, gravity_m_s2, seed, solver.relative_tolerance,
 // solver.max_step_s: services/config/rig_config.hpp); and the vehicle's: body.*, front.* and
-// rear.* (with their damper.*), accelerometers.body.* and accelerometers.wheel.*. A key left out
-// keeps the layout's default; docs/rig_sim.md, "Multi-axis rigs", lists every key.
+// rear.* (with their damper.*), accelerometers.body.*, accelerometers.wheel.* and
+// accelerometers.body_points (a list of {name, x_m[, y_m]}: body accelerometers at named points,
+// none by default). A key left out keeps the layout's default; docs/rig_sim.md, "Multi-axis
+// rigs", lists every key.
 #pragma once
 
 #include <string>
@@ -42,7 +44,9 @@ std::vector<std::string> RoadRigConfigKeys(rig_sim::VehicleLayout layout);
 
 // Every key of RoadRigConfigKeys(config.layout) with its value in `config`, in that order, as
 // YAML scalar text that parses back to the same value (a key left out of a file shows its
-// default, so two files that spell the same rig differently have the same values).
+// default, so two files that spell the same rig differently have the same values);
+// accelerometers.body_points as one line of flow YAML ("[{name: driver_seat_rail, x_m: -0.2}]"),
+// and left out when there is none (a rig without points has the values it had before the key).
 std::vector<std::pair<std::string, std::string>> RoadRigConfigValues(
     const rig_sim::RoadSimulatorConfig& config);
 
