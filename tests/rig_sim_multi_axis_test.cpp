@@ -20,6 +20,7 @@
 #include "rig_sim/road_simulator_config.hpp"
 #include "rig_sim/road_simulator_dynamics.hpp"
 #include "rig_sim/road_simulator_rig.hpp"
+#include "services/campaign/dds_multi_channel_plant.hpp"
 #include "services/config/rig_config.hpp"
 #include "services/config/road_rig_config.hpp"
 #include "services/io/csv.hpp"
@@ -670,6 +671,58 @@ TEST(RoadRigConfig, BodyPointsAreReadCheckedAndInTheDigest) {
   EXPECT_EQ(error(head + "    - 3\n"),
             "rig.yaml: accelerometers.body_points[1]: expected a map {name, x_m, y_m}, got '3' "
             "(line 4)");
+}
+
+// The rig check of a multi-channel campaign (RequireSameRig, RequireSameRigParameters, as the
+// front end and the corrector run them on a node's RigInfo) tells the rig with body points from
+// the one without (a node started on a rig.yaml from before the key): the response channels
+// differ (8 against 10); with the same names a moved point is named by the digest's key.
+TEST(RoadRigConfig, TheRigCheckTellsTheBodyPoints) {
+  const auto info_of = [](const RoadSimulatorConfig& c) {
+    const RoadSimulatorRig rig(c);
+    services::RigInfoRecord info;
+    info.rig_id = c.rig_id;
+    info.kind = services::kRoadSimKind;
+    info.node_id = "node";
+    info.sample_rate_hz = rig.sample_rate_hz();
+    info.limits = rig.drive_channels().front().limits;
+    info.drive_channels = rig.drive_channels();
+    info.response_channels = rig.response_channels();
+    info.config_digest = services::RoadRigConfigDigest(c);
+    info.config_values = services::RoadRigConfigDigestText(c);
+    return info;
+  };
+  const auto refusal = [](const auto& check) -> std::string {
+    try {
+      check();
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  const RoadSimulatorConfig with = TwoPostConfig();
+  RoadSimulatorConfig without = with;
+  without.accelerometers.body_points.clear();
+  const std::string older = refusal([&] { services::RequireSameRig(RoadSimulatorRig(with), info_of(without)); });
+  EXPECT_NE(older.find("other response channels than the rig file (8 channels; the file's 10)"),
+            std::string::npos)
+      << older;
+  EXPECT_EQ(refusal([&] {
+              services::RequireSameRig(RoadSimulatorRig(with), info_of(with));
+              services::RequireSameRigParameters(with, info_of(with));
+            }),
+            "accepted");
+  RoadSimulatorConfig moved = with;
+  moved.accelerometers.body_points[0].x_m = -0.3;
+  EXPECT_EQ(refusal([&] { services::RequireSameRig(RoadSimulatorRig(moved), info_of(with)); }),
+            "accepted");
+  const std::string key = refusal([&] { services::RequireSameRigParameters(moved, info_of(with)); });
+  EXPECT_NE(key.find(": accelerometers.body_points is [{name: driver_seat, x_m: "
+                     "-0.20000000000000001}, {name: rear_seat, x_m: -1.05}] on the node, "
+                     "[{name: driver_seat, x_m: -0.29999999999999999}, {name: rear_seat, x_m: "
+                     "-1.05}] in the file)"),
+            std::string::npos)
+      << key;
 }
 
 // `rigloop simulate` on a road simulator: named drive columns in, named response columns out, the
