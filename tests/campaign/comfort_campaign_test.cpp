@@ -92,6 +92,11 @@ class ComfortCampaign : public ::testing::Test {
   double fs_ = 0.0;
 };
 
+// The coupling per band on the seat rails against the body ends' (docs/correction.md,
+// "Coupling"). Measured: seat rails 0.748 (3 coherent bins) / 0.902 (133) / 0.878 (555) at 0-2 /
+// 2-20 / 20-150 Hz, the body ends 0.193 / 0.121 / 0.161 (the same 60 s of pink noise): between
+// the axles each seat sees about as much of the other actuator as of its own (the driver's seat,
+// 0.20 m behind the centre of gravity, more of the rear's: heave and pitch both move it).
 TEST_F(ComfortCampaign, CouplingPerBandOnTheSeatRails) {
   rig_sim::RoadSimulatorRig rig(rig_config_);
   const std::vector<rigloop::testing::BandCoupling> seats =
@@ -100,20 +105,52 @@ TEST_F(ComfortCampaign, CouplingPerBandOnTheSeatRails) {
       rig, {"body.front.acceleration", "body.rear.acceleration"});
   rigloop::testing::PrintCoupling("two-post seat rails", seats);
   rigloop::testing::PrintCoupling("two-post body ends", ends);
-  for (std::size_t b = 0; b < 3; ++b) ASSERT_GT(seats[b].bins, 0) << b;
+  for (std::size_t b = 0; b < 3; ++b) {
+    ASSERT_GT(seats[b].bins, 0) << b;
+    EXPECT_GT(seats[b].median, 0.6) << b;
+  }
+  for (std::size_t b = 1; b < 3; ++b) EXPECT_GT(seats[b].median, 3.0 * ends[b].median) << b;
 }
 
-TEST_F(ComfortCampaign, SeatRailsFullAgainstDiagonal) {
-  const MultiChannelCampaignResult full = Run("linear, full", Linear(correction::CouplingMode::kFull));
+// Issue 16's acceptance on the seat rails. The full route: the linear campaign (the defaults,
+// learning G from the replays) does not reach 1 % in 5 here, so the vehicle model's route
+// (vehicle_model_campaign_test's model and fit); against it `coupling: diagonal`, each channel
+// corrected alone (L and the learned G diagonal: n single-channel corrections side by side), the
+// same reference, tolerance and budget. Measured (seed 43; worst e_rel per iteration, %):
+//   linear, full      58.67 -> 15.42 -> 7.18 -> 4.15 -> 2.74 -> 2.00 (max iterations; ss(8),
+//                     check 0.57 at 50 Hz)
+//   linear, diagonal  152.9 -> 42.10 -> 19.87 -> 11.83 -> 7.81 -> 5.39 (max iterations; its
+//                     check 2.01 at 65 Hz: it may not converge there)
+//   vehicle model     7.66 -> 1.37 -> 0.858 / 0.626 (converged after 2 corrections, 4 replays)
+// so the diagonal ends 6.3x worse than the full route, 2.7x worse than the linear full one.
+// (The vehicle model with a diagonal inner inverse, not run here: 0.844 / 0.614 % after 2, as
+// good as the full one: M carries the coupling, so it is not the coupling ignored.) Reference
+// seed 59, by hand: 1.99 %, 5.54 % and 0.894 / 0.670 % after 4 (one roll-back): 6.2x and 2.8x.
+// About 47 s CPU (the three campaigns and the reference; docs/correction.md, "The seat rails").
+TEST_F(ComfortCampaign, SeatRailsFullWithinOnePercentDiagonalAtLeastTwiceWorse) {
+  const MultiChannelCampaignResult linear =
+      Run("linear, full", Linear(correction::CouplingMode::kFull));
   const MultiChannelCampaignResult diagonal =
       Run("linear, diagonal", Linear(correction::CouplingMode::kDiagonal));
   const MultiChannelCampaignResult model =
       Run("vehicle model, full", VehicleModel(correction::CouplingMode::kFull));
-  const MultiChannelCampaignResult model_diagonal =
-      Run("vehicle model, diagonal inner inverse", VehicleModel(correction::CouplingMode::kDiagonal));
-  std::cout << "[ratio] linear diagonal / linear full " << diagonal.final_worst_percent / full.final_worst_percent
-            << ", linear diagonal / vehicle model full "
-            << diagonal.final_worst_percent / model.final_worst_percent << "\n";
+  std::cout << "[ratio] diagonal / vehicle model " << diagonal.final_worst_percent / model.final_worst_percent
+            << ", diagonal / linear full " << diagonal.final_worst_percent / linear.final_worst_percent
+            << "\n";
+  // Why the vehicle model's route: the linear one ends above 1 % (measured 2.00).
+  EXPECT_NE(linear.status, correction::SessionStatus::kConverged) << linear.message;
+  EXPECT_GT(linear.final_worst_percent, 1.0) << linear.message;
+  EXPECT_LE(linear.final_worst_percent, 2.2) << linear.message;
+  // The full route: every channel <= 1 % within 5 corrections (measured 0.858 / 0.626 after 2).
+  EXPECT_EQ(model.status, correction::SessionStatus::kConverged) << model.message;
+  ASSERT_FALSE(model.iterations.empty());
+  EXPECT_LE(model.iterations.back().index, 5);
+  for (double e : model.final_percent) EXPECT_LE(e, 1.0) << model.message;
+  // The coupling ignored: not converged, at least 2x worse than the full route (measured 6.3x)
+  // and than the linear full campaign (2.7x).
+  EXPECT_NE(diagonal.status, correction::SessionStatus::kConverged) << diagonal.message;
+  EXPECT_GE(diagonal.final_worst_percent, 2.0 * model.final_worst_percent) << diagonal.message;
+  EXPECT_GE(diagonal.final_worst_percent, 2.0 * linear.final_worst_percent) << diagonal.message;
 }
 
 }  // namespace
