@@ -89,9 +89,9 @@ void CheckBodyPoints(Checker& c, const RoadSimulatorConfig& config) {
   for (std::size_t p = 0; p < points.size(); ++p) {
     const RoadSimulatorConfig::BodyPoint& point = points[p];
     const std::string key = "accelerometers.body_points[" + std::to_string(p + 1) + "]";
-    const bool word = !point.name.empty() && point.name.size() <= 40 &&
-                      point.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") ==
-                          std::string::npos;
+    const bool word =
+        !point.name.empty() && point.name.size() <= 40 &&
+        point.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") == std::string::npos;
     bool clash = false;
     for (const Corner& corner : corners) clash = clash || corner.name == point.name;
     bool twice = false;

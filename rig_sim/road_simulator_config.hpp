@@ -3,8 +3,9 @@
 // four-poster under a full vehicle (four corners, body heave, pitch and roll). A plain aggregate
 // with defaults (the two-post rig of config/rigs/two_post_halfcar.yaml without its seat points),
 // Validate(), and the figures derived from it (static loads, quarter-car frequencies, the linear
-// modes) that the tests check the simulation against. SI units. The field paths are the keys of the YAML (services/config
-// parses them; rig_sim knows no YAML), and Validate() names a bad field by that key.
+// modes) that the tests check the simulation against. SI units. The field paths are the keys of the
+// YAML (services/config parses them; rig_sim knows no YAML), and Validate() names a bad field by
+// that key.
 //
 // Every wheel pad sits on one servo-hydraulic actuator, the MSP25's model (docs/rig_model.md)
 // without the shock-absorber specimen: `actuator` carries its sections (limits, rates, supply,

@@ -331,8 +331,9 @@ TEST(RoadSimulatorBodyPoints, APointsAccelerationIsHeavePlusXPitchPlusYRoll) {
     const Eigen::Index over = ResponseChannelIndex(rig, "body.over_rear.acceleration");
     const Eigen::Index corner =
         ResponseChannelIndex(rig, "body." + corners.back().name + ".acceleration");
-    EXPECT_LT((trace.true_channels.col(over) - trace.true_channels.col(corner)).cwiseAbs().maxCoeff(),
-              1e-12 * Rms(trace.true_channels.col(corner)));
+    EXPECT_LT(
+        (trace.true_channels.col(over) - trace.true_channels.col(corner)).cwiseAbs().maxCoeff(),
+        1e-12 * Rms(trace.true_channels.col(corner)));
     const Eigen::Index cg = ResponseChannelIndex(rig, "body.at_cg.acceleration");
     EXPECT_LT((trace.true_channels.col(cg) - q_true.col(0)).cwiseAbs().maxCoeff(),
               1e-9 * Rms(q_true.col(0)));
@@ -599,13 +600,14 @@ TEST(RoadRigConfig, BodyPointsAreReadCheckedAndInTheDigest) {
   EXPECT_DOUBLE_EQ(rig.response_channels()[9].noise_rms, rig.response_channels()[7].noise_rms);
 
   // A recorded rig.yaml from before the key: the bundled file without its body_points block.
-  std::string older = rigloop::testing::ReadText(
-      rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
+  std::string older =
+      rigloop::testing::ReadText(rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
   older = older.substr(0, older.find("  body_points:"));
   const RoadSimulatorConfig ran = services::ParseRoadRigConfig(older, "DIR/rig.yaml");
   EXPECT_TRUE(ran.accelerometers.body_points.empty());
   EXPECT_EQ(RoadSimulatorRig(ran).response_channels().size(), 8u);
-  EXPECT_EQ(services::RoadRigConfigDigest(ran), services::RoadRigConfigDigest(TwoPostHalfCarConfig()));
+  EXPECT_EQ(services::RoadRigConfigDigest(ran),
+            services::RoadRigConfigDigest(TwoPostHalfCarConfig()));
   EXPECT_EQ(services::RoadRigConfigDigestText(ran).find("body_points"), std::string::npos);
   // The bundled file is that rig and its points; the points change the digest and name the key.
   EXPECT_NE(services::RoadRigConfigDigest(two), services::RoadRigConfigDigest(ran));
@@ -626,10 +628,10 @@ TEST(RoadRigConfig, BodyPointsAreReadCheckedAndInTheDigest) {
   for (const RoadSimulatorConfig& c : {two, four}) {
     for (const auto& [key, value] : services::RoadRigConfigValues(c)) {
       if (key != "accelerometers.body_points") continue;
-      const RoadSimulatorConfig back = services::ParseRoadRigConfig(
-          std::string("model: ") + ToString(c.layout) + "\naccelerometers:\n  body_points: " +
-              value + "\n",
-          "rig.yaml");
+      const RoadSimulatorConfig back =
+          services::ParseRoadRigConfig(std::string("model: ") + ToString(c.layout) +
+                                           "\naccelerometers:\n  body_points: " + value + "\n",
+                                       "rig.yaml");
       ASSERT_EQ(back.accelerometers.body_points.size(), c.accelerometers.body_points.size());
       for (std::size_t p = 0; p < c.accelerometers.body_points.size(); ++p) {
         EXPECT_EQ(back.accelerometers.body_points[p].name, c.accelerometers.body_points[p].name);
@@ -703,7 +705,8 @@ TEST(RoadRigConfig, TheRigCheckTellsTheBodyPoints) {
   const RoadSimulatorConfig with = TwoPostConfig();
   RoadSimulatorConfig without = with;
   without.accelerometers.body_points.clear();
-  const std::string older = refusal([&] { services::RequireSameRig(RoadSimulatorRig(with), info_of(without)); });
+  const std::string older =
+      refusal([&] { services::RequireSameRig(RoadSimulatorRig(with), info_of(without)); });
   EXPECT_NE(older.find("other response channels than the rig file (8 channels; the file's 10)"),
             std::string::npos)
       << older;
@@ -716,7 +719,8 @@ TEST(RoadRigConfig, TheRigCheckTellsTheBodyPoints) {
   moved.accelerometers.body_points[0].x_m = -0.3;
   EXPECT_EQ(refusal([&] { services::RequireSameRig(RoadSimulatorRig(moved), info_of(with)); }),
             "accepted");
-  const std::string key = refusal([&] { services::RequireSameRigParameters(moved, info_of(with)); });
+  const std::string key =
+      refusal([&] { services::RequireSameRigParameters(moved, info_of(with)); });
   EXPECT_NE(key.find(": accelerometers.body_points is [{name: driver_seat, x_m: "
                      "-0.20000000000000001}, {name: rear_seat, x_m: -1.05}] on the node, "
                      "[{name: driver_seat, x_m: -0.29999999999999999}, {name: rear_seat, x_m: "

@@ -36,7 +36,8 @@ const std::vector<std::string> kSeats = {"body.driver_seat.acceleration",
 class ComfortCampaign : public ::testing::Test {
  protected:
   void SetUp() override {
-    rig_config_ = LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
+    rig_config_ =
+        LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
     rig_sim::RoadSimulatorRig rig(rig_config_);
     rigloop::testing::RoadRecordingOptions recording;
     recording.duration_s = 20.0;
@@ -101,8 +102,8 @@ TEST_F(ComfortCampaign, CouplingPerBandOnTheSeatRails) {
   rig_sim::RoadSimulatorRig rig(rig_config_);
   const std::vector<rigloop::testing::BandCoupling> seats =
       rigloop::testing::CouplingPerBand(rig, kSeats);
-  const std::vector<rigloop::testing::BandCoupling> ends = rigloop::testing::CouplingPerBand(
-      rig, {"body.front.acceleration", "body.rear.acceleration"});
+  const std::vector<rigloop::testing::BandCoupling> ends =
+      rigloop::testing::CouplingPerBand(rig, {"body.front.acceleration", "body.rear.acceleration"});
   rigloop::testing::PrintCoupling("two-post seat rails", seats);
   rigloop::testing::PrintCoupling("two-post body ends", ends);
   for (std::size_t b = 0; b < 3; ++b) {
@@ -134,9 +135,10 @@ TEST_F(ComfortCampaign, SeatRailsFullWithinOnePercentDiagonalAtLeastTwiceWorse) 
       Run("linear, diagonal", Linear(correction::CouplingMode::kDiagonal));
   const MultiChannelCampaignResult model =
       Run("vehicle model, full", VehicleModel(correction::CouplingMode::kFull));
-  std::cout << "[ratio] diagonal / vehicle model " << diagonal.final_worst_percent / model.final_worst_percent
-            << ", diagonal / linear full " << diagonal.final_worst_percent / linear.final_worst_percent
-            << "\n";
+  std::cout << "[ratio] diagonal / vehicle model "
+            << diagonal.final_worst_percent / model.final_worst_percent
+            << ", diagonal / linear full "
+            << diagonal.final_worst_percent / linear.final_worst_percent << "\n";
   // Why the vehicle model's route: the linear one ends above 1 % (measured 2.00).
   EXPECT_NE(linear.status, correction::SessionStatus::kConverged) << linear.message;
   EXPECT_GT(linear.final_worst_percent, 1.0) << linear.message;

@@ -304,10 +304,10 @@ TEST(MultiAxisCampaign, TwoPostActuatorDisplacements) {
 // segments, 0.125 Hz) of 60 s of pink noise (2 mm peak, flat below 0.5 Hz, 0-150 Hz) on every
 // actuator, over the bins where every output's multiple coherence is >= 0.8; per bin
 // c = max over i != j |G_ij| / sqrt(|G_ii| |G_jj|), the median per band printed with the number
-// of coherent bins (docs/correction.md, "Coupling"; tests/support/coupling_per_band.hpp). The asserts hold what the physics says and
-// the measurement showed: the body accelerations are coupled through the body (heave and pitch
-// move both ends) in every band, the actuator displacements barely (each servo loop holds its
-// own actuator).
+// of coherent bins (docs/correction.md, "Coupling"; tests/support/coupling_per_band.hpp). The
+// asserts hold what the physics says and the measurement showed: the body accelerations are coupled
+// through the body (heave and pitch move both ends) in every band, the actuator displacements
+// barely (each servo loop holds its own actuator).
 const std::vector<std::string> kFourPosterBody = {
     "body.front_left.acceleration", "body.front_right.acceleration", "body.rear_left.acceleration",
     "body.rear_right.acceleration"};

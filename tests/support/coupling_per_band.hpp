@@ -7,7 +7,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -30,7 +29,7 @@ struct BandCoupling {
 };
 
 inline std::vector<BandCoupling> CouplingPerBand(rig_sim::RoadSimulatorRig& rig,
-                                          const std::vector<std::string>& controlled) {
+                                                 const std::vector<std::string>& controlled) {
   const double fs = rig.sample_rate_hz();
   std::vector<correction::DriveChannelLimits> drives;
   std::vector<std::string> drive_names;
@@ -49,7 +48,8 @@ inline std::vector<BandCoupling> CouplingPerBand(rig_sim::RoadSimulatorRig& rig,
   const rig_sim::MultiChannelResponse response = rig.Play(x.drive_m, fs, {998});
   Eigen::MatrixXd y(x.drive_m.rows(), static_cast<Eigen::Index>(controlled.size()));
   for (std::size_t i = 0; i < controlled.size(); ++i)
-    y.col(static_cast<Eigen::Index>(i)) = response.samples.col(ResponseChannelIndex(rig, controlled[i]));
+    y.col(static_cast<Eigen::Index>(i)) =
+        response.samples.col(ResponseChannelIndex(rig, controlled[i]));
   correction::WelchOptions welch;
   welch.segment_length = 8192;
   const correction::FrfMatrixEstimate h1 =
