@@ -127,7 +127,7 @@ TEST_F(ComfortCampaign, CouplingPerBandOnTheSeatRails) {
 // (The vehicle model with a diagonal inner inverse, not run here: 0.844 / 0.614 % after 2, as
 // good as the full one: M carries the coupling, so it is not the coupling ignored.) Reference
 // seed 59, by hand: 1.99 %, 5.54 % and 0.894 / 0.670 % after 4 (one roll-back): 6.2x and 2.8x.
-// About 47 s CPU (the three campaigns and the reference; docs/correction.md, "The seat rails").
+// About 45 s CPU (the three campaigns and the reference; docs/correction.md, "The seat rails").
 TEST_F(ComfortCampaign, SeatRailsFullWithinOnePercentDiagonalAtLeastTwiceWorse) {
   const MultiChannelCampaignResult linear =
       Run("linear, full", Linear(correction::CouplingMode::kFull));
