@@ -461,15 +461,18 @@ TEST(RoadRigConfig, BundledFilesSpellOutEveryKey) {
   EXPECT_EQ(FourPosterConfig().front.anti_roll_bar_n_m, FourPosterConfig().front.anti_roll_bar_n_m);
 }
 
+// ParseRoadRigConfig's message for `yaml` as "rig.yaml", or "accepted".
+std::string ParseError(const std::string& yaml) {
+  try {
+    services::ParseRoadRigConfig(yaml, "rig.yaml");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 TEST(RoadRigConfig, ErrorsNameTheKey) {
-  const auto error = [](const std::string& yaml) -> std::string {
-    try {
-      services::ParseRoadRigConfig(yaml, "rig.yaml");
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "accepted";
-  };
+  const auto error = ParseError;
   EXPECT_EQ(error("model: two_post_halfcar\nfront:\n  sprng_n_m: 1\n"),
             "rig.yaml: unknown key 'front.sprng_n_m' (line 3)");
   EXPECT_EQ(error("model: two_post_halfcar\nfront:\n  spring_n_m: -5\n"),
@@ -641,14 +644,7 @@ TEST(RoadRigConfig, BodyPointsAreReadCheckedAndInTheDigest) {
     }
   }
 
-  const auto error = [](const std::string& yaml) -> std::string {
-    try {
-      services::ParseRoadRigConfig(yaml, "rig.yaml");
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "accepted";
-  };
+  const auto error = ParseError;
   EXPECT_EQ(error(head + "    - {name: p, x_m: 0.1, y_m: 0.3}\n"),
             "rig.yaml: key 'accelerometers.body_points[1].y_m' is for the four_poster, not a "
             "two_post_halfcar (line 4)");

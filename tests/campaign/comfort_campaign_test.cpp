@@ -19,6 +19,7 @@
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/vehicle_model.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/campaign_print.hpp"
 #include "tests/support/checked_road_rig.hpp"
 #include "tests/support/coupling_per_band.hpp"
 #include "tests/support/road_recording.hpp"
@@ -39,11 +40,8 @@ class ComfortCampaign : public ::testing::Test {
     rig_config_ =
         LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/two_post_halfcar.yaml"));
     rig_sim::RoadSimulatorRig rig(rig_config_);
-    rigloop::testing::RoadRecordingOptions recording;
-    recording.duration_s = 20.0;
-    recording.first_seed = 43;
-    recording.peak_displacement_m = 0.025;
-    reference_ = rigloop::testing::RecordRoads(rig, recording).Columns(kSeats);
+    reference_ =
+        rigloop::testing::RecordRoads(rig, rigloop::testing::RemoteRoads43()).Columns(kSeats);
     fs_ = rig.sample_rate_hz();
   }
 
@@ -75,15 +73,7 @@ class ComfortCampaign : public ::testing::Test {
     rig_sim::RoadSimulatorRig rig(rig_config_);
     CheckedRig checked(rig);
     const MultiChannelCampaignResult r = RunMultiChannelCampaign(checked, reference_, fs_, s);
-    std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message
-              << "\n";
-    for (const auto& it : r.iterations) {
-      std::cout << "[" << name << "]   iteration " << it.index
-                << (it.rolled_back ? " (rolled back)" : "") << ":";
-      for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
-      std::cout << "\n";
-    }
-    std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+    rigloop::testing::PrintCampaign(name, r);
     EXPECT_TRUE(checked.beyond_limits.empty()) << name << ": " << checked.beyond_limits.front();
     return r;
   }

@@ -30,6 +30,7 @@
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/config/multi_channel_campaign_config.hpp"
 #include "services/config/road_rig_config.hpp"
+#include "tests/support/campaign_print.hpp"
 #include "tests/support/coupling_per_band.hpp"
 #include "tests/support/road_drives.hpp"
 #include "tests/support/test_paths.hpp"
@@ -97,17 +98,10 @@ std::vector<double> NoiseFloorPercent(const rig_sim::MultiChannelPlant& plant,
 
 void Print(const std::string& name, const MultiChannelCampaignResult& r,
            const std::vector<double>& floor) {
-  std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message << "\n";
-  std::cout << "[" << name << "]   noise floor per channel (%):";
+  std::cout << "[" << name << "] noise floor per channel (%):";
   for (double f : floor) std::cout << " " << f;
   std::cout << "\n";
-  for (const auto& it : r.iterations) {
-    std::cout << "[" << name << "]   iteration " << it.index
-              << (it.rolled_back ? " (rolled back)" : "") << ":";
-    for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
-    std::cout << "\n";
-  }
-  std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+  rigloop::testing::PrintCampaign(name, r);
 }
 
 MultiChannelCampaignSettings Settings(const std::vector<std::string>& controlled,

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/campaign_print.hpp"
 #include "tests/support/eigen_compare.hpp"
 #include "tests/support/fake_multi_channel_rig.hpp"
 #include "tests/support/road_drives.hpp"
@@ -45,14 +46,7 @@ MultiChannelCampaignSettings Settings(Eigen::Index channels, MultiChannelMethod 
 }
 
 void Print(const std::string& name, const MultiChannelCampaignResult& r) {
-  std::cout << "[" << name << "] model " << r.model << ", " << r.convergence_check.message << "\n";
-  for (const auto& it : r.iterations) {
-    std::cout << "[" << name << "]   iteration " << it.index
-              << (it.rolled_back ? " (rolled back)" : "") << ":";
-    for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
-    std::cout << "\n";
-  }
-  std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+  rigloop::testing::PrintCampaign(name, r);
 }
 
 TEST(MultiChannelCampaign, ConvergesOnACoupledTwoPostAndFourPosterRig) {

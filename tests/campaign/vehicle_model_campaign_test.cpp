@@ -51,11 +51,8 @@ class VehicleModelCampaign : public ::testing::Test {
     rig_config_ = LoadRoadRigConfig(SourcePath(kRig));
     rig_sim::RoadSimulatorRig rig(rig_config_);
     // multi_axis_campaign_test's reference: 20 s, a road per actuator (25 mm, 0.3 m/s).
-    rigloop::testing::RoadRecordingOptions recording;
-    recording.duration_s = 20.0;
-    recording.first_seed = 43;
-    recording.peak_displacement_m = 0.025;
-    reference_ = rigloop::testing::RecordRoads(rig, recording).Columns(kTwoPostBody);
+    reference_ =
+        rigloop::testing::RecordRoads(rig, rigloop::testing::RemoteRoads43()).Columns(kTwoPostBody);
     fs_ = rig.sample_rate_hz();
     settings_.controlled = kTwoPostBody;
     settings_.correction.tolerance_percent = 1.0;

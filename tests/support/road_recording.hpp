@@ -26,6 +26,16 @@ struct RoadRecordingOptions : RoadDriveOptions {
   std::uint64_t noise_stream = 999;
 };
 
+// The remote channels' reference roads of the two-post tests (multi_axis_campaign_test's seed
+// 43): 20 s, 25 mm peak, 0.3 m/s, 1.5 s at rest at each end, noise stream 999.
+inline RoadRecordingOptions RemoteRoads43() {
+  RoadRecordingOptions o;
+  o.duration_s = 20.0;
+  o.first_seed = 43;
+  o.peak_displacement_m = 0.025;
+  return o;
+}
+
 // What the rig's response channels recorded, by name.
 struct RoadRecording {
   std::vector<std::string> names;
