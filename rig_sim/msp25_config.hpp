@@ -182,10 +182,11 @@ struct Msp25Config {
     int spool_substeps = 1;
     // true: libm's tanh and pow (the gas spring) in the model's laws; false: tanh from one exp
     // and the gas spring from a table and a series, each within a few ulp (absolute, for tanh)
-    // of libm's, 5.3 % fewer instructions for a replay. Not a different model: a different
-    // rounding of the same one; true stays the default because false missed the accuracy
-    // criterion on one of 14 figures (docs/rig_sim.md, "Solver settings").
-    bool libm_functions = true;
+    // of libm's, 6.7 % fewer instructions for a replay. Not a different model: a different
+    // rounding of the same one; false is the default because on means of 40 runs per figure it
+    // is no worse than libm's (docs/rig_sim.md, "Solver settings"). A rig.yaml written before
+    // the key ran on libm and is read so (LoadRecordedRigConfig).
+    bool libm_functions = false;
     SolverFormulation formulation = SolverFormulation::kCascade;
   } solver;
 

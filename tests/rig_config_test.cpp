@@ -238,9 +238,9 @@ TEST(RigConfig, ARecordedRigFromBeforeTheIntegratorKeysIsTheRigThatRan) {
   EXPECT_FALSE(completed);
   EXPECT_EQ(RigConfigDifference(ran, again), "");
   // One written before solver.libm_functions (issue 17, eighth pass) ran on libm's tanh and pow,
-  // whatever the default (true, as then; a rig with false set shows that it is read so).
+  // whatever the default (false since the tenth pass: the rig as written now has it false).
   auto own = closed;
-  own.solver.libm_functions = false;
+  ASSERT_FALSE(own.solver.libm_functions);
   const std::string own_now = RigConfigYaml(own);
   std::string before_libm_key;
   std::istringstream lines_now(own_now);
@@ -256,10 +256,10 @@ TEST(RigConfig, ARecordedRigFromBeforeTheIntegratorKeysIsTheRigThatRan) {
             "solver.libm_functions is false in one and true in the other");
 }
 
-TEST(RigConfig, LibmFunctionsIsABooleanDefaultTrue) {
-  EXPECT_TRUE(ParseRigConfig("rig_id: bench-2\n", "<string>").solver.libm_functions);
-  EXPECT_FALSE(
-      ParseRigConfig("solver:\n  libm_functions: false\n", "<string>").solver.libm_functions);
+TEST(RigConfig, LibmFunctionsIsABooleanDefaultFalse) {
+  EXPECT_FALSE(ParseRigConfig("rig_id: bench-2\n", "<string>").solver.libm_functions);
+  EXPECT_TRUE(
+      ParseRigConfig("solver:\n  libm_functions: true\n", "<string>").solver.libm_functions);
   const std::string error = ErrorOf("solver:\n  libm_functions: sometimes\n");
   EXPECT_NE(error.find("solver.libm_functions"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;

@@ -127,5 +127,5 @@ solver:                          # CVODE BDF / Newton with the analytic Jacobian
   max_step_s: 0                  # s, 0 = bounded by the controller period only
   max_order: 4                   # 1, CVODE's highest BDF order, 1..5 (docs/rig_sim.md)
   spool_substeps: 1              # 1, cascade: the spool's RK4 substeps per controller period
-  libm_functions: true           # true: libm's tanh and pow; false: rig_sim's (docs/rig_sim.md)
+  libm_functions: false          # true: libm's tanh and pow; false: rig_sim's (docs/rig_sim.md)
   formulation: cascade           # cascade (fast) or monolithic (CVodeReInit every tick)
