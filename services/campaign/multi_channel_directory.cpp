@@ -39,6 +39,20 @@ std::string ErrorList(const std::vector<std::string>& names, const std::vector<d
   return out.str();
 }
 
+// A fit's progress line: "<what>: <report> (S simulations of W s); fitted factors name f, ...",
+// the factors exp(x_j) at 4 digits.
+std::string FitLine(const std::string& what, const VehicleModelFit& fit) {
+  std::ostringstream line;
+  line << what << ": " << fit.report << " (" << fit.simulations << " simulations of "
+       << fit.window_s << " s); fitted factors" << std::setprecision(4);
+  for (std::size_t j = 0; j < fit.parameters.size(); ++j) {
+    line << (j ? ", " : " ") << fit.parameters[j] << " "
+         << std::exp(fit.log_factors[static_cast<Eigen::Index>(j)]);
+  }
+  line << "\n";
+  return line.str();
+}
+
 // DIR/vehicle_model_records/identification.csv (index -1) or NNN.csv (replay NNN).
 std::string VehicleRecordFile(const std::string& dir, int index) {
   if (index < 0) return dir + "/vehicle_model_records/identification.csv";
@@ -239,14 +253,8 @@ void MultiChannelCampaignDirectory::OnModel(const MultiChannelCampaignResult& so
 void MultiChannelCampaignDirectory::OnVehicleModelFit(const VehicleModelFit& fit) {
   vehicle_fit_ = fit;
   io::WriteFileAtomically(dir_ + "/vehicle_model_fit.txt", SerializeVehicleModelFit(fit));
-  if (progress_ == nullptr) return;
-  *progress_ << "campaign: vehicle model: " << fit.report << " (" << fit.simulations
-             << " simulations of " << fit.window_s << " s); fitted factors";
-  for (std::size_t j = 0; j < fit.parameters.size(); ++j) {
-    *progress_ << (j ? ", " : " ") << fit.parameters[j] << " " << std::setprecision(4)
-               << std::exp(fit.log_factors[static_cast<Eigen::Index>(j)]);
-  }
-  *progress_ << "\n";
+  // Each progress line is formatted on its own stream: the shared one's precision stays its own.
+  if (progress_ != nullptr) *progress_ << FitLine("campaign: vehicle model", fit);
 }
 
 void MultiChannelCampaignDirectory::OnVehicleRecord(int index, const VehicleFitRecord& record) {
@@ -270,14 +278,9 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
     // The factors at 17 digits: a resumed campaign solves on them and refits from them.
     io::WriteFileAtomically(RefitFile(dir_, record.index), SerializeVehicleModelFit(*record.refit));
     if (progress_ != nullptr) {
-      *progress_ << "campaign: vehicle model refitted before drive " << record.index << ": "
-                 << record.refit->report << " (" << record.refit->simulations << " simulations of "
-                 << record.refit->window_s << " s); fitted factors";
-      for (std::size_t j = 0; j < record.refit->parameters.size(); ++j) {
-        *progress_ << (j ? ", " : " ") << record.refit->parameters[j] << " " << std::setprecision(4)
-                   << std::exp(record.refit->log_factors[static_cast<Eigen::Index>(j)]);
-      }
-      *progress_ << "\n";
+      *progress_ << FitLine(
+          "campaign: vehicle model refitted before drive " + std::to_string(record.index),
+          *record.refit);
     }
   }
   io::WriteFileAtomically(dir_ + "/model_corrections.csv", [&](std::ostream& out) {
@@ -301,14 +304,16 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
     }
   });
   if (progress_ == nullptr) return;
-  *progress_ << "campaign: drive " << record.index << " solved on the vehicle model from "
-             << (record.base < 0 ? std::string("rest") : "iteration " + std::to_string(record.base))
-             << " (gain " << std::setprecision(4) << record.gain << "; " << record.inner_runs
-             << " model runs, inner worst e_rel " << record.inner_worst_percent << " %)";
+  std::ostringstream line;
+  line << "campaign: drive " << record.index << " solved on the vehicle model from "
+       << (record.base < 0 ? std::string("rest") : "iteration " + std::to_string(record.base))
+       << " (gain " << std::setprecision(4) << record.gain << "; " << record.inner_runs
+       << " model runs, inner worst e_rel " << record.inner_worst_percent << " %)";
   if (!record.mismatch_percent.empty()) {
-    *progress_ << "; mismatch " << ErrorList(controlled_, record.mismatch_percent);
+    line << "; mismatch " << ErrorList(controlled_, record.mismatch_percent);
   }
-  *progress_ << "\n";
+  line << "\n";
+  *progress_ << line.str();
 }
 
 void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRecord& record,
@@ -334,11 +339,13 @@ void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRe
     }
   });
   if (progress_ != nullptr) {
-    *progress_ << "campaign: iteration " << record.index << ": e_rel "
-               << ErrorList(controlled_, record.metrics.rel_rms_error_percent) << " (worst "
-               << std::setprecision(4) << record.worst_percent << " %)"
-               << (record.rolled_back ? ", rolled back" : "")
-               << (record.clipped ? ", drive scaled or clipped" : "") << "\n";
+    std::ostringstream line;
+    line << "campaign: iteration " << record.index << ": e_rel "
+         << ErrorList(controlled_, record.metrics.rel_rms_error_percent) << " (worst "
+         << std::setprecision(4) << record.worst_percent << " %)"
+         << (record.rolled_back ? ", rolled back" : "")
+         << (record.clipped ? ", drive scaled or clipped" : "") << "\n";
+    *progress_ << line.str();
   }
 }
 

@@ -1,7 +1,8 @@
 // What a correction.model nonlinear campaign keeps for --resume (services/campaign/vehicle_model
 // and multi_channel_directory): vehicle_model_fit.txt read back bit for bit, a non-finite log
 // factor refused naming its line; model_corrections.csv read back as written, a malformed line
-// (empty, a field that is not a number) refused naming the file and the line. No simulation.
+// (empty, a field that is not a number) refused naming the file and the line; the progress
+// lines leave the precision of the stream they share with the command. No simulation.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -204,6 +205,47 @@ TEST_F(ModelCorrectionsFile, AFileWithoutTheRefitColumnsIsReadBack) {
   MultiChannelCampaignDirectory directory(dir_, context_, controlled_, nullptr);
   EXPECT_NE(MessageOf([&] { directory.ContinueFrom(resume_); }).find(": line 2 has not 9 fields"),
             std::string::npos);
+}
+
+// The progress lines of a nonlinear campaign (the fit, a refit, a model correction, an
+// iteration) go to a stream the command shares (std::cerr): its precision is its own after each
+// of them. Before, the lines set it to 4 digits and left it so for every later writer.
+TEST_F(ModelCorrectionsFile, TheProgressLinesLeaveTheSharedStreamsPrecision) {
+  std::ostringstream progress;
+  const std::streamsize precision = progress.precision();
+  MultiChannelCampaignDirectory directory(dir_, context_, controlled_, &progress);
+  const auto unchanged = [&](const std::string& after) {
+    EXPECT_EQ(progress.precision(), precision) << "after " << after;
+    std::ostringstream expected;
+    expected.precision(precision);
+    expected << 1.23456789;
+    const std::size_t at = progress.str().size();
+    progress << 1.23456789 << "\n";
+    EXPECT_EQ(progress.str().substr(at), expected.str() + "\n") << "after " << after;
+  };
+  directory.OnVehicleModelFit(SeededFit());
+  unchanged("the fit's line");
+  ModelCorrectionRecord record;
+  record.index = 1;
+  record.base = 0;
+  record.gain = 0.5;
+  record.inner_runs = 9;
+  record.inner_worst_percent = 0.71329876543210987;
+  record.mismatch_percent = {3.9123456789012345, 3.3};
+  record.refit = SeededFit();
+  directory.OnModelCorrection(record);
+  unchanged("a refit's and a correction's lines");
+  correction::MultiChannelRecord iteration;
+  iteration.index = 1;
+  iteration.worst_percent = 0.98765432101234;
+  iteration.metrics.rel_rms_error_percent = {0.98765432101234, 0.5};
+  directory.OnIteration(iteration, Eigen::MatrixXd::Zero(4, 2), Eigen::MatrixXd::Zero(4, 2));
+  unchanged("an iteration's line");
+  // The lines themselves keep their 4 digits.
+  EXPECT_NE(progress.str().find("(gain 0.5; 9 model runs, inner worst e_rel 0.7133 %)"),
+            std::string::npos)
+      << progress.str();
+  EXPECT_NE(progress.str().find("(worst 0.9877 %)"), std::string::npos) << progress.str();
 }
 
 }  // namespace
