@@ -634,14 +634,18 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // Every iteration recorded before the interruption was a replay.
   if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
   // refit replays: M fitted again from its current factors on every record so far (the
-  // header's weights); the next solve records it.
+  // header's weights); the next solve records it. False: the fit's stop flag ended it (M and its
+  // factors unchanged, nothing recorded): the campaign stops as in the solve, the state saved
+  // with the pending drive unsolved, and a resume refits on the same records first.
   const auto refit_on_records = [&] {
     const std::vector<double> w =
         VehicleRecordWeights(static_cast<int>(vehicle_records.size()) - 1);
     for (std::size_t k = 0; k < w.size(); ++k) vehicle_records[k].weight = w[k];
     try {
       pending_refit = FitVehicleModelToRecords(vehicle_start, vehicle_records, fs, vm, vehicle_x,
-                                               vm.refit_linearisations);
+                                               vm.refit_linearisations, fit_stop);
+    } catch (const core::EstimationStopped&) {
+      return false;
     } catch (const std::exception& e) {
       pending_refit = VehicleModelFit{};
       pending_refit->parameters = FittedVehicleParameters(vehicle_start);
@@ -650,14 +654,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     }
     vehicle_x = pending_refit->log_factors;
     vehicle.emplace(WithLogFactors(vehicle_start, vehicle_x));
+    return true;
   };
   // Resumed, the pending drive in the state is the model's unless a stop ended its solve. A stop
   // in the solve came after the refit of the last replay, which only the solve records: it is
   // run again from the last recorded refit on the same records, as the uninterrupted run did.
   bool stopped_in_solve = false;
   if (nonlinear && !session.done() && (resume == nullptr || !resume->pending_solved)) {
-    if (refit && resume != nullptr && !resume->state.history.empty()) refit_on_records();
-    stopped_in_solve = !solve_on_model(session);
+    stopped_in_solve =
+        refit && resume != nullptr && !resume->state.history.empty() && !refit_on_records();
+    if (!stopped_in_solve) stopped_in_solve = !solve_on_model(session);
   }
   if (observer != nullptr) observer->OnSessionState(session.state());
   bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
@@ -768,14 +774,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
     if (refit && !session.done()) {
       // M fitted again from its current factors on the run and every replay so far (the
-      // header's weights), without a stop flag: a few linearisations, as the inner solve runs.
+      // header's weights); a stop in it stops the campaign before the solve.
       vehicle_records.push_back({played, std::move(every_channel), 0.0});
       if (observer != nullptr) {
         observer->OnVehicleRecord(session.history().back().index, vehicle_records.back());
       }
-      refit_on_records();
+      stopped_in_solve = !refit_on_records();
     }
-    if (nonlinear && !session.done()) stopped_in_solve = !solve_on_model(session);
+    if (nonlinear && !session.done() && !stopped_in_solve) {
+      stopped_in_solve = !solve_on_model(session);
+    }
     if (observer != nullptr) observer->OnSessionState(session.state());
   }
   result.status = session.status();

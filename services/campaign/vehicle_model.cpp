@@ -1,6 +1,7 @@
 #include "services/campaign/vehicle_model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <iomanip>
@@ -44,12 +45,15 @@ std::vector<std::pair<std::string, double*>> VehicleParameterPointers(
 // The fit's problem (the header's F): residuals of M_x on every record's window, each record's
 // scaled by sqrt(w_k N / N_k) (N the residuals of all records: F = r'r / N is the header's sum;
 // one record of weight 1 is the run's F as it was), the Jacobian's columns simulated on
-// `threads` threads (each column its own models: the same numbers on any count).
+// `threads` threads (each column its own models: the same numbers on any count). `stop` is read
+// before every record's simulation (core::EstimationStopped): a stop within one simulation, where
+// the minimiser reads it once per step (a linearisation is a simulation per parameter).
 class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
  public:
   VehicleFitProblem(const rig_sim::RoadSimulatorConfig& start,
-                    std::vector<VehicleFitRecord> records, double fs, int threads)
-      : start_(start), records_(std::move(records)), fs_(fs), threads_(threads) {
+                    std::vector<VehicleFitRecord> records, double fs, int threads,
+                    const core::StopFlag* stop)
+      : start_(start), records_(std::move(records)), fs_(fs), threads_(threads), stop_(stop) {
     Eigen::Index total = 0;
     for (const VehicleFitRecord& r : records_) total += r.measured.size();
     for (const VehicleFitRecord& r : records_) {
@@ -72,7 +76,9 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
     constexpr double kStep = 0.01;
     Eigen::MatrixXd j(current_.size(), x.size());
     std::vector<std::string> failed(static_cast<std::size_t>(x.size()));
+    std::atomic<bool> stopped = false;
     const auto column = [&](Eigen::Index k) {
+      if (stopped) return;
       try {
         Eigen::VectorXd xk = x, rk;
         xk[k] += kStep;
@@ -86,6 +92,8 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
           return;
         }
         failed[static_cast<std::size_t>(k)] = "no simulation either side";
+      } catch (const core::EstimationStopped&) {
+        stopped = true;  // the other columns end at their next record
       } catch (const std::exception& e) {
         failed[static_cast<std::size_t>(k)] = e.what();
       }
@@ -99,6 +107,7 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
     }
     for (Eigen::Index k = 0; k < x.size(); k += workers) column(k);
     for (std::thread& t : pool) t.join();
+    if (stopped) throw core::EstimationStopped();
     simulations_ += static_cast<int>(x.size());
     for (std::size_t k = 0; k < failed.size(); ++k) {
       if (!failed[k].empty()) {
@@ -120,6 +129,7 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
     r->resize(size_);
     Eigen::Index at = 0;
     for (std::size_t k = 0; k < records_.size(); ++k) {
+      core::ThrowIfStopped(stop_);
       Eigen::MatrixXd y;
       try {
         rig_sim::RoadSimulatorRig model(c);
@@ -139,6 +149,7 @@ class VehicleFitProblem final : public core::LevenbergMarquardtProblem {
   std::vector<VehicleFitRecord> records_;
   double fs_;
   int threads_;
+  const core::StopFlag* stop_;
   std::vector<std::string> names_ = FittedVehicleParameters(start_);
   std::vector<Eigen::VectorXd> scales_;
   Eigen::Index size_ = 0;
@@ -271,6 +282,34 @@ Eigen::Index FittedRows(Eigen::Index rows, double sample_rate_hz,
                   static_cast<Eigen::Index>(std::llround(options.fit_duration_s * sample_rate_hz)));
 }
 
+// The first n rows of `drive` as the fit plays them on M. M checks every drive it plays, its
+// return to rest after the last sample too: a window cut where the drive moves (a replay's,
+// mostly) is refused at every point, so a fit on it could not start. Such a window is played on
+// with the record's own drive faded to rest over up to 1 s after it (a cosine); only the
+// window's rows are compared (M is causal). A window M accepts is played as it is.
+Eigen::MatrixXd WindowAsPlayed(const Eigen::MatrixXd& drive, Eigen::Index n, double sample_rate_hz,
+                               const std::vector<rig_sim::DriveChannel>& channels) {
+  Eigen::MatrixXd u = drive.topRows(n);
+  bool accepted = true;
+  for (Eigen::Index col = 0; col < u.cols() && accepted; ++col) {
+    accepted = static_cast<std::size_t>(col) >= channels.size() ||
+               core::CheckDrive(u.col(col), sample_rate_hz, sample_rate_hz,
+                                channels[static_cast<std::size_t>(col)].limits)
+                   .accepted;
+  }
+  if (accepted) return u;
+  const Eigen::Index fade = std::min<Eigen::Index>(
+      drive.rows() - n, static_cast<Eigen::Index>(std::llround(sample_rate_hz)));
+  u = drive.topRows(n + fade);
+  if (n + fade < drive.rows()) {  // else the record's own end, at rest
+    for (Eigen::Index j = 0; j < fade; ++j) {
+      u.row(n + j) *= 0.5 * (1.0 + std::cos(std::numbers::pi * static_cast<double>(j + 1) /
+                                            static_cast<double>(fade + 1)));
+    }
+  }
+  return u;
+}
+
 }  // namespace
 
 void RequireVehicleModelSimulates(const rig_sim::RoadSimulatorConfig& start,
@@ -283,7 +322,9 @@ void RequireVehicleModelSimulates(const rig_sim::RoadSimulatorConfig& start,
   std::string why;
   try {
     rig_sim::RoadSimulatorRig model(start);
-    if (!model.Play(drive.topRows(n), sample_rate_hz, {0}).samples.allFinite()) {
+    // What the fit plays first: the window, played on to rest where it is cut mid-motion.
+    const Eigen::MatrixXd u = WindowAsPlayed(drive, n, sample_rate_hz, model.drive_channels());
+    if (!model.Play(u, sample_rate_hz, {0}).samples.allFinite()) {
       why = "the response holds NaN or inf";
     }
   } catch (const std::exception& e) {
@@ -329,32 +370,8 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
     }
     const Eigen::Index n = FittedRows(record.drive.rows(), sample_rate_hz, options);
     if (n < 2) throw std::invalid_argument(which + "the fitted window is empty");
-    // M checks every drive it plays, its return to rest after the last sample too: a window cut
-    // where the drive moves (a replay's, mostly) was refused at every point, so the fit could not
-    // start. Such a window is played on with the record's own drive faded to rest over up to 1 s
-    // after it (a cosine); only the window's rows are compared (M is causal). A window M accepts
-    // is played as it is.
-    Eigen::MatrixXd u = record.drive.topRows(n);
-    bool accepted = true;
-    for (Eigen::Index col = 0; col < u.cols() && accepted; ++col) {
-      const auto& channels = limits.drive_channels();
-      accepted = static_cast<std::size_t>(col) >= channels.size() ||
-                 core::CheckDrive(u.col(col), sample_rate_hz, sample_rate_hz,
-                                  channels[static_cast<std::size_t>(col)].limits)
-                     .accepted;
-    }
-    if (!accepted) {
-      const Eigen::Index fade = std::min<Eigen::Index>(
-          record.drive.rows() - n, static_cast<Eigen::Index>(std::llround(sample_rate_hz)));
-      u = record.drive.topRows(n + fade);
-      if (n + fade < record.drive.rows()) {  // else the record's own end, at rest
-        for (Eigen::Index j = 0; j < fade; ++j) {
-          u.row(n + j) *= 0.5 * (1.0 + std::cos(std::numbers::pi * static_cast<double>(j + 1) /
-                                                static_cast<double>(fade + 1)));
-        }
-      }
-    }
-    VehicleFitRecord c{std::move(u), record.measured.topRows(n), record.weight};
+    VehicleFitRecord c{WindowAsPlayed(record.drive, n, sample_rate_hz, limits.drive_channels()),
+                       record.measured.topRows(n), record.weight};
     for (Eigen::Index col = 0; col < c.measured.cols(); ++col) {
       if (!(c.measured.col(col).squaredNorm() > 0)) {
         throw std::invalid_argument(which + "response channel " + std::to_string(col) +
@@ -364,7 +381,7 @@ VehicleModelFit FitVehicleModelToRecords(const rig_sim::RoadSimulatorConfig& sta
     fit.window_s += static_cast<double>(n) / sample_rate_hz;
     cut.push_back(std::move(c));
   }
-  VehicleFitProblem problem(start, std::move(cut), sample_rate_hz, options.fit_threads);
+  VehicleFitProblem problem(start, std::move(cut), sample_rate_hz, options.fit_threads, stop);
   fit.log_factors = x0;
   core::LevenbergMarquardtOptions o;
   o.max_iterations = linearisations;

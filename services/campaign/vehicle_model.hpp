@@ -107,8 +107,11 @@ std::vector<double> VehicleRecordWeights(int replays);
 
 // Fits `start` to the records from log factors x0 (the fit's start point; its cost is
 // initial_cost), `linearisations` linearisations; every record cut to options.fit_duration_s
-// (all of it when 0 or longer). A point where M cannot be simulated on any record is outside
-// the domain. The returned fit's window_s is the sum of the records' fitted windows.
+// (all of it when 0 or longer; a window M's drive check refuses as it is, cut where the drive
+// moves, is played on with the record's own drive faded to rest over up to 1 s after it, only
+// the window's rows compared). A point where M cannot be simulated on any record is outside the
+// domain; `stop` is read between the records' simulations. The returned fit's window_s is the
+// sum of the records' fitted windows.
 // @throws std::invalid_argument if there is no record, x0 has not one entry per fitted
 //         parameter, a record's shapes do not fit M, a weight is not positive or a measured
 //         channel is zero; core::EstimationStopped when `stop` is set during the fit.
@@ -129,7 +132,8 @@ VehicleModelFit FitVehicleModel(const rig_sim::RoadSimulatorConfig& start,
                                 const core::StopFlag* stop = nullptr);
 
 // The fit's start must be simulated: M (`start`) plays the identification drive's fitted window
-// (options.fit_duration_s, as FitVehicleModel takes it) once, before the run is played.
+// (options.fit_duration_s) once, before the run is played, as FitVehicleModel plays it (a window
+// cut where the drive moves played on to rest after it: FitVehicleModelToRecords).
 // @throws std::invalid_argument "<source>: its start cannot be simulated on ...: <why>" (one
 //         line) if M throws there (CVODE failing on the starting parameters) or answers NaN/inf.
 void RequireVehicleModelSimulates(const rig_sim::RoadSimulatorConfig& start,

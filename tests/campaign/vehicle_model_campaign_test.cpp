@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -111,6 +112,21 @@ class VehicleModelCampaign : public ::testing::Test {
       std::cout << "\n";
     }
     std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+  }
+
+  // 8 s of road drives (seed 43, 25 mm) played on `rig`, whose first 4 s M's drive check refuses
+  // as they are (the return to rest from a moving drive; asserted).
+  rigloop::testing::RoadRecording RoadCutMidMotion(rig_sim::RoadSimulatorRig& rig) const {
+    rigloop::testing::RoadRecordingOptions recording;
+    recording.duration_s = 8.0;
+    recording.first_seed = 43;
+    recording.peak_displacement_m = 0.025;
+    rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
+    const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
+    EXPECT_FALSE(core::CheckDrive(road.drives.col(0).head(n), fs_, fs_,
+                                  rig.drive_channels()[0].limits)
+                     .accepted);
+    return road;
   }
 
   static constexpr double kFitWindow_s = 10.0;
@@ -276,10 +292,13 @@ TEST_F(VehicleModelCampaign, AFitWhoseStartCannotBeSimulatedIsRefusedBeforeAnyth
 // With refit replays (the model fitted again after every replay) the same holds stopped after
 // iteration 0 (the first refit read back from DIR, the second made in the resumed part from its
 // factors, on the identification run and the replays as DIR recorded them) and after iteration
-// 1 (both read back); every refit's factors in iterations/ byte for byte.
+// 1 (both read back); every refit's factors in iterations/ byte for byte. `in_refit`: the stop is
+// the fits' stop flag, set once iteration `stop`'s record is written, so it comes in the refit on
+// it (the campaign asks StopRequested no more: only the refit reads the flag).
 void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
                                 const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
-                                VehicleRefit refit, const std::vector<int>& stops) {
+                                VehicleRefit refit, const std::vector<int>& stops,
+                                bool in_refit = false) {
   s.orders = {12};
   s.excitation.duration_s = 10.0;
   s.vehicle_model.fit_duration_s = 4.0;
@@ -296,16 +315,22 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
   context.sample_rate_hz = channels.sample_rate_hz();
   context.drives = {"front.drive", "rear.drive"};
   for (const auto& r : channels.response_channels()) context.response_channels.push_back(r.name);
-  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit));
+  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit) +
+                                                     (in_refit ? "_in_refit" : ""));
   std::string stopped_corrections;
   bool stopped_pending_solved = true;
   const auto campaign = [&](const std::string& dir, int stop_after) {
     {
       rig_sim::RoadSimulatorRig rig(rig_config);
-      const auto [result, outcome] =
-          rigloop::testing::RunInDirectory(rig, reference, s, dir, context, stop_after);
+      const auto [result, outcome] = rigloop::testing::RunInDirectory(
+          rig, reference, s, dir, context, in_refit ? -1 : stop_after, in_refit ? stop_after : -1);
       if (stop_after < 0) return ReadText(dir + "/summary.json");
       EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
+      // Neither the stopped refit nor a solve on it recorded.
+      std::ostringstream next;
+      next << dir << "/iterations/" << std::setw(3) << std::setfill('0') << stop_after + 1
+           << "_vehicle_model_fit.txt";
+      EXPECT_FALSE(fs::exists(next.str())) << next.str();
     }
     const std::optional<MultiChannelResumePoint> point =
         LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
@@ -364,20 +389,11 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
 // roads at nearly any cut). The window is played on to rest: the refit starts and lowers F.
 TEST_F(VehicleModelCampaign, ARefitOnAWindowCutWhereTheDriveMovesStarts) {
   rig_sim::RoadSimulatorRig rig(rig_config_);
-  rigloop::testing::RoadRecordingOptions recording;
-  recording.duration_s = 8.0;
-  recording.first_seed = 43;
-  recording.peak_displacement_m = 0.025;
-  const rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
+  const rigloop::testing::RoadRecording road = RoadCutMidMotion(rig);
   std::vector<std::string> every;
   for (const auto& r : rig.response_channels()) every.push_back(r.name);
   VehicleModelOptions o = settings_.vehicle_model;
   o.fit_duration_s = 4.0;
-  const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
-  // The premise: the cut window is refused as it is.
-  ASSERT_FALSE(core::CheckDrive(road.drives.col(0).head(n), fs_, fs_,
-                                rig.drive_channels()[0].limits)
-                   .accepted);
   const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*o.start);
   const VehicleModelFit fit = FitVehicleModelToRecords(
       start, {{road.drives, road.Columns(every), 1.0}}, fs_, o,
@@ -386,12 +402,54 @@ TEST_F(VehicleModelCampaign, ARefitOnAWindowCutWhereTheDriveMovesStarts) {
   EXPECT_LT(fit.final_cost, fit.initial_cost) << fit.report;
 }
 
+// The start check plays what the fit plays first: a fitted window cut where the drive moves
+// (an identification run at a level whose cut is not at rest, say) played on to rest. Before, it
+// played the bare cut, which M's drive check refuses, and refused a model the fit simulates
+// ("its start cannot be simulated ...: velocity ... the return to rest"). A start CVODE cannot
+// simulate on that window is still refused.
+TEST_F(VehicleModelCampaign, TheStartCheckPlaysTheWindowAsTheFitPlaysIt) {
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  const rigloop::testing::RoadRecording road = RoadCutMidMotion(rig);
+  VehicleModelOptions o = settings_.vehicle_model;
+  o.fit_duration_s = 4.0;
+  rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*o.start);
+  std::string why;
+  try {
+    RequireVehicleModelSimulates(start, road.drives, fs_, o, "the model");
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+  }
+  EXPECT_EQ(why, "");
+  start.actuator.solver.max_step_s = 1e-9;
+  why.clear();
+  try {
+    RequireVehicleModelSimulates(start, road.drives, fs_, o, "the model");
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+  }
+  EXPECT_EQ(why.rfind("the model: its start cannot be simulated on the identification run's first "
+                      "4 s",
+                      0),
+            0u)
+      << why;
+}
+
 TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
   ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kNone, {0});
 }
 
 TEST_F(VehicleModelCampaign, AResumedRefittingCampaignEqualsTheUninterruptedOneBitForBit) {
   ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1});
+}
+
+// A stop during a refit (the fits' stop flag, as SIGINT sets it) ends the refit within one
+// simulation and the campaign as a stop in the solve does: nothing of the refit recorded, the
+// state saved with the pending drive unsolved; the resume refits on the same records and ends bit
+// for bit as the uninterrupted campaign. Before, the refit read no stop flag: it ran to its end
+// and the campaign went on.
+TEST_F(VehicleModelCampaign, AStopInARefitEndsItAndTheResumeEqualsTheUninterruptedOne) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1},
+                             true);
 }
 
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a

@@ -1,6 +1,8 @@
 // A multi-channel campaign's observer for the tests: writes the campaign directory (every call
 // forwarded to it), keeps every iteration's drive, and asks the campaign to stop once iteration
-// `stop_after` is recorded (never when < 0), as SIGINT does between two replays.
+// `stop_after` is recorded (never when < 0), as SIGINT does between two replays; or sets the fits'
+// stop flag once the vehicle record of iteration `refit_stop_after` is written (correction.model
+// nonlinear with refit replays: just before the refit on it), StopRequested left false.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/estimation_result.hpp"
 #include "services/campaign/multi_channel_campaign.hpp"
 #include "services/campaign/multi_channel_directory.hpp"
 
@@ -16,8 +19,9 @@ namespace rigloop::testing {
 
 class DirectoryObserver final : public services::MultiChannelCampaignObserver {
  public:
-  DirectoryObserver(services::MultiChannelCampaignDirectory& directory, int stop_after)
-      : directory_(directory), stop_after_(stop_after) {}
+  DirectoryObserver(services::MultiChannelCampaignDirectory& directory, int stop_after,
+                    int refit_stop_after = -1)
+      : directory_(directory), stop_after_(stop_after), refit_stop_after_(refit_stop_after) {}
   void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
     directory_.OnIdentification(u, y);
   }
@@ -29,6 +33,7 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
   }
   void OnVehicleRecord(int index, const services::VehicleFitRecord& record) override {
     directory_.OnVehicleRecord(index, record);
+    if (refit_stop_after_ >= 0 && index == refit_stop_after_) fit_stop_ = true;
   }
   void OnModelCorrection(const services::ModelCorrectionRecord& record) override {
     directory_.OnModelCorrection(record);
@@ -43,26 +48,32 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
     directory_.OnSessionState(state);
   }
   bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
+  const core::StopFlag* FitStopFlag() override {
+    return refit_stop_after_ >= 0 ? &fit_stop_ : nullptr;
+  }
 
   std::vector<Eigen::MatrixXd> drives;  // iteration 0, 1, ... as played
 
  private:
   services::MultiChannelCampaignDirectory& directory_;
   int stop_after_;
+  int refit_stop_after_;
+  core::StopFlag fit_stop_ = false;
   int recorded_ = -1;
 };
 
 // A campaign of `settings` on `plant` reproducing `reference`, written to `dir` (created,
-// reference.csv first) through DirectoryObserver(stop_after), its result written as the command
-// writes it. Returns the result and its outcome.
+// reference.csv first) through DirectoryObserver(stop_after, refit_stop_after), its result
+// written as the command writes it. Returns the result and its outcome.
 inline std::pair<services::MultiChannelCampaignResult, services::CampaignOutcome> RunInDirectory(
     rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference,
     const services::MultiChannelCampaignSettings& settings, const std::string& dir,
-    const services::MultiChannelSummaryContext& context, int stop_after) {
+    const services::MultiChannelSummaryContext& context, int stop_after,
+    int refit_stop_after = -1) {
   std::filesystem::create_directories(dir);
   services::MultiChannelCampaignDirectory directory(dir, context, settings.controlled, nullptr);
   directory.WriteReference(reference);
-  DirectoryObserver observer(directory, stop_after);
+  DirectoryObserver observer(directory, stop_after, refit_stop_after);
   services::MultiChannelCampaignResult result = services::RunMultiChannelCampaign(
       plant, reference, plant.sample_rate_hz(), settings, &observer);
   const services::CampaignOutcome outcome = directory.WriteResult(result);
