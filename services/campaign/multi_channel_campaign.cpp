@@ -745,14 +745,24 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     Eigen::MatrixXd every_channel;
     Eigen::MatrixXd response;
     // The unsaved replay holds the controlled channels only; with refit replays the vehicle
-    // records need every channel, so there that drive is played again (as before the adoption).
-    if (adopt && !refit && d.index == resume->state.pending.index &&
-        d.drive_m.rows() == resume->unsaved_drive_m.rows() &&
-        d.drive_m.cols() == resume->unsaved_drive_m.cols() &&
-        d.drive_m == resume->unsaved_drive_m &&
-        resume->unsaved_response.rows() == n &&
+    // records need every channel, so there it is adopted only with its record of every channel
+    // (the same drive and, in the controlled columns, the same response), else played again.
+    const auto same = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
+    };
+    const VehicleFitRecord* unsaved_record =
+        adopt && resume->unsaved_vehicle_record ? &*resume->unsaved_vehicle_record : nullptr;
+    const bool record_fits =
+        unsaved_record != nullptr && same(unsaved_record->drive, d.drive_m) &&
+        unsaved_record->measured.rows() == n &&
+        unsaved_record->measured.cols() ==
+            static_cast<Eigen::Index>(plant.response_channels().size()) &&
+        same(Select(unsaved_record->measured, columns), resume->unsaved_response);
+    if (adopt && (!refit || record_fits) && d.index == resume->state.pending.index &&
+        same(d.drive_m, resume->unsaved_drive_m) && resume->unsaved_response.rows() == n &&
         resume->unsaved_response.cols() == static_cast<Eigen::Index>(columns.size())) {
       response = resume->unsaved_response;  // played before the interruption (its noise stream)
+      if (refit) every_channel = unsaved_record->measured;
     } else {
       try {
         every_channel = PlayAll(plant, d.drive_m,

@@ -241,6 +241,12 @@ struct MultiChannelResumePoint {
   // was solved on (unset before the first: M is vehicle_fit's).
   std::vector<VehicleFitRecord> vehicle_records;
   std::optional<VehicleModelFit> vehicle_refit;
+  // refit replays: the vehicle record of the unsaved replay (its drive and every response
+  // channel), when it was written before the interruption. The refit needs every channel, so
+  // with refit replays the unsaved replay is adopted only with this record, its drive the
+  // unsaved drive and its controlled channels the unsaved response, bit for bit; without it the
+  // drive is played again.
+  std::optional<VehicleFitRecord> unsaved_vehicle_record;
 };
 
 // With kSuperposed, a u_0 + e that the per-channel safety pass refuses or the plant refuses is

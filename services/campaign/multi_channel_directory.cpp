@@ -648,6 +648,16 @@ std::optional<MultiChannelResumePoint> LoadMultiChannelResumePoint(
   for (const correction::MultiChannelRecord& it : point.state.history) {
     point.vehicle_records.push_back(record(it.index));
   }
+  // The unsaved replay's record, when the interruption came after it was written (whether it is
+  // that replay's is the resumed campaign's check); a record that cannot be read is not adopted.
+  if (point.unsaved_response.size() > 0 &&
+      std::filesystem::exists(VehicleRecordFile(dir, point.state.pending.index))) {
+    try {
+      point.unsaved_vehicle_record = record(point.state.pending.index);
+    } catch (const std::exception&) {
+      point.unsaved_vehicle_record.reset();  // the drive is played again
+    }
+  }
   const int pending = point.state.history.empty() ? 0 : point.state.history.back().index + 1;
   for (int k = pending; k >= 1 && !point.vehicle_refit; --k) {
     const std::string file = RefitFile(dir, k);

@@ -65,7 +65,8 @@ MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,
 // `controlled`, session_state.txt, the pending drive's unsaved replay
 // (UnsavedMultiChannelReplay) and vehicle_model_fit.txt when there is one (with refit
 // replays also vehicle_model_records/: the identification run and every replay the state holds,
-// and the last iterations/NNN_vehicle_model_fit.txt up to its pending drive); std::nullopt if
+// the unsaved replay's record when it is there, and the last iterations/NNN_vehicle_model_fit.txt
+// up to its pending drive); std::nullopt if
 // session_state.txt is not there (the campaign was interrupted before its model). A directory with
 // model.json and no identification.csv (a campaign started with a given model) gives that model
 // instead.

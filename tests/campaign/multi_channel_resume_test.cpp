@@ -148,34 +148,6 @@ class PlayedDrives final : public rigloop::testing::ForwardingPlant {
   void OnPlay(const Eigen::MatrixXd& drives_m, double) override { drives.push_back(drives_m); }
 };
 
-// What a SIGKILL between iteration `kill_at`'s files and the session state saved after it
-// leaves: the directory writes the iteration (drive, response, history.csv), and the process
-// dies before session_state.txt is written again (an exception: nothing more of it runs).
-class KilledBeforeTheState final : public MultiChannelCampaignObserver {
- public:
-  struct Killed {};
-  KilledBeforeTheState(MultiChannelCampaignDirectory& directory, int kill_at)
-      : directory_(directory), kill_at_(kill_at) {}
-  void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
-    directory_.OnIdentification(u, y);
-  }
-  void OnModel(const MultiChannelCampaignResult& so_far) override { directory_.OnModel(so_far); }
-  void OnIteration(const correction::MultiChannelRecord& record, const Eigen::MatrixXd& drive_m,
-                   const Eigen::MatrixXd& response) override {
-    directory_.OnIteration(record, drive_m, response);
-    recorded_ = record.index;
-  }
-  void OnSessionState(const correction::MultiChannelSessionState& state) override {
-    if (recorded_ == kill_at_) throw Killed{};
-    directory_.OnSessionState(state);
-  }
-
- private:
-  MultiChannelCampaignDirectory& directory_;
-  int kill_at_;
-  int recorded_ = -1;
-};
-
 // Issue 17 (review), finding 1, for several channels: killed between iteration k's files and the
 // state saved after it (k = 0, whose state before it is the one saved with the model, and k =
 // 2), the resumed campaign adopts the replay on disk, whose drive is the state's pending one:
@@ -194,9 +166,10 @@ TEST_F(MultiChannelResume, AKillBeforeTheStateIsSavedPlaysNoDriveTwice) {
       PlayedDrives plant(rig);
       MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
       directory.WriteReference(reference_);
-      KilledBeforeTheState observer(directory, kill_at);
+      // A SIGKILL between iteration kill_at's files and the state saved after them.
+      rigloop::testing::DirectoryObserver observer(directory, -1, -1, kill_at);
       EXPECT_THROW(RunMultiChannelCampaign(plant, reference_, fs_, settings_, &observer),
-                   KilledBeforeTheState::Killed);
+                   rigloop::testing::DirectoryObserver::Killed);
       first = plant.drives;
     }
     const std::optional<MultiChannelResumePoint> point =

@@ -295,10 +295,9 @@ TEST_F(VehicleModelCampaign, AFitWhoseStartCannotBeSimulatedIsRefusedBeforeAnyth
 // 1 (both read back); every refit's factors in iterations/ byte for byte. `in_refit`: the stop is
 // the fits' stop flag, set once iteration `stop`'s record is written, so it comes in the refit on
 // it (the campaign asks StopRequested no more: only the refit reads the flag).
-void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
-                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
-                                VehicleRefit refit, const std::vector<int>& stops,
-                                bool in_refit = false) {
+// The resume tests' campaign: `s` with a 10 s run, a 4 s fit of 2 linearisations, 3 inner
+// corrections, `refit` (1-linearisation refits), 2 corrections without a tolerance or stall stop.
+MultiChannelCampaignSettings ResumeSettings(MultiChannelCampaignSettings s, VehicleRefit refit) {
   s.orders = {12};
   s.excitation.duration_s = 10.0;
   s.vehicle_model.fit_duration_s = 4.0;
@@ -309,12 +308,26 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
   s.correction.tolerance_percent = 0.0;
   s.correction.stall_threshold = 0.0;
   s.correction.max_iterations = 2;
+  return s;
+}
+
+// summary.json's context of a campaign on the two-post `rig_config` (every response channel).
+MultiChannelSummaryContext TwoPostContext(const rig_sim::RoadSimulatorConfig& rig_config) {
   rig_sim::RoadSimulatorRig channels(rig_config);
   MultiChannelSummaryContext context;
   context.rig_id = rig_config.rig_id;
   context.sample_rate_hz = channels.sample_rate_hz();
   context.drives = {"front.drive", "rear.drive"};
   for (const auto& r : channels.response_channels()) context.response_channels.push_back(r.name);
+  return context;
+}
+
+void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
+                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
+                                VehicleRefit refit, const std::vector<int>& stops,
+                                bool in_refit = false) {
+  s = ResumeSettings(std::move(s), refit);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config);
   const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit) +
                                                      (in_refit ? "_in_refit" : ""));
   std::string stopped_corrections;
@@ -450,6 +463,75 @@ TEST_F(VehicleModelCampaign, AResumedRefittingCampaignEqualsTheUninterruptedOneB
 TEST_F(VehicleModelCampaign, AStopInARefitEndsItAndTheResumeEqualsTheUninterruptedOne) {
   ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1},
                              true);
+}
+
+// Review17's finding: a refitting campaign killed (SIGKILL) between iteration k's files and the
+// state saved after them, k = 0 and 1, played that replay again on --resume (the unsaved replay
+// holds the controlled channels only; the refit needs every channel). With the replay's record
+// of every channel in vehicle_model_records/ (written before the refit on it) it is adopted: no
+// drive is played twice, and the campaign ends with the uninterrupted one's summary.json bit for
+// bit, its files and every refit byte for byte. A replay whose record is not there (a kill
+// before it was written) is played again, with the same end on the simulator.
+TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
+  const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_killed");
+  int whole_plays = 0;
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig plant(rig);
+    rigloop::testing::RunInDirectory(plant, reference_, s, root + "/whole", context, -1);
+    whole_plays = plant.plays;
+  }
+  const std::vector<std::string> files = {
+      "history.csv", "drive_final.csv", "model_corrections.csv",
+      "iterations/001_vehicle_model_fit.txt", "iterations/002_vehicle_model_fit.txt"};
+  // Resumed from `dir` as a new process would; the plays of the resumed part, or -1.
+  const auto resume = [&](const std::string& dir, bool with_record) {
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return -1;
+    EXPECT_GT(point->unsaved_response.size(), 0) << dir;
+    EXPECT_EQ(point->unsaved_vehicle_record.has_value(), with_record) << dir;
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig plant(rig);
+    MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    directory.WriteResult(ResumeMultiChannelCampaign(plant, *point, s, &directory));
+    EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(root + "/whole/summary.json"),
+                                                  ReadText(dir + "/summary.json")),
+              "")
+        << dir;
+    for (const std::string& file : files) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file)) << dir << ": " << file;
+    }
+    return plant.plays;
+  };
+  for (const int kill_at : {0, 1}) {
+    const std::string dir = root + "/killed_" + std::to_string(kill_at);
+    int first_plays = 0;
+    {
+      fs::create_directories(dir);
+      rig_sim::RoadSimulatorRig rig(rig_config_);
+      CheckedRig plant(rig);
+      MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+      directory.WriteReference(reference_);
+      rigloop::testing::DirectoryObserver observer(directory, -1, -1, kill_at);
+      EXPECT_THROW(RunMultiChannelCampaign(plant, reference_, fs_, s, &observer),
+                   rigloop::testing::DirectoryObserver::Killed);
+      first_plays = plant.plays;
+    }
+    if (kill_at == 1) {
+      // The same kill before the replay's record was written: a copy without it.
+      fs::copy(dir, dir + "_before_record", fs::copy_options::recursive);
+      fs::remove(dir + "_before_record/vehicle_model_records/001.csv");
+    }
+    EXPECT_EQ(first_plays + resume(dir, true), whole_plays) << "kill after " << kill_at;
+    if (kill_at == 1) {
+      EXPECT_EQ(first_plays + resume(dir + "_before_record", false), whole_plays + 1);
+    }
+  }
 }
 
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a

@@ -2,7 +2,9 @@
 // forwarded to it), keeps every iteration's drive, and asks the campaign to stop once iteration
 // `stop_after` is recorded (never when < 0), as SIGINT does between two replays; or sets the fits'
 // stop flag once the vehicle record of iteration `refit_stop_after` is written (correction.model
-// nonlinear with refit replays: just before the refit on it), StopRequested left false.
+// nonlinear with refit replays: just before the refit on it), StopRequested left false; or, as a
+// SIGKILL between iteration `kill_after`'s files and the session state saved after them, throws
+// Killed where that state would be written (nothing more of the campaign runs).
 #pragma once
 
 #include <Eigen/Core>
@@ -19,9 +21,13 @@ namespace rigloop::testing {
 
 class DirectoryObserver final : public services::MultiChannelCampaignObserver {
  public:
+  struct Killed {};
   DirectoryObserver(services::MultiChannelCampaignDirectory& directory, int stop_after,
-                    int refit_stop_after = -1)
-      : directory_(directory), stop_after_(stop_after), refit_stop_after_(refit_stop_after) {}
+                    int refit_stop_after = -1, int kill_after = -1)
+      : directory_(directory),
+        stop_after_(stop_after),
+        refit_stop_after_(refit_stop_after),
+        kill_after_(kill_after) {}
   void OnIdentification(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) override {
     directory_.OnIdentification(u, y);
   }
@@ -45,6 +51,7 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
     recorded_ = record.index;
   }
   void OnSessionState(const correction::MultiChannelSessionState& state) override {
+    if (kill_after_ >= 0 && recorded_ == kill_after_) throw Killed{};
     directory_.OnSessionState(state);
   }
   bool StopRequested() override { return stop_after_ >= 0 && recorded_ >= stop_after_; }
@@ -58,6 +65,7 @@ class DirectoryObserver final : public services::MultiChannelCampaignObserver {
   services::MultiChannelCampaignDirectory& directory_;
   int stop_after_;
   int refit_stop_after_;
+  int kill_after_;
   core::StopFlag fit_stop_ = false;
   int recorded_ = -1;
 };
