@@ -58,7 +58,8 @@ rigloop_add_unit_test(multi_channel_campaign_cli_test
   PROGRAM campaign_short_tests_1)
 add_dependencies(multi_channel_campaign_cli_test rigloop)
 # The same campaign with its rig node over DDS (--mode processes), against in process; a rig
-# node killed mid-campaign; the node's own per-channel check (domains 185-189).
+# node killed mid-campaign; the node's own per-channel check; correction.model nonlinear in
+# processes mode against in process (domains 185-189, 222).
 rigloop_add_unit_test(multi_channel_graph_test
   SOURCES campaign/multi_channel_graph_test.cpp
   DEPS rigloop_services

@@ -6,7 +6,10 @@
 // identification run and the final drive, byte for byte; a rig node killed
 // mid-campaign ends it failed with the reason, within a generous deadline, and leaves no process
 // behind. The rig node's own check refuses a drive beyond one channel's limits, which the
-// campaign side never publishes. DDS domains 185-189 belong to this file.
+// campaign side never publishes. correction.model nonlinear (the vehicle model M in the
+// campaign's process, refitted on every replay's channels as the rig node sent them) gives the
+// in-process campaign's files in processes mode too. DDS domains 185-189 and 222 belong to this
+// file.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -94,6 +97,47 @@ TEST(MultiChannelGraph, ProcessesModeEqualsInProcessBitForBit) {
   // stopped when the campaign ended.
   const std::string node_log = ReadText(tmp + "/graph/logs/rig-sim.log");
   EXPECT_NE(node_log.find("4 drive(s)"), std::string::npos) << node_log;
+  EXPECT_EQ(RigNodeOf(tmp + "/graph"), -1);
+}
+
+// correction.model nonlinear with the rig node as a process: the identification run and every
+// replay come over DDS with every response channel, M is fitted, refitted on them and solved on
+// in the campaign's process; summary.json bit for bit (but wall_time_s), the vehicle model's fit,
+// refit and records and the drives byte for byte as in process.
+TEST(MultiChannelGraph, TheVehicleModelRouteInProcessesModeEqualsInProcess) {
+  const std::string tmp = rigloop::testing::TempDir("mc_graph_vehicle_model");
+  rig_sim::RoadSimulatorRig rig(services::LoadRoadRigConfig(SourcePath(kRig)));
+  const std::string reference = rigloop::testing::WriteRecordedReference(
+      rigloop::testing::RecordRoads(rig), tmp + "/reference.csv",
+      {"body.front.acceleration", "body.rear.acceleration"});
+  const std::string settings = WriteText(
+      tmp + "/settings.yaml",
+      "controlled: [body.front.acceleration, body.rear.acceleration]\n"
+      "identification:\n  duration_s: 10\norders: [12]\n"
+      "correction:\n  max_iterations: 1\n  tolerance_percent: 0\n  stall_threshold: 0\n"
+      "  model: nonlinear\n  vehicle_model:\n    file: " +
+          SourcePath(kRig) +
+          "\n    fit_duration_s: 4\n    fit_linearisations: 1\n    inner_iterations: 2\n"
+          "    refit: replays\n    refit_linearisations: 1\n");
+  const auto local = RunProcess(Campaign(reference, settings, tmp + "/local"),
+                                std::chrono::seconds(600));
+  ASSERT_EQ(local.exit_code, 0) << local.err;
+  const auto graph = RunProcess(Processes(Campaign(reference, settings, tmp + "/graph"), 222),
+                                std::chrono::seconds(900));
+  ASSERT_EQ(graph.exit_code, 0) << graph.err;
+  EXPECT_NE(graph.err.find("rig node over DDS"), std::string::npos) << graph.err;
+  const std::string a = ReadText(tmp + "/local/summary.json");
+  ASSERT_NE(a.find("\"refit\""), std::string::npos) << a;
+  EXPECT_EQ(rigloop::testing::SummaryDifference(a, ReadText(tmp + "/graph/summary.json")), "");
+  for (const char* file :
+       {"history.csv", "drive_final.csv", "model_corrections.csv", "vehicle_model_fit.txt",
+        "iterations/001_vehicle_model_fit.txt", "vehicle_model_records/identification.csv",
+        "vehicle_model_records/000.csv"}) {
+    EXPECT_EQ(ReadText(tmp + "/local/" + file), ReadText(tmp + "/graph/" + file)) << file;
+  }
+  // The identification run and iterations 0 and 1, each played by the node once.
+  const std::string node_log = ReadText(tmp + "/graph/logs/rig-sim.log");
+  EXPECT_NE(node_log.find("3 drive(s)"), std::string::npos) << node_log;
   EXPECT_EQ(RigNodeOf(tmp + "/graph"), -1);
 }
 
