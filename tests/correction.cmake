@@ -134,8 +134,8 @@ rigloop_add_unit_test(vehicle_model_campaign_test
 add_dependencies(vehicle_model_campaign_test rigloop)
 
 # correction.model nonlinear on the four-poster: the four body-corner accelerations within 1 %
-# on a hand-made wrong vehicle model fitted to the identification run (slow: the fit and every
-# inner solve simulate the full car; 105 s CPU).
+# on a hand-made wrong vehicle model fitted to the identification run, on two references (slow:
+# the fit and every inner solve simulate the full car; 101 and 84 s CPU).
 rigloop_add_unit_test(vehicle_model_four_poster_test
   SOURCES campaign/vehicle_model_four_poster_test.cpp
   DEPS rigloop_services

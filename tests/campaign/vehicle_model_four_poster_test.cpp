@@ -5,11 +5,12 @@
 // x 1.1, every damper slope x 0.8, the tyres x 0.8, the bulk modulus x 0.85) and fitted to the
 // identification run (its first 5 s), the drives adding to the drive as played (the taper undone),
 // the 160 Hz band with 10 Hz roll-offs: <= 1 % per channel within 5 corrections, and no played
-// drive beyond its actuator's limits. Without the taper undone the route stopped at 1.09-1.15 % (by
-// hand).
+// drive beyond its actuator's limits; the same on a second reference (seeds 61-64). Without the
+// taper undone the route stopped at 1.09-1.15 % (by hand).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -48,16 +49,19 @@ rig_sim::RoadSimulatorConfig HandMadeWrong(rig_sim::RoadSimulatorConfig c) {
   return c;
 }
 
-TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnTheFittedModel) {
+// The by-hand route's campaign on the reference of road seeds first_seed..first_seed + 3 (one
+// per actuator): <= 1 % per body corner within 5 corrections, no drive beyond its limits.
+void CornersWithinOnePercent(std::uint64_t first_seed) {
   const rig_sim::RoadSimulatorConfig config =
       LoadRoadRigConfig(rigloop::testing::SourcePath("config/rigs/four_poster.yaml"));
   rig_sim::RoadSimulatorRig rig(config);
   // The by-hand route's drives: `rigloop reference --kind road --duration 20
-  // --peak-displacement 0.025 --peak-velocity 0.3`, seeds 53-56 (no rest: the campaign's taper).
+  // --peak-displacement 0.025 --peak-velocity 0.3`, one seed per actuator (no rest: the
+  // campaign's taper).
   rigloop::testing::RoadRecordingOptions recording;
   recording.duration_s = kReference_s;
   recording.rest_s = 0.0;
-  recording.first_seed = 53;
+  recording.first_seed = first_seed;
   recording.seed_step = 1;
   recording.peak_displacement_m = 0.025;
   const Eigen::MatrixXd reference =
@@ -88,18 +92,20 @@ TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnTheFittedModel) {
   CheckedRig checked(rig);
   const MultiChannelCampaignResult r =
       RunMultiChannelCampaign(checked, reference, rig.sample_rate_hz(), s);
+  const std::string name = "[four-poster " + std::to_string(first_seed) + "] ";
   for (const auto& it : r.iterations) {
-    std::cout << "[four-poster] iteration " << it.index << (it.rolled_back ? " (rolled back)" : "")
+    std::cout << name << "iteration " << it.index << (it.rolled_back ? " (rolled back)" : "")
               << ":";
     for (double e : it.metrics.rel_rms_error_percent) std::cout << " " << e;
-    std::cout << "\n";
+    std::cout << (it.clipped ? " (scaled or clipped)" : "") << "\n";
   }
   for (const ModelCorrectionRecord& m : r.model_corrections) {
-    std::cout << "[four-poster] drive " << m.index << " mismatch";
+    std::cout << name << "drive " << m.index << " from " << m.base << ", gain " << m.gain
+              << ", inner " << m.inner_worst_percent << " %, mismatch";
     for (double e : m.mismatch_percent) std::cout << " " << e;
     std::cout << "\n";
   }
-  std::cout << "[four-poster] " << r.message << ", " << r.replays << " replays\n";
+  std::cout << name << r.message << ", " << r.replays << " replays\n";
   EXPECT_EQ(r.status, correction::SessionStatus::kConverged) << r.message;
   ASSERT_FALSE(r.iterations.empty());
   EXPECT_LE(r.iterations.back().index, 5);
@@ -108,6 +114,16 @@ TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnTheFittedModel) {
   EXPECT_EQ(r.model_corrections.size(), r.iterations.size());  // every drive solved on M
   EXPECT_TRUE(checked.beyond_limits.empty()) << checked.beyond_limits.front();
   EXPECT_EQ(checked.plays, r.replays);
+}
+
+TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnTheFittedModel) {
+  CornersWithinOnePercent(53);
+}
+
+// A second reference, roads 61-64 (of three more measured, 57-60 0.875 %, 61-64 0.933 %, 65-68
+// 0.872 %, each converged after 2 corrections; docs/correction.md): the one nearest 1 %.
+TEST(VehicleModelFourPoster, BodyCornersWithinOnePercentOnASecondReference) {
+  CornersWithinOnePercent(61);
 }
 
 }  // namespace
