@@ -110,17 +110,17 @@ TEST(MultiChannelGraph, TheVehicleModelRouteInProcessesModeEqualsInProcess) {
   const std::string reference = rigloop::testing::WriteRecordedReference(
       rigloop::testing::RecordRoads(rig), tmp + "/reference.csv",
       {"body.front.acceleration", "body.rear.acceleration"});
-  const std::string settings = WriteText(
-      tmp + "/settings.yaml",
-      "controlled: [body.front.acceleration, body.rear.acceleration]\n"
-      "identification:\n  duration_s: 10\norders: [12]\n"
-      "correction:\n  max_iterations: 1\n  tolerance_percent: 0\n  stall_threshold: 0\n"
-      "  model: nonlinear\n  vehicle_model:\n    file: " +
-          SourcePath(kRig) +
-          "\n    fit_duration_s: 4\n    fit_linearisations: 1\n    inner_iterations: 2\n"
-          "    refit: replays\n    refit_linearisations: 1\n");
-  const auto local = RunProcess(Campaign(reference, settings, tmp + "/local"),
-                                std::chrono::seconds(600));
+  const std::string settings =
+      WriteText(tmp + "/settings.yaml",
+                "controlled: [body.front.acceleration, body.rear.acceleration]\n"
+                "identification:\n  duration_s: 10\norders: [12]\n"
+                "correction:\n  max_iterations: 1\n  tolerance_percent: 0\n  stall_threshold: 0\n"
+                "  model: nonlinear\n  vehicle_model:\n    file: " +
+                    SourcePath(kRig) +
+                    "\n    fit_duration_s: 4\n    fit_linearisations: 1\n    inner_iterations: 2\n"
+                    "    refit: replays\n    refit_linearisations: 1\n");
+  const auto local =
+      RunProcess(Campaign(reference, settings, tmp + "/local"), std::chrono::seconds(600));
   ASSERT_EQ(local.exit_code, 0) << local.err;
   const auto graph = RunProcess(Processes(Campaign(reference, settings, tmp + "/graph"), 222),
                                 std::chrono::seconds(900));

@@ -161,15 +161,9 @@ TEST_F(MultiChannelResume, AKillBeforeTheStateIsSavedPlaysNoDriveTwice) {
     const std::string dir = root + "/killed_" + std::to_string(kill_at);
     std::vector<Eigen::MatrixXd> first;
     {
-      fs::create_directories(dir);
       rig_sim::RoadSimulatorRig rig(rig_config_);
       PlayedDrives plant(rig);
-      MultiChannelCampaignDirectory directory(dir, context_, settings_.controlled, nullptr);
-      directory.WriteReference(reference_);
-      // A SIGKILL between iteration kill_at's files and the state saved after them.
-      rigloop::testing::DirectoryObserver observer(directory, -1, -1, kill_at);
-      EXPECT_THROW(RunMultiChannelCampaign(plant, reference_, fs_, settings_, &observer),
-                   rigloop::testing::DirectoryObserver::Killed);
+      rigloop::testing::KillInDirectory(plant, reference_, settings_, dir, context_, kill_at);
       first = plant.drives;
     }
     const std::optional<MultiChannelResumePoint> point =

@@ -123,9 +123,9 @@ class VehicleModelCampaign : public ::testing::Test {
     recording.peak_displacement_m = 0.025;
     rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
     const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
-    EXPECT_FALSE(core::CheckDrive(road.drives.col(0).head(n), fs_, fs_,
-                                  rig.drive_channels()[0].limits)
-                     .accepted);
+    EXPECT_FALSE(
+        core::CheckDrive(road.drives.col(0).head(n), fs_, fs_, rig.drive_channels()[0].limits)
+            .accepted);
     return road;
   }
 
@@ -483,9 +483,9 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
     rigloop::testing::RunInDirectory(plant, reference_, s, root + "/whole", context, -1);
     whole_plays = plant.plays;
   }
-  const std::vector<std::string> files = {
-      "history.csv", "drive_final.csv", "model_corrections.csv",
-      "iterations/001_vehicle_model_fit.txt", "iterations/002_vehicle_model_fit.txt"};
+  const std::vector<std::string> files = {"history.csv", "drive_final.csv", "model_corrections.csv",
+                                          "iterations/001_vehicle_model_fit.txt",
+                                          "iterations/002_vehicle_model_fit.txt"};
   // Resumed from `dir` as a new process would; the plays of the resumed part, or -1.
   const auto resume = [&](const std::string& dir, bool with_record) {
     const std::optional<MultiChannelResumePoint> point =
@@ -504,7 +504,8 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
               "")
         << dir;
     for (const std::string& file : files) {
-      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file)) << dir << ": " << file;
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << dir << ": " << file;
     }
     return plant.plays;
   };
@@ -512,14 +513,9 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
     const std::string dir = root + "/killed_" + std::to_string(kill_at);
     int first_plays = 0;
     {
-      fs::create_directories(dir);
       rig_sim::RoadSimulatorRig rig(rig_config_);
       CheckedRig plant(rig);
-      MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
-      directory.WriteReference(reference_);
-      rigloop::testing::DirectoryObserver observer(directory, -1, -1, kill_at);
-      EXPECT_THROW(RunMultiChannelCampaign(plant, reference_, fs_, s, &observer),
-                   rigloop::testing::DirectoryObserver::Killed);
+      rigloop::testing::KillInDirectory(plant, reference_, s, dir, context, kill_at);
       first_plays = plant.plays;
     }
     if (kill_at == 1) {

@@ -92,6 +92,17 @@ class ModelCorrectionsFile : public ::testing::Test {
     played.index = 0;
     resume_.state.history = {played};
   }
+  // Drive 1's correction from iteration 0 at gain 0.5, with seeded figures (17 digits).
+  static ModelCorrectionRecord SecondCorrection() {
+    ModelCorrectionRecord next;
+    next.index = 1;
+    next.base = 0;
+    next.gain = 0.5;
+    next.inner_runs = 9;
+    next.inner_worst_percent = 0.71329876543210987;
+    next.mismatch_percent = {3.9123456789012345, 3.3};
+    return next;
+  }
   std::string dir_;
   MultiChannelSummaryContext context_;
   std::vector<std::string> controlled_ = {"body.front.acceleration", "body.rear.acceleration"};
@@ -109,14 +120,7 @@ TEST_F(ModelCorrectionsFile, ReadBackAsWrittenAndAMalformedLineNamed) {
     rest.inner_runs = 9;
     rest.inner_worst_percent = 4.0753178901234567;
     directory.OnModelCorrection(rest);
-    ModelCorrectionRecord next;
-    next.index = 1;
-    next.base = 0;
-    next.gain = 0.5;
-    next.inner_runs = 9;
-    next.inner_worst_percent = 0.71329876543210987;
-    next.mismatch_percent = {3.9123456789012345, 3.3};
-    directory.OnModelCorrection(next);
+    directory.OnModelCorrection(SecondCorrection());
   }
   const std::string file = dir_ + "/model_corrections.csv";
   const std::string written = ReadText(file);
@@ -225,13 +229,7 @@ TEST_F(ModelCorrectionsFile, TheProgressLinesLeaveTheSharedStreamsPrecision) {
   };
   directory.OnVehicleModelFit(SeededFit());
   unchanged("the fit's line");
-  ModelCorrectionRecord record;
-  record.index = 1;
-  record.base = 0;
-  record.gain = 0.5;
-  record.inner_runs = 9;
-  record.inner_worst_percent = 0.71329876543210987;
-  record.mismatch_percent = {3.9123456789012345, 3.3};
+  ModelCorrectionRecord record = SecondCorrection();
   record.refit = SeededFit();
   directory.OnModelCorrection(record);
   unchanged("a refit's and a correction's lines");

@@ -7,6 +7,8 @@
 // Killed where that state would be written (nothing more of the campaign runs).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
 #include <filesystem>
 #include <string>
@@ -86,6 +88,21 @@ inline std::pair<services::MultiChannelCampaignResult, services::CampaignOutcome
       plant, reference, plant.sample_rate_hz(), settings, &observer);
   const services::CampaignOutcome outcome = directory.WriteResult(result);
   return {std::move(result), outcome};
+}
+
+// The same campaign killed between iteration `kill_after`'s files and the session state saved
+// after them (DirectoryObserver's kill mode): `dir` as a SIGKILL there leaves it.
+inline void KillInDirectory(rig_sim::MultiChannelPlant& plant, const Eigen::MatrixXd& reference,
+                            const services::MultiChannelCampaignSettings& settings,
+                            const std::string& dir,
+                            const services::MultiChannelSummaryContext& context, int kill_after) {
+  std::filesystem::create_directories(dir);
+  services::MultiChannelCampaignDirectory directory(dir, context, settings.controlled, nullptr);
+  directory.WriteReference(reference);
+  DirectoryObserver observer(directory, -1, -1, kill_after);
+  EXPECT_THROW(services::RunMultiChannelCampaign(plant, reference, plant.sample_rate_hz(), settings,
+                                                 &observer),
+               DirectoryObserver::Killed);
 }
 
 }  // namespace rigloop::testing
