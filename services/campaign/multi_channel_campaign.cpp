@@ -634,14 +634,18 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
   // Every iteration recorded before the interruption was a replay.
   if (resume != nullptr) result.replays += static_cast<int>(session.history().size());
   // refit replays: M fitted again from its current factors on every record so far (the
-  // header's weights); the next solve records it.
+  // header's weights); the next solve records it. False: the fit's stop flag ended it (M and its
+  // factors unchanged, nothing recorded): the campaign stops as in the solve, the state saved
+  // with the pending drive unsolved, and a resume refits on the same records first.
   const auto refit_on_records = [&] {
     const std::vector<double> w =
         VehicleRecordWeights(static_cast<int>(vehicle_records.size()) - 1);
     for (std::size_t k = 0; k < w.size(); ++k) vehicle_records[k].weight = w[k];
     try {
       pending_refit = FitVehicleModelToRecords(vehicle_start, vehicle_records, fs, vm, vehicle_x,
-                                               vm.refit_linearisations);
+                                               vm.refit_linearisations, fit_stop);
+    } catch (const core::EstimationStopped&) {
+      return false;
     } catch (const std::exception& e) {
       pending_refit = VehicleModelFit{};
       pending_refit->parameters = FittedVehicleParameters(vehicle_start);
@@ -650,14 +654,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     }
     vehicle_x = pending_refit->log_factors;
     vehicle.emplace(WithLogFactors(vehicle_start, vehicle_x));
+    return true;
   };
   // Resumed, the pending drive in the state is the model's unless a stop ended its solve. A stop
   // in the solve came after the refit of the last replay, which only the solve records: it is
   // run again from the last recorded refit on the same records, as the uninterrupted run did.
   bool stopped_in_solve = false;
   if (nonlinear && !session.done() && (resume == nullptr || !resume->pending_solved)) {
-    if (refit && resume != nullptr && !resume->state.history.empty()) refit_on_records();
-    stopped_in_solve = !solve_on_model(session);
+    stopped_in_solve =
+        refit && resume != nullptr && !resume->state.history.empty() && !refit_on_records();
+    if (!stopped_in_solve) stopped_in_solve = !solve_on_model(session);
   }
   if (observer != nullptr) observer->OnSessionState(session.state());
   bool around_trajectory_done = settings.trajectory == MultiChannelTrajectory::kRest;
@@ -739,14 +745,24 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     Eigen::MatrixXd every_channel;
     Eigen::MatrixXd response;
     // The unsaved replay holds the controlled channels only; with refit replays the vehicle
-    // records need every channel, so there that drive is played again (as before the adoption).
-    if (adopt && !refit && d.index == resume->state.pending.index &&
-        d.drive_m.rows() == resume->unsaved_drive_m.rows() &&
-        d.drive_m.cols() == resume->unsaved_drive_m.cols() &&
-        d.drive_m == resume->unsaved_drive_m &&
-        resume->unsaved_response.rows() == n &&
+    // records need every channel, so there it is adopted only with its record of every channel
+    // (the same drive and, in the controlled columns, the same response), else played again.
+    const auto same = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
+    };
+    const VehicleFitRecord* unsaved_record =
+        adopt && resume->unsaved_vehicle_record ? &*resume->unsaved_vehicle_record : nullptr;
+    const bool record_fits =
+        unsaved_record != nullptr && same(unsaved_record->drive, d.drive_m) &&
+        unsaved_record->measured.rows() == n &&
+        unsaved_record->measured.cols() ==
+            static_cast<Eigen::Index>(plant.response_channels().size()) &&
+        same(Select(unsaved_record->measured, columns), resume->unsaved_response);
+    if (adopt && (!refit || record_fits) && d.index == resume->state.pending.index &&
+        same(d.drive_m, resume->unsaved_drive_m) && resume->unsaved_response.rows() == n &&
         resume->unsaved_response.cols() == static_cast<Eigen::Index>(columns.size())) {
       response = resume->unsaved_response;  // played before the interruption (its noise stream)
+      if (refit) every_channel = unsaved_record->measured;
     } else {
       try {
         every_channel = PlayAll(plant, d.drive_m,
@@ -768,14 +784,16 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     if (observer != nullptr) observer->OnIteration(session.history().back(), played, response);
     if (refit && !session.done()) {
       // M fitted again from its current factors on the run and every replay so far (the
-      // header's weights), without a stop flag: a few linearisations, as the inner solve runs.
+      // header's weights); a stop in it stops the campaign before the solve.
       vehicle_records.push_back({played, std::move(every_channel), 0.0});
       if (observer != nullptr) {
         observer->OnVehicleRecord(session.history().back().index, vehicle_records.back());
       }
-      refit_on_records();
+      stopped_in_solve = !refit_on_records();
     }
-    if (nonlinear && !session.done()) stopped_in_solve = !solve_on_model(session);
+    if (nonlinear && !session.done() && !stopped_in_solve) {
+      stopped_in_solve = !solve_on_model(session);
+    }
     if (observer != nullptr) observer->OnSessionState(session.state());
   }
   result.status = session.status();

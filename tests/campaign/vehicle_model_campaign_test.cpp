@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -108,6 +109,21 @@ class VehicleModelCampaign : public ::testing::Test {
       std::cout << "\n";
     }
     std::cout << "[" << name << "] " << r.message << ", " << r.replays << " replays\n";
+  }
+
+  // 8 s of road drives (seed 43, 25 mm) played on `rig`, whose first 4 s M's drive check refuses
+  // as they are (the return to rest from a moving drive; asserted).
+  rigloop::testing::RoadRecording RoadCutMidMotion(rig_sim::RoadSimulatorRig& rig) const {
+    rigloop::testing::RoadRecordingOptions recording;
+    recording.duration_s = 8.0;
+    recording.first_seed = 43;
+    recording.peak_displacement_m = 0.025;
+    rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
+    const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
+    EXPECT_FALSE(
+        core::CheckDrive(road.drives.col(0).head(n), fs_, fs_, rig.drive_channels()[0].limits)
+            .accepted);
+    return road;
   }
 
   static constexpr double kFitWindow_s = 10.0;
@@ -273,10 +289,12 @@ TEST_F(VehicleModelCampaign, AFitWhoseStartCannotBeSimulatedIsRefusedBeforeAnyth
 // With refit replays (the model fitted again after every replay) the same holds stopped after
 // iteration 0 (the first refit read back from DIR, the second made in the resumed part from its
 // factors, on the identification run and the replays as DIR recorded them) and after iteration
-// 1 (both read back); every refit's factors in iterations/ byte for byte.
-void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
-                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
-                                VehicleRefit refit, const std::vector<int>& stops) {
+// 1 (both read back); every refit's factors in iterations/ byte for byte. `in_refit`: the stop is
+// the fits' stop flag, set once iteration `stop`'s record is written, so it comes in the refit on
+// it (the campaign asks StopRequested no more: only the refit reads the flag).
+// The resume tests' campaign: `s` with a 10 s run, a 4 s fit of 2 linearisations, 3 inner
+// corrections, `refit` (1-linearisation refits), 2 corrections without a tolerance or stall stop.
+MultiChannelCampaignSettings ResumeSettings(MultiChannelCampaignSettings s, VehicleRefit refit) {
   s.orders = {12};
   s.excitation.duration_s = 10.0;
   s.vehicle_model.fit_duration_s = 4.0;
@@ -287,22 +305,42 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
   s.correction.tolerance_percent = 0.0;
   s.correction.stall_threshold = 0.0;
   s.correction.max_iterations = 2;
+  return s;
+}
+
+// summary.json's context of a campaign on the two-post `rig_config` (every response channel).
+MultiChannelSummaryContext TwoPostContext(const rig_sim::RoadSimulatorConfig& rig_config) {
   rig_sim::RoadSimulatorRig channels(rig_config);
   MultiChannelSummaryContext context;
   context.rig_id = rig_config.rig_id;
   context.sample_rate_hz = channels.sample_rate_hz();
   context.drives = {"front.drive", "rear.drive"};
   for (const auto& r : channels.response_channels()) context.response_channels.push_back(r.name);
-  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit));
+  return context;
+}
+
+void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
+                                const Eigen::MatrixXd& reference, MultiChannelCampaignSettings s,
+                                VehicleRefit refit, const std::vector<int>& stops,
+                                bool in_refit = false) {
+  s = ResumeSettings(std::move(s), refit);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_resume_" + ToString(refit) +
+                                                     (in_refit ? "_in_refit" : ""));
   std::string stopped_corrections;
   bool stopped_pending_solved = true;
   const auto campaign = [&](const std::string& dir, int stop_after) {
     {
       rig_sim::RoadSimulatorRig rig(rig_config);
-      const auto [result, outcome] =
-          rigloop::testing::RunInDirectory(rig, reference, s, dir, context, stop_after);
+      const auto [result, outcome] = rigloop::testing::RunInDirectory(
+          rig, reference, s, dir, context, in_refit ? -1 : stop_after, in_refit ? stop_after : -1);
       if (stop_after < 0) return ReadText(dir + "/summary.json");
       EXPECT_EQ(outcome, CampaignOutcome::kStopped) << result.message;
+      // Neither the stopped refit nor a solve on it recorded.
+      std::ostringstream next;
+      next << dir << "/iterations/" << std::setw(3) << std::setfill('0') << stop_after + 1
+           << "_vehicle_model_fit.txt";
+      EXPECT_FALSE(fs::exists(next.str())) << next.str();
     }
     const std::optional<MultiChannelResumePoint> point =
         LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
@@ -361,20 +399,11 @@ void ResumedEqualsUninterrupted(const rig_sim::RoadSimulatorConfig& rig_config,
 // roads at nearly any cut). The window is played on to rest: the refit starts and lowers F.
 TEST_F(VehicleModelCampaign, ARefitOnAWindowCutWhereTheDriveMovesStarts) {
   rig_sim::RoadSimulatorRig rig(rig_config_);
-  rigloop::testing::RoadRecordingOptions recording;
-  recording.duration_s = 8.0;
-  recording.first_seed = 43;
-  recording.peak_displacement_m = 0.025;
-  const rigloop::testing::RoadRecording road = rigloop::testing::RecordRoads(rig, recording);
+  const rigloop::testing::RoadRecording road = RoadCutMidMotion(rig);
   std::vector<std::string> every;
   for (const auto& r : rig.response_channels()) every.push_back(r.name);
   VehicleModelOptions o = settings_.vehicle_model;
   o.fit_duration_s = 4.0;
-  const Eigen::Index n = 4 * static_cast<Eigen::Index>(fs_);
-  // The premise: the cut window is refused as it is.
-  ASSERT_FALSE(core::CheckDrive(road.drives.col(0).head(n), fs_, fs_,
-                                rig.drive_channels()[0].limits)
-                   .accepted);
   const rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*o.start);
   const VehicleModelFit fit = FitVehicleModelToRecords(
       start, {{road.drives, road.Columns(every), 1.0}}, fs_, o,
@@ -383,12 +412,119 @@ TEST_F(VehicleModelCampaign, ARefitOnAWindowCutWhereTheDriveMovesStarts) {
   EXPECT_LT(fit.final_cost, fit.initial_cost) << fit.report;
 }
 
+// The start check plays what the fit plays first: a fitted window cut where the drive moves
+// (an identification run at a level whose cut is not at rest, say) played on to rest. Before, it
+// played the bare cut, which M's drive check refuses, and refused a model the fit simulates
+// ("its start cannot be simulated ...: velocity ... the return to rest"). A start CVODE cannot
+// simulate on that window is still refused.
+TEST_F(VehicleModelCampaign, TheStartCheckPlaysTheWindowAsTheFitPlaysIt) {
+  rig_sim::RoadSimulatorRig rig(rig_config_);
+  const rigloop::testing::RoadRecording road = RoadCutMidMotion(rig);
+  VehicleModelOptions o = settings_.vehicle_model;
+  o.fit_duration_s = 4.0;
+  rig_sim::RoadSimulatorConfig start = NoiseFreeModel(*o.start);
+  std::string why;
+  try {
+    RequireVehicleModelSimulates(start, road.drives, fs_, o, "the model");
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+  }
+  EXPECT_EQ(why, "");
+  start.actuator.solver.max_step_s = 1e-9;
+  why.clear();
+  try {
+    RequireVehicleModelSimulates(start, road.drives, fs_, o, "the model");
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+  }
+  EXPECT_EQ(why.rfind("the model: its start cannot be simulated on the identification run's first "
+                      "4 s",
+                      0),
+            0u)
+      << why;
+}
+
 TEST_F(VehicleModelCampaign, AResumedCampaignEqualsTheUninterruptedOneBitForBit) {
   ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kNone, {0});
 }
 
 TEST_F(VehicleModelCampaign, AResumedRefittingCampaignEqualsTheUninterruptedOneBitForBit) {
   ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1});
+}
+
+// A stop during a refit (the fits' stop flag, as SIGINT sets it) ends the refit within one
+// simulation and the campaign as a stop in the solve does: nothing of the refit recorded, the
+// state saved with the pending drive unsolved; the resume refits on the same records and ends bit
+// for bit as the uninterrupted campaign. Before, the refit read no stop flag: it ran to its end
+// and the campaign went on.
+TEST_F(VehicleModelCampaign, AStopInARefitEndsItAndTheResumeEqualsTheUninterruptedOne) {
+  ResumedEqualsUninterrupted(rig_config_, reference_, settings_, VehicleRefit::kReplays, {0, 1},
+                             true);
+}
+
+// Review17's finding: a refitting campaign killed (SIGKILL) between iteration k's files and the
+// state saved after them, k = 0 and 1, played that replay again on --resume (the unsaved replay
+// holds the controlled channels only; the refit needs every channel). With the replay's record
+// of every channel in vehicle_model_records/ (written before the refit on it) it is adopted: no
+// drive is played twice, and the campaign ends with the uninterrupted one's summary.json bit for
+// bit, its files and every refit byte for byte. A replay whose record is not there (a kill
+// before it was written) is played again, with the same end on the simulator.
+TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
+  const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_killed");
+  int whole_plays = 0;
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig plant(rig);
+    rigloop::testing::RunInDirectory(plant, reference_, s, root + "/whole", context, -1);
+    whole_plays = plant.plays;
+  }
+  const std::vector<std::string> files = {"history.csv", "drive_final.csv", "model_corrections.csv",
+                                          "iterations/001_vehicle_model_fit.txt",
+                                          "iterations/002_vehicle_model_fit.txt"};
+  // Resumed from `dir` as a new process would; the plays of the resumed part, or -1.
+  const auto resume = [&](const std::string& dir, bool with_record) {
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return -1;
+    EXPECT_GT(point->unsaved_response.size(), 0) << dir;
+    EXPECT_EQ(point->unsaved_vehicle_record.has_value(), with_record) << dir;
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    CheckedRig plant(rig);
+    MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    directory.WriteResult(ResumeMultiChannelCampaign(plant, *point, s, &directory));
+    EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(root + "/whole/summary.json"),
+                                                  ReadText(dir + "/summary.json")),
+              "")
+        << dir;
+    for (const std::string& file : files) {
+      EXPECT_EQ(ReadText(root + "/whole/" + file), ReadText(dir + "/" + file))
+          << dir << ": " << file;
+    }
+    return plant.plays;
+  };
+  for (const int kill_at : {0, 1}) {
+    const std::string dir = root + "/killed_" + std::to_string(kill_at);
+    int first_plays = 0;
+    {
+      rig_sim::RoadSimulatorRig rig(rig_config_);
+      CheckedRig plant(rig);
+      rigloop::testing::KillInDirectory(plant, reference_, s, dir, context, kill_at);
+      first_plays = plant.plays;
+    }
+    if (kill_at == 1) {
+      // The same kill before the replay's record was written: a copy without it.
+      fs::copy(dir, dir + "_before_record", fs::copy_options::recursive);
+      fs::remove(dir + "_before_record/vehicle_model_records/001.csv");
+    }
+    EXPECT_EQ(first_plays + resume(dir, true), whole_plays) << "kill after " << kill_at;
+    if (kill_at == 1) {
+      EXPECT_EQ(first_plays + resume(dir + "_before_record", false), whole_plays + 1);
+    }
+  }
 }
 
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a
