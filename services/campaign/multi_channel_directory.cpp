@@ -283,6 +283,21 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
           *record.refit);
     }
   }
+  WriteModelCorrections();
+  if (progress_ == nullptr) return;
+  std::ostringstream line;
+  line << "campaign: drive " << record.index << " solved on the vehicle model from "
+       << (record.base < 0 ? std::string("rest") : "iteration " + std::to_string(record.base))
+       << " (gain " << std::setprecision(4) << record.gain << "; " << record.inner_runs
+       << " model runs, inner worst e_rel " << record.inner_worst_percent << " %)";
+  if (!record.mismatch_percent.empty()) {
+    line << "; mismatch " << ErrorList(controlled_, record.mismatch_percent);
+  }
+  line << "\n";
+  *progress_ << line.str();
+}
+
+void MultiChannelCampaignDirectory::WriteModelCorrections() const {
   io::WriteFileAtomically(dir_ + "/model_corrections.csv", [&](std::ostream& out) {
     out << "iteration,base,gain,inner_runs,inner_worst_percent";
     for (const std::string& name : controlled_) out << ",mismatch " << name;
@@ -303,17 +318,6 @@ void MultiChannelCampaignDirectory::OnModelCorrection(const ModelCorrectionRecor
       out << "\n";
     }
   });
-  if (progress_ == nullptr) return;
-  std::ostringstream line;
-  line << "campaign: drive " << record.index << " solved on the vehicle model from "
-       << (record.base < 0 ? std::string("rest") : "iteration " + std::to_string(record.base))
-       << " (gain " << std::setprecision(4) << record.gain << "; " << record.inner_runs
-       << " model runs, inner worst e_rel " << record.inner_worst_percent << " %)";
-  if (!record.mismatch_percent.empty()) {
-    line << "; mismatch " << ErrorList(controlled_, record.mismatch_percent);
-  }
-  line << "\n";
-  *progress_ << line.str();
 }
 
 void MultiChannelCampaignDirectory::OnIteration(const correction::MultiChannelRecord& record,
@@ -439,6 +443,7 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
                           line.compare(line.size() - refit_columns.size(), refit_columns.size(),
                                        refit_columns) == 0;
   const std::size_t width = (with_refit ? 7 : 5) + controlled_.size();
+  bool stale = false;
   int number = 1;
   // A field as written (17 digits), all of it a number; else the file and line are named.
   const auto value = [&](const std::string& field) {
@@ -482,7 +487,10 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
       value(fields[width - 2]);
       value(fields[width - 1]);
     }
-    if (m.index > pending) continue;
+    if (m.index > pending) {
+      stale = true;  // recorded after the saved state: made again
+      continue;
+    }
     if (refitted) {
       // The refit as recorded (its factors at 17 digits), not the costs' decimal form.
       const std::string refit_file = RefitFile(dir_, m.index);
@@ -498,6 +506,11 @@ void MultiChannelCampaignDirectory::ContinueFrom(const MultiChannelResumePoint& 
     }
     model_corrections_.push_back(m);
   }
+  in.close();
+  // The refit of the drive after the pending one is written just before its row: a kill between
+  // the two leaves the file alone. Either is made again by the resumed campaign.
+  std::filesystem::remove(RefitFile(dir_, pending + 1));
+  if (stale) WriteModelCorrections();
 }
 
 MultiChannelSummaryContext MakeSummaryContext(const std::string& rig_id,

@@ -115,7 +115,10 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
   void OnSessionState(const correction::MultiChannelSessionState& state) override;
   bool StopRequested() override;
   const core::StopFlag* FitStopFlag() override;  // services::StopRequestFlag()
-  // A resumed campaign: history.csv goes on from `resume`'s recorded iterations.
+  // A resumed campaign: history.csv goes on from `resume`'s recorded iterations. A solve recorded
+  // after the saved state (a kill between OnModelCorrection and OnSessionState: the drive after
+  // the pending one) is dropped from model_corrections.csv with its refit file: it is made again,
+  // and left there it would mark that drive solved once a later stop saved it unsolved.
   void ContinueFrom(const MultiChannelResumePoint& resume);
 
   // drive_final.csv / .drv (when there is a best drive) and summary.json; returns the outcome.
@@ -137,6 +140,8 @@ class MultiChannelCampaignDirectory final : public MultiChannelCampaignObserver 
  private:
   void WriteColumns(const std::string& path, const std::vector<std::string>& names,
                     const Eigen::MatrixXd& values, int digits = 12) const;
+  // model_corrections.csv from model_corrections_.
+  void WriteModelCorrections() const;
 
   std::string dir_;
   MultiChannelSummaryContext context_;

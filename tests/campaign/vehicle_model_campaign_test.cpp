@@ -527,6 +527,54 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
   }
 }
 
+// A kill between the solve of drive 1 (its row in model_corrections.csv, its refit file) and the
+// state saved after iteration 0, resumed and stopped in the refit on iteration 0's adopted
+// replay: that stop saves drive 1 unsolved. The killed run's row and refit for drive 1 are
+// dropped when the campaign resumes; before, they stayed, so the next resume took drive 1 for
+// solved (pending_solved) and played the session's own candidate in place of M's solve.
+TEST_F(VehicleModelCampaign, AKilledSolveLeftBehindIsNotTakenForTheResumedOne) {
+  const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_killed_solve");
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    rigloop::testing::RunInDirectory(rig, reference_, s, root + "/whole", context, -1);
+  }
+  const std::string dir = root + "/killed";
+  const std::string refit_1 = dir + "/iterations/001_vehicle_model_fit.txt";
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    rigloop::testing::KillInDirectory(rig, reference_, s, dir, context, 0);
+  }
+  ASSERT_TRUE(fs::exists(refit_1));  // the premise: drive 1 solved, its state not saved
+  // Resumed as a new process would, `refit_stop_after` 0: stopped in the refit on replay 0.
+  const auto resume = [&](int refit_stop_after) {
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return CampaignOutcome::kFailed;
+    if (refit_stop_after < 0) {
+      EXPECT_FALSE(point->pending_solved);
+    }
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    rigloop::testing::DirectoryObserver observer(directory, -1, refit_stop_after);
+    return directory.WriteResult(ResumeMultiChannelCampaign(rig, *point, s, &observer));
+  };
+  EXPECT_EQ(resume(0), CampaignOutcome::kStopped);
+  EXPECT_FALSE(fs::exists(refit_1));
+  resume(-1);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(root + "/whole/summary.json"),
+                                                ReadText(dir + "/summary.json")),
+            "");
+  for (const char* file : {"history.csv", "drive_final.csv", "model_corrections.csv",
+                           "iterations/001_vehicle_model_fit.txt",
+                           "iterations/002_vehicle_model_fit.txt"}) {
+    EXPECT_TRUE(ReadText(root + "/whole/" + file) == ReadText(dir + "/" + file)) << file;
+  }
+}
+
 // The command line: a model file that is not a road simulator's or not this rig's layout, or a
 // fit asked with --model, is one line naming it, exit 2, before a directory is written.
 TEST_F(VehicleModelCampaign, TheCommandRefusesABadModelFileWithOneLine) {
