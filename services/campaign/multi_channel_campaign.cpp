@@ -746,7 +746,8 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
     Eigen::MatrixXd response;
     // The unsaved replay holds the controlled channels only; with refit replays the vehicle
     // records need every channel, so there it is adopted only with its record of every channel
-    // (the same drive and, in the controlled columns, the same response), else played again.
+    // (the same drive and, in the controlled columns, the same response), or as the last
+    // replay, else played again.
     const auto same = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
       return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
     };
@@ -758,11 +759,14 @@ MultiChannelCampaignResult Run(rig_sim::MultiChannelPlant& plant, const Eigen::M
         unsaved_record->measured.cols() ==
             static_cast<Eigen::Index>(plant.response_channels().size()) &&
         same(Select(unsaved_record->measured, columns), resume->unsaved_response);
-    if (adopt && (!refit || record_fits) && d.index == resume->state.pending.index &&
+    // The replay at the iteration limit ends the session whatever it measures: no refit follows
+    // it, so it has no record and needs none.
+    const bool last = d.index >= session.state().options.max_iterations;
+    if (adopt && (!refit || record_fits || last) && d.index == resume->state.pending.index &&
         same(d.drive_m, resume->unsaved_drive_m) && resume->unsaved_response.rows() == n &&
         resume->unsaved_response.cols() == static_cast<Eigen::Index>(columns.size())) {
       response = resume->unsaved_response;  // played before the interruption (its noise stream)
-      if (refit) every_channel = unsaved_record->measured;
+      if (refit && record_fits) every_channel = unsaved_record->measured;
     } else {
       try {
         every_channel = PlayAll(plant, d.drive_m,

@@ -468,7 +468,9 @@ TEST_F(VehicleModelCampaign, AStopInARefitEndsItAndTheResumeEqualsTheUninterrupt
 // of every channel in vehicle_model_records/ (written before the refit on it) it is adopted: no
 // drive is played twice, and the campaign ends with the uninterrupted one's summary.json bit for
 // bit, its files and every refit byte for byte. A replay whose record is not there (a kill
-// before it was written) is played again, with the same end on the simulator.
+// before it was written) is played again, with the same end on the simulator. The last replay
+// (k = 2, max_iterations) has no record, as no refit follows it: it is adopted without (before,
+// branch review18, it was played again).
 TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
   const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
   const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
@@ -506,7 +508,7 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
     }
     return plant.plays;
   };
-  for (const int kill_at : {0, 1}) {
+  for (const int kill_at : {0, 1, 2}) {
     const std::string dir = root + "/killed_" + std::to_string(kill_at);
     int first_plays = 0;
     {
@@ -520,7 +522,8 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
       fs::copy(dir, dir + "_before_record", fs::copy_options::recursive);
       fs::remove(dir + "_before_record/vehicle_model_records/001.csv");
     }
-    EXPECT_EQ(first_plays + resume(dir, true), whole_plays) << "kill after " << kill_at;
+    // Iteration 2 ends the campaign (max_iterations): no refit follows it, so no record.
+    EXPECT_EQ(first_plays + resume(dir, kill_at < 2), whole_plays) << "kill after " << kill_at;
     if (kill_at == 1) {
       EXPECT_EQ(first_plays + resume(dir + "_before_record", false), whole_plays + 1);
     }
