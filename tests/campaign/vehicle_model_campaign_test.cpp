@@ -468,7 +468,9 @@ TEST_F(VehicleModelCampaign, AStopInARefitEndsItAndTheResumeEqualsTheUninterrupt
 // of every channel in vehicle_model_records/ (written before the refit on it) it is adopted: no
 // drive is played twice, and the campaign ends with the uninterrupted one's summary.json bit for
 // bit, its files and every refit byte for byte. A replay whose record is not there (a kill
-// before it was written) is played again, with the same end on the simulator.
+// before it was written) is played again, with the same end on the simulator. The last replay
+// (k = 2, max_iterations) has no record, as no refit follows it: it is adopted without (before,
+// branch review18, it was played again).
 TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
   const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
   const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
@@ -506,7 +508,7 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
     }
     return plant.plays;
   };
-  for (const int kill_at : {0, 1}) {
+  for (const int kill_at : {0, 1, 2}) {
     const std::string dir = root + "/killed_" + std::to_string(kill_at);
     int first_plays = 0;
     {
@@ -520,10 +522,59 @@ TEST_F(VehicleModelCampaign, AKilledRefittingCampaignPlaysNoDriveTwice) {
       fs::copy(dir, dir + "_before_record", fs::copy_options::recursive);
       fs::remove(dir + "_before_record/vehicle_model_records/001.csv");
     }
-    EXPECT_EQ(first_plays + resume(dir, true), whole_plays) << "kill after " << kill_at;
+    // Iteration 2 ends the campaign (max_iterations): no refit follows it, so no record.
+    EXPECT_EQ(first_plays + resume(dir, kill_at < 2), whole_plays) << "kill after " << kill_at;
     if (kill_at == 1) {
       EXPECT_EQ(first_plays + resume(dir + "_before_record", false), whole_plays + 1);
     }
+  }
+}
+
+// A kill between the solve of drive 1 (its row in model_corrections.csv, its refit file) and the
+// state saved after iteration 0, resumed and stopped in the refit on iteration 0's adopted
+// replay: that stop saves drive 1 unsolved. The killed run's row and refit for drive 1 are
+// dropped when the campaign resumes; before, they stayed, so the next resume took drive 1 for
+// solved (pending_solved) and played the session's own candidate in place of M's solve.
+TEST_F(VehicleModelCampaign, AKilledSolveLeftBehindIsNotTakenForTheResumedOne) {
+  const MultiChannelCampaignSettings s = ResumeSettings(settings_, VehicleRefit::kReplays);
+  const MultiChannelSummaryContext context = TwoPostContext(rig_config_);
+  const std::string root = rigloop::testing::TempDir("vehicle_model_killed_solve");
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    rigloop::testing::RunInDirectory(rig, reference_, s, root + "/whole", context, -1);
+  }
+  const std::string dir = root + "/killed";
+  const std::string refit_1 = dir + "/iterations/001_vehicle_model_fit.txt";
+  {
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    rigloop::testing::KillInDirectory(rig, reference_, s, dir, context, 0);
+  }
+  ASSERT_TRUE(fs::exists(refit_1));  // the premise: drive 1 solved, its state not saved
+  // Resumed as a new process would, `refit_stop_after` 0: stopped in the refit on replay 0.
+  const auto resume = [&](int refit_stop_after) {
+    const std::optional<MultiChannelResumePoint> point =
+        LoadMultiChannelResumePoint(dir, context.drives, s.controlled);
+    EXPECT_TRUE(point.has_value());
+    if (!point) return CampaignOutcome::kFailed;
+    if (refit_stop_after < 0) {
+      EXPECT_FALSE(point->pending_solved);
+    }
+    rig_sim::RoadSimulatorRig rig(rig_config_);
+    MultiChannelCampaignDirectory directory(dir, context, s.controlled, nullptr);
+    directory.ContinueFrom(*point);
+    rigloop::testing::DirectoryObserver observer(directory, -1, refit_stop_after);
+    return directory.WriteResult(ResumeMultiChannelCampaign(rig, *point, s, &observer));
+  };
+  EXPECT_EQ(resume(0), CampaignOutcome::kStopped);
+  EXPECT_FALSE(fs::exists(refit_1));
+  resume(-1);
+  EXPECT_EQ(rigloop::testing::SummaryDifference(ReadText(root + "/whole/summary.json"),
+                                                ReadText(dir + "/summary.json")),
+            "");
+  for (const char* file : {"history.csv", "drive_final.csv", "model_corrections.csv",
+                           "iterations/001_vehicle_model_fit.txt",
+                           "iterations/002_vehicle_model_fit.txt"}) {
+    EXPECT_TRUE(ReadText(root + "/whole/" + file) == ReadText(dir + "/" + file)) << file;
   }
 }
 
