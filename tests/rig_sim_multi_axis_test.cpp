@@ -5,6 +5,8 @@
 // ones are in rig_sim_multi_axis_modes_test.cpp (slower: 5 replays of 59 s).
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
